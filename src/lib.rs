@@ -1,0 +1,14 @@
+//! # bengal_hp
+//!
+//! A library for the Bengal-HP_RU head pose dataset: open any copy of the release
+//! (directory or zip), detect its annotation schema, verify it against the paper,
+//! re-derive the Stage 1 PnP angles, summarise the pose distribution and score
+//! model predictions.
+#![deny(missing_docs)]
+
+pub mod pose;
+pub mod render;
+pub mod sample;
+
+pub use pose::{Axis, EulerAngles};
+pub use sample::{Annotation, BBox, Sample, Split};

@@ -1,0 +1,109 @@
+//! The data model: splits, samples and their annotations.
+
+use serde::{Deserialize, Serialize};
+
+use crate::pose::EulerAngles;
+
+/// One of the two published subsets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    /// `train/`, `train.csv`.
+    Train,
+    /// `test/`, `test.csv`.
+    Test,
+}
+
+impl Split {
+    /// Both splits, train first.
+    pub const ALL: [Split; 2] = [Split::Train, Split::Test];
+
+    /// `"train"` or `"test"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Train => "train",
+            Split::Test => "test",
+        }
+    }
+
+    /// The other split.
+    pub fn other(self) -> Split {
+        match self {
+            Split::Train => Split::Test,
+            Split::Test => Split::Train,
+        }
+    }
+}
+
+impl std::fmt::Display for Split {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Split {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "train" => Ok(Split::Train),
+            "test" => Ok(Split::Test),
+            other => Err(format!("unknown split {other:?} (expected train or test)")),
+        }
+    }
+}
+
+/// An axis-aligned box in pixels, always stored as corners.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BBox {
+    /// Left edge.
+    pub x1: f64,
+    /// Top edge.
+    pub y1: f64,
+    /// Right edge.
+    pub x2: f64,
+    /// Bottom edge.
+    pub y2: f64,
+}
+
+impl BBox {
+    /// Width (may be negative for a malformed box).
+    pub fn width(&self) -> f64 {
+        self.x2 - self.x1
+    }
+    /// Height (may be negative for a malformed box).
+    pub fn height(&self) -> f64 {
+        self.y2 - self.y1
+    }
+    /// True when every coordinate is finite.
+    pub fn is_finite(&self) -> bool {
+        [self.x1, self.y1, self.x2, self.y2].iter().all(|v| v.is_finite())
+    }
+}
+
+/// The annotation read from one `.npz` file.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Annotation {
+    /// 68 landmarks in pixels, iBUG order (`x`, `y`); `z` when stored as (68, 3).
+    pub landmarks: Vec<[f64; 3]>,
+    /// Whether the landmarks carried a third (depth) column.
+    pub landmarks_have_z: bool,
+    /// The optional dense mesh (478 or 468 points, `x`, `y`, `z`).
+    pub mesh: Option<Vec<[f64; 3]>>,
+    /// The face box, as corners.
+    pub bbox: Option<BBox>,
+    /// The stored (manually corrected) pose, degrees.
+    pub pose: Option<EulerAngles>,
+}
+
+/// One head image of the release and its annotation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sample {
+    /// Which split it belongs to.
+    pub split: Split,
+    /// The image file name, without directories (e.g. `Foo_0.jpg`).
+    pub image: String,
+    /// The annotation file name, without directories (e.g. `Foo_0.npz`).
+    pub npz: String,
+    /// What the `.npz` holds.
+    pub annotation: Annotation,
+}
