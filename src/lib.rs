@@ -6,9 +6,15 @@
 //! model predictions.
 #![deny(missing_docs)]
 
+pub mod camera;
+pub mod error;
+pub mod greedy;
+pub mod layout;
 pub mod pose;
 pub mod render;
 pub mod sample;
 
+pub use camera::Camera;
+pub use error::{Error, Result};
 pub use pose::{Axis, EulerAngles};
 pub use sample::{Annotation, BBox, Sample, Split};

@@ -1,0 +1,111 @@
+//! The library's one error type. Every variant names the file (or zip entry) and the problem.
+
+/// Errors returned by the library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// An operating-system error on a file.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: String,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The path does not hold a release.
+    #[error("{path}: not a Bengal-HP_RU release: {reason}")]
+    NotARelease {
+        /// What was opened.
+        path: String,
+        /// Why it is not a release.
+        reason: String,
+    },
+    /// A zip archive that cannot be read.
+    #[error("{path}: bad zip archive: {message}")]
+    Zip {
+        /// The archive (and entry, when known).
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// An `.npz`/`.npy` file that cannot be read.
+    #[error("{path}: cannot read annotation: {message}")]
+    Npz {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// The annotation schema could not be detected; `found` lists every key with dtype and shape.
+    #[error("{path}: {message}\nkeys found:\n{found}")]
+    Schema {
+        /// The file.
+        path: String,
+        /// What is missing or ambiguous.
+        message: String,
+        /// One line per key: name, dtype, shape.
+        found: String,
+    },
+    /// A CSV file that cannot be parsed.
+    #[error("{path}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Csv {
+        /// The file.
+        path: String,
+        /// 1-based line, when known.
+        line: Option<u64>,
+        /// What went wrong.
+        message: String,
+    },
+    /// A column the command needs is not in a CSV header.
+    #[error("{path}: no {wanted} column found (header: {})", header.join(", "))]
+    MissingColumn {
+        /// The file.
+        path: String,
+        /// Which column was wanted and how it was looked for.
+        wanted: String,
+        /// The header that was found.
+        header: Vec<String>,
+    },
+    /// An image that cannot be read or decoded.
+    #[error("{path}: image: {message}")]
+    Image {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A bad value in a predictions file.
+    #[error("{path}:{line}: {message}")]
+    Predictions {
+        /// The predictions file.
+        path: String,
+        /// 1-based line.
+        line: u64,
+        /// What is wrong, quoting the value.
+        message: String,
+    },
+    /// An output file that cannot be written (or would be overwritten without `--force`).
+    #[error("{path}: {message}")]
+    Output {
+        /// The output file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// Bad options or arguments.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// The library's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// An [`Error::Io`] for `path`.
+    pub fn io(path: impl std::fmt::Display, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.to_string(),
+            source,
+        }
+    }
+}
