@@ -6,13 +6,23 @@
 //! model predictions.
 #![deny(missing_docs)]
 
+pub mod annotation;
 pub mod camera;
 pub mod error;
 pub mod greedy;
+pub mod inspect;
 pub mod layout;
+pub mod limits;
+pub mod link;
+pub mod metadata;
+pub mod npz;
+pub mod output;
 pub mod pose;
+pub mod release;
 pub mod render;
 pub mod sample;
+pub mod schema;
+pub mod source;
 
 pub use camera::Camera;
 pub use error::{Error, Result};

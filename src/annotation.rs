@@ -1,0 +1,151 @@
+//! Turning the arrays of one `.npz` into an [`Annotation`] under a [`Schema`].
+
+use crate::error::{Error, Result};
+use crate::npz::NpyArray;
+use crate::pose::EulerAngles;
+use crate::sample::{Annotation, BBox};
+use crate::schema::{describe_keys, AngleSource, BBoxFormat, Schema};
+
+fn find<'a>(arrays: &'a [NpyArray], key: &str) -> Option<&'a NpyArray> {
+    arrays.iter().find(|a| a.name == key)
+}
+
+fn values<'a>(path: &str, arrays: &'a [NpyArray], key: &str) -> Result<&'a NpyArray> {
+    let a = find(arrays, key).ok_or_else(|| Error::Schema {
+        path: path.to_string(),
+        message: format!("key {key:?} is missing"),
+        found: describe_keys(arrays),
+    })?;
+    if a.values.is_none() {
+        return Err(Error::Npz {
+            path: path.to_string(),
+            message: format!(
+                "key {key:?}: {}",
+                a.problem.as_deref().unwrap_or("unreadable")
+            ),
+        });
+    }
+    Ok(a)
+}
+
+fn points(path: &str, a: &NpyArray, counts: &[usize]) -> Result<(Vec<[f64; 3]>, bool)> {
+    let s = a.squeezed_shape();
+    let ok = s.len() == 2 && counts.contains(&s[0]) && (s[1] == 2 || s[1] == 3);
+    if !ok {
+        return Err(Error::Schema {
+            path: path.to_string(),
+            message: format!(
+                "key {:?} has shape {:?}; expected ({}, 2) or ({}, 3)",
+                a.name, a.shape, counts[0], counts[0]
+            ),
+            found: String::new(),
+        });
+    }
+    let v = a.values.as_deref().unwrap_or_default();
+    let cols = s[1];
+    let pts = v
+        .chunks_exact(cols)
+        .map(|c| [c[0], c[1], if cols == 3 { c[2] } else { 0.0 }])
+        .collect();
+    Ok((pts, cols == 3))
+}
+
+/// Converts four numbers to a box in corner form.
+pub fn bbox_from(v: [f64; 4], format: BBoxFormat) -> BBox {
+    match format {
+        BBoxFormat::Xyxy => BBox {
+            x1: v[0],
+            y1: v[1],
+            x2: v[2],
+            y2: v[3],
+        },
+        BBoxFormat::Xywh => BBox {
+            x1: v[0],
+            y1: v[1],
+            x2: v[0] + v[2],
+            y2: v[1] + v[3],
+        },
+    }
+}
+
+/// Reads one file's arrays under `schema`. Shapes are checked; values are not
+/// (NaN and ranges are the verifier's business).
+pub fn annotation_from_arrays(
+    path: &str,
+    arrays: &[NpyArray],
+    schema: &Schema,
+) -> Result<Annotation> {
+    let lm = values(path, arrays, &schema.landmarks)?;
+    let (landmarks, landmarks_have_z) = points(path, lm, &[68])?;
+    let mesh = match &schema.mesh {
+        Some(k) => Some(points(path, values(path, arrays, k)?, &[478, 468])?.0),
+        None => None,
+    };
+    let bbox = match &schema.bbox {
+        Some(k) => {
+            let a = values(path, arrays, k)?;
+            let v = a.values.as_deref().unwrap_or_default();
+            if v.len() != 4 {
+                return Err(Error::Schema {
+                    path: path.to_string(),
+                    message: format!("bbox key {k:?} has shape {:?}; expected 4 numbers", a.shape),
+                    found: String::new(),
+                });
+            }
+            Some(bbox_from([v[0], v[1], v[2], v[3]], schema.bbox_format))
+        }
+        None => None,
+    };
+    let pose = match &schema.angles {
+        None => None,
+        Some(AngleSource::Named { pitch, yaw, roll }) => {
+            let mut out = [0.0; 3];
+            for (slot, key) in out.iter_mut().zip([pitch, yaw, roll]) {
+                let a = values(path, arrays, key)?;
+                let v = a.values.as_deref().unwrap_or_default();
+                if v.len() != 1 {
+                    return Err(Error::Schema {
+                        path: path.to_string(),
+                        message: format!(
+                            "angle key {key:?} has shape {:?}; expected a scalar",
+                            a.shape
+                        ),
+                        found: String::new(),
+                    });
+                }
+                *slot = v[0];
+            }
+            Some(EulerAngles::new(out[0], out[1], out[2]))
+        }
+        Some(AngleSource::Vector { key, order }) => {
+            let a = values(path, arrays, key)?;
+            let v = a.values.as_deref().unwrap_or_default();
+            if v.len() != 3 {
+                return Err(Error::Schema {
+                    path: path.to_string(),
+                    message: format!(
+                        "angle key {key:?} has shape {:?}; expected 3 numbers",
+                        a.shape
+                    ),
+                    found: String::new(),
+                });
+            }
+            let mut e = EulerAngles::default();
+            for (axis, val) in order.iter().zip(v) {
+                match axis {
+                    crate::Axis::Pitch => e.pitch = *val,
+                    crate::Axis::Yaw => e.yaw = *val,
+                    crate::Axis::Roll => e.roll = *val,
+                }
+            }
+            Some(e)
+        }
+    };
+    Ok(Annotation {
+        landmarks,
+        landmarks_have_z,
+        mesh,
+        bbox,
+        pose,
+    })
+}

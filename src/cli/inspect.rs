@@ -1,0 +1,51 @@
+//! `bengal-hp inspect`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use bengal_hp::inspect::{inspect_npz_file, inspect_release};
+use clap::Args;
+
+use super::{emit, OutputArgs, ReleaseArgs};
+
+/// Show what an annotation file or a release holds: every npz key with its dtype
+/// and shape, what the detector makes of each, the key sets seen across the
+/// release with their counts, the schema detected and the CSV columns found.
+///
+/// Use it first on a new copy of the release; if detection picks the wrong key,
+/// name the right one with --landmarks-key, --bbox-key, --angles-key … or --schema.
+///
+/// Examples:
+///   bengal-hp inspect Bengal-HP_RU.zip
+///   bengal-hp inspect train/npz_train/some_head_0.npz --format json
+#[derive(Debug, Args)]
+#[command(verbatim_doc_comment)]
+pub struct InspectArgs {
+    /// A release (folder or .zip) or one .npz file.
+    pub path: PathBuf,
+    #[command(flatten)]
+    pub release: ReleaseArgs,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+pub fn run(a: InspectArgs) -> Result<ExitCode> {
+    let is_npz = a
+        .path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
+        && a.path.is_file();
+    let report = if is_npz {
+        let opts = a.release.open_options()?;
+        inspect_npz_file(&a.path, &opts.schema, opts.limits.max_entry_bytes)?
+    } else {
+        inspect_release(&a.release.open(&a.path)?)?
+    };
+    emit(&report, &a.out)?;
+    Ok(if report.schema.is_some() && report.unreadable_count == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

@@ -1,0 +1,128 @@
+//! Linking head images to the source rows they were cropped from.
+//!
+//! The scheme tried is `<source stem>_<k>.<ext>` (also `-<k>`, or the bare
+//! stem), comparing stems case-insensitively with spaces and underscores equal.
+
+use std::collections::HashMap;
+
+use serde::Serialize;
+
+use crate::metadata::SourceRecord;
+use crate::release::stem;
+use crate::sample::Split;
+
+/// The normal form of a stem used for matching.
+pub fn link_key(s: &str) -> String {
+    s.trim()
+        .chars()
+        .map(|c| if c == ' ' || c == '-' { '_' } else { c })
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
+/// Where one head image links to.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub enum Link {
+    /// Exactly one source row, in the given split, at the given record index.
+    Linked {
+        /// Split of the source row.
+        split: Split,
+        /// Index into that split's records.
+        index: usize,
+    },
+    /// No source row matches.
+    Unlinked,
+    /// Several source rows match.
+    Ambiguous,
+}
+
+/// A lookup from head-image names to source rows of both splits.
+#[derive(Debug, Default)]
+pub struct Linker {
+    by_key: HashMap<String, Vec<(Split, usize)>>,
+}
+
+impl Linker {
+    /// Indexes the source rows of both splits.
+    pub fn new(train: &[SourceRecord], test: &[SourceRecord]) -> Self {
+        let mut by_key: HashMap<String, Vec<(Split, usize)>> = HashMap::new();
+        for (split, recs) in [(Split::Train, train), (Split::Test, test)] {
+            for (i, r) in recs.iter().enumerate() {
+                by_key
+                    .entry(link_key(stem(&r.file)))
+                    .or_default()
+                    .push((split, i));
+            }
+        }
+        Self { by_key }
+    }
+
+    /// Links one head image by name.
+    pub fn link(&self, image: &str) -> Link {
+        let key = link_key(stem(image));
+        let mut candidates = vec![key.as_str()];
+        if let Some((base, k)) = key.rsplit_once('_') {
+            if !k.is_empty() && k.chars().all(|c| c.is_ascii_digit()) {
+                candidates.insert(0, base);
+            }
+        }
+        for c in candidates {
+            match self.by_key.get(c).map(Vec::as_slice) {
+                Some([(split, index)]) => {
+                    return Link::Linked {
+                        split: *split,
+                        index: *index,
+                    }
+                }
+                Some([_, _, ..]) => return Link::Ambiguous,
+                _ => {}
+            }
+        }
+        Link::Unlinked
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rec(split: Split, file: &str) -> SourceRecord {
+        SourceRecord {
+            split,
+            line: 2,
+            file: file.into(),
+            uploader: None,
+            license: None,
+            artist: None,
+            upload_date: None,
+            capture_date: None,
+        }
+    }
+
+    #[test]
+    fn links_by_stem_and_index() {
+        let train = [
+            rec(Split::Train, "Baul singer at Kushtia (2019).jpg"),
+            rec(Split::Train, "A.jpg"),
+        ];
+        let test = [rec(Split::Test, "B_2.JPG"), rec(Split::Test, "a.png")];
+        let l = Linker::new(&train, &test);
+        assert_eq!(
+            l.link("Baul_singer_at_Kushtia_(2019)_3.jpg"),
+            Link::Linked {
+                split: Split::Train,
+                index: 0
+            }
+        );
+        // "B_2" exists as a source stem itself: the head "B_2_0" links to it.
+        assert_eq!(
+            l.link("B_2_0.jpg"),
+            Link::Linked {
+                split: Split::Test,
+                index: 0
+            }
+        );
+        assert_eq!(l.link("A_0.jpg"), Link::Ambiguous);
+        assert_eq!(l.link("C_1.jpg"), Link::Unlinked);
+    }
+}

@@ -1,0 +1,477 @@
+//! Opening a release: any copy of it (root folder, the folder holding it, a zip),
+//! its layout, its files per split, and typed access to each piece.
+
+use std::collections::BTreeMap;
+use std::io::Cursor;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::annotation::annotation_from_arrays;
+use crate::error::{Error, Result};
+use crate::layout;
+use crate::limits::Limits;
+use crate::metadata::{parse_metadata, ColumnOverrides, Metadata};
+use crate::npz::{read_npz, NpyArray};
+use crate::sample::{Annotation, Sample, Split};
+use crate::schema::{detect, infer_bbox_format, Schema, SchemaOverrides};
+use crate::source::{open_source, Entry, ListingIssue, Source};
+
+/// How many files per split [`Release::detect_schema`] reads to infer the bbox layout.
+pub const BBOX_SAMPLE: usize = 100;
+
+/// How to open a release.
+#[derive(Debug, Clone, Default)]
+pub struct OpenOptions {
+    /// Resource bounds.
+    pub limits: Limits,
+    /// Explicit npz keys.
+    pub schema: SchemaOverrides,
+    /// Explicit CSV columns.
+    pub columns: ColumnOverrides,
+}
+
+/// The files of one split, by file name (no directories), sorted.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
+pub struct SplitFiles {
+    /// Head images (by accepted extension) in the images folder.
+    pub images: Vec<String>,
+    /// `.npz` files in the annotation folder.
+    pub npz: Vec<String>,
+    /// Other files in either folder, or in sub-folders of them (relative to the root).
+    pub other: Vec<String>,
+}
+
+/// A release opened read-only.
+pub struct Release {
+    source: Box<dyn Source>,
+    /// The root's prefix inside the source ("" or "Folder/").
+    root: String,
+    options: OpenOptions,
+    splits: BTreeMap<Split, SplitFiles>,
+    /// Root-relative paths of files outside the known layout.
+    extra: Vec<String>,
+    /// Required layout pieces that are missing (root-relative).
+    missing: Vec<String>,
+}
+
+impl std::fmt::Debug for Release {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Release")
+            .field("location", &self.source.location())
+            .field("root", &self.root)
+            .finish_non_exhaustive()
+    }
+}
+
+fn is_image_name(name: &str) -> bool {
+    name.rsplit_once('.')
+        .map(|(_, ext)| layout::IMAGE_EXTENSIONS.contains(&ext.to_ascii_lowercase().as_str()))
+        .unwrap_or(false)
+}
+
+/// File stem: the name without its last extension.
+pub fn stem(name: &str) -> &str {
+    name.rsplit_once('.').map(|(s, _)| s).unwrap_or(name)
+}
+
+fn markers(prefix: &str) -> [String; 6] {
+    [
+        format!("{prefix}{}", layout::csv_path(Split::Train)),
+        format!("{prefix}{}", layout::csv_path(Split::Test)),
+        format!("{prefix}{}/", layout::images_dir(Split::Train)),
+        format!("{prefix}{}/", layout::npz_dir(Split::Train)),
+        format!("{prefix}{}/", layout::images_dir(Split::Test)),
+        format!("{prefix}{}/", layout::npz_dir(Split::Test)),
+    ]
+}
+
+/// How many of the six layout markers a candidate root prefix has.
+fn score_root(entries: &BTreeMap<String, Entry>, prefix: &str) -> usize {
+    markers(prefix)
+        .iter()
+        .filter(|m| {
+            if m.ends_with('/') {
+                entries
+                    .range(m.to_string()..)
+                    .next()
+                    .is_some_and(|(k, _)| k.starts_with(m.as_str()))
+            } else {
+                entries.contains_key(m.as_str())
+            }
+        })
+        .count()
+}
+
+fn find_root(source: &dyn Source) -> Result<String> {
+    let entries = source.entries();
+    if score_root(entries, "") > 0 {
+        return Ok(String::new());
+    }
+    let mut tops: Vec<String> = entries
+        .keys()
+        .filter_map(|k| k.split_once('/').map(|(top, _)| format!("{top}/")))
+        .collect();
+    tops.dedup();
+    let roots: Vec<&String> = tops.iter().filter(|t| score_root(entries, t) > 0).collect();
+    match roots.len() {
+        1 => Ok(roots[0].clone()),
+        0 => {
+            let zips: Vec<&String> = entries
+                .keys()
+                .filter(|k| k.to_ascii_lowercase().ends_with(".zip"))
+                .collect();
+            let shown: Vec<&str> = entries.keys().take(10).map(String::as_str).collect();
+            let reason = if zips.len() == 1 && entries.len() <= 3 {
+                format!(
+                    "it only wraps another archive, {:?}; extract that one (e.g. `unzip {}`) and pass the inner zip or the folder it unpacks to",
+                    zips[0],
+                    source.location()
+                )
+            } else if entries.is_empty() {
+                "it is empty".to_string()
+            } else {
+                format!(
+                    "no train.csv, test.csv, train/ or test/ at the top or one folder down (found: {}{})",
+                    shown.join(", "),
+                    if entries.len() > 10 { ", …" } else { "" }
+                )
+            };
+            Err(Error::NotARelease {
+                path: source.location().to_string(),
+                reason,
+            })
+        }
+        _ => Err(Error::NotARelease {
+            path: source.location().to_string(),
+            reason: format!(
+                "it holds several releases ({}); pass one of them",
+                roots
+                    .iter()
+                    .map(|r| r.trim_end_matches('/'))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
+impl Release {
+    /// Opens a release with default options.
+    pub fn open(path: impl AsRef<Path>) -> Result<Release> {
+        Self::open_with(path, OpenOptions::default())
+    }
+
+    /// Opens a release: `path` is its root, a folder holding exactly one root, or
+    /// a `.zip` with the root at top level or under one folder.
+    pub fn open_with(path: impl AsRef<Path>, options: OpenOptions) -> Result<Release> {
+        let source = open_source(path.as_ref(), &options.limits)?;
+        Self::from_source(source, options)
+    }
+
+    /// Opens a release from an already opened source.
+    pub fn from_source(source: Box<dyn Source>, options: OpenOptions) -> Result<Release> {
+        let root = find_root(source.as_ref())?;
+        let mut splits: BTreeMap<Split, SplitFiles> = BTreeMap::new();
+        let mut extra = Vec::new();
+        let img_dirs = Split::ALL.map(|s| format!("{}/", layout::images_dir(s)));
+        let npz_dirs = Split::ALL.map(|s| format!("{}/", layout::npz_dir(s)));
+        for key in source.entries().keys() {
+            let Some(rel) = key.strip_prefix(root.as_str()) else {
+                continue;
+            };
+            let mut placed = false;
+            for (i, split) in Split::ALL.into_iter().enumerate() {
+                let files = splits.entry(split).or_default();
+                if let Some(name) = rel.strip_prefix(img_dirs[i].as_str()) {
+                    if !name.contains('/') && is_image_name(name) {
+                        files.images.push(name.to_string());
+                    } else {
+                        files.other.push(rel.to_string());
+                    }
+                    placed = true;
+                } else if let Some(name) = rel.strip_prefix(npz_dirs[i].as_str()) {
+                    if !name.contains('/') && name.to_ascii_lowercase().ends_with(".npz") {
+                        files.npz.push(name.to_string());
+                    } else {
+                        files.other.push(rel.to_string());
+                    }
+                    placed = true;
+                }
+            }
+            let known = rel == layout::csv_path(Split::Train)
+                || rel == layout::csv_path(Split::Test)
+                || rel == layout::DEMO_SCRIPT;
+            if !placed && !known {
+                extra.push(rel.to_string());
+            }
+        }
+        let mut missing = Vec::new();
+        for split in Split::ALL {
+            let csv = format!("{root}{}", layout::csv_path(split));
+            if !source.entries().contains_key(&csv) {
+                missing.push(layout::csv_path(split).to_string());
+            }
+            let f = splits.entry(split).or_default();
+            if f.images.is_empty()
+                && !f
+                    .other
+                    .iter()
+                    .any(|o| o.starts_with(layout::images_dir(split)))
+            {
+                missing.push(format!("{}/", layout::images_dir(split)));
+            }
+            if f.npz.is_empty()
+                && !f
+                    .other
+                    .iter()
+                    .any(|o| o.starts_with(layout::npz_dir(split)))
+            {
+                missing.push(format!("{}/", layout::npz_dir(split)));
+            }
+        }
+        Ok(Release {
+            source,
+            root,
+            options,
+            splits,
+            extra,
+            missing,
+        })
+    }
+
+    /// The path the user gave.
+    pub fn location(&self) -> &str {
+        self.source.location()
+    }
+
+    /// The root folder inside the source ("" when the source is the root).
+    pub fn root_prefix(&self) -> &str {
+        &self.root
+    }
+
+    /// True when read from a zip archive.
+    pub fn is_zip(&self) -> bool {
+        self.source.is_zip()
+    }
+
+    /// The options it was opened with.
+    pub fn options(&self) -> &OpenOptions {
+        &self.options
+    }
+
+    /// The files of one split.
+    pub fn files(&self, split: Split) -> &SplitFiles {
+        static EMPTY: SplitFiles = SplitFiles {
+            images: Vec::new(),
+            npz: Vec::new(),
+            other: Vec::new(),
+        };
+        self.splits.get(&split).unwrap_or(&EMPTY)
+    }
+
+    /// Required layout pieces that are missing (root-relative).
+    pub fn missing(&self) -> &[String] {
+        &self.missing
+    }
+
+    /// Files outside the known layout (root-relative).
+    pub fn extra_files(&self) -> &[String] {
+        &self.extra
+    }
+
+    /// Entries skipped while listing the source.
+    pub fn listing_issues(&self) -> &[ListingIssue] {
+        self.source.issues()
+    }
+
+    /// The source entry of a root-relative path.
+    pub fn entry(&self, rel: &str) -> Option<&Entry> {
+        self.source.entries().get(&format!("{}{rel}", self.root))
+    }
+
+    /// Root-relative path of a split's image.
+    pub fn image_path(&self, split: Split, image: &str) -> String {
+        format!("{}/{image}", layout::images_dir(split))
+    }
+
+    /// Root-relative path of a split's annotation file.
+    pub fn npz_path(&self, split: Split, npz: &str) -> String {
+        format!("{}/{npz}", layout::npz_dir(split))
+    }
+
+    /// A printable name for a root-relative path.
+    pub fn display(&self, rel: &str) -> String {
+        self.source.display(&format!("{}{rel}", self.root))
+    }
+
+    /// Reads a root-relative file, bounded by the entry limit.
+    pub fn read(&self, rel: &str) -> Result<Vec<u8>> {
+        self.source.read(
+            &format!("{}{rel}", self.root),
+            self.options.limits.max_entry_bytes,
+        )
+    }
+
+    /// Reads the first `max` bytes of a root-relative file.
+    pub fn read_prefix(&self, rel: &str, max: u64) -> Result<Vec<u8>> {
+        self.source.read_prefix(&format!("{}{rel}", self.root), max)
+    }
+
+    /// Parses a split's metadata CSV.
+    pub fn metadata(&self, split: Split) -> Result<Metadata> {
+        let rel = layout::csv_path(split);
+        let bytes = self.read(rel)?;
+        parse_metadata(
+            &self.display(rel),
+            &bytes,
+            split,
+            &self.options.columns,
+            self.options.limits.max_csv_field_bytes,
+        )
+    }
+
+    /// Every array of one annotation file.
+    pub fn npz_arrays(&self, split: Split, npz: &str) -> Result<Vec<NpyArray>> {
+        let rel = self.npz_path(split, npz);
+        let bytes = self.read(&rel)?;
+        read_npz(
+            &self.display(&rel),
+            &bytes,
+            self.options.limits.max_entry_bytes,
+        )
+    }
+
+    /// Detects the schema from the first readable annotation file (train first),
+    /// applying the overrides; the bbox layout, unless overridden, is inferred
+    /// from up to [`BBOX_SAMPLE`] files of each split (see
+    /// [`infer_bbox_format`]).
+    pub fn detect_schema(&self) -> Result<Schema> {
+        let mut first_err = None;
+        let mut schema = None;
+        'outer: for split in Split::ALL {
+            for npz in self.files(split).npz.iter().take(5) {
+                let rel = self.npz_path(split, npz);
+                match self.npz_arrays(split, npz) {
+                    Ok(arrays) => {
+                        schema = Some(detect(&self.display(&rel), &arrays, &self.options.schema)?);
+                        break 'outer;
+                    }
+                    Err(e) => {
+                        first_err.get_or_insert(e);
+                    }
+                }
+            }
+        }
+        let Some(mut schema) = schema else {
+            return Err(first_err.unwrap_or_else(|| Error::NotARelease {
+                path: self.location().to_string(),
+                reason: "no .npz annotation files found".into(),
+            }));
+        };
+        if let (Some(key), None) = (&schema.bbox, self.options.schema.bbox_format) {
+            let mut boxes = Vec::new();
+            for split in Split::ALL {
+                for image in self.files(split).images.iter().take(BBOX_SAMPLE) {
+                    let Some(npz) = self.npz_for(split, image) else {
+                        continue;
+                    };
+                    let Ok(arrays) = self.npz_arrays(split, npz) else {
+                        continue;
+                    };
+                    let Some(v) = arrays
+                        .iter()
+                        .find(|a| &a.name == key)
+                        .and_then(|a| a.values.clone())
+                    else {
+                        continue;
+                    };
+                    if v.len() == 4 {
+                        boxes.push(([v[0], v[1], v[2], v[3]], self.image_size(split, image).ok()));
+                    }
+                }
+            }
+            if let Some(f) = infer_bbox_format(&boxes) {
+                schema.bbox_format = f;
+            }
+        }
+        Ok(schema)
+    }
+
+    /// Reads one annotation file under `schema`.
+    pub fn annotation(&self, split: Split, npz: &str, schema: &Schema) -> Result<Annotation> {
+        let arrays = self.npz_arrays(split, npz)?;
+        annotation_from_arrays(&self.display(&self.npz_path(split, npz)), &arrays, schema)
+    }
+
+    /// The annotation file name that pairs with an image (same stem), if present.
+    pub fn npz_for(&self, split: Split, image: &str) -> Option<&str> {
+        let want = format!("{}.npz", stem(image));
+        let files = &self.files(split).npz;
+        files.binary_search(&want).ok().map(|i| files[i].as_str())
+    }
+
+    /// One sample: an image and its paired annotation.
+    pub fn sample(&self, split: Split, image: &str, schema: &Schema) -> Result<Sample> {
+        let npz = self.npz_for(split, image).ok_or_else(|| Error::Npz {
+            path: self.display(&self.image_path(split, image)),
+            message: format!(
+                "no annotation {}.npz in {}",
+                stem(image),
+                layout::npz_dir(split)
+            ),
+        })?;
+        Ok(Sample {
+            split,
+            image: image.to_string(),
+            npz: npz.to_string(),
+            annotation: self.annotation(split, npz, schema)?,
+        })
+    }
+
+    /// Iterates lazily over a split's samples (one file read per step).
+    pub fn samples<'a>(
+        &'a self,
+        split: Split,
+        schema: &'a Schema,
+    ) -> impl Iterator<Item = Result<Sample>> + 'a {
+        self.files(split)
+            .images
+            .iter()
+            .map(move |img| self.sample(split, img, schema))
+    }
+
+    /// The pixel size of an image, from its header only.
+    pub fn image_size(&self, split: Split, image: &str) -> Result<(u32, u32)> {
+        let rel = self.image_path(split, image);
+        let mut max = 64 * 1024;
+        loop {
+            let bytes = self.read_prefix(&rel, max)?;
+            match image_dimensions(&bytes) {
+                Ok(d) => return Ok(d),
+                Err(e) if (bytes.len() as u64) < max => {
+                    return Err(Error::Image {
+                        path: self.display(&rel),
+                        message: e,
+                    })
+                }
+                Err(_) => max *= 8,
+            }
+            if max > self.options.limits.max_entry_bytes {
+                return Err(Error::Image {
+                    path: self.display(&rel),
+                    message: "no image header found".into(),
+                });
+            }
+        }
+    }
+}
+
+/// Width and height from the first bytes of an image file.
+pub fn image_dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
+    image::ImageReader::new(Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?
+        .into_dimensions()
+        .map_err(|e| e.to_string())
+}

@@ -1,0 +1,567 @@
+//! Which `.npz` key holds what: detection by documented aliases and array shapes,
+//! explicit overrides, and an error that lists every key found when detection fails.
+//!
+//! See `docs/format.md` for the rules.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::npz::NpyArray;
+use crate::pose::Axis;
+
+/// Aliases for the 68-landmark array (compared after [`normalise_key`]).
+pub const LANDMARK_ALIASES: &[&str] = &[
+    "landmarks",
+    "landmarks68",
+    "landmark68",
+    "landmark",
+    "lmk68",
+    "lmk",
+    "lmks",
+    "lm68",
+    "lm",
+    "pts",
+    "pts68",
+    "points",
+    "kpts",
+    "kpts68",
+    "keypoints",
+    "shape",
+    "face_landmarks",
+    "facelandmarks",
+    "landmarks2d",
+    "lms",
+];
+/// Aliases for the dense mesh.
+pub const MESH_ALIASES: &[&str] = &[
+    "mesh",
+    "mesh478",
+    "mesh468",
+    "facemesh",
+    "face_mesh",
+    "landmarks478",
+    "landmarks468",
+    "mediapipe",
+    "mp_landmarks",
+    "vertices",
+    "landmarks3d",
+];
+/// Aliases for the face box.
+pub const BBOX_ALIASES: &[&str] = &[
+    "bbox",
+    "box",
+    "face_bbox",
+    "facebbox",
+    "face_box",
+    "facebox",
+    "rect",
+    "face_rect",
+    "bboxes",
+    "boundingbox",
+    "bounding_box",
+    "det",
+    "detection",
+];
+/// Aliases for one 3-vector of angles.
+pub const ANGLE_VECTOR_ALIASES: &[&str] = &[
+    "euler",
+    "euler_angles",
+    "eulerangles",
+    "angles",
+    "pose",
+    "head_pose",
+    "headpose",
+    "pyr",
+    "ypr",
+    "rpy",
+    "label",
+    "labels",
+    "euler_deg",
+    "angles_deg",
+];
+
+/// Lower-cases a key and drops everything but letters and digits, so that
+/// `Face_BBox`, `face-bbox` and `facebbox` compare equal.
+pub fn normalise_key(key: &str) -> String {
+    key.chars()
+        .filter(|c| c.is_alphanumeric())
+        .flat_map(char::to_lowercase)
+        .collect()
+}
+
+fn is_alias(key: &str, aliases: &[&str]) -> bool {
+    let k = normalise_key(key);
+    aliases.iter().any(|a| normalise_key(a) == k)
+}
+
+/// How the four bbox numbers are laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum BBoxFormat {
+    /// `[x1, y1, x2, y2]` (the default).
+    #[default]
+    Xyxy,
+    /// `[x, y, width, height]`.
+    Xywh,
+}
+
+impl std::str::FromStr for BBoxFormat {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "xyxy" => Ok(BBoxFormat::Xyxy),
+            "xywh" => Ok(BBoxFormat::Xywh),
+            o => Err(format!("unknown bbox format {o:?} (expected xyxy or xywh)")),
+        }
+    }
+}
+
+/// Where the three angles come from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum AngleSource {
+    /// Three scalar keys.
+    Named {
+        /// Key of the pitch scalar.
+        pitch: String,
+        /// Key of the yaw scalar.
+        yaw: String,
+        /// Key of the roll scalar.
+        roll: String,
+    },
+    /// One 3-vector key and the axis stored at each position.
+    Vector {
+        /// The key.
+        key: String,
+        /// The axis at positions 0, 1, 2.
+        order: [Axis; 3],
+    },
+}
+
+/// The detected (or overridden) schema of a release's annotation files.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Schema {
+    /// Key of the (68, 2) or (68, 3) landmarks.
+    pub landmarks: String,
+    /// Key of the (478|468, 3) mesh, when present.
+    pub mesh: Option<String>,
+    /// Key of the 4-number face box, when present.
+    pub bbox: Option<String>,
+    /// Layout of the box numbers.
+    pub bbox_format: BBoxFormat,
+    /// Where the angles are.
+    pub angles: Option<AngleSource>,
+}
+
+/// Explicit choices that take precedence over detection. Every field is optional;
+/// loadable from a JSON schema file (see `docs/format.md`).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SchemaOverrides {
+    /// Landmarks key.
+    pub landmarks: Option<String>,
+    /// Mesh key.
+    pub mesh: Option<String>,
+    /// Bbox key.
+    pub bbox: Option<String>,
+    /// Bbox layout.
+    pub bbox_format: Option<BBoxFormat>,
+    /// Key of a 3-vector of angles.
+    pub angles: Option<String>,
+    /// Axis order of that vector, e.g. `["yaw", "pitch", "roll"]`.
+    pub angle_order: Option<[Axis; 3]>,
+    /// Pitch scalar key.
+    pub pitch: Option<String>,
+    /// Yaw scalar key.
+    pub yaw: Option<String>,
+    /// Roll scalar key.
+    pub roll: Option<String>,
+}
+
+impl SchemaOverrides {
+    /// Reads overrides from a JSON file's text.
+    pub fn from_json(path: &str, text: &str) -> Result<Self> {
+        serde_json::from_str(text)
+            .map_err(|e| Error::Invalid(format!("{path}: bad schema file: {e}")))
+    }
+
+    /// Fills every field left empty here from `other`.
+    pub fn or(self, other: SchemaOverrides) -> SchemaOverrides {
+        SchemaOverrides {
+            landmarks: self.landmarks.or(other.landmarks),
+            mesh: self.mesh.or(other.mesh),
+            bbox: self.bbox.or(other.bbox),
+            bbox_format: self.bbox_format.or(other.bbox_format),
+            angles: self.angles.or(other.angles),
+            angle_order: self.angle_order.or(other.angle_order),
+            pitch: self.pitch.or(other.pitch),
+            yaw: self.yaw.or(other.yaw),
+            roll: self.roll.or(other.roll),
+        }
+    }
+}
+
+/// What the detector makes of one key on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KeyRole {
+    /// (68, 2) or (68, 3).
+    Landmarks,
+    /// (478|468, 2|3).
+    Mesh,
+    /// Four numbers.
+    #[serde(rename = "bbox")]
+    BBox,
+    /// A scalar named like pitch.
+    Pitch,
+    /// A scalar named like yaw.
+    Yaw,
+    /// A scalar named like roll.
+    Roll,
+    /// Three numbers.
+    AngleVector,
+    /// Nothing the tool uses.
+    Unknown,
+    /// Its values cannot be read.
+    Unreadable,
+}
+
+/// The axis a scalar key names, if any: `pitch`, `Yaw_deg`, `final_roll`…
+pub fn axis_of_key(key: &str) -> Option<Axis> {
+    let k = normalise_key(key);
+    Axis::ALL.into_iter().find(|a| {
+        let n = a.name();
+        k == n
+            || (k.contains(n)
+                && !k.contains("raw")
+                && !k.contains("pnp")
+                && !k.contains("auto")
+                && !k.contains("init"))
+    })
+}
+
+fn exact_axis(key: &str) -> Option<Axis> {
+    let k = normalise_key(key);
+    Axis::ALL.into_iter().find(|a| k == a.name())
+}
+
+/// Classifies one array by shape first, then name.
+pub fn classify(a: &NpyArray) -> KeyRole {
+    if a.values.is_none() {
+        return KeyRole::Unreadable;
+    }
+    let s = a.squeezed_shape();
+    match s.as_slice() {
+        [68, 2] | [68, 3] => KeyRole::Landmarks,
+        [478, 2] | [478, 3] | [468, 2] | [468, 3] => KeyRole::Mesh,
+        [4] | [2, 2] => KeyRole::BBox,
+        [3] => KeyRole::AngleVector,
+        [] => match axis_of_key(&a.name) {
+            Some(Axis::Pitch) => KeyRole::Pitch,
+            Some(Axis::Yaw) => KeyRole::Yaw,
+            Some(Axis::Roll) => KeyRole::Roll,
+            None => KeyRole::Unknown,
+        },
+        _ => KeyRole::Unknown,
+    }
+}
+
+/// One line per key: `name  dtype shape  (role)`.
+pub fn describe_keys(arrays: &[NpyArray]) -> String {
+    arrays
+        .iter()
+        .map(|a| {
+            let mut line = format!("  {:<20} {}", a.name, a.describe());
+            if let Some(p) = &a.problem {
+                line.push_str(&format!("  [{p}]"));
+            }
+            line
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn pick<'a>(
+    arrays: &'a [NpyArray],
+    role: KeyRole,
+    aliases: &[&str],
+    what: &str,
+) -> std::result::Result<Option<&'a NpyArray>, String> {
+    let cands: Vec<&NpyArray> = arrays.iter().filter(|a| classify(a) == role).collect();
+    match cands.len() {
+        0 => Ok(None),
+        1 => Ok(Some(cands[0])),
+        _ => {
+            let named: Vec<&&NpyArray> = cands
+                .iter()
+                .filter(|a| is_alias(&a.name, aliases))
+                .collect();
+            if named.len() == 1 {
+                Ok(Some(named[0]))
+            } else {
+                Err(format!(
+                    "several keys could be the {what} ({}); name one with an override",
+                    cands
+                        .iter()
+                        .map(|a| a.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            }
+        }
+    }
+}
+
+fn order_for_vector_key(key: &str) -> [Axis; 3] {
+    match normalise_key(key).as_str() {
+        "ypr" => [Axis::Yaw, Axis::Pitch, Axis::Roll],
+        "rpy" => [Axis::Roll, Axis::Pitch, Axis::Yaw],
+        _ => [Axis::Pitch, Axis::Yaw, Axis::Roll],
+    }
+}
+
+fn require_key<'a>(arrays: &'a [NpyArray], key: &str) -> std::result::Result<&'a NpyArray, String> {
+    arrays
+        .iter()
+        .find(|a| a.name == key)
+        .ok_or_else(|| format!("override names key {key:?}, which is not in the file"))
+}
+
+/// Detects the schema of one annotation file. `path` names it in the error.
+pub fn detect(path: &str, arrays: &[NpyArray], ov: &SchemaOverrides) -> Result<Schema> {
+    detect_inner(arrays, ov).map_err(|message| Error::Schema {
+        path: path.to_string(),
+        message,
+        found: describe_keys(arrays),
+    })
+}
+
+fn detect_inner(arrays: &[NpyArray], ov: &SchemaOverrides) -> std::result::Result<Schema, String> {
+    let landmarks = match &ov.landmarks {
+        Some(k) => require_key(arrays, k)?.name.clone(),
+        None => pick(arrays, KeyRole::Landmarks, LANDMARK_ALIASES, "landmarks")?
+            .map(|a| a.name.clone())
+            .ok_or_else(|| {
+                "no landmarks found: expected an array of shape (68, 2) or (68, 3) (aliases: landmarks, lmk68, pts, …)".to_string()
+            })?,
+    };
+    let mesh = match &ov.mesh {
+        Some(k) => Some(require_key(arrays, k)?.name.clone()),
+        None => pick(arrays, KeyRole::Mesh, MESH_ALIASES, "mesh")?.map(|a| a.name.clone()),
+    };
+    let bbox = match &ov.bbox {
+        Some(k) => Some(require_key(arrays, k)?.name.clone()),
+        None => pick(arrays, KeyRole::BBox, BBOX_ALIASES, "bbox")?.map(|a| a.name.clone()),
+    };
+    let angles = detect_angles(arrays, ov)?;
+    Ok(Schema {
+        landmarks,
+        mesh,
+        bbox,
+        bbox_format: ov.bbox_format.unwrap_or_default(),
+        angles,
+    })
+}
+
+fn detect_angles(
+    arrays: &[NpyArray],
+    ov: &SchemaOverrides,
+) -> std::result::Result<Option<AngleSource>, String> {
+    if let Some(k) = &ov.angles {
+        let a = require_key(arrays, k)?;
+        return Ok(Some(AngleSource::Vector {
+            key: a.name.clone(),
+            order: ov.angle_order.unwrap_or_else(|| order_for_vector_key(k)),
+        }));
+    }
+    // Named scalars: overrides first, then exact names, then names containing the axis.
+    let mut named: [Option<String>; 3] = [ov.pitch.clone(), ov.yaw.clone(), ov.roll.clone()];
+    for n in named.iter().flatten() {
+        require_key(arrays, n)?;
+    }
+    for (i, axis) in Axis::ALL.into_iter().enumerate() {
+        if named[i].is_some() {
+            continue;
+        }
+        let scalar = |a: &&NpyArray| a.values.is_some() && a.squeezed_shape().is_empty();
+        let exact: Vec<&NpyArray> = arrays
+            .iter()
+            .filter(scalar)
+            .filter(|a| exact_axis(&a.name) == Some(axis))
+            .collect();
+        let loose: Vec<&NpyArray> = arrays
+            .iter()
+            .filter(scalar)
+            .filter(|a| axis_of_key(&a.name) == Some(axis))
+            .collect();
+        named[i] = match (exact.len(), loose.len()) {
+            (1, _) => Some(exact[0].name.clone()),
+            (0, 1) => Some(loose[0].name.clone()),
+            (0, 0) => None,
+            _ => {
+                return Err(format!(
+                    "several scalar keys could be the {} ({}); name one with --{}-key",
+                    axis.name(),
+                    loose
+                        .iter()
+                        .map(|a| a.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    axis.name()
+                ))
+            }
+        };
+    }
+    match named {
+        [Some(p), Some(y), Some(r)] => {
+            return Ok(Some(AngleSource::Named {
+                pitch: p,
+                yaw: y,
+                roll: r,
+            }))
+        }
+        [None, None, None] => {}
+        _ => {
+            let missing: Vec<&str> = Axis::ALL
+                .iter()
+                .zip(&named)
+                .filter(|(_, n)| n.is_none())
+                .map(|(a, _)| a.name())
+                .collect();
+            return Err(format!(
+                "angle scalars found for some axes but not for {}",
+                missing.join(", ")
+            ));
+        }
+    }
+    match pick(
+        arrays,
+        KeyRole::AngleVector,
+        ANGLE_VECTOR_ALIASES,
+        "angle vector",
+    )? {
+        Some(a) => Ok(Some(AngleSource::Vector {
+            key: a.name.clone(),
+            order: ov
+                .angle_order
+                .unwrap_or_else(|| order_for_vector_key(&a.name)),
+        })),
+        None => Ok(None),
+    }
+}
+
+/// Four raw box numbers and, where known, the image's (width, height).
+pub type BoxSample = ([f64; 4], Option<(u32, u32)>);
+
+/// Infers the bbox layout from raw boxes and, where known, their image sizes:
+/// `xywh` when some box read as corners would be empty or inverted (x2 <= x1 or
+/// y2 <= y1), `xyxy` when some box read as x, y, w, h would leave the image.
+/// `None` when the boxes fit both readings (then the default, xyxy, applies) or
+/// contradict both.
+pub fn infer_bbox_format(boxes: &[BoxSample]) -> Option<BBoxFormat> {
+    let not_xyxy = boxes.iter().any(|(b, _)| b[2] <= b[0] || b[3] <= b[1]);
+    let not_xywh = boxes.iter().any(|(b, size)| {
+        size.is_some_and(|(w, h)| {
+            b[0] + b[2] > f64::from(w) + 1.0 || b[1] + b[3] > f64::from(h) + 1.0
+        })
+    });
+    match (not_xyxy, not_xywh) {
+        (true, false) => Some(BBoxFormat::Xywh),
+        (false, true) => Some(BBoxFormat::Xyxy),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bbox_inference() {
+        // x2 < x1 as corners: must be x, y, w, h.
+        assert_eq!(
+            infer_bbox_format(&[([50.0, 40.0, 30.0, 30.0], None)]),
+            Some(BBoxFormat::Xywh)
+        );
+        // as x, y, w, h it would end at 150 > 120: corners.
+        assert_eq!(
+            infer_bbox_format(&[([50.0, 40.0, 100.0, 90.0], Some((120, 120)))]),
+            Some(BBoxFormat::Xyxy)
+        );
+        assert_eq!(
+            infer_bbox_format(&[([5.0, 6.0, 50.0, 60.0], Some((120, 120)))]),
+            None
+        );
+    }
+
+    fn arr(name: &str, dtype: &str, shape: &[usize]) -> NpyArray {
+        NpyArray {
+            name: name.into(),
+            dtype: dtype.into(),
+            shape: shape.to_vec(),
+            fortran_order: false,
+            values: Some(vec![0.0; shape.iter().product()]),
+            problem: None,
+        }
+    }
+
+    #[test]
+    fn key_normalisation() {
+        assert_eq!(normalise_key("Face_BBox"), "facebbox");
+        assert!(is_alias("LMK-68", LANDMARK_ALIASES));
+        assert_eq!(axis_of_key("Yaw_deg"), Some(Axis::Yaw));
+        assert_eq!(axis_of_key("pitch_pnp"), None);
+    }
+
+    #[test]
+    fn ambiguous_landmarks_need_alias() {
+        let a = [arr("foo", "<f4", &[68, 2]), arr("bar", "<f4", &[68, 2])];
+        let e = detect("x.npz", &a, &SchemaOverrides::default()).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("several keys could be the landmarks"),
+            "{e}"
+        );
+        let a = [arr("foo", "<f4", &[68, 2]), arr("pts", "<f4", &[68, 2])];
+        let s = detect("x.npz", &a, &SchemaOverrides::default()).unwrap();
+        assert_eq!(s.landmarks, "pts");
+    }
+
+    #[test]
+    fn vector_order_from_name_and_override() {
+        let a = [arr("lm", "<f8", &[1, 68, 3]), arr("ypr", "<f4", &[3])];
+        let s = detect("x.npz", &a, &SchemaOverrides::default()).unwrap();
+        assert_eq!(
+            s.angles,
+            Some(AngleSource::Vector {
+                key: "ypr".into(),
+                order: [Axis::Yaw, Axis::Pitch, Axis::Roll]
+            })
+        );
+        let ov = SchemaOverrides {
+            angle_order: Some([Axis::Roll, Axis::Yaw, Axis::Pitch]),
+            ..Default::default()
+        };
+        let s = detect("x.npz", &a, &ov).unwrap();
+        assert!(matches!(
+            s.angles,
+            Some(AngleSource::Vector {
+                order: [Axis::Roll, Axis::Yaw, Axis::Pitch],
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn exact_scalar_beats_loose() {
+        let a = [
+            arr("landmarks", "<f4", &[68, 2]),
+            arr("pitch", "<f8", &[]),
+            arr("pitch_final", "<f8", &[]),
+            arr("yaw", "<f8", &[]),
+            arr("roll", "<f8", &[]),
+        ];
+        let s = detect("x.npz", &a, &SchemaOverrides::default()).unwrap();
+        assert!(matches!(s.angles, Some(AngleSource::Named { ref pitch, .. }) if pitch == "pitch"));
+    }
+}
