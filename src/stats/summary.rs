@@ -1,0 +1,175 @@
+//! Descriptive statistics of a list of numbers: mean, population standard
+//! deviation and percentiles by linear interpolation (numpy's default method).
+
+use serde::Serialize;
+
+/// Mean, spread and percentiles of one quantity. Every statistic is `None`
+/// (JSON `null`) when no finite value was given.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct Summary {
+    /// How many finite values were summarised.
+    pub n: usize,
+    /// Arithmetic mean.
+    pub mean: Option<f64>,
+    /// Population standard deviation (divides by `n`, numpy's `ddof=0`).
+    pub std: Option<f64>,
+    /// Smallest value.
+    pub min: Option<f64>,
+    /// 5th percentile.
+    pub p5: Option<f64>,
+    /// 25th percentile.
+    pub p25: Option<f64>,
+    /// 50th percentile.
+    pub median: Option<f64>,
+    /// 75th percentile.
+    pub p75: Option<f64>,
+    /// 95th percentile.
+    pub p95: Option<f64>,
+    /// Largest value.
+    pub max: Option<f64>,
+}
+
+impl Summary {
+    /// Summarises the finite values of `values`; NaN and infinities are skipped.
+    pub fn of(values: &[f64]) -> Self {
+        let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+        if v.is_empty() {
+            return Self::default();
+        }
+        v.sort_by(f64::total_cmp);
+        let mean = mean(&v);
+        let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / v.len() as f64;
+        Self {
+            n: v.len(),
+            mean: Some(mean),
+            std: Some(var.sqrt()),
+            min: v.first().copied(),
+            p5: percentile_sorted(&v, 5.0),
+            p25: percentile_sorted(&v, 25.0),
+            median: percentile_sorted(&v, 50.0),
+            p75: percentile_sorted(&v, 75.0),
+            p95: percentile_sorted(&v, 95.0),
+            max: v.last().copied(),
+        }
+    }
+
+    /// The statistics in table order with their names:
+    /// mean, std, min, p5, p25, median, p75, p95, max.
+    pub fn named(&self) -> [(&'static str, Option<f64>); 9] {
+        [
+            ("mean", self.mean),
+            ("std", self.std),
+            ("min", self.min),
+            ("p5", self.p5),
+            ("p25", self.p25),
+            ("median", self.median),
+            ("p75", self.p75),
+            ("p95", self.p95),
+            ("max", self.max),
+        ]
+    }
+}
+
+/// Mean, minimum, median and maximum of a list of counts (e.g. head images
+/// per source image). All `None` for an empty list.
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
+pub struct CountSummary {
+    /// How many counts (e.g. how many source images).
+    pub n: usize,
+    /// Mean count.
+    pub mean: Option<f64>,
+    /// Smallest count.
+    pub min: Option<u64>,
+    /// Median count (may end in .5).
+    pub median: Option<f64>,
+    /// Largest count.
+    pub max: Option<u64>,
+}
+
+impl CountSummary {
+    /// Summarises `counts`.
+    pub fn of(counts: &[u64]) -> Self {
+        let mut v = counts.to_vec();
+        v.sort_unstable();
+        let f: Vec<f64> = v.iter().map(|&c| c as f64).collect();
+        Self {
+            n: v.len(),
+            mean: (!f.is_empty()).then(|| mean(&f)),
+            min: v.first().copied(),
+            median: percentile_sorted(&f, 50.0),
+            max: v.last().copied(),
+        }
+    }
+}
+
+/// Arithmetic mean (0 for an empty slice; callers check emptiness first).
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// The `p`-th percentile (0..=100) of an ascending slice, interpolating
+/// linearly between the two nearest ranks as numpy's default `linear` method
+/// does: the virtual index is `q·(n−1)` with `q = p/100`. `None` when empty or
+/// `p` is outside `[0, 100]`.
+pub fn percentile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
+    if sorted.is_empty() || !(0.0..=100.0).contains(&p) {
+        return None;
+    }
+    let n = sorted.len();
+    let h = (p / 100.0) * (n - 1) as f64;
+    let lo = (h.floor() as usize).min(n - 1);
+    let hi = (lo + 1).min(n - 1);
+    let t = h - lo as f64;
+    let (a, b) = (sorted[lo], sorted[hi]);
+    let d = b - a;
+    // numpy's _lerp: computed from the nearer end, so t = 1 gives exactly b.
+    Some(if t >= 0.5 {
+        b - d * (1.0 - t)
+    } else {
+        a + d * t
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_by_hand() {
+        // Sorted 1, 2, 3, 4: index h = q * 3.
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(percentile_sorted(&v, 50.0), Some(2.5));
+        assert_eq!(percentile_sorted(&v, 25.0), Some(1.75));
+        assert_eq!(percentile_sorted(&v, 0.0), Some(1.0));
+        assert_eq!(percentile_sorted(&v, 100.0), Some(4.0));
+        assert_eq!(percentile_sorted(&[7.0], 95.0), Some(7.0));
+        assert_eq!(percentile_sorted(&[], 50.0), None);
+    }
+
+    #[test]
+    fn summary_by_hand() {
+        // Values 2, 4, 4, 4, 5, 5, 7, 9: mean 5, population std 2.
+        let s = Summary::of(&[9.0, 2.0, f64::NAN, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0]);
+        assert_eq!(s.n, 8);
+        assert_eq!(s.mean, Some(5.0));
+        assert_eq!(s.std, Some(2.0));
+        assert_eq!(s.min, Some(2.0));
+        assert_eq!(s.max, Some(9.0));
+        assert_eq!(s.median, Some(4.5));
+        // p75: h = 0.75 * 7 = 5.25 -> 5 + 0.25 * (7 - 5) = 5.5
+        assert_eq!(s.p75, Some(5.5));
+        assert_eq!(Summary::of(&[]).mean, None);
+    }
+
+    #[test]
+    fn counts_by_hand() {
+        let c = CountSummary::of(&[3, 1, 2, 10]);
+        assert_eq!(
+            (c.min, c.max, c.median, c.mean),
+            (Some(1), Some(10), Some(2.5), Some(4.0))
+        );
+    }
+}
