@@ -1,0 +1,584 @@
+//! The stats report against numbers computed independently with numpy
+//! (fixtures/stats/make_reference.py wrote heads.csv, sources.csv and
+//! expected.json), in every output format, plus hand-counted cases.
+
+use std::path::{Path, PathBuf};
+
+use bengal_hp::render::{render, Format};
+use bengal_hp::stats::{compute, HeadRecord, SourceRecord, StatsOptions, StatsReport};
+use bengal_hp::{BBox, EulerAngles, Split};
+use serde_json::Value;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/stats")
+        .join(name)
+}
+
+fn rows(name: &str) -> Vec<csv::StringRecord> {
+    let mut r = csv::Reader::from_path(fixture(name)).expect("fixture csv");
+    r.records().map(|x| x.expect("csv row")).collect()
+}
+
+fn opt_f(s: &str) -> Option<f64> {
+    (!s.is_empty()).then(|| s.parse().expect("number"))
+}
+
+fn load() -> (Vec<HeadRecord>, Vec<SourceRecord>) {
+    let heads = rows("heads.csv")
+        .iter()
+        .map(|r| {
+            let pose = opt_f(&r[3])
+                .map(|yaw| EulerAngles::new(opt_f(&r[2]).unwrap(), yaw, opt_f(&r[4]).unwrap()));
+            let size = opt_f(&r[5]).map(|w| (w as u32, opt_f(&r[6]).unwrap() as u32));
+            let bbox = opt_f(&r[7]).map(|x1| BBox {
+                x1,
+                y1: opt_f(&r[8]).unwrap(),
+                x2: opt_f(&r[9]).unwrap(),
+                y2: opt_f(&r[10]).unwrap(),
+            });
+            HeadRecord {
+                split: r[0].parse().unwrap(),
+                image: r[1].to_string(),
+                pose,
+                image_size: size,
+                bbox,
+                source: (!r[11].is_empty()).then(|| r[11].to_string()),
+            }
+        })
+        .collect();
+    let none_if_empty = |s: &str| (!s.is_empty()).then(|| s.to_string());
+    let sources = rows("sources.csv")
+        .iter()
+        .map(|r| SourceRecord {
+            split: r[0].parse().unwrap(),
+            file: r[1].to_string(),
+            uploader: none_if_empty(&r[2]),
+            license: none_if_empty(&r[3]),
+            capture_year: (!r[4].is_empty()).then(|| r[4].parse().unwrap()),
+        })
+        .collect();
+    (heads, sources)
+}
+
+fn expected() -> Value {
+    let s = std::fs::read_to_string(fixture("expected.json")).expect("expected.json");
+    serde_json::from_str(&s).expect("expected json")
+}
+
+fn report_for(width: &str) -> StatsReport {
+    let (heads, sources) = load();
+    let opts = StatsOptions {
+        bin_width: width.parse().unwrap(),
+    };
+    compute(&heads, &sources, &opts).expect("compute")
+}
+
+/// Every key of `want` must be in `got` with an equal value (numbers to 1e-9 relative).
+fn assert_matches(got: &Value, want: &Value, path: &str) {
+    match (got, want) {
+        (Value::Object(g), Value::Object(w)) => {
+            for (k, wv) in w {
+                let gv = g
+                    .get(k)
+                    .unwrap_or_else(|| panic!("{path}.{k}: missing in report"));
+                assert_matches(gv, wv, &format!("{path}.{k}"));
+            }
+        }
+        (Value::Array(g), Value::Array(w)) => {
+            assert_eq!(g.len(), w.len(), "{path}: length");
+            for (i, (gv, wv)) in g.iter().zip(w).enumerate() {
+                assert_matches(gv, wv, &format!("{path}[{i}]"));
+            }
+        }
+        (Value::Number(g), Value::Number(w)) => {
+            let (g, w) = (g.as_f64().unwrap(), w.as_f64().unwrap());
+            assert!(
+                (g - w).abs() <= 1e-9 * w.abs().max(1.0),
+                "{path}: got {g}, numpy {w}"
+            );
+        }
+        _ => assert_eq!(got, want, "{path}"),
+    }
+}
+
+#[test]
+fn json_matches_numpy() {
+    let exp = expected();
+    let widths = exp["bin_widths"].as_object().unwrap();
+    assert_eq!(widths.len(), 2);
+    for (width, want) in widths {
+        let report = report_for(width);
+        // The struct itself and the rendered JSON text.
+        assert_matches(&serde_json::to_value(&report).unwrap(), want, width);
+        let text = render(&report, Format::Json);
+        let parsed: Value = serde_json::from_str(&text).expect("rendered json parses");
+        assert_matches(&parsed, want, width);
+        // The documented shape.
+        let yaw = &parsed["splits"]["all"]["angles"]["yaw"];
+        for k in [
+            "mean", "std", "min", "p5", "p25", "median", "p75", "p95", "max",
+        ] {
+            assert!(yaw[k].is_number(), "{k}");
+        }
+        let h = yaw["histogram"].as_array().unwrap();
+        assert!(h[0]["lo"].is_null() && h[h.len() - 1]["hi"].is_null());
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Tables, parsed back from CSV, Markdown and the comfy-table text.
+
+#[derive(Debug)]
+struct Parsed {
+    title: String,
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+fn parse_csv(text: &str) -> Vec<Parsed> {
+    let mut out = Vec::new();
+    for block in text.split("\n\n") {
+        let block = block.trim_start_matches('\n');
+        if block.is_empty() {
+            continue;
+        }
+        let (title, body) = block.split_once('\n').unwrap();
+        let title = title
+            .strip_prefix("# ")
+            .expect("csv block title")
+            .to_string();
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .from_reader(body.as_bytes());
+        let header = r.headers().unwrap().iter().map(str::to_string).collect();
+        let rows = r
+            .records()
+            .map(|x| x.unwrap().iter().map(str::to_string).collect())
+            .collect();
+        out.push(Parsed {
+            title,
+            header,
+            rows,
+        });
+    }
+    out
+}
+
+/// Splits a Markdown table row on unescaped `|` and unescapes `\|`.
+fn md_cells(line: &str) -> Vec<String> {
+    let mut cells = vec![String::new()];
+    let mut chars = line.trim().chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '\\' if chars.peek() == Some(&'|') => {
+                cells.last_mut().unwrap().push('|');
+                chars.next();
+            }
+            '|' => cells.push(String::new()),
+            _ => cells.last_mut().unwrap().push(c),
+        }
+    }
+    // Drop the empty cells before the first and after the last bar.
+    cells.remove(0);
+    cells.pop();
+    cells.into_iter().map(|c| c.trim().to_string()).collect()
+}
+
+fn parse_markdown(text: &str) -> Vec<Parsed> {
+    let mut out: Vec<Parsed> = Vec::new();
+    for line in text.lines() {
+        if let Some(t) = line.strip_prefix("### ") {
+            out.push(Parsed {
+                title: t.to_string(),
+                header: Vec::new(),
+                rows: Vec::new(),
+            });
+        } else if line.starts_with('|') {
+            let p = out.last_mut().expect("table after a title");
+            let cells = md_cells(line);
+            if cells
+                .iter()
+                .all(|c| c.chars().all(|ch| ch == '-' || ch == ':'))
+            {
+                continue; // the separator row
+            }
+            if p.header.is_empty() {
+                p.header = cells;
+            } else {
+                p.rows.push(cells);
+            }
+        }
+    }
+    out
+}
+
+fn parse_table(text: &str) -> Vec<Parsed> {
+    let mut out: Vec<Parsed> = Vec::new();
+    let mut expect_title = true;
+    for line in text.lines() {
+        if line.is_empty() {
+            expect_title = true;
+            continue;
+        }
+        if line.starts_with('│') {
+            let cells: Vec<String> = line
+                .split(['│', '┆'])
+                .map(|c| c.trim().to_string())
+                .collect::<Vec<_>>();
+            let cells = cells[1..cells.len() - 1].to_vec();
+            let p = out.last_mut().unwrap();
+            if p.header.is_empty() {
+                p.header = cells;
+            } else {
+                p.rows.push(cells);
+            }
+        } else if expect_title && !line.starts_with(['┌', '╞', '├', '└']) {
+            out.push(Parsed {
+                title: line.to_string(),
+                header: Vec::new(),
+                rows: Vec::new(),
+            });
+            expect_title = false;
+        }
+    }
+    out
+}
+
+fn table<'a>(tables: &'a [Parsed], prefix: &str) -> &'a Parsed {
+    tables
+        .iter()
+        .find(|t| t.title.starts_with(prefix))
+        .unwrap_or_else(|| panic!("no table titled {prefix}…"))
+}
+
+fn col(t: &Parsed, name: &str) -> usize {
+    t.header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("{}: no column {name} in {:?}", t.title, t.header))
+}
+
+fn row<'a>(t: &'a Parsed, key: &[&str]) -> &'a Vec<String> {
+    t.rows
+        .iter()
+        .find(|r| r.iter().zip(key).all(|(a, b)| a == b))
+        .unwrap_or_else(|| panic!("{}: no row {key:?}", t.title))
+}
+
+/// A printed cell against numpy's value, allowing for the printed rounding.
+fn assert_cell(cell: &str, want: &Value, decimals: i32, what: &str) {
+    if want.is_null() {
+        assert_eq!(cell, "-", "{what}");
+        return;
+    }
+    let w = want.as_f64().unwrap();
+    let g: f64 = cell
+        .parse()
+        .unwrap_or_else(|_| panic!("{what}: {cell:?} is not a number"));
+    let tol = 0.5 * 10f64.powi(-decimals) + 1e-9;
+    assert!((g - w).abs() <= tol, "{what}: printed {g}, numpy {w}");
+}
+
+const SPLITS: [&str; 3] = ["train", "test", "all"];
+const STATS: [&str; 9] = [
+    "mean", "std", "min", "p5", "p25", "median", "p75", "p95", "max",
+];
+
+fn check_tables(tables: &[Parsed], want: &Value, format: &str) {
+    let sp = &want["splits"];
+    // Counts.
+    let t = table(tables, "Counts");
+    for split in SPLITS {
+        let c = col(t, split);
+        let s = &sp[split];
+        let checks: [(&str, &Value, i32); 12] = [
+            ("head images", &s["head_images"], 0),
+            ("source images", &s["source_images"], 0),
+            ("uploaders", &s["uploaders"], 0),
+            (
+                "head images with a pose",
+                &s["coverage"]["heads_with_pose"],
+                0,
+            ),
+            (
+                "head images per source image, mean",
+                &s["head_images_per_source"]["mean"],
+                3,
+            ),
+            (
+                "head images per source image, median",
+                &s["head_images_per_source"]["median"],
+                1,
+            ),
+            (
+                "head images per source image, max",
+                &s["head_images_per_source"]["max"],
+                0,
+            ),
+            (
+                "source images per uploader, min",
+                &s["images_per_uploader"]["source_images"]["min"],
+                0,
+            ),
+            (
+                "source images per uploader, median",
+                &s["images_per_uploader"]["source_images"]["median"],
+                1,
+            ),
+            (
+                "head images per uploader, max",
+                &s["images_per_uploader"]["head_images"]["max"],
+                0,
+            ),
+            ("|yaw| > 45, share", &s["yaw_abs_gt_45"]["share"], 4),
+            ("|yaw| > 60, head images", &s["yaw_abs_gt_60"]["count"], 0),
+        ];
+        for (label, v, d) in checks {
+            assert_cell(
+                &row(t, &[label])[c],
+                v,
+                d,
+                &format!("{format} counts {label} {split}"),
+            );
+        }
+    }
+    // Distributions.
+    let t = table(tables, "Distributions");
+    let quantities = [
+        ("yaw", "angles/yaw", 3),
+        ("pitch", "angles/pitch", 3),
+        ("roll", "angles/roll", 3),
+        ("image width (px)", "image_width", 2),
+        ("image height (px)", "image_height", 2),
+        ("bbox width / image width", "bbox_rel_width", 4),
+        ("bbox height / image height", "bbox_rel_height", 4),
+    ];
+    for split in SPLITS {
+        for (label, ptr, d) in quantities {
+            let s = sp[split].pointer(&format!("/{ptr}")).unwrap();
+            let r = row(t, &[split, label]);
+            assert_cell(&r[col(t, "n")], &s["n"], 0, "n");
+            for stat in STATS {
+                assert_cell(
+                    &r[col(t, stat)],
+                    &s[stat],
+                    d,
+                    &format!("{format} {split} {label} {stat}"),
+                );
+            }
+        }
+    }
+    // Histograms: every bin of every angle and split.
+    let t = table(tables, "Angle histograms");
+    for split in SPLITS {
+        for angle in ["yaw", "pitch", "roll"] {
+            let c = col(t, &format!("{angle} {split}"));
+            let h = sp[split]["angles"][angle]["histogram"].as_array().unwrap();
+            assert_eq!(t.rows.len(), h.len());
+            for (r, b) in t.rows.iter().zip(h) {
+                assert_cell(&r[col(t, "lo")], &b["lo"], 9, "lo");
+                assert_cell(&r[col(t, "hi")], &b["hi"], 9, "hi");
+                assert_cell(
+                    &r[c],
+                    &b["count"],
+                    0,
+                    &format!("{format} hist {angle} {split}"),
+                );
+            }
+        }
+    }
+    // Yaw x pitch, every cell.
+    for split in SPLITS {
+        let t = table(tables, &format!("Yaw x pitch, {split}"));
+        let counts = sp[split]["yaw_pitch"]["counts"].as_array().unwrap();
+        assert_eq!(t.rows.len(), counts.len());
+        for (r, want_row) in t.rows.iter().zip(counts) {
+            let want_row = want_row.as_array().unwrap();
+            assert_eq!(r.len(), want_row.len() + 1);
+            for (cell, w) in r[1..].iter().zip(want_row) {
+                assert_cell(cell, w, 0, &format!("{format} joint {split}"));
+            }
+        }
+    }
+    // Top uploaders.
+    let t = table(tables, "Top uploaders");
+    for split in SPLITS {
+        for (i, u) in sp[split]["images_per_uploader"]["top"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .enumerate()
+        {
+            let r = row(t, &[split, &(i + 1).to_string()]);
+            assert_eq!(r[col(t, "uploader")], u["uploader"].as_str().unwrap());
+            assert_cell(
+                &r[col(t, "source images")],
+                &u["source_images"],
+                0,
+                "top src",
+            );
+            assert_cell(&r[col(t, "head images")], &u["head_images"], 0, "top heads");
+        }
+    }
+    // Licences and years.
+    let t = table(tables, "Licences");
+    for split in SPLITS {
+        for l in sp[split]["licenses"].as_array().unwrap() {
+            let name = l["license"].as_str().unwrap_or("(not given)");
+            assert_cell(&row(t, &[name])[col(t, split)], &l["count"], 0, "licence");
+        }
+    }
+    let t = table(tables, "Capture years");
+    for split in SPLITS {
+        for y in sp[split]["capture_years"].as_array().unwrap() {
+            let name = y["year"]
+                .as_i64()
+                .map(|v| v.to_string())
+                .unwrap_or("(not given)".into());
+            assert_cell(&row(t, &[&name])[col(t, split)], &y["count"], 0, "year");
+        }
+    }
+}
+
+#[test]
+fn csv_markdown_and_table_match_numpy() {
+    let exp = expected();
+    for (width, want) in exp["bin_widths"].as_object().unwrap() {
+        let report = report_for(width);
+        check_tables(&parse_csv(&render(&report, Format::Csv)), want, "csv");
+        check_tables(
+            &parse_markdown(&render(&report, Format::Markdown)),
+            want,
+            "markdown",
+        );
+        check_tables(&parse_table(&render(&report, Format::Table)), want, "table");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Hand-computed cases.
+
+fn head(split: Split, yaw: f64, pitch: f64, source: Option<&str>) -> HeadRecord {
+    HeadRecord {
+        split,
+        image: format!("{yaw}.jpg"),
+        pose: Some(EulerAngles::new(pitch, yaw, 0.0)),
+        image_size: Some((100, 200)),
+        bbox: Some(BBox {
+            x1: 10.0,
+            y1: 20.0,
+            x2: 60.0,
+            y2: 120.0,
+        }),
+        source: source.map(str::to_string),
+    }
+}
+
+#[test]
+fn tiny_release_by_hand() {
+    // Bin width 60: under, [-90,-30), [-30,30), [30,90], over.
+    let heads = vec![
+        head(Split::Train, -95.0, 0.0, Some("a")),
+        head(Split::Train, -90.0, 0.0, Some("a")),
+        head(Split::Train, -30.0, 31.0, Some("a")),
+        head(Split::Train, 50.0, 95.0, Some("b")),
+        head(Split::Test, 90.0, -100.0, Some("c")),
+        head(Split::Test, 90.5, 0.0, None),
+        HeadRecord {
+            pose: None,
+            ..head(Split::Test, 0.0, 0.0, Some("c"))
+        },
+    ];
+    let src = |split, file: &str, up: Option<&str>| SourceRecord {
+        split,
+        file: file.into(),
+        uploader: up.map(str::to_string),
+        license: Some("CC0".into()),
+        capture_year: Some(2020),
+    };
+    let sources = vec![
+        src(Split::Train, "a", Some("U1")),
+        src(Split::Train, "b", Some("U1")),
+        src(Split::Train, "d", Some("U2")),
+        src(Split::Test, "c", None),
+    ];
+    let r = compute(&heads, &sources, &StatsOptions { bin_width: 60.0 }).unwrap();
+    let counts = |s: &bengal_hp::stats::SplitStats| -> Vec<u64> {
+        s.angles.yaw.histogram.iter().map(|b| b.count).collect()
+    };
+    assert_eq!(counts(&r.splits.train), vec![1, 1, 1, 1, 0]);
+    assert_eq!(counts(&r.splits.test), vec![0, 0, 0, 1, 1]);
+    assert_eq!(counts(&r.splits.all), vec![1, 1, 1, 2, 1]);
+    let pitch: Vec<u64> = r
+        .splits
+        .all
+        .angles
+        .pitch
+        .histogram
+        .iter()
+        .map(|b| b.count)
+        .collect();
+    assert_eq!(pitch, vec![1, 0, 3, 1, 1]);
+    // Joint: yaw -95 & pitch 0 -> [0][2]; yaw 50 & pitch 95 -> [3][4]; yaw 90 & pitch -100 -> [3][0].
+    let j = &r.splits.all.yaw_pitch.counts;
+    assert_eq!((j[0][2], j[3][4], j[3][0], j[4][2]), (1, 1, 1, 1));
+    assert_eq!(j.iter().flatten().sum::<u64>(), 6);
+    // |yaw| > 45: -95, -90, 50, 90, 90.5 -> 5 of 6; > 60: 4 of 6.
+    assert_eq!(r.splits.all.yaw_abs_gt_45.count, 5);
+    assert_eq!(r.splits.all.yaw_abs_gt_60.share, Some(4.0 / 6.0));
+    // Counts: train sources a, b, d; U1 has a+b (4 heads), U2 has d (0 heads).
+    let t = &r.splits.train;
+    assert_eq!((t.head_images, t.source_images, t.uploaders), (4, 3, 2));
+    let top = &t.images_per_uploader.top;
+    assert_eq!(
+        (
+            top[0].uploader.as_str(),
+            top[0].source_images,
+            top[0].head_images
+        ),
+        ("U1", 2, 4)
+    );
+    assert_eq!(t.head_images_per_source.mean, Some(4.0 / 3.0));
+    assert_eq!(t.head_images_per_source.median, Some(1.0));
+    assert_eq!(r.splits.test.uploaders, 0);
+    assert_eq!(r.splits.all.coverage.heads_linked, 6);
+    // Relative box: 50/100 and 100/200.
+    assert_eq!(r.splits.all.bbox_rel_width.median, Some(0.5));
+    assert_eq!(r.splits.all.bbox_rel_height.max, Some(0.5));
+    // The JSON shape of the under/overflow bins.
+    let v = serde_json::to_value(&r).unwrap();
+    let h = &v["splits"]["all"]["angles"]["yaw"]["histogram"];
+    assert_eq!(
+        h[0],
+        serde_json::json!({"lo": null, "hi": -90.0, "count": 1})
+    );
+    assert_eq!(
+        h[4],
+        serde_json::json!({"lo": 90.0, "hi": null, "count": 1})
+    );
+    assert_eq!(
+        h[3],
+        serde_json::json!({"lo": 30.0, "hi": 90.0, "count": 2})
+    );
+}
+
+#[test]
+fn empty_input_and_bad_width() {
+    let r = compute(&[], &[], &StatsOptions::default()).unwrap();
+    assert_eq!(r.splits.all.angles.yaw.summary.mean, None);
+    assert_eq!(r.splits.all.angles.yaw.histogram.len(), 14);
+    // Every format renders without panicking.
+    for f in [Format::Table, Format::Json, Format::Csv, Format::Markdown] {
+        assert!(!render(&r, f).is_empty());
+    }
+    assert!(compute(&[], &[], &StatsOptions { bin_width: 0.0 }).is_err());
+    assert!(compute(
+        &[],
+        &[],
+        &StatsOptions {
+            bin_width: f64::NAN
+        }
+    )
+    .is_err());
+}
