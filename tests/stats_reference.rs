@@ -582,3 +582,285 @@ fn empty_input_and_bad_width() {
     )
     .is_err());
 }
+
+// ---------------------------------------------------------------------------
+// Figures.
+
+#[cfg(feature = "plot")]
+mod plots {
+    use super::*;
+    use bengal_hp::render::plot::write_plots;
+
+    const STEMS: [(&str, (u32, u32)); 5] = [
+        ("hist_yaw", (820, 500)),
+        ("hist_pitch", (820, 500)),
+        ("hist_roll", (820, 500)),
+        ("yaw_pitch_heatmap", (820, 760)),
+        ("uploaders", (1160, 540)),
+    ];
+
+    #[test]
+    fn plots_are_written_decodable_and_not_blank() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("figs");
+        let report = report_for("15");
+        let paths = write_plots(&report, &out, false).expect("plots");
+        assert_eq!(paths.len(), 10);
+        for (stem, (w, h)) in STEMS {
+            let png = out.join(format!("{stem}.png"));
+            assert!(paths.contains(&png), "{stem}.png not reported");
+            let img = image::open(&png).expect("decodes as PNG").to_rgb8();
+            assert_eq!(img.dimensions(), (w, h), "{stem}");
+            // Not blank: many distinct colours and plenty of non-white pixels.
+            let mut colours = std::collections::HashSet::new();
+            let mut inked = 0usize;
+            for p in img.pixels() {
+                colours.insert(p.0);
+                if p.0 != [255, 255, 255] {
+                    inked += 1;
+                }
+            }
+            assert!(colours.len() > 20, "{stem}: {} colours", colours.len());
+            assert!(
+                inked > (w * h / 50) as usize,
+                "{stem}: {inked} inked pixels"
+            );
+            let svg = std::fs::read_to_string(out.join(format!("{stem}.svg"))).unwrap();
+            assert!(svg.contains("<svg") && svg.contains("</svg>"), "{stem}.svg");
+            assert!(svg.contains("<text"), "{stem}.svg has no text");
+        }
+        // No temporary files are left behind.
+        let names: Vec<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names.len(), 10, "{names:?}");
+        // A second run refuses to overwrite, and leaves the files as they were.
+        let before = std::fs::read(out.join("hist_yaw.png")).unwrap();
+        let err = write_plots(&report, &out, false).unwrap_err();
+        assert!(matches!(err, bengal_hp::Error::Output { .. }), "{err}");
+        assert_eq!(std::fs::read(out.join("hist_yaw.png")).unwrap(), before);
+        // With force it overwrites.
+        assert_eq!(write_plots(&report, &out, true).unwrap().len(), 10);
+    }
+
+    #[test]
+    fn plots_of_an_empty_report_do_not_fail() {
+        let dir = tempfile::tempdir().unwrap();
+        let r = compute(&[], &[], &StatsOptions::default()).unwrap();
+        assert_eq!(write_plots(&r, dir.path(), false).unwrap().len(), 10);
+    }
+}
+
+/// A paper-scale synthetic release (counts as in the paper's Table 1), seeded.
+#[cfg(feature = "plot")]
+fn synthetic_paper_scale() -> (Vec<HeadRecord>, Vec<SourceRecord>) {
+    use rand::{Rng, SeedableRng};
+    use rand_distr::{Distribution, LogNormal, Normal};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2026);
+    // (split, uploaders, source images, head images)
+    let plan = [
+        (Split::Train, 21usize, 2876usize, 10494usize),
+        (Split::Test, 275, 715, 2400),
+    ];
+    let licences = ["CC BY-SA 4.0", "CC BY-SA 3.0", "CC BY 4.0", "CC0", "GFDL"];
+    let (mut heads, mut sources) = (Vec::new(), Vec::new());
+    let yaw_core = Normal::new(0.0, 24.0).unwrap();
+    let yaw_wide = Normal::new(0.0, 55.0).unwrap();
+    let pitch = Normal::new(-4.0, 13.0).unwrap();
+    let roll = Normal::new(0.0, 9.0).unwrap();
+    let size = LogNormal::new(5.6, 0.45).unwrap();
+    for (split, n_up, n_src, n_heads) in plan {
+        // Zipf-like uploader weights; every uploader gets at least one source.
+        let weights: Vec<f64> = (1..=n_up).map(|k| 1.0 / (k as f64).powf(1.1)).collect();
+        let wsum: f64 = weights.iter().sum();
+        let mut per_up: Vec<usize> = vec![1; n_up];
+        for _ in n_up..n_src {
+            let mut t = rng.random::<f64>() * wsum;
+            let mut k = 0;
+            while k + 1 < n_up && t > weights[k] {
+                t -= weights[k];
+                k += 1;
+            }
+            per_up[k] += 1;
+        }
+        let first = sources.len();
+        for (u, count) in per_up.iter().enumerate() {
+            for _ in 0..*count {
+                let i = sources.len() - first;
+                sources.push(SourceRecord {
+                    split,
+                    file: format!("{split}_{i:05}.jpg"),
+                    uploader: Some(format!("{}_uploader_{u:03}", split.name())),
+                    license: Some(licences[rng.random_range(0..licences.len())].to_string()),
+                    capture_year: (rng.random::<f64>() > 0.1).then(|| rng.random_range(2005..2025)),
+                });
+            }
+        }
+        for h in 0..n_heads {
+            let src = if h < n_src {
+                h
+            } else {
+                rng.random_range(0..n_src)
+            };
+            let yaw: f64 = if rng.random::<f64>() < 0.8 {
+                yaw_core.sample(&mut rng)
+            } else {
+                yaw_wide.sample(&mut rng)
+            };
+            let w = (size.sample(&mut rng) as u32).clamp(64, 2000);
+            let hgt = (f64::from(w) * rng.random_range(1.0..1.3)) as u32;
+            let rel = rng.random_range(0.45..0.8);
+            let bw = f64::from(w) * rel;
+            let bh = f64::from(hgt) * rel * rng.random_range(0.9..1.1);
+            heads.push(HeadRecord {
+                split,
+                image: format!("{split}_{h:05}.jpg"),
+                pose: Some(EulerAngles::new(
+                    pitch.sample(&mut rng),
+                    yaw.clamp(-120.0, 120.0),
+                    roll.sample(&mut rng),
+                )),
+                image_size: Some((w, hgt)),
+                bbox: Some(BBox {
+                    x1: 0.1 * bw,
+                    y1: 0.1 * bh,
+                    x2: 1.1 * bw,
+                    y2: 1.1 * bh,
+                }),
+                source: Some(sources[first + src].file.clone()),
+            });
+        }
+    }
+    (heads, sources)
+}
+
+/// Writes the documentation figures (PNG only) when BENGAL_HP_FIGURES names a folder:
+/// `BENGAL_HP_FIGURES=docs/figures cargo test --test stats_reference doc_figures -- --ignored`
+#[cfg(feature = "plot")]
+#[test]
+#[ignore]
+fn doc_figures() {
+    let Ok(dir) = std::env::var("BENGAL_HP_FIGURES") else {
+        return;
+    };
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
+    let (h, s) = synthetic_paper_scale();
+    let synth = compute(&h, &s, &StatsOptions::default()).unwrap();
+    assert_eq!(synth.splits.all.head_images, 12894);
+    assert_eq!(synth.splits.all.source_images, 3591);
+    assert_eq!(synth.splits.all.uploaders, 296);
+    for (name, report) in [("stats_reference", report_for("15")), ("synthetic", synth)] {
+        let sub = dir.join(name);
+        for p in bengal_hp::render::plot::write_plots(&report, &sub, true).unwrap() {
+            if p.extension().is_some_and(|e| e == "svg") {
+                std::fs::remove_file(p).unwrap();
+            }
+        }
+        std::fs::write(sub.join("stats.md"), render(&report, Format::Markdown)).unwrap();
+    }
+}
+
+/// A drawn stand-in for a head image: a rough 68-point face template rotated by
+/// `pose` and projected orthographically, so the axis can be checked by eye.
+#[cfg(feature = "plot")]
+fn synthetic_face(pose: EulerAngles, size: u32) -> (image::RgbImage, bengal_hp::Annotation) {
+    use std::f64::consts::PI;
+    let mut p: Vec<[f64; 3]> = Vec::new();
+    for i in 0..17 {
+        let t = PI * i as f64 / 16.0;
+        p.push([-t.cos(), 0.1 + t.sin(), 0.6 * (1.0 - t.sin())]);
+    }
+    for side in [-1.0, 1.0] {
+        for k in 0..5 {
+            let x = if side < 0.0 {
+                -0.8 + 0.15 * k as f64
+            } else {
+                0.2 + 0.15 * k as f64
+            };
+            p.push([x, -0.55, -0.1]);
+        }
+    }
+    for k in 0..4 {
+        p.push([0.0, -0.4 + 0.15 * k as f64, -0.1 - 0.12 * k as f64]);
+    }
+    for k in 0..5 {
+        p.push([-0.2 + 0.1 * k as f64, 0.15, -0.2]);
+    }
+    for cx in [-0.45, 0.45] {
+        for k in 0..6 {
+            let t = 2.0 * PI * k as f64 / 6.0;
+            p.push([cx - 0.15 * t.cos(), -0.3 - 0.06 * t.sin(), 0.0]);
+        }
+    }
+    for (n, rx, ry) in [(12, 0.35, 0.12), (8, 0.25, 0.05)] {
+        for k in 0..n {
+            let t = 2.0 * PI * k as f64 / n as f64;
+            p.push([-rx * t.cos(), 0.5 - ry * t.sin(), -0.1]);
+        }
+    }
+    assert_eq!(p.len(), 68);
+    let r = pose.to_matrix();
+    let (c, s) = (f64::from(size) / 2.0, f64::from(size) * 0.3);
+    let landmarks: Vec<[f64; 3]> = p
+        .iter()
+        .map(|q| {
+            let v = r * nalgebra::Vector3::new(q[0], q[1], q[2]);
+            [c + s * v.x, c + s * v.y, s * v.z]
+        })
+        .collect();
+    let (xs, ys): (Vec<f64>, Vec<f64>) = landmarks.iter().map(|l| (l[0], l[1])).unzip();
+    let fold = |v: &[f64], f: fn(f64, f64) -> f64, init: f64| v.iter().copied().fold(init, f);
+    let bbox = BBox {
+        x1: fold(&xs, f64::min, f64::INFINITY) - 8.0,
+        y1: fold(&ys, f64::min, f64::INFINITY) - 20.0,
+        x2: fold(&xs, f64::max, f64::NEG_INFINITY) + 8.0,
+        y2: fold(&ys, f64::max, f64::NEG_INFINITY) + 8.0,
+    };
+    let img = image::RgbImage::from_fn(size, size, |x, y| {
+        image::Rgb([60 + (x * 80 / size) as u8, 70, 90 + (y * 80 / size) as u8])
+    });
+    let ann = bengal_hp::Annotation {
+        landmarks,
+        bbox: Some(bbox),
+        pose: Some(pose),
+        ..Default::default()
+    };
+    (img, ann)
+}
+
+/// Writes example overlays for the docs when BENGAL_HP_FIGURES names a folder.
+#[cfg(feature = "plot")]
+#[test]
+#[ignore]
+fn doc_overlays() {
+    use bengal_hp::render::overlay::{contact_sheet, draw_annotation, save_png};
+    let Ok(dir) = std::env::var("BENGAL_HP_FIGURES") else {
+        return;
+    };
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let pose = EulerAngles::new(-10.0, 30.0, 10.0);
+    let (img, ann) = synthetic_face(pose, 320);
+    let derived = EulerAngles::new(-4.0, 38.0, 6.0);
+    let out = draw_annotation(&img, &ann, Some(pose), Some(derived));
+    save_png(&out, &dir.join("overlay_example.png"), true).unwrap();
+    let tiles: Vec<(String, image::RgbImage)> = [-60.0, -30.0, 0.0, 30.0, 60.0, 85.0]
+        .iter()
+        .enumerate()
+        .map(|(i, &yaw)| {
+            let p = EulerAngles::new(-15.0 + 6.0 * i as f64, yaw, -8.0 + 3.0 * i as f64);
+            let (img, ann) = synthetic_face(p, 240);
+            (
+                format!("synthetic_{i}.jpg yaw {yaw}"),
+                draw_annotation(&img, &ann, Some(p), None),
+            )
+        })
+        .collect();
+    save_png(
+        &contact_sheet(&tiles, 3, 200),
+        &dir.join("contact_sheet_example.png"),
+        true,
+    )
+    .unwrap();
+}

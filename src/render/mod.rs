@@ -204,3 +204,8 @@ mod tests {
         assert!(render(&r, Format::Table).contains('7'));
     }
 }
+
+#[cfg(feature = "plot")]
+pub mod overlay;
+#[cfg(feature = "plot")]
+pub mod plot;

@@ -40,7 +40,7 @@ mod tables;
 use serde::Serialize;
 
 use crate::pose::EulerAngles;
-use crate::sample::{BBox, Split};
+use crate::sample::{BBox, Sample, Split};
 
 pub use compute::compute;
 pub use histogram::{Bin, Bins};
@@ -62,6 +62,25 @@ pub struct HeadRecord {
     /// The source image file it was cropped from (matched against
     /// [`SourceRecord::file`] within the same split), when linked.
     pub source: Option<String>,
+}
+
+impl HeadRecord {
+    /// The record of a loaded sample: its split, image name, stored pose and
+    /// face box, with the image size and source link the caller knows.
+    pub fn from_sample(
+        sample: &Sample,
+        image_size: Option<(u32, u32)>,
+        source: Option<String>,
+    ) -> Self {
+        Self {
+            split: sample.split,
+            image: sample.image.clone(),
+            pose: sample.annotation.pose,
+            image_size,
+            bbox: sample.annotation.bbox,
+            source,
+        }
+    }
 }
 
 /// What the statistics need to know about one source image (a metadata row).

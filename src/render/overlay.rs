@@ -1,0 +1,447 @@
+//! Pictures of single samples (`bengal-hp show`): the head image with its 68
+//! landmarks, the face box, a 3D pose axis and the angles written on it, and
+//! contact sheets of several such pictures with captions.
+//!
+//! The pose axis is the head frame rotated by `R = Rz(roll) · Ry(yaw) · Rx(pitch)`
+//! and projected orthographically onto the image in the OpenCV camera frame
+//! (x right, y down): red is the rotated x axis, green y and blue z. With all
+//! angles zero, red points right, green points down and blue points into the
+//! image (so it has no length).
+
+use std::path::Path;
+
+use image::RgbImage;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::plot::{encode_png_rgb, ensure_font, write_atomic, FONT};
+use crate::error::{Error, Result};
+use crate::pose::EulerAngles;
+use crate::sample::Annotation;
+
+/// Colour of the landmarks.
+pub const LANDMARK_COLOR: RGBColor = RGBColor(0, 255, 255);
+/// Colour of the face box.
+pub const BBOX_COLOR: RGBColor = RGBColor(255, 215, 0);
+/// Colours of the pose axes x, y, z.
+pub const AXIS_COLORS: [RGBColor; 3] = [
+    RGBColor(255, 0, 0),
+    RGBColor(0, 200, 0),
+    RGBColor(0, 0, 255),
+];
+
+/// The nose tip in the iBUG 68-point scheme.
+const NOSE_TIP: usize = 30;
+/// Largest tile side a contact sheet accepts, pixels.
+pub const MAX_TILE_PX: u32 = 2048;
+/// Most columns a contact sheet accepts.
+pub const MAX_COLUMNS: usize = 64;
+
+/// Where the pose axis starts: the nose tip (landmark 30) when present,
+/// else the centre of the face box, else the centre of the image.
+pub fn axis_origin(ann: &Annotation, width: u32, height: u32) -> (f64, f64) {
+    if let Some(p) = ann.landmarks.get(NOSE_TIP) {
+        if p[0].is_finite() && p[1].is_finite() {
+            return (p[0], p[1]);
+        }
+    }
+    if let Some(b) = ann.bbox.filter(|b| b.is_finite()) {
+        return ((b.x1 + b.x2) / 2.0, (b.y1 + b.y2) / 2.0);
+    }
+    (f64::from(width) / 2.0, f64::from(height) / 2.0)
+}
+
+/// The length of the pose axis in pixels: half the smaller side of the face
+/// box, or a quarter of the smaller side of the image.
+pub fn axis_length(ann: &Annotation, width: u32, height: u32) -> f64 {
+    match ann
+        .bbox
+        .filter(|b| b.is_finite() && b.width() > 0.0 && b.height() > 0.0)
+    {
+        Some(b) => 0.5 * b.width().min(b.height()),
+        None => 0.25 * f64::from(width.min(height)),
+    }
+}
+
+/// The image-plane end points of the x, y and z axes of `pose`, starting at
+/// `origin` with `length` pixels.
+pub fn axis_ends(pose: &EulerAngles, origin: (f64, f64), length: f64) -> [(f64, f64); 3] {
+    let r = pose.to_matrix();
+    [0, 1, 2].map(|k| (origin.0 + length * r[(0, k)], origin.1 + length * r[(1, k)]))
+}
+
+fn px(p: (f64, f64)) -> (i32, i32) {
+    let c = |v: f64| v.round().clamp(-1.0e6, 1.0e6) as i32;
+    (c(p.0), c(p.1))
+}
+
+/// Draws the annotation on a copy of `img`: the face box, the 68 landmarks,
+/// the pose axis of the `stored` angles (thick), the `derived` axis (thin,
+/// dashed) from the same origin, and the angle values in the top-left corner.
+/// Points outside the image are clipped; a drawing failure leaves the copy as
+/// far as it got (it cannot fail with the embedded font).
+pub fn draw_annotation(
+    img: &RgbImage,
+    ann: &Annotation,
+    stored: Option<EulerAngles>,
+    derived: Option<EulerAngles>,
+) -> RgbImage {
+    let (w, h) = img.dimensions();
+    if w == 0 || h == 0 || ensure_font().is_err() {
+        return img.clone();
+    }
+    let mut buf = img.as_raw().clone();
+    let _ = draw_on(&mut buf, (w, h), ann, stored, derived);
+    RgbImage::from_raw(w, h, buf).unwrap_or_else(|| img.clone())
+}
+
+fn draw_on(
+    buf: &mut [u8],
+    (w, h): (u32, u32),
+    ann: &Annotation,
+    stored: Option<EulerAngles>,
+    derived: Option<EulerAngles>,
+) -> std::result::Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+    let backend = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(buf, (w, h))
+        .map_err(|e| e.to_string())?;
+    let root = backend.into_drawing_area();
+    let scale = (f64::from(w.max(h)) / 400.0).max(0.6);
+    let thick = (2.0 * scale).round().max(2.0) as u32;
+    let thin = scale.round().max(1.0) as u32;
+
+    if let Some(b) = ann.bbox.filter(|b| b.is_finite()) {
+        root.draw(&Rectangle::new(
+            [px((b.x1, b.y1)), px((b.x2, b.y2))],
+            BBOX_COLOR.stroke_width(thin),
+        ))
+        .map_err(e)?;
+    }
+    let r = (1.5 * scale).round().max(1.0) as i32;
+    for p in &ann.landmarks {
+        if p[0].is_finite() && p[1].is_finite() {
+            root.draw(&Circle::new(px((p[0], p[1])), r, LANDMARK_COLOR.filled()))
+                .map_err(e)?;
+        }
+    }
+    let origin = axis_origin(ann, w, h);
+    let len = axis_length(ann, w, h);
+    if let Some(p) = stored.filter(EulerAngles::is_finite) {
+        for (end, color) in axis_ends(&p, origin, len).iter().zip(AXIS_COLORS) {
+            root.draw(&PathElement::new(
+                vec![px(origin), px(*end)],
+                color.stroke_width(thick),
+            ))
+            .map_err(e)?;
+        }
+    }
+    if let Some(p) = derived.filter(EulerAngles::is_finite) {
+        let (dash, gap) = (6.0 * scale, 4.0 * scale);
+        for (end, color) in axis_ends(&p, origin, len).iter().zip(AXIS_COLORS) {
+            for (a, b) in dashes(origin, *end, dash, gap) {
+                root.draw(&PathElement::new(
+                    vec![px(a), px(b)],
+                    color.stroke_width(thin),
+                ))
+                .map_err(e)?;
+            }
+        }
+    }
+
+    // The values, top left, white on a dark box.
+    let font_px = (f64::from(h) / 18.0).clamp(11.0, 28.0) as u32;
+    let style = (FONT, font_px)
+        .into_font()
+        .color(&WHITE)
+        .pos(Pos::new(HPos::Left, VPos::Top));
+    let mut lines = Vec::new();
+    if let Some(p) = stored {
+        lines.push(format!("P {:.1}  Y {:.1}  R {:.1}", p.pitch, p.yaw, p.roll));
+    }
+    if let Some(p) = derived {
+        lines.push(format!(
+            "derived P {:.1}  Y {:.1}  R {:.1}",
+            p.pitch, p.yaw, p.roll
+        ));
+    }
+    let pad = (font_px / 4).max(2) as i32;
+    let line_h = font_px as i32 + pad;
+    for (i, line) in lines.iter().enumerate() {
+        let (tw, _) = root.estimate_text_size(line, &style).map_err(e)?;
+        let y = pad + i as i32 * line_h;
+        root.draw(&Rectangle::new(
+            [
+                (0, y - pad / 2),
+                (tw as i32 + 2 * pad, y + line_h - pad / 2),
+            ],
+            BLACK.mix(0.6).filled(),
+        ))
+        .map_err(e)?;
+        root.draw(&Text::new(line.clone(), (pad, y), style.clone()))
+            .map_err(e)?;
+    }
+    root.present().map_err(e)
+}
+
+/// Splits the segment `a`–`b` into dashes of `dash` pixels with `gap` between.
+fn dashes(a: (f64, f64), b: (f64, f64), dash: f64, gap: f64) -> Vec<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len = dx.hypot(dy);
+    if !len.is_finite() || len < 1e-9 || dash <= 0.0 {
+        return Vec::new();
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let mut out = Vec::new();
+    let mut t = 0.0;
+    while t < len {
+        let t2 = (t + dash).min(len);
+        out.push(((a.0 + ux * t, a.1 + uy * t), (a.0 + ux * t2, a.1 + uy * t2)));
+        t = t2 + gap.max(1.0);
+    }
+    out
+}
+
+/// Lays `tiles` out in a grid of `columns` (clamped to 1..=64), each scaled
+/// to fit a `tile_px` square (clamped to 16..=2048) and centred on a dark
+/// background, with its caption below. An empty list gives one empty tile.
+pub fn contact_sheet(tiles: &[(String, RgbImage)], columns: usize, tile_px: u32) -> RgbImage {
+    let columns = columns.clamp(1, MAX_COLUMNS);
+    let tile = tile_px.clamp(16, MAX_TILE_PX);
+    let caption_h = (tile / 9).clamp(14, 28);
+    let pad = 4u32;
+    let n = tiles.len().max(1);
+    let cols = columns.min(n) as u32;
+    let rows = n.div_ceil(columns) as u32;
+    let cell_w = tile + pad;
+    let cell_h = tile + caption_h + pad;
+    let (sw, sh) = (cols * cell_w + pad, rows * cell_h + pad);
+    let mut sheet = RgbImage::from_pixel(sw, sh, image::Rgb([32, 32, 32]));
+    let mut origins = Vec::new();
+    for (i, (_, img)) in tiles.iter().enumerate() {
+        let (c, r) = ((i % columns) as u32, (i / columns) as u32);
+        let (x0, y0) = (pad + c * cell_w, pad + r * cell_h);
+        origins.push((x0, y0));
+        let (w, h) = img.dimensions();
+        if w == 0 || h == 0 {
+            continue;
+        }
+        let k = f64::from(tile) / f64::from(w.max(h));
+        let (tw, th) = (
+            ((f64::from(w) * k).round() as u32).clamp(1, tile),
+            ((f64::from(h) * k).round() as u32).clamp(1, tile),
+        );
+        let small = image::imageops::resize(img, tw, th, image::imageops::FilterType::Triangle);
+        let (ox, oy) = (x0 + (tile - tw) / 2, y0 + (tile - th) / 2);
+        image::imageops::replace(&mut sheet, &small, i64::from(ox), i64::from(oy));
+    }
+    if ensure_font().is_ok() {
+        let mut buf = sheet.as_raw().clone();
+        if draw_captions(&mut buf, (sw, sh), tiles, &origins, tile, caption_h).is_ok() {
+            if let Some(s) = RgbImage::from_raw(sw, sh, buf) {
+                sheet = s;
+            }
+        }
+    }
+    sheet
+}
+
+fn draw_captions(
+    buf: &mut [u8],
+    size: (u32, u32),
+    tiles: &[(String, RgbImage)],
+    origins: &[(u32, u32)],
+    tile: u32,
+    caption_h: u32,
+) -> std::result::Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+    let root = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(buf, size)
+        .map_err(|e| e.to_string())?
+        .into_drawing_area();
+    let font_px = (caption_h as f64 * 0.7).round() as u32;
+    let style = (FONT, font_px)
+        .into_font()
+        .color(&RGBColor(235, 235, 235))
+        .pos(Pos::new(HPos::Center, VPos::Center));
+    for ((caption, _), (x0, y0)) in tiles.iter().zip(origins) {
+        // Drop characters from the end until the caption fits the tile.
+        let mut text = caption.clone();
+        let mut chars = text.chars().count();
+        while chars > 1 && root.estimate_text_size(&text, &style).map_err(e)?.0 > tile {
+            chars -= 1;
+            text = caption.chars().take(chars - 1).collect::<String>() + "…";
+        }
+        let at = ((x0 + tile / 2) as i32, (y0 + tile + caption_h / 2) as i32);
+        root.draw(&Text::new(text, at, style.clone())).map_err(e)?;
+    }
+    root.present().map_err(e)
+}
+
+/// Encodes `img` as PNG and writes it atomically to `path`; without `force`
+/// an existing file is left alone and [`Error::Output`] returned.
+pub fn save_png(img: &RgbImage, path: &Path, force: bool) -> Result<()> {
+    let (w, h) = img.dimensions();
+    let bytes = encode_png_rgb(img.as_raw(), w, h).map_err(|m| Error::Output {
+        path: path.display().to_string(),
+        message: m,
+    })?;
+    write_atomic(path, &bytes, force)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sample::BBox;
+
+    fn gray(w: u32, h: u32) -> RgbImage {
+        RgbImage::from_pixel(w, h, image::Rgb([128, 128, 128]))
+    }
+
+    /// 68 landmarks on a row at y = 20 (x = 10, 12, ...), nose tip moved to (100, 100).
+    fn ann() -> Annotation {
+        let mut lm: Vec<[f64; 3]> = (0..68)
+            .map(|i| [10.0 + 2.0 * i as f64, 20.0, 0.0])
+            .collect();
+        lm[NOSE_TIP] = [100.0, 100.0, 0.0];
+        Annotation {
+            landmarks: lm,
+            bbox: Some(BBox {
+                x1: 40.0,
+                y1: 40.0,
+                x2: 160.0,
+                y2: 170.0,
+            }),
+            ..Default::default()
+        }
+    }
+
+    fn is(p: &image::Rgb<u8>, c: RGBColor) -> bool {
+        p.0.iter()
+            .zip([c.0, c.1, c.2])
+            .all(|(a, b)| (i32::from(*a) - i32::from(b)).abs() <= 40)
+    }
+
+    #[test]
+    fn geometry_by_hand() {
+        let a = ann();
+        assert_eq!(axis_origin(&a, 200, 200), (100.0, 100.0));
+        assert_eq!(axis_length(&a, 200, 200), 60.0);
+        let no_lm = Annotation {
+            landmarks: Vec::new(),
+            ..ann()
+        };
+        assert_eq!(axis_origin(&no_lm, 200, 200), (100.0, 105.0));
+        // Zero pose: x right, y down, z into the image.
+        let e = axis_ends(&EulerAngles::default(), (0.0, 0.0), 10.0);
+        assert_eq!(e, [(10.0, 0.0), (0.0, 10.0), (0.0, 0.0)]);
+        // Roll 90 turns x onto image down.
+        let e = axis_ends(&EulerAngles::new(0.0, 0.0, 90.0), (0.0, 0.0), 10.0);
+        assert!((e[0].0).abs() < 1e-9 && (e[0].1 - 10.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn landmarks_box_axes_and_text_are_drawn() {
+        let img = gray(200, 200);
+        let out = draw_annotation(&img, &ann(), Some(EulerAngles::default()), None);
+        assert_eq!(out.dimensions(), (200, 200));
+        // A landmark on the row y = 20 (x = 10 + 2*60 = 130).
+        assert!(is(out.get_pixel(130, 20), LANDMARK_COLOR));
+        // The box's bottom edge.
+        assert!(is(out.get_pixel(120, 170), BBOX_COLOR));
+        // Red axis to the right of the nose, green below it.
+        assert!(is(out.get_pixel(130, 100), AXIS_COLORS[0]));
+        assert!(is(out.get_pixel(100, 130), AXIS_COLORS[1]));
+        // Nothing drawn far from every element.
+        assert_eq!(out.get_pixel(180, 185).0, [128, 128, 128]);
+        // The text box in the top-left corner darkens the grey.
+        assert!(out.get_pixel(2, 4).0[0] < 100);
+        // The input is untouched.
+        assert_eq!(img.get_pixel(130, 100).0, [128, 128, 128]);
+    }
+
+    #[test]
+    fn yaw_90_points_blue_right_and_roll_90_points_red_down() {
+        let a = Annotation {
+            landmarks: Vec::new(),
+            bbox: None,
+            ..ann()
+        };
+        // Origin at the image centre (100, 100), length 50.
+        let out = draw_annotation(
+            &gray(200, 200),
+            &a,
+            Some(EulerAngles::new(0.0, 90.0, 0.0)),
+            None,
+        );
+        assert!(is(out.get_pixel(130, 100), AXIS_COLORS[2]));
+        let out = draw_annotation(
+            &gray(200, 200),
+            &a,
+            Some(EulerAngles::new(0.0, 0.0, 90.0)),
+            None,
+        );
+        assert!(is(out.get_pixel(100, 130), AXIS_COLORS[0]));
+    }
+
+    #[test]
+    fn derived_axis_is_dashed() {
+        let a = Annotation {
+            landmarks: Vec::new(),
+            bbox: None,
+            ..ann()
+        };
+        let out = draw_annotation(&gray(200, 200), &a, None, Some(EulerAngles::default()));
+        let red: Vec<bool> = (104..150)
+            .map(|x| is(out.get_pixel(x, 100), AXIS_COLORS[0]))
+            .collect();
+        assert!(red.iter().any(|r| *r) && red.iter().any(|r| !*r), "{red:?}");
+    }
+
+    #[test]
+    fn bad_input_does_not_panic() {
+        let a = Annotation {
+            landmarks: vec![[f64::NAN, 1.0, 0.0], [1e12, -1e12, 0.0]],
+            bbox: Some(BBox {
+                x1: f64::INFINITY,
+                y1: 0.0,
+                x2: 1.0,
+                y2: 1.0,
+            }),
+            ..Default::default()
+        };
+        let out = draw_annotation(
+            &gray(5, 3),
+            &a,
+            Some(EulerAngles::new(f64::NAN, 0.0, 0.0)),
+            None,
+        );
+        assert_eq!(out.dimensions(), (5, 3));
+        assert_eq!(
+            draw_annotation(&gray(0, 0), &a, None, None).dimensions(),
+            (0, 0)
+        );
+    }
+
+    #[test]
+    fn contact_sheet_layout() {
+        let red = RgbImage::from_pixel(100, 50, image::Rgb([255, 0, 0]));
+        let blue = RgbImage::from_pixel(30, 60, image::Rgb([0, 0, 255]));
+        let tiles = vec![
+            ("a very long caption that cannot fit".to_string(), red),
+            ("b".to_string(), blue.clone()),
+            ("c".to_string(), blue),
+        ];
+        let sheet = contact_sheet(&tiles, 2, 80);
+        // 2 columns, 2 rows; caption 14 px, pad 4.
+        assert_eq!(sheet.dimensions(), (2 * 84 + 4, 2 * (80 + 14 + 4) + 4));
+        // Tile centres.
+        assert_eq!(sheet.get_pixel(4 + 40, 4 + 40).0, [255, 0, 0]);
+        assert_eq!(sheet.get_pixel(88 + 40, 4 + 40).0, [0, 0, 255]);
+        assert_eq!(sheet.get_pixel(4 + 40, 102 + 40).0, [0, 0, 255]);
+        // The red tile is letterboxed (100x50 -> 80x40), background above it.
+        assert_eq!(sheet.get_pixel(4 + 40, 6).0, [32, 32, 32]);
+        // Some caption text is drawn under the first tile.
+        let lit = (4..84).any(|x| sheet.get_pixel(x, 4 + 80 + 7).0[0] > 120);
+        assert!(lit);
+        assert_eq!(contact_sheet(&[], 0, 1).dimensions(), (16 + 8, 16 + 14 + 8));
+    }
+}
