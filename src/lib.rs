@@ -23,6 +23,7 @@ pub mod render;
 pub mod sample;
 pub mod schema;
 pub mod source;
+pub mod stats;
 
 pub use camera::Camera;
 pub use error::{Error, Result};
