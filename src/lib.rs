@@ -8,6 +8,7 @@
 
 pub mod camera;
 pub mod error;
+pub mod eval;
 pub mod greedy;
 pub mod layout;
 pub mod pose;

@@ -1,0 +1,581 @@
+//! Scoring model predictions against the release's labels.
+//!
+//! The flow: [`read_predictions`] parses one predictions CSV (checking every value),
+//! [`evaluate`] matches each file to the labels of the chosen split, computes the
+//! metrics of [`metrics`] per model, the bootstrap intervals of [`bootstrap`], and
+//! returns an [`EvalReport`] that the shared renderer prints. The metrics and their
+//! conventions are defined in `docs/metrics.md`.
+//!
+//! ```
+//! use bengal_hp::eval::{self, EvalOptions, Label, SplitSel};
+//! use bengal_hp::{EulerAngles, Split};
+//!
+//! let labels = vec![
+//!     Label { image: "a_0.jpg".into(), split: Split::Test, pose: EulerAngles::new(1.0, 2.0, 3.0), uploader: None },
+//!     Label { image: "b_0.jpg".into(), split: Split::Test, pose: EulerAngles::new(0.0, 40.0, 0.0), uploader: None },
+//! ];
+//! let csv = "image,yaw,pitch,roll\na_0.jpg,2,1,4\ntest/b_0,30,0,0\n";
+//! let opts = EvalOptions { bootstrap: 200, ..Default::default() };
+//! let preds = eval::parse_predictions(csv.as_bytes(), "model.csv", &opts).unwrap();
+//! let report = eval::evaluate(&labels, SplitSel::Test, &[("model".into(), preds)], &opts).unwrap();
+//! assert_eq!(report.models[0].n, 2);
+//! assert!((report.models[0].mae.yaw - 5.0).abs() < 1e-12);
+//! ```
+
+pub mod bootstrap;
+mod matching;
+pub mod metrics;
+pub mod predictions;
+pub mod report;
+
+use std::collections::HashMap;
+
+use serde::{Serialize, Serializer};
+
+use crate::error::{Error, Result};
+use crate::pose::EulerAngles;
+use crate::sample::Split;
+
+pub use bootstrap::Draws;
+pub use matching::{basename, stem};
+pub use predictions::{
+    parse_predictions, read_predictions, read_predictions_from_reader, PredictionRow, Predictions,
+    IMAGE_COLUMNS,
+};
+pub use report::{EvalReport, Geodesic, Mae, MaeCi, ModelReport, PairReport, Settings, YawBin};
+
+use metrics::SampleErrors;
+
+/// One labelled image, as the release gives it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    /// The image file name, without directories (e.g. `Foo_0.jpg`).
+    pub image: String,
+    /// The split the image belongs to.
+    pub split: Split,
+    /// The label, degrees.
+    pub pose: EulerAngles,
+    /// The Wikimedia uploader, when the metadata names one (needed by [`Cluster::Uploader`]).
+    pub uploader: Option<String>,
+}
+
+/// How the per-axis difference is wrapped for `mae_wrapped`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wrap {
+    /// No wrapped MAE is reported.
+    #[default]
+    None,
+    /// The circular distance `min(|d|, 360 − |d|)` (with `|d|` taken modulo 360).
+    W360,
+    /// 6DRepNet's test.py: `min(|d|, |d+360|, |d−360|, |d+180|, |d−180|)`, at most 90° for `|d| ≤ 450`.
+    SixDRepNet,
+}
+
+impl Wrap {
+    /// The name used in the JSON output and on the command line: `none`, `360`, `6drepnet`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Wrap::None => "none",
+            Wrap::W360 => "360",
+            Wrap::SixDRepNet => "6drepnet",
+        }
+    }
+}
+
+impl Serialize for Wrap {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Wrap {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "none" => Ok(Wrap::None),
+            "360" => Ok(Wrap::W360),
+            "6drepnet" => Ok(Wrap::SixDRepNet),
+            other => Err(format!(
+                "unknown wrap {other:?} (expected none, 360 or 6drepnet)"
+            )),
+        }
+    }
+}
+
+/// Which vectors of the rotation matrices MAEV compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Vectors {
+    /// Columns, as TriNet defines MAEV.
+    #[default]
+    Columns,
+    /// Rows, as 6DRepNet's and TokenHPE's code print VMAE.
+    Rows,
+}
+
+impl Vectors {
+    /// `columns` or `rows`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Vectors::Columns => "columns",
+            Vectors::Rows => "rows",
+        }
+    }
+}
+
+impl Serialize for Vectors {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Vectors {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "columns" | "cols" => Ok(Vectors::Columns),
+            "rows" => Ok(Vectors::Rows),
+            other => Err(format!(
+                "unknown vectors {other:?} (expected columns or rows)"
+            )),
+        }
+    }
+}
+
+/// What the bootstrap resamples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Cluster {
+    /// Images, independently.
+    #[default]
+    Image,
+    /// Uploaders: each draw takes all images of one uploader.
+    Uploader,
+}
+
+impl Cluster {
+    /// `image` or `uploader`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Cluster::Image => "image",
+            Cluster::Uploader => "uploader",
+        }
+    }
+}
+
+impl Serialize for Cluster {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Cluster {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "image" | "images" | "none" => Ok(Cluster::Image),
+            "uploader" | "uploaders" => Ok(Cluster::Uploader),
+            other => Err(format!(
+                "unknown cluster {other:?} (expected image or uploader)"
+            )),
+        }
+    }
+}
+
+/// Which labels are scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SplitSel {
+    /// The training split.
+    Train,
+    /// The test split (the default).
+    #[default]
+    Test,
+    /// Both splits.
+    All,
+}
+
+impl SplitSel {
+    /// `train`, `test` or `all`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SplitSel::Train => "train",
+            SplitSel::Test => "test",
+            SplitSel::All => "all",
+        }
+    }
+
+    /// True when labels of `split` are scored.
+    pub fn contains(self, split: Split) -> bool {
+        match self {
+            SplitSel::Train => split == Split::Train,
+            SplitSel::Test => split == Split::Test,
+            SplitSel::All => true,
+        }
+    }
+}
+
+impl Serialize for SplitSel {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for SplitSel {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "train" => Ok(SplitSel::Train),
+            "test" => Ok(SplitSel::Test),
+            "all" => Ok(SplitSel::All),
+            other => Err(format!(
+                "unknown split {other:?} (expected train, test or all)"
+            )),
+        }
+    }
+}
+
+/// Options of an evaluation; `Default` gives the issue's defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalOptions {
+    /// Predictions are in radians (converted to degrees when read).
+    pub radians: bool,
+    /// Score the labelled images that have a prediction and report the rest as `missing`,
+    /// instead of failing.
+    pub allow_missing: bool,
+    /// Which wrapped MAE to report besides the plain one.
+    pub wrap: Wrap,
+    /// Which vectors MAEV compares.
+    pub vectors: Vectors,
+    /// AFLW2000 protocol: drop samples whose label exceeds this on any axis (degrees).
+    pub max_abs_angle: Option<f64>,
+    /// Bootstrap resamples (0 disables the intervals; default 1000).
+    pub bootstrap: usize,
+    /// Seed of the bootstrap's ChaCha8 generator.
+    pub seed: u64,
+    /// What the bootstrap resamples.
+    pub cluster: Cluster,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self {
+            radians: false,
+            allow_missing: false,
+            wrap: Wrap::None,
+            vectors: Vectors::Columns,
+            max_abs_angle: None,
+            bootstrap: 1000,
+            seed: 0,
+            cluster: Cluster::Image,
+        }
+    }
+}
+
+/// The most bootstrap resamples accepted.
+pub const MAX_BOOTSTRAP: usize = 1_000_000;
+
+/// Scores every model on the labels of `split`, with bootstrap resamples drawn from
+/// `opts.seed`. Models are `(name, predictions)`; names must be distinct.
+pub fn evaluate(
+    labels: &[Label],
+    split: SplitSel,
+    models: &[(String, Predictions)],
+    opts: &EvalOptions,
+) -> Result<EvalReport> {
+    let draws = Draws::Random {
+        resamples: opts.bootstrap,
+        seed: opts.seed,
+    };
+    run(labels, split, models, opts, &draws)
+}
+
+/// Like [`evaluate`], but resample `b` draws the clusters `resamples[b]` (indices into the
+/// clusters in the order `docs/metrics.md` defines), so that the bootstrap can be reproduced
+/// outside this crate. `opts.bootstrap` and `opts.seed` are ignored.
+pub fn evaluate_with_resamples(
+    labels: &[Label],
+    split: SplitSel,
+    models: &[(String, Predictions)],
+    opts: &EvalOptions,
+    resamples: &[Vec<u32>],
+) -> Result<EvalReport> {
+    run(labels, split, models, opts, &Draws::Given(resamples))
+}
+
+/// One model after matching: the positions (into the selected labels) it is scored on.
+struct Scored {
+    items: Vec<usize>,
+    errors: Vec<SampleErrors>,
+    missing: usize,
+}
+
+fn validate(opts: &EvalOptions, models: &[(String, Predictions)]) -> Result<()> {
+    if let Some(m) = opts.max_abs_angle {
+        if !(m.is_finite() && m > 0.0) {
+            return Err(Error::Invalid(format!(
+                "max_abs_angle must be a positive number of degrees, got {m}"
+            )));
+        }
+    }
+    if opts.bootstrap > MAX_BOOTSTRAP {
+        return Err(Error::Invalid(format!(
+            "bootstrap: at most {MAX_BOOTSTRAP} resamples, got {}",
+            opts.bootstrap
+        )));
+    }
+    if models.is_empty() {
+        return Err(Error::Invalid("no predictions to evaluate".into()));
+    }
+    let mut seen: HashMap<&str, &str> = HashMap::new();
+    for (name, p) in models {
+        if let Some(other) = seen.insert(name.as_str(), p.path.as_str()) {
+            return Err(Error::Invalid(format!(
+                "two models are named {name:?} ({other} and {}); give them distinct names",
+                p.path
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn run(
+    labels: &[Label],
+    split: SplitSel,
+    models: &[(String, Predictions)],
+    opts: &EvalOptions,
+    draws: &Draws,
+) -> Result<EvalReport> {
+    validate(opts, models)?;
+    for l in labels {
+        if !l.pose.is_finite() {
+            return Err(Error::Invalid(format!(
+                "the label of {} ({}) is not finite: {:?}",
+                l.image, l.split, l.pose
+            )));
+        }
+    }
+    // Positions into `labels` of the selected split, in input order.
+    let selected: Vec<usize> = (0..labels.len())
+        .filter(|&i| split.contains(labels[i].split))
+        .collect();
+    let kept: Vec<bool> = selected
+        .iter()
+        .map(|&i| match opts.max_abs_angle {
+            Some(m) => labels[i].pose.to_array().iter().all(|a| a.abs() <= m),
+            None => true,
+        })
+        .collect();
+    let dropped = kept.iter().filter(|k| !**k).count();
+    let index = matching::LabelIndex::new(labels, &selected);
+    let all: Vec<usize> = (0..labels.len()).collect();
+    let all_index = matching::LabelIndex::new(labels, &all);
+
+    let mut scored = Vec::with_capacity(models.len());
+    for (_, preds) in models {
+        let slots =
+            matching::match_predictions(preds, labels, &selected, &index, &all_index, split)?;
+        let missing: Vec<usize> = (0..selected.len())
+            .filter(|&k| kept[k] && slots[k].is_none())
+            .collect();
+        if !missing.is_empty() && !opts.allow_missing {
+            return Err(matching::missing_error(
+                preds, labels, &selected, &missing, split,
+            ));
+        }
+        let items: Vec<usize> = (0..selected.len())
+            .filter(|&k| kept[k] && slots[k].is_some())
+            .collect();
+        let errors: Vec<SampleErrors> = items
+            .iter()
+            .filter_map(|&k| {
+                slots[k].map(|pose| {
+                    metrics::sample_errors(
+                        &pose,
+                        &labels[selected[k]].pose,
+                        opts.wrap,
+                        opts.vectors,
+                    )
+                })
+            })
+            .collect();
+        scored.push(Scored {
+            items,
+            errors,
+            missing: missing.len(),
+        });
+    }
+
+    // Bootstrap: models scored on the same items share one set of resamples.
+    let mut groups: Vec<(Vec<usize>, Vec<usize>)> = Vec::new(); // (items, models)
+    for (m, s) in scored.iter().enumerate() {
+        match groups.iter_mut().find(|g| g.0 == s.items) {
+            Some(g) => g.1.push(m),
+            None => groups.push((s.items.clone(), vec![m])),
+        }
+    }
+    let mut resampled: Vec<Vec<[f64; 3]>> = vec![Vec::new(); models.len()];
+    let mut group_of = vec![0usize; models.len()];
+    for (gi, (items, members)) in groups.iter().enumerate() {
+        let errs: Vec<Vec<[f64; 3]>> = members
+            .iter()
+            .map(|&m| abs_errors(&scored[m].errors))
+            .collect();
+        let refs: Vec<&[[f64; 3]]> = errs.iter().map(Vec::as_slice).collect();
+        let sums = cluster_sums(labels, &selected, items, &refs, opts.cluster)?;
+        let out = bootstrap::resample_means(&sums, draws)?;
+        for (&m, r) in members.iter().zip(out) {
+            resampled[m] = r;
+            group_of[m] = gi;
+        }
+    }
+
+    let mut model_reports = Vec::with_capacity(models.len());
+    for (m, (name, _)) in models.iter().enumerate() {
+        let s = &scored[m];
+        let yaw_labels: Vec<f64> = s
+            .items
+            .iter()
+            .map(|&k| labels[selected[k]].pose.yaw)
+            .collect();
+        model_reports.push(ModelReport {
+            name: name.clone(),
+            n: s.items.len(),
+            missing: s.missing,
+            dropped,
+            mae: metrics::mae(s.errors.iter().map(|e| e.abs)),
+            mae_wrapped: match opts.wrap {
+                Wrap::None => None,
+                _ => Some(metrics::mae(s.errors.iter().map(|e| e.wrapped))),
+            },
+            wrap: opts.wrap,
+            ci95: bootstrap::mae_intervals(&resampled[m]),
+            geodesic: Geodesic {
+                mean: metrics::mean(s.errors.iter().map(|e| e.geodesic)),
+                median: metrics::median(s.errors.iter().map(|e| e.geodesic).collect()),
+            },
+            maev: metrics::mean(s.errors.iter().map(|e| e.vector)),
+            by_yaw_bin: metrics::yaw_bins(&yaw_labels, &s.errors),
+        });
+    }
+
+    let mut pairs = Vec::new();
+    for i in 0..models.len() {
+        for j in i + 1..models.len() {
+            let pair = if group_of[i] == group_of[j] {
+                let point = model_reports[i].mae.mean - model_reports[j].mae.mean;
+                bootstrap::paired(&resampled[i], &resampled[j], point)
+            } else {
+                pair_on_common(
+                    labels,
+                    &selected,
+                    &scored[i],
+                    &scored[j],
+                    opts.cluster,
+                    draws,
+                )?
+            };
+            pairs.push(PairReport {
+                a: models[i].0.clone(),
+                b: models[j].0.clone(),
+                diff_mean_mae: pair.0,
+                ci95: pair.1,
+                flip_share: pair.2,
+            });
+        }
+    }
+
+    Ok(EvalReport {
+        split,
+        n_labels: selected.len(),
+        models: model_reports,
+        pairs,
+        settings: Settings {
+            radians: opts.radians,
+            wrap: opts.wrap,
+            vectors: opts.vectors,
+            max_abs_angle: opts.max_abs_angle,
+            bootstrap: match draws {
+                Draws::Random { resamples, .. } => *resamples,
+                Draws::Given(g) => g.len(),
+            },
+            seed: match draws {
+                Draws::Random { seed, .. } => Some(*seed),
+                Draws::Given(_) => None,
+            },
+            cluster: opts.cluster,
+        },
+    })
+}
+
+fn abs_errors(errors: &[SampleErrors]) -> Vec<[f64; 3]> {
+    errors.iter().map(|e| e.abs).collect()
+}
+
+/// Groups `items` (positions into `selected`) into clusters and sums each model's errors per cluster.
+fn cluster_sums(
+    labels: &[Label],
+    selected: &[usize],
+    items: &[usize],
+    errors: &[&[[f64; 3]]],
+    cluster: Cluster,
+) -> Result<bootstrap::ClusterSums> {
+    let cluster_of: Vec<usize> = match cluster {
+        Cluster::Image => (0..items.len()).collect(),
+        Cluster::Uploader => {
+            let mut ids: HashMap<&str, usize> = HashMap::new();
+            let mut out = Vec::with_capacity(items.len());
+            let mut unnamed = Vec::new();
+            for &k in items {
+                let l = &labels[selected[k]];
+                match &l.uploader {
+                    Some(u) => {
+                        let next = ids.len();
+                        out.push(*ids.entry(u.as_str()).or_insert(next));
+                    }
+                    None => unnamed.push(l.image.as_str()),
+                }
+            }
+            if !unnamed.is_empty() {
+                return Err(Error::Invalid(format!(
+                    "cluster by uploader: {} scored image(s) have no uploader, e.g. {}",
+                    unnamed.len(),
+                    unnamed
+                        .iter()
+                        .take(3)
+                        .copied()
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )));
+            }
+            out
+        }
+    };
+    Ok(bootstrap::ClusterSums::from_items(errors, &cluster_of))
+}
+
+/// The paired bootstrap of two models scored on different items (allow_missing):
+/// both are compared on the items they share.
+fn pair_on_common(
+    labels: &[Label],
+    selected: &[usize],
+    a: &Scored,
+    b: &Scored,
+    cluster: Cluster,
+    draws: &Draws,
+) -> Result<(f64, [f64; 2], f64)> {
+    let pos_b: HashMap<usize, usize> = b.items.iter().enumerate().map(|(p, &k)| (k, p)).collect();
+    let mut items = Vec::new();
+    let mut ea = Vec::new();
+    let mut eb = Vec::new();
+    for (pa, &k) in a.items.iter().enumerate() {
+        if let Some(&pb) = pos_b.get(&k) {
+            items.push(k);
+            ea.push(a.errors[pa].abs);
+            eb.push(b.errors[pb].abs);
+        }
+    }
+    let point = metrics::mae(ea.iter().copied()).mean - metrics::mae(eb.iter().copied()).mean;
+    let sums = cluster_sums(labels, selected, &items, &[&ea, &eb], cluster)?;
+    let mut out = bootstrap::resample_means(&sums, draws)?;
+    let rb = out.pop().unwrap_or_default();
+    let ra = out.pop().unwrap_or_default();
+    Ok(bootstrap::paired(&ra, &rb, point))
+}

@@ -1,0 +1,324 @@
+//! The evaluation report: one serialisable struct (the JSON output) and its tables.
+
+use serde::Serialize;
+
+use super::{Cluster, SplitSel, Vectors, Wrap};
+use crate::render::{fmt_f, Report, TableData};
+
+/// MAE per axis and the mean of the three, degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Mae {
+    /// Yaw.
+    pub yaw: f64,
+    /// Pitch.
+    pub pitch: f64,
+    /// Roll.
+    pub roll: f64,
+    /// `(yaw + pitch + roll) / 3`.
+    pub mean: f64,
+}
+
+impl Mae {
+    /// From `[pitch, yaw, roll]`.
+    pub fn from_axes(v: [f64; 3]) -> Self {
+        Self {
+            pitch: v[0],
+            yaw: v[1],
+            roll: v[2],
+            mean: (v[0] + v[1] + v[2]) / 3.0,
+        }
+    }
+}
+
+/// 95% bootstrap intervals `[lo, hi]` of each MAE.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MaeCi {
+    /// Yaw.
+    pub yaw: [f64; 2],
+    /// Pitch.
+    pub pitch: [f64; 2],
+    /// Roll.
+    pub roll: [f64; 2],
+    /// The mean of the three.
+    pub mean: [f64; 2],
+}
+
+/// Geodesic error summary, degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Geodesic {
+    /// Mean over images.
+    pub mean: f64,
+    /// Median over images.
+    pub median: f64,
+}
+
+/// The MAE of the images whose label `|yaw|` lies in `[lo, hi)`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct YawBin {
+    /// Lower edge, degrees.
+    pub lo: f64,
+    /// Upper edge, degrees; `None` (JSON `null`) for the last bin.
+    pub hi: Option<f64>,
+    /// Images in the bin.
+    pub n: usize,
+    /// Plain MAE of those images (NaN, JSON `null`, when empty).
+    pub mae: Mae,
+}
+
+/// One model's scores.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelReport {
+    /// The model's name.
+    pub name: String,
+    /// Images scored.
+    pub n: usize,
+    /// Labelled images (within the angle filter) without a prediction.
+    pub missing: usize,
+    /// Labelled images removed by the `max_abs_angle` filter.
+    pub dropped: usize,
+    /// Plain MAE.
+    pub mae: Mae,
+    /// Wrapped MAE under [`ModelReport::wrap`]; absent without a wrap.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mae_wrapped: Option<Mae>,
+    /// The wrap used for `mae_wrapped`.
+    pub wrap: Wrap,
+    /// 95% bootstrap intervals of the plain MAEs.
+    pub ci95: MaeCi,
+    /// Geodesic error.
+    pub geodesic: Geodesic,
+    /// Mean angle between corresponding matrix vectors (columns: TriNet's MAEV; rows: VMAE).
+    pub maev: f64,
+    /// Plain MAE by label `|yaw|`: `[0, 30)`, `[30, 60)`, `[60, 90)`, `[90, ∞)`.
+    pub by_yaw_bin: Vec<YawBin>,
+}
+
+impl ModelReport {
+    /// Share of the labelled images (within the angle filter) that were scored.
+    pub fn coverage(&self) -> f64 {
+        let total = self.n + self.missing;
+        if total == 0 {
+            f64::NAN
+        } else {
+            self.n as f64 / total as f64
+        }
+    }
+}
+
+/// The paired bootstrap of two models.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PairReport {
+    /// First model.
+    pub a: String,
+    /// Second model.
+    pub b: String,
+    /// Mean MAE of `a` minus that of `b` (on the images both were scored on).
+    pub diff_mean_mae: f64,
+    /// 95% bootstrap interval of the difference.
+    pub ci95: [f64; 2],
+    /// Share of resamples in which the difference has not the sign of `diff_mean_mae`.
+    pub flip_share: f64,
+}
+
+/// How the evaluation was run (shown in the notes; not part of the JSON).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Predictions were read as radians.
+    pub radians: bool,
+    /// Wrap of `mae_wrapped`.
+    pub wrap: Wrap,
+    /// Vectors of MAEV.
+    pub vectors: Vectors,
+    /// The label filter, degrees.
+    pub max_abs_angle: Option<f64>,
+    /// Bootstrap resamples.
+    pub bootstrap: usize,
+    /// Bootstrap seed (`None` for given resamples).
+    pub seed: Option<u64>,
+    /// What the bootstrap resampled.
+    pub cluster: Cluster,
+}
+
+/// The result of [`crate::eval::evaluate`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EvalReport {
+    /// The scored split.
+    pub split: SplitSel,
+    /// Labelled images in the split (before the angle filter).
+    pub n_labels: usize,
+    /// One entry per model, in input order.
+    pub models: Vec<ModelReport>,
+    /// One entry per pair of models `(i, j)`, `i < j` in input order.
+    pub pairs: Vec<PairReport>,
+    /// The options used (not serialised).
+    #[serde(skip)]
+    pub settings: Settings,
+}
+
+impl EvalReport {
+    /// Model indices sorted by mean MAE, best first (ties and NaN keep input order, NaN last).
+    pub fn ranking(&self) -> Vec<usize> {
+        let mut idx: Vec<usize> = (0..self.models.len()).collect();
+        idx.sort_by(|&a, &b| {
+            let (x, y) = (self.models[a].mae.mean, self.models[b].mae.mean);
+            match (x.is_nan(), y.is_nan()) {
+                (false, false) => x.total_cmp(&y),
+                (a, b) => a.cmp(&b),
+            }
+        });
+        idx
+    }
+}
+
+fn interval(v: [f64; 2]) -> String {
+    if v[0].is_finite() && v[1].is_finite() {
+        format!("[{}, {}]", fmt_f(v[0], 2), fmt_f(v[1], 2))
+    } else {
+        "-".into()
+    }
+}
+
+impl Report for EvalReport {
+    fn tables(&self) -> Vec<TableData> {
+        let wrap = self.settings.wrap;
+        let mut header = vec![
+            "#".to_string(),
+            "model".into(),
+            "n".into(),
+            "missing".into(),
+            "dropped".into(),
+            "MAE yaw".into(),
+            "MAE pitch".into(),
+            "MAE roll".into(),
+            "MAE mean".into(),
+            "95% CI mean".into(),
+        ];
+        if wrap != Wrap::None {
+            header.push(format!("MAE mean (wrap {})", wrap.name()));
+        }
+        header.extend([
+            "geodesic mean".to_string(),
+            "geodesic median".into(),
+            match self.settings.vectors {
+                Vectors::Columns => "MAEV".into(),
+                Vectors::Rows => "VMAE (rows)".into(),
+            },
+        ]);
+        let title = format!(
+            "Leaderboard: {} split, {} labelled images (degrees)",
+            self.split.name(),
+            self.n_labels
+        );
+        let mut board = TableData::new(Some(&title), header);
+        for (rank, &m) in self.ranking().iter().enumerate() {
+            let r = &self.models[m];
+            let mut row = vec![
+                (rank + 1).to_string(),
+                r.name.clone(),
+                r.n.to_string(),
+                r.missing.to_string(),
+                r.dropped.to_string(),
+                fmt_f(r.mae.yaw, 2),
+                fmt_f(r.mae.pitch, 2),
+                fmt_f(r.mae.roll, 2),
+                fmt_f(r.mae.mean, 2),
+                interval(r.ci95.mean),
+            ];
+            if let Some(w) = &r.mae_wrapped {
+                row.push(fmt_f(w.mean, 2));
+            }
+            row.extend([
+                fmt_f(r.geodesic.mean, 2),
+                fmt_f(r.geodesic.median, 2),
+                fmt_f(r.maev, 2),
+            ]);
+            board.push(row);
+        }
+
+        let mut bins_header = vec!["model".to_string()];
+        if let Some(first) = self.models.first() {
+            for b in &first.by_yaw_bin {
+                bins_header.push(match b.hi {
+                    Some(hi) => format!("|yaw| {}–{}", b.lo, hi),
+                    None => format!("|yaw| ≥ {}", b.lo),
+                });
+            }
+        }
+        let mut bins = TableData::new(Some("Mean MAE by label |yaw| (n)"), bins_header);
+        for &m in &self.ranking() {
+            let r = &self.models[m];
+            let mut row = vec![r.name.clone()];
+            row.extend(
+                r.by_yaw_bin
+                    .iter()
+                    .map(|b| format!("{} ({})", fmt_f(b.mae.mean, 2), b.n)),
+            );
+            bins.push(row);
+        }
+
+        let mut out = vec![board, bins];
+        if !self.pairs.is_empty() {
+            let mut pairs = TableData::new(
+                Some("Paired bootstrap of mean MAE (a − b)"),
+                ["a", "b", "diff", "95% CI", "flip share"],
+            );
+            for p in &self.pairs {
+                pairs.push([
+                    p.a.clone(),
+                    p.b.clone(),
+                    fmt_f(p.diff_mean_mae, 3),
+                    interval(p.ci95),
+                    fmt_f(p.flip_share, 3),
+                ]);
+            }
+            out.push(pairs);
+        }
+        out
+    }
+
+    fn notes(&self) -> Vec<String> {
+        let s = &self.settings;
+        let mut notes = vec![format!(
+            "MAE: plain |pred − label| per axis{}; geodesic: angle of Rpᵀ·Rg; {}.",
+            match s.wrap {
+                Wrap::None => String::new(),
+                Wrap::W360 => ", wrapped column: min(|d|, 360 − |d|)".into(),
+                Wrap::SixDRepNet =>
+                    ", wrapped column: 6DRepNet's min(|d|, |d±360|, |d±180|)".into(),
+            },
+            match s.vectors {
+                Vectors::Columns => "MAEV over matrix columns (TriNet)",
+                Vectors::Rows => "VMAE over matrix rows (6DRepNet, TokenHPE)",
+            }
+        )];
+        notes.push(format!(
+            "Bootstrap: {} resamples of {}{}, 95% percentile intervals.",
+            s.bootstrap,
+            match s.cluster {
+                Cluster::Image => "images",
+                Cluster::Uploader => "uploaders (all images of each drawn uploader)",
+            },
+            s.seed.map(|x| format!(", seed {x}")).unwrap_or_default()
+        ));
+        if let Some(m) = s.max_abs_angle {
+            notes.push(format!(
+                "Labels beyond ±{m}° on any axis were dropped (AFLW2000 protocol)."
+            ));
+        }
+        for r in &self.models {
+            if r.missing > 0 {
+                notes.push(format!(
+                    "{}: {} of {} images predicted (coverage {:.1}%).",
+                    r.name,
+                    r.n,
+                    r.n + r.missing,
+                    100.0 * r.coverage()
+                ));
+            }
+        }
+        if s.radians {
+            notes.push("Predictions were read in radians.".into());
+        }
+        notes
+    }
+}
