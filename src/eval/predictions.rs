@@ -166,7 +166,7 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
     let Some(image_col) = image_col else {
         return Err(Error::MissingColumn {
             path: path.to_string(),
-            wanted: format!("image ({}, any case)", IMAGE_COLUMNS.join(", ")),
+            wanted: format!("image ({}; any case)", IMAGE_COLUMNS.join(", ")),
             header,
         });
     };
@@ -174,7 +174,7 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
     for (slot, axis) in axis_cols.iter_mut().zip(Axis::ALL) {
         *slot = find_column(path, &header, axis.name())?.ok_or_else(|| Error::MissingColumn {
             path: path.to_string(),
-            wanted: format!("{} (any case)", axis.name()),
+            wanted: axis.name().to_string(),
             header: header.clone(),
         })?;
     }
