@@ -1,0 +1,112 @@
+//! Wall time of `eval`: 3 models × 2,400 test images × 1,000 bootstrap resamples.
+//!
+//! Run: `cargo bench --bench eval` (release profile). Prints the time to parse the three
+//! prediction CSVs and the time of `evaluate` (image and uploader bootstrap), best and
+//! median of several runs.
+
+use std::fmt::Write as _;
+use std::time::{Duration, Instant};
+
+use bengal_hp::eval::{self, Cluster, EvalOptions, Label, Predictions, SplitSel, Wrap};
+use bengal_hp::{EulerAngles, Split};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Normal};
+
+const IMAGES: usize = 2400;
+const MODELS: usize = 3;
+const RUNS: usize = 7;
+
+fn data() -> (Vec<Label>, Vec<String>) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2400);
+    let labels: Vec<Label> = (0..IMAGES)
+        .map(|i| Label {
+            image: format!("Uploader{}_{i:04}_0.jpg", i % 275),
+            split: Split::Test,
+            pose: EulerAngles::new(
+                rng.random_range(-40.0..40.0),
+                rng.random_range(-90.0..90.0),
+                rng.random_range(-30.0..30.0),
+            ),
+            uploader: Some(format!("Uploader{}", i % 275)),
+        })
+        .collect();
+    let csvs = (0..MODELS)
+        .map(|m| {
+            let noise =
+                Normal::new(0.0, 3.0 + 2.0 * m as f64).unwrap_or(Normal::new(0.0, 1.0).unwrap());
+            let mut s = String::from("image,yaw,pitch,roll\n");
+            for l in &labels {
+                let p = l.pose;
+                let _ = writeln!(
+                    s,
+                    "test/{},{},{},{}",
+                    l.image,
+                    p.yaw + noise.sample(&mut rng),
+                    p.pitch + noise.sample(&mut rng),
+                    p.roll + noise.sample(&mut rng)
+                );
+            }
+            s
+        })
+        .collect();
+    (labels, csvs)
+}
+
+fn stats(mut t: Vec<Duration>) -> String {
+    t.sort();
+    format!(
+        "best {:.1} ms, median {:.1} ms",
+        t[0].as_secs_f64() * 1e3,
+        t[t.len() / 2].as_secs_f64() * 1e3
+    )
+}
+
+fn main() {
+    let (labels, csvs) = data();
+    let opts = EvalOptions {
+        bootstrap: 1000,
+        seed: 1,
+        wrap: Wrap::SixDRepNet,
+        ..Default::default()
+    };
+    let mut parse_t = Vec::new();
+    let mut models: Vec<(String, Predictions)> = Vec::new();
+    for _ in 0..RUNS {
+        let t = Instant::now();
+        models = csvs
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let p = eval::parse_predictions(c.as_bytes(), &format!("m{i}.csv"), &opts)
+                    .expect("parse");
+                (format!("m{i}"), p)
+            })
+            .collect();
+        parse_t.push(t.elapsed());
+    }
+    println!("parse {MODELS} CSVs of {IMAGES} rows: {}", stats(parse_t));
+    for cluster in [Cluster::Image, Cluster::Uploader] {
+        let o = EvalOptions {
+            cluster,
+            ..opts.clone()
+        };
+        let mut t_eval = Vec::new();
+        let mut report = None;
+        for _ in 0..RUNS {
+            let t = Instant::now();
+            report = Some(eval::evaluate(&labels, SplitSel::Test, &models, &o).expect("evaluate"));
+            t_eval.push(t.elapsed());
+        }
+        let r = report.expect("ran");
+        println!(
+            "evaluate {MODELS} models x {IMAGES} images x {} resamples (cluster {}): {}  [{} threads; m0 MAE {:.3}, CI {:.3}..{:.3}]",
+            o.bootstrap,
+            cluster.name(),
+            stats(t_eval),
+            rayon::current_num_threads(),
+            r.models[0].mae.mean,
+            r.models[0].ci95.mean[0],
+            r.models[0].ci95.mean[1],
+        );
+    }
+}
