@@ -679,3 +679,27 @@ fn vectors_and_wrap_parse() {
     assert_eq!("all".parse::<SplitSel>().unwrap(), SplitSel::All);
     assert_eq!("uploader".parse::<Cluster>().unwrap(), Cluster::Uploader);
 }
+
+#[test]
+fn random_bytes_never_panic() {
+    // CSV-ish noise: every outcome must be Ok or an error, never a panic.
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let alphabet = b"image,yaw,pitch,roll\"\r\n\xef\xbb\xbf a_0.jpg-1e308NaNinf\\/.\xff";
+    let opts = EvalOptions {
+        bootstrap: 5,
+        allow_missing: true,
+        ..Default::default()
+    };
+    for _ in 0..3000 {
+        let len = rng.random_range(0..80);
+        let mut bytes: Vec<u8> = b"image,yaw,pitch,roll\n".to_vec();
+        if rng.random_bool(0.3) {
+            bytes.clear();
+        }
+        bytes.extend((0..len).map(|_| alphabet[rng.random_range(0..alphabet.len())]));
+        if let Ok(p) = eval::parse_predictions(&bytes, "fuzz.csv", &opts) {
+            let _ = eval::evaluate(&small_labels(), SplitSel::All, &[("m".into(), p)], &opts);
+        }
+    }
+}
