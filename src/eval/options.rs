@@ -1,0 +1,218 @@
+//! The options of an evaluation and their command-line spellings.
+
+use serde::{Serialize, Serializer};
+
+use crate::sample::Split;
+
+/// How the per-axis difference is wrapped for `mae_wrapped`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Wrap {
+    /// No wrapped MAE is reported.
+    #[default]
+    None,
+    /// The circular distance `min(|d|, 360 − |d|)` (with `|d|` taken modulo 360).
+    W360,
+    /// 6DRepNet's test.py: `min(|d|, |d+360|, |d−360|, |d+180|, |d−180|)`, at most 90° for `|d| ≤ 450`.
+    SixDRepNet,
+}
+
+impl Wrap {
+    /// The name used in the JSON output and on the command line: `none`, `360`, `6drepnet`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Wrap::None => "none",
+            Wrap::W360 => "360",
+            Wrap::SixDRepNet => "6drepnet",
+        }
+    }
+}
+
+impl Serialize for Wrap {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Wrap {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "none" => Ok(Wrap::None),
+            "360" => Ok(Wrap::W360),
+            "6drepnet" => Ok(Wrap::SixDRepNet),
+            other => Err(format!(
+                "unknown wrap {other:?} (expected none, 360 or 6drepnet)"
+            )),
+        }
+    }
+}
+
+/// Which vectors of the rotation matrices MAEV compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Vectors {
+    /// Columns, as TriNet defines MAEV.
+    #[default]
+    Columns,
+    /// Rows, as 6DRepNet's and TokenHPE's code print VMAE.
+    Rows,
+}
+
+impl Vectors {
+    /// `columns` or `rows`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Vectors::Columns => "columns",
+            Vectors::Rows => "rows",
+        }
+    }
+}
+
+impl Serialize for Vectors {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Vectors {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "columns" | "cols" => Ok(Vectors::Columns),
+            "rows" => Ok(Vectors::Rows),
+            other => Err(format!(
+                "unknown vectors {other:?} (expected columns or rows)"
+            )),
+        }
+    }
+}
+
+/// What the bootstrap resamples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Cluster {
+    /// Images, independently.
+    #[default]
+    Image,
+    /// Uploaders: each draw takes all images of one uploader.
+    Uploader,
+}
+
+impl Cluster {
+    /// `image` or `uploader`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Cluster::Image => "image",
+            Cluster::Uploader => "uploader",
+        }
+    }
+}
+
+impl Serialize for Cluster {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Cluster {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "image" | "images" | "none" => Ok(Cluster::Image),
+            "uploader" | "uploaders" => Ok(Cluster::Uploader),
+            other => Err(format!(
+                "unknown cluster {other:?} (expected image or uploader)"
+            )),
+        }
+    }
+}
+
+/// Which labels are scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SplitSel {
+    /// The training split.
+    Train,
+    /// The test split (the default).
+    #[default]
+    Test,
+    /// Both splits.
+    All,
+}
+
+impl SplitSel {
+    /// `train`, `test` or `all`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SplitSel::Train => "train",
+            SplitSel::Test => "test",
+            SplitSel::All => "all",
+        }
+    }
+
+    /// True when labels of `split` are scored.
+    pub fn contains(self, split: Split) -> bool {
+        match self {
+            SplitSel::Train => split == Split::Train,
+            SplitSel::Test => split == Split::Test,
+            SplitSel::All => true,
+        }
+    }
+}
+
+impl Serialize for SplitSel {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl std::str::FromStr for SplitSel {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "train" => Ok(SplitSel::Train),
+            "test" => Ok(SplitSel::Test),
+            "all" => Ok(SplitSel::All),
+            other => Err(format!(
+                "unknown split {other:?} (expected train, test or all)"
+            )),
+        }
+    }
+}
+
+/// Options of an evaluation; `Default` gives the defaults.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalOptions {
+    /// Predictions are in radians (converted to degrees when read).
+    pub radians: bool,
+    /// Score the labelled images that have a prediction and report the rest as `missing`,
+    /// instead of failing.
+    pub allow_missing: bool,
+    /// Which wrapped MAE to report besides the plain one.
+    pub wrap: Wrap,
+    /// Which vectors MAEV compares.
+    pub vectors: Vectors,
+    /// AFLW2000 protocol: drop samples whose label exceeds this on any axis (degrees).
+    pub max_abs_angle: Option<f64>,
+    /// Bootstrap resamples (0 disables the intervals; default 1000).
+    pub bootstrap: usize,
+    /// Seed of the bootstrap's ChaCha8 generator.
+    pub seed: u64,
+    /// What the bootstrap resamples.
+    pub cluster: Cluster,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self {
+            radians: false,
+            allow_missing: false,
+            wrap: Wrap::None,
+            vectors: Vectors::Columns,
+            max_abs_angle: None,
+            bootstrap: 1000,
+            seed: 0,
+            cluster: Cluster::Image,
+        }
+    }
+}
+
+/// The most bootstrap resamples accepted.
+pub const MAX_BOOTSTRAP: usize = 1_000_000;
