@@ -9,6 +9,7 @@
 pub mod annotation;
 pub mod camera;
 pub mod error;
+pub mod eval;
 pub mod greedy;
 pub mod inspect;
 pub mod layout;
