@@ -14,8 +14,9 @@ use image::RgbImage;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::plot::{encode_png_rgb, ensure_font, write_atomic, FONT};
+use super::plot::{encode_png_rgb, ensure_font, FONT};
 use crate::error::{Error, Result};
+use crate::output::write_atomic;
 use crate::pose::EulerAngles;
 use crate::sample::Annotation;
 

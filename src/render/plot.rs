@@ -6,9 +6,7 @@
 //! Files are written atomically (a temporary file in the same folder, then a
 //! rename or hard link) and an existing file is never replaced unless `force`.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 use plotters::coord::types::RangedCoordf64;
@@ -109,7 +107,7 @@ pub fn write_plots(report: &StatsReport, dir: &Path, force: bool) -> Result<Vec<
     let mut written = Vec::new();
     for (name, bytes) in &figures {
         let p = dir.join(name);
-        write_atomic(&p, bytes, force)?;
+        crate::output::write_atomic(&p, bytes, force)?;
         written.push(p);
     }
     Ok(written)
@@ -120,51 +118,6 @@ fn output(path: &Path, message: String) -> Error {
         path: path.display().to_string(),
         message,
     }
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same folder, so
-/// a reader never sees a half-written file. Without `force` an existing file
-/// is left alone and [`Error::Output`] returned.
-pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| output(path, "not a file name".into()))?;
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let tmp = dir.join(format!(".{name}.{}.{n}.tmp", std::process::id()));
-    let write = || -> std::io::Result<()> {
-        let mut f = std::fs::File::create_new(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()
-    };
-    if let Err(e) = write() {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(tmp.display(), e));
-    }
-    let placed = if force {
-        std::fs::rename(&tmp, path)
-    } else {
-        // A hard link fails if the target exists: no check-then-write race.
-        match std::fs::hard_link(&tmp, path) {
-            Ok(()) => std::fs::remove_file(&tmp),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                let _ = std::fs::remove_file(&tmp);
-                return Err(output(path, "exists; not overwritten (use --force)".into()));
-            }
-            // File systems without hard links: check, then rename.
-            Err(_) if !path.exists() => std::fs::rename(&tmp, path),
-            Err(e) => Err(e),
-        }
-    };
-    placed.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path.display(), e)
-    })
 }
 
 /// The two backends a figure is drawn on.
