@@ -38,21 +38,19 @@ impl Camera {
     /// Projects a point given in camera coordinates; `None` when it is not in front
     /// of the camera (z <= 0).
     pub fn project_camera_point(&self, p: &Vector3<f64>) -> Option<Vector2<f64>> {
-        (p.z > 0.0).then(|| {
-            Vector2::new(
-                self.fx * p.x / p.z + self.cx,
-                self.fy * p.y / p.z + self.cy,
-            )
-        })
+        (p.z > 0.0)
+            .then(|| Vector2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
     }
 
     /// Projects a model point through rotation `r` and translation `t`
     /// (camera = r · model + t), ignoring cheirality.
-    pub fn project(&self, r: &Matrix3<f64>, t: &Vector3<f64>, model: &Vector3<f64>) -> Vector2<f64> {
+    pub fn project(
+        &self,
+        r: &Matrix3<f64>,
+        t: &Vector3<f64>,
+        model: &Vector3<f64>,
+    ) -> Vector2<f64> {
         let p = r * model + t;
-        Vector2::new(
-            self.fx * p.x / p.z + self.cx,
-            self.fy * p.y / p.z + self.cy,
-        )
+        Vector2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy)
     }
 }

@@ -47,7 +47,10 @@ mod tests {
         // total 20, target 16: a(9) -> 9, then b(5) and c(5) tie, b first -> 14 < 16 -> c -> 19.
         let c = |n: &str, k| (n.to_string(), k);
         let s = greedy_split(&[c("c", 5), c("a", 9), c("d", 1), c("b", 5)], 0.8);
-        assert_eq!(s.train.iter().map(String::as_str).collect::<Vec<_>>(), ["a", "b", "c"]);
+        assert_eq!(
+            s.train.iter().map(String::as_str).collect::<Vec<_>>(),
+            ["a", "b", "c"]
+        );
         assert_eq!(s.test.iter().map(String::as_str).collect::<Vec<_>>(), ["d"]);
         assert_eq!((s.train_sources, s.test_sources), (19, 1));
     }

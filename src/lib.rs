@@ -13,6 +13,7 @@ pub mod layout;
 pub mod pose;
 pub mod render;
 pub mod sample;
+pub mod synth;
 
 pub use camera::Camera;
 pub use error::{Error, Result};

@@ -76,7 +76,9 @@ impl BBox {
     }
     /// True when every coordinate is finite.
     pub fn is_finite(&self) -> bool {
-        [self.x1, self.y1, self.x2, self.y2].iter().all(|v| v.is_finite())
+        [self.x1, self.y1, self.x2, self.y2]
+            .iter()
+            .all(|v| v.is_finite())
     }
 }
 

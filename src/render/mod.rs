@@ -199,7 +199,11 @@ mod tests {
     fn formats_agree() {
         let r = R { n: 7 };
         assert_eq!(render(&r, Format::Csv), "a,b\n7,\"x,y\"\n");
-        assert!(render(&r, Format::Markdown).contains("| 7 | x,y |"), "{}", render(&r, Format::Markdown));
+        assert!(
+            render(&r, Format::Markdown).contains("| 7 | x,y |"),
+            "{}",
+            render(&r, Format::Markdown)
+        );
         assert_eq!(render(&r, Format::Json).trim(), "{\n  \"n\": 7\n}");
         assert!(render(&r, Format::Table).contains('7'));
     }
