@@ -221,23 +221,44 @@ pub fn six_points(landmarks: &[[f64; 2]]) -> [[f64; 2]; 6] {
     out
 }
 
+/// What the paper's Stage 1 gives for one sample's landmarks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PipelineOutput {
+    /// The angles, after normalisation and the mirror fix.
+    pub angles: EulerAngles,
+    /// The solution put the face behind the camera (the DLT trap): the label is
+    /// what the pipeline gives, far from the rendered pose.
+    pub behind_camera: bool,
+}
+
 /// Where the paper's pipeline output becomes the stored label.
 ///
 /// The stored (unperturbed) angles are what Stage 1 gives for the stored
 /// landmarks: `solvePnP` on [`six_points`] with [`Camera::for_image`], then
-/// `RQDecomp3x3`, normalisation and the mirror fix. Until `crate::pnp` lands this
-/// returns the sampled pose, which is what that pipeline gives for noise-free
-/// landmarks; switch this one function to `crate::pnp::derive_pose` then.
+/// `RQDecomp3x3`, normalisation and the mirror fix. Until `crate::pnp` is merged
+/// this returns the sampled pose, which is what that pipeline gives for
+/// noise-free landmarks. Once it is, the body becomes:
+///
+/// ```text
+/// match crate::pnp::derive_pose(points, width, height, &crate::pnp::DeriveOptions::default()) {
+///     Ok(d) => PipelineOutput { angles: d.angles, behind_camera: d.status == crate::pnp::DeriveStatus::BehindCamera },
+///     Err(_) => PipelineOutput { angles: *sampled, behind_camera: false },
+/// }
+/// ```
+/// and [`ANGLES_SOURCE`] says so.
 pub fn pipeline_angles(
     _points: &[[f64; 2]; 6],
     _width: u32,
     _height: u32,
     sampled: &EulerAngles,
-) -> EulerAngles {
-    *sampled
+) -> PipelineOutput {
+    PipelineOutput {
+        angles: *sampled,
+        behind_camera: false,
+    }
 }
 
-/// The name of what [`pipeline_angles`] computes, recorded in the manifest.
+/// What [`pipeline_angles`] computes, recorded in the manifest.
 pub const ANGLES_SOURCE: &str = "sampled pose (paper convention); PnP port not yet wired";
 
 #[cfg(test)]

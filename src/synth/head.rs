@@ -36,6 +36,8 @@ pub struct Head {
     pub sampled: EulerAngles,
     /// What the paper's Stage 1 gives for the stored landmarks.
     pub pipeline: EulerAngles,
+    /// Stage 1 put this face behind the camera.
+    pub behind_camera: bool,
     /// The stored label: `pipeline`, plus `perturbation` when there is one.
     pub stored: EulerAngles,
     /// The manual-correction offset added to this sample, if any.
@@ -119,8 +121,10 @@ pub fn generate<R: Rng>(
         .landmarks
         .iter()
         .map(|q| {
-            let x = clamp(q[0] + jitter(rng), 0.0, w - 1.0);
-            let y = clamp(q[1] + jitter(rng), 0.0, h - 1.0);
+            // Rounded to float32, the precision the default layout stores, so that
+            // Stage 1 on the stored landmarks gives exactly the stored label.
+            let x = f64::from(clamp(q[0] + jitter(rng), 0.0, w - 1.0) as f32);
+            let y = f64::from(clamp(q[1] + jitter(rng), 0.0, h - 1.0) as f32);
             [x, y]
         })
         .collect();
@@ -135,7 +139,8 @@ pub fn generate<R: Rng>(
     }
 
     let bbox = face_box(rng, &landmarks, width, height);
-    let pipeline = face::pipeline_angles(&face::six_points(&landmarks), width, height, &sampled);
+    let out = face::pipeline_angles(&face::six_points(&landmarks), width, height, &sampled);
+    let pipeline = out.angles;
     let perturbation = rng
         .random_bool(PERTURBED_FRACTION)
         .then(|| perturbation(rng));
@@ -156,6 +161,7 @@ pub fn generate<R: Rng>(
         bbox,
         sampled,
         pipeline,
+        behind_camera: out.behind_camera,
         stored,
         perturbation,
         noise_sigma: sigma,

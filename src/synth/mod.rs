@@ -264,6 +264,8 @@ pub struct Manifest {
     pub counts: Counts,
     /// Every perturbed sample.
     pub perturbed: Vec<Perturbed>,
+    /// Head images whose Stage 1 solution lies behind the camera (`split/image`).
+    pub behind_camera: Vec<String>,
 }
 
 /// A ChaCha stream for `(seed, purpose, index)`.
@@ -457,6 +459,7 @@ pub fn generate_with_progress(
     let widths = opts.scale.widths();
     let total = plan.heads.len();
     let mut perturbed = Vec::new();
+    let mut behind_camera = Vec::new();
     const CHUNK: usize = 256;
     for (c, chunk) in plan.heads.chunks(CHUNK).enumerate() {
         let made: Vec<Result<Made>> = chunk
@@ -492,6 +495,9 @@ pub fn generate_with_progress(
                 &npz_bytes,
                 EntryKind::Npz,
             )?;
+            if h.behind_camera {
+                behind_camera.push(format!("{}/{}", ph.split, ph.image));
+            }
             if let Some(d) = h.perturbation {
                 perturbed.push(Perturbed {
                     split: ph.split,
@@ -522,6 +528,7 @@ pub fn generate_with_progress(
         perturbation_deg: (head::PERTURB_MIN_DEG, head::PERTURB_MAX_DEG),
         counts: plan.counts,
         perturbed,
+        behind_camera,
     };
     let manifest_path = opts.out.join(MANIFEST_NAME);
     write_manifest(&manifest_path, &manifest)?;
