@@ -242,6 +242,21 @@ fn mini_fixture_content_is_consistent() {
             )
         })
         .collect();
+    // Samples whose Stage 1 solution lies behind the camera carry a label far from the
+    // rendered pose (as the paper's would); the geometric checks below skip them.
+    let behind: BTreeSet<String> = manifest["behind_camera"]
+        .as_array()
+        .expect("list")
+        .iter()
+        .map(|v| {
+            v.as_str()
+                .expect("name")
+                .rsplit('/')
+                .next()
+                .expect("image")
+                .to_string()
+        })
+        .collect();
     assert!(
         (1..=20).contains(&perturbed.len()),
         "{} perturbed",
@@ -338,6 +353,9 @@ fn mini_fixture_content_is_consistent() {
             // Geometry against the angles, derived by hand for the camera rotation
             // Rz(roll)·Ry(yaw)·Rx(180° - pitch): the eye midpoint projects to x ∝ +135·sin(yaw),
             // the nose tip stays at the origin; the 36→45 eye line turns by +roll.
+            if behind.contains(&name) {
+                continue;
+            }
             let [pitch, yaw, roll] = l.angles;
             let lm = |i: usize| (f64::from(l.lm[[i, 0]]), f64::from(l.lm[[i, 1]]));
             let (eye_l, eye_r, nose, chin) = (lm(36), lm(45), lm(30), lm(8));
