@@ -25,6 +25,7 @@ pub mod sample;
 pub mod schema;
 pub mod source;
 pub mod stats;
+pub mod synth;
 
 pub use camera::Camera;
 pub use error::{Error, Result};
