@@ -10,7 +10,9 @@ pub mod camera;
 pub mod error;
 pub mod greedy;
 pub mod layout;
+pub mod pnp;
 pub mod pose;
+pub mod rederive;
 pub mod render;
 pub mod sample;
 

@@ -1,0 +1,239 @@
+//! The paper's Stage 1 in one call: six points → solvePnP → Rodrigues → RQDecomp3x3 →
+//! normalised, mirror-fixed (pitch, yaw, roll).
+
+use nalgebra::{Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::error::PnpError;
+use super::iterative::solve_pnp_iterative;
+use super::model::canonical_model;
+use super::robust::{is_behind_camera, reprojection_rmse, solve_pnp_robust};
+use super::rodrigues::rodrigues;
+use super::rq::rq_decomp3x3;
+use crate::camera::Camera;
+use crate::pose::{wrap180, EulerAngles};
+
+/// The correction applied to the raw RQDecomp3x3 angles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Fix {
+    /// The paper's: wrap to [−180, 180], then pitch > 90 → 180 − pitch,
+    /// pitch < −90 → −180 − pitch, the same for roll.
+    #[default]
+    Mirror,
+    /// Wrap to [−180, 180] only.
+    None,
+}
+
+impl std::str::FromStr for Fix {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "mirror" => Ok(Fix::Mirror),
+            "none" => Ok(Fix::None),
+            o => Err(format!("unknown fix {o:?} (expected mirror or none)")),
+        }
+    }
+}
+
+fn mirror(a: f64) -> f64 {
+    if a > 90.0 {
+        180.0 - a
+    } else if a < -90.0 {
+        -180.0 - a
+    } else {
+        a
+    }
+}
+
+/// Applies `fix` to raw angles (degrees).
+pub fn apply_fix(raw: EulerAngles, fix: Fix) -> EulerAngles {
+    let w = raw.wrapped();
+    match fix {
+        Fix::None => w,
+        Fix::Mirror => EulerAngles::new(mirror(w.pitch), w.yaw, mirror(w.roll)),
+    }
+}
+
+/// Which solver [`derive_pose`] runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// OpenCV 4.x `SOLVEPNP_ITERATIVE`, faithfully (the paper's labels).
+    #[default]
+    Faithful,
+    /// [`super::solve_pnp_robust`]: the best in-front solution over several starts.
+    Robust,
+}
+
+impl std::str::FromStr for Solver {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "faithful" | "opencv" | "iterative" => Ok(Solver::Faithful),
+            "robust" => Ok(Solver::Robust),
+            o => Err(format!("unknown solver {o:?} (expected faithful or robust)")),
+        }
+    }
+}
+
+/// Options of [`derive_pose`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeriveOptions {
+    /// The 3D model, same order as the six points (default: [`canonical_model`]).
+    pub model: [Vector3<f64>; 6],
+    /// The angle correction (default: mirror).
+    pub fix: Fix,
+    /// The solver (default: faithful).
+    pub solver: Solver,
+}
+
+impl Default for DeriveOptions {
+    fn default() -> Self {
+        Self {
+            model: canonical_model(),
+            fix: Fix::Mirror,
+            solver: Solver::Faithful,
+        }
+    }
+}
+
+/// Whether the solution is physically plausible.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DeriveStatus {
+    /// All model points in front of the camera.
+    Ok,
+    /// Some model point at or behind the camera plane (the DLT trap).
+    BehindCamera,
+}
+
+impl DeriveStatus {
+    /// `"ok"` or `"behind_camera"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DeriveStatus::Ok => "ok",
+            DeriveStatus::BehindCamera => "behind_camera",
+        }
+    }
+}
+
+/// One sample's re-derived pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Derivation {
+    /// Rotation vector from solvePnP.
+    pub rvec: Vector3<f64>,
+    /// Translation from solvePnP.
+    pub tvec: Vector3<f64>,
+    /// RQDecomp3x3's (x, y, z) as (pitch, yaw, roll), degrees, before any fix.
+    pub raw: EulerAngles,
+    /// `raw` after the selected [`Fix`].
+    pub angles: EulerAngles,
+    /// Reprojection RMS error of the six points, pixels.
+    pub reproj_rmse_px: f64,
+    /// Ok or behind the camera.
+    pub status: DeriveStatus,
+    /// Levenberg–Marquardt iterations (of the winning start for the robust solver).
+    pub iterations: usize,
+}
+
+/// Rejects image points that cannot determine a pose: all coincident, or collinear.
+fn check_spread(image: &[Vector2<f64>]) -> Result<(), PnpError> {
+    let n = image.len() as f64;
+    let c = image.iter().fold(Vector2::zeros(), |a, p| a + p) / n;
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in image {
+        let d = p - c;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+    }
+    let tr = sxx + syy;
+    let det = sxx * syy - sxy * sxy;
+    if !(tr > 1e-18) {
+        return Err(PnpError::Degenerate("all image points coincide".into()));
+    }
+    // Smallest over largest eigenvalue of the 2×2 scatter.
+    let disc = ((tr * tr / 4.0) - det).max(0.0).sqrt();
+    let l1 = tr / 2.0 + disc;
+    let l2 = (tr / 2.0 - disc).max(0.0);
+    if l2 / l1 < 1e-12 {
+        return Err(PnpError::Degenerate("image points are collinear".into()));
+    }
+    Ok(())
+}
+
+/// The full Stage 1 pipeline for six image points (pixels, in the order of
+/// [`super::LANDMARK_POINTS_68`]) of an image of `width` × `height` pixels.
+pub fn derive_pose(
+    points: &[[f64; 2]; 6],
+    width: u32,
+    height: u32,
+    opts: &DeriveOptions,
+) -> Result<Derivation, PnpError> {
+    if width == 0 || height == 0 {
+        return Err(PnpError::BadImageSize { width, height });
+    }
+    let image: Vec<Vector2<f64>> = points.iter().map(|p| Vector2::new(p[0], p[1])).collect();
+    if image.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
+        return Err(PnpError::NonFinite("image point".into()));
+    }
+    check_spread(&image)?;
+    let cam = Camera::for_image(width, height);
+    let sol = match opts.solver {
+        Solver::Faithful => solve_pnp_iterative(&opts.model, &image, &cam)?,
+        Solver::Robust => solve_pnp_robust(&opts.model, &image, &cam)?,
+    };
+    if !sol.rvec.iter().chain(sol.tvec.iter()).all(|v| v.is_finite()) {
+        return Err(PnpError::NonFinite("solvePnP result".into()));
+    }
+    let raw = rq_decomp3x3(&rodrigues(&sol.rvec)).angles;
+    let status = if is_behind_camera(&opts.model, &sol.rvec, &sol.tvec) {
+        DeriveStatus::BehindCamera
+    } else {
+        DeriveStatus::Ok
+    };
+    Ok(Derivation {
+        rvec: sol.rvec,
+        tvec: sol.tvec,
+        raw,
+        angles: apply_fix(raw, opts.fix),
+        reproj_rmse_px: reprojection_rmse(&opts.model, &image, &sol.rvec, &sol.tvec, &cam),
+        status,
+        iterations: sol.iterations,
+    })
+}
+
+/// Undoes nothing but normalises: exposed for callers that re-apply fixes to raw angles.
+pub fn wrap_angles(a: EulerAngles) -> EulerAngles {
+    EulerAngles::new(wrap180(a.pitch), wrap180(a.yaw), wrap180(a.roll))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mirror_fix_examples() {
+        let f = apply_fix(EulerAngles::new(170.0, 20.0, -100.0), Fix::Mirror);
+        assert_eq!(f, EulerAngles::new(10.0, 20.0, -80.0));
+        let f = apply_fix(EulerAngles::new(-170.0, 95.0, 91.0), Fix::Mirror);
+        assert_eq!(f, EulerAngles::new(-10.0, 95.0, 89.0));
+        let n = apply_fix(EulerAngles::new(170.0, 0.0, 190.0), Fix::None);
+        assert_eq!(n, EulerAngles::new(170.0, 0.0, -170.0));
+    }
+
+    #[test]
+    fn degenerate_points_are_errors() {
+        let same = [[10.0, 10.0]; 6];
+        let e = derive_pose(&same, 100, 100, &DeriveOptions::default());
+        assert!(matches!(e, Err(PnpError::Degenerate(_))), "{e:?}");
+        let line: [[f64; 2]; 6] = std::array::from_fn(|i| [i as f64, 2.0 * i as f64]);
+        let e = derive_pose(&line, 100, 100, &DeriveOptions::default());
+        assert!(matches!(e, Err(PnpError::Degenerate(_))), "{e:?}");
+        let mut nan = line;
+        nan[2][1] = f64::NAN;
+        assert!(matches!(derive_pose(&nan, 100, 100, &DeriveOptions::default()), Err(PnpError::NonFinite(_))));
+        assert!(matches!(derive_pose(&line, 0, 100, &DeriveOptions::default()), Err(PnpError::BadImageSize { .. })));
+    }
+}

@@ -1,0 +1,45 @@
+//! The paper's Stage 1 pose pipeline, ported from OpenCV 4.x on nalgebra.
+//!
+//! `solvePnP(SOLVEPNP_ITERATIVE)` (planarity test, DLT start, the old `CvLevMarq`
+//! refinement), `Rodrigues` and `RQDecomp3x3`, then the paper's normalisation and mirror
+//! fix. [`derive_pose`] runs the whole chain for six image points; the pieces are public
+//! for tests and for the synthetic-release generator ([`project_points`]).
+//!
+//! ```
+//! use bengal_hp::pnp::{canonical_model, derive_pose, project_points, DeriveOptions};
+//! use bengal_hp::{Camera, EulerAngles};
+//! use nalgebra::Vector3;
+//!
+//! // Render the model at a known pose, then re-derive it.
+//! let cam = Camera::for_image(640, 480);
+//! let truth = EulerAngles::new(10.0, -25.0, 5.0);
+//! // The paper's frontal pose is Rx(180°): raw pitch ≈ ±180 before the mirror fix.
+//! let m = truth.to_matrix() * bengal_hp::pose::rx(180.0);
+//! let rvec = bengal_hp::pnp::rodrigues_inverse(&m);
+//! let tvec = Vector3::new(0.0, 0.0, 2000.0);
+//! let px = project_points(&canonical_model(), &rvec, &tvec, &cam);
+//! let points: [[f64; 2]; 6] = std::array::from_fn(|i| [px[i].x, px[i].y]);
+//! let d = derive_pose(&points, 640, 480, &DeriveOptions::default()).unwrap();
+//! assert!((d.raw.yaw - truth.yaw).abs() < 1e-6);
+//! ```
+
+mod derive;
+mod dlt;
+mod error;
+mod iterative;
+pub mod levmarq;
+mod model;
+mod project;
+mod robust;
+mod rodrigues;
+mod rq;
+
+pub use derive::{apply_fix, derive_pose, wrap_angles, DeriveOptions, DeriveStatus, Derivation, Fix, Solver};
+pub use dlt::{dlt_start, is_planar};
+pub use error::PnpError;
+pub use iterative::{solve_pnp_from_guess, solve_pnp_iterative, PnpSolution};
+pub use model::{canonical_model, six_points, PointSet, CANONICAL_MODEL, LANDMARK_POINTS_68, MESH_POINTS};
+pub use project::project_points;
+pub use robust::{is_behind_camera, reprojection_rmse, solve_pnp_robust};
+pub use rodrigues::{rodrigues, rodrigues_inverse, rodrigues_with_jacobian, RodriguesJacobian};
+pub use rq::{rq_decomp3x3, RqResult};
