@@ -79,7 +79,11 @@ impl Convention {
     pub fn apply(&self, raw: EulerAngles) -> EulerAngles {
         let f = apply_fix(raw, self.fix);
         let sg = |v: f64, s: i8| if s < 0 { crate::pose::wrap180(-v) } else { v };
-        let (p, y, r) = (sg(f.pitch, self.signs[0]), sg(f.yaw, self.signs[1]), sg(f.roll, self.signs[2]));
+        let (p, y, r) = (
+            sg(f.pitch, self.signs[0]),
+            sg(f.yaw, self.signs[1]),
+            sg(f.roll, self.signs[2]),
+        );
         if self.swap_pitch_yaw {
             EulerAngles::new(y, p, r)
         } else {
@@ -104,7 +108,11 @@ impl std::fmt::Display for Convention {
                 Fix::Mirror => "mirror",
                 Fix::None => "none",
             },
-            if self.swap_pitch_yaw { " swap=pitch-yaw" } else { "" }
+            if self.swap_pitch_yaw {
+                " swap=pitch-yaw"
+            } else {
+                ""
+            }
         )
     }
 }
@@ -229,7 +237,11 @@ fn axis_stats(mut errs: Vec<f64>) -> AxisStats {
     errs.sort_by(f64::total_cmp);
     let n = errs.len();
     AxisStats {
-        mae: if n == 0 { f64::NAN } else { errs.iter().sum::<f64>() / n as f64 },
+        mae: if n == 0 {
+            f64::NAN
+        } else {
+            errs.iter().sum::<f64>() / n as f64
+        },
         median: percentile(&errs, 0.5),
         p95: percentile(&errs, 0.95),
         max: errs.last().copied().unwrap_or(f64::NAN),
@@ -237,7 +249,10 @@ fn axis_stats(mut errs: Vec<f64>) -> AxisStats {
 }
 
 /// Per-axis errors of a compared sample, or `None` when it is not compared.
-fn errors(row: &RederiveRow, convention: &Convention) -> Option<(EulerAngles, EulerAngles, [f64; 3])> {
+fn errors(
+    row: &RederiveRow,
+    convention: &Convention,
+) -> Option<(EulerAngles, EulerAngles, [f64; 3])> {
     let stored = row.stored?;
     let d = row.result.as_ref().ok()?;
     let derived = convention.apply(d.raw);
@@ -245,7 +260,11 @@ fn errors(row: &RederiveRow, convention: &Convention) -> Option<(EulerAngles, Eu
     Some((stored, derived, e))
 }
 
-fn summary<'a>(rows: impl Iterator<Item = &'a RederiveRow>, tol: f64, convention: &Convention) -> Summary {
+fn summary<'a>(
+    rows: impl Iterator<Item = &'a RederiveRow>,
+    tol: f64,
+    convention: &Convention,
+) -> Summary {
     let (mut n, mut solved, mut behind, mut within) = (0, 0, 0, 0);
     let mut errs: [Vec<f64>; 3] = Default::default();
     for row in rows {
@@ -271,7 +290,11 @@ fn summary<'a>(rows: impl Iterator<Item = &'a RederiveRow>, tol: f64, convention
         n,
         solved,
         failed: n - solved,
-        within_tolerance: if compared == 0 { f64::NAN } else { within as f64 / compared as f64 },
+        within_tolerance: if compared == 0 {
+            f64::NAN
+        } else {
+            within as f64 / compared as f64
+        },
         axes: AxesStats {
             pitch: axis_stats(p),
             yaw: axis_stats(y),
@@ -284,14 +307,23 @@ fn summary<'a>(rows: impl Iterator<Item = &'a RederiveRow>, tol: f64, convention
 
 /// Summarises the rows under `convention`: overall and per split, and the `worst_n`
 /// samples with the largest per-axis error.
-pub fn summarize(rows: &[RederiveRow], tolerance_deg: f64, worst_n: usize, convention: &Convention) -> RederiveReport {
+pub fn summarize(
+    rows: &[RederiveRow],
+    tolerance_deg: f64,
+    worst_n: usize,
+    convention: &Convention,
+) -> RederiveReport {
     let overall = summary(rows.iter(), tolerance_deg, convention);
     let mut splits = BTreeMap::new();
     for split in Split::ALL {
         if rows.iter().any(|r| r.split == split) {
             splits.insert(
                 split.name().to_string(),
-                summary(rows.iter().filter(|r| r.split == split), tolerance_deg, convention),
+                summary(
+                    rows.iter().filter(|r| r.split == split),
+                    tolerance_deg,
+                    convention,
+                ),
             );
         }
     }
@@ -308,7 +340,11 @@ pub fn summarize(rows: &[RederiveRow], tolerance_deg: f64, worst_n: usize, conve
             })
         })
         .collect();
-    worst.sort_by(|a, b| b.error.total_cmp(&a.error).then_with(|| a.image.cmp(&b.image)));
+    worst.sort_by(|a, b| {
+        b.error
+            .total_cmp(&a.error)
+            .then_with(|| a.image.cmp(&b.image))
+    });
     worst.truncate(worst_n);
     RederiveReport {
         n: overall.n,
@@ -334,7 +370,10 @@ pub fn best_convention(
     worst_n: usize,
     candidates: &[Convention],
 ) -> (Convention, RederiveReport) {
-    let mut best = candidates.first().copied().unwrap_or_else(Convention::paper);
+    let mut best = candidates
+        .first()
+        .copied()
+        .unwrap_or_else(Convention::paper);
     let mut best_score = f64::INFINITY;
     for c in candidates {
         let s = summary(rows.iter(), tolerance_deg, c).axes.mean_mae();
@@ -377,7 +416,13 @@ pub fn csv_record(row: &RederiveRow, convention: &Convention) -> Vec<String> {
     match &row.result {
         Ok(d) => {
             let a = convention.apply(d.raw);
-            rec.extend([f(a.pitch), f(a.yaw), f(a.roll), f(d.reproj_rmse_px), d.status.name().to_string()]);
+            rec.extend([
+                f(a.pitch),
+                f(a.yaw),
+                f(a.roll),
+                f(d.reproj_rmse_px),
+                d.status.name().to_string(),
+            ]);
         }
         Err(e) => {
             rec.extend(std::iter::repeat_n(String::new(), 4));
@@ -391,10 +436,21 @@ impl Report for RederiveReport {
     fn tables(&self) -> Vec<TableData> {
         let mut counts = TableData::new(
             Some("Re-derived samples"),
-            ["scope", "n", "solved", "failed", "behind camera", "compared", "within tolerance"],
+            [
+                "scope",
+                "n",
+                "solved",
+                "failed",
+                "behind camera",
+                "compared",
+                "within tolerance",
+            ],
         );
         let mut axes = TableData::new(
-            Some(&format!("Stored vs derived, degrees (convention: {})", self.convention) as &str),
+            Some(&format!(
+                "Stored vs derived, degrees (convention: {})",
+                self.convention
+            ) as &str),
             ["scope", "axis", "MAE", "median", "p95", "max"],
         );
         let mut scopes: Vec<(&str, &Summary)> = vec![("all", &self.overall)];
@@ -427,11 +483,23 @@ impl Report for RederiveReport {
         }
         let mut worst = TableData::new(
             Some("Worst agreement"),
-            ["image", "split", "stored p/y/r", "derived p/y/r", "max error"],
+            [
+                "image",
+                "split",
+                "stored p/y/r",
+                "derived p/y/r",
+                "max error",
+            ],
         );
         let pyr = |e: &EulerAngles| format!("{:.1} / {:.1} / {:.1}", e.pitch, e.yaw, e.roll);
         for w in &self.worst {
-            worst.push([w.image.clone(), w.split.name().to_string(), pyr(&w.stored), pyr(&w.derived), fmt_f(w.error, 2)]);
+            worst.push([
+                w.image.clone(),
+                w.split.name().to_string(),
+                pyr(&w.stored),
+                pyr(&w.derived),
+                fmt_f(w.error, 2),
+            ]);
         }
         vec![counts, axes, worst]
     }
@@ -461,7 +529,12 @@ mod tests {
         }
     }
 
-    fn row(split: Split, image: &str, stored: Option<(f64, f64, f64)>, raw: Option<(f64, f64, f64)>) -> RederiveRow {
+    fn row(
+        split: Split,
+        image: &str,
+        stored: Option<(f64, f64, f64)>,
+        raw: Option<(f64, f64, f64)>,
+    ) -> RederiveRow {
         RederiveRow {
             split,
             image: image.into(),
@@ -475,11 +548,26 @@ mod tests {
     fn rows() -> Vec<RederiveRow> {
         vec![
             // raw pitch 170 -> mirror 10: errors (0, 0, 0).
-            row(Split::Train, "a.jpg", Some((10.0, 20.0, 5.0)), Some((170.0, 20.0, 5.0))),
+            row(
+                Split::Train,
+                "a.jpg",
+                Some((10.0, 20.0, 5.0)),
+                Some((170.0, 20.0, 5.0)),
+            ),
             // errors (2, 0.5, 0): pitch wraps across ±180 -> mirror gives -10 vs stored -8.
-            row(Split::Train, "b.jpg", Some((-8.0, -30.5, 0.0)), Some((-170.0, -30.0, 0.0))),
+            row(
+                Split::Train,
+                "b.jpg",
+                Some((-8.0, -30.5, 0.0)),
+                Some((-170.0, -30.0, 0.0)),
+            ),
             // errors (0, 4, 1).
-            row(Split::Test, "c.jpg", Some((0.0, 179.0, 1.0)), Some((180.0, -177.0, 0.0))),
+            row(
+                Split::Test,
+                "c.jpg",
+                Some((0.0, 179.0, 1.0)),
+                Some((180.0, -177.0, 0.0)),
+            ),
             row(Split::Test, "d.jpg", Some((0.0, 0.0, 0.0)), None),
             row(Split::Test, "e.jpg", None, Some((180.0, 0.0, 0.0))),
         ]
@@ -503,16 +591,31 @@ mod tests {
         assert_eq!(rep.worst[0].image, "c.jpg");
         assert_eq!(rep.worst[1].image, "b.jpg");
         let test = &rep.splits["test"];
-        assert_eq!((test.n, test.solved, test.failed, test.compared), (3, 2, 1, 1));
+        assert_eq!(
+            (test.n, test.solved, test.failed, test.compared),
+            (3, 2, 1, 1)
+        );
         assert!((test.axes.yaw.mae - 4.0).abs() < 1e-12);
     }
 
     #[test]
     fn json_has_the_issue_keys() {
         let rep = summarize(&rows(), 1.0, 5, &Convention::paper());
-        let v: serde_json::Value = serde_json::from_str(&crate::render::render(&rep, crate::render::Format::Json)).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&crate::render::render(&rep, crate::render::Format::Json))
+                .unwrap();
         let keys: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
-        let mut want = vec!["n", "solved", "failed", "tolerance_deg", "within_tolerance", "convention", "axes", "splits", "worst"];
+        let mut want = vec![
+            "n",
+            "solved",
+            "failed",
+            "tolerance_deg",
+            "within_tolerance",
+            "convention",
+            "axes",
+            "splits",
+            "worst",
+        ];
         want.sort();
         let mut got = keys.clone();
         got.sort();
@@ -529,7 +632,11 @@ mod tests {
     #[test]
     fn auto_finds_a_sign_flip_and_a_swap() {
         // Stored labels are the paper's angles with yaw negated and pitch/yaw swapped.
-        let raws = [(170.0, 20.0, 5.0), (-160.0, -40.0, 12.0), (150.0, 60.0, -20.0)];
+        let raws = [
+            (170.0, 20.0, 5.0),
+            (-160.0, -40.0, 12.0),
+            (150.0, 60.0, -20.0),
+        ];
         let target = Convention {
             signs: [1, -1, 1],
             fix: Fix::Mirror,
@@ -556,7 +663,10 @@ mod tests {
         assert_eq!(best, target);
         assert!(rep.axes.mean_mae() < 1e-12);
         assert_eq!(rep.within_tolerance, 1.0);
-        assert_eq!(rep.convention, "pitch+ yaw- roll+ fix=mirror swap=pitch-yaw");
+        assert_eq!(
+            rep.convention,
+            "pitch+ yaw- roll+ fix=mirror swap=pitch-yaw"
+        );
         let paper = summarize(&rows, 1.0, 3, &Convention::paper());
         assert!(paper.axes.mean_mae() > 5.0);
     }
@@ -588,7 +698,10 @@ mod tests {
         assert_eq!(rec[9], "failed: degenerate points");
         assert_eq!(rec[5], "");
         assert_eq!(rec.len(), 10);
-        let table = crate::render::render(&summarize(&r, 1.0, 2, &Convention::paper()), crate::render::Format::Table);
+        let table = crate::render::render(
+            &summarize(&r, 1.0, 2, &Convention::paper()),
+            crate::render::Format::Table,
+        );
         assert!(table.contains("c.jpg"));
     }
 }

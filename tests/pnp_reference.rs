@@ -1,8 +1,8 @@
 //! The Rust port against OpenCV 4.10's own numbers (fixtures/pnp/make_reference.py).
 
 use bengal_hp::pnp::{
-    apply_fix, canonical_model, derive_pose, rodrigues, rodrigues_inverse, rq_decomp3x3, DeriveOptions, DeriveStatus,
-    Fix, Solver,
+    apply_fix, canonical_model, derive_pose, rodrigues, rodrigues_inverse, rq_decomp3x3,
+    DeriveOptions, DeriveStatus, Fix, Solver,
 };
 use bengal_hp::pose::angular_distance;
 use bengal_hp::EulerAngles;
@@ -105,7 +105,11 @@ fn solvepnp_agrees_with_opencv() {
         cases.len(),
         100.0 * frac
     );
-    assert!(unexplained.is_empty(), "unlisted disagreements:\n{}", unexplained.join("\n"));
+    assert!(
+        unexplained.is_empty(),
+        "unlisted disagreements:\n{}",
+        unexplained.join("\n")
+    );
     assert!(frac >= 0.995, "only {:.3}% agree", 100.0 * frac);
 }
 
@@ -150,12 +154,19 @@ fn behind_camera_cases_are_flagged_and_robust_recovers_them() {
     }
     eprintln!("behind camera: {flagged}, recovered within 15 deg: {recovered}");
     assert!(flagged >= 50, "the trap should show up: {flagged}");
-    assert!(recovered as f64 >= 0.9 * flagged as f64, "{recovered}/{flagged}");
+    assert!(
+        recovered as f64 >= 0.9 * flagged as f64,
+        "{recovered}/{flagged}"
+    );
 }
 
 #[test]
 fn robust_equals_faithful_when_faithful_is_in_front_on_clean_data() {
-    for c in cases().iter().filter(|c| c.noise == 0.0 && c.kind == "normal").take(300) {
+    for c in cases()
+        .iter()
+        .filter(|c| c.noise == 0.0 && c.kind == "normal")
+        .take(300)
+    {
         let f = derive_pose(&c.points, c.width, c.height, &DeriveOptions::default()).unwrap();
         let r = derive_pose(
             &c.points,
@@ -168,9 +179,19 @@ fn robust_equals_faithful_when_faithful_is_in_front_on_clean_data() {
         )
         .unwrap();
         assert_eq!(f.status, DeriveStatus::Ok, "line {}", c.line);
-        assert!(max_angle_diff(&f.angles, &r.angles) < 1e-3, "line {}", c.line);
+        assert!(
+            max_angle_diff(&f.angles, &r.angles) < 1e-3,
+            "line {}",
+            c.line
+        );
         // Noise-free points are rendered from the truth: both find it.
-        assert!(max_angle_diff(&r.angles, &c.truth) < 1e-3, "line {}: {:?} vs {:?}", c.line, r.angles, c.truth);
+        assert!(
+            max_angle_diff(&r.angles, &c.truth) < 1e-3,
+            "line {}: {:?} vs {:?}",
+            c.line,
+            r.angles,
+            c.truth
+        );
     }
 }
 
@@ -212,10 +233,18 @@ fn rq_decomp_matches_opencv() {
         let v = parse_row(l);
         let res = rq_decomp3x3(&mat(&v));
         let scale = mat(&v).amax().max(1.0);
-        assert!((res.r - mat(&v[9..])).amax() < 1e-9 * scale, "{l}\nR {}", res.r);
+        assert!(
+            (res.r - mat(&v[9..])).amax() < 1e-9 * scale,
+            "{l}\nR {}",
+            res.r
+        );
         assert!((res.q - mat(&v[18..])).amax() < 1e-9, "{l}\nQ {}", res.q);
         let want = EulerAngles::new(v[27], v[28], v[29]);
-        assert!(max_angle_diff(&res.angles, &want) < 1e-7, "{l}\n{:?}", res.angles);
+        assert!(
+            max_angle_diff(&res.angles, &want) < 1e-7,
+            "{l}\n{:?}",
+            res.angles
+        );
         n += 1;
     }
     assert!(n > 100);

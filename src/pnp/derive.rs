@@ -72,7 +72,9 @@ impl std::str::FromStr for Solver {
         match s.to_ascii_lowercase().as_str() {
             "faithful" | "opencv" | "iterative" => Ok(Solver::Faithful),
             "robust" => Ok(Solver::Robust),
-            o => Err(format!("unknown solver {o:?} (expected faithful or robust)")),
+            o => Err(format!(
+                "unknown solver {o:?} (expected faithful or robust)"
+            )),
         }
     }
 }
@@ -150,7 +152,7 @@ fn check_spread(image: &[Vector2<f64>]) -> Result<(), PnpError> {
     }
     let tr = sxx + syy;
     let det = sxx * syy - sxy * sxy;
-    if !(tr > 1e-18) {
+    if tr.is_nan() || tr <= 1e-18 {
         return Err(PnpError::Degenerate("all image points coincide".into()));
     }
     // Smallest over largest eigenvalue of the 2×2 scatter.
@@ -184,7 +186,12 @@ pub fn derive_pose(
         Solver::Faithful => solve_pnp_iterative(&opts.model, &image, &cam)?,
         Solver::Robust => solve_pnp_robust(&opts.model, &image, &cam)?,
     };
-    if !sol.rvec.iter().chain(sol.tvec.iter()).all(|v| v.is_finite()) {
+    if !sol
+        .rvec
+        .iter()
+        .chain(sol.tvec.iter())
+        .all(|v| v.is_finite())
+    {
         return Err(PnpError::NonFinite("solvePnP result".into()));
     }
     let raw = rq_decomp3x3(&rodrigues(&sol.rvec)).angles;
@@ -233,7 +240,13 @@ mod tests {
         assert!(matches!(e, Err(PnpError::Degenerate(_))), "{e:?}");
         let mut nan = line;
         nan[2][1] = f64::NAN;
-        assert!(matches!(derive_pose(&nan, 100, 100, &DeriveOptions::default()), Err(PnpError::NonFinite(_))));
-        assert!(matches!(derive_pose(&line, 0, 100, &DeriveOptions::default()), Err(PnpError::BadImageSize { .. })));
+        assert!(matches!(
+            derive_pose(&nan, 100, 100, &DeriveOptions::default()),
+            Err(PnpError::NonFinite(_))
+        ));
+        assert!(matches!(
+            derive_pose(&line, 0, 100, &DeriveOptions::default()),
+            Err(PnpError::BadImageSize { .. })
+        ));
     }
 }

@@ -19,7 +19,8 @@ pub fn is_planar(model: &[Vector3<f64>]) -> bool {
     }
     let mut w = mm.symmetric_eigenvalues().map(f64::abs);
     w.as_mut_slice().sort_by(|a, b| b.total_cmp(a));
-    !(w[2] / w[1] >= 1e-3)
+    let ratio = w[2] / w[1];
+    ratio.is_nan() || ratio < 1e-3
 }
 
 /// The DLT pose from model points and normalised image points (`K⁻¹·pixel`):
@@ -33,8 +34,34 @@ pub fn dlt_start(
     let mut ll = SMatrix::<f64, 12, 12>::zeros();
     for (m, p) in model.iter().zip(normalised) {
         let (x, y) = (-p.x, -p.y);
-        let r1: [f64; 12] = [m.x, m.y, m.z, 1.0, 0.0, 0.0, 0.0, 0.0, x * m.x, x * m.y, x * m.z, x];
-        let r2: [f64; 12] = [0.0, 0.0, 0.0, 0.0, m.x, m.y, m.z, 1.0, y * m.x, y * m.y, y * m.z, y];
+        let r1: [f64; 12] = [
+            m.x,
+            m.y,
+            m.z,
+            1.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            x * m.x,
+            x * m.y,
+            x * m.z,
+            x,
+        ];
+        let r2: [f64; 12] = [
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            m.x,
+            m.y,
+            m.z,
+            1.0,
+            y * m.x,
+            y * m.y,
+            y * m.z,
+            y,
+        ];
         for row in [r1, r2] {
             for a in 0..12 {
                 if row[a] == 0.0 {
@@ -65,7 +92,7 @@ pub fn dlt_start(
         tt = -tt;
     }
     let sc = rr.norm();
-    if !(sc > f64::EPSILON) {
+    if sc.is_nan() || sc <= f64::EPSILON {
         return Err(PnpError::Degenerate("DLT scale is zero".into()));
     }
     let svd = rr.svd(true, true);

@@ -34,11 +34,15 @@ mod robust;
 mod rodrigues;
 mod rq;
 
-pub use derive::{apply_fix, derive_pose, wrap_angles, DeriveOptions, DeriveStatus, Derivation, Fix, Solver};
+pub use derive::{
+    apply_fix, derive_pose, wrap_angles, Derivation, DeriveOptions, DeriveStatus, Fix, Solver,
+};
 pub use dlt::{dlt_start, is_planar};
 pub use error::PnpError;
 pub use iterative::{solve_pnp_from_guess, solve_pnp_iterative, PnpSolution};
-pub use model::{canonical_model, six_points, PointSet, CANONICAL_MODEL, LANDMARK_POINTS_68, MESH_POINTS};
+pub use model::{
+    canonical_model, six_points, PointSet, CANONICAL_MODEL, LANDMARK_POINTS_68, MESH_POINTS,
+};
 pub use project::project_points;
 pub use robust::{is_behind_camera, reprojection_rmse, solve_pnp_robust};
 pub use rodrigues::{rodrigues, rodrigues_inverse, rodrigues_with_jacobian, RodriguesJacobian};

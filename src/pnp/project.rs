@@ -16,7 +16,10 @@ pub fn project_points(
     cam: &Camera,
 ) -> Vec<Vector2<f64>> {
     let r = rodrigues(rvec);
-    model.iter().map(|m| project_one(&r, tvec, m, cam)).collect()
+    model
+        .iter()
+        .map(|m| project_one(&r, tvec, m, cam))
+        .collect()
 }
 
 fn project_one(r: &Matrix3<f64>, t: &Vector3<f64>, m: &Vector3<f64>, cam: &Camera) -> Vector2<f64> {
@@ -105,7 +108,10 @@ mod tests {
                 for c in 0..2 {
                     let fd = (ea[2 * i + c] - eb[2 * i + c]) / (2.0 * h);
                     let an = jac[i][(c, k)];
-                    assert!((fd - an).abs() < 1e-4 * (1.0 + an.abs()), "{k} {i} {c}: {fd} {an}");
+                    assert!(
+                        (fd - an).abs() < 1e-4 * (1.0 + an.abs()),
+                        "{k} {i} {c}: {fd} {an}"
+                    );
                 }
             }
         }

@@ -4,8 +4,10 @@
 
 use nalgebra::{Vector2, Vector3};
 
-use super::iterative::{check_inputs, normalise, solve_pnp_from_guess, solve_pnp_iterative, PnpSolution};
 use super::error::PnpError;
+use super::iterative::{
+    check_inputs, normalise, solve_pnp_from_guess, solve_pnp_iterative, PnpSolution,
+};
 use super::project::project_points;
 use super::rodrigues::{rodrigues, rodrigues_inverse};
 use crate::camera::Camera;
@@ -39,22 +41,40 @@ pub fn reprojection_rmse(
     cam: &Camera,
 ) -> f64 {
     let proj = project_points(model, rvec, tvec, cam);
-    let ss: f64 = proj.iter().zip(image).map(|(p, o)| (p - o).norm_squared()).sum();
+    let ss: f64 = proj
+        .iter()
+        .zip(image)
+        .map(|(p, o)| (p - o).norm_squared())
+        .sum();
     (ss / image.len().max(1) as f64).sqrt()
 }
 
 /// A translation placing the model, turned by `rvec`, in front of the camera at the
 /// depth its spread suggests, its centroid on the image points' centroid ray.
-fn seed_translation(model: &[Vector3<f64>], normalised: &[Vector2<f64>], rvec: &Vector3<f64>) -> Vector3<f64> {
+fn seed_translation(
+    model: &[Vector3<f64>],
+    normalised: &[Vector2<f64>],
+    rvec: &Vector3<f64>,
+) -> Vector3<f64> {
     let n = model.len() as f64;
     let r = rodrigues(rvec);
     let mc = model.iter().fold(Vector3::zeros(), |a, m| a + r * m) / n;
     let ic = normalised.iter().fold(Vector2::zeros(), |a, p| a + p) / n;
-    let sm = (model.iter().map(|m| {
-        let d = r * m - mc;
-        d.x * d.x + d.y * d.y
-    }).sum::<f64>() / n).sqrt();
-    let si = (normalised.iter().map(|p| (p - ic).norm_squared()).sum::<f64>() / n).sqrt();
+    let sm = (model
+        .iter()
+        .map(|m| {
+            let d = r * m - mc;
+            d.x * d.x + d.y * d.y
+        })
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    let si = (normalised
+        .iter()
+        .map(|p| (p - ic).norm_squared())
+        .sum::<f64>()
+        / n)
+        .sqrt();
     let z = if si > 0.0 { sm / si } else { sm * 10.0 };
     Vector3::new(ic.x * z, ic.y * z, z) - Vector3::new(mc.x, mc.y, 0.0)
 }

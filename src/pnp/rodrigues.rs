@@ -67,7 +67,11 @@ pub fn rodrigues_inverse(m: &Matrix3<f64>) -> Vector3<f64> {
         return Vector3::zeros();
     };
     let r = u * vt;
-    let mut v = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]);
+    let mut v = Vector3::new(
+        r[(2, 1)] - r[(1, 2)],
+        r[(0, 2)] - r[(2, 0)],
+        r[(1, 0)] - r[(0, 1)],
+    );
     let s = (v.norm_squared() * 0.25).sqrt();
     let c = ((r[(0, 0)] + r[(1, 1)] + r[(2, 2)] - 1.0) * 0.5).clamp(-1.0, 1.0);
     let theta = c.acos();
