@@ -1,12 +1,12 @@
 //! The Rust port against OpenCV 4.10's own numbers (fixtures/pnp/make_reference.py).
 
 use bengal_hp::pnp::{
-    apply_fix, canonical_model, derive_pose, rodrigues, rodrigues_inverse, rq_decomp3x3,
-    DeriveOptions, DeriveStatus, Fix, Solver,
+    apply_fix, canonical_model, derive_pose, reprojection_rmse, rodrigues, rodrigues_inverse,
+    rq_decomp3x3, solve_pnp_from_guess, DeriveOptions, DeriveStatus, Fix, Solver,
 };
-use bengal_hp::pose::angular_distance;
-use bengal_hp::EulerAngles;
-use nalgebra::{Matrix3, Vector3};
+use bengal_hp::pose::{angular_distance, rx};
+use bengal_hp::{Camera, EulerAngles};
+use nalgebra::{Matrix3, Vector2, Vector3};
 
 const SOLVEPNP: &str = include_str!("../fixtures/pnp/solvepnp.csv");
 const RODRIGUES: &str = include_str!("../fixtures/pnp/rodrigues.csv");
@@ -27,6 +27,9 @@ struct Case {
     fixed: EulerAngles,
     /// The pose the points were rendered from, as the paper's pipeline reports it.
     truth: EulerAngles,
+    /// The rotation vector and translation the points were rendered from.
+    true_rvec: Vector3<f64>,
+    true_tvec: Vector3<f64>,
 }
 
 fn cases() -> Vec<Case> {
@@ -53,6 +56,10 @@ fn cases() -> Vec<Case> {
                 // Rendered as R = Rz(roll)·Ry(yaw)·Rx(pitch)·Rx(180°): what the pipeline
                 // reports for it is the mirror-fixed decomposition of that matrix.
                 truth: apply_fix(EulerAngles::new(v(28) + 180.0, v(29), v(30)), Fix::Mirror),
+                true_rvec: rodrigues_inverse(
+                    &(EulerAngles::new(v(28), v(29), v(30)).to_matrix() * rx(180.0)),
+                ),
+                true_tvec: Vector3::new(v(31), v(32), v(33)),
             }
         })
         .collect()
@@ -145,6 +152,21 @@ fn behind_camera_cases_are_flagged_and_robust_recovers_them() {
         flagged += 1;
         let r = derive_pose(&c.points, c.width, c.height, &robust).unwrap();
         assert_eq!(r.status, DeriveStatus::Ok, "line {}", c.line);
+        // The robust solution is at least as good a fit as OpenCV's own refinement
+        // started from the true pose (the in-front minimum near the truth).
+        let image: Vec<Vector2<f64>> = c.points.iter().map(|p| Vector2::new(p[0], p[1])).collect();
+        let cam = Camera::for_image(c.width, c.height);
+        let model = canonical_model();
+        let from_truth =
+            solve_pnp_from_guess(&model, &image, &cam, &c.true_rvec, &c.true_tvec).unwrap();
+        let truth_fit = reprojection_rmse(&model, &image, &from_truth.rvec, &from_truth.tvec, &cam);
+        assert!(
+            r.reproj_rmse_px <= truth_fit + 1e-6,
+            "line {}: robust fit {} px, refinement from the truth {} px",
+            c.line,
+            r.reproj_rmse_px,
+            truth_fit
+        );
         // The points carry up to 3 px of noise on a face as small as 30 px, so the
         // recovered pose is judged against the rendered truth with a loose bound.
         let err = max_angle_diff(&r.angles, &c.truth);

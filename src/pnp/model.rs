@@ -59,3 +59,26 @@ pub fn six_points(points: &[[f64; 3]], set: PointSet) -> Result<[[f64; 2]; 6], P
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn picks_the_six_points_in_order() {
+        let pts: Vec<[f64; 3]> = (0..478).map(|i| [i as f64, -(i as f64), 0.5]).collect();
+        let l = six_points(&pts[..68], PointSet::Landmarks).unwrap();
+        assert_eq!(l[0], [30.0, -30.0]);
+        assert_eq!(l[5], [54.0, -54.0]);
+        let m = six_points(&pts, PointSet::Mesh).unwrap();
+        assert_eq!(m[1], [152.0, -152.0]);
+        assert_eq!(m[3], [263.0, -263.0]);
+        assert_eq!(
+            six_points(&pts[..68], PointSet::Mesh),
+            Err(PnpError::MissingLandmarks {
+                needed: 152,
+                available: 68
+            })
+        );
+    }
+}

@@ -117,3 +117,31 @@ pub fn solve_pnp_robust(
     best.map(|b| b.2)
         .ok_or_else(|| PnpError::Degenerate("no finite solution from any start".into()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cheirality_by_hand() {
+        let model = [Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.0, 0.0, -100.0)];
+        // Identity rotation: the second point sits at z = 50 - 100 < 0.
+        assert!(is_behind_camera(
+            &model,
+            &Vector3::zeros(),
+            &Vector3::new(0.0, 0.0, 50.0)
+        ));
+        assert!(!is_behind_camera(
+            &model,
+            &Vector3::zeros(),
+            &Vector3::new(0.0, 0.0, 150.0)
+        ));
+        // Turned by 180° about x, the point comes to z = 50 + 100.
+        let flip = Vector3::new(std::f64::consts::PI, 0.0, 0.0);
+        assert!(!is_behind_camera(
+            &model,
+            &flip,
+            &Vector3::new(0.0, 0.0, 50.0)
+        ));
+    }
+}
