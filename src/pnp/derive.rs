@@ -231,6 +231,44 @@ mod tests {
     }
 
     #[test]
+    fn hostile_inputs_return_without_panicking() {
+        let base: [[f64; 2]; 6] = [
+            [320.0, 240.0],
+            [322.0, 330.0],
+            [260.0, 200.0],
+            [380.0, 200.0],
+            [280.0, 290.0],
+            [360.0, 290.0],
+        ];
+        for scale in [1e-300, 1e-12, 1.0, 1e12, 1e150, 1e300, f64::MAX] {
+            let pts = base.map(|p| [p[0] * scale, p[1] * scale]);
+            for (w, h) in [(640, 480), (1, 1), (u32::MAX, u32::MAX)] {
+                for solver in [Solver::Faithful, Solver::Robust] {
+                    let opts = DeriveOptions {
+                        solver,
+                        ..DeriveOptions::default()
+                    };
+                    if let Ok(d) = derive_pose(&pts, w, h, &opts) {
+                        assert!(d.angles.is_finite() && d.rvec.iter().all(|v| v.is_finite()));
+                    }
+                }
+            }
+        }
+        // These hand-placed points are no exact view of the model: the faithful solver
+        // falls into the behind-camera trap (OpenCV 4.10 gives tz ≈ −2469 on them too),
+        // the robust one does not.
+        let d = derive_pose(&base, 640, 480, &DeriveOptions::default()).unwrap();
+        assert_eq!(d.status, DeriveStatus::BehindCamera);
+        let robust = DeriveOptions {
+            solver: Solver::Robust,
+            ..DeriveOptions::default()
+        };
+        let r = derive_pose(&base, 640, 480, &robust).unwrap();
+        assert_eq!(r.status, DeriveStatus::Ok);
+        assert!(r.tvec.z > 0.0);
+    }
+
+    #[test]
     fn degenerate_points_are_errors() {
         let same = [[10.0, 10.0]; 6];
         let e = derive_pose(&same, 100, 100, &DeriveOptions::default());

@@ -7,6 +7,9 @@ use nalgebra::{Matrix3, SMatrix, SymmetricEigen, Vector2, Vector3};
 use super::error::PnpError;
 use super::rodrigues::rodrigues_inverse;
 
+/// Iteration cap for nalgebra's iterative decompositions (they converge in a few dozen).
+pub(crate) const MAX_SWEEPS: usize = 1000;
+
 /// True when the model is planar by OpenCV's test: the smallest singular value of the
 /// centred scatter matrix is below 1e-3 of the middle one.
 pub fn is_planar(model: &[Vector3<f64>]) -> bool {
@@ -76,7 +79,8 @@ pub fn dlt_start(
     if ll.iter().any(|v| !v.is_finite()) {
         return Err(PnpError::NonFinite("DLT system".into()));
     }
-    let eig = SymmetricEigen::new(ll);
+    let eig = SymmetricEigen::try_new(ll, f64::EPSILON, MAX_SWEEPS)
+        .ok_or_else(|| PnpError::Degenerate("DLT eigen-decomposition did not converge".into()))?;
     let k = eig
         .eigenvalues
         .iter()
@@ -95,8 +99,8 @@ pub fn dlt_start(
     if sc.is_nan() || sc <= f64::EPSILON {
         return Err(PnpError::Degenerate("DLT scale is zero".into()));
     }
-    let svd = rr.svd(true, true);
-    let (Some(u), Some(vt)) = (svd.u, svd.v_t) else {
+    let svd = rr.try_svd(true, true, f64::EPSILON, MAX_SWEEPS);
+    let Some((Some(u), Some(vt))) = svd.map(|s| (s.u, s.v_t)) else {
         return Err(PnpError::Degenerate("DLT rotation SVD failed".into()));
     };
     let r = u * vt;

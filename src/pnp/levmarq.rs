@@ -46,13 +46,20 @@ fn step(jtj: &M6, jte: &V6, prev: &[f64; 6], lambda_lg10: i32) -> [f64; 6] {
 /// Cholesky gives the same solution to rounding when it succeeds, and the SVD
 /// pseudo-inverse takes over when it does not.
 fn solve(a: M6, b: &V6) -> V6 {
+    if !(a.iter().chain(b.iter()).all(|v| v.is_finite())) {
+        return V6::zeros();
+    }
     if let Some(ch) = a.cholesky() {
         return ch.solve(b);
     }
-    let svd = a.svd(true, true);
-    let wmax = svd.singular_values.max();
-    svd.solve(b, wmax * f64::EPSILON * 6.0)
-        .unwrap_or_else(|_| V6::zeros())
+    match a.try_svd(true, true, f64::EPSILON, super::dlt::MAX_SWEEPS) {
+        Some(svd) => {
+            let wmax = svd.singular_values.max();
+            svd.solve(b, wmax * f64::EPSILON * 6.0)
+                .unwrap_or_else(|_| V6::zeros())
+        }
+        None => V6::zeros(),
+    }
 }
 
 fn norm(v: &[f64]) -> f64 {

@@ -62,8 +62,8 @@ pub fn rodrigues_inverse(m: &Matrix3<f64>) -> Vector3<f64> {
     if m.iter().any(|v| !v.is_finite() || v.abs() > 100.0) {
         return Vector3::zeros();
     }
-    let svd = m.svd(true, true);
-    let (Some(u), Some(vt)) = (svd.u, svd.v_t) else {
+    let svd = m.try_svd(true, true, f64::EPSILON, 1000);
+    let Some((Some(u), Some(vt))) = svd.map(|s| (s.u, s.v_t)) else {
         return Vector3::zeros();
     };
     let r = u * vt;
