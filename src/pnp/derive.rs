@@ -6,12 +6,13 @@ use serde::{Deserialize, Serialize};
 
 use super::error::PnpError;
 use super::iterative::solve_pnp_iterative;
-use super::model::canonical_model;
+use super::model::{canonical_model, six_points, PointSet};
 use super::robust::{is_behind_camera, reprojection_rmse, solve_pnp_robust};
 use super::rodrigues::rodrigues;
 use super::rq::rq_decomp3x3;
 use crate::camera::Camera;
 use crate::pose::{wrap180, EulerAngles};
+use crate::sample::Annotation;
 
 /// The correction applied to the raw RQDecomp3x3 angles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -211,6 +212,22 @@ pub fn derive_pose(
     })
 }
 
+/// [`derive_pose`] on the six points of a stored annotation: the 68 landmarks or the
+/// mesh, by `set`. A missing mesh or a short landmark list is [`PnpError::MissingLandmarks`].
+pub fn derive_from_annotation(
+    annotation: &Annotation,
+    set: PointSet,
+    width: u32,
+    height: u32,
+    opts: &DeriveOptions,
+) -> Result<Derivation, PnpError> {
+    let points: &[[f64; 3]] = match set {
+        PointSet::Landmarks => &annotation.landmarks,
+        PointSet::Mesh => annotation.mesh.as_deref().unwrap_or(&[]),
+    };
+    derive_pose(&six_points(points, set)?, width, height, opts)
+}
+
 /// Undoes nothing but normalises: exposed for callers that re-apply fixes to raw angles.
 pub fn wrap_angles(a: EulerAngles) -> EulerAngles {
     EulerAngles::new(wrap180(a.pitch), wrap180(a.yaw), wrap180(a.roll))
@@ -266,6 +283,34 @@ mod tests {
         let r = derive_pose(&base, 640, 480, &robust).unwrap();
         assert_eq!(r.status, DeriveStatus::Ok);
         assert!(r.tvec.z > 0.0);
+    }
+
+    #[test]
+    fn from_annotation_picks_landmarks_or_mesh() {
+        let mut ann = Annotation::default();
+        let opts = DeriveOptions::default();
+        assert_eq!(
+            derive_from_annotation(&ann, PointSet::Mesh, 640, 480, &opts),
+            Err(PnpError::MissingLandmarks {
+                needed: 1,
+                available: 0
+            })
+        );
+        let face = [
+            [320.0, 240.0],
+            [322.0, 330.0],
+            [260.0, 200.0],
+            [380.0, 200.0],
+            [280.0, 290.0],
+            [360.0, 290.0],
+        ];
+        ann.landmarks = vec![[0.0; 3]; 68];
+        for (k, &i) in super::super::LANDMARK_POINTS_68.iter().enumerate() {
+            ann.landmarks[i] = [face[k][0], face[k][1], 0.0];
+        }
+        let a = derive_from_annotation(&ann, PointSet::Landmarks, 640, 480, &opts).unwrap();
+        let b = derive_pose(&face, 640, 480, &opts).unwrap();
+        assert_eq!(a, b);
     }
 
     #[test]
