@@ -5,22 +5,29 @@
 //! fix. [`derive_pose`] runs the whole chain for six image points; the pieces are public
 //! for tests and for the synthetic-release generator ([`project_points`]).
 //!
+//! Reading the angles: the face model looks along +z with y up, so the frontal pose is
+//! `R = Rx(180°)` and raw RQDecomp3x3 pitch is near ±180 for frontal faces; the mirror fix
+//! folds it back. A pose the pipeline reports as `(p, y, r)` (with |p|, |r| < 90, |y| < 90)
+//! is the rotation `Rz(r)·Ry(y)·Rx(180° − p)`:
+//!
 //! ```
-//! use bengal_hp::pnp::{canonical_model, derive_pose, project_points, DeriveOptions};
-//! use bengal_hp::{Camera, EulerAngles};
+//! use bengal_hp::pnp::{canonical_model, derive_pose, project_points, rodrigues_inverse, DeriveOptions};
+//! use bengal_hp::pose::{rx, ry, rz};
+//! use bengal_hp::Camera;
 //! use nalgebra::Vector3;
 //!
 //! // Render the model at a known pose, then re-derive it.
+//! let (p, y, r) = (10.0, -25.0, 5.0);
 //! let cam = Camera::for_image(640, 480);
-//! let truth = EulerAngles::new(10.0, -25.0, 5.0);
-//! // The paper's frontal pose is Rx(180°): raw pitch ≈ ±180 before the mirror fix.
-//! let m = truth.to_matrix() * bengal_hp::pose::rx(180.0);
-//! let rvec = bengal_hp::pnp::rodrigues_inverse(&m);
+//! let rvec = rodrigues_inverse(&(rz(r) * ry(y) * rx(180.0 - p)));
 //! let tvec = Vector3::new(0.0, 0.0, 2000.0);
 //! let px = project_points(&canonical_model(), &rvec, &tvec, &cam);
 //! let points: [[f64; 2]; 6] = std::array::from_fn(|i| [px[i].x, px[i].y]);
 //! let d = derive_pose(&points, 640, 480, &DeriveOptions::default()).unwrap();
-//! assert!((d.raw.yaw - truth.yaw).abs() < 1e-6);
+//! assert!((d.angles.pitch - p).abs() < 1e-6);
+//! assert!((d.angles.yaw - y).abs() < 1e-6);
+//! assert!((d.angles.roll - r).abs() < 1e-6);
+//! assert!((d.raw.pitch - (180.0 - p)).abs() < 1e-6);
 //! ```
 
 mod derive;
