@@ -11,7 +11,7 @@ use super::robust::{is_behind_camera, reprojection_rmse, solve_pnp_robust};
 use super::rodrigues::rodrigues;
 use super::rq::rq_decomp3x3;
 use crate::camera::Camera;
-use crate::pose::{wrap180, EulerAngles};
+use crate::pose::EulerAngles;
 use crate::sample::Annotation;
 
 /// The correction applied to the raw RQDecomp3x3 angles.
@@ -226,11 +226,6 @@ pub fn derive_from_annotation(
         PointSet::Mesh => annotation.mesh.as_deref().unwrap_or(&[]),
     };
     derive_pose(&six_points(points, set)?, width, height, opts)
-}
-
-/// Undoes nothing but normalises: exposed for callers that re-apply fixes to raw angles.
-pub fn wrap_angles(a: EulerAngles) -> EulerAngles {
-    EulerAngles::new(wrap180(a.pitch), wrap180(a.yaw), wrap180(a.roll))
 }
 
 #[cfg(test)]

@@ -42,8 +42,8 @@ mod rodrigues;
 mod rq;
 
 pub use derive::{
-    apply_fix, derive_from_annotation, derive_pose, wrap_angles, Derivation, DeriveOptions,
-    DeriveStatus, Fix, Solver,
+    apply_fix, derive_from_annotation, derive_pose, Derivation, DeriveOptions, DeriveStatus, Fix,
+    Solver,
 };
 pub use dlt::{dlt_start, is_planar};
 pub use error::PnpError;
