@@ -77,9 +77,11 @@ pub struct InspectReport {
     pub files: usize,
     /// The distinct key sets, most common first.
     pub key_sets: Vec<KeySet>,
-    /// Files that could not be read, with the reason (at most 20).
+    /// Files that could not be read, with the reason (at most 20): npz files,
+    /// metadata CSVs, and entries skipped while listing the release (unsafe or
+    /// duplicate zip names, encrypted entries, symbolic link loops).
     pub unreadable: Vec<String>,
-    /// How many files could not be read.
+    /// How many files could not be read (or were skipped).
     pub unreadable_count: usize,
     /// The detected schema, if detection succeeded.
     pub schema: Option<Schema>,
@@ -158,6 +160,20 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
     let mut sets: BTreeMap<String, KeySet> = BTreeMap::new();
     let mut unreadable = Vec::new();
     let mut unreadable_count = 0;
+    let mut note = |message: String| {
+        unreadable_count += 1;
+        if unreadable.len() < 20 {
+            unreadable.push(message);
+        }
+    };
+    for issue in release.listing_issues() {
+        let shown = if release.is_zip() {
+            format!("{}!/{}", release.location(), issue.path)
+        } else {
+            issue.path.clone()
+        };
+        note(format!("{shown}: {}", issue.problem));
+    }
     for (shown, r) in results {
         match r {
             Ok(keys) => {
@@ -168,12 +184,7 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
                 });
                 e.files += 1;
             }
-            Err(e) => {
-                unreadable_count += 1;
-                if unreadable.len() < 20 {
-                    unreadable.push(e.to_string());
-                }
-            }
+            Err(e) => note(e.to_string()),
         }
     }
     let mut key_sets: Vec<KeySet> = sets.into_values().collect();
@@ -188,8 +199,8 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
     };
     let mut csv = Vec::new();
     for split in Split::ALL {
-        if let Ok(m) = release.metadata(split) {
-            csv.push(CsvInfo {
+        match release.metadata(split) {
+            Ok(m) => csv.push(CsvInfo {
                 split,
                 rows: m.records.len(),
                 header: m.header.clone(),
@@ -197,7 +208,8 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
                     .iter()
                     .map(|f| (f.name().to_string(), m.columns.name(*f).map(str::to_string)))
                     .collect(),
-            });
+            }),
+            Err(e) => note(e.to_string()),
         }
     }
     Ok(InspectReport {
@@ -211,6 +223,20 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
         schema_error,
         csv,
     })
+}
+
+impl InspectReport {
+    /// True when nothing is wrong: a schema was detected, every file could be
+    /// read, and no key holds an array that cannot be read (object/pickle,
+    /// strings, a shape that does not match the data…).
+    pub fn is_clean(&self) -> bool {
+        self.schema.is_some()
+            && self.unreadable_count == 0
+            && self
+                .key_sets
+                .iter()
+                .all(|s| s.keys.iter().all(|k| k.problem.is_none()))
+    }
 }
 
 fn shape_str(shape: &[usize]) -> String {
@@ -312,6 +338,14 @@ impl Report for InspectReport {
 
     fn notes(&self) -> Vec<String> {
         let mut n = Vec::new();
+        for set in &self.key_sets {
+            for k in set.keys.iter().filter(|k| k.problem.is_some()) {
+                n.push(format!(
+                    "{} file(s) hold key {:?} that cannot be read, e.g. {}",
+                    set.files, k.name, set.example
+                ));
+            }
+        }
         if self.unreadable_count > 0 {
             n.push(format!(
                 "{} file(s) could not be read:",

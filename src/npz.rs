@@ -124,6 +124,31 @@ fn unsupported_reason(descr: &str) -> String {
     }
 }
 
+/// The header's declared length must fit in the bytes present: ndarray-npy
+/// allocates that many bytes before reading them, and a version 2/3 header
+/// declares its length in 4 bytes (up to 4 GiB), so a 20-byte payload could
+/// otherwise make it allocate gigabytes. `None` when the length fits (or the
+/// payload is too short or not `.npy` at all: the header parser says why).
+fn header_len_problem(bytes: &[u8]) -> Option<String> {
+    if bytes.len() < 10 || !bytes.starts_with(b"\x93NUMPY") {
+        return None;
+    }
+    let (start, len) = match bytes[6] {
+        1 => (10, u64::from(u16::from_le_bytes([bytes[8], bytes[9]]))),
+        _ if bytes.len() >= 12 => (
+            12,
+            u64::from(u32::from_le_bytes([
+                bytes[8], bytes[9], bytes[10], bytes[11],
+            ])),
+        ),
+        _ => return None,
+    };
+    let present = bytes.len() as u64 - start;
+    (len > present).then(|| {
+        format!("bad .npy header: it declares {len} header bytes but only {present} follow")
+    })
+}
+
 /// Parses one `.npy` payload (header + data). Problems are recorded in the
 /// returned array's `problem`, never raised: one bad key does not hide the others.
 pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
@@ -135,6 +160,10 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
         values: None,
         problem: None,
     };
+    if let Some(problem) = header_len_problem(bytes) {
+        arr.problem = Some(problem);
+        return arr;
+    }
     let mut cur = Cursor::new(bytes);
     let header = match Header::from_reader(&mut cur) {
         Ok(h) => h,
@@ -205,7 +234,9 @@ pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
                 f.size()
             )));
         }
-        let mut data = Vec::with_capacity(f.size() as usize);
+        // The declared size is only a hint: a hostile entry may declare the limit
+        // and hold nothing, so the up-front reservation is capped.
+        let mut data = Vec::with_capacity(f.size().min(1 << 20) as usize);
         (&mut f)
             .take(limit + 1)
             .read_to_end(&mut data)
@@ -216,4 +247,50 @@ pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
         return Err(bad("the archive holds no arrays".into()));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Found by `cargo fuzz run npz`: a version 2.0 header declaring a
+    /// 3.6 GB header length over a few bytes made ndarray-npy allocate it.
+    #[test]
+    fn a_header_length_past_the_end_is_refused_before_allocating() {
+        let mut b = b"\x93NUMPY\x02\x00".to_vec();
+        b.extend(0xD885_0576u32.to_le_bytes());
+        b.extend(b"{'descr': '<U1'");
+        let a = read_npy("k", &b);
+        assert_eq!(
+            a.problem.as_deref(),
+            Some("bad .npy header: it declares 3632596342 header bytes but only 15 follow")
+        );
+        // Version 1.0: a 2-byte length.
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend(500u16.to_le_bytes());
+        b.extend([b' '; 20]);
+        let a = read_npy("k", &b);
+        assert_eq!(
+            a.problem.as_deref(),
+            Some("bad .npy header: it declares 500 header bytes but only 20 follow")
+        );
+    }
+
+    #[test]
+    fn a_well_formed_version_2_header_still_reads() {
+        let dict = b"{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }";
+        let mut h = dict.to_vec();
+        while !(12 + h.len() + 1).is_multiple_of(64) {
+            h.push(b' ');
+        }
+        h.push(b'\n');
+        let mut b = b"\x93NUMPY\x02\x00".to_vec();
+        b.extend((h.len() as u32).to_le_bytes());
+        b.extend(&h);
+        b.extend(1.5f64.to_le_bytes());
+        b.extend((-2.0f64).to_le_bytes());
+        let a = read_npy("k", &b);
+        assert_eq!(a.problem, None);
+        assert_eq!(a.values, Some(vec![1.5, -2.0]));
+    }
 }

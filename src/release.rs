@@ -404,6 +404,14 @@ impl Release {
         annotation_from_arrays(&self.display(&self.npz_path(split, npz)), &arrays, schema)
     }
 
+    /// Decodes one head image, bounded by the byte and pixel limits (the
+    /// header's width × height is checked first; see [`crate::limits::decode_image`]).
+    pub fn load_image(&self, split: Split, image: &str) -> Result<image::DynamicImage> {
+        let rel = self.image_path(split, image);
+        let bytes = self.read(&rel)?;
+        crate::limits::decode_image(&self.display(&rel), &bytes, &self.options.limits)
+    }
+
     /// The annotation file name that pairs with an image (same stem), if present.
     pub fn npz_for(&self, split: Split, image: &str) -> Option<&str> {
         let want = format!("{}.npz", stem(image));

@@ -79,6 +79,16 @@ fn read_limited(mut r: impl Read, limit: u64, what: &str) -> Result<Vec<u8>> {
     Ok(buf)
 }
 
+/// An absolute name (`/x`, `\\x`, `C:x`) or one with a `..` component. The
+/// zip crate's `enclosed_name` accepts both when they stay inside the archive
+/// (it drops the root and resolves `a/../b`); a release has no reason to hold
+/// either, and such a name could shadow a real entry, so they are skipped.
+fn is_unsafe_name(raw: &str) -> bool {
+    raw.starts_with(['/', '\\'])
+        || raw.as_bytes().get(1) == Some(&b':')
+        || raw.split(['/', '\\']).any(|c| c == "..")
+}
+
 /// A release unpacked on disk.
 #[derive(Debug)]
 pub struct DirSource {
@@ -165,6 +175,17 @@ impl Source for DirSource {
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
         let full = self.root.join(path);
         let f = File::open(&full).map_err(|e| Error::io(full.display(), e))?;
+        // Refuse an oversized file before reading any of it.
+        let len = f
+            .metadata()
+            .map_err(|e| Error::io(full.display(), e))?
+            .len();
+        if len > limit {
+            return Err(Error::Invalid(format!(
+                "{}: {len} bytes, more than the limit of {limit} (raise it with --max-entry-bytes)",
+                full.display()
+            )));
+        }
         read_limited(f, limit, &full.display().to_string())
     }
     fn read_prefix(&self, path: &str, max: u64) -> Result<Vec<u8>> {
@@ -269,7 +290,7 @@ impl ZipSource {
             if f.is_dir() {
                 continue;
             }
-            let Some(safe) = f.enclosed_name() else {
+            let Some(safe) = f.enclosed_name().filter(|_| !is_unsafe_name(&raw_name)) else {
                 issues.push(ListingIssue {
                     path: raw_name,
                     problem: "unsafe entry name (absolute or with `..`): skipped".into(),
@@ -362,17 +383,24 @@ impl Source for ZipSource {
             });
         }
         let declared = f.size();
-        let buf = read_limited(f, limit, &what).map_err(|e| match e {
-            Error::Io { source, .. } => Error::Zip {
+        // Never inflate more than one byte past the declared size: an entry that
+        // lies about its size (a zip bomb) stops there instead of at the limit.
+        let mut buf = Vec::new();
+        f.take(declared.saturating_add(1))
+            .read_to_end(&mut buf)
+            .map_err(|e| Error::Zip {
                 path: what.clone(),
-                message: format!("corrupt entry: {source}"),
-            },
-            other => other,
-        })?;
+                message: format!("corrupt entry: {e}"),
+            })?;
         if buf.len() as u64 != declared {
+            let holds = if buf.len() as u64 > declared {
+                "more".to_string()
+            } else {
+                buf.len().to_string()
+            };
             return Err(Error::Zip {
                 path: what,
-                message: format!("entry declares {declared} bytes but holds {}", buf.len()),
+                message: format!("entry declares {declared} bytes but holds {holds}"),
             });
         }
         Ok(buf)

@@ -43,7 +43,7 @@ pub fn run(a: InspectArgs) -> Result<ExitCode> {
         inspect_release(&a.release.open(&a.path)?)?
     };
     emit(&report, &a.out)?;
-    Ok(if report.schema.is_some() && report.unreadable_count == 0 {
+    Ok(if report.is_clean() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

@@ -123,6 +123,9 @@ pub struct ReleaseArgs {
     /// The largest CSV field, in bytes.
     #[arg(long, value_name = "BYTES")]
     pub max_csv_field: Option<usize>,
+    /// The most entries in a zip archive (or files under a release folder).
+    #[arg(long, value_name = "N")]
+    pub max_entries: Option<usize>,
 }
 
 fn parse_order(s: &str) -> Result<[Axis; 3]> {
@@ -183,6 +186,9 @@ impl ReleaseArgs {
         }
         if let Some(v) = self.max_csv_field {
             limits.max_csv_field_bytes = v;
+        }
+        if let Some(v) = self.max_entries {
+            limits.max_entries = v;
         }
         let mut cols = Vec::new();
         for c in &self.columns {

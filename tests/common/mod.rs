@@ -1,0 +1,326 @@
+//! Shared by the robustness tests: the table of subcommands, a bounded runner
+//! for the CLI, and builders for broken copies of the mini release.
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The mini fixture's release root.
+pub fn mini() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/mini/Bengal-HP_RU")
+}
+
+/// What part of a release an input breaks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Aspect {
+    /// The listing itself: zip structure, entry names, links, an empty folder.
+    Listing,
+    /// An `.npz` annotation file.
+    Npz,
+    /// A metadata CSV that cannot be parsed.
+    Csv,
+    /// A metadata CSV that parses but holds no rows.
+    CsvRows,
+    /// A head image.
+    Image,
+}
+
+/// A subcommand that reads a release.
+pub struct Sub {
+    /// The name, for messages.
+    pub name: &'static str,
+    /// Its arguments; `{release}` becomes the release path, `{out}` a fresh
+    /// folder outside the release.
+    pub args: &'static [&'static str],
+    /// Extra arguments that make it write its outputs (for the read-only test),
+    /// and the files (relative to `{out}`) it must then have written.
+    pub write_args: &'static [&'static str],
+    /// The files it writes with `write_args`, relative to `{out}`.
+    pub writes: &'static [&'static str],
+    /// The aspects it must flag (exit 1 or 2, naming the file) when broken.
+    /// For the others it must only not panic, hang or blow up.
+    pub checks: &'static [Aspect],
+}
+
+/// Every subcommand that reads a release: ONE LINE EACH. Add a new one here and
+/// the hostile corpus, the read-only test and the no-panic sweep cover it.
+pub const SUBCOMMANDS: &[Sub] = &[Sub {
+    name: "inspect",
+    args: &["inspect", "{release}", "--format", "json"],
+    write_args: &["-o", "{out}/inspect.json"],
+    writes: &["inspect.json"],
+    checks: &[Aspect::Listing, Aspect::Npz, Aspect::Csv],
+}];
+
+/// The address-space cap (KiB) each CLI run gets through `ulimit -v`. An
+/// attempt to allocate past it makes the run abort (a signal, not exit 1/2),
+/// which the tests catch. With two rayon threads and two malloc arenas, the
+/// mini release needs well under a quarter of it.
+pub const ADDRESS_SPACE_KIB: u64 = 512 * 1024;
+
+/// The wall-clock cap per CLI run.
+pub const RUN_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// What one bounded CLI run did.
+#[derive(Debug)]
+pub struct Run {
+    /// The command line, for messages.
+    pub line: String,
+    /// The exit code (None when killed by a signal).
+    pub code: Option<i32>,
+    /// Standard output.
+    pub stdout: String,
+    /// Standard error.
+    pub stderr: String,
+    /// Wall time.
+    pub elapsed: Duration,
+}
+
+impl Run {
+    /// Both streams.
+    pub fn all(&self) -> String {
+        format!("{}\n{}", self.stdout, self.stderr)
+    }
+
+    /// Panics unless the run ended by itself with a code in `codes` and no panic message.
+    pub fn assert_sane(&self, codes: &[i32]) {
+        assert!(
+            !self.all().contains("panicked"),
+            "{}: panicked\n{}",
+            self.line,
+            self.stderr
+        );
+        // Past the cap an allocation either aborts ("memory allocation of N
+        // bytes failed", and a signal) or, in `read_to_end`, comes back as an
+        // "out of memory" I/O error that would otherwise pass as a clean refusal.
+        let all = self.all();
+        assert!(
+            !all.contains("memory allocation of") && !all.contains("out of memory"),
+            "{}: ran out of the {ADDRESS_SPACE_KIB} KiB address space\n{}",
+            self.line,
+            all
+        );
+        match self.code {
+            Some(c) if codes.contains(&c) => {}
+            other => panic!(
+                "{}: exit {other:?}, expected one of {codes:?}\nstdout:\n{}\nstderr:\n{}",
+                self.line, self.stdout, self.stderr
+            ),
+        }
+    }
+}
+
+/// Runs the CLI with `args` under an address-space cap and a timeout, in `cwd`.
+/// stdout and stderr go to files (no pipe can fill and stall the child).
+pub fn run_cli(args: &[String], cwd: &Path) -> Run {
+    let bin = assert_cmd::cargo::cargo_bin!("bengal-hp");
+    let logs = tempfile::tempdir().unwrap();
+    let out_path = logs.path().join("stdout");
+    let err_path = logs.path().join("stderr");
+    let line = format!("bengal-hp {}", args.join(" "));
+    let mut child = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "ulimit -v {ADDRESS_SPACE_KIB} && exec \"$0\" \"$@\""
+        ))
+        .arg(bin)
+        .args(args)
+        .current_dir(cwd)
+        .env("RAYON_NUM_THREADS", "2")
+        .env("MALLOC_ARENA_MAX", "2")
+        .env("NO_COLOR", "1")
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&out_path).unwrap())
+        .stderr(std::fs::File::create(&err_path).unwrap())
+        .spawn()
+        .expect("spawn sh");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > RUN_TIMEOUT {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{line}: still running after {RUN_TIMEOUT:?} (a hang?)");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let elapsed = start.elapsed();
+    let read = |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap()).into_owned();
+    Run {
+        line,
+        code: status.code(),
+        stdout: read(&out_path),
+        stderr: read(&err_path),
+        elapsed,
+    }
+}
+
+/// A subcommand's arguments with the placeholders filled in.
+pub fn fill(args: &[&str], release: &Path, out: &Path) -> Vec<String> {
+    args.iter()
+        .map(|a| {
+            a.replace("{release}", &release.display().to_string())
+                .replace("{out}", &out.display().to_string())
+        })
+        .collect()
+}
+
+/// Copies a directory tree (regular files only).
+pub fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let dst = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_tree(&e.path(), &dst);
+        } else {
+            std::fs::copy(e.path(), dst).unwrap();
+        }
+    }
+}
+
+/// Every regular file under `dir` (relative, `/`-separated) with its bytes.
+pub fn files_of(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    for e in walkdir::WalkDir::new(dir).sort_by_file_name() {
+        let e = e.unwrap();
+        if e.file_type().is_file() {
+            let rel = e.path().strip_prefix(dir).unwrap();
+            let rel = rel.to_str().unwrap().replace('\\', "/");
+            out.insert(rel, std::fs::read(e.path()).unwrap());
+        }
+    }
+    out
+}
+
+/// Writes a zip holding `entries` (name, bytes), deflated, in order. Names are
+/// written as given (the zip writer refuses duplicates: use [`patch_bytes`]).
+pub fn write_zip(path: &Path, entries: &[(String, Vec<u8>)]) {
+    let f = std::fs::File::create(path).unwrap();
+    let mut z = zip::ZipWriter::new(f);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    for (name, bytes) in entries {
+        z.start_file(name.as_str(), opts).unwrap();
+        z.write_all(bytes).unwrap();
+    }
+    z.finish().unwrap();
+}
+
+/// The mini release as zip entries under a top folder `Bengal-HP_RU/`.
+pub fn mini_entries() -> Vec<(String, Vec<u8>)> {
+    files_of(&mini())
+        .into_iter()
+        .map(|(k, v)| (format!("Bengal-HP_RU/{k}"), v))
+        .collect()
+}
+
+/// Replaces every occurrence of `from` by `to` (same length) in `bytes`.
+pub fn patch_bytes(bytes: &mut [u8], from: &[u8], to: &[u8]) -> usize {
+    assert_eq!(from.len(), to.len());
+    let mut n = 0;
+    let mut i = 0;
+    while i + from.len() <= bytes.len() {
+        if &bytes[i..i + from.len()] == from {
+            bytes[i..i + from.len()].copy_from_slice(to);
+            n += 1;
+            i += from.len();
+        } else {
+            i += 1;
+        }
+    }
+    n
+}
+
+fn u16_at(b: &[u8], i: usize) -> usize {
+    u16::from_le_bytes([b[i], b[i + 1]]) as usize
+}
+
+fn u32_at(b: &[u8], i: usize) -> usize {
+    u32::from_le_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]) as usize
+}
+
+/// The byte offsets of a named entry's central-directory record and local
+/// header, found by walking the central directory from the end record
+/// (PKWARE APPNOTE 4.3.12, 4.3.16; no zip64).
+pub fn entry_headers(bytes: &[u8], name: &str) -> (usize, usize) {
+    let eocd = (0..=bytes.len() - 22)
+        .rev()
+        .find(|&i| bytes[i..i + 4] == *b"PK\x05\x06")
+        .expect("end of central directory");
+    let count = u16_at(bytes, eocd + 10);
+    let mut at = u32_at(bytes, eocd + 16);
+    for _ in 0..count {
+        assert_eq!(&bytes[at..at + 4], b"PK\x01\x02");
+        let n = u16_at(bytes, at + 28);
+        let extra = u16_at(bytes, at + 30);
+        let comment = u16_at(bytes, at + 32);
+        if &bytes[at + 46..at + 46 + n] == name.as_bytes() {
+            return (at, u32_at(bytes, at + 42));
+        }
+        at += 46 + n + extra + comment;
+    }
+    panic!("no entry {name}");
+}
+
+/// Sets general-purpose flag bits of a named entry (bit 0: encrypted).
+pub fn set_entry_flags(bytes: &mut [u8], name: &str, bits: u16) {
+    let (central, local) = entry_headers(bytes, name);
+    for at in [central + 8, local + 6] {
+        let v = u16::from_le_bytes([bytes[at], bytes[at + 1]]) | bits;
+        bytes[at..at + 2].copy_from_slice(&v.to_le_bytes());
+    }
+}
+
+/// Rewrites the declared uncompressed size of a named entry (a lying header).
+pub fn set_entry_size(bytes: &mut [u8], name: &str, size: u32) {
+    let (central, local) = entry_headers(bytes, name);
+    for at in [central + 24, local + 22] {
+        bytes[at..at + 4].copy_from_slice(&size.to_le_bytes());
+    }
+}
+
+/// Start of the central directory.
+pub fn central_directory_offset(bytes: &[u8]) -> usize {
+    let eocd = (0..=bytes.len() - 22)
+        .rev()
+        .find(|&i| bytes[i..i + 4] == *b"PK\x05\x06")
+        .expect("end of central directory");
+    u32_at(bytes, eocd + 16)
+}
+
+/// A version 1.0 `.npy` payload with a literal header dict and raw data.
+pub fn npy(header_dict: &str, data: &[u8]) -> Vec<u8> {
+    let mut h = header_dict.as_bytes().to_vec();
+    let total = 10 + h.len() + 1;
+    let pad = (64 - total % 64) % 64;
+    h.extend(std::iter::repeat_n(b' ', pad));
+    h.push(b'\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend((h.len() as u16).to_le_bytes());
+    out.extend(h);
+    out.extend(data);
+    out
+}
+
+/// An in-memory `.npz` (stored, uncompressed) holding `arrays` as `name.npy`.
+pub fn npz(arrays: &[(&str, Vec<u8>)]) -> Vec<u8> {
+    let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for (name, bytes) in arrays {
+        z.start_file(format!("{name}.npy"), opts).unwrap();
+        z.write_all(bytes).unwrap();
+    }
+    z.finish().unwrap().into_inner()
+}
+
+/// Little-endian f64 bytes.
+pub fn f64s(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}

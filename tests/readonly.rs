@@ -1,0 +1,123 @@
+//! The read-only guarantee: running every subcommand of `common::SUBCOMMANDS`
+//! on a release (folder and zip) changes no byte, time stamp or file of it and
+//! of the folder around it, and writes only the outputs asked for, atomically
+//! (no temporary left behind) and never over an existing file without --force.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::SystemTime;
+
+use common::*;
+
+/// Every path under `dir` (folders too) → (kind, size, mtime, BLAKE3 of the bytes).
+fn snapshot(dir: &Path) -> BTreeMap<String, (char, u64, SystemTime, String)> {
+    let mut out = BTreeMap::new();
+    for e in walkdir::WalkDir::new(dir).sort_by_file_name() {
+        let e = e.unwrap();
+        let rel = e.path().strip_prefix(dir).unwrap().display().to_string();
+        let meta = std::fs::symlink_metadata(e.path()).unwrap();
+        let (kind, hash) = if meta.is_file() {
+            let bytes = std::fs::read(e.path()).unwrap();
+            ('f', blake3::hash(&bytes).to_hex().to_string())
+        } else if meta.is_dir() {
+            ('d', String::new())
+        } else {
+            ('l', String::new())
+        };
+        let size = if kind == 'd' { 0 } else { meta.len() };
+        out.insert(rel, (kind, size, meta.modified().unwrap(), hash));
+    }
+    out
+}
+
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn no_subcommand_writes_into_the_release_or_anywhere_unasked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let root = data.join("Bengal-HP_RU");
+    copy_tree(&mini(), &root);
+    let zip = data.join("Bengal-HP_RU.zip");
+    write_zip(&zip, &mini_entries());
+    // Make the release read-only on disk too? No: the point is that the tool
+    // does not try; a writable copy shows an attempt instead of hiding it.
+    let before = snapshot(&data);
+    assert!(before.len() > 100, "the snapshot covers the release");
+    let cwd = tmp.path().join("cwd");
+    std::fs::create_dir(&cwd).unwrap();
+    for sub in SUBCOMMANDS {
+        for release in [&root, &zip] {
+            let out = tmp.path().join(format!("out-{}", sub.name));
+            std::fs::create_dir_all(&out).unwrap();
+            for f in listing(&out) {
+                std::fs::remove_file(out.join(f)).unwrap();
+            }
+            let mut args = fill(sub.args, release, &out);
+            args.extend(fill(sub.write_args, release, &out));
+
+            // Once, writing the outputs.
+            let run = run_cli(&args, &cwd);
+            run.assert_sane(&[0]);
+            let mut want: Vec<String> = sub.writes.iter().map(|s| s.to_string()).collect();
+            want.sort();
+            assert_eq!(
+                listing(&out),
+                want,
+                "{}: outputs (and nothing else)",
+                run.line
+            );
+            // Files only: the folder's own time stamp moves when a refused
+            // write removes its temporary file.
+            let files = |d: &Path| {
+                let mut m = snapshot(d);
+                m.retain(|_, v| v.0 == 'f');
+                m
+            };
+            let written = files(&out);
+
+            // Again: the outputs exist, so it must refuse and leave them alone.
+            let again = run_cli(&args, &cwd);
+            again.assert_sane(&[2]);
+            assert!(
+                again.stderr.contains("--force") || again.stderr.contains("exists"),
+                "{}: no word about the existing output\n{}",
+                again.line,
+                again.stderr
+            );
+            assert_eq!(
+                files(&out),
+                written,
+                "{}: overwrote without --force",
+                again.line
+            );
+
+            // With --force it replaces them, still leaving no temporary file.
+            args.push("--force".into());
+            let forced = run_cli(&args, &cwd);
+            forced.assert_sane(&[0]);
+            assert_eq!(
+                listing(&out),
+                want,
+                "{}: outputs after --force",
+                forced.line
+            );
+
+            assert_eq!(snapshot(&data), before, "{}: the release changed", run.line);
+            assert!(
+                listing(&cwd).is_empty(),
+                "{}: wrote into the working directory",
+                run.line
+            );
+        }
+    }
+}
