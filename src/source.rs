@@ -262,6 +262,14 @@ impl ZipSource {
             path: location.clone(),
             message: format!("{e} (is it a zip file, and was the download complete?)"),
         })?;
+        // The zip crate keeps one entry per name (the last), so which copy a
+        // reader gets would depend on the reader: refuse rather than guess.
+        if archive.has_duplicate_names() {
+            return Err(Error::Zip {
+                path: location,
+                message: "it holds several entries under one name (a damaged or tampered archive: zip tools disagree on which one is read)".into(),
+            });
+        }
         if archive.len() > limits.max_entries {
             return Err(Error::Zip {
                 path: location,

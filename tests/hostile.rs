@@ -359,6 +359,17 @@ fn cases() -> Vec<Case> {
             }),
         },
         Case {
+            name: "zip_escaping_entry",
+            aspect: Listing,
+            expect: Fails,
+            names: "../../evil.npz",
+            build: Zip(|| {
+                let mut b = mini_zip_bytes(&[("QQQQQQevil.npz", b"x")]);
+                assert_eq!(patch_bytes(&mut b, b"QQQQQQevil.npz", b"../../evil.npz"), 2);
+                b
+            }),
+        },
+        Case {
             name: "zip_absolute_entry",
             aspect: Listing,
             expect: Fails,
@@ -373,7 +384,7 @@ fn cases() -> Vec<Case> {
             name: "zip_duplicate_names",
             aspect: Listing,
             expect: Fails,
-            names: "train.csv",
+            names: "release.zip: bad zip archive: it holds several entries under one name",
             build: Zip(|| {
                 let mut b = mini_zip_bytes(&[("Bengal-HP_RU/train.csQ", b"a,b\n1,2\n")]);
                 assert_eq!(patch_bytes(&mut b, b"train.csQ", b"train.csv"), 2);
@@ -586,6 +597,37 @@ fn materialise(case: &Case, tmp: &Path) -> Vec<PathBuf> {
     }
 }
 
+/// The first thing a run said about a problem (for the table printed with
+/// `--nocapture` and copied into docs/robustness.md), scratch paths shortened.
+fn what_it_said(run: &Run, tmp: &Path) -> String {
+    let said = run.stderr.lines().next().map(str::to_string).or_else(|| {
+        let v: serde_json::Value = serde_json::from_str(&run.stdout).ok()?;
+        let text = |v: &serde_json::Value| v.as_str().map(str::to_string);
+        v["unreadable"]
+            .get(0)
+            .and_then(text)
+            .or_else(|| {
+                v["key_sets"].as_array()?.iter().find_map(|set| {
+                    set["keys"].as_array()?.iter().find_map(|k| {
+                        let problem = text(&k["problem"])?;
+                        Some(format!(
+                            "{}: key {}: {problem}",
+                            text(&set["example"])?,
+                            text(&k["name"])?
+                        ))
+                    })
+                })
+            })
+            .or_else(|| text(&v["schema_error"]))
+    });
+    said.unwrap_or_default()
+        .replace(&format!("{}/", tmp.display()), "")
+        .lines()
+        .next()
+        .unwrap_or("")
+        .to_string()
+}
+
 #[test]
 fn every_subcommand_survives_every_hostile_case() {
     let mut failures = Vec::new();
@@ -634,7 +676,7 @@ fn every_subcommand_survives_every_hostile_case() {
                     sub.name,
                     run.code,
                     run.elapsed.as_secs_f64(),
-                    run.stderr.lines().next().unwrap_or("")
+                    what_it_said(&run, tmp.path())
                 ));
                 if let Err(e) = outcome {
                     let msg = e
