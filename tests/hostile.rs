@@ -1,11 +1,11 @@
 //! Hostile and broken inputs, generated at test time from the mini release:
-//! every subcommand in `common::SUBCOMMANDS` is run over every case, on the
+//! every subcommand in `harness::SUBCOMMANDS` is run over every case, on the
 //! folder and (where the case allows) on a zip of it. Each run must end by
 //! itself within `RUN_TIMEOUT`, inside an `ADDRESS_SPACE_KIB` address space,
 //! with exit code 0, 1 or 2 and no panic; a subcommand that checks the broken
 //! aspect must exit 1 or 2 and name the broken file. See docs/robustness.md.
 
-mod common;
+mod harness;
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -14,7 +14,7 @@ use bengal_hp::limits::Limits;
 use bengal_hp::npz::read_npz;
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::Split;
-use common::*;
+use harness::*;
 
 /// The annotation file most cases break (not the first one, so that schema
 /// detection succeeds on the others and the break must be found per file).

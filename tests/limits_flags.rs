@@ -1,12 +1,12 @@
 //! Each resource bound of `bengal_hp::limits::Limits` is enforced where the
 //! reading happens and can be moved with its flag, for every subcommand in
-//! `common::SUBCOMMANDS` that reads what it bounds.
+//! `harness::SUBCOMMANDS` that reads what it bounds.
 
-mod common;
+mod harness;
 
 use std::path::{Path, PathBuf};
 
-use common::*;
+use harness::*;
 
 struct Fixture {
     _tmp: tempfile::TempDir,

@@ -1,15 +1,15 @@
-//! The read-only guarantee: running every subcommand of `common::SUBCOMMANDS`
+//! The read-only guarantee: running every subcommand of `harness::SUBCOMMANDS`
 //! on a release (folder and zip) changes no byte, time stamp or file of it and
 //! of the folder around it, and writes only the outputs asked for, atomically
 //! (no temporary left behind) and never over an existing file without --force.
 
-mod common;
+mod harness;
 
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::SystemTime;
 
-use common::*;
+use harness::*;
 
 /// Every path under `dir` (folders too) → (kind, size, mtime, BLAKE3 of the bytes).
 fn snapshot(dir: &Path) -> BTreeMap<String, (char, u64, SystemTime, String)> {
