@@ -1,6 +1,7 @@
 //! Argument parsing and printing, shared by every subcommand.
 
 mod inspect;
+mod synth;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -32,6 +33,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Inspect(inspect::InspectArgs),
+    Synth(synth::SynthArgs),
 }
 
 /// Output options shared by every command that prints data.
@@ -225,6 +227,27 @@ pub fn emit<R: Report>(report: &R, out: &OutputArgs) -> Result<()> {
     Ok(())
 }
 
+/// A progress bar on stderr, only when stderr is a terminal and output is not
+/// quiet; `NO_COLOR` turns its colours off.
+pub fn progress_bar(len: u64, quiet: bool, message: &str) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let color = std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    let template = if color {
+        "{msg} [{bar:40.cyan/blue}] {pos}/{len} ({eta})"
+    } else {
+        "{msg} [{bar:40}] {pos}/{len} ({eta})"
+    };
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(message.to_string());
+    Some(bar)
+}
+
 /// True when an error is a closed pipe (`| head`), which exits quietly.
 pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
@@ -237,5 +260,6 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Synth(a) => synth::run(a),
     }
 }
