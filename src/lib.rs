@@ -28,6 +28,7 @@ pub mod schema;
 pub mod source;
 pub mod stats;
 pub mod synth;
+pub mod verify;
 
 pub use camera::Camera;
 pub use error::{Error, Result};

@@ -2,6 +2,7 @@
 
 mod inspect;
 mod synth;
+mod verify;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -34,6 +35,7 @@ pub struct Cli {
 enum Command {
     Inspect(inspect::InspectArgs),
     Synth(synth::SynthArgs),
+    Verify(verify::VerifyArgs),
 }
 
 /// Output options shared by every command that prints data.
@@ -261,5 +263,6 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Inspect(a) => inspect::run(a),
         Command::Synth(a) => synth::run(a),
+        Command::Verify(a) => verify::run(a),
     }
 }

@@ -1,0 +1,83 @@
+//! `bengal-hp verify`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use bengal_hp::verify::{self, scan::scan_len, Profile, VerifyOptions};
+use clap::Args;
+
+use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
+
+/// Check that a copy of the release is the one the paper describes.
+///
+/// Runs 15 checks, each ending pass, warn, fail or skip: layout, counts.head_images,
+/// counts.source_images, counts.uploaders, pairing, uploaders.disjoint,
+/// sources.disjoint, split.greedy (re-runs the paper's 80% greedy uploader split),
+/// links.head_to_source, annotations.schema, annotations.finite, annotations.ranges,
+/// images.decode, images.duplicates, metadata.licenses.
+///
+/// Expected figures come from the built-in profile "paper" (10,494 / 2,400 heads,
+/// 2,876 / 715 sources, 21 / 275 uploaders) or from --expect FILE:
+///   {"name": "mine", "head_images": {"train": 10494, "test": 2400},
+///    "source_images": {"train": 2876, "test": 715},
+///    "uploaders": {"train": 21, "test": 275}, "train_fraction": 0.8}
+///
+/// Exit code 0 when no check fails, 1 when any fails, 2 when the release cannot be opened.
+///
+/// Examples:
+///   bengal-hp verify Bengal-HP_RU.zip
+///   bengal-hp verify ~/data/Bengal-HP_RU --deep --format json > verify.json
+///   bengal-hp verify fixtures/mini --expect fixtures/mini/expected.json
+#[derive(Debug, Args)]
+#[command(verbatim_doc_comment)]
+pub struct VerifyArgs {
+    /// The release: its root folder, the folder holding it, or the .zip.
+    pub path: PathBuf,
+    /// Expected figures as a JSON profile (default: the paper's).
+    #[arg(long, value_name = "FILE")]
+    pub expect: Option<PathBuf>,
+    /// Decode every image fully (strict: truncated JPEGs fail) and look for
+    /// near-duplicate images across splits by perceptual hash.
+    #[arg(long)]
+    pub deep: bool,
+    #[command(flatten)]
+    pub release: ReleaseArgs,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+pub fn run(a: VerifyArgs) -> Result<ExitCode> {
+    let profile = match &a.expect {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("{}: cannot read profile", p.display()))?;
+            Profile::from_json(&p.display().to_string(), &text)?
+        }
+        None => Profile::paper(),
+    };
+    let release = a.release.open(&a.path)?;
+    let quiet = a.out.quiet || a.out.format == FormatArg::Json;
+    let bar = progress_bar(scan_len(&release), quiet, "verifying");
+    let report = verify::verify(
+        &release,
+        &VerifyOptions {
+            profile,
+            deep: a.deep,
+        },
+        &|n| {
+            if let Some(b) = &bar {
+                b.inc(n);
+            }
+        },
+    );
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    emit(&report, &a.out)?;
+    Ok(if report.ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

@@ -1,0 +1,386 @@
+//! Checks on the layout and on the files themselves: `layout`, `pairing`,
+//! `annotations.*`, `images.*`.
+
+use std::collections::{BTreeMap, HashMap};
+
+use serde_json::json;
+
+use super::report::{CheckResult, Status};
+use super::scan::ScanFacts;
+use crate::release::{stem, Release};
+use crate::sample::Split;
+
+/// `layout`: the required files and folders exist; extra files and skipped entries are listed.
+pub fn layout(release: &Release) -> CheckResult {
+    let missing = release.missing();
+    let issues = release.listing_issues();
+    let mut extra: Vec<String> = release.extra_files().to_vec();
+    for split in Split::ALL {
+        extra.extend(release.files(split).other.iter().cloned());
+    }
+    let bad: Vec<String> = issues
+        .iter()
+        .map(|i| format!("{}: {}", i.path, i.problem))
+        .collect();
+    let (status, message) = if !missing.is_empty() {
+        (Status::Fail, format!("missing: {}", missing.join(", ")))
+    } else if !bad.is_empty() {
+        (
+            Status::Fail,
+            format!("{} entries could not be read safely", bad.len()),
+        )
+    } else if !extra.is_empty() {
+        (
+            Status::Warn,
+            format!(
+                "all required parts present; {} unexpected file(s)",
+                extra.len()
+            ),
+        )
+    } else {
+        (
+            Status::Pass,
+            "train.csv, test.csv and the four folders are present".to_string(),
+        )
+    };
+    let examples = missing
+        .iter()
+        .map(|m| format!("missing: {m}"))
+        .chain(bad)
+        .chain(extra.iter().map(|e| format!("extra: {e}")));
+    CheckResult::new("layout", status, message)
+        .values(
+            json!([
+                "train.csv",
+                "test.csv",
+                "train/images_train/",
+                "train/npz_train/",
+                "test/images_test/",
+                "test/npz_test/"
+            ]),
+            json!({"missing": missing, "extra": extra.len(), "unreadable_entries": issues.len()}),
+        )
+        .examples(examples)
+}
+
+/// `pairing`: every image has its `.npz` and every `.npz` its image, by stem.
+pub fn pairing(release: &Release) -> CheckResult {
+    let mut orphans = Vec::new();
+    let mut counts = BTreeMap::new();
+    for split in Split::ALL {
+        let f = release.files(split);
+        let imgs: HashMap<&str, &str> = f.images.iter().map(|i| (stem(i), i.as_str())).collect();
+        let npz: HashMap<&str, &str> = f.npz.iter().map(|n| (stem(n), n.as_str())).collect();
+        let mut no_npz: Vec<&str> = imgs
+            .iter()
+            .filter(|(s, _)| !npz.contains_key(*s))
+            .map(|(_, i)| *i)
+            .collect();
+        let mut no_img: Vec<&str> = npz
+            .iter()
+            .filter(|(s, _)| !imgs.contains_key(*s))
+            .map(|(_, n)| *n)
+            .collect();
+        no_npz.sort_unstable();
+        no_img.sort_unstable();
+        let dup_stems = f.images.len() - imgs.len();
+        counts.insert(
+            split.name(),
+            json!({"images_without_npz": no_npz.len(), "npz_without_image": no_img.len(), "images_sharing_a_stem": dup_stems}),
+        );
+        orphans.extend(
+            no_npz
+                .iter()
+                .map(|i| format!("{}: no annotation", release.image_path(split, i))),
+        );
+        orphans.extend(
+            no_img
+                .iter()
+                .map(|n| format!("{}: no image", release.npz_path(split, n))),
+        );
+        if dup_stems > 0 {
+            orphans.push(format!(
+                "{split}: {dup_stems} image(s) share a stem with another image"
+            ));
+        }
+    }
+    let status = if orphans.is_empty() {
+        Status::Pass
+    } else {
+        Status::Fail
+    };
+    let message = if orphans.is_empty() {
+        "every image has its annotation and every annotation its image".to_string()
+    } else {
+        format!("{} orphan(s)", orphans.len())
+    };
+    CheckResult::new("pairing", status, message)
+        .values(json!({"train": {"images_without_npz": 0, "npz_without_image": 0}, "test": {"images_without_npz": 0, "npz_without_image": 0}}), json!(counts))
+        .examples(orphans)
+}
+
+/// `annotations.schema`, `annotations.finite`, `annotations.ranges`.
+pub fn annotations(
+    release: &Release,
+    facts: &ScanFacts,
+    schema_error: Option<&str>,
+) -> Vec<CheckResult> {
+    let n = facts.npz.len();
+    let disp = |split: Split, name: &str| release.npz_path(split, name);
+    let errors: Vec<String> = facts.npz.iter().filter_map(|f| f.error.clone()).collect();
+    let schema = if let Some(e) = schema_error {
+        CheckResult::new(
+            "annotations.schema",
+            Status::Fail,
+            "no schema detected: pass --landmarks-key / --schema",
+        )
+        .values(json!("landmarks (68, 2|3), bbox (4), angles"), json!(e))
+        .examples([e.to_string()])
+    } else if errors.is_empty() {
+        CheckResult::new(
+            "annotations.schema",
+            Status::Pass,
+            format!("all {n} annotation files readable with a valid schema"),
+        )
+        .values(json!(n), json!(n))
+    } else {
+        CheckResult::new(
+            "annotations.schema",
+            Status::Fail,
+            format!(
+                "{} of {n} annotation files unreadable or malformed",
+                errors.len()
+            ),
+        )
+        .values(json!(n), json!(n - errors.len()))
+        .examples(errors)
+    };
+    let ok: Vec<_> = facts.npz.iter().filter(|f| f.error.is_none()).collect();
+    if schema_error.is_some() || ok.is_empty() {
+        return vec![
+            schema,
+            CheckResult::skip("annotations.finite", "no readable annotation files"),
+            CheckResult::skip("annotations.ranges", "no readable annotation files"),
+        ];
+    }
+    let nonfinite: Vec<String> = ok
+        .iter()
+        .filter(|f| !f.nonfinite.is_empty())
+        .map(|f| {
+            format!(
+                "{}: non-finite {}",
+                disp(f.split, &f.name),
+                f.nonfinite.join(", ")
+            )
+        })
+        .collect();
+    let finite = CheckResult::new(
+        "annotations.finite",
+        if nonfinite.is_empty() {
+            Status::Pass
+        } else {
+            Status::Fail
+        },
+        if nonfinite.is_empty() {
+            "no NaN or infinite values".to_string()
+        } else {
+            format!("{} file(s) hold NaN or infinite values", nonfinite.len())
+        },
+    )
+    .values(json!(0), json!(nonfinite.len()))
+    .examples(nonfinite);
+
+    let out_of_range: Vec<String> = ok
+        .iter()
+        .filter(|f| f.angle_out_of_range)
+        .map(|f| format!("{}: angle outside [-180, 180]", disp(f.split, &f.name)))
+        .collect();
+    let empty_box: Vec<String> = ok
+        .iter()
+        .filter(|f| f.bbox_empty)
+        .map(|f| format!("{}: empty or missing bbox", disp(f.split, &f.name)))
+        .collect();
+    let beyond90 = ok.iter().filter(|f| f.angle_beyond_90).count();
+    let box_out: Vec<String> = ok
+        .iter()
+        .filter(|f| f.bbox_outside)
+        .map(|f| format!("{}: bbox outside the image", disp(f.split, &f.name)))
+        .collect();
+    let lm_out: usize = ok.iter().map(|f| f.landmarks_outside).sum();
+    let lm_checked: usize = ok.iter().map(|f| f.landmarks_checked).sum();
+    let lm_files: Vec<String> = ok
+        .iter()
+        .filter(|f| f.landmarks_outside > 0)
+        .map(|f| {
+            format!(
+                "{}: {} landmark(s) outside the image",
+                disp(f.split, &f.name),
+                f.landmarks_outside
+            )
+        })
+        .collect();
+    let fraction_out = if lm_checked > 0 {
+        lm_out as f64 / lm_checked as f64
+    } else {
+        0.0
+    };
+    let fails = out_of_range.len() + empty_box.len();
+    let warns = beyond90 + box_out.len() + lm_files.len();
+    let status = if fails > 0 {
+        Status::Fail
+    } else if warns > 0 {
+        Status::Warn
+    } else {
+        Status::Pass
+    };
+    let message = format!(
+        "{} angle(s) outside ±180, {} empty box(es) (fail); {} file(s) with an angle beyond ±90, {} box(es) outside the image, {:.3}% of landmarks outside (warn)",
+        out_of_range.len(),
+        empty_box.len(),
+        beyond90,
+        box_out.len(),
+        100.0 * fraction_out
+    );
+    let ranges = CheckResult::new("annotations.ranges", status, message)
+        .values(
+            json!({"angles_deg": [-180, 180], "bbox": "non-empty, inside the image", "landmark_tolerance_px": super::scan::LANDMARK_TOLERANCE_PX}),
+            json!({"angles_outside_180": out_of_range.len(), "angles_beyond_90": beyond90, "empty_bbox": empty_box.len(), "bbox_outside": box_out.len(), "landmarks_outside_fraction": fraction_out}),
+        )
+        .examples(out_of_range.into_iter().chain(empty_box).chain(box_out).chain(lm_files));
+    vec![schema, finite, ranges]
+}
+
+/// `images.decode`: headers (or full decodes with `deep`) of every image.
+pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
+    let path = |s: Split, n: &str| release.image_path(s, n);
+    let mut fails: Vec<String> = Vec::new();
+    for f in &facts.images {
+        if let Some(e) = &f.error {
+            fails.push(e.clone());
+        } else if let Some(e) = &f.decode_error {
+            fails.push(format!("{}: {e}", path(f.split, &f.name)));
+        }
+    }
+    let no_eoi: Vec<String> = facts
+        .images
+        .iter()
+        .filter(|f| f.error.is_none() && f.missing_eoi)
+        .map(|f| {
+            format!(
+                "{}: no end-of-image marker (truncated?)",
+                path(f.split, &f.name)
+            )
+        })
+        .collect();
+    let mismatched: Vec<String> = facts
+        .images
+        .iter()
+        .filter_map(|f| f.format_mismatch.clone())
+        .collect();
+    let n = facts.images.len();
+    let status = if !fails.is_empty() {
+        Status::Fail
+    } else if !no_eoi.is_empty() || !mismatched.is_empty() {
+        Status::Warn
+    } else {
+        Status::Pass
+    };
+    let mode = if deep {
+        "fully decoded (strict)"
+    } else {
+        "headers read (pass --deep to decode every pixel)"
+    };
+    let message = format!(
+        "{n} images {mode}: {} unreadable, {} without an end marker, {} with a misleading extension",
+        fails.len(),
+        no_eoi.len(),
+        mismatched.len()
+    );
+    CheckResult::new("images.decode", status, message)
+        .values(json!({"unreadable": 0}), json!({"unreadable": fails.len(), "missing_end_marker": no_eoi.len(), "format_mismatch": mismatched.len(), "deep": deep}))
+        .examples(fails.into_iter().chain(no_eoi).chain(mismatched))
+}
+
+/// Perceptual hashes this close (Hamming distance, of 64 bits) count as near-duplicates.
+pub const NEAR_DUPLICATE_BITS: u32 = 2;
+
+/// `images.duplicates`: byte-identical images anywhere fail; with `deep`,
+/// near-identical pixels across splits warn.
+pub fn duplicates(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
+    let mut by_hash: HashMap<[u8; 32], Vec<(Split, &str)>> = HashMap::new();
+    for f in &facts.images {
+        if let Some(h) = f.hash {
+            by_hash.entry(h).or_default().push((f.split, &f.name));
+        }
+    }
+    let mut groups: Vec<Vec<String>> = by_hash
+        .values()
+        .filter(|v| v.len() > 1)
+        .map(|v| {
+            let mut g: Vec<String> = v.iter().map(|(s, n)| release.image_path(*s, n)).collect();
+            g.sort();
+            g
+        })
+        .collect();
+    groups.sort();
+    let cross_exact = by_hash
+        .values()
+        .filter(|v| v.len() > 1 && v.iter().any(|x| x.0 != v[0].0))
+        .count();
+    let mut near = Vec::new();
+    if deep {
+        let train: Vec<(u64, &str)> = facts
+            .images
+            .iter()
+            .filter(|f| f.split == Split::Train)
+            .filter_map(|f| f.phash.map(|h| (h, f.name.as_str())))
+            .collect();
+        let test: Vec<(u64, &str)> = facts
+            .images
+            .iter()
+            .filter(|f| f.split == Split::Test)
+            .filter_map(|f| f.phash.map(|h| (h, f.name.as_str())))
+            .collect();
+        for (ht, nt) in &test {
+            for (hr, nr) in &train {
+                if (ht ^ hr).count_ones() <= NEAR_DUPLICATE_BITS {
+                    near.push(format!(
+                        "{} ≈ {}",
+                        release.image_path(Split::Train, nr),
+                        release.image_path(Split::Test, nt)
+                    ));
+                }
+            }
+        }
+        near.sort();
+        // Byte-identical pairs are already reported.
+        near.retain(|pair| {
+            !groups
+                .iter()
+                .any(|g| pair.split(" ≈ ").all(|p| g.iter().any(|x| x == p)))
+        });
+    }
+    let status = if !groups.is_empty() {
+        Status::Fail
+    } else if !near.is_empty() {
+        Status::Warn
+    } else {
+        Status::Pass
+    };
+    let message = format!(
+        "{} group(s) of byte-identical images ({} across splits){}",
+        groups.len(),
+        cross_exact,
+        if deep {
+            format!(
+                "; {} near-identical train/test pair(s) by perceptual hash",
+                near.len()
+            )
+        } else {
+            "; perceptual near-duplicates need --deep".to_string()
+        }
+    );
+    CheckResult::new("images.duplicates", status, message)
+        .values(json!({"identical_groups": 0}), json!({"identical_groups": groups.len(), "identical_across_splits": cross_exact, "near_duplicates_across_splits": if deep { json!(near.len()) } else { json!(null) }}))
+        .examples(groups.iter().map(|g| format!("identical: {}", g.join(" = "))).chain(near))
+}

@@ -1,0 +1,85 @@
+//! `verify`: is this copy of the release the one the paper describes?
+//!
+//! Every check has a stable id and ends pass, warn, fail or skip, with the
+//! expected and actual figures and up to ten examples. File-level checks share
+//! one parallel pass over the files ([`scan`]).
+
+pub mod files;
+pub mod profile;
+pub mod report;
+pub mod scan;
+pub mod sources;
+
+pub use profile::{PerSplit, Profile};
+pub use report::{CheckResult, Status, VerifyReport};
+
+use crate::release::Release;
+
+/// How to verify.
+#[derive(Debug, Clone)]
+pub struct VerifyOptions {
+    /// The expected figures.
+    pub profile: Profile,
+    /// Decode every image fully (strict JPEG decoding) and compare perceptual hashes.
+    pub deep: bool,
+}
+
+impl Default for VerifyOptions {
+    fn default() -> Self {
+        VerifyOptions {
+            profile: Profile::paper(),
+            deep: false,
+        }
+    }
+}
+
+/// Every check id, in report order.
+pub const CHECK_IDS: [&str; 15] = [
+    "layout",
+    "counts.head_images",
+    "counts.source_images",
+    "counts.uploaders",
+    "pairing",
+    "uploaders.disjoint",
+    "sources.disjoint",
+    "split.greedy",
+    "links.head_to_source",
+    "annotations.schema",
+    "annotations.finite",
+    "annotations.ranges",
+    "images.decode",
+    "images.duplicates",
+    "metadata.licenses",
+];
+
+/// Runs every check. `progress` is called with 1 per file read (see
+/// [`scan::scan_len`] for the total).
+pub fn verify(
+    release: &Release,
+    opts: &VerifyOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> VerifyReport {
+    let p = &opts.profile;
+    let (schema, schema_error) = match release.detect_schema() {
+        Ok(s) => (Some(s), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    let facts = scan::scan(release, schema.as_ref(), opts.deep, progress);
+    let csvs = sources::Csvs::read(release);
+    let mut checks = vec![files::layout(release), sources::head_counts(release, p)];
+    checks.extend(sources::source_counts(&csvs, p));
+    checks.push(files::pairing(release));
+    checks.push(sources::uploaders_disjoint(&csvs));
+    checks.push(sources::sources_disjoint(&csvs));
+    checks.push(sources::greedy(&csvs, p));
+    checks.push(sources::links(release, &csvs));
+    checks.extend(files::annotations(release, &facts, schema_error.as_deref()));
+    checks.push(files::decode(release, &facts, opts.deep));
+    checks.push(files::duplicates(release, &facts, opts.deep));
+    checks.push(sources::licenses(&csvs));
+    debug_assert_eq!(
+        checks.iter().map(|c| c.id.as_str()).collect::<Vec<_>>(),
+        CHECK_IDS
+    );
+    VerifyReport::new(release.location().to_string(), p.name.clone(), checks)
+}

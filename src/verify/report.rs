@@ -1,0 +1,177 @@
+//! The verification report: one result per check, stable ids.
+
+use serde::Serialize;
+use serde_json::Value;
+
+use crate::render::{Report, TableData};
+
+/// Most examples listed per check.
+pub const MAX_EXAMPLES: usize = 10;
+
+/// A check's outcome.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, PartialOrd, Ord)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// All good.
+    Pass,
+    /// Worth a look, not a failure.
+    Warn,
+    /// The release differs from what it should be.
+    Fail,
+    /// Could not be checked (the message says why).
+    Skip,
+}
+
+impl Status {
+    /// `pass`, `warn`, `fail`, `skip`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Pass => "pass",
+            Status::Warn => "warn",
+            Status::Fail => "fail",
+            Status::Skip => "skip",
+        }
+    }
+}
+
+/// One check's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CheckResult {
+    /// Stable id, e.g. `counts.head_images`.
+    pub id: String,
+    /// Outcome.
+    pub status: Status,
+    /// One line for people.
+    pub message: String,
+    /// What the profile or the rule expects.
+    pub expected: Value,
+    /// What was found.
+    pub actual: Value,
+    /// Up to [`MAX_EXAMPLES`] offending files or names.
+    pub examples: Vec<String>,
+}
+
+impl CheckResult {
+    /// A result with no expected/actual values and no examples.
+    pub fn new(id: &str, status: Status, message: impl Into<String>) -> Self {
+        CheckResult {
+            id: id.to_string(),
+            status,
+            message: message.into(),
+            expected: Value::Null,
+            actual: Value::Null,
+            examples: Vec::new(),
+        }
+    }
+
+    /// Sets expected and actual.
+    pub fn values(mut self, expected: Value, actual: Value) -> Self {
+        self.expected = expected;
+        self.actual = actual;
+        self
+    }
+
+    /// Sets the examples (keeping the first [`MAX_EXAMPLES`]).
+    pub fn examples<I, S>(mut self, ex: I) -> Self
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        self.examples = ex.into_iter().take(MAX_EXAMPLES).map(Into::into).collect();
+        self
+    }
+
+    /// A skipped check.
+    pub fn skip(id: &str, why: impl Into<String>) -> Self {
+        Self::new(id, Status::Skip, why)
+    }
+}
+
+/// The whole report (the JSON of `verify --format json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VerifyReport {
+    /// No check failed.
+    pub ok: bool,
+    /// What was verified.
+    pub path: String,
+    /// The profile's name.
+    pub profile: String,
+    /// Every check, in a fixed order.
+    pub checks: Vec<CheckResult>,
+}
+
+impl VerifyReport {
+    /// Builds the report; `ok` is derived from the checks.
+    pub fn new(path: String, profile: String, checks: Vec<CheckResult>) -> Self {
+        let ok = checks.iter().all(|c| c.status != Status::Fail);
+        VerifyReport {
+            ok,
+            path,
+            profile,
+            checks,
+        }
+    }
+
+    /// The result of one check by id.
+    pub fn check(&self, id: &str) -> Option<&CheckResult> {
+        self.checks.iter().find(|c| c.id == id)
+    }
+}
+
+fn short(v: &Value) -> String {
+    match v {
+        Value::Null => String::new(),
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+impl Report for VerifyReport {
+    fn tables(&self) -> Vec<TableData> {
+        let mut t = TableData::new(
+            Some(&format!("{} against profile {:?}", self.path, self.profile)),
+            ["check", "status", "message"],
+        );
+        for c in &self.checks {
+            t.push([
+                c.id.clone(),
+                c.status.name().to_uppercase(),
+                c.message.clone(),
+            ]);
+        }
+        let mut d = TableData::new(
+            Some("Details"),
+            ["check", "status", "expected", "actual", "examples"],
+        );
+        for c in self
+            .checks
+            .iter()
+            .filter(|c| matches!(c.status, Status::Fail | Status::Warn))
+        {
+            d.push([
+                c.id.clone(),
+                c.status.name().to_string(),
+                short(&c.expected),
+                short(&c.actual),
+                c.examples.join("\n"),
+            ]);
+        }
+        if d.rows.is_empty() {
+            vec![t]
+        } else {
+            vec![t, d]
+        }
+    }
+
+    fn notes(&self) -> Vec<String> {
+        let count = |s| self.checks.iter().filter(|c| c.status == s).count();
+        vec![format!(
+            "{}: {} passed, {} warned, {} failed, {} skipped",
+            if self.ok { "OK" } else { "FAILED" },
+            count(Status::Pass),
+            count(Status::Warn),
+            count(Status::Fail),
+            count(Status::Skip)
+        )]
+    }
+}

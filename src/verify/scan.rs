@@ -1,0 +1,335 @@
+//! The single pass over a release's files that every file-level check shares:
+//! each image and each annotation is read once, in parallel, and reduced to a
+//! few facts; nothing else is kept.
+
+use rayon::prelude::*;
+
+use crate::annotation::annotation_from_arrays;
+use crate::npz::read_npz;
+use crate::release::{image_dimensions, Release};
+use crate::sample::{Annotation, Split};
+use crate::schema::Schema;
+
+/// Landmarks may fall this many pixels outside the image before they count as outside.
+pub const LANDMARK_TOLERANCE_PX: f64 = 2.0;
+/// A box may exceed the image by this many pixels.
+pub const BBOX_TOLERANCE_PX: f64 = 2.0;
+
+/// What the pass learns about one image.
+#[derive(Debug, Clone)]
+pub struct ImageFacts {
+    /// Split.
+    pub split: Split,
+    /// File name.
+    pub name: String,
+    /// Width and height from the header.
+    pub size: Option<(u32, u32)>,
+    /// Could not be read or its header not parsed.
+    pub error: Option<String>,
+    /// The full decode failed (only with `deep`).
+    pub decode_error: Option<String>,
+    /// A JPEG without its end-of-image marker.
+    pub missing_eoi: bool,
+    /// The content's format differs from the extension (e.g. a PNG named .jpg).
+    pub format_mismatch: Option<String>,
+    /// BLAKE3 of the bytes.
+    pub hash: Option<[u8; 32]>,
+    /// Perceptual (gradient) hash of the decoded pixels (only with `deep`).
+    pub phash: Option<u64>,
+}
+
+/// What the pass learns about one annotation file.
+#[derive(Debug, Clone)]
+pub struct NpzFacts {
+    /// Split.
+    pub split: Split,
+    /// File name.
+    pub name: String,
+    /// Why it could not be read under the schema.
+    pub error: Option<String>,
+    /// Fields holding NaN or infinite values.
+    pub nonfinite: Vec<&'static str>,
+    /// Some angle outside [-180, 180].
+    pub angle_out_of_range: bool,
+    /// Some angle beyond ±90 (but within ±180).
+    pub angle_beyond_90: bool,
+    /// An empty or inverted box.
+    pub bbox_empty: bool,
+    /// A box reaching outside the image.
+    pub bbox_outside: bool,
+    /// Landmarks outside the image (beyond the tolerance).
+    pub landmarks_outside: usize,
+    /// Landmarks checked against the image size.
+    pub landmarks_checked: usize,
+    /// Whether a pose was stored.
+    pub has_pose: bool,
+}
+
+/// The facts of a whole release.
+#[derive(Debug, Clone, Default)]
+pub struct ScanFacts {
+    /// One per image file.
+    pub images: Vec<ImageFacts>,
+    /// One per annotation file.
+    pub npz: Vec<NpzFacts>,
+}
+
+enum Job<'a> {
+    Pair(Split, &'a str, Option<&'a str>),
+    LoneNpz(Split, &'a str),
+}
+
+fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::RgbImage, String> {
+    use zune_core::bytestream::ZCursor;
+    use zune_core::colorspace::ColorSpace;
+    use zune_core::options::DecoderOptions;
+    let opts = DecoderOptions::default()
+        .set_strict_mode(true)
+        .jpeg_set_out_colorspace(ColorSpace::RGB);
+    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), opts);
+    let pixels = dec.decode().map_err(|e| format!("{e:?}"))?;
+    let (w, h) = dec.dimensions().ok_or("no dimensions after decoding")?;
+    let w = u32::try_from(w).map_err(|_| "width too large")?;
+    let h = u32::try_from(h).map_err(|_| "height too large")?;
+    image::RgbImage::from_raw(w, h, pixels)
+        .ok_or_else(|| "decoded buffer has the wrong size".to_string())
+}
+
+fn phash(img: &image::RgbImage) -> u64 {
+    let hasher = image_hasher::HasherConfig::new()
+        .hash_size(8, 8)
+        .hash_alg(image_hasher::HashAlg::Gradient)
+        .resize_filter(image_hasher::FilterType::Triangle)
+        .to_hasher();
+    let h = hasher.hash_image(img);
+    h.as_bytes()
+        .iter()
+        .take(8)
+        .fold(0u64, |acc, &b| (acc << 8) | u64::from(b))
+}
+
+fn extension_format(name: &str) -> Option<image::ImageFormat> {
+    image::ImageFormat::from_extension(name.rsplit_once('.')?.1)
+}
+
+fn scan_image(release: &Release, split: Split, name: &str, deep: bool) -> ImageFacts {
+    let mut f = ImageFacts {
+        split,
+        name: name.to_string(),
+        size: None,
+        error: None,
+        decode_error: None,
+        missing_eoi: false,
+        format_mismatch: None,
+        hash: None,
+        phash: None,
+    };
+    let rel = release.image_path(split, name);
+    let bytes = match release.read(&rel) {
+        Ok(b) => b,
+        Err(e) => {
+            f.error = Some(e.to_string());
+            return f;
+        }
+    };
+    f.hash = Some(*blake3::hash(&bytes).as_bytes());
+    if bytes.is_empty() {
+        f.error = Some(format!("{}: empty file", release.display(&rel)));
+        return f;
+    }
+    let format = image::guess_format(&bytes).ok();
+    if let (Some(actual), Some(claimed)) = (format, extension_format(name)) {
+        let same = actual == claimed;
+        if !same {
+            f.format_mismatch = Some(format!(
+                "{name}: content is {actual:?}, name says {claimed:?}"
+            ));
+        }
+    }
+    match image_dimensions(&bytes) {
+        Ok(d) => f.size = Some(d),
+        Err(e) => {
+            f.error = Some(format!("{}: {e}", release.display(&rel)));
+            return f;
+        }
+    }
+    let is_jpeg = format == Some(image::ImageFormat::Jpeg);
+    if is_jpeg {
+        let end = bytes
+            .iter()
+            .rposition(|&b| b != 0)
+            .map(|i| i + 1)
+            .unwrap_or(0);
+        f.missing_eoi = !bytes[..end].ends_with(&[0xFF, 0xD9]);
+    }
+    if deep {
+        let (w, h) = f.size.unwrap_or((0, 0));
+        let pixels = u64::from(w) * u64::from(h);
+        let limit = release.options().limits.max_image_pixels;
+        if pixels > limit {
+            f.decode_error = Some(format!(
+                "{w}×{h} = {pixels} pixels, more than the decode limit of {limit} (raise it with --max-image-pixels)"
+            ));
+            return f;
+        }
+        let decoded = if is_jpeg {
+            jpeg_strict_decode(&bytes)
+        } else {
+            image::load_from_memory(&bytes)
+                .map(|i| i.to_rgb8())
+                .map_err(|e| e.to_string())
+        };
+        match decoded {
+            Ok(img) => f.phash = Some(phash(&img)),
+            Err(e) => f.decode_error = Some(e),
+        }
+    }
+    f
+}
+
+fn scan_npz(
+    release: &Release,
+    split: Split,
+    name: &str,
+    schema: Option<&Schema>,
+    size: Option<(u32, u32)>,
+) -> NpzFacts {
+    let mut f = NpzFacts {
+        split,
+        name: name.to_string(),
+        error: None,
+        nonfinite: Vec::new(),
+        angle_out_of_range: false,
+        angle_beyond_90: false,
+        bbox_empty: false,
+        bbox_outside: false,
+        landmarks_outside: 0,
+        landmarks_checked: 0,
+        has_pose: false,
+    };
+    let rel = release.npz_path(split, name);
+    let shown = release.display(&rel);
+    let ann = release
+        .read(&rel)
+        .and_then(|b| read_npz(&shown, &b, release.options().limits.max_entry_bytes))
+        .and_then(|arrays| match schema {
+            Some(s) => annotation_from_arrays(&shown, &arrays, s),
+            None => Err(crate::Error::Npz {
+                path: shown.clone(),
+                message: "no schema could be detected for this release".into(),
+            }),
+        });
+    match ann {
+        Ok(a) => facts_of(&mut f, &a, size, schema.is_some_and(|s| s.bbox.is_some())),
+        Err(e) => f.error = Some(e.to_string()),
+    }
+    f
+}
+
+fn facts_of(f: &mut NpzFacts, a: &Annotation, size: Option<(u32, u32)>, want_bbox: bool) {
+    if a.landmarks.iter().any(|p| p.iter().any(|v| !v.is_finite())) {
+        f.nonfinite.push("landmarks");
+    }
+    if a.mesh
+        .as_ref()
+        .is_some_and(|m| m.iter().any(|p| p.iter().any(|v| !v.is_finite())))
+    {
+        f.nonfinite.push("mesh");
+    }
+    if a.bbox.is_some_and(|b| !b.is_finite()) {
+        f.nonfinite.push("bbox");
+    }
+    if let Some(p) = a.pose {
+        f.has_pose = true;
+        if !p.is_finite() {
+            f.nonfinite.push("angles");
+        } else {
+            let arr = p.to_array();
+            f.angle_out_of_range = arr.iter().any(|v| v.abs() > 180.0);
+            f.angle_beyond_90 = !f.angle_out_of_range && arr.iter().any(|v| v.abs() > 90.0);
+        }
+    }
+    if let Some(b) = a.bbox.filter(|b| b.is_finite()) {
+        f.bbox_empty = b.width() <= 0.0 || b.height() <= 0.0;
+        if let Some((w, h)) = size {
+            let t = BBOX_TOLERANCE_PX;
+            f.bbox_outside =
+                b.x1 < -t || b.y1 < -t || b.x2 > f64::from(w) + t || b.y2 > f64::from(h) + t;
+        }
+    } else if want_bbox && a.bbox.is_none() {
+        f.bbox_empty = true;
+    }
+    if let Some((w, h)) = size {
+        let t = LANDMARK_TOLERANCE_PX;
+        for p in a
+            .landmarks
+            .iter()
+            .filter(|p| p[0].is_finite() && p[1].is_finite())
+        {
+            f.landmarks_checked += 1;
+            if p[0] < -t || p[1] < -t || p[0] > f64::from(w) + t || p[1] > f64::from(h) + t {
+                f.landmarks_outside += 1;
+            }
+        }
+    }
+}
+
+/// Reads every image and annotation once (in parallel), pairing them by stem so
+/// that range checks know the image size. `progress` is called once per file.
+pub fn scan(
+    release: &Release,
+    schema: Option<&Schema>,
+    deep: bool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> ScanFacts {
+    let mut jobs = Vec::new();
+    for split in Split::ALL {
+        let files = release.files(split);
+        let mut paired = std::collections::HashSet::new();
+        for img in &files.images {
+            let npz = release.npz_for(split, img);
+            if let Some(n) = npz {
+                paired.insert(n);
+            }
+            jobs.push(Job::Pair(split, img.as_str(), npz));
+        }
+        for n in &files.npz {
+            if !paired.contains(n.as_str()) {
+                jobs.push(Job::LoneNpz(split, n.as_str()));
+            }
+        }
+    }
+    let results: Vec<(Option<ImageFacts>, Option<NpzFacts>)> = jobs
+        .par_iter()
+        .map(|job| match *job {
+            Job::Pair(split, img, npz) => {
+                let i = scan_image(release, split, img, deep);
+                progress(1);
+                let n = npz.map(|n| scan_npz(release, split, n, schema, i.size));
+                if n.is_some() {
+                    progress(1);
+                }
+                (Some(i), n)
+            }
+            Job::LoneNpz(split, n) => {
+                let r = scan_npz(release, split, n, schema, None);
+                progress(1);
+                (None, Some(r))
+            }
+        })
+        .collect();
+    let mut facts = ScanFacts::default();
+    for (i, n) in results {
+        facts.images.extend(i);
+        facts.npz.extend(n);
+    }
+    facts
+}
+
+/// How many files [`scan`] reports progress for.
+pub fn scan_len(release: &Release) -> u64 {
+    Split::ALL
+        .iter()
+        .map(|&s| (release.files(s).images.len() + release.files(s).npz.len()) as u64)
+        .sum()
+}
