@@ -207,7 +207,7 @@ pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
         }
         let mut data = Vec::with_capacity(f.size() as usize);
         (&mut f)
-            .take(limit + 1)
+            .take(limit.saturating_add(1))
             .read_to_end(&mut data)
             .map_err(|e| bad(format!("array {name:?}: {e}")))?;
         out.push(read_npy(&name, &data));
