@@ -345,3 +345,43 @@ fn table_output_and_bad_arguments() {
 }
 
 use predicates::prelude::PredicateBooleanExt;
+
+#[test]
+fn a_reencoded_train_image_in_test_is_a_near_duplicate_with_deep() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    let src = root
+        .join("train/images_train")
+        .join(first(&root, "train/images_train"));
+    let dst_name = first(&root, "test/images_test");
+    let img = image::open(&src).unwrap().to_rgb8();
+    let mut bytes = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 70)
+        .encode_image(&img)
+        .unwrap();
+    assert_ne!(bytes, std::fs::read(&src).unwrap());
+    std::fs::write(root.join("test/images_test").join(&dst_name), &bytes).unwrap();
+    let (_, v) = verify_json(&root, &["--deep"]);
+    assert_eq!(status(&v, "images.duplicates"), "warn", "{v:#}");
+    let c = v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "images.duplicates")
+        .unwrap();
+    assert_eq!(c["actual"]["identical_groups"], 0);
+    assert!(
+        c["actual"]["near_duplicates_across_splits"]
+            .as_u64()
+            .unwrap()
+            >= 1
+    );
+    assert!(c["examples"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|e| e.as_str().unwrap().contains(&dst_name)));
+    // Without --deep, no pixels are looked at.
+    let (_, v) = verify_json(&root, &[]);
+    assert_eq!(status(&v, "images.duplicates"), "pass");
+}

@@ -95,13 +95,17 @@ fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::RgbImage, String> {
         .ok_or_else(|| "decoded buffer has the wrong size".to_string())
 }
 
+/// A 64-bit gradient hash. The image is first box-averaged to the hash's 9×8
+/// input with the image crate's fast thumbnail (one pass, integer arithmetic),
+/// so hashing costs little next to decoding.
 fn phash(img: &image::RgbImage) -> u64 {
+    let small = image::imageops::thumbnail(img, 9, 8);
     let hasher = image_hasher::HasherConfig::new()
         .hash_size(8, 8)
         .hash_alg(image_hasher::HashAlg::Gradient)
-        .resize_filter(image_hasher::FilterType::Triangle)
+        .resize_filter(image_hasher::FilterType::Nearest)
         .to_hasher();
-    let h = hasher.hash_image(img);
+    let h = hasher.hash_image(&small);
     h.as_bytes()
         .iter()
         .take(8)
