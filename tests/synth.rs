@@ -532,3 +532,25 @@ fn other_variants_use_their_own_keys_and_columns() {
     assert!(raw.starts_with(b"\xEF\xBB\xBFFile Name,Title,"));
     assert!(raw.windows(2).any(|w| w == b"\r\n"));
 }
+
+#[test]
+fn progress_reaches_the_total_and_tiny_scales_are_refused() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let seen = std::sync::Mutex::new(Vec::new());
+    let o = SynthOptions::new(tmp.path(), Scale::Heads(300), 1);
+    synth::generate_with_progress(&o, &|done, total| {
+        seen.lock().expect("lock").push((done, total))
+    })
+    .expect("gen");
+    let seen = seen.into_inner().expect("lock");
+    // 300 heads in chunks of 256: two calls.
+    assert_eq!(seen, vec![(256, 300), (300, 300)]);
+    let t2 = tempfile::tempdir().expect("tmp");
+    match synth::generate(&SynthOptions::new(t2.path(), Scale::Heads(5), 1)) {
+        Err(Error::Invalid(m)) => assert!(m.contains("at least 10"), "{m}"),
+        other => panic!("expected Invalid, got {other:?}"),
+    }
+    assert_eq!("12,894".parse::<Scale>(), Ok(Scale::Heads(12894)));
+    assert_eq!("Paper".parse::<Scale>(), Ok(Scale::Paper));
+    assert!("huge".parse::<Scale>().is_err());
+}

@@ -92,7 +92,9 @@ pub fn generate<R: Rng>(
     let mut proj = None;
     for _ in 0..12 {
         let tx = rng.random_range(-0.04..0.04) * tz;
-        let ty = -80.0 + rng.random_range(-0.04..0.04) * tz;
+        // Landmarks span model y 265 (brows) to -330 (chin); a crop also holds the forehead
+        // and hair, so the landmarks sit a little below the centre.
+        let ty = rng.random_range(-0.02..0.06) * tz;
         let t = Vector3::new(tx, ty, tz);
         let p = face::project(&cam, &r, &t, model, mesh_model);
         let inside = p.landmarks.iter().all(|q| {
@@ -105,13 +107,7 @@ pub fn generate<R: Rng>(
         tz *= 1.08;
     }
     let proj = proj.unwrap_or_else(|| {
-        face::project(
-            &cam,
-            &r,
-            &Vector3::new(0.0, -80.0, 2000.0),
-            model,
-            mesh_model,
-        )
+        face::project(&cam, &r, &Vector3::new(0.0, 0.0, 2000.0), model, mesh_model)
     });
 
     let sigma: f64 = rng.random_range(0.0..1.0);
