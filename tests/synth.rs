@@ -537,14 +537,14 @@ fn other_variants_use_their_own_keys_and_columns() {
 fn progress_reaches_the_total_and_tiny_scales_are_refused() {
     let tmp = tempfile::tempdir().expect("tmp");
     let seen = std::sync::Mutex::new(Vec::new());
-    let o = SynthOptions::new(tmp.path(), Scale::Heads(300), 1);
+    let o = SynthOptions::new(tmp.path(), Scale::Heads(260), 1);
     synth::generate_with_progress(&o, &|done, total| {
         seen.lock().expect("lock").push((done, total))
     })
     .expect("gen");
     let seen = seen.into_inner().expect("lock");
-    // 300 heads in chunks of 256: two calls.
-    assert_eq!(seen, vec![(256, 300), (300, 300)]);
+    // 260 heads in chunks of 256: two calls.
+    assert_eq!(seen, vec![(256, 260), (260, 260)]);
     let t2 = tempfile::tempdir().expect("tmp");
     match synth::generate(&SynthOptions::new(t2.path(), Scale::Heads(5), 1)) {
         Err(Error::Invalid(m)) => assert!(m.contains("at least 10"), "{m}"),
@@ -553,4 +553,69 @@ fn progress_reaches_the_total_and_tiny_scales_are_refused() {
     assert_eq!("12,894".parse::<Scale>(), Ok(Scale::Heads(12894)));
     assert_eq!("Paper".parse::<Scale>(), Ok(Scale::Paper));
     assert!("huge".parse::<Scale>().is_err());
+}
+
+/// OpenCV's Stage 1 on the fixture's landmarks (fixtures/synth/opencv_mini.py) against the
+/// stored labels. While `face::pipeline_angles` returns the rendered pose the agreement is
+/// within landmark noise; once it runs the PnP port, unperturbed labels equal OpenCV's.
+#[test]
+fn stored_labels_agree_with_opencv_stage_1() {
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(fixture().join("synth_manifest.json")).expect("manifest"),
+    )
+    .expect("json");
+    let perturbed: BTreeSet<String> = manifest["perturbed"]
+        .as_array()
+        .expect("list")
+        .iter()
+        .map(|p| p["image"].as_str().expect("s").to_string())
+        .collect();
+    let behind: BTreeSet<String> = manifest["behind_camera"]
+        .as_array()
+        .expect("list")
+        .iter()
+        .map(|v| v.as_str().expect("s").to_string())
+        .collect();
+    let wired = manifest["angles_source"]
+        .as_str()
+        .expect("source")
+        .contains("pnp");
+    let (_, rows) =
+        read_csv(&Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/synth/opencv_mini.csv"));
+    assert_eq!(rows.len(), 72);
+    let root = fixture().join("Bengal-HP_RU");
+    let mut errs: Vec<[f64; 3]> = Vec::new();
+    let mut cv_behind = BTreeSet::new();
+    for r in &rows {
+        let (split, image) = (&r[0], &r[1]);
+        let cv: Vec<f64> = r[2..6].iter().map(|v| v.parse().expect("number")).collect();
+        if cv[3] < 0.0 {
+            cv_behind.insert(format!("{split}/{image}"));
+        }
+        if perturbed.contains(image) || (cv[3] < 0.0 && !wired) {
+            continue;
+        }
+        let stem = image.strip_suffix(".jpg").expect("jpg");
+        let l = load_default(&root.join(format!("{split}/npz_{split}/{stem}.npz")));
+        errs.push([0, 1, 2].map(|k| (l.angles[k] - cv[k]).abs()));
+    }
+    assert!(errs.len() >= 50, "{}", errs.len());
+    if wired {
+        assert_eq!(behind, cv_behind);
+        for e in &errs {
+            assert!(e.iter().all(|v| *v < 0.01), "{e:?}");
+        }
+    } else {
+        assert!(behind.is_empty());
+        for k in 0..3 {
+            let mut v: Vec<f64> = errs.iter().map(|e| e[k]).collect();
+            v.sort_by(f64::total_cmp);
+            let median = v[v.len() / 2];
+            let within5 = v.iter().filter(|x| **x < 5.0).count() as f64 / v.len() as f64;
+            assert!(
+                median < 1.5 && within5 >= 0.85,
+                "axis {k}: median {median}, within 5° {within5}"
+            );
+        }
+    }
 }
