@@ -72,7 +72,8 @@ fn unreachable_normal() -> Normal<f64> {
     Normal::new(0.0, 1.0).unwrap_or_else(|_| unreachable!("unit normal"))
 }
 
-/// Generates one head with width drawn from `widths` (log-uniform).
+/// Generates one head with width drawn from `widths` (log-uniform) and height
+/// 1.0–1.25 times that, capped at the top of the range.
 pub fn generate<R: Rng>(
     rng: &mut R,
     widths: (u32, u32),
@@ -81,7 +82,8 @@ pub fn generate<R: Rng>(
 ) -> Head {
     let (lo, hi) = (f64::from(widths.0), f64::from(widths.1));
     let width = (lo * (hi / lo).powf(rng.random::<f64>())).round() as u32;
-    let height = (f64::from(width) * rng.random_range(1.0..1.25)).round() as u32;
+    // Crops are a little taller than wide; both sides stay within the range.
+    let height = ((f64::from(width) * rng.random_range(1.0..1.25)).round() as u32).min(widths.1);
     let cam = Camera::for_image(width, height);
     let sampled = sample_pose(rng);
     let r = face::camera_rotation(&sampled);

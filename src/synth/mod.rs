@@ -65,7 +65,7 @@ pub enum Scale {
 }
 
 impl Scale {
-    /// The range of head-image widths, pixels.
+    /// The range of head-image widths (and heights), pixels.
     pub fn widths(self) -> (u32, u32) {
         match self {
             Scale::Mini => (64, 160),
