@@ -139,6 +139,16 @@ pub fn draw<R: Rng>(rng: &mut R, width: u32, height: u32, lm: &[[f64; 2]]) -> Rg
             img.put_pixel(x, y, Rgb(block));
         }
     }
+    // Clutter: a few discs in other colours, so that no two backgrounds look alike.
+    for _ in 0..rng.random_range(2..5u32) {
+        let c = [
+            rng.random_range(0.0..f64::from(width)),
+            rng.random_range(0.0..f64::from(height)),
+        ];
+        let r = rng.random_range(0.05..0.25) * f64::from(width);
+        let color = random_color(rng, 10, 245);
+        fill_ellipse(&mut img, c, r, r * rng.random_range(0.5..1.5), color);
+    }
     if lm.len() < 68 {
         return img;
     }

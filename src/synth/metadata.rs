@@ -395,7 +395,7 @@ pub fn source_meta<R: Rng>(rng: &mut R, filename: &str, uploader: &str) -> Sourc
             u = uploader.replace(' ', "_")
         ),
         6 => uploader.to_string(),
-        7 => "Unknown author".to_string(),
+        7 => format!("{uploader} / Wiki Loves Folklore"),
         _ => {
             let f = FIRST.choose(rng).copied().unwrap_or("A");
             let l = LAST.choose(rng).copied().unwrap_or("B");
