@@ -72,7 +72,8 @@ fn unreachable_normal() -> Normal<f64> {
     Normal::new(0.0, 1.0).unwrap_or_else(|_| unreachable!("unit normal"))
 }
 
-/// Generates one head with width drawn from `widths` (log-uniform).
+/// Generates one head with width drawn from `widths` (log-uniform) and height
+/// 1.0–1.25 times that, capped at the top of the range.
 pub fn generate<R: Rng>(
     rng: &mut R,
     widths: (u32, u32),
@@ -81,7 +82,8 @@ pub fn generate<R: Rng>(
 ) -> Head {
     let (lo, hi) = (f64::from(widths.0), f64::from(widths.1));
     let width = (lo * (hi / lo).powf(rng.random::<f64>())).round() as u32;
-    let height = (f64::from(width) * rng.random_range(1.0..1.25)).round() as u32;
+    // Crops are a little taller than wide; both sides stay within the range.
+    let height = ((f64::from(width) * rng.random_range(1.0..1.25)).round() as u32).min(widths.1);
     let cam = Camera::for_image(width, height);
     let sampled = sample_pose(rng);
     let r = face::camera_rotation(&sampled);
@@ -92,7 +94,9 @@ pub fn generate<R: Rng>(
     let mut proj = None;
     for _ in 0..12 {
         let tx = rng.random_range(-0.04..0.04) * tz;
-        let ty = -80.0 + rng.random_range(-0.04..0.04) * tz;
+        // Landmarks span model y 265 (brows) to -330 (chin); a crop also holds the forehead
+        // and hair, so the landmarks sit a little below the centre.
+        let ty = rng.random_range(-0.02..0.06) * tz;
         let t = Vector3::new(tx, ty, tz);
         let p = face::project(&cam, &r, &t, model, mesh_model);
         let inside = p.landmarks.iter().all(|q| {
@@ -105,13 +109,7 @@ pub fn generate<R: Rng>(
         tz *= 1.08;
     }
     let proj = proj.unwrap_or_else(|| {
-        face::project(
-            &cam,
-            &r,
-            &Vector3::new(0.0, -80.0, 2000.0),
-            model,
-            mesh_model,
-        )
+        face::project(&cam, &r, &Vector3::new(0.0, 0.0, 2000.0), model, mesh_model)
     });
 
     let sigma: f64 = rng.random_range(0.0..1.0);
