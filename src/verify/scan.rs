@@ -79,7 +79,9 @@ enum Job<'a> {
     LoneNpz(Split, &'a str),
 }
 
-fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::RgbImage, String> {
+/// Decodes a JPEG to RGB with zune-jpeg in strict mode (truncated or corrupt
+/// data is an error, not grey fill): the decoder `verify --deep` uses.
+pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::RgbImage, String> {
     use zune_core::bytestream::ZCursor;
     use zune_core::colorspace::ColorSpace;
     use zune_core::options::DecoderOptions;

@@ -1,0 +1,135 @@
+#!/usr/bin/env python3
+"""Runs the issue-7 benchmarks and prints a Markdown table: median wall time of N
+runs with min–max, and peak RSS, for bengal-hp and the Python baseline, on a
+paper-scale synthetic release as a folder and as a zip.
+
+    cargo build --release --benches
+    pip install opencv-python-headless==4.10.0.84 numpy
+    python3 bench/run.py [--runs 5] [--scale paper] [--work /tmp/bhp-bench]
+
+Every figure comes from this one run on this machine, so the ratios compare like
+with like. The page cache is warm (each release is read once before timing).
+"""
+import argparse
+import glob
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BIN = os.path.join(ROOT, "target", "release", "bengal-hp")
+
+
+def run(cmd):
+    """Wall seconds and peak RSS (MiB) of one run of cmd."""
+    t0 = time.perf_counter()
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t0
+    err = p.stderr.read().decode(errors="replace")
+    code = os.waitstatus_to_exitcode(status)
+    if code not in (0, 1):
+        sys.exit(f"{' '.join(cmd)} exited {code}:\n{err}")
+    return wall, usage.ru_maxrss / 1024.0
+
+
+def bench(label, cmd, runs, table):
+    walls, rss = [], []
+    for _ in range(runs):
+        w, r = run(cmd)
+        walls.append(w)
+        rss.append(r)
+    med = statistics.median(walls)
+    table.append((label, med, min(walls), max(walls), max(rss)))
+    print(f"{label}: median {med:.2f} s ({min(walls):.2f}–{max(walls):.2f}), peak RSS {max(rss):.0f} MiB",
+          file=sys.stderr)
+    return med
+
+
+def decode_floor_cmd(release):
+    exe = sorted(glob.glob(os.path.join(ROOT, "target", "release", "deps", "decode_floor-*")))
+    exe = [e for e in exe if os.access(e, os.X_OK) and not e.endswith(".d")]
+    if not exe:
+        sys.exit("build the bench first: cargo build --release --benches")
+    return [exe[-1], release]
+
+
+def synth(work, scale, zip_):
+    out = os.path.join(work, f"{scale}{'-zip' if zip_ else ''}")
+    if not os.path.exists(out):
+        cmd = [BIN, "synth", "--out", out, "--scale", scale, "--quiet"] + (["--zip"] if zip_ else [])
+        subprocess.run(cmd, check=True)
+    return os.path.join(out, "Bengal-HP_RU.zip" if zip_ else "Bengal-HP_RU")
+
+
+def warm(path):
+    if os.path.isdir(path):
+        for dp, _, fs in os.walk(path):
+            for f in fs:
+                with open(os.path.join(dp, f), "rb") as fh:
+                    while fh.read(1 << 20):
+                        pass
+    else:
+        with open(path, "rb") as fh:
+            while fh.read(1 << 20):
+                pass
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--scale", default="paper")
+    ap.add_argument("--work", default="/tmp/bhp-bench")
+    ap.add_argument("--scaling", default="", help="extra scales for the growth table, e.g. 3224,51576")
+    ap.add_argument("--skip-python", action="store_true")
+    a = ap.parse_args()
+    os.makedirs(a.work, exist_ok=True)
+    py = [sys.executable, os.path.join(ROOT, "bench", "baseline.py")]
+    rows = []
+    figures = {}
+    for zip_ in (False, True):
+        rel = synth(a.work, a.scale, zip_)
+        warm(rel)
+        kind = "zip" if zip_ else "dir"
+        figures[kind, "floor"] = bench(f"{kind}: decode floor (read + decode every JPEG, all cores)",
+                                       decode_floor_cmd(rel), a.runs, rows)
+        figures[kind, "verify"] = bench(f"{kind}: bengal-hp verify (headers)", [BIN, "verify", rel, "-q"], a.runs, rows)
+        figures[kind, "deep"] = bench(f"{kind}: bengal-hp verify --deep", [BIN, "verify", rel, "--deep", "-q"], a.runs, rows)
+        figures[kind, "rederive"] = bench(f"{kind}: bengal-hp rederive", [BIN, "rederive", rel, "-q"], a.runs, rows)
+        if not a.skip_python:
+            figures[kind, "py1"] = bench(f"{kind}: Python baseline, 1 process", py + [rel], a.runs, rows)
+            figures[kind, "py2"] = bench(f"{kind}: Python baseline, 2 workers", py + [rel, "--workers", "2"], a.runs, rows)
+    print(f"| run ({a.scale} scale, {a.runs} runs) | median s | min–max s | peak RSS MiB |")
+    print("| --- | ---: | ---: | ---: |")
+    for label, med, lo, hi, rss in rows:
+        print(f"| {label} | {med:.2f} | {lo:.2f}–{hi:.2f} | {rss:.0f} |")
+    print()
+    for kind in ("dir", "zip"):
+        f = lambda k: figures[kind, k]
+        both = f("deep") + f("rederive")
+        print(f"- {kind}: verify --deep / decode floor = {f('deep') / f('floor'):.2f}×")
+        if not a.skip_python:
+            print(f"- {kind}: one-process baseline / (verify --deep + rederive) = {f('py1') / both:.2f}×")
+            print(f"- {kind}: 2-worker baseline / (verify --deep + rederive) = {f('py2') / both:.2f}×")
+            print(f"- {kind}: one-process baseline / verify (headers) = {f('py1') / f('verify'):.1f}×")
+    for k in ("verify", "deep", "rederive"):
+        print(f"- zip / dir, {k}: {figures['zip', k] / figures['dir', k]:.2f}×")
+    if a.scaling:
+        print()
+        print("| scale (heads) | verify s | verify peak RSS MiB | verify --deep s | --deep peak RSS MiB |")
+        print("| ---: | ---: | ---: | ---: | ---: |")
+        for sc in a.scaling.split(","):
+            rel = synth(a.work, sc, False)
+            warm(rel)
+            t = []
+            for extra in ([], ["--deep"]):
+                w = [run([BIN, "verify", rel, "-q"] + extra) for _ in range(max(1, a.runs // 2))]
+                t.append((statistics.median(x[0] for x in w), max(x[1] for x in w)))
+            print(f"| {sc} | {t[0][0]:.2f} | {t[0][1]:.0f} | {t[1][0]:.2f} | {t[1][1]:.0f} |")
+
+
+if __name__ == "__main__":
+    main()
