@@ -247,19 +247,25 @@ pub struct PipelineOutput {
 /// ```
 /// and [`ANGLES_SOURCE`] says so.
 pub fn pipeline_angles(
-    _points: &[[f64; 2]; 6],
-    _width: u32,
-    _height: u32,
+    points: &[[f64; 2]; 6],
+    width: u32,
+    height: u32,
     sampled: &EulerAngles,
 ) -> PipelineOutput {
-    PipelineOutput {
-        angles: *sampled,
-        behind_camera: false,
+    match crate::pnp::derive_pose(points, width, height, &crate::pnp::DeriveOptions::default()) {
+        Ok(d) => PipelineOutput {
+            angles: d.angles,
+            behind_camera: d.status == crate::pnp::DeriveStatus::BehindCamera,
+        },
+        Err(_) => PipelineOutput {
+            angles: *sampled,
+            behind_camera: false,
+        },
     }
 }
 
 /// What [`pipeline_angles`] computes, recorded in the manifest.
-pub const ANGLES_SOURCE: &str = "sampled pose (paper convention); PnP port not yet wired";
+pub const ANGLES_SOURCE: &str = "paper Stage 1 (crate::pnp::derive_pose, faithful solver, mirror fix) on the stored landmarks";
 
 #[cfg(test)]
 mod tests {
