@@ -8,7 +8,6 @@ use std::io::{Cursor, Read};
 
 use ndarray::ArrayD;
 use ndarray_npy::npy::header::Header;
-use ndarray_npy::ReadNpyExt;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
@@ -71,43 +70,112 @@ fn numeric_itemsize(descr: &str) -> Option<usize> {
     }
 }
 
-fn to_f64<T: Copy + Into<f64>>(a: ArrayD<T>) -> Vec<f64> {
-    a.iter().map(|&v| v.into()).collect()
+/// Converts the raw data bytes of a numeric array to f64, in storage order.
+fn decode_raw(data: &[u8], descr: &str) -> std::result::Result<Vec<f64>, String> {
+    let big = descr.starts_with('>');
+    let code = descr.trim_start_matches(['<', '>', '|', '=']);
+    macro_rules! conv {
+        ($t:ty, $n:expr) => {
+            data.chunks_exact($n)
+                .map(|c| {
+                    let mut b = [0u8; $n];
+                    b.copy_from_slice(c);
+                    (if big {
+                        <$t>::from_be_bytes(b)
+                    } else {
+                        <$t>::from_le_bytes(b)
+                    }) as f64
+                })
+                .collect()
+        };
+    }
+    Ok(match code {
+        "f8" => conv!(f64, 8),
+        "f4" => conv!(f32, 4),
+        "i8" => conv!(i64, 8),
+        "u8" => conv!(u64, 8),
+        "i4" => conv!(i32, 4),
+        "u4" => conv!(u32, 4),
+        "i2" => conv!(i16, 2),
+        "u2" => conv!(u16, 2),
+        "i1" | "b" => data.iter().map(|&v| f64::from(v as i8)).collect(),
+        "u1" | "B" => data.iter().map(|&v| f64::from(v)).collect(),
+        "b1" => data.iter().map(|&v| f64::from(u8::from(v != 0))).collect(),
+        _ => return Err(format!("unsupported dtype {descr}")),
+    })
 }
 
-fn decode_values(bytes: &[u8], descr: &str) -> std::result::Result<Vec<f64>, String> {
-    let code = descr.trim_start_matches(['<', '>', '|', '=']);
-    let cur = Cursor::new(bytes);
-    let e = |err: ndarray_npy::ReadNpyError| err.to_string();
-    Ok(match code {
-        "f8" => ArrayD::<f64>::read_npy(cur)
-            .map_err(e)?
-            .iter()
-            .copied()
-            .collect(),
-        "f4" => to_f64(ArrayD::<f32>::read_npy(cur).map_err(e)?),
-        "i8" => ArrayD::<i64>::read_npy(cur)
-            .map_err(e)?
-            .iter()
-            .map(|&v| v as f64)
-            .collect(),
-        "u8" => ArrayD::<u64>::read_npy(cur)
-            .map_err(e)?
-            .iter()
-            .map(|&v| v as f64)
-            .collect(),
-        "i4" => to_f64(ArrayD::<i32>::read_npy(cur).map_err(e)?),
-        "u4" => to_f64(ArrayD::<u32>::read_npy(cur).map_err(e)?),
-        "i2" => to_f64(ArrayD::<i16>::read_npy(cur).map_err(e)?),
-        "u2" => to_f64(ArrayD::<u16>::read_npy(cur).map_err(e)?),
-        "i1" | "b" => to_f64(ArrayD::<i8>::read_npy(cur).map_err(e)?),
-        "u1" | "B" => to_f64(ArrayD::<u8>::read_npy(cur).map_err(e)?),
-        "b1" => ArrayD::<bool>::read_npy(cur)
-            .map_err(e)?
-            .iter()
-            .map(|&v| f64::from(u8::from(v)))
-            .collect(),
-        _ => return Err(format!("unsupported dtype {descr}")),
+/// A parsed `.npy` header.
+struct RawHeader {
+    dtype: String,
+    fortran: bool,
+    shape: Vec<usize>,
+    data_start: usize,
+}
+
+/// The header as numpy itself writes it (`{'descr': '<f4', 'fortran_order':
+/// False, 'shape': (68, 2), }`), read without a general Python-literal parser.
+/// `None` for anything else, which then goes to ndarray-npy's full parser.
+fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return None;
+    }
+    let (len, start): (usize, usize) = match bytes[6] {
+        1 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        _ => return None,
+    };
+    let text = std::str::from_utf8(bytes.get(start..start.checked_add(len)?)?).ok()?;
+    let body = text
+        .trim()
+        .strip_prefix('{')?
+        .trim_end()
+        .strip_suffix('}')?;
+    let after = |key: &str| body.split_once(key).map(|(_, rest)| rest.trim_start());
+    let descr = after("'descr':")?.strip_prefix('\'')?;
+    let descr = &descr[..descr.find('\'')?];
+    let fortran = match after("'fortran_order':")? {
+        r if r.starts_with("False") => false,
+        r if r.starts_with("True") => true,
+        _ => return None,
+    };
+    let shape_text = after("'shape':")?.strip_prefix('(')?;
+    let shape_text = &shape_text[..shape_text.find(')')?];
+    let mut shape = Vec::new();
+    for part in shape_text
+        .split(',')
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+    {
+        shape.push(part.parse::<usize>().ok()?);
+    }
+    Some(RawHeader {
+        dtype: descr.to_string(),
+        fortran,
+        shape,
+        data_start: start + len,
+    })
+}
+
+fn parse_header(bytes: &[u8]) -> std::result::Result<RawHeader, String> {
+    if let Some(h) = numpy_written_header(bytes) {
+        return Ok(h);
+    }
+    let mut cur = Cursor::new(bytes);
+    let header = Header::from_reader(&mut cur).map_err(|e| format!("bad .npy header: {e}"))?;
+    let descr = header.type_descriptor.to_string();
+    Ok(RawHeader {
+        dtype: descr
+            .strip_prefix('\'')
+            .and_then(|d| d.strip_suffix('\''))
+            .unwrap_or(&descr)
+            .to_string(),
+        fortran: header.layout.is_fortran(),
+        shape: header.shape,
+        data_start: cur.position() as usize,
     })
 }
 
@@ -135,27 +203,22 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
         values: None,
         problem: None,
     };
-    let mut cur = Cursor::new(bytes);
-    let header = match Header::from_reader(&mut cur) {
+    let header = match parse_header(bytes) {
         Ok(h) => h,
         Err(e) => {
-            arr.problem = Some(format!("bad .npy header: {e}"));
+            arr.problem = Some(e);
             return arr;
         }
     };
-    let descr = header.type_descriptor.to_string();
-    arr.dtype = descr
-        .strip_prefix('\'')
-        .and_then(|d| d.strip_suffix('\''))
-        .unwrap_or(&descr)
-        .to_string();
-    arr.shape = header.shape.clone();
-    arr.fortran_order = header.layout.is_fortran();
+    arr.dtype = header.dtype;
+    arr.shape = header.shape;
+    arr.fortran_order = header.fortran;
     let Some(itemsize) = numeric_itemsize(&arr.dtype) else {
         arr.problem = Some(unsupported_reason(&arr.dtype));
         return arr;
     };
-    let data_len = bytes.len() as u64 - cur.position();
+    let data = &bytes[header.data_start.min(bytes.len())..];
+    let data_len = data.len() as u64;
     let needed = arr
         .shape
         .iter()
@@ -172,7 +235,15 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
                 if n > data_len { " (truncated?)" } else { "" }
             ));
         }
-        Some(_) => match decode_values(bytes, &arr.dtype) {
+        Some(_) => match decode_raw(data, &arr.dtype) {
+            Ok(v) if arr.fortran_order && arr.shape.len() > 1 => {
+                // Storage order is column-major: reorder to row-major.
+                let shape = ndarray::IxDyn(&arr.shape);
+                match ArrayD::from_shape_vec(ndarray::ShapeBuilder::f(shape), v) {
+                    Ok(a) => arr.values = Some(a.iter().copied().collect()),
+                    Err(e) => arr.problem = Some(e.to_string()),
+                }
+            }
             Ok(v) => arr.values = Some(v),
             Err(e) => arr.problem = Some(e),
         },
@@ -216,4 +287,66 @@ pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
         return Err(bad("the archive holds no arrays".into()));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn npy(header: &str, data: &[u8]) -> Vec<u8> {
+        let mut h = header.to_string();
+        while (10 + h.len() + 1) % 64 != 0 {
+            h.push(' ');
+        }
+        h.push('\n');
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend_from_slice(&(h.len() as u16).to_le_bytes());
+        out.extend_from_slice(h.as_bytes());
+        out.extend_from_slice(data);
+        out
+    }
+
+    #[test]
+    fn big_endian_and_fortran_order() {
+        let data: Vec<u8> = [1i32, 2, 3, 4, 5, 6]
+            .iter()
+            .flat_map(|v| v.to_be_bytes())
+            .collect();
+        let a = read_npy(
+            "x",
+            &npy(
+                "{'descr': '>i4', 'fortran_order': True, 'shape': (2, 3), }",
+                &data,
+            ),
+        );
+        assert_eq!(a.problem, None);
+        // Column-major storage of [[1, 3, 5], [2, 4, 6]].
+        assert_eq!(a.values.unwrap(), [1.0, 3.0, 5.0, 2.0, 4.0, 6.0]);
+    }
+
+    #[test]
+    fn unusual_header_goes_to_the_full_parser() {
+        let data: Vec<u8> = [0.5f64, -2.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        // Keys in another order, double quotes: not numpy's own spelling.
+        let bytes = npy(
+            "{\"shape\": (2,), \"fortran_order\": False, \"descr\": \"<f8\"}",
+            &data,
+        );
+        assert!(numpy_written_header(&bytes).is_none());
+        let a = read_npy("x", &bytes);
+        assert_eq!((a.dtype.as_str(), a.shape.as_slice()), ("<f8", &[2][..]));
+        assert_eq!(a.values.unwrap(), [0.5, -2.0]);
+        // 0-d scalar through the fast path.
+        let a = read_npy(
+            "s",
+            &npy(
+                "{'descr': '<f8', 'fortran_order': False, 'shape': (), }",
+                &3.25f64.to_le_bytes(),
+            ),
+        );
+        assert_eq!((a.shape.len(), a.values.unwrap()), (0, vec![3.25]));
+    }
 }
