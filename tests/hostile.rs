@@ -41,6 +41,9 @@ enum Expect {
     Fails,
     /// Every subcommand reads it correctly and exits 0.
     Reads,
+    /// Subcommands that check the aspect name the file (a warning is enough:
+    /// the input is readable but suspect); any of exit 0, 1, 2.
+    Warns,
 }
 
 struct Case {
@@ -171,16 +174,6 @@ fn mini_zip_bytes(extra: &[(&str, &[u8])]) -> Vec<u8> {
     entries.extend(extra.iter().map(|(n, b)| (n.to_string(), b.to_vec())));
     write_zip(&p, &entries);
     std::fs::read(&p).unwrap()
-}
-
-fn csv_with_field(len: usize) -> Vec<u8> {
-    let text = std::fs::read_to_string(mini().join("train.csv")).unwrap();
-    let header = text.lines().next().unwrap();
-    let cols = header.split(',').count();
-    let mut row = vec![String::new(); cols];
-    row[0] = "Big.jpg".into();
-    row[cols - 1] = "x".repeat(len);
-    format!("{text}{}\n", row.join(",")).into_bytes()
 }
 
 fn cases() -> Vec<Case> {
@@ -463,14 +456,14 @@ fn cases() -> Vec<Case> {
             aspect: Csv,
             expect: Fails,
             names: "train.csv",
-            build: Tree(|r| write(r, "train.csv", &csv_with_field(2 << 20))),
+            build: Tree(|r| write(r, "train.csv", &csv_with_long_field(2 << 20))),
         },
         Case {
             name: "csv_1MB_field",
             aspect: Csv,
             expect: Reads,
             names: "train.csv",
-            build: Tree(|r| write(r, "train.csv", &csv_with_field(1_000_000))),
+            build: Tree(|r| write(r, "train.csv", &csv_with_long_field(1_000_000))),
         },
         Case {
             name: "csv_ragged_rows",
@@ -522,8 +515,8 @@ fn cases() -> Vec<Case> {
         Case {
             name: "png_named_jpg",
             aspect: Image,
-            expect: Fails,
-            names: STEM,
+            expect: Warns,
+            names: "Boy_at_Rajshahi_(2010)_0.jpg: content is Png, name says Jpeg",
             build: Tree(|r| write(r, IMG, &png_bytes(120, 90))),
         },
         Case {
@@ -656,7 +649,18 @@ fn every_subcommand_survives_every_hostile_case() {
                                 run.stderr
                             );
                         }
-                        Expect::Fails => run.assert_sane(&[0, 1, 2]),
+                        Expect::Warns if checked => {
+                            run.assert_sane(&[0, 1, 2]);
+                            assert!(
+                                run.all().contains(case.names),
+                                "{}: output does not name {:?}\nstdout:\n{}\nstderr:\n{}",
+                                run.line,
+                                case.names,
+                                run.stdout,
+                                run.stderr
+                            );
+                        }
+                        Expect::Fails | Expect::Warns => run.assert_sane(&[0, 1, 2]),
                     }
                     assert!(
                         std::fs::read_dir(&cwd).unwrap().next().is_none(),

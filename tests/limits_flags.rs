@@ -85,13 +85,7 @@ fn max_entry_bytes_refuses_larger_files_and_the_flag_raises_it() {
 
 #[test]
 fn max_csv_field_refuses_longer_fields_and_the_flag_raises_it() {
-    let text = std::fs::read_to_string(mini().join("train.csv")).unwrap();
-    let cols = text.lines().next().unwrap().split(',').count();
-    let mut row = vec![String::new(); cols];
-    row[0] = "Long.jpg".into();
-    row[cols - 1] = "y".repeat(5000);
-    let rows = text.lines().count();
-    let f = fixture(Some(format!("{text}{}\n", row.join(",")).into_bytes()));
+    let f = fixture(Some(csv_with_long_field(5000)));
     for sub in SUBCOMMANDS
         .iter()
         .filter(|s| s.checks.contains(&Aspect::Csv))
@@ -100,11 +94,8 @@ fn max_csv_field_refuses_longer_fields_and_the_flag_raises_it() {
             let run = run_with(sub, release, &f.out, &["--max-csv-field", "4096"]);
             run.assert_sane(&[1, 2]);
             let all = run.all();
-            let want = format!(
-                "train.csv:{}: a field of 5000 bytes exceeds the limit of 4096 (raise it with --max-csv-field)",
-                rows + 1
-            );
-            assert!(all.contains(&want), "{}: wanted {want:?}\n{all}", run.line);
+            let want = "train.csv:2: a field of 5000 bytes exceeds the limit of 4096 (raise it with --max-csv-field)";
+            assert!(all.contains(want), "{}: wanted {want:?}\n{all}", run.line);
             run_with(sub, release, &f.out, &["--max-csv-field", "5000"]).assert_sane(&[0]);
         }
     }

@@ -121,3 +121,41 @@ fn no_subcommand_writes_into_the_release_or_anywhere_unasked() {
         }
     }
 }
+
+/// `synth` reads no release; it must write only under `--out`, refuse to
+/// write into a non-empty folder or over a file without `--force`, and leave
+/// the working directory alone.
+#[test]
+fn synth_writes_only_where_asked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cwd = tmp.path().join("cwd");
+    std::fs::create_dir(&cwd).unwrap();
+    for (target, extra) in [("out", &[][..]), ("out.zip", &["--zip"][..])] {
+        let out = tmp.path().join(target);
+        let mut args = vec![
+            "synth".to_string(),
+            "--out".into(),
+            out.display().to_string(),
+            "-q".into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let before: Vec<String> = listing(tmp.path());
+        run_cli(&args, &cwd).assert_sane(&[0]);
+        let mut after = before.clone();
+        after.push(target.to_string());
+        after.sort();
+        assert_eq!(listing(tmp.path()), after, "only {target} appeared");
+        assert!(
+            listing(&cwd).is_empty(),
+            "synth wrote into the working directory"
+        );
+        let written = snapshot(&out);
+        let again = run_cli(&args, &cwd);
+        again.assert_sane(&[2]);
+        assert!(again.stderr.contains("--force"), "{}", again.stderr);
+        assert_eq!(snapshot(&out), written, "{target} changed without --force");
+        args.push("--force".into());
+        run_cli(&args, &cwd).assert_sane(&[0]);
+        assert_eq!(listing(tmp.path()), after);
+    }
+}

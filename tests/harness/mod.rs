@@ -33,7 +33,7 @@ pub struct Sub {
     /// The name, for messages.
     pub name: &'static str,
     /// Its arguments; `{release}` becomes the release path, `{out}` a fresh
-    /// folder outside the release.
+    /// folder outside the release, `{fixtures}` the committed fixtures folder.
     pub args: &'static [&'static str],
     /// Extra arguments that make it write its outputs (for the read-only test),
     /// and the files (relative to `{out}`) it must then have written.
@@ -45,15 +45,52 @@ pub struct Sub {
     pub checks: &'static [Aspect],
 }
 
-/// Every subcommand that reads a release: ONE LINE EACH. Add a new one here and
+/// Every subcommand that reads a release, one entry each. Add a new one here and
 /// the hostile corpus, the read-only test and the no-panic sweep cover it.
-pub const SUBCOMMANDS: &[Sub] = &[Sub {
-    name: "inspect",
-    args: &["inspect", "{release}", "--format", "json"],
-    write_args: &["-o", "{out}/inspect.json"],
-    writes: &["inspect.json"],
-    checks: &[Aspect::Listing, Aspect::Npz, Aspect::Csv],
-}];
+pub const SUBCOMMANDS: &[Sub] = &[
+    Sub {
+        name: "inspect",
+        args: &["inspect", "{release}", "--format", "json"],
+        write_args: &["-o", "{out}/inspect.json"],
+        writes: &["inspect.json"],
+        checks: &[Aspect::Listing, Aspect::Npz, Aspect::Csv],
+    },
+    Sub {
+        name: "verify",
+        args: &[
+            "verify",
+            "{release}",
+            "--expect",
+            "{fixtures}/mini/expected.json",
+            "--format",
+            "json",
+        ],
+        write_args: &["-o", "{out}/verify.json"],
+        writes: &["verify.json"],
+        checks: &[Aspect::Listing, Aspect::Npz, Aspect::Csv, Aspect::CsvRows],
+    },
+    Sub {
+        name: "verify-deep",
+        args: &[
+            "verify",
+            "{release}",
+            "--deep",
+            "--expect",
+            "{fixtures}/mini/expected.json",
+            "--format",
+            "json",
+        ],
+        write_args: &["-o", "{out}/verify.json"],
+        writes: &["verify.json"],
+        checks: &[
+            Aspect::Listing,
+            Aspect::Npz,
+            Aspect::Csv,
+            Aspect::CsvRows,
+            Aspect::Image,
+        ],
+    },
+];
 
 /// The address-space cap (KiB) each CLI run gets through `ulimit -v`. An
 /// attempt to allocate past it makes the run abort (a signal, not exit 1/2),
@@ -166,6 +203,10 @@ pub fn fill(args: &[&str], release: &Path, out: &Path) -> Vec<String> {
         .map(|a| {
             a.replace("{release}", &release.display().to_string())
                 .replace("{out}", &out.display().to_string())
+                .replace(
+                    "{fixtures}",
+                    concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures"),
+                )
         })
         .collect()
 }
@@ -323,4 +364,31 @@ pub fn npz(arrays: &[(&str, Vec<u8>)]) -> Vec<u8> {
 /// Little-endian f64 bytes.
 pub fn f64s(v: &[f64]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// The mini `train.csv` with the `description` of its first data row (line 2)
+/// replaced by `len` bytes of `x`: same rows, same sources, one long field.
+pub fn csv_with_long_field(len: usize) -> Vec<u8> {
+    let bytes = std::fs::read(mini().join("train.csv")).unwrap();
+    let mut rdr = csv::Reader::from_reader(&bytes[..]);
+    let header = rdr.headers().unwrap().clone();
+    let col = header.iter().position(|h| h == "description").unwrap();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&header).unwrap();
+    for (i, r) in rdr.records().enumerate() {
+        let r = r.unwrap();
+        let row: Vec<String> = r
+            .iter()
+            .enumerate()
+            .map(|(j, f)| {
+                if i == 0 && j == col {
+                    "x".repeat(len)
+                } else {
+                    f.to_string()
+                }
+            })
+            .collect();
+        w.write_record(&row).unwrap();
+    }
+    w.into_inner().unwrap()
 }
