@@ -5,6 +5,9 @@
 //! with exit code 0, 1 or 2 and no panic; a subcommand that checks the broken
 //! aspect must exit 1 or 2 and name the broken file. See docs/robustness.md.
 
+// Runs the binary under `sh -c 'ulimit -v …'` (and makes symbolic links): Unix only.
+#![cfg(unix)]
+
 mod harness;
 
 use std::path::{Path, PathBuf};

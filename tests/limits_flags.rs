@@ -2,6 +2,9 @@
 //! reading happens and can be moved with its flag, for every subcommand in
 //! `harness::SUBCOMMANDS` that reads what it bounds.
 
+// Runs the binary under `sh -c 'ulimit -v …'` (and makes symbolic links): Unix only.
+#![cfg(unix)]
+
 mod harness;
 
 use std::path::{Path, PathBuf};

@@ -3,6 +3,9 @@
 //! of the folder around it, and writes only the outputs asked for, atomically
 //! (no temporary left behind) and never over an existing file without --force.
 
+// Runs the binary under `sh -c 'ulimit -v …'` (and makes symbolic links): Unix only.
+#![cfg(unix)]
+
 mod harness;
 
 use std::collections::BTreeMap;
