@@ -337,11 +337,14 @@ fn percent_decode(s: &str) -> String {
     String::from_utf8(out).unwrap_or_else(|_| s.to_string())
 }
 
+/// CRLF and a lone CR (both line ends to the csv crate) become LF.
 fn crlf_to_lf(b: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(b.len());
     for (i, &c) in b.iter().enumerate() {
-        if !(c == b'\r' && b.get(i + 1) == Some(&b'\n')) {
+        if c != b'\r' {
             out.push(c);
+        } else if b.get(i + 1) != Some(&b'\n') {
+            out.push(b'\n');
         }
     }
     out
@@ -363,10 +366,11 @@ pub fn parse_metadata(
     max_field: usize,
 ) -> Result<Metadata> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    // The csv crate's line numbers drift on CRLF files; plain LF keeps them right
-    // (a CRLF inside a quoted field becomes LF, which changes no field we use).
+    // The csv crate's line numbers drift on CRLF files and stand still on
+    // CR-only ones; plain LF keeps them right (a CR or CRLF inside a quoted
+    // field becomes LF, which changes no field we use).
     let lf;
-    let bytes = if bytes.windows(2).any(|w| w == b"\r\n") {
+    let bytes = if bytes.contains(&b'\r') {
         lf = crlf_to_lf(bytes);
         &lf[..]
     } else {
@@ -503,6 +507,23 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("invalid UTF-8") && e.contains("t.csv:2"), "{e}");
+    }
+
+    /// Found by `cargo fuzz run metadata_csv`: with CR-only line ends every
+    /// row was reported on line 1.
+    #[test]
+    fn cr_only_line_ends_count_lines() {
+        let m = parse("filename,user\ra.jpg,x\rb.jpg,y\r").unwrap();
+        assert_eq!(m.records.len(), 2);
+        assert_eq!((m.records[0].line, m.records[1].line), (2, 3));
+        assert_eq!(m.records[1].uploader.as_deref(), Some("y"));
+        let e = parse("filename,user\ra.jpg,x\rb.jpg\r")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("t.csv:3:"), "{e}");
+        // Mixed: CRLF, then a lone CR.
+        let m = parse("filename,user\r\na.jpg,x\rb.jpg,y\n").unwrap();
+        assert_eq!((m.records[0].line, m.records[1].line), (2, 3));
     }
 
     #[test]

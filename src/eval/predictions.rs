@@ -76,10 +76,11 @@ struct Lines<'a> {
 
 impl<'a> Lines<'a> {
     fn new(bytes: &'a [u8]) -> Self {
+        // A lone CR ends a line too (the csv crate treats it as a record end).
         let newlines = bytes
             .iter()
             .enumerate()
-            .filter(|(_, b)| **b == b'\n')
+            .filter(|&(i, b)| *b == b'\n' || (*b == b'\r' && bytes.get(i + 1) != Some(&b'\n')))
             .map(|(i, _)| i)
             .collect();
         Self { bytes, newlines }
@@ -267,6 +268,18 @@ mod tests {
         // Blank lines and a quoted field spanning two lines count as physical lines.
         let p = parse("image,yaw,pitch,roll\r\n\r\n\"a\r\nb\",1,2,3\r\nc,4,5,6\r\n").unwrap();
         assert_eq!((p.rows[0].line, p.rows[1].line), (3, 5));
+    }
+
+    /// Found by `cargo fuzz run predictions_csv` (the same input shape as in
+    /// the metadata CSV): with CR-only line ends every row was on line 1.
+    #[test]
+    fn cr_only_line_ends_count_lines() {
+        let p = parse("image,yaw,pitch,roll\ra,1,2,3\rb,4,5,6\r").unwrap();
+        assert_eq!((p.rows[0].line, p.rows[1].line), (2, 3));
+        let e = parse("image,yaw,pitch,roll\ra,1,2,3\rb,x,5,6\r")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("p.csv:3:"), "{e}");
     }
 
     #[test]
