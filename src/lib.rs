@@ -25,6 +25,8 @@ pub mod release;
 pub mod render;
 pub mod sample;
 pub mod schema;
+#[cfg(feature = "plot")]
+pub mod show;
 pub mod source;
 pub mod stats;
 pub mod synth;

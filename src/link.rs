@@ -82,6 +82,43 @@ impl Linker {
     }
 }
 
+/// A [`Linker`] over both splits' metadata rows that hands back the row itself.
+/// Exact repeats of a file name within one split are indexed once (they list one
+/// source image twice; they are not two candidates).
+#[derive(Debug)]
+pub struct SourceIndex<'a> {
+    records: [Vec<&'a SourceRecord>; 2],
+    linker: Linker,
+}
+
+impl<'a> SourceIndex<'a> {
+    /// Indexes `[train rows, test rows]`.
+    pub fn new(recs: &'a [Vec<SourceRecord>; 2]) -> Self {
+        let records = [0, 1].map(|i| {
+            let mut seen = std::collections::HashSet::new();
+            recs[i]
+                .iter()
+                .filter(|r| seen.insert(r.file.as_str()))
+                .collect::<Vec<_>>()
+        });
+        let owned =
+            |i: usize| -> Vec<SourceRecord> { records[i].iter().map(|r| (*r).clone()).collect() };
+        let linker = Linker::new(&owned(0), &owned(1));
+        Self { records, linker }
+    }
+
+    /// The metadata row a head image links to, when exactly one matches.
+    pub fn source_of(&self, image: &str) -> Option<&'a SourceRecord> {
+        match self.linker.link(image) {
+            Link::Linked { split, index } => {
+                let i = usize::from(split == Split::Test);
+                self.records[i].get(index).copied()
+            }
+            Link::Unlinked | Link::Ambiguous => None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,9 @@
 //! Argument parsing and printing, shared by every subcommand.
 
+mod eval;
 mod inspect;
+mod show;
+mod stats;
 mod synth;
 
 use std::io::Write;
@@ -33,6 +36,9 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Inspect(inspect::InspectArgs),
+    Stats(stats::StatsArgs),
+    Show(show::ShowArgs),
+    Eval(eval::EvalArgs),
     Synth(synth::SynthArgs),
 }
 
@@ -260,6 +266,9 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Stats(a) => stats::run(a),
+        Command::Show(a) => show::run(a),
+        Command::Eval(a) => eval::run(a),
         Command::Synth(a) => synth::run(a),
     }
 }

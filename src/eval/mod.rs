@@ -23,6 +23,7 @@
 //! ```
 
 pub mod bootstrap;
+mod from_release;
 mod matching;
 pub mod metrics;
 pub mod options;
@@ -36,6 +37,7 @@ use crate::pose::EulerAngles;
 use crate::sample::Split;
 
 pub use bootstrap::Draws;
+pub use from_release::{labels_from_release, labels_from_release_with};
 pub use matching::{basename, stem};
 pub use options::{Cluster, EvalOptions, SplitSel, Vectors, Wrap, MAX_BOOTSTRAP};
 pub use predictions::{

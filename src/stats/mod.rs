@@ -32,6 +32,7 @@
 //! ```
 
 mod compute;
+pub mod from_release;
 pub mod histogram;
 pub mod select;
 pub mod summary;
@@ -43,6 +44,7 @@ use crate::pose::EulerAngles;
 use crate::sample::{BBox, Sample, Split};
 
 pub use compute::compute;
+pub use from_release::{release_stats, stats_inputs, MissingData, ReleaseStats, StatsInputs};
 pub use histogram::{Bin, Bins};
 pub use summary::{percentile_sorted, CountSummary, Summary};
 

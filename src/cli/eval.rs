@@ -1,0 +1,114 @@
+//! `bengal-hp eval`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use bengal_hp::eval::{
+    evaluate, labels_from_release, read_predictions, Cluster, EvalOptions, SplitSel, Vectors, Wrap,
+};
+use clap::Args;
+
+use super::{emit, OutputArgs, ReleaseArgs};
+
+/// Score one or more models' predictions on the release's labels, as a leaderboard
+/// sorted by mean MAE: MAE per axis (plain |pred − label|, as Hopenet and FSA-Net
+/// report it) and their mean with bootstrap 95% intervals, the geodesic error
+/// (mean, median), MAEV, a breakdown by label |yaw| (0–30, 30–60, 60–90, beyond),
+/// and with several models a paired bootstrap of each pair's difference in mean MAE.
+/// docs/metrics.md defines every metric.
+///
+/// A predictions file is a CSV with a header: an image column (image, file,
+/// filename, name or path; matched on the file name, with or without directories
+/// and extension) and yaw, pitch, roll columns in degrees (any case). Every
+/// problem is an error naming the file, line and value: a labelled image without a
+/// prediction (unless --allow-missing), an unknown image, a duplicate row, a value
+/// that is not a finite number, a missing column.
+///
+/// Exit codes: 0 scored; 2 bad input (the message says what and where).
+///
+/// Examples:
+///   bengal-hp eval Bengal-HP_RU.zip 6drepnet.csv
+///   bengal-hp eval Bengal-HP_RU a.csv b.csv --name A --name B --format markdown
+///   bengal-hp eval Bengal-HP_RU preds.csv --wrap 6drepnet --vectors rows --max-abs-angle 99
+///   bengal-hp eval Bengal-HP_RU a.csv b.csv --cluster uploader --bootstrap 5000 --seed 7
+#[derive(Debug, Args)]
+#[command(verbatim_doc_comment)]
+pub struct EvalArgs {
+    /// The release: its folder or the .zip.
+    pub path: PathBuf,
+    /// Predictions CSV files, one per model.
+    #[arg(required = true, value_name = "PRED.csv")]
+    pub predictions: Vec<PathBuf>,
+    /// Which labels to score: test, train or all.
+    #[arg(long, default_value = "test", value_name = "SPLIT")]
+    pub split: SplitSel,
+    /// A model's name (repeat once per file, in order; default: the file stem).
+    #[arg(long = "name", value_name = "NAME")]
+    pub names: Vec<String>,
+    /// The predictions are in radians.
+    #[arg(long)]
+    pub radians: bool,
+    /// Score the images that have a prediction and report coverage, instead of failing.
+    #[arg(long)]
+    pub allow_missing: bool,
+    /// Also report a wrapped MAE: 360 is min(|d|, 360 − |d|); 6drepnet is 6DRepNet's
+    /// test.py, min(|d|, |d±360|, |d±180|), at most 90° per axis.
+    #[arg(long, default_value = "none", value_name = "WRAP")]
+    pub wrap: Wrap,
+    /// MAEV over matrix columns (TriNet) or rows (6DRepNet's and TokenHPE's VMAE).
+    #[arg(long, default_value = "columns", value_name = "VECTORS")]
+    pub vectors: Vectors,
+    /// Drop samples whose label exceeds this on any axis (the AFLW2000 protocol uses 99).
+    #[arg(long, value_name = "DEG")]
+    pub max_abs_angle: Option<f64>,
+    /// Bootstrap resamples for the intervals (0 turns them off).
+    #[arg(long, default_value_t = 1000, value_name = "N")]
+    pub bootstrap: usize,
+    /// Seed of the bootstrap.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Resample images, or uploaders (all images of each drawn uploader together).
+    #[arg(long, default_value = "image", value_name = "CLUSTER")]
+    pub cluster: Cluster,
+    #[command(flatten)]
+    pub release: ReleaseArgs,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+pub fn run(a: EvalArgs) -> Result<ExitCode> {
+    if !a.names.is_empty() && a.names.len() != a.predictions.len() {
+        anyhow::bail!(
+            "--name given {} time(s) for {} predictions file(s); give one per file, in order",
+            a.names.len(),
+            a.predictions.len()
+        );
+    }
+    let opts = EvalOptions {
+        radians: a.radians,
+        allow_missing: a.allow_missing,
+        wrap: a.wrap,
+        vectors: a.vectors,
+        max_abs_angle: a.max_abs_angle,
+        bootstrap: a.bootstrap,
+        seed: a.seed,
+        cluster: a.cluster,
+    };
+    let mut models = Vec::with_capacity(a.predictions.len());
+    for (i, p) in a.predictions.iter().enumerate() {
+        let name = match a.names.get(i) {
+            Some(n) => n.clone(),
+            None => p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| p.display().to_string()),
+        };
+        models.push((name, read_predictions(p, &opts)?));
+    }
+    let release = a.release.open(&a.path)?;
+    let labels = labels_from_release(&release)?;
+    let report = evaluate(&labels, a.split, &models, &opts)?;
+    emit(&report, &a.out)?;
+    Ok(ExitCode::SUCCESS)
+}

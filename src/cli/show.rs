@@ -1,0 +1,192 @@
+//! `bengal-hp show`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use bengal_hp::Split;
+use clap::Args;
+
+use super::ReleaseArgs;
+
+/// Draw a head image as the release's demo.py does: the 68 landmarks (cyan), the
+/// face box (yellow) and the 3D pose axis of the stored angles (x red, y green,
+/// z blue), with pitch, yaw and roll written on the image. --derived re-derives
+/// the pose from the landmarks with the paper's Stage 1 pipeline and draws its
+/// axis beside the stored one (dashed), with its values.
+///
+/// IMAGE is a head image's file name (directories and the extension may be left
+/// out), looked up in both splits; --split chooses when both have it.
+///
+/// --grid N draws a contact sheet of N samples instead, chosen by --filter:
+///   yaw:LO:HI      stored yaw in [LO, HI) (an end may be empty: yaw:60: or yaw::-60),
+///                  a random choice with --seed, sorted by yaw
+///   disagreement   the largest differences between stored and re-derived pose
+///                  (the wrapped difference, largest over the three axes)
+///   random         a random choice with --seed
+///
+/// The PNG is written atomically and an existing file is kept unless --force.
+///
+/// Examples:
+///   bengal-hp show Bengal-HP_RU.zip Baul_singer_at_Kushtia_0.jpg --out baul.png
+///   bengal-hp show Bengal-HP_RU Baul_singer_at_Kushtia_0 --derived --out baul.png
+///   bengal-hp show Bengal-HP_RU --grid 36 --filter yaw:60: --seed 3 --out profiles.png
+///   bengal-hp show Bengal-HP_RU --grid 24 --filter disagreement --out audit.png
+#[derive(Debug, Args)]
+#[command(verbatim_doc_comment)]
+pub struct ShowArgs {
+    /// The release: its folder or the .zip.
+    pub path: PathBuf,
+    /// The head image (not with --grid).
+    #[arg(required_unless_present = "grid", conflicts_with = "grid")]
+    pub image: Option<String>,
+    /// The PNG file to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Also draw the pose re-derived from the landmarks.
+    #[arg(long)]
+    pub derived: bool,
+    /// Only look in this split (train or test).
+    #[arg(long, value_name = "SPLIT")]
+    pub split: Option<Split>,
+    /// Draw a contact sheet of N samples.
+    #[arg(long, value_name = "N")]
+    pub grid: Option<usize>,
+    /// How --grid chooses: yaw:LO:HI, disagreement or random.
+    #[arg(
+        long,
+        value_name = "FILTER",
+        default_value = "random",
+        requires = "grid"
+    )]
+    pub filter: String,
+    /// Seed of the random choices.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Columns of the contact sheet (default: a near-square grid).
+    #[arg(long, value_name = "N", requires = "grid")]
+    pub columns: Option<usize>,
+    /// Tile side of the contact sheet, pixels.
+    #[arg(long, value_name = "PX", default_value_t = 256, requires = "grid")]
+    pub tile: u32,
+    /// Overwrite FILE.png if it exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub release: ReleaseArgs,
+}
+
+#[cfg(not(feature = "plot"))]
+pub fn run(_a: ShowArgs) -> Result<ExitCode> {
+    anyhow::bail!(
+        "show needs the `plot` feature; this bengal-hp was built without it \
+         (rebuild with `cargo install bengal-hp --features plot`)"
+    )
+}
+
+#[cfg(feature = "plot")]
+pub fn run(a: ShowArgs) -> Result<ExitCode> {
+    use bengal_hp::render::overlay::save_png;
+    use bengal_hp::show::{find_image, show_grid, show_sample, GridFilter, GridOptions};
+
+    if !a
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        anyhow::bail!(
+            "--out {}: the picture is a PNG; name it *.png",
+            a.out.display()
+        );
+    }
+    if !a.force && a.out.exists() {
+        anyhow::bail!(
+            "{}: already exists; not overwritten (pass --force to overwrite)",
+            a.out.display()
+        );
+    }
+    let filter: GridFilter = a.filter.parse().map_err(anyhow::Error::msg)?;
+    let release = a.release.open(&a.path)?;
+    let schema = release.detect_schema()?;
+    match (a.grid, &a.image) {
+        (Some(n), _) => {
+            let opts = GridOptions {
+                n,
+                filter,
+                seed: a.seed,
+                split: a.split,
+                derived: a.derived,
+                columns: a.columns,
+                tile_px: a.tile,
+            };
+            let total: usize = Split::ALL
+                .iter()
+                .filter(|s| a.split.is_none_or(|x| x == **s))
+                .map(|s| release.files(*s).images.len())
+                .sum();
+            let bar = super::progress_bar(total as u64, a.quiet, "choosing");
+            let grid = show_grid(&release, &schema, &opts, &|| {
+                if let Some(b) = &bar {
+                    b.inc(1);
+                }
+            })?;
+            if let Some(b) = bar {
+                b.finish_and_clear();
+            }
+            if grid.tiles.is_empty() {
+                anyhow::bail!("no sample matches --filter {}", a.filter);
+            }
+            save_png(&grid.picture, &a.out, a.force)?;
+            if !a.quiet {
+                let (w, h) = grid.picture.dimensions();
+                eprintln!(
+                    "wrote {} ({w} × {h}): {} of {n} samples{}",
+                    a.out.display(),
+                    grid.tiles.len(),
+                    if grid.skipped > 0 {
+                        format!(
+                            "; {} without a usable annotation{} were not candidates",
+                            grid.skipped,
+                            if filter == GridFilter::Disagreement {
+                                " or derivation"
+                            } else {
+                                ""
+                            }
+                        )
+                    } else {
+                        String::new()
+                    }
+                );
+            }
+        }
+        (None, Some(name)) => {
+            let (split, image) = find_image(&release, name, a.split)?;
+            let shown = show_sample(&release, &schema, split, &image, a.derived)?;
+            save_png(&shown.picture, &a.out, a.force)?;
+            if !a.quiet {
+                let fmt = |p: &bengal_hp::EulerAngles| {
+                    format!("pitch {:.2}, yaw {:.2}, roll {:.2}", p.pitch, p.yaw, p.roll)
+                };
+                let stored = shown
+                    .stored
+                    .as_ref()
+                    .map(fmt)
+                    .unwrap_or_else(|| "no stored pose".into());
+                eprintln!(
+                    "wrote {} ({split}/{image}; stored {stored})",
+                    a.out.display()
+                );
+                match &shown.derived {
+                    Some(Ok(p)) => eprintln!("derived {}", fmt(p)),
+                    Some(Err(e)) => eprintln!("derived: the pipeline failed: {e}"),
+                    None => {}
+                }
+            }
+        }
+        (None, None) => anyhow::bail!("give an IMAGE or --grid N"),
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,90 @@
+//! `bengal-hp stats`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use bengal_hp::stats::{release_stats, StatsOptions};
+use clap::Args;
+
+use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
+
+/// Dataset statistics: per split and overall, the head images, source images and
+/// uploaders; images per uploader (and the top 10); head images per source image;
+/// yaw, pitch and roll (mean, population std, min, p5, p25, median, p75, p95, max,
+/// percentiles as numpy's default) with histograms over [-90, 90] plus an underflow
+/// and an overflow bin; the share of |yaw| > 45° and > 60°; a yaw × pitch table;
+/// image sizes, the face box relative to the crop, licences and capture years.
+///
+/// Every format prints the same numbers: tables by default, --format json for
+/// scripts, csv, or markdown to paste into a paper or a README. Files that cannot
+/// be read are left out, listed, and make the exit code 1.
+///
+/// Examples:
+///   bengal-hp stats Bengal-HP_RU.zip
+///   bengal-hp stats Bengal-HP_RU --format markdown -o stats.md
+///   bengal-hp stats Bengal-HP_RU --bin-width 10 --plot figures/
+#[derive(Debug, Args)]
+#[command(verbatim_doc_comment)]
+pub struct StatsArgs {
+    /// The release: its folder or the .zip.
+    pub path: PathBuf,
+    /// Histogram bin width in degrees (at least 0.5).
+    #[arg(long, default_value_t = 15.0, value_name = "DEG")]
+    pub bin_width: f64,
+    /// Also write the figures (PNG and SVG) into DIR: hist_yaw, hist_pitch,
+    /// hist_roll, yaw_pitch_heatmap, uploaders. Existing files are kept unless --force.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub release: ReleaseArgs,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+pub fn run(a: StatsArgs) -> Result<ExitCode> {
+    #[cfg(not(feature = "plot"))]
+    if a.plot.is_some() {
+        anyhow::bail!(
+            "--plot needs the `plot` feature; this bengal-hp was built without it \
+             (rebuild with `cargo install bengal-hp --features plot`)"
+        );
+    }
+    let opts = StatsOptions {
+        bin_width: a.bin_width,
+    };
+    // Checked before the release is read.
+    bengal_hp::stats::Bins::new(opts.bin_width)?;
+    let release = a.release.open(&a.path)?;
+    let schema = release.detect_schema()?;
+    let n: usize = bengal_hp::Split::ALL
+        .iter()
+        .map(|s| release.files(*s).images.len())
+        .sum();
+    let bar = progress_bar(
+        n as u64,
+        a.out.quiet || a.out.format == FormatArg::Json,
+        "reading",
+    );
+    let report = release_stats(&release, &schema, &opts, &|| {
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    #[cfg(feature = "plot")]
+    if let Some(dir) = &a.plot {
+        let written = bengal_hp::render::plot::write_plots(&report.report, dir, a.out.force)?;
+        if !a.out.quiet {
+            eprintln!("wrote {} figures into {}", written.len(), dir.display());
+        }
+    }
+    emit(&report, &a.out)?;
+    Ok(if report.missing_data.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}

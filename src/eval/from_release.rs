@@ -1,0 +1,50 @@
+//! The labels of a release, for [`super::evaluate`].
+
+use rayon::prelude::*;
+
+use super::Label;
+use crate::error::{Error, Result};
+use crate::link::SourceIndex;
+use crate::release::Release;
+use crate::sample::Split;
+use crate::schema::Schema;
+
+/// Every head image of both splits with its stored pose, and its uploader
+/// through the metadata (see [`crate::link`]), train first, in file-name order.
+///
+/// Detects the schema first ([`Release::detect_schema`]). A head image without an
+/// annotation, an annotation that cannot be read, one without a pose, or a
+/// metadata CSV that cannot be parsed is an error naming the file.
+pub fn labels_from_release(release: &Release) -> Result<Vec<Label>> {
+    let schema = release.detect_schema()?;
+    labels_from_release_with(release, &schema)
+}
+
+/// [`labels_from_release`] under a given schema.
+pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Vec<Label>> {
+    let recs = [
+        release.metadata(Split::Train)?.records,
+        release.metadata(Split::Test)?.records,
+    ];
+    let index = SourceIndex::new(&recs);
+    let work: Vec<(Split, &str)> = Split::ALL
+        .into_iter()
+        .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
+        .collect();
+    work.par_iter()
+        .map(|&(split, image)| {
+            let sample = release.sample(split, image, schema)?;
+            let pose = sample.annotation.pose.ok_or_else(|| Error::Npz {
+                path: release.display(&release.npz_path(split, &sample.npz)),
+                message: "no pose (pitch, yaw, roll) in the annotation; eval needs one per image"
+                    .into(),
+            })?;
+            Ok(Label {
+                image: image.to_string(),
+                split,
+                pose,
+                uploader: index.source_of(image).and_then(|r| r.uploader.clone()),
+            })
+        })
+        .collect()
+}

@@ -1,0 +1,420 @@
+//! The pictures behind `bengal-hp show`: one head image with its annotation
+//! drawn on it (what the release's demo.py does), or a contact sheet of several
+//! chosen by a filter, for a quick visual audit.
+//!
+//! This module reads the release and picks the samples; the drawing is
+//! [`crate::render::overlay`]'s.
+
+use std::io::Cursor;
+
+use image::RgbImage;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
+use crate::pose::{angular_distance, EulerAngles};
+use crate::release::{stem, Release};
+use crate::render::overlay::{contact_sheet, draw_annotation};
+use crate::sample::{Annotation, Split};
+use crate::schema::Schema;
+use crate::stats::select::{in_yaw_bin, largest, random_sample};
+
+/// Finds a head image by file name in either split (or in `split` only).
+///
+/// `name` may carry directories (they are ignored) and may leave out the
+/// extension. A name found in both splits is an error listing both; pass
+/// `split` to choose.
+pub fn find_image(release: &Release, name: &str, split: Option<Split>) -> Result<(Split, String)> {
+    let base = name.rsplit(['/', '\\']).next().unwrap_or(name);
+    let splits: Vec<Split> = match split {
+        Some(s) => vec![s],
+        None => Split::ALL.to_vec(),
+    };
+    let mut hits: Vec<(Split, String)> = Vec::new();
+    for &s in &splits {
+        let images = &release.files(s).images;
+        if images.binary_search_by(|i| i.as_str().cmp(base)).is_ok() {
+            hits.push((s, base.to_string()));
+        } else {
+            hits.extend(
+                images
+                    .iter()
+                    .filter(|i| stem(i) == base)
+                    .map(|i| (s, i.clone())),
+            );
+        }
+    }
+    match hits.len() {
+        1 => Ok(hits.remove(0)),
+        0 => Err(Error::Invalid(format!(
+            "{}: no head image named {base:?} in {}",
+            release.location(),
+            splits
+                .iter()
+                .map(|s| crate::layout::images_dir(*s))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        ))),
+        _ => Err(Error::Invalid(format!(
+            "{}: the name {base:?} is ambiguous; it matches {} (pass --split train or --split test)",
+            release.location(),
+            hits.iter()
+                .map(|(s, i)| release.image_path(*s, i))
+                .collect::<Vec<_>>()
+                .join(" and ")
+        ))),
+    }
+}
+
+/// Decodes a head image to RGB, refusing images over the release's
+/// `max_image_pixels` limit before decoding.
+pub fn decode_image(release: &Release, split: Split, image: &str) -> Result<RgbImage> {
+    let rel = release.image_path(split, image);
+    let err = |message: String| Error::Image {
+        path: release.display(&rel),
+        message,
+    };
+    let max_pixels = release.options().limits.max_image_pixels;
+    let (w, h) = release.image_size(split, image)?;
+    if u64::from(w) * u64::from(h) > max_pixels {
+        return Err(err(format!(
+            "{w} × {h} pixels is over the limit of {max_pixels} (raise it with --max-image-pixels)"
+        )));
+    }
+    let bytes = release.read(&rel)?;
+    let mut reader = image::ImageReader::new(Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| err(e.to_string()))?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(w.max(1));
+    limits.max_image_height = Some(h.max(1));
+    limits.max_alloc = Some(max_pixels.saturating_mul(8).max(1 << 20));
+    reader.limits(limits);
+    Ok(reader.decode().map_err(|e| err(e.to_string()))?.to_rgb8())
+}
+
+/// The paper's Stage 1 pipeline on the stored landmarks of an image of `w` × `h`.
+pub fn derive(ann: &Annotation, w: u32, h: u32) -> std::result::Result<Derivation, String> {
+    derive_from_annotation(ann, PointSet::Landmarks, w, h, &DeriveOptions::default())
+        .map_err(|e| e.to_string())
+}
+
+/// The largest wrapped difference over the three axes, degrees.
+pub fn disagreement(stored: &EulerAngles, derived: &EulerAngles) -> f64 {
+    angular_distance(stored.pitch, derived.pitch)
+        .max(angular_distance(stored.yaw, derived.yaw))
+        .max(angular_distance(stored.roll, derived.roll))
+}
+
+/// One drawn sample.
+#[derive(Debug, Clone)]
+pub struct Shown {
+    /// The split.
+    pub split: Split,
+    /// The image file name.
+    pub image: String,
+    /// The picture.
+    pub picture: RgbImage,
+    /// The stored pose, when the annotation has one.
+    pub stored: Option<EulerAngles>,
+    /// The re-derived pose (when asked for), or why it failed.
+    pub derived: Option<std::result::Result<EulerAngles, String>>,
+}
+
+/// Draws one head image with its landmarks, box and stored pose axis; with
+/// `derived`, the re-derived pose's axis too (dashed) and its values.
+pub fn show_sample(
+    release: &Release,
+    schema: &Schema,
+    split: Split,
+    image: &str,
+    derived: bool,
+) -> Result<Shown> {
+    let sample = release.sample(split, image, schema)?;
+    let img = decode_image(release, split, image)?;
+    let (w, h) = img.dimensions();
+    let ann = &sample.annotation;
+    let d = derived.then(|| derive(ann, w, h).map(|d| d.angles));
+    let picture = draw_annotation(&img, ann, ann.pose, d.clone().and_then(|r| r.ok()));
+    Ok(Shown {
+        split,
+        image: image.to_string(),
+        picture,
+        stored: ann.pose,
+        derived: d,
+    })
+}
+
+/// How a contact sheet picks its samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GridFilter {
+    /// A seeded random choice among the samples whose stored yaw is in `[lo, hi)`.
+    Yaw {
+        /// Lower end, `None` for open.
+        lo: Option<f64>,
+        /// Upper end, `None` for open.
+        hi: Option<f64>,
+    },
+    /// The largest disagreements between stored and re-derived pose.
+    Disagreement,
+    /// A seeded random choice among all samples.
+    Random,
+}
+
+impl std::str::FromStr for GridFilter {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        let t = s.trim().to_ascii_lowercase();
+        match t.as_str() {
+            "disagreement" => return Ok(GridFilter::Disagreement),
+            "random" => return Ok(GridFilter::Random),
+            _ => {}
+        }
+        let bad = || {
+            format!(
+                "unknown filter {s:?} (expected yaw:LO:HI, e.g. yaw:45:90 or yaw::-60, disagreement or random)"
+            )
+        };
+        let rest = t.strip_prefix("yaw:").ok_or_else(bad)?;
+        let (lo, hi) = rest.split_once(':').ok_or_else(bad)?;
+        let num = |v: &str| -> std::result::Result<Option<f64>, String> {
+            if v.trim().is_empty() {
+                return Ok(None);
+            }
+            match v.trim().parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(Some(x)),
+                _ => Err(format!("filter {s:?}: {v:?} is not a number of degrees")),
+            }
+        };
+        let (lo, hi) = (num(lo)?, num(hi)?);
+        if let (Some(a), Some(b)) = (lo, hi) {
+            if a >= b {
+                return Err(format!("filter {s:?}: LO must be below HI"));
+            }
+        }
+        Ok(GridFilter::Yaw { lo, hi })
+    }
+}
+
+/// Options of [`show_grid`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridOptions {
+    /// How many samples (at most; fewer when fewer match).
+    pub n: usize,
+    /// How they are chosen.
+    pub filter: GridFilter,
+    /// Seed of the random choices.
+    pub seed: u64,
+    /// Only this split; `None` for both.
+    pub split: Option<Split>,
+    /// Draw the re-derived pose too (always on for [`GridFilter::Disagreement`]).
+    pub derived: bool,
+    /// Columns; `None` for a near-square grid.
+    pub columns: Option<usize>,
+    /// Tile side, pixels.
+    pub tile_px: u32,
+}
+
+/// The most tiles one contact sheet takes.
+pub const MAX_GRID: usize = 400;
+
+/// One tile of a contact sheet.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Tile {
+    /// The split.
+    pub split: Split,
+    /// The image file name.
+    pub image: String,
+    /// The stored pose.
+    pub stored: Option<EulerAngles>,
+    /// The disagreement (degrees) for [`GridFilter::Disagreement`].
+    pub disagreement: Option<f64>,
+}
+
+/// A contact sheet and what is on it.
+#[derive(Debug, Clone)]
+pub struct Grid {
+    /// The picture.
+    pub picture: RgbImage,
+    /// The tiles, in sheet order (left to right, top to bottom).
+    pub tiles: Vec<Tile>,
+    /// Samples that matched nothing because their annotation (or, for
+    /// disagreement, the pipeline) failed.
+    pub skipped: usize,
+}
+
+/// One candidate for a contact sheet.
+struct Candidate {
+    split: Split,
+    image: String,
+    ann: Option<Annotation>,
+    score: Option<f64>,
+}
+
+/// Picks samples by `opts.filter` and lays them out as a contact sheet.
+/// `progress` is called once per sample examined, from any thread.
+pub fn show_grid(
+    release: &Release,
+    schema: &Schema,
+    opts: &GridOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Grid> {
+    if opts.n == 0 || opts.n > MAX_GRID {
+        return Err(Error::Invalid(format!(
+            "--grid takes 1 to {MAX_GRID} samples, got {}",
+            opts.n
+        )));
+    }
+    let splits: Vec<Split> = match opts.split {
+        Some(s) => vec![s],
+        None => Split::ALL.to_vec(),
+    };
+    let work: Vec<(Split, &str)> = splits
+        .iter()
+        .flat_map(|&s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
+        .collect();
+    let want_score = opts.filter == GridFilter::Disagreement;
+    let cands: Vec<Candidate> = work
+        .par_iter()
+        .map(|&(split, image)| {
+            let ann = release
+                .sample(split, image, schema)
+                .ok()
+                .map(|s| s.annotation);
+            let score = match (&ann, want_score) {
+                (Some(a), true) => a.pose.and_then(|stored| {
+                    let (w, h) = release.image_size(split, image).ok()?;
+                    let d = derive(a, w, h).ok()?;
+                    Some(disagreement(&stored, &d.angles))
+                }),
+                _ => None,
+            };
+            progress();
+            Candidate {
+                split,
+                image: image.to_string(),
+                ann,
+                score,
+            }
+        })
+        .collect();
+    let usable = |c: &Candidate| {
+        if want_score {
+            c.score.is_some()
+        } else {
+            c.ann.as_ref().and_then(|a| a.pose).is_some()
+        }
+    };
+    let skipped = cands.iter().filter(|c| !usable(c)).count();
+    let chosen: Vec<usize> = match opts.filter {
+        GridFilter::Disagreement => {
+            let scores: Vec<Option<f64>> = cands.iter().map(|c| c.score).collect();
+            largest(&scores, opts.n)
+        }
+        GridFilter::Random => {
+            let all: Vec<usize> = (0..cands.len()).filter(|&i| usable(&cands[i])).collect();
+            random_sample(&all, opts.n, opts.seed)
+        }
+        GridFilter::Yaw { lo, hi } => {
+            let poses: Vec<Option<EulerAngles>> = cands
+                .iter()
+                .map(|c| c.ann.as_ref().and_then(|a| a.pose))
+                .collect();
+            let mut picked = random_sample(&in_yaw_bin(&poses, lo, hi), opts.n, opts.seed);
+            picked.sort_by(|&a, &b| {
+                let y = |i: usize| poses[i].map(|p| p.yaw).unwrap_or(f64::NAN);
+                y(a).total_cmp(&y(b)).then(a.cmp(&b))
+            });
+            picked
+        }
+    };
+    let derived = opts.derived || want_score;
+    let drawn: Vec<(String, RgbImage)> = chosen
+        .par_iter()
+        .map(|&i| {
+            let c = &cands[i];
+            let ann = c.ann.clone().unwrap_or_default();
+            let img = decode_image(release, c.split, &c.image)?;
+            let (w, h) = img.dimensions();
+            let d = derived
+                .then(|| derive(&ann, w, h).ok().map(|d| d.angles))
+                .flatten();
+            let caption = match (c.score, ann.pose) {
+                (Some(s), _) => format!("{} Δ{s:.1}°", c.image),
+                (None, Some(p)) => format!("{} yaw {:.1}", c.image, p.yaw),
+                (None, None) => c.image.clone(),
+            };
+            Ok((caption, draw_annotation(&img, &ann, ann.pose, d)))
+        })
+        .collect::<Result<_>>()?;
+    let columns = opts
+        .columns
+        .unwrap_or_else(|| ((chosen.len().max(1) as f64).sqrt().ceil()) as usize);
+    let picture = contact_sheet(&drawn, columns, opts.tile_px);
+    let tiles = chosen
+        .iter()
+        .map(|&i| {
+            let c = &cands[i];
+            Tile {
+                split: c.split,
+                image: c.image.clone(),
+                stored: c.ann.as_ref().and_then(|a| a.pose),
+                disagreement: c.score,
+            }
+        })
+        .collect();
+    Ok(Grid {
+        picture,
+        tiles,
+        skipped,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn filters_parse() {
+        assert_eq!(
+            "yaw:45:90".parse::<GridFilter>(),
+            Ok(GridFilter::Yaw {
+                lo: Some(45.0),
+                hi: Some(90.0)
+            })
+        );
+        assert_eq!(
+            "YAW::-60".parse::<GridFilter>(),
+            Ok(GridFilter::Yaw {
+                lo: None,
+                hi: Some(-60.0)
+            })
+        );
+        assert_eq!(
+            "disagreement".parse::<GridFilter>(),
+            Ok(GridFilter::Disagreement)
+        );
+        assert_eq!("random".parse::<GridFilter>(), Ok(GridFilter::Random));
+        for bad in [
+            "yaw",
+            "yaw:1",
+            "yaw:9:3",
+            "yaw:a:3",
+            "yaw:nan:1",
+            "pitch:1:2",
+            "",
+        ] {
+            assert!(bad.parse::<GridFilter>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn disagreement_wraps() {
+        let a = EulerAngles::new(0.0, 179.0, 1.0);
+        let b = EulerAngles::new(3.0, -179.0, 0.0);
+        assert_eq!(disagreement(&a, &b), 3.0);
+        let c = EulerAngles::new(0.0, 170.0, 0.0);
+        assert!((disagreement(&c, &b) - 11.0).abs() < 1e-12);
+    }
+}

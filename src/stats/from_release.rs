@@ -1,0 +1,293 @@
+//! Reading a [`Release`] into the records [`super::compute`] needs, and the
+//! `stats` report of a whole release (the statistics plus what could not be read).
+//!
+//! Every head image gives one [`HeadRecord`]: its stored pose and face box from
+//! the paired `.npz` (under the detected schema), its size from the image
+//! header, and its source image through [`Linker`]. Every metadata row gives one
+//! [`SourceRecord`]. A file that cannot be read does not stop the run: the head
+//! keeps the fields that could be read, and the file is listed in
+//! [`StatsInputs::unreadable`].
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::{compute, HeadRecord, SourceRecord, StatsOptions, StatsReport};
+use crate::error::Result;
+use crate::link::SourceIndex;
+use crate::metadata;
+use crate::release::Release;
+use crate::render::{Report, TableData};
+use crate::sample::Split;
+use crate::schema::Schema;
+
+/// What kind of file could not be read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FileKind {
+    /// A head image's `.npz` annotation (missing or unreadable).
+    Annotation,
+    /// A head image whose header gives no size.
+    Image,
+    /// A split's metadata CSV.
+    Metadata,
+}
+
+impl FileKind {
+    /// `annotation`, `image` or `metadata`.
+    pub fn name(self) -> &'static str {
+        match self {
+            FileKind::Annotation => "annotation",
+            FileKind::Image => "image",
+            FileKind::Metadata => "metadata",
+        }
+    }
+}
+
+/// One file that could not be read.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Unreadable {
+    /// The split it belongs to.
+    pub split: Split,
+    /// What it is.
+    pub kind: FileKind,
+    /// The file, as [`Release::display`] names it.
+    pub file: String,
+    /// Why it could not be read.
+    pub message: String,
+}
+
+/// The records of a release, ready for [`super::compute`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct StatsInputs {
+    /// One record per head image, train first, in file-name order.
+    pub heads: Vec<HeadRecord>,
+    /// One record per metadata row, train first, in file order.
+    pub sources: Vec<SourceRecord>,
+    /// The files that could not be read, in the order met.
+    pub unreadable: Vec<Unreadable>,
+}
+
+/// The statistics' view of a metadata row.
+fn source_record(r: &metadata::SourceRecord) -> SourceRecord {
+    SourceRecord {
+        split: r.split,
+        file: r.file.clone(),
+        uploader: r.uploader.clone(),
+        license: r.license.clone(),
+        capture_year: r.capture_year(),
+    }
+}
+
+/// Reads both metadata CSVs; an unreadable one gives no rows and an [`Unreadable`].
+pub(crate) fn read_metadata(
+    release: &Release,
+) -> ([Vec<metadata::SourceRecord>; 2], Vec<Unreadable>) {
+    let mut problems = Vec::new();
+    let recs = Split::ALL.map(|split| match release.metadata(split) {
+        Ok(m) => m.records,
+        Err(e) => {
+            problems.push(Unreadable {
+                split,
+                kind: FileKind::Metadata,
+                file: release.display(crate::layout::csv_path(split)),
+                message: e.to_string(),
+            });
+            Vec::new()
+        }
+    });
+    (recs, problems)
+}
+
+/// Reads every head image of `release` (in parallel) and every metadata row.
+///
+/// `progress` is called once per head image read, from any thread. Never
+/// fails on a bad file: see [`StatsInputs::unreadable`].
+pub fn stats_inputs(
+    release: &Release,
+    schema: &Schema,
+    progress: &(dyn Fn() + Sync),
+) -> StatsInputs {
+    let (recs, mut unreadable) = read_metadata(release);
+    let index = SourceIndex::new(&recs);
+    let work: Vec<(Split, &str)> = Split::ALL
+        .into_iter()
+        .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
+        .collect();
+    let per_image: Vec<(HeadRecord, Vec<Unreadable>)> = work
+        .par_iter()
+        .map(|&(split, image)| {
+            let r = head_record(release, schema, &index, split, image);
+            progress();
+            r
+        })
+        .collect();
+    let mut heads = Vec::with_capacity(per_image.len());
+    for (h, problems) in per_image {
+        heads.push(h);
+        unreadable.extend(problems);
+    }
+    let sources = recs.iter().flatten().map(source_record).collect();
+    StatsInputs {
+        heads,
+        sources,
+        unreadable,
+    }
+}
+
+fn head_record(
+    release: &Release,
+    schema: &Schema,
+    index: &SourceIndex,
+    split: Split,
+    image: &str,
+) -> (HeadRecord, Vec<Unreadable>) {
+    let mut problems = Vec::new();
+    let (pose, bbox) = match release.sample(split, image, schema) {
+        Ok(s) => (s.annotation.pose, s.annotation.bbox),
+        Err(e) => {
+            let file = match release.npz_for(split, image) {
+                Some(npz) => release.display(&release.npz_path(split, npz)),
+                None => release.display(&release.image_path(split, image)),
+            };
+            problems.push(Unreadable {
+                split,
+                kind: FileKind::Annotation,
+                file,
+                message: e.to_string(),
+            });
+            (None, None)
+        }
+    };
+    let image_size = match release.image_size(split, image) {
+        Ok(s) => Some(s),
+        Err(e) => {
+            problems.push(Unreadable {
+                split,
+                kind: FileKind::Image,
+                file: release.display(&release.image_path(split, image)),
+                message: e.to_string(),
+            });
+            None
+        }
+    };
+    let head = HeadRecord {
+        split,
+        image: image.to_string(),
+        pose,
+        image_size,
+        bbox,
+        source: index.source_of(image).map(|r| r.file.clone()),
+    };
+    (head, problems)
+}
+
+/// How many files of each kind could not be read, and which.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Default)]
+pub struct MissingData {
+    /// Head images whose annotation is missing or unreadable.
+    pub annotations: usize,
+    /// Head images whose size could not be read.
+    pub images: usize,
+    /// Metadata CSVs that could not be read.
+    pub metadata: usize,
+    /// Every such file, with the reason.
+    pub files: Vec<Unreadable>,
+}
+
+impl MissingData {
+    /// Counts `files` by kind.
+    pub fn of(files: Vec<Unreadable>) -> Self {
+        let count = |k: FileKind| files.iter().filter(|u| u.kind == k).count();
+        Self {
+            annotations: count(FileKind::Annotation),
+            images: count(FileKind::Image),
+            metadata: count(FileKind::Metadata),
+            files,
+        }
+    }
+
+    /// True when every file could be read.
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+}
+
+/// The `stats` report of a release: [`StatsReport`] (its JSON keys at the top
+/// level) plus `missing_data`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReleaseStats {
+    /// The statistics.
+    #[serde(flatten)]
+    pub report: StatsReport,
+    /// What could not be read.
+    pub missing_data: MissingData,
+}
+
+/// The statistics of a whole release: [`stats_inputs`] then [`compute`].
+/// Fails only on bad options.
+pub fn release_stats(
+    release: &Release,
+    schema: &Schema,
+    opts: &StatsOptions,
+    progress: &(dyn Fn() + Sync),
+) -> Result<ReleaseStats> {
+    let inputs = stats_inputs(release, schema, progress);
+    let report = compute(&inputs.heads, &inputs.sources, opts)?;
+    Ok(ReleaseStats {
+        report,
+        missing_data: MissingData::of(inputs.unreadable),
+    })
+}
+
+/// The most unreadable files listed in table output (JSON lists all).
+const LISTED: usize = 20;
+
+impl Report for ReleaseStats {
+    fn tables(&self) -> Vec<TableData> {
+        let mut t = self.report.tables();
+        let m = &self.missing_data;
+        if !m.is_empty() {
+            let mut u = TableData::new(
+                Some("Files that could not be read (left out of the statistics)"),
+                ["split", "kind", "file", "reason"],
+            );
+            for f in m.files.iter().take(LISTED) {
+                u.push([
+                    f.split.name().to_string(),
+                    f.kind.name().to_string(),
+                    f.file.clone(),
+                    f.message.clone(),
+                ]);
+            }
+            if m.files.len() > LISTED {
+                u.push([
+                    "…".to_string(),
+                    String::new(),
+                    format!("{} more", m.files.len() - LISTED),
+                    String::new(),
+                ]);
+            }
+            t.push(u);
+        }
+        t
+    }
+
+    fn notes(&self) -> Vec<String> {
+        let mut n = self.report.notes();
+        let m = &self.missing_data;
+        if !m.is_empty() {
+            n.push(format!(
+                "missing data: {} annotation(s), {} image size(s), {} metadata file(s) could not be read{}",
+                m.annotations,
+                m.images,
+                m.metadata,
+                if m.files.len() > LISTED {
+                    " (all are listed in --format json)"
+                } else {
+                    ""
+                }
+            ));
+        }
+        n
+    }
+}
