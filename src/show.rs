@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::pose::{angular_distance, EulerAngles};
 use crate::release::{stem, Release};
-use crate::render::overlay::{contact_sheet, draw_annotation};
+use crate::render::overlay::{contact_sheet, draw_annotation, MAX_TILE_PX};
 use crate::sample::{Annotation, Split};
 use crate::schema::Schema;
 use crate::stats::select::{in_yaw_bin, largest, random_sample};
@@ -107,6 +107,39 @@ pub fn disagreement(stored: &EulerAngles, derived: &EulerAngles) -> f64 {
         .max(angular_distance(stored.roll, derived.roll))
 }
 
+/// Scales a picture and its annotation up so that the longer side is `target`
+/// pixels (pictures already that large are returned as they are), so that the
+/// drawing is done at the size it is looked at. The pose does not change with the
+/// scale (the camera's focal length scales with the image), so derive first.
+pub fn upscale(img: &RgbImage, ann: &Annotation, target: u32) -> (RgbImage, Annotation) {
+    let (w, h) = img.dimensions();
+    let side = w.max(h);
+    if side == 0 || side >= target {
+        return (img.clone(), ann.clone());
+    }
+    let k = f64::from(target) / f64::from(side);
+    let (nw, nh) = (
+        ((f64::from(w) * k).round() as u32).max(1),
+        ((f64::from(h) * k).round() as u32).max(1),
+    );
+    let big = image::imageops::resize(img, nw, nh, image::imageops::FilterType::CatmullRom);
+    let (kx, ky) = (f64::from(nw) / f64::from(w), f64::from(nh) / f64::from(h));
+    let pt = |p: &[f64; 3]| [p[0] * kx, p[1] * ky, p[2] * kx];
+    let mut a = ann.clone();
+    a.landmarks = ann.landmarks.iter().map(pt).collect();
+    a.mesh = ann.mesh.as_ref().map(|m| m.iter().map(pt).collect());
+    a.bbox = ann.bbox.map(|b| crate::sample::BBox {
+        x1: b.x1 * kx,
+        y1: b.y1 * ky,
+        x2: b.x2 * kx,
+        y2: b.y2 * ky,
+    });
+    (big, a)
+}
+
+/// The largest side [`show_sample`] scales an image up to.
+pub const MAX_UPSCALE: u32 = 4096;
+
 /// One drawn sample.
 #[derive(Debug, Clone)]
 pub struct Shown {
@@ -123,20 +156,32 @@ pub struct Shown {
 }
 
 /// Draws one head image with its landmarks, box and stored pose axis; with
-/// `derived`, the re-derived pose's axis too (dashed) and its values.
+/// `derived`, the re-derived pose's axis too (dashed) and its values. With
+/// `min_side`, a smaller image is scaled up first (see [`upscale`]); otherwise
+/// the picture has the image's size.
 pub fn show_sample(
     release: &Release,
     schema: &Schema,
     split: Split,
     image: &str,
     derived: bool,
+    min_side: Option<u32>,
 ) -> Result<Shown> {
+    if let Some(t) = min_side.filter(|t| *t == 0 || *t > MAX_UPSCALE) {
+        return Err(Error::Invalid(format!(
+            "--upscale takes 1 to {MAX_UPSCALE} pixels, got {t}"
+        )));
+    }
     let sample = release.sample(split, image, schema)?;
     let img = decode_image(release, split, image)?;
     let (w, h) = img.dimensions();
     let ann = &sample.annotation;
     let d = derived.then(|| derive(ann, w, h).map(|d| d.angles));
-    let picture = draw_annotation(&img, ann, ann.pose, d.clone().and_then(|r| r.ok()));
+    let (img, drawn) = match min_side {
+        Some(t) => upscale(&img, ann, t),
+        None => (img, ann.clone()),
+    };
+    let picture = draw_annotation(&img, &drawn, ann.pose, d.clone().and_then(|r| r.ok()));
     Ok(Shown {
         split,
         image: image.to_string(),
@@ -345,7 +390,8 @@ pub fn show_grid(
                 (None, Some(p)) => format!("{} yaw {:.1}", c.image, p.yaw),
                 (None, None) => c.image.clone(),
             };
-            Ok((caption, draw_annotation(&img, &ann, ann.pose, d)))
+            let (big, scaled) = upscale(&img, &ann, opts.tile_px.min(MAX_TILE_PX));
+            Ok((caption, draw_annotation(&big, &scaled, ann.pose, d)))
         })
         .collect::<Result<_>>()?;
     let columns = opts

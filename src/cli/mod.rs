@@ -272,3 +272,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Synth(a) => synth::run(a),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    #[test]
+    fn arguments_are_well_formed() {
+        super::Cli::command().debug_assert();
+    }
+}

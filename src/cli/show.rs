@@ -52,23 +52,22 @@ pub struct ShowArgs {
     /// Draw a contact sheet of N samples.
     #[arg(long, value_name = "N")]
     pub grid: Option<usize>,
-    /// How --grid chooses: yaw:LO:HI, disagreement or random.
-    #[arg(
-        long,
-        value_name = "FILTER",
-        default_value = "random",
-        requires = "grid"
-    )]
-    pub filter: String,
+    /// How --grid chooses: yaw:LO:HI, disagreement or random (the default).
+    #[arg(long, value_name = "FILTER")]
+    pub filter: Option<String>,
     /// Seed of the random choices.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Columns of the contact sheet (default: a near-square grid).
-    #[arg(long, value_name = "N", requires = "grid")]
-    pub columns: Option<usize>,
-    /// Tile side of the contact sheet, pixels.
-    #[arg(long, value_name = "PX", default_value_t = 256, requires = "grid")]
-    pub tile: u32,
+    #[arg(long = "columns", value_name = "N")]
+    pub sheet_columns: Option<usize>,
+    /// Tile side of the contact sheet, pixels (default 256).
+    #[arg(long, value_name = "PX")]
+    pub tile: Option<u32>,
+    /// Scale a smaller image up so its longer side is PX before drawing (not with --grid,
+    /// whose tiles are drawn at --tile size).
+    #[arg(long, value_name = "PX", conflicts_with = "grid")]
+    pub upscale: Option<u32>,
     /// Overwrite FILE.png if it exists.
     #[arg(long)]
     pub force: bool,
@@ -108,7 +107,11 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             a.out.display()
         );
     }
-    let filter: GridFilter = a.filter.parse().map_err(anyhow::Error::msg)?;
+    if a.grid.is_none() && (a.filter.is_some() || a.sheet_columns.is_some() || a.tile.is_some()) {
+        anyhow::bail!("--filter, --columns and --tile go with --grid N");
+    }
+    let filter_text = a.filter.as_deref().unwrap_or("random");
+    let filter: GridFilter = filter_text.parse().map_err(anyhow::Error::msg)?;
     let release = a.release.open(&a.path)?;
     let schema = release.detect_schema()?;
     match (a.grid, &a.image) {
@@ -119,8 +122,8 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
                 seed: a.seed,
                 split: a.split,
                 derived: a.derived,
-                columns: a.columns,
-                tile_px: a.tile,
+                columns: a.sheet_columns,
+                tile_px: a.tile.unwrap_or(256),
             };
             let total: usize = Split::ALL
                 .iter()
@@ -137,7 +140,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
                 b.finish_and_clear();
             }
             if grid.tiles.is_empty() {
-                anyhow::bail!("no sample matches --filter {}", a.filter);
+                anyhow::bail!("no sample matches --filter {filter_text}");
             }
             save_png(&grid.picture, &a.out, a.force)?;
             if !a.quiet {
@@ -164,7 +167,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
         }
         (None, Some(name)) => {
             let (split, image) = find_image(&release, name, a.split)?;
-            let shown = show_sample(&release, &schema, split, &image, a.derived)?;
+            let shown = show_sample(&release, &schema, split, &image, a.derived, a.upscale)?;
             save_png(&shown.picture, &a.out, a.force)?;
             if !a.quiet {
                 let fmt = |p: &bengal_hp::EulerAngles| {

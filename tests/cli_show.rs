@@ -1,0 +1,296 @@
+//! `bengal-hp show` on the mini release, as a folder and as a zip: the PNG has
+//! the head image's size (read here from the fixture file with the image crate),
+//! is drawn on, is never overwritten without --force; unknown and ambiguous
+//! names are errors naming them; --grid picks the samples the filter says
+//! (the yaw list comes from fixtures/stats/mini_expected.json, written by numpy).
+
+mod common;
+
+use std::path::Path;
+
+use common::{mini_dir, mini_zip, reference, run, s};
+
+const IMAGE: &str = "DSC_9050_0.jpg";
+
+fn fixture_image(split: &str, name: &str) -> image::RgbImage {
+    image::open(
+        mini_dir()
+            .join(split)
+            .join(format!("images_{split}"))
+            .join(name),
+    )
+    .unwrap()
+    .to_rgb8()
+}
+
+/// Share of pixels that differ noticeably from the original.
+fn changed_share(a: &image::RgbImage, b: &image::RgbImage) -> f64 {
+    let n = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| {
+            p.0.iter()
+                .zip(q.0.iter())
+                .any(|(x, y)| (i32::from(*x) - i32::from(*y)).abs() > 40)
+        })
+        .count();
+    n as f64 / f64::from(a.width() * a.height())
+}
+
+#[test]
+fn writes_the_image_with_its_annotation_at_its_size() {
+    let tmp = tempfile::tempdir().unwrap();
+    let zip = mini_zip(tmp.path());
+    let original = fixture_image("test", IMAGE);
+    for (i, path) in [mini_dir(), zip].iter().enumerate() {
+        let out = tmp.path().join(format!("show{i}.png"));
+        let (code, _, err) = run(&["show", s(path), IMAGE, "--out", s(&out)]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("test/DSC_9050_0.jpg"), "{err}");
+        let png = image::open(&out).unwrap().to_rgb8();
+        assert_eq!(png.dimensions(), original.dimensions());
+        let share = changed_share(&original, &png);
+        assert!(
+            share > 0.03 && share < 0.9,
+            "landmarks, box, axis and text drawn on a visible image: {share}"
+        );
+
+        // The stem alone and a path with folders name the same image.
+        let out2 = tmp.path().join(format!("stem{i}.png"));
+        let (code, _, err) = run(&[
+            "show",
+            s(path),
+            "test/images_test/DSC_9050_0",
+            "--out",
+            s(&out2),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&out2).unwrap());
+    }
+}
+
+#[test]
+fn derived_pose_is_drawn_too() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mini = mini_dir();
+    let plain = tmp.path().join("plain.png");
+    let derived = tmp.path().join("derived.png");
+    assert_eq!(run(&["show", s(&mini), IMAGE, "--out", s(&plain)]).0, 0);
+    let (code, _, err) = run(&["show", s(&mini), IMAGE, "--derived", "--out", s(&derived)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("derived pitch"), "{err}");
+    let (a, b) = (
+        image::open(&plain).unwrap().to_rgb8(),
+        image::open(&derived).unwrap().to_rgb8(),
+    );
+    assert_eq!(a.dimensions(), b.dimensions());
+    assert!(changed_share(&a, &b) > 0.005, "a second axis and text line");
+
+    // --upscale draws at a larger size, keeping the aspect ratio.
+    let big = tmp.path().join("big.png");
+    let (code, _, err) = run(&[
+        "show",
+        s(&mini),
+        IMAGE,
+        "--upscale",
+        "400",
+        "--out",
+        s(&big),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (w, h) = image::open(&big).unwrap().to_rgb8().dimensions();
+    let (w0, h0) = fixture_image("test", IMAGE).dimensions();
+    assert_eq!(w.max(h), 400);
+    let ratio = f64::from(w) / f64::from(h) / (f64::from(w0) / f64::from(h0));
+    assert!((ratio - 1.0).abs() < 0.02, "{w}x{h} vs {w0}x{h0}");
+}
+
+#[test]
+fn never_overwrites_without_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mini = mini_dir();
+    let out = tmp.path().join("x.png");
+    std::fs::write(&out, b"precious").unwrap();
+    let (code, _, err) = run(&["show", s(&mini), IMAGE, "--out", s(&out)]);
+    assert_eq!(code, 2);
+    assert!(err.contains("already exists"), "{err}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+    let (code, _, err) = run(&["show", s(&mini), IMAGE, "--out", s(&out), "--force"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(image::open(&out).is_ok());
+    assert_eq!(
+        std::fs::read_dir(tmp.path()).unwrap().count(),
+        1,
+        "no temp files"
+    );
+}
+
+#[test]
+fn unknown_and_ambiguous_names_are_errors() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mini = mini_dir();
+    let out = tmp.path().join("x.png");
+    let (code, _, err) = run(&["show", s(&mini), "No_such_head_3.jpg", "--out", s(&out)]);
+    assert_eq!(code, 2);
+    assert!(err.contains("No_such_head_3.jpg"), "{err}");
+    assert!(!out.exists());
+
+    // Put a test image (and its npz) into train as well.
+    let root = tmp.path().join("Bengal-HP_RU");
+    common::copy_tree(&mini, &root);
+    let stem = IMAGE.trim_end_matches(".jpg");
+    std::fs::copy(
+        root.join("test/images_test").join(IMAGE),
+        root.join("train/images_train").join(IMAGE),
+    )
+    .unwrap();
+    std::fs::copy(
+        root.join(format!("test/npz_test/{stem}.npz")),
+        root.join(format!("train/npz_train/{stem}.npz")),
+    )
+    .unwrap();
+    let zip = tmp.path().join("amb.zip");
+    common::zip_tree(&root, &zip);
+    for path in [&root, &zip] {
+        let (code, _, err) = run(&["show", s(path), IMAGE, "--out", s(&out)]);
+        assert_eq!(code, 2);
+        assert!(
+            err.contains("train/images_train/DSC_9050_0.jpg")
+                && err.contains("test/images_test/DSC_9050_0.jpg"),
+            "{err}"
+        );
+        let (code, _, err) = run(&[
+            "show",
+            s(path),
+            IMAGE,
+            "--split",
+            "train",
+            "--out",
+            s(&out),
+            "--force",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("train/DSC_9050_0.jpg"), "{err}");
+        std::fs::remove_file(&out).unwrap();
+    }
+}
+
+/// Contact sheet size for `n` tiles in `cols` columns of `tile` pixels:
+/// 4 px padding around and between cells, a caption strip of tile/9 pixels
+/// (14 to 28) under each tile.
+fn sheet_size(n: u32, cols: u32, tile: u32) -> (u32, u32) {
+    let caption = (tile / 9).clamp(14, 28);
+    let rows = n.div_ceil(cols);
+    (cols * (tile + 4) + 4, rows * (tile + caption + 4) + 4)
+}
+
+#[test]
+fn grid_takes_the_samples_the_filter_says() {
+    let tmp = tempfile::tempdir().unwrap();
+    let zip = mini_zip(tmp.path());
+    let at_least_45 = reference()["yaw_at_least_45"].as_array().unwrap().len() as u32;
+    assert!(at_least_45 >= 2);
+    for (i, path) in [mini_dir(), zip].iter().enumerate() {
+        let p = |name: &str| tmp.path().join(format!("{name}{i}.png"));
+        // A yaw bin: every match (fewer than asked), near-square layout.
+        let (code, _, err) = run(&[
+            "show",
+            s(path),
+            "--grid",
+            "50",
+            "--filter",
+            "yaw:45:",
+            "--tile",
+            "64",
+            "--out",
+            s(&p("yaw")),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            err.contains(&format!("{at_least_45} of 50 samples")),
+            "{err}"
+        );
+        let cols = f64::from(at_least_45).sqrt().ceil() as u32;
+        let img = image::open(p("yaw")).unwrap();
+        assert_eq!(
+            (img.width(), img.height()),
+            sheet_size(at_least_45, cols, 64)
+        );
+
+        // Random with a seed: the same picture twice, another with another seed.
+        for (name, seed) in [("r1", "3"), ("r2", "3"), ("r3", "4")] {
+            let (code, _, err) = run(&[
+                "show",
+                s(path),
+                "--grid",
+                "6",
+                "--filter",
+                "random",
+                "--seed",
+                seed,
+                "--columns",
+                "3",
+                "--tile",
+                "48",
+                "--out",
+                s(&p(name)),
+            ]);
+            assert_eq!(code, 0, "{err}");
+        }
+        let r1 = std::fs::read(p("r1")).unwrap();
+        assert_eq!(r1, std::fs::read(p("r2")).unwrap());
+        assert_ne!(r1, std::fs::read(p("r3")).unwrap());
+        let img = image::open(p("r1")).unwrap();
+        assert_eq!((img.width(), img.height()), sheet_size(6, 3, 48));
+
+        // Largest disagreements.
+        let (code, _, err) = run(&[
+            "show",
+            s(path),
+            "--grid",
+            "4",
+            "--filter",
+            "disagreement",
+            "--tile",
+            "64",
+            "--out",
+            s(&p("dis")),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains("4 of 4 samples"), "{err}");
+        let img = image::open(p("dis")).unwrap();
+        assert_eq!((img.width(), img.height()), sheet_size(4, 2, 64));
+    }
+}
+
+#[test]
+fn bad_grid_arguments_exit_2() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mini = mini_dir();
+    let out = tmp.path().join("g.png");
+    let cases: [&[&str]; 6] = [
+        &["--grid", "4", "--filter", "pitch:1:2"],
+        &["--grid", "4", "--filter", "yaw:50:10"],
+        &["--grid", "0"],
+        &["--grid", "4", "--filter", "yaw:100:"],
+        &[IMAGE, "--filter", "random"],
+        &[IMAGE, "--grid", "4"],
+    ];
+    for extra in cases {
+        let mut args = vec!["show", s(&mini), "--out", s(&out)];
+        args.extend_from_slice(extra);
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 2, "{extra:?}: {err}");
+        assert!(!out.exists(), "{extra:?}");
+    }
+    let (code, _, err) = run(&[
+        "show",
+        s(&mini),
+        IMAGE,
+        "--out",
+        s(&tmp.path().join("x.jpg")),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("PNG"), "{err}");
+    assert!(!Path::new(&tmp.path().join("x.jpg")).exists());
+}
