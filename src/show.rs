@@ -386,8 +386,8 @@ pub fn show_grid(
                 .then(|| derive(&ann, w, h).ok().map(|d| d.angles))
                 .flatten();
             let caption = match (c.score, ann.pose) {
-                (Some(s), _) => format!("{} Δ{s:.1}°", c.image),
-                (None, Some(p)) => format!("{} yaw {:.1}", c.image, p.yaw),
+                (Some(s), _) => format!("Δ{s:.1}° {}", c.image),
+                (None, Some(p)) => format!("yaw {:.1} {}", p.yaw, c.image),
                 (None, None) => c.image.clone(),
             };
             let (big, scaled) = upscale(&img, &ann, opts.tile_px.min(MAX_TILE_PX));
