@@ -162,4 +162,30 @@ mod tests {
         assert_eq!(l.link("A_0.jpg"), Link::Ambiguous);
         assert_eq!(l.link("C_1.jpg"), Link::Unlinked);
     }
+
+    #[test]
+    fn source_index_counts_a_repeated_row_once() {
+        let recs = [
+            vec![
+                rec(Split::Train, "A.jpg"),
+                rec(Split::Train, "B.jpg"),
+                rec(Split::Train, "A.jpg"),
+            ],
+            vec![rec(Split::Test, "C.jpg"), rec(Split::Test, "b.jpg")],
+        ];
+        let idx = SourceIndex::new(&recs);
+        // The plain linker sees two "A" rows; the index sees one.
+        assert_eq!(
+            Linker::new(&recs[0], &recs[1]).link("A_0.jpg"),
+            Link::Ambiguous
+        );
+        assert_eq!(
+            idx.source_of("A_0.jpg").map(|r| r.file.as_str()),
+            Some("A.jpg")
+        );
+        assert_eq!(idx.source_of("C_3.jpg").map(|r| r.split), Some(Split::Test));
+        // "B.jpg" (train) and "b.jpg" (test) are two files with one key.
+        assert_eq!(idx.source_of("B_0.jpg"), None);
+        assert_eq!(idx.source_of("D_0.jpg"), None);
+    }
 }

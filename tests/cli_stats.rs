@@ -424,6 +424,14 @@ fn unreadable_files_are_missing_data_not_a_crash() {
     std::fs::write(&npz, b"not a zip at all").unwrap();
     let img = first(&img_dir);
     std::fs::write(&img, b"\xff\xd8garbage").unwrap();
+    // A train image whose annotation is gone.
+    let mut train_npz: Vec<_> = std::fs::read_dir(root.join("train/npz_train"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    train_npz.sort();
+    let gone = train_npz.pop().unwrap();
+    std::fs::remove_file(&gone).unwrap();
 
     for path in [root.clone(), {
         let z = tmp.path().join("broken.zip");
@@ -433,7 +441,7 @@ fn unreadable_files_are_missing_data_not_a_crash() {
         let (code, out, err) = run(&["stats", s(&path), "--format", "json"]);
         assert_eq!(code, 1, "ran, found a problem: {err}");
         let v: Value = serde_json::from_str(&out).unwrap();
-        assert_eq!(v["missing_data"]["annotations"], 1);
+        assert_eq!(v["missing_data"]["annotations"], 2);
         assert_eq!(v["missing_data"]["images"], 1);
         assert_eq!(v["missing_data"]["metadata"], 0);
         let files = v["missing_data"]["files"].as_array().unwrap();
@@ -445,10 +453,21 @@ fn unreadable_files_are_missing_data_not_a_crash() {
         // Every head image is still counted; the unreadable pose is left out.
         assert_eq!(v["splits"]["all"]["head_images"], 72);
         assert_eq!(v["splits"]["test"]["angles"]["yaw"]["n"], 15);
+        assert_eq!(v["splits"]["train"]["angles"]["yaw"]["n"], 55);
         assert_eq!(v["splits"]["train"]["image_width"]["n"], 55);
         let (_, table, _) = run(&["stats", s(&path)]);
         assert!(table.contains("could not be read"), "{table}");
     }
+
+    // An unreadable metadata CSV: its split has no source rows, the rest is counted.
+    std::fs::write(root.join("test.csv"), b"filename,uploader\n\xff\xfe,x\n").unwrap();
+    let (code, out, err) = run(&["stats", s(&root), "--format", "json"]);
+    assert_eq!(code, 1, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["missing_data"]["metadata"], 1);
+    assert_eq!(v["splits"]["test"]["source_images"], 0);
+    assert_eq!(v["splits"]["train"]["source_images"], 28);
+    assert_eq!(v["splits"]["test"]["head_images"], 16);
 }
 
 #[test]

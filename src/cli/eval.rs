@@ -11,7 +11,9 @@ use clap::Args;
 
 use super::{emit, OutputArgs, ReleaseArgs};
 
-/// Score one or more models' predictions on the release's labels, as a leaderboard
+/// Score models' predictions on the release's labels: a leaderboard with 95% intervals.
+///
+/// Scores one or more models' predictions on the release's labels, as a leaderboard
 /// sorted by mean MAE: MAE per axis (plain |pred − label|, as Hopenet and FSA-Net
 /// report it) and their mean with bootstrap 95% intervals, the geodesic error
 /// (mean, median), MAEV, a breakdown by label |yaw| (0–30, 30–60, 60–90, beyond),

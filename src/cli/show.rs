@@ -9,7 +9,9 @@ use clap::Args;
 
 use super::ReleaseArgs;
 
-/// Draw a head image as the release's demo.py does: the 68 landmarks (cyan), the
+/// Draw a head image with its annotation and pose axis, or a contact sheet of several.
+///
+/// Draws a head image as the release's demo.py does: the 68 landmarks (cyan), the
 /// face box (yellow) and the 3D pose axis of the stored angles (x red, y green,
 /// z blue), with pitch, yaw and roll written on the image. --derived re-derives
 /// the pose from the landmarks with the paper's Stage 1 pipeline and draws its

@@ -9,12 +9,14 @@ use clap::Args;
 
 use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
 
-/// Dataset statistics: per split and overall, the head images, source images and
-/// uploaders; images per uploader (and the top 10); head images per source image;
-/// yaw, pitch and roll (mean, population std, min, p5, p25, median, p75, p95, max,
-/// percentiles as numpy's default) with histograms over [-90, 90] plus an underflow
-/// and an overflow bin; the share of |yaw| > 45° and > 60°; a yaw × pitch table;
-/// image sizes, the face box relative to the crop, licences and capture years.
+/// Dataset statistics: counts, pose distributions, sizes, licences and years, per split.
+///
+/// Per split and overall: the head images, source images and uploaders; images
+/// per uploader (and the top 10); head images per source image; yaw, pitch and
+/// roll (mean, population std, min, p5, p25, median, p75, p95, max, percentiles
+/// as numpy's default) with histograms over [-90, 90] plus an underflow and an
+/// overflow bin; the share of |yaw| > 45° and > 60°; a yaw × pitch table; image
+/// sizes, the face box relative to the crop, licences and capture years.
 ///
 /// Every format prints the same numbers: tables by default, --format json for
 /// scripts, csv, or markdown to paste into a paper or a README. Files that cannot
