@@ -5,6 +5,7 @@ mod inspect;
 mod show;
 mod stats;
 mod synth;
+mod verify;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -40,6 +41,7 @@ enum Command {
     Show(show::ShowArgs),
     Eval(eval::EvalArgs),
     Synth(synth::SynthArgs),
+    Verify(verify::VerifyArgs),
 }
 
 /// Output options shared by every command that prints data.
@@ -270,6 +272,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Show(a) => show::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Synth(a) => synth::run(a),
+        Command::Verify(a) => verify::run(a),
     }
 }
 
