@@ -210,6 +210,26 @@ fn grid_takes_the_samples_the_filter_says() {
             err.contains(&format!("{at_least_45} of 50 samples")),
             "{err}"
         );
+        // Exactly the images numpy found with yaw >= 45, listed by increasing yaw.
+        let listed: Vec<(String, f64)> = err
+            .lines()
+            .filter_map(|l| {
+                let (name, y) = l.trim().split_once("  yaw ")?;
+                let image = name.split_once('/')?.1.to_string();
+                Some((image, y.parse().ok()?))
+            })
+            .collect();
+        assert!(listed.windows(2).all(|w| w[0].1 <= w[1].1), "{err}");
+        let mut names: Vec<&str> = listed.iter().map(|(n, _)| n.as_str()).collect();
+        names.sort();
+        let r = reference();
+        let want: Vec<&str> = r["yaw_at_least_45"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        assert_eq!(names, want);
         let cols = f64::from(at_least_45).sqrt().ceil() as u32;
         let img = image::open(p("yaw")).unwrap();
         assert_eq!(
@@ -293,4 +313,69 @@ fn bad_grid_arguments_exit_2() {
     assert_eq!(code, 2);
     assert!(err.contains("PNG"), "{err}");
     assert!(!Path::new(&tmp.path().join("x.jpg")).exists());
+}
+
+/// The generator perturbed a few stored labels by known amounts
+/// (fixtures/mini/synth_manifest.json) and stored the pipeline's own output for
+/// the rest: the largest disagreements are exactly the perturbed samples, each
+/// by its largest perturbation.
+#[test]
+fn disagreement_grid_finds_the_perturbed_labels() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/mini/synth_manifest.json");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap();
+    let mut want: Vec<(String, f64)> = manifest["perturbed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| {
+            let d = &x["delta"];
+            let m = ["pitch", "yaw", "roll"]
+                .iter()
+                .map(|k| d[k].as_f64().unwrap().abs())
+                .fold(0.0, f64::max);
+            (
+                format!(
+                    "{}/{}",
+                    x["split"].as_str().unwrap(),
+                    x["image"].as_str().unwrap()
+                ),
+                m,
+            )
+        })
+        .collect();
+    want.sort_by(|a, b| a.0.cmp(&b.0));
+    let n = want.len();
+    assert!(n >= 3);
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("d.png");
+    let n_text = n.to_string();
+    let (code, _, err) = run(&[
+        "show",
+        s(&mini_dir()),
+        "--grid",
+        &n_text,
+        "--filter",
+        "disagreement",
+        "--tile",
+        "32",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut got: Vec<(String, f64)> = err
+        .lines()
+        .filter_map(|l| {
+            let (name, rest) = l.trim().split_once("  disagreement ")?;
+            Some((name.to_string(), rest.trim_end_matches('°').parse().ok()?))
+        })
+        .collect();
+    assert_eq!(got.len(), n, "{err}");
+    // Listed largest first.
+    assert!(got.windows(2).all(|w| w[0].1 >= w[1].1), "{err}");
+    got.sort_by(|a, b| a.0.cmp(&b.0));
+    for ((gn, gd), (wn, wd)) in got.iter().zip(&want) {
+        assert_eq!(gn, wn);
+        assert!((gd - wd).abs() < 0.01, "{gn}: {gd} vs perturbation {wd}");
+    }
 }

@@ -12,8 +12,10 @@ use ndarray_npy::NpzReader;
 fn stored_angles_are_the_pipeline_output_except_perturbed() {
     let tmp = tempfile::tempdir().expect("tmp");
     synth::generate(&SynthOptions::new(tmp.path(), Scale::Heads(400), 11)).expect("gen");
-    let manifest: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("synth_manifest.json")).expect("m")).expect("json");
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(tmp.path().join("synth_manifest.json")).expect("m"),
+    )
+    .expect("json");
     let perturbed: std::collections::BTreeSet<String> = manifest["perturbed"]
         .as_array()
         .expect("list")
@@ -22,11 +24,15 @@ fn stored_angles_are_the_pipeline_output_except_perturbed() {
         .collect();
     let root = tmp.path().join("Bengal-HP_RU");
     let (mut same, mut off, mut behind) = (0, 0, 0);
-    for (img_dir, npz_dir) in [("train/images_train", "train/npz_train"), ("test/images_test", "test/npz_test")] {
+    for (img_dir, npz_dir) in [
+        ("train/images_train", "train/npz_train"),
+        ("test/images_test", "test/npz_test"),
+    ] {
         for e in std::fs::read_dir(root.join(npz_dir)).expect("dir") {
             let p = e.expect("e").path();
             let stem = p.file_stem().expect("stem").to_string_lossy().to_string();
-            let (w, h) = image::image_dimensions(root.join(img_dir).join(format!("{stem}.jpg"))).expect("img");
+            let (w, h) = image::image_dimensions(root.join(img_dir).join(format!("{stem}.jpg")))
+                .expect("img");
             let mut r = NpzReader::new(File::open(&p).expect("open")).expect("npz");
             let lm: Array2<f32> = r.by_name("landmarks_68").expect("lm");
             let mut get = |k: &str| -> f64 {
@@ -34,7 +40,8 @@ fn stored_angles_are_the_pipeline_output_except_perturbed() {
                 a.into_scalar()
             };
             let stored = [get("pitch"), get("yaw"), get("roll")];
-            let pts: [[f64; 2]; 6] = [30, 8, 36, 45, 48, 54].map(|i| [f64::from(lm[[i, 0]]), f64::from(lm[[i, 1]])]);
+            let pts: [[f64; 2]; 6] =
+                [30, 8, 36, 45, 48, 54].map(|i| [f64::from(lm[[i, 0]]), f64::from(lm[[i, 1]])]);
             let d = derive_pose(&pts, w, h, &DeriveOptions::default()).expect("derive");
             if d.status != bengal_hp::pnp::DeriveStatus::Ok {
                 behind += 1;

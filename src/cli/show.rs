@@ -27,7 +27,8 @@ use super::ReleaseArgs;
 ///                  (the wrapped difference, largest over the three axes)
 ///   random         a random choice with --seed
 ///
-/// The PNG is written atomically and an existing file is kept unless --force.
+/// The PNG is written atomically and an existing file is kept unless --force;
+/// the samples on the sheet are listed on stderr.
 ///
 /// Examples:
 ///   bengal-hp show Bengal-HP_RU.zip Baul_singer_at_Kushtia_0.jpg --out baul.png
@@ -165,6 +166,14 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
                         String::new()
                     }
                 );
+                for t in &grid.tiles {
+                    let value = match (t.disagreement, t.stored) {
+                        (Some(d), _) => format!("disagreement {d:.3}°"),
+                        (None, Some(p)) => format!("yaw {:.3}", p.yaw),
+                        (None, None) => String::new(),
+                    };
+                    eprintln!("  {}/{}  {value}", t.split, t.image);
+                }
             }
         }
         (None, Some(name)) => {

@@ -265,7 +265,8 @@ pub fn pipeline_angles(
 }
 
 /// What [`pipeline_angles`] computes, recorded in the manifest.
-pub const ANGLES_SOURCE: &str = "paper Stage 1 (crate::pnp::derive_pose, faithful solver, mirror fix) on the stored landmarks";
+pub const ANGLES_SOURCE: &str =
+    "paper Stage 1 (crate::pnp::derive_pose, faithful solver, mirror fix) on the stored landmarks";
 
 #[cfg(test)]
 mod tests {
