@@ -1,6 +1,9 @@
 //! Argument parsing and printing, shared by every subcommand.
 
+mod eval;
 mod inspect;
+mod show;
+mod stats;
 mod synth;
 mod verify;
 
@@ -34,6 +37,9 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Inspect(inspect::InspectArgs),
+    Stats(stats::StatsArgs),
+    Show(show::ShowArgs),
+    Eval(eval::EvalArgs),
     Synth(synth::SynthArgs),
     Verify(verify::VerifyArgs),
 }
@@ -262,7 +268,20 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Stats(a) => stats::run(a),
+        Command::Show(a) => show::run(a),
+        Command::Eval(a) => eval::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Verify(a) => verify::run(a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    #[test]
+    fn arguments_are_well_formed() {
+        super::Cli::command().debug_assert();
     }
 }

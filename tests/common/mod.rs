@@ -99,3 +99,54 @@ pub fn names(dir: &Path) -> Vec<String> {
     v.sort();
     v
 }
+
+// ---- Helpers of the CLI tests (cli_stats, cli_show, cli_eval). ----
+
+/// The mini release folder (the same as [`mini`]).
+pub fn mini_dir() -> PathBuf {
+    mini()
+}
+
+/// Zips the release folder `root` into `zip_path` the way it is published,
+/// every entry under `Bengal-HP_RU/`.
+pub fn zip_tree(root: &Path, zip_path: &Path) {
+    zip_dir(root, zip_path, "Bengal-HP_RU/");
+}
+
+/// The mini release zipped into `dir`.
+pub fn mini_zip(dir: &Path) -> PathBuf {
+    let p = dir.join("Bengal-HP_RU.zip");
+    zip_tree(&mini(), &p);
+    p
+}
+
+/// fixtures/stats/mini_expected.json (written by fixtures/stats/make_mini_reference.py).
+pub fn reference() -> serde_json::Value {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/stats/mini_expected.json");
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+/// The binary.
+pub fn bin() -> assert_cmd::Command {
+    assert_cmd::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+}
+
+/// Runs the binary; returns (exit code, stdout, stderr).
+pub fn run(args: &[&str]) -> (i32, String, String) {
+    let out = bin().args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8(out.stdout).unwrap(),
+        String::from_utf8(out.stderr).unwrap(),
+    )
+}
+
+/// `a` and `b` agree to `tol` relative to their size (at least absolute `tol`).
+pub fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * b.abs().max(1.0)
+}
+
+/// A path as &str.
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
