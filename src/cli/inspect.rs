@@ -9,9 +9,11 @@ use clap::Args;
 
 use super::{emit, OutputArgs, ReleaseArgs};
 
-/// Show what an annotation file or a release holds: every npz key with its dtype
-/// and shape, what the detector makes of each, the key sets seen across the
-/// release with their counts, the schema detected and the CSV columns found.
+/// Show what an annotation file or a release holds, and what the detector makes of it.
+///
+/// Lists every npz key with its dtype and shape and what the detector makes of each,
+/// the key sets seen across the release with their counts, the schema detected and
+/// the CSV column found for each field.
 ///
 /// Use it first on a new copy of the release; if detection picks the wrong key,
 /// name the right one with --landmarks-key, --bbox-key, --angles-key … or --schema.

@@ -36,12 +36,12 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    Inspect(inspect::InspectArgs),
+    Verify(verify::VerifyArgs),
     Stats(stats::StatsArgs),
     Show(show::ShowArgs),
     Eval(eval::EvalArgs),
+    Inspect(inspect::InspectArgs),
     Synth(synth::SynthArgs),
-    Verify(verify::VerifyArgs),
 }
 
 /// Output options shared by every command that prints data.

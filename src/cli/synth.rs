@@ -9,8 +9,9 @@ use clap::Args;
 
 use super::progress_bar;
 
-/// Write a synthetic release in exactly the published layout, for tests and
-/// benchmarks: JPEG head images, one .npz each (68 projected landmarks with pixel
+/// Write a synthetic release in the published layout, for tests and benchmarks.
+///
+/// JPEG head images, one .npz each (68 projected landmarks with pixel
 /// noise, a mesh, a bbox and the angles the paper's pipeline gives for them, a
 /// documented share perturbed to mimic manual correction), and Wikimedia-like
 /// train.csv / test.csv split by the paper's greedy uploader rule.
