@@ -11,22 +11,12 @@ use nalgebra::{Matrix3, Vector3};
 use crate::camera::Camera;
 use crate::pose::{rx, EulerAngles};
 
-/// The paper's canonical 6-point model, in its order: nose tip, chin, left eye
-/// corner, right eye corner, left mouth corner, right mouth corner.
-pub const CANONICAL_6: [[f64; 3]; 6] = [
-    [0.0, 0.0, 0.0],
-    [0.0, -330.0, -65.0],
-    [-225.0, 170.0, -135.0],
-    [225.0, 170.0, -135.0],
-    [-150.0, -150.0, -125.0],
-    [150.0, -150.0, -125.0],
-];
-
-/// iBUG 0-based indices of the six points, in [`CANONICAL_6`] order.
-pub const IBUG_6: [usize; 6] = [30, 8, 36, 45, 48, 54];
-
-/// MediaPipe FaceMesh indices of the six points, in [`CANONICAL_6`] order.
-pub const MEDIAPIPE_6: [usize; 6] = [1, 152, 33, 263, 61, 291];
+/// The paper's canonical 6-point model and the indices of its points among the
+/// 68 landmarks and in the mesh: the PnP port's own constants, so the generator
+/// and the pipeline cannot disagree.
+pub use crate::pnp::{
+    CANONICAL_MODEL as CANONICAL_6, LANDMARK_POINTS_68 as IBUG_6, MESH_POINTS as MEDIAPIPE_6,
+};
 
 /// Number of points in the dense mesh (MediaPipe with irises).
 pub const MESH_POINTS: usize = 478;
