@@ -82,6 +82,43 @@ impl Linker {
     }
 }
 
+/// A [`Linker`] over both splits' metadata rows that hands back the row itself.
+/// Exact repeats of a file name within one split are indexed once (they list one
+/// source image twice; they are not two candidates).
+#[derive(Debug)]
+pub struct SourceIndex<'a> {
+    records: [Vec<&'a SourceRecord>; 2],
+    linker: Linker,
+}
+
+impl<'a> SourceIndex<'a> {
+    /// Indexes `[train rows, test rows]`.
+    pub fn new(recs: &'a [Vec<SourceRecord>; 2]) -> Self {
+        let records = [0, 1].map(|i| {
+            let mut seen = std::collections::HashSet::new();
+            recs[i]
+                .iter()
+                .filter(|r| seen.insert(r.file.as_str()))
+                .collect::<Vec<_>>()
+        });
+        let owned =
+            |i: usize| -> Vec<SourceRecord> { records[i].iter().map(|r| (*r).clone()).collect() };
+        let linker = Linker::new(&owned(0), &owned(1));
+        Self { records, linker }
+    }
+
+    /// The metadata row a head image links to, when exactly one matches.
+    pub fn source_of(&self, image: &str) -> Option<&'a SourceRecord> {
+        match self.linker.link(image) {
+            Link::Linked { split, index } => {
+                let i = usize::from(split == Split::Test);
+                self.records[i].get(index).copied()
+            }
+            Link::Unlinked | Link::Ambiguous => None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -124,5 +161,31 @@ mod tests {
         );
         assert_eq!(l.link("A_0.jpg"), Link::Ambiguous);
         assert_eq!(l.link("C_1.jpg"), Link::Unlinked);
+    }
+
+    #[test]
+    fn source_index_counts_a_repeated_row_once() {
+        let recs = [
+            vec![
+                rec(Split::Train, "A.jpg"),
+                rec(Split::Train, "B.jpg"),
+                rec(Split::Train, "A.jpg"),
+            ],
+            vec![rec(Split::Test, "C.jpg"), rec(Split::Test, "b.jpg")],
+        ];
+        let idx = SourceIndex::new(&recs);
+        // The plain linker sees two "A" rows; the index sees one.
+        assert_eq!(
+            Linker::new(&recs[0], &recs[1]).link("A_0.jpg"),
+            Link::Ambiguous
+        );
+        assert_eq!(
+            idx.source_of("A_0.jpg").map(|r| r.file.as_str()),
+            Some("A.jpg")
+        );
+        assert_eq!(idx.source_of("C_3.jpg").map(|r| r.split), Some(Split::Test));
+        // "B.jpg" (train) and "b.jpg" (test) are two files with one key.
+        assert_eq!(idx.source_of("B_0.jpg"), None);
+        assert_eq!(idx.source_of("D_0.jpg"), None);
     }
 }
