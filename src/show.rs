@@ -5,8 +5,6 @@
 //! This module reads the release and picks the samples; the drawing is
 //! [`crate::render::overlay`]'s.
 
-use std::io::Cursor;
-
 use image::RgbImage;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -67,31 +65,11 @@ pub fn find_image(release: &Release, name: &str, split: Option<Split>) -> Result
     }
 }
 
-/// Decodes a head image to RGB, refusing images over the release's
-/// `max_image_pixels` limit before decoding.
+/// Decodes a head image to RGB through [`Release::load_image`]: images over
+/// the release's `max_image_pixels` limit are refused from their header before
+/// decoding, and a truncated JPEG is an error rather than a grey-filled image.
 pub fn decode_image(release: &Release, split: Split, image: &str) -> Result<RgbImage> {
-    let rel = release.image_path(split, image);
-    let err = |message: String| Error::Image {
-        path: release.display(&rel),
-        message,
-    };
-    let max_pixels = release.options().limits.max_image_pixels;
-    let (w, h) = release.image_size(split, image)?;
-    if u64::from(w) * u64::from(h) > max_pixels {
-        return Err(err(format!(
-            "{w} × {h} pixels is over the limit of {max_pixels} (raise it with --max-image-pixels)"
-        )));
-    }
-    let bytes = release.read(&rel)?;
-    let mut reader = image::ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| err(e.to_string()))?;
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(w.max(1));
-    limits.max_image_height = Some(h.max(1));
-    limits.max_alloc = Some(max_pixels.saturating_mul(8).max(1 << 20));
-    reader.limits(limits);
-    Ok(reader.decode().map_err(|e| err(e.to_string()))?.to_rgb8())
+    Ok(release.load_image(split, image)?.to_rgb8())
 }
 
 /// The paper's Stage 1 pipeline on the stored landmarks of an image of `w` × `h`.

@@ -517,7 +517,7 @@ fn cases() -> Vec<Case> {
         },
         Case {
             name: "png_named_jpg",
-            aspect: Image,
+            aspect: ImageName,
             expect: Warns,
             names: "Boy_at_Rajshahi_(2010)_0.jpg: content is Png, name says Jpeg",
             build: Tree(|r| write(r, IMG, &png_bytes(120, 90))),
@@ -631,11 +631,11 @@ fn every_subcommand_survives_every_hostile_case() {
     for case in cases() {
         let tmp = tempfile::tempdir().unwrap();
         let cwd = tmp.path().join("cwd");
-        let out = tmp.path().join("out");
         std::fs::create_dir_all(&cwd).unwrap();
-        std::fs::create_dir_all(&out).unwrap();
-        for path in materialise(&case, tmp.path()) {
+        for (i, path) in materialise(&case, tmp.path()).into_iter().enumerate() {
             for sub in SUBCOMMANDS {
+                let out = tmp.path().join(format!("out-{i}-{}", sub.name));
+                std::fs::create_dir_all(&out).unwrap();
                 let run = run_cli(&fill(sub.args, &path, &out), &cwd);
                 let checked = sub.checks.contains(&case.aspect);
                 let outcome = std::panic::catch_unwind(|| {

@@ -42,7 +42,13 @@ fn fixture(train_csv: Option<Vec<u8>>) -> Fixture {
     }
 }
 
+/// Runs `sub` with `extra` flags, its outputs in a fresh folder under `out`.
 fn run_with(sub: &Sub, release: &Path, out: &Path, extra: &[&str]) -> Run {
+    static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let out = out.join(format!("run-{n}"));
+    std::fs::create_dir(&out).unwrap();
+    let out = out.as_path();
     let mut args = fill(sub.args, release, out);
     args.extend(extra.iter().map(|s| s.to_string()));
     run_cli(&args, out)

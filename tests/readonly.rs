@@ -59,12 +59,9 @@ fn no_subcommand_writes_into_the_release_or_anywhere_unasked() {
     let cwd = tmp.path().join("cwd");
     std::fs::create_dir(&cwd).unwrap();
     for sub in SUBCOMMANDS {
-        for release in [&root, &zip] {
-            let out = tmp.path().join(format!("out-{}", sub.name));
-            std::fs::create_dir_all(&out).unwrap();
-            for f in listing(&out) {
-                std::fs::remove_file(out.join(f)).unwrap();
-            }
+        for (i, release) in [&root, &zip].into_iter().enumerate() {
+            let out = tmp.path().join(format!("out-{}-{i}", sub.name));
+            std::fs::create_dir(&out).unwrap();
             let mut args = fill(sub.args, release, &out);
             args.extend(fill(sub.write_args, release, &out));
 

@@ -24,8 +24,10 @@ pub enum Aspect {
     Csv,
     /// A metadata CSV that parses but holds no rows.
     CsvRows,
-    /// A head image.
+    /// A head image that cannot be decoded (or would be too large to).
     Image,
+    /// A head image whose content does not match its name (a PNG named .jpg).
+    ImageName,
 }
 
 /// A subcommand that reads a release.
@@ -33,7 +35,8 @@ pub struct Sub {
     /// The name, for messages.
     pub name: &'static str,
     /// Its arguments; `{release}` becomes the release path, `{out}` a fresh
-    /// folder outside the release, `{fixtures}` the committed fixtures folder.
+    /// folder outside the release, `{fixtures}` the committed fixtures folder,
+    /// `{preds}` a predictions CSV for every mini head (see [`predictions`]).
     pub args: &'static [&'static str],
     /// Extra arguments that make it write its outputs (for the read-only test),
     /// and the files (relative to `{out}`) it must then have written.
@@ -88,7 +91,45 @@ pub const SUBCOMMANDS: &[Sub] = &[
             Aspect::Csv,
             Aspect::CsvRows,
             Aspect::Image,
+            Aspect::ImageName,
         ],
+    },
+    Sub {
+        name: "stats",
+        args: &["stats", "{release}", "--format", "json"],
+        write_args: &["-o", "{out}/stats.json", "--plot", "{out}/plots"],
+        writes: &["plots", "stats.json"],
+        checks: &[Aspect::Npz, Aspect::Csv],
+    },
+    Sub {
+        name: "show",
+        args: &[
+            "show",
+            "{release}",
+            "Boy_at_Rajshahi_(2010)_0.jpg",
+            "--out",
+            "{out}/show.png",
+        ],
+        write_args: &[],
+        writes: &["show.png"],
+        checks: &[Aspect::Npz, Aspect::Image],
+    },
+    Sub {
+        name: "eval",
+        args: &[
+            "eval",
+            "{release}",
+            "{preds}",
+            "--split",
+            "all",
+            "--bootstrap",
+            "100",
+            "--format",
+            "json",
+        ],
+        write_args: &["-o", "{out}/eval.json"],
+        writes: &["eval.json"],
+        checks: &[Aspect::Npz],
     },
 ];
 
@@ -207,6 +248,7 @@ pub fn fill(args: &[&str], release: &Path, out: &Path) -> Vec<String> {
                     "{fixtures}",
                     concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures"),
                 )
+                .replace("{preds}", &predictions().display().to_string())
         })
         .collect()
 }
@@ -391,4 +433,34 @@ pub fn csv_with_long_field(len: usize) -> Vec<u8> {
         w.write_record(&row).unwrap();
     }
     w.into_inner().unwrap()
+}
+
+/// A predictions CSV for every head of the mini release (train and test): the
+/// stored angles plus one degree of yaw, written once per test process.
+pub fn predictions() -> &'static Path {
+    static FILE: std::sync::OnceLock<(tempfile::TempDir, PathBuf)> = std::sync::OnceLock::new();
+    let (_, p) = FILE.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("preds.csv");
+        let r = bengal_hp::release::Release::open(mini()).unwrap();
+        let schema = r.detect_schema().unwrap();
+        let mut w = csv::Writer::from_path(&p).unwrap();
+        w.write_record(["image", "yaw", "pitch", "roll"]).unwrap();
+        for split in bengal_hp::Split::ALL {
+            for s in r.samples(split, &schema) {
+                let s = s.unwrap();
+                let pose = s.annotation.pose.unwrap();
+                w.write_record([
+                    s.image.clone(),
+                    (pose.yaw + 1.0).to_string(),
+                    pose.pitch.to_string(),
+                    pose.roll.to_string(),
+                ])
+                .unwrap();
+            }
+        }
+        w.flush().unwrap();
+        (dir, p)
+    });
+    p
 }
