@@ -8,6 +8,12 @@
 //! compared samples (solved and carrying a stored pose) whose three axes are all within the
 //! tolerance; failed samples and samples without a stored pose are counted but not compared.
 
+mod options;
+mod run;
+
+pub use options::{parse_model, RederiveOptions};
+pub use run::{rederive_one, rederive_release, rederive_samples, rederive_schema};
+
 use std::collections::BTreeMap;
 
 use serde::Serialize;
@@ -29,6 +35,8 @@ pub struct RederiveRow {
     /// The pipeline's result, or why it failed (degenerate points, missing landmarks,
     /// unreadable image, ...).
     pub result: Result<Derivation, String>,
+    /// The robust solver's result beside it, when `--solver robust` asked for one.
+    pub robust: Option<Result<Derivation, String>>,
 }
 
 /// How a release may have turned the pipeline's raw angles into stored labels:
@@ -47,9 +55,14 @@ pub struct Convention {
 impl Convention {
     /// The paper's convention: mirror fix, no sign change, no swap.
     pub fn paper() -> Self {
+        Self::with_fix(Fix::Mirror)
+    }
+
+    /// No sign change, no swap, and `fix` (the paper's when `fix` is mirror).
+    pub fn with_fix(fix: Fix) -> Self {
         Self {
             signs: [1, 1, 1],
-            fix: Fix::Mirror,
+            fix,
             swap_pitch_yaw: false,
         }
     }
@@ -218,6 +231,9 @@ pub struct RederiveReport {
     pub splits: BTreeMap<String, Summary>,
     /// The worst-agreeing samples, worst first.
     pub worst: Vec<WorstEntry>,
+    /// The robust solver's figures, with `--solver robust` only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustSummary>,
     /// The figures over all samples, with the counts JSON leaves out.
     #[serde(skip)]
     pub overall: Summary,
@@ -248,16 +264,35 @@ fn axis_stats(mut errs: Vec<f64>) -> AxisStats {
     }
 }
 
+/// Which of a row's results a summary reads.
+type Pick = fn(&RederiveRow) -> Option<&Result<Derivation, String>>;
+
+fn faithful(row: &RederiveRow) -> Option<&Result<Derivation, String>> {
+    Some(&row.result)
+}
+
+fn robust(row: &RederiveRow) -> Option<&Result<Derivation, String>> {
+    row.robust.as_ref()
+}
+
 /// Per-axis errors of a compared sample, or `None` when it is not compared.
+fn errors_of(
+    row: &RederiveRow,
+    convention: &Convention,
+    pick: Pick,
+) -> Option<(EulerAngles, EulerAngles, [f64; 3])> {
+    let stored = row.stored?;
+    let d = pick(row)?.as_ref().ok()?;
+    let derived = convention.apply(d.raw);
+    let e = Axis::ALL.map(|a| angular_distance(stored.get(a), derived.get(a)));
+    Some((stored, derived, e))
+}
+
 fn errors(
     row: &RederiveRow,
     convention: &Convention,
 ) -> Option<(EulerAngles, EulerAngles, [f64; 3])> {
-    let stored = row.stored?;
-    let d = row.result.as_ref().ok()?;
-    let derived = convention.apply(d.raw);
-    let e = Axis::ALL.map(|a| angular_distance(stored.get(a), derived.get(a)));
-    Some((stored, derived, e))
+    errors_of(row, convention, faithful)
 }
 
 fn summary<'a>(
@@ -265,17 +300,29 @@ fn summary<'a>(
     tol: f64,
     convention: &Convention,
 ) -> Summary {
+    summary_of(rows, tol, convention, faithful)
+}
+
+fn summary_of<'a>(
+    rows: impl Iterator<Item = &'a RederiveRow>,
+    tol: f64,
+    convention: &Convention,
+    pick: Pick,
+) -> Summary {
     let (mut n, mut solved, mut behind, mut within) = (0, 0, 0, 0);
     let mut errs: [Vec<f64>; 3] = Default::default();
     for row in rows {
+        let Some(result) = pick(row) else {
+            continue;
+        };
         n += 1;
-        if let Ok(d) = &row.result {
+        if let Ok(d) = result {
             solved += 1;
             if d.status == DeriveStatus::BehindCamera {
                 behind += 1;
             }
         }
-        if let Some((_, _, e)) = errors(row, convention) {
+        if let Some((_, _, e)) = errors_of(row, convention, pick) {
             if e.iter().all(|v| *v <= tol) {
                 within += 1;
             }
@@ -303,6 +350,66 @@ fn summary<'a>(
         behind_camera: behind,
         compared,
     }
+}
+
+/// `--solver robust`: the robust solver's figures against the stored angles, beside
+/// the faithful ones (JSON key `"robust"`, present only then).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RobustSummary {
+    /// Samples the robust solver solved.
+    pub solved: usize,
+    /// Samples it could not solve.
+    pub failed: usize,
+    /// Robust solutions still behind the camera (no in-front solution found).
+    pub behind_camera: usize,
+    /// Faithful solutions behind the camera.
+    pub faithful_behind_camera: usize,
+    /// Samples where the robust and the faithful angles differ by more than the
+    /// tolerance on some axis (where the faithful solve fell into a different minimum).
+    pub differs_from_faithful: usize,
+    /// Fraction of compared samples with all three robust axes within the tolerance.
+    pub within_tolerance: f64,
+    /// Per-axis statistics of stored against robust angles.
+    pub axes: AxesStats,
+}
+
+fn robust_summary(
+    rows: &[RederiveRow],
+    tol: f64,
+    convention: &Convention,
+) -> Option<RobustSummary> {
+    if !rows.iter().any(|r| r.robust.is_some()) {
+        return None;
+    }
+    let s = summary_of(rows.iter(), tol, convention, robust);
+    let differs = rows
+        .iter()
+        .filter(|r| match (&r.result, &r.robust) {
+            (Ok(f), Some(Ok(b))) => {
+                let (f, b) = (convention.apply(f.raw), convention.apply(b.raw));
+                Axis::ALL
+                    .iter()
+                    .any(|&a| angular_distance(f.get(a), b.get(a)) > tol)
+            }
+            _ => false,
+        })
+        .count();
+    let faithful_behind = rows
+        .iter()
+        .filter(|r| {
+            r.robust.is_some()
+                && matches!(&r.result, Ok(d) if d.status == DeriveStatus::BehindCamera)
+        })
+        .count();
+    Some(RobustSummary {
+        solved: s.solved,
+        failed: s.failed,
+        behind_camera: s.behind_camera,
+        faithful_behind_camera: faithful_behind,
+        differs_from_faithful: differs,
+        within_tolerance: s.within_tolerance,
+        axes: s.axes,
+    })
 }
 
 /// Summarises the rows under `convention`: overall and per split, and the `worst_n`
@@ -356,6 +463,7 @@ pub fn summarize(
         axes: overall.axes,
         splits,
         worst,
+        robust: robust_summary(rows, tolerance_deg, convention),
         overall,
     }
 }
@@ -413,23 +521,65 @@ pub fn csv_record(row: &RederiveRow, convention: &Convention) -> Vec<String> {
         Some(s) => rec.extend([f(s.pitch), f(s.yaw), f(s.roll)]),
         None => rec.extend([String::new(), String::new(), String::new()]),
     }
-    match &row.result {
+    rec.extend(derivation_fields(&row.result, convention));
+    rec
+}
+
+/// The extra `--out` columns with `--solver robust`, after [`CSV_HEADER`].
+pub const CSV_ROBUST_HEADER: [&str; 5] = [
+    "robust_pitch",
+    "robust_yaw",
+    "robust_roll",
+    "robust_reproj_rmse_px",
+    "robust_status",
+];
+
+fn derivation_fields(result: &Result<Derivation, String>, convention: &Convention) -> [String; 5] {
+    let f = |v: f64| format!("{v:.6}");
+    match result {
         Ok(d) => {
             let a = convention.apply(d.raw);
-            rec.extend([
+            [
                 f(a.pitch),
                 f(a.yaw),
                 f(a.roll),
                 f(d.reproj_rmse_px),
                 d.status.name().to_string(),
-            ]);
+            ]
         }
-        Err(e) => {
-            rec.extend(std::iter::repeat_n(String::new(), 4));
-            rec.push(format!("failed: {e}"));
-        }
+        Err(e) => [
+            String::new(),
+            String::new(),
+            String::new(),
+            String::new(),
+            format!("failed: {e}"),
+        ],
     }
-    rec
+}
+
+/// The whole `--out` file: [`CSV_HEADER`] and one [`csv_record`] per row, quoted where
+/// needed; when any row carries a robust result, the [`CSV_ROBUST_HEADER`] columns follow.
+pub fn csv_document(rows: &[RederiveRow], convention: &Convention) -> crate::Result<Vec<u8>> {
+    let with_robust = rows.iter().any(|r| r.robust.is_some());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let err = |e: csv::Error| crate::Error::Invalid(format!("writing the CSV: {e}"));
+    let mut header: Vec<&str> = CSV_HEADER.to_vec();
+    if with_robust {
+        header.extend(CSV_ROBUST_HEADER);
+    }
+    w.write_record(&header).map_err(err)?;
+    for row in rows {
+        let mut rec = csv_record(row, convention);
+        if with_robust {
+            match &row.robust {
+                Some(r) => rec.extend(derivation_fields(r, convention)),
+                None => rec.extend(std::iter::repeat_n(String::new(), 5)),
+            }
+        }
+        w.write_record(&rec).map_err(err)?;
+    }
+    w.into_inner()
+        .map_err(|e| crate::Error::Invalid(format!("writing the CSV: {e}")))
 }
 
 impl Report for RederiveReport {
@@ -501,7 +651,49 @@ impl Report for RederiveReport {
                 fmt_f(w.error, 2),
             ]);
         }
-        vec![counts, axes, worst]
+        let mut tables = vec![counts, axes, worst];
+        if let Some(r) = &self.robust {
+            let mut t = TableData::new(
+                Some("Robust solver beside the faithful one"),
+                ["figure", "value"],
+            );
+            t.push(["solved".to_string(), r.solved.to_string()]);
+            t.push(["failed".to_string(), r.failed.to_string()]);
+            t.push([
+                "faithful behind camera".to_string(),
+                r.faithful_behind_camera.to_string(),
+            ]);
+            t.push([
+                "robust behind camera".to_string(),
+                r.behind_camera.to_string(),
+            ]);
+            t.push([
+                "robust differs from faithful".to_string(),
+                r.differs_from_faithful.to_string(),
+            ]);
+            t.push([
+                "within tolerance".to_string(),
+                if r.within_tolerance.is_finite() {
+                    format!("{:.2}%", 100.0 * r.within_tolerance)
+                } else {
+                    "-".into()
+                },
+            ]);
+            for a in Axis::ALL {
+                let st = r.axes.get(a);
+                t.push([
+                    format!("{} MAE / p95 / max", a.name()),
+                    format!(
+                        "{} / {} / {}",
+                        fmt_f(st.mae, 3),
+                        fmt_f(st.p95, 3),
+                        fmt_f(st.max, 3)
+                    ),
+                ]);
+            }
+            tables.push(t);
+        }
+        tables
     }
 
     fn notes(&self) -> Vec<String> {
@@ -542,6 +734,7 @@ mod tests {
             result: raw
                 .map(|r| derivation(EulerAngles::new(r.0, r.1, r.2), DeriveStatus::Ok))
                 .ok_or_else(|| "degenerate points".to_string()),
+            robust: None,
         }
     }
 
@@ -653,6 +846,7 @@ mod tests {
                     image: format!("{i}.jpg"),
                     stored: Some(s),
                     result: Ok(derivation(raw, DeriveStatus::Ok)),
+                    robust: None,
                 }
             })
             .collect();

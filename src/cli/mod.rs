@@ -1,6 +1,7 @@
 //! Argument parsing and printing, shared by every subcommand.
 
 mod inspect;
+mod rederive;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -32,6 +33,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Inspect(inspect::InspectArgs),
+    Rederive(rederive::RederiveArgs),
 }
 
 /// Output options shared by every command that prints data.
@@ -237,5 +239,6 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Rederive(a) => rederive::run(a),
     }
 }

@@ -1,0 +1,205 @@
+//! `bengal-hp rederive`.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{bail, Context, Result};
+use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
+use bengal_hp::rederive::{
+    best_convention, csv_document, parse_model, rederive_release, rederive_samples, summarize,
+    Convention, RederiveOptions,
+};
+use clap::{Args, ValueEnum};
+
+use super::{emit, FormatArg, OutputArgs, ReleaseArgs};
+
+/// Re-derive the paper's Stage 1 angles from the stored landmarks and compare them
+/// with the stored (released) angles.
+///
+/// For every head image: the six key points (nose tip, chin, eye corners, mouth
+/// corners) from the 68 landmarks (or the mesh), the paper's camera (fx = fy =
+/// image width, principal point at the centre; the size from the image header),
+/// OpenCV 4.x solvePnP (SOLVEPNP_ITERATIVE, ported faithfully), Rodrigues,
+/// RQDecomp3x3, then the mirror fix. A solution with the face behind the camera
+/// (a known trap of OpenCV's start with this model) is kept and flagged
+/// behind_camera; --solver robust also runs a start that respects cheirality and
+/// reports it beside the faithful result.
+///
+/// Prints per-axis MAE, median, p95 and max of |stored - derived| (wrapped), the
+/// share of samples within --tolerance on all three axes, per split and overall,
+/// and the worst samples. --convention auto also tries other conventions (axis
+/// signs, mirror fix or none, pitch and yaw swapped) and reports the best one.
+///
+/// Exit codes: 0 it ran (whatever the agreement); 2 it could not run.
+///
+/// Examples:
+///   bengal-hp rederive Bengal-HP_RU.zip
+///   bengal-hp rederive Bengal-HP_RU --out rederived.csv --worst 20
+///   bengal-hp rederive Bengal-HP_RU --convention auto --format json
+///   bengal-hp rederive Bengal-HP_RU --solver robust --tolerance 2
+#[derive(Debug, Args)]
+#[command(verbatim_doc_comment)]
+pub struct RederiveArgs {
+    /// The release (folder or .zip).
+    pub path: PathBuf,
+    /// Which stored points give the six 2D points: the 68 landmarks (iBUG 30, 8, 36,
+    /// 45, 48, 54) or the 478/468-point mesh (MediaPipe 1, 152, 33, 263, 61, 291).
+    #[arg(long, value_enum, default_value_t = PointsArg::Landmarks)]
+    pub points: PointsArg,
+    /// A JSON file with the 3D model: six [x, y, z] points in the order nose tip, chin,
+    /// left eye corner, right eye corner, left mouth corner, right mouth corner
+    /// (default: the paper's canonical model).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// The correction of the raw RQDecomp3x3 angles: mirror (the paper's: pitch or roll
+    /// beyond ±90 folded back) or none (wrapped to [-180, 180] only).
+    #[arg(long, value_enum, default_value_t = FixArg::Mirror)]
+    pub fix: FixArg,
+    /// faithful: OpenCV 4.x exactly (what made the labels). robust: also a solve that
+    /// keeps the face in front of the camera, reported beside the faithful one (extra
+    /// CSV columns robust_*, JSON key "robust").
+    #[arg(long, value_enum, default_value_t = SolverArg::Faithful)]
+    pub solver: SolverArg,
+    /// Degrees: a sample agrees when all three axes are within this of the stored angles.
+    #[arg(long, default_value_t = 1.0, value_name = "DEG")]
+    pub tolerance: f64,
+    /// How many of the worst-agreeing samples to list.
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    pub worst: usize,
+    /// paper: compare under the paper's convention. auto: also try every axis sign,
+    /// fix and pitch/yaw swap, and report the convention that agrees best.
+    #[arg(long, value_enum, default_value_t = ConventionArg::Paper)]
+    pub convention: ConventionArg,
+    /// Write one CSV row per sample to FILE (split, image, stored and derived angles,
+    /// reprojection RMS error in pixels, status); refuses to overwrite without --force.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: Option<PathBuf>,
+    #[command(flatten)]
+    pub release: ReleaseArgs,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// `--points`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum PointsArg {
+    /// The 68 iBUG landmarks.
+    Landmarks,
+    /// The MediaPipe mesh.
+    Mesh,
+}
+
+/// `--fix`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum FixArg {
+    /// The paper's mirror fix.
+    Mirror,
+    /// Wrap only.
+    None,
+}
+
+/// `--solver`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum SolverArg {
+    /// OpenCV 4.x SOLVEPNP_ITERATIVE, faithfully.
+    Faithful,
+    /// Faithful plus a cheirality-respecting solve beside it.
+    Robust,
+}
+
+/// `--convention`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ConventionArg {
+    /// The paper's.
+    Paper,
+    /// The best-agreeing of the plausible ones.
+    Auto,
+}
+
+fn options(a: &RederiveArgs) -> Result<RederiveOptions> {
+    let model = match &a.model {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("{}: cannot read model file", p.display()))?;
+            parse_model(&p.display().to_string(), &text)?
+        }
+        None => canonical_model(),
+    };
+    Ok(RederiveOptions {
+        points: match a.points {
+            PointsArg::Landmarks => PointSet::Landmarks,
+            PointsArg::Mesh => PointSet::Mesh,
+        },
+        derive: DeriveOptions {
+            model,
+            fix: match a.fix {
+                FixArg::Mirror => Fix::Mirror,
+                FixArg::None => Fix::None,
+            },
+            solver: match a.solver {
+                SolverArg::Faithful => Solver::Faithful,
+                SolverArg::Robust => Solver::Robust,
+            },
+        },
+    })
+}
+
+fn progress_bar(total: u64, out: &OutputArgs) -> Option<indicatif::ProgressBar> {
+    if out.quiet || out.format == FormatArg::Json || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let pb = indicatif::ProgressBar::with_draw_target(
+        Some(total),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "rederive {bar:40} {pos}/{len} samples, {per_sec}, eta {eta}",
+    ) {
+        pb.set_style(style);
+    }
+    Some(pb)
+}
+
+pub fn run(a: RederiveArgs) -> Result<ExitCode> {
+    if !a.tolerance.is_finite() || a.tolerance < 0.0 {
+        bail!("--tolerance must be a finite number of degrees >= 0");
+    }
+    let opts = options(&a)?;
+    if let Some(p) = &a.out {
+        if p.exists() && !a.output.force {
+            bail!(
+                "{}: already exists; not overwritten (pass --force to overwrite)",
+                p.display()
+            );
+        }
+    }
+    let release = a.release.open(&a.path)?;
+    let pb = progress_bar(rederive_samples(&release).len() as u64, &a.output);
+    let tick = |n: u64| {
+        if let Some(pb) = &pb {
+            pb.inc(n);
+        }
+    };
+    let rows = rederive_release(&release, &opts, Some(&tick))?;
+    if let Some(pb) = &pb {
+        pb.finish_and_clear();
+    }
+    let (convention, report) = match a.convention {
+        ConventionArg::Paper => {
+            let c = Convention::with_fix(opts.fix());
+            (c, summarize(&rows, a.tolerance, a.worst, &c))
+        }
+        ConventionArg::Auto => {
+            best_convention(&rows, a.tolerance, a.worst, &Convention::candidates())
+        }
+    };
+    if let Some(p) = &a.out {
+        bengal_hp::output::write_atomic(p, &csv_document(&rows, &convention)?, a.output.force)?;
+        if !a.output.quiet {
+            eprintln!("wrote {} ({} rows)", p.display(), rows.len());
+        }
+    }
+    emit(&report, &a.output)?;
+    Ok(ExitCode::SUCCESS)
+}

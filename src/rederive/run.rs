@@ -1,0 +1,178 @@
+//! Re-deriving every sample of a release: one npz read and one image-header read per
+//! sample, in parallel, nothing kept but the per-sample [`RederiveRow`].
+
+use rayon::prelude::*;
+
+use super::options::RederiveOptions;
+use super::RederiveRow;
+use crate::annotation::annotation_from_arrays;
+use crate::error::{Error, Result};
+use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
+use crate::release::{stem, Release};
+use crate::sample::{Annotation, Split};
+use crate::schema::{detect, Schema};
+
+/// How many annotation files per split [`rederive_schema`] tries before giving up.
+const SCHEMA_TRIES: usize = 5;
+
+/// The schema `rederive` reads with: detected from the first readable annotation file
+/// (train first) under the release's overrides. The face box is not needed and not
+/// inferred (so no file is read beyond the one detected from); the mesh key is kept only
+/// for `PointSet::Mesh`, which fails here when the release stores no mesh.
+pub fn rederive_schema(release: &Release, points: PointSet) -> Result<Schema> {
+    let mut first_err = None;
+    let mut found = None;
+    'outer: for split in Split::ALL {
+        for npz in release.files(split).npz.iter().take(SCHEMA_TRIES) {
+            match release.npz_arrays(split, npz) {
+                Ok(arrays) => {
+                    let rel = release.npz_path(split, npz);
+                    found = Some(detect(
+                        &release.display(&rel),
+                        &arrays,
+                        &release.options().schema,
+                    )?);
+                    break 'outer;
+                }
+                Err(e) => {
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+    }
+    let mut schema = match found {
+        Some(s) => s,
+        None => {
+            return Err(first_err.unwrap_or_else(|| Error::NotARelease {
+                path: release.location().to_string(),
+                reason: "no .npz annotation files found".into(),
+            }))
+        }
+    };
+    schema.bbox = None;
+    match points {
+        PointSet::Landmarks => schema.mesh = None,
+        PointSet::Mesh if schema.mesh.is_none() => {
+            return Err(Error::Invalid(format!(
+                "{}: --points mesh, but the annotation files store no 478/468-point mesh \
+                 (name its key with --mesh-key, or use --points landmarks)",
+                release.location()
+            )))
+        }
+        PointSet::Mesh => {}
+    }
+    Ok(schema)
+}
+
+/// The samples `rederive` visits: every image of both splits, train first, in file-name
+/// order.
+pub fn rederive_samples(release: &Release) -> Vec<(Split, &str)> {
+    Split::ALL
+        .into_iter()
+        .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
+        .collect()
+}
+
+/// Reads the annotation of one image: `Err` is the failure reason for the row.
+fn read_annotation(
+    release: &Release,
+    split: Split,
+    image: &str,
+    schema: &Schema,
+    points: PointSet,
+) -> std::result::Result<Annotation, String> {
+    let npz = release
+        .npz_for(split, image)
+        .ok_or_else(|| format!("missing annotation: no {}.npz", stem(image)))?;
+    let arrays = release
+        .npz_arrays(split, npz)
+        .map_err(|e| format!("unreadable npz: {e}"))?;
+    let key = match points {
+        PointSet::Landmarks => Some(&schema.landmarks),
+        PointSet::Mesh => schema.mesh.as_ref(),
+    };
+    if let Some(key) = key {
+        if !arrays.iter().any(|a| &a.name == key) {
+            return Err(format!("missing landmarks: no {key:?} array"));
+        }
+    }
+    let rel = release.npz_path(split, npz);
+    annotation_from_arrays(&release.display(&rel), &arrays, schema)
+        .map_err(|e| format!("unreadable npz: {e}"))
+}
+
+fn solve(
+    ann: &Annotation,
+    points: PointSet,
+    (w, h): (u32, u32),
+    opts: &DeriveOptions,
+) -> std::result::Result<Derivation, String> {
+    derive_from_annotation(ann, points, w, h, opts).map_err(|e| e.to_string())
+}
+
+/// One sample's row.
+pub fn rederive_one(
+    release: &Release,
+    split: Split,
+    image: &str,
+    schema: &Schema,
+    opts: &RederiveOptions,
+) -> RederiveRow {
+    let robust_opts = opts.robust();
+    let fail = |reason: String| RederiveRow {
+        split,
+        image: image.to_string(),
+        stored: None,
+        result: Err(reason.clone()),
+        robust: robust_opts.map(|_| Err(reason)),
+    };
+    let ann = match read_annotation(release, split, image, schema, opts.points) {
+        Ok(a) => a,
+        Err(reason) => return fail(reason),
+    };
+    let size = match release.image_size(split, image) {
+        Ok(s) => s,
+        Err(e) => {
+            return RederiveRow {
+                stored: ann.pose,
+                ..fail(format!("unreadable image: {e}"))
+            }
+        }
+    };
+    RederiveRow {
+        split,
+        image: image.to_string(),
+        stored: ann.pose,
+        result: solve(&ann, opts.points, size, &opts.faithful()),
+        robust: robust_opts.map(|o| solve(&ann, opts.points, size, &o)),
+    }
+}
+
+/// Re-derives every sample of the release (both splits, in parallel): the schema is
+/// detected once ([`rederive_schema`]); per image the npz is read once and the image
+/// size comes from its header only; images are never decoded or kept. Rows come back
+/// in [`rederive_samples`] order. `progress`, when given, is called with 1 each time a
+/// sample is finished (from worker threads; the total is `rederive_samples(..).len()`).
+///
+/// A per-sample problem (missing or unreadable files, degenerate points, missing
+/// landmarks) is that row's failure, not an error; the errors are a release with no
+/// readable annotation file, a schema that cannot be detected, and `--points mesh` on a
+/// release without a mesh.
+pub fn rederive_release(
+    release: &Release,
+    opts: &RederiveOptions,
+    progress: Option<&(dyn Fn(u64) + Sync)>,
+) -> Result<Vec<RederiveRow>> {
+    let schema = rederive_schema(release, opts.points)?;
+    let samples = rederive_samples(release);
+    Ok(samples
+        .par_iter()
+        .map(|&(split, image)| {
+            let row = rederive_one(release, split, image, &schema, opts);
+            if let Some(p) = progress {
+                p(1);
+            }
+            row
+        })
+        .collect())
+}
