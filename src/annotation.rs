@@ -98,7 +98,25 @@ pub fn annotation_from_arrays(
     };
     let pose = match &schema.angles {
         None => None,
-        Some(AngleSource::Named { pitch, yaw, roll }) => {
+        Some(src) => Some(pose_from_arrays(path, arrays, src)?),
+    };
+    Ok(Annotation {
+        landmarks,
+        landmarks_have_z,
+        mesh,
+        bbox,
+        pose,
+    })
+}
+
+/// The stored angles of one file's arrays, from where `source` says they are.
+pub fn pose_from_arrays(
+    path: &str,
+    arrays: &[NpyArray],
+    source: &AngleSource,
+) -> Result<EulerAngles> {
+    Ok(match source {
+        AngleSource::Named { pitch, yaw, roll } => {
             let mut out = [0.0; 3];
             for (slot, key) in out.iter_mut().zip([pitch, yaw, roll]) {
                 let a = values(path, arrays, key)?;
@@ -115,9 +133,9 @@ pub fn annotation_from_arrays(
                 }
                 *slot = v[0];
             }
-            Some(EulerAngles::new(out[0], out[1], out[2]))
+            EulerAngles::new(out[0], out[1], out[2])
         }
-        Some(AngleSource::Vector { key, order }) => {
+        AngleSource::Vector { key, order } => {
             let a = values(path, arrays, key)?;
             let v = a.values.as_deref().unwrap_or_default();
             if v.len() != 3 {
@@ -138,14 +156,18 @@ pub fn annotation_from_arrays(
                     crate::Axis::Roll => e.roll = *val,
                 }
             }
-            Some(e)
+            e
         }
-    };
-    Ok(Annotation {
-        landmarks,
-        landmarks_have_z,
-        mesh,
-        bbox,
-        pose,
     })
+}
+
+/// The points stored under `key` in one file's arrays: shape (n, 2) or (n, 3) with `n`
+/// one of `counts`, as (x, y, z) with z = 0 for two columns.
+pub fn points_from_arrays(
+    path: &str,
+    arrays: &[NpyArray],
+    key: &str,
+    counts: &[usize],
+) -> Result<Vec<[f64; 3]>> {
+    Ok(points(path, values(path, arrays, key)?, counts)?.0)
 }

@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use super::options::RederiveOptions;
 use super::RederiveRow;
-use crate::annotation::annotation_from_arrays;
+use crate::annotation::{points_from_arrays, pose_from_arrays};
 use crate::error::{Error, Result};
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::release::{stem, Release};
@@ -92,13 +92,38 @@ fn read_annotation(
         PointSet::Mesh => schema.mesh.as_ref(),
     };
     if let Some(key) = key {
-        if !arrays.iter().any(|a| &a.name == key) {
+        let Some(a) = arrays.iter().find(|a| &a.name == key) else {
             return Err(format!("missing landmarks: no {key:?} array"));
+        };
+        let counts: &[usize] = match points {
+            PointSet::Landmarks => &[68],
+            PointSet::Mesh => &[478, 468],
+        };
+        let shape = a.squeezed_shape();
+        if !(shape.len() == 2 && counts.contains(&shape[0]) && (shape[1] == 2 || shape[1] == 3)) {
+            return Err(format!(
+                "missing landmarks: {key:?} has shape {:?}, expected ({}, 2) or ({}, 3)",
+                a.shape, counts[0], counts[0]
+            ));
         }
     }
-    let rel = release.npz_path(split, npz);
-    annotation_from_arrays(&release.display(&rel), &arrays, schema)
-        .map_err(|e| format!("unreadable npz: {e}"))
+    let display = release.display(&release.npz_path(split, npz));
+    let unreadable = |e: Error| format!("unreadable npz: {e}");
+    let mut ann = Annotation::default();
+    match (points, key) {
+        (PointSet::Landmarks, Some(key)) => {
+            ann.landmarks = points_from_arrays(&display, &arrays, key, &[68]).map_err(unreadable)?
+        }
+        (PointSet::Mesh, Some(key)) => {
+            ann.mesh =
+                Some(points_from_arrays(&display, &arrays, key, &[478, 468]).map_err(unreadable)?)
+        }
+        (_, None) => {}
+    }
+    if let Some(src) = &schema.angles {
+        ann.pose = Some(pose_from_arrays(&display, &arrays, src).map_err(unreadable)?);
+    }
+    Ok(ann)
 }
 
 fn solve(

@@ -1,0 +1,628 @@
+//! `bengal-hp rederive` end to end, on a folder and on a zip of the same release.
+//!
+//! The release built here holds OpenCV 4.10's own answers: each sample's six points,
+//! image size and stored angles come from a row of `fixtures/pnp/solvepnp.csv`
+//! (written by `fixtures/pnp/make_reference.py`: cv2.solvePnP + cv2.Rodrigues +
+//! cv2.RQDecomp3x3 + the mirror fix), some labels are shifted by hand to stand for manual
+//! corrections, and a few samples are broken on purpose. The mini fixture's tests (stored
+//! labels = the pipeline's output, perturbed samples listed in its manifest) are at the end.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use ndarray::{arr0, Array2};
+use ndarray_npy::NpzWriter;
+use serde_json::Value;
+
+fn cmd() -> assert_cmd::Command {
+    assert_cmd::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+}
+
+fn manifest_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// One row of the OpenCV reference.
+#[derive(Debug, Clone)]
+struct Case {
+    width: u32,
+    height: u32,
+    points: [[f64; 2]; 6],
+    /// OpenCV's tvec z.
+    tz: f64,
+    /// OpenCV's angles after the mirror fix: pitch, yaw, roll.
+    fixed: [f64; 3],
+}
+
+fn opencv_cases(n: usize) -> Vec<Case> {
+    let path = manifest_dir().join("fixtures/pnp/solvepnp.csv");
+    let mut r = csv::Reader::from_path(&path).expect("solvepnp.csv");
+    let h = r.headers().expect("header").clone();
+    let col = |name: &str| h.iter().position(|c| c == name).expect(name);
+    let (kind, w, hh, tz) = (col("kind"), col("width"), col("height"), col("tz"));
+    let (p, y, ro) = (col("pitch"), col("yaw"), col("roll"));
+    let uv: Vec<(usize, usize)> = (0..6)
+        .map(|i| (col(&format!("u{i}")), col(&format!("v{i}"))))
+        .collect();
+    let mut out = Vec::new();
+    for rec in r.records() {
+        let rec = rec.expect("record");
+        let num = |i: usize| rec[i].parse::<f64>().expect("number");
+        let width: u32 = rec[w].parse().expect("width");
+        // Normal cases with images small enough to write quickly.
+        if &rec[kind] != "normal" || width > 1000 {
+            continue;
+        }
+        out.push(Case {
+            width,
+            height: rec[hh].parse().expect("height"),
+            points: std::array::from_fn(|i| [num(uv[i].0), num(uv[i].1)]),
+            tz: num(tz),
+            fixed: [num(p), num(y), num(ro)],
+        });
+        if out.len() == n {
+            break;
+        }
+    }
+    out
+}
+
+/// What one sample of the built release holds.
+#[derive(Debug, Clone)]
+enum Content {
+    /// Six points (the rest of the 68 landmarks zero), a mesh with the same six points
+    /// at MediaPipe's indices, and stored angles.
+    Good { case: Case, stored: [f64; 3] },
+    /// All six points at one place.
+    Degenerate,
+    /// An image with no npz.
+    NoAnnotation,
+    /// An npz, but the image is not an image.
+    BadImage,
+    /// Only 30 landmarks stored.
+    ShortLandmarks,
+}
+
+struct Sample {
+    train: bool,
+    name: String,
+    content: Content,
+}
+
+fn png(width: u32, height: u32) -> Vec<u8> {
+    let img = image::GrayImage::new(width, height);
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .expect("encode png");
+    out.into_inner()
+}
+
+fn npz(landmarks: Array2<f64>, mesh: Option<Array2<f64>>, stored: [f64; 3]) -> Vec<u8> {
+    let mut w = NpzWriter::new(std::io::Cursor::new(Vec::new()));
+    w.add_array("landmarks_68", &landmarks).expect("lm");
+    if let Some(m) = mesh {
+        w.add_array("mesh_478", &m).expect("mesh");
+    }
+    w.add_array("pitch", &arr0(stored[0])).expect("pitch");
+    w.add_array("yaw", &arr0(stored[1])).expect("yaw");
+    w.add_array("roll", &arr0(stored[2])).expect("roll");
+    w.finish().expect("finish").into_inner()
+}
+
+const SIX_68: [usize; 6] = [30, 8, 36, 45, 48, 54];
+const SIX_MESH: [usize; 6] = [1, 152, 33, 263, 61, 291];
+
+fn sample_files(s: &Sample) -> Vec<(String, Vec<u8>)> {
+    let (img_dir, npz_dir) = if s.train {
+        ("train/images_train", "train/npz_train")
+    } else {
+        ("test/images_test", "test/npz_test")
+    };
+    let stem = s.name.trim_end_matches(".png");
+    let img = format!("{img_dir}/{}", s.name);
+    let ann = format!("{npz_dir}/{stem}.npz");
+    match &s.content {
+        Content::Good { case, stored } => {
+            let mut lm = Array2::<f64>::zeros((68, 2));
+            let mut mesh = Array2::<f64>::zeros((478, 3));
+            for k in 0..6 {
+                for c in 0..2 {
+                    lm[[SIX_68[k], c]] = case.points[k][c];
+                    mesh[[SIX_MESH[k], c]] = case.points[k][c];
+                }
+            }
+            vec![
+                (img, png(case.width, case.height)),
+                (ann, npz(lm, Some(mesh), *stored)),
+            ]
+        }
+        Content::Degenerate => {
+            let lm = Array2::<f64>::from_elem((68, 2), 50.0);
+            let mesh = Array2::<f64>::from_elem((478, 3), 50.0);
+            vec![(img, png(100, 120)), (ann, npz(lm, Some(mesh), [0.0; 3]))]
+        }
+        Content::NoAnnotation => vec![(img, png(100, 120))],
+        Content::BadImage => {
+            let lm = Array2::<f64>::zeros((68, 2));
+            let mesh = Array2::<f64>::zeros((478, 3));
+            vec![
+                (img, b"not an image at all".to_vec()),
+                (ann, npz(lm, Some(mesh), [0.0; 3])),
+            ]
+        }
+        Content::ShortLandmarks => {
+            let lm = Array2::<f64>::zeros((30, 2));
+            let mesh = Array2::<f64>::zeros((478, 3));
+            vec![(img, png(100, 120)), (ann, npz(lm, Some(mesh), [0.0; 3]))]
+        }
+    }
+}
+
+const CSV_HEAD: &str = "filename,uploader\n";
+
+/// Writes the release as `dir/Bengal-HP_RU/` and as `dir/Bengal-HP_RU.zip` (root folder
+/// inside); returns both paths.
+fn write_release(dir: &Path, samples: &[Sample]) -> (PathBuf, PathBuf) {
+    let mut files: Vec<(String, Vec<u8>)> = vec![
+        ("train.csv".into(), CSV_HEAD.as_bytes().to_vec()),
+        ("test.csv".into(), CSV_HEAD.as_bytes().to_vec()),
+    ];
+    for s in samples {
+        files.extend(sample_files(s));
+    }
+    let root = dir.join("Bengal-HP_RU");
+    for (rel, bytes) in &files {
+        let p = root.join(rel);
+        std::fs::create_dir_all(p.parent().expect("parent")).expect("mkdir");
+        std::fs::write(&p, bytes).expect("write");
+    }
+    let zip_path = dir.join("Bengal-HP_RU.zip");
+    zip_tree(&root, &zip_path, "Bengal-HP_RU");
+    (root, zip_path)
+}
+
+/// Zips every file under `root` into `out`, under the folder `prefix/`.
+fn zip_tree(root: &Path, out: &Path, prefix: &str) {
+    fn walk(dir: &Path, acc: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).expect("read_dir") {
+            let p = e.expect("entry").path();
+            if p.is_dir() {
+                walk(&p, acc);
+            } else {
+                acc.push(p);
+            }
+        }
+    }
+    let mut paths = Vec::new();
+    walk(root, &mut paths);
+    paths.sort();
+    let mut z = zip::ZipWriter::new(File::create(out).expect("create zip"));
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    for p in paths {
+        let rel = p
+            .strip_prefix(root)
+            .expect("prefix")
+            .to_string_lossy()
+            .replace('\\', "/");
+        z.start_file(format!("{prefix}/{rel}"), opts)
+            .expect("start");
+        z.write_all(&std::fs::read(&p).expect("read"))
+            .expect("write");
+    }
+    z.finish().expect("finish zip");
+}
+
+/// The hand-made label shifts, by sample index: (axis, degrees).
+const SHIFTS: [(usize, usize, f64); 6] = [
+    (3, 1, 5.0),
+    (7, 0, -4.0),
+    (11, 2, 2.5),
+    (19, 1, -1.5),
+    (25, 0, 8.0),
+    (33, 1, 3.0),
+];
+const GOOD: usize = 40;
+const TRAIN_GOOD: usize = 30;
+
+/// 40 OpenCV cases (30 train, 10 test), six of them with shifted labels, and four broken
+/// samples in train. With `flip_yaw` every stored yaw is negated.
+fn reference_samples(flip_yaw: bool) -> (Vec<Sample>, Vec<Case>) {
+    let cases = opencv_cases(GOOD);
+    assert_eq!(cases.len(), GOOD);
+    let mut samples = Vec::new();
+    for (i, c) in cases.iter().enumerate() {
+        let mut stored = c.fixed;
+        for &(k, axis, d) in &SHIFTS {
+            if k == i {
+                stored[axis] += d;
+            }
+        }
+        if flip_yaw {
+            stored[1] = -stored[1];
+        }
+        samples.push(Sample {
+            train: i < TRAIN_GOOD,
+            name: format!("case_{i:02}_0.png"),
+            content: Content::Good {
+                case: c.clone(),
+                stored,
+            },
+        });
+    }
+    for (name, content) in [
+        ("zz_degenerate_0.png", Content::Degenerate),
+        ("zz_no_annotation_0.png", Content::NoAnnotation),
+        ("zz_bad_image_0.png", Content::BadImage),
+        ("zz_short_landmarks_0.png", Content::ShortLandmarks),
+    ] {
+        samples.push(Sample {
+            train: true,
+            name: name.into(),
+            content,
+        });
+    }
+    (samples, cases)
+}
+
+fn json(path: &Path, extra: &[&str]) -> Value {
+    let out = cmd()
+        .arg("rederive")
+        .arg(path)
+        .args(["--format", "json"])
+        .args(extra)
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "rederive failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("json")
+}
+
+/// `--out` rows by image name: every column by header name.
+fn csv_rows(path: &Path) -> (Vec<String>, BTreeMap<String, BTreeMap<String, String>>) {
+    let mut r = csv::Reader::from_path(path).expect("csv");
+    let header: Vec<String> = r
+        .headers()
+        .expect("header")
+        .iter()
+        .map(String::from)
+        .collect();
+    let mut rows = BTreeMap::new();
+    for rec in r.records() {
+        let rec = rec.expect("record");
+        let m: BTreeMap<String, String> = header
+            .iter()
+            .cloned()
+            .zip(rec.iter().map(String::from))
+            .collect();
+        assert!(
+            rows.insert(m["image"].clone(), m).is_none(),
+            "one row per image"
+        );
+    }
+    (header, rows)
+}
+
+fn num(s: &str) -> f64 {
+    s.parse().unwrap_or_else(|_| panic!("not a number: {s:?}"))
+}
+
+fn wrapped_diff(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(360.0);
+    d.min(360.0 - d)
+}
+
+const HEADER: &str = "split,image,stored_pitch,stored_yaw,stored_roll,derived_pitch,derived_yaw,derived_roll,reproj_rmse_px,status";
+
+#[test]
+fn agrees_with_opencv_on_folder_and_zip() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, cases) = reference_samples(false);
+    let (dir, zip) = write_release(tmp.path(), &samples);
+    for (k, release) in [dir, zip].iter().enumerate() {
+        let out_csv = tmp.path().join(format!("rows_{k}.csv"));
+        let v = json(
+            release,
+            &["--out", out_csv.to_str().expect("utf8"), "--worst", "6"],
+        );
+
+        // Counts: 44 samples, 4 broken; 40 compared, 34 of them unshifted.
+        assert_eq!(v["n"], 44);
+        assert_eq!(v["solved"], 40);
+        assert_eq!(v["failed"], 4);
+        assert_eq!(v["tolerance_deg"], 1.0);
+        assert_eq!(v["convention"], "paper");
+        let within = v["within_tolerance"].as_f64().expect("within");
+        assert!((within - 34.0 / 40.0).abs() < 1e-12, "{within}");
+        assert_eq!(v["splits"]["train"]["n"], 34);
+        assert_eq!(v["splits"]["train"]["failed"], 4);
+        assert_eq!(v["splits"]["test"]["n"], 10);
+        // Test split: 10 samples, one shifted (case 33).
+        let wt = v["splits"]["test"]["within_tolerance"].as_f64().expect("w");
+        assert!((wt - 0.9).abs() < 1e-12);
+        // The largest errors are the largest shifts: pitch 8 (case 25), yaw 5 (case 3),
+        // roll 2.5 (case 11).
+        let pmax = v["axes"]["pitch"]["max"].as_f64().expect("max");
+        assert!((pmax - 8.0).abs() < 1e-3, "pitch max {pmax}");
+        let ymax = v["axes"]["yaw"]["max"].as_f64().expect("max");
+        assert!((ymax - 5.0).abs() < 1e-3, "yaw max {ymax}");
+        let rmax = v["axes"]["roll"]["max"].as_f64().expect("max");
+        assert!((rmax - 2.5).abs() < 1e-3, "roll max {rmax}");
+        // Roll errors: 39 zeros and one 2.5: MAE = 2.5 / 40.
+        let rmae = v["axes"]["roll"]["mae"].as_f64().expect("mae");
+        assert!((rmae - 2.5 / 40.0).abs() < 1e-3 / 40.0, "{rmae}");
+        // The worst six are the six shifted samples, largest shift first.
+        let worst: Vec<&str> = v["worst"]
+            .as_array()
+            .expect("worst")
+            .iter()
+            .map(|w| w["image"].as_str().expect("image"))
+            .collect();
+        assert_eq!(
+            worst,
+            [
+                "case_25_0.png",
+                "case_03_0.png",
+                "case_07_0.png",
+                "case_33_0.png",
+                "case_11_0.png",
+                "case_19_0.png"
+            ]
+        );
+
+        let text = std::fs::read_to_string(&out_csv).expect("csv");
+        assert_eq!(text.lines().next(), Some(HEADER));
+        let (header, rows) = csv_rows(&out_csv);
+        assert_eq!(header.len(), 10);
+        assert_eq!(rows.len(), 44);
+        for (i, c) in cases.iter().enumerate() {
+            let r = &rows[&format!("case_{i:02}_0.png")];
+            assert_eq!(r["split"], if i < TRAIN_GOOD { "train" } else { "test" });
+            for (a, name) in ["derived_pitch", "derived_yaw", "derived_roll"]
+                .iter()
+                .enumerate()
+            {
+                let d = wrapped_diff(num(&r[*name]), c.fixed[a]);
+                assert!(
+                    d < 1e-3,
+                    "case {i} {name}: {} vs OpenCV {}",
+                    r[*name],
+                    c.fixed[a]
+                );
+            }
+            // OpenCV put these behind the camera; the port flags them.
+            if c.tz < 0.0 {
+                assert_eq!(r["status"], "behind_camera", "case {i}");
+            }
+            if r["status"] == "ok" {
+                assert!(c.tz > 0.0);
+            }
+        }
+        let status = |n: &str| rows[n]["status"].clone();
+        assert!(status("zz_degenerate_0.png").starts_with("failed: degenerate points"));
+        assert!(status("zz_no_annotation_0.png").starts_with("failed: missing annotation"));
+        assert!(status("zz_bad_image_0.png").starts_with("failed: unreadable image"));
+        assert!(status("zz_short_landmarks_0.png").starts_with("failed: missing landmarks"));
+        assert_eq!(rows["zz_bad_image_0.png"]["derived_yaw"], "");
+    }
+    // At least one OpenCV case in the set is behind the camera, so the flag was exercised.
+    assert!(cases.iter().any(|c| c.tz < 0.0));
+}
+
+#[test]
+fn json_keys_are_exactly_the_issues() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, _) = reference_samples(false);
+    let (dir, _) = write_release(tmp.path(), &samples);
+    let v = json(&dir, &[]);
+    let keys = |v: &Value| -> Vec<String> {
+        let mut k: Vec<String> = v.as_object().expect("object").keys().cloned().collect();
+        k.sort();
+        k
+    };
+    assert_eq!(
+        keys(&v),
+        [
+            "axes",
+            "convention",
+            "failed",
+            "n",
+            "solved",
+            "splits",
+            "tolerance_deg",
+            "within_tolerance",
+            "worst"
+        ]
+    );
+    assert_eq!(keys(&v["axes"]), ["pitch", "roll", "yaw"]);
+    assert_eq!(keys(&v["axes"]["yaw"]), ["mae", "max", "median", "p95"]);
+    assert_eq!(keys(&v["splits"]), ["test", "train"]);
+    assert_eq!(
+        keys(&v["splits"]["train"]),
+        ["axes", "failed", "n", "solved", "within_tolerance"]
+    );
+    assert_eq!(v["worst"].as_array().expect("worst").len(), 10);
+    assert_eq!(keys(&v["worst"][0]), ["derived", "image", "stored"]);
+    assert_eq!(keys(&v["worst"][0]["stored"]), ["pitch", "roll", "yaw"]);
+    assert_eq!(keys(&v["worst"][0]["derived"]), ["pitch", "roll", "yaw"]);
+}
+
+#[test]
+fn auto_finds_flipped_yaw() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, _) = reference_samples(true);
+    let (dir, zip) = write_release(tmp.path(), &samples);
+    for release in [&dir, &zip] {
+        let paper = json(release, &[]);
+        let within = paper["within_tolerance"].as_f64().expect("w");
+        assert!(within < 0.5, "paper convention should disagree: {within}");
+        let auto = json(release, &["--convention", "auto"]);
+        assert_eq!(auto["convention"], "pitch+ yaw- roll+ fix=mirror");
+        let within = auto["within_tolerance"].as_f64().expect("w");
+        assert!((within - 34.0 / 40.0).abs() < 1e-12, "{within}");
+    }
+}
+
+#[test]
+fn mesh_points_give_the_landmarks_result() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, _) = reference_samples(false);
+    let (dir, _) = write_release(tmp.path(), &samples);
+    let (a, b) = (tmp.path().join("lm.csv"), tmp.path().join("mesh.csv"));
+    for (p, points) in [(&a, "landmarks"), (&b, "mesh")] {
+        cmd()
+            .arg("rederive")
+            .arg(&dir)
+            .args(["--points", points, "-q", "--out"])
+            .arg(p)
+            .assert()
+            .success();
+    }
+    let (_, ra) = csv_rows(&a);
+    let (_, rb) = csv_rows(&b);
+    for (image, row) in &ra {
+        if image == "zz_short_landmarks_0.png" {
+            // The mesh is complete there: only the landmarks are short.
+            assert!(rb[image]["status"].starts_with("failed: degenerate points"));
+            continue;
+        }
+        assert_eq!(row, &rb[image], "{image}");
+    }
+}
+
+#[test]
+fn robust_solver_reported_beside_faithful() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, cases) = reference_samples(false);
+    let (dir, _) = write_release(tmp.path(), &samples);
+    let out = tmp.path().join("robust.csv");
+    let v = json(
+        &dir,
+        &["--solver", "robust", "--out", out.to_str().expect("utf8")],
+    );
+    // The main figures stay the faithful ones.
+    assert!((v["within_tolerance"].as_f64().expect("w") - 34.0 / 40.0).abs() < 1e-12);
+    let r = &v["robust"];
+    assert_eq!(r["solved"], 40);
+    assert_eq!(r["behind_camera"], 0);
+    let behind = cases.iter().filter(|c| c.tz < 0.0).count() as u64;
+    assert!(r["faithful_behind_camera"].as_u64().expect("n") >= behind);
+    let (header, rows) = csv_rows(&out);
+    assert_eq!(header.len(), 15);
+    assert_eq!(header[..10].join(","), HEADER);
+    for (i, c) in cases.iter().enumerate() {
+        let row = &rows[&format!("case_{i:02}_0.png")];
+        assert_eq!(row["robust_status"], "ok");
+        if c.tz > 0.0 && row["status"] == "ok" {
+            // In front already: the robust solve finds the same pose.
+            for a in ["pitch", "yaw", "roll"] {
+                let d = wrapped_diff(
+                    num(&row[&format!("derived_{a}")]),
+                    num(&row[&format!("robust_{a}")]),
+                );
+                assert!(d < 1e-3, "case {i} {a}");
+            }
+        }
+    }
+}
+
+#[test]
+fn out_refuses_to_overwrite_without_force() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, _) = reference_samples(false);
+    let (dir, _) = write_release(tmp.path(), &samples);
+    let out = tmp.path().join("rows.csv");
+    std::fs::write(&out, "keep me").expect("write");
+    cmd()
+        .arg("rederive")
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("already exists"));
+    assert_eq!(std::fs::read_to_string(&out).expect("read"), "keep me");
+    cmd()
+        .arg("rederive")
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out)
+        .args(["--force", "-q"])
+        .assert()
+        .success()
+        .stdout("");
+    let text = std::fs::read_to_string(&out).expect("read");
+    assert_eq!(text.lines().next(), Some(HEADER));
+    assert_eq!(text.lines().count(), 45);
+}
+
+#[test]
+fn bad_input_exits_2() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let missing = tmp.path().join("nope");
+    cmd().arg("rederive").arg(&missing).assert().code(2);
+    // A folder that is no release.
+    std::fs::create_dir_all(tmp.path().join("empty")).expect("mkdir");
+    cmd()
+        .arg("rederive")
+        .arg(tmp.path().join("empty"))
+        .assert()
+        .code(2);
+    let (samples, _) = reference_samples(false);
+    let (dir, _) = write_release(tmp.path(), &samples);
+    // Bad flags and a bad model file.
+    for args in [
+        vec!["--tolerance", "-1"],
+        vec!["--tolerance", "nan"],
+        vec!["--points", "dots"],
+        vec!["--convention", "sideways"],
+    ] {
+        cmd().arg("rederive").arg(&dir).args(&args).assert().code(2);
+    }
+    let model = tmp.path().join("model.json");
+    std::fs::write(&model, "[[0, 0, 0]]").expect("write");
+    cmd()
+        .arg("rederive")
+        .arg(&dir)
+        .arg("--model")
+        .arg(&model)
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("bad model file"));
+}
+
+#[test]
+fn model_file_replaces_the_canonical_model() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, _) = reference_samples(false);
+    let (dir, _) = write_release(tmp.path(), &samples);
+    // The canonical model written out gives the same figures as the default.
+    let model = tmp.path().join("canonical.json");
+    std::fs::write(
+        &model,
+        "[[0,0,0],[0,-330,-65],[-225,170,-135],[225,170,-135],[-150,-150,-125],[150,-150,-125]]",
+    )
+    .expect("write");
+    let a = json(&dir, &[]);
+    let b = json(&dir, &["--model", model.to_str().expect("utf8")]);
+    assert_eq!(a, b);
+    // A model scaled by 2 gives the same rotations (only the depth doubles).
+    std::fs::write(
+        &model,
+        "[[0,0,0],[0,-660,-130],[-450,340,-270],[450,340,-270],[-300,-300,-250],[300,-300,-250]]",
+    )
+    .expect("write");
+    let c = json(&dir, &["--model", model.to_str().expect("utf8")]);
+    for axis in ["pitch", "yaw", "roll"] {
+        let (x, y) = (
+            a["axes"][axis]["mae"].as_f64().expect("mae"),
+            c["axes"][axis]["mae"].as_f64().expect("mae"),
+        );
+        assert!((x - y).abs() < 1e-6, "{axis}: {x} vs {y}");
+    }
+}
