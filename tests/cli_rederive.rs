@@ -626,3 +626,241 @@ fn model_file_replaces_the_canonical_model() {
         assert!((x - y).abs() < 1e-6, "{axis}: {x} vs {y}");
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// The mini fixture: `synth` stores the pipeline's own output for its unperturbed samples
+// and lists the perturbed (hand-shifted) ones in fixtures/mini/synth_manifest.json.
+
+fn mini() -> PathBuf {
+    manifest_dir().join("fixtures/mini/Bengal-HP_RU")
+}
+
+fn mini_manifest() -> Value {
+    let text = std::fs::read_to_string(manifest_dir().join("fixtures/mini/synth_manifest.json"))
+        .expect("manifest");
+    serde_json::from_str(&text).expect("manifest json")
+}
+
+/// False (with a note) while the fixture still stores the sampled pose instead of the
+/// pipeline's output: `synth` had not wired the PnP port in yet when these tests were
+/// written, and its manifest says so.
+fn mini_stores_pipeline_output() -> bool {
+    let m = mini_manifest();
+    let source = m["angles_source"].as_str().unwrap_or("");
+    if source.contains("not yet wired") {
+        eprintln!("skipped: the mini fixture does not store the pipeline output yet ({source})");
+        return false;
+    }
+    true
+}
+
+/// `split/image` of every perturbed sample, with its stored-minus-pipeline shift.
+fn mini_perturbed() -> BTreeMap<String, Value> {
+    mini_manifest()["perturbed"]
+        .as_array()
+        .expect("perturbed")
+        .iter()
+        .map(|p| {
+            (
+                format!(
+                    "{}/{}",
+                    p["split"].as_str().expect("split"),
+                    p["image"].as_str().expect("image")
+                ),
+                p.clone(),
+            )
+        })
+        .collect()
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("mkdir");
+    for e in std::fs::read_dir(from).expect("read_dir") {
+        let p = e.expect("entry").path();
+        let dest = to.join(p.file_name().expect("name"));
+        if p.is_dir() {
+            copy_tree(&p, &dest);
+        } else {
+            std::fs::copy(&p, &dest).expect("copy");
+        }
+    }
+}
+
+#[test]
+fn mini_unperturbed_rederive_to_their_labels() {
+    if !mini_stores_pipeline_output() {
+        return;
+    }
+    let perturbed = mini_perturbed();
+    assert!(!perturbed.is_empty());
+    let behind: Vec<String> = mini_manifest()["behind_camera"]
+        .as_array()
+        .expect("behind_camera")
+        .iter()
+        .map(|v| v.as_str().expect("name").to_string())
+        .collect();
+    let tmp = tempfile::tempdir().expect("tmp");
+    let zip = tmp.path().join("Bengal-HP_RU.zip");
+    zip_tree(&mini(), &zip, "Bengal-HP_RU");
+    for (k, release) in [mini(), zip].iter().enumerate() {
+        let out = tmp.path().join(format!("mini_{k}.csv"));
+        let v = json(release, &["--out", out.to_str().expect("utf8")]);
+        let (header, rows) = csv_rows(&out);
+        assert_eq!(header.join(","), HEADER);
+        let n = v["n"].as_u64().expect("n") as usize;
+        assert_eq!(rows.len(), n);
+        assert_eq!(v["failed"], 0);
+        let mut unperturbed = 0;
+        for row in rows.values() {
+            let key = format!("{}/{}", row["split"], row["image"]);
+            let err: Vec<f64> = ["pitch", "yaw", "roll"]
+                .iter()
+                .map(|a| {
+                    wrapped_diff(
+                        num(&row[&format!("stored_{a}")]),
+                        num(&row[&format!("derived_{a}")]),
+                    )
+                })
+                .collect();
+            match perturbed.get(&key) {
+                Some(p) => {
+                    // Outside the tolerance, and the derived angles are the pipeline's.
+                    assert!(err.iter().any(|e| *e > 1.0), "{key}: {err:?}");
+                    for a in ["pitch", "yaw", "roll"] {
+                        let want = p["pipeline"][a].as_f64().expect("pipeline");
+                        let got = num(&row[&format!("derived_{a}")]);
+                        assert!(wrapped_diff(got, want) < 1e-3, "{key} {a}: {got} vs {want}");
+                    }
+                }
+                None => {
+                    unperturbed += 1;
+                    assert!(err.iter().all(|e| *e < 1e-3), "{key}: {err:?}");
+                }
+            }
+            assert_eq!(
+                row["status"] == "behind_camera",
+                behind.contains(&key),
+                "{key}: status {}",
+                row["status"]
+            );
+        }
+        assert_eq!(unperturbed + perturbed.len(), n);
+        let within = v["within_tolerance"].as_f64().expect("within");
+        assert!(
+            (within - unperturbed as f64 / n as f64).abs() < 1e-12,
+            "{within} vs {unperturbed}/{n}"
+        );
+    }
+}
+
+#[test]
+fn mini_mesh_points_match_the_landmarks() {
+    if !mini_stores_pipeline_output() {
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tmp");
+    let a = json(&mini(), &[]);
+    let b = json(&mini(), &["--points", "mesh"]);
+    assert_eq!(a, b);
+    let (x, y) = (tmp.path().join("lm.csv"), tmp.path().join("mesh.csv"));
+    for (p, points) in [(&x, "landmarks"), (&y, "mesh")] {
+        cmd()
+            .arg("rederive")
+            .arg(mini())
+            .args(["--points", points, "-q", "--out"])
+            .arg(p)
+            .assert()
+            .success();
+    }
+    let (_, rx) = csv_rows(&x);
+    let (_, ry) = csv_rows(&y);
+    assert_eq!(rx.len(), ry.len());
+    for (image, row) in &rx {
+        for a in ["pitch", "yaw", "roll"] {
+            let k = format!("derived_{a}");
+            assert!(
+                wrapped_diff(num(&row[&k]), num(&ry[image][&k])) < 1e-3,
+                "{image} {a}"
+            );
+        }
+    }
+}
+
+/// Rewrites every npz under `dir` with the stored yaw negated, keeping every other
+/// array (and its dtype) as it was.
+fn flip_yaw_in(dir: &Path) {
+    use ndarray::{ArrayD, OwnedRepr};
+    use ndarray_npy::NpzReader;
+    enum Any {
+        F64(ArrayD<f64>),
+        F32(ArrayD<f32>),
+        I32(ArrayD<i32>),
+        I64(ArrayD<i64>),
+    }
+    for e in std::fs::read_dir(dir).expect("read_dir") {
+        let p = e.expect("entry").path();
+        if p.extension().is_none_or(|x| x != "npz") {
+            continue;
+        }
+        let mut r = NpzReader::new(File::open(&p).expect("open")).expect("npz");
+        let names = r.names().expect("names");
+        let mut arrays = Vec::new();
+        for name in names {
+            let a = if let Ok(a) = r.by_name::<OwnedRepr<f64>, ndarray::IxDyn>(&name) {
+                Any::F64(a)
+            } else if let Ok(a) = r.by_name::<OwnedRepr<f32>, ndarray::IxDyn>(&name) {
+                Any::F32(a)
+            } else if let Ok(a) = r.by_name::<OwnedRepr<i32>, ndarray::IxDyn>(&name) {
+                Any::I32(a)
+            } else {
+                Any::I64(
+                    r.by_name::<OwnedRepr<i64>, ndarray::IxDyn>(&name)
+                        .unwrap_or_else(|e| panic!("{}: {name}: {e}", p.display())),
+                )
+            };
+            arrays.push((name.trim_end_matches(".npy").to_string(), a));
+        }
+        let mut w = NpzWriter::new(File::create(&p).expect("create"));
+        for (name, a) in arrays {
+            match a {
+                Any::F64(a) if name == "yaw" => w.add_array(name, &a.mapv(|v| -v)),
+                Any::F64(a) => w.add_array(name, &a),
+                Any::F32(a) => w.add_array(name, &a),
+                Any::I32(a) => w.add_array(name, &a),
+                Any::I64(a) => w.add_array(name, &a),
+            }
+            .expect("add");
+        }
+        w.finish().expect("finish");
+    }
+}
+
+#[test]
+fn mini_auto_finds_flipped_yaw() {
+    if !mini_stores_pipeline_output() {
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tmp");
+    let copy = tmp.path().join("Bengal-HP_RU");
+    copy_tree(&mini(), &copy);
+    flip_yaw_in(&copy.join("train/npz_train"));
+    flip_yaw_in(&copy.join("test/npz_test"));
+    let original = json(&mini(), &[]);
+    let paper = json(&copy, &[]);
+    assert!(
+        paper["within_tolerance"].as_f64().expect("w")
+            < original["within_tolerance"].as_f64().expect("w")
+    );
+    let auto = json(&copy, &["--convention", "auto"]);
+    assert_eq!(auto["convention"], "pitch+ yaw- roll+ fix=mirror");
+    assert_eq!(auto["within_tolerance"], original["within_tolerance"]);
+    for axis in ["pitch", "yaw", "roll"] {
+        for f in ["mae", "max"] {
+            let (x, y) = (
+                auto["axes"][axis][f].as_f64().expect("num"),
+                original["axes"][axis][f].as_f64().expect("num"),
+            );
+            assert!((x - y).abs() < 1e-9, "{axis} {f}: {x} vs {y}");
+        }
+    }
+}
