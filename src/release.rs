@@ -444,7 +444,7 @@ impl Release {
     /// The pixel size of an image, from its header only.
     pub fn image_size(&self, split: Split, image: &str) -> Result<(u32, u32)> {
         let rel = self.image_path(split, image);
-        let mut max = 64 * 1024;
+        let mut max = 16 * 1024;
         loop {
             let bytes = self.read_prefix(&rel, max)?;
             match image_dimensions(&bytes) {
@@ -467,11 +467,110 @@ impl Release {
     }
 }
 
+/// Width and height straight from a PNG's IHDR or a baseline, extended or progressive
+/// JPEG's SOF segment; `None` for anything else (or when `bytes` stops before it).
+fn quick_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
+    let be16 = |i: usize| -> Option<u32> {
+        Some(u32::from(u16::from_be_bytes([
+            *bytes.get(i)?,
+            *bytes.get(i + 1)?,
+        ])))
+    };
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        if bytes.get(12..16)? != b"IHDR" {
+            return None;
+        }
+        let be32 = |i: usize| -> Option<u32> {
+            Some(u32::from_be_bytes(bytes.get(i..i + 4)?.try_into().ok()?))
+        };
+        let (w, h) = (be32(16)?, be32(20)?);
+        return (w > 0 && h > 0).then_some((w, h));
+    }
+    if !bytes.starts_with(&[0xFF, 0xD8]) {
+        return None;
+    }
+    let mut i = 2;
+    loop {
+        if *bytes.get(i)? != 0xFF {
+            return None;
+        }
+        let mut m = *bytes.get(i + 1)?;
+        while m == 0xFF {
+            i += 1;
+            m = *bytes.get(i + 1)?;
+        }
+        match m {
+            0x01 | 0xD0..=0xD7 => i += 2,
+            0xC0..=0xC2 => {
+                let (h, w) = (be16(i + 5)?, be16(i + 7)?);
+                return (w > 0 && h > 0).then_some((w, h));
+            }
+            // Other frame types, start of scan, end of image: leave them to the decoder.
+            0xC3 | 0xC5..=0xC7 | 0xC9..=0xCB | 0xCD..=0xCF | 0xD8..=0xDA => return None,
+            _ => i += 2 + be16(i + 2)? as usize,
+        }
+    }
+}
+
 /// Width and height from the first bytes of an image file.
 pub fn image_dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
+    if let Some(d) = quick_dimensions(bytes) {
+        return Ok(d);
+    }
     image::ImageReader::new(Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| e.to_string())?
         .into_dimensions()
         .map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn by_decoder(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
+        image::ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| e.to_string())?
+            .into_dimensions()
+            .map_err(|e| e.to_string())
+    }
+
+    fn encode(w: u32, h: u32, format: image::ImageFormat) -> Vec<u8> {
+        let img = image::RgbImage::from_fn(w, h, |x, y| image::Rgb([x as u8, y as u8, 7]));
+        let mut out = Cursor::new(Vec::new());
+        img.write_to(&mut out, format).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn header_sizes_agree_with_the_decoder() {
+        for (w, h) in [(1, 1), (150, 201), (600, 433), (1031, 77)] {
+            for f in [image::ImageFormat::Jpeg, image::ImageFormat::Png] {
+                let b = encode(w, h, f);
+                assert_eq!(quick_dimensions(&b), Some((w, h)), "{f:?}");
+                assert_eq!(by_decoder(&b), Ok((w, h)));
+                assert_eq!(image_dimensions(&b), Ok((w, h)));
+            }
+        }
+    }
+
+    #[test]
+    fn jpeg_segments_before_the_frame_are_skipped() {
+        let b = encode(321, 123, image::ImageFormat::Jpeg);
+        // An APP1 segment of 5000 bytes and two fill bytes after SOI.
+        let mut app1 = vec![0xFF, 0xFF, 0xFF, 0xE1];
+        app1.extend(5002u16.to_be_bytes());
+        app1.extend(std::iter::repeat_n(0xAB, 5000));
+        let mut spliced = b[..2].to_vec();
+        spliced.extend(&app1);
+        spliced.extend(&b[2..]);
+        assert_eq!(quick_dimensions(&spliced), Some((321, 123)));
+        assert_eq!(by_decoder(&spliced), Ok((321, 123)));
+        // Cut inside the APP1 segment: no answer here, and the decoder fails too.
+        assert_eq!(quick_dimensions(&spliced[..3000]), None);
+        assert!(image_dimensions(&spliced[..3000]).is_err());
+        assert!(image_dimensions(b"not an image").is_err());
+        assert_eq!(quick_dimensions(&[0xFF, 0xD8, 0xFF, 0xD9]), None);
+    }
 }
