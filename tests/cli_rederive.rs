@@ -864,3 +864,43 @@ fn mini_auto_finds_flipped_yaw() {
         }
     }
 }
+
+#[test]
+fn library_rows_and_progress() {
+    use bengal_hp::rederive::{rederive_release, RederiveOptions};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, cases) = reference_samples(false);
+    let (dir, zip) = write_release(tmp.path(), &samples);
+    for release in [dir, zip] {
+        let release = bengal_hp::release::Release::open(&release).expect("open");
+        let done = AtomicU64::new(0);
+        let tick = |n: u64| {
+            done.fetch_add(n, Ordering::Relaxed);
+        };
+        let rows =
+            rederive_release(&release, &RederiveOptions::default(), Some(&tick)).expect("run");
+        assert_eq!(rows.len(), 44);
+        assert_eq!(done.load(Ordering::Relaxed), 44);
+        // Train first, then test, each in file-name order.
+        assert_eq!(rows[0].image, "case_00_0.png");
+        assert_eq!(rows[33].image, "zz_short_landmarks_0.png");
+        assert_eq!(rows[34].image, "case_30_0.png");
+        assert!(rows.iter().all(|r| r.robust.is_none()));
+        let d = rows[34].result.as_ref().expect("solved");
+        assert!((d.angles.yaw - cases[30].fixed[1]).abs() < 1e-3);
+        assert!(rows[31].result.is_err());
+    }
+}
+
+#[test]
+fn no_progress_bar_when_stderr_is_not_a_terminal() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let (samples, _) = reference_samples(false);
+    let (dir, _) = write_release(tmp.path(), &samples);
+    let out = cmd().arg("rederive").arg(&dir).output().expect("run");
+    assert!(out.status.success());
+    assert_eq!(String::from_utf8_lossy(&out.stderr), "");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("Re-derived samples") && text.contains("case_25_0.png"));
+}
