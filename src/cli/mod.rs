@@ -1,7 +1,12 @@
 //! Argument parsing and printing, shared by every subcommand.
 
+mod eval;
 mod inspect;
 mod rederive;
+mod show;
+mod stats;
+mod synth;
+mod verify;
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -32,8 +37,13 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    Inspect(inspect::InspectArgs),
+    Verify(verify::VerifyArgs),
     Rederive(rederive::RederiveArgs),
+    Stats(stats::StatsArgs),
+    Show(show::ShowArgs),
+    Eval(eval::EvalArgs),
+    Inspect(inspect::InspectArgs),
+    Synth(synth::SynthArgs),
 }
 
 /// Output options shared by every command that prints data.
@@ -227,6 +237,27 @@ pub fn emit<R: Report>(report: &R, out: &OutputArgs) -> Result<()> {
     Ok(())
 }
 
+/// A progress bar on stderr, only when stderr is a terminal and output is not
+/// quiet; `NO_COLOR` turns its colours off.
+pub fn progress_bar(len: u64, quiet: bool, message: &str) -> Option<indicatif::ProgressBar> {
+    use std::io::IsTerminal;
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let color = std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
+    let template = if color {
+        "{msg} [{bar:40.cyan/blue}] {pos}/{len} ({eta})"
+    } else {
+        "{msg} [{bar:40}] {pos}/{len} ({eta})"
+    };
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar.set_message(message.to_string());
+    Some(bar)
+}
+
 /// True when an error is a closed pipe (`| head`), which exits quietly.
 pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
@@ -240,5 +271,20 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Inspect(a) => inspect::run(a),
         Command::Rederive(a) => rederive::run(a),
+        Command::Stats(a) => stats::run(a),
+        Command::Show(a) => show::run(a),
+        Command::Eval(a) => eval::run(a),
+        Command::Synth(a) => synth::run(a),
+        Command::Verify(a) => verify::run(a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    #[test]
+    fn arguments_are_well_formed() {
+        super::Cli::command().debug_assert();
     }
 }

@@ -14,8 +14,7 @@ use clap::{Args, ValueEnum};
 
 use super::{emit, FormatArg, OutputArgs, ReleaseArgs};
 
-/// Re-derive the paper's Stage 1 angles from the stored landmarks and compare them
-/// with the stored (released) angles.
+/// Re-derive the Stage 1 angles from the stored landmarks and compare them with the labels.
 ///
 /// For every head image: the six key points (nose tip, chin, eye corners, mouth
 /// corners) from the 68 landmarks (or the mesh), the paper's camera (fx = fy =

@@ -11,22 +11,12 @@ use nalgebra::{Matrix3, Vector3};
 use crate::camera::Camera;
 use crate::pose::{rx, EulerAngles};
 
-/// The paper's canonical 6-point model, in its order: nose tip, chin, left eye
-/// corner, right eye corner, left mouth corner, right mouth corner.
-pub const CANONICAL_6: [[f64; 3]; 6] = [
-    [0.0, 0.0, 0.0],
-    [0.0, -330.0, -65.0],
-    [-225.0, 170.0, -135.0],
-    [225.0, 170.0, -135.0],
-    [-150.0, -150.0, -125.0],
-    [150.0, -150.0, -125.0],
-];
-
-/// iBUG 0-based indices of the six points, in [`CANONICAL_6`] order.
-pub const IBUG_6: [usize; 6] = [30, 8, 36, 45, 48, 54];
-
-/// MediaPipe FaceMesh indices of the six points, in [`CANONICAL_6`] order.
-pub const MEDIAPIPE_6: [usize; 6] = [1, 152, 33, 263, 61, 291];
+/// The paper's canonical 6-point model and the indices of its points among the
+/// 68 landmarks and in the mesh: the PnP port's own constants, so the generator
+/// and the pipeline cannot disagree.
+pub use crate::pnp::{
+    CANONICAL_MODEL as CANONICAL_6, LANDMARK_POINTS_68 as IBUG_6, MESH_POINTS as MEDIAPIPE_6,
+};
 
 /// Number of points in the dense mesh (MediaPipe with irises).
 pub const MESH_POINTS: usize = 478;
@@ -247,19 +237,26 @@ pub struct PipelineOutput {
 /// ```
 /// and [`ANGLES_SOURCE`] says so.
 pub fn pipeline_angles(
-    _points: &[[f64; 2]; 6],
-    _width: u32,
-    _height: u32,
+    points: &[[f64; 2]; 6],
+    width: u32,
+    height: u32,
     sampled: &EulerAngles,
 ) -> PipelineOutput {
-    PipelineOutput {
-        angles: *sampled,
-        behind_camera: false,
+    match crate::pnp::derive_pose(points, width, height, &crate::pnp::DeriveOptions::default()) {
+        Ok(d) => PipelineOutput {
+            angles: d.angles,
+            behind_camera: d.status == crate::pnp::DeriveStatus::BehindCamera,
+        },
+        Err(_) => PipelineOutput {
+            angles: *sampled,
+            behind_camera: false,
+        },
     }
 }
 
 /// What [`pipeline_angles`] computes, recorded in the manifest.
-pub const ANGLES_SOURCE: &str = "sampled pose (paper convention); PnP port not yet wired";
+pub const ANGLES_SOURCE: &str =
+    "paper Stage 1 (crate::pnp::derive_pose, faithful solver, mirror fix) on the stored landmarks";
 
 #[cfg(test)]
 mod tests {
