@@ -19,17 +19,16 @@ SEED=${SEED:-1}
 WORK=${WORK:-${TMPDIR:-/tmp}/bengal-hp-bench}
 TARGET=${CARGO_TARGET_DIR:-target}
 
-cargo build --release --quiet --bin bengal-hp --example synth
+cargo build --release --quiet --bin bengal-hp
 BIN=$TARGET/release/bengal-hp
-SYNTH=$TARGET/release/examples/synth
 
 DIR=$WORK/$SCALE-$SEED/dir
 ZIPD=$WORK/$SCALE-$SEED/zip
 if [ ! -f "$DIR/synth_manifest.json" ]; then
-  "$SYNTH" "$DIR" "$SCALE" "$SEED" --force
+  "$BIN" synth --out "$DIR" --scale "$SCALE" --seed "$SEED" --force -q
 fi
 if [ ! -f "$ZIPD/synth_manifest.json" ]; then
-  "$SYNTH" "$ZIPD" "$SCALE" "$SEED" --zip --force
+  "$BIN" synth --out "$ZIPD" --scale "$SCALE" --seed "$SEED" --zip --force -q
 fi
 REL=$DIR/Bengal-HP_RU
 ZIP=$ZIPD/Bengal-HP_RU.zip

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # How `bengal-hp rederive` grows with the release: wall time (median, min-max of RUNS runs
 # after one untimed warm-up) and peak RSS at 0.25x, 1x and 4x paper scale (3,224, 12,894
-# and 51,576 heads), folders written by the synth example into WORK (kept for later runs).
+# and 51,576 heads), folders written by `bengal-hp synth` into WORK (kept for later runs).
 #
 #   bench/rederive_scaling.sh      # RUNS=5 SCALES="3224 paper 51576" WORK=/tmp/bengal-hp-bench
 set -euo pipefail
@@ -10,10 +10,10 @@ RUNS=${RUNS:-5}
 SCALES=${SCALES:-3224 paper 51576}
 WORK=${WORK:-${TMPDIR:-/tmp}/bengal-hp-bench}
 TARGET=${CARGO_TARGET_DIR:-target}
-cargo build --release --quiet --bin bengal-hp --example synth
+cargo build --release --quiet --bin bengal-hp
 for s in $SCALES; do
   d=$WORK/$s-1/dir
-  [ -f "$d/synth_manifest.json" ] || "$TARGET/release/examples/synth" "$d" "$s" 1 --force
+  [ -f "$d/synth_manifest.json" ] || "$TARGET/release/bengal-hp" synth --out "$d" --scale "$s" --seed 1 --force -q
 done
 python3 - "$RUNS" "$TARGET/release/bengal-hp" "$WORK" $SCALES <<'PY'
 import os, statistics, subprocess, sys, time

@@ -641,16 +641,15 @@ fn mini_manifest() -> Value {
     serde_json::from_str(&text).expect("manifest json")
 }
 
-/// False (with a note) while the fixture still stores the sampled pose instead of the
-/// pipeline's output: `synth` had not wired the PnP port in yet when these tests were
-/// written, and its manifest says so.
+/// The fixture's manifest must say its labels are the pipeline's output (not the
+/// sampled pose synth stored before the PnP port was wired in).
 fn mini_stores_pipeline_output() -> bool {
     let m = mini_manifest();
     let source = m["angles_source"].as_str().unwrap_or("");
-    if source.contains("not yet wired") {
-        eprintln!("skipped: the mini fixture does not store the pipeline output yet ({source})");
-        return false;
-    }
+    assert!(
+        !source.contains("not yet wired") && !source.is_empty(),
+        "the mini fixture does not store the pipeline output: {source}"
+    );
     true
 }
 
