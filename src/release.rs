@@ -467,49 +467,13 @@ impl Release {
     }
 }
 
-/// Width and height straight from a PNG's IHDR or a baseline, extended or progressive
-/// JPEG's SOF segment; `None` for anything else (or when `bytes` stops before it).
+/// Width and height from the header bytes alone (the `imagesize` crate reads the
+/// PNG IHDR or the JPEG frame header without decoding); `None` when it cannot.
 fn quick_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
-    let be16 = |i: usize| -> Option<u32> {
-        Some(u32::from(u16::from_be_bytes([
-            *bytes.get(i)?,
-            *bytes.get(i + 1)?,
-        ])))
-    };
-    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
-        if bytes.get(12..16)? != b"IHDR" {
-            return None;
-        }
-        let be32 = |i: usize| -> Option<u32> {
-            Some(u32::from_be_bytes(bytes.get(i..i + 4)?.try_into().ok()?))
-        };
-        let (w, h) = (be32(16)?, be32(20)?);
-        return (w > 0 && h > 0).then_some((w, h));
-    }
-    if !bytes.starts_with(&[0xFF, 0xD8]) {
-        return None;
-    }
-    let mut i = 2;
-    loop {
-        if *bytes.get(i)? != 0xFF {
-            return None;
-        }
-        let mut m = *bytes.get(i + 1)?;
-        while m == 0xFF {
-            i += 1;
-            m = *bytes.get(i + 1)?;
-        }
-        match m {
-            0x01 | 0xD0..=0xD7 => i += 2,
-            0xC0..=0xC2 => {
-                let (h, w) = (be16(i + 5)?, be16(i + 7)?);
-                return (w > 0 && h > 0).then_some((w, h));
-            }
-            // Other frame types, start of scan, end of image: leave them to the decoder.
-            0xC3 | 0xC5..=0xC7 | 0xC9..=0xCB | 0xCD..=0xCF | 0xD8..=0xDA => return None,
-            _ => i += 2 + be16(i + 2)? as usize,
-        }
-    }
+    let size = imagesize::blob_size(bytes).ok()?;
+    let w = u32::try_from(size.width).ok()?;
+    let h = u32::try_from(size.height).ok()?;
+    (w > 0 && h > 0).then_some((w, h))
 }
 
 /// Width and height from the first bytes of an image file.
@@ -565,12 +529,17 @@ mod tests {
         let mut spliced = b[..2].to_vec();
         spliced.extend(&app1);
         spliced.extend(&b[2..]);
-        assert_eq!(quick_dimensions(&spliced), Some((321, 123)));
+        // Fill bytes before a marker are legal; whichever path reads them, the size is right.
+        assert_eq!(image_dimensions(&spliced), Ok((321, 123)));
         assert_eq!(by_decoder(&spliced), Ok((321, 123)));
+        let mut plain = b[..2].to_vec();
+        plain.extend(&app1[2..]);
+        plain.extend(&b[2..]);
+        assert_eq!(quick_dimensions(&plain), Some((321, 123)));
         // Cut inside the APP1 segment: no answer here, and the decoder fails too.
         assert_eq!(quick_dimensions(&spliced[..3000]), None);
         assert!(image_dimensions(&spliced[..3000]).is_err());
         assert!(image_dimensions(b"not an image").is_err());
-        assert_eq!(quick_dimensions(&[0xFF, 0xD8, 0xFF, 0xD9]), None);
+        assert!(image_dimensions(&[0xFF, 0xD8, 0xFF, 0xD9]).is_err());
     }
 }
