@@ -2,6 +2,7 @@
 
 mod eval;
 mod inspect;
+mod rederive;
 mod show;
 mod stats;
 mod synth;
@@ -37,6 +38,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     Verify(verify::VerifyArgs),
+    Rederive(rederive::RederiveArgs),
     Stats(stats::StatsArgs),
     Show(show::ShowArgs),
     Eval(eval::EvalArgs),
@@ -274,6 +276,7 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Rederive(a) => rederive::run(a),
         Command::Stats(a) => stats::run(a),
         Command::Show(a) => show::run(a),
         Command::Eval(a) => eval::run(a),
