@@ -131,6 +131,16 @@ pub const SUBCOMMANDS: &[Sub] = &[
         writes: &["eval.json"],
         checks: &[Aspect::Npz],
     },
+    Sub {
+        name: "rederive",
+        args: &["rederive", "{release}", "--format", "json"],
+        write_args: &["-o", "{out}/rederive.json", "--out", "{out}/rederive.csv"],
+        writes: &["rederive.csv", "rederive.json"],
+        // Not yet Npz: rederive counts an unreadable annotation as one
+        // `failed` solve, exits 0 and does not name the file (reported in
+        // docs/robustness.md); until it does, only no panic/hang/blow-up.
+        checks: &[],
+    },
 ];
 
 /// The address-space cap (KiB) each CLI run gets through `ulimit -v`. An
