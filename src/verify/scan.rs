@@ -97,11 +97,32 @@ pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::RgbImage, String> {
         .ok_or_else(|| "decoded buffer has the wrong size".to_string())
 }
 
-/// A 64-bit gradient hash. The image is first box-averaged to the hash's 9×8
-/// input with the image crate's fast thumbnail (one pass, integer arithmetic),
-/// so hashing costs little next to decoding.
+/// Cells of the hash's input image, and sample points per cell side.
+const HASH_W: u32 = 9;
+const HASH_H: u32 = 8;
+const SAMPLES: u32 = 8;
+
+/// A 64-bit gradient hash (image_hasher's `Gradient` on a 9×8 grey image). The
+/// 9×8 input is made by averaging the luma of 8×8 evenly spaced pixels in each
+/// cell, so hashing reads 4,608 pixels whatever the image size and costs little
+/// next to decoding, while averaging keeps it stable under re-encoding.
 fn phash(img: &image::RgbImage) -> u64 {
-    let small = image::imageops::thumbnail(img, 9, 8);
+    let (w, h) = img.dimensions();
+    let small = image::GrayImage::from_fn(HASH_W, HASH_H, |cx, cy| {
+        let mut sum = 0u32;
+        for sy in 0..SAMPLES {
+            let y = (u64::from(cy * SAMPLES + sy) * 2 + 1) * u64::from(h)
+                / u64::from(2 * HASH_H * SAMPLES);
+            for sx in 0..SAMPLES {
+                let x = (u64::from(cx * SAMPLES + sx) * 2 + 1) * u64::from(w)
+                    / u64::from(2 * HASH_W * SAMPLES);
+                let p = img.get_pixel(x as u32, y as u32).0;
+                sum +=
+                    (299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2])) / 1000;
+            }
+        }
+        image::Luma([(sum / (SAMPLES * SAMPLES)) as u8])
+    });
     let hasher = image_hasher::HasherConfig::new()
         .hash_size(8, 8)
         .hash_alg(image_hasher::HashAlg::Gradient)
