@@ -200,5 +200,21 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
         }
     }
     emit(&report, &a.output)?;
+    let failed: Vec<&bengal_hp::rederive::RederiveRow> =
+        rows.iter().filter(|r| r.result.is_err()).collect();
+    if !failed.is_empty() && !a.output.quiet {
+        eprintln!("{} sample(s) could not be derived:", failed.len());
+        for r in failed.iter().take(10) {
+            if let Err(why) = &r.result {
+                eprintln!("  {}/{}: {why}", r.split, r.image);
+            }
+        }
+        if failed.len() > 10 {
+            eprintln!(
+                "  … and {} more (all are in --out FILE.csv)",
+                failed.len() - 10
+            );
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }
