@@ -899,7 +899,15 @@ fn no_progress_bar_when_stderr_is_not_a_terminal() {
     let (dir, _) = write_release(tmp.path(), &samples);
     let out = cmd().arg("rederive").arg(&dir).output().expect("run");
     assert!(out.status.success());
-    assert_eq!(String::from_utf8_lossy(&out.stderr), "");
+    // No bar drawing (carriage returns, escapes); only the list of samples that failed.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains('\r') && !err.contains('\u{1b}'), "{err:?}");
+    for line in err.lines() {
+        assert!(
+            line.ends_with("could not be derived:") || line.starts_with("  "),
+            "{line:?}"
+        );
+    }
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("Re-derived samples") && text.contains("case_25_0.png"));
 }
