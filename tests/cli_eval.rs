@@ -569,26 +569,3 @@ fn a_sample_without_a_pose_is_an_error_naming_it() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains(&format!("{stem}.npz")), "{err}");
 }
-
-#[test]
-fn a_predictions_file_over_max_entry_bytes_is_refused() {
-    let tmp = tempfile::tempdir().unwrap();
-    let p = tmp.path().join("preds.csv");
-    std::fs::write(&p, "image,yaw,pitch,roll\nx.jpg,1,2,3\n").unwrap();
-    let out = assert_cmd::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
-        .arg("eval")
-        .arg(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/fixtures/mini/Bengal-HP_RU"
-        ))
-        .arg(&p)
-        .args(["--max-entry-bytes", "16"])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("preds.csv") && err.contains("--max-entry-bytes"),
-        "{err}"
-    );
-}

@@ -5,8 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use bengal_hp::eval::{
-    evaluate, labels_from_release, read_predictions_limited, Cluster, EvalOptions, SplitSel,
-    Vectors, Wrap,
+    evaluate, labels_from_release, read_predictions, Cluster, EvalOptions, SplitSel, Vectors, Wrap,
 };
 use clap::Args;
 
@@ -98,7 +97,6 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         seed: a.seed,
         cluster: a.cluster,
     };
-    let max_bytes = a.release.open_options()?.limits.max_entry_bytes;
     let mut models = Vec::with_capacity(a.predictions.len());
     for (i, p) in a.predictions.iter().enumerate() {
         let name = match a.names.get(i) {
@@ -108,7 +106,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| p.display().to_string()),
         };
-        models.push((name, read_predictions_limited(p, &opts, max_bytes)?));
+        models.push((name, read_predictions(p, &opts)?));
     }
     let release = a.release.open(&a.path)?;
     let labels = labels_from_release(&release)?;
