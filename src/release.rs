@@ -318,17 +318,29 @@ impl Release {
         self.source.read_prefix(&format!("{}{rel}", self.root), max)
     }
 
-    /// Parses a split's metadata CSV.
+    /// Parses a split's metadata CSV. A CSV with a header and no rows is an error
+    /// too: a split's metadata describes the source image of every head it holds.
     pub fn metadata(&self, split: Split) -> Result<Metadata> {
         let rel = layout::csv_path(split);
         let bytes = self.read(rel)?;
-        parse_metadata(
-            &self.display(rel),
+        let path = self.display(rel);
+        let m = parse_metadata(
+            &path,
             &bytes,
             split,
             &self.options.columns,
             self.options.limits.max_csv_field_bytes,
-        )
+        )?;
+        if m.records.is_empty() {
+            return Err(Error::Csv {
+                path,
+                line: Some(2),
+                message:
+                    "no rows under the header: a split's metadata needs one row per source image"
+                        .into(),
+            });
+        }
+        Ok(m)
     }
 
     /// Every array of one annotation file.

@@ -569,3 +569,48 @@ fn a_sample_without_a_pose_is_an_error_naming_it() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains(&format!("{stem}.npz")), "{err}");
 }
+
+#[test]
+fn a_predictions_file_over_max_entry_bytes_is_refused() {
+    let mini = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mini/Bengal-HP_RU");
+    // The bound sits at the release's largest file, so only the predictions exceed it.
+    let mut largest = 0u64;
+    let mut stack = vec![std::path::PathBuf::from(mini)];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let e = e.unwrap();
+            let m = e.metadata().unwrap();
+            if m.is_dir() {
+                stack.push(e.path());
+            } else {
+                largest = largest.max(m.len());
+            }
+        }
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("preds.csv");
+    let mut csv = String::from("image,yaw,pitch,roll,note\n");
+    while (csv.len() as u64) <= largest {
+        csv.push_str("x.jpg,1,2,3,padding padding padding padding padding\n");
+    }
+    std::fs::write(&p, &csv).unwrap();
+    let bound = largest.to_string();
+    let (code, _, err) = run(&["eval", mini, s(&p), "--max-entry-bytes", &bound]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("preds.csv")
+            && err.contains(&format!("more than the limit of {largest}"))
+            && err.contains("--max-entry-bytes"),
+        "{err}"
+    );
+    // Raised to the file's size it is read (and then fails only on its unknown image).
+    let (code, _, err) = run(&[
+        "eval",
+        mini,
+        s(&p),
+        "--max-entry-bytes",
+        &csv.len().to_string(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(!err.contains("--max-entry-bytes"), "{err}");
+}

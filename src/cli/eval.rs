@@ -5,7 +5,8 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use bengal_hp::eval::{
-    evaluate, labels_from_release, read_predictions, Cluster, EvalOptions, SplitSel, Vectors, Wrap,
+    evaluate, labels_from_release, read_predictions_limited, Cluster, EvalOptions, SplitSel,
+    Vectors, Wrap,
 };
 use clap::Args;
 
@@ -97,6 +98,10 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         seed: a.seed,
         cluster: a.cluster,
     };
+    // The release first: its files are named before a predictions file over the same bound.
+    let release = a.release.open(&a.path)?;
+    let labels = labels_from_release(&release)?;
+    let max_bytes = release.options().limits.max_entry_bytes;
     let mut models = Vec::with_capacity(a.predictions.len());
     for (i, p) in a.predictions.iter().enumerate() {
         let name = match a.names.get(i) {
@@ -106,10 +111,8 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| p.display().to_string()),
         };
-        models.push((name, read_predictions(p, &opts)?));
+        models.push((name, read_predictions_limited(p, &opts, max_bytes)?));
     }
-    let release = a.release.open(&a.path)?;
-    let labels = labels_from_release(&release)?;
     let report = evaluate(&labels, a.split, &models, &opts)?;
     emit(&report, &a.out)?;
     Ok(ExitCode::SUCCESS)

@@ -40,9 +40,29 @@ pub struct Predictions {
 
 /// Reads and checks the predictions file at `path` (only `opts.radians` is used).
 pub fn read_predictions(path: &Path, opts: &EvalOptions) -> Result<Predictions> {
+    read_predictions_limited(path, opts, crate::limits::Limits::default().max_entry_bytes)
+}
+
+/// [`read_predictions`], refusing a file larger than `max_bytes` before reading it
+/// (the CLI passes `--max-entry-bytes`).
+pub fn read_predictions_limited(
+    path: &Path,
+    opts: &EvalOptions,
+    max_bytes: u64,
+) -> Result<Predictions> {
     let name = path.display().to_string();
     let file = std::fs::File::open(path).map_err(|e| Error::io(&name, e))?;
-    read_predictions_from_reader(std::io::BufReader::new(file), &name, opts)
+    let size = file.metadata().map_err(|e| Error::io(&name, e))?.len();
+    if size > max_bytes {
+        return Err(Error::Invalid(format!(
+            "{name}: {size} bytes, more than the limit of {max_bytes} (raise it with --max-entry-bytes)"
+        )));
+    }
+    read_predictions_from_reader(
+        std::io::BufReader::new(file).take(max_bytes.saturating_add(1)),
+        &name,
+        opts,
+    )
 }
 
 /// Parses predictions from any reader; `path` names the source in errors.
@@ -253,6 +273,19 @@ mod tests {
 
     fn parse(s: &str) -> Result<Predictions> {
         parse_predictions(s.as_bytes(), "p.csv", &EvalOptions::default())
+    }
+
+    #[test]
+    fn a_predictions_file_over_the_limit_is_refused_before_reading() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("big.csv");
+        std::fs::write(&p, "image,yaw,pitch,roll\na.jpg,1,2,3\n").unwrap();
+        let e = read_predictions_limited(&p, &EvalOptions::default(), 10).unwrap_err();
+        assert!(
+            e.to_string().contains("big.csv") && e.to_string().contains("--max-entry-bytes"),
+            "{e}"
+        );
+        assert!(read_predictions_limited(&p, &EvalOptions::default(), 1000).is_ok());
     }
 
     #[test]

@@ -56,7 +56,7 @@ pub const SUBCOMMANDS: &[Sub] = &[
         args: &["inspect", "{release}", "--format", "json"],
         write_args: &["-o", "{out}/inspect.json"],
         writes: &["inspect.json"],
-        checks: &[Aspect::Listing, Aspect::Npz, Aspect::Csv],
+        checks: &[Aspect::Listing, Aspect::Npz, Aspect::Csv, Aspect::CsvRows],
     },
     Sub {
         name: "verify",
@@ -99,7 +99,7 @@ pub const SUBCOMMANDS: &[Sub] = &[
         args: &["stats", "{release}", "--format", "json"],
         write_args: &["-o", "{out}/stats.json", "--plot", "{out}/plots"],
         writes: &["plots", "stats.json"],
-        checks: &[Aspect::Npz, Aspect::Csv],
+        checks: &[Aspect::Npz, Aspect::Csv, Aspect::CsvRows],
     },
     Sub {
         name: "show",
@@ -129,16 +129,16 @@ pub const SUBCOMMANDS: &[Sub] = &[
         ],
         write_args: &["-o", "{out}/eval.json"],
         writes: &["eval.json"],
-        checks: &[Aspect::Npz],
+        checks: &[Aspect::Npz, Aspect::Csv, Aspect::CsvRows],
     },
     Sub {
         name: "rederive",
         args: &["rederive", "{release}", "--format", "json"],
         write_args: &["-o", "{out}/rederive.json", "--out", "{out}/rederive.csv"],
         writes: &["rederive.csv", "rederive.json"],
-        // Not yet Npz: rederive counts an unreadable annotation as one
-        // `failed` solve, exits 0 and does not name the file (reported in
-        // docs/robustness.md); until it does, only no panic/hang/blow-up.
+        // None: issue 4 fixes rederive's exit code at 0 whenever it ran; an
+        // unreadable annotation is a `failed` sample, named on stderr (see
+        // docs/robustness.md), so only no panic/hang/blow-up is checked here.
         checks: &[],
     },
 ];
