@@ -38,6 +38,7 @@ pub mod inspect;
 pub mod layout;
 pub mod limits;
 pub mod link;
+pub mod listing;
 pub mod metadata;
 pub mod npz;
 pub mod output;

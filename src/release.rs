@@ -15,7 +15,7 @@ use crate::metadata::{parse_metadata, ColumnOverrides, Metadata};
 use crate::npz::{read_npz, NpyArray};
 use crate::sample::{Annotation, Sample, Split};
 use crate::schema::{detect, infer_bbox_format, Schema, SchemaOverrides};
-use crate::source::{open_source, Entry, ListingIssue, Source};
+use crate::source::{open_source, Entry, Listing, ListingIssue, Source};
 
 /// How many files per split [`Release::detect_schema`] reads to infer the bbox layout.
 pub const BBOX_SAMPLE: usize = 100;
@@ -87,17 +87,14 @@ fn markers(prefix: &str) -> [String; 6] {
 }
 
 /// How many of the six layout markers a candidate root prefix has.
-fn score_root(entries: &BTreeMap<String, Entry>, prefix: &str) -> usize {
+fn score_root(entries: &Listing, prefix: &str) -> usize {
     markers(prefix)
         .iter()
         .filter(|m| {
             if m.ends_with('/') {
-                entries
-                    .range(m.to_string()..)
-                    .next()
-                    .is_some_and(|(k, _)| k.starts_with(m.as_str()))
+                entries.has_prefix(m)
             } else {
-                entries.contains_key(m.as_str())
+                entries.contains_key(m)
             }
         })
         .count()
@@ -117,11 +114,11 @@ fn find_root(source: &dyn Source) -> Result<String> {
     match roots.len() {
         1 => Ok(roots[0].clone()),
         0 => {
-            let zips: Vec<&String> = entries
+            let zips: Vec<&str> = entries
                 .keys()
                 .filter(|k| k.to_ascii_lowercase().ends_with(".zip"))
                 .collect();
-            let shown: Vec<&str> = entries.keys().take(10).map(String::as_str).collect();
+            let shown: Vec<&str> = entries.keys().take(10).collect();
             let reason = if zips.len() == 1 && entries.len() <= 3 {
                 format!(
                     "it only wraps another archive, {:?}; extract that one (e.g. `unzip {}`) and pass the inner zip or the folder it unpacks to",
@@ -426,9 +423,14 @@ impl Release {
 
     /// The annotation file name that pairs with an image (same stem), if present.
     pub fn npz_for(&self, split: Split, image: &str) -> Option<&str> {
+        self.npz_index_for(split, image)
+            .map(|i| self.files(split).npz[i].as_str())
+    }
+
+    /// [`Release::npz_for`] as a position in the split's annotation list.
+    pub fn npz_index_for(&self, split: Split, image: &str) -> Option<usize> {
         let want = format!("{}.npz", stem(image));
-        let files = &self.files(split).npz;
-        files.binary_search(&want).ok().map(|i| files[i].as_str())
+        self.files(split).npz.binary_search(&want).ok()
     }
 
     /// One sample: an image and its paired annotation.

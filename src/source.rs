@@ -1,7 +1,6 @@
 //! Where a release's bytes come from: a directory tree or a zip archive, read in
 //! place (a zip is never extracted to disk) and never written to.
 
-use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -9,17 +8,7 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::limits::Limits;
-
-/// One file of a source, by its path relative to the source's top (`/`-separated).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Entry {
-    /// Relative path with `/` separators.
-    pub path: String,
-    /// Uncompressed size in bytes (as declared, for a zip entry).
-    pub size: u64,
-    /// CRC-32 from the zip central directory; `None` for a directory source.
-    pub crc32: Option<u32>,
-}
+pub use crate::listing::{Entry, Listing};
 
 /// A problem seen while listing a source that does not stop it from being read.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -35,7 +24,7 @@ pub trait Source: Send + Sync {
     /// The path the user gave, for messages.
     fn location(&self) -> &str;
     /// Every regular file, keyed by relative path.
-    fn entries(&self) -> &BTreeMap<String, Entry>;
+    fn entries(&self) -> &Listing;
     /// Entries that were skipped while listing (unsafe names, encrypted, links that loop…).
     fn issues(&self) -> &[ListingIssue];
     /// Reads a whole file, refusing anything over `limit` bytes.
@@ -65,8 +54,17 @@ pub fn open_source(path: &Path, limits: &Limits) -> Result<Box<dyn Source>> {
     }
 }
 
-fn read_limited(mut r: impl Read, limit: u64, what: &str) -> Result<Vec<u8>> {
-    let mut buf = Vec::new();
+/// Buffers are sized up front to a file's known length up to this much; past it
+/// they grow as the bytes arrive (a zip entry's declared size may be a lie).
+const PREALLOCATE_MAX: u64 = 16 << 20;
+
+fn buffer_for(size: u64) -> Vec<u8> {
+    // +1: room for the read that finds the end, so the buffer never grows.
+    Vec::with_capacity(size.min(PREALLOCATE_MAX) as usize + 1)
+}
+
+fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<Vec<u8>> {
+    let mut buf = buffer_for(size);
     r.by_ref()
         .take(limit.saturating_add(1))
         .read_to_end(&mut buf)
@@ -94,7 +92,7 @@ fn is_unsafe_name(raw: &str) -> bool {
 pub struct DirSource {
     location: String,
     root: PathBuf,
-    entries: BTreeMap<String, Entry>,
+    entries: Listing,
     issues: Vec<ListingIssue>,
 }
 
@@ -102,7 +100,7 @@ impl DirSource {
     /// Lists every regular file under `root`, following symbolic links; a link
     /// loop is recorded as a listing issue, not followed.
     pub fn open(root: &Path, limits: &Limits) -> Result<Self> {
-        let mut entries = BTreeMap::new();
+        let mut entries = Vec::new();
         let mut issues = Vec::new();
         for item in walkdir::WalkDir::new(root).follow_links(true) {
             let item = match item {
@@ -137,14 +135,14 @@ impl DirSource {
             };
             let rel = rel.replace(std::path::MAIN_SEPARATOR, "/");
             let size = item.metadata().map(|m| m.len()).unwrap_or(0);
-            entries.insert(
-                rel.clone(),
+            entries.push((
+                rel.into_boxed_str(),
                 Entry {
-                    path: rel,
                     size,
                     crc32: None,
+                    index: None,
                 },
-            );
+            ));
             if entries.len() > limits.max_entries {
                 return Err(Error::Invalid(format!(
                     "{}: more than {} files (raise the limit with --max-entries)",
@@ -153,6 +151,8 @@ impl DirSource {
                 )));
             }
         }
+        // A folder cannot hold one path twice, so nothing is dropped.
+        let (entries, _) = Listing::new(entries);
         Ok(Self {
             location: root.display().to_string(),
             root: root.to_path_buf(),
@@ -166,7 +166,7 @@ impl Source for DirSource {
     fn location(&self) -> &str {
         &self.location
     }
-    fn entries(&self) -> &BTreeMap<String, Entry> {
+    fn entries(&self) -> &Listing {
         &self.entries
     }
     fn issues(&self) -> &[ListingIssue] {
@@ -186,7 +186,7 @@ impl Source for DirSource {
                 full.display()
             )));
         }
-        read_limited(f, limit, &full.display().to_string())
+        read_limited(f, limit, len, &full.display().to_string())
     }
     fn read_prefix(&self, path: &str, max: u64) -> Result<Vec<u8>> {
         let full = self.root.join(path);
@@ -241,9 +241,7 @@ impl Seek for SharedFile {
 pub struct ZipSource {
     location: String,
     archive: zip::ZipArchive<SharedFile>,
-    entries: BTreeMap<String, Entry>,
-    /// Relative path → index in the archive.
-    index: BTreeMap<String, usize>,
+    entries: Listing,
     issues: Vec<ListingIssue>,
 }
 
@@ -280,8 +278,7 @@ impl ZipSource {
                 ),
             });
         }
-        let mut entries = BTreeMap::new();
-        let mut index = BTreeMap::new();
+        let mut entries = Vec::new();
         let mut issues = Vec::new();
         for i in 0..archive.len() {
             let f = match archive.by_index_raw(i) {
@@ -329,37 +326,37 @@ impl ZipSource {
             if rel.starts_with("__MACOSX/") {
                 continue;
             }
-            if entries.contains_key(&rel) {
-                issues.push(ListingIssue {
-                    path: rel,
-                    problem: "duplicate entry name: only the first is used".into(),
-                });
-                continue;
-            }
-            entries.insert(
-                rel.clone(),
+            entries.push((
+                rel.into_boxed_str(),
                 Entry {
-                    path: rel.clone(),
                     size: f.size(),
                     crc32: Some(f.crc32()),
+                    index: Some(i),
                 },
-            );
-            index.insert(rel, i);
+            ));
         }
+        let (entries, dropped) = Listing::new(entries);
+        issues.extend(dropped.into_iter().map(|path| ListingIssue {
+            path,
+            problem: "duplicate entry name: only the first is used".into(),
+        }));
         Ok(Self {
             location,
             archive,
             entries,
-            index,
             issues,
         })
     }
 
     fn reader_for(&self, path: &str) -> Result<(zip::ZipArchive<SharedFile>, usize)> {
-        let i = *self.index.get(path).ok_or_else(|| Error::Zip {
-            path: self.display(path),
-            message: "no such entry".into(),
-        })?;
+        let i = self
+            .entries
+            .get(path)
+            .and_then(|e| e.index)
+            .ok_or_else(|| Error::Zip {
+                path: self.display(path),
+                message: "no such entry".into(),
+            })?;
         Ok((self.archive.clone(), i))
     }
 }
@@ -368,7 +365,7 @@ impl Source for ZipSource {
     fn location(&self) -> &str {
         &self.location
     }
-    fn entries(&self) -> &BTreeMap<String, Entry> {
+    fn entries(&self) -> &Listing {
         &self.entries
     }
     fn issues(&self) -> &[ListingIssue] {
@@ -393,7 +390,7 @@ impl Source for ZipSource {
         let declared = f.size();
         // Never inflate more than one byte past the declared size: an entry that
         // lies about its size (a zip bomb) stops there instead of at the limit.
-        let mut buf = Vec::new();
+        let mut buf = buffer_for(declared);
         f.take(declared.saturating_add(1))
             .read_to_end(&mut buf)
             .map_err(|e| Error::Zip {

@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, HashMap};
 use serde_json::json;
 
 use super::report::{CheckResult, Status};
-use super::scan::ScanFacts;
+use super::scan::{ImageFacts, NpzFacts, ScanFacts};
 use crate::release::{stem, Release};
 use crate::sample::Split;
 
@@ -125,9 +125,12 @@ pub fn annotations(
     facts: &ScanFacts,
     schema_error: Option<&str>,
 ) -> Vec<CheckResult> {
-    let n = facts.npz.len();
-    let disp = |split: Split, name: &str| release.npz_path(split, name);
-    let errors: Vec<String> = facts.npz.iter().filter_map(|f| f.error.clone()).collect();
+    let n = facts.npz().count();
+    let disp = |f: &NpzFacts| release.npz_path(f.split, f.name(release));
+    let errors: Vec<String> = facts
+        .npz()
+        .filter_map(|f| f.error.as_deref().map(str::to_string))
+        .collect();
     let schema = if let Some(e) = schema_error {
         CheckResult::new(
             "annotations.schema",
@@ -155,7 +158,7 @@ pub fn annotations(
         .values(json!(n), json!(n - errors.len()))
         .examples(errors)
     };
-    let ok: Vec<_> = facts.npz.iter().filter(|f| f.error.is_none()).collect();
+    let ok: Vec<&NpzFacts> = facts.npz().filter(|f| f.error.is_none()).collect();
     if schema_error.is_some() || ok.is_empty() {
         return vec![
             schema,
@@ -165,12 +168,12 @@ pub fn annotations(
     }
     let nonfinite: Vec<String> = ok
         .iter()
-        .filter(|f| !f.nonfinite.is_empty())
+        .filter(|f| f.nonfinite != 0)
         .map(|f| {
             format!(
                 "{}: non-finite {}",
-                disp(f.split, &f.name),
-                f.nonfinite.join(", ")
+                disp(f),
+                f.nonfinite_fields().join(", ")
             )
         })
         .collect();
@@ -193,28 +196,28 @@ pub fn annotations(
     let out_of_range: Vec<String> = ok
         .iter()
         .filter(|f| f.angle_out_of_range)
-        .map(|f| format!("{}: angle outside [-180, 180]", disp(f.split, &f.name)))
+        .map(|f| format!("{}: angle outside [-180, 180]", disp(f)))
         .collect();
     let empty_box: Vec<String> = ok
         .iter()
         .filter(|f| f.bbox_empty)
-        .map(|f| format!("{}: empty or missing bbox", disp(f.split, &f.name)))
+        .map(|f| format!("{}: empty or missing bbox", disp(f)))
         .collect();
     let beyond90 = ok.iter().filter(|f| f.angle_beyond_90).count();
     let box_out: Vec<String> = ok
         .iter()
         .filter(|f| f.bbox_outside)
-        .map(|f| format!("{}: bbox outside the image", disp(f.split, &f.name)))
+        .map(|f| format!("{}: bbox outside the image", disp(f)))
         .collect();
-    let lm_out: usize = ok.iter().map(|f| f.landmarks_outside).sum();
-    let lm_checked: usize = ok.iter().map(|f| f.landmarks_checked).sum();
+    let lm_out: u64 = ok.iter().map(|f| u64::from(f.landmarks_outside)).sum();
+    let lm_checked: u64 = ok.iter().map(|f| u64::from(f.landmarks_checked)).sum();
     let lm_files: Vec<String> = ok
         .iter()
         .filter(|f| f.landmarks_outside > 0)
         .map(|f| {
             format!(
                 "{}: {} landmark(s) outside the image",
-                disp(f.split, &f.name),
+                disp(f),
                 f.landmarks_outside
             )
         })
@@ -252,32 +255,25 @@ pub fn annotations(
 
 /// `images.decode`: headers (or full decodes with `deep`) of every image.
 pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
-    let path = |s: Split, n: &str| release.image_path(s, n);
+    let path = |f: &ImageFacts| release.image_path(f.split, f.name(release));
     let mut fails: Vec<String> = Vec::new();
-    for f in &facts.images {
-        if let Some(e) = &f.error {
-            fails.push(e.clone());
-        } else if let Some(e) = &f.decode_error {
-            fails.push(format!("{}: {e}", path(f.split, &f.name)));
+    for f in facts.images() {
+        if let Some(e) = f.error() {
+            fails.push(e.to_string());
+        } else if let Some(e) = f.decode_error() {
+            fails.push(format!("{}: {e}", path(f)));
         }
     }
     let no_eoi: Vec<String> = facts
-        .images
-        .iter()
-        .filter(|f| f.error.is_none() && f.missing_eoi)
-        .map(|f| {
-            format!(
-                "{}: no end-of-image marker (truncated?)",
-                path(f.split, &f.name)
-            )
-        })
+        .images()
+        .filter(|f| f.error().is_none() && f.missing_eoi)
+        .map(|f| format!("{}: no end-of-image marker (truncated?)", path(f)))
         .collect();
     let mismatched: Vec<String> = facts
-        .images
-        .iter()
-        .filter_map(|f| f.format_mismatch.clone())
+        .images()
+        .filter_map(|f| f.format_mismatch().map(str::to_string))
         .collect();
-    let n = facts.images.len();
+    let n = facts.images().count();
     let status = if !fails.is_empty() {
         Status::Fail
     } else if !no_eoi.is_empty() || !mismatched.is_empty() {
@@ -307,50 +303,49 @@ pub const NEAR_DUPLICATE_BITS: u32 = 2;
 /// `images.duplicates`: byte-identical images anywhere fail; with `deep`,
 /// near-identical pixels across splits warn.
 pub fn duplicates(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
-    let mut by_hash: HashMap<[u8; 32], Vec<(Split, &str)>> = HashMap::new();
-    for f in &facts.images {
-        if let Some(h) = f.hash {
-            by_hash.entry(h).or_default().push((f.split, &f.name));
-        }
-    }
-    let mut groups: Vec<Vec<String>> = by_hash
-        .values()
-        .filter(|v| v.len() > 1)
-        .map(|v| {
-            let mut g: Vec<String> = v.iter().map(|(s, n)| release.image_path(*s, n)).collect();
+    // Sorted by content hash, so byte-identical images sit next to each other.
+    let mut hashed: Vec<(&[u8; 32], &ImageFacts)> = facts
+        .images()
+        .filter_map(|f| f.hash.as_ref().map(|h| (h, f)))
+        .collect();
+    hashed.sort_unstable_by_key(|(h, _)| *h);
+    let same: Vec<&[(&[u8; 32], &ImageFacts)]> = hashed
+        .chunk_by(|a, b| a.0 == b.0)
+        .filter(|g| g.len() > 1)
+        .collect();
+    let mut groups: Vec<Vec<String>> = same
+        .iter()
+        .map(|g| {
+            let mut g: Vec<String> = g
+                .iter()
+                .map(|(_, f)| release.image_path(f.split, f.name(release)))
+                .collect();
             g.sort();
             g
         })
         .collect();
     groups.sort();
-    let cross_exact = by_hash
-        .values()
-        .filter(|v| v.len() > 1 && v.iter().any(|x| x.0 != v[0].0))
+    let cross_exact = same
+        .iter()
+        .filter(|g| g.iter().any(|(_, f)| f.split != g[0].1.split))
         .count();
     let mut near = Vec::new();
     if deep {
-        let train: Vec<(u64, &str)> = facts
-            .images
-            .iter()
-            .filter(|f| f.split == Split::Train)
-            .filter_map(|f| f.phash.map(|h| (h, f.name.as_str())))
-            .collect();
-        let test: Vec<(u64, &str)> = facts
-            .images
-            .iter()
-            .filter(|f| f.split == Split::Test)
-            .filter_map(|f| f.phash.map(|h| (h, f.name.as_str())))
-            .collect();
-        for (ht, nt) in &test {
-            for (hr, nr) in &train {
-                if (ht ^ hr).count_ones() <= NEAR_DUPLICATE_BITS {
-                    near.push(format!(
-                        "{} ≈ {}",
-                        release.image_path(Split::Train, nr),
-                        release.image_path(Split::Test, nt)
-                    ));
-                }
-            }
+        let hashes = |split: Split| -> Vec<(u64, &str)> {
+            facts
+                .images()
+                .filter(|f| f.split == split)
+                .filter_map(|f| f.phash.map(|h| (h, f.name(release))))
+                .collect()
+        };
+        let (train, test) = (hashes(Split::Train), hashes(Split::Test));
+        let bits = |v: &[(u64, &str)]| v.iter().map(|x| x.0).collect::<Vec<u64>>();
+        for (i, j) in super::near::near_pairs(&bits(&train), &bits(&test), NEAR_DUPLICATE_BITS) {
+            near.push(format!(
+                "{} ≈ {}",
+                release.image_path(Split::Train, train[i].1),
+                release.image_path(Split::Test, test[j].1)
+            ));
         }
         near.sort();
         // Byte-identical pairs are already reported.

@@ -5,6 +5,7 @@
 //! one parallel pass over the files ([`scan`]).
 
 pub mod files;
+pub mod near;
 pub mod profile;
 pub mod report;
 pub mod scan;
@@ -64,19 +65,24 @@ pub fn verify(
         Ok(s) => (Some(s), None),
         Err(e) => (None, Some(e.to_string())),
     };
-    let facts = scan::scan(release, schema.as_ref(), opts.deep, progress);
-    let csvs = sources::Csvs::read(release);
+    // The checks that need no file contents run first, so that the CSVs and
+    // their indexes are gone before the scan's per-file facts pile up.
     let mut checks = vec![files::layout(release), sources::head_counts(release, p)];
-    checks.extend(sources::source_counts(&csvs, p));
-    checks.push(files::pairing(release));
-    checks.push(sources::uploaders_disjoint(&csvs));
-    checks.push(sources::sources_disjoint(&csvs));
-    checks.push(sources::greedy(&csvs, p));
-    checks.push(sources::links(release, &csvs));
+    let licenses = {
+        let csvs = sources::Csvs::read(release);
+        checks.extend(sources::source_counts(&csvs, p));
+        checks.push(files::pairing(release));
+        checks.push(sources::uploaders_disjoint(&csvs));
+        checks.push(sources::sources_disjoint(&csvs));
+        checks.push(sources::greedy(&csvs, p));
+        checks.push(sources::links(release, &csvs));
+        sources::licenses(&csvs)
+    };
+    let facts = scan::scan(release, schema.as_ref(), opts.deep, progress);
     checks.extend(files::annotations(release, &facts, schema_error.as_deref()));
     checks.push(files::decode(release, &facts, opts.deep));
     checks.push(files::duplicates(release, &facts, opts.deep));
-    checks.push(sources::licenses(&csvs));
+    checks.push(licenses);
     debug_assert_eq!(
         checks.iter().map(|c| c.id.as_str()).collect::<Vec<_>>(),
         CHECK_IDS

@@ -15,40 +15,74 @@ pub const LANDMARK_TOLERANCE_PX: f64 = 2.0;
 /// A box may exceed the image by this many pixels.
 pub const BBOX_TOLERANCE_PX: f64 = 2.0;
 
-/// What the pass learns about one image.
-#[derive(Debug, Clone)]
-pub struct ImageFacts {
-    /// Split.
-    pub split: Split,
-    /// File name.
-    pub name: String,
-    /// Width and height from the header.
-    pub size: Option<(u32, u32)>,
+/// What went wrong with one image; boxed in [`ImageFacts`], since almost every
+/// image has nothing here.
+#[derive(Debug, Clone, Default)]
+pub struct ImageProblems {
     /// Could not be read or its header not parsed.
     pub error: Option<String>,
     /// The full decode failed (only with `deep`).
     pub decode_error: Option<String>,
-    /// A JPEG without its end-of-image marker.
-    pub missing_eoi: bool,
     /// The content's format differs from the extension (e.g. a PNG named .jpg).
     pub format_mismatch: Option<String>,
+}
+
+/// What the pass learns about one image. It is kept for every image until the
+/// checks run, so it holds no names: [`ImageFacts::name`] looks the name up.
+#[derive(Debug, Clone)]
+pub struct ImageFacts {
+    /// Split.
+    pub split: Split,
+    /// Position in the split's image list ([`Release::files`]).
+    pub index: usize,
+    /// Width and height from the header.
+    pub size: Option<(u32, u32)>,
+    /// A JPEG without its end-of-image marker.
+    pub missing_eoi: bool,
     /// BLAKE3 of the bytes.
     pub hash: Option<[u8; 32]>,
     /// Perceptual (gradient) hash of the decoded pixels (only with `deep`).
     pub phash: Option<u64>,
+    /// Problems, if any.
+    pub problems: Option<Box<ImageProblems>>,
 }
 
-/// What the pass learns about one annotation file.
+impl ImageFacts {
+    /// The image's file name.
+    pub fn name<'a>(&self, release: &'a Release) -> &'a str {
+        &release.files(self.split).images[self.index]
+    }
+    /// Why it could not be read or its header not parsed.
+    pub fn error(&self) -> Option<&str> {
+        self.problems.as_ref()?.error.as_deref()
+    }
+    /// Why the full decode failed (only with `deep`).
+    pub fn decode_error(&self) -> Option<&str> {
+        self.problems.as_ref()?.decode_error.as_deref()
+    }
+    /// How the content's format differs from the extension.
+    pub fn format_mismatch(&self) -> Option<&str> {
+        self.problems.as_ref()?.format_mismatch.as_deref()
+    }
+    fn problems_mut(&mut self) -> &mut ImageProblems {
+        self.problems.get_or_insert_with(Box::default)
+    }
+}
+
+/// Fields an annotation may hold NaN or infinite values in, in report order.
+pub const NONFINITE_FIELDS: [&str; 4] = ["landmarks", "mesh", "bbox", "angles"];
+
+/// What the pass learns about one annotation file (no name: see [`NpzFacts::name`]).
 #[derive(Debug, Clone)]
 pub struct NpzFacts {
     /// Split.
     pub split: Split,
-    /// File name.
-    pub name: String,
+    /// Position in the split's annotation list ([`Release::files`]).
+    pub index: usize,
     /// Why it could not be read under the schema.
-    pub error: Option<String>,
-    /// Fields holding NaN or infinite values.
-    pub nonfinite: Vec<&'static str>,
+    pub error: Option<Box<str>>,
+    /// Bit `i` set: field [`NONFINITE_FIELDS`]`[i]` holds NaN or infinite values.
+    pub nonfinite: u8,
     /// Some angle outside [-180, 180].
     pub angle_out_of_range: bool,
     /// Some angle beyond ±90 (but within ±180).
@@ -57,44 +91,90 @@ pub struct NpzFacts {
     pub bbox_empty: bool,
     /// A box reaching outside the image.
     pub bbox_outside: bool,
-    /// Landmarks outside the image (beyond the tolerance).
-    pub landmarks_outside: usize,
-    /// Landmarks checked against the image size.
-    pub landmarks_checked: usize,
     /// Whether a pose was stored.
     pub has_pose: bool,
+    /// Landmarks outside the image (beyond the tolerance).
+    pub landmarks_outside: u32,
+    /// Landmarks checked against the image size.
+    pub landmarks_checked: u32,
 }
 
-/// The facts of a whole release.
+impl NpzFacts {
+    /// The annotation's file name.
+    pub fn name<'a>(&self, release: &'a Release) -> &'a str {
+        &release.files(self.split).npz[self.index]
+    }
+    /// The fields holding NaN or infinite values.
+    pub fn nonfinite_fields(&self) -> Vec<&'static str> {
+        NONFINITE_FIELDS
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| self.nonfinite & (1 << i) != 0)
+            .map(|(_, f)| *f)
+            .collect()
+    }
+    fn mark_nonfinite(&mut self, field: &str) {
+        if let Some(i) = NONFINITE_FIELDS.iter().position(|f| *f == field) {
+            self.nonfinite |= 1 << i;
+        }
+    }
+}
+
+/// The facts of a whole release: one entry per image (with its paired
+/// annotation, if any) or per annotation without an image, in listing order.
 #[derive(Debug, Clone, Default)]
 pub struct ScanFacts {
+    /// The facts, as the pass produced them (collected once, exactly sized).
+    pub items: Vec<(Option<ImageFacts>, Option<NpzFacts>)>,
+}
+
+impl ScanFacts {
     /// One per image file.
-    pub images: Vec<ImageFacts>,
+    pub fn images(&self) -> impl Iterator<Item = &ImageFacts> + '_ {
+        self.items.iter().filter_map(|(i, _)| i.as_ref())
+    }
     /// One per annotation file.
-    pub npz: Vec<NpzFacts>,
+    pub fn npz(&self) -> impl Iterator<Item = &NpzFacts> + '_ {
+        self.items.iter().filter_map(|(_, n)| n.as_ref())
+    }
 }
 
-enum Job<'a> {
-    Pair(Split, &'a str, Option<&'a str>),
-    LoneNpz(Split, &'a str),
+enum Job {
+    Pair(Split, usize, Option<usize>),
+    LoneNpz(Split, usize),
 }
 
-/// Decodes a JPEG to RGB with zune-jpeg in strict mode (truncated or corrupt
-/// data is an error, not grey fill): the decoder `verify --deep` uses.
-pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::RgbImage, String> {
+/// Decodes a JPEG with zune-jpeg in strict mode (truncated or corrupt data is an
+/// error, not grey fill) to its luma plane: the decoder `verify --deep` uses.
+/// Every component's entropy-coded data is still decoded (the components are
+/// interleaved in the stream, and that is where damage shows); only the chroma
+/// planes' reconstruction and the colour conversion are skipped, since the
+/// perceptual hash reads luma.
+pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, String> {
     use zune_core::bytestream::ZCursor;
     use zune_core::colorspace::ColorSpace;
     use zune_core::options::DecoderOptions;
     let opts = DecoderOptions::default()
         .set_strict_mode(true)
-        .jpeg_set_out_colorspace(ColorSpace::RGB);
+        .jpeg_set_out_colorspace(ColorSpace::Luma);
     let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), opts);
     let pixels = dec.decode().map_err(|e| format!("{e:?}"))?;
     let (w, h) = dec.dimensions().ok_or("no dimensions after decoding")?;
     let w = u32::try_from(w).map_err(|_| "width too large")?;
     let h = u32::try_from(h).map_err(|_| "height too large")?;
-    image::RgbImage::from_raw(w, h, pixels)
+    image::GrayImage::from_raw(w, h, pixels)
         .ok_or_else(|| "decoded buffer has the wrong size".to_string())
+}
+
+/// The luma plane of an RGB image with JPEG's (BT.601) weights, so that a
+/// non-JPEG image hashes like a JPEG of the same pixels.
+fn luma_601(img: &image::RgbImage) -> image::GrayImage {
+    image::GrayImage::from_fn(img.width(), img.height(), |x, y| {
+        let p = img.get_pixel(x, y).0;
+        let y =
+            (299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2]) + 500) / 1000;
+        image::Luma([y as u8])
+    })
 }
 
 /// Cells of the hash's input image, and sample points per cell side.
@@ -106,22 +186,34 @@ const SAMPLES: u32 = 8;
 /// 9×8 input is made by averaging the luma of 8×8 evenly spaced pixels in each
 /// cell, so hashing reads 4,608 pixels whatever the image size and costs little
 /// next to decoding, while averaging keeps it stable under re-encoding.
-fn phash(img: &image::RgbImage) -> u64 {
+fn phash(img: &image::GrayImage) -> u64 {
     let (w, h) = img.dimensions();
-    let small = image::GrayImage::from_fn(HASH_W, HASH_H, |cx, cy| {
-        let mut sum = 0u32;
-        for sy in 0..SAMPLES {
-            let y = (u64::from(cy * SAMPLES + sy) * 2 + 1) * u64::from(h)
-                / u64::from(2 * HASH_H * SAMPLES);
-            for sx in 0..SAMPLES {
-                let x = (u64::from(cx * SAMPLES + sx) * 2 + 1) * u64::from(w)
-                    / u64::from(2 * HASH_W * SAMPLES);
-                let p = img.get_pixel(x as u32, y as u32).0;
-                sum +=
-                    (299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2])) / 1000;
-            }
+    if w == 0 || h == 0 {
+        return 0;
+    }
+    // The sample points, once per image: the centres of an even grid of
+    // (9·8) × (8·8) points.
+    let at = |i: u32, n: u32, size: u32| -> usize {
+        ((u64::from(i) * 2 + 1) * u64::from(size) / u64::from(2 * n)) as usize
+    };
+    let xs: Vec<usize> = (0..HASH_W * SAMPLES)
+        .map(|i| at(i, HASH_W * SAMPLES, w))
+        .collect();
+    let ys: Vec<usize> = (0..HASH_H * SAMPLES)
+        .map(|i| at(i, HASH_H * SAMPLES, h))
+        .collect();
+    let raw = img.as_raw();
+    let width = w as usize;
+    let mut sums = [0u32; (HASH_W * HASH_H) as usize];
+    for (j, &y) in ys.iter().enumerate() {
+        let row = &raw[y * width..(y + 1) * width];
+        let cy = j / SAMPLES as usize;
+        for (i, &x) in xs.iter().enumerate() {
+            sums[cy * HASH_W as usize + i / SAMPLES as usize] += u32::from(row[x]);
         }
-        image::Luma([(sum / (SAMPLES * SAMPLES)) as u8])
+    }
+    let small = image::GrayImage::from_fn(HASH_W, HASH_H, |cx, cy| {
+        image::Luma([(sums[(cy * HASH_W + cx) as usize] / (SAMPLES * SAMPLES)) as u8])
     });
     let hasher = image_hasher::HasherConfig::new()
         .hash_size(8, 8)
@@ -139,36 +231,34 @@ fn extension_format(name: &str) -> Option<image::ImageFormat> {
     image::ImageFormat::from_extension(name.rsplit_once('.')?.1)
 }
 
-fn scan_image(release: &Release, split: Split, name: &str, deep: bool) -> ImageFacts {
+fn scan_image(release: &Release, split: Split, index: usize, deep: bool) -> ImageFacts {
     let mut f = ImageFacts {
         split,
-        name: name.to_string(),
+        index,
         size: None,
-        error: None,
-        decode_error: None,
         missing_eoi: false,
-        format_mismatch: None,
         hash: None,
         phash: None,
+        problems: None,
     };
+    let name = f.name(release);
     let rel = release.image_path(split, name);
     let bytes = match release.read(&rel) {
         Ok(b) => b,
         Err(e) => {
-            f.error = Some(e.to_string());
+            f.problems_mut().error = Some(e.to_string());
             return f;
         }
     };
     f.hash = Some(*blake3::hash(&bytes).as_bytes());
     if bytes.is_empty() {
-        f.error = Some(format!("{}: empty file", release.display(&rel)));
+        f.problems_mut().error = Some(format!("{}: empty file", release.display(&rel)));
         return f;
     }
     let format = image::guess_format(&bytes).ok();
     if let (Some(actual), Some(claimed)) = (format, extension_format(name)) {
-        let same = actual == claimed;
-        if !same {
-            f.format_mismatch = Some(format!(
+        if actual != claimed {
+            f.problems_mut().format_mismatch = Some(format!(
                 "{name}: content is {actual:?}, name says {claimed:?}"
             ));
         }
@@ -176,7 +266,7 @@ fn scan_image(release: &Release, split: Split, name: &str, deep: bool) -> ImageF
     match image_dimensions(&bytes) {
         Ok(d) => f.size = Some(d),
         Err(e) => {
-            f.error = Some(format!("{}: {e}", release.display(&rel)));
+            f.problems_mut().error = Some(format!("{}: {e}", release.display(&rel)));
             return f;
         }
     }
@@ -194,7 +284,7 @@ fn scan_image(release: &Release, split: Split, name: &str, deep: bool) -> ImageF
         let pixels = u64::from(w) * u64::from(h);
         let limit = release.options().limits.max_image_pixels;
         if pixels > limit {
-            f.decode_error = Some(format!(
+            f.problems_mut().decode_error = Some(format!(
                 "{w}×{h} = {pixels} pixels, more than the decode limit of {limit} (raise it with --max-image-pixels)"
             ));
             return f;
@@ -203,12 +293,12 @@ fn scan_image(release: &Release, split: Split, name: &str, deep: bool) -> ImageF
             jpeg_strict_decode(&bytes)
         } else {
             image::load_from_memory(&bytes)
-                .map(|i| i.to_rgb8())
+                .map(|i| luma_601(&i.to_rgb8()))
                 .map_err(|e| e.to_string())
         };
         match decoded {
             Ok(img) => f.phash = Some(phash(&img)),
-            Err(e) => f.decode_error = Some(e),
+            Err(e) => f.problems_mut().decode_error = Some(e),
         }
     }
     f
@@ -217,24 +307,24 @@ fn scan_image(release: &Release, split: Split, name: &str, deep: bool) -> ImageF
 fn scan_npz(
     release: &Release,
     split: Split,
-    name: &str,
+    index: usize,
     schema: Option<&Schema>,
     size: Option<(u32, u32)>,
 ) -> NpzFacts {
     let mut f = NpzFacts {
         split,
-        name: name.to_string(),
+        index,
         error: None,
-        nonfinite: Vec::new(),
+        nonfinite: 0,
         angle_out_of_range: false,
         angle_beyond_90: false,
         bbox_empty: false,
         bbox_outside: false,
+        has_pose: false,
         landmarks_outside: 0,
         landmarks_checked: 0,
-        has_pose: false,
     };
-    let rel = release.npz_path(split, name);
+    let rel = release.npz_path(split, f.name(release));
     let shown = release.display(&rel);
     let ann = release
         .read(&rel)
@@ -248,28 +338,28 @@ fn scan_npz(
         });
     match ann {
         Ok(a) => facts_of(&mut f, &a, size, schema.is_some_and(|s| s.bbox.is_some())),
-        Err(e) => f.error = Some(e.to_string()),
+        Err(e) => f.error = Some(e.to_string().into()),
     }
     f
 }
 
 fn facts_of(f: &mut NpzFacts, a: &Annotation, size: Option<(u32, u32)>, want_bbox: bool) {
     if a.landmarks.iter().any(|p| p.iter().any(|v| !v.is_finite())) {
-        f.nonfinite.push("landmarks");
+        f.mark_nonfinite("landmarks");
     }
     if a.mesh
         .as_ref()
         .is_some_and(|m| m.iter().any(|p| p.iter().any(|v| !v.is_finite())))
     {
-        f.nonfinite.push("mesh");
+        f.mark_nonfinite("mesh");
     }
     if a.bbox.is_some_and(|b| !b.is_finite()) {
-        f.nonfinite.push("bbox");
+        f.mark_nonfinite("bbox");
     }
     if let Some(p) = a.pose {
         f.has_pose = true;
         if !p.is_finite() {
-            f.nonfinite.push("angles");
+            f.mark_nonfinite("angles");
         } else {
             let arr = p.to_array();
             f.angle_out_of_range = arr.iter().any(|v| v.abs() > 180.0);
@@ -312,22 +402,24 @@ pub fn scan(
     let mut jobs = Vec::new();
     for split in Split::ALL {
         let files = release.files(split);
-        let mut paired = std::collections::HashSet::new();
-        for img in &files.images {
-            let npz = release.npz_for(split, img);
+        let mut paired = vec![false; files.npz.len()];
+        for (i, img) in files.images.iter().enumerate() {
+            let npz = release.npz_index_for(split, img);
             if let Some(n) = npz {
-                paired.insert(n);
+                paired[n] = true;
             }
-            jobs.push(Job::Pair(split, img.as_str(), npz));
+            jobs.push(Job::Pair(split, i, npz));
         }
-        for n in &files.npz {
-            if !paired.contains(n.as_str()) {
-                jobs.push(Job::LoneNpz(split, n.as_str()));
-            }
-        }
+        jobs.extend(
+            paired
+                .iter()
+                .enumerate()
+                .filter(|(_, &p)| !p)
+                .map(|(n, _)| Job::LoneNpz(split, n)),
+        );
     }
-    let results: Vec<(Option<ImageFacts>, Option<NpzFacts>)> = jobs
-        .par_iter()
+    let mut items = Vec::new();
+    jobs.par_iter()
         .map(|job| match *job {
             Job::Pair(split, img, npz) => {
                 let i = scan_image(release, split, img, deep);
@@ -344,13 +436,8 @@ pub fn scan(
                 (None, Some(r))
             }
         })
-        .collect();
-    let mut facts = ScanFacts::default();
-    for (i, n) in results {
-        facts.images.extend(i);
-        facts.npz.extend(n);
-    }
-    facts
+        .collect_into_vec(&mut items);
+    ScanFacts { items }
 }
 
 /// How many files [`scan`] reports progress for.
