@@ -24,7 +24,7 @@ BIN = os.path.join(ROOT, "target", "release", "bengal-hp")
 
 
 def run(cmd):
-    """Wall seconds and peak RSS (MiB) of one run of cmd."""
+    """Wall seconds, CPU seconds (user + system) and peak RSS (MiB) of one run of cmd."""
     t0 = time.perf_counter()
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, usage = os.wait4(p.pid, 0)
@@ -33,28 +33,37 @@ def run(cmd):
     code = os.waitstatus_to_exitcode(status)
     if code not in (0, 1):
         sys.exit(f"{' '.join(cmd)} exited {code}:\n{err}")
-    return wall, usage.ru_maxrss / 1024.0
+    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0
 
 
-def bench(label, cmd, runs, table):
-    walls, rss = [], []
+def bench_group(cmds, runs, table):
+    """Runs every (label, cmd) `runs` times, interleaved (round after round), so
+    that a slow spell on a shared machine falls on all of them alike. Returns
+    the median wall time of each label."""
+    results = {label: [] for label, _ in cmds}
     for _ in range(runs):
-        w, r = run(cmd)
-        walls.append(w)
-        rss.append(r)
-    med = statistics.median(walls)
-    table.append((label, med, min(walls), max(walls), max(rss)))
-    print(f"{label}: median {med:.2f} s ({min(walls):.2f}–{max(walls):.2f}), peak RSS {max(rss):.0f} MiB",
-          file=sys.stderr)
-    return med
+        for label, cmd in cmds:
+            results[label].append(run(cmd))
+    medians = {}
+    for label, _ in cmds:
+        walls = [r[0] for r in results[label]]
+        cpu = statistics.median(r[1] for r in results[label])
+        rss = max(r[2] for r in results[label])
+        med = statistics.median(walls)
+        medians[label] = med
+        table.append((label, med, min(walls), max(walls), cpu, rss))
+        print(f"{label}: median {med:.2f} s ({min(walls):.2f}–{max(walls):.2f}), CPU {cpu:.2f} s, "
+              f"peak RSS {rss:.0f} MiB", file=sys.stderr)
+    return medians
 
 
-def decode_floor_cmd(release):
-    exe = sorted(glob.glob(os.path.join(ROOT, "target", "release", "deps", "decode_floor-*")))
+def decode_floor_cmd(release, *extra):
+    exe = glob.glob(os.path.join(ROOT, "target", "release", "deps", "decode_floor-*"))
     exe = [e for e in exe if os.access(e, os.X_OK) and not e.endswith(".d")]
     if not exe:
         sys.exit("build the bench first: cargo build --release --benches")
-    return [exe[-1], release]
+    # The newest build: cargo keeps older ones beside it.
+    return [max(exe, key=os.path.getmtime), release, *extra]
 
 
 def synth(work, scale, zip_):
@@ -94,18 +103,27 @@ def main():
         rel = synth(a.work, a.scale, zip_)
         warm(rel)
         kind = "zip" if zip_ else "dir"
-        figures[kind, "floor"] = bench(f"{kind}: decode floor (read + decode every JPEG, all cores)",
-                                       decode_floor_cmd(rel), a.runs, rows)
-        figures[kind, "verify"] = bench(f"{kind}: bengal-hp verify (headers)", [BIN, "verify", rel, "-q"], a.runs, rows)
-        figures[kind, "deep"] = bench(f"{kind}: bengal-hp verify --deep", [BIN, "verify", rel, "--deep", "-q"], a.runs, rows)
-        figures[kind, "rederive"] = bench(f"{kind}: bengal-hp rederive", [BIN, "rederive", rel, "-q"], a.runs, rows)
+        cmds = [
+            ("floor", f"{kind}: decode floor (read + strict decode of every JPEG, luma, all cores)",
+             decode_floor_cmd(rel)),
+            ("floor_rgb", f"{kind}: for comparison: the same decode to RGB (not used by verify)",
+             decode_floor_cmd(rel, "--rgb")),
+            ("verify", f"{kind}: bengal-hp verify (headers)", [BIN, "verify", rel, "-q"]),
+            ("deep", f"{kind}: bengal-hp verify --deep", [BIN, "verify", rel, "--deep", "-q"]),
+            ("rederive", f"{kind}: bengal-hp rederive", [BIN, "rederive", rel, "-q"]),
+        ]
         if not a.skip_python:
-            figures[kind, "py1"] = bench(f"{kind}: Python baseline, 1 process", py + [rel], a.runs, rows)
-            figures[kind, "py2"] = bench(f"{kind}: Python baseline, 2 workers", py + [rel, "--workers", "2"], a.runs, rows)
-    print(f"| run ({a.scale} scale, {a.runs} runs) | median s | min–max s | peak RSS MiB |")
-    print("| --- | ---: | ---: | ---: |")
-    for label, med, lo, hi, rss in rows:
-        print(f"| {label} | {med:.2f} | {lo:.2f}–{hi:.2f} | {rss:.0f} |")
+            cmds += [
+                ("py1", f"{kind}: Python baseline, 1 process", py + [rel]),
+                ("py2", f"{kind}: Python baseline, 2 workers", py + [rel, "--workers", "2"]),
+            ]
+        med = bench_group([(label, cmd) for _, label, cmd in cmds], a.runs, rows)
+        for key, label, _ in cmds:
+            figures[kind, key] = med[label]
+    print(f"| run ({a.scale} scale, {a.runs} runs, interleaved) | median s | min–max s | CPU s | peak RSS MiB |")
+    print("| --- | ---: | ---: | ---: | ---: |")
+    for label, med, lo, hi, cpu, rss in rows:
+        print(f"| {label} | {med:.2f} | {lo:.2f}–{hi:.2f} | {cpu:.2f} | {rss:.0f} |")
     print()
     for kind in ("dir", "zip"):
         f = lambda k: figures[kind, k]
@@ -127,7 +145,7 @@ def main():
             t = []
             for extra in ([], ["--deep"]):
                 w = [run([BIN, "verify", rel, "-q"] + extra) for _ in range(max(1, a.runs // 2))]
-                t.append((statistics.median(x[0] for x in w), max(x[1] for x in w)))
+                t.append((statistics.median(x[0] for x in w), max(x[2] for x in w)))
             print(f"| {sc} | {t[0][0]:.2f} | {t[0][1]:.0f} | {t[1][0]:.2f} | {t[1][1]:.0f} |")
 
 

@@ -143,7 +143,7 @@ mod tests {
         // IHDR data starts at byte 16: width (BE u32), height (BE u32); fix its CRC.
         bytes[16..20].copy_from_slice(&100_000u32.to_be_bytes());
         bytes[20..24].copy_from_slice(&100_000u32.to_be_bytes());
-        let crc = crc32(&bytes[12..29]);
+        let crc = crc32fast::hash(&bytes[12..29]);
         bytes[29..33].copy_from_slice(&crc.to_be_bytes());
         let e = decode_image("big.png", &bytes, &Limits::default())
             .unwrap_err()
@@ -188,22 +188,5 @@ mod tests {
                 .to_string();
             assert!(e.starts_with("x.jpg: image: "), "{e}");
         }
-    }
-
-    /// Bitwise CRC-32 (IEEE), as PNG chunks use; written out here so the test
-    /// does not trust a library's own checksum.
-    fn crc32(data: &[u8]) -> u32 {
-        let mut c = 0xFFFF_FFFFu32;
-        for &b in data {
-            c ^= u32::from(b);
-            for _ in 0..8 {
-                c = if c & 1 == 1 {
-                    (c >> 1) ^ 0xEDB8_8320
-                } else {
-                    c >> 1
-                };
-            }
-        }
-        !c
     }
 }

@@ -119,28 +119,12 @@ fn png_bytes(w: u32, h: u32) -> Vec<u8> {
     out.into_inner()
 }
 
-/// Bitwise CRC-32 (IEEE) for PNG chunks.
-fn crc32(data: &[u8]) -> u32 {
-    let mut c = 0xFFFF_FFFFu32;
-    for &b in data {
-        c ^= u32::from(b);
-        for _ in 0..8 {
-            c = if c & 1 == 1 {
-                (c >> 1) ^ 0xEDB8_8320
-            } else {
-                c >> 1
-            };
-        }
-    }
-    !c
-}
-
 /// A 1×1 PNG whose header claims 100000 × 100000 pixels.
 fn huge_png_header() -> Vec<u8> {
     let mut b = png_bytes(1, 1);
     b[16..20].copy_from_slice(&100_000u32.to_be_bytes());
     b[20..24].copy_from_slice(&100_000u32.to_be_bytes());
-    let crc = crc32(&b[12..29]);
+    let crc = crc32fast::hash(&b[12..29]);
     b[29..33].copy_from_slice(&crc.to_be_bytes());
     b
 }
