@@ -13,27 +13,34 @@ with like. The page cache is warm (each release is read once before timing).
 import argparse
 import glob
 import os
-import shutil
 import statistics
 import subprocess
 import sys
-import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(ROOT, "target", "release", "bengal-hp")
 
 
+def bench_exe(name):
+    """The newest build of a `benches/NAME.rs` target (cargo keeps older ones beside it)."""
+    exe = glob.glob(os.path.join(ROOT, "target", "release", "deps", f"{name}-*"))
+    exe = [e for e in exe if os.access(e, os.X_OK) and not e.endswith(".d")]
+    if not exe:
+        sys.exit("build the benches first: cargo build --release --benches")
+    return max(exe, key=os.path.getmtime)
+
+
 def run(cmd):
-    """Wall seconds, CPU seconds (user + system) and peak RSS (MiB) of one run of cmd."""
-    t0 = time.perf_counter()
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(p.pid, 0)
-    wall = time.perf_counter() - t0
-    err = p.stderr.read().decode(errors="replace")
-    code = os.waitstatus_to_exitcode(status)
-    if code not in (0, 1):
-        sys.exit(f"{' '.join(cmd)} exited {code}:\n{err}")
-    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024.0
+    """Wall seconds, CPU seconds (user + system) and peak RSS (MiB) of one run of
+    cmd, measured by the `peak_rss` helper (see benches/peak_rss.rs for why not
+    from here)."""
+    p = subprocess.run([bench_exe("peak_rss")] + cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    if p.returncode != 0:
+        sys.exit(f"peak_rss failed on {' '.join(cmd)}:\n{p.stderr.decode(errors='replace')}")
+    wall, cpu, rss_kib, code = p.stdout.decode().split()
+    if int(code) not in (0, 1):
+        sys.exit(f"{' '.join(cmd)} exited {code}:\n{p.stderr.decode(errors='replace')}")
+    return float(wall), float(cpu), int(rss_kib) / 1024.0
 
 
 def bench_group(cmds, runs, table):
@@ -58,12 +65,7 @@ def bench_group(cmds, runs, table):
 
 
 def decode_floor_cmd(release, *extra):
-    exe = glob.glob(os.path.join(ROOT, "target", "release", "deps", "decode_floor-*"))
-    exe = [e for e in exe if os.access(e, os.X_OK) and not e.endswith(".d")]
-    if not exe:
-        sys.exit("build the bench first: cargo build --release --benches")
-    # The newest build: cargo keeps older ones beside it.
-    return [max(exe, key=os.path.getmtime), release, *extra]
+    return [bench_exe("decode_floor"), release, *extra]
 
 
 def synth(work, scale, zip_):
