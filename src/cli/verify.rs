@@ -37,8 +37,9 @@ pub struct VerifyArgs {
     /// Expected figures as a JSON profile (default: the paper's).
     #[arg(long, value_name = "FILE")]
     pub expect: Option<PathBuf>,
-    /// Decode every image fully (strict: truncated JPEGs fail) and look for
-    /// near-duplicate images across splits by perceptual hash.
+    /// Decode every image (strict: a JPEG's whole compressed stream is decoded,
+    /// so truncated or corrupt ones fail; the luma plane is rebuilt for a
+    /// perceptual hash) and look for near-duplicate images across splits.
     #[arg(long)]
     pub deep: bool,
     #[command(flatten)]

@@ -21,7 +21,8 @@ use crate::release::Release;
 pub struct VerifyOptions {
     /// The expected figures.
     pub profile: Profile,
-    /// Decode every image fully (strict JPEG decoding) and compare perceptual hashes.
+    /// Decode every image (strict JPEG decoding of the whole stream, luma plane
+    /// rebuilt) and compare perceptual hashes.
     pub deep: bool,
 }
 
