@@ -44,9 +44,6 @@ enum Expect {
     Fails,
     /// Every subcommand reads it correctly and exits 0.
     Reads,
-    /// Subcommands that check the aspect name the file (a warning is enough:
-    /// the input is readable but suspect); any of exit 0, 1, 2.
-    Warns,
 }
 
 struct Case {
@@ -502,7 +499,7 @@ fn cases() -> Vec<Case> {
         Case {
             name: "png_named_jpg",
             aspect: ImageName,
-            expect: Warns,
+            expect: Fails,
             names: "Boy_at_Rajshahi_(2010)_0.jpg: content is Png, name says Jpeg",
             build: Tree(|r| write(r, IMG, &png_bytes(120, 90))),
         },
@@ -636,18 +633,7 @@ fn every_subcommand_survives_every_hostile_case() {
                                 run.stderr
                             );
                         }
-                        Expect::Warns if checked => {
-                            run.assert_sane(&[0, 1, 2]);
-                            assert!(
-                                run.all().contains(case.names),
-                                "{}: output does not name {:?}\nstdout:\n{}\nstderr:\n{}",
-                                run.line,
-                                case.names,
-                                run.stdout,
-                                run.stderr
-                            );
-                        }
-                        Expect::Fails | Expect::Warns => run.assert_sane(&[0, 1, 2]),
+                        Expect::Fails => run.assert_sane(&[0, 1, 2]),
                     }
                     assert!(
                         std::fs::read_dir(&cwd).unwrap().next().is_none(),

@@ -274,9 +274,11 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
         .filter_map(|f| f.format_mismatch().map(str::to_string))
         .collect();
     let n = facts.images().count();
-    let status = if !fails.is_empty() {
+    // A file whose content is not what its name says (a PNG named .jpg) fails:
+    // the release is JPEGs, and tools that trust the extension misread it.
+    let status = if !fails.is_empty() || !mismatched.is_empty() {
         Status::Fail
-    } else if !no_eoi.is_empty() || !mismatched.is_empty() {
+    } else if !no_eoi.is_empty() {
         Status::Warn
     } else {
         Status::Pass
@@ -293,7 +295,7 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
         mismatched.len()
     );
     CheckResult::new("images.decode", status, message)
-        .values(json!({"unreadable": 0}), json!({"unreadable": fails.len(), "missing_end_marker": no_eoi.len(), "format_mismatch": mismatched.len(), "deep": deep}))
+        .values(json!({"unreadable": 0, "format_mismatch": 0}), json!({"unreadable": fails.len(), "missing_end_marker": no_eoi.len(), "format_mismatch": mismatched.len(), "deep": deep}))
         .examples(fails.into_iter().chain(no_eoi).chain(mismatched))
 }
 

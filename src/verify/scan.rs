@@ -259,7 +259,7 @@ fn scan_image(release: &Release, split: Split, index: usize, deep: bool) -> Imag
     if let (Some(actual), Some(claimed)) = (format, extension_format(name)) {
         if actual != claimed {
             f.problems_mut().format_mismatch = Some(format!(
-                "{name}: content is {actual:?}, name says {claimed:?}"
+                "{rel}: content is {actual:?}, name says {claimed:?}"
             ));
         }
     }

@@ -70,7 +70,13 @@ pub const SUBCOMMANDS: &[Sub] = &[
         ],
         write_args: &["-o", "{out}/verify.json"],
         writes: &["verify.json"],
-        checks: &[Aspect::Listing, Aspect::Npz, Aspect::Csv, Aspect::CsvRows],
+        checks: &[
+            Aspect::Listing,
+            Aspect::Npz,
+            Aspect::Csv,
+            Aspect::CsvRows,
+            Aspect::ImageName,
+        ],
     },
     Sub {
         name: "verify-deep",
