@@ -7,7 +7,7 @@ use std::path::Path;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::metadata::Field;
 use crate::npz::{read_npz, NpyArray};
 use crate::release::Release;
@@ -111,14 +111,7 @@ pub fn inspect_npz_file(
     max_bytes: u64,
 ) -> Result<InspectReport> {
     let shown = path.display().to_string();
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(&shown, e))?;
-    if meta.len() > max_bytes {
-        return Err(Error::Npz {
-            path: shown,
-            message: format!("{} bytes, more than the limit of {max_bytes}", meta.len()),
-        });
-    }
-    let bytes = std::fs::read(path).map_err(|e| Error::io(&shown, e))?;
+    let bytes = crate::source::read_file_limited(path, max_bytes)?;
     let arrays = read_npz(&shown, &bytes, max_bytes)?;
     let (schema, schema_error) = match detect(&shown, &arrays, overrides) {
         Ok(s) => (Some(s), None),

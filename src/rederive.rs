@@ -20,7 +20,7 @@ use serde::Serialize;
 
 use crate::pnp::{apply_fix, Derivation, DeriveStatus, Fix};
 use crate::pose::{angular_distance, Axis, EulerAngles};
-use crate::render::{fmt_f, Report, TableData};
+use crate::render::{fmt_f, fmt_pct, Report, TableData};
 use crate::sample::Split;
 
 /// One sample handed to [`summarize`].
@@ -613,11 +613,7 @@ impl Report for RederiveReport {
                 s.failed.to_string(),
                 s.behind_camera.to_string(),
                 s.compared.to_string(),
-                if s.within_tolerance.is_finite() {
-                    format!("{:.2}%", 100.0 * s.within_tolerance)
-                } else {
-                    "-".into()
-                },
+                fmt_pct(s.within_tolerance, 2),
             ]);
             for a in Axis::ALL {
                 let st = s.axes.get(a);
@@ -673,11 +669,7 @@ impl Report for RederiveReport {
             ]);
             t.push([
                 "within tolerance".to_string(),
-                if r.within_tolerance.is_finite() {
-                    format!("{:.2}%", 100.0 * r.within_tolerance)
-                } else {
-                    "-".into()
-                },
+                fmt_pct(r.within_tolerance, 2),
             ]);
             for a in Axis::ALL {
                 let st = r.axes.get(a);

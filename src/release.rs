@@ -210,21 +210,14 @@ impl Release {
                 missing.push(layout::csv_path(split).to_string());
             }
             let f = splits.entry(split).or_default();
-            if f.images.is_empty()
-                && !f
-                    .other
-                    .iter()
-                    .any(|o| o.starts_with(layout::images_dir(split)))
-            {
-                missing.push(format!("{}/", layout::images_dir(split)));
-            }
-            if f.npz.is_empty()
-                && !f
-                    .other
-                    .iter()
-                    .any(|o| o.starts_with(layout::npz_dir(split)))
-            {
-                missing.push(format!("{}/", layout::npz_dir(split)));
+            // A folder is missing when nothing at all was found under it.
+            for (found, dir) in [
+                (&f.images, layout::images_dir(split)),
+                (&f.npz, layout::npz_dir(split)),
+            ] {
+                if found.is_empty() && !f.other.iter().any(|o| o.starts_with(dir)) {
+                    missing.push(format!("{dir}/"));
+                }
             }
         }
         Ok(Release {

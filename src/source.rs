@@ -77,6 +77,24 @@ fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<V
     Ok(buf)
 }
 
+/// Reads a whole file from disk, refusing one over `limit` bytes from its size
+/// before reading any of it (and never reading past `limit` + 1 bytes, should it
+/// grow meanwhile).
+pub fn read_file_limited(full: &Path, limit: u64) -> Result<Vec<u8>> {
+    let f = File::open(full).map_err(|e| Error::io(full.display(), e))?;
+    let len = f
+        .metadata()
+        .map_err(|e| Error::io(full.display(), e))?
+        .len();
+    if len > limit {
+        return Err(Error::Invalid(format!(
+            "{}: {len} bytes, more than the limit of {limit} (raise it with --max-entry-bytes)",
+            full.display()
+        )));
+    }
+    read_limited(f, limit, len, &full.display().to_string())
+}
+
 /// An absolute name (`/x`, `\\x`, `C:x`) or one with a `..` component. The
 /// zip crate's `enclosed_name` accepts both when they stay inside the archive
 /// (it drops the root and resolves `a/../b`); a release has no reason to hold
@@ -173,20 +191,7 @@ impl Source for DirSource {
         &self.issues
     }
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
-        let full = self.root.join(path);
-        let f = File::open(&full).map_err(|e| Error::io(full.display(), e))?;
-        // Refuse an oversized file before reading any of it.
-        let len = f
-            .metadata()
-            .map_err(|e| Error::io(full.display(), e))?
-            .len();
-        if len > limit {
-            return Err(Error::Invalid(format!(
-                "{}: {len} bytes, more than the limit of {limit} (raise it with --max-entry-bytes)",
-                full.display()
-            )));
-        }
-        read_limited(f, limit, len, &full.display().to_string())
+        read_file_limited(&self.root.join(path), limit)
     }
     fn read_prefix(&self, path: &str, max: u64) -> Result<Vec<u8>> {
         let full = self.root.join(path);

@@ -160,6 +160,15 @@ fn mini_zip_bytes(extra: &[(&str, &[u8])]) -> Vec<u8> {
     std::fs::read(&p).unwrap()
 }
 
+/// The mini zip plus an entry `entry` holding `bytes`, then `from` patched to `to`
+/// (same length) in its local and central headers: the zip writer refuses the
+/// names these cases need.
+fn mini_zip_patched(entry: &str, bytes: &[u8], from: &str, to: &str) -> Vec<u8> {
+    let mut b = mini_zip_bytes(&[(entry, bytes)]);
+    assert_eq!(patch_bytes(&mut b, from.as_bytes(), to.as_bytes()), 2);
+    b
+}
+
 fn cases() -> Vec<Case> {
     use Aspect::*;
     use Build::*;
@@ -330,9 +339,12 @@ fn cases() -> Vec<Case> {
             expect: Fails,
             names: "../evil.npz",
             build: Zip(|| {
-                let mut b = mini_zip_bytes(&[("Bengal-HP_RU/train/npz_train/QQQevil.npz", b"x")]);
-                assert_eq!(patch_bytes(&mut b, b"QQQevil.npz", b"../evil.npz"), 2);
-                b
+                mini_zip_patched(
+                    "Bengal-HP_RU/train/npz_train/QQQevil.npz",
+                    b"x",
+                    "QQQevil.npz",
+                    "../evil.npz",
+                )
             }),
         },
         Case {
@@ -341,9 +353,7 @@ fn cases() -> Vec<Case> {
             expect: Fails,
             names: "../../evil.npz",
             build: Zip(|| {
-                let mut b = mini_zip_bytes(&[("QQQQQQevil.npz", b"x")]);
-                assert_eq!(patch_bytes(&mut b, b"QQQQQQevil.npz", b"../../evil.npz"), 2);
-                b
+                mini_zip_patched("QQQQQQevil.npz", b"x", "QQQQQQevil.npz", "../../evil.npz")
             }),
         },
         Case {
@@ -352,9 +362,7 @@ fn cases() -> Vec<Case> {
             expect: Fails,
             names: "/etc/evil.npz",
             build: Zip(|| {
-                let mut b = mini_zip_bytes(&[("QQetc/evil.npz", b"x")]);
-                assert_eq!(patch_bytes(&mut b, b"QQetc/evil.npz", b"//etc/evil.npz"), 2);
-                b
+                mini_zip_patched("QQetc/evil.npz", b"x", "QQetc/evil.npz", "//etc/evil.npz")
             }),
         },
         Case {
@@ -363,9 +371,12 @@ fn cases() -> Vec<Case> {
             expect: Fails,
             names: "release.zip: bad zip archive: it holds several entries under one name",
             build: Zip(|| {
-                let mut b = mini_zip_bytes(&[("Bengal-HP_RU/train.csQ", b"a,b\n1,2\n")]);
-                assert_eq!(patch_bytes(&mut b, b"train.csQ", b"train.csv"), 2);
-                b
+                mini_zip_patched(
+                    "Bengal-HP_RU/train.csQ",
+                    b"a,b\n1,2\n",
+                    "train.csQ",
+                    "train.csv",
+                )
             }),
         },
         Case {

@@ -50,19 +50,8 @@ pub fn read_predictions_limited(
     opts: &EvalOptions,
     max_bytes: u64,
 ) -> Result<Predictions> {
-    let name = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|e| Error::io(&name, e))?;
-    let size = file.metadata().map_err(|e| Error::io(&name, e))?.len();
-    if size > max_bytes {
-        return Err(Error::Invalid(format!(
-            "{name}: {size} bytes, more than the limit of {max_bytes} (raise it with --max-entry-bytes)"
-        )));
-    }
-    read_predictions_from_reader(
-        std::io::BufReader::new(file).take(max_bytes.saturating_add(1)),
-        &name,
-        opts,
-    )
+    let bytes = crate::source::read_file_limited(path, max_bytes)?;
+    parse_predictions(&bytes, &path.display().to_string(), opts)
 }
 
 /// Parses predictions from any reader; `path` names the source in errors.

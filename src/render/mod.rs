@@ -174,6 +174,15 @@ pub fn fmt_f(v: f64, decimals: usize) -> String {
     }
 }
 
+/// Formats a share (0–1) as a percentage with `decimals` decimals, `-` for NaN.
+pub fn fmt_pct(share: f64, decimals: usize) -> String {
+    if share.is_finite() {
+        format!("{:.decimals$}%", 100.0 * share)
+    } else {
+        "-".to_string()
+    }
+}
+
 /// Formats an optional float.
 pub fn fmt_opt(v: Option<f64>, decimals: usize) -> String {
     v.map(|x| fmt_f(x, decimals)).unwrap_or_else(|| "-".into())
@@ -193,6 +202,13 @@ mod tests {
             t.push([self.n.to_string(), "x,y".to_string()]);
             vec![t]
         }
+    }
+
+    #[test]
+    fn percentages_and_missing_values() {
+        assert_eq!(fmt_pct(0.5, 2), "50.00%");
+        assert_eq!(fmt_pct(1.0 / 3.0, 1), "33.3%");
+        assert_eq!(fmt_pct(f64::NAN, 2), "-");
     }
 
     #[test]

@@ -229,13 +229,7 @@ pub fn annotations(
     };
     let fails = out_of_range.len() + empty_box.len();
     let warns = beyond90 + box_out.len() + lm_files.len();
-    let status = if fails > 0 {
-        Status::Fail
-    } else if warns > 0 {
-        Status::Warn
-    } else {
-        Status::Pass
-    };
+    let status = Status::from_flags(fails > 0, warns > 0);
     let message = format!(
         "{} angle(s) outside ±180, {} empty box(es) (fail); {} file(s) with an angle beyond ±90, {} box(es) outside the image, {:.3}% of landmarks outside (warn)",
         out_of_range.len(),
@@ -276,13 +270,10 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
     let n = facts.images().count();
     // A file whose content is not what its name says (a PNG named .jpg) fails:
     // the release is JPEGs, and tools that trust the extension misread it.
-    let status = if !fails.is_empty() || !mismatched.is_empty() {
-        Status::Fail
-    } else if !no_eoi.is_empty() {
-        Status::Warn
-    } else {
-        Status::Pass
-    };
+    let status = Status::from_flags(
+        !fails.is_empty() || !mismatched.is_empty(),
+        !no_eoi.is_empty(),
+    );
     let mode = if deep {
         "fully decoded (strict)"
     } else {
@@ -357,13 +348,7 @@ pub fn duplicates(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResu
                 .any(|g| pair.split(" ≈ ").all(|p| g.iter().any(|x| x == p)))
         });
     }
-    let status = if !groups.is_empty() {
-        Status::Fail
-    } else if !near.is_empty() {
-        Status::Warn
-    } else {
-        Status::Pass
-    };
+    let status = Status::from_flags(!groups.is_empty(), !near.is_empty());
     let message = format!(
         "{} group(s) of byte-identical images ({} across splits){}",
         groups.len(),

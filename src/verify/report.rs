@@ -23,6 +23,17 @@ pub enum Status {
 }
 
 impl Status {
+    /// Fail when `fail`, else warn when `warn`, else pass.
+    pub fn from_flags(fail: bool, warn: bool) -> Status {
+        if fail {
+            Status::Fail
+        } else if warn {
+            Status::Warn
+        } else {
+            Status::Pass
+        }
+    }
+
     /// `pass`, `warn`, `fail`, `skip`.
     pub fn name(self) -> &'static str {
         match self {

@@ -176,13 +176,7 @@ pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
         .chain(&te.records)
         .filter(|r| r.uploader.is_none())
         .count();
-    let status = if !both.is_empty() {
-        Status::Fail
-    } else if missing > 0 {
-        Status::Warn
-    } else {
-        Status::Pass
-    };
+    let status = Status::from_flags(!both.is_empty(), missing > 0);
     let message = if both.is_empty() {
         format!(
             "no uploader appears in both splits{}",
@@ -367,13 +361,10 @@ pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
             }
         }
     }
-    let status = if !cross.is_empty() {
-        Status::Fail
-    } else if !unlinked.is_empty() || !ambiguous.is_empty() {
-        Status::Warn
-    } else {
-        Status::Pass
-    };
+    let status = Status::from_flags(
+        !cross.is_empty(),
+        !unlinked.is_empty() || !ambiguous.is_empty(),
+    );
     let scheme = if linked + cross.len() == 0 && total > 0 {
         "no naming scheme detected (tried <source stem>_<k>)"
     } else {

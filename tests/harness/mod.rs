@@ -2,16 +2,15 @@
 //! for the CLI, and builders for broken copies of the mini release.
 #![allow(dead_code)]
 
+#[path = "../common/mod.rs"]
+mod common;
+pub use common::{copy_tree, mini};
+
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-/// The mini fixture's release root.
-pub fn mini() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/mini/Bengal-HP_RU")
-}
 
 /// What part of a release an input breaks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -267,20 +266,6 @@ pub fn fill(args: &[&str], release: &Path, out: &Path) -> Vec<String> {
                 .replace("{preds}", &predictions().display().to_string())
         })
         .collect()
-}
-
-/// Copies a directory tree (regular files only).
-pub fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).unwrap();
-    for e in std::fs::read_dir(from).unwrap() {
-        let e = e.unwrap();
-        let dst = to.join(e.file_name());
-        if e.file_type().unwrap().is_dir() {
-            copy_tree(&e.path(), &dst);
-        } else {
-            std::fs::copy(e.path(), dst).unwrap();
-        }
-    }
 }
 
 /// Every regular file under `dir` (relative, `/`-separated) with its bytes.
