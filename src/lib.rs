@@ -40,6 +40,7 @@ pub mod limits;
 pub mod link;
 pub mod listing;
 pub mod metadata;
+pub mod names;
 pub mod npz;
 pub mod output;
 pub mod pnp;

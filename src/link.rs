@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use serde::Serialize;
 
 use crate::metadata::SourceRecord;
-use crate::release::stem;
+use crate::names::stem;
 use crate::sample::Split;
 
 /// The normal form of a stem used for matching.

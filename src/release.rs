@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::layout;
 use crate::limits::Limits;
 use crate::metadata::{parse_metadata, ColumnOverrides, Metadata};
+use crate::names::stem;
 use crate::npz::{read_npz, NpyArray};
 use crate::sample::{Annotation, Sample, Split};
 use crate::schema::{detect, infer_bbox_format, Schema, SchemaOverrides};
@@ -68,11 +69,6 @@ fn is_image_name(name: &str) -> bool {
     name.rsplit_once('.')
         .map(|(_, ext)| layout::IMAGE_EXTENSIONS.contains(&ext.to_ascii_lowercase().as_str()))
         .unwrap_or(false)
-}
-
-/// File stem: the name without its last extension.
-pub fn stem(name: &str) -> &str {
-    name.rsplit_once('.').map(|(s, _)| s).unwrap_or(name)
 }
 
 fn markers(prefix: &str) -> [String; 6] {

@@ -10,9 +10,10 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::pose::{angular_distance, EulerAngles};
-use crate::release::{stem, Release};
+use crate::release::Release;
 use crate::render::overlay::{contact_sheet, draw_annotation, MAX_TILE_PX};
 use crate::sample::{Annotation, Split};
 use crate::schema::Schema;

@@ -13,19 +13,7 @@ use crate::pose::EulerAngles;
 
 use super::{Label, Predictions, SplitSel};
 
-/// The file name of a path: the part after the last `/` or `\`.
-pub fn basename(s: &str) -> &str {
-    s.rsplit(['/', '\\']).next().unwrap_or(s)
-}
-
-/// A file name without its last extension (`a.b.jpg` → `a.b`); a name without a dot, or
-/// with its only dot in front, is its own stem.
-pub fn stem(name: &str) -> &str {
-    match name.rsplit_once('.') {
-        Some((s, ext)) if !s.is_empty() && !ext.is_empty() => s,
-        _ => name,
-    }
-}
+pub use crate::names::{basename, stem};
 
 /// Labels indexed by file name and by stem.
 pub(crate) struct LabelIndex<'a> {
@@ -178,20 +166,5 @@ pub(crate) fn missing_error(
             split.name(),
             shown.join(", ")
         ),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names_and_stems() {
-        assert_eq!(basename("a/b\\c.jpg"), "c.jpg");
-        assert_eq!(basename("c.jpg"), "c.jpg");
-        assert_eq!(stem("a.b.jpg"), "a.b");
-        assert_eq!(stem("noext"), "noext");
-        assert_eq!(stem(".hidden"), ".hidden");
-        assert_eq!(stem("trailing."), "trailing.");
     }
 }

@@ -7,8 +7,9 @@ use super::options::RederiveOptions;
 use super::RederiveRow;
 use crate::annotation::{points_from_arrays, pose_from_arrays};
 use crate::error::{Error, Result};
+use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
-use crate::release::{stem, Release};
+use crate::release::Release;
 use crate::sample::{Annotation, Split};
 use crate::schema::{detect, Schema};
 

@@ -297,10 +297,7 @@ fn source_name<R: Rng>(rng: &mut R, year: u32) -> String {
     }
 }
 
-/// The stem of a file name (without the last extension).
-pub fn stem(name: &str) -> &str {
-    name.rsplit_once('.').map(|(s, _)| s).unwrap_or(name)
-}
+use crate::names::stem;
 
 /// The head-image stem of a source file: its stem with spaces replaced by `_`.
 pub fn head_stem(source: &str) -> String {

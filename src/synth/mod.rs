@@ -484,7 +484,7 @@ pub fn generate_with_progress(
             .collect();
         for (ph, m) in chunk.iter().zip(made) {
             let (jpg, npz_bytes, h) = m?;
-            let stem = metadata::stem(&ph.image);
+            let stem = crate::names::stem(&ph.image);
             sink.write(
                 &format!("{}/{}", layout::images_dir(ph.split), ph.image),
                 &jpg,

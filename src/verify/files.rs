@@ -7,7 +7,8 @@ use serde_json::json;
 
 use super::report::{CheckResult, Status};
 use super::scan::{ImageFacts, NpzFacts, ScanFacts};
-use crate::release::{stem, Release};
+use crate::names::stem;
+use crate::release::Release;
 use crate::sample::Split;
 
 /// `layout`: the required files and folders exist; extra files and skipped entries are listed.
