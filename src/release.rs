@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::layout;
 use crate::limits::Limits;
 use crate::metadata::{parse_metadata, ColumnOverrides, Metadata};
-use crate::names::stem;
+use crate::names::{has_extension, stem};
 use crate::npz::{read_npz, NpyArray};
 use crate::sample::{Annotation, Sample, Split};
 use crate::schema::{detect, infer_bbox_format, Schema, SchemaOverrides};
@@ -41,6 +41,27 @@ pub struct SplitFiles {
     pub npz: Vec<String>,
     /// Other files in either folder, or in sub-folders of them (relative to the root).
     pub other: Vec<String>,
+    /// Positions in `npz`, ordered by stem: the index images pair through (a stem
+    /// order differs from the name order: `a-b.npz` < `a.npz`, but `a` < `a-b`).
+    #[serde(skip)]
+    npz_by_stem: Vec<u32>,
+}
+
+impl SplitFiles {
+    fn index_stems(&mut self) {
+        let mut order: Vec<u32> = (0..self.npz.len() as u32).collect();
+        order.sort_by(|&a, &b| stem(&self.npz[a as usize]).cmp(stem(&self.npz[b as usize])));
+        self.npz_by_stem = order;
+    }
+
+    /// The position in `npz` of the annotation file whose stem is `stem` (its
+    /// extension in any case: `Foo_0.NPZ` pairs with `Foo_0.jpg`).
+    pub fn npz_with_stem(&self, want: &str) -> Option<usize> {
+        self.npz_by_stem
+            .binary_search_by(|&i| stem(&self.npz[i as usize]).cmp(want))
+            .ok()
+            .map(|i| self.npz_by_stem[i] as usize)
+    }
 }
 
 /// A release opened read-only.
@@ -66,9 +87,7 @@ impl std::fmt::Debug for Release {
 }
 
 fn is_image_name(name: &str) -> bool {
-    name.rsplit_once('.')
-        .map(|(_, ext)| layout::IMAGE_EXTENSIONS.contains(&ext.to_ascii_lowercase().as_str()))
-        .unwrap_or(false)
+    has_extension(name, &layout::IMAGE_EXTENSIONS)
 }
 
 fn markers(prefix: &str) -> [String; 6] {
@@ -184,7 +203,7 @@ impl Release {
                     }
                     placed = true;
                 } else if let Some(name) = rel.strip_prefix(npz_dirs[i].as_str()) {
-                    if !name.contains('/') && name.to_ascii_lowercase().ends_with(".npz") {
+                    if !name.contains('/') && has_extension(name, &["npz"]) {
                         files.npz.push(name.to_string());
                     } else {
                         files.other.push(rel.to_string());
@@ -206,6 +225,7 @@ impl Release {
                 missing.push(layout::csv_path(split).to_string());
             }
             let f = splits.entry(split).or_default();
+            f.index_stems();
             // A folder is missing when nothing at all was found under it.
             for (found, dir) in [
                 (&f.images, layout::images_dir(split)),
@@ -252,6 +272,7 @@ impl Release {
             images: Vec::new(),
             npz: Vec::new(),
             other: Vec::new(),
+            npz_by_stem: Vec::new(),
         };
         self.splits.get(&split).unwrap_or(&EMPTY)
     }
@@ -418,8 +439,7 @@ impl Release {
 
     /// [`Release::npz_for`] as a position in the split's annotation list.
     pub fn npz_index_for(&self, split: Split, image: &str) -> Option<usize> {
-        let want = format!("{}.npz", stem(image));
-        self.files(split).npz.binary_search(&want).ok()
+        self.files(split).npz_with_stem(stem(image))
     }
 
     /// One sample: an image and its paired annotation.

@@ -4,7 +4,7 @@
 //! `\`). It matches a label whose file name is equal; otherwise a label whose stem (the name
 //! without its last extension) equals the value; otherwise a label whose stem equals the
 //! value's stem (so `Foo_0.png` finds `Foo_0.jpg`). More than one candidate at the first step
-//! that finds any is an ambiguity, which is an error.
+//! that finds any is an ambiguity, which is an error. Names are compared in NFC.
 
 use std::collections::HashMap;
 
@@ -13,6 +13,7 @@ use crate::pose::EulerAngles;
 
 use super::{Label, Predictions, SplitSel};
 
+use crate::names::nfc;
 pub use crate::names::{basename, stem};
 
 /// Labels indexed by file name and by stem.
@@ -42,7 +43,10 @@ impl<'a> LabelIndex<'a> {
     }
 
     fn lookup(&self, value: &str) -> Lookup {
-        let name = basename(value);
+        // Label names come from the listing, which is in NFC; a predictions file
+        // written on macOS may hold the decomposed form.
+        let value = nfc(value);
+        let name = basename(&value);
         let s = stem(name);
         let steps = [
             self.by_name.get(name),

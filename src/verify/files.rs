@@ -85,9 +85,10 @@ pub fn pairing(release: &Release) -> CheckResult {
         no_npz.sort_unstable();
         no_img.sort_unstable();
         let dup_stems = f.images.len() - imgs.len();
+        let dup_npz_stems = f.npz.len() - npz.len();
         counts.insert(
             split.name(),
-            json!({"images_without_npz": no_npz.len(), "npz_without_image": no_img.len(), "images_sharing_a_stem": dup_stems}),
+            json!({"images_without_npz": no_npz.len(), "npz_without_image": no_img.len(), "images_sharing_a_stem": dup_stems, "npz_sharing_a_stem": dup_npz_stems}),
         );
         orphans.extend(
             no_npz
@@ -102,6 +103,11 @@ pub fn pairing(release: &Release) -> CheckResult {
         if dup_stems > 0 {
             orphans.push(format!(
                 "{split}: {dup_stems} image(s) share a stem with another image"
+            ));
+        }
+        if dup_npz_stems > 0 {
+            orphans.push(format!(
+                "{split}: {dup_npz_stems} annotation file(s) share a stem with another (e.g. Foo.npz and Foo.NPZ)"
             ));
         }
     }

@@ -321,7 +321,11 @@ pub fn greedy(csvs: &Csvs, p: &Profile) -> CheckResult {
         )
 }
 
-/// `links.head_to_source`.
+/// The share of heads the naming scheme must link for an unlinked head to fail
+/// `links.head_to_source` (below it, the scheme is in doubt and it warns).
+pub const LINK_SCHEME_SHARE: f64 = 0.95;
+
+/// `links.head_to_source`: every head names its source row, in its own split.
 pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
     let id = "links.head_to_source";
     let (tr, te) = match csvs.both() {
@@ -361,8 +365,12 @@ pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
             }
         }
     }
+    // When the scheme links nearly every head, an unlinked head is a missing
+    // source row (no uploader to check disjointness by, no licence to attribute):
+    // a failure. Below the bar the scheme itself is in doubt: a warning.
+    let scheme_holds = (linked + cross.len()) as f64 >= LINK_SCHEME_SHARE * total as f64;
     let status = Status::from_flags(
-        !cross.is_empty(),
+        !cross.is_empty() || (scheme_holds && !unlinked.is_empty()),
         !unlinked.is_empty() || !ambiguous.is_empty(),
     );
     let scheme = if linked + cross.len() == 0 && total > 0 {
@@ -370,12 +378,19 @@ pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
     } else {
         "<source stem>_<k>.<ext>"
     };
-    let message = format!(
+    let mut message = format!(
         "scheme {scheme}: {linked} of {total} heads linked to a source of their split, {} to the other split, {} unlinked, {} ambiguous",
         cross.len(),
         unlinked.len(),
         ambiguous.len()
     );
+    if !unlinked.is_empty() {
+        message.push_str(if scheme_holds {
+            "; an unlinked head has no source row (no uploader, no licence)"
+        } else {
+            "; the naming scheme links under 95% of the heads, so it is unclear how heads name their sources"
+        });
+    }
     CheckResult::new(id, status, message)
         .values(json!({"linked": total, "other_split": 0}), json!({"scheme": scheme, "linked": linked, "other_split": cross.len(), "unlinked": unlinked.len(), "ambiguous": ambiguous.len()}))
         .examples(cross.into_iter().chain(ambiguous).chain(unlinked.into_iter().map(|u| format!("{u}: no source row"))))
