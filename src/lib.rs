@@ -37,6 +37,7 @@ pub mod greedy;
 pub mod inspect;
 pub mod layout;
 pub mod limits;
+pub mod manifest;
 pub mod link;
 pub mod listing;
 pub mod metadata;

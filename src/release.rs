@@ -297,6 +297,15 @@ impl Release {
         self.source.entries().get(&format!("{}{rel}", self.root))
     }
 
+    /// Every file under the root: root-relative path and size, sorted by path.
+    pub fn file_paths(&self) -> impl Iterator<Item = (&str, u64)> + '_ {
+        let root = self.root.as_str();
+        self.source
+            .entries()
+            .iter()
+            .filter_map(move |(k, e)| k.strip_prefix(root).map(|rel| (rel, e.size)))
+    }
+
     /// Root-relative path of a split's image.
     pub fn image_path(&self, split: Split, image: &str) -> String {
         format!("{}/{image}", layout::images_dir(split))

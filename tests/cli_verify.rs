@@ -185,7 +185,9 @@ const FAULTS: &[Fault] = &[
                 set(&mut rows[0], col(h, "filename"), &file)
             });
         },
-        &["sources.disjoint"],
+        // The test row that was overwritten no longer names its heads' source:
+        // they are unlinked, which fails the link check (the scheme links > 95%).
+        &["sources.disjoint", "links.head_to_source"],
     ),
     (
         "truncated JPEG",

@@ -1,0 +1,408 @@
+//! Pinning a copy: a manifest of every file of the release (root-relative path,
+//! size, SHA-256), and the comparison of a copy against a manifest, or against a
+//! `sha256sum` / `md5sum` file as data repositories publish them.
+//!
+//! Paths are relative to the release root, so the folder, the folder holding it,
+//! the zip and a zip holding the zip give the same manifest, byte for byte.
+
+use std::collections::BTreeMap;
+
+use md5::Md5;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::error::{Error, Result};
+use crate::release::Release;
+use crate::sample::Split;
+use crate::schema::Schema;
+
+/// The digest a manifest or checksum file uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DigestKind {
+    /// SHA-256 (what `manifest` writes and `sha256sum` prints).
+    Sha256,
+    /// MD5 (`md5sum`).
+    Md5,
+}
+
+impl DigestKind {
+    /// The lower-case hex digest of `bytes`.
+    pub fn hex(self, bytes: &[u8]) -> String {
+        match self {
+            DigestKind::Sha256 => hex::encode(Sha256::digest(bytes)),
+            DigestKind::Md5 => hex::encode(Md5::digest(bytes)),
+        }
+    }
+
+    /// The number of hex digits of this digest.
+    pub fn hex_len(self) -> usize {
+        match self {
+            DigestKind::Sha256 => 64,
+            DigestKind::Md5 => 32,
+        }
+    }
+
+    /// `"sha256"` or `"md5"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            DigestKind::Sha256 => "sha256",
+            DigestKind::Md5 => "md5",
+        }
+    }
+}
+
+/// One file of a manifest.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ManifestFile {
+    /// Path relative to the release root, `/`-separated, NFC.
+    pub path: String,
+    /// Size in bytes.
+    pub size: u64,
+    /// Lower-case hex SHA-256 of the bytes.
+    pub sha256: String,
+}
+
+/// What one split holds, as counted when the manifest was written.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SplitCounts {
+    /// Head images.
+    pub head_images: usize,
+    /// Annotation files.
+    pub annotations: usize,
+    /// Rows of the split's metadata CSV (`null` when it cannot be read).
+    pub source_rows: Option<usize>,
+}
+
+/// A manifest: one JSON document pinning a copy of the release.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Manifest {
+    /// `"bengal-hp"`.
+    pub tool: String,
+    /// The tool's version.
+    pub version: String,
+    /// The annotation schema detected (`null` when none was).
+    pub schema: Option<Schema>,
+    /// Counts per split.
+    pub counts: BTreeMap<Split, SplitCounts>,
+    /// How many files, and their total size in bytes.
+    pub total_files: usize,
+    /// Total size in bytes.
+    pub total_bytes: u64,
+    /// Every file, sorted by path.
+    pub files: Vec<ManifestFile>,
+}
+
+/// Digests every file of the release (in parallel, each read once, bounded by the
+/// entry limit). `progress` is called with 1 per file.
+pub fn build(release: &Release, progress: &(dyn Fn(u64) + Sync)) -> Result<Manifest> {
+    let paths: Vec<(&str, u64)> = release.file_paths().collect();
+    let files = paths
+        .par_iter()
+        .map(|&(path, _)| {
+            let bytes = release.read(path)?;
+            progress(1);
+            Ok(ManifestFile {
+                path: path.to_string(),
+                size: bytes.len() as u64,
+                sha256: DigestKind::Sha256.hex(&bytes),
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let counts = Split::ALL
+        .into_iter()
+        .map(|s| {
+            let f = release.files(s);
+            let rows = release.metadata(s).ok().map(|m| m.records.len());
+            (
+                s,
+                SplitCounts {
+                    head_images: f.images.len(),
+                    annotations: f.npz.len(),
+                    source_rows: rows,
+                },
+            )
+        })
+        .collect();
+    Ok(Manifest {
+        tool: "bengal-hp".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        schema: release.detect_schema().ok(),
+        counts,
+        total_files: files.len(),
+        total_bytes: files.iter().map(|f| f.size).sum(),
+        files,
+    })
+}
+
+impl Manifest {
+    /// The pretty-printed JSON document, ending with a newline.
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("a manifest always serialises");
+        s.push('\n');
+        s
+    }
+
+    /// The `sha256sum` text format: `<digest>  <path>` per line.
+    pub fn to_sha256sum(&self) -> String {
+        self.files
+            .iter()
+            .map(|f| format!("{}  {}\n", f.sha256, f.path))
+            .collect()
+    }
+}
+
+/// One file a manifest or checksum file expects.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ExpectedFile {
+    /// Root-relative path.
+    pub path: String,
+    /// Size, when the file says it (a manifest does; checksum files don't).
+    pub size: Option<u64>,
+    /// Lower-case hex digest.
+    pub digest: String,
+}
+
+/// What a manifest or checksum file expects of a copy.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Expected {
+    /// The file it was read from.
+    pub source: String,
+    /// Which digest it holds.
+    pub kind: DigestKind,
+    /// The files, in the order given.
+    pub files: Vec<ExpectedFile>,
+}
+
+#[derive(Deserialize)]
+struct ManifestIn {
+    files: Vec<ManifestFile>,
+}
+
+/// Reads a manifest written by [`Manifest::to_json`], or a `sha256sum` / `md5sum`
+/// text file (`<hex>  <path>` or `<hex> *<path>` per line; `#` lines and blank
+/// lines skipped). Paths lose a leading `./`; when every path starts with one
+/// common folder (`Bengal-HP_RU/train.csv`), it is taken as the root and dropped.
+pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let bad = |line: usize, msg: String| Error::Invalid(format!("{source}:{line}: {msg}"));
+    let (kind, mut files) = if text.trim_start().starts_with('{') {
+        let m: ManifestIn = serde_json::from_str(text)
+            .map_err(|e| Error::Invalid(format!("{source}: not a bengal-hp manifest: {e}")))?;
+        let files = m
+            .files
+            .into_iter()
+            .map(|f| ExpectedFile {
+                path: f.path,
+                size: Some(f.size),
+                digest: f.sha256.to_ascii_lowercase(),
+            })
+            .collect();
+        (DigestKind::Sha256, files)
+    } else {
+        let mut kind = None;
+        let mut files = Vec::new();
+        for (i, line) in text.lines().enumerate() {
+            let line = line.trim_end_matches('\r');
+            if line.trim().is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let (digest, rest) = line
+                .split_once(' ')
+                .ok_or_else(|| bad(i + 1, format!("expected `<digest>  <path>`, found {line:?}")))?;
+            let path = rest
+                .strip_prefix(' ')
+                .or_else(|| rest.strip_prefix('*'))
+                .unwrap_or(rest);
+            let k = match digest.len() {
+                64 => DigestKind::Sha256,
+                32 => DigestKind::Md5,
+                n => {
+                    return Err(bad(
+                        i + 1,
+                        format!("a digest of {n} characters: neither SHA-256 (64) nor MD5 (32)"),
+                    ))
+                }
+            };
+            if !digest.bytes().all(|b| b.is_ascii_hexdigit()) {
+                return Err(bad(i + 1, format!("{digest:?} is not a hex digest")));
+            }
+            if *kind.get_or_insert(k) != k {
+                return Err(bad(i + 1, "SHA-256 and MD5 digests mixed in one file".into()));
+            }
+            files.push(ExpectedFile {
+                path: path.replace('\\', "/"),
+                size: None,
+                digest: digest.to_ascii_lowercase(),
+            });
+        }
+        let kind = kind.ok_or_else(|| Error::Invalid(format!("{source}: no digests in it")))?;
+        (kind, files)
+    };
+    for f in &mut files {
+        while let Some(p) = f.path.strip_prefix("./") {
+            f.path = p.to_string();
+        }
+        f.path = crate::names::nfc(&f.path).into_owned();
+    }
+    strip_common_root(&mut files);
+    Ok(Expected {
+        source: source.to_string(),
+        kind,
+        files,
+    })
+}
+
+/// Drops one leading folder that every path shares, when the paths under it look
+/// like a release root (one of them is `train.csv` or `test.csv`, or starts with
+/// `train/` or `test/`).
+fn strip_common_root(files: &mut [ExpectedFile]) {
+    let Some(first) = files.first().and_then(|f| f.path.split_once('/')).map(|x| x.0) else {
+        return;
+    };
+    let prefix = format!("{first}/");
+    let all = files.iter().all(|f| f.path.starts_with(&prefix));
+    let looks_like_root = files.iter().any(|f| {
+        let rel = &f.path[prefix.len().min(f.path.len())..];
+        rel == "train.csv" || rel == "test.csv" || rel.starts_with("train/") || rel.starts_with("test/")
+    });
+    if all && looks_like_root && first != "train" && first != "test" {
+        for f in files.iter_mut() {
+            f.path = f.path[prefix.len()..].to_string();
+        }
+    }
+}
+
+/// A file of the copy, as [`compare`] sees it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ActualFile {
+    /// Root-relative path.
+    pub path: String,
+    /// Size in bytes.
+    pub size: u64,
+    /// Digest of the kind the expectation uses; `None` when it could not be read.
+    pub digest: Option<String>,
+}
+
+/// How a copy differs from a manifest.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize)]
+pub struct Comparison {
+    /// Files that match.
+    pub matched: usize,
+    /// Expected, not present.
+    pub missing: Vec<String>,
+    /// Present, not expected.
+    pub extra: Vec<String>,
+    /// Present with another size or digest: `path: what differs`.
+    pub changed: Vec<String>,
+}
+
+impl Comparison {
+    /// True when nothing is missing, extra or changed.
+    pub fn is_clean(&self) -> bool {
+        self.missing.is_empty() && self.extra.is_empty() && self.changed.is_empty()
+    }
+}
+
+/// Compares the files of a copy with what a manifest expects.
+pub fn compare(expected: &Expected, actual: &[ActualFile]) -> Comparison {
+    let want: BTreeMap<&str, &ExpectedFile> =
+        expected.files.iter().map(|f| (f.path.as_str(), f)).collect();
+    let have: BTreeMap<&str, &ActualFile> = actual.iter().map(|f| (f.path.as_str(), f)).collect();
+    let mut c = Comparison::default();
+    for (path, e) in &want {
+        let Some(a) = have.get(path) else {
+            c.missing.push(path.to_string());
+            continue;
+        };
+        if let Some(size) = e.size.filter(|&s| s != a.size) {
+            c.changed.push(format!("{path}: {} bytes, expected {size}", a.size));
+        } else {
+            match &a.digest {
+                None => c.changed.push(format!("{path}: could not be read")),
+                Some(d) if *d != e.digest => c.changed.push(format!(
+                    "{path}: {} {}…, expected {}…",
+                    expected.kind.name(),
+                    &d[..12.min(d.len())],
+                    &e.digest[..12.min(e.digest.len())]
+                )),
+                Some(_) => c.matched += 1,
+            }
+        }
+    }
+    c.extra = have
+        .keys()
+        .filter(|p| !want.contains_key(*p))
+        .map(|p| p.to_string())
+        .collect();
+    c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn digests_match_the_reference_values() {
+        // FIPS 180-2 and RFC 1321 test vectors.
+        assert_eq!(
+            DigestKind::Sha256.hex(b"abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+        assert_eq!(DigestKind::Md5.hex(b"abc"), "900150983cd24fb0d6963f7d28e17f72");
+    }
+
+    #[test]
+    fn checksum_files_in_both_spellings() {
+        let text = "# made by sha256sum\n\
+            ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad  ./Bengal-HP_RU/train.csv\r\n\
+            BA7816BF8F01CFEA414140DE5DAE2223B00361A396177A9CB410FF61F20015AD *Bengal-HP_RU/train/npz_train/a.npz\n\n";
+        let e = parse_expected("sums.txt", text).unwrap();
+        assert_eq!(e.kind, DigestKind::Sha256);
+        let paths: Vec<&str> = e.files.iter().map(|f| f.path.as_str()).collect();
+        assert_eq!(paths, ["train.csv", "train/npz_train/a.npz"]);
+        assert!(e.files.iter().all(|f| f.digest.starts_with("ba7816") && f.size.is_none()));
+        let md5 = parse_expected("m", "900150983cd24fb0d6963f7d28e17f72  test.csv\n").unwrap();
+        assert_eq!(md5.kind, DigestKind::Md5);
+        assert_eq!(md5.files[0].path, "test.csv");
+    }
+
+    #[test]
+    fn bad_checksum_lines_name_the_line() {
+        let e = parse_expected("s.txt", "abc  x\n").unwrap_err().to_string();
+        assert!(e.contains("s.txt:1: a digest of 3 characters"), "{e}");
+        let mixed = format!("{}  a\n{}  b\n", "0".repeat(64), "1".repeat(32));
+        let e = parse_expected("s.txt", &mixed).unwrap_err().to_string();
+        assert!(e.contains("s.txt:2: SHA-256 and MD5 digests mixed"), "{e}");
+        let e = parse_expected("s.txt", "\n# only comments\n").unwrap_err().to_string();
+        assert!(e.contains("no digests"), "{e}");
+    }
+
+    #[test]
+    fn comparison_names_missing_extra_and_changed() {
+        let exp = Expected {
+            source: "m".into(),
+            kind: DigestKind::Sha256,
+            files: vec![
+                ExpectedFile { path: "a".into(), size: Some(3), digest: "aa".repeat(32) },
+                ExpectedFile { path: "b".into(), size: Some(3), digest: "bb".repeat(32) },
+                ExpectedFile { path: "c".into(), size: Some(3), digest: "cc".repeat(32) },
+                ExpectedFile { path: "d".into(), size: Some(3), digest: "dd".repeat(32) },
+            ],
+        };
+        let act = |p: &str, size, d: &str| ActualFile { path: p.into(), size, digest: Some(d.repeat(32)) };
+        let got = compare(
+            &exp,
+            &[act("a", 3, "aa"), act("b", 4, "bb"), act("c", 3, "ee"), act("z", 1, "00")],
+        );
+        assert_eq!(got.matched, 1);
+        assert_eq!(got.missing, ["d"]);
+        assert_eq!(got.extra, ["z"]);
+        assert_eq!(
+            got.changed,
+            ["b: 4 bytes, expected 3", "c: sha256 eeeeeeeeeeee…, expected cccccccccccc…"]
+        );
+        assert!(!got.is_clean());
+    }
+}
