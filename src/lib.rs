@@ -23,7 +23,7 @@
 //!
 //! let profile = Profile::from_json("expected.json", &std::fs::read_to_string(
 //!     concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mini/expected.json")).unwrap())?;
-//! let report = verify(&release, &VerifyOptions { profile, deep: false }, &|_| {});
+//! let report = verify(&release, &VerifyOptions { profile, ..Default::default() }, &|_| {});
 //! assert!(report.ok);
 //! # Ok::<(), bengal_hp::Error>(())
 //! ```
@@ -37,9 +37,9 @@ pub mod greedy;
 pub mod inspect;
 pub mod layout;
 pub mod limits;
-pub mod manifest;
 pub mod link;
 pub mod listing;
+pub mod manifest;
 pub mod metadata;
 pub mod names;
 pub mod npz;

@@ -208,9 +208,12 @@ pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
             if line.trim().is_empty() || line.starts_with('#') {
                 continue;
             }
-            let (digest, rest) = line
-                .split_once(' ')
-                .ok_or_else(|| bad(i + 1, format!("expected `<digest>  <path>`, found {line:?}")))?;
+            let (digest, rest) = line.split_once(' ').ok_or_else(|| {
+                bad(
+                    i + 1,
+                    format!("expected `<digest>  <path>`, found {line:?}"),
+                )
+            })?;
             let path = rest
                 .strip_prefix(' ')
                 .or_else(|| rest.strip_prefix('*'))
@@ -229,7 +232,10 @@ pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
                 return Err(bad(i + 1, format!("{digest:?} is not a hex digest")));
             }
             if *kind.get_or_insert(k) != k {
-                return Err(bad(i + 1, "SHA-256 and MD5 digests mixed in one file".into()));
+                return Err(bad(
+                    i + 1,
+                    "SHA-256 and MD5 digests mixed in one file".into(),
+                ));
             }
             files.push(ExpectedFile {
                 path: path.replace('\\', "/"),
@@ -258,14 +264,21 @@ pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
 /// like a release root (one of them is `train.csv` or `test.csv`, or starts with
 /// `train/` or `test/`).
 fn strip_common_root(files: &mut [ExpectedFile]) {
-    let Some(first) = files.first().and_then(|f| f.path.split_once('/')).map(|x| x.0) else {
+    let Some(first) = files
+        .first()
+        .and_then(|f| f.path.split_once('/'))
+        .map(|x| x.0)
+    else {
         return;
     };
     let prefix = format!("{first}/");
     let all = files.iter().all(|f| f.path.starts_with(&prefix));
     let looks_like_root = files.iter().any(|f| {
         let rel = &f.path[prefix.len().min(f.path.len())..];
-        rel == "train.csv" || rel == "test.csv" || rel.starts_with("train/") || rel.starts_with("test/")
+        rel == "train.csv"
+            || rel == "test.csv"
+            || rel.starts_with("train/")
+            || rel.starts_with("test/")
     });
     if all && looks_like_root && first != "train" && first != "test" {
         for f in files.iter_mut() {
@@ -307,8 +320,11 @@ impl Comparison {
 
 /// Compares the files of a copy with what a manifest expects.
 pub fn compare(expected: &Expected, actual: &[ActualFile]) -> Comparison {
-    let want: BTreeMap<&str, &ExpectedFile> =
-        expected.files.iter().map(|f| (f.path.as_str(), f)).collect();
+    let want: BTreeMap<&str, &ExpectedFile> = expected
+        .files
+        .iter()
+        .map(|f| (f.path.as_str(), f))
+        .collect();
     let have: BTreeMap<&str, &ActualFile> = actual.iter().map(|f| (f.path.as_str(), f)).collect();
     let mut c = Comparison::default();
     for (path, e) in &want {
@@ -317,7 +333,8 @@ pub fn compare(expected: &Expected, actual: &[ActualFile]) -> Comparison {
             continue;
         };
         if let Some(size) = e.size.filter(|&s| s != a.size) {
-            c.changed.push(format!("{path}: {} bytes, expected {size}", a.size));
+            c.changed
+                .push(format!("{path}: {} bytes, expected {size}", a.size));
         } else {
             match &a.digest {
                 None => c.changed.push(format!("{path}: could not be read")),
@@ -350,7 +367,10 @@ mod tests {
             DigestKind::Sha256.hex(b"abc"),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
         );
-        assert_eq!(DigestKind::Md5.hex(b"abc"), "900150983cd24fb0d6963f7d28e17f72");
+        assert_eq!(
+            DigestKind::Md5.hex(b"abc"),
+            "900150983cd24fb0d6963f7d28e17f72"
+        );
     }
 
     #[test]
@@ -362,7 +382,10 @@ mod tests {
         assert_eq!(e.kind, DigestKind::Sha256);
         let paths: Vec<&str> = e.files.iter().map(|f| f.path.as_str()).collect();
         assert_eq!(paths, ["train.csv", "train/npz_train/a.npz"]);
-        assert!(e.files.iter().all(|f| f.digest.starts_with("ba7816") && f.size.is_none()));
+        assert!(e
+            .files
+            .iter()
+            .all(|f| f.digest.starts_with("ba7816") && f.size.is_none()));
         let md5 = parse_expected("m", "900150983cd24fb0d6963f7d28e17f72  test.csv\n").unwrap();
         assert_eq!(md5.kind, DigestKind::Md5);
         assert_eq!(md5.files[0].path, "test.csv");
@@ -375,7 +398,9 @@ mod tests {
         let mixed = format!("{}  a\n{}  b\n", "0".repeat(64), "1".repeat(32));
         let e = parse_expected("s.txt", &mixed).unwrap_err().to_string();
         assert!(e.contains("s.txt:2: SHA-256 and MD5 digests mixed"), "{e}");
-        let e = parse_expected("s.txt", "\n# only comments\n").unwrap_err().to_string();
+        let e = parse_expected("s.txt", "\n# only comments\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("no digests"), "{e}");
     }
 
@@ -385,23 +410,51 @@ mod tests {
             source: "m".into(),
             kind: DigestKind::Sha256,
             files: vec![
-                ExpectedFile { path: "a".into(), size: Some(3), digest: "aa".repeat(32) },
-                ExpectedFile { path: "b".into(), size: Some(3), digest: "bb".repeat(32) },
-                ExpectedFile { path: "c".into(), size: Some(3), digest: "cc".repeat(32) },
-                ExpectedFile { path: "d".into(), size: Some(3), digest: "dd".repeat(32) },
+                ExpectedFile {
+                    path: "a".into(),
+                    size: Some(3),
+                    digest: "aa".repeat(32),
+                },
+                ExpectedFile {
+                    path: "b".into(),
+                    size: Some(3),
+                    digest: "bb".repeat(32),
+                },
+                ExpectedFile {
+                    path: "c".into(),
+                    size: Some(3),
+                    digest: "cc".repeat(32),
+                },
+                ExpectedFile {
+                    path: "d".into(),
+                    size: Some(3),
+                    digest: "dd".repeat(32),
+                },
             ],
         };
-        let act = |p: &str, size, d: &str| ActualFile { path: p.into(), size, digest: Some(d.repeat(32)) };
+        let act = |p: &str, size, d: &str| ActualFile {
+            path: p.into(),
+            size,
+            digest: Some(d.repeat(32)),
+        };
         let got = compare(
             &exp,
-            &[act("a", 3, "aa"), act("b", 4, "bb"), act("c", 3, "ee"), act("z", 1, "00")],
+            &[
+                act("a", 3, "aa"),
+                act("b", 4, "bb"),
+                act("c", 3, "ee"),
+                act("z", 1, "00"),
+            ],
         );
         assert_eq!(got.matched, 1);
         assert_eq!(got.missing, ["d"]);
         assert_eq!(got.extra, ["z"]);
         assert_eq!(
             got.changed,
-            ["b: 4 bytes, expected 3", "c: sha256 eeeeeeeeeeee…, expected cccccccccccc…"]
+            [
+                "b: 4 bytes, expected 3",
+                "c: sha256 eeeeeeeeeeee…, expected cccccccccccc…"
+            ]
         );
         assert!(!got.is_clean());
     }

@@ -62,13 +62,17 @@ fn mini_fixture_is_clean_on_dir_parent_and_zips() {
     let nested = tmp.path().join("nested.zip");
     zip_dir(&mini(), &nested, "Bengal-HP_RU/");
     let parent = mini().parent().unwrap().to_path_buf();
+    // The fixture's own manifest, so that files.manifest runs (and passes) too.
+    let manifest = tmp.path().join("manifest.json");
+    let (code, _, err) = run(&["manifest", s(&mini()), "-o", s(&manifest), "-q"]);
+    assert_eq!(code, 0, "{err}");
     for p in [mini(), parent, top, nested] {
-        let (code, v) = verify_json(&p, &["--deep"]);
+        let (code, v) = verify_json(&p, &["--deep", "--manifest", s(&manifest)]);
         assert_eq!(code, 0, "{p:?}: {v:#}");
         assert_eq!(v["ok"], true);
         assert_eq!(v["profile"], "mini");
         let checks = v["checks"].as_array().unwrap();
-        assert_eq!(checks.len(), 15);
+        assert_eq!(checks.len(), 16);
         for c in checks {
             assert_eq!(c["status"], "pass", "{p:?}: {c:#}");
             for k in ["id", "status", "message", "expected", "actual", "examples"] {

@@ -2,6 +2,7 @@
 
 mod eval;
 mod inspect;
+mod manifest;
 mod rederive;
 mod show;
 mod stats;
@@ -43,6 +44,7 @@ enum Command {
     Show(show::ShowArgs),
     Eval(eval::EvalArgs),
     Inspect(inspect::InspectArgs),
+    Manifest(manifest::ManifestArgs),
     Synth(synth::SynthArgs),
 }
 
@@ -276,6 +278,7 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Inspect(a) => inspect::run(a),
+        Command::Manifest(a) => manifest::run(a),
         Command::Rederive(a) => rederive::run(a),
         Command::Stats(a) => stats::run(a),
         Command::Show(a) => show::run(a),

@@ -11,11 +11,13 @@ use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
 
 /// Check that a copy of the release is the one the paper describes.
 ///
-/// Runs 15 checks, each ending pass, warn, fail or skip: layout, counts.head_images,
+/// Runs 16 checks, each ending pass, warn, fail or skip: layout, counts.head_images,
 /// counts.source_images, counts.uploaders, pairing, uploaders.disjoint,
 /// sources.disjoint, split.greedy (re-runs the paper's 80% greedy uploader split),
 /// links.head_to_source, annotations.schema, annotations.finite, annotations.ranges,
-/// images.decode, images.duplicates, metadata.licenses.
+/// images.decode, images.duplicates, metadata.licenses, files.manifest (with
+/// --manifest FILE: every file's size and digest against a manifest written by
+/// `bengal-hp manifest`, or a sha256sum / md5sum file; skipped without one).
 ///
 /// Expected figures come from the built-in profile "paper" (10,494 / 2,400 heads,
 /// 2,876 / 715 sources, 21 / 275 uploaders) or from --expect FILE:
@@ -29,6 +31,7 @@ use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
 ///   bengal-hp verify Bengal-HP_RU.zip
 ///   bengal-hp verify ~/data/Bengal-HP_RU --deep --format json > verify.json
 ///   bengal-hp verify fixtures/mini --expect fixtures/mini/expected.json
+///   bengal-hp verify Bengal-HP_RU.zip --manifest manifest.json
 #[derive(Debug, Args)]
 #[command(verbatim_doc_comment)]
 pub struct VerifyArgs {
@@ -42,6 +45,10 @@ pub struct VerifyArgs {
     /// perceptual hash) and look for near-duplicate images across splits.
     #[arg(long)]
     pub deep: bool,
+    /// Compare every file with a manifest (`bengal-hp manifest`) or a sha256sum /
+    /// md5sum file: missing, extra and changed files fail `files.manifest`.
+    #[arg(long, value_name = "FILE")]
+    pub manifest: Option<PathBuf>,
     #[command(flatten)]
     pub release: ReleaseArgs,
     #[command(flatten)]
@@ -57,6 +64,19 @@ pub fn run(a: VerifyArgs) -> Result<ExitCode> {
         }
         None => Profile::paper(),
     };
+    let manifest = match &a.manifest {
+        Some(p) => {
+            let limit = a.release.open_options()?.limits.max_entry_bytes;
+            let bytes = bengal_hp::source::read_file_limited(p, limit)?;
+            let text = String::from_utf8(bytes)
+                .map_err(|_| anyhow::anyhow!("{}: manifest is not UTF-8 text", p.display()))?;
+            Some(bengal_hp::manifest::parse_expected(
+                &p.display().to_string(),
+                &text,
+            )?)
+        }
+        None => None,
+    };
     let release = a.release.open(&a.path)?;
     let quiet = a.out.quiet || a.out.format == FormatArg::Json;
     let bar = progress_bar(scan_len(&release), quiet, "verifying");
@@ -65,6 +85,7 @@ pub fn run(a: VerifyArgs) -> Result<ExitCode> {
         &VerifyOptions {
             profile,
             deep: a.deep,
+            manifest,
         },
         &|n| {
             if let Some(b) = &bar {

@@ -5,6 +5,7 @@
 //! one parallel pass over the files ([`scan`]).
 
 pub mod files;
+pub mod manifest;
 pub mod near;
 pub mod profile;
 pub mod report;
@@ -24,6 +25,9 @@ pub struct VerifyOptions {
     /// Decode every image (strict JPEG decoding of the whole stream, luma plane
     /// rebuilt) and compare perceptual hashes.
     pub deep: bool,
+    /// A manifest or checksum file to compare every file with (`files.manifest`;
+    /// skipped without one). Its digests are taken in the same pass as the scan.
+    pub manifest: Option<crate::manifest::Expected>,
 }
 
 impl Default for VerifyOptions {
@@ -31,12 +35,13 @@ impl Default for VerifyOptions {
         VerifyOptions {
             profile: Profile::paper(),
             deep: false,
+            manifest: None,
         }
     }
 }
 
 /// Every check id, in report order.
-pub const CHECK_IDS: [&str; 15] = [
+pub const CHECK_IDS: [&str; 16] = [
     "layout",
     "counts.head_images",
     "counts.source_images",
@@ -52,6 +57,7 @@ pub const CHECK_IDS: [&str; 15] = [
     "images.decode",
     "images.duplicates",
     "metadata.licenses",
+    "files.manifest",
 ];
 
 /// Runs every check. `progress` is called with 1 per file read (see
@@ -79,11 +85,13 @@ pub fn verify(
         checks.push(sources::links(release, &csvs));
         sources::licenses(&csvs)
     };
-    let facts = scan::scan(release, schema.as_ref(), opts.deep, progress);
+    let digest = opts.manifest.as_ref().map(|m| m.kind);
+    let facts = scan::scan(release, schema.as_ref(), opts.deep, digest, progress);
     checks.extend(files::annotations(release, &facts, schema_error.as_deref()));
     checks.push(files::decode(release, &facts, opts.deep));
     checks.push(files::duplicates(release, &facts, opts.deep));
     checks.push(licenses);
+    checks.push(manifest::check(release, &facts, opts.manifest.as_ref()));
     debug_assert_eq!(
         checks.iter().map(|c| c.id.as_str()).collect::<Vec<_>>(),
         CHECK_IDS

@@ -5,6 +5,7 @@
 use rayon::prelude::*;
 
 use crate::annotation::annotation_from_arrays;
+use crate::manifest::DigestKind;
 use crate::npz::read_npz;
 use crate::release::{image_dimensions, Release};
 use crate::sample::{Annotation, Split};
@@ -43,6 +44,8 @@ pub struct ImageFacts {
     pub hash: Option<[u8; 32]>,
     /// Perceptual (gradient) hash of the decoded pixels (only with `deep`).
     pub phash: Option<u64>,
+    /// Hex digest of the bytes, of the kind a manifest asks for (only with one).
+    pub digest: Option<Box<str>>,
     /// Problems, if any.
     pub problems: Option<Box<ImageProblems>>,
 }
@@ -97,6 +100,8 @@ pub struct NpzFacts {
     pub landmarks_outside: u32,
     /// Landmarks checked against the image size.
     pub landmarks_checked: u32,
+    /// Hex digest of the bytes, of the kind a manifest asks for (only with one).
+    pub digest: Option<Box<str>>,
 }
 
 impl NpzFacts {
@@ -231,7 +236,13 @@ fn extension_format(name: &str) -> Option<image::ImageFormat> {
     image::ImageFormat::from_extension(name.rsplit_once('.')?.1)
 }
 
-fn scan_image(release: &Release, split: Split, index: usize, deep: bool) -> ImageFacts {
+fn scan_image(
+    release: &Release,
+    split: Split,
+    index: usize,
+    deep: bool,
+    digest: Option<DigestKind>,
+) -> ImageFacts {
     let mut f = ImageFacts {
         split,
         index,
@@ -239,6 +250,7 @@ fn scan_image(release: &Release, split: Split, index: usize, deep: bool) -> Imag
         missing_eoi: false,
         hash: None,
         phash: None,
+        digest: None,
         problems: None,
     };
     let name = f.name(release);
@@ -251,6 +263,7 @@ fn scan_image(release: &Release, split: Split, index: usize, deep: bool) -> Imag
         }
     };
     f.hash = Some(*blake3::hash(&bytes).as_bytes());
+    f.digest = digest.map(|k| k.hex(&bytes).into());
     if bytes.is_empty() {
         f.problems_mut().error = Some(format!("{}: empty file", release.display(&rel)));
         return f;
@@ -310,6 +323,7 @@ fn scan_npz(
     index: usize,
     schema: Option<&Schema>,
     size: Option<(u32, u32)>,
+    digest: Option<DigestKind>,
 ) -> NpzFacts {
     let mut f = NpzFacts {
         split,
@@ -323,11 +337,13 @@ fn scan_npz(
         has_pose: false,
         landmarks_outside: 0,
         landmarks_checked: 0,
+        digest: None,
     };
     let rel = release.npz_path(split, f.name(release));
     let shown = release.display(&rel);
     let ann = release
         .read(&rel)
+        .inspect(|b| f.digest = digest.map(|k| k.hex(b).into()))
         .and_then(|b| read_npz(&shown, &b, release.options().limits.max_entry_bytes))
         .and_then(|arrays| match schema {
             Some(s) => annotation_from_arrays(&shown, &arrays, s),
@@ -392,11 +408,13 @@ fn facts_of(f: &mut NpzFacts, a: &Annotation, size: Option<(u32, u32)>, want_bbo
 }
 
 /// Reads every image and annotation once (in parallel), pairing them by stem so
-/// that range checks know the image size. `progress` is called once per file.
+/// that range checks know the image size; with `digest`, each file's digest is
+/// taken from the same read. `progress` is called once per file.
 pub fn scan(
     release: &Release,
     schema: Option<&Schema>,
     deep: bool,
+    digest: Option<DigestKind>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> ScanFacts {
     let mut jobs = Vec::new();
@@ -422,16 +440,16 @@ pub fn scan(
     jobs.par_iter()
         .map(|job| match *job {
             Job::Pair(split, img, npz) => {
-                let i = scan_image(release, split, img, deep);
+                let i = scan_image(release, split, img, deep, digest);
                 progress(1);
-                let n = npz.map(|n| scan_npz(release, split, n, schema, i.size));
+                let n = npz.map(|n| scan_npz(release, split, n, schema, i.size, digest));
                 if n.is_some() {
                     progress(1);
                 }
                 (Some(i), n)
             }
             Job::LoneNpz(split, n) => {
-                let r = scan_npz(release, split, n, schema, None);
+                let r = scan_npz(release, split, n, schema, None, digest);
                 progress(1);
                 (None, Some(r))
             }

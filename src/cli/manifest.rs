@@ -1,0 +1,86 @@
+//! `bengal-hp manifest`.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+
+use super::{progress_bar, ReleaseArgs};
+
+/// Pin a copy of the release: every file with its size and SHA-256.
+///
+/// Writes one JSON document: the tool's version, the schema detected, the counts
+/// per split, and per file its path (relative to the release root), size and
+/// SHA-256, sorted by path. The same content gives the same bytes whether PATH is
+/// the root folder, the folder holding it, the zip or a zip holding the zip, so
+/// two labs can compare copies with `cmp` or `bengal-hp verify --manifest`.
+///
+/// --format sha256sum writes the plain text `sha256sum` prints instead
+/// (`<digest>  <path>`), which `sha256sum -c` reads from the release root.
+///
+/// Examples:
+///   bengal-hp manifest Bengal-HP_RU.zip -o manifest.json
+///   bengal-hp manifest Bengal-HP_RU --format sha256sum -o SHA256SUMS
+///   bengal-hp verify other-copy.zip --manifest manifest.json
+#[derive(Debug, Args)]
+#[command(verbatim_doc_comment)]
+pub struct ManifestArgs {
+    /// The release: its root folder, the folder holding it, or the .zip.
+    pub path: PathBuf,
+    /// json (the manifest) or sha256sum (plain checksum lines).
+    #[arg(long, value_enum, default_value_t = ManifestFormat::Json)]
+    pub format: ManifestFormat,
+    /// Write to FILE instead of standard output (atomically).
+    #[arg(short = 'o', long = "output", value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Overwrite an output file that already exists.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub release: ReleaseArgs,
+}
+
+/// What `manifest` writes.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ManifestFormat {
+    /// The JSON manifest.
+    Json,
+    /// `sha256sum` lines.
+    Sha256sum,
+}
+
+pub fn run(a: ManifestArgs) -> Result<ExitCode> {
+    let release = a.release.open(&a.path)?;
+    let bar = progress_bar(release.file_paths().count() as u64, a.quiet, "digesting");
+    let m = bengal_hp::manifest::build(&release, &|n| {
+        if let Some(b) = &bar {
+            b.inc(n);
+        }
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let text = match a.format {
+        ManifestFormat::Json => m.to_json(),
+        ManifestFormat::Sha256sum => m.to_sha256sum(),
+    };
+    match &a.output {
+        Some(path) => {
+            bengal_hp::output::write_atomic(path, text.as_bytes(), a.force)?;
+            if !a.quiet {
+                eprintln!("wrote {} ({} files)", path.display(), m.total_files);
+            }
+        }
+        None => {
+            let mut stdout = std::io::stdout().lock();
+            stdout.write_all(text.as_bytes())?;
+            stdout.flush()?;
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
