@@ -31,6 +31,7 @@
 
 pub mod annotation;
 pub mod camera;
+pub mod diff;
 pub mod error;
 pub mod eval;
 pub mod greedy;

@@ -1,5 +1,6 @@
 //! Argument parsing and printing, shared by every subcommand.
 
+mod diff;
 mod eval;
 mod inspect;
 mod manifest;
@@ -43,6 +44,7 @@ enum Command {
     Stats(stats::StatsArgs),
     Show(show::ShowArgs),
     Eval(eval::EvalArgs),
+    Diff(diff::DiffArgs),
     Inspect(inspect::InspectArgs),
     Manifest(manifest::ManifestArgs),
     Synth(synth::SynthArgs),
@@ -283,6 +285,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Stats(a) => stats::run(a),
         Command::Show(a) => show::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Diff(a) => diff::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Verify(a) => verify::run(a),
     }

@@ -33,6 +33,29 @@ impl std::str::FromStr for Format {
     }
 }
 
+/// Most characters of one untrusted value (a name or CSV field from the release)
+/// shown in a table or message.
+pub const MAX_SHOWN_CHARS: usize = 200;
+
+/// Untrusted text made safe to print: control characters (ESC sequences that
+/// would retitle or clear a terminal, newlines, NUL…) shown escaped (`\u{1b}`),
+/// and cut to [`MAX_SHOWN_CHARS`] characters with `…`.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len().min(4 * MAX_SHOWN_CHARS));
+    for (i, c) in s.chars().enumerate() {
+        if i == MAX_SHOWN_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// A table of strings: the common shape every report renders to.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TableData {
@@ -191,6 +214,18 @@ pub fn fmt_opt(v: Option<f64>, decimals: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn untrusted_text_is_escaped_and_bounded() {
+        assert_eq!(
+            escape("a\u{1b}]0;pwned\u{7}b\nc"),
+            "a\\u{1b}]0;pwned\\u{7}b\\nc"
+        );
+        assert_eq!(escape("জেলে 27.jpg"), "জেলে 27.jpg");
+        let long = "x".repeat(500);
+        assert_eq!(escape(&long).chars().count(), MAX_SHOWN_CHARS + 1);
+        assert!(escape(&long).ends_with('…'));
+    }
 
     #[derive(Serialize)]
     struct R {
