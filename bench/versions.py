@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""Issue-16 speed figures: `verify --manifest` against `verify --deep`, and `diff`
+of two releases against a header-only `verify` of both, on paper-scale synthetic
+releases (seed 1 and seed 2), interleaved runs, median of N.
+
+    cargo build --release
+    python3 bench/versions.py [--runs 5] [--work /tmp/bhp-versions]
+
+Prints a Markdown table. Every figure is from this one run on this machine.
+"""
+import argparse
+import os
+import statistics
+import subprocess
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BIN = os.path.join(ROOT, "target", "release", "bengal-hp")
+
+
+def wall(cmd, ok=(0, 1)):
+    t = time.perf_counter()
+    p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    dt = time.perf_counter() - t
+    if p.returncode not in ok:
+        raise SystemExit(f"{' '.join(cmd)} exited {p.returncode}:\n{p.stderr.decode()}")
+    return dt
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=5)
+    ap.add_argument("--work", default="/tmp/bhp-versions")
+    a = ap.parse_args()
+    os.makedirs(a.work, exist_ok=True)
+    rel = {}
+    for seed in (1, 2):
+        out = os.path.join(a.work, f"paper{seed}")
+        if not os.path.isdir(out):
+            subprocess.run([BIN, "synth", "--out", out, "--scale", "paper", "--seed", str(seed), "--quiet"], check=True)
+        rel[seed] = out
+    manifest = os.path.join(a.work, "manifest.json")
+    if not os.path.exists(manifest):
+        subprocess.run([BIN, "manifest", rel[1], "-o", manifest, "-q"], check=True)
+    cases = {
+        "verify --deep": [[BIN, "verify", rel[1], "--deep", "-q"]],
+        "verify --deep --manifest": [[BIN, "verify", rel[1], "--deep", "--manifest", manifest, "-q"]],
+        "verify --manifest": [[BIN, "verify", rel[1], "--manifest", manifest, "-q"]],
+        "manifest": [[BIN, "manifest", rel[1]]],
+        "verify A + verify B (headers)": [[BIN, "verify", rel[1], "-q"], [BIN, "verify", rel[2], "-q"]],
+        "diff A B": [[BIN, "diff", rel[1], rel[2], "-q"]],
+    }
+    for cmds in cases.values():  # warm the page cache
+        for c in cmds:
+            wall(c)
+    times = {k: [] for k in cases}
+    for _ in range(a.runs):
+        for k, cmds in cases.items():
+            times[k].append(sum(wall(c) for c in cmds))
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"| case | median s ({a.runs} runs) | min–max |")
+    print("| --- | --- | --- |")
+    for k, v in times.items():
+        print(f"| {k} | {med[k]:.2f} | {min(v):.2f}–{max(v):.2f} |")
+    print()
+    print(f"verify --deep --manifest / verify --deep = {med['verify --deep --manifest'] / med['verify --deep']:.2f}x (target <= 1.3)")
+    print(f"diff A B / (verify A + verify B) = {med['diff A B'] / med['verify A + verify B (headers)']:.2f}x (target <= 2)")
+
+
+if __name__ == "__main__":
+    main()
