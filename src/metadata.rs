@@ -6,8 +6,13 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::names::nfc;
 use crate::sample::Split;
 use crate::schema::normalise_key;
+
+pub mod dialect;
+
+pub use dialect::{sniff_delimiter, Dialect, Encoding};
 
 /// A column the tool knows how to use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
@@ -181,22 +186,88 @@ impl ColumnMap {
     }
 }
 
-/// Finds the column for every field in a header.
+/// `1 'Uploader'` for messages: a 0-based column index as a 1-based number and its name.
+fn column_label(header: &[String], i: usize) -> String {
+    format!("{} {:?}", i + 1, header[i])
+}
+
+/// The error for a field that two or more columns could serve.
+fn ambiguous(path: &str, f: Field, header: &[String], hits: &[usize], why: &str) -> Error {
+    let cols: Vec<String> = hits.iter().map(|&i| column_label(header, i)).collect();
+    let mut names: Vec<&str> = hits.iter().map(|&i| header[i].as_str()).collect();
+    names.dedup();
+    let fix = if names.len() == hits.len() {
+        format!("--column {}={}", f.name(), header[hits[0]])
+    } else {
+        format!("--column {}=#{}", f.name(), hits[0] + 1)
+    };
+    Error::Csv {
+        path: path.to_string(),
+        line: Some(1),
+        message: format!(
+            "columns {} {why} the {} field; name the one to use, e.g. {fix} (or by number, --column {}=#N)",
+            cols.join(" and "),
+            f.name(),
+            f.name()
+        ),
+    }
+}
+
+/// The column `--column FIELD=NAME` names: the column with exactly that name, else
+/// the one whose normalised name matches, else (for `#N`) the N-th column.
+fn overridden_column(
+    path: &str,
+    f: Field,
+    name: &str,
+    header: &[String],
+    norm: &[String],
+) -> Result<usize> {
+    let hits = |pred: &dyn Fn(usize) -> bool| -> Vec<usize> {
+        (0..header.len()).filter(|&i| pred(i)).collect()
+    };
+    let exact = hits(&|i| header[i] == name);
+    let hits = if exact.is_empty() {
+        let n = normalise_key(name);
+        hits(&|i| !n.is_empty() && norm[i] == n)
+    } else {
+        exact
+    };
+    match hits.as_slice() {
+        [i] => return Ok(*i),
+        [_, _, ..] => {
+            return Err(ambiguous(
+                path,
+                f,
+                header,
+                &hits,
+                &format!("all match the name {name:?} given for"),
+            ))
+        }
+        [] => {}
+    }
+    if let Some(n) = name.strip_prefix('#').and_then(|n| n.parse::<usize>().ok()) {
+        if (1..=header.len()).contains(&n) {
+            return Ok(n - 1);
+        }
+    }
+    Err(Error::MissingColumn {
+        path: path.to_string(),
+        wanted: format!("{} (named {name:?} by --column)", f.name()),
+        header: header.to_vec(),
+    })
+}
+
+/// Finds the column for every field in a header. An alias that two columns match
+/// (`Uploader` and `uploader`, `file name` and `file_name`: equal after
+/// normalisation) is an error naming both, unless `--column` names the field;
+/// columns the tool doesn't use may repeat freely.
 pub fn detect_columns(path: &str, header: &[String], ov: &ColumnOverrides) -> Result<ColumnMap> {
     let norm: Vec<String> = header.iter().map(|h| normalise_key(h)).collect();
     let mut map = ColumnMap::default();
     let mut used = vec![false; header.len()];
     for f in Field::ALL {
         if let Some(name) = ov.get(f) {
-            let i = header
-                .iter()
-                .position(|h| h == name)
-                .or_else(|| norm.iter().position(|h| *h == normalise_key(name)))
-                .ok_or_else(|| Error::MissingColumn {
-                    path: path.to_string(),
-                    wanted: format!("{} (named {name:?} by --column)", f.name()),
-                    header: header.to_vec(),
-                })?;
+            let i = overridden_column(path, f, name, header, &norm)?;
             used[i] = true;
             map.found.push((f, header[i].clone(), i));
         }
@@ -205,15 +276,28 @@ pub fn detect_columns(path: &str, header: &[String], ov: &ColumnOverrides) -> Re
         if map.index(f).is_some() {
             continue;
         }
-        let hit = f.aliases().iter().find_map(|a| {
+        for a in f.aliases() {
             let a = normalise_key(a);
-            norm.iter()
-                .enumerate()
-                .position(|(i, h)| !used[i] && *h == a)
-        });
-        if let Some(i) = hit {
-            used[i] = true;
-            map.found.push((f, header[i].clone(), i));
+            let hits: Vec<usize> = (0..header.len())
+                .filter(|&i| !used[i] && norm[i] == a)
+                .collect();
+            match hits.as_slice() {
+                [] => continue,
+                [i] => {
+                    used[*i] = true;
+                    map.found.push((f, header[*i].clone(), *i));
+                }
+                _ => {
+                    return Err(ambiguous(
+                        path,
+                        f,
+                        header,
+                        &hits,
+                        "are the same name after normalisation, so either could be",
+                    ))
+                }
+            }
+            break;
         }
     }
     Ok(map)
@@ -274,6 +358,11 @@ pub struct Metadata {
     pub columns: ColumnMap,
     /// Every data row.
     pub records: Vec<SourceRecord>,
+    /// Rows whose fields are all empty (the `,,,,` lines spreadsheets append),
+    /// skipped: they are not source records.
+    pub blank_rows: usize,
+    /// The encoding and delimiter the file was read with.
+    pub dialect: Dialect,
 }
 
 /// Removes HTML tags and decodes the common entities (`&amp;`, `&lt;`, `&gt;`,
@@ -355,9 +444,41 @@ fn nonempty(s: &str) -> Option<String> {
     (!t.is_empty()).then(|| t.to_string())
 }
 
-/// Parses a metadata CSV held in memory. Handles a UTF-8 BOM, CRLF, quoted
-/// commas, quotes and newlines; rejects invalid UTF-8, ragged rows and fields
-/// over `max_field` bytes with an error naming the file and line.
+/// Whether a name looks damaged by a legacy code page: a run of two or more `?`
+/// (what a non-Unicode export writes for every character it can't represent) or a
+/// U+FFFD replacement character.
+pub fn looks_damaged(s: &str) -> bool {
+    s.contains('\u{FFFD}') || s.contains("??")
+}
+
+/// The offsets of every `c` in `b`.
+fn memchr_all(c: u8, b: &[u8]) -> Vec<usize> {
+    b.iter()
+        .enumerate()
+        .filter(|&(_, &x)| x == c)
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// How the delimiter reads in messages.
+fn delimiter_name(d: u8) -> String {
+    match d {
+        b'\t' => "tab".to_string(),
+        d => format!("'{}'", char::from(d)),
+    }
+}
+
+/// Parses a metadata CSV held in memory.
+///
+/// Reads UTF-8 (a BOM is dropped) and UTF-16 (with a BOM, or without one when the
+/// header shows it), CRLF or CR line ends, quoted delimiters, quotes and newlines;
+/// the delimiter (`,`, `;` or tab) is sniffed from the header and the rows after
+/// it, or taken from an Excel `sep=X` first line. Rows whose fields are all empty
+/// are skipped and counted in [`Metadata::blank_rows`]. File and uploader cells are
+/// put in Unicode NFC. Errors name the file and line (and the column, where one is
+/// at fault): invalid UTF-8 (with the encoding it probably is), ragged rows, fields
+/// over `max_field` bytes, file names or uploaders damaged by a legacy code page,
+/// and two columns that could serve one field.
 pub fn parse_metadata(
     path: &str,
     bytes: &[u8],
@@ -365,48 +486,92 @@ pub fn parse_metadata(
     ov: &ColumnOverrides,
     max_field: usize,
 ) -> Result<Metadata> {
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    let err = |line: Option<u64>, message: String| Error::Csv {
+        path: path.to_string(),
+        line,
+        message,
+    };
+    let decoded = dialect::decode_text(bytes).map_err(|(l, m)| err(Some(l), m))?;
+    if let Some(at) = decoded.bytes.iter().position(|&b| b == 0) {
+        let line = 1 + decoded.bytes[..at].iter().filter(|&&b| b == b'\n').count() as u64;
+        return Err(err(
+            Some(line),
+            "holds NUL bytes: it looks like UTF-16 without a byte order mark, or is not text; re-export the CSV as UTF-8".into(),
+        ));
+    }
     // The csv crate's line numbers drift on CRLF files and stand still on
     // CR-only ones; plain LF keeps them right (a CR or CRLF inside a quoted
     // field becomes LF, which changes no field we use).
     let lf;
-    let bytes = if bytes.contains(&b'\r') {
-        lf = crlf_to_lf(bytes);
-        &lf[..]
+    let text: &[u8] = if decoded.bytes.contains(&b'\r') {
+        lf = crlf_to_lf(&decoded.bytes);
+        &lf
     } else {
-        bytes
+        &decoded.bytes
+    };
+    // Excel's `sep=;` first line names the delimiter; the lines after it are
+    // numbered as in the file.
+    let (delimiter, text, skipped_lines) = match dialect::strip_sep_line(text) {
+        Some((d, rest)) => (d, rest, 1),
+        None => (dialect::sniff_delimiter(text), text, 0),
+    };
+    let dialect = Dialect {
+        encoding: decoded.encoding,
+        delimiter: char::from(delimiter),
+        sep_line: skipped_lines == 1,
     };
     let mut rdr = csv::ReaderBuilder::new()
-        .flexible(false)
-        .has_headers(true)
-        .from_reader(bytes);
-    let csv_err = |e: csv::Error| {
-        let line = e.position().map(|p| p.line());
-        let message = match e.kind() {
-            csv::ErrorKind::Utf8 { err, .. } => format!("invalid UTF-8 ({err})"),
-            csv::ErrorKind::UnequalLengths {
-                expected_len, len, ..
-            } => format!("row has {len} fields, the header has {expected_len}"),
-            _ => e.to_string(),
-        };
-        Error::Csv {
-            path: path.to_string(),
-            line,
-            message,
+        .delimiter(delimiter)
+        .flexible(true)
+        .has_headers(false)
+        .from_reader(text);
+    // Lines from byte offsets: the csv crate's own line count misses blank lines.
+    let newlines: Vec<usize> = memchr_all(b'\n', text);
+    let line_at = |pos: Option<&csv::Position>| -> u64 {
+        let Some(pos) = pos else { return 0 };
+        let mut at = usize::try_from(pos.byte())
+            .unwrap_or(usize::MAX)
+            .min(text.len());
+        while text.get(at) == Some(&b'\n') {
+            at += 1;
         }
+        1 + newlines.partition_point(|&n| n < at) as u64 + skipped_lines
     };
-    let header: Vec<String> = rdr
-        .headers()
-        .map_err(csv_err)?
-        .iter()
-        .map(|h| h.trim().to_string())
-        .collect();
+    let csv_err = |e: csv::Error| {
+        let line = e.position().map(|p| line_at(Some(p)));
+        err(line, e.to_string())
+    };
+    let mut rec = csv::ByteRecord::new();
+    if !rdr.read_byte_record(&mut rec).map_err(csv_err)? {
+        return Err(err(Some(1), "empty file or empty header".into()));
+    }
+    let header_line = line_at(rec.position());
+    let mut header = Vec::with_capacity(rec.len());
+    for (i, h) in rec.iter().enumerate() {
+        if h.len() > max_field {
+            return Err(err(
+                Some(header_line),
+                format!(
+                    "header column {} has {} bytes, over the limit of {max_field} (raise it with --max-csv-field)",
+                    i + 1,
+                    h.len()
+                ),
+            ));
+        }
+        let h = std::str::from_utf8(h).map_err(|e| {
+            err(
+                Some(header_line),
+                format!(
+                    "header column {}: {}; re-export the CSV as UTF-8",
+                    i + 1,
+                    dialect::describe_invalid_utf8(h, &e)
+                ),
+            )
+        })?;
+        header.push(nfc(h.trim()).into_owned());
+    }
     if header.iter().all(|h| h.is_empty()) {
-        return Err(Error::Csv {
-            path: path.to_string(),
-            line: Some(1),
-            message: "empty file or empty header".into(),
-        });
+        return Err(err(Some(header_line), "empty file or empty header".into()));
     }
     let columns = detect_columns(path, &header, ov)?;
     let file_col = columns
@@ -420,28 +585,76 @@ pub fn parse_metadata(
             header: header.clone(),
         })?;
     let mut records = Vec::new();
-    for row in rdr.records() {
-        let row = row.map_err(csv_err)?;
-        let line = row.position().map(|p| p.line()).unwrap_or(0);
-        if let Some(f) = row.iter().find(|f| f.len() > max_field) {
-            return Err(Error::Csv {
-                path: path.to_string(),
-                line: Some(line),
-                message: format!(
+    let mut blank_rows = 0;
+    while rdr.read_byte_record(&mut rec).map_err(csv_err)? {
+        let line = line_at(rec.position());
+        if let Some(f) = rec.iter().find(|f| f.len() > max_field) {
+            return Err(err(
+                Some(line),
+                format!(
                     "a field of {} bytes exceeds the limit of {max_field} (raise it with --max-csv-field)",
                     f.len()
                 ),
-            });
+            ));
         }
-        let cell = |f: Field| columns.index(f).and_then(|i| row.get(i)).unwrap_or("");
-        let file = file_name_of(row.get(file_col).unwrap_or(""));
+        if dialect::is_blank(&rec) {
+            blank_rows += 1;
+            continue;
+        }
+        if rec.len() != header.len() {
+            let split_on = if delimiter == b',' {
+                String::new()
+            } else {
+                format!(" (fields split on {})", delimiter_name(delimiter))
+            };
+            return Err(err(
+                Some(line),
+                format!(
+                    "row has {} fields, the header has {}{split_on}",
+                    rec.len(),
+                    header.len()
+                ),
+            ));
+        }
+        let mut row: Vec<&str> = Vec::with_capacity(header.len());
+        for (i, f) in rec.iter().enumerate() {
+            row.push(std::str::from_utf8(f).map_err(|e| {
+                err(
+                    Some(line),
+                    format!(
+                        "field {:?} (column {}): {}; re-export the CSV as UTF-8",
+                        header[i],
+                        i + 1,
+                        dialect::describe_invalid_utf8(f, &e)
+                    ),
+                )
+            })?);
+        }
+        let cell = |f: Field| {
+            columns
+                .index(f)
+                .and_then(|i| row.get(i).copied())
+                .unwrap_or("")
+        };
+        let file = nfc(&file_name_of(row[file_col])).into_owned();
+        let uploader = nonempty(&nfc(cell(Field::Uploader)));
+        for (what, value) in [("file name", Some(&file)), ("uploader", uploader.as_ref())] {
+            if let Some(v) = value.filter(|v| looks_damaged(v)) {
+                return Err(err(
+                    Some(line),
+                    format!(
+                        "{what} '{v}' looks damaged by a legacy code page (runs of '?' / U+FFFD): re-export the CSV as UTF-8"
+                    ),
+                ));
+            }
+        }
         records.push(SourceRecord {
             split,
             line,
             file,
-            uploader: nonempty(cell(Field::Uploader)),
-            license: nonempty(&strip_markup(cell(Field::License))),
-            artist: nonempty(&strip_markup(cell(Field::Artist))),
+            uploader,
+            license: nonempty(&strip_markup(&nfc(cell(Field::License)))),
+            artist: nonempty(&strip_markup(&nfc(cell(Field::Artist)))),
             upload_date: nonempty(cell(Field::UploadDate)),
             capture_date: nonempty(cell(Field::CaptureDate)),
         });
@@ -451,6 +664,8 @@ pub fn parse_metadata(
         header,
         columns,
         records,
+        blank_rows,
+        dialect,
     })
 }
 
@@ -541,5 +756,196 @@ mod tests {
         assert_eq!(m.records[0].uploader.as_deref(), Some("z"));
         assert_eq!(file_name_of("%E0%A6%95%zz.jpg"), "ক%zz.jpg");
         assert_eq!(file_name_of("ক%"), "ক%");
+    }
+
+    fn parse_ov(text: &[u8], ov: &[(Field, &str)]) -> Result<Metadata> {
+        let ov = ColumnOverrides(ov.iter().map(|(f, n)| (*f, n.to_string())).collect());
+        parse_metadata("t.csv", text, Split::Train, &ov, 1 << 20)
+    }
+
+    #[test]
+    fn semicolon_and_tab_delimiters_with_quotes() {
+        let m =
+            parse("filename;user;description\n\"a;1.jpg\";x;\"one, two\"\nb.jpg;y;3,5\n").unwrap();
+        assert_eq!(m.dialect.delimiter, ';');
+        assert_eq!(m.records.len(), 2);
+        assert_eq!(m.records[0].file, "a;1.jpg");
+        assert_eq!(m.records[1].uploader.as_deref(), Some("y"));
+        let m = parse("filename\tuser\n\"a\tb.jpg\"\tx\r\nc.jpg\t\"q\"\"r\"\r\n").unwrap();
+        assert_eq!(m.dialect.delimiter, '\t');
+        assert_eq!(m.records[0].file, "a\tb.jpg");
+        assert_eq!(m.records[1].uploader.as_deref(), Some("q\"r"));
+        assert_eq!((m.records[0].line, m.records[1].line), (2, 3));
+        // A ragged `;` row says what it was split on.
+        let e = parse("filename;user\na.jpg;x\nb.jpg\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "t.csv:3: row has 1 fields, the header has 2 (fields split on ';')"
+        );
+    }
+
+    #[test]
+    fn excel_sep_line_keeps_line_numbers() {
+        let m = parse("sep=;\r\nfilename;user\r\na.jpg;x\r\n").unwrap();
+        assert!(m.dialect.sep_line);
+        assert_eq!(m.dialect.delimiter, ';');
+        assert_eq!(m.records[0].line, 3);
+        let e = parse("sep=;\nfilename;user\na.jpg;x\nb.jpg\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("t.csv:4: row has 1 fields"), "{e}");
+    }
+
+    #[test]
+    fn utf16_with_bom_is_decoded() {
+        let text = "filename\tuser\r\nকুষ্টিয়া.jpg\tAna\r\n\"x, y.jpg\"\tBo\r\n";
+        for le in [true, false] {
+            let mut b: Vec<u8> = if le {
+                vec![0xFF, 0xFE]
+            } else {
+                vec![0xFE, 0xFF]
+            };
+            for u in text.encode_utf16() {
+                b.extend_from_slice(&if le { u.to_le_bytes() } else { u.to_be_bytes() });
+            }
+            let m = parse_ov(&b, &[]).unwrap();
+            let enc = if le {
+                Encoding::Utf16Le
+            } else {
+                Encoding::Utf16Be
+            };
+            assert_eq!((m.dialect.encoding, m.dialect.delimiter), (enc, '\t'));
+            assert_eq!(m.records[0].file, "কুষ্টিয়া.jpg");
+            assert_eq!(m.records[1].file, "x, y.jpg");
+            assert_eq!(m.records[1].line, 3);
+        }
+        // NUL bytes in what is not recognisably UTF-16 are an error, not column names.
+        let e = parse_ov(b"\xe0\x00a\x00,\x00b\x00\n\x00", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("NUL bytes") && e.starts_with("t.csv:1:"), "{e}");
+    }
+
+    #[test]
+    fn blank_rows_are_skipped_and_counted() {
+        let m = parse("filename,user,x\n,,\na.jpg,u,1\n , ,\n,\n\nb.jpg,v,2\n,,\n").unwrap();
+        assert_eq!(m.records.len(), 2);
+        assert_eq!(m.blank_rows, 4);
+        assert_eq!((m.records[0].line, m.records[1].line), (3, 7));
+        let e = parse("filename,user\n,\n,\nb.jpg\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("t.csv:4: row has 1 fields"), "{e}");
+    }
+
+    #[test]
+    fn file_and_uploader_cells_are_nfc() {
+        // "Café শোভা" decomposed: e + U+0301, and ো as U+09C7 U+09BE.
+        let nfd = "filename,user\nCafe\u{301} \u{09b6}\u{09c7}\u{09be}\u{09ad}\u{09be}.jpg,Jose\u{301}\nb.jpg,Jos\u{e9}\n";
+        let m = parse(nfd).unwrap();
+        assert_eq!(
+            m.records[0].file,
+            "Caf\u{e9} \u{09b6}\u{09cb}\u{09ad}\u{09be}.jpg"
+        );
+        assert_eq!(m.records[0].uploader, m.records[1].uploader);
+        // Percent-escaped NFD too.
+        let m = parse("url,user\nhttps://x/Cafe%CC%81.jpg,a\n").unwrap();
+        assert_eq!(m.records[0].file, "Caf\u{e9}.jpg");
+    }
+
+    #[test]
+    fn duplicate_columns_of_a_used_field_are_an_error() {
+        let e = parse("filename,Uploader,x,uploader\na.jpg,u,1,v\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "t.csv:1: columns 2 \"Uploader\" and 4 \"uploader\" are the same name after normalisation, \
+             so either could be the uploader field; name the one to use, e.g. --column uploader=Uploader \
+             (or by number, --column uploader=#N)"
+        );
+        let e = parse("file name,user,file_name\na.jpg,u,b.jpg\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("columns 1 \"file name\" and 3 \"file_name\""),
+            "{e}"
+        );
+        assert!(e.contains("--column file=file name"), "{e}");
+        // An override resolves it, by exact name or by number.
+        let text = b"filename,Uploader,x,uploader\na.jpg,u,1,v\n";
+        let m = parse_ov(text, &[(Field::Uploader, "uploader")]).unwrap();
+        assert_eq!(m.records[0].uploader.as_deref(), Some("v"));
+        let m = parse_ov(text, &[(Field::Uploader, "#2")]).unwrap();
+        assert_eq!(m.records[0].uploader.as_deref(), Some("u"));
+        // Two columns of exactly one name: only a number resolves them.
+        let text = b"filename,user,user\na.jpg,u,v\n";
+        let e = parse_ov(text, &[]).unwrap_err().to_string();
+        assert!(e.contains("e.g. --column uploader=#2"), "{e}");
+        let e = parse_ov(text, &[(Field::Uploader, "user")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("all match the name \"user\""), "{e}");
+        let m = parse_ov(text, &[(Field::Uploader, "#3")]).unwrap();
+        assert_eq!(m.records[0].uploader.as_deref(), Some("v"));
+        assert!(parse_ov(text, &[(Field::Uploader, "#4")]).is_err());
+        // Repeats of a column no field uses are fine, and so is a repeat of a
+        // lower-preference alias once a better one is found.
+        let m = parse("filename,user,notes,Notes,date,Date,date_taken\na.jpg,u,1,2,x,y,2019\n")
+            .unwrap();
+        assert_eq!(m.columns.name(Field::CaptureDate), Some("date_taken"));
+    }
+
+    #[test]
+    fn names_damaged_by_a_code_page_are_errors() {
+        let e = parse("filename,user\na.jpg,u\nMehedi ??? 27.jpg,u\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "t.csv:3: file name 'Mehedi ??? 27.jpg' looks damaged by a legacy code page \
+             (runs of '?' / U+FFFD): re-export the CSV as UTF-8"
+        );
+        let e = parse("filename,user\na\u{fffd}.jpg,u\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.csv:2: file name 'a\u{fffd}.jpg' looks damaged"),
+            "{e}"
+        );
+        let e = parse("filename,user\na.jpg,????\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.csv:2: uploader '????' looks damaged"),
+            "{e}"
+        );
+        // One '?' is a character, not damage.
+        assert_eq!(
+            parse("filename,user\nWhy?.jpg,u?\n").unwrap().records.len(),
+            1
+        );
+    }
+
+    #[test]
+    fn invalid_utf8_names_line_field_and_probable_encoding() {
+        let e = parse_ov(b"filename,user\na.jpg,x\nCaf\xe9.jpg,y\n", &[])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "t.csv:3: field \"filename\" (column 1): invalid UTF-8 (byte 0xE9 at offset 3): \
+             probably Windows-1252 / Latin-1 (it reads \"Café.jpg\" in that encoding); \
+             re-export the CSV as UTF-8"
+        );
+        let e = parse_ov(b"filename,us\xe9r\na.jpg,x\n", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("t.csv:1: header column 2: invalid UTF-8"),
+            "{e}"
+        );
     }
 }
