@@ -379,23 +379,23 @@ mod tests {
         assert_eq!(strip_sep_line(b"separator,b\n"), None);
     }
 
+    fn describe(b: &[u8]) -> String {
+        describe_invalid_utf8(b, &std::str::from_utf8(b).unwrap_err())
+    }
+
     #[test]
     fn guesses_the_encoding_of_bad_bytes() {
-        let b = b"Caf\xe9 \x80.jpg";
-        let e = std::str::from_utf8(b).unwrap_err();
-        let m = describe_invalid_utf8(b, &e);
+        let m = describe(b"Caf\xe9 \x80.jpg");
         assert_eq!(
             m,
             "invalid UTF-8 (byte 0xE9 at offset 3): probably Windows-1252 / Latin-1 (it reads \"Café €.jpg\" in that encoding)"
         );
-        let b = b"a\x81b";
-        let m = describe_invalid_utf8(b, &std::str::from_utf8(b).unwrap_err());
+        let m = describe(b"a\x81b");
         assert!(
             m.ends_with("probably a legacy single-byte code page"),
             "{m}"
         );
-        let b = b"a\x00\xffb";
-        let m = describe_invalid_utf8(b, &std::str::from_utf8(b).unwrap_err());
+        let m = describe(b"a\x00\xffb");
         assert!(m.contains("NUL bytes"), "{m}");
     }
 }
