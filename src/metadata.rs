@@ -191,24 +191,40 @@ fn column_label(header: &[String], i: usize) -> String {
     format!("{} {:?}", i + 1, header[i])
 }
 
+/// `--column FIELD=VALUE`, quoted for a shell when the value needs it.
+fn column_flag(f: Field, value: &str) -> String {
+    let arg = format!("{}={value}", f.name());
+    if arg
+        .chars()
+        .all(|c| c.is_alphanumeric() || "_-.=#".contains(c))
+    {
+        format!("--column {arg}")
+    } else {
+        format!("--column '{}'", arg.replace('\'', r"'\''"))
+    }
+}
+
 /// The error for a field that two or more columns could serve.
 fn ambiguous(path: &str, f: Field, header: &[String], hits: &[usize], why: &str) -> Error {
     let cols: Vec<String> = hits.iter().map(|&i| column_label(header, i)).collect();
     let mut names: Vec<&str> = hits.iter().map(|&i| header[i].as_str()).collect();
+    names.sort_unstable();
     names.dedup();
-    let fix = if names.len() == hits.len() {
-        format!("--column {}={}", f.name(), header[hits[0]])
+    let fixes: Vec<String> = if names.len() == hits.len() {
+        hits.iter().map(|&i| column_flag(f, &header[i])).collect()
     } else {
-        format!("--column {}=#{}", f.name(), hits[0] + 1)
+        hits.iter()
+            .map(|&i| column_flag(f, &format!("#{}", i + 1)))
+            .collect()
     };
     Error::Csv {
         path: path.to_string(),
         line: Some(1),
         message: format!(
-            "columns {} {why} the {} field; name the one to use, e.g. {fix} (or by number, --column {}=#N)",
+            "columns {} {why} the {} field; name the one to use: {}",
             cols.join(" and "),
             f.name(),
-            f.name()
+            fixes.join(" or ")
         ),
     }
 }
@@ -863,8 +879,8 @@ mod tests {
         assert_eq!(
             e,
             "t.csv:1: columns 2 \"Uploader\" and 4 \"uploader\" are the same name after normalisation, \
-             so either could be the uploader field; name the one to use, e.g. --column uploader=Uploader \
-             (or by number, --column uploader=#N)"
+             so either could be the uploader field; name the one to use: --column uploader=Uploader \
+             or --column uploader=uploader"
         );
         let e = parse("file name,user,file_name\na.jpg,u,b.jpg\n")
             .unwrap_err()
@@ -873,7 +889,10 @@ mod tests {
             e.contains("columns 1 \"file name\" and 3 \"file_name\""),
             "{e}"
         );
-        assert!(e.contains("--column file=file name"), "{e}");
+        assert!(
+            e.ends_with("--column 'file=file name' or --column file=file_name"),
+            "{e}"
+        );
         // An override resolves it, by exact name or by number.
         let text = b"filename,Uploader,x,uploader\na.jpg,u,1,v\n";
         let m = parse_ov(text, &[(Field::Uploader, "uploader")]).unwrap();
@@ -883,7 +902,10 @@ mod tests {
         // Two columns of exactly one name: only a number resolves them.
         let text = b"filename,user,user\na.jpg,u,v\n";
         let e = parse_ov(text, &[]).unwrap_err().to_string();
-        assert!(e.contains("e.g. --column uploader=#2"), "{e}");
+        assert!(
+            e.ends_with("--column uploader=#2 or --column uploader=#3"),
+            "{e}"
+        );
         let e = parse_ov(text, &[(Field::Uploader, "user")])
             .unwrap_err()
             .to_string();
