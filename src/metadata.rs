@@ -2,6 +2,8 @@
 //!
 //! Column names are not known in advance; each column the tool needs is found by
 //! documented aliases (case- and punctuation-insensitive) or named explicitly.
+//! Spreadsheet dialects (`;` or tab delimiters, UTF-16, `sep=` lines) are handled
+//! by [`dialect`]; blank rows are skipped and counted; matching cells are NFC.
 
 use serde::{Deserialize, Serialize};
 
@@ -589,7 +591,19 @@ pub fn parse_metadata(
     if header.iter().all(|h| h.is_empty()) {
         return Err(err(Some(header_line), "empty file or empty header".into()));
     }
-    let columns = detect_columns(path, &header, ov)?;
+    let columns = detect_columns(path, &header, ov).map_err(|e| match e {
+        // The header is not on line 1 after a `sep=` line or blank lines.
+        Error::Csv {
+            path,
+            line: Some(1),
+            message,
+        } => Error::Csv {
+            path,
+            line: Some(header_line),
+            message,
+        },
+        e => e,
+    })?;
     let file_col = columns
         .index(Field::File)
         .ok_or_else(|| Error::MissingColumn {

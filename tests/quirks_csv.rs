@@ -466,6 +466,7 @@ fn latin1_bytes_name_line_field_and_probable_encoding() {
     let (h, mut r) = rows(&root.join("test.csv"));
     r[2][col(&h, "filename")] = "Caf\u{e9} 1.jpg".into();
     let text = csv_text(&h, &r, b',');
+    let line = line_at(&text, text.find("Caf\u{e9} 1.jpg").unwrap());
     // Re-encode that one name as Latin-1: é is the single byte 0xE9.
     let bytes = text
         .replace("Caf\u{e9} 1.jpg", "Caf\u{1} 1.jpg")
@@ -479,11 +480,11 @@ fn latin1_bytes_name_line_field_and_probable_encoding() {
     assert_eq!(code, 1);
     let m = csv_message(&v, "invalid UTF-8");
     assert!(
-        m.ends_with(
-            "test.csv:4: field \"filename\" (column 1): invalid UTF-8 (byte 0xE9 at offset 3): \
+        m.ends_with(&format!(
+            "test.csv:{line}: field \"filename\" (column 1): invalid UTF-8 (byte 0xE9 at offset 3): \
              probably Windows-1252 / Latin-1 (it reads \"Café 1.jpg\" in that encoding); \
              re-export the CSV as UTF-8"
-        ),
+        )),
         "{m}"
     );
 }
