@@ -311,7 +311,11 @@ pub fn detect_columns(path: &str, header: &[String], ov: &ColumnOverrides) -> Re
                         f,
                         header,
                         &hits,
-                        "are the same name after normalisation, so either could be",
+                        if hits.len() == 2 {
+                            "are the same name after normalisation, so either could be"
+                        } else {
+                            "are the same name after normalisation, so any could be"
+                        },
                     ))
                 }
             }
@@ -927,6 +931,10 @@ mod tests {
         let m = parse_ov(text, &[(Field::Uploader, "#3")]).unwrap();
         assert_eq!(m.records[0].uploader.as_deref(), Some("v"));
         assert!(parse_ov(text, &[(Field::Uploader, "#4")]).is_err());
+        let e = parse("filename,user,User,USER\na.jpg,u,v,w\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("columns 2 \"user\" and 3 \"User\" and 4 \"USER\" are the same name after normalisation, so any could be"), "{e}");
         // Repeats of a column no field uses are fine, and so is a repeat of a
         // lower-preference alias once a better one is found.
         let m = parse("filename,user,notes,Notes,date,Date,date_taken\na.jpg,u,1,2,x,y,2019\n")
