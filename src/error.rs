@@ -84,6 +84,16 @@ pub enum Error {
         /// What is wrong, quoting the value.
         message: String,
     },
+    /// Several bad lines in a predictions file, listed by kind.
+    #[error("{path}: {count} problems:\n{}", lines.join("\n"))]
+    PredictionProblems {
+        /// The predictions file.
+        path: String,
+        /// How many problems in all.
+        count: usize,
+        /// One line per listed problem (`path:line: message`), and a count per kind past the limit.
+        lines: Vec<String>,
+    },
     /// An output file that cannot be written (or would be overwritten without `--force`).
     #[error("{path}: {message}")]
     Output {

@@ -389,6 +389,10 @@ fn splits_coverage_filter_radians_and_clusters() {
     assert_eq!(code, 2);
     assert!(err.contains("half.csv: 8 labelled image(s)"), "{err}");
     assert!(err.contains("have no prediction"), "{err}");
+    assert!(
+        err.contains("pass --allow-missing"),
+        "the hint names the real flag: {err}"
+    );
     let v = eval_json(&[s(&mini), s(&half), "--allow-missing", "--bootstrap", "0"]);
     assert_eq!(v["models"][0]["n"], 8);
     assert_eq!(v["models"][0]["missing"], 8);

@@ -242,7 +242,14 @@ fn small_labels() -> Vec<Label> {
     ]
 }
 
+/// Scores `csv` on the small labels. These hand-made files hold angles of a few
+/// degrees, all within ±π, so the unit is confirmed (`degrees`) unless the
+/// options say radians; the unit check itself has its own tests.
 fn try_eval(csv: &str, opts: &EvalOptions) -> Result<EvalReport, String> {
+    let opts = &EvalOptions {
+        degrees: !opts.radians,
+        ..opts.clone()
+    };
     let p =
         eval::parse_predictions(csv.as_bytes(), "preds.csv", opts).map_err(|e| e.to_string())?;
     eval::evaluate(&small_labels(), SplitSel::Test, &[("m".into(), p)], opts)
@@ -364,7 +371,10 @@ fn ambiguous_stems_are_errors() {
         pose: EulerAngles::default(),
         uploader: None,
     });
-    let opts = EvalOptions::default();
+    let opts = EvalOptions {
+        degrees: true,
+        ..Default::default()
+    };
     let p = eval::parse_predictions(
         with_rows("b_0.jpg,1,2,3\ndir/a_0,1,2,3\n").as_bytes(),
         "preds.csv",
@@ -433,7 +443,10 @@ fn bad_options_and_labels() {
     };
     let e = try_eval(&rows, &by_uploader).unwrap_err();
     assert!(e.contains("no uploader") && e.contains("c_0.jpg"), "{e}");
-    let opts = EvalOptions::default();
+    let opts = EvalOptions {
+        degrees: true,
+        ..Default::default()
+    };
     let p = eval::parse_predictions(rows.as_bytes(), "preds.csv", &opts).unwrap();
     let e = eval::evaluate(
         &small_labels(),

@@ -5,9 +5,10 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use bengal_hp::eval::{
-    evaluate, labels_from_release, read_predictions_limited, Cluster, EvalOptions, SplitSel,
-    Vectors, Wrap,
+    default_model_names, evaluate, labels_from_release, read_predictions_limited, Cluster,
+    EvalOptions, SplitSel, Vectors, Wrap,
 };
+use bengal_hp::Axis;
 use clap::Args;
 
 use super::{emit, OutputArgs, ReleaseArgs};
@@ -21,18 +22,23 @@ use super::{emit, OutputArgs, ReleaseArgs};
 /// and with several models a paired bootstrap of each pair's difference in mean MAE.
 /// docs/metrics.md defines every metric.
 ///
-/// A predictions file is a CSV with a header: an image column (image, file,
-/// filename, name or path; matched on the file name, with or without directories
-/// and extension) and yaw, pitch, roll columns in degrees (any case). Every
-/// problem is an error naming the file, line and value: a labelled image without a
-/// prediction (unless --allow-missing), an unknown image, a duplicate row, a value
-/// that is not a finite number, a missing column.
+/// A predictions file is a CSV with a header: an image column (image, img, file,
+/// filename, file_name, name, image_path, path…; matched on the file name, with or
+/// without directories and extension) and yaw, pitch, roll columns in degrees, found
+/// by alias (Yaw, yaw_pred, pred_yaw, yaw_deg, yaw_hat…; --pred-column yaw=NAME for
+/// the rest). Fields may be separated by `,`, `;`, tabs or runs of spaces (numpy's
+/// savetxt, `#` header included). A file whose values all lie within ±π is refused
+/// unless --radians or --degrees says which it is. Every problem is an error naming
+/// the file, line and value, all bad lines at once (20 per kind, then a count): a
+/// labelled image without a prediction (unless --allow-missing), an unknown image, a
+/// duplicate row, a value that is not a finite number, a missing column.
 ///
 /// Exit codes: 0 scored; 2 bad input (the message says what and where).
 ///
 /// Examples:
 ///   bengal-hp eval Bengal-HP_RU.zip 6drepnet.csv
-///   bengal-hp eval Bengal-HP_RU a.csv b.csv --name A --name B --format markdown
+///   bengal-hp eval Bengal-HP_RU A=a.csv B=b.csv --format markdown
+///   bengal-hp eval Bengal-HP_RU runs/*/preds.csv --negate pitch
 ///   bengal-hp eval Bengal-HP_RU preds.csv --wrap 6drepnet --vectors rows --max-abs-angle 99
 ///   bengal-hp eval Bengal-HP_RU a.csv b.csv --cluster uploader --bootstrap 5000 --seed 7
 #[derive(Debug, Args)]
@@ -40,9 +46,10 @@ use super::{emit, OutputArgs, ReleaseArgs};
 pub struct EvalArgs {
     /// The release: its folder or the .zip.
     pub path: PathBuf,
-    /// Predictions CSV files, one per model.
-    #[arg(required = true, value_name = "PRED.csv")]
-    pub predictions: Vec<PathBuf>,
+    /// Predictions CSV files, one per model; NAME=PATH names the model (default:
+    /// the shortest path suffix that tells the files apart, e.g. a/preds, b/preds).
+    #[arg(required = true, value_name = "[NAME=]PRED.csv")]
+    pub predictions: Vec<String>,
     /// Which labels to score: test, train or all.
     #[arg(long, default_value = "test", value_name = "SPLIT")]
     pub split: SplitSel,
@@ -50,8 +57,21 @@ pub struct EvalArgs {
     #[arg(long = "name", value_name = "NAME")]
     pub names: Vec<String>,
     /// The predictions are in radians.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "degrees")]
     pub radians: bool,
+    /// The predictions are in degrees, even though every value lies within ±π (without
+    /// either flag such a file is refused: radians are far more likely).
+    #[arg(long)]
+    pub degrees: bool,
+    /// Flip the sign of these predicted axes when reading (a peer's convention:
+    /// Hopenet's BIWI loader negates pitch, the AFLW loaders of Hopenet and 6DRepNet
+    /// negate roll), e.g. --negate pitch,roll. Said in the report's notes.
+    #[arg(long, value_name = "AXES", value_delimiter = ',')]
+    pub negate: Vec<String>,
+    /// Name a predictions column: FIELD=NAME, FIELD one of image, yaw, pitch, roll
+    /// (when the aliases do not find it). Repeatable.
+    #[arg(long = "pred-column", value_name = "FIELD=NAME")]
+    pub pred_columns: Vec<String>,
     /// Score the images that have a prediction and report coverage, instead of failing.
     #[arg(long)]
     pub allow_missing: bool,
@@ -88,8 +108,34 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
             a.predictions.len()
         );
     }
+    let mut negate = Vec::new();
+    for n in &a.negate {
+        let axis = match n.trim().to_ascii_lowercase().as_str() {
+            "pitch" => Axis::Pitch,
+            "yaw" => Axis::Yaw,
+            "roll" => Axis::Roll,
+            o => anyhow::bail!("--negate: unknown axis {o:?} (expected pitch, yaw or roll)"),
+        };
+        if !negate.contains(&axis) {
+            negate.push(axis);
+        }
+    }
+    let mut pred_columns = Vec::new();
+    for c in &a.pred_columns {
+        let (f, n) = c
+            .split_once('=')
+            .ok_or_else(|| anyhow::anyhow!("--pred-column {c:?}: expected FIELD=NAME"))?;
+        let f = f.trim().to_ascii_lowercase();
+        if !["image", "yaw", "pitch", "roll"].contains(&f.as_str()) {
+            anyhow::bail!("--pred-column {c:?}: FIELD is one of image, yaw, pitch, roll");
+        }
+        pred_columns.push((f, n.to_string()));
+    }
     let opts = EvalOptions {
         radians: a.radians,
+        degrees: a.degrees,
+        negate,
+        pred_columns,
         allow_missing: a.allow_missing,
         wrap: a.wrap,
         vectors: a.vectors,
@@ -102,15 +148,27 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     let release = a.release.open(&a.path)?;
     let labels = labels_from_release(&release)?;
     let max_bytes = release.options().limits.max_entry_bytes;
-    let mut models = Vec::with_capacity(a.predictions.len());
-    for (i, p) in a.predictions.iter().enumerate() {
-        let name = match a.names.get(i) {
-            Some(n) => n.clone(),
-            None => p
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| p.display().to_string()),
-        };
+    // NAME=PATH, unless the whole argument is an existing file (a name may hold `=`).
+    let given: Vec<(Option<String>, PathBuf)> = a
+        .predictions
+        .iter()
+        .map(|arg| match arg.split_once('=') {
+            Some((n, p)) if !n.is_empty() && !std::path::Path::new(arg).exists() => {
+                (Some(n.to_string()), PathBuf::from(p))
+            }
+            _ => (None, PathBuf::from(arg)),
+        })
+        .collect();
+    let paths: Vec<&std::path::Path> = given.iter().map(|(_, p)| p.as_path()).collect();
+    let defaults = default_model_names(&paths);
+    let mut models = Vec::with_capacity(given.len());
+    for (i, (named, p)) in given.iter().enumerate() {
+        let name = a
+            .names
+            .get(i)
+            .cloned()
+            .or_else(|| named.clone())
+            .unwrap_or_else(|| defaults[i].clone());
         models.push((name, read_predictions_limited(p, &opts, max_bytes)?));
     }
     let report = evaluate(&labels, a.split, &models, &opts)?;

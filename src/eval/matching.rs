@@ -165,7 +165,7 @@ pub(crate) fn missing_error(
         line: None,
         message: format!(
             "{} labelled image(s) of the {} split have no prediction: {}{more} \
-             (allow missing predictions to score the rest and report coverage)",
+             (pass --allow-missing to score the rest and report coverage)",
             missing.len(),
             split.name(),
             shown.join(", ")

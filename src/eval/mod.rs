@@ -41,8 +41,8 @@ pub use from_release::{labels_from_release, labels_from_release_with};
 pub use matching::{basename, stem};
 pub use options::{Cluster, EvalOptions, SplitSel, Vectors, Wrap, MAX_BOOTSTRAP};
 pub use predictions::{
-    parse_predictions, read_predictions, read_predictions_from_reader, read_predictions_limited,
-    PredictionRow, Predictions, IMAGE_COLUMNS,
+    default_model_names, parse_predictions, read_predictions, read_predictions_from_reader,
+    read_predictions_limited, PredictionRow, Predictions, IMAGE_ALIASES,
 };
 pub use report::{EvalReport, Geodesic, Mae, MaeCi, ModelReport, PairReport, Settings, YawBin};
 
@@ -278,6 +278,7 @@ fn run(
         pairs,
         settings: Settings {
             radians: opts.radians,
+            negate: opts.negate.clone(),
             wrap: opts.wrap,
             vectors: opts.vectors,
             max_abs_angle: opts.max_abs_angle,

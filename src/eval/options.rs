@@ -182,6 +182,13 @@ impl std::str::FromStr for SplitSel {
 pub struct EvalOptions {
     /// Predictions are in radians (converted to degrees when read).
     pub radians: bool,
+    /// Predictions are in degrees even though every value lies within ±π.
+    pub degrees: bool,
+    /// Axes whose predicted sign is flipped when read (a peer's convention, e.g.
+    /// Hopenet's BIWI loader negates pitch).
+    pub negate: Vec<crate::pose::Axis>,
+    /// Explicit predictions columns: (`image`|`yaw`|`pitch`|`roll`, column name).
+    pub pred_columns: Vec<(String, String)>,
     /// Score the labelled images that have a prediction and report the rest as `missing`,
     /// instead of failing.
     pub allow_missing: bool,
@@ -203,6 +210,9 @@ impl Default for EvalOptions {
     fn default() -> Self {
         Self {
             radians: false,
+            degrees: false,
+            negate: Vec::new(),
+            pred_columns: Vec::new(),
             allow_missing: false,
             wrap: Wrap::None,
             vectors: Vectors::Columns,

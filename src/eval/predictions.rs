@@ -1,9 +1,15 @@
 //! Reading and checking a predictions CSV.
 //!
-//! The header must name an image column (the first of [`IMAGE_COLUMNS`] present, any case)
-//! and `yaw`, `pitch`, `roll` columns (any case). Other columns are ignored. A UTF-8 byte
-//! order mark, CRLF line ends and quoted fields are accepted. Every row must have a
-//! non-empty image and three finite numbers; two rows for the same file name are an error.
+//! The header must name an image column (the first of [`IMAGE_ALIASES`] present, compared
+//! after normalisation: case, `_`, `-` and spaces ignored) and one column per axis: `yaw`,
+//! `pitch`, `roll`, or the axis with one of [`AXIS_AFFIXES`] before or after it
+//! (`yaw_pred`, `pred_yaw`, `Yaw_deg`, `yaw_hat`); `--pred-column FIELD=NAME` names the
+//! rest. Other columns are ignored. `,`, `;`, tab and runs of spaces (numpy's `savetxt`)
+//! separate fields (sniffed); a UTF-8 or UTF-16 byte order mark, CRLF line ends and quoted
+//! fields are accepted. Every row must have a non-empty image and three finite numbers; two
+//! rows for the same file name are an error. Every bad line is reported, up to
+//! [`MAX_PROBLEMS_PER_KIND`] per kind, not the first one only. A file whose values all lie
+//! within ±π is refused unless the unit is given (`radians` or `degrees`).
 
 use std::collections::HashMap;
 use std::io::Read;
@@ -14,9 +20,7 @@ use crate::pose::{Axis, EulerAngles};
 
 use super::matching::basename;
 use super::EvalOptions;
-
-/// Accepted names of the image column, in order of preference.
-pub const IMAGE_COLUMNS: [&str; 5] = ["image", "file", "filename", "name", "path"];
+use crate::schema::normalise_key;
 
 /// One row of a predictions file.
 #[derive(Debug, Clone, PartialEq)]
@@ -127,37 +131,334 @@ fn csv_error(path: &str, lines: &Lines, e: &csv::Error) -> Error {
     }
 }
 
-/// The position of the one column called `wanted` (any case), if any.
-fn find_column(path: &str, header: &[String], wanted: &str) -> Result<Option<usize>> {
-    let hits: Vec<usize> = header
+/// Default model names for predictions files: each file's stem when the stems
+/// differ, otherwise the shortest path suffix (in whole components) that tells the
+/// files apart: `runs/a/preds.csv`, `runs/b/preds.csv` → `a/preds`, `b/preds`.
+pub fn default_model_names(paths: &[&Path]) -> Vec<String> {
+    let parts: Vec<Vec<String>> = paths
+        .iter()
+        .map(|p| {
+            let mut c: Vec<String> = p
+                .components()
+                .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                .collect();
+            if let Some(last) = c.last_mut() {
+                *last = crate::names::stem(last).to_string();
+            }
+            c
+        })
+        .collect();
+    let longest = parts.iter().map(Vec::len).max().unwrap_or(0);
+    let suffix = |c: &[String], k: usize| c[c.len().saturating_sub(k)..].join("/");
+    for k in 1..=longest {
+        let names: Vec<String> = parts.iter().map(|c| suffix(c, k)).collect();
+        let unique: std::collections::HashSet<&String> = names.iter().collect();
+        if unique.len() == names.len() {
+            return names;
+        }
+    }
+    // The same path given twice: number them.
+    parts
         .iter()
         .enumerate()
-        .filter(|(_, h)| h.eq_ignore_ascii_case(wanted))
-        .map(|(i, _)| i)
-        .collect();
-    match hits.as_slice() {
-        [] => Ok(None),
-        [one] => Ok(Some(*one)),
-        many => Err(Error::Csv {
-            path: path.to_string(),
-            line: Some(1),
-            message: format!(
-                "column {wanted:?} appears {} times (columns {})",
-                many.len(),
-                many.iter()
-                    .map(|i| (i + 1).to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        }),
+        .map(|(i, c)| format!("{}#{}", suffix(c, longest), i + 1))
+        .collect()
+}
+
+/// Most problems of one kind listed in an error (then a count).
+pub const MAX_PROBLEMS_PER_KIND: usize = 20;
+
+/// Accepted names of the image column after normalisation (lower case, letters and
+/// digits only), in order of preference.
+pub const IMAGE_ALIASES: [&str; 12] = [
+    "image",
+    "img",
+    "file",
+    "filename",
+    "name",
+    "imagename",
+    "imgname",
+    "imagefile",
+    "imagepath",
+    "imgpath",
+    "filepath",
+    "path",
+];
+
+/// Prefixes and suffixes a predicted-angle column may carry around the axis name
+/// (after normalisation): `pred_yaw`, `yaw_pred`, `Yaw_deg`, `yaw_hat`,
+/// `predicted_yaw`, `yaw_est`.
+pub const AXIS_AFFIXES: [&str; 7] = [
+    "pred",
+    "predicted",
+    "prediction",
+    "deg",
+    "degrees",
+    "hat",
+    "est",
+];
+
+/// Whether a normalised column name names `axis` as a predicted angle.
+fn names_axis(norm: &str, axis: &str) -> bool {
+    let Some(at) = norm.find(axis) else {
+        return false;
+    };
+    let (pre, post) = (&norm[..at], &norm[at + axis.len()..]);
+    let affix = |a: &str| a.is_empty() || AXIS_AFFIXES.contains(&a);
+    // At most one affix on each side: `predyawdeg` is fine, `gtyaw` is not.
+    affix(pre) && (affix(post) || post.strip_prefix("pred").is_some_and(affix))
+}
+
+/// Columns of a predictions header: the image column and one per axis.
+struct Columns {
+    image: usize,
+    /// Pitch, yaw, roll.
+    axes: [usize; 3],
+}
+
+fn header_error(path: &str, message: String) -> Error {
+    Error::Csv {
+        path: path.to_string(),
+        line: Some(1),
+        message,
     }
+}
+
+/// Picks the columns: an explicit `--pred-column FIELD=NAME` first (FIELD one of
+/// image, yaw, pitch, roll; NAME compared exactly, then after normalisation), then
+/// the aliases. Two columns that fit one field are an error naming both.
+fn find_columns(path: &str, header: &[String], overrides: &[(String, String)]) -> Result<Columns> {
+    let norm: Vec<String> = header.iter().map(|h| normalise_key(h)).collect();
+    let listed = |hits: &[usize]| {
+        hits.iter()
+            .map(|&i| format!("{:?} (column {})", header[i], i + 1))
+            .collect::<Vec<_>>()
+            .join(" and ")
+    };
+    let explicit = |field: &str| -> Result<Option<usize>> {
+        let Some((_, want)) = overrides.iter().find(|(f, _)| f == field) else {
+            return Ok(None);
+        };
+        header
+            .iter()
+            .position(|h| h == want)
+            .or_else(|| norm.iter().position(|n| *n == normalise_key(want)))
+            .map(Some)
+            .ok_or_else(|| Error::MissingColumn {
+                path: path.to_string(),
+                wanted: format!("{want:?} (named for {field})"),
+                header: header.to_vec(),
+            })
+    };
+    let image = match explicit("image")? {
+        Some(i) => i,
+        None => {
+            let mut found = None;
+            for alias in IMAGE_ALIASES {
+                let hits: Vec<usize> = (0..norm.len()).filter(|&i| norm[i] == alias).collect();
+                match hits.as_slice() {
+                    [] => continue,
+                    [one] => {
+                        found = Some(*one);
+                        break;
+                    }
+                    many => {
+                        return Err(header_error(
+                            path,
+                            format!(
+                                "columns {} both name the image; name one with --pred-column image=NAME",
+                                listed(many)
+                            ),
+                        ))
+                    }
+                }
+            }
+            found.ok_or_else(|| Error::MissingColumn {
+                path: path.to_string(),
+                wanted: format!(
+                    "image ({}; any case, `_`/`-`/space ignored; or --pred-column image=NAME)",
+                    IMAGE_ALIASES.join(", ")
+                ),
+                header: header.to_vec(),
+            })?
+        }
+    };
+    let mut axes = [0usize; 3];
+    for (slot, axis) in axes.iter_mut().zip(Axis::ALL) {
+        if let Some(i) = explicit(axis.name())? {
+            *slot = i;
+            continue;
+        }
+        let exact: Vec<usize> = (0..norm.len())
+            .filter(|&i| i != image && norm[i] == axis.name())
+            .collect();
+        let hits = if exact.is_empty() {
+            (0..norm.len())
+                .filter(|&i| i != image && names_axis(&norm[i], axis.name()))
+                .collect()
+        } else {
+            exact
+        };
+        *slot = match hits.as_slice() {
+            [one] => *one,
+            [] => {
+                return Err(Error::MissingColumn {
+                    path: path.to_string(),
+                    wanted: axis.name().to_string(),
+                    header: header.to_vec(),
+                })
+            }
+            many if many.iter().all(|&i| norm[i] == axis.name()) => {
+                return Err(header_error(
+                    path,
+                    format!(
+                        "column {:?} appears {} times (columns {}); name one with --pred-column {}=NAME",
+                        axis.name(),
+                        many.len(),
+                        many.iter()
+                            .map(|i| (i + 1).to_string())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        axis.name()
+                    ),
+                ))
+            }
+            many => {
+                return Err(header_error(
+                    path,
+                    format!(
+                        "columns {} all look like the predicted {}; name one with --pred-column {}=NAME",
+                        listed(many),
+                        axis.name(),
+                        axis.name()
+                    ),
+                ))
+            }
+        };
+    }
+    Ok(Columns { image, axes })
+}
+
+/// One kind of problem: its description, the first [`MAX_PROBLEMS_PER_KIND`]
+/// (line, message) pairs, and how many in all.
+type ProblemKind = (&'static str, Vec<(u64, String)>, usize);
+
+/// Problems found in the rows, collected so that all are reported at once.
+#[derive(Default)]
+struct Problems {
+    kinds: Vec<ProblemKind>,
+}
+
+impl Problems {
+    fn push(&mut self, kind: &'static str, line: u64, message: String) {
+        let i = match self.kinds.iter().position(|k| k.0 == kind) {
+            Some(i) => i,
+            None => {
+                self.kinds.push((kind, Vec::new(), 0));
+                self.kinds.len() - 1
+            }
+        };
+        let k = &mut self.kinds[i];
+        k.2 += 1;
+        if k.1.len() < MAX_PROBLEMS_PER_KIND {
+            k.1.push((line, message));
+        }
+    }
+
+    fn total(&self) -> usize {
+        self.kinds.iter().map(|k| k.2).sum()
+    }
+
+    /// `Ok` when there were none; one problem is an [`Error::Predictions`] as
+    /// before, several an [`Error::PredictionProblems`] listing them by kind.
+    fn into_result(self, path: &str) -> Result<()> {
+        match self.total() {
+            0 => Ok(()),
+            1 => {
+                let (_, mut v, _) = self.kinds.into_iter().next().expect("one kind");
+                let (line, message) = v.remove(0);
+                Err(perr(path, line, message))
+            }
+            total => {
+                let mut lines = Vec::new();
+                for (kind, shown, count) in self.kinds {
+                    for (line, m) in &shown {
+                        lines.push(format!("  {path}:{line}: {m}"));
+                    }
+                    if count > shown.len() {
+                        lines.push(format!(
+                            "  … and {} more line(s): {kind}",
+                            count - shown.len()
+                        ));
+                    }
+                }
+                Err(Error::PredictionProblems {
+                    path: path.to_string(),
+                    count: total,
+                    lines,
+                })
+            }
+        }
+    }
+}
+
+/// The text of a predictions file as UTF-8 with `,`, `;` or tab between fields.
+/// A first line starting with `#` loses it (numpy's `savetxt` writes its header
+/// as `# …`). Whitespace-separated files (`savetxt`'s default `' '`, aligned
+/// columns) are recognised when the header has no `,`, `;` or tab but several
+/// words, and re-joined with tabs.
+fn normalised_text(bytes: &[u8], path: &str) -> Result<(Vec<u8>, u8)> {
+    let decoded =
+        crate::metadata::dialect::decode_text(bytes).map_err(|(line, message)| Error::Csv {
+            path: path.to_string(),
+            line: Some(line),
+            message,
+        })?;
+    let mut text = decoded.bytes.into_owned();
+    // numpy's savetxt writes its header after `# ` (its default `comments`).
+    if text.starts_with(b"#") {
+        let skip = 1 + text[1..].iter().take_while(|&&b| b == b' ').count();
+        text.drain(..skip);
+    }
+    let header_end = text
+        .iter()
+        .position(|&b| b == b'\n' || b == b'\r')
+        .unwrap_or(text.len());
+    let header = &text[..header_end];
+    let has_delim = header.iter().any(|b| matches!(b, b',' | b';' | b'\t'));
+    let words = header
+        .split(|b| b.is_ascii_whitespace())
+        .filter(|w| !w.is_empty())
+        .count();
+    if !has_delim && words > 1 {
+        // One record per line: runs of spaces or tabs become one tab; lines keep
+        // their count so that line numbers stay right.
+        let mut out = Vec::with_capacity(text.len());
+        for (i, line) in text.split(|&b| b == b'\n').enumerate() {
+            if i > 0 {
+                out.push(b'\n');
+            }
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            let fields: Vec<&[u8]> = line
+                .split(|b| *b == b' ' || *b == b'\t')
+                .filter(|w| !w.is_empty())
+                .collect();
+            out.extend(fields.join(&b'\t'));
+        }
+        return Ok((out, b'\t'));
+    }
+    let d = crate::metadata::dialect::sniff_delimiter(&text);
+    Ok((text, d))
 }
 
 /// Parses predictions from bytes; `path` names the source in errors.
 pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result<Predictions> {
+    let (text, delimiter) = normalised_text(bytes, path)?;
+    let bytes = text.as_slice();
     let lines = Lines::new(bytes);
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
+        .delimiter(delimiter)
         .trim(csv::Trim::All)
         .from_reader(bytes);
     let header: Vec<String> = rdr
@@ -166,89 +467,123 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         .iter()
         .map(|h| h.trim_start_matches('\u{feff}').trim().to_string())
         .collect();
-    let mut image_col = None;
-    for c in IMAGE_COLUMNS {
-        if let Some(i) = find_column(path, &header, c)? {
-            image_col = Some(i);
-            break;
-        }
-    }
-    let Some(image_col) = image_col else {
-        return Err(Error::MissingColumn {
-            path: path.to_string(),
-            wanted: format!("image ({}; any case)", IMAGE_COLUMNS.join(", ")),
-            header,
-        });
-    };
-    let mut axis_cols = [0usize; 3];
-    for (slot, axis) in axis_cols.iter_mut().zip(Axis::ALL) {
-        *slot = find_column(path, &header, axis.name())?.ok_or_else(|| Error::MissingColumn {
-            path: path.to_string(),
-            wanted: axis.name().to_string(),
-            header: header.clone(),
-        })?;
-    }
+    let cols = find_columns(path, &header, &opts.pred_columns)?;
+    let image_col = cols.image;
+    // Axis order of the file's columns is pitch, yaw, roll (Axis::ALL).
+    let axis_cols = cols.axes;
 
     let mut rows = Vec::new();
+    let mut problems = Problems::default();
     let mut first_line: HashMap<String, u64> = HashMap::new();
     let mut record = csv::StringRecord::new();
+    let mut largest = 0.0f64;
     loop {
         match rdr.read_record(&mut record) {
             Ok(true) => {}
             Ok(false) => break,
-            Err(e) => return Err(csv_error(path, &lines, &e)),
+            Err(e) => {
+                // A ragged row: report it and go on with the next.
+                let err = csv_error(path, &lines, &e);
+                match &e.kind() {
+                    csv::ErrorKind::UnequalLengths { .. } => {
+                        let line = lines.line(e.position());
+                        let msg = err.to_string();
+                        let msg = msg
+                            .strip_prefix(&format!("{path}:{line}: "))
+                            .unwrap_or(&msg)
+                            .to_string();
+                        problems.push(
+                            "a row with another number of fields than the header",
+                            line,
+                            msg,
+                        );
+                        continue;
+                    }
+                    _ => return Err(err),
+                }
+            }
         }
         let line = lines.line(record.position());
         let image = record.get(image_col).unwrap_or("").to_string();
         if basename(&image).is_empty() {
-            return Err(perr(
-                path,
+            problems.push(
+                "an empty image value",
                 line,
                 format!(
                     "empty image value {:?} in column {:?}",
                     image, header[image_col]
                 ),
-            ));
+            );
+            continue;
         }
         let mut v = [0.0f64; 3];
+        let mut ok = true;
         for ((out, &col), axis) in v.iter_mut().zip(&axis_cols).zip(Axis::ALL) {
             let raw = record.get(col).unwrap_or("");
-            let x: f64 = raw.parse().map_err(|_| {
-                perr(
-                    path,
-                    line,
-                    format!(
-                        "{} value {raw:?} for image {image:?} is not a number",
-                        axis.name()
-                    ),
-                )
-            })?;
-            if !x.is_finite() {
-                return Err(perr(
-                    path,
-                    line,
-                    format!(
-                        "{} value {raw:?} for image {image:?} is not finite",
-                        axis.name()
-                    ),
-                ));
+            match raw.parse::<f64>() {
+                Err(_) => {
+                    problems.push(
+                        "a value that is not a number",
+                        line,
+                        format!(
+                            "{} value {raw:?} for image {image:?} is not a number",
+                            axis.name()
+                        ),
+                    );
+                    ok = false;
+                }
+                Ok(x) if !x.is_finite() => {
+                    problems.push(
+                        "a value that is not finite",
+                        line,
+                        format!(
+                            "{} value {raw:?} for image {image:?} is not finite",
+                            axis.name()
+                        ),
+                    );
+                    ok = false;
+                }
+                Ok(x) => *out = x,
             }
-            *out = x;
+        }
+        let key = basename(&image).to_string();
+        if let Some(prev) = first_line.get(&key) {
+            problems.push(
+                "a duplicate image",
+                line,
+                format!("duplicate prediction for {key:?} (first on line {prev})"),
+            );
+            continue;
+        }
+        first_line.insert(key, line);
+        if !ok {
+            continue;
+        }
+        largest = v.iter().fold(largest, |m, x| m.max(x.abs()));
+        for (x, axis) in v.iter_mut().zip(Axis::ALL) {
+            if opts.negate.contains(&axis) {
+                *x = -*x;
+            }
         }
         let pose = if opts.radians {
             EulerAngles::from_radians(v[0], v[1], v[2])
         } else {
             EulerAngles::new(v[0], v[1], v[2])
         };
-        let key = basename(&image).to_string();
-        if let Some(prev) = first_line.insert(key.clone(), line) {
-            return Err(perr(
-                path,
-                line,
-                format!("duplicate prediction for {key:?} (first on line {prev})"),
-            ));
-        }
         rows.push(PredictionRow { line, image, pose });
+    }
+    problems.into_result(path)?;
+    // Every value within ±π (and some not 0): degrees are very unlikely.
+    if !opts.radians
+        && !opts.degrees
+        && !rows.is_empty()
+        && largest > 0.0
+        && largest <= std::f64::consts::PI
+    {
+        return Err(Error::Invalid(format!(
+            "{path}: every predicted angle lies within ±π (the largest |value| is {largest}): radians? \
+             pass --radians, or --degrees to confirm they are degrees"
+        )));
     }
     Ok(Predictions {
         path: path.to_string(),
@@ -260,8 +595,17 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
 mod tests {
     use super::*;
 
+    /// Parses with the unit confirmed as degrees (these hand-made rows hold
+    /// small angles, all within ±π).
     fn parse(s: &str) -> Result<Predictions> {
-        parse_predictions(s.as_bytes(), "p.csv", &EvalOptions::default())
+        parse_predictions(s.as_bytes(), "p.csv", &degrees())
+    }
+
+    fn degrees() -> EvalOptions {
+        EvalOptions {
+            degrees: true,
+            ..Default::default()
+        }
     }
 
     #[test]
@@ -269,12 +613,12 @@ mod tests {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("big.csv");
         std::fs::write(&p, "image,yaw,pitch,roll\na.jpg,1,2,3\n").unwrap();
-        let e = read_predictions_limited(&p, &EvalOptions::default(), 10).unwrap_err();
+        let e = read_predictions_limited(&p, &degrees(), 10).unwrap_err();
         assert!(
             e.to_string().contains("big.csv") && e.to_string().contains("--max-entry-bytes"),
             "{e}"
         );
-        assert!(read_predictions_limited(&p, &EvalOptions::default(), 1000).is_ok());
+        assert!(read_predictions_limited(&p, &degrees(), 1000).is_ok());
     }
 
     #[test]
@@ -322,6 +666,119 @@ mod tests {
                 && pose.pitch == 0.0
                 && (pose.roll + 90.0).abs() < 1e-12
         );
+    }
+
+    #[test]
+    fn model_names_are_the_shortest_distinguishing_suffix() {
+        let n = |ps: &[&str]| {
+            let paths: Vec<&Path> = ps.iter().map(Path::new).collect();
+            default_model_names(&paths)
+        };
+        assert_eq!(n(&["a.csv", "x/b.csv"]), ["a", "b"]);
+        assert_eq!(
+            n(&["runs/a/preds.csv", "runs/b/preds.csv"]),
+            ["a/preds", "b/preds"]
+        );
+        assert_eq!(n(&["x/r/a/p.csv", "y/r/a/p.csv"]), ["x/r/a/p", "y/r/a/p"]);
+        assert_eq!(n(&["p.csv", "p.csv"]), ["p#1", "p#2"]);
+    }
+
+    #[test]
+    fn aliases_delimiters_and_units() {
+        for text in [
+            "filename,yaw_pred,pitch_pred,roll_pred\na.jpg,10,20,30\n",
+            "img;Pred Yaw;pred-pitch;ROLL_DEG\na.jpg;10;20;30\n",
+            "image_path\tyaw_hat\tpitch_hat\troll_hat\na.jpg\t10\t20\t30\n",
+            "# file_name   yaw    pitch   roll\na.jpg       10.0   20.0    30.0\n",
+            "\u{feff}File_Name,Yaw,Pitch,Roll,yaw_gt\na.jpg,10,20,30,99\n",
+        ] {
+            let p = parse_predictions(text.as_bytes(), "p.csv", &EvalOptions::default())
+                .unwrap_or_else(|e| panic!("{text:?}: {e}"));
+            assert_eq!(p.rows[0].image, "a.jpg", "{text:?}");
+            assert_eq!(
+                p.rows[0].pose,
+                EulerAngles::new(20.0, 10.0, 30.0),
+                "{text:?}"
+            );
+        }
+        // Named explicitly.
+        let opts = EvalOptions {
+            pred_columns: vec![("yaw".into(), "y_p".into())],
+            ..Default::default()
+        };
+        let p = parse_predictions(b"image,y_p,pitch,roll\na,10,20,30\n", "p.csv", &opts).unwrap();
+        assert_eq!(p.rows[0].pose.yaw, 10.0);
+        // Two candidates for one axis: an error naming both and the flag.
+        let e = parse_predictions(
+            b"image,yaw_pred,pred_yaw,pitch,roll\na,1,1,20,30\n",
+            "p.csv",
+            &EvalOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("\"yaw_pred\" (column 2) and \"pred_yaw\" (column 3)")
+                && e.contains("--pred-column yaw=NAME"),
+            "{e}"
+        );
+        // Radians suspected: refused unless the unit is given.
+        let rad = b"image,yaw,pitch,roll\na,0.5,-1.2,3.1\nb,0.1,0.2,0.3\n";
+        let e = parse_predictions(rad, "r.csv", &EvalOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("r.csv") && e.contains("radians? pass --radians, or --degrees"),
+            "{e}"
+        );
+        assert!(parse_predictions(rad, "r.csv", &degrees()).is_ok());
+        let opts = EvalOptions {
+            radians: true,
+            ..Default::default()
+        };
+        assert!(
+            (parse_predictions(rad, "r.csv", &opts).unwrap().rows[0]
+                .pose
+                .yaw
+                - 0.5f64.to_degrees())
+            .abs()
+                < 1e-12
+        );
+        // --negate flips the named axes.
+        let opts = EvalOptions {
+            negate: vec![Axis::Pitch, Axis::Roll],
+            ..Default::default()
+        };
+        let p = parse_predictions(b"image,yaw,pitch,roll\na,10,20,30\n", "p.csv", &opts).unwrap();
+        assert_eq!(p.rows[0].pose, EulerAngles::new(-20.0, 10.0, -30.0));
+    }
+
+    #[test]
+    fn every_bad_line_is_reported_up_to_twenty_per_kind() {
+        let mut text = String::from("image,yaw,pitch,roll\n");
+        for i in 0..25 {
+            text.push_str(&format!("n{i},x,20,30\n"));
+        }
+        text.push_str("ok,10,20,30\nok,10,20,30\n,10,20,30\n");
+        let e = parse(&text).unwrap_err().to_string();
+        assert!(e.starts_with("p.csv: 27 problems:"), "{e}");
+        assert!(
+            e.contains("p.csv:2: yaw value \"x\" for image \"n0\" is not a number"),
+            "{e}"
+        );
+        assert!(
+            e.contains("p.csv:21: yaw value \"x\" for image \"n19\""),
+            "{e}"
+        );
+        assert!(!e.contains("\"n20\""), "{e}");
+        assert!(
+            e.contains("… and 5 more line(s): a value that is not a number"),
+            "{e}"
+        );
+        assert!(
+            e.contains("p.csv:28: duplicate prediction for \"ok\" (first on line 27)"),
+            "{e}"
+        );
+        assert!(e.contains("p.csv:29: empty image value"), "{e}");
     }
 
     #[test]

@@ -125,6 +125,8 @@ pub struct PairReport {
 pub struct Settings {
     /// Predictions were read as radians.
     pub radians: bool,
+    /// Predicted axes whose sign was flipped when read.
+    pub negate: Vec<crate::pose::Axis>,
     /// Wrap of `mae_wrapped`.
     pub wrap: Wrap,
     /// Vectors of MAEV.
@@ -318,6 +320,16 @@ impl Report for EvalReport {
         }
         if s.radians {
             notes.push("Predictions were read in radians.".into());
+        }
+        if !s.negate.is_empty() {
+            notes.push(format!(
+                "Predicted {} negated when read (--negate).",
+                s.negate
+                    .iter()
+                    .map(|a| a.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
         }
         notes
     }
