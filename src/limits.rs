@@ -6,6 +6,7 @@
 //! | [`Limits::max_image_pixels`] | 64 Mi pixels | `--max-image-pixels` | [`decode_image`] (header checked before decoding) |
 //! | [`Limits::max_csv_field_bytes`] | 1 MiB | `--max-csv-field` | `metadata::parse_metadata` |
 //! | [`Limits::max_entries`] | 2,000,000 | `--max-entries` | `source` (zip central directory, directory walk) |
+//! | [`Limits::max_inner_zip_bytes`] | 2 GiB | `--max-inner-zip-bytes` | `source` (a compressed release zip inside the downloaded zip, inflated into memory; a stored one is read in place) |
 //!
 //! See `docs/robustness.md` for what each hostile input gets.
 
@@ -25,6 +26,10 @@ pub struct Limits {
     pub max_csv_field_bytes: usize,
     /// The most entries in a zip archive or files in a directory tree.
     pub max_entries: usize,
+    /// The largest release zip inflated into memory when the downloaded zip holds
+    /// it compressed (a zip inside a zip stored without compression is read in
+    /// place and needs no memory), in bytes.
+    pub max_inner_zip_bytes: u64,
 }
 
 impl Default for Limits {
@@ -34,6 +39,7 @@ impl Default for Limits {
             max_image_pixels: 64 * 1024 * 1024,
             max_csv_field_bytes: 1024 * 1024,
             max_entries: 2_000_000,
+            max_inner_zip_bytes: 2 * 1024 * 1024 * 1024,
         }
     }
 }

@@ -12,6 +12,9 @@ pub struct Entry {
     pub crc32: Option<u32>,
     /// Position in the zip archive's central directory; `None` for a directory source.
     pub index: Option<usize>,
+    /// The name as stored on disk or in the archive, when it differs from the
+    /// listing's key (which is in Unicode NFC); reads go through this name.
+    pub raw: Option<Box<str>>,
 }
 
 /// Paths and their entries, sorted by path, each path once.
@@ -64,6 +67,32 @@ impl Listing {
             .is_some_and(|(p, _)| p.starts_with(prefix))
     }
 
+    /// The paths starting with `prefix`, sorted (one contiguous run of the listing).
+    pub fn with_prefix<'a>(&'a self, prefix: &'a str) -> impl Iterator<Item = &'a str> + 'a {
+        let i = self.position(prefix).unwrap_or_else(|i| i);
+        self.items[i..]
+            .iter()
+            .map(|(p, _)| &**p)
+            .take_while(move |p| p.starts_with(prefix))
+    }
+
+    /// The names directly under the folder `prefix` ("" for the top, else ending
+    /// in `/`), sorted, each once, with whether it is a folder (has paths below it).
+    pub fn children<'a>(&'a self, prefix: &'a str) -> Vec<(&'a str, bool)> {
+        let mut out: Vec<(&str, bool)> = Vec::new();
+        for p in self.with_prefix(prefix) {
+            let rest = &p[prefix.len()..];
+            let child = match rest.split_once('/') {
+                Some((dir, _)) => (dir, true),
+                None => (rest, false),
+            };
+            if out.last() != Some(&child) {
+                out.push(child);
+            }
+        }
+        out
+    }
+
     /// The paths, sorted.
     pub fn keys(&self) -> impl Iterator<Item = &str> + '_ {
         self.items.iter().map(|(p, _)| &**p)
@@ -94,6 +123,7 @@ mod tests {
             size: index as u64,
             crc32: None,
             index: Some(index),
+            raw: None,
         }
     }
 
@@ -115,6 +145,13 @@ mod tests {
         assert!(l.has_prefix("b/") && l.has_prefix("a.c") && !l.has_prefix("c"));
         assert!(!l.has_prefix("b/3"));
         assert_eq!(l.len(), 3);
+        assert_eq!(
+            l.with_prefix("b/").collect::<Vec<_>>(),
+            ["b/1.jpg", "b/2.jpg"]
+        );
+        assert_eq!(l.children(""), [("a.csv", false), ("b", true)]);
+        assert_eq!(l.children("b/"), [("1.jpg", false), ("2.jpg", false)]);
+        assert!(l.children("c/").is_empty());
     }
 
     #[test]

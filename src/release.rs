@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::layout;
 use crate::limits::Limits;
 use crate::metadata::{parse_metadata, ColumnOverrides, Metadata};
-use crate::names::stem;
+use crate::names::{self, stem};
 use crate::npz::{read_npz, NpyArray};
 use crate::sample::{Annotation, Sample, Split};
 use crate::schema::{detect, infer_bbox_format, Schema, SchemaOverrides};
@@ -96,57 +96,176 @@ fn score_root(entries: &Listing, prefix: &str) -> usize {
         .count()
 }
 
+/// How many folders deep the root may be inside what was passed: each level
+/// above it a folder that is the only thing beside any litter
+/// (`xbw9kr37jb-2/Bengal-HP_RU/…` is two), or the one release among other files.
+pub const MAX_ROOT_DEPTH: usize = 4;
+
+/// The split sub-folders a root holds (`images_train`, …), by name.
+fn split_folder_names() -> [&'static str; 4] {
+    let leaf = |p: &'static str| p.rsplit_once('/').map_or(p, |(_, l)| l);
+    [
+        leaf(layout::images_dir(Split::Train)),
+        leaf(layout::npz_dir(Split::Train)),
+        leaf(layout::images_dir(Split::Test)),
+        leaf(layout::npz_dir(Split::Test)),
+    ]
+}
+
+/// Finds the root prefix ("" or "a/b/") of the one release in `source`: the
+/// top if it holds a layout marker, else the one sub-folder that does, else
+/// down through a folder that is the only child, up to [`MAX_ROOT_DEPTH`].
 fn find_root(source: &dyn Source) -> Result<String> {
     let entries = source.entries();
-    if score_root(entries, "") > 0 {
-        return Ok(String::new());
-    }
-    let mut tops: Vec<String> = entries
-        .keys()
-        .filter_map(|k| k.split_once('/').map(|(top, _)| format!("{top}/")))
-        .collect();
-    tops.dedup();
-    let roots: Vec<&String> = tops.iter().filter(|t| score_root(entries, t) > 0).collect();
-    match roots.len() {
-        1 => Ok(roots[0].clone()),
-        0 => {
-            let zips: Vec<&str> = entries
-                .keys()
-                .filter(|k| k.to_ascii_lowercase().ends_with(".zip"))
-                .collect();
-            let shown: Vec<&str> = entries.keys().take(10).collect();
-            let reason = if zips.len() == 1 && entries.len() <= 3 {
-                format!(
-                    "it only wraps another archive, {:?}; extract that one (e.g. `unzip {}`) and pass the inner zip or the folder it unpacks to",
-                    zips[0],
-                    source.location()
-                )
-            } else if entries.is_empty() {
-                "it is empty".to_string()
-            } else {
-                format!(
-                    "no train.csv, test.csv, train/ or test/ at the top or one folder down (found: {}{})",
-                    shown.join(", "),
-                    if entries.len() > 10 { ", …" } else { "" }
-                )
-            };
-            Err(Error::NotARelease {
-                path: source.location().to_string(),
-                reason,
-            })
+    let mut prefix = String::new();
+    loop {
+        if score_root(entries, &prefix) > 0 {
+            return Ok(prefix);
         }
-        _ => Err(Error::NotARelease {
-            path: source.location().to_string(),
-            reason: format!(
-                "it holds several releases ({}); pass one of them",
-                roots
-                    .iter()
-                    .map(|r| r.trim_end_matches('/'))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        }),
+        let depth = prefix.matches('/').count();
+        if depth >= MAX_ROOT_DEPTH {
+            break;
+        }
+        let children = entries.children(&prefix);
+        let roots: Vec<String> = children
+            .iter()
+            .filter(|(_, dir)| *dir)
+            .map(|(c, _)| format!("{prefix}{c}/"))
+            .filter(|p| score_root(entries, p) > 0)
+            .collect();
+        match roots.len() {
+            0 => {}
+            1 => return Ok(roots[0].clone()),
+            _ => {
+                return Err(Error::NotARelease {
+                    path: source.location().to_string(),
+                    reason: format!(
+                        "it holds several releases ({}); pass one of them",
+                        roots
+                            .iter()
+                            .map(|r| r.trim_end_matches('/'))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                })
+            }
+        }
+        match children.as_slice() {
+            [(only, true)] => prefix = format!("{prefix}{only}/"),
+            _ => break,
+        }
     }
+    Err(Error::NotARelease {
+        path: source.location().to_string(),
+        reason: not_a_release_reason(source, &prefix),
+    })
+}
+
+/// Why no root was found, and what to pass instead when that can be told.
+/// `prefix` is where the search stopped.
+fn not_a_release_reason(source: &dyn Source, prefix: &str) -> String {
+    let entries = source.entries();
+    if entries.is_empty() {
+        return if source.ignored().is_empty() {
+            "it is empty".to_string()
+        } else {
+            format!(
+                "it holds only archive litter ({} file(s) such as {})",
+                source.ignored().len(),
+                source.ignored()[0]
+            )
+        };
+    }
+    let joined = |rel: &str| {
+        if source.is_zip() {
+            source.display(rel)
+        } else {
+            Path::new(source.location()).join(rel).display().to_string()
+        }
+    };
+    // The train/ or test/ folder of a release, or one of their sub-folders.
+    let children = entries.children(prefix);
+    let split_dirs = split_folder_names();
+    let is_split_folder = children
+        .iter()
+        .any(|(c, dir)| *dir && split_dirs.contains(c));
+    if is_split_folder && !source.is_zip() {
+        let here = Path::new(source.location()).join(prefix.trim_end_matches('/'));
+        let parent = here
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "..".into());
+        return format!(
+            "it is the train/ or test/ folder of a release (it holds {}); pass its parent folder, {parent}",
+            children
+                .iter()
+                .filter(|(c, dir)| *dir && split_dirs.contains(c))
+                .map(|(c, _)| format!("{c}/"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let in_split_subfolder = Path::new(source.location())
+        .file_name()
+        .and_then(|n| n.to_str())
+        .is_some_and(|n| split_dirs.contains(&n));
+    if in_split_subfolder && !source.is_zip() && prefix.is_empty() {
+        let pass = crate::source::release_folder_above(Path::new(source.location()))
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "the folder two levels up".into());
+        return format!(
+            "it is one of a release's image or annotation folders; pass the release root, {pass}"
+        );
+    }
+    let zips: Vec<&str> = entries
+        .keys()
+        .filter(|k| names::has_extension(k, &["zip"]))
+        .collect();
+    match zips.as_slice() {
+        [one] if !source.is_zip() => {
+            return format!(
+                "it holds the release zip, not the release; pass {}",
+                joined(one)
+            )
+        }
+        [one] => {
+            return format!(
+                "it only wraps another archive, {one:?}, which holds no release either; extract it (e.g. `unzip {}`) and pass what it unpacks to",
+                source.location()
+            )
+        }
+        [] => {}
+        many if !source.is_zip() => {
+            return format!(
+                "it holds {} zip files and no release ({}); pass the release zip itself",
+                many.len(),
+                many.iter().map(|z| joined(z)).collect::<Vec<_>>().join(", ")
+            )
+        }
+        many => {
+            return format!(
+                "it holds {} zip files and no release ({}); extract the release zip (e.g. `unzip {}`) and pass it",
+                many.len(),
+                many.join(", "),
+                source.location()
+            )
+        }
+    }
+    let shown: Vec<&str> = entries.keys().take(10).collect();
+    let deeper = if prefix.matches('/').count() >= MAX_ROOT_DEPTH {
+        format!(
+            "; the search stops {MAX_ROOT_DEPTH} folders down, at {}: pass the release root folder itself",
+            joined(prefix.trim_end_matches('/'))
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "no train.csv, test.csv, train/ or test/ at the top or in the folders below it (found: {}{}){deeper}",
+        shown.join(", "),
+        if entries.len() > 10 { ", …" } else { "" }
+    )
 }
 
 impl Release {
@@ -155,8 +274,9 @@ impl Release {
         Self::open_with(path, OpenOptions::default())
     }
 
-    /// Opens a release: `path` is its root, a folder holding exactly one root, or
-    /// a `.zip` with the root at top level or under one folder.
+    /// Opens a release: `path` is its root, a folder holding it (through up to
+    /// [`MAX_ROOT_DEPTH`] levels of single folders), a `.zip` holding it the same
+    /// way, or a `.zip` holding that `.zip`.
     pub fn open_with(path: impl AsRef<Path>, options: OpenOptions) -> Result<Release> {
         let source = open_source(path.as_ref(), &options.limits)?;
         Self::from_source(source, options)
@@ -269,6 +389,12 @@ impl Release {
     /// Entries skipped while listing the source.
     pub fn listing_issues(&self) -> &[ListingIssue] {
         self.source.issues()
+    }
+
+    /// Archive and desktop litter (`__MACOSX/`, `._*`, `.DS_Store`, …) that was
+    /// left out of the listing, as named in the source.
+    pub fn ignored_files(&self) -> &[String] {
+        self.source.ignored()
     }
 
     /// The source entry of a root-relative path.

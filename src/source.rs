@@ -6,9 +6,14 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use std::borrow::Cow;
+
 use crate::error::{Error, Result};
+use crate::layout;
 use crate::limits::Limits;
 pub use crate::listing::{Entry, Listing};
+use crate::names;
+use crate::sample::Split;
 
 /// A problem seen while listing a source that does not stop it from being read.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -21,12 +26,17 @@ pub struct ListingIssue {
 
 /// Read-only access to the files of a release.
 pub trait Source: Send + Sync {
-    /// The path the user gave, for messages.
+    /// The path the user gave, for messages (`outer.zip!/inner.zip` for a zip
+    /// read inside another).
     fn location(&self) -> &str;
-    /// Every regular file, keyed by relative path.
+    /// Every regular file, keyed by relative path in Unicode NFC, archive
+    /// litter left out.
     fn entries(&self) -> &Listing;
-    /// Entries that were skipped while listing (unsafe names, encrypted, links that loop…).
+    /// Entries that were skipped while listing (unsafe names, links that loop…).
     fn issues(&self) -> &[ListingIssue];
+    /// Archive and desktop litter left out of the listing ([`names::is_litter`]:
+    /// `__MACOSX/`, `._*`, `.DS_Store`, `Thumbs.db`, `desktop.ini`), as named in the source.
+    fn ignored(&self) -> &[String];
     /// Reads a whole file, refusing anything over `limit` bytes.
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>>;
     /// Reads at most the first `max` bytes of a file.
@@ -44,13 +54,115 @@ pub trait Source: Send + Sync {
     }
 }
 
-/// Opens a directory or a zip archive.
+/// Opens a directory or a zip archive. A zip that holds no release but exactly
+/// one other zip (a repository's "download all") is read through to that inner
+/// zip, without extracting it. A single image, annotation or CSV file is refused
+/// with what to pass instead.
 pub fn open_source(path: &Path, limits: &Limits) -> Result<Box<dyn Source>> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path.display(), e))?;
     if meta.is_dir() {
-        Ok(Box::new(DirSource::open(path, limits)?))
+        return Ok(Box::new(DirSource::open(path, limits)?));
+    }
+    if let Some(reason) = wrong_kind_of_file(path) {
+        return Err(Error::NotARelease {
+            path: path.display().to_string(),
+            reason,
+        });
+    }
+    let outer = ZipSource::open(path, limits)?;
+    match outer.wrapped_zip() {
+        Some(inner) => Ok(Box::new(outer.open_inner(&inner, limits)?)),
+        None => Ok(Box::new(outer)),
+    }
+}
+
+/// What a single file of the release is and what to pass instead, when `path`
+/// names one (by extension: an image, an `.npz`/`.npy`, a `.csv`).
+fn wrong_kind_of_file(path: &Path) -> Option<String> {
+    let name = path.file_name()?.to_str()?;
+    let what = if names::has_extension(name, &layout::IMAGE_EXTENSIONS) {
+        "it is one head image"
+    } else if names::has_extension(name, &["npz", "npy"]) {
+        "it is one annotation file (`bengal-hp inspect FILE.npz` reads it alone)"
+    } else if names::has_extension(name, &["csv"]) {
+        "it is one metadata CSV"
     } else {
-        Ok(Box::new(ZipSource::open(path, limits)?))
+        return None;
+    };
+    let pass = match release_folder_above(path) {
+        Some(root) => format!("pass the release root folder, {}", root.display()),
+        None => "pass the release root folder (the one holding train.csv, test.csv, train/ and test/) or the release .zip".to_string(),
+    };
+    Some(format!("{what}; {pass}"))
+}
+
+/// The nearest folder above `path` (itself included, up to four levels up)
+/// holding `train.csv` or `test.csv`.
+pub(crate) fn release_folder_above(path: &Path) -> Option<PathBuf> {
+    path.ancestors()
+        .skip(1)
+        .take(4)
+        .find(|d| {
+            Split::ALL
+                .iter()
+                .any(|s| d.join(layout::csv_path(*s)).is_file())
+        })
+        .map(Path::to_path_buf)
+}
+
+/// Collects the files of a source: litter is set aside, names are put in NFC
+/// (the raw name kept in the entry), and two raw names that are one name in
+/// NFC are refused.
+#[derive(Default)]
+struct Collector {
+    entries: Vec<(Box<str>, Entry)>,
+    ignored: Vec<String>,
+    renamed: bool,
+}
+
+impl Collector {
+    fn push(&mut self, rel: String, mut entry: Entry) {
+        if names::is_litter(&rel) {
+            self.ignored.push(rel);
+            return;
+        }
+        // ASCII is always NFC: the common case costs one byte scan.
+        let key = if rel.is_ascii() {
+            rel
+        } else {
+            match names::nfc(&rel) {
+                Cow::Borrowed(_) => rel,
+                Cow::Owned(n) => {
+                    entry.raw = Some(rel.into_boxed_str());
+                    self.renamed = true;
+                    n
+                }
+            }
+        };
+        self.entries.push((key.into_boxed_str(), entry));
+    }
+
+    /// Two different raw names with one NFC form, if any (in listing order).
+    fn nfc_collision(&self) -> Option<(String, String)> {
+        if !self.renamed {
+            return None;
+        }
+        let mut seen: std::collections::HashMap<&str, &str> = Default::default();
+        for (key, e) in &self.entries {
+            let raw = e.raw.as_deref().unwrap_or(key);
+            if let Some(first) = seen.insert(key, raw) {
+                if first != raw {
+                    return Some((first.to_string(), raw.to_string()));
+                }
+            }
+        }
+        None
+    }
+
+    fn nfc_collision_message(a: &str, b: &str) -> String {
+        format!(
+            "{a:?} and {b:?} are one name once Unicode-normalised (NFC): which file is meant is ambiguous; rename or remove one"
+        )
     }
 }
 
@@ -112,13 +224,14 @@ pub struct DirSource {
     root: PathBuf,
     entries: Listing,
     issues: Vec<ListingIssue>,
+    ignored: Vec<String>,
 }
 
 impl DirSource {
     /// Lists every regular file under `root`, following symbolic links; a link
-    /// loop is recorded as a listing issue, not followed.
+    /// loop is recorded as a listing issue, not followed. Litter is set aside.
     pub fn open(root: &Path, limits: &Limits) -> Result<Self> {
-        let mut entries = Vec::new();
+        let mut files = Collector::default();
         let mut issues = Vec::new();
         for item in walkdir::WalkDir::new(root).follow_links(true) {
             let item = match item {
@@ -153,15 +266,16 @@ impl DirSource {
             };
             let rel = rel.replace(std::path::MAIN_SEPARATOR, "/");
             let size = item.metadata().map(|m| m.len()).unwrap_or(0);
-            entries.push((
-                rel.into_boxed_str(),
+            files.push(
+                rel,
                 Entry {
                     size,
                     crc32: None,
                     index: None,
+                    raw: None,
                 },
-            ));
-            if entries.len() > limits.max_entries {
+            );
+            if files.entries.len() > limits.max_entries {
                 return Err(Error::Invalid(format!(
                     "{}: more than {} files (raise the limit with --max-entries)",
                     root.display(),
@@ -169,14 +283,34 @@ impl DirSource {
                 )));
             }
         }
-        // A folder cannot hold one path twice, so nothing is dropped.
-        let (entries, _) = Listing::new(entries);
+        if let Some((a, b)) = files.nfc_collision() {
+            return Err(Error::Invalid(format!(
+                "{}: {}",
+                root.display(),
+                Collector::nfc_collision_message(&a, &b)
+            )));
+        }
+        // A folder cannot hold one path twice, and NFC collisions were refused
+        // above, so nothing is dropped.
+        let (entries, _) = Listing::new(files.entries);
+        files.ignored.sort();
         Ok(Self {
             location: root.display().to_string(),
             root: root.to_path_buf(),
             entries,
             issues,
+            ignored: files.ignored,
         })
+    }
+
+    /// The file on disk of a listed path (through its raw name when that differs).
+    fn full_path(&self, path: &str) -> PathBuf {
+        let raw = self
+            .entries
+            .get(path)
+            .and_then(|e| e.raw.as_deref())
+            .unwrap_or(path);
+        self.root.join(raw)
     }
 }
 
@@ -190,11 +324,14 @@ impl Source for DirSource {
     fn issues(&self) -> &[ListingIssue] {
         &self.issues
     }
+    fn ignored(&self) -> &[String] {
+        &self.ignored
+    }
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
-        read_file_limited(&self.root.join(path), limit)
+        read_file_limited(&self.full_path(path), limit)
     }
     fn read_prefix(&self, path: &str, max: u64) -> Result<Vec<u8>> {
-        let full = self.root.join(path);
+        let full = self.full_path(path);
         let f = File::open(&full).map_err(|e| Error::io(full.display(), e))?;
         let mut buf = Vec::new();
         f.take(max)
@@ -207,21 +344,58 @@ impl Source for DirSource {
     }
 }
 
-/// A file handle that reads at its own position (pread), so that clones of one
-/// archive can be read from several threads at once.
+/// Where an archive's bytes are: a file on disk or a buffer in memory.
+#[derive(Clone)]
+enum Backing {
+    File(Arc<File>),
+    Memory(Arc<Vec<u8>>),
+}
+
+impl std::fmt::Debug for Backing {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Backing::File(file) => f.debug_tuple("File").field(file).finish(),
+            Backing::Memory(b) => write!(f, "Memory({} bytes)", b.len()),
+        }
+    }
+}
+
+/// A window `[base, base + len)` of a file or buffer that reads at its own
+/// position (pread), so that clones of one archive can be read from several
+/// threads at once. A zip stored uncompressed inside another zip is such a
+/// window of the outer file: it is read in place, nothing is copied.
 #[derive(Debug, Clone)]
 struct SharedFile {
-    file: Arc<File>,
+    backing: Backing,
+    base: u64,
     pos: u64,
     len: u64,
 }
 
 impl Read for SharedFile {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        #[cfg(unix)]
-        let n = std::os::unix::fs::FileExt::read_at(&*self.file, buf, self.pos)?;
-        #[cfg(windows)]
-        let n = std::os::windows::fs::FileExt::seek_read(&*self.file, buf, self.pos)?;
+        let left = self.len.saturating_sub(self.pos);
+        let want = buf.len().min(usize::try_from(left).unwrap_or(usize::MAX));
+        if want == 0 {
+            return Ok(0);
+        }
+        let buf = &mut buf[..want];
+        let n = match &self.backing {
+            #[cfg(unix)]
+            Backing::File(f) => {
+                std::os::unix::fs::FileExt::read_at(&**f, buf, self.base + self.pos)?
+            }
+            #[cfg(windows)]
+            Backing::File(f) => {
+                std::os::windows::fs::FileExt::seek_read(&**f, buf, self.base + self.pos)?
+            }
+            Backing::Memory(b) => {
+                // pos < len <= b.len() - base, so this slice is in bounds.
+                let at = (self.base + self.pos) as usize;
+                buf.copy_from_slice(&b[at..at + want]);
+                want
+            }
+        };
         self.pos += n as u64;
         Ok(n)
     }
@@ -241,13 +415,45 @@ impl Seek for SharedFile {
     }
 }
 
-/// A release read in place from a zip archive.
+/// The number of a compression method this build cannot decompress, if `m` is one.
+#[allow(deprecated)]
+fn unsupported_method(m: zip::CompressionMethod) -> Option<u16> {
+    match m {
+        zip::CompressionMethod::Unsupported(n) => Some(n),
+        _ => None,
+    }
+}
+
+/// A compression method by its number in the zip specification (APPNOTE 4.4.5).
+fn method_name(n: u16) -> String {
+    let name = match n {
+        1 => "Shrink",
+        2..=5 => "Reduce",
+        6 => "Implode",
+        10 => "PKWARE DCL Implode",
+        14 => "LZMA",
+        16 => "IBM z/OS CMPSC",
+        18 => "IBM TERSE",
+        19 => "IBM LZ77",
+        20 => "Zstandard (old method id)",
+        94 => "MP3",
+        96 => "JPEG",
+        97 => "WavPack",
+        99 => "AES encryption",
+        _ => return format!("number {n}"),
+    };
+    format!("{name} (method {n})")
+}
+
+/// A release read in place from a zip archive (or from a zip inside one).
 #[derive(Debug)]
 pub struct ZipSource {
     location: String,
+    reader: SharedFile,
     archive: zip::ZipArchive<SharedFile>,
     entries: Listing,
     issues: Vec<ListingIssue>,
+    ignored: Vec<String>,
 }
 
 impl ZipSource {
@@ -257,11 +463,16 @@ impl ZipSource {
         let file = File::open(path).map_err(|e| Error::io(&location, e))?;
         let len = file.metadata().map_err(|e| Error::io(&location, e))?.len();
         let reader = SharedFile {
-            file: Arc::new(file),
+            backing: Backing::File(Arc::new(file)),
+            base: 0,
             pos: 0,
             len,
         };
-        let mut archive = zip::ZipArchive::new(reader).map_err(|e| Error::Zip {
+        Self::from_reader(location, reader, limits)
+    }
+
+    fn from_reader(location: String, reader: SharedFile, limits: &Limits) -> Result<Self> {
+        let mut archive = zip::ZipArchive::new(reader.clone()).map_err(|e| Error::Zip {
             path: location.clone(),
             message: format!("{e} (is it a zip file, and was the download complete?)"),
         })?;
@@ -283,8 +494,10 @@ impl ZipSource {
                 ),
             });
         }
-        let mut entries = Vec::new();
+        let mut files = Collector::default();
         let mut issues = Vec::new();
+        // Entries this build cannot decompress, by method number: (count, first name).
+        let mut unreadable: std::collections::BTreeMap<u16, (usize, String)> = Default::default();
         for i in 0..archive.len() {
             let f = match archive.by_index_raw(i) {
                 Ok(f) => f,
@@ -314,6 +527,14 @@ impl ZipSource {
                 });
                 continue;
             };
+            if names::is_litter(&rel) {
+                files.ignored.push(rel);
+                continue;
+            }
+            if let Some(n) = unsupported_method(f.compression()) {
+                unreadable.entry(n).or_insert((0, rel.clone())).0 += 1;
+                continue;
+            }
             if f.encrypted() {
                 issues.push(ListingIssue {
                     path: rel,
@@ -328,29 +549,147 @@ impl ZipSource {
                 });
                 continue;
             }
-            if rel.starts_with("__MACOSX/") {
-                continue;
-            }
-            entries.push((
-                rel.into_boxed_str(),
+            files.push(
+                rel,
                 Entry {
                     size: f.size(),
                     crc32: Some(f.crc32()),
                     index: Some(i),
+                    raw: None,
                 },
-            ));
+            );
         }
-        let (entries, dropped) = Listing::new(entries);
+        if !unreadable.is_empty() {
+            let total: usize = unreadable.values().map(|(c, _)| c).sum();
+            let methods: Vec<String> = unreadable.keys().map(|n| method_name(*n)).collect();
+            let (_, example) = unreadable.values().next().expect("not empty");
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "{total} entr{} (e.g. {example}) use{} compression method {}, which this build cannot read: re-zip with Deflate, or extract the archive with a tool that reads it and pass the folder",
+                    if total == 1 { "y" } else { "ies" },
+                    if total == 1 { "s" } else { "" },
+                    methods.join(", ")
+                ),
+            });
+        }
+        if let Some((a, b)) = files.nfc_collision() {
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "it holds two entries under one name: {}",
+                    Collector::nfc_collision_message(&a, &b)
+                ),
+            });
+        }
+        let (entries, dropped) = Listing::new(files.entries);
         issues.extend(dropped.into_iter().map(|path| ListingIssue {
             path,
             problem: "duplicate entry name: only the first is used".into(),
         }));
+        files.ignored.sort();
         Ok(Self {
             location,
+            reader,
             archive,
             entries,
             issues,
+            ignored: files.ignored,
         })
+    }
+
+    /// The one `.zip` entry of an archive that holds no release itself (no
+    /// `train.csv`, `test.csv` or split folder at any depth) and exactly one
+    /// zip: a repository's "download all" around the release zip.
+    fn wrapped_zip(&self) -> Option<String> {
+        let marker = |k: &str| {
+            let base = names::basename(k);
+            Split::ALL.iter().any(|s| {
+                base == layout::csv_path(*s)
+                    || k.contains(&format!("{}/", layout::images_dir(*s)))
+                    || k.contains(&format!("{}/", layout::npz_dir(*s)))
+            })
+        };
+        if self.entries.keys().any(marker) {
+            return None;
+        }
+        let mut zips = self
+            .entries
+            .keys()
+            .filter(|k| names::has_extension(k, &["zip"]));
+        match (zips.next(), zips.next()) {
+            (Some(z), None) => Some(z.to_string()),
+            _ => None,
+        }
+    }
+
+    /// Opens the zip entry `key` of this archive as an archive of its own: a
+    /// stored entry as a window of this archive's bytes (read in place), a
+    /// compressed one inflated into memory, up to
+    /// [`Limits::max_inner_zip_bytes`]. It is never written to disk.
+    fn open_inner(self, key: &str, limits: &Limits) -> Result<ZipSource> {
+        let (mut archive, i) = self.reader_for(key)?;
+        let what = self.display(key);
+        let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
+            path: what.clone(),
+            message: e.to_string(),
+        })?;
+        let stored = f.compression() == zip::CompressionMethod::Stored;
+        let (declared, packed, start) = (f.size(), f.compressed_size(), f.data_start());
+        drop(f);
+        let reader = match start {
+            Some(start) if stored && packed == declared => {
+                let end = start
+                    .checked_add(declared)
+                    .filter(|e| *e <= self.reader.len);
+                if end.is_none() {
+                    return Err(Error::Zip {
+                        path: what,
+                        message: format!(
+                            "the inner archive runs past the end of {} (was the download complete?)",
+                            self.location
+                        ),
+                    });
+                }
+                SharedFile {
+                    backing: self.reader.backing.clone(),
+                    base: self.reader.base + start,
+                    pos: 0,
+                    len: declared,
+                }
+            }
+            _ => {
+                let limit = limits.max_inner_zip_bytes;
+                if declared > limit {
+                    return Err(Error::Zip {
+                        path: what,
+                        message: format!(
+                            "this release zip is compressed inside the outer one and declares {declared} bytes, more than the limit of {limit} held in memory: raise it with --max-inner-zip-bytes, or extract {key} from the outer zip and pass it"
+                        ),
+                    });
+                }
+                let bytes = self.read(key, limit)?;
+                let len = bytes.len() as u64;
+                SharedFile {
+                    backing: Backing::Memory(Arc::new(bytes)),
+                    base: 0,
+                    pos: 0,
+                    len,
+                }
+            }
+        };
+        let mut inner = ZipSource::from_reader(what, reader, limits)?;
+        // What was set aside or skipped in the outer archive is named in full.
+        inner
+            .ignored
+            .extend(self.ignored.iter().map(|p| self.display(p)));
+        inner
+            .issues
+            .extend(self.issues.iter().map(|i| ListingIssue {
+                path: self.display(&i.path),
+                problem: i.problem.clone(),
+            }));
+        Ok(inner)
     }
 
     fn reader_for(&self, path: &str) -> Result<(zip::ZipArchive<SharedFile>, usize)> {
@@ -375,6 +714,9 @@ impl Source for ZipSource {
     }
     fn issues(&self) -> &[ListingIssue] {
         &self.issues
+    }
+    fn ignored(&self) -> &[String] {
+        &self.ignored
     }
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
         let (mut archive, i) = self.reader_for(path)?;

@@ -54,7 +54,9 @@ fn zip_entries_are_named_with_the_archive() {
 }
 
 #[test]
-fn a_zip_wrapping_a_zip_says_what_to_pass() {
+fn a_zip_wrapping_a_zip_is_read_through_and_one_more_level_says_what_to_pass() {
+    // Issue 12: a repository's "download all" zip around the release zip is read
+    // in place; a third level of wrapping is still refused with what to do.
     let tmp = tempfile::tempdir().unwrap();
     let inner_dir = tmp.path().join("wrap");
     std::fs::create_dir(&inner_dir).unwrap();
@@ -65,7 +67,20 @@ fn a_zip_wrapping_a_zip_says_what_to_pass() {
     );
     let outer = tmp.path().join("download.zip");
     zip_dir(&inner_dir, &outer, "");
-    let e = Release::open(&outer).unwrap_err().to_string();
+    let r = Release::open(&outer).unwrap();
+    assert_eq!(
+        r.display("train.csv"),
+        format!(
+            "{}!/Bengal-HP_RU.zip!/Bengal-HP_RU/train.csv",
+            outer.display()
+        )
+    );
+    let twice = tmp.path().join("twice");
+    std::fs::create_dir(&twice).unwrap();
+    std::fs::rename(&outer, twice.join("download.zip")).unwrap();
+    let outer2 = tmp.path().join("again.zip");
+    zip_dir(&twice, &outer2, "");
+    let e = Release::open(&outer2).unwrap_err().to_string();
     assert!(
         e.contains("only wraps another archive") && e.contains("Bengal-HP_RU.zip"),
         "{e}"

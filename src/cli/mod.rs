@@ -138,6 +138,10 @@ pub struct ReleaseArgs {
     /// The most entries in a zip archive (or files under a release folder).
     #[arg(long, value_name = "N")]
     pub max_entries: Option<usize>,
+    /// The largest release zip inflated into memory when the given zip holds it
+    /// compressed, in bytes (a stored inner zip is read in place).
+    #[arg(long, value_name = "BYTES")]
+    pub max_inner_zip_bytes: Option<u64>,
 }
 
 fn parse_order(s: &str) -> Result<[Axis; 3]> {
@@ -201,6 +205,9 @@ impl ReleaseArgs {
         }
         if let Some(v) = self.max_entries {
             limits.max_entries = v;
+        }
+        if let Some(v) = self.max_inner_zip_bytes {
+            limits.max_inner_zip_bytes = v;
         }
         let mut cols = Vec::new();
         for c in &self.columns {

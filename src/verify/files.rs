@@ -12,8 +12,10 @@ use crate::release::Release;
 use crate::sample::Split;
 
 /// `layout`: the required files and folders exist; extra files and skipped entries are listed.
+/// Archive litter left out of the listing is mentioned once, without failing or warning.
 pub fn layout(release: &Release) -> CheckResult {
     let missing = release.missing();
+    let ignored = release.ignored_files();
     let issues = release.listing_issues();
     let mut extra: Vec<String> = release.extra_files().to_vec();
     for split in Split::ALL {
@@ -44,6 +46,13 @@ pub fn layout(release: &Release) -> CheckResult {
             "train.csv, test.csv and the four folders are present".to_string(),
         )
     };
+    let message = match ignored.first() {
+        Some(first) => format!(
+            "{message}; {} archive litter file(s) ignored (e.g. {first})",
+            ignored.len()
+        ),
+        None => message,
+    };
     let examples = missing
         .iter()
         .map(|m| format!("missing: {m}"))
@@ -59,7 +68,7 @@ pub fn layout(release: &Release) -> CheckResult {
                 "test/images_test/",
                 "test/npz_test/"
             ]),
-            json!({"missing": missing, "extra": extra.len(), "unreadable_entries": issues.len()}),
+            json!({"missing": missing, "extra": extra.len(), "unreadable_entries": issues.len(), "litter_ignored": ignored.len()}),
         )
         .examples(examples)
 }
