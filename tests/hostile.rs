@@ -421,10 +421,12 @@ fn cases() -> Vec<Case> {
                 z.finish().unwrap().into_inner()
             }),
         },
+        // A repository's "download all" around the release zip: read through,
+        // without extracting (issue 12; tests/quirks_source.rs has the rest).
         Case {
             name: "zip_wrapping_a_zip",
             aspect: Listing,
-            expect: Fails,
+            expect: Reads,
             names: "Bengal-HP_RU.zip",
             build: Zip(|| {
                 let dir = tempfile::tempdir().unwrap();
