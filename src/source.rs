@@ -327,6 +327,10 @@ impl Source for DirSource {
     fn ignored(&self) -> &[String] {
         &self.ignored
     }
+    /// The path on disk, through the raw name (which a shell can open).
+    fn display(&self, path: &str) -> String {
+        self.full_path(path).display().to_string()
+    }
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
         read_file_limited(&self.full_path(path), limit)
     }
@@ -602,13 +606,15 @@ impl ZipSource {
     /// `train.csv`, `test.csv` or split folder at any depth) and exactly one
     /// zip: a repository's "download all" around the release zip.
     fn wrapped_zip(&self) -> Option<String> {
+        let dirs: Vec<String> = Split::ALL
+            .iter()
+            .flat_map(|s| [layout::images_dir(*s), layout::npz_dir(*s)])
+            .map(|d| format!("{d}/"))
+            .collect();
         let marker = |k: &str| {
             let base = names::basename(k);
-            Split::ALL.iter().any(|s| {
-                base == layout::csv_path(*s)
-                    || k.contains(&format!("{}/", layout::images_dir(*s)))
-                    || k.contains(&format!("{}/", layout::npz_dir(*s)))
-            })
+            Split::ALL.iter().any(|s| base == layout::csv_path(*s))
+                || dirs.iter().any(|d| k.contains(d.as_str()))
         };
         if self.entries.keys().any(marker) {
             return None;
@@ -773,5 +779,117 @@ impl Source for ZipSource {
     }
     fn is_zip(&self) -> bool {
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entry() -> Entry {
+        Entry {
+            size: 0,
+            crc32: None,
+            index: None,
+            raw: None,
+        }
+    }
+
+    #[test]
+    fn the_collector_sets_litter_aside_and_keys_names_in_nfc() {
+        let mut c = Collector::default();
+        for p in [
+            "__MACOSX/Bengal-HP_RU/._train.csv",
+            "Bengal-HP_RU/train/npz_train/._a_0.npz",
+            "Bengal-HP_RU/.DS_Store",
+            "Bengal-HP_RU/train/npz_train/a_0.npz",
+            "Bengal-HP_RU/train/npz_train/Cafe\u{301}_0.npz",
+        ] {
+            c.push(p.to_string(), entry());
+        }
+        assert_eq!(c.ignored.len(), 3);
+        let keys: Vec<&str> = c.entries.iter().map(|(k, _)| &**k).collect();
+        assert_eq!(
+            keys,
+            [
+                "Bengal-HP_RU/train/npz_train/a_0.npz",
+                "Bengal-HP_RU/train/npz_train/Caf\u{e9}_0.npz"
+            ]
+        );
+        assert_eq!(c.entries[0].1.raw, None);
+        assert_eq!(
+            c.entries[1].1.raw.as_deref(),
+            Some("Bengal-HP_RU/train/npz_train/Cafe\u{301}_0.npz")
+        );
+        assert_eq!(c.nfc_collision(), None);
+        c.push(
+            "Bengal-HP_RU/train/npz_train/Caf\u{e9}_0.npz".into(),
+            entry(),
+        );
+        let (a, b) = c.nfc_collision().unwrap();
+        assert_eq!(a, "Bengal-HP_RU/train/npz_train/Cafe\u{301}_0.npz");
+        assert_eq!(b, "Bengal-HP_RU/train/npz_train/Caf\u{e9}_0.npz");
+    }
+
+    #[test]
+    fn a_window_reads_only_its_range_of_a_buffer_or_a_file() {
+        let bytes: Vec<u8> = (0..=255u8).collect();
+        let tmp = tempfile_path();
+        std::fs::write(&tmp, &bytes).unwrap();
+        for backing in [
+            Backing::Memory(Arc::new(bytes.clone())),
+            Backing::File(Arc::new(File::open(&tmp).unwrap())),
+        ] {
+            let mut w = SharedFile {
+                backing,
+                base: 10,
+                pos: 0,
+                len: 20,
+            };
+            let mut all = Vec::new();
+            w.clone().read_to_end(&mut all).unwrap();
+            assert_eq!(all, (10..30u8).collect::<Vec<_>>());
+            assert_eq!(w.seek(SeekFrom::End(-5)).unwrap(), 15);
+            let mut tail = [0u8; 8];
+            assert_eq!(w.read(&mut tail).unwrap(), 5);
+            assert_eq!(&tail[..5], &[25, 26, 27, 28, 29]);
+            assert_eq!(w.read(&mut tail).unwrap(), 0);
+            assert!(w.seek(SeekFrom::Current(-100)).is_err());
+        }
+        std::fs::remove_file(tmp).unwrap();
+    }
+
+    fn tempfile_path() -> PathBuf {
+        std::env::temp_dir().join(format!("bengal-hp-window-{}", std::process::id()))
+    }
+
+    #[test]
+    fn methods_are_named_by_number() {
+        assert_eq!(method_name(99), "AES encryption (method 99)");
+        assert_eq!(method_name(6), "Implode (method 6)");
+        assert_eq!(method_name(4242), "number 4242");
+        assert_eq!(unsupported_method(zip::CompressionMethod::Deflated), None);
+        assert_eq!(unsupported_method(zip::CompressionMethod::DEFLATE64), None);
+        assert_eq!(unsupported_method(zip::CompressionMethod::LZMA), None);
+        assert_eq!(unsupported_method(zip::CompressionMethod::ZSTD), None);
+        assert_eq!(unsupported_method(zip::CompressionMethod::BZIP2), None);
+        assert_eq!(unsupported_method(zip::CompressionMethod::AES), Some(99));
+        assert_eq!(unsupported_method(zip::CompressionMethod::IMPLODE), Some(6));
+    }
+
+    #[test]
+    fn single_files_of_a_release_are_told_apart() {
+        let p = |s: &str| wrong_kind_of_file(Path::new(s));
+        assert!(p("/nowhere/x_0.JPG")
+            .unwrap()
+            .starts_with("it is one head image; "));
+        assert!(p("/nowhere/x_0.npz")
+            .unwrap()
+            .starts_with("it is one annotation file"));
+        assert!(p("/nowhere/train.csv")
+            .unwrap()
+            .starts_with("it is one metadata CSV; "));
+        assert_eq!(p("/nowhere/Bengal-HP_RU.zip"), None);
+        assert_eq!(p("/nowhere/download"), None);
     }
 }
