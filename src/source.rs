@@ -674,7 +674,7 @@ impl ZipSource {
                         ),
                     });
                 }
-                let bytes = self.read(key, limit)?;
+                let bytes = self.inflate_whole(key, declared, &what)?;
                 let len = bytes.len() as u64;
                 SharedFile {
                     backing: Backing::Memory(Arc::new(bytes)),
@@ -696,6 +696,41 @@ impl ZipSource {
                 problem: i.problem.clone(),
             }));
         Ok(inner)
+    }
+
+    /// Inflates a whole entry of `declared` bytes into one buffer reserved up
+    /// front (so a large inner zip is not copied while the buffer grows); an
+    /// entry holding more or less than it declares is an error.
+    fn inflate_whole(&self, key: &str, declared: u64, what: &str) -> Result<Vec<u8>> {
+        let (mut archive, i) = self.reader_for(key)?;
+        let err = |message: String| Error::Zip {
+            path: what.to_string(),
+            message,
+        };
+        let f = archive.by_index(i).map_err(|e| err(e.to_string()))?;
+        let mut buf = Vec::new();
+        usize::try_from(declared.saturating_add(1))
+            .ok()
+            .and_then(|n| buf.try_reserve_exact(n).ok())
+            .ok_or_else(|| {
+                err(format!(
+                    "cannot hold its {declared} bytes in memory: extract {key} from the outer zip and pass it"
+                ))
+            })?;
+        f.take(declared.saturating_add(1))
+            .read_to_end(&mut buf)
+            .map_err(|e| err(format!("corrupt entry: {e}")))?;
+        if buf.len() as u64 != declared {
+            return Err(err(format!(
+                "entry declares {declared} bytes but holds {}",
+                if buf.len() as u64 > declared {
+                    "more".to_string()
+                } else {
+                    buf.len().to_string()
+                }
+            )));
+        }
+        Ok(buf)
     }
 
     fn reader_for(&self, path: &str) -> Result<(zip::ZipArchive<SharedFile>, usize)> {
