@@ -4,7 +4,7 @@ use crate::error::{Error, Result};
 use crate::npz::NpyArray;
 use crate::pose::EulerAngles;
 use crate::sample::{Annotation, BBox};
-use crate::schema::{describe_keys, AngleSource, BBoxFormat, Schema};
+use crate::schema::{describe_keys, AngleSource, AngleUnit, BBoxFormat, LandmarkUnits, Schema};
 
 fn find<'a>(arrays: &'a [NpyArray], key: &str) -> Option<&'a NpyArray> {
     arrays.iter().find(|a| a.name == key)
@@ -68,13 +68,83 @@ pub fn bbox_from(v: [f64; 4], format: BBoxFormat) -> BBox {
     }
 }
 
-/// Reads one file's arrays under `schema`. Shapes are checked; values are not
-/// (NaN and ranges are the verifier's business).
+/// Stored angles in degrees: multiplied by 180/π when `unit` is radians.
+pub fn angles_in_degrees(e: EulerAngles, unit: Option<AngleUnit>) -> EulerAngles {
+    match unit {
+        Some(AngleUnit::Rad) => EulerAngles::new(
+            e.pitch.to_degrees(),
+            e.yaw.to_degrees(),
+            e.roll.to_degrees(),
+        ),
+        Some(AngleUnit::Deg) | None => e,
+    }
+}
+
+/// Scales normalised x, y (fractions of the image) of landmarks and mesh to pixels
+/// of an image `size` = (width, height); z is left as stored.
+pub fn scale_normalised(ann: &mut Annotation, (w, h): (u32, u32)) {
+    let (w, h) = (f64::from(w), f64::from(h));
+    let scale = |p: &mut [f64; 3]| {
+        p[0] *= w;
+        p[1] *= h;
+    };
+    ann.landmarks.iter_mut().for_each(scale);
+    if let Some(m) = ann.mesh.as_mut() {
+        m.iter_mut().for_each(scale);
+    }
+}
+
+/// Applies the schema's units to an annotation read as stored: radians to degrees
+/// (`angle_unit`), normalised landmark and mesh coordinates to pixels
+/// (`landmark_units`, which needs the paired image's `size`; without one this is an
+/// error naming `path`, never unscaled values).
+pub fn apply_units(
+    path: &str,
+    ann: &mut Annotation,
+    schema: &Schema,
+    size: Option<(u32, u32)>,
+) -> Result<()> {
+    ann.pose = ann.pose.map(|p| angles_in_degrees(p, schema.angle_unit));
+    if schema.landmark_units == Some(LandmarkUnits::Normalized) {
+        let size = size.ok_or_else(|| Error::Schema {
+            path: path.to_string(),
+            message: "landmarks are read as normalised coordinates, which needs the size of \
+                      the paired head image, and it is not known"
+                .into(),
+            found: String::new(),
+        })?;
+        scale_normalised(ann, size);
+    }
+    Ok(())
+}
+
+/// Reads one file's arrays under `schema`, with its units applied (see
+/// [`apply_units`]; `size` is the paired image's (width, height), needed only for
+/// normalised landmarks). Shapes are checked; values are not (NaN and ranges are the
+/// verifier's business).
+pub fn annotation_from_arrays_sized(
+    path: &str,
+    arrays: &[NpyArray],
+    schema: &Schema,
+    size: Option<(u32, u32)>,
+) -> Result<Annotation> {
+    let mut ann = annotation_as_stored(path, arrays, schema)?;
+    apply_units(path, &mut ann, schema, size)?;
+    Ok(ann)
+}
+
+/// [`annotation_from_arrays_sized`] without an image size: normalised landmarks are
+/// an error here.
 pub fn annotation_from_arrays(
     path: &str,
     arrays: &[NpyArray],
     schema: &Schema,
 ) -> Result<Annotation> {
+    annotation_from_arrays_sized(path, arrays, schema, None)
+}
+
+/// Reads one file's arrays under `schema`, values as stored (no units applied).
+fn annotation_as_stored(path: &str, arrays: &[NpyArray], schema: &Schema) -> Result<Annotation> {
     let lm = values(path, arrays, &schema.landmarks)?;
     let (landmarks, landmarks_have_z) = points(path, lm, &[68])?;
     let mesh = match &schema.mesh {
@@ -109,7 +179,8 @@ pub fn annotation_from_arrays(
     })
 }
 
-/// The stored angles of one file's arrays, from where `source` says they are.
+/// The stored angles of one file's arrays, from where `source` says they are, as
+/// stored (see [`angles_in_degrees`] for the unit).
 pub fn pose_from_arrays(
     path: &str,
     arrays: &[NpyArray],

@@ -432,11 +432,23 @@ impl Release {
                 layout::npz_dir(split)
             ),
         })?;
+        // Normalised landmarks are scaled by the image's size (its header only).
+        let size = match schema.landmark_units {
+            Some(crate::schema::LandmarkUnits::Normalized) => Some(self.image_size(split, image)?),
+            _ => None,
+        };
+        let arrays = self.npz_arrays(split, npz)?;
+        let annotation = crate::annotation::annotation_from_arrays_sized(
+            &self.display(&self.npz_path(split, npz)),
+            &arrays,
+            schema,
+            size,
+        )?;
         Ok(Sample {
             split,
             image: image.to_string(),
             npz: npz.to_string(),
-            annotation: self.annotation(split, npz, schema)?,
+            annotation,
         })
     }
 

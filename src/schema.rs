@@ -151,6 +151,57 @@ pub struct Schema {
     pub bbox_format: BBoxFormat,
     /// Where the angles are.
     pub angles: Option<AngleSource>,
+    /// The unit the angles are stored in, when named (`None`: degrees).
+    pub angle_unit: Option<AngleUnit>,
+    /// How the landmark and mesh x, y are stored, when named (`None`: pixels).
+    pub landmark_units: Option<LandmarkUnits>,
+}
+
+/// The unit of the stored angles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum AngleUnit {
+    /// Degrees (the default).
+    #[default]
+    Deg,
+    /// Radians: multiplied by 180/π when read.
+    Rad,
+}
+
+impl std::str::FromStr for AngleUnit {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "deg" | "degrees" => Ok(AngleUnit::Deg),
+            "rad" | "radians" => Ok(AngleUnit::Rad),
+            o => Err(format!("unknown angle unit {o:?} (expected deg or rad)")),
+        }
+    }
+}
+
+/// How the landmark (and mesh) x, y are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum LandmarkUnits {
+    /// Pixels of the head image (the default).
+    #[default]
+    Pixels,
+    /// Fractions of the image width (x) and height (y), as MediaPipe writes them:
+    /// multiplied by the image size when read.
+    Normalized,
+}
+
+impl std::str::FromStr for LandmarkUnits {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "pixels" | "px" => Ok(LandmarkUnits::Pixels),
+            "normalized" | "normalised" => Ok(LandmarkUnits::Normalized),
+            o => Err(format!(
+                "unknown landmark units {o:?} (expected pixels or normalized)"
+            )),
+        }
+    }
 }
 
 /// Explicit choices that take precedence over detection. Every field is optional;
@@ -176,6 +227,10 @@ pub struct SchemaOverrides {
     pub yaw: Option<String>,
     /// Roll scalar key.
     pub roll: Option<String>,
+    /// The unit of the stored angles.
+    pub angle_unit: Option<AngleUnit>,
+    /// How the landmark and mesh x, y are stored.
+    pub landmark_units: Option<LandmarkUnits>,
 }
 
 impl SchemaOverrides {
@@ -197,6 +252,8 @@ impl SchemaOverrides {
             pitch: self.pitch.or(other.pitch),
             yaw: self.yaw.or(other.yaw),
             roll: self.roll.or(other.roll),
+            angle_unit: self.angle_unit.or(other.angle_unit),
+            landmark_units: self.landmark_units.or(other.landmark_units),
         }
     }
 }
@@ -360,6 +417,8 @@ fn detect_inner(arrays: &[NpyArray], ov: &SchemaOverrides) -> std::result::Resul
         bbox,
         bbox_format: ov.bbox_format.unwrap_or_default(),
         angles,
+        angle_unit: ov.angle_unit,
+        landmark_units: ov.landmark_units,
     })
 }
 

@@ -17,7 +17,7 @@ use bengal_hp::limits::Limits;
 use bengal_hp::metadata::{ColumnOverrides, Field};
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::render::{render, Format, Report};
-use bengal_hp::schema::{BBoxFormat, SchemaOverrides};
+use bengal_hp::schema::{AngleUnit, BBoxFormat, LandmarkUnits, SchemaOverrides};
 use bengal_hp::Axis;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -92,7 +92,8 @@ impl From<FormatArg> for Format {
 #[command(next_help_heading = "Reading the release")]
 pub struct ReleaseArgs {
     /// A JSON file naming npz keys: {"landmarks": "...", "bbox": "...", "bbox_format": "xywh",
-    /// "angles": "...", "angle_order": ["yaw","pitch","roll"], "pitch": "...", ...}.
+    /// "angles": "...", "angle_order": ["yaw","pitch","roll"], "pitch": "...", ...,
+    /// "angle_unit": "rad", "landmark_units": "normalized"}.
     #[arg(long, value_name = "FILE")]
     pub schema: Option<PathBuf>,
     /// The npz key holding the 68 landmarks.
@@ -122,6 +123,13 @@ pub struct ReleaseArgs {
     /// The npz key of the roll scalar.
     #[arg(long, value_name = "KEY")]
     pub roll_key: Option<String>,
+    /// The unit the angles are stored in (default: degrees; rad multiplies by 180/π).
+    #[arg(long, value_name = "UNIT", value_parser = ["deg", "rad"])]
+    pub angle_unit: Option<String>,
+    /// How landmark and mesh x, y are stored (default: pixels; normalized means fractions
+    /// of the image width and height, as MediaPipe writes them).
+    #[arg(long, value_name = "UNITS", value_parser = ["pixels", "normalized"])]
+    pub landmark_units: Option<String>,
     /// Name a CSV column: FIELD=NAME, FIELD one of file, uploader, license, artist,
     /// upload_date, capture_date. Repeatable.
     #[arg(long = "column", value_name = "FIELD=NAME")]
@@ -175,6 +183,16 @@ impl ReleaseArgs {
             pitch: self.pitch_key.clone(),
             yaw: self.yaw_key.clone(),
             roll: self.roll_key.clone(),
+            angle_unit: self
+                .angle_unit
+                .as_deref()
+                .map(|s| s.parse::<AngleUnit>().map_err(anyhow::Error::msg))
+                .transpose()?,
+            landmark_units: self
+                .landmark_units
+                .as_deref()
+                .map(|s| s.parse::<LandmarkUnits>().map_err(anyhow::Error::msg))
+                .transpose()?,
         };
         let file = match &self.schema {
             Some(p) => {
@@ -221,6 +239,23 @@ impl ReleaseArgs {
     pub fn open(&self, path: &std::path::Path) -> Result<Release> {
         Ok(Release::open_with(path, self.open_options()?)?)
     }
+}
+
+/// Prints the plausibility findings (see `bengal_hp::verify::plausible`) on stderr;
+/// true when one of them is a failure (the figures read are wrong).
+pub fn print_findings(found: &[bengal_hp::verify::plausible::Finding], quiet: bool) -> bool {
+    use bengal_hp::verify::Status;
+    for f in found {
+        if !quiet || f.status == Status::Fail {
+            let level = if f.status == Status::Fail {
+                "error"
+            } else {
+                "warning"
+            };
+            eprintln!("{level}: {}", f.message);
+        }
+    }
+    found.iter().any(|f| f.status == Status::Fail)
 }
 
 /// Prints (or writes) a report as the output flags ask.

@@ -5,7 +5,9 @@ use rayon::prelude::*;
 
 use super::options::RederiveOptions;
 use super::RederiveRow;
-use crate::annotation::{points_from_arrays, pose_from_arrays};
+use crate::annotation::{
+    angles_in_degrees, points_from_arrays, pose_from_arrays, scale_normalised,
+};
 use crate::error::{Error, Result};
 use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
@@ -122,7 +124,8 @@ fn read_annotation(
         (_, None) => {}
     }
     if let Some(src) = &schema.angles {
-        ann.pose = Some(pose_from_arrays(&display, &arrays, src).map_err(unreadable)?);
+        let stored = pose_from_arrays(&display, &arrays, src).map_err(unreadable)?;
+        ann.pose = Some(angles_in_degrees(stored, schema.angle_unit));
     }
     Ok(ann)
 }
@@ -165,6 +168,10 @@ pub fn rederive_one(
             }
         }
     };
+    let mut ann = ann;
+    if schema.landmark_units == Some(crate::schema::LandmarkUnits::Normalized) {
+        scale_normalised(&mut ann, size);
+    }
     RederiveRow {
         split,
         image: image.to_string(),

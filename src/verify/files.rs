@@ -5,11 +5,13 @@ use std::collections::{BTreeMap, HashMap};
 
 use serde_json::json;
 
+use super::plausible::{findings, FileSigns, Finding};
 use super::report::{CheckResult, Status};
 use super::scan::{ImageFacts, NpzFacts, ScanFacts};
 use crate::names::stem;
 use crate::release::Release;
 use crate::sample::Split;
+use crate::schema::Schema;
 
 /// `layout`: the required files and folders exist; extra files and skipped entries are listed.
 pub fn layout(release: &Release) -> CheckResult {
@@ -120,12 +122,14 @@ pub fn pairing(release: &Release) -> CheckResult {
         .examples(orphans)
 }
 
-/// `annotations.schema`, `annotations.finite`, `annotations.ranges`.
+/// `annotations.schema`, `annotations.finite`, `annotations.ranges`,
+/// `annotations.plausible`, and the findings behind the last (the report's `warnings`).
 pub fn annotations(
     release: &Release,
     facts: &ScanFacts,
+    schema_found: Option<&Schema>,
     schema_error: Option<&str>,
-) -> Vec<CheckResult> {
+) -> (Vec<CheckResult>, Vec<Finding>) {
     let n = facts.npz().count();
     let disp = |f: &NpzFacts| release.npz_path(f.split, f.name(release));
     let errors: Vec<String> = facts
@@ -140,6 +144,15 @@ pub fn annotations(
         )
         .values(json!("landmarks (68, 2|3), bbox (4), angles"), json!(e))
         .examples([e.to_string()])
+    } else if n == 0 {
+        CheckResult::new(
+            "annotations.schema",
+            Status::Fail,
+            "no annotation files found: nothing was read",
+        )
+        .values(json!("at least one .npz per head image"), json!(0))
+    } else if let Some(no_pose) = no_angles(release, facts, schema_found) {
+        no_pose
     } else if errors.is_empty() {
         CheckResult::new(
             "annotations.schema",
@@ -160,13 +173,20 @@ pub fn annotations(
         .examples(errors)
     };
     let ok: Vec<&NpzFacts> = facts.npz().filter(|f| f.error.is_none()).collect();
-    if schema_error.is_some() || ok.is_empty() {
-        return vec![
-            schema,
-            CheckResult::skip("annotations.finite", "no readable annotation files"),
-            CheckResult::skip("annotations.ranges", "no readable annotation files"),
-        ];
-    }
+    let (Some(schema_found), false) = (
+        schema_found.filter(|_| schema_error.is_none()),
+        ok.is_empty(),
+    ) else {
+        return (
+            vec![
+                schema,
+                CheckResult::skip("annotations.finite", "no readable annotation files"),
+                CheckResult::skip("annotations.ranges", "no readable annotation files"),
+                CheckResult::skip("annotations.plausible", "no readable annotation files"),
+            ],
+            Vec::new(),
+        );
+    };
     let nonfinite: Vec<String> = ok
         .iter()
         .filter(|f| f.nonfinite != 0)
@@ -245,7 +265,87 @@ pub fn annotations(
             json!({"angles_outside_180": out_of_range.len(), "angles_beyond_90": beyond90, "empty_bbox": empty_box.len(), "bbox_outside": box_out.len(), "landmarks_outside_fraction": fraction_out}),
         )
         .examples(out_of_range.into_iter().chain(empty_box).chain(box_out).chain(lm_files));
-    vec![schema, finite, ranges]
+    let (plausible, found) = plausible(release, &ok, schema_found);
+    (vec![schema, finite, ranges, plausible], found)
+}
+
+/// `annotations.schema` failing when annotation files read under the schema hold no
+/// angles (`None` when every readable one has them).
+fn no_angles(release: &Release, facts: &ScanFacts, schema: Option<&Schema>) -> Option<CheckResult> {
+    let schema = schema?;
+    let ok: Vec<&NpzFacts> = facts.npz().filter(|f| f.error.is_none()).collect();
+    let without: Vec<String> = ok
+        .iter()
+        .filter(|f| !f.has_pose)
+        .map(|f| format!("{}: no angles", release.npz_path(f.split, f.name(release))))
+        .collect();
+    if without.is_empty() {
+        return None;
+    }
+    let why = if schema.angles.is_none() {
+        format!(
+            "no angles under the detected schema (landmarks {:?}; no pitch/yaw/roll scalars or 3-vector found)",
+            schema.landmarks
+        )
+    } else {
+        "angles missing".to_string()
+    };
+    Some(
+        CheckResult::new(
+            "annotations.schema",
+            Status::Fail,
+            format!(
+                "{} of {} annotation files hold {why}: name them with --angles-key or --pitch-key/--yaw-key/--roll-key",
+                without.len(),
+                facts.npz().count()
+            ),
+        )
+        .values(json!("landmarks and angles in every file"), json!({"without_angles": without.len()}))
+        .examples(without),
+    )
+}
+
+/// `annotations.plausible`: radians, normalised landmarks, the other box layout, another
+/// axis order (see [`super::plausible::findings`]).
+fn plausible(release: &Release, ok: &[&NpzFacts], schema: &Schema) -> (CheckResult, Vec<Finding>) {
+    let signs: Vec<FileSigns> = ok.iter().map(|f| f.signs).collect();
+    let name = |i: usize| release.npz_path(ok[i].split, ok[i].name(release));
+    let found = findings(&signs, &name, schema);
+    let derived = signs.iter().filter(|s| s.derived_raw.is_some()).count();
+    let status = Status::from_flags(
+        found.iter().any(|f| f.status == Status::Fail),
+        found.iter().any(|f| f.status == Status::Warn),
+    );
+    let order = if derived >= super::plausible::MIN_ORDER_HEADS {
+        format!("the axis order fits the poses re-derived for {derived} sampled heads")
+    } else {
+        format!(
+            "axis order not compared ({derived} heads re-derived, fewer than {})",
+            super::plausible::MIN_ORDER_HEADS
+        )
+    };
+    let message = if found.is_empty() {
+        format!(
+            "angles read as degrees, landmarks as pixels, boxes as {}; {order}",
+            match schema.bbox_format {
+                crate::schema::BBoxFormat::Xyxy => "xyxy",
+                crate::schema::BBoxFormat::Xywh => "xywh",
+            }
+        )
+    } else {
+        found
+            .iter()
+            .map(|f| f.message.as_str())
+            .collect::<Vec<_>>()
+            .join(" | ")
+    };
+    let check = CheckResult::new("annotations.plausible", status, message)
+        .values(
+            json!({"angles": "degrees, not all within ±π", "landmarks": "pixels, not all inside [0, 1]²", "bbox": "non-empty under the layout read", "angle_order": "fits the re-derived poses"}),
+            json!({"findings": found.iter().map(|f| f.id).collect::<Vec<_>>(), "fix": found.iter().map(|f| f.fix.as_str()).collect::<Vec<_>>(), "heads_rederived": derived}),
+        )
+        .examples(found.iter().map(|f| f.message.clone()));
+    (check, found)
 }
 
 /// `images.decode`: headers (or full decodes with `deep`) of every image.

@@ -6,6 +6,7 @@
 
 pub mod files;
 pub mod near;
+pub mod plausible;
 pub mod profile;
 pub mod report;
 pub mod scan;
@@ -36,7 +37,7 @@ impl Default for VerifyOptions {
 }
 
 /// Every check id, in report order.
-pub const CHECK_IDS: [&str; 15] = [
+pub const CHECK_IDS: [&str; 16] = [
     "layout",
     "counts.head_images",
     "counts.source_images",
@@ -49,6 +50,7 @@ pub const CHECK_IDS: [&str; 15] = [
     "annotations.schema",
     "annotations.finite",
     "annotations.ranges",
+    "annotations.plausible",
     "images.decode",
     "images.duplicates",
     "metadata.licenses",
@@ -80,7 +82,9 @@ pub fn verify(
         sources::licenses(&csvs)
     };
     let facts = scan::scan(release, schema.as_ref(), opts.deep, progress);
-    checks.extend(files::annotations(release, &facts, schema_error.as_deref()));
+    let (annotation_checks, warnings) =
+        files::annotations(release, &facts, schema.as_ref(), schema_error.as_deref());
+    checks.extend(annotation_checks);
     checks.push(files::decode(release, &facts, opts.deep));
     checks.push(files::duplicates(release, &facts, opts.deep));
     checks.push(licenses);
@@ -88,5 +92,7 @@ pub fn verify(
         checks.iter().map(|c| c.id.as_str()).collect::<Vec<_>>(),
         CHECK_IDS
     );
-    VerifyReport::new(release.location().to_string(), p.name.clone(), checks)
+    let mut report = VerifyReport::new(release.location().to_string(), p.name.clone(), checks);
+    report.warnings = warnings;
+    report
 }

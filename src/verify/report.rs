@@ -109,6 +109,8 @@ pub struct VerifyReport {
     pub profile: String,
     /// Every check, in a fixed order.
     pub checks: Vec<CheckResult>,
+    /// What `annotations.plausible` found: each with the flag that fixes it.
+    pub warnings: Vec<super::plausible::Finding>,
 }
 
 impl VerifyReport {
@@ -120,6 +122,7 @@ impl VerifyReport {
             path,
             profile,
             checks,
+            warnings: Vec::new(),
         }
     }
 

@@ -4,7 +4,8 @@
 
 use rayon::prelude::*;
 
-use crate::annotation::annotation_from_arrays;
+use super::plausible::{is_sampled, signs_of, FileSigns};
+use crate::annotation::annotation_from_arrays_sized;
 use crate::npz::read_npz;
 use crate::release::{image_dimensions, Release};
 use crate::sample::{Annotation, Split};
@@ -97,6 +98,8 @@ pub struct NpzFacts {
     pub landmarks_outside: u32,
     /// Landmarks checked against the image size.
     pub landmarks_checked: u32,
+    /// What [`super::plausible`] reads from it (its pose re-derived when sampled).
+    pub signs: FileSigns,
 }
 
 impl NpzFacts {
@@ -140,7 +143,8 @@ impl ScanFacts {
 }
 
 enum Job {
-    Pair(Split, usize, Option<usize>),
+    /// Split, image, paired annotation, whether its pose is re-derived.
+    Pair(Split, usize, Option<usize>, bool),
     LoneNpz(Split, usize),
 }
 
@@ -310,6 +314,7 @@ fn scan_npz(
     index: usize,
     schema: Option<&Schema>,
     size: Option<(u32, u32)>,
+    derive: bool,
 ) -> NpzFacts {
     let mut f = NpzFacts {
         split,
@@ -323,6 +328,7 @@ fn scan_npz(
         has_pose: false,
         landmarks_outside: 0,
         landmarks_checked: 0,
+        signs: FileSigns::default(),
     };
     let rel = release.npz_path(split, f.name(release));
     let shown = release.display(&rel);
@@ -330,14 +336,19 @@ fn scan_npz(
         .read(&rel)
         .and_then(|b| read_npz(&shown, &b, release.options().limits.max_entry_bytes))
         .and_then(|arrays| match schema {
-            Some(s) => annotation_from_arrays(&shown, &arrays, s),
+            Some(s) => annotation_from_arrays_sized(&shown, &arrays, s, size),
             None => Err(crate::Error::Npz {
                 path: shown.clone(),
                 message: "no schema could be detected for this release".into(),
             }),
         });
     match ann {
-        Ok(a) => facts_of(&mut f, &a, size, schema.is_some_and(|s| s.bbox.is_some())),
+        Ok(a) => {
+            facts_of(&mut f, &a, size, schema.is_some_and(|s| s.bbox.is_some()));
+            if let Some(s) = schema {
+                f.signs = signs_of(&a, size, s, derive);
+            }
+        }
         Err(e) => f.error = Some(e.to_string().into()),
     }
     f
@@ -400,6 +411,11 @@ pub fn scan(
     progress: &(dyn Fn(u64) + Sync),
 ) -> ScanFacts {
     let mut jobs = Vec::new();
+    let pairs: usize = Split::ALL
+        .iter()
+        .map(|&s| release.files(s).images.len())
+        .sum();
+    let mut k = 0;
     for split in Split::ALL {
         let files = release.files(split);
         let mut paired = vec![false; files.npz.len()];
@@ -408,7 +424,8 @@ pub fn scan(
             if let Some(n) = npz {
                 paired[n] = true;
             }
-            jobs.push(Job::Pair(split, i, npz));
+            jobs.push(Job::Pair(split, i, npz, is_sampled(k, pairs)));
+            k += 1;
         }
         jobs.extend(
             paired
@@ -421,17 +438,17 @@ pub fn scan(
     let mut items = Vec::new();
     jobs.par_iter()
         .map(|job| match *job {
-            Job::Pair(split, img, npz) => {
+            Job::Pair(split, img, npz, derive) => {
                 let i = scan_image(release, split, img, deep);
                 progress(1);
-                let n = npz.map(|n| scan_npz(release, split, n, schema, i.size));
+                let n = npz.map(|n| scan_npz(release, split, n, schema, i.size, derive));
                 if n.is_some() {
                     progress(1);
                 }
                 (Some(i), n)
             }
             Job::LoneNpz(split, n) => {
-                let r = scan_npz(release, split, n, schema, None);
+                let r = scan_npz(release, split, n, schema, None, false);
                 progress(1);
                 (None, Some(r))
             }

@@ -1,0 +1,494 @@
+//! Are the annotations what the tool reads them as? Angles stored in radians,
+//! landmarks stored as fractions of the image, boxes in the other layout and angles
+//! in another axis order all read without error and give wrong figures; this module
+//! finds the signs of each from a few facts per file ([`FileSigns`]) and names the
+//! flag that fixes it ([`findings`]).
+//!
+//! `verify` keeps the signs of every file (its `annotations.plausible` check);
+//! `stats`, `rederive` and `show` look at a bounded sample ([`release_findings`]).
+
+use serde::Serialize;
+
+use super::report::Status;
+use crate::pnp::{derive_from_annotation, DeriveOptions, Fix, PointSet};
+use crate::pose::{angular_distance, Axis, EulerAngles};
+use crate::rederive::Convention;
+use crate::release::Release;
+use crate::sample::{Annotation, Split};
+use crate::schema::{AngleSource, BBoxFormat, Schema};
+
+/// The most heads whose pose is re-derived for the axis-order comparison.
+pub const ORDER_SAMPLE: usize = 500;
+/// Images at most this many pixels wide or high say nothing about normalised landmarks.
+pub const MIN_IMAGE_PX: u32 = 8;
+/// Stored angles all within this of zero are "all zero", not radians.
+pub const ZERO_ANGLE: f64 = 1e-3;
+/// The fewest re-derived heads the axis-order comparison needs.
+pub const MIN_ORDER_HEADS: usize = 10;
+/// Another axis order "fits far better" when its mean error is at most this share of
+/// the order read…
+pub const ORDER_RATIO: f64 = 0.5;
+/// …and at least this many degrees smaller.
+pub const ORDER_MARGIN_DEG: f64 = 5.0;
+
+/// Whether position `i` of `n` samples is one of the (at most [`ORDER_SAMPLE`])
+/// evenly spaced ones whose pose is re-derived.
+pub fn is_sampled(i: usize, n: usize) -> bool {
+    let stride = n.div_ceil(ORDER_SAMPLE).max(1);
+    i.is_multiple_of(stride)
+}
+
+/// What one annotation file shows, read under the schema (units applied).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FileSigns {
+    /// The stored pose, when finite.
+    pub pose: Option<EulerAngles>,
+    /// The first finite landmark (x, y) and the image size, when every finite
+    /// landmark and mesh point is inside [0, 1]² on an image larger than
+    /// [`MIN_IMAGE_PX`].
+    pub unit_point: Option<([f64; 2], (u32, u32))>,
+    /// Whether the points could be checked against [0, 1]² (image size known and
+    /// larger than [`MIN_IMAGE_PX`], some finite point).
+    pub unit_checked: bool,
+    /// The box as stored, when it is empty or inverted under the schema's layout.
+    pub bad_box: Option<[f64; 4]>,
+    /// The raw (RQDecomp3x3, before any fix) angles re-derived from the landmarks,
+    /// for sampled files only.
+    pub derived_raw: Option<EulerAngles>,
+}
+
+/// The signs of one annotation; `derive` re-derives its pose (needs `size`).
+pub fn signs_of(
+    ann: &Annotation,
+    size: Option<(u32, u32)>,
+    schema: &Schema,
+    derive: bool,
+) -> FileSigns {
+    let mut s = FileSigns {
+        pose: ann.pose.filter(EulerAngles::is_finite),
+        ..FileSigns::default()
+    };
+    if let Some((w, h)) = size.filter(|&(w, h)| w > MIN_IMAGE_PX && h > MIN_IMAGE_PX) {
+        let mut pts = ann
+            .landmarks
+            .iter()
+            .chain(ann.mesh.iter().flatten())
+            .filter(|p| p[0].is_finite() && p[1].is_finite())
+            .peekable();
+        if let Some(first) = pts.peek().map(|p| [p[0], p[1]]) {
+            s.unit_checked = true;
+            let inside = pts.all(|p| (0.0..=1.0).contains(&p[0]) && (0.0..=1.0).contains(&p[1]));
+            if inside {
+                s.unit_point = Some((first, (w, h)));
+            }
+        }
+    }
+    if let Some(b) = ann.bbox.filter(|b| b.is_finite()) {
+        if b.width() <= 0.0 || b.height() <= 0.0 {
+            s.bad_box = Some(match schema.bbox_format {
+                BBoxFormat::Xyxy => [b.x1, b.y1, b.x2, b.y2],
+                BBoxFormat::Xywh => [b.x1, b.y1, b.x2 - b.x1, b.y2 - b.y1],
+            });
+        }
+    }
+    if let (true, Some((w, h)), Some(_)) = (derive, size, s.pose) {
+        let opts = DeriveOptions {
+            fix: Fix::None,
+            ..DeriveOptions::default()
+        };
+        s.derived_raw = derive_from_annotation(ann, PointSet::Landmarks, w, h, &opts)
+            .ok()
+            .map(|d| d.raw);
+    }
+    s
+}
+
+/// One way the annotations look misread, and the flag that fixes it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Finding {
+    /// `angle_unit`, `landmark_units`, `bbox_format` or `angle_order`.
+    pub id: &'static str,
+    /// `fail` (the figures read are wrong) or `warn` (they probably are).
+    pub status: Status,
+    /// One line naming an example file and its values.
+    pub message: String,
+    /// The flag(s) that would read it right.
+    pub fix: String,
+}
+
+fn axis_list(order: &[Axis; 3]) -> String {
+    order.iter().map(|a| a.name()).collect::<Vec<_>>().join(",")
+}
+
+const ORDERS: [[Axis; 3]; 6] = [
+    [Axis::Pitch, Axis::Yaw, Axis::Roll],
+    [Axis::Pitch, Axis::Roll, Axis::Yaw],
+    [Axis::Yaw, Axis::Pitch, Axis::Roll],
+    [Axis::Yaw, Axis::Roll, Axis::Pitch],
+    [Axis::Roll, Axis::Pitch, Axis::Yaw],
+    [Axis::Roll, Axis::Yaw, Axis::Pitch],
+];
+
+/// `stored` (read in `from` order) read again in `to` order.
+fn reorder(stored: EulerAngles, from: &[Axis; 3], to: &[Axis; 3]) -> EulerAngles {
+    let v = from.map(|a| stored.get(a));
+    let mut out = [0.0; 3];
+    for (axis, val) in to.iter().zip(v) {
+        out[Axis::ALL.iter().position(|a| a == axis).unwrap_or(0)] = val;
+    }
+    EulerAngles::new(out[0], out[1], out[2])
+}
+
+/// The mean absolute error (degrees, per axis then averaged) of `stored` read in
+/// `order` against the derived angles under the best sign/fix convention (no swap:
+/// the order is what is compared).
+fn order_error(pairs: &[(EulerAngles, EulerAngles)], from: &[Axis; 3], to: &[Axis; 3]) -> f64 {
+    Convention::candidates()
+        .iter()
+        .filter(|c| !c.swap_pitch_yaw)
+        .map(|c| {
+            let total: f64 = pairs
+                .iter()
+                .map(|(stored, raw)| {
+                    let s = reorder(*stored, from, to);
+                    let d = c.apply(*raw);
+                    Axis::ALL
+                        .iter()
+                        .map(|&a| angular_distance(s.get(a), d.get(a)))
+                        .sum::<f64>()
+                        / 3.0
+                })
+                .sum();
+            total / pairs.len() as f64
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn fmt_num(v: f64) -> String {
+    let s = format!("{v:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+/// The findings from the signs of some files (`name(i)` names file `i`) under
+/// `schema`, failures first. Radians are suspected when no angle unit was named and
+/// every stored angle is within ±π but not all are zero; normalised landmarks when no
+/// landmark units were named and every checked landmark and mesh point is inside
+/// [0, 1]²; a box layout when a box is empty or inverted; an axis order (warn, only
+/// when the angles look like degrees) when the stored angles agree with the re-derived
+/// ones far better read in another order.
+pub fn findings(
+    signs: &[FileSigns],
+    name: &dyn Fn(usize) -> String,
+    schema: &Schema,
+) -> Vec<Finding> {
+    let mut out = Vec::new();
+    let poses: Vec<(usize, EulerAngles)> = signs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.pose.map(|p| (i, p)))
+        .collect();
+    let max_abs = poses
+        .iter()
+        .flat_map(|(_, p)| p.to_array())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let radians = schema.angle_unit.is_none()
+        && !poses.is_empty()
+        && max_abs <= std::f64::consts::PI + 1e-9
+        && max_abs > ZERO_ANGLE;
+    if radians {
+        let (i, p) = poses
+            .iter()
+            .find(|(_, p)| p.to_array().iter().any(|v| v.abs() > ZERO_ANGLE))
+            .copied()
+            .unwrap_or(poses[0]);
+        out.push(Finding {
+            id: "angle_unit",
+            status: Status::Fail,
+            message: format!(
+                "every stored angle of {} file(s) is within ±π (largest |angle| {}): radians suspected, e.g. {}: pitch {}, yaw {}, roll {}; pass --angle-unit rad (or --angle-unit deg if they are degrees)",
+                poses.len(),
+                fmt_num(max_abs),
+                name(i),
+                fmt_num(p.pitch),
+                fmt_num(p.yaw),
+                fmt_num(p.roll)
+            ),
+            fix: "--angle-unit rad".into(),
+        });
+    }
+    let checked = signs.iter().filter(|s| s.unit_checked).count();
+    let inside: Vec<usize> = (0..signs.len())
+        .filter(|&i| signs[i].unit_point.is_some())
+        .collect();
+    if schema.landmark_units.is_none() && checked > 0 && inside.len() == checked {
+        let i = inside[0];
+        let (p, (w, h)) = signs[i].unit_point.unwrap_or(([0.0, 0.0], (0, 0)));
+        out.push(Finding {
+            id: "landmark_units",
+            status: Status::Fail,
+            message: format!(
+                "every landmark and mesh point of {checked} file(s) is inside [0, 1]²: normalised coordinates suspected, e.g. {}: landmark at ({}, {}) on a {w}×{h} image; pass --landmark-units normalized (or --landmark-units pixels if they are pixels)",
+                name(i),
+                fmt_num(p[0]),
+                fmt_num(p[1])
+            ),
+            fix: "--landmark-units normalized".into(),
+        });
+    }
+    let bad: Vec<usize> = (0..signs.len())
+        .filter(|&i| signs[i].bad_box.is_some())
+        .collect();
+    if let Some(&i) = bad.first() {
+        let b = signs[i].bad_box.unwrap_or_default();
+        let (read, other) = match schema.bbox_format {
+            BBoxFormat::Xyxy => ("xyxy", "xywh"),
+            BBoxFormat::Xywh => ("xywh", "xyxy"),
+        };
+        out.push(Finding {
+            id: "bbox_format",
+            status: Status::Fail,
+            message: format!(
+                "{} box(es) empty or inverted read as {read}, e.g. {}: [{}]; pass --bbox-format {other}",
+                bad.len(),
+                name(i),
+                b.map(fmt_num).join(", ")
+            ),
+            fix: format!("--bbox-format {other}"),
+        });
+    }
+    if !radians {
+        if let Some(f) = order_finding(signs, schema) {
+            out.push(f);
+        }
+    }
+    out
+}
+
+fn order_finding(signs: &[FileSigns], schema: &Schema) -> Option<Finding> {
+    let pairs: Vec<(EulerAngles, EulerAngles)> = signs
+        .iter()
+        .filter_map(|s| Some((s.pose?, s.derived_raw.filter(EulerAngles::is_finite)?)))
+        .collect();
+    if pairs.len() < MIN_ORDER_HEADS {
+        return None;
+    }
+    let (from, keys): ([Axis; 3], Option<[&str; 3]>) = match schema.angles.as_ref()? {
+        AngleSource::Vector { order, .. } => (*order, None),
+        AngleSource::Named { pitch, yaw, roll } => (Axis::ALL, Some([pitch, yaw, roll])),
+    };
+    let as_read = order_error(&pairs, &from, &from);
+    let (best, err) = ORDERS
+        .iter()
+        .filter(|o| **o != from)
+        .map(|o| (*o, order_error(&pairs, &from, o)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    if !(err <= ORDER_RATIO * as_read && as_read - err >= ORDER_MARGIN_DEG) {
+        return None;
+    }
+    let fix = match keys {
+        None => format!("--angle-order {}", axis_list(&best)),
+        Some(keys) => {
+            // Key i holds axis best[i].
+            Axis::ALL
+                .iter()
+                .map(|a| {
+                    let i = best.iter().position(|b| b == a).unwrap_or(0);
+                    format!("--{}-key {}", a.name(), keys[i])
+                })
+                .collect::<Vec<_>>()
+                .join(" ")
+        }
+    };
+    let read_as = match keys {
+        None => format!("the order {}", axis_list(&from)),
+        Some(k) => format!("keys {} as {}", k.join(", "), axis_list(&from)),
+    };
+    Some(Finding {
+        id: "angle_order",
+        status: Status::Warn,
+        message: format!(
+            "the stored angles agree with the ones re-derived from the landmarks far better in the axis order {} (--angle-order {}): mean error {}° against {}° reading {read_as}, over {} heads; pass {fix}",
+            axis_list(&best),
+            axis_list(&best),
+            fmt_num(err),
+            fmt_num(as_read),
+            pairs.len()
+        ),
+        fix,
+    })
+}
+
+/// [`findings`] from a bounded sample of a release's heads (at most
+/// [`ORDER_SAMPLE`], evenly spaced, train first): each read under `schema` (units
+/// applied) with its image size from the header. Files that cannot be read are left
+/// out (the commands report them).
+pub fn release_findings(release: &Release, schema: &Schema) -> Vec<Finding> {
+    use rayon::prelude::*;
+    let work: Vec<(Split, &str)> = Split::ALL
+        .into_iter()
+        .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
+        .collect();
+    let n = work.len();
+    let picked: Vec<(Split, &str)> = work
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| is_sampled(*i, n))
+        .map(|(_, w)| w)
+        .collect();
+    let read: Vec<(String, FileSigns)> = picked
+        .par_iter()
+        .filter_map(|&(split, image)| {
+            let sample = release.sample(split, image, schema).ok()?;
+            let size = release.image_size(split, image).ok();
+            let signs = signs_of(&sample.annotation, size, schema, true);
+            Some((release.npz_path(split, &sample.npz), signs))
+        })
+        .collect();
+    let (names, signs): (Vec<String>, Vec<FileSigns>) = read.into_iter().unzip();
+    findings(&signs, &|i| names[i].clone(), schema)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sample::BBox;
+
+    fn schema() -> Schema {
+        Schema {
+            landmarks: "lm".into(),
+            mesh: None,
+            bbox: Some("bbox".into()),
+            bbox_format: BBoxFormat::Xyxy,
+            angles: Some(AngleSource::Vector {
+                key: "angles".into(),
+                order: Axis::ALL,
+            }),
+            angle_unit: None,
+            landmark_units: None,
+        }
+    }
+
+    fn ann(pose: [f64; 3], scale: f64) -> Annotation {
+        Annotation {
+            landmarks: (0..68)
+                .map(|k| [scale * (0.2 + 0.01 * k as f64), scale * 0.5, 0.0])
+                .collect(),
+            landmarks_have_z: false,
+            mesh: None,
+            bbox: Some(BBox {
+                x1: 1.0,
+                y1: 1.0,
+                x2: 5.0,
+                y2: 5.0,
+            }),
+            pose: Some(EulerAngles::new(pose[0], pose[1], pose[2])),
+        }
+    }
+
+    fn name(i: usize) -> String {
+        format!("f{i}.npz")
+    }
+
+    #[test]
+    fn sampling_is_bounded_and_even() {
+        assert!((0..10).all(|i| is_sampled(i, 10)));
+        let n = 12_894;
+        let k = (0..n).filter(|&i| is_sampled(i, n)).count();
+        assert!(k <= ORDER_SAMPLE && k > ORDER_SAMPLE / 2, "{k}");
+    }
+
+    #[test]
+    fn radians_and_normalised_points_fail_with_the_flag() {
+        let s = schema();
+        let signs: Vec<FileSigns> = (0..3)
+            .map(|i| {
+                signs_of(
+                    &ann([0.1 * i as f64, -1.2, 0.3], 1.0),
+                    Some((100, 120)),
+                    &s,
+                    false,
+                )
+            })
+            .collect();
+        let f = findings(&signs, &name, &s);
+        let ids: Vec<&str> = f.iter().map(|f| f.id).collect();
+        assert_eq!(ids, ["angle_unit", "landmark_units"]);
+        assert!(
+            f[0].message.contains("f0.npz: pitch 0, yaw -1.2, roll 0.3"),
+            "{}",
+            f[0].message
+        );
+        assert!(f[0].message.contains("--angle-unit rad"));
+        assert!(
+            f[1].message
+                .contains("f0.npz: landmark at (0.2, 0.5) on a 100×120 image"),
+            "{}",
+            f[1].message
+        );
+        // Named units silence both; degrees and pixels give nothing.
+        let named = Schema {
+            angle_unit: Some(crate::schema::AngleUnit::Rad),
+            landmark_units: Some(crate::schema::LandmarkUnits::Pixels),
+            ..schema()
+        };
+        assert!(findings(&signs, &name, &named).is_empty());
+        let deg: Vec<FileSigns> = (0..3)
+            .map(|_| signs_of(&ann([10.0, -40.0, 3.0], 100.0), Some((100, 120)), &s, false))
+            .collect();
+        assert!(findings(&deg, &name, &s).is_empty());
+        // All-zero angles are not radians; a 4-pixel image says nothing about units.
+        let zero = [signs_of(
+            &ann([0.0, 0.0, 0.0], 1.0),
+            Some((4, 4)),
+            &s,
+            false,
+        )];
+        assert!(findings(&zero, &name, &s).is_empty());
+    }
+
+    #[test]
+    fn inverted_box_names_the_other_layout() {
+        let mut a = ann([10.0, 20.0, 30.0], 100.0);
+        a.bbox = Some(BBox {
+            x1: 50.0,
+            y1: 40.0,
+            x2: 30.0,
+            y2: 90.0,
+        });
+        let s = schema();
+        let f = findings(&[signs_of(&a, None, &s, false)], &name, &s);
+        assert_eq!(f.len(), 1);
+        assert_eq!(
+            f[0].message,
+            "1 box(es) empty or inverted read as xyxy, e.g. f0.npz: [50, 40, 30, 90]; pass --bbox-format xywh"
+        );
+        let xywh = Schema {
+            bbox_format: BBoxFormat::Xywh,
+            ..schema()
+        };
+        a.bbox = Some(BBox {
+            x1: 5.0,
+            y1: 6.0,
+            x2: 5.0,
+            y2: 10.0,
+        });
+        let f = findings(&[signs_of(&a, None, &xywh, false)], &name, &xywh);
+        assert_eq!(f[0].fix, "--bbox-format xyxy");
+        assert!(f[0].message.contains("[5, 6, 0, 4]"), "{}", f[0].message);
+    }
+
+    #[test]
+    fn reorder_moves_values_between_axes() {
+        let e = EulerAngles::new(1.0, 2.0, 3.0);
+        let r = reorder(e, &Axis::ALL, &[Axis::Yaw, Axis::Pitch, Axis::Roll]);
+        assert_eq!(r, EulerAngles::new(2.0, 1.0, 3.0));
+        let r = reorder(e, &Axis::ALL, &[Axis::Roll, Axis::Pitch, Axis::Yaw]);
+        assert_eq!(r, EulerAngles::new(2.0, 3.0, 1.0));
+        assert_eq!(reorder(e, &ORDERS[3], &ORDERS[3]), e);
+    }
+}
