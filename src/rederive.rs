@@ -12,7 +12,9 @@ mod options;
 mod run;
 
 pub use options::{parse_model, RederiveOptions};
-pub use run::{rederive_one, rederive_release, rederive_samples, rederive_schema};
+pub use run::{
+    is_annotation_failure, rederive_one, rederive_release, rederive_samples, rederive_schema,
+};
 
 use std::collections::BTreeMap;
 
@@ -237,6 +239,10 @@ pub struct RederiveReport {
     /// The figures over all samples, with the counts JSON leaves out.
     #[serde(skip)]
     pub overall: Summary,
+    /// Signs that the annotations are misread, each with its fix (see
+    /// [`crate::verify::plausible`]); left out of the JSON when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<crate::verify::plausible::Finding>,
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -465,6 +471,7 @@ pub fn summarize(
         worst,
         robust: robust_summary(rows, tolerance_deg, convention),
         overall,
+        warnings: Vec::new(),
     }
 }
 

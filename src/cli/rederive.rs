@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use anyhow::{bail, Context, Result};
 use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
 use bengal_hp::rederive::{
-    best_convention, csv_document, parse_model, rederive_release, rederive_samples, summarize,
-    Convention, RederiveOptions,
+    best_convention, csv_document, is_annotation_failure, parse_model, rederive_release,
+    rederive_samples, rederive_schema, summarize, Convention, RederiveOptions,
 };
 use clap::{Args, ValueEnum};
 
@@ -30,7 +30,10 @@ use super::{emit, FormatArg, OutputArgs, ReleaseArgs};
 /// and the worst samples. --convention auto also tries other conventions (axis
 /// signs, mirror fix or none, pitch and yaw swapped) and reports the best one.
 ///
-/// Exit codes: 0 it ran (whatever the agreement); 2 it could not run.
+/// Exit codes: 0 every sample was read (whatever the agreement; behind_camera is a
+/// flag); 1 some sample's annotation is missing or unreadable, or the annotations
+/// look misread (angles in radians, normalised landmarks: printed on stderr with
+/// the flag that fixes it); 2 it could not run.
 ///
 /// Examples:
 ///   bengal-hp rederive Bengal-HP_RU.zip
@@ -184,7 +187,7 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
     if let Some(pb) = &pb {
         pb.finish_and_clear();
     }
-    let (convention, report) = match a.convention {
+    let (convention, mut report) = match a.convention {
         ConventionArg::Paper => {
             let c = Convention::with_fix(opts.fix());
             (c, summarize(&rows, a.tolerance, a.worst, &c))
@@ -199,6 +202,9 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
             eprintln!("wrote {} ({} rows)", p.display(), rows.len());
         }
     }
+    let schema = rederive_schema(&release, opts.points)?;
+    report.warnings = bengal_hp::verify::plausible::release_findings(&release, &schema);
+    let misread = super::print_findings(&report.warnings, a.output.quiet);
     emit(&report, &a.output)?;
     let failed: Vec<&bengal_hp::rederive::RederiveRow> =
         rows.iter().filter(|r| r.result.is_err()).collect();
@@ -216,5 +222,13 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
             );
         }
     }
-    Ok(ExitCode::SUCCESS)
+    let unread = failed
+        .iter()
+        .filter(|r| matches!(&r.result, Err(why) if is_annotation_failure(why)))
+        .count();
+    Ok(if unread > 0 || misread {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }

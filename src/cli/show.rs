@@ -117,6 +117,8 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
     let filter: GridFilter = filter_text.parse().map_err(anyhow::Error::msg)?;
     let release = a.release.open(&a.path)?;
     let schema = release.detect_schema()?;
+    let found = bengal_hp::verify::plausible::release_findings(&release, &schema);
+    let misread = super::print_findings(&found, a.quiet);
     match (a.grid, &a.image) {
         (Some(n), _) => {
             let opts = GridOptions {
@@ -202,5 +204,10 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
         }
         (None, None) => anyhow::bail!("give an IMAGE or --grid N"),
     }
-    Ok(ExitCode::SUCCESS)
+    // Drawn, but from annotations that look misread: the pose axes are not to be trusted.
+    Ok(if misread {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
 }

@@ -20,7 +20,10 @@ use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
 ///
 /// Every format prints the same numbers: tables by default, --format json for
 /// scripts, csv, or markdown to paste into a paper or a README. Files that cannot
-/// be read are left out, listed, and make the exit code 1.
+/// be read are left out, listed, and make the exit code 1, and so do signs that
+/// the annotations are misread (angles in radians, normalised landmarks, the other
+/// box layout; printed on stderr with the flag that fixes them). A split without
+/// labels is refused (exit 2).
 ///
 /// Examples:
 ///   bengal-hp stats Bengal-HP_RU.zip
@@ -68,7 +71,7 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
         a.out.quiet || a.out.format == FormatArg::Json,
         "reading",
     );
-    let report = release_stats(&release, &schema, &opts, &|| {
+    let mut report = release_stats(&release, &schema, &opts, &|| {
         if let Some(b) = &bar {
             b.inc(1);
         }
@@ -83,8 +86,10 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());
         }
     }
+    report.warnings = bengal_hp::verify::plausible::release_findings(&release, &schema);
+    let misread = super::print_findings(&report.warnings, a.out.quiet);
     emit(&report, &a.out)?;
-    Ok(if report.missing_data.is_empty() {
+    Ok(if report.missing_data.is_empty() && !misread {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

@@ -31,6 +31,16 @@ pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Ve
         .into_iter()
         .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
         .collect();
+    for split in Split::ALL {
+        if release.files(split).images.is_empty() {
+            return Err(Error::Invalid(format!(
+                "{}: the {split} split has no labels: no head images in {} (and so no annotations read from {})",
+                release.location(),
+                crate::layout::images_dir(split),
+                crate::layout::npz_dir(split)
+            )));
+        }
+    }
     work.par_iter()
         .map(|&(split, image)| {
             let sample = release.sample(split, image, schema)?;

@@ -76,6 +76,15 @@ pub fn rederive_samples(release: &Release) -> Vec<(Split, &str)> {
         .collect()
 }
 
+/// Whether a row's failure reason says its annotation is missing or unreadable (no
+/// `.npz`, an npz that cannot be read, landmarks missing or misshapen), as opposed to
+/// the pipeline failing on what was read or the image.
+pub fn is_annotation_failure(reason: &str) -> bool {
+    ["missing annotation", "unreadable npz", "missing landmarks"]
+        .iter()
+        .any(|p| reason.starts_with(p))
+}
+
 /// Reads the annotation of one image: `Err` is the failure reason for the row.
 fn read_annotation(
     release: &Release,

@@ -221,6 +221,11 @@ pub struct ReleaseStats {
     pub report: StatsReport,
     /// What could not be read.
     pub missing_data: MissingData,
+    /// Signs that the annotations are misread (radians, normalised landmarks, the
+    /// other box layout, another axis order), each with its fix; see
+    /// [`crate::verify::plausible`].
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<crate::verify::plausible::Finding>,
 }
 
 /// The statistics of a whole release: [`stats_inputs`] then [`compute`].
@@ -232,11 +237,55 @@ pub fn release_stats(
     progress: &(dyn Fn() + Sync),
 ) -> Result<ReleaseStats> {
     let inputs = stats_inputs(release, schema, progress);
+    refuse_unlabelled(release, &inputs)?;
     let report = compute(&inputs.heads, &inputs.sources, opts)?;
     Ok(ReleaseStats {
         report,
         missing_data: MissingData::of(inputs.unreadable),
+        warnings: Vec::new(),
     })
+}
+
+/// A split none of whose head images has a stored pose has no labels to summarise:
+/// an error naming the split and (up to five of) its files and why, never a table
+/// of zeros.
+pub(crate) fn refuse_unlabelled(release: &Release, inputs: &StatsInputs) -> Result<()> {
+    for split in Split::ALL {
+        let heads = inputs.heads.iter().filter(|h| h.split == split).count();
+        if inputs
+            .heads
+            .iter()
+            .any(|h| h.split == split && h.pose.is_some())
+        {
+            continue;
+        }
+        let dir = crate::layout::npz_dir(split);
+        let why: Vec<String> = inputs
+            .unreadable
+            .iter()
+            .filter(|u| u.split == split && u.kind == FileKind::Annotation)
+            .take(5)
+            .map(|u| format!("{}: {}", u.file, u.message))
+            .collect();
+        let detail = if heads == 0 {
+            format!(
+                "it has no head images in {}",
+                crate::layout::images_dir(split)
+            )
+        } else if why.is_empty() {
+            format!("none of its {heads} annotation files in {dir} holds angles under the detected schema (name them with --angles-key or --pitch-key/--yaw-key/--roll-key)")
+        } else {
+            format!(
+                "none of its {heads} head images has a readable annotation in {dir}; e.g. {}",
+                why.join("; ")
+            )
+        };
+        return Err(crate::Error::Invalid(format!(
+            "{}: the {split} split has no labels: {detail}",
+            release.location()
+        )));
+    }
+    Ok(())
 }
 
 /// The most unreadable files listed in table output (JSON lists all).
