@@ -275,10 +275,16 @@ fn json(path: &Path, extra: &[&str]) -> Value {
         .args(extra)
         .output()
         .expect("run");
-    assert!(
-        out.status.success(),
-        "rederive failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    // Exit 1 exactly when some sample's annotation is missing or unreadable (the
+    // reference release has zz_no_annotation and zz_short_landmarks), else 0.
+    let err = String::from_utf8_lossy(&out.stderr);
+    let unread = ["missing annotation", "unreadable npz", "missing landmarks"]
+        .iter()
+        .any(|r| err.contains(r));
+    assert_eq!(
+        out.status.code(),
+        Some(if unread { 1 } else { 0 }),
+        "rederive: {err}"
     );
     serde_json::from_slice(&out.stdout).expect("json")
 }
@@ -481,7 +487,8 @@ fn mesh_points_give_the_landmarks_result() {
             .args(["--points", points, "-q", "--out"])
             .arg(p)
             .assert()
-            .success();
+            // zz_no_annotation has no annotation: exit 1 (the rest is still written).
+            .code(1);
     }
     let (_, ra) = csv_rows(&a);
     let (_, rb) = csv_rows(&b);
@@ -554,7 +561,8 @@ fn out_refuses_to_overwrite_without_force() {
         .arg(&out)
         .args(["--force", "-q"])
         .assert()
-        .success()
+        // zz_no_annotation has no annotation: exit 1 (the file is still written).
+        .code(1)
         .stdout("");
     let text = std::fs::read_to_string(&out).expect("read");
     assert_eq!(text.lines().next(), Some(HEADER));
@@ -898,7 +906,8 @@ fn no_progress_bar_when_stderr_is_not_a_terminal() {
     let (samples, _) = reference_samples(false);
     let (dir, _) = write_release(tmp.path(), &samples);
     let out = cmd().arg("rederive").arg(&dir).output().expect("run");
-    assert!(out.status.success());
+    // zz_no_annotation and zz_short_landmarks: annotations not read, exit 1.
+    assert_eq!(out.status.code(), Some(1));
     // No bar drawing (carriage returns, escapes); only the list of samples that failed.
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains('\r') && !err.contains('\u{1b}'), "{err:?}");

@@ -68,7 +68,7 @@ fn mini_fixture_is_clean_on_dir_parent_and_zips() {
         assert_eq!(v["ok"], true);
         assert_eq!(v["profile"], "mini");
         let checks = v["checks"].as_array().unwrap();
-        assert_eq!(checks.len(), 15);
+        assert_eq!(checks.len(), 16);
         for c in checks {
             assert_eq!(c["status"], "pass", "{p:?}: {c:#}");
             for k in ["id", "status", "message", "expected", "actual", "examples"] {
@@ -324,7 +324,7 @@ fn table_output_and_bad_arguments() {
         .assert()
         .success()
         .stdout(
-            predicates::str::contains("split.greedy").and(predicates::str::contains("15 passed")),
+            predicates::str::contains("split.greedy").and(predicates::str::contains("16 passed")),
         );
     Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
         .args(["verify", "/nonexistent/release"])
