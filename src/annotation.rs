@@ -242,3 +242,70 @@ pub fn points_from_arrays(
 ) -> Result<Vec<[f64; 3]>> {
     Ok(points(path, values(path, arrays, key)?, counts)?.0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::pose::Axis;
+
+    fn arrays() -> Vec<NpyArray> {
+        let arr = |name: &str, shape: &[usize], values: Vec<f64>| NpyArray {
+            name: name.into(),
+            dtype: "<f8".into(),
+            shape: shape.to_vec(),
+            fortran_order: false,
+            values: Some(values),
+            problem: None,
+        };
+        vec![
+            arr(
+                "lm",
+                &[68, 2],
+                (0..136).map(|i| 0.25 + 0.001 * i as f64).collect(),
+            ),
+            arr("angles", &[3], vec![0.5, -1.0, std::f64::consts::PI]),
+        ]
+    }
+
+    fn schema() -> Schema {
+        Schema {
+            landmarks: "lm".into(),
+            mesh: None,
+            bbox: None,
+            bbox_format: BBoxFormat::Xyxy,
+            angles: Some(AngleSource::Vector {
+                key: "angles".into(),
+                order: Axis::ALL,
+            }),
+            angle_unit: None,
+            landmark_units: None,
+        }
+    }
+
+    #[test]
+    fn units_are_applied_when_named() {
+        let a = annotation_from_arrays("x.npz", &arrays(), &schema()).unwrap();
+        assert_eq!(
+            a.pose,
+            Some(EulerAngles::new(0.5, -1.0, std::f64::consts::PI))
+        );
+        assert_eq!(a.landmarks[0], [0.25, 0.251, 0.0]);
+        let s = Schema {
+            angle_unit: Some(AngleUnit::Rad),
+            landmark_units: Some(LandmarkUnits::Normalized),
+            ..schema()
+        };
+        let a = annotation_from_arrays_sized("x.npz", &arrays(), &s, Some((200, 100))).unwrap();
+        let p = a.pose.unwrap();
+        assert!((p.roll - 180.0).abs() < 1e-12 && (p.yaw + 57.29577951308232).abs() < 1e-9);
+        assert!((a.landmarks[0][0] - 50.0).abs() < 1e-12);
+        assert!((a.landmarks[0][1] - 25.1).abs() < 1e-12);
+        // Normalised without an image size: an error, not unscaled values.
+        let e = annotation_from_arrays("x.npz", &arrays(), &s).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("x.npz: landmarks are read as normalised coordinates"),
+            "{e}"
+        );
+    }
+}

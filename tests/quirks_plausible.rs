@@ -225,6 +225,13 @@ fn radians_copy_gives_the_degree_figures_in_every_command() {
         }
     }
     w.flush().unwrap();
+    let (code, _, err) = run(&["eval", s(&root), s(&pred), "--bootstrap", "0"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("the labels look misread: every stored angle of 72 file(s) is within ±π"),
+        "{err}"
+    );
+    assert!(err.contains("--angle-unit rad"), "{err}");
     let (v, _) = json_of(
         &[
             "eval",

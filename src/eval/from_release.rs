@@ -14,7 +14,9 @@ use crate::schema::Schema;
 ///
 /// Detects the schema first ([`Release::detect_schema`]). A head image without an
 /// annotation, an annotation that cannot be read, one without a pose, or a
-/// metadata CSV that cannot be parsed is an error naming the file.
+/// metadata CSV that cannot be parsed is an error naming the file; so are a split
+/// with no head images and labels that look like radians while no angle unit was
+/// named (see [`crate::verify::plausible`]).
 pub fn labels_from_release(release: &Release) -> Result<Vec<Label>> {
     let schema = release.detect_schema()?;
     labels_from_release_with(release, &schema)
@@ -40,6 +42,17 @@ pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Ve
                 crate::layout::npz_dir(split)
             )));
         }
+    }
+    // Labels in radians read as degrees would score every model wrongly: refused.
+    if let Some(f) = crate::verify::plausible::release_findings(release, schema)
+        .into_iter()
+        .find(|f| f.id == "angle_unit")
+    {
+        return Err(Error::Invalid(format!(
+            "{}: the labels look misread: {}",
+            release.location(),
+            f.message
+        )));
     }
     work.par_iter()
         .map(|&(split, image)| {
