@@ -11,10 +11,12 @@ use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
 
 /// Check that a copy of the release is the one the paper describes.
 ///
-/// Runs 15 checks, each ending pass, warn, fail or skip: layout, counts.head_images,
+/// Runs 16 checks, each ending pass, warn, fail or skip: layout, counts.head_images,
 /// counts.source_images, counts.uploaders, pairing, uploaders.disjoint,
 /// sources.disjoint, split.greedy (re-runs the paper's 80% greedy uploader split),
 /// links.head_to_source, annotations.schema, annotations.finite, annotations.ranges,
+/// annotations.plausible (angles in radians, landmarks normalised to [0, 1], boxes in
+/// the other layout, angles in another axis order: each with the flag that fixes it),
 /// images.decode, images.duplicates, metadata.licenses.
 ///
 /// Expected figures come from the built-in profile "paper" (10,494 / 2,400 heads,
