@@ -266,7 +266,7 @@ fn normalised_landmarks_fail_verify_and_read_right_when_named() {
             .unwrap()
             .to_string();
         assert!(
-            msg.starts_with("every landmark and mesh point of 72 file(s) is inside [0, 1]²: normalised coordinates suspected, e.g. train/npz_train/Ashik_Karim_(cropped)_0.npz: landmark at ("),
+            msg.starts_with("every landmark and mesh point of 72 file(s) is inside [0, 1]² (give or take 0.25): normalised coordinates suspected, e.g. train/npz_train/Ashik_Karim_(cropped)_0.npz: landmark at ("),
             "{msg}"
         );
         assert!(msg.contains("pass --landmark-units normalized"), "{msg}");

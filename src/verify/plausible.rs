@@ -21,6 +21,9 @@ use crate::schema::{AngleSource, BBoxFormat, Schema};
 pub const ORDER_SAMPLE: usize = 500;
 /// Images at most this many pixels wide or high say nothing about normalised landmarks.
 pub const MIN_IMAGE_PX: u32 = 8;
+/// Normalised points may lie this far outside [0, 1] (MediaPipe extrapolates past the
+/// crop edge) and still count as inside.
+pub const UNIT_MARGIN: f64 = 0.25;
 /// Stored angles all within this of zero are "all zero", not radians.
 pub const ZERO_ANGLE: f64 = 1e-3;
 /// The fewest re-derived heads the axis-order comparison needs.
@@ -44,8 +47,8 @@ pub struct FileSigns {
     /// The stored pose, when finite.
     pub pose: Option<EulerAngles>,
     /// The first finite landmark (x, y) and the image size, when every finite
-    /// landmark and mesh point is inside [0, 1]² on an image larger than
-    /// [`MIN_IMAGE_PX`].
+    /// landmark and mesh point is inside [0, 1]² (give or take [`UNIT_MARGIN`]) on an
+    /// image larger than [`MIN_IMAGE_PX`].
     pub unit_point: Option<([f64; 2], (u32, u32))>,
     /// Whether the points could be checked against [0, 1]² (image size known and
     /// larger than [`MIN_IMAGE_PX`], some finite point).
@@ -77,7 +80,8 @@ pub fn signs_of(
             .peekable();
         if let Some(first) = pts.peek().map(|p| [p[0], p[1]]) {
             s.unit_checked = true;
-            let inside = pts.all(|p| (0.0..=1.0).contains(&p[0]) && (0.0..=1.0).contains(&p[1]));
+            let unit = -UNIT_MARGIN..=1.0 + UNIT_MARGIN;
+            let inside = pts.all(|p| unit.contains(&p[0]) && unit.contains(&p[1]));
             if inside {
                 s.unit_point = Some((first, (w, h)));
             }
@@ -232,7 +236,7 @@ pub fn findings(
             id: "landmark_units",
             status: Status::Fail,
             message: format!(
-                "every landmark and mesh point of {checked} file(s) is inside [0, 1]²: normalised coordinates suspected, e.g. {}: landmark at ({}, {}) on a {w}×{h} image; pass --landmark-units normalized (or --landmark-units pixels if they are pixels)",
+                "every landmark and mesh point of {checked} file(s) is inside [0, 1]² (give or take {UNIT_MARGIN}): normalised coordinates suspected, e.g. {}: landmark at ({}, {}) on a {w}×{h} image; pass --landmark-units normalized (or --landmark-units pixels if they are pixels)",
                 name(i),
                 fmt_num(p[0]),
                 fmt_num(p[1])
@@ -441,6 +445,11 @@ mod tests {
             .map(|_| signs_of(&ann([10.0, -40.0, 3.0], 100.0), Some((100, 120)), &s, false))
             .collect();
         assert!(findings(&deg, &name, &s).is_empty());
+        // MediaPipe's points a little past the crop edge still read as normalised.
+        let mut edge = ann([10.0, -40.0, 3.0], 1.0);
+        edge.landmarks[5] = [1.1, -0.05, 0.0];
+        let f = findings(&[signs_of(&edge, Some((100, 120)), &s, false)], &name, &s);
+        assert_eq!(f[0].id, "landmark_units");
         // All-zero angles are not radians; a 4-pixel image says nothing about units.
         let zero = [signs_of(
             &ann([0.0, 0.0, 0.0], 1.0),
