@@ -11,10 +11,12 @@ use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
 
 /// Check that a copy of the release is the one the paper describes.
 ///
-/// Runs 16 checks, each ending pass, warn, fail or skip: layout, counts.head_images,
+/// Runs 17 checks, each ending pass, warn, fail or skip: layout, counts.head_images,
 /// counts.source_images, counts.uploaders, pairing, uploaders.disjoint,
 /// sources.disjoint, split.greedy (re-runs the paper's 80% greedy uploader split),
 /// links.head_to_source, annotations.schema, annotations.finite, annotations.ranges,
+/// annotations.plausible (angles in radians, landmarks normalised to [0, 1], boxes in
+/// the other layout, angles in another axis order: each with the flag that fixes it),
 /// images.decode, images.duplicates, metadata.licenses, files.manifest (with
 /// --manifest FILE: every file's size and digest against a manifest written by
 /// `bengal-hp manifest`, or a sha256sum / md5sum file; skipped without one).

@@ -14,7 +14,9 @@ use crate::schema::Schema;
 ///
 /// Detects the schema first ([`Release::detect_schema`]). A head image without an
 /// annotation, an annotation that cannot be read, one without a pose, or a
-/// metadata CSV that cannot be parsed is an error naming the file.
+/// metadata CSV that cannot be parsed is an error naming the file; so are a split
+/// with no head images and labels that look like radians while no angle unit was
+/// named (see [`crate::verify::plausible`]).
 pub fn labels_from_release(release: &Release) -> Result<Vec<Label>> {
     let schema = release.detect_schema()?;
     labels_from_release_with(release, &schema)
@@ -31,6 +33,27 @@ pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Ve
         .into_iter()
         .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
         .collect();
+    for split in Split::ALL {
+        if release.files(split).images.is_empty() {
+            return Err(Error::Invalid(format!(
+                "{}: the {split} split has no labels: no head images in {} (and so no annotations read from {})",
+                release.location(),
+                crate::layout::images_dir(split),
+                crate::layout::npz_dir(split)
+            )));
+        }
+    }
+    // Labels in radians read as degrees would score every model wrongly: refused.
+    if let Some(f) = crate::verify::plausible::release_findings(release, schema)
+        .into_iter()
+        .find(|f| f.id == "angle_unit")
+    {
+        return Err(Error::Invalid(format!(
+            "{}: the labels look misread: {}",
+            release.location(),
+            f.message
+        )));
+    }
     work.par_iter()
         .map(|&(split, image)| {
             let sample = release.sample(split, image, schema)?;

@@ -7,6 +7,7 @@
 pub mod files;
 pub mod manifest;
 pub mod near;
+pub mod plausible;
 pub mod profile;
 pub mod report;
 pub mod scan;
@@ -41,7 +42,7 @@ impl Default for VerifyOptions {
 }
 
 /// Every check id, in report order.
-pub const CHECK_IDS: [&str; 16] = [
+pub const CHECK_IDS: [&str; 17] = [
     "layout",
     "counts.head_images",
     "counts.source_images",
@@ -54,6 +55,7 @@ pub const CHECK_IDS: [&str; 16] = [
     "annotations.schema",
     "annotations.finite",
     "annotations.ranges",
+    "annotations.plausible",
     "images.decode",
     "images.duplicates",
     "metadata.licenses",
@@ -87,7 +89,9 @@ pub fn verify(
     };
     let digest = opts.manifest.as_ref().map(|m| m.kind);
     let facts = scan::scan(release, schema.as_ref(), opts.deep, digest, progress);
-    checks.extend(files::annotations(release, &facts, schema_error.as_deref()));
+    let (annotation_checks, warnings) =
+        files::annotations(release, &facts, schema.as_ref(), schema_error.as_deref());
+    checks.extend(annotation_checks);
     checks.push(files::decode(release, &facts, opts.deep));
     checks.push(files::duplicates(release, &facts, opts.deep));
     checks.push(licenses);
@@ -96,5 +100,7 @@ pub fn verify(
         checks.iter().map(|c| c.id.as_str()).collect::<Vec<_>>(),
         CHECK_IDS
     );
-    VerifyReport::new(release.location().to_string(), p.name.clone(), checks)
+    let mut report = VerifyReport::new(release.location().to_string(), p.name.clone(), checks);
+    report.warnings = warnings;
+    report
 }

@@ -4,7 +4,8 @@
 
 use rayon::prelude::*;
 
-use crate::annotation::annotation_from_arrays;
+use super::plausible::{is_sampled, signs_of, FileSigns};
+use crate::annotation::annotation_from_arrays_sized;
 use crate::manifest::DigestKind;
 use crate::npz::read_npz;
 use crate::release::{image_dimensions, Release};
@@ -102,6 +103,8 @@ pub struct NpzFacts {
     pub landmarks_checked: u32,
     /// Hex digest of the bytes, of the kind a manifest asks for (only with one).
     pub digest: Option<Box<str>>,
+    /// What [`super::plausible`] reads from it (its pose re-derived when sampled).
+    pub signs: FileSigns,
 }
 
 impl NpzFacts {
@@ -145,7 +148,8 @@ impl ScanFacts {
 }
 
 enum Job {
-    Pair(Split, usize, Option<usize>),
+    /// Split, image, paired annotation, whether its pose is re-derived.
+    Pair(Split, usize, Option<usize>, bool),
     LoneNpz(Split, usize),
 }
 
@@ -323,6 +327,7 @@ fn scan_npz(
     index: usize,
     schema: Option<&Schema>,
     size: Option<(u32, u32)>,
+    derive: bool,
     digest: Option<DigestKind>,
 ) -> NpzFacts {
     let mut f = NpzFacts {
@@ -338,6 +343,7 @@ fn scan_npz(
         landmarks_outside: 0,
         landmarks_checked: 0,
         digest: None,
+        signs: FileSigns::default(),
     };
     let rel = release.npz_path(split, f.name(release));
     let shown = release.display(&rel);
@@ -346,14 +352,19 @@ fn scan_npz(
         .inspect(|b| f.digest = digest.map(|k| k.hex(b).into()))
         .and_then(|b| read_npz(&shown, &b, release.options().limits.max_entry_bytes))
         .and_then(|arrays| match schema {
-            Some(s) => annotation_from_arrays(&shown, &arrays, s),
+            Some(s) => annotation_from_arrays_sized(&shown, &arrays, s, size),
             None => Err(crate::Error::Npz {
                 path: shown.clone(),
                 message: "no schema could be detected for this release".into(),
             }),
         });
     match ann {
-        Ok(a) => facts_of(&mut f, &a, size, schema.is_some_and(|s| s.bbox.is_some())),
+        Ok(a) => {
+            facts_of(&mut f, &a, size, schema.is_some_and(|s| s.bbox.is_some()));
+            if let Some(s) = schema {
+                f.signs = signs_of(&a, size, s, derive);
+            }
+        }
         Err(e) => f.error = Some(e.to_string().into()),
     }
     f
@@ -418,6 +429,11 @@ pub fn scan(
     progress: &(dyn Fn(u64) + Sync),
 ) -> ScanFacts {
     let mut jobs = Vec::new();
+    let pairs: usize = Split::ALL
+        .iter()
+        .map(|&s| release.files(s).images.len())
+        .sum();
+    let mut k = 0;
     for split in Split::ALL {
         let files = release.files(split);
         let mut paired = vec![false; files.npz.len()];
@@ -426,7 +442,8 @@ pub fn scan(
             if let Some(n) = npz {
                 paired[n] = true;
             }
-            jobs.push(Job::Pair(split, i, npz));
+            jobs.push(Job::Pair(split, i, npz, is_sampled(k, pairs)));
+            k += 1;
         }
         jobs.extend(
             paired
@@ -439,17 +456,17 @@ pub fn scan(
     let mut items = Vec::new();
     jobs.par_iter()
         .map(|job| match *job {
-            Job::Pair(split, img, npz) => {
+            Job::Pair(split, img, npz, derive) => {
                 let i = scan_image(release, split, img, deep, digest);
                 progress(1);
-                let n = npz.map(|n| scan_npz(release, split, n, schema, i.size, digest));
+                let n = npz.map(|n| scan_npz(release, split, n, schema, i.size, derive, digest));
                 if n.is_some() {
                     progress(1);
                 }
                 (Some(i), n)
             }
             Job::LoneNpz(split, n) => {
-                let r = scan_npz(release, split, n, schema, None, digest);
+                let r = scan_npz(release, split, n, schema, None, false, digest);
                 progress(1);
                 (None, Some(r))
             }
