@@ -237,3 +237,67 @@ fn every_bad_line_is_named_at_once() {
     assert_eq!(err.matches("is not finite").count(), 8, "{err}");
     assert!(err.contains("bad.csv:2: yaw value \"nan\""), "{err}");
 }
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/eval/rotations")
+        .join(name)
+}
+
+#[test]
+fn matrices_quaternions_and_rotation_vectors_convert_as_scipy_does() {
+    // fixtures/eval/rotations/make_rotations.py wrote the same 40 rotations in three
+    // forms and their angles by SciPy's Rotation.as_euler("ZYX"), the release's convention.
+    let opts = bengal_hp::eval::EvalOptions::default();
+    let expected = bengal_hp::eval::read_predictions(&fixture("expected.csv"), &opts).unwrap();
+    assert_eq!(expected.rows.len(), 40);
+    for form in ["matrix.csv", "quaternion.csv", "rotvec.csv"] {
+        let got = bengal_hp::eval::read_predictions(&fixture(form), &opts).unwrap();
+        assert_eq!(got.rows.len(), 40, "{form}");
+        for (g, e) in got.rows.iter().zip(&expected.rows) {
+            assert_eq!(g.image, e.image);
+            for (a, b) in g.pose.to_array().iter().zip(e.pose.to_array()) {
+                assert!(
+                    (a - b).abs() < 1e-9,
+                    "{form} {}: {:?} vs {:?}",
+                    g.image,
+                    g.pose,
+                    e.pose
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_rotation_form_scores_like_the_angles_it_holds() {
+    // The mini release's test labels written as rotation matrices: MAE 0.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut text = String::from("image,r11,r12,r13,r21,r22,r23,r31,r32,r33\n");
+    for l in test_labels() {
+        let m = bengal_hp::EulerAngles::new(l.pitch, l.yaw + 2.0, l.roll).to_matrix();
+        let cells: Vec<String> = (0..9).map(|k| format!("{:e}", m[(k / 3, k % 3)])).collect();
+        text.push_str(&format!("\"{}\",{}\n", l.image, cells.join(",")));
+    }
+    let p = tmp.path().join("matrices.csv");
+    std::fs::write(&p, text).unwrap();
+    let zip = mini_zip(tmp.path());
+    let v = eval_json(&[s(&zip), s(&p)]);
+    assert!(close(mae(&v, 0, "yaw"), 2.0, 1e-9), "{v:#}");
+    assert!(mae(&v, 0, "pitch") < 1e-9 && mae(&v, 0, "roll") < 1e-9);
+    // A file holding both forms must be told which to read.
+    let both = tmp.path().join("both.csv");
+    std::fs::write(&both, "image,yaw,pitch,roll,rx,ry,rz\na.jpg,1,2,3,0,0,0\n").unwrap();
+    let (code, _, err) = run(&["eval", s(&mini_dir()), s(&both)]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--input euler or --input rotvec"), "{err}");
+    // Not a rotation: named by line.
+    let bad = tmp.path().join("bad.csv");
+    std::fs::write(&bad, "image,qw,qx,qy,qz\na.jpg,2,0,0,0\n").unwrap();
+    let (code, _, err) = run(&["eval", s(&mini_dir()), s(&bad)]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("bad.csv:2: the quaternion for image \"a.jpg\" is not a unit quaternion"),
+        "{err}"
+    );
+}

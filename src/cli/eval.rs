@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use bengal_hp::eval::{
     default_model_names, evaluate, labels_from_release, read_predictions_limited, Cluster,
-    EvalOptions, SplitSel, Vectors, Wrap,
+    EvalOptions, InputForm, SplitSel, Vectors, Wrap,
 };
 use bengal_hp::Axis;
 use clap::Args;
@@ -68,6 +68,12 @@ pub struct EvalArgs {
     /// negate roll), e.g. --negate pitch,roll. Said in the report's notes.
     #[arg(long, value_name = "AXES", value_delimiter = ',')]
     pub negate: Vec<String>,
+    /// The rotation form of the predictions: euler (yaw, pitch, roll), matrix (r11 … r33,
+    /// row-major), quaternion (qw qx qy qz) or rotvec (rx ry rz, radians); auto decides
+    /// from the columns present. Converted to the release's convention, R = Rz(roll) ·
+    /// Ry(yaw) · Rx(pitch) (docs/conventions.md).
+    #[arg(long, default_value = "auto", value_name = "FORM")]
+    pub input: InputForm,
     /// Name a predictions column: FIELD=NAME, FIELD one of image, yaw, pitch, roll
     /// (when the aliases do not find it). Repeatable.
     #[arg(long = "pred-column", value_name = "FIELD=NAME")]
@@ -136,6 +142,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         degrees: a.degrees,
         negate,
         pred_columns,
+        input: a.input,
         allow_missing: a.allow_missing,
         wrap: a.wrap,
         vectors: a.vectors,

@@ -29,6 +29,7 @@ pub mod metrics;
 pub mod options;
 pub mod predictions;
 pub mod report;
+pub mod rotation;
 
 use std::collections::HashMap;
 
@@ -45,6 +46,7 @@ pub use predictions::{
     read_predictions_limited, PredictionRow, Predictions, IMAGE_ALIASES,
 };
 pub use report::{EvalReport, Geodesic, Mae, MaeCi, ModelReport, PairReport, Settings, YawBin};
+pub use rotation::InputForm;
 
 use metrics::SampleErrors;
 

@@ -189,6 +189,8 @@ pub struct EvalOptions {
     pub negate: Vec<crate::pose::Axis>,
     /// Explicit predictions columns: (`image`|`yaw`|`pitch`|`roll`, column name).
     pub pred_columns: Vec<(String, String)>,
+    /// The rotation form of the predictions (default: from the columns present).
+    pub input: super::rotation::InputForm,
     /// Score the labelled images that have a prediction and report the rest as `missing`,
     /// instead of failing.
     pub allow_missing: bool,
@@ -213,6 +215,7 @@ impl Default for EvalOptions {
             degrees: false,
             negate: Vec::new(),
             pred_columns: Vec::new(),
+            input: super::rotation::InputForm::Auto,
             allow_missing: false,
             wrap: Wrap::None,
             vectors: Vectors::Columns,

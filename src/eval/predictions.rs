@@ -19,6 +19,7 @@ use crate::error::{Error, Result};
 use crate::pose::{Axis, EulerAngles};
 
 use super::matching::basename;
+use super::rotation::{self, InputForm};
 use super::EvalOptions;
 use crate::schema::normalise_key;
 
@@ -212,8 +213,26 @@ fn names_axis(norm: &str, axis: &str) -> bool {
 /// Columns of a predictions header: the image column and one per axis.
 struct Columns {
     image: usize,
-    /// Pitch, yaw, roll.
-    axes: [usize; 3],
+    /// The rotation form the value columns hold.
+    form: InputForm,
+    /// The value columns, in the form's reading order (pitch, yaw, roll for Euler).
+    values: Vec<usize>,
+    /// What each value column is, for messages.
+    names: Vec<&'static str>,
+}
+
+/// The forms with fixed column names whose columns are all in `norm`.
+fn fixed_forms(norm: &[String]) -> Vec<(InputForm, Vec<usize>)> {
+    [InputForm::Matrix, InputForm::Quaternion, InputForm::Rotvec]
+        .into_iter()
+        .filter_map(|f| {
+            f.columns()
+                .iter()
+                .map(|c| norm.iter().position(|n| n == c))
+                .collect::<Option<Vec<usize>>>()
+                .map(|v| (f, v))
+        })
+        .collect()
 }
 
 fn header_error(path: &str, message: String) -> Error {
@@ -227,7 +246,12 @@ fn header_error(path: &str, message: String) -> Error {
 /// Picks the columns: an explicit `--pred-column FIELD=NAME` first (FIELD one of
 /// image, yaw, pitch, roll; NAME compared exactly, then after normalisation), then
 /// the aliases. Two columns that fit one field are an error naming both.
-fn find_columns(path: &str, header: &[String], overrides: &[(String, String)]) -> Result<Columns> {
+fn find_columns(
+    path: &str,
+    header: &[String],
+    overrides: &[(String, String)],
+    input: InputForm,
+) -> Result<Columns> {
     let norm: Vec<String> = header.iter().map(|h| normalise_key(h)).collect();
     let listed = |hits: &[usize]| {
         hits.iter()
@@ -283,6 +307,60 @@ fn find_columns(path: &str, header: &[String], overrides: &[(String, String)]) -
             })?
         }
     };
+    let fixed = fixed_forms(&norm);
+    let euler_present = Axis::ALL.iter().all(|a| {
+        overrides.iter().any(|(f, _)| f == a.name())
+            || norm
+                .iter()
+                .enumerate()
+                .any(|(i, n)| i != image && names_axis(n, a.name()))
+    });
+    let chosen = match input {
+        InputForm::Euler => None,
+        InputForm::Auto => match (fixed.as_slice(), euler_present) {
+            ([], _) => None,
+            ([(f, _)], true) => {
+                return Err(header_error(
+                    path,
+                    format!(
+                        "it holds yaw, pitch and roll columns and {} columns ({}): say which to score with --input euler or --input {}",
+                        f.name(),
+                        f.columns().join(", "),
+                        f.name()
+                    ),
+                ))
+            }
+            ([one], false) => Some(one.clone()),
+            (many, _) => {
+                return Err(header_error(
+                    path,
+                    format!(
+                        "it holds the columns of several rotation forms ({}): say which with --input",
+                        many.iter().map(|(f, _)| f.name()).collect::<Vec<_>>().join(", ")
+                    ),
+                ))
+            }
+        },
+        form => Some(
+            fixed
+                .iter()
+                .find(|(f, _)| *f == form)
+                .cloned()
+                .ok_or_else(|| Error::MissingColumn {
+                    path: path.to_string(),
+                    wanted: format!("{} ({})", form.name(), form.columns().join(", ")),
+                    header: header.to_vec(),
+                })?,
+        ),
+    };
+    if let Some((form, values)) = chosen {
+        return Ok(Columns {
+            image,
+            form,
+            values,
+            names: form.columns().to_vec(),
+        });
+    }
     let mut axes = [0usize; 3];
     for (slot, axis) in axes.iter_mut().zip(Axis::ALL) {
         if let Some(i) = explicit(axis.name())? {
@@ -336,7 +414,12 @@ fn find_columns(path: &str, header: &[String], overrides: &[(String, String)]) -
             }
         };
     }
-    Ok(Columns { image, axes })
+    Ok(Columns {
+        image,
+        form: InputForm::Euler,
+        values: axes.to_vec(),
+        names: Axis::ALL.iter().map(|a| a.name()).collect(),
+    })
 }
 
 /// One kind of problem: its description, the first [`MAX_PROBLEMS_PER_KIND`]
@@ -467,10 +550,8 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         .iter()
         .map(|h| h.trim_start_matches('\u{feff}').trim().to_string())
         .collect();
-    let cols = find_columns(path, &header, &opts.pred_columns)?;
+    let cols = find_columns(path, &header, &opts.pred_columns, opts.input)?;
     let image_col = cols.image;
-    // Axis order of the file's columns is pitch, yaw, roll (Axis::ALL).
-    let axis_cols = cols.axes;
 
     let mut rows = Vec::new();
     let mut problems = Problems::default();
@@ -516,19 +597,16 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
             );
             continue;
         }
-        let mut v = [0.0f64; 3];
+        let mut v = vec![0.0f64; cols.values.len()];
         let mut ok = true;
-        for ((out, &col), axis) in v.iter_mut().zip(&axis_cols).zip(Axis::ALL) {
+        for ((out, &col), what) in v.iter_mut().zip(&cols.values).zip(&cols.names) {
             let raw = record.get(col).unwrap_or("");
             match raw.parse::<f64>() {
                 Err(_) => {
                     problems.push(
                         "a value that is not a number",
                         line,
-                        format!(
-                            "{} value {raw:?} for image {image:?} is not a number",
-                            axis.name()
-                        ),
+                        format!("{what} value {raw:?} for image {image:?} is not a number"),
                     );
                     ok = false;
                 }
@@ -536,10 +614,7 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
                     problems.push(
                         "a value that is not finite",
                         line,
-                        format!(
-                            "{} value {raw:?} for image {image:?} is not finite",
-                            axis.name()
-                        ),
+                        format!("{what} value {raw:?} for image {image:?} is not finite"),
                     );
                     ok = false;
                 }
@@ -559,17 +634,41 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         if !ok {
             continue;
         }
-        largest = v.iter().fold(largest, |m, x| m.max(x.abs()));
-        for (x, axis) in v.iter_mut().zip(Axis::ALL) {
-            if opts.negate.contains(&axis) {
-                *x = -*x;
+        let converted = match cols.form {
+            InputForm::Matrix => rotation::from_matrix(v[..9].try_into().expect("nine columns")),
+            InputForm::Quaternion => {
+                rotation::from_quaternion(v[..4].try_into().expect("four columns"))
+            }
+            InputForm::Rotvec => Ok(rotation::from_rotvec(
+                v[..3].try_into().expect("three columns"),
+            )),
+            InputForm::Euler | InputForm::Auto => {
+                largest = v.iter().fold(largest, |m, x| m.max(x.abs()));
+                Ok(if opts.radians {
+                    EulerAngles::from_radians(v[0], v[1], v[2])
+                } else {
+                    EulerAngles::new(v[0], v[1], v[2])
+                })
+            }
+        };
+        let mut pose = match converted {
+            Ok(p) => p,
+            Err(why) => {
+                problems.push(
+                    "a value that is not a rotation",
+                    line,
+                    format!("the {} for image {image:?} is {why}", cols.form.name()),
+                );
+                continue;
+            }
+        };
+        for axis in &opts.negate {
+            match axis {
+                Axis::Pitch => pose.pitch = -pose.pitch,
+                Axis::Yaw => pose.yaw = -pose.yaw,
+                Axis::Roll => pose.roll = -pose.roll,
             }
         }
-        let pose = if opts.radians {
-            EulerAngles::from_radians(v[0], v[1], v[2])
-        } else {
-            EulerAngles::new(v[0], v[1], v[2])
-        };
         rows.push(PredictionRow { line, image, pose });
     }
     problems.into_result(path)?;
