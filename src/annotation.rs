@@ -4,7 +4,10 @@ use crate::error::{Error, Result};
 use crate::npz::NpyArray;
 use crate::pose::EulerAngles;
 use crate::sample::{Annotation, BBox};
-use crate::schema::{describe_keys, AngleSource, BBoxFormat, Schema};
+use crate::schema::{
+    describe_keys, point_shape, AngleSource, BBoxFormat, PointLayout, Schema, LANDMARK_COUNTS,
+    MESH_COUNTS,
+};
 
 fn find<'a>(arrays: &'a [NpyArray], key: &str) -> Option<&'a NpyArray> {
     arrays.iter().find(|a| a.name == key)
@@ -29,23 +32,34 @@ fn values<'a>(path: &str, arrays: &'a [NpyArray], key: &str) -> Result<&'a NpyAr
 }
 
 fn points(path: &str, a: &NpyArray, counts: &[usize]) -> Result<(Vec<[f64; 3]>, bool)> {
-    let s = a.squeezed_shape();
-    let ok = s.len() == 2 && counts.contains(&s[0]) && (s[1] == 2 || s[1] == 3);
-    if !ok {
+    let Some(ps) = point_shape(&a.squeezed_shape(), counts) else {
         return Err(Error::Schema {
             path: path.to_string(),
             message: format!(
-                "key {:?} has shape {:?}; expected ({}, 2) or ({}, 3)",
-                a.name, a.shape, counts[0], counts[0]
+                "key {:?} has shape {:?}; expected ({n}, 2) or ({n}, 3) (or (2|3, {n}), or {} values)",
+                a.name,
+                a.shape,
+                counts[0] * 2,
+                n = counts[0]
             ),
             found: String::new(),
         });
-    }
+    };
     let v = a.values.as_deref().unwrap_or_default();
-    let cols = s[1];
-    let pts = v
-        .chunks_exact(cols)
-        .map(|c| [c[0], c[1], if cols == 3 { c[2] } else { 0.0 }])
+    let (n, cols) = (ps.count, ps.cols);
+    // Element (i, j) of the (n, cols) points; `v` is in C order.
+    let at = |i: usize, j: usize| match ps.layout {
+        PointLayout::Rows | PointLayout::Flat => v[i * cols + j],
+        PointLayout::Transposed => v[j * n + i],
+    };
+    if v.len() != n * cols {
+        return Err(Error::Npz {
+            path: path.to_string(),
+            message: format!("key {:?}: values not loaded", a.name),
+        });
+    }
+    let pts = (0..n)
+        .map(|i| [at(i, 0), at(i, 1), if cols == 3 { at(i, 2) } else { 0.0 }])
         .collect();
     Ok((pts, cols == 3))
 }
@@ -76,10 +90,13 @@ pub fn annotation_from_arrays(
     schema: &Schema,
 ) -> Result<Annotation> {
     let lm = values(path, arrays, &schema.landmarks)?;
-    let (landmarks, landmarks_have_z) = points(path, lm, &[68])?;
+    let (landmarks, landmarks_have_z) = points(path, lm, LANDMARK_COUNTS)?;
+    // The mesh is optional per file: a file without the key has none.
     let mesh = match &schema.mesh {
-        Some(k) => Some(points(path, values(path, arrays, k)?, &[478, 468])?.0),
-        None => None,
+        Some(k) if find(arrays, k).is_some() => {
+            Some(points(path, values(path, arrays, k)?, MESH_COUNTS)?.0)
+        }
+        _ => None,
     };
     let bbox = match &schema.bbox {
         Some(k) => {
@@ -162,7 +179,8 @@ pub fn pose_from_arrays(
 }
 
 /// The points stored under `key` in one file's arrays: shape (n, 2) or (n, 3) with `n`
-/// one of `counts`, as (x, y, z) with z = 0 for two columns.
+/// one of `counts` (or (2|3, n), read transposed, or (n * 2|3,), read as numpy's
+/// `reshape(n, 2|3)`; see [`point_shape`]), as (x, y, z) with z = 0 for two columns.
 pub fn points_from_arrays(
     path: &str,
     arrays: &[NpyArray],

@@ -9,11 +9,13 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::metadata::Field;
-use crate::npz::{read_npz, NpyArray};
+use crate::npz::{read_npz, read_npz_headers, NpyArray};
 use crate::release::Release;
 use crate::render::{Report, TableData};
 use crate::sample::Split;
-use crate::schema::{classify, detect, KeyRole, Schema, SchemaOverrides};
+use crate::schema::{
+    classify, detect, point_shape, shape_text, KeyRole, Schema, SchemaOverrides, LANDMARK_COUNTS, MESH_COUNTS,
+};
 
 /// One key of an npz file.
 #[derive(Debug, Clone, Serialize)]
@@ -89,6 +91,11 @@ pub struct InspectReport {
     pub schema_error: Option<String>,
     /// The metadata CSVs (release only).
     pub csv: Vec<CsvInfo>,
+    /// How points keys were read where not as stored (transposed, reshaped) and
+    /// how many files have an optional key, one line each.
+    pub readings: Vec<String>,
+    /// The npz keys the release's `demo.py` reads (release only; `None` without one).
+    pub demo_reads: Option<Vec<String>>,
 }
 
 fn key_signature(arrays: &[NpyArray]) -> Vec<KeyInfo> {
@@ -97,9 +104,11 @@ fn key_signature(arrays: &[NpyArray]) -> Vec<KeyInfo> {
     keys
 }
 
-fn sig_string(keys: &[KeyInfo]) -> String {
-    keys.iter()
-        .map(|k| format!("{}:{}:{:?}", k.name, k.dtype, k.shape))
+/// Files with the same names, dtypes, shapes and readability share a key set.
+fn sig_string(arrays: &[NpyArray]) -> String {
+    arrays
+        .iter()
+        .map(|a| format!("{}:{}:{:?}:{}", a.name, a.dtype, a.shape, a.is_readable()))
         .collect::<Vec<_>>()
         .join(";")
 }
@@ -117,15 +126,22 @@ pub fn inspect_npz_file(
         Ok(s) => (Some(s), None),
         Err(e) => (None, Some(e.to_string())),
     };
+    let keys = key_signature(&arrays);
+    let readings = schema
+        .as_ref()
+        .map(|sc| readings(sc, std::iter::once((keys.as_slice(), 1))))
+        .unwrap_or_default();
     Ok(InspectReport {
         path: shown.clone(),
         kind: "npz".into(),
         files: 1,
         key_sets: vec![KeySet {
-            keys: key_signature(&arrays),
+            keys,
             files: 1,
             example: shown,
         }],
+        readings,
+        demo_reads: None,
         unreadable: Vec::new(),
         unreadable_count: 0,
         schema,
@@ -134,23 +150,97 @@ pub fn inspect_npz_file(
     })
 }
 
-/// Inspects every annotation file and both CSVs of a release.
-pub fn inspect_release(release: &Release) -> Result<InspectReport> {
-    let jobs: Vec<(Split, &String)> = Split::ALL
+/// One distinct key set seen by [`survey_npz`].
+#[derive(Debug, Clone)]
+pub struct SurveySet {
+    /// The arrays of the first file with this key set (headers; values only of
+    /// arrays of at most [`SURVEY_VALUES_UP_TO`] elements), sorted by name.
+    pub arrays: Vec<NpyArray>,
+    /// How many files have it.
+    pub files: usize,
+    /// The first file (in split and name order) that has it.
+    pub example: String,
+}
+
+/// Arrays of at most this many elements keep their values in a survey: the
+/// 4-number boxes, whose layout is decided from all of them.
+pub const SURVEY_VALUES_UP_TO: usize = 4;
+
+/// What one parallel pass over the headers of every annotation file gives:
+/// the distinct key sets with their counts, the files that could not be read,
+/// and every 4-number array's values (for the bbox layout).
+#[derive(Debug, Clone, Default)]
+pub struct NpzSurvey {
+    /// Annotation files listed (both splits).
+    pub files: usize,
+    /// The distinct key sets, most common first.
+    pub sets: Vec<SurveySet>,
+    /// Files that could not be read: split, position in the split's list, why.
+    pub unreadable: Vec<(Split, usize, String)>,
+    /// Every readable 4-number array, by key: split, npz position, the values.
+    pub boxes: BTreeMap<String, Vec<(Split, usize, [f64; 4])>>,
+}
+
+/// Reads the headers of every annotation file of both splits, in parallel
+/// (npz directory and `.npy` headers only; values just for 4-number arrays).
+/// This is the one pass that both [`Release::detect_schema`] and
+/// [`inspect_release`] use.
+pub fn survey_npz(release: &Release) -> NpzSurvey {
+    let jobs: Vec<(Split, usize)> = Split::ALL
         .iter()
-        .flat_map(|&s| release.files(s).npz.iter().map(move |n| (s, n)))
+        .flat_map(|&s| (0..release.files(s).npz.len()).map(move |i| (s, i)))
         .collect();
-    let results: Vec<(String, Result<Vec<KeyInfo>>)> = jobs
+    let limit = release.options().limits.max_entry_bytes;
+    let results: Vec<Result<Vec<NpyArray>>> = jobs
         .par_iter()
-        .map(|(split, npz)| {
-            let shown = release.display(&release.npz_path(*split, npz));
-            (
-                shown,
-                release.npz_arrays(*split, npz).map(|a| key_signature(&a)),
-            )
+        .map(|&(split, i)| {
+            let rel = release.npz_path(split, &release.files(split).npz[i]);
+            let bytes = release.read(&rel)?;
+            read_npz_headers(&release.display(&rel), &bytes, limit, SURVEY_VALUES_UP_TO)
         })
         .collect();
-    let mut sets: BTreeMap<String, KeySet> = BTreeMap::new();
+    let mut survey = NpzSurvey {
+        files: jobs.len(),
+        ..Default::default()
+    };
+    let mut sets: BTreeMap<String, SurveySet> = BTreeMap::new();
+    for (&(split, i), r) in jobs.iter().zip(results) {
+        let mut arrays = match r {
+            Ok(a) => a,
+            Err(e) => {
+                survey.unreadable.push((split, i, e.to_string()));
+                continue;
+            }
+        };
+        for a in &mut arrays {
+            if let Some(v) = a.values.take().filter(|v| v.len() == 4) {
+                survey.boxes.entry(a.name.clone()).or_default().push((
+                    split,
+                    i,
+                    [v[0], v[1], v[2], v[3]],
+                ));
+            }
+        }
+        arrays.sort_by(|a, b| a.name.cmp(&b.name));
+        let set = sets.entry(sig_string(&arrays)).or_insert_with(|| SurveySet {
+            arrays,
+            files: 0,
+            example: release.display(&release.npz_path(split, &release.files(split).npz[i])),
+        });
+        set.files += 1;
+    }
+    survey.sets = sets.into_values().collect();
+    survey.sets.sort_by(|a, b| {
+        b.files
+            .cmp(&a.files)
+            .then_with(|| a.example.cmp(&b.example))
+    });
+    survey
+}
+
+/// Inspects every annotation file and both CSVs of a release.
+pub fn inspect_release(release: &Release) -> Result<InspectReport> {
+    let survey = survey_npz(release);
     let mut unreadable = Vec::new();
     let mut unreadable_count = 0;
     let mut note = |message: String| {
@@ -167,29 +257,27 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
         };
         note(format!("{shown}: {}", issue.problem));
     }
-    for (shown, r) in results {
-        match r {
-            Ok(keys) => {
-                let e = sets.entry(sig_string(&keys)).or_insert_with(|| KeySet {
-                    keys,
-                    files: 0,
-                    example: shown,
-                });
-                e.files += 1;
-            }
-            Err(e) => note(e.to_string()),
-        }
+    for (_, _, e) in &survey.unreadable {
+        note(e.clone());
     }
-    let mut key_sets: Vec<KeySet> = sets.into_values().collect();
-    key_sets.sort_by(|a, b| {
-        b.files
-            .cmp(&a.files)
-            .then_with(|| a.example.cmp(&b.example))
-    });
-    let (schema, schema_error) = match release.detect_schema() {
+    let key_sets: Vec<KeySet> = survey
+        .sets
+        .iter()
+        .map(|set| KeySet {
+            keys: set.arrays.iter().map(KeyInfo::from).collect(),
+            files: set.files,
+            example: set.example.clone(),
+        })
+        .collect();
+    let demo_reads = release.demo_keys();
+    let (schema, schema_error) = match release.detect_schema_from(&survey) {
         Ok(s) => (Some(s), None),
         Err(e) => (None, Some(e.to_string())),
     };
+    let readings = schema
+        .as_ref()
+        .map(|sc| readings(sc, key_sets.iter().map(|k| (k.keys.as_slice(), k.files))))
+        .unwrap_or_default();
     let mut csv = Vec::new();
     for split in Split::ALL {
         match release.metadata(split) {
@@ -208,14 +296,61 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
     Ok(InspectReport {
         path: release.location().to_string(),
         kind: "release".into(),
-        files: jobs.len(),
+        files: survey.files,
         key_sets,
         unreadable,
         unreadable_count,
         schema,
         schema_error,
         csv,
+        readings,
+        demo_reads,
     })
+}
+
+/// How the schema's points keys were read where not as stored, and how many files
+/// have an optional key: `landmarks: `lm` (2, 68) read transposed as (68, 2)`.
+fn readings<'a>(
+    schema: &Schema,
+    sets: impl Iterator<Item = (&'a [KeyInfo], usize)>,
+) -> Vec<String> {
+    let mut out = Vec::new();
+    let sets: Vec<(&[KeyInfo], usize)> = sets.collect();
+    let fields = [
+        ("landmarks", Some(&schema.landmarks), LANDMARK_COUNTS),
+        ("mesh", schema.mesh.as_ref(), MESH_COUNTS),
+    ];
+    for (field, key, counts) in fields {
+        let Some(key) = key else { continue };
+        let mut seen: Vec<(Vec<usize>, usize)> = Vec::new();
+        for (keys, files) in &sets {
+            for k in keys.iter().filter(|k| &k.name == key) {
+                match seen.iter_mut().find(|(s, _)| *s == k.shape) {
+                    Some((_, n)) => *n += files,
+                    None => seen.push((k.shape.clone(), *files)),
+                }
+            }
+        }
+        let many = seen.len() > 1;
+        for (shape, files) in seen {
+            let squeezed: Vec<usize> = shape.iter().copied().filter(|&d| d != 1).collect();
+            if let Some(how) = point_shape(&squeezed, counts).and_then(|p| p.reading(&shape)) {
+                let count = if many {
+                    format!(" (in {files} files)")
+                } else {
+                    String::new()
+                };
+                out.push(format!("{field}: `{key}` {how}{count}"));
+            }
+        }
+    }
+    if let (Some(key), Some(c)) = (&schema.mesh, schema.mesh_files) {
+        out.push(format!(
+            "mesh: `{key}` is in {} of {} files (optional: the others are read without a mesh)",
+            c.files, c.of
+        ));
+    }
+    out
 }
 
 impl InspectReport {
@@ -229,21 +364,6 @@ impl InspectReport {
                 .key_sets
                 .iter()
                 .all(|s| s.keys.iter().all(|k| k.problem.is_none()))
-    }
-}
-
-fn shape_str(shape: &[usize]) -> String {
-    match shape.len() {
-        0 => "()".into(),
-        1 => format!("({},)", shape[0]),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
     }
 }
 
@@ -266,7 +386,7 @@ impl Report for InspectReport {
                 t.push([
                     k.name.clone(),
                     k.dtype.clone(),
-                    shape_str(&k.shape),
+                    shape_text(&k.shape),
                     serde_json::to_value(k.role)
                         .ok()
                         .and_then(|v| v.as_str().map(str::to_string))
@@ -282,7 +402,11 @@ impl Report for InspectReport {
                 s.push(["landmarks".to_string(), sc.landmarks.clone()]);
                 s.push([
                     "mesh".to_string(),
-                    sc.mesh.clone().unwrap_or_else(|| "-".into()),
+                    match (&sc.mesh, sc.mesh_files) {
+                        (Some(m), Some(c)) => format!("{m} (in {} of {} files)", c.files, c.of),
+                        (Some(m), None) => m.clone(),
+                        (None, _) => "-".into(),
+                    },
                 ]);
                 s.push([
                     "bbox".to_string(),
@@ -330,7 +454,14 @@ impl Report for InspectReport {
     }
 
     fn notes(&self) -> Vec<String> {
-        let mut n = Vec::new();
+        let mut n = self.readings.clone();
+        if let Some(keys) = &self.demo_reads {
+            n.push(if keys.is_empty() {
+                "demo.py reads no npz key by name".to_string()
+            } else {
+                format!("demo.py reads: {}", keys.join(", "))
+            });
+        }
         for set in &self.key_sets {
             for k in set.keys.iter().filter(|k| k.problem.is_some()) {
                 n.push(format!(

@@ -24,7 +24,8 @@ pub struct NpyArray {
     /// True when stored in Fortran order.
     pub fortran_order: bool,
     /// The values in C (row-major) order converted to f64; `None` when the dtype is
-    /// not numeric (see `problem`).
+    /// not numeric (see `problem`), or when only the header was read
+    /// ([`read_npz_headers`]; then `problem` is `None`).
     #[serde(skip)]
     pub values: Option<Vec<f64>>,
     /// Why the values could not be read, when they could not.
@@ -32,6 +33,12 @@ pub struct NpyArray {
 }
 
 impl NpyArray {
+    /// True when the array's values can be read: a numeric dtype and a declared
+    /// shape that matches the data present (whether or not the values were loaded).
+    pub fn is_readable(&self) -> bool {
+        self.problem.is_none()
+    }
+
     /// The shape with every axis of length 1 removed.
     pub fn squeezed_shape(&self) -> Vec<usize> {
         self.shape.iter().copied().filter(|&d| d != 1).collect()
@@ -64,7 +71,7 @@ fn numeric_itemsize(descr: &str) -> Option<usize> {
     match code {
         "f8" | "i8" | "u8" => Some(8),
         "f4" | "i4" | "u4" => Some(4),
-        "i2" | "u2" => Some(2),
+        "i2" | "u2" | "f2" | "e" => Some(2),
         "i1" | "u1" | "b1" | "b" | "B" => Some(1),
         _ => None,
     }
@@ -98,6 +105,18 @@ fn decode_raw(data: &[u8], descr: &str) -> std::result::Result<Vec<f64>, String>
         "u4" => conv!(u32, 4),
         "i2" => conv!(i16, 2),
         "u2" => conv!(u16, 2),
+        // IEEE binary16, widened exactly (every half value is a double).
+        "f2" | "e" => data
+            .chunks_exact(2)
+            .map(|c| {
+                let bits = if big {
+                    u16::from_be_bytes([c[0], c[1]])
+                } else {
+                    u16::from_le_bytes([c[0], c[1]])
+                };
+                half::f16::from_bits(bits).to_f64()
+            })
+            .collect(),
         "i1" | "b" => data.iter().map(|&v| f64::from(v as i8)).collect(),
         "u1" | "B" => data.iter().map(|&v| f64::from(v)).collect(),
         "b1" => data.iter().map(|&v| f64::from(u8::from(v != 0))).collect(),
@@ -187,39 +206,46 @@ fn unsupported_reason(descr: &str) -> String {
         }
         Some('U') | Some('S') => format!("string array ({descr}): not numeric"),
         Some('c') => format!("complex array ({descr}): not supported"),
-        Some('f') if code == "f2" => "float16 array: not supported".into(),
         _ => format!("unsupported dtype {descr}"),
     }
 }
 
-/// The header's declared length must fit in the bytes present: ndarray-npy
+/// The header's declared length must fit in the bytes present (`total`, the
+/// payload's whole length; `bytes` may be only its start): ndarray-npy
 /// allocates that many bytes before reading them, and a version 2/3 header
 /// declares its length in 4 bytes (up to 4 GiB), so a 20-byte payload could
 /// otherwise make it allocate gigabytes. `None` when the length fits (or the
 /// payload is too short or not `.npy` at all: the header parser says why).
-fn header_len_problem(bytes: &[u8]) -> Option<String> {
-    if bytes.len() < 10 || !bytes.starts_with(b"\x93NUMPY") {
-        return None;
-    }
-    let (start, len) = match bytes[6] {
-        1 => (10, u64::from(u16::from_le_bytes([bytes[8], bytes[9]]))),
-        _ if bytes.len() >= 12 => (
-            12,
-            u64::from(u32::from_le_bytes([
-                bytes[8], bytes[9], bytes[10], bytes[11],
-            ])),
-        ),
-        _ => return None,
-    };
-    let present = bytes.len() as u64 - start;
+fn header_len_problem(bytes: &[u8], total: u64) -> Option<String> {
+    let (start, len) = declared_header(bytes)?;
+    let present = total.saturating_sub(start as u64);
     (len > present).then(|| {
         format!("bad .npy header: it declares {len} header bytes but only {present} follow")
     })
 }
 
-/// Parses one `.npy` payload (header + data). Problems are recorded in the
-/// returned array's `problem`, never raised: one bad key does not hide the others.
-pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
+/// Where the header dictionary starts and how long it says it is.
+fn declared_header(bytes: &[u8]) -> Option<(usize, u64)> {
+    if bytes.len() < 10 || !bytes.starts_with(b"\x93NUMPY") {
+        return None;
+    }
+    match bytes[6] {
+        1 => Some((10, u64::from(u16::from_le_bytes([bytes[8], bytes[9]])))),
+        _ if bytes.len() >= 12 => Some((
+            12,
+            u64::from(u32::from_le_bytes([
+                bytes[8], bytes[9], bytes[10], bytes[11],
+            ])),
+        )),
+        _ => None,
+    }
+}
+
+/// The header of one `.npy` payload whose first bytes are `bytes` and whose whole
+/// length is `total`: name, dtype, shape, order and any problem (unreadable
+/// header, unsupported dtype, a shape that does not match the data length).
+/// With no problem, also where the data starts.
+fn read_header(name: &str, bytes: &[u8], total: u64) -> (NpyArray, Option<usize>) {
     let mut arr = NpyArray {
         name: name.to_string(),
         dtype: "?".into(),
@@ -228,15 +254,15 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
         values: None,
         problem: None,
     };
-    if let Some(problem) = header_len_problem(bytes) {
+    if let Some(problem) = header_len_problem(bytes, total) {
         arr.problem = Some(problem);
-        return arr;
+        return (arr, None);
     }
     let header = match parse_header(bytes) {
         Ok(h) => h,
         Err(e) => {
             arr.problem = Some(e);
-            return arr;
+            return (arr, None);
         }
     };
     arr.dtype = header.dtype;
@@ -244,10 +270,9 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
     arr.fortran_order = header.fortran;
     let Some(itemsize) = numeric_itemsize(&arr.dtype) else {
         arr.problem = Some(unsupported_reason(&arr.dtype));
-        return arr;
+        return (arr, None);
     };
-    let data = &bytes[header.data_start.min(bytes.len())..];
-    let data_len = data.len() as u64;
+    let data_len = total.saturating_sub(header.data_start as u64);
     let needed = arr
         .shape
         .iter()
@@ -264,18 +289,30 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
                 if n > data_len { " (truncated?)" } else { "" }
             ));
         }
-        Some(_) => match decode_raw(data, &arr.dtype) {
-            Ok(v) if arr.fortran_order && arr.shape.len() > 1 => {
-                // Storage order is column-major: reorder to row-major.
-                let shape = ndarray::IxDyn(&arr.shape);
-                match ArrayD::from_shape_vec(ndarray::ShapeBuilder::f(shape), v) {
-                    Ok(a) => arr.values = Some(a.iter().copied().collect()),
-                    Err(e) => arr.problem = Some(e.to_string()),
-                }
+        Some(_) => return (arr, Some(header.data_start)),
+    }
+    (arr, None)
+}
+
+/// Parses one `.npy` payload (header + data). Problems are recorded in the
+/// returned array's `problem`, never raised: one bad key does not hide the others.
+pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
+    let (mut arr, start) = read_header(name, bytes, bytes.len() as u64);
+    let Some(start) = start else {
+        return arr;
+    };
+    let data = &bytes[start.min(bytes.len())..];
+    match decode_raw(data, &arr.dtype) {
+        Ok(v) if arr.fortran_order && arr.shape.len() > 1 => {
+            // Storage order is column-major: reorder to row-major.
+            let shape = ndarray::IxDyn(&arr.shape);
+            match ArrayD::from_shape_vec(ndarray::ShapeBuilder::f(shape), v) {
+                Ok(a) => arr.values = Some(a.iter().copied().collect()),
+                Err(e) => arr.problem = Some(e.to_string()),
             }
-            Ok(v) => arr.values = Some(v),
-            Err(e) => arr.problem = Some(e),
-        },
+        }
+        Ok(v) => arr.values = Some(v),
+        Err(e) => arr.problem = Some(e),
     }
     arr
 }
@@ -283,6 +320,29 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
 /// Reads every array of an `.npz` archive held in memory. `path` names the file
 /// in errors; `limit` bounds each array's declared size.
 pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
+    read_npz_with(path, bytes, limit, usize::MAX)
+}
+
+/// Like [`read_npz`], but only each array's header is parsed (dtype, shape, and
+/// whether the declared shape matches the data length), except for arrays of at
+/// most `values_up_to` elements, whose values are read too. The other arrays
+/// come back with `values: None` and, when readable, `problem: None`
+/// ([`NpyArray::is_readable`]). Detection needs no more than this.
+pub fn read_npz_headers(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    values_up_to: usize,
+) -> Result<Vec<NpyArray>> {
+    read_npz_with(path, bytes, limit, values_up_to)
+}
+
+fn read_npz_with(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    values_up_to: usize,
+) -> Result<Vec<NpyArray>> {
     let bad = |message: String| Error::Npz {
         path: path.to_string(),
         message,
@@ -305,14 +365,37 @@ pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
                 f.size()
             )));
         }
-        // The declared size is only a hint: a hostile entry may declare the limit
-        // and hold nothing, so the up-front reservation is capped.
-        let mut data = Vec::with_capacity(f.size().min(1 << 20) as usize);
-        (&mut f)
-            .take(limit.saturating_add(1))
-            .read_to_end(&mut data)
-            .map_err(|e| bad(format!("array {name:?}: {e}")))?;
-        out.push(read_npy(&name, &data));
+        if values_up_to == usize::MAX {
+            // The declared size is only a hint: a hostile entry may declare the limit
+            // and hold nothing, so the up-front reservation is capped.
+            let mut data = Vec::with_capacity(f.size().min(1 << 20) as usize);
+            (&mut f)
+                .take(limit.saturating_add(1))
+                .read_to_end(&mut data)
+                .map_err(|e| bad(format!("array {name:?}: {e}")))?;
+            out.push(read_npy(&name, &data));
+            continue;
+        }
+        // Header only: the 12 bytes that give the header's length, then the header.
+        let total = f.size();
+        let read_more = |f: &mut dyn Read, data: &mut Vec<u8>, upto: u64| {
+            let want = upto.min(total).saturating_sub(data.len() as u64);
+            f.take(want)
+                .read_to_end(data)
+                .map(|_| ())
+                .map_err(|e| bad(format!("array {name:?}: {e}")))
+        };
+        let mut data = Vec::with_capacity(256);
+        read_more(&mut f, &mut data, 12)?;
+        if let Some((start, len)) = declared_header(&data) {
+            read_more(&mut f, &mut data, start as u64 + len)?;
+        }
+        let (mut arr, start) = read_header(&name, &data, total);
+        if start.is_some() && arr.len() <= values_up_to {
+            read_more(&mut f, &mut data, total)?;
+            arr = read_npy(&name, &data);
+        }
+        out.push(arr);
     }
     if out.is_empty() {
         return Err(bad("the archive holds no arrays".into()));

@@ -15,11 +15,14 @@ use crate::metadata::{parse_metadata, ColumnOverrides, Metadata};
 use crate::names::stem;
 use crate::npz::{read_npz, NpyArray};
 use crate::sample::{Annotation, Sample, Split};
-use crate::schema::{detect, infer_bbox_format, Schema, SchemaOverrides};
+use crate::schema::{
+    demo_script_keys, detect_from_key_sets, infer_bbox_format, BBoxFormat, BoxSample, KeySetRef,
+    Schema, SchemaOverrides,
+};
 use crate::source::{open_source, Entry, Listing, ListingIssue, Source};
 
-/// How many files per split [`Release::detect_schema`] reads to infer the bbox layout.
-pub const BBOX_SAMPLE: usize = 100;
+/// How much of `demo.py` [`Release::demo_keys`] reads.
+pub const DEMO_SCRIPT_BYTES: u64 = 1 << 20;
 
 /// How to open a release.
 #[derive(Debug, Clone, Default)]
@@ -340,60 +343,76 @@ impl Release {
         )
     }
 
-    /// Detects the schema from the first readable annotation file (train first),
-    /// applying the overrides; the bbox layout, unless overridden, is inferred
-    /// from up to [`BBOX_SAMPLE`] files of each split (see
-    /// [`infer_bbox_format`]).
+    /// Detects the schema from the key sets of every annotation file of both
+    /// splits ([`crate::inspect::survey_npz`], headers only), preferring the keys
+    /// the release's `demo.py` reads when several arrays fit a field, and
+    /// applying the overrides; see [`Release::detect_schema_from`].
     pub fn detect_schema(&self) -> Result<Schema> {
-        let mut first_err = None;
-        let mut schema = None;
-        'outer: for split in Split::ALL {
-            for npz in self.files(split).npz.iter().take(5) {
-                let rel = self.npz_path(split, npz);
-                match self.npz_arrays(split, npz) {
-                    Ok(arrays) => {
-                        schema = Some(detect(&self.display(&rel), &arrays, &self.options.schema)?);
-                        break 'outer;
-                    }
-                    Err(e) => {
-                        first_err.get_or_insert(e);
-                    }
-                }
+        self.detect_schema_from(&crate::inspect::survey_npz(self))
+    }
+
+    /// [`Release::detect_schema`] from a survey already made. The bbox layout,
+    /// unless overridden, is decided from every box of both splits (see
+    /// [`infer_bbox_format`]; image sizes are read only when some box cannot be
+    /// corners).
+    pub fn detect_schema_from(&self, survey: &crate::inspect::NpzSurvey) -> Result<Schema> {
+        let Some(first) = survey.sets.first() else {
+            // No file could be read: the first one's own error says why.
+            if let Some(&(split, i, _)) = survey.unreadable.first() {
+                self.npz_arrays(split, &self.files(split).npz[i])?;
             }
-        }
-        let Some(mut schema) = schema else {
-            return Err(first_err.unwrap_or_else(|| Error::NotARelease {
+            return Err(Error::NotARelease {
                 path: self.location().to_string(),
                 reason: "no .npz annotation files found".into(),
-            }));
+            });
         };
+        let sets: Vec<KeySetRef<'_>> = survey
+            .sets
+            .iter()
+            .map(|s| KeySetRef {
+                arrays: &s.arrays,
+                files: s.files,
+            })
+            .collect();
+        let preferred = self.demo_keys().unwrap_or_default();
+        let mut schema =
+            detect_from_key_sets(&first.example, &sets, &self.options.schema, &preferred)?;
         if let (Some(key), None) = (&schema.bbox, self.options.schema.bbox_format) {
-            let mut boxes = Vec::new();
-            for split in Split::ALL {
-                for image in self.files(split).images.iter().take(BBOX_SAMPLE) {
-                    let Some(npz) = self.npz_for(split, image) else {
-                        continue;
-                    };
-                    let Ok(arrays) = self.npz_arrays(split, npz) else {
-                        continue;
-                    };
-                    let Some(v) = arrays
-                        .iter()
-                        .find(|a| &a.name == key)
-                        .and_then(|a| a.values.clone())
-                    else {
-                        continue;
-                    };
-                    if v.len() == 4 {
-                        boxes.push(([v[0], v[1], v[2], v[3]], self.image_size(split, image).ok()));
+            let found = survey.boxes.get(key).map(Vec::as_slice).unwrap_or_default();
+            let mut boxes: Vec<BoxSample> = found.iter().map(|&(_, _, b)| (b, None)).collect();
+            // Sizes matter only when some box is impossible as corners.
+            if infer_bbox_format(&boxes) == Some(BBoxFormat::Xywh) {
+                let mut sizes: BTreeMap<(Split, usize), (u32, u32)> = BTreeMap::new();
+                for split in Split::ALL {
+                    for image in &self.files(split).images {
+                        if let (Some(i), Ok(size)) =
+                            (self.npz_index_for(split, image), self.image_size(split, image))
+                        {
+                            sizes.insert((split, i), size);
+                        }
                     }
                 }
+                boxes = found
+                    .iter()
+                    .map(|&(split, i, b)| (b, sizes.get(&(split, i)).copied()))
+                    .collect();
             }
             if let Some(f) = infer_bbox_format(&boxes) {
                 schema.bbox_format = f;
             }
         }
         Ok(schema)
+    }
+
+    /// The npz keys the release's `demo.py` reads by name (see
+    /// [`demo_script_keys`]): its first [`DEMO_SCRIPT_BYTES`] are scanned as text,
+    /// never run. `None` when there is no `demo.py` or it cannot be read.
+    pub fn demo_keys(&self) -> Option<Vec<String>> {
+        self.entry(layout::DEMO_SCRIPT)?;
+        let bytes = self
+            .read_prefix(layout::DEMO_SCRIPT, DEMO_SCRIPT_BYTES)
+            .ok()?;
+        Some(demo_script_keys(&String::from_utf8_lossy(&bytes)))
     }
 
     /// Reads one annotation file under `schema`.

@@ -151,6 +151,109 @@ pub struct Schema {
     pub bbox_format: BBoxFormat,
     /// Where the angles are.
     pub angles: Option<AngleSource>,
+    /// When the mesh key is in only some of the annotation files: how many have
+    /// it. The others are read without a mesh. `None` when every file has it (or
+    /// there is no mesh).
+    pub mesh_files: Option<Coverage>,
+}
+
+/// In how many of the files read a key is present.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Coverage {
+    /// Files holding the key.
+    pub files: usize,
+    /// Files read.
+    pub of: usize,
+}
+
+/// How a stored points array maps to `count` rows of `cols` coordinates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PointLayout {
+    /// `(count, cols)`: as stored.
+    Rows,
+    /// `(cols, count)`: one row per coordinate, read transposed.
+    Transposed,
+    /// `(count * cols,)`: read as numpy's `reshape(count, cols)`, i.e.
+    /// x0, y0, x1, y1, … (x0, y0, z0, x1, … for three columns).
+    Flat,
+}
+
+/// The point count, the columns and the layout of a points array.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct PointShape {
+    /// Rows (68, 478 or 468).
+    pub count: usize,
+    /// Coordinates per point (2 or 3).
+    pub cols: usize,
+    /// How the stored shape maps to rows.
+    pub layout: PointLayout,
+}
+
+/// Reads a squeezed shape as `count` points of 2 or 3 coordinates, `count` one of
+/// `counts`: `(n, c)` as stored, `(c, n)` transposed, `(n * c,)` as numpy's
+/// `reshape(n, c)`. The flat lengths of the counts used (68: 136, 204; 478: 956,
+/// 1434; 468: 936, 1404) are all distinct and none is a bbox (4) or an angle
+/// vector (3), so a flat vector is never read as two things.
+pub fn point_shape(squeezed: &[usize], counts: &[usize]) -> Option<PointShape> {
+    let shape = |count, cols, layout| {
+        Some(PointShape {
+            count,
+            cols,
+            layout,
+        })
+    };
+    match *squeezed {
+        [n, c] if counts.contains(&n) && (c == 2 || c == 3) => shape(n, c, PointLayout::Rows),
+        [c, n] if counts.contains(&n) && (c == 2 || c == 3) => {
+            shape(n, c, PointLayout::Transposed)
+        }
+        [len] => counts.iter().find_map(|&n| {
+            [2, 3]
+                .into_iter()
+                .find(|&c| n * c == len)
+                .and_then(|c| shape(n, c, PointLayout::Flat))
+        }),
+        _ => None,
+    }
+}
+
+/// The landmark count.
+pub const LANDMARK_COUNTS: &[usize] = &[68];
+/// The mesh point counts (MediaPipe with and without the iris points).
+pub const MESH_COUNTS: &[usize] = &[478, 468];
+
+impl PointShape {
+    /// How a stored `shape` was read, when not as stored: `"(2, 68) read
+    /// transposed as (68, 2)"`, `"(136,) read as reshape(68, 2): x0, y0, x1, y1, …"`.
+    pub fn reading(&self, shape: &[usize]) -> Option<String> {
+        let stored = shape_text(shape);
+        let rows = format!("({}, {})", self.count, self.cols);
+        match self.layout {
+            PointLayout::Rows => None,
+            PointLayout::Transposed => Some(format!("{stored} read transposed as {rows}")),
+            PointLayout::Flat => Some(format!(
+                "{stored} read as numpy's reshape{rows}: x0, y0, {}x1, …",
+                if self.cols == 3 { "z0, " } else { "" }
+            )),
+        }
+    }
+}
+
+/// `(68, 2)`, `(136,)`, `()`: a shape as numpy prints it.
+pub fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [] => "()".into(),
+        [d] => format!("({d},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
 }
 
 /// Explicit choices that take precedence over detection. Every field is optional;
@@ -205,9 +308,9 @@ impl SchemaOverrides {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum KeyRole {
-    /// (68, 2) or (68, 3).
+    /// (68, 2) or (68, 3), or (2|3, 68), or (136,) or (204,).
     Landmarks,
-    /// (478|468, 2|3).
+    /// (478|468, 2|3), transposed or flat likewise.
     Mesh,
     /// Four numbers.
     #[serde(rename = "bbox")]
@@ -247,13 +350,17 @@ fn exact_axis(key: &str) -> Option<Axis> {
 
 /// Classifies one array by shape first, then name.
 pub fn classify(a: &NpyArray) -> KeyRole {
-    if a.values.is_none() {
+    if !a.is_readable() {
         return KeyRole::Unreadable;
     }
     let s = a.squeezed_shape();
+    if point_shape(&s, LANDMARK_COUNTS).is_some() {
+        return KeyRole::Landmarks;
+    }
+    if point_shape(&s, MESH_COUNTS).is_some() {
+        return KeyRole::Mesh;
+    }
     match s.as_slice() {
-        [68, 2] | [68, 3] => KeyRole::Landmarks,
-        [478, 2] | [478, 3] | [468, 2] | [468, 3] => KeyRole::Mesh,
         [4] | [2, 2] => KeyRole::BBox,
         [3] => KeyRole::AngleVector,
         [] => match axis_of_key(&a.name) {
@@ -286,12 +393,21 @@ fn pick<'a>(
     role: KeyRole,
     aliases: &[&str],
     what: &str,
+    preferred: &[String],
 ) -> std::result::Result<Option<&'a NpyArray>, String> {
     let cands: Vec<&NpyArray> = arrays.iter().filter(|a| classify(a) == role).collect();
     match cands.len() {
         0 => Ok(None),
         1 => Ok(Some(cands[0])),
         _ => {
+            // The release's own demo script settles it when it reads exactly one of them.
+            let read: Vec<&&NpyArray> = cands
+                .iter()
+                .filter(|a| preferred.contains(&a.name))
+                .collect();
+            if read.len() == 1 {
+                return Ok(Some(read[0]));
+            }
             let named: Vec<&&NpyArray> = cands
                 .iter()
                 .filter(|a| is_alias(&a.name, aliases))
@@ -329,17 +445,102 @@ fn require_key<'a>(arrays: &'a [NpyArray], key: &str) -> std::result::Result<&'a
 
 /// Detects the schema of one annotation file. `path` names it in the error.
 pub fn detect(path: &str, arrays: &[NpyArray], ov: &SchemaOverrides) -> Result<Schema> {
-    detect_inner(arrays, ov).map_err(|message| Error::Schema {
+    detect_inner(arrays, ov, &[]).map_err(|message| Error::Schema {
         path: path.to_string(),
         message,
         found: describe_keys(arrays),
     })
 }
 
-fn detect_inner(arrays: &[NpyArray], ov: &SchemaOverrides) -> std::result::Result<Schema, String> {
+/// One distinct key set of a release's annotation files and how many files have it.
+#[derive(Debug, Clone, Copy)]
+pub struct KeySetRef<'a> {
+    /// The arrays of one file with this key set (values need not be loaded).
+    pub arrays: &'a [NpyArray],
+    /// How many files have it.
+    pub files: usize,
+}
+
+/// Detects the schema of a release from the key sets of all its annotation
+/// files. Detection runs on the union of their keys (per key the dtype and
+/// shape most files have), so a key counts wherever it is present. A mesh key
+/// missing from some files is optional (`mesh_files` says how many have it);
+/// the landmarks and angles are required: files without them fail when read.
+/// `preferred` (the keys the release's demo script reads) settles a choice
+/// between several arrays that fit a field. `example` names the error.
+pub fn detect_from_key_sets(
+    example: &str,
+    sets: &[KeySetRef<'_>],
+    ov: &SchemaOverrides,
+    preferred: &[String],
+) -> Result<Schema> {
+    let total: usize = sets.iter().map(|s| s.files).sum();
+    // name -> (files with the key, (representative, its files)).
+    let mut union: std::collections::BTreeMap<&str, (usize, Vec<(&NpyArray, usize)>)> =
+        Default::default();
+    for set in sets {
+        for a in set.arrays {
+            let e = union.entry(a.name.as_str()).or_default();
+            e.0 += set.files;
+            match e.1.iter_mut().find(|(r, _)| {
+                r.dtype == a.dtype && r.shape == a.shape && r.is_readable() == a.is_readable()
+            }) {
+                Some((_, n)) => *n += set.files,
+                None => e.1.push((a, set.files)),
+            }
+        }
+    }
+    let files_with = |key: &str| union.get(key).map_or(0, |e| e.0);
+    let arrays: Vec<NpyArray> = union
+        .values()
+        .map(|(_, variants)| {
+            let best = variants
+                .iter()
+                .max_by_key(|(a, n)| (a.is_readable(), *n))
+                .map(|(a, _)| *a)
+                .expect("a key has at least one variant");
+            best.clone()
+        })
+        .collect();
+    let mut schema = detect_inner(&arrays, ov, preferred).map_err(|message| Error::Schema {
+        path: example.to_string(),
+        message,
+        found: describe_keys_counted(&arrays, &files_with, total),
+    })?;
+    if let Some(k) = &schema.mesh {
+        let n = files_with(k);
+        if n < total {
+            schema.mesh_files = Some(Coverage { files: n, of: total });
+        }
+    }
+    Ok(schema)
+}
+
+/// [`describe_keys`] with "in k of N files" after a key that not every file has.
+fn describe_keys_counted(
+    arrays: &[NpyArray],
+    files_with: &dyn Fn(&str) -> usize,
+    total: usize,
+) -> String {
+    describe_keys(arrays)
+        .lines()
+        .zip(arrays)
+        .map(|(line, a)| match files_with(&a.name) {
+            n if n < total => format!("{line}  (in {n} of {total} files)"),
+            _ => line.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn detect_inner(
+    arrays: &[NpyArray],
+    ov: &SchemaOverrides,
+    preferred: &[String],
+) -> std::result::Result<Schema, String> {
     let landmarks = match &ov.landmarks {
         Some(k) => require_key(arrays, k)?.name.clone(),
-        None => pick(arrays, KeyRole::Landmarks, LANDMARK_ALIASES, "landmarks")?
+        None => pick(arrays, KeyRole::Landmarks, LANDMARK_ALIASES, "landmarks", preferred)?
             .map(|a| a.name.clone())
             .ok_or_else(|| {
                 "no landmarks found: expected an array of shape (68, 2) or (68, 3) (aliases: landmarks, lmk68, pts, …)".to_string()
@@ -347,25 +548,31 @@ fn detect_inner(arrays: &[NpyArray], ov: &SchemaOverrides) -> std::result::Resul
     };
     let mesh = match &ov.mesh {
         Some(k) => Some(require_key(arrays, k)?.name.clone()),
-        None => pick(arrays, KeyRole::Mesh, MESH_ALIASES, "mesh")?.map(|a| a.name.clone()),
+        None => {
+            pick(arrays, KeyRole::Mesh, MESH_ALIASES, "mesh", preferred)?.map(|a| a.name.clone())
+        }
     };
     let bbox = match &ov.bbox {
         Some(k) => Some(require_key(arrays, k)?.name.clone()),
-        None => pick(arrays, KeyRole::BBox, BBOX_ALIASES, "bbox")?.map(|a| a.name.clone()),
+        None => {
+            pick(arrays, KeyRole::BBox, BBOX_ALIASES, "bbox", preferred)?.map(|a| a.name.clone())
+        }
     };
-    let angles = detect_angles(arrays, ov)?;
+    let angles = detect_angles(arrays, ov, preferred)?;
     Ok(Schema {
         landmarks,
         mesh,
         bbox,
         bbox_format: ov.bbox_format.unwrap_or_default(),
         angles,
+        mesh_files: None,
     })
 }
 
 fn detect_angles(
     arrays: &[NpyArray],
     ov: &SchemaOverrides,
+    preferred: &[String],
 ) -> std::result::Result<Option<AngleSource>, String> {
     if let Some(k) = &ov.angles {
         let a = require_key(arrays, k)?;
@@ -383,7 +590,7 @@ fn detect_angles(
         if named[i].is_some() {
             continue;
         }
-        let scalar = |a: &&NpyArray| a.values.is_some() && a.squeezed_shape().is_empty();
+        let scalar = |a: &&NpyArray| a.is_readable() && a.squeezed_shape().is_empty();
         let exact: Vec<&NpyArray> = arrays
             .iter()
             .filter(scalar)
@@ -394,7 +601,12 @@ fn detect_angles(
             .filter(scalar)
             .filter(|a| axis_of_key(&a.name) == Some(axis))
             .collect();
+        let read: Vec<&&NpyArray> = loose
+            .iter()
+            .filter(|a| preferred.contains(&a.name))
+            .collect();
         named[i] = match (exact.len(), loose.len()) {
+            (_, n) if n > 1 && read.len() == 1 => Some(read[0].name.clone()),
             (1, _) => Some(exact[0].name.clone()),
             (0, 1) => Some(loose[0].name.clone()),
             (0, 0) => None,
@@ -439,6 +651,7 @@ fn detect_angles(
         KeyRole::AngleVector,
         ANGLE_VECTOR_ALIASES,
         "angle vector",
+        preferred,
     )? {
         Some(a) => Ok(Some(AngleSource::Vector {
             key: a.name.clone(),
@@ -448,6 +661,111 @@ fn detect_angles(
         })),
         None => Ok(None),
     }
+}
+
+/// The string keys a Python script reads from a loaded npz, in first-seen order:
+/// `data['k']`, `npz["k"]`, `f['k']` and `x.get('k')`. When the script binds
+/// names to `np.load(…)` (`data = np.load(p)`, `with np.load(p) as f:`), only
+/// reads from those names count; otherwise every such read does. The text is
+/// only scanned (comments skipped), never run.
+pub fn demo_script_keys(text: &str) -> Vec<String> {
+    let lines: Vec<&str> = text.lines().map(strip_comment).collect();
+    let mut bound: Vec<&str> = Vec::new();
+    for line in &lines {
+        let Some(at) = line.find("load(") else {
+            continue;
+        };
+        let t = line.trim_start();
+        if t.starts_with("with ") {
+            if let Some((_, after)) = line[at..].split_once(" as ") {
+                let name = ident_prefix(after.trim_start());
+                if !name.is_empty() {
+                    bound.push(name);
+                }
+            }
+        } else if let Some(eq) = line[..at].rfind('=') {
+            let before = &line[..eq];
+            if !before.ends_with(['=', '!', '<', '>']) && !line[eq + 1..at].contains('=') {
+                let name = ident_suffix(before.trim_end());
+                if !name.is_empty() {
+                    bound.push(name);
+                }
+            }
+        }
+    }
+    let mut out: Vec<String> = Vec::new();
+    for line in &lines {
+        for (receiver, key) in subscripts(line) {
+            if (bound.is_empty() || bound.contains(&receiver)) && !out.iter().any(|k| k == key) {
+                out.push(key.to_string());
+            }
+        }
+    }
+    out
+}
+
+fn is_ident(c: char) -> bool {
+    c.is_alphanumeric() || c == '_'
+}
+
+fn ident_prefix(s: &str) -> &str {
+    let end = s.find(|c: char| !is_ident(c)).unwrap_or(s.len());
+    &s[..end]
+}
+
+fn ident_suffix(s: &str) -> &str {
+    let start = s
+        .char_indices()
+        .rev()
+        .find(|&(_, c)| !is_ident(c))
+        .map_or(0, |(i, c)| i + c.len_utf8());
+    &s[start..]
+}
+
+/// The line up to a `#` that is not inside a string literal.
+fn strip_comment(line: &str) -> &str {
+    let mut quote = None;
+    for (i, c) in line.char_indices() {
+        match (quote, c) {
+            (None, '#') => return &line[..i],
+            (None, '\'' | '"') => quote = Some(c),
+            (Some(q), c) if c == q => quote = None,
+            _ => {}
+        }
+    }
+    line
+}
+
+/// A string literal at the start of `s` (after spaces): its text and the rest.
+fn literal(s: &str) -> Option<(&str, &str)> {
+    let s = s.trim_start();
+    let q = s.chars().next().filter(|c| *c == '\'' || *c == '"')?;
+    let body = &s[1..];
+    let end = body.find(q)?;
+    let key = &body[..end];
+    (!key.is_empty() && !key.contains('\\')).then(|| (key, body[end + 1..].trim_start()))
+}
+
+/// `(receiver, key)` for every `receiver['key']` and `receiver.get('key'…` on a line.
+fn subscripts(line: &str) -> Vec<(&str, &str)> {
+    let mut out = Vec::new();
+    for (i, _) in line.match_indices('[') {
+        let receiver = ident_suffix(&line[..i]);
+        if let (false, Some((key, rest))) = (receiver.is_empty(), literal(&line[i + 1..])) {
+            if rest.starts_with(']') {
+                out.push((receiver, key));
+            }
+        }
+    }
+    for (i, m) in line.match_indices(".get(") {
+        let receiver = ident_suffix(&line[..i]);
+        if let (false, Some((key, rest))) = (receiver.is_empty(), literal(&line[i + m.len()..])) {
+            if rest.starts_with([',', ')']) {
+                out.push((receiver, key));
+            }
+        }
+    }
+    out
 }
 
 /// Four raw box numbers and, where known, the image's (width, height).

@@ -11,48 +11,21 @@ use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::release::Release;
 use crate::sample::{Annotation, Split};
-use crate::schema::{detect, Schema};
+use crate::schema::{point_shape, Schema, LANDMARK_COUNTS, MESH_COUNTS};
 
-/// How many annotation files per split [`rederive_schema`] tries before giving up.
-const SCHEMA_TRIES: usize = 5;
-
-/// The schema `rederive` reads with: detected from the first readable annotation file
-/// (train first) under the release's overrides. The face box is not needed and not
-/// inferred (so no file is read beyond the one detected from); the mesh key is kept only
-/// for `PointSet::Mesh`, which fails here when the release stores no mesh.
+/// The schema `rederive` reads with: [`Release::detect_schema`] (every annotation
+/// file's key set, the release's overrides). The face box is not needed and dropped;
+/// the mesh key is kept only for `PointSet::Mesh`, which fails here when no file stores
+/// a mesh. A mesh in only some files is read where present; the others fail with
+/// "no mesh in this file".
 pub fn rederive_schema(release: &Release, points: PointSet) -> Result<Schema> {
-    let mut first_err = None;
-    let mut found = None;
-    'outer: for split in Split::ALL {
-        for npz in release.files(split).npz.iter().take(SCHEMA_TRIES) {
-            match release.npz_arrays(split, npz) {
-                Ok(arrays) => {
-                    let rel = release.npz_path(split, npz);
-                    found = Some(detect(
-                        &release.display(&rel),
-                        &arrays,
-                        &release.options().schema,
-                    )?);
-                    break 'outer;
-                }
-                Err(e) => {
-                    first_err.get_or_insert(e);
-                }
-            }
-        }
-    }
-    let mut schema = match found {
-        Some(s) => s,
-        None => {
-            return Err(first_err.unwrap_or_else(|| Error::NotARelease {
-                path: release.location().to_string(),
-                reason: "no .npz annotation files found".into(),
-            }))
-        }
-    };
+    let mut schema = release.detect_schema()?;
     schema.bbox = None;
     match points {
-        PointSet::Landmarks => schema.mesh = None,
+        PointSet::Landmarks => {
+            schema.mesh = None;
+            schema.mesh_files = None;
+        }
         PointSet::Mesh if schema.mesh.is_none() => {
             return Err(Error::Invalid(format!(
                 "{}: --points mesh, but the annotation files store no 478/468-point mesh \
@@ -92,16 +65,18 @@ fn read_annotation(
         PointSet::Landmarks => Some(&schema.landmarks),
         PointSet::Mesh => schema.mesh.as_ref(),
     };
+    let counts = match points {
+        PointSet::Landmarks => LANDMARK_COUNTS,
+        PointSet::Mesh => MESH_COUNTS,
+    };
     if let Some(key) = key {
         let Some(a) = arrays.iter().find(|a| &a.name == key) else {
-            return Err(format!("missing landmarks: no {key:?} array"));
+            return Err(match points {
+                PointSet::Mesh => "no mesh in this file".to_string(),
+                PointSet::Landmarks => format!("missing landmarks: no {key:?} array"),
+            });
         };
-        let counts: &[usize] = match points {
-            PointSet::Landmarks => &[68],
-            PointSet::Mesh => &[478, 468],
-        };
-        let shape = a.squeezed_shape();
-        if !(shape.len() == 2 && counts.contains(&shape[0]) && (shape[1] == 2 || shape[1] == 3)) {
+        if point_shape(&a.squeezed_shape(), counts).is_none() {
             return Err(format!(
                 "missing landmarks: {key:?} has shape {:?}, expected ({}, 2) or ({}, 3)",
                 a.shape, counts[0], counts[0]
@@ -113,11 +88,12 @@ fn read_annotation(
     let mut ann = Annotation::default();
     match (points, key) {
         (PointSet::Landmarks, Some(key)) => {
-            ann.landmarks = points_from_arrays(&display, &arrays, key, &[68]).map_err(unreadable)?
+            ann.landmarks =
+                points_from_arrays(&display, &arrays, key, counts).map_err(unreadable)?
         }
         (PointSet::Mesh, Some(key)) => {
             ann.mesh =
-                Some(points_from_arrays(&display, &arrays, key, &[478, 468]).map_err(unreadable)?)
+                Some(points_from_arrays(&display, &arrays, key, counts).map_err(unreadable)?)
         }
         (_, None) => {}
     }
@@ -183,7 +159,7 @@ pub fn rederive_one(
 /// A per-sample problem (missing or unreadable files, degenerate points, missing
 /// landmarks) is that row's failure, not an error; the errors are a release with no
 /// readable annotation file, a schema that cannot be detected, and `--points mesh` on a
-/// release without a mesh.
+/// release without a mesh (a mesh in some files only is read where present).
 pub fn rederive_release(
     release: &Release,
     opts: &RederiveOptions,
