@@ -14,7 +14,8 @@ use crate::release::Release;
 use crate::render::{Report, TableData};
 use crate::sample::Split;
 use crate::schema::{
-    classify, detect, point_shape, shape_text, KeyRole, Schema, SchemaOverrides, LANDMARK_COUNTS, MESH_COUNTS,
+    classify, detect, point_shape, shape_text, KeyRole, Schema, SchemaOverrides, LANDMARK_COUNTS,
+    MESH_COUNTS,
 };
 
 /// One key of an npz file.
@@ -222,11 +223,13 @@ pub fn survey_npz(release: &Release) -> NpzSurvey {
             }
         }
         arrays.sort_by(|a, b| a.name.cmp(&b.name));
-        let set = sets.entry(sig_string(&arrays)).or_insert_with(|| SurveySet {
-            arrays,
-            files: 0,
-            example: release.display(&release.npz_path(split, &release.files(split).npz[i])),
-        });
+        let set = sets
+            .entry(sig_string(&arrays))
+            .or_insert_with(|| SurveySet {
+                arrays,
+                files: 0,
+                example: release.display(&release.npz_path(split, &release.files(split).npz[i])),
+            });
         set.files += 1;
     }
     survey.sets = sets.into_values().collect();

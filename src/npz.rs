@@ -504,4 +504,85 @@ mod tests {
         assert_eq!(a.problem, None);
         assert_eq!(a.values, Some(vec![1.5, -2.0]));
     }
+
+    #[test]
+    fn float16_in_both_byte_orders_widens_exactly() {
+        // 1.5, -2.0, 65504 (the largest half), 2^-24 (the smallest subnormal).
+        let bits = [0x3E00u16, 0xC000, 0x7BFF, 0x0001];
+        let le: Vec<u8> = bits.iter().flat_map(|b| b.to_le_bytes()).collect();
+        let be: Vec<u8> = bits.iter().flat_map(|b| b.to_be_bytes()).collect();
+        let want = vec![1.5, -2.0, 65504.0, 2f64.powi(-24)];
+        for (d, data) in [("<f2", le), (">f2", be)] {
+            let h = format!("{{'descr': '{d}', 'fortran_order': False, 'shape': (4,), }}");
+            let a = read_npy("h", &npy(&h, &data));
+            assert_eq!(a.problem, None, "{d}");
+            assert_eq!(a.values.as_ref(), Some(&want), "{d}");
+        }
+    }
+
+    #[test]
+    fn headers_only_keep_small_values_and_report_problems() {
+        let big: Vec<u8> = (0..136).flat_map(|v| f64::from(v).to_le_bytes()).collect();
+        let small: Vec<u8> = [1.0f64, 2.0, 3.0, 4.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let entries = [
+            (
+                "lm",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (136,), }",
+                    &big,
+                ),
+            ),
+            (
+                "box",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (4,), }",
+                    &small,
+                ),
+            ),
+            (
+                "cut",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (68, 2), }",
+                    &small,
+                ),
+            ),
+            (
+                "s",
+                npy(
+                    "{'descr': '<U3', 'fortran_order': False, 'shape': (), }",
+                    &[0; 12],
+                ),
+            ),
+        ];
+        let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        for (name, bytes) in &entries {
+            z.start_file(
+                format!("{name}.npy"),
+                zip::write::SimpleFileOptions::default(),
+            )
+            .unwrap();
+            std::io::Write::write_all(&mut z, bytes).unwrap();
+        }
+        let bytes = z.finish().unwrap().into_inner();
+        let heads = read_npz_headers("x.npz", &bytes, u64::MAX, 4).unwrap();
+        let full = read_npz("x.npz", &bytes, u64::MAX).unwrap();
+        assert_eq!(heads.len(), 4);
+        for (h, f) in heads.iter().zip(&full) {
+            assert_eq!((&h.name, &h.dtype, &h.shape), (&f.name, &f.dtype, &f.shape));
+            assert_eq!(h.problem, f.problem, "{}", h.name);
+        }
+        assert!(heads[0].is_readable() && heads[0].values.is_none());
+        assert_eq!(heads[1].values, Some(vec![1.0, 2.0, 3.0, 4.0]));
+        assert_eq!(
+            heads[2].problem.as_deref(),
+            Some("declared shape [68, 2] of <f8 needs 1088 data bytes but 32 are present (truncated?)")
+        );
+        assert_eq!(
+            heads[3].problem.as_deref(),
+            Some("string array (<U3): not numeric")
+        );
+    }
 }

@@ -385,9 +385,10 @@ impl Release {
                 let mut sizes: BTreeMap<(Split, usize), (u32, u32)> = BTreeMap::new();
                 for split in Split::ALL {
                     for image in &self.files(split).images {
-                        if let (Some(i), Ok(size)) =
-                            (self.npz_index_for(split, image), self.image_size(split, image))
-                        {
+                        if let (Some(i), Ok(size)) = (
+                            self.npz_index_for(split, image),
+                            self.image_size(split, image),
+                        ) {
                             sizes.insert((split, i), size);
                         }
                     }

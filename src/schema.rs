@@ -205,9 +205,7 @@ pub fn point_shape(squeezed: &[usize], counts: &[usize]) -> Option<PointShape> {
     };
     match *squeezed {
         [n, c] if counts.contains(&n) && (c == 2 || c == 3) => shape(n, c, PointLayout::Rows),
-        [c, n] if counts.contains(&n) && (c == 2 || c == 3) => {
-            shape(n, c, PointLayout::Transposed)
-        }
+        [c, n] if counts.contains(&n) && (c == 2 || c == 3) => shape(n, c, PointLayout::Transposed),
         [len] => counts.iter().find_map(|&n| {
             [2, 3]
                 .into_iter()
@@ -510,7 +508,10 @@ pub fn detect_from_key_sets(
     if let Some(k) = &schema.mesh {
         let n = files_with(k);
         if n < total {
-            schema.mesh_files = Some(Coverage { files: n, of: total });
+            schema.mesh_files = Some(Coverage {
+                files: n,
+                of: total,
+            });
         }
     }
     Ok(schema)
@@ -881,5 +882,102 @@ mod tests {
         ];
         let s = detect("x.npz", &a, &SchemaOverrides::default()).unwrap();
         assert!(matches!(s.angles, Some(AngleSource::Named { ref pitch, .. }) if pitch == "pitch"));
+    }
+
+    #[test]
+    fn point_shapes_and_their_readings() {
+        let p = |s: &[usize], c: &[usize]| point_shape(s, c).map(|p| (p.count, p.cols, p.layout));
+        use PointLayout::*;
+        assert_eq!(p(&[68, 2], LANDMARK_COUNTS), Some((68, 2, Rows)));
+        assert_eq!(p(&[3, 68], LANDMARK_COUNTS), Some((68, 3, Transposed)));
+        assert_eq!(p(&[136], LANDMARK_COUNTS), Some((68, 2, Flat)));
+        assert_eq!(p(&[204], LANDMARK_COUNTS), Some((68, 3, Flat)));
+        assert_eq!(p(&[1404], MESH_COUNTS), Some((468, 3, Flat)));
+        assert_eq!(p(&[956], MESH_COUNTS), Some((478, 2, Flat)));
+        assert_eq!(p(&[2, 478], MESH_COUNTS), Some((478, 2, Transposed)));
+        assert_eq!(p(&[137], LANDMARK_COUNTS), None);
+        assert_eq!(p(&[4, 68], LANDMARK_COUNTS), None);
+        assert_eq!(p(&[136], MESH_COUNTS), None);
+        // A flat landmark vector is no bbox, angle vector or mesh.
+        assert_eq!(classify(&arr("v", "<f8", &[1, 136])), KeyRole::Landmarks);
+        assert_eq!(classify(&arr("v", "<f8", &[1434])), KeyRole::Mesh);
+        assert_eq!(
+            point_shape(&[2, 68], LANDMARK_COUNTS)
+                .unwrap()
+                .reading(&[1, 2, 68])
+                .as_deref(),
+            Some("(1, 2, 68) read transposed as (68, 2)")
+        );
+        assert_eq!(
+            point_shape(&[68, 2], LANDMARK_COUNTS)
+                .unwrap()
+                .reading(&[68, 2]),
+            None
+        );
+    }
+
+    #[test]
+    fn demo_script_keys_are_scanned_not_run() {
+        let text = r#"
+import numpy as np
+cfg = {"path": "x"}
+print(cfg['path'])            # not a loaded npz
+data = np.load(p)
+lm = data['lm'] ; box = data[ "box" ]
+pose = data.get('pose', None)
+# data['commented']
+with np.load(q) as f:
+    r = f["roll"]
+    k = f[key]
+"#;
+        assert_eq!(demo_script_keys(text), ["lm", "box", "pose", "roll"]);
+        // No np.load binding: every literal subscript counts.
+        assert_eq!(demo_script_keys("x = d['a'] + e.get(\"b\")"), ["a", "b"]);
+        assert!(demo_script_keys("print('hello [x]')").is_empty());
+    }
+
+    #[test]
+    fn key_sets_union_makes_a_partial_mesh_optional() {
+        let full = [
+            arr("lm", "<f4", &[68, 2]),
+            arr("mesh", "<f4", &[478, 3]),
+            arr("yaw", "<f8", &[]),
+            arr("pitch", "<f8", &[]),
+            arr("roll", "<f8", &[]),
+        ];
+        let bare = [arr("lm", "<f4", &[68, 2]), arr("yaw", "<f8", &[])];
+        let sets = [
+            KeySetRef {
+                arrays: &bare,
+                files: 34,
+            },
+            KeySetRef {
+                arrays: &full,
+                files: 28,
+            },
+        ];
+        let s = detect_from_key_sets("a.npz", &sets, &SchemaOverrides::default(), &[]).unwrap();
+        assert_eq!(s.mesh.as_deref(), Some("mesh"));
+        assert_eq!(s.mesh_files, Some(Coverage { files: 28, of: 62 }));
+        assert!(matches!(s.angles, Some(AngleSource::Named { .. })));
+        // Nothing usable: the error lists the union with per-key counts.
+        let sets = [
+            KeySetRef {
+                arrays: &bare[1..],
+                files: 2,
+            },
+            KeySetRef {
+                arrays: &full[2..],
+                files: 1,
+            },
+        ];
+        let e = detect_from_key_sets("a.npz", &sets, &SchemaOverrides::default(), &[])
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("a.npz: no landmarks found"), "{e}");
+        assert!(
+            e.contains("pitch                <f8 ()  (in 1 of 3 files)"),
+            "{e}"
+        );
     }
 }

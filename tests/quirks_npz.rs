@@ -208,7 +208,9 @@ fn flat_and_transposed_points_are_reshaped_and_said_so() {
         assert!(out.lines().any(|l| l == line), "{line}\n{out}");
     }
     // One file on its own says the same, without counts.
-    let one = root.join("train/npz_train").join(&common::names(&root.join("train/npz_train"))[1]);
+    let one = root
+        .join("train/npz_train")
+        .join(&common::names(&root.join("train/npz_train"))[1]);
     let (code, out, _) = run(&["inspect", s(&one)]);
     assert_eq!(code, 0);
     assert!(
@@ -272,7 +274,10 @@ fn a_mesh_in_some_files_is_optional_and_rederive_uses_it_where_present() {
                 full.result.as_ref().map(|d| d.angles)
             );
         } else {
-            assert_eq!(row.result.as_ref().err().map(String::as_str), Some("no mesh in this file"));
+            assert_eq!(
+                row.result.as_ref().err().map(String::as_str),
+                Some("no mesh in this file")
+            );
         }
     }
     assert_eq!(ok, 28);
@@ -292,9 +297,16 @@ fn a_mesh_in_some_files_is_optional_and_rederive_uses_it_where_present() {
     ]);
     assert!(code == 0 || code == 1, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!((v["solved"].as_u64(), v["failed"].as_u64()), (Some(28), Some(44)));
+    assert_eq!(
+        (v["solved"].as_u64(), v["failed"].as_u64()),
+        (Some(28), Some(44))
+    );
     let rows_text = std::fs::read_to_string(&rows_csv).unwrap();
-    assert_eq!(rows_text.matches("no mesh in this file").count(), 44, "{rows_text}");
+    assert_eq!(
+        rows_text.matches("no mesh in this file").count(),
+        44,
+        "{rows_text}"
+    );
     let (code, out, _) = run(&["inspect", s(&root)]);
     assert_eq!(code, 0);
     assert!(out.contains(
@@ -336,7 +348,10 @@ fn landmarks_missing_in_some_files_are_picked_and_those_files_fail() {
         .unwrap();
     assert_eq!(check["status"], "fail", "{check}");
     let text = check.to_string();
-    assert!(text.contains("key \\\"landmarks_68\\\" is missing"), "{text}");
+    assert!(
+        text.contains("key \\\"landmarks_68\\\" is missing"),
+        "{text}"
+    );
 }
 
 fn bbox_widths(root: &Path) -> serde_json::Value {
@@ -440,8 +455,14 @@ fn demo_py_settles_two_landmark_arrays() {
     std::fs::write(&demo, text.replace("landmarks_68", "face_a")).unwrap();
     let schema = Release::open(&root).unwrap().detect_schema().unwrap();
     assert_eq!(schema.landmarks, "face_a");
-    let want: Vec<_> = annotations(&mini()).into_values().map(|a| a.landmarks).collect();
-    let got: Vec<_> = annotations(&root).into_values().map(|a| a.landmarks).collect();
+    let want: Vec<_> = annotations(&mini())
+        .into_values()
+        .map(|a| a.landmarks)
+        .collect();
+    let got: Vec<_> = annotations(&root)
+        .into_values()
+        .map(|a| a.landmarks)
+        .collect();
     assert_eq!(got, want);
     let (code, out, err) = run(&["inspect", s(&root)]);
     assert_eq!(code, 0, "{err}");

@@ -92,8 +92,7 @@ fn read_annotation(
                 points_from_arrays(&display, &arrays, key, counts).map_err(unreadable)?
         }
         (PointSet::Mesh, Some(key)) => {
-            ann.mesh =
-                Some(points_from_arrays(&display, &arrays, key, counts).map_err(unreadable)?)
+            ann.mesh = Some(points_from_arrays(&display, &arrays, key, counts).map_err(unreadable)?)
         }
         (_, None) => {}
     }
