@@ -334,7 +334,87 @@ pub fn read_npz_headers(
     limit: u64,
     values_up_to: usize,
 ) -> Result<Vec<NpyArray>> {
+    // numpy's `savez` writes stored entries: their headers are read in place.
+    if let Some(entries) = stored_entries(bytes).filter(|e| !e.is_empty()) {
+        if entries.iter().all(|(_, r)| r.len() as u64 <= limit) {
+            return Ok(entries
+                .into_iter()
+                .map(|(name, range)| {
+                    let data = &bytes[range];
+                    let (arr, start) = read_header(&name, data, data.len() as u64);
+                    if start.is_some() && arr.len() <= values_up_to {
+                        read_npy(&name, data)
+                    } else {
+                        arr
+                    }
+                })
+                .collect());
+        }
+    }
     read_npz_with(path, bytes, limit, values_up_to)
+}
+
+fn le16(b: &[u8], at: usize) -> Option<usize> {
+    Some(usize::from(u16::from_le_bytes(
+        b.get(at..at + 2)?.try_into().ok()?,
+    )))
+}
+
+fn le32(b: &[u8], at: usize) -> Option<usize> {
+    usize::try_from(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?)).ok()
+}
+
+/// The arrays of a plain npz: a zip whose every entry is stored (not deflated),
+/// unencrypted, without zip64 or an archive comment, as numpy's `savez` writes
+/// it. Names (without `.npy`) and where each entry's bytes are. `None` for
+/// anything else, or anything inconsistent: the zip crate then reads it.
+fn stored_entries(b: &[u8]) -> Option<Vec<(String, std::ops::Range<usize>)>> {
+    let eocd = b.len().checked_sub(22)?;
+    if b.get(eocd..eocd + 4)? != b"PK\x05\x06" || le16(b, eocd + 20)? != 0 {
+        return None;
+    }
+    let (disk, cd_disk) = (le16(b, eocd + 4)?, le16(b, eocd + 6)?);
+    let (here, total) = (le16(b, eocd + 8)?, le16(b, eocd + 10)?);
+    let (cd_size, cd_off) = (le32(b, eocd + 12)?, le32(b, eocd + 16)?);
+    if disk != 0 || cd_disk != 0 || here != total || total == 0xFFFF || cd_off == 0xFFFF_FFFF {
+        return None;
+    }
+    if cd_off.checked_add(cd_size)? != eocd {
+        return None;
+    }
+    let mut out = Vec::with_capacity(total);
+    let mut at = cd_off;
+    for _ in 0..total {
+        if b.get(at..at + 4)? != b"PK\x01\x02" {
+            return None;
+        }
+        let (flags, method) = (le16(b, at + 8)?, le16(b, at + 10)?);
+        let (csize, usize_) = (le32(b, at + 20)?, le32(b, at + 24)?);
+        let (n, e, c) = (le16(b, at + 28)?, le16(b, at + 30)?, le16(b, at + 32)?);
+        let local = le32(b, at + 42)?;
+        let name = b.get(at + 46..at + 46 + n)?;
+        at += 46 + n + e + c;
+        if flags & 1 != 0 || method != 0 || csize != usize_ || usize_ == 0xFFFF_FFFF {
+            return None;
+        }
+        if b.get(local..local + 4)? != b"PK\x03\x04" {
+            return None;
+        }
+        let start = local + 30 + le16(b, local + 26)? + le16(b, local + 28)?;
+        let end = start.checked_add(usize_)?;
+        if end > cd_off {
+            return None;
+        }
+        let name = String::from_utf8_lossy(name);
+        if name.ends_with('/') {
+            continue;
+        }
+        out.push((
+            name.strip_suffix(".npy").unwrap_or(&name).to_string(),
+            start..end,
+        ));
+    }
+    (at == eocd).then_some(out)
 }
 
 fn read_npz_with(
@@ -569,6 +649,24 @@ mod tests {
         let bytes = z.finish().unwrap().into_inner();
         let heads = read_npz_headers("x.npz", &bytes, u64::MAX, 4).unwrap();
         let full = read_npz("x.npz", &bytes, u64::MAX).unwrap();
+        // Deflated entries: the zip crate's path; stored ones: read in place. Same answer.
+        assert!(stored_entries(&bytes).is_none());
+        let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        let stored = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored);
+        for (name, bytes) in &entries {
+            z.start_file(format!("{name}.npy"), stored).unwrap();
+            std::io::Write::write_all(&mut z, bytes).unwrap();
+        }
+        let plain = z.finish().unwrap().into_inner();
+        assert_eq!(stored_entries(&plain).map(|e| e.len()), Some(4));
+        assert_eq!(
+            read_npz_headers("x.npz", &plain, u64::MAX, 4).unwrap(),
+            heads
+        );
+        // Cut short: not read in place (the zip crate says why).
+        assert!(stored_entries(&plain[..plain.len() - 1]).is_none());
+        assert!(read_npz_headers("x.npz", &plain[..plain.len() - 1], u64::MAX, 4).is_err());
         assert_eq!(heads.len(), 4);
         for (h, f) in heads.iter().zip(&full) {
             assert_eq!((&h.name, &h.dtype, &h.shape), (&f.name, &f.dtype, &f.shape));
