@@ -473,9 +473,9 @@ pub fn detect_from_key_sets(
     preferred: &[String],
 ) -> Result<Schema> {
     let total: usize = sets.iter().map(|s| s.files).sum();
-    // name -> (files with the key, (representative, its files)).
-    let mut union: std::collections::BTreeMap<&str, (usize, Vec<(&NpyArray, usize)>)> =
-        Default::default();
+    // name -> (files with the key, each distinct (dtype, shape) with its files).
+    type Variants<'b> = (usize, Vec<(&'b NpyArray, usize)>);
+    let mut union: std::collections::BTreeMap<&str, Variants<'_>> = Default::default();
     for set in sets {
         for a in set.arrays {
             let e = union.entry(a.name.as_str()).or_default();

@@ -4,8 +4,6 @@
 //! message and exit code.
 
 mod common;
-#[allow(unused_imports)]
-mod harness;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -63,7 +61,7 @@ fn dims(shape: &[usize]) -> String {
 /// An `.npy` payload of `descr` (`<f8` or `<f2`) holding `values` under `shape`.
 fn npy_of(descr: &str, shape: &[usize], values: &[f64]) -> Vec<u8> {
     let data: Vec<u8> = match descr {
-        "<f8" => harness::f64s(values),
+        "<f8" => values.iter().flat_map(|v| v.to_le_bytes()).collect(),
         "<f2" => values
             .iter()
             .flat_map(|&v| half::f16::from_f64(v).to_bits().to_le_bytes())
@@ -74,7 +72,31 @@ fn npy_of(descr: &str, shape: &[usize], values: &[f64]) -> Vec<u8> {
         "{{'descr': '{descr}', 'fortran_order': False, 'shape': {}, }}",
         dims(shape)
     );
-    harness::npy(&header, &data)
+    // Version 1.0: magic, 2-byte length, the dict padded to 64 bytes, the data.
+    let mut h = header.into_bytes();
+    h.extend(std::iter::repeat_n(
+        b' ',
+        (64 - (10 + h.len() + 1) % 64) % 64,
+    ));
+    h.push(b'\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend((h.len() as u16).to_le_bytes());
+    out.extend(h);
+    out.extend(data);
+    out
+}
+
+/// A stored `.npz` of `entries` (`name` → `name.npy`).
+fn npz_of(entries: &[(String, Vec<u8>)]) -> Vec<u8> {
+    use std::io::Write;
+    let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for (name, bytes) in entries {
+        z.start_file(format!("{name}.npy"), opts).unwrap();
+        z.write_all(bytes).unwrap();
+    }
+    z.finish().unwrap().into_inner()
 }
 
 /// Rewrites one npz file: `edit` gets its index among all files and the arrays, and
@@ -82,12 +104,7 @@ fn npy_of(descr: &str, shape: &[usize], values: &[f64]) -> Vec<u8> {
 fn rewrite_all(root: &Path, edit: impl Fn(usize, Vec<NpyArray>) -> Vec<(String, Vec<u8>)>) {
     for (i, path) in npz_files(root).iter().enumerate() {
         let arrays = read_npz("t", &std::fs::read(path).unwrap(), u64::MAX).unwrap();
-        let entries = edit(i, arrays);
-        let refs: Vec<(&str, Vec<u8>)> = entries
-            .iter()
-            .map(|(n, b)| (n.as_str(), b.clone()))
-            .collect();
-        std::fs::write(path, harness::npz(&refs)).unwrap();
+        std::fs::write(path, npz_of(&edit(i, arrays))).unwrap();
     }
 }
 
@@ -225,7 +242,7 @@ fn a_mesh_in_some_files_is_optional_and_rederive_uses_it_where_present() {
     let tmp = tempfile::tempdir().unwrap();
     let root = mini_copy(tmp.path());
     // The mesh stays in 28 of the 72 files (every third file, a few more).
-    let keeps = |i: usize| i % 3 == 0 || i >= 67;
+    let keeps = |i: usize| i.is_multiple_of(3) || i >= 67;
     assert_eq!((0..72).filter(|&i| keeps(i)).count(), 28);
     rewrite_all(&root, |i, arrays| {
         arrays
