@@ -297,11 +297,15 @@ fn read_header(name: &str, bytes: &[u8], total: u64) -> (NpyArray, Option<usize>
 /// Parses one `.npy` payload (header + data). Problems are recorded in the
 /// returned array's `problem`, never raised: one bad key does not hide the others.
 pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
-    let (mut arr, start) = read_header(name, bytes, bytes.len() as u64);
-    let Some(start) = start else {
-        return arr;
-    };
-    let data = &bytes[start.min(bytes.len())..];
+    let (arr, start) = read_header(name, bytes, bytes.len() as u64);
+    match start {
+        Some(start) => with_values(arr, &bytes[start.min(bytes.len())..]),
+        None => arr,
+    }
+}
+
+/// `arr` (a readable header) with its values decoded from `data`.
+fn with_values(mut arr: NpyArray, data: &[u8]) -> NpyArray {
     match decode_raw(data, &arr.dtype) {
         Ok(v) if arr.fortran_order && arr.shape.len() > 1 => {
             // Storage order is column-major: reorder to row-major.
@@ -341,11 +345,11 @@ pub fn read_npz_headers(
                 .into_iter()
                 .map(|(name, range)| {
                     let data = &bytes[range];
-                    let (arr, start) = read_header(&name, data, data.len() as u64);
-                    if start.is_some() && arr.len() <= values_up_to {
-                        read_npy(&name, data)
-                    } else {
-                        arr
+                    match read_header(&name, data, data.len() as u64) {
+                        (arr, Some(start)) if arr.len() <= values_up_to => {
+                            with_values(arr, &data[start..])
+                        }
+                        (arr, _) => arr,
                     }
                 })
                 .collect());
@@ -366,8 +370,9 @@ fn le32(b: &[u8], at: usize) -> Option<usize> {
 
 /// The arrays of a plain npz: a zip whose every entry is stored (not deflated),
 /// unencrypted, without zip64 or an archive comment, as numpy's `savez` writes
-/// it. Names (without `.npy`) and where each entry's bytes are. `None` for
-/// anything else, or anything inconsistent: the zip crate then reads it.
+/// it. Names (without `.npy`) and where each entry's bytes are; every entry's
+/// CRC is checked. `None` for anything else, or anything inconsistent: the zip
+/// crate then reads it.
 fn stored_entries(b: &[u8]) -> Option<Vec<(String, std::ops::Range<usize>)>> {
     let eocd = b.len().checked_sub(22)?;
     if b.get(eocd..eocd + 4)? != b"PK\x05\x06" || le16(b, eocd + 20)? != 0 {
@@ -391,6 +396,7 @@ fn stored_entries(b: &[u8]) -> Option<Vec<(String, std::ops::Range<usize>)>> {
         let (flags, method) = (le16(b, at + 8)?, le16(b, at + 10)?);
         let (csize, usize_) = (le32(b, at + 20)?, le32(b, at + 24)?);
         let (n, e, c) = (le16(b, at + 28)?, le16(b, at + 30)?, le16(b, at + 32)?);
+        let crc = u32::from_le_bytes(b.get(at + 16..at + 20)?.try_into().ok()?);
         let local = le32(b, at + 42)?;
         let name = b.get(at + 46..at + 46 + n)?;
         at += 46 + n + e + c;
@@ -402,7 +408,8 @@ fn stored_entries(b: &[u8]) -> Option<Vec<(String, std::ops::Range<usize>)>> {
         }
         let start = local + 30 + le16(b, local + 26)? + le16(b, local + 28)?;
         let end = start.checked_add(usize_)?;
-        if end > cd_off {
+        // A damaged entry goes to the zip crate, which says what is wrong.
+        if end > cd_off || crc32fast::hash(&b[start..end]) != crc {
             return None;
         }
         let name = String::from_utf8_lossy(name);
@@ -445,37 +452,19 @@ fn read_npz_with(
                 f.size()
             )));
         }
-        if values_up_to == usize::MAX {
-            // The declared size is only a hint: a hostile entry may declare the limit
-            // and hold nothing, so the up-front reservation is capped.
-            let mut data = Vec::with_capacity(f.size().min(1 << 20) as usize);
-            (&mut f)
-                .take(limit.saturating_add(1))
-                .read_to_end(&mut data)
-                .map_err(|e| bad(format!("array {name:?}: {e}")))?;
-            out.push(read_npy(&name, &data));
-            continue;
-        }
-        // Header only: the 12 bytes that give the header's length, then the header.
-        let total = f.size();
-        let read_more = |f: &mut dyn Read, data: &mut Vec<u8>, upto: u64| {
-            let want = upto.min(total).saturating_sub(data.len() as u64);
-            f.take(want)
-                .read_to_end(data)
-                .map(|_| ())
-                .map_err(|e| bad(format!("array {name:?}: {e}")))
-        };
-        let mut data = Vec::with_capacity(256);
-        read_more(&mut f, &mut data, 12)?;
-        if let Some((start, len)) = declared_header(&data) {
-            read_more(&mut f, &mut data, start as u64 + len)?;
-        }
-        let (mut arr, start) = read_header(&name, &data, total);
-        if start.is_some() && arr.len() <= values_up_to {
-            read_more(&mut f, &mut data, total)?;
-            arr = read_npy(&name, &data);
-        }
-        out.push(arr);
+        // The declared size is only a hint: a hostile entry may declare the limit
+        // and hold nothing, so the up-front reservation is capped. The whole entry
+        // is read even for its header alone, so that the zip crate checks its CRC.
+        let mut data = Vec::with_capacity(f.size().min(1 << 20) as usize);
+        (&mut f)
+            .take(limit.saturating_add(1))
+            .read_to_end(&mut data)
+            .map_err(|e| bad(format!("array {name:?}: {e}")))?;
+        let (arr, start) = read_header(&name, &data, data.len() as u64);
+        out.push(match start {
+            Some(start) if arr.len() <= values_up_to => with_values(arr, &data[start..]),
+            _ => arr,
+        });
     }
     if out.is_empty() {
         return Err(bad("the archive holds no arrays".into()));
@@ -667,6 +656,22 @@ mod tests {
         // Cut short: not read in place (the zip crate says why).
         assert!(stored_entries(&plain[..plain.len() - 1]).is_none());
         assert!(read_npz_headers("x.npz", &plain[..plain.len() - 1], u64::MAX, 4).is_err());
+        // One data byte flipped (a value of `lm`, not a header): the CRC catches it,
+        // on both paths, as in a full read.
+        let at = plain
+            .windows(8)
+            .position(|w| w == 100f64.to_le_bytes())
+            .unwrap();
+        let mut flipped = plain.clone();
+        flipped[at] ^= 1;
+        assert!(stored_entries(&flipped).is_none());
+        let e = read_npz_headers("x.npz", &flipped, u64::MAX, 4).unwrap_err();
+        assert!(e.to_string().contains("lm"), "{e}");
+        assert!(read_npz("x.npz", &flipped, u64::MAX).is_err());
+        let at = bytes.len() / 2;
+        let mut flipped = bytes.clone();
+        flipped[at] ^= 0x55;
+        assert!(read_npz_headers("x.npz", &flipped, u64::MAX, 4).is_err());
         assert_eq!(heads.len(), 4);
         for (h, f) in heads.iter().zip(&full) {
             assert_eq!((&h.name, &h.dtype, &h.shape), (&f.name, &f.dtype, &f.shape));

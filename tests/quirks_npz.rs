@@ -514,3 +514,33 @@ fn the_mini_demo_py_is_read() {
         serde_json::json!(["landmarks_68", "bbox", "pitch", "yaw", "roll"])
     );
 }
+
+#[test]
+fn a_damaged_npz_entry_is_still_unreadable_for_inspect() {
+    // The survey reads headers only, but every entry's CRC is still checked: one
+    // flipped data byte makes the file unreadable, named, exit 1 (as a full read did).
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    let path = &npz_files(&root)[5];
+    let mut b = std::fs::read(path).unwrap();
+    let arrays = read_npz("t", &b, u64::MAX).unwrap();
+    let yaw = arrays
+        .iter()
+        .find(|a| a.name == "yaw")
+        .unwrap()
+        .values
+        .clone()
+        .unwrap()[0];
+    let at = b.windows(8).position(|w| w == yaw.to_le_bytes()).unwrap();
+    b[at] ^= 1;
+    std::fs::write(path, &b).unwrap();
+    let (code, out, err) = run(&["inspect", s(&root)]);
+    assert_eq!(code, 1, "{out}{err}");
+    let name = path.file_name().unwrap().to_str().unwrap();
+    assert!(out.contains("1 file(s) could not be read:"), "{out}");
+    assert!(
+        out.lines()
+            .any(|l| l.contains(name) && l.contains("\"yaw\"")),
+        "{out}"
+    );
+}
