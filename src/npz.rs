@@ -24,7 +24,8 @@ pub struct NpyArray {
     /// True when stored in Fortran order.
     pub fortran_order: bool,
     /// The values in C (row-major) order converted to f64; `None` when the dtype is
-    /// not numeric (see `problem`).
+    /// not numeric (see `problem`), or when only the header was read
+    /// ([`read_npz_headers`]; then `problem` is `None`).
     #[serde(skip)]
     pub values: Option<Vec<f64>>,
     /// Why the values could not be read, when they could not.
@@ -32,6 +33,12 @@ pub struct NpyArray {
 }
 
 impl NpyArray {
+    /// True when the array's values can be read: a numeric dtype and a declared
+    /// shape that matches the data present (whether or not the values were loaded).
+    pub fn is_readable(&self) -> bool {
+        self.problem.is_none()
+    }
+
     /// The shape with every axis of length 1 removed.
     pub fn squeezed_shape(&self) -> Vec<usize> {
         self.shape.iter().copied().filter(|&d| d != 1).collect()
@@ -64,7 +71,7 @@ fn numeric_itemsize(descr: &str) -> Option<usize> {
     match code {
         "f8" | "i8" | "u8" => Some(8),
         "f4" | "i4" | "u4" => Some(4),
-        "i2" | "u2" => Some(2),
+        "i2" | "u2" | "f2" | "e" => Some(2),
         "i1" | "u1" | "b1" | "b" | "B" => Some(1),
         _ => None,
     }
@@ -98,6 +105,18 @@ fn decode_raw(data: &[u8], descr: &str) -> std::result::Result<Vec<f64>, String>
         "u4" => conv!(u32, 4),
         "i2" => conv!(i16, 2),
         "u2" => conv!(u16, 2),
+        // IEEE binary16, widened exactly (every half value is a double).
+        "f2" | "e" => data
+            .chunks_exact(2)
+            .map(|c| {
+                let bits = if big {
+                    u16::from_be_bytes([c[0], c[1]])
+                } else {
+                    u16::from_le_bytes([c[0], c[1]])
+                };
+                half::f16::from_bits(bits).to_f64()
+            })
+            .collect(),
         "i1" | "b" => data.iter().map(|&v| f64::from(v as i8)).collect(),
         "u1" | "B" => data.iter().map(|&v| f64::from(v)).collect(),
         "b1" => data.iter().map(|&v| f64::from(u8::from(v != 0))).collect(),
@@ -187,39 +206,46 @@ fn unsupported_reason(descr: &str) -> String {
         }
         Some('U') | Some('S') => format!("string array ({descr}): not numeric"),
         Some('c') => format!("complex array ({descr}): not supported"),
-        Some('f') if code == "f2" => "float16 array: not supported".into(),
         _ => format!("unsupported dtype {descr}"),
     }
 }
 
-/// The header's declared length must fit in the bytes present: ndarray-npy
+/// The header's declared length must fit in the bytes present (`total`, the
+/// payload's whole length; `bytes` may be only its start): ndarray-npy
 /// allocates that many bytes before reading them, and a version 2/3 header
 /// declares its length in 4 bytes (up to 4 GiB), so a 20-byte payload could
 /// otherwise make it allocate gigabytes. `None` when the length fits (or the
 /// payload is too short or not `.npy` at all: the header parser says why).
-fn header_len_problem(bytes: &[u8]) -> Option<String> {
-    if bytes.len() < 10 || !bytes.starts_with(b"\x93NUMPY") {
-        return None;
-    }
-    let (start, len) = match bytes[6] {
-        1 => (10, u64::from(u16::from_le_bytes([bytes[8], bytes[9]]))),
-        _ if bytes.len() >= 12 => (
-            12,
-            u64::from(u32::from_le_bytes([
-                bytes[8], bytes[9], bytes[10], bytes[11],
-            ])),
-        ),
-        _ => return None,
-    };
-    let present = bytes.len() as u64 - start;
+fn header_len_problem(bytes: &[u8], total: u64) -> Option<String> {
+    let (start, len) = declared_header(bytes)?;
+    let present = total.saturating_sub(start as u64);
     (len > present).then(|| {
         format!("bad .npy header: it declares {len} header bytes but only {present} follow")
     })
 }
 
-/// Parses one `.npy` payload (header + data). Problems are recorded in the
-/// returned array's `problem`, never raised: one bad key does not hide the others.
-pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
+/// Where the header dictionary starts and how long it says it is.
+fn declared_header(bytes: &[u8]) -> Option<(usize, u64)> {
+    if bytes.len() < 10 || !bytes.starts_with(b"\x93NUMPY") {
+        return None;
+    }
+    match bytes[6] {
+        1 => Some((10, u64::from(u16::from_le_bytes([bytes[8], bytes[9]])))),
+        _ if bytes.len() >= 12 => Some((
+            12,
+            u64::from(u32::from_le_bytes([
+                bytes[8], bytes[9], bytes[10], bytes[11],
+            ])),
+        )),
+        _ => None,
+    }
+}
+
+/// The header of one `.npy` payload whose first bytes are `bytes` and whose whole
+/// length is `total`: name, dtype, shape, order and any problem (unreadable
+/// header, unsupported dtype, a shape that does not match the data length).
+/// With no problem, also where the data starts.
+fn read_header(name: &str, bytes: &[u8], total: u64) -> (NpyArray, Option<usize>) {
     let mut arr = NpyArray {
         name: name.to_string(),
         dtype: "?".into(),
@@ -228,15 +254,15 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
         values: None,
         problem: None,
     };
-    if let Some(problem) = header_len_problem(bytes) {
+    if let Some(problem) = header_len_problem(bytes, total) {
         arr.problem = Some(problem);
-        return arr;
+        return (arr, None);
     }
     let header = match parse_header(bytes) {
         Ok(h) => h,
         Err(e) => {
             arr.problem = Some(e);
-            return arr;
+            return (arr, None);
         }
     };
     arr.dtype = header.dtype;
@@ -244,10 +270,9 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
     arr.fortran_order = header.fortran;
     let Some(itemsize) = numeric_itemsize(&arr.dtype) else {
         arr.problem = Some(unsupported_reason(&arr.dtype));
-        return arr;
+        return (arr, None);
     };
-    let data = &bytes[header.data_start.min(bytes.len())..];
-    let data_len = data.len() as u64;
+    let data_len = total.saturating_sub(header.data_start as u64);
     let needed = arr
         .shape
         .iter()
@@ -264,18 +289,34 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
                 if n > data_len { " (truncated?)" } else { "" }
             ));
         }
-        Some(_) => match decode_raw(data, &arr.dtype) {
-            Ok(v) if arr.fortran_order && arr.shape.len() > 1 => {
-                // Storage order is column-major: reorder to row-major.
-                let shape = ndarray::IxDyn(&arr.shape);
-                match ArrayD::from_shape_vec(ndarray::ShapeBuilder::f(shape), v) {
-                    Ok(a) => arr.values = Some(a.iter().copied().collect()),
-                    Err(e) => arr.problem = Some(e.to_string()),
-                }
+        Some(_) => return (arr, Some(header.data_start)),
+    }
+    (arr, None)
+}
+
+/// Parses one `.npy` payload (header + data). Problems are recorded in the
+/// returned array's `problem`, never raised: one bad key does not hide the others.
+pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
+    let (arr, start) = read_header(name, bytes, bytes.len() as u64);
+    match start {
+        Some(start) => with_values(arr, &bytes[start.min(bytes.len())..]),
+        None => arr,
+    }
+}
+
+/// `arr` (a readable header) with its values decoded from `data`.
+fn with_values(mut arr: NpyArray, data: &[u8]) -> NpyArray {
+    match decode_raw(data, &arr.dtype) {
+        Ok(v) if arr.fortran_order && arr.shape.len() > 1 => {
+            // Storage order is column-major: reorder to row-major.
+            let shape = ndarray::IxDyn(&arr.shape);
+            match ArrayD::from_shape_vec(ndarray::ShapeBuilder::f(shape), v) {
+                Ok(a) => arr.values = Some(a.iter().copied().collect()),
+                Err(e) => arr.problem = Some(e.to_string()),
             }
-            Ok(v) => arr.values = Some(v),
-            Err(e) => arr.problem = Some(e),
-        },
+        }
+        Ok(v) => arr.values = Some(v),
+        Err(e) => arr.problem = Some(e),
     }
     arr
 }
@@ -283,6 +324,112 @@ pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
 /// Reads every array of an `.npz` archive held in memory. `path` names the file
 /// in errors; `limit` bounds each array's declared size.
 pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
+    read_npz_with(path, bytes, limit, usize::MAX)
+}
+
+/// Like [`read_npz`], but only each array's header is parsed (dtype, shape, and
+/// whether the declared shape matches the data length), except for arrays of at
+/// most `values_up_to` elements, whose values are read too. The other arrays
+/// come back with `values: None` and, when readable, `problem: None`
+/// ([`NpyArray::is_readable`]). Detection needs no more than this.
+pub fn read_npz_headers(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    values_up_to: usize,
+) -> Result<Vec<NpyArray>> {
+    // numpy's `savez` writes stored entries: their headers are read in place.
+    if let Some(entries) = stored_entries(bytes).filter(|e| !e.is_empty()) {
+        if entries.iter().all(|(_, r)| r.len() as u64 <= limit) {
+            return Ok(entries
+                .into_iter()
+                .map(|(name, range)| {
+                    let data = &bytes[range];
+                    match read_header(&name, data, data.len() as u64) {
+                        (arr, Some(start)) if arr.len() <= values_up_to => {
+                            with_values(arr, &data[start..])
+                        }
+                        (arr, _) => arr,
+                    }
+                })
+                .collect());
+        }
+    }
+    read_npz_with(path, bytes, limit, values_up_to)
+}
+
+fn le16(b: &[u8], at: usize) -> Option<usize> {
+    Some(usize::from(u16::from_le_bytes(
+        b.get(at..at + 2)?.try_into().ok()?,
+    )))
+}
+
+fn le32(b: &[u8], at: usize) -> Option<usize> {
+    usize::try_from(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?)).ok()
+}
+
+/// The arrays of a plain npz: a zip whose every entry is stored (not deflated),
+/// unencrypted, without zip64 or an archive comment, as numpy's `savez` writes
+/// it. Names (without `.npy`) and where each entry's bytes are; every entry's
+/// CRC is checked. `None` for anything else, or anything inconsistent: the zip
+/// crate then reads it.
+fn stored_entries(b: &[u8]) -> Option<Vec<(String, std::ops::Range<usize>)>> {
+    let eocd = b.len().checked_sub(22)?;
+    if b.get(eocd..eocd + 4)? != b"PK\x05\x06" || le16(b, eocd + 20)? != 0 {
+        return None;
+    }
+    let (disk, cd_disk) = (le16(b, eocd + 4)?, le16(b, eocd + 6)?);
+    let (here, total) = (le16(b, eocd + 8)?, le16(b, eocd + 10)?);
+    let (cd_size, cd_off) = (le32(b, eocd + 12)?, le32(b, eocd + 16)?);
+    if disk != 0 || cd_disk != 0 || here != total || total == 0xFFFF || cd_off == 0xFFFF_FFFF {
+        return None;
+    }
+    if cd_off.checked_add(cd_size)? != eocd {
+        return None;
+    }
+    let mut out = Vec::with_capacity(total);
+    let mut at = cd_off;
+    for _ in 0..total {
+        if b.get(at..at + 4)? != b"PK\x01\x02" {
+            return None;
+        }
+        let (flags, method) = (le16(b, at + 8)?, le16(b, at + 10)?);
+        let (csize, usize_) = (le32(b, at + 20)?, le32(b, at + 24)?);
+        let (n, e, c) = (le16(b, at + 28)?, le16(b, at + 30)?, le16(b, at + 32)?);
+        let crc = u32::from_le_bytes(b.get(at + 16..at + 20)?.try_into().ok()?);
+        let local = le32(b, at + 42)?;
+        let name = b.get(at + 46..at + 46 + n)?;
+        at += 46 + n + e + c;
+        if flags & 1 != 0 || method != 0 || csize != usize_ || usize_ == 0xFFFF_FFFF {
+            return None;
+        }
+        if b.get(local..local + 4)? != b"PK\x03\x04" {
+            return None;
+        }
+        let start = local + 30 + le16(b, local + 26)? + le16(b, local + 28)?;
+        let end = start.checked_add(usize_)?;
+        // A damaged entry goes to the zip crate, which says what is wrong.
+        if end > cd_off || crc32fast::hash(&b[start..end]) != crc {
+            return None;
+        }
+        let name = String::from_utf8_lossy(name);
+        if name.ends_with('/') {
+            continue;
+        }
+        out.push((
+            name.strip_suffix(".npy").unwrap_or(&name).to_string(),
+            start..end,
+        ));
+    }
+    (at == eocd).then_some(out)
+}
+
+fn read_npz_with(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    values_up_to: usize,
+) -> Result<Vec<NpyArray>> {
     let bad = |message: String| Error::Npz {
         path: path.to_string(),
         message,
@@ -306,13 +453,18 @@ pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
             )));
         }
         // The declared size is only a hint: a hostile entry may declare the limit
-        // and hold nothing, so the up-front reservation is capped.
+        // and hold nothing, so the up-front reservation is capped. The whole entry
+        // is read even for its header alone, so that the zip crate checks its CRC.
         let mut data = Vec::with_capacity(f.size().min(1 << 20) as usize);
         (&mut f)
             .take(limit.saturating_add(1))
             .read_to_end(&mut data)
             .map_err(|e| bad(format!("array {name:?}: {e}")))?;
-        out.push(read_npy(&name, &data));
+        let (arr, start) = read_header(&name, &data, data.len() as u64);
+        out.push(match start {
+            Some(start) if arr.len() <= values_up_to => with_values(arr, &data[start..]),
+            _ => arr,
+        });
     }
     if out.is_empty() {
         return Err(bad("the archive holds no arrays".into()));
@@ -420,5 +572,120 @@ mod tests {
         let a = read_npy("k", &b);
         assert_eq!(a.problem, None);
         assert_eq!(a.values, Some(vec![1.5, -2.0]));
+    }
+
+    #[test]
+    fn float16_in_both_byte_orders_widens_exactly() {
+        // 1.5, -2.0, 65504 (the largest half), 2^-24 (the smallest subnormal).
+        let bits = [0x3E00u16, 0xC000, 0x7BFF, 0x0001];
+        let le: Vec<u8> = bits.iter().flat_map(|b| b.to_le_bytes()).collect();
+        let be: Vec<u8> = bits.iter().flat_map(|b| b.to_be_bytes()).collect();
+        let want = vec![1.5, -2.0, 65504.0, 2f64.powi(-24)];
+        for (d, data) in [("<f2", le), (">f2", be)] {
+            let h = format!("{{'descr': '{d}', 'fortran_order': False, 'shape': (4,), }}");
+            let a = read_npy("h", &npy(&h, &data));
+            assert_eq!(a.problem, None, "{d}");
+            assert_eq!(a.values.as_ref(), Some(&want), "{d}");
+        }
+    }
+
+    #[test]
+    fn headers_only_keep_small_values_and_report_problems() {
+        let big: Vec<u8> = (0..136).flat_map(|v| f64::from(v).to_le_bytes()).collect();
+        let small: Vec<u8> = [1.0f64, 2.0, 3.0, 4.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let entries = [
+            (
+                "lm",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (136,), }",
+                    &big,
+                ),
+            ),
+            (
+                "box",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (4,), }",
+                    &small,
+                ),
+            ),
+            (
+                "cut",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (68, 2), }",
+                    &small,
+                ),
+            ),
+            (
+                "s",
+                npy(
+                    "{'descr': '<U3', 'fortran_order': False, 'shape': (), }",
+                    &[0; 12],
+                ),
+            ),
+        ];
+        let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        for (name, bytes) in &entries {
+            z.start_file(
+                format!("{name}.npy"),
+                zip::write::SimpleFileOptions::default(),
+            )
+            .unwrap();
+            std::io::Write::write_all(&mut z, bytes).unwrap();
+        }
+        let bytes = z.finish().unwrap().into_inner();
+        let heads = read_npz_headers("x.npz", &bytes, u64::MAX, 4).unwrap();
+        let full = read_npz("x.npz", &bytes, u64::MAX).unwrap();
+        // Deflated entries: the zip crate's path; stored ones: read in place. Same answer.
+        assert!(stored_entries(&bytes).is_none());
+        let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        let stored = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored);
+        for (name, bytes) in &entries {
+            z.start_file(format!("{name}.npy"), stored).unwrap();
+            std::io::Write::write_all(&mut z, bytes).unwrap();
+        }
+        let plain = z.finish().unwrap().into_inner();
+        assert_eq!(stored_entries(&plain).map(|e| e.len()), Some(4));
+        assert_eq!(
+            read_npz_headers("x.npz", &plain, u64::MAX, 4).unwrap(),
+            heads
+        );
+        // Cut short: not read in place (the zip crate says why).
+        assert!(stored_entries(&plain[..plain.len() - 1]).is_none());
+        assert!(read_npz_headers("x.npz", &plain[..plain.len() - 1], u64::MAX, 4).is_err());
+        // One data byte flipped (a value of `lm`, not a header): the CRC catches it,
+        // on both paths, as in a full read.
+        let at = plain
+            .windows(8)
+            .position(|w| w == 100f64.to_le_bytes())
+            .unwrap();
+        let mut flipped = plain.clone();
+        flipped[at] ^= 1;
+        assert!(stored_entries(&flipped).is_none());
+        let e = read_npz_headers("x.npz", &flipped, u64::MAX, 4).unwrap_err();
+        assert!(e.to_string().contains("lm"), "{e}");
+        assert!(read_npz("x.npz", &flipped, u64::MAX).is_err());
+        let at = bytes.len() / 2;
+        let mut flipped = bytes.clone();
+        flipped[at] ^= 0x55;
+        assert!(read_npz_headers("x.npz", &flipped, u64::MAX, 4).is_err());
+        assert_eq!(heads.len(), 4);
+        for (h, f) in heads.iter().zip(&full) {
+            assert_eq!((&h.name, &h.dtype, &h.shape), (&f.name, &f.dtype, &f.shape));
+            assert_eq!(h.problem, f.problem, "{}", h.name);
+        }
+        assert!(heads[0].is_readable() && heads[0].values.is_none());
+        assert_eq!(heads[1].values, Some(vec![1.0, 2.0, 3.0, 4.0]));
+        assert_eq!(
+            heads[2].problem.as_deref(),
+            Some("declared shape [68, 2] of <f8 needs 1088 data bytes but 32 are present (truncated?)")
+        );
+        assert_eq!(
+            heads[3].problem.as_deref(),
+            Some("string array (<U3): not numeric")
+        );
     }
 }
