@@ -297,6 +297,7 @@ mod tests {
             }),
             angle_unit: None,
             landmark_units: None,
+            mesh_files: None,
         }
     }
 
