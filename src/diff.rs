@@ -13,12 +13,12 @@ use serde::Serialize;
 use crate::error::Result;
 use crate::metadata::SourceRecord;
 use crate::names::stem;
+use crate::numeric::percentile_sorted;
 use crate::pose::{angular_distance, Axis};
 use crate::release::Release;
 use crate::render::{Report, TableData};
 use crate::sample::{Annotation, Split};
 use crate::schema::Schema;
-use crate::stats::summary::percentile_sorted;
 
 /// How to diff.
 #[derive(Debug, Clone, Copy, Default)]
@@ -315,7 +315,7 @@ pub fn diff(old: &Release, new: &Release, opts: &DiffOptions) -> Result<DiffRepo
             AxisDelta {
                 axis,
                 changed: d.len(),
-                mean: (!d.is_empty()).then(|| d.iter().sum::<f64>() / d.len() as f64),
+                mean: crate::numeric::mean(d.iter().copied()),
                 p95: percentile_sorted(&d, 95.0),
                 max: d.last().copied(),
             }

@@ -44,6 +44,7 @@ pub mod manifest;
 pub mod metadata;
 pub mod names;
 pub mod npz;
+pub mod numeric;
 pub mod output;
 pub mod pnp;
 pub mod pose;

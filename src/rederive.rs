@@ -245,27 +245,13 @@ pub struct RederiveReport {
     pub warnings: Vec<crate::verify::plausible::Finding>,
 }
 
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q * (sorted.len() - 1) as f64;
-    let lo = pos.floor() as usize;
-    let hi = pos.ceil() as usize;
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
-}
-
 fn axis_stats(mut errs: Vec<f64>) -> AxisStats {
+    use crate::numeric::{mean, percentile_sorted};
     errs.sort_by(f64::total_cmp);
-    let n = errs.len();
     AxisStats {
-        mae: if n == 0 {
-            f64::NAN
-        } else {
-            errs.iter().sum::<f64>() / n as f64
-        },
-        median: percentile(&errs, 0.5),
-        p95: percentile(&errs, 0.95),
+        mae: mean(errs.iter().copied()).unwrap_or(f64::NAN),
+        median: percentile_sorted(&errs, 50.0).unwrap_or(f64::NAN),
+        p95: percentile_sorted(&errs, 95.0).unwrap_or(f64::NAN),
         max: errs.last().copied().unwrap_or(f64::NAN),
     }
 }
@@ -706,6 +692,18 @@ impl Report for RederiveReport {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn medians_and_p95_agree_with_stats_to_the_bit() {
+        // One percentile rule (crate::numeric) behind both reports.
+        let v = vec![0.3, 5.0, 1.2, 7.7, 2.0, 9.9, 0.05];
+        let r = axis_stats(v.clone());
+        let s = crate::stats::Summary::of(&v);
+        assert_eq!(r.median.to_bits(), s.median.unwrap().to_bits());
+        assert_eq!(r.p95.to_bits(), s.p95.unwrap().to_bits());
+        assert_eq!(r.max, s.max.unwrap());
+        assert!((r.mae - s.mean.unwrap()).abs() < 1e-15);
+    }
     use nalgebra::Vector3;
 
     fn derivation(raw: EulerAngles, status: DeriveStatus) -> Derivation {

@@ -150,18 +150,10 @@ pub fn resample_means(sums: &ClusterSums, draws: &Draws) -> Result<Vec<Vec<[f64;
     Ok(out)
 }
 
-/// The `q`-th percentile (0–100) of sorted values, interpolating linearly between order
-/// statistics at position `q/100 · (n − 1)` (numpy's default); NaN when empty.
+/// [`crate::numeric::percentile_sorted`] (numpy's linear rule, `q` in 0–100) with
+/// the report's convention: NaN when empty.
 pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
-    let n = sorted.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    let pos = q / 100.0 * (n - 1) as f64;
-    let lo = pos.floor() as usize;
-    let hi = (lo + 1).min(n - 1);
-    let frac = pos - lo as f64;
-    sorted[lo] + frac * (sorted[hi] - sorted[lo])
+    crate::numeric::percentile_sorted(sorted, q).unwrap_or(f64::NAN)
 }
 
 /// The 95% percentile interval `[p2.5, p97.5]` of the values; NaN bounds when empty.
@@ -214,12 +206,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn percentile_matches_numpy_linear() {
-        // np.percentile([1, 2, 3, 4], [2.5, 97.5]) == [1.075, 3.925]
-        let v = [1.0, 2.0, 3.0, 4.0];
-        assert!((percentile_sorted(&v, 2.5) - 1.075).abs() < 1e-12);
-        assert!((percentile_sorted(&v, 97.5) - 3.925).abs() < 1e-12);
+    fn percentile_keeps_the_nan_convention() {
         assert_eq!(percentile_sorted(&[5.0], 50.0), 5.0);
+        assert!(percentile_sorted(&[], 50.0).is_nan());
     }
 
     #[test]

@@ -102,30 +102,14 @@ pub fn sample_errors(
     }
 }
 
-/// The mean of the values; NaN when there are none.
+/// [`crate::numeric::mean`] with the report's convention: NaN when there are no values.
 pub fn mean(values: impl IntoIterator<Item = f64>) -> f64 {
-    let (s, n) = values
-        .into_iter()
-        .fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        s / n as f64
-    }
+    crate::numeric::mean(values).unwrap_or(f64::NAN)
 }
 
-/// The median (the mean of the two middle values for an even count); NaN when empty.
-pub fn median(mut values: Vec<f64>) -> f64 {
-    let n = values.len();
-    if n == 0 {
-        return f64::NAN;
-    }
-    values.sort_by(f64::total_cmp);
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
+/// [`crate::numeric::median`] with the report's convention: NaN when empty.
+pub fn median(values: Vec<f64>) -> f64 {
+    crate::numeric::median(values).unwrap_or(f64::NAN)
 }
 
 /// Per-axis means of `[pitch, yaw, roll]` errors and the mean of the three.

@@ -1,6 +1,7 @@
 //! Descriptive statistics of a list of numbers: mean, population standard
 //! deviation and percentiles by linear interpolation (numpy's default method).
 
+pub use crate::numeric::percentile_sorted;
 use serde::Serialize;
 
 /// Mean, spread and percentiles of one quantity. Every statistic is `None`
@@ -37,7 +38,7 @@ impl Summary {
             return Self::default();
         }
         v.sort_by(f64::total_cmp);
-        let mean = mean(&v);
+        let mean = crate::numeric::mean(v.iter().copied()).unwrap_or_default();
         let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / v.len() as f64;
         Self {
             n: v.len(),
@@ -94,7 +95,7 @@ impl CountSummary {
         let f: Vec<f64> = v.iter().map(|&c| c as f64).collect();
         Self {
             n: v.len(),
-            mean: (!f.is_empty()).then(|| mean(&f)),
+            mean: crate::numeric::mean(f.iter().copied()),
             min: v.first().copied(),
             median: percentile_sorted(&f, 50.0),
             max: v.last().copied(),
@@ -102,52 +103,9 @@ impl CountSummary {
     }
 }
 
-/// Arithmetic mean (0 for an empty slice; callers check emptiness first).
-fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.iter().sum::<f64>() / v.len() as f64
-}
-
-/// The `p`-th percentile (0..=100) of an ascending slice, interpolating
-/// linearly between the two nearest ranks as numpy's default `linear` method
-/// does: the virtual index is `q·(n−1)` with `q = p/100`. `None` when empty or
-/// `p` is outside `[0, 100]`.
-pub fn percentile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
-    if sorted.is_empty() || !(0.0..=100.0).contains(&p) {
-        return None;
-    }
-    let n = sorted.len();
-    let h = (p / 100.0) * (n - 1) as f64;
-    let lo = (h.floor() as usize).min(n - 1);
-    let hi = (lo + 1).min(n - 1);
-    let t = h - lo as f64;
-    let (a, b) = (sorted[lo], sorted[hi]);
-    let d = b - a;
-    // numpy's _lerp: computed from the nearer end, so t = 1 gives exactly b.
-    Some(if t >= 0.5 {
-        b - d * (1.0 - t)
-    } else {
-        a + d * t
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn percentiles_by_hand() {
-        // Sorted 1, 2, 3, 4: index h = q * 3.
-        let v = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!(percentile_sorted(&v, 50.0), Some(2.5));
-        assert_eq!(percentile_sorted(&v, 25.0), Some(1.75));
-        assert_eq!(percentile_sorted(&v, 0.0), Some(1.0));
-        assert_eq!(percentile_sorted(&v, 100.0), Some(4.0));
-        assert_eq!(percentile_sorted(&[7.0], 95.0), Some(7.0));
-        assert_eq!(percentile_sorted(&[], 50.0), None);
-    }
 
     #[test]
     fn summary_by_hand() {
