@@ -35,6 +35,7 @@ pub mod diff;
 pub mod error;
 pub mod eval;
 pub mod greedy;
+pub mod image_io;
 pub mod inspect;
 pub mod layout;
 pub mod limits;

@@ -2,7 +2,6 @@
 //! its layout, its files per split, and typed access to each piece.
 
 use std::collections::BTreeMap;
-use std::io::Cursor;
 use std::path::Path;
 
 use serde::Serialize;
@@ -579,11 +578,11 @@ impl Release {
     }
 
     /// Decodes one head image, bounded by the byte and pixel limits (the
-    /// header's width × height is checked first; see [`crate::limits::decode_image`]).
+    /// header's width × height is checked first; see [`crate::image_io::decode`]).
     pub fn load_image(&self, split: Split, image: &str) -> Result<image::DynamicImage> {
         let rel = self.image_path(split, image);
         let bytes = self.read(&rel)?;
-        crate::limits::decode_image(&self.display(&rel), &bytes, &self.options.limits)
+        crate::image_io::decode(&self.display(&rel), &bytes, &self.options.limits)
     }
 
     /// The annotation file name that pairs with an image (same stem), if present.
@@ -645,7 +644,7 @@ impl Release {
         let mut max = 16 * 1024;
         loop {
             let bytes = self.read_prefix(&rel, max)?;
-            match image_dimensions(&bytes) {
+            match crate::image_io::dimensions(&bytes) {
                 Ok(d) => return Ok(d),
                 Err(e) if (bytes.len() as u64) < max => {
                     return Err(Error::Image {
@@ -662,82 +661,5 @@ impl Release {
                 });
             }
         }
-    }
-}
-
-/// Width and height from the header bytes alone (the `imagesize` crate reads the
-/// PNG IHDR or the JPEG frame header without decoding); `None` when it cannot.
-fn quick_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
-    let size = imagesize::blob_size(bytes).ok()?;
-    let w = u32::try_from(size.width).ok()?;
-    let h = u32::try_from(size.height).ok()?;
-    (w > 0 && h > 0).then_some((w, h))
-}
-
-/// Width and height from the first bytes of an image file.
-pub fn image_dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
-    if let Some(d) = quick_dimensions(bytes) {
-        return Ok(d);
-    }
-    image::ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(|e| e.to_string())?
-        .into_dimensions()
-        .map_err(|e| e.to_string())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn by_decoder(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
-        image::ImageReader::new(Cursor::new(bytes))
-            .with_guessed_format()
-            .map_err(|e| e.to_string())?
-            .into_dimensions()
-            .map_err(|e| e.to_string())
-    }
-
-    fn encode(w: u32, h: u32, format: image::ImageFormat) -> Vec<u8> {
-        let img = image::RgbImage::from_fn(w, h, |x, y| image::Rgb([x as u8, y as u8, 7]));
-        let mut out = Cursor::new(Vec::new());
-        img.write_to(&mut out, format).unwrap();
-        out.into_inner()
-    }
-
-    #[test]
-    fn header_sizes_agree_with_the_decoder() {
-        for (w, h) in [(1, 1), (150, 201), (600, 433), (1031, 77)] {
-            for f in [image::ImageFormat::Jpeg, image::ImageFormat::Png] {
-                let b = encode(w, h, f);
-                assert_eq!(quick_dimensions(&b), Some((w, h)), "{f:?}");
-                assert_eq!(by_decoder(&b), Ok((w, h)));
-                assert_eq!(image_dimensions(&b), Ok((w, h)));
-            }
-        }
-    }
-
-    #[test]
-    fn jpeg_segments_before_the_frame_are_skipped() {
-        let b = encode(321, 123, image::ImageFormat::Jpeg);
-        // An APP1 segment of 5000 bytes and two fill bytes after SOI.
-        let mut app1 = vec![0xFF, 0xFF, 0xFF, 0xE1];
-        app1.extend(5002u16.to_be_bytes());
-        app1.extend(std::iter::repeat_n(0xAB, 5000));
-        let mut spliced = b[..2].to_vec();
-        spliced.extend(&app1);
-        spliced.extend(&b[2..]);
-        // Fill bytes before a marker are legal; whichever path reads them, the size is right.
-        assert_eq!(image_dimensions(&spliced), Ok((321, 123)));
-        assert_eq!(by_decoder(&spliced), Ok((321, 123)));
-        let mut plain = b[..2].to_vec();
-        plain.extend(&app1[2..]);
-        plain.extend(&b[2..]);
-        assert_eq!(quick_dimensions(&plain), Some((321, 123)));
-        // Cut inside the APP1 segment: no answer here, and the decoder fails too.
-        assert_eq!(quick_dimensions(&spliced[..3000]), None);
-        assert!(image_dimensions(&spliced[..3000]).is_err());
-        assert!(image_dimensions(b"not an image").is_err());
-        assert!(image_dimensions(&[0xFF, 0xD8, 0xFF, 0xD9]).is_err());
     }
 }

@@ -6,9 +6,10 @@ use rayon::prelude::*;
 
 use super::plausible::{is_sampled, signs_of, FileSigns};
 use crate::annotation::annotation_from_arrays_sized;
+use crate::image_io;
 use crate::manifest::DigestKind;
 use crate::npz::read_npz;
-use crate::release::{image_dimensions, Release};
+use crate::release::Release;
 use crate::sample::{Annotation, Split};
 use crate::schema::Schema;
 
@@ -153,39 +154,6 @@ enum Job {
     LoneNpz(Split, usize),
 }
 
-/// Decodes a JPEG with zune-jpeg in strict mode (truncated or corrupt data is an
-/// error, not grey fill) to its luma plane: the decoder `verify --deep` uses.
-/// Every component's entropy-coded data is still decoded (the components are
-/// interleaved in the stream, and that is where damage shows); only the chroma
-/// planes' reconstruction and the colour conversion are skipped, since the
-/// perceptual hash reads luma.
-pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, String> {
-    use zune_core::bytestream::ZCursor;
-    use zune_core::colorspace::ColorSpace;
-    use zune_core::options::DecoderOptions;
-    let opts = DecoderOptions::default()
-        .set_strict_mode(true)
-        .jpeg_set_out_colorspace(ColorSpace::Luma);
-    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), opts);
-    let pixels = dec.decode().map_err(|e| format!("{e:?}"))?;
-    let (w, h) = dec.dimensions().ok_or("no dimensions after decoding")?;
-    let w = u32::try_from(w).map_err(|_| "width too large")?;
-    let h = u32::try_from(h).map_err(|_| "height too large")?;
-    image::GrayImage::from_raw(w, h, pixels)
-        .ok_or_else(|| "decoded buffer has the wrong size".to_string())
-}
-
-/// The luma plane of an RGB image with JPEG's (BT.601) weights, so that a
-/// non-JPEG image hashes like a JPEG of the same pixels.
-fn luma_601(img: &image::RgbImage) -> image::GrayImage {
-    image::GrayImage::from_fn(img.width(), img.height(), |x, y| {
-        let p = img.get_pixel(x, y).0;
-        let y =
-            (299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2]) + 500) / 1000;
-        image::Luma([y as u8])
-    })
-}
-
 /// Cells of the hash's input image, and sample points per cell side.
 const HASH_W: u32 = 9;
 const HASH_H: u32 = 8;
@@ -280,7 +248,7 @@ fn scan_image(
             ));
         }
     }
-    match image_dimensions(&bytes) {
+    match image_io::dimensions(&bytes) {
         Ok(d) => f.size = Some(d),
         Err(e) => {
             f.problems_mut().error = Some(format!("{}: {e}", release.display(&rel)));
@@ -288,14 +256,7 @@ fn scan_image(
         }
     }
     let is_jpeg = format == Some(image::ImageFormat::Jpeg);
-    if is_jpeg {
-        let end = bytes
-            .iter()
-            .rposition(|&b| b != 0)
-            .map(|i| i + 1)
-            .unwrap_or(0);
-        f.missing_eoi = !bytes[..end].ends_with(&[0xFF, 0xD9]);
-    }
+    f.missing_eoi = is_jpeg && image_io::jpeg_is_truncated(&bytes);
     if deep {
         let (w, h) = f.size.unwrap_or((0, 0));
         let pixels = u64::from(w) * u64::from(h);
@@ -306,13 +267,8 @@ fn scan_image(
             ));
             return f;
         }
-        let decoded = if is_jpeg {
-            jpeg_strict_decode(&bytes)
-        } else {
-            image::load_from_memory(&bytes)
-                .map(|i| luma_601(&i.to_rgb8()))
-                .map_err(|e| e.to_string())
-        };
+        let decoded =
+            image_io::decode_luma_strict(&release.display(&rel), &bytes, &release.options().limits);
         match decoded {
             Ok(img) => f.phash = Some(phash(&img)),
             Err(e) => f.problems_mut().decode_error = Some(e),

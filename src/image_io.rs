@@ -1,0 +1,271 @@
+//! Images: one home for reading the head images.
+//!
+//! - [`dimensions`]: width and height from the header alone.
+//! - [`decode`]: a lenient RGB decode for overlays and crops, bounded by the
+//!   [`Limits`] (header size checked before decoding, allocations capped).
+//! - [`decode_luma_strict`]: what `verify --deep` decodes (strict JPEG, luma plane),
+//!   bounded the same way.
+//! - [`jpeg_is_truncated`]: the ONE definition of a truncated JPEG: a scan with no
+//!   end-of-image marker after it (bytes after the marker are allowed).
+
+use crate::error::{Error, Result};
+use crate::limits::Limits;
+
+/// Width and height from the header bytes alone (the `imagesize` crate reads the
+/// PNG IHDR or the JPEG frame header without decoding); `None` when it cannot.
+fn quick_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
+    let size = imagesize::blob_size(bytes).ok()?;
+    let w = u32::try_from(size.width).ok()?;
+    let h = u32::try_from(size.height).ok()?;
+    (w > 0 && h > 0).then_some((w, h))
+}
+
+/// Width and height from the first bytes of an image file.
+pub fn dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
+    if let Some(d) = quick_dimensions(bytes) {
+        return Ok(d);
+    }
+    image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?
+        .into_dimensions()
+        .map_err(|e| e.to_string())
+}
+
+/// Decodes an image held in memory, bounded by `limits`: the width and height
+/// are read from the header first and checked with
+/// [`Limits::check_image_pixels`], and the decoder itself is capped at those
+/// dimensions and at 8 bytes per allowed pixel, so a header that lies cannot
+/// make it allocate more. The format is taken from the bytes, not the name.
+pub fn decode(path: &str, bytes: &[u8], limits: &Limits) -> Result<image::DynamicImage> {
+    let err = |e: &dyn std::fmt::Display| Error::Image {
+        path: path.to_string(),
+        message: e.to_string(),
+    };
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| err(&e))
+    };
+    let (width, height) = reader()?.into_dimensions().map_err(|e| err(&e))?;
+    limits.check_image_pixels(path, width, height)?;
+    let mut bounds = image::Limits::default();
+    bounds.max_image_width = Some(width);
+    bounds.max_image_height = Some(height);
+    bounds.max_alloc = Some(limits.max_image_pixels.saturating_mul(8).max(1 << 20));
+    let mut r = reader()?;
+    if r.format() == Some(image::ImageFormat::Jpeg) && jpeg_is_truncated(bytes) {
+        return Err(err(
+            &"truncated JPEG: no end-of-image marker after the last scan",
+        ));
+    }
+    r.limits(bounds);
+    r.decode().map_err(|e| err(&e))
+}
+
+/// True when a JPEG has a scan (SOS, `FF DA`) with no end-of-image marker
+/// (`FF D9`) after it. The decoder fills a cut-off scan with grey and reports
+/// success, so truncation is checked here. Inside entropy-coded data every
+/// `FF` is followed by `00` or a restart marker, so neither marker can occur
+/// there by chance.
+pub fn jpeg_is_truncated(bytes: &[u8]) -> bool {
+    match bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]) {
+        Some(sos) => !bytes[sos..].windows(2).any(|w| w == [0xFF, 0xD9]),
+        None => false,
+    }
+}
+
+/// What `verify --deep` decodes: a JPEG strictly to its luma plane
+/// ([`jpeg_strict_decode`]); any other format through [`decode`] (bounded by
+/// `limits`) and then to BT.601 luma, so it hashes like a JPEG of the same pixels.
+/// The error is the decoder's message (the caller names the file).
+pub fn decode_luma_strict(
+    path: &str,
+    bytes: &[u8],
+    limits: &Limits,
+) -> std::result::Result<image::GrayImage, String> {
+    if image::guess_format(bytes).ok() == Some(image::ImageFormat::Jpeg) {
+        return jpeg_strict_decode(bytes);
+    }
+    match decode(path, bytes, limits) {
+        Ok(img) => Ok(luma_601(&img.to_rgb8())),
+        Err(Error::Image { message, .. }) => Err(message),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// Decodes a JPEG with zune-jpeg in strict mode (truncated or corrupt data is an
+/// error, not grey fill) to its luma plane: the decoder `verify --deep` uses.
+/// Every component's entropy-coded data is still decoded (the components are
+/// interleaved in the stream, and that is where damage shows); only the chroma
+/// planes' reconstruction and the colour conversion are skipped, since the
+/// perceptual hash reads luma.
+pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, String> {
+    use zune_core::bytestream::ZCursor;
+    use zune_core::colorspace::ColorSpace;
+    use zune_core::options::DecoderOptions;
+    let opts = DecoderOptions::default()
+        .set_strict_mode(true)
+        .jpeg_set_out_colorspace(ColorSpace::Luma);
+    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), opts);
+    let pixels = dec.decode().map_err(|e| format!("{e:?}"))?;
+    let (w, h) = dec.dimensions().ok_or("no dimensions after decoding")?;
+    let w = u32::try_from(w).map_err(|_| "width too large")?;
+    let h = u32::try_from(h).map_err(|_| "height too large")?;
+    image::GrayImage::from_raw(w, h, pixels)
+        .ok_or_else(|| "decoded buffer has the wrong size".to_string())
+}
+
+/// The luma plane of an RGB image with JPEG's (BT.601) weights, so that a
+/// non-JPEG image hashes like a JPEG of the same pixels.
+fn luma_601(img: &image::RgbImage) -> image::GrayImage {
+    image::GrayImage::from_fn(img.width(), img.height(), |x, y| {
+        let p = img.get_pixel(x, y).0;
+        let y =
+            (299 * u32::from(p[0]) + 587 * u32::from(p[1]) + 114 * u32::from(p[2]) + 500) / 1000;
+        image::Luma([y as u8])
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::limits::Limits;
+    use std::io::Cursor;
+
+    fn png(w: u32, h: u32) -> Vec<u8> {
+        let img = image::RgbImage::from_pixel(w, h, image::Rgb([10, 20, 30]));
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn pixel_bound_is_checked_before_decoding() {
+        let bytes = png(40, 30);
+        let tight = Limits {
+            max_image_pixels: 40 * 30 - 1,
+            ..Limits::default()
+        };
+        let e = decode("a.png", &bytes, &tight).unwrap_err().to_string();
+        assert!(
+            e.starts_with(
+                "a.png: image: declares 40×30 = 1200 pixels, more than the limit of 1199"
+            ),
+            "{e}"
+        );
+        let exact = Limits {
+            max_image_pixels: 40 * 30,
+            ..Limits::default()
+        };
+        let img = decode("a.png", &bytes, &exact).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (40, 30));
+        assert_eq!(img.get_pixel(39, 29).0, [10, 20, 30]);
+    }
+
+    #[test]
+    fn a_header_declaring_a_huge_image_fails_without_decoding() {
+        // A PNG whose IHDR claims 100000 × 100000 (10^10 pixels) over a 1×1 body:
+        // the declared size is refused, whatever the body holds.
+        let mut bytes = png(1, 1);
+        // IHDR data starts at byte 16: width (BE u32), height (BE u32); fix its CRC.
+        bytes[16..20].copy_from_slice(&100_000u32.to_be_bytes());
+        bytes[20..24].copy_from_slice(&100_000u32.to_be_bytes());
+        let crc = crc32fast::hash(&bytes[12..29]);
+        bytes[29..33].copy_from_slice(&crc.to_be_bytes());
+        let e = decode("big.png", &bytes, &Limits::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("declares 100000×100000 = 10000000000 pixels"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_truncated_jpeg_is_an_error_not_a_grey_image() {
+        let img =
+            image::RgbImage::from_fn(64, 48, |x, y| image::Rgb([x as u8 * 4, y as u8 * 5, 90]));
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Jpeg).unwrap();
+        let bytes = out.into_inner();
+        assert_eq!(&bytes[bytes.len() - 2..], &[0xFF, 0xD9]);
+        let whole = decode("a.jpg", &bytes, &Limits::default()).unwrap();
+        assert_eq!((whole.width(), whole.height()), (64, 48));
+        let sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]).unwrap();
+        for cut in [bytes.len() - 2, (sos + bytes.len()) / 2] {
+            let e = decode("a.jpg", &bytes[..cut], &Limits::default())
+                .unwrap_err()
+                .to_string();
+            assert_eq!(
+                e,
+                "a.jpg: image: truncated JPEG: no end-of-image marker after the last scan"
+            );
+        }
+        // Trailing bytes after the end-of-image marker are allowed.
+        let mut padded = bytes.clone();
+        padded.extend([0u8; 16]);
+        assert!(decode("a.jpg", &padded, &Limits::default()).is_ok());
+    }
+
+    #[test]
+    fn garbage_and_empty_bytes_are_errors_naming_the_file() {
+        for bytes in [&b""[..], b"\xff\xd8\xff", b"not an image"] {
+            let e = decode("x.jpg", bytes, &Limits::default())
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("x.jpg: image: "), "{e}");
+        }
+    }
+
+    fn by_decoder(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
+        image::ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| e.to_string())?
+            .into_dimensions()
+            .map_err(|e| e.to_string())
+    }
+
+    fn encode(w: u32, h: u32, format: image::ImageFormat) -> Vec<u8> {
+        let img = image::RgbImage::from_fn(w, h, |x, y| image::Rgb([x as u8, y as u8, 7]));
+        let mut out = Cursor::new(Vec::new());
+        img.write_to(&mut out, format).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn header_sizes_agree_with_the_decoder() {
+        for (w, h) in [(1, 1), (150, 201), (600, 433), (1031, 77)] {
+            for f in [image::ImageFormat::Jpeg, image::ImageFormat::Png] {
+                let b = encode(w, h, f);
+                assert_eq!(quick_dimensions(&b), Some((w, h)), "{f:?}");
+                assert_eq!(by_decoder(&b), Ok((w, h)));
+                assert_eq!(dimensions(&b), Ok((w, h)));
+            }
+        }
+    }
+
+    #[test]
+    fn jpeg_segments_before_the_frame_are_skipped() {
+        let b = encode(321, 123, image::ImageFormat::Jpeg);
+        // An APP1 segment of 5000 bytes and two fill bytes after SOI.
+        let mut app1 = vec![0xFF, 0xFF, 0xFF, 0xE1];
+        app1.extend(5002u16.to_be_bytes());
+        app1.extend(std::iter::repeat_n(0xAB, 5000));
+        let mut spliced = b[..2].to_vec();
+        spliced.extend(&app1);
+        spliced.extend(&b[2..]);
+        // Fill bytes before a marker are legal; whichever path reads them, the size is right.
+        assert_eq!(dimensions(&spliced), Ok((321, 123)));
+        assert_eq!(by_decoder(&spliced), Ok((321, 123)));
+        let mut plain = b[..2].to_vec();
+        plain.extend(&app1[2..]);
+        plain.extend(&b[2..]);
+        assert_eq!(quick_dimensions(&plain), Some((321, 123)));
+        // Cut inside the APP1 segment: no answer here, and the decoder fails too.
+        assert_eq!(quick_dimensions(&spliced[..3000]), None);
+        assert!(dimensions(&spliced[..3000]).is_err());
+        assert!(dimensions(b"not an image").is_err());
+        assert!(dimensions(&[0xFF, 0xD8, 0xFF, 0xD9]).is_err());
+    }
+}
