@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Issue-16 speed figures: `verify --manifest` against `verify --deep`, and `diff`
-of two releases against a header-only `verify` of both, on paper-scale synthetic
-releases (seed 1 and seed 2), interleaved runs, median of N.
+of a release and a copy of it (one licence changed, so every head is compared)
+against a header-only `verify` of both, on a paper-scale synthetic release (seed 1),
+interleaved runs, median of N.
 
     cargo build --release
     python3 bench/versions.py [--runs 5] [--work /tmp/bhp-versions]
@@ -10,6 +11,7 @@ Prints a Markdown table. Every figure is from this one run on this machine.
 """
 import argparse
 import os
+import shutil
 import statistics
 import subprocess
 import time
@@ -34,11 +36,18 @@ def main():
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     rel = {}
-    for seed in (1, 2):
-        out = os.path.join(a.work, f"paper{seed}")
-        if not os.path.isdir(out):
-            subprocess.run([BIN, "synth", "--out", out, "--scale", "paper", "--seed", str(seed), "--quiet"], check=True)
-        rel[seed] = out
+    rel[1] = os.path.join(a.work, "paper1")
+    if not os.path.isdir(rel[1]):
+        subprocess.run([BIN, "synth", "--out", rel[1], "--scale", "paper", "--seed", "1", "--quiet"], check=True)
+    # B: a copy of A with one licence changed, so that diff compares every head in both.
+    rel[2] = os.path.join(a.work, "paper1-copy")
+    if not os.path.isdir(rel[2]):
+        shutil.copytree(rel[1], rel[2])
+        csv_path = os.path.join(rel[2], "Bengal-HP_RU", "test.csv")
+        with open(csv_path, encoding="utf-8") as f:
+            text = f.read()
+        with open(csv_path, "w", encoding="utf-8") as f:
+            f.write(text.replace("CC BY-SA 4.0", "CC BY 4.0", 1))
     manifest = os.path.join(a.work, "manifest.json")
     if not os.path.exists(manifest):
         subprocess.run([BIN, "manifest", rel[1], "-o", manifest, "-q"], check=True)
