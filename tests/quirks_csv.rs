@@ -51,11 +51,25 @@ fn figures(v: &Value) -> BTreeMap<String, (Value, Value)> {
 
 /// Asserts `root` verifies exactly as the clean mini release: exit 0, every check
 /// with the same status and figures (28 / 7 sources, 5 / 6 uploaders, 72 links).
-fn assert_reads_like_clean(root: &Path, extra: &[&str]) {
-    let (code, v) = verify_json(root, extra);
+/// Verify's figures equal the clean mini release's; returns the blank-row count
+/// `counts.source_images` reports beside them (`null` when none were skipped).
+fn assert_reads_like_clean(root: &Path, extra: &[&str]) -> Value {
+    let (code, mut v) = verify_json(root, extra);
     let (clean_code, clean) = verify_json(&mini(), &[]);
     assert_eq!(clean_code, 0);
     assert_eq!(code, 0, "{v:#}");
+    let mut blank = Value::Null;
+    for c in v["checks"].as_array_mut().unwrap() {
+        if c["id"] == "counts.source_images" {
+            if let Some(b) = c["actual"]
+                .as_object_mut()
+                .unwrap()
+                .remove("blank_rows_skipped")
+            {
+                blank = b;
+            }
+        }
+    }
     assert_eq!(figures(&v), figures(&clean));
     let f = figures(&v);
     let actual = |id: &str| f[id].1.clone();
@@ -64,6 +78,7 @@ fn assert_reads_like_clean(root: &Path, extra: &[&str]) {
     assert_eq!(actual("counts.uploaders")["train"], 5);
     assert_eq!(actual("counts.uploaders")["test"], 6);
     assert_eq!(actual("links.head_to_source")["linked"], 72);
+    blank
 }
 
 /// `stats --format json` split counts: [(sources, uploaders); train, test].
@@ -257,7 +272,8 @@ fn blank_rows_are_skipped_counted_and_keep_line_numbers() {
     // The fixture has rows spanning lines: line numbers are not row numbers.
     assert!(lines[27] > 31, "{lines:?}");
     std::fs::write(root.join("train.csv"), &text).unwrap();
-    assert_reads_like_clean(&root, &[]);
+    let blank = assert_reads_like_clean(&root, &[]);
+    assert_eq!(blank, serde_json::json!({"train": 5, "test": 0}));
     let m = Release::open(&root)
         .unwrap()
         .metadata(Split::Train)

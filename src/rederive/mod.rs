@@ -54,8 +54,8 @@ pub use summary::{
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use super::summary::*;
+    use super::*;
 
     #[test]
     fn medians_and_p95_agree_with_stats_to_the_bit() {

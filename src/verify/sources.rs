@@ -114,12 +114,30 @@ pub fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
         return out;
     }
     let rows = Split::ALL.map(|s| csvs.get(s).as_ref().map(|m| m.records.len()).unwrap_or(0));
-    out.push(compare(
+    let mut sources = compare(
         "counts.source_images",
         "source images (CSV rows)",
         [p.source_images.train, p.source_images.test],
         rows,
-    ));
+    );
+    // Rows whose fields are all empty (a spreadsheet's trailing `,,,,`) are no sources:
+    // skipped when parsing, counted here.
+    let blank = Split::ALL.map(|s| csvs.get(s).as_ref().map(|m| m.blank_rows).unwrap_or(0));
+    if blank.iter().any(|&b| b > 0) {
+        sources.message.push_str(&format!(
+            "; {} blank row(s) skipped (train {}, test {})",
+            blank[0] + blank[1],
+            blank[0],
+            blank[1]
+        ));
+        if let Some(a) = sources.actual.as_object_mut() {
+            a.insert(
+                "blank_rows_skipped".into(),
+                json!({"train": blank[0], "test": blank[1]}),
+            );
+        }
+    }
+    out.push(sources);
     match uploader_sets(csvs) {
         Ok(sets) => out.push(compare(
             "counts.uploaders",
