@@ -180,7 +180,7 @@ fn plus_two_degrees_yaw_on_folder_and_zip() {
         assert!(close(f(&m["geodesic"]["median"]), 2.0, 1e-6));
         let maev = maev_columns_yaw(&test, 2.0);
         assert!(
-            (f(&m["maev"]) - maev).abs() < 1e-6,
+            (f(&m["maev"]["mean"]) - maev).abs() < 1e-6,
             "{} vs {maev}",
             m["maev"]
         );
@@ -210,7 +210,7 @@ fn rows_variant_and_wrapping_across_180() {
     });
     let v = eval_json(&[s(&mini), s(&plus2), "--vectors", "rows", "--bootstrap", "0"]);
     let want = maev_rows_yaw(&test, 2.0);
-    assert!((f(&v["models"][0]["maev"]) - want).abs() < 1e-6);
+    assert!((f(&v["models"][0]["maev"]["mean"]) - want).abs() < 1e-6);
     assert!(
         (want - maev_columns_yaw(&test, 2.0)).abs() > 1e-3,
         "the variants differ here"
@@ -264,9 +264,13 @@ fn two_models_leaderboard_and_paired_bootstrap() {
         "--bootstrap",
         "300",
     ]);
-    assert_eq!(v["models"][0]["name"], "Bee");
-    assert!(close(f(&v["models"][0]["mae"]["pitch"]), 3.0, 1e-9));
-    assert!(close(f(&v["models"][0]["mae"]["mean"]), 1.0, 1e-9));
+    // The JSON lists the models as the tables do, best first, with their rank.
+    assert_eq!(v["models"][0]["name"], "Ay");
+    assert_eq!(v["models"][0]["rank"], 1);
+    assert_eq!(v["models"][1]["name"], "Bee");
+    assert_eq!(v["models"][1]["rank"], 2);
+    assert!(close(f(&v["models"][1]["mae"]["pitch"]), 3.0, 1e-9));
+    assert!(close(f(&v["models"][1]["mae"]["mean"]), 1.0, 1e-9));
     let pairs = v["pairs"].as_array().unwrap();
     assert_eq!(pairs.len(), 1);
     assert_eq!(pairs[0]["a"], "Bee");

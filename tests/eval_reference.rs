@@ -141,6 +141,9 @@ fn radians_file_scores_like_degrees_file() {
     )
     .unwrap();
     b.models[0].name = "model_c".into();
+    // The settings differ by design (radians); everything scored agrees.
+    assert!(b.settings.radians && !a.settings.radians);
+    b.settings.radians = false;
     assert_close(
         &serde_json::to_value(&b).unwrap(),
         &serde_json::to_value(&a).unwrap(),
@@ -150,7 +153,12 @@ fn radians_file_scores_like_degrees_file() {
     let exp = expected();
     assert_close(
         &serde_json::to_value(&b.models[0]).unwrap(),
-        &exp["scenarios"][0]["expected"]["models"][2],
+        exp["scenarios"][0]["expected"]["models"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["name"] == "model_c")
+            .unwrap(),
         "radians vs numpy",
     );
 }
@@ -170,11 +178,16 @@ fn json_shape_is_the_issue_s() {
         k.sort();
         k
     };
-    assert_eq!(keys(&v), ["models", "n_labels", "pairs", "split"]);
+    assert_eq!(
+        keys(&v),
+        ["models", "n_labels", "pairs", "settings", "split"]
+    );
     assert_eq!(v["split"], "test");
     assert_eq!(
         keys(&v["models"][0]),
         [
+            "abs_error",
+            "accuracy",
             "by_yaw_bin",
             "ci95",
             "dropped",
@@ -184,6 +197,7 @@ fn json_shape_is_the_issue_s() {
             "missing",
             "n",
             "name",
+            "rank",
             "wrap"
         ]
     );

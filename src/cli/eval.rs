@@ -6,9 +6,10 @@ use std::process::ExitCode;
 use anyhow::Result;
 use bengal_hp::eval::{
     default_model_names, evaluate, labels_from_release, read_predictions_limited, Cluster,
-    EvalOptions, InputForm, SplitSel, Vectors, Wrap,
+    EvalOptions, InputForm, Label, SplitSel, Vectors, Wrap, DEFAULT_THRESHOLDS,
 };
 use bengal_hp::Axis;
+use bengal_hp::Split;
 use clap::Args;
 
 use super::{emit, OutputArgs, ReleaseArgs};
@@ -33,6 +34,23 @@ use super::{emit, OutputArgs, ReleaseArgs};
 /// labelled image without a prediction (unless --allow-missing), an unknown image, a
 /// duplicate row, a value that is not a finite number, a missing column.
 ///
+/// Also per model: the per-axis median and standard deviation of |pred − label|,
+/// MAEV per vector (the three columns, or rows with --vectors rows), and accuracy
+/// within thresholds (--thresholds, default 5,10,15,20): the share of images whose
+/// largest axis error, and whose geodesic error, is within each. The JSON lists the
+/// models best first with their rank, and the settings the notes state.
+///
+/// Ground truth other than a release: --labels FILE.csv (image, yaw, pitch, roll in
+/// degrees, found by the same column rules as the predictions) scores the predictions
+/// against that file; then no release PATH is given, every positional argument is a
+/// predictions file, and --cluster uploader is refused (the file names no uploaders).
+/// --radians and --degrees apply to the labels file too; --negate and --pred-column
+/// only to the predictions.
+///
+/// --plot DIR writes the figures papers show, each as PNG and SVG, one line per model:
+/// eval_ced_mae and eval_ced_geodesic (cumulative error distributions: the share of
+/// images within each error) and eval_error_vs_yaw (mean MAE per 10° of label |yaw|).
+///
 /// Exit codes: 0 scored; 2 bad input (the message says what and where).
 ///
 /// Examples:
@@ -41,15 +59,32 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp eval Bengal-HP_RU runs/*/preds.csv --negate pitch
 ///   bengal-hp eval Bengal-HP_RU preds.csv --wrap 6drepnet --vectors rows --max-abs-angle 99
 ///   bengal-hp eval Bengal-HP_RU a.csv b.csv --cluster uploader --bootstrap 5000 --seed 7
+///   bengal-hp eval Bengal-HP_RU a.csv b.csv --thresholds 5,10,30 --plot figures/
+///   bengal-hp eval --labels aflw2000_labels.csv hopenet.csv 6drepnet.csv --max-abs-angle 99
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(
+    verbatim_doc_comment,
+    override_usage = "bengal-hp eval [OPTIONS] <PATH> <[NAME=]PRED.csv>...\n       \
+                      bengal-hp eval [OPTIONS] --labels <FILE.csv> <[NAME=]PRED.csv>..."
+)]
 pub struct EvalArgs {
-    /// The release: its folder or the .zip.
-    pub path: PathBuf,
-    /// Predictions CSV files, one per model; NAME=PATH names the model (default:
-    /// the shortest path suffix that tells the files apart, e.g. a/preds, b/preds).
-    #[arg(required = true, value_name = "[NAME=]PRED.csv")]
-    pub predictions: Vec<String>,
+    /// The release (its folder or the .zip), then the predictions CSV files, one per
+    /// model; NAME=PATH names the model (default: the shortest path suffix that tells
+    /// the files apart, e.g. a/preds, b/preds). With --labels, no release: every
+    /// argument is a predictions file.
+    #[arg(required = true, value_name = "PATH [NAME=]PRED.csv")]
+    pub inputs: Vec<String>,
+    /// Score against this labels CSV (image, yaw, pitch, roll, degrees) instead of a
+    /// release; then PATH is left out.
+    #[arg(long, value_name = "FILE.csv")]
+    pub labels: Option<PathBuf>,
+    /// Accuracy thresholds in degrees: the share of images whose largest axis error
+    /// (and whose geodesic error) is within each.
+    #[arg(long, value_name = "DEG,…", value_delimiter = ',', default_values_t = DEFAULT_THRESHOLDS)]
+    pub thresholds: Vec<f64>,
+    /// Write cumulative error curves and error against |yaw| into DIR (PNG and SVG).
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
     /// Which labels to score: test, train or all.
     #[arg(long, default_value = "test", value_name = "SPLIT")]
     pub split: SplitSel,
@@ -107,11 +142,43 @@ pub struct EvalArgs {
 }
 
 pub fn run(a: EvalArgs) -> Result<ExitCode> {
-    if !a.names.is_empty() && a.names.len() != a.predictions.len() {
+    #[cfg(not(feature = "plot"))]
+    if a.plot.is_some() {
+        anyhow::bail!(
+            "--plot needs the `plot` feature; this bengal-hp was built without it \
+             (rebuild with `cargo install bengal-hp --features plot`)"
+        );
+    }
+    // With --labels every positional is a predictions file; without, the first is the release.
+    let (path, predictions): (Option<PathBuf>, &[String]) = match &a.labels {
+        Some(_) => (None, &a.inputs),
+        None => {
+            if a.inputs.len() < 2 {
+                anyhow::bail!(
+                    "give the release (folder or .zip) and at least one predictions file, \
+                     or --labels FILE.csv to score against a labels file"
+                );
+            }
+            (Some(PathBuf::from(&a.inputs[0])), &a.inputs[1..])
+        }
+    };
+    if a.labels.is_some() && a.cluster == Cluster::Uploader {
+        anyhow::bail!(
+            "--cluster uploader needs a release's metadata; a --labels file names no uploaders \
+             (use --cluster image)"
+        );
+    }
+    if a.labels.is_some() && a.split == SplitSel::Train {
+        anyhow::bail!(
+            "--split train: a --labels file has no splits; its rows are scored as the test split \
+             (leave --split out)"
+        );
+    }
+    if !a.names.is_empty() && a.names.len() != predictions.len() {
         anyhow::bail!(
             "--name given {} time(s) for {} predictions file(s); give one per file, in order",
             a.names.len(),
-            a.predictions.len()
+            predictions.len()
         );
     }
     let mut negate = Vec::new();
@@ -150,14 +217,24 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         bootstrap: a.bootstrap,
         seed: a.seed,
         cluster: a.cluster,
+        thresholds: a.thresholds.clone(),
+        labels_file: a.labels.as_ref().map(|p| p.display().to_string()),
     };
-    // The release first: its files are named before a predictions file over the same bound.
-    let release = a.release.open(&a.path)?;
-    let labels = labels_from_release(&release)?;
-    let max_bytes = release.options().limits.max_entry_bytes;
+    let (labels, max_bytes) = match (&path, &a.labels) {
+        (Some(path), _) => {
+            // The release first: its files are named before a predictions file over the same bound.
+            let release = a.release.open(path)?;
+            let labels = labels_from_release(&release)?;
+            (labels, release.options().limits.max_entry_bytes)
+        }
+        (None, Some(file)) => {
+            let max_bytes = bengal_hp::limits::Limits::default().max_entry_bytes;
+            (read_labels_file(file, &opts, max_bytes)?, max_bytes)
+        }
+        (None, None) => unreachable!("a release path or --labels"),
+    };
     // NAME=PATH, unless the whole argument is an existing file (a name may hold `=`).
-    let given: Vec<(Option<String>, PathBuf)> = a
-        .predictions
+    let given: Vec<(Option<String>, PathBuf)> = predictions
         .iter()
         .map(|arg| match arg.split_once('=') {
             Some((n, p)) if !n.is_empty() && !std::path::Path::new(arg).exists() => {
@@ -179,6 +256,41 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         models.push((name, read_predictions_limited(p, &opts, max_bytes)?));
     }
     let report = evaluate(&labels, a.split, &models, &opts)?;
+    #[cfg(feature = "plot")]
+    if let Some(dir) = &a.plot {
+        let written = bengal_hp::render::plot::write_eval_plots(&report, dir, a.out.force)?;
+        if !a.out.quiet {
+            eprintln!("wrote {} figures into {}", written.len(), dir.display());
+        }
+    }
     emit(&report, &a.out)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The rows of a `--labels` file, read by the predictions parser (same column rules,
+/// same checks), as test-split labels without uploaders. Only the unit flags apply.
+fn read_labels_file(
+    file: &std::path::Path,
+    opts: &EvalOptions,
+    max_bytes: u64,
+) -> Result<Vec<Label>> {
+    let label_opts = EvalOptions {
+        radians: opts.radians,
+        degrees: opts.degrees,
+        ..Default::default()
+    };
+    let rows = read_predictions_limited(file, &label_opts, max_bytes)?;
+    if rows.rows.is_empty() {
+        anyhow::bail!("{}: the labels file has no rows", file.display());
+    }
+    Ok(rows
+        .rows
+        .into_iter()
+        .map(|r| Label {
+            image: bengal_hp::names::basename(&r.image).to_string(),
+            split: Split::Test,
+            pose: r.pose,
+            uploader: None,
+        })
+        .collect())
 }

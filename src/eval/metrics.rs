@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::report::{Mae, YawBin};
+use super::report::{AbsSpread, Mae, Maev, PerAxis, Within, YawBin};
 use super::{Vectors, Wrap};
 use crate::pose::EulerAngles;
 
@@ -22,6 +22,8 @@ pub struct SampleErrors {
     pub geodesic: f64,
     /// The mean angle between corresponding columns (or rows) of the two matrices.
     pub vector: f64,
+    /// The angle between each pair of corresponding columns (or rows): first, second, third.
+    pub vectors: [f64; 3],
 }
 
 /// The per-axis error of a difference `d = pred − label` under `wrap`.
@@ -62,18 +64,19 @@ pub fn vector_angle_deg(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
 
 /// The mean angle between corresponding columns (or rows) of two rotation matrices.
 pub fn vector_error_deg(a: &Matrix3<f64>, b: &Matrix3<f64>, vectors: Vectors) -> f64 {
-    let sum: f64 = (0..3)
-        .map(|k| match vectors {
-            Vectors::Columns => {
-                vector_angle_deg(&a.column(k).into_owned(), &b.column(k).into_owned())
-            }
-            Vectors::Rows => vector_angle_deg(
-                &a.row(k).transpose().into_owned(),
-                &b.row(k).transpose().into_owned(),
-            ),
-        })
-        .sum();
-    sum / 3.0
+    let v = vector_errors_deg(a, b, vectors);
+    (v[0] + v[1] + v[2]) / 3.0
+}
+
+/// The angle between each pair of corresponding columns (or rows) of two rotation matrices.
+pub fn vector_errors_deg(a: &Matrix3<f64>, b: &Matrix3<f64>, vectors: Vectors) -> [f64; 3] {
+    [0, 1, 2].map(|k| match vectors {
+        Vectors::Columns => vector_angle_deg(&a.column(k).into_owned(), &b.column(k).into_owned()),
+        Vectors::Rows => vector_angle_deg(
+            &a.row(k).transpose().into_owned(),
+            &b.row(k).transpose().into_owned(),
+        ),
+    })
 }
 
 /// All errors of `pred` against `label`.
@@ -94,11 +97,13 @@ pub fn sample_errors(
     }
     let rp = pred.to_matrix();
     let rg = label.to_matrix();
+    let each = vector_errors_deg(&rp, &rg, vectors);
     SampleErrors {
         abs,
         wrapped,
         geodesic: geodesic_deg(&rp, &rg),
-        vector: vector_error_deg(&rp, &rg, vectors),
+        vector: (each[0] + each[1] + each[2]) / 3.0,
+        vectors: each,
     }
 }
 
@@ -139,6 +144,72 @@ pub fn mae(errors: impl IntoIterator<Item = [f64; 3]>) -> Mae {
         n += 1;
     }
     Mae::from_axes(s.map(|v| if n == 0 { f64::NAN } else { v / n as f64 }))
+}
+
+/// The population standard deviation (numpy's `std`, `ddof = 0`), two-pass; NaN when empty.
+pub fn std_dev(values: &[f64]) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    let m = mean(values.iter().copied());
+    let ss: f64 = values.iter().map(|v| (v - m) * (v - m)).sum();
+    (ss / values.len() as f64).sqrt()
+}
+
+/// The share of `values` that are `<= threshold` (NaN when empty).
+pub fn share_within(values: &[f64], threshold: f64) -> f64 {
+    if values.is_empty() {
+        return f64::NAN;
+    }
+    values.iter().filter(|&&v| v <= threshold).count() as f64 / values.len() as f64
+}
+
+/// Per-axis median and standard deviation of the plain absolute errors.
+pub fn abs_error_spread(errors: &[SampleErrors]) -> AbsSpread {
+    let axis = |k: usize| -> Vec<f64> { errors.iter().map(|e| e.abs[k]).collect() };
+    let (p, y, r) = (axis(0), axis(1), axis(2));
+    AbsSpread {
+        median: PerAxis {
+            pitch: median(p.clone()),
+            yaw: median(y.clone()),
+            roll: median(r.clone()),
+        },
+        std: PerAxis {
+            pitch: std_dev(&p),
+            yaw: std_dev(&y),
+            roll: std_dev(&r),
+        },
+    }
+}
+
+/// Accuracy within each threshold: the share of images whose largest plain axis error,
+/// and whose geodesic error, is at most the threshold (degrees).
+pub fn accuracy(errors: &[SampleErrors], thresholds: &[f64]) -> Vec<Within> {
+    let max_axis: Vec<f64> = errors
+        .iter()
+        .map(|e| e.abs[0].max(e.abs[1]).max(e.abs[2]))
+        .collect();
+    let geo: Vec<f64> = errors.iter().map(|e| e.geodesic).collect();
+    thresholds
+        .iter()
+        .map(|&t| Within {
+            threshold: t,
+            max_axis: share_within(&max_axis, t),
+            geodesic: share_within(&geo, t),
+        })
+        .collect()
+}
+
+/// MAEV per vector and their mean.
+pub fn maev(errors: &[SampleErrors], vectors: Vectors) -> Maev {
+    let v = [0, 1, 2].map(|k| mean(errors.iter().map(|e| e.vectors[k])));
+    Maev {
+        vectors,
+        v1: v[0],
+        v2: v[1],
+        v3: v[2],
+        mean: mean(errors.iter().map(|e| e.vector)),
+    }
 }
 
 /// The bin of `|yaw|` (an index into [`YAW_BIN_EDGES`]).

@@ -40,12 +40,17 @@ use crate::sample::Split;
 pub use bootstrap::Draws;
 pub use from_release::{labels_from_release, labels_from_release_with};
 pub use matching::{basename, stem};
-pub use options::{Cluster, EvalOptions, SplitSel, Vectors, Wrap, MAX_BOOTSTRAP};
+pub use options::{
+    Cluster, EvalOptions, SplitSel, Vectors, Wrap, DEFAULT_THRESHOLDS, MAX_BOOTSTRAP,
+};
 pub use predictions::{
     default_model_names, parse_predictions, read_predictions, read_predictions_from_reader,
     read_predictions_limited, PredictionRow, Predictions, IMAGE_ALIASES,
 };
-pub use report::{EvalReport, Geodesic, Mae, MaeCi, ModelReport, PairReport, Settings, YawBin};
+pub use report::{
+    AbsSpread, EvalReport, Geodesic, Mae, MaeCi, Maev, ModelCurves, ModelReport, PairReport,
+    PerAxis, Settings, Within, YawBin,
+};
 pub use rotation::InputForm;
 
 use metrics::SampleErrors;
@@ -110,6 +115,15 @@ fn validate(opts: &EvalOptions, models: &[(String, Predictions)]) -> Result<()> 
         return Err(Error::Invalid(format!(
             "bootstrap: at most {MAX_BOOTSTRAP} resamples, got {}",
             opts.bootstrap
+        )));
+    }
+    if let Some(t) = opts
+        .thresholds
+        .iter()
+        .find(|t| !(t.is_finite() && **t >= 0.0))
+    {
+        return Err(Error::Invalid(format!(
+            "thresholds must be finite numbers of degrees, at least 0; got {t}"
         )));
     }
     if models.is_empty() {
@@ -219,6 +233,7 @@ fn run(
     }
 
     let mut model_reports = Vec::with_capacity(models.len());
+    let mut curves = Vec::with_capacity(models.len());
     for (m, (name, _)) in models.iter().enumerate() {
         let s = &scored[m];
         let yaw_labels: Vec<f64> = s
@@ -226,7 +241,17 @@ fn run(
             .iter()
             .map(|&k| labels[selected[k]].pose.yaw)
             .collect();
+        curves.push(ModelCurves {
+            abs_yaw: yaw_labels.iter().map(|y| y.abs()).collect(),
+            mae: s
+                .errors
+                .iter()
+                .map(|e| (e.abs[0] + e.abs[1] + e.abs[2]) / 3.0)
+                .collect(),
+            geodesic: s.errors.iter().map(|e| e.geodesic).collect(),
+        });
         model_reports.push(ModelReport {
+            rank: 0,
             name: name.clone(),
             n: s.items.len(),
             missing: s.missing,
@@ -242,7 +267,9 @@ fn run(
                 mean: metrics::mean(s.errors.iter().map(|e| e.geodesic)),
                 median: metrics::median(s.errors.iter().map(|e| e.geodesic).collect()),
             },
-            maev: metrics::mean(s.errors.iter().map(|e| e.vector)),
+            abs_error: metrics::abs_error_spread(&s.errors),
+            accuracy: metrics::accuracy(&s.errors, &opts.thresholds),
+            maev: metrics::maev(&s.errors, opts.vectors),
             by_yaw_bin: metrics::yaw_bins(&yaw_labels, &s.errors),
         });
     }
@@ -273,12 +300,25 @@ fn run(
         }
     }
 
+    // Models in the order of the tables, best first, with their rank.
+    let order = report::rank_order(&model_reports);
+    let mut sorted = Vec::with_capacity(order.len());
+    let mut sorted_curves = Vec::with_capacity(order.len());
+    for (rank, &m) in order.iter().enumerate() {
+        let mut r = model_reports[m].clone();
+        r.rank = rank + 1;
+        sorted.push(r);
+        sorted_curves.push(std::mem::take(&mut curves[m]));
+    }
+
     Ok(EvalReport {
         split,
         n_labels: selected.len(),
-        models: model_reports,
+        models: sorted,
         pairs,
+        curves: sorted_curves,
         settings: Settings {
+            labels: opts.labels_file.clone().unwrap_or_else(|| "release".into()),
             radians: opts.radians,
             negate: opts.negate.clone(),
             wrap: opts.wrap,
@@ -293,6 +333,7 @@ fn run(
                 Draws::Given(_) => None,
             },
             cluster: opts.cluster,
+            thresholds: opts.thresholds.clone(),
         },
     })
 }

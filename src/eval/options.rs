@@ -206,7 +206,14 @@ pub struct EvalOptions {
     pub seed: u64,
     /// What the bootstrap resamples.
     pub cluster: Cluster,
+    /// Thresholds (degrees) of the accuracy shares; default 5, 10, 15, 20.
+    pub thresholds: Vec<f64>,
+    /// The labels file, when the labels are not a release's (said in the report's settings).
+    pub labels_file: Option<String>,
 }
+
+/// The default accuracy thresholds, degrees.
+pub const DEFAULT_THRESHOLDS: [f64; 4] = [5.0, 10.0, 15.0, 20.0];
 
 impl Default for EvalOptions {
     fn default() -> Self {
@@ -223,6 +230,8 @@ impl Default for EvalOptions {
             bootstrap: 1000,
             seed: 0,
             cluster: Cluster::Image,
+            thresholds: DEFAULT_THRESHOLDS.to_vec(),
+            labels_file: None,
         }
     }
 }

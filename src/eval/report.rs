@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::{Cluster, SplitSel, Vectors, Wrap};
-use crate::render::{fmt_f, Report, TableData};
+use crate::render::{fmt_f, fmt_pct, Report, TableData};
 
 /// MAE per axis and the mean of the three, degrees.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -52,6 +52,63 @@ pub struct Geodesic {
     pub median: f64,
 }
 
+/// One value per axis, degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PerAxis {
+    /// Yaw.
+    pub yaw: f64,
+    /// Pitch.
+    pub pitch: f64,
+    /// Roll.
+    pub roll: f64,
+}
+
+/// Per-axis median and standard deviation (numpy's `std`, `ddof = 0`) of `|pred − label|`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AbsSpread {
+    /// Median per axis.
+    pub median: PerAxis,
+    /// Population standard deviation per axis.
+    pub std: PerAxis,
+}
+
+/// The share of scored images within one threshold.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Within {
+    /// The threshold, degrees.
+    pub threshold: f64,
+    /// Share (0–1) of images whose largest plain axis error is at most the threshold.
+    pub max_axis: f64,
+    /// Share (0–1) of images whose geodesic error is at most the threshold.
+    pub geodesic: f64,
+}
+
+/// MAEV per vector and their mean, degrees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Maev {
+    /// Which vectors of the rotation matrices were compared: `columns` or `rows`.
+    pub vectors: Vectors,
+    /// Mean angle between the first columns (rows).
+    pub v1: f64,
+    /// Mean angle between the second columns (rows).
+    pub v2: f64,
+    /// Mean angle between the third columns (rows).
+    pub v3: f64,
+    /// `(v1 + v2 + v3) / 3`.
+    pub mean: f64,
+}
+
+/// The per-image errors of one model, for the figures (not serialised).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ModelCurves {
+    /// `|label yaw|` of each scored image.
+    pub abs_yaw: Vec<f64>,
+    /// The mean of the three plain axis errors of each image.
+    pub mae: Vec<f64>,
+    /// The geodesic error of each image.
+    pub geodesic: Vec<f64>,
+}
+
 /// The MAE of the images whose label `|yaw|` lies in `[lo, hi)`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct YawBin {
@@ -68,6 +125,8 @@ pub struct YawBin {
 /// One model's scores.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModelReport {
+    /// 1 for the lowest mean MAE (the order of the tables and of `models`).
+    pub rank: usize,
     /// The model's name.
     pub name: String,
     /// Images scored.
@@ -87,8 +146,13 @@ pub struct ModelReport {
     pub ci95: MaeCi,
     /// Geodesic error.
     pub geodesic: Geodesic,
-    /// Mean angle between corresponding matrix vectors (columns: TriNet's MAEV; rows: VMAE).
-    pub maev: f64,
+    /// Per-axis median and standard deviation of the plain absolute error.
+    pub abs_error: AbsSpread,
+    /// Accuracy within each threshold (largest axis error and geodesic error).
+    pub accuracy: Vec<Within>,
+    /// Angle between corresponding matrix vectors (columns: TriNet's MAEV; rows: VMAE),
+    /// per vector and their mean.
+    pub maev: Maev,
     /// Plain MAE by label `|yaw|`: `[0, 30)`, `[30, 60)`, `[60, 90)`, `[90, ∞)`.
     pub by_yaw_bin: Vec<YawBin>,
 }
@@ -120,9 +184,11 @@ pub struct PairReport {
     pub flip_share: f64,
 }
 
-/// How the evaluation was run (shown in the notes; not part of the JSON).
-#[derive(Debug, Clone, PartialEq)]
+/// How the evaluation was run (the notes under the tables, and `settings` in the JSON).
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Settings {
+    /// Where the labels came from: `release`, or the labels file given.
+    pub labels: String,
     /// Predictions were read as radians.
     pub radians: bool,
     /// Predicted axes whose sign was flipped when read.
@@ -139,6 +205,8 @@ pub struct Settings {
     pub seed: Option<u64>,
     /// What the bootstrap resampled.
     pub cluster: Cluster,
+    /// Thresholds of the accuracy columns, degrees.
+    pub thresholds: Vec<f64>,
 }
 
 /// The result of [`crate::eval::evaluate`].
@@ -148,28 +216,36 @@ pub struct EvalReport {
     pub split: SplitSel,
     /// Labelled images in the split (before the angle filter).
     pub n_labels: usize,
-    /// One entry per model, in input order.
+    /// One entry per model, best first (by mean MAE, as the tables; see [`ModelReport::rank`]).
     pub models: Vec<ModelReport>,
     /// One entry per pair of models `(i, j)`, `i < j` in input order.
     pub pairs: Vec<PairReport>,
-    /// The options used (not serialised).
-    #[serde(skip)]
+    /// The options used.
     pub settings: Settings,
+    /// Per-image errors of each model, in the order of `models` (for the figures).
+    #[serde(skip)]
+    pub curves: Vec<ModelCurves>,
 }
 
 impl EvalReport {
     /// Model indices sorted by mean MAE, best first (ties and NaN keep input order, NaN last).
+    /// [`crate::eval::evaluate`] already stores the models in this order.
     pub fn ranking(&self) -> Vec<usize> {
-        let mut idx: Vec<usize> = (0..self.models.len()).collect();
-        idx.sort_by(|&a, &b| {
-            let (x, y) = (self.models[a].mae.mean, self.models[b].mae.mean);
-            match (x.is_nan(), y.is_nan()) {
-                (false, false) => x.total_cmp(&y),
-                (a, b) => a.cmp(&b),
-            }
-        });
-        idx
+        rank_order(&self.models)
     }
+}
+
+/// Indices of `models` sorted by mean MAE, best first (ties keep input order, NaN last).
+pub fn rank_order(models: &[ModelReport]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..models.len()).collect();
+    idx.sort_by(|&a, &b| {
+        let (x, y) = (models[a].mae.mean, models[b].mae.mean);
+        match (x.is_nan(), y.is_nan()) {
+            (false, false) => x.total_cmp(&y),
+            (a, b) => a.cmp(&b),
+        }
+    });
+    idx
 }
 
 fn interval(v: [f64; 2]) -> String {
@@ -206,6 +282,10 @@ impl Report for EvalReport {
                 Vectors::Rows => "VMAE (rows)".into(),
             },
         ]);
+        let vec_name = match self.settings.vectors {
+            Vectors::Columns => "column",
+            Vectors::Rows => "row",
+        };
         let title = format!(
             "Leaderboard: {} split, {} labelled images (degrees)",
             self.split.name(),
@@ -232,9 +312,66 @@ impl Report for EvalReport {
             row.extend([
                 fmt_f(r.geodesic.mean, 2),
                 fmt_f(r.geodesic.median, 2),
-                fmt_f(r.maev, 2),
+                fmt_f(r.maev.mean, 2),
             ]);
             board.push(row);
+        }
+
+        let mut spread = TableData::new(
+            Some(&format!(
+                "Absolute error per axis: median and standard deviation; {} per {vec_name} (degrees)",
+                match self.settings.vectors {
+                    Vectors::Columns => "MAEV",
+                    Vectors::Rows => "VMAE",
+                }
+            )),
+            [
+                "model".to_string(),
+                "median yaw".into(),
+                "median pitch".into(),
+                "median roll".into(),
+                "std yaw".into(),
+                "std pitch".into(),
+                "std roll".into(),
+                format!("{vec_name} 1"),
+                format!("{vec_name} 2"),
+                format!("{vec_name} 3"),
+            ],
+        );
+        for &m in &self.ranking() {
+            let r = &self.models[m];
+            let (md, sd) = (r.abs_error.median, r.abs_error.std);
+            spread.push([
+                r.name.clone(),
+                fmt_f(md.yaw, 2),
+                fmt_f(md.pitch, 2),
+                fmt_f(md.roll, 2),
+                fmt_f(sd.yaw, 2),
+                fmt_f(sd.pitch, 2),
+                fmt_f(sd.roll, 2),
+                fmt_f(r.maev.v1, 2),
+                fmt_f(r.maev.v2, 2),
+                fmt_f(r.maev.v3, 2),
+            ]);
+        }
+
+        let mut acc_header = vec!["model".to_string()];
+        for t in &self.settings.thresholds {
+            acc_header.push(format!("max axis ≤ {t}°"));
+        }
+        for t in &self.settings.thresholds {
+            acc_header.push(format!("geodesic ≤ {t}°"));
+        }
+        let mut acc = TableData::new(
+            Some("Accuracy within thresholds (share of images)"),
+            acc_header,
+        );
+        for &m in &self.ranking() {
+            let r = &self.models[m];
+            let mut row = vec![r.name.clone()];
+            row.extend(r.accuracy.iter().map(|w| fmt_pct(w.max_axis, 1)));
+            row.extend(r.accuracy.iter().map(|w| fmt_pct(w.geodesic, 1)));
+            acc.push(row);
         }
 
         let mut bins_header = vec!["model".to_string()];
@@ -258,7 +395,11 @@ impl Report for EvalReport {
             bins.push(row);
         }
 
-        let mut out = vec![board, bins];
+        let mut out = vec![board, spread];
+        if !self.settings.thresholds.is_empty() {
+            out.push(acc);
+        }
+        out.push(bins);
         if !self.pairs.is_empty() {
             let mut pairs = TableData::new(
                 Some("Paired bootstrap of mean MAE (a − b)"),
@@ -317,6 +458,9 @@ impl Report for EvalReport {
                     100.0 * r.coverage()
                 ));
             }
+        }
+        if s.labels != "release" {
+            notes.push(format!("Labels read from {} (not a release).", s.labels));
         }
         if s.radians {
             notes.push("Predictions were read in radians.".into());

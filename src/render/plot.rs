@@ -618,3 +618,219 @@ fn draw_uploaders<DB: DrawingBackend>(
     }
     root.present().map_err(s)
 }
+
+// ------------------------------------------------------------------ eval figures
+
+/// Size of each `eval` figure.
+const EVAL_SIZE: (u32, u32) = (900, 560);
+
+/// Width of the `|yaw|` bins of `eval_error_vs_yaw`, degrees.
+pub const EVAL_YAW_BIN: f64 = 10.0;
+
+/// One line of a line chart: the model's name and its points.
+type Line = (String, Vec<(f64, f64)>);
+
+/// The cumulative distribution of `errors` as a step curve in percent: at each distinct
+/// error, the share of images with an error at most that value (starts at `(0, share of zeros)`).
+pub fn cumulative_curve(errors: &[f64]) -> Vec<(f64, f64)> {
+    let mut v: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
+    v.sort_by(f64::total_cmp);
+    let n = v.len() as f64;
+    let mut out = vec![(0.0, 0.0)];
+    let mut i = 0;
+    while i < v.len() {
+        let x = v[i];
+        while i < v.len() && v[i] == x {
+            i += 1;
+        }
+        let (px, py) = *out.last().unwrap_or(&(0.0, 0.0));
+        if x > px {
+            out.push((x, py));
+        }
+        out.push((x, 100.0 * i as f64 / n));
+    }
+    out
+}
+
+/// The mean of `values` per bin of `keys` of width `width` starting at 0: `(bin centre, mean)`
+/// for every bin that holds an image.
+pub fn binned_means(keys: &[f64], values: &[f64], width: f64) -> Vec<(f64, f64)> {
+    let mut sums: std::collections::BTreeMap<u64, (f64, usize)> = Default::default();
+    for (k, v) in keys.iter().zip(values) {
+        if k.is_finite() && v.is_finite() {
+            let b = (k / width).floor().max(0.0) as u64;
+            let e = sums.entry(b).or_insert((0.0, 0));
+            e.0 += v;
+            e.1 += 1;
+        }
+    }
+    sums.into_iter()
+        .map(|(b, (s, n))| ((b as f64 + 0.5) * width, s / n as f64))
+        .collect()
+}
+
+/// Writes the figures of an [`crate::eval::EvalReport`] into `dir` (created if missing),
+/// each as PNG and SVG, one line per model named in the legend: `eval_ced_mae` and
+/// `eval_ced_geodesic` (cumulative error distributions) and `eval_error_vs_yaw` (mean MAE
+/// per 10° of label `|yaw|`). Returns the paths written. Like [`write_plots`], nothing is
+/// written when a target exists and `force` is false.
+pub fn write_eval_plots(
+    report: &crate::eval::EvalReport,
+    dir: &Path,
+    force: bool,
+) -> Result<Vec<PathBuf>> {
+    ensure_font()?;
+    let names: Vec<String> = report.models.iter().map(|m| m.name.clone()).collect();
+    let lines = |f: &dyn Fn(&crate::eval::ModelCurves) -> Vec<(f64, f64)>| -> Vec<Line> {
+        names
+            .iter()
+            .cloned()
+            .zip(report.curves.iter().map(f))
+            .collect()
+    };
+    let split = report.split.name();
+    let figures_spec: Vec<(&str, String, &str, &str, Vec<Line>)> = vec![
+        (
+            "eval_ced_mae",
+            format!("Cumulative error: mean of the three axis errors ({split})"),
+            "mean absolute error of yaw, pitch, roll (degrees)",
+            "share of images within (%)",
+            lines(&|c| cumulative_curve(&c.mae)),
+        ),
+        (
+            "eval_ced_geodesic",
+            format!("Cumulative error: geodesic ({split})"),
+            "geodesic error (degrees)",
+            "share of images within (%)",
+            lines(&|c| cumulative_curve(&c.geodesic)),
+        ),
+        (
+            "eval_error_vs_yaw",
+            format!("Mean MAE by label |yaw|, {EVAL_YAW_BIN}° bins ({split})"),
+            "label |yaw| (degrees)",
+            "mean MAE (degrees)",
+            lines(&|c| binned_means(&c.abs_yaw, &c.mae, EVAL_YAW_BIN)),
+        ),
+    ];
+    let mut figures: Vec<(String, Vec<u8>)> = Vec::new();
+    for (stem, title, xd, yd, data) in &figures_spec {
+        let cdf = stem.starts_with("eval_ced");
+        let png = render_png(EVAL_SIZE, |r| draw_lines(&r, title, xd, yd, data, cdf))
+            .map_err(|m| output(&dir.join(format!("{stem}.png")), m))?;
+        let svg = render_svg(EVAL_SIZE, |r| draw_lines(&r, title, xd, yd, data, cdf))
+            .map_err(|m| output(&dir.join(format!("{stem}.svg")), m))?;
+        figures.push((format!("{stem}.png"), png));
+        figures.push((format!("{stem}.svg"), svg.into_bytes()));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), e))?;
+    if !force {
+        for (name, _) in &figures {
+            let p = dir.join(name);
+            if p.exists() {
+                return Err(output(&p, "exists; not overwritten (use --force)".into()));
+            }
+        }
+    }
+    let mut written = Vec::new();
+    for (name, bytes) in &figures {
+        let p = dir.join(name);
+        crate::output::write_atomic(&p, bytes, force)?;
+        written.push(p);
+    }
+    Ok(written)
+}
+
+/// A line per model on one chart; `percent` fixes the y range to 0–100.
+fn draw_lines<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    lines: &[Line],
+    percent: bool,
+) -> DrawResult {
+    root.fill(&WHITE).map_err(s)?;
+    let pts = lines.iter().flat_map(|(_, p)| p.iter());
+    let (mut xmax, mut ymax) = (0.0f64, 0.0f64);
+    for &(x, y) in pts {
+        xmax = xmax.max(x);
+        ymax = ymax.max(y);
+    }
+    // CED: the x axis stops where every model has reached 100% (at most 60°, as papers show).
+    let xmax = if percent {
+        xmax.clamp(1.0, 60.0)
+    } else {
+        xmax.max(1.0)
+    };
+    let ymax = if percent { 100.0 } else { ymax.max(1.0) * 1.1 };
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, (FONT, 20))
+        .margin(16)
+        .x_label_area_size(46)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..xmax, 0.0..ymax)
+        .map_err(s)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FONT, 14))
+        .axis_desc_style((FONT, 15))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .light_line_style(RGBColor(244, 244, 244))
+        .draw()
+        .map_err(s)?;
+    for (i, (name, points)) in lines.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let clipped: Vec<(f64, f64)> = points.iter().copied().filter(|(x, _)| *x <= xmax).collect();
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                clipped,
+                color.stroke_width(2),
+            )))
+            .map_err(s)?
+            .label(name.clone())
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(if percent {
+            SeriesLabelPosition::LowerRight
+        } else {
+            SeriesLabelPosition::UpperLeft
+        })
+        .margin(12)
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(160, 160, 160))
+        .label_font((FONT, 15))
+        .draw()
+        .map_err(s)?;
+    root.present().map_err(s)
+}
+
+#[cfg(test)]
+mod eval_plot_tests {
+    use super::*;
+
+    #[test]
+    fn cumulative_and_binned() {
+        let c = cumulative_curve(&[2.0, 1.0, 2.0, 4.0]);
+        assert_eq!(
+            c,
+            vec![
+                (0.0, 0.0),
+                (1.0, 0.0),
+                (1.0, 25.0),
+                (2.0, 25.0),
+                (2.0, 75.0),
+                (4.0, 75.0),
+                (4.0, 100.0)
+            ]
+        );
+        let b = binned_means(&[1.0, 9.0, 15.0], &[2.0, 4.0, 10.0], 10.0);
+        assert_eq!(b, vec![(5.0, 3.0), (15.0, 10.0)]);
+    }
+}
