@@ -162,6 +162,17 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
             (Some(PathBuf::from(&a.inputs[0])), &a.inputs[1..])
         }
     };
+    if a.labels.is_some() {
+        if let Some(r) = predictions.iter().find(|p| {
+            let path = std::path::Path::new(p);
+            path.is_dir() || bengal_hp::names::has_extension(p, &["zip"])
+        }) {
+            anyhow::bail!(
+                "{r}: a release, but --labels replaces the release; give either the release \
+                 (PATH) or --labels FILE.csv, then the predictions files"
+            );
+        }
+    }
     if a.labels.is_some() && a.cluster == Cluster::Uploader {
         anyhow::bail!(
             "--cluster uploader needs a release's metadata; a --labels file names no uploaders \

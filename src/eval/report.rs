@@ -286,11 +286,18 @@ impl Report for EvalReport {
             Vectors::Columns => "column",
             Vectors::Rows => "row",
         };
-        let title = format!(
-            "Leaderboard: {} split, {} labelled images (degrees)",
-            self.split.name(),
-            self.n_labels
-        );
+        let title = if self.settings.labels == "release" {
+            format!(
+                "Leaderboard: {} split, {} labelled images (degrees)",
+                self.split.name(),
+                self.n_labels
+            )
+        } else {
+            format!(
+                "Leaderboard: {}, {} labelled images (degrees)",
+                self.settings.labels, self.n_labels
+            )
+        };
         let mut board = TableData::new(Some(&title), header);
         for (rank, &m) in self.ranking().iter().enumerate() {
             let r = &self.models[m];
