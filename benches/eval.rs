@@ -2,7 +2,10 @@
 //!
 //! Run: `cargo bench --bench eval` (release profile). Prints the time to parse the three
 //! prediction CSVs and the time of `evaluate` (image and uploader bootstrap), best and
-//! median of several runs.
+//! median of several runs. `evaluate` computes every metric (MAE, wrapped MAE, geodesic,
+//! MAEV per vector, per-axis median and standard deviation, accuracy within the default
+//! thresholds, |yaw| bins, per-image curves); the budget is 1 s per evaluation, and the
+//! bench exits 1 when the median exceeds it.
 
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
@@ -98,6 +101,11 @@ fn main() {
             t_eval.push(t.elapsed());
         }
         let r = report.expect("ran");
+        let median = {
+            let mut t = t_eval.clone();
+            t.sort();
+            t[t.len() / 2]
+        };
         println!(
             "evaluate {MODELS} models x {IMAGES} images x {} resamples (cluster {}): {}  [{} threads; m0 MAE {:.3}, CI {:.3}..{:.3}]",
             o.bootstrap,
@@ -108,5 +116,22 @@ fn main() {
             r.models[0].ci95.mean[0],
             r.models[0].ci95.mean[1],
         );
+        let m = &r.models[0];
+        println!(
+            "  {}: MAEV {:.3} ({:.3}, {:.3}, {:.3}); median |yaw err| {:.3}, std {:.3}; within 10° (max axis) {:.1}%, (geodesic) {:.1}%",
+            m.name,
+            m.maev.mean,
+            m.maev.v1,
+            m.maev.v2,
+            m.maev.v3,
+            m.abs_error.median.yaw,
+            m.abs_error.std.yaw,
+            100.0 * m.accuracy[1].max_axis,
+            100.0 * m.accuracy[1].geodesic,
+        );
+        if median > Duration::from_secs(1) {
+            eprintln!("over budget: median {median:?} > 1 s");
+            std::process::exit(1);
+        }
     }
 }
