@@ -290,7 +290,9 @@ fn read_labels_file(
         degrees: opts.degrees,
         ..Default::default()
     };
-    let rows = read_predictions_limited(file, &label_opts, max_bytes)?;
+    // The parser speaks of predictions; say that this file holds the labels.
+    let rows = read_predictions_limited(file, &label_opts, max_bytes)
+        .map_err(|e| anyhow::anyhow!("the --labels file (read as image,yaw,pitch,roll): {e}"))?;
     if rows.rows.is_empty() {
         anyhow::bail!("{}: the labels file has no rows", file.display());
     }
