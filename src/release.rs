@@ -399,6 +399,22 @@ impl Release {
         self.splits.get(&split).unwrap_or(&EMPTY)
     }
 
+    /// The one list of heads: every head image of `splits` as (split, file name),
+    /// in the order given, each split's images sorted by name.
+    pub fn images_of<'a>(
+        &'a self,
+        splits: &'a [Split],
+    ) -> impl Iterator<Item = (Split, &'a str)> + 'a {
+        splits
+            .iter()
+            .flat_map(move |&s| self.files(s).images.iter().map(move |i| (s, i.as_str())))
+    }
+
+    /// [`Release::images_of`] both splits, train first.
+    pub fn images(&self) -> impl Iterator<Item = (Split, &str)> + '_ {
+        self.images_of(&Split::ALL)
+    }
+
     /// Required layout pieces that are missing (root-relative).
     pub fn missing(&self) -> &[String] {
         &self.missing

@@ -294,10 +294,7 @@ pub fn show_grid(
         Some(s) => vec![s],
         None => Split::ALL.to_vec(),
     };
-    let work: Vec<(Split, &str)> = splits
-        .iter()
-        .flat_map(|&s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
-        .collect();
+    let work: Vec<(Split, &str)> = release.images_of(&splits).collect();
     let want_score = opts.filter == GridFilter::Disagreement;
     let cands: Vec<Candidate> = work
         .par_iter()

@@ -130,11 +130,11 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
                 columns: a.sheet_columns,
                 tile_px: a.tile.unwrap_or(256),
             };
-            let total: usize = Split::ALL
-                .iter()
-                .filter(|s| a.split.is_none_or(|x| x == **s))
-                .map(|s| release.files(*s).images.len())
-                .sum();
+            let splits: Vec<Split> = Split::ALL
+                .into_iter()
+                .filter(|s| a.split.is_none_or(|x| x == *s))
+                .collect();
+            let total = release.images_of(&splits).count();
             let bar = super::progress_bar(total as u64, a.quiet, "choosing");
             let grid = show_grid(&release, &schema, &opts, &|| {
                 if let Some(b) = &bar {

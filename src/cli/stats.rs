@@ -62,10 +62,7 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     bengal_hp::stats::Bins::new(opts.bin_width)?;
     let release = a.release.open(&a.path)?;
     let schema = release.detect_schema()?;
-    let n: usize = bengal_hp::Split::ALL
-        .iter()
-        .map(|s| release.files(*s).images.len())
-        .sum();
+    let n = release.images().count();
     let bar = progress_bar(
         n as u64,
         a.out.quiet || a.out.format == FormatArg::Json,

@@ -29,10 +29,7 @@ pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Ve
         release.metadata(Split::Test)?.records,
     ];
     let index = SourceIndex::new(&recs);
-    let work: Vec<(Split, &str)> = Split::ALL
-        .into_iter()
-        .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
-        .collect();
+    let work: Vec<(Split, &str)> = release.images().collect();
     for split in Split::ALL {
         if release.files(split).images.is_empty() {
             return Err(Error::Invalid(format!(

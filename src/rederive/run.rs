@@ -43,10 +43,7 @@ pub fn rederive_schema(release: &Release, points: PointSet) -> Result<Schema> {
 /// The samples `rederive` visits: every image of both splits, train first, in file-name
 /// order.
 pub fn rederive_samples(release: &Release) -> Vec<(Split, &str)> {
-    Split::ALL
-        .into_iter()
-        .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
-        .collect()
+    release.images().collect()
 }
 
 /// Whether a row's failure reason says its annotation is missing or unreadable (no

@@ -109,10 +109,7 @@ pub fn stats_inputs(
 ) -> StatsInputs {
     let (recs, mut unreadable) = read_metadata(release);
     let index = SourceIndex::new(&recs);
-    let work: Vec<(Split, &str)> = Split::ALL
-        .into_iter()
-        .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
-        .collect();
+    let work: Vec<(Split, &str)> = release.images().collect();
     let per_image: Vec<(HeadRecord, Vec<Unreadable>)> = work
         .par_iter()
         .map(|&(split, image)| {

@@ -333,10 +333,7 @@ fn order_finding(signs: &[FileSigns], schema: &Schema) -> Option<Finding> {
 /// out (the commands report them).
 pub fn release_findings(release: &Release, schema: &Schema) -> Vec<Finding> {
     use rayon::prelude::*;
-    let work: Vec<(Split, &str)> = Split::ALL
-        .into_iter()
-        .flat_map(|s| release.files(s).images.iter().map(move |i| (s, i.as_str())))
-        .collect();
+    let work: Vec<(Split, &str)> = release.images().collect();
     let n = work.len();
     let picked: Vec<(Split, &str)> = work
         .into_iter()
