@@ -95,22 +95,7 @@ pub fn write_plots(report: &StatsReport, dir: &Path, force: bool) -> Result<Vec<
         Canvas::Svg(r) => draw_uploaders(&r, report),
     })?;
 
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), e))?;
-    if !force {
-        for (name, _) in &figures {
-            let p = dir.join(name);
-            if p.exists() {
-                return Err(output(&p, "exists; not overwritten (use --force)".into()));
-            }
-        }
-    }
-    let mut written = Vec::new();
-    for (name, bytes) in &figures {
-        let p = dir.join(name);
-        crate::output::write_atomic(&p, bytes, force)?;
-        written.push(p);
-    }
-    Ok(written)
+    write_figures(dir, &figures, force)
 }
 
 fn output(path: &Path, message: String) -> Error {
@@ -722,22 +707,7 @@ pub fn write_eval_plots(
         figures.push((format!("{stem}.png"), png));
         figures.push((format!("{stem}.svg"), svg.into_bytes()));
     }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), e))?;
-    if !force {
-        for (name, _) in &figures {
-            let p = dir.join(name);
-            if p.exists() {
-                return Err(output(&p, "exists; not overwritten (use --force)".into()));
-            }
-        }
-    }
-    let mut written = Vec::new();
-    for (name, bytes) in &figures {
-        let p = dir.join(name);
-        crate::output::write_atomic(&p, bytes, force)?;
-        written.push(p);
-    }
-    Ok(written)
+    write_figures(dir, &figures, force)
 }
 
 /// A line per model on one chart; `percent` fixes the y range to 0–100.
@@ -809,6 +779,27 @@ fn draw_lines<DB: DrawingBackend>(
         .draw()
         .map_err(s)?;
     root.present().map_err(s)
+}
+
+/// Writes rendered figures into `dir` (created if needed), each atomically; without
+/// `force` nothing is written when any of them exists already.
+fn write_figures(dir: &Path, figures: &[(String, Vec<u8>)], force: bool) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), e))?;
+    if !force {
+        for (name, _) in figures {
+            let p = dir.join(name);
+            if p.exists() {
+                return Err(output(&p, "exists; not overwritten (use --force)".into()));
+            }
+        }
+    }
+    let mut written = Vec::new();
+    for (name, bytes) in figures {
+        let p = dir.join(name);
+        crate::output::write_atomic(&p, bytes, force)?;
+        written.push(p);
+    }
+    Ok(written)
 }
 
 #[cfg(test)]
