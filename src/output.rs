@@ -1,16 +1,161 @@
 //! Writing outputs safely: to a temporary file in the same folder, then renamed
-//! into place, and never over an existing file unless asked to.
+//! into place, and never over an existing file unless asked to. An output is
+//! never written inside the release being read ([`refuse_inside`]), and a target
+//! that is not a regular file (a device, a FIFO, `/dev/stdout`) is written
+//! through, never renamed over.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::{Error, Result};
 
+/// The absolute, link-free form of `path`, which need not exist: the nearest
+/// existing ancestor is canonicalised and the rest appended. `None` when even
+/// that cannot be resolved, or the rest climbs (`..`) out of a missing folder.
+fn resolve(path: &Path) -> Option<PathBuf> {
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return Some(p);
+    }
+    let abs = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir().ok()?.join(path)
+    };
+    let mut rest: Vec<&std::ffi::OsStr> = Vec::new();
+    let mut base = abs.as_path();
+    loop {
+        if let Ok(b) = std::fs::canonicalize(base) {
+            let mut out = b;
+            for c in rest.iter().rev() {
+                out.push(c);
+            }
+            return Some(out);
+        }
+        let name = base.file_name()?;
+        if Path::new(name)
+            .components()
+            .any(|c| c == Component::ParentDir)
+        {
+            return None;
+        }
+        rest.push(name);
+        base = base.parent()?;
+    }
+}
+
+/// Refuses an output that would land inside the release being read: `release`
+/// is its root folder or its zip archive, `out` the file or folder to write
+/// (which need not exist yet; links are resolved, so a link pointing into the
+/// release is refused too). A folder release refuses every path at or under
+/// its root; a zip refuses the archive itself. This holds with or without
+/// `--force`: the release is never written to.
+pub fn refuse_inside(release: &Path, out: &Path) -> Result<()> {
+    let Some(root) = resolve(release) else {
+        return Ok(());
+    };
+    // An output whose place cannot be resolved fails when it is written.
+    let Some(target) = resolve(out) else {
+        return Ok(());
+    };
+    let inside = if root.is_dir() {
+        target.starts_with(&root)
+    } else {
+        target == root
+    };
+    if !inside {
+        return Ok(());
+    }
+    let what = if root.is_dir() {
+        format!("is inside the release being read ({})", root.display())
+    } else {
+        format!("is the release archive being read ({})", root.display())
+    };
+    Err(Error::Output {
+        path: out.display().to_string(),
+        message: format!(
+            "{what}; the release is never written to, not even with --force: write the output elsewhere"
+        ),
+    })
+}
+
+/// Opens an existing non-regular file (a device, a FIFO, a terminal) for
+/// writing without blocking on the open (a FIFO with no reader fails instead
+/// of hanging), then turns blocking back on for the writes.
+#[cfg(unix)]
+fn open_through(path: &Path) -> std::io::Result<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    use std::os::unix::io::AsRawFd;
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    // SAFETY: fcntl on a descriptor this function owns, with plain integer flags.
+    unsafe {
+        let fd = f.as_raw_fd();
+        let flags = libc::fcntl(fd, libc::F_GETFL);
+        if flags >= 0 {
+            libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK);
+        }
+    }
+    Ok(f)
+}
+
+#[cfg(not(unix))]
+fn open_through(path: &Path) -> std::io::Result<std::fs::File> {
+    std::fs::OpenOptions::new().write(true).open(path)
+}
+
 /// Writes `bytes` to `path` through a temporary file in the same folder, so
 /// a reader never sees a half-written file. Without `force` an existing file
 /// is left alone and [`Error::Output`] returned.
+///
+/// A target that exists and is not a regular file is never renamed over: a
+/// device, FIFO or terminal (`/dev/stdout`, `/dev/null`) is written through,
+/// with or without `force`; a folder is refused; a symbolic link to a regular
+/// file is resolved and its target is the file written (the temporary file
+/// goes beside the target, and the link stays a link); a dangling link is refused.
 pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
+    if let Ok(link) = std::fs::symlink_metadata(path) {
+        match std::fs::metadata(path) {
+            Err(_) => {
+                return Err(Error::Output {
+                    path: path.display().to_string(),
+                    message: "is a symbolic link to nothing; not replaced (name a file)".into(),
+                })
+            }
+            Ok(m) if m.is_dir() => {
+                return Err(Error::Output {
+                    path: path.display().to_string(),
+                    message: "is a folder; name a file".into(),
+                })
+            }
+            Ok(m) if !m.is_file() => {
+                let mut f = open_through(path).map_err(|e| Error::io(path.display(), e))?;
+                return f
+                    .write_all(bytes)
+                    .and_then(|()| f.flush())
+                    .map_err(|e| Error::io(path.display(), e));
+            }
+            Ok(_) if link.file_type().is_symlink() => {
+                let real = std::fs::canonicalize(path).map_err(|e| Error::io(path.display(), e))?;
+                if !force {
+                    return Err(Error::Output {
+                        path: path.display().to_string(),
+                        message: "already exists; not overwritten (pass --force to overwrite)"
+                            .into(),
+                    });
+                }
+                return write_regular(&real, bytes, true);
+            }
+            Ok(_) => {}
+        }
+    }
+    write_regular(path, bytes, force)
+}
+
+/// [`write_atomic`] for a path that is a regular file or does not exist.
+fn write_regular(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -61,6 +206,74 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_output_inside_the_release_is_refused() {
+        let d = tempfile::tempdir().unwrap();
+        let root = d.path().join("Bengal-HP_RU");
+        std::fs::create_dir_all(root.join("train")).unwrap();
+        let zip = d.path().join("rel.zip");
+        std::fs::write(&zip, b"PK").unwrap();
+        for out in [
+            root.join("report.json"),
+            root.join("train/new/deeper.png"),
+            root.join("train/../x.csv"),
+            root.clone(),
+        ] {
+            let e = refuse_inside(&root, &out).unwrap_err().to_string();
+            assert!(e.contains("is inside the release being read"), "{e}");
+        }
+        assert!(refuse_inside(&root, &d.path().join("report.json")).is_ok());
+        assert!(refuse_inside(&root, &d.path().join("Bengal-HP_RU2/x")).is_ok());
+        let e = refuse_inside(&zip, &d.path().join("./rel.zip"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("is the release archive being read"), "{e}");
+        assert!(refuse_inside(&zip, &d.path().join("rel.zip.json")).is_ok());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_into_the_release_is_refused() {
+        let d = tempfile::tempdir().unwrap();
+        let root = d.path().join("rel");
+        std::fs::create_dir(&root).unwrap();
+        std::fs::write(root.join("train.csv"), b"x").unwrap();
+        std::os::unix::fs::symlink(root.join("train.csv"), d.path().join("out.csv")).unwrap();
+        std::os::unix::fs::symlink(&root, d.path().join("dir")).unwrap();
+        assert!(refuse_inside(&root, &d.path().join("out.csv")).is_err());
+        assert!(refuse_inside(&root, &d.path().join("dir/new.json")).is_err());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn force_never_renames_over_a_link_or_a_device() {
+        let d = tempfile::tempdir().unwrap();
+        let real = d.path().join("real.json");
+        std::fs::write(&real, b"old").unwrap();
+        let link = d.path().join("link.json");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        assert!(write_atomic(&link, b"new", false).is_err());
+        write_atomic(&link, b"new", true).unwrap();
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read(&real).unwrap(), b"new");
+        let dangling = d.path().join("dangling.json");
+        std::os::unix::fs::symlink(d.path().join("nothing"), &dangling).unwrap();
+        let e = write_atomic(&dangling, b"x", true).unwrap_err().to_string();
+        assert!(e.contains("symbolic link to nothing"), "{e}");
+        // A device is written through, with or without --force, and stays a device.
+        write_atomic(Path::new("/dev/null"), b"x", false).unwrap();
+        write_atomic(Path::new("/dev/null"), b"x", true).unwrap();
+        assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
+        assert_eq!(
+            std::fs::read_dir(d.path()).unwrap().count(),
+            3,
+            "no temp file left"
+        );
+    }
 
     #[test]
     fn refuses_to_overwrite_without_force() {

@@ -153,6 +153,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     };
     // The release first: its files are named before a predictions file over the same bound.
     let release = a.release.open(&a.path)?;
+    super::refuse_outputs_in(&release, &a.path, &[a.out.output.as_deref()])?;
     let labels = labels_from_release(&release)?;
     let max_bytes = release.options().limits.max_entry_bytes;
     // NAME=PATH, unless the whole argument is an existing file (a name may hold `=`).

@@ -38,11 +38,18 @@ pub fn run(a: InspectArgs) -> Result<ExitCode> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
         && a.path.is_file();
+    if is_npz {
+        if let Some(out) = &a.out.output {
+            bengal_hp::output::refuse_inside(&a.path, out)?;
+        }
+    }
     let report = if is_npz {
         let opts = a.release.open_options()?;
         inspect_npz_file(&a.path, &opts.schema, opts.limits.max_entry_bytes)?
     } else {
-        inspect_release(&a.release.open(&a.path)?)?
+        let release = a.release.open(&a.path)?;
+        super::refuse_outputs_in(&release, &a.path, &[a.out.output.as_deref()])?;
+        inspect_release(&release)?
     };
     emit(&report, &a.out)?;
     Ok(if report.is_clean() {

@@ -56,6 +56,7 @@ pub enum ManifestFormat {
 
 pub fn run(a: ManifestArgs) -> Result<ExitCode> {
     let release = a.release.open(&a.path)?;
+    super::refuse_outputs_in(&release, &a.path, &[a.output.as_deref()])?;
     let bar = progress_bar(release.file_paths().count() as u64, a.quiet, "digesting");
     let m = bengal_hp::manifest::build(&release, &|n| {
         if let Some(b) = &bar {

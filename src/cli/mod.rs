@@ -269,6 +269,31 @@ pub fn print_findings(found: &[bengal_hp::verify::plausible::Finding], quiet: bo
     found.iter().any(|f| f.status == Status::Fail)
 }
 
+/// Refuses every output path in `outs` that lies inside the release opened
+/// from `given` (its root folder, or the zip archive itself), through
+/// [`bengal_hp::output::refuse_inside`]: with or without `--force`.
+pub fn refuse_outputs_in(
+    release: &Release,
+    given: &std::path::Path,
+    outs: &[Option<&std::path::Path>],
+) -> Result<()> {
+    let root = if release.is_zip() {
+        given.to_path_buf()
+    } else {
+        std::path::Path::new(release.location()).join(release.root_prefix())
+    };
+    for out in outs.iter().flatten() {
+        bengal_hp::output::refuse_inside(&root, out)?;
+    }
+    Ok(())
+}
+
+/// True when `path` is an existing regular file (or a link to one): a device
+/// such as `/dev/stdout` is written through, so it does not count as existing.
+pub fn exists_as_file(path: &std::path::Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| m.is_file())
+}
+
 /// Prints (or writes) a report as the output flags ask.
 pub fn emit<R: Report>(report: &R, out: &OutputArgs) -> Result<()> {
     let text = render(report, out.format.into());

@@ -168,15 +168,20 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
         bail!("--tolerance must be a finite number of degrees >= 0");
     }
     let opts = options(&a)?;
+    let release = a.release.open(&a.path)?;
+    super::refuse_outputs_in(
+        &release,
+        &a.path,
+        &[a.out.as_deref(), a.output.output.as_deref()],
+    )?;
     if let Some(p) = &a.out {
-        if p.exists() && !a.output.force {
+        if super::exists_as_file(p) && !a.output.force {
             bail!(
                 "{}: already exists; not overwritten (pass --force to overwrite)",
                 p.display()
             );
         }
     }
-    let release = a.release.open(&a.path)?;
     let pb = progress_bar(rederive_samples(&release).len() as u64, &a.output);
     let tick = |n: u64| {
         if let Some(pb) = &pb {

@@ -104,7 +104,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             a.out.display()
         );
     }
-    if !a.force && a.out.exists() {
+    if !a.force && super::exists_as_file(&a.out) {
         anyhow::bail!(
             "{}: already exists; not overwritten (pass --force to overwrite)",
             a.out.display()
@@ -116,6 +116,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
     let filter_text = a.filter.as_deref().unwrap_or("random");
     let filter: GridFilter = filter_text.parse().map_err(anyhow::Error::msg)?;
     let release = a.release.open(&a.path)?;
+    super::refuse_outputs_in(&release, &a.path, &[Some(a.out.as_path())])?;
     let schema = release.detect_schema()?;
     let found = bengal_hp::verify::plausible::release_findings(&release, &schema);
     let misread = super::print_findings(&found, a.quiet);

@@ -61,6 +61,11 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     // Checked before the release is read.
     bengal_hp::stats::Bins::new(opts.bin_width)?;
     let release = a.release.open(&a.path)?;
+    super::refuse_outputs_in(
+        &release,
+        &a.path,
+        &[a.plot.as_deref(), a.out.output.as_deref()],
+    )?;
     let schema = release.detect_schema()?;
     let n: usize = bengal_hp::Split::ALL
         .iter()

@@ -80,6 +80,7 @@ pub fn run(a: VerifyArgs) -> Result<ExitCode> {
         None => None,
     };
     let release = a.release.open(&a.path)?;
+    super::refuse_outputs_in(&release, &a.path, &[a.out.output.as_deref()])?;
     let quiet = a.out.quiet || a.out.format == FormatArg::Json;
     let bar = progress_bar(scan_len(&release), quiet, "verifying");
     let report = verify::verify(

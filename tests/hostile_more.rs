@@ -1,0 +1,135 @@
+//! More hostile inputs (issue 17): outputs aimed into the release, non-regular
+//! files and links leaving the release. Each run is bounded in time and address
+//! space by `harness::run_cli` (see docs/robustness.md).
+
+// Runs the binary under `sh -c 'ulimit -v …'` and makes FIFOs and links: Unix only.
+#![cfg(unix)]
+
+mod common;
+mod harness;
+
+use std::path::Path;
+
+use common::{mini_copy, zip_dir};
+use harness::*;
+
+fn args(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+/// Every output flag, as `(args, out)` with `{r}` for the release and `{o}` for the output.
+const OUTPUT_FLAGS: &[&[&str]] = &[
+    &["verify", "{r}", "-o", "{o}"],
+    &["inspect", "{r}", "-o", "{o}"],
+    &["stats", "{r}", "-o", "{o}"],
+    &["stats", "{r}", "--plot", "{o}"],
+    &["show", "{r}", "--grid", "2", "--out", "{o}.png"],
+    &["rederive", "{r}", "--out", "{o}"],
+    &["diff", "{r}", "{r}", "--out", "{o}"],
+    &["diff", "{r}", "{r}", "-o", "{o}"],
+    &["manifest", "{r}", "-o", "{o}"],
+];
+
+fn fill_in(cmd: &[&str], release: &Path, out: &Path, force: bool) -> Vec<String> {
+    let mut v: Vec<String> = cmd
+        .iter()
+        .map(|a| {
+            a.replace("{r}", &release.display().to_string())
+                .replace("{o}", &out.display().to_string())
+        })
+        .collect();
+    if force {
+        v.push("--force".into());
+    }
+    v
+}
+
+#[test]
+fn outputs_inside_the_release_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let zip = d.path().join("rel.zip");
+    zip_dir(&root, &zip, "Bengal-HP_RU/");
+    let before = files_of(&root);
+    let zip_bytes = std::fs::read(&zip).unwrap();
+    for cmd in OUTPUT_FLAGS {
+        for force in [false, true] {
+            // Into the folder (a new file, and over an existing one with --force).
+            for out in [root.join("report"), root.join("train.csv")] {
+                let out = if cmd.iter().any(|a| a.ends_with(".png")) {
+                    out.with_extension("")
+                } else {
+                    out
+                };
+                let r = run_cli(&fill_in(cmd, &root, &out, force), d.path());
+                r.assert_sane(&[2]);
+                assert!(
+                    r.stderr.contains("is inside the release being read"),
+                    "{}\n{}",
+                    r.line,
+                    r.stderr
+                );
+            }
+            // Over the archive itself (`verify rel.zip -o rel.zip --force`).
+            if !cmd.iter().any(|a| a.ends_with(".png") || *a == "--plot") {
+                let r = run_cli(&fill_in(cmd, &zip, &zip, force), d.path());
+                r.assert_sane(&[2]);
+                assert!(
+                    r.stderr.contains("is the release archive being read"),
+                    "{}\n{}",
+                    r.line,
+                    r.stderr
+                );
+            }
+        }
+    }
+    assert_eq!(files_of(&root), before, "the release folder changed");
+    assert_eq!(std::fs::read(&zip).unwrap(), zip_bytes, "the zip changed");
+    // Outside the release the same output is written.
+    let out = d.path().join("report.json");
+    let r = run_cli(&fill_in(OUTPUT_FLAGS[0], &zip, &out, false), d.path());
+    r.assert_sane(&[0, 1]);
+    assert!(out.is_file());
+}
+
+#[test]
+fn force_writes_through_dev_stdout_and_never_renames_over_a_link() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    // /dev/stdout (a link to the run's stdout file) is written through.
+    let r = run_cli(
+        &args(&[
+            "inspect",
+            root.to_str().unwrap(),
+            "-o",
+            "/dev/stdout",
+            "--force",
+        ]),
+        d.path(),
+    );
+    r.assert_sane(&[0, 1]);
+    assert!(r.stdout.contains("train"), "{}", r.stdout);
+    assert!(Path::new("/dev/stdout").exists());
+    // A link to a regular file outside: its target is replaced, the link stays.
+    let real = d.path().join("real.json");
+    std::fs::write(&real, b"old").unwrap();
+    let link = d.path().join("link.json");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let line = args(&[
+        "inspect",
+        root.to_str().unwrap(),
+        "-o",
+        link.to_str().unwrap(),
+    ]);
+    let r = run_cli(&line, d.path());
+    r.assert_sane(&[2]);
+    assert!(r.stderr.contains("already exists"), "{}", r.stderr);
+    let mut forced = line.clone();
+    forced.push("--force".into());
+    run_cli(&forced, d.path()).assert_sane(&[0, 1]);
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert_ne!(std::fs::read(&real).unwrap(), b"old");
+}
