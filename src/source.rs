@@ -207,6 +207,51 @@ pub fn read_file_limited(full: &Path, limit: u64) -> Result<Vec<u8>> {
     read_limited(f, limit, len, &full.display().to_string())
 }
 
+/// Opens a file of a folder release for reading, confirming after the open
+/// (fstat) that it is a regular file: a FIFO, socket or device put in a
+/// listed file's place is refused, and the open itself does not block on a
+/// FIFO (`O_NONBLOCK`, which has no effect on a regular file's reads).
+fn open_regular(full: &Path) -> Result<(File, u64)> {
+    let mut opts = std::fs::OpenOptions::new();
+    opts.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        opts.custom_flags(libc::O_NONBLOCK);
+    }
+    let f = opts.open(full).map_err(|e| Error::io(full.display(), e))?;
+    let meta = f.metadata().map_err(|e| Error::io(full.display(), e))?;
+    if !meta.is_file() {
+        return Err(Error::Invalid(format!(
+            "{}: {} (not read)",
+            full.display(),
+            not_regular(&meta.file_type())
+        )));
+    }
+    Ok((f, meta.len()))
+}
+
+/// What a file that is neither a regular file nor a folder is, for messages.
+fn not_regular(t: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO (named pipe), not a regular file";
+        }
+        if t.is_socket() {
+            return "a socket, not a regular file";
+        }
+        if t.is_block_device() || t.is_char_device() {
+            return "a device, not a regular file";
+        }
+    }
+    if t.is_symlink() {
+        return "a symbolic link to nothing";
+    }
+    "not a regular file"
+}
+
 /// An absolute name (`/x`, `\\x`, `C:x`) or one with a `..` component. The
 /// zip crate's `enclosed_name` accepts both when they stay inside the archive
 /// (it drops the root and resolves `a/../b`); a release has no reason to hold
@@ -228,12 +273,39 @@ pub struct DirSource {
 }
 
 impl DirSource {
-    /// Lists every regular file under `root`, following symbolic links; a link
-    /// loop is recorded as a listing issue, not followed. Litter is set aside.
+    /// Lists every regular file under `root`, following symbolic links that
+    /// stay inside it; a link loop, a link leaving `root` (to a file or a
+    /// folder: not read, not walked) and a FIFO, socket or device (or a link
+    /// to one) are recorded as listing issues and left out. Litter is set aside.
     pub fn open(root: &Path, limits: &Limits) -> Result<Self> {
         let mut files = Collector::default();
         let mut issues = Vec::new();
-        for item in walkdir::WalkDir::new(root).follow_links(true) {
+        let mut leaving = Vec::new();
+        let canon_root = std::fs::canonicalize(root).map_err(|e| Error::io(root.display(), e))?;
+        let walk = walkdir::WalkDir::new(root)
+            .follow_links(true)
+            .into_iter()
+            .filter_entry(|e| {
+                if e.depth() == 0 || !e.path_is_symlink() {
+                    return true;
+                }
+                match std::fs::canonicalize(e.path()) {
+                    Ok(target) if target.starts_with(&canon_root) => true,
+                    Ok(target) => {
+                        leaving.push(ListingIssue {
+                            path: e.path().display().to_string(),
+                            problem: format!(
+                                "symbolic link leaving the release (to {}; not followed)",
+                                target.display()
+                            ),
+                        });
+                        false
+                    }
+                    // A dangling link: reported below as not a regular file.
+                    Err(_) => true,
+                }
+            });
+        for item in walk {
             let item = match item {
                 Ok(i) => i,
                 Err(e) => {
@@ -251,6 +323,12 @@ impl DirSource {
                 }
             };
             if !item.file_type().is_file() {
+                if !item.file_type().is_dir() {
+                    issues.push(ListingIssue {
+                        path: item.path().display().to_string(),
+                        problem: format!("{} (skipped)", not_regular(&item.file_type())),
+                    });
+                }
                 continue;
             }
             let rel = match item.path().strip_prefix(root) {
@@ -290,6 +368,8 @@ impl DirSource {
                 Collector::nfc_collision_message(&a, &b)
             )));
         }
+        issues.extend(leaving);
+        issues.sort_by(|a, b| a.path.cmp(&b.path));
         // A folder cannot hold one path twice, and NFC collisions were refused
         // above, so nothing is dropped.
         let (entries, _) = Listing::new(files.entries);
@@ -312,6 +392,21 @@ impl DirSource {
             .unwrap_or(path);
         self.root.join(raw)
     }
+
+    /// The file on disk of a listed path, opened and confirmed regular; a path
+    /// the listing left out is refused with why it was left out.
+    fn open_listed(&self, path: &str) -> Result<(PathBuf, File, u64)> {
+        let full = self.full_path(path);
+        if !self.entries.contains_key(path) {
+            let shown = full.display().to_string();
+            return Err(match self.issues.iter().find(|i| i.path == shown) {
+                Some(i) => Error::Invalid(format!("{shown}: {}", i.problem)),
+                None => Error::io(shown, std::io::ErrorKind::NotFound.into()),
+            });
+        }
+        let (f, len) = open_regular(&full)?;
+        Ok((full, f, len))
+    }
 }
 
 impl Source for DirSource {
@@ -332,11 +427,17 @@ impl Source for DirSource {
         self.full_path(path).display().to_string()
     }
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
-        read_file_limited(&self.full_path(path), limit)
+        let (full, f, len) = self.open_listed(path)?;
+        if len > limit {
+            return Err(Error::Invalid(format!(
+                "{}: {len} bytes, more than the limit of {limit} (raise it with --max-entry-bytes)",
+                full.display()
+            )));
+        }
+        read_limited(f, limit, len, &full.display().to_string())
     }
     fn read_prefix(&self, path: &str, max: u64) -> Result<Vec<u8>> {
-        let full = self.full_path(path);
-        let f = File::open(&full).map_err(|e| Error::io(full.display(), e))?;
+        let (full, f, _) = self.open_listed(path)?;
         let mut buf = Vec::new();
         f.take(max)
             .read_to_end(&mut buf)

@@ -133,3 +133,118 @@ fn force_writes_through_dev_stdout_and_never_renames_over_a_link() {
         .is_symlink());
     assert_ne!(std::fs::read(&real).unwrap(), b"old");
 }
+
+/// Runs every subcommand of `harness::SUBCOMMANDS` on `release`; each must end
+/// by itself within the caps, exit 1 or 2 when `fails` (else 0 or 1), and
+/// never print `never` (text the release must not leak).
+fn every_subcommand(release: &Path, fails: bool, never: Option<&str>) -> Vec<Run> {
+    let out = tempfile::tempdir().unwrap();
+    let mut runs = Vec::new();
+    for sub in SUBCOMMANDS {
+        let r = run_cli(&fill(sub.args, release, out.path()), out.path());
+        if fails && sub.checks.contains(&Aspect::Csv) {
+            r.assert_sane(&[1, 2]);
+        } else {
+            r.assert_sane(&[0, 1, 2]);
+        }
+        if let Some(text) = never {
+            assert!(
+                !r.all().contains(text),
+                "{}: leaked {text}\n{}",
+                r.line,
+                r.all()
+            );
+        }
+        runs.push(r);
+    }
+    runs
+}
+
+fn inspect_json(release: &Path) -> String {
+    let out = tempfile::tempdir().unwrap();
+    let r = run_cli(
+        &args(&["inspect", release.to_str().unwrap(), "--format", "json"]),
+        out.path(),
+    );
+    r.assert_sane(&[1]);
+    r.stdout
+}
+
+#[test]
+fn a_fifo_named_train_csv_does_not_hang() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    std::fs::remove_file(root.join("train.csv")).unwrap();
+    let c = std::ffi::CString::new(root.join("train.csv").to_str().unwrap()).unwrap();
+    // SAFETY: mkfifo on a NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+    let runs = every_subcommand(&root, true, None);
+    for r in runs.iter().filter(|r| r.line.contains(" verify ")) {
+        assert!(
+            r.all()
+                .contains("train.csv: a FIFO (named pipe), not a regular file (skipped)"),
+            "{}\n{}",
+            r.line,
+            r.all()
+        );
+    }
+    assert!(inspect_json(&root).contains("a FIFO (named pipe), not a regular file (skipped)"));
+}
+
+#[test]
+fn train_csv_linked_to_dev_zero_is_not_read() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    std::fs::remove_file(root.join("train.csv")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", root.join("train.csv")).unwrap();
+    for r in every_subcommand(&root, true, None) {
+        // Reading 256 MiB of zeros takes far longer than listing the mini release.
+        assert!(
+            !r.all().contains("larger than the limit"),
+            "{}\n{}",
+            r.line,
+            r.all()
+        );
+    }
+    assert!(inspect_json(&root)
+        .contains("train.csv: symbolic link leaving the release (to /dev/zero; not followed)"));
+}
+
+#[test]
+fn a_csv_linked_outside_the_release_is_not_read() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let secret = d.path().join("secret.csv");
+    std::fs::write(&secret, "SECRET_TOKEN,x\n1,2\n").unwrap();
+    std::fs::remove_file(root.join("test.csv")).unwrap();
+    std::os::unix::fs::symlink(&secret, root.join("test.csv")).unwrap();
+    every_subcommand(&root, true, Some("SECRET_TOKEN"));
+    let json = inspect_json(&root);
+    assert!(
+        json.contains("test.csv: symbolic link leaving the release"),
+        "{json}"
+    );
+}
+
+#[test]
+fn a_folder_linked_to_sys_is_not_walked() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    std::os::unix::fs::symlink("/sys", root.join("train/sys")).unwrap();
+    // A link that stays inside the release is followed (an extra file, listed).
+    std::os::unix::fs::symlink("../train.csv", root.join("train/copy.csv")).unwrap();
+    let json = inspect_json(&root);
+    assert!(
+        json.contains("train/sys: symbolic link leaving the release (to /sys; not followed)"),
+        "{json}"
+    );
+    let out = tempfile::tempdir().unwrap();
+    let r = run_cli(&fill(SUBCOMMANDS[1].args, &root, out.path()), out.path());
+    r.assert_sane(&[0, 1]);
+    assert!(
+        r.elapsed < std::time::Duration::from_secs(20),
+        "{:?}",
+        r.elapsed
+    );
+    assert!(r.stdout.contains("train/copy.csv"), "{}", r.stdout);
+}
