@@ -323,9 +323,31 @@ fn with_values(mut arr: NpyArray, data: &[u8]) -> NpyArray {
 
 /// Reads every array of an `.npz` archive held in memory. `path` names the file
 /// in errors; `limit` bounds each array's declared size.
+///
+/// The values decoded from one file, widened to `f64` (8 bytes a value,
+/// whatever the stored type), may total at most `limit` bytes too: a small
+/// compressed file holding a huge array of zeros is refused before that array
+/// is decoded.
 pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
-    read_npz_with(path, bytes, limit, usize::MAX)
+    read_npz_with(path, bytes, limit, usize::MAX, &|_| true)
 }
+
+/// Like [`read_npz`], but only the arrays whose name `wanted` accepts (the
+/// keys a schema uses) have their values decoded and counted against the
+/// bound; the others come back header only (`values: None`), and their bytes
+/// are streamed past (their CRC still checked), never held.
+pub fn read_npz_selected(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    wanted: &dyn Fn(&str) -> bool,
+) -> Result<Vec<NpyArray>> {
+    read_npz_with(path, bytes, limit, usize::MAX, wanted)
+}
+
+/// How much of an array not decoded is kept to read its header (a numpy
+/// header is at most a few KiB; a longer one is reported as unreadable).
+const HEADER_PREFIX: u64 = 64 * 1024;
 
 /// Like [`read_npz`], but only each array's header is parsed (dtype, shape, and
 /// whether the declared shape matches the data length), except for arrays of at
@@ -355,7 +377,7 @@ pub fn read_npz_headers(
                 .collect());
         }
     }
-    read_npz_with(path, bytes, limit, values_up_to)
+    read_npz_with(path, bytes, limit, values_up_to, &|_| true)
 }
 
 fn le16(b: &[u8], at: usize) -> Option<usize> {
@@ -429,7 +451,9 @@ fn read_npz_with(
     bytes: &[u8],
     limit: u64,
     values_up_to: usize,
+    wanted: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<NpyArray>> {
+    let mut decoded: u64 = 0;
     let bad = |message: String| Error::Npz {
         path: path.to_string(),
         message,
@@ -452,6 +476,22 @@ fn read_npz_with(
                 f.size()
             )));
         }
+        if !wanted(&name) {
+            // Header only: the rest is streamed to the end, so that the zip
+            // crate checks its CRC, without being held.
+            let mut head = Vec::new();
+            (&mut f)
+                .take(HEADER_PREFIX)
+                .read_to_end(&mut head)
+                .map_err(|e| bad(format!("array {name:?}: {e}")))?;
+            let rest = std::io::copy(
+                &mut (&mut f).take(limit.saturating_add(1)),
+                &mut std::io::sink(),
+            )
+            .map_err(|e| bad(format!("array {name:?}: {e}")))?;
+            out.push(read_header(&name, &head, head.len() as u64 + rest).0);
+            continue;
+        }
         // The declared size is only a hint: a hostile entry may declare the limit
         // and hold nothing, so the up-front reservation is capped. The whole entry
         // is read even for its header alone, so that the zip crate checks its CRC.
@@ -462,7 +502,17 @@ fn read_npz_with(
             .map_err(|e| bad(format!("array {name:?}: {e}")))?;
         let (arr, start) = read_header(&name, &data, data.len() as u64);
         out.push(match start {
-            Some(start) if arr.len() <= values_up_to => with_values(arr, &data[start..]),
+            Some(start) if arr.len() <= values_up_to => {
+                // The raw bytes are held while they are widened: both count.
+                decoded = decoded.saturating_add((arr.len() as u64).saturating_mul(8));
+                if decoded.saturating_add(data.len() as u64) > limit {
+                    return Err(bad(format!(
+                        "its arrays decode to more than the limit of {limit} bytes as 64-bit floats (at array {name:?}, {} values; raise it with --max-entry-bytes)",
+                        arr.len()
+                    )));
+                }
+                with_values(arr, &data[start..])
+            }
             _ => arr,
         });
     }

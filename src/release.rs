@@ -572,9 +572,37 @@ impl Release {
         Some(demo_script_keys(&String::from_utf8_lossy(&bytes)))
     }
 
+    /// The arrays of one annotation file that `schema` uses, decoded; the
+    /// others header only ([`crate::npz::read_npz_selected`]).
+    pub fn npz_arrays_for(
+        &self,
+        split: Split,
+        npz: &str,
+        schema: &Schema,
+    ) -> Result<Vec<NpyArray>> {
+        let rel = self.npz_path(split, npz);
+        let bytes = self.read(&rel)?;
+        let mut keys: Vec<&str> = vec![schema.landmarks.as_str()];
+        keys.extend(schema.mesh.as_deref());
+        keys.extend(schema.bbox.as_deref());
+        match &schema.angles {
+            Some(crate::schema::AngleSource::Named { pitch, yaw, roll }) => {
+                keys.extend([pitch.as_str(), yaw.as_str(), roll.as_str()])
+            }
+            Some(crate::schema::AngleSource::Vector { key, .. }) => keys.push(key),
+            None => {}
+        }
+        crate::npz::read_npz_selected(
+            &self.display(&rel),
+            &bytes,
+            self.options.limits.max_entry_bytes,
+            &|name| keys.contains(&name),
+        )
+    }
+
     /// Reads one annotation file under `schema`.
     pub fn annotation(&self, split: Split, npz: &str, schema: &Schema) -> Result<Annotation> {
-        let arrays = self.npz_arrays(split, npz)?;
+        let arrays = self.npz_arrays_for(split, npz, schema)?;
         annotation_from_arrays(&self.display(&self.npz_path(split, npz)), &arrays, schema)
     }
 
@@ -612,7 +640,7 @@ impl Release {
             Some(crate::schema::LandmarkUnits::Normalized) => Some(self.image_size(split, image)?),
             _ => None,
         };
-        let arrays = self.npz_arrays(split, npz)?;
+        let arrays = self.npz_arrays_for(split, npz, schema)?;
         let annotation = crate::annotation::annotation_from_arrays_sized(
             &self.display(&self.npz_path(split, npz)),
             &arrays,

@@ -248,3 +248,61 @@ fn a_folder_linked_to_sys_is_not_walked() {
     );
     assert!(r.stdout.contains("train/copy.csv"), "{}", r.stdout);
 }
+
+/// The mini release with one extra deflated array of `mib` MiB of zeros
+/// (`descr`) added to the usual annotation file: a 262 KB file in the issue.
+fn with_zero_array(dir: &Path, descr: &str, mib: usize) -> std::path::PathBuf {
+    use std::io::Write;
+    let root = mini_copy(dir);
+    let path = root.join("train/npz_train/Boy_at_Rajshahi_(2010)_0.npz");
+    let old = std::fs::read(&path).unwrap();
+    let mut src = zip::ZipArchive::new(std::io::Cursor::new(old)).unwrap();
+    let mut w = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    for i in 0..src.len() {
+        w.raw_copy_file(src.by_index(i).unwrap()).unwrap();
+    }
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .large_file(true);
+    w.start_file("junk.npy", opts).unwrap();
+    let bytes = mib << 20;
+    let item = if descr.ends_with('8') { 8 } else { 4 };
+    let dict = format!(
+        "{{'descr': '{descr}', 'fortran_order': False, 'shape': ({},), }}",
+        bytes / item
+    );
+    let header = npy(&dict, &[]);
+    w.write_all(&header).unwrap();
+    let chunk = vec![0u8; 1 << 20];
+    for _ in 0..mib {
+        w.write_all(&chunk).unwrap();
+    }
+    let out = w.finish().unwrap().into_inner();
+    assert!(out.len() < 2 << 20, "{} bytes", out.len());
+    std::fs::write(&path, out).unwrap();
+    root
+}
+
+#[test]
+fn an_npz_with_a_huge_zero_array_is_bounded() {
+    for descr in ["<f8", "<f4"] {
+        let d = tempfile::tempdir().unwrap();
+        let root = with_zero_array(d.path(), descr, 255);
+        // Every subcommand stays inside the address-space cap (512 MiB), which
+        // decoding the array as f64 (255 MiB or 510 MiB) beside its bytes would break.
+        let runs = every_subcommand(&root, false, None);
+        // stats reads only the schema's keys: the junk array is never decoded.
+        let stats = runs.iter().find(|r| r.line.contains(" stats ")).unwrap();
+        assert_eq!(stats.code, Some(0), "{}\n{}", stats.line, stats.all());
+        // verify decodes every array: the file fails, named, under the bound.
+        let verify = runs.iter().find(|r| r.line.contains(" verify ")).unwrap();
+        assert_eq!(verify.code, Some(1), "{}", verify.all());
+        assert!(
+            verify
+                .all()
+                .contains("decode to more than the limit of 268435456 bytes as 64-bit floats"),
+            "{}",
+            verify.all()
+        );
+    }
+}
