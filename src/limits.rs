@@ -6,6 +6,7 @@
 //! | [`Limits::max_image_pixels`] | 64 Mi pixels | `--max-image-pixels` | [`decode_image`] (header checked before decoding) |
 //! | [`Limits::max_csv_field_bytes`] | 1 MiB | `--max-csv-field` | `metadata::parse_metadata` |
 //! | [`Limits::max_entries`] | 2,000,000 | `--max-entries` | `source` (zip central directory, directory walk) |
+//! | [`Limits::max_zip_ratio`] | 200 | `--max-zip-ratio` | `source` (a zip's entries may declare at most this many times their compressed bytes, + 1 GiB, in all) |
 //! | [`Limits::max_inner_zip_bytes`] | 2 GiB | `--max-inner-zip-bytes` | `source` (a compressed release zip inside the downloaded zip, inflated into memory; a stored one is read in place) |
 //!
 //! See `docs/robustness.md` for what each hostile input gets.
@@ -30,6 +31,9 @@ pub struct Limits {
     /// it compressed (a zip inside a zip stored without compression is read in
     /// place and needs no memory), in bytes.
     pub max_inner_zip_bytes: u64,
+    /// How many times its compressed bytes a zip's entries may declare in all
+    /// (plus 1 GiB): a cumulative inflation budget for the whole archive.
+    pub max_zip_ratio: u64,
 }
 
 impl Default for Limits {
@@ -40,6 +44,7 @@ impl Default for Limits {
             max_csv_field_bytes: 1024 * 1024,
             max_entries: 2_000_000,
             max_inner_zip_bytes: 2 * 1024 * 1024 * 1024,
+            max_zip_ratio: 200,
         }
     }
 }

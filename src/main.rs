@@ -1,6 +1,24 @@
 //! `bengal-hp`: the command-line tool. It parses arguments, calls one library
 //! function per subcommand and prints the result; the library does the work.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set when a message could not be written to stderr (a full device, a closed
+/// descriptor): the run then exits 2, since what it had to say was lost.
+static STDERR_LOST: AtomicBool = AtomicBool::new(false);
+
+/// `eprintln!` that never panics: std's panics when stderr cannot be written
+/// (exit 101 on a full device). A failed write is remembered instead, and
+/// [`main`] exits 2. Shadows the std macro in every module below.
+macro_rules! eprintln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stderr(), $($t)*).is_err() {
+            $crate::STDERR_LOST.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    }};
+}
+
 mod cli;
 
 use std::process::ExitCode;
@@ -9,7 +27,7 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     let args = cli::Cli::parse();
-    match cli::run(args) {
+    let code = match cli::run(args) {
         Ok(code) => code,
         Err(e) => {
             if cli::is_broken_pipe(&e) {
@@ -18,5 +36,9 @@ fn main() -> ExitCode {
             eprintln!("bengal-hp: error: {e:#}");
             ExitCode::from(2)
         }
+    };
+    if STDERR_LOST.load(Ordering::Relaxed) {
+        return ExitCode::from(2);
     }
+    code
 }

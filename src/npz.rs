@@ -325,7 +325,8 @@ fn with_values(mut arr: NpyArray, data: &[u8]) -> NpyArray {
 /// in errors; `limit` bounds each array's declared size.
 ///
 /// The values decoded from one file, widened to `f64` (8 bytes a value,
-/// whatever the stored type), may total at most `limit` bytes too: a small
+/// whatever the stored type), with the raw bytes of the array being decoded,
+/// may total at most `limit` bytes too (at least 16 MiB): a small
 /// compressed file holding a huge array of zeros is refused before that array
 /// is decoded.
 pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
@@ -344,6 +345,11 @@ pub fn read_npz_selected(
 ) -> Result<Vec<NpyArray>> {
     read_npz_with(path, bytes, limit, usize::MAX, wanted)
 }
+
+/// The decoded-size bound of one file is the entry bound, but never under
+/// this (a real annotation file decodes to about 13 KB), so that an entry
+/// bound set to a file's exact size still lets it be decoded.
+const DECODE_FLOOR: u64 = 16 << 20;
 
 /// How much of an array not decoded is kept to read its header (a numpy
 /// header is at most a few KiB; a longer one is reported as unreadable).
@@ -505,9 +511,10 @@ fn read_npz_with(
             Some(start) if arr.len() <= values_up_to => {
                 // The raw bytes are held while they are widened: both count.
                 decoded = decoded.saturating_add((arr.len() as u64).saturating_mul(8));
-                if decoded.saturating_add(data.len() as u64) > limit {
+                let budget = limit.max(DECODE_FLOOR);
+                if decoded.saturating_add(data.len() as u64) > budget {
                     return Err(bad(format!(
-                        "its arrays decode to more than the limit of {limit} bytes as 64-bit floats (at array {name:?}, {} values; raise it with --max-entry-bytes)",
+                        "its arrays decode to more than the limit of {budget} bytes as 64-bit floats (at array {name:?}, {} values; raise it with --max-entry-bytes)",
                         arr.len()
                     )));
                 }

@@ -262,6 +262,16 @@ fn is_unsafe_name(raw: &str) -> bool {
         || raw.split(['/', '\\']).any(|c| c == "..")
 }
 
+/// A zip entry name as the duplicate test compares it: `\\` read as `/`,
+/// leading slashes, empty and `.` components dropped (`./a`, `//a`, `a` and
+/// `a\\b` / `a/b` are each one name).
+fn normalised_name(raw: &str) -> String {
+    raw.split(['/', '\\'])
+        .filter(|c| !c.is_empty() && *c != ".")
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
 /// A release unpacked on disk.
 #[derive(Debug)]
 pub struct DirSource {
@@ -603,6 +613,61 @@ impl ZipSource {
         let mut issues = Vec::new();
         // Entries this build cannot decompress, by method number: (count, first name).
         let mut unreadable: std::collections::BTreeMap<u16, (usize, String)> = Default::default();
+        // Where each entry's bytes lie (local header to end of data, at least),
+        // and each name normalised, for the overlap and duplicate tests.
+        let mut ranges: Vec<(u64, u64, usize)> = Vec::with_capacity(archive.len());
+        let mut normalised: std::collections::HashMap<String, String> = Default::default();
+        let (mut declared, mut compressed) = (0u64, 0u64);
+        let mut encrypted = 0usize;
+        for i in 0..archive.len() {
+            if let Ok(f) = archive.by_index_raw(i) {
+                let start = f.header_start();
+                ranges.push((
+                    start,
+                    start.saturating_add(30).saturating_add(f.compressed_size()),
+                    i,
+                ));
+                declared = declared.saturating_add(f.size());
+                compressed = compressed.saturating_add(f.compressed_size());
+                let raw = String::from_utf8_lossy(f.name_raw()).into_owned();
+                let key = normalised_name(&raw);
+                if !key.is_empty() && !f.is_dir() {
+                    if let Some(first) = normalised.insert(key, raw.clone()) {
+                        return Err(Error::Zip {
+                            path: location,
+                            message: format!(
+                                "it holds several entries under one name once normalised ({} and {}; a damaged or tampered archive: zip tools disagree on which one is read)",
+                                crate::render::escape(&first),
+                                crate::render::escape(&raw)
+                            ),
+                        });
+                    }
+                }
+            }
+        }
+        ranges.sort_unstable();
+        if let Some(w) = ranges.windows(2).find(|w| w[1].0 < w[0].1) {
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "entries #{} and #{} overlap in the archive (a zip bomb, or a tampered archive): not read",
+                    w[0].2.min(w[1].2),
+                    w[0].2.max(w[1].2)
+                ),
+            });
+        }
+        let budget = compressed
+            .saturating_mul(limits.max_zip_ratio)
+            .saturating_add(1 << 30);
+        if declared > budget {
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "its entries declare {declared} bytes uncompressed from {compressed} compressed, more than {} times as much (+1 GiB): a zip bomb? (raise it with --max-zip-ratio)",
+                    limits.max_zip_ratio
+                ),
+            });
+        }
         for i in 0..archive.len() {
             let f = match archive.by_index_raw(i) {
                 Ok(f) => f,
@@ -641,6 +706,7 @@ impl ZipSource {
                 continue;
             }
             if f.encrypted() {
+                encrypted += 1;
                 issues.push(ListingIssue {
                     path: rel,
                     problem: "encrypted entry: skipped".into(),
@@ -675,6 +741,14 @@ impl ZipSource {
                     if total == 1 { "y" } else { "ies" },
                     if total == 1 { "s" } else { "" },
                     methods.join(", ")
+                ),
+            });
+        }
+        if files.entries.is_empty() && encrypted > 0 {
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "every readable entry ({encrypted}) is encrypted (password-protected): extract it with its password and pass the folder"
                 ),
             });
         }

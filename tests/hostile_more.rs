@@ -306,3 +306,165 @@ fn an_npz_with_a_huge_zero_array_is_bounded() {
         );
     }
 }
+
+/// A zip of the mini release whose central directory gains `copies` records
+/// of `train.csv`'s, renamed `train.cs0`…, all pointing at its one local entry
+/// (the "better zip bomb" shape: many entries, one compressed body).
+fn overlapping_zip(copies: usize) -> Vec<u8> {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("rel.zip");
+    write_zip(&p, &mini_entries());
+    let mut b = std::fs::read(&p).unwrap();
+    let name = "Bengal-HP_RU/train.csv";
+    let (central, _) = entry_headers(&b, name);
+    let len = 46
+        + name.len()
+        + u16::from_le_bytes([b[central + 30], b[central + 31]]) as usize
+        + u16::from_le_bytes([b[central + 32], b[central + 33]]) as usize;
+    let record = b[central..central + len].to_vec();
+    let eocd = b.len() - 22;
+    assert_eq!(&b[eocd..eocd + 4], b"PK\x05\x06");
+    let tail = b.split_off(eocd);
+    for i in 0..copies {
+        let mut r = record.clone();
+        let at = 46 + name.len() - 1;
+        r[at] = b'0' + (i % 10) as u8;
+        r[at - 1] = b'a' + (i / 10 % 26) as u8;
+        b.extend(r);
+    }
+    let mut tail = tail;
+    let count = u16::from_le_bytes([tail[10], tail[11]]) as usize + copies;
+    let size = u32::from_le_bytes(tail[12..16].try_into().unwrap()) as usize + copies * len;
+    tail[8..10].copy_from_slice(&(count as u16).to_le_bytes());
+    tail[10..12].copy_from_slice(&(count as u16).to_le_bytes());
+    tail[12..16].copy_from_slice(&(size as u32).to_le_bytes());
+    b.extend(tail);
+    b
+}
+
+#[test]
+fn overlapping_zip_entries_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let zip = d.path().join("bomb.zip");
+    std::fs::write(&zip, overlapping_zip(200)).unwrap();
+    for sub in SUBCOMMANDS {
+        let r = run_cli(&fill(sub.args, &zip, d.path()), d.path());
+        r.assert_sane(&[2]);
+        assert!(
+            r.stderr.contains("overlap in the archive"),
+            "{}\n{}",
+            r.line,
+            r.stderr
+        );
+        assert!(
+            r.elapsed < std::time::Duration::from_secs(10),
+            "{:?}",
+            r.elapsed
+        );
+    }
+}
+
+#[test]
+fn a_zip_declaring_far_more_than_it_holds_is_refused() {
+    // 8 × 250 MiB of zeros (about 2 MB deflated): past 200× + 1 GiB in all, refused at open.
+    let d = tempfile::tempdir().unwrap();
+    let zip = d.path().join("z.zip");
+    let mut entries = mini_entries();
+    let mut line = vec!["verify".to_string(), zip.display().to_string()];
+    for i in 0..8 {
+        entries.push((
+            format!("Bengal-HP_RU/extra/zeros{i}.bin"),
+            vec![0u8; 250 << 20],
+        ));
+    }
+    write_zip(&zip, &entries);
+    let r = run_cli(&line, d.path());
+    r.assert_sane(&[2]);
+    assert!(
+        r.stderr
+            .contains("a zip bomb? (raise it with --max-zip-ratio)"),
+        "{}",
+        r.stderr
+    );
+    line.extend(["--max-zip-ratio".into(), "100000".into()]);
+    run_cli(&line, d.path()).assert_sane(&[0, 1]);
+}
+
+#[test]
+fn zip_names_are_normalised_before_the_duplicate_test() {
+    for (a, b) in [
+        ("Bengal-HP_RU/train.csv", "./Bengal-HP_RU/train.csv"),
+        ("Bengal-HP_RU/train.csv", "Bengal-HP_RU//train.csv"),
+        ("Bengal-HP_RU/test.csv", "Bengal-HP_RU\\test.csv"),
+    ] {
+        let d = tempfile::tempdir().unwrap();
+        let zip = d.path().join("dup.zip");
+        let mut entries = mini_entries();
+        let bytes = entries.iter().find(|(n, _)| n == a).unwrap().1.clone();
+        entries.push((b.to_string(), bytes));
+        write_zip(&zip, &entries);
+        let r = run_cli(&args(&["verify", zip.to_str().unwrap()]), d.path());
+        r.assert_sane(&[2]);
+        assert!(
+            r.stderr
+                .contains("several entries under one name once normalised"),
+            "{b}: {}",
+            r.stderr
+        );
+    }
+}
+
+#[test]
+fn an_all_encrypted_zip_says_encrypted() {
+    let d = tempfile::tempdir().unwrap();
+    let zip = d.path().join("enc.zip");
+    let entries = mini_entries();
+    write_zip(&zip, &entries);
+    let mut b = std::fs::read(&zip).unwrap();
+    for (name, _) in &entries {
+        set_entry_flags(&mut b, name, 1);
+    }
+    std::fs::write(&zip, b).unwrap();
+    let r = run_cli(&args(&["verify", zip.to_str().unwrap()]), d.path());
+    r.assert_sane(&[2]);
+    assert!(
+        r.stderr.contains("is encrypted (password-protected)"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
+fn stderr_on_a_full_device_exits_2_without_a_panic() {
+    let d = tempfile::tempdir().unwrap();
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let mini = harness::mini();
+    let out = d.path().join("v.json");
+    for line in [
+        // An error message, and a "wrote …" note after a good run.
+        vec![
+            "verify".to_string(),
+            d.path().join("nothing").display().to_string(),
+        ],
+        args(&[
+            "verify",
+            mini.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]),
+    ] {
+        let status = std::process::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+            .args(&line)
+            .stdout(std::process::Stdio::null())
+            .stderr(full())
+            .status()
+            .unwrap();
+        assert_eq!(status.code(), Some(2), "{line:?}");
+    }
+    assert!(out.is_file(), "the report was still written");
+}

@@ -154,6 +154,10 @@ pub struct ReleaseArgs {
     /// compressed, in bytes (a stored inner zip is read in place).
     #[arg(long, value_name = "BYTES")]
     pub max_inner_zip_bytes: Option<u64>,
+    /// How many times their compressed size a zip's entries may declare in all
+    /// (plus 1 GiB) before the archive is refused as a zip bomb.
+    #[arg(long, value_name = "N")]
+    pub max_zip_ratio: Option<u64>,
 }
 
 fn parse_order(s: &str) -> Result<[Axis; 3]> {
@@ -230,6 +234,9 @@ impl ReleaseArgs {
         }
         if let Some(v) = self.max_inner_zip_bytes {
             limits.max_inner_zip_bytes = v;
+        }
+        if let Some(v) = self.max_zip_ratio {
+            limits.max_zip_ratio = v;
         }
         let mut cols = Vec::new();
         for c in &self.columns {
