@@ -5,6 +5,7 @@
 //! | [`Limits::max_entry_bytes`] | 256 MiB | `--max-entry-bytes` | `source` (every file / zip entry read, declared size checked first), `npz` (every array) |
 //! | [`Limits::max_image_pixels`] | 64 Mi pixels | `--max-image-pixels` | [`decode_image`] (header checked before decoding) |
 //! | [`Limits::max_csv_field_bytes`] | 1 MiB | `--max-csv-field` | `metadata::parse_metadata` |
+//! | [`Limits::max_csv_rows`] | 10,000,000 | `--max-csv-rows` | `metadata::parse_metadata_bounded` (the header as a whole is bounded by `--max-csv-field`) |
 //! | [`Limits::max_entries`] | 2,000,000 | `--max-entries` | `source` (zip central directory, directory walk) |
 //! | [`Limits::max_zip_ratio`] | 200 | `--max-zip-ratio` | `source` (a zip's entries may declare at most this many times their compressed bytes, + 1 GiB, in all) |
 //! | [`Limits::max_inner_zip_bytes`] | 2 GiB | `--max-inner-zip-bytes` | `source` (a compressed release zip inside the downloaded zip, inflated into memory; a stored one is read in place) |
@@ -34,6 +35,8 @@ pub struct Limits {
     /// How many times its compressed bytes a zip's entries may declare in all
     /// (plus 1 GiB): a cumulative inflation budget for the whole archive.
     pub max_zip_ratio: u64,
+    /// The most rows in one metadata CSV.
+    pub max_csv_rows: usize,
 }
 
 impl Default for Limits {
@@ -45,6 +48,7 @@ impl Default for Limits {
             max_entries: 2_000_000,
             max_inner_zip_bytes: 2 * 1024 * 1024 * 1024,
             max_zip_ratio: 200,
+            max_csv_rows: crate::metadata::DEFAULT_MAX_ROWS,
         }
     }
 }

@@ -190,7 +190,7 @@ impl ColumnMap {
 
 /// `1 'Uploader'` for messages: a 0-based column index as a 1-based number and its name.
 fn column_label(header: &[String], i: usize) -> String {
-    format!("{} {:?}", i + 1, header[i])
+    format!("{} {:?}", i + 1, crate::render::escape(&header[i]))
 }
 
 /// `--column FIELD=VALUE`, quoted for a shell when the value needs it.
@@ -271,7 +271,7 @@ fn overridden_column(
     Err(Error::MissingColumn {
         path: path.to_string(),
         wanted: format!("{} (named {name:?} by --column)", f.name()),
-        header: header.to_vec(),
+        header: shown_header(header),
     })
 }
 
@@ -508,6 +508,38 @@ pub fn parse_metadata(
     ov: &ColumnOverrides,
     max_field: usize,
 ) -> Result<Metadata> {
+    parse_metadata_bounded(path, bytes, split, ov, max_field, DEFAULT_MAX_ROWS)
+}
+
+/// The default bound on a metadata CSV's rows ([`parse_metadata`]); the
+/// paper's CSVs hold 2,876 and 715.
+pub const DEFAULT_MAX_ROWS: usize = 10_000_000;
+
+/// The header as shown in a message: at most 20 columns, each escaped and cut
+/// ([`crate::render::escape`]), and how many more there are.
+fn shown_header(header: &[String]) -> Vec<String> {
+    let mut out: Vec<String> = header
+        .iter()
+        .take(20)
+        .map(|h| crate::render::escape(h))
+        .collect();
+    if header.len() > 20 {
+        out.push(format!("… {} more", header.len() - 20));
+    }
+    out
+}
+
+/// [`parse_metadata`] with a bound on the rows too: the header as a whole is
+/// bounded like one field (`max_field` bytes), and a CSV with more than
+/// `max_rows` rows is refused.
+pub fn parse_metadata_bounded(
+    path: &str,
+    bytes: &[u8],
+    split: Split,
+    ov: &ColumnOverrides,
+    max_field: usize,
+    max_rows: usize,
+) -> Result<Metadata> {
     let err = |line: Option<u64>, message: String| Error::Csv {
         path: path.to_string(),
         line,
@@ -568,6 +600,16 @@ pub fn parse_metadata(
         return Err(err(Some(1), "empty file or empty header".into()));
     }
     let header_line = line_at(rec.position());
+    let header_bytes = rec.as_slice().len() + rec.len().saturating_sub(1);
+    if header_bytes > max_field {
+        return Err(err(
+            Some(header_line),
+            format!(
+                "the header has {header_bytes} bytes in {} columns, over the field limit of {max_field} (is it a metadata CSV? raise it with --max-csv-field)",
+                rec.len()
+            ),
+        ));
+    }
     let mut header = Vec::with_capacity(rec.len());
     for (i, h) in rec.iter().enumerate() {
         if h.len() > max_field {
@@ -616,12 +658,18 @@ pub fn parse_metadata(
                 "file-name column (looked for: {}; name it with --column file=NAME)",
                 Field::File.aliases().join(", ")
             ),
-            header: header.clone(),
+            header: shown_header(&header),
         })?;
     let mut records = Vec::new();
     let mut blank_rows = 0;
     while rdr.read_byte_record(&mut rec).map_err(csv_err)? {
         let line = line_at(rec.position());
+        if records.len() >= max_rows {
+            return Err(err(
+                Some(line),
+                format!("more than {max_rows} rows (raise the limit with --max-csv-rows)"),
+            ));
+        }
         if let Some(f) = rec.iter().find(|f| f.len() > max_field) {
             return Err(err(
                 Some(line),
@@ -657,7 +705,7 @@ pub fn parse_metadata(
                     Some(line),
                     format!(
                         "field {:?} (column {}): {}; re-export the CSV as UTF-8",
-                        header[i],
+                        crate::render::escape(&header[i]),
                         i + 1,
                         dialect::describe_invalid_utf8(f, &e)
                     ),
@@ -677,7 +725,8 @@ pub fn parse_metadata(
                 return Err(err(
                     Some(line),
                     format!(
-                        "{what} '{v}' looks damaged by a legacy code page (runs of '?' / U+FFFD): re-export the CSV as UTF-8"
+                        "{what} '{}' looks damaged by a legacy code page (runs of '?' / U+FFFD): re-export the CSV as UTF-8",
+                        crate::render::escape(v)
                     ),
                 ));
             }

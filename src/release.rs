@@ -11,7 +11,7 @@ use crate::annotation::annotation_from_arrays;
 use crate::error::{Error, Result};
 use crate::layout;
 use crate::limits::Limits;
-use crate::metadata::{parse_metadata, ColumnOverrides, Metadata};
+use crate::metadata::{parse_metadata_bounded, ColumnOverrides, Metadata};
 use crate::names::{self, has_extension, stem};
 use crate::npz::{read_npz, NpyArray};
 use crate::sample::{Annotation, Sample, Split};
@@ -469,12 +469,13 @@ impl Release {
         let rel = layout::csv_path(split);
         let bytes = self.read(rel)?;
         let path = self.display(rel);
-        let m = parse_metadata(
+        let m = parse_metadata_bounded(
             &path,
             &bytes,
             split,
             &self.options.columns,
             self.options.limits.max_csv_field_bytes,
+            self.options.limits.max_csv_rows,
         )?;
         if m.records.is_empty() {
             return Err(Error::Csv {

@@ -468,3 +468,74 @@ fn stderr_on_a_full_device_exits_2_without_a_panic() {
     }
     assert!(out.is_file(), "the report was still written");
 }
+
+#[test]
+fn an_8_mb_csv_header_is_refused_quickly_and_not_echoed() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let mut csv = "c,".repeat(4 << 20);
+    csv.push_str("\nx\n");
+    std::fs::write(root.join("train.csv"), csv).unwrap();
+    for sub in SUBCOMMANDS
+        .iter()
+        .filter(|s| s.checks.contains(&Aspect::Csv))
+    {
+        let r = run_cli(&fill(sub.args, &root, d.path()), d.path());
+        r.assert_sane(&[1, 2]);
+        assert!(
+            r.all().contains(
+                "the header has 8388608 bytes in 4194305 columns, over the field limit of 1048576"
+            ),
+            "{}\n{}",
+            r.line,
+            &r.all()[..r.all().len().min(2000)]
+        );
+        assert!(
+            r.elapsed < std::time::Duration::from_secs(10),
+            "{}: {:?}",
+            r.line,
+            r.elapsed
+        );
+        assert!(
+            r.all().len() < 64 << 10,
+            "{}: {} bytes of output",
+            r.line,
+            r.all().len()
+        );
+    }
+}
+
+#[test]
+fn a_wide_header_without_a_file_column_is_shown_cut() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let header: Vec<String> = (0..5000).map(|i| format!("col\x1b[2J{i}")).collect();
+    std::fs::write(root.join("train.csv"), format!("{}\n", header.join(","))).unwrap();
+    let r = run_cli(&args(&["stats", root.to_str().unwrap()]), d.path());
+    r.assert_sane(&[1]);
+    let all = r.all();
+    assert!(all.contains("no file-name column"), "{all}");
+    assert!(all.contains("col\\u{1b}[2J19, … 4980 more)"), "{all}");
+    assert!(
+        !all.contains('\x1b'),
+        "an escape sequence reached the terminal"
+    );
+    assert!(all.len() < 64 << 10, "{} bytes", all.len());
+}
+
+#[test]
+fn max_csv_rows_bounds_the_rows() {
+    let d = tempfile::tempdir().unwrap();
+    let mini = harness::mini();
+    let line = args(&["stats", mini.to_str().unwrap(), "--max-csv-rows", "3"]);
+    let r = run_cli(&line, d.path());
+    r.assert_sane(&[1, 2]);
+    assert!(
+        r.all()
+            .contains("train.csv:5: more than 3 rows (raise the limit with --max-csv-rows)"),
+        "{}",
+        r.all()
+    );
+    let ok = args(&["stats", mini.to_str().unwrap(), "--max-csv-rows", "28"]);
+    run_cli(&ok, d.path()).assert_sane(&[0]);
+}

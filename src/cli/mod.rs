@@ -158,6 +158,9 @@ pub struct ReleaseArgs {
     /// (plus 1 GiB) before the archive is refused as a zip bomb.
     #[arg(long, value_name = "N")]
     pub max_zip_ratio: Option<u64>,
+    /// The most rows in one metadata CSV.
+    #[arg(long, value_name = "N")]
+    pub max_csv_rows: Option<usize>,
 }
 
 fn parse_order(s: &str) -> Result<[Axis; 3]> {
@@ -237,6 +240,9 @@ impl ReleaseArgs {
         }
         if let Some(v) = self.max_zip_ratio {
             limits.max_zip_ratio = v;
+        }
+        if let Some(v) = self.max_csv_rows {
+            limits.max_csv_rows = v;
         }
         let mut cols = Vec::new();
         for c in &self.columns {
