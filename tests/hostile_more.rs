@@ -5,13 +5,27 @@
 // Runs the binary under `sh -c 'ulimit -v …'` and makes FIFOs and links: Unix only.
 #![cfg(unix)]
 
-mod common;
 mod harness;
 
 use std::path::Path;
 
-use common::{mini_copy, zip_dir};
 use harness::*;
+
+/// A writable copy of the mini release at `dir/Bengal-HP_RU`.
+fn mini_copy(dir: &Path) -> std::path::PathBuf {
+    let root = dir.join("Bengal-HP_RU");
+    copy_tree(&mini(), &root);
+    root
+}
+
+/// Zips the folder `root` into `zip` with every entry under `prefix`.
+fn zip_dir(root: &Path, zip: &Path, prefix: &str) {
+    let entries: Vec<(String, Vec<u8>)> = files_of(root)
+        .into_iter()
+        .map(|(k, v)| (format!("{prefix}{k}"), v))
+        .collect();
+    write_zip(zip, &entries);
+}
 
 fn args(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
@@ -443,7 +457,7 @@ fn stderr_on_a_full_device_exits_2_without_a_panic() {
             .open("/dev/full")
             .unwrap()
     };
-    let mini = harness::mini();
+    let mini = mini();
     let out = d.path().join("v.json");
     for line in [
         // An error message, and a "wrote …" note after a good run.
@@ -526,7 +540,7 @@ fn a_wide_header_without_a_file_column_is_shown_cut() {
 #[test]
 fn max_csv_rows_bounds_the_rows() {
     let d = tempfile::tempdir().unwrap();
-    let mini = harness::mini();
+    let mini = mini();
     let line = args(&["stats", mini.to_str().unwrap(), "--max-csv-rows", "3"]);
     let r = run_cli(&line, d.path());
     r.assert_sane(&[1, 2]);
