@@ -591,6 +591,19 @@ impl ZipSource {
             path: location.clone(),
             message: format!("{e} (is it a zip file, and was the download complete?)"),
         })?;
+        // A release zip cut short has lost its own directory; the last one left
+        // is that of an `.npz` stored inside it, found past the file's start.
+        if archive.offset() > 0
+            && !archive.is_empty()
+            && archive
+                .file_names()
+                .all(|n| n.is_ok_and(|n| n.ends_with(".npy")))
+        {
+            return Err(Error::Zip {
+                path: location,
+                message: "the download is truncated: the archive's end is missing, and the only directory left is that of an .npz stored inside it (download it again)".into(),
+            });
+        }
         // The zip crate keeps one entry per name (the last), so which copy a
         // reader gets would depend on the reader: refuse rather than guess.
         if archive.has_duplicate_names() {

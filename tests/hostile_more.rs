@@ -553,3 +553,28 @@ fn max_csv_rows_bounds_the_rows() {
     let ok = args(&["stats", mini.to_str().unwrap(), "--max-csv-rows", "28"]);
     run_cli(&ok, d.path()).assert_sane(&[0]);
 }
+
+#[test]
+fn a_truncated_zip_of_stored_npz_says_truncated() {
+    let d = tempfile::tempdir().unwrap();
+    let zip = d.path().join("rel.zip");
+    let f = std::fs::File::create(&zip).unwrap();
+    let mut z = zip::ZipWriter::new(f);
+    let opts =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
+    for (name, bytes) in mini_entries() {
+        use std::io::Write;
+        z.start_file(name.as_str(), opts).unwrap();
+        z.write_all(&bytes).unwrap();
+    }
+    z.finish().unwrap();
+    let b = std::fs::read(&zip).unwrap();
+    std::fs::write(&zip, &b[..b.len() * 6 / 10]).unwrap();
+    let r = run_cli(&args(&["inspect", zip.to_str().unwrap()]), d.path());
+    r.assert_sane(&[2]);
+    assert!(
+        r.stderr.contains("the download is truncated"),
+        "{}",
+        r.stderr
+    );
+}
