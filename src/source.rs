@@ -323,8 +323,11 @@ impl DirSource {
                         .path()
                         .map(|p| p.display().to_string())
                         .unwrap_or_else(|| root.display().to_string());
+                    // walkdir's own message repeats the path: the OS error alone.
                     let problem = if e.loop_ancestor().is_some() {
                         "symbolic link loop (not followed)".to_string()
+                    } else if let Some(io) = e.io_error() {
+                        io.to_string()
                     } else {
                         e.to_string()
                     };

@@ -578,3 +578,19 @@ fn a_truncated_zip_of_stored_npz_says_truncated() {
         r.stderr
     );
 }
+
+#[test]
+fn a_link_to_itself_is_named_once() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let link = root.join("train/npz_train/self.npz");
+    std::os::unix::fs::symlink("self.npz", &link).unwrap();
+    let json = inspect_json(&root);
+    let shown = link.display().to_string();
+    assert!(json.contains("Too many levels of symbolic links"), "{json}");
+    let line = json
+        .lines()
+        .find(|l| l.contains("Too many levels"))
+        .unwrap();
+    assert_eq!(line.matches(&shown).count(), 1, "{line}");
+}
