@@ -306,7 +306,7 @@ impl DirSource {
                             path: e.path().display().to_string(),
                             problem: format!(
                                 "symbolic link leaving the release (to {}; not followed)",
-                                target.display()
+                                crate::render::escape(&target.display().to_string())
                             ),
                         });
                         false
