@@ -207,6 +207,51 @@ pub fn read_file_limited(full: &Path, limit: u64) -> Result<Vec<u8>> {
     read_limited(f, limit, len, &full.display().to_string())
 }
 
+/// Opens a file of a folder release for reading, confirming after the open
+/// (fstat) that it is a regular file: a FIFO, socket or device put in a
+/// listed file's place is refused, and the open itself does not block on a
+/// FIFO (`O_NONBLOCK`, which has no effect on a regular file's reads).
+fn open_regular(full: &Path) -> Result<(File, u64)> {
+    let mut opts = std::fs::OpenOptions::new();
+    opts.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        opts.custom_flags(libc::O_NONBLOCK);
+    }
+    let f = opts.open(full).map_err(|e| Error::io(full.display(), e))?;
+    let meta = f.metadata().map_err(|e| Error::io(full.display(), e))?;
+    if !meta.is_file() {
+        return Err(Error::Invalid(format!(
+            "{}: {} (not read)",
+            full.display(),
+            not_regular(&meta.file_type())
+        )));
+    }
+    Ok((f, meta.len()))
+}
+
+/// What a file that is neither a regular file nor a folder is, for messages.
+fn not_regular(t: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO (named pipe), not a regular file";
+        }
+        if t.is_socket() {
+            return "a socket, not a regular file";
+        }
+        if t.is_block_device() || t.is_char_device() {
+            return "a device, not a regular file";
+        }
+    }
+    if t.is_symlink() {
+        return "a symbolic link to nothing";
+    }
+    "not a regular file"
+}
+
 /// An absolute name (`/x`, `\\x`, `C:x`) or one with a `..` component. The
 /// zip crate's `enclosed_name` accepts both when they stay inside the archive
 /// (it drops the root and resolves `a/../b`); a release has no reason to hold
@@ -215,6 +260,16 @@ fn is_unsafe_name(raw: &str) -> bool {
     raw.starts_with(['/', '\\'])
         || raw.as_bytes().get(1) == Some(&b':')
         || raw.split(['/', '\\']).any(|c| c == "..")
+}
+
+/// A zip entry name as the duplicate test compares it: `\\` read as `/`,
+/// leading slashes, empty and `.` components dropped (`./a`, `//a`, `a` and
+/// `a\\b` / `a/b` are each one name).
+fn normalised_name(raw: &str) -> String {
+    raw.split(['/', '\\'])
+        .filter(|c| !c.is_empty() && *c != ".")
+        .collect::<Vec<_>>()
+        .join("/")
 }
 
 /// A release unpacked on disk.
@@ -228,12 +283,39 @@ pub struct DirSource {
 }
 
 impl DirSource {
-    /// Lists every regular file under `root`, following symbolic links; a link
-    /// loop is recorded as a listing issue, not followed. Litter is set aside.
+    /// Lists every regular file under `root`, following symbolic links that
+    /// stay inside it; a link loop, a link leaving `root` (to a file or a
+    /// folder: not read, not walked) and a FIFO, socket or device (or a link
+    /// to one) are recorded as listing issues and left out. Litter is set aside.
     pub fn open(root: &Path, limits: &Limits) -> Result<Self> {
         let mut files = Collector::default();
         let mut issues = Vec::new();
-        for item in walkdir::WalkDir::new(root).follow_links(true) {
+        let mut leaving = Vec::new();
+        let canon_root = std::fs::canonicalize(root).map_err(|e| Error::io(root.display(), e))?;
+        let walk = walkdir::WalkDir::new(root)
+            .follow_links(true)
+            .into_iter()
+            .filter_entry(|e| {
+                if e.depth() == 0 || !e.path_is_symlink() {
+                    return true;
+                }
+                match std::fs::canonicalize(e.path()) {
+                    Ok(target) if target.starts_with(&canon_root) => true,
+                    Ok(target) => {
+                        leaving.push(ListingIssue {
+                            path: e.path().display().to_string(),
+                            problem: format!(
+                                "symbolic link leaving the release (to {}; not followed)",
+                                crate::render::escape(&target.display().to_string())
+                            ),
+                        });
+                        false
+                    }
+                    // A dangling link: reported below as not a regular file.
+                    Err(_) => true,
+                }
+            });
+        for item in walk {
             let item = match item {
                 Ok(i) => i,
                 Err(e) => {
@@ -241,8 +323,11 @@ impl DirSource {
                         .path()
                         .map(|p| p.display().to_string())
                         .unwrap_or_else(|| root.display().to_string());
+                    // walkdir's own message repeats the path: the OS error alone.
                     let problem = if e.loop_ancestor().is_some() {
                         "symbolic link loop (not followed)".to_string()
+                    } else if let Some(io) = e.io_error() {
+                        io.to_string()
                     } else {
                         e.to_string()
                     };
@@ -251,6 +336,12 @@ impl DirSource {
                 }
             };
             if !item.file_type().is_file() {
+                if !item.file_type().is_dir() {
+                    issues.push(ListingIssue {
+                        path: item.path().display().to_string(),
+                        problem: format!("{} (skipped)", not_regular(&item.file_type())),
+                    });
+                }
                 continue;
             }
             let rel = match item.path().strip_prefix(root) {
@@ -290,6 +381,8 @@ impl DirSource {
                 Collector::nfc_collision_message(&a, &b)
             )));
         }
+        issues.extend(leaving);
+        issues.sort_by(|a, b| a.path.cmp(&b.path));
         // A folder cannot hold one path twice, and NFC collisions were refused
         // above, so nothing is dropped.
         let (entries, _) = Listing::new(files.entries);
@@ -312,6 +405,21 @@ impl DirSource {
             .unwrap_or(path);
         self.root.join(raw)
     }
+
+    /// The file on disk of a listed path, opened and confirmed regular; a path
+    /// the listing left out is refused with why it was left out.
+    fn open_listed(&self, path: &str) -> Result<(PathBuf, File, u64)> {
+        let full = self.full_path(path);
+        if !self.entries.contains_key(path) {
+            let shown = full.display().to_string();
+            return Err(match self.issues.iter().find(|i| i.path == shown) {
+                Some(i) => Error::Invalid(format!("{shown}: {}", i.problem)),
+                None => Error::io(shown, std::io::ErrorKind::NotFound.into()),
+            });
+        }
+        let (f, len) = open_regular(&full)?;
+        Ok((full, f, len))
+    }
 }
 
 impl Source for DirSource {
@@ -332,11 +440,17 @@ impl Source for DirSource {
         self.full_path(path).display().to_string()
     }
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
-        read_file_limited(&self.full_path(path), limit)
+        let (full, f, len) = self.open_listed(path)?;
+        if len > limit {
+            return Err(Error::Invalid(format!(
+                "{}: {len} bytes, more than the limit of {limit} (raise it with --max-entry-bytes)",
+                full.display()
+            )));
+        }
+        read_limited(f, limit, len, &full.display().to_string())
     }
     fn read_prefix(&self, path: &str, max: u64) -> Result<Vec<u8>> {
-        let full = self.full_path(path);
-        let f = File::open(&full).map_err(|e| Error::io(full.display(), e))?;
+        let (full, f, _) = self.open_listed(path)?;
         let mut buf = Vec::new();
         f.take(max)
             .read_to_end(&mut buf)
@@ -480,6 +594,19 @@ impl ZipSource {
             path: location.clone(),
             message: format!("{e} (is it a zip file, and was the download complete?)"),
         })?;
+        // A release zip cut short has lost its own directory; the last one left
+        // is that of an `.npz` stored inside it, found past the file's start.
+        if archive.offset() > 0
+            && !archive.is_empty()
+            && archive
+                .file_names()
+                .all(|n| n.is_ok_and(|n| n.ends_with(".npy")))
+        {
+            return Err(Error::Zip {
+                path: location,
+                message: "the download is truncated: the archive's end is missing, and the only directory left is that of an .npz stored inside it (download it again)".into(),
+            });
+        }
         // The zip crate keeps one entry per name (the last), so which copy a
         // reader gets would depend on the reader: refuse rather than guess.
         if archive.has_duplicate_names() {
@@ -502,6 +629,61 @@ impl ZipSource {
         let mut issues = Vec::new();
         // Entries this build cannot decompress, by method number: (count, first name).
         let mut unreadable: std::collections::BTreeMap<u16, (usize, String)> = Default::default();
+        // Where each entry's bytes lie (local header to end of data, at least),
+        // and each name normalised, for the overlap and duplicate tests.
+        let mut ranges: Vec<(u64, u64, usize)> = Vec::with_capacity(archive.len());
+        let mut normalised: std::collections::HashMap<String, String> = Default::default();
+        let (mut declared, mut compressed) = (0u64, 0u64);
+        let mut encrypted = 0usize;
+        for i in 0..archive.len() {
+            if let Ok(f) = archive.by_index_raw(i) {
+                let start = f.header_start();
+                ranges.push((
+                    start,
+                    start.saturating_add(30).saturating_add(f.compressed_size()),
+                    i,
+                ));
+                declared = declared.saturating_add(f.size());
+                compressed = compressed.saturating_add(f.compressed_size());
+                let raw = String::from_utf8_lossy(f.name_raw()).into_owned();
+                let key = normalised_name(&raw);
+                if !key.is_empty() && !f.is_dir() {
+                    if let Some(first) = normalised.insert(key, raw.clone()) {
+                        return Err(Error::Zip {
+                            path: location,
+                            message: format!(
+                                "it holds several entries under one name once normalised ({} and {}; a damaged or tampered archive: zip tools disagree on which one is read)",
+                                crate::render::escape(&first),
+                                crate::render::escape(&raw)
+                            ),
+                        });
+                    }
+                }
+            }
+        }
+        ranges.sort_unstable();
+        if let Some(w) = ranges.windows(2).find(|w| w[1].0 < w[0].1) {
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "entries #{} and #{} overlap in the archive (a zip bomb, or a tampered archive): not read",
+                    w[0].2.min(w[1].2),
+                    w[0].2.max(w[1].2)
+                ),
+            });
+        }
+        let budget = compressed
+            .saturating_mul(limits.max_zip_ratio)
+            .saturating_add(1 << 30);
+        if declared > budget {
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "its entries declare {declared} bytes uncompressed from {compressed} compressed, more than {} times as much (+1 GiB): a zip bomb? (raise it with --max-zip-ratio)",
+                    limits.max_zip_ratio
+                ),
+            });
+        }
         for i in 0..archive.len() {
             let f = match archive.by_index_raw(i) {
                 Ok(f) => f,
@@ -540,6 +722,7 @@ impl ZipSource {
                 continue;
             }
             if f.encrypted() {
+                encrypted += 1;
                 issues.push(ListingIssue {
                     path: rel,
                     problem: "encrypted entry: skipped".into(),
@@ -574,6 +757,14 @@ impl ZipSource {
                     if total == 1 { "y" } else { "ies" },
                     if total == 1 { "s" } else { "" },
                     methods.join(", ")
+                ),
+            });
+        }
+        if files.entries.is_empty() && encrypted > 0 {
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "every readable entry ({encrypted}) is encrypted (password-protected): extract it with its password and pass the folder"
                 ),
             });
         }

@@ -154,6 +154,13 @@ pub struct ReleaseArgs {
     /// compressed, in bytes (a stored inner zip is read in place).
     #[arg(long, value_name = "BYTES")]
     pub max_inner_zip_bytes: Option<u64>,
+    /// How many times their compressed size a zip's entries may declare in all
+    /// (plus 1 GiB) before the archive is refused as a zip bomb.
+    #[arg(long, value_name = "N")]
+    pub max_zip_ratio: Option<u64>,
+    /// The most rows in one metadata CSV.
+    #[arg(long, value_name = "N")]
+    pub max_csv_rows: Option<usize>,
 }
 
 fn parse_order(s: &str) -> Result<[Axis; 3]> {
@@ -231,6 +238,12 @@ impl ReleaseArgs {
         if let Some(v) = self.max_inner_zip_bytes {
             limits.max_inner_zip_bytes = v;
         }
+        if let Some(v) = self.max_zip_ratio {
+            limits.max_zip_ratio = v;
+        }
+        if let Some(v) = self.max_csv_rows {
+            limits.max_csv_rows = v;
+        }
         let mut cols = Vec::new();
         for c in &self.columns {
             let (f, n) = c
@@ -267,6 +280,31 @@ pub fn print_findings(found: &[bengal_hp::verify::plausible::Finding], quiet: bo
         }
     }
     found.iter().any(|f| f.status == Status::Fail)
+}
+
+/// Refuses every output path in `outs` that lies inside the release opened
+/// from `given` (its root folder, or the zip archive itself), through
+/// [`bengal_hp::output::refuse_inside`]: with or without `--force`.
+pub fn refuse_outputs_in(
+    release: &Release,
+    given: &std::path::Path,
+    outs: &[Option<&std::path::Path>],
+) -> Result<()> {
+    let root = if release.is_zip() {
+        given.to_path_buf()
+    } else {
+        std::path::Path::new(release.location()).join(release.root_prefix())
+    };
+    for out in outs.iter().flatten() {
+        bengal_hp::output::refuse_inside(&root, out)?;
+    }
+    Ok(())
+}
+
+/// True when `path` is an existing regular file (or a link to one): a device
+/// such as `/dev/stdout` is written through, so it does not count as existing.
+pub fn exists_as_file(path: &std::path::Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| m.is_file())
 }
 
 /// Prints (or writes) a report as the output flags ask.
