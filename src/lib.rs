@@ -34,6 +34,7 @@ pub mod camera;
 pub mod diff;
 pub mod error;
 pub mod eval;
+pub mod export;
 pub mod greedy;
 pub mod inspect;
 pub mod layout;

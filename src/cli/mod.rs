@@ -2,6 +2,7 @@
 
 mod diff;
 mod eval;
+mod export;
 mod inspect;
 mod manifest;
 mod rederive;
@@ -44,6 +45,7 @@ enum Command {
     Stats(stats::StatsArgs),
     Show(show::ShowArgs),
     Eval(eval::EvalArgs),
+    Export(export::ExportArgs),
     Diff(diff::DiffArgs),
     Inspect(inspect::InspectArgs),
     Manifest(manifest::ManifestArgs),
@@ -327,6 +329,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Stats(a) => stats::run(a),
         Command::Show(a) => show::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Export(a) => export::run(a),
         Command::Diff(a) => diff::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Verify(a) => verify::run(a),

@@ -1,0 +1,212 @@
+//! `bengal-hp export`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use bengal_hp::export::{self, ExportOptions, Negate, TableFormat, Target};
+use bengal_hp::Split;
+use clap::{Args, ValueEnum};
+
+use super::{progress_bar, ReleaseArgs};
+
+/// Write the release into a layout head-pose training code reads.
+///
+/// Formats (--to):
+///   table        DIR/labels.csv or DIR/labels.jsonl (--format): one row per head image:
+///                split, image path, yaw, pitch, roll, bbox_x1..bbox_y2, x0,y0..x67,y67,
+///                source_file, uploader, license, attribution
+///   imagefolder  DIR/{train,test}/ with the images and a metadata.jsonl, and a dataset
+///                card DIR/README.md: load_dataset("imagefolder", data_dir=DIR)
+///   300w-lp      DIR/{train,test}/NAME.jpg + NAME.mat (Pose_Para 1×7: pitch, yaw, roll
+///                in radians, zeros; pt2d 2×68) and DIR/train.txt, DIR/test.txt
+///                (Hopenet, 6DRepNet, WHENet, TokenHPE)
+///   fsanet-npz   DIR/train.npz, DIR/test.npz: image (N×size×size×3 uint8, the face box
+///                grown by --margin per side) and pose (N×3 yaw, pitch, roll, degrees)
+///
+/// Images are hard-linked from a release folder on the same file system, copied
+/// otherwise, extracted from a zip in one pass. The output is written into a
+/// temporary folder beside DIR and renamed at the end. DIR inside the release is
+/// refused (also with --force); an existing non-empty DIR needs --force.
+///
+/// Exit code 0 when everything was written, 2 when the release cannot be read or
+/// DIR cannot be written (nothing is left behind).
+///
+/// Examples:
+///   bengal-hp export Bengal-HP_RU.zip --to table --format jsonl --out labels
+///   bengal-hp export ~/data/Bengal-HP_RU --to imagefolder --out hf
+///   bengal-hp export ~/data/Bengal-HP_RU --to 300w-lp --split train --out w300lp
+///   bengal-hp export Bengal-HP_RU.zip --to fsanet-npz --size 64 --out fsanet
+#[derive(Debug, Args)]
+#[command(verbatim_doc_comment)]
+pub struct ExportArgs {
+    /// The release: its root folder, the folder holding it, or the .zip.
+    pub path: PathBuf,
+    /// The layout to write.
+    #[arg(long, value_enum)]
+    pub to: ToArg,
+    /// The output folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// The split(s) to export.
+    #[arg(long, value_enum, default_value_t = SplitArg::All)]
+    pub split: SplitArg,
+    /// The table's file format (--to table only; default csv).
+    #[arg(long, value_enum)]
+    pub format: Option<TableArg>,
+    /// Negate these angles on the way out, e.g. pitch,roll (--to 300w-lp and
+    /// fsanet-npz; see docs/conventions.md: none differ by default).
+    #[arg(long, value_name = "AXES")]
+    pub negate: Option<String>,
+    /// The side of the square crops in pixels (--to fsanet-npz only; default 64).
+    #[arg(long, value_name = "PIXELS")]
+    pub size: Option<u32>,
+    /// How far the crop extends past the face box on each side, as a fraction of
+    /// the box's width or height (--to fsanet-npz only; default 0.4).
+    #[arg(long, value_name = "FRACTION")]
+    pub margin: Option<f64>,
+    /// Replace an existing non-empty output folder.
+    #[arg(long)]
+    pub force: bool,
+    /// Print nothing but errors.
+    #[arg(short, long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub release: ReleaseArgs,
+}
+
+/// `--to`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ToArg {
+    /// CSV or JSON Lines, one row per head image.
+    Table,
+    /// Hugging Face imagefolder.
+    Imagefolder,
+    /// 300W-LP / AFLW2000 layout (.jpg + .mat).
+    #[value(name = "300w-lp")]
+    W300lp,
+    /// FSA-Net's preprocessed .npz.
+    #[value(name = "fsanet-npz")]
+    FsanetNpz,
+}
+
+/// `--split`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum SplitArg {
+    /// The training split.
+    Train,
+    /// The test split.
+    Test,
+    /// Both.
+    All,
+}
+
+/// `--format` of `--to table`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum TableArg {
+    /// CSV.
+    Csv,
+    /// JSON Lines.
+    Jsonl,
+}
+
+fn parse_negate(s: &str) -> Result<Negate> {
+    let mut n = Negate::default();
+    for part in s.split(',').map(|p| p.trim().to_ascii_lowercase()) {
+        match part.as_str() {
+            "pitch" => n.pitch = true,
+            "yaw" => n.yaw = true,
+            "roll" => n.roll = true,
+            "" | "none" => {}
+            o => anyhow::bail!("--negate: unknown axis {o:?} (expected pitch, yaw, roll)"),
+        }
+    }
+    Ok(n)
+}
+
+pub fn run(a: ExportArgs) -> Result<ExitCode> {
+    let target = match a.to {
+        ToArg::Table => Target::Table(match a.format.unwrap_or(TableArg::Csv) {
+            TableArg::Csv => TableFormat::Csv,
+            TableArg::Jsonl => TableFormat::Jsonl,
+        }),
+        ToArg::Imagefolder => Target::ImageFolder,
+        ToArg::W300lp => Target::W300lp,
+        ToArg::FsanetNpz => Target::FsaNet,
+    };
+    if a.format.is_some() && a.to != ToArg::Table {
+        anyhow::bail!("--format applies to --to table only");
+    }
+    if (a.size.is_some() || a.margin.is_some()) && a.to != ToArg::FsanetNpz {
+        anyhow::bail!("--size and --margin apply to --to fsanet-npz only");
+    }
+    if a.negate.is_some() && !matches!(a.to, ToArg::W300lp | ToArg::FsanetNpz) {
+        anyhow::bail!("--negate applies to --to 300w-lp and fsanet-npz only");
+    }
+    let defaults = ExportOptions::default();
+    let options = ExportOptions {
+        target,
+        splits: match a.split {
+            SplitArg::Train => vec![Split::Train],
+            SplitArg::Test => vec![Split::Test],
+            SplitArg::All => Split::ALL.to_vec(),
+        },
+        force: a.force,
+        negate: a
+            .negate
+            .as_deref()
+            .map(parse_negate)
+            .transpose()?
+            .unwrap_or_default(),
+        size: a.size.unwrap_or(defaults.size),
+        margin: a.margin.unwrap_or(defaults.margin),
+    };
+    let release = a.release.open(&a.path)?;
+    let bar = progress_bar(export::export_len(&release, &options), a.quiet, "exporting");
+    let result = export::export(&release, &a.out, &options, &|n| {
+        if let Some(b) = &bar {
+            b.inc(n);
+        }
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let s = result?;
+    if !a.quiet {
+        let counts: Vec<String> = s.counts.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        let total: usize = s.counts.iter().map(|(_, n)| n).sum();
+        let mut line = format!(
+            "exported {total} head images ({}) to {} as {}",
+            counts.join(", "),
+            s.out,
+            s.target
+        );
+        if s.hard_linked + s.copied > 0 {
+            line.push_str(&format!(
+                "; images: {} hard-linked, {} copied",
+                s.hard_linked, s.copied
+            ));
+        }
+        println!("{line}");
+        if s.unlinked > 0 {
+            eprintln!(
+                "note: {} head images link to no single source row; their source, uploader, \
+                 licence and attribution fields are empty",
+                s.unlinked
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn negate_lists_parse() {
+        let n = parse_negate("Pitch, roll").unwrap();
+        assert!(n.pitch && !n.yaw && n.roll);
+        assert!(parse_negate("tilt").is_err());
+    }
+}

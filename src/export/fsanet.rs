@@ -1,0 +1,170 @@
+//! `--to fsanet-npz`: FSA-Net's preprocessed form, one `DIR/<split>.npz` per
+//! split with
+//!
+//! - `image`: N × size × size × 3 `uint8`, RGB: each head image cropped to its
+//!   face box grown by `margin` (default 0.4) of the box's width on the left and
+//!   right and of its height on the top and bottom, clamped to the image, and
+//!   resized to size × size (bilinear, aspect not kept — as FSA-Net's
+//!   preprocessing resizes its crops);
+//! - `pose`: N × 3 `float64`, yaw, pitch, roll in degrees (after `--negate`);
+//! - `img_size`: the size, as FSA-Net's own `.npz` files carry it.
+//!
+//! Rows are in the order of the split's images by name, the order of
+//! `--to table`.
+
+use std::path::Path;
+
+use ndarray::{Array2, Array4};
+use ndarray_npy::NpzWriter;
+use rayon::prelude::*;
+
+use super::{ExportOptions, Record};
+use crate::error::{Error, Result};
+use crate::release::Release;
+use crate::sample::{BBox, Split};
+
+/// The default crop side, FSA-Net's 64 pixels.
+pub const DEFAULT_SIZE: u32 = 64;
+/// The default margin around the face box, a fraction of its size per side.
+pub const DEFAULT_MARGIN: f64 = 0.4;
+/// The most bytes of crops held for one split.
+pub const MAX_CROP_BYTES: u64 = 8 << 30;
+
+/// The pixel rectangle `[x0, x1) × [y0, y1)` cropped from a `w × h` image:
+/// the box grown by `margin` per side, clamped to the image. `None` when
+/// nothing of it lies inside.
+pub fn crop_rect(b: &BBox, margin: f64, w: u32, h: u32) -> Option<(u32, u32, u32, u32)> {
+    let (bw, bh) = (b.width(), b.height());
+    if bw <= 0.0 || bh <= 0.0 {
+        return None;
+    }
+    let clamp = |v: f64, max: u32| v.clamp(0.0, f64::from(max));
+    let x0 = clamp((b.x1 - margin * bw).floor(), w) as u32;
+    let x1 = clamp((b.x2 + margin * bw).ceil(), w) as u32;
+    let y0 = clamp((b.y1 - margin * bh).floor(), h) as u32;
+    let y1 = clamp((b.y2 + margin * bh).ceil(), h) as u32;
+    (x1 > x0 && y1 > y0).then_some((x0, y0, x1, y1))
+}
+
+/// One record's crop, `size × size × 3` bytes.
+fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec<u8>> {
+    let shown = || release.display(&r.image_path);
+    let b = r.bbox.ok_or_else(|| Error::Npz {
+        path: release
+            .npz_for(r.split, &r.image)
+            .map_or_else(shown, |n| release.display(&release.npz_path(r.split, n))),
+        message: "no face box: fsanet-npz crops from the box (name its key with --bbox-key)".into(),
+    })?;
+    let img = release.load_image(r.split, &r.image)?.into_rgb8();
+    let (w, h) = img.dimensions();
+    let (x0, y0, x1, y1) = crop_rect(&b, margin, w, h).ok_or_else(|| Error::Image {
+        path: shown(),
+        message: format!(
+            "the face box [{}, {}, {}, {}] grown by {margin} holds no pixel of the {w}×{h} image",
+            b.x1, b.y1, b.x2, b.y2
+        ),
+    })?;
+    let part = image::imageops::crop_imm(&img, x0, y0, x1 - x0, y1 - y0).to_image();
+    let out = image::imageops::resize(&part, size, size, image::imageops::FilterType::Triangle);
+    Ok(out.into_raw())
+}
+
+/// Writes `<split>.npz` for every split into `dir`.
+pub fn write(
+    release: &Release,
+    dir: &Path,
+    records: &[Record],
+    splits: &[Split],
+    options: &ExportOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<()> {
+    let size = options.size;
+    if !(8..=1024).contains(&size) {
+        return Err(Error::Invalid(format!(
+            "crop size {size}: expected 8 to 1024 pixels"
+        )));
+    }
+    if !(0.0..=4.0).contains(&options.margin) {
+        return Err(Error::Invalid(format!(
+            "margin {}: expected 0 to 4 (a fraction of the box per side)",
+            options.margin
+        )));
+    }
+    let side = size as usize;
+    let per = side * side * 3;
+    for &split in splits {
+        let part: Vec<&Record> = records.iter().filter(|r| r.split == split).collect();
+        let bytes = (part.len() * per) as u64;
+        if bytes > MAX_CROP_BYTES {
+            return Err(Error::Invalid(format!(
+                "{} crops of {size}×{size} need {bytes} bytes, more than {MAX_CROP_BYTES}: choose a smaller size",
+                part.len()
+            )));
+        }
+        let mut images = Array4::<u8>::zeros((part.len(), side, side, 3));
+        let flat = images
+            .as_slice_mut()
+            .ok_or_else(|| Error::Invalid("crop array is not contiguous".into()))?;
+        flat.par_chunks_mut(per.max(1))
+            .zip(part.par_iter())
+            .try_for_each(|(dst, r)| {
+                dst.copy_from_slice(&crop(release, r, size, options.margin)?);
+                progress(1);
+                Ok::<(), Error>(())
+            })?;
+        let mut pose = Array2::<f64>::zeros((part.len(), 3));
+        for (i, r) in part.iter().enumerate() {
+            let (p, y, ro) = options.negate.apply(r);
+            pose[[i, 0]] = y;
+            pose[[i, 1]] = p;
+            pose[[i, 2]] = ro;
+        }
+        let path = dir.join(format!("{}.npz", split.name()));
+        let err = |e: String| Error::Output {
+            path: path.display().to_string(),
+            message: e,
+        };
+        let file = std::fs::File::create(&path).map_err(|e| Error::io(path.display(), e))?;
+        let mut npz = NpzWriter::new(std::io::BufWriter::new(file));
+        npz.add_array("image", &images)
+            .map_err(|e| err(e.to_string()))?;
+        npz.add_array("pose", &pose)
+            .map_err(|e| err(e.to_string()))?;
+        npz.add_array("img_size", &ndarray::arr0(i64::from(size)))
+            .map_err(|e| err(e.to_string()))?;
+        let w = npz.finish().map_err(|e| err(e.to_string()))?;
+        w.into_inner()
+            .map_err(|e| err(e.to_string()))?
+            .sync_all()
+            .map_err(|e| err(e.to_string()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_crop_grows_by_the_margin_and_is_clamped() {
+        let b = BBox {
+            x1: 20.0,
+            y1: 30.0,
+            x2: 70.0,
+            y2: 130.0,
+        };
+        // 50 wide, 100 high: 20 px and 40 px per side at 0.4.
+        assert_eq!(crop_rect(&b, 0.4, 200, 300), Some((0, 0, 90, 170)));
+        assert_eq!(crop_rect(&b, 0.0, 200, 300), Some((20, 30, 70, 130)));
+        assert_eq!(crop_rect(&b, 0.4, 80, 150), Some((0, 0, 80, 150)));
+        let outside = BBox {
+            x1: 500.0,
+            y1: 500.0,
+            x2: 600.0,
+            y2: 600.0,
+        };
+        assert_eq!(crop_rect(&outside, 0.1, 200, 300), None);
+        let empty = BBox { x2: 20.0, ..b };
+        assert_eq!(crop_rect(&empty, 0.4, 200, 300), None);
+    }
+}

@@ -1,0 +1,101 @@
+//! `--to imagefolder`: the layout Hugging Face `datasets` loads with
+//! `load_dataset("imagefolder", data_dir=DIR)`:
+//!
+//! ```text
+//! DIR/README.md                 dataset card: counts, licences, citation
+//! DIR/train/metadata.jsonl      {"file_name": "Foo_0.jpg", "split": ..., "yaw": ..., ...}
+//! DIR/train/Foo_0.jpg
+//! DIR/test/...
+//! ```
+//!
+//! The metadata columns are `file_name` followed by [`super::table`]'s columns
+//! (`image` there is the image's path inside the release).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::{mkdir, place_images, table, write_file, Placed, Record, CITATION};
+use crate::error::Result;
+use crate::release::Release;
+use crate::sample::Split;
+
+/// Writes the images, each split's `metadata.jsonl` and the card into `dir`.
+pub fn write(
+    release: &Release,
+    dir: &Path,
+    records: &[Record],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Placed> {
+    let splits: Vec<Split> = Split::ALL
+        .into_iter()
+        .filter(|s| records.iter().any(|r| r.split == *s))
+        .collect();
+    for &s in &splits {
+        mkdir(&dir.join(s.name()))?;
+    }
+    let placed = place_images(
+        release,
+        records,
+        |r| dir.join(r.split.name()).join(&r.image),
+        progress,
+    )?;
+    for &s in &splits {
+        let bytes = table::jsonl(records.iter().filter(|r| r.split == s).map(|r| {
+            (
+                r,
+                Some(("file_name", r.image.as_str())),
+                r.image_path.as_str(),
+            )
+        }))?;
+        write_file(&dir.join(s.name()).join("metadata.jsonl"), &bytes)?;
+    }
+    write_file(&dir.join("README.md"), card(release, records).as_bytes())?;
+    Ok(placed)
+}
+
+/// The dataset card.
+pub fn card(release: &Release, records: &[Record]) -> String {
+    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut licences: BTreeMap<&str, usize> = BTreeMap::new();
+    for r in records {
+        *counts.entry(r.split.name()).or_default() += 1;
+        *licences
+            .entry(r.license.as_deref().unwrap_or("(no source row linked)"))
+            .or_default() += 1;
+    }
+    let mut s = String::new();
+    s.push_str(
+        "---\nlicense: other\npretty_name: Bengal-HP_RU\ntags:\n- head-pose-estimation\n---\n\n",
+    );
+    s.push_str("# Bengal-HP_RU (exported by bengal-hp)\n\n");
+    s.push_str(
+        "Cropped head images of Bengali people with yaw, pitch and roll labels (degrees) and \
+         68 landmarks (pixels), from Wikimedia Commons.\n\n",
+    );
+    s.push_str(&format!(
+        "Exported from `{}` with `bengal-hp export --to imagefolder`. Load it with\n\n\
+         ```python\nfrom datasets import load_dataset\nds = load_dataset(\"imagefolder\", data_dir=\"THIS_FOLDER\")\n```\n\n",
+        release.location()
+    ));
+    s.push_str("## Counts\n\n| split | head images |\n| --- | ---: |\n");
+    for (k, v) in &counts {
+        s.push_str(&format!("| {k} | {v} |\n"));
+    }
+    s.push_str(&format!("| all | {} |\n\n", records.len()));
+    s.push_str(
+        "## Licences\n\nEach image keeps the licence of the Wikimedia Commons file it was \
+         cropped from (column `license`, with `uploader` and `attribution`); reuse must follow \
+         that licence and credit the attribution.\n\n| licence | head images |\n| --- | ---: |\n",
+    );
+    for (k, v) in &licences {
+        s.push_str(&format!("| {} | {v} |\n", k.replace('|', "\\|")));
+    }
+    s.push_str(
+        "\n## Columns\n\n`file_name`, `split`, `image` (the path inside the release), `yaw`, \
+                `pitch`, `roll` (degrees), `bbox_x1`, `bbox_y1`, `bbox_x2`, `bbox_y2` (pixels), \
+                `x0`, `y0`, …, `x67`, `y67` (landmarks, pixels), `source_file`, `uploader`, \
+                `license`, `attribution`.\n\n",
+    );
+    s.push_str(&format!("## Citation\n\n{CITATION}\n"));
+    s
+}

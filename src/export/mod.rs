@@ -1,0 +1,581 @@
+//! Exporting a release into the layouts public head-pose training code reads:
+//! a [`table`] (CSV / JSONL), a Hugging Face [`imagefolder`], the 300W-LP layout
+//! ([`w300lp`]: `.jpg` + MATLAB `.mat` per image) and FSA-Net's preprocessed
+//! `.npz` ([`fsanet`]).
+//!
+//! Every format is written into a temporary folder beside the output and renamed
+//! into place at the end ([`Staging`]), so an interrupted export leaves no
+//! partial output. The release is never written to: an output inside it (or
+//! holding it) is refused.
+
+pub mod fsanet;
+pub mod imagefolder;
+pub mod table;
+pub mod w300lp;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::link::SourceIndex;
+use crate::release::Release;
+use crate::sample::{BBox, Split};
+use crate::schema::Schema;
+
+/// The table formats of [`Target::Table`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TableFormat {
+    /// Comma-separated, one header line.
+    Csv,
+    /// One JSON object per line.
+    Jsonl,
+}
+
+/// What to export into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Target {
+    /// `labels.csv` or `labels.jsonl`: one row per head image.
+    Table(TableFormat),
+    /// `train/`, `test/` with the images and a `metadata.jsonl` each, and `README.md`.
+    ImageFolder,
+    /// `<split>/<stem>.jpg` + `<stem>.mat` (`Pose_Para`, `pt2d`) and `<split>.txt`.
+    W300lp,
+    /// `<split>.npz` with `image` (N × size × size × 3 uint8) and `pose` (N × 3).
+    FsaNet,
+}
+
+impl Target {
+    /// The name `--to` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Target::Table(_) => "table",
+            Target::ImageFolder => "imagefolder",
+            Target::W300lp => "300w-lp",
+            Target::FsaNet => "fsanet-npz",
+        }
+    }
+}
+
+/// Which angles to negate on the way into a format whose sign convention differs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Negate {
+    /// Negate pitch.
+    pub pitch: bool,
+    /// Negate yaw.
+    pub yaw: bool,
+    /// Negate roll.
+    pub roll: bool,
+}
+
+impl Negate {
+    fn apply(self, r: &Record) -> (f64, f64, f64) {
+        let s = |neg: bool, v: f64| if neg { -v } else { v };
+        (
+            s(self.pitch, r.pitch),
+            s(self.yaw, r.yaw),
+            s(self.roll, r.roll),
+        )
+    }
+}
+
+/// How to export.
+#[derive(Debug, Clone)]
+pub struct ExportOptions {
+    /// The format.
+    pub target: Target,
+    /// The splits to export, in order.
+    pub splits: Vec<Split>,
+    /// Replace an existing non-empty output folder.
+    pub force: bool,
+    /// Angles to negate (300W-LP and FSA-Net only).
+    pub negate: Negate,
+    /// The side of FSA-Net's square crops, in pixels.
+    pub size: u32,
+    /// FSA-Net's crop margin: each side of the face box grows by this fraction
+    /// of the box's width (left, right) or height (top, bottom).
+    pub margin: f64,
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        Self {
+            target: Target::Table(TableFormat::Csv),
+            splits: Split::ALL.to_vec(),
+            force: false,
+            negate: Negate::default(),
+            size: fsanet::DEFAULT_SIZE,
+            margin: fsanet::DEFAULT_MARGIN,
+        }
+    }
+}
+
+/// One head image's labels, as every format writes them.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Record {
+    /// The split.
+    pub split: Split,
+    /// The image file name.
+    pub image: String,
+    /// The image's path relative to the release root.
+    pub image_path: String,
+    /// Yaw, degrees.
+    pub yaw: f64,
+    /// Pitch, degrees.
+    pub pitch: f64,
+    /// Roll, degrees.
+    pub roll: f64,
+    /// The face box (corners, pixels), when the release stores one.
+    pub bbox: Option<BBox>,
+    /// The 68 landmarks (x, y), pixels.
+    pub landmarks: Vec<[f64; 2]>,
+    /// The source image's file name (the metadata row the head links to).
+    pub source_file: Option<String>,
+    /// The source's uploader.
+    pub uploader: Option<String>,
+    /// The source's licence.
+    pub license: Option<String>,
+    /// The source's attribution.
+    pub attribution: Option<String>,
+}
+
+/// What an export wrote.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExportSummary {
+    /// The format.
+    pub target: &'static str,
+    /// The output folder.
+    pub out: String,
+    /// Head images exported per split, in the order exported.
+    pub counts: Vec<(Split, usize)>,
+    /// Images hard-linked from the release.
+    pub hard_linked: usize,
+    /// Images copied (or extracted from a zip).
+    pub copied: usize,
+    /// Head images with no (or no unique) source row in the metadata: their
+    /// source, uploader, licence and attribution fields are empty.
+    pub unlinked: usize,
+}
+
+/// The progress units [`export`] reports in all: one per head image read, and
+/// one more per image written for the formats that write images.
+pub fn export_len(release: &Release, options: &ExportOptions) -> u64 {
+    let n: usize = options
+        .splits
+        .iter()
+        .map(|&s| release.files(s).images.len())
+        .sum();
+    let per = match options.target {
+        Target::Table(_) => 1,
+        _ => 2,
+    };
+    (n * per) as u64
+}
+
+/// Exports `release` into `out`; `progress` is called with the units done
+/// (see [`export_len`]).
+pub fn export(
+    release: &Release,
+    out: &Path,
+    options: &ExportOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<ExportSummary> {
+    if options.splits.is_empty() {
+        return Err(Error::Invalid("no split to export".into()));
+    }
+    let staging = Staging::new(release, out, options.force)?;
+    let schema = release.detect_schema()?;
+    let records = records(release, &schema, &options.splits, progress)?;
+    let placed = match options.target {
+        Target::Table(format) => {
+            table::write(staging.path(), &records, format)?;
+            Placed::default()
+        }
+        Target::ImageFolder => imagefolder::write(release, staging.path(), &records, progress)?,
+        Target::W300lp => w300lp::write(
+            release,
+            staging.path(),
+            &records,
+            &options.splits,
+            options.negate,
+            progress,
+        )?,
+        Target::FsaNet => {
+            fsanet::write(
+                release,
+                staging.path(),
+                &records,
+                &options.splits,
+                options,
+                progress,
+            )?;
+            Placed::default()
+        }
+    };
+    let out_name = staging.finish()?;
+    Ok(ExportSummary {
+        target: options.target.name(),
+        out: out_name,
+        counts: options
+            .splits
+            .iter()
+            .map(|&s| (s, records.iter().filter(|r| r.split == s).count()))
+            .collect(),
+        hard_linked: placed.linked.load(Ordering::Relaxed),
+        copied: placed.copied.load(Ordering::Relaxed),
+        unlinked: records.iter().filter(|r| r.source_file.is_none()).count(),
+    })
+}
+
+fn finite_or_fail(path: &str, what: &str, v: &[f64]) -> Result<()> {
+    match v.iter().find(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(x) => Err(Error::Npz {
+            path: path.to_string(),
+            message: format!("{what} holds {x}; a training label must be a finite number"),
+        }),
+    }
+}
+
+/// Reads every head image's labels and links it to its source row, splits in
+/// the order given and images in name order. A head image without a stored
+/// pose, without 68 landmarks, or with a value that is not finite fails the
+/// whole export (its file is named).
+pub fn records(
+    release: &Release,
+    schema: &Schema,
+    splits: &[Split],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Record>> {
+    let meta = [
+        release.metadata(Split::Train)?.records,
+        release.metadata(Split::Test)?.records,
+    ];
+    let index = SourceIndex::new(&meta);
+    let mut out = Vec::new();
+    for &split in splits {
+        let images = &release.files(split).images;
+        let part: Vec<Record> = images
+            .par_iter()
+            .map(|image| {
+                let s = release.sample(split, image, schema)?;
+                let path = release.display(&release.npz_path(split, &s.npz));
+                let a = s.annotation;
+                let pose = a.pose.ok_or_else(|| Error::Npz {
+                    path: path.clone(),
+                    message: "no stored pose (yaw, pitch, roll) to export; name its keys with \
+                              --angles-key or --pitch-key/--yaw-key/--roll-key"
+                        .into(),
+                })?;
+                if a.landmarks.len() != 68 {
+                    return Err(Error::Npz {
+                        path,
+                        message: format!(
+                            "{} landmarks; the export formats need the 68 iBUG points",
+                            a.landmarks.len()
+                        ),
+                    });
+                }
+                finite_or_fail(&path, "the pose", &[pose.yaw, pose.pitch, pose.roll])?;
+                let lm: Vec<[f64; 2]> = a.landmarks.iter().map(|p| [p[0], p[1]]).collect();
+                finite_or_fail(&path, "a landmark", lm.as_flattened())?;
+                if let Some(b) = a.bbox {
+                    finite_or_fail(&path, "the face box", &[b.x1, b.y1, b.x2, b.y2])?;
+                }
+                let src = index.source_of(image);
+                progress(1);
+                Ok(Record {
+                    split,
+                    image: image.clone(),
+                    image_path: release.image_path(split, image),
+                    yaw: pose.yaw,
+                    pitch: pose.pitch,
+                    roll: pose.roll,
+                    bbox: a.bbox,
+                    landmarks: lm,
+                    source_file: src.map(|r| r.file.clone()),
+                    uploader: src.and_then(|r| r.uploader.clone()),
+                    license: src.and_then(|r| r.license.clone()),
+                    attribution: src.and_then(|r| r.artist.clone()),
+                })
+            })
+            .collect::<Result<_>>()?;
+        out.extend(part);
+    }
+    Ok(out)
+}
+
+/// How many images were hard-linked and how many copied.
+#[derive(Debug, Default)]
+pub struct Placed {
+    linked: AtomicUsize,
+    copied: AtomicUsize,
+}
+
+/// The path on disk of a root-relative file of a release read from a folder.
+fn disk_path(release: &Release, rel: &str) -> Option<PathBuf> {
+    if release.is_zip() {
+        return None;
+    }
+    let p = Path::new(release.location()).join(format!("{}{rel}", release.root_prefix()));
+    // A symbolic link is resolved first: a hard link to the link itself could dangle.
+    std::fs::canonicalize(p).ok()
+}
+
+/// Puts one image of the release at `dst`: a hard link when the release is a
+/// folder on the same file system, a copy otherwise (from a zip: the entry's bytes).
+fn place_image(
+    release: &Release,
+    split: Split,
+    image: &str,
+    dst: &Path,
+    placed: &Placed,
+) -> Result<()> {
+    let rel = release.image_path(split, image);
+    if let Some(src) = disk_path(release, &rel) {
+        if std::fs::hard_link(&src, dst).is_ok() {
+            placed.linked.fetch_add(1, Ordering::Relaxed);
+            return Ok(());
+        }
+        if std::fs::copy(&src, dst).is_ok() {
+            placed.copied.fetch_add(1, Ordering::Relaxed);
+            return Ok(());
+        }
+        let _ = std::fs::remove_file(dst);
+    }
+    let bytes = release.read(&rel)?;
+    std::fs::write(dst, bytes).map_err(|e| Error::io(dst.display(), e))?;
+    placed.copied.fetch_add(1, Ordering::Relaxed);
+    Ok(())
+}
+
+/// The records in the order their images are best read: by entry position in a
+/// zip (one pass through the archive), else as given.
+fn read_order(release: &Release, records: &[Record]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..records.len()).collect();
+    if release.is_zip() {
+        order.sort_by_key(|&i| {
+            release
+                .entry(&records[i].image_path)
+                .and_then(|e| e.index)
+                .unwrap_or(usize::MAX)
+        });
+    }
+    order
+}
+
+/// Places every record's image at `dst(record)`, in parallel.
+fn place_images(
+    release: &Release,
+    records: &[Record],
+    dst: impl Fn(&Record) -> PathBuf + Sync,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Placed> {
+    let placed = Placed::default();
+    read_order(release, records).par_iter().try_for_each(|&i| {
+        let r = &records[i];
+        place_image(release, r.split, &r.image, &dst(r), &placed)?;
+        progress(1);
+        Ok::<(), Error>(())
+    })?;
+    Ok(placed)
+}
+
+/// Creates a folder, naming it in the error.
+fn mkdir(p: &Path) -> Result<()> {
+    std::fs::create_dir_all(p).map_err(|e| Error::io(p.display(), e))
+}
+
+/// Writes a file, naming it in the error.
+fn write_file(p: &Path, bytes: &[u8]) -> Result<()> {
+    std::fs::write(p, bytes).map_err(|e| Error::io(p.display(), e))
+}
+
+/// `p` made absolute with every symbolic link resolved, also when its last
+/// components do not exist yet.
+fn resolve(p: &Path) -> Result<PathBuf> {
+    let abs = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir()
+            .map_err(|e| Error::io(".", e))?
+            .join(p)
+    };
+    let mut rest = Vec::new();
+    let mut cur = abs.as_path();
+    loop {
+        if let Ok(c) = std::fs::canonicalize(cur) {
+            let mut c = c;
+            for part in rest.iter().rev() {
+                c.push(part);
+            }
+            return Ok(c);
+        }
+        match (cur.parent(), cur.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                cur = parent;
+            }
+            _ => return Ok(abs),
+        }
+    }
+}
+
+/// An output folder being written: a temporary folder beside `out`, renamed to
+/// `out` by [`Staging::finish`] and removed if dropped before.
+#[derive(Debug)]
+pub struct Staging {
+    tmp: PathBuf,
+    out: PathBuf,
+    done: bool,
+}
+
+impl Staging {
+    /// Checks `out` (not inside the release nor holding it; an existing
+    /// non-empty folder only with `force`) and creates the temporary folder.
+    pub fn new(release: &Release, out: &Path, force: bool) -> Result<Self> {
+        let shown = out.display().to_string();
+        let target = resolve(out)?;
+        // `outer.zip!/inner.zip`: the file on disk is the outer zip.
+        let loc = release.location();
+        let loc = loc.split_once("!/").map_or(loc, |(a, _)| a);
+        let rel = resolve(Path::new(loc))?;
+        if target.starts_with(&rel) || rel.starts_with(&target) {
+            return Err(Error::Output {
+                path: shown,
+                message: format!(
+                    "is {} the release {loc}; export never writes into the release or \
+                     replaces a folder holding it (choose a folder outside it)",
+                    if target.starts_with(&rel) {
+                        "inside"
+                    } else {
+                        "a folder holding"
+                    }
+                ),
+            });
+        }
+        match std::fs::symlink_metadata(&target) {
+            Ok(m) if !m.is_dir() => {
+                return Err(Error::Output {
+                    path: shown,
+                    message: "exists and is not a folder; not replaced".into(),
+                })
+            }
+            Ok(_) => {
+                let mut it = std::fs::read_dir(&target).map_err(|e| Error::io(&shown, e))?;
+                if it.next().is_some() && !force {
+                    return Err(Error::Output {
+                        path: shown,
+                        message: "already exists and is not empty; not replaced \
+                                  (pass --force to replace it)"
+                            .into(),
+                    });
+                }
+            }
+            Err(_) => {}
+        }
+        let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
+            return Err(Error::Output {
+                path: shown,
+                message: "not a folder name".into(),
+            });
+        };
+        mkdir(parent)?;
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = parent.join(format!(
+            ".{}.export-{}-{n}.tmp",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        std::fs::create_dir(&tmp).map_err(|e| Error::io(tmp.display(), e))?;
+        Ok(Self {
+            tmp,
+            out: target,
+            done: false,
+        })
+    }
+
+    /// The temporary folder to write into.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Moves the temporary folder into place (replacing what `out` held) and
+    /// returns the output's path.
+    pub fn finish(mut self) -> Result<String> {
+        let out = self.out.clone();
+        let old = self.tmp.with_extension("old");
+        let had = out.exists();
+        if had {
+            std::fs::rename(&out, &old).map_err(|e| Error::io(out.display(), e))?;
+        }
+        if let Err(e) = std::fs::rename(&self.tmp, &out) {
+            if had {
+                let _ = std::fs::rename(&old, &out);
+            }
+            return Err(Error::io(out.display(), e));
+        }
+        self.done = true;
+        if had {
+            let _ = std::fs::remove_dir_all(&old);
+        }
+        Ok(out.display().to_string())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
+}
+
+/// The citation of the paper, for dataset cards.
+pub const CITATION: &str = "Md. Ahanaf Arif Khan, Md. Tawhidur Rahman, Sangeeta Biswas, \
+Md. Iqbal Aziz Khan, Subrata Pramanik, Sanjoy Kumar Chakravarty, Bimal Kumar Pramanik. \
+Bengal-HP_RU: A Dataset of Bengal People For Head Pose Estimation. \
+Data: Mendeley Data, https://doi.org/10.17632/xbw9kr37jb.2";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resolve_keeps_missing_tails() {
+        let d = tempfile::tempdir().unwrap();
+        let base = std::fs::canonicalize(d.path()).unwrap();
+        assert_eq!(resolve(&d.path().join("a/b")).unwrap(), base.join("a/b"));
+        assert_eq!(resolve(d.path()).unwrap(), base);
+    }
+
+    #[test]
+    fn negate_flips_only_the_named_axes() {
+        let r = Record {
+            split: Split::Train,
+            image: "a.jpg".into(),
+            image_path: "train/images_train/a.jpg".into(),
+            yaw: 10.0,
+            pitch: -5.0,
+            roll: 2.5,
+            bbox: None,
+            landmarks: vec![],
+            source_file: None,
+            uploader: None,
+            license: None,
+            attribution: None,
+        };
+        let n = Negate {
+            pitch: true,
+            yaw: false,
+            roll: true,
+        };
+        assert_eq!(n.apply(&r), (5.0, 10.0, -2.5));
+        assert_eq!(Negate::default().apply(&r), (-5.0, 10.0, 2.5));
+    }
+}

@@ -1,0 +1,512 @@
+//! Issue 18: `bengal-hp export` into the layouts head-pose training code reads.
+//! Every format is read back (csv, serde_json, matrw, SciPy's values committed
+//! once, ndarray-npy) and compared with the release's labels exactly.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::Path;
+
+use assert_cmd::Command;
+use bengal_hp::export::w300lp::read_mat;
+use bengal_hp::link::SourceIndex;
+use bengal_hp::release::Release;
+use bengal_hp::{Sample, Split};
+use common::*;
+use ndarray::{Array0, Array2, Array4};
+use ndarray_npy::NpzReader;
+use serde_json::Value;
+
+/// Runs `export` and returns (code, stdout, stderr).
+fn export(release: &Path, out: &Path, extra: &[&str]) -> (i32, String, String) {
+    let o = Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+        .arg("export")
+        .arg(release)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        err,
+    )
+}
+
+/// Every sample of the mini release, keyed by image name.
+fn labels() -> BTreeMap<String, Sample> {
+    let r = Release::open(mini()).unwrap();
+    let schema = r.detect_schema().unwrap();
+    let mut m = BTreeMap::new();
+    for split in Split::ALL {
+        for s in r.samples(split, &schema) {
+            let s = s.unwrap();
+            m.insert(s.image.clone(), s);
+        }
+    }
+    m
+}
+
+fn num(s: &str) -> f64 {
+    s.parse().unwrap_or_else(|_| panic!("not a number: {s:?}"))
+}
+
+/// A number of a JSON line, parsed from its text (serde_json's default float
+/// parser may be one ulp off; Rust's `parse` is exact).
+fn json_num(line: &str, key: &str) -> Option<f64> {
+    let pat = format!("\"{key}\":");
+    let at = line.find(&pat)? + pat.len();
+    let tail = &line[at..];
+    let end = tail.find([',', '}']).unwrap_or(tail.len());
+    tail[..end].parse().ok()
+}
+
+fn no_temp_beside(dir: &Path) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let n = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!n.contains(".export-"), "temporary folder left: {n}");
+    }
+}
+
+/// Compares one exported row (by column name) with the release's sample.
+fn check_row(get: &dyn Fn(&str) -> Option<f64>, s: &Sample) {
+    let pose = s.annotation.pose.unwrap();
+    assert_eq!(get("yaw"), Some(pose.yaw), "{}", s.image);
+    assert_eq!(get("pitch"), Some(pose.pitch), "{}", s.image);
+    assert_eq!(get("roll"), Some(pose.roll), "{}", s.image);
+    let b = s.annotation.bbox.unwrap();
+    assert_eq!(
+        [
+            get("bbox_x1"),
+            get("bbox_y1"),
+            get("bbox_x2"),
+            get("bbox_y2")
+        ],
+        [Some(b.x1), Some(b.y1), Some(b.x2), Some(b.y2)]
+    );
+    for (i, p) in s.annotation.landmarks.iter().enumerate() {
+        assert_eq!(get(&format!("x{i}")), Some(p[0]), "{} x{i}", s.image);
+        assert_eq!(get(&format!("y{i}")), Some(p[1]), "{} y{i}", s.image);
+    }
+}
+
+#[test]
+fn table_csv_holds_every_label_exactly() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("t");
+    let (code, stdout, err) = export(&mini(), &out, &["--to", "table"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("exported 72 head images (train 56, test 16)"),
+        "{stdout}"
+    );
+    let want = labels();
+    let r = Release::open(mini()).unwrap();
+    let meta = [
+        r.metadata(Split::Train).unwrap().records,
+        r.metadata(Split::Test).unwrap().records,
+    ];
+    let index = SourceIndex::new(&meta);
+    let mut rd = csv::Reader::from_path(out.join("labels.csv")).unwrap();
+    let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(header.len(), 149);
+    assert_eq!(&header[..5], ["split", "image", "yaw", "pitch", "roll"]);
+    assert_eq!(header[9], "x0");
+    assert_eq!(header[148], "attribution");
+    let mut n = 0;
+    let mut with_source = 0;
+    for row in rd.records() {
+        let row = row.unwrap();
+        let col = |k: &str| header.iter().position(|h| h == k).map(|i| &row[i]);
+        let path = col("image").unwrap();
+        let name = path.rsplit('/').next().unwrap();
+        let s = &want[name];
+        assert_eq!(col("split"), Some(s.split.name()));
+        assert_eq!(path, r.image_path(s.split, name));
+        check_row(&|k| col(k).map(num), s);
+        let src = index.source_of(name);
+        assert_eq!(
+            col("source_file").unwrap(),
+            src.map(|x| x.file.as_str()).unwrap_or("")
+        );
+        assert_eq!(
+            col("uploader").unwrap(),
+            src.and_then(|x| x.uploader.as_deref()).unwrap_or("")
+        );
+        assert_eq!(
+            col("license").unwrap(),
+            src.and_then(|x| x.license.as_deref()).unwrap_or("")
+        );
+        with_source += usize::from(src.is_some());
+        n += 1;
+    }
+    assert_eq!(n, 72);
+    assert_eq!(with_source, 72, "every mini head links to a source row");
+    no_temp_beside(d.path());
+}
+
+#[test]
+fn table_jsonl_of_one_split_from_a_zip() {
+    let d = tempfile::tempdir().unwrap();
+    let zip = d.path().join("r.zip");
+    zip_dir(&mini(), &zip, "Bengal-HP_RU/");
+    let out = d.path().join("t");
+    let (code, _, err) = export(
+        &zip,
+        &out,
+        &["--to", "table", "--format", "jsonl", "--split", "test"],
+    );
+    assert_eq!(code, 0, "{err}");
+    let want = labels();
+    let text = std::fs::read_to_string(out.join("labels.jsonl")).unwrap();
+    assert_eq!(text.lines().count(), 16);
+    for line in text.lines() {
+        let v: Value = serde_json::from_str(line).unwrap();
+        assert_eq!(v["split"], "test");
+        let name = v["image"].as_str().unwrap().rsplit('/').next().unwrap();
+        check_row(&|k| json_num(line, k), &want[name]);
+        assert!(v["uploader"].is_string());
+    }
+}
+
+#[cfg(unix)]
+fn inode(p: &Path) -> u64 {
+    use std::os::unix::fs::MetadataExt;
+    std::fs::metadata(p).unwrap().ino()
+}
+
+#[test]
+fn imagefolder_links_images_and_writes_metadata_and_a_card() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("hf");
+    let (code, stdout, err) = export(&mini(), &out, &["--to", "imagefolder"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("72 hard-linked, 0 copied"), "{stdout}");
+    let want = labels();
+    let r = Release::open(mini()).unwrap();
+    for (split, count) in [(Split::Train, 56), (Split::Test, 16)] {
+        let dir = out.join(split.name());
+        let text = std::fs::read_to_string(dir.join("metadata.jsonl")).unwrap();
+        assert_eq!(text.lines().count(), count);
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), count + 1);
+        for line in text.lines() {
+            let v: Value = serde_json::from_str(line).unwrap();
+            let name = v["file_name"].as_str().unwrap();
+            let s = &want[name];
+            assert_eq!(s.split, split);
+            check_row(&|k| json_num(line, k), s);
+            let src = mini().join(r.image_path(split, name));
+            assert_eq!(
+                std::fs::read(dir.join(name)).unwrap(),
+                std::fs::read(&src).unwrap()
+            );
+            #[cfg(unix)]
+            assert_eq!(inode(&dir.join(name)), inode(&src), "{name} is a hard link");
+        }
+    }
+    let card = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(
+        card.contains("| train | 56 |") && card.contains("| test | 16 |"),
+        "{card}"
+    );
+    assert!(card.contains("| all | 72 |"));
+    assert!(card.contains("Bengal-HP_RU: A Dataset of Bengal People For Head Pose Estimation"));
+    assert!(card.contains("CC BY-SA 4.0"));
+}
+
+#[test]
+fn imagefolder_from_a_zip_copies_the_bytes() {
+    let d = tempfile::tempdir().unwrap();
+    let zip = d.path().join("r.zip");
+    zip_dir(&mini(), &zip, "");
+    let out = d.path().join("hf");
+    let (code, stdout, err) = export(&zip, &out, &["--to", "imagefolder", "--split", "train"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("0 hard-linked, 56 copied"), "{stdout}");
+    assert!(!out.join("test").exists());
+    let r = Release::open(mini()).unwrap();
+    for name in &r.files(Split::Train).images {
+        assert_eq!(
+            std::fs::read(out.join("train").join(name)).unwrap(),
+            std::fs::read(mini().join(r.image_path(Split::Train, name))).unwrap()
+        );
+    }
+}
+
+#[test]
+fn w300lp_mat_files_hold_the_labels_in_radians() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("w");
+    let (code, _, err) = export(&mini(), &out, &["--to", "300w-lp"]);
+    assert_eq!(code, 0, "{err}");
+    let want = labels();
+    let mut n = 0;
+    for (split, count) in [(Split::Train, 56), (Split::Test, 16)] {
+        let list = std::fs::read_to_string(out.join(format!("{}.txt", split.name()))).unwrap();
+        assert_eq!(list.lines().count(), count);
+        for line in list.lines() {
+            let (dir, stem) = line.split_once('/').unwrap();
+            assert_eq!(dir, split.name());
+            let s = &want[&format!("{stem}.jpg")];
+            assert!(out.join(format!("{line}.jpg")).is_file());
+            let (pose, pt2d) = read_mat(&out.join(format!("{line}.mat"))).unwrap();
+            let p = s.annotation.pose.unwrap();
+            assert_eq!(
+                pose,
+                [
+                    p.pitch.to_radians(),
+                    p.yaw.to_radians(),
+                    p.roll.to_radians(),
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0
+                ]
+            );
+            // What Hopenet computes from it: pose * 180 / pi.
+            assert!((pose[1] * 180.0 / std::f64::consts::PI - p.yaw).abs() < 1e-12);
+            for (i, q) in s.annotation.landmarks.iter().enumerate() {
+                assert_eq!([pt2d[2 * i], pt2d[2 * i + 1]], [q[0], q[1]]);
+            }
+            n += 1;
+        }
+    }
+    assert_eq!(n, 72);
+}
+
+#[test]
+fn w300lp_negate_flips_the_named_axes() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("w");
+    let (code, _, err) = export(
+        &mini(),
+        &out,
+        &[
+            "--to",
+            "300w-lp",
+            "--split",
+            "test",
+            "--negate",
+            "pitch,roll",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.join("train.txt").exists());
+    let want = labels();
+    let list = std::fs::read_to_string(out.join("test.txt")).unwrap();
+    let line = list.lines().next().unwrap();
+    let s = &want[&format!("{}.jpg", &line[5..])];
+    let (pose, _) = read_mat(&out.join(format!("{line}.mat"))).unwrap();
+    let p = s.annotation.pose.unwrap();
+    assert_eq!(
+        &pose[..3],
+        [
+            (-p.pitch).to_radians(),
+            p.yaw.to_radians(),
+            (-p.roll).to_radians()
+        ]
+    );
+}
+
+/// `fixtures/export/loadmat.py` read three `.mat` files of the mini release's
+/// test split with SciPy's `loadmat` and wrote what it saw; the files written
+/// now must read the same.
+#[test]
+fn w300lp_reads_in_scipy_as_committed() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("w");
+    let (code, _, err) = export(&mini(), &out, &["--to", "300w-lp", "--split", "test"]);
+    assert_eq!(code, 0, "{err}");
+    let reference: Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/export/loadmat.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let files = reference["files"].as_object().unwrap();
+    assert_eq!(files.len(), 3);
+    let want = labels();
+    for (name, v) in files {
+        assert_eq!(v["Pose_Para_shape"], serde_json::json!([1, 7]));
+        assert_eq!(v["pt2d_shape"], serde_json::json!([2, 68]));
+        assert_eq!(v["Pose_Para_dtype"], "float64");
+        let (pose, pt2d) = read_mat(&out.join(format!("test/{name}.mat"))).unwrap();
+        let sp: Vec<f64> = v["Pose_Para"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| num(x.as_str().unwrap()))
+            .collect();
+        assert_eq!(pose, sp, "{name}");
+        // SciPy's row 0 is x, row 1 is y: what Hopenet's crop reads.
+        let xs: Vec<f64> = v["pt2d_x"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| num(x.as_str().unwrap()))
+            .collect();
+        let ys: Vec<f64> = v["pt2d_y"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| num(x.as_str().unwrap()))
+            .collect();
+        let s = &want[&format!("{name}.jpg")];
+        for i in 0..68 {
+            assert_eq!([xs[i], ys[i]], [pt2d[2 * i], pt2d[2 * i + 1]]);
+            assert_eq!(xs[i], s.annotation.landmarks[i][0]);
+            assert_eq!(ys[i], s.annotation.landmarks[i][1]);
+        }
+        let p = s.annotation.pose.unwrap();
+        let deg: Vec<f64> = v["pitch_yaw_roll_degrees"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| num(x.as_str().unwrap()))
+            .collect();
+        for (a, b) in deg.iter().zip([p.pitch, p.yaw, p.roll]) {
+            assert!((a - b).abs() < 1e-12, "{name}: {a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn fsanet_npz_holds_crops_and_poses() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("f");
+    let (code, _, err) = export(
+        &mini(),
+        &out,
+        &["--to", "fsanet-npz", "--size", "32", "--margin", "0.4"],
+    );
+    assert_eq!(code, 0, "{err}");
+    let want = labels();
+    let r = Release::open(mini()).unwrap();
+    for (split, count) in [(Split::Train, 56usize), (Split::Test, 16)] {
+        let mut z =
+            NpzReader::new(File::open(out.join(format!("{}.npz", split.name()))).unwrap()).unwrap();
+        let images: Array4<u8> = z.by_name("image").unwrap();
+        let pose: Array2<f64> = z.by_name("pose").unwrap();
+        let size: Array0<i64> = z.by_name("img_size").unwrap();
+        assert_eq!(images.shape(), [count, 32, 32, 3]);
+        assert_eq!(pose.shape(), [count, 3]);
+        assert_eq!(size.into_scalar(), 32);
+        for (i, name) in r.files(split).images.iter().enumerate() {
+            let p = want[name].annotation.pose.unwrap();
+            assert_eq!(
+                [pose[[i, 0]], pose[[i, 1]], pose[[i, 2]]],
+                [p.yaw, p.pitch, p.roll]
+            );
+        }
+        // The first crop, re-derived here: the box grown by 0.4 per side, clamped, resized.
+        let name = &r.files(split).images[0];
+        let b = want[name].annotation.bbox.unwrap();
+        let img = r.load_image(split, name).unwrap().into_rgb8();
+        let (w, h) = (img.width() as f64, img.height() as f64);
+        let (bw, bh) = (b.x2 - b.x1, b.y2 - b.y1);
+        let x0 = (b.x1 - 0.4 * bw).floor().clamp(0.0, w) as u32;
+        let x1 = (b.x2 + 0.4 * bw).ceil().clamp(0.0, w) as u32;
+        let y0 = (b.y1 - 0.4 * bh).floor().clamp(0.0, h) as u32;
+        let y1 = (b.y2 + 0.4 * bh).ceil().clamp(0.0, h) as u32;
+        let part = image::imageops::crop_imm(&img, x0, y0, x1 - x0, y1 - y0).to_image();
+        let small = image::imageops::resize(&part, 32, 32, image::imageops::FilterType::Triangle);
+        let got: Vec<u8> = images
+            .index_axis(ndarray::Axis(0), 0)
+            .iter()
+            .copied()
+            .collect();
+        assert_eq!(got, small.into_raw());
+    }
+}
+
+#[test]
+fn an_output_inside_the_release_is_refused_even_with_force() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let before = std::fs::read_dir(root.join("train")).unwrap().count();
+    for extra in [&[][..], &["--force"][..]] {
+        let mut args = vec!["--to", "table"];
+        args.extend(extra);
+        let (code, _, err) = export(&root, &root.join("train/labels"), &args);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("inside the release"), "{err}");
+        // A folder holding the release would be replaced: refused too.
+        let (code, _, err) = export(&root, d.path(), &args);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("a folder holding the release"), "{err}");
+    }
+    assert_eq!(
+        std::fs::read_dir(root.join("train")).unwrap().count(),
+        before
+    );
+    no_temp_beside(&root.join("train"));
+}
+
+#[test]
+fn a_non_empty_output_needs_force() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "x").unwrap();
+    let (code, _, err) = export(&mini(), &out, &["--to", "table"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("not empty") && err.contains("--force"),
+        "{err}"
+    );
+    assert!(out.join("keep.txt").exists());
+    let (code, _, err) = export(&mini(), &out, &["--to", "table", "--force"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.join("keep.txt").exists());
+    assert!(out.join("labels.csv").exists());
+    // An empty folder is fine without --force.
+    let empty = d.path().join("e");
+    std::fs::create_dir(&empty).unwrap();
+    assert_eq!(export(&mini(), &empty, &["--to", "table"]).0, 0);
+    no_temp_beside(d.path());
+}
+
+#[test]
+fn an_unreadable_annotation_fails_and_leaves_nothing() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let npz = root.join("test/npz_test");
+    let first = std::fs::read_dir(&npz)
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    std::fs::write(&first, b"not an npz").unwrap();
+    let out = d.path().join("hf");
+    let (code, _, err) = export(&root, &out, &["--to", "imagefolder"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(first.file_name().unwrap().to_str().unwrap()),
+        "{err}"
+    );
+    assert!(!out.exists());
+    no_temp_beside(d.path());
+}
+
+#[test]
+fn flags_of_another_format_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let (code, _, err) = export(&mini(), &out, &["--to", "imagefolder", "--size", "32"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--size and --margin apply to --to fsanet-npz only"),
+        "{err}"
+    );
+    let (code, _, err) = export(&mini(), &out, &["--to", "300w-lp", "--negate", "tilt"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown axis"), "{err}");
+    assert!(!out.exists());
+}
