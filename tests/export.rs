@@ -198,6 +198,11 @@ fn imagefolder_links_images_and_writes_metadata_and_a_card() {
             let name = v["file_name"].as_str().unwrap();
             let s = &want[name];
             assert_eq!(s.split, split);
+            assert_eq!(v["release_path"], r.image_path(split, name));
+            assert!(
+                v.get("image").is_none(),
+                "no column clashes with datasets' image"
+            );
             check_row(&|k| json_num(line, k), s);
             let src = mini().join(r.image_path(split, name));
             assert_eq!(

@@ -8,8 +8,9 @@
 //! DIR/test/...
 //! ```
 //!
-//! The metadata columns are `file_name` followed by [`super::table`]'s columns
-//! (`image` there is the image's path inside the release).
+//! The metadata columns are `file_name` followed by [`super::table`]'s columns,
+//! its `image` renamed [`IMAGE_PATH_KEY`]: `datasets` names the decoded image
+//! column `image`, and a metadata column of that name would clash with it.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -18,6 +19,9 @@ use super::{mkdir, place_images, table, write_file, Placed, Record, CITATION};
 use crate::error::Result;
 use crate::release::Release;
 use crate::sample::Split;
+
+/// The metadata column holding the image's path inside the release.
+pub const IMAGE_PATH_KEY: &str = "release_path";
 
 /// Writes the images, each split's `metadata.jsonl` and the card into `dir`.
 pub fn write(
@@ -40,13 +44,14 @@ pub fn write(
         progress,
     )?;
     for &s in &splits {
-        let bytes = table::jsonl(records.iter().filter(|r| r.split == s).map(|r| {
+        let rows = records.iter().filter(|r| r.split == s).map(|r| {
             (
                 r,
                 Some(("file_name", r.image.as_str())),
                 r.image_path.as_str(),
             )
-        }))?;
+        });
+        let bytes = table::jsonl(rows, IMAGE_PATH_KEY)?;
         write_file(&dir.join(s.name()).join("metadata.jsonl"), &bytes)?;
     }
     write_file(&dir.join("README.md"), card(release, records).as_bytes())?;
@@ -91,7 +96,7 @@ pub fn card(release: &Release, records: &[Record]) -> String {
         s.push_str(&format!("| {} | {v} |\n", k.replace('|', "\\|")));
     }
     s.push_str(
-        "\n## Columns\n\n`file_name`, `split`, `image` (the path inside the release), `yaw`, \
+        "\n## Columns\n\n`file_name`, `split`, `release_path` (the image's path inside the release), `yaw`, \
                 `pitch`, `roll` (degrees), `bbox_x1`, `bbox_y1`, `bbox_x2`, `bbox_y2` (pixels), \
                 `x0`, `y0`, …, `x67`, `y67` (landmarks, pixels), `source_file`, `uploader`, \
                 `license`, `attribution`.\n\n",

@@ -95,11 +95,14 @@ impl serde::Serialize for JsonRow<'_> {
     }
 }
 
-/// JSON Lines of the records, each with `first` prepended when given.
+/// JSON Lines of the records, each with `first` prepended when given; the
+/// image column is named `image_key`.
 pub(crate) fn jsonl<'a>(
     records: impl Iterator<Item = (&'a Record, Option<(&'a str, &'a str)>, &'a str)>,
+    image_key: &str,
 ) -> Result<Vec<u8>> {
-    let columns = columns();
+    let mut columns = columns();
+    columns[1] = image_key.to_string();
     let mut out = Vec::new();
     for (record, first, image) in records {
         let row = JsonRow {
@@ -138,7 +141,10 @@ pub fn csv_bytes(records: &[Record]) -> Result<Vec<u8>> {
 pub fn write(dir: &Path, records: &[Record], format: TableFormat) -> Result<()> {
     let bytes = match format {
         TableFormat::Csv => csv_bytes(records)?,
-        TableFormat::Jsonl => jsonl(records.iter().map(|r| (r, None, r.image_path.as_str())))?,
+        TableFormat::Jsonl => jsonl(
+            records.iter().map(|r| (r, None, r.image_path.as_str())),
+            "image",
+        )?,
     };
     write_file(&dir.join(file_name(format)), &bytes)
 }
@@ -191,7 +197,11 @@ mod tests {
     fn jsonl_keeps_column_order_and_nulls() {
         let mut r = rec();
         r.bbox = None;
-        let bytes = jsonl(std::iter::once((&r, Some(("file_name", "x.jpg")), "img"))).unwrap();
+        let bytes = jsonl(
+            std::iter::once((&r, Some(("file_name", "x.jpg")), "img")),
+            "image",
+        )
+        .unwrap();
         let text = String::from_utf8(bytes).unwrap();
         assert!(
             text.starts_with("{\"file_name\":\"x.jpg\",\"split\":\"test\",\"image\":\"img\""),
