@@ -46,6 +46,41 @@ pub fn crop_rect(b: &BBox, margin: f64, w: u32, h: u32) -> Option<(u32, u32, u32
     (x1 > x0 && y1 > y0).then_some((x0, y0, x1, y1))
 }
 
+/// Decodes a record's image to RGB: a JPEG straight with zune-jpeg in strict
+/// mode (truncated or corrupt data fails; the declared size is checked against
+/// the pixel limit first), anything else (and a JPEG that does not decode to
+/// three channels, e.g. greyscale) through [`Release::load_image`].
+fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
+    use zune_core::bytestream::ZCursor;
+    use zune_core::colorspace::ColorSpace;
+    use zune_core::options::DecoderOptions;
+    let rel = release.image_path(r.split, &r.image);
+    let bytes = release.read(&rel)?;
+    if !bytes.starts_with(&[0xFF, 0xD8]) {
+        return Ok(release.load_image(r.split, &r.image)?.into_rgb8());
+    }
+    let path = release.display(&rel);
+    let fail = |message: String| Error::Image {
+        path: path.clone(),
+        message,
+    };
+    let (w, h) = crate::release::image_dimensions(&bytes).map_err(fail)?;
+    release.options().limits.check_image_pixels(&path, w, h)?;
+    let opts = DecoderOptions::default()
+        .set_strict_mode(true)
+        .set_max_width(w as usize)
+        .set_max_height(h as usize)
+        .jpeg_set_out_colorspace(ColorSpace::RGB);
+    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(&bytes[..]), opts);
+    let pixels = dec.decode().map_err(|e| fail(format!("{e:?}")))?;
+    if pixels.len() != w as usize * h as usize * 3 {
+        // Greyscale (or another layout zune-jpeg hands back as is): the general path.
+        return Ok(release.load_image(r.split, &r.image)?.into_rgb8());
+    }
+    image::RgbImage::from_raw(w, h, pixels)
+        .ok_or_else(|| fail("decoded size differs from the header's".into()))
+}
+
 /// One record's crop, `size × size × 3` bytes.
 fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec<u8>> {
     let shown = || release.display(&r.image_path);
@@ -55,7 +90,7 @@ fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec<u8>
             .map_or_else(shown, |n| release.display(&release.npz_path(r.split, n))),
         message: "no face box: fsanet-npz crops from the box (name its key with --bbox-key)".into(),
     })?;
-    let img = release.load_image(r.split, &r.image)?.into_rgb8();
+    let img = load_rgb(release, r)?;
     let (w, h) = img.dimensions();
     let (x0, y0, x1, y1) = crop_rect(&b, margin, w, h).ok_or_else(|| Error::Image {
         path: shown(),
