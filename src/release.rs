@@ -598,16 +598,7 @@ impl Release {
     ) -> Result<Vec<NpyArray>> {
         let rel = self.npz_path(split, npz);
         let bytes = self.read(&rel)?;
-        let mut keys: Vec<&str> = vec![schema.landmarks.as_str()];
-        keys.extend(schema.mesh.as_deref());
-        keys.extend(schema.bbox.as_deref());
-        match &schema.angles {
-            Some(crate::schema::AngleSource::Named { pitch, yaw, roll }) => {
-                keys.extend([pitch.as_str(), yaw.as_str(), roll.as_str()])
-            }
-            Some(crate::schema::AngleSource::Vector { key, .. }) => keys.push(key),
-            None => {}
-        }
+        let keys = schema.keys();
         crate::npz::read_npz_selected(
             &self.display(&rel),
             &bytes,

@@ -305,6 +305,24 @@ pub fn shape_text(shape: &[usize]) -> String {
     }
 }
 
+impl Schema {
+    /// The npz keys this schema reads (landmarks, mesh, box, angles): the only
+    /// arrays whose values are decoded when an annotation is read.
+    pub fn keys(&self) -> Vec<&str> {
+        let mut keys: Vec<&str> = vec![self.landmarks.as_str()];
+        keys.extend(self.mesh.as_deref());
+        keys.extend(self.bbox.as_deref());
+        match &self.angles {
+            Some(AngleSource::Named { pitch, yaw, roll }) => {
+                keys.extend([pitch.as_str(), yaw.as_str(), roll.as_str()])
+            }
+            Some(AngleSource::Vector { key, .. }) => keys.push(key),
+            None => {}
+        }
+        keys
+    }
+}
+
 /// Explicit choices that take precedence over detection. Every field is optional;
 /// loadable from a JSON schema file (see `docs/format.md`).
 #[derive(Debug, Clone, PartialEq, Eq, Default, Deserialize, Serialize)]

@@ -308,16 +308,9 @@ fn an_npz_with_a_huge_zero_array_is_bounded() {
         // stats reads only the schema's keys: the junk array is never decoded.
         let stats = runs.iter().find(|r| r.line.contains(" stats ")).unwrap();
         assert_eq!(stats.code, Some(0), "{}\n{}", stats.line, stats.all());
-        // verify decodes every array: the file fails, named, under the bound.
+        // verify reads the same keys: the same answer as stats, within the same cap.
         let verify = runs.iter().find(|r| r.line.contains(" verify ")).unwrap();
-        assert_eq!(verify.code, Some(1), "{}", verify.all());
-        assert!(
-            verify
-                .all()
-                .contains("decode to more than the limit of 268435456 bytes as 64-bit floats"),
-            "{}",
-            verify.all()
-        );
+        assert_eq!(verify.code, Some(0), "{}", verify.all());
     }
 }
 

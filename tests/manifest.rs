@@ -1,5 +1,6 @@
 //! `bengal-hp manifest` and `verify --manifest`: the same content gives the same
-//! manifest byte for byte (folder, parent, zip, re-zipped copy), the digests are
+//! manifest byte for byte (folder, parent, zip, re-zipped copy, a zip holding the
+//! zip), the digests are
 //! the ones an independent SHA-256 gives, and every way a copy can differ fails
 //! `files.manifest` naming the file.
 
@@ -69,9 +70,24 @@ fn the_same_content_gives_the_same_manifest_byte_for_byte() {
     zip_dir(&mini(), &nested, "Bengal-HP_RU/");
     let rezipped = tmp.path().join("rezipped.zip");
     rezip_reversed(&mini(), &rezipped, "Bengal-HP_RU/");
+    // A repository's "download all": the release zip inside another zip, stored and deflated.
+    let inner = std::fs::read(&nested).unwrap();
+    let mut outers = Vec::new();
+    for (name, method) in [
+        ("outer_stored.zip", zip::CompressionMethod::Stored),
+        ("outer_deflated.zip", zip::CompressionMethod::Deflated),
+    ] {
+        let outer = tmp.path().join(name);
+        let mut z = zip::ZipWriter::new(std::fs::File::create(&outer).unwrap());
+        let opts = zip::write::SimpleFileOptions::default().compression_method(method);
+        z.start_file("xbw9kr37jb-2/Bengal-HP_RU.zip", opts).unwrap();
+        z.write_all(&inner).unwrap();
+        z.finish().unwrap();
+        outers.push(outer);
+    }
     let reference = manifest_of(&mini(), &[]);
     let parent = mini().parent().unwrap().to_path_buf();
-    for p in [&parent, &flat, &nested, &rezipped] {
+    for p in [&parent, &flat, &nested, &rezipped, &outers[0], &outers[1]] {
         assert_eq!(manifest_of(p, &[]), reference, "{p:?}");
     }
     let v: Value = serde_json::from_str(&reference).unwrap();

@@ -64,7 +64,7 @@ fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
         path: path.clone(),
         message,
     };
-    let (w, h) = crate::release::image_dimensions(&bytes).map_err(fail)?;
+    let (w, h) = crate::image_io::dimensions(&bytes).map_err(fail)?;
     release.options().limits.check_image_pixels(&path, w, h)?;
     let opts = DecoderOptions::default()
         .set_strict_mode(true)
