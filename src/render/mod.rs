@@ -154,14 +154,29 @@ pub fn render<R: Report + ?Sized>(report: &R, format: Format) -> String {
     }
 }
 
+/// A cell for a terminal: control characters other than the line breaks a cell
+/// may hold (names and CSV fields from the release can carry ESC sequences that
+/// would retitle or clear the terminal) shown escaped, as [`escape`] does.
+fn printable(cell: &str) -> String {
+    let mut out = String::with_capacity(cell.len());
+    for c in cell.chars() {
+        if c.is_control() && c != '\n' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 fn comfy(t: &TableData, style: TableStyle, arrangement: ContentArrangement) -> String {
     let mut table = Table::new();
     table
         .load_style(style)
         .set_content_arrangement(arrangement)
-        .set_header(t.header.clone());
+        .set_header(t.header.iter().map(|h| printable(h)));
     for r in &t.rows {
-        table.add_row(r.clone());
+        table.add_row(r.iter().map(|c| printable(c)));
     }
     table.to_string()
 }
@@ -214,6 +229,37 @@ pub fn fmt_opt(v: Option<f64>, decimals: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tables_show_control_characters_escaped() {
+        let mut t = TableData::new(Some("t"), ["name", "n"]);
+        t.push(["evil\u{1b}]0;pwned\u{7}.jpg", "1"]);
+        t.push(["two\nlines", "2"]);
+        struct R(TableData);
+        impl Serialize for R {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str("r")
+            }
+        }
+        impl Report for R {
+            fn tables(&self) -> Vec<TableData> {
+                vec![self.0.clone()]
+            }
+        }
+        for f in [Format::Table, Format::Markdown] {
+            let out = render(&R(t.clone()), f);
+            assert!(
+                !out.contains('\u{1b}') && !out.contains('\u{7}'),
+                "{f:?}: {out:?}"
+            );
+            assert!(
+                out.contains("evil\\u{1b}]0;pwned\\u{7}.jpg"),
+                "{f:?}: {out}"
+            );
+        }
+        // A line break inside a cell stays one in a terminal table.
+        assert!(render(&R(t), Format::Table).contains("lines"));
+    }
 
     #[test]
     fn untrusted_text_is_escaped_and_bounded() {
