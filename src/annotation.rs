@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::npz::NpyArray;
+use crate::pnp::PointSet;
 use crate::pose::EulerAngles;
 use crate::sample::{Annotation, BBox};
 use crate::schema::{
@@ -142,7 +143,20 @@ pub fn annotation_from_arrays_sized(
     schema: &Schema,
     size: Option<(u32, u32)>,
 ) -> Result<Annotation> {
-    let mut ann = annotation_as_stored(path, arrays, schema)?;
+    annotation_from_arrays_for(path, arrays, schema, size, PointSet::Landmarks)
+}
+
+/// [`annotation_from_arrays_sized`] for a pipeline that reads `points`: with
+/// `PointSet::Mesh` the landmarks are not required (a file whose landmarks are missing
+/// or misshapen is read with none, and its mesh is what counts).
+pub fn annotation_from_arrays_for(
+    path: &str,
+    arrays: &[NpyArray],
+    schema: &Schema,
+    size: Option<(u32, u32)>,
+    points: PointSet,
+) -> Result<Annotation> {
+    let mut ann = annotation_as_stored(path, arrays, schema, points)?;
     apply_units(path, &mut ann, schema, size)?;
     Ok(ann)
 }
@@ -158,9 +172,19 @@ pub fn annotation_from_arrays(
 }
 
 /// Reads one file's arrays under `schema`, values as stored (no units applied).
-fn annotation_as_stored(path: &str, arrays: &[NpyArray], schema: &Schema) -> Result<Annotation> {
-    let lm = values(path, arrays, &schema.landmarks)?;
-    let (landmarks, landmarks_have_z) = points(path, lm, LANDMARK_COUNTS)?;
+fn annotation_as_stored(
+    path: &str,
+    arrays: &[NpyArray],
+    schema: &Schema,
+    set: PointSet,
+) -> Result<Annotation> {
+    let lm =
+        values(path, arrays, &schema.landmarks).and_then(|lm| points(path, lm, LANDMARK_COUNTS));
+    let (landmarks, landmarks_have_z) = match (lm, set) {
+        (Ok(lm), _) => lm,
+        (Err(e), PointSet::Landmarks) => return Err(e),
+        (Err(_), PointSet::Mesh) => (Vec::new(), false),
+    };
     // The mesh is optional per file: a file without the key has none.
     let mesh = match &schema.mesh {
         Some(k) if find(arrays, k).is_some() => {

@@ -102,6 +102,9 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// The PnP pipeline could not run on the points given.
+    #[error(transparent)]
+    Pnp(#[from] crate::pnp::PnpError),
     /// Bad options or arguments.
     #[error("{0}")]
     Invalid(String),

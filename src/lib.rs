@@ -59,6 +59,7 @@ pub mod schema;
 pub mod show;
 pub mod source;
 pub mod stats;
+#[cfg(feature = "synth")]
 pub mod synth;
 pub mod verify;
 

@@ -6,7 +6,6 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::annotation::annotation_from_arrays;
 use crate::error::{Error, Result};
 use crate::layout;
 use crate::limits::Limits;
@@ -520,7 +519,15 @@ impl Release {
     /// the release's `demo.py` reads when several arrays fit a field, and
     /// applying the overrides; see [`Release::detect_schema_from`].
     pub fn detect_schema(&self) -> Result<Schema> {
-        self.detect_schema_from(&crate::inspect::survey_npz(self))
+        self.detect_schema_for(crate::schema::SchemaNeeds::ALL)
+    }
+
+    /// The one schema detection entry point: [`Release::detect_schema`]'s rules,
+    /// keeping what the caller reads (`needs`: the box, the mesh); a mesh that is
+    /// required and stored by no file is an error.
+    pub fn detect_schema_for(&self, needs: crate::schema::SchemaNeeds) -> Result<Schema> {
+        let schema = self.detect_schema_from(&crate::inspect::survey_npz(self))?;
+        needs.apply(schema, self.location())
     }
 
     /// [`Release::detect_schema`] from a survey already made. The bbox layout,
@@ -596,21 +603,53 @@ impl Release {
         npz: &str,
         schema: &Schema,
     ) -> Result<Vec<NpyArray>> {
-        let rel = self.npz_path(split, npz);
-        let bytes = self.read(&rel)?;
+        let bytes = self.read(&self.npz_path(split, npz))?;
+        self.npz_arrays_of(split, npz, &bytes, schema)
+    }
+
+    /// [`Release::npz_arrays_for`] of an annotation file's bytes already read.
+    pub fn npz_arrays_of(
+        &self,
+        split: Split,
+        npz: &str,
+        bytes: &[u8],
+        schema: &Schema,
+    ) -> Result<Vec<NpyArray>> {
         let keys = schema.keys();
         crate::npz::read_npz_selected(
-            &self.display(&rel),
-            &bytes,
+            &self.display(&self.npz_path(split, npz)),
+            bytes,
             self.options.limits.max_entry_bytes,
             &|name| keys.contains(&name),
         )
     }
 
-    /// Reads one annotation file under `schema`.
+    /// The one annotation read every command uses: the schema's arrays of one
+    /// annotation file's `bytes` ([`Release::npz_arrays_of`]), with the schema's units
+    /// applied ([`crate::annotation::annotation_from_arrays_sized`]; `size` is the
+    /// paired image's, needed only for normalised landmarks).
+    pub fn annotation_of(
+        &self,
+        split: Split,
+        npz: &str,
+        bytes: &[u8],
+        schema: &Schema,
+        size: Option<(u32, u32)>,
+    ) -> Result<Annotation> {
+        let arrays = self.npz_arrays_of(split, npz, bytes, schema)?;
+        crate::annotation::annotation_from_arrays_sized(
+            &self.display(&self.npz_path(split, npz)),
+            &arrays,
+            schema,
+            size,
+        )
+    }
+
+    /// Reads one annotation file under `schema` ([`Release::annotation_of`] without an
+    /// image size: normalised landmarks are an error here; see [`Release::sample`]).
     pub fn annotation(&self, split: Split, npz: &str, schema: &Schema) -> Result<Annotation> {
-        let arrays = self.npz_arrays_for(split, npz, schema)?;
-        annotation_from_arrays(&self.display(&self.npz_path(split, npz)), &arrays, schema)
+        let bytes = self.read(&self.npz_path(split, npz))?;
+        self.annotation_of(split, npz, &bytes, schema, None)
     }
 
     /// Decodes one head image, bounded by the byte and pixel limits (the
@@ -647,13 +686,8 @@ impl Release {
             Some(crate::schema::LandmarkUnits::Normalized) => Some(self.image_size(split, image)?),
             _ => None,
         };
-        let arrays = self.npz_arrays_for(split, npz, schema)?;
-        let annotation = crate::annotation::annotation_from_arrays_sized(
-            &self.display(&self.npz_path(split, npz)),
-            &arrays,
-            schema,
-            size,
-        )?;
+        let bytes = self.read(&self.npz_path(split, npz))?;
+        let annotation = self.annotation_of(split, npz, &bytes, schema, size)?;
         Ok(Sample {
             split,
             image: image.to_string(),

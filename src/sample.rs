@@ -109,3 +109,64 @@ pub struct Sample {
     /// What the `.npz` holds.
     pub annotation: Annotation,
 }
+
+/// Why one sample could not be read or derived. It is that sample's value (a row of
+/// `rederive`'s output), not an error of the whole run: a release with a few bad
+/// samples still reports the rest. The `Display` text is the reason printed for the row.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum SampleError {
+    /// The image has no annotation file with its stem.
+    #[error("missing annotation: no {stem}.npz")]
+    MissingAnnotation {
+        /// The image's file stem.
+        stem: String,
+    },
+    /// The annotation file cannot be read or decoded.
+    #[error("unreadable npz: {0}")]
+    UnreadableNpz(#[source] std::sync::Arc<crate::Error>),
+    /// The landmarks array is missing or misshapen.
+    #[error("missing landmarks: {0}")]
+    MissingLandmarks(String),
+    /// The pipeline reads the mesh, and this file stores none.
+    #[error("no mesh in this file")]
+    NoMesh,
+    /// The head image's size cannot be read from its header.
+    #[error("unreadable image: {0}")]
+    UnreadableImage(#[source] std::sync::Arc<crate::Error>),
+    /// The PnP pipeline failed on what was read.
+    #[error(transparent)]
+    Pnp(#[from] crate::pnp::PnpError),
+}
+
+/// Two failures are equal when they are of the same kind and say the same.
+impl PartialEq for SampleError {
+    fn eq(&self, other: &Self) -> bool {
+        std::mem::discriminant(self) == std::mem::discriminant(other)
+            && self.to_string() == other.to_string()
+    }
+}
+
+impl SampleError {
+    /// Whether the sample's annotation is missing or unreadable (no `.npz`, an npz
+    /// that cannot be read, landmarks missing or misshapen), as opposed to the
+    /// pipeline failing on what was read, or the image.
+    pub fn is_annotation_failure(&self) -> bool {
+        matches!(
+            self,
+            SampleError::MissingAnnotation { .. }
+                | SampleError::UnreadableNpz(_)
+                | SampleError::MissingLandmarks(_)
+                | SampleError::Pnp(crate::pnp::PnpError::MissingLandmarks { .. })
+        )
+    }
+
+    /// [`SampleError::UnreadableNpz`] of an error.
+    pub fn npz(e: crate::Error) -> Self {
+        SampleError::UnreadableNpz(std::sync::Arc::new(e))
+    }
+
+    /// [`SampleError::UnreadableImage`] of an error.
+    pub fn image(e: crate::Error) -> Self {
+        SampleError::UnreadableImage(std::sync::Arc::new(e))
+    }
+}

@@ -161,6 +161,58 @@ pub struct Schema {
     pub mesh_files: Option<Coverage>,
 }
 
+/// What a command reads from the annotation files, handed to
+/// [`crate::release::Release::detect_schema_for`]: the one schema detection entry point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SchemaNeeds {
+    /// Whether the face box is read (its key and layout detected); without it the
+    /// schema has no box.
+    pub bbox: bool,
+    /// Whether the 478/468-point mesh is read.
+    pub mesh: MeshNeed,
+}
+
+/// How a command uses the mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MeshNeed {
+    /// Not read: the schema has no mesh key.
+    Ignore,
+    /// Read where a file stores it (the mesh may be in some files only).
+    IfStored,
+    /// Required: detection fails when no annotation file stores a mesh.
+    Required,
+}
+
+impl SchemaNeeds {
+    /// Everything stored: the box, and the mesh where present.
+    pub const ALL: SchemaNeeds = SchemaNeeds {
+        bbox: true,
+        mesh: MeshNeed::IfStored,
+    };
+
+    /// Applies these needs to a schema detected with [`SchemaNeeds::ALL`]; `location`
+    /// names the release in the error for a required mesh that no file stores.
+    pub fn apply(self, mut schema: Schema, location: &str) -> crate::Result<Schema> {
+        if !self.bbox {
+            schema.bbox = None;
+        }
+        match self.mesh {
+            MeshNeed::Ignore => {
+                schema.mesh = None;
+                schema.mesh_files = None;
+            }
+            MeshNeed::Required if schema.mesh.is_none() => {
+                return Err(crate::Error::Invalid(format!(
+                    "{location}: --points mesh, but the annotation files store no 478/468-point \
+                     mesh (name its key with --mesh-key, or use --points landmarks)"
+                )))
+            }
+            MeshNeed::IfStored | MeshNeed::Required => {}
+        }
+        Ok(schema)
+    }
+}
+
 /// The unit of the stored angles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]

@@ -292,7 +292,11 @@ fn a_mesh_in_some_files_is_optional_and_rederive_uses_it_where_present() {
             );
         } else {
             assert_eq!(
-                row.result.as_ref().err().map(String::as_str),
+                row.result
+                    .as_ref()
+                    .err()
+                    .map(ToString::to_string)
+                    .as_deref(),
                 Some("no mesh in this file")
             );
         }

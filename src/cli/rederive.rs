@@ -7,8 +7,8 @@ use std::process::ExitCode;
 use anyhow::{bail, Context, Result};
 use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
 use bengal_hp::rederive::{
-    best_convention, csv_document, is_annotation_failure, parse_model, rederive_release,
-    rederive_samples, rederive_schema, summarize, Convention, RederiveOptions,
+    best_convention, csv_document, parse_model, rederive_rows, rederive_samples, schema_needs,
+    summarize, Convention, RederiveOptions,
 };
 use clap::{Args, ValueEnum};
 
@@ -188,7 +188,8 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
             pb.inc(n);
         }
     };
-    let rows = rederive_release(&release, &opts, Some(&tick))?;
+    let schema = release.detect_schema_for(schema_needs(opts.points))?;
+    let rows = rederive_rows(&release, &schema, &opts, Some(&tick));
     if let Some(pb) = &pb {
         pb.finish_and_clear();
     }
@@ -207,7 +208,6 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
             eprintln!("wrote {} ({} rows)", p.display(), rows.len());
         }
     }
-    let schema = rederive_schema(&release, opts.points)?;
     report.warnings = bengal_hp::verify::plausible::release_findings(&release, &schema);
     let misread = super::print_findings(&report.warnings, a.output.quiet);
     emit(&report, &a.output)?;
@@ -229,7 +229,7 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
     }
     let unread = failed
         .iter()
-        .filter(|r| matches!(&r.result, Err(why) if is_annotation_failure(why)))
+        .filter(|r| matches!(&r.result, Err(why) if why.is_annotation_failure()))
         .count();
     Ok(if unread > 0 || misread {
         ExitCode::from(1)

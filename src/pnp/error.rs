@@ -41,9 +41,3 @@ pub enum PnpError {
         height: u32,
     },
 }
-
-impl From<PnpError> for crate::Error {
-    fn from(e: PnpError) -> Self {
-        crate::Error::Invalid(e.to_string())
-    }
-}

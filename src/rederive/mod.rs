@@ -17,9 +17,7 @@ mod table;
 
 pub use convention::Convention;
 pub use options::{parse_model, RederiveOptions};
-pub use run::{
-    is_annotation_failure, rederive_one, rederive_release, rederive_samples, rederive_schema,
-};
+pub use run::{rederive_one, rederive_release, rederive_rows, rederive_samples, schema_needs};
 pub use table::{csv_document, csv_header, csv_record, CSV_HEADER, CSV_ROBUST_HEADER};
 
 use std::collections::BTreeMap;
@@ -29,7 +27,7 @@ use serde::Serialize;
 use crate::pnp::{apply_fix, Derivation, DeriveStatus, Fix};
 use crate::pose::{angular_distance, Axis, EulerAngles};
 use crate::render::{fmt_f, fmt_pct, Report, TableData};
-use crate::sample::Split;
+use crate::sample::{SampleError, Split};
 
 /// One sample handed to [`summarize`].
 #[derive(Debug, Clone, PartialEq)]
@@ -42,9 +40,9 @@ pub struct RederiveRow {
     pub stored: Option<EulerAngles>,
     /// The pipeline's result, or why it failed (degenerate points, missing landmarks,
     /// unreadable image, ...).
-    pub result: Result<Derivation, String>,
+    pub result: Result<Derivation, SampleError>,
     /// The robust solver's result beside it, when `--solver robust` asked for one.
-    pub robust: Option<Result<Derivation, String>>,
+    pub robust: Option<Result<Derivation, SampleError>>,
 }
 
 pub use summary::{
@@ -94,7 +92,9 @@ mod tests {
             stored: stored.map(|s| EulerAngles::new(s.0, s.1, s.2)),
             result: raw
                 .map(|r| derivation(EulerAngles::new(r.0, r.1, r.2), DeriveStatus::Ok))
-                .ok_or_else(|| "degenerate points".to_string()),
+                .ok_or_else(|| {
+                    SampleError::Pnp(crate::pnp::PnpError::Degenerate("collinear".into()))
+                }),
             robust: None,
         }
     }
@@ -250,7 +250,7 @@ mod tests {
         assert_eq!(rec[5], "10.000000");
         assert_eq!(rec[9], "ok");
         let rec = csv_record(&r[3], &Convention::paper());
-        assert_eq!(rec[9], "failed: degenerate points");
+        assert_eq!(rec[9], "failed: degenerate points: collinear");
         assert_eq!(rec[5], "");
         assert_eq!(rec.len(), 10);
         let table = crate::render::render(

@@ -5,39 +5,25 @@ use rayon::prelude::*;
 
 use super::options::RederiveOptions;
 use super::RederiveRow;
-use crate::annotation::{
-    angles_in_degrees, points_from_arrays, pose_from_arrays, scale_normalised,
-};
-use crate::error::{Error, Result};
+use crate::annotation::annotation_from_arrays_for;
 use crate::names::stem;
+use crate::npz::NpyArray;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::release::Release;
-use crate::sample::{Annotation, Split};
-use crate::schema::{point_shape, Schema, LANDMARK_COUNTS, MESH_COUNTS};
+use crate::sample::{Annotation, SampleError, Split};
+use crate::schema::{point_shape, MeshNeed, Schema, SchemaNeeds, LANDMARK_COUNTS, MESH_COUNTS};
 
-/// The schema `rederive` reads with: [`Release::detect_schema`] (every annotation
-/// file's key set, the release's overrides). The face box is not needed and dropped;
-/// the mesh key is kept only for `PointSet::Mesh`, which fails here when no file stores
-/// a mesh. A mesh in only some files is read where present; the others fail with
-/// "no mesh in this file".
-pub fn rederive_schema(release: &Release, points: PointSet) -> Result<Schema> {
-    let mut schema = release.detect_schema()?;
-    schema.bbox = None;
-    match points {
-        PointSet::Landmarks => {
-            schema.mesh = None;
-            schema.mesh_files = None;
-        }
-        PointSet::Mesh if schema.mesh.is_none() => {
-            return Err(Error::Invalid(format!(
-                "{}: --points mesh, but the annotation files store no 478/468-point mesh \
-                 (name its key with --mesh-key, or use --points landmarks)",
-                release.location()
-            )))
-        }
-        PointSet::Mesh => {}
+/// What `rederive` reads ([`Release::detect_schema_for`]): no face box; the mesh only
+/// for `PointSet::Mesh`, where it is required (a mesh in only some files is read where
+/// present; the others fail with "no mesh in this file").
+pub fn schema_needs(points: PointSet) -> SchemaNeeds {
+    SchemaNeeds {
+        bbox: false,
+        mesh: match points {
+            PointSet::Landmarks => MeshNeed::Ignore,
+            PointSet::Mesh => MeshNeed::Required,
+        },
     }
-    Ok(schema)
 }
 
 /// The samples `rederive` visits: every image of both splits, train first, in file-name
@@ -46,69 +32,42 @@ pub fn rederive_samples(release: &Release) -> Vec<(Split, &str)> {
     release.images().collect()
 }
 
-/// Whether a row's failure reason says its annotation is missing or unreadable (no
-/// `.npz`, an npz that cannot be read, landmarks missing or misshapen), as opposed to
-/// the pipeline failing on what was read or the image.
-pub fn is_annotation_failure(reason: &str) -> bool {
-    ["missing annotation", "unreadable npz", "missing landmarks"]
-        .iter()
-        .any(|p| reason.starts_with(p))
-}
-
-/// Reads the annotation of one image: `Err` is the failure reason for the row.
-fn read_annotation(
+/// The arrays of one image's annotation file (only the schema's keys decoded, as every
+/// command reads them), checked for the points the pipeline uses.
+fn read_arrays(
     release: &Release,
     split: Split,
     image: &str,
     schema: &Schema,
     points: PointSet,
-) -> std::result::Result<Annotation, String> {
+) -> Result<(String, Vec<NpyArray>), SampleError> {
     let npz = release
         .npz_for(split, image)
-        .ok_or_else(|| format!("missing annotation: no {}.npz", stem(image)))?;
+        .ok_or_else(|| SampleError::MissingAnnotation {
+            stem: stem(image).to_string(),
+        })?;
     let arrays = release
-        .npz_arrays(split, npz)
-        .map_err(|e| format!("unreadable npz: {e}"))?;
-    let key = match points {
-        PointSet::Landmarks => Some(&schema.landmarks),
-        PointSet::Mesh => schema.mesh.as_ref(),
-    };
-    let counts = match points {
-        PointSet::Landmarks => LANDMARK_COUNTS,
-        PointSet::Mesh => MESH_COUNTS,
+        .npz_arrays_for(split, npz, schema)
+        .map_err(SampleError::npz)?;
+    let (key, counts) = match points {
+        PointSet::Landmarks => (Some(&schema.landmarks), LANDMARK_COUNTS),
+        PointSet::Mesh => (schema.mesh.as_ref(), MESH_COUNTS),
     };
     if let Some(key) = key {
         let Some(a) = arrays.iter().find(|a| &a.name == key) else {
             return Err(match points {
-                PointSet::Mesh => "no mesh in this file".to_string(),
-                PointSet::Landmarks => format!("missing landmarks: no {key:?} array"),
+                PointSet::Mesh => SampleError::NoMesh,
+                PointSet::Landmarks => SampleError::MissingLandmarks(format!("no {key:?} array")),
             });
         };
         if point_shape(&a.squeezed_shape(), counts).is_none() {
-            return Err(format!(
-                "missing landmarks: {key:?} has shape {:?}, expected ({}, 2) or ({}, 3)",
+            return Err(SampleError::MissingLandmarks(format!(
+                "{key:?} has shape {:?}, expected ({}, 2) or ({}, 3)",
                 a.shape, counts[0], counts[0]
-            ));
+            )));
         }
     }
-    let display = release.display(&release.npz_path(split, npz));
-    let unreadable = |e: Error| format!("unreadable npz: {e}");
-    let mut ann = Annotation::default();
-    match (points, key) {
-        (PointSet::Landmarks, Some(key)) => {
-            ann.landmarks =
-                points_from_arrays(&display, &arrays, key, counts).map_err(unreadable)?
-        }
-        (PointSet::Mesh, Some(key)) => {
-            ann.mesh = Some(points_from_arrays(&display, &arrays, key, counts).map_err(unreadable)?)
-        }
-        (_, None) => {}
-    }
-    if let Some(src) = &schema.angles {
-        let stored = pose_from_arrays(&display, &arrays, src).map_err(unreadable)?;
-        ann.pose = Some(angles_in_degrees(stored, schema.angle_unit));
-    }
-    Ok(ann)
+    Ok((release.display(&release.npz_path(split, npz)), arrays))
 }
 
 fn solve(
@@ -116,8 +75,8 @@ fn solve(
     points: PointSet,
     (w, h): (u32, u32),
     opts: &DeriveOptions,
-) -> std::result::Result<Derivation, String> {
-    derive_from_annotation(ann, points, w, h, opts).map_err(|e| e.to_string())
+) -> Result<Derivation, SampleError> {
+    Ok(derive_from_annotation(ann, points, w, h, opts)?)
 }
 
 /// One sample's row.
@@ -129,30 +88,50 @@ pub fn rederive_one(
     opts: &RederiveOptions,
 ) -> RederiveRow {
     let robust_opts = opts.robust();
-    let fail = |reason: String| RederiveRow {
+    let fail = |reason: SampleError| RederiveRow {
         split,
         image: image.to_string(),
         stored: None,
         result: Err(reason.clone()),
         robust: robust_opts.map(|_| Err(reason)),
     };
-    let ann = match read_annotation(release, split, image, schema, opts.points) {
+    let (display, arrays) = match read_arrays(release, split, image, schema, opts.points) {
         Ok(a) => a,
         Err(reason) => return fail(reason),
     };
-    let size = match release.image_size(split, image) {
+    // The image size (header only) places the camera and scales normalised landmarks.
+    let size = release.image_size(split, image);
+    let size_free;
+    let read_with = match size {
+        Ok(_) => schema,
+        // Without a size the stored angles are still reported beside the failure.
+        Err(_) => {
+            size_free = Schema {
+                landmark_units: None,
+                ..schema.clone()
+            };
+            &size_free
+        }
+    };
+    let ann = match annotation_from_arrays_for(
+        &display,
+        &arrays,
+        read_with,
+        size.as_ref().ok().copied(),
+        opts.points,
+    ) {
+        Ok(a) => a,
+        Err(e) => return fail(SampleError::npz(e)),
+    };
+    let size = match size {
         Ok(s) => s,
         Err(e) => {
             return RederiveRow {
                 stored: ann.pose,
-                ..fail(format!("unreadable image: {e}"))
+                ..fail(SampleError::image(e))
             }
         }
     };
-    let mut ann = ann;
-    if schema.landmark_units == Some(crate::schema::LandmarkUnits::Normalized) {
-        scale_normalised(&mut ann, size);
-    }
     RederiveRow {
         split,
         image: image.to_string(),
@@ -162,31 +141,42 @@ pub fn rederive_one(
     }
 }
 
-/// Re-derives every sample of the release (both splits, in parallel): the schema is
-/// detected once ([`rederive_schema`]); per image the npz is read once and the image
-/// size comes from its header only; images are never decoded or kept. Rows come back
-/// in [`rederive_samples`] order. `progress`, when given, is called with 1 each time a
-/// sample is finished (from worker threads; the total is `rederive_samples(..).len()`).
-///
-/// A per-sample problem (missing or unreadable files, degenerate points, missing
-/// landmarks) is that row's failure, not an error; the errors are a release with no
-/// readable annotation file, a schema that cannot be detected, and `--points mesh` on a
-/// release without a mesh (a mesh in some files only is read where present).
+/// Re-derives every sample of the release: detects the schema
+/// ([`Release::detect_schema_for`] with [`schema_needs`]) and runs [`rederive_rows`].
+/// The errors are a release with no readable annotation file, a schema that cannot be
+/// detected, and `--points mesh` on a release without a mesh.
 pub fn rederive_release(
     release: &Release,
     opts: &RederiveOptions,
     progress: Option<&(dyn Fn(u64) + Sync)>,
-) -> Result<Vec<RederiveRow>> {
-    let schema = rederive_schema(release, opts.points)?;
+) -> crate::Result<Vec<RederiveRow>> {
+    let schema = release.detect_schema_for(schema_needs(opts.points))?;
+    Ok(rederive_rows(release, &schema, opts, progress))
+}
+
+/// Re-derives every sample of the release (both splits, in parallel) under `schema`;
+/// per image the npz is read once (only the schema's keys decoded) and the image size
+/// comes from its header only; images are never decoded or kept. Rows come back in
+/// [`rederive_samples`] order. `progress`, when given, is called with 1 each time a
+/// sample is finished (from worker threads; the total is `rederive_samples(..).len()`).
+///
+/// A per-sample problem (missing or unreadable files, degenerate points, missing
+/// landmarks) is that row's [`SampleError`], not an error of the run.
+pub fn rederive_rows(
+    release: &Release,
+    schema: &Schema,
+    opts: &RederiveOptions,
+    progress: Option<&(dyn Fn(u64) + Sync)>,
+) -> Vec<RederiveRow> {
     let samples = rederive_samples(release);
-    Ok(samples
+    samples
         .par_iter()
         .map(|&(split, image)| {
-            let row = rederive_one(release, split, image, &schema, opts);
+            let row = rederive_one(release, split, image, schema, opts);
             if let Some(p) = progress {
                 p(1);
             }
             row
         })
-        .collect())
+        .collect()
 }

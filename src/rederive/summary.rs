@@ -128,13 +128,13 @@ pub(super) fn axis_stats(mut errs: Vec<f64>) -> AxisStats {
 }
 
 /// Which of a row's results a summary reads.
-pub(super) type Pick = fn(&RederiveRow) -> Option<&Result<Derivation, String>>;
+pub(super) type Pick = fn(&RederiveRow) -> Option<&Result<Derivation, SampleError>>;
 
-pub(super) fn faithful(row: &RederiveRow) -> Option<&Result<Derivation, String>> {
+pub(super) fn faithful(row: &RederiveRow) -> Option<&Result<Derivation, SampleError>> {
     Some(&row.result)
 }
 
-pub(super) fn robust(row: &RederiveRow) -> Option<&Result<Derivation, String>> {
+pub(super) fn robust(row: &RederiveRow) -> Option<&Result<Derivation, SampleError>> {
     row.robust.as_ref()
 }
 

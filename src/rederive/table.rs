@@ -44,7 +44,7 @@ pub const CSV_ROBUST_HEADER: [&str; 5] = [
 ];
 
 pub(super) fn derivation_fields(
-    result: &Result<Derivation, String>,
+    result: &Result<Derivation, SampleError>,
     convention: &Convention,
 ) -> [String; 5] {
     let f = |v: f64| format!("{v:.6}");

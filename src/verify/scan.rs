@@ -5,10 +5,8 @@
 use rayon::prelude::*;
 
 use super::plausible::{is_sampled, signs_of, FileSigns};
-use crate::annotation::annotation_from_arrays_sized;
 use crate::image_io;
 use crate::manifest::DigestKind;
-use crate::npz::read_npz_selected;
 use crate::release::Release;
 use crate::sample::{Annotation, Split};
 use crate::schema::Schema;
@@ -306,15 +304,9 @@ fn scan_npz(
     let ann = release
         .read(&rel)
         .inspect(|b| f.digest = digest.map(|k| k.hex(b).into()))
-        .and_then(|b| {
-            // Only the schema's keys are decoded, as every other command reads them.
-            let keys = schema.map(Schema::keys).unwrap_or_default();
-            read_npz_selected(&shown, &b, release.options().limits.max_entry_bytes, &|n| {
-                keys.contains(&n)
-            })
-        })
-        .and_then(|arrays| match schema {
-            Some(s) => annotation_from_arrays_sized(&shown, &arrays, s, size),
+        .and_then(|b| match schema {
+            // The one annotation read (only the schema's keys decoded).
+            Some(s) => release.annotation_of(split, f.name(release), &b, s, size),
             None => Err(crate::Error::Npz {
                 path: shown.clone(),
                 message: "no schema could be detected for this release".into(),
