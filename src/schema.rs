@@ -95,25 +95,16 @@ fn is_alias(key: &str, aliases: &[&str]) -> bool {
 }
 
 /// How the four bbox numbers are laid out.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
 #[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum BBoxFormat {
     /// `[x1, y1, x2, y2]` (the default).
     #[default]
     Xyxy,
     /// `[x, y, width, height]`.
     Xywh,
-}
-
-impl std::str::FromStr for BBoxFormat {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "xyxy" => Ok(BBoxFormat::Xyxy),
-            "xywh" => Ok(BBoxFormat::Xywh),
-            o => Err(format!("unknown bbox format {o:?} (expected xyxy or xywh)")),
-        }
-    }
 }
 
 /// Where the three angles come from.
@@ -214,50 +205,38 @@ impl SchemaNeeds {
 }
 
 /// The unit of the stored angles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
 #[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum AngleUnit {
     /// Degrees (the default).
     #[default]
+    #[strum(serialize = "deg", serialize = "degrees")]
+    #[cfg_attr(feature = "cli", value(alias = "degrees"))]
     Deg,
     /// Radians: multiplied by 180/π when read.
+    #[strum(serialize = "rad", serialize = "radians")]
+    #[cfg_attr(feature = "cli", value(alias = "radians"))]
     Rad,
 }
 
-impl std::str::FromStr for AngleUnit {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "deg" | "degrees" => Ok(AngleUnit::Deg),
-            "rad" | "radians" => Ok(AngleUnit::Rad),
-            o => Err(format!("unknown angle unit {o:?} (expected deg or rad)")),
-        }
-    }
-}
-
 /// How the landmark (and mesh) x, y are stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
 #[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum LandmarkUnits {
     /// Pixels of the head image (the default).
     #[default]
+    #[strum(serialize = "pixels", serialize = "px")]
+    #[cfg_attr(feature = "cli", value(alias = "px"))]
     Pixels,
     /// Fractions of the image width (x) and height (y), as MediaPipe writes them:
     /// multiplied by the image size when read.
+    #[strum(serialize = "normalized", serialize = "normalised")]
+    #[cfg_attr(feature = "cli", value(alias = "normalised"))]
     Normalized,
-}
-
-impl std::str::FromStr for LandmarkUnits {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "pixels" | "px" => Ok(LandmarkUnits::Pixels),
-            "normalized" | "normalised" => Ok(LandmarkUnits::Normalized),
-            o => Err(format!(
-                "unknown landmark units {o:?} (expected pixels or normalized)"
-            )),
-        }
-    }
 }
 
 /// In how many of the files read a key is present.

@@ -112,8 +112,8 @@ pub struct ReleaseArgs {
     #[arg(long, value_name = "KEY")]
     pub bbox_key: Option<String>,
     /// How the box is stored.
-    #[arg(long, value_name = "FORMAT", value_parser = ["xyxy", "xywh"])]
-    pub bbox_format: Option<String>,
+    #[arg(long, value_name = "FORMAT", value_enum)]
+    pub bbox_format: Option<BBoxFormat>,
     /// The npz key holding the three angles as one vector.
     #[arg(long, value_name = "KEY")]
     pub angles_key: Option<String>,
@@ -130,12 +130,12 @@ pub struct ReleaseArgs {
     #[arg(long, value_name = "KEY")]
     pub roll_key: Option<String>,
     /// The unit the angles are stored in (default: degrees; rad multiplies by 180/π).
-    #[arg(long, value_name = "UNIT", value_parser = ["deg", "rad"])]
-    pub angle_unit: Option<String>,
+    #[arg(long, value_name = "UNIT", value_enum)]
+    pub angle_unit: Option<AngleUnit>,
     /// How landmark and mesh x, y are stored (default: pixels; normalized means fractions
     /// of the image width and height, as MediaPipe writes them).
-    #[arg(long, value_name = "UNITS", value_parser = ["pixels", "normalized"])]
-    pub landmark_units: Option<String>,
+    #[arg(long, value_name = "UNITS", value_enum)]
+    pub landmark_units: Option<LandmarkUnits>,
     /// Name a CSV column: FIELD=NAME, FIELD one of file, uploader, license, artist,
     /// upload_date, capture_date. Repeatable.
     #[arg(long = "column", value_name = "FIELD=NAME")]
@@ -190,26 +190,14 @@ impl ReleaseArgs {
             landmarks: self.landmarks_key.clone(),
             mesh: self.mesh_key.clone(),
             bbox: self.bbox_key.clone(),
-            bbox_format: self
-                .bbox_format
-                .as_deref()
-                .map(|s| s.parse::<BBoxFormat>().map_err(anyhow::Error::msg))
-                .transpose()?,
+            bbox_format: self.bbox_format,
             angles: self.angles_key.clone(),
             angle_order: self.angle_order.as_deref().map(parse_order).transpose()?,
             pitch: self.pitch_key.clone(),
             yaw: self.yaw_key.clone(),
             roll: self.roll_key.clone(),
-            angle_unit: self
-                .angle_unit
-                .as_deref()
-                .map(|s| s.parse::<AngleUnit>().map_err(anyhow::Error::msg))
-                .transpose()?,
-            landmark_units: self
-                .landmark_units
-                .as_deref()
-                .map(|s| s.parse::<LandmarkUnits>().map_err(anyhow::Error::msg))
-                .transpose()?,
+            angle_unit: self.angle_unit,
+            landmark_units: self.landmark_units,
         };
         let file = match &self.schema {
             Some(p) => {

@@ -47,8 +47,8 @@ pub struct RederiveArgs {
     pub path: PathBuf,
     /// Which stored points give the six 2D points: the 68 landmarks (iBUG 30, 8, 36,
     /// 45, 48, 54) or the 478/468-point mesh (MediaPipe 1, 152, 33, 263, 61, 291).
-    #[arg(long, value_enum, default_value_t = PointsArg::Landmarks)]
-    pub points: PointsArg,
+    #[arg(long, value_enum, default_value_t = PointSet::Landmarks)]
+    pub points: PointSet,
     /// A JSON file with the 3D model: six [x, y, z] points in the order nose tip, chin,
     /// left eye corner, right eye corner, left mouth corner, right mouth corner
     /// (default: the paper's canonical model).
@@ -56,13 +56,13 @@ pub struct RederiveArgs {
     pub model: Option<PathBuf>,
     /// The correction of the raw RQDecomp3x3 angles: mirror (the paper's: pitch or roll
     /// beyond ±90 folded back) or none (wrapped to [-180, 180] only).
-    #[arg(long, value_enum, default_value_t = FixArg::Mirror)]
-    pub fix: FixArg,
+    #[arg(long, value_enum, default_value_t = Fix::Mirror)]
+    pub fix: Fix,
     /// faithful: OpenCV 4.x exactly (what made the labels). robust: also a solve that
     /// keeps the face in front of the camera, reported beside the faithful one (extra
     /// CSV columns robust_*, JSON key "robust").
-    #[arg(long, value_enum, default_value_t = SolverArg::Faithful)]
-    pub solver: SolverArg,
+    #[arg(long, value_enum, default_value_t = Solver::Faithful)]
+    pub solver: Solver,
     /// Degrees: a sample agrees when all three axes are within this of the stored angles.
     #[arg(long, default_value_t = 1.0, value_name = "DEG")]
     pub tolerance: f64,
@@ -81,33 +81,6 @@ pub struct RederiveArgs {
     pub release: ReleaseArgs,
     #[command(flatten)]
     pub output: OutputArgs,
-}
-
-/// `--points`.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum PointsArg {
-    /// The 68 iBUG landmarks.
-    Landmarks,
-    /// The MediaPipe mesh.
-    Mesh,
-}
-
-/// `--fix`.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum FixArg {
-    /// The paper's mirror fix.
-    Mirror,
-    /// Wrap only.
-    None,
-}
-
-/// `--solver`.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum SolverArg {
-    /// OpenCV 4.x SOLVEPNP_ITERATIVE, faithfully.
-    Faithful,
-    /// Faithful plus a cheirality-respecting solve beside it.
-    Robust,
 }
 
 /// `--convention`.
@@ -129,20 +102,11 @@ fn options(a: &RederiveArgs) -> Result<RederiveOptions> {
         None => canonical_model(),
     };
     Ok(RederiveOptions {
-        points: match a.points {
-            PointsArg::Landmarks => PointSet::Landmarks,
-            PointsArg::Mesh => PointSet::Mesh,
-        },
+        points: a.points,
         derive: DeriveOptions {
             model,
-            fix: match a.fix {
-                FixArg::Mirror => Fix::Mirror,
-                FixArg::None => Fix::None,
-            },
-            solver: match a.solver {
-                SolverArg::Faithful => Solver::Faithful,
-                SolverArg::Robust => Solver::Robust,
-            },
+            fix: a.fix,
+            solver: a.solver,
         },
     })
 }

@@ -1,57 +1,49 @@
 //! The options of an evaluation and their command-line spellings.
 
-use serde::{Serialize, Serializer};
+use serde::Serialize;
 
 use crate::sample::Split;
 
 /// How the per-axis difference is wrapped for `mae_wrapped`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString, strum::IntoStaticStr,
+)]
+#[serde(into = "&'static str")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Wrap {
     /// No wrapped MAE is reported.
     #[default]
     None,
     /// The circular distance `min(|d|, 360 − |d|)` (with `|d|` taken modulo 360).
+    #[strum(serialize = "360")]
+    #[cfg_attr(feature = "cli", value(name = "360"))]
     W360,
     /// 6DRepNet's test.py: `min(|d|, |d+360|, |d−360|, |d+180|, |d−180|)`, at most 90° for `|d| ≤ 450`.
+    #[strum(serialize = "6drepnet")]
+    #[cfg_attr(feature = "cli", value(name = "6drepnet"))]
     SixDRepNet,
 }
 
 impl Wrap {
     /// The name used in the JSON output and on the command line: `none`, `360`, `6drepnet`.
     pub fn name(self) -> &'static str {
-        match self {
-            Wrap::None => "none",
-            Wrap::W360 => "360",
-            Wrap::SixDRepNet => "6drepnet",
-        }
-    }
-}
-
-impl Serialize for Wrap {
-    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Wrap {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "none" => Ok(Wrap::None),
-            "360" => Ok(Wrap::W360),
-            "6drepnet" => Ok(Wrap::SixDRepNet),
-            other => Err(format!(
-                "unknown wrap {other:?} (expected none, 360 or 6drepnet)"
-            )),
-        }
+        self.into()
     }
 }
 
 /// Which vectors of the rotation matrices MAEV compares.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString, strum::IntoStaticStr,
+)]
+#[serde(into = "&'static str")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Vectors {
     /// Columns, as TriNet defines MAEV.
     #[default]
+    #[strum(to_string = "columns", serialize = "cols")]
+    #[cfg_attr(feature = "cli", value(alias = "cols"))]
     Columns,
     /// Rows, as 6DRepNet's and TokenHPE's code print VMAE.
     Rows,
@@ -60,73 +52,43 @@ pub enum Vectors {
 impl Vectors {
     /// `columns` or `rows`.
     pub fn name(self) -> &'static str {
-        match self {
-            Vectors::Columns => "columns",
-            Vectors::Rows => "rows",
-        }
-    }
-}
-
-impl Serialize for Vectors {
-    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Vectors {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "columns" | "cols" => Ok(Vectors::Columns),
-            "rows" => Ok(Vectors::Rows),
-            other => Err(format!(
-                "unknown vectors {other:?} (expected columns or rows)"
-            )),
-        }
+        self.into()
     }
 }
 
 /// What the bootstrap resamples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString, strum::IntoStaticStr,
+)]
+#[serde(into = "&'static str")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Cluster {
     /// Images, independently.
     #[default]
+    #[strum(to_string = "image", serialize = "images", serialize = "none")]
+    #[cfg_attr(feature = "cli", value(alias = "images", alias = "none"))]
     Image,
     /// Uploaders: each draw takes all images of one uploader.
+    #[strum(to_string = "uploader", serialize = "uploaders")]
+    #[cfg_attr(feature = "cli", value(alias = "uploaders"))]
     Uploader,
 }
 
 impl Cluster {
     /// `image` or `uploader`.
     pub fn name(self) -> &'static str {
-        match self {
-            Cluster::Image => "image",
-            Cluster::Uploader => "uploader",
-        }
-    }
-}
-
-impl Serialize for Cluster {
-    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(self.name())
-    }
-}
-
-impl std::str::FromStr for Cluster {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "image" | "images" | "none" => Ok(Cluster::Image),
-            "uploader" | "uploaders" => Ok(Cluster::Uploader),
-            other => Err(format!(
-                "unknown cluster {other:?} (expected image or uploader)"
-            )),
-        }
+        self.into()
     }
 }
 
 /// Which labels are scored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString, strum::IntoStaticStr,
+)]
+#[serde(into = "&'static str")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum SplitSel {
     /// The training split.
     Train,
@@ -140,11 +102,7 @@ pub enum SplitSel {
 impl SplitSel {
     /// `train`, `test` or `all`.
     pub fn name(self) -> &'static str {
-        match self {
-            SplitSel::Train => "train",
-            SplitSel::Test => "test",
-            SplitSel::All => "all",
-        }
+        self.into()
     }
 
     /// True when labels of `split` are scored.
@@ -153,26 +111,6 @@ impl SplitSel {
             SplitSel::Train => split == Split::Train,
             SplitSel::Test => split == Split::Test,
             SplitSel::All => true,
-        }
-    }
-}
-
-impl Serialize for SplitSel {
-    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(self.name())
-    }
-}
-
-impl std::str::FromStr for SplitSel {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "train" => Ok(SplitSel::Train),
-            "test" => Ok(SplitSel::Test),
-            "all" => Ok(SplitSel::All),
-            other => Err(format!(
-                "unknown split {other:?} (expected train, test or all)"
-            )),
         }
     }
 }

@@ -13,8 +13,10 @@ use serde::Serialize;
 use crate::pose::EulerAngles;
 
 /// The form of the predicted rotation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString)]
 #[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum InputForm {
     /// Decided from the columns present.
     #[default]
@@ -24,8 +26,12 @@ pub enum InputForm {
     /// `r11` … `r33`.
     Matrix,
     /// `qw qx qy qz`.
+    #[strum(serialize = "quaternion", serialize = "quat")]
+    #[cfg_attr(feature = "cli", value(alias = "quat"))]
     Quaternion,
     /// `rx ry rz` (radians).
+    #[strum(serialize = "rotvec", serialize = "rotation-vector")]
+    #[cfg_attr(feature = "cli", value(alias = "rotation-vector"))]
     Rotvec,
 }
 
@@ -50,22 +56,6 @@ impl InputForm {
             InputForm::Quaternion => &["qw", "qx", "qy", "qz"],
             InputForm::Rotvec => &["rx", "ry", "rz"],
             InputForm::Auto | InputForm::Euler => &[],
-        }
-    }
-}
-
-impl std::str::FromStr for InputForm {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s.to_ascii_lowercase().as_str() {
-            "auto" => Ok(InputForm::Auto),
-            "euler" => Ok(InputForm::Euler),
-            "matrix" => Ok(InputForm::Matrix),
-            "quaternion" | "quat" => Ok(InputForm::Quaternion),
-            "rotvec" | "rotation-vector" => Ok(InputForm::Rotvec),
-            o => Err(format!(
-                "unknown input form {o:?} (expected auto, euler, matrix, quaternion or rotvec)"
-            )),
         }
     }
 }

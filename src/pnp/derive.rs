@@ -15,8 +15,10 @@ use crate::pose::EulerAngles;
 use crate::sample::Annotation;
 
 /// The correction applied to the raw RQDecomp3x3 angles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString)]
 #[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Fix {
     /// The paper's: wrap to [−180, 180], then pitch > 90 → 180 − pitch,
     /// pitch < −90 → −180 − pitch, the same for roll.
@@ -24,17 +26,6 @@ pub enum Fix {
     Mirror,
     /// Wrap to [−180, 180] only.
     None,
-}
-
-impl std::str::FromStr for Fix {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "mirror" => Ok(Fix::Mirror),
-            "none" => Ok(Fix::None),
-            o => Err(format!("unknown fix {o:?} (expected mirror or none)")),
-        }
-    }
 }
 
 fn mirror(a: f64) -> f64 {
@@ -57,27 +48,18 @@ pub fn apply_fix(raw: EulerAngles, fix: Fix) -> EulerAngles {
 }
 
 /// Which solver [`derive_pose`] runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString)]
 #[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Solver {
     /// OpenCV 4.x `SOLVEPNP_ITERATIVE`, faithfully (the paper's labels).
     #[default]
+    #[strum(serialize = "faithful", serialize = "opencv", serialize = "iterative")]
+    #[cfg_attr(feature = "cli", value(alias = "opencv", alias = "iterative"))]
     Faithful,
     /// [`super::solve_pnp_robust`]: the best in-front solution over several starts.
     Robust,
-}
-
-impl std::str::FromStr for Solver {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s.to_ascii_lowercase().as_str() {
-            "faithful" | "opencv" | "iterative" => Ok(Solver::Faithful),
-            "robust" => Ok(Solver::Robust),
-            o => Err(format!(
-                "unknown solver {o:?} (expected faithful or robust)"
-            )),
-        }
-    }
 }
 
 /// Options of [`derive_pose`].

@@ -24,6 +24,7 @@ pub const CANONICAL_MODEL: [[f64; 3]; 6] = [
 /// Which stored points the six 2D points come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum PointSet {
     /// The 68 iBUG landmarks ([`LANDMARK_POINTS_68`]).
     #[default]

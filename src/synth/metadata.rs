@@ -10,8 +10,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 
 /// Which header (and file encoding details) the CSVs use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString)]
 #[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum CsvVariant {
     /// The scraper's own names, in the paper's order:
     /// `filename,title,image_url,page_url,uploader,upload_date,date_taken,description,artist,license,categories`.
@@ -85,18 +87,6 @@ impl CsvVariant {
                 "Categories",
             ],
         }
-    }
-}
-
-impl std::str::FromStr for CsvVariant {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        CsvVariant::ALL
-            .into_iter()
-            .find(|v| v.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| {
-                format!("unknown csv variant {s:?} (expected default, commons or spreadsheet)")
-            })
     }
 }
 

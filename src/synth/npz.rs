@@ -13,8 +13,10 @@ use super::writer::fixed_time;
 use crate::error::{Error, Result};
 
 /// Which key names, dtypes and shapes the `.npz` files use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString)]
 #[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum NpzVariant {
     /// `landmarks_68` (68,2) float32 pixels, `mesh_478` (478,3) float32,
     /// `bbox` (4,) int32 `[x1,y1,x2,y2]`, `pitch`, `yaw`, `roll` 0-d float64.
@@ -39,18 +41,6 @@ impl NpzVariant {
             NpzVariant::Compact => "compact",
             NpzVariant::Plain => "plain",
         }
-    }
-}
-
-impl std::str::FromStr for NpzVariant {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
-        NpzVariant::ALL
-            .into_iter()
-            .find(|v| v.name().eq_ignore_ascii_case(s))
-            .ok_or_else(|| {
-                format!("unknown npz variant {s:?} (expected default, compact or plain)")
-            })
     }
 }
 
