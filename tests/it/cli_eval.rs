@@ -5,11 +5,9 @@
 //! 0, geodesic 2; MAEV has a closed form (below); +182° yaw wraps across ±180°.
 //! Bad inputs exit 2 naming the file and line.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
-use common::{close, mini_dir, mini_zip, reference, run, s};
+use crate::support::{close, mini_dir, mini_zip, reference, run, s};
 use serde_json::Value;
 
 #[derive(Clone)]
@@ -543,7 +541,7 @@ fn bad_inputs_exit_2_naming_file_and_line() {
 fn a_sample_without_a_pose_is_an_error_naming_it() {
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path().join("Bengal-HP_RU");
-    common::copy_tree(&mini_dir(), &root);
+    crate::support::copy_tree(&mini_dir(), &root);
     let test = labels("test");
     // Rewrite one npz without its angles (a zip of .npy members, as numpy writes).
     let stem = test[0].image.trim_end_matches(".jpg");

@@ -2,13 +2,11 @@
 //! injected fault fails the check meant for it and no check it does not touch,
 //! on a directory and on a zip.
 
-mod common;
-
 use std::collections::BTreeSet;
 use std::path::Path;
 
+use crate::support::*;
 use assert_cmd::Command;
-use common::*;
 use serde_json::Value;
 
 fn verify_json(path: &Path, extra: &[&str]) -> (i32, Value) {

@@ -3,11 +3,9 @@
 //! release's files (fixtures/stats/mini_expected.json), in every format; the
 //! hand-checked counts of fixtures/mini/expected.json; `--plot`; unreadable files.
 
-mod common;
-
 use std::path::Path;
 
-use common::{close, mini_dir, mini_zip, reference, run, s};
+use crate::support::{close, mini_dir, mini_zip, reference, run, s};
 use serde_json::Value;
 
 const SPLITS: [&str; 3] = ["train", "test", "all"];
@@ -409,7 +407,7 @@ fn plot_writes_ten_figures_and_refuses_to_overwrite() {
 fn unreadable_files_are_missing_data_not_a_crash() {
     let tmp = tempfile::tempdir().unwrap();
     let root = tmp.path().join("Bengal-HP_RU");
-    common::copy_tree(&mini_dir(), &root);
+    crate::support::copy_tree(&mini_dir(), &root);
     let npz_dir = root.join("test/npz_test");
     let img_dir = root.join("train/images_train");
     let first = |d: &Path| {
@@ -435,7 +433,7 @@ fn unreadable_files_are_missing_data_not_a_crash() {
 
     for path in [root.clone(), {
         let z = tmp.path().join("broken.zip");
-        common::zip_tree(&root, &z);
+        crate::support::zip_tree(&root, &z);
         z
     }] {
         let (code, out, err) = run(&["stats", s(&path), "--format", "json"]);

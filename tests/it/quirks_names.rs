@@ -3,11 +3,9 @@
 //! is missing. Each altered copy is built here from the mini fixture and must read
 //! exactly as the unaltered release, or fail naming the file.
 
-mod common;
-
 use std::path::Path;
 
-use common::*;
+use crate::support::*;
 use serde_json::Value;
 use unicode_normalization::UnicodeNormalization;
 

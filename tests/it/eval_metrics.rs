@@ -4,14 +4,12 @@
 //! Reference values come from numpy (fixtures/eval/make_reference.py) and are
 //! compared to 1e-9; the CLI cases use the mini release plus known offsets.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
+use crate::support::{close, mini_dir, reference, run, s};
 use bengal_hp::eval::{self, EvalOptions, Label, Predictions, SplitSel, Vectors};
 use bengal_hp::render::{render, Format};
 use bengal_hp::{EulerAngles, Split};
-use common::{close, mini_dir, reference, run, s};
 use serde_json::Value;
 
 // ------------------------------------------------------------------ numpy reference

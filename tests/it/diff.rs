@@ -2,11 +2,9 @@
 //! ways: each change is reported with its exact figures, and a copy that differs
 //! only in form (zip, npz key names) reads the same.
 
-mod common;
-
 use std::path::Path;
 
-use common::*;
+use crate::support::*;
 use serde_json::{json, Value};
 
 fn diff_json(old: &Path, new: &Path, extra: &[&str]) -> (i32, Value) {

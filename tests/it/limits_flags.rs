@@ -1,15 +1,13 @@
 //! Each resource bound of `bengal_hp::limits::Limits` is enforced where the
 //! reading happens and can be moved with its flag, for every subcommand in
-//! `harness::SUBCOMMANDS` that reads what it bounds.
+//! `crate::support::SUBCOMMANDS` that reads what it bounds.
 
 // Runs the binary under `sh -c 'ulimit -v …'` (and makes symbolic links): Unix only.
 #![cfg(unix)]
 
-mod harness;
-
 use std::path::{Path, PathBuf};
 
-use harness::*;
+use crate::support::*;
 
 struct Fixture {
     _tmp: tempfile::TempDir,

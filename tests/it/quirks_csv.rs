@@ -3,15 +3,13 @@
 //! damaged by a legacy code page. Each either reads exactly as the clean mini
 //! release does, or fails naming the file, line, field and the fix.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use crate::support::*;
 use bengal_hp::metadata::{Encoding, Field};
 use bengal_hp::release::Release;
 use bengal_hp::Split;
-use common::*;
 use serde_json::Value;
 use unicode_normalization::UnicodeNormalization;
 

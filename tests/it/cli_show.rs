@@ -4,11 +4,9 @@
 //! names are errors naming them; --grid picks the samples the filter says
 //! (the yaw list comes from fixtures/stats/mini_expected.json, written by numpy).
 
-mod common;
-
 use std::path::Path;
 
-use common::{mini_dir, mini_zip, reference, run, s};
+use crate::support::{mini_dir, mini_zip, reference, run, s};
 
 const IMAGE: &str = "DSC_9050_0.jpg";
 
@@ -137,7 +135,7 @@ fn unknown_and_ambiguous_names_are_errors() {
 
     // Put a test image (and its npz) into train as well.
     let root = tmp.path().join("Bengal-HP_RU");
-    common::copy_tree(&mini, &root);
+    crate::support::copy_tree(&mini, &root);
     let stem = IMAGE.trim_end_matches(".jpg");
     std::fs::copy(
         root.join("test/images_test").join(IMAGE),
@@ -150,7 +148,7 @@ fn unknown_and_ambiguous_names_are_errors() {
     )
     .unwrap();
     let zip = tmp.path().join("amb.zip");
-    common::zip_tree(&root, &zip);
+    crate::support::zip_tree(&root, &zip);
     for path in [&root, &zip] {
         let (code, _, err) = run(&["show", s(path), IMAGE, "--out", s(&out)]);
         assert_eq!(code, 2);

@@ -9,16 +9,13 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use ndarray::{arr0, Array2};
 use ndarray_npy::NpzWriter;
 use serde_json::Value;
 
-fn cmd() -> assert_cmd::Command {
-    assert_cmd::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
-}
+use crate::support::{bin, copy_tree, mini, png, zip_dir_with};
 
 fn manifest_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -89,14 +86,6 @@ struct Sample {
     train: bool,
     name: String,
     content: Content,
-}
-
-fn png(width: u32, height: u32) -> Vec<u8> {
-    let img = image::GrayImage::new(width, height);
-    let mut out = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut out, image::ImageFormat::Png)
-        .expect("encode png");
-    out.into_inner()
 }
 
 fn npz(landmarks: Array2<f64>, mesh: Option<Array2<f64>>, stored: [f64; 3]) -> Vec<u8> {
@@ -179,40 +168,13 @@ fn write_release(dir: &Path, samples: &[Sample]) -> (PathBuf, PathBuf) {
         std::fs::write(&p, bytes).expect("write");
     }
     let zip_path = dir.join("Bengal-HP_RU.zip");
-    zip_tree(&root, &zip_path, "Bengal-HP_RU");
+    zip_dir_with(
+        &root,
+        &zip_path,
+        "Bengal-HP_RU/",
+        Some(zip::CompressionMethod::Deflated),
+    );
     (root, zip_path)
-}
-
-/// Zips every file under `root` into `out`, under the folder `prefix/`.
-fn zip_tree(root: &Path, out: &Path, prefix: &str) {
-    fn walk(dir: &Path, acc: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).expect("read_dir") {
-            let p = e.expect("entry").path();
-            if p.is_dir() {
-                walk(&p, acc);
-            } else {
-                acc.push(p);
-            }
-        }
-    }
-    let mut paths = Vec::new();
-    walk(root, &mut paths);
-    paths.sort();
-    let mut z = zip::ZipWriter::new(File::create(out).expect("create zip"));
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Deflated);
-    for p in paths {
-        let rel = p
-            .strip_prefix(root)
-            .expect("prefix")
-            .to_string_lossy()
-            .replace('\\', "/");
-        z.start_file(format!("{prefix}/{rel}"), opts)
-            .expect("start");
-        z.write_all(&std::fs::read(&p).expect("read"))
-            .expect("write");
-    }
-    z.finish().expect("finish zip");
 }
 
 /// The hand-made label shifts, by sample index: (axis, degrees).
@@ -268,7 +230,7 @@ fn reference_samples(flip_yaw: bool) -> (Vec<Sample>, Vec<Case>) {
 }
 
 fn json(path: &Path, extra: &[&str]) -> Value {
-    let out = cmd()
+    let out = bin()
         .arg("rederive")
         .arg(path)
         .args(["--format", "json"])
@@ -481,7 +443,7 @@ fn mesh_points_give_the_landmarks_result() {
     let (dir, _) = write_release(tmp.path(), &samples);
     let (a, b) = (tmp.path().join("lm.csv"), tmp.path().join("mesh.csv"));
     for (p, points) in [(&a, "landmarks"), (&b, "mesh")] {
-        cmd()
+        bin()
             .arg("rederive")
             .arg(&dir)
             .args(["--points", points, "-q", "--out"])
@@ -545,7 +507,7 @@ fn out_refuses_to_overwrite_without_force() {
     let (dir, _) = write_release(tmp.path(), &samples);
     let out = tmp.path().join("rows.csv");
     std::fs::write(&out, "keep me").expect("write");
-    cmd()
+    bin()
         .arg("rederive")
         .arg(&dir)
         .arg("--out")
@@ -554,7 +516,7 @@ fn out_refuses_to_overwrite_without_force() {
         .code(2)
         .stderr(predicates::str::contains("already exists"));
     assert_eq!(std::fs::read_to_string(&out).expect("read"), "keep me");
-    cmd()
+    bin()
         .arg("rederive")
         .arg(&dir)
         .arg("--out")
@@ -573,10 +535,10 @@ fn out_refuses_to_overwrite_without_force() {
 fn bad_input_exits_2() {
     let tmp = tempfile::tempdir().expect("tmp");
     let missing = tmp.path().join("nope");
-    cmd().arg("rederive").arg(&missing).assert().code(2);
+    bin().arg("rederive").arg(&missing).assert().code(2);
     // A folder that is no release.
     std::fs::create_dir_all(tmp.path().join("empty")).expect("mkdir");
-    cmd()
+    bin()
         .arg("rederive")
         .arg(tmp.path().join("empty"))
         .assert()
@@ -590,11 +552,11 @@ fn bad_input_exits_2() {
         vec!["--points", "dots"],
         vec!["--convention", "sideways"],
     ] {
-        cmd().arg("rederive").arg(&dir).args(&args).assert().code(2);
+        bin().arg("rederive").arg(&dir).args(&args).assert().code(2);
     }
     let model = tmp.path().join("model.json");
     std::fs::write(&model, "[[0, 0, 0]]").expect("write");
-    cmd()
+    bin()
         .arg("rederive")
         .arg(&dir)
         .arg("--model")
@@ -639,10 +601,6 @@ fn model_file_replaces_the_canonical_model() {
 // The mini fixture: `synth` stores the pipeline's own output for its unperturbed samples
 // and lists the perturbed (hand-shifted) ones in fixtures/mini/synth_manifest.json.
 
-fn mini() -> PathBuf {
-    manifest_dir().join("fixtures/mini/Bengal-HP_RU")
-}
-
 fn mini_manifest() -> Value {
     let text = std::fs::read_to_string(manifest_dir().join("fixtures/mini/synth_manifest.json"))
         .expect("manifest");
@@ -680,19 +638,6 @@ fn mini_perturbed() -> BTreeMap<String, Value> {
         .collect()
 }
 
-fn copy_tree(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for e in std::fs::read_dir(from).expect("read_dir") {
-        let p = e.expect("entry").path();
-        let dest = to.join(p.file_name().expect("name"));
-        if p.is_dir() {
-            copy_tree(&p, &dest);
-        } else {
-            std::fs::copy(&p, &dest).expect("copy");
-        }
-    }
-}
-
 #[test]
 fn mini_unperturbed_rederive_to_their_labels() {
     if !mini_stores_pipeline_output() {
@@ -708,7 +653,12 @@ fn mini_unperturbed_rederive_to_their_labels() {
         .collect();
     let tmp = tempfile::tempdir().expect("tmp");
     let zip = tmp.path().join("Bengal-HP_RU.zip");
-    zip_tree(&mini(), &zip, "Bengal-HP_RU");
+    zip_dir_with(
+        &mini(),
+        &zip,
+        "Bengal-HP_RU/",
+        Some(zip::CompressionMethod::Deflated),
+    );
     for (k, release) in [mini(), zip].iter().enumerate() {
         let out = tmp.path().join(format!("mini_{k}.csv"));
         let v = json(release, &["--out", out.to_str().expect("utf8")]);
@@ -771,7 +721,7 @@ fn mini_mesh_points_match_the_landmarks() {
     assert_eq!(a, b);
     let (x, y) = (tmp.path().join("lm.csv"), tmp.path().join("mesh.csv"));
     for (p, points) in [(&x, "landmarks"), (&y, "mesh")] {
-        cmd()
+        bin()
             .arg("rederive")
             .arg(mini())
             .args(["--points", points, "-q", "--out"])
@@ -905,7 +855,7 @@ fn no_progress_bar_when_stderr_is_not_a_terminal() {
     let tmp = tempfile::tempdir().expect("tmp");
     let (samples, _) = reference_samples(false);
     let (dir, _) = write_release(tmp.path(), &samples);
-    let out = cmd().arg("rederive").arg(&dir).output().expect("run");
+    let out = bin().arg("rederive").arg(&dir).output().expect("run");
     // zz_no_annotation and zz_short_landmarks: annotations not read, exit 1.
     assert_eq!(out.status.code(), Some(1));
     // No bar drawing (carriage returns, escapes); only the list of samples that failed.

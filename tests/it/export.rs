@@ -2,18 +2,16 @@
 //! Every format is read back (csv, serde_json, matrw, SciPy's values committed
 //! once, ndarray-npy) and compared with the release's labels exactly.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::path::Path;
 
+use crate::support::*;
 use assert_cmd::Command;
 use bengal_hp::export::w300lp::read_mat;
 use bengal_hp::link::SourceIndex;
 use bengal_hp::release::Release;
 use bengal_hp::{Sample, Split};
-use common::*;
 use ndarray::{Array0, Array2, Array4};
 use ndarray_npy::NpzReader;
 use serde_json::Value;

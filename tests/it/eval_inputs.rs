@@ -3,11 +3,9 @@
 //! runs with one file name. Predictions are the release's labels (as numpy read them,
 //! fixtures/stats) plus known offsets, so every MAE follows by hand.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
-use common::{close, mini_dir, mini_zip, reference, run, s};
+use crate::support::{close, mini_dir, mini_zip, reference, run, s};
 use serde_json::Value;
 
 struct Label {

@@ -8,10 +8,10 @@ use bengal_hp::pose::{angular_distance, rx};
 use bengal_hp::{Camera, EulerAngles};
 use nalgebra::{Matrix3, Vector2, Vector3};
 
-const SOLVEPNP: &str = include_str!("../fixtures/pnp/solvepnp.csv");
-const RODRIGUES: &str = include_str!("../fixtures/pnp/rodrigues.csv");
-const RQDECOMP: &str = include_str!("../fixtures/pnp/rqdecomp.csv");
-const EXCEPTIONS: &str = include_str!("../fixtures/pnp/exceptions.txt");
+const SOLVEPNP: &str = include_str!("../../fixtures/pnp/solvepnp.csv");
+const RODRIGUES: &str = include_str!("../../fixtures/pnp/rodrigues.csv");
+const RQDECOMP: &str = include_str!("../../fixtures/pnp/rqdecomp.csv");
+const EXCEPTIONS: &str = include_str!("../../fixtures/pnp/exceptions.txt");
 
 /// One reference case of solvepnp.csv.
 struct Case {

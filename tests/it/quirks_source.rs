@@ -3,15 +3,13 @@
 //! must read exactly like the clean copy (same checks, same figures), or fail
 //! with exit 2 and a message that says what to pass.
 
-mod common;
-
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::support::*;
 use bengal_hp::limits::Limits;
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::Split;
-use common::*;
 use serde_json::Value;
 
 /// `verify PATH --expect mini --format json`: the exit code and the report.

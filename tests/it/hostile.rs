@@ -1,5 +1,5 @@
 //! Hostile and broken inputs, generated at test time from the mini release:
-//! every subcommand in `harness::SUBCOMMANDS` is run over every case, on the
+//! every subcommand in `crate::support::SUBCOMMANDS` is run over every case, on the
 //! folder and (where the case allows) on a zip of it. Each run must end by
 //! itself within `RUN_TIMEOUT`, inside an `ADDRESS_SPACE_KIB` address space,
 //! with exit code 0, 1 or 2 and no panic; a subcommand that checks the broken
@@ -8,16 +8,14 @@
 // Runs the binary under `sh -c 'ulimit -v …'` (and makes symbolic links): Unix only.
 #![cfg(unix)]
 
-mod harness;
-
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+use crate::support::*;
 use bengal_hp::limits::Limits;
 use bengal_hp::npz::read_npz;
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::Split;
-use harness::*;
 
 /// The annotation file most cases break (not the first one, so that schema
 /// detection succeeds on the others and the break must be found per file).

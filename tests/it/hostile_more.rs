@@ -1,15 +1,13 @@
 //! More hostile inputs (issue 17): outputs aimed into the release, non-regular
 //! files and links leaving the release. Each run is bounded in time and address
-//! space by `harness::run_cli` (see docs/robustness.md).
+//! space by `crate::support::run_cli` (see docs/robustness.md).
 
 // Runs the binary under `sh -c 'ulimit -v …'` and makes FIFOs and links: Unix only.
 #![cfg(unix)]
 
-mod harness;
-
 use std::path::Path;
 
-use harness::*;
+use crate::support::*;
 
 /// A writable copy of the mini release at `dir/Bengal-HP_RU`.
 fn mini_copy(dir: &Path) -> std::path::PathBuf {
@@ -148,7 +146,7 @@ fn force_writes_through_dev_stdout_and_never_renames_over_a_link() {
     assert_ne!(std::fs::read(&real).unwrap(), b"old");
 }
 
-/// Runs every subcommand of `harness::SUBCOMMANDS` on `release`; each must end
+/// Runs every subcommand of `crate::support::SUBCOMMANDS` on `release`; each must end
 /// by itself within the caps, exit 1 or 2 when `fails` (else 0 or 1), and
 /// never print `never` (text the release must not leak).
 fn every_subcommand(release: &Path, fails: bool, never: Option<&str>) -> Vec<Run> {

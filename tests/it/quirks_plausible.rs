@@ -4,11 +4,9 @@
 //! read. Each altered release is built at runtime from the mini fixture and checked
 //! as a folder and as a zip.
 
-mod common;
-
 use std::path::{Path, PathBuf};
 
-use common::*;
+use crate::support::*;
 use serde_json::Value;
 
 type Arrays = Vec<(String, Vec<usize>, Vec<f64>)>;
@@ -51,7 +49,7 @@ fn altered(dir: &Path, edit: impl Fn(&mut Arrays, (u32, u32))) -> (PathBuf, Path
 }
 
 fn verify(path: &Path, extra: &[&str]) -> (i32, Value, String) {
-    let profile = common::mini_profile();
+    let profile = crate::support::mini_profile();
     let mut args = vec![
         "verify",
         s(path),

@@ -3,18 +3,16 @@
 //! asserts the real outcome: the same values as the unaltered release, or an exact
 //! message and exit code.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::support::{mini, mini_copy, run, s};
 use bengal_hp::npz::{read_npz, NpyArray};
 use bengal_hp::pnp::PointSet;
 use bengal_hp::rederive::{rederive_release, RederiveOptions};
 use bengal_hp::release::Release;
 use bengal_hp::schema::Coverage;
 use bengal_hp::{Annotation, Split};
-use common::{mini, mini_copy, run, s};
 
 /// Every annotation of a release, by (split, npz name), under its detected schema.
 fn annotations(root: &Path) -> BTreeMap<(Split, String), Annotation> {
@@ -36,7 +34,7 @@ fn annotations(root: &Path) -> BTreeMap<(Split, String), Annotation> {
 fn npz_files(root: &Path) -> Vec<std::path::PathBuf> {
     let mut v = Vec::new();
     for dir in ["train/npz_train", "test/npz_test"] {
-        for name in common::names(&root.join(dir)) {
+        for name in crate::support::names(&root.join(dir)) {
             v.push(root.join(dir).join(name));
         }
     }
@@ -227,7 +225,7 @@ fn flat_and_transposed_points_are_reshaped_and_said_so() {
     // One file on its own says the same, without counts.
     let one = root
         .join("train/npz_train")
-        .join(&common::names(&root.join("train/npz_train"))[1]);
+        .join(&crate::support::names(&root.join("train/npz_train"))[1]);
     let (code, out, _) = run(&["inspect", s(&one)]);
     assert_eq!(code, 0);
     assert!(
@@ -260,7 +258,7 @@ fn a_mesh_in_some_files_is_optional_and_rederive_uses_it_where_present() {
         "verify",
         s(&root),
         "--expect",
-        s(&common::mini_profile()),
+        s(&crate::support::mini_profile()),
         "--format",
         "json",
     ]);
@@ -355,7 +353,7 @@ fn landmarks_missing_in_some_files_are_picked_and_those_files_fail() {
         "verify",
         s(&root),
         "--expect",
-        s(&common::mini_profile()),
+        s(&crate::support::mini_profile()),
         "--format",
         "json",
     ]);

@@ -1,4 +1,4 @@
-//! The read-only guarantee: running every subcommand of `harness::SUBCOMMANDS`
+//! The read-only guarantee: running every subcommand of `crate::support::SUBCOMMANDS`
 //! on a release (folder and zip) changes no byte, time stamp or file of it and
 //! of the folder around it, and writes only the outputs asked for, atomically
 //! (no temporary left behind) and never over an existing file without --force.
@@ -6,13 +6,11 @@
 // Runs the binary under `sh -c 'ulimit -v …'` (and makes symbolic links): Unix only.
 #![cfg(unix)]
 
-mod harness;
-
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::SystemTime;
 
-use harness::*;
+use crate::support::*;
 
 /// Every path under `dir` (folders too) → (kind, size, mtime, BLAKE3 of the bytes).
 fn snapshot(dir: &Path) -> BTreeMap<String, (char, u64, SystemTime, String)> {

@@ -1,11 +1,9 @@
 //! Opening a release: the root, a parent folder, zips with and without a top
 //! folder, a zip wrapping a zip, and folders that are no release.
 
-mod common;
-
+use crate::support::*;
 use bengal_hp::release::Release;
 use bengal_hp::Split;
-use common::*;
 
 fn check_mini(r: &Release) {
     assert_eq!(r.files(Split::Train).images.len(), 56);

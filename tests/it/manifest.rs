@@ -4,12 +4,10 @@
 //! the ones an independent SHA-256 gives, and every way a copy can differ fails
 //! `files.manifest` naming the file.
 
-mod common;
-
 use std::io::Write;
 use std::path::Path;
 
-use common::*;
+use crate::support::*;
 use serde_json::Value;
 
 fn manifest_of(p: &Path, extra: &[&str]) -> String {

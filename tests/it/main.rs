@@ -1,0 +1,29 @@
+//! The integration tests, one binary (fewer links, a faster CI): `cargo test --test it`,
+//! one module per area; `support` holds the shared helpers.
+mod cli_eval;
+mod cli_rederive;
+mod cli_show;
+mod cli_stats;
+mod cli_verify;
+mod diff;
+mod eval_inputs;
+mod eval_metrics;
+mod eval_reference;
+mod export;
+mod hostile;
+mod hostile_more;
+mod limits_flags;
+mod manifest;
+mod pnp_reference;
+mod quirks_csv;
+mod quirks_names;
+mod quirks_npz;
+mod quirks_plausible;
+mod quirks_source;
+mod readonly;
+mod release;
+mod schema;
+mod stats_reference;
+mod support;
+mod synth;
+mod synth_pnp;
