@@ -500,6 +500,101 @@ impl Report for DiffReport {
         out
     }
 
+    fn data_tables(&self) -> Vec<TableData> {
+        use crate::render::num_opt;
+        let mut s = TableData::new(Some("Summary"), ["what", "count"]).named("summary");
+        for (what, n) in [
+            ("heads_old", self.heads_old),
+            ("heads_new", self.heads_new),
+            ("heads_added", self.heads.added.len()),
+            ("heads_removed", self.heads.removed.len()),
+            ("heads_moved", self.heads.moved.len()),
+            ("heads_changed", self.heads_changed),
+            ("images_changed", self.images_changed),
+            ("annotations_changed", self.annotations_changed),
+            ("source_rows_added", self.sources.added.len()),
+            ("source_rows_removed", self.sources.removed.len()),
+            ("source_rows_moved", self.sources.moved.len()),
+            ("source_fields_changed", self.source_fields.len()),
+        ] {
+            s.push([what.to_string(), n.to_string()]);
+        }
+        let mut a = TableData::new(
+            Some("Stored angles, |NEW − OLD| over the heads that changed (degrees)"),
+            ["axis", "changed", "mean", "p95", "max"],
+        )
+        .named("angles");
+        for d in &self.angles {
+            a.push([
+                d.axis.name().to_string(),
+                d.changed.to_string(),
+                num_opt(d.mean),
+                num_opt(d.p95),
+                num_opt(d.max),
+            ]);
+        }
+        let mut names =
+            TableData::new(Some("Heads and sources"), ["change", "name"]).named("names");
+        for (kind, list) in [
+            ("head_added", &self.heads.added),
+            ("head_removed", &self.heads.removed),
+            ("head_moved", &self.heads.moved),
+            ("source_added", &self.sources.added),
+            ("source_removed", &self.sources.removed),
+            ("source_moved", &self.sources.moved),
+        ] {
+            for n in list {
+                names.push([kind.to_string(), n.clone()]);
+            }
+        }
+        let mut f = TableData::new(
+            Some("Source fields changed"),
+            ["file", "field", "old", "new"],
+        )
+        .named("source_fields");
+        for c in &self.source_fields {
+            f.push([
+                c.file.clone(),
+                c.field.clone(),
+                c.old.clone().unwrap_or_default(),
+                c.new.clone().unwrap_or_default(),
+            ]);
+        }
+        let mut h = TableData::new(
+            Some("Heads that changed"),
+            [
+                "split",
+                "image",
+                "moved_from",
+                "image_identical",
+                "landmark_max_move_px",
+                "bbox_max_change_px",
+                "d_yaw",
+                "d_pitch",
+                "d_roll",
+                "note",
+            ],
+        )
+        .named("changes");
+        for c in &self.changes {
+            h.push([
+                c.split.name().to_string(),
+                c.image.clone(),
+                c.moved_from
+                    .map(|s| s.name().to_string())
+                    .unwrap_or_default(),
+                c.image_identical.to_string(),
+                num_opt(c.landmark_max_move_px),
+                num_opt(c.bbox_max_change_px),
+                num_opt(c.d_yaw),
+                num_opt(c.d_pitch),
+                num_opt(c.d_roll),
+                c.note.clone().unwrap_or_default(),
+            ]);
+        }
+        vec![s, a, names, f, h]
+    }
+
     fn notes(&self) -> Vec<String> {
         vec![
             format!("Compared {}.", self.compared),

@@ -456,6 +456,94 @@ impl Report for InspectReport {
         out
     }
 
+    fn data_tables(&self) -> Vec<TableData> {
+        let mut keys = TableData::new(
+            Some("Keys"),
+            [
+                "key_set",
+                "files",
+                "example",
+                "key",
+                "dtype",
+                "shape",
+                "detected_as",
+                "problem",
+            ],
+        )
+        .named("keys");
+        for (i, set) in self.key_sets.iter().enumerate() {
+            for k in &set.keys {
+                keys.push([
+                    (i + 1).to_string(),
+                    set.files.to_string(),
+                    set.example.clone(),
+                    k.name.clone(),
+                    k.dtype.clone(),
+                    shape_text(&k.shape),
+                    serde_json::to_value(k.role)
+                        .ok()
+                        .and_then(|v| v.as_str().map(str::to_string))
+                        .unwrap_or_default(),
+                    k.problem.clone().unwrap_or_default(),
+                ]);
+            }
+        }
+        let mut s = TableData::new(Some("Schema"), ["field", "value"]).named("schema");
+        match &self.schema {
+            Some(sc) => {
+                s.push(["landmarks".to_string(), sc.landmarks.clone()]);
+                s.push(["mesh".to_string(), sc.mesh.clone().unwrap_or_default()]);
+                if let Some(c) = sc.mesh_files {
+                    s.push(["mesh_files".to_string(), c.files.to_string()]);
+                    s.push(["mesh_files_of".to_string(), c.of.to_string()]);
+                }
+                s.push(["bbox".to_string(), sc.bbox.clone().unwrap_or_default()]);
+                s.push([
+                    "bbox_format".to_string(),
+                    format!("{:?}", sc.bbox_format).to_lowercase(),
+                ]);
+                match &sc.angles {
+                    None => {}
+                    Some(crate::schema::AngleSource::Named { pitch, yaw, roll }) => {
+                        s.push(["pitch".to_string(), pitch.clone()]);
+                        s.push(["yaw".to_string(), yaw.clone()]);
+                        s.push(["roll".to_string(), roll.clone()]);
+                    }
+                    Some(crate::schema::AngleSource::Vector { key, order }) => {
+                        s.push(["angles".to_string(), key.clone()]);
+                        for (i, a) in order.iter().enumerate() {
+                            s.push([format!("angles_{i}"), a.name().to_string()]);
+                        }
+                    }
+                }
+            }
+            None => s.push([
+                "error".to_string(),
+                self.schema_error.clone().unwrap_or_default(),
+            ]),
+        }
+        let mut cols = TableData::new(
+            Some("Metadata columns"),
+            ["split", "rows", "field", "column"],
+        )
+        .named("columns");
+        for c in &self.csv {
+            for (f, col) in &c.columns {
+                cols.push([
+                    c.split.name().to_string(),
+                    c.rows.to_string(),
+                    f.clone(),
+                    col.clone().unwrap_or_default(),
+                ]);
+            }
+        }
+        let mut u = TableData::new(Some("Unreadable files"), ["file"]).named("unreadable");
+        for f in &self.unreadable {
+            u.push([f.clone()]);
+        }
+        vec![keys, s, cols, u]
+    }
+
     fn notes(&self) -> Vec<String> {
         let mut n = self.readings.clone();
         if let Some(keys) = &self.demo_reads {

@@ -50,6 +50,7 @@ pub mod numeric;
 pub mod output;
 pub mod pnp;
 pub mod pose;
+pub mod progress;
 pub mod rederive;
 pub mod release;
 pub mod render;

@@ -95,14 +95,15 @@ pub struct Manifest {
 }
 
 /// Digests every file of the release (in parallel, each read once, bounded by the
-/// entry limit). `progress` is called with 1 per file.
-pub fn build(release: &Release, progress: &(dyn Fn(u64) + Sync)) -> Result<Manifest> {
+/// entry limit). `progress` is told the number of files and counts each.
+pub fn build(release: &Release, progress: &dyn crate::progress::Progress) -> Result<Manifest> {
     let paths: Vec<(&str, u64)> = release.file_paths().collect();
+    progress.total(paths.len() as u64);
     let files = paths
         .par_iter()
         .map(|&(path, _)| {
             let bytes = release.read(path)?;
-            progress(1);
+            progress.inc(1);
             Ok(ManifestFile {
                 path: path.to_string(),
                 size: bytes.len() as u64,

@@ -885,8 +885,7 @@ fn library_rows_and_progress() {
         let tick = |n: u64| {
             done.fetch_add(n, Ordering::Relaxed);
         };
-        let rows =
-            rederive_release(&release, &RederiveOptions::default(), Some(&tick)).expect("run");
+        let rows = rederive_release(&release, &RederiveOptions::default(), &tick).expect("run");
         assert_eq!(rows.len(), 44);
         assert_eq!(done.load(Ordering::Relaxed), 44);
         // Train first, then test, each in file-name order.

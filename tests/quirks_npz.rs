@@ -203,11 +203,15 @@ fn flat_and_transposed_points_are_reshaped_and_said_so() {
             ..Default::default()
         };
         let angles = |root: &Path| -> Vec<_> {
-            rederive_release(&Release::open(root).unwrap(), &opts, None)
-                .unwrap()
-                .into_iter()
-                .map(|r| r.result.map(|d| d.angles))
-                .collect()
+            rederive_release(
+                &Release::open(root).unwrap(),
+                &opts,
+                &bengal_hp::progress::NoProgress,
+            )
+            .unwrap()
+            .into_iter()
+            .map(|r| r.result.map(|d| d.angles))
+            .collect()
         };
         let got = angles(&root);
         assert_eq!(got.len(), 72);
@@ -279,8 +283,13 @@ fn a_mesh_in_some_files_is_optional_and_rederive_uses_it_where_present() {
         points: PointSet::Mesh,
         ..Default::default()
     };
-    let rows = rederive_release(&r, &opts, None).unwrap();
-    let full = rederive_release(&Release::open(mini()).unwrap(), &opts, None).unwrap();
+    let rows = rederive_release(&r, &opts, &bengal_hp::progress::NoProgress).unwrap();
+    let full = rederive_release(
+        &Release::open(mini()).unwrap(),
+        &opts,
+        &bengal_hp::progress::NoProgress,
+    )
+    .unwrap();
     assert_eq!(rows.len(), 72);
     let mut ok = 0;
     for (i, (row, full)) in rows.iter().zip(&full).enumerate() {

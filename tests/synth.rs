@@ -536,13 +536,23 @@ fn other_variants_use_their_own_keys_and_columns() {
 #[test]
 fn progress_reaches_the_total_and_tiny_scales_are_refused() {
     let tmp = tempfile::tempdir().expect("tmp");
-    let seen = std::sync::Mutex::new(Vec::new());
+    // Records (done, total) after each step, as the callback of old did.
+    struct Seen(std::sync::Mutex<(usize, usize, Vec<(usize, usize)>)>);
+    impl bengal_hp::progress::Progress for Seen {
+        fn total(&self, n: u64) {
+            self.0.lock().expect("lock").1 = n as usize;
+        }
+        fn inc(&self, n: u64) {
+            let mut g = self.0.lock().expect("lock");
+            g.0 += n as usize;
+            let step = (g.0, g.1);
+            g.2.push(step);
+        }
+    }
+    let seen = Seen(std::sync::Mutex::new((0, 0, Vec::new())));
     let o = SynthOptions::new(tmp.path(), Scale::Heads(260), 1);
-    synth::generate_with_progress(&o, &|done, total| {
-        seen.lock().expect("lock").push((done, total))
-    })
-    .expect("gen");
-    let seen = seen.into_inner().expect("lock");
+    synth::generate_with_progress(&o, &seen).expect("gen");
+    let seen = seen.0.into_inner().expect("lock").2;
     // 260 heads in chunks of 256: two calls.
     assert_eq!(seen, vec![(256, 260), (260, 260)]);
     let t2 = tempfile::tempdir().expect("tmp");

@@ -50,7 +50,7 @@ pub fn run(a: DiffArgs) -> Result<ExitCode> {
     }
     let old = a.release.open(&a.old).context("OLD")?;
     let new = a.release.open(&a.new).context("NEW")?;
-    let outs = [a.out.as_deref(), a.output.output.as_deref()];
+    let outs = [a.out.as_deref(), a.output.file()];
     super::refuse_outputs_in(&old, &a.old, &outs)?;
     super::refuse_outputs_in(&new, &a.new, &outs)?;
     let report = diff(

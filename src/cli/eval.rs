@@ -235,11 +235,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         (Some(path), _) => {
             // The release first: its files are named before a predictions file over the same bound.
             let release = a.release.open(path)?;
-            super::refuse_outputs_in(
-                &release,
-                path,
-                &[a.out.output.as_deref(), a.plot.as_deref()],
-            )?;
+            super::refuse_outputs_in(&release, path, &[a.out.file(), a.plot.as_deref()])?;
             let labels = labels_from_release(&release)?;
             (labels, release.options().limits.max_entry_bytes)
         }

@@ -162,15 +162,9 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
         margin: a.margin.unwrap_or(defaults.margin),
     };
     let release = a.release.open(&a.path)?;
-    let bar = progress_bar(export::export_len(&release, &options), a.quiet, "exporting");
-    let result = export::export(&release, &a.out, &options, &|n| {
-        if let Some(b) = &bar {
-            b.inc(n);
-        }
-    });
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    let bar = progress_bar(a.quiet, "exporting");
+    let result = export::export(&release, &a.out, &options, &bar);
+    bar.finish();
     let s = result?;
     if !a.quiet {
         let counts: Vec<String> = s.counts.iter().map(|(k, n)| format!("{k} {n}")).collect();

@@ -39,7 +39,7 @@ pub fn run(a: InspectArgs) -> Result<ExitCode> {
         .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
         && a.path.is_file();
     if is_npz {
-        if let Some(out) = &a.out.output {
+        if let Some(out) = a.out.file() {
             bengal_hp::output::refuse_inside(&a.path, out)?;
         }
     }
@@ -48,7 +48,7 @@ pub fn run(a: InspectArgs) -> Result<ExitCode> {
         inspect_npz_file(&a.path, &opts.schema, opts.limits.max_entry_bytes)?
     } else {
         let release = a.release.open(&a.path)?;
-        super::refuse_outputs_in(&release, &a.path, &[a.out.output.as_deref()])?;
+        super::refuse_outputs_in(&release, &a.path, &[a.out.file()])?;
         inspect_release(&release)?
     };
     emit(&report, &a.out)?;

@@ -57,15 +57,10 @@ pub enum ManifestFormat {
 pub fn run(a: ManifestArgs) -> Result<ExitCode> {
     let release = a.release.open(&a.path)?;
     super::refuse_outputs_in(&release, &a.path, &[a.output.as_deref()])?;
-    let bar = progress_bar(release.file_paths().count() as u64, a.quiet, "digesting");
-    let m = bengal_hp::manifest::build(&release, &|n| {
-        if let Some(b) = &bar {
-            b.inc(n);
-        }
-    })?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    let bar = progress_bar(a.quiet, "digesting");
+    let m = bengal_hp::manifest::build(&release, &bar);
+    bar.finish();
+    let m = m?;
     let text = match a.format {
         ManifestFormat::Json => m.to_json(),
         ManifestFormat::Sha256sum => m.to_sha256sum(),

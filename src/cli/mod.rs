@@ -19,7 +19,7 @@ use anyhow::{Context, Result};
 use bengal_hp::limits::Limits;
 use bengal_hp::metadata::{ColumnOverrides, Field};
 use bengal_hp::release::{OpenOptions, Release};
-use bengal_hp::render::{render, Format, Report};
+use bengal_hp::render::{render_with, Format, RenderOptions, Report};
 use bengal_hp::schema::{AngleUnit, BBoxFormat, LandmarkUnits, SchemaOverrides};
 use bengal_hp::Axis;
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -55,18 +55,60 @@ enum Command {
 /// Output options shared by every command that prints data.
 #[derive(Debug, Args, Clone)]
 pub struct OutputArgs {
-    /// Output format: a table for people, json for scripts, csv, or markdown to paste.
-    #[arg(long, value_enum, default_value_t = FormatArg::Table)]
-    pub format: FormatArg,
-    /// Write the report to FILE instead of standard output (atomically).
+    /// Output format: a table for people, json for scripts, csv (one table), or
+    /// markdown to paste [default: from the extension of -o FILE (.json, .csv,
+    /// .md, .txt), else table].
+    #[arg(long, value_enum)]
+    pub format: Option<FormatArg>,
+    /// Write the report to FILE instead of standard output (atomically); `-` is
+    /// standard output. With --table all, the folder the tables are written into.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// One table of the report by name, for csv, markdown or table output (the
+    /// names are listed below; csv writes the first by default); `all` writes
+    /// every table, one file each, into the folder -o names.
+    #[arg(long, value_name = "NAME")]
+    pub table: Option<String>,
     /// Overwrite output files that already exist.
     #[arg(long)]
     pub force: bool,
     /// Print nothing but errors (the exit code still tells the outcome).
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+impl OutputArgs {
+    /// The output file; `None` for standard output (no -o, or `-o -`).
+    pub fn file(&self) -> Option<&std::path::Path> {
+        self.output.as_deref().filter(|p| p.as_os_str() != "-")
+    }
+
+    /// True when every table is written into a folder (`--table all`).
+    pub fn all_tables(&self) -> bool {
+        self.table.as_deref() == Some("all")
+    }
+
+    /// The format: --format, else the extension of the output file, else a
+    /// table (CSV for `--table all`).
+    pub fn format(&self) -> FormatArg {
+        if let Some(f) = self.format {
+            return f;
+        }
+        if self.all_tables() {
+            return FormatArg::Csv;
+        }
+        let ext = self
+            .file()
+            .and_then(|p| p.extension())
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("json") => FormatArg::Json,
+            Some("csv") => FormatArg::Csv,
+            Some("md" | "markdown") => FormatArg::Markdown,
+            _ => FormatArg::Table,
+        }
+    }
 }
 
 /// The output formats.
@@ -309,10 +351,60 @@ pub fn exists_as_file(path: &std::path::Path) -> bool {
     std::fs::metadata(path).is_ok_and(|m| m.is_file())
 }
 
+/// The width tables are fitted to on a terminal: `COLUMNS` when set, else the
+/// terminal's width, else (a terminal that reports 0) 100 columns.
+pub fn terminal_width() -> u16 {
+    if let Some(c) = std::env::var("COLUMNS")
+        .ok()
+        .and_then(|v| v.trim().parse::<u16>().ok())
+        .filter(|&c| c > 0)
+    {
+        return c;
+    }
+    #[cfg(unix)]
+    {
+        // SAFETY: TIOCGWINSZ fills a `winsize` for a terminal descriptor and
+        // fails (leaving it zeroed) for anything else.
+        let mut ws: libc::winsize = unsafe { std::mem::zeroed() };
+        let rc = unsafe { libc::ioctl(libc::STDOUT_FILENO, libc::TIOCGWINSZ, &mut ws) };
+        if rc == 0 && ws.ws_col > 0 {
+            return ws.ws_col;
+        }
+    }
+    100
+}
+
+/// True unless `NO_COLOR` is set to something.
+pub fn color_allowed() -> bool {
+    std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+}
+
+/// The file extension of a format (for `--table all`).
+fn extension(f: Format) -> &'static str {
+    match f {
+        Format::Table => "txt",
+        Format::Json => "json",
+        Format::Csv => "csv",
+        Format::Markdown => "md",
+    }
+}
+
 /// Prints (or writes) a report as the output flags ask.
 pub fn emit<R: Report>(report: &R, out: &OutputArgs) -> Result<()> {
-    let text = render(report, out.format.into());
-    match &out.output {
+    use std::io::IsTerminal;
+    let format: Format = out.format().into();
+    if out.all_tables() {
+        return emit_all(report, out, format);
+    }
+    let terminal = out.file().is_none() && !out.quiet && std::io::stdout().is_terminal();
+    let opts = RenderOptions {
+        format,
+        table: out.table.clone(),
+        width: (terminal && format == Format::Table).then(terminal_width),
+        color: terminal && format == Format::Table && color_allowed(),
+    };
+    let text = render_with(report, &opts).context("--table")?;
+    match out.file() {
         Some(path) => {
             bengal_hp::output::write_atomic(path, text.as_bytes(), out.force)?;
             if !out.quiet {
@@ -329,25 +421,147 @@ pub fn emit<R: Report>(report: &R, out: &OutputArgs) -> Result<()> {
     Ok(())
 }
 
-/// A progress bar on stderr, only when stderr is a terminal and output is not
-/// quiet; `NO_COLOR` turns its colours off.
-pub fn progress_bar(len: u64, quiet: bool, message: &str) -> Option<indicatif::ProgressBar> {
+/// `--table all`: every data table into its own file `NAME.EXT` in the folder
+/// `-o` names (created if missing), each written atomically; nothing is
+/// written when one of them exists and `--force` is not given.
+fn emit_all<R: Report>(report: &R, out: &OutputArgs, format: Format) -> Result<()> {
+    let Some(dir) = out.file() else {
+        anyhow::bail!("--table all writes one file per table: name their folder with -o DIR");
+    };
+    if dir.exists() && !dir.is_dir() {
+        anyhow::bail!(
+            "{}: is not a folder (--table all writes one file per table into the folder -o names)",
+            dir.display()
+        );
+    }
+    let opts = RenderOptions {
+        format,
+        ..RenderOptions::default()
+    };
+    let tables = report.data_tables();
+    let files: Vec<(PathBuf, String)> = tables
+        .iter()
+        .map(|t| {
+            (
+                dir.join(format!("{}.{}", t.name, extension(format))),
+                bengal_hp::render::render_table(t, &opts),
+            )
+        })
+        .collect();
+    if !out.force {
+        if let Some((p, _)) = files.iter().find(|(p, _)| p.exists()) {
+            anyhow::bail!(
+                "{}: already exists; not overwritten (pass --force to overwrite)",
+                p.display()
+            );
+        }
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+    for (path, text) in &files {
+        bengal_hp::output::write_atomic(path, text.as_bytes(), out.force)?;
+    }
+    if !out.quiet {
+        eprintln!("wrote {} table(s) into {}", files.len(), dir.display());
+    }
+    Ok(())
+}
+
+/// The one progress bar of every command: on stderr, only when stderr is a
+/// terminal and output is not quiet; drawn once the library announces a total
+/// above 0 (no empty "0/0" bar); counts and rates as whole numbers with
+/// thousands separators; `NO_COLOR` turns its colours off.
+pub struct Bar(Option<indicatif::ProgressBar>);
+
+impl bengal_hp::progress::Progress for Bar {
+    fn total(&self, n: u64) {
+        if let Some(b) = &self.0 {
+            b.set_length(n);
+            if n > 0 {
+                b.reset_elapsed();
+                b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            }
+        }
+    }
+    fn inc(&self, n: u64) {
+        if let Some(b) = &self.0 {
+            b.inc(n);
+        }
+    }
+}
+
+impl Bar {
+    /// Removes the bar from the terminal.
+    pub fn finish(&self) {
+        if let Some(b) = &self.0 {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// `1234567` as `1,234,567`.
+pub fn thousands(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::with_capacity(digits.len() + digits.len() / 3);
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The template of [`progress_bar`].
+fn bar_template(color: bool) -> &'static str {
+    if color {
+        "{msg} [{bar:40.cyan/blue}] {human_pos}/{human_len} {rate} ({eta})"
+    } else {
+        "{msg} [{bar:40}] {human_pos}/{human_len} {rate} ({eta})"
+    }
+}
+
+/// A [`Bar`] labelled `message` (hidden until its total is known).
+pub fn progress_bar(quiet: bool, message: &str) -> Bar {
     use std::io::IsTerminal;
     if quiet || !std::io::stderr().is_terminal() {
-        return None;
+        return Bar(None);
     }
-    let color = std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
-    let template = if color {
-        "{msg} [{bar:40.cyan/blue}] {pos}/{len} ({eta})"
-    } else {
-        "{msg} [{bar:40}] {pos}/{len} ({eta})"
-    };
-    let bar = indicatif::ProgressBar::new(len);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
-        bar.set_style(style.progress_chars("=> "));
+    let bar =
+        indicatif::ProgressBar::with_draw_target(None, indicatif::ProgressDrawTarget::hidden());
+    if let Ok(style) = indicatif::ProgressStyle::with_template(bar_template(color_allowed())) {
+        bar.set_style(
+            style
+                .with_key(
+                    "rate",
+                    |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let r = s.per_sec();
+                        let r = if r.is_finite() { r.round() as u64 } else { 0 };
+                        let _ = write!(w, "{}/s", thousands(r));
+                    },
+                )
+                .progress_chars("=> "),
+        );
     }
     bar.set_message(message.to_string());
-    Some(bar)
+    Bar(Some(bar))
+}
+
+/// An error and its causes on one line, `: ` between them, each said once: a
+/// cause whose text the message already holds (an I/O error the library
+/// message quotes after the path) is not repeated.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    for cause in e.chain() {
+        let t = cause.to_string();
+        if t.is_empty() || out.contains(&t) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&t);
+    }
+    out
 }
 
 /// True when an error is a closed pipe (`| head`), which exits quietly.
@@ -377,6 +591,15 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
 #[cfg(test)]
 mod tests {
     use clap::CommandFactory;
+
+    #[test]
+    fn counts_have_thousands_separators() {
+        assert_eq!(super::thousands(0), "0");
+        assert_eq!(super::thousands(999), "999");
+        assert_eq!(super::thousands(1500), "1,500");
+        assert_eq!(super::thousands(12894), "12,894");
+        assert_eq!(super::thousands(1234567), "1,234,567");
+    }
 
     #[test]
     fn arguments_are_well_formed() {

@@ -1,6 +1,5 @@
 //! `bengal-hp rederive`.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -8,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
 use bengal_hp::rederive::{
     best_convention, csv_document, is_annotation_failure, parse_model, rederive_release,
-    rederive_samples, rederive_schema, summarize, Convention, RederiveOptions,
+    rederive_schema, summarize, Convention, RederiveOptions,
 };
 use clap::{Args, ValueEnum};
 
@@ -147,33 +146,13 @@ fn options(a: &RederiveArgs) -> Result<RederiveOptions> {
     })
 }
 
-fn progress_bar(total: u64, out: &OutputArgs) -> Option<indicatif::ProgressBar> {
-    if out.quiet || out.format == FormatArg::Json || !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let pb = indicatif::ProgressBar::with_draw_target(
-        Some(total),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "rederive {bar:40} {pos}/{len} samples, {per_sec}, eta {eta}",
-    ) {
-        pb.set_style(style);
-    }
-    Some(pb)
-}
-
 pub fn run(a: RederiveArgs) -> Result<ExitCode> {
     if !a.tolerance.is_finite() || a.tolerance < 0.0 {
         bail!("--tolerance must be a finite number of degrees >= 0");
     }
     let opts = options(&a)?;
     let release = a.release.open(&a.path)?;
-    super::refuse_outputs_in(
-        &release,
-        &a.path,
-        &[a.out.as_deref(), a.output.output.as_deref()],
-    )?;
+    super::refuse_outputs_in(&release, &a.path, &[a.out.as_deref(), a.output.file()])?;
     if let Some(p) = &a.out {
         if super::exists_as_file(p) && !a.output.force {
             bail!(
@@ -182,16 +161,13 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
             );
         }
     }
-    let pb = progress_bar(rederive_samples(&release).len() as u64, &a.output);
-    let tick = |n: u64| {
-        if let Some(pb) = &pb {
-            pb.inc(n);
-        }
-    };
-    let rows = rederive_release(&release, &opts, Some(&tick))?;
-    if let Some(pb) = &pb {
-        pb.finish_and_clear();
-    }
+    let bar = super::progress_bar(
+        a.output.quiet || a.output.format() == FormatArg::Json,
+        "rederiving",
+    );
+    let rows = rederive_release(&release, &opts, &bar);
+    bar.finish();
+    let rows = rows?;
     let (convention, mut report) = match a.convention {
         ConventionArg::Paper => {
             let c = Convention::with_fix(opts.fix());

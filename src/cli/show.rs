@@ -136,15 +136,13 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
                 .filter(|s| a.split.is_none_or(|x| x == *s))
                 .collect();
             let total = release.images_of(&splits).count();
-            let bar = super::progress_bar(total as u64, a.quiet, "choosing");
+            let bar = super::progress_bar(a.quiet, "choosing");
+            bengal_hp::progress::Progress::total(&bar, total as u64);
             let grid = show_grid(&release, &schema, &opts, &|| {
-                if let Some(b) = &bar {
-                    b.inc(1);
-                }
-            })?;
-            if let Some(b) = bar {
-                b.finish_and_clear();
-            }
+                bengal_hp::progress::Progress::inc(&bar, 1)
+            });
+            bar.finish();
+            let grid = grid?;
             if grid.tiles.is_empty() {
                 anyhow::bail!("no sample matches --filter {filter_text}");
             }

@@ -61,26 +61,12 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     // Checked before the release is read.
     bengal_hp::stats::Bins::new(opts.bin_width)?;
     let release = a.release.open(&a.path)?;
-    super::refuse_outputs_in(
-        &release,
-        &a.path,
-        &[a.plot.as_deref(), a.out.output.as_deref()],
-    )?;
+    super::refuse_outputs_in(&release, &a.path, &[a.plot.as_deref(), a.out.file()])?;
     let schema = release.detect_schema()?;
-    let n = release.images().count();
-    let bar = progress_bar(
-        n as u64,
-        a.out.quiet || a.out.format == FormatArg::Json,
-        "reading",
-    );
-    let mut report = release_stats(&release, &schema, &opts, &|| {
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    })?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    let bar = progress_bar(a.out.quiet || a.out.format() == FormatArg::Json, "reading");
+    let report = release_stats(&release, &schema, &opts, &bar);
+    bar.finish();
+    let mut report = report?;
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
         let written = bengal_hp::render::plot::write_plots(&report.report, dir, a.out.force)?;

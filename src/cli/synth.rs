@@ -73,16 +73,10 @@ pub fn run(a: SynthArgs) -> Result<ExitCode> {
         .parse::<CsvVariant>()
         .map_err(anyhow::Error::msg)?;
     opts.force = a.force;
-    let bar = progress_bar(0, a.quiet, "writing");
-    let summary = synth::generate_with_progress(&opts, &|done, total| {
-        if let Some(b) = &bar {
-            b.set_length(total as u64);
-            b.set_position(done as u64);
-        }
-    })?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    let bar = progress_bar(a.quiet, "writing");
+    let summary = synth::generate_with_progress(&opts, &bar);
+    bar.finish();
+    let summary = summary?;
     if !a.quiet {
         let c = &summary.counts;
         eprintln!(

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use bengal_hp::verify::{self, scan::scan_len, Profile, VerifyOptions};
+use bengal_hp::verify::{self, Profile, VerifyOptions};
 use clap::Args;
 
 use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
@@ -80,9 +80,9 @@ pub fn run(a: VerifyArgs) -> Result<ExitCode> {
         None => None,
     };
     let release = a.release.open(&a.path)?;
-    super::refuse_outputs_in(&release, &a.path, &[a.out.output.as_deref()])?;
-    let quiet = a.out.quiet || a.out.format == FormatArg::Json;
-    let bar = progress_bar(scan_len(&release), quiet, "verifying");
+    super::refuse_outputs_in(&release, &a.path, &[a.out.file()])?;
+    let quiet = a.out.quiet || a.out.format() == FormatArg::Json;
+    let bar = progress_bar(quiet, "verifying");
     let report = verify::verify(
         &release,
         &VerifyOptions {
@@ -90,15 +90,9 @@ pub fn run(a: VerifyArgs) -> Result<ExitCode> {
             deep: a.deep,
             manifest,
         },
-        &|n| {
-            if let Some(b) = &bar {
-                b.inc(n);
-            }
-        },
+        &bar,
     );
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    bar.finish();
     emit(&report, &a.out)?;
     Ok(if report.ok {
         ExitCode::SUCCESS

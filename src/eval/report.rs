@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::{Cluster, SplitSel, Vectors, Wrap};
-use crate::render::{fmt_f, fmt_pct, Report, TableData};
+use crate::render::{fmt_f, fmt_pct, num, num_opt, Report, TableData};
 
 /// MAE per axis and the mean of the three, degrees.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -424,6 +424,154 @@ impl Report for EvalReport {
             out.push(pairs);
         }
         out
+    }
+
+    fn data_tables(&self) -> Vec<TableData> {
+        let vec_name = match self.settings.vectors {
+            Vectors::Columns => "maev",
+            Vectors::Rows => "vmae",
+        };
+        let mut header: Vec<String> = [
+            "rank",
+            "model",
+            "n",
+            "missing",
+            "dropped",
+            "mae_yaw",
+            "mae_pitch",
+            "mae_roll",
+            "mae_mean",
+            "ci95_lo",
+            "ci95_hi",
+        ]
+        .map(String::from)
+        .into();
+        let wrapped = self.settings.wrap != Wrap::None;
+        if wrapped {
+            header.push("mae_mean_wrapped".into());
+        }
+        header.extend([
+            "geodesic_mean".to_string(),
+            "geodesic_median".into(),
+            vec_name.into(),
+        ]);
+        let mut board = TableData::new(Some("Leaderboard (degrees)"), header).named("leaderboard");
+        let mut spread = TableData::new(
+            Some("Absolute error per axis (degrees)"),
+            [
+                "model".to_string(),
+                "median_yaw".into(),
+                "median_pitch".into(),
+                "median_roll".into(),
+                "std_yaw".into(),
+                "std_pitch".into(),
+                "std_roll".into(),
+                format!("{vec_name}_1"),
+                format!("{vec_name}_2"),
+                format!("{vec_name}_3"),
+            ],
+        )
+        .named("spread");
+        let mut acc = TableData::new(
+            Some("Accuracy within thresholds (share of images)"),
+            ["model", "threshold", "max_axis", "geodesic"],
+        )
+        .named("accuracy");
+        let mut bins = TableData::new(
+            Some("Mean MAE by label |yaw|"),
+            [
+                "model",
+                "yaw_lo",
+                "yaw_hi",
+                "n",
+                "mae_yaw",
+                "mae_pitch",
+                "mae_roll",
+                "mae_mean",
+            ],
+        )
+        .named("yaw_bins");
+        for (rank, &m) in self.ranking().iter().enumerate() {
+            let r = &self.models[m];
+            let mut row = vec![
+                (rank + 1).to_string(),
+                r.name.clone(),
+                r.n.to_string(),
+                r.missing.to_string(),
+                r.dropped.to_string(),
+                num(r.mae.yaw),
+                num(r.mae.pitch),
+                num(r.mae.roll),
+                num(r.mae.mean),
+                num(r.ci95.mean[0]),
+                num(r.ci95.mean[1]),
+            ];
+            if wrapped {
+                row.push(r.mae_wrapped.map(|w| num(w.mean)).unwrap_or_default());
+            }
+            row.extend([
+                num(r.geodesic.mean),
+                num(r.geodesic.median),
+                num(r.maev.mean),
+            ]);
+            board.push(row);
+            let (md, sd) = (r.abs_error.median, r.abs_error.std);
+            spread.push([
+                r.name.clone(),
+                num(md.yaw),
+                num(md.pitch),
+                num(md.roll),
+                num(sd.yaw),
+                num(sd.pitch),
+                num(sd.roll),
+                num(r.maev.v1),
+                num(r.maev.v2),
+                num(r.maev.v3),
+            ]);
+            for w in &r.accuracy {
+                acc.push([
+                    r.name.clone(),
+                    num(w.threshold),
+                    num(w.max_axis),
+                    num(w.geodesic),
+                ]);
+            }
+            for b in &r.by_yaw_bin {
+                bins.push([
+                    r.name.clone(),
+                    num(b.lo),
+                    num_opt(b.hi),
+                    b.n.to_string(),
+                    num(b.mae.yaw),
+                    num(b.mae.pitch),
+                    num(b.mae.roll),
+                    num(b.mae.mean),
+                ]);
+            }
+        }
+        let mut pairs = TableData::new(
+            Some("Paired bootstrap of mean MAE (a − b)"),
+            [
+                "a",
+                "b",
+                "diff_mean_mae",
+                "ci95_lo",
+                "ci95_hi",
+                "flip_share",
+            ],
+        )
+        .named("pairs");
+        for p in &self.pairs {
+            pairs.push([
+                p.a.clone(),
+                p.b.clone(),
+                num(p.diff_mean_mae),
+                num(p.ci95[0]),
+                num(p.ci95[1]),
+                num(p.flip_share),
+            ]);
+        }
+        vec![board, spread, acc, bins, pairs]
     }
 
     fn notes(&self) -> Vec<String> {

@@ -111,7 +111,7 @@ pub fn write(
     records: &[Record],
     splits: &[Split],
     options: &ExportOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<()> {
     let size = options.size;
     if !(8..=1024).contains(&size) {
@@ -144,7 +144,7 @@ pub fn write(
             .zip(part.par_iter())
             .try_for_each(|(dst, r)| {
                 dst.copy_from_slice(&crop(release, r, size, options.margin)?);
-                progress(1);
+                progress.inc(1);
                 Ok::<(), Error>(())
             })?;
         let mut pose = Array2::<f64>::zeros((part.len(), 3));

@@ -28,7 +28,7 @@ pub fn write(
     release: &Release,
     dir: &Path,
     records: &[Record],
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<Placed> {
     let splits: Vec<Split> = Split::ALL
         .into_iter()

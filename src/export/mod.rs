@@ -176,19 +176,20 @@ pub fn export_len(release: &Release, options: &ExportOptions) -> u64 {
     (n * per) as u64
 }
 
-/// Exports `release` into `out`; `progress` is called with the units done
-/// (see [`export_len`]).
+/// Exports `release` into `out`; `progress` is told the total ([`export_len`])
+/// and each unit done.
 pub fn export(
     release: &Release,
     out: &Path,
     options: &ExportOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<ExportSummary> {
     if options.splits.is_empty() {
         return Err(Error::Invalid("no split to export".into()));
     }
     let staging = Staging::new(release, out, options.force)?;
     let schema = release.detect_schema()?;
+    progress.total(export_len(release, options));
     let records = records(release, &schema, &options.splits, progress)?;
     let placed = match options.target {
         Target::Table(format) => {
@@ -249,7 +250,7 @@ pub fn records(
     release: &Release,
     schema: &Schema,
     splits: &[Split],
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<Vec<Record>> {
     let meta = [
         release.metadata(Split::Train)?.records,
@@ -287,7 +288,7 @@ pub fn records(
                     finite_or_fail(&path, "the face box", &[b.x1, b.y1, b.x2, b.y2])?;
                 }
                 let src = index.source_of(image);
-                progress(1);
+                progress.inc(1);
                 Ok(Record {
                     split,
                     image: image.clone(),
@@ -373,13 +374,13 @@ fn place_images(
     release: &Release,
     records: &[Record],
     dst: impl Fn(&Record) -> PathBuf + Sync,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<Placed> {
     let placed = Placed::default();
     read_order(release, records).par_iter().try_for_each(|&i| {
         let r = &records[i];
         place_image(release, r.split, &r.image, &dst(r), &placed)?;
-        progress(1);
+        progress.inc(1);
         Ok::<(), Error>(())
     })?;
     Ok(placed)

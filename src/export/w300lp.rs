@@ -131,7 +131,7 @@ pub fn write(
     records: &[Record],
     splits: &[Split],
     negate: Negate,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<Placed> {
     let names: Vec<String> = records
         .iter()

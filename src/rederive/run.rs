@@ -165,8 +165,8 @@ pub fn rederive_one(
 /// Re-derives every sample of the release (both splits, in parallel): the schema is
 /// detected once ([`rederive_schema`]); per image the npz is read once and the image
 /// size comes from its header only; images are never decoded or kept. Rows come back
-/// in [`rederive_samples`] order. `progress`, when given, is called with 1 each time a
-/// sample is finished (from worker threads; the total is `rederive_samples(..).len()`).
+/// in [`rederive_samples`] order. `progress` is told the number of samples and
+/// counts each finished (from worker threads).
 ///
 /// A per-sample problem (missing or unreadable files, degenerate points, missing
 /// landmarks) is that row's failure, not an error; the errors are a release with no
@@ -175,17 +175,16 @@ pub fn rederive_one(
 pub fn rederive_release(
     release: &Release,
     opts: &RederiveOptions,
-    progress: Option<&(dyn Fn(u64) + Sync)>,
+    progress: &dyn crate::progress::Progress,
 ) -> Result<Vec<RederiveRow>> {
     let schema = rederive_schema(release, opts.points)?;
     let samples = rederive_samples(release);
+    progress.total(samples.len() as u64);
     Ok(samples
         .par_iter()
         .map(|&(split, image)| {
             let row = rederive_one(release, split, image, &schema, opts);
-            if let Some(p) = progress {
-                p(1);
-            }
+            progress.inc(1);
             row
         })
         .collect())

@@ -1,7 +1,7 @@
 //! Printers: every report is one serialisable struct, rendered as a table,
 //! JSON, CSV or Markdown from the same data so the formats cannot drift apart.
 
-use comfy_table::{presets, ContentArrangement, Table, TableStyle};
+use comfy_table::{presets, ColumnConstraint, ContentArrangement, Table, TableStyle, Width};
 use serde::Serialize;
 
 /// Output format shared by every subcommand.
@@ -12,7 +12,7 @@ pub enum Format {
     Table,
     /// Exactly one JSON document: the report struct itself.
     Json,
-    /// The report's tables as CSV blocks.
+    /// One table as CSV (the first data table, or the one named).
     Csv,
     /// The report's tables as Markdown (pastes into a paper or a README).
     Markdown,
@@ -59,12 +59,19 @@ pub fn escape(s: &str) -> String {
 /// A table of strings: the common shape every report renders to.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct TableData {
-    /// Printed above the table (as `# title` in CSV, `### title` in Markdown).
+    /// Printed above the table (as `### title` in Markdown; never in CSV).
     pub title: Option<String>,
     /// Column names.
     pub header: Vec<String>,
     /// Rows, each as long as the header.
     pub rows: Vec<Vec<String>>,
+    /// The table's machine name (`counts`, `leaderboard`…): how `--table NAME`
+    /// picks it among a report's [`Report::data_tables`].
+    pub name: String,
+    /// Columns of free text (a message, a reason) that may wrap at word
+    /// boundaries on a narrow terminal; every other column keeps its width, so
+    /// a number, an id or a file name is never broken across lines.
+    pub free_text: Vec<usize>,
 }
 
 impl TableData {
@@ -74,7 +81,23 @@ impl TableData {
             title: title.map(str::to_string),
             header: header.into_iter().map(Into::into).collect(),
             rows: Vec::new(),
+            name: String::new(),
+            free_text: Vec::new(),
         }
+    }
+
+    /// The table with its machine name set.
+    pub fn named(mut self, name: &str) -> Self {
+        self.name = name.to_string();
+        self
+    }
+
+    /// The table with column `col` marked as free text (see [`TableData::free_text`]).
+    pub fn wrapping(mut self, col: &str) -> Self {
+        if let Some(i) = self.header.iter().position(|h| h == col) {
+            self.free_text.push(i);
+        }
+        self
     }
 
     /// Appends a row.
@@ -85,37 +108,96 @@ impl TableData {
 
 /// A report: serialisable as a whole (JSON), and renderable as tables.
 pub trait Report: Serialize {
-    /// The tables that show this report to a person; CSV and Markdown use them too.
+    /// The tables that show this report to a person (table and Markdown output).
     fn tables(&self) -> Vec<TableData>;
 
-    /// Free text printed after the tables in table mode (details, notes); empty by default.
+    /// Free text printed after the tables (details, notes, the verdict): after
+    /// the tables in table output, as paragraphs in Markdown, as the `notes`
+    /// field in JSON, never in CSV. Empty by default.
     fn notes(&self) -> Vec<String> {
         Vec::new()
     }
+
+    /// The tables for machines (CSV, `--table NAME`): each named, rectangular,
+    /// one value per cell (an interval is two columns, a count its own column),
+    /// numbers at full precision (shortest round-trip) and missing values empty.
+    /// The first is the one written when no table is named. By default the
+    /// person's tables, named `table1`, `table2`… where they have no name.
+    fn data_tables(&self) -> Vec<TableData> {
+        self.tables()
+            .into_iter()
+            .enumerate()
+            .map(|(i, mut t)| {
+                if t.name.is_empty() {
+                    t.name = format!("table{}", i + 1);
+                }
+                t
+            })
+            .collect()
+    }
+}
+
+/// The names of a report's data tables, in order (the first is the default).
+pub fn table_names<R: Report + ?Sized>(report: &R) -> Vec<String> {
+    report.data_tables().into_iter().map(|t| t.name).collect()
+}
+
+/// How [`render_with`] renders.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RenderOptions {
+    /// The format.
+    pub format: Format,
+    /// One data table by name (see [`Report::data_tables`]): all formats but
+    /// JSON. `None`: every table (CSV: the first data table).
+    pub table: Option<String>,
+    /// Terminal width for table output: free-text columns wrap to fit it.
+    /// `None`: nothing is wrapped (output that is not a terminal).
+    pub width: Option<u16>,
+    /// Colour the statuses of table output (PASS green, WARN yellow, FAIL red).
+    pub color: bool,
 }
 
 /// Renders a report in the chosen format. The result ends with a newline.
 pub fn render<R: Report + ?Sized>(report: &R, format: Format) -> String {
-    match format {
-        Format::Json => {
-            let mut s = serde_json::to_string_pretty(report)
-                .unwrap_or_else(|e| format!("{{\"error\": \"serialisation failed: {e}\"}}"));
-            s.push('\n');
-            s
+    let opts = RenderOptions {
+        format,
+        ..RenderOptions::default()
+    };
+    // Without a table name, rendering cannot fail.
+    render_with(report, &opts).unwrap_or_default()
+}
+
+/// The data table of `report` named `name`; the error lists the names there are.
+pub fn find_table<R: Report + ?Sized>(report: &R, name: &str) -> crate::Result<TableData> {
+    let tables = report.data_tables();
+    let names: Vec<String> = tables.iter().map(|t| t.name.clone()).collect();
+    tables.into_iter().find(|t| t.name == name).ok_or_else(|| {
+        crate::Error::Invalid(format!(
+            "no table named {:?} in this report; its tables are: {}",
+            escape(name),
+            names.join(", ")
+        ))
+    })
+}
+
+/// Renders a report as `opts` asks. Fails only when `opts.table` names no
+/// table of the report, or a table is asked of JSON output.
+pub fn render_with<R: Report + ?Sized>(report: &R, opts: &RenderOptions) -> crate::Result<String> {
+    if let Some(name) = &opts.table {
+        if opts.format == Format::Json {
+            return Err(crate::Error::Invalid(
+                "JSON output holds every table; a table is chosen by name for table, CSV and Markdown output only".into(),
+            ));
         }
+        let t = find_table(report, name)?;
+        return Ok(render_table(&t, opts));
+    }
+    Ok(match opts.format {
+        Format::Json => json(report),
         Format::Table => {
             let mut out = String::new();
             for t in report.tables() {
-                if let Some(title) = &t.title {
-                    out.push_str(title);
-                    out.push('\n');
-                }
-                out.push_str(&comfy(
-                    &t,
-                    presets::UTF8_FULL_CONDENSED,
-                    ContentArrangement::Dynamic,
-                ));
-                out.push_str("\n\n");
+                out.push_str(&terminal_table(&t, opts));
             }
             for n in report.notes() {
                 out.push_str(&n);
@@ -126,32 +208,109 @@ pub fn render<R: Report + ?Sized>(report: &R, format: Format) -> String {
         Format::Markdown => {
             let mut out = String::new();
             for t in report.tables() {
-                if let Some(title) = &t.title {
-                    out.push_str(&format!("### {title}\n\n"));
-                }
-                out.push_str(&markdown(&t));
-                out.push('\n');
+                out.push_str(&markdown_table(&t));
+            }
+            for n in report.notes() {
+                out.push_str(&markdown_text(&n));
+                out.push_str("\n\n");
             }
             out
         }
-        Format::Csv => {
-            let mut out = String::new();
-            let tables = report.tables();
-            let many = tables.len() > 1;
-            for (i, t) in tables.iter().enumerate() {
-                if i > 0 {
-                    out.push('\n');
-                }
-                if many {
-                    if let Some(title) = &t.title {
-                        out.push_str(&format!("# {title}\n"));
-                    }
-                }
-                out.push_str(&csv_block(t));
-            }
-            out
+        Format::Csv => report
+            .data_tables()
+            .first()
+            .map(csv_block)
+            .unwrap_or_default(),
+    })
+}
+
+/// One table alone in `opts.format` (JSON: an array of objects, one per row).
+pub fn render_table(t: &TableData, opts: &RenderOptions) -> String {
+    match opts.format {
+        Format::Csv => csv_block(t),
+        Format::Markdown => markdown_table(t),
+        Format::Table => terminal_table(t, opts),
+        Format::Json => {
+            let rows: Vec<serde_json::Map<String, serde_json::Value>> = t
+                .rows
+                .iter()
+                .map(|r| {
+                    t.header
+                        .iter()
+                        .cloned()
+                        .zip(r.iter().map(|c| serde_json::Value::String(c.clone())))
+                        .collect()
+                })
+                .collect();
+            let mut s = serde_json::to_string_pretty(&rows).unwrap_or_default();
+            s.push('\n');
+            s
         }
     }
+}
+
+/// The report's JSON, with its notes added as a `notes` field (when it has
+/// notes and no field of that name).
+fn json<R: Report + ?Sized>(report: &R) -> String {
+    #[derive(Serialize)]
+    struct WithNotes<'a, R: Serialize + ?Sized> {
+        #[serde(flatten)]
+        report: &'a R,
+        notes: &'a [String],
+    }
+    let notes = report.notes();
+    let plain = || {
+        serde_json::to_string_pretty(report)
+            .unwrap_or_else(|e| format!("{{\"error\": \"serialisation failed: {e}\"}}"))
+    };
+    let mut s = if notes.is_empty() {
+        plain()
+    } else {
+        match serde_json::to_value(report) {
+            Ok(serde_json::Value::Object(m)) if !m.contains_key("notes") => {
+                serde_json::to_string_pretty(&WithNotes {
+                    report,
+                    notes: &notes,
+                })
+                .unwrap_or_else(|_| plain())
+            }
+            _ => plain(),
+        }
+    };
+    s.push('\n');
+    s
+}
+
+/// A note or title as Markdown text: control characters escaped, a line break
+/// kept as one.
+fn markdown_text(s: &str) -> String {
+    printable(s).replace('\n', "  \n")
+}
+
+fn terminal_table(t: &TableData, opts: &RenderOptions) -> String {
+    let mut out = String::new();
+    if let Some(title) = &t.title {
+        out.push_str(&printable(title));
+        out.push('\n');
+    }
+    out.push_str(&comfy(
+        t,
+        presets::UTF8_FULL_CONDENSED,
+        opts.width,
+        opts.color,
+    ));
+    out.push_str("\n\n");
+    out
+}
+
+fn markdown_table(t: &TableData) -> String {
+    let mut out = String::new();
+    if let Some(title) = &t.title {
+        out.push_str(&format!("### {}\n\n", markdown_text(title)));
+    }
+    out.push_str(&markdown(t));
+    out.push('\n');
+    out
 }
 
 /// A cell for a terminal: control characters other than the line breaks a cell
@@ -169,14 +328,70 @@ fn printable(cell: &str) -> String {
     out
 }
 
-fn comfy(t: &TableData, style: TableStyle, arrangement: ContentArrangement) -> String {
+/// Display width of the longest word (run without whitespace) of a cell.
+fn longest_word(s: &str) -> usize {
+    s.split_whitespace()
+        .map(unicode_width::UnicodeWidthStr::width)
+        .max()
+        .unwrap_or(0)
+}
+
+fn styled(text: String, header: &str, color: bool) -> comfy_table::Cell {
+    use comfy_table::Color;
+    let cell = comfy_table::Cell::new(&text);
+    if !color || !header.eq_ignore_ascii_case("status") {
+        return cell;
+    }
+    match text.to_ascii_uppercase().as_str() {
+        "PASS" => cell.fg(Color::Green),
+        "WARN" => cell.fg(Color::Yellow),
+        "FAIL" => cell.fg(Color::Red),
+        _ => cell,
+    }
+}
+
+fn comfy(t: &TableData, style: TableStyle, width: Option<u16>, color: bool) -> String {
     let mut table = Table::new();
-    table
-        .load_style(style)
-        .set_content_arrangement(arrangement)
-        .set_header(t.header.iter().map(|h| printable(h)));
+    table.load_style(style).force_no_tty();
+    if color {
+        table.enforce_styling();
+    }
+    table.set_header(t.header.iter().map(|h| printable(h)));
     for r in &t.rows {
-        table.add_row(r.iter().map(|c| printable(c)));
+        table.add_row(
+            r.iter()
+                .enumerate()
+                .map(|(i, c)| styled(printable(c), t.header.get(i).map_or("", |h| h), color)),
+        );
+    }
+    match width {
+        Some(w) => {
+            table
+                .set_content_arrangement(ContentArrangement::Dynamic)
+                .set_width(w);
+            let constraints: Vec<ColumnConstraint> = (0..t.header.len())
+                .map(|i| {
+                    if t.free_text.contains(&i) {
+                        // At least as wide as its longest word: wrapping happens
+                        // at word boundaries only.
+                        let longest = std::iter::once(&t.header[i])
+                            .chain(t.rows.iter().filter_map(|r| r.get(i)))
+                            .map(|c| longest_word(&printable(c)))
+                            .max()
+                            .unwrap_or(0);
+                        ColumnConstraint::LowerBoundary(Width::Fixed(
+                            u16::try_from(longest).unwrap_or(u16::MAX),
+                        ))
+                    } else {
+                        ColumnConstraint::ContentWidth
+                    }
+                })
+                .collect();
+            table.set_constraints(constraints);
+        }
+        None => {
+            table.set_content_arrangement(ContentArrangement::Disabled);
+        }
     }
     table.to_string()
 }
@@ -187,8 +402,9 @@ fn markdown(t: &TableData) -> String {
         title: None,
         header: t.header.iter().map(esc).collect(),
         rows: t.rows.iter().map(|r| r.iter().map(esc).collect()).collect(),
+        ..TableData::default()
     };
-    let mut s = comfy(&t, presets::ASCII_MARKDOWN, ContentArrangement::Disabled);
+    let mut s = comfy(&t, presets::ASCII_MARKDOWN, None, false);
     s.push('\n');
     s
 }
@@ -201,6 +417,21 @@ fn csv_block(t: &TableData) -> String {
         let _ = w.write_record(r);
     }
     String::from_utf8(w.into_inner().unwrap_or_default()).unwrap_or_default()
+}
+
+/// A number for a data table: full precision (the shortest text that reads
+/// back as the same `f64`), empty when missing or not finite.
+pub fn num(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        String::new()
+    }
+}
+
+/// [`num`] of an optional number.
+pub fn num_opt(v: Option<f64>) -> String {
+    v.map(num).unwrap_or_default()
 }
 
 /// Formats a float with a fixed number of decimals, `-` for NaN/missing.

@@ -100,21 +100,22 @@ pub(crate) fn read_metadata(
 
 /// Reads every head image of `release` (in parallel) and every metadata row.
 ///
-/// `progress` is called once per head image read, from any thread. Never
+/// `progress` is told the number of head images and counts each read. Never
 /// fails on a bad file: see [`StatsInputs::unreadable`].
 pub fn stats_inputs(
     release: &Release,
     schema: &Schema,
-    progress: &(dyn Fn() + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> StatsInputs {
     let (recs, mut unreadable) = read_metadata(release);
     let index = SourceIndex::new(&recs);
     let work: Vec<(Split, &str)> = release.images().collect();
+    progress.total(work.len() as u64);
     let per_image: Vec<(HeadRecord, Vec<Unreadable>)> = work
         .par_iter()
         .map(|&(split, image)| {
             let r = head_record(release, schema, &index, split, image);
-            progress();
+            progress.inc(1);
             r
         })
         .collect();
@@ -231,7 +232,7 @@ pub fn release_stats(
     release: &Release,
     schema: &Schema,
     opts: &StatsOptions,
-    progress: &(dyn Fn() + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<ReleaseStats> {
     let inputs = stats_inputs(release, schema, progress);
     refuse_unlabelled(release, &inputs)?;
@@ -296,7 +297,8 @@ impl Report for ReleaseStats {
             let mut u = TableData::new(
                 Some("Files that could not be read (left out of the statistics)"),
                 ["split", "kind", "file", "reason"],
-            );
+            )
+            .wrapping("reason");
             for f in m.files.iter().take(LISTED) {
                 u.push([
                     f.split.name().to_string(),
@@ -315,6 +317,25 @@ impl Report for ReleaseStats {
             }
             t.push(u);
         }
+        t
+    }
+
+    fn data_tables(&self) -> Vec<TableData> {
+        let mut t = self.report.data();
+        let mut u = TableData::new(
+            Some("Files that could not be read (left out of the statistics)"),
+            ["split", "kind", "file", "reason"],
+        )
+        .named("unreadable");
+        for f in &self.missing_data.files {
+            u.push([
+                f.split.name().to_string(),
+                f.kind.name().to_string(),
+                f.file.clone(),
+                f.message.clone(),
+            ]);
+        }
+        t.push(u);
         t
     }
 

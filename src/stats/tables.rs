@@ -3,7 +3,7 @@
 use super::histogram::label;
 use super::summary::{CountSummary, Summary};
 use super::{SplitStats, StatsReport};
-use crate::render::{fmt_opt, Report, TableData};
+use crate::render::{fmt_opt, num_opt, Report, TableData};
 
 /// Decimals for angles (degrees).
 const DEG: usize = 3;
@@ -25,6 +25,10 @@ impl Report for StatsReport {
         out.push(self.licenses_table());
         out.push(self.years_table());
         out
+    }
+
+    fn data_tables(&self) -> Vec<TableData> {
+        self.data()
     }
 
     fn notes(&self) -> Vec<String> {
@@ -274,4 +278,200 @@ fn joint_table(split: &str, s: &SplitStats) -> TableData {
         t.push(r);
     }
     t
+}
+
+impl StatsReport {
+    /// The report's data tables: tidy, full precision (see [`Report::data_tables`]).
+    pub fn data(&self) -> Vec<TableData> {
+        let sp = self.splits.named();
+        let cnt = |c: &CountSummary| {
+            [
+                ("mean", num_opt(c.mean)),
+                ("min", c.min.map(|v| v.to_string()).unwrap_or_default()),
+                ("median", num_opt(c.median)),
+                ("max", c.max.map(|v| v.to_string()).unwrap_or_default()),
+            ]
+        };
+        let mut counts =
+            TableData::new(Some("Counts"), ["quantity", "train", "test", "all"]).named("counts");
+        let mut row = |name: &str, f: &dyn Fn(&SplitStats) -> String| {
+            let mut r = vec![name.to_string()];
+            r.extend(sp.iter().map(|(_, s)| f(s)));
+            counts.push(r);
+        };
+        row("head_images", &|s| s.head_images.to_string());
+        row("source_images", &|s| s.source_images.to_string());
+        row("uploaders", &|s| s.uploaders.to_string());
+        row("head_images_with_pose", &|s| {
+            s.coverage.heads_with_pose.to_string()
+        });
+        row("head_images_linked", &|s| {
+            s.coverage.heads_linked.to_string()
+        });
+        row("source_images_with_uploader", &|s| {
+            s.coverage.sources_with_uploader.to_string()
+        });
+        for i in 0..4 {
+            let stat = cnt(&CountSummary::default())[i].0;
+            row(&format!("head_images_per_source_{stat}"), &|s| {
+                cnt(&s.head_images_per_source)[i].1.clone()
+            });
+        }
+        for i in 0..4 {
+            let stat = cnt(&CountSummary::default())[i].0;
+            row(&format!("source_images_per_uploader_{stat}"), &|s| {
+                cnt(&s.images_per_uploader.source_images)[i].1.clone()
+            });
+        }
+        for i in 0..4 {
+            let stat = cnt(&CountSummary::default())[i].0;
+            row(&format!("head_images_per_uploader_{stat}"), &|s| {
+                cnt(&s.images_per_uploader.head_images)[i].1.clone()
+            });
+        }
+        row("yaw_abs_gt_45_count", &|s| {
+            s.yaw_abs_gt_45.count.to_string()
+        });
+        row("yaw_abs_gt_45_share", &|s| num_opt(s.yaw_abs_gt_45.share));
+        row("yaw_abs_gt_60_count", &|s| {
+            s.yaw_abs_gt_60.count.to_string()
+        });
+        row("yaw_abs_gt_60_share", &|s| num_opt(s.yaw_abs_gt_60.share));
+
+        let mut header = vec!["split".to_string(), "quantity".into(), "n".into()];
+        header.extend(
+            Summary::default()
+                .named()
+                .iter()
+                .map(|(n, _)| n.to_string()),
+        );
+        let mut dist = TableData::new(Some("Distributions"), header).named("distributions");
+        for (split, s) in sp {
+            let rows: [(&str, &Summary); 7] = [
+                ("yaw", &s.angles.yaw.summary),
+                ("pitch", &s.angles.pitch.summary),
+                ("roll", &s.angles.roll.summary),
+                ("image_width_px", &s.image_width),
+                ("image_height_px", &s.image_height),
+                ("bbox_width_over_image_width", &s.bbox_rel_width),
+                ("bbox_height_over_image_height", &s.bbox_rel_height),
+            ];
+            for (name, sum) in rows {
+                let mut r = vec![split.to_string(), name.to_string(), sum.n.to_string()];
+                r.extend(sum.named().iter().map(|(_, v)| num_opt(*v)));
+                dist.push(r);
+            }
+        }
+
+        let all = &self.splits.all.angles;
+        let mut header: Vec<String> = vec!["lo".into(), "hi".into()];
+        for (angle, _) in all.named() {
+            for (split, _) in sp {
+                header.push(format!("{angle}_{split}"));
+            }
+        }
+        let mut hist =
+            TableData::new(Some("Angle histograms (head images)"), header).named("histograms");
+        for (i, b) in all.yaw.histogram.iter().enumerate() {
+            let mut r = vec![num_opt(b.lo), num_opt(b.hi)];
+            for (angle, _) in all.named() {
+                for (_, s) in sp {
+                    let a = match angle {
+                        "yaw" => &s.angles.yaw,
+                        "pitch" => &s.angles.pitch,
+                        _ => &s.angles.roll,
+                    };
+                    r.push(a.histogram.get(i).map(|b| b.count).unwrap_or(0).to_string());
+                }
+            }
+            hist.push(r);
+        }
+
+        let mut joint = TableData::new(
+            Some("Yaw x pitch"),
+            ["split", "yaw_lo", "yaw_hi", "pitch_lo", "pitch_hi", "count"],
+        )
+        .named("yaw_pitch");
+        for (split, s) in sp {
+            let jt = &s.yaw_pitch;
+            for (y, row) in jt.bins.iter().zip(&jt.counts) {
+                for (p, c) in jt.bins.iter().zip(row) {
+                    joint.push([
+                        split.to_string(),
+                        num_opt(y.lo),
+                        num_opt(y.hi),
+                        num_opt(p.lo),
+                        num_opt(p.hi),
+                        c.to_string(),
+                    ]);
+                }
+            }
+        }
+
+        let mut up = TableData::new(
+            Some("Top uploaders"),
+            [
+                "split",
+                "rank",
+                "uploader",
+                "in_train",
+                "in_test",
+                "source_images",
+                "head_images",
+            ],
+        )
+        .named("uploaders");
+        for (split, s) in sp {
+            for (i, u) in s.images_per_uploader.top.iter().enumerate() {
+                up.push([
+                    split.to_string(),
+                    (i + 1).to_string(),
+                    u.uploader.clone(),
+                    u.splits.contains(&crate::Split::Train).to_string(),
+                    u.splits.contains(&crate::Split::Test).to_string(),
+                    u.source_images.to_string(),
+                    u.head_images.to_string(),
+                ]);
+            }
+        }
+
+        let mut lic = TableData::new(
+            Some("Licences (source images)"),
+            ["license", "train", "test", "all"],
+        )
+        .named("licenses");
+        for l in &self.splits.all.licenses {
+            let mut r = vec![l.license.clone().unwrap_or_default()];
+            for (_, s) in sp {
+                let c = s
+                    .licenses
+                    .iter()
+                    .find(|x| x.license == l.license)
+                    .map(|x| x.count)
+                    .unwrap_or(0);
+                r.push(c.to_string());
+            }
+            lic.push(r);
+        }
+
+        let mut years = TableData::new(
+            Some("Capture years (source images)"),
+            ["year", "train", "test", "all"],
+        )
+        .named("capture_years");
+        for y in &self.splits.all.capture_years {
+            let mut r = vec![y.year.map(|v| v.to_string()).unwrap_or_default()];
+            for (_, s) in sp {
+                let c = s
+                    .capture_years
+                    .iter()
+                    .find(|x| x.year == y.year)
+                    .map(|x| x.count)
+                    .unwrap_or(0);
+                r.push(c.to_string());
+            }
+            years.push(r);
+        }
+        vec![counts, dist, hist, joint, up, lic, years]
+    }
 }

@@ -425,13 +425,14 @@ fn prepare_out(opts: &SynthOptions) -> Result<()> {
 
 /// Writes a synthetic release; see the module documentation.
 pub fn generate(opts: &SynthOptions) -> Result<SynthSummary> {
-    generate_with_progress(opts, &|_, _| {})
+    generate_with_progress(opts, &crate::progress::NoProgress)
 }
 
-/// [`generate`], calling `progress(done, total)` as head images are written.
+/// [`generate`], telling `progress` the number of head images once the plan is
+/// made and counting them as they are written.
 pub fn generate_with_progress(
     opts: &SynthOptions,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<SynthSummary> {
     let plan = make_plan(opts.scale, opts.seed)?;
     prepare_out(opts)?;
@@ -458,6 +459,7 @@ pub fn generate_with_progress(
     let mesh_model = face::mesh_model();
     let widths = opts.scale.widths();
     let total = plan.heads.len();
+    progress.total(total as u64);
     let mut perturbed = Vec::new();
     let mut behind_camera = Vec::new();
     const CHUNK: usize = 256;
@@ -508,7 +510,7 @@ pub fn generate_with_progress(
                 });
             }
         }
-        progress((c * CHUNK + chunk.len()).min(total), total);
+        progress.inc(chunk.len() as u64);
     }
     let bytes = sink.finish()?;
 

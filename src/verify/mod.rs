@@ -62,12 +62,12 @@ pub const CHECK_IDS: [&str; 17] = [
     "files.manifest",
 ];
 
-/// Runs every check. `progress` is called with 1 per file read (see
-/// [`scan::scan_len`] for the total).
+/// Runs every check. `progress` counts the head images read (with their
+/// annotations), and annotation files without an image; see [`scan::scan_len`].
 pub fn verify(
     release: &Release,
     opts: &VerifyOptions,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> VerifyReport {
     let p = &opts.profile;
     let (schema, schema_error) = match release.detect_schema() {

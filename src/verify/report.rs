@@ -145,7 +145,8 @@ impl Report for VerifyReport {
         let mut t = TableData::new(
             Some(&format!("{} against profile {:?}", self.path, self.profile)),
             ["check", "status", "message"],
-        );
+        )
+        .wrapping("message");
         for c in &self.checks {
             t.push([
                 c.id.clone(),
@@ -175,6 +176,50 @@ impl Report for VerifyReport {
         } else {
             vec![t, d]
         }
+    }
+
+    fn data_tables(&self) -> Vec<TableData> {
+        let json = |v: &Value| match v {
+            Value::Null => String::new(),
+            Value::String(s) => s.clone(),
+            other => other.to_string(),
+        };
+        let mut checks = TableData::new(
+            Some("Checks"),
+            [
+                "check", "status", "message", "expected", "actual", "examples",
+            ],
+        )
+        .named("checks");
+        let mut examples =
+            TableData::new(Some("Examples"), ["check", "status", "example"]).named("examples");
+        for c in &self.checks {
+            checks.push([
+                c.id.clone(),
+                c.status.name().to_string(),
+                c.message.clone(),
+                json(&c.expected),
+                json(&c.actual),
+                c.examples.len().to_string(),
+            ]);
+            for e in &c.examples {
+                examples.push([c.id.clone(), c.status.name().to_string(), e.clone()]);
+            }
+        }
+        let mut warnings = TableData::new(
+            Some("Plausibility findings"),
+            ["finding", "status", "message", "fix"],
+        )
+        .named("warnings");
+        for f in &self.warnings {
+            warnings.push([
+                f.id.to_string(),
+                f.status.name().to_string(),
+                f.message.clone(),
+                f.fix.clone(),
+            ]);
+        }
+        vec![checks, examples, warnings]
     }
 
     fn notes(&self) -> Vec<String> {

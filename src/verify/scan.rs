@@ -382,13 +382,14 @@ fn facts_of(f: &mut NpzFacts, a: &Annotation, size: Option<(u32, u32)>, want_bbo
 
 /// Reads every image and annotation once (in parallel), pairing them by stem so
 /// that range checks know the image size; with `digest`, each file's digest is
-/// taken from the same read. `progress` is called once per file.
+/// taken from the same read. `progress` is told [`scan_len`] and counts one per
+/// head image (read with its annotation) and one per annotation without an image.
 pub fn scan(
     release: &Release,
     schema: Option<&Schema>,
     deep: bool,
     digest: Option<DigestKind>,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> ScanFacts {
     let mut jobs = Vec::new();
     let pairs: usize = Split::ALL
@@ -416,20 +417,18 @@ pub fn scan(
         );
     }
     let mut items = Vec::new();
+    progress.total(jobs.len() as u64);
     jobs.par_iter()
         .map(|job| match *job {
             Job::Pair(split, img, npz, derive) => {
                 let i = scan_image(release, split, img, deep, digest);
-                progress(1);
                 let n = npz.map(|n| scan_npz(release, split, n, schema, i.size, derive, digest));
-                if n.is_some() {
-                    progress(1);
-                }
+                progress.inc(1);
                 (Some(i), n)
             }
             Job::LoneNpz(split, n) => {
                 let r = scan_npz(release, split, n, schema, None, false, digest);
-                progress(1);
+                progress.inc(1);
                 (None, Some(r))
             }
         })
@@ -437,10 +436,20 @@ pub fn scan(
     ScanFacts { items }
 }
 
-/// How many files [`scan`] reports progress for.
+/// How many units [`scan`] reports progress for: the head images, and the
+/// annotation files that have no image.
 pub fn scan_len(release: &Release) -> u64 {
     Split::ALL
         .iter()
-        .map(|&s| (release.files(s).images.len() + release.files(s).npz.len()) as u64)
+        .map(|&s| {
+            let files = release.files(s);
+            let mut paired = vec![false; files.npz.len()];
+            for img in &files.images {
+                if let Some(n) = release.npz_index_for(s, img) {
+                    paired[n] = true;
+                }
+            }
+            (files.images.len() + paired.iter().filter(|&&p| !p).count()) as u64
+        })
         .sum()
 }
