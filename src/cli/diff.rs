@@ -26,7 +26,7 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp diff Bengal-HP_RU-v1.zip Bengal-HP_RU-v2.zip
 ///   bengal-hp diff old/ new.zip --out changes.csv --format json > diff.json
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "summary, angles, names, source_fields, changes"))]
 pub struct DiffArgs {
     /// The older copy: a root folder, the folder holding it, or a .zip.
     pub old: PathBuf,

@@ -63,6 +63,7 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp eval --labels aflw2000_labels.csv hopenet.csv 6drepnet.csv --max-abs-angle 99
 #[derive(Debug, Args)]
 #[command(
+    after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "leaderboard, spread, accuracy, yaw_bins, pairs"),
     verbatim_doc_comment,
     override_usage = "bengal-hp eval [OPTIONS] <PATH> <[NAME=]PRED.csv>...\n       \
                       bengal-hp eval [OPTIONS] --labels <FILE.csv> <[NAME=]PRED.csv>..."

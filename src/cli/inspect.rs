@@ -22,7 +22,7 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp inspect Bengal-HP_RU.zip
 ///   bengal-hp inspect train/npz_train/some_head_0.npz --format json
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "keys, schema, columns, unreadable"))]
 pub struct InspectArgs {
     /// A release (folder or .zip) or one .npz file.
     pub path: PathBuf,

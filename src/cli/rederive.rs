@@ -40,7 +40,7 @@ use super::{emit, FormatArg, OutputArgs, ReleaseArgs};
 ///   bengal-hp rederive Bengal-HP_RU --convention auto --format json
 ///   bengal-hp rederive Bengal-HP_RU --solver robust --tolerance 2
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "samples, axes, worst, robust"))]
 pub struct RederiveArgs {
     /// The release (folder or .zip).
     pub path: PathBuf,

@@ -30,7 +30,7 @@ use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
 ///   bengal-hp stats Bengal-HP_RU --format markdown -o stats.md
 ///   bengal-hp stats Bengal-HP_RU --bin-width 10 --plot figures/
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "counts, distributions, histograms, yaw_pitch, uploaders, licenses, capture_years, unreadable"))]
 pub struct StatsArgs {
     /// The release: its folder or the .zip.
     pub path: PathBuf,

@@ -35,7 +35,7 @@ use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
 ///   bengal-hp verify fixtures/mini --expect fixtures/mini/expected.json
 ///   bengal-hp verify Bengal-HP_RU.zip --manifest manifest.json
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "checks, examples, warnings"))]
 pub struct VerifyArgs {
     /// The release: its root folder, the folder holding it, or the .zip.
     pub path: PathBuf,

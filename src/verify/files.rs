@@ -75,6 +75,21 @@ pub fn layout(release: &Release) -> CheckResult {
         .examples(examples)
 }
 
+/// The names of `names` whose stem another of them has too, in name order.
+fn sharing_a_stem(names: &[String]) -> impl Iterator<Item = &str> {
+    let mut seen: HashMap<&str, usize> = HashMap::new();
+    for n in names {
+        *seen.entry(stem(n)).or_default() += 1;
+    }
+    let mut out: Vec<&str> = names
+        .iter()
+        .map(String::as_str)
+        .filter(|n| seen.get(stem(n)).is_some_and(|&c| c > 1))
+        .collect();
+    out.sort_unstable();
+    out.into_iter()
+}
+
 /// `pairing`: every image has its `.npz` and every `.npz` its image, by stem.
 pub fn pairing(release: &Release) -> CheckResult {
     let mut orphans = Vec::new();
@@ -115,11 +130,19 @@ pub fn pairing(release: &Release) -> CheckResult {
             orphans.push(format!(
                 "{split}: {dup_stems} image(s) share a stem with another image"
             ));
+            orphans.extend(
+                sharing_a_stem(&f.images)
+                    .map(|i| format!("{}: shares its stem", release.image_path(split, i))),
+            );
         }
         if dup_npz_stems > 0 {
             orphans.push(format!(
                 "{split}: {dup_npz_stems} annotation file(s) share a stem with another (e.g. Foo.npz and Foo.NPZ)"
             ));
+            orphans.extend(
+                sharing_a_stem(&f.npz)
+                    .map(|n| format!("{}: shares its stem", release.npz_path(split, n))),
+            );
         }
     }
     let status = if orphans.is_empty() {
@@ -239,7 +262,12 @@ pub fn annotations(
         .filter(|f| f.bbox_empty)
         .map(|f| format!("{}: empty or missing bbox", disp(f)))
         .collect();
-    let beyond90 = ok.iter().filter(|f| f.angle_beyond_90).count();
+    let beyond90_files: Vec<String> = ok
+        .iter()
+        .filter(|f| f.angle_beyond_90)
+        .map(|f| format!("{}: an angle beyond ±90", disp(f)))
+        .collect();
+    let beyond90 = beyond90_files.len();
     let box_out: Vec<String> = ok
         .iter()
         .filter(|f| f.bbox_outside)
@@ -279,7 +307,14 @@ pub fn annotations(
             json!({"angles_deg": [-180, 180], "bbox": "non-empty, inside the image", "landmark_tolerance_px": super::scan::LANDMARK_TOLERANCE_PX}),
             json!({"angles_outside_180": out_of_range.len(), "angles_beyond_90": beyond90, "empty_bbox": empty_box.len(), "bbox_outside": box_out.len(), "landmarks_outside_fraction": fraction_out}),
         )
-        .examples(out_of_range.into_iter().chain(empty_box).chain(box_out).chain(lm_files));
+        .examples(
+            out_of_range
+                .into_iter()
+                .chain(empty_box)
+                .chain(beyond90_files)
+                .chain(box_out)
+                .chain(lm_files),
+        );
     let (plausible, found) = plausible(release, &ok, schema_found);
     (vec![schema, finite, ranges, plausible], found)
 }

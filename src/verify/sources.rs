@@ -188,12 +188,16 @@ pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
     let (tr, te) = csvs
         .both()
         .unwrap_or_else(|_| unreachable!("checked by uploader_sets"));
-    let missing = tr
-        .records
+    let without: Vec<String> = [tr, te]
         .iter()
-        .chain(&te.records)
-        .filter(|r| r.uploader.is_none())
-        .count();
+        .flat_map(|m| {
+            m.records
+                .iter()
+                .filter(|r| r.uploader.is_none())
+                .map(|r| format!("{}:{}: {:?} has no uploader", m.path, r.line, r.file))
+        })
+        .collect();
+    let missing = without.len();
     let status = Status::from_flags(!both.is_empty(), missing > 0);
     let message = if both.is_empty() {
         format!(
@@ -215,15 +219,21 @@ pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
             json!(0),
             json!({"in_both": both.len(), "rows_without_uploader": missing}),
         )
-        .examples(both.iter().map(|u| {
-            let n = |m: &Metadata| {
-                m.records
-                    .iter()
-                    .filter(|r| r.uploader.as_deref() == Some(u.as_str()))
-                    .count()
-            };
-            format!("{u}: {} train row(s), {} test row(s)", n(tr), n(te))
-        }))
+        .examples(
+            both.iter()
+                .map(|u| {
+                    let n = |m: &Metadata| {
+                        m.records
+                            .iter()
+                            .filter(|r| r.uploader.as_deref() == Some(u.as_str()))
+                            .count()
+                    };
+                    format!("{u}: {} train row(s), {} test row(s)", n(tr), n(te))
+                })
+                .collect::<Vec<_>>()
+                .into_iter()
+                .chain(without),
+        )
 }
 
 /// `sources.disjoint`: no source file in both CSVs, none twice in one.
