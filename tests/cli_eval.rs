@@ -293,19 +293,33 @@ fn two_models_leaderboard_and_paired_bootstrap() {
     ];
     let (code, out, err) = run(&[&args[..], &["--format", "csv"]].concat());
     assert_eq!(code, 0, "{err}");
-    let board: Vec<&str> = out.split("\n\n").next().unwrap().lines().collect();
-    assert!(board[0].starts_with("# Leaderboard"), "{out}");
-    assert!(board[1].starts_with("#,model,n,missing,dropped,MAE yaw,MAE pitch,MAE roll,MAE mean"));
+    // One table (the leaderboard), full precision, no `#` title line (issue 15).
+    let board: Vec<&str> = out.lines().collect();
     assert!(
-        board[2].starts_with("1,Ay,16,0,0,2.00,0.00,0.00,0.67,"),
-        "{}",
-        board[2]
+        board[0].starts_with(
+            "rank,model,n,missing,dropped,mae_yaw,mae_pitch,mae_roll,mae_mean,ci95_lo,ci95_hi"
+        ),
+        "{out}"
     );
-    assert!(
-        board[3].starts_with("2,Bee,16,0,0,0.00,3.00,0.00,1.00,"),
-        "{}",
-        board[3]
-    );
+    let cells = |line: &str| -> Vec<String> { line.split(',').map(str::to_string).collect() };
+    let close = |got: &str, want: f64| (got.parse::<f64>().unwrap() - want).abs() < 1e-9;
+    for (line, want) in [
+        (board[1], ["1", "Ay", "16", "0", "0"]),
+        (board[2], ["2", "Bee", "16", "0", "0"]),
+    ] {
+        assert_eq!(cells(line)[..5], want, "{line}");
+    }
+    let (ay, bee) = (cells(board[1]), cells(board[2]));
+    for (i, (a, b)) in [(2.0, 0.0), (0.0, 3.0), (0.0, 0.0), (2.0 / 3.0, 1.0)]
+        .into_iter()
+        .enumerate()
+    {
+        assert!(close(&ay[5 + i], a), "{}", board[1]);
+        assert!(close(&bee[5 + i], b), "{}", board[2]);
+    }
+    // Full precision: the mean MAE is not rounded to 0.67.
+    assert!(ay[8].starts_with("0.66666666"), "{}", board[1]);
+    assert_eq!(board.len(), 3, "{out}");
     let (code, out, _) = run(&[&args[..], &["--format", "markdown"]].concat());
     assert_eq!(code, 0);
     let rows: Vec<&str> = out

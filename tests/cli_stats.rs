@@ -140,25 +140,84 @@ struct Printed {
     rows: Vec<Vec<String>>,
 }
 
-fn parse_csv(text: &str) -> Vec<Printed> {
-    let mut out = Vec::new();
-    for block in text.split("\n\n") {
-        let block = block.trim_start_matches('\n');
-        if block.trim().is_empty() {
-            continue;
+/// A CSV table read strictly (a header, every row as long), as rows of cells by column name.
+fn read_csv_table(text: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut r = csv::ReaderBuilder::new()
+        .flexible(false)
+        .from_reader(text.as_bytes());
+    let header = r.headers().unwrap().iter().map(str::to_string).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+/// The CSV tables (`--table all`) against the numpy reference, at full
+/// precision: counts exactly, summaries to 1e-9, histogram counts exactly.
+fn check_csv_tables(dir: &Path) {
+    let want = &reference()["15"]["splits"];
+    let read = |name: &str| read_csv_table(&std::fs::read_to_string(dir.join(name)).unwrap());
+    let (h, counts) = read("counts.csv");
+    assert_eq!(h, ["quantity", "train", "test", "all"]);
+    let row = |name: &str| -> Vec<String> {
+        counts
+            .iter()
+            .find(|r| r[0] == name)
+            .unwrap_or_else(|| panic!("no row {name:?}"))
+            .clone()
+    };
+    for key in ["head_images", "source_images", "uploaders"] {
+        let r = row(key);
+        for (i, split) in SPLITS.iter().enumerate() {
+            assert_eq!(r[i + 1], want[split][key].to_string(), "{key} {split}");
         }
-        let (title, body) = block.split_once('\n').unwrap();
-        let title = title.strip_prefix("# ").expect("block title").to_string();
-        let mut r = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .from_reader(body.as_bytes());
-        let rows = r
-            .records()
-            .map(|x| x.unwrap().iter().map(str::to_string).collect())
-            .collect();
-        out.push(Printed { title, rows });
     }
-    out
+    let r = row("yaw_abs_gt_45_count");
+    for (i, split) in SPLITS.iter().enumerate() {
+        assert_eq!(r[i + 1], want[split]["yaw_abs_gt_45"]["count"].to_string());
+    }
+    let (h, dist) = read("distributions.csv");
+    assert_eq!(h[..3], ["split", "quantity", "n"]);
+    let mut checked = 0;
+    for split in SPLITS {
+        for a in ANGLES {
+            let r = dist
+                .iter()
+                .find(|r| r[0] == split && r[1] == a)
+                .unwrap_or_else(|| panic!("no row {split} {a}"));
+            assert_eq!(r[2], want[split]["angles"][a]["n"].to_string());
+            for (k, st) in STATS.iter().enumerate() {
+                assert_eq!(h[3 + k], *st);
+                let printed: f64 = r[3 + k].parse().unwrap();
+                let exact = f(&want[split]["angles"][a][st]);
+                assert!(
+                    (printed - exact).abs() <= 1e-9 * exact.abs().max(1.0),
+                    "{split} {a} {st}: printed {printed}, numpy {exact}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 81);
+    let (h, hist) = read("histograms.csv");
+    let bins = want["all"]["angles"]["yaw"]["histogram"]
+        .as_array()
+        .unwrap();
+    assert_eq!(hist.len(), bins.len());
+    for (i, a) in ANGLES.iter().enumerate() {
+        for (j, split) in SPLITS.iter().enumerate() {
+            let col = 2 + 3 * i + j;
+            assert_eq!(h[col], format!("{a}_{split}"));
+            for (b, row) in hist.iter().enumerate() {
+                assert_eq!(
+                    row[col],
+                    want[split]["angles"][a]["histogram"][b]["count"].to_string(),
+                    "{a} {split} bin {b}"
+                );
+            }
+        }
+    }
 }
 
 fn parse_pipes(text: &str, title_prefix: &str, sep: char) -> Vec<Printed> {
@@ -311,9 +370,17 @@ fn csv_markdown_and_table_print_the_numpy_numbers() {
     let tmp = tempfile::tempdir().unwrap();
     let zip = mini_zip(tmp.path());
     for path in [mini_dir(), zip] {
+        // CSV: one table each (issue 15), here every table into a folder.
+        let dir = tmp.path().join(format!("tables-{}", path.is_dir()));
+        let (code, _, err) = run(&["stats", s(&path), "--table", "all", "-o", s(&dir)]);
+        assert_eq!(code, 0, "{err}");
+        check_csv_tables(&dir);
         let (code, out, err) = run(&["stats", s(&path), "--format", "csv"]);
         assert_eq!(code, 0, "{err}");
-        check_printed(&parse_csv(&out));
+        assert_eq!(
+            out,
+            std::fs::read_to_string(dir.join("counts.csv")).unwrap()
+        );
 
         let (code, out, err) = run(&["stats", s(&path), "--format", "markdown"]);
         assert_eq!(code, 0, "{err}");

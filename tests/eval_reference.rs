@@ -110,7 +110,10 @@ fn every_metric_matches_numpy() {
         let got = serde_json::to_value(&report).unwrap();
         assert_close(&got, &s["expected"], name);
         // The JSON renderer prints the same document.
-        let printed: Value = serde_json::from_str(&render(&report, Format::Json)).unwrap();
+        // (plus the notes printed under the tables, as the `notes` field)
+        let mut printed: Value = serde_json::from_str(&render(&report, Format::Json)).unwrap();
+        let notes = printed.as_object_mut().unwrap().remove("notes");
+        assert!(notes.is_some_and(|n| n.is_array()), "{name}: no notes");
         assert_close(&printed, &got, name);
     }
 }

@@ -136,33 +136,99 @@ struct Parsed {
     rows: Vec<Vec<String>>,
 }
 
-fn parse_csv(text: &str) -> Vec<Parsed> {
-    let mut out = Vec::new();
-    for block in text.split("\n\n") {
-        let block = block.trim_start_matches('\n');
-        if block.is_empty() {
-            continue;
-        }
-        let (title, body) = block.split_once('\n').unwrap();
-        let title = title
-            .strip_prefix("# ")
-            .expect("csv block title")
-            .to_string();
-        let mut r = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .from_reader(body.as_bytes());
-        let header = r.headers().unwrap().iter().map(str::to_string).collect();
-        let rows = r
-            .records()
-            .map(|x| x.unwrap().iter().map(str::to_string).collect())
-            .collect();
-        out.push(Parsed {
-            title,
-            header,
-            rows,
-        });
+/// One data table of `report` (`--table NAME`) as CSV, read back strictly:
+/// a header and rows all as long.
+fn csv_table(report: &dyn DataTables, name: &str) -> Parsed {
+    let text = report.csv(name);
+    let mut r = csv::ReaderBuilder::new()
+        .flexible(false)
+        .from_reader(text.as_bytes());
+    let header = r.headers().unwrap().iter().map(str::to_string).collect();
+    let rows = r
+        .records()
+        .map(|x| x.unwrap().iter().map(str::to_string).collect())
+        .collect();
+    Parsed {
+        title: name.to_string(),
+        header,
+        rows,
     }
-    out
+}
+
+/// The CSV of one named table of a report.
+trait DataTables {
+    fn csv(&self, name: &str) -> String;
+}
+
+impl<R: bengal_hp::render::Report> DataTables for R {
+    fn csv(&self, name: &str) -> String {
+        let opts = bengal_hp::render::RenderOptions {
+            format: Format::Csv,
+            table: Some(name.to_string()),
+            ..Default::default()
+        };
+        bengal_hp::render::render_with(self, &opts).unwrap()
+    }
+}
+
+/// The CSV tables against numpy at full precision (1e-9): distributions,
+/// every histogram bin, every yaw × pitch cell.
+fn check_csv_tables(report: &dyn DataTables, want: &Value) {
+    let sp = &want["splits"];
+    // A missing value is an empty cell in CSV (`-` in the tables for people).
+    let assert_cell = |cell: &str, want: &Value, decimals: i32, what: &str| {
+        assert_cell(
+            if cell.is_empty() { "-" } else { cell },
+            want,
+            decimals,
+            what,
+        )
+    };
+    let t = csv_table(report, "distributions");
+    for split in SPLITS {
+        for (q, ptr) in [
+            ("yaw", "angles/yaw"),
+            ("pitch", "angles/pitch"),
+            ("roll", "angles/roll"),
+            ("image_width_px", "image_width"),
+            ("bbox_width_over_image_width", "bbox_rel_width"),
+        ] {
+            let s = sp[split].pointer(&format!("/{ptr}")).unwrap();
+            let r = row(&t, &[split, q]);
+            assert_cell(&r[col(&t, "n")], &s["n"], 0, "n");
+            for stat in STATS {
+                assert_cell(
+                    &r[col(&t, stat)],
+                    &s[stat],
+                    9,
+                    &format!("csv {split} {q} {stat}"),
+                );
+            }
+        }
+    }
+    let t = csv_table(report, "histograms");
+    for split in SPLITS {
+        for angle in ["yaw", "pitch", "roll"] {
+            let c = col(&t, &format!("{angle}_{split}"));
+            let h = sp[split]["angles"][angle]["histogram"].as_array().unwrap();
+            assert_eq!(t.rows.len(), h.len());
+            for (r, b) in t.rows.iter().zip(h) {
+                assert_cell(&r[col(&t, "lo")], &b["lo"], 9, "lo");
+                assert_cell(&r[col(&t, "hi")], &b["hi"], 9, "hi");
+                assert_cell(&r[c], &b["count"], 0, &format!("csv hist {angle} {split}"));
+            }
+        }
+    }
+    let t = csv_table(report, "yaw_pitch");
+    for split in SPLITS {
+        let counts = sp[split]["yaw_pitch"]["counts"].as_array().unwrap();
+        let rows: Vec<&Vec<String>> = t.rows.iter().filter(|r| r[0] == split).collect();
+        let cells: Vec<&Value> = counts.iter().flat_map(|r| r.as_array().unwrap()).collect();
+        assert_eq!(rows.len(), cells.len());
+        for (r, w) in rows.iter().zip(cells) {
+            assert_cell(&r[col(&t, "count")], w, 0, &format!("csv joint {split}"));
+        }
+    }
 }
 
 /// Splits a Markdown table row on unescaped `|` and unescapes `\|`.
@@ -446,7 +512,7 @@ fn csv_markdown_and_table_match_numpy() {
     let exp = expected();
     for (width, want) in exp["bin_widths"].as_object().unwrap() {
         let report = report_for(width);
-        check_tables(&parse_csv(&render(&report, Format::Csv)), want, "csv");
+        check_csv_tables(&report, want);
         check_tables(
             &parse_markdown(&render(&report, Format::Markdown)),
             want,

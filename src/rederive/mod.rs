@@ -169,6 +169,8 @@ mod tests {
             "axes",
             "splits",
             "worst",
+            // The notes under the tables, added to every report's JSON (issue 15).
+            "notes",
         ];
         want.sort();
         let mut got = keys.clone();
