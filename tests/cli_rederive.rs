@@ -438,6 +438,8 @@ fn json_keys_are_exactly_the_issues() {
             "convention",
             "failed",
             "n",
+            // The notes under the tables (issue 15: in every format).
+            "notes",
             "solved",
             "splits",
             "tolerance_deg",

@@ -200,14 +200,32 @@ fn by_hand_small_case() {
     let v = serde_json::to_value(&r2).unwrap();
     assert_eq!(v["models"][0]["maev"]["vectors"], "rows");
     assert_eq!(v["settings"]["vectors"], "rows");
-    // Tables show the new columns.
-    let t = render(&r, Format::Csv);
+    // Tables show the new columns (the CSV of old held every table; now the
+    // tables for people are in Markdown, and CSV has the accuracy as rows).
+    let t = render(&r, Format::Markdown);
     assert!(
         t.contains("max axis ≤ 5°") && t.contains("geodesic ≤ 20°"),
         "{t}"
     );
-    assert!(t.contains("p,25.0%,50.0%,75.0%,75.0%"), "{t}");
+    assert!(
+        t.lines().any(|l| {
+            let c: Vec<&str> = l.split('|').map(str::trim).collect();
+            c.get(1..6) == Some(&["p", "25.0%", "50.0%", "75.0%", "75.0%"][..])
+        }),
+        "{t}"
+    );
     assert!(t.contains("median yaw") && t.contains("column 3"), "{t}");
+    let opts = bengal_hp::render::RenderOptions {
+        format: Format::Csv,
+        table: Some("accuracy".into()),
+        ..Default::default()
+    };
+    let acc = bengal_hp::render::render_with(&r, &opts).unwrap();
+    assert!(
+        acc.starts_with("model,threshold,max_axis,geodesic\n"),
+        "{acc}"
+    );
+    assert!(acc.contains("p,5,0.25,"), "{acc}");
 }
 
 #[test]

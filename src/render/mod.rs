@@ -516,6 +516,113 @@ mod tests {
         }
     }
 
+    #[derive(Serialize)]
+    struct Wide {
+        n: u32,
+    }
+    impl Report for Wide {
+        fn tables(&self) -> Vec<TableData> {
+            let mut t =
+                TableData::new(Some("Checks"), ["check", "status", "message"]).wrapping("message");
+            t.push([
+                "annotations.ranges_long_id",
+                "PASS",
+                "0 angle(s) outside ±180, 0 empty box(es); 3 file(s) with an angle beyond ±90 in Bengal-HP_RU/train/npz_train/a_file_name_0.npz",
+            ]);
+            t.push(["counts.head_images", "FAIL", "12894 expected"]);
+            vec![t]
+        }
+        fn notes(&self) -> Vec<String> {
+            vec!["FAILED: 1 passed".into()]
+        }
+        fn data_tables(&self) -> Vec<TableData> {
+            let mut t = TableData::new(None, ["x", "y"]).named("xy");
+            t.push([num(1.0 / 3.0), num(f64::NAN)]);
+            let e = TableData::new(None, ["z"]).named("empty");
+            vec![t, e]
+        }
+    }
+
+    #[test]
+    fn free_text_wraps_at_words_and_nothing_else_breaks() {
+        let r = Wide { n: 1 };
+        for width in [40u16, 60, 80] {
+            let opts = RenderOptions {
+                width: Some(width),
+                ..RenderOptions::default()
+            };
+            let out = render_with(&r, &opts).unwrap();
+            for word in [
+                "annotations.ranges_long_id",
+                "Bengal-HP_RU/train/npz_train/a_file_name_0.npz",
+                "12894",
+                "±180,",
+                "counts.head_images",
+            ] {
+                assert!(
+                    out.lines().any(|l| l.contains(word)),
+                    "{width}: {word} split:\n{out}"
+                );
+            }
+            // The message wrapped (it is longer than any of these widths).
+            assert!(out.lines().count() > 8, "{out}");
+        }
+        // Without a width nothing wraps.
+        let out = render(&r, Format::Table);
+        assert!(out.contains("beyond ±90 in Bengal"), "{out}");
+    }
+
+    #[test]
+    fn statuses_are_coloured_only_when_asked() {
+        let r = Wide { n: 1 };
+        let plain = render(&r, Format::Table);
+        assert!(!plain.contains('\u{1b}'), "{plain}");
+        let opts = RenderOptions {
+            color: true,
+            ..RenderOptions::default()
+        };
+        let coloured = render_with(&r, &opts).unwrap();
+        assert!(coloured.contains("\u{1b}[38;5;10m PASS"), "{coloured:?}");
+        assert!(coloured.contains("\u{1b}[38;5;9m FAIL"), "{coloured:?}");
+        // Markdown is never coloured.
+        let md = RenderOptions {
+            format: Format::Markdown,
+            color: true,
+            ..RenderOptions::default()
+        };
+        assert!(!render_with(&r, &md).unwrap().contains('\u{1b}'));
+    }
+
+    #[test]
+    fn csv_is_one_data_table_and_notes_go_to_json_and_markdown() {
+        let r = Wide { n: 3 };
+        // The first data table, full precision, a missing value empty.
+        assert_eq!(render(&r, Format::Csv), "x,y\n0.3333333333333333,\n");
+        let pick = |name: &str, format| {
+            render_with(
+                &r,
+                &RenderOptions {
+                    format,
+                    table: Some(name.into()),
+                    ..RenderOptions::default()
+                },
+            )
+        };
+        assert_eq!(pick("empty", Format::Csv).unwrap(), "z\n");
+        let e = pick("nope", Format::Csv).unwrap_err().to_string();
+        assert!(e.contains("\"nope\"") && e.contains("xy, empty"), "{e}");
+        assert!(pick("xy", Format::Json).is_err());
+        assert_eq!(table_names(&r), ["xy", "empty"]);
+        let json: serde_json::Value = serde_json::from_str(&render(&r, Format::Json)).unwrap();
+        assert_eq!(
+            json,
+            serde_json::json!({"n": 3, "notes": ["FAILED: 1 passed"]})
+        );
+        let md = render(&r, Format::Markdown);
+        assert!(md.ends_with("\n\nFAILED: 1 passed\n\n"), "{md:?}");
+        assert!(!render(&r, Format::Csv).contains("FAILED"));
+    }
+
     #[test]
     fn percentages_and_missing_values() {
         assert_eq!(fmt_pct(0.5, 2), "50.00%");
