@@ -431,6 +431,9 @@ fn no_word_split(md: &str, shown: &str, what: &str) {
                 if w.chars().all(|c| c == '-') {
                     continue;
                 }
+                // Markdown escapes a `|` in a cell.
+                let w = w.replace("\\|", "|");
+                let w = w.as_str();
                 words += 1;
                 assert!(
                     lines.iter().any(|l| l.contains(w)),
@@ -455,6 +458,9 @@ fn terminal_tables_keep_numbers_and_names_whole_at_80_columns() {
         let shown = plain(&pty(&args, &[("COLUMNS", "80")], false));
         let (_, md, _) = run(&[&args[..], &["--format", "markdown"]].concat());
         no_word_split(&md, &shown, what);
+        // Far too narrow: the table overflows rather than break a word.
+        let narrow = plain(&pty(&args, &[("COLUMNS", "50")], false));
+        no_word_split(&md, &narrow, what);
         if what == "verify" {
             // The checks table (its messages wrap) fits 80 columns.
             let first: Vec<&str> = shown.split("\n\n").next().unwrap().lines().collect();

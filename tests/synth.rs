@@ -537,7 +537,9 @@ fn other_variants_use_their_own_keys_and_columns() {
 fn progress_reaches_the_total_and_tiny_scales_are_refused() {
     let tmp = tempfile::tempdir().expect("tmp");
     // Records (done, total) after each step, as the callback of old did.
-    struct Seen(std::sync::Mutex<(usize, usize, Vec<(usize, usize)>)>);
+    /// Units done, the total, and each step's (done, total).
+    type Steps = (usize, usize, Vec<(usize, usize)>);
+    struct Seen(std::sync::Mutex<Steps>);
     impl bengal_hp::progress::Progress for Seen {
         fn total(&self, n: u64) {
             self.0.lock().expect("lock").1 = n as usize;

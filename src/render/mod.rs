@@ -379,8 +379,9 @@ fn comfy(t: &TableData, style: TableStyle, width: Option<u16>, color: bool) -> S
                             .map(|c| longest_word(&printable(c)))
                             .max()
                             .unwrap_or(0);
+                        // The boundary counts the cell's padding (one space each side).
                         ColumnConstraint::LowerBoundary(Width::Fixed(
-                            u16::try_from(longest).unwrap_or(u16::MAX),
+                            u16::try_from(longest + 2).unwrap_or(u16::MAX),
                         ))
                     } else {
                         ColumnConstraint::ContentWidth
