@@ -372,6 +372,9 @@ fn a_failed_output_says_the_os_error_once() {
     let (code, _, err) = run(&["stats", s(&mini()), "-o", s(&out)]);
     assert_eq!(code, 2);
     assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+    // The path given, once; not the hidden temporary file beside it.
+    assert_eq!(err.matches(s(&out)).count(), 1, "{err}");
+    assert!(!err.contains(".stats.csv."), "{err}");
 }
 
 /// Runs `bengal-hp ARGS` under a pseudo-terminal (util-linux `script`), its

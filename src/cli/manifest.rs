@@ -67,7 +67,7 @@ pub fn run(a: ManifestArgs) -> Result<ExitCode> {
     };
     match &a.output {
         Some(path) => {
-            bengal_hp::output::write_atomic(path, text.as_bytes(), a.force)?;
+            super::write_output(path, text.as_bytes(), a.force)?;
             if !a.quiet {
                 eprintln!("wrote {} ({} files)", path.display(), m.total_files);
             }

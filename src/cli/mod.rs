@@ -379,6 +379,17 @@ pub fn color_allowed() -> bool {
     std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
 }
 
+/// Writes an output file atomically ([`bengal_hp::output::write_atomic`]); an
+/// I/O error names the path the user gave, not the temporary file beside it.
+pub fn write_output(path: &std::path::Path, bytes: &[u8], force: bool) -> Result<()> {
+    bengal_hp::output::write_atomic(path, bytes, force).map_err(|e| match e {
+        bengal_hp::Error::Io { path: p, source } if p != path.display().to_string() => {
+            anyhow::Error::new(bengal_hp::Error::io(path.display(), source))
+        }
+        e => anyhow::Error::new(e),
+    })
+}
+
 /// The file extension of a format (for `--table all`).
 fn extension(f: Format) -> &'static str {
     match f {
@@ -406,7 +417,7 @@ pub fn emit<R: Report>(report: &R, out: &OutputArgs) -> Result<()> {
     let text = render_with(report, &opts).context("--table")?;
     match out.file() {
         Some(path) => {
-            bengal_hp::output::write_atomic(path, text.as_bytes(), out.force)?;
+            write_output(path, text.as_bytes(), out.force)?;
             if !out.quiet {
                 eprintln!("wrote {}", path.display());
             }
@@ -458,7 +469,7 @@ fn emit_all<R: Report>(report: &R, out: &OutputArgs, format: Format) -> Result<(
     }
     std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
     for (path, text) in &files {
-        bengal_hp::output::write_atomic(path, text.as_bytes(), out.force)?;
+        write_output(path, text.as_bytes(), out.force)?;
     }
     if !out.quiet {
         eprintln!("wrote {} table(s) into {}", files.len(), dir.display());

@@ -178,7 +178,7 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
         }
     };
     if let Some(p) = &a.out {
-        bengal_hp::output::write_atomic(p, &csv_document(&rows, &convention)?, a.output.force)?;
+        super::write_output(p, &csv_document(&rows, &convention)?, a.output.force)?;
         if !a.output.quiet {
             eprintln!("wrote {} ({} rows)", p.display(), rows.len());
         }
