@@ -199,9 +199,6 @@ fn strict_csv_or_header(text: &str, what: &str) {
 fn csv_numbers_are_full_precision_and_intervals_two_columns() {
     let tmp = tempfile::tempdir().unwrap();
     let p = preds(tmp.path());
-    let (code, out, err) = run(&["eval", s(&mini()), s(&p), "--seed", "1"]);
-    assert_eq!(code, 0, "{err}");
-    let _ = out;
     let (code, csv, err) = run(&["eval", s(&mini()), s(&p), "--seed", "1", "--format", "csv"]);
     assert_eq!(code, 0, "{err}");
     let (header, rows) = strict_csv(&csv, "eval");
