@@ -26,7 +26,7 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp diff Bengal-HP_RU-v1.zip Bengal-HP_RU-v2.zip
 ///   bengal-hp diff old/ new.zip --out changes.csv --format json > diff.json
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "summary, angles, names, source_fields, changes"))]
 pub struct DiffArgs {
     /// The older copy: a root folder, the folder holding it, or a .zip.
     pub old: PathBuf,
@@ -50,7 +50,7 @@ pub fn run(a: DiffArgs) -> Result<ExitCode> {
     }
     let old = a.release.open(&a.old).context("OLD")?;
     let new = a.release.open(&a.new).context("NEW")?;
-    let outs = [a.out.as_deref(), a.output.output.as_deref()];
+    let outs = [a.out.as_deref(), a.output.file()];
     super::refuse_outputs_in(&old, &a.old, &outs)?;
     super::refuse_outputs_in(&new, &a.new, &outs)?;
     let report = diff(
@@ -61,7 +61,7 @@ pub fn run(a: DiffArgs) -> Result<ExitCode> {
         },
     )?;
     if let Some(path) = &a.out {
-        bengal_hp::output::write_atomic(path, &changes_csv(&report)?, a.output.force)?;
+        super::write_output(path, &changes_csv(&report)?, a.output.force)?;
         if !a.output.quiet {
             eprintln!(
                 "wrote {} ({} changed heads)",

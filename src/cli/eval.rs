@@ -63,6 +63,7 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp eval --labels aflw2000_labels.csv hopenet.csv 6drepnet.csv --max-abs-angle 99
 #[derive(Debug, Args)]
 #[command(
+    after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "leaderboard, spread, accuracy, yaw_bins, pairs"),
     verbatim_doc_comment,
     override_usage = "bengal-hp eval [OPTIONS] <PATH> <[NAME=]PRED.csv>...\n       \
                       bengal-hp eval [OPTIONS] --labels <FILE.csv> <[NAME=]PRED.csv>..."
@@ -235,11 +236,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         (Some(path), _) => {
             // The release first: its files are named before a predictions file over the same bound.
             let release = a.release.open(path)?;
-            super::refuse_outputs_in(
-                &release,
-                path,
-                &[a.out.output.as_deref(), a.plot.as_deref()],
-            )?;
+            super::refuse_outputs_in(&release, path, &[a.out.file(), a.plot.as_deref()])?;
             let labels = labels_from_release(&release)?;
             (labels, release.options().limits.max_entry_bytes)
         }

@@ -22,7 +22,7 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp inspect Bengal-HP_RU.zip
 ///   bengal-hp inspect train/npz_train/some_head_0.npz --format json
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "keys, schema, columns, unreadable"))]
 pub struct InspectArgs {
     /// A release (folder or .zip) or one .npz file.
     pub path: PathBuf,
@@ -39,7 +39,7 @@ pub fn run(a: InspectArgs) -> Result<ExitCode> {
         .is_some_and(|e| e.eq_ignore_ascii_case("npz"))
         && a.path.is_file();
     if is_npz {
-        if let Some(out) = &a.out.output {
+        if let Some(out) = a.out.file() {
             bengal_hp::output::refuse_inside(&a.path, out)?;
         }
     }
@@ -48,7 +48,7 @@ pub fn run(a: InspectArgs) -> Result<ExitCode> {
         inspect_npz_file(&a.path, &opts.schema, opts.limits.max_entry_bytes)?
     } else {
         let release = a.release.open(&a.path)?;
-        super::refuse_outputs_in(&release, &a.path, &[a.out.output.as_deref()])?;
+        super::refuse_outputs_in(&release, &a.path, &[a.out.file()])?;
         inspect_release(&release)?
     };
     emit(&report, &a.out)?;

@@ -1,14 +1,13 @@
 //! `bengal-hp rederive`.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
 use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
 use bengal_hp::rederive::{
-    best_convention, csv_document, parse_model, rederive_rows, rederive_samples, schema_needs,
-    summarize, Convention, RederiveOptions,
+    best_convention, csv_document, parse_model, rederive_rows, schema_needs, summarize, Convention,
+    RederiveOptions,
 };
 use clap::{Args, ValueEnum};
 
@@ -41,7 +40,7 @@ use super::{emit, FormatArg, OutputArgs, ReleaseArgs};
 ///   bengal-hp rederive Bengal-HP_RU --convention auto --format json
 ///   bengal-hp rederive Bengal-HP_RU --solver robust --tolerance 2
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment)]
+#[command(verbatim_doc_comment, after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "samples, axes, worst, robust"))]
 pub struct RederiveArgs {
     /// The release (folder or .zip).
     pub path: PathBuf,
@@ -111,33 +110,13 @@ fn options(a: &RederiveArgs) -> Result<RederiveOptions> {
     })
 }
 
-fn progress_bar(total: u64, out: &OutputArgs) -> Option<indicatif::ProgressBar> {
-    if out.quiet || out.format == FormatArg::Json || !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let pb = indicatif::ProgressBar::with_draw_target(
-        Some(total),
-        indicatif::ProgressDrawTarget::stderr(),
-    );
-    if let Ok(style) = indicatif::ProgressStyle::with_template(
-        "rederive {bar:40} {pos}/{len} samples, {per_sec}, eta {eta}",
-    ) {
-        pb.set_style(style);
-    }
-    Some(pb)
-}
-
 pub fn run(a: RederiveArgs) -> Result<ExitCode> {
     if !a.tolerance.is_finite() || a.tolerance < 0.0 {
         bail!("--tolerance must be a finite number of degrees >= 0");
     }
     let opts = options(&a)?;
     let release = a.release.open(&a.path)?;
-    super::refuse_outputs_in(
-        &release,
-        &a.path,
-        &[a.out.as_deref(), a.output.output.as_deref()],
-    )?;
+    super::refuse_outputs_in(&release, &a.path, &[a.out.as_deref(), a.output.file()])?;
     if let Some(p) = &a.out {
         if super::exists_as_file(p) && !a.output.force {
             bail!(
@@ -146,17 +125,13 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
             );
         }
     }
-    let pb = progress_bar(rederive_samples(&release).len() as u64, &a.output);
-    let tick = |n: u64| {
-        if let Some(pb) = &pb {
-            pb.inc(n);
-        }
-    };
     let schema = release.detect_schema_for(schema_needs(opts.points))?;
-    let rows = rederive_rows(&release, &schema, &opts, Some(&tick));
-    if let Some(pb) = &pb {
-        pb.finish_and_clear();
-    }
+    let bar = super::progress_bar(
+        a.output.quiet || a.output.format() == FormatArg::Json,
+        "rederiving",
+    );
+    let rows = rederive_rows(&release, &schema, &opts, &bar);
+    bar.finish();
     let (convention, mut report) = match a.convention {
         ConventionArg::Paper => {
             let c = Convention::with_fix(opts.fix());
@@ -167,7 +142,7 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
         }
     };
     if let Some(p) = &a.out {
-        bengal_hp::output::write_atomic(p, &csv_document(&rows, &convention)?, a.output.force)?;
+        super::write_output(p, &csv_document(&rows, &convention)?, a.output.force)?;
         if !a.output.quiet {
             eprintln!("wrote {} ({} rows)", p.display(), rows.len());
         }

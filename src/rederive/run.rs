@@ -148,7 +148,7 @@ pub fn rederive_one(
 pub fn rederive_release(
     release: &Release,
     opts: &RederiveOptions,
-    progress: Option<&(dyn Fn(u64) + Sync)>,
+    progress: &dyn crate::progress::Progress,
 ) -> crate::Result<Vec<RederiveRow>> {
     let schema = release.detect_schema_for(schema_needs(opts.points))?;
     Ok(rederive_rows(release, &schema, opts, progress))
@@ -157,8 +157,8 @@ pub fn rederive_release(
 /// Re-derives every sample of the release (both splits, in parallel) under `schema`;
 /// per image the npz is read once (only the schema's keys decoded) and the image size
 /// comes from its header only; images are never decoded or kept. Rows come back in
-/// [`rederive_samples`] order. `progress`, when given, is called with 1 each time a
-/// sample is finished (from worker threads; the total is `rederive_samples(..).len()`).
+/// [`rederive_samples`] order. `progress` is told the number of samples and counts
+/// each finished (from worker threads).
 ///
 /// A per-sample problem (missing or unreadable files, degenerate points, missing
 /// landmarks) is that row's [`SampleError`], not an error of the run.
@@ -166,16 +166,15 @@ pub fn rederive_rows(
     release: &Release,
     schema: &Schema,
     opts: &RederiveOptions,
-    progress: Option<&(dyn Fn(u64) + Sync)>,
+    progress: &dyn crate::progress::Progress,
 ) -> Vec<RederiveRow> {
     let samples = rederive_samples(release);
+    progress.total(samples.len() as u64);
     samples
         .par_iter()
         .map(|&(split, image)| {
             let row = rederive_one(release, split, image, schema, opts);
-            if let Some(p) = progress {
-                p(1);
-            }
+            progress.inc(1);
             row
         })
         .collect()

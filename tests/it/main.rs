@@ -14,6 +14,7 @@ mod hostile;
 mod hostile_more;
 mod limits_flags;
 mod manifest;
+mod outputs;
 mod pnp_reference;
 mod quirks_csv;
 mod quirks_names;
