@@ -45,11 +45,11 @@ pub struct SynthArgs {
     #[arg(long)]
     pub compressed: bool,
     /// npz key naming: default, compact or plain.
-    #[arg(long, default_value = "default")]
-    pub npz_variant: String,
+    #[arg(long, value_enum, default_value = "default")]
+    pub npz_variant: NpzVariant,
     /// CSV column naming: default, commons or spreadsheet.
-    #[arg(long, default_value = "default")]
-    pub csv_variant: String,
+    #[arg(long, value_enum, default_value = "default")]
+    pub csv_variant: CsvVariant,
     /// Write into a folder that is not empty (replacing a previous release there).
     #[arg(long)]
     pub force: bool,
@@ -64,14 +64,8 @@ pub fn run(a: SynthArgs) -> Result<ExitCode> {
     opts.zip = a.zip;
     opts.mesh = !a.no_mesh;
     opts.npz_compressed = a.compressed;
-    opts.npz_variant = a
-        .npz_variant
-        .parse::<NpzVariant>()
-        .map_err(anyhow::Error::msg)?;
-    opts.csv_variant = a
-        .csv_variant
-        .parse::<CsvVariant>()
-        .map_err(anyhow::Error::msg)?;
+    opts.npz_variant = a.npz_variant;
+    opts.csv_variant = a.csv_variant;
     opts.force = a.force;
     let bar = progress_bar(a.quiet, "writing");
     let summary = synth::generate_with_progress(&opts, &bar);

@@ -18,7 +18,7 @@ mod table;
 pub use convention::Convention;
 pub use options::{parse_model, RederiveOptions};
 pub use run::{rederive_one, rederive_release, rederive_rows, rederive_samples, schema_needs};
-pub use table::{csv_document, csv_header, csv_record, CSV_HEADER, CSV_ROBUST_HEADER};
+pub use table::{csv_document, csv_header, csv_record, out_table, CSV_HEADER, CSV_ROBUST_HEADER};
 
 use std::collections::BTreeMap;
 

@@ -69,17 +69,15 @@ pub(super) fn derivation_fields(
     }
 }
 
-/// The whole `--out` file: [`CSV_HEADER`] and one [`csv_record`] per row, quoted where
-/// needed; when any row carries a robust result, the [`CSV_ROBUST_HEADER`] columns follow.
-pub fn csv_document(rows: &[RederiveRow], convention: &Convention) -> crate::Result<Vec<u8>> {
+/// The `--out` table: [`CSV_HEADER`] and one [`csv_record`] per row; when any row
+/// carries a robust result, the [`CSV_ROBUST_HEADER`] columns follow.
+pub fn out_table(rows: &[RederiveRow], convention: &Convention) -> TableData {
     let with_robust = rows.iter().any(|r| r.robust.is_some());
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let err = |e: csv::Error| crate::Error::Invalid(format!("writing the CSV: {e}"));
     let mut header: Vec<&str> = CSV_HEADER.to_vec();
     if with_robust {
         header.extend(CSV_ROBUST_HEADER);
     }
-    w.write_record(&header).map_err(err)?;
+    let mut t = TableData::new(None, header).named("rows");
     for row in rows {
         let mut rec = csv_record(row, convention);
         if with_robust {
@@ -88,8 +86,17 @@ pub fn csv_document(rows: &[RederiveRow], convention: &Convention) -> crate::Res
                 None => rec.extend(std::iter::repeat_n(String::new(), 5)),
             }
         }
-        w.write_record(&rec).map_err(err)?;
+        t.push(rec);
     }
-    w.into_inner()
-        .map_err(|e| crate::Error::Invalid(format!("writing the CSV: {e}")))
+    t
+}
+
+/// The whole `--out` file: [`out_table`] as CSV through the render layer (quoted
+/// where needed).
+pub fn csv_document(rows: &[RederiveRow], convention: &Convention) -> crate::Result<Vec<u8>> {
+    let opts = crate::render::RenderOptions {
+        format: crate::render::Format::Csv,
+        ..Default::default()
+    };
+    Ok(crate::render::render_table(&out_table(rows, convention), &opts).into_bytes())
 }
