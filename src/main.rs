@@ -33,7 +33,7 @@ fn main() -> ExitCode {
             if cli::is_broken_pipe(&e) {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("bengal-hp: error: {e:#}");
+            eprintln!("bengal-hp: error: {}", cli::error_text(&e));
             ExitCode::from(2)
         }
     };

@@ -177,7 +177,9 @@ fn write_regular(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
     };
     if let Err(e) = write() {
         let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(tmp.display(), e));
+        // The hidden temporary file is this function's business: the error
+        // names the output asked for.
+        return Err(Error::io(path.display(), e));
     }
     let placed = if force {
         std::fs::rename(&tmp, path)
@@ -201,6 +203,133 @@ fn write_regular(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
         let _ = std::fs::remove_file(&tmp);
         Error::io(path.display(), e)
     })
+}
+
+/// Set when the user asked the run to stop (SIGINT, once [`stop_on_interrupt`]
+/// is armed): long writers check [`interrupted`] and give up cleanly, so that
+/// their [`StagedDir`] is removed rather than left half-written.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// True once SIGINT arrived after [`stop_on_interrupt`].
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::Relaxed)
+}
+
+/// The error a writer returns when [`interrupted`]: `out` is what it was writing.
+pub fn interrupted_error(out: &Path) -> Error {
+    Error::Output {
+        path: out.display().to_string(),
+        message: "interrupted; nothing was written".into(),
+    }
+}
+
+/// Makes the first SIGINT set [`interrupted`] instead of killing the process
+/// (a second one kills it as usual). For commands that write a folder of
+/// output and check [`interrupted`] between files.
+#[cfg(unix)]
+pub fn stop_on_interrupt() {
+    extern "C" fn on_sigint(_: libc::c_int) {
+        INTERRUPTED.store(true, Ordering::Relaxed);
+    }
+    // SAFETY: the handler only stores to an atomic (async-signal-safe);
+    // SA_RESETHAND restores the default action after the first signal.
+    unsafe {
+        let mut sa: libc::sigaction = std::mem::zeroed();
+        sa.sa_sigaction = on_sigint as extern "C" fn(libc::c_int) as usize;
+        sa.sa_flags = libc::SA_RESETHAND;
+        libc::sigemptyset(&mut sa.sa_mask);
+        libc::sigaction(libc::SIGINT, &sa, std::ptr::null_mut());
+    }
+}
+
+/// Without signals, SIGINT (Ctrl-C) keeps its default action.
+#[cfg(not(unix))]
+pub fn stop_on_interrupt() {}
+
+/// A folder of outputs being built: a hidden temporary folder beside the
+/// target, moved into place by [`StagedDir::finish`] and removed if dropped
+/// before (an error, a full disk, an interruption). The target therefore
+/// either does not appear at all or appears whole.
+#[derive(Debug)]
+pub struct StagedDir {
+    tmp: PathBuf,
+    out: PathBuf,
+    done: bool,
+}
+
+impl StagedDir {
+    /// Creates the temporary folder beside `out` (its parent folders are
+    /// created if missing; `out` itself is not). `tag` names the writer in the
+    /// temporary folder's name.
+    pub fn new(out: &Path, tag: &str) -> Result<Self> {
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let name = out
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .ok_or_else(|| Error::Output {
+                path: out.display().to_string(),
+                message: "not a folder name".into(),
+            })?;
+        let parent = match out.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(|e| Error::io(out.display(), e))?;
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = parent.join(format!(".{name}.{tag}-{}-{n}.tmp", std::process::id()));
+        std::fs::create_dir(&tmp).map_err(|e| Error::io(out.display(), e))?;
+        Ok(Self {
+            tmp,
+            out: out.to_path_buf(),
+            done: false,
+        })
+    }
+
+    /// The temporary folder to write into.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// The folder the outputs end up in.
+    pub fn target(&self) -> &Path {
+        &self.out
+    }
+
+    /// Moves the outputs into place. When the target does not exist the whole
+    /// temporary folder is renamed to it (one atomic step). When it does (an
+    /// existing folder the caller accepted), each top-level item of the
+    /// temporary folder replaces its namesake there, then the temporary
+    /// folder is removed; items of the target not written are kept.
+    pub fn finish(mut self) -> Result<()> {
+        let shown = self.out.display().to_string();
+        match std::fs::symlink_metadata(&self.out) {
+            Err(_) => {
+                std::fs::rename(&self.tmp, &self.out).map_err(|e| Error::io(&shown, e))?;
+            }
+            Ok(_) => {
+                let items = std::fs::read_dir(&self.tmp).map_err(|e| Error::io(&shown, e))?;
+                for item in items {
+                    let item = item.map_err(|e| Error::io(&shown, e))?;
+                    let dst = self.out.join(item.file_name());
+                    if std::fs::symlink_metadata(&dst).is_ok_and(|m| m.is_dir()) {
+                        std::fs::remove_dir_all(&dst).map_err(|e| Error::io(dst.display(), e))?;
+                    }
+                    std::fs::rename(item.path(), &dst).map_err(|e| Error::io(dst.display(), e))?;
+                }
+                let _ = std::fs::remove_dir_all(&self.tmp);
+            }
+        }
+        self.done = true;
+        Ok(())
+    }
+}
+
+impl Drop for StagedDir {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
 }
 
 #[cfg(test)]

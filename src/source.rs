@@ -192,12 +192,12 @@ fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<V
 /// Reads a whole file from disk, refusing one over `limit` bytes from its size
 /// before reading any of it (and never reading past `limit` + 1 bytes, should it
 /// grow meanwhile).
+///
+/// The file must be a regular file (or a link to one), confirmed after the
+/// open: a FIFO is opened without blocking and refused, and a device such as
+/// `/dev/zero` is refused rather than read up to the bound.
 pub fn read_file_limited(full: &Path, limit: u64) -> Result<Vec<u8>> {
-    let f = File::open(full).map_err(|e| Error::io(full.display(), e))?;
-    let len = f
-        .metadata()
-        .map_err(|e| Error::io(full.display(), e))?
-        .len();
+    let (f, len) = open_regular(full)?;
     if len > limit {
         return Err(Error::Invalid(format!(
             "{}: {len} bytes, more than the limit of {limit} (raise it with --max-entry-bytes)",

@@ -274,7 +274,9 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     let report = evaluate(&labels, a.split, &models, &opts)?;
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
-        let written = bengal_hp::render::plot::write_eval_plots(&report, dir, a.out.force)?;
+        let written = super::write_plots_staged(dir, a.out.force, |d| {
+            bengal_hp::render::plot::write_eval_plots(&report, d, true)
+        })?;
         if !a.out.quiet {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());
         }

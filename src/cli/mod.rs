@@ -15,7 +15,7 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use bengal_hp::limits::Limits;
 use bengal_hp::metadata::{ColumnOverrides, Field};
 use bengal_hp::release::{OpenOptions, Release};
@@ -213,8 +213,7 @@ impl ReleaseArgs {
         };
         let file = match &self.schema {
             Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("{}: cannot read schema file", p.display()))?;
+                let text = read_flag_text("--schema", p, self.limits().max_entry_bytes)?;
                 SchemaOverrides::from_json(&p.display().to_string(), &text)?
             }
             None => SchemaOverrides::default(),
@@ -224,6 +223,24 @@ impl ReleaseArgs {
 
     /// The open options these flags describe.
     pub fn open_options(&self) -> Result<OpenOptions> {
+        let limits = self.limits();
+        let mut cols = Vec::new();
+        for c in &self.columns {
+            let (f, n) = c
+                .split_once('=')
+                .ok_or_else(|| anyhow::anyhow!("--column {c:?}: expected FIELD=NAME"))?;
+            let field: Field = f.parse().map_err(anyhow::Error::msg)?;
+            cols.push((field, n.to_string()));
+        }
+        Ok(OpenOptions {
+            limits,
+            schema: self.schema_overrides()?,
+            columns: ColumnOverrides(cols),
+        })
+    }
+
+    /// The resource bounds these flags describe.
+    pub fn limits(&self) -> Limits {
         let mut limits = Limits::default();
         if let Some(v) = self.max_entry_bytes {
             limits.max_entry_bytes = v;
@@ -246,19 +263,7 @@ impl ReleaseArgs {
         if let Some(v) = self.max_csv_rows {
             limits.max_csv_rows = v;
         }
-        let mut cols = Vec::new();
-        for c in &self.columns {
-            let (f, n) = c
-                .split_once('=')
-                .ok_or_else(|| anyhow::anyhow!("--column {c:?}: expected FIELD=NAME"))?;
-            let field: Field = f.parse().map_err(anyhow::Error::msg)?;
-            cols.push((field, n.to_string()));
-        }
-        Ok(OpenOptions {
-            limits,
-            schema: self.schema_overrides()?,
-            columns: ColumnOverrides(cols),
-        })
+        limits
     }
 
     /// Opens the release at `path`.
@@ -309,6 +314,43 @@ pub fn exists_as_file(path: &std::path::Path) -> bool {
     std::fs::metadata(path).is_ok_and(|m| m.is_file())
 }
 
+/// Writes a `--plot DIR` set of figures through `write` (the library's plot
+/// writer) into a temporary folder beside `dir`, then moves them in: an error,
+/// a full disk or an interruption leaves no partial set (and no temporary
+/// folder). Without `force` a figure already in `dir` is refused before any is
+/// moved. Returns the figures' paths in `dir`.
+#[cfg(feature = "plot")]
+pub fn write_plots_staged(
+    dir: &std::path::Path,
+    force: bool,
+    write: impl FnOnce(&std::path::Path) -> bengal_hp::Result<Vec<PathBuf>>,
+) -> Result<Vec<PathBuf>> {
+    if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
+        return Err(bengal_hp::Error::Output {
+            path: dir.display().to_string(),
+            message: "exists and is not a folder; name a folder for the figures".into(),
+        }
+        .into());
+    }
+    let staged = bengal_hp::output::StagedDir::new(dir, "plot")?;
+    let written = write(staged.path())?;
+    let names: Vec<std::ffi::OsString> = written
+        .iter()
+        .filter_map(|p| p.file_name().map(|n| n.to_os_string()))
+        .collect();
+    if !force {
+        if let Some(n) = names.iter().find(|n| dir.join(n).exists()) {
+            return Err(bengal_hp::Error::Output {
+                path: dir.join(n).display().to_string(),
+                message: "exists; not overwritten (use --force)".into(),
+            }
+            .into());
+        }
+    }
+    staged.finish()?;
+    Ok(names.iter().map(|n| dir.join(n)).collect())
+}
+
 /// Prints (or writes) a report as the output flags ask.
 pub fn emit<R: Report>(report: &R, out: &OutputArgs) -> Result<()> {
     let text = render(report, out.format.into());
@@ -348,6 +390,42 @@ pub fn progress_bar(len: u64, quiet: bool, message: &str) -> Option<indicatif::P
     }
     bar.set_message(message.to_string());
     Some(bar)
+}
+
+/// An error and its causes on one line, each said once: the library's
+/// messages already end with their cause (`PATH: No such file or directory
+/// (os error 2)`), so a cause whose text is already in the message is not
+/// repeated.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
+}
+
+/// Reads a file named by a flag (`--expect`, `--schema`, `--model`,
+/// `--manifest`) with the same bounds as a release's files: a regular file
+/// (a FIFO or device such as `/dev/zero` is refused, without blocking), at
+/// most `limit` bytes. The error names the path and the flag.
+pub fn read_flag_file(flag: &str, path: &std::path::Path, limit: u64) -> Result<Vec<u8>> {
+    bengal_hp::source::read_file_limited(path, limit)
+        .map_err(|e| anyhow::anyhow!("{e} (the file given to {flag})"))
+}
+
+/// [`read_flag_file`] as UTF-8 text.
+pub fn read_flag_text(flag: &str, path: &std::path::Path, limit: u64) -> Result<String> {
+    let bytes = read_flag_file(flag, path, limit)?;
+    String::from_utf8(bytes).map_err(|_| {
+        anyhow::anyhow!(
+            "{}: not UTF-8 text (the file given to {flag})",
+            path.display()
+        )
+    })
 }
 
 /// True when an error is a closed pipe (`| head`), which exits quietly.

@@ -4,7 +4,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
 use bengal_hp::rederive::{
     best_convention, csv_document, is_annotation_failure, parse_model, rederive_release,
@@ -122,8 +122,7 @@ pub enum ConventionArg {
 fn options(a: &RederiveArgs) -> Result<RederiveOptions> {
     let model = match &a.model {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("{}: cannot read model file", p.display()))?;
+            let text = super::read_flag_text("--model", p, a.release.limits().max_entry_bytes)?;
             parse_model(&p.display().to_string(), &text)?
         }
         None => canonical_model(),

@@ -83,7 +83,9 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     }
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
-        let written = bengal_hp::render::plot::write_plots(&report.report, dir, a.out.force)?;
+        let written = super::write_plots_staged(dir, a.out.force, |d| {
+            bengal_hp::render::plot::write_plots(&report.report, d, true)
+        })?;
         if !a.out.quiet {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());
         }

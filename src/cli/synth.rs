@@ -73,6 +73,9 @@ pub fn run(a: SynthArgs) -> Result<ExitCode> {
         .parse::<CsvVariant>()
         .map_err(anyhow::Error::msg)?;
     opts.force = a.force;
+    // Ctrl-C stops the writing between batches of heads; the temporary folder
+    // is then removed and `--out` never appears.
+    bengal_hp::output::stop_on_interrupt();
     let bar = progress_bar(0, a.quiet, "writing");
     let summary = synth::generate_with_progress(&opts, &|done, total| {
         if let Some(b) = &bar {

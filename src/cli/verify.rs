@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use bengal_hp::verify::{self, scan::scan_len, Profile, VerifyOptions};
 use clap::Args;
 
@@ -60,18 +60,14 @@ pub struct VerifyArgs {
 pub fn run(a: VerifyArgs) -> Result<ExitCode> {
     let profile = match &a.expect {
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("{}: cannot read profile", p.display()))?;
+            let text = super::read_flag_text("--expect", p, a.release.limits().max_entry_bytes)?;
             Profile::from_json(&p.display().to_string(), &text)?
         }
         None => Profile::paper(),
     };
     let manifest = match &a.manifest {
         Some(p) => {
-            let limit = a.release.open_options()?.limits.max_entry_bytes;
-            let bytes = bengal_hp::source::read_file_limited(p, limit)?;
-            let text = String::from_utf8(bytes)
-                .map_err(|_| anyhow::anyhow!("{}: manifest is not UTF-8 text", p.display()))?;
+            let text = super::read_flag_text("--manifest", p, a.release.limits().max_entry_bytes)?;
             Some(bengal_hp::manifest::parse_expected(
                 &p.display().to_string(),
                 &text,

@@ -386,7 +386,9 @@ fn make_plan(scale: Scale, seed: u64) -> Result<Plan> {
     })
 }
 
-fn prepare_out(opts: &SynthOptions) -> Result<()> {
+/// Checks `out` before anything is written: absent, an empty folder, or (with
+/// `force`) a folder whose previous release is replaced at the end.
+fn check_out(opts: &SynthOptions) -> Result<()> {
     let out = &opts.out;
     let shown = out.display();
     if out.exists() {
@@ -397,28 +399,30 @@ fn prepare_out(opts: &SynthOptions) -> Result<()> {
             });
         }
         let mut entries = std::fs::read_dir(out).map_err(|e| Error::io(&shown, e))?;
-        if entries.next().is_some() {
-            if !opts.force {
-                return Err(Error::Output {
-                    path: shown.to_string(),
-                    message: "folder is not empty (use --force to write into it)".into(),
-                });
-            }
-            let root = out.join(ROOT_NAME);
-            if root.is_dir() {
-                std::fs::remove_dir_all(&root).map_err(|e| Error::io(root.display(), e))?;
-            }
-            for f in [
-                out.join(format!("{ROOT_NAME}.zip")),
-                out.join(MANIFEST_NAME),
-            ] {
-                if f.is_file() {
-                    std::fs::remove_file(&f).map_err(|e| Error::io(f.display(), e))?;
-                }
-            }
+        if entries.next().is_some() && !opts.force {
+            return Err(Error::Output {
+                path: shown.to_string(),
+                message: "folder is not empty (use --force to write into it)".into(),
+            });
         }
-    } else {
-        std::fs::create_dir_all(out).map_err(|e| Error::io(&shown, e))?;
+    }
+    Ok(())
+}
+
+/// Removes a previous release and manifest from `out` (with `force`), just
+/// before the new ones are moved in.
+fn clear_previous(out: &Path) -> Result<()> {
+    let root = out.join(ROOT_NAME);
+    if root.is_dir() {
+        std::fs::remove_dir_all(&root).map_err(|e| Error::io(root.display(), e))?;
+    }
+    for f in [
+        out.join(format!("{ROOT_NAME}.zip")),
+        out.join(MANIFEST_NAME),
+    ] {
+        if f.is_file() {
+            std::fs::remove_file(&f).map_err(|e| Error::io(f.display(), e))?;
+        }
     }
     Ok(())
 }
@@ -434,13 +438,24 @@ pub fn generate_with_progress(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<SynthSummary> {
     let plan = make_plan(opts.scale, opts.seed)?;
-    prepare_out(opts)?;
-    let (release, mut sink): (PathBuf, Box<dyn Sink>) = if opts.zip {
-        let p = opts.out.join(format!("{ROOT_NAME}.zip"));
-        (p.clone(), Box::new(ZipSink::create(&p, ROOT_NAME)?))
+    check_out(opts)?;
+    // Everything is written into a temporary folder beside `out` and moved
+    // into place at the end: an error, a full disk or an interruption leaves
+    // neither `out` nor the temporary folder behind.
+    let staged = crate::output::StagedDir::new(&opts.out, "synth")?;
+    let release_name = if opts.zip {
+        format!("{ROOT_NAME}.zip")
     } else {
-        let p = opts.out.join(ROOT_NAME);
-        (p.clone(), Box::new(DirSink::create(&p)?))
+        ROOT_NAME.to_string()
+    };
+    let release = opts.out.join(&release_name);
+    let mut sink: Box<dyn Sink> = if opts.zip {
+        Box::new(ZipSink::create(
+            &staged.path().join(&release_name),
+            ROOT_NAME,
+        )?)
+    } else {
+        Box::new(DirSink::create(&staged.path().join(&release_name))?)
     };
 
     for split in Split::ALL {
@@ -462,6 +477,9 @@ pub fn generate_with_progress(
     let mut behind_camera = Vec::new();
     const CHUNK: usize = 256;
     for (c, chunk) in plan.heads.chunks(CHUNK).enumerate() {
+        if crate::output::interrupted() {
+            return Err(crate::output::interrupted_error(&opts.out));
+        }
         let made: Vec<Result<Made>> = chunk
             .par_iter()
             .enumerate()
@@ -530,8 +548,15 @@ pub fn generate_with_progress(
         perturbed,
         behind_camera,
     };
+    write_manifest(&staged.path().join(MANIFEST_NAME), &manifest)?;
+    if crate::output::interrupted() {
+        return Err(crate::output::interrupted_error(&opts.out));
+    }
+    if opts.out.exists() {
+        clear_previous(&opts.out)?;
+    }
+    staged.finish()?;
     let manifest_path = opts.out.join(MANIFEST_NAME);
-    write_manifest(&manifest_path, &manifest)?;
     Ok(SynthSummary {
         release,
         manifest: manifest_path,
