@@ -32,12 +32,72 @@ pub fn dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
         .map_err(|e| e.to_string())
 }
 
+/// The decode budget shared by every thread: bytes reserved by decodes in flight.
+static IN_FLIGHT: std::sync::Mutex<u64> = std::sync::Mutex::new(0);
+static RELEASED: std::sync::Condvar = std::sync::Condvar::new();
+
+/// A share of the decode budget ([`Limits::max_decode_bytes`]), held while an
+/// image is decoded and returned when dropped.
+#[derive(Debug)]
+pub struct DecodePermit {
+    bytes: u64,
+}
+
+/// Waits until `bytes` fit in the decode budget of `budget` bytes beside the
+/// decodes already in flight, and reserves them. A request larger than the
+/// whole budget waits until nothing else is in flight, then runs alone, so
+/// every image can still be decoded and memory never exceeds the larger of
+/// the budget and the largest single image.
+pub fn reserve_decode(bytes: u64, budget: u64) -> DecodePermit {
+    let mut used = IN_FLIGHT.lock().unwrap_or_else(|p| p.into_inner());
+    while *used > 0 && used.saturating_add(bytes) > budget {
+        used = RELEASED.wait(used).unwrap_or_else(|p| p.into_inner());
+    }
+    *used = used.saturating_add(bytes);
+    DecodePermit { bytes }
+}
+
+impl Drop for DecodePermit {
+    fn drop(&mut self) {
+        let mut used = IN_FLIGHT.lock().unwrap_or_else(|p| p.into_inner());
+        *used = used.saturating_sub(self.bytes);
+        RELEASED.notify_all();
+    }
+}
+
+/// The bytes decoding a `width`×`height` image is estimated to hold at its
+/// peak, from the header: a JPEG decoded to luma keeps its component planes
+/// and output (4 bytes a pixel); any other format up to 8 bytes a pixel
+/// decoded (16-bit RGBA), its 8-bit RGB copy and the luma plane (12).
+pub fn decode_cost(format: Option<image::ImageFormat>, width: u32, height: u32) -> u64 {
+    let pixels = u64::from(width) * u64::from(height);
+    let per_pixel = if format == Some(image::ImageFormat::Jpeg) {
+        4
+    } else {
+        12
+    };
+    pixels.saturating_mul(per_pixel)
+}
+
 /// Decodes an image held in memory, bounded by `limits`: the width and height
 /// are read from the header first and checked with
 /// [`Limits::check_image_pixels`], and the decoder itself is capped at those
 /// dimensions and at 8 bytes per allowed pixel, so a header that lies cannot
 /// make it allocate more. The format is taken from the bytes, not the name.
+///
+/// The decode waits for its share of the decode budget
+/// ([`Limits::max_decode_bytes`], see [`reserve_decode`]), so threads decoding
+/// large images at once cannot together exceed it.
 pub fn decode(path: &str, bytes: &[u8], limits: &Limits) -> Result<image::DynamicImage> {
+    decode_budgeted(path, bytes, limits, true)
+}
+
+fn decode_budgeted(
+    path: &str,
+    bytes: &[u8],
+    limits: &Limits,
+    budgeted: bool,
+) -> Result<image::DynamicImage> {
     let err = |e: &dyn std::fmt::Display| Error::Image {
         path: path.to_string(),
         message: e.to_string(),
@@ -60,6 +120,12 @@ pub fn decode(path: &str, bytes: &[u8], limits: &Limits) -> Result<image::Dynami
         ));
     }
     r.limits(bounds);
+    let _permit = budgeted.then(|| {
+        reserve_decode(
+            decode_cost(r.format(), width, height),
+            limits.max_decode_bytes,
+        )
+    });
     r.decode().map_err(|e| err(&e))
 }
 
@@ -84,11 +150,20 @@ pub fn decode_luma_strict(
     bytes: &[u8],
     limits: &Limits,
 ) -> std::result::Result<image::GrayImage, String> {
-    if image::guess_format(bytes).ok() == Some(image::ImageFormat::Jpeg) {
+    let format = image::guess_format(bytes).ok();
+    let (w, h) = dimensions(bytes)?;
+    limits.check_image_pixels(path, w, h).map_err(|e| match e {
+        Error::Image { message, .. } => message,
+        e => e.to_string(),
+    })?;
+    // Held until the luma plane is made: the decoded image and its copies
+    // count against the budget shared by every thread.
+    let _permit = reserve_decode(decode_cost(format, w, h), limits.max_decode_bytes);
+    if format == Some(image::ImageFormat::Jpeg) {
         return jpeg_strict_decode(bytes);
     }
-    match decode(path, bytes, limits) {
-        Ok(img) => Ok(luma_601(&img.to_rgb8())),
+    match decode_budgeted(path, bytes, limits, false) {
+        Ok(img) => Ok(luma_601(&img.into_rgb8())),
         Err(Error::Image { message, .. }) => Err(message),
         Err(e) => Err(e.to_string()),
     }

@@ -8,6 +8,7 @@
 //! | [`Limits::max_csv_rows`] | 10,000,000 | `--max-csv-rows` | `metadata::parse_metadata_bounded` (the header as a whole is bounded by `--max-csv-field`) |
 //! | [`Limits::max_entries`] | 2,000,000 | `--max-entries` | `source` (zip central directory, directory walk) |
 //! | [`Limits::max_zip_ratio`] | 200 | `--max-zip-ratio` | `source` (a zip's entries may declare at most this many times their compressed bytes, + 1 GiB, in all) |
+//! | [`Limits::max_decode_bytes`] | 512 MiB | `--max-decode-bytes` | [`crate::image_io`] (bytes being decoded by all threads at once; an image estimated larger decodes alone) |
 //! | [`Limits::max_inner_zip_bytes`] | 2 GiB | `--max-inner-zip-bytes` | `source` (a compressed release zip inside the downloaded zip, inflated into memory; a stored one is read in place) |
 //!
 //! See `docs/robustness.md` for what each hostile input gets.
@@ -37,6 +38,10 @@ pub struct Limits {
     pub max_zip_ratio: u64,
     /// The most rows in one metadata CSV.
     pub max_csv_rows: usize,
+    /// The most bytes of decoded pixels (and decoder buffers, estimated from
+    /// each image's header) in memory at once across all threads; an image
+    /// estimated larger than this decodes alone.
+    pub max_decode_bytes: u64,
 }
 
 impl Default for Limits {
@@ -49,6 +54,7 @@ impl Default for Limits {
             max_inner_zip_bytes: 2 * 1024 * 1024 * 1024,
             max_zip_ratio: 200,
             max_csv_rows: crate::metadata::DEFAULT_MAX_ROWS,
+            max_decode_bytes: 512 * 1024 * 1024,
         }
     }
 }

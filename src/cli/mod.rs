@@ -163,6 +163,10 @@ pub struct ReleaseArgs {
     /// The most rows in one metadata CSV.
     #[arg(long, value_name = "N")]
     pub max_csv_rows: Option<usize>,
+    /// The most bytes of pixels being decoded at once, across all threads (an
+    /// image larger than this decodes alone).
+    #[arg(long, value_name = "BYTES")]
+    pub max_decode_bytes: Option<u64>,
 }
 
 fn parse_order(s: &str) -> Result<[Axis; 3]> {
@@ -262,6 +266,9 @@ impl ReleaseArgs {
         }
         if let Some(v) = self.max_csv_rows {
             limits.max_csv_rows = v;
+        }
+        if let Some(v) = self.max_decode_bytes {
+            limits.max_decode_bytes = v;
         }
         limits
     }
