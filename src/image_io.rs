@@ -179,14 +179,33 @@ pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, String> {
     use zune_core::bytestream::ZCursor;
     use zune_core::colorspace::ColorSpace;
     use zune_core::options::DecoderOptions;
-    let opts = DecoderOptions::default()
-        .set_strict_mode(true)
-        .jpeg_set_out_colorspace(ColorSpace::Luma);
-    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), opts);
+    let strict = DecoderOptions::default().set_strict_mode(true);
+    let mut dec = zune_jpeg::JpegDecoder::new_with_options(
+        ZCursor::new(bytes),
+        strict.jpeg_set_out_colorspace(ColorSpace::Luma),
+    );
+    dec.decode_headers().map_err(|e| format!("{e:?}"))?;
+    // The decoder maps CMYK and YCCK (Adobe) only to RGB: such a JPEG is
+    // converted to RGB, as every other command reads it, then to BT.601 luma.
+    let four_channel = matches!(
+        dec.input_colorspace(),
+        Some(ColorSpace::CMYK | ColorSpace::YCCK)
+    );
+    if four_channel {
+        dec = zune_jpeg::JpegDecoder::new_with_options(
+            ZCursor::new(bytes),
+            strict.jpeg_set_out_colorspace(ColorSpace::RGB),
+        );
+    }
     let pixels = dec.decode().map_err(|e| format!("{e:?}"))?;
     let (w, h) = dec.dimensions().ok_or("no dimensions after decoding")?;
     let w = u32::try_from(w).map_err(|_| "width too large")?;
     let h = u32::try_from(h).map_err(|_| "height too large")?;
+    if four_channel {
+        let rgb = image::RgbImage::from_raw(w, h, pixels)
+            .ok_or_else(|| "decoded buffer has the wrong size".to_string())?;
+        return Ok(luma_601(&rgb));
+    }
     image::GrayImage::from_raw(w, h, pixels)
         .ok_or_else(|| "decoded buffer has the wrong size".to_string())
 }
@@ -306,6 +325,23 @@ mod tests {
         let mut out = Cursor::new(Vec::new());
         img.write_to(&mut out, format).unwrap();
         out.into_inner()
+    }
+
+    const CMYK: &[u8] = include_bytes!("../fixtures/hostile/cmyk.jpg");
+
+    #[test]
+    fn a_cmyk_jpeg_decodes_converted() {
+        let rgb = decode("cmyk.jpg", CMYK, &Limits::default())
+            .unwrap()
+            .to_rgb8();
+        assert_eq!(rgb.dimensions(), (64, 48));
+        let luma = decode_luma_strict("cmyk.jpg", CMYK, &Limits::default()).unwrap();
+        assert_eq!(luma.dimensions(), (64, 48));
+        // Adobe CMYK is stored inverted: block (0, 0) holds C 0, M 0, Y 40, K 30.
+        assert_eq!(rgb.get_pixel(0, 0).0, [225, 225, 190]);
+        assert_eq!(rgb.get_pixel(63, 47).0, [27, 49, 190]);
+        // The strict luma is the luma of the RGB every other command reads.
+        assert_eq!(luma, luma_601(&rgb));
     }
 
     #[test]

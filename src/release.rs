@@ -677,7 +677,8 @@ impl Release {
     /// The pixel size of an image, from its header only.
     pub fn image_size(&self, split: Split, image: &str) -> Result<(u32, u32)> {
         let rel = self.image_path(split, image);
-        let mut max = 16 * 1024;
+        let limit = self.options.limits.max_entry_bytes;
+        let mut max = (16 * 1024).min(limit);
         loop {
             let bytes = self.read_prefix(&rel, max)?;
             match crate::image_io::dimensions(&bytes) {
@@ -688,13 +689,18 @@ impl Release {
                         message: e,
                     })
                 }
-                Err(_) => max *= 8,
-            }
-            if max > self.options.limits.max_entry_bytes {
-                return Err(Error::Image {
-                    path: self.display(&rel),
-                    message: "no image header found".into(),
-                });
+                // The last step reads up to the entry bound itself, as every
+                // command that reads the whole file does, so a header after
+                // megabytes of metadata segments is found by all of them.
+                Err(_) if max >= limit => {
+                    return Err(Error::Image {
+                        path: self.display(&rel),
+                        message: format!(
+                            "no image header found in the first {limit} bytes (raise the limit with --max-entry-bytes)"
+                        ),
+                    });
+                }
+                Err(_) => max = max.saturating_mul(8).min(limit),
             }
         }
     }

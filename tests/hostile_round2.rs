@@ -177,3 +177,160 @@ fn deep_verify_memory_does_not_grow_with_threads() {
         one.peak_rss_kib
     );
 }
+
+const PROFILE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mini/expected.json");
+const BOY: &str = "Boy_at_Rajshahi_(2010)_0.jpg";
+
+/// Runs every command that reads images on `release` (bounded by the
+/// harness: address space, 60 s), writing into `out`, and returns what each
+/// answered: its exit code and its report (outputs read back as bytes).
+fn image_answers(release: &Path, out: &Path) -> Vec<(String, Option<i32>, Vec<u8>)> {
+    std::fs::create_dir_all(out).unwrap();
+    let r = release.to_str().unwrap();
+    let o = |name: &str| out.join(name).display().to_string();
+    let runs: Vec<(&str, Vec<String>, Option<String>)> = vec![
+        (
+            "verify",
+            args(&["verify", r, "--expect", PROFILE, "--format", "json"]),
+            None,
+        ),
+        (
+            "verify --deep",
+            args(&[
+                "verify", r, "--deep", "--expect", PROFILE, "--format", "json",
+            ]),
+            None,
+        ),
+        (
+            "show",
+            args(&["show", r, BOY, "--out", &o("show.png")]),
+            Some(o("show.png")),
+        ),
+        ("stats", args(&["stats", r, "--format", "json"]), None),
+        (
+            "export table",
+            args(&["export", r, "--to", "table", "--out", &o("table"), "-q"]),
+            Some(o("table/labels.csv")),
+        ),
+        (
+            "export fsanet-npz",
+            args(&[
+                "export",
+                r,
+                "--to",
+                "fsanet-npz",
+                "--out",
+                &o("fsanet"),
+                "-q",
+            ]),
+            Some(o("fsanet/train.npz")),
+        ),
+    ];
+    runs.into_iter()
+        .map(|(name, a, file)| {
+            let run = run_cli(&a, out);
+            run.assert_sane(&[0, 1, 2]);
+            let answer = match file {
+                Some(f) => std::fs::read(&f).unwrap_or_default(),
+                None => run.stdout.into_bytes(),
+            };
+            (name.to_string(), run.code, answer)
+        })
+        .collect()
+}
+
+#[test]
+fn a_jpeg_with_a_100_mb_app_segment_gets_the_same_answer_from_every_command() {
+    // A JPEG segment's length field has 16 bits, so "a 100 MB APP segment" is
+    // a run of 1,600 APP1 segments of 64 KiB each (as a huge XMP or ICC
+    // extension is stored) after the start-of-image marker: 105 MB of
+    // metadata before the frame header.
+    let d = tempfile::tempdir().unwrap();
+    let clean = mini_copy(&d.path().join("clean"));
+    let padded = mini_copy(&d.path().join("padded"));
+    let img = padded.join("train/images_train").join(BOY);
+    let bytes = std::fs::read(&img).unwrap();
+    let mut app = Vec::with_capacity(1600 * 65537 + bytes.len());
+    app.extend(&bytes[..2]);
+    let body = vec![b'x'; 65533];
+    for _ in 0..1600 {
+        app.extend([0xFF, 0xE1, 0xFF, 0xFF]);
+        app.extend(&body);
+    }
+    app.extend(&bytes[2..]);
+    assert!(app.len() > 100_000_000);
+    std::fs::write(&img, &app).unwrap();
+    drop(app);
+    let want = image_answers(&clean, &d.path().join("out-clean"));
+    let got = image_answers(&padded, &d.path().join("out-padded"));
+    for ((name, want_code, want_out), (_, got_code, got_out)) in want.iter().zip(&got) {
+        assert_eq!(want_code, &Some(0), "{name} on the clean copy");
+        let strip = |b: &[u8]| {
+            // Reports name the release folder; compare without it.
+            String::from_utf8_lossy(b)
+                .replace(clean.to_str().unwrap(), "REL")
+                .replace(padded.to_str().unwrap(), "REL")
+                .into_bytes()
+        };
+        assert_eq!(got_code, want_code, "{name}");
+        assert!(
+            strip(got_out) == strip(want_out),
+            "{name}: the padded JPEG got another answer\n{}",
+            String::from_utf8_lossy(got_out)
+                .chars()
+                .take(3000)
+                .collect::<String>()
+        );
+    }
+}
+
+/// The status of check `id` in a verify JSON report.
+fn check_status(json: &str, id: &str) -> String {
+    let v: serde_json::Value = serde_json::from_str(json).unwrap();
+    v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == id)
+        .map(|c| c["status"].as_str().unwrap().to_string())
+        .unwrap_or_else(|| panic!("no check {id} in {json}"))
+}
+
+#[test]
+fn a_cmyk_jpeg_decodes_under_verify_deep() {
+    // fixtures/hostile/cmyk.jpg (made by make_cmyk_jpeg.py there): four
+    // components and an Adobe APP14 marker. The strict luma decoder has no
+    // CMYK→luma mapping ("Unimplemented colorspace mapping from CMYK to
+    // Luma" failed images.decode); it is now converted to RGB first.
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let cmyk = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/hostile/cmyk.jpg");
+    std::fs::copy(&cmyk, root.join("train/images_train").join(BOY)).unwrap();
+    let r = root.to_str().unwrap();
+    let deep = run_cli(
+        &args(&[
+            "verify", r, "--deep", "--expect", PROFILE, "--format", "json",
+        ]),
+        d.path(),
+    );
+    deep.assert_sane(&[0, 1]);
+    assert_eq!(
+        check_status(&deep.stdout, "images.decode"),
+        "pass",
+        "{}",
+        deep.stdout
+    );
+    assert!(!deep.stdout.contains("colorspace"), "{}", deep.stdout);
+    // show reads it too (through the image crate, which converts CMYK to RGB).
+    let show = run_cli(
+        &args(&[
+            "show",
+            r,
+            BOY,
+            "--out",
+            d.path().join("s.png").to_str().unwrap(),
+        ]),
+        d.path(),
+    );
+    show.assert_sane(&[0]);
+}
