@@ -274,6 +274,12 @@ impl StagedDir {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => PathBuf::from("."),
         };
+        if std::fs::metadata(&parent).is_ok_and(|m| !m.is_dir()) {
+            return Err(Error::Output {
+                path: out.display().to_string(),
+                message: "its parent is not a folder".into(),
+            });
+        }
         std::fs::create_dir_all(&parent).map_err(|e| Error::io(out.display(), e))?;
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
         let tmp = parent.join(format!(".{name}.{tag}-{}-{n}.tmp", std::process::id()));

@@ -334,3 +334,254 @@ fn a_cmyk_jpeg_decodes_under_verify_deep() {
     );
     show.assert_sane(&[0]);
 }
+
+#[test]
+fn files_named_by_flags_are_read_with_a_bound() {
+    // /dev/zero (which reports size 0 and never ends) and a FIFO (whose open
+    // blocks until a writer comes) in place of each file a flag names: an
+    // error naming the path and the flag, in well under a second, never 256 MiB
+    // read or a hang.
+    let d = tempfile::tempdir().unwrap();
+    let fifo = d.path().join("fifo.json");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let r = mini();
+    let r = r.to_str().unwrap();
+    let preds = predictions().to_str().unwrap();
+    for bad in ["/dev/zero", fifo.to_str().unwrap()] {
+        let cases: Vec<(&str, Vec<String>)> = vec![
+            ("--expect", args(&["verify", r, "--expect", bad])),
+            ("--schema", args(&["stats", r, "--schema", bad])),
+            ("--manifest", args(&["verify", r, "--manifest", bad])),
+            ("--model", args(&["rederive", r, "--model", bad])),
+            ("--labels", args(&["eval", "--labels", bad, preds])),
+            ("predictions", args(&["eval", r, bad])),
+        ];
+        for (flag, a) in cases {
+            let run = run_cli(&a, d.path());
+            run.assert_sane(&[2]);
+            assert!(run.elapsed < Duration::from_secs(10), "{}", run.line);
+            let what = if bad == "/dev/zero" {
+                "a device, not a regular file (not read)"
+            } else {
+                "a FIFO (named pipe), not a regular file (not read)"
+            };
+            assert!(
+                run.stderr.contains(&format!("{bad}: {what}")),
+                "{}: {}",
+                run.line,
+                run.stderr
+            );
+            if flag.starts_with("--") {
+                assert!(run.stderr.contains(flag), "{}: {}", run.line, run.stderr);
+            }
+            assert_eq!(run.stderr.lines().count(), 1, "{}", run.stderr);
+        }
+    }
+}
+
+#[test]
+fn io_errors_name_the_path_once_and_the_os_error_once() {
+    let d = tempfile::tempdir().unwrap();
+    let r = mini();
+    let r = r.to_str().unwrap();
+    let file = d.path().join("a-file");
+    std::fs::write(&file, b"x").unwrap();
+    let under_file = file.join("figs");
+    let cases: Vec<(Vec<String>, String, &str)> = vec![
+        (
+            args(&["verify", r, "-o", "/nonexistent/dir/x.json"]),
+            "/nonexistent/dir/x.json".into(),
+            "No such file or directory (os error 2)",
+        ),
+        (
+            args(&["stats", r, "--plot", under_file.to_str().unwrap()]),
+            under_file.display().to_string(),
+            "its parent is not a folder",
+        ),
+        (
+            args(&["verify", r, "--expect", "/nonexistent/profile.json"]),
+            "/nonexistent/profile.json".into(),
+            "No such file or directory (os error 2)",
+        ),
+    ];
+    for (a, path, os) in cases {
+        let run = run_cli(&a, d.path());
+        run.assert_sane(&[2]);
+        let err = run.stderr.trim_end();
+        assert!(
+            err.starts_with(&format!("bengal-hp: error: {path}: {os}")),
+            "{err}"
+        );
+        assert_eq!(err.matches(path.as_str()).count(), 1, "{err}");
+        assert!(err.matches("os error").count() <= 1, "{err}");
+        let base = d.path().to_str().unwrap();
+        assert!(
+            !err.replace(base, "DIR").contains(".tmp"),
+            "names a temporary file: {err}"
+        );
+    }
+    assert_eq!(
+        std::fs::read_dir(d.path()).unwrap().count(),
+        1,
+        "nothing left behind"
+    );
+}
+
+/// Entries of `dir` whose names start with `.` (temporary folders).
+fn hidden(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect()
+}
+
+#[test]
+fn synth_interrupted_by_sigint_leaves_no_out_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    let mut child = Command::new(bin())
+        .args([
+            "synth",
+            "--out",
+            out.to_str().unwrap(),
+            "--scale",
+            "4000",
+            "-q",
+        ])
+        .env("RAYON_NUM_THREADS", "2")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until it has written some heads into its temporary folder.
+    let start = Instant::now();
+    let written = |dir: &Path| {
+        walkdir::WalkDir::new(dir)
+            .into_iter()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_type().is_file())
+            .count()
+    };
+    loop {
+        let tmp = hidden(d.path());
+        if tmp.len() == 1 && written(&d.path().join(&tmp[0])) > 20 {
+            break;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "synth ended before it was interrupted"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "synth wrote nothing"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(!out.exists(), "--out appears only when complete");
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let waited = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if waited.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("synth did not stop after SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("interrupted; nothing was written"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "no --out folder after SIGINT");
+    assert_eq!(
+        hidden(d.path()),
+        Vec::<String>::new(),
+        "no temporary folder left"
+    );
+}
+
+#[test]
+fn synth_and_plots_leave_no_temporary_folder_after_an_error() {
+    let d = tempfile::tempdir().unwrap();
+    // A file-size limit (the shell's `ulimit -f`, in 512-byte blocks, with
+    // SIGXFSZ ignored) makes the zip's writes fail with EFBIG part-way, as a
+    // full disk would.
+    let out = d.path().join("out");
+    let status = Command::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 400 && exec \"$0\" \"$@\"")
+        .arg(bin())
+        .args([
+            "synth",
+            "--out",
+            out.to_str().unwrap(),
+            "--scale",
+            "mini",
+            "--zip",
+        ])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&status.stderr);
+    assert_eq!(status.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("File too large"), "{stderr}");
+    assert!(!out.exists(), "no --out folder after a failed write");
+    assert_eq!(
+        hidden(d.path()),
+        Vec::<String>::new(),
+        "no temporary folder left"
+    );
+    // --plot into a folder already holding one of the figures: refused before
+    // anything is moved in; the folder keeps exactly what it held.
+    let figs = d.path().join("figs");
+    let r = mini();
+    let first = run_cli(
+        &args(&[
+            "stats",
+            r.to_str().unwrap(),
+            "--plot",
+            figs.to_str().unwrap(),
+            "-q",
+        ]),
+        d.path(),
+    );
+    first.assert_sane(&[0]);
+    let before = files_of(&figs);
+    assert!(before.len() >= 2, "{before:?}");
+    let name = before.keys().next().unwrap().clone();
+    for f in before.keys().skip(1) {
+        std::fs::remove_file(figs.join(f)).unwrap();
+    }
+    let again = run_cli(
+        &args(&[
+            "stats",
+            r.to_str().unwrap(),
+            "--plot",
+            figs.to_str().unwrap(),
+            "-q",
+        ]),
+        d.path(),
+    );
+    again.assert_sane(&[2]);
+    assert!(
+        again.stderr.contains("exists; not overwritten"),
+        "{}",
+        again.stderr
+    );
+    assert_eq!(files_of(&figs).keys().collect::<Vec<_>>(), vec![&name]);
+    assert_eq!(
+        hidden(d.path()),
+        Vec::<String>::new(),
+        "no temporary folder left"
+    );
+}
