@@ -172,7 +172,7 @@ fn sources(r: &Release) -> Result<BTreeMap<String, SourceRecord>> {
     let mut m = BTreeMap::new();
     for split in Split::ALL {
         for rec in r.metadata(split)?.records {
-            m.insert(rec.file.clone(), rec);
+            m.insert(rec.file().to_string(), rec);
         }
     }
     Ok(m)
@@ -334,18 +334,18 @@ pub fn diff(old: &Release, new: &Release, opts: &DiffOptions) -> Result<DiffRepo
                 .push(format!("{file}: {} → {}", o.split, n.split));
         }
         for (field, a, b) in [
-            ("uploader", &o.uploader, &n.uploader),
-            ("license", &o.license, &n.license),
-            ("artist", &o.artist, &n.artist),
-            ("upload_date", &o.upload_date, &n.upload_date),
-            ("capture_date", &o.capture_date, &n.capture_date),
+            ("uploader", o.uploader(), n.uploader()),
+            ("license", o.license(), n.license()),
+            ("artist", o.artist(), n.artist()),
+            ("upload_date", o.upload_date(), n.upload_date()),
+            ("capture_date", o.capture_date(), n.capture_date()),
         ] {
             if a != b {
                 fields.push(FieldChange {
                     file: file.clone(),
                     field: field.into(),
-                    old: a.clone(),
-                    new: b.clone(),
+                    old: a.map(str::to_string),
+                    new: b.map(str::to_string),
                 });
             }
         }

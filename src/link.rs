@@ -7,7 +7,7 @@ use std::collections::HashMap;
 
 use serde::Serialize;
 
-use crate::metadata::SourceRecord;
+use crate::metadata::{SourceRecord, SourceRow};
 use crate::names::stem;
 use crate::sample::Split;
 
@@ -36,24 +36,56 @@ pub enum Link {
     Ambiguous,
 }
 
-/// A lookup from head-image names to source rows of both splits.
+/// The rows one key names: almost always one, kept inline.
+#[derive(Debug, Clone)]
+enum Rows {
+    One(Split, u32),
+    Many(Vec<(Split, u32)>),
+}
+
+/// A lookup from head-image names to source rows of both splits. Kept compact
+/// (a boxed key and an inline row per source file), since a CSV may hold
+/// millions of rows.
 #[derive(Debug, Default)]
 pub struct Linker {
-    by_key: HashMap<String, Vec<(Split, usize)>>,
+    by_key: HashMap<Box<str>, Rows>,
 }
 
 impl Linker {
     /// Indexes the source rows of both splits.
     pub fn new(train: &[SourceRecord], test: &[SourceRecord]) -> Self {
-        let mut by_key: HashMap<String, Vec<(Split, usize)>> = HashMap::new();
-        for (split, recs) in [(Split::Train, train), (Split::Test, test)] {
-            for (i, r) in recs.iter().enumerate() {
-                by_key
-                    .entry(link_key(stem(&r.file)))
-                    .or_default()
-                    .push((split, i));
+        Self::from_files(
+            train.iter().map(SourceRecord::file),
+            test.iter().map(SourceRecord::file),
+        )
+    }
+
+    /// Indexes source file names of both splits, in row order.
+    pub fn from_files<'s>(
+        train: impl Iterator<Item = &'s str>,
+        test: impl Iterator<Item = &'s str>,
+    ) -> Self {
+        let mut by_key: HashMap<Box<str>, Rows> = HashMap::new();
+        let both = train
+            .enumerate()
+            .map(|(i, f)| (Split::Train, i, f))
+            .chain(test.enumerate().map(|(i, f)| (Split::Test, i, f)));
+        for (split, i, file) in both {
+            // Row indices past u32 cannot occur: rows are bounded far below.
+            let i = u32::try_from(i).unwrap_or(u32::MAX);
+            let key = link_key(stem(file)).into_boxed_str();
+            match by_key.get_mut(&key) {
+                None => {
+                    by_key.insert(key, Rows::One(split, i));
+                }
+                Some(Rows::One(s0, i0)) => {
+                    let first = (*s0, *i0);
+                    by_key.insert(key, Rows::Many(vec![first, (split, i)]));
+                }
+                Some(Rows::Many(v)) => v.push((split, i)),
             }
         }
+        by_key.shrink_to_fit();
         Self { by_key }
     }
 
@@ -67,14 +99,20 @@ impl Linker {
             }
         }
         for c in candidates {
-            match self.by_key.get(c).map(Vec::as_slice) {
-                Some([(split, index)]) => {
+            match self.by_key.get(c) {
+                Some(Rows::One(split, index)) => {
                     return Link::Linked {
                         split: *split,
-                        index: *index,
+                        index: *index as usize,
                     }
                 }
-                Some([_, _, ..]) => return Link::Ambiguous,
+                Some(Rows::Many(v)) if v.len() > 1 => return Link::Ambiguous,
+                Some(Rows::Many(v)) if v.len() == 1 => {
+                    return Link::Linked {
+                        split: v[0].0,
+                        index: v[0].1 as usize,
+                    }
+                }
                 _ => {}
             }
         }
@@ -89,6 +127,8 @@ impl Linker {
 pub struct SourceIndex<'a> {
     records: [Vec<&'a SourceRecord>; 2],
     linker: Linker,
+    /// The rows as owned strings, made on the first [`SourceIndex::source_of`].
+    rows: std::sync::OnceLock<[Vec<SourceRow>; 2]>,
 }
 
 impl<'a> SourceIndex<'a> {
@@ -98,22 +138,39 @@ impl<'a> SourceIndex<'a> {
             let mut seen = std::collections::HashSet::new();
             recs[i]
                 .iter()
-                .filter(|r| seen.insert(r.file.as_str()))
+                .filter(|r| seen.insert(r.file()))
                 .collect::<Vec<_>>()
         });
-        let owned =
-            |i: usize| -> Vec<SourceRecord> { records[i].iter().map(|r| (*r).clone()).collect() };
-        let linker = Linker::new(&owned(0), &owned(1));
-        Self { records, linker }
+        let linker = Linker::from_files(
+            records[0].iter().map(|r| r.file()),
+            records[1].iter().map(|r| r.file()),
+        );
+        Self {
+            records,
+            linker,
+            rows: std::sync::OnceLock::new(),
+        }
     }
 
     /// The metadata row a head image links to, when exactly one matches.
-    pub fn source_of(&self, image: &str) -> Option<&'a SourceRecord> {
+    pub fn record_of(&self, image: &str) -> Option<&'a SourceRecord> {
         match self.linker.link(image) {
             Link::Linked { split, index } => {
                 let i = usize::from(split == Split::Test);
                 self.records[i].get(index).copied()
             }
+            Link::Unlinked | Link::Ambiguous => None,
+        }
+    }
+
+    /// [`SourceIndex::record_of`] with the row's fields as owned strings (the
+    /// rows are converted once, on the first call).
+    pub fn source_of(&self, image: &str) -> Option<&SourceRow> {
+        let rows = self
+            .rows
+            .get_or_init(|| [0, 1].map(|i| self.records[i].iter().map(|r| r.to_row()).collect()));
+        match self.linker.link(image) {
+            Link::Linked { split, index } => rows[usize::from(split == Split::Test)].get(index),
             Link::Unlinked | Link::Ambiguous => None,
         }
     }
@@ -124,16 +181,7 @@ mod tests {
     use super::*;
 
     fn rec(split: Split, file: &str) -> SourceRecord {
-        SourceRecord {
-            split,
-            line: 2,
-            file: file.into(),
-            uploader: None,
-            license: None,
-            artist: None,
-            upload_date: None,
-            capture_date: None,
-        }
+        SourceRecord::new(split, 2, file, None, None, None, None, None).unwrap()
     }
 
     #[test]

@@ -325,9 +325,25 @@ pub fn detect_columns(path: &str, header: &[String], ov: &ColumnOverrides) -> Re
     Ok(map)
 }
 
-/// One source-image row.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// One source-image row, kept compact: its six text fields share one buffer
+/// (a million rows cost about 140 bytes each, not the 350 of six `String`s).
+/// A field that was absent or empty reads as `None`.
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SourceRecord {
+    /// The split whose CSV holds it.
+    pub split: Split,
+    /// 1-based line of the row's start in the CSV.
+    pub line: u64,
+    /// file, uploader, license, artist, upload date and capture date, one after another.
+    text: Box<str>,
+    /// Where each field but the last ends in `text`.
+    ends: [u32; 5],
+}
+
+/// The fields of a [`SourceRecord`] as owned strings: what the row holds,
+/// for callers that keep or serialise a few rows (see [`SourceRecord::to_row`]).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct SourceRow {
     /// The split whose CSV holds it.
     pub split: Split,
     /// 1-based line of the row's start in the CSV.
@@ -347,12 +363,106 @@ pub struct SourceRecord {
 }
 
 impl SourceRecord {
+    /// A row from its fields (`None` and `Some("")` are the same: no value).
+    /// Fails only when the fields together exceed 4 GiB.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        split: Split,
+        line: u64,
+        file: &str,
+        uploader: Option<&str>,
+        license: Option<&str>,
+        artist: Option<&str>,
+        upload_date: Option<&str>,
+        capture_date: Option<&str>,
+    ) -> Option<Self> {
+        let fields = [
+            Some(file),
+            uploader,
+            license,
+            artist,
+            upload_date,
+            capture_date,
+        ];
+        let len: usize = fields.iter().map(|f| f.map_or(0, str::len)).sum();
+        u32::try_from(len).ok()?;
+        let mut text = String::with_capacity(len);
+        let mut ends = [0u32; 5];
+        for (i, f) in fields.iter().enumerate() {
+            text.push_str(f.unwrap_or(""));
+            if i < 5 {
+                ends[i] = text.len() as u32;
+            }
+        }
+        Some(Self {
+            split,
+            line,
+            text: text.into_boxed_str(),
+            ends,
+        })
+    }
+
+    fn field(&self, i: usize) -> &str {
+        let start = if i == 0 { 0 } else { self.ends[i - 1] as usize };
+        let end = self.ends.get(i).map_or(self.text.len(), |&e| e as usize);
+        &self.text[start..end]
+    }
+
+    fn optional(&self, i: usize) -> Option<&str> {
+        Some(self.field(i)).filter(|s| !s.is_empty())
+    }
+
+    /// The source file name (a `File:` prefix and URL path removed).
+    pub fn file(&self) -> &str {
+        self.field(0)
+    }
+    /// The uploader, when the column exists and the cell is not empty.
+    pub fn uploader(&self) -> Option<&str> {
+        self.optional(1)
+    }
+    /// The licence text, markup removed.
+    pub fn license(&self) -> Option<&str> {
+        self.optional(2)
+    }
+    /// The attribution, markup removed.
+    pub fn artist(&self) -> Option<&str> {
+        self.optional(3)
+    }
+    /// Upload date as written.
+    pub fn upload_date(&self) -> Option<&str> {
+        self.optional(4)
+    }
+    /// Capture date as written.
+    pub fn capture_date(&self) -> Option<&str> {
+        self.optional(5)
+    }
+
+    /// The row's fields as owned strings.
+    pub fn to_row(&self) -> SourceRow {
+        let own = |s: Option<&str>| s.map(str::to_string);
+        SourceRow {
+            split: self.split,
+            line: self.line,
+            file: self.file().to_string(),
+            uploader: own(self.uploader()),
+            license: own(self.license()),
+            artist: own(self.artist()),
+            upload_date: own(self.upload_date()),
+            capture_date: own(self.capture_date()),
+        }
+    }
+
     /// The four-digit year of the capture date (or the upload date when absent), if any.
     pub fn capture_year(&self) -> Option<i32> {
-        self.capture_date
-            .as_deref()
+        self.capture_date()
             .and_then(first_year)
-            .or_else(|| self.upload_date.as_deref().and_then(first_year))
+            .or_else(|| self.upload_date().and_then(first_year))
+    }
+}
+
+impl Serialize for SourceRecord {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        self.to_row().serialize(s)
     }
 }
 
@@ -731,16 +841,20 @@ pub fn parse_metadata_bounded(
                 ));
             }
         }
-        records.push(SourceRecord {
+        let license = nonempty(&strip_markup(&nfc(cell(Field::License))));
+        let artist = nonempty(&strip_markup(&nfc(cell(Field::Artist))));
+        let record = SourceRecord::new(
             split,
             line,
-            file,
-            uploader,
-            license: nonempty(&strip_markup(&nfc(cell(Field::License)))),
-            artist: nonempty(&strip_markup(&nfc(cell(Field::Artist)))),
-            upload_date: nonempty(cell(Field::UploadDate)),
-            capture_date: nonempty(cell(Field::CaptureDate)),
-        });
+            &file,
+            uploader.as_deref(),
+            license.as_deref(),
+            artist.as_deref(),
+            nonempty(cell(Field::UploadDate)).as_deref(),
+            nonempty(cell(Field::CaptureDate)).as_deref(),
+        )
+        .ok_or_else(|| err(Some(line), "the row's fields exceed 4 GiB".into()))?;
+        records.push(record);
     }
     Ok(Metadata {
         path: path.to_string(),
@@ -767,6 +881,41 @@ mod tests {
     }
 
     #[test]
+    fn a_row_is_one_buffer_and_reads_back_its_fields() {
+        let r = SourceRecord::new(
+            Split::Test,
+            7,
+            "a.jpg",
+            Some("Rahim"),
+            None,
+            Some(""),
+            Some("2019-03-01"),
+            Some("circa 2006"),
+        )
+        .unwrap();
+        assert_eq!(r.file(), "a.jpg");
+        assert_eq!(r.uploader(), Some("Rahim"));
+        assert_eq!((r.license(), r.artist()), (None, None));
+        assert_eq!(r.upload_date(), Some("2019-03-01"));
+        assert_eq!(r.capture_date(), Some("circa 2006"));
+        assert_eq!(r.capture_year(), Some(2006));
+        let row = r.to_row();
+        assert_eq!(
+            (row.file.as_str(), row.line, row.split),
+            ("a.jpg", 7, Split::Test)
+        );
+        assert_eq!(row.artist, None);
+        // The whole row: split, line, one boxed buffer and five offsets.
+        assert!(std::mem::size_of::<SourceRecord>() <= 48);
+        assert_eq!(
+            serde_json::to_value(&r).unwrap(),
+            serde_json::to_value(&row).unwrap()
+        );
+        let empty = SourceRecord::new(Split::Train, 2, "", None, None, None, None, None).unwrap();
+        assert_eq!((empty.file(), empty.capture_date()), ("", None));
+    }
+
+    #[test]
     fn commons_api_names_and_markup() {
         let text = "\u{feff}title,user,Artist,LicenseShortName,DateTimeOriginal\r\n\
             \"File:Baul singer, Kushtia (2019).jpg\",Rahim,\"<a href=\"\"x\"\">Karim &amp; Co</a>\",CC BY-SA 4.0,2019-03-01 10:00\r\n\
@@ -776,13 +925,13 @@ mod tests {
         assert_eq!(m.columns.name(Field::Uploader), Some("user"));
         assert_eq!(m.columns.name(Field::Artist), Some("Artist"));
         assert_eq!(m.records.len(), 2);
-        assert_eq!(m.records[0].file, "Baul singer, Kushtia (2019).jpg");
-        assert_eq!(m.records[0].artist.as_deref(), Some("Karim & Co"));
+        assert_eq!(m.records[0].file(), "Baul singer, Kushtia (2019).jpg");
+        assert_eq!(m.records[0].artist(), Some("Karim & Co"));
         assert_eq!(m.records[0].capture_year(), Some(2019));
-        assert_eq!(m.records[1].file, "কুষ্টিয়া.jpg");
+        assert_eq!(m.records[1].file(), "কুষ্টিয়া.jpg");
         assert_eq!((m.records[0].line, m.records[1].line), (2, 3));
-        assert_eq!(m.records[1].artist.as_deref(), Some("multi line"));
-        assert_eq!(m.records[1].capture_date, None);
+        assert_eq!(m.records[1].artist(), Some("multi line"));
+        assert_eq!(m.records[1].capture_date(), None);
     }
 
     #[test]
@@ -814,7 +963,7 @@ mod tests {
         let m = parse("filename,user\ra.jpg,x\rb.jpg,y\r").unwrap();
         assert_eq!(m.records.len(), 2);
         assert_eq!((m.records[0].line, m.records[1].line), (2, 3));
-        assert_eq!(m.records[1].uploader.as_deref(), Some("y"));
+        assert_eq!(m.records[1].uploader(), Some("y"));
         let e = parse("filename,user\ra.jpg,x\rb.jpg\r")
             .unwrap_err()
             .to_string();
@@ -835,8 +984,8 @@ mod tests {
             100,
         )
         .unwrap();
-        assert_eq!(m.records[0].file, "Foo bar.jpg");
-        assert_eq!(m.records[0].uploader.as_deref(), Some("z"));
+        assert_eq!(m.records[0].file(), "Foo bar.jpg");
+        assert_eq!(m.records[0].uploader(), Some("z"));
         assert_eq!(file_name_of("%E0%A6%95%zz.jpg"), "ক%zz.jpg");
         assert_eq!(file_name_of("ক%"), "ক%");
     }
@@ -852,12 +1001,12 @@ mod tests {
             parse("filename;user;description\n\"a;1.jpg\";x;\"one, two\"\nb.jpg;y;3,5\n").unwrap();
         assert_eq!(m.dialect.delimiter, ';');
         assert_eq!(m.records.len(), 2);
-        assert_eq!(m.records[0].file, "a;1.jpg");
-        assert_eq!(m.records[1].uploader.as_deref(), Some("y"));
+        assert_eq!(m.records[0].file(), "a;1.jpg");
+        assert_eq!(m.records[1].uploader(), Some("y"));
         let m = parse("filename\tuser\n\"a\tb.jpg\"\tx\r\nc.jpg\t\"q\"\"r\"\r\n").unwrap();
         assert_eq!(m.dialect.delimiter, '\t');
-        assert_eq!(m.records[0].file, "a\tb.jpg");
-        assert_eq!(m.records[1].uploader.as_deref(), Some("q\"r"));
+        assert_eq!(m.records[0].file(), "a\tb.jpg");
+        assert_eq!(m.records[1].uploader(), Some("q\"r"));
         assert_eq!((m.records[0].line, m.records[1].line), (2, 3));
         // A ragged `;` row says what it was split on.
         let e = parse("filename;user\na.jpg;x\nb.jpg\n")
@@ -900,8 +1049,8 @@ mod tests {
                 Encoding::Utf16Be
             };
             assert_eq!((m.dialect.encoding, m.dialect.delimiter), (enc, '\t'));
-            assert_eq!(m.records[0].file, "কুষ্টিয়া.jpg");
-            assert_eq!(m.records[1].file, "x, y.jpg");
+            assert_eq!(m.records[0].file(), "কুষ্টিয়া.jpg");
+            assert_eq!(m.records[1].file(), "x, y.jpg");
             assert_eq!(m.records[1].line, 3);
         }
         // NUL bytes in what is not recognisably UTF-16 are an error, not column names.
@@ -929,13 +1078,13 @@ mod tests {
         let nfd = "filename,user\nCafe\u{301} \u{09b6}\u{09c7}\u{09be}\u{09ad}\u{09be}.jpg,Jose\u{301}\nb.jpg,Jos\u{e9}\n";
         let m = parse(nfd).unwrap();
         assert_eq!(
-            m.records[0].file,
+            m.records[0].file(),
             "Caf\u{e9} \u{09b6}\u{09cb}\u{09ad}\u{09be}.jpg"
         );
-        assert_eq!(m.records[0].uploader, m.records[1].uploader);
+        assert_eq!(m.records[0].uploader(), m.records[1].uploader());
         // Percent-escaped NFD too.
         let m = parse("url,user\nhttps://x/Cafe%CC%81.jpg,a\n").unwrap();
-        assert_eq!(m.records[0].file, "Caf\u{e9}.jpg");
+        assert_eq!(m.records[0].file(), "Caf\u{e9}.jpg");
     }
 
     #[test]
@@ -963,9 +1112,9 @@ mod tests {
         // An override resolves it, by exact name or by number.
         let text = b"filename,Uploader,x,uploader\na.jpg,u,1,v\n";
         let m = parse_ov(text, &[(Field::Uploader, "uploader")]).unwrap();
-        assert_eq!(m.records[0].uploader.as_deref(), Some("v"));
+        assert_eq!(m.records[0].uploader(), Some("v"));
         let m = parse_ov(text, &[(Field::Uploader, "#2")]).unwrap();
-        assert_eq!(m.records[0].uploader.as_deref(), Some("u"));
+        assert_eq!(m.records[0].uploader(), Some("u"));
         // Two columns of exactly one name: only a number resolves them.
         let text = b"filename,user,user\na.jpg,u,v\n";
         let e = parse_ov(text, &[]).unwrap_err().to_string();
@@ -978,7 +1127,7 @@ mod tests {
             .to_string();
         assert!(e.contains("all match the name \"user\""), "{e}");
         let m = parse_ov(text, &[(Field::Uploader, "#3")]).unwrap();
-        assert_eq!(m.records[0].uploader.as_deref(), Some("v"));
+        assert_eq!(m.records[0].uploader(), Some("v"));
         assert!(parse_ov(text, &[(Field::Uploader, "#4")]).is_err());
         let e = parse("filename,user,User,USER\na.jpg,u,v,w\n")
             .unwrap_err()

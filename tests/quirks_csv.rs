@@ -360,7 +360,7 @@ fn nfd_csv_matches_nfc_file_names_and_merges_uploader_forms() {
         .unwrap()
         .metadata(Split::Train)
         .unwrap();
-    assert_eq!(m.records[1].file, format!("{new}.jpg"));
+    assert_eq!(m.records[1].file(), format!("{new}.jpg"));
 }
 
 #[test]

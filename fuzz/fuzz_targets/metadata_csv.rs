@@ -31,7 +31,7 @@ fuzz_target!(|data: &[u8]| {
             }
             let linker = Linker::new(&m.records, &[]);
             for r in m.records.iter().take(8) {
-                let _ = linker.link(&format!("{}_0.jpg", r.file));
+                let _ = linker.link(&format!("{}_0.jpg", r.file()));
             }
         }
         Err(e) => {

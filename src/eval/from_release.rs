@@ -63,7 +63,9 @@ pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Ve
                 image: image.to_string(),
                 split,
                 pose,
-                uploader: index.source_of(image).and_then(|r| r.uploader.clone()),
+                uploader: index
+                    .record_of(image)
+                    .and_then(|r| r.uploader().map(str::to_string)),
             })
         })
         .collect()

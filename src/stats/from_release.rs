@@ -71,9 +71,9 @@ pub struct StatsInputs {
 fn source_record(r: &metadata::SourceRecord) -> SourceRecord {
     SourceRecord {
         split: r.split,
-        file: r.file.clone(),
-        uploader: r.uploader.clone(),
-        license: r.license.clone(),
+        file: r.file().to_string(),
+        uploader: r.uploader().map(str::to_string),
+        license: r.license().map(str::to_string),
         capture_year: r.capture_year(),
     }
 }
@@ -173,7 +173,7 @@ fn head_record(
         pose,
         image_size,
         bbox,
-        source: index.source_of(image).map(|r| r.file.clone()),
+        source: index.record_of(image).map(|r| r.file().to_string()),
     };
     (head, problems)
 }

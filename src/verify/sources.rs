@@ -172,7 +172,7 @@ fn uploader_sets(csvs: &Csvs) -> Result<[BTreeSet<String>; 2], String> {
     let set = |m: &Metadata| {
         m.records
             .iter()
-            .filter_map(|r| r.uploader.clone())
+            .filter_map(|r| r.uploader().map(str::to_string))
             .collect::<BTreeSet<_>>()
     };
     Ok([set(tr), set(te)])
@@ -192,7 +192,7 @@ pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
         .records
         .iter()
         .chain(&te.records)
-        .filter(|r| r.uploader.is_none())
+        .filter(|r| r.uploader().is_none())
         .count();
     let status = Status::from_flags(!both.is_empty(), missing > 0);
     let message = if both.is_empty() {
@@ -219,7 +219,7 @@ pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
             let n = |m: &Metadata| {
                 m.records
                     .iter()
-                    .filter(|r| r.uploader.as_deref() == Some(u.as_str()))
+                    .filter(|r| r.uploader() == Some(u.as_str()))
                     .count()
             };
             format!("{u}: {} train row(s), {} test row(s)", n(tr), n(te))
@@ -237,13 +237,15 @@ pub fn sources_disjoint(csvs: &Csvs) -> CheckResult {
     let mut sets: [BTreeMap<&str, u64>; 2] = [BTreeMap::new(), BTreeMap::new()];
     for (i, m) in [tr, te].into_iter().enumerate() {
         for r in &m.records {
-            if let Some(first) = sets[i].insert(r.file.as_str(), r.line) {
+            if let Some(first) = sets[i].insert(r.file(), r.line) {
                 dups += 1;
                 problems.push(format!(
                     "{}: {:?} on lines {first} and {}",
-                    m.path, r.file, r.line
+                    m.path,
+                    r.file(),
+                    r.line
                 ));
-                sets[i].insert(r.file.as_str(), first);
+                sets[i].insert(r.file(), first);
             }
         }
     }
@@ -298,8 +300,8 @@ pub fn greedy(csvs: &Csvs, p: &Profile) -> CheckResult {
         .unwrap_or_else(|_| unreachable!("checked by uploader_sets"));
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     for r in tr.records.iter().chain(&te.records) {
-        if let Some(u) = &r.uploader {
-            *counts.entry(u.clone()).or_default() += 1;
+        if let Some(u) = r.uploader() {
+            *counts.entry(u.to_string()).or_default() += 1;
         }
     }
     let pairs: Vec<(String, usize)> = counts.into_iter().collect();
@@ -370,7 +372,7 @@ pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
                         cross.push(format!(
                             "{}: links to {:?} in {s}.csv line {}",
                             release.image_path(split, img),
-                            r.file,
+                            r.file(),
                             r.line
                         ));
                     }
@@ -477,21 +479,27 @@ pub fn licenses(csvs: &Csvs) -> CheckResult {
         }
         for r in &m.records {
             n += 1;
-            match &r.license {
+            match r.license() {
                 None => bad.push(format!(
                     "{}:{}: {:?} has no licence",
-                    m.path, r.line, r.file
+                    m.path,
+                    r.line,
+                    r.file()
                 )),
                 Some(l) if !is_free_license(l) => bad.push(format!(
                     "{}:{}: {:?} is licensed {l:?}",
-                    m.path, r.line, r.file
+                    m.path,
+                    r.line,
+                    r.file()
                 )),
                 _ => {}
             }
-            if r.artist.is_none() {
+            if r.artist().is_none() {
                 bad.push(format!(
                     "{}:{}: {:?} has no attribution",
-                    m.path, r.line, r.file
+                    m.path,
+                    r.line,
+                    r.file()
                 ));
             }
         }
