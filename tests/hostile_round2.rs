@@ -585,3 +585,49 @@ fn synth_and_plots_leave_no_temporary_folder_after_an_error() {
         "no temporary folder left"
     );
 }
+
+#[test]
+fn csv_rows_are_kept_compact() {
+    // 200,000 metadata rows of ~100 bytes (a file, an uploader among 300,
+    // a licence, an artist, two dates): the peak RSS of `inspect` grows by
+    // what the rows cost. Six Strings a row cost ~350 bytes plus the file's
+    // own bytes (~450 a row in all); one buffer a row ~140 (~250 in all).
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let csv = root.join("train.csv");
+    let mut text = std::fs::read_to_string(&csv).unwrap();
+    let rows = 200_000;
+    let licences = ["CC BY-SA 4.0", "CC BY-SA 3.0", "CC BY 2.0", "CC0"];
+    let columns = text.lines().next().unwrap().split(',').count();
+    assert_eq!(columns, 11, "the mini header changed: {text}");
+    for i in 0..rows {
+        let u = i % 300;
+        text.push_str(&format!(
+            "Photo_{i:07}.jpg,File:Photo_{i:07}.jpg,https://u.org/{i},https://c.org/{i},User_{u},2019-0{}-11T05:45:13Z,2018-05-0{},Market,User_{u},{},People\n",
+            1 + i % 9,
+            1 + i % 9,
+            licences[i % 4]
+        ));
+    }
+    std::fs::write(&csv, &text).unwrap();
+    let bytes = text.len() as i64;
+    drop(text);
+    let small = measured(
+        &args(&["inspect", mini().to_str().unwrap(), "--format", "json"]),
+        2,
+        Duration::from_secs(60),
+    );
+    let big = measured(
+        &args(&["inspect", root.to_str().unwrap(), "--format", "json"]),
+        2,
+        Duration::from_secs(120),
+    );
+    assert_eq!(big.code, Some(0), "{}", big.stderr);
+    assert!(big.stdout.contains("200028"), "the rows were all read");
+    let per_row = (big.peak_rss_kib - small.peak_rss_kib) * 1024 / rows as i64;
+    eprintln!(
+        "CSV of {bytes} bytes, {rows} rows: peak RSS {} KiB (mini {} KiB), {per_row} bytes a row",
+        big.peak_rss_kib, small.peak_rss_kib
+    );
+    assert!(per_row < 320, "{per_row} bytes a row");
+}
