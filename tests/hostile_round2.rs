@@ -45,6 +45,8 @@ fn measured(args: &[String], threads: usize, timeout: Duration) -> Measured {
     let logs = tempfile::tempdir().unwrap();
     let out = logs.path().join("stdout");
     let err = logs.path().join("stderr");
+    // Reaped by wait4 below (for its rusage), not by Child::wait.
+    #[allow(clippy::zombie_processes)]
     let child = Command::new(bin())
         .args(args)
         .env("RAYON_NUM_THREADS", threads.to_string())
@@ -535,6 +537,17 @@ fn synth_and_plots_leave_no_temporary_folder_after_an_error() {
     let stderr = String::from_utf8_lossy(&status.stderr);
     assert_eq!(status.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("File too large"), "{stderr}");
+    // The error names the archive asked for, not the hidden temporary folder.
+    assert!(
+        stderr.contains(&format!("{}: ", out.join("Bengal-HP_RU.zip").display())),
+        "{stderr}"
+    );
+    assert!(
+        !stderr
+            .replace(d.path().to_str().unwrap(), "DIR")
+            .contains(".tmp"),
+        "{stderr}"
+    );
     assert!(!out.exists(), "no --out folder after a failed write");
     assert_eq!(
         hidden(d.path()),

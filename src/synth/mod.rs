@@ -452,10 +452,14 @@ pub fn generate_with_progress(
     let mut sink: Box<dyn Sink> = if opts.zip {
         Box::new(ZipSink::create(
             &staged.path().join(&release_name),
+            &release,
             ROOT_NAME,
         )?)
     } else {
-        Box::new(DirSink::create(&staged.path().join(&release_name))?)
+        Box::new(DirSink::create(
+            &staged.path().join(&release_name),
+            &release,
+        )?)
     };
 
     for split in Split::ALL {
@@ -548,7 +552,11 @@ pub fn generate_with_progress(
         perturbed,
         behind_camera,
     };
-    write_manifest(&staged.path().join(MANIFEST_NAME), &manifest)?;
+    write_manifest(
+        &staged.path().join(MANIFEST_NAME),
+        &opts.out.join(MANIFEST_NAME),
+        &manifest,
+    )?;
     if crate::output::interrupted() {
         return Err(crate::output::interrupted_error(&opts.out));
     }
@@ -566,11 +574,11 @@ pub fn generate_with_progress(
     })
 }
 
-fn write_manifest(path: &Path, m: &Manifest) -> Result<()> {
+fn write_manifest(path: &Path, shown: &Path, m: &Manifest) -> Result<()> {
     let mut s = serde_json::to_string_pretty(m).map_err(|e| Error::Output {
-        path: path.display().to_string(),
+        path: shown.display().to_string(),
         message: e.to_string(),
     })?;
     s.push('\n');
-    std::fs::write(path, s).map_err(|e| Error::io(path.display(), e))
+    std::fs::write(path, s).map_err(|e| Error::io(shown.display(), e))
 }

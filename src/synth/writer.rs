@@ -37,15 +37,19 @@ pub trait Sink {
 /// Writes files under a root directory.
 pub struct DirSink {
     root: PathBuf,
+    shown: PathBuf,
     bytes: u64,
 }
 
 impl DirSink {
-    /// Creates `root` (and its parents).
-    pub fn create(root: &Path) -> Result<Self> {
-        fs::create_dir_all(root).map_err(|e| Error::io(root.display(), e))?;
+    /// Creates `root` (and its parents). Errors name files under `shown`
+    /// instead: the place the release ends up in, when `root` is a temporary
+    /// folder moved there at the end.
+    pub fn create(root: &Path, shown: &Path) -> Result<Self> {
+        fs::create_dir_all(root).map_err(|e| Error::io(shown.display(), e))?;
         Ok(Self {
             root: root.to_path_buf(),
+            shown: shown.to_path_buf(),
             bytes: 0,
         })
     }
@@ -54,10 +58,11 @@ impl DirSink {
 impl Sink for DirSink {
     fn write(&mut self, rel: &str, bytes: &[u8], _kind: EntryKind) -> Result<()> {
         let path = self.root.join(rel);
+        let shown = self.shown.join(rel);
         if let Some(parent) = path.parent() {
-            fs::create_dir_all(parent).map_err(|e| Error::io(parent.display(), e))?;
+            fs::create_dir_all(parent).map_err(|e| Error::io(shown.display(), e))?;
         }
-        fs::write(&path, bytes).map_err(|e| Error::io(path.display(), e))?;
+        fs::write(&path, bytes).map_err(|e| Error::io(shown.display(), e))?;
         self.bytes += bytes.len() as u64;
         Ok(())
     }
@@ -71,17 +76,20 @@ impl Sink for DirSink {
 /// folder entries, fixed timestamps, images and npz stored and text deflated.
 pub struct ZipSink {
     path: PathBuf,
+    shown: PathBuf,
     prefix: String,
     zip: ZipWriter<BufWriter<File>>,
     dirs: std::collections::BTreeSet<String>,
 }
 
 impl ZipSink {
-    /// Creates the archive at `path`; entries go under `prefix/`.
-    pub fn create(path: &Path, prefix: &str) -> Result<Self> {
-        let file = File::create(path).map_err(|e| Error::io(path.display(), e))?;
+    /// Creates the archive at `path`; entries go under `prefix/`. Errors name
+    /// `shown` (where the archive ends up, when `path` is a temporary file).
+    pub fn create(path: &Path, shown: &Path, prefix: &str) -> Result<Self> {
+        let file = File::create(path).map_err(|e| Error::io(shown.display(), e))?;
         let mut sink = Self {
             path: path.to_path_buf(),
+            shown: shown.to_path_buf(),
             prefix: prefix.trim_end_matches('/').to_string(),
             zip: ZipWriter::new(BufWriter::new(file)),
             dirs: Default::default(),
@@ -93,7 +101,7 @@ impl ZipSink {
 
     fn err(&self, e: impl std::fmt::Display) -> Error {
         Error::Zip {
-            path: self.path.display().to_string(),
+            path: self.shown.display().to_string(),
             message: e.to_string(),
         }
     }
@@ -135,20 +143,21 @@ impl Sink for ZipSink {
             .map_err(|e| self.err(e))?;
         self.zip
             .write_all(bytes)
-            .map_err(|e| Error::io(self.path.display(), e))?;
+            .map_err(|e| Error::io(self.shown.display(), e))?;
         Ok(())
     }
 
     fn finish(self: Box<Self>) -> Result<u64> {
         let path = self.path.clone();
+        let shown = self.shown.clone();
         let mut inner = self.zip.finish().map_err(|e| Error::Zip {
-            path: path.display().to_string(),
+            path: shown.display().to_string(),
             message: e.to_string(),
         })?;
-        inner.flush().map_err(|e| Error::io(path.display(), e))?;
+        inner.flush().map_err(|e| Error::io(shown.display(), e))?;
         drop(inner);
         let len = fs::metadata(&path)
-            .map_err(|e| Error::io(path.display(), e))?
+            .map_err(|e| Error::io(shown.display(), e))?
             .len();
         Ok(len)
     }
