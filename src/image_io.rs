@@ -327,6 +327,38 @@ mod tests {
         out.into_inner()
     }
 
+    #[test]
+    fn the_decode_budget_bounds_bytes_in_flight_and_lets_a_large_image_run_alone() {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        // Reservations of 60 under a budget of 100 never overlap (here: this
+        // test's own count of holders; other tests may hold permits too, which
+        // only makes these wait longer).
+        let held = AtomicU64::new(0);
+        let most = AtomicU64::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..6 {
+                s.spawn(|| {
+                    let _p = reserve_decode(60, 100);
+                    let now = held.fetch_add(60, Ordering::SeqCst) + 60;
+                    most.fetch_max(now, Ordering::SeqCst);
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                    held.fetch_sub(60, Ordering::SeqCst);
+                });
+            }
+        });
+        assert_eq!(most.load(Ordering::SeqCst), 60);
+        // Larger than the whole budget: it still gets through, alone.
+        drop(reserve_decode(500, 100));
+        assert_eq!(
+            decode_cost(Some(image::ImageFormat::Jpeg), 8192, 8192),
+            256 << 20
+        );
+        assert_eq!(
+            decode_cost(Some(image::ImageFormat::Png), 8192, 8192),
+            768 << 20
+        );
+    }
+
     const CMYK: &[u8] = include_bytes!("../fixtures/hostile/cmyk.jpg");
 
     #[test]

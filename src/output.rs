@@ -411,6 +411,31 @@ mod tests {
     }
 
     #[test]
+    fn a_staged_folder_appears_whole_or_not_at_all() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("new/figs");
+        // Dropped before finishing (an error): nothing is left, not even the temp folder.
+        let st = StagedDir::new(&out, "plot").unwrap();
+        std::fs::write(st.path().join("a.png"), b"a").unwrap();
+        drop(st);
+        assert!(!out.exists());
+        assert_eq!(std::fs::read_dir(d.path().join("new")).unwrap().count(), 0);
+        // Finished into a missing target: renamed into place.
+        let st = StagedDir::new(&out, "plot").unwrap();
+        std::fs::write(st.path().join("a.png"), b"a").unwrap();
+        st.finish().unwrap();
+        assert_eq!(std::fs::read(out.join("a.png")).unwrap(), b"a");
+        // Finished into an existing folder: namesakes replaced, the rest kept.
+        std::fs::write(out.join("keep.txt"), b"k").unwrap();
+        let st = StagedDir::new(&out, "plot").unwrap();
+        std::fs::write(st.path().join("a.png"), b"b").unwrap();
+        st.finish().unwrap();
+        assert_eq!(std::fs::read(out.join("a.png")).unwrap(), b"b");
+        assert_eq!(std::fs::read(out.join("keep.txt")).unwrap(), b"k");
+        assert_eq!(std::fs::read_dir(d.path().join("new")).unwrap().count(), 1);
+    }
+
+    #[test]
     fn refuses_to_overwrite_without_force() {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("a.json");
