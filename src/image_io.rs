@@ -32,12 +32,72 @@ pub fn dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
         .map_err(|e| e.to_string())
 }
 
+/// The decode budget shared by every thread: bytes reserved by decodes in flight.
+static IN_FLIGHT: std::sync::Mutex<u64> = std::sync::Mutex::new(0);
+static RELEASED: std::sync::Condvar = std::sync::Condvar::new();
+
+/// A share of the decode budget ([`Limits::max_decode_bytes`]), held while an
+/// image is decoded and returned when dropped.
+#[derive(Debug)]
+pub struct DecodePermit {
+    bytes: u64,
+}
+
+/// Waits until `bytes` fit in the decode budget of `budget` bytes beside the
+/// decodes already in flight, and reserves them. A request larger than the
+/// whole budget waits until nothing else is in flight, then runs alone, so
+/// every image can still be decoded and memory never exceeds the larger of
+/// the budget and the largest single image.
+pub fn reserve_decode(bytes: u64, budget: u64) -> DecodePermit {
+    let mut used = IN_FLIGHT.lock().unwrap_or_else(|p| p.into_inner());
+    while *used > 0 && used.saturating_add(bytes) > budget {
+        used = RELEASED.wait(used).unwrap_or_else(|p| p.into_inner());
+    }
+    *used = used.saturating_add(bytes);
+    DecodePermit { bytes }
+}
+
+impl Drop for DecodePermit {
+    fn drop(&mut self) {
+        let mut used = IN_FLIGHT.lock().unwrap_or_else(|p| p.into_inner());
+        *used = used.saturating_sub(self.bytes);
+        RELEASED.notify_all();
+    }
+}
+
+/// The bytes decoding a `width`×`height` image is estimated to hold at its
+/// peak, from the header: a JPEG decoded to luma keeps its component planes
+/// and output (4 bytes a pixel); any other format up to 8 bytes a pixel
+/// decoded (16-bit RGBA), its 8-bit RGB copy and the luma plane (12).
+pub fn decode_cost(format: Option<image::ImageFormat>, width: u32, height: u32) -> u64 {
+    let pixels = u64::from(width) * u64::from(height);
+    let per_pixel = if format == Some(image::ImageFormat::Jpeg) {
+        4
+    } else {
+        12
+    };
+    pixels.saturating_mul(per_pixel)
+}
+
 /// Decodes an image held in memory, bounded by `limits`: the width and height
 /// are read from the header first and checked with
 /// [`Limits::check_image_pixels`], and the decoder itself is capped at those
 /// dimensions and at 8 bytes per allowed pixel, so a header that lies cannot
 /// make it allocate more. The format is taken from the bytes, not the name.
+///
+/// The decode waits for its share of the decode budget
+/// ([`Limits::max_decode_bytes`], see [`reserve_decode`]), so threads decoding
+/// large images at once cannot together exceed it.
 pub fn decode(path: &str, bytes: &[u8], limits: &Limits) -> Result<image::DynamicImage> {
+    decode_budgeted(path, bytes, limits, true)
+}
+
+fn decode_budgeted(
+    path: &str,
+    bytes: &[u8],
+    limits: &Limits,
+    budgeted: bool,
+) -> Result<image::DynamicImage> {
     let err = |e: &dyn std::fmt::Display| Error::Image {
         path: path.to_string(),
         message: e.to_string(),
@@ -60,6 +120,12 @@ pub fn decode(path: &str, bytes: &[u8], limits: &Limits) -> Result<image::Dynami
         ));
     }
     r.limits(bounds);
+    let _permit = budgeted.then(|| {
+        reserve_decode(
+            decode_cost(r.format(), width, height),
+            limits.max_decode_bytes,
+        )
+    });
     r.decode().map_err(|e| err(&e))
 }
 
@@ -84,11 +150,20 @@ pub fn decode_luma_strict(
     bytes: &[u8],
     limits: &Limits,
 ) -> std::result::Result<image::GrayImage, String> {
-    if image::guess_format(bytes).ok() == Some(image::ImageFormat::Jpeg) {
+    let format = image::guess_format(bytes).ok();
+    let (w, h) = dimensions(bytes)?;
+    limits.check_image_pixels(path, w, h).map_err(|e| match e {
+        Error::Image { message, .. } => message,
+        e => e.to_string(),
+    })?;
+    // Held until the luma plane is made: the decoded image and its copies
+    // count against the budget shared by every thread.
+    let _permit = reserve_decode(decode_cost(format, w, h), limits.max_decode_bytes);
+    if format == Some(image::ImageFormat::Jpeg) {
         return jpeg_strict_decode(bytes);
     }
-    match decode(path, bytes, limits) {
-        Ok(img) => Ok(luma_601(&img.to_rgb8())),
+    match decode_budgeted(path, bytes, limits, false) {
+        Ok(img) => Ok(luma_601(&img.into_rgb8())),
         Err(Error::Image { message, .. }) => Err(message),
         Err(e) => Err(e.to_string()),
     }
@@ -104,14 +179,33 @@ pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, String> {
     use zune_core::bytestream::ZCursor;
     use zune_core::colorspace::ColorSpace;
     use zune_core::options::DecoderOptions;
-    let opts = DecoderOptions::default()
-        .set_strict_mode(true)
-        .jpeg_set_out_colorspace(ColorSpace::Luma);
-    let mut dec = zune_jpeg::JpegDecoder::new_with_options(ZCursor::new(bytes), opts);
+    let strict = DecoderOptions::default().set_strict_mode(true);
+    let mut dec = zune_jpeg::JpegDecoder::new_with_options(
+        ZCursor::new(bytes),
+        strict.jpeg_set_out_colorspace(ColorSpace::Luma),
+    );
+    dec.decode_headers().map_err(|e| format!("{e:?}"))?;
+    // The decoder maps CMYK and YCCK (Adobe) only to RGB: such a JPEG is
+    // converted to RGB, as every other command reads it, then to BT.601 luma.
+    let four_channel = matches!(
+        dec.input_colorspace(),
+        Some(ColorSpace::CMYK | ColorSpace::YCCK)
+    );
+    if four_channel {
+        dec = zune_jpeg::JpegDecoder::new_with_options(
+            ZCursor::new(bytes),
+            strict.jpeg_set_out_colorspace(ColorSpace::RGB),
+        );
+    }
     let pixels = dec.decode().map_err(|e| format!("{e:?}"))?;
     let (w, h) = dec.dimensions().ok_or("no dimensions after decoding")?;
     let w = u32::try_from(w).map_err(|_| "width too large")?;
     let h = u32::try_from(h).map_err(|_| "height too large")?;
+    if four_channel {
+        let rgb = image::RgbImage::from_raw(w, h, pixels)
+            .ok_or_else(|| "decoded buffer has the wrong size".to_string())?;
+        return Ok(luma_601(&rgb));
+    }
     image::GrayImage::from_raw(w, h, pixels)
         .ok_or_else(|| "decoded buffer has the wrong size".to_string())
 }
@@ -231,6 +325,55 @@ mod tests {
         let mut out = Cursor::new(Vec::new());
         img.write_to(&mut out, format).unwrap();
         out.into_inner()
+    }
+
+    #[test]
+    fn the_decode_budget_bounds_bytes_in_flight_and_lets_a_large_image_run_alone() {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        // Reservations of 60 under a budget of 100 never overlap (here: this
+        // test's own count of holders; other tests may hold permits too, which
+        // only makes these wait longer).
+        let held = AtomicU64::new(0);
+        let most = AtomicU64::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..6 {
+                s.spawn(|| {
+                    let _p = reserve_decode(60, 100);
+                    let now = held.fetch_add(60, Ordering::SeqCst) + 60;
+                    most.fetch_max(now, Ordering::SeqCst);
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                    held.fetch_sub(60, Ordering::SeqCst);
+                });
+            }
+        });
+        assert_eq!(most.load(Ordering::SeqCst), 60);
+        // Larger than the whole budget: it still gets through, alone.
+        drop(reserve_decode(500, 100));
+        assert_eq!(
+            decode_cost(Some(image::ImageFormat::Jpeg), 8192, 8192),
+            256 << 20
+        );
+        assert_eq!(
+            decode_cost(Some(image::ImageFormat::Png), 8192, 8192),
+            768 << 20
+        );
+    }
+
+    const CMYK: &[u8] = include_bytes!("../fixtures/hostile/cmyk.jpg");
+
+    #[test]
+    fn a_cmyk_jpeg_decodes_converted() {
+        let rgb = decode("cmyk.jpg", CMYK, &Limits::default())
+            .unwrap()
+            .to_rgb8();
+        assert_eq!(rgb.dimensions(), (64, 48));
+        let luma = decode_luma_strict("cmyk.jpg", CMYK, &Limits::default()).unwrap();
+        assert_eq!(luma.dimensions(), (64, 48));
+        // Adobe CMYK is stored inverted: block (0, 0) holds C 0, M 0, Y 40, K 30.
+        assert_eq!(rgb.get_pixel(0, 0).0, [225, 225, 190]);
+        assert_eq!(rgb.get_pixel(63, 47).0, [27, 49, 190]);
+        // The strict luma is the luma of the RGB every other command reads.
+        assert_eq!(luma, luma_601(&rgb));
     }
 
     #[test]

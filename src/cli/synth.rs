@@ -67,6 +67,9 @@ pub fn run(a: SynthArgs) -> Result<ExitCode> {
     opts.npz_variant = a.npz_variant;
     opts.csv_variant = a.csv_variant;
     opts.force = a.force;
+    // Ctrl-C stops the writing between batches of heads; the temporary folder
+    // is then removed and `--out` never appears.
+    bengal_hp::output::stop_on_interrupt();
     let bar = progress_bar(a.quiet, "writing");
     let summary = synth::generate_with_progress(&opts, &bar);
     bar.finish();

@@ -172,7 +172,7 @@ fn uploader_sets(csvs: &Csvs) -> Result<[BTreeSet<String>; 2], String> {
     let set = |m: &Metadata| {
         m.records
             .iter()
-            .filter_map(|r| r.uploader.clone())
+            .filter_map(|r| r.uploader().map(str::to_string))
             .collect::<BTreeSet<_>>()
     };
     Ok([set(tr), set(te)])
@@ -193,8 +193,8 @@ pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
         .flat_map(|m| {
             m.records
                 .iter()
-                .filter(|r| r.uploader.is_none())
-                .map(|r| format!("{}:{}: {:?} has no uploader", m.path, r.line, r.file))
+                .filter(|r| r.uploader().is_none())
+                .map(|r| format!("{}:{}: {:?} has no uploader", m.path, r.line, r.file()))
         })
         .collect();
     let missing = without.len();
@@ -225,7 +225,7 @@ pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
                     let n = |m: &Metadata| {
                         m.records
                             .iter()
-                            .filter(|r| r.uploader.as_deref() == Some(u.as_str()))
+                            .filter(|r| r.uploader() == Some(u.as_str()))
                             .count()
                     };
                     format!("{u}: {} train row(s), {} test row(s)", n(tr), n(te))
@@ -247,13 +247,15 @@ pub fn sources_disjoint(csvs: &Csvs) -> CheckResult {
     let mut sets: [BTreeMap<&str, u64>; 2] = [BTreeMap::new(), BTreeMap::new()];
     for (i, m) in [tr, te].into_iter().enumerate() {
         for r in &m.records {
-            if let Some(first) = sets[i].insert(r.file.as_str(), r.line) {
+            if let Some(first) = sets[i].insert(r.file(), r.line) {
                 dups += 1;
                 problems.push(format!(
                     "{}: {:?} on lines {first} and {}",
-                    m.path, r.file, r.line
+                    m.path,
+                    r.file(),
+                    r.line
                 ));
-                sets[i].insert(r.file.as_str(), first);
+                sets[i].insert(r.file(), first);
             }
         }
     }
@@ -308,8 +310,8 @@ pub fn greedy(csvs: &Csvs, p: &Profile) -> CheckResult {
         .unwrap_or_else(|_| unreachable!("checked by uploader_sets"));
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     for r in tr.records.iter().chain(&te.records) {
-        if let Some(u) = &r.uploader {
-            *counts.entry(u.clone()).or_default() += 1;
+        if let Some(u) = r.uploader() {
+            *counts.entry(u.to_string()).or_default() += 1;
         }
     }
     let pairs: Vec<(String, usize)> = counts.into_iter().collect();
@@ -380,7 +382,7 @@ pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
                         cross.push(format!(
                             "{}: links to {:?} in {s}.csv line {}",
                             release.image_path(split, img),
-                            r.file,
+                            r.file(),
                             r.line
                         ));
                     }
@@ -487,21 +489,27 @@ pub fn licenses(csvs: &Csvs) -> CheckResult {
         }
         for r in &m.records {
             n += 1;
-            match &r.license {
+            match r.license() {
                 None => bad.push(format!(
                     "{}:{}: {:?} has no licence",
-                    m.path, r.line, r.file
+                    m.path,
+                    r.line,
+                    r.file()
                 )),
                 Some(l) if !is_free_license(l) => bad.push(format!(
                     "{}:{}: {:?} is licensed {l:?}",
-                    m.path, r.line, r.file
+                    m.path,
+                    r.line,
+                    r.file()
                 )),
                 _ => {}
             }
-            if r.artist.is_none() {
+            if r.artist().is_none() {
                 bad.push(format!(
                     "{}:{}: {:?} has no attribution",
-                    m.path, r.line, r.file
+                    m.path,
+                    r.line,
+                    r.file()
                 ));
             }
         }

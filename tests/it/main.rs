@@ -12,6 +12,7 @@ mod eval_reference;
 mod export;
 mod hostile;
 mod hostile_more;
+mod hostile_round2;
 mod limits_flags;
 mod manifest;
 mod outputs;
