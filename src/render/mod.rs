@@ -310,3 +310,4 @@ mod tests {
 pub mod overlay;
 #[cfg(feature = "plot")]
 pub mod plot;
+#[cfg(feature = "plot")] pub mod text;
