@@ -14,7 +14,7 @@ use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::pose::{angular_distance, EulerAngles};
 use crate::release::Release;
-use crate::render::overlay::{contact_sheet, draw_annotation, MAX_TILE_PX};
+use crate::render::overlay::{draw_annotation, Sheet, MAX_TILE_PX};
 use crate::sample::{Annotation, Split};
 use crate::schema::Schema;
 use crate::stats::select::{in_yaw_bin, largest, random_sample};
@@ -70,7 +70,8 @@ pub fn find_image(release: &Release, name: &str, split: Option<Split>) -> Result
 /// the release's `max_image_pixels` limit are refused from their header before
 /// decoding, and a truncated JPEG is an error rather than a grey-filled image.
 pub fn decode_image(release: &Release, split: Split, image: &str) -> Result<RgbImage> {
-    Ok(release.load_image(split, image)?.to_rgb8())
+    // into_rgb8: a JPEG decodes to RGB already, and is not copied again.
+    Ok(release.load_image(split, image)?.into_rgb8())
 }
 
 /// The paper's Stage 1 pipeline on the stored landmarks of an image of `w` × `h`.
@@ -91,17 +92,32 @@ pub fn disagreement(stored: &EulerAngles, derived: &EulerAngles) -> f64 {
 /// drawing is done at the size it is looked at. The pose does not change with the
 /// scale (the camera's focal length scales with the image), so derive first.
 pub fn upscale(img: &RgbImage, ann: &Annotation, target: u32) -> (RgbImage, Annotation) {
+    let side = img.width().max(img.height());
+    if side == 0 || side >= target {
+        return (img.clone(), ann.clone());
+    }
+    fit(img, ann, target)
+}
+
+/// Scales a picture and its annotation, up or down, so that the longer side is
+/// `target` pixels: what a contact sheet's tile is drawn at. Scaling down uses
+/// a fast area average ([`image::imageops::thumbnail`]), scaling up Catmull-Rom.
+pub fn fit(img: &RgbImage, ann: &Annotation, target: u32) -> (RgbImage, Annotation) {
     let (w, h) = img.dimensions();
     let side = w.max(h);
-    if side == 0 || side >= target {
+    if side == 0 || side == target || target == 0 {
         return (img.clone(), ann.clone());
     }
     let k = f64::from(target) / f64::from(side);
     let (nw, nh) = (
-        ((f64::from(w) * k).round() as u32).max(1),
-        ((f64::from(h) * k).round() as u32).max(1),
+        ((f64::from(w) * k).round() as u32).clamp(1, target),
+        ((f64::from(h) * k).round() as u32).clamp(1, target),
     );
-    let big = image::imageops::resize(img, nw, nh, image::imageops::FilterType::CatmullRom);
+    let big = if side > target {
+        image::imageops::thumbnail(img, nw, nh)
+    } else {
+        image::imageops::resize(img, nw, nh, image::imageops::FilterType::CatmullRom)
+    };
     let (kx, ky) = (f64::from(nw) / f64::from(w), f64::from(nh) / f64::from(h));
     let pt = |p: &[f64; 3]| [p[0] * kx, p[1] * ky, p[2] * kx];
     let mut a = ann.clone();
@@ -119,6 +135,11 @@ pub fn upscale(img: &RgbImage, ann: &Annotation, target: u32) -> (RgbImage, Anno
 /// The largest side [`show_sample`] scales an image up to.
 pub const MAX_UPSCALE: u32 = 4096;
 
+/// The longer side [`show_sample`] scales a smaller image up to by default:
+/// room for the values and the legend at a legible size (a crop of 81 × 100
+/// would cut them off).
+pub const DEFAULT_MIN_SIDE: u32 = 512;
+
 /// One drawn sample.
 #[derive(Debug, Clone)]
 pub struct Shown {
@@ -135,9 +156,9 @@ pub struct Shown {
 }
 
 /// Draws one head image with its landmarks, box and stored pose axis; with
-/// `derived`, the re-derived pose's axis too (dashed) and its values. With
-/// `min_side`, a smaller image is scaled up first (see [`upscale`]); otherwise
-/// the picture has the image's size.
+/// `derived`, the re-derived pose's axis too (dashed) and its values. An image
+/// whose longer side is under `min_side` (default [`DEFAULT_MIN_SIDE`]) is
+/// scaled up first (see [`upscale`]); `Some(1)` draws at the image's own size.
 pub fn show_sample(
     release: &Release,
     schema: &Schema,
@@ -156,10 +177,7 @@ pub fn show_sample(
     let (w, h) = img.dimensions();
     let ann = &sample.annotation;
     let d = derived.then(|| derive(ann, w, h).map(|d| d.angles));
-    let (img, drawn) = match min_side {
-        Some(t) => upscale(&img, ann, t),
-        None => (img, ann.clone()),
-    };
+    let (img, drawn) = upscale(&img, ann, min_side.unwrap_or(DEFAULT_MIN_SIDE));
     let picture = draw_annotation(&img, &drawn, ann.pose, d.clone().and_then(|r| r.ok()));
     Ok(Shown {
         split,
@@ -268,16 +286,68 @@ pub struct Grid {
     pub skipped: usize,
 }
 
-/// One candidate for a contact sheet.
+/// One candidate for a contact sheet: only what choosing needs (the pose, the
+/// score), not the annotation, so that a release of 12,894 samples costs a few
+/// hundred kilobytes here; the chosen ones are read again to be drawn.
 struct Candidate {
     split: Split,
     image: String,
-    ann: Option<Annotation>,
+    pose: Option<EulerAngles>,
     score: Option<f64>,
+}
+
+/// Most pixels of head images decoded at once for a contact sheet (about 100 MB
+/// of RGB): small images are drawn in parallel, an image larger than this alone.
+pub const GRID_DECODE_BUDGET_PX: u64 = 32 * 1024 * 1024;
+
+/// A count of pixels shared by the threads decoding tiles.
+struct PixelBudget {
+    total: u64,
+    used: std::sync::Mutex<u64>,
+    freed: std::sync::Condvar,
+}
+
+struct Permit<'a> {
+    budget: &'a PixelBudget,
+    n: u64,
+}
+
+impl PixelBudget {
+    fn new(total: u64) -> Self {
+        PixelBudget {
+            total: total.max(1),
+            used: std::sync::Mutex::new(0),
+            freed: std::sync::Condvar::new(),
+        }
+    }
+
+    /// Waits until `n` pixels (at most the whole budget) are free and takes them.
+    fn acquire(&self, n: u64) -> Permit<'_> {
+        let n = n.clamp(1, self.total);
+        let mut used = self.used.lock().unwrap_or_else(|p| p.into_inner());
+        while *used + n > self.total {
+            used = self.freed.wait(used).unwrap_or_else(|p| p.into_inner());
+        }
+        *used += n;
+        Permit { budget: self, n }
+    }
+}
+
+impl Drop for Permit<'_> {
+    fn drop(&mut self) {
+        let mut used = self.budget.used.lock().unwrap_or_else(|p| p.into_inner());
+        *used = used.saturating_sub(self.n);
+        self.budget.freed.notify_all();
+    }
 }
 
 /// Picks samples by `opts.filter` and lays them out as a contact sheet.
 /// `progress` is called once per sample examined, from any thread.
+///
+/// Memory stays bounded by the sheet, not the release: choosing keeps each
+/// sample's pose and score only, and each chosen image is decoded, scaled to
+/// the tile, drawn, placed on the sheet and dropped before the next, with at
+/// most [`GRID_DECODE_BUDGET_PX`] pixels decoded at a time.
 pub fn show_grid(
     release: &Release,
     schema: &Schema,
@@ -315,7 +385,7 @@ pub fn show_grid(
             Candidate {
                 split,
                 image: image.to_string(),
-                ann,
+                pose: ann.and_then(|a| a.pose),
                 score,
             }
         })
@@ -324,7 +394,7 @@ pub fn show_grid(
         if want_score {
             c.score.is_some()
         } else {
-            c.ann.as_ref().and_then(|a| a.pose).is_some()
+            c.pose.is_some()
         }
     };
     let skipped = cands.iter().filter(|c| !usable(c)).count();
@@ -338,10 +408,7 @@ pub fn show_grid(
             random_sample(&all, opts.n, opts.seed)
         }
         GridFilter::Yaw { lo, hi } => {
-            let poses: Vec<Option<EulerAngles>> = cands
-                .iter()
-                .map(|c| c.ann.as_ref().and_then(|a| a.pose))
-                .collect();
+            let poses: Vec<Option<EulerAngles>> = cands.iter().map(|c| c.pose).collect();
             let mut picked = random_sample(&in_yaw_bin(&poses, lo, hi), opts.n, opts.seed);
             picked.sort_by(|&a, &b| {
                 let y = |i: usize| poses[i].map(|p| p.yaw).unwrap_or(f64::NAN);
@@ -351,29 +418,53 @@ pub fn show_grid(
         }
     };
     let derived = opts.derived || want_score;
-    let drawn: Vec<(String, RgbImage)> = chosen
-        .par_iter()
+    let captions: Vec<String> = chosen
+        .iter()
         .map(|&i| {
             let c = &cands[i];
-            let ann = c.ann.clone().unwrap_or_default();
+            match (c.score, c.pose) {
+                (Some(s), _) => format!("Δ{s:.1}° {}", c.image),
+                (None, Some(p)) => format!("yaw {:.1} {}", p.yaw, c.image),
+                (None, None) => c.image.clone(),
+            }
+        })
+        .collect();
+    let columns = opts
+        .columns
+        .unwrap_or_else(|| ((chosen.len().max(1) as f64).sqrt().ceil()) as usize);
+    let tile = opts.tile_px.clamp(16, MAX_TILE_PX);
+    let sheet = std::sync::Mutex::new(Sheet::new(&captions, columns, tile));
+    let budget = PixelBudget::new(GRID_DECODE_BUDGET_PX);
+    chosen
+        .par_iter()
+        .enumerate()
+        .try_for_each(|(k, &i)| -> Result<()> {
+            let c = &cands[i];
+            let (w, h) = release.image_size(c.split, &c.image)?;
+            let permit = budget.acquire(u64::from(w) * u64::from(h));
+            let ann = release
+                .sample(c.split, &c.image, schema)
+                .map(|s| s.annotation)
+                .unwrap_or_default();
             let img = decode_image(release, c.split, &c.image)?;
             let (w, h) = img.dimensions();
             let d = derived
                 .then(|| derive(&ann, w, h).ok().map(|d| d.angles))
                 .flatten();
-            let caption = match (c.score, ann.pose) {
-                (Some(s), _) => format!("Δ{s:.1}° {}", c.image),
-                (None, Some(p)) => format!("yaw {:.1} {}", p.yaw, c.image),
-                (None, None) => c.image.clone(),
-            };
-            let (big, scaled) = upscale(&img, &ann, opts.tile_px.min(MAX_TILE_PX));
-            Ok((caption, draw_annotation(&big, &scaled, ann.pose, d)))
-        })
-        .collect::<Result<_>>()?;
-    let columns = opts
-        .columns
-        .unwrap_or_else(|| ((chosen.len().max(1) as f64).sqrt().ceil()) as usize);
-    let picture = contact_sheet(&drawn, columns, opts.tile_px);
+            let (small, scaled) = fit(&img, &ann, tile);
+            drop(img);
+            drop(permit);
+            let drawn = draw_annotation(&small, &scaled, ann.pose, d);
+            sheet
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .place(k, &drawn);
+            Ok(())
+        })?;
+    let picture = sheet
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner())
+        .finish();
     let tiles = chosen
         .iter()
         .map(|&i| {
@@ -381,7 +472,7 @@ pub fn show_grid(
             Tile {
                 split: c.split,
                 image: c.image.clone(),
-                stored: c.ann.as_ref().and_then(|a| a.pose),
+                stored: c.pose,
                 disagreement: c.score,
             }
         })

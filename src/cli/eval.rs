@@ -85,6 +85,8 @@ pub struct EvalArgs {
     /// Write cumulative error curves and error against |yaw| into DIR (PNG and SVG).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub dpi: super::DpiArg,
     /// Which labels to score: test, train or all.
     #[arg(long, default_value = "test", value_name = "SPLIT")]
     pub split: SplitSel,
@@ -274,7 +276,12 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     let report = evaluate(&labels, a.split, &models, &opts)?;
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
-        let written = bengal_hp::render::plot::write_eval_plots(&report, dir, a.out.force)?;
+        let written = bengal_hp::render::plot::write_eval_plots_with(
+            &report,
+            dir,
+            a.out.force,
+            &bengal_hp::render::plot::FigureOptions::new(a.dpi.dpi)?,
+        )?;
         if !a.out.quiet {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());
         }

@@ -52,6 +52,15 @@ enum Command {
     Synth(synth::SynthArgs),
 }
 
+/// `--dpi` of the commands that write PNG figures.
+#[derive(Debug, Args, Clone, Copy)]
+pub struct DpiArg {
+    /// Resolution of the PNG figures in dots per inch: 100 is their screen size, 300 is
+    /// paper-ready (3× the pixels, text and lines scaled with them); SVG is unaffected.
+    #[arg(long, value_name = "DPI", default_value_t = 100, value_parser = clap::value_parser!(u32).range(50..=600))]
+    pub dpi: u32,
+}
+
 /// Output options shared by every command that prints data.
 #[derive(Debug, Args, Clone)]
 pub struct OutputArgs {

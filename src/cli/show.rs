@@ -27,6 +27,10 @@ use super::ReleaseArgs;
 ///                  (the wrapped difference, largest over the three axes)
 ///   random         a random choice with --seed
 ///
+/// A crop smaller than 512 pixels is scaled up first so the values fit (--upscale PX
+/// sets the size, --no-upscale keeps the image's own); --dpi 300 triples the default
+/// sizes for a paper. Text is shaped, so Bengali file names render.
+///
 /// The PNG is written atomically and an existing file is kept unless --force;
 /// the samples on the sheet are listed on stderr.
 ///
@@ -64,13 +68,19 @@ pub struct ShowArgs {
     /// Columns of the contact sheet (default: a near-square grid).
     #[arg(long = "columns", value_name = "N")]
     pub sheet_columns: Option<usize>,
-    /// Tile side of the contact sheet, pixels (default 256).
+    /// Tile side of the contact sheet, pixels (default 256 at 100 dpi).
     #[arg(long, value_name = "PX")]
     pub tile: Option<u32>,
-    /// Scale a smaller image up so its longer side is PX before drawing (not with --grid,
+    /// Scale a smaller image up so its longer side is PX before drawing (default 512 at
+    /// 100 dpi, so that the values and the legend fit on a small crop; not with --grid,
     /// whose tiles are drawn at --tile size).
     #[arg(long, value_name = "PX", conflicts_with = "grid")]
     pub upscale: Option<u32>,
+    /// Draw at the image's own size, however small (no default upscale).
+    #[arg(long, conflicts_with_all = ["grid", "upscale"])]
+    pub no_upscale: bool,
+    #[command(flatten)]
+    pub dpi: super::DpiArg,
     /// Overwrite FILE.png if it exists.
     #[arg(long)]
     pub force: bool,
@@ -91,8 +101,10 @@ pub fn run(_a: ShowArgs) -> Result<ExitCode> {
 
 #[cfg(feature = "plot")]
 pub fn run(a: ShowArgs) -> Result<ExitCode> {
-    use bengal_hp::render::overlay::save_png;
-    use bengal_hp::show::{find_image, show_grid, show_sample, GridFilter, GridOptions};
+    use bengal_hp::render::overlay::{save_png_dpi, MAX_TILE_PX};
+    use bengal_hp::show::{
+        find_image, show_grid, show_sample, GridFilter, GridOptions, DEFAULT_MIN_SIDE, MAX_UPSCALE,
+    };
 
     if !a
         .out
@@ -113,6 +125,9 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
     if a.grid.is_none() && (a.filter.is_some() || a.sheet_columns.is_some() || a.tile.is_some()) {
         anyhow::bail!("--filter, --columns and --tile go with --grid N");
     }
+    let dpi = a.dpi.dpi;
+    // A default length of `px` at 100 dpi, at the resolution asked for.
+    let scaled = |px: u32| (u64::from(px) * u64::from(dpi) / 100) as u32;
     let filter_text = a.filter.as_deref().unwrap_or("random");
     let filter: GridFilter = filter_text.parse().map_err(anyhow::Error::msg)?;
     let release = a.release.open(&a.path)?;
@@ -129,7 +144,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
                 split: a.split,
                 derived: a.derived,
                 columns: a.sheet_columns,
-                tile_px: a.tile.unwrap_or(256),
+                tile_px: a.tile.unwrap_or_else(|| scaled(256).min(MAX_TILE_PX)),
             };
             let splits: Vec<Split> = Split::ALL
                 .into_iter()
@@ -148,7 +163,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             if grid.tiles.is_empty() {
                 anyhow::bail!("no sample matches --filter {filter_text}");
             }
-            save_png(&grid.picture, &a.out, a.force)?;
+            save_png_dpi(&grid.picture, &a.out, a.force, Some(dpi))?;
             if !a.quiet {
                 let (w, h) = grid.picture.dimensions();
                 eprintln!(
@@ -181,8 +196,14 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
         }
         (None, Some(name)) => {
             let (split, image) = find_image(&release, name, a.split)?;
-            let shown = show_sample(&release, &schema, split, &image, a.derived, a.upscale)?;
-            save_png(&shown.picture, &a.out, a.force)?;
+            let min_side = if a.no_upscale {
+                1
+            } else {
+                a.upscale
+                    .unwrap_or_else(|| scaled(DEFAULT_MIN_SIDE).min(MAX_UPSCALE))
+            };
+            let shown = show_sample(&release, &schema, split, &image, a.derived, Some(min_side))?;
+            save_png_dpi(&shown.picture, &a.out, a.force, Some(dpi))?;
             if !a.quiet {
                 let fmt = |p: &bengal_hp::EulerAngles| {
                     format!("pitch {:.2}, yaw {:.2}, roll {:.2}", p.pitch, p.yaw, p.roll)

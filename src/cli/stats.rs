@@ -42,6 +42,8 @@ pub struct StatsArgs {
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
+    pub dpi: super::DpiArg,
+    #[command(flatten)]
     pub release: ReleaseArgs,
     #[command(flatten)]
     pub out: OutputArgs,
@@ -83,7 +85,12 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     }
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
-        let written = bengal_hp::render::plot::write_plots(&report.report, dir, a.out.force)?;
+        let written = bengal_hp::render::plot::write_plots_with(
+            &report.report,
+            dir,
+            a.out.force,
+            &bengal_hp::render::plot::FigureOptions::new(a.dpi.dpi)?,
+        )?;
         if !a.out.quiet {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());
         }

@@ -310,4 +310,5 @@ mod tests {
 pub mod overlay;
 #[cfg(feature = "plot")]
 pub mod plot;
-#[cfg(feature = "plot")] pub mod text;
+#[cfg(feature = "plot")]
+pub mod text;

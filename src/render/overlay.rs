@@ -12,9 +12,9 @@ use std::path::Path;
 
 use image::RgbImage;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::plot::{encode_png_rgb, ensure_font, FONT};
+use super::plot::{encode_png_rgb, ensure_font, with_dpi};
+use super::text::{self, Align, VAlign};
 use crate::error::{Error, Result};
 use crate::output::write_atomic;
 use crate::pose::EulerAngles;
@@ -78,9 +78,13 @@ fn px(p: (f64, f64)) -> (i32, i32) {
 
 /// Draws the annotation on a copy of `img`: the face box, the 68 landmarks,
 /// the pose axis of the `stored` angles (thick), the `derived` axis (thin,
-/// dashed) from the same origin, and the angle values in the top-left corner.
-/// Points outside the image are clipped; a drawing failure leaves the copy as
-/// far as it got (it cannot fail with the embedded font).
+/// dashed) from the same origin, and the angle values in the top-left corner;
+/// with both axes, a legend in the bottom-left corner tells them apart.
+/// Points outside the image are clipped. The values are wrapped to the image's
+/// width rather than cut; on an image too small to hold them legibly (a tile of
+/// a few dozen pixels) they and the legend are left out (scale it up first, see
+/// [`crate::show::upscale`]). A drawing failure leaves the copy as far as it got
+/// (it cannot fail with the embedded fonts).
 pub fn draw_annotation(
     img: &RgbImage,
     ann: &Annotation,
@@ -92,8 +96,69 @@ pub fn draw_annotation(
         return img.clone();
     }
     let mut buf = img.as_raw().clone();
-    let _ = draw_on(&mut buf, (w, h), ann, stored, derived);
-    RgbImage::from_raw(w, h, buf).unwrap_or_else(|| img.clone())
+    let texts = draw_on(&mut buf, (w, h), ann, stored, derived).unwrap_or_default();
+    let Some(mut out) = RgbImage::from_raw(w, h, buf) else {
+        return img.clone();
+    };
+    for t in texts {
+        text::draw_rgb(
+            &mut out,
+            &t.text,
+            t.px,
+            t.at,
+            (Align::Left, VAlign::Top),
+            [255, 255, 255],
+        );
+    }
+    out
+}
+
+/// A line of text to draw once the shapes are down.
+struct PendingText {
+    text: String,
+    px: f32,
+    at: (f32, f32),
+}
+
+/// The value lines of the overlay: stored, and re-derived when given.
+pub fn value_lines(stored: Option<EulerAngles>, derived: Option<EulerAngles>) -> Vec<String> {
+    let fmt = |p: &EulerAngles| format!("P {:.1}  Y {:.1}  R {:.1}", p.pitch, p.yaw, p.roll);
+    let mut lines = Vec::new();
+    match (stored, derived) {
+        (Some(s), Some(d)) => {
+            lines.push(format!("stored {}", fmt(&s)));
+            lines.push(format!("re-derived {}", fmt(&d)));
+        }
+        (Some(s), None) => lines.push(fmt(&s)),
+        (None, Some(d)) => lines.push(format!("re-derived {}", fmt(&d))),
+        (None, None) => {}
+    }
+    lines
+}
+
+/// Smallest size the overlay's text is drawn at, pixels.
+pub const MIN_TEXT_PX: f32 = 10.0;
+
+/// The size of the overlay's values on an image `w` × `h` and the lines they
+/// wrap to, or `None` when they would cover more than 40% of its height.
+fn fit_lines(lines: &[String], w: u32, h: u32) -> Option<(f32, Vec<String>)> {
+    if lines.is_empty() {
+        return Some((MIN_TEXT_PX, Vec::new()));
+    }
+    let mut px = (h as f32 / 18.0).clamp(11.0, 28.0);
+    let pad = |px: f32| (px / 4.0).max(2.0);
+    let room = |px: f32| w as f32 - 2.0 * pad(px);
+    // Shrink to fit one line per value line, down to the smallest size…
+    while px > MIN_TEXT_PX && lines.iter().any(|l| text::shape(l, px).width > room(px)) {
+        px -= 1.0;
+    }
+    // …then wrap what is still too wide.
+    let wrapped: Vec<String> = lines
+        .iter()
+        .flat_map(|l| text::wrap(l, px, room(px).max(1.0)))
+        .collect();
+    let total = wrapped.len() as f32 * (text::shape("Py", px).height() + pad(px));
+    (total <= 0.4 * h as f32).then_some((px, wrapped))
 }
 
 fn draw_on(
@@ -102,7 +167,7 @@ fn draw_on(
     ann: &Annotation,
     stored: Option<EulerAngles>,
     derived: Option<EulerAngles>,
-) -> std::result::Result<(), String> {
+) -> std::result::Result<Vec<PendingText>, String> {
     let e = |e: DrawingAreaErrorKind<_>| e.to_string();
     let backend = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(buf, (w, h))
         .map_err(|e| e.to_string())?;
@@ -110,6 +175,7 @@ fn draw_on(
     let scale = (f64::from(w.max(h)) / 400.0).max(0.6);
     let thick = (2.0 * scale).round().max(2.0) as u32;
     let thin = scale.round().max(1.0) as u32;
+    let (dash, gap) = (6.0 * scale, 4.0 * scale);
 
     if let Some(b) = ann.bbox.filter(|b| b.is_finite()) {
         root.draw(&Rectangle::new(
@@ -127,7 +193,9 @@ fn draw_on(
     }
     let origin = axis_origin(ann, w, h);
     let len = axis_length(ann, w, h);
-    if let Some(p) = stored.filter(EulerAngles::is_finite) {
+    let stored_drawn = stored.filter(EulerAngles::is_finite);
+    let derived_drawn = derived.filter(EulerAngles::is_finite);
+    if let Some(p) = stored_drawn {
         for (end, color) in axis_ends(&p, origin, len).iter().zip(AXIS_COLORS) {
             root.draw(&PathElement::new(
                 vec![px(origin), px(*end)],
@@ -136,8 +204,7 @@ fn draw_on(
             .map_err(e)?;
         }
     }
-    if let Some(p) = derived.filter(EulerAngles::is_finite) {
-        let (dash, gap) = (6.0 * scale, 4.0 * scale);
+    if let Some(p) = derived_drawn {
         for (end, color) in axis_ends(&p, origin, len).iter().zip(AXIS_COLORS) {
             for (a, b) in dashes(origin, *end, dash, gap) {
                 root.draw(&PathElement::new(
@@ -150,38 +217,81 @@ fn draw_on(
     }
 
     // The values, top left, white on a dark box.
-    let font_px = (f64::from(h) / 18.0).clamp(11.0, 28.0) as u32;
-    let style = (FONT, font_px)
-        .into_font()
-        .color(&WHITE)
-        .pos(Pos::new(HPos::Left, VPos::Top));
-    let mut lines = Vec::new();
-    if let Some(p) = stored {
-        lines.push(format!("P {:.1}  Y {:.1}  R {:.1}", p.pitch, p.yaw, p.roll));
-    }
-    if let Some(p) = derived {
-        lines.push(format!(
-            "derived P {:.1}  Y {:.1}  R {:.1}",
-            p.pitch, p.yaw, p.roll
-        ));
-    }
-    let pad = (font_px / 4).max(2) as i32;
-    let line_h = font_px as i32 + pad;
+    let mut pending = Vec::new();
+    let Some((font_px, lines)) = fit_lines(&value_lines(stored, derived), w, h) else {
+        root.present().map_err(e)?;
+        return Ok(pending);
+    };
+    let pad = (font_px / 4.0).max(2.0);
+    let line_h = text::shape("Py", font_px).height() + pad;
     for (i, line) in lines.iter().enumerate() {
-        let (tw, _) = root.estimate_text_size(line, &style).map_err(e)?;
-        let y = pad + i as i32 * line_h;
+        let tw = text::shape(line, font_px).width;
+        let y = pad + i as f32 * line_h;
         root.draw(&Rectangle::new(
             [
-                (0, y - pad / 2),
-                (tw as i32 + 2 * pad, y + line_h - pad / 2),
+                (0, (y - pad / 2.0) as i32),
+                (
+                    (tw + 2.0 * pad).ceil() as i32,
+                    (y + line_h - pad / 2.0).ceil() as i32,
+                ),
             ],
             BLACK.mix(0.6).filled(),
         ))
         .map_err(e)?;
-        root.draw(&Text::new(line.clone(), (pad, y), style.clone()))
-            .map_err(e)?;
+        pending.push(PendingText {
+            text: line.clone(),
+            px: font_px,
+            at: (pad, y),
+        });
     }
-    root.present().map_err(e)
+
+    // The legend, bottom left, when both axes are drawn: solid is stored, dashed re-derived.
+    if stored_drawn.is_some() && derived_drawn.is_some() {
+        let labels = ["stored", "re-derived"];
+        let sample = (3.0 * font_px).round();
+        let widest = labels
+            .iter()
+            .map(|l| text::shape(l, font_px).width)
+            .fold(0.0f32, f32::max);
+        let box_w = pad * 3.0 + sample + widest;
+        let box_h = 2.0 * line_h + pad;
+        let top = h as f32 - box_h;
+        let text_bottom = pad + lines.len() as f32 * line_h;
+        if box_w <= w as f32 && top > text_bottom {
+            root.draw(&Rectangle::new(
+                [(0, top as i32), (box_w.ceil() as i32, h as i32)],
+                BLACK.mix(0.6).filled(),
+            ))
+            .map_err(e)?;
+            for (i, label) in labels.iter().enumerate() {
+                let y = top + pad / 2.0 + i as f32 * line_h;
+                let mid = f64::from(y + line_h / 2.0 - pad / 4.0);
+                let (x0, x1) = (f64::from(pad), f64::from(pad + sample));
+                if i == 0 {
+                    root.draw(&PathElement::new(
+                        vec![px((x0, mid)), px((x1, mid))],
+                        WHITE.stroke_width(thick),
+                    ))
+                    .map_err(e)?;
+                } else {
+                    for (a, b) in dashes((x0, mid), (x1, mid), dash.min(sample as f64 / 3.0), gap) {
+                        root.draw(&PathElement::new(
+                            vec![px(a), px(b)],
+                            WHITE.stroke_width(thin),
+                        ))
+                        .map_err(e)?;
+                    }
+                }
+                pending.push(PendingText {
+                    text: (*label).to_string(),
+                    px: font_px,
+                    at: (2.0 * pad + sample, y),
+                });
+            }
+        }
+    }
+    root.present().map_err(e)?;
+    Ok(pending)
 }
 
 /// Splits the segment `a`–`b` into dashes of `dash` pixels with `gap` between.
@@ -202,89 +312,151 @@ fn dashes(a: (f64, f64), b: (f64, f64), dash: f64, gap: f64) -> Vec<((f64, f64),
     out
 }
 
-/// Lays `tiles` out in a grid of `columns` (clamped to 1..=64), each scaled
-/// to fit a `tile_px` square (clamped to 16..=2048) and centred on a dark
-/// background, with its caption below. An empty list gives one empty tile.
-pub fn contact_sheet(tiles: &[(String, RgbImage)], columns: usize, tile_px: u32) -> RgbImage {
-    let columns = columns.clamp(1, MAX_COLUMNS);
-    let tile = tile_px.clamp(16, MAX_TILE_PX);
-    let caption_h = (tile / 9).clamp(14, 28);
-    let pad = 4u32;
-    let n = tiles.len().max(1);
-    let cols = columns.min(n) as u32;
-    let rows = n.div_ceil(columns) as u32;
-    let cell_w = tile + pad;
-    let cell_h = tile + caption_h + pad;
-    let (sw, sh) = (cols * cell_w + pad, rows * cell_h + pad);
-    let mut sheet = RgbImage::from_pixel(sw, sh, image::Rgb([32, 32, 32]));
-    let mut origins = Vec::new();
-    for (i, (_, img)) in tiles.iter().enumerate() {
-        let (c, r) = ((i % columns) as u32, (i / columns) as u32);
-        let (x0, y0) = (pad + c * cell_w, pad + r * cell_h);
-        origins.push((x0, y0));
-        let (w, h) = img.dimensions();
-        if w == 0 || h == 0 {
-            continue;
+/// A contact sheet being filled one tile at a time, so that only the sheet and
+/// the tile in hand are in memory ([`crate::show::show_grid`] decodes, scales,
+/// draws and drops each image in turn).
+///
+/// Layout: `columns` (clamped to 1..=64) cells of a `tile_px` square (clamped to
+/// 16..=2048) on a dark background, 4 px apart, each with its caption below.
+/// Captions are never cut: they wrap onto as many lines as the longest needs
+/// (at spaces, else after `_`, `-` or `.`), and the caption strip under every
+/// row is as tall as that, at least `tile/9` pixels (14 to 28).
+#[derive(Debug, Clone)]
+pub struct Sheet {
+    img: RgbImage,
+    columns: usize,
+    tile: u32,
+    pad: u32,
+    caption_h: u32,
+    font_px: f32,
+    line_h: f32,
+    captions: Vec<Vec<String>>,
+}
+
+impl Sheet {
+    /// An empty sheet for tiles with these captions (one tile per caption; an
+    /// empty list gives one empty tile).
+    pub fn new(captions: &[String], columns: usize, tile_px: u32) -> Sheet {
+        let columns = columns.clamp(1, MAX_COLUMNS);
+        let tile = tile_px.clamp(16, MAX_TILE_PX);
+        let min_caption_h = (tile / 9).clamp(14, 28);
+        let font_px = (min_caption_h as f32 * 0.7).round().max(MIN_TEXT_PX);
+        let line_h = (text::shape("Py", font_px).height() + 1.0).ceil();
+        let wrapped: Vec<Vec<String>> = captions
+            .iter()
+            .map(|c| text::wrap(c, font_px, tile as f32))
+            .collect();
+        let most = wrapped.iter().map(Vec::len).max().unwrap_or(1).max(1) as u32;
+        let caption_h = min_caption_h.max(most * line_h as u32 + 4);
+        let pad = 4u32;
+        let n = captions.len().max(1);
+        let cols = columns.min(n) as u32;
+        let rows = n.div_ceil(columns) as u32;
+        let (sw, sh) = (
+            cols * (tile + pad) + pad,
+            rows * (tile + caption_h + pad) + pad,
+        );
+        Sheet {
+            img: RgbImage::from_pixel(sw, sh, image::Rgb([32, 32, 32])),
+            columns,
+            tile,
+            pad,
+            caption_h,
+            font_px,
+            line_h,
+            captions: wrapped,
         }
+    }
+
+    /// The height of the caption strip under each row, pixels.
+    pub fn caption_height(&self) -> u32 {
+        self.caption_h
+    }
+
+    /// The top-left corner of cell `i`.
+    fn origin(&self, i: usize) -> (u32, u32) {
+        let (c, r) = ((i % self.columns) as u32, (i / self.columns) as u32);
+        (
+            self.pad + c * (self.tile + self.pad),
+            self.pad + r * (self.tile + self.caption_h + self.pad),
+        )
+    }
+
+    /// Scales `img` to fit the tile square and centres it in cell `i`. A cell
+    /// past the captions given to [`Sheet::new`] is ignored.
+    pub fn place(&mut self, i: usize, img: &RgbImage) {
+        let (w, h) = img.dimensions();
+        if w == 0 || h == 0 || i >= self.captions.len() {
+            return;
+        }
+        let (x0, y0) = self.origin(i);
+        let tile = self.tile;
         let k = f64::from(tile) / f64::from(w.max(h));
         let (tw, th) = (
             ((f64::from(w) * k).round() as u32).clamp(1, tile),
             ((f64::from(h) * k).round() as u32).clamp(1, tile),
         );
-        let small = image::imageops::resize(img, tw, th, image::imageops::FilterType::Triangle);
         let (ox, oy) = (x0 + (tile - tw) / 2, y0 + (tile - th) / 2);
-        image::imageops::replace(&mut sheet, &small, i64::from(ox), i64::from(oy));
+        if (tw, th) == (w, h) {
+            image::imageops::replace(&mut self.img, img, i64::from(ox), i64::from(oy));
+        } else {
+            let small = image::imageops::resize(img, tw, th, image::imageops::FilterType::Triangle);
+            image::imageops::replace(&mut self.img, &small, i64::from(ox), i64::from(oy));
+        }
     }
-    if ensure_font().is_ok() {
-        let mut buf = sheet.as_raw().clone();
-        if draw_captions(&mut buf, (sw, sh), tiles, &origins, tile, caption_h).is_ok() {
-            if let Some(s) = RgbImage::from_raw(sw, sh, buf) {
-                sheet = s;
+
+    /// The sheet with its captions drawn.
+    pub fn finish(mut self) -> RgbImage {
+        if ensure_font().is_err() {
+            return self.img;
+        }
+        let captions = std::mem::take(&mut self.captions);
+        for (i, lines) in captions.iter().enumerate() {
+            let (x0, y0) = self.origin(i);
+            let block = lines.len() as f32 * self.line_h;
+            let top = (y0 + self.tile) as f32 + (self.caption_h as f32 - block) / 2.0;
+            for (j, line) in lines.iter().enumerate() {
+                text::draw_rgb(
+                    &mut self.img,
+                    line,
+                    self.font_px,
+                    ((x0 + self.tile / 2) as f32, top + j as f32 * self.line_h),
+                    (Align::Center, VAlign::Top),
+                    [235, 235, 235],
+                );
             }
         }
+        self.img
     }
-    sheet
 }
 
-fn draw_captions(
-    buf: &mut [u8],
-    size: (u32, u32),
-    tiles: &[(String, RgbImage)],
-    origins: &[(u32, u32)],
-    tile: u32,
-    caption_h: u32,
-) -> std::result::Result<(), String> {
-    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
-    let root = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(buf, size)
-        .map_err(|e| e.to_string())?
-        .into_drawing_area();
-    let font_px = (caption_h as f64 * 0.7).round() as u32;
-    let style = (FONT, font_px)
-        .into_font()
-        .color(&RGBColor(235, 235, 235))
-        .pos(Pos::new(HPos::Center, VPos::Center));
-    for ((caption, _), (x0, y0)) in tiles.iter().zip(origins) {
-        // Drop characters from the end until the caption fits the tile.
-        let mut text = caption.clone();
-        let mut chars = text.chars().count();
-        while chars > 1 && root.estimate_text_size(&text, &style).map_err(e)?.0 > tile {
-            chars -= 1;
-            text = caption.chars().take(chars - 1).collect::<String>() + "…";
-        }
-        let at = ((x0 + tile / 2) as i32, (y0 + tile + caption_h / 2) as i32);
-        root.draw(&Text::new(text, at, style.clone())).map_err(e)?;
+/// Lays `tiles` out as a [`Sheet`] in one go.
+pub fn contact_sheet(tiles: &[(String, RgbImage)], columns: usize, tile_px: u32) -> RgbImage {
+    let captions: Vec<String> = tiles.iter().map(|(c, _)| c.clone()).collect();
+    let mut sheet = Sheet::new(&captions, columns, tile_px);
+    for (i, (_, img)) in tiles.iter().enumerate() {
+        sheet.place(i, img);
     }
-    root.present().map_err(e)
+    sheet.finish()
 }
 
 /// Encodes `img` as PNG and writes it atomically to `path`; without `force`
 /// an existing file is left alone and [`Error::Output`] returned.
 pub fn save_png(img: &RgbImage, path: &Path, force: bool) -> Result<()> {
+    save_png_dpi(img, path, force, None)
+}
+
+/// [`save_png`] recording a resolution (a `pHYs` chunk) when `dpi` is given.
+pub fn save_png_dpi(img: &RgbImage, path: &Path, force: bool, dpi: Option<u32>) -> Result<()> {
     let (w, h) = img.dimensions();
     let bytes = encode_png_rgb(img.as_raw(), w, h).map_err(|m| Error::Output {
         path: path.display().to_string(),
         message: m,
     })?;
+    let bytes = match dpi {
+        Some(d) => with_dpi(bytes, d),
+        None => bytes,
+    };
     write_atomic(path, &bytes, force)
 }
 

@@ -1,7 +1,14 @@
 //! Figures of a [`StatsReport`] as PNG and SVG: a histogram per angle with
 //! train and test overlaid, a yaw × pitch heatmap and the uploaders with most
-//! images. Rendered headless with plotters; text uses the embedded DejaVu Sans
-//! (`assets/DejaVuSans.ttf`), so no system font is needed.
+//! images. Rendered headless with plotters. Text that can come from the release
+//! (uploader names) is shaped and drawn by [`super::text`] with the embedded Noto
+//! Sans and Noto Sans Bengali, so Bengali names render; plotters' own labels
+//! (captions, axes) use the same Noto Sans. No system font is needed. SVG files
+//! name the families ([`super::text::FAMILIES`]) and leave shaping to the viewer.
+//!
+//! PNG figures are drawn at a resolution ([`FigureOptions::dpi`], 100 by default:
+//! the pixel sizes below; 300 for a paper triples every length, text and line
+//! included) and record it in a `pHYs` chunk. SVG is the same at any resolution.
 //!
 //! Files are written atomically (a temporary file in the same folder, then a
 //! rename or hard link) and an existing file is never replaced unless `force`.
@@ -18,11 +25,11 @@ use plotters::style::{register_font, FontStyle};
 use crate::error::{Error, Result};
 use crate::stats::{AngleStats, Bin, SplitStats, StatsReport};
 
-/// DejaVu Sans 2.37 (Bitstream Vera licence, see `assets/DejaVuSans-LICENSE.txt`).
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+use super::text::{self, Align, VAlign};
 
-/// The font family name the embedded font is registered under.
-pub(crate) const FONT: &str = "sans-serif";
+/// The font family the embedded Noto Sans is registered under with plotters; SVG
+/// files name it as their `font-family`.
+pub(crate) const FONT: &str = text::FAMILIES;
 
 /// Colour of the training split.
 pub const TRAIN_COLOR: RGBColor = RGBColor(31, 119, 180);
@@ -32,7 +39,9 @@ pub const TEST_COLOR: RGBColor = RGBColor(230, 110, 10);
 /// Registers the embedded font with plotters (once per process).
 pub(crate) fn ensure_font() -> Result<()> {
     static DONE: OnceLock<bool> = OnceLock::new();
-    let ok = *DONE.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok());
+    let ok = *DONE.get_or_init(|| {
+        register_font(FONT, FontStyle::Normal, text::LATIN_FONT).is_ok() && text::available()
+    });
     if ok {
         Ok(())
     } else {
@@ -42,15 +51,235 @@ pub(crate) fn ensure_font() -> Result<()> {
     }
 }
 
-/// One figure's pixel size.
+/// One figure's pixel size at 100 dpi.
 const HIST_SIZE: (u32, u32) = (820, 500);
 const HEAT_SIZE: (u32, u32) = (820, 760);
 const UPLOADER_SIZE: (u32, u32) = (1160, 540);
+
+/// The resolution the pixel sizes of the figures are given at.
+pub const BASE_DPI: u32 = 100;
+/// The resolutions [`FigureOptions::dpi`] takes.
+pub const DPI_RANGE: std::ops::RangeInclusive<u32> = 50..=600;
+
+/// How PNG figures are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FigureOptions {
+    /// Dots per inch: 100 gives the figures' nominal pixel size, 300 is print
+    /// quality (three times as many pixels each way, text and lines scaled with
+    /// them). Recorded in the PNG's `pHYs` chunk.
+    pub dpi: u32,
+}
+
+impl Default for FigureOptions {
+    fn default() -> Self {
+        FigureOptions { dpi: BASE_DPI }
+    }
+}
+
+impl FigureOptions {
+    /// The options, or [`Error::Invalid`] when `dpi` is outside [`DPI_RANGE`].
+    pub fn new(dpi: u32) -> Result<Self> {
+        if DPI_RANGE.contains(&dpi) {
+            Ok(FigureOptions { dpi })
+        } else {
+            Err(Error::Invalid(format!(
+                "a figure resolution of {dpi} dpi is outside {}..={} (--dpi)",
+                DPI_RANGE.start(),
+                DPI_RANGE.end()
+            )))
+        }
+    }
+
+    fn scale(&self) -> f64 {
+        f64::from(self.dpi.clamp(*DPI_RANGE.start(), *DPI_RANGE.end())) / f64::from(BASE_DPI)
+    }
+}
 
 type DrawResult = std::result::Result<(), String>;
 
 fn s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
+}
+
+/// How one figure is being drawn: lengths in the code are pixels at 100 dpi,
+/// multiplied by `k` (the PNG's dpi / 100; SVG is drawn at 1).
+#[derive(Debug, Clone, Copy)]
+struct Ctx {
+    k: f64,
+}
+
+impl Ctx {
+    /// A length of `v` pixels at 100 dpi.
+    fn u(&self, v: u32) -> u32 {
+        ((f64::from(v) * self.k).round() as u32).max(1)
+    }
+    fn i(&self, v: i32) -> i32 {
+        (f64::from(v) * self.k).round() as i32
+    }
+    fn f(&self, v: f64) -> f64 {
+        v * self.k
+    }
+    fn size(&self, (w, h): (u32, u32)) -> (u32, u32) {
+        (self.u(w), self.u(h))
+    }
+    /// A text label at `at` (pixels of the area it is drawn on), `px` pixels at 100 dpi.
+    fn label(
+        &self,
+        text: impl Into<String>,
+        at: (i32, i32),
+        px: f64,
+        color: RGBColor,
+        (h, v): (Align, VAlign),
+    ) -> Text<'static, (i32, i32), String> {
+        let h = match h {
+            Align::Left => HPos::Left,
+            Align::Center => HPos::Center,
+            Align::Right => HPos::Right,
+        };
+        let v = match v {
+            VAlign::Top => VPos::Top,
+            VAlign::Middle => VPos::Center,
+            VAlign::Bottom => VPos::Bottom,
+        };
+        let style = (FONT, self.f(px))
+            .into_font()
+            .color(&color)
+            .pos(Pos::new(h, v));
+        Text::new(text.into(), at, style)
+    }
+}
+
+/// A bitmap backend whose text is shaped and drawn by [`super::text`] (rustybuzz
+/// and the glyph outlines of the embedded Noto fonts) instead of plotters' own
+/// one-character-one-glyph path, so captions, labels, legends and uploader names
+/// in Bengali script render. Everything else is passed through.
+pub(crate) struct Shaping<B>(pub(crate) B);
+
+mod shaping {
+    use super::text::{self, Align, VAlign};
+    use super::Shaping;
+    use plotters::prelude::DrawingBackend;
+    use plotters::style::text_anchor::{HPos, VPos};
+    use plotters_backend::{
+        BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
+    };
+
+    impl<B: DrawingBackend> DrawingBackend for Shaping<B> {
+        type ErrorType = B::ErrorType;
+        fn get_size(&self) -> (u32, u32) {
+            self.0.get_size()
+        }
+        fn ensure_prepared(&mut self) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.ensure_prepared()
+        }
+        fn present(&mut self) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.present()
+        }
+        fn draw_pixel(
+            &mut self,
+            point: BackendCoord,
+            color: BackendColor,
+        ) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.draw_pixel(point, color)
+        }
+        fn draw_line<S: BackendStyle>(
+            &mut self,
+            from: BackendCoord,
+            to: BackendCoord,
+            style: &S,
+        ) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.draw_line(from, to, style)
+        }
+        fn draw_rect<S: BackendStyle>(
+            &mut self,
+            upper_left: BackendCoord,
+            bottom_right: BackendCoord,
+            style: &S,
+            fill: bool,
+        ) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.draw_rect(upper_left, bottom_right, style, fill)
+        }
+        fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+            &mut self,
+            path: I,
+            style: &S,
+        ) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.draw_path(path, style)
+        }
+        fn draw_circle<S: BackendStyle>(
+            &mut self,
+            center: BackendCoord,
+            radius: u32,
+            style: &S,
+            fill: bool,
+        ) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.draw_circle(center, radius, style, fill)
+        }
+        fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+            &mut self,
+            vert: I,
+            style: &S,
+        ) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.fill_polygon(vert, style)
+        }
+        fn blit_bitmap(
+            &mut self,
+            pos: BackendCoord,
+            size: (u32, u32),
+            src: &[u8],
+        ) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            self.0.blit_bitmap(pos, size, src)
+        }
+        fn draw_text<S: BackendTextStyle>(
+            &mut self,
+            text: &str,
+            style: &S,
+            pos: BackendCoord,
+        ) -> std::result::Result<(), DrawingErrorKind<B::ErrorType>> {
+            let color = style.color();
+            if color.alpha == 0.0 {
+                return Ok(());
+            }
+            let shaped = text::shape(text, style.size() as f32);
+            let h = match style.anchor().h_pos {
+                HPos::Left => Align::Left,
+                HPos::Center => Align::Center,
+                HPos::Right => Align::Right,
+            };
+            let v = match style.anchor().v_pos {
+                VPos::Top => VAlign::Top,
+                VPos::Center => VAlign::Middle,
+                VPos::Bottom => VAlign::Bottom,
+            };
+            // Laid out around (0, 0), then turned as the style asks and moved to `pos`.
+            let o = text::origin(&shaped, (0.0, 0.0), h, v);
+            let trans = style.transform();
+            let (w, ht) = self.0.get_size();
+            let mut result = Ok(());
+            text::rasterise(&shaped, o, |x, y, c| {
+                let (x, y) = trans.transform(x, y);
+                let (x, y) = (pos.0 + x, pos.1 + y);
+                if result.is_ok() && x >= 0 && y >= 0 && (x as u32) < w && (y as u32) < ht {
+                    result = self.0.draw_pixel(
+                        (x, y),
+                        BackendColor {
+                            alpha: color.alpha * f64::from(c),
+                            rgb: color.rgb,
+                        },
+                    );
+                }
+            });
+            result
+        }
+        fn estimate_text_size<S: BackendTextStyle>(
+            &self,
+            text: &str,
+            style: &S,
+        ) -> std::result::Result<(u32, u32), DrawingErrorKind<B::ErrorType>> {
+            let shaped = text::shape(text, style.size() as f32);
+            Ok((shaped.width.ceil() as u32, shaped.height().ceil() as u32))
+        }
+    }
 }
 
 /// Writes the figures of `report` into `dir` (created if missing), each as
@@ -60,13 +289,27 @@ fn s<E: std::fmt::Display>(e: E) -> String {
 /// Fails with [`Error::Output`] before writing anything when a target file
 /// exists and `force` is false.
 pub fn write_plots(report: &StatsReport, dir: &Path, force: bool) -> Result<Vec<PathBuf>> {
+    write_plots_with(report, dir, force, &FigureOptions::default())
+}
+
+/// [`write_plots`] at the resolution of `fig`.
+pub fn write_plots_with(
+    report: &StatsReport,
+    dir: &Path,
+    force: bool,
+    fig: &FigureOptions,
+) -> Result<Vec<PathBuf>> {
     ensure_font()?;
     let sp = &report.splits;
+    let bitmap = Ctx { k: fig.scale() };
+    let vector = Ctx { k: 1.0 };
     let mut figures: Vec<(String, Vec<u8>)> = Vec::new();
-    let mut add = |stem: &str, size: (u32, u32), draw: &dyn Fn(Canvas) -> DrawResult| {
-        let png = render_png(size, |root| draw(Canvas::Bitmap(root)))
-            .map_err(|m| output(&dir.join(format!("{stem}.png")), m))?;
-        let svg = render_svg(size, |root| draw(Canvas::Svg(root)))
+    let mut add = |stem: &str, size: (u32, u32), draw: &dyn Fn(Canvas, Ctx) -> DrawResult| {
+        let png = render_png(bitmap.size(size), fig.dpi, |root| {
+            draw(Canvas::Bitmap(root), bitmap)
+        })
+        .map_err(|m| output(&dir.join(format!("{stem}.png")), m))?;
+        let svg = render_svg(size, |root| draw(Canvas::Svg(root), vector))
             .map_err(|m| output(&dir.join(format!("{stem}.svg")), m))?;
         figures.push((format!("{stem}.png"), png));
         figures.push((format!("{stem}.svg"), svg.into_bytes()));
@@ -81,18 +324,22 @@ pub fn write_plots(report: &StatsReport, dir: &Path, force: bool) -> Result<Vec<
             }
         };
         let (train, test) = (pick(&sp.train), pick(&sp.test));
-        add(&format!("hist_{angle}"), HIST_SIZE, &|c| match c {
-            Canvas::Bitmap(r) => draw_histogram(&r, title, &train, &test),
-            Canvas::Svg(r) => draw_histogram(&r, title, &train, &test),
+        add(&format!("hist_{angle}"), HIST_SIZE, &|c, x| match c {
+            Canvas::Bitmap(r) => draw_histogram(&r, x, title, &train, &test),
+            Canvas::Svg(r) => draw_histogram(&r, x, title, &train, &test),
         })?;
     }
-    add("yaw_pitch_heatmap", HEAT_SIZE, &|c| match c {
-        Canvas::Bitmap(r) => draw_heatmap(&r, &sp.all),
-        Canvas::Svg(r) => draw_heatmap(&r, &sp.all),
-    })?;
-    add("uploaders", UPLOADER_SIZE, &|c| match c {
-        Canvas::Bitmap(r) => draw_uploaders(&r, report),
-        Canvas::Svg(r) => draw_uploaders(&r, report),
+    add(
+        "yaw_pitch_heatmap",
+        heat_size(sp.all.yaw_pitch.bins.len()),
+        &|c, x| match c {
+            Canvas::Bitmap(r) => draw_heatmap(&r, x, &sp.all),
+            Canvas::Svg(r) => draw_heatmap(&r, x, &sp.all),
+        },
+    )?;
+    add("uploaders", UPLOADER_SIZE, &|c, x| match c {
+        Canvas::Bitmap(r) => draw_uploaders(&r, x, report),
+        Canvas::Svg(r) => draw_uploaders(&r, x, report),
     })?;
 
     write_figures(dir, &figures, force)
@@ -107,22 +354,23 @@ fn output(path: &Path, message: String) -> Error {
 
 /// The two backends a figure is drawn on.
 enum Canvas<'a, 'b> {
-    Bitmap(DrawingArea<BitMapBackend<'a>, Shift>),
+    Bitmap(DrawingArea<Shaping<BitMapBackend<'a>>, Shift>),
     Svg(DrawingArea<SVGBackend<'b>, Shift>),
 }
 
-/// Draws onto an RGB buffer and encodes it as PNG.
+/// Draws onto an RGB buffer and encodes it as PNG recording `dpi`.
 fn render_png(
     (w, h): (u32, u32),
-    draw: impl FnOnce(DrawingArea<BitMapBackend<'_>, Shift>) -> DrawResult,
+    dpi: u32,
+    draw: impl FnOnce(DrawingArea<Shaping<BitMapBackend<'_>>, Shift>) -> DrawResult,
 ) -> std::result::Result<Vec<u8>, String> {
     let mut buf = vec![255u8; (w as usize) * (h as usize) * 3];
     {
         let backend = BitMapBackend::with_buffer_and_format(&mut buf, (w, h)).map_err(s)?;
-        let root = backend.into_drawing_area();
+        let root = Shaping(backend).into_drawing_area();
         draw(root)?;
     }
-    encode_png_rgb(&buf, w, h)
+    Ok(with_dpi(encode_png_rgb(&buf, w, h)?, dpi))
 }
 
 /// Encodes an RGB8 buffer as PNG bytes.
@@ -133,6 +381,31 @@ pub(crate) fn encode_png_rgb(buf: &[u8], w: u32, h: u32) -> std::result::Result<
         .write_image(buf, w, h, image::ExtendedColorType::Rgb8)
         .map_err(s)?;
     Ok(out)
+}
+
+/// Inserts a `pHYs` chunk (pixels per metre, both axes) after the IHDR chunk of
+/// a PNG, so that a viewer or a typesetter sizes it at `dpi`. Bytes that are not
+/// a PNG with an IHDR first are returned as they are.
+pub fn with_dpi(png: Vec<u8>, dpi: u32) -> Vec<u8> {
+    const SIG: usize = 8;
+    const IHDR_END: usize = SIG + 8 + 13 + 4;
+    if png.len() < IHDR_END || &png[SIG + 4..SIG + 8] != b"IHDR" || dpi == 0 {
+        return png;
+    }
+    let ppm = (f64::from(dpi) / 0.0254).round() as u32;
+    let mut chunk = Vec::with_capacity(21);
+    chunk.extend_from_slice(&9u32.to_be_bytes());
+    chunk.extend_from_slice(b"pHYs");
+    chunk.extend_from_slice(&ppm.to_be_bytes());
+    chunk.extend_from_slice(&ppm.to_be_bytes());
+    chunk.push(1); // unit: metre
+    let crc = crc32fast::hash(&chunk[4..]);
+    chunk.extend_from_slice(&crc.to_be_bytes());
+    let mut out = Vec::with_capacity(png.len() + chunk.len());
+    out.extend_from_slice(&png[..IHDR_END]);
+    out.extend_from_slice(&chunk);
+    out.extend_from_slice(&png[IHDR_END..]);
+    out
 }
 
 fn render_svg(
@@ -166,8 +439,14 @@ fn bin_span(b: &Bin, w: f64) -> (f64, f64) {
     }
 }
 
+/// A plotters font of `px` pixels at 100 dpi.
+fn font(x: Ctx, px: u32) -> (&'static str, u32) {
+    (FONT, x.u(px))
+}
+
 fn draw_histogram<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
+    x: Ctx,
     title: &str,
     train: &AngleStats,
     test: &AngleStats,
@@ -193,10 +472,10 @@ fn draw_histogram<DB: DrawingBackend>(
         train.summary.n, test.summary.n
     );
     let mut chart = ChartBuilder::on(root)
-        .caption(caption, (FONT, 22))
-        .margin(16)
-        .x_label_area_size(46)
-        .y_label_area_size(64)
+        .caption(caption, font(x, 22))
+        .margin(x.u(16))
+        .x_label_area_size(x.u(46))
+        .y_label_area_size(x.u(64))
         .build_cartesian_2d((-90.0 - w)..(90.0 + w), 0.0..ymax)
         .map_err(s)?;
     chart
@@ -204,14 +483,17 @@ fn draw_histogram<DB: DrawingBackend>(
         .disable_x_mesh()
         .x_desc(format!("{} (degrees)", title.to_lowercase()))
         .y_desc("share of the split's head images (%)")
-        .label_style((FONT, 14))
-        .axis_desc_style((FONT, 16))
+        .label_style(font(x, 14))
+        .axis_desc_style(font(x, 16))
         .x_labels(0)
         .y_label_formatter(&|v| format!("{v:.0}"))
-        .light_line_style(RGBColor(244, 244, 244))
+        .axis_style(BLACK.stroke_width(x.u(1)))
+        .set_all_tick_mark_size(x.u(5))
+        .bold_line_style(RGBColor(225, 225, 225).stroke_width(x.u(1)))
+        .light_line_style(RGBColor(244, 244, 244).stroke_width(x.u(1)))
         .draw()
         .map_err(s)?;
-    degree_ticks(root, &chart, true, 14)?;
+    degree_ticks(root, x, &chart, true, 14)?;
     // Shade the under/overflow zones.
     let grey = RGBColor(235, 235, 235).filled();
     chart
@@ -221,6 +503,8 @@ fn draw_histogram<DB: DrawingBackend>(
         ])
         .map_err(s)?;
     let mut all_outlines = Vec::new();
+    let sw = x.u(1);
+    let (lw, lh) = (x.i(18), x.i(6));
     for (split, pct, color) in [
         ("train", &ptrain, TRAIN_COLOR),
         ("test", &ptest, TEST_COLOR),
@@ -241,7 +525,7 @@ fn draw_histogram<DB: DrawingBackend>(
             .filter(|(_, p)| **p > 0.0)
             .map(|(b, p)| {
                 let (lo, hi) = bin_span(b, w);
-                Rectangle::new([(lo, 0.0), (hi, *p)], color.stroke_width(1))
+                Rectangle::new([(lo, 0.0), (hi, *p)], color.stroke_width(sw))
             })
             .collect();
         chart
@@ -249,37 +533,56 @@ fn draw_histogram<DB: DrawingBackend>(
             .map_err(s)?
             .label(split)
             .legend(move |(x, y)| {
-                Rectangle::new([(x, y - 6), (x + 18, y + 6)], color.mix(0.6).filled())
+                Rectangle::new([(x, y - lh), (x + lw, y + lh)], color.mix(0.6).filled())
             });
         all_outlines.extend(outlines);
     }
     chart.draw_series(all_outlines).map_err(s)?;
-    let note = (FONT, 13).into_font().color(&RGBColor(90, 90, 90));
-    for (x, text) in [(-90.0 - w / 2.0, "< -90"), (90.0 + w / 2.0, "> 90")] {
-        chart
-            .draw_series([Text::new(
-                text,
-                (x, ymax * 0.97),
-                note.pos(Pos::new(HPos::Center, VPos::Top)),
-            )])
-            .map_err(s)?;
+    for (v, note) in [(-90.0 - w / 2.0, "< -90"), (90.0 + w / 2.0, "> 90")] {
+        let at = chart.backend_coord(&(v, ymax * 0.97));
+        root.draw(&x.label(
+            note,
+            at,
+            13.0,
+            RGBColor(90, 90, 90),
+            (Align::Center, VAlign::Top),
+        ))
+        .map_err(s)?;
     }
     // The legend sits just inside +90, clear of the overflow zone's label.
     let (bx, by) = chart.plotting_area().get_base_pixel();
     let (lx, ly) = chart.backend_coord(&(90.0 - 2.4 * w.max(10.0), ymax));
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::Coordinate(lx - bx, ly - by + 10))
-        .margin(12)
+        .position(SeriesLabelPosition::Coordinate(lx - bx, ly - by + x.i(10)))
+        .margin(x.u(12))
+        .legend_area_size(x.u(30))
         .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font((FONT, 15))
+        .border_style(RGBColor(160, 160, 160).stroke_width(x.u(1)))
+        .label_font(font(x, 15))
         .draw()
         .map_err(s)?;
     root.present().map_err(s)
 }
 
-fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, all: &SplitStats) -> DrawResult {
+/// The side of a heatmap cell (pixels at 100 dpi) below which the counts no
+/// longer fit inside the cells and the figure grows instead.
+const MIN_HEAT_CELL: f64 = 30.0;
+
+/// The heatmap's size at 100 dpi for `bins` bins per axis: large enough that a
+/// cell holds its count at a readable size (the plot area grows with the bins).
+fn heat_size(bins: usize) -> (u32, u32) {
+    // Plot area of HEAT_SIZE is about 600 px square (margins, labels, colour bar).
+    let area = MIN_HEAT_CELL * bins as f64;
+    let grow = (area - 600.0).max(0.0).min(2400.0) as u32;
+    (HEAT_SIZE.0 + grow, HEAT_SIZE.1 + grow)
+}
+
+fn draw_heatmap<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    x: Ctx,
+    all: &SplitStats,
+) -> DrawResult {
     root.fill(&WHITE).map_err(s)?;
     let jt = &all.yaw_pitch;
     let hist: Vec<Bin> = jt
@@ -294,15 +597,15 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, all: &SplitSt
     let w = bin_width(&hist);
     let max = jt.counts.iter().flatten().copied().max().unwrap_or(0);
     let total: u64 = jt.counts.iter().flatten().sum();
-    let (main_area, bar_area) = root.split_horizontally(root.dim_in_pixel().0 - 110);
+    let (main_area, bar_area) = root.split_horizontally(root.dim_in_pixel().0 - x.u(110));
     let mut chart = ChartBuilder::on(&main_area)
         .caption(
             format!("Yaw × pitch, all head images (n = {total}), bin width {w}°"),
-            (FONT, 22),
+            font(x, 22),
         )
-        .margin(16)
-        .x_label_area_size(46)
-        .y_label_area_size(60)
+        .margin(x.u(16))
+        .x_label_area_size(x.u(46))
+        .y_label_area_size(x.u(60))
         .build_cartesian_2d((-90.0 - w)..(90.0 + w), (-90.0 - w)..(90.0 + w))
         .map_err(s)?;
     chart
@@ -310,14 +613,15 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, all: &SplitSt
         .disable_mesh()
         .x_desc("yaw (degrees)")
         .y_desc("pitch (degrees)")
-        .label_style((FONT, 14))
-        .axis_desc_style((FONT, 16))
+        .label_style(font(x, 14))
+        .axis_desc_style(font(x, 16))
+        .axis_style(BLACK.stroke_width(x.u(1)))
         .x_labels(0)
         .y_labels(0)
         .draw()
         .map_err(s)?;
-    degree_ticks(&main_area, &chart, true, 14)?;
-    degree_ticks(&main_area, &chart, false, 14)?;
+    degree_ticks(&main_area, x, &chart, true, 14)?;
+    degree_ticks(&main_area, x, &chart, false, 14)?;
     let level = |c: u64| -> f64 {
         if max == 0 {
             0.0
@@ -327,10 +631,13 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, all: &SplitSt
     };
     let mut cells = Vec::new();
     let mut labels = Vec::new();
-    // Cell size in pixels decides whether counts fit inside.
+    // The count's size follows the cell (in pixels at this scale) and the number
+    // of digits of the largest count, so the widest count fits its cell.
     let (x0, _) = chart.backend_coord(&(-90.0, 0.0));
     let (x1, _) = chart.backend_coord(&(-90.0 + w, 0.0));
-    let font_px = ((x1 - x0) as f64 / 3.2).clamp(0.0, 15.0) as u32;
+    let cell = f64::from(x1 - x0) / x.k;
+    let digits = max.max(1).to_string().len() as f64;
+    let count_px = (cell * 0.9 / (0.6 * digits)).min(cell * 0.45).min(16.0);
     for (i, yb) in jt.bins.iter().enumerate() {
         let hy = Bin {
             lo: yb.lo,
@@ -357,24 +664,26 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, all: &SplitSt
                 ViridisRGB::get_color(level(c))
             };
             cells.push(Rectangle::new([(ylo, plo), (yhi, phi)], color.filled()));
-            if c > 0 && font_px >= 9 {
+            if c > 0 && count_px >= 9.0 {
                 let dark = level(c) < 0.6;
                 let tc = if dark { WHITE } else { BLACK };
-                labels.push(Text::new(
+                let at = chart.backend_coord(&((ylo + yhi) / 2.0, (plo + phi) / 2.0));
+                labels.push(x.label(
                     c.to_string(),
-                    ((ylo + yhi) / 2.0, (plo + phi) / 2.0),
-                    (FONT, font_px)
-                        .into_font()
-                        .color(&tc)
-                        .pos(Pos::new(HPos::Center, VPos::Center)),
+                    at,
+                    count_px,
+                    tc,
+                    (Align::Center, VAlign::Middle),
                 ));
             }
         }
     }
     chart.draw_series(cells).map_err(s)?;
-    chart.draw_series(labels).map_err(s)?;
+    for l in &labels {
+        main_area.draw(l).map_err(s)?;
+    }
     // The ±90 limits: under/overflow lie outside them.
-    let edge = RGBColor(120, 120, 120).stroke_width(1);
+    let edge = RGBColor(120, 120, 120).stroke_width(x.u(1));
     let lim = 90.0 + w;
     for v in [-90.0, 90.0] {
         chart
@@ -384,7 +693,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, all: &SplitSt
             ])
             .map_err(s)?;
     }
-    draw_colorbar(&bar_area, max).map_err(s)?;
+    draw_colorbar(&bar_area, x, max).map_err(s)?;
     root.present().map_err(s)
 }
 
@@ -393,6 +702,7 @@ fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, all: &SplitSt
 /// at the same origin).
 fn degree_ticks<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
+    x: Ctx,
     chart: &ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     x_axis: bool,
     font_px: u32,
@@ -401,6 +711,7 @@ fn degree_ticks<DB: DrawingBackend>(
     let xr = chart.x_range();
     let yr = chart.y_range();
     let color = RGBColor(60, 60, 60);
+    let (t5, t7) = (x.i(5), x.i(7));
     for k in 0..=6 {
         let v = -90.0 + 30.0 * f64::from(k);
         let (px, py) = if x_axis {
@@ -409,32 +720,36 @@ fn degree_ticks<DB: DrawingBackend>(
             chart.backend_coord(&(xr.start, v))
         };
         let (px, py) = (px - ox, py - oy);
-        let (tick, pos, at) = if x_axis {
+        let (tick, anchor, at) = if x_axis {
             (
-                vec![(px, py), (px, py + 5)],
-                Pos::new(HPos::Center, VPos::Top),
-                (px, py + 7),
+                vec![(px, py), (px, py + t5)],
+                (Align::Center, VAlign::Top),
+                (px, py + t7),
             )
         } else {
             (
-                vec![(px, py), (px - 5, py)],
-                Pos::new(HPos::Right, VPos::Center),
-                (px - 7, py),
+                vec![(px, py), (px - t5, py)],
+                (Align::Right, VAlign::Middle),
+                (px - t7, py),
             )
         };
-        area.draw(&PathElement::new(tick, color)).map_err(s)?;
-        let style = (FONT, font_px).into_font().color(&color).pos(pos);
-        area.draw(&Text::new(format!("{v:.0}"), at, style))
+        area.draw(&PathElement::new(tick, color.stroke_width(x.u(1))))
+            .map_err(s)?;
+        area.draw(&x.label(format!("{v:.0}"), at, f64::from(font_px), color, anchor))
             .map_err(s)?;
     }
     Ok(())
 }
 
 /// A vertical colour bar for log(1 + count) scaling, labelled in counts.
-fn draw_colorbar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, max: u64) -> DrawResult {
+fn draw_colorbar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    x: Ctx,
+    max: u64,
+) -> DrawResult {
     let (_, h) = area.dim_in_pixel();
-    let (top, bottom) = (70i32, h as i32 - 90);
-    let (left, right) = (14i32, 40i32);
+    let (top, bottom) = (x.i(70), h as i32 - x.i(90));
+    let (left, right) = (x.i(14), x.i(40));
     let steps = 100;
     for k in 0..steps {
         let t0 = k as f64 / steps as f64;
@@ -448,13 +763,9 @@ fn draw_colorbar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, max: u64) ->
     }
     area.draw(&Rectangle::new(
         [(left, top), (right, bottom)],
-        BLACK.stroke_width(1),
+        BLACK.stroke_width(x.u(1)),
     ))
     .map_err(s)?;
-    let style = (FONT, 13)
-        .into_font()
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Left, VPos::Center));
     let lmax = ((1 + max) as f64).ln().max(f64::MIN_POSITIVE);
     let mut ticks = vec![0u64, max];
     let mut p = 1u64;
@@ -475,21 +786,29 @@ fn draw_colorbar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, max: u64) ->
     let y_max = y_of(max);
     for c in ticks {
         let y = y_of(c);
-        if c != max && (y - y_max).abs() < 16 {
+        if c != max && (y - y_max).abs() < x.i(16) {
             continue;
         }
-        area.draw(&PathElement::new(vec![(right, y), (right + 4, y)], BLACK))
-            .map_err(s)?;
-        area.draw(&Text::new(c.to_string(), (right + 7, y), style.clone()))
-            .map_err(s)?;
+        area.draw(&PathElement::new(
+            vec![(right, y), (right + x.i(4), y)],
+            BLACK.stroke_width(x.u(1)),
+        ))
+        .map_err(s)?;
+        area.draw(&x.label(
+            c.to_string(),
+            (right + x.i(7), y),
+            13.0,
+            BLACK,
+            (Align::Left, VAlign::Middle),
+        ))
+        .map_err(s)?;
     }
-    area.draw(&Text::new(
+    area.draw(&x.label(
         "head images",
-        (left - 4, top - 22),
-        (FONT, 13)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Left, VPos::Center)),
+        (left - x.i(4), top - x.i(22)),
+        13.0,
+        BLACK,
+        (Align::Left, VAlign::Middle),
     ))
     .map_err(s)?;
     Ok(())
@@ -507,11 +826,12 @@ fn shorten(name: &str, max_chars: usize) -> String {
 
 fn draw_uploaders<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
+    x: Ctx,
     report: &StatsReport,
 ) -> DrawResult {
     root.fill(&WHITE).map_err(s)?;
     let root = root
-        .titled("Uploaders with most head images", (FONT, 22))
+        .titled("Uploaders with most head images", font(x, 22))
         .map_err(s)?;
     let panels = root.split_evenly((1, 2));
     let splits = [
@@ -528,11 +848,11 @@ fn draw_uploaders<DB: DrawingBackend>(
                     "{name}: {} uploaders, {} head images",
                     st.uploaders, st.head_images
                 ),
-                (FONT, 17),
+                font(x, 17),
             )
-            .margin(12)
-            .x_label_area_size(42)
-            .y_label_area_size(170)
+            .margin(x.u(12))
+            .x_label_area_size(x.u(42))
+            .y_label_area_size(x.u(170))
             .build_cartesian_2d(0.0..xmax, 0.0..n as f64)
             .map_err(s)?;
         chart
@@ -541,9 +861,12 @@ fn draw_uploaders<DB: DrawingBackend>(
             .y_labels(0)
             .x_labels(6)
             .x_desc("head images (source images in brackets)")
-            .light_line_style(RGBColor(246, 246, 246))
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
+            .axis_style(BLACK.stroke_width(x.u(1)))
+            .set_all_tick_mark_size(x.u(5))
+            .bold_line_style(RGBColor(230, 230, 230).stroke_width(x.u(1)))
+            .light_line_style(RGBColor(246, 246, 246).stroke_width(x.u(1)))
+            .label_style(font(x, 13))
+            .axis_desc_style(font(x, 14))
             .x_label_formatter(&|v| format!("{v:.0}"))
             .draw()
             .map_err(s)?;
@@ -560,43 +883,38 @@ fn draw_uploaders<DB: DrawingBackend>(
                 )
             }))
             .map_err(s)?;
-        let value_style = (FONT, 13)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Left, VPos::Center));
-        chart
-            .draw_series(top.iter().enumerate().map(|(i, u)| {
-                Text::new(
-                    format!("{} ({})", u.head_images, u.source_images),
-                    (u.head_images as f64 + xmax * 0.01, y_of(i) + 0.5),
-                    value_style.clone(),
-                )
-            }))
-            .map_err(s)?;
-        let name_style = (FONT, 13)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Right, VPos::Center));
+        // backend_coord is in root pixels; the panel draws in its own.
+        let (ox, oy) = area.get_base_pixel();
         for (i, u) in top.iter().enumerate() {
+            let (px, py) =
+                chart.backend_coord(&(u.head_images as f64 + xmax * 0.01, y_of(i) + 0.5));
+            area.draw(&x.label(
+                format!("{} ({})", u.head_images, u.source_images),
+                (px - ox, py - oy),
+                13.0,
+                BLACK,
+                (Align::Left, VAlign::Middle),
+            ))
+            .map_err(s)?;
+            // The uploader's name, shaped: names in Bengali script render.
             let (px, py) = chart.backend_coord(&(0.0, y_of(i) + 0.5));
-            // backend_coord is in root pixels; the panel draws in its own.
-            let (ox, oy) = area.get_base_pixel();
-            area.draw(&Text::new(
+            area.draw(&x.label(
                 shorten(&u.uploader, 24),
-                (px - ox - 6, py - oy),
-                name_style.clone(),
+                (px - ox - x.i(6), py - oy),
+                13.0,
+                BLACK,
+                (Align::Right, VAlign::Middle),
             ))
             .map_err(s)?;
         }
         if top.is_empty() {
             let (w, h) = area.dim_in_pixel();
-            area.draw(&Text::new(
+            area.draw(&x.label(
                 "no uploaders",
                 (w as i32 / 2, h as i32 / 2),
-                (FONT, 15)
-                    .into_font()
-                    .color(&BLACK)
-                    .pos(Pos::new(HPos::Center, VPos::Center)),
+                15.0,
+                BLACK,
+                (Align::Center, VAlign::Middle),
             ))
             .map_err(s)?;
         }
@@ -664,6 +982,16 @@ pub fn write_eval_plots(
     dir: &Path,
     force: bool,
 ) -> Result<Vec<PathBuf>> {
+    write_eval_plots_with(report, dir, force, &FigureOptions::default())
+}
+
+/// [`write_eval_plots`] at the resolution of `fig`.
+pub fn write_eval_plots_with(
+    report: &crate::eval::EvalReport,
+    dir: &Path,
+    force: bool,
+    fig: &FigureOptions,
+) -> Result<Vec<PathBuf>> {
     ensure_font()?;
     let names: Vec<String> = report.models.iter().map(|m| m.name.clone()).collect();
     let lines = |f: &dyn Fn(&crate::eval::ModelCurves) -> Vec<(f64, f64)>| -> Vec<Line> {
@@ -697,13 +1025,19 @@ pub fn write_eval_plots(
             lines(&|c| binned_means(&c.abs_yaw, &c.mae, EVAL_YAW_BIN)),
         ),
     ];
+    let bitmap = Ctx { k: fig.scale() };
+    let vector = Ctx { k: 1.0 };
     let mut figures: Vec<(String, Vec<u8>)> = Vec::new();
     for (stem, title, xd, yd, data) in &figures_spec {
         let cdf = stem.starts_with("eval_ced");
-        let png = render_png(EVAL_SIZE, |r| draw_lines(&r, title, xd, yd, data, cdf))
-            .map_err(|m| output(&dir.join(format!("{stem}.png")), m))?;
-        let svg = render_svg(EVAL_SIZE, |r| draw_lines(&r, title, xd, yd, data, cdf))
-            .map_err(|m| output(&dir.join(format!("{stem}.svg")), m))?;
+        let png = render_png(bitmap.size(EVAL_SIZE), fig.dpi, |r| {
+            draw_lines(&r, bitmap, title, xd, yd, data, cdf)
+        })
+        .map_err(|m| output(&dir.join(format!("{stem}.png")), m))?;
+        let svg = render_svg(EVAL_SIZE, |r| {
+            draw_lines(&r, vector, title, xd, yd, data, cdf)
+        })
+        .map_err(|m| output(&dir.join(format!("{stem}.svg")), m))?;
         figures.push((format!("{stem}.png"), png));
         figures.push((format!("{stem}.svg"), svg.into_bytes()));
     }
@@ -713,6 +1047,7 @@ pub fn write_eval_plots(
 /// A line per model on one chart; `percent` fixes the y range to 0–100.
 fn draw_lines<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
+    x: Ctx,
     title: &str,
     x_desc: &str,
     y_desc: &str,
@@ -722,9 +1057,9 @@ fn draw_lines<DB: DrawingBackend>(
     root.fill(&WHITE).map_err(s)?;
     let pts = lines.iter().flat_map(|(_, p)| p.iter());
     let (mut xmax, mut ymax) = (0.0f64, 0.0f64);
-    for &(x, y) in pts {
-        xmax = xmax.max(x);
-        ymax = ymax.max(y);
+    for &(px, py) in pts {
+        xmax = xmax.max(px);
+        ymax = ymax.max(py);
     }
     // CED: the x axis stops where every model has reached 100% (at most 60°, as papers show).
     let xmax = if percent {
@@ -734,35 +1069,39 @@ fn draw_lines<DB: DrawingBackend>(
     };
     let ymax = if percent { 100.0 } else { ymax.max(1.0) * 1.1 };
     let mut chart = ChartBuilder::on(root)
-        .caption(title, (FONT, 20))
-        .margin(16)
-        .x_label_area_size(46)
-        .y_label_area_size(60)
+        .caption(title, font(x, 20))
+        .margin(x.u(16))
+        .x_label_area_size(x.u(46))
+        .y_label_area_size(x.u(60))
         .build_cartesian_2d(0.0..xmax, 0.0..ymax)
         .map_err(s)?;
     chart
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .label_style((FONT, 14))
-        .axis_desc_style((FONT, 15))
+        .label_style(font(x, 14))
+        .axis_desc_style(font(x, 15))
         .x_label_formatter(&|v| format!("{v:.0}"))
         .y_label_formatter(&|v| format!("{v:.0}"))
-        .light_line_style(RGBColor(244, 244, 244))
+        .axis_style(BLACK.stroke_width(x.u(1)))
+        .set_all_tick_mark_size(x.u(5))
+        .bold_line_style(RGBColor(225, 225, 225).stroke_width(x.u(1)))
+        .light_line_style(RGBColor(244, 244, 244).stroke_width(x.u(1)))
         .draw()
         .map_err(s)?;
+    let (lw, sw) = (x.i(20), x.u(2));
     for (i, (name, points)) in lines.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
-        let clipped: Vec<(f64, f64)> = points.iter().copied().filter(|(x, _)| *x <= xmax).collect();
+        let clipped: Vec<(f64, f64)> = points.iter().copied().filter(|(v, _)| *v <= xmax).collect();
         chart
             .draw_series(std::iter::once(PathElement::new(
                 clipped,
-                color.stroke_width(2),
+                color.stroke_width(sw),
             )))
             .map_err(s)?
             .label(name.clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            .legend(move |(px, py)| {
+                PathElement::new(vec![(px, py), (px + lw, py)], color.stroke_width(sw))
             });
     }
     chart
@@ -772,10 +1111,11 @@ fn draw_lines<DB: DrawingBackend>(
         } else {
             SeriesLabelPosition::UpperLeft
         })
-        .margin(12)
+        .margin(x.u(12))
+        .legend_area_size(x.u(30))
         .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font((FONT, 15))
+        .border_style(RGBColor(160, 160, 160).stroke_width(x.u(1)))
+        .label_font(font(x, 15))
         .draw()
         .map_err(s)?;
     root.present().map_err(s)

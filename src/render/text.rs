@@ -103,7 +103,10 @@ pub fn available() -> bool {
 /// Characters shaped with the Bengali font: the Bengali block, the dandas and
 /// the joiners that steer conjuncts.
 fn is_bengali(c: char) -> bool {
-    matches!(c, '\u{0980}'..='\u{09FF}' | '\u{0964}' | '\u{0965}' | '\u{200C}' | '\u{200D}')
+    matches!(
+        c,
+        '\u{0980}'..='\u{09FF}' | '\u{0964}' | '\u{0965}' | '\u{200C}' | '\u{200D}'
+    )
 }
 
 /// Cuts `text` into runs of one face. Spaces and combining marks stay with the
@@ -140,7 +143,11 @@ fn runs(text: &str) -> Vec<(Face, &str)> {
 /// sizes its fonts). Control characters are dropped. Left to right: the
 /// release's names are Latin or Bengali, both written that way.
 pub fn shape(text: &str, px: f32) -> Shaped {
-    let px = if px.is_finite() { px.clamp(1.0, 2048.0) } else { 12.0 };
+    let px = if px.is_finite() {
+        px.clamp(1.0, 2048.0)
+    } else {
+        12.0
+    };
     // Noto Sans 2.x has no U+2212 MINUS SIGN: its hyphen-minus stands in.
     let clean: String = text
         .chars()
@@ -323,13 +330,20 @@ pub fn wrap(text: &str, px: f32, max_width: f32) -> Vec<String> {
         } else {
             let limit = cuts[lo - 1];
             // Prefer a space, then a separator, in the fitting prefix.
-            let pref = rest[..limit]
+            // (Only past half the line, so that a line is not left nearly empty.)
+            let good = |i: usize| i * 2 >= limit && i < rest.len();
+            let after = |i: usize| i + 1;
+            rest[..limit]
                 .rfind(' ')
-                .filter(|&i| i > 0)
-                .map(|i| i + 1)
-                .or_else(|| rest[..limit].rfind(['_', '-', '.']).map(|i| i + 1))
-                .filter(|&i| i * 2 >= limit && i < rest.len());
-            pref.unwrap_or(limit)
+                .map(after)
+                .filter(|&i| good(i))
+                .or_else(|| {
+                    rest[..limit]
+                        .rfind(['_', '-', '.'])
+                        .map(after)
+                        .filter(|&i| good(i))
+                })
+                .unwrap_or(limit)
         };
         lines.push(rest[..best].trim_end().to_string());
         rest = rest[best..].trim_start();
@@ -428,7 +442,10 @@ mod tests {
         assert!(lines.len() >= 3, "{lines:?}");
         assert_eq!(lines.concat().replace(' ', ""), t.replace(' ', ""));
         for l in &lines {
-            assert!(shape(l, 14.0).width <= 90.0 || l.chars().count() == 1, "{l}");
+            assert!(
+                shape(l, 14.0).width <= 90.0 || l.chars().count() == 1,
+                "{l}"
+            );
         }
         // Bengali: a vowel sign never starts a line.
         let b = wrap("রহিমকরিমরহিমকরিম", 14.0, 30.0);
