@@ -523,6 +523,46 @@ mod tests {
     }
 
     #[test]
+    fn pixel_budget_bounds_what_is_decoded_at_once() {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        let budget = PixelBudget::new(100);
+        let (now, peak) = (AtomicU64::new(0), AtomicU64::new(0));
+        // Sizes around and above the budget: a larger one takes it whole, alone.
+        let sizes = [30u64, 60, 90, 250, 10, 40, 70, 1000, 5, 55];
+        std::thread::scope(|s| {
+            for &n in &sizes {
+                let (budget, now, peak) = (&budget, &now, &peak);
+                s.spawn(move || {
+                    let _p = budget.acquire(n);
+                    let held = now.fetch_add(n.min(100), Ordering::SeqCst) + n.min(100);
+                    peak.fetch_max(held, Ordering::SeqCst);
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                    now.fetch_sub(n.min(100), Ordering::SeqCst);
+                });
+            }
+        });
+        assert!(peak.load(Ordering::SeqCst) <= 100);
+        assert_eq!(*budget.used.lock().unwrap(), 0);
+    }
+
+    #[test]
+    fn fit_scales_both_ways_with_the_annotation() {
+        let img = RgbImage::new(400, 200);
+        let ann = Annotation {
+            landmarks: vec![[200.0, 100.0, 1.0]],
+            ..Default::default()
+        };
+        let (small, a) = fit(&img, &ann, 100);
+        assert_eq!(small.dimensions(), (100, 50));
+        assert_eq!(a.landmarks[0], [50.0, 25.0, 0.25]);
+        let (big, a) = fit(&img, &ann, 800);
+        assert_eq!(big.dimensions(), (800, 400));
+        assert_eq!(a.landmarks[0], [400.0, 200.0, 2.0]);
+        // upscale leaves a large image alone.
+        assert_eq!(upscale(&img, &ann, 100).0.dimensions(), (400, 200));
+    }
+
+    #[test]
     fn disagreement_wraps() {
         let a = EulerAngles::new(0.0, 179.0, 1.0);
         let b = EulerAngles::new(3.0, -179.0, 0.0);

@@ -44,7 +44,8 @@ fn writes_the_image_with_its_annotation_at_its_size() {
     let original = fixture_image("test", IMAGE);
     for (i, path) in [mini_dir(), zip].iter().enumerate() {
         let out = tmp.path().join(format!("show{i}.png"));
-        let (code, _, err) = run(&["show", s(path), IMAGE, "--out", s(&out)]);
+        // --no-upscale: this 81 × 100 crop is otherwise scaled up to 512 (tests/figures.rs).
+        let (code, _, err) = run(&["show", s(path), IMAGE, "--no-upscale", "--out", s(&out)]);
         assert_eq!(code, 0, "{err}");
         assert!(err.contains("test/DSC_9050_0.jpg"), "{err}");
         let png = image::open(&out).unwrap().to_rgb8();
@@ -61,6 +62,7 @@ fn writes_the_image_with_its_annotation_at_its_size() {
             "show",
             s(path),
             "test/images_test/DSC_9050_0",
+            "--no-upscale",
             "--out",
             s(&out2),
         ]);
@@ -176,12 +178,18 @@ fn unknown_and_ambiguous_names_are_errors() {
 }
 
 /// Contact sheet size for `n` tiles in `cols` columns of `tile` pixels:
-/// 4 px padding around and between cells, a caption strip of tile/9 pixels
-/// (14 to 28) under each tile.
-fn sheet_size(n: u32, cols: u32, tile: u32) -> (u32, u32) {
-    let caption = (tile / 9).clamp(14, 28);
+/// 4 px padding around and between cells, a caption strip under each row of at
+/// least tile/9 pixels (14 to 28), taller when a caption wraps onto more lines
+/// (captions are never cut). Returns the strip's height.
+fn check_sheet(img: &image::DynamicImage, n: u32, cols: u32, tile: u32) -> u32 {
+    let min_caption = (tile / 9).clamp(14, 28);
     let rows = n.div_ceil(cols);
-    (cols * (tile + 4) + 4, rows * (tile + caption + 4) + 4)
+    assert_eq!(img.width(), cols * (tile + 4) + 4);
+    let inner = img.height() - 4;
+    assert_eq!(inner % rows, 0, "{} rows in {}", rows, img.height());
+    let caption = inner / rows - tile - 4;
+    assert!(caption >= min_caption, "caption strip {caption}");
+    caption
 }
 
 #[test]
@@ -232,10 +240,7 @@ fn grid_takes_the_samples_the_filter_says() {
         assert_eq!(names, want);
         let cols = f64::from(at_least_45).sqrt().ceil() as u32;
         let img = image::open(p("yaw")).unwrap();
-        assert_eq!(
-            (img.width(), img.height()),
-            sheet_size(at_least_45, cols, 64)
-        );
+        check_sheet(&img, at_least_45, cols, 64);
 
         // Random with a seed: the same picture twice, another with another seed.
         for (name, seed) in [("r1", "3"), ("r2", "3"), ("r3", "4")] {
@@ -261,7 +266,7 @@ fn grid_takes_the_samples_the_filter_says() {
         assert_eq!(r1, std::fs::read(p("r2")).unwrap());
         assert_ne!(r1, std::fs::read(p("r3")).unwrap());
         let img = image::open(p("r1")).unwrap();
-        assert_eq!((img.width(), img.height()), sheet_size(6, 3, 48));
+        check_sheet(&img, 6, 3, 48);
 
         // Largest disagreements.
         let (code, _, err) = run(&[
@@ -279,7 +284,7 @@ fn grid_takes_the_samples_the_filter_says() {
         assert_eq!(code, 0, "{err}");
         assert!(err.contains("4 of 4 samples"), "{err}");
         let img = image::open(p("dis")).unwrap();
-        assert_eq!((img.width(), img.height()), sheet_size(4, 2, 64));
+        check_sheet(&img, 4, 2, 64);
     }
 }
 

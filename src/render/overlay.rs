@@ -145,7 +145,7 @@ fn fit_lines(lines: &[String], w: u32, h: u32) -> Option<(f32, Vec<String>)> {
     if lines.is_empty() {
         return Some((MIN_TEXT_PX, Vec::new()));
     }
-    let mut px = (h as f32 / 18.0).clamp(11.0, 28.0);
+    let mut px = (h as f32 / 18.0).round().clamp(11.0, 28.0);
     let pad = |px: f32| (px / 4.0).max(2.0);
     let room = |px: f32| w as f32 - 2.0 * pad(px);
     // Shrink to fit one line per value line, down to the smallest size…
@@ -347,7 +347,12 @@ impl Sheet {
             .map(|c| text::wrap(c, font_px, tile as f32))
             .collect();
         let most = wrapped.iter().map(Vec::len).max().unwrap_or(1).max(1) as u32;
-        let caption_h = min_caption_h.max(most * line_h as u32 + 4);
+        // One line fits the strip of old; more lines make it taller.
+        let caption_h = if most == 1 {
+            min_caption_h
+        } else {
+            min_caption_h.max(most * line_h as u32 + 4)
+        };
         let pad = 4u32;
         let n = captions.len().max(1);
         let cols = columns.min(n) as u32;
@@ -595,6 +600,86 @@ mod tests {
     }
 
     #[test]
+    fn values_fit_or_wrap_never_cut() {
+        let (st, de) = (
+            EulerAngles::new(-0.65, 50.53, -5.35),
+            EulerAngles::new(-12.25, -150.5, 175.75),
+        );
+        let lines = value_lines(Some(st), Some(de));
+        assert_eq!(
+            lines,
+            vec![
+                "stored P -0.7  Y 50.5  R -5.3",
+                "re-derived P -12.2  Y -150.5  R 175.8"
+            ]
+        );
+        // 415 x 512 (an 81 x 100 crop scaled up to 512): one line each, at the full size.
+        let (px, fitted) = fit_lines(&lines, 415, 512).unwrap();
+        assert_eq!(fitted, lines);
+        assert!(px >= 28.0 * 0.9, "{px}");
+        // 120 wide: smaller and wrapped, every word kept, every line inside the image.
+        let (px, fitted) = fit_lines(&lines, 120, 400).unwrap();
+        assert!(px >= MIN_TEXT_PX);
+        assert!(fitted.len() > 2, "{fitted:?}");
+        let words = |v: &[String]| {
+            v.join(" ")
+                .split_whitespace()
+                .map(String::from)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(words(&fitted), words(&lines));
+        for l in &fitted {
+            assert!(
+                text::shape(l, px).width <= 200.0 - 2.0 * (px / 4.0).max(2.0),
+                "{l}"
+            );
+        }
+        // The 81 x 100 crop itself: too small to hold them legibly; left out, not cut.
+        assert!(fit_lines(&lines, 81, 100).is_none());
+    }
+
+    #[test]
+    fn legend_tells_stored_from_derived() {
+        let a = Annotation {
+            landmarks: Vec::new(),
+            bbox: None,
+            ..ann()
+        };
+        let img = gray(300, 300);
+        let both = draw_annotation(
+            &img,
+            &a,
+            Some(EulerAngles::default()),
+            Some(EulerAngles::new(5.0, 5.0, 5.0)),
+        );
+        let one = draw_annotation(&img, &a, Some(EulerAngles::default()), None);
+        // Bottom-left corner: darkened with both axes, untouched with one.
+        assert!(both.get_pixel(2, 297).0[0] < 100);
+        assert_eq!(one.get_pixel(2, 297).0, [128, 128, 128]);
+        // A white solid sample line and a white dashed one, in the legend box.
+        let white_runs = |y: u32| {
+            let mut runs = Vec::new();
+            let mut len = 0;
+            for x in 0..120 {
+                if both.get_pixel(x, y).0.iter().all(|c| *c > 230) {
+                    len += 1;
+                } else if len > 0 {
+                    runs.push(len);
+                    len = 0;
+                }
+            }
+            runs
+        };
+        let rows: Vec<Vec<u32>> = (230..300).map(white_runs).collect();
+        assert!(rows.iter().any(|r| r.iter().any(|l| *l >= 25)), "solid");
+        assert!(
+            rows.iter()
+                .any(|r| r.len() >= 3 && r.iter().all(|l| *l < 12)),
+            "dashed"
+        );
+    }
+
+    #[test]
     fn contact_sheet_layout() {
         let red = RgbImage::from_pixel(100, 50, image::Rgb([255, 0, 0]));
         let blue = RgbImage::from_pixel(30, 60, image::Rgb([0, 0, 255]));
@@ -604,17 +689,32 @@ mod tests {
             ("c".to_string(), blue),
         ];
         let sheet = contact_sheet(&tiles, 2, 80);
-        // 2 columns, 2 rows; caption 14 px, pad 4.
-        assert_eq!(sheet.dimensions(), (2 * 84 + 4, 2 * (80 + 14 + 4) + 4));
+        // 2 columns, 2 rows, pad 4; the long caption wraps, so the caption strip
+        // holds more than one line (at least 2 × 10 px) instead of cutting it.
+        let (w, h) = sheet.dimensions();
+        assert_eq!(w, 2 * 84 + 4);
+        assert_eq!((h - 4) % 2, 0);
+        let cap = (h - 4) / 2 - 84;
+        assert!(cap >= 2 * 10 + 4, "caption strip {cap}");
+        assert_eq!(
+            Sheet::new(&["a very long caption that cannot fit".into()], 2, 80).caption_height(),
+            cap
+        );
+        let row2 = 4 + 80 + cap + 4;
         // Tile centres.
         assert_eq!(sheet.get_pixel(4 + 40, 4 + 40).0, [255, 0, 0]);
         assert_eq!(sheet.get_pixel(88 + 40, 4 + 40).0, [0, 0, 255]);
-        assert_eq!(sheet.get_pixel(4 + 40, 102 + 40).0, [0, 0, 255]);
+        assert_eq!(sheet.get_pixel(4 + 40, row2 + 40).0, [0, 0, 255]);
         // The red tile is letterboxed (100x50 -> 80x40), background above it.
         assert_eq!(sheet.get_pixel(4 + 40, 6).0, [32, 32, 32]);
-        // Some caption text is drawn under the first tile.
-        let lit = (4..84).any(|x| sheet.get_pixel(x, 4 + 80 + 7).0[0] > 120);
-        assert!(lit);
+        // Caption text under the first tile, in the upper and the lower half of its strip.
+        let lit =
+            |y0: u32, y1: u32| (4..84).any(|x| (y0..y1).any(|y| sheet.get_pixel(x, y).0[0] > 120));
+        assert!(lit(84, 84 + cap / 2));
+        assert!(lit(84 + cap / 2, 84 + cap));
+        // Captions that fit keep the one-line strip of tile/9 (14 to 28) pixels.
+        let short = contact_sheet(&tiles[1..], 2, 80);
+        assert_eq!(short.dimensions(), (2 * 84 + 4, 80 + 14 + 4 + 4));
         assert_eq!(contact_sheet(&[], 0, 1).dimensions(), (16 + 8, 16 + 14 + 8));
     }
 }

@@ -578,6 +578,18 @@ fn heat_size(bins: usize) -> (u32, u32) {
     (HEAT_SIZE.0 + grow, HEAT_SIZE.1 + grow)
 }
 
+/// Smallest size a heatmap count is written at (pixels at 100 dpi); smaller cells
+/// show colour only.
+const MIN_COUNT_PX: f64 = 9.0;
+
+/// The size of the counts in heatmap cells `cell` pixels wide (at 100 dpi) when
+/// the largest count is `max`: the widest count fills at most 90% of the cell
+/// (a digit is about 0.42 of the size wide in Noto Sans), at most 16 pixels.
+fn count_font_px(cell: f64, max: u64) -> f64 {
+    let digits = max.max(1).to_string().len() as f64;
+    (cell * 0.9 / (0.45 * digits)).min(cell * 0.45).min(16.0)
+}
+
 fn draw_heatmap<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     x: Ctx,
@@ -635,9 +647,7 @@ fn draw_heatmap<DB: DrawingBackend>(
     // of digits of the largest count, so the widest count fits its cell.
     let (x0, _) = chart.backend_coord(&(-90.0, 0.0));
     let (x1, _) = chart.backend_coord(&(-90.0 + w, 0.0));
-    let cell = f64::from(x1 - x0) / x.k;
-    let digits = max.max(1).to_string().len() as f64;
-    let count_px = (cell * 0.9 / (0.6 * digits)).min(cell * 0.45).min(16.0);
+    let count_px = count_font_px(f64::from(x1 - x0) / x.k, max);
     for (i, yb) in jt.bins.iter().enumerate() {
         let hy = Bin {
             lo: yb.lo,
@@ -664,7 +674,7 @@ fn draw_heatmap<DB: DrawingBackend>(
                 ViridisRGB::get_color(level(c))
             };
             cells.push(Rectangle::new([(ylo, plo), (yhi, phi)], color.filled()));
-            if c > 0 && count_px >= 9.0 {
+            if c > 0 && count_px >= MIN_COUNT_PX {
                 let dark = level(c) < 0.6;
                 let tc = if dark { WHITE } else { BLACK };
                 let at = chart.backend_coord(&((ylo + yhi) / 2.0, (plo + phi) / 2.0));
@@ -1145,6 +1155,40 @@ fn write_figures(dir: &Path, figures: &[(String, Vec<u8>)], force: bool) -> Resu
 #[cfg(test)]
 mod eval_plot_tests {
     use super::*;
+
+    #[test]
+    fn heatmap_counts_fit_their_cells() {
+        // The default 15° bins: 14 cells over about 620 px, 44 px each. Paper-scale
+        // counts (4 digits) are written at 16 px and fit.
+        let (w, _) = heat_size(14);
+        assert_eq!(w, HEAT_SIZE.0);
+        let px = count_font_px(44.0, 2400);
+        assert!(px >= 14.0, "{px}");
+        assert!(text::shape("2400", px as f32).width <= 44.0 * 0.9);
+        // 5° bins (38 cells): the figure grows so cells stay about 30 px.
+        let (w, h) = heat_size(38);
+        assert!(w > HEAT_SIZE.0 + 500 && h > HEAT_SIZE.1 + 500, "{w}x{h}");
+        assert!(count_font_px(MIN_HEAT_CELL, 999) >= MIN_COUNT_PX);
+        // 0.5° bins: growth is capped, counts give way to colour.
+        assert_eq!(heat_size(362).0, HEAT_SIZE.0 + 2400);
+    }
+
+    #[test]
+    fn png_records_its_dpi() {
+        let png = encode_png_rgb(&[0u8; 3 * 4], 2, 2).unwrap();
+        let with = with_dpi(png.clone(), 300);
+        assert_eq!(with.len(), png.len() + 21);
+        let i = with.windows(4).position(|w| w == b"pHYs").unwrap();
+        assert_eq!(&with[i + 4..i + 8], &11811u32.to_be_bytes());
+        assert_eq!(with[i + 12], 1);
+        // Still a PNG that decodes to the same pixels.
+        let a = image::load_from_memory(&with).unwrap().to_rgb8();
+        assert_eq!(a.dimensions(), (2, 2));
+        assert_eq!(with_dpi(b"not a png".to_vec(), 300), b"not a png");
+        assert!(FigureOptions::new(300).is_ok());
+        let e = FigureOptions::new(20).unwrap_err().to_string();
+        assert!(e.contains("20 dpi") && e.contains("--dpi"), "{e}");
+    }
 
     #[test]
     fn cumulative_and_binned() {
