@@ -584,10 +584,11 @@ const MIN_COUNT_PX: f64 = 9.0;
 
 /// The size of the counts in heatmap cells `cell` pixels wide (at 100 dpi) when
 /// the largest count is `max`: the widest count fills at most 90% of the cell
-/// (a digit is about 0.42 of the size wide in Noto Sans), at most 16 pixels.
+/// (a digit is about 0.42 of the size wide in Noto Sans), at most half the cell
+/// and 20 pixels.
 fn count_font_px(cell: f64, max: u64) -> f64 {
     let digits = max.max(1).to_string().len() as f64;
-    (cell * 0.9 / (0.45 * digits)).min(cell * 0.45).min(16.0)
+    (cell * 0.9 / (0.45 * digits)).min(cell * 0.5).min(20.0)
 }
 
 fn draw_heatmap<DB: DrawingBackend>(
@@ -1159,11 +1160,11 @@ mod eval_plot_tests {
     #[test]
     fn heatmap_counts_fit_their_cells() {
         // The default 15° bins: 14 cells over about 620 px, 44 px each. Paper-scale
-        // counts (4 digits) are written at 16 px and fit.
+        // counts (4 digits) are written at 20 px and fit.
         let (w, _) = heat_size(14);
         assert_eq!(w, HEAT_SIZE.0);
         let px = count_font_px(44.0, 2400);
-        assert!(px >= 14.0, "{px}");
+        assert!(px >= 20.0, "{px}");
         assert!(text::shape("2400", px as f32).width <= 44.0 * 0.9);
         // 5° bins (38 cells): the figure grows so cells stay about 30 px.
         let (w, h) = heat_size(38);
