@@ -574,7 +574,7 @@ const MIN_HEAT_CELL: f64 = 30.0;
 fn heat_size(bins: usize) -> (u32, u32) {
     // Plot area of HEAT_SIZE is about 600 px square (margins, labels, colour bar).
     let area = MIN_HEAT_CELL * bins as f64;
-    let grow = (area - 600.0).max(0.0).min(2400.0) as u32;
+    let grow = (area - 600.0).clamp(0.0, 2400.0) as u32;
     (HEAT_SIZE.0 + grow, HEAT_SIZE.1 + grow)
 }
 
