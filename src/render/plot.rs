@@ -1,10 +1,10 @@
 //! Figures of a [`StatsReport`] as PNG and SVG: a histogram per angle with
 //! train and test overlaid, a yaw × pitch heatmap and the uploaders with most
-//! images. Rendered headless with plotters. Text that can come from the release
-//! (uploader names) is shaped and drawn by [`super::text`] with the embedded Noto
-//! Sans and Noto Sans Bengali, so Bengali names render; plotters' own labels
-//! (captions, axes) use the same Noto Sans. No system font is needed. SVG files
-//! name the families ([`super::text::FAMILIES`]) and leave shaping to the viewer.
+//! images. Rendered headless with plotters on a bitmap backend whose text path is
+//! replaced (`Shaping`): every caption, label, legend and uploader name is shaped
+//! and drawn by [`super::text`] with the embedded Noto Sans and Noto Sans Bengali,
+//! so Bengali names render. No system font is needed. SVG files name the families
+//! ([`super::text::FAMILIES`]) and leave shaping to the viewer.
 //!
 //! PNG figures are drawn at a resolution ([`FigureOptions::dpi`], 100 by default:
 //! the pixel sizes below; 300 for a paper triples every length, text and line
