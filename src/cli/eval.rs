@@ -86,6 +86,8 @@ pub struct EvalArgs {
     /// Write cumulative error curves and error against |yaw| into DIR (PNG and SVG).
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    pub dpi: super::DpiArg,
     /// Which labels to score: test, train or all.
     #[arg(long, default_value = "test", value_name = "SPLIT")]
     pub split: SplitSel,
@@ -271,8 +273,9 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     let report = evaluate(&labels, a.split, &models, &opts)?;
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
+        let figures = bengal_hp::render::plot::FigureOptions::new(a.dpi.dpi)?;
         let written = super::write_plots_staged(dir, a.out.force, |d| {
-            bengal_hp::render::plot::write_eval_plots(&report, d, true)
+            bengal_hp::render::plot::write_eval_plots_with(&report, d, true, &figures)
         })?;
         if !a.out.quiet {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());

@@ -42,6 +42,8 @@ pub struct StatsArgs {
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
+    pub dpi: super::DpiArg,
+    #[command(flatten)]
     pub release: ReleaseArgs,
     #[command(flatten)]
     pub out: OutputArgs,
@@ -69,8 +71,9 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     let mut report = report?;
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
+        let figures = bengal_hp::render::plot::FigureOptions::new(a.dpi.dpi)?;
         let written = super::write_plots_staged(dir, a.out.force, |d| {
-            bengal_hp::render::plot::write_plots(&report.report, d, true)
+            bengal_hp::render::plot::write_plots_with(&report.report, d, true, &figures)
         })?;
         if !a.out.quiet {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());

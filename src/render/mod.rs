@@ -649,3 +649,5 @@ mod tests {
 pub mod overlay;
 #[cfg(feature = "plot")]
 pub mod plot;
+#[cfg(feature = "plot")]
+pub mod text;

@@ -10,6 +10,7 @@ mod eval_inputs;
 mod eval_metrics;
 mod eval_reference;
 mod export;
+mod figures;
 mod hostile;
 mod hostile_more;
 mod hostile_round2;
