@@ -342,7 +342,8 @@ impl Drop for Permit<'_> {
 }
 
 /// Picks samples by `opts.filter` and lays them out as a contact sheet.
-/// `progress` is called once per sample examined, from any thread.
+/// `progress` is told the number of samples and counts each examined (from any
+/// thread).
 ///
 /// Memory stays bounded by the sheet, not the release: choosing keeps each
 /// sample's pose and score only, and each chosen image is decoded, scaled to
@@ -352,7 +353,7 @@ pub fn show_grid(
     release: &Release,
     schema: &Schema,
     opts: &GridOptions,
-    progress: &(dyn Fn() + Sync),
+    progress: &dyn crate::progress::Progress,
 ) -> Result<Grid> {
     if opts.n == 0 || opts.n > MAX_GRID {
         return Err(Error::Invalid(format!(
@@ -365,6 +366,7 @@ pub fn show_grid(
         None => Split::ALL.to_vec(),
     };
     let work: Vec<(Split, &str)> = release.images_of(&splits).collect();
+    progress.total(work.len() as u64);
     let want_score = opts.filter == GridFilter::Disagreement;
     let cands: Vec<Candidate> = work
         .par_iter()
@@ -381,7 +383,7 @@ pub fn show_grid(
                 }),
                 _ => None,
             };
-            progress();
+            progress.inc(1);
             Candidate {
                 split,
                 image: image.to_string(),

@@ -146,16 +146,8 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
                 columns: a.sheet_columns,
                 tile_px: a.tile.unwrap_or_else(|| scaled(256).min(MAX_TILE_PX)),
             };
-            let splits: Vec<Split> = Split::ALL
-                .into_iter()
-                .filter(|s| a.split.is_none_or(|x| x == *s))
-                .collect();
-            let total = release.images_of(&splits).count();
             let bar = super::progress_bar(a.quiet, "choosing");
-            bengal_hp::progress::Progress::total(&bar, total as u64);
-            let grid = show_grid(&release, &schema, &opts, &|| {
-                bengal_hp::progress::Progress::inc(&bar, 1)
-            });
+            let grid = show_grid(&release, &schema, &opts, &bar);
             bar.finish();
             let grid = grid?;
             if grid.tiles.is_empty() {

@@ -75,19 +75,10 @@ pub fn run(a: SynthArgs) -> Result<ExitCode> {
     bar.finish();
     let summary = summary?;
     if !a.quiet {
-        let c = &summary.counts;
-        eprintln!(
-            "wrote {}: {} + {} head images, {} + {} source images, {} + {} uploaders; {} labels perturbed (see {})",
-            summary.release.display(),
-            c.train.head_images,
-            c.test.head_images,
-            c.train.source_images,
-            c.test.source_images,
-            c.train.uploaders,
-            c.test.uploaders,
-            summary.perturbed,
-            summary.manifest.display()
-        );
+        // The summary line is the report's note (its counts are its table).
+        for note in bengal_hp::render::Report::notes(&summary) {
+            eprintln!("{note}");
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -216,6 +216,44 @@ pub struct SynthSummary {
     pub bytes: u64,
 }
 
+/// `synth`'s summary is a report like every command's: its counts as a table, the
+/// line the CLI prints as its note.
+impl crate::render::Report for SynthSummary {
+    fn tables(&self) -> Vec<crate::render::TableData> {
+        let mut t = crate::render::TableData::new(
+            Some("Written"),
+            ["split", "head_images", "source_images", "uploaders"],
+        )
+        .named("counts");
+        for split in Split::ALL {
+            let c = self.counts.get(split);
+            t.push([
+                split.to_string(),
+                c.head_images.to_string(),
+                c.source_images.to_string(),
+                c.uploaders.to_string(),
+            ]);
+        }
+        vec![t]
+    }
+
+    fn notes(&self) -> Vec<String> {
+        let c = &self.counts;
+        vec![format!(
+            "wrote {}: {} + {} head images, {} + {} source images, {} + {} uploaders; {} labels perturbed (see {})",
+            self.release.display(),
+            c.train.head_images,
+            c.test.head_images,
+            c.train.source_images,
+            c.test.source_images,
+            c.train.uploaders,
+            c.test.uploaders,
+            self.perturbed,
+            self.manifest.display()
+        )]
+    }
+}
+
 /// One perturbed sample, as the manifest records it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Perturbed {
