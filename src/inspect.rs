@@ -187,50 +187,84 @@ pub struct NpzSurvey {
 /// This is the one pass that both [`Release::detect_schema`] and
 /// [`inspect_release`] use.
 pub fn survey_npz(release: &Release) -> NpzSurvey {
+    survey_of(release, &read_all_npz(release, SURVEY_VALUES_UP_TO))
+}
+
+/// One annotation file as [`read_all_npz`] read it: its split, its position in
+/// the split's list, and its arrays (or why it could not be read).
+pub type NpzRead = ((Split, usize), Result<Vec<NpyArray>>);
+
+/// Reads every annotation file of both splits once, in parallel: the headers of
+/// every array and the values of those of at most `values_up_to` elements
+/// ([`read_npz_headers`]). Train first, then test, each in list order. A
+/// caller that needs both a survey ([`survey_of`]) and the small arrays' values
+/// (the labels) reads each file once this way.
+pub fn read_all_npz(release: &Release, values_up_to: usize) -> Vec<NpzRead> {
     let jobs: Vec<(Split, usize)> = Split::ALL
         .iter()
         .flat_map(|&s| (0..release.files(s).npz.len()).map(move |i| (s, i)))
         .collect();
     let limit = release.options().limits.max_entry_bytes;
-    let results: Vec<Result<Vec<NpyArray>>> = jobs
-        .par_iter()
+    jobs.par_iter()
         .map(|&(split, i)| {
             let rel = release.npz_path(split, &release.files(split).npz[i]);
-            let bytes = release.read(&rel)?;
-            read_npz_headers(&release.display(&rel), &bytes, limit, SURVEY_VALUES_UP_TO)
+            let read = release.read(&rel).and_then(|bytes| {
+                read_npz_headers(&release.display(&rel), &bytes, limit, values_up_to)
+            });
+            ((split, i), read)
         })
-        .collect();
+        .collect()
+}
+
+/// The survey of files read by [`read_all_npz`]: the key sets (headers only, no
+/// values kept), the unreadable files, and every 4-number array's values.
+pub fn survey_of(release: &Release, read: &[NpzRead]) -> NpzSurvey {
     let mut survey = NpzSurvey {
-        files: jobs.len(),
+        files: read.len(),
         ..Default::default()
     };
     let mut sets: BTreeMap<String, SurveySet> = BTreeMap::new();
-    for (&(split, i), r) in jobs.iter().zip(results) {
-        let mut arrays = match r {
+    for ((split, i), r) in read {
+        let (split, i) = (*split, *i);
+        let arrays = match r {
             Ok(a) => a,
             Err(e) => {
                 survey.unreadable.push((split, i, e.to_string()));
                 continue;
             }
         };
-        for a in &mut arrays {
-            if let Some(v) = a.values.take().filter(|v| v.len() == 4) {
-                survey.boxes.entry(a.name.clone()).or_default().push((
-                    split,
-                    i,
-                    [v[0], v[1], v[2], v[3]],
-                ));
+        let mut arrays: Vec<NpyArray> = arrays
+            .iter()
+            .map(|a| {
+                if let Some(v) = a.values.as_ref().filter(|v| v.len() == 4) {
+                    survey.boxes.entry(a.name.clone()).or_default().push((
+                        split,
+                        i,
+                        [v[0], v[1], v[2], v[3]],
+                    ));
+                }
+                NpyArray {
+                    values: None,
+                    ..a.clone()
+                }
+            })
+            .collect();
+        arrays.sort_by(|a, b| a.name.cmp(&b.name));
+        let sig = sig_string(&arrays);
+        match sets.get_mut(&sig) {
+            Some(set) => set.files += 1,
+            None => {
+                sets.insert(
+                    sig,
+                    SurveySet {
+                        arrays,
+                        files: 1,
+                        example: release
+                            .display(&release.npz_path(split, &release.files(split).npz[i])),
+                    },
+                );
             }
         }
-        arrays.sort_by(|a, b| a.name.cmp(&b.name));
-        let set = sets
-            .entry(sig_string(&arrays))
-            .or_insert_with(|| SurveySet {
-                arrays,
-                files: 0,
-                example: release.display(&release.npz_path(split, &release.files(split).npz[i])),
-            });
-        set.files += 1;
     }
     survey.sets = sets.into_values().collect();
     survey.sets.sort_by(|a, b| {

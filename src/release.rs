@@ -642,15 +642,28 @@ impl Release {
                 layout::npz_dir(split)
             ),
         })?;
+        let arrays = self.npz_arrays_for(split, npz, schema)?;
+        self.sample_from_arrays(split, image, npz, &arrays, schema)
+    }
+
+    /// [`Release::sample`] from the arrays of its annotation file `npz`, already
+    /// read (at least the schema's keys with their values).
+    pub fn sample_from_arrays(
+        &self,
+        split: Split,
+        image: &str,
+        npz: &str,
+        arrays: &[NpyArray],
+        schema: &Schema,
+    ) -> Result<Sample> {
         // Normalised landmarks are scaled by the image's size (its header only).
         let size = match schema.landmark_units {
             Some(crate::schema::LandmarkUnits::Normalized) => Some(self.image_size(split, image)?),
             _ => None,
         };
-        let arrays = self.npz_arrays_for(split, npz, schema)?;
         let annotation = crate::annotation::annotation_from_arrays_sized(
             &self.display(&self.npz_path(split, npz)),
-            &arrays,
+            arrays,
             schema,
             size,
         )?;

@@ -515,3 +515,170 @@ fn flags_of_another_format_are_refused() {
     assert!(err.contains("unknown axis"), "{err}");
     assert!(!out.exists());
 }
+
+#[test]
+fn the_one_pass_read_gives_the_labels_of_the_per_file_read() {
+    // `export` detects the schema and reads the labels in one pass over the
+    // annotation files; it must give exactly what detection plus one read per
+    // file gives.
+    let r = Release::open(mini()).unwrap();
+    let schema = r.detect_schema().unwrap();
+    let none = |_: u64| {};
+    let (got_schema, got) = bengal_hp::export::read_records(&r, &Split::ALL, &none).unwrap();
+    let want = bengal_hp::export::records(&r, &schema, &Split::ALL, &none).unwrap();
+    assert_eq!(got_schema, schema);
+    assert_eq!(got.len(), 72);
+    assert_eq!(got, want);
+    let test_only = bengal_hp::export::read_records(&r, &[Split::Test], &none)
+        .unwrap()
+        .1;
+    assert_eq!(test_only, want[56..].to_vec());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_symlinked_image_is_hard_linked_to_its_target() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let r = Release::open(&root).unwrap();
+    let name = r.files(Split::Train).images[3].clone();
+    let img = root.join(r.image_path(Split::Train, &name));
+    // The bytes move elsewhere inside the release; a relative link takes their place.
+    let target = root.join("moved.jpg");
+    std::fs::rename(&img, &target).unwrap();
+    std::os::unix::fs::symlink("../../moved.jpg", &img).unwrap();
+    assert!(img.is_file(), "the link resolves");
+    let out = d.path().join("hf");
+    let (code, stdout, err) = export(&root, &out, &["--to", "imagefolder"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("72 hard-linked, 0 copied"), "{stdout}");
+    let got = out.join("train").join(&name);
+    assert!(
+        std::fs::symlink_metadata(&got)
+            .unwrap()
+            .file_type()
+            .is_file(),
+        "a file, not a link to a link"
+    );
+    assert_eq!(inode(&got), inode(&target));
+}
+
+#[cfg(unix)]
+#[test]
+fn an_image_the_listing_leaves_out_fails_the_export() {
+    // A link leaving the release is not read (the listing records it): the
+    // export must not quietly write 71 of 72 heads.
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let r = Release::open(&root).unwrap();
+    let name = r.files(Split::Train).images[3].clone();
+    let img = root.join(r.image_path(Split::Train, &name));
+    std::fs::rename(&img, d.path().join("outside.jpg")).unwrap();
+    std::os::unix::fs::symlink("../../../outside.jpg", &img).unwrap();
+    let out = d.path().join("hf");
+    let (code, _, err) = export(&root, &out, &["--to", "imagefolder"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(&name), "{err}");
+    assert!(err.contains("symbolic link leaving the release"), "{err}");
+    assert!(
+        err.contains("export would leave it out (1 such entry"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    no_temp_beside(d.path());
+    // The test split alone does not hold it: that export goes ahead.
+    let (code, stdout, err) = export(&root, &out, &["--to", "table", "--split", "test"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("exported 16 head images"), "{stdout}");
+}
+
+#[test]
+fn an_annotation_without_its_image_fails_the_export() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let r = Release::open(&root).unwrap();
+    let name = r.files(Split::Test).images[5].clone();
+    std::fs::remove_file(root.join(r.image_path(Split::Test, &name))).unwrap();
+    let out = d.path().join("t");
+    let (code, _, err) = export(&root, &out, &["--to", "table"]);
+    assert_eq!(code, 2, "{err}");
+    let stem = name.rsplit_once('.').unwrap().0;
+    assert!(err.contains(&format!("{stem}.npz")), "{err}");
+    assert!(
+        err.contains(
+            "no head image with its name in test/images_test (1 annotation file without an image)"
+        ),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn fsanet_default_margin_is_fsanets_0_6() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("f");
+    let (code, _, err) = export(&mini(), &out, &["--to", "fsanet-npz", "--size", "16"]);
+    assert_eq!(code, 0, "{err}");
+    let want = labels();
+    let r = Release::open(mini()).unwrap();
+    let mut z = NpzReader::new(File::open(out.join("train.npz")).unwrap()).unwrap();
+    let images: Array4<u8> = z.by_name("image").unwrap();
+    for i in [0usize, 7, 55] {
+        let name = &r.files(Split::Train).images[i];
+        let b = want[name].annotation.bbox.unwrap();
+        let img = r.load_image(Split::Train, name).unwrap().into_rgb8();
+        let (w, h) = (img.width() as f64, img.height() as f64);
+        let (bw, bh) = (b.x2 - b.x1, b.y2 - b.y1);
+        let x0 = (b.x1 - 0.6 * bw).floor().clamp(0.0, w) as u32;
+        let x1 = (b.x2 + 0.6 * bw).ceil().clamp(0.0, w) as u32;
+        let y0 = (b.y1 - 0.6 * bh).floor().clamp(0.0, h) as u32;
+        let y1 = (b.y2 + 0.6 * bh).ceil().clamp(0.0, h) as u32;
+        assert_eq!(
+            bengal_hp::export::fsanet::crop_rect(
+                &b,
+                bengal_hp::export::fsanet::DEFAULT_MARGIN,
+                img.width(),
+                img.height()
+            ),
+            Some((x0, y0, x1, y1))
+        );
+        let part = image::imageops::crop_imm(&img, x0, y0, x1 - x0, y1 - y0).to_image();
+        let small = image::imageops::resize(&part, 16, 16, image::imageops::FilterType::Triangle);
+        let got: Vec<u8> = images
+            .index_axis(ndarray::Axis(0), i)
+            .iter()
+            .copied()
+            .collect();
+        assert_eq!(got, small.into_raw(), "crop {i} ({name})");
+    }
+}
+
+#[test]
+fn w300lp_leaves_only_images_and_mat_files() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("w");
+    let (code, _, err) = export(&mini(), &out, &["--to", "300w-lp", "--split", "test"]);
+    assert_eq!(code, 0, "{err}");
+    let mut names: Vec<String> = std::fs::read_dir(out.join("test"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 32, "{names:?}");
+    assert!(names
+        .iter()
+        .all(|n| n.ends_with(".jpg") || n.ends_with(".mat")));
+    let mut top: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    top.sort();
+    assert_eq!(top, ["test", "test.txt"]);
+    // Every file reads with matrw and holds its own record's values.
+    let want = labels();
+    for n in names.iter().filter(|n| n.ends_with(".mat")) {
+        let (pose, _) = read_mat(&out.join("test").join(n)).unwrap();
+        let p = want[&n.replace(".mat", ".jpg")].annotation.pose.unwrap();
+        assert_eq!(pose[1], p.yaw.to_radians(), "{n}");
+    }
+}

@@ -62,7 +62,7 @@ pub struct ExportArgs {
     #[arg(long, value_name = "PIXELS")]
     pub size: Option<u32>,
     /// How far the crop extends past the face box on each side, as a fraction of
-    /// the box's width or height (--to fsanet-npz only; default 0.4).
+    /// the box's width or height (--to fsanet-npz only; default 0.6, FSA-Net's `--ad`).
     #[arg(long, value_name = "FRACTION")]
     pub margin: Option<f64>,
     /// Replace an existing non-empty output folder.

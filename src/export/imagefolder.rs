@@ -15,6 +15,8 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use super::{mkdir, place_images, table, write_file, Placed, Record, CITATION};
 use crate::error::Result;
 use crate::release::Release;
@@ -44,15 +46,22 @@ pub fn write(
         progress,
     )?;
     for &s in &splits {
-        let rows = records.iter().filter(|r| r.split == s).map(|r| {
-            (
-                r,
-                Some(("file_name", r.image.as_str())),
-                r.image_path.as_str(),
-            )
-        });
-        let bytes = table::jsonl(rows, IMAGE_PATH_KEY)?;
-        write_file(&dir.join(s.name()).join("metadata.jsonl"), &bytes)?;
+        let part: Vec<&Record> = records.iter().filter(|r| r.split == s).collect();
+        // Rows are formatted in parallel chunks, joined in order.
+        let chunks: Vec<Vec<u8>> = part
+            .par_chunks(256)
+            .map(|c| {
+                let rows = c.iter().map(|r| {
+                    (
+                        *r,
+                        Some(("file_name", r.image.as_str())),
+                        r.image_path.as_str(),
+                    )
+                });
+                table::jsonl(rows, IMAGE_PATH_KEY)
+            })
+            .collect::<Result<_>>()?;
+        write_file(&dir.join(s.name()).join("metadata.jsonl"), &chunks.concat())?;
     }
     write_file(&dir.join("README.md"), card(release, records).as_bytes())?;
     Ok(placed)

@@ -187,9 +187,9 @@ pub fn export(
     if options.splits.is_empty() {
         return Err(Error::Invalid("no split to export".into()));
     }
+    complete_or_fail(release, &options.splits)?;
     let staging = Staging::new(release, out, options.force)?;
-    let schema = release.detect_schema()?;
-    let records = records(release, &schema, &options.splits, progress)?;
+    let (_schema, records) = read_records(release, &options.splits, progress)?;
     let placed = match options.target {
         Target::Table(format) => {
             table::write(staging.path(), &records, format)?;
@@ -231,25 +231,152 @@ pub fn export(
     })
 }
 
-fn finite_or_fail(path: &str, what: &str, v: &[f64]) -> Result<()> {
+fn finite_or_fail(path: &dyn Fn() -> String, what: &str, v: &[f64]) -> Result<()> {
     match v.iter().find(|x| !x.is_finite()) {
         None => Ok(()),
         Some(x) => Err(Error::Npz {
-            path: path.to_string(),
+            path: path(),
             message: format!("{what} holds {x}; a training label must be a finite number"),
         }),
     }
 }
 
+/// Refuses a release that would export fewer head images than it holds
+/// without saying so: an entry the listing left out (a symbolic link leaving
+/// the release, a link loop, a FIFO…) or an annotation file of an exported
+/// split with no image beside it. (An image without an annotation fails when
+/// its labels are read.)
+pub fn complete_or_fail(release: &Release, splits: &[Split]) -> Result<()> {
+    // Only entries in the exported splits' image and annotation folders matter.
+    let folders: Vec<&str> = splits
+        .iter()
+        .flat_map(|&s| [crate::layout::images_dir(s), crate::layout::npz_dir(s)])
+        .collect();
+    let issues: Vec<_> = release
+        .listing_issues()
+        .iter()
+        .filter(|i| folders.iter().any(|f| i.path.contains(f)))
+        .collect();
+    if let Some(i) = issues.first() {
+        return Err(Error::Invalid(format!(
+            "{}: {}; export would leave it out ({} such entr{} in the exported folders): \
+             replace a link by the file it names, or remove the entry (and its annotation)",
+            i.path,
+            i.problem,
+            issues.len(),
+            if issues.len() == 1 { "y" } else { "ies" }
+        )));
+    }
+    for &split in splits {
+        let files = release.files(split);
+        let mut paired = vec![false; files.npz.len()];
+        for image in &files.images {
+            if let Some(i) = release.npz_index_for(split, image) {
+                paired[i] = true;
+            }
+        }
+        let orphans: Vec<&String> = files
+            .npz
+            .iter()
+            .zip(&paired)
+            .filter(|(_, p)| !**p)
+            .map(|(n, _)| n)
+            .collect();
+        if let Some(n) = orphans.first() {
+            return Err(Error::Npz {
+                path: release.display(&release.npz_path(split, n)),
+                message: format!(
+                    "no head image with its name in {} ({} annotation file{} without an \
+                     image); export would leave its labels out: restore the image or remove \
+                     the annotation",
+                    crate::layout::images_dir(split),
+                    orphans.len(),
+                    if orphans.len() == 1 { "" } else { "s" }
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Arrays of at most this many elements keep their values in the one pass of
+/// [`read_records`]: 68 landmarks with x, y, z (204) and every smaller label.
+const LABEL_VALUES_UP_TO: usize = 1024;
+
+/// Detects the schema and reads every head image's labels ([`records`]) in one
+/// pass over the annotation files: each is read once, its array headers
+/// surveyed for [`Release::detect_schema_from`] and its small arrays' values
+/// kept for the labels. The mesh is not read (no format exports it). A file
+/// whose label arrays were not all decoded in that pass (an array over
+/// [`LABEL_VALUES_UP_TO`] elements, or a file that could not be read) is read
+/// again on its own, which also gives its error.
+pub fn read_records(
+    release: &Release,
+    splits: &[Split],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Schema, Vec<Record>)> {
+    let read = crate::inspect::read_all_npz(release, LABEL_VALUES_UP_TO);
+    let schema = release.detect_schema_from(&crate::inspect::survey_of(release, &read))?;
+    let labels = Schema {
+        mesh: None,
+        ..schema.clone()
+    };
+    let test_at = read
+        .iter()
+        .position(|((s, _), _)| *s == Split::Test)
+        .unwrap_or(read.len());
+    let arrays_of = |split: Split, i: usize| -> Option<&[crate::npz::NpyArray]> {
+        let at = match split {
+            Split::Train => i,
+            Split::Test => test_at + i,
+        };
+        match read.get(at) {
+            Some(((s, j), Ok(a))) if *s == split && *j == i => Some(a.as_slice()),
+            _ => None,
+        }
+    };
+    let keys = labels.keys();
+    let sample = |split: Split, image: &str| -> Result<crate::sample::Sample> {
+        let i = release.npz_index_for(split, image);
+        if let Some(arrays) = i.and_then(|i| arrays_of(split, i)) {
+            let decoded = keys.iter().all(|k| {
+                arrays
+                    .iter()
+                    .filter(|a| a.name == *k)
+                    .all(|a| a.values.is_some())
+            });
+            if decoded {
+                let npz = &release.files(split).npz[i.unwrap_or_default()];
+                return release.sample_from_arrays(split, image, npz, arrays, &labels);
+            }
+        }
+        release.sample(split, image, &labels)
+    };
+    let records = records_with(release, splits, progress, &sample)?;
+    Ok((schema, records))
+}
+
 /// Reads every head image's labels and links it to its source row, splits in
 /// the order given and images in name order. A head image without a stored
 /// pose, without 68 landmarks, or with a value that is not finite fails the
-/// whole export (its file is named).
+/// whole export (its file is named). Each annotation file is read on its own
+/// under `schema`; [`read_records`] also detects the schema, in the same pass.
 pub fn records(
     release: &Release,
     schema: &Schema,
     splits: &[Split],
     progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Record>> {
+    records_with(release, splits, progress, &|split, image| {
+        release.sample(split, image, schema)
+    })
+}
+
+fn records_with(
+    release: &Release,
+    splits: &[Split],
+    progress: &(dyn Fn(u64) + Sync),
+    sample: &(dyn Fn(Split, &str) -> Result<crate::sample::Sample> + Sync),
 ) -> Result<Vec<Record>> {
     let meta = [
         release.metadata(Split::Train)?.records,
@@ -262,18 +389,18 @@ pub fn records(
         let part: Vec<Record> = images
             .par_iter()
             .map(|image| {
-                let s = release.sample(split, image, schema)?;
-                let path = release.display(&release.npz_path(split, &s.npz));
+                let s = sample(split, image)?;
+                let path = || release.display(&release.npz_path(split, &s.npz));
                 let a = s.annotation;
                 let pose = a.pose.ok_or_else(|| Error::Npz {
-                    path: path.clone(),
+                    path: path(),
                     message: "no stored pose (yaw, pitch, roll) to export; name its keys with \
                               --angles-key or --pitch-key/--yaw-key/--roll-key"
                         .into(),
                 })?;
                 if a.landmarks.len() != 68 {
                     return Err(Error::Npz {
-                        path,
+                        path: path(),
                         message: format!(
                             "{} landmarks; the export formats need the 68 iBUG points",
                             a.landmarks.len()
@@ -321,9 +448,40 @@ fn disk_path(release: &Release, rel: &str) -> Option<PathBuf> {
     if release.is_zip() {
         return None;
     }
-    let p = Path::new(release.location()).join(format!("{}{rel}", release.root_prefix()));
-    // A symbolic link is resolved first: a hard link to the link itself could dangle.
-    std::fs::canonicalize(p).ok()
+    Some(Path::new(release.location()).join(format!("{}{rel}", release.root_prefix())))
+}
+
+/// A hard link at `dst` to the file `src` names, following `src` if it is a
+/// symbolic link (a hard link to the link itself could dangle).
+fn hard_link_followed(src: &Path, dst: &Path) -> std::io::Result<()> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let c = |p: &Path| {
+            std::ffi::CString::new(p.as_os_str().as_bytes())
+                .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))
+        };
+        let (s, d) = (c(src)?, c(dst)?);
+        // SAFETY: both are NUL-terminated paths that live across the call.
+        let rc = unsafe {
+            libc::linkat(
+                libc::AT_FDCWD,
+                s.as_ptr(),
+                libc::AT_FDCWD,
+                d.as_ptr(),
+                libc::AT_SYMLINK_FOLLOW,
+            )
+        };
+        if rc == 0 {
+            Ok(())
+        } else {
+            Err(std::io::Error::last_os_error())
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        std::fs::hard_link(std::fs::canonicalize(src)?, dst)
+    }
 }
 
 /// Puts one image of the release at `dst`: a hard link when the release is a
@@ -337,7 +495,7 @@ fn place_image(
 ) -> Result<()> {
     let rel = release.image_path(split, image);
     if let Some(src) = disk_path(release, &rel) {
-        if std::fs::hard_link(&src, dst).is_ok() {
+        if hard_link_followed(&src, dst).is_ok() {
             placed.linked.fetch_add(1, Ordering::Relaxed);
             return Ok(());
         }

@@ -11,8 +11,10 @@
 //!
 //! so that `--data_dir DIR --filename_list DIR/train.txt` feeds them unchanged.
 //! The `.mat` files are MATLAB level-5 MAT-files (what SciPy's `loadmat` and
-//! MATLAB's `load` read; `matrw` calls the uncompressed form "v7"), written with
-//! the `matrw` crate and read back with it before the export counts as done.
+//! MATLAB's `load` read; `matrw` calls the uncompressed form "v7"), in the
+//! layout the `matrw` crate writes: one file per export is written and read
+//! back with it ([`MatTemplate`]), and each image's file is those bytes with
+//! its own values.
 //! The angles' signs match this release's (see docs/conventions.md); `--negate`
 //! flips named axes for code that expects otherwise.
 
@@ -54,8 +56,9 @@ fn numeric(dim: Vec<usize>, v: Vec<f64>) -> Result<MatVariable> {
         .map_err(|e| Error::Invalid(format!("building a MAT-file array: {e}")))
 }
 
-/// Writes one `.mat` file and reads it back: `matrw` reports no write error
-/// itself, so the values read back must be the ones written.
+/// Writes one `.mat` file with `matrw` and reads it back: `matrw` reports no
+/// write error itself, so the values read back must be the ones written.
+/// [`write`] writes every file from a [`MatTemplate`] instead.
 pub fn write_mat(path: &Path, pose: &[f64; 7], pt2d: &[f64]) -> Result<()> {
     let shown = path.display().to_string();
     let fail = |message: String| Error::Output {
@@ -76,6 +79,93 @@ pub fn write_mat(path: &Path, pose: &[f64; 7], pt2d: &[f64]) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// The bytes `matrw` writes for a `.mat` file of this layout, with where its
+/// 7 `Pose_Para` and 136 `pt2d` doubles lie. Every file of an export has the
+/// same layout (two double arrays of fixed shape, no compression), so each is
+/// the template with its own values in those places: one file is written and
+/// read back with `matrw` per export, not one per image, and every file is
+/// written with `std::fs::write`, which reports I/O errors (`matrw`'s writer
+/// does not).
+#[derive(Debug, Clone)]
+pub struct MatTemplate {
+    bytes: Vec<u8>,
+    pose_at: usize,
+    pt2d_at: usize,
+}
+
+/// The number of `pt2d` values: 2 × 68.
+const PT2D_LEN: usize = 136;
+
+/// Values no label has, to find in the template where each value lies: not
+/// integers (a writer could store those as a smaller integer type).
+fn sentinels() -> ([f64; 7], Vec<f64>) {
+    let pose = std::array::from_fn(|i| -1234.015625 - i as f64 * 0.5078125);
+    let pts = (0..PT2D_LEN)
+        .map(|i| 98765.03125 + i as f64 * 1.0078125)
+        .collect();
+    (pose, pts)
+}
+
+fn ne_bytes(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_ne_bytes()).collect()
+}
+
+/// Where `needle` occurs in `hay`, when it occurs exactly once.
+fn find_once(hay: &[u8], needle: &[u8]) -> Option<usize> {
+    let mut at = hay.windows(needle.len()).enumerate();
+    let first = at.find(|(_, w)| *w == needle)?.0;
+    at.all(|(_, w)| w != needle).then_some(first)
+}
+
+impl MatTemplate {
+    /// Writes the template's file at `scratch` with `matrw`, reads it back,
+    /// checks that its values are where they are looked for, and removes it.
+    pub fn new(scratch: &Path) -> Result<Self> {
+        let (pose, pts) = sentinels();
+        let made = write_mat(scratch, &pose, &pts)
+            .and_then(|()| std::fs::read(scratch).map_err(|e| Error::io(scratch.display(), e)));
+        let _ = std::fs::remove_file(scratch);
+        let bytes = made?;
+        let fail = || Error::Output {
+            path: scratch.display().to_string(),
+            message: "matrw wrote the .mat file in a layout other than two double arrays \
+                      (this version of the crate is not supported)"
+                .into(),
+        };
+        let (pn, ln) = (ne_bytes(&pose), ne_bytes(&pts));
+        let pose_at = find_once(&bytes, &pn).ok_or_else(fail)?;
+        let pt2d_at = find_once(&bytes, &ln).ok_or_else(fail)?;
+        // Each must be a whole miDOUBLE (type 9) data element, tag just before.
+        let tag = |at: usize, n: usize| {
+            at >= 8
+                && bytes[at - 8..at - 4] == 9u32.to_ne_bytes()
+                && bytes[at - 4..at] == ((n * 8) as u32).to_ne_bytes()
+        };
+        if !tag(pose_at, 7) || !tag(pt2d_at, PT2D_LEN) {
+            return Err(fail());
+        }
+        Ok(Self {
+            bytes,
+            pose_at,
+            pt2d_at,
+        })
+    }
+
+    /// The file for one record's values.
+    pub fn bytes(&self, pose: &[f64; 7], pt2d: &[f64]) -> Result<Vec<u8>> {
+        if pt2d.len() != PT2D_LEN {
+            return Err(Error::Invalid(format!(
+                "pt2d holds {} values, expected {PT2D_LEN} (2 × 68)",
+                pt2d.len()
+            )));
+        }
+        let mut b = self.bytes.clone();
+        b[self.pose_at..self.pose_at + 56].copy_from_slice(&ne_bytes(pose));
+        b[self.pt2d_at..self.pt2d_at + PT2D_LEN * 8].copy_from_slice(&ne_bytes(pt2d));
+        Ok(b)
+    }
 }
 
 /// Reads `Pose_Para` (7 values) and `pt2d` (column-major) from a `.mat` file
@@ -149,12 +239,10 @@ pub fn write(
     for &s in splits {
         mkdir(&dir.join(s.name()))?;
     }
+    let template = MatTemplate::new(&dir.join(".template.mat"))?;
     records.par_iter().zip(&names).try_for_each(|(r, n)| {
-        write_mat(
-            &dir.join(format!("{n}.mat")),
-            &pose_para(r, negate),
-            &pt2d(r),
-        )
+        let bytes = template.bytes(&pose_para(r, negate), &pt2d(r))?;
+        write_file(&dir.join(format!("{n}.mat")), &bytes)
     })?;
     let by_name: std::collections::HashMap<&str, &str> = records
         .iter()
@@ -195,6 +283,29 @@ mod tests {
         assert_eq!(a, pose);
         assert_eq!(b, pts);
         assert_eq!(&std::fs::read(&p).unwrap()[..10], b"MATLAB 5.0");
+    }
+
+    #[test]
+    fn template_files_are_the_bytes_matrw_writes() {
+        let d = tempfile::tempdir().unwrap();
+        let scratch = d.path().join("t.mat");
+        let t = MatTemplate::new(&scratch).unwrap();
+        assert!(!scratch.exists(), "the template's file is removed");
+        for k in 0..4 {
+            let f = k as f64;
+            // Integers, zeros and a negative zero too: a writer that stored
+            // those as smaller types would differ from the template.
+            let pose = [0.5 - f, -0.0, 100.0 * f, 0.0, 0.0, 0.0, 1e-300];
+            let pts: Vec<f64> = (0..136).map(|i| (i as f64 - 60.0) * (f + 0.25)).collect();
+            let direct = d.path().join(format!("{k}.mat"));
+            write_mat(&direct, &pose, &pts).unwrap();
+            let bytes = t.bytes(&pose, &pts).unwrap();
+            assert_eq!(bytes, std::fs::read(&direct).unwrap(), "record {k}");
+            let m = matrw::load_matfile_from_u8(&bytes).unwrap();
+            assert_eq!(m["Pose_Para"].to_vec::<f64>().unwrap(), pose);
+            assert_eq!(m["pt2d"].to_vec::<f64>().unwrap(), pts);
+        }
+        assert!(t.bytes(&[0.0; 7], &[1.0; 10]).is_err());
     }
 
     #[test]
