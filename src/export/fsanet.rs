@@ -169,6 +169,35 @@ pub fn resize_triangle(
     rect: (usize, usize, usize, usize),
     size: usize,
 ) -> Vec<u8> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { resize_triangle_avx2(rgb, stride, rect, size) };
+    }
+    resize_triangle_body(rgb, stride, rect, size)
+}
+
+/// [`resize_triangle`] compiled for AVX2 (8 sums per instruction instead of
+/// 4). The same additions and multiplications in the same order (no fused
+/// multiply-add), so the same bytes.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn resize_triangle_avx2(
+    rgb: &[u8],
+    stride: usize,
+    rect: (usize, usize, usize, usize),
+    size: usize,
+) -> Vec<u8> {
+    resize_triangle_body(rgb, stride, rect, size)
+}
+
+#[inline(always)]
+fn resize_triangle_body(
+    rgb: &[u8],
+    stride: usize,
+    rect: (usize, usize, usize, usize),
+    size: usize,
+) -> Vec<u8> {
     let (x0, y0, cw, ch) = rect;
     if cw == 0 || ch == 0 {
         return vec![0; size * size * 3];
@@ -363,13 +392,13 @@ mod tests {
             let part = image::imageops::crop_imm(&img, x0, y0, cw, ch).to_image();
             let want =
                 image::imageops::resize(&part, size, size, image::imageops::FilterType::Triangle);
-            let got = resize_triangle(
-                img.as_raw(),
-                w as usize,
-                (x0 as usize, y0 as usize, cw as usize, ch as usize),
-                size as usize,
-            );
-            assert_eq!(got, want.into_raw(), "case {k}");
+            let rect = (x0 as usize, y0 as usize, cw as usize, ch as usize);
+            let want = want.into_raw();
+            let got = resize_triangle(img.as_raw(), w as usize, rect, size as usize);
+            assert_eq!(got, want, "case {k}");
+            // The portable path too, whichever the CPU takes above.
+            let got = resize_triangle_body(img.as_raw(), w as usize, rect, size as usize);
+            assert_eq!(got, want, "case {k}, portable");
         }
     }
 
