@@ -637,9 +637,23 @@ impl Release {
         size: Option<(u32, u32)>,
     ) -> Result<Annotation> {
         let arrays = self.npz_arrays_of(split, npz, bytes, schema)?;
+        self.annotation_from_arrays(split, npz, &arrays, schema, size)
+    }
+
+    /// The second step of [`Release::annotation_of`], for arrays already read (at
+    /// least the schema's keys with their values): the schema's units applied
+    /// ([`crate::annotation::annotation_from_arrays_sized`]).
+    pub fn annotation_from_arrays(
+        &self,
+        split: Split,
+        npz: &str,
+        arrays: &[NpyArray],
+        schema: &Schema,
+        size: Option<(u32, u32)>,
+    ) -> Result<Annotation> {
         crate::annotation::annotation_from_arrays_sized(
             &self.display(&self.npz_path(split, npz)),
-            &arrays,
+            arrays,
             schema,
             size,
         )
@@ -681,13 +695,26 @@ impl Release {
                 layout::npz_dir(split)
             ),
         })?;
+        let arrays = self.npz_arrays_for(split, npz, schema)?;
+        self.sample_from_arrays(split, image, npz, &arrays, schema)
+    }
+
+    /// [`Release::sample`] from the arrays of its annotation file `npz`, already
+    /// read (at least the schema's keys with their values).
+    pub fn sample_from_arrays(
+        &self,
+        split: Split,
+        image: &str,
+        npz: &str,
+        arrays: &[NpyArray],
+        schema: &Schema,
+    ) -> Result<Sample> {
         // Normalised landmarks are scaled by the image's size (its header only).
         let size = match schema.landmark_units {
             Some(crate::schema::LandmarkUnits::Normalized) => Some(self.image_size(split, image)?),
             _ => None,
         };
-        let bytes = self.read(&self.npz_path(split, npz))?;
-        let annotation = self.annotation_of(split, npz, &bytes, schema, size)?;
+        let annotation = self.annotation_from_arrays(split, npz, arrays, schema, size)?;
         Ok(Sample {
             split,
             image: image.to_string(),
