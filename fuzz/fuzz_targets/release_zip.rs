@@ -28,6 +28,7 @@ fuzz_target!(|data: &[u8]| {
             max_image_pixels: 1 << 22,
             max_csv_field_bytes: 1 << 16,
             max_entries: 10_000,
+            ..Limits::default()
         },
         ..OpenOptions::default()
     };
