@@ -207,7 +207,10 @@ pub struct Sub {
 }
 
 /// Every subcommand that reads a release, one entry each. Add a new one here and
-/// the hostile corpus, the read-only test and the no-panic sweep cover it.
+/// the hostile corpus, the read-only test and the no-panic sweep cover it. (`diff`
+/// is not here: its exit 1 means "the copies differ", which every altered copy does;
+/// tests/it/diff.rs covers it. Nor `manifest`, which reads files in path order, so
+/// the bound tests' "first file named" differs; tests/it/manifest.rs covers it.)
 pub const SUBCOMMANDS: &[Sub] = &[
     Sub {
         name: "inspect",
@@ -300,10 +303,25 @@ pub const SUBCOMMANDS: &[Sub] = &[
         args: &["rederive", "{release}", "--format", "json"],
         write_args: &["-o", "{out}/rederive.json", "--out", "{out}/rederive.csv"],
         writes: &["rederive.csv", "rederive.json"],
-        // None: issue 4 fixes rederive's exit code at 0 whenever it ran; an
-        // unreadable annotation is a `failed` sample, named on stderr (see
-        // docs/robustness.md), so only no panic/hang/blow-up is checked here.
+        // None: an unreadable annotation is a `failed` sample, named on stderr
+        // (see docs/robustness.md), so only no panic/hang/blow-up is checked here.
         checks: &[],
+    },
+    Sub {
+        name: "export",
+        args: &[
+            "export",
+            "{release}",
+            "--to",
+            "table",
+            "--out",
+            "{out}/export",
+        ],
+        write_args: &[],
+        writes: &["export"],
+        // An annotation that cannot be read, or metadata that cannot be parsed,
+        // fails the whole export (a training label is never invented).
+        checks: &[Aspect::Npz, Aspect::Csv],
     },
 ];
 
