@@ -14,35 +14,7 @@ use serde_json::Value;
 
 // ------------------------------------------------------------------ numpy reference
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/eval")
-        .join(name)
-}
-
-fn ref_labels() -> Vec<Label> {
-    let mut r = csv::Reader::from_path(fixture("labels.csv")).unwrap();
-    r.records()
-        .map(|rec| {
-            let rec = rec.unwrap();
-            let f = |i: usize| rec[i].parse::<f64>().unwrap();
-            Label {
-                image: rec[0].to_string(),
-                split: rec[1].parse().unwrap(),
-                pose: EulerAngles::new(f(2), f(3), f(4)),
-                uploader: Some(rec[5].to_string()),
-            }
-        })
-        .collect()
-}
-
-fn indices(name: &str) -> Vec<Vec<u32>> {
-    std::fs::read_to_string(fixture(name))
-        .unwrap()
-        .lines()
-        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
-        .collect()
-}
+use crate::support::{eval_fixture as fixture, eval_indices as indices, eval_labels as ref_labels};
 
 fn model(file: &str, opts: &EvalOptions) -> (String, Predictions) {
     let p = eval::read_predictions(&fixture(file), opts).unwrap();

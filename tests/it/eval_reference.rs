@@ -1,7 +1,7 @@
 //! The eval library against values computed independently with numpy
 //! (fixtures/eval/make_reference.py), plus bad-input errors and bootstrap properties.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use bengal_hp::eval::{
     self, Cluster, EvalOptions, EvalReport, Label, Predictions, SplitSel, Vectors, Wrap,
@@ -10,35 +10,7 @@ use bengal_hp::render::{render, Format};
 use bengal_hp::{EulerAngles, Split};
 use serde_json::Value;
 
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fixtures/eval")
-        .join(name)
-}
-
-fn labels() -> Vec<Label> {
-    let mut r = csv::Reader::from_path(fixture("labels.csv")).unwrap();
-    r.records()
-        .map(|rec| {
-            let rec = rec.unwrap();
-            let f = |i: usize| rec[i].parse::<f64>().unwrap();
-            Label {
-                image: rec[0].to_string(),
-                split: rec[1].parse().unwrap(),
-                pose: EulerAngles::new(f(2), f(3), f(4)),
-                uploader: Some(rec[5].to_string()),
-            }
-        })
-        .collect()
-}
-
-fn indices(name: &str) -> Vec<Vec<u32>> {
-    std::fs::read_to_string(fixture(name))
-        .unwrap()
-        .lines()
-        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
-        .collect()
-}
+use crate::support::{eval_fixture as fixture, eval_indices as indices, eval_labels as labels};
 
 fn expected() -> Value {
     serde_json::from_str(&std::fs::read_to_string(fixture("expected.json")).unwrap()).unwrap()

@@ -651,3 +651,38 @@ pub fn png(width: u32, height: u32) -> Vec<u8> {
         .expect("encode png");
     out.into_inner()
 }
+
+// ---- the eval reference fixtures (fixtures/eval, written by make_reference.py) ----
+
+/// A file of `fixtures/eval`.
+pub fn eval_fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/eval")
+        .join(name)
+}
+
+/// The reference labels (`fixtures/eval/labels.csv`).
+pub fn eval_labels() -> Vec<bengal_hp::eval::Label> {
+    let mut r = csv::Reader::from_path(eval_fixture("labels.csv")).unwrap();
+    r.records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            let f = |i: usize| rec[i].parse::<f64>().unwrap();
+            bengal_hp::eval::Label {
+                image: rec[0].to_string(),
+                split: rec[1].parse().unwrap(),
+                pose: bengal_hp::EulerAngles::new(f(2), f(3), f(4)),
+                uploader: Some(rec[5].to_string()),
+            }
+        })
+        .collect()
+}
+
+/// The bootstrap draws numpy made (`fixtures/eval/indices_*.csv`), one row per resample.
+pub fn eval_indices(name: &str) -> Vec<Vec<u32>> {
+    std::fs::read_to_string(eval_fixture(name))
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
+        .collect()
+}
