@@ -14,41 +14,14 @@ use serde_json::Value;
 
 // ------------------------------------------------------------------ numpy reference
 
-use crate::support::{eval_fixture as fixture, eval_indices as indices, eval_labels as ref_labels};
-
-fn model(file: &str, opts: &EvalOptions) -> (String, Predictions) {
-    let p = eval::read_predictions(&fixture(file), opts).unwrap();
-    (file.trim_end_matches(".csv").to_string(), p)
-}
+use crate::support::{
+    eval_fixture as fixture, eval_indices as indices, eval_labels as ref_labels,
+    eval_model as model,
+};
 
 /// Numbers within 1e-9 (relative above 1), everything else equal.
 fn assert_close_1e9(got: &Value, want: &Value, at: &str) {
-    match (got, want) {
-        (Value::Object(g), Value::Object(w)) => {
-            let mut gk: Vec<&String> = g.keys().collect();
-            let mut wk: Vec<&String> = w.keys().collect();
-            gk.sort();
-            wk.sort();
-            assert_eq!(gk, wk, "keys at {at}");
-            for (k, wv) in w {
-                assert_close_1e9(&g[k], wv, &format!("{at}.{k}"));
-            }
-        }
-        (Value::Array(g), Value::Array(w)) => {
-            assert_eq!(g.len(), w.len(), "length at {at}");
-            for (i, (gv, wv)) in g.iter().zip(w).enumerate() {
-                assert_close_1e9(gv, wv, &format!("{at}[{i}]"));
-            }
-        }
-        (Value::Number(g), Value::Number(w)) => {
-            let (g, w) = (g.as_f64().unwrap(), w.as_f64().unwrap());
-            assert!(
-                (g - w).abs() <= 1e-9 * w.abs().max(1.0),
-                "{at}: got {g}, numpy {w}"
-            );
-        }
-        _ => assert_eq!(got, want, "at {at}"),
-    }
+    crate::support::assert_json_close(got, want, at, 1e-9);
 }
 
 #[test]

@@ -10,43 +10,17 @@ use bengal_hp::render::{render, Format};
 use bengal_hp::{EulerAngles, Split};
 use serde_json::Value;
 
-use crate::support::{eval_fixture as fixture, eval_indices as indices, eval_labels as labels};
+use crate::support::{
+    eval_fixture as fixture, eval_indices as indices, eval_labels as labels, eval_model as model,
+};
+
+/// Same keys and shapes, numbers within 1e-6 (relative above 1).
+fn assert_close(got: &Value, want: &Value, at: &str) {
+    crate::support::assert_json_close(got, want, at, 1e-6);
+}
 
 fn expected() -> Value {
     serde_json::from_str(&std::fs::read_to_string(fixture("expected.json")).unwrap()).unwrap()
-}
-
-fn model(file: &str, opts: &EvalOptions) -> (String, Predictions) {
-    let p = eval::read_predictions(&fixture(file), opts).unwrap();
-    (file.trim_end_matches(".csv").to_string(), p)
-}
-
-/// Compares two JSON values: same keys and shapes, numbers within 1e-6 (relative above 1).
-fn assert_close(got: &Value, want: &Value, at: &str) {
-    match (got, want) {
-        (Value::Object(g), Value::Object(w)) => {
-            let mut gk: Vec<&String> = g.keys().collect();
-            let mut wk: Vec<&String> = w.keys().collect();
-            gk.sort();
-            wk.sort();
-            assert_eq!(gk, wk, "keys at {at}");
-            for (k, wv) in w {
-                assert_close(&g[k], wv, &format!("{at}.{k}"));
-            }
-        }
-        (Value::Array(g), Value::Array(w)) => {
-            assert_eq!(g.len(), w.len(), "length at {at}");
-            for (i, (gv, wv)) in g.iter().zip(w).enumerate() {
-                assert_close(gv, wv, &format!("{at}[{i}]"));
-            }
-        }
-        (Value::Number(g), Value::Number(w)) => {
-            let (g, w) = (g.as_f64().unwrap(), w.as_f64().unwrap());
-            let tol = 1e-6 * w.abs().max(1.0);
-            assert!((g - w).abs() <= tol, "{at}: got {g}, numpy {w}");
-        }
-        _ => assert_eq!(got, want, "at {at}"),
-    }
 }
 
 fn options(o: &Value) -> (SplitSel, EvalOptions) {

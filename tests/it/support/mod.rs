@@ -686,3 +686,44 @@ pub fn eval_indices(name: &str) -> Vec<Vec<u32>> {
         .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
         .collect()
 }
+
+/// One model's predictions from `fixtures/eval`, named by the file's stem.
+pub fn eval_model(
+    file: &str,
+    opts: &bengal_hp::eval::EvalOptions,
+) -> (String, bengal_hp::eval::Predictions) {
+    let p = bengal_hp::eval::read_predictions(&eval_fixture(file), opts).unwrap();
+    (file.trim_end_matches(".csv").to_string(), p)
+}
+
+/// Compares a report's JSON with numpy's: the same keys and shapes, numbers within
+/// `tol` (relative above 1), everything else equal; `at` names the place in messages.
+pub fn assert_json_close(got: &serde_json::Value, want: &serde_json::Value, at: &str, tol: f64) {
+    use serde_json::Value;
+    match (got, want) {
+        (Value::Object(g), Value::Object(w)) => {
+            let mut gk: Vec<&String> = g.keys().collect();
+            let mut wk: Vec<&String> = w.keys().collect();
+            gk.sort();
+            wk.sort();
+            assert_eq!(gk, wk, "keys at {at}");
+            for (k, wv) in w {
+                assert_json_close(&g[k], wv, &format!("{at}.{k}"), tol);
+            }
+        }
+        (Value::Array(g), Value::Array(w)) => {
+            assert_eq!(g.len(), w.len(), "length at {at}");
+            for (i, (gv, wv)) in g.iter().zip(w).enumerate() {
+                assert_json_close(gv, wv, &format!("{at}[{i}]"), tol);
+            }
+        }
+        (Value::Number(g), Value::Number(w)) => {
+            let (g, w) = (g.as_f64().unwrap(), w.as_f64().unwrap());
+            assert!(
+                (g - w).abs() <= tol * w.abs().max(1.0),
+                "{at}: got {g}, numpy {w}"
+            );
+        }
+        _ => assert_eq!(got, want, "at {at}"),
+    }
+}
