@@ -103,165 +103,56 @@ fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec<u8>
             b.x1, b.y1, b.x2, b.y2
         ),
     })?;
-    Ok(resize_triangle(
-        img.as_raw(),
-        w as usize,
-        (
-            x0 as usize,
-            y0 as usize,
-            (x1 - x0) as usize,
-            (y1 - y0) as usize,
-        ),
-        size as usize,
-    ))
+    resize_crop(img.as_raw(), w, h, (x0, y0, x1 - x0, y1 - y0), size).map_err(|message| {
+        Error::Image {
+            path: shown(),
+            message: format!("resizing the crop: {message}"),
+        }
+    })
 }
 
-/// The source span and normalised weights of each output pixel along one axis
-/// of a triangle-filter resize from `src` to `dst` pixels, computed as the
-/// `image` crate's `resize` computes them (the same `f32` operations in the
-/// same order).
-fn triangle_taps(src: usize, dst: usize) -> Vec<(usize, Vec<f32>)> {
-    let ratio = src as f32 / dst as f32;
-    let sratio = if ratio < 1.0 { 1.0 } else { ratio };
-    let support = sratio;
-    (0..dst)
-        .map(|o| {
-            let centre = (o as f32 + 0.5) * ratio;
-            let left = ((centre - support).floor() as i64).clamp(0, src as i64 - 1);
-            let right = ((centre + support).ceil() as i64).clamp(left + 1, src as i64);
-            let centre = centre - 0.5;
-            let mut ws: Vec<f32> = (left..right)
-                .map(|i| {
-                    let x = (i as f32 - centre) / sratio;
-                    if x.abs() < 1.0 {
-                        1.0 - x.abs()
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            let sum: f32 = ws.iter().fold(0.0, |a, w| a + w);
-            for w in &mut ws {
-                *w /= sum;
-            }
-            (left as usize, ws)
-        })
-        .collect()
-}
-
-/// `v` clamped to 0–255 and rounded half away from zero, as `f32::round`
-/// (without a call into libm on CPUs without a rounding instruction).
-fn round_byte(v: f32) -> u8 {
-    let v = v.clamp(0.0, 255.0);
-    let k = v as u32; // truncates; exact for 0 <= v <= 255
-    (if v - k as f32 >= 0.5 { k + 1 } else { k }) as u8
-}
-
-/// The rectangle `(x0, y0, width, height)` of an RGB image `stride` pixels
-/// wide resized to `size × size` with a triangle (bilinear) filter: the bytes
-/// `image::imageops::resize(&crop, size, size, FilterType::Triangle)` returns
-/// for that crop (rows first, then columns, `f32` sums in the same order,
-/// rounded half away from zero), without copying the crop out first or going
-/// through the generic pixel accessors.
-pub fn resize_triangle(
+/// The rectangle `(x0, y0, width, height)` of a `width × height` RGB image
+/// resized to `size × size` as FSA-Net's preprocessing resizes its crops:
+/// `cv2.resize(crop, (size, size))`, OpenCV's default INTER_LINEAR (bilinear
+/// with a fixed two-tap kernel: no anti-aliasing when shrinking), here by
+/// `fast_image_resize`'s `Interpolation(Bilinear)`. The rectangle is copied
+/// out first, so that, as in OpenCV, the pixels at its edges are repeated
+/// rather than those beyond it read. Within one level of OpenCV's bytes
+/// (tested against values committed from OpenCV, fixtures/export/cv2_resize.py).
+pub fn resize_crop(
     rgb: &[u8],
-    stride: usize,
-    rect: (usize, usize, usize, usize),
-    size: usize,
-) -> Vec<u8> {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        return unsafe { resize_triangle_avx2(rgb, stride, rect, size) };
-    }
-    resize_triangle_body(rgb, stride, rect, size)
-}
-
-/// [`resize_triangle`] compiled for AVX2 (8 sums per instruction instead of
-/// 4). The same additions and multiplications in the same order (no fused
-/// multiply-add), so the same bytes.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn resize_triangle_avx2(
-    rgb: &[u8],
-    stride: usize,
-    rect: (usize, usize, usize, usize),
-    size: usize,
-) -> Vec<u8> {
-    resize_triangle_body(rgb, stride, rect, size)
-}
-
-#[inline(always)]
-fn resize_triangle_body(
-    rgb: &[u8],
-    stride: usize,
-    rect: (usize, usize, usize, usize),
-    size: usize,
-) -> Vec<u8> {
+    width: u32,
+    height: u32,
+    rect: (u32, u32, u32, u32),
+    size: u32,
+) -> std::result::Result<Vec<u8>, String> {
+    use fast_image_resize as fr;
     let (x0, y0, cw, ch) = rect;
-    if cw == 0 || ch == 0 {
-        return vec![0; size * size * 3];
+    let (x0, y0, cw, ch, w) = (
+        x0 as usize,
+        y0 as usize,
+        cw as usize,
+        ch as usize,
+        width as usize,
+    );
+    if x0 + cw > w || (y0 + ch) * w * 3 > rgb.len() || rgb.len() != w * height as usize * 3 {
+        return Err(format!(
+            "the rectangle {cw}×{ch} at ({x0}, {y0}) is not inside the {width}×{height} image"
+        ));
     }
-    let row = |y: usize| &rgb[((y0 + y) * stride + x0) * 3..((y0 + y) * stride + x0 + cw) * 3];
-    if cw == size && ch == size {
-        return (0..ch).flat_map(|y| row(y).iter().copied()).collect();
+    let mut crop = Vec::with_capacity(cw * ch * 3);
+    for y in y0..y0 + ch {
+        crop.extend_from_slice(&rgb[(y * w + x0) * 3..(y * w + x0 + cw) * 3]);
     }
-    // Rows: size × cw × 3 sums, each summed over its taps in order (as the
-    // `image` crate does), `LANES` values at a time held in registers.
-    const LANES: usize = 32;
-    let n = cw * 3;
-    let mut tmp = vec![0f32; size * n];
-    for (out, (left, ws)) in tmp.chunks_exact_mut(n).zip(triangle_taps(ch, size)) {
-        let rows: Vec<(&[u8], f32)> = ws
-            .iter()
-            .enumerate()
-            .map(|(i, &w)| (row(left + i), w))
-            .collect();
-        let mut x = 0;
-        while x + LANES <= n {
-            let mut acc = [0f32; LANES];
-            for &(r, w) in &rows {
-                let src: &[u8; LANES] = r[x..x + LANES].try_into().expect("a full lane chunk");
-                for (a, &v) in acc.iter_mut().zip(src) {
-                    *a += f32::from(v) * w;
-                }
-            }
-            out[x..x + LANES].copy_from_slice(&acc);
-            x += LANES;
-        }
-        for &(r, w) in &rows {
-            for (t, &v) in out[x..].iter_mut().zip(&r[x..]) {
-                *t += f32::from(v) * w;
-            }
-        }
-    }
-    // Columns: the sums transposed (column-major, cw × size × 3) so that each
-    // output column sums whole contiguous columns, in tap order.
-    let m = size * 3;
-    let mut cols_t = vec![0f32; cw * m];
-    for (y, src) in tmp.chunks_exact(n).enumerate() {
-        for (x, px) in src.chunks_exact(3).enumerate() {
-            cols_t[x * m + y * 3..x * m + y * 3 + 3].copy_from_slice(px);
-        }
-    }
-    let mut dst = vec![0u8; size * m];
-    let mut acc = vec![0f32; m];
-    for (outx, (left, ws)) in triangle_taps(cw, size).into_iter().enumerate() {
-        acc.fill(0.0);
-        for (i, &w) in ws.iter().enumerate() {
-            let src = &cols_t[(left + i) * m..(left + i + 1) * m];
-            for (a, &v) in acc.iter_mut().zip(src) {
-                *a += v * w;
-            }
-        }
-        for (y, px) in acc.chunks_exact(3).enumerate() {
-            let at = (y * size + outx) * 3;
-            for (d, &v) in dst[at..at + 3].iter_mut().zip(px) {
-                *d = round_byte(v);
-            }
-        }
-    }
-    dst
+    let src = fr::images::Image::from_vec_u8(rect.2, rect.3, crop, fr::PixelType::U8x3)
+        .map_err(|e| e.to_string())?;
+    let mut dst = fr::images::Image::new(size, size, fr::PixelType::U8x3);
+    let options =
+        fr::ResizeOptions::new().resize_alg(fr::ResizeAlg::Interpolation(fr::FilterType::Bilinear));
+    fr::Resizer::new()
+        .resize(&src, &mut dst, &options)
+        .map_err(|e| e.to_string())?;
+    Ok(dst.into_vec())
 }
 
 /// Writes `<split>.npz` for every split into `dir`.
@@ -356,50 +247,54 @@ mod tests {
     }
 
     #[test]
-    fn bytes_round_as_f32_round() {
-        let mut v = -3.0f32;
-        while v < 260.0 {
-            assert_eq!(round_byte(v), v.clamp(0.0, 255.0).round() as u8, "{v}");
-            v += 0.03125;
+    fn the_resize_is_opencvs_inter_linear_within_one_level() {
+        // cv2.resize(crop, (size, size)) as FSA-Net's preprocessing calls it, on
+        // crops of the same noise images (fixtures/export/cv2_resize.py).
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/export/cv2_resize.npz"
+        );
+        let mut npz = ndarray_npy::NpzReader::new(std::fs::File::open(path).unwrap()).unwrap();
+        let mut k = 0;
+        while let Ok(rect) =
+            npz.by_name::<ndarray::OwnedRepr<i64>, ndarray::Ix1>(&format!("rect{k}"))
+        {
+            let [w, h, x0, y0, cw, ch, size] = <[i64; 7]>::try_from(rect.to_vec()).unwrap();
+            let want: ndarray::Array3<u8> = npz.by_name(&format!("case{k}")).unwrap();
+            let want = want
+                .as_standard_layout()
+                .to_owned()
+                .into_raw_vec_and_offset()
+                .0;
+            let img = noise(w as u32, h as u32, k as u32);
+            let got = resize_crop(
+                img.as_raw(),
+                w as u32,
+                h as u32,
+                (x0 as u32, y0 as u32, cw as u32, ch as u32),
+                size as u32,
+            )
+            .unwrap();
+            assert_eq!(got.len(), want.len(), "case {k}");
+            let diffs: Vec<i32> = got
+                .iter()
+                .zip(&want)
+                .map(|(&a, &b)| (i32::from(a) - i32::from(b)).abs())
+                .collect();
+            let worst = diffs.iter().max().copied().unwrap_or(0);
+            let off = diffs.iter().filter(|&&d| d > 0).count();
+            assert!(worst <= 1, "case {k}: a byte {worst} levels from OpenCV's");
+            // OpenCV's 11-bit fixed-point weights round differently: 0–25% of the
+            // bytes are one level off (the image crate's anti-aliasing triangle
+            // filter, used before, was up to 143 levels off on these crops).
+            assert!(
+                off * 3 <= diffs.len(),
+                "case {k}: {off} of {} bytes differ",
+                diffs.len()
+            );
+            k += 1;
         }
-        for v in [
-            0.49999997f32,
-            0.5,
-            1.4999999,
-            2.5,
-            254.49998,
-            254.5,
-            255.0,
-            f32::MAX,
-        ] {
-            assert_eq!(round_byte(v), v.clamp(0.0, 255.0).round() as u8, "{v}");
-        }
-    }
-
-    #[test]
-    fn the_resize_gives_the_image_crates_bytes() {
-        // Down (integer and fractional ratios), up, equal, one-pixel crops.
-        let cases = [
-            (400, 300, (37, 11, 301, 257), 64),
-            (200, 200, (0, 0, 200, 200), 64),
-            (90, 70, (5, 3, 64, 64), 64),
-            (90, 70, (10, 20, 17, 9), 32),
-            (50, 50, (49, 0, 1, 50), 8),
-            (640, 480, (100, 50, 129, 383), 100),
-        ];
-        for (k, (w, h, (x0, y0, cw, ch), size)) in cases.into_iter().enumerate() {
-            let img = noise(w, h, k as u32);
-            let part = image::imageops::crop_imm(&img, x0, y0, cw, ch).to_image();
-            let want =
-                image::imageops::resize(&part, size, size, image::imageops::FilterType::Triangle);
-            let rect = (x0 as usize, y0 as usize, cw as usize, ch as usize);
-            let want = want.into_raw();
-            let got = resize_triangle(img.as_raw(), w as usize, rect, size as usize);
-            assert_eq!(got, want, "case {k}");
-            // The portable path too, whichever the CPU takes above.
-            let got = resize_triangle_body(img.as_raw(), w as usize, rect, size as usize);
-            assert_eq!(got, want, "case {k}, portable");
-        }
+        assert_eq!(k, 7, "the fixture's seven cases");
     }
 
     #[test]

@@ -417,14 +417,22 @@ fn fsanet_npz_holds_crops_and_poses() {
         let x1 = (b.x2 + 0.4 * bw).ceil().clamp(0.0, w) as u32;
         let y0 = (b.y1 - 0.4 * bh).floor().clamp(0.0, h) as u32;
         let y1 = (b.y2 + 0.4 * bh).ceil().clamp(0.0, h) as u32;
-        let part = image::imageops::crop_imm(&img, x0, y0, x1 - x0, y1 - y0).to_image();
-        let small = image::imageops::resize(&part, 32, 32, image::imageops::FilterType::Triangle);
+        // Resized as OpenCV's INTER_LINEAR does (resize_crop: tested against
+        // OpenCV's bytes in src/export/fsanet.rs).
+        let small = bengal_hp::export::fsanet::resize_crop(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            (x0, y0, x1 - x0, y1 - y0),
+            32,
+        )
+        .unwrap();
         let got: Vec<u8> = images
             .index_axis(ndarray::Axis(0), 0)
             .iter()
             .copied()
             .collect();
-        assert_eq!(got, small.into_raw());
+        assert_eq!(got, small);
     }
 }
 
@@ -640,14 +648,20 @@ fn fsanet_default_margin_is_fsanets_0_6() {
             ),
             Some((x0, y0, x1, y1))
         );
-        let part = image::imageops::crop_imm(&img, x0, y0, x1 - x0, y1 - y0).to_image();
-        let small = image::imageops::resize(&part, 16, 16, image::imageops::FilterType::Triangle);
+        let small = bengal_hp::export::fsanet::resize_crop(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            (x0, y0, x1 - x0, y1 - y0),
+            16,
+        )
+        .unwrap();
         let got: Vec<u8> = images
             .index_axis(ndarray::Axis(0), i)
             .iter()
             .copied()
             .collect();
-        assert_eq!(got, small.into_raw(), "crop {i} ({name})");
+        assert_eq!(got, small, "crop {i} ({name})");
     }
 }
 
