@@ -17,7 +17,7 @@ use std::path::Path;
 
 use rayon::prelude::*;
 
-use super::{mkdir, place_images, table, write_file, Placed, Record, CITATION};
+use super::{mkdir, table, write_file, ImagePlan, Record, CITATION};
 use crate::error::Result;
 use crate::release::Release;
 use crate::sample::Split;
@@ -25,26 +25,24 @@ use crate::sample::Split;
 /// The metadata column holding the image's path inside the release.
 pub const IMAGE_PATH_KEY: &str = "release_path";
 
-/// Writes the images, each split's `metadata.jsonl` and the card into `dir`.
-pub fn write(
-    release: &Release,
-    dir: &Path,
-    records: &[Record],
-    progress: &dyn crate::progress::Progress,
-) -> Result<Placed> {
+/// Creates `dir/<split>/` for each split and plans each image at
+/// `dir/<split>/<name>`.
+pub fn plan(release: &Release, dir: &Path, splits: &[Split]) -> Result<ImagePlan> {
+    for &s in splits {
+        mkdir(&dir.join(s.name()))?;
+    }
+    ImagePlan::new(release, splits, |s, image| {
+        Ok(dir.join(s.name()).join(image))
+    })
+}
+
+/// Writes each split's `metadata.jsonl` and the card into `dir` (the images
+/// are placed by [`plan`]'s plan).
+pub fn write(release: &Release, dir: &Path, records: &[Record]) -> Result<()> {
     let splits: Vec<Split> = Split::ALL
         .into_iter()
         .filter(|s| records.iter().any(|r| r.split == *s))
         .collect();
-    for &s in &splits {
-        mkdir(&dir.join(s.name()))?;
-    }
-    let placed = place_images(
-        release,
-        records,
-        |r| dir.join(r.split.name()).join(&r.image),
-        progress,
-    )?;
     for &s in &splits {
         let part: Vec<&Record> = records.iter().filter(|r| r.split == s).collect();
         // Rows are formatted in parallel chunks, joined in order.
@@ -63,8 +61,7 @@ pub fn write(
             .collect::<Result<_>>()?;
         write_file(&dir.join(s.name()).join("metadata.jsonl"), &chunks.concat())?;
     }
-    write_file(&dir.join("README.md"), card(release, records).as_bytes())?;
-    Ok(placed)
+    write_file(&dir.join("README.md"), card(release, records).as_bytes())
 }
 
 /// The dataset card.

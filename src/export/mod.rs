@@ -190,33 +190,46 @@ pub fn export(
     complete_or_fail(release, &options.splits)?;
     let staging = Staging::new(release, out, options.force)?;
     progress.total(export_len(release, options));
-    let (_schema, records) = read_records(release, &options.splits, progress)?;
-    let placed = match options.target {
-        Target::Table(format) => {
-            table::write(staging.path(), &records, format)?;
-            Placed::default()
+    // The image formats place their images (found in the listing, not in the
+    // labels) while the labels are read: the two passes share the threads.
+    let plan = match options.target {
+        Target::ImageFolder => Some(imagefolder::plan(release, staging.path(), &options.splits)?),
+        Target::W300lp => Some(w300lp::plan(release, staging.path(), &options.splits)?),
+        Target::Table(_) | Target::FsaNet => None,
+    };
+    let (records, placed) = match &plan {
+        Some(plan) => {
+            let (records, placed) = rayon::join(
+                || read_records(release, &options.splits, progress),
+                || place_images(release, plan, progress),
+            );
+            // A label error first: it names the annotation file.
+            (records?.1, placed?)
         }
-        Target::ImageFolder => imagefolder::write(release, staging.path(), &records, progress)?,
+        None => (
+            read_records(release, &options.splits, progress)?.1,
+            Placed::default(),
+        ),
+    };
+    match options.target {
+        Target::Table(format) => table::write(staging.path(), &records, format)?,
+        Target::ImageFolder => imagefolder::write(release, staging.path(), &records)?,
         Target::W300lp => w300lp::write(
             release,
             staging.path(),
             &records,
             &options.splits,
             options.negate,
+        )?,
+        Target::FsaNet => fsanet::write(
+            release,
+            staging.path(),
+            &records,
+            &options.splits,
+            options,
             progress,
         )?,
-        Target::FsaNet => {
-            fsanet::write(
-                release,
-                staging.path(),
-                &records,
-                &options.splits,
-                options,
-                progress,
-            )?;
-            Placed::default()
-        }
-    };
+    }
     let out_name = staging.finish()?;
     Ok(ExportSummary {
         target: options.target.name(),
@@ -512,14 +525,39 @@ fn place_image(
     Ok(())
 }
 
-/// The records in the order their images are best read: by entry position in a
-/// zip (one pass through the archive), else as given.
-fn read_order(release: &Release, records: &[Record]) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..records.len()).collect();
+/// Where each exported head image goes: `(split, image name, destination)`,
+/// splits in the order exported and images in name order.
+#[derive(Debug, Default)]
+pub struct ImagePlan {
+    images: Vec<(Split, String, PathBuf)>,
+}
+
+impl ImagePlan {
+    /// A plan placing every image of `splits` at `dst(split, image)`.
+    fn new(
+        release: &Release,
+        splits: &[Split],
+        dst: impl Fn(Split, &str) -> Result<PathBuf>,
+    ) -> Result<Self> {
+        let mut images = Vec::new();
+        for &split in splits {
+            for image in &release.files(split).images {
+                images.push((split, image.clone(), dst(split, image)?));
+            }
+        }
+        Ok(Self { images })
+    }
+}
+
+/// The plan's images in the order they are best read: by entry position in a
+/// zip (one pass through the archive), else as planned.
+fn read_order(release: &Release, plan: &ImagePlan) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..plan.images.len()).collect();
     if release.is_zip() {
         order.sort_by_key(|&i| {
+            let (split, image, _) = &plan.images[i];
             release
-                .entry(&records[i].image_path)
+                .entry(&release.image_path(*split, image))
                 .and_then(|e| e.index)
                 .unwrap_or(usize::MAX)
         });
@@ -527,17 +565,16 @@ fn read_order(release: &Release, records: &[Record]) -> Vec<usize> {
     order
 }
 
-/// Places every record's image at `dst(record)`, in parallel.
+/// Places every planned image, in parallel.
 fn place_images(
     release: &Release,
-    records: &[Record],
-    dst: impl Fn(&Record) -> PathBuf + Sync,
+    plan: &ImagePlan,
     progress: &dyn crate::progress::Progress,
 ) -> Result<Placed> {
     let placed = Placed::default();
-    read_order(release, records).par_iter().try_for_each(|&i| {
-        let r = &records[i];
-        place_image(release, r.split, &r.image, &dst(r), &placed)?;
+    read_order(release, plan).par_iter().try_for_each(|&i| {
+        let (split, image, dst) = &plan.images[i];
+        place_image(release, *split, image, dst, &placed)?;
         progress.inc(1);
         Ok::<(), Error>(())
     })?;

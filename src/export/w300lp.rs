@@ -23,7 +23,7 @@ use std::path::Path;
 use matrw::{MatFile, MatVariable, MatlabType, NumericArray};
 use rayon::prelude::*;
 
-use super::{mkdir, place_images, write_file, Negate, Placed, Record};
+use super::{mkdir, write_file, ImagePlan, Negate, Record};
 use crate::error::{Error, Result};
 use crate::names::{has_extension, stem};
 use crate::release::Release;
@@ -189,12 +189,12 @@ pub fn read_mat(path: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
     Ok((get("Pose_Para", &[1, 7])?, get("pt2d", &[2, 68])?))
 }
 
-/// The name a record gets in the layout (`<split>/<stem>`), refusing an image
+/// The name an image gets in the layout (`<split>/<stem>`), refusing an image
 /// that is not a JPEG by name (the loaders append `.jpg`) or a stem that would
 /// break the one-name-per-line list.
-fn list_name(release: &Release, r: &Record) -> Result<String> {
-    let shown = || release.display(&r.image_path);
-    if !has_extension(&r.image, &["jpg", "jpeg"]) {
+fn list_name(release: &Release, split: Split, image: &str) -> Result<String> {
+    let shown = || release.display(&release.image_path(split, image));
+    if !has_extension(image, &["jpg", "jpeg"]) {
         return Err(Error::Image {
             path: shown(),
             message:
@@ -202,7 +202,7 @@ fn list_name(release: &Release, r: &Record) -> Result<String> {
                     .into(),
         });
     }
-    let s = stem(&r.image);
+    let s = stem(image);
     if s.contains(['\n', '\r']) || s.trim() != s {
         return Err(Error::Image {
             path: shown(),
@@ -211,50 +211,59 @@ fn list_name(release: &Release, r: &Record) -> Result<String> {
                     .into(),
         });
     }
-    Ok(format!("{}/{s}", r.split.name()))
+    Ok(format!("{}/{s}", split.name()))
 }
 
-/// Writes the images, `.mat` files and file lists into `dir`.
+/// Every exported image's layout name, refusing two that differ only in
+/// extension or case.
+fn list_names(release: &Release, splits: &[Split]) -> Result<Vec<(Split, String)>> {
+    let mut names = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for &split in splits {
+        for image in &release.files(split).images {
+            let n = list_name(release, split, image)?;
+            if !seen.insert(n.to_lowercase()) {
+                return Err(Error::Image {
+                    path: release.display(&release.image_path(split, image)),
+                    message: format!("a second image named {n}.jpg in the export (names differ only in extension or case)"),
+                });
+            }
+            names.push((split, n));
+        }
+    }
+    Ok(names)
+}
+
+/// Checks every name, creates `dir/<split>/` and plans each image at
+/// `dir/<split>/<stem>.jpg`.
+pub fn plan(release: &Release, dir: &Path, splits: &[Split]) -> Result<ImagePlan> {
+    list_names(release, splits)?;
+    for &s in splits {
+        mkdir(&dir.join(s.name()))?;
+    }
+    ImagePlan::new(release, splits, |split, image| {
+        Ok(dir.join(format!("{}.jpg", list_name(release, split, image)?)))
+    })
+}
+
+/// Writes the `.mat` files and file lists into `dir` (the images are placed
+/// by [`plan`]'s plan).
 pub fn write(
     release: &Release,
     dir: &Path,
     records: &[Record],
     splits: &[Split],
     negate: Negate,
-    progress: &dyn crate::progress::Progress,
-) -> Result<Placed> {
+) -> Result<()> {
     let names: Vec<String> = records
         .iter()
-        .map(|r| list_name(release, r))
+        .map(|r| list_name(release, r.split, &r.image))
         .collect::<Result<_>>()?;
-    let mut seen = std::collections::HashSet::new();
-    for (r, n) in records.iter().zip(&names) {
-        if !seen.insert(n.to_lowercase()) {
-            return Err(Error::Image {
-                path: release.display(&r.image_path),
-                message: format!("a second image named {n}.jpg in the export (names differ only in extension or case)"),
-            });
-        }
-    }
-    for &s in splits {
-        mkdir(&dir.join(s.name()))?;
-    }
     let template = MatTemplate::new(&dir.join(".template.mat"))?;
     records.par_iter().zip(&names).try_for_each(|(r, n)| {
         let bytes = template.bytes(&pose_para(r, negate), &pt2d(r))?;
         write_file(&dir.join(format!("{n}.mat")), &bytes)
     })?;
-    let by_name: std::collections::HashMap<&str, &str> = records
-        .iter()
-        .zip(&names)
-        .map(|(r, n)| (r.image_path.as_str(), n.as_str()))
-        .collect();
-    let placed = place_images(
-        release,
-        records,
-        |r| dir.join(format!("{}.jpg", by_name[r.image_path.as_str()])),
-        progress,
-    )?;
     for &s in splits {
         let mut list = String::new();
         for (r, n) in records.iter().zip(&names) {
@@ -265,7 +274,7 @@ pub fn write(
         }
         write_file(&dir.join(format!("{}.txt", s.name())), list.as_bytes())?;
     }
-    Ok(placed)
+    Ok(())
 }
 
 #[cfg(test)]
