@@ -1,5 +1,7 @@
 //! The library's one error type. Every variant names the file (or zip entry) and the problem.
 
+use crate::hint::Hint;
+
 /// Errors returned by the library.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -108,6 +110,32 @@ pub enum Error {
     /// Bad options or arguments.
     #[error("{0}")]
     Invalid(String),
+    /// An error with advice: what the user can change to get past it. Displayed as
+    /// the error itself (the advice, spelled by the program's speller, is already in
+    /// its message; see [`crate::hint`]).
+    #[error(transparent)]
+    Hinted(Box<Hinted>),
+}
+
+/// An [`Error`] and the [`Hint`] of its advice ([`Error::Hinted`]).
+#[derive(Debug)]
+pub struct Hinted {
+    /// The error.
+    pub error: Error,
+    /// What the user can change.
+    pub hint: Hint,
+}
+
+impl std::fmt::Display for Hinted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
+impl std::error::Error for Hinted {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        std::error::Error::source(&self.error)
+    }
 }
 
 /// The library's result type.
@@ -119,6 +147,35 @@ impl Error {
         Error::Io {
             path: path.to_string(),
             source,
+        }
+    }
+
+    /// This error with the hint of its advice ([`Error::Hinted`]).
+    pub fn with_hint(self, hint: Hint) -> Self {
+        Error::Hinted(Box::new(Hinted { error: self, hint }))
+    }
+
+    /// The hint of this error's advice, if it has one.
+    pub fn hint(&self) -> Option<&Hint> {
+        match self {
+            Error::Hinted(h) => Some(&h.hint),
+            _ => None,
+        }
+    }
+
+    /// The error under its hints: the variant to match on.
+    pub fn unhinted(&self) -> &Error {
+        match self {
+            Error::Hinted(h) => h.error.unhinted(),
+            e => e,
+        }
+    }
+
+    /// [`Error::unhinted`], by value.
+    pub fn into_unhinted(self) -> Error {
+        match self {
+            Error::Hinted(h) => h.error.into_unhinted(),
+            e => e,
         }
     }
 }

@@ -36,6 +36,7 @@ pub mod error;
 pub mod eval;
 pub mod export;
 pub mod greedy;
+pub mod hint;
 pub mod image_io;
 pub mod inspect;
 pub mod layout;
