@@ -467,7 +467,10 @@ impl Report for DiffReport {
         }
         if !self.changes.is_empty() {
             let mut h = TableData::new(
-                Some("Heads that changed (first 20; --out FILE writes all)"),
+                Some(&format!(
+                    "Heads that changed (first 20{})",
+                    crate::hint::Hint::ChangesFile.clause("; ", " writes all")
+                )),
                 [
                     "split",
                     "image",

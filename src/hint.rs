@@ -164,3 +164,18 @@ impl Hint {
         self.spelled().unwrap_or_else(|| fallback.to_string())
     }
 }
+
+/// The advice naming where the angles are: `before`, the key of a three-angle vector
+/// or the three scalar keys, spelled, then `after`; empty without a speller. Its
+/// hint is `NameKey(KeyRole::AngleVector)`.
+pub fn angle_keys_clause(before: &str, after: &str) -> String {
+    advice(|s| {
+        format!(
+            "{before}{} or {}/{}/{}{after}",
+            s(&Hint::NameKey(KeyRole::AngleVector)),
+            s(&Hint::NameKey(KeyRole::Pitch)),
+            s(&Hint::NameKey(KeyRole::Yaw)),
+            s(&Hint::NameKey(KeyRole::Roll))
+        )
+    })
+}

@@ -152,10 +152,12 @@ pub fn decode_luma_strict(
 ) -> std::result::Result<image::GrayImage, String> {
     let format = image::guess_format(bytes).ok();
     let (w, h) = dimensions(bytes)?;
-    limits.check_image_pixels(path, w, h).map_err(|e| match e {
-        Error::Image { message, .. } => message,
-        e => e.to_string(),
-    })?;
+    limits
+        .check_image_pixels(path, w, h)
+        .map_err(|e| match e.into_unhinted() {
+            Error::Image { message, .. } => message,
+            e => e.to_string(),
+        })?;
     // Held until the luma plane is made: the decoded image and its copies
     // count against the budget shared by every thread.
     let _permit = reserve_decode(decode_cost(format, w, h), limits.max_decode_bytes);
@@ -164,8 +166,10 @@ pub fn decode_luma_strict(
     }
     match decode_budgeted(path, bytes, limits, false) {
         Ok(img) => Ok(luma_601(&img.into_rgb8())),
-        Err(Error::Image { message, .. }) => Err(message),
-        Err(e) => Err(e.to_string()),
+        Err(e) => match e.into_unhinted() {
+            Error::Image { message, .. } => Err(message),
+            e => Err(e.to_string()),
+        },
     }
 }
 

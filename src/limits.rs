@@ -16,6 +16,7 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::hint::{Hint, Limit};
 
 /// Explicit bounds on what the tool reads. Every bound is overridable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -65,13 +66,16 @@ impl Limits {
     pub fn check_image_pixels(&self, path: &str, width: u32, height: u32) -> Result<()> {
         let pixels = u64::from(width) * u64::from(height);
         if pixels > self.max_image_pixels {
+            let hint = Hint::RaiseLimit(Limit::ImagePixels);
             return Err(Error::Image {
                 path: path.to_string(),
                 message: format!(
-                    "declares {width}×{height} = {pixels} pixels, more than the limit of {} (raise it with --max-image-pixels)",
-                    self.max_image_pixels
+                    "declares {width}×{height} = {pixels} pixels, more than the limit of {}{}",
+                    self.max_image_pixels,
+                    hint.clause(" (raise it with ", ")")
                 ),
-            });
+            }
+            .with_hint(hint));
         }
         Ok(())
     }

@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::hint::{Hint, Limit};
 use crate::names::nfc;
 use crate::sample::Split;
 use crate::schema::normalise_key;
@@ -193,42 +194,32 @@ fn column_label(header: &[String], i: usize) -> String {
     format!("{} {:?}", i + 1, crate::render::escape(&header[i]))
 }
 
-/// `--column FIELD=VALUE`, quoted for a shell when the value needs it.
-fn column_flag(f: Field, value: &str) -> String {
-    let arg = format!("{}={value}", f.name());
-    if arg
-        .chars()
-        .all(|c| c.is_alphanumeric() || "_-.=#".contains(c))
-    {
-        format!("--column {arg}")
-    } else {
-        format!("--column '{}'", arg.replace('\'', r"'\''"))
-    }
-}
-
 /// The error for a field that two or more columns could serve.
 fn ambiguous(path: &str, f: Field, header: &[String], hits: &[usize], why: &str) -> Error {
     let cols: Vec<String> = hits.iter().map(|&i| column_label(header, i)).collect();
     let mut names: Vec<&str> = hits.iter().map(|&i| header[i].as_str()).collect();
     names.sort_unstable();
     names.dedup();
-    let fixes: Vec<String> = if names.len() == hits.len() {
-        hits.iter().map(|&i| column_flag(f, &header[i])).collect()
+    let candidates: Vec<String> = if names.len() == hits.len() {
+        hits.iter().map(|&i| header[i].clone()).collect()
     } else {
-        hits.iter()
-            .map(|&i| column_flag(f, &format!("#{}", i + 1)))
-            .collect()
+        hits.iter().map(|&i| format!("#{}", i + 1)).collect()
+    };
+    let hint = Hint::NameColumn {
+        field: f,
+        candidates,
     };
     Error::Csv {
         path: path.to_string(),
         line: Some(1),
         message: format!(
-            "columns {} {why} the {} field; name the one to use: {}",
+            "columns {} {why} the {} field{}",
             cols.join(" and "),
             f.name(),
-            fixes.join(" or ")
+            hint.clause("; name the one to use: ", "")
         ),
     }
+    .with_hint(hint)
 }
 
 /// The column `--column FIELD=NAME` names: the column with exactly that name, else
@@ -270,7 +261,15 @@ fn overridden_column(
     }
     Err(Error::MissingColumn {
         path: path.to_string(),
-        wanted: format!("{} (named {name:?} by --column)", f.name()),
+        wanted: format!(
+            "{} (named {name:?}{})",
+            f.name(),
+            Hint::NameColumn {
+                field: f,
+                candidates: vec![name.to_string()],
+            }
+            .clause(" by ", "")
+        ),
         header: shown_header(header),
     })
 }
@@ -639,6 +638,29 @@ fn shown_header(header: &[String]) -> Vec<String> {
     out
 }
 
+/// The advice of a field over the limit.
+const FIELD_LIMIT: Hint = Hint::RaiseLimit(Limit::CsvField);
+
+/// A header error said of line 1 moved to the header's real line.
+fn on_header_line(e: Error, header_line: u64) -> Error {
+    match e {
+        Error::Csv {
+            path,
+            line: Some(1),
+            message,
+        } => Error::Csv {
+            path,
+            line: Some(header_line),
+            message,
+        },
+        Error::Hinted(h) => {
+            let crate::error::Hinted { error, hint } = *h;
+            on_header_line(error, header_line).with_hint(hint)
+        }
+        e => e,
+    }
+}
+
 /// [`parse_metadata`] with a bound on the rows too: the header as a whole is
 /// bounded like one field (`max_field` bytes), and a CSV with more than
 /// `max_rows` rows is refused.
@@ -715,10 +737,12 @@ pub fn parse_metadata_bounded(
         return Err(err(
             Some(header_line),
             format!(
-                "the header has {header_bytes} bytes in {} columns, over the field limit of {max_field} (is it a metadata CSV? raise it with --max-csv-field)",
-                rec.len()
+                "the header has {header_bytes} bytes in {} columns, over the field limit of {max_field} (is it a metadata CSV?{})",
+                rec.len(),
+                FIELD_LIMIT.clause(" raise it with ", "")
             ),
-        ));
+        )
+        .with_hint(FIELD_LIMIT));
     }
     let mut header = Vec::with_capacity(rec.len());
     for (i, h) in rec.iter().enumerate() {
@@ -726,11 +750,13 @@ pub fn parse_metadata_bounded(
             return Err(err(
                 Some(header_line),
                 format!(
-                    "header column {} has {} bytes, over the limit of {max_field} (raise it with --max-csv-field)",
+                    "header column {} has {} bytes, over the limit of {max_field}{}",
                     i + 1,
-                    h.len()
+                    h.len(),
+                    FIELD_LIMIT.clause(" (raise it with ", ")")
                 ),
-            ));
+            )
+            .with_hint(FIELD_LIMIT));
         }
         let h = std::str::from_utf8(h).map_err(|e| {
             err(
@@ -747,47 +773,52 @@ pub fn parse_metadata_bounded(
     if header.iter().all(|h| h.is_empty()) {
         return Err(err(Some(header_line), "empty file or empty header".into()));
     }
-    let columns = detect_columns(path, &header, ov).map_err(|e| match e {
-        // The header is not on line 1 after a `sep=` line or blank lines.
-        Error::Csv {
-            path,
-            line: Some(1),
-            message,
-        } => Error::Csv {
-            path,
-            line: Some(header_line),
-            message,
-        },
-        e => e,
-    })?;
+    // The header is not on line 1 after a `sep=` line or blank lines.
+    let columns =
+        detect_columns(path, &header, ov).map_err(|e| on_header_line(e, header_line))?;
     let file_col = columns
         .index(Field::File)
-        .ok_or_else(|| Error::MissingColumn {
-            path: path.to_string(),
-            wanted: format!(
-                "file-name column (looked for: {}; name it with --column file=NAME)",
-                Field::File.aliases().join(", ")
-            ),
-            header: shown_header(&header),
+        .ok_or_else(|| {
+            let hint = Hint::NameColumn {
+                field: Field::File,
+                candidates: Vec::new(),
+            };
+            Error::MissingColumn {
+                path: path.to_string(),
+                wanted: format!(
+                    "file-name column (looked for: {}{})",
+                    Field::File.aliases().join(", "),
+                    hint.clause("; name it with ", "")
+                ),
+                header: shown_header(&header),
+            }
+            .with_hint(hint)
         })?;
     let mut records = Vec::new();
     let mut blank_rows = 0;
     while rdr.read_byte_record(&mut rec).map_err(csv_err)? {
         let line = line_at(rec.position());
         if records.len() >= max_rows {
+            let rows_limit = Hint::RaiseLimit(Limit::CsvRows);
             return Err(err(
                 Some(line),
-                format!("more than {max_rows} rows (raise the limit with --max-csv-rows)"),
-            ));
+                format!(
+                    "more than {max_rows} rows{}",
+                    rows_limit.clause(" (raise the limit with ", ")")
+                ),
+            )
+            .with_hint(rows_limit));
         }
         if let Some(f) = rec.iter().find(|f| f.len() > max_field) {
             return Err(err(
                 Some(line),
                 format!(
-                    "a field of {} bytes exceeds the limit of {max_field} (raise it with --max-csv-field)",
-                    f.len()
+                    "a field of {} bytes exceeds the limit of {max_field}{}",
+                    f.len(),
+                    FIELD_LIMIT.clause(" (raise it with ", ")")
                 ),
-            ));
+            )
+            .with_hint(FIELD_LIMIT));
         }
         if dialect::is_blank(&rec) {
             blank_rows += 1;
@@ -1089,25 +1120,33 @@ mod tests {
 
     #[test]
     fn duplicate_columns_of_a_used_field_are_an_error() {
-        let e = parse("filename,Uploader,x,uploader\na.jpg,u,1,v\n")
-            .unwrap_err()
-            .to_string();
+        let names = |c: &[&str]| c.iter().map(|c| c.to_string()).collect::<Vec<_>>();
+        // The advice is the hint (the CLI spells it: src/cli/hint.rs tests).
+        let e = parse("filename,Uploader,x,uploader\na.jpg,u,1,v\n").unwrap_err();
         assert_eq!(
-            e,
+            e.to_string(),
             "t.csv:1: columns 2 \"Uploader\" and 4 \"uploader\" are the same name after normalisation, \
-             so either could be the uploader field; name the one to use: --column uploader=Uploader \
-             or --column uploader=uploader"
+             so either could be the uploader field"
         );
-        let e = parse("file name,user,file_name\na.jpg,u,b.jpg\n")
-            .unwrap_err()
-            .to_string();
+        assert_eq!(
+            e.hint(),
+            Some(&Hint::NameColumn {
+                field: Field::Uploader,
+                candidates: names(&["Uploader", "uploader"])
+            })
+        );
+        let e = parse("file name,user,file_name\na.jpg,u,b.jpg\n").unwrap_err();
         assert!(
-            e.contains("columns 1 \"file name\" and 3 \"file_name\""),
+            e.to_string()
+                .contains("columns 1 \"file name\" and 3 \"file_name\""),
             "{e}"
         );
-        assert!(
-            e.ends_with("--column 'file=file name' or --column file=file_name"),
-            "{e}"
+        assert_eq!(
+            e.hint(),
+            Some(&Hint::NameColumn {
+                field: Field::File,
+                candidates: names(&["file name", "file_name"])
+            })
         );
         // An override resolves it, by exact name or by number.
         let text = b"filename,Uploader,x,uploader\na.jpg,u,1,v\n";
@@ -1117,10 +1156,13 @@ mod tests {
         assert_eq!(m.records[0].uploader(), Some("u"));
         // Two columns of exactly one name: only a number resolves them.
         let text = b"filename,user,user\na.jpg,u,v\n";
-        let e = parse_ov(text, &[]).unwrap_err().to_string();
-        assert!(
-            e.ends_with("--column uploader=#2 or --column uploader=#3"),
-            "{e}"
+        let e = parse_ov(text, &[]).unwrap_err();
+        assert_eq!(
+            e.hint(),
+            Some(&Hint::NameColumn {
+                field: Field::Uploader,
+                candidates: names(&["#2", "#3"])
+            })
         );
         let e = parse_ov(text, &[(Field::Uploader, "user")])
             .unwrap_err()

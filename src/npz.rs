@@ -11,6 +11,7 @@ use ndarray_npy::npy::header::Header;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::hint::{Hint, Limit};
 
 /// One array of an `.npz` file.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -513,10 +514,13 @@ fn read_npz_with(
                 decoded = decoded.saturating_add((arr.len() as u64).saturating_mul(8));
                 let budget = limit.max(DECODE_FLOOR);
                 if decoded.saturating_add(data.len() as u64) > budget {
+                    let hint = Hint::RaiseLimit(Limit::EntryBytes);
                     return Err(bad(format!(
-                        "its arrays decode to more than the limit of {budget} bytes as 64-bit floats (at array {name:?}, {} values; raise it with --max-entry-bytes)",
-                        arr.len()
-                    )));
+                        "its arrays decode to more than the limit of {budget} bytes as 64-bit floats (at array {name:?}, {} values{})",
+                        arr.len(),
+                        hint.clause("; raise it with ", "")
+                    ))
+                    .with_hint(hint));
                 }
                 with_values(arr, &data[start..])
             }

@@ -9,6 +9,7 @@ use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::{Error, Result};
+use crate::hint::Hint;
 
 /// The absolute, link-free form of `path`, which need not exist: the nearest
 /// existing ancestor is canonicalised and the rest appended. `None` when even
@@ -74,7 +75,8 @@ pub fn refuse_inside(release: &Path, out: &Path) -> Result<()> {
     Err(Error::Output {
         path: out.display().to_string(),
         message: format!(
-            "{what}; the release is never written to, not even with --force: write the output elsewhere"
+            "{what}; the release is never written to{}: write the output elsewhere",
+            Hint::Force.clause(", not even with ", "")
         ),
     })
 }
@@ -140,11 +142,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
             Ok(_) if link.file_type().is_symlink() => {
                 let real = std::fs::canonicalize(path).map_err(|e| Error::io(path.display(), e))?;
                 if !force {
-                    return Err(Error::Output {
-                        path: path.display().to_string(),
-                        message: "already exists; not overwritten (pass --force to overwrite)"
-                            .into(),
-                    });
+                    return Err(exists(path));
                 }
                 return write_regular(&real, bytes, true);
             }
@@ -155,6 +153,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
 }
 
 /// [`write_atomic`] for a path that is a regular file or does not exist.
+/// The refusal to overwrite `path` without force.
+fn exists(path: &Path) -> Error {
+    Error::Output {
+        path: path.display().to_string(),
+        message: format!(
+            "already exists; not overwritten{}",
+            Hint::Force.clause(" (pass ", " to overwrite)")
+        ),
+    }
+    .with_hint(Hint::Force)
+}
+
 fn write_regular(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let dir = match path.parent() {
@@ -189,10 +199,7 @@ fn write_regular(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
             Ok(()) => std::fs::remove_file(&tmp),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                 let _ = std::fs::remove_file(&tmp);
-                return Err(Error::Output {
-                    path: path.display().to_string(),
-                    message: "already exists; not overwritten (pass --force to overwrite)".into(),
-                });
+                return Err(exists(path));
             }
             // File systems without hard links: check, then rename.
             Err(_) if !path.exists() => std::fs::rename(&tmp, path),
@@ -442,6 +449,7 @@ mod tests {
         write_atomic(&p, b"1", false).unwrap();
         let e = write_atomic(&p, b"2", false).unwrap_err();
         assert!(e.to_string().contains("already exists"), "{e}");
+        assert_eq!(e.hint(), Some(&Hint::Force));
         assert_eq!(std::fs::read(&p).unwrap(), b"1");
         write_atomic(&p, b"2", true).unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"2");

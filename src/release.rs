@@ -7,6 +7,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::hint::{Hint, Limit};
 use crate::layout;
 use crate::limits::Limits;
 use crate::metadata::{parse_metadata_bounded, ColumnOverrides, Metadata};
@@ -754,12 +755,15 @@ impl Release {
                 // command that reads the whole file does, so a header after
                 // megabytes of metadata segments is found by all of them.
                 Err(_) if max >= limit => {
+                    let hint = Hint::RaiseLimit(Limit::EntryBytes);
                     return Err(Error::Image {
                         path: self.display(&rel),
                         message: format!(
-                            "no image header found in the first {limit} bytes (raise the limit with --max-entry-bytes)"
+                            "no image header found in the first {limit} bytes{}",
+                            hint.clause(" (raise the limit with ", ")")
                         ),
-                    });
+                    }
+                    .with_hint(hint));
                 }
                 Err(_) => max = max.saturating_mul(8).min(limit),
             }

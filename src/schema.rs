@@ -193,10 +193,19 @@ impl SchemaNeeds {
                 schema.mesh_files = None;
             }
             MeshNeed::Required if schema.mesh.is_none() => {
+                use crate::hint::{advice, Hint};
+                use crate::pnp::PointSet;
+                let key = Hint::NameKey(KeyRole::Mesh);
                 return Err(crate::Error::Invalid(format!(
-                    "{location}: --points mesh, but the annotation files store no 478/468-point \
-                     mesh (name its key with --mesh-key, or use --points landmarks)"
-                )))
+                    "{location}: {}, but the annotation files store no 478/468-point mesh{}",
+                    Hint::Points(PointSet::Mesh).spelled_or("the pose is derived from the mesh"),
+                    advice(|s| format!(
+                        " (name its key with {}, or use {})",
+                        s(&key),
+                        s(&Hint::Points(PointSet::Landmarks))
+                    ))
+                ))
+                .with_hint(key));
             }
             MeshNeed::IfStored | MeshNeed::Required => {}
         }

@@ -10,6 +10,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::hint::Hint;
 use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::pose::{angular_distance, EulerAngles};
@@ -55,14 +56,19 @@ pub fn find_image(release: &Release, name: &str, split: Option<Split>) -> Result
                 .collect::<Vec<_>>()
                 .join(" or ")
         ))),
-        _ => Err(Error::Invalid(format!(
-            "{}: the name {base:?} is ambiguous; it matches {} (pass --split train or --split test)",
-            release.location(),
-            hits.iter()
-                .map(|(s, i)| release.image_path(*s, i))
-                .collect::<Vec<_>>()
-                .join(" and ")
-        ))),
+        _ => {
+            let hint = Hint::Split(Split::ALL.to_vec());
+            Err(Error::Invalid(format!(
+                "{}: the name {base:?} is ambiguous; it matches {}{}",
+                release.location(),
+                hits.iter()
+                    .map(|(s, i)| release.image_path(*s, i))
+                    .collect::<Vec<_>>()
+                    .join(" and "),
+                hint.clause(" (pass ", ")")
+            ))
+            .with_hint(hint))
+        }
     }
 }
 
@@ -169,8 +175,10 @@ pub fn show_sample(
 ) -> Result<Shown> {
     if let Some(t) = min_side.filter(|t| *t == 0 || *t > MAX_UPSCALE) {
         return Err(Error::Invalid(format!(
-            "--upscale takes 1 to {MAX_UPSCALE} pixels, got {t}"
-        )));
+            "{} takes 1 to {MAX_UPSCALE} pixels, got {t}",
+            Hint::Upscale.spelled_or("the upscaled side")
+        ))
+        .with_hint(Hint::Upscale));
     }
     let sample = release.sample(split, image, schema)?;
     let img = decode_image(release, split, image)?;
@@ -357,9 +365,11 @@ pub fn show_grid(
 ) -> Result<Grid> {
     if opts.n == 0 || opts.n > MAX_GRID {
         return Err(Error::Invalid(format!(
-            "--grid takes 1 to {MAX_GRID} samples, got {}",
+            "{} takes 1 to {MAX_GRID} samples, got {}",
+            Hint::Grid.spelled_or("a grid"),
             opts.n
-        )));
+        ))
+        .with_hint(Hint::Grid));
     }
     let splits: Vec<Split> = match opts.split {
         Some(s) => vec![s],

@@ -9,6 +9,7 @@ use std::sync::Arc;
 use std::borrow::Cow;
 
 use crate::error::{Error, Result};
+use crate::hint::{Hint, Limit};
 use crate::layout;
 use crate::limits::Limits;
 pub use crate::listing::{Entry, Listing};
@@ -175,6 +176,19 @@ fn buffer_for(size: u64) -> Vec<u8> {
     Vec::with_capacity(size.min(PREALLOCATE_MAX) as usize + 1)
 }
 
+/// The advice of a file or entry over [`Limits::max_entry_bytes`].
+const ENTRY_LIMIT: Hint = Hint::RaiseLimit(Limit::EntryBytes);
+
+/// The refusal of `full`, `len` bytes, over `limit`.
+fn too_large(full: &Path, len: u64, limit: u64) -> Error {
+    Error::Invalid(format!(
+        "{}: {len} bytes, more than the limit of {limit}{}",
+        full.display(),
+        ENTRY_LIMIT.clause(" (raise it with ", ")")
+    ))
+    .with_hint(ENTRY_LIMIT)
+}
+
 fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<Vec<u8>> {
     let mut buf = buffer_for(size);
     r.by_ref()
@@ -183,8 +197,10 @@ fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<V
         .map_err(|e| Error::io(what, e))?;
     if buf.len() as u64 > limit {
         return Err(Error::Invalid(format!(
-            "{what}: larger than the limit of {limit} bytes (raise it with --max-entry-bytes)"
-        )));
+            "{what}: larger than the limit of {limit} bytes{}",
+            ENTRY_LIMIT.clause(" (raise it with ", ")")
+        ))
+        .with_hint(ENTRY_LIMIT));
     }
     Ok(buf)
 }
@@ -199,10 +215,7 @@ fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<V
 pub fn read_file_limited(full: &Path, limit: u64) -> Result<Vec<u8>> {
     let (f, len) = open_regular(full)?;
     if len > limit {
-        return Err(Error::Invalid(format!(
-            "{}: {len} bytes, more than the limit of {limit} (raise it with --max-entry-bytes)",
-            full.display()
-        )));
+        return Err(too_large(full, len, limit));
     }
     read_limited(f, limit, len, &full.display().to_string())
 }
@@ -367,11 +380,14 @@ impl DirSource {
                 },
             );
             if files.entries.len() > limits.max_entries {
+                let hint = Hint::RaiseLimit(Limit::Entries);
                 return Err(Error::Invalid(format!(
-                    "{}: more than {} files (raise the limit with --max-entries)",
+                    "{}: more than {} files{}",
                     root.display(),
-                    limits.max_entries
-                )));
+                    limits.max_entries,
+                    hint.clause(" (raise the limit with ", ")")
+                ))
+                .with_hint(hint));
             }
         }
         if let Some((a, b)) = files.nfc_collision() {
@@ -442,10 +458,7 @@ impl Source for DirSource {
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
         let (full, f, len) = self.open_listed(path)?;
         if len > limit {
-            return Err(Error::Invalid(format!(
-                "{}: {len} bytes, more than the limit of {limit} (raise it with --max-entry-bytes)",
-                full.display()
-            )));
+            return Err(too_large(&full, len, limit));
         }
         read_limited(f, limit, len, &full.display().to_string())
     }
@@ -616,14 +629,17 @@ impl ZipSource {
             });
         }
         if archive.len() > limits.max_entries {
+            let hint = Hint::RaiseLimit(Limit::Entries);
             return Err(Error::Zip {
                 path: location,
                 message: format!(
-                    "{} entries, more than the limit of {} (raise it with --max-entries)",
+                    "{} entries, more than the limit of {}{}",
                     archive.len(),
-                    limits.max_entries
+                    limits.max_entries,
+                    hint.clause(" (raise it with ", ")")
                 ),
-            });
+            }
+            .with_hint(hint));
         }
         let mut files = Collector::default();
         let mut issues = Vec::new();
@@ -676,13 +692,16 @@ impl ZipSource {
             .saturating_mul(limits.max_zip_ratio)
             .saturating_add(1 << 30);
         if declared > budget {
+            let hint = Hint::RaiseLimit(Limit::ZipRatio);
             return Err(Error::Zip {
                 path: location,
                 message: format!(
-                    "its entries declare {declared} bytes uncompressed from {compressed} compressed, more than {} times as much (+1 GiB): a zip bomb? (raise it with --max-zip-ratio)",
-                    limits.max_zip_ratio
+                    "its entries declare {declared} bytes uncompressed from {compressed} compressed, more than {} times as much (+1 GiB): a zip bomb?{}",
+                    limits.max_zip_ratio,
+                    hint.clause(" (raise it with ", ")")
                 ),
-            });
+            }
+            .with_hint(hint));
         }
         for i in 0..archive.len() {
             let f = match archive.by_index_raw(i) {
@@ -858,12 +877,15 @@ impl ZipSource {
             _ => {
                 let limit = limits.max_inner_zip_bytes;
                 if declared > limit {
+                    let hint = Hint::RaiseLimit(Limit::InnerZipBytes);
+                    let advice = hint.clause("raise it with ", ", or ");
                     return Err(Error::Zip {
                         path: what,
                         message: format!(
-                            "this release zip is compressed inside the outer one and declares {declared} bytes, more than the limit of {limit} held in memory: raise it with --max-inner-zip-bytes, or extract {key} from the outer zip and pass it"
+                            "this release zip is compressed inside the outer one and declares {declared} bytes, more than the limit of {limit} held in memory: {advice}extract {key} from the outer zip and pass it"
                         ),
-                    });
+                    }
+                    .with_hint(hint));
                 }
                 let bytes = self.inflate_whole(key, declared, &what)?;
                 let len = bytes.len() as u64;
@@ -961,10 +983,12 @@ impl Source for ZipSource {
             return Err(Error::Zip {
                 path: what,
                 message: format!(
-                    "declares {} bytes, more than the limit of {limit} (a zip bomb? raise it with --max-entry-bytes)",
-                    f.size()
+                    "declares {} bytes, more than the limit of {limit} (a zip bomb?{})",
+                    f.size(),
+                    ENTRY_LIMIT.clause(" raise it with ", "")
                 ),
-            });
+            }
+            .with_hint(ENTRY_LIMIT));
         }
         let declared = f.size();
         // Never inflate more than one byte past the declared size: an entry that

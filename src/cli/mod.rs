@@ -3,6 +3,7 @@
 mod diff;
 mod eval;
 mod export;
+pub mod hint;
 mod inspect;
 mod manifest;
 mod rederive;

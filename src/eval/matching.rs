@@ -9,6 +9,7 @@
 use std::collections::HashMap;
 
 use crate::error::{Error, Result};
+use crate::hint::Hint;
 use crate::pose::EulerAngles;
 
 use super::{Label, Predictions, SplitSel};
@@ -164,11 +165,12 @@ pub(crate) fn missing_error(
         path: preds.path.clone(),
         line: None,
         message: format!(
-            "{} labelled image(s) of the {} split have no prediction: {}{more} \
-             (pass --allow-missing to score the rest and report coverage)",
+            "{} labelled image(s) of the {} split have no prediction: {}{more}{}",
             missing.len(),
             split.name(),
-            shown.join(", ")
+            shown.join(", "),
+            Hint::AllowMissing.clause(" (pass ", " to score the rest and report coverage)")
         ),
     }
+    .with_hint(Hint::AllowMissing)
 }

@@ -16,12 +16,13 @@ use std::io::Read;
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::hint::{advice, Hint};
 use crate::pose::{Axis, EulerAngles};
 
 use super::matching::basename;
 use super::rotation::{self, InputForm};
 use super::EvalOptions;
-use crate::schema::normalise_key;
+use crate::schema::{normalise_key, AngleUnit};
 
 /// One row of a predictions file.
 #[derive(Debug, Clone, PartialEq)]
@@ -287,23 +288,31 @@ fn find_columns(
                         break;
                     }
                     many => {
+                        let hint = Hint::PredColumn(None);
                         return Err(header_error(
                             path,
                             format!(
-                                "columns {} both name the image; name one with --pred-column image=NAME",
-                                listed(many)
+                                "columns {} both name the image{}",
+                                listed(many),
+                                hint.clause("; name one with ", "")
                             ),
-                        ))
+                        )
+                        .with_hint(hint));
                     }
                 }
             }
-            found.ok_or_else(|| Error::MissingColumn {
-                path: path.to_string(),
-                wanted: format!(
-                    "image ({}; any case, `_`/`-`/space ignored; or --pred-column image=NAME)",
-                    IMAGE_ALIASES.join(", ")
-                ),
-                header: header.to_vec(),
+            found.ok_or_else(|| {
+                let hint = Hint::PredColumn(None);
+                Error::MissingColumn {
+                    path: path.to_string(),
+                    wanted: format!(
+                        "image ({}; any case, `_`/`-`/space ignored{})",
+                        IMAGE_ALIASES.join(", "),
+                        hint.clause("; or ", "")
+                    ),
+                    header: header.to_vec(),
+                }
+                .with_hint(hint)
             })?
         }
     };
@@ -320,25 +329,30 @@ fn find_columns(
         InputForm::Auto => match (fixed.as_slice(), euler_present) {
             ([], _) => None,
             ([(f, _)], true) => {
+                let hint = Hint::PredInput(vec![InputForm::Euler, *f]);
                 return Err(header_error(
                     path,
                     format!(
-                        "it holds yaw, pitch and roll columns and {} columns ({}): say which to score with --input euler or --input {}",
+                        "it holds yaw, pitch and roll columns and {} columns ({}){}",
                         f.name(),
                         f.columns().join(", "),
-                        f.name()
+                        hint.clause(": say which to score with ", "")
                     ),
-                ))
+                )
+                .with_hint(hint));
             }
             ([one], false) => Some(one.clone()),
             (many, _) => {
+                let hint = Hint::PredInput(Vec::new());
                 return Err(header_error(
                     path,
                     format!(
-                        "it holds the columns of several rotation forms ({}): say which with --input",
-                        many.iter().map(|(f, _)| f.name()).collect::<Vec<_>>().join(", ")
+                        "it holds the columns of several rotation forms ({}){}",
+                        many.iter().map(|(f, _)| f.name()).collect::<Vec<_>>().join(", "),
+                        hint.clause(": say which with ", "")
                     ),
-                ))
+                )
+                .with_hint(hint));
             }
         },
         form => Some(
@@ -387,30 +401,34 @@ fn find_columns(
                 })
             }
             many if many.iter().all(|&i| norm[i] == axis.name()) => {
+                let hint = Hint::PredColumn(Some(axis));
                 return Err(header_error(
                     path,
                     format!(
-                        "column {:?} appears {} times (columns {}); name one with --pred-column {}=NAME",
+                        "column {:?} appears {} times (columns {}){}",
                         axis.name(),
                         many.len(),
                         many.iter()
                             .map(|i| (i + 1).to_string())
                             .collect::<Vec<_>>()
                             .join(", "),
-                        axis.name()
+                        hint.clause("; name one with ", "")
                     ),
-                ))
+                )
+                .with_hint(hint));
             }
             many => {
+                let hint = Hint::PredColumn(Some(axis));
                 return Err(header_error(
                     path,
                     format!(
-                        "columns {} all look like the predicted {}; name one with --pred-column {}=NAME",
+                        "columns {} all look like the predicted {}{}",
                         listed(many),
                         axis.name(),
-                        axis.name()
+                        hint.clause("; name one with ", "")
                     ),
-                ))
+                )
+                .with_hint(hint));
             }
         };
     }
@@ -679,10 +697,12 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         && largest > 0.0
         && largest <= std::f64::consts::PI
     {
+        let (rad, deg) = (Hint::PredUnit(AngleUnit::Rad), Hint::PredUnit(AngleUnit::Deg));
         return Err(Error::Invalid(format!(
-            "{path}: every predicted angle lies within ±π (the largest |value| is {largest}): radians? \
-             pass --radians, or --degrees to confirm they are degrees"
-        )));
+            "{path}: every predicted angle lies within ±π (the largest |value| is {largest}): radians?{}",
+            advice(|s| format!(" pass {}, or {} to confirm they are degrees", s(&rad), s(&deg)))
+        ))
+        .with_hint(rad));
     }
     Ok(Predictions {
         path: path.to_string(),
@@ -713,9 +733,11 @@ mod tests {
         let p = d.path().join("big.csv");
         std::fs::write(&p, "image,yaw,pitch,roll\na.jpg,1,2,3\n").unwrap();
         let e = read_predictions_limited(&p, &degrees(), 10).unwrap_err();
-        assert!(
-            e.to_string().contains("big.csv") && e.to_string().contains("--max-entry-bytes"),
-            "{e}"
+        // The advice is the hint (the CLI spells it: tests/it/cli_eval.rs).
+        assert!(e.to_string().contains("big.csv"), "{e}");
+        assert_eq!(
+            e.hint(),
+            Some(&Hint::RaiseLimit(crate::hint::Limit::EntryBytes))
         );
         assert!(read_predictions_limited(&p, &degrees(), 1000).is_ok());
     }
@@ -813,22 +835,21 @@ mod tests {
             "p.csv",
             &EvalOptions::default(),
         )
-        .unwrap_err()
-        .to_string();
+        .unwrap_err();
         assert!(
-            e.contains("\"yaw_pred\" (column 2) and \"pred_yaw\" (column 3)")
-                && e.contains("--pred-column yaw=NAME"),
+            e.to_string()
+                .contains("\"yaw_pred\" (column 2) and \"pred_yaw\" (column 3)"),
             "{e}"
         );
+        assert_eq!(e.hint(), Some(&Hint::PredColumn(Some(Axis::Yaw))));
         // Radians suspected: refused unless the unit is given.
         let rad = b"image,yaw,pitch,roll\na,0.5,-1.2,3.1\nb,0.1,0.2,0.3\n";
-        let e = parse_predictions(rad, "r.csv", &EvalOptions::default())
-            .unwrap_err()
-            .to_string();
+        let e = parse_predictions(rad, "r.csv", &EvalOptions::default()).unwrap_err();
         assert!(
-            e.contains("r.csv") && e.contains("radians? pass --radians, or --degrees"),
+            e.to_string().contains("r.csv") && e.to_string().ends_with("radians?"),
             "{e}"
         );
+        assert_eq!(e.hint(), Some(&Hint::PredUnit(AngleUnit::Rad)));
         assert!(parse_predictions(rad, "r.csv", &degrees()).is_ok());
         let opts = EvalOptions {
             radians: true,

@@ -622,12 +622,13 @@ impl Report for EvalReport {
         }
         if !s.negate.is_empty() {
             notes.push(format!(
-                "Predicted {} negated when read (--negate).",
+                "Predicted {} negated when read{}.",
                 s.negate
                     .iter()
                     .map(|a| a.name())
                     .collect::<Vec<_>>()
-                    .join(", ")
+                    .join(", "),
+                crate::hint::Hint::Negate.clause(" (", ")")
             ));
         }
         notes

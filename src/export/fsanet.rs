@@ -88,11 +88,18 @@ fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
 /// One record's crop, `size × size × 3` bytes.
 fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec<u8>> {
     let shown = || release.display(&r.image_path);
-    let b = r.bbox.ok_or_else(|| Error::Npz {
-        path: release
-            .npz_for(r.split, &r.image)
-            .map_or_else(shown, |n| release.display(&release.npz_path(r.split, n))),
-        message: "no face box: fsanet-npz crops from the box (name its key with --bbox-key)".into(),
+    let hint = || crate::hint::Hint::NameKey(crate::schema::KeyRole::BBox);
+    let b = r.bbox.ok_or_else(|| {
+        Error::Npz {
+            path: release
+                .npz_for(r.split, &r.image)
+                .map_or_else(shown, |n| release.display(&release.npz_path(r.split, n))),
+            message: format!(
+                "no face box: fsanet-npz crops from the box{}",
+                hint().clause(" (name its key with ", ")")
+            ),
+        }
+        .with_hint(hint())
     })?;
     let img = load_rgb(release, r)?;
     let (w, h) = img.dimensions();

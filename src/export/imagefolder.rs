@@ -87,9 +87,11 @@ pub fn card(release: &Release, records: &[Record]) -> String {
          68 landmarks (pixels), from Wikimedia Commons.\n\n",
     );
     s.push_str(&format!(
-        "Exported from `{}` with `bengal-hp export --to imagefolder`. Load it with\n\n\
+        "Exported from `{}`{}. Load it with\n\n\
          ```python\nfrom datasets import load_dataset\nds = load_dataset(\"imagefolder\", data_dir=\"THIS_FOLDER\")\n```\n\n",
-        release.location()
+        release.location(),
+        crate::hint::Hint::ExportTo(vec![super::Target::ImageFolder])
+            .clause(" with `bengal-hp export ", "`")
     ));
     s.push_str("## Counts\n\n| split | head images |\n| --- | ---: |\n");
     for (k, v) in &counts {

@@ -393,11 +393,15 @@ fn records_with(
                 let s = sample(split, image)?;
                 let path = || release.display(&release.npz_path(split, &s.npz));
                 let a = s.annotation;
-                let pose = a.pose.ok_or_else(|| Error::Npz {
-                    path: path(),
-                    message: "no stored pose (yaw, pitch, roll) to export; name its keys with \
-                              --angles-key or --pitch-key/--yaw-key/--roll-key"
-                        .into(),
+                let pose = a.pose.ok_or_else(|| {
+                    Error::Npz {
+                        path: path(),
+                        message: format!(
+                            "no stored pose (yaw, pitch, roll) to export{}",
+                            crate::hint::angle_keys_clause("; name its keys with ", "")
+                        ),
+                    }
+                    .with_hint(crate::hint::Hint::NameKey(crate::schema::KeyRole::AngleVector))
                 })?;
                 if a.landmarks.len() != 68 {
                     return Err(Error::Npz {
@@ -627,12 +631,15 @@ impl Staging {
             Ok(_) => {
                 let mut it = std::fs::read_dir(&target).map_err(|e| Error::io(&shown, e))?;
                 if it.next().is_some() && !force {
+                    let hint = crate::hint::Hint::Force;
                     return Err(Error::Output {
                         path: shown,
-                        message: "already exists and is not empty; not replaced \
-                                  (pass --force to replace it)"
-                            .into(),
-                    });
+                        message: format!(
+                            "already exists and is not empty; not replaced{}",
+                            hint.clause(" (pass ", " to replace it)")
+                        ),
+                    }
+                    .with_hint(hint));
                 }
             }
             Err(_) => {}

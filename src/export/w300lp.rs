@@ -195,12 +195,18 @@ pub fn read_mat(path: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
 fn list_name(release: &Release, r: &Record) -> Result<String> {
     let shown = || release.display(&r.image_path);
     if !has_extension(&r.image, &["jpg", "jpeg"]) {
+        let hint = crate::hint::Hint::ExportTo(vec![
+            super::Target::ImageFolder,
+            super::Target::Table(super::TableFormat::Csv),
+        ]);
         return Err(Error::Image {
             path: shown(),
-            message:
-                "not a .jpg: the 300W-LP loaders open <name>.jpg (use --to imagefolder or table)"
-                    .into(),
-        });
+            message: format!(
+                "not a .jpg: the 300W-LP loaders open <name>.jpg{}",
+                hint.clause(" (use ", ")")
+            ),
+        }
+        .with_hint(hint));
     }
     let s = stem(&r.image);
     if s.contains(['\n', '\r']) || s.trim() != s {

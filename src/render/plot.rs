@@ -23,6 +23,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 
 use crate::error::{Error, Result};
+use crate::hint::Hint;
 use crate::stats::{AngleStats, Bin, SplitStats, StatsReport};
 
 use super::text::{self, Align, VAlign};
@@ -83,10 +84,12 @@ impl FigureOptions {
             Ok(FigureOptions { dpi })
         } else {
             Err(Error::Invalid(format!(
-                "a figure resolution of {dpi} dpi is outside {}..={} (--dpi)",
+                "a figure resolution of {dpi} dpi is outside {}..={}{}",
                 DPI_RANGE.start(),
-                DPI_RANGE.end()
-            )))
+                DPI_RANGE.end(),
+                Hint::Dpi.clause(" (", ")")
+            ))
+            .with_hint(Hint::Dpi))
         }
     }
 
@@ -1140,7 +1143,14 @@ fn write_figures(dir: &Path, figures: &[(String, Vec<u8>)], force: bool) -> Resu
         for (name, _) in figures {
             let p = dir.join(name);
             if p.exists() {
-                return Err(output(&p, "exists; not overwritten (use --force)".into()));
+                return Err(output(
+                    &p,
+                    format!(
+                        "exists; not overwritten{}",
+                        Hint::Force.clause(" (use ", ")")
+                    ),
+                )
+                .with_hint(Hint::Force));
             }
         }
     }
@@ -1187,8 +1197,10 @@ mod eval_plot_tests {
         assert_eq!(a.dimensions(), (2, 2));
         assert_eq!(with_dpi(b"not a png".to_vec(), 300), b"not a png");
         assert!(FigureOptions::new(300).is_ok());
-        let e = FigureOptions::new(20).unwrap_err().to_string();
-        assert!(e.contains("20 dpi") && e.contains("--dpi"), "{e}");
+        // The advice is the hint (the CLI spells it: tests/it/figures.rs).
+        let e = FigureOptions::new(20).unwrap_err();
+        assert!(e.to_string().contains("20 dpi"), "{e}");
+        assert_eq!(e.hint(), Some(&Hint::Dpi));
     }
 
     #[test]

@@ -13,12 +13,13 @@ use serde::Serialize;
 
 use super::{compute, HeadRecord, SourceRecord, StatsOptions, StatsReport};
 use crate::error::Result;
+use crate::hint::Hint;
 use crate::link::SourceIndex;
 use crate::metadata;
 use crate::release::Release;
 use crate::render::{Report, TableData};
 use crate::sample::Split;
-use crate::schema::Schema;
+use crate::schema::{KeyRole, Schema};
 
 /// What kind of file could not be read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -265,23 +266,32 @@ pub(crate) fn refuse_unlabelled(release: &Release, inputs: &StatsInputs) -> Resu
             .take(5)
             .map(|u| format!("{}: {}", u.file, u.message))
             .collect();
+        let no_angles = heads > 0 && why.is_empty();
         let detail = if heads == 0 {
             format!(
                 "it has no head images in {}",
                 crate::layout::images_dir(split)
             )
-        } else if why.is_empty() {
-            format!("none of its {heads} annotation files in {dir} holds angles under the detected schema (name them with --angles-key or --pitch-key/--yaw-key/--roll-key)")
+        } else if no_angles {
+            format!(
+                "none of its {heads} annotation files in {dir} holds angles under the detected schema{}",
+                crate::hint::angle_keys_clause(" (name them with ", ")")
+            )
         } else {
             format!(
                 "none of its {heads} head images has a readable annotation in {dir}; e.g. {}",
                 why.join("; ")
             )
         };
-        return Err(crate::Error::Invalid(format!(
+        let e = crate::Error::Invalid(format!(
             "{}: the {split} split has no labels: {detail}",
             release.location()
-        )));
+        ));
+        return Err(if no_angles {
+            e.with_hint(Hint::NameKey(KeyRole::AngleVector))
+        } else {
+            e
+        });
     }
     Ok(())
 }
@@ -349,9 +359,9 @@ impl Report for ReleaseStats {
                 m.images,
                 m.metadata,
                 if m.files.len() > LISTED {
-                    " (all are listed in --format json)"
+                    Hint::Format(crate::render::Format::Json).clause(" (all are listed in ", ")")
                 } else {
-                    ""
+                    String::new()
                 }
             ));
         }

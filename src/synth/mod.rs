@@ -438,10 +438,15 @@ fn check_out(opts: &SynthOptions) -> Result<()> {
         }
         let mut entries = std::fs::read_dir(out).map_err(|e| Error::io(&shown, e))?;
         if entries.next().is_some() && !opts.force {
+            let hint = crate::hint::Hint::Force;
             return Err(Error::Output {
                 path: shown.to_string(),
-                message: "folder is not empty (use --force to write into it)".into(),
-            });
+                message: format!(
+                    "folder is not empty{}",
+                    hint.clause(" (use ", " to write into it)")
+                ),
+            }
+            .with_hint(hint));
         }
     }
     Ok(())

@@ -8,6 +8,7 @@ use serde_json::json;
 use super::plausible::{findings, FileSigns, Finding};
 use super::report::{CheckResult, Status};
 use super::scan::{ImageFacts, NpzFacts, ScanFacts};
+use crate::hint::{advice, angle_keys_clause, Hint};
 use crate::names::stem;
 use crate::release::Release;
 use crate::sample::Split;
@@ -175,11 +176,16 @@ pub fn annotations(
         .filter_map(|f| f.error.as_deref().map(str::to_string))
         .collect();
     let schema = if let Some(e) = schema_error {
+        let key = Hint::NameKey(crate::schema::KeyRole::Landmarks);
         CheckResult::new(
             "annotations.schema",
             Status::Fail,
-            "no schema detected: pass --landmarks-key / --schema",
+            format!(
+                "no schema detected{}",
+                advice(|s| format!(": pass {} / {}", s(&key), s(&Hint::SchemaFile)))
+            ),
         )
+        .hint(key)
         .values(json!("landmarks (68, 2|3), bbox (4), angles"), json!(e))
         .examples([e.to_string()])
     } else if n == 0 {
@@ -345,11 +351,13 @@ fn no_angles(release: &Release, facts: &ScanFacts, schema: Option<&Schema>) -> O
             "annotations.schema",
             Status::Fail,
             format!(
-                "{} of {} annotation files hold {why}: name them with --angles-key or --pitch-key/--yaw-key/--roll-key",
+                "{} of {} annotation files hold {why}{}",
                 without.len(),
-                facts.npz().count()
+                facts.npz().count(),
+                angle_keys_clause(": name them with ", "")
             ),
         )
+        .hint(Hint::NameKey(crate::schema::KeyRole::AngleVector))
         .values(json!("landmarks and angles in every file"), json!({"without_angles": without.len()}))
         .examples(without),
     )
@@ -394,7 +402,8 @@ fn plausible(release: &Release, ok: &[&NpzFacts], schema: &Schema) -> (CheckResu
             json!({"angles": "degrees, not all within ±π", "landmarks": "pixels, not all inside [0, 1]²", "bbox": "non-empty under the layout read", "angle_order": "fits the re-derived poses"}),
             json!({"findings": found.iter().map(|f| f.id).collect::<Vec<_>>(), "fix": found.iter().map(|f| f.fix.as_str()).collect::<Vec<_>>(), "heads_rederived": derived}),
         )
-        .examples(found.iter().map(|f| f.message.clone()));
+        .examples(found.iter().map(|f| f.message.clone()))
+        .hints(found.iter().map(|f| f.hint.clone()));
     (check, found)
 }
 
@@ -426,9 +435,12 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
         !no_eoi.is_empty(),
     );
     let mode = if deep {
-        "fully decoded (strict)"
+        "fully decoded (strict)".to_string()
     } else {
-        "headers read (pass --deep to decode every pixel)"
+        format!(
+            "headers read{}",
+            Hint::Deep.clause(" (pass ", " to decode every pixel)")
+        )
     };
     let message = format!(
         "{n} images {mode}: {} unreadable, {} without an end marker, {} with a misleading extension",
@@ -436,7 +448,9 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
         no_eoi.len(),
         mismatched.len()
     );
+    let hints = if deep { Vec::new() } else { vec![Hint::Deep] };
     CheckResult::new("images.decode", status, message)
+        .hints(hints)
         .values(json!({"unreadable": 0, "format_mismatch": 0}), json!({"unreadable": fails.len(), "missing_end_marker": no_eoi.len(), "format_mismatch": mismatched.len(), "deep": deep}))
         .examples(fails.into_iter().chain(no_eoi).chain(mismatched))
 }
@@ -510,10 +524,12 @@ pub fn duplicates(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResu
                 near.len()
             )
         } else {
-            "; perceptual near-duplicates need --deep".to_string()
+            Hint::Deep.clause("; perceptual near-duplicates need ", "")
         }
     );
+    let hints = if deep { Vec::new() } else { vec![Hint::Deep] };
     CheckResult::new("images.duplicates", status, message)
+        .hints(hints)
         .values(json!({"identical_groups": 0}), json!({"identical_groups": groups.len(), "identical_across_splits": cross_exact, "near_duplicates_across_splits": if deep { json!(near.len()) } else { json!(null) }}))
         .examples(groups.iter().map(|g| format!("identical: {}", g.join(" = "))).chain(near))
 }

@@ -17,7 +17,12 @@ pub const ID: &str = "files.manifest";
 /// the scan (`facts`); the few other files (CSVs, `demo.py`, extras) are read here.
 pub fn check(release: &Release, facts: &ScanFacts, expected: Option<&Expected>) -> CheckResult {
     let Some(expected) = expected else {
-        return CheckResult::skip(ID, "no manifest given (verify --manifest FILE)");
+        let hint = crate::hint::Hint::Manifest;
+        return CheckResult::skip(
+            ID,
+            format!("no manifest given{}", hint.clause(" (", ")")),
+        )
+        .hint(hint);
     };
     let mut scanned: HashMap<String, Option<&str>> = HashMap::new();
     for i in facts.images() {

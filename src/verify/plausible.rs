@@ -1,8 +1,8 @@
 //! Are the annotations what the tool reads them as? Angles stored in radians,
 //! landmarks stored as fractions of the image, boxes in the other layout and angles
 //! in another axis order all read without error and give wrong figures; this module
-//! finds the signs of each from a few facts per file ([`FileSigns`]) and names the
-//! flag that fixes it ([`findings`]).
+//! finds the signs of each from a few facts per file ([`FileSigns`]) and says which
+//! setting fixes it ([`findings`]: a [`Hint`], spelled by the program's speller).
 //!
 //! `verify` keeps the signs of every file (its `annotations.plausible` check);
 //! `stats`, `rederive` and `show` look at a bounded sample ([`release_findings`]).
@@ -10,12 +10,13 @@
 use serde::Serialize;
 
 use super::report::Status;
+use crate::hint::{advice, Hint};
 use crate::pnp::{derive_from_annotation, DeriveOptions, Fix, PointSet};
 use crate::pose::{angular_distance, Axis, EulerAngles};
 use crate::rederive::Convention;
 use crate::release::Release;
 use crate::sample::{Annotation, Split};
-use crate::schema::{AngleSource, BBoxFormat, Schema};
+use crate::schema::{AngleSource, AngleUnit, BBoxFormat, LandmarkUnits, Schema};
 
 /// The most heads whose pose is re-derived for the axis-order comparison.
 pub const ORDER_SAMPLE: usize = 500;
@@ -107,17 +108,33 @@ pub fn signs_of(
     s
 }
 
-/// One way the annotations look misread, and the flag that fixes it.
+/// One way the annotations look misread, and the setting that fixes it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Finding {
     /// `angle_unit`, `landmark_units`, `bbox_format` or `angle_order`.
     pub id: &'static str,
     /// `fail` (the figures read are wrong) or `warn` (they probably are).
     pub status: Status,
-    /// One line naming an example file and its values.
+    /// One line naming an example file and its values (and the fix, spelled).
     pub message: String,
-    /// The flag(s) that would read it right.
+    /// The setting that would read it right, as the program's speller spells it
+    /// (the CLI's flags); empty without a speller.
     pub fix: String,
+    /// The setting that would read it right.
+    #[serde(skip)]
+    pub hint: Hint,
+}
+
+impl Finding {
+    fn new(id: &'static str, status: Status, message: String, hint: Hint) -> Self {
+        Finding {
+            id,
+            status,
+            message,
+            fix: hint.spelled().unwrap_or_default(),
+            hint,
+        }
+    }
 }
 
 fn axis_list(order: &[Axis; 3]) -> String {
@@ -210,20 +227,26 @@ pub fn findings(
             .find(|(_, p)| p.to_array().iter().any(|v| v.abs() > ZERO_ANGLE))
             .copied()
             .unwrap_or(poses[0]);
-        out.push(Finding {
-            id: "angle_unit",
-            status: Status::Fail,
-            message: format!(
-                "every stored angle of {} file(s) is within ±π (largest |angle| {}): radians suspected, e.g. {}: pitch {}, yaw {}, roll {}; pass --angle-unit rad (or --angle-unit deg if they are degrees)",
+        let hint = Hint::AngleUnit(AngleUnit::Rad);
+        out.push(Finding::new(
+            "angle_unit",
+            Status::Fail,
+            format!(
+                "every stored angle of {} file(s) is within ±π (largest |angle| {}): radians suspected, e.g. {}: pitch {}, yaw {}, roll {}{}",
                 poses.len(),
                 fmt_num(max_abs),
                 name(i),
                 fmt_num(p.pitch),
                 fmt_num(p.yaw),
-                fmt_num(p.roll)
+                fmt_num(p.roll),
+                advice(|s| format!(
+                    "; pass {} (or {} if they are degrees)",
+                    s(&hint),
+                    s(&Hint::AngleUnit(AngleUnit::Deg))
+                ))
             ),
-            fix: "--angle-unit rad".into(),
-        });
+            hint,
+        ));
     }
     let checked = signs.iter().filter(|s| s.unit_checked).count();
     let inside: Vec<usize> = (0..signs.len())
@@ -232,17 +255,23 @@ pub fn findings(
     if schema.landmark_units.is_none() && checked > 0 && inside.len() == checked {
         let i = inside[0];
         let (p, (w, h)) = signs[i].unit_point.unwrap_or(([0.0, 0.0], (0, 0)));
-        out.push(Finding {
-            id: "landmark_units",
-            status: Status::Fail,
-            message: format!(
-                "every landmark and mesh point of {checked} file(s) is inside [0, 1]² (give or take {UNIT_MARGIN}): normalised coordinates suspected, e.g. {}: landmark at ({}, {}) on a {w}×{h} image; pass --landmark-units normalized (or --landmark-units pixels if they are pixels)",
+        let hint = Hint::LandmarkUnits(LandmarkUnits::Normalized);
+        out.push(Finding::new(
+            "landmark_units",
+            Status::Fail,
+            format!(
+                "every landmark and mesh point of {checked} file(s) is inside [0, 1]² (give or take {UNIT_MARGIN}): normalised coordinates suspected, e.g. {}: landmark at ({}, {}) on a {w}×{h} image{}",
                 name(i),
                 fmt_num(p[0]),
-                fmt_num(p[1])
+                fmt_num(p[1]),
+                advice(|s| format!(
+                    "; pass {} (or {} if they are pixels)",
+                    s(&hint),
+                    s(&Hint::LandmarkUnits(LandmarkUnits::Pixels))
+                ))
             ),
-            fix: "--landmark-units normalized".into(),
-        });
+            hint,
+        ));
     }
     let bad: Vec<usize> = (0..signs.len())
         .filter(|&i| signs[i].bad_box.is_some())
@@ -250,20 +279,22 @@ pub fn findings(
     if let Some(&i) = bad.first() {
         let b = signs[i].bad_box.unwrap_or_default();
         let (read, other) = match schema.bbox_format {
-            BBoxFormat::Xyxy => ("xyxy", "xywh"),
-            BBoxFormat::Xywh => ("xywh", "xyxy"),
+            BBoxFormat::Xyxy => ("xyxy", BBoxFormat::Xywh),
+            BBoxFormat::Xywh => ("xywh", BBoxFormat::Xyxy),
         };
-        out.push(Finding {
-            id: "bbox_format",
-            status: Status::Fail,
-            message: format!(
-                "{} box(es) empty or inverted read as {read}, e.g. {}: [{}]; pass --bbox-format {other}",
+        let hint = Hint::BBoxFormat(other);
+        out.push(Finding::new(
+            "bbox_format",
+            Status::Fail,
+            format!(
+                "{} box(es) empty or inverted read as {read}, e.g. {}: [{}]{}",
                 bad.len(),
                 name(i),
-                b.map(fmt_num).join(", ")
+                b.map(fmt_num).join(", "),
+                hint.clause("; pass ", "")
             ),
-            fix: format!("--bbox-format {other}"),
-        });
+            hint,
+        ));
     }
     if !radians {
         if let Some(f) = order_finding(signs, schema) {
@@ -294,37 +325,36 @@ fn order_finding(signs: &[FileSigns], schema: &Schema) -> Option<Finding> {
     if !(err <= ORDER_RATIO * as_read && as_read - err >= ORDER_MARGIN_DEG) {
         return None;
     }
-    let fix = match keys {
-        None => format!("--angle-order {}", axis_list(&best)),
+    let hint = match keys {
+        None => Hint::AngleOrder(best),
         Some(keys) => {
             // Key i holds axis best[i].
-            Axis::ALL
-                .iter()
-                .map(|a| {
-                    let i = best.iter().position(|b| b == a).unwrap_or(0);
-                    format!("--{}-key {}", a.name(), keys[i])
-                })
-                .collect::<Vec<_>>()
-                .join(" ")
+            let key_of = |a: Axis| keys[best.iter().position(|b| *b == a).unwrap_or(0)].to_string();
+            Hint::AngleKeys {
+                pitch: key_of(Axis::Pitch),
+                yaw: key_of(Axis::Yaw),
+                roll: key_of(Axis::Roll),
+            }
         }
     };
     let read_as = match keys {
         None => format!("the order {}", axis_list(&from)),
         Some(k) => format!("keys {} as {}", k.join(", "), axis_list(&from)),
     };
-    Some(Finding {
-        id: "angle_order",
-        status: Status::Warn,
-        message: format!(
-            "the stored angles agree with the ones re-derived from the landmarks far better in the axis order {} (--angle-order {}): mean error {}° against {}° reading {read_as}, over {} heads; pass {fix}",
+    Some(Finding::new(
+        "angle_order",
+        Status::Warn,
+        format!(
+            "the stored angles agree with the ones re-derived from the landmarks far better in the axis order {}{}: mean error {}° against {}° reading {read_as}, over {} heads{}",
             axis_list(&best),
-            axis_list(&best),
+            Hint::AngleOrder(best).clause(" (", ")"),
             fmt_num(err),
             fmt_num(as_read),
-            pairs.len()
+            pairs.len(),
+            hint.clause("; pass ", "")
         ),
-        fix,
-    })
+        hint,
+    ))
 }
 
 /// [`findings`] from a bounded sample of a release's heads (at most
@@ -425,7 +455,9 @@ mod tests {
             "{}",
             f[0].message
         );
-        assert!(f[0].message.contains("--angle-unit rad"));
+        // The fix is the hint (the CLI spells it: tests/it/quirks_plausible.rs).
+        assert_eq!(f[0].hint, Hint::AngleUnit(AngleUnit::Rad));
+        assert_eq!(f[1].hint, Hint::LandmarkUnits(LandmarkUnits::Normalized));
         assert!(
             f[1].message
                 .contains("f0.npz: landmark at (0.2, 0.5) on a 100×120 image"),
@@ -472,8 +504,9 @@ mod tests {
         assert_eq!(f.len(), 1);
         assert_eq!(
             f[0].message,
-            "1 box(es) empty or inverted read as xyxy, e.g. f0.npz: [50, 40, 30, 90]; pass --bbox-format xywh"
+            "1 box(es) empty or inverted read as xyxy, e.g. f0.npz: [50, 40, 30, 90]"
         );
+        assert_eq!(f[0].hint, Hint::BBoxFormat(BBoxFormat::Xywh));
         let xywh = Schema {
             bbox_format: BBoxFormat::Xywh,
             ..schema()
@@ -485,7 +518,7 @@ mod tests {
             y2: 10.0,
         });
         let f = findings(&[signs_of(&a, None, &xywh, false)], &name, &xywh);
-        assert_eq!(f[0].fix, "--bbox-format xyxy");
+        assert_eq!(f[0].hint, Hint::BBoxFormat(BBoxFormat::Xyxy));
         assert!(f[0].message.contains("[5, 6, 0, 4]"), "{}", f[0].message);
     }
 

@@ -3,6 +3,7 @@
 use serde::Serialize;
 use serde_json::Value;
 
+use crate::hint::Hint;
 use crate::render::{Report, TableData};
 
 /// Most examples listed per check.
@@ -60,6 +61,10 @@ pub struct CheckResult {
     pub actual: Value,
     /// Up to [`MAX_EXAMPLES`] offending files or names.
     pub examples: Vec<String>,
+    /// What the user can change about it, when the message advises something
+    /// (spelled in the message by the program's speller; see [`crate::hint`]).
+    #[serde(skip)]
+    pub hints: Vec<Hint>,
 }
 
 impl CheckResult {
@@ -72,7 +77,20 @@ impl CheckResult {
             expected: Value::Null,
             actual: Value::Null,
             examples: Vec::new(),
+            hints: Vec::new(),
         }
+    }
+
+    /// Adds the hint of the message's advice.
+    pub fn hint(mut self, hint: Hint) -> Self {
+        self.hints.push(hint);
+        self
+    }
+
+    /// Adds the hints of the message's advice.
+    pub fn hints(mut self, hints: impl IntoIterator<Item = Hint>) -> Self {
+        self.hints.extend(hints);
+        self
     }
 
     /// Sets expected and actual.
@@ -109,7 +127,7 @@ pub struct VerifyReport {
     pub profile: String,
     /// Every check, in a fixed order.
     pub checks: Vec<CheckResult>,
-    /// What `annotations.plausible` found: each with the flag that fixes it.
+    /// What `annotations.plausible` found: each with the setting that fixes it.
     pub warnings: Vec<super::plausible::Finding>,
 }
 

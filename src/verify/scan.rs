@@ -5,6 +5,7 @@
 use rayon::prelude::*;
 
 use super::plausible::{is_sampled, signs_of, FileSigns};
+use crate::hint::{Hint, Limit};
 use crate::image_io;
 use crate::manifest::DigestKind;
 use crate::release::Release;
@@ -261,7 +262,8 @@ fn scan_image(
         let limit = release.options().limits.max_image_pixels;
         if pixels > limit {
             f.problems_mut().decode_error = Some(format!(
-                "{w}×{h} = {pixels} pixels, more than the decode limit of {limit} (raise it with --max-image-pixels)"
+                "{w}×{h} = {pixels} pixels, more than the decode limit of {limit}{}",
+                Hint::RaiseLimit(Limit::ImagePixels).clause(" (raise it with ", ")")
             ));
             return f;
         }

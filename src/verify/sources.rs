@@ -155,9 +155,14 @@ pub fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
 fn uploader_column_missing(m: &Metadata) -> Option<String> {
     m.columns.index(Field::Uploader).is_none().then(|| {
         format!(
-            "{}: no uploader column (looked for {}; the artist is attribution, not the uploader; name it with --column uploader=NAME); header: {}",
+            "{}: no uploader column (looked for {}; the artist is attribution, not the uploader{}); header: {}",
             m.path,
             Field::Uploader.aliases().join(", "),
+            crate::hint::Hint::NameColumn {
+                field: Field::Uploader,
+                candidates: Vec::new()
+            }
+            .clause("; name it with ", ""),
             m.header.join(", ")
         )
     })
