@@ -774,26 +774,23 @@ pub fn parse_metadata_bounded(
         return Err(err(Some(header_line), "empty file or empty header".into()));
     }
     // The header is not on line 1 after a `sep=` line or blank lines.
-    let columns =
-        detect_columns(path, &header, ov).map_err(|e| on_header_line(e, header_line))?;
-    let file_col = columns
-        .index(Field::File)
-        .ok_or_else(|| {
-            let hint = Hint::NameColumn {
-                field: Field::File,
-                candidates: Vec::new(),
-            };
-            Error::MissingColumn {
-                path: path.to_string(),
-                wanted: format!(
-                    "file-name column (looked for: {}{})",
-                    Field::File.aliases().join(", "),
-                    hint.clause("; name it with ", "")
-                ),
-                header: shown_header(&header),
-            }
-            .with_hint(hint)
-        })?;
+    let columns = detect_columns(path, &header, ov).map_err(|e| on_header_line(e, header_line))?;
+    let file_col = columns.index(Field::File).ok_or_else(|| {
+        let hint = Hint::NameColumn {
+            field: Field::File,
+            candidates: Vec::new(),
+        };
+        Error::MissingColumn {
+            path: path.to_string(),
+            wanted: format!(
+                "file-name column (looked for: {}{})",
+                Field::File.aliases().join(", "),
+                hint.clause("; name it with ", "")
+            ),
+            header: shown_header(&header),
+        }
+        .with_hint(hint)
+    })?;
     let mut records = Vec::new();
     let mut blank_rows = 0;
     while rdr.read_byte_record(&mut rec).map_err(csv_err)? {

@@ -133,3 +133,164 @@ impl From<Format> for super::FormatArg {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! The CLI text of the library's advice: each library test that checks a hint has
+    //! its flags checked here (or in tests/it, through the binary).
+
+    use bengal_hp::eval::predictions::{parse_predictions, read_predictions_limited};
+    use bengal_hp::eval::EvalOptions;
+    use bengal_hp::hint::{Hint, Limit};
+    use bengal_hp::limits::Limits;
+    use bengal_hp::metadata::{parse_metadata, ColumnOverrides, Field};
+    use bengal_hp::pose::Axis;
+    use bengal_hp::schema::{AngleUnit, BBoxFormat, KeyRole};
+    use bengal_hp::Split;
+
+    use super::{flag_text, install};
+
+    fn names(c: &[&str]) -> Vec<String> {
+        c.iter().map(|c| c.to_string()).collect()
+    }
+
+    #[test]
+    fn hints_are_spelled_as_flags() {
+        let cases = [
+            (Hint::Force, "--force"),
+            (Hint::RaiseLimit(Limit::EntryBytes), "--max-entry-bytes"),
+            (Hint::RaiseLimit(Limit::CsvRows), "--max-csv-rows"),
+            (Hint::NameKey(KeyRole::AngleVector), "--angles-key"),
+            (Hint::NameKey(KeyRole::BBox), "--bbox-key"),
+            (Hint::AngleUnit(AngleUnit::Rad), "--angle-unit rad"),
+            (Hint::BBoxFormat(BBoxFormat::Xywh), "--bbox-format xywh"),
+            (
+                Hint::AngleOrder([Axis::Yaw, Axis::Pitch, Axis::Roll]),
+                "--angle-order yaw,pitch,roll",
+            ),
+            (
+                Hint::AngleKeys {
+                    pitch: "yaw".into(),
+                    yaw: "pitch".into(),
+                    roll: "roll".into(),
+                },
+                "--pitch-key yaw --yaw-key pitch --roll-key roll",
+            ),
+            (
+                Hint::NameColumn {
+                    field: Field::File,
+                    candidates: Vec::new(),
+                },
+                "--column file=NAME",
+            ),
+            (
+                Hint::NameColumn {
+                    field: Field::File,
+                    candidates: names(&["file name", "file_name"]),
+                },
+                "--column 'file=file name' or --column file=file_name",
+            ),
+            (
+                Hint::NameColumn {
+                    field: Field::Uploader,
+                    candidates: names(&["#2", "#3"]),
+                },
+                "--column uploader=#2 or --column uploader=#3",
+            ),
+            (Hint::PredColumn(None), "--pred-column image=NAME"),
+            (Hint::PredColumn(Some(Axis::Yaw)), "--pred-column yaw=NAME"),
+            (Hint::PredUnit(AngleUnit::Rad), "--radians"),
+            (
+                Hint::Split(Split::ALL.to_vec()),
+                "--split train or --split test",
+            ),
+            (
+                Hint::Format(bengal_hp::render::Format::Json),
+                "--format json",
+            ),
+            (Hint::Manifest, "verify --manifest FILE"),
+        ];
+        for (hint, flags) in cases {
+            assert_eq!(flag_text(&hint), flags, "{hint:?}");
+        }
+    }
+
+    #[test]
+    fn library_messages_name_the_flag_once_it_is_installed() {
+        install();
+        // A bound (tests/it/hostile.rs checks the hint of the same error).
+        let limits = Limits {
+            max_image_pixels: 120 * 90 - 1,
+            ..Limits::default()
+        };
+        let e = limits.check_image_pixels("a.jpg", 120, 90).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "a.jpg: image: declares 120×90 = 10800 pixels, more than the limit of 10799 \
+             (raise it with --max-image-pixels)"
+        );
+        // Two columns for one field (metadata.rs checks the hints).
+        let parse = |text: &str| {
+            parse_metadata(
+                "t.csv",
+                text.as_bytes(),
+                Split::Train,
+                &ColumnOverrides::default(),
+                1 << 20,
+            )
+            .unwrap_err()
+            .to_string()
+        };
+        assert_eq!(
+            parse("filename,Uploader,x,uploader\na.jpg,u,1,v\n"),
+            "t.csv:1: columns 2 \"Uploader\" and 4 \"uploader\" are the same name after normalisation, \
+             so either could be the uploader field; name the one to use: --column uploader=Uploader \
+             or --column uploader=uploader"
+        );
+        let e = parse("file name,user,file_name\na.jpg,u,b.jpg\n");
+        assert!(
+            e.ends_with("--column 'file=file name' or --column file=file_name"),
+            "{e}"
+        );
+        assert!(
+            parse("filename,user,user\na.jpg,u,v\n")
+                .ends_with("--column uploader=#2 or --column uploader=#3"),
+            "{e}"
+        );
+        // Predictions (eval/predictions.rs checks the hints).
+        let e = parse_predictions(
+            b"image,yaw_pred,pred_yaw,pitch,roll\na,1,1,20,30\n",
+            "p.csv",
+            &EvalOptions::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.ends_with("; name one with --pred-column yaw=NAME"), "{e}");
+        let rad = b"image,yaw,pitch,roll\na,0.5,-1.2,3.1\nb,0.1,0.2,0.3\n";
+        let e = parse_predictions(rad, "r.csv", &EvalOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("radians? pass --radians, or --degrees to confirm they are degrees"),
+            "{e}"
+        );
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("big.csv");
+        std::fs::write(&p, "image,yaw,pitch,roll\na.jpg,1,2,3\n").unwrap();
+        let e = read_predictions_limited(&p, &EvalOptions::default(), 10)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("more than the limit of 10 (raise it with --max-entry-bytes)"),
+            "{e}"
+        );
+        // A figure resolution (render/plot.rs checks the hint).
+        #[cfg(feature = "plot")]
+        {
+            let e = bengal_hp::render::plot::FigureOptions::new(20)
+                .unwrap_err()
+                .to_string();
+            assert!(e.ends_with("is outside 50..=600 (--dpi)"), "{e}");
+        }
+    }
+}

@@ -348,7 +348,10 @@ fn find_columns(
                     path,
                     format!(
                         "it holds the columns of several rotation forms ({}){}",
-                        many.iter().map(|(f, _)| f.name()).collect::<Vec<_>>().join(", "),
+                        many.iter()
+                            .map(|(f, _)| f.name())
+                            .collect::<Vec<_>>()
+                            .join(", "),
                         hint.clause(": say which with ", "")
                     ),
                 )
@@ -697,7 +700,10 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         && largest > 0.0
         && largest <= std::f64::consts::PI
     {
-        let (rad, deg) = (Hint::PredUnit(AngleUnit::Rad), Hint::PredUnit(AngleUnit::Deg));
+        let (rad, deg) = (
+            Hint::PredUnit(AngleUnit::Rad),
+            Hint::PredUnit(AngleUnit::Deg),
+        );
         return Err(Error::Invalid(format!(
             "{path}: every predicted angle lies within ±π (the largest |value| is {largest}): radians?{}",
             advice(|s| format!(" pass {}, or {} to confirm they are degrees", s(&rad), s(&deg)))

@@ -401,7 +401,9 @@ fn records_with(
                             crate::hint::angle_keys_clause("; name its keys with ", "")
                         ),
                     }
-                    .with_hint(crate::hint::Hint::NameKey(crate::schema::KeyRole::AngleVector))
+                    .with_hint(crate::hint::Hint::NameKey(
+                        crate::schema::KeyRole::AngleVector,
+                    ))
                 })?;
                 if a.landmarks.len() != 68 {
                     return Err(Error::Npz {

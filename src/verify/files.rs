@@ -358,7 +358,10 @@ fn no_angles(release: &Release, facts: &ScanFacts, schema: Option<&Schema>) -> O
             ),
         )
         .hint(Hint::NameKey(crate::schema::KeyRole::AngleVector))
-        .values(json!("landmarks and angles in every file"), json!({"without_angles": without.len()}))
+        .values(
+            json!("landmarks and angles in every file"),
+            json!({"without_angles": without.len()}),
+        )
         .examples(without),
     )
 }

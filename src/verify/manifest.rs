@@ -18,11 +18,8 @@ pub const ID: &str = "files.manifest";
 pub fn check(release: &Release, facts: &ScanFacts, expected: Option<&Expected>) -> CheckResult {
     let Some(expected) = expected else {
         let hint = crate::hint::Hint::Manifest;
-        return CheckResult::skip(
-            ID,
-            format!("no manifest given{}", hint.clause(" (", ")")),
-        )
-        .hint(hint);
+        return CheckResult::skip(ID, format!("no manifest given{}", hint.clause(" (", ")")))
+            .hint(hint);
     };
     let mut scanned: HashMap<String, Option<&str>> = HashMap::new();
     for i in facts.images() {

@@ -839,11 +839,19 @@ fn the_pixel_bound_is_applied_from_the_header() {
     );
     let e = r
         .load_image(Split::Train, &format!("{STEM}.jpg"))
-        .unwrap_err()
-        .to_string();
+        .unwrap_err();
+    // The library says what to raise as a hint; the CLI names the flag
+    // (limits_flags.rs, and src/cli/hint.rs for this very message).
     assert!(
-        e.contains("declares 120×90 = 10800 pixels, more than the limit of 10799 (raise it with --max-image-pixels)"),
+        e.to_string()
+            .ends_with("declares 120×90 = 10800 pixels, more than the limit of 10799"),
         "{e}"
+    );
+    assert_eq!(
+        e.hint(),
+        Some(&bengal_hp::hint::Hint::RaiseLimit(
+            bengal_hp::hint::Limit::ImagePixels
+        ))
     );
     // The header of a 10^10-pixel claim is refused under the default bound too.
     let (_t, r) = release_with_image(&huge_png_header(), Limits::default());

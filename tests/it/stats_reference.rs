@@ -704,7 +704,11 @@ mod plots {
         // A second run refuses to overwrite, and leaves the files as they were.
         let before = std::fs::read(out.join("hist_yaw.png")).unwrap();
         let err = write_plots(&report, &out, false).unwrap_err();
-        assert!(matches!(err, bengal_hp::Error::Output { .. }), "{err}");
+        assert!(
+            matches!(err.unhinted(), bengal_hp::Error::Output { .. }),
+            "{err}"
+        );
+        assert_eq!(err.hint(), Some(&bengal_hp::hint::Hint::Force));
         assert_eq!(std::fs::read(out.join("hist_yaw.png")).unwrap(), before);
         // With force it overwrites.
         assert_eq!(write_plots(&report, &out, true).unwrap().len(), 10);

@@ -428,7 +428,9 @@ fn refuses_a_non_empty_folder_unless_forced() {
     std::fs::write(tmp.path().join("keep.txt"), b"x").expect("write");
     let mut o = SynthOptions::new(tmp.path(), Scale::Heads(10), 1);
     match synth::generate(&o) {
-        Err(Error::Output { .. }) => {}
+        Err(e) if matches!(e.unhinted(), Error::Output { .. }) => {
+            assert_eq!(e.hint(), Some(&bengal_hp::hint::Hint::Force));
+        }
         other => panic!("expected an output error, got {other:?}"),
     }
     assert!(!tmp.path().join("Bengal-HP_RU").exists());
