@@ -496,6 +496,174 @@ pub fn show_grid(
     })
 }
 
+/// What `show` drew one sample into, as a report: its note is the line the
+/// CLI prints on stderr (the stored pose, and the re-derived one when asked).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SampleSummary {
+    /// Where the picture was written.
+    pub out: String,
+    /// The split.
+    pub split: Split,
+    /// The image file name.
+    pub image: String,
+    /// The stored pose, when the annotation has one.
+    pub stored: Option<EulerAngles>,
+    /// The re-derived pose, when asked for and the pipeline ran.
+    pub derived: Option<EulerAngles>,
+    /// Why the pipeline failed, when asked for and it did.
+    pub derived_error: Option<String>,
+}
+
+impl Shown {
+    /// The summary of this picture, written to `out`.
+    pub fn summary(&self, out: &str) -> SampleSummary {
+        let (derived, derived_error) = match &self.derived {
+            Some(Ok(p)) => (Some(*p), None),
+            Some(Err(e)) => (None, Some(e.clone())),
+            None => (None, None),
+        };
+        SampleSummary {
+            out: out.to_string(),
+            split: self.split,
+            image: self.image.clone(),
+            stored: self.stored,
+            derived,
+            derived_error,
+        }
+    }
+}
+
+/// Pitch, yaw and roll to two decimals, as `show` writes them.
+fn pose_text(p: &EulerAngles) -> String {
+    format!("pitch {:.2}, yaw {:.2}, roll {:.2}", p.pitch, p.yaw, p.roll)
+}
+
+impl crate::render::Report for SampleSummary {
+    fn tables(&self) -> Vec<crate::render::TableData> {
+        let mut t = crate::render::TableData::new(
+            Some("Drawn"),
+            ["split", "image", "pose", "pitch", "yaw", "roll"],
+        )
+        .named("poses");
+        let mut row = |what: &str, p: Option<&EulerAngles>| {
+            let v =
+                |f: fn(&EulerAngles) -> f64| p.map_or(String::new(), |p| crate::render::num(f(p)));
+            t.push([
+                self.split.to_string(),
+                self.image.clone(),
+                what.to_string(),
+                v(|p| p.pitch),
+                v(|p| p.yaw),
+                v(|p| p.roll),
+            ]);
+        };
+        row("stored", self.stored.as_ref());
+        if self.derived.is_some() || self.derived_error.is_some() {
+            row("derived", self.derived.as_ref());
+        }
+        vec![t]
+    }
+
+    fn notes(&self) -> Vec<String> {
+        let stored = self
+            .stored
+            .as_ref()
+            .map(pose_text)
+            .unwrap_or_else(|| "no stored pose".into());
+        let mut notes = vec![format!(
+            "wrote {} ({}/{}; stored {stored})",
+            self.out, self.split, self.image
+        )];
+        match (&self.derived, &self.derived_error) {
+            (Some(p), _) => notes.push(format!("derived {}", pose_text(p))),
+            (None, Some(e)) => notes.push(format!("derived: the pipeline failed: {e}")),
+            (None, None) => {}
+        }
+        notes
+    }
+}
+
+/// What `show --grid` drew, as a report: its notes are the lines the CLI prints
+/// on stderr (the sheet, then one line per tile).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GridSummary {
+    /// Where the sheet was written.
+    pub out: String,
+    /// The sheet's width and height, pixels.
+    pub size: (u32, u32),
+    /// How many samples were asked for.
+    pub asked: usize,
+    /// The filter chose by disagreement.
+    pub by_disagreement: bool,
+    /// The tiles, in sheet order.
+    pub tiles: Vec<Tile>,
+    /// Samples that were not candidates (no usable annotation, or derivation).
+    pub skipped: usize,
+}
+
+impl Grid {
+    /// The summary of this sheet, written to `out`, `asked` samples chosen by `filter`.
+    pub fn summary(&self, out: &str, asked: usize, filter: &GridFilter) -> GridSummary {
+        GridSummary {
+            out: out.to_string(),
+            size: self.picture.dimensions(),
+            asked,
+            by_disagreement: *filter == GridFilter::Disagreement,
+            tiles: self.tiles.clone(),
+            skipped: self.skipped,
+        }
+    }
+}
+
+impl crate::render::Report for GridSummary {
+    fn tables(&self) -> Vec<crate::render::TableData> {
+        let mut t =
+            crate::render::TableData::new(Some("Tiles"), ["split", "image", "yaw", "disagreement"])
+                .named("tiles");
+        for tile in &self.tiles {
+            t.push([
+                tile.split.to_string(),
+                tile.image.clone(),
+                crate::render::num_opt(tile.stored.map(|p| p.yaw)),
+                crate::render::num_opt(tile.disagreement),
+            ]);
+        }
+        vec![t]
+    }
+
+    fn notes(&self) -> Vec<String> {
+        let (w, h) = self.size;
+        let skipped = if self.skipped > 0 {
+            format!(
+                "; {} without a usable annotation{} were not candidates",
+                self.skipped,
+                if self.by_disagreement {
+                    " or derivation"
+                } else {
+                    ""
+                }
+            )
+        } else {
+            String::new()
+        };
+        let mut notes = vec![format!(
+            "wrote {} ({w} × {h}): {} of {} samples{skipped}",
+            self.out,
+            self.tiles.len(),
+            self.asked
+        )];
+        for t in &self.tiles {
+            let value = match (t.disagreement, t.stored) {
+                (Some(d), _) => format!("disagreement {d:.3}°"),
+                (None, Some(p)) => format!("yaw {:.3}", p.yaw),
+                (None, None) => String::new(),
+            };
+            notes.push(format!("  {}/{}  {value}", t.split, t.image));
+        }
+        notes
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

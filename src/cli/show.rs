@@ -155,32 +155,9 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             }
             save_png_dpi(&grid.picture, &a.out, a.force, Some(dpi))?;
             if !a.quiet {
-                let (w, h) = grid.picture.dimensions();
-                eprintln!(
-                    "wrote {} ({w} × {h}): {} of {n} samples{}",
-                    a.out.display(),
-                    grid.tiles.len(),
-                    if grid.skipped > 0 {
-                        format!(
-                            "; {} without a usable annotation{} were not candidates",
-                            grid.skipped,
-                            if filter == GridFilter::Disagreement {
-                                " or derivation"
-                            } else {
-                                ""
-                            }
-                        )
-                    } else {
-                        String::new()
-                    }
-                );
-                for t in &grid.tiles {
-                    let value = match (t.disagreement, t.stored) {
-                        (Some(d), _) => format!("disagreement {d:.3}°"),
-                        (None, Some(p)) => format!("yaw {:.3}", p.yaw),
-                        (None, None) => String::new(),
-                    };
-                    eprintln!("  {}/{}  {value}", t.split, t.image);
+                let summary = grid.summary(&a.out.display().to_string(), n, &filter);
+                for line in bengal_hp::render::Report::notes(&summary) {
+                    eprintln!("{line}");
                 }
             }
         }
@@ -195,22 +172,10 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             let shown = show_sample(&release, &schema, split, &image, a.derived, Some(min_side))?;
             save_png_dpi(&shown.picture, &a.out, a.force, Some(dpi))?;
             if !a.quiet {
-                let fmt = |p: &bengal_hp::EulerAngles| {
-                    format!("pitch {:.2}, yaw {:.2}, roll {:.2}", p.pitch, p.yaw, p.roll)
-                };
-                let stored = shown
-                    .stored
-                    .as_ref()
-                    .map(fmt)
-                    .unwrap_or_else(|| "no stored pose".into());
-                eprintln!(
-                    "wrote {} ({split}/{image}; stored {stored})",
-                    a.out.display()
-                );
-                match &shown.derived {
-                    Some(Ok(p)) => eprintln!("derived {}", fmt(p)),
-                    Some(Err(e)) => eprintln!("derived: the pipeline failed: {e}"),
-                    None => {}
+                for line in
+                    bengal_hp::render::Report::notes(&shown.summary(&a.out.display().to_string()))
+                {
+                    eprintln!("{line}");
                 }
             }
         }
