@@ -1,6 +1,7 @@
 //! Printers: every report is one serialisable struct, rendered as a table,
 //! JSON, CSV or Markdown from the same data so the formats cannot drift apart.
 
+#[cfg(feature = "table")]
 use comfy_table::{presets, ColumnConstraint, ContentArrangement, Table, TableStyle, Width};
 use serde::Serialize;
 
@@ -293,12 +294,18 @@ fn terminal_table(t: &TableData, opts: &RenderOptions) -> String {
         out.push_str(&printable(title));
         out.push('\n');
     }
+    #[cfg(feature = "table")]
     out.push_str(&comfy(
         t,
         presets::UTF8_FULL_CONDENSED,
         opts.width,
         opts.color,
     ));
+    #[cfg(not(feature = "table"))]
+    {
+        let _ = opts;
+        out.push_str(markdown(t).trim_end());
+    }
     out.push_str("\n\n");
     out
 }
@@ -329,6 +336,7 @@ fn printable(cell: &str) -> String {
 }
 
 /// Display width of the longest word (run without whitespace) of a cell.
+#[cfg(feature = "table")]
 fn longest_word(s: &str) -> usize {
     s.split_whitespace()
         .map(unicode_width::UnicodeWidthStr::width)
@@ -336,6 +344,7 @@ fn longest_word(s: &str) -> usize {
         .unwrap_or(0)
 }
 
+#[cfg(feature = "table")]
 fn styled(text: String, header: &str, color: bool) -> comfy_table::Cell {
     use comfy_table::Color;
     let cell = comfy_table::Cell::new(&text);
@@ -350,6 +359,7 @@ fn styled(text: String, header: &str, color: bool) -> comfy_table::Cell {
     }
 }
 
+#[cfg(feature = "table")]
 fn comfy(t: &TableData, style: TableStyle, width: Option<u16>, color: bool) -> String {
     let mut table = Table::new();
     table.load_style(style).force_no_tty();
@@ -405,8 +415,29 @@ fn markdown(t: &TableData) -> String {
         rows: t.rows.iter().map(|r| r.iter().map(esc).collect()).collect(),
         ..TableData::default()
     };
+    #[cfg(feature = "table")]
     let mut s = comfy(&t, presets::ASCII_MARKDOWN, None, false);
+    #[cfg(not(feature = "table"))]
+    let mut s = plain_markdown(&t);
     s.push('\n');
+    s
+}
+
+/// A Markdown table without padding, for builds without the `table` feature:
+/// the same header, separator and cells, one row per line.
+#[cfg(not(feature = "table"))]
+fn plain_markdown(t: &TableData) -> String {
+    let line = |cells: &[String]| {
+        let cells: Vec<String> = cells.iter().map(|c| printable(c)).collect();
+        format!("| {} |", cells.join(" | "))
+    };
+    let mut s = line(&t.header);
+    s.push('\n');
+    s.push_str(&format!("|{}", "-----|".repeat(t.header.len())));
+    for r in &t.rows {
+        s.push('\n');
+        s.push_str(&line(r));
+    }
     s
 }
 
