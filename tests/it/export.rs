@@ -666,6 +666,46 @@ fn fsanet_default_margin_is_fsanets_0_6() {
 }
 
 #[test]
+fn fsanet_crops_match_fsanets_own_opencv_pipeline() {
+    // fixtures/export/cv2_mini_crops.py: cv2.imread, the same crop rectangle,
+    // cv2.resize(crop, (16, 16)) as FSA-Net's TYY_create_db_type1.py calls it,
+    // BGR turned to RGB. The decoders differ (libjpeg-turbo there, zune-jpeg
+    // here) and so do the fixed-point weights: a level at most.
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("f");
+    let (code, _, err) = export(&mini(), &out, &["--to", "fsanet-npz", "--size", "16"]);
+    assert_eq!(code, 0, "{err}");
+    let mut z = NpzReader::new(File::open(out.join("train.npz")).unwrap()).unwrap();
+    let images: Array4<u8> = z.by_name("image").unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/export/cv2_mini_crops.npz");
+    let mut want = NpzReader::new(File::open(path).unwrap()).unwrap();
+    let r = Release::open(mini()).unwrap();
+    for k in 0..3 {
+        let i: Array0<i64> = want.by_name(&format!("index{k}")).unwrap();
+        let i = i.into_scalar() as usize;
+        let name: ndarray::Array1<u8> = want.by_name(&format!("name{k}")).unwrap();
+        let name = String::from_utf8(name.to_vec()).unwrap();
+        assert_eq!(r.files(Split::Train).images[i], name, "row {i}");
+        let cv: ndarray::Array3<u8> = want.by_name(&format!("crop{k}")).unwrap();
+        let got = images.index_axis(ndarray::Axis(0), i);
+        assert_eq!(got.shape(), cv.shape());
+        let diffs: Vec<i32> = got
+            .iter()
+            .zip(cv.iter())
+            .map(|(&a, &b)| (i32::from(a) - i32::from(b)).abs())
+            .collect();
+        let worst = diffs.iter().copied().max().unwrap();
+        let off = diffs.iter().filter(|&&v| v > 0).count();
+        assert!(worst <= 1, "{name}: a byte {worst} levels from OpenCV's");
+        assert!(
+            off * 4 <= diffs.len(),
+            "{name}: {off} of {} bytes differ",
+            diffs.len()
+        );
+    }
+}
+
+#[test]
 fn w300lp_leaves_only_images_and_mat_files() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("w");
