@@ -197,20 +197,21 @@ pub fn export(
         Target::W300lp => Some(w300lp::plan(release, staging.path(), &options.splits)?),
         Target::Table(_) | Target::FsaNet => None,
     };
-    let (records, placed) = match &plan {
+    let ((schema, records), placed) = match &plan {
         Some(plan) => {
             let (records, placed) = rayon::join(
                 || read_records(release, &options.splits, progress),
                 || place_images(release, plan, progress),
             );
             // A label error first: it names the annotation file.
-            (records?.1, placed?)
+            (records?, placed?)
         }
         None => (
-            read_records(release, &options.splits, progress)?.1,
+            read_records(release, &options.splits, progress)?,
             Placed::default(),
         ),
     };
+    plausible_or_fail(release, &schema)?;
     match options.target {
         Target::Table(format) => table::write(staging.path(), &records, format)?,
         Target::ImageFolder => imagefolder::write(release, staging.path(), &records)?,
@@ -252,6 +253,25 @@ fn finite_or_fail(path: &dyn Fn() -> String, what: &str, v: &[f64]) -> Result<()
             path: path(),
             message: format!("{what} holds {x}; a training label must be a finite number"),
         }),
+    }
+}
+
+/// Refuses annotations that look misread (angles in radians read as degrees,
+/// normalised landmarks read as pixels, inverted boxes: the failures of
+/// [`crate::verify::plausible::release_findings`], the check stats, show,
+/// rederive and eval make): exported, they would be wrong training labels.
+fn plausible_or_fail(release: &Release, schema: &Schema) -> Result<()> {
+    let failed = crate::verify::plausible::release_findings(release, schema)
+        .into_iter()
+        .find(|f| f.status == crate::verify::Status::Fail);
+    match failed {
+        None => Ok(()),
+        Some(f) => Err(Error::Invalid(format!(
+            "{}: the labels look misread, so export would write wrong ones: {}",
+            release.location(),
+            f.message
+        ))
+        .with_hint(f.hint)),
     }
 }
 

@@ -295,6 +295,64 @@ fn normalised_landmarks_fail_verify_and_read_right_when_named() {
 }
 
 #[test]
+fn export_refuses_misread_labels_and_writes_them_when_named() {
+    // Radians read as degrees, normalised landmarks read as pixels: exported,
+    // they would be wrong training labels (exit 0 would say "read correctly").
+    let tmp = tempfile::tempdir().unwrap();
+    type Edit = fn(&mut Arrays, (u32, u32));
+    let cases: [(&str, Edit, [&str; 2], &str); 2] = [
+        (
+            "rad",
+            to_radians,
+            ["--angle-unit", "rad"],
+            "--angle-unit rad",
+        ),
+        (
+            "norm",
+            normalise,
+            ["--landmark-units", "normalized"],
+            "--landmark-units normalized",
+        ),
+    ];
+    let export = |path: &Path, out: &Path, extra: &[&str]| {
+        let o = bin()
+            .args(["export", s(path), "--to", "table", "--out", s(out), "-q"])
+            .args(extra)
+            .output()
+            .unwrap();
+        (
+            o.status.code().unwrap(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let want_out = tmp.path().join("want");
+    assert_eq!(export(&mini(), &want_out, &[]).0, 0);
+    let want = std::fs::read_to_string(want_out.join("labels.csv")).unwrap();
+    for (name, edit, flag, hint) in cases {
+        let dir = tmp.path().join(name);
+        std::fs::create_dir(&dir).unwrap();
+        let (root, zip) = altered(&dir, edit);
+        for path in [&root, &zip] {
+            let out = dir.join("out");
+            let (code, err) = export(path, &out, &[]);
+            assert_eq!(code, 2, "{name}: {err}");
+            assert!(
+                err.contains("the labels look misread") && err.contains(hint),
+                "{err}"
+            );
+            assert!(!out.exists(), "{name}: nothing written");
+            let (code, err) = export(path, &out, &flag);
+            assert_eq!(code, 0, "{name}: {err}");
+            let got = std::fs::read_to_string(out.join("labels.csv")).unwrap();
+            // The same rows as the unaltered release's (values to float rounding).
+            assert_eq!(got.lines().count(), want.lines().count(), "{name}");
+            assert_eq!(got.lines().next(), want.lines().next(), "{name}");
+            std::fs::remove_dir_all(&out).unwrap();
+        }
+    }
+}
+
+#[test]
 fn inverted_boxes_fail_with_the_box_and_the_other_layout() {
     let tmp = tempfile::tempdir().unwrap();
     let root = mini_copy(tmp.path());
