@@ -25,7 +25,7 @@ import sys
 
 # Bottom first. A unit may use units of its own layer and of the layers before it.
 LAYERS = [
-    ("vocabulary", ["vocab", "text", "names", "numeric", "pose", "camera", "progress", "greedy"]),
+    ("vocabulary", ["vocab", "untrusted", "names", "numeric", "pose", "camera", "progress", "greedy"]),
     ("errors", ["hint", "error"]),
     ("model", ["sample"]),
     ("geometry", ["pnp"]),

@@ -2,13 +2,13 @@
 
 use crate::error::{Error, Result};
 use crate::npz::NpyArray;
-use crate::pnp::PointSet;
 use crate::pose::EulerAngles;
 use crate::sample::{Annotation, BBox};
 use crate::schema::{
     describe_keys, point_shape, AngleSource, AngleUnit, BBoxFormat, LandmarkUnits, PointLayout,
     Schema, LANDMARK_COUNTS, MESH_COUNTS,
 };
+use crate::vocab::PointSet;
 
 fn find<'a>(arrays: &'a [NpyArray], key: &str) -> Option<&'a NpyArray> {
     arrays.iter().find(|a| a.name == key)

@@ -106,7 +106,7 @@ pub enum Error {
     },
     /// The PnP pipeline could not run on the points given.
     #[error(transparent)]
-    Pnp(#[from] crate::pnp::PnpError),
+    Pnp(#[from] crate::vocab::PnpError),
     /// Bad options or arguments.
     #[error("{0}")]
     Invalid(String),

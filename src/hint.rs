@@ -21,14 +21,11 @@
 
 use std::sync::OnceLock;
 
-use crate::eval::rotation::InputForm;
-use crate::export::Target;
-use crate::metadata::Field;
-use crate::pnp::PointSet;
 use crate::pose::Axis;
-use crate::render::Format;
-use crate::sample::Split;
-use crate::schema::{AngleUnit, BBoxFormat, KeyRole, LandmarkUnits};
+use crate::vocab::{
+    AngleUnit, BBoxFormat, Field, Format, InputForm, KeyRole, LandmarkUnits, PointSet, Split,
+    Target,
+};
 
 /// One thing the user can change, typed; one variant per kind of advice.
 #[derive(Debug, Clone, PartialEq)]

@@ -63,7 +63,9 @@ pub mod source;
 pub mod stats;
 #[cfg(feature = "synth")]
 pub mod synth;
+pub mod untrusted;
 pub mod verify;
+pub mod vocab;
 
 pub use camera::Camera;
 pub use error::{Error, Result};

@@ -5,7 +5,7 @@
 //! Spreadsheet dialects (`;` or tab delimiters, UTF-16, `sep=` lines) are handled
 //! by [`dialect`]; blank rows are skipped and counted; matching cells are NFC.
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::hint::{Hint, Limit};
@@ -17,23 +17,7 @@ pub mod dialect;
 
 pub use dialect::{sniff_delimiter, Dialect, Encoding};
 
-/// A column the tool knows how to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
-#[serde(rename_all = "snake_case")]
-pub enum Field {
-    /// The source image's file name (or a title / URL it can be derived from).
-    File,
-    /// The Wikimedia Commons uploader (account), never the artist.
-    Uploader,
-    /// The licence.
-    License,
-    /// The attribution (artist, author).
-    Artist,
-    /// When the file was uploaded.
-    UploadDate,
-    /// When the photo was taken.
-    CaptureDate,
-}
+pub use crate::vocab::Field;
 
 impl Field {
     /// Every field, in report order.
@@ -191,7 +175,7 @@ impl ColumnMap {
 
 /// `1 'Uploader'` for messages: a 0-based column index as a 1-based number and its name.
 fn column_label(header: &[String], i: usize) -> String {
-    format!("{} {:?}", i + 1, crate::render::escape(&header[i]))
+    format!("{} {:?}", i + 1, crate::untrusted::escape(&header[i]))
 }
 
 /// The error for a field that two or more columns could serve.
@@ -625,12 +609,12 @@ pub fn parse_metadata(
 pub const DEFAULT_MAX_ROWS: usize = 10_000_000;
 
 /// The header as shown in a message: at most 20 columns, each escaped and cut
-/// ([`crate::render::escape`]), and how many more there are.
+/// ([`crate::untrusted::escape`]), and how many more there are.
 fn shown_header(header: &[String]) -> Vec<String> {
     let mut out: Vec<String> = header
         .iter()
         .take(20)
-        .map(|h| crate::render::escape(h))
+        .map(|h| crate::untrusted::escape(h))
         .collect();
     if header.len() > 20 {
         out.push(format!("… {} more", header.len() - 20));
@@ -843,7 +827,7 @@ pub fn parse_metadata_bounded(
                     Some(line),
                     format!(
                         "field {:?} (column {}): {}; re-export the CSV as UTF-8",
-                        crate::render::escape(&header[i]),
+                        crate::untrusted::escape(&header[i]),
                         i + 1,
                         dialect::describe_invalid_utf8(f, &e)
                     ),
@@ -864,7 +848,7 @@ pub fn parse_metadata_bounded(
                     Some(line),
                     format!(
                         "{what} '{}' looks damaged by a legacy code page (runs of '?' / U+FFFD): re-export the CSV as UTF-8",
-                        crate::render::escape(v)
+                        crate::untrusted::escape(v)
                     ),
                 ));
             }

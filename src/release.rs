@@ -20,6 +20,8 @@ use crate::schema::{
 };
 use crate::source::{open_source, Entry, Listing, ListingIssue, Source};
 
+pub mod survey;
+
 /// How much of `demo.py` [`Release::demo_keys`] reads.
 pub const DEMO_SCRIPT_BYTES: u64 = 1 << 20;
 
@@ -516,7 +518,7 @@ impl Release {
     }
 
     /// Detects the schema from the key sets of every annotation file of both
-    /// splits ([`crate::inspect::survey_npz`], headers only), preferring the keys
+    /// splits ([`survey::survey_npz`], headers only), preferring the keys
     /// the release's `demo.py` reads when several arrays fit a field, and
     /// applying the overrides; see [`Release::detect_schema_from`].
     pub fn detect_schema(&self) -> Result<Schema> {
@@ -527,7 +529,7 @@ impl Release {
     /// keeping what the caller reads (`needs`: the box, the mesh); a mesh that is
     /// required and stored by no file is an error.
     pub fn detect_schema_for(&self, needs: crate::schema::SchemaNeeds) -> Result<Schema> {
-        let schema = self.detect_schema_from(&crate::inspect::survey_npz(self))?;
+        let schema = self.detect_schema_from(&survey::survey_npz(self))?;
         needs.apply(schema, self.location())
     }
 
@@ -535,7 +537,7 @@ impl Release {
     /// unless overridden, is decided from every box of both splits (see
     /// [`infer_bbox_format`]; image sizes are read only when some box cannot be
     /// corners).
-    pub fn detect_schema_from(&self, survey: &crate::inspect::NpzSurvey) -> Result<Schema> {
+    pub fn detect_schema_from(&self, survey: &survey::NpzSurvey) -> Result<Schema> {
         let Some(first) = survey.sets.first() else {
             // No file could be read: the first one's own error says why.
             if let Some(&(split, i, _)) = survey.unreadable.first() {

@@ -3,30 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::pose::EulerAngles;
-
-/// One of the two published subsets.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Hash,
-    PartialOrd,
-    Ord,
-    Serialize,
-    Deserialize,
-    strum::EnumString,
-)]
-#[serde(rename_all = "lowercase")]
-#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum Split {
-    /// `train/`, `train.csv`.
-    Train,
-    /// `test/`, `test.csv`.
-    Test,
-}
+pub use crate::vocab::Split;
 
 impl Split {
     /// Both splits, train first.
@@ -138,7 +115,7 @@ pub enum SampleError {
     UnreadableImage(#[source] std::sync::Arc<crate::Error>),
     /// The PnP pipeline failed on what was read.
     #[error(transparent)]
-    Pnp(#[from] crate::pnp::PnpError),
+    Pnp(#[from] crate::vocab::PnpError),
 }
 
 /// Two failures are equal when they are of the same kind and say the same.
@@ -159,7 +136,7 @@ impl SampleError {
             SampleError::MissingAnnotation { .. }
                 | SampleError::UnreadableNpz(_)
                 | SampleError::MissingLandmarks(_)
-                | SampleError::Pnp(crate::pnp::PnpError::MissingLandmarks { .. })
+                | SampleError::Pnp(crate::vocab::PnpError::MissingLandmarks { .. })
         )
     }
 

@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::npz::NpyArray;
 use crate::pose::Axis;
+pub use crate::vocab::{AngleUnit, BBoxFormat, KeyRole, LandmarkUnits};
 
 /// Aliases for the 68-landmark array (compared after [`normalise_key`]).
 pub const LANDMARK_ALIASES: &[&str] = &[
@@ -92,19 +93,6 @@ pub fn normalise_key(key: &str) -> String {
 fn is_alias(key: &str, aliases: &[&str]) -> bool {
     let k = normalise_key(key);
     aliases.iter().any(|a| normalise_key(a) == k)
-}
-
-/// How the four bbox numbers are laid out.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
-#[serde(rename_all = "lowercase")]
-#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum BBoxFormat {
-    /// `[x1, y1, x2, y2]` (the default).
-    #[default]
-    Xyxy,
-    /// `[x, y, width, height]`.
-    Xywh,
 }
 
 /// Where the three angles come from.
@@ -194,7 +182,7 @@ impl SchemaNeeds {
             }
             MeshNeed::Required if schema.mesh.is_none() => {
                 use crate::hint::{advice, Hint};
-                use crate::pnp::PointSet;
+                use crate::vocab::PointSet;
                 let key = Hint::NameKey(KeyRole::Mesh);
                 return Err(crate::Error::Invalid(format!(
                     "{location}: {}, but the annotation files store no 478/468-point mesh{}",
@@ -211,41 +199,6 @@ impl SchemaNeeds {
         }
         Ok(schema)
     }
-}
-
-/// The unit of the stored angles.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
-#[serde(rename_all = "lowercase")]
-#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum AngleUnit {
-    /// Degrees (the default).
-    #[default]
-    #[strum(serialize = "deg", serialize = "degrees")]
-    #[cfg_attr(feature = "cli", value(alias = "degrees"))]
-    Deg,
-    /// Radians: multiplied by 180/π when read.
-    #[strum(serialize = "rad", serialize = "radians")]
-    #[cfg_attr(feature = "cli", value(alias = "radians"))]
-    Rad,
-}
-
-/// How the landmark (and mesh) x, y are stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
-#[serde(rename_all = "lowercase")]
-#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum LandmarkUnits {
-    /// Pixels of the head image (the default).
-    #[default]
-    #[strum(serialize = "pixels", serialize = "px")]
-    #[cfg_attr(feature = "cli", value(alias = "px"))]
-    Pixels,
-    /// Fractions of the image width (x) and height (y), as MediaPipe writes them:
-    /// multiplied by the image size when read.
-    #[strum(serialize = "normalized", serialize = "normalised")]
-    #[cfg_attr(feature = "cli", value(alias = "normalised"))]
-    Normalized,
 }
 
 /// In how many of the files read a key is present.
@@ -415,31 +368,6 @@ impl SchemaOverrides {
             landmark_units: self.landmark_units.or(other.landmark_units),
         }
     }
-}
-
-/// What the detector makes of one key on its own.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum KeyRole {
-    /// (68, 2) or (68, 3), or (2|3, 68), or (136,) or (204,).
-    Landmarks,
-    /// (478|468, 2|3), transposed or flat likewise.
-    Mesh,
-    /// Four numbers.
-    #[serde(rename = "bbox")]
-    BBox,
-    /// A scalar named like pitch.
-    Pitch,
-    /// A scalar named like yaw.
-    Yaw,
-    /// A scalar named like roll.
-    Roll,
-    /// Three numbers.
-    AngleVector,
-    /// Nothing the tool uses.
-    Unknown,
-    /// Its values cannot be read.
-    Unreadable,
 }
 
 /// The axis a scalar key names, if any: `pitch`, `Yaw_deg`, `final_roll`…

@@ -319,7 +319,7 @@ impl DirSource {
                             path: e.path().display().to_string(),
                             problem: format!(
                                 "symbolic link leaving the release (to {}; not followed)",
-                                crate::render::escape(&target.display().to_string())
+                                crate::untrusted::escape(&target.display().to_string())
                             ),
                         });
                         false
@@ -669,8 +669,8 @@ impl ZipSource {
                             path: location,
                             message: format!(
                                 "it holds several entries under one name once normalised ({} and {}; a damaged or tampered archive: zip tools disagree on which one is read)",
-                                crate::render::escape(&first),
-                                crate::render::escape(&raw)
+                                crate::untrusted::escape(&first),
+                                crate::untrusted::escape(&raw)
                             ),
                         });
                     }

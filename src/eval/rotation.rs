@@ -8,32 +8,10 @@
 //! then into (pitch, yaw, roll) by the Z-Y-X decomposition.
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
-use serde::Serialize;
 
 use crate::pose::EulerAngles;
 
-/// The form of the predicted rotation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString)]
-#[serde(rename_all = "lowercase")]
-#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum InputForm {
-    /// Decided from the columns present.
-    #[default]
-    Auto,
-    /// Yaw, pitch and roll columns.
-    Euler,
-    /// `r11` … `r33`.
-    Matrix,
-    /// `qw qx qy qz`.
-    #[strum(serialize = "quaternion", serialize = "quat")]
-    #[cfg_attr(feature = "cli", value(alias = "quat"))]
-    Quaternion,
-    /// `rx ry rz` (radians).
-    #[strum(serialize = "rotvec", serialize = "rotation-vector")]
-    #[cfg_attr(feature = "cli", value(alias = "rotation-vector"))]
-    Rotvec,
-}
+pub use crate::vocab::InputForm;
 
 impl InputForm {
     /// The name used on the command line and in messages.

@@ -25,29 +25,9 @@ use crate::release::Release;
 use crate::sample::{BBox, Split};
 use crate::schema::Schema;
 
-/// The table formats of [`Target::Table`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TableFormat {
-    /// Comma-separated, one header line.
-    Csv,
-    /// One JSON object per line.
-    Jsonl,
-}
+pub use crate::vocab::TableFormat;
 
-/// What to export into.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Target {
-    /// `labels.csv` or `labels.jsonl`: one row per head image.
-    Table(TableFormat),
-    /// `train/`, `test/` with the images and a `metadata.jsonl` each, and `README.md`.
-    ImageFolder,
-    /// `<split>/<stem>.jpg` + `<stem>.mat` (`Pose_Para`, `pt2d`) and `<split>.txt`.
-    W300lp,
-    /// `<split>.npz` with `image` (N × size × size × 3 uint8) and `pose` (N × 3).
-    FsaNet,
-}
+pub use crate::vocab::Target;
 
 impl Target {
     /// The name `--to` takes.

@@ -4,12 +4,14 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::Result;
 use crate::metadata::Field;
-use crate::npz::{read_npz, read_npz_headers, NpyArray};
+use crate::npz::{read_npz, NpyArray};
+pub use crate::release::survey::{
+    read_all_npz, survey_npz, survey_of, NpzRead, NpzSurvey, SurveySet, SURVEY_VALUES_UP_TO,
+};
 use crate::release::Release;
 use crate::render::{Report, TableData};
 use crate::sample::Split;
@@ -106,15 +108,6 @@ fn key_signature(arrays: &[NpyArray]) -> Vec<KeyInfo> {
     keys
 }
 
-/// Files with the same names, dtypes, shapes and readability share a key set.
-fn sig_string(arrays: &[NpyArray]) -> String {
-    arrays
-        .iter()
-        .map(|a| format!("{}:{}:{:?}:{}", a.name, a.dtype, a.shape, a.is_readable()))
-        .collect::<Vec<_>>()
-        .join(";")
-}
-
 /// Inspects one `.npz` file on disk.
 pub fn inspect_npz_file(
     path: &Path,
@@ -150,130 +143,6 @@ pub fn inspect_npz_file(
         schema_error,
         csv: Vec::new(),
     })
-}
-
-/// One distinct key set seen by [`survey_npz`].
-#[derive(Debug, Clone)]
-pub struct SurveySet {
-    /// The arrays of the first file with this key set (headers; values only of
-    /// arrays of at most [`SURVEY_VALUES_UP_TO`] elements), sorted by name.
-    pub arrays: Vec<NpyArray>,
-    /// How many files have it.
-    pub files: usize,
-    /// The first file (in split and name order) that has it.
-    pub example: String,
-}
-
-/// Arrays of at most this many elements keep their values in a survey: the
-/// 4-number boxes, whose layout is decided from all of them.
-pub const SURVEY_VALUES_UP_TO: usize = 4;
-
-/// What one parallel pass over the headers of every annotation file gives:
-/// the distinct key sets with their counts, the files that could not be read,
-/// and every 4-number array's values (for the bbox layout).
-#[derive(Debug, Clone, Default)]
-pub struct NpzSurvey {
-    /// Annotation files listed (both splits).
-    pub files: usize,
-    /// The distinct key sets, most common first.
-    pub sets: Vec<SurveySet>,
-    /// Files that could not be read: split, position in the split's list, why.
-    pub unreadable: Vec<(Split, usize, String)>,
-    /// Every readable 4-number array, by key: split, npz position, the values.
-    pub boxes: BTreeMap<String, Vec<(Split, usize, [f64; 4])>>,
-}
-
-/// Reads the headers of every annotation file of both splits, in parallel
-/// (npz directory and `.npy` headers only; values just for 4-number arrays).
-/// This is the one pass that both [`Release::detect_schema`] and
-/// [`inspect_release`] use.
-pub fn survey_npz(release: &Release) -> NpzSurvey {
-    survey_of(release, &read_all_npz(release, SURVEY_VALUES_UP_TO))
-}
-
-/// One annotation file as [`read_all_npz`] read it: its split, its position in
-/// the split's list, and its arrays (or why it could not be read).
-pub type NpzRead = ((Split, usize), Result<Vec<NpyArray>>);
-
-/// Reads every annotation file of both splits once, in parallel: the headers of
-/// every array and the values of those of at most `values_up_to` elements
-/// ([`read_npz_headers`]). Train first, then test, each in list order. A
-/// caller that needs both a survey ([`survey_of`]) and the small arrays' values
-/// (the labels) reads each file once this way.
-pub fn read_all_npz(release: &Release, values_up_to: usize) -> Vec<NpzRead> {
-    let jobs: Vec<(Split, usize)> = Split::ALL
-        .iter()
-        .flat_map(|&s| (0..release.files(s).npz.len()).map(move |i| (s, i)))
-        .collect();
-    let limit = release.options().limits.max_entry_bytes;
-    jobs.par_iter()
-        .map(|&(split, i)| {
-            let rel = release.npz_path(split, &release.files(split).npz[i]);
-            let read = release.read(&rel).and_then(|bytes| {
-                read_npz_headers(&release.display(&rel), &bytes, limit, values_up_to)
-            });
-            ((split, i), read)
-        })
-        .collect()
-}
-
-/// The survey of files read by [`read_all_npz`]: the key sets (headers only, no
-/// values kept), the unreadable files, and every 4-number array's values.
-pub fn survey_of(release: &Release, read: &[NpzRead]) -> NpzSurvey {
-    let mut survey = NpzSurvey {
-        files: read.len(),
-        ..Default::default()
-    };
-    let mut sets: BTreeMap<String, SurveySet> = BTreeMap::new();
-    for ((split, i), r) in read {
-        let (split, i) = (*split, *i);
-        let arrays = match r {
-            Ok(a) => a,
-            Err(e) => {
-                survey.unreadable.push((split, i, e.to_string()));
-                continue;
-            }
-        };
-        let mut arrays: Vec<NpyArray> = arrays
-            .iter()
-            .map(|a| {
-                if let Some(v) = a.values.as_ref().filter(|v| v.len() == 4) {
-                    survey.boxes.entry(a.name.clone()).or_default().push((
-                        split,
-                        i,
-                        [v[0], v[1], v[2], v[3]],
-                    ));
-                }
-                NpyArray {
-                    values: None,
-                    ..a.clone()
-                }
-            })
-            .collect();
-        arrays.sort_by(|a, b| a.name.cmp(&b.name));
-        let sig = sig_string(&arrays);
-        match sets.get_mut(&sig) {
-            Some(set) => set.files += 1,
-            None => {
-                sets.insert(
-                    sig,
-                    SurveySet {
-                        arrays,
-                        files: 1,
-                        example: release
-                            .display(&release.npz_path(split, &release.files(split).npz[i])),
-                    },
-                );
-            }
-        }
-    }
-    survey.sets = sets.into_values().collect();
-    survey.sets.sort_by(|a, b| {
-        b.files
-            .cmp(&a.files)
-            .then_with(|| a.example.cmp(&b.example))
-    });
-    survey
 }
 
 /// Inspects every annotation file and both CSVs of a release.

@@ -21,17 +21,7 @@ pub const CANONICAL_MODEL: [[f64; 3]; 6] = [
     [150.0, -150.0, -125.0],
 ];
 
-/// Which stored points the six 2D points come from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum PointSet {
-    /// The 68 iBUG landmarks ([`LANDMARK_POINTS_68`]).
-    #[default]
-    Landmarks,
-    /// The 478/468-point MediaPipe mesh ([`MESH_POINTS`]).
-    Mesh,
-}
+pub use crate::vocab::PointSet;
 
 impl PointSet {
     /// The six indices of this point set.

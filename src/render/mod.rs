@@ -5,19 +5,7 @@
 use comfy_table::{presets, ColumnConstraint, ContentArrangement, Table, TableStyle, Width};
 use serde::Serialize;
 
-/// Output format shared by every subcommand.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Format {
-    /// Human-readable tables (comfy-table).
-    #[default]
-    Table,
-    /// Exactly one JSON document: the report struct itself.
-    Json,
-    /// One table as CSV (the first data table, or the one named).
-    Csv,
-    /// The report's tables as Markdown (pastes into a paper or a README).
-    Markdown,
-}
+pub use crate::vocab::Format;
 
 impl std::str::FromStr for Format {
     type Err = String;
@@ -34,28 +22,7 @@ impl std::str::FromStr for Format {
     }
 }
 
-/// Most characters of one untrusted value (a name or CSV field from the release)
-/// shown in a table or message.
-pub const MAX_SHOWN_CHARS: usize = 200;
-
-/// Untrusted text made safe to print: control characters (ESC sequences that
-/// would retitle or clear a terminal, newlines, NUL…) shown escaped (`\u{1b}`),
-/// and cut to [`MAX_SHOWN_CHARS`] characters with `…`.
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len().min(4 * MAX_SHOWN_CHARS));
-    for (i, c) in s.chars().enumerate() {
-        if i == MAX_SHOWN_CHARS {
-            out.push('…');
-            break;
-        }
-        if c.is_control() {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
-    }
-    out
-}
+pub use crate::untrusted::{escape, MAX_SHOWN_CHARS};
 
 /// A table of strings: the common shape every report renders to.
 #[derive(Debug, Clone, PartialEq, Default)]

@@ -1,0 +1,255 @@
+//! The words every layer shares: the small enums that name a setting's value (what a
+//! [`crate::hint::Hint`] points at, what a flag parses into), the splits, and why a PnP
+//! solve could not run (carried by [`crate::Error`] and [`crate::sample::SampleError`]).
+//!
+//! This is the bottom of the library (see docs/architecture.md, "Layers"): it uses no
+//! other module, so the error and hint types can name these values without depending on
+//! the modules that act on them. Each type is re-exported where it is used (for example
+//! [`crate::schema::AngleUnit`], [`crate::render::Format`]); their behaviour (methods,
+//! parsing) stays with those modules.
+
+use serde::{Deserialize, Serialize};
+
+// The data model.
+
+/// One of the two published subsets.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Split {
+    /// `train/`, `train.csv`.
+    Train,
+    /// `test/`, `test.csv`.
+    Test,
+}
+
+// What the annotation files hold (crate::schema).
+
+/// What the detector makes of one key on its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KeyRole {
+    /// (68, 2) or (68, 3), or (2|3, 68), or (136,) or (204,).
+    Landmarks,
+    /// (478|468, 2|3), transposed or flat likewise.
+    Mesh,
+    /// Four numbers.
+    #[serde(rename = "bbox")]
+    BBox,
+    /// A scalar named like pitch.
+    Pitch,
+    /// A scalar named like yaw.
+    Yaw,
+    /// A scalar named like roll.
+    Roll,
+    /// Three numbers.
+    AngleVector,
+    /// Nothing the tool uses.
+    Unknown,
+    /// Its values cannot be read.
+    Unreadable,
+}
+
+/// How the four bbox numbers are laid out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum BBoxFormat {
+    /// `[x1, y1, x2, y2]` (the default).
+    #[default]
+    Xyxy,
+    /// `[x, y, width, height]`.
+    Xywh,
+}
+
+/// The unit of the stored angles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum AngleUnit {
+    /// Degrees (the default).
+    #[default]
+    #[strum(serialize = "deg", serialize = "degrees")]
+    #[cfg_attr(feature = "cli", value(alias = "degrees"))]
+    Deg,
+    /// Radians: multiplied by 180/π when read.
+    #[strum(serialize = "rad", serialize = "radians")]
+    #[cfg_attr(feature = "cli", value(alias = "radians"))]
+    Rad,
+}
+
+/// How the landmark (and mesh) x, y are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum LandmarkUnits {
+    /// Pixels of the head image (the default).
+    #[default]
+    #[strum(serialize = "pixels", serialize = "px")]
+    #[cfg_attr(feature = "cli", value(alias = "px"))]
+    Pixels,
+    /// Fractions of the image width (x) and height (y), as MediaPipe writes them:
+    /// multiplied by the image size when read.
+    #[strum(serialize = "normalized", serialize = "normalised")]
+    #[cfg_attr(feature = "cli", value(alias = "normalised"))]
+    Normalized,
+}
+
+// The metadata CSVs (crate::metadata).
+
+/// A column the tool knows how to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Field {
+    /// The source image's file name (or a title / URL it can be derived from).
+    File,
+    /// The Wikimedia Commons uploader (account), never the artist.
+    Uploader,
+    /// The licence.
+    License,
+    /// The attribution (artist, author).
+    Artist,
+    /// When the file was uploaded.
+    UploadDate,
+    /// When the photo was taken.
+    CaptureDate,
+}
+
+// The PnP pipeline (crate::pnp).
+
+/// Which stored points the six 2D points come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum PointSet {
+    /// The 68 iBUG landmarks ([`crate::pnp::LANDMARK_POINTS_68`]).
+    #[default]
+    Landmarks,
+    /// The 478/468-point MediaPipe mesh ([`crate::pnp::MESH_POINTS`]).
+    Mesh,
+}
+
+/// A per-sample failure of the Stage 1 pipeline. These are values, not panics: a release
+/// with a few bad samples still re-derives the rest.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PnpError {
+    /// A coordinate (image point, model point or camera parameter) is NaN or infinite.
+    #[error("non-finite input: {0}")]
+    NonFinite(String),
+    /// Model and image point counts differ.
+    #[error("{model} model points but {image} image points")]
+    LengthMismatch {
+        /// Model points given.
+        model: usize,
+        /// Image points given.
+        image: usize,
+    },
+    /// Fewer points than the DLT start needs (6).
+    #[error("{0} points given, the DLT start needs at least 6")]
+    TooFewPoints(usize),
+    /// The 3D model is planar; OpenCV would take its homography path, which is not ported.
+    #[error("the 3D model is planar (homography start not supported)")]
+    PlanarModel,
+    /// The image points do not determine a pose (coincident or collinear points, zero DLT scale).
+    #[error("degenerate points: {0}")]
+    Degenerate(String),
+    /// A landmark index the point set needs is not stored.
+    #[error("missing landmarks: need index {needed}, only {available} stored")]
+    MissingLandmarks {
+        /// The index that was wanted.
+        needed: usize,
+        /// How many landmarks the sample has.
+        available: usize,
+    },
+    /// The image size cannot define the paper's camera (zero width or height).
+    #[error("bad image size {width}x{height}")]
+    BadImageSize {
+        /// Width in pixels.
+        width: u32,
+        /// Height in pixels.
+        height: u32,
+    },
+}
+
+// Predictions (crate::eval).
+
+/// The form of the predicted rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum InputForm {
+    /// Decided from the columns present.
+    #[default]
+    Auto,
+    /// Yaw, pitch and roll columns.
+    Euler,
+    /// `r11` … `r33`.
+    Matrix,
+    /// `qw qx qy qz`.
+    #[strum(serialize = "quaternion", serialize = "quat")]
+    #[cfg_attr(feature = "cli", value(alias = "quat"))]
+    Quaternion,
+    /// `rx ry rz` (radians).
+    #[strum(serialize = "rotvec", serialize = "rotation-vector")]
+    #[cfg_attr(feature = "cli", value(alias = "rotation-vector"))]
+    Rotvec,
+}
+
+// Exports (crate::export).
+
+/// The table formats of [`Target::Table`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TableFormat {
+    /// Comma-separated, one header line.
+    Csv,
+    /// One JSON object per line.
+    Jsonl,
+}
+
+/// What to export into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Target {
+    /// `labels.csv` or `labels.jsonl`: one row per head image.
+    Table(TableFormat),
+    /// `train/`, `test/` with the images and a `metadata.jsonl` each, and `README.md`.
+    ImageFolder,
+    /// `<split>/<stem>.jpg` + `<stem>.mat` (`Pose_Para`, `pt2d`) and `<split>.txt`.
+    W300lp,
+    /// `<split>.npz` with `image` (N × size × size × 3 uint8) and `pose` (N × 3).
+    FsaNet,
+}
+
+// Reports (crate::render).
+
+/// Output format shared by every subcommand.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Format {
+    /// Human-readable tables (comfy-table).
+    #[default]
+    Table,
+    /// Exactly one JSON document: the report struct itself.
+    Json,
+    /// One table as CSV (the first data table, or the one named).
+    Csv,
+    /// The report's tables as Markdown (pastes into a paper or a README).
+    Markdown,
+}
