@@ -30,6 +30,7 @@
 //! assert!((d.raw.pitch - (180.0 - p)).abs() < 1e-6);
 //! ```
 
+mod convention;
 mod derive;
 mod dlt;
 mod error;
@@ -41,6 +42,7 @@ mod robust;
 mod rodrigues;
 mod rq;
 
+pub use convention::Convention;
 pub use derive::{
     apply_fix, derive_from_annotation, derive_pose, Derivation, DeriveOptions, DeriveStatus, Fix,
     Solver,

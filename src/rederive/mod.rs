@@ -8,14 +8,13 @@
 //! compared samples (solved and carrying a stored pose) whose three axes are all within the
 //! tolerance; failed samples and samples without a stored pose are counted but not compared.
 
-mod convention;
 mod options;
 mod report;
 mod run;
 mod summary;
 mod table;
 
-pub use convention::Convention;
+pub use crate::pnp::Convention;
 pub use options::{parse_model, RederiveOptions};
 pub use run::{rederive_one, rederive_release, rederive_rows, rederive_samples, schema_needs};
 pub use table::{csv_document, csv_header, csv_record, out_table, CSV_HEADER, CSV_ROBUST_HEADER};
@@ -24,7 +23,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use crate::pnp::{apply_fix, Derivation, DeriveStatus, Fix};
+use crate::pnp::{Derivation, DeriveStatus};
 use crate::pose::{angular_distance, Axis, EulerAngles};
 use crate::render::{fmt_f, fmt_pct, Report, TableData};
 use crate::sample::{SampleError, Split};
@@ -54,6 +53,7 @@ pub use summary::{
 mod tests {
     use super::summary::*;
     use super::*;
+    use crate::pnp::{apply_fix, Fix};
 
     #[test]
     fn medians_and_p95_agree_with_stats_to_the_bit() {

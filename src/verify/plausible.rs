@@ -11,9 +11,9 @@ use serde::Serialize;
 
 use super::report::Status;
 use crate::hint::{advice, Hint};
+use crate::pnp::Convention;
 use crate::pnp::{derive_from_annotation, DeriveOptions, Fix, PointSet};
 use crate::pose::{angular_distance, Axis, EulerAngles};
-use crate::rederive::Convention;
 use crate::release::Release;
 use crate::sample::{Annotation, Split};
 use crate::schema::{AngleSource, AngleUnit, BBoxFormat, LandmarkUnits, Schema};

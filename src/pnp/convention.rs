@@ -1,7 +1,10 @@
 //! The conventions `--convention auto` tries: how raw RQDecomp3x3 angles may have
-//! become the stored labels (fix, signs, swap).
+//! become the stored labels (fix, signs, swap). Here, beside [`Fix`], because both
+//! `rederive` and `verify`'s plausibility checks use it (re-exported as
+//! [`crate::rederive::Convention`]).
 
-use super::*;
+use super::{apply_fix, Fix};
+use crate::pose::EulerAngles;
 
 /// How a release may have turned the pipeline's raw angles into stored labels:
 /// `fix` on the raw RQDecomp3x3 angles, then a sign per axis, then optionally pitch and
