@@ -33,9 +33,10 @@ LAYERS = [
         "reading",
         [
             "limits", "image_io", "listing", "source", "npz", "schema", "annotation",
-            "metadata", "layout", "link", "release", "output",
+            "metadata", "layout", "link", "release",
         ],
     ),
+    ("writing", ["output"]),
     ("render", ["render"]),
     (
         "commands",
