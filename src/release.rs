@@ -79,6 +79,8 @@ pub struct Release {
     extra: Vec<String>,
     /// Required layout pieces that are missing (root-relative).
     missing: Vec<String>,
+    /// The survey of the annotation files, made on first use ([`Release::survey`]).
+    survey: std::sync::OnceLock<survey::NpzSurvey>,
 }
 
 impl std::fmt::Debug for Release {
@@ -367,6 +369,7 @@ impl Release {
             splits,
             extra,
             missing,
+            survey: std::sync::OnceLock::new(),
         })
     }
 
@@ -517,8 +520,21 @@ impl Release {
         )
     }
 
+    /// The survey of every annotation file of both splits (headers, and the values of
+    /// 4-number arrays: [`survey::survey_npz`]), read once per release: the first
+    /// call reads, later calls (schema detection again, `inspect`) get the same one.
+    /// The release is read-only, so what the files hold cannot change in between.
+    pub fn survey(&self) -> &survey::NpzSurvey {
+        self.survey.get_or_init(|| {
+            survey::survey_of(
+                self,
+                &survey::read_all_npz(self, survey::SURVEY_VALUES_UP_TO),
+            )
+        })
+    }
+
     /// Detects the schema from the key sets of every annotation file of both
-    /// splits ([`survey::survey_npz`], headers only), preferring the keys
+    /// splits ([`Release::survey`], headers only), preferring the keys
     /// the release's `demo.py` reads when several arrays fit a field, and
     /// applying the overrides; see [`Release::detect_schema_from`].
     pub fn detect_schema(&self) -> Result<Schema> {
@@ -529,7 +545,7 @@ impl Release {
     /// keeping what the caller reads (`needs`: the box, the mesh); a mesh that is
     /// required and stored by no file is an error.
     pub fn detect_schema_for(&self, needs: crate::schema::SchemaNeeds) -> Result<Schema> {
-        let schema = self.detect_schema_from(&survey::survey_npz(self))?;
+        let schema = self.detect_schema_from(self.survey())?;
         needs.apply(schema, self.location())
     }
 

@@ -147,7 +147,7 @@ pub fn inspect_npz_file(
 
 /// Inspects every annotation file and both CSVs of a release.
 pub fn inspect_release(release: &Release) -> Result<InspectReport> {
-    let survey = survey_npz(release);
+    let survey = release.survey();
     let mut unreadable = Vec::new();
     let mut unreadable_count = 0;
     let mut note = |message: String| {
@@ -177,7 +177,7 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
         })
         .collect();
     let demo_reads = release.demo_keys();
-    let (schema, schema_error) = match release.detect_schema_from(&survey) {
+    let (schema, schema_error) = match release.detect_schema_from(survey) {
         Ok(s) => (Some(s), None),
         Err(e) => (None, Some(e.to_string())),
     };

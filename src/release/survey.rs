@@ -1,7 +1,8 @@
 //! The survey of a release's annotation files: one parallel pass over the headers of
 //! every `.npz` of both splits, giving the distinct key sets, the unreadable files and the
-//! 4-number arrays' values. Schema detection ([`Release::detect_schema`]) and `inspect`
-//! ([`crate::inspect::inspect_release`], which re-exports these) both read it.
+//! 4-number arrays' values. Made once per release ([`Release::survey`]); schema
+//! detection ([`Release::detect_schema`]) and `inspect` ([`crate::inspect::inspect_release`],
+//! which re-exports these) both read that one.
 
 use std::collections::BTreeMap;
 
@@ -43,12 +44,12 @@ pub struct NpzSurvey {
     pub boxes: BTreeMap<String, Vec<(Split, usize, [f64; 4])>>,
 }
 
-/// Reads the headers of every annotation file of both splits, in parallel
-/// (npz directory and `.npy` headers only; values just for 4-number arrays).
-/// This is the one pass that both [`Release::detect_schema`] and
-/// [`crate::inspect::inspect_release`] use.
+/// The headers of every annotation file of both splits, read in parallel (npz
+/// directory and `.npy` headers only; values just for 4-number arrays): a copy of
+/// the release's one survey ([`Release::survey`], read on first use), which both
+/// [`Release::detect_schema`] and [`crate::inspect::inspect_release`] use.
 pub fn survey_npz(release: &Release) -> NpzSurvey {
-    survey_of(release, &read_all_npz(release, SURVEY_VALUES_UP_TO))
+    release.survey().clone()
 }
 
 /// One annotation file as [`read_all_npz`] read it: its split, its position in
