@@ -11,27 +11,40 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use crate::error::{Error, Result};
 use crate::hint::Hint;
 
-/// The absolute, link-free form of `path`, which need not exist: the nearest
-/// existing ancestor is canonicalised and the rest appended. `None` when even
-/// that cannot be resolved, or the rest climbs (`..`) out of a missing folder.
-fn resolve(path: &Path) -> Option<PathBuf> {
-    if let Ok(p) = std::fs::canonicalize(path) {
-        return Some(p);
-    }
-    let abs = if path.is_absolute() {
-        path.to_path_buf()
+/// A file's identity: its device and inode (Unix), so that two paths to one
+/// folder (a symbolic link, a bind mount, `..`) compare equal.
+#[cfg(unix)]
+fn identity(m: &std::fs::Metadata) -> (u64, u64) {
+    use std::os::unix::fs::MetadataExt;
+    (m.dev(), m.ino())
+}
+
+/// Without inodes, the canonical path stands in for the identity.
+#[cfg(not(unix))]
+fn identity(_: &std::fs::Metadata) -> (u64, u64) {
+    (0, 0)
+}
+
+/// `path` made absolute (lexically), without touching the disk.
+fn absolute(path: &Path) -> Option<PathBuf> {
+    if path.is_absolute() {
+        Some(path.to_path_buf())
     } else {
-        std::env::current_dir().ok()?.join(path)
-    };
-    let mut rest: Vec<&std::ffi::OsStr> = Vec::new();
+        Some(std::env::current_dir().ok()?.join(path))
+    }
+}
+
+/// The nearest folder (or file) of `path` that exists, canonicalised, and the
+/// missing components after it. `None` when nothing of it resolves or the
+/// missing tail climbs (`..`) out of a missing folder.
+fn existing_part(path: &Path) -> Option<(PathBuf, Vec<std::ffi::OsString>)> {
+    let abs = absolute(path)?;
+    let mut rest = Vec::new();
     let mut base = abs.as_path();
     loop {
         if let Ok(b) = std::fs::canonicalize(base) {
-            let mut out = b;
-            for c in rest.iter().rev() {
-                out.push(c);
-            }
-            return Some(out);
+            rest.reverse();
+            return Some((b, rest));
         }
         let name = base.file_name()?;
         if Path::new(name)
@@ -40,37 +53,95 @@ fn resolve(path: &Path) -> Option<PathBuf> {
         {
             return None;
         }
-        rest.push(name);
+        rest.push(name.to_os_string());
         base = base.parent()?;
     }
 }
 
+/// How an output path stands to the release being read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Relation {
+    /// The output is the release (its root folder or its archive) or lies
+    /// inside it.
+    Inside,
+    /// The output is a folder holding the release.
+    Holds,
+    /// Neither.
+    Apart,
+}
+
+/// How `out` (which need not exist) stands to `release` (a root folder or a
+/// zip archive), by devices and inodes, not by paths: every existing folder
+/// from `out` up to `/` is compared with the release, and every folder from
+/// the release up with `out`, so that a symbolic link, `..` or a bind mount
+/// of the release (same device and inode under another path) is seen through.
+pub fn relation(release: &Path, out: &Path) -> Relation {
+    let Ok(root) = std::fs::metadata(release) else {
+        return Relation::Apart;
+    };
+    let root_id = identity(&root);
+    #[cfg(not(unix))]
+    let root_path = std::fs::canonicalize(release).ok();
+    let same = |p: &Path, m: &std::fs::Metadata| {
+        #[cfg(unix)]
+        {
+            let _ = p;
+            identity(m) == root_id
+        }
+        #[cfg(not(unix))]
+        {
+            let _ = (m, root_id);
+            root_path.as_deref() == std::fs::canonicalize(p).ok().as_deref()
+        }
+    };
+    if let Some((base, _)) = existing_part(out) {
+        let mut cur = Some(base.as_path());
+        while let Some(p) = cur {
+            if std::fs::metadata(p).is_ok_and(|m| same(p, &m)) {
+                return Relation::Inside;
+            }
+            cur = p.parent();
+        }
+    }
+    if let (Ok(o), Ok(r)) = (std::fs::metadata(out), std::fs::canonicalize(release)) {
+        if o.is_dir() {
+            let out_id = identity(&o);
+            #[cfg(not(unix))]
+            let out_path = std::fs::canonicalize(out).ok();
+            let mut cur = r.parent();
+            while let Some(p) = cur {
+                #[cfg(unix)]
+                let hit = std::fs::metadata(p).is_ok_and(|m| identity(&m) == out_id);
+                #[cfg(not(unix))]
+                let hit = {
+                    let _ = out_id;
+                    out_path.as_deref() == Some(p)
+                };
+                if hit {
+                    return Relation::Holds;
+                }
+                cur = p.parent();
+            }
+        }
+    }
+    Relation::Apart
+}
+
 /// Refuses an output that would land inside the release being read: `release`
 /// is its root folder or its zip archive, `out` the file or folder to write
-/// (which need not exist yet; links are resolved, so a link pointing into the
-/// release is refused too). A folder release refuses every path at or under
-/// its root; a zip refuses the archive itself. This holds with or without
-/// `--force`: the release is never written to.
+/// (which need not exist yet). Devices and inodes are compared ([`relation`]),
+/// so a link or a bind mount of the release is refused too. A folder release
+/// refuses every path at or under its root; a zip refuses the archive itself.
+/// This holds with or without `--force`: the release is never written to.
 pub fn refuse_inside(release: &Path, out: &Path) -> Result<()> {
-    let Some(root) = resolve(release) else {
-        return Ok(());
-    };
-    // An output whose place cannot be resolved fails when it is written.
-    let Some(target) = resolve(out) else {
-        return Ok(());
-    };
-    let inside = if root.is_dir() {
-        target.starts_with(&root)
-    } else {
-        target == root
-    };
-    if !inside {
+    if relation(release, out) != Relation::Inside {
         return Ok(());
     }
-    let what = if root.is_dir() {
-        format!("is inside the release being read ({})", root.display())
+    let shown = std::fs::canonicalize(release).unwrap_or_else(|_| release.to_path_buf());
+    let what = if shown.is_dir() {
+        format!("is inside the release being read ({})", shown.display())
     } else {
-        format!("is the release archive being read ({})", root.display())
+        format!("is the release archive being read ({})", shown.display())
     };
     Err(Error::Output {
         path: out.display().to_string(),
@@ -87,19 +158,12 @@ pub fn refuse_inside(release: &Path, out: &Path) -> Result<()> {
 #[cfg(unix)]
 fn open_through(path: &Path) -> std::io::Result<std::fs::File> {
     use std::os::unix::fs::OpenOptionsExt;
-    use std::os::unix::io::AsRawFd;
     let f = std::fs::OpenOptions::new()
         .write(true)
         .custom_flags(libc::O_NONBLOCK)
         .open(path)?;
-    // SAFETY: fcntl on a descriptor this function owns, with plain integer flags.
-    unsafe {
-        let fd = f.as_raw_fd();
-        let flags = libc::fcntl(fd, libc::F_GETFL);
-        if flags >= 0 {
-            libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK);
-        }
-    }
+    let flags = rustix::fs::fcntl_getfl(&f)?;
+    rustix::fs::fcntl_setfl(&f, flags - rustix::fs::OFlags::NONBLOCK)?;
     Ok(f)
 }
 

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use bengal_hp::export::{self, ExportOptions, Negate, TableFormat, Target};
+use bengal_hp::export::fsanet::Channels;
+use bengal_hp::export::{self, ExportOptions, LinkMode, Negate, TableFormat, Target};
 use bengal_hp::Split;
 use clap::{Args, ValueEnum};
 
@@ -19,15 +20,21 @@ use super::{progress_bar, ReleaseArgs};
 ///   imagefolder  DIR/{train,test}/ with the images and a metadata.jsonl, and a dataset
 ///                card DIR/README.md: load_dataset("imagefolder", data_dir=DIR)
 ///   300w-lp      DIR/{train,test}/NAME.jpg + NAME.mat (Pose_Para 1×7: pitch, yaw, roll
-///                in radians, zeros; pt2d 2×68) and DIR/train.txt, DIR/test.txt
-///                (Hopenet, 6DRepNet, WHENet, TokenHPE)
-///   fsanet-npz   DIR/train.npz, DIR/test.npz: image (N×size×size×3 uint8, the face box
-///                grown by --margin per side) and pose (N×3 yaw, pitch, roll, degrees)
+///                in radians, zeros; pt2d 2×68) and DIR/train.txt, DIR/test.txt listing
+///                NAME (Hopenet, 6DRepNet, WHENet, TokenHPE: --data_dir DIR/train
+///                --filename_list DIR/train.txt; each split folder holds that split only).
+///                Heads with any |angle| > 99° are left out (--max-abs-angle) and listed
+///                in DIR/left_out.csv
+///   fsanet-npz   DIR/train.npz, DIR/test.npz: image (N×size×size×3 uint8, BGR as
+///                FSA-Net's own files, --channels; the face box grown by --margin per
+///                side), pose (N×3 yaw, pitch, roll, degrees), channels ("BGR"/"RGB")
 ///
-/// Images are hard-linked from a release folder on the same file system, copied
-/// otherwise, extracted from a zip in one pass. The output is written into a
-/// temporary folder beside DIR and renamed at the end. DIR inside the release is
-/// refused (also with --force); an existing non-empty DIR needs --force.
+/// Images are copies (copy-on-write clones where the file system offers them),
+/// never links unless --link asks: editing an exported image never touches the
+/// release. The output is written into a temporary folder beside DIR and moved
+/// into place at the end, never over a DIR that changed meanwhile. DIR inside
+/// the release is refused (also with --force); an existing non-empty DIR needs
+/// --force. Ctrl-C stops it and leaves nothing behind.
 ///
 /// Exit code 0 when everything was written, 2 when the release cannot be read or
 /// DIR cannot be written (nothing is left behind).
@@ -35,7 +42,7 @@ use super::{progress_bar, ReleaseArgs};
 /// Examples:
 ///   bengal-hp export Bengal-HP_RU.zip --to table --format jsonl --out labels
 ///   bengal-hp export ~/data/Bengal-HP_RU --to imagefolder --out hf
-///   bengal-hp export ~/data/Bengal-HP_RU --to 300w-lp --split train --out w300lp
+///   bengal-hp export ~/data/Bengal-HP_RU --to 300w-lp --out w300lp
 ///   bengal-hp export Bengal-HP_RU.zip --to fsanet-npz --size 64 --out fsanet
 #[derive(Debug, Args)]
 #[command(verbatim_doc_comment)]
@@ -65,6 +72,23 @@ pub struct ExportArgs {
     /// the box's width or height (--to fsanet-npz only; default 0.6, FSA-Net's `--ad`).
     #[arg(long, value_name = "FRACTION")]
     pub margin: Option<f64>,
+    /// Link the images instead of copying them (--to imagefolder and 300w-lp,
+    /// from a release folder). hard: no space used, but an in-place edit of an
+    /// exported image (PIL's save, cv2.imwrite on its path) rewrites the
+    /// release's image and puts its labels out of step. symlink: the same, and
+    /// the export breaks when the release moves.
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub link: Option<LinkArg>,
+    /// Leave out heads with any |yaw|, |pitch| or |roll| above DEG degrees,
+    /// listed in DIR/left_out.csv; "none" keeps every head. Default: 99 for
+    /// --to 300w-lp (Hopenet bins over [-99, 99]; 6DRepNet and FSA-Net train
+    /// on |angle| <= 99), none for the other formats.
+    #[arg(long, value_name = "none|DEG")]
+    pub max_abs_angle: Option<String>,
+    /// The crops' channel order (--to fsanet-npz only; default bgr, what
+    /// FSA-Net's own files, released models and demos use).
+    #[arg(long, value_enum)]
+    pub channels: Option<ChannelsArg>,
     /// Replace an existing non-empty output folder.
     #[arg(long)]
     pub force: bool,
@@ -88,6 +112,34 @@ pub enum ToArg {
     /// FSA-Net's preprocessed .npz.
     #[value(name = "fsanet-npz")]
     FsanetNpz,
+}
+
+/// `--link`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum LinkArg {
+    /// Hard links: an in-place edit of an exported image rewrites the release's.
+    Hard,
+    /// Symbolic links (absolute): the same, and they break when the release moves.
+    Symlink,
+}
+
+/// `--channels`.
+#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
+pub enum ChannelsArg {
+    /// Blue, green, red (FSA-Net's own files).
+    Bgr,
+    /// Red, green, blue.
+    Rgb,
+}
+
+fn parse_bound(s: &str) -> Result<Option<f64>> {
+    if s.trim().eq_ignore_ascii_case("none") {
+        return Ok(None);
+    }
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(Some(v)),
+        _ => anyhow::bail!("--max-abs-angle: {s:?} is neither \"none\" nor a number of degrees (0 or more)"),
+    }
 }
 
 /// `--split`.
@@ -140,6 +192,12 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
     if (a.size.is_some() || a.margin.is_some()) && a.to != ToArg::FsanetNpz {
         anyhow::bail!("--size and --margin apply to --to fsanet-npz only");
     }
+    if a.channels.is_some() && a.to != ToArg::FsanetNpz {
+        anyhow::bail!("--channels applies to --to fsanet-npz only");
+    }
+    if a.link.is_some() && !matches!(a.to, ToArg::W300lp | ToArg::Imagefolder) {
+        anyhow::bail!("--link applies to --to imagefolder and 300w-lp only");
+    }
     if a.negate.is_some() && !matches!(a.to, ToArg::W300lp | ToArg::FsanetNpz) {
         anyhow::bail!("--negate applies to --to 300w-lp and fsanet-npz only");
     }
@@ -160,8 +218,29 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
             .unwrap_or_default(),
         size: a.size.unwrap_or(defaults.size),
         margin: a.margin.unwrap_or(defaults.margin),
+        link: match a.link {
+            None => LinkMode::Copy,
+            Some(LinkArg::Hard) => LinkMode::Hard,
+            Some(LinkArg::Symlink) => LinkMode::Symlink,
+        },
+        max_abs_angle: match a.max_abs_angle.as_deref() {
+            Some(s) => parse_bound(s)?,
+            None => export::default_max_abs_angle(target),
+        },
+        channels: match a.channels {
+            Some(ChannelsArg::Rgb) => Channels::Rgb,
+            _ => Channels::Bgr,
+        },
     };
+    if options.link != LinkMode::Copy && !a.quiet {
+        eprintln!(
+            "note: --link: the exported images are the release's files; an in-place edit of \
+             one rewrites the release"
+        );
+    }
     let release = a.release.open(&a.path)?;
+    // Ctrl-C stops the export; the staged output is then removed.
+    bengal_hp::output::stop_on_interrupt();
     let bar = progress_bar(a.quiet, "exporting");
     let result = export::export(&release, &a.out, &options, &bar);
     bar.finish();
@@ -175,13 +254,25 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
             s.out,
             s.target
         );
-        if s.hard_linked + s.copied > 0 {
+        if s.linked + s.copied + s.cloned > 0 {
             line.push_str(&format!(
-                "; images: {} hard-linked, {} copied",
-                s.hard_linked, s.copied
+                "; images: {} copied, {} cloned (copy-on-write), {} linked",
+                s.copied, s.cloned, s.linked
             ));
         }
         println!("{line}");
+        if let Some(b) = s.max_abs_angle {
+            match &s.left_out_list {
+                Some(list) => eprintln!(
+                    "note: left out {} head{} with an angle beyond ±{b}° (listed in {}); \
+                     --max-abs-angle none keeps them",
+                    s.left_out,
+                    if s.left_out == 1 { "" } else { "s" },
+                    std::path::Path::new(&s.out).join(list).display()
+                ),
+                None => eprintln!("note: no head has an angle beyond ±{b}°; none left out"),
+            }
+        }
         if s.unlinked > 0 {
             eprintln!(
                 "note: {} head images link to no single source row; their source, uploader, \
@@ -202,5 +293,14 @@ mod tests {
         let n = parse_negate("Pitch, roll").unwrap();
         assert!(n.pitch && !n.yaw && n.roll);
         assert!(parse_negate("tilt").is_err());
+    }
+
+    #[test]
+    fn angle_bounds_parse() {
+        assert_eq!(parse_bound("none").unwrap(), None);
+        assert_eq!(parse_bound("99").unwrap(), Some(99.0));
+        assert_eq!(parse_bound("90.5").unwrap(), Some(90.5));
+        assert!(parse_bound("-1").is_err());
+        assert!(parse_bound("nan").is_err());
     }
 }

@@ -428,8 +428,15 @@ pub fn write_plots_staged(
         }
         .into());
     }
+    // Ctrl-C stops the run once the figures are drawn; the staged
+    // folder is then removed (dropped) and `dir` never appears.
+    bengal_hp::output::stop_on_interrupt();
     let staged = bengal_hp::output::StagedDir::new(dir, "plot")?;
-    let written = write(staged.path())?;
+    let written = write(staged.path());
+    if bengal_hp::output::interrupted() {
+        return Err(bengal_hp::output::interrupted_error(dir).into());
+    }
+    let written = written?;
     let names: Vec<std::ffi::OsString> = written
         .iter()
         .filter_map(|p| p.file_name().map(|n| n.to_os_string()))

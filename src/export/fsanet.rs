@@ -1,13 +1,15 @@
 //! `--to fsanet-npz`: FSA-Net's preprocessed form, one `DIR/<split>.npz` per
 //! split with
 //!
-//! - `image`: N × size × size × 3 `uint8`, RGB: each head image cropped to its
+//! - `image`: N × size × size × 3 `uint8`, BGR by default (the order of
+//!   FSA-Net's own files, read with `cv2.imread`; [`Channels`]): each head image cropped to its
 //!   face box grown by `margin` (default 0.6) of the box's width on the left and
 //!   right and of its height on the top and bottom, clamped to the image, and
 //!   resized to size × size (bilinear, aspect not kept — as FSA-Net's
 //!   preprocessing resizes its crops);
 //! - `pose`: N × 3 `float64`, yaw, pitch, roll in degrees (after `--negate`);
-//! - `img_size`: the size, as FSA-Net's own `.npz` files carry it.
+//! - `img_size`: the size, as FSA-Net's own `.npz` files carry it;
+//! - `channels`: the channel order, `b"BGR"` or `b"RGB"` (NumPy `|S3`).
 //!
 //! Rows are in the order of the split's images by name, the order of
 //! `--to table`.
@@ -31,6 +33,52 @@ pub const DEFAULT_SIZE: u32 = 64;
 /// `run_created_db_type1.sh` runs with `--ad 0.6` for every set) and the `ad`
 /// of its demos. See docs/export.md for how the crop otherwise differs.
 pub const DEFAULT_MARGIN: f64 = 0.6;
+/// The channel order of the crops.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Channels {
+    /// Blue, green, red: what FSA-Net's own `.npz` files hold (its database
+    /// script reads with `cv2.imread`), so its released models and demos.
+    #[default]
+    Bgr,
+    /// Red, green, blue.
+    Rgb,
+}
+
+impl Channels {
+    /// The name recorded in the file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Channels::Bgr => "BGR",
+            Channels::Rgb => "RGB",
+        }
+    }
+}
+
+/// A NumPy fixed-width byte string of three bytes (`|S3`), for `channels`.
+#[derive(Debug, Clone, Copy)]
+struct Bytes3([u8; 3]);
+
+/// Three plain bytes, written exactly as the `|S3` type descriptor says.
+impl ndarray_npy::WritableElement for Bytes3 {
+    fn type_descriptor() -> py_literal::Value {
+        py_literal::Value::String("|S3".into())
+    }
+    fn write<W: std::io::Write>(&self, mut writer: W) -> std::result::Result<(), ndarray_npy::WriteDataError> {
+        writer.write_all(&self.0)?;
+        Ok(())
+    }
+    fn write_slice<W: std::io::Write>(
+        slice: &[Self],
+        mut writer: W,
+    ) -> std::result::Result<(), ndarray_npy::WriteDataError> {
+        for v in slice {
+            writer.write_all(&v.0)?;
+        }
+        Ok(())
+    }
+}
+
 /// The most bytes of crops held for one split.
 pub const MAX_CROP_BYTES: u64 = 8 << 30;
 
@@ -201,7 +249,15 @@ pub fn write(
         flat.par_chunks_mut(per.max(1))
             .zip(part.par_iter())
             .try_for_each(|(dst, r)| {
+                if crate::output::interrupted() {
+                    return Err(super::interrupted());
+                }
                 dst.copy_from_slice(&crop(release, r, size, options.margin)?);
+                if options.channels == Channels::Bgr {
+                    for px in dst.chunks_exact_mut(3) {
+                        px.swap(0, 2);
+                    }
+                }
                 progress.inc(1);
                 Ok::<(), Error>(())
             })?;
@@ -218,12 +274,25 @@ pub fn write(
             message: e,
         };
         let file = std::fs::File::create(&path).map_err(|e| Error::io(path.display(), e))?;
-        let mut npz = NpzWriter::new(std::io::BufWriter::new(file));
+        // Stored members with a fixed time and mode: reproducible bytes.
+        let zip_options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored)
+            .last_modified_time(zip::DateTime::default())
+            .unix_permissions(0o644);
+        let mut npz = NpzWriter::new_with_options(std::io::BufWriter::new(file), zip_options);
         npz.add_array("image", &images)
             .map_err(|e| err(e.to_string()))?;
         npz.add_array("pose", &pose)
             .map_err(|e| err(e.to_string()))?;
         npz.add_array("img_size", &ndarray::arr0(i64::from(size)))
+            .map_err(|e| err(e.to_string()))?;
+        let order: [u8; 3] = options
+            .channels
+            .name()
+            .as_bytes()
+            .try_into()
+            .map_err(|_| err("channel order".into()))?;
+        npz.add_array("channels", &ndarray::arr0(Bytes3(order)))
             .map_err(|e| err(e.to_string()))?;
         let w = npz.finish().map_err(|e| err(e.to_string()))?;
         w.into_inner()

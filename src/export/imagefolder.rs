@@ -37,8 +37,9 @@ pub fn plan(release: &Release, dir: &Path, splits: &[Split]) -> Result<ImagePlan
 }
 
 /// Writes each split's `metadata.jsonl` and the card into `dir` (the images
-/// are placed by [`plan`]'s plan).
-pub fn write(release: &Release, dir: &Path, records: &[Record]) -> Result<()> {
+/// are placed by [`plan`]'s plan); `bound` and `left_out` are the angle bound
+/// applied and how many heads it left out, for the card.
+pub fn write(dir: &Path, records: &[Record], bound: Option<f64>, left_out: usize) -> Result<()> {
     let splits: Vec<Split> = Split::ALL
         .into_iter()
         .filter(|s| records.iter().any(|r| r.split == *s))
@@ -61,11 +62,35 @@ pub fn write(release: &Release, dir: &Path, records: &[Record]) -> Result<()> {
             .collect::<Result<_>>()?;
         write_file(&dir.join(s.name()).join("metadata.jsonl"), &chunks.concat())?;
     }
-    write_file(&dir.join("README.md"), card(release, records).as_bytes())
+    write_file(&dir.join("README.md"), card(records, bound, left_out).as_bytes())
 }
 
-/// The dataset card.
-pub fn card(release: &Release, records: &[Record]) -> String {
+/// Release text made safe for the card: control and format characters
+/// (ESC, bidi overrides) escaped as `\u{..}`, Markdown's table and emphasis
+/// characters backslash-escaped, and bounded.
+pub fn card_text(s: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i == 300 {
+            out.push('…');
+            break;
+        }
+        let format = matches!(c, '\u{200b}'..='\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2060}'..='\u{206f}' | '\u{feff}');
+        if c.is_control() || format || crate::export::line_boundary_in(&c.to_string()).is_some() {
+            out.push_str(&format!("\\u{{{:x}}}", c as u32));
+        } else if "|\\`*_[]<>#".contains(c) {
+            out.push('\\');
+            out.push(c);
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// The dataset card: no path of the machine that exported it, release text
+/// escaped ([`card_text`]), the angle convention and the angle bound.
+pub fn card(records: &[Record], bound: Option<f64>, left_out: usize) -> String {
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     let mut licences: BTreeMap<&str, usize> = BTreeMap::new();
     for r in records {
@@ -84,12 +109,30 @@ pub fn card(release: &Release, records: &[Record]) -> String {
          68 landmarks (pixels), from Wikimedia Commons.\n\n",
     );
     s.push_str(&format!(
-        "Exported from `{}`{}. Load it with\n\n\
+        "Exported{}. Load it with\n\n\
          ```python\nfrom datasets import load_dataset\nds = load_dataset(\"imagefolder\", data_dir=\"THIS_FOLDER\")\n```\n\n",
-        release.location(),
         crate::hint::Hint::ExportTo(vec![super::Target::ImageFolder])
             .clause(" with `bengal-hp export ", "`")
     ));
+    s.push_str(
+        "## Angles\n\nDegrees, in the image frame (x right, y down), as seen in the image: \
+         positive **yaw** turns the nose towards the image's left, positive **pitch** raises \
+         it (chin up), positive **roll** tilts the top of the head towards the image's right \
+         (clockwise as seen). A horizontal flip of an image negates its yaw and roll.\n\n",
+    );
+    match bound {
+        None => s.push_str(
+            "Every head is kept, also those with an angle beyond ±99°: code that bins the \
+             angles over [−99°, 99°] (Hopenet's 66 bins; 6DRepNet's and FSA-Net's training \
+             lists keep |angle| ≤ 99° only) must leave those out itself.\n\n",
+        ),
+        Some(b) => s.push_str(&format!(
+            "Heads with any |angle| > {b}° are left out ({left_out} of {}; listed in \
+             `{}`).\n\n",
+            records.len() + left_out,
+            super::LEFT_OUT_FILE
+        )),
+    }
     s.push_str("## Counts\n\n| split | head images |\n| --- | ---: |\n");
     for (k, v) in &counts {
         s.push_str(&format!("| {k} | {v} |\n"));
@@ -101,7 +144,7 @@ pub fn card(release: &Release, records: &[Record]) -> String {
          that licence and credit the attribution.\n\n| licence | head images |\n| --- | ---: |\n",
     );
     for (k, v) in &licences {
-        s.push_str(&format!("| {} | {v} |\n", k.replace('|', "\\|")));
+        s.push_str(&format!("| {} | {v} |\n", card_text(k)));
     }
     s.push_str(
         "\n## Columns\n\n`file_name`, `split`, `release_path` (the image's path inside the release), `yaw`, \

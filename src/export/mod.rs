@@ -10,11 +10,16 @@
 
 pub mod fsanet;
 pub mod imagefolder;
+pub mod place;
+pub mod staging;
 pub mod table;
 pub mod w300lp;
 
+pub use place::{LinkMode, Placed};
+pub use staging::Staging;
+
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::Ordering;
 
 use rayon::prelude::*;
 use serde::Serialize;
@@ -99,6 +104,30 @@ pub struct ExportOptions {
     /// FSA-Net's crop margin: each side of the face box grows by this fraction
     /// of the box's width (left, right) or height (top, bottom).
     pub margin: f64,
+    /// How images reach the output (image formats from a release folder).
+    pub link: LinkMode,
+    /// Leave out heads with any |angle| above this many degrees (listed in
+    /// [`LEFT_OUT_FILE`]); `None` keeps every head. [`default_max_abs_angle`]
+    /// gives each format's default.
+    pub max_abs_angle: Option<f64>,
+    /// The channel order of fsanet-npz's crops.
+    pub channels: fsanet::Channels,
+}
+
+/// The range Hopenet's 66 bins cover, and 6DRepNet's and FSA-Net's training
+/// lists keep: |angle| <= 99°.
+pub const HOPENET_RANGE: f64 = 99.0;
+
+/// The file listing the heads an export left out (by [`ExportOptions::max_abs_angle`]).
+pub const LEFT_OUT_FILE: &str = "left_out.csv";
+
+/// Each format's default angle bound: ±99° for 300W-LP (its training code bins
+/// over [−99°, 99°], and a head beyond falls outside every bin), none for the others.
+pub fn default_max_abs_angle(target: Target) -> Option<f64> {
+    match target {
+        Target::W300lp => Some(HOPENET_RANGE),
+        _ => None,
+    }
 }
 
 impl Default for ExportOptions {
@@ -110,6 +139,9 @@ impl Default for ExportOptions {
             negate: Negate::default(),
             size: fsanet::DEFAULT_SIZE,
             margin: fsanet::DEFAULT_MARGIN,
+            link: LinkMode::Copy,
+            max_abs_angle: None,
+            channels: fsanet::Channels::Bgr,
         }
     }
 }
@@ -152,10 +184,18 @@ pub struct ExportSummary {
     pub out: String,
     /// Head images exported per split, in the order exported.
     pub counts: Vec<(Split, usize)>,
-    /// Images hard-linked from the release.
-    pub hard_linked: usize,
+    /// Images linked to the release's files (`LinkMode::Hard` / `Symlink`).
+    pub linked: usize,
     /// Images copied (or extracted from a zip).
     pub copied: usize,
+    /// Images written as copy-on-write clones of the release's files.
+    pub cloned: usize,
+    /// Heads left out by the angle bound, and the bound.
+    pub left_out: usize,
+    /// The bound applied, degrees.
+    pub max_abs_angle: Option<f64>,
+    /// Where the heads left out are listed (inside the output), when any were.
+    pub left_out_list: Option<String>,
     /// Head images with no (or no unique) source row in the metadata: their
     /// source, uploader, licence and attribution fields are empty.
     pub unlinked: usize,
@@ -176,9 +216,87 @@ pub fn export_len(release: &Release, options: &ExportOptions) -> u64 {
     (n * per) as u64
 }
 
+/// The error the loops return once Ctrl-C arrived; [`export`] reports it as
+/// [`crate::output::interrupted_error`].
+fn interrupted() -> Error {
+    Error::Invalid("interrupted".into())
+}
+
+/// The Unicode line boundaries Python's `str.splitlines` splits on (the
+/// loaders read their file lists with it), beyond `\n` and `\r`.
+pub const LINE_BOUNDARIES: [char; 10] = [
+    '\n', '\r', '\u{0b}', '\u{0c}', '\u{1c}', '\u{1d}', '\u{1e}', '\u{85}', '\u{2028}', '\u{2029}',
+];
+
+/// The first line boundary in `name` ([`LINE_BOUNDARIES`]), if any.
+pub fn line_boundary_in(name: &str) -> Option<char> {
+    name.chars().find(|c| LINE_BOUNDARIES.contains(c))
+}
+
+/// Refuses an image whose name holds a line boundary, for the formats that
+/// write names into a list (`table`, `imagefolder`, `300w-lp`): a loader
+/// splitting its list by lines would read two names, neither a file.
+fn names_one_line_or_fail(release: &Release, splits: &[Split]) -> Result<()> {
+    for &split in splits {
+        for image in &release.files(split).images {
+            if let Some(c) = line_boundary_in(image) {
+                return Err(Error::Image {
+                    path: crate::render::escape(&release.display(&release.image_path(split, image))),
+                    message: format!(
+                        "the name holds the line boundary U+{:04X}; a training list read by lines \
+                         (Python's splitlines) would split it in two: rename the image and its \
+                         annotation",
+                        c as u32
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// True when any of the record's angles is beyond `bound` in absolute value.
+fn beyond(r: &Record, bound: f64) -> bool {
+    [r.yaw, r.pitch, r.roll].iter().any(|a| a.abs() > bound)
+}
+
+/// The list of heads left out: `split,image,yaw,pitch,roll`.
+fn left_out_csv(records: &[&Record]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let err = |e: csv::Error| Error::Invalid(format!("writing CSV: {e}"));
+    w.write_record(["split", "image", "yaw", "pitch", "roll"])
+        .map_err(err)?;
+    for r in records {
+        w.write_record([
+            r.split.name().to_string(),
+            r.image_path.clone(),
+            r.yaw.to_string(),
+            r.pitch.to_string(),
+            r.roll.to_string(),
+        ])
+        .map_err(err)?;
+    }
+    w.into_inner()
+        .map_err(|e| Error::Invalid(format!("writing CSV: {e}")))
+}
+
 /// Exports `release` into `out`; `progress` is told the total ([`export_len`])
-/// and each unit done.
+/// and each unit done. After [`crate::output::stop_on_interrupt`], Ctrl-C
+/// stops it and the staged output is removed.
 pub fn export(
+    release: &Release,
+    out: &Path,
+    options: &ExportOptions,
+    progress: &dyn crate::progress::Progress,
+) -> Result<ExportSummary> {
+    let r = export_staged(release, out, options, progress);
+    if crate::output::interrupted() {
+        return Err(crate::output::interrupted_error(out));
+    }
+    r
+}
+
+fn export_staged(
     release: &Release,
     out: &Path,
     options: &ExportOptions,
@@ -187,7 +305,25 @@ pub fn export(
     if options.splits.is_empty() {
         return Err(Error::Invalid("no split to export".into()));
     }
+    if let Some(b) = options.max_abs_angle {
+        if !(b.is_finite() && b >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "angle bound {b}: expected a number of degrees, 0 or more"
+            )));
+        }
+    }
+    let images = matches!(options.target, Target::ImageFolder | Target::W300lp);
+    if options.link != LinkMode::Copy && (!images || release.is_zip()) {
+        return Err(Error::Invalid(
+            "links to the release's images need an image format (imagefolder, 300w-lp) \
+             and a release folder (a zip's images can only be copied)"
+                .into(),
+        ));
+    }
     complete_or_fail(release, &options.splits)?;
+    if options.target != Target::FsaNet {
+        names_one_line_or_fail(release, &options.splits)?;
+    }
     let staging = Staging::new(release, out, options.force)?;
     progress.total(export_len(release, options));
     // The image formats place their images (found in the listing, not in the
@@ -197,11 +333,11 @@ pub fn export(
         Target::W300lp => Some(w300lp::plan(release, staging.path(), &options.splits)?),
         Target::Table(_) | Target::FsaNet => None,
     };
-    let ((schema, records), placed) = match &plan {
+    let ((schema, all), placed) = match &plan {
         Some(plan) => {
             let (records, placed) = rayon::join(
                 || read_records(release, &options.splits, progress),
-                || place_images(release, plan, progress),
+                || place_images(release, plan, options.link, progress),
             );
             // A label error first: it names the annotation file.
             (records?, placed?)
@@ -212,9 +348,32 @@ pub fn export(
         ),
     };
     plausible_or_fail(release, &schema)?;
+    // The angle bound: heads beyond it are left out (their placed images removed).
+    let (records, left): (Vec<Record>, Vec<Record>) = match options.max_abs_angle {
+        Some(b) => all.into_iter().partition(|r| !beyond(r, b)),
+        None => (all, Vec::new()),
+    };
+    if let Some(plan) = &plan {
+        let gone: std::collections::HashSet<(Split, &str)> =
+            left.iter().map(|r| (r.split, r.image.as_str())).collect();
+        for (split, image, dst) in &plan.images {
+            if gone.contains(&(*split, image.as_str())) {
+                std::fs::remove_file(dst).map_err(|e| Error::io(dst.display(), e))?;
+            }
+        }
+    }
+    let left_out_list = if left.is_empty() {
+        None
+    } else {
+        let refs: Vec<&Record> = left.iter().collect();
+        write_file(&staging.path().join(LEFT_OUT_FILE), &left_out_csv(&refs)?)?;
+        Some(LEFT_OUT_FILE.to_string())
+    };
     match options.target {
         Target::Table(format) => table::write(staging.path(), &records, format)?,
-        Target::ImageFolder => imagefolder::write(release, staging.path(), &records)?,
+        Target::ImageFolder => {
+            imagefolder::write(staging.path(), &records, options.max_abs_angle, left.len())?
+        }
         Target::W300lp => w300lp::write(
             release,
             staging.path(),
@@ -240,8 +399,12 @@ pub fn export(
             .iter()
             .map(|&s| (s, records.iter().filter(|r| r.split == s).count()))
             .collect(),
-        hard_linked: placed.linked.load(Ordering::Relaxed),
+        linked: placed.linked.load(Ordering::Relaxed),
         copied: placed.copied.load(Ordering::Relaxed),
+        cloned: placed.cloned.load(Ordering::Relaxed),
+        left_out: left.len(),
+        max_abs_angle: options.max_abs_angle,
+        left_out_list,
         unlinked: records.iter().filter(|r| r.source_file.is_none()).count(),
     })
 }
@@ -423,6 +586,9 @@ fn records_with(
         let part: Vec<Record> = images
             .par_iter()
             .map(|image| {
+                if crate::output::interrupted() {
+                    return Err(interrupted());
+                }
                 let s = sample(split, image)?;
                 let path = || release.display(&release.npz_path(split, &s.npz));
                 let a = s.annotation;
@@ -476,13 +642,6 @@ fn records_with(
     Ok(out)
 }
 
-/// How many images were hard-linked and how many copied.
-#[derive(Debug, Default)]
-pub struct Placed {
-    linked: AtomicUsize,
-    copied: AtomicUsize,
-}
-
 /// The path on disk of a root-relative file of a release read from a folder.
 fn disk_path(release: &Release, rel: &str) -> Option<PathBuf> {
     if release.is_zip() {
@@ -491,62 +650,25 @@ fn disk_path(release: &Release, rel: &str) -> Option<PathBuf> {
     Some(Path::new(release.location()).join(format!("{}{rel}", release.root_prefix())))
 }
 
-/// A hard link at `dst` to the file `src` names, following `src` if it is a
-/// symbolic link (a hard link to the link itself could dangle).
-fn hard_link_followed(src: &Path, dst: &Path) -> std::io::Result<()> {
-    #[cfg(unix)]
-    {
-        use std::os::unix::ffi::OsStrExt;
-        let c = |p: &Path| {
-            std::ffi::CString::new(p.as_os_str().as_bytes())
-                .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidInput, e))
-        };
-        let (s, d) = (c(src)?, c(dst)?);
-        // SAFETY: both are NUL-terminated paths that live across the call.
-        let rc = unsafe {
-            libc::linkat(
-                libc::AT_FDCWD,
-                s.as_ptr(),
-                libc::AT_FDCWD,
-                d.as_ptr(),
-                libc::AT_SYMLINK_FOLLOW,
-            )
-        };
-        if rc == 0 {
-            Ok(())
-        } else {
-            Err(std::io::Error::last_os_error())
-        }
-    }
-    #[cfg(not(unix))]
-    {
-        std::fs::hard_link(std::fs::canonicalize(src)?, dst)
-    }
-}
-
-/// Puts one image of the release at `dst`: a hard link when the release is a
-/// folder on the same file system, a copy otherwise (from a zip: the entry's bytes).
+/// Puts one image of the release at `dst`: from a folder, a copy (or clone)
+/// of the file opened once ([`place::place_file`]), or the link `mode` asks
+/// for; from a zip, the entry's bytes.
 fn place_image(
     release: &Release,
+    root: Option<&Path>,
     split: Split,
     image: &str,
     dst: &Path,
+    mode: LinkMode,
     placed: &Placed,
 ) -> Result<()> {
     let rel = release.image_path(split, image);
-    if let Some(src) = disk_path(release, &rel) {
-        if hard_link_followed(&src, dst).is_ok() {
-            placed.linked.fetch_add(1, Ordering::Relaxed);
-            return Ok(());
-        }
-        if std::fs::copy(&src, dst).is_ok() {
-            placed.copied.fetch_add(1, Ordering::Relaxed);
-            return Ok(());
-        }
-        let _ = std::fs::remove_file(dst);
+    if let (Some(src), Some(root)) = (disk_path(release, &rel), root) {
+        return place::place_file(&src, root, dst, mode, placed);
     }
     let bytes = release.read(&rel)?;
-    std::fs::write(dst, bytes).map_err(|e| Error::io(dst.display(), e))?;
+    let mut f = std::fs::File::create_new(dst).map_err(|e| Error::io(dst.display(), e))?;
+    std::io::Write::write_all(&mut f, &bytes).map_err(|e| Error::io(dst.display(), e))?;
     placed.copied.fetch_add(1, Ordering::Relaxed);
     Ok(())
 }
@@ -595,12 +717,24 @@ fn read_order(release: &Release, plan: &ImagePlan) -> Vec<usize> {
 fn place_images(
     release: &Release,
     plan: &ImagePlan,
+    mode: LinkMode,
     progress: &dyn crate::progress::Progress,
 ) -> Result<Placed> {
     let placed = Placed::default();
+    let root = if release.is_zip() {
+        None
+    } else {
+        Some(
+            std::fs::canonicalize(release.location())
+                .map_err(|e| Error::io(release.location(), e))?,
+        )
+    };
     read_order(release, plan).par_iter().try_for_each(|&i| {
+        if crate::output::interrupted() {
+            return Err(interrupted());
+        }
         let (split, image, dst) = &plan.images[i];
-        place_image(release, *split, image, dst, &placed)?;
+        place_image(release, root.as_deref(), *split, image, dst, mode, &placed)?;
         progress.inc(1);
         Ok::<(), Error>(())
     })?;
@@ -617,150 +751,6 @@ fn write_file(p: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::write(p, bytes).map_err(|e| Error::io(p.display(), e))
 }
 
-/// `p` made absolute with every symbolic link resolved, also when its last
-/// components do not exist yet.
-fn resolve(p: &Path) -> Result<PathBuf> {
-    let abs = if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        std::env::current_dir()
-            .map_err(|e| Error::io(".", e))?
-            .join(p)
-    };
-    let mut rest = Vec::new();
-    let mut cur = abs.as_path();
-    loop {
-        if let Ok(c) = std::fs::canonicalize(cur) {
-            let mut c = c;
-            for part in rest.iter().rev() {
-                c.push(part);
-            }
-            return Ok(c);
-        }
-        match (cur.parent(), cur.file_name()) {
-            (Some(parent), Some(name)) => {
-                rest.push(name.to_os_string());
-                cur = parent;
-            }
-            _ => return Ok(abs),
-        }
-    }
-}
-
-/// An output folder being written: a temporary folder beside `out`, renamed to
-/// `out` by [`Staging::finish`] and removed if dropped before.
-#[derive(Debug)]
-pub struct Staging {
-    tmp: PathBuf,
-    out: PathBuf,
-    done: bool,
-}
-
-impl Staging {
-    /// Checks `out` (not inside the release nor holding it; an existing
-    /// non-empty folder only with `force`) and creates the temporary folder.
-    pub fn new(release: &Release, out: &Path, force: bool) -> Result<Self> {
-        let shown = out.display().to_string();
-        let target = resolve(out)?;
-        // `outer.zip!/inner.zip`: the file on disk is the outer zip.
-        let loc = release.location();
-        let loc = loc.split_once("!/").map_or(loc, |(a, _)| a);
-        let rel = resolve(Path::new(loc))?;
-        if target.starts_with(&rel) || rel.starts_with(&target) {
-            return Err(Error::Output {
-                path: shown,
-                message: format!(
-                    "is {} the release {loc}; export never writes into the release or \
-                     replaces a folder holding it (choose a folder outside it)",
-                    if target.starts_with(&rel) {
-                        "inside"
-                    } else {
-                        "a folder holding"
-                    }
-                ),
-            });
-        }
-        match std::fs::symlink_metadata(&target) {
-            Ok(m) if !m.is_dir() => {
-                return Err(Error::Output {
-                    path: shown,
-                    message: "exists and is not a folder; not replaced".into(),
-                })
-            }
-            Ok(_) => {
-                let mut it = std::fs::read_dir(&target).map_err(|e| Error::io(&shown, e))?;
-                if it.next().is_some() && !force {
-                    let hint = crate::hint::Hint::Force;
-                    return Err(Error::Output {
-                        path: shown,
-                        message: format!(
-                            "already exists and is not empty; not replaced{}",
-                            hint.clause(" (pass ", " to replace it)")
-                        ),
-                    }
-                    .with_hint(hint));
-                }
-            }
-            Err(_) => {}
-        }
-        let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
-            return Err(Error::Output {
-                path: shown,
-                message: "not a folder name".into(),
-            });
-        };
-        mkdir(parent)?;
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let tmp = parent.join(format!(
-            ".{}.export-{}-{n}.tmp",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
-        std::fs::create_dir(&tmp).map_err(|e| Error::io(tmp.display(), e))?;
-        Ok(Self {
-            tmp,
-            out: target,
-            done: false,
-        })
-    }
-
-    /// The temporary folder to write into.
-    pub fn path(&self) -> &Path {
-        &self.tmp
-    }
-
-    /// Moves the temporary folder into place (replacing what `out` held) and
-    /// returns the output's path.
-    pub fn finish(mut self) -> Result<String> {
-        let out = self.out.clone();
-        let old = self.tmp.with_extension("old");
-        let had = out.exists();
-        if had {
-            std::fs::rename(&out, &old).map_err(|e| Error::io(out.display(), e))?;
-        }
-        if let Err(e) = std::fs::rename(&self.tmp, &out) {
-            if had {
-                let _ = std::fs::rename(&old, &out);
-            }
-            return Err(Error::io(out.display(), e));
-        }
-        self.done = true;
-        if had {
-            let _ = std::fs::remove_dir_all(&old);
-        }
-        Ok(out.display().to_string())
-    }
-}
-
-impl Drop for Staging {
-    fn drop(&mut self) {
-        if !self.done {
-            let _ = std::fs::remove_dir_all(&self.tmp);
-        }
-    }
-}
-
 /// The citation of the paper, for dataset cards.
 pub const CITATION: &str = "Md. Ahanaf Arif Khan, Md. Tawhidur Rahman, Sangeeta Biswas, \
 Md. Iqbal Aziz Khan, Subrata Pramanik, Sanjoy Kumar Chakravarty, Bimal Kumar Pramanik. \
@@ -770,14 +760,6 @@ Data: Mendeley Data, https://doi.org/10.17632/xbw9kr37jb.2";
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn resolve_keeps_missing_tails() {
-        let d = tempfile::tempdir().unwrap();
-        let base = std::fs::canonicalize(d.path()).unwrap();
-        assert_eq!(resolve(&d.path().join("a/b")).unwrap(), base.join("a/b"));
-        assert_eq!(resolve(d.path()).unwrap(), base);
-    }
 
     #[test]
     fn negate_flips_only_the_named_axes() {

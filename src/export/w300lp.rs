@@ -2,14 +2,17 @@
 //! 6DRepNet, WHENet and TokenHPE read:
 //!
 //! ```text
-//! DIR/train.txt            one name per line, no extension: train/Foo_0
+//! DIR/train.txt            one name per line, no extension, relative to DIR/train: Foo_0
 //! DIR/train/Foo_0.jpg
 //! DIR/train/Foo_0.mat      Pose_Para (1 × 7 double: pitch, yaw, roll in radians, then
 //!                          four zeros), pt2d (2 × 68 double: row 1 x, row 2 y, pixels)
 //! DIR/test.txt, DIR/test/...
 //! ```
 //!
-//! so that `--data_dir DIR --filename_list DIR/train.txt` feeds them unchanged.
+//! so that `--data_dir DIR/train --filename_list DIR/train.txt` feeds them
+//! unchanged. Each split is its own root: a list script that walks the folder
+//! it is given (6DRepNet's and TokenHPE's `create_filename_list.py
+//! --root_dir DIR/train`) sees that split only.
 //! The `.mat` files are MATLAB level-5 MAT-files (what SciPy's `loadmat` and
 //! MATLAB's `load` read; `matrw` calls the uncompressed form "v7"), in the
 //! layout the `matrw` crate writes: one file per export is written and read
@@ -95,6 +98,19 @@ pub struct MatTemplate {
     pt2d_at: usize,
 }
 
+/// The 116 bytes of text every exported `.mat` file starts with (MATLAB pads
+/// its own with spaces): no date, no machine, so the files are reproducible.
+const HEADER_TEXT: [u8; 116] = {
+    let text = b"MATLAB 5.0 MAT-file, written by bengal-hp export";
+    let mut h = [b' '; 116];
+    let mut i = 0;
+    while i < text.len() {
+        h[i] = text[i];
+        i += 1;
+    }
+    h
+};
+
 /// The number of `pt2d` values: 2 × 68.
 const PT2D_LEN: usize = 136;
 
@@ -127,7 +143,16 @@ impl MatTemplate {
         let made = write_mat(scratch, &pose, &pts)
             .and_then(|()| std::fs::read(scratch).map_err(|e| Error::io(scratch.display(), e)));
         let _ = std::fs::remove_file(scratch);
-        let bytes = made?;
+        let mut bytes = made?;
+        // The header's text holds the time of writing ("Created on: …"): a
+        // fixed text instead, so that two exports are byte-identical.
+        if bytes.len() < 128 || !bytes.starts_with(b"MATLAB 5.0 MAT-file") {
+            return Err(Error::Output {
+                path: scratch.display().to_string(),
+                message: "matrw wrote no MATLAB 5.0 header (this version of the crate is not supported)".into(),
+            });
+        }
+        bytes[..116].copy_from_slice(&HEADER_TEXT);
         let fail = || Error::Output {
             path: scratch.display().to_string(),
             message: "matrw wrote the .mat file in a layout other than two double arrays \
@@ -189,7 +214,7 @@ pub fn read_mat(path: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
     Ok((get("Pose_Para", &[1, 7])?, get("pt2d", &[2, 68])?))
 }
 
-/// The name an image gets in the layout (`<split>/<stem>`), refusing an image
+/// The name an image gets in its split's list and folder (`<stem>`), refusing an image
 /// that is not a JPEG by name (the loaders append `.jpg`) or a stem that would
 /// break the one-name-per-line list.
 fn list_name(release: &Release, split: Split, image: &str) -> Result<String> {
@@ -209,15 +234,15 @@ fn list_name(release: &Release, split: Split, image: &str) -> Result<String> {
         .with_hint(hint));
     }
     let s = stem(image);
-    if s.contains(['\n', '\r']) || s.trim() != s {
+    if super::line_boundary_in(s).is_some() || s.trim() != s {
         return Err(Error::Image {
-            path: shown(),
+            path: crate::render::escape(&shown()),
             message:
-                "the name has a line break or surrounding spaces, which a file list cannot hold"
+                "the name has a line boundary or surrounding spaces, which a file list cannot hold"
                     .into(),
         });
     }
-    Ok(format!("{}/{s}", split.name()))
+    Ok(s.to_string())
 }
 
 /// Every exported image's layout name, refusing two that differ only in
@@ -228,7 +253,7 @@ fn list_names(release: &Release, splits: &[Split]) -> Result<Vec<(Split, String)
     for &split in splits {
         for image in &release.files(split).images {
             let n = list_name(release, split, image)?;
-            if !seen.insert(n.to_lowercase()) {
+            if !seen.insert((split, n.to_lowercase())) {
                 return Err(Error::Image {
                     path: release.display(&release.image_path(split, image)),
                     message: format!("a second image named {n}.jpg in the export (names differ only in extension or case)"),
@@ -248,7 +273,9 @@ pub fn plan(release: &Release, dir: &Path, splits: &[Split]) -> Result<ImagePlan
         mkdir(&dir.join(s.name()))?;
     }
     ImagePlan::new(release, splits, |split, image| {
-        Ok(dir.join(format!("{}.jpg", list_name(release, split, image)?)))
+        Ok(dir
+            .join(split.name())
+            .join(format!("{}.jpg", list_name(release, split, image)?)))
     })
 }
 
@@ -267,8 +294,11 @@ pub fn write(
         .collect::<Result<_>>()?;
     let template = MatTemplate::new(&dir.join(".template.mat"))?;
     records.par_iter().zip(&names).try_for_each(|(r, n)| {
+        if crate::output::interrupted() {
+            return Err(super::interrupted());
+        }
         let bytes = template.bytes(&pose_para(r, negate), &pt2d(r))?;
-        write_file(&dir.join(format!("{n}.mat")), &bytes)
+        write_file(&dir.join(r.split.name()).join(format!("{n}.mat")), &bytes)
     })?;
     for &s in splits {
         let mut list = String::new();
@@ -315,7 +345,13 @@ mod tests {
             let direct = d.path().join(format!("{k}.mat"));
             write_mat(&direct, &pose, &pts).unwrap();
             let bytes = t.bytes(&pose, &pts).unwrap();
-            assert_eq!(bytes, std::fs::read(&direct).unwrap(), "record {k}");
+            // The same bytes but the header's text, which is fixed (matrw's holds the time).
+            assert_eq!(&bytes[..116], &HEADER_TEXT[..], "record {k}");
+            assert_eq!(
+                bytes[116..],
+                std::fs::read(&direct).unwrap()[116..],
+                "record {k}"
+            );
             let m = matrw::load_matfile_from_u8(&bytes).unwrap();
             assert_eq!(m["Pose_Para"].to_vec::<f64>().unwrap(), pose);
             assert_eq!(m["pt2d"].to_vec::<f64>().unwrap(), pts);

@@ -172,18 +172,30 @@ fn table_jsonl_of_one_split_from_a_zip() {
 }
 
 #[cfg(unix)]
+/// (copied or cloned, linked) from the summary line.
+fn placed(stdout: &str) -> (usize, usize) {
+    let n = |after: &str| -> usize {
+        let at = stdout.find(after).unwrap_or_else(|| panic!("{after:?} in {stdout}"));
+        stdout[..at].rsplit(' ').nth(1).unwrap().parse().unwrap()
+    };
+    (
+        n(" copied,") + n(" cloned (copy-on-write)"),
+        n(" linked"),
+    )
+}
+
 fn inode(p: &Path) -> u64 {
     use std::os::unix::fs::MetadataExt;
     std::fs::metadata(p).unwrap().ino()
 }
 
 #[test]
-fn imagefolder_links_images_and_writes_metadata_and_a_card() {
+fn imagefolder_copies_images_and_writes_metadata_and_a_card() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("hf");
     let (code, stdout, err) = export(&mini(), &out, &["--to", "imagefolder"]);
     assert_eq!(code, 0, "{err}");
-    assert!(stdout.contains("72 hard-linked, 0 copied"), "{stdout}");
+    assert_eq!(placed(&stdout), (72, 0), "{stdout}");
     let want = labels();
     let r = Release::open(mini()).unwrap();
     for (split, count) in [(Split::Train, 56), (Split::Test, 16)] {
@@ -208,7 +220,7 @@ fn imagefolder_links_images_and_writes_metadata_and_a_card() {
                 std::fs::read(&src).unwrap()
             );
             #[cfg(unix)]
-            assert_eq!(inode(&dir.join(name)), inode(&src), "{name} is a hard link");
+            assert_ne!(inode(&dir.join(name)), inode(&src), "{name} is a copy");
         }
     }
     let card = std::fs::read_to_string(out.join("README.md")).unwrap();
@@ -229,7 +241,7 @@ fn imagefolder_from_a_zip_copies_the_bytes() {
     let out = d.path().join("hf");
     let (code, stdout, err) = export(&zip, &out, &["--to", "imagefolder", "--split", "train"]);
     assert_eq!(code, 0, "{err}");
-    assert!(stdout.contains("0 hard-linked, 56 copied"), "{stdout}");
+    assert_eq!(placed(&stdout), (56, 0), "{stdout}");
     assert!(!out.join("test").exists());
     let r = Release::open(mini()).unwrap();
     for name in &r.files(Split::Train).images {
@@ -251,12 +263,13 @@ fn w300lp_mat_files_hold_the_labels_in_radians() {
     for (split, count) in [(Split::Train, 56), (Split::Test, 16)] {
         let list = std::fs::read_to_string(out.join(format!("{}.txt", split.name()))).unwrap();
         assert_eq!(list.lines().count(), count);
+        // Names relative to the split's own folder: --data_dir DIR/train.
+        let root = out.join(split.name());
         for line in list.lines() {
-            let (dir, stem) = line.split_once('/').unwrap();
-            assert_eq!(dir, split.name());
-            let s = &want[&format!("{stem}.jpg")];
-            assert!(out.join(format!("{line}.jpg")).is_file());
-            let (pose, pt2d) = read_mat(&out.join(format!("{line}.mat"))).unwrap();
+            assert!(!line.contains('/'), "{line}");
+            let s = &want[&format!("{line}.jpg")];
+            assert!(root.join(format!("{line}.jpg")).is_file());
+            let (pose, pt2d) = read_mat(&root.join(format!("{line}.mat"))).unwrap();
             let p = s.annotation.pose.unwrap();
             assert_eq!(
                 pose,
@@ -302,8 +315,8 @@ fn w300lp_negate_flips_the_named_axes() {
     let want = labels();
     let list = std::fs::read_to_string(out.join("test.txt")).unwrap();
     let line = list.lines().next().unwrap();
-    let s = &want[&format!("{}.jpg", &line[5..])];
-    let (pose, _) = read_mat(&out.join(format!("{line}.mat"))).unwrap();
+    let s = &want[&format!("{line}.jpg")];
+    let (pose, _) = read_mat(&out.join(format!("test/{line}.mat"))).unwrap();
     let p = s.annotation.pose.unwrap();
     assert_eq!(
         &pose[..3],
@@ -386,7 +399,16 @@ fn fsanet_npz_holds_crops_and_poses() {
     let (code, _, err) = export(
         &mini(),
         &out,
-        &["--to", "fsanet-npz", "--size", "32", "--margin", "0.4"],
+        &[
+            "--to",
+            "fsanet-npz",
+            "--size",
+            "32",
+            "--margin",
+            "0.4",
+            "--channels",
+            "rgb",
+        ],
     );
     assert_eq!(code, 0, "{err}");
     let want = labels();
@@ -543,7 +565,7 @@ fn the_one_pass_read_gives_the_labels_of_the_per_file_read() {
 
 #[cfg(unix)]
 #[test]
-fn a_symlinked_image_is_hard_linked_to_its_target() {
+fn a_symlinked_image_is_copied_from_its_target_or_linked_when_asked() {
     let d = tempfile::tempdir().unwrap();
     let root = mini_copy(d.path());
     let r = Release::open(&root).unwrap();
@@ -557,16 +579,31 @@ fn a_symlinked_image_is_hard_linked_to_its_target() {
     let out = d.path().join("hf");
     let (code, stdout, err) = export(&root, &out, &["--to", "imagefolder"]);
     assert_eq!(code, 0, "{err}");
-    assert!(stdout.contains("72 hard-linked, 0 copied"), "{stdout}");
+    assert_eq!(placed(&stdout), (72, 0), "{stdout}");
     let got = out.join("train").join(&name);
     assert!(
         std::fs::symlink_metadata(&got)
             .unwrap()
             .file_type()
             .is_file(),
-        "a file, not a link to a link"
+        "a file, not a link"
     );
-    assert_eq!(inode(&got), inode(&target));
+    assert_ne!(inode(&got), inode(&target));
+    assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&target).unwrap());
+    // --link hard: the file the link names, hard-linked (and said so).
+    let out = d.path().join("hard");
+    let (code, stdout, err) = export(&root, &out, &["--to", "imagefolder", "--link", "hard"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(placed(&stdout), (0, 72), "{stdout}");
+    assert!(err.contains("an in-place edit of one rewrites the release"), "{err}");
+    assert_eq!(inode(&out.join("train").join(&name)), inode(&target));
+    // --link symlink: absolute links to the release's files.
+    let out = d.path().join("soft");
+    let (code, _, err) = export(&root, &out, &["--to", "300w-lp", "--link", "symlink"]);
+    assert_eq!(code, 0, "{err}");
+    let stem = name.rsplit_once('.').unwrap().0;
+    let l = std::fs::read_link(out.join("train").join(format!("{stem}.jpg"))).unwrap();
+    assert_eq!(l, std::fs::canonicalize(&target).unwrap());
 }
 
 #[cfg(unix)]
@@ -623,7 +660,11 @@ fn an_annotation_without_its_image_fails_the_export() {
 fn fsanet_default_margin_is_fsanets_0_6() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("f");
-    let (code, _, err) = export(&mini(), &out, &["--to", "fsanet-npz", "--size", "16"]);
+    let (code, _, err) = export(
+        &mini(),
+        &out,
+        &["--to", "fsanet-npz", "--size", "16", "--channels", "rgb"],
+    );
     assert_eq!(code, 0, "{err}");
     let want = labels();
     let r = Release::open(mini()).unwrap();
@@ -669,8 +710,10 @@ fn fsanet_default_margin_is_fsanets_0_6() {
 fn fsanet_crops_match_fsanets_own_opencv_pipeline() {
     // fixtures/export/cv2_mini_crops.py: cv2.imread, the same crop rectangle,
     // cv2.resize(crop, (16, 16)) as FSA-Net's TYY_create_db_type1.py calls it,
-    // BGR turned to RGB. The decoders differ (libjpeg-turbo there, zune-jpeg
-    // here) and so do the fixed-point weights: a level at most.
+    // BGR turned to RGB. The export's default order is FSA-Net's own, BGR: its
+    // crops are the fixture's with the last axis reversed. The decoders differ
+    // (libjpeg-turbo there, zune-jpeg here) and so do the fixed-point weights:
+    // a level at most.
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("f");
     let (code, _, err) = export(&mini(), &out, &["--to", "fsanet-npz", "--size", "16"]);
@@ -687,6 +730,8 @@ fn fsanet_crops_match_fsanets_own_opencv_pipeline() {
         let name = String::from_utf8(name.to_vec()).unwrap();
         assert_eq!(r.files(Split::Train).images[i], name, "row {i}");
         let cv: ndarray::Array3<u8> = want.by_name(&format!("crop{k}")).unwrap();
+        let mut cv = cv;
+        cv.invert_axis(ndarray::Axis(2));
         let got = images.index_axis(ndarray::Axis(0), i);
         assert_eq!(got.shape(), cv.shape());
         let diffs: Vec<i32> = got

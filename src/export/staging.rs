@@ -1,0 +1,289 @@
+//! The output folder of an export: built in a temporary folder beside `--out`
+//! and moved into place at the end, atomically against what is at `--out`
+//! then (not only what was there when the export began).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::error::{Error, Result};
+use crate::output::Relation;
+use crate::release::Release;
+
+/// A folder's identity: device and inode (zeros without Unix inodes).
+fn identity(m: &std::fs::Metadata) -> (u64, u64) {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        (m.dev(), m.ino())
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = m;
+        (0, 0)
+    }
+}
+
+/// `p` made absolute with every symbolic link resolved, also when its last
+/// components do not exist yet.
+pub(crate) fn resolve(p: &Path) -> Result<PathBuf> {
+    let abs = if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir()
+            .map_err(|e| Error::io(".", e))?
+            .join(p)
+    };
+    let mut rest = Vec::new();
+    let mut cur = abs.as_path();
+    loop {
+        if let Ok(c) = std::fs::canonicalize(cur) {
+            let mut c = c;
+            for part in rest.iter().rev() {
+                c.push(part);
+            }
+            return Ok(c);
+        }
+        match (cur.parent(), cur.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                cur = parent;
+            }
+            _ => return Ok(abs),
+        }
+    }
+}
+
+/// An output folder being written: a temporary folder beside `out`, moved to
+/// `out` by [`Staging::finish`] and removed if dropped before (an error, an
+/// interruption).
+#[derive(Debug)]
+pub struct Staging {
+    tmp: PathBuf,
+    out: PathBuf,
+    shown: String,
+    force: bool,
+    /// The folder at `out` when the export began (an empty one, or with
+    /// `force` any): the only folder [`Staging::finish`] replaces without `force`.
+    found: Option<(u64, u64)>,
+    done: bool,
+}
+
+impl Staging {
+    /// Checks `out` (not inside the release nor holding it, by device and
+    /// inode; an existing non-empty folder only with `force`) and creates the
+    /// temporary folder.
+    pub fn new(release: &Release, out: &Path, force: bool) -> Result<Self> {
+        let shown = out.display().to_string();
+        let target = resolve(out)?;
+        // `outer.zip!/inner.zip`: the file on disk is the outer zip.
+        let loc = release.location();
+        let loc = loc.split_once("!/").map_or(loc, |(a, _)| a);
+        let rel = crate::output::relation(Path::new(loc), &target);
+        if rel != Relation::Apart {
+            return Err(Error::Output {
+                path: shown,
+                message: format!(
+                    "is {} the release {}; export never writes into the release or \
+                     replaces a folder holding it (choose a folder outside it)",
+                    if rel == Relation::Inside {
+                        "inside"
+                    } else {
+                        "a folder holding"
+                    },
+                    crate::render::escape(loc)
+                ),
+            });
+        }
+        let found = match std::fs::symlink_metadata(&target) {
+            Ok(m) if !m.is_dir() => {
+                return Err(Error::Output {
+                    path: shown,
+                    message: "exists and is not a folder; not replaced".into(),
+                })
+            }
+            Ok(m) => {
+                let mut it = std::fs::read_dir(&target).map_err(|e| Error::io(&shown, e))?;
+                if it.next().is_some() && !force {
+                    let hint = crate::hint::Hint::Force;
+                    return Err(Error::Output {
+                        path: shown,
+                        message: format!(
+                            "already exists and is not empty; not replaced{}",
+                            hint.clause(" (pass ", " to replace it)")
+                        ),
+                    }
+                    .with_hint(hint));
+                }
+                Some(identity(&m))
+            }
+            Err(_) => None,
+        };
+        let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
+            return Err(Error::Output {
+                path: shown,
+                message: "not a folder name".into(),
+            });
+        };
+        std::fs::create_dir_all(parent).map_err(|e| Error::io(parent.display(), e))?;
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = parent.join(format!(
+            ".{}.export-{}-{n}.tmp",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        std::fs::create_dir(&tmp).map_err(|e| Error::io(&shown, e))?;
+        Ok(Self {
+            tmp,
+            out: target,
+            shown,
+            force,
+            found,
+            done: false,
+        })
+    }
+
+    /// The temporary folder to write into.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// The refusal when `--out` changed during the run.
+    fn changed(&self, what: &str) -> Error {
+        let hint = crate::hint::Hint::Force;
+        Error::Output {
+            path: self.shown.clone(),
+            message: format!(
+                "{what} while the export ran; not replaced, and the export was discarded{}",
+                hint.clause(" (run it again, or pass ", " to replace what is there)")
+            ),
+        }
+        .with_hint(hint)
+    }
+
+    /// Moves the temporary folder into place and returns the output's path.
+    ///
+    /// Where `--out` is missing, one `renameat2(RENAME_NOREPLACE)`: a folder
+    /// that appeared meanwhile (another export, the user) is never replaced.
+    /// Where a folder is there: without `force`, only the empty folder found
+    /// when the export began, by one `rename` (which fails if anything was
+    /// put into it meanwhile); with `force`, the two are exchanged atomically
+    /// (`RENAME_EXCHANGE`) and the old one removed.
+    pub fn finish(mut self) -> Result<String> {
+        if crate::output::interrupted() {
+            return Err(crate::output::interrupted_error(&self.out));
+        }
+        let io = |e: std::io::Error| Error::io(&self.shown, e);
+        if !no_replace_rename(&self.tmp, &self.out).map_err(io)? {
+            let now = match std::fs::symlink_metadata(&self.out) {
+                Ok(m) => m,
+                Err(e) => return Err(io(e)),
+            };
+            if !now.is_dir() {
+                return Err(self.changed("became something other than a folder"));
+            }
+            if self.force {
+                exchange(&self.tmp, &self.out).map_err(io)?;
+                // The temporary path now holds what `--out` held.
+                self.done = true;
+                let _ = std::fs::remove_dir_all(&self.tmp);
+                return Ok(self.out.display().to_string());
+            }
+            if self.found != Some(identity(&now)) {
+                return Err(self.changed("appeared or was replaced by another folder"));
+            }
+            if let Err(e) = std::fs::rename(&self.tmp, &self.out) {
+                return Err(match e.kind() {
+                    std::io::ErrorKind::DirectoryNotEmpty | std::io::ErrorKind::AlreadyExists => {
+                        self.changed("was written into")
+                    }
+                    _ if std::fs::read_dir(&self.out).is_ok_and(|mut d| d.next().is_some()) => {
+                        self.changed("was written into")
+                    }
+                    _ => io(e),
+                });
+            }
+        }
+        self.done = true;
+        Ok(self.out.display().to_string())
+    }
+}
+
+/// Renames `from` to `to` unless `to` exists: `Ok(false)` when it does.
+/// Atomic (`renameat2` with `RENAME_NOREPLACE`) on Linux; where the file
+/// system does not support the flag, a check then a rename.
+fn no_replace_rename(from: &Path, to: &Path) -> std::io::Result<bool> {
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    {
+        use rustix::fs::{renameat_with, RenameFlags, CWD};
+        match renameat_with(CWD, from, CWD, to, RenameFlags::NOREPLACE) {
+            Ok(()) => return Ok(true),
+            Err(rustix::io::Errno::EXIST) => return Ok(false),
+            Err(rustix::io::Errno::INVAL | rustix::io::Errno::NOSYS) => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    if std::fs::symlink_metadata(to).is_ok() {
+        return Ok(false);
+    }
+    std::fs::rename(from, to).map(|()| true)
+}
+
+/// Swaps two folders: atomic (`RENAME_EXCHANGE`) on Linux, else by a third name.
+fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    {
+        use rustix::fs::{renameat_with, RenameFlags, CWD};
+        match renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE) {
+            Ok(()) => return Ok(()),
+            Err(rustix::io::Errno::INVAL | rustix::io::Errno::NOSYS) => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let third = a.with_extension("swap");
+    std::fs::rename(b, &third)?;
+    if let Err(e) = std::fs::rename(a, b) {
+        let _ = std::fs::rename(&third, b);
+        return Err(e);
+    }
+    std::fs::rename(&third, a)
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resolve_keeps_missing_tails() {
+        let d = tempfile::tempdir().unwrap();
+        let base = std::fs::canonicalize(d.path()).unwrap();
+        assert_eq!(resolve(&d.path().join("a/b")).unwrap(), base.join("a/b"));
+        assert_eq!(resolve(d.path()).unwrap(), base);
+    }
+
+    #[test]
+    fn a_no_replace_rename_never_replaces() {
+        let d = tempfile::tempdir().unwrap();
+        let (a, b) = (d.path().join("a"), d.path().join("b"));
+        std::fs::create_dir(&a).unwrap();
+        std::fs::create_dir(&b).unwrap();
+        // Even an empty folder is not replaced.
+        assert!(!no_replace_rename(&a, &b).unwrap());
+        assert!(a.exists());
+        std::fs::write(a.join("x"), b"x").unwrap();
+        std::fs::write(b.join("y"), b"y").unwrap();
+        exchange(&a, &b).unwrap();
+        assert!(a.join("y").exists() && b.join("x").exists());
+        std::fs::remove_dir_all(&b).unwrap();
+        assert!(no_replace_rename(&a, &b).unwrap());
+        assert!(b.join("y").exists() && !a.exists());
+    }
+}
