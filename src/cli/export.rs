@@ -138,7 +138,9 @@ fn parse_bound(s: &str) -> Result<Option<f64>> {
     }
     match s.trim().parse::<f64>() {
         Ok(v) if v.is_finite() && v >= 0.0 => Ok(Some(v)),
-        _ => anyhow::bail!("--max-abs-angle: {s:?} is neither \"none\" nor a number of degrees (0 or more)"),
+        _ => anyhow::bail!(
+            "--max-abs-angle: {s:?} is neither \"none\" nor a number of degrees (0 or more)"
+        ),
     }
 }
 

@@ -64,7 +64,10 @@ impl ndarray_npy::WritableElement for Bytes3 {
     fn type_descriptor() -> py_literal::Value {
         py_literal::Value::String("|S3".into())
     }
-    fn write<W: std::io::Write>(&self, mut writer: W) -> std::result::Result<(), ndarray_npy::WriteDataError> {
+    fn write<W: std::io::Write>(
+        &self,
+        mut writer: W,
+    ) -> std::result::Result<(), ndarray_npy::WriteDataError> {
         writer.write_all(&self.0)?;
         Ok(())
     }

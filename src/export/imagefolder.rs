@@ -62,7 +62,10 @@ pub fn write(dir: &Path, records: &[Record], bound: Option<f64>, left_out: usize
             .collect::<Result<_>>()?;
         write_file(&dir.join(s.name()).join("metadata.jsonl"), &chunks.concat())?;
     }
-    write_file(&dir.join("README.md"), card(records, bound, left_out).as_bytes())
+    write_file(
+        &dir.join("README.md"),
+        card(records, bound, left_out).as_bytes(),
+    )
 }
 
 /// Release text made safe for the card: control and format characters

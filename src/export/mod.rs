@@ -241,7 +241,9 @@ fn names_one_line_or_fail(release: &Release, splits: &[Split]) -> Result<()> {
         for image in &release.files(split).images {
             if let Some(c) = line_boundary_in(image) {
                 return Err(Error::Image {
-                    path: crate::render::escape(&release.display(&release.image_path(split, image))),
+                    path: crate::render::escape(
+                        &release.display(&release.image_path(split, image)),
+                    ),
                     message: format!(
                         "the name holds the line boundary U+{:04X}; a training list read by lines \
                          (Python's splitlines) would split it in two: rename the image and its \

@@ -105,7 +105,13 @@ fn real_path(f: &File, src: &Path, meta: &std::fs::Metadata) -> Option<PathBuf> 
 }
 
 /// Places the release file `src` (canonical root `root`) at `dst` as `mode` says.
-pub fn place_file(src: &Path, root: &Path, dst: &Path, mode: LinkMode, placed: &Placed) -> Result<()> {
+pub fn place_file(
+    src: &Path,
+    root: &Path,
+    dst: &Path,
+    mode: LinkMode,
+    placed: &Placed,
+) -> Result<()> {
     let (mut f, real) = open_inside(src, root)?;
     let err = |e: std::io::Error| Error::io(dst.display(), e);
     match mode {
@@ -214,7 +220,10 @@ mod tests {
         for mode in [LinkMode::Copy, LinkMode::Hard, LinkMode::Symlink] {
             let dst = base.join(format!("out-{mode:?}.jpg"));
             let e = place_file(&root.join("a.jpg"), &root, &dst, mode, &placed).unwrap_err();
-            assert!(e.to_string().contains("resolves outside the release"), "{e}");
+            assert!(
+                e.to_string().contains("resolves outside the release"),
+                "{e}"
+            );
             assert!(!dst.exists());
         }
     }

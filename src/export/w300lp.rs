@@ -149,7 +149,9 @@ impl MatTemplate {
         if bytes.len() < 128 || !bytes.starts_with(b"MATLAB 5.0 MAT-file") {
             return Err(Error::Output {
                 path: scratch.display().to_string(),
-                message: "matrw wrote no MATLAB 5.0 header (this version of the crate is not supported)".into(),
+                message:
+                    "matrw wrote no MATLAB 5.0 header (this version of the crate is not supported)"
+                        .into(),
             });
         }
         bytes[..116].copy_from_slice(&HEADER_TEXT);

@@ -175,13 +175,12 @@ fn table_jsonl_of_one_split_from_a_zip() {
 /// (copied or cloned, linked) from the summary line.
 fn placed(stdout: &str) -> (usize, usize) {
     let n = |after: &str| -> usize {
-        let at = stdout.find(after).unwrap_or_else(|| panic!("{after:?} in {stdout}"));
-        stdout[..at].rsplit(' ').nth(1).unwrap().parse().unwrap()
+        let at = stdout
+            .find(after)
+            .unwrap_or_else(|| panic!("{after:?} in {stdout}"));
+        stdout[..at].rsplit(" ").next().unwrap().parse().unwrap()
     };
-    (
-        n(" copied,") + n(" cloned (copy-on-write)"),
-        n(" linked"),
-    )
+    (n(" copied,") + n(" cloned (copy-on-write)"), n(" linked"))
 }
 
 fn inode(p: &Path) -> u64 {
@@ -589,13 +588,19 @@ fn a_symlinked_image_is_copied_from_its_target_or_linked_when_asked() {
         "a file, not a link"
     );
     assert_ne!(inode(&got), inode(&target));
-    assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&target).unwrap());
+    assert_eq!(
+        std::fs::read(&got).unwrap(),
+        std::fs::read(&target).unwrap()
+    );
     // --link hard: the file the link names, hard-linked (and said so).
     let out = d.path().join("hard");
     let (code, stdout, err) = export(&root, &out, &["--to", "imagefolder", "--link", "hard"]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(placed(&stdout), (0, 72), "{stdout}");
-    assert!(err.contains("an in-place edit of one rewrites the release"), "{err}");
+    assert!(
+        err.contains("an in-place edit of one rewrites the release"),
+        "{err}"
+    );
     assert_eq!(inode(&out.join("train").join(&name)), inode(&target));
     // --link symlink: absolute links to the release's files.
     let out = d.path().join("soft");
@@ -778,4 +783,452 @@ fn w300lp_leaves_only_images_and_mat_files() {
         let p = want[&n.replace(".mat", ".jpg")].annotation.pose.unwrap();
         assert_eq!(pose[1], p.yaw.to_radians(), "{n}");
     }
+}
+
+// ---- Issue 25: never through to the release, no traps for training code ----
+
+/// Every format, as `--to` arguments.
+const FORMATS: [&[&str]; 5] = [
+    &["--to", "table"],
+    &["--to", "table", "--format", "jsonl"],
+    &["--to", "imagefolder"],
+    &["--to", "300w-lp"],
+    &["--to", "fsanet-npz", "--size", "16"],
+];
+
+/// Rewrites a file in place as PIL's `save` and `cv2.imwrite` do: open the
+/// path for writing (truncating it) and write new bytes.
+fn rewrite_in_place(p: &Path) {
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .truncate(true)
+        .open(p)
+        .unwrap();
+    std::io::Write::write_all(&mut f, b"\xFF\xD8edited in place\xFF\xD9").unwrap();
+}
+
+#[test]
+fn an_in_place_edit_of_an_export_leaves_the_release_unchanged() {
+    let d = tempfile::tempdir().unwrap();
+    let data = d.path().join("data");
+    let root = mini_copy(&data);
+    let zip = d.path().join("r.zip");
+    zip_dir(&root, &zip, "Bengal-HP_RU/");
+    let before = files_of(d.path());
+    for (i, release) in [&root, &zip].into_iter().enumerate() {
+        for (k, args) in FORMATS.iter().enumerate() {
+            let out = d.path().join(format!("out-{i}-{k}"));
+            let (code, _, err) = export(release, &out, args);
+            assert_eq!(code, 0, "{args:?}: {err}");
+            let files = files_of(&out);
+            assert!(!files.is_empty());
+            for rel in files.keys() {
+                rewrite_in_place(&out.join(rel));
+            }
+            let now = files_of(d.path());
+            for (p, bytes) in &before {
+                assert_eq!(
+                    now.get(p),
+                    Some(bytes),
+                    "{args:?} from {release:?}: {p} changed"
+                );
+            }
+            std::fs::remove_dir_all(&out).unwrap();
+        }
+    }
+}
+
+#[test]
+fn an_in_place_edit_through_link_hard_reaches_the_release_as_its_help_says() {
+    // The one way through, asked for by name: the release's image changes.
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let out = d.path().join("w");
+    let (code, _, err) = export(&root, &out, &["--to", "300w-lp", "--link", "hard"]);
+    assert_eq!(code, 0, "{err}");
+    let r = Release::open(&root).unwrap();
+    let name = &r.files(Split::Test).images[0];
+    let stem = name.rsplit_once('.').unwrap().0;
+    rewrite_in_place(&out.join("test").join(format!("{stem}.jpg")));
+    let src = std::fs::read(root.join(r.image_path(Split::Test, name))).unwrap();
+    assert_eq!(src, b"\xFF\xD8edited in place\xFF\xD9");
+    // From a zip there is nothing to link to: refused, not silently copied.
+    let zip = d.path().join("r.zip");
+    zip_dir(&mini(), &zip, "");
+    let (code, _, err) = export(
+        &zip,
+        &d.path().join("z"),
+        &["--to", "imagefolder", "--link", "hard"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("a release folder"), "{err}");
+}
+
+/// What 6DRepNet's and TokenHPE's `create_filename_list.py --root_dir DIR`
+/// lists: every `.jpg` under DIR (os.walk), as `./sub/NAME` without extension.
+fn create_filename_list(root_dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = walkdir::WalkDir::new(root_dir)
+        .into_iter()
+        .map(|e| e.unwrap())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".jpg"))
+        .map(|e| {
+            let rel = e.path().strip_prefix(root_dir).unwrap().to_str().unwrap();
+            format!("./{}", rel.strip_suffix(".jpg").unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn each_split_is_its_own_root_for_the_tools_that_walk_a_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("w");
+    let (code, _, err) = export(&mini(), &out, &["--to", "300w-lp"]);
+    assert_eq!(code, 0, "{err}");
+    let r = Release::open(mini()).unwrap();
+    for (split, count) in [(Split::Train, 56), (Split::Test, 16)] {
+        let data_dir = out.join(split.name());
+        let walked = create_filename_list(&data_dir);
+        assert_eq!(
+            walked.len(),
+            count,
+            "{split:?}: the walk sees this split only"
+        );
+        let mut stems: Vec<String> = r
+            .files(split)
+            .images
+            .iter()
+            .map(|n| format!("./{}", n.rsplit_once('.').unwrap().0))
+            .collect();
+        stems.sort();
+        assert_eq!(walked, stems);
+        // Hopenet's loader: os.path.join(data_dir, line + '.jpg' / '.mat').
+        let list = std::fs::read_to_string(out.join(format!("{}.txt", split.name()))).unwrap();
+        for line in list.lines() {
+            assert!(data_dir.join(format!("{line}.jpg")).is_file(), "{line}");
+            assert!(data_dir.join(format!("{line}.mat")).is_file(), "{line}");
+        }
+    }
+    // imagefolder: each split folder holds its images and its metadata only.
+    let hf = d.path().join("hf");
+    let (code, _, err) = export(&mini(), &hf, &["--to", "imagefolder"]);
+    assert_eq!(code, 0, "{err}");
+    for (split, count) in [(Split::Train, 56), (Split::Test, 16)] {
+        let names = names(&hf.join(split.name()));
+        assert_eq!(names.len(), count + 1);
+        for n in names.iter().filter(|n| *n != "metadata.jsonl") {
+            assert!(r.files(split).images.contains(n), "{n} in {split:?}");
+        }
+    }
+}
+
+/// A copy of the mini release with the first two train heads at yaw −100.8°
+/// (as two paper-scale heads are); returns the root and their names.
+fn mini_beyond_99(dir: &Path) -> (std::path::PathBuf, Vec<String>) {
+    let root = mini_copy(dir);
+    let r = Release::open(&root).unwrap();
+    let mut names = Vec::new();
+    for image in &r.files(Split::Train).images[..2] {
+        let npz = r.npz_for(Split::Train, image).unwrap().to_string();
+        rewrite_npz(&root.join(r.npz_path(Split::Train, &npz)), |v| {
+            for (name, _, values) in v.iter_mut() {
+                if name == "yaw" {
+                    values[0] = -100.8;
+                }
+            }
+        });
+        names.push(image.clone());
+    }
+    (root, names)
+}
+
+/// Hopenet's bin of an angle: `np.digitize(angle, range(-99, 102, 3)) - 1`.
+fn hopenet_bin(angle: f64) -> i64 {
+    let edges: Vec<f64> = (-99..102).step_by(3).map(f64::from).collect();
+    edges.iter().filter(|&&e| angle >= e).count() as i64 - 1
+}
+
+#[test]
+fn w300lp_leaves_out_heads_beyond_99_degrees_and_lists_them() {
+    let d = tempfile::tempdir().unwrap();
+    let (root, beyond) = mini_beyond_99(&d.path().join("data"));
+    assert_eq!(hopenet_bin(-100.8), -1, "the bin CrossEntropyLoss refuses");
+    let out = d.path().join("w");
+    let (code, _, err) = export(&root, &out, &["--to", "300w-lp"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("left out 2 heads with an angle beyond ±99°"),
+        "{err}"
+    );
+    assert!(err.contains("left_out.csv"), "{err}");
+    let list = std::fs::read_to_string(out.join("train.txt")).unwrap();
+    assert_eq!(list.lines().count(), 54);
+    for line in list.lines() {
+        let (pose, _) = read_mat(&out.join("train").join(format!("{line}.mat"))).unwrap();
+        for a in &pose[..3] {
+            let bin = hopenet_bin(a.to_degrees());
+            assert!((0..66).contains(&bin), "{line}: bin {bin}");
+        }
+    }
+    let mut rd = csv::Reader::from_path(out.join("left_out.csv")).unwrap();
+    let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 2);
+    for (row, name) in rows.iter().zip(&beyond) {
+        assert_eq!(&row[0], "train");
+        assert!(row[1].ends_with(name.as_str()), "{row:?}");
+        assert_eq!(row[2].parse::<f64>().unwrap(), -100.8);
+        let stem = name.rsplit_once('.').unwrap().0;
+        assert!(!out.join("train").join(format!("{stem}.jpg")).exists());
+        assert!(!out.join("train").join(format!("{stem}.mat")).exists());
+    }
+    // --max-abs-angle none keeps them; other formats keep every head by default.
+    let all = d.path().join("all");
+    let (code, _, err) = export(&root, &all, &["--to", "300w-lp", "--max-abs-angle", "none"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(all.join("train.txt"))
+            .unwrap()
+            .lines()
+            .count(),
+        56
+    );
+    assert!(!all.join("left_out.csv").exists());
+    let t = d.path().join("t");
+    let (code, _, err) = export(&root, &t, &["--to", "table"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(t.join("labels.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1 + 72
+    );
+    assert!(!t.join("left_out.csv").exists());
+}
+
+#[test]
+fn max_abs_angle_applies_to_every_format_when_asked() {
+    // Counted here from the labels the library reads: |angle| > 30° anywhere.
+    let want = labels();
+    let r = Release::open(mini()).unwrap();
+    let kept = |split: Split| {
+        r.files(split)
+            .images
+            .iter()
+            .filter(|n| {
+                let p = want[*n].annotation.pose.unwrap();
+                [p.yaw, p.pitch, p.roll].iter().all(|a| a.abs() <= 30.0)
+            })
+            .count()
+    };
+    let (train, test) = (kept(Split::Train), kept(Split::Test));
+    assert_eq!(
+        (train, test),
+        (34, 14),
+        "the fixture's counts (numpy agrees)"
+    );
+    let d = tempfile::tempdir().unwrap();
+    let hf = d.path().join("hf");
+    let (code, _, err) = export(
+        &mini(),
+        &hf,
+        &["--to", "imagefolder", "--max-abs-angle", "30"],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("left out 24 heads"), "{err}");
+    assert_eq!(names(&hf.join("train")).len(), train + 1);
+    assert_eq!(names(&hf.join("test")).len(), test + 1);
+    let card = std::fs::read_to_string(hf.join("README.md")).unwrap();
+    assert!(
+        card.contains("Heads with any |angle| > 30° are left out (24 of 72"),
+        "{card}"
+    );
+    let f = d.path().join("f");
+    let (code, _, err) = export(
+        &mini(),
+        &f,
+        &["--to", "fsanet-npz", "--size", "8", "--max-abs-angle", "30"],
+    );
+    assert_eq!(code, 0, "{err}");
+    let mut z = NpzReader::new(File::open(f.join("train.npz")).unwrap()).unwrap();
+    let pose: Array2<f64> = z.by_name("pose").unwrap();
+    assert_eq!(pose.shape(), [train, 3]);
+    assert!(pose.iter().all(|a| a.abs() <= 30.0));
+    for bad in ["-1", "ninety", "inf"] {
+        let flag = format!("--max-abs-angle={bad}");
+        let (code, _, err) = export(&mini(), &d.path().join("x"), &["--to", "table", &flag]);
+        assert_eq!(code, 2, "{bad}: {err}");
+        assert!(err.contains("--max-abs-angle"), "{err}");
+    }
+}
+
+/// The raw `.npy` bytes of one member of an npz.
+fn npz_member(path: &Path, name: &str) -> Vec<u8> {
+    let mut z = zip::ZipArchive::new(File::open(path).unwrap()).unwrap();
+    let mut m = z.by_name(name).unwrap();
+    let mut v = Vec::new();
+    std::io::Read::read_to_end(&mut m, &mut v).unwrap();
+    v
+}
+
+#[test]
+fn fsanet_npz_is_bgr_by_default_and_records_the_order() {
+    let d = tempfile::tempdir().unwrap();
+    let (bgr, rgb) = (d.path().join("bgr"), d.path().join("rgb"));
+    let (code, _, err) = export(&mini(), &bgr, &["--to", "fsanet-npz", "--size", "16"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = export(
+        &mini(),
+        &rgb,
+        &["--to", "fsanet-npz", "--size", "16", "--channels", "rgb"],
+    );
+    assert_eq!(code, 0, "{err}");
+    for split in ["train", "test"] {
+        let read = |dir: &Path| -> Array4<u8> {
+            NpzReader::new(File::open(dir.join(format!("{split}.npz"))).unwrap())
+                .unwrap()
+                .by_name("image")
+                .unwrap()
+        };
+        let mut flipped = read(&rgb);
+        flipped.invert_axis(ndarray::Axis(3));
+        assert_eq!(read(&bgr), flipped, "{split}: BGR is RGB reversed");
+        for (dir, order) in [(&bgr, b"BGR"), (&rgb, b"RGB")] {
+            let m = npz_member(&dir.join(format!("{split}.npz")), "channels.npy");
+            let header = String::from_utf8_lossy(&m[..m.len() - 3]).into_owned();
+            assert!(header.contains("'descr': '|S3'"), "{header}");
+            assert!(header.contains("'shape': ()"), "{header}");
+            assert_eq!(&m[m.len() - 3..], order);
+        }
+    }
+    let (code, _, err) = export(
+        &mini(),
+        &d.path().join("x"),
+        &["--to", "table", "--channels", "rgb"],
+    );
+    assert_eq!(code, 2, "{err}");
+}
+
+#[cfg(unix)]
+#[test]
+fn names_with_a_line_boundary_are_refused_in_every_format_with_a_list() {
+    for c in ['\u{2028}', '\u{85}', '\u{0c}', '\u{1e}'] {
+        let d = tempfile::tempdir().unwrap();
+        let root = mini_copy(d.path());
+        let r = Release::open(&root).unwrap();
+        let image = r.files(Split::Train).images[5].clone();
+        let npz = r.npz_for(Split::Train, &image).unwrap().to_string();
+        let (stem, _) = image.rsplit_once('.').unwrap();
+        let new_stem = format!("{}{c}x_0", stem.rsplit_once('_').unwrap().0);
+        std::fs::rename(
+            root.join(r.image_path(Split::Train, &image)),
+            root.join(r.image_path(Split::Train, &format!("{new_stem}.jpg"))),
+        )
+        .unwrap();
+        std::fs::rename(
+            root.join(r.npz_path(Split::Train, &npz)),
+            root.join(r.npz_path(Split::Train, &format!("{new_stem}.npz"))),
+        )
+        .unwrap();
+        for args in &FORMATS[..4] {
+            let out = d.path().join("out");
+            let (code, _, err) = export(&root, &out, args);
+            assert_eq!(code, 2, "U+{:04X} {args:?}: {err}", c as u32);
+            assert!(
+                err.contains(&format!("line boundary U+{:04X}", c as u32)),
+                "{err}"
+            );
+            assert!(!out.exists());
+        }
+        // fsanet-npz writes no names: exported.
+        let (code, _, err) = export(&root, &d.path().join("f"), FORMATS[4]);
+        assert_eq!(code, 0, "U+{:04X}: {err}", c as u32);
+    }
+}
+
+#[test]
+fn two_exports_are_byte_identical_from_the_folder_and_the_zip() {
+    use sha2::Digest;
+    let d = tempfile::tempdir().unwrap();
+    let zip = d.path().join("r.zip");
+    zip_dir(&mini(), &zip, "Bengal-HP_RU/");
+    for args in FORMATS {
+        let mut seen: Vec<BTreeMap<String, Vec<u8>>> = Vec::new();
+        for (i, release) in [mini(), mini(), zip.clone(), zip.clone()]
+            .iter()
+            .enumerate()
+        {
+            let out = d.path().join(format!("o{i}"));
+            let (code, _, err) = export(release, &out, args);
+            assert_eq!(code, 0, "{err}");
+            seen.push(files_of(&out));
+            std::fs::remove_dir_all(&out).unwrap();
+            // The first two a second apart: any time stamp would differ.
+            if i == 0 {
+                std::thread::sleep(std::time::Duration::from_millis(1100));
+            }
+        }
+        // A manifest of each (path, size, SHA-256 per file) is equal too.
+        let manifest = |m: &BTreeMap<String, Vec<u8>>| -> Vec<(String, usize, String)> {
+            m.iter()
+                .map(|(p, b)| (p.clone(), b.len(), hex::encode(sha2::Sha256::digest(b))))
+                .collect()
+        };
+        for other in &seen[1..] {
+            assert_eq!(manifest(other), manifest(&seen[0]), "{args:?}");
+            assert!(*other == seen[0], "{args:?}");
+        }
+        let text: String = seen[0]
+            .iter()
+            .filter(|(p, _)| {
+                p.ends_with(".md")
+                    || p.ends_with(".csv")
+                    || p.ends_with(".jsonl")
+                    || p.ends_with(".txt")
+            })
+            .map(|(_, b)| String::from_utf8_lossy(b).into_owned())
+            .collect();
+        let here = env!("CARGO_MANIFEST_DIR");
+        assert!(
+            !text.contains(here),
+            "{args:?}: a machine path in the export"
+        );
+        assert!(!text.contains(d.path().to_str().unwrap()), "{args:?}");
+    }
+}
+
+#[test]
+fn the_card_says_the_angle_convention_and_escapes_release_text() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    // A licence holding ESC, a bidi override and a table bar.
+    let csv = root.join("train.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lic = "CC BY-SA 4.0";
+    assert!(text.contains(lic));
+    std::fs::write(&csv, text.replacen(lic, "CC\u{1b}[2J BY\u{202e}gpj|x", 1)).unwrap();
+    let out = d.path().join("hf");
+    let (code, _, err) = export(&root, &out, &["--to", "imagefolder"]);
+    assert_eq!(code, 0, "{err}");
+    let card = std::fs::read_to_string(out.join("README.md")).unwrap();
+    assert!(
+        !card.contains('\u{1b}') && !card.contains('\u{202e}'),
+        "{card}"
+    );
+    assert!(card.contains("CC\\u{1b}\\[2J BY\\u{202e}gpj\\|x"), "{card}");
+    assert!(
+        card.contains("positive **yaw** turns the nose towards the image's left"),
+        "{card}"
+    );
+    assert!(
+        card.contains("positive **pitch** raises it (chin up)"),
+        "{card}"
+    );
+    assert!(
+        card.contains("positive **roll** tilts the top of the head towards the image's right"),
+        "{card}"
+    );
+    assert!(card.contains("±99°"), "{card}");
+    assert!(!card.contains(d.path().to_str().unwrap()), "{card}");
 }
