@@ -269,6 +269,117 @@ mod tests {
         assert_eq!(resolve(d.path()).unwrap(), base);
     }
 
+    fn mini() -> Release {
+        Release::open(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/fixtures/mini/Bengal-HP_RU"
+        ))
+        .unwrap()
+    }
+
+    /// Entries beside `out` whose names start with a dot (temporary folders).
+    fn hidden(dir: &Path) -> Vec<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.starts_with('.'))
+            .collect()
+    }
+
+    fn copy_dir(from: &Path, to: &Path) {
+        std::fs::create_dir_all(to).unwrap();
+        for e in std::fs::read_dir(from).unwrap() {
+            let e = e.unwrap();
+            if e.file_type().unwrap().is_dir() {
+                copy_dir(&e.path(), &to.join(e.file_name()));
+            } else {
+                std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+            }
+        }
+    }
+
+    fn stage(out: &Path, force: bool, file: &str) -> Staging {
+        let st = Staging::new(&mini(), out, force).unwrap();
+        std::fs::write(st.path().join(file), file).unwrap();
+        st
+    }
+
+    #[test]
+    fn an_out_that_changed_during_the_run_is_not_replaced() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("out");
+        // Missing at the start; the user made it and wrote into it meanwhile.
+        let st = stage(&out, false, "ours");
+        std::fs::create_dir(&out).unwrap();
+        std::fs::write(out.join("mine.txt"), b"user").unwrap();
+        let e = st.finish().unwrap_err().to_string();
+        assert!(e.contains("appeared or was replaced"), "{e}");
+        assert_eq!(std::fs::read(out.join("mine.txt")).unwrap(), b"user");
+        assert!(!out.join("ours").exists());
+        // Empty at the start; written into meanwhile.
+        std::fs::remove_dir_all(&out).unwrap();
+        std::fs::create_dir(&out).unwrap();
+        let st = stage(&out, false, "ours");
+        std::fs::write(out.join("mine.txt"), b"user").unwrap();
+        let e = st.finish().unwrap_err().to_string();
+        assert!(e.contains("was written into"), "{e}");
+        assert_eq!(std::fs::read(out.join("mine.txt")).unwrap(), b"user");
+        // Two exports to one missing --out: the first to finish wins, the
+        // second fails and its output is discarded, not swapped in.
+        std::fs::remove_dir_all(&out).unwrap();
+        let (a, b) = (stage(&out, false, "a"), stage(&out, false, "b"));
+        a.finish().unwrap();
+        assert!(b.finish().is_err());
+        assert!(out.join("a").exists() && !out.join("b").exists());
+        assert_eq!(
+            hidden(d.path()),
+            Vec::<String>::new(),
+            "no temporary folder left"
+        );
+    }
+
+    #[test]
+    fn an_unchanged_empty_out_is_replaced_and_force_exchanges() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("out");
+        std::fs::create_dir(&out).unwrap();
+        stage(&out, false, "a").finish().unwrap();
+        assert!(out.join("a").exists());
+        // Non-empty: refused without force, exchanged with it.
+        assert!(Staging::new(&mini(), &out, false).is_err());
+        stage(&out, true, "b").finish().unwrap();
+        assert!(out.join("b").exists() && !out.join("a").exists());
+        assert_eq!(
+            hidden(d.path()),
+            Vec::<String>::new(),
+            "no temporary folder left"
+        );
+    }
+
+    #[test]
+    fn an_out_inside_the_release_is_refused_by_inode() {
+        let d = tempfile::tempdir().unwrap();
+        let root = d.path().join("rel");
+        copy_dir(
+            Path::new(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/fixtures/mini/Bengal-HP_RU"
+            )),
+            &root,
+        );
+        let r = Release::open(&root).unwrap();
+        #[cfg(unix)]
+        std::os::unix::fs::symlink(&root, d.path().join("view")).unwrap();
+        let mut outs = vec![root.join("train/x"), root.clone(), d.path().to_path_buf()];
+        #[cfg(unix)]
+        outs.push(d.path().join("view/new"));
+        for out in outs {
+            let e = Staging::new(&r, &out, true).unwrap_err().to_string();
+            assert!(e.contains("the release"), "{}: {e}", out.display());
+        }
+        assert!(Staging::new(&r, &d.path().join("elsewhere"), false).is_ok());
+    }
+
     #[test]
     fn a_no_replace_rename_never_replaces() {
         let d = tempfile::tempdir().unwrap();

@@ -1232,3 +1232,77 @@ fn the_card_says_the_angle_convention_and_escapes_release_text() {
     assert!(card.contains("±99°"), "{card}");
     assert!(!card.contains(d.path().to_str().unwrap()), "{card}");
 }
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_during_an_export_leaves_no_staging_folder() {
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let d = tempfile::tempdir().unwrap();
+    let rel = d.path().join("rel");
+    let (code, _, err) = run(&[
+        "synth",
+        "--out",
+        rel.to_str().unwrap(),
+        "--scale",
+        "300",
+        "--no-mesh",
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let outs = d.path().join("outs");
+    std::fs::create_dir(&outs).unwrap();
+    let out = outs.join("hf");
+    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+        .arg("export")
+        .arg(rel.join("Bengal-HP_RU"))
+        // fsanet-npz decodes every image (seconds on one thread in a debug
+        // build): it is still running when the signal comes.
+        .args(["--to", "fsanet-npz", "-q", "--out"])
+        .arg(&out)
+        .env("RAYON_NUM_THREADS", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let hidden = || -> Vec<std::path::PathBuf> {
+        std::fs::read_dir(&outs)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with('.'))
+            .collect()
+    };
+    let start = Instant::now();
+    loop {
+        let tmp = hidden();
+        if tmp.len() == 1 {
+            std::thread::sleep(Duration::from_millis(300));
+            break;
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "export ended before it was interrupted"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "export wrote nothing"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let status = child.wait().unwrap();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("interrupted; nothing was written"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "no --out after Ctrl-C");
+    assert_eq!(
+        hidden(),
+        Vec::<std::path::PathBuf>::new(),
+        "no staging folder left"
+    );
+}

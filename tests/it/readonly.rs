@@ -157,3 +157,85 @@ fn synth_writes_only_where_asked() {
         assert_eq!(listing(tmp.path()), after);
     }
 }
+
+/// Issue 26: "inside the release" compares devices and inodes, so a bind mount
+/// of the release folder (the same folder under another path) is seen through.
+/// Runs each command in a private mount namespace (`unshare -rm`); where the
+/// machine offers none the test says so and checks nothing.
+#[test]
+fn a_bind_mount_of_the_release_is_inside_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = tmp.path().join("data/Bengal-HP_RU");
+    copy_tree(&mini(), &root);
+    let view = tmp.path().join("view");
+    std::fs::create_dir(&view).unwrap();
+    let probe = std::process::Command::new("unshare")
+        .args(["-rm", "sh", "-c", "mount --bind \"$0\" \"$1\""])
+        .arg(&root)
+        .arg(&view)
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        eprintln!("no private mount namespace here (unshare -rm): not checked");
+        return;
+    }
+    let before = snapshot(&root);
+    let bin = assert_cmd::cargo::cargo_bin!("bengal-hp");
+    let v = view.display().to_string();
+    let cases: Vec<Vec<String>> = vec![
+        vec![
+            "export".into(),
+            root.display().to_string(),
+            "--to".into(),
+            "table".into(),
+            "--out".into(),
+            format!("{v}/train/labels"),
+        ],
+        vec![
+            "verify".into(),
+            root.display().to_string(),
+            "-o".into(),
+            format!("{v}/verify.json"),
+        ],
+        vec![
+            "manifest".into(),
+            root.display().to_string(),
+            "-o".into(),
+            format!("{v}/manifest.json"),
+        ],
+        #[cfg(feature = "plot")]
+        vec![
+            "stats".into(),
+            root.display().to_string(),
+            "--plot".into(),
+            format!("{v}/plots"),
+        ],
+        vec![
+            "export".into(),
+            root.display().to_string(),
+            "--to".into(),
+            "table".into(),
+            "--out".into(),
+            v.clone(),
+            "--force".into(),
+        ],
+    ];
+    for args in cases {
+        let o = std::process::Command::new("unshare")
+            .args([
+                "-rm",
+                "sh",
+                "-c",
+                "mount --bind \"$0\" \"$1\" && shift && exec \"$@\"",
+            ])
+            .arg(&root)
+            .arg(&view)
+            .arg(bin)
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("the release"), "{args:?}: {err}");
+        assert_eq!(snapshot(&root), before, "{args:?} wrote into the release");
+    }
+}
