@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue-18 speed figures: each `bengal-hp export` format against its baseline, on a
+"""Issue-18/25 speed figures: each `bengal-hp export` format against its baseline, on a
 paper-scale synthetic release (seed 1) as a folder and as a stored zip, in the SAME
 run, the cases alternating round by round, N rounds.
 
@@ -71,7 +71,9 @@ def main():
                     p = os.path.join(d, f)
                     z.write(p, os.path.relpath(p, rel))
     out = os.path.join(a.work, "out")
-    floor = floor_bin()
+    # The decode floor is needed only for the fsanet-npz cases.
+    need_floor = not a.only or "fsanet-npz" in a.only.split(",")
+    floor = floor_bin() if need_floor else None
 
     def exp(src, to):
         return [BIN, "export", src, "--to", to, "--out", out, "-q"]
@@ -80,6 +82,7 @@ def main():
         "cp -r images": (["cp", "-r", os.path.join(root, "train", "images_train"),
                           os.path.join(root, "test", "images_test"), out], True),
         "imagefolder (folder)": (exp(rel, "imagefolder"), False),
+        "imagefolder (folder, --link hard)": (exp(rel, "imagefolder") + ["--link", "hard"], False),
         "imagefolder (zip)": (exp(zpath, "imagefolder"), False),
         "300w-lp (folder)": (exp(rel, "300w-lp"), False),
         "300w-lp (zip)": (exp(zpath, "300w-lp"), False),
@@ -91,7 +94,8 @@ def main():
     if a.only:
         keep = set(a.only.split(","))
         cases = {k: v for k, v in cases.items()
-                 if k in ("cp -r images", "decode floor RGB") or k.split(" ")[0] in keep}
+                 if k == "cp -r images" or (k == "decode floor RGB" and need_floor)
+                 or k.split(" ")[0] in keep}
 
     def once(k):
         cmd, mk = cases[k]

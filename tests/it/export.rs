@@ -1306,3 +1306,68 @@ fn ctrl_c_during_an_export_leaves_no_staging_folder() {
         "no staging folder left"
     );
 }
+
+#[test]
+fn the_readme_export_examples_run_as_written() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let section = &readme[readme.find("### export: train on it").unwrap()..];
+    let block = &section[section.find("```sh").unwrap() + 5..];
+    let block = &block[..block.find("```").unwrap()];
+    // Continuation lines joined, comments dropped.
+    let joined = block.replace("\\\n", " ");
+    let lines: Vec<&str> = joined
+        .lines()
+        .map(|l| l.split(" # ").next().unwrap().trim())
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .collect();
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    zip_dir(&root, &d.path().join("Bengal-HP_RU.zip"), "Bengal-HP_RU/");
+    let mut ran = 0;
+    for line in &lines {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        if words[0] == "bengal-hp" {
+            let o = Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+                .args(&words[1..])
+                .current_dir(d.path())
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "{line}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            ran += 1;
+            continue;
+        }
+        // The training code's own lines: every folder and list they name exists,
+        // and a data folder holds one split.
+        for w in words.windows(2) {
+            let p = d.path().join(w[1]);
+            match w[0] {
+                "--data_dir" | "--root_dir" => {
+                    assert!(p.is_dir(), "{line}: {}", w[1]);
+                    let split = if w[1].contains("train") {
+                        "train"
+                    } else {
+                        "test"
+                    };
+                    let want = if split == "train" { 56 } else { 16 };
+                    assert_eq!(create_filename_list(&p).len(), want, "{line}: one split");
+                }
+                "--filename_list" if !w[1].ends_with("files.txt") => {
+                    assert!(p.is_file(), "{line}: {}", w[1]);
+                }
+                "cp" => assert!(p.is_file(), "{line}: {}", w[1]),
+                _ => {}
+            }
+        }
+        for quoted in line.split('\'').skip(1).step_by(2) {
+            if quoted.contains('/') || quoted == "hf" {
+                assert!(d.path().join(quoted).exists(), "{line}: {quoted}");
+            }
+        }
+    }
+    assert_eq!(ran, 4, "one export per format");
+}
