@@ -56,14 +56,15 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--work", default="/tmp/bhp-export")
+    ap.add_argument("--scale", default="paper", help="synth --scale of the release (paper: 12,894 heads)")
     ap.add_argument("--only", default="", help="comma-separated case names to keep (and their baselines)")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
-    rel = os.path.join(a.work, "paper1")
+    rel = os.path.join(a.work, f"{a.scale}1")
     if not os.path.isdir(rel):
-        subprocess.run([BIN, "synth", "--out", rel, "--scale", "paper", "--seed", "1", "--quiet"], check=True)
+        subprocess.run([BIN, "synth", "--out", rel, "--scale", a.scale, "--seed", "1", "--quiet"], check=True)
     root = os.path.join(rel, "Bengal-HP_RU")
-    zpath = os.path.join(a.work, "paper1-stored.zip")
+    zpath = os.path.join(a.work, f"{a.scale}1-stored.zip")
     if not os.path.exists(zpath):
         with zipfile.ZipFile(zpath, "w", zipfile.ZIP_STORED) as z:
             for d, _, files in sorted(os.walk(rel)):
