@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue-18 speed figures: each `bengal-hp export` format against its baseline, on a
+"""Issue-18/25 speed figures: each `bengal-hp export` format against its baseline, on a
 paper-scale synthetic release (seed 1) as a folder and as a stored zip, in the SAME
 run, the cases alternating round by round, N rounds.
 
@@ -56,14 +56,15 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=5)
     ap.add_argument("--work", default="/tmp/bhp-export")
+    ap.add_argument("--scale", default="paper", help="synth --scale of the release (paper: 12,894 heads)")
     ap.add_argument("--only", default="", help="comma-separated case names to keep (and their baselines)")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
-    rel = os.path.join(a.work, "paper1")
+    rel = os.path.join(a.work, f"{a.scale}1")
     if not os.path.isdir(rel):
-        subprocess.run([BIN, "synth", "--out", rel, "--scale", "paper", "--seed", "1", "--quiet"], check=True)
+        subprocess.run([BIN, "synth", "--out", rel, "--scale", a.scale, "--seed", "1", "--quiet"], check=True)
     root = os.path.join(rel, "Bengal-HP_RU")
-    zpath = os.path.join(a.work, "paper1-stored.zip")
+    zpath = os.path.join(a.work, f"{a.scale}1-stored.zip")
     if not os.path.exists(zpath):
         with zipfile.ZipFile(zpath, "w", zipfile.ZIP_STORED) as z:
             for d, _, files in sorted(os.walk(rel)):
@@ -71,7 +72,9 @@ def main():
                     p = os.path.join(d, f)
                     z.write(p, os.path.relpath(p, rel))
     out = os.path.join(a.work, "out")
-    floor = floor_bin()
+    # The decode floor is needed only for the fsanet-npz cases.
+    need_floor = not a.only or "fsanet-npz" in a.only.split(",")
+    floor = floor_bin() if need_floor else None
 
     def exp(src, to):
         return [BIN, "export", src, "--to", to, "--out", out, "-q"]
@@ -80,6 +83,7 @@ def main():
         "cp -r images": (["cp", "-r", os.path.join(root, "train", "images_train"),
                           os.path.join(root, "test", "images_test"), out], True),
         "imagefolder (folder)": (exp(rel, "imagefolder"), False),
+        "imagefolder (folder, --link hard)": (exp(rel, "imagefolder") + ["--link", "hard"], False),
         "imagefolder (zip)": (exp(zpath, "imagefolder"), False),
         "300w-lp (folder)": (exp(rel, "300w-lp"), False),
         "300w-lp (zip)": (exp(zpath, "300w-lp"), False),
@@ -91,7 +95,8 @@ def main():
     if a.only:
         keep = set(a.only.split(","))
         cases = {k: v for k, v in cases.items()
-                 if k in ("cp -r images", "decode floor RGB") or k.split(" ")[0] in keep}
+                 if k == "cp -r images" or (k == "decode floor RGB" and need_floor)
+                 or k.split(" ")[0] in keep}
 
     def once(k):
         cmd, mk = cases[k]
