@@ -55,6 +55,7 @@ pub mod progress;
 pub mod rederive;
 pub mod release;
 pub mod render;
+pub mod review;
 pub mod sample;
 pub mod schema;
 #[cfg(feature = "plot")]

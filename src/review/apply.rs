@@ -1,0 +1,406 @@
+//! `bengal-hp apply`: a corrected copy of a release, from a corrections file.
+//!
+//! The copy has the release's layout and files. A corrected head's annotation
+//! file is the original zip with only its angle members rewritten (same keys,
+//! dtype, shape, member order, compression and time stamp; the unit the schema
+//! names); every other member is copied compressed bytes and all
+//! (`ZipWriter::raw_copy_file`), and every other file of the release byte for
+//! byte. An excluded head's image and annotation file are left out; the
+//! metadata CSVs are kept whole (their source rows stay, as a source image
+//! whose heads are all excluded is still a source of the release). The copy is
+//! written in a temporary folder beside `out` and renamed into place (as
+//! `export` does), so it appears whole or not at all.
+
+use std::collections::HashMap;
+use std::io::{Cursor, Read};
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::corrections::{Corrections, Status};
+use crate::error::{Error, Result};
+use crate::pose::{Axis, EulerAngles};
+use crate::release::Release;
+use crate::sample::Split;
+use crate::schema::{AngleSource, AngleUnit, Schema};
+use crate::verify::{PerSplit, Profile};
+
+/// What [`apply`] did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ApplySummary {
+    /// The corrected copy.
+    pub out: String,
+    /// Heads whose angles were replaced (`split/image`).
+    pub corrected: Vec<String>,
+    /// Heads left out.
+    pub excluded: Vec<String>,
+    /// Heads reviewed and kept as stored.
+    pub kept: usize,
+    /// Files copied unchanged.
+    pub files_copied: usize,
+    /// Head images in the copy, per split.
+    pub heads: PerSplit,
+    /// The figures the copy should verify with: the release's expected figures
+    /// with the excluded heads taken off (sources and uploaders unchanged: the
+    /// CSV rows are kept).
+    pub profile: Profile,
+}
+
+/// A correction checked against the release: its npz's path and what to do.
+#[derive(Debug, Clone)]
+struct Planned {
+    status: Status,
+    angles: Option<EulerAngles>,
+    label: String,
+}
+
+/// Checks every row against the release: the head must exist in the split named
+/// (exactly, by file name), its values in range. All problems are listed in one
+/// error (at most 20 shown).
+pub fn check_corrections(release: &Release, corrections: &Corrections) -> Result<()> {
+    let mut problems = Vec::new();
+    for r in corrections.rows() {
+        if let Err(m) = r.check() {
+            problems.push(format!("{}/{}: {m}", r.split, r.image));
+            continue;
+        }
+        let images = &release.files(r.split).images;
+        if images
+            .binary_search_by(|i| i.as_str().cmp(&r.image))
+            .is_err()
+        {
+            problems.push(format!(
+                "{}/{}: no such head image in the release",
+                r.split,
+                crate::render::escape(&r.image)
+            ));
+        } else if release.npz_for(r.split, &r.image).is_none() {
+            problems.push(format!(
+                "{}/{}: the head has no annotation file to correct",
+                r.split, r.image
+            ));
+        }
+    }
+    if problems.is_empty() {
+        return Ok(());
+    }
+    let n = problems.len();
+    problems.truncate(20);
+    Err(Error::Invalid(format!(
+        "{n} correction(s) refused:\n  {}",
+        problems.join("\n  ")
+    )))
+}
+
+/// Writes the corrected copy of `release` to `out` (see the module). `expected`
+/// is what the release itself should verify with (its profile); the summary's
+/// profile is that minus the excluded heads.
+pub fn apply(
+    release: &Release,
+    schema: &Schema,
+    corrections: &Corrections,
+    out: &Path,
+    expected: &Profile,
+    force: bool,
+    progress: &dyn crate::progress::Progress,
+) -> Result<ApplySummary> {
+    check_corrections(release, corrections)?;
+    let Some(angle_source) = schema.angles.clone() else {
+        return Err(Error::Invalid(format!(
+            "{}: the annotation files have no angles to correct",
+            release.location()
+        )));
+    };
+    // Root-relative paths of the files a decision touches.
+    let mut plan: HashMap<String, Planned> = HashMap::new();
+    let mut skip: HashMap<String, ()> = HashMap::new();
+    let (mut corrected, mut excluded, mut kept) = (Vec::new(), Vec::new(), 0usize);
+    let mut gone = [0usize; 2];
+    for r in corrections.rows() {
+        let npz = release
+            .npz_for(r.split, &r.image)
+            .unwrap_or_else(|| unreachable!("checked"));
+        let npz_rel = release.npz_path(r.split, npz);
+        let label = format!("{}/{}", r.split, r.image);
+        match r.status {
+            Status::Kept => kept += 1,
+            Status::Corrected => {
+                plan.insert(
+                    npz_rel,
+                    Planned {
+                        status: r.status,
+                        angles: r.angles(),
+                        label: label.clone(),
+                    },
+                );
+                corrected.push(label);
+            }
+            Status::Excluded => {
+                skip.insert(npz_rel, ());
+                skip.insert(release.image_path(r.split, &r.image), ());
+                gone[usize::from(r.split == Split::Test)] += 1;
+                excluded.push(label);
+            }
+        }
+    }
+    let staging = crate::export::Staging::new(release, out, force)?;
+    let files: Vec<(String, u64)> = release
+        .file_paths()
+        .map(|(p, s)| (p.to_string(), s))
+        .collect();
+    progress.total(files.len() as u64);
+    let mut copied = 0usize;
+    for (rel, _) in &files {
+        if crate::output::interrupted() {
+            return Err(crate::output::interrupted_error(out));
+        }
+        progress.inc(1);
+        if skip.contains_key(rel) {
+            continue;
+        }
+        let safe = !rel.is_empty()
+            && Path::new(rel)
+                .components()
+                .all(|c| matches!(c, std::path::Component::Normal(_)));
+        if !safe {
+            return Err(Error::Invalid(format!(
+                "{}: the release holds a file named {:?}, which cannot be copied safely",
+                release.location(),
+                crate::render::escape(rel)
+            )));
+        }
+        let bytes = release.read(rel)?;
+        let dst = staging.path().join(rel);
+        if let Some(parent) = dst.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| Error::io(parent.display(), e))?;
+        }
+        let written = match plan.get(rel) {
+            Some(p) if p.status == Status::Corrected => {
+                let angles = p.angles.unwrap_or_else(|| unreachable!("checked"));
+                rewrite_npz(&bytes, &angle_source, schema.angle_unit, &angles)
+                    .map_err(|m| Error::Npz {
+                        path: release.display(rel),
+                        message: format!("cannot write the correction of {}: {m}", p.label),
+                    })?
+            }
+            _ => {
+                copied += 1;
+                bytes
+            }
+        };
+        std::fs::write(&dst, &written).map_err(|e| Error::io(dst.display(), e))?;
+    }
+    let shown = staging.finish()?;
+    let heads = PerSplit {
+        train: release.files(Split::Train).images.len() - gone[0],
+        test: release.files(Split::Test).images.len() - gone[1],
+    };
+    let mut profile = expected.clone();
+    profile.name = format!("{} after corrections", expected.name);
+    profile.head_images = PerSplit {
+        train: expected.head_images.train.saturating_sub(gone[0]),
+        test: expected.head_images.test.saturating_sub(gone[1]),
+    };
+    Ok(ApplySummary {
+        out: shown,
+        corrected,
+        excluded,
+        kept,
+        files_copied: copied,
+        heads,
+        profile,
+    })
+}
+
+/// The npz `bytes` with the angle members rewritten to `angles` (degrees; in
+/// radians when the schema says they are stored so), every other member copied
+/// as it is stored.
+pub fn rewrite_npz(
+    bytes: &[u8],
+    source: &AngleSource,
+    unit: Option<AngleUnit>,
+    angles: &EulerAngles,
+) -> std::result::Result<Vec<u8>, String> {
+    let conv = |v: f64| match unit {
+        Some(AngleUnit::Rad) => v.to_radians(),
+        _ => v,
+    };
+    // member name (key) → the values to put at each position.
+    let mut targets: HashMap<String, Vec<f64>> = HashMap::new();
+    match source {
+        AngleSource::Named { pitch, yaw, roll } => {
+            targets.insert(pitch.clone(), vec![conv(angles.pitch)]);
+            targets.insert(yaw.clone(), vec![conv(angles.yaw)]);
+            targets.insert(roll.clone(), vec![conv(angles.roll)]);
+        }
+        AngleSource::Vector { key, order } => {
+            targets.insert(
+                key.clone(),
+                order.iter().map(|a: &Axis| conv(angles.get(*a))).collect(),
+            );
+        }
+    }
+    let mut zin = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| e.to_string())?;
+    let mut zout = zip::ZipWriter::new(Cursor::new(Vec::with_capacity(bytes.len() + 256)));
+    let mut done = 0usize;
+    for i in 0..zin.len() {
+        let name = {
+            let f = zin.by_index_raw(i).map_err(|e| e.to_string())?;
+            f.name().map_err(|e| e.to_string())?.into_owned()
+        };
+        let key = name.strip_suffix(".npy").unwrap_or(&name);
+        let Some(values) = targets.get(key) else {
+            let f = zin.by_index_raw(i).map_err(|e| e.to_string())?;
+            zout.raw_copy_file(f).map_err(|e| e.to_string())?;
+            continue;
+        };
+        let mut f = zin.by_index(i).map_err(|e| e.to_string())?;
+        let method = f.compression();
+        let mtime = f.last_modified();
+        let large = f.size() >= 0xFFFF_FFFF;
+        let mut npy = Vec::new();
+        f.read_to_end(&mut npy).map_err(|e| e.to_string())?;
+        drop(f);
+        let new = rewrite_npy(&npy, values).map_err(|m| format!("{name}: {m}"))?;
+        let mut opts = zip::write::SimpleFileOptions::default()
+            .compression_method(method)
+            .large_file(large);
+        if let Some(t) = mtime {
+            opts = opts.last_modified_time(t);
+        }
+        zout.start_file(name.clone(), opts)
+            .map_err(|e| e.to_string())?;
+        std::io::Write::write_all(&mut zout, &new).map_err(|e| e.to_string())?;
+        done += 1;
+    }
+    if done != targets.len() {
+        return Err(format!(
+            "{} of the angle keys ({}) are not in the file",
+            targets.len() - done,
+            targets.keys().cloned().collect::<Vec<_>>().join(", ")
+        ));
+    }
+    Ok(zout.finish().map_err(|e| e.to_string())?.into_inner())
+}
+
+/// One `.npy` with its data replaced by `values` in its own dtype, the header
+/// (and so the shape and order) unchanged.
+pub fn rewrite_npy(npy: &[u8], values: &[f64]) -> std::result::Result<Vec<u8>, String> {
+    if npy.len() < 10 || &npy[..6] != b"\x93NUMPY" {
+        return Err("not a .npy array".into());
+    }
+    let (hlen, start) = match npy[6] {
+        1 => (usize::from(u16::from_le_bytes([npy[8], npy[9]])), 10),
+        2 | 3 if npy.len() >= 12 => (
+            u32::from_le_bytes([npy[8], npy[9], npy[10], npy[11]]) as usize,
+            12,
+        ),
+        v => return Err(format!("npy version {v} is not known")),
+    };
+    let data_at = start + hlen;
+    if npy.len() < data_at {
+        return Err("the header runs past the end".into());
+    }
+    let header = std::str::from_utf8(&npy[start..data_at]).map_err(|_| "a header not text")?;
+    let descr = header
+        .split("'descr':")
+        .nth(1)
+        .and_then(|r| r.split('\'').nth(1))
+        .ok_or("no descr in the header")?;
+    let parsed = crate::npz::read_npy("angles", npy);
+    if parsed.len() != values.len() {
+        return Err(format!(
+            "holds {} values where {} angle(s) are written",
+            parsed.len(),
+            values.len()
+        ));
+    }
+    let (order, kind) = descr.split_at(1);
+    let little = match order {
+        "<" | "=" | "|" => true,
+        ">" => false,
+        _ => return Err(format!("dtype {descr:?} is not known")),
+    };
+    let mut data = Vec::new();
+    for &v in values {
+        let bytes: Vec<u8> = match kind {
+            "f8" => {
+                if little {
+                    v.to_le_bytes().to_vec()
+                } else {
+                    v.to_be_bytes().to_vec()
+                }
+            }
+            "f4" => {
+                let x = v as f32;
+                if little {
+                    x.to_le_bytes().to_vec()
+                } else {
+                    x.to_be_bytes().to_vec()
+                }
+            }
+            "f2" => {
+                let x = half::f16::from_f64(v);
+                if little {
+                    x.to_le_bytes().to_vec()
+                } else {
+                    x.to_be_bytes().to_vec()
+                }
+            }
+            _ => {
+                return Err(format!(
+                    "the angles are stored as {descr:?}; a correction is written only \
+                     into floating-point angles (f2, f4, f8)"
+                ))
+            }
+        };
+        data.extend(bytes);
+    }
+    let end = data_at + data.len();
+    if npy.len() < end {
+        return Err("the data is shorter than its header says".into());
+    }
+    let mut out = npy[..data_at].to_vec();
+    out.extend(data);
+    out.extend_from_slice(&npy[end..]);
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn npy(descr: &str, shape: &str, data: &[u8]) -> Vec<u8> {
+        let mut h = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape}, }}");
+        while (10 + h.len() + 1) % 64 != 0 {
+            h.push(' ');
+        }
+        h.push('\n');
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend((h.len() as u16).to_le_bytes());
+        out.extend(h.as_bytes());
+        out.extend(data);
+        out
+    }
+
+    #[test]
+    fn npy_data_is_replaced_in_its_dtype() {
+        let a = npy("<f8", "()", &1.0f64.to_le_bytes());
+        let b = rewrite_npy(&a, &[-12.25]).unwrap();
+        assert_eq!(b.len(), a.len());
+        assert_eq!(b[..b.len() - 8], a[..a.len() - 8]);
+        assert_eq!(b[b.len() - 8..], (-12.25f64).to_le_bytes());
+        let mut be = Vec::new();
+        for v in [1.0f32, 2.0, 3.0] {
+            be.extend(v.to_be_bytes());
+        }
+        let c = npy(">f4", "(3,)", &be);
+        let d = rewrite_npy(&c, &[4.5, 5.5, 6.5]).unwrap();
+        assert_eq!(d[d.len() - 4..], 6.5f32.to_be_bytes());
+        let arr = crate::npz::read_npy("x", &d);
+        assert_eq!(arr.values, Some(vec![4.5, 5.5, 6.5]));
+        // Integer angles are refused, as is a count mismatch.
+        assert!(rewrite_npy(&npy("<i4", "()", &[0; 4]), &[1.0]).is_err());
+        assert!(rewrite_npy(&c, &[1.0]).is_err());
+    }
+}

@@ -1,0 +1,507 @@
+//! The corrections file of `bengal-hp review`: one CSV row per reviewed head
+//! (image, split, yaw, pitch, roll, status, annotator, utc, note), the last
+//! decision about a head winning.
+//!
+//! Every save rewrites the whole file durably before it returns: the rows go to
+//! a temporary file in the same folder, which is flushed to disk (`fsync`),
+//! renamed over the file, and the folder itself is flushed, so a crash or a
+//! `kill -9` after a save returned loses nothing and never leaves half a file.
+//! One writer at a time: [`CorrectionsFile::open`] takes an exclusive lock on a
+//! `FILE.lock` beside the file (released by the kernel when the process ends,
+//! however it ends), and a second writer is refused.
+
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::sample::Split;
+
+/// The columns of the corrections file, in order.
+pub const COLUMNS: [&str; 9] = [
+    "image",
+    "split",
+    "yaw",
+    "pitch",
+    "roll",
+    "status",
+    "annotator",
+    "utc",
+    "note",
+];
+
+/// The largest corrections file read, bytes.
+pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
+/// The longest note kept, characters.
+pub const MAX_NOTE_CHARS: usize = 500;
+/// The longest annotator name, characters.
+pub const MAX_ANNOTATOR_CHARS: usize = 64;
+/// The largest magnitude of a stored angle, degrees (verify's `annotations.ranges`).
+pub const MAX_ANGLE_DEG: f64 = 180.0;
+
+/// What the annotator decided about a head.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, strum::EnumString)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+pub enum Status {
+    /// The stored angles are right.
+    Kept,
+    /// The angles of the row replace the stored ones.
+    Corrected,
+    /// The head is to be left out of the corrected release.
+    Excluded,
+}
+
+impl Status {
+    /// The name written in the file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Kept => "kept",
+            Status::Corrected => "corrected",
+            Status::Excluded => "excluded",
+        }
+    }
+}
+
+/// One row of the corrections file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Correction {
+    /// The head image's file name.
+    pub image: String,
+    /// Its split.
+    pub split: Split,
+    /// Yaw, degrees (empty allowed for an excluded head).
+    pub yaw: Option<f64>,
+    /// Pitch, degrees.
+    pub pitch: Option<f64>,
+    /// Roll, degrees.
+    pub roll: Option<f64>,
+    /// The decision.
+    pub status: Status,
+    /// Who decided.
+    #[serde(default)]
+    pub annotator: String,
+    /// When, UTC (`YYYY-MM-DDTHH:MM:SSZ`).
+    #[serde(default)]
+    pub utc: String,
+    /// A free note.
+    #[serde(default)]
+    pub note: String,
+}
+
+impl Correction {
+    /// The key of the head: (split, image).
+    pub fn key(&self) -> (Split, &str) {
+        (self.split, self.image.as_str())
+    }
+
+    /// The angles as (pitch, yaw, roll), when all three are there.
+    pub fn angles(&self) -> Option<crate::pose::EulerAngles> {
+        Some(crate::pose::EulerAngles::new(
+            self.pitch?,
+            self.yaw?,
+            self.roll?,
+        ))
+    }
+
+    /// Checks the row's values: angles finite and within ±180° (required for
+    /// kept and corrected), the note and the annotator within bounds.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        for (name, v) in [("yaw", self.yaw), ("pitch", self.pitch), ("roll", self.roll)] {
+            match v {
+                Some(x) if !x.is_finite() || x.abs() > MAX_ANGLE_DEG => {
+                    return Err(format!(
+                        "{name} {x} is out of range (-{MAX_ANGLE_DEG} to {MAX_ANGLE_DEG} degrees)"
+                    ))
+                }
+                None if self.status != Status::Excluded => {
+                    return Err(format!("{name} is missing (needed when {})", self.status.name()))
+                }
+                _ => {}
+            }
+        }
+        if self.image.is_empty() || self.image.contains(['/', '\\', '\0']) {
+            return Err(format!("{:?} is not a head image's file name", self.image));
+        }
+        if self.note.chars().count() > MAX_NOTE_CHARS {
+            return Err(format!("the note is over {MAX_NOTE_CHARS} characters"));
+        }
+        if self.annotator.chars().count() > MAX_ANNOTATOR_CHARS {
+            return Err(format!(
+                "the annotator name is over {MAX_ANNOTATOR_CHARS} characters"
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The rows of a corrections file, one per head (the last row about a head wins),
+/// in the order the heads were first reviewed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Corrections {
+    rows: Vec<Correction>,
+    index: HashMap<(Split, String), usize>,
+}
+
+impl Corrections {
+    /// No rows.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Records a decision: it replaces an earlier one about the same head.
+    pub fn set(&mut self, row: Correction) {
+        let key = (row.split, row.image.clone());
+        match self.index.get(&key) {
+            Some(&i) => self.rows[i] = row,
+            None => {
+                self.index.insert(key, self.rows.len());
+                self.rows.push(row);
+            }
+        }
+    }
+
+    /// The decision about a head, if any.
+    pub fn get(&self, split: Split, image: &str) -> Option<&Correction> {
+        self.index
+            .get(&(split, image.to_string()))
+            .map(|&i| &self.rows[i])
+    }
+
+    /// The rows.
+    pub fn rows(&self) -> &[Correction] {
+        &self.rows
+    }
+
+    /// Number of heads decided.
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// True when no head is decided.
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    /// Parses corrections CSV text; `path` names it in errors. Rows are checked
+    /// ([`Correction::check`]); a bad row is an error naming its line.
+    pub fn parse(path: &str, text: &[u8]) -> Result<Self> {
+        let mut rdr = csv::ReaderBuilder::new().from_reader(text);
+        let header = rdr
+            .headers()
+            .map_err(|e| csv_error(path, None, e.to_string()))?
+            .clone();
+        for want in ["image", "split", "yaw", "pitch", "roll", "status"] {
+            if !header.iter().any(|h| h == want) {
+                return Err(Error::MissingColumn {
+                    path: path.to_string(),
+                    wanted: want.to_string(),
+                    header: header.iter().map(str::to_string).collect(),
+                });
+            }
+        }
+        let mut out = Corrections::new();
+        for rec in rdr.deserialize::<Correction>() {
+            let row = rec.map_err(|e| {
+                let line = e.position().map(|p| p.line());
+                csv_error(path, line, e.to_string())
+            })?;
+            row.check().map_err(|m| {
+                csv_error(path, None, format!("{} ({}): {m}", row.image, row.split))
+            })?;
+            out.set(row);
+        }
+        Ok(out)
+    }
+
+    /// Reads a corrections file (at most [`MAX_FILE_BYTES`]).
+    pub fn read(path: &Path) -> Result<Self> {
+        let bytes = crate::source::read_file_limited(path, MAX_FILE_BYTES)?;
+        Self::parse(&path.display().to_string(), &bytes)
+    }
+
+    /// The CSV text of the rows (header first).
+    pub fn to_csv(&self) -> Result<Vec<u8>> {
+        let mut w = csv::WriterBuilder::new()
+            .has_headers(false)
+            .from_writer(Vec::new());
+        let csv_err = |e: csv::Error| Error::Invalid(format!("writing the corrections: {e}"));
+        w.write_record(COLUMNS).map_err(csv_err)?;
+        for r in &self.rows {
+            let num = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+            w.write_record([
+                r.image.as_str(),
+                r.split.name(),
+                &num(r.yaw),
+                &num(r.pitch),
+                &num(r.roll),
+                r.status.name(),
+                &r.annotator,
+                &r.utc,
+                &r.note,
+            ])
+            .map_err(csv_err)?;
+        }
+        w.into_inner()
+            .map_err(|e| Error::Invalid(format!("writing the corrections: {e}")))
+    }
+}
+
+fn csv_error(path: &str, line: Option<u64>, message: String) -> Error {
+    Error::Csv {
+        path: path.to_string(),
+        line,
+        message,
+    }
+}
+
+/// Writes `bytes` to `path` durably: a temporary file in the same folder,
+/// flushed to disk, renamed over `path`, then the folder flushed, so that when
+/// this returns the new content survives a crash, and a crash before leaves the
+/// old content whole.
+pub fn write_durable(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| Error::Output {
+            path: path.display().to_string(),
+            message: "not a file name".into(),
+        })?;
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let io = |e| Error::io(path.display(), e);
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)?;
+        #[cfg(unix)]
+        std::fs::File::open(&dir)?.sync_all()?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(io)
+}
+
+/// A corrections file held open for writing by one process.
+#[derive(Debug)]
+pub struct CorrectionsFile {
+    path: PathBuf,
+    rows: Corrections,
+    _lock: std::fs::File,
+}
+
+/// The lock file beside a corrections file.
+pub fn lock_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".lock");
+    path.with_file_name(name)
+}
+
+#[cfg(unix)]
+fn try_lock(f: &std::fs::File) -> std::io::Result<bool> {
+    use std::os::unix::io::AsRawFd;
+    // SAFETY: flock on a descriptor this process owns; plain integer flags.
+    let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+    if rc == 0 {
+        return Ok(true);
+    }
+    let e = std::io::Error::last_os_error();
+    if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
+        Ok(false)
+    } else {
+        Err(e)
+    }
+}
+
+#[cfg(not(unix))]
+fn try_lock(_f: &std::fs::File) -> std::io::Result<bool> {
+    Ok(true)
+}
+
+impl CorrectionsFile {
+    /// Opens (or prepares to create) the corrections file at `path`, reading the
+    /// rows it holds, and locks it: a second writer of the same file is refused.
+    /// `release` is the release's root folder or zip: a file inside it is refused
+    /// ([`crate::output::refuse_inside`]).
+    pub fn open(path: &Path, release: &Path) -> Result<Self> {
+        crate::output::refuse_inside(release, path)?;
+        if path.is_dir() {
+            return Err(Error::Output {
+                path: path.display().to_string(),
+                message: "is a folder; name a .csv file".into(),
+            });
+        }
+        let lock = lock_path(path);
+        let f = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock)
+            .map_err(|e| Error::io(lock.display(), e))?;
+        if !try_lock(&f).map_err(|e| Error::io(lock.display(), e))? {
+            return Err(Error::Output {
+                path: path.display().to_string(),
+                message: format!(
+                    "is being written by another review (its lock {} is held); \
+                     one reviewer per corrections file",
+                    lock.display()
+                ),
+            });
+        }
+        let rows = if path.exists() {
+            Corrections::read(path)?
+        } else {
+            Corrections::new()
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            rows,
+            _lock: f,
+        })
+    }
+
+    /// The rows held.
+    pub fn rows(&self) -> &Corrections {
+        &self.rows
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Records a decision and writes the file durably before returning. A row
+    /// that fails [`Correction::check`] is refused and nothing is written; when
+    /// the write fails the decision is not kept either.
+    pub fn save(&mut self, row: Correction) -> Result<()> {
+        row.check()
+            .map_err(|m| Error::Invalid(format!("{} ({}): {m}", row.image, row.split)))?;
+        let mut next = self.rows.clone();
+        next.set(row);
+        write_durable(&self.path, &next.to_csv()?)?;
+        self.rows = next;
+        Ok(())
+    }
+}
+
+/// The time now as `YYYY-MM-DDTHH:MM:SSZ` (UTC).
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    utc_text(secs)
+}
+
+/// Seconds since 1970 as `YYYY-MM-DDTHH:MM:SSZ`.
+pub fn utc_text(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    // Howard Hinnant's civil_from_days.
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(image: &str, yaw: f64, status: Status) -> Correction {
+        Correction {
+            image: image.into(),
+            split: Split::Train,
+            yaw: Some(yaw),
+            pitch: Some(1.5),
+            roll: Some(-2.0),
+            status,
+            annotator: "a, \"b\"".into(),
+            utc: utc_text(0),
+            note: "line\nbreak".into(),
+        }
+    }
+
+    #[test]
+    fn utc_text_matches_known_dates() {
+        assert_eq!(utc_text(0), "1970-01-01T00:00:00Z");
+        // date -u -d @951782400 → 2000-02-29 00:00:00
+        assert_eq!(utc_text(951_782_400), "2000-02-29T00:00:00Z");
+        // date -u -d @1798000000 +%FT%TZ
+        assert_eq!(utc_text(1_798_000_000), "2026-12-23T04:26:40Z");
+    }
+
+    #[test]
+    fn last_decision_wins_and_round_trips() {
+        let mut c = Corrections::new();
+        c.set(row("a.jpg", 10.0, Status::Corrected));
+        c.set(row("b.jpg", 20.0, Status::Kept));
+        c.set(row("a.jpg", 11.0, Status::Excluded));
+        assert_eq!(c.len(), 2);
+        assert_eq!(c.rows()[0].yaw, Some(11.0));
+        let text = c.to_csv().unwrap();
+        let back = Corrections::parse("x.csv", &text).unwrap();
+        assert_eq!(back, c);
+        // A file with a repeated head: the later row wins.
+        let doubled = b"image,split,yaw,pitch,roll,status\na.jpg,train,1,2,3,kept\na.jpg,train,4,5,6,corrected\n";
+        let d = Corrections::parse("d.csv", doubled).unwrap();
+        assert_eq!(d.len(), 1);
+        assert_eq!(d.rows()[0].yaw, Some(4.0));
+        assert_eq!(d.rows()[0].status, Status::Corrected);
+    }
+
+    #[test]
+    fn bad_rows_are_refused() {
+        for bad in [
+            "image,split,yaw,pitch,roll,status\na.jpg,train,181,0,0,corrected\n",
+            "image,split,yaw,pitch,roll,status\na.jpg,train,NaN,0,0,corrected\n",
+            "image,split,yaw,pitch,roll,status\na.jpg,train,,0,0,kept\n",
+            "image,split,yaw,pitch,roll,status\na.jpg,val,1,0,0,kept\n",
+            "image,split,yaw,pitch,roll,status\na.jpg,train,1,0,0,maybe\n",
+            "image,split,yaw,pitch,roll,status\n../a.jpg,train,1,0,0,kept\n",
+            "image,split,yaw,pitch,status\na.jpg,train,1,0,kept\n",
+        ] {
+            assert!(Corrections::parse("b.csv", bad.as_bytes()).is_err(), "{bad}");
+        }
+        let ok = "image,split,yaw,pitch,roll,status\na.jpg,test,,,,excluded\n";
+        assert_eq!(Corrections::parse("ok.csv", ok.as_bytes()).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_and_saves_are_on_disk() {
+        let dir = tempfile::tempdir().unwrap();
+        let release = dir.path().join("release");
+        std::fs::create_dir(&release).unwrap();
+        let path = dir.path().join("c.csv");
+        let mut f = CorrectionsFile::open(&path, &release).unwrap();
+        assert!(CorrectionsFile::open(&path, &release).is_err());
+        f.save(row("a.jpg", 3.0, Status::Corrected)).unwrap();
+        assert!(f.save(row("b.jpg", 300.0, Status::Corrected)).is_err());
+        let on_disk = Corrections::read(&path).unwrap();
+        assert_eq!(on_disk.rows(), f.rows().rows());
+        drop(f);
+        let again = CorrectionsFile::open(&path, &release).unwrap();
+        assert_eq!(again.rows().len(), 1);
+        assert!(CorrectionsFile::open(&release.join("c.csv"), &release).is_err());
+    }
+}

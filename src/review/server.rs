@@ -1,0 +1,577 @@
+//! The review page's local web server (feature `review`, on tiny_http).
+//!
+//! It listens on 127.0.0.1 only and answers a request only when it carries the
+//! session's token (`?t=TOKEN`, 256 random bits, printed in the URL) and a
+//! `Host` of this address: anything else gets 403, so another local user, a
+//! web page in the browser (DNS rebinding) or a guessed URL reads nothing.
+//! It serves the page's embedded assets, a JSON API over the queue, and the
+//! release's head images named exactly as the release lists them, nothing
+//! else (no path is ever joined to a folder). Requests are handled one at a
+//! time; a save answers success only after the corrections file is on disk
+//! ([`CorrectionsFile::save`]).
+
+use std::io::Read;
+
+use serde::{Deserialize, Serialize};
+
+use super::corrections::{utc_now, Correction, CorrectionsFile, Status};
+use super::queue::{rederive_one, QueueItem};
+use crate::error::{Error, Result};
+use crate::pose::EulerAngles;
+use crate::release::Release;
+use crate::render::overlay::{axis_ends, axis_length, axis_origin};
+use crate::sample::{Annotation, BBox, Split};
+use crate::schema::Schema;
+
+/// The page.
+pub const INDEX_HTML: &str = include_str!("../../assets/review/index.html");
+/// Its script.
+pub const REVIEW_JS: &str = include_str!("../../assets/review/review.js");
+/// Its style sheet.
+pub const REVIEW_CSS: &str = include_str!("../../assets/review/review.css");
+
+/// The longer side the page draws a head at, pixels (the canvas's size; `show
+/// --upscale` of the same number draws the same geometry).
+pub const DEFAULT_SIDE: u32 = 600;
+/// The largest request body read, bytes.
+pub const MAX_BODY_BYTES: u64 = 64 * 1024;
+
+/// A response: status, content type, body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reply {
+    /// HTTP status.
+    pub status: u16,
+    /// Content-Type.
+    pub content_type: &'static str,
+    /// Body.
+    pub body: Vec<u8>,
+}
+
+impl Reply {
+    fn json<T: Serialize>(v: &T) -> Reply {
+        match serde_json::to_vec(v) {
+            Ok(body) => Reply {
+                status: 200,
+                content_type: "application/json",
+                body,
+            },
+            Err(e) => Reply::error(500, &e.to_string()),
+        }
+    }
+
+    fn error(status: u16, message: &str) -> Reply {
+        Reply {
+            status,
+            content_type: "application/json",
+            body: serde_json::to_vec(&serde_json::json!({ "ok": false, "error": message }))
+                .unwrap_or_default(),
+        }
+    }
+
+    fn text(status: u16, content_type: &'static str, body: impl Into<Vec<u8>>) -> Reply {
+        Reply {
+            status,
+            content_type,
+            body: body.into(),
+        }
+    }
+}
+
+/// A review session: the release, the queue, the corrections file.
+pub struct Review {
+    release: Release,
+    schema: Schema,
+    queue: Vec<QueueItem>,
+    file: CorrectionsFile,
+    annotator: String,
+    token: String,
+    side: u32,
+    /// The `Host` values accepted (set by [`Review::serve`] from the bound port).
+    hosts: Vec<String>,
+}
+
+/// One queue entry as the page sees it.
+#[derive(Debug, Serialize)]
+struct QueueEntry<'a> {
+    split: Split,
+    image: &'a str,
+    stored: Option<EulerAngles>,
+    disagreement: Option<f64>,
+    status: Option<Status>,
+}
+
+/// What the page draws for one head, in the canvas's pixels.
+#[derive(Debug, Serialize)]
+struct Detail {
+    index: usize,
+    split: Split,
+    image: String,
+    image_url: String,
+    width: u32,
+    height: u32,
+    canvas: (u32, u32),
+    landmarks: Vec<[f64; 2]>,
+    bbox: Option<[f64; 4]>,
+    origin: (f64, f64),
+    length: f64,
+    stored: Option<EulerAngles>,
+    stored_ends: Option<[(f64, f64); 3]>,
+    derived: Option<EulerAngles>,
+    derived_error: Option<String>,
+    decision: Option<Correction>,
+}
+
+/// What the page sends to save a decision.
+#[derive(Debug, Deserialize)]
+struct SaveRequest {
+    i: usize,
+    split: Split,
+    image: String,
+    pitch: Option<f64>,
+    yaw: Option<f64>,
+    roll: Option<f64>,
+    /// `save` (kept or corrected, decided by comparing with the stored angles) or `exclude`.
+    action: String,
+    #[serde(default)]
+    note: String,
+}
+
+/// A new random token: 32 bytes from the operating system's generator, as hex.
+pub fn new_token() -> String {
+    let mut b = [0u8; 32];
+    rand::TryRngCore::try_fill_bytes(&mut rand::rngs::OsRng, &mut b)
+        .unwrap_or_else(|_| rand::RngCore::fill_bytes(&mut rand::rng(), &mut b));
+    hex::encode(b)
+}
+
+/// Percent-decodes a URL component (`+` is a space).
+pub fn percent_decode(s: &str) -> Option<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            b'%' => {
+                let h = std::str::from_utf8(b.get(i + 1..i + 3)?).ok()?;
+                out.push(u8::from_str_radix(h, 16).ok()?);
+                i += 3;
+            }
+            b'+' => {
+                out.push(b' ');
+                i += 1;
+            }
+            c => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
+/// Splits a request target into its path and its decoded query pairs.
+fn split_url(url: &str) -> (String, Vec<(String, String)>) {
+    let (path, query) = url.split_once('?').unwrap_or((url, ""));
+    let pairs = query
+        .split('&')
+        .filter(|p| !p.is_empty())
+        .filter_map(|p| {
+            let (k, v) = p.split_once('=').unwrap_or((p, ""));
+            Some((percent_decode(k)?, percent_decode(v)?))
+        })
+        .collect();
+    (percent_decode(path).unwrap_or_default(), pairs)
+}
+
+fn same_secret(a: &str, b: &str) -> bool {
+    a.len() == b.len() && a.bytes().zip(b.bytes()).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+}
+
+/// The canvas size a `w` × `h` image is drawn at, the longer side `side`
+/// (rounded as `show::fit` rounds).
+pub fn canvas_size(w: u32, h: u32, side: u32) -> (u32, u32) {
+    let long = w.max(h);
+    if long == 0 || long == side {
+        return (w, h);
+    }
+    let k = f64::from(side) / f64::from(long);
+    (
+        ((f64::from(w) * k).round() as u32).clamp(1, side),
+        ((f64::from(h) * k).round() as u32).clamp(1, side),
+    )
+}
+
+/// The annotation scaled to a canvas of `cw` × `ch` (as `show::fit` scales it).
+pub fn scale_annotation(ann: &Annotation, (w, h): (u32, u32), (cw, ch): (u32, u32)) -> Annotation {
+    let (kx, ky) = (
+        f64::from(cw) / f64::from(w.max(1)),
+        f64::from(ch) / f64::from(h.max(1)),
+    );
+    let mut a = ann.clone();
+    a.landmarks = ann
+        .landmarks
+        .iter()
+        .map(|p| [p[0] * kx, p[1] * ky, p[2] * kx])
+        .collect();
+    a.mesh = None;
+    a.bbox = ann.bbox.map(|b| BBox {
+        x1: b.x1 * kx,
+        y1: b.y1 * ky,
+        x2: b.x2 * kx,
+        y2: b.y2 * ky,
+    });
+    a
+}
+
+impl Review {
+    /// A session over `queue`, saving into `file` as `annotator`.
+    pub fn new(
+        release: Release,
+        schema: Schema,
+        queue: Vec<QueueItem>,
+        file: CorrectionsFile,
+        annotator: String,
+    ) -> Result<Self> {
+        if queue.is_empty() {
+            return Err(Error::Invalid(
+                "no head to review: the filter and split chose none".into(),
+            ));
+        }
+        if annotator.chars().count() > super::corrections::MAX_ANNOTATOR_CHARS
+            || annotator.chars().any(char::is_control)
+        {
+            return Err(Error::Invalid(format!(
+                "the annotator name {:?} is over {} characters or holds control characters",
+                crate::render::escape(&annotator),
+                super::corrections::MAX_ANNOTATOR_CHARS
+            )));
+        }
+        Ok(Self {
+            release,
+            schema,
+            queue,
+            file,
+            annotator,
+            token: new_token(),
+            side: DEFAULT_SIDE,
+            hosts: Vec::new(),
+        })
+    }
+
+    /// The session's token.
+    pub fn token(&self) -> &str {
+        &self.token
+    }
+
+    /// The number of heads in the queue.
+    pub fn len(&self) -> usize {
+        self.queue.len()
+    }
+
+    /// True when the queue is empty (never, for a session that was made).
+    pub fn is_empty(&self) -> bool {
+        self.queue.is_empty()
+    }
+
+    /// How many heads of the queue the corrections file already decides.
+    pub fn done(&self) -> usize {
+        self.queue
+            .iter()
+            .filter(|q| self.file.rows().get(q.split, &q.image).is_some())
+            .count()
+    }
+
+    /// Where the page starts: the first head not yet decided (the first head
+    /// when all are).
+    pub fn resume_at(&self) -> usize {
+        self.queue
+            .iter()
+            .position(|q| self.file.rows().get(q.split, &q.image).is_none())
+            .unwrap_or(0)
+    }
+
+    /// Accepts these `Host` header values (e.g. `127.0.0.1:PORT`).
+    pub fn allow_hosts(&mut self, hosts: Vec<String>) {
+        self.hosts = hosts;
+    }
+
+    /// Answers one request: `method`, the request target `url`, the `Host`
+    /// header and the body.
+    pub fn handle(&mut self, method: &str, url: &str, host: Option<&str>, body: &[u8]) -> Reply {
+        let (path, query) = split_url(url);
+        let q = |k: &str| query.iter().find(|(n, _)| n == k).map(|(_, v)| v.as_str());
+        let host_ok = self.hosts.is_empty() || host.is_some_and(|h| self.hosts.iter().any(|a| a == h));
+        if !host_ok || !q("t").is_some_and(|t| same_secret(t, &self.token)) {
+            return Reply::text(403, "text/plain; charset=utf-8", "403 forbidden: this URL needs the token the review printed\n");
+        }
+        match (method, path.as_str()) {
+            ("GET", "/") => Reply::text(
+                200,
+                "text/html; charset=utf-8",
+                INDEX_HTML.replace("__TOKEN__", &self.token),
+            ),
+            ("GET", "/review.js") => Reply::text(200, "text/javascript; charset=utf-8", REVIEW_JS),
+            ("GET", "/review.css") => Reply::text(200, "text/css; charset=utf-8", REVIEW_CSS),
+            ("GET", "/api/queue") => self.queue_json(),
+            ("GET", "/api/item") => match q("i").and_then(|i| i.parse::<usize>().ok()) {
+                Some(i) if i < self.queue.len() => self.detail(i),
+                _ => Reply::error(404, "no such queue position"),
+            },
+            ("GET", "/image") => {
+                let split = q("split").and_then(|s| s.parse::<Split>().ok());
+                match (split, q("name")) {
+                    (Some(s), Some(name)) => self.image(s, name),
+                    _ => Reply::error(404, "no such image"),
+                }
+            }
+            ("POST", "/api/save") => self.save(body),
+            _ => Reply::error(404, "not found"),
+        }
+    }
+
+    fn queue_json(&self) -> Reply {
+        let items: Vec<QueueEntry> = self
+            .queue
+            .iter()
+            .map(|q| QueueEntry {
+                split: q.split,
+                image: &q.image,
+                stored: q.stored,
+                disagreement: q.disagreement,
+                status: self.file.rows().get(q.split, &q.image).map(|c| c.status),
+            })
+            .collect();
+        Reply::json(&serde_json::json!({
+            "annotator": self.annotator,
+            "corrections": self.file.path().display().to_string(),
+            "release": self.release.location(),
+            "total": self.queue.len(),
+            "done": self.done(),
+            "resume": self.resume_at(),
+            "items": items,
+        }))
+    }
+
+    fn image(&self, split: Split, name: &str) -> Reply {
+        let listed = self
+            .release
+            .files(split)
+            .images
+            .binary_search_by(|i| i.as_str().cmp(name))
+            .is_ok();
+        if !listed {
+            return Reply::error(404, "no such head image in the release");
+        }
+        let content_type = if crate::names::has_extension(name, &["png"]) {
+            "image/png"
+        } else if crate::names::has_extension(name, &["jpg", "jpeg"]) {
+            "image/jpeg"
+        } else {
+            "application/octet-stream"
+        };
+        match self.release.read(&self.release.image_path(split, name)) {
+            Ok(bytes) => Reply::text(200, content_type, bytes),
+            Err(e) => Reply::error(500, &e.to_string()),
+        }
+    }
+
+    fn detail(&self, i: usize) -> Reply {
+        let item = &self.queue[i];
+        let (split, image) = (item.split, item.image.as_str());
+        let sample = match self.release.sample(split, image, &self.schema) {
+            Ok(s) => s,
+            Err(e) => return Reply::error(500, &e.to_string()),
+        };
+        let (w, h) = match self.release.image_size(split, image) {
+            Ok(s) => s,
+            Err(e) => return Reply::error(500, &e.to_string()),
+        };
+        let canvas = canvas_size(w, h, self.side);
+        let drawn = scale_annotation(&sample.annotation, (w, h), canvas);
+        let origin = axis_origin(&drawn, canvas.0, canvas.1);
+        let length = axis_length(&drawn, canvas.0, canvas.1);
+        let stored = sample.annotation.pose;
+        let (derived, derived_error) = match rederive_one(&self.release, &self.schema, split, image) {
+            Ok(d) => (Some(d), None),
+            Err(e) => (None, Some(e)),
+        };
+        let url = format!(
+            "/image?split={split}&name={}&t={}",
+            encode(image),
+            self.token
+        );
+        Reply::json(&Detail {
+            index: i,
+            split,
+            image: image.to_string(),
+            image_url: url,
+            width: w,
+            height: h,
+            canvas,
+            landmarks: drawn.landmarks.iter().map(|p| [p[0], p[1]]).collect(),
+            bbox: drawn.bbox.map(|b| [b.x1, b.y1, b.x2, b.y2]),
+            origin,
+            length,
+            stored,
+            stored_ends: stored.map(|p| axis_ends(&p, origin, length)),
+            derived,
+            derived_error,
+            decision: self.file.rows().get(split, image).cloned(),
+        })
+    }
+
+    fn save(&mut self, body: &[u8]) -> Reply {
+        let req: SaveRequest = match serde_json::from_slice(body) {
+            Ok(r) => r,
+            Err(e) => return Reply::error(400, &format!("bad save request: {e}")),
+        };
+        let Some(item) = self.queue.get(req.i) else {
+            return Reply::error(400, "no such queue position");
+        };
+        if item.split != req.split || item.image != req.image {
+            return Reply::error(400, "the head named is not the one at that queue position");
+        }
+        let status = match req.action.as_str() {
+            "exclude" => Status::Excluded,
+            "save" => {
+                let mine = match (req.pitch, req.yaw, req.roll) {
+                    (Some(p), Some(y), Some(r)) => EulerAngles::new(p, y, r),
+                    _ => return Reply::error(400, "a save needs pitch, yaw and roll"),
+                };
+                if item.stored == Some(mine) {
+                    Status::Kept
+                } else {
+                    Status::Corrected
+                }
+            }
+            other => return Reply::error(400, &format!("unknown action {other:?}")),
+        };
+        let note: String = req.note.chars().filter(|c| !c.is_control()).collect();
+        let row = Correction {
+            image: item.image.clone(),
+            split: item.split,
+            yaw: req.yaw,
+            pitch: req.pitch,
+            roll: req.roll,
+            status,
+            annotator: self.annotator.clone(),
+            utc: utc_now(),
+            note,
+        };
+        match self.file.save(row.clone()) {
+            Ok(()) => Reply::json(&serde_json::json!({
+                "ok": true,
+                "row": row,
+                "done": self.done(),
+            })),
+            Err(e) => Reply::error(
+                match e.unhinted() {
+                    Error::Invalid(_) => 400,
+                    _ => 500,
+                },
+                &e.to_string(),
+            ),
+        }
+    }
+
+    /// Listens on `127.0.0.1:port` (0: a free port) and returns the listener and
+    /// the page's URL.
+    pub fn bind(&mut self, port: u16) -> Result<(tiny_http::Server, String)> {
+        let server = tiny_http::Server::http(("127.0.0.1", port)).map_err(|e| Error::Output {
+            path: format!("127.0.0.1:{port}"),
+            message: format!("cannot listen: {e}"),
+        })?;
+        let bound = server
+            .server_addr()
+            .to_ip()
+            .map(|a| a.port())
+            .unwrap_or(port);
+        self.allow_hosts(vec![
+            format!("127.0.0.1:{bound}"),
+            format!("localhost:{bound}"),
+        ]);
+        let url = format!("http://127.0.0.1:{bound}/?t={}", self.token);
+        Ok((server, url))
+    }
+
+    /// Serves requests until the process is stopped.
+    pub fn serve(&mut self, server: &tiny_http::Server) {
+        for mut request in server.incoming_requests() {
+            let method = request.method().as_str().to_string();
+            let url = request.url().to_string();
+            let host = request
+                .headers()
+                .iter()
+                .find(|h| h.field.equiv("Host"))
+                .map(|h| h.value.as_str().to_string());
+            let mut body = Vec::new();
+            let too_big = request.body_length().is_some_and(|n| n as u64 > MAX_BODY_BYTES);
+            let reply = if too_big {
+                Reply::error(413, "request too large")
+            } else {
+                let _ = request
+                    .as_reader()
+                    .take(MAX_BODY_BYTES)
+                    .read_to_end(&mut body);
+                self.handle(&method, &url, host.as_deref(), &body)
+            };
+            let header = |k: &str, v: &str| tiny_http::Header::from_bytes(k.as_bytes(), v.as_bytes()).ok();
+            let mut response = tiny_http::Response::from_data(reply.body)
+                .with_status_code(reply.status);
+            for h in [
+                header("Content-Type", reply.content_type),
+                header("Cache-Control", "no-store"),
+                header("X-Content-Type-Options", "nosniff"),
+                header("Referrer-Policy", "no-referrer"),
+                header(
+                    "Content-Security-Policy",
+                    "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self'; \
+                     connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'",
+                ),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                response.add_header(h);
+            }
+            let _ = request.respond(response);
+        }
+    }
+}
+
+/// Percent-encodes a URL component.
+pub fn encode(s: &str) -> String {
+    let mut out = String::new();
+    for b in s.bytes() {
+        if b.is_ascii_alphanumeric() || b"-_.~".contains(&b) {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn urls_decode() {
+        assert_eq!(percent_decode("a%20b+c").as_deref(), Some("a b c"));
+        assert_eq!(percent_decode("%E0%A6%9C").as_deref(), Some("জ"));
+        assert_eq!(percent_decode("%zz"), None);
+        let (p, q) = split_url("/image?split=train&name=a%2F..%2Fb.jpg&t=x");
+        assert_eq!(p, "/image");
+        assert_eq!(q[1], ("name".into(), "a/../b.jpg".into()));
+        assert_eq!(percent_decode(&encode("জেলে 27.jpg")).as_deref(), Some("জেলে 27.jpg"));
+    }
+
+    #[test]
+    fn canvas_rounds_as_show_fits() {
+        assert_eq!(canvas_size(81, 100, 600), (486, 600));
+        assert_eq!(canvas_size(400, 200, 100), (100, 50));
+        assert_eq!(new_token().len(), 64);
+        assert_ne!(new_token(), new_token());
+    }
+}
