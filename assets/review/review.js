@@ -1,0 +1,303 @@
+// The review page of `bengal-hp review`: plain script, no dependencies.
+// The drawing follows src/render/overlay.rs (draw_on): the face box (yellow),
+// the 68 landmarks (cyan), the pose axis R = Rz(roll)·Ry(yaw)·Rx(pitch)
+// projected orthographically (x red, y green, z blue) from the origin and with
+// the length the server computes with overlay::axis_origin / axis_length, and
+// the re-derived axis thin and dashed.
+'use strict';
+
+const TOKEN = document.documentElement.dataset.token;
+const AXES = ['pitch', 'yaw', 'roll'];
+const AXIS_COLORS = ['rgb(255,0,0)', 'rgb(0,200,0)', 'rgb(0,0,255)'];
+const LANDMARK_COLOR = 'rgb(0,255,255)';
+const BBOX_COLOR = 'rgb(255,215,0)';
+
+const state = {
+  queue: null, pos: 0, item: null, img: null,
+  cur: { pitch: 0, yaw: 0, roll: 0 }, selected: 'yaw', showDerived: true, busy: false,
+};
+
+function api(path) {
+  return path + (path.includes('?') ? '&' : '?') + 't=' + encodeURIComponent(TOKEN);
+}
+
+function rad(d) { return d * Math.PI / 180; }
+
+// R = Rz(roll) · Ry(yaw) · Rx(pitch), as pose::EulerAngles::to_matrix.
+function rotation(pose) {
+  const [sp, cp] = [Math.sin(rad(pose.pitch)), Math.cos(rad(pose.pitch))];
+  const [sy, cy] = [Math.sin(rad(pose.yaw)), Math.cos(rad(pose.yaw))];
+  const [sr, cr] = [Math.sin(rad(pose.roll)), Math.cos(rad(pose.roll))];
+  const rx = [[1, 0, 0], [0, cp, -sp], [0, sp, cp]];
+  const ry = [[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]];
+  const rz = [[cr, -sr, 0], [sr, cr, 0], [0, 0, 1]];
+  const mul = (a, b) => a.map((row, i) => b[0].map((_, j) => row.reduce((s, _v, k) => s + a[i][k] * b[k][j], 0)));
+  return mul(rz, mul(ry, rx));
+}
+
+// The image-plane ends of the x, y, z axes (overlay::axis_ends).
+function axisEnds(pose, origin, length) {
+  const r = rotation(pose);
+  return [0, 1, 2].map(k => [origin[0] + length * r[0][k], origin[1] + length * r[1][k]]);
+}
+
+function px(v) { return Math.round(v); }
+
+function draw() {
+  const it = state.item;
+  const canvas = document.getElementById('canvas');
+  if (!it) return;
+  const [w, h] = it.canvas;
+  canvas.width = w;
+  canvas.height = h;
+  const ctx = canvas.getContext('2d');
+  ctx.clearRect(0, 0, w, h);
+  if (state.img && state.img.complete) ctx.drawImage(state.img, 0, 0, w, h);
+  const scale = Math.max(Math.max(w, h) / 400, 0.6);
+  const thick = Math.max(2, Math.round(2 * scale));
+  const thin = Math.max(1, Math.round(scale));
+  const [dash, gap] = [6 * scale, Math.max(4 * scale, 1)];
+  ctx.lineCap = 'butt';
+  if (it.bbox) {
+    const [x1, y1, x2, y2] = it.bbox.map(px);
+    ctx.strokeStyle = BBOX_COLOR;
+    ctx.lineWidth = thin;
+    ctx.strokeRect(x1, y1, x2 - x1, y2 - y1);
+  }
+  const r = Math.max(1, Math.round(1.5 * scale));
+  ctx.fillStyle = LANDMARK_COLOR;
+  for (const p of it.landmarks) {
+    if (!Number.isFinite(p[0]) || !Number.isFinite(p[1])) continue;
+    ctx.beginPath();
+    ctx.arc(px(p[0]), px(p[1]), r, 0, 2 * Math.PI);
+    ctx.fill();
+  }
+  const o = [px(it.origin[0]), px(it.origin[1])];
+  const line = (a, b, color, width, dashed) => {
+    ctx.strokeStyle = color;
+    ctx.lineWidth = width;
+    ctx.setLineDash(dashed ? [dash, gap] : []);
+    ctx.beginPath();
+    ctx.moveTo(a[0], a[1]);
+    ctx.lineTo(b[0], b[1]);
+    ctx.stroke();
+  };
+  const cur = state.cur;
+  if (AXES.every(a => Number.isFinite(cur[a]))) {
+    axisEnds(cur, it.origin, it.length).forEach((e, k) => line(o, [px(e[0]), px(e[1])], AXIS_COLORS[k], thick, false));
+  }
+  if (state.showDerived && it.derived) {
+    axisEnds(it.derived, it.origin, it.length).forEach((e, k) => line(o, [px(e[0]), px(e[1])], AXIS_COLORS[k], thin, true));
+  }
+  ctx.setLineDash([]);
+}
+
+function fmt(v) {
+  if (v === null || v === undefined || !Number.isFinite(v)) return '–';
+  return (Math.abs(v) < 0.05 ? 0 : v).toFixed(1);
+}
+
+function wrap180(d) { let x = ((d + 180) % 360 + 360) % 360 - 180; return x; }
+
+function renderTable() {
+  const it = state.item;
+  const body = document.querySelector('#angles tbody');
+  body.textContent = '';
+  for (const a of AXES) {
+    const tr = document.createElement('tr');
+    const stored = it.stored ? it.stored[a] : null;
+    const cells = [a, fmt(stored), fmt(it.derived ? it.derived[a] : null), fmt(state.cur[a]),
+      stored === null ? '–' : fmt(wrap180(state.cur[a] - stored))];
+    for (const c of cells) {
+      const td = document.createElement('td');
+      td.textContent = c;
+      tr.appendChild(td);
+    }
+    body.appendChild(tr);
+  }
+}
+
+function buildControls() {
+  const box = document.getElementById('controls');
+  box.textContent = '';
+  for (const a of AXES) {
+    const row = document.createElement('div');
+    row.className = 'axis-row';
+    row.id = 'row-' + a;
+    const label = document.createElement('label');
+    label.textContent = a;
+    label.htmlFor = 'slider-' + a;
+    const slider = document.createElement('input');
+    Object.assign(slider, { type: 'range', min: -180, max: 180, step: 0.1, id: 'slider-' + a });
+    slider.setAttribute('aria-label', a + ' slider');
+    const num = document.createElement('input');
+    Object.assign(num, { type: 'number', min: -180, max: 180, step: 0.1, id: 'num-' + a });
+    num.setAttribute('aria-label', a + ' degrees');
+    slider.addEventListener('input', () => setAngle(a, parseFloat(slider.value)));
+    num.addEventListener('input', () => { const v = parseFloat(num.value); if (Number.isFinite(v)) setAngle(a, v, true); });
+    for (const el of [slider, num]) el.addEventListener('focus', () => select(a, false));
+    row.append(label, slider, num);
+    box.appendChild(row);
+  }
+}
+
+function clamp(v) { return Math.max(-180, Math.min(180, v)); }
+
+// Sets an axis. `exact` keeps the value as it is (the stored or saved angles,
+// so that saving them unchanged is "kept"); a value the user makes is rounded
+// to 0.1°.
+function setAngle(a, v, fromNumber, exact) {
+  v = exact ? v : clamp(Math.round(v * 10) / 10);
+  state.cur[a] = v;
+  const shown = Math.round(v * 10) / 10;
+  document.getElementById('slider-' + a).value = shown;
+  if (!fromNumber) document.getElementById('num-' + a).value = shown;
+  renderTable();
+  draw();
+}
+
+function select(a, focus) {
+  state.selected = a;
+  for (const x of AXES) document.getElementById('row-' + x).classList.toggle('selected', x === a);
+  if (focus) document.getElementById('slider-' + a).focus();
+}
+
+function message(text, kind) {
+  const m = document.getElementById('message');
+  m.textContent = text;
+  m.className = kind || '';
+}
+
+function renderHeader() {
+  const q = state.queue;
+  document.getElementById('position').textContent = 'head ' + (state.pos + 1) + ' of ' + q.total;
+  document.getElementById('done').textContent = q.done + ' done';
+  document.getElementById('annotator').textContent = 'annotator: ' + q.annotator;
+}
+
+function renderDecision() {
+  const it = state.item;
+  const el = document.getElementById('decision');
+  const d = it.decision;
+  el.textContent = d ? ('decided: ' + d.status + ' (' + d.annotator + ', ' + d.utc + ')') : 'not decided yet';
+  if (it.derived_error) el.textContent += ' · re-derivation failed: ' + it.derived_error;
+}
+
+async function show(i) {
+  const q = state.queue;
+  if (i < 0 || i >= q.total) { message(i < 0 ? 'this is the first head' : 'this is the last head'); return; }
+  document.body.dataset.ready = '0';
+  const r = await fetch(api('/api/item?i=' + i));
+  const it = await r.json();
+  if (!r.ok) { message(it.error || ('error ' + r.status), 'error'); return; }
+  state.pos = i;
+  state.item = it;
+  const start = (it.decision && it.decision.pitch !== null && it.decision.yaw !== null && it.decision.roll !== null)
+    ? it.decision : (it.stored || it.derived || { pitch: 0, yaw: 0, roll: 0 });
+  for (const a of AXES) state.cur[a] = start[a];
+  document.getElementById('name').textContent = it.split + ' / ' + it.image + ' (' + it.width + ' × ' + it.height + ')';
+  document.getElementById('note').value = it.decision ? it.decision.note : '';
+  for (const a of AXES) setAngle(a, state.cur[a], false, true);
+  renderHeader();
+  renderDecision();
+  const img = new Image();
+  await new Promise(resolve => { img.onload = resolve; img.onerror = resolve; img.src = it.image_url; });
+  if (state.item !== it) return;
+  state.img = img;
+  draw();
+  document.body.dataset.pos = String(i);
+  document.body.dataset.ready = '1';
+}
+
+function reset() {
+  const it = state.item;
+  if (!it || !it.stored) return;
+  for (const a of AXES) setAngle(a, it.stored[a], false, true);
+  message('reset to the stored angles');
+}
+
+async function save(action) {
+  if (state.busy || !state.item) return;
+  state.busy = true;
+  const it = state.item;
+  const body = { i: state.pos, split: it.split, image: it.image, action,
+    pitch: state.cur.pitch, yaw: state.cur.yaw, roll: state.cur.roll,
+    note: document.getElementById('note').value };
+  try {
+    const r = await fetch(api('/api/save'), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
+    const res = await r.json();
+    if (!r.ok || !res.ok) { message('NOT saved: ' + (res.error || r.status), 'error'); return; }
+    state.queue.items[state.pos].status = res.row.status;
+    state.queue.done = res.done;
+    message('saved: ' + res.row.status, 'ok');
+    if (state.pos + 1 < state.queue.total) await show(state.pos + 1);
+    else { it.decision = res.row; renderHeader(); renderDecision(); message('saved: ' + res.row.status + ' — that was the last head', 'ok'); }
+  } catch (e) {
+    message('NOT saved: ' + e, 'error');
+  } finally {
+    state.busy = false;
+  }
+}
+
+function nudge(d) { setAngle(state.selected, state.cur[state.selected] + d); }
+
+function firstUndecided() {
+  const i = state.queue.items.findIndex(x => !x.status);
+  show(i < 0 ? 0 : i);
+}
+
+function onKey(e) {
+  const t = e.target;
+  const inText = t && t.id === 'note';
+  const inNumber = t && t.type === 'number';
+  if (e.ctrlKey || e.metaKey || e.altKey) return;
+  if (inText) {
+    if (e.key === 'Escape') { t.blur(); e.preventDefault(); }
+    else if (e.key === 'Enter') { e.preventDefault(); t.blur(); save('save'); }
+    return;
+  }
+  if (inNumber && e.key !== 'ArrowUp' && e.key !== 'ArrowDown' && e.key !== 'PageUp' && e.key !== 'PageDown' && e.key !== 'Escape' && e.key !== 'Enter') return;
+  let handled = true;
+  switch (e.key) {
+    case 'ArrowRight': case 'j': show(state.pos + 1); break;
+    case 'ArrowLeft': case 'k': show(state.pos - 1); break;
+    case 's': case 'Enter':
+      if (t && t.tagName === 'BUTTON' && e.key === 'Enter') { handled = false; break; }
+      if (inNumber) t.blur();
+      save('save'); break;
+    case 'x': save('exclude'); break;
+    case 'r': reset(); break;
+    case '1': select('pitch', true); break;
+    case '2': select('yaw', true); break;
+    case '3': select('roll', true); break;
+    case 'ArrowUp': nudge(e.shiftKey ? 5 : 1); break;
+    case 'ArrowDown': nudge(e.shiftKey ? -5 : -1); break;
+    case 'PageUp': nudge(5); break;
+    case 'PageDown': nudge(-5); break;
+    case 'd': state.showDerived = !state.showDerived; draw(); message(state.showDerived ? 're-derived axis shown (dashed)' : 're-derived axis hidden'); break;
+    case 'n': document.getElementById('note').focus(); break;
+    case 'g': firstUndecided(); break;
+    case 'Escape': if (t && t.blur) t.blur(); break;
+    default: handled = false;
+  }
+  if (handled) e.preventDefault();
+}
+
+async function start() {
+  buildControls();
+  select(state.selected, false);
+  document.addEventListener('keydown', onKey, true);
+  document.getElementById('prev').addEventListener('click', () => show(state.pos - 1));
+  document.getElementById('next').addEventListener('click', () => show(state.pos + 1));
+  document.getElementById('save').addEventListener('click', () => save('save'));
+  document.getElementById('exclude').addEventListener('click', () => save('exclude'));
+  document.getElementById('reset').addEventListener('click', reset);
+  const r = await fetch(api('/api/queue'));
+  if (!r.ok) { message('cannot load the queue: ' + r.status, 'error'); return; }
+  state.queue = await r.json();
+  await show(state.queue.resume);
+}
+
+// For the browser tests: the state and the axis formula.
+window.bengalReview = { state, axisEnds, rotation, show };
+start();

@@ -1,5 +1,6 @@
 //! Argument parsing and printing, shared by every subcommand.
 
+mod apply;
 mod diff;
 mod eval;
 mod export;
@@ -7,6 +8,7 @@ pub mod hint;
 mod inspect;
 mod manifest;
 mod rederive;
+mod review;
 mod show;
 mod stats;
 mod synth;
@@ -51,6 +53,8 @@ enum Command {
     Inspect(inspect::InspectArgs),
     Manifest(manifest::ManifestArgs),
     Synth(synth::SynthArgs),
+    Review(review::ReviewArgs),
+    Apply(apply::ApplyArgs),
 }
 
 /// `--dpi` of the commands that write PNG figures.
@@ -663,6 +667,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Diff(a) => diff::run(a),
         Command::Synth(a) => synth::run(a),
         Command::Verify(a) => verify::run(a),
+        Command::Review(a) => review::run(a),
+        Command::Apply(a) => apply::run(a),
     }
 }
 

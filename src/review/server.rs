@@ -32,7 +32,7 @@ pub const REVIEW_CSS: &str = include_str!("../../assets/review/review.css");
 
 /// The longer side the page draws a head at, pixels (the canvas's size; `show
 /// --upscale` of the same number draws the same geometry).
-pub const DEFAULT_SIDE: u32 = 600;
+pub const DEFAULT_SIDE: u32 = 560;
 /// The largest request body read, bytes.
 pub const MAX_BODY_BYTES: u64 = 64 * 1024;
 
@@ -431,17 +431,22 @@ impl Review {
         if item.split != req.split || item.image != req.image {
             return Reply::error(400, "the head named is not the one at that queue position");
         }
+        let (mut pitch, mut yaw, mut roll) = (req.pitch, req.yaw, req.roll);
         let status = match req.action.as_str() {
             "exclude" => Status::Excluded,
             "save" => {
-                let mine = match (req.pitch, req.yaw, req.roll) {
+                let mine = match (pitch, yaw, roll) {
                     (Some(p), Some(y), Some(r)) => EulerAngles::new(p, y, r),
                     _ => return Reply::error(400, "a save needs pitch, yaw and roll"),
                 };
-                if item.stored == Some(mine) {
-                    Status::Kept
-                } else {
-                    Status::Corrected
+                // The stored angles sent back unchanged (a JSON round trip may
+                // move the last bit): kept, with the stored values exactly.
+                match item.stored {
+                    Some(s) if same_angles(&s, &mine) => {
+                        (pitch, yaw, roll) = (Some(s.pitch), Some(s.yaw), Some(s.roll));
+                        Status::Kept
+                    }
+                    _ => Status::Corrected,
                 }
             }
             other => return Reply::error(400, &format!("unknown action {other:?}")),
@@ -450,9 +455,9 @@ impl Review {
         let row = Correction {
             image: item.image.clone(),
             split: item.split,
-            yaw: req.yaw,
-            pitch: req.pitch,
-            roll: req.roll,
+            yaw,
+            pitch,
+            roll,
             status,
             annotator: self.annotator.clone(),
             utc: utc_now(),
@@ -537,6 +542,11 @@ impl Review {
             let _ = request.respond(response);
         }
     }
+}
+
+/// True when two poses differ by less than 1e-9° on every axis.
+fn same_angles(a: &EulerAngles, b: &EulerAngles) -> bool {
+    (a.pitch - b.pitch).abs() < 1e-9 && (a.yaw - b.yaw).abs() < 1e-9 && (a.roll - b.roll).abs() < 1e-9
 }
 
 /// Percent-encodes a URL component.

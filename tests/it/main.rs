@@ -25,6 +25,7 @@ mod quirks_plausible;
 mod quirks_source;
 mod readonly;
 mod release;
+mod review;
 mod schema;
 mod stats_reference;
 mod support;

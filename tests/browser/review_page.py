@@ -1,0 +1,253 @@
+#!/usr/bin/env python3
+"""Drives `bengal-hp review`'s page in headless Chromium (Selenium), on the mini fixture.
+
+Usage: review_page.py BENGAL_HP_BINARY [--screenshot docs/figures/review.png]
+
+Open the page, move a slider, use the keys (select an axis, nudge, save, exclude,
+previous), reload and resume; then check the corrections file holds exactly those
+rows, and compare the page's drawing of a head at its stored pose with
+`bengal-hp show`'s overlay of the same head (the axis tips within a few pixels).
+Only 127.0.0.1 is contacted. Exit 0 when every check passes.
+"""
+import csv
+import io
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+from PIL import Image
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.action_chains import ActionChains
+from selenium.webdriver.common.by import By
+from selenium.webdriver.common.keys import Keys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+MINI = os.path.join(ROOT, "fixtures", "mini")
+TIP_TOLERANCE_PX = 3.0
+FAILURES = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        FAILURES.append(what)
+
+
+def start_server(binary, corrections, extra=()):
+    proc = subprocess.Popen(
+        [binary, "review", MINI, "--corrections", corrections, "--annotator", "tester",
+         "--limit", "5", *extra],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    url = proc.stdout.readline().strip()
+    if not url.startswith("http://127.0.0.1:"):
+        proc.kill()
+        sys.exit("review printed no URL: %r %s" % (url, proc.stderr.read()))
+    return proc, url
+
+
+def browser():
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+    profile = tempfile.mkdtemp(prefix="review-chromium-")
+    for flag in ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run",
+                 "--disable-dev-shm-usage", "--force-device-scale-factor=1",
+                 "--window-size=1280,800", "--user-data-dir=" + profile]:
+        opts.add_argument(flag)
+    service = Service(os.environ.get("CHROMEDRIVER", "/usr/bin/chromedriver"))
+    driver = webdriver.Chrome(service=service, options=opts)
+    driver.set_window_size(1280, 800)
+    return driver
+
+
+def wait_ready(driver, pos=None, timeout=20):
+    end = time.time() + timeout
+    while time.time() < end:
+        ready = driver.execute_script("return document.body.dataset.ready")
+        at = driver.execute_script("return document.body.dataset.pos")
+        if ready == "1" and (pos is None or at == str(pos)):
+            return
+        time.sleep(0.05)
+    raise AssertionError("page not ready at position %s (at %s)" % (pos, at))
+
+
+def st(driver, expr):
+    return driver.execute_script("return window.bengalReview.state." + expr)
+
+
+def keys(driver, *ks):
+    ActionChains(driver).send_keys(*ks).perform()
+
+
+def rows(path):
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+def axis_tip(img, origin, expected, color):
+    """The farthest pixel of `color` along the ray from `origin` through `expected`,
+    within 3 px of that line and up to 1.3 times its length: the drawn tip."""
+    rgb = img.convert("RGB")
+    w, h = rgb.size
+    dx, dy = expected[0] - origin[0], expected[1] - origin[1]
+    length = math.hypot(dx, dy)
+    if length < 4:
+        return None
+    ux, uy = dx / length, dy / length
+    best = None
+    pix = rgb.load()
+    steps = int(1.3 * length) + 1
+    for s in range(steps):
+        for off in range(-3, 4):
+            x = round(origin[0] + ux * s - uy * off)
+            y = round(origin[1] + uy * s + ux * off)
+            if not (0 <= x < w and 0 <= y < h):
+                continue
+            if color(pix[x, y]):
+                t = (x - origin[0]) * ux + (y - origin[1]) * uy
+                if best is None or t > best[0]:
+                    best = (t, (x, y))
+    return best[1] if best else None
+
+
+COLORS = {
+    "x (red)": lambda p: p[0] > 170 and p[1] < 90 and p[2] < 90,
+    "y (green)": lambda p: p[1] > 140 and p[0] < 90 and p[2] < 90,
+    "z (blue)": lambda p: p[2] > 170 and p[0] < 90 and p[1] < 110,
+}
+
+
+def main():
+    binary = os.path.abspath(sys.argv[1])
+    shot = None
+    if "--screenshot" in sys.argv:
+        shot = sys.argv[sys.argv.index("--screenshot") + 1]
+    tmp = tempfile.mkdtemp(prefix="review-browser-")
+    corrections = os.path.join(tmp, "c.csv")
+    proc, url = start_server(binary, corrections)
+    driver = browser()
+    try:
+        base = url.split("/?")[0]
+        driver.get(base + "/")
+        check("403" in driver.page_source, "the page without the token is refused (403)")
+        driver.get(url)
+        wait_ready(driver, 0)
+        queue = st(driver, "queue")
+        items = queue["items"]
+        check(queue["total"] == 5 and queue["done"] == 0, "a fresh queue of 5 heads, none done")
+        layout = driver.execute_script(
+            "const b = document.getElementById('next').getBoundingClientRect();"
+            "const c = document.getElementById('canvas').getBoundingClientRect();"
+            "return [document.documentElement.scrollWidth, b.bottom, b.right, c.bottom, c.right,"
+            " window.innerWidth, window.innerHeight]")
+        check(layout[0] <= layout[5] and layout[1] <= layout[6] and layout[3] <= layout[6],
+              "at 1280×800 the canvas and the buttons fit the window: %s" % layout)
+
+        # The page's axis formula against the server's (overlay::axis_ends).
+        item = st(driver, "item")
+        ends = driver.execute_script(
+            "const it = window.bengalReview.state.item;"
+            "return window.bengalReview.axisEnds(it.stored, it.origin, it.length)")
+        err = max(abs(a - b) for e, r in zip(ends, item["stored_ends"]) for a, b in zip(e, r))
+        check(err < 1e-9, "the page's axis ends equal overlay::axis_ends (max diff %.2e px)" % err)
+
+        # Move the yaw slider with the mouse.
+        stored0 = item["stored"]
+        slider = driver.find_element(By.ID, "slider-yaw")
+        ActionChains(driver).click_and_hold(slider).move_by_offset(60, 0).release().perform()
+        yaw = st(driver, "cur.yaw")
+        shown = float(driver.find_element(By.ID, "num-yaw").get_attribute("value"))
+        check(abs(yaw - stored0["yaw"]) > 0.5 and abs(shown - yaw) < 1e-9,
+              "dragging the yaw slider changes yaw (%.1f → %.1f) and its number field" % (stored0["yaw"], yaw))
+        # Keys: pitch +1 +1 +5, roll -1.
+        driver.find_element(By.TAG_NAME, "body").click()
+        keys(driver, "1", Keys.ARROW_UP, Keys.ARROW_UP)
+        ActionChains(driver).key_down(Keys.SHIFT).send_keys(Keys.ARROW_UP).key_up(Keys.SHIFT).perform()
+        keys(driver, "3", Keys.ARROW_DOWN)
+        cur = st(driver, "cur")
+        want_pitch = round(round(stored0["pitch"] * 10) / 10 + 7, 1)
+        want_roll = round(round(stored0["roll"] * 10) / 10 - 1, 1)
+        check(abs(cur["pitch"] - want_pitch) < 1e-6 and abs(cur["roll"] - want_roll) < 1e-6,
+              "1 ↑ ↑ Shift+↑ and 3 ↓ nudge pitch by +7° and roll by −1° (%s)" % cur)
+        keys(driver, "s")
+        wait_ready(driver, 1)
+        keys(driver, "s")  # unchanged: kept
+        wait_ready(driver, 2)
+        keys(driver, "x")  # excluded
+        wait_ready(driver, 3)
+        keys(driver, "k")
+        wait_ready(driver, 2)
+        decision = driver.find_element(By.ID, "decision").text
+        check(decision.startswith("decided: excluded"), "previous (k) shows the excluded head's decision")
+
+        # Reload: resumes at the first head not decided.
+        driver.refresh()
+        wait_ready(driver, 3)
+        done = driver.find_element(By.ID, "done").text
+        check(done == "3 done", "after a reload the page resumes at head 4 with 3 done (%r)" % done)
+
+        got = rows(corrections)
+        check(len(got) == 3, "the corrections file holds exactly 3 rows (%d)" % len(got))
+        if len(got) == 3:
+            r0, r1, r2 = got
+            check(r0["image"] == items[0]["image"] and r0["status"] == "corrected"
+                  and abs(float(r0["yaw"]) - yaw) < 1e-9
+                  and abs(float(r0["pitch"]) - want_pitch) < 1e-9
+                  and abs(float(r0["roll"]) - want_roll) < 1e-9
+                  and r0["annotator"] == "tester" and r0["utc"].endswith("Z"),
+                  "row 1: the first head corrected with the slider's yaw and the nudged pitch and roll")
+            check(r1["image"] == items[1]["image"] and r1["status"] == "kept"
+                  and abs(float(r1["yaw"]) - round(items[1]["stored"]["yaw"] * 10) / 10) < 1e-9,
+                  "row 2: the second head kept")
+            check(r2["image"] == items[2]["image"] and r2["status"] == "excluded",
+                  "row 3: the third head excluded")
+
+        # The drawing against show's overlay: head 4 at its stored pose, re-derived axis hidden.
+        keys(driver, "d")
+        item = st(driver, "item")
+        canvas = driver.find_element(By.ID, "canvas")
+        page = Image.open(io.BytesIO(canvas.screenshot_as_png))
+        check(page.size == tuple(item["canvas"]), "the canvas screenshot is %s px (%s)" % (item["canvas"], page.size))
+        show_png = os.path.join(tmp, "show.png")
+        subprocess.run([binary, "show", MINI, item["image"], "--split", item["split"],
+                        "--upscale", str(max(item["canvas"])), "--out", show_png, "--quiet"], check=True)
+        drawn = Image.open(show_png)
+        check(drawn.size == page.size, "show draws the head at the same size (%s)" % (drawn.size,))
+        origin = item["origin"]
+        for (name, color), exp in zip(COLORS.items(), item["stored_ends"]):
+            if math.hypot(exp[0] - origin[0], exp[1] - origin[1]) < 4:
+                print("skip %s: the axis is %.1f px long" % (name, math.hypot(exp[0] - origin[0], exp[1] - origin[1])))
+                continue
+            a, b = axis_tip(page, origin, exp, color), axis_tip(drawn, origin, exp, color)
+            ok = a is not None and b is not None and math.dist(a, b) <= TIP_TOLERANCE_PX \
+                and math.dist(a, exp) <= TIP_TOLERANCE_PX
+            check(ok, "axis %s tip: page %s, show %s, expected (%.1f, %.1f)" % (name, a, b, exp[0], exp[1]))
+        if shot:
+            keys(driver, "d")
+            driver.save_screenshot(shot)
+            print("wrote", shot)
+    finally:
+        driver.quit()
+        proc.kill()
+        proc.wait()
+    # A second server on the same file is refused while one runs; after a kill -9 it starts.
+    proc, _ = start_server(binary, corrections)
+    second = subprocess.run([binary, "review", MINI, "--corrections", corrections],
+                            capture_output=True, text=True, timeout=60)
+    check(second.returncode != 0 and "another review" in second.stderr,
+          "a second server on the same corrections file is refused")
+    proc.kill()
+    proc.wait()
+    if FAILURES:
+        print("%d check(s) failed" % len(FAILURES))
+        return 1
+    print("browser test passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
