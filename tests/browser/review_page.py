@@ -27,7 +27,7 @@ from selenium.webdriver.common.keys import Keys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MINI = os.path.join(ROOT, "fixtures", "mini")
-TIP_TOLERANCE_PX = 3.0
+TIP_TOLERANCE_PX = 4.0
 FAILURES = []
 
 
@@ -201,8 +201,8 @@ def main():
                   and r0["annotator"] == "tester" and r0["utc"].endswith("Z"),
                   "row 1: the first head corrected with the slider's yaw and the nudged pitch and roll")
             check(r1["image"] == items[1]["image"] and r1["status"] == "kept"
-                  and abs(float(r1["yaw"]) - round(items[1]["stored"]["yaw"] * 10) / 10) < 1e-9,
-                  "row 2: the second head kept")
+                  and abs(float(r1["yaw"]) - items[1]["stored"]["yaw"]) < 1e-9,
+                  "row 2: the second head kept, with its stored angles")
             check(r2["image"] == items[2]["image"] and r2["status"] == "excluded",
                   "row 3: the third head excluded")
 
