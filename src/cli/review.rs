@@ -1,11 +1,12 @@
 //! `bengal-hp review`.
 
-use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use bengal_hp::review::{Filter, Order};
+#[cfg(feature = "review")]
+use bengal_hp::review::Filter;
+use bengal_hp::review::Order;
 use bengal_hp::Split;
 use clap::Args;
 
@@ -89,6 +90,7 @@ pub struct ReviewArgs {
 }
 
 /// The release's root (folder) or the zip, which an output may not be inside.
+#[cfg(feature = "review")]
 fn release_root(release: &bengal_hp::release::Release, given: &std::path::Path) -> PathBuf {
     if release.is_zip() {
         given.to_path_buf()
@@ -97,6 +99,7 @@ fn release_root(release: &bengal_hp::release::Release, given: &std::path::Path) 
     }
 }
 
+#[cfg(feature = "review")]
 fn parse_filter(text: &str, limit: u64) -> Result<Filter> {
     if let Some(file) = text.strip_prefix('@') {
         let body = super::read_flag_text("--filter @FILE", std::path::Path::new(file), limit)?;
@@ -173,6 +176,7 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
         review.done(),
         a.corrections.display()
     );
+    use std::io::Write;
     let mut out = std::io::stdout().lock();
     writeln!(out, "{url}")?;
     out.flush()?;

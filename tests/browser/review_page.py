@@ -227,7 +227,12 @@ def main():
                 and math.dist(a, exp) <= TIP_TOLERANCE_PX
             check(ok, "axis %s tip: page %s, show %s, expected (%.1f, %.1f)" % (name, a, b, exp[0], exp[1]))
         if shot:
-            keys(driver, "d")
+            # The re-derived axis back on, and yaw moved by 15° so that the edited
+            # (solid) and re-derived (dashed) axes part.
+            keys(driver, "d", "2")
+            for _ in range(3):
+                ActionChains(driver).key_down(Keys.SHIFT).send_keys(Keys.ARROW_UP).key_up(Keys.SHIFT).perform()
+            driver.execute_script("document.activeElement.blur()")
             driver.save_screenshot(shot)
             print("wrote", shot)
     finally:
