@@ -82,7 +82,9 @@ pub fn run(a: ApplyArgs) -> Result<ExitCode> {
     let schema = release.detect_schema()?;
     let found = bengal_hp::verify::plausible::release_findings(&release, &schema);
     if super::print_findings(&found, a.quiet) {
-        anyhow::bail!("the stored labels look misread (above); fix the reading flags before correcting them");
+        anyhow::bail!(
+            "the stored labels look misread (above); fix the reading flags before correcting them"
+        );
     }
     let corrections = Corrections::read(&a.corrections)?;
     bengal_hp::output::stop_on_interrupt();

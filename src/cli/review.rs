@@ -45,7 +45,10 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp review Bengal-HP_RU --corrections second.csv --order random --seed 1 --limit 200 --annotator B
 ///   bengal-hp review Bengal-HP_RU --corrections second.csv --report
 #[derive(Debug, Args)]
-#[command(verbatim_doc_comment, after_help = "Tables of --report (--table NAME): agreement, most_different")]
+#[command(
+    verbatim_doc_comment,
+    after_help = "Tables of --report (--table NAME): agreement, most_different"
+)]
 pub struct ReviewArgs {
     /// The release: its folder or the .zip.
     pub path: PathBuf,
@@ -147,7 +150,9 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
     let schema = release.detect_schema()?;
     let found = bengal_hp::verify::plausible::release_findings(&release, &schema);
     if super::print_findings(&found, a.output.quiet) {
-        anyhow::bail!("the labels look misread (above); fix the reading flags before reviewing them");
+        anyhow::bail!(
+            "the labels look misread (above); fix the reading flags before reviewing them"
+        );
     }
     let bar = super::progress_bar(a.output.quiet, "queueing");
     let queue = build_queue(

@@ -108,11 +108,7 @@ pub fn agreement(
     let mut heads = Vec::new();
     let (mut excluded, mut unreadable) = (0, 0);
     for r in corrections.rows() {
-        if opts
-            .annotator
-            .as_deref()
-            .is_some_and(|a| a != r.annotator)
-        {
+        if opts.annotator.as_deref().is_some_and(|a| a != r.annotator) {
             continue;
         }
         if r.status == Status::Excluded {

@@ -177,11 +177,12 @@ pub fn apply(
         let written = match plan.get(rel) {
             Some(p) if p.status == Status::Corrected => {
                 let angles = p.angles.unwrap_or_else(|| unreachable!("checked"));
-                rewrite_npz(&bytes, &angle_source, schema.angle_unit, &angles)
-                    .map_err(|m| Error::Npz {
+                rewrite_npz(&bytes, &angle_source, schema.angle_unit, &angles).map_err(|m| {
+                    Error::Npz {
                         path: release.display(rel),
                         message: format!("cannot write the correction of {}: {m}", p.label),
-                    })?
+                    }
+                })?
             }
             _ => {
                 copied += 1;
@@ -402,5 +403,75 @@ mod tests {
         // Integer angles are refused, as is a count mismatch.
         assert!(rewrite_npy(&npy("<i4", "()", &[0; 4]), &[1.0]).is_err());
         assert!(rewrite_npy(&c, &[1.0]).is_err());
+    }
+
+    #[test]
+    fn an_angle_vector_in_radians_is_rewritten_in_its_order_and_the_rest_kept_raw() {
+        use std::io::Write;
+        let mut lm = Vec::new();
+        for i in 0..136 {
+            lm.extend((i as f32).to_le_bytes());
+        }
+        let mut ang = Vec::new();
+        for v in [0.1f32, 0.2, 0.3] {
+            ang.extend(v.to_le_bytes());
+        }
+        let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        let deflated = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
+        z.start_file("landmarks.npy", deflated).unwrap();
+        z.write_all(&npy("<f4", "(68, 2)", &lm)).unwrap();
+        z.start_file("angles.npy", deflated).unwrap();
+        z.write_all(&npy("<f4", "(3,)", &ang)).unwrap();
+        let bytes = z.finish().unwrap().into_inner();
+        let source = AngleSource::Vector {
+            key: "angles".into(),
+            order: [Axis::Yaw, Axis::Pitch, Axis::Roll],
+        };
+        let pose = EulerAngles::new(10.0, -30.0, 45.0);
+        let out = rewrite_npz(&bytes, &source, Some(AngleUnit::Rad), &pose).unwrap();
+        let mut a = zip::ZipArchive::new(Cursor::new(&bytes[..])).unwrap();
+        let mut b = zip::ZipArchive::new(Cursor::new(&out[..])).unwrap();
+        assert_eq!(b.len(), 2);
+        let raw = |z: &mut zip::ZipArchive<Cursor<&[u8]>>, i: usize| {
+            let mut f = z.by_index_raw(i).unwrap();
+            let name = f.name().unwrap().into_owned();
+            let method = f.compression();
+            let mut v = Vec::new();
+            f.read_to_end(&mut v).unwrap();
+            (name, method, v)
+        };
+        assert_eq!(
+            raw(&mut a, 0),
+            raw(&mut b, 0),
+            "landmarks copied compressed as they were"
+        );
+        let (name, method, _) = raw(&mut b, 1);
+        assert_eq!(
+            (name.as_str(), method),
+            ("angles.npy", zip::CompressionMethod::Deflated)
+        );
+        let mut f = b.by_index(1).unwrap();
+        let mut v = Vec::new();
+        f.read_to_end(&mut v).unwrap();
+        let arr = crate::npz::read_npy("angles", &v);
+        assert_eq!(arr.dtype, "<f4");
+        assert_eq!(arr.shape, vec![3]);
+        let got = arr.values.unwrap();
+        let want = [
+            (-30.0f64).to_radians(),
+            10.0f64.to_radians(),
+            45.0f64.to_radians(),
+        ];
+        for (g, w) in got.iter().zip(want) {
+            assert_eq!(*g, f64::from(w as f32));
+        }
+        // A missing key is an error, not a silent copy.
+        let named = AngleSource::Named {
+            pitch: "pitch".into(),
+            yaw: "yaw".into(),
+            roll: "roll".into(),
+        };
+        assert!(rewrite_npz(&bytes, &named, None, &pose).is_err());
     }
 }

@@ -109,7 +109,11 @@ impl Correction {
     /// Checks the row's values: angles finite and within ±180° (required for
     /// kept and corrected), the note and the annotator within bounds.
     pub fn check(&self) -> std::result::Result<(), String> {
-        for (name, v) in [("yaw", self.yaw), ("pitch", self.pitch), ("roll", self.roll)] {
+        for (name, v) in [
+            ("yaw", self.yaw),
+            ("pitch", self.pitch),
+            ("roll", self.roll),
+        ] {
             match v {
                 Some(x) if !x.is_finite() || x.abs() > MAX_ANGLE_DEG => {
                     return Err(format!(
@@ -117,7 +121,10 @@ impl Correction {
                     ))
                 }
                 None if self.status != Status::Excluded => {
-                    return Err(format!("{name} is missing (needed when {})", self.status.name()))
+                    return Err(format!(
+                        "{name} is missing (needed when {})",
+                        self.status.name()
+                    ))
                 }
                 _ => {}
             }
@@ -481,10 +488,16 @@ mod tests {
             "image,split,yaw,pitch,roll,status\n../a.jpg,train,1,0,0,kept\n",
             "image,split,yaw,pitch,status\na.jpg,train,1,0,kept\n",
         ] {
-            assert!(Corrections::parse("b.csv", bad.as_bytes()).is_err(), "{bad}");
+            assert!(
+                Corrections::parse("b.csv", bad.as_bytes()).is_err(),
+                "{bad}"
+            );
         }
         let ok = "image,split,yaw,pitch,roll,status\na.jpg,test,,,,excluded\n";
-        assert_eq!(Corrections::parse("ok.csv", ok.as_bytes()).unwrap().len(), 1);
+        assert_eq!(
+            Corrections::parse("ok.csv", ok.as_bytes()).unwrap().len(),
+            1
+        );
     }
 
     #[test]

@@ -304,9 +304,8 @@ pub fn build_queue(
                 .is_some_and(|d| d >= min.unwrap_or(f64::NEG_INFINITY))
         }),
         Filter::Yaw { lo, hi } => items.retain(|i| {
-            i.stored.is_some_and(|p| {
-                lo.is_none_or(|lo| p.yaw >= lo) && hi.is_none_or(|hi| p.yaw < hi)
-            })
+            i.stored
+                .is_some_and(|p| lo.is_none_or(|lo| p.yaw >= lo) && hi.is_none_or(|hi| p.yaw < hi))
         }),
         Filter::All | Filter::Images(_) => {}
     }

@@ -184,7 +184,11 @@ fn split_url(url: &str) -> (String, Vec<(String, String)>) {
 }
 
 fn same_secret(a: &str, b: &str) -> bool {
-    a.len() == b.len() && a.bytes().zip(b.bytes()).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
+    a.len() == b.len()
+        && a.bytes()
+            .zip(b.bytes())
+            .fold(0u8, |acc, (x, y)| acc | (x ^ y))
+            == 0
 }
 
 /// The canvas size a `w` × `h` image is drawn at, the longer side `side`
@@ -300,9 +304,14 @@ impl Review {
     pub fn handle(&mut self, method: &str, url: &str, host: Option<&str>, body: &[u8]) -> Reply {
         let (path, query) = split_url(url);
         let q = |k: &str| query.iter().find(|(n, _)| n == k).map(|(_, v)| v.as_str());
-        let host_ok = self.hosts.is_empty() || host.is_some_and(|h| self.hosts.iter().any(|a| a == h));
+        let host_ok =
+            self.hosts.is_empty() || host.is_some_and(|h| self.hosts.iter().any(|a| a == h));
         if !host_ok || !q("t").is_some_and(|t| same_secret(t, &self.token)) {
-            return Reply::text(403, "text/plain; charset=utf-8", "403 forbidden: this URL needs the token the review printed\n");
+            return Reply::text(
+                403,
+                "text/plain; charset=utf-8",
+                "403 forbidden: this URL needs the token the review printed\n",
+            );
         }
         match (method, path.as_str()) {
             ("GET", "/") => Reply::text(
@@ -391,7 +400,8 @@ impl Review {
         let origin = axis_origin(&drawn, canvas.0, canvas.1);
         let length = axis_length(&drawn, canvas.0, canvas.1);
         let stored = sample.annotation.pose;
-        let (derived, derived_error) = match rederive_one(&self.release, &self.schema, split, image) {
+        let (derived, derived_error) = match rederive_one(&self.release, &self.schema, split, image)
+        {
             Ok(d) => (Some(d), None),
             Err(e) => (None, Some(e)),
         };
@@ -510,7 +520,9 @@ impl Review {
                 .find(|h| h.field.equiv("Host"))
                 .map(|h| h.value.as_str().to_string());
             let mut body = Vec::new();
-            let too_big = request.body_length().is_some_and(|n| n as u64 > MAX_BODY_BYTES);
+            let too_big = request
+                .body_length()
+                .is_some_and(|n| n as u64 > MAX_BODY_BYTES);
             let reply = if too_big {
                 Reply::error(413, "request too large")
             } else {
@@ -520,9 +532,10 @@ impl Review {
                     .read_to_end(&mut body);
                 self.handle(&method, &url, host.as_deref(), &body)
             };
-            let header = |k: &str, v: &str| tiny_http::Header::from_bytes(k.as_bytes(), v.as_bytes()).ok();
-            let mut response = tiny_http::Response::from_data(reply.body)
-                .with_status_code(reply.status);
+            let header =
+                |k: &str, v: &str| tiny_http::Header::from_bytes(k.as_bytes(), v.as_bytes()).ok();
+            let mut response =
+                tiny_http::Response::from_data(reply.body).with_status_code(reply.status);
             for h in [
                 header("Content-Type", reply.content_type),
                 header("Cache-Control", "no-store"),
@@ -546,7 +559,9 @@ impl Review {
 
 /// True when two poses differ by less than 1e-9° on every axis.
 fn same_angles(a: &EulerAngles, b: &EulerAngles) -> bool {
-    (a.pitch - b.pitch).abs() < 1e-9 && (a.yaw - b.yaw).abs() < 1e-9 && (a.roll - b.roll).abs() < 1e-9
+    (a.pitch - b.pitch).abs() < 1e-9
+        && (a.yaw - b.yaw).abs() < 1e-9
+        && (a.roll - b.roll).abs() < 1e-9
 }
 
 /// Percent-encodes a URL component.
@@ -574,7 +589,10 @@ mod tests {
         let (p, q) = split_url("/image?split=train&name=a%2F..%2Fb.jpg&t=x");
         assert_eq!(p, "/image");
         assert_eq!(q[1], ("name".into(), "a/../b.jpg".into()));
-        assert_eq!(percent_decode(&encode("জেলে 27.jpg")).as_deref(), Some("জেলে 27.jpg"));
+        assert_eq!(
+            percent_decode(&encode("জেলে 27.jpg")).as_deref(),
+            Some("জেলে 27.jpg")
+        );
     }
 
     #[test]

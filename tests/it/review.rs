@@ -91,7 +91,11 @@ fn every_request_needs_the_token_and_the_host() {
     let t = s.token.clone();
     for target in ["/", "/review.js", "/api/queue", "/api/item?i=0", "/nothing"] {
         assert_eq!(get(&s, target).0, 403, "{target} without the token");
-        let wrong = format!("{target}{}t={}", if target.contains('?') { '&' } else { '?' }, "0".repeat(64));
+        let wrong = format!(
+            "{target}{}t={}",
+            if target.contains('?') { '&' } else { '?' },
+            "0".repeat(64)
+        );
         assert_eq!(get(&s, &wrong).0, 403, "{target} with a wrong token");
     }
     assert_eq!(http(s.port, "POST", "/api/save", None, b"{}").0, 403);
@@ -103,9 +107,21 @@ fn every_request_needs_the_token_and_the_host() {
         assert_eq!(get(&s, &format!("{asset}?t={t}")).0, 200, "{asset}");
     }
     // A page on another origin resolving to 127.0.0.1 (DNS rebinding) sends its own Host.
-    let (status, _) = http(s.port, "GET", &format!("/api/queue?t={t}"), Some("evil.example:80"), b"");
+    let (status, _) = http(
+        s.port,
+        "GET",
+        &format!("/api/queue?t={t}"),
+        Some("evil.example:80"),
+        b"",
+    );
     assert_eq!(status, 403);
-    let (status, _) = http(s.port, "GET", &format!("/api/queue?t={t}"), Some(&format!("localhost:{}", s.port)), b"");
+    let (status, _) = http(
+        s.port,
+        "GET",
+        &format!("/api/queue?t={t}"),
+        Some(&format!("localhost:{}", s.port)),
+        b"",
+    );
     assert_eq!(status, 200);
 }
 
@@ -121,7 +137,10 @@ fn only_the_release_images_are_served() {
     let (status, bytes) = get(&s, item["image_url"].as_str().unwrap());
     assert_eq!(status, 200);
     let on_disk = std::fs::read(mini().join("train/images_train").join(image)).unwrap();
-    assert_eq!(bytes, on_disk, "the image served is the release's, byte for byte");
+    assert_eq!(
+        bytes, on_disk,
+        "the image served is the release's, byte for byte"
+    );
     for target in [
         "/image?split=train&name=..%2F..%2Ftrain.csv",
         "/image?split=train&name=..%2Fnpz_train%2FDSC_4190_0.npz",
@@ -137,7 +156,13 @@ fn only_the_release_images_are_served() {
         "/api/item?i=72",
         "/api/item?i=-1",
     ] {
-        let (status, _) = get(&s, &format!("{target}{}t={t}", if target.contains('?') { '&' } else { '?' }));
+        let (status, _) = get(
+            &s,
+            &format!(
+                "{target}{}t={t}",
+                if target.contains('?') { '&' } else { '?' }
+            ),
+        );
         assert_eq!(status, 404, "{target}");
     }
 }
@@ -164,11 +189,23 @@ fn an_acknowledged_save_survives_kill_9_and_the_queue_resumes() {
     let mut s = start(&csv, &[]);
     let t = s.token.clone();
     let item0 = json(&get(&s, &format!("/api/item?i=0&t={t}")).1);
-    let (status, reply) = http(s.port, "POST", &format!("/api/save?t={t}"), None, &save_body(&item0, 0, 4.5, "save"));
+    let (status, reply) = http(
+        s.port,
+        "POST",
+        &format!("/api/save?t={t}"),
+        None,
+        &save_body(&item0, 0, 4.5, "save"),
+    );
     assert_eq!(status, 200, "{}", String::from_utf8_lossy(&reply));
     assert_eq!(json(&reply)["row"]["status"], "corrected");
     let item1 = json(&get(&s, &format!("/api/item?i=1&t={t}")).1);
-    let (status, reply) = http(s.port, "POST", &format!("/api/save?t={t}"), None, &save_body(&item1, 1, 0.0, "save"));
+    let (status, reply) = http(
+        s.port,
+        "POST",
+        &format!("/api/save?t={t}"),
+        None,
+        &save_body(&item1, 1, 0.0, "save"),
+    );
     assert_eq!(status, 200);
     assert_eq!(json(&reply)["row"]["status"], "kept");
     // A second server on the same file is refused while this one runs.
@@ -183,18 +220,44 @@ fn an_acknowledged_save_survives_kill_9_and_the_queue_resumes() {
     assert!(String::from_utf8_lossy(&second.stderr).contains("another review"));
     // Bad saves are refused and change nothing.
     let mut bad = save_body(&item1, 1, 0.0, "save");
-    bad = String::from_utf8(bad).unwrap().replace("\"i\":1", "\"i\":0").into_bytes();
-    assert_eq!(http(s.port, "POST", &format!("/api/save?t={t}"), None, &bad).0, 400);
-    assert_eq!(http(s.port, "POST", &format!("/api/save?t={t}"), None, &save_body(&item1, 1, 400.0, "save")).0, 400);
+    bad = String::from_utf8(bad)
+        .unwrap()
+        .replace("\"i\":1", "\"i\":0")
+        .into_bytes();
+    assert_eq!(
+        http(s.port, "POST", &format!("/api/save?t={t}"), None, &bad).0,
+        400
+    );
+    assert_eq!(
+        http(
+            s.port,
+            "POST",
+            &format!("/api/save?t={t}"),
+            None,
+            &save_body(&item1, 1, 400.0, "save")
+        )
+        .0,
+        400
+    );
     // kill -9 right after the acknowledgement.
     s.child.kill().unwrap();
     s.child.wait().unwrap();
     let text = std::fs::read_to_string(&csv).unwrap();
     let rows: Vec<&str> = text.lines().collect();
     assert_eq!(rows.len(), 3, "{text}");
-    assert_eq!(rows[0], "image,split,yaw,pitch,roll,status,annotator,utc,note");
+    assert_eq!(
+        rows[0],
+        "image,split,yaw,pitch,roll,status,annotator,utc,note"
+    );
     let yaw0 = item0["stored"]["yaw"].as_f64().unwrap() + 4.5;
-    assert!(rows[1].starts_with(&format!("{},train,{yaw0},", item0["image"].as_str().unwrap())), "{}", rows[1]);
+    assert!(
+        rows[1].starts_with(&format!(
+            "{},train,{yaw0},",
+            item0["image"].as_str().unwrap()
+        )),
+        "{}",
+        rows[1]
+    );
     assert!(rows[1].contains(",corrected,tester,") && rows[1].ends_with(",checked"));
     assert!(rows[2].contains(",kept,tester,"));
     // No temporary file is left beside it.
@@ -202,7 +265,10 @@ fn an_acknowledged_save_survives_kill_9_and_the_queue_resumes() {
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
-    assert!(names.iter().all(|n| n == "c.csv" || n == "c.csv.lock"), "{names:?}");
+    assert!(
+        names.iter().all(|n| n == "c.csv" || n == "c.csv.lock"),
+        "{names:?}"
+    );
     // Started again, it resumes at the third head with two done.
     let s2 = start(&csv, &[]);
     let q = json(&get(&s2, &format!("/api/queue?t={}", s2.token)).1);
@@ -230,7 +296,14 @@ fn the_queue_follows_filter_split_order_and_limit() {
     let dir = tempfile::tempdir().unwrap();
     let s = start(
         &dir.path().join("c.csv"),
-        &["--filter", "disagreement", "--split", "train", "--limit", "5"],
+        &[
+            "--filter",
+            "disagreement",
+            "--split",
+            "train",
+            "--limit",
+            "5",
+        ],
     );
     let q = json(&get(&s, &format!("/api/queue?t={}", s.token)).1);
     let items = q["items"].as_array().unwrap();
@@ -238,15 +311,23 @@ fn the_queue_follows_filter_split_order_and_limit() {
     // rederive --worst 5 on the mini release lists these first (max error 7.75 … 7.31).
     assert_eq!(items[0]["image"], "Fisherman_in_Barisal,_2022_1.jpg");
     assert_eq!(items[4]["image"], "DSC_4190_0.jpg");
-    let d: Vec<f64> = items.iter().map(|i| i["disagreement"].as_f64().unwrap()).collect();
+    let d: Vec<f64> = items
+        .iter()
+        .map(|i| i["disagreement"].as_f64().unwrap())
+        .collect();
     assert!(d.windows(2).all(|w| w[0] >= w[1]), "{d:?}");
     assert!((d[0] - 7.75).abs() < 0.01, "{d:?}");
     drop(s);
-    let s = start(&dir.path().join("d.csv"), &["--filter", "yaw:30:", "--order", "random", "--seed", "3"]);
+    let s = start(
+        &dir.path().join("d.csv"),
+        &["--filter", "yaw:30:", "--order", "random", "--seed", "3"],
+    );
     let q = json(&get(&s, &format!("/api/queue?t={}", s.token)).1);
     let items = q["items"].as_array().unwrap();
     assert!(!items.is_empty());
-    assert!(items.iter().all(|i| i["stored"]["yaw"].as_f64().unwrap() >= 30.0));
+    assert!(items
+        .iter()
+        .all(|i| i["stored"]["yaw"].as_f64().unwrap() >= 30.0));
 }
 
 fn corrections_for(dir: &Path) -> (PathBuf, [String; 3]) {
@@ -300,11 +381,20 @@ fn apply_then_diff_names_exactly_the_corrected_and_excluded_heads_and_verify_pas
         .arg(&profile)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     // The corrected annotation: the angle members rewritten, the others byte-identical.
     let stem = |n: &str| n.trim_end_matches(".jpg").to_string();
-    let old_npz = mini().join("train/npz_train").join(format!("{}.npz", stem(&names[0])));
-    let new_npz = new.join("train/npz_train").join(format!("{}.npz", stem(&names[0])));
+    let old_npz = mini()
+        .join("train/npz_train")
+        .join(format!("{}.npz", stem(&names[0])));
+    let new_npz = new
+        .join("train/npz_train")
+        .join(format!("{}.npz", stem(&names[0])));
     let (a, b) = (npz_members(&old_npz), npz_members(&new_npz));
     assert_eq!(
         a.iter().map(|m| &m.0).collect::<Vec<_>>(),
@@ -333,9 +423,14 @@ fn apply_then_diff_names_exactly_the_corrected_and_excluded_heads_and_verify_pas
         std::fs::read(new.join("train.csv")).unwrap()
     );
     let kept = format!("train/npz_train/{}.npz", stem(&names[2]));
-    assert_eq!(std::fs::read(mini().join(&kept)).unwrap(), std::fs::read(new.join(&kept)).unwrap());
+    assert_eq!(
+        std::fs::read(mini().join(&kept)).unwrap(),
+        std::fs::read(new.join(&kept)).unwrap()
+    );
     assert!(!new.join("train/images_train").join(&names[1]).exists());
-    assert!(!new.join(format!("train/npz_train/{}.npz", stem(&names[1]))).exists());
+    assert!(!new
+        .join(format!("train/npz_train/{}.npz", stem(&names[1])))
+        .exists());
 
     // diff names exactly the corrected head (changed) and the excluded one (removed).
     let d = bin()
@@ -347,7 +442,10 @@ fn apply_then_diff_names_exactly_the_corrected_and_excluded_heads_and_verify_pas
         .unwrap();
     assert_eq!(d.status.code(), Some(1), "differences found");
     let r = json(&d.stdout);
-    assert_eq!(r["heads"]["removed"], serde_json::json!([format!("train/{}", names[1])]));
+    assert_eq!(
+        r["heads"]["removed"],
+        serde_json::json!([format!("train/{}", names[1])])
+    );
     assert_eq!(r["heads"]["added"], serde_json::json!([]));
     assert_eq!(r["heads_changed"], 1);
     let changes = r["changes"].as_array().unwrap();
@@ -358,12 +456,37 @@ fn apply_then_diff_names_exactly_the_corrected_and_excluded_heads_and_verify_pas
 
     // verify passes with the figures apply wrote (one head fewer in train)…
     let p = json(&std::fs::read(&profile).unwrap());
-    assert_eq!(p["head_images"], serde_json::json!({"train": 55, "test": 16}));
-    assert_eq!(p["source_images"], serde_json::json!({"train": 28, "test": 7}));
-    let v = bin().arg("verify").arg(&new).arg("--expect").arg(&profile).arg("--quiet").output().unwrap();
-    assert_eq!(v.status.code(), Some(0), "{}", String::from_utf8_lossy(&v.stdout));
+    assert_eq!(
+        p["head_images"],
+        serde_json::json!({"train": 55, "test": 16})
+    );
+    assert_eq!(
+        p["source_images"],
+        serde_json::json!({"train": 28, "test": 7})
+    );
+    let v = bin()
+        .arg("verify")
+        .arg(&new)
+        .arg("--expect")
+        .arg(&profile)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert_eq!(
+        v.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&v.stdout)
+    );
     // …and not with the original release's.
-    let v = bin().arg("verify").arg(&new).arg("--expect").arg(mini_profile()).arg("--quiet").output().unwrap();
+    let v = bin()
+        .arg("verify")
+        .arg(&new)
+        .arg("--expect")
+        .arg(mini_profile())
+        .arg("--quiet")
+        .output()
+        .unwrap();
     assert_eq!(v.status.code(), Some(1));
 }
 
@@ -372,14 +495,30 @@ fn apply_refuses_unknown_heads_and_out_of_range_values() {
     let dir = tempfile::tempdir().unwrap();
     for (row, what) in [
         ("nobody.jpg,train,1,2,3,corrected", "no such head image"),
-        ("Ashik_Karim_(cropped)_0.jpg,test,1,2,3,corrected", "no such head image"),
-        ("Ashik_Karim_(cropped)_0.jpg,train,1,2,300,corrected", "out of range"),
-        ("Ashik_Karim_(cropped)_0.jpg,train,1,,3,corrected", "missing"),
+        (
+            "Ashik_Karim_(cropped)_0.jpg,test,1,2,3,corrected",
+            "no such head image",
+        ),
+        (
+            "Ashik_Karim_(cropped)_0.jpg,train,1,2,300,corrected",
+            "out of range",
+        ),
+        (
+            "Ashik_Karim_(cropped)_0.jpg,train,1,,3,corrected",
+            "missing",
+        ),
     ] {
         let csv = dir.path().join("bad.csv");
         std::fs::write(&csv, format!("image,split,yaw,pitch,roll,status\n{row}\n")).unwrap();
         let new = dir.path().join("new");
-        let out = bin().arg("apply").arg(mini()).arg(&csv).arg("--out").arg(&new).output().unwrap();
+        let out = bin()
+            .arg("apply")
+            .arg(mini())
+            .arg(&csv)
+            .arg("--out")
+            .arg(&new)
+            .output()
+            .unwrap();
         assert_eq!(out.status.code(), Some(2), "{row}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(what), "{row}: {err}");
@@ -387,7 +526,14 @@ fn apply_refuses_unknown_heads_and_out_of_range_values() {
     }
     // Never into the release.
     let (csv, _) = corrections_for(dir.path());
-    let out = bin().arg("apply").arg(mini()).arg(&csv).arg("--out").arg(mini().join("fixed")).output().unwrap();
+    let out = bin()
+        .arg("apply")
+        .arg(mini())
+        .arg(&csv)
+        .arg("--out")
+        .arg(mini().join("fixed"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(!mini().join("fixed").exists());
 }
@@ -401,29 +547,74 @@ fn agreement_matches_numpy() {
         .arg(mini())
         .arg("--corrections")
         .arg(fixtures.join("second_annotator.csv"))
-        .args(["--report", "--annotator", "B", "--top", "3", "--format", "json"])
+        .args([
+            "--report",
+            "--annotator",
+            "B",
+            "--top",
+            "3",
+            "--format",
+            "json",
+        ])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let r = json(&out.stdout);
     assert_eq!(r["compared"], want["compared"]);
     assert_eq!(r["excluded"], want["excluded"]);
-    let close = |a: &serde_json::Value, b: &serde_json::Value| (a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-9;
+    let close = |a: &serde_json::Value, b: &serde_json::Value| {
+        (a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-9
+    };
     for k in 0..3 {
         let axis = &r["axes"][k];
-        for (mine, theirs) in [("mean_abs", "mean_abs"), ("within_5", "within_5"), ("within_10", "within_10"), ("mean_signed", "mean_signed")] {
-            assert!(close(&axis[mine], &want[theirs][k]), "{} {mine}: {} vs {}", axis["axis"], axis[mine], want[theirs][k]);
+        for (mine, theirs) in [
+            ("mean_abs", "mean_abs"),
+            ("within_5", "within_5"),
+            ("within_10", "within_10"),
+            ("mean_signed", "mean_signed"),
+        ] {
+            assert!(
+                close(&axis[mine], &want[theirs][k]),
+                "{} {mine}: {} vs {}",
+                axis["axis"],
+                axis[mine],
+                want[theirs][k]
+            );
         }
         // The interval holds the estimate and lies within the differences' range.
         let ci = axis["mean_abs_ci"].as_array().unwrap();
-        let (lo, hi, m) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap(), axis["mean_abs"].as_f64().unwrap());
+        let (lo, hi, m) = (
+            ci[0].as_f64().unwrap(),
+            ci[1].as_f64().unwrap(),
+            axis["mean_abs"].as_f64().unwrap(),
+        );
         assert!(lo <= m && m <= hi && lo >= 0.0, "{lo} {m} {hi}");
     }
     assert!(close(&r["all_within_5"], &want["all_within_5"]));
     assert!(close(&r["all_within_10"], &want["all_within_10"]));
-    let mut got: Vec<String> = r["most_different"].as_array().unwrap().iter().map(|h| h["image"].as_str().unwrap().to_string()).collect();
-    let mut exp: Vec<String> = want["most_different"].as_array().unwrap().iter().map(|h| h.as_str().unwrap().to_string()).collect();
-    for (h, m) in r["most_different"].as_array().unwrap().iter().zip(want["most_different_max"].as_array().unwrap()) {
+    let mut got: Vec<String> = r["most_different"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h["image"].as_str().unwrap().to_string())
+        .collect();
+    let mut exp: Vec<String> = want["most_different"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h.as_str().unwrap().to_string())
+        .collect();
+    for (h, m) in r["most_different"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(want["most_different_max"].as_array().unwrap())
+    {
         assert!(close(&h["max_abs"], m));
     }
     got.sort();
