@@ -54,7 +54,7 @@ pub fn crop_rect(b: &BBox, margin: f64, w: u32, h: u32) -> Option<(u32, u32, u32
 /// mode (truncated or corrupt data fails; the declared size is checked against
 /// the pixel limit first), anything else (and a JPEG that does not decode to
 /// three channels, e.g. greyscale) through [`Release::load_image`].
-fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
+pub fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
     use zune_core::bytestream::ZCursor;
     use zune_core::colorspace::ColorSpace;
     use zune_core::options::DecoderOptions;
@@ -85,8 +85,10 @@ fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
         .ok_or_else(|| fail("decoded size differs from the header's".into()))
 }
 
-/// One record's crop, `size × size × 3` bytes.
-fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec<u8>> {
+/// One record's crop, `size × size × 3` bytes: the face box grown by `margin`
+/// ([`crop_rect`]) and resized ([`resize_crop`]), the pixels `--to fsanet-npz`
+/// writes (the Python binding's `HeadPoseDataset` reads them through this too).
+pub fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec<u8>> {
     let shown = || release.display(&r.image_path);
     let hint = || crate::hint::Hint::NameKey(crate::schema::KeyRole::BBox);
     let b = r.bbox.ok_or_else(|| {

@@ -1,0 +1,1044 @@
+//! `bengal_hp._native`: the PyO3 layer under the `bengal_hp` Python package.
+//!
+//! Thin by design (as pydantic-core and polars keep theirs): every function calls one
+//! library function, hands reports over as the CLI's JSON text (the same
+//! `bengal_hp::render` output `--format json` prints) and arrays as NumPy arrays that
+//! own the Rust buffers (no copy). Errors become the exceptions of
+//! `bengal_hp.errors`, carrying the library's typed hint; a panic is caught and raised
+//! as `BengalHpError`, never unwound into Python. Work that reads or decodes runs with
+//! the GIL released.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+use std::str::FromStr;
+use std::sync::OnceLock;
+
+use bengal_hp::eval::{self, EvalOptions, Label, Predictions, SplitSel};
+use bengal_hp::export::{fsanet, Record};
+use bengal_hp::hint::Hint;
+use bengal_hp::limits::Limits;
+use bengal_hp::metadata::{ColumnOverrides, Field};
+use bengal_hp::progress::NoProgress;
+use bengal_hp::release::{OpenOptions, Release};
+use bengal_hp::render::{render_with, Format, RenderOptions, Report};
+use bengal_hp::schema::SchemaOverrides;
+use bengal_hp::{Axis, Error, Split};
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::PyArray;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use serde_json::{Map, Value};
+
+mod spell;
+
+/// A library error, or a problem found in the binding itself (a bad option).
+enum Fail {
+    Lib(Error),
+    Py(PyErr),
+}
+
+impl From<Error> for Fail {
+    fn from(e: Error) -> Self {
+        Fail::Lib(e)
+    }
+}
+
+impl From<PyErr> for Fail {
+    fn from(e: PyErr) -> Self {
+        Fail::Py(e)
+    }
+}
+
+type Res<T> = std::result::Result<T, Fail>;
+
+fn invalid(message: impl Into<String>) -> Fail {
+    Fail::Lib(Error::Invalid(message.into()))
+}
+
+/// The `bengal_hp.errors` class an error is raised as: by its hint first (what the
+/// user can change says most), else by its kind.
+fn class_of(e: &Error) -> &'static str {
+    match e.hint() {
+        Some(Hint::RaiseLimit(_)) => return "LimitError",
+        Some(
+            Hint::AngleUnit(_)
+            | Hint::LandmarkUnits(_)
+            | Hint::BBoxFormat(_)
+            | Hint::AngleOrder(_)
+            | Hint::PredUnit(_),
+        ) => return "UnitError",
+        Some(Hint::NameKey(_) | Hint::SchemaFile | Hint::AngleKeys { .. }) => {
+            return "SchemaError"
+        }
+        Some(Hint::NameColumn { .. }) => return "ColumnError",
+        Some(Hint::Force) => return "OutputError",
+        _ => {}
+    }
+    match e.unhinted() {
+        Error::Io { .. } => "ReadError",
+        Error::NotARelease { .. } => "NotAReleaseError",
+        Error::Zip { .. } => "ZipError",
+        Error::Npz { .. } => "AnnotationError",
+        Error::Schema { .. } => "SchemaError",
+        Error::Csv { .. } | Error::MissingColumn { .. } => "MetadataError",
+        Error::Image { .. } => "ImageError",
+        Error::Predictions { .. } | Error::PredictionProblems { .. } => "PredictionsError",
+        Error::Output { .. } => "OutputError",
+        Error::Pnp(_) => "PnpError",
+        _ => "InvalidError",
+    }
+}
+
+/// The Python exception of a library error: `bengal_hp.errors.<class>(message,
+/// hint=..., setting=...)`.
+fn to_py(py: Python<'_>, e: Error) -> PyErr {
+    let class = class_of(&e);
+    let (hint, setting) = match e.hint() {
+        Some(h) => (Some(spell::key(h)), Some(spell::python(h))),
+        None => (None, None),
+    };
+    let message = e.to_string();
+    let make = || -> PyResult<PyErr> {
+        let module = py.import("bengal_hp.errors")?;
+        let cls = module.getattr(class)?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("hint", hint.clone())?;
+        kwargs.set_item("setting", setting.clone())?;
+        let exc = cls.call((message.clone(),), Some(&kwargs))?;
+        Ok(PyErr::from_value(exc))
+    };
+    make().unwrap_or_else(|err| err)
+}
+
+/// Runs `f`, turning its error into the Python exception and a panic into
+/// `BengalHpError` (never unwound through Python).
+fn guard<T>(py: Python<'_>, f: impl FnOnce() -> Res<T>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(Fail::Lib(e))) => Err(to_py(py, e)),
+        Ok(Err(Fail::Py(e))) => Err(e),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown".into());
+            Err(to_py(
+                py,
+                Error::Invalid(format!("internal error (a bug; please report it): {what}")),
+            ))
+        }
+    }
+}
+
+/// [`guard`] with the GIL released while `f` runs (`f` touches no Python object).
+fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> Res<T> + Send) -> PyResult<T> {
+    let out = py.detach(|| catch_unwind(AssertUnwindSafe(f)));
+    guard(py, || match out {
+        Ok(r) => r,
+        Err(panic) => std::panic::resume_unwind(panic),
+    })
+}
+
+/// A report as the CLI's `--format json` prints it.
+fn json_of<R: Report>(report: &R) -> Res<String> {
+    Ok(render_with(
+        report,
+        &RenderOptions {
+            format: Format::Json,
+            ..RenderOptions::default()
+        },
+    )?)
+}
+
+fn parse_enum<T: FromStr>(name: &str, v: &Value) -> Res<T> {
+    let s = v
+        .as_str()
+        .ok_or_else(|| invalid(format!("{name}: expected a string, got {v}")))?;
+    s.parse::<T>()
+        .map_err(|_| invalid(format!("{name}: unknown value {s:?}")))
+}
+
+fn parse_serde<T: serde::de::DeserializeOwned>(name: &str, v: &Value) -> Res<T> {
+    serde_json::from_value(v.clone()).map_err(|e| invalid(format!("{name}: {e} (got {v})")))
+}
+
+fn parse_str(name: &str, v: &Value) -> Res<String> {
+    v.as_str()
+        .map(str::to_string)
+        .ok_or_else(|| invalid(format!("{name}: expected a string, got {v}")))
+}
+
+fn parse_u64(name: &str, v: &Value) -> Res<u64> {
+    v.as_u64()
+        .ok_or_else(|| invalid(format!("{name}: expected a whole number >= 0, got {v}")))
+}
+
+fn parse_f64(name: &str, v: &Value) -> Res<f64> {
+    v.as_f64()
+        .ok_or_else(|| invalid(format!("{name}: expected a number, got {v}")))
+}
+
+fn parse_axis(name: &str, s: &str) -> Res<Axis> {
+    match s.trim().to_ascii_lowercase().as_str() {
+        "pitch" => Ok(Axis::Pitch),
+        "yaw" => Ok(Axis::Yaw),
+        "roll" => Ok(Axis::Roll),
+        o => Err(invalid(format!(
+            "{name}: unknown axis {o:?} (expected pitch, yaw or roll)"
+        ))),
+    }
+}
+
+/// Axes given as `"yaw,roll"` or `["yaw", "roll"]`.
+fn parse_axes(name: &str, v: &Value) -> Res<Vec<Axis>> {
+    let parts: Vec<String> = match v {
+        Value::String(s) => s.split(',').map(str::to_string).collect(),
+        Value::Array(a) => a
+            .iter()
+            .map(|x| parse_str(name, x))
+            .collect::<Res<_>>()?,
+        _ => return Err(invalid(format!("{name}: expected axis names, got {v}"))),
+    };
+    parts.iter().map(|p| parse_axis(name, p)).collect()
+}
+
+/// `{"field": "name"}` or `["field=name", ...]` as (field, name) pairs.
+fn parse_pairs(name: &str, v: &Value) -> Res<Vec<(String, String)>> {
+    match v {
+        Value::Object(m) => m
+            .iter()
+            .map(|(k, x)| Ok((k.clone(), parse_str(name, x)?)))
+            .collect(),
+        Value::Array(a) => a
+            .iter()
+            .map(|x| {
+                let s = parse_str(name, x)?;
+                s.split_once('=')
+                    .map(|(f, n)| (f.to_string(), n.to_string()))
+                    .ok_or_else(|| invalid(format!("{name}: {s:?}: expected FIELD=NAME")))
+            })
+            .collect(),
+        _ => Err(invalid(format!(
+            "{name}: expected {{field: name}}, got {v}"
+        ))),
+    }
+}
+
+fn options_map(json: &str) -> Res<Map<String, Value>> {
+    match serde_json::from_str::<Value>(json) {
+        Ok(Value::Object(m)) => Ok(m),
+        Ok(v) => Err(invalid(format!("options: expected a mapping, got {v}"))),
+        Err(e) => Err(invalid(format!("options: {e}"))),
+    }
+}
+
+/// The keyword arguments of `bengal_hp.open`: the CLI's "Reading the release" flags
+/// in snake case.
+pub const OPEN_KEYS: &[&str] = &[
+    "schema",
+    "landmarks_key",
+    "mesh_key",
+    "bbox_key",
+    "bbox_format",
+    "angles_key",
+    "angle_order",
+    "pitch_key",
+    "yaw_key",
+    "roll_key",
+    "angle_unit",
+    "landmark_units",
+    "columns",
+    "max_entry_bytes",
+    "max_image_pixels",
+    "max_csv_field",
+    "max_entries",
+    "max_inner_zip_bytes",
+    "max_zip_ratio",
+    "max_csv_rows",
+    "max_decode_bytes",
+];
+
+fn open_options(json: &str) -> Res<OpenOptions> {
+    let m = options_map(json)?;
+    let mut limits = Limits::default();
+    let mut flags = SchemaOverrides::default();
+    let mut schema_file = None;
+    let mut columns = Vec::new();
+    for (k, v) in &m {
+        if v.is_null() {
+            continue;
+        }
+        match k.as_str() {
+            "schema" => schema_file = Some(parse_str(k, v)?),
+            "landmarks_key" => flags.landmarks = Some(parse_str(k, v)?),
+            "mesh_key" => flags.mesh = Some(parse_str(k, v)?),
+            "bbox_key" => flags.bbox = Some(parse_str(k, v)?),
+            "bbox_format" => flags.bbox_format = Some(parse_enum(k, v)?),
+            "angles_key" => flags.angles = Some(parse_str(k, v)?),
+            "angle_order" => {
+                let axes = parse_axes(k, v)?;
+                match axes.as_slice() {
+                    [a, b, c] if a != b && b != c && a != c => {
+                        flags.angle_order = Some([*a, *b, *c])
+                    }
+                    _ => {
+                        return Err(invalid(
+                            "angle_order needs pitch, yaw and roll once each, e.g. \"yaw,pitch,roll\"",
+                        ))
+                    }
+                }
+            }
+            "pitch_key" => flags.pitch = Some(parse_str(k, v)?),
+            "yaw_key" => flags.yaw = Some(parse_str(k, v)?),
+            "roll_key" => flags.roll = Some(parse_str(k, v)?),
+            "angle_unit" => flags.angle_unit = Some(parse_enum(k, v)?),
+            "landmark_units" => flags.landmark_units = Some(parse_enum(k, v)?),
+            "columns" => {
+                for (f, n) in parse_pairs(k, v)? {
+                    let field: Field = f.parse().map_err(|e: String| invalid(e))?;
+                    columns.push((field, n));
+                }
+            }
+            "max_entry_bytes" => limits.max_entry_bytes = parse_u64(k, v)?,
+            "max_image_pixels" => limits.max_image_pixels = parse_u64(k, v)?,
+            "max_csv_field" => limits.max_csv_field_bytes = parse_u64(k, v)? as usize,
+            "max_entries" => limits.max_entries = parse_u64(k, v)? as usize,
+            "max_inner_zip_bytes" => limits.max_inner_zip_bytes = parse_u64(k, v)?,
+            "max_zip_ratio" => limits.max_zip_ratio = parse_u64(k, v)?,
+            "max_csv_rows" => limits.max_csv_rows = parse_u64(k, v)? as usize,
+            "max_decode_bytes" => limits.max_decode_bytes = parse_u64(k, v)?,
+            other => {
+                return Err(invalid(format!(
+                    "open(): unknown option {other:?}; the options are {}",
+                    OPEN_KEYS.join(", ")
+                )))
+            }
+        }
+    }
+    let file = match schema_file {
+        Some(p) => {
+            let text = read_text(Path::new(&p), limits.max_entry_bytes, "schema")?;
+            SchemaOverrides::from_json(&p, &text)?
+        }
+        None => SchemaOverrides::default(),
+    };
+    Ok(OpenOptions {
+        limits,
+        schema: flags.or(file),
+        columns: ColumnOverrides(columns),
+    })
+}
+
+/// A file named by an option, read with the release's bounds, as UTF-8.
+fn read_text(path: &Path, limit: u64, option: &str) -> Res<String> {
+    let bytes = bengal_hp::source::read_file_limited(path, limit)?;
+    String::from_utf8(bytes).map_err(|_| {
+        invalid(format!(
+            "{}: not UTF-8 text (the file given as {option}=)",
+            path.display()
+        ))
+    })
+}
+
+fn split_of(name: &str) -> Res<Split> {
+    name.parse::<Split>()
+        .map_err(|_| invalid(format!("split {name:?}: expected \"train\" or \"test\"")))
+}
+
+/// A release opened read-only, with its labels read once on first use.
+#[pyclass(frozen, module = "bengal_hp._native", name = "Release")]
+struct PyRelease {
+    release: Release,
+    /// Every head image's labels, both splits (export's records, checked as export
+    /// checks them).
+    records: OnceLock<Vec<Record>>,
+}
+
+impl PyRelease {
+    fn records(&self) -> Res<&[Record]> {
+        if let Some(r) = self.records.get() {
+            return Ok(r);
+        }
+        let splits = Split::ALL.to_vec();
+        bengal_hp::export::complete_or_fail(&self.release, &splits)?;
+        let (schema, records) =
+            bengal_hp::export::read_records(&self.release, &splits, &NoProgress)?;
+        // The plausibility failures export refuses on: misread labels are wrong
+        // training labels.
+        if let Some(f) = bengal_hp::verify::plausible::release_findings(&self.release, &schema)
+            .into_iter()
+            .find(|f| f.status == bengal_hp::verify::Status::Fail)
+        {
+            return Err(Error::Invalid(format!(
+                "{}: the labels look misread: {}",
+                self.release.location(),
+                f.message
+            ))
+            .with_hint(f.hint)
+            .into());
+        }
+        Ok(self.records.get_or_init(|| records))
+    }
+
+    fn split_records(&self, split: Split) -> Res<Vec<&Record>> {
+        Ok(self.records()?.iter().filter(|r| r.split == split).collect())
+    }
+}
+
+/// `H × W × 3` bytes as a NumPy array owning them.
+fn image_array(py: Python<'_>, (h, w, bytes): (usize, usize, Vec<u8>)) -> PyResult<Py<PyAny>> {
+    let a = Array3::from_shape_vec((h, w, 3), bytes)
+        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+    Ok(PyArray::from_owned_array(py, a).into_any().unbind())
+}
+
+/// Mirrors an `h × w × 3` image left to right, in place.
+fn mirror(h: usize, w: usize, px: &mut [u8]) {
+    for row in px.chunks_exact_mut(w * 3).take(h) {
+        let (mut a, mut b) = (0, w.saturating_sub(1));
+        while a < b {
+            for c in 0..3 {
+                row.swap(a * 3 + c, b * 3 + c);
+            }
+            a += 1;
+            b -= 1;
+        }
+    }
+}
+
+#[pymethods]
+impl PyRelease {
+    /// Where the release was opened from.
+    #[getter]
+    fn location(&self) -> String {
+        self.release.location().to_string()
+    }
+
+    /// True when read from a zip archive.
+    #[getter]
+    fn is_zip(&self) -> bool {
+        self.release.is_zip()
+    }
+
+    /// The head image names of a split, in name order (the rows of `labels`).
+    fn images(&self, split: &str) -> PyResult<Vec<String>> {
+        Python::attach(|py| {
+            guard(py, || {
+                Ok(self.release.files(split_of(split)?).images.to_vec())
+            })
+        })
+    }
+
+    /// `verify`'s report as JSON, and whether it passed.
+    #[pyo3(signature = (deep=false, expect=None, manifest=None))]
+    fn verify(
+        &self,
+        py: Python<'_>,
+        deep: bool,
+        expect: Option<String>,
+        manifest: Option<String>,
+    ) -> PyResult<(String, bool)> {
+        detached(py, || {
+            let limit = self.release.options().limits.max_entry_bytes;
+            let profile = match &expect {
+                Some(p) => bengal_hp::verify::Profile::from_json(
+                    p,
+                    &read_text(Path::new(p), limit, "expect")?,
+                )?,
+                None => bengal_hp::verify::Profile::paper(),
+            };
+            let manifest = match &manifest {
+                Some(p) => Some(bengal_hp::manifest::parse_expected(
+                    p,
+                    &read_text(Path::new(p), limit, "manifest")?,
+                )?),
+                None => None,
+            };
+            let report = bengal_hp::verify::verify(
+                &self.release,
+                &bengal_hp::verify::VerifyOptions {
+                    profile,
+                    deep,
+                    manifest,
+                },
+                &NoProgress,
+            );
+            Ok((json_of(&report)?, report.ok))
+        })
+    }
+
+    /// `stats`' report as JSON, and whether everything was read (and looks read right).
+    #[pyo3(signature = (bin_width=15.0))]
+    fn stats(&self, py: Python<'_>, bin_width: f64) -> PyResult<(String, bool)> {
+        detached(py, || {
+            let opts = bengal_hp::stats::StatsOptions { bin_width };
+            bengal_hp::stats::Bins::new(opts.bin_width)?;
+            let schema = self.release.detect_schema()?;
+            let mut report =
+                bengal_hp::stats::release_stats(&self.release, &schema, &opts, &NoProgress)?;
+            report.warnings =
+                bengal_hp::verify::plausible::release_findings(&self.release, &schema);
+            let misread = report
+                .warnings
+                .iter()
+                .any(|f| f.status == bengal_hp::verify::Status::Fail);
+            let ok = report.missing_data.is_empty() && !misread;
+            Ok((json_of(&report)?, ok))
+        })
+    }
+
+    /// `rederive`'s report as JSON, and whether every sample was read (and looks read right).
+    #[pyo3(signature = (options="{}"))]
+    fn rederive(&self, py: Python<'_>, options: &str) -> PyResult<(String, bool)> {
+        use bengal_hp::pnp::{canonical_model, DeriveOptions};
+        use bengal_hp::rederive::{
+            best_convention, parse_model, rederive_rows, schema_needs, summarize, Convention,
+            RederiveOptions,
+        };
+        detached(py, || {
+            let m = options_map(options)?;
+            let mut opts = RederiveOptions {
+                points: Default::default(),
+                derive: DeriveOptions {
+                    model: canonical_model(),
+                    ..DeriveOptions::default()
+                },
+            };
+            let (mut tolerance, mut worst, mut auto) = (1.0, 10usize, false);
+            for (k, v) in &m {
+                if v.is_null() {
+                    continue;
+                }
+                match k.as_str() {
+                    "points" => opts.points = parse_serde(k, v)?,
+                    "fix" => opts.derive.fix = parse_enum(k, v)?,
+                    "solver" => opts.derive.solver = parse_enum(k, v)?,
+                    "model" => {
+                        let p = parse_str(k, v)?;
+                        let limit = self.release.options().limits.max_entry_bytes;
+                        opts.derive.model =
+                            parse_model(&p, &read_text(Path::new(&p), limit, "model")?)?;
+                    }
+                    "tolerance" => tolerance = parse_f64(k, v)?,
+                    "worst" => worst = parse_u64(k, v)? as usize,
+                    "convention" => match parse_str(k, v)?.as_str() {
+                        "paper" => auto = false,
+                        "auto" => auto = true,
+                        o => {
+                            return Err(invalid(format!(
+                                "convention {o:?}: expected \"paper\" or \"auto\""
+                            )))
+                        }
+                    },
+                    other => {
+                        return Err(invalid(format!(
+                            "rederive(): unknown option {other:?}; the options are points, \
+                             fix, solver, model, tolerance, worst, convention"
+                        )))
+                    }
+                }
+            }
+            if !tolerance.is_finite() || tolerance < 0.0 {
+                return Err(invalid("tolerance must be a finite number of degrees >= 0"));
+            }
+            let schema = self.release.detect_schema_for(schema_needs(opts.points))?;
+            let rows = rederive_rows(&self.release, &schema, &opts, &NoProgress);
+            let mut report = if auto {
+                best_convention(&rows, tolerance, worst, &Convention::candidates()).1
+            } else {
+                summarize(&rows, tolerance, worst, &Convention::with_fix(opts.fix()))
+            };
+            report.warnings =
+                bengal_hp::verify::plausible::release_findings(&self.release, &schema);
+            let misread = report
+                .warnings
+                .iter()
+                .any(|f| f.status == bengal_hp::verify::Status::Fail);
+            let unread = rows
+                .iter()
+                .filter(|r| matches!(&r.result, Err(why) if why.is_annotation_failure()))
+                .count();
+            Ok((json_of(&report)?, unread == 0 && !misread))
+        })
+    }
+
+    /// The labels of a split (or both: `None`) as columns: text columns as lists,
+    /// numbers as NumPy arrays (`pose` N × 3 yaw, pitch, roll; `bbox` N × 4 x1, y1,
+    /// x2, y2 with NaN where no box is stored; `landmarks` N × 68 × 2).
+    #[pyo3(signature = (split=None))]
+    fn labels(&self, py: Python<'_>, split: Option<&str>) -> PyResult<Py<PyDict>> {
+        struct Columns {
+            text: Vec<(&'static str, Vec<Option<String>>)>,
+            pose: Array2<f64>,
+            bbox: Array2<f64>,
+            has_bbox: Array1<bool>,
+            landmarks: Array3<f64>,
+        }
+        let cols = detached(py, || {
+            let records: Vec<&Record> = match split {
+                Some(s) => self.split_records(split_of(s)?)?,
+                None => self.records()?.iter().collect(),
+            };
+            let n = records.len();
+            let text_of = |f: &dyn Fn(&Record) -> Option<String>| -> Vec<Option<String>> {
+                records.iter().map(|r| f(r)).collect()
+            };
+            let text = vec![
+                ("split", text_of(&|r| Some(r.split.name().to_string()))),
+                ("image", text_of(&|r| Some(r.image_path.clone()))),
+                ("name", text_of(&|r| Some(r.image.clone()))),
+                ("source_file", text_of(&|r| r.source_file.clone())),
+                ("uploader", text_of(&|r| r.uploader.clone())),
+                ("license", text_of(&|r| r.license.clone())),
+                ("attribution", text_of(&|r| r.attribution.clone())),
+            ];
+            let mut pose = Array2::<f64>::zeros((n, 3));
+            let mut bbox = Array2::<f64>::from_elem((n, 4), f64::NAN);
+            let mut has_bbox = Array1::<bool>::from_elem(n, false);
+            let mut landmarks = Array3::<f64>::zeros((n, 68, 2));
+            for (i, r) in records.iter().enumerate() {
+                pose[[i, 0]] = r.yaw;
+                pose[[i, 1]] = r.pitch;
+                pose[[i, 2]] = r.roll;
+                if let Some(b) = r.bbox {
+                    for (j, v) in [b.x1, b.y1, b.x2, b.y2].into_iter().enumerate() {
+                        bbox[[i, j]] = v;
+                    }
+                    has_bbox[i] = true;
+                }
+                for (j, p) in r.landmarks.iter().enumerate().take(68) {
+                    landmarks[[i, j, 0]] = p[0];
+                    landmarks[[i, j, 1]] = p[1];
+                }
+            }
+            Ok(Columns {
+                text,
+                pose,
+                bbox,
+                has_bbox,
+                landmarks,
+            })
+        })?;
+        let d = PyDict::new(py);
+        for (name, values) in cols.text {
+            d.set_item(name, PyList::new(py, values)?)?;
+        }
+        d.set_item("pose", PyArray::from_owned_array(py, cols.pose))?;
+        d.set_item("bbox", PyArray::from_owned_array(py, cols.bbox))?;
+        d.set_item("has_bbox", PyArray::from_owned_array(py, cols.has_bbox))?;
+        d.set_item("landmarks", PyArray::from_owned_array(py, cols.landmarks))?;
+        Ok(d.unbind())
+    }
+
+    /// One head image decoded to RGB, `H × W × 3` uint8 (the export's decoder: a JPEG
+    /// in strict mode, within the pixel limit).
+    #[pyo3(signature = (name, split=None))]
+    fn image(&self, py: Python<'_>, name: &str, split: Option<&str>) -> PyResult<Py<PyAny>> {
+        let px = detached(py, || {
+            let splits = match split {
+                Some(s) => vec![split_of(s)?],
+                None => Split::ALL.to_vec(),
+            };
+            let base = bengal_hp::names::basename(name);
+            let found = splits.iter().find_map(|&s| {
+                self.release
+                    .files(s)
+                    .images
+                    .iter()
+                    .find(|i| i.as_str() == base)
+                    .map(|i| (s, i.clone()))
+            });
+            let (s, image) = found.ok_or_else(|| {
+                invalid(format!(
+                    "{name:?}: no head image of that name in the release's {}",
+                    splits
+                        .iter()
+                        .map(|s| s.name())
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ))
+            })?;
+            let record = Record {
+                split: s,
+                image_path: self.release.image_path(s, &image),
+                image,
+                yaw: 0.0,
+                pitch: 0.0,
+                roll: 0.0,
+                bbox: None,
+                landmarks: Vec::new(),
+                source_file: None,
+                uploader: None,
+                license: None,
+                attribution: None,
+            };
+            let img = fsanet::load_rgb(&self.release, &record)?;
+            let (w, h) = img.dimensions();
+            Ok((h as usize, w as usize, img.into_raw()))
+        })?;
+        image_array(py, px)
+    }
+
+    /// Head image `name` of `split`: the export's crop (the face box `bbox` = x1, y1,
+    /// x2, y2 grown by `margin`, [`fsanet::crop`]) when `margin` is given, the whole
+    /// image otherwise; resized to `size × size` as the export resizes when `size` is
+    /// given; mirrored left to right when `flip`. `H × W × 3` uint8, decoded with the
+    /// GIL released. The labels come from the caller (a Dataset holds them), so a
+    /// worker process reads only the image.
+    #[pyo3(signature = (split, name, bbox=None, margin=None, size=None, flip=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn crop(
+        &self,
+        py: Python<'_>,
+        split: &str,
+        name: &str,
+        bbox: Option<[f64; 4]>,
+        margin: Option<f64>,
+        size: Option<u32>,
+        flip: bool,
+    ) -> PyResult<Py<PyAny>> {
+        let px = detached(py, || {
+            if let Some(m) = margin {
+                if !(0.0..=4.0).contains(&m) {
+                    return Err(invalid(format!(
+                        "margin {m}: expected 0 to 4 (a fraction of the box per side)"
+                    )));
+                }
+            }
+            if let Some(s) = size {
+                if !(8..=1024).contains(&s) {
+                    return Err(invalid(format!("size {s}: expected 8 to 1024 pixels")));
+                }
+            }
+            let split = split_of(split)?;
+            if !self.release.files(split).images.iter().any(|i| i == name) {
+                return Err(invalid(format!(
+                    "{name:?}: no head image of that name in the {split} split"
+                )));
+            }
+            let r = Record {
+                split,
+                image: name.to_string(),
+                image_path: self.release.image_path(split, name),
+                yaw: 0.0,
+                pitch: 0.0,
+                roll: 0.0,
+                bbox: bbox.map(|[x1, y1, x2, y2]| bengal_hp::BBox { x1, y1, x2, y2 }),
+                landmarks: Vec::new(),
+                source_file: None,
+                uploader: None,
+                license: None,
+                attribution: None,
+            };
+            let shown = || self.release.display(&r.image_path);
+            let no_box = || {
+                Error::Npz {
+                    path: shown(),
+                    message: "no face box: a crop is cut from the box".into(),
+                }
+                .with_hint(Hint::NameKey(bengal_hp::schema::KeyRole::BBox))
+            };
+            let (h, w, mut px) = match (margin, size) {
+                (Some(m), Some(s)) => {
+                    if r.bbox.is_none() {
+                        return Err(no_box().into());
+                    }
+                    (s as usize, s as usize, fsanet::crop(&self.release, &r, s, m)?)
+                }
+                (margin, size) => {
+                    let img = fsanet::load_rgb(&self.release, &r)?;
+                    let (w, h) = img.dimensions();
+                    let rect = match margin {
+                        None => (0, 0, w, h),
+                        Some(m) => {
+                            let b = r.bbox.ok_or_else(no_box)?;
+                            let (x0, y0, x1, y1) =
+                                fsanet::crop_rect(&b, m, w, h).ok_or_else(|| Error::Image {
+                                    path: shown(),
+                                    message: format!(
+                                        "the face box [{}, {}, {}, {}] grown by {m} holds no \
+                                         pixel of the {w}×{h} image",
+                                        b.x1, b.y1, b.x2, b.y2
+                                    ),
+                                })?;
+                            (x0, y0, x1 - x0, y1 - y0)
+                        }
+                    };
+                    match size {
+                        Some(s) => (
+                            s as usize,
+                            s as usize,
+                            fsanet::resize_crop(img.as_raw(), w, h, rect, s).map_err(
+                                |message| Error::Image {
+                                    path: shown(),
+                                    message: format!("resizing: {message}"),
+                                },
+                            )?,
+                        ),
+                        None => {
+                            let (x0, y0, cw, ch) = (
+                                rect.0 as usize,
+                                rect.1 as usize,
+                                rect.2 as usize,
+                                rect.3 as usize,
+                            );
+                            let raw = img.as_raw();
+                            let stride = w as usize * 3;
+                            let mut out = Vec::with_capacity(cw * ch * 3);
+                            for y in y0..y0 + ch {
+                                out.extend_from_slice(
+                                    &raw[y * stride + x0 * 3..y * stride + (x0 + cw) * 3],
+                                );
+                            }
+                            (ch, cw, out)
+                        }
+                    }
+                }
+            };
+            if flip {
+                mirror(h, w, &mut px);
+            }
+            Ok((h, w, px))
+        })?;
+        image_array(py, px)
+    }
+
+    /// The number of head images in `split`.
+    fn count(&self, split: &str) -> PyResult<usize> {
+        Python::attach(|py| guard(py, || Ok(self.release.files(split_of(split)?).images.len())))
+    }
+}
+
+/// Opens a release (folder, parent folder or zip) with the options of
+/// `bengal_hp.open` as JSON.
+#[pyfunction]
+#[pyo3(signature = (path, options="{}"))]
+fn open(py: Python<'_>, path: &str, options: &str) -> PyResult<PyRelease> {
+    detached(py, || {
+        let release = Release::open_with(path, open_options(options)?)?;
+        Ok(PyRelease {
+            release,
+            records: OnceLock::new(),
+        })
+    })
+}
+
+/// The rotation matrix of (pitch, yaw, roll) degrees, the library's
+/// `EulerAngles::to_matrix` (R = Rz(roll) · Ry(yaw) · Rx(pitch)), row-major.
+#[pyfunction]
+fn euler_to_matrix(pitch: f64, yaw: f64, roll: f64) -> [[f64; 3]; 3] {
+    let m = bengal_hp::EulerAngles::new(pitch, yaw, roll).to_matrix();
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
+}
+
+/// The options of `bengal_hp.evaluate`, the names of `EvalOptions`' fields (the CLI's
+/// eval flags in snake case), plus `split`.
+pub const EVAL_KEYS: &[&str] = &[
+    "split",
+    "radians",
+    "degrees",
+    "negate",
+    "pred_columns",
+    "input",
+    "allow_missing",
+    "wrap",
+    "vectors",
+    "max_abs_angle",
+    "bootstrap",
+    "seed",
+    "cluster",
+    "thresholds",
+];
+
+fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel)> {
+    let m = options_map(json)?;
+    let mut o = EvalOptions::default();
+    let mut split = SplitSel::Test;
+    for (k, v) in &m {
+        if v.is_null() {
+            continue;
+        }
+        let bool_of = |v: &Value| {
+            v.as_bool()
+                .ok_or_else(|| invalid(format!("{k}: expected True or False, got {v}")))
+        };
+        match k.as_str() {
+            "split" => split = parse_enum(k, v)?,
+            "radians" => o.radians = bool_of(v)?,
+            "degrees" => o.degrees = bool_of(v)?,
+            "negate" => {
+                let mut axes = Vec::new();
+                for a in parse_axes(k, v)? {
+                    if !axes.contains(&a) {
+                        axes.push(a);
+                    }
+                }
+                o.negate = axes;
+            }
+            "pred_columns" => {
+                let mut cols = Vec::new();
+                for (f, n) in parse_pairs(k, v)? {
+                    let f = f.trim().to_ascii_lowercase();
+                    if !["image", "yaw", "pitch", "roll"].contains(&f.as_str()) {
+                        return Err(invalid(format!(
+                            "pred_columns {f:?}: the field is one of image, yaw, pitch, roll"
+                        )));
+                    }
+                    cols.push((f, n));
+                }
+                o.pred_columns = cols;
+            }
+            "input" => o.input = parse_enum(k, v)?,
+            "allow_missing" => o.allow_missing = bool_of(v)?,
+            "wrap" => {
+                // 360 may come as a number.
+                let s = match v {
+                    Value::Number(n) => Value::String(n.to_string()),
+                    v => v.clone(),
+                };
+                o.wrap = parse_enum(k, &s)?
+            }
+            "vectors" => o.vectors = parse_enum(k, v)?,
+            "max_abs_angle" => o.max_abs_angle = Some(parse_f64(k, v)?),
+            "bootstrap" => o.bootstrap = parse_u64(k, v)? as usize,
+            "seed" => o.seed = parse_u64(k, v)?,
+            "cluster" => o.cluster = parse_enum(k, v)?,
+            "thresholds" => {
+                o.thresholds = match v {
+                    Value::Array(a) => a.iter().map(|x| parse_f64(k, x)).collect::<Res<_>>()?,
+                    Value::String(s) => s
+                        .split(',')
+                        .map(|x| {
+                            x.trim()
+                                .parse::<f64>()
+                                .map_err(|_| invalid(format!("thresholds: {x:?} is not a number")))
+                        })
+                        .collect::<Res<_>>()?,
+                    v => vec![parse_f64(k, v)?],
+                }
+            }
+            other => {
+                return Err(invalid(format!(
+                    "evaluate(): unknown option {other:?}; the options are {}",
+                    EVAL_KEYS.join(", ")
+                )))
+            }
+        }
+    }
+    Ok((o, split))
+}
+
+/// Predictions given to [`evaluate`]: read from `path`, or parsed from `data` (CSV
+/// bytes the Python side wrote from a DataFrame or arrays) named `shown` in errors.
+type ModelArg = (String, Option<String>, Option<Vec<u8>>, String);
+
+fn predictions_of(
+    (_, path, data, shown): &ModelArg,
+    opts: &EvalOptions,
+    max_bytes: u64,
+) -> Res<Predictions> {
+    Ok(match (path, data) {
+        (Some(p), _) => eval::read_predictions_limited(Path::new(p), opts, max_bytes)?,
+        (None, Some(bytes)) => eval::parse_predictions(bytes, shown, opts)?,
+        (None, None) => return Err(invalid("a model without predictions")),
+    })
+}
+
+/// `eval`'s report as JSON: the models' predictions scored on a release's labels or on
+/// a labels table (`labels`: a model argument read as image, yaw, pitch, roll).
+#[pyfunction]
+#[pyo3(signature = (release, labels, models, options="{}"))]
+fn evaluate(
+    py: Python<'_>,
+    release: Option<&PyRelease>,
+    labels: Option<ModelArg>,
+    models: Vec<ModelArg>,
+    options: &str,
+) -> PyResult<String> {
+    detached(py, || {
+        let (mut opts, split) = eval_options(options)?;
+        if models.is_empty() {
+            return Err(invalid("evaluate(): no predictions given"));
+        }
+        let (labels, max_bytes) = match (release, &labels) {
+            (Some(r), _) => (
+                eval::labels_from_release(&r.release)?,
+                r.release.options().limits.max_entry_bytes,
+            ),
+            (None, Some(file)) => {
+                if opts.cluster == eval::Cluster::Uploader {
+                    return Err(invalid(
+                        "cluster=\"uploader\" needs a release's metadata; a labels table names \
+                         no uploaders (use cluster=\"image\")",
+                    ));
+                }
+                if split == SplitSel::Train {
+                    return Err(invalid(
+                        "split=\"train\": a labels table has no splits; its rows are scored as \
+                         the test split (leave split out)",
+                    ));
+                }
+                let max_bytes = Limits::default().max_entry_bytes;
+                let label_opts = EvalOptions {
+                    radians: opts.radians,
+                    degrees: opts.degrees,
+                    ..Default::default()
+                };
+                let rows = predictions_of(file, &label_opts, max_bytes).map_err(|e| match e {
+                    Fail::Lib(e) => invalid(format!(
+                        "the labels (read as image,yaw,pitch,roll): {e}"
+                    )),
+                    e => e,
+                })?;
+                if rows.rows.is_empty() {
+                    return Err(invalid(format!("{}: the labels have no rows", file.3)));
+                }
+                opts.labels_file = Some(file.3.clone());
+                let labels: Vec<Label> = rows
+                    .rows
+                    .into_iter()
+                    .map(|r| Label {
+                        image: bengal_hp::names::basename(&r.image).to_string(),
+                        split: Split::Test,
+                        pose: r.pose,
+                        uploader: None,
+                    })
+                    .collect();
+                (labels, max_bytes)
+            }
+            (None, None) => return Err(invalid("evaluate(): give a release or labels")),
+        };
+        let mut scored = Vec::with_capacity(models.len());
+        for m in &models {
+            scored.push((m.0.clone(), predictions_of(m, &opts, max_bytes)?));
+        }
+        let report = eval::evaluate(&labels, split, &scored, &opts)?;
+        json_of(&report)
+    })
+}
+
+/// The default model names of predictions files, as `eval` names them.
+#[pyfunction]
+fn default_model_names(paths: Vec<String>) -> Vec<String> {
+    let p: Vec<&Path> = paths.iter().map(Path::new).collect();
+    eval::default_model_names(&p)
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    bengal_hp::hint::set_speller(spell::python);
+    m.add_class::<PyRelease>()?;
+    m.add_function(wrap_pyfunction!(open, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(euler_to_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(default_model_names, m)?)?;
+    m.add("OPEN_KEYS", OPEN_KEYS.to_vec())?;
+    m.add("EVAL_KEYS", EVAL_KEYS.to_vec())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,71 @@
+"""Shared fixtures: the mini release, the CLI binary, exports made by the CLI."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+MINI = ROOT / "fixtures" / "mini"
+MINI_RELEASE = MINI / "Bengal-HP_RU"
+EXPECTED = MINI / "expected.json"
+
+
+def cli_binary() -> Path:
+    """The bengal-hp CLI: $BENGAL_HP_BIN, else a built target/{release,debug}/bengal-hp."""
+    env = os.environ.get("BENGAL_HP_BIN")
+    if env:
+        p = Path(env)
+        if not p.is_file():
+            raise RuntimeError(f"BENGAL_HP_BIN={env}: no such file")
+        return p
+    for profile in ("release", "debug"):
+        p = ROOT / "target" / profile / "bengal-hp"
+        if p.is_file():
+            return p
+    pytest.skip("no bengal-hp binary: run `cargo build` or set BENGAL_HP_BIN")
+
+
+def run_cli(*args: str, ok_codes=(0,)) -> subprocess.CompletedProcess:
+    p = subprocess.run([str(cli_binary()), *map(str, args)], capture_output=True, text=True)
+    if p.returncode not in ok_codes:
+        raise AssertionError(f"bengal-hp {' '.join(map(str, args))} exited {p.returncode}:\n{p.stderr}")
+    return p
+
+
+def cli_json(*args: str, ok_codes=(0,)) -> dict:
+    return json.loads(run_cli(*args, "--format", "json", ok_codes=ok_codes).stdout)
+
+
+@pytest.fixture(scope="session")
+def mini() -> Path:
+    return MINI
+
+
+@pytest.fixture(scope="session")
+def exports(tmp_path_factory) -> dict:
+    """The mini release exported by the CLI: table, fsanet-npz at two margins and sizes."""
+    base = tmp_path_factory.mktemp("exports")
+    out = {}
+    run_cli("export", MINI, "--to", "table", "--out", base / "table", "--quiet")
+    out["table"] = base / "table" / "labels.csv"
+    for name, extra in {
+        "loose64": ["--size", "64"],
+        "box32": ["--size", "32", "--margin", "0"],
+        "m03_48": ["--size", "48", "--margin", "0.3"],
+    }.items():
+        run_cli("export", MINI, "--to", "fsanet-npz", "--out", base / name, *extra, "--quiet")
+        out[name] = base / name
+    return out
+
+
+@pytest.fixture(scope="session")
+def mini_zip(tmp_path_factory) -> Path:
+    """The mini release as a zip archive (Python's zipfile, deflated)."""
+    d = tmp_path_factory.mktemp("zip")
+    return Path(shutil.make_archive(str(d / "Bengal-HP_RU"), "zip", MINI, "Bengal-HP_RU"))
