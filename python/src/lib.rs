@@ -71,6 +71,9 @@ fn class_of(e: &Error) -> &'static str {
             return "SchemaError"
         }
         Some(Hint::NameColumn { .. }) => return "ColumnError",
+        Some(Hint::AllowMissing | Hint::PredColumn(_) | Hint::PredInput(_) | Hint::Negate) => {
+            return "PredictionsError"
+        }
         Some(Hint::Force) => return "OutputError",
         _ => {}
     }

@@ -1,0 +1,129 @@
+"""HeadPoseDataset: the pixels `export --to fsanet-npz` writes (np.load of its npz),
+targets, flip, and pickling into worker processes."""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import pickle
+
+import numpy as np
+import pytest
+
+import bengal_hp
+from conftest import MINI
+
+
+@pytest.mark.parametrize("split", ["train", "test"])
+@pytest.mark.parametrize("crop,size,export", [("loose", 64, "loose64"), ("box", 32, "box32"),
+                                              (0.3, 48, "m03_48")])
+def test_crops_are_the_exports_pixels(exports, split, crop, size, export):
+    z = np.load(exports[export] / f"{split}.npz")
+    ds = bengal_hp.HeadPoseDataset(MINI, split, crop=crop, size=size)
+    assert len(ds) == len(z["image"])
+    for i in range(len(ds)):
+        img, target = ds[i]
+        assert img.shape == (size, size, 3) and img.dtype == np.uint8
+        np.testing.assert_array_equal(img, z["image"][i])
+        np.testing.assert_array_equal(target, z["pose"][i])
+
+
+def test_a_crop_without_resize_is_the_box_rectangle():
+    rel = bengal_hp.open(MINI)
+    ds = bengal_hp.HeadPoseDataset(rel, "test", crop="loose")
+    boxes = rel.boxes("test")
+    for i, name in enumerate(rel.images("test")[:5]):
+        full = rel.image(name)
+        h, w = full.shape[:2]
+        x1, y1, x2, y2 = boxes[i]
+        bw, bh = x2 - x1, y2 - y1
+        x0 = int(min(max(math.floor(x1 - 0.6 * bw), 0), w))
+        xe = int(min(max(math.ceil(x2 + 0.6 * bw), 0), w))
+        y0 = int(min(max(math.floor(y1 - 0.6 * bh), 0), h))
+        ye = int(min(max(math.ceil(y2 + 0.6 * bh), 0), h))
+        np.testing.assert_array_equal(ds.image(i), full[y0:ye, x0:xe])
+    whole = bengal_hp.HeadPoseDataset(rel, "test", crop=None)
+    np.testing.assert_array_equal(whole[0][0], rel.image(rel.images("test")[0]))
+
+
+def test_flip_mirrors_and_negates_yaw_and_roll(exports):
+    z = np.load(exports["loose64"] / "test.npz")
+    ds = bengal_hp.HeadPoseDataset(MINI, "test", crop="loose", size=64, flip=True)
+    for i in range(len(ds)):
+        img, (yaw, pitch, roll) = ds[i]
+        np.testing.assert_array_equal(img, z["image"][i][:, ::-1])
+        y, p, r = z["pose"][i]
+        assert (yaw, pitch, roll) == (-y, p, -r)
+
+
+def test_bins_are_hopenets():
+    rel = bengal_hp.open(MINI)
+    pose = rel.poses("train")
+    ds = bengal_hp.HeadPoseDataset(rel, "train", target="bins")
+    keep = np.all(np.abs(pose) <= 99, axis=1)
+    assert len(ds) == keep.sum() and ds.dropped == (~keep).sum()
+    for i, (b, cont) in enumerate(ds[j][1] for j in range(len(ds))):
+        want = pose[keep][i]
+        np.testing.assert_array_equal(cont, want)
+        np.testing.assert_array_equal(b, np.digitize(want, range(-99, 102, 3)) - 1)
+        assert b.min() >= 0 and b.max() <= 65
+
+
+def test_matrix_target_is_rz_ry_rx():
+    ds = bengal_hp.HeadPoseDataset(MINI, "test", target="matrix", crop=None, size=16)
+    pose = bengal_hp.open(MINI).poses("test")
+
+    def rot(axis, deg):
+        c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+        return {"x": np.array([[1, 0, 0], [0, c, -s], [0, s, c]]),
+                "y": np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]]),
+                "z": np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])}[axis]
+
+    for i in range(len(ds)):
+        yaw, pitch, roll = pose[i]
+        want = rot("z", roll) @ rot("y", yaw) @ rot("x", pitch)
+        np.testing.assert_allclose(ds[i][1], want, atol=1e-12)
+
+
+def _items(ds, idx):
+    return [(i, ds[i][0].tobytes(), ds[i][1].tolist()) for i in idx]
+
+
+def test_workers_read_the_same_items():
+    """Each worker unpickles the dataset and opens its own reader (DataLoader with 2
+    workers when torch is installed, the same protocol through multiprocessing)."""
+    ds = bengal_hp.HeadPoseDataset(MINI, "train", crop="loose", size=32)
+    want = {i: (ds[i][0], ds[i][1]) for i in range(len(ds))}
+    state = pickle.loads(pickle.dumps(ds))
+    assert state._rel is None and len(state) == len(ds)
+    try:
+        import torch  # noqa: F401
+        from torch.utils.data import DataLoader
+    except ImportError:
+        ctx = mp.get_context("spawn")
+        with ctx.Pool(2) as pool:
+            chunks = pool.starmap(_items, [(ds, range(0, len(ds), 2)), (ds, range(1, len(ds), 2))])
+        got = [x for c in chunks for x in c]
+        assert sorted(i for i, _, _ in got) == list(range(len(ds)))
+        for i, img, target in got:
+            assert img == want[i][0].tobytes()
+            assert target == want[i][1].tolist()
+        return
+    loader = DataLoader(ds, batch_size=8, num_workers=2, shuffle=False)
+    n = 0
+    for imgs, targets in loader:
+        for k in range(imgs.shape[0]):
+            np.testing.assert_array_equal(imgs[k].numpy(), want[n][0])
+            np.testing.assert_array_equal(targets[k].numpy(), want[n][1])
+            n += 1
+    assert n == len(ds)
+
+
+def test_torch_is_not_imported():
+    import subprocess
+    import sys
+
+    code = ("import sys, bengal_hp; ds = bengal_hp.HeadPoseDataset(%r, 'test', size=16); ds[0]; "
+            "print('torch' in sys.modules)") % str(MINI)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"

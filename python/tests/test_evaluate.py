@@ -1,0 +1,104 @@
+"""evaluate against the CLI's `eval --format json` on the same predictions."""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+
+import bengal_hp
+from conftest import MINI, cli_json, run_cli
+
+
+@pytest.fixture(scope="module")
+def preds(tmp_path_factory):
+    """Predictions for the mini test split: the labels plus seeded noise (numpy)."""
+    rel = bengal_hp.open(MINI)
+    d = rel.labels("test", as_frame=False)
+    rng = np.random.default_rng(7)
+    noise = rng.normal(0, 4, size=(len(d["name"]), 3))
+    cols = {"image": list(d["name"]), "yaw": d["yaw"] + noise[:, 0],
+            "pitch": d["pitch"] + noise[:, 1], "roll": d["roll"] + noise[:, 2]}
+    path = tmp_path_factory.mktemp("preds") / "model_a.csv"
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["image", "yaw", "pitch", "roll"])
+        for i in range(len(cols["image"])):
+            w.writerow([cols["image"][i]] + [repr(float(cols[k][i])) for k in ("yaw", "pitch", "roll")])
+    return path, cols
+
+
+def test_a_path_scores_as_the_cli(preds):
+    path, _ = preds
+    want = cli_json("eval", MINI, path, "--bootstrap", "200", "--seed", "3")
+    got = bengal_hp.evaluate(bengal_hp.open(MINI), path, bootstrap=200, seed=3)
+    assert dict(got) == want
+    assert want["models"][0]["name"] == "model_a"
+
+
+def test_arrays_and_frames_score_as_the_file(preds):
+    path, cols = preds
+    want = cli_json("eval", MINI, path, "--bootstrap", "100", "--wrap", "360",
+                    "--thresholds", "5,10,30", "--negate", "pitch")
+    opts = dict(bootstrap=100, wrap="360", thresholds=[5, 10, 30], negate=["pitch"], name="model_a")
+    got = bengal_hp.evaluate(MINI, cols, **opts)
+    # The same numbers; only where the predictions came from differs.
+    assert _without_paths(dict(got)) == _without_paths(want)
+    by_image = {cols["image"][i]: (cols["yaw"][i], cols["pitch"][i], cols["roll"][i])
+                for i in range(len(cols["image"]))}
+    got2 = bengal_hp.evaluate(bengal_hp.open(MINI), by_image, **opts)
+    assert _without_paths(dict(got2)) == _without_paths(want)
+    try:
+        import pandas as pd
+    except ImportError:
+        return
+    got3 = bengal_hp.evaluate(bengal_hp.open(MINI), pd.DataFrame(cols), **opts)
+    assert _without_paths(dict(got3)) == _without_paths(want)
+
+
+def _without_paths(report):
+    """The report without the predictions' file names (a path for the CLI, a
+    placeholder for in-memory predictions)."""
+    import json
+
+    text = json.dumps(report, sort_keys=True)
+    # Advice is spelled for its reader: a flag for the CLI, a keyword argument here.
+    text = text.replace("(--negate)", "(negate=[...])")
+    for m in report.get("models", []):
+        if m.get("path"):
+            text = text.replace(json.dumps(m["path"]), '"<predictions>"')
+    return json.loads(text)
+
+
+def test_labels_table_scores_as_eval_labels(preds, tmp_path):
+    path, cols = preds
+    rel = bengal_hp.open(MINI)
+    d = rel.labels("test", as_frame=False)
+    labels = tmp_path / "labels.csv"
+    with open(labels, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["image", "yaw", "pitch", "roll"])
+        for i in range(len(d["name"])):
+            w.writerow([d["name"][i]] + [repr(float(d[k][i])) for k in ("yaw", "pitch", "roll")])
+    want = cli_json("eval", "--labels", labels, path, "--bootstrap", "50")
+    got = bengal_hp.evaluate(labels, path, bootstrap=50)
+    assert dict(got) == want
+
+
+def test_refusals_are_the_clis(preds, tmp_path):
+    path, cols = preds
+    short = {k: v[:-2] for k, v in cols.items()}
+    with pytest.raises(bengal_hp.PredictionsError) as e:
+        bengal_hp.evaluate(MINI, short)
+    assert e.value.hint == "allow_missing"
+    p = run_cli("eval", MINI, path, "--bootstrap", "0", ok_codes=(0,))
+    assert p.returncode == 0
+    rad = {k: (np.deg2rad(v) / 100 if k != "image" else v) for k, v in cols.items()}
+    with pytest.raises(bengal_hp.BengalHpError) as e:
+        bengal_hp.evaluate(MINI, rad)
+    assert e.value.hint in ("radians", "degrees")
+    ok = bengal_hp.evaluate(MINI, short, allow_missing=True, bootstrap=0)
+    assert ok["models"][0]["n"] == len(short["image"]) or "missing" in str(ok)
+    with pytest.raises(bengal_hp.InvalidError, match="unknown option"):
+        bengal_hp.evaluate(MINI, path, allowmissing=True)
