@@ -67,9 +67,7 @@ fn class_of(e: &Error) -> &'static str {
             | Hint::AngleOrder(_)
             | Hint::PredUnit(_),
         ) => return "UnitError",
-        Some(Hint::NameKey(_) | Hint::SchemaFile | Hint::AngleKeys { .. }) => {
-            return "SchemaError"
-        }
+        Some(Hint::NameKey(_) | Hint::SchemaFile | Hint::AngleKeys { .. }) => return "SchemaError",
         Some(Hint::NameColumn { .. }) => return "ColumnError",
         Some(Hint::AllowMissing | Hint::PredColumn(_) | Hint::PredInput(_) | Hint::Negate) => {
             return "PredictionsError"
@@ -197,10 +195,7 @@ fn parse_axis(name: &str, s: &str) -> Res<Axis> {
 fn parse_axes(name: &str, v: &Value) -> Res<Vec<Axis>> {
     let parts: Vec<String> = match v {
         Value::String(s) => s.split(',').map(str::to_string).collect(),
-        Value::Array(a) => a
-            .iter()
-            .map(|x| parse_str(name, x))
-            .collect::<Res<_>>()?,
+        Value::Array(a) => a.iter().map(|x| parse_str(name, x)).collect::<Res<_>>()?,
         _ => return Err(invalid(format!("{name}: expected axis names, got {v}"))),
     };
     parts.iter().map(|p| parse_axis(name, p)).collect()
@@ -285,11 +280,9 @@ fn open_options(json: &str) -> Res<OpenOptions> {
                     [a, b, c] if a != b && b != c && a != c => {
                         flags.angle_order = Some([*a, *b, *c])
                     }
-                    _ => {
-                        return Err(invalid(
-                            "angle_order needs pitch, yaw and roll once each, e.g. \"yaw,pitch,roll\"",
-                        ))
-                    }
+                    _ => return Err(invalid(
+                        "angle_order needs pitch, yaw and roll once each, e.g. \"yaw,pitch,roll\"",
+                    )),
                 }
             }
             "pitch_key" => flags.pitch = Some(parse_str(k, v)?),
@@ -385,7 +378,11 @@ impl PyRelease {
     }
 
     fn split_records(&self, split: Split) -> Res<Vec<&Record>> {
-        Ok(self.records()?.iter().filter(|r| r.split == split).collect())
+        Ok(self
+            .records()?
+            .iter()
+            .filter(|r| r.split == split)
+            .collect())
     }
 }
 
@@ -747,7 +744,11 @@ impl PyRelease {
                     if r.bbox.is_none() {
                         return Err(no_box().into());
                     }
-                    (s as usize, s as usize, fsanet::crop(&self.release, &r, s, m)?)
+                    (
+                        s as usize,
+                        s as usize,
+                        fsanet::crop(&self.release, &r, s, m)?,
+                    )
                 }
                 (margin, size) => {
                     let img = fsanet::load_rgb(&self.release, &r)?;
@@ -993,9 +994,9 @@ fn evaluate(
                     ..Default::default()
                 };
                 let rows = predictions_of(file, &label_opts, max_bytes).map_err(|e| match e {
-                    Fail::Lib(e) => invalid(format!(
-                        "the labels (read as image,yaw,pitch,roll): {e}"
-                    )),
+                    Fail::Lib(e) => {
+                        invalid(format!("the labels (read as image,yaw,pitch,roll): {e}"))
+                    }
                     e => e,
                 })?;
                 if rows.rows.is_empty() {
