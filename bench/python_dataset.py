@@ -1,0 +1,132 @@
+#!/usr/bin/env python3
+"""One epoch over a release's train split, crop + resize to 224, through
+``bengal_hp.HeadPoseDataset`` against the PIL + NumPy dataset a researcher would write
+over ``bengal-hp export --to imagefolder``, with 1 and 2 worker processes, side by side
+in one run. Prints images/s and each worker's peak memory (ru_maxrss); docs/benchmarks.md
+holds the figures.
+
+    bengal-hp synth --out /tmp/paper --scale paper --quiet
+    bengal-hp export /tmp/paper --to imagefolder --out /tmp/paper-if --quiet
+    python bench/python_dataset.py /tmp/paper /tmp/paper-if [--workers 1 2] [--limit N]
+
+Workers are ``multiprocessing`` processes (spawn) that each unpickle the dataset and read
+a contiguous share of the indices, as DataLoader workers do (torch is not needed); the
+time runs from starting the pool to the last worker's return, so a worker's start-up
+(opening the release, importing PIL) is counted for both datasets.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing as mp
+import os
+import platform
+import resource
+import time
+
+import numpy as np
+
+MARGIN = 0.6  # HeadPoseDataset's crop="loose", export --to fsanet-npz's default
+
+
+class PilDataset:
+    """What a researcher writes over the imagefolder export: PIL opens the JPEG, crops
+    the face box grown by 0.6 per side (rounded outwards, clamped, as the export
+    documents) and resizes with bilinear filtering; NumPy holds the result."""
+
+    def __init__(self, folder: str, split: str, size: int):
+        self.dir = os.path.join(folder, split)
+        self.size = size
+        with open(os.path.join(self.dir, "metadata.jsonl"), encoding="utf-8") as f:
+            rows = [json.loads(line) for line in f]
+        rows.sort(key=lambda r: r["file_name"])
+        self.files = [r["file_name"] for r in rows]
+        self.boxes = np.array([[r["bbox_x1"], r["bbox_y1"], r["bbox_x2"], r["bbox_y2"]] for r in rows])
+        self.poses = np.array([[r["yaw"], r["pitch"], r["roll"]] for r in rows])
+
+    def __len__(self):
+        return len(self.files)
+
+    def __getitem__(self, i):
+        from PIL import Image
+
+        img = Image.open(os.path.join(self.dir, self.files[i])).convert("RGB")
+        w, h = img.size
+        x1, y1, x2, y2 = self.boxes[i]
+        bw, bh = x2 - x1, y2 - y1
+        rect = (
+            min(max(math.floor(x1 - MARGIN * bw), 0), w),
+            min(max(math.floor(y1 - MARGIN * bh), 0), h),
+            min(max(math.ceil(x2 + MARGIN * bw), 0), w),
+            min(max(math.ceil(y2 + MARGIN * bh), 0), h),
+        )
+        img = img.crop(rect).resize((self.size, self.size), Image.BILINEAR)
+        return np.asarray(img), self.poses[i]
+
+
+def _work(ds, start, stop):
+    """One worker's share: every item read; a checksum so nothing is skipped."""
+    total = 0
+    for i in range(start, stop):
+        img, target = ds[i]
+        total += int(img[0, 0, 0]) + int(img.shape[0])
+    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return stop - start, total, peak_kib
+
+
+def epoch(ds, workers: int, n: int):
+    ctx = mp.get_context("spawn")
+    bounds = [(k * n // workers, (k + 1) * n // workers) for k in range(workers)]
+    t = time.perf_counter()
+    with ctx.Pool(workers) as pool:
+        out = pool.starmap(_work, [(ds, a, b) for a, b in bounds])
+    dt = time.perf_counter() - t
+    assert sum(o[0] for o in out) == n
+    return dt, [o[2] / 1024 for o in out]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("release")
+    ap.add_argument("imagefolder", help="bengal-hp export RELEASE --to imagefolder --out DIR")
+    ap.add_argument("--split", default="train")
+    ap.add_argument("--size", type=int, default=224)
+    ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--limit", type=int, default=None, help="the first N images only")
+    args = ap.parse_args()
+
+    import bengal_hp
+
+    ours = bengal_hp.HeadPoseDataset(args.release, args.split, crop="loose", size=args.size)
+    pil = PilDataset(args.imagefolder, args.split, args.size)
+    assert ours.names == pil.files, "the export's images are the release's"
+    np.testing.assert_array_equal(ours.poses, pil.poses)
+    n = len(ours) if args.limit is None else min(args.limit, len(ours))
+    # The same crops: within a few levels (two JPEG decoders, two bilinear kernels).
+    a, b = ours[0][0].astype(int), pil[0][0].astype(int)
+    print(f"{n} images of {args.split}, {args.size}×{args.size}; first crop: mean |diff| "
+          f"{np.abs(a - b).mean():.2f} levels; CPUs {os.cpu_count()}, {platform.python_version()}")
+    try:
+        import PIL
+
+        print(f"Pillow {PIL.__version__}, NumPy {np.__version__}, bengal_hp {bengal_hp.__version__}")
+    except ImportError:
+        pass
+    print("| dataset | workers | seconds | images/s | peak RSS per worker (MiB) |")
+    print("|---|---:|---:|---:|---|")
+    rates = {}
+    for w in args.workers:
+        for name, ds in (("HeadPoseDataset", ours), ("PIL + NumPy", pil)):
+            dt, peaks = epoch(ds, w, n)
+            rates[(name, w)] = n / dt
+            print(f"| {name} | {w} | {dt:.1f} | {n / dt:.0f} | "
+                  f"{', '.join(f'{p:.0f}' for p in peaks)} |", flush=True)
+    for w in args.workers:
+        print(f"{w} worker(s): HeadPoseDataset / PIL = "
+              f"{rates[('HeadPoseDataset', w)] / rates[('PIL + NumPy', w)]:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
