@@ -120,12 +120,32 @@ class HeadPoseDataset:
         return self._release()._native.crop(self.split, self.names[i], box, self.margin,
                                             self.size, bool(flip))
 
-    def __getitem__(self, i: int):
+    def _index(self, i: int) -> int:
         if not -len(self) <= i < len(self):
             raise IndexError(f"index {i} out of range for {len(self)} images")
-        i = i % len(self)
-        flip = self.flip_p > 0.0 and (self.flip_p >= 1.0 or random.random() < self.flip_p)
-        img = self.image(i, flip)
+        return int(i) % len(self)
+
+    def _flip(self) -> bool:
+        return self.flip_p > 0.0 and (self.flip_p >= 1.0 or random.random() < self.flip_p)
+
+    def __getitem__(self, i: int):
+        i = self._index(i)
+        flip = self._flip()
+        return self._item(i, self.image(i, flip), flip)
+
+    def __getitems__(self, indices):
+        """A batch of items, its images decoded in parallel in Rust (the library's
+        thread pool, GIL released). ``DataLoader`` (torch ≥ 2.1) calls this with a
+        batch's indices when the dataset has it; the items equal ``dataset[i]``'s."""
+        idx = [self._index(i) for i in indices]
+        flips = [self._flip() for _ in idx]
+        boxes = [None if self.margin is None else tuple(float(v) for v in self.boxes[i])
+                 for i in idx]
+        imgs = self._release()._native.crops(self.split, [self.names[i] for i in idx], boxes,
+                                             self.margin, self.size, flips)
+        return [self._item(i, img, f) for i, img, f in zip(idx, imgs, flips)]
+
+    def _item(self, i: int, img, flip: bool):
         yaw, pitch, roll = (float(v) for v in self.poses[i])
         if flip:
             yaw, roll = -yaw, -roll

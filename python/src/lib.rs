@@ -377,6 +377,126 @@ impl PyRelease {
         Ok(self.records.get_or_init(|| records))
     }
 
+    /// One head image cropped, resized and mirrored as [`PyRelease::crop`] says:
+    /// `(height, width, RGB bytes)`.
+    fn crop_one(
+        &self,
+        split: Split,
+        name: &str,
+        bbox: Option<[f64; 4]>,
+        margin: Option<f64>,
+        size: Option<u32>,
+        flip: bool,
+    ) -> Res<(usize, usize, Vec<u8>)> {
+        if let Some(m) = margin {
+            if !(0.0..=4.0).contains(&m) {
+                return Err(invalid(format!(
+                    "margin {m}: expected 0 to 4 (a fraction of the box per side)"
+                )));
+            }
+        }
+        if let Some(s) = size {
+            if !(8..=1024).contains(&s) {
+                return Err(invalid(format!("size {s}: expected 8 to 1024 pixels")));
+            }
+        }
+        let images = &self.release.files(split).images;
+        if images.binary_search_by(|i| i.as_str().cmp(name)).is_err()
+            && !images.iter().any(|i| i == name)
+        {
+            return Err(invalid(format!(
+                "{name:?}: no head image of that name in the {split} split"
+            )));
+        }
+        let r = Record {
+            split,
+            image: name.to_string(),
+            image_path: self.release.image_path(split, name),
+            yaw: 0.0,
+            pitch: 0.0,
+            roll: 0.0,
+            bbox: bbox.map(|[x1, y1, x2, y2]| bengal_hp::BBox { x1, y1, x2, y2 }),
+            landmarks: Vec::new(),
+            source_file: None,
+            uploader: None,
+            license: None,
+            attribution: None,
+        };
+        let shown = || self.release.display(&r.image_path);
+        let no_box = || {
+            Error::Npz {
+                path: shown(),
+                message: "no face box: a crop is cut from the box".into(),
+            }
+            .with_hint(Hint::NameKey(bengal_hp::schema::KeyRole::BBox))
+        };
+        let (h, w, mut px) = match (margin, size) {
+            (Some(m), Some(s)) => {
+                if r.bbox.is_none() {
+                    return Err(no_box().into());
+                }
+                (
+                    s as usize,
+                    s as usize,
+                    fsanet::crop(&self.release, &r, s, m)?,
+                )
+            }
+            (margin, size) => {
+                let img = fsanet::load_rgb(&self.release, &r)?;
+                let (w, h) = img.dimensions();
+                let rect = match margin {
+                    None => (0, 0, w, h),
+                    Some(m) => {
+                        let b = r.bbox.ok_or_else(no_box)?;
+                        let (x0, y0, x1, y1) =
+                            fsanet::crop_rect(&b, m, w, h).ok_or_else(|| Error::Image {
+                                path: shown(),
+                                message: format!(
+                                    "the face box [{}, {}, {}, {}] grown by {m} holds no \
+                                     pixel of the {w}×{h} image",
+                                    b.x1, b.y1, b.x2, b.y2
+                                ),
+                            })?;
+                        (x0, y0, x1 - x0, y1 - y0)
+                    }
+                };
+                match size {
+                    Some(s) => (
+                        s as usize,
+                        s as usize,
+                        fsanet::resize_crop(img.as_raw(), w, h, rect, s).map_err(|message| {
+                            Error::Image {
+                                path: shown(),
+                                message: format!("resizing: {message}"),
+                            }
+                        })?,
+                    ),
+                    None => {
+                        let (x0, y0, cw, ch) = (
+                            rect.0 as usize,
+                            rect.1 as usize,
+                            rect.2 as usize,
+                            rect.3 as usize,
+                        );
+                        let raw = img.as_raw();
+                        let stride = w as usize * 3;
+                        let mut out = Vec::with_capacity(cw * ch * 3);
+                        for y in y0..y0 + ch {
+                            out.extend_from_slice(
+                                &raw[y * stride + x0 * 3..y * stride + (x0 + cw) * 3],
+                            );
+                        }
+                        (ch, cw, out)
+                    }
+                }
+            }
+        };
+        if flip {
+            mirror(h, w, &mut px);
+        }
+        Ok((h, w, px))
+    }
+
     fn split_records(&self, split: Split) -> Res<Vec<&Record>> {
         Ok(self
             .records()?
@@ -699,113 +819,42 @@ impl PyRelease {
         flip: bool,
     ) -> PyResult<Py<PyAny>> {
         let px = detached(py, || {
-            if let Some(m) = margin {
-                if !(0.0..=4.0).contains(&m) {
-                    return Err(invalid(format!(
-                        "margin {m}: expected 0 to 4 (a fraction of the box per side)"
-                    )));
-                }
-            }
-            if let Some(s) = size {
-                if !(8..=1024).contains(&s) {
-                    return Err(invalid(format!("size {s}: expected 8 to 1024 pixels")));
-                }
-            }
-            let split = split_of(split)?;
-            if !self.release.files(split).images.iter().any(|i| i == name) {
-                return Err(invalid(format!(
-                    "{name:?}: no head image of that name in the {split} split"
-                )));
-            }
-            let r = Record {
-                split,
-                image: name.to_string(),
-                image_path: self.release.image_path(split, name),
-                yaw: 0.0,
-                pitch: 0.0,
-                roll: 0.0,
-                bbox: bbox.map(|[x1, y1, x2, y2]| bengal_hp::BBox { x1, y1, x2, y2 }),
-                landmarks: Vec::new(),
-                source_file: None,
-                uploader: None,
-                license: None,
-                attribution: None,
-            };
-            let shown = || self.release.display(&r.image_path);
-            let no_box = || {
-                Error::Npz {
-                    path: shown(),
-                    message: "no face box: a crop is cut from the box".into(),
-                }
-                .with_hint(Hint::NameKey(bengal_hp::schema::KeyRole::BBox))
-            };
-            let (h, w, mut px) = match (margin, size) {
-                (Some(m), Some(s)) => {
-                    if r.bbox.is_none() {
-                        return Err(no_box().into());
-                    }
-                    (
-                        s as usize,
-                        s as usize,
-                        fsanet::crop(&self.release, &r, s, m)?,
-                    )
-                }
-                (margin, size) => {
-                    let img = fsanet::load_rgb(&self.release, &r)?;
-                    let (w, h) = img.dimensions();
-                    let rect = match margin {
-                        None => (0, 0, w, h),
-                        Some(m) => {
-                            let b = r.bbox.ok_or_else(no_box)?;
-                            let (x0, y0, x1, y1) =
-                                fsanet::crop_rect(&b, m, w, h).ok_or_else(|| Error::Image {
-                                    path: shown(),
-                                    message: format!(
-                                        "the face box [{}, {}, {}, {}] grown by {m} holds no \
-                                         pixel of the {w}×{h} image",
-                                        b.x1, b.y1, b.x2, b.y2
-                                    ),
-                                })?;
-                            (x0, y0, x1 - x0, y1 - y0)
-                        }
-                    };
-                    match size {
-                        Some(s) => (
-                            s as usize,
-                            s as usize,
-                            fsanet::resize_crop(img.as_raw(), w, h, rect, s).map_err(
-                                |message| Error::Image {
-                                    path: shown(),
-                                    message: format!("resizing: {message}"),
-                                },
-                            )?,
-                        ),
-                        None => {
-                            let (x0, y0, cw, ch) = (
-                                rect.0 as usize,
-                                rect.1 as usize,
-                                rect.2 as usize,
-                                rect.3 as usize,
-                            );
-                            let raw = img.as_raw();
-                            let stride = w as usize * 3;
-                            let mut out = Vec::with_capacity(cw * ch * 3);
-                            for y in y0..y0 + ch {
-                                out.extend_from_slice(
-                                    &raw[y * stride + x0 * 3..y * stride + (x0 + cw) * 3],
-                                );
-                            }
-                            (ch, cw, out)
-                        }
-                    }
-                }
-            };
-            if flip {
-                mirror(h, w, &mut px);
-            }
-            Ok((h, w, px))
+            self.crop_one(split_of(split)?, name, bbox, margin, size, flip)
         })?;
         image_array(py, px)
+    }
+
+    /// Several images at once ([`PyRelease::crop`] each), decoded in parallel on the
+    /// library's thread pool with the GIL released: a list of `H × W × 3` arrays.
+    #[pyo3(signature = (split, names, bboxes, margin=None, size=None, flips=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn crops(
+        &self,
+        py: Python<'_>,
+        split: &str,
+        names: Vec<String>,
+        bboxes: Vec<Option<[f64; 4]>>,
+        margin: Option<f64>,
+        size: Option<u32>,
+        flips: Option<Vec<bool>>,
+    ) -> PyResult<Vec<Py<PyAny>>> {
+        use rayon::prelude::*;
+        let all = detached(py, || {
+            let split = split_of(split)?;
+            if bboxes.len() != names.len() || flips.as_ref().is_some_and(|f| f.len() != names.len())
+            {
+                return Err(invalid("crops(): names, bboxes and flips differ in length"));
+            }
+            names
+                .par_iter()
+                .enumerate()
+                .map(|(i, n)| {
+                    let flip = flips.as_ref().is_some_and(|f| f[i]);
+                    self.crop_one(split, n, bboxes[i], margin, size, flip)
+                })
+                .collect::<Res<Vec<_>>>()
+        })?;
+        all.into_iter().map(|px| image_array(py, px)).collect()
     }
 
     /// The number of head images in `split`.

@@ -127,3 +127,21 @@ def test_torch_is_not_imported():
             "print('torch' in sys.modules)") % str(MINI)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_batch_is_its_items(exports):
+    """__getitems__ (parallel decoding) gives what __getitem__ gives, in order."""
+    z = np.load(exports["loose64"] / "train.npz")
+    ds = bengal_hp.HeadPoseDataset(MINI, "train", crop="loose", size=64)
+    idx = [5, 0, 3, 3, -1, 17]
+    batch = ds.__getitems__(idx)
+    assert len(batch) == len(idx)
+    for i, (img, target) in zip(idx, batch):
+        np.testing.assert_array_equal(img, z["image"][i])
+        np.testing.assert_array_equal(target, z["pose"][i])
+    flipped = bengal_hp.HeadPoseDataset(MINI, "train", crop="loose", size=64, flip=True)
+    for i, (img, (yaw, _, roll)) in zip(idx, flipped.__getitems__(idx)):
+        np.testing.assert_array_equal(img, z["image"][i][:, ::-1])
+        assert (yaw, roll) == (-z["pose"][i][0], -z["pose"][i][2])
+    with pytest.raises(IndexError):
+        ds.__getitems__([0, len(ds)])
