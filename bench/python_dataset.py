@@ -66,22 +66,29 @@ class PilDataset:
         return np.asarray(img), self.poses[i]
 
 
-def _work(ds, start, stop):
-    """One worker's share: every item read; a checksum so nothing is skipped."""
+def _work(ds, start, stop, batch):
+    """One worker's share: every item read (by ``__getitems__`` in batches of
+    ``batch`` when given, as DataLoader fetches a batch from a dataset that has it);
+    a checksum so nothing is skipped."""
     total = 0
-    for i in range(start, stop):
-        img, target = ds[i]
-        total += int(img[0, 0, 0]) + int(img.shape[0])
+    if batch:
+        for b in range(start, stop, batch):
+            for img, target in ds.__getitems__(list(range(b, min(b + batch, stop)))):
+                total += int(img[0, 0, 0]) + int(img.shape[0])
+    else:
+        for i in range(start, stop):
+            img, target = ds[i]
+            total += int(img[0, 0, 0]) + int(img.shape[0])
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return stop - start, total, peak_kib
 
 
-def epoch(ds, workers: int, n: int):
+def epoch(ds, workers: int, n: int, batch: int = 0):
     ctx = mp.get_context("spawn")
     bounds = [(k * n // workers, (k + 1) * n // workers) for k in range(workers)]
     t = time.perf_counter()
     with ctx.Pool(workers) as pool:
-        out = pool.starmap(_work, [(ds, a, b) for a, b in bounds])
+        out = pool.starmap(_work, [(ds, a, b, batch) for a, b in bounds])
     dt = time.perf_counter() - t
     assert sum(o[0] for o in out) == n
     return dt, [o[2] / 1024 for o in out]
@@ -95,6 +102,8 @@ def main():
     ap.add_argument("--size", type=int, default=224)
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--limit", type=int, default=None, help="the first N images only")
+    ap.add_argument("--batch", type=int, default=32,
+                    help="also time HeadPoseDataset.__getitems__ in batches of N (0: no)")
     args = ap.parse_args()
 
     import bengal_hp
@@ -118,14 +127,17 @@ def main():
     print("|---|---:|---:|---:|---|")
     rates = {}
     for w in args.workers:
-        for name, ds in (("HeadPoseDataset", ours), ("PIL + NumPy", pil)):
-            dt, peaks = epoch(ds, w, n)
+        runs = [("HeadPoseDataset", ours, 0), ("PIL + NumPy", pil, 0)]
+        if args.batch:
+            runs.insert(1, (f"HeadPoseDataset, batches of {args.batch}", ours, args.batch))
+        for name, ds, batch in runs:
+            dt, peaks = epoch(ds, w, n, batch)
             rates[(name, w)] = n / dt
             print(f"| {name} | {w} | {dt:.1f} | {n / dt:.0f} | "
                   f"{', '.join(f'{p:.0f}' for p in peaks)} |", flush=True)
     for w in args.workers:
-        print(f"{w} worker(s): HeadPoseDataset / PIL = "
-              f"{rates[('HeadPoseDataset', w)] / rates[('PIL + NumPy', w)]:.2f}x")
+        for name, _, _ in runs[:-1]:
+            print(f"{w} worker(s): {name} / PIL = {rates[(name, w)] / rates[('PIL + NumPy', w)]:.2f}x")
 
 
 if __name__ == "__main__":
