@@ -43,6 +43,7 @@ LAYERS = [
         ["manifest", "rederive", "verify", "stats", "eval", "diff", "export", "inspect"],
     ),
     ("figures", ["render::plot", "render::overlay", "render::text", "show"]),
+    ("tools", ["review"]),
     ("synthetic", ["synth"]),
 ]
 
