@@ -323,6 +323,36 @@ pub const SUBCOMMANDS: &[Sub] = &[
         // fails the whole export (a training label is never invented).
         checks: &[Aspect::Npz, Aspect::Csv],
     },
+    Sub {
+        name: "apply",
+        args: &[
+            "apply",
+            "{release}",
+            "{fixtures}/review/second_annotator.csv",
+            "--out",
+            "{out}/fixed",
+        ],
+        write_args: &[],
+        writes: &["fixed"],
+        // Only no panic, hang or blow-up: a broken file apply copies is copied as
+        // it is (verify of the copy names it), one it rewrites fails the run.
+        checks: &[],
+    },
+    Sub {
+        name: "review-report",
+        args: &[
+            "review",
+            "{release}",
+            "--corrections",
+            "{fixtures}/review/second_annotator.csv",
+            "--report",
+            "--format",
+            "json",
+        ],
+        write_args: &["-o", "{out}/agreement.json"],
+        writes: &["agreement.json"],
+        checks: &[],
+    },
 ];
 
 /// The address-space cap (KiB) each CLI run gets through `ulimit -v`. An
