@@ -341,6 +341,8 @@ impl CorrectionsFile {
     /// ([`crate::output::refuse_inside`]).
     pub fn open(path: &Path, release: &Path) -> Result<Self> {
         crate::output::refuse_inside(release, path)?;
+        // One lock per file, however it is named (a link, another relative path).
+        let path = &canonical(path);
         if path.is_dir() {
             return Err(Error::Output {
                 path: path.display().to_string(),
@@ -397,6 +399,22 @@ impl CorrectionsFile {
         write_durable(&self.path, &next.to_csv()?)?;
         self.rows = next;
         Ok(())
+    }
+}
+
+/// `path` with links resolved: the file itself when it exists, else its folder
+/// resolved and the name appended (as given when neither resolves).
+fn canonical(path: &Path) -> PathBuf {
+    if let Ok(p) = std::fs::canonicalize(path) {
+        return p;
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match (std::fs::canonicalize(dir), path.file_name()) {
+        (Ok(d), Some(n)) => d.join(n),
+        _ => path.to_path_buf(),
     }
 }
 
@@ -515,6 +533,13 @@ mod tests {
         drop(f);
         let again = CorrectionsFile::open(&path, &release).unwrap();
         assert_eq!(again.rows().len(), 1);
+        // The same file through a link is the same lock.
+        #[cfg(unix)]
+        {
+            let link = dir.path().join("link.csv");
+            std::os::unix::fs::symlink(&path, &link).unwrap();
+            assert!(CorrectionsFile::open(&link, &release).is_err());
+        }
         assert!(CorrectionsFile::open(&release.join("c.csv"), &release).is_err());
     }
 }
