@@ -30,9 +30,33 @@ pub enum Axis {
     Roll,
 }
 
+/// A name that is not `pitch`, `yaw` or `roll` (as given, trimmed and lower-cased).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown axis {0:?} (expected pitch, yaw or roll)")]
+pub struct UnknownAxis(pub String);
+
+/// `pitch`, `yaw` or `roll`, in any case, surrounding spaces ignored.
+impl std::str::FromStr for Axis {
+    type Err = UnknownAxis;
+    fn from_str(s: &str) -> Result<Self, UnknownAxis> {
+        let name = s.trim().to_ascii_lowercase();
+        Axis::ALL
+            .into_iter()
+            .find(|a| a.name() == name)
+            .ok_or(UnknownAxis(name))
+    }
+}
+
 impl Axis {
     /// The three axes in the paper's order.
     pub const ALL: [Axis; 3] = [Axis::Pitch, Axis::Yaw, Axis::Roll];
+
+    /// A comma-separated list of axes (`"Pitch, roll"`), in the order given, repeats
+    /// kept: the one parser behind every axis list a program takes (an angle order, the
+    /// axes to negate); the caller says what a repeat or a missing axis means.
+    pub fn parse_list(s: &str) -> Result<Vec<Axis>, UnknownAxis> {
+        s.split(',').map(str::parse).collect()
+    }
 
     /// Lower-case name, as used in CSV headers and JSON keys.
     pub fn name(self) -> &'static str {
@@ -122,6 +146,22 @@ pub fn rz(deg: f64) -> Matrix3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn axis_names_parse_in_any_case_and_lists_keep_their_order() {
+        assert_eq!(" YAW ".parse::<Axis>(), Ok(Axis::Yaw));
+        assert_eq!(
+            Axis::parse_list("Roll, pitch,roll"),
+            Ok(vec![Axis::Roll, Axis::Pitch, Axis::Roll])
+        );
+        let e = Axis::parse_list("pitch, Tilt").unwrap_err();
+        assert_eq!(e, UnknownAxis("tilt".into()));
+        assert_eq!(
+            e.to_string(),
+            r#"unknown axis "tilt" (expected pitch, yaw or roll)"#
+        );
+        assert_eq!(Axis::parse_list(""), Err(UnknownAxis(String::new())));
+    }
 
     #[test]
     fn wrap_examples() {

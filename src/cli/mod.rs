@@ -222,15 +222,8 @@ pub struct ReleaseArgs {
 }
 
 fn parse_order(s: &str) -> Result<[Axis; 3]> {
-    let parts: Vec<Axis> = s
-        .split(',')
-        .map(|p| match p.trim().to_ascii_lowercase().as_str() {
-            "pitch" => Ok(Axis::Pitch),
-            "yaw" => Ok(Axis::Yaw),
-            "roll" => Ok(Axis::Roll),
-            o => Err(anyhow::anyhow!("--angle-order: unknown axis {o:?}")),
-        })
-        .collect::<Result<_>>()?;
+    let parts = Axis::parse_list(s)
+        .map_err(|e| anyhow::anyhow!("--angle-order: unknown axis {:?}", e.0))?;
     match parts.as_slice() {
         [a, b, c] if a != b && b != c && a != c => Ok([*a, *b, *c]),
         _ => {
