@@ -73,6 +73,16 @@ pub enum Hint {
     PredInput(Vec<InputForm>),
     /// Read the predicted angles in this unit.
     PredUnit(AngleUnit),
+    /// Convert predicted rotations with this family's code.
+    PredFrame(crate::eval::rotation::Frame),
+    /// Read predicted matrices in this layout.
+    PredLayout(crate::eval::rotation::MatrixLayout),
+    /// Read predicted quaternions in this order.
+    PredQuatOrder(crate::eval::rotation::QuatOrder),
+    /// Score the nearer of a rotation's two Euler triples.
+    NearestTriple,
+    /// Read the angles of a labels file in this unit.
+    LabelsUnit(AngleUnit),
     /// Score the labelled images that have a prediction and report the coverage.
     AllowMissing,
     /// Negate predicted angles when they are read.

@@ -6,8 +6,10 @@ use std::process::ExitCode;
 use anyhow::Result;
 use bengal_hp::eval::{
     default_model_names, evaluate, labels_from_release, read_predictions_limited, Cluster,
-    EvalOptions, InputForm, Label, SplitSel, Vectors, Wrap, DEFAULT_THRESHOLDS,
+    EvalOptions, Frame, InputForm, Label, MatrixLayout, QuatOrder, SplitSel, Triple, Vectors,
+    Wrap, DEFAULT_THRESHOLDS,
 };
+use bengal_hp::schema::AngleUnit;
 use bengal_hp::Axis;
 use bengal_hp::Split;
 use clap::Args;
@@ -94,22 +96,47 @@ pub struct EvalArgs {
     /// A model's name (repeat once per file, in order; default: the file stem).
     #[arg(long = "name", value_name = "NAME")]
     pub names: Vec<String>,
-    /// The predictions are in radians.
+    /// The predictions are in radians (Euler angles; rotation vectors are radians by
+    /// default). Predictions only: a --labels file has --labels-unit.
     #[arg(long, conflicts_with = "degrees")]
     pub radians: bool,
     /// The predictions are in degrees, even though every value lies within ±π (without
-    /// either flag such a file is refused: radians are far more likely).
+    /// either flag such a file is refused: radians are far more likely); for rotation
+    /// vectors, axis × angle in degrees.
     #[arg(long)]
     pub degrees: bool,
+    /// The unit of a --labels file's angles: deg or rad (without it, a file whose values
+    /// all lie within ±π is refused).
+    #[arg(long, value_name = "UNIT", requires = "labels")]
+    pub labels_unit: Option<AngleUnit>,
+    /// Whose conversion turns a predicted rotation into yaw, pitch, roll: release (the
+    /// paper's RQDecomp3x3), 6drepnet (also 6DRepNet360, TokenHPE), img2pose, trinet,
+    /// synergynet (3DDFA). docs/conventions.md names each one's code. Without it a
+    /// rotation input is read in the release's frame, unless another frame fits the
+    /// labels clearly better (then eval refuses, naming both figures).
+    #[arg(long, value_name = "FRAME")]
+    pub frame: Option<Frame>,
+    /// The layout of predicted matrices under r11 … r33: rows (row-major, the default)
+    /// or columns (column-major, e.g. a Fortran-order flatten).
+    #[arg(long, value_name = "LAYOUT")]
+    pub layout: Option<MatrixLayout>,
+    /// The order of predicted quaternions under qw qx qy qz: wxyz (the default) or xyzw
+    /// (SciPy's as_quat()).
+    #[arg(long, value_name = "ORDER")]
+    pub quat_order: Option<QuatOrder>,
+    /// Which Euler triple of a predicted rotation is scored: converted (the frame's,
+    /// as its code does) or nearest (the nearer of the two; docs/metrics.md).
+    #[arg(long, default_value = "converted", value_name = "TRIPLE")]
+    pub triple: Triple,
     /// Flip the sign of these predicted axes when reading (a peer's convention:
     /// Hopenet's BIWI loader negates pitch, the AFLW loaders of Hopenet and 6DRepNet
     /// negate roll), e.g. --negate pitch,roll. Said in the report's notes.
     #[arg(long, value_name = "AXES", value_delimiter = ',')]
     pub negate: Vec<String>,
-    /// The rotation form of the predictions: euler (yaw, pitch, roll), matrix (r11 … r33,
-    /// row-major), quaternion (qw qx qy qz) or rotvec (rx ry rz, radians); auto decides
-    /// from the columns present. Converted to the release's convention, R = Rz(roll) ·
-    /// Ry(yaw) · Rx(pitch) (docs/conventions.md).
+    /// The rotation form of the predictions: euler (yaw, pitch, roll), matrix (r11 … r33),
+    /// quaternion (qw qx qy qz), rotvec (rx ry rz, radians) or trinet-vectors (v1x … v3z,
+    /// TriNet's raw network outputs); auto decides from the columns present. A rotation
+    /// becomes angles through --frame (docs/conventions.md).
     #[arg(long, default_value = "auto", value_name = "FORM")]
     pub input: InputForm,
     /// Name a predictions column: FIELD=NAME, FIELD one of image, yaw, pitch, roll
@@ -123,7 +150,8 @@ pub struct EvalArgs {
     /// test.py, min(|d|, |d±360|, |d±180|), at most 90° per axis.
     #[arg(long, default_value = "none", value_name = "WRAP")]
     pub wrap: Wrap,
-    /// MAEV over matrix columns (TriNet) or rows (6DRepNet's and TokenHPE's VMAE).
+    /// MAEV over the release matrix's rows (what TriNet's computeMAE.py and 6DRepNet's
+    /// test.py compute: their matrices are the transpose of the release's) or columns.
     #[arg(long, default_value = "columns", value_name = "VECTORS")]
     pub vectors: Vectors,
     /// Drop samples whose label exceeds this on any axis (the AFLW2000 protocol uses 99).
@@ -233,6 +261,10 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         cluster: a.cluster,
         thresholds: a.thresholds.clone(),
         labels_file: a.labels.as_ref().map(|p| p.display().to_string()),
+        frame: a.frame,
+        layout: a.layout,
+        quaternion_order: a.quat_order,
+        triple: a.triple,
     };
     let (labels, max_bytes) = match (&path, &a.labels) {
         (Some(path), _) => {
@@ -244,7 +276,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         }
         (None, Some(file)) => {
             let max_bytes = bengal_hp::limits::Limits::default().max_entry_bytes;
-            (read_labels_file(file, &opts, max_bytes)?, max_bytes)
+            (read_labels_file(file, a.labels_unit, max_bytes)?, max_bytes)
         }
         (None, None) => unreachable!("a release path or --labels"),
     };
@@ -286,20 +318,29 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
 }
 
 /// The rows of a `--labels` file, read by the predictions parser (same column rules,
-/// same checks), as test-split labels without uploaders. Only the unit flags apply.
+/// same checks), as test-split labels without uploaders. Only --labels-unit applies.
 fn read_labels_file(
     file: &std::path::Path,
-    opts: &EvalOptions,
+    unit: Option<AngleUnit>,
     max_bytes: u64,
 ) -> Result<Vec<Label>> {
     let label_opts = EvalOptions {
-        radians: opts.radians,
-        degrees: opts.degrees,
+        radians: unit == Some(AngleUnit::Rad),
+        degrees: unit == Some(AngleUnit::Deg),
         ..Default::default()
     };
     // The parser speaks of predictions; say that this file holds the labels.
-    let rows = read_predictions_limited(file, &label_opts, max_bytes)
-        .map_err(|e| anyhow::anyhow!("the --labels file (read as image,yaw,pitch,roll): {e}"))?;
+    let rows = read_predictions_limited(file, &label_opts, max_bytes).map_err(|e| {
+        if let Some(bengal_hp::hint::Hint::PredUnit(_)) = e.hint() {
+            // The predictions' unit flags do not apply here: say the labels' own.
+            return anyhow::anyhow!(
+                "{}: every label angle lies within ±π: radians? pass --labels-unit rad, or \
+                 --labels-unit deg to confirm they are degrees",
+                file.display()
+            );
+        }
+        anyhow::anyhow!("the --labels file (read as image,yaw,pitch,roll): {e}")
+    })?;
     if rows.rows.is_empty() {
         anyhow::bail!("{}: the labels file has no rows", file.display());
     }

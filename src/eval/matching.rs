@@ -10,7 +10,6 @@ use std::collections::HashMap;
 
 use crate::error::{Error, Result};
 use crate::hint::Hint;
-use crate::pose::EulerAngles;
 
 use super::{Label, Predictions, SplitSel};
 
@@ -73,7 +72,7 @@ fn perr(preds: &Predictions, line: u64, message: String) -> Error {
     }
 }
 
-/// For each selected label (by position in `selected`), the prediction that matched it.
+/// For each selected label (by position in `selected`), the row of the prediction that matched it.
 pub(crate) fn match_predictions(
     preds: &Predictions,
     labels: &[Label],
@@ -81,11 +80,11 @@ pub(crate) fn match_predictions(
     index: &LabelIndex,
     all_index: &LabelIndex,
     split: SplitSel,
-) -> Result<Vec<Option<EulerAngles>>> {
+) -> Result<Vec<Option<usize>>> {
     let pos: HashMap<usize, usize> = selected.iter().enumerate().map(|(k, &i)| (i, k)).collect();
-    let mut slots: Vec<Option<EulerAngles>> = vec![None; selected.len()];
+    let mut slots: Vec<Option<usize>> = vec![None; selected.len()];
     let mut line_of: Vec<u64> = vec![0; selected.len()];
-    for row in &preds.rows {
+    for (r, row) in preds.rows.iter().enumerate() {
         let i = match index.lookup(&row.image) {
             Lookup::Found(i) => i,
             Lookup::Ambiguous(many) => {
@@ -137,7 +136,7 @@ pub(crate) fn match_predictions(
                 ),
             ));
         }
-        slots[k] = Some(row.pose);
+        slots[k] = Some(r);
         line_of[k] = row.line;
     }
     Ok(slots)

@@ -86,6 +86,20 @@ pub fn sample_errors(
     wrap: Wrap,
     vectors: Vectors,
 ) -> SampleErrors {
+    let rp = pred.to_matrix();
+    sample_errors_with(pred, label, &rp, &rp, wrap, vectors)
+}
+
+/// All errors of `pred` against `label`, the geodesic error from the predicted rotation
+/// `rotation` and MAEV from `vecs` (both in the release's matrix convention).
+pub fn sample_errors_with(
+    pred: &EulerAngles,
+    label: &EulerAngles,
+    rotation: &Matrix3<f64>,
+    vecs: &Matrix3<f64>,
+    wrap: Wrap,
+    vectors: Vectors,
+) -> SampleErrors {
     let p = pred.to_array();
     let g = label.to_array();
     let mut abs = [0.0; 3];
@@ -95,13 +109,12 @@ pub fn sample_errors(
         abs[k] = d.abs();
         wrapped[k] = wrapped_error(d, wrap);
     }
-    let rp = pred.to_matrix();
     let rg = label.to_matrix();
-    let each = vector_errors_deg(&rp, &rg, vectors);
+    let each = vector_errors_deg(vecs, &rg, vectors);
     SampleErrors {
         abs,
         wrapped,
-        geodesic: geodesic_deg(&rp, &rg),
+        geodesic: geodesic_deg(rotation, &rg),
         vector: (each[0] + each[1] + each[2]) / 3.0,
         vectors: each,
     }

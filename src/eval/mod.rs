@@ -23,6 +23,7 @@
 //! ```
 
 pub mod bootstrap;
+mod check;
 mod from_release;
 mod matching;
 pub mod metrics;
@@ -41,17 +42,17 @@ pub use bootstrap::Draws;
 pub use from_release::{labels_from_release, labels_from_release_with};
 pub use matching::{basename, stem};
 pub use options::{
-    Cluster, EvalOptions, SplitSel, Vectors, Wrap, DEFAULT_THRESHOLDS, MAX_BOOTSTRAP,
+    Cluster, EvalOptions, SplitSel, Triple, Vectors, Wrap, DEFAULT_THRESHOLDS, MAX_BOOTSTRAP,
 };
 pub use predictions::{
     default_model_names, parse_predictions, read_predictions, read_predictions_from_reader,
     read_predictions_limited, PredictionRow, Predictions, IMAGE_ALIASES,
 };
 pub use report::{
-    AbsSpread, EvalReport, Geodesic, Mae, MaeCi, Maev, ModelCurves, ModelReport, PairReport,
+    ModelInput, Reach, AbsSpread, EvalReport, Geodesic, Mae, MaeCi, Maev, ModelCurves, ModelReport, PairReport,
     PerAxis, Settings, Within, YawBin,
 };
-pub use rotation::InputForm;
+pub use rotation::{Frame, InputForm, MatrixLayout, QuatOrder, Reading};
 
 use metrics::SampleErrors;
 
@@ -101,6 +102,8 @@ struct Scored {
     items: Vec<usize>,
     errors: Vec<SampleErrors>,
     missing: usize,
+    beyond_reach: Option<report::Reach>,
+    unchecked: Option<String>,
 }
 
 fn validate(opts: &EvalOptions, models: &[(String, Predictions)]) -> Result<()> {
@@ -188,23 +191,23 @@ fn run(
         let items: Vec<usize> = (0..selected.len())
             .filter(|&k| kept[k] && slots[k].is_some())
             .collect();
-        let errors: Vec<SampleErrors> = items
+        let pairs: Vec<(usize, &EulerAngles)> = items
             .iter()
-            .filter_map(|&k| {
-                slots[k].map(|pose| {
-                    metrics::sample_errors(
-                        &pose,
-                        &labels[selected[k]].pose,
-                        opts.wrap,
-                        opts.vectors,
-                    )
-                })
-            })
+            .filter_map(|&k| slots[k].map(|r| (r, &labels[selected[k]].pose)))
             .collect();
+        let unchecked = check::check_reading(preds, &pairs, opts)?;
+        let scored_pairs: Vec<(EulerAngles, SampleErrors)> = pairs
+            .iter()
+            .map(|&(r, label)| score_row(preds, r, label, opts, opts.triple))
+            .collect();
+        let errors: Vec<SampleErrors> = scored_pairs.iter().map(|p| p.1).collect();
+        let beyond_reach = reach(preds, &pairs, &errors, opts);
         scored.push(Scored {
             items,
             errors,
             missing: missing.len(),
+            beyond_reach,
+            unchecked,
         });
     }
 
@@ -271,6 +274,9 @@ fn run(
             accuracy: metrics::accuracy(&s.errors, &opts.thresholds),
             maev: metrics::maev(&s.errors, opts.vectors),
             by_yaw_bin: metrics::yaw_bins(&yaw_labels, &s.errors),
+            reading: models[m].1.reading,
+            beyond_reach: s.beyond_reach,
+            unchecked: s.unchecked.clone(),
         });
     }
 
@@ -334,7 +340,74 @@ fn run(
             },
             cluster: opts.cluster,
             thresholds: opts.thresholds.clone(),
+            triple: opts.triple,
+            inputs: models
+                .iter()
+                .map(|(name, p)| report::ModelInput {
+                    model: name.clone(),
+                    reading: p.reading,
+                })
+                .collect(),
         },
+    })
+}
+
+/// One matched row's scored angles and errors: the frame's triple (or the nearest one),
+/// the geodesic error and MAEV from the predicted rotation itself.
+fn score_row(
+    preds: &Predictions,
+    row: usize,
+    label: &EulerAngles,
+    opts: &EvalOptions,
+    triple: Triple,
+) -> (EulerAngles, SampleErrors) {
+    let r = &preds.rows[row];
+    let (rotation, vecs) = match preds.reading.form {
+        // Negated axes change the angles only: their matrix is the release's of them.
+        _ if !opts.negate.is_empty() => (r.pose.to_matrix(), r.pose.to_matrix()),
+        InputForm::Euler | InputForm::Auto => (r.pose.to_matrix(), r.pose.to_matrix()),
+        _ => match preds.reading.convert(&r.values) {
+            Ok(c) => (c.rotation, c.vectors),
+            Err(_) => (r.pose.to_matrix(), r.pose.to_matrix()),
+        },
+    };
+    let pose = match triple {
+        Triple::Converted => r.pose,
+        Triple::Nearest => rotation::nearest_triple(&r.pose, label),
+    };
+    (
+        pose,
+        metrics::sample_errors_with(&pose, label, &rotation, &vecs, opts.wrap, opts.vectors),
+    )
+}
+
+/// For a rotation input: the scored labels beyond |yaw| 90° and what they score.
+fn reach(
+    preds: &Predictions,
+    pairs: &[(usize, &EulerAngles)],
+    errors: &[SampleErrors],
+    opts: &EvalOptions,
+) -> Option<report::Reach> {
+    if matches!(preds.reading.form, InputForm::Euler | InputForm::Auto) {
+        return None;
+    }
+    let mut n = 0usize;
+    let (mut scored, mut nearest, mut geo) = (0.0, 0.0, 0.0);
+    for (&(r, label), e) in pairs.iter().zip(errors) {
+        if label.yaw.abs() <= 90.0 {
+            continue;
+        }
+        n += 1;
+        scored += (e.abs[0] + e.abs[1] + e.abs[2]) / 3.0;
+        geo += e.geodesic;
+        let near = score_row(preds, r, label, opts, Triple::Nearest).1;
+        nearest += (near.abs[0] + near.abs[1] + near.abs[2]) / 3.0;
+    }
+    (n > 0).then(|| report::Reach {
+        n,
+        mae_scored: scored / n as f64,
+        mae_nearest: nearest / n as f64,
+        geodesic_mean: geo / n as f64,
     })
 }
 

@@ -1,6 +1,6 @@
 //! The options of an evaluation and their command-line spellings.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::sample::Split;
 
@@ -51,6 +51,38 @@ pub enum Vectors {
 
 impl Vectors {
     /// `columns` or `rows`.
+    pub fn name(self) -> &'static str {
+        self.into()
+    }
+}
+
+/// Which Euler triple of a predicted rotation is compared with the label.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+    strum::IntoStaticStr,
+)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Triple {
+    /// The triple the frame's conversion gives (what the family's own code compares).
+    #[default]
+    Converted,
+    /// Of the rotation's two triples, the one nearer the label, each angle moved by whole
+    /// turns to lie nearest it (docs/metrics.md): a perfect rotation scores 0 at any |yaw|.
+    Nearest,
+}
+
+impl Triple {
+    /// `converted` or `nearest`.
     pub fn name(self) -> &'static str {
         self.into()
     }
@@ -148,6 +180,15 @@ pub struct EvalOptions {
     pub thresholds: Vec<f64>,
     /// The labels file, when the labels are not a release's (said in the report's settings).
     pub labels_file: Option<String>,
+    /// Whose conversion turns a predicted rotation into angles; `None`: the release's,
+    /// checked against every other frame when labels allow (see `docs/metrics.md`).
+    pub frame: Option<super::rotation::Frame>,
+    /// The layout of a predicted matrix; `None`: rows, checked against columns.
+    pub layout: Option<super::rotation::MatrixLayout>,
+    /// The order of a predicted quaternion; `None`: `wxyz`, checked against `xyzw`.
+    pub quaternion_order: Option<super::rotation::QuatOrder>,
+    /// Which Euler triple of a predicted rotation is scored.
+    pub triple: Triple,
 }
 
 /// The default accuracy thresholds, degrees.
@@ -170,6 +211,10 @@ impl Default for EvalOptions {
             cluster: Cluster::Image,
             thresholds: DEFAULT_THRESHOLDS.to_vec(),
             labels_file: None,
+            frame: None,
+            layout: None,
+            quaternion_order: None,
+            triple: Triple::Converted,
         }
     }
 }

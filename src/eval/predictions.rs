@@ -20,7 +20,7 @@ use crate::hint::{advice, Hint};
 use crate::pose::{Axis, EulerAngles};
 
 use super::matching::basename;
-use super::rotation::{self, InputForm};
+use super::rotation::{Frame, Given, InputForm, Reading};
 use super::EvalOptions;
 use crate::schema::{normalise_key, AngleUnit};
 
@@ -33,6 +33,9 @@ pub struct PredictionRow {
     pub image: String,
     /// The prediction, degrees (converted when the file is in radians).
     pub pose: EulerAngles,
+    /// The values as written, in the form's column order (pitch, yaw, roll for Euler
+    /// angles): `eval` re-reads them to compare other frames, layouts and orders.
+    pub values: Vec<f64>,
 }
 
 /// A parsed predictions file.
@@ -42,6 +45,8 @@ pub struct Predictions {
     pub path: String,
     /// The rows, in file order.
     pub rows: Vec<PredictionRow>,
+    /// How the value columns were read.
+    pub reading: Reading,
 }
 
 /// Reads and checks the predictions file at `path` (only `opts.radians` is used).
@@ -211,6 +216,32 @@ fn names_axis(norm: &str, axis: &str) -> bool {
     affix(pre) && (affix(post) || post.strip_prefix("pred").is_some_and(affix))
 }
 
+/// Whether a normalised column name marks `axis` as a prediction (`yaw_pred`, `pred_yaw`,
+/// `yaw_hat`, `yaw_est`), not merely a unit (`yaw_deg`).
+fn names_prediction(norm: &str, axis: &str) -> bool {
+    ["pred", "predicted", "prediction", "hat", "est"]
+        .iter()
+        .any(|a| norm.starts_with(a) || norm.ends_with(a) || norm.contains(&format!("{axis}{a}")))
+        && names_axis(norm, axis)
+}
+
+/// The columns of every rotation form, for messages.
+fn rotation_columns() -> String {
+    [
+        InputForm::Matrix,
+        InputForm::Quaternion,
+        InputForm::Rotvec,
+        InputForm::TrinetVectors,
+    ]
+    .iter()
+    .map(|f| {
+        let c = f.columns();
+        format!("{} {}…{}", f.name(), c[0], c[c.len() - 1])
+    })
+    .collect::<Vec<_>>()
+    .join("; ")
+}
+
 /// Columns of a predictions header: the image column and one per axis.
 struct Columns {
     image: usize,
@@ -224,7 +255,12 @@ struct Columns {
 
 /// The forms with fixed column names whose columns are all in `norm`.
 fn fixed_forms(norm: &[String]) -> Vec<(InputForm, Vec<usize>)> {
-    [InputForm::Matrix, InputForm::Quaternion, InputForm::Rotvec]
+    [
+        InputForm::Matrix,
+        InputForm::Quaternion,
+        InputForm::Rotvec,
+        InputForm::TrinetVectors,
+    ]
         .into_iter()
         .filter_map(|f| {
             f.columns()
@@ -387,19 +423,39 @@ fn find_columns(
         let exact: Vec<usize> = (0..norm.len())
             .filter(|&i| i != image && norm[i] == axis.name())
             .collect();
-        let hits = if exact.is_empty() {
-            (0..norm.len())
-                .filter(|&i| i != image && names_axis(&norm[i], axis.name()))
-                .collect()
-        } else {
-            exact
-        };
+        let affixed: Vec<usize> = (0..norm.len())
+            .filter(|&i| i != image && norm[i] != axis.name() && names_axis(&norm[i], axis.name()))
+            .collect();
+        if let (Some(&plain), Some(&pred)) = (
+            exact.first(),
+            affixed.iter().find(|&&i| names_prediction(&norm[i], axis.name())),
+        ) {
+            // `yaw` beside `yaw_pred`: the plain one may well be the label.
+            let hint = Hint::PredColumn(Some(axis));
+            return Err(header_error(
+                path,
+                format!(
+                    "columns {} and {} both may hold the predicted {}: the first looks like a \
+                     label, the second like a prediction{}",
+                    listed(&[plain]),
+                    listed(&[pred]),
+                    axis.name(),
+                    hint.clause("; say which with ", "")
+                ),
+            )
+            .with_hint(hint));
+        }
+        let hits = if exact.is_empty() { affixed } else { exact };
         *slot = match hits.as_slice() {
             [one] => *one,
             [] => {
                 return Err(Error::MissingColumn {
                     path: path.to_string(),
-                    wanted: axis.name().to_string(),
+                    wanted: format!(
+                        "{} (or the columns of a rotation: {})",
+                        axis.name(),
+                        rotation_columns()
+                    ),
                     header: header.to_vec(),
                 })
             }
@@ -555,6 +611,40 @@ fn normalised_text(bytes: &[u8], path: &str) -> Result<(Vec<u8>, u8)> {
     Ok((text, d))
 }
 
+/// How `opts` read values of `form`: the frame, layout, order and unit given, or the defaults.
+fn reading_of(form: InputForm, opts: &EvalOptions) -> Reading {
+    let unit_given = opts.radians || opts.degrees;
+    let unit = if opts.degrees {
+        AngleUnit::Deg
+    } else if opts.radians {
+        AngleUnit::Rad
+    } else if form == InputForm::Rotvec {
+        AngleUnit::Rad
+    } else {
+        AngleUnit::Deg
+    };
+    let default_frame = match form {
+        InputForm::TrinetVectors => Frame::Trinet,
+        _ => Frame::Release,
+    };
+    Reading {
+        form,
+        frame: opts.frame.unwrap_or(default_frame),
+        layout: (form == InputForm::Matrix).then(|| opts.layout.unwrap_or_default()),
+        quaternion_order: (form == InputForm::Quaternion)
+            .then(|| opts.quaternion_order.unwrap_or_default()),
+        unit: matches!(form, InputForm::Euler | InputForm::Auto | InputForm::Rotvec)
+            .then_some(unit),
+        given: Given {
+            // TriNet's raw vectors name their frame by their form.
+            frame: opts.frame.is_some() || form == InputForm::TrinetVectors,
+            layout: opts.layout.is_some(),
+            order: opts.quaternion_order.is_some(),
+            unit: unit_given,
+        },
+    }
+}
+
 /// Parses predictions from bytes; `path` names the source in errors.
 pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result<Predictions> {
     let (text, delimiter) = normalised_text(bytes, path)?;
@@ -573,12 +663,14 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         .collect();
     let cols = find_columns(path, &header, &opts.pred_columns, opts.input)?;
     let image_col = cols.image;
+    let reading = reading_of(cols.form, opts);
 
     let mut rows = Vec::new();
     let mut problems = Problems::default();
     let mut first_line: HashMap<String, u64> = HashMap::new();
     let mut record = csv::StringRecord::new();
     let mut largest = 0.0f64;
+    let mut largest_norm = 0.0f64;
     loop {
         match rdr.read_record(&mut record) {
             Ok(true) => {}
@@ -655,23 +747,16 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         if !ok {
             continue;
         }
-        let converted = match cols.form {
-            InputForm::Matrix => rotation::from_matrix(v[..9].try_into().expect("nine columns")),
-            InputForm::Quaternion => {
-                rotation::from_quaternion(v[..4].try_into().expect("four columns"))
-            }
-            InputForm::Rotvec => Ok(rotation::from_rotvec(
-                v[..3].try_into().expect("three columns"),
-            )),
+        match cols.form {
             InputForm::Euler | InputForm::Auto => {
                 largest = v.iter().fold(largest, |m, x| m.max(x.abs()));
-                Ok(if opts.radians {
-                    EulerAngles::from_radians(v[0], v[1], v[2])
-                } else {
-                    EulerAngles::new(v[0], v[1], v[2])
-                })
             }
-        };
+            InputForm::Rotvec => {
+                largest_norm = largest_norm.max((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
+            }
+            _ => {}
+        }
+        let converted = reading.convert(&v).map(|c| c.pose);
         let mut pose = match converted {
             Ok(p) => p,
             Err(why) => {
@@ -690,7 +775,12 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
                 Axis::Roll => pose.roll = -pose.roll,
             }
         }
-        rows.push(PredictionRow { line, image, pose });
+        rows.push(PredictionRow {
+            line,
+            image,
+            pose,
+            values: v,
+        });
     }
     problems.into_result(path)?;
     // Every value within ±π (and some not 0): degrees are very unlikely.
@@ -710,9 +800,22 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         ))
         .with_hint(rad));
     }
+    // A rotation vector longer than π is no rotation in radians: degrees?
+    if reading.form == InputForm::Rotvec
+        && reading.unit == Some(AngleUnit::Rad)
+        && largest_norm > std::f64::consts::PI + 1e-9
+    {
+        let deg = Hint::PredUnit(AngleUnit::Deg);
+        return Err(Error::Invalid(format!(
+            "{path}: a rotation vector has norm {largest_norm:.4}, more than π: not radians{}",
+            deg.clause(" (if the vectors are axis × angle in degrees, pass ", ")")
+        ))
+        .with_hint(deg));
+    }
     Ok(Predictions {
         path: path.to_string(),
         rows,
+        reading,
     })
 }
 

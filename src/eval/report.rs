@@ -155,6 +155,29 @@ pub struct ModelReport {
     pub maev: Maev,
     /// Plain MAE by label `|yaw|`: `[0, 30)`, `[30, 60)`, `[60, 90)`, `[90, ∞)`.
     pub by_yaw_bin: Vec<YawBin>,
+    /// How the predictions were read (form, frame, layout, order, unit).
+    pub reading: super::rotation::Reading,
+    /// Labels the frame's conversion cannot reach (rotation inputs with labels beyond
+    /// |yaw| 90°), and what other comparisons give on them; absent when there are none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beyond_reach: Option<Reach>,
+    /// Why the default reading was not checked against the others (too few rows).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unchecked: Option<String>,
+}
+
+/// Scored labels whose |yaw| exceeds 90°, which a ±90° decomposition never returns.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Reach {
+    /// How many scored rows.
+    pub n: usize,
+    /// Their mean MAE as scored (the triple the frame's conversion gives, or the
+    /// nearest one with `triple = nearest`).
+    pub mae_scored: f64,
+    /// Their mean MAE with the nearest of the rotation's two triples.
+    pub mae_nearest: f64,
+    /// Their mean geodesic error (no triple involved).
+    pub geodesic_mean: f64,
 }
 
 impl ModelReport {
@@ -207,6 +230,20 @@ pub struct Settings {
     pub cluster: Cluster,
     /// Thresholds of the accuracy columns, degrees.
     pub thresholds: Vec<f64>,
+    /// Which Euler triple of a predicted rotation was scored.
+    pub triple: super::Triple,
+    /// How each model's predictions were read, in input order.
+    pub inputs: Vec<ModelInput>,
+}
+
+/// One model's reading, for `settings.inputs`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelInput {
+    /// The model.
+    pub model: String,
+    /// Its reading.
+    #[serde(flatten)]
+    pub reading: super::rotation::Reading,
 }
 
 /// The result of [`crate::eval::evaluate`].
@@ -619,6 +656,34 @@ impl Report for EvalReport {
         }
         if s.radians {
             notes.push("Predictions were read in radians.".into());
+        }
+        for m in &s.inputs {
+            notes.push(format!("{}: read as {}.", m.model, m.reading.describe()));
+        }
+        if s.triple == super::Triple::Nearest {
+            notes.push(
+                "Rotations scored with the nearer of their two Euler triples, each angle \
+                 moved by whole turns to lie nearest its label."
+                    .into(),
+            );
+        }
+        for r in &self.models {
+            if let Some(u) = &r.unchecked {
+                notes.push(format!("{}: {u}", r.name));
+            }
+            if let Some(b) = &r.beyond_reach {
+                notes.push(format!(
+                    "{}: {} scored label(s) have |yaw| > 90°, which {} frame's conversion never \
+                     returns; on them MAE {} as scored, {} with the nearest triple{}, geodesic {}.",
+                    r.name,
+                    b.n,
+                    r.reading.frame.owner(),
+                    fmt_f(b.mae_scored, 2),
+                    fmt_f(b.mae_nearest, 2),
+                    crate::hint::Hint::NearestTriple.clause(" (", ")"),
+                    fmt_f(b.geodesic_mean, 2)
+                ));
+            }
         }
         if !s.negate.is_empty() {
             notes.push(format!(

@@ -8,14 +8,16 @@
 //! then into (pitch, yaw, roll) by the Z-Y-X decomposition.
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::pose::EulerAngles;
 
 /// The form of the predicted rotation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString)]
-#[serde(rename_all = "lowercase")]
-#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString,
+)]
+#[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case", ascii_case_insensitive)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum InputForm {
     /// Decided from the columns present.
@@ -33,6 +35,10 @@ pub enum InputForm {
     #[strum(serialize = "rotvec", serialize = "rotation-vector")]
     #[cfg_attr(feature = "cli", value(alias = "rotation-vector"))]
     Rotvec,
+    /// TriNet's raw network outputs: three vectors (`v1x v1y v1z v2x … v3z`), each
+    /// normalised but not orthonormalised; angles from the SVD-nearest rotation,
+    /// MAEV from the vectors themselves (TriNet's `W300_Get_MAE_NPY`).
+    TrinetVectors,
 }
 
 impl InputForm {
@@ -44,6 +50,7 @@ impl InputForm {
             InputForm::Matrix => "matrix",
             InputForm::Quaternion => "quaternion",
             InputForm::Rotvec => "rotvec",
+            InputForm::TrinetVectors => "trinet-vectors",
         }
     }
 
@@ -55,6 +62,9 @@ impl InputForm {
             ],
             InputForm::Quaternion => &["qw", "qx", "qy", "qz"],
             InputForm::Rotvec => &["rx", "ry", "rz"],
+            InputForm::TrinetVectors => &[
+                "v1x", "v1y", "v1z", "v2x", "v2y", "v2z", "v3x", "v3y", "v3z",
+            ],
             InputForm::Auto | InputForm::Euler => &[],
         }
     }
@@ -63,6 +73,505 @@ impl InputForm {
 /// How far from orthonormal (max |RᵀR − I|) a predicted matrix may be; it is
 /// then replaced by the nearest rotation.
 pub const MATRIX_TOLERANCE: f64 = 1e-3;
+
+/// Whose conversion turns a predicted rotation into (pitch, yaw, roll): one frame per
+/// model family, each the exact Euler conversion of that family's evaluation code
+/// (docs/conventions.md names the repository, file and function of each).
+///
+/// A frame also says how its matrix `M` relates to the release's `R = Rz(roll)·Ry(yaw)·Rx(pitch)`
+/// of the same head pose ([`Frame::to_release`]), so that the geodesic error and MAEV are
+/// computed on the same physical rotation whatever the frame.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    Default,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+)]
+#[serde(into = "&'static str", try_from = "String")]
+#[strum(ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Frame {
+    /// The release's own: the Z-Y-X decomposition of `Rz(roll)·Ry(yaw)·Rx(pitch)`, as
+    /// OpenCV's `RQDecomp3x3` factors the paper's rotations (|yaw| ≤ 90°).
+    #[default]
+    #[strum(serialize = "release", serialize = "opencv")]
+    #[cfg_attr(feature = "cli", value(name = "release", alias = "opencv"))]
+    Release,
+    /// 6DRepNet's `compute_euler_angles_from_rotation_matrices` (6DRepNet360 and TokenHPE
+    /// share it): the same matrix as the release, its singular branch below `sy < 1e-6`.
+    #[strum(serialize = "6drepnet", serialize = "tokenhpe", serialize = "6drepnet360")]
+    #[cfg_attr(
+        feature = "cli",
+        value(name = "6drepnet", alias = "tokenhpe", alias = "6drepnet360")
+    )]
+    SixDRepNet,
+    /// img2pose's `convert_to_aflw`: SciPy's `as_euler('xyz')` of `Mᵀ`, then (a, −b, −c).
+    #[strum(serialize = "img2pose")]
+    #[cfg_attr(feature = "cli", value(name = "img2pose"))]
+    Img2pose,
+    /// TriNet's `W300_R2EulerAngles` of its `M = Rx(pitch)·Ry(−yaw)·Rz(roll)`.
+    #[strum(serialize = "trinet")]
+    #[cfg_attr(feature = "cli", value(name = "trinet"))]
+    Trinet,
+    /// SynergyNet's (3DDFA's) `P2sRt` then `matrix2angle` of the camera matrix's rotation.
+    #[strum(serialize = "synergynet", serialize = "3ddfa")]
+    #[cfg_attr(feature = "cli", value(name = "synergynet", alias = "3ddfa"))]
+    Synergynet,
+}
+
+impl From<Frame> for &'static str {
+    fn from(f: Frame) -> Self {
+        f.name()
+    }
+}
+
+impl TryFrom<String> for Frame {
+    type Error = String;
+    fn try_from(s: String) -> Result<Self, String> {
+        s.parse().map_err(|_| {
+            format!(
+                "unknown frame {s:?} (expected one of {})",
+                Frame::ALL.map(Frame::name).join(", ")
+            )
+        })
+    }
+}
+
+/// `diag(1, −1, 1)`·`M`·`diag(1, −1, 1)` (`y` mirrored): negates the x and z turns.
+fn mirror_y(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let d = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0));
+    d * m * d
+}
+
+/// `diag(−1, 1, 1)`·`M`·`diag(−1, 1, 1)` (`x` mirrored): negates the y and z turns.
+fn mirror_x(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let d = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0));
+    d * m * d
+}
+
+fn deg(p: f64, y: f64, r: f64) -> EulerAngles {
+    EulerAngles::from_radians(p, y, r)
+}
+
+impl Frame {
+    /// Every frame, the default first.
+    pub const ALL: [Frame; 5] = [
+        Frame::Release,
+        Frame::SixDRepNet,
+        Frame::Img2pose,
+        Frame::Trinet,
+        Frame::Synergynet,
+    ];
+
+    /// The name on the command line, in messages and in the JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Frame::Release => "release",
+            Frame::SixDRepNet => "6drepnet",
+            Frame::Img2pose => "img2pose",
+            Frame::Trinet => "trinet",
+            Frame::Synergynet => "synergynet",
+        }
+    }
+
+    /// Who computes this conversion, for messages ("6DRepNet's").
+    pub fn owner(self) -> &'static str {
+        match self {
+            Frame::Release => "the release's (OpenCV's RQDecomp3x3)",
+            Frame::SixDRepNet => "6DRepNet's",
+            Frame::Img2pose => "img2pose's",
+            Frame::Trinet => "TriNet's",
+            Frame::Synergynet => "SynergyNet's",
+        }
+    }
+
+    /// The family's (pitch, yaw, roll) of its matrix `m`, exactly as its code computes them.
+    pub fn euler(self, m: &Matrix3<f64>) -> EulerAngles {
+        match self {
+            Frame::Release => euler_of_rotation(&Rotation3::from_matrix_unchecked(*m)),
+            Frame::SixDRepNet => {
+                let sy = (m[(0, 0)] * m[(0, 0)] + m[(1, 0)] * m[(1, 0)]).sqrt();
+                let yaw = (-m[(2, 0)]).atan2(sy);
+                if sy < 1e-6 {
+                    deg((-m[(1, 2)]).atan2(m[(1, 1)]), yaw, 0.0)
+                } else {
+                    deg(m[(2, 1)].atan2(m[(2, 2)]), yaw, m[(1, 0)].atan2(m[(0, 0)]))
+                }
+            }
+            Frame::Img2pose => {
+                // SciPy's extrinsic 'xyz' of T = Mᵀ: T = Rz(c)·Ry(b)·Rx(a).
+                let t = m.transpose();
+                let b = (-t[(2, 0)]).atan2(t[(0, 0)].hypot(t[(1, 0)]));
+                let (a, c) = if (b.abs() - std::f64::consts::FRAC_PI_2).abs() <= 1e-7 {
+                    // Gimbal lock (SciPy's 1e-7): SciPy sets the third angle to zero.
+                    ((-t[(1, 2)]).atan2(t[(1, 1)]), 0.0)
+                } else {
+                    (t[(2, 1)].atan2(t[(2, 2)]), t[(1, 0)].atan2(t[(0, 0)]))
+                };
+                deg(a, -b, -c)
+            }
+            Frame::Trinet => {
+                let yaw = -m[(0, 2)].clamp(-1.0, 1.0).asin();
+                let roll = (-m[(0, 1)]).atan2(m[(0, 0)]);
+                let pitch = (-m[(1, 2)]).atan2(m[(2, 2)]);
+                deg(pitch, yaw, roll)
+            }
+            Frame::Synergynet => {
+                let r20 = m[(2, 0)];
+                if r20 != 1.0 && r20 != -1.0 {
+                    let x = r20.clamp(-1.0, 1.0).asin();
+                    let c = x.cos();
+                    let y = (m[(1, 2)] / c).atan2(m[(2, 2)] / c);
+                    let z = (m[(0, 1)] / c).atan2(m[(0, 0)] / c);
+                    deg(y, x, z)
+                } else if r20 == -1.0 {
+                    deg(m[(0, 1)].atan2(m[(0, 2)]), std::f64::consts::FRAC_PI_2, 0.0)
+                } else {
+                    deg(
+                        (-m[(0, 1)]).atan2(-m[(0, 2)]),
+                        -std::f64::consts::FRAC_PI_2,
+                        0.0,
+                    )
+                }
+            }
+        }
+    }
+
+    /// The release's matrix `R` of the rotation this frame writes as `m` (its own inverse:
+    /// [`Frame::from_release`] is the same map).
+    pub fn to_release(self, m: &Matrix3<f64>) -> Matrix3<f64> {
+        match self {
+            Frame::Release | Frame::SixDRepNet => *m,
+            Frame::Img2pose => mirror_x(&m.transpose()),
+            Frame::Trinet => mirror_y(&m.transpose()),
+            Frame::Synergynet => m.transpose(),
+        }
+    }
+
+    /// This frame's matrix of the release's rotation `r`.
+    pub fn from_release(self, r: &Matrix3<f64>) -> Matrix3<f64> {
+        self.to_release(r)
+    }
+
+    /// This frame's matrix of the angles `e` (what its code builds from a label).
+    pub fn matrix(self, e: &EulerAngles) -> Matrix3<f64> {
+        self.from_release(&e.to_matrix())
+    }
+}
+
+/// How nine matrix values are laid out in a row of the file.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+    strum::IntoStaticStr,
+)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum MatrixLayout {
+    /// `r11 r12 r13 r21 …`: row after row (C order, NumPy's `flatten()`).
+    #[default]
+    #[strum(serialize = "rows", serialize = "row-major", serialize = "c")]
+    #[cfg_attr(feature = "cli", value(alias = "row-major"))]
+    Rows,
+    /// Column after column (Fortran order, `flatten('F')`): the values under `r11 r12 r13`
+    /// are the first column.
+    #[strum(serialize = "columns", serialize = "column-major", serialize = "f")]
+    #[cfg_attr(feature = "cli", value(alias = "column-major"))]
+    Columns,
+}
+
+impl MatrixLayout {
+    /// `rows` or `columns`.
+    pub fn name(self) -> &'static str {
+        match self {
+            MatrixLayout::Rows => "rows",
+            MatrixLayout::Columns => "columns",
+        }
+    }
+}
+
+/// The order of a quaternion's four values under `qw qx qy qz`.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+    strum::IntoStaticStr,
+)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum QuatOrder {
+    /// Scalar first, as the header says (Eigen's constructor, nalgebra, PyTorch3D).
+    #[default]
+    Wxyz,
+    /// Scalar last (SciPy's `as_quat()`), written under a `qw qx qy qz` header.
+    Xyzw,
+}
+
+impl QuatOrder {
+    /// `wxyz` or `xyzw`.
+    pub fn name(self) -> &'static str {
+        match self {
+            QuatOrder::Wxyz => "wxyz",
+            QuatOrder::Xyzw => "xyzw",
+        }
+    }
+}
+
+/// How the value columns of a predictions file were read: the form and, for a rotation,
+/// the frame, layout, quaternion order and unit. Recorded per model in the report.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Reading {
+    /// The form the values hold (never `auto`).
+    pub form: InputForm,
+    /// Whose conversion gives the angles (`release` for Euler angles: only the geodesic
+    /// error and MAEV use it).
+    pub frame: Frame,
+    /// The matrix layout (matrices only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub layout: Option<MatrixLayout>,
+    /// The quaternion order (quaternions only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub quaternion_order: Option<QuatOrder>,
+    /// The unit of the angles (Euler angles, rotation vectors); `None` for matrices,
+    /// quaternions and vectors.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unit: Option<crate::schema::AngleUnit>,
+    /// Which of frame, layout, order and unit were given rather than defaulted.
+    #[serde(skip)]
+    pub given: Given,
+}
+
+/// Which parts of a [`Reading`] the options named.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Given {
+    /// The frame was named.
+    pub frame: bool,
+    /// The matrix layout was named.
+    pub layout: bool,
+    /// The quaternion order was named.
+    pub order: bool,
+    /// The unit was named.
+    pub unit: bool,
+}
+
+/// One predicted rotation after reading: the family's angles, and the rotation in the
+/// release's matrix convention (for the geodesic error) and the vectors MAEV compares.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Converted {
+    /// The angles, degrees, as the frame's code computes them.
+    pub pose: EulerAngles,
+    /// The release's `R` of the predicted rotation.
+    pub rotation: Matrix3<f64>,
+    /// The matrix whose rows or columns MAEV compares (`rotation`, except for TriNet's raw
+    /// vectors, which are not orthonormal).
+    pub vectors: Matrix3<f64>,
+}
+
+/// SynergyNet's `P2sRt` on the rotation part: the first two rows normalised, the third
+/// their cross product.
+fn p2srt(m: &Matrix3<f64>) -> Result<Matrix3<f64>, String> {
+    let r1 = m.row(0).transpose();
+    let r2 = m.row(1).transpose();
+    let (n1, n2) = (r1.norm(), r2.norm());
+    if !(n1 > 0.0 && n2 > 0.0) {
+        return Err("not a camera rotation (a zero first or second row)".into());
+    }
+    let (r1, r2) = (r1 / n1, r2 / n2);
+    let r3 = r1.cross(&r2);
+    Ok(Matrix3::from_rows(&[
+        r1.transpose(),
+        r2.transpose(),
+        r3.transpose(),
+    ]))
+}
+
+/// A matrix checked to be a rotation (to [`MATRIX_TOLERANCE`]) and, unless orthonormal to
+/// rounding, replaced by the nearest rotation.
+fn checked_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, String> {
+    let off = (m.transpose() * m - Matrix3::identity()).abs().max();
+    if off > MATRIX_TOLERANCE || m.determinant() <= 0.0 {
+        return Err(format!(
+            "not a rotation matrix (max |RᵀR − I| = {off:.3e}, det = {:.4})",
+            m.determinant()
+        ));
+    }
+    Ok(if off < 1e-12 {
+        *m
+    } else {
+        nearest_rotation(m)
+    })
+}
+
+/// The rotation nearest `m` (Frobenius): `U·Vᵀ` of its SVD (NumPy's `U @ V_T`).
+fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let svd = m.svd(true, true);
+    match (svd.u, svd.v_t) {
+        (Some(u), Some(v_t)) => u * v_t,
+        _ => *m,
+    }
+}
+
+impl Reading {
+    /// In words, for the report's notes: "matrix, img2pose's frame, rows layout".
+    pub fn describe(&self) -> String {
+        let mut parts = vec![self.form.name().to_string()];
+        if self.form != InputForm::Euler {
+            parts.push(format!("{} frame", self.frame.name()));
+        }
+        if let Some(l) = self.layout {
+            parts.push(format!("{} layout", l.name()));
+        }
+        if let Some(o) = self.quaternion_order {
+            parts.push(format!("{} order", o.name()));
+        }
+        if let Some(u) = self.unit {
+            parts.push(match u {
+                crate::schema::AngleUnit::Deg => "degrees".to_string(),
+                crate::schema::AngleUnit::Rad => "radians".to_string(),
+            });
+        }
+        parts.join(", ")
+    }
+
+    /// The frame's angles and the release's rotation of one row's values (in the form's
+    /// column order).
+    pub fn convert(&self, v: &[f64]) -> Result<Converted, String> {
+        let frame = self.frame;
+        let m = match self.form {
+            InputForm::Matrix => {
+                let a: [f64; 9] = v.try_into().map_err(|_| "nine values expected")?;
+                let m = match self.layout.unwrap_or_default() {
+                    MatrixLayout::Rows => Matrix3::from_row_slice(&a),
+                    MatrixLayout::Columns => Matrix3::from_column_slice(&a),
+                };
+                if frame == Frame::Synergynet {
+                    let r = p2srt(&m)?;
+                    let rotation = frame.to_release(&checked_rotation(&r)?);
+                    return Ok(Converted {
+                        pose: frame.euler(&r),
+                        rotation,
+                        vectors: rotation,
+                    });
+                }
+                checked_rotation(&m)?
+            }
+            InputForm::Quaternion => {
+                let q = match self.quaternion_order.unwrap_or_default() {
+                    QuatOrder::Wxyz => Quaternion::new(v[0], v[1], v[2], v[3]),
+                    QuatOrder::Xyzw => Quaternion::new(v[3], v[0], v[1], v[2]),
+                };
+                let n = q.norm();
+                if (n - 1.0).abs() > 1e-2 {
+                    return Err(format!("not a unit quaternion (norm {n})"));
+                }
+                *UnitQuaternion::from_quaternion(q)
+                    .to_rotation_matrix()
+                    .matrix()
+            }
+            InputForm::Rotvec => {
+                let k = match self.unit {
+                    Some(crate::schema::AngleUnit::Deg) => std::f64::consts::PI / 180.0,
+                    _ => 1.0,
+                };
+                *Rotation3::new(Vector3::new(v[0] * k, v[1] * k, v[2] * k)).matrix()
+            }
+            InputForm::TrinetVectors => {
+                let cols: Vec<Vector3<f64>> = (0..3)
+                    .map(|k| Vector3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2]))
+                    .collect();
+                if cols.iter().any(|c| !(c.norm() > 0.0)) {
+                    return Err("a zero vector".into());
+                }
+                let raw = Matrix3::from_columns(&[
+                    cols[0] / cols[0].norm(),
+                    cols[1] / cols[1].norm(),
+                    cols[2] / cols[2].norm(),
+                ]);
+                let r = nearest_rotation(&raw);
+                if r.determinant() <= 0.0 {
+                    return Err("the vectors form a left-handed frame (det ≤ 0)".into());
+                }
+                return Ok(Converted {
+                    pose: frame.euler(&r),
+                    rotation: frame.to_release(&r),
+                    vectors: frame.to_release(&raw),
+                });
+            }
+            InputForm::Euler | InputForm::Auto => {
+                let pose = match self.unit {
+                    Some(crate::schema::AngleUnit::Rad) => {
+                        EulerAngles::from_radians(v[0], v[1], v[2])
+                    }
+                    _ => EulerAngles::new(v[0], v[1], v[2]),
+                };
+                let rotation = pose.to_matrix();
+                return Ok(Converted {
+                    pose,
+                    rotation,
+                    vectors: rotation,
+                });
+            }
+        };
+        let rotation = frame.to_release(&m);
+        Ok(Converted {
+            pose: frame.euler(&m),
+            rotation,
+            vectors: rotation,
+        })
+    }
+}
+
+/// The other Euler triple of the same rotation in any of these frames' three-turn
+/// products, `(p + 180, 180 − y, r + 180)`, each wrapped into [−180, 180).
+pub fn other_triple(e: &EulerAngles) -> EulerAngles {
+    let w = crate::pose::wrap180;
+    EulerAngles::new(w(e.pitch + 180.0), w(180.0 - e.yaw), w(e.roll + 180.0))
+}
+
+/// Of the two triples of `pred`'s rotation, the one nearer `label` (least sum of circular
+/// per-axis distances), each angle moved by whole turns to lie nearest its label.
+pub fn nearest_triple(pred: &EulerAngles, label: &EulerAngles) -> EulerAngles {
+    let w = crate::pose::wrap180;
+    let near = |e: &EulerAngles| {
+        let d = [
+            w(e.pitch - label.pitch),
+            w(e.yaw - label.yaw),
+            w(e.roll - label.roll),
+        ];
+        (
+            d.iter().map(|x| x.abs()).sum::<f64>(),
+            EulerAngles::new(label.pitch + d[0], label.yaw + d[1], label.roll + d[2]),
+        )
+    };
+    let (a, ea) = near(pred);
+    let (b, eb) = near(&other_triple(pred));
+    if b < a {
+        eb
+    } else {
+        ea
+    }
+}
 
 /// The release's angles of a rotation matrix `R = Rz(roll)·Ry(yaw)·Rx(pitch)`.
 pub fn euler_of_rotation(r: &Rotation3<f64>) -> EulerAngles {
