@@ -760,10 +760,17 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         let mut pose = match converted {
             Ok(p) => p,
             Err(why) => {
+                // A scaled camera matrix is SynergyNet's (3DDFA's) output: P2sRt reads it.
+                let scaled = if cols.form == InputForm::Matrix && !reading.given.frame {
+                    Hint::PredFrame(Frame::Synergynet)
+                        .clause(" (a scaled camera matrix? ", " reads it through P2sRt)")
+                } else {
+                    String::new()
+                };
                 problems.push(
                     "a value that is not a rotation",
                     line,
-                    format!("the {} for image {image:?} is {why}", cols.form.name()),
+                    format!("the {} for image {image:?} is {why}{scaled}", cols.form.name()),
                 );
                 continue;
             }

@@ -433,6 +433,19 @@ fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
 }
 
 impl Reading {
+    /// Euler angles in degrees (the release's frame): what a predictions file of yaw,
+    /// pitch and roll columns is read as by default.
+    pub fn euler() -> Reading {
+        Reading {
+            form: InputForm::Euler,
+            frame: Frame::Release,
+            layout: None,
+            quaternion_order: None,
+            unit: Some(crate::schema::AngleUnit::Deg),
+            given: Given::default(),
+        }
+    }
+
     /// In words, for the report's notes: "matrix, img2pose's frame, rows layout".
     pub fn describe(&self) -> String {
         let mut parts = vec![self.form.name().to_string()];

@@ -466,6 +466,7 @@ fn synthetic(n: usize, offset: f64) -> (Vec<Label>, Predictions) {
                 pose.yaw + err.yaw,
                 pose.roll + err.roll,
             ),
+            values: Vec::new(),
         });
     }
     (
@@ -473,6 +474,7 @@ fn synthetic(n: usize, offset: f64) -> (Vec<Label>, Predictions) {
         Predictions {
             path: "synthetic.csv".into(),
             rows,
+            reading: eval::Reading::euler(),
         },
     )
 }
@@ -625,11 +627,13 @@ fn percentile_interval_covers_the_true_mean() {
                 line: i + 2,
                 image: format!("{i}.jpg"),
                 pose: EulerAngles::new(e, e, e),
+                values: Vec::new(),
             });
         }
         let p = Predictions {
             path: "x".into(),
             rows,
+            reading: eval::Reading::euler(),
         };
         let opts = EvalOptions {
             bootstrap: 400,
