@@ -449,15 +449,29 @@ fn find_columns(
         *slot = match hits.as_slice() {
             [one] => *one,
             [] => {
+                let any_axis = Axis::ALL.iter().any(|a| {
+                    (0..norm.len()).any(|i| i != image && names_axis(&norm[i], a.name()))
+                });
+                if !any_axis {
+                    // Neither angles nor a rotation form: say what each form needs.
+                    let hint = Hint::PredInput(Vec::new());
+                    return Err(header_error(
+                        path,
+                        format!(
+                            "no yaw, pitch, roll columns and no rotation columns found \
+                             (header: {}); a rotation needs the columns of one of: {}{}",
+                            header.join(", "),
+                            rotation_columns(),
+                            hint.clause(" (or name the form with ", ")")
+                        ),
+                    )
+                    .with_hint(hint));
+                }
                 return Err(Error::MissingColumn {
                     path: path.to_string(),
-                    wanted: format!(
-                        "{} (or the columns of a rotation: {})",
-                        axis.name(),
-                        rotation_columns()
-                    ),
+                    wanted: axis.name().to_string(),
                     header: header.to_vec(),
-                })
+                });
             }
             many if many.iter().all(|&i| norm[i] == axis.name()) => {
                 let hint = Hint::PredColumn(Some(axis));

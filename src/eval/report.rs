@@ -155,7 +155,9 @@ pub struct ModelReport {
     pub maev: Maev,
     /// Plain MAE by label `|yaw|`: `[0, 30)`, `[30, 60)`, `[60, 90)`, `[90, ∞)`.
     pub by_yaw_bin: Vec<YawBin>,
-    /// How the predictions were read (form, frame, layout, order, unit).
+    /// How the predictions were read (form, frame, layout, order, unit; in the JSON under
+    /// `settings.inputs`).
+    #[serde(skip)]
     pub reading: super::rotation::Reading,
     /// Labels the frame's conversion cannot reach (rotation inputs with labels beyond
     /// |yaw| 90°), and what other comparisons give on them; absent when there are none.
@@ -230,10 +232,23 @@ pub struct Settings {
     pub cluster: Cluster,
     /// Thresholds of the accuracy columns, degrees.
     pub thresholds: Vec<f64>,
-    /// Which Euler triple of a predicted rotation was scored.
+    /// Which Euler triple of a predicted rotation was scored (left out when `converted`).
+    #[serde(skip_serializing_if = "is_converted")]
     pub triple: super::Triple,
-    /// How each model's predictions were read, in input order.
+    /// How each model's predictions were read, in input order (left out when every model
+    /// holds Euler angles: `radians` then says all).
+    #[serde(skip_serializing_if = "all_euler")]
     pub inputs: Vec<ModelInput>,
+}
+
+fn all_euler(inputs: &[ModelInput]) -> bool {
+    inputs
+        .iter()
+        .all(|m| m.reading.form == super::rotation::InputForm::Euler)
+}
+
+fn is_converted(t: &super::Triple) -> bool {
+    *t == super::Triple::Converted
 }
 
 /// One model's reading, for `settings.inputs`.
@@ -657,8 +672,10 @@ impl Report for EvalReport {
         if s.radians {
             notes.push("Predictions were read in radians.".into());
         }
-        for m in &s.inputs {
-            notes.push(format!("{}: read as {}.", m.model, m.reading.describe()));
+        if !all_euler(&s.inputs) {
+            for m in &s.inputs {
+                notes.push(format!("{}: read as {}.", m.model, m.reading.describe()));
+            }
         }
         if s.triple == super::Triple::Nearest {
             notes.push(

@@ -373,7 +373,7 @@ fn labels_file_refusals() {
     assert_eq!(code, 2, "{err}");
     assert!(out.is_empty(), "{out}");
     assert!(
-        err.contains("gt_rad.csv") && err.contains("--radians"),
+        err.contains("gt_rad.csv") && err.contains("--labels-unit rad"),
         "{err}"
     );
     // A labelled image without a prediction is the usual error.
