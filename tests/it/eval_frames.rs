@@ -224,3 +224,123 @@ fn each_family_gets_its_own_number_with_the_flags_and_a_refusal_without() {
     assert_eq!(code, 0, "{err}");
     assert!((mae(&out, "mae") - expected("both")).abs() < 1e-9);
 }
+
+#[test]
+fn trinet_raw_vectors_give_trinet_s_maev_and_wrapped_mae() {
+    // The form names its frame: no flag needed, nothing to refuse.
+    let (code, out, err) = eval(
+        "trinet_vectors.csv",
+        &["--wrap", "6drepnet", "--vectors", "rows"],
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!((mae(&out, "mae_wrapped") - expected("trinet_vectors")).abs() < 1e-4);
+    assert!((mae(&out, "maev") - expected("trinet_vectors_maev")).abs() < 1e-4, "{out}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let input = &v["settings"]["inputs"][0];
+    assert_eq!(input["form"], "trinet-vectors");
+    assert_eq!(input["frame"], "trinet");
+}
+
+#[test]
+fn labels_beyond_the_frame_s_reach_are_reported_and_the_nearest_triple_scores_zero() {
+    let labels = e2e("labels_far.csv");
+    let pred = e2e("sixd_far.csv");
+    let base = ["eval", "--labels", &labels, &pred, "--frame", "6drepnet"];
+    let mut a = base.to_vec();
+    a.extend_from_slice(&["--wrap", "6drepnet", "--format", "json", "--bootstrap", "0"]);
+    let (code, out, err) = run(&a);
+    assert_eq!(code, 0, "{err}");
+    // 6DRepNet's own number (its test.py: wrapped), and the plain one.
+    assert!((mae(&out, "mae_wrapped") - expected("sixd_far")).abs() < 1e-4);
+    assert!((mae(&out, "mae") - expected("sixd_far_plain")).abs() < 1e-4);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let reach = &v["models"][0]["beyond_reach"];
+    assert_eq!(reach["n"], 8);
+    assert!(reach["geodesic_mean"].as_f64().unwrap() < 1e-6, "{reach}");
+    assert!(reach["mae_nearest"].as_f64().unwrap() < 1e-6, "{reach}");
+    // The table says so in words, naming the flag.
+    let mut t = base.to_vec();
+    t.extend_from_slice(&["--bootstrap", "0"]);
+    let (code, table, err) = run(&t);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        table.contains("8 scored label(s) have |yaw| > 90°") && table.contains("--triple nearest"),
+        "{table}"
+    );
+    // --triple nearest: a perfect rotation scores 0 in every metric, two models paired.
+    let two_a = format!("A={pred}");
+    let two_b = format!("B={pred}");
+    let (code, out, err) = run(&[
+        "eval", "--labels", &labels, &two_a, &two_b, "--frame", "6drepnet", "--triple",
+        "nearest", "--format", "json", "--bootstrap", "200",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["settings"]["triple"], "nearest");
+    for m in v["models"].as_array().unwrap() {
+        for axis in ["yaw", "pitch", "roll", "mean"] {
+            // Zero to the float32 text the predictions were written in.
+            assert!(m["mae"][axis].as_f64().unwrap() < 1e-6, "{m}");
+            for k in 0..2 {
+                assert!(m["ci95"][axis][k].as_f64().unwrap() < 1e-6, "{m}");
+            }
+        }
+        assert!(m["geodesic"]["mean"].as_f64().unwrap() < 1e-6);
+        for b in m["by_yaw_bin"].as_array().unwrap() {
+            if b["n"].as_u64().unwrap() > 0 {
+                assert!(b["mae"]["mean"].as_f64().unwrap() < 1e-6, "{b}");
+            }
+        }
+        for w in m["accuracy"].as_array().unwrap() {
+            assert_eq!(w["max_axis"], 1.0);
+            assert_eq!(w["geodesic"], 1.0);
+        }
+    }
+    let pair = &v["pairs"][0];
+    assert!(pair["diff_mean_mae"].as_f64().unwrap().abs() < 1e-12);
+}
+
+#[test]
+fn units_and_too_few_rows() {
+    let tmp = tempfile::tempdir().unwrap();
+    let labels = tmp.path().join("gt.csv");
+    std::fs::write(&labels, "image,yaw,pitch,roll\na,10,5,0\nb,-20,0,3\nc,170,0,0\n").unwrap();
+    let labels = labels.display().to_string();
+    // A rotation vector longer than π is refused, naming the unit flag.
+    let rv = tmp.path().join("rv.csv");
+    std::fs::write(&rv, "image,rx,ry,rz\na,5,10,0\nb,0,-20,3\nc,0,170,0\n").unwrap();
+    let rv = rv.display().to_string();
+    let (code, _, err) = run(&["eval", "--labels", &labels, &rv]);
+    assert_eq!(code, 2);
+    assert!(err.contains("more than π") && err.contains("--degrees"), "{err}");
+    // --radians is the predictions' unit: the labels (degrees, beyond ±π) stay as they are.
+    let rr = tmp.path().join("rr.csv");
+    std::fs::write(
+        &rr,
+        "image,rx,ry,rz\na,0.0872664626,0.1745329252,0\nb,0,-0.3490658504,0.05\nc,0,1,0\n",
+    )
+    .unwrap();
+    let rr = rr.display().to_string();
+    let (code, out, err) = run(&[
+        "eval", "--labels", &labels, &rr, "--radians", "--format", "json", "--bootstrap", "0",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["settings"]["inputs"][0]["unit"], "rad");
+    assert_eq!(v["settings"]["inputs"][0]["frame"], "release");
+    // Three rows: too few to check the other readings; the report says which was used.
+    let note = v["models"][0]["unchecked"].as_str().unwrap();
+    assert!(note.contains("only 3 scored row(s)") && note.contains("release frame"), "{note}");
+    // A labels file in radians is refused naming its own flag, then read with it.
+    let lr = tmp.path().join("gt_rad.csv");
+    std::fs::write(&lr, "image,yaw,pitch,roll\na,0.1,0.2,0\nb,-0.3,0,0.1\nc,1,0,0\n").unwrap();
+    let lr = lr.display().to_string();
+    let ea = tmp.path().join("e.csv");
+    std::fs::write(&ea, "image,yaw,pitch,roll\na,5.7,11.5,0\nb,-17,0,5.7\nc,57,0,0\n").unwrap();
+    let ea = ea.display().to_string();
+    let (code, _, err) = run(&["eval", "--labels", &lr, &ea]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--labels-unit rad"), "{err}");
+    let (code, _, err) = run(&["eval", "--labels", &lr, &ea, "--labels-unit", "rad"]);
+    assert_eq!(code, 0, "{err}");
+}
