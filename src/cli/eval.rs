@@ -6,8 +6,8 @@ use std::process::ExitCode;
 use anyhow::Result;
 use bengal_hp::eval::{
     default_model_names, evaluate, labels_from_release, read_predictions_limited, Cluster,
-    EvalOptions, Frame, InputForm, Label, MatrixLayout, QuatOrder, SplitSel, Triple, Vectors,
-    Wrap, DEFAULT_THRESHOLDS,
+    EvalOptions, Frame, InputForm, Label, MatrixLayout, QuatOrder, SplitSel, Triple, Vectors, Wrap,
+    DEFAULT_THRESHOLDS,
 };
 use bengal_hp::schema::AngleUnit;
 use bengal_hp::Axis;
@@ -46,8 +46,15 @@ use super::{emit, OutputArgs, ReleaseArgs};
 /// degrees, found by the same column rules as the predictions) scores the predictions
 /// against that file; then no release PATH is given, every positional argument is a
 /// predictions file, and --cluster uploader is refused (the file names no uploaders).
-/// --radians and --degrees apply to the labels file too; --negate and --pred-column
+/// --labels-unit is its unit; --radians, --degrees, --negate and --pred-column apply
 /// only to the predictions.
+///
+/// Rotations (r11 … r33, qw qx qy qz, rx ry rz, TriNet's v1x … v3z) become angles
+/// through --frame, the conversion of one family's own code (release, 6drepnet,
+/// img2pose, trinet, synergynet; docs/conventions.md). Without --frame, --layout,
+/// --quat-order or a unit, eval checks the defaults against the labels and exits 2,
+/// naming the flag and both MAEs, when another reading fits clearly better. A file
+/// with both yaw and yaw_pred columns is refused until --pred-column names one.
 ///
 /// --plot DIR writes the figures papers show, each as PNG and SVG, one line per model:
 /// eval_ced_mae and eval_ced_geodesic (cumulative error distributions: the share of
@@ -63,6 +70,8 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp eval Bengal-HP_RU a.csv b.csv --cluster uploader --bootstrap 5000 --seed 7
 ///   bengal-hp eval Bengal-HP_RU a.csv b.csv --thresholds 5,10,30 --plot figures/
 ///   bengal-hp eval --labels aflw2000_labels.csv hopenet.csv 6drepnet.csv --max-abs-angle 99
+///   bengal-hp eval --labels aflw2000.csv img2pose_rotvecs.csv --frame img2pose
+///   bengal-hp eval --labels aflw2000.csv trinet.csv --frame trinet --wrap 6drepnet --vectors rows
 #[derive(Debug, Args)]
 #[command(
     after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "leaderboard, spread, accuracy, yaw_bins, pairs"),

@@ -140,7 +140,7 @@ pub(crate) fn check_reading(
                 r.describe(),
                 advice(|s| format!(
                     ": pass {} (or name the default to keep it)",
-                    hs.iter().map(|h| s(h)).collect::<Vec<_>>().join(" ")
+                    hs.iter().map(s).collect::<Vec<_>>().join(" ")
                 ))
             );
             let mut e = Error::Invalid(msg);

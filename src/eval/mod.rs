@@ -49,8 +49,8 @@ pub use predictions::{
     read_predictions_limited, PredictionRow, Predictions, IMAGE_ALIASES,
 };
 pub use report::{
-    ModelInput, Reach, AbsSpread, EvalReport, Geodesic, Mae, MaeCi, Maev, ModelCurves, ModelReport, PairReport,
-    PerAxis, Settings, Within, YawBin,
+    AbsSpread, EvalReport, Geodesic, Mae, MaeCi, Maev, ModelCurves, ModelInput, ModelReport,
+    PairReport, PerAxis, Reach, Settings, Within, YawBin,
 };
 pub use rotation::{Frame, InputForm, MatrixLayout, QuatOrder, Reading};
 

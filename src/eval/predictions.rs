@@ -261,15 +261,15 @@ fn fixed_forms(norm: &[String]) -> Vec<(InputForm, Vec<usize>)> {
         InputForm::Rotvec,
         InputForm::TrinetVectors,
     ]
-        .into_iter()
-        .filter_map(|f| {
-            f.columns()
-                .iter()
-                .map(|c| norm.iter().position(|n| n == c))
-                .collect::<Option<Vec<usize>>>()
-                .map(|v| (f, v))
-        })
-        .collect()
+    .into_iter()
+    .filter_map(|f| {
+        f.columns()
+            .iter()
+            .map(|c| norm.iter().position(|n| n == c))
+            .collect::<Option<Vec<usize>>>()
+            .map(|v| (f, v))
+    })
+    .collect()
 }
 
 fn header_error(path: &str, message: String) -> Error {
@@ -428,7 +428,9 @@ fn find_columns(
             .collect();
         if let (Some(&plain), Some(&pred)) = (
             exact.first(),
-            affixed.iter().find(|&&i| names_prediction(&norm[i], axis.name())),
+            affixed
+                .iter()
+                .find(|&&i| names_prediction(&norm[i], axis.name())),
         ) {
             // `yaw` beside `yaw_pred`: the plain one may well be the label.
             let hint = Hint::PredColumn(Some(axis));
@@ -449,9 +451,9 @@ fn find_columns(
         *slot = match hits.as_slice() {
             [one] => *one,
             [] => {
-                let any_axis = Axis::ALL.iter().any(|a| {
-                    (0..norm.len()).any(|i| i != image && names_axis(&norm[i], a.name()))
-                });
+                let any_axis = Axis::ALL
+                    .iter()
+                    .any(|a| (0..norm.len()).any(|i| i != image && names_axis(&norm[i], a.name())));
                 if !any_axis {
                     // Neither angles nor a rotation form: say what each form needs.
                     let hint = Hint::PredInput(Vec::new());
@@ -630,9 +632,7 @@ fn reading_of(form: InputForm, opts: &EvalOptions) -> Reading {
     let unit_given = opts.radians || opts.degrees;
     let unit = if opts.degrees {
         AngleUnit::Deg
-    } else if opts.radians {
-        AngleUnit::Rad
-    } else if form == InputForm::Rotvec {
+    } else if opts.radians || form == InputForm::Rotvec {
         AngleUnit::Rad
     } else {
         AngleUnit::Deg
@@ -784,7 +784,10 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
                 problems.push(
                     "a value that is not a rotation",
                     line,
-                    format!("the {} for image {image:?} is {why}{scaled}", cols.form.name()),
+                    format!(
+                        "the {} for image {image:?} is {why}{scaled}",
+                        cols.form.name()
+                    ),
                 );
                 continue;
             }

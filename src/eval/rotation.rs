@@ -13,9 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::pose::EulerAngles;
 
 /// The form of the predicted rotation.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString)]
 #[serde(rename_all = "kebab-case")]
 #[strum(serialize_all = "kebab-case", ascii_case_insensitive)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
@@ -82,16 +80,7 @@ pub const MATRIX_TOLERANCE: f64 = 1e-3;
 /// of the same head pose ([`Frame::to_release`]), so that the geodesic error and MAEV are
 /// computed on the same physical rotation whatever the frame.
 #[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Hash,
-    Default,
-    Serialize,
-    Deserialize,
-    strum::EnumString,
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, strum::EnumString,
 )]
 #[serde(into = "&'static str", try_from = "String")]
 #[strum(ascii_case_insensitive)]
@@ -105,7 +94,11 @@ pub enum Frame {
     Release,
     /// 6DRepNet's `compute_euler_angles_from_rotation_matrices` (6DRepNet360 and TokenHPE
     /// share it): the same matrix as the release, its singular branch below `sy < 1e-6`.
-    #[strum(serialize = "6drepnet", serialize = "tokenhpe", serialize = "6drepnet360")]
+    #[strum(
+        serialize = "6drepnet",
+        serialize = "tokenhpe",
+        serialize = "6drepnet360"
+    )]
     #[cfg_attr(
         feature = "cli",
         value(name = "6drepnet", alias = "tokenhpe", alias = "6drepnet360")
@@ -416,11 +409,7 @@ fn checked_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, String> {
             m.determinant()
         ));
     }
-    Ok(if off < 1e-12 {
-        *m
-    } else {
-        nearest_rotation(m)
-    })
+    Ok(if off < 1e-12 { *m } else { nearest_rotation(m) })
 }
 
 /// The rotation nearest `m` (Frobenius): `U·Vᵀ` of its SVD (NumPy's `U @ V_T`).
@@ -513,7 +502,7 @@ impl Reading {
                 let cols: Vec<Vector3<f64>> = (0..3)
                     .map(|k| Vector3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2]))
                     .collect();
-                if cols.iter().any(|c| !(c.norm() > 0.0)) {
+                if cols.iter().any(|c| c.norm().is_nan() || c.norm() == 0.0) {
                     return Err("a zero vector".into());
                 }
                 let raw = Matrix3::from_columns(&[

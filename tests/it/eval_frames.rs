@@ -173,18 +173,42 @@ fn mae(out: &str, key: &str) -> f64 {
 fn each_family_gets_its_own_number_with_the_flags_and_a_refusal_without() {
     // (file, flags that reproduce, MAE key, the flag the refusal names)
     let table: [(&str, &[&str], &str, &str); 6] = [
-        ("img2pose.csv", &["--frame", "img2pose"], "mae", "--frame img2pose"),
-        ("trinet.csv", &["--frame", "trinet", "--wrap", "6drepnet"], "mae_wrapped", "--frame trinet"),
-        ("synergynet.csv", &["--frame", "synergynet"], "mae", "--frame synergynet"),
+        (
+            "img2pose.csv",
+            &["--frame", "img2pose"],
+            "mae",
+            "--frame img2pose",
+        ),
+        (
+            "trinet.csv",
+            &["--frame", "trinet", "--wrap", "6drepnet"],
+            "mae_wrapped",
+            "--frame trinet",
+        ),
+        (
+            "synergynet.csv",
+            &["--frame", "synergynet"],
+            "mae",
+            "--frame synergynet",
+        ),
         (
             "sixd_colmajor.csv",
-            &["--layout", "columns", "--frame", "6drepnet", "--wrap", "6drepnet"],
+            &[
+                "--layout", "columns", "--frame", "6drepnet", "--wrap", "6drepnet",
+            ],
             "mae_wrapped",
             "--layout columns",
         ),
         (
             "quat_xyzw.csv",
-            &["--quat-order", "xyzw", "--frame", "6drepnet", "--wrap", "6drepnet"],
+            &[
+                "--quat-order",
+                "xyzw",
+                "--frame",
+                "6drepnet",
+                "--wrap",
+                "6drepnet",
+            ],
             "mae_wrapped",
             "--quat-order xyzw",
         ),
@@ -200,7 +224,11 @@ fn each_family_gets_its_own_number_with_the_flags_and_a_refusal_without() {
         let (code, out, err) = eval(file, flags);
         assert_eq!(code, 0, "{file}: {err}");
         let got = mae(&out, key);
-        assert!((got - expected(case)).abs() < 1e-4, "{file}: {got} vs {}", expected(case));
+        assert!(
+            (got - expected(case)).abs() < 1e-4,
+            "{file}: {got} vs {}",
+            expected(case)
+        );
         let (code, _, err) = eval(file, &[]);
         assert_eq!(code, 2, "{file} without flags must be refused: {err}");
         assert!(err.contains(named), "{file}: {err}");
@@ -208,7 +236,10 @@ fn each_family_gets_its_own_number_with_the_flags_and_a_refusal_without() {
     // Labels and predictions in one file: refused naming both, scored once named.
     let (code, _, err) = eval("both.csv", &[]);
     assert_eq!(code, 2);
-    assert!(err.contains("\"pitch\" (column 3)") && err.contains("\"pitch_pred\" (column 6)"), "{err}");
+    assert!(
+        err.contains("\"pitch\" (column 3)") && err.contains("\"pitch_pred\" (column 6)"),
+        "{err}"
+    );
     assert!(err.contains("--pred-column"), "{err}");
     let (code, out, err) = eval(
         "both.csv",
@@ -234,7 +265,10 @@ fn trinet_raw_vectors_give_trinet_s_maev_and_wrapped_mae() {
     );
     assert_eq!(code, 0, "{err}");
     assert!((mae(&out, "mae_wrapped") - expected("trinet_vectors")).abs() < 1e-4);
-    assert!((mae(&out, "maev") - expected("trinet_vectors_maev")).abs() < 1e-4, "{out}");
+    assert!(
+        (mae(&out, "maev") - expected("trinet_vectors_maev")).abs() < 1e-4,
+        "{out}"
+    );
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let input = &v["settings"]["inputs"][0];
     assert_eq!(input["form"], "trinet-vectors");
@@ -271,8 +305,19 @@ fn labels_beyond_the_frame_s_reach_are_reported_and_the_nearest_triple_scores_ze
     let two_a = format!("A={pred}");
     let two_b = format!("B={pred}");
     let (code, out, err) = run(&[
-        "eval", "--labels", &labels, &two_a, &two_b, "--frame", "6drepnet", "--triple",
-        "nearest", "--format", "json", "--bootstrap", "200",
+        "eval",
+        "--labels",
+        &labels,
+        &two_a,
+        &two_b,
+        "--frame",
+        "6drepnet",
+        "--triple",
+        "nearest",
+        "--format",
+        "json",
+        "--bootstrap",
+        "200",
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -304,7 +349,11 @@ fn labels_beyond_the_frame_s_reach_are_reported_and_the_nearest_triple_scores_ze
 fn units_and_too_few_rows() {
     let tmp = tempfile::tempdir().unwrap();
     let labels = tmp.path().join("gt.csv");
-    std::fs::write(&labels, "image,yaw,pitch,roll\na,10,5,0\nb,-20,0,3\nc,170,0,0\n").unwrap();
+    std::fs::write(
+        &labels,
+        "image,yaw,pitch,roll\na,10,5,0\nb,-20,0,3\nc,170,0,0\n",
+    )
+    .unwrap();
     let labels = labels.display().to_string();
     // A rotation vector longer than π is refused, naming the unit flag.
     let rv = tmp.path().join("rv.csv");
@@ -312,7 +361,10 @@ fn units_and_too_few_rows() {
     let rv = rv.display().to_string();
     let (code, _, err) = run(&["eval", "--labels", &labels, &rv]);
     assert_eq!(code, 2);
-    assert!(err.contains("more than π") && err.contains("--degrees"), "{err}");
+    assert!(
+        err.contains("more than π") && err.contains("--degrees"),
+        "{err}"
+    );
     // --radians is the predictions' unit: the labels (degrees, beyond ±π) stay as they are.
     let rr = tmp.path().join("rr.csv");
     std::fs::write(
@@ -322,7 +374,15 @@ fn units_and_too_few_rows() {
     .unwrap();
     let rr = rr.display().to_string();
     let (code, out, err) = run(&[
-        "eval", "--labels", &labels, &rr, "--radians", "--format", "json", "--bootstrap", "0",
+        "eval",
+        "--labels",
+        &labels,
+        &rr,
+        "--radians",
+        "--format",
+        "json",
+        "--bootstrap",
+        "0",
     ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
@@ -330,13 +390,24 @@ fn units_and_too_few_rows() {
     assert_eq!(v["settings"]["inputs"][0]["frame"], "release");
     // Three rows: too few to check the other readings; the report says which was used.
     let note = v["models"][0]["unchecked"].as_str().unwrap();
-    assert!(note.contains("only 3 scored row(s)") && note.contains("release frame"), "{note}");
+    assert!(
+        note.contains("only 3 scored row(s)") && note.contains("release frame"),
+        "{note}"
+    );
     // A labels file in radians is refused naming its own flag, then read with it.
     let lr = tmp.path().join("gt_rad.csv");
-    std::fs::write(&lr, "image,yaw,pitch,roll\na,0.1,0.2,0\nb,-0.3,0,0.1\nc,1,0,0\n").unwrap();
+    std::fs::write(
+        &lr,
+        "image,yaw,pitch,roll\na,0.1,0.2,0\nb,-0.3,0,0.1\nc,1,0,0\n",
+    )
+    .unwrap();
     let lr = lr.display().to_string();
     let ea = tmp.path().join("e.csv");
-    std::fs::write(&ea, "image,yaw,pitch,roll\na,5.7,11.5,0\nb,-17,0,5.7\nc,57,0,0\n").unwrap();
+    std::fs::write(
+        &ea,
+        "image,yaw,pitch,roll\na,5.7,11.5,0\nb,-17,0,5.7\nc,57,0,0\n",
+    )
+    .unwrap();
     let ea = ea.display().to_string();
     let (code, _, err) = run(&["eval", "--labels", &lr, &ea]);
     assert_eq!(code, 2);
