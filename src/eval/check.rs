@@ -7,7 +7,7 @@ use super::rotation::{Frame, InputForm, MatrixLayout, QuatOrder, Reading};
 use super::EvalOptions;
 use crate::error::{Error, Result};
 use crate::hint::{advice, Hint};
-use crate::pose::EulerAngles;
+use crate::pose::{Axis, EulerAngles};
 use crate::schema::AngleUnit;
 
 /// Fewer matched rows than this and the default reading is used unchecked (said in the notes).
@@ -58,12 +58,24 @@ fn candidates(r: &Reading) -> Vec<Reading> {
     out
 }
 
-/// The plain mean MAE of `pairs` (row, label) read with `r`; `None` when a row does not
-/// convert.
-fn mae_of(preds: &Predictions, pairs: &[(usize, &EulerAngles)], r: &Reading) -> Option<f64> {
+/// The plain mean MAE of `pairs` (row, label) read with `r`, the `negate`d axes flipped;
+/// `None` when a row does not convert.
+fn mae_of(
+    preds: &Predictions,
+    pairs: &[(usize, &EulerAngles)],
+    r: &Reading,
+    negate: &[Axis],
+) -> Option<f64> {
     let mut sum = 0.0;
     for &(row, label) in pairs {
-        let p = r.convert(&preds.rows[row].values).ok()?.pose;
+        let mut p = r.convert(&preds.rows[row].values).ok()?.pose;
+        for axis in negate {
+            match axis {
+                Axis::Pitch => p.pitch = -p.pitch,
+                Axis::Yaw => p.yaw = -p.yaw,
+                Axis::Roll => p.roll = -p.roll,
+            }
+        }
         sum += ((p.pitch - label.pitch).abs()
             + (p.yaw - label.yaw).abs()
             + (p.roll - label.roll).abs())
@@ -105,10 +117,20 @@ pub(crate) fn check_reading(
     opts: &EvalOptions,
 ) -> Result<Option<String>> {
     let r = preds.reading;
-    if matches!(r.form, InputForm::Euler | InputForm::Auto) || !opts.negate.is_empty() {
+    if matches!(r.form, InputForm::Euler | InputForm::Auto) {
         return Ok(None);
     }
-    let all = candidates(&r);
+    // Each reading as negated, and, when axes are negated, as written: a sign flip must
+    // not stand in for the right frame.
+    let negations: Vec<&[Axis]> = if opts.negate.is_empty() {
+        vec![&[]]
+    } else {
+        vec![&opts.negate, &[]]
+    };
+    let all: Vec<(Reading, &[Axis])> = candidates(&r)
+        .into_iter()
+        .flat_map(|c| negations.iter().map(move |n| (c, *n)))
+        .collect();
     if all.len() < 2 {
         return Ok(None);
     }
@@ -120,32 +142,60 @@ pub(crate) fn check_reading(
             r.describe()
         )));
     }
-    let Some(default) = mae_of(preds, pairs, &r) else {
+    let Some(default) = mae_of(preds, pairs, &r, &opts.negate) else {
         return Ok(None);
     };
     let best = all
         .iter()
-        .filter(|c| **c != r)
-        .filter_map(|c| mae_of(preds, pairs, c).map(|m| (c, m)))
-        .min_by(|a, b| a.1.total_cmp(&b.1));
-    if let Some((c, m)) = best {
+        .filter(|(c, n)| !(*c == r && *n == opts.negate.as_slice()))
+        .filter_map(|(c, n)| mae_of(preds, pairs, c, n).map(|m| (c, *n, m)))
+        .min_by(|a, b| a.2.total_cmp(&b.2));
+    if let Some((c, n, m)) = best {
         if m <= CLEARLY_BETTER_RATIO * default && default - m >= CLEARLY_BETTER_DEGREES {
             let hs = hints(&r, c);
+            let negated = |neg: &[Axis]| {
+                if neg.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        " with {} negated",
+                        neg.iter().map(|a| a.name()).collect::<Vec<_>>().join(", ")
+                    )
+                }
+            };
+            let drop_negate = n.is_empty() && !opts.negate.is_empty();
             let msg = format!(
-                "{}: these {} predictions fit the labels far better read as {} (MAE {m:.2}°) \
-                 than as read by default, {} ({default:.2}°){}",
+                "{}: these {} predictions fit the labels far better read as {}{} (MAE {m:.2}°) \
+                 than as read by default, {}{} ({default:.2}°){}",
                 preds.path,
                 r.form.name(),
                 c.describe(),
+                negated(n),
                 r.describe(),
-                advice(|s| format!(
-                    ": pass {} (or name the default to keep it)",
-                    hs.iter().map(s).collect::<Vec<_>>().join(" ")
-                ))
+                negated(&opts.negate),
+                advice(|s| {
+                    let mut words: Vec<String> = hs.iter().map(s).collect();
+                    let mut out = String::new();
+                    if !words.is_empty() {
+                        out = format!(": pass {}", words.join(" "));
+                    }
+                    if drop_negate {
+                        let sep = if out.is_empty() { ": " } else { " and " };
+                        out.push_str(&format!("{sep}leave out {}", s(&Hint::Negate)));
+                    }
+                    words.clear();
+                    if out.is_empty() {
+                        out
+                    } else {
+                        format!("{out} (or name the default to keep it)")
+                    }
+                })
             );
             let mut e = Error::Invalid(msg);
             if let Some(h) = hs.into_iter().next() {
                 e = e.with_hint(h);
+            } else if drop_negate {
+                e = e.with_hint(Hint::Negate);
             }
             return Err(e);
         }

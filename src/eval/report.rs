@@ -637,8 +637,8 @@ impl Report for EvalReport {
                     ", wrapped column: 6DRepNet's min(|d|, |d±360|, |d±180|)".into(),
             },
             match s.vectors {
-                Vectors::Columns => "MAEV over matrix columns (TriNet)",
-                Vectors::Rows => "VMAE over matrix rows (6DRepNet, TokenHPE)",
+                Vectors::Columns => "MAEV over the release matrix's columns",
+                Vectors::Rows => "MAEV over the release matrix's rows (TriNet's, 6DRepNet's)",
             }
         )];
         notes.push(format!(
@@ -690,11 +690,12 @@ impl Report for EvalReport {
             }
             if let Some(b) = &r.beyond_reach {
                 notes.push(format!(
-                    "{}: {} scored label(s) have |yaw| > 90°, which {} frame's conversion never \
-                     returns; on them MAE {} as scored, {} with the nearest triple{}, geodesic {}.",
+                    "{}: {} scored label(s) have |yaw| > 90°, which the {} frame's conversion \
+                     never returns; on them MAE {} as scored, {} with the nearest triple{}, \
+                     geodesic {}.",
                     r.name,
                     b.n,
-                    r.reading.frame.owner(),
+                    r.reading.frame.name(),
                     fmt_f(b.mae_scored, 2),
                     fmt_f(b.mae_nearest, 2),
                     crate::hint::Hint::NearestTriple.clause(" (", ")"),

@@ -173,17 +173,6 @@ impl Frame {
         }
     }
 
-    /// Who computes this conversion, for messages ("6DRepNet's").
-    pub fn owner(self) -> &'static str {
-        match self {
-            Frame::Release => "the release's (OpenCV's RQDecomp3x3)",
-            Frame::SixDRepNet => "6DRepNet's",
-            Frame::Img2pose => "img2pose's",
-            Frame::Trinet => "TriNet's",
-            Frame::Synergynet => "SynergyNet's",
-        }
-    }
-
     /// The family's (pitch, yaw, roll) of its matrix `m`, exactly as its code computes them.
     pub fn euler(self, m: &Matrix3<f64>) -> EulerAngles {
         match self {

@@ -233,6 +233,11 @@ fn each_family_gets_its_own_number_with_the_flags_and_a_refusal_without() {
         assert_eq!(code, 2, "{file} without flags must be refused: {err}");
         assert!(err.contains(named), "{file}: {err}");
     }
+    // A sign flip does not stand in for the frame: img2pose's rotation vectors with
+    // --negate pitch (7.55° in the run) are refused too, naming the frame.
+    let (code, _, err) = eval("img2pose.csv", &["--negate", "pitch"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--frame img2pose") && err.contains("leave out --negate"), "{err}");
     // Labels and predictions in one file: refused naming both, scored once named.
     let (code, _, err) = eval("both.csv", &[]);
     assert_eq!(code, 2);
