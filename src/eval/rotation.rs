@@ -631,6 +631,49 @@ mod tests {
     }
 
     #[test]
+    fn option_types_parse_by_name_and_round_trip_through_serde() {
+        for f in Frame::ALL {
+            assert_eq!(f.name().parse::<Frame>().unwrap(), f);
+            let j = serde_json::to_string(&f).unwrap();
+            assert_eq!(j, format!("\"{}\"", f.name()));
+            assert_eq!(serde_json::from_str::<Frame>(&j).unwrap(), f);
+        }
+        assert_eq!("TokenHPE".parse::<Frame>().unwrap(), Frame::SixDRepNet);
+        assert_eq!("3ddfa".parse::<Frame>().unwrap(), Frame::Synergynet);
+        assert!(serde_json::from_str::<Frame>("\"hopenet\"").is_err());
+        assert_eq!(
+            "column-major".parse::<MatrixLayout>().unwrap(),
+            MatrixLayout::Columns
+        );
+        assert_eq!(
+            serde_json::from_str::<QuatOrder>("\"xyzw\"").unwrap(),
+            QuatOrder::Xyzw
+        );
+        assert_eq!(
+            "trinet-vectors".parse::<InputForm>().unwrap(),
+            InputForm::TrinetVectors
+        );
+    }
+
+    #[test]
+    fn the_other_triple_is_the_same_rotation() {
+        for f in Frame::ALL {
+            let e = EulerAngles::new(20.0, 130.0, -40.0);
+            let o = other_triple(&e);
+            let (a, b) = (f.matrix(&e), f.matrix(&o));
+            assert!((a - b).abs().max() < 1e-12, "{f:?}");
+            // The frame returns |yaw| ≤ 90°: the other triple, except for SynergyNet's
+            // matrix2angle, which is no exact inverse.
+            if f != Frame::Synergynet {
+                let back = f.euler(&a);
+                assert!((back.yaw - o.yaw).abs() < 1e-9, "{f:?} {back:?} {o:?}");
+                let n = nearest_triple(&back, &e);
+                assert!((n.yaw - e.yaw).abs() < 1e-9 && (n.roll - e.roll).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
     fn bad_forms_are_refused() {
         assert!(from_matrix([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0])
             .unwrap_err()
