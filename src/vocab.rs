@@ -190,9 +190,9 @@ pub enum PnpError {
 // Predictions (crate::eval).
 
 /// The form of the predicted rotation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, strum::EnumString)]
-#[serde(rename_all = "lowercase")]
-#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString)]
+#[serde(rename_all = "kebab-case")]
+#[strum(serialize_all = "kebab-case", ascii_case_insensitive)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum InputForm {
     /// Decided from the columns present.
@@ -210,6 +210,10 @@ pub enum InputForm {
     #[strum(serialize = "rotvec", serialize = "rotation-vector")]
     #[cfg_attr(feature = "cli", value(alias = "rotation-vector"))]
     Rotvec,
+    /// TriNet's raw network outputs: three vectors (`v1x v1y v1z v2x … v3z`), each
+    /// normalised but not orthonormalised; angles from the SVD-nearest rotation,
+    /// MAEV from the vectors themselves (TriNet's `W300_Get_MAE_NPY`).
+    TrinetVectors,
 }
 
 // Exports (crate::export).
