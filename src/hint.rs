@@ -71,11 +71,11 @@ pub enum Hint {
     /// Read the predicted angles in this unit.
     PredUnit(AngleUnit),
     /// Convert predicted rotations with this family's code.
-    PredFrame(crate::eval::rotation::Frame),
+    PredFrame(crate::vocab::Frame),
     /// Read predicted matrices in this layout.
-    PredLayout(crate::eval::rotation::MatrixLayout),
+    PredLayout(crate::vocab::MatrixLayout),
     /// Read predicted quaternions in this order.
-    PredQuatOrder(crate::eval::rotation::QuatOrder),
+    PredQuatOrder(crate::vocab::QuatOrder),
     /// Score the nearer of a rotation's two Euler triples.
     NearestTriple,
     /// Read the angles of a labels file in this unit.

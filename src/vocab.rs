@@ -216,6 +216,105 @@ pub enum InputForm {
     TrinetVectors,
 }
 
+/// Whose conversion turns a predicted rotation into (pitch, yaw, roll): one frame per
+/// model family, each the exact Euler conversion of that family's evaluation code
+/// (docs/conventions.md names the repository, file and function of each).
+///
+/// A frame also says how its matrix `M` relates to the release's `R = Rz(roll)·Ry(yaw)·Rx(pitch)`
+/// of the same head pose ([`Frame::to_release`]), so that the geodesic error and MAEV are
+/// computed on the same physical rotation whatever the frame.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, strum::EnumString,
+)]
+#[serde(into = "&'static str", try_from = "String")]
+#[strum(ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Frame {
+    /// The release's own: the Z-Y-X decomposition of `Rz(roll)·Ry(yaw)·Rx(pitch)`, as
+    /// OpenCV's `RQDecomp3x3` factors the paper's rotations (|yaw| ≤ 90°).
+    #[default]
+    #[strum(serialize = "release", serialize = "opencv")]
+    #[cfg_attr(feature = "cli", value(name = "release", alias = "opencv"))]
+    Release,
+    /// 6DRepNet's `compute_euler_angles_from_rotation_matrices` (6DRepNet360 and TokenHPE
+    /// share it): the same matrix as the release, its singular branch below `sy < 1e-6`.
+    #[strum(
+        serialize = "6drepnet",
+        serialize = "tokenhpe",
+        serialize = "6drepnet360"
+    )]
+    #[cfg_attr(
+        feature = "cli",
+        value(name = "6drepnet", alias = "tokenhpe", alias = "6drepnet360")
+    )]
+    SixDRepNet,
+    /// img2pose's `convert_to_aflw`: SciPy's `as_euler('xyz')` of `Mᵀ`, then (a, −b, −c).
+    #[strum(serialize = "img2pose")]
+    #[cfg_attr(feature = "cli", value(name = "img2pose"))]
+    Img2pose,
+    /// TriNet's `W300_R2EulerAngles` of its `M = Rx(pitch)·Ry(−yaw)·Rz(roll)`.
+    #[strum(serialize = "trinet")]
+    #[cfg_attr(feature = "cli", value(name = "trinet"))]
+    Trinet,
+    /// SynergyNet's (3DDFA's) `P2sRt` then `matrix2angle` of the camera matrix's rotation.
+    #[strum(serialize = "synergynet", serialize = "3ddfa")]
+    #[cfg_attr(feature = "cli", value(name = "synergynet", alias = "3ddfa"))]
+    Synergynet,
+}
+
+/// How nine matrix values are laid out in a row of the file.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+    strum::IntoStaticStr,
+)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum MatrixLayout {
+    /// `r11 r12 r13 r21 …`: row after row (C order, NumPy's `flatten()`).
+    #[default]
+    #[strum(serialize = "rows", serialize = "row-major", serialize = "c")]
+    #[cfg_attr(feature = "cli", value(alias = "row-major"))]
+    Rows,
+    /// Column after column (Fortran order, `flatten('F')`): the values under `r11 r12 r13`
+    /// are the first column.
+    #[strum(serialize = "columns", serialize = "column-major", serialize = "f")]
+    #[cfg_attr(feature = "cli", value(alias = "column-major"))]
+    Columns,
+}
+
+/// The order of a quaternion's four values under `qw qx qy qz`.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    Serialize,
+    Deserialize,
+    strum::EnumString,
+    strum::IntoStaticStr,
+)]
+#[serde(rename_all = "lowercase")]
+#[strum(serialize_all = "lowercase", ascii_case_insensitive)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum QuatOrder {
+    /// Scalar first, as the header says (Eigen's constructor, nalgebra, PyTorch3D).
+    #[default]
+    Wxyz,
+    /// Scalar last (SciPy's `as_quat()`), written under a `qw qx qy qz` header.
+    Xyzw,
+}
+
 // Exports (crate::export).
 
 /// The table formats of [`Target::Table`].
