@@ -261,7 +261,7 @@ pub fn diff(old: &Release, new: &Release, opts: &DiffOptions) -> Result<DiffRepo
                 split: ns,
                 image: ni.to_string(),
                 moved_from: (os != ns).then_some(os),
-                image_identical: ob == nb,
+                image_identical: *ob == *nb,
                 landmark_max_move_px: None,
                 bbox_max_change_px: None,
                 d_pitch: None,

@@ -118,6 +118,8 @@ pub enum Limit {
     CsvRows,
     /// [`crate::limits::Limits::max_decode_bytes`].
     DecodeBytes,
+    /// [`crate::limits::Limits::max_inflate_bytes`].
+    InflateBytes,
 }
 
 /// How a program spells a hint: the setting (and value) that does it, in its words.

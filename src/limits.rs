@@ -2,14 +2,15 @@
 //!
 //! | bound | default | flag | enforced in |
 //! |---|---|---|---|
-//! | [`Limits::max_entry_bytes`] | 256 MiB | `--max-entry-bytes` | `source` (every file / zip entry read, declared size checked first), `npz` (every array) |
-//! | [`Limits::max_image_pixels`] | 64 Mi pixels | `--max-image-pixels` | [`crate::image_io::decode`] (header checked before decoding) |
+//! | [`Limits::max_entry_bytes`] | 128 MiB | `--max-entry-bytes` | `source` (every file / zip entry read, declared size checked first), `npz` (every array) |
+//! | [`Limits::max_image_pixels`] | 16 Mi pixels | `--max-image-pixels` | [`crate::image_io::decode`] (header checked before decoding) |
 //! | [`Limits::max_csv_field_bytes`] | 1 MiB | `--max-csv-field` | `metadata::parse_metadata` |
-//! | [`Limits::max_csv_rows`] | 10,000,000 | `--max-csv-rows` | `metadata::parse_metadata_bounded` (the header as a whole is bounded by `--max-csv-field`) |
-//! | [`Limits::max_entries`] | 2,000,000 | `--max-entries` | `source` (zip central directory, directory walk) |
+//! | [`Limits::max_csv_rows`] | 200,000 | `--max-csv-rows` | `metadata::parse_metadata_bounded` (the header as a whole is bounded by `--max-csv-field`) |
+//! | [`Limits::max_entries`] | 200,000 | `--max-entries` | `source` (zip central directory, directory walk) |
 //! | [`Limits::max_zip_ratio`] | 200 | `--max-zip-ratio` | `source` (a zip's entries may declare at most this many times their compressed bytes, + 1 GiB, in all) |
-//! | [`Limits::max_decode_bytes`] | 512 MiB | `--max-decode-bytes` | [`crate::image_io`] (bytes being decoded by all threads at once; an image estimated larger decodes alone) |
-//! | [`Limits::max_inner_zip_bytes`] | 2 GiB | `--max-inner-zip-bytes` | `source` (a compressed release zip inside the downloaded zip, inflated into memory; a stored one is read in place) |
+//! | [`Limits::max_decode_bytes`] | 128 MiB | `--max-decode-bytes` | [`crate::image_io`] (bytes of pixels being decoded by all threads at once; an image estimated larger decodes alone), and, as a second pool of the same size owned by the source ([`Budget`]), the bytes of entries read and held at once |
+//! | [`Limits::max_inner_zip_bytes`] | 256 MiB | `--max-inner-zip-bytes` | `source` (a compressed release zip inside the downloaded zip, streamed to an unlinked temporary file; a stored one is read in place) |
+//! | [`Limits::max_inflate_bytes`] | 512 MiB | `--max-inflate-bytes` | [`Budget::charge_inflate`]: what every compressed zip entry and `.npz` member of one run inflates to beyond 4× its compressed size, plus each PPMd model, counted for the whole run |
 //!
 //! See `docs/robustness.md` for what each hostile input gets.
 
@@ -43,19 +44,38 @@ pub struct Limits {
     /// each image's header) in memory at once across all threads; an image
     /// estimated larger than this decodes alone.
     pub max_decode_bytes: u64,
+    /// The bytes every compressed zip entry and `.npz` member of one run may
+    /// inflate to beyond [`INFLATE_FREE_RATIO`] times its compressed size, in
+    /// all (each PPMd decoder's model counted in full): a budget for the whole
+    /// run, kept by the source's [`Budget`].
+    pub max_inflate_bytes: u64,
 }
+
+/// Inflating up to this many times its compressed size costs an entry nothing
+/// against [`Limits::max_inflate_bytes`]: JPEGs, float arrays and metadata text
+/// deflate by less; zeros and repeated bytes (zip bombs) by far more.
+pub const INFLATE_FREE_RATIO: u64 = 4;
+
+/// How many bytes of [`Limits::max_inflate_bytes`] one byte a PPMd decoder
+/// writes costs: the zip crate's PPMd decoder (ppmd-rust) ran at about
+/// 100 KB/s in this build (the mini release re-zipped with PPMd level 1 took
+/// `stats` 15 CPU-s), some thousand times slower than Deflate, so PPMd output
+/// is budgeted by time: the default budget lets about 2 MiB of PPMd output be
+/// decoded in one run (about 20 s), then refuses with the advice to re-zip.
+pub const PPMD_COST_FACTOR: u64 = 256;
 
 impl Default for Limits {
     fn default() -> Self {
         Self {
-            max_entry_bytes: 256 * 1024 * 1024,
-            max_image_pixels: 64 * 1024 * 1024,
+            max_entry_bytes: 128 * 1024 * 1024,
+            max_image_pixels: 16 * 1024 * 1024,
             max_csv_field_bytes: 1024 * 1024,
-            max_entries: 2_000_000,
-            max_inner_zip_bytes: 2 * 1024 * 1024 * 1024,
+            max_entries: 200_000,
+            max_inner_zip_bytes: 256 * 1024 * 1024,
             max_zip_ratio: 200,
             max_csv_rows: crate::metadata::DEFAULT_MAX_ROWS,
-            max_decode_bytes: 512 * 1024 * 1024,
+            max_decode_bytes: 128 * 1024 * 1024,
+            max_inflate_bytes: 512 * 1024 * 1024,
         }
     }
 }
@@ -78,5 +98,297 @@ impl Limits {
             .with_hint(hint));
         }
         Ok(())
+    }
+}
+
+/// The longest line of a CSV read (metadata, predictions, labels), as a
+/// multiple of [`Limits::max_csv_field_bytes`]: a row of this many maximal
+/// fields. Checked on the bytes before the csv crate splits them, so a line of
+/// 100 MB of commas (100 M fields, each an 8-byte bound in the record) is
+/// refused instead of split.
+pub const CSV_LINE_FIELDS: usize = 4;
+
+/// The first line (`\n`-separated) of `bytes` longer than `max` bytes, as
+/// `(1-based line number, message)`: its length, the limit, and its start
+/// escaped and cut ([`crate::render::escape`]), never the whole line.
+pub fn long_line(bytes: &[u8], max: usize) -> Option<(u64, String)> {
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if line.len() > max {
+            let head = &line[..line.len().min(4 * crate::render::MAX_SHOWN_CHARS)];
+            return Some((
+                i as u64 + 1,
+                format!(
+                    "a line of {} bytes, more than the limit of {max} ({CSV_LINE_FIELDS} times the largest field); it starts: {}",
+                    line.len(),
+                    crate::render::escape(&String::from_utf8_lossy(head))
+                ),
+            ));
+        }
+    }
+    None
+}
+
+/// The resources one run shares, owned by the source it reads (and so by the
+/// release) and cloned by value into whatever reads it: no global state.
+///
+/// - bytes of entries held at once by all threads ([`Budget::reserve`]): a
+///   counting semaphore of [`Limits::max_decode_bytes`]; a request larger than
+///   it waits until nothing else is held, then runs alone;
+/// - bytes inflated past [`INFLATE_FREE_RATIO`]× their compressed size, and
+///   PPMd models, for the whole run ([`Budget::charge_inflate`]), against
+///   [`Limits::max_inflate_bytes`].
+#[derive(Debug, Clone)]
+pub struct Budget {
+    inner: std::sync::Arc<BudgetInner>,
+}
+
+#[derive(Debug, Default)]
+struct HeldState {
+    total: u64,
+    /// What each thread holds: a thread that already holds a share never
+    /// waits (it may be waiting on itself otherwise), so nothing deadlocks.
+    by_thread: std::collections::HashMap<std::thread::ThreadId, u64>,
+}
+
+#[derive(Debug)]
+struct BudgetInner {
+    held: std::sync::Mutex<HeldState>,
+    released: std::sync::Condvar,
+    hold_cap: u64,
+    inflated: std::sync::atomic::AtomicU64,
+    inflate_cap: u64,
+}
+
+/// A share of a [`Budget`]'s held bytes, returned when dropped.
+#[derive(Debug)]
+pub struct Permit {
+    budget: Budget,
+    bytes: u64,
+    owner: std::thread::ThreadId,
+}
+
+impl Drop for Permit {
+    fn drop(&mut self) {
+        let inner = &self.budget.inner;
+        let mut held = inner.held.lock().unwrap_or_else(|p| p.into_inner());
+        held.total = held.total.saturating_sub(self.bytes);
+        if let Some(mine) = held.by_thread.get_mut(&self.owner) {
+            *mine = mine.saturating_sub(self.bytes);
+            if *mine == 0 {
+                held.by_thread.remove(&self.owner);
+            }
+        }
+        inner.released.notify_all();
+    }
+}
+
+/// Bytes read from a source, with the share of its [`Budget`] they hold: the
+/// share is returned when the bytes are dropped.
+#[derive(Debug)]
+pub struct Held {
+    bytes: Vec<u8>,
+    _permit: Permit,
+}
+
+impl Held {
+    /// The bytes, giving the share back.
+    pub fn into_vec(self) -> Vec<u8> {
+        self.bytes
+    }
+}
+
+impl std::ops::Deref for Held {
+    type Target = Vec<u8>;
+    fn deref(&self) -> &Vec<u8> {
+        &self.bytes
+    }
+}
+
+impl AsRef<[u8]> for Held {
+    fn as_ref(&self) -> &[u8] {
+        &self.bytes
+    }
+}
+
+/// The PPMd decoder's parameters, from the first two bytes of an entry's
+/// compressed data (APPNOTE 5.10: order − 1 in bits 0–3, model size in MiB − 1
+/// in bits 4–11): the model size in bytes, which the decoder allocates and
+/// zero-fills every time the entry is opened.
+pub fn ppmd_model_bytes(first: [u8; 2]) -> u64 {
+    let p = u16::from_le_bytes(first);
+    (u64::from((p >> 4) & 0xFF) + 1) << 20
+}
+
+impl Budget {
+    /// A fresh budget for one run under `limits`.
+    pub fn new(limits: &Limits) -> Self {
+        Self {
+            inner: std::sync::Arc::new(BudgetInner {
+                held: std::sync::Mutex::new(HeldState::default()),
+                released: std::sync::Condvar::new(),
+                hold_cap: limits.max_decode_bytes,
+                inflated: std::sync::atomic::AtomicU64::new(0),
+                inflate_cap: limits.max_inflate_bytes,
+            }),
+        }
+    }
+
+    /// A budget that never waits or refuses (for readers given bytes by a
+    /// caller that bounds them itself).
+    pub fn unbounded() -> Self {
+        Self::new(&Limits {
+            max_decode_bytes: u64::MAX,
+            max_inflate_bytes: u64::MAX,
+            ..Limits::default()
+        })
+    }
+
+    /// Waits until `bytes` fit beside what is held (or nothing is), and
+    /// holds them. A thread that already holds a share of this budget does
+    /// not wait: its further requests are counted and go ahead.
+    pub fn reserve(&self, bytes: u64) -> Permit {
+        let inner = &self.inner;
+        let owner = std::thread::current().id();
+        let mut held = inner.held.lock().unwrap_or_else(|p| p.into_inner());
+        while held.total > 0
+            && held.total.saturating_add(bytes) > inner.hold_cap
+            && !held.by_thread.contains_key(&owner)
+        {
+            held = inner
+                .released
+                .wait(held)
+                .unwrap_or_else(|p| p.into_inner());
+        }
+        held.total = held.total.saturating_add(bytes);
+        *held.by_thread.entry(owner).or_insert(0) += bytes;
+        Permit {
+            budget: self.clone(),
+            bytes,
+            owner,
+        }
+    }
+
+    /// `bytes` with the share `permit` holds for them.
+    pub fn hold(bytes: Vec<u8>, permit: Permit) -> Held {
+        Held {
+            bytes,
+            _permit: permit,
+        }
+    }
+
+    /// The bytes held now (for tests).
+    pub fn held(&self) -> u64 {
+        self.inner
+            .held
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .total
+    }
+
+    /// The bytes charged so far against [`Limits::max_inflate_bytes`].
+    pub fn inflated(&self) -> u64 {
+        self.inner
+            .inflated
+            .load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Charges the inflation of one compressed entry (declared `size` from
+    /// `compressed` bytes; `model`: a PPMd decoder's model, 0 for other
+    /// methods) before it is inflated. `what` names it in the refusal.
+    pub fn charge_inflate(&self, what: &str, size: u64, compressed: u64, model: u64) -> Result<()> {
+        let cost = if model > 0 {
+            // PPMd: every byte costs, by time (see PPMD_COST_FACTOR).
+            size.saturating_mul(PPMD_COST_FACTOR).saturating_add(model)
+        } else {
+            size.saturating_sub(compressed.saturating_mul(INFLATE_FREE_RATIO))
+        };
+        if cost == 0 {
+            return Ok(());
+        }
+        let before = self
+            .inner
+            .inflated
+            .fetch_add(cost, std::sync::atomic::Ordering::Relaxed);
+        let cap = self.inner.inflate_cap;
+        if before.saturating_add(cost) > cap {
+            let hint = Hint::RaiseLimit(Limit::InflateBytes);
+            let model = if model > 0 {
+                format!(
+                    " (PPMd: a {model}-byte model, and each byte decoded counts {PPMD_COST_FACTOR} times, PPMd decoding being slow; re-zip with Deflate)"
+                )
+            } else {
+                String::new()
+            };
+            return Err(Error::Invalid(format!(
+                "{what}: inflating {size} bytes from {compressed}{model} would take this run past the limit of {cap} bytes inflated beyond {INFLATE_FREE_RATIO}x their compressed size (a zip bomb?{})",
+                hint.clause("; raise it with ", "")
+            ))
+            .with_hint(hint));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn held_bytes_wait_for_room_and_a_large_request_runs_alone() {
+        let b = Budget::new(&Limits {
+            max_decode_bytes: 100,
+            ..Limits::default()
+        });
+        let peak = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+        std::thread::scope(|s| {
+            for _ in 0..8 {
+                let (b, peak) = (b.clone(), peak.clone());
+                s.spawn(move || {
+                    for _ in 0..20 {
+                        let _p = b.reserve(60);
+                        peak.fetch_max(b.held(), std::sync::atomic::Ordering::Relaxed);
+                    }
+                });
+            }
+        });
+        assert_eq!(peak.load(std::sync::atomic::Ordering::Relaxed), 60);
+        assert_eq!(b.held(), 0);
+        let held = Budget::hold(vec![1, 2, 3], b.reserve(500));
+        assert_eq!(b.held(), 500);
+        assert_eq!(held.as_slice(), &[1, 2, 3]);
+        drop(held);
+        assert_eq!(b.held(), 0);
+        // A thread holding a share goes ahead with its next request (no
+        // deadlock on itself), even past the budget.
+        let first = b.reserve(90);
+        let second = b.reserve(90);
+        assert_eq!(b.held(), 180);
+        drop((first, second));
+        assert_eq!(b.held(), 0);
+    }
+
+    #[test]
+    fn inflation_is_charged_for_the_run_past_four_times_the_compressed_bytes() {
+        let b = Budget::new(&Limits {
+            max_inflate_bytes: 1000,
+            ..Limits::default()
+        });
+        // A JPEG or float array deflates by less than 4x: free.
+        b.charge_inflate("a", 400, 100, 0).unwrap();
+        assert_eq!(b.inflated(), 0);
+        b.charge_inflate("b", 900, 100, 0).unwrap();
+        assert_eq!(b.inflated(), 500);
+        let e = b.charge_inflate("c.npz", 600, 0, 0).unwrap_err().to_string();
+        assert!(e.starts_with("c.npz: inflating 600 bytes from 0 "), "{e}");
+        assert!(e.contains("limit of 1000 bytes"), "{e}");
+        // A PPMd model counts in full.
+        let b = Budget::new(&Limits::default());
+        let model = ppmd_model_bytes([0xf7, 0x0f]);
+        assert_eq!(model, 256 << 20);
+        b.charge_inflate("p", 10, 10, model).unwrap();
+        assert_eq!(b.inflated(), (256 << 20) + 10 * PPMD_COST_FACTOR);
+        b.charge_inflate("p", 10, 10, model).unwrap();
+        assert!(b.charge_inflate("p", 10, 10, model).is_err());
+        assert_eq!(ppmd_model_bytes([0x05, 0x00]), 1 << 20);
     }
 }

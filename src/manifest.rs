@@ -92,6 +92,20 @@ pub struct Manifest {
     pub total_bytes: u64,
     /// Every file, sorted by path.
     pub files: Vec<ManifestFile>,
+    /// Entries of the copy that are not in `files` because the listing skipped
+    /// them (an unsafe name, an encrypted entry, a link leaving the release…),
+    /// each with why: a manifest that leaves something out says so (the CLI
+    /// then exits 1). Archive litter (`__MACOSX/`…) is not listed here.
+    pub left_out: Vec<LeftOut>,
+}
+
+/// One entry a manifest left out, and why.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct LeftOut {
+    /// The entry, as the source names it.
+    pub path: String,
+    /// Why it was skipped.
+    pub problem: String,
 }
 
 /// Digests every file of the release (in parallel, each read once, bounded by the
@@ -134,6 +148,14 @@ pub fn build(release: &Release, progress: &dyn crate::progress::Progress) -> Res
         total_files: files.len(),
         total_bytes: files.iter().map(|f| f.size).sum(),
         files,
+        left_out: release
+            .listing_issues()
+            .iter()
+            .map(|i| LeftOut {
+                path: i.path.clone(),
+                problem: i.problem.clone(),
+            })
+            .collect(),
     })
 }
 
@@ -145,13 +167,60 @@ impl Manifest {
         s
     }
 
-    /// The `sha256sum` text format: `<digest>  <path>` per line.
+    /// The `sha256sum` text format: `<digest>  <path>` per line, in GNU's
+    /// escaped form for a path holding a backslash, a newline or a carriage
+    /// return (the line starts with a backslash, and those are written as
+    /// backslash-backslash, backslash-n and backslash-r), so that
+    /// `sha256sum -c` and [`parse_expected`] read it back.
     pub fn to_sha256sum(&self) -> String {
         self.files
             .iter()
-            .map(|f| format!("{}  {}\n", f.sha256, f.path))
+            .map(|f| sha256sum_line(&f.sha256, &f.path))
             .collect()
     }
+}
+
+/// One `sha256sum` line for `path` (GNU coreutils' escaping, as its
+/// `src/digest.c` writes a file name holding a backslash, a newline or a
+/// carriage return; learned from coreutils' documentation of `--check`).
+pub fn sha256sum_line(digest: &str, path: &str) -> String {
+    if path.contains(['\\', '\n', '\r']) {
+        let escaped = path
+            .replace('\\', "\\\\")
+            .replace('\n', "\\n")
+            .replace('\r', "\\r");
+        format!("\\{digest}  {escaped}\n")
+    } else {
+        format!("{digest}  {path}\n")
+    }
+}
+
+/// A GNU-escaped file name read back (backslash-backslash, backslash-n and
+/// backslash-r); `None` for any other escape.
+fn unescape_gnu(path: &str) -> Option<String> {
+    let mut out = String::with_capacity(path.len());
+    let mut chars = path.chars();
+    while let Some(c) = chars.next() {
+        if c != '\\' {
+            out.push(c);
+            continue;
+        }
+        out.push(match chars.next()? {
+            '\\' => '\\',
+            'n' => '\n',
+            'r' => '\r',
+            _ => return None,
+        });
+    }
+    Some(out)
+}
+
+/// The longest line of a checksum file read: a path is at most 4 KiB on
+/// Linux, so a longer line is not a checksum line (and is refused before
+/// it is split or echoed).
+pub const MAX_CHECKSUM_LINE: usize = 64 * 1024;
+
+impl Manifest {
 }
 
 /// One file a manifest or checksum file expects.
@@ -186,6 +255,15 @@ struct ManifestIn {
 /// lines skipped). Paths lose a leading `./`; when every path starts with one
 /// common folder (`Bengal-HP_RU/train.csv`), it is taken as the root and dropped.
 pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
+    parse_expected_bounded(source, text, crate::limits::Limits::default().max_entries)
+}
+
+/// [`parse_expected`] listing at most `max_files` files (more is refused,
+/// as a release of more files would be). A checksum line is at most
+/// [`MAX_CHECKSUM_LINE`] bytes; a file listed twice is refused (`sha256sum -c`
+/// checks both lines, a map would keep one). GNU's escaped lines (a leading
+/// backslash) are read.
+pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Result<Expected> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let bad = |line: usize, msg: String| Error::Invalid(format!("{source}:{line}: {msg}"));
     let (kind, mut files) = if text.trim_start().starts_with('{') {
@@ -206,19 +284,60 @@ pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
         let mut files = Vec::new();
         for (i, line) in text.lines().enumerate() {
             let line = line.trim_end_matches('\r');
+            if line.len() > MAX_CHECKSUM_LINE {
+                return Err(bad(
+                    i + 1,
+                    format!(
+                        "a line of {} bytes, more than {MAX_CHECKSUM_LINE}: not a checksum line (it starts {})",
+                        line.len(),
+                        crate::render::escape(line)
+                    ),
+                ));
+            }
             if line.trim().is_empty() || line.starts_with('#') {
                 continue;
             }
+            if files.len() >= max_files {
+                let hint = crate::hint::Hint::RaiseLimit(crate::hint::Limit::Entries);
+                return Err(bad(
+                    i + 1,
+                    format!(
+                        "more than {max_files} files listed{}",
+                        hint.clause(" (raise the limit with ", ")")
+                    ),
+                )
+                .with_hint(hint));
+            }
+            let (escaped, line) = match line.strip_prefix('\\') {
+                Some(rest) => (true, rest),
+                None => (false, line),
+            };
             let (digest, rest) = line.split_once(' ').ok_or_else(|| {
                 bad(
                     i + 1,
-                    format!("expected `<digest>  <path>`, found {line:?}"),
+                    format!(
+                        "expected `<digest>  <path>`, found {}",
+                        crate::render::escape(line)
+                    ),
                 )
             })?;
             let path = rest
                 .strip_prefix(' ')
                 .or_else(|| rest.strip_prefix('*'))
                 .unwrap_or(rest);
+            let path = if escaped {
+                unescape_gnu(path).ok_or_else(|| {
+                    bad(
+                        i + 1,
+                        format!(
+                            "an escaped line (starting with a backslash) whose name {} holds an escape other than \\\\, \\n or \\r",
+                            crate::render::escape(path)
+                        ),
+                    )
+                })?
+            } else {
+                path.replace('\\', "/")
+            };
             let k = match digest.len() {
                 64 => DigestKind::Sha256,
                 32 => DigestKind::Md5,
@@ -230,7 +349,10 @@ pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
                 }
             };
             if !digest.bytes().all(|b| b.is_ascii_hexdigit()) {
-                return Err(bad(i + 1, format!("{digest:?} is not a hex digest")));
+                return Err(bad(
+                    i + 1,
+                    format!("{} is not a hex digest", crate::render::escape(digest)),
+                ));
             }
             if *kind.get_or_insert(k) != k {
                 return Err(bad(
@@ -239,7 +361,7 @@ pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
                 ));
             }
             files.push(ExpectedFile {
-                path: path.replace('\\', "/"),
+                path,
                 size: None,
                 digest: digest.to_ascii_lowercase(),
             });
@@ -252,6 +374,13 @@ pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
             f.path = p.to_string();
         }
         f.path = crate::names::nfc(&f.path).into_owned();
+    }
+    let mut seen = std::collections::HashSet::new();
+    if let Some(f) = files.iter().find(|f| !seen.insert(f.path.as_str())) {
+        return Err(Error::Invalid(format!(
+            "{source}: {} is listed twice (which digest is meant is ambiguous; `sha256sum -c` checks both): remove one line",
+            crate::render::escape(&f.path)
+        )));
     }
     strip_common_root(&mut files);
     Ok(Expected {

@@ -622,7 +622,7 @@ pub fn parse_metadata(
 
 /// The default bound on a metadata CSV's rows ([`parse_metadata`]); the
 /// paper's CSVs hold 2,876 and 715.
-pub const DEFAULT_MAX_ROWS: usize = 10_000_000;
+pub const DEFAULT_MAX_ROWS: usize = 200_000;
 
 /// The header as shown in a message: at most 20 columns, each escaped and cut
 /// ([`crate::render::escape`]), and how many more there are.
@@ -706,6 +706,17 @@ pub fn parse_metadata_bounded(
         delimiter: char::from(delimiter),
         sep_line: skipped_lines == 1,
     };
+    // Rows are bounded before they are split (the header, line 1, has its
+    // own bound below): a line of millions of empty fields is refused here.
+    if let Some(nl) = text.iter().position(|&b| b == b'\n') {
+        let max_line = max_field.saturating_mul(crate::limits::CSV_LINE_FIELDS);
+        if let Some((line, message)) = crate::limits::long_line(&text[nl + 1..], max_line) {
+            let hint = Hint::RaiseLimit(Limit::CsvField);
+            let raise = hint.clause(" (raise the field limit with ", ")");
+            return Err(err(Some(line + 1 + skipped_lines), format!("{message}{raise}"))
+                .with_hint(hint));
+        }
+    }
     let mut rdr = csv::ReaderBuilder::new()
         .delimiter(delimiter)
         .flexible(true)

@@ -12,6 +12,12 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::hint::{Hint, Limit};
+use crate::limits::Budget;
+
+/// The largest PPMd model an `.npz` member may ask for (numpy never writes
+/// PPMd; the zip crate's decoder allocates and zero-fills the whole model
+/// each time a member is opened, up to 256 MiB).
+pub const MAX_NPZ_PPMD_MODEL: u64 = 16 << 20;
 
 /// One array of an `.npz` file.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -331,7 +337,19 @@ fn with_values(mut arr: NpyArray, data: &[u8]) -> NpyArray {
 /// compressed file holding a huge array of zeros is refused before that array
 /// is decoded.
 pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
-    read_npz_with(path, bytes, limit, usize::MAX, &|_| true)
+    read_npz_with(path, bytes, limit, &Budget::unbounded(), usize::MAX, &|_| true)
+}
+
+/// [`read_npz_selected`] within a run's [`Budget`]: every compressed member's
+/// inflation (and PPMd model) is charged to it before the member is opened.
+pub fn read_npz_in(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    budget: &Budget,
+    wanted: &dyn Fn(&str) -> bool,
+) -> Result<Vec<NpyArray>> {
+    read_npz_with(path, bytes, limit, budget, usize::MAX, wanted)
 }
 
 /// Like [`read_npz`], but only the arrays whose name `wanted` accepts (the
@@ -344,7 +362,7 @@ pub fn read_npz_selected(
     limit: u64,
     wanted: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<NpyArray>> {
-    read_npz_with(path, bytes, limit, usize::MAX, wanted)
+    read_npz_with(path, bytes, limit, &Budget::unbounded(), usize::MAX, wanted)
 }
 
 /// The decoded-size bound of one file is the entry bound, but never under
@@ -367,8 +385,22 @@ pub fn read_npz_headers(
     limit: u64,
     values_up_to: usize,
 ) -> Result<Vec<NpyArray>> {
+    read_npz_headers_in(path, bytes, limit, &Budget::unbounded(), values_up_to)
+}
+
+/// [`read_npz_headers`] within a run's [`Budget`] (see [`read_npz_in`]).
+pub fn read_npz_headers_in(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    budget: &Budget,
+    values_up_to: usize,
+) -> Result<Vec<NpyArray>> {
     // numpy's `savez` writes stored entries: their headers are read in place.
     if let Some(entries) = stored_entries(bytes).filter(|e| !e.is_empty()) {
+        if let Some(name) = duplicate(entries.iter().map(|(n, _)| n.as_str())) {
+            return Err(duplicate_member(path, name));
+        }
         if entries.iter().all(|(_, r)| r.len() as u64 <= limit) {
             return Ok(entries
                 .into_iter()
@@ -384,7 +416,25 @@ pub fn read_npz_headers(
                 .collect());
         }
     }
-    read_npz_with(path, bytes, limit, values_up_to, &|_| true)
+    read_npz_with(path, bytes, limit, budget, values_up_to, &|_| true)
+}
+
+/// The first name met twice, if any.
+fn duplicate<'a>(names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let mut seen = std::collections::HashSet::new();
+    names.into_iter().find(|n| !seen.insert(*n))
+}
+
+/// The refusal of an archive holding one member twice: NumPy's `np.load`
+/// reads the last, a zip reader going by the first would read another array.
+fn duplicate_member(path: &str, name: &str) -> Error {
+    Error::Npz {
+        path: path.to_string(),
+        message: format!(
+            "it holds the array {} twice (NumPy reads the last, other readers the first: which is meant is ambiguous); re-save it with one",
+            crate::render::escape(name)
+        ),
+    }
 }
 
 fn le16(b: &[u8], at: usize) -> Option<usize> {
@@ -457,6 +507,7 @@ fn read_npz_with(
     path: &str,
     bytes: &[u8],
     limit: u64,
+    budget: &Budget,
     values_up_to: usize,
     wanted: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<NpyArray>> {
@@ -467,8 +518,45 @@ fn read_npz_with(
     };
     let mut zip = zip::ZipArchive::new(Cursor::new(bytes))
         .map_err(|e| bad(format!("not an npz (zip) archive: {e}")))?;
+    if zip.has_duplicate_names() {
+        // The zip crate's own name list keeps one entry per name.
+        let names: Vec<String> = (0..zip.len())
+            .filter_map(|i| {
+                zip.by_index_raw(i)
+                    .ok()
+                    .map(|f| String::from_utf8_lossy(f.name_raw()).into_owned())
+            })
+            .collect();
+        let name = duplicate(names.iter().map(String::as_str)).unwrap_or("?");
+        return Err(duplicate_member(
+            path,
+            name.strip_suffix(".npy").unwrap_or(name),
+        ));
+    }
     let mut out = Vec::with_capacity(zip.len());
     for i in 0..zip.len() {
+        // What opening the member costs is charged before it is opened: its
+        // inflation past 4x (only its header's worth for a member not
+        // decoded) and a PPMd decoder's model.
+        {
+            let raw = zip
+                .by_index_raw(i)
+                .map_err(|e| bad(format!("entry #{i}: {e}")))?;
+            if raw.compression() != zip::CompressionMethod::Stored && !raw.is_dir() {
+                let entry = String::from_utf8_lossy(raw.name_raw()).into_owned();
+                let name = entry.strip_suffix(".npy").unwrap_or(&entry).to_string();
+                let (size, packed) = (raw.size(), raw.compressed_size());
+                // Its header's worth now; the rest only if its values are read.
+                let size = size.min(HEADER_PREFIX);
+                let model = crate::source::entry_overhead(raw);
+                if model > MAX_NPZ_PPMD_MODEL {
+                    return Err(bad(format!(
+                        "array {name:?} is PPMd-compressed with a {model}-byte model, more than the {MAX_NPZ_PPMD_MODEL} bytes allowed in an .npz (numpy never writes PPMd): re-save it with numpy"
+                    )));
+                }
+                budget.charge_inflate(&format!("{path}: array {name:?}"), size, packed, model)?;
+            }
+        }
         let mut f = zip
             .by_index(i)
             .map_err(|e| bad(format!("entry #{i}: {e}")))?;
@@ -483,26 +571,35 @@ fn read_npz_with(
                 f.size()
             )));
         }
-        if !wanted(&name) {
-            // Header only: the rest is streamed to the end, so that the zip
-            // crate checks its CRC, without being held.
-            let mut head = Vec::new();
-            (&mut f)
-                .take(HEADER_PREFIX)
-                .read_to_end(&mut head)
-                .map_err(|e| bad(format!("array {name:?}: {e}")))?;
-            let rest = std::io::copy(
-                &mut (&mut f).take(limit.saturating_add(1)),
-                &mut std::io::sink(),
-            )
+        // The header first. A member whose values are not read (not wanted,
+        // or larger than `values_up_to`, or unreadable from its header) is
+        // not inflated further (a member of a few hundred bytes may inflate
+        // to hundreds of MiB): its declared size stands for its length, and
+        // its CRC goes unchecked.
+        let mut data = Vec::with_capacity(f.size().min(HEADER_PREFIX) as usize);
+        (&mut f)
+            .take(HEADER_PREFIX)
+            .read_to_end(&mut data)
             .map_err(|e| bad(format!("array {name:?}: {e}")))?;
-            out.push(read_header(&name, &head, head.len() as u64 + rest).0);
+        let declared = f.size().max(data.len() as u64);
+        let (head, start) = read_header(&name, &data, declared);
+        let values = wanted(&name) && start.is_some() && head.len() <= values_up_to;
+        if !values {
+            out.push(head);
             continue;
         }
-        // The declared size is only a hint: a hostile entry may declare the limit
-        // and hold nothing, so the up-front reservation is capped. The whole entry
-        // is read even for its header alone, so that the zip crate checks its CRC.
-        let mut data = Vec::with_capacity(f.size().min(1 << 20) as usize);
+        if declared > HEADER_PREFIX && f.compression() != zip::CompressionMethod::Stored {
+            budget.charge_inflate(
+                &format!("{path}: array {name:?}"),
+                declared - HEADER_PREFIX,
+                f.compressed_size(),
+                0,
+            )?;
+        }
+        // The declared size is only a hint: a hostile entry may declare the
+        // limit and hold nothing, so the reservation is capped. The rest is
+        // read to its end, so that the zip crate checks its CRC.
+        data.reserve(f.size().saturating_sub(data.len() as u64).min(1 << 20) as usize);
         (&mut f)
             .take(limit.saturating_add(1))
             .read_to_end(&mut data)

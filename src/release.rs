@@ -12,7 +12,7 @@ use crate::layout;
 use crate::limits::Limits;
 use crate::metadata::{parse_metadata_bounded, ColumnOverrides, Metadata};
 use crate::names::{self, has_extension, stem};
-use crate::npz::{read_npz, NpyArray};
+use crate::npz::NpyArray;
 use crate::sample::{Annotation, Sample, Split};
 use crate::schema::{
     demo_script_keys, detect_from_key_sets, infer_bbox_format, BBoxFormat, BoxSample, KeySetRef,
@@ -465,12 +465,26 @@ impl Release {
         self.source.display(&format!("{}{rel}", self.root))
     }
 
-    /// Reads a root-relative file, bounded by the entry limit.
-    pub fn read(&self, rel: &str) -> Result<Vec<u8>> {
-        self.source.read(
-            &format!("{}{rel}", self.root),
-            self.options.limits.max_entry_bytes,
-        )
+    /// Reads a root-relative file, bounded by the entry limit. The bytes hold
+    /// a share of the source's [`crate::limits::Budget`] until dropped (their
+    /// size, a PPMd decoder's model, and for an `.npz` as much again for its
+    /// values widened to f64), so threads reading large files wait for room
+    /// instead of piling up.
+    pub fn read(&self, rel: &str) -> Result<crate::limits::Held> {
+        let path = format!("{}{rel}", self.root);
+        let limit = self.options.limits.max_entry_bytes;
+        let size = self.source.entries().get(&path).map_or(0, |e| e.size.min(limit));
+        let widened = if rel.ends_with(".npz") { size } else { 0 };
+        let overhead = self.source.read_overhead(&path)?;
+        let budget = self.source.budget();
+        let permit = budget.reserve(size.saturating_add(widened).saturating_add(overhead));
+        let bytes = self.source.read(&path, limit)?;
+        Ok(crate::limits::Budget::hold(bytes, permit))
+    }
+
+    /// The resources this run shares (see [`crate::limits::Budget`]).
+    pub fn budget(&self) -> &crate::limits::Budget {
+        self.source.budget()
     }
 
     /// Reads the first `max` bytes of a root-relative file.
@@ -508,10 +522,12 @@ impl Release {
     pub fn npz_arrays(&self, split: Split, npz: &str) -> Result<Vec<NpyArray>> {
         let rel = self.npz_path(split, npz);
         let bytes = self.read(&rel)?;
-        read_npz(
+        crate::npz::read_npz_in(
             &self.display(&rel),
             &bytes,
             self.options.limits.max_entry_bytes,
+            self.source.budget(),
+            &|_| true,
         )
     }
 
@@ -617,10 +633,11 @@ impl Release {
         schema: &Schema,
     ) -> Result<Vec<NpyArray>> {
         let keys = schema.keys();
-        crate::npz::read_npz_selected(
+        crate::npz::read_npz_in(
             &self.display(&self.npz_path(split, npz)),
             bytes,
             self.options.limits.max_entry_bytes,
+            self.source.budget(),
             &|name| keys.contains(&name),
         )
     }

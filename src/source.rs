@@ -11,7 +11,7 @@ use std::borrow::Cow;
 use crate::error::{Error, Result};
 use crate::hint::{Hint, Limit};
 use crate::layout;
-use crate::limits::Limits;
+use crate::limits::{Budget, Limits};
 pub use crate::listing::{Entry, Listing};
 use crate::names;
 use crate::sample::Split;
@@ -44,6 +44,17 @@ pub trait Source: Send + Sync {
     fn read_prefix(&self, path: &str, max: u64) -> Result<Vec<u8>>;
     /// True for a zip archive.
     fn is_zip(&self) -> bool;
+    /// The resources this run shares ([`Budget`]): bytes held at once, bytes
+    /// inflated in all. One per opened source (a zip read inside another shares
+    /// the outer one's).
+    fn budget(&self) -> &Budget;
+    /// The bytes a read of `path` holds at its peak, beyond the bytes
+    /// returned (a PPMd decoder's model), and refusals that need no inflation
+    /// (a local header that disagrees with the directory). 0 for a folder.
+    fn read_overhead(&self, path: &str) -> Result<u64> {
+        let _ = path;
+        Ok(0)
+    }
 
     /// A printable name for an entry: `location/path` or `location!/path` inside a zip.
     fn display(&self, path: &str) -> String {
@@ -293,6 +304,7 @@ pub struct DirSource {
     entries: Listing,
     issues: Vec<ListingIssue>,
     ignored: Vec<String>,
+    budget: Budget,
 }
 
 impl DirSource {
@@ -409,6 +421,7 @@ impl DirSource {
             entries,
             issues,
             ignored: files.ignored,
+            budget: Budget::new(limits),
         })
     }
 
@@ -473,20 +486,22 @@ impl Source for DirSource {
     fn is_zip(&self) -> bool {
         false
     }
+    fn budget(&self) -> &Budget {
+        &self.budget
+    }
 }
 
-/// Where an archive's bytes are: a file on disk or a buffer in memory.
+/// Where an archive's bytes are: a file on disk (the archive given, or the
+/// unlinked temporary file a compressed inner zip is inflated into).
 #[derive(Clone)]
 enum Backing {
     File(Arc<File>),
-    Memory(Arc<Vec<u8>>),
 }
 
 impl std::fmt::Debug for Backing {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Backing::File(file) => f.debug_tuple("File").field(file).finish(),
-            Backing::Memory(b) => write!(f, "Memory({} bytes)", b.len()),
         }
     }
 }
@@ -519,12 +534,6 @@ impl Read for SharedFile {
             #[cfg(windows)]
             Backing::File(f) => {
                 std::os::windows::fs::FileExt::seek_read(&**f, buf, self.base + self.pos)?
-            }
-            Backing::Memory(b) => {
-                // pos < len <= b.len() - base, so this slice is in bounds.
-                let at = (self.base + self.pos) as usize;
-                buf.copy_from_slice(&b[at..at + want]);
-                want
             }
         };
         self.pos += n as u64;
@@ -576,6 +585,119 @@ fn method_name(n: u16) -> String {
     format!("{name} (method {n})")
 }
 
+/// The bytes a zip entry's decoder holds beyond its output: a PPMd model (its
+/// size read from the first two bytes of the compressed data, which the raw
+/// reader `f` gives), 0 for every other method.
+pub(crate) fn entry_overhead<R: Read>(mut f: zip::read::ZipFile<'_, R>) -> u64 {
+    if f.compression() != zip::CompressionMethod::PPMD {
+        return 0;
+    }
+    let mut first = [0u8; 2];
+    match f.read_exact(&mut first) {
+        Ok(()) => crate::limits::ppmd_model_bytes(first),
+        // Too short to hold its parameters: the decoder refuses it.
+        Err(_) => 0,
+    }
+}
+
+/// Why an entry's local header (at `start`) disagrees with the central
+/// directory's record of it (`name`, `method`), if it does: a reader that
+/// goes by the local header (a streaming unzip) would see another file, or
+/// another method, than the directory lists.
+fn local_header_disagrees(
+    reader: &SharedFile,
+    start: u64,
+    name: &str,
+    method: zip::CompressionMethod,
+) -> Option<String> {
+    let mut r = reader.clone();
+    let mut head = [0u8; 30];
+    if r.seek(SeekFrom::Start(start)).is_err() || r.read_exact(&mut head).is_err() {
+        return Some("its local header is missing (past the end of the archive): skipped".into());
+    }
+    if &head[..4] != b"PK\x03\x04" {
+        return Some("no local header where the central directory says it starts: skipped".into());
+    }
+    let local_method = u16::from_le_bytes([head[8], head[9]]);
+    let n = usize::from(u16::from_le_bytes([head[26], head[27]]));
+    let mut local_name = vec![0u8; n];
+    if r.read_exact(&mut local_name).is_err() {
+        return Some("its local header is cut short: skipped".into());
+    }
+    let local_name = String::from_utf8_lossy(&local_name);
+    if local_name != name {
+        return Some(format!(
+            "its local header names it {} (a reader going by local headers would write another file): skipped",
+            crate::render::escape(&local_name)
+        ));
+    }
+    #[allow(deprecated)]
+    let central = method.to_u16();
+    if local_method != central {
+        return Some(format!(
+            "its local header says compression method {local_method}, the central directory {central}: skipped"
+        ));
+    }
+    None
+}
+
+/// The number of entries a zip's end-of-central-directory record declares
+/// (its zip64 record's when the classic one says 0xFFFF), read from the last
+/// 64 KiB + 22 bytes; `None` when no end record is found there (the zip crate
+/// then says what is wrong).
+fn declared_entries(reader: &SharedFile) -> Option<u64> {
+    let tail_len = reader.len.min(65_535 + 22);
+    let mut r = reader.clone();
+    r.seek(SeekFrom::Start(reader.len - tail_len)).ok()?;
+    let mut tail = vec![0u8; tail_len as usize];
+    r.read_exact(&mut tail).ok()?;
+    let at = (0..tail.len().checked_sub(21)?)
+        .rev()
+        .find(|&i| tail[i..].starts_with(b"PK\x05\x06"))?;
+    let total = u16::from_le_bytes([tail[at + 10], tail[at + 11]]);
+    if total != 0xFFFF {
+        return Some(u64::from(total));
+    }
+    // The zip64 locator sits just before the end record.
+    let loc = at.checked_sub(20)?;
+    if !tail[loc..].starts_with(b"PK\x06\x07") {
+        return Some(u64::from(total));
+    }
+    let off = u64::from_le_bytes(tail[loc + 8..loc + 16].try_into().ok()?);
+    let mut rec = [0u8; 40];
+    r.seek(SeekFrom::Start(off)).ok()?;
+    r.read_exact(&mut rec).ok()?;
+    if !rec.starts_with(b"PK\x06\x06") {
+        return None;
+    }
+    Some(u64::from_le_bytes(rec[32..40].try_into().ok()?))
+}
+
+/// A new file in the system's temporary folder, opened for reading and
+/// writing and unlinked at once (owner-only permissions while it has a name).
+fn unlinked_temp_file() -> std::io::Result<File> {
+    let dir = std::env::temp_dir();
+    for n in 0..100u32 {
+        let path = dir.join(format!(".bengal-hp-inner-{}-{n}.zip", std::process::id()));
+        let mut opts = std::fs::OpenOptions::new();
+        opts.read(true).write(true).create_new(true);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::OpenOptionsExt;
+            opts.mode(0o600);
+        }
+        match opts.open(&path) {
+            Ok(f) => {
+                std::fs::remove_file(&path)?;
+                return Ok(f);
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(std::io::ErrorKind::AlreadyExists.into())
+}
+
 /// A release read in place from a zip archive (or from a zip inside one).
 #[derive(Debug)]
 pub struct ZipSource {
@@ -585,6 +707,7 @@ pub struct ZipSource {
     entries: Listing,
     issues: Vec<ListingIssue>,
     ignored: Vec<String>,
+    budget: Budget,
 }
 
 impl ZipSource {
@@ -599,10 +722,29 @@ impl ZipSource {
             pos: 0,
             len,
         };
-        Self::from_reader(location, reader, limits)
+        Self::from_reader(location, reader, limits, Budget::new(limits))
     }
 
-    fn from_reader(location: String, reader: SharedFile, limits: &Limits) -> Result<Self> {
+    fn from_reader(
+        location: String,
+        reader: SharedFile,
+        limits: &Limits,
+        budget: Budget,
+    ) -> Result<Self> {
+        // The entry count the end record declares, checked before the zip
+        // crate reads (and holds) the whole central directory.
+        if let Some(n) = declared_entries(&reader).filter(|&n| n > limits.max_entries as u64) {
+            let hint = Hint::RaiseLimit(Limit::Entries);
+            return Err(Error::Zip {
+                path: location,
+                message: format!(
+                    "{n} entries, more than the limit of {}{}",
+                    limits.max_entries,
+                    hint.clause(" (raise it with ", ")")
+                ),
+            }
+            .with_hint(hint));
+        }
         let mut archive = zip::ZipArchive::new(reader.clone()).map_err(|e| Error::Zip {
             path: location.clone(),
             message: format!("{e} (is it a zip file, and was the download complete?)"),
@@ -688,10 +830,10 @@ impl ZipSource {
                 ),
             });
         }
-        let budget = compressed
+        let allowed = compressed
             .saturating_mul(limits.max_zip_ratio)
             .saturating_add(1 << 30);
-        if declared > budget {
+        if declared > allowed {
             let hint = Hint::RaiseLimit(Limit::ZipRatio);
             return Err(Error::Zip {
                 path: location,
@@ -755,6 +897,20 @@ impl ZipSource {
                 });
                 continue;
             }
+            let method = f.compression();
+            let start = f.header_start();
+            drop(f);
+            if let Some(problem) = local_header_disagrees(&reader, start, &raw_name, method) {
+                issues.push(ListingIssue {
+                    path: rel,
+                    problem,
+                });
+                continue;
+            }
+            let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
+                path: location.clone(),
+                message: format!("entry #{i}: {e}"),
+            })?;
             files.push(
                 rel,
                 Entry {
@@ -809,6 +965,7 @@ impl ZipSource {
             entries,
             issues,
             ignored: files.ignored,
+            budget,
         })
     }
 
@@ -882,22 +1039,21 @@ impl ZipSource {
                     return Err(Error::Zip {
                         path: what,
                         message: format!(
-                            "this release zip is compressed inside the outer one and declares {declared} bytes, more than the limit of {limit} held in memory: {advice}extract {key} from the outer zip and pass it"
+                            "this release zip is compressed inside the outer one and declares {declared} bytes, more than the limit of {limit} inflated to a temporary file: {advice}extract {key} from the outer zip and pass it"
                         ),
                     }
                     .with_hint(hint));
                 }
-                let bytes = self.inflate_whole(key, declared, &what)?;
-                let len = bytes.len() as u64;
+                let file = self.inflate_to_temp(key, declared, &what)?;
                 SharedFile {
-                    backing: Backing::Memory(Arc::new(bytes)),
+                    backing: Backing::File(Arc::new(file)),
                     base: 0,
                     pos: 0,
-                    len,
+                    len: declared,
                 }
             }
         };
-        let mut inner = ZipSource::from_reader(what, reader, limits)?;
+        let mut inner = ZipSource::from_reader(what, reader, limits, self.budget.clone())?;
         // What was set aside or skipped in the outer archive is named in full.
         inner
             .ignored
@@ -911,39 +1067,52 @@ impl ZipSource {
         Ok(inner)
     }
 
-    /// Inflates a whole entry of `declared` bytes into one buffer reserved up
-    /// front (so a large inner zip is not copied while the buffer grows); an
-    /// entry holding more or less than it declares is an error.
-    fn inflate_whole(&self, key: &str, declared: u64, what: &str) -> Result<Vec<u8>> {
+    /// Inflates a whole entry of `declared` bytes into a temporary file that
+    /// is unlinked as soon as it is created (so nothing is left behind, even
+    /// on Ctrl-C or a crash; only this process's open handle keeps it), never
+    /// into memory; an entry holding more or less than it declares is an
+    /// error.
+    fn inflate_to_temp(&self, key: &str, declared: u64, what: &str) -> Result<File> {
         let (mut archive, i) = self.reader_for(key)?;
         let err = |message: String| Error::Zip {
             path: what.to_string(),
             message,
         };
+        self.charge(&mut archive, i, what)?;
         let f = archive.by_index(i).map_err(|e| err(e.to_string()))?;
-        let mut buf = Vec::new();
-        usize::try_from(declared.saturating_add(1))
-            .ok()
-            .and_then(|n| buf.try_reserve_exact(n).ok())
-            .ok_or_else(|| {
-                err(format!(
-                    "cannot hold its {declared} bytes in memory: extract {key} from the outer zip and pass it"
-                ))
-            })?;
-        f.take(declared.saturating_add(1))
-            .read_to_end(&mut buf)
-            .map_err(|e| err(format!("corrupt entry: {e}")))?;
-        if buf.len() as u64 != declared {
+        let mut file = unlinked_temp_file().map_err(|e| {
+            err(format!(
+                "cannot create a temporary file to inflate it into ({e}): extract {key} from the outer zip and pass it"
+            ))
+        })?;
+        let copied = std::io::copy(&mut f.take(declared.saturating_add(1)), &mut file)
+            .map_err(|e| err(format!("corrupt entry, or the temporary file could not be written: {e}")))?;
+        if copied != declared {
             return Err(err(format!(
                 "entry declares {declared} bytes but holds {}",
-                if buf.len() as u64 > declared {
+                if copied > declared {
                     "more".to_string()
                 } else {
-                    buf.len().to_string()
+                    copied.to_string()
                 }
             )));
         }
-        Ok(buf)
+        Ok(file)
+    }
+
+    /// Charges entry `i`'s inflation (and PPMd model) to the run's budget
+    /// before it is opened ([`Budget::charge_inflate`]).
+    fn charge(&self, archive: &mut zip::ZipArchive<SharedFile>, i: usize, what: &str) -> Result<()> {
+        let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
+            path: what.to_string(),
+            message: e.to_string(),
+        })?;
+        if f.compression() == zip::CompressionMethod::Stored {
+            return Ok(());
+        }
+        let (size, packed) = (f.size(), f.compressed_size());
+        let model = entry_overhead(f);
+        self.budget.charge_inflate(what, size, packed, model)
     }
 
     fn reader_for(&self, path: &str) -> Result<(zip::ZipArchive<SharedFile>, usize)> {
@@ -975,6 +1144,7 @@ impl Source for ZipSource {
     fn read(&self, path: &str, limit: u64) -> Result<Vec<u8>> {
         let (mut archive, i) = self.reader_for(path)?;
         let what = self.display(path);
+        self.charge(&mut archive, i, &what)?;
         let f = archive.by_index(i).map_err(|e| Error::Zip {
             path: what.clone(),
             message: e.to_string(),
@@ -1016,6 +1186,7 @@ impl Source for ZipSource {
     fn read_prefix(&self, path: &str, max: u64) -> Result<Vec<u8>> {
         let (mut archive, i) = self.reader_for(path)?;
         let what = self.display(path);
+        self.charge(&mut archive, i, &what)?;
         let f = archive.by_index(i).map_err(|e| Error::Zip {
             path: what.clone(),
             message: e.to_string(),
@@ -1029,6 +1200,17 @@ impl Source for ZipSource {
     }
     fn is_zip(&self) -> bool {
         true
+    }
+    fn budget(&self) -> &Budget {
+        &self.budget
+    }
+    fn read_overhead(&self, path: &str) -> Result<u64> {
+        let (mut archive, i) = self.reader_for(path)?;
+        let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
+            path: self.display(path),
+            message: e.to_string(),
+        })?;
+        Ok(entry_overhead(f))
     }
 }
 
@@ -1087,7 +1269,6 @@ mod tests {
         let tmp = tempfile_path();
         std::fs::write(&tmp, &bytes).unwrap();
         for backing in [
-            Backing::Memory(Arc::new(bytes.clone())),
             Backing::File(Arc::new(File::open(&tmp).unwrap())),
         ] {
             let mut w = SharedFile {

@@ -94,6 +94,7 @@ fn limit_flag(l: Limit) -> &'static str {
         Limit::CsvField => "--max-csv-field",
         Limit::CsvRows => "--max-csv-rows",
         Limit::DecodeBytes => "--max-decode-bytes",
+        Limit::InflateBytes => "--max-inflate-bytes",
     }
 }
 

@@ -73,10 +73,36 @@ pub fn run(a: ManifestArgs) -> Result<ExitCode> {
             }
         }
         None => {
+            use std::io::IsTerminal;
+            // Names from the release, escaped on a terminal (written to a
+            // file or a pipe, the lines stay in sha256sum's own form).
+            let text = if std::io::stdout().is_terminal() {
+                bengal_hp::render::terminal_safe(&text)
+            } else {
+                text
+            };
             let mut stdout = std::io::stdout().lock();
             stdout.write_all(text.as_bytes())?;
             stdout.flush()?;
         }
+    }
+    if !m.left_out.is_empty() {
+        for l in m.left_out.iter().take(20) {
+            eprintln!(
+                "left out of the manifest: {}: {}",
+                bengal_hp::render::escape(&l.path),
+                l.problem
+            );
+        }
+        if m.left_out.len() > 20 {
+            eprintln!("… and {} more left out", m.left_out.len() - 20);
+        }
+        eprintln!(
+            "the manifest leaves out {} entr{} of the copy (see above)",
+            m.left_out.len(),
+            if m.left_out.len() == 1 { "y" } else { "ies" }
+        );
+        return Ok(ExitCode::from(1));
     }
     Ok(ExitCode::SUCCESS)
 }

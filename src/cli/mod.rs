@@ -219,6 +219,10 @@ pub struct ReleaseArgs {
     /// image larger than this decodes alone).
     #[arg(long, value_name = "BYTES")]
     pub max_decode_bytes: Option<u64>,
+    /// The bytes all compressed entries and .npz members of one run may inflate
+    /// to beyond 4 times their compressed size (PPMd models counted in full).
+    #[arg(long, value_name = "BYTES")]
+    pub max_inflate_bytes: Option<u64>,
 }
 
 fn parse_order(s: &str) -> Result<[Axis; 3]> {
@@ -309,6 +313,9 @@ impl ReleaseArgs {
         }
         if let Some(v) = self.max_decode_bytes {
             limits.max_decode_bytes = v;
+        }
+        if let Some(v) = self.max_inflate_bytes {
+            limits.max_inflate_bytes = v;
         }
         limits
     }
@@ -462,6 +469,12 @@ pub fn emit<R: Report>(report: &R, out: &OutputArgs) -> Result<()> {
         color: terminal && format == Format::Table && color_allowed(),
     };
     let text = render_with(report, &opts).context("--table")?;
+    // CSV cells are release text as it is; a terminal gets it escaped.
+    let text = if terminal && format == Format::Csv {
+        bengal_hp::render::terminal_safe(&text)
+    } else {
+        text
+    };
     match out.file() {
         Some(path) => {
             write_output(path, text.as_bytes(), out.force)?;

@@ -560,6 +560,13 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
     let (text, delimiter) = normalised_text(bytes, path)?;
     let bytes = text.as_slice();
     let lines = Lines::new(bytes);
+    // Bounded before the csv crate splits a line (a line of commas is
+    // millions of fields); the line's start is shown escaped, never all of it.
+    let max_line = crate::limits::Limits::default().max_csv_field_bytes
+        * crate::limits::CSV_LINE_FIELDS;
+    if let Some((line, message)) = crate::limits::long_line(bytes, max_line) {
+        return Err(perr(path, line, message));
+    }
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .delimiter(delimiter)

@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::metadata::Field;
-use crate::npz::{read_npz, read_npz_headers, NpyArray};
+use crate::npz::{read_npz, NpyArray};
 use crate::release::Release;
 use crate::render::{Report, TableData};
 use crate::sample::Split;
@@ -210,7 +210,13 @@ pub fn read_all_npz(release: &Release, values_up_to: usize) -> Vec<NpzRead> {
         .map(|&(split, i)| {
             let rel = release.npz_path(split, &release.files(split).npz[i]);
             let read = release.read(&rel).and_then(|bytes| {
-                read_npz_headers(&release.display(&rel), &bytes, limit, values_up_to)
+                crate::npz::read_npz_headers_in(
+                    &release.display(&rel),
+                    &bytes,
+                    limit,
+                    release.budget(),
+                    values_up_to,
+                )
             });
             ((split, i), read)
         })

@@ -16,6 +16,15 @@ fn bin() -> &'static Path {
     assert_cmd::cargo::cargo_bin!("bengal-hp")
 }
 
+/// The binary [`measured`] runs: `BENGAL_HP_MEASURE_BIN` when set (to measure
+/// an older build on the same inputs; its figures are printed before any
+/// assertion), else this build's.
+fn measured_bin() -> PathBuf {
+    std::env::var_os("BENGAL_HP_MEASURE_BIN")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| bin().to_path_buf())
+}
+
 fn args(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
@@ -28,24 +37,26 @@ fn mini_copy(dir: &Path) -> PathBuf {
 
 /// What one measured run did.
 #[derive(Debug)]
-struct Measured {
-    code: Option<i32>,
-    stdout: String,
-    stderr: String,
-    peak_rss_kib: i64,
+pub(crate) struct Measured {
+    pub(crate) code: Option<i32>,
+    pub(crate) stdout: String,
+    pub(crate) stderr: String,
+    pub(crate) peak_rss_kib: i64,
+    /// User + system CPU seconds.
+    pub(crate) cpu_s: f64,
 }
 
 /// Runs the binary with `threads` rayon threads, killed after `timeout`, and
 /// returns its exit code, output and peak resident set size (`ru_maxrss` from
 /// `wait4`, as `benches/peak_rss.rs` reads it; the child is started from this
 /// test process directly, so no shell's memory is counted).
-fn measured(args: &[String], threads: usize, timeout: Duration) -> Measured {
+pub(crate) fn measured(args: &[String], threads: usize, timeout: Duration) -> Measured {
     let logs = tempfile::tempdir().unwrap();
     let out = logs.path().join("stdout");
     let err = logs.path().join("stderr");
     // Reaped by wait4 below (for its rusage), not by Child::wait.
     #[allow(clippy::zombie_processes)]
-    let child = Command::new(bin())
+    let child = Command::new(measured_bin())
         .args(args)
         .env("RAYON_NUM_THREADS", threads.to_string())
         .env("MALLOC_ARENA_MAX", "2")
@@ -61,7 +72,23 @@ fn measured(args: &[String], threads: usize, timeout: Duration) -> Measured {
     // SAFETY: rusage is plain data; wait4 reaps our own child, whose handle is
     // not waited on afterwards.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // `ru_maxrss` counts the memory this (test) process had when the child
+    // was spawned (the child starts as a copy of it, or shares it under
+    // vfork, and the kernel keeps that high-water mark across exec), so a
+    // test process grown by building a large input would be counted too.
+    // The child's own high-water mark (VmHWM of its new address space) is
+    // read while it runs, every few milliseconds; it only grows, so a read
+    // after the peak sees it.
+    let status_file = format!("/proc/{pid}/status");
+    let mut hwm_kib: Option<i64> = None;
     loop {
+        if let Some(kib) = std::fs::read_to_string(&status_file).ok().and_then(|t| {
+            t.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<i64>().ok())
+        }) {
+            hwm_kib = Some(hwm_kib.map_or(kib, |h| h.max(kib)));
+        }
         let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) };
         if r == pid {
             break;
@@ -72,7 +99,7 @@ fn measured(args: &[String], threads: usize, timeout: Duration) -> Measured {
             unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
             panic!("{args:?}: still running after {timeout:?}");
         }
-        std::thread::sleep(Duration::from_millis(10));
+        std::thread::sleep(Duration::from_millis(3));
     }
     let code = libc::WIFEXITED(status).then(|| libc::WEXITSTATUS(status));
     let read = |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap()).into_owned();
@@ -80,7 +107,9 @@ fn measured(args: &[String], threads: usize, timeout: Duration) -> Measured {
         code,
         stdout: read(&out),
         stderr: read(&err),
-        peak_rss_kib: usage.ru_maxrss,
+        peak_rss_kib: hwm_kib.unwrap_or(usage.ru_maxrss),
+        cpu_s: (usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) as f64
+            + (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) as f64 / 1e6,
     };
     assert!(!m.stderr.contains("panicked"), "{args:?}: {}", m.stderr);
     m

@@ -14,6 +14,7 @@ mod figures;
 mod hostile;
 mod hostile_more;
 mod hostile_round2;
+mod hostile_round3;
 mod limits_flags;
 mod manifest;
 mod outputs;

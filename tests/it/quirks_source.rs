@@ -570,7 +570,7 @@ fn ppmd_entries_read_like_the_folder() {
     reads_like_mini(&z);
     let r = Release::open(&z).unwrap();
     assert_eq!(
-        r.read("test.csv").unwrap(),
+        *r.read("test.csv").unwrap(),
         std::fs::read(mini().join("test.csv")).unwrap()
     );
 }
