@@ -60,9 +60,10 @@ pub const INFLATE_FREE_RATIO: u64 = 4;
 /// writes costs: the zip crate's PPMd decoder (ppmd-rust) ran at about
 /// 100 KB/s in this build (the mini release re-zipped with PPMd level 1 took
 /// `stats` 15 CPU-s), some thousand times slower than Deflate, so PPMd output
-/// is budgeted by time: the default budget lets about 2 MiB of PPMd output be
-/// decoded in one run (about 20 s), then refuses with the advice to re-zip.
-pub const PPMD_COST_FACTOR: u64 = 256;
+/// is budgeted by time: the default budget lets about 0.5 MiB of PPMd output
+/// be decoded in one run (a few seconds), then refuses with the advice to
+/// re-zip.
+pub const PPMD_COST_FACTOR: u64 = 1024;
 
 impl Default for Limits {
     fn default() -> Self {

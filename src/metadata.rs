@@ -678,6 +678,18 @@ pub fn parse_metadata_bounded(
         message,
     };
     let decoded = dialect::decode_text(bytes).map_err(|(l, m)| err(Some(l), m))?;
+    // Rows are bounded before anything splits them (the delimiter sniffer,
+    // the csv crate; the header, line 1, has its own bound below): a line of
+    // millions of empty fields is refused here.
+    if let Some(nl) = decoded.bytes.iter().position(|&b| b == b'\n') {
+        let max_line = max_field.saturating_mul(crate::limits::CSV_LINE_FIELDS);
+        if let Some((line, message)) = crate::limits::long_line(&decoded.bytes[nl + 1..], max_line)
+        {
+            let hint = Hint::RaiseLimit(Limit::CsvField);
+            let raise = hint.clause(" (raise the field limit with ", ")");
+            return Err(err(Some(line + 1), format!("{message}{raise}")).with_hint(hint));
+        }
+    }
     if let Some(at) = decoded.bytes.iter().position(|&b| b == 0) {
         let line = 1 + decoded.bytes[..at].iter().filter(|&&b| b == b'\n').count() as u64;
         return Err(err(
@@ -706,17 +718,6 @@ pub fn parse_metadata_bounded(
         delimiter: char::from(delimiter),
         sep_line: skipped_lines == 1,
     };
-    // Rows are bounded before they are split (the header, line 1, has its
-    // own bound below): a line of millions of empty fields is refused here.
-    if let Some(nl) = text.iter().position(|&b| b == b'\n') {
-        let max_line = max_field.saturating_mul(crate::limits::CSV_LINE_FIELDS);
-        if let Some((line, message)) = crate::limits::long_line(&text[nl + 1..], max_line) {
-            let hint = Hint::RaiseLimit(Limit::CsvField);
-            let raise = hint.clause(" (raise the field limit with ", ")");
-            return Err(err(Some(line + 1 + skipped_lines), format!("{message}{raise}"))
-                .with_hint(hint));
-        }
-    }
     let mut rdr = csv::ReaderBuilder::new()
         .delimiter(delimiter)
         .flexible(true)

@@ -419,6 +419,27 @@ pub fn read_npz_headers_in(
     read_npz_with(path, bytes, limit, budget, values_up_to, &|_| true)
 }
 
+/// The entry names of a zip's central directory, in order (the end record
+/// found within its last 64 KiB; no zip64). `None` when it cannot be walked.
+fn central_names(b: &[u8]) -> Option<Vec<String>> {
+    let from = b.len().saturating_sub(65_535 + 22);
+    let eocd = (from..b.len().checked_sub(21)?)
+        .rev()
+        .find(|&i| b[i..].starts_with(b"PK\x05\x06"))?;
+    let total = le16(b, eocd + 10)?;
+    let mut at = le32(b, eocd + 16)?;
+    let mut out = Vec::with_capacity(total);
+    for _ in 0..total {
+        if b.get(at..at + 4)? != b"PK\x01\x02" {
+            return None;
+        }
+        let (n, e, c) = (le16(b, at + 28)?, le16(b, at + 30)?, le16(b, at + 32)?);
+        out.push(String::from_utf8_lossy(b.get(at + 46..at + 46 + n)?).into_owned());
+        at += 46 + n + e + c;
+    }
+    Some(out)
+}
+
 /// The first name met twice, if any.
 fn duplicate<'a>(names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
     let mut seen = std::collections::HashSet::new();
@@ -519,14 +540,9 @@ fn read_npz_with(
     let mut zip = zip::ZipArchive::new(Cursor::new(bytes))
         .map_err(|e| bad(format!("not an npz (zip) archive: {e}")))?;
     if zip.has_duplicate_names() {
-        // The zip crate's own name list keeps one entry per name.
-        let names: Vec<String> = (0..zip.len())
-            .filter_map(|i| {
-                zip.by_index_raw(i)
-                    .ok()
-                    .map(|f| String::from_utf8_lossy(f.name_raw()).into_owned())
-            })
-            .collect();
+        // The zip crate keeps one entry per name: the names are read from
+        // the central directory itself.
+        let names = central_names(bytes).unwrap_or_default();
         let name = duplicate(names.iter().map(String::as_str)).unwrap_or("?");
         return Err(duplicate_member(
             path,
@@ -565,12 +581,6 @@ fn read_npz_with(
         }
         let entry = String::from_utf8_lossy(f.name_raw()).into_owned();
         let name = entry.strip_suffix(".npy").unwrap_or(&entry).to_string();
-        if f.size() > limit {
-            return Err(bad(format!(
-                "array {name:?} declares {} bytes, more than the limit of {limit}",
-                f.size()
-            )));
-        }
         // The header first. A member whose values are not read (not wanted,
         // or larger than `values_up_to`, or unreadable from its header) is
         // not inflated further (a member of a few hundred bytes may inflate
@@ -587,6 +597,12 @@ fn read_npz_with(
         if !values {
             out.push(head);
             continue;
+        }
+        if f.size() > limit {
+            return Err(bad(format!(
+                "array {name:?} declares {} bytes, more than the limit of {limit}",
+                f.size()
+            )));
         }
         if declared > HEADER_PREFIX && f.compression() != zip::CompressionMethod::Stored {
             budget.charge_inflate(

@@ -557,9 +557,6 @@ fn normalised_text(bytes: &[u8], path: &str) -> Result<(Vec<u8>, u8)> {
 
 /// Parses predictions from bytes; `path` names the source in errors.
 pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result<Predictions> {
-    let (text, delimiter) = normalised_text(bytes, path)?;
-    let bytes = text.as_slice();
-    let lines = Lines::new(bytes);
     // Bounded before the csv crate splits a line (a line of commas is
     // millions of fields); the line's start is shown escaped, never all of it.
     let max_line = crate::limits::Limits::default().max_csv_field_bytes
@@ -567,6 +564,9 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
     if let Some((line, message)) = crate::limits::long_line(bytes, max_line) {
         return Err(perr(path, line, message));
     }
+    let (text, delimiter) = normalised_text(bytes, path)?;
+    let bytes = text.as_slice();
+    let lines = Lines::new(bytes);
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .delimiter(delimiter)

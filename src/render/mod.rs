@@ -382,6 +382,19 @@ fn printable(cell: &str) -> String {
     out
 }
 
+/// Most characters of one cell of a terminal or Markdown table: a cell of
+/// release text (a 100,000-character path) is cut there with `…`, so one
+/// value cannot make a table of megabytes.
+pub const MAX_CELL_CHARS: usize = 4 * MAX_SHOWN_CHARS;
+
+#[cfg(feature = "table")]
+fn cut_cell(cell: &str) -> std::borrow::Cow<'_, str> {
+    match cell.char_indices().nth(MAX_CELL_CHARS) {
+        None => std::borrow::Cow::Borrowed(cell),
+        Some((at, _)) => std::borrow::Cow::Owned(format!("{}…", &cell[..at])),
+    }
+}
+
 /// Display width of the longest word (run without whitespace) of a cell.
 #[cfg(feature = "table")]
 fn longest_word(s: &str) -> usize {
@@ -413,13 +426,15 @@ fn comfy(t: &TableData, style: TableStyle, width: Option<u16>, color: bool) -> S
     if color {
         table.enforce_styling();
     }
-    table.set_header(t.header.iter().map(|h| printable(h)));
+    table.set_header(t.header.iter().map(|h| printable(&cut_cell(h))));
     for r in &t.rows {
-        table.add_row(
-            r.iter()
-                .enumerate()
-                .map(|(i, c)| styled(printable(c), t.header.get(i).map_or("", |h| h), color)),
-        );
+        table.add_row(r.iter().enumerate().map(|(i, c)| {
+            styled(
+                printable(&cut_cell(c)),
+                t.header.get(i).map_or("", |h| h),
+                color,
+            )
+        }));
     }
     match width {
         Some(w) => {
