@@ -255,10 +255,7 @@ impl Budget {
             && held.total.saturating_add(bytes) > inner.hold_cap
             && !held.by_thread.contains_key(&owner)
         {
-            held = inner
-                .released
-                .wait(held)
-                .unwrap_or_else(|p| p.into_inner());
+            held = inner.released.wait(held).unwrap_or_else(|p| p.into_inner());
         }
         held.total = held.total.saturating_add(bytes);
         *held.by_thread.entry(owner).or_insert(0) += bytes;
@@ -379,7 +376,10 @@ mod tests {
         assert_eq!(b.inflated(), 0);
         b.charge_inflate("b", 900, 100, 0).unwrap();
         assert_eq!(b.inflated(), 500);
-        let e = b.charge_inflate("c.npz", 600, 0, 0).unwrap_err().to_string();
+        let e = b
+            .charge_inflate("c.npz", 600, 0, 0)
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("c.npz: inflating 600 bytes from 0 "), "{e}");
         assert!(e.contains("limit of 1000 bytes"), "{e}");
         // A PPMd model counts in full.

@@ -220,8 +220,7 @@ fn unescape_gnu(path: &str) -> Option<String> {
 /// it is split or echoed).
 pub const MAX_CHECKSUM_LINE: usize = 64 * 1024;
 
-impl Manifest {
-}
+impl Manifest {}
 
 /// One file a manifest or checksum file expects.
 #[derive(Debug, Clone, PartialEq, Eq)]

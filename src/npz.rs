@@ -337,7 +337,14 @@ fn with_values(mut arr: NpyArray, data: &[u8]) -> NpyArray {
 /// compressed file holding a huge array of zeros is refused before that array
 /// is decoded.
 pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
-    read_npz_with(path, bytes, limit, &Budget::unbounded(), usize::MAX, &|_| true)
+    read_npz_with(
+        path,
+        bytes,
+        limit,
+        &Budget::unbounded(),
+        usize::MAX,
+        &|_| true,
+    )
 }
 
 /// [`read_npz_selected`] within a run's [`Budget`]: every compressed member's

@@ -473,7 +473,11 @@ impl Release {
     pub fn read(&self, rel: &str) -> Result<crate::limits::Held> {
         let path = format!("{}{rel}", self.root);
         let limit = self.options.limits.max_entry_bytes;
-        let size = self.source.entries().get(&path).map_or(0, |e| e.size.min(limit));
+        let size = self
+            .source
+            .entries()
+            .get(&path)
+            .map_or(0, |e| e.size.min(limit));
         let widened = if rel.ends_with(".npz") { size } else { 0 };
         let overhead = self.source.read_overhead(&path)?;
         let budget = self.source.budget();

@@ -901,10 +901,7 @@ impl ZipSource {
             let start = f.header_start();
             drop(f);
             if let Some(problem) = local_header_disagrees(&reader, start, &raw_name, method) {
-                issues.push(ListingIssue {
-                    path: rel,
-                    problem,
-                });
+                issues.push(ListingIssue { path: rel, problem });
                 continue;
             }
             let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
@@ -1085,8 +1082,12 @@ impl ZipSource {
                 "cannot create a temporary file to inflate it into ({e}): extract {key} from the outer zip and pass it"
             ))
         })?;
-        let copied = std::io::copy(&mut f.take(declared.saturating_add(1)), &mut file)
-            .map_err(|e| err(format!("corrupt entry, or the temporary file could not be written: {e}")))?;
+        let copied =
+            std::io::copy(&mut f.take(declared.saturating_add(1)), &mut file).map_err(|e| {
+                err(format!(
+                    "corrupt entry, or the temporary file could not be written: {e}"
+                ))
+            })?;
         if copied != declared {
             return Err(err(format!(
                 "entry declares {declared} bytes but holds {}",
@@ -1102,7 +1103,12 @@ impl ZipSource {
 
     /// Charges entry `i`'s inflation (and PPMd model) to the run's budget
     /// before it is opened ([`Budget::charge_inflate`]).
-    fn charge(&self, archive: &mut zip::ZipArchive<SharedFile>, i: usize, what: &str) -> Result<()> {
+    fn charge(
+        &self,
+        archive: &mut zip::ZipArchive<SharedFile>,
+        i: usize,
+        what: &str,
+    ) -> Result<()> {
         let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
             path: what.to_string(),
             message: e.to_string(),
@@ -1268,9 +1274,7 @@ mod tests {
         let bytes: Vec<u8> = (0..=255u8).collect();
         let tmp = tempfile_path();
         std::fs::write(&tmp, &bytes).unwrap();
-        for backing in [
-            Backing::File(Arc::new(File::open(&tmp).unwrap())),
-        ] {
+        for backing in [Backing::File(Arc::new(File::open(&tmp).unwrap()))] {
             let mut w = SharedFile {
                 backing,
                 base: 10,

@@ -559,8 +559,8 @@ fn normalised_text(bytes: &[u8], path: &str) -> Result<(Vec<u8>, u8)> {
 pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result<Predictions> {
     // Bounded before the csv crate splits a line (a line of commas is
     // millions of fields); the line's start is shown escaped, never all of it.
-    let max_line = crate::limits::Limits::default().max_csv_field_bytes
-        * crate::limits::CSV_LINE_FIELDS;
+    let max_line =
+        crate::limits::Limits::default().max_csv_field_bytes * crate::limits::CSV_LINE_FIELDS;
     if let Some((line, message)) = crate::limits::long_line(bytes, max_line) {
         return Err(perr(path, line, message));
     }

@@ -49,7 +49,12 @@ fn zip_with(root: &Path, zip_path: &Path, method: zip::CompressionMethod, level:
     walk(root, &mut files);
     let mut z = zip::ZipWriter::new(std::fs::File::create(zip_path).unwrap());
     for p in files {
-        let rel = p.strip_prefix(root).unwrap().to_str().unwrap().replace('\\', "/");
+        let rel = p
+            .strip_prefix(root)
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .replace('\\', "/");
         let opts = zip::write::SimpleFileOptions::default()
             .compression_method(method)
             .compression_level(level)
@@ -151,7 +156,14 @@ fn recompress_npz(
 
 fn verify_args(release: &Path) -> Vec<String> {
     let expect = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/mini/expected.json");
-    args(&["verify", s(release), "--expect", s(&expect), "--format", "json"])
+    args(&[
+        "verify",
+        s(release),
+        "--expect",
+        s(&expect),
+        "--format",
+        "json",
+    ])
 }
 
 #[test]
@@ -160,8 +172,16 @@ fn a_ppmd_level_9_release_zip_is_bounded_and_refused_past_the_run_budget() {
     let z = tmp.path().join("ppmd.zip");
     zip_with(&mini(), &z, zip::CompressionMethod::PPMD, Some(9));
     for (what, a, threads) in [
-        ("stats, PPMd level 9", args(&["stats", s(&z), "--format", "json"]), 2),
-        ("inspect, PPMd level 9, 8 threads", args(&["inspect", s(&z), "--format", "json"]), 8),
+        (
+            "stats, PPMd level 9",
+            args(&["stats", s(&z), "--format", "json"]),
+            2,
+        ),
+        (
+            "inspect, PPMd level 9, 8 threads",
+            args(&["inspect", s(&z), "--format", "json"]),
+            8,
+        ),
         ("verify, PPMd level 9", verify_args(&z), 2),
     ] {
         let m = measured(&a, threads, TIMEOUT);
@@ -180,8 +200,14 @@ fn a_ppmd_level_9_release_zip_is_bounded_and_refused_past_the_run_budget() {
     let small = tmp.path().join("ppmd1.zip");
     zip_with(&mini(), &small, zip::CompressionMethod::PPMD, Some(1));
     for (what, a) in [
-        ("inspect, PPMd level 1", args(&["inspect", s(&small), "--format", "json"])),
-        ("stats, PPMd level 1", args(&["stats", s(&small), "--format", "json"])),
+        (
+            "inspect, PPMd level 1",
+            args(&["inspect", s(&small), "--format", "json"]),
+        ),
+        (
+            "stats, PPMd level 1",
+            args(&["stats", s(&small), "--format", "json"]),
+        ),
         ("verify, PPMd level 1", verify_args(&small)),
     ] {
         let m = measured(&a, 2, TIMEOUT);
@@ -195,13 +221,15 @@ fn ppmd_npz_members_of_a_folder_release_are_refused_above_16_mib() {
     let tmp = tempfile::tempdir().unwrap();
     let root = mini_copy(tmp.path());
     for p in npz_files(&root) {
-        recompress_npz(&p, zip::CompressionMethod::PPMD, Some(9), None);
+        // Level 6: a 32 MiB model (level 9's 256 MiB is refused alike).
+        recompress_npz(&p, zip::CompressionMethod::PPMD, Some(6), None);
     }
     let m = measured(&args(&["stats", s(&root), "--format", "json"]), 2, TIMEOUT);
-    bounded("stats, PPMd level 9 npz members", &m);
+    bounded("stats, PPMd level 6 npz members", &m);
     assert_ne!(m.code, Some(0));
     assert!(
-        m.all_text().contains("is PPMd-compressed with a 268435456-byte model"),
+        m.all_text()
+            .contains("is PPMd-compressed with a 33554432-byte model"),
         "{}",
         m.all_text()
     );
@@ -228,7 +256,10 @@ fn a_tiny_bzip2_member_that_inflates_to_120_mib_is_not_inflated_or_is_refused() 
     bounded("stats, 120 MiB bzip2 member in every npz", &m);
     assert_eq!(m.code, Some(0), "{}", m.all_text());
     // verify and inspect do not need it either; bounded, never inflated.
-    for a in [verify_args(&root), args(&["inspect", s(&root), "--format", "json"])] {
+    for a in [
+        verify_args(&root),
+        args(&["inspect", s(&root), "--format", "json"]),
+    ] {
         let m = measured(&a, 2, TIMEOUT);
         bounded(&format!("{}, 120 MiB bzip2 member in every npz", a[0]), &m);
         assert!(m.cpu_s < 5.0, "{}", m.cpu_s);
@@ -258,10 +289,20 @@ fn large_entries_read_in_parallel_stay_under_the_budget() {
     let z = tmp.path().join("big.zip");
     zip_with(&root, &z, zip::CompressionMethod::Deflated, Some(1));
     for threads in [2, 8] {
-        let m = measured(&args(&["stats", s(&z), "--format", "json"]), threads, TIMEOUT);
-        bounded(&format!("stats, 4 x 100 MiB deflated entries, {threads} threads"), &m);
+        let m = measured(
+            &args(&["stats", s(&z), "--format", "json"]),
+            threads,
+            TIMEOUT,
+        );
+        bounded(
+            &format!("stats, 4 x 100 MiB deflated entries, {threads} threads"),
+            &m,
+        );
         let m = measured(&verify_args(&z), threads, TIMEOUT);
-        bounded(&format!("verify, 4 x 100 MiB deflated entries, {threads} threads"), &m);
+        bounded(
+            &format!("verify, 4 x 100 MiB deflated entries, {threads} threads"),
+            &m,
+        );
     }
 }
 
@@ -292,12 +333,20 @@ fn a_deflated_inner_zip_goes_to_a_temporary_file_not_to_memory() {
     // Inflated to a file, the 200 MiB never sit in memory.
     assert!(m.peak_rss_kib < 150 * 1024, "{}", m.peak_rss_kib);
     // The inner zip's own entries are read (the padding is an extra file).
-    assert!(m.all_text().contains("download.zip!/Bengal-HP_RU.zip"), "{}", m.all_text());
+    assert!(
+        m.all_text().contains("download.zip!/Bengal-HP_RU.zip"),
+        "{}",
+        m.all_text()
+    );
     // Nothing is left in the temporary folder: the file was unlinked at once.
     let left: Vec<_> = std::fs::read_dir(std::env::temp_dir())
         .unwrap()
         .filter_map(|e| e.ok())
-        .filter(|e| e.file_name().to_string_lossy().starts_with(".bengal-hp-inner-"))
+        .filter(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with(".bengal-hp-inner-")
+        })
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
@@ -307,9 +356,8 @@ fn a_million_empty_zip_entries_are_refused_under_the_default_entry_bound() {
     let tmp = tempfile::tempdir().unwrap();
     let z = tmp.path().join("many.zip");
     {
-        let mut w = zip::ZipWriter::new(std::io::BufWriter::new(
-            std::fs::File::create(&z).unwrap(),
-        ));
+        let mut w =
+            zip::ZipWriter::new(std::io::BufWriter::new(std::fs::File::create(&z).unwrap()));
         let opts = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Stored);
         for i in 0..1_000_000u32 {
@@ -321,7 +369,12 @@ fn a_million_empty_zip_entries_are_refused_under_the_default_entry_bound() {
     let m = measured(&args(&["inspect", s(&z), "--format", "json"]), 2, TIMEOUT);
     bounded("inspect, 1,000,000 empty entries", &m);
     assert_eq!(m.code, Some(2), "{}", m.all_text());
-    assert!(m.stderr.contains("1000000 entries, more than the limit of 200000"), "{}", m.stderr);
+    assert!(
+        m.stderr
+            .contains("1000000 entries, more than the limit of 200000"),
+        "{}",
+        m.stderr
+    );
 }
 
 #[test]
@@ -331,7 +384,10 @@ fn duplicate_npz_members_are_refused_naming_the_file_and_the_array() {
     let p = root.join("train/npz_train/Boy_at_Rajshahi_(2010)_0.npz");
     // A second `landmarks_68.npy` (zeros), after the first: NumPy reads it.
     let zeros = zeros_npy(136);
-    for method in [zip::CompressionMethod::Stored, zip::CompressionMethod::Deflated] {
+    for method in [
+        zip::CompressionMethod::Stored,
+        zip::CompressionMethod::Deflated,
+    ] {
         std::fs::copy(
             mini().join("train/npz_train/Boy_at_Rajshahi_(2010)_0.npz"),
             &p,
@@ -351,10 +407,17 @@ fn duplicate_npz_members_are_refused_naming_the_file_and_the_array() {
             z.start_file(name, opts).unwrap();
             z.write_all(&data).unwrap();
         }
-        let dup = names.iter().find(|n| n.starts_with("landmarks")).unwrap().clone();
+        let dup = names
+            .iter()
+            .find(|n| n.starts_with("landmarks"))
+            .unwrap()
+            .clone();
         // The zip writer refuses a second entry of one name: rename a copy
         // to an equally long name, then patch it back in the bytes.
-        let alias: String = dup.chars().map(|c| if c == 'l' { 'L' } else { c }).collect();
+        let alias: String = dup
+            .chars()
+            .map(|c| if c == 'l' { 'L' } else { c })
+            .collect();
         z.start_file(alias.as_str(), opts).unwrap();
         z.write_all(&zeros).unwrap();
         z.finish().unwrap();
@@ -377,7 +440,10 @@ fn duplicate_npz_members_are_refused_naming_the_file_and_the_array() {
             let text = m.all_text();
             assert!(
                 text.contains("Boy_at_Rajshahi_(2010)_0.npz")
-                    && text.contains(&format!("holds the array {} twice", dup.trim_end_matches(".npy"))),
+                    && text.contains(&format!(
+                        "holds the array {} twice",
+                        dup.trim_end_matches(".npy")
+                    )),
                 "{text}"
             );
         }
@@ -420,8 +486,15 @@ fn a_csv_row_of_millions_of_commas_is_refused_before_it_is_split_and_not_echoed(
         "{text}"
     );
     // (JSON doubles the backslash of the escape.)
-    assert!(text.contains("it starts: \\\\u{1b}]0;owned\\\\u{7},,,"), "{text}");
-    assert!(!text.contains('\x1b') && text.len() < 64 * 1024, "{} bytes", text.len());
+    assert!(
+        text.contains("it starts: \\\\u{1b}]0;owned\\\\u{7},,,"),
+        "{text}"
+    );
+    assert!(
+        !text.contains('\x1b') && text.len() < 64 * 1024,
+        "{} bytes",
+        text.len()
+    );
     assert!(text.contains("--max-csv-field"), "{text}");
 }
 
@@ -436,8 +509,18 @@ fn a_predictions_line_of_commas_is_refused_with_its_start_only() {
     let m = run_measured(&["eval", s(&mini()), s(&preds), "--format", "json"]);
     bounded("eval, a 30 MiB line of commas", &m);
     assert_eq!(m.code, Some(2), "{}", m.all_text());
-    assert!(m.stderr.contains("preds.csv") && m.stderr.contains(":2") && m.stderr.contains("a line of 31457280 bytes"), "{}", m.stderr);
-    assert!(m.stderr.len() < 16 * 1024, "{} bytes of stderr", m.stderr.len());
+    assert!(
+        m.stderr.contains("preds.csv")
+            && m.stderr.contains(":2")
+            && m.stderr.contains("a line of 31457280 bytes"),
+        "{}",
+        m.stderr
+    );
+    assert!(
+        m.stderr.len() < 16 * 1024,
+        "{} bytes of stderr",
+        m.stderr.len()
+    );
 }
 
 #[test]
@@ -450,17 +533,47 @@ fn checksum_files_bound_their_lines_and_refuse_a_file_listed_twice() {
         text.extend_from_slice(b"\x1b[2J");
     }
     std::fs::write(&sum, &text).unwrap();
-    let m = run_measured(&["verify", s(&mini()), "--manifest", s(&sum), "--format", "json"]);
+    let m = run_measured(&[
+        "verify",
+        s(&mini()),
+        "--manifest",
+        s(&sum),
+        "--format",
+        "json",
+    ]);
     bounded("verify --manifest, a 5 MiB line", &m);
     assert_eq!(m.code, Some(2), "{}", m.all_text());
-    assert!(m.stderr.contains("SHA256SUMS:1: a line of 5242880 bytes"), "{}", m.stderr);
-    assert!(!m.stderr.contains('\x1b') && m.stderr.len() < 16 * 1024, "{}", m.stderr.len());
+    assert!(
+        m.stderr.contains("SHA256SUMS:1: a line of 5242880 bytes"),
+        "{}",
+        m.stderr
+    );
+    assert!(
+        !m.stderr.contains('\x1b') && m.stderr.len() < 16 * 1024,
+        "{}",
+        m.stderr.len()
+    );
     // One file listed twice: `sha256sum -c` checks both lines; refused.
     let digest = "0".repeat(64);
-    std::fs::write(&sum, format!("{digest}  train.csv\n{digest}  test.csv\n{digest}  ./train.csv\n")).unwrap();
-    let m = run_measured(&["verify", s(&mini()), "--manifest", s(&sum), "--format", "json"]);
+    std::fs::write(
+        &sum,
+        format!("{digest}  train.csv\n{digest}  test.csv\n{digest}  ./train.csv\n"),
+    )
+    .unwrap();
+    let m = run_measured(&[
+        "verify",
+        s(&mini()),
+        "--manifest",
+        s(&sum),
+        "--format",
+        "json",
+    ]);
     assert_eq!(m.code, Some(2), "{}", m.all_text());
-    assert!(m.stderr.contains("SHA256SUMS: train.csv is listed twice"), "{}", m.stderr);
+    assert!(
+        m.stderr.contains("SHA256SUMS: train.csv is listed twice"),
+        "{}",
+        m.stderr
+    );
 }
 
 #[test]
@@ -488,10 +601,17 @@ fn manifest_names_what_it_left_out_and_exits_1() {
     zip_dir(&mini(), &z, "Bengal-HP_RU/");
     // Append an entry with an unsafe name (skipped by the listing).
     {
-        let f = std::fs::OpenOptions::new().read(true).write(true).open(&z).unwrap();
-        let mut w = zip::ZipWriter::new_append(f).unwrap();
-        w.start_file("Bengal-HP_RU/../../evil.npz", zip::write::SimpleFileOptions::default())
+        let f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(&z)
             .unwrap();
+        let mut w = zip::ZipWriter::new_append(f).unwrap();
+        w.start_file(
+            "Bengal-HP_RU/../../evil.npz",
+            zip::write::SimpleFileOptions::default(),
+        )
+        .unwrap();
         w.write_all(b"x").unwrap();
         w.finish().unwrap();
     }
@@ -499,7 +619,8 @@ fn manifest_names_what_it_left_out_and_exits_1() {
     let m = run_measured(&["manifest", s(&z), "-o", s(&out), "--quiet"]);
     assert_eq!(m.code, Some(1), "{}", m.all_text());
     assert!(
-        m.stderr.contains("left out of the manifest: Bengal-HP_RU/../../evil.npz: unsafe entry name"),
+        m.stderr
+            .contains("left out of the manifest: Bengal-HP_RU/../../evil.npz: unsafe entry name"),
         "{}",
         m.stderr
     );
@@ -539,7 +660,8 @@ fn a_local_header_that_disagrees_with_the_central_directory_is_refused_naming_th
     let m = run_measured(&["inspect", s(&z), "--format", "json"]);
     assert_eq!(m.code, Some(1), "{}", m.all_text());
     assert!(
-        m.all_text().contains("its local header says compression method 8, the central directory 0"),
+        m.all_text()
+            .contains("its local header says compression method 8, the central directory 0"),
         "{}",
         m.all_text()
     );
@@ -547,9 +669,20 @@ fn a_local_header_that_disagrees_with_the_central_directory_is_refused_naming_th
 
 #[test]
 fn bidi_overrides_and_format_characters_are_escaped_for_terminals() {
-    use bengal_hp::render::{escape, render_table, terminal_safe, Format, RenderOptions, TableData};
+    use bengal_hp::render::{
+        escape, render_table, terminal_safe, Format, RenderOptions, TableData,
+    };
     assert_eq!(escape("bidi\u{202e}gpj.exe"), "bidi\\u{202e}gpj.exe");
-    for c in ['\u{202a}', '\u{202d}', '\u{2066}', '\u{2069}', '\u{200b}', '\u{feff}', '\u{2028}', '\u{e0041}'] {
+    for c in [
+        '\u{202a}',
+        '\u{202d}',
+        '\u{2066}',
+        '\u{2069}',
+        '\u{200b}',
+        '\u{feff}',
+        '\u{2028}',
+        '\u{e0041}',
+    ] {
         assert!(!escape(&format!("a{c}b")).contains(c), "{c:?}");
     }
     // Letters of every script stay as they are.
@@ -560,13 +693,28 @@ fn bidi_overrides_and_format_characters_are_escaped_for_terminals() {
         ..TableData::default()
     };
     for format in [Format::Table, Format::Markdown] {
-        let out = render_table(&t, &RenderOptions { format, ..RenderOptions::default() });
+        let out = render_table(
+            &t,
+            &RenderOptions {
+                format,
+                ..RenderOptions::default()
+            },
+        );
         assert!(!out.contains('\u{202e}') && !out.contains('\x1b'), "{out}");
-        assert!(out.contains("bidi\\u{202e}gpj.exe\\u{1b}]0;x\\u{7}"), "{out}");
+        assert!(
+            out.contains("bidi\\u{202e}gpj.exe\\u{1b}]0;x\\u{7}"),
+            "{out}"
+        );
     }
     // CSV keeps the data as it is (for a file or a pipe); on a terminal the
     // CLI passes it through `terminal_safe`.
-    let csv = render_table(&t, &RenderOptions { format: Format::Csv, ..RenderOptions::default() });
+    let csv = render_table(
+        &t,
+        &RenderOptions {
+            format: Format::Csv,
+            ..RenderOptions::default()
+        },
+    );
     assert!(csv.contains('\u{202e}'));
     let shown = terminal_safe(&csv);
     assert!(!shown.contains('\u{202e}') && !shown.contains('\x1b') && shown.ends_with('\n'));
@@ -581,11 +729,20 @@ fn a_100000_character_cell_is_cut_in_tables() {
         ..TableData::default()
     };
     for format in [Format::Table, Format::Markdown] {
-        let out = render_table(&t, &RenderOptions { format, ..RenderOptions::default() });
+        let out = render_table(
+            &t,
+            &RenderOptions {
+                format,
+                ..RenderOptions::default()
+            },
+        );
         assert!(out.contains('…'), "{format:?}");
         // Borders and the padded header are as wide as the cut cell: a few
         // of its widths, against 100,000 characters a line uncut.
         let chars = out.chars().count();
-        assert!(chars < MAX_CELL_CHARS * 6 + 100, "{format:?}: {chars} characters\n{out}");
+        assert!(
+            chars < MAX_CELL_CHARS * 6 + 100,
+            "{format:?}: {chars} characters\n{out}"
+        );
     }
 }
