@@ -658,7 +658,15 @@ fn csv_rows_are_kept_compact() {
         Duration::from_secs(60),
     );
     let big = measured(
-        &args(&["inspect", root.to_str().unwrap(), "--format", "json"]),
+        // Over the default row bound (200,000 since issue 26).
+        &args(&[
+            "inspect",
+            root.to_str().unwrap(),
+            "--format",
+            "json",
+            "--max-csv-rows",
+            "1000000",
+        ]),
         2,
         Duration::from_secs(120),
     );

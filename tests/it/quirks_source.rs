@@ -496,13 +496,13 @@ fn a_stored_inner_zip_needs_no_memory_and_a_deflated_one_obeys_its_limit() {
         e.starts_with(&format!(
             "{}!/xbw9kr37jb-2/Bengal-HP_RU.zip: bad zip archive: this release zip is compressed inside the outer one and declares ",
             deflated.display()
-        )) && e.contains("bytes, more than the limit of 0 held in memory: extract xbw9kr37jb-2/Bengal-HP_RU.zip from the outer zip and pass it"),
+        )) && e.contains("bytes, more than the limit of 0 inflated to a temporary file: extract xbw9kr37jb-2/Bengal-HP_RU.zip from the outer zip and pass it"),
         "{e}"
     );
     let (code, _, err) = verify(&deflated, &["--max-inner-zip-bytes", "1000"]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("more than the limit of 1000 held in memory: raise it with --max-inner-zip-bytes, or extract xbw9kr37jb-2/Bengal-HP_RU.zip from the outer zip and pass it"),
+        err.contains("more than the limit of 1000 inflated to a temporary file: raise it with --max-inner-zip-bytes, or extract xbw9kr37jb-2/Bengal-HP_RU.zip from the outer zip and pass it"),
         "{err}"
     );
     let (code, _, err) = verify(&deflated, &["--max-inner-zip-bytes", "100000000"]);
