@@ -1270,13 +1270,13 @@ mod tests {
     }
 
     #[test]
-    fn a_window_reads_only_its_range_of_a_buffer_or_a_file() {
+    fn a_window_reads_only_its_range_of_a_file() {
         let bytes: Vec<u8> = (0..=255u8).collect();
         let tmp = tempfile_path();
         std::fs::write(&tmp, &bytes).unwrap();
-        for backing in [Backing::File(Arc::new(File::open(&tmp).unwrap()))] {
+        {
             let mut w = SharedFile {
-                backing,
+                backing: Backing::File(Arc::new(File::open(&tmp).unwrap())),
                 base: 10,
                 pos: 0,
                 len: 20,
