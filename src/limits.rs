@@ -388,7 +388,7 @@ mod tests {
         assert_eq!(model, 256 << 20);
         b.charge_inflate("p", 10, 10, model).unwrap();
         assert_eq!(b.inflated(), (256 << 20) + 10 * PPMD_COST_FACTOR);
-        b.charge_inflate("p", 10, 10, model).unwrap();
+        // A second 256 MiB model and its output pass the 512 MiB budget.
         assert!(b.charge_inflate("p", 10, 10, model).is_err());
         assert_eq!(ppmd_model_bytes([0x05, 0x00]), 1 << 20);
     }
