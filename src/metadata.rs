@@ -606,7 +606,7 @@ pub fn parse_metadata(
 
 /// The default bound on a metadata CSV's rows ([`parse_metadata`]); the
 /// paper's CSVs hold 2,876 and 715.
-pub const DEFAULT_MAX_ROWS: usize = 10_000_000;
+pub const DEFAULT_MAX_ROWS: usize = 200_000;
 
 /// The header as shown in a message: at most 20 columns, each escaped and cut
 /// ([`crate::untrusted::escape`]), and how many more there are.
@@ -662,6 +662,18 @@ pub fn parse_metadata_bounded(
         message,
     };
     let decoded = dialect::decode_text(bytes).map_err(|(l, m)| err(Some(l), m))?;
+    // Rows are bounded before anything splits them (the delimiter sniffer,
+    // the csv crate; the header, line 1, has its own bound below): a line of
+    // millions of empty fields is refused here.
+    if let Some(nl) = decoded.bytes.iter().position(|&b| b == b'\n') {
+        let max_line = max_field.saturating_mul(crate::limits::CSV_LINE_FIELDS);
+        if let Some((line, message)) = crate::limits::long_line(&decoded.bytes[nl + 1..], max_line)
+        {
+            let hint = Hint::RaiseLimit(Limit::CsvField);
+            let raise = hint.clause(" (raise the field limit with ", ")");
+            return Err(err(Some(line + 1), format!("{message}{raise}")).with_hint(hint));
+        }
+    }
     if let Some(at) = decoded.bytes.iter().position(|&b| b == 0) {
         let line = 1 + decoded.bytes[..at].iter().filter(|&&b| b == b'\n').count() as u64;
         return Err(err(

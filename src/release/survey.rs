@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::Release;
 use crate::error::Result;
-use crate::npz::{read_npz_headers, NpyArray};
+use crate::npz::{read_npz_headers_in, NpyArray};
 use crate::sample::Split;
 
 /// One distinct key set seen by [`survey_npz`].
@@ -58,7 +58,7 @@ pub type NpzRead = ((Split, usize), Result<Vec<NpyArray>>);
 
 /// Reads every annotation file of both splits once, in parallel: the headers of
 /// every array and the values of those of at most `values_up_to` elements
-/// ([`read_npz_headers`]). Train first, then test, each in list order. A
+/// ([`read_npz_headers_in`], charged to the release's budget). Train first, then test, each in list order. A
 /// caller that needs both a survey ([`survey_of`]) and the small arrays' values
 /// (the labels) reads each file once this way.
 pub fn read_all_npz(release: &Release, values_up_to: usize) -> Vec<NpzRead> {
@@ -71,7 +71,13 @@ pub fn read_all_npz(release: &Release, values_up_to: usize) -> Vec<NpzRead> {
         .map(|&(split, i)| {
             let rel = release.npz_path(split, &release.files(split).npz[i]);
             let read = release.read(&rel).and_then(|bytes| {
-                read_npz_headers(&release.display(&rel), &bytes, limit, values_up_to)
+                read_npz_headers_in(
+                    &release.display(&rel),
+                    &bytes,
+                    limit,
+                    release.budget(),
+                    values_up_to,
+                )
             });
             ((split, i), read)
         })

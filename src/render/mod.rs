@@ -22,7 +22,14 @@ impl std::str::FromStr for Format {
     }
 }
 
-pub use crate::untrusted::{escape, MAX_SHOWN_CHARS};
+pub use crate::untrusted::{escape, is_unsafe_char, push_safe, MAX_SHOWN_CHARS};
+
+/// Whole output text for a terminal: every [`is_unsafe_char`] but the line
+/// feed escaped, nothing cut (CSV or `sha256sum` lines printed to a
+/// terminal; written to a file or a pipe they stay as they are).
+pub fn terminal_safe(s: &str) -> String {
+    printable(s)
+}
 
 /// A table of strings: the common shape every report renders to.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -293,13 +300,26 @@ fn markdown_table(t: &TableData) -> String {
 fn printable(cell: &str) -> String {
     let mut out = String::with_capacity(cell.len());
     for c in cell.chars() {
-        if c.is_control() && c != '\n' {
-            out.extend(c.escape_default());
-        } else {
+        if c == '\n' {
             out.push(c);
+        } else {
+            push_safe(&mut out, c);
         }
     }
     out
+}
+
+/// Most characters of one cell of a terminal or Markdown table: a cell of
+/// release text (a 100,000-character path) is cut there with `…`, so one
+/// value cannot make a table of megabytes.
+pub const MAX_CELL_CHARS: usize = 4 * MAX_SHOWN_CHARS;
+
+#[cfg(feature = "table")]
+fn cut_cell(cell: &str) -> std::borrow::Cow<'_, str> {
+    match cell.char_indices().nth(MAX_CELL_CHARS) {
+        None => std::borrow::Cow::Borrowed(cell),
+        Some((at, _)) => std::borrow::Cow::Owned(format!("{}…", &cell[..at])),
+    }
 }
 
 /// Display width of the longest word (run without whitespace) of a cell.
@@ -333,13 +353,15 @@ fn comfy(t: &TableData, style: TableStyle, width: Option<u16>, color: bool) -> S
     if color {
         table.enforce_styling();
     }
-    table.set_header(t.header.iter().map(|h| printable(h)));
+    table.set_header(t.header.iter().map(|h| printable(&cut_cell(h))));
     for r in &t.rows {
-        table.add_row(
-            r.iter()
-                .enumerate()
-                .map(|(i, c)| styled(printable(c), t.header.get(i).map_or("", |h| h), color)),
-        );
+        table.add_row(r.iter().enumerate().map(|(i, c)| {
+            styled(
+                printable(&cut_cell(c)),
+                t.header.get(i).map_or("", |h| h),
+                color,
+            )
+        }));
     }
     match width {
         Some(w) => {

@@ -186,7 +186,7 @@ pub fn apply(
             }
             _ => {
                 copied += 1;
-                bytes
+                bytes.into_vec()
             }
         };
         std::fs::write(&dst, &written).map_err(|e| Error::io(dst.display(), e))?;

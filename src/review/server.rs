@@ -379,7 +379,7 @@ impl Review {
             "application/octet-stream"
         };
         match self.release.read(&self.release.image_path(split, name)) {
-            Ok(bytes) => Reply::text(200, content_type, bytes),
+            Ok(bytes) => Reply::text(200, content_type, bytes.into_vec()),
             Err(e) => Reply::error(500, &e.to_string()),
         }
     }
