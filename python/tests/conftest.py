@@ -38,8 +38,21 @@ def run_cli(*args: str, ok_codes=(0,)) -> subprocess.CompletedProcess:
     return p
 
 
+#: Advice is spelled for its reader: the CLI names a flag where the package names a
+#: keyword argument (python/src/spell.rs). The CLI's spellings in the reports compared.
+FLAG_TO_KEYWORD = {
+    "verify --manifest FILE": 'verify(manifest=\\"FILE\\")',
+    "--deep": "deep=True",
+    "(--negate)": "(negate=[...])",
+}
+
+
 def cli_json(*args: str, ok_codes=(0,)) -> dict:
-    return json.loads(run_cli(*args, "--format", "json", ok_codes=ok_codes).stdout)
+    """The CLI's --format json, its advice spelled as the package spells it."""
+    text = run_cli(*args, "--format", "json", ok_codes=ok_codes).stdout
+    for flag, keyword in FLAG_TO_KEYWORD.items():
+        text = text.replace(flag, keyword)
+    return json.loads(text)
 
 
 @pytest.fixture(scope="session")

@@ -63,8 +63,6 @@ def _without_paths(report):
     import json
 
     text = json.dumps(report, sort_keys=True)
-    # Advice is spelled for its reader: a flag for the CLI, a keyword argument here.
-    text = text.replace("(--negate)", "(negate=[...])")
     for m in report.get("models", []):
         if m.get("path"):
             text = text.replace(json.dumps(m["path"]), '"<predictions>"')
