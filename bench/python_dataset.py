@@ -2,7 +2,7 @@
 """One epoch over a release's train split, crop + resize to 224, through
 ``bengal_hp.HeadPoseDataset`` against the PIL + NumPy dataset a researcher would write
 over ``bengal-hp export --to imagefolder``, with 1 and 2 worker processes, side by side
-in one run. Prints images/s and each worker's peak memory (ru_maxrss); docs/benchmarks.md
+in one run. Prints images/s and each worker's peak memory (VmHWM); docs/benchmarks.md
 holds the figures.
 
     bengal-hp synth --out /tmp/paper --scale paper --quiet
@@ -79,8 +79,20 @@ def _work(ds, start, stop, batch):
         for i in range(start, stop):
             img, target = ds[i]
             total += int(img[0, 0, 0]) + int(img.shape[0])
-    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return stop - start, total, peak_kib
+    return stop - start, total, peak_kib()
+
+
+def peak_kib() -> int:
+    """This process's peak resident set (VmHWM, KiB). Not ru_maxrss: Linux carries
+    that over fork and exec, so a spawned worker would report its parent's peak."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 
 
 def epoch(ds, workers: int, n: int, batch: int = 0):
