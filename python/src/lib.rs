@@ -255,6 +255,7 @@ pub const OPEN_KEYS: &[&str] = &[
     "max_zip_ratio",
     "max_csv_rows",
     "max_decode_bytes",
+    "max_inflate_bytes",
 ];
 
 fn open_options(json: &str) -> Res<OpenOptions> {
@@ -304,6 +305,7 @@ fn open_options(json: &str) -> Res<OpenOptions> {
             "max_zip_ratio" => limits.max_zip_ratio = parse_u64(k, v)?,
             "max_csv_rows" => limits.max_csv_rows = parse_u64(k, v)? as usize,
             "max_decode_bytes" => limits.max_decode_bytes = parse_u64(k, v)?,
+            "max_inflate_bytes" => limits.max_inflate_bytes = parse_u64(k, v)?,
             other => {
                 return Err(invalid(format!(
                     "open(): unknown option {other:?}; the options are {}",
@@ -906,6 +908,10 @@ pub const EVAL_KEYS: &[&str] = &[
     "seed",
     "cluster",
     "thresholds",
+    "frame",
+    "layout",
+    "quat_order",
+    "triple",
 ];
 
 fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel)> {
@@ -961,6 +967,10 @@ fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel)> {
             "bootstrap" => o.bootstrap = parse_u64(k, v)? as usize,
             "seed" => o.seed = parse_u64(k, v)?,
             "cluster" => o.cluster = parse_enum(k, v)?,
+            "frame" => o.frame = Some(parse_enum(k, v)?),
+            "layout" => o.layout = Some(parse_enum(k, v)?),
+            "quat_order" => o.quaternion_order = Some(parse_enum(k, v)?),
+            "triple" => o.triple = parse_enum(k, v)?,
             "thresholds" => {
                 o.thresholds = match v {
                     Value::Array(a) => a.iter().map(|x| parse_f64(k, x)).collect::<Res<_>>()?,

@@ -16,6 +16,7 @@ pub fn limit_key(l: Limit) -> &'static str {
         Limit::CsvField => "max_csv_field",
         Limit::CsvRows => "max_csv_rows",
         Limit::DecodeBytes => "max_decode_bytes",
+        Limit::InflateBytes => "max_inflate_bytes",
     }
 }
 
@@ -72,6 +73,10 @@ pub fn key(h: &Hint) -> String {
         Hint::PredUnit(bengal_hp::schema::AngleUnit::Rad) => "radians".into(),
         Hint::PredUnit(bengal_hp::schema::AngleUnit::Deg) => "degrees".into(),
         Hint::ExportTo(_) => "to".into(),
+        Hint::PredFrame(_) => "frame".into(),
+        Hint::PredLayout(_) => "layout".into(),
+        Hint::PredQuatOrder(_) => "quat_order".into(),
+        Hint::NearestTriple => "triple".into(),
         other => {
             let debug = format!("{other:?}");
             let name = debug
@@ -133,6 +138,10 @@ pub fn python(h: &Hint) -> String {
         Hint::Points(p) => format!("points=\"{}\"", value(p)),
         Hint::Deep => "deep=True".into(),
         Hint::Manifest => "verify(manifest=\"FILE\")".into(),
+        Hint::PredFrame(f) => format!("frame=\"{}\"", value(f)),
+        Hint::PredLayout(l) => format!("layout=\"{}\"", value(l)),
+        Hint::PredQuatOrder(q) => format!("quat_order=\"{}\"", value(q)),
+        Hint::NearestTriple => "triple=\"nearest\"".into(),
         other => format!("{}=...", key(other)),
     }
 }
