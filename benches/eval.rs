@@ -5,7 +5,9 @@
 //! median of several runs. `evaluate` computes every metric (MAE, wrapped MAE, geodesic,
 //! MAEV per vector, per-axis median and standard deviation, accuracy within the default
 //! thresholds, |yaw| bins, per-image curves); the budget is 1 s per evaluation, and the
-//! bench exits 1 when the median exceeds it.
+//! bench exits 1 when the median exceeds it. A third case gives the same three models as
+//! rotation matrices (`r11` … `r33`, the release's frame) read without `--frame`, so the
+//! reading check (every frame, the transposed layout) runs inside `evaluate` too.
 
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
@@ -19,7 +21,7 @@ const IMAGES: usize = 2400;
 const MODELS: usize = 3;
 const RUNS: usize = 7;
 
-fn data() -> (Vec<Label>, Vec<String>) {
+fn data() -> (Vec<Label>, Vec<String>, Vec<String>) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2400);
     let labels: Vec<Label> = (0..IMAGES)
         .map(|i| Label {
@@ -33,26 +35,35 @@ fn data() -> (Vec<Label>, Vec<String>) {
             uploader: Some(format!("Uploader{}", i % 275)),
         })
         .collect();
+    let mut matrices = Vec::new();
     let csvs = (0..MODELS)
         .map(|m| {
             let noise =
                 Normal::new(0.0, 3.0 + 2.0 * m as f64).unwrap_or(Normal::new(0.0, 1.0).unwrap());
             let mut s = String::from("image,yaw,pitch,roll\n");
+            let mut r = String::from("image,r11,r12,r13,r21,r22,r23,r31,r32,r33\n");
             for l in &labels {
                 let p = l.pose;
-                let _ = writeln!(
-                    s,
-                    "test/{},{},{},{}",
-                    l.image,
-                    p.yaw + noise.sample(&mut rng),
+                let q = EulerAngles::new(
                     p.pitch + noise.sample(&mut rng),
-                    p.roll + noise.sample(&mut rng)
+                    p.yaw + noise.sample(&mut rng),
+                    p.roll + noise.sample(&mut rng),
                 );
+                let _ = writeln!(s, "test/{},{},{},{}", l.image, q.yaw, q.pitch, q.roll);
+                let m = q.to_matrix();
+                let _ = write!(r, "test/{}", l.image);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let _ = write!(r, ",{}", m[(i, j)]);
+                    }
+                }
+                r.push('\n');
             }
+            matrices.push(r);
             s
         })
         .collect();
-    (labels, csvs)
+    (labels, csvs, matrices)
 }
 
 fn stats(mut t: Vec<Duration>) -> String {
@@ -65,7 +76,7 @@ fn stats(mut t: Vec<Duration>) -> String {
 }
 
 fn main() {
-    let (labels, csvs) = data();
+    let (labels, csvs, matrices) = data();
     let opts = EvalOptions {
         bootstrap: 1000,
         seed: 1,
@@ -133,5 +144,38 @@ fn main() {
             eprintln!("over budget: median {median:?} > 1 s");
             std::process::exit(1);
         }
+    }
+    let matrix_models: Vec<(String, Predictions)> = matrices
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let p = eval::parse_predictions(c.as_bytes(), &format!("r{i}.csv"), &opts)
+                .expect("parse matrices");
+            (format!("r{i}"), p)
+        })
+        .collect();
+    let mut t_eval = Vec::new();
+    let mut report = None;
+    for _ in 0..RUNS {
+        let t = Instant::now();
+        report =
+            Some(eval::evaluate(&labels, SplitSel::Test, &matrix_models, &opts).expect("evaluate"));
+        t_eval.push(t.elapsed());
+    }
+    let r = report.expect("ran");
+    let median = {
+        let mut t = t_eval.clone();
+        t.sort();
+        t[t.len() / 2]
+    };
+    println!(
+        "evaluate {MODELS} matrix models x {IMAGES} images x {} resamples, reading check included: {}  [r0 MAE {:.3}]",
+        opts.bootstrap,
+        stats(t_eval),
+        r.models[0].mae.mean,
+    );
+    if median > Duration::from_secs(1) {
+        eprintln!("over budget: median {median:?} > 1 s");
+        std::process::exit(1);
     }
 }

@@ -65,6 +65,9 @@ pub const INFLATE_FREE_RATIO: u64 = 4;
 /// re-zip.
 pub const PPMD_COST_FACTOR: u64 = 1024;
 
+/// The default bound on the rows of one metadata CSV ([`Limits::max_csv_rows`]).
+pub const DEFAULT_MAX_CSV_ROWS: usize = 200_000;
+
 impl Default for Limits {
     fn default() -> Self {
         Self {
@@ -74,7 +77,7 @@ impl Default for Limits {
             max_entries: 200_000,
             max_inner_zip_bytes: 256 * 1024 * 1024,
             max_zip_ratio: 200,
-            max_csv_rows: crate::metadata::DEFAULT_MAX_ROWS,
+            max_csv_rows: DEFAULT_MAX_CSV_ROWS,
             max_decode_bytes: 128 * 1024 * 1024,
             max_inflate_bytes: 512 * 1024 * 1024,
         }
@@ -111,17 +114,17 @@ pub const CSV_LINE_FIELDS: usize = 4;
 
 /// The first line (`\n`-separated) of `bytes` longer than `max` bytes, as
 /// `(1-based line number, message)`: its length, the limit, and its start
-/// escaped and cut ([`crate::render::escape`]), never the whole line.
+/// escaped and cut ([`crate::untrusted::escape`]), never the whole line.
 pub fn long_line(bytes: &[u8], max: usize) -> Option<(u64, String)> {
     for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
         if line.len() > max {
-            let head = &line[..line.len().min(4 * crate::render::MAX_SHOWN_CHARS)];
+            let head = &line[..line.len().min(4 * crate::untrusted::MAX_SHOWN_CHARS)];
             return Some((
                 i as u64 + 1,
                 format!(
                     "a line of {} bytes, more than the limit of {max} ({CSV_LINE_FIELDS} times the largest field); it starts: {}",
                     line.len(),
-                    crate::render::escape(&String::from_utf8_lossy(head))
+                    crate::untrusted::escape(&String::from_utf8_lossy(head))
                 ),
             ));
         }

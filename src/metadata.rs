@@ -606,7 +606,7 @@ pub fn parse_metadata(
 
 /// The default bound on a metadata CSV's rows ([`parse_metadata`]); the
 /// paper's CSVs hold 2,876 and 715.
-pub const DEFAULT_MAX_ROWS: usize = 200_000;
+pub const DEFAULT_MAX_ROWS: usize = crate::limits::DEFAULT_MAX_CSV_ROWS;
 
 /// The header as shown in a message: at most 20 columns, each escaped and cut
 /// ([`crate::untrusted::escape`]), and how many more there are.

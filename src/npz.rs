@@ -460,7 +460,7 @@ fn duplicate_member(path: &str, name: &str) -> Error {
         path: path.to_string(),
         message: format!(
             "it holds the array {} twice (NumPy reads the last, other readers the first: which is meant is ambiguous); re-save it with one",
-            crate::render::escape(name)
+            crate::untrusted::escape(name)
         ),
     }
 }

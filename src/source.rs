@@ -628,7 +628,7 @@ fn local_header_disagrees(
     if local_name != name {
         return Some(format!(
             "its local header names it {} (a reader going by local headers would write another file): skipped",
-            crate::render::escape(&local_name)
+            crate::untrusted::escape(&local_name)
         ));
     }
     #[allow(deprecated)]
