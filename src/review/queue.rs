@@ -70,7 +70,7 @@ impl std::str::FromStr for Filter {
             }
             return Ok(Filter::Images(names));
         }
-        if lower.starts_with("yaw:") {
+        if let Some(_range) = lower.strip_prefix("yaw:") {
             #[cfg(feature = "plot")]
             {
                 return match t.parse::<crate::show::GridFilter>()? {
@@ -80,7 +80,7 @@ impl std::str::FromStr for Filter {
             }
             #[cfg(not(feature = "plot"))]
             {
-                return parse_yaw(s, &lower["yaw:".len()..]);
+                return parse_yaw(s, _range);
             }
         }
         Err(format!(
