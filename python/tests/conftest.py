@@ -62,7 +62,9 @@ def mini() -> Path:
 
 @pytest.fixture(scope="session")
 def exports(tmp_path_factory) -> dict:
-    """The mini release exported by the CLI: table, fsanet-npz at two margins and sizes."""
+    """The mini release exported by the CLI: table, fsanet-npz at two margins and sizes
+    (in RGB, `--channels rgb`, the order HeadPoseDataset yields; the export's default
+    is FSA-Net's BGR)."""
     base = tmp_path_factory.mktemp("exports")
     out = {}
     run_cli("export", MINI, "--to", "table", "--out", base / "table", "--quiet")
@@ -72,7 +74,10 @@ def exports(tmp_path_factory) -> dict:
         "box32": ["--size", "32", "--margin", "0"],
         "m03_48": ["--size", "48", "--margin", "0.3"],
     }.items():
-        run_cli("export", MINI, "--to", "fsanet-npz", "--out", base / name, *extra, "--quiet")
+        run_cli(
+            "export", MINI, "--to", "fsanet-npz", "--channels", "rgb",
+            "--out", base / name, *extra, "--quiet",
+        )
         out[name] = base / name
     return out
 
