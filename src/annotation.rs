@@ -8,7 +8,7 @@ use crate::schema::{
     describe_keys, point_shape, AngleSource, AngleUnit, BBoxFormat, LandmarkUnits, PointLayout,
     Schema, LANDMARK_COUNTS, MESH_COUNTS,
 };
-use crate::vocab::PointSet;
+use crate::vocab::{KeyRole, PointSet};
 
 fn find<'a>(arrays: &'a [NpyArray], key: &str) -> Option<&'a NpyArray> {
     arrays.iter().find(|a| a.name == key)
@@ -178,21 +178,29 @@ fn annotation_as_stored(
     schema: &Schema,
     set: PointSet,
 ) -> Result<Annotation> {
-    let lm =
-        values(path, arrays, &schema.landmarks).and_then(|lm| points(path, lm, LANDMARK_COUNTS));
+    let lm_key = schema.key_in(arrays, KeyRole::Landmarks, &schema.landmarks);
+    let lm = values(path, arrays, lm_key).and_then(|lm| points(path, lm, LANDMARK_COUNTS));
     let (landmarks, landmarks_have_z) = match (lm, set) {
         (Ok(lm), _) => lm,
         (Err(e), PointSet::Landmarks) => return Err(e),
         (Err(_), PointSet::Mesh) => (Vec::new(), false),
     };
     // The mesh is optional per file: a file without the key has none.
-    let mesh = match &schema.mesh {
+    let mesh = match schema
+        .mesh
+        .as_deref()
+        .map(|k| schema.key_in(arrays, KeyRole::Mesh, k))
+    {
         Some(k) if find(arrays, k).is_some() => {
             Some(points(path, values(path, arrays, k)?, MESH_COUNTS)?.0)
         }
         _ => None,
     };
-    let bbox = match &schema.bbox {
+    let bbox = match schema
+        .bbox
+        .as_deref()
+        .map(|k| schema.key_in(arrays, KeyRole::BBox, k))
+    {
         Some(k) => {
             let a = values(path, arrays, k)?;
             let v = a.values.as_deref().unwrap_or_default();
@@ -209,6 +217,11 @@ fn annotation_as_stored(
     };
     let pose = match &schema.angles {
         None => None,
+        Some(AngleSource::Vector { key, order }) => {
+            let key = schema.key_in(arrays, KeyRole::AngleVector, key).to_string();
+            let src = AngleSource::Vector { key, order: *order };
+            Some(pose_from_arrays(path, arrays, &src)?)
+        }
         Some(src) => Some(pose_from_arrays(path, arrays, src)?),
     };
     Ok(Annotation {
@@ -322,6 +335,7 @@ mod tests {
             angle_unit: None,
             landmark_units: None,
             mesh_files: None,
+            alternates: Vec::new(),
         }
     }
 

@@ -121,9 +121,9 @@ fn score_root(entries: &Listing, prefix: &str) -> usize {
         .count()
 }
 
-/// How many folders deep the root may be inside what was passed: each level
-/// above it a folder that is the only thing beside any litter
-/// (`xbw9kr37jb-2/Bengal-HP_RU/…` is two), or the one release among other files.
+/// How many folders deep the root may be inside what was passed
+/// (`xbw9kr37jb-2/Bengal-HP_RU/…` is two): the one release root within this
+/// many levels is read whatever else lies beside it.
 pub const MAX_ROOT_DEPTH: usize = 4;
 
 /// The split sub-folders a root holds (`images_train`, …), by name.
@@ -138,52 +138,61 @@ fn split_folder_names() -> [&'static str; 4] {
 }
 
 /// Finds the root prefix ("" or "a/b/") of the one release in `source`: the
-/// top if it holds a layout marker, else the one sub-folder that does, else
-/// down through a folder that is the only child, up to [`MAX_ROOT_DEPTH`].
+/// top if it holds a layout marker, else the one folder within
+/// [`MAX_ROOT_DEPTH`] levels below it that does, whatever else lies beside it
+/// (the zip, notes, a checksum file, other folders). Folders below a root are
+/// not searched. Two roots are refused, naming both.
 fn find_root(source: &dyn Source) -> Result<String> {
     let entries = source.entries();
-    let mut prefix = String::new();
-    loop {
-        if score_root(entries, &prefix) > 0 {
-            return Ok(prefix);
-        }
-        let depth = prefix.matches('/').count();
-        if depth >= MAX_ROOT_DEPTH {
-            break;
-        }
-        let children = entries.children(&prefix);
-        let roots: Vec<String> = children
-            .iter()
-            .filter(|(_, dir)| *dir)
-            .map(|(c, _)| format!("{prefix}{c}/"))
-            .filter(|p| score_root(entries, p) > 0)
-            .collect();
-        match roots.len() {
-            0 => {}
-            1 => return Ok(roots[0].clone()),
-            _ => {
-                return Err(Error::NotARelease {
-                    path: source.location().to_string(),
-                    reason: format!(
-                        "it holds several releases ({}); pass one of them",
-                        roots
-                            .iter()
-                            .map(|r| r.trim_end_matches('/'))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                })
+    if score_root(entries, "") > 0 {
+        return Ok(String::new());
+    }
+    let mut roots: Vec<String> = Vec::new();
+    let mut level = vec![String::new()];
+    for _ in 0..MAX_ROOT_DEPTH {
+        let mut next = Vec::new();
+        for prefix in &level {
+            for (child, dir) in entries.children(prefix) {
+                if !dir {
+                    continue;
+                }
+                let p = format!("{prefix}{child}/");
+                if score_root(entries, &p) > 0 {
+                    roots.push(p);
+                } else {
+                    next.push(p);
+                }
             }
         }
-        match children.as_slice() {
-            [(only, true)] => prefix = format!("{prefix}{only}/"),
-            _ => break,
-        }
+        level = next;
     }
-    Err(Error::NotARelease {
-        path: source.location().to_string(),
-        reason: not_a_release_reason(source, &prefix),
-    })
+    match roots.as_slice() {
+        [one] => Ok(one.clone()),
+        [] => {
+            // Where a search through single folders stops: what the message names.
+            let mut prefix = String::new();
+            while prefix.matches('/').count() < MAX_ROOT_DEPTH {
+                match entries.children(&prefix).as_slice() {
+                    [(only, true)] => prefix = format!("{prefix}{only}/"),
+                    _ => break,
+                }
+            }
+            Err(Error::NotARelease {
+                path: source.location().to_string(),
+                reason: not_a_release_reason(source, &prefix),
+            })
+        }
+        many => Err(Error::NotARelease {
+            path: source.location().to_string(),
+            reason: format!(
+                "it holds several releases ({}); pass one of them",
+                many.iter()
+                    .map(|r| r.trim_end_matches('/'))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
 }
 
 /// Why no root was found, and what to pass instead when that can be told.
@@ -590,13 +599,25 @@ impl Release {
             .map(|s| KeySetRef {
                 arrays: &s.arrays,
                 files: s.files,
+                example: &s.example,
             })
             .collect();
         let preferred = self.demo_keys().unwrap_or_default();
         let mut schema =
             detect_from_key_sets(&first.example, &sets, &self.options.schema, &preferred)?;
         if let (Some(key), None) = (&schema.bbox, self.options.schema.bbox_format) {
-            let found = survey.boxes.get(key).map(Vec::as_slice).unwrap_or_default();
+            // The boxes under the schema's key and under its alternates.
+            let found: Vec<(Split, usize, [f64; 4])> = std::iter::once(key.as_str())
+                .chain(
+                    schema
+                        .alternates
+                        .iter()
+                        .filter(|alt| alt.role == crate::schema::KeyRole::BBox)
+                        .map(|alt| alt.key.as_str()),
+                )
+                .flat_map(|k| survey.boxes.get(k).map(Vec::as_slice).unwrap_or_default())
+                .copied()
+                .collect();
             let mut boxes: Vec<BoxSample> = found.iter().map(|&(_, _, b)| (b, None)).collect();
             // Sizes matter only when some box is impossible as corners.
             if infer_bbox_format(&boxes) == Some(BBoxFormat::Xywh) {

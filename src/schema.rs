@@ -138,6 +138,28 @@ pub struct Schema {
     /// it. The others are read without a mesh. `None` when every file has it (or
     /// there is no mesh).
     pub mesh_files: Option<Coverage>,
+    /// Keys some files use for a role instead of the schema's key (e.g. `points`
+    /// (68, 2) where the other files say `landmarks`): unambiguous by alias and
+    /// shape in each file that has them, so those files are read through them
+    /// (and `annotations.schema` warns). Empty when every file uses one key.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub alternates: Vec<KeyAlternate>,
+}
+
+/// A key that some annotation files use for a role where the others use the
+/// schema's key; see [`Schema::alternates`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct KeyAlternate {
+    /// The role (landmarks, mesh, bbox or angle vector).
+    pub role: KeyRole,
+    /// The key those files use.
+    pub key: String,
+    /// The schema's key for the role, which the other files use.
+    pub instead_of: String,
+    /// How many files use it.
+    pub files: usize,
+    /// The first of them.
+    pub example: String,
 }
 
 /// What a command reads from the annotation files, handed to
@@ -174,11 +196,13 @@ impl SchemaNeeds {
     pub fn apply(self, mut schema: Schema, location: &str) -> crate::Result<Schema> {
         if !self.bbox {
             schema.bbox = None;
+            schema.alternates.retain(|alt| alt.role != KeyRole::BBox);
         }
         match self.mesh {
             MeshNeed::Ignore => {
                 schema.mesh = None;
                 schema.mesh_files = None;
+                schema.alternates.retain(|alt| alt.role != KeyRole::Mesh);
             }
             MeshNeed::Required if schema.mesh.is_none() => {
                 use crate::hint::{advice, Hint};
@@ -299,10 +323,25 @@ pub fn shape_text(shape: &[usize]) -> String {
 }
 
 impl Schema {
-    /// The npz keys this schema reads (landmarks, mesh, box, angles): the only
-    /// arrays whose values are decoded when an annotation is read.
+    /// The key one file's arrays hold for `role`: the schema's `key` when the file
+    /// has it, else the file's [`KeyAlternate`] for the role, else `key` (whose
+    /// absence the reader then reports).
+    pub fn key_in<'a>(&'a self, arrays: &[NpyArray], role: KeyRole, key: &'a str) -> &'a str {
+        if arrays.iter().any(|a| a.name == key) {
+            return key;
+        }
+        self.alternates
+            .iter()
+            .filter(|alt| alt.role == role && alt.instead_of == key)
+            .find(|alt| arrays.iter().any(|a| a.name == alt.key))
+            .map_or(key, |alt| alt.key.as_str())
+    }
+
+    /// The npz keys this schema reads (landmarks, mesh, box, angles, and their
+    /// alternates): the only arrays whose values are decoded when an annotation is read.
     pub fn keys(&self) -> Vec<&str> {
         let mut keys: Vec<&str> = vec![self.landmarks.as_str()];
+        keys.extend(self.alternates.iter().map(|alt| alt.key.as_str()));
         keys.extend(self.mesh.as_deref());
         keys.extend(self.bbox.as_deref());
         match &self.angles {
@@ -500,6 +539,8 @@ pub struct KeySetRef<'a> {
     pub arrays: &'a [NpyArray],
     /// How many files have it.
     pub files: usize,
+    /// The first file with this key set (named by [`KeyAlternate::example`]).
+    pub example: &'a str,
 }
 
 /// Detects the schema of a release from the key sets of all its annotation
@@ -532,9 +573,11 @@ pub fn detect_from_key_sets(
         }
     }
     let files_with = |key: &str| union.get(key).map_or(0, |e| e.0);
+    let alternates = key_alternates(sets, ov, preferred);
     let arrays: Vec<NpyArray> = union
-        .values()
-        .map(|(_, variants)| {
+        .iter()
+        .filter(|(name, _)| !alternates.iter().any(|alt| alt.key == **name))
+        .map(|(_, (_, variants))| {
             let best = variants
                 .iter()
                 .max_by_key(|(a, n)| (a.is_readable(), *n))
@@ -548,8 +591,15 @@ pub fn detect_from_key_sets(
         message,
         found: describe_keys_counted(&arrays, &files_with, total),
     })?;
+    schema.alternates = alternates;
     if let Some(k) = &schema.mesh {
-        let n = files_with(k);
+        let n = files_with(k)
+            + schema
+                .alternates
+                .iter()
+                .filter(|alt| alt.role == KeyRole::Mesh)
+                .map(|alt| alt.files)
+                .sum::<usize>();
         if n < total {
             schema.mesh_files = Some(Coverage {
                 files: n,
@@ -558,6 +608,92 @@ pub fn detect_from_key_sets(
         }
     }
     Ok(schema)
+}
+
+/// The roles whose key may differ from file to file, with their aliases.
+const ALTERNATE_ROLES: [(KeyRole, &[&str]); 4] = [
+    (KeyRole::Landmarks, LANDMARK_ALIASES),
+    (KeyRole::Mesh, MESH_ALIASES),
+    (KeyRole::BBox, BBOX_ALIASES),
+    (KeyRole::AngleVector, ANGLE_VECTOR_ALIASES),
+];
+
+/// Keys that name one role in some files and another key names in the others
+/// (`points` (68, 2) in a few files, `landmarks` (68, 2) in the rest). A role
+/// qualifies when it is not overridden, every candidate key is one of the role's
+/// aliases with the role's shape, no file holds two of them, and (for an angle
+/// vector) every key implies the same axis order. The key most files use (or the
+/// one the demo script reads) stays the schema's; the others are returned.
+fn key_alternates(
+    sets: &[KeySetRef<'_>],
+    ov: &SchemaOverrides,
+    preferred: &[String],
+) -> Vec<KeyAlternate> {
+    let mut out = Vec::new();
+    for (role, aliases) in ALTERNATE_ROLES {
+        let overridden = match role {
+            KeyRole::Landmarks => ov.landmarks.is_some(),
+            KeyRole::Mesh => ov.mesh.is_some(),
+            KeyRole::BBox => ov.bbox.is_some(),
+            _ => ov.angles.is_some(),
+        };
+        if overridden {
+            continue;
+        }
+        // name -> (files, first example), in first-seen order.
+        let mut cands: Vec<(&str, usize, &str)> = Vec::new();
+        let mut one_per_file = true;
+        for set in sets {
+            let here: Vec<&NpyArray> = set
+                .arrays
+                .iter()
+                .filter(|a| classify(a) == role)
+                .collect();
+            one_per_file &= here.len() <= 1;
+            for a in here {
+                match cands.iter_mut().find(|(n, _, _)| *n == a.name) {
+                    Some((_, files, _)) => *files += set.files,
+                    None => cands.push((&a.name, set.files, set.example)),
+                }
+            }
+        }
+        let fits = cands.len() > 1
+            && one_per_file
+            && cands.iter().all(|(n, _, _)| is_alias(n, aliases))
+            && (role != KeyRole::AngleVector
+                || cands
+                    .iter()
+                    .all(|(n, _, _)| order_for_vector_key(n) == order_for_vector_key(cands[0].0)));
+        if !fits {
+            continue;
+        }
+        let read: Vec<usize> = (0..cands.len())
+            .filter(|&i| preferred.iter().any(|p| p == cands[i].0))
+            .collect();
+        let main = match read.as_slice() {
+            [i] => *i,
+            _ => (0..cands.len())
+                .max_by(|&i, &j| {
+                    cands[i]
+                        .1
+                        .cmp(&cands[j].1)
+                        .then_with(|| cands[j].0.cmp(cands[i].0))
+                })
+                .unwrap_or(0),
+        };
+        for (i, (key, files, example)) in cands.iter().enumerate() {
+            if i != main {
+                out.push(KeyAlternate {
+                    role,
+                    key: key.to_string(),
+                    instead_of: cands[main].0.to_string(),
+                    files: *files,
+                    example: example.to_string(),
+                });
+            }
+        }
+    }
+    out
 }
 
 /// [`describe_keys`] with "in k of N files" after a key that not every file has.
@@ -612,6 +748,7 @@ fn detect_inner(
         angle_unit: ov.angle_unit,
         landmark_units: ov.landmark_units,
         mesh_files: None,
+        alternates: Vec::new(),
     })
 }
 
@@ -995,10 +1132,12 @@ with np.load(q) as f:
             KeySetRef {
                 arrays: &bare,
                 files: 34,
+                example: "x.npz",
             },
             KeySetRef {
                 arrays: &full,
                 files: 28,
+                example: "x.npz",
             },
         ];
         let s = detect_from_key_sets("a.npz", &sets, &SchemaOverrides::default(), &[]).unwrap();
@@ -1010,10 +1149,12 @@ with np.load(q) as f:
             KeySetRef {
                 arrays: &bare[1..],
                 files: 2,
+                example: "x.npz",
             },
             KeySetRef {
                 arrays: &full[2..],
                 files: 1,
+                example: "x.npz",
             },
         ];
         let e = detect_from_key_sets("a.npz", &sets, &SchemaOverrides::default(), &[])

@@ -63,6 +63,23 @@ pub enum KeyRole {
     Unreadable,
 }
 
+impl KeyRole {
+    /// The role in words: "landmarks", "angle vector"…
+    pub fn noun(self) -> &'static str {
+        match self {
+            KeyRole::Landmarks => "landmarks",
+            KeyRole::Mesh => "mesh",
+            KeyRole::BBox => "bbox",
+            KeyRole::Pitch => "pitch",
+            KeyRole::Yaw => "yaw",
+            KeyRole::Roll => "roll",
+            KeyRole::AngleVector => "angle vector",
+            KeyRole::Unknown => "unknown",
+            KeyRole::Unreadable => "unreadable",
+        }
+    }
+}
+
 /// How the four bbox numbers are laid out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default, strum::EnumString)]
 #[serde(rename_all = "lowercase")]

@@ -251,6 +251,17 @@ fn readings<'a>(
             }
         }
     }
+    for alt in &schema.alternates {
+        out.push(format!(
+            "{}: `{}` in {} file(s) where the rest say `{}` (read as the {}; first: {})",
+            alt.role.noun(),
+            alt.key,
+            alt.files,
+            alt.instead_of,
+            alt.role.noun(),
+            crate::untrusted::escape(&alt.example)
+        ));
+    }
     if let (Some(key), Some(c)) = (&schema.mesh, schema.mesh_files) {
         out.push(format!(
             "mesh: `{key}` is in {} of {} files (optional: the others are read without a mesh)",

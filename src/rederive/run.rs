@@ -11,7 +11,9 @@ use crate::npz::NpyArray;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::release::Release;
 use crate::sample::{Annotation, SampleError, Split};
-use crate::schema::{point_shape, MeshNeed, Schema, SchemaNeeds, LANDMARK_COUNTS, MESH_COUNTS};
+use crate::schema::{
+    point_shape, KeyRole, MeshNeed, Schema, SchemaNeeds, LANDMARK_COUNTS, MESH_COUNTS,
+};
 
 /// What `rederive` reads ([`Release::detect_schema_for`]): no face box; the mesh only
 /// for `PointSet::Mesh`, where it is required (a mesh in only some files is read where
@@ -50,11 +52,20 @@ fn read_arrays(
         .npz_arrays_for(split, npz, schema)
         .map_err(SampleError::npz)?;
     let (key, counts) = match points {
-        PointSet::Landmarks => (Some(&schema.landmarks), LANDMARK_COUNTS),
-        PointSet::Mesh => (schema.mesh.as_ref(), MESH_COUNTS),
+        PointSet::Landmarks => (
+            Some(schema.key_in(&arrays, KeyRole::Landmarks, &schema.landmarks)),
+            LANDMARK_COUNTS,
+        ),
+        PointSet::Mesh => (
+            schema
+                .mesh
+                .as_deref()
+                .map(|k| schema.key_in(&arrays, KeyRole::Mesh, k)),
+            MESH_COUNTS,
+        ),
     };
     if let Some(key) = key {
-        let Some(a) = arrays.iter().find(|a| &a.name == key) else {
+        let Some(a) = arrays.iter().find(|a| a.name == key) else {
             return Err(match points {
                 PointSet::Mesh => SampleError::NoMesh,
                 PointSet::Landmarks => SampleError::MissingLandmarks(format!("no {key:?} array")),

@@ -197,6 +197,30 @@ pub fn annotations(
         .values(json!("at least one .npz per head image"), json!(0))
     } else if let Some(no_pose) = no_angles(release, facts, schema_found) {
         no_pose
+    } else if let (true, Some(alts)) = (
+        errors.is_empty(),
+        schema_found
+            .map(|s| s.alternates.as_slice())
+            .filter(|a| !a.is_empty()),
+    ) {
+        CheckResult::new(
+            "annotations.schema",
+            Status::Warn,
+            format!(
+                "all {n} annotation files readable with a valid schema, but not every file names a role alike: {}",
+                alternates_text(alts)
+            ),
+        )
+        .values(json!(n), json!(n))
+        .examples(alts.iter().map(|alt| {
+            format!(
+                "{}: {} key {:?} (the other files: {:?})",
+                alt.example,
+                alt.role.noun(),
+                alt.key,
+                alt.instead_of
+            )
+        }))
     } else if errors.is_empty() {
         CheckResult::new(
             "annotations.schema",
@@ -327,6 +351,23 @@ pub fn annotations(
 
 /// `annotations.schema` failing when annotation files read under the schema hold no
 /// angles (`None` when every readable one has them).
+/// "3 files name the landmarks `points`, the rest `landmarks` (read as the landmarks)".
+pub fn alternates_text(alts: &[crate::schema::KeyAlternate]) -> String {
+    alts.iter()
+        .map(|alt| {
+            format!(
+                "{} file(s) name the {} {:?} where the rest say {:?} (read as the {})",
+                alt.files,
+                alt.role.noun(),
+                alt.key,
+                alt.instead_of,
+                alt.role.noun()
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 fn no_angles(release: &Release, facts: &ScanFacts, schema: Option<&Schema>) -> Option<CheckResult> {
     let schema = schema?;
     let ok: Vec<&NpzFacts> = facts.npz().filter(|f| f.error.is_none()).collect();

@@ -402,6 +402,7 @@ mod tests {
             angle_unit: None,
             landmark_units: None,
             mesh_files: None,
+            alternates: Vec::new(),
         }
     }
 

@@ -555,3 +555,107 @@ fn a_damaged_npz_entry_is_still_unreadable_for_inspect() {
         "{out}"
     );
 }
+
+/// The `annotations.schema` check of `verify --format json` on `root`.
+fn schema_check(root: &Path) -> (i32, serde_json::Value) {
+    let profile = crate::support::mini_profile();
+    let (code, out, err) = run(&["verify", s(root), "--expect", s(&profile), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {err}"));
+    let check = v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "annotations.schema")
+        .unwrap()
+        .clone();
+    (code, check)
+}
+
+#[test]
+fn a_role_under_another_alias_in_some_files_is_read_and_warned() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    // Three files say `points` (68, 2) and `box` (4,) where the rest say
+    // `landmarks_68` and `bbox`: each unambiguous by alias and shape.
+    rewrite_all(&root, |i, arrays| {
+        arrays
+            .iter()
+            .map(|a| {
+                let (name, bytes) = same(a);
+                let renamed = match (name.as_str(), i) {
+                    ("landmarks_68", 0 | 40 | 70) => "points".to_string(),
+                    ("bbox", 3) => "box".to_string(),
+                    _ => name,
+                };
+                (renamed, bytes)
+            })
+            .collect()
+    });
+    let schema = Release::open(&root).unwrap().detect_schema().unwrap();
+    assert_eq!(schema.landmarks, "landmarks_68");
+    assert_eq!(schema.bbox.as_deref(), Some("bbox"));
+    let alts: Vec<(String, String, usize)> = schema
+        .alternates
+        .iter()
+        .map(|a| (a.key.clone(), a.instead_of.clone(), a.files))
+        .collect();
+    assert_eq!(
+        alts,
+        [
+            ("points".to_string(), "landmarks_68".to_string(), 3),
+            ("box".to_string(), "bbox".to_string(), 1)
+        ]
+    );
+    // Every annotation reads as the unaltered release's.
+    assert_eq!(annotations(&root), annotations(&mini()));
+    let (code, check) = schema_check(&root);
+    assert_eq!(code, 0, "{check}");
+    assert_eq!(check["status"], "warn", "{check}");
+    let text = check.to_string();
+    assert!(
+        text.contains(
+            "3 file(s) name the landmarks \\\"points\\\" where the rest say \\\"landmarks_68\\\""
+        ),
+        "{text}"
+    );
+    assert!(text.contains("1 file(s) name the bbox \\\"box\\\""), "{text}");
+    let (code, out, _) = run(&["inspect", s(&root)]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("landmarks: `points` in 3 file(s) where the rest say `landmarks_68`"),
+        "{out}"
+    );
+    // The rederived poses are the unaltered release's.
+    let solved = |r: &Path| {
+        let rel = Release::open(r).unwrap();
+        let rows = rederive_release(
+            &rel,
+            &RederiveOptions::default(),
+            &bengal_hp::progress::NoProgress,
+        )
+        .unwrap();
+        rows.iter()
+            .map(|r| format!("{:?}", r.result.as_ref().map(|d| d.angles).ok()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(solved(&root), solved(&mini()));
+}
+
+#[test]
+fn two_landmark_aliases_in_one_file_still_fail() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    // One file holds both `points` and `landmarks_68`: no longer one per file (and
+    // no demo.py to say which it reads).
+    std::fs::remove_file(root.join("demo.py")).unwrap();
+    rewrite_all(&root, |i, arrays| {
+        let mut out: Vec<(String, Vec<u8>)> = arrays.iter().map(same).collect();
+        if i == 5 {
+            let lm = out.iter().find(|(n, _)| n == "landmarks_68").unwrap().1.clone();
+            out.push(("points".to_string(), lm));
+        }
+        out
+    });
+    let e = Release::open(&root).unwrap().detect_schema().unwrap_err();
+    assert!(e.to_string().contains("several keys could be the landmarks"), "{e}");
+}

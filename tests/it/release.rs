@@ -144,3 +144,62 @@ fn walk(root: &std::path::Path) -> Vec<(String, Vec<u8>)> {
     }
     out
 }
+
+#[test]
+fn the_one_root_within_four_levels_is_read_whatever_lies_beside_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dl = tmp.path().join("dl");
+    // A download folder: notes, a checksum file and the zip at the top; the root
+    // two folders down beside a readme and an unrelated folder.
+    copy_tree(&mini(), &dl.join("xbw9kr37jb-2/Bengal-HP_RU"));
+    std::fs::write(dl.join("notes.txt"), "downloaded 2026-12-01").unwrap();
+    std::fs::write(dl.join("SHA256SUMS"), "0  Bengal-HP_RU.zip\n").unwrap();
+    std::fs::write(dl.join("Bengal-HP_RU.zip"), b"PK\x05\x06").unwrap();
+    std::fs::write(dl.join("xbw9kr37jb-2/readme.md"), "# data").unwrap();
+    std::fs::create_dir_all(dl.join("other/thumbs")).unwrap();
+    std::fs::write(dl.join("other/thumbs/a.jpg"), b"x").unwrap();
+    let r = Release::open(&dl).unwrap();
+    assert_eq!(r.root_prefix(), "xbw9kr37jb-2/Bengal-HP_RU/");
+    check_mini(&r);
+    // The same download as a zip.
+    let z = tmp.path().join("dl.zip");
+    zip_dir(&dl, &z, "");
+    let r = Release::open(&z).unwrap();
+    assert_eq!(r.root_prefix(), "xbw9kr37jb-2/Bengal-HP_RU/");
+    check_mini(&r);
+    // Verify reads it as the release itself.
+    let (code, out, err) = run(&[
+        "verify",
+        s(&dl),
+        "--expect",
+        s(&mini_profile()),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{out}{err}");
+}
+
+#[test]
+fn two_roots_at_different_depths_are_refused_naming_both() {
+    let tmp = tempfile::tempdir().unwrap();
+    copy_tree(&mini(), &tmp.path().join("a/Bengal-HP_RU"));
+    copy_tree(&mini(), &tmp.path().join("b/c/Bengal-HP_RU"));
+    std::fs::write(tmp.path().join("notes.txt"), "two copies").unwrap();
+    let e = Release::open(tmp.path()).unwrap_err().to_string();
+    assert!(
+        e.contains("several releases (a/Bengal-HP_RU, b/c/Bengal-HP_RU)"),
+        "{e}"
+    );
+    let (code, _, err) = run(&["verify", s(tmp.path())]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("a/Bengal-HP_RU, b/c/Bengal-HP_RU"), "{err}");
+}
+
+#[test]
+fn a_root_five_levels_down_is_not_searched() {
+    let tmp = tempfile::tempdir().unwrap();
+    copy_tree(&mini(), &tmp.path().join("1/2/3/4/Bengal-HP_RU"));
+    std::fs::write(tmp.path().join("1/notes.txt"), "deep").unwrap();
+    assert!(Release::open(tmp.path().join("1/2")).is_ok());
+    let e = Release::open(tmp.path()).unwrap_err().to_string();
+    assert!(e.contains("not a Bengal-HP_RU release"), "{e}");
+}
