@@ -47,6 +47,65 @@ impl std::str::FromStr for Axis {
     }
 }
 
+/// A set of axes whose angles are negated (a peer's sign convention): read from
+/// `"pitch,roll"`, `"Pitch, roll"`, `"none"` or `""` ([`std::str::FromStr`]), the one
+/// parser behind every `--negate` (eval's predictions, export's labels).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Negate {
+    /// Negate pitch.
+    pub pitch: bool,
+    /// Negate yaw.
+    pub yaw: bool,
+    /// Negate roll.
+    pub roll: bool,
+}
+
+impl Negate {
+    /// Whether `axis` is negated.
+    pub fn contains(self, axis: Axis) -> bool {
+        match axis {
+            Axis::Pitch => self.pitch,
+            Axis::Yaw => self.yaw,
+            Axis::Roll => self.roll,
+        }
+    }
+
+    /// The negated axes, in the paper's order.
+    pub fn axes(self) -> Vec<Axis> {
+        Axis::ALL
+            .into_iter()
+            .filter(|a| self.contains(*a))
+            .collect()
+    }
+
+    /// Both sets' axes.
+    pub fn union(self, other: Negate) -> Negate {
+        Negate {
+            pitch: self.pitch || other.pitch,
+            yaw: self.yaw || other.yaw,
+            roll: self.roll || other.roll,
+        }
+    }
+}
+
+impl std::str::FromStr for Negate {
+    type Err = UnknownAxis;
+    fn from_str(s: &str) -> Result<Self, UnknownAxis> {
+        let mut n = Negate::default();
+        for part in s.split(',').map(str::trim) {
+            if part.is_empty() || part.eq_ignore_ascii_case("none") {
+                continue;
+            }
+            match part.parse::<Axis>()? {
+                Axis::Pitch => n.pitch = true,
+                Axis::Yaw => n.yaw = true,
+                Axis::Roll => n.roll = true,
+            }
+        }
+        Ok(n)
+    }
+}
+
 impl Axis {
     /// The three axes in the paper's order.
     pub const ALL: [Axis; 3] = [Axis::Pitch, Axis::Yaw, Axis::Roll];
@@ -161,6 +220,21 @@ mod tests {
             r#"unknown axis "tilt" (expected pitch, yaw or roll)"#
         );
         assert_eq!(Axis::parse_list(""), Err(UnknownAxis(String::new())));
+        let n: Negate = "Pitch, roll".parse().unwrap();
+        assert_eq!(n.axes(), [Axis::Pitch, Axis::Roll]);
+        assert_eq!("none".parse::<Negate>().unwrap(), Negate::default());
+        assert_eq!(
+            "yaw"
+                .parse::<Negate>()
+                .unwrap()
+                .union("yaw,roll".parse().unwrap())
+                .axes(),
+            [Axis::Yaw, Axis::Roll]
+        );
+        assert_eq!(
+            "pitch,tilt".parse::<Negate>(),
+            Err(UnknownAxis("tilt".into()))
+        );
     }
 
     #[test]

@@ -644,11 +644,7 @@ fn key_alternates(
         let mut cands: Vec<(&str, usize, &str)> = Vec::new();
         let mut one_per_file = true;
         for set in sets {
-            let here: Vec<&NpyArray> = set
-                .arrays
-                .iter()
-                .filter(|a| classify(a) == role)
-                .collect();
+            let here: Vec<&NpyArray> = set.arrays.iter().filter(|a| classify(a) == role).collect();
             one_per_file &= here.len() <= 1;
             for a in here {
                 match cands.iter_mut().find(|(n, _, _)| *n == a.name) {

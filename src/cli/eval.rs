@@ -9,8 +9,8 @@ use bengal_hp::eval::{
     EvalOptions, Frame, InputForm, Label, MatrixLayout, QuatOrder, SplitSel, Triple, Vectors, Wrap,
     DEFAULT_THRESHOLDS,
 };
+use bengal_hp::pose::Negate;
 use bengal_hp::schema::AngleUnit;
-use bengal_hp::Axis;
 use bengal_hp::Split;
 use clap::Args;
 
@@ -140,8 +140,8 @@ pub struct EvalArgs {
     /// Flip the sign of these predicted axes when reading (a peer's convention:
     /// Hopenet's BIWI loader negates pitch, the AFLW loaders of Hopenet and 6DRepNet
     /// negate roll), e.g. --negate pitch,roll. Said in the report's notes.
-    #[arg(long, value_name = "AXES", value_delimiter = ',')]
-    pub negate: Vec<String>,
+    #[arg(long, value_name = "AXES")]
+    pub negate: Vec<Negate>,
     /// The rotation form of the predictions: euler (yaw, pitch, roll), matrix (r11 … r33),
     /// quaternion (qw qx qy qz), rotvec (rx ry rz, radians) or trinet-vectors (v1x … v3z,
     /// TriNet's raw network outputs); auto decides from the columns present. A rotation
@@ -232,18 +232,11 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
             predictions.len()
         );
     }
-    let mut negate = Vec::new();
-    for n in &a.negate {
-        let axis = match n.trim().to_ascii_lowercase().as_str() {
-            "pitch" => Axis::Pitch,
-            "yaw" => Axis::Yaw,
-            "roll" => Axis::Roll,
-            o => anyhow::bail!("--negate: unknown axis {o:?} (expected pitch, yaw or roll)"),
-        };
-        if !negate.contains(&axis) {
-            negate.push(axis);
-        }
-    }
+    let negate = a
+        .negate
+        .iter()
+        .fold(Negate::default(), |all, n| all.union(*n))
+        .axes();
     let mut pred_columns = Vec::new();
     for c in &a.pred_columns {
         let (f, n) = c

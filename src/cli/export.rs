@@ -64,7 +64,7 @@ pub struct ExportArgs {
     /// Negate these angles on the way out, e.g. pitch,roll (--to 300w-lp and
     /// fsanet-npz; see docs/conventions.md: none differ by default).
     #[arg(long, value_name = "AXES")]
-    pub negate: Option<String>,
+    pub negate: Vec<Negate>,
     /// The side of the square crops in pixels (--to fsanet-npz only; default 64).
     #[arg(long, value_name = "PIXELS")]
     pub size: Option<u32>,
@@ -164,20 +164,6 @@ pub enum TableArg {
     Jsonl,
 }
 
-fn parse_negate(s: &str) -> Result<Negate> {
-    let mut n = Negate::default();
-    for part in s.split(',').map(|p| p.trim().to_ascii_lowercase()) {
-        match part.as_str() {
-            "pitch" => n.pitch = true,
-            "yaw" => n.yaw = true,
-            "roll" => n.roll = true,
-            "" | "none" => {}
-            o => anyhow::bail!("--negate: unknown axis {o:?} (expected pitch, yaw, roll)"),
-        }
-    }
-    Ok(n)
-}
-
 pub fn run(a: ExportArgs) -> Result<ExitCode> {
     let target = match a.to {
         ToArg::Table => Target::Table(match a.format.unwrap_or(TableArg::Csv) {
@@ -200,7 +186,7 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
     if a.link.is_some() && !matches!(a.to, ToArg::W300lp | ToArg::Imagefolder) {
         anyhow::bail!("--link applies to --to imagefolder and 300w-lp only");
     }
-    if a.negate.is_some() && !matches!(a.to, ToArg::W300lp | ToArg::FsanetNpz) {
+    if !a.negate.is_empty() && !matches!(a.to, ToArg::W300lp | ToArg::FsanetNpz) {
         anyhow::bail!("--negate applies to --to 300w-lp and fsanet-npz only");
     }
     let defaults = ExportOptions::default();
@@ -214,10 +200,8 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
         force: a.force,
         negate: a
             .negate
-            .as_deref()
-            .map(parse_negate)
-            .transpose()?
-            .unwrap_or_default(),
+            .iter()
+            .fold(Negate::default(), |all, n| all.union(*n)),
         size: a.size.unwrap_or(defaults.size),
         margin: a.margin.unwrap_or(defaults.margin),
         link: match a.link {
@@ -289,13 +273,6 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn negate_lists_parse() {
-        let n = parse_negate("Pitch, roll").unwrap();
-        assert!(n.pitch && !n.yaw && n.roll);
-        assert!(parse_negate("tilt").is_err());
-    }
 
     #[test]
     fn angle_bounds_parse() {

@@ -47,15 +47,7 @@ impl Target {
 }
 
 /// Which angles to negate on the way into a format whose sign convention differs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct Negate {
-    /// Negate pitch.
-    pub pitch: bool,
-    /// Negate yaw.
-    pub yaw: bool,
-    /// Negate roll.
-    pub roll: bool,
-}
+pub use crate::pose::Negate;
 
 impl Negate {
     fn apply(self, r: &Record) -> (f64, f64, f64) {

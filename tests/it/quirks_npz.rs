@@ -559,7 +559,14 @@ fn a_damaged_npz_entry_is_still_unreadable_for_inspect() {
 /// The `annotations.schema` check of `verify --format json` on `root`.
 fn schema_check(root: &Path) -> (i32, serde_json::Value) {
     let profile = crate::support::mini_profile();
-    let (code, out, err) = run(&["verify", s(root), "--expect", s(&profile), "--format", "json"]);
+    let (code, out, err) = run(&[
+        "verify",
+        s(root),
+        "--expect",
+        s(&profile),
+        "--format",
+        "json",
+    ]);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {err}"));
     let check = v["checks"]
         .as_array()
@@ -618,7 +625,10 @@ fn a_role_under_another_alias_in_some_files_is_read_and_warned() {
         ),
         "{text}"
     );
-    assert!(text.contains("1 file(s) name the bbox \\\"box\\\""), "{text}");
+    assert!(
+        text.contains("1 file(s) name the bbox \\\"box\\\""),
+        "{text}"
+    );
     let (code, out, _) = run(&["inspect", s(&root)]);
     assert_eq!(code, 0, "{out}");
     assert!(
@@ -651,11 +661,20 @@ fn two_landmark_aliases_in_one_file_still_fail() {
     rewrite_all(&root, |i, arrays| {
         let mut out: Vec<(String, Vec<u8>)> = arrays.iter().map(same).collect();
         if i == 5 {
-            let lm = out.iter().find(|(n, _)| n == "landmarks_68").unwrap().1.clone();
+            let lm = out
+                .iter()
+                .find(|(n, _)| n == "landmarks_68")
+                .unwrap()
+                .1
+                .clone();
             out.push(("points".to_string(), lm));
         }
         out
     });
     let e = Release::open(&root).unwrap().detect_schema().unwrap_err();
-    assert!(e.to_string().contains("several keys could be the landmarks"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("several keys could be the landmarks"),
+        "{e}"
+    );
 }

@@ -168,13 +168,7 @@ fn the_one_root_within_four_levels_is_read_whatever_lies_beside_it() {
     assert_eq!(r.root_prefix(), "xbw9kr37jb-2/Bengal-HP_RU/");
     check_mini(&r);
     // Verify reads it as the release itself.
-    let (code, out, err) = run(&[
-        "verify",
-        s(&dl),
-        "--expect",
-        s(&mini_profile()),
-        "--quiet",
-    ]);
+    let (code, out, err) = run(&["verify", s(&dl), "--expect", s(&mini_profile()), "--quiet"]);
     assert_eq!(code, 0, "{out}{err}");
 }
 
