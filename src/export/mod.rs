@@ -10,6 +10,7 @@
 
 pub mod fsanet;
 pub mod imagefolder;
+pub mod mat5;
 pub mod place;
 pub mod staging;
 pub mod table;

@@ -14,19 +14,18 @@
 //! it is given (6DRepNet's and TokenHPE's `create_filename_list.py
 //! --root_dir DIR/train`) sees that split only.
 //! The `.mat` files are MATLAB level-5 MAT-files (what SciPy's `loadmat` and
-//! MATLAB's `load` read; `matrw` calls the uncompressed form "v7"), in the
-//! layout the `matrw` crate writes: one file per export is written and read
-//! back with it ([`MatTemplate`]), and each image's file is those bytes with
-//! its own values.
+//! MATLAB's `load` read), written by [`super::mat5`] with a fixed header text
+//! (no date), so two exports are byte-identical; the first file of each export
+//! is read back with the `matrw` crate, and its bytes are the ones `matrw`
+//! writes but for the header's text (a unit test).
 //! The angles' signs match this release's (see docs/conventions.md); `--negate`
 //! flips named axes for code that expects otherwise.
 
 use std::path::Path;
 
-use matrw::{MatFile, MatVariable, MatlabType, NumericArray};
 use rayon::prelude::*;
 
-use super::{mkdir, write_file, ImagePlan, Negate, Record};
+use super::{mat5, mkdir, write_file, ImagePlan, Negate, Record};
 use crate::error::{Error, Result};
 use crate::names::{has_extension, stem};
 use crate::release::Release;
@@ -53,158 +52,69 @@ pub fn pt2d(r: &Record) -> Vec<f64> {
     r.landmarks.iter().flat_map(|p| [p[0], p[1]]).collect()
 }
 
-fn numeric(dim: Vec<usize>, v: Vec<f64>) -> Result<MatVariable> {
-    NumericArray::new(dim, MatlabType::from(v), None)
-        .map(MatVariable::NumericArray)
-        .map_err(|e| Error::Invalid(format!("building a MAT-file array: {e}")))
-}
-
-/// Writes one `.mat` file with `matrw` and reads it back: `matrw` reports no
-/// write error itself, so the values read back must be the ones written.
-/// [`write`] writes every file from a [`MatTemplate`] instead.
-pub fn write_mat(path: &Path, pose: &[f64; 7], pt2d: &[f64]) -> Result<()> {
-    let shown = path.display().to_string();
-    let fail = |message: String| Error::Output {
-        path: shown.clone(),
-        message,
-    };
-    let name = path
-        .to_str()
-        .ok_or_else(|| fail("the path is not UTF-8".into()))?;
-    let mut m = MatFile::new();
-    m.insert("Pose_Para", numeric(vec![1, 7], pose.to_vec())?);
-    m.insert("pt2d", numeric(vec![2, pt2d.len() / 2], pt2d.to_vec())?);
-    matrw::save_matfile_v7(name, m, false).map_err(|e| fail(format!("writing: {e}")))?;
-    let (p, l) = read_mat(path)?;
-    if p.as_slice() != pose.as_slice() || l != pt2d {
-        return Err(fail(
-            "the values read back differ from those written".into(),
-        ));
-    }
-    Ok(())
-}
-
-/// The bytes `matrw` writes for a `.mat` file of this layout, with where its
-/// 7 `Pose_Para` and 136 `pt2d` doubles lie. Every file of an export has the
-/// same layout (two double arrays of fixed shape, no compression), so each is
-/// the template with its own values in those places: one file is written and
-/// read back with `matrw` per export, not one per image, and every file is
-/// written with `std::fs::write`, which reports I/O errors (`matrw`'s writer
-/// does not).
-#[derive(Debug, Clone)]
-pub struct MatTemplate {
-    bytes: Vec<u8>,
-    pose_at: usize,
-    pt2d_at: usize,
-}
-
 /// The 116 bytes of text every exported `.mat` file starts with (MATLAB pads
 /// its own with spaces): no date, no machine, so the files are reproducible.
-const HEADER_TEXT: [u8; 116] = {
-    let text = b"MATLAB 5.0 MAT-file, written by bengal-hp export";
-    let mut h = [b' '; 116];
-    let mut i = 0;
-    while i < text.len() {
-        h[i] = text[i];
-        i += 1;
-    }
-    h
-};
+pub const HEADER_TEXT: &str = "MATLAB 5.0 MAT-file, written by bengal-hp export";
 
 /// The number of `pt2d` values: 2 × 68.
 const PT2D_LEN: usize = 136;
 
-/// Values no label has, to find in the template where each value lies: not
-/// integers (a writer could store those as a smaller integer type).
-fn sentinels() -> ([f64; 7], Vec<f64>) {
-    let pose = std::array::from_fn(|i| -1234.015625 - i as f64 * 0.5078125);
-    let pts = (0..PT2D_LEN)
-        .map(|i| 98765.03125 + i as f64 * 1.0078125)
-        .collect();
-    (pose, pts)
-}
-
-fn ne_bytes(v: &[f64]) -> Vec<u8> {
-    v.iter().flat_map(|x| x.to_ne_bytes()).collect()
-}
-
-/// Where `needle` occurs in `hay`, when it occurs exactly once.
-fn find_once(hay: &[u8], needle: &[u8]) -> Option<usize> {
-    let mut at = hay.windows(needle.len()).enumerate();
-    let first = at.find(|(_, w)| *w == needle)?.0;
-    at.all(|(_, w)| w != needle).then_some(first)
-}
-
-impl MatTemplate {
-    /// Writes the template's file at `scratch` with `matrw`, reads it back,
-    /// checks that its values are where they are looked for, and removes it.
-    pub fn new(scratch: &Path) -> Result<Self> {
-        let (pose, pts) = sentinels();
-        let made = write_mat(scratch, &pose, &pts)
-            .and_then(|()| std::fs::read(scratch).map_err(|e| Error::io(scratch.display(), e)));
-        let _ = std::fs::remove_file(scratch);
-        let mut bytes = made?;
-        // The header's text holds the time of writing ("Created on: …"): a
-        // fixed text instead, so that two exports are byte-identical.
-        if bytes.len() < 128 || !bytes.starts_with(b"MATLAB 5.0 MAT-file") {
-            return Err(Error::Output {
-                path: scratch.display().to_string(),
-                message:
-                    "matrw wrote no MATLAB 5.0 header (this version of the crate is not supported)"
-                        .into(),
-            });
-        }
-        bytes[..116].copy_from_slice(&HEADER_TEXT);
-        let fail = || Error::Output {
-            path: scratch.display().to_string(),
-            message: "matrw wrote the .mat file in a layout other than two double arrays \
-                      (this version of the crate is not supported)"
-                .into(),
-        };
-        let (pn, ln) = (ne_bytes(&pose), ne_bytes(&pts));
-        let pose_at = find_once(&bytes, &pn).ok_or_else(fail)?;
-        let pt2d_at = find_once(&bytes, &ln).ok_or_else(fail)?;
-        // Each must be a whole miDOUBLE (type 9) data element, tag just before.
-        let tag = |at: usize, n: usize| {
-            at >= 8
-                && bytes[at - 8..at - 4] == 9u32.to_ne_bytes()
-                && bytes[at - 4..at] == ((n * 8) as u32).to_ne_bytes()
-        };
-        if !tag(pose_at, 7) || !tag(pt2d_at, PT2D_LEN) {
-            return Err(fail());
-        }
-        Ok(Self {
-            bytes,
-            pose_at,
-            pt2d_at,
-        })
+/// The `.mat` file of one record: `Pose_Para` (1 × 7) and `pt2d` (2 × 68,
+/// column-major), written by [`super::mat5`].
+pub fn mat_bytes(pose: &[f64; 7], pt2d: &[f64]) -> Result<Vec<u8>> {
+    if pt2d.len() != PT2D_LEN {
+        return Err(Error::Invalid(format!(
+            "pt2d holds {} values, expected {PT2D_LEN} (2 × 68)",
+            pt2d.len()
+        )));
     }
+    Ok(mat5::file(
+        HEADER_TEXT,
+        &[
+            mat5::Matrix {
+                name: "Pose_Para",
+                rows: 1,
+                cols: 7,
+                values: pose,
+            },
+            mat5::Matrix {
+                name: "pt2d",
+                rows: 2,
+                cols: PT2D_LEN / 2,
+                values: pt2d,
+            },
+        ],
+    ))
+}
 
-    /// The file for one record's values.
-    pub fn bytes(&self, pose: &[f64; 7], pt2d: &[f64]) -> Result<Vec<u8>> {
-        if pt2d.len() != PT2D_LEN {
-            return Err(Error::Invalid(format!(
-                "pt2d holds {} values, expected {PT2D_LEN} (2 × 68)",
-                pt2d.len()
-            )));
-        }
-        let mut b = self.bytes.clone();
-        b[self.pose_at..self.pose_at + 56].copy_from_slice(&ne_bytes(pose));
-        b[self.pt2d_at..self.pt2d_at + PT2D_LEN * 8].copy_from_slice(&ne_bytes(pt2d));
-        Ok(b)
+/// Reads `bytes` back with `matrw` (another implementation of the format) and
+/// checks they hold `pose` and `pt2d`: done for the first file of each export.
+fn check_reads_back(path: &Path, bytes: &[u8], pose: &[f64; 7], pt2d: &[f64]) -> Result<()> {
+    let (p, l) = mat_values(path, bytes)?;
+    if p.as_slice() != pose.as_slice() || l != pt2d {
+        return Err(Error::Output {
+            path: path.display().to_string(),
+            message: "the .mat values read back differ from those written".into(),
+        });
     }
+    Ok(())
 }
 
 /// Reads `Pose_Para` (7 values) and `pt2d` (column-major) from a `.mat` file
 /// with `matrw`, checking their shapes (1 × 7 and 2 × 68).
 pub fn read_mat(path: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path.display(), e))?;
+    mat_values(path, &bytes)
+}
+
+/// [`read_mat`] of bytes already read (`path` names them in errors).
+fn mat_values(path: &Path, bytes: &[u8]) -> Result<(Vec<f64>, Vec<f64>)> {
     let shown = path.display().to_string();
     let fail = |message: String| Error::Output {
         path: shown.clone(),
         message,
     };
-    let bytes = std::fs::read(path).map_err(|e| Error::io(&shown, e))?;
-    let m = matrw::load_matfile_from_u8(&bytes).map_err(|e| fail(format!("reading: {e}")))?;
+    let m = matrw::load_matfile_from_u8(bytes).map_err(|e| fail(format!("reading: {e}")))?;
     let get = |key: &str, dim: &[usize]| -> Result<Vec<f64>> {
         let v = &m[key];
         if v.dim() != dim {
@@ -294,13 +204,18 @@ pub fn write(
         .iter()
         .map(|r| list_name(release, r.split, &r.image))
         .collect::<Result<_>>()?;
-    let template = MatTemplate::new(&dir.join(".template.mat"))?;
+    let checked = std::sync::Once::new();
     records.par_iter().zip(&names).try_for_each(|(r, n)| {
         if crate::output::interrupted() {
             return Err(super::interrupted());
         }
-        let bytes = template.bytes(&pose_para(r, negate), &pt2d(r))?;
-        write_file(&dir.join(r.split.name()).join(format!("{n}.mat")), &bytes)
+        let (pose, pts) = (pose_para(r, negate), pt2d(r));
+        let bytes = mat_bytes(&pose, &pts)?;
+        let path = dir.join(r.split.name()).join(format!("{n}.mat"));
+        let mut check = Ok(());
+        checked.call_once(|| check = check_reads_back(&path, &bytes, &pose, &pts));
+        check?;
+        write_file(&path, &bytes)
     })?;
     for &s in splits {
         let mut list = String::new();
@@ -318,6 +233,7 @@ pub fn write(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use matrw::{MatFile, MatVariable, MatlabType, NumericArray};
 
     #[test]
     fn a_mat_file_reads_back() {
@@ -325,49 +241,46 @@ mod tests {
         let p = d.path().join("a.mat");
         let pose = [0.1, -0.2, 0.3, 0.0, 0.0, 0.0, 0.0];
         let pts: Vec<f64> = (0..136).map(|i| i as f64 * 1.5).collect();
-        write_mat(&p, &pose, &pts).unwrap();
+        std::fs::write(&p, mat_bytes(&pose, &pts).unwrap()).unwrap();
         let (a, b) = read_mat(&p).unwrap();
         assert_eq!(a, pose);
         assert_eq!(b, pts);
         assert_eq!(&std::fs::read(&p).unwrap()[..10], b"MATLAB 5.0");
     }
 
+    fn numeric(dim: Vec<usize>, v: Vec<f64>) -> MatVariable {
+        MatVariable::NumericArray(NumericArray::new(dim, MatlabType::from(v), None).unwrap())
+    }
+
     #[test]
-    fn template_files_are_the_bytes_matrw_writes() {
+    fn the_bytes_are_those_matrw_writes_but_the_header_text() {
         let d = tempfile::tempdir().unwrap();
-        let scratch = d.path().join("t.mat");
-        let t = MatTemplate::new(&scratch).unwrap();
-        assert!(!scratch.exists(), "the template's file is removed");
         for k in 0..4 {
             let f = k as f64;
             // Integers, zeros and a negative zero too: a writer that stored
-            // those as smaller types would differ from the template.
+            // those as smaller types would differ.
             let pose = [0.5 - f, -0.0, 100.0 * f, 0.0, 0.0, 0.0, 1e-300];
             let pts: Vec<f64> = (0..136).map(|i| (i as f64 - 60.0) * (f + 0.25)).collect();
             let direct = d.path().join(format!("{k}.mat"));
-            write_mat(&direct, &pose, &pts).unwrap();
-            let bytes = t.bytes(&pose, &pts).unwrap();
-            // The same bytes but the header's text, which is fixed (matrw's holds the time).
-            assert_eq!(&bytes[..116], &HEADER_TEXT[..], "record {k}");
-            assert_eq!(
-                bytes[116..],
-                std::fs::read(&direct).unwrap()[116..],
-                "record {k}"
-            );
-            let m = matrw::load_matfile_from_u8(&bytes).unwrap();
-            assert_eq!(m["Pose_Para"].to_vec::<f64>().unwrap(), pose);
-            assert_eq!(m["pt2d"].to_vec::<f64>().unwrap(), pts);
+            let mut m = MatFile::new();
+            m.insert("Pose_Para", numeric(vec![1, 7], pose.to_vec()));
+            m.insert("pt2d", numeric(vec![2, 68], pts.clone()));
+            matrw::save_matfile_v7(direct.to_str().unwrap(), m, false).unwrap();
+            let ours = mat_bytes(&pose, &pts).unwrap();
+            let theirs = std::fs::read(&direct).unwrap();
+            // matrw's header text holds the time of writing; ours is fixed.
+            assert!(theirs.starts_with(b"MATLAB 5.0 MAT-file"));
+            assert!(ours.starts_with(HEADER_TEXT.as_bytes()));
+            assert!(ours[HEADER_TEXT.len()..116].iter().all(|&b| b == b' '));
+            assert_eq!(ours[116..], theirs[116..], "record {k}");
         }
-        assert!(t.bytes(&[0.0; 7], &[1.0; 10]).is_err());
     }
 
     #[test]
     fn a_wrong_shape_is_refused() {
-        let d = tempfile::tempdir().unwrap();
-        let p = d.path().join("a.mat");
-        let e = write_mat(&p, &[0.0; 7], &[1.0; 10]).unwrap_err();
+        let e = mat_bytes(&[0.0; 7], &[1.0; 10]).unwrap_err();
         assert!(
-            e.to_string().contains("pt2d is [2, 5], expected [2, 68]"),
+            e.to_string().contains("pt2d holds 10 values, expected 136"),
             "{e}"
         );
     }
