@@ -562,6 +562,13 @@ impl Release {
         })
     }
 
+    /// [`Release::survey`], made from files already read by
+    /// [`survey::read_all_npz`] when it was not made yet (export reads every
+    /// file once for its labels and surveys that read): one survey per release.
+    pub fn survey_from(&self, read: &[survey::NpzRead]) -> &survey::NpzSurvey {
+        self.survey.get_or_init(|| survey::survey_of(self, read))
+    }
+
     /// Detects the schema from the key sets of every annotation file of both
     /// splits ([`Release::survey`], headers only), preferring the keys
     /// the release's `demo.py` reads when several arrays fit a field, and

@@ -487,8 +487,8 @@ pub fn read_records(
     splits: &[Split],
     progress: &dyn crate::progress::Progress,
 ) -> Result<(Schema, Vec<Record>)> {
-    let read = crate::inspect::read_all_npz(release, LABEL_VALUES_UP_TO);
-    let schema = release.detect_schema_from(&crate::inspect::survey_of(release, &read))?;
+    let read = crate::release::survey::read_all_npz(release, LABEL_VALUES_UP_TO);
+    let schema = release.detect_schema_from(release.survey_from(&read))?;
     let labels = Schema {
         mesh: None,
         ..schema.clone()

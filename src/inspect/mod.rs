@@ -16,8 +16,8 @@ use crate::release::Release;
 use crate::render::{Report, TableData};
 use crate::sample::Split;
 use crate::schema::{
-    classify, detect, point_shape, shape_text, KeyRole, Schema, SchemaOverrides, LANDMARK_COUNTS,
-    MESH_COUNTS,
+    classify, detect_from_key_sets, infer_bbox_format, point_shape, shape_text, KeyRole, KeySetRef,
+    Schema, SchemaOverrides, LANDMARK_COUNTS, MESH_COUNTS,
 };
 
 mod report;
@@ -117,7 +117,35 @@ pub fn inspect_npz_file(
     let shown = path.display().to_string();
     let bytes = crate::source::read_file_limited(path, max_bytes)?;
     let arrays = read_npz(&shown, &bytes, max_bytes)?;
-    let (schema, schema_error) = match detect(&shown, &arrays, overrides) {
+    // The release's rules for one file: the demo.py of the release it lies in
+    // (if any) settles a choice, and the box layout is inferred from its box.
+    let demo_reads = demo_keys_above(path);
+    let sets = [KeySetRef {
+        arrays: &arrays,
+        files: 1,
+        example: &shown,
+    }];
+    let detected = detect_from_key_sets(
+        &shown,
+        &sets,
+        overrides,
+        demo_reads.as_deref().unwrap_or(&[]),
+    )
+    .map(|mut s| {
+        let values = s
+            .bbox
+            .as_ref()
+            .and_then(|k| arrays.iter().find(|a| &a.name == k))
+            .and_then(|a| a.values.as_deref())
+            .filter(|v| v.len() == 4);
+        if let (Some(v), None) = (values, overrides.bbox_format) {
+            if let Some(f) = infer_bbox_format(&[([v[0], v[1], v[2], v[3]], None)]) {
+                s.bbox_format = f;
+            }
+        }
+        s
+    });
+    let (schema, schema_error) = match detected {
         Ok(s) => (Some(s), None),
         Err(e) => (None, Some(e.to_string())),
     };
@@ -136,13 +164,28 @@ pub fn inspect_npz_file(
             example: shown,
         }],
         readings,
-        demo_reads: None,
+        demo_reads,
         unreadable: Vec::new(),
         unreadable_count: 0,
         schema,
         schema_error,
         csv: Vec::new(),
     })
+}
+
+/// The keys the `demo.py` of the release folder above `path` reads (its first
+/// [`crate::release::DEMO_SCRIPT_BYTES`]), when there is one.
+fn demo_keys_above(path: &Path) -> Option<Vec<String>> {
+    use std::io::Read;
+    let root = crate::source::release_folder_above(path)?;
+    let f = std::fs::File::open(root.join(crate::layout::DEMO_SCRIPT)).ok()?;
+    let mut text = Vec::new();
+    f.take(crate::release::DEMO_SCRIPT_BYTES)
+        .read_to_end(&mut text)
+        .ok()?;
+    Some(crate::schema::demo_script_keys(&String::from_utf8_lossy(
+        &text,
+    )))
 }
 
 /// Inspects every annotation file and both CSVs of a release.

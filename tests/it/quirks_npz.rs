@@ -499,8 +499,28 @@ fn demo_py_settles_two_landmark_arrays() {
             .any(|l| l == "demo.py reads: face_a, bbox, pitch, yaw, roll"),
         "{out}"
     );
+    // `inspect FILE` of one annotation file follows the same rules: the demo.py of
+    // the release it lies in settles the choice.
+    let one = root
+        .join("train/npz_train")
+        .join(annotations(&root).keys().next().unwrap().1.clone());
+    let (code, json, err) = run(&["inspect", s(&one), "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["schema"]["landmarks"], "face_a", "{v}");
+    assert_eq!(v["demo_reads"][0], "face_a", "{v}");
     // Without demo.py nothing tells them apart: exit 2, both named, the fix given.
     std::fs::remove_file(&demo).unwrap();
+    let (_, json, _) = run(&["inspect", s(&one), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v["schema"].is_null(), "{v}");
+    assert!(
+        v["schema_error"]
+            .as_str()
+            .unwrap()
+            .contains("several keys could be the landmarks (face_a, face_b)"),
+        "{v}"
+    );
     let (code, _, err) = run(&["stats", s(&root)]);
     assert_eq!(code, 2);
     assert!(
@@ -509,6 +529,44 @@ fn demo_py_settles_two_landmark_arrays() {
         ),
         "{err}"
     );
+}
+
+#[test]
+fn inspect_of_one_file_infers_its_box_layout() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    // Boxes stored as x, y, w, h where w < x: impossible as corners.
+    rewrite_all(&root, |_, arrays| {
+        arrays
+            .iter()
+            .map(|a| {
+                if a.name != "bbox" {
+                    return same(a);
+                }
+                let v = a.values.as_ref().unwrap();
+                let xywh = [v[0] + 40.0, v[1] + 40.0, 10.0, 10.0];
+                ("bbox".to_string(), npy_of("<f8", &[4], &xywh))
+            })
+            .collect()
+    });
+    let one = root
+        .join("train/npz_train")
+        .join(annotations(&mini()).keys().next().unwrap().1.clone());
+    let (code, json, err) = run(&["inspect", s(&one), "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["schema"]["bbox_format"], "xywh", "{v}");
+    // Named, the layout is the one given.
+    let (_, json, _) = run(&[
+        "inspect",
+        s(&one),
+        "--format",
+        "json",
+        "--bbox-format",
+        "xyxy",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["schema"]["bbox_format"], "xyxy", "{v}");
 }
 
 #[test]
