@@ -495,8 +495,10 @@ fn an_8_mb_csv_header_is_refused_quickly_and_not_echoed() {
             r.line,
             &r.all()[..r.all().len().min(2000)]
         );
+        // The promise of docs/robustness.md is 60 s; the refusal takes well under a
+        // second on a quiet machine, 10-20 s in a debug build under a load of 20.
         assert!(
-            r.elapsed < std::time::Duration::from_secs(10),
+            r.elapsed < std::time::Duration::from_secs(60),
             "{}: {:?}",
             r.line,
             r.elapsed
