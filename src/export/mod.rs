@@ -10,6 +10,7 @@
 
 pub mod fsanet;
 pub mod imagefolder;
+pub mod mat5;
 pub mod place;
 pub mod staging;
 pub mod table;
@@ -47,15 +48,7 @@ impl Target {
 }
 
 /// Which angles to negate on the way into a format whose sign convention differs.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
-pub struct Negate {
-    /// Negate pitch.
-    pub pitch: bool,
-    /// Negate yaw.
-    pub yaw: bool,
-    /// Negate roll.
-    pub roll: bool,
-}
+pub use crate::pose::Negate;
 
 impl Negate {
     fn apply(self, r: &Record) -> (f64, f64, f64) {
@@ -494,8 +487,8 @@ pub fn read_records(
     splits: &[Split],
     progress: &dyn crate::progress::Progress,
 ) -> Result<(Schema, Vec<Record>)> {
-    let read = crate::inspect::read_all_npz(release, LABEL_VALUES_UP_TO);
-    let schema = release.detect_schema_from(&crate::inspect::survey_of(release, &read))?;
+    let read = crate::release::survey::read_all_npz(release, LABEL_VALUES_UP_TO);
+    let schema = release.detect_schema_from(release.survey_from(&read))?;
     let labels = Schema {
         mesh: None,
         ..schema.clone()

@@ -499,8 +499,28 @@ fn demo_py_settles_two_landmark_arrays() {
             .any(|l| l == "demo.py reads: face_a, bbox, pitch, yaw, roll"),
         "{out}"
     );
+    // `inspect FILE` of one annotation file follows the same rules: the demo.py of
+    // the release it lies in settles the choice.
+    let one = root
+        .join("train/npz_train")
+        .join(annotations(&root).keys().next().unwrap().1.clone());
+    let (code, json, err) = run(&["inspect", s(&one), "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["schema"]["landmarks"], "face_a", "{v}");
+    assert_eq!(v["demo_reads"][0], "face_a", "{v}");
     // Without demo.py nothing tells them apart: exit 2, both named, the fix given.
     std::fs::remove_file(&demo).unwrap();
+    let (_, json, _) = run(&["inspect", s(&one), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(v["schema"].is_null(), "{v}");
+    assert!(
+        v["schema_error"]
+            .as_str()
+            .unwrap()
+            .contains("several keys could be the landmarks (face_a, face_b)"),
+        "{v}"
+    );
     let (code, _, err) = run(&["stats", s(&root)]);
     assert_eq!(code, 2);
     assert!(
@@ -509,6 +529,44 @@ fn demo_py_settles_two_landmark_arrays() {
         ),
         "{err}"
     );
+}
+
+#[test]
+fn inspect_of_one_file_infers_its_box_layout() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    // Boxes stored as x, y, w, h where w < x: impossible as corners.
+    rewrite_all(&root, |_, arrays| {
+        arrays
+            .iter()
+            .map(|a| {
+                if a.name != "bbox" {
+                    return same(a);
+                }
+                let v = a.values.as_ref().unwrap();
+                let xywh = [v[0] + 40.0, v[1] + 40.0, 10.0, 10.0];
+                ("bbox".to_string(), npy_of("<f8", &[4], &xywh))
+            })
+            .collect()
+    });
+    let one = root
+        .join("train/npz_train")
+        .join(annotations(&mini()).keys().next().unwrap().1.clone());
+    let (code, json, err) = run(&["inspect", s(&one), "--format", "json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["schema"]["bbox_format"], "xywh", "{v}");
+    // Named, the layout is the one given.
+    let (_, json, _) = run(&[
+        "inspect",
+        s(&one),
+        "--format",
+        "json",
+        "--bbox-format",
+        "xyxy",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["schema"]["bbox_format"], "xyxy", "{v}");
 }
 
 #[test]
@@ -553,5 +611,128 @@ fn a_damaged_npz_entry_is_still_unreadable_for_inspect() {
         out.lines()
             .any(|l| l.contains(name) && l.contains("\"yaw\"")),
         "{out}"
+    );
+}
+
+/// The `annotations.schema` check of `verify --format json` on `root`.
+fn schema_check(root: &Path) -> (i32, serde_json::Value) {
+    let profile = crate::support::mini_profile();
+    let (code, out, err) = run(&[
+        "verify",
+        s(root),
+        "--expect",
+        s(&profile),
+        "--format",
+        "json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {err}"));
+    let check = v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["id"] == "annotations.schema")
+        .unwrap()
+        .clone();
+    (code, check)
+}
+
+#[test]
+fn a_role_under_another_alias_in_some_files_is_read_and_warned() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    // Three files say `points` (68, 2) and `box` (4,) where the rest say
+    // `landmarks_68` and `bbox`: each unambiguous by alias and shape.
+    rewrite_all(&root, |i, arrays| {
+        arrays
+            .iter()
+            .map(|a| {
+                let (name, bytes) = same(a);
+                let renamed = match (name.as_str(), i) {
+                    ("landmarks_68", 0 | 40 | 70) => "points".to_string(),
+                    ("bbox", 3) => "box".to_string(),
+                    _ => name,
+                };
+                (renamed, bytes)
+            })
+            .collect()
+    });
+    let schema = Release::open(&root).unwrap().detect_schema().unwrap();
+    assert_eq!(schema.landmarks, "landmarks_68");
+    assert_eq!(schema.bbox.as_deref(), Some("bbox"));
+    let alts: Vec<(String, String, usize)> = schema
+        .alternates
+        .iter()
+        .map(|a| (a.key.clone(), a.instead_of.clone(), a.files))
+        .collect();
+    assert_eq!(
+        alts,
+        [
+            ("points".to_string(), "landmarks_68".to_string(), 3),
+            ("box".to_string(), "bbox".to_string(), 1)
+        ]
+    );
+    // Every annotation reads as the unaltered release's.
+    assert_eq!(annotations(&root), annotations(&mini()));
+    let (code, check) = schema_check(&root);
+    assert_eq!(code, 0, "{check}");
+    assert_eq!(check["status"], "warn", "{check}");
+    let text = check.to_string();
+    assert!(
+        text.contains(
+            "3 file(s) name the landmarks \\\"points\\\" where the rest say \\\"landmarks_68\\\""
+        ),
+        "{text}"
+    );
+    assert!(
+        text.contains("1 file(s) name the bbox \\\"box\\\""),
+        "{text}"
+    );
+    let (code, out, _) = run(&["inspect", s(&root)]);
+    assert_eq!(code, 0, "{out}");
+    assert!(
+        out.contains("landmarks: `points` in 3 file(s) where the rest say `landmarks_68`"),
+        "{out}"
+    );
+    // The rederived poses are the unaltered release's.
+    let solved = |r: &Path| {
+        let rel = Release::open(r).unwrap();
+        let rows = rederive_release(
+            &rel,
+            &RederiveOptions::default(),
+            &bengal_hp::progress::NoProgress,
+        )
+        .unwrap();
+        rows.iter()
+            .map(|r| format!("{:?}", r.result.as_ref().map(|d| d.angles).ok()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(solved(&root), solved(&mini()));
+}
+
+#[test]
+fn two_landmark_aliases_in_one_file_still_fail() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    // One file holds both `points` and `landmarks_68`: no longer one per file (and
+    // no demo.py to say which it reads).
+    std::fs::remove_file(root.join("demo.py")).unwrap();
+    rewrite_all(&root, |i, arrays| {
+        let mut out: Vec<(String, Vec<u8>)> = arrays.iter().map(same).collect();
+        if i == 5 {
+            let lm = out
+                .iter()
+                .find(|(n, _)| n == "landmarks_68")
+                .unwrap()
+                .1
+                .clone();
+            out.push(("points".to_string(), lm));
+        }
+        out
+    });
+    let e = Release::open(&root).unwrap().detect_schema().unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("several keys could be the landmarks"),
+        "{e}"
     );
 }
