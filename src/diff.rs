@@ -387,8 +387,8 @@ fn opt(v: Option<f64>) -> String {
 /// Most names listed per kind in the tables (the JSON has all).
 const SHOWN: usize = 20;
 
-impl Report for DiffReport {
-    fn tables(&self) -> Vec<TableData> {
+impl DiffReport {
+    fn person_v0(&self) -> Vec<TableData> {
         let mut s = TableData::new(
             Some(&format!("{} → {}", self.old, self.new)),
             ["what", "count"],
@@ -503,7 +503,7 @@ impl Report for DiffReport {
         out
     }
 
-    fn data_tables(&self) -> Vec<TableData> {
+    fn data_v0(&self) -> Vec<TableData> {
         use crate::render::num_opt;
         let mut s = TableData::new(Some("Summary"), ["what", "count"]).named("summary");
         for (what, n) in [
@@ -598,7 +598,7 @@ impl Report for DiffReport {
         vec![s, a, names, f, h]
     }
 
-    fn notes(&self) -> Vec<String> {
+    fn notes_v0(&self) -> Vec<String> {
         vec![
             format!("Compared {}.", self.compared),
             if self.same {
@@ -647,4 +647,14 @@ pub fn changes_csv(report: &DiffReport) -> Result<Vec<u8>> {
     }
     w.into_inner()
         .map_err(|e| crate::Error::Invalid(format!("writing the changes CSV: {e}")))
+}
+
+impl Report for DiffReport {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        crate::render::table::twins(self.person_v0(), self.data_v0())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.notes_v0()
+    }
 }

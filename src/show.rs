@@ -539,7 +539,7 @@ fn pose_text(p: &EulerAngles) -> String {
 }
 
 impl crate::render::Report for SampleSummary {
-    fn tables(&self) -> Vec<crate::render::TableData> {
+    fn tables(&self) -> Vec<crate::render::Table> {
         let mut t = crate::render::TableData::new(
             Some("Drawn"),
             ["split", "image", "pose", "pitch", "yaw", "roll"],
@@ -561,7 +561,7 @@ impl crate::render::Report for SampleSummary {
         if self.derived.is_some() || self.derived_error.is_some() {
             row("derived", self.derived.as_ref());
         }
-        vec![t]
+        vec![t.into()]
     }
 
     fn notes(&self) -> Vec<String> {
@@ -616,7 +616,7 @@ impl Grid {
 }
 
 impl crate::render::Report for GridSummary {
-    fn tables(&self) -> Vec<crate::render::TableData> {
+    fn tables(&self) -> Vec<crate::render::Table> {
         let mut t =
             crate::render::TableData::new(Some("Tiles"), ["split", "image", "yaw", "disagreement"])
                 .named("tiles");
@@ -628,7 +628,7 @@ impl crate::render::Report for GridSummary {
                 crate::render::num_opt(tile.disagreement),
             ]);
         }
-        vec![t]
+        vec![t.into()]
     }
 
     fn notes(&self) -> Vec<String> {

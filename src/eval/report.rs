@@ -308,8 +308,8 @@ fn interval(v: [f64; 2]) -> String {
     }
 }
 
-impl Report for EvalReport {
-    fn tables(&self) -> Vec<TableData> {
+impl EvalReport {
+    fn person_v0(&self) -> Vec<TableData> {
         let wrap = self.settings.wrap;
         let mut header = vec![
             "#".to_string(),
@@ -478,7 +478,7 @@ impl Report for EvalReport {
         out
     }
 
-    fn data_tables(&self) -> Vec<TableData> {
+    fn data_v0(&self) -> Vec<TableData> {
         let vec_name = match self.settings.vectors {
             Vectors::Columns => "maev",
             Vectors::Rows => "vmae",
@@ -626,7 +626,7 @@ impl Report for EvalReport {
         vec![board, spread, acc, bins, pairs]
     }
 
-    fn notes(&self) -> Vec<String> {
+    fn notes_v0(&self) -> Vec<String> {
         let s = &self.settings;
         let mut notes = vec![format!(
             "MAE: plain |pred − label| per axis{}; geodesic: angle of Rpᵀ·Rg; {}.",
@@ -715,5 +715,15 @@ impl Report for EvalReport {
             ));
         }
         notes
+    }
+}
+
+impl Report for EvalReport {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        crate::render::table::twins(self.person_v0(), self.data_v0())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.notes_v0()
     }
 }

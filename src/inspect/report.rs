@@ -3,8 +3,8 @@
 
 use super::*;
 
-impl Report for InspectReport {
-    fn tables(&self) -> Vec<TableData> {
+impl InspectReport {
+    fn person_v0(&self) -> Vec<TableData> {
         let mut out = Vec::new();
         for (i, set) in self.key_sets.iter().enumerate() {
             let title = format!(
@@ -89,7 +89,7 @@ impl Report for InspectReport {
         out
     }
 
-    fn data_tables(&self) -> Vec<TableData> {
+    fn data_v0(&self) -> Vec<TableData> {
         let mut keys = TableData::new(
             Some("Keys"),
             [
@@ -177,7 +177,7 @@ impl Report for InspectReport {
         vec![keys, s, cols, u]
     }
 
-    fn notes(&self) -> Vec<String> {
+    fn notes_v0(&self) -> Vec<String> {
         let mut n = self.readings.clone();
         if let Some(keys) = &self.demo_reads {
             n.push(if keys.is_empty() {
@@ -202,5 +202,15 @@ impl Report for InspectReport {
             n.extend(self.unreadable.iter().map(|u| format!("  {u}")));
         }
         n
+    }
+}
+
+impl Report for InspectReport {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        crate::render::table::twins(self.person_v0(), self.data_v0())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.notes_v0()
     }
 }

@@ -2,8 +2,8 @@
 
 use super::*;
 
-impl Report for RederiveReport {
-    fn tables(&self) -> Vec<TableData> {
+impl RederiveReport {
+    fn person_v0(&self) -> Vec<TableData> {
         let mut counts = TableData::new(
             Some("Re-derived samples"),
             [
@@ -108,7 +108,7 @@ impl Report for RederiveReport {
         tables
     }
 
-    fn data_tables(&self) -> Vec<TableData> {
+    fn data_v0(&self) -> Vec<TableData> {
         use crate::render::num;
         let mut counts = TableData::new(
             Some("Re-derived samples"),
@@ -206,10 +206,20 @@ impl Report for RederiveReport {
         vec![counts, axes, worst, robust]
     }
 
-    fn notes(&self) -> Vec<String> {
+    fn notes_v0(&self) -> Vec<String> {
         vec![format!(
             "tolerance {} deg; within tolerance = all three axes within it, over compared samples",
             self.tolerance_deg
         )]
+    }
+}
+
+impl Report for RederiveReport {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        crate::render::table::twins(self.person_v0(), self.data_v0())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.notes_v0()
     }
 }

@@ -2,7 +2,9 @@
 //! JSON, CSV or Markdown from the same data so the formats cannot drift apart.
 
 #[cfg(feature = "table")]
-use comfy_table::{presets, ColumnConstraint, ContentArrangement, Table, TableStyle, Width};
+use comfy_table::{
+    presets, ColumnConstraint, ContentArrangement, Table as Comfy, TableStyle, Width,
+};
 use serde::Serialize;
 
 pub use crate::vocab::Format;
@@ -23,6 +25,9 @@ impl std::str::FromStr for Format {
 }
 
 pub use crate::untrusted::{escape, is_unsafe_char, push_safe, MAX_SHOWN_CHARS};
+
+pub mod table;
+pub use table::{Cell, Column, Table, View};
 
 /// Whole output text for a terminal: every [`is_unsafe_char`] but the line
 /// feed escaped, nothing cut (CSV or `sha256sum` lines printed to a
@@ -83,8 +88,10 @@ impl TableData {
 
 /// A report: serialisable as a whole (JSON), and renderable as tables.
 pub trait Report: Serialize {
-    /// The tables that show this report to a person (table and Markdown output).
-    fn tables(&self) -> Vec<TableData>;
+    /// The report's tables, each built once from typed cells (see [`table`]):
+    /// shown to a person in table and Markdown output ([`Report::person_tables`]),
+    /// to machines in CSV and `--table NAME` ([`Report::data_tables`]).
+    fn tables(&self) -> Vec<Table>;
 
     /// Free text printed after the tables (details, notes, the verdict): after
     /// the tables in table output, as paragraphs in Markdown, as the `notes`
@@ -93,14 +100,26 @@ pub trait Report: Serialize {
         Vec::new()
     }
 
+    /// The tables as a person sees them (table and Markdown output): numbers
+    /// rounded to their digits, `-` for a missing value. Derived from
+    /// [`Report::tables`]; not meant to be overridden.
+    fn person_tables(&self) -> Vec<TableData> {
+        self.tables()
+            .iter()
+            .filter_map(|t| t.view(View::Person))
+            .collect()
+    }
+
     /// The tables for machines (CSV, `--table NAME`): each named, rectangular,
     /// one value per cell (an interval is two columns, a count its own column),
     /// numbers at full precision (shortest round-trip) and missing values empty.
-    /// The first is the one written when no table is named. By default the
-    /// person's tables, named `table1`, `table2`… where they have no name.
+    /// The first is the one written when no table is named; a table without a
+    /// name is `table1`, `table2`… by its place. Derived from
+    /// [`Report::tables`]; not meant to be overridden.
     fn data_tables(&self) -> Vec<TableData> {
         self.tables()
-            .into_iter()
+            .iter()
+            .filter_map(|t| t.view(View::Data))
             .enumerate()
             .map(|(i, mut t)| {
                 if t.name.is_empty() {
@@ -171,7 +190,7 @@ pub fn render_with<R: Report + ?Sized>(report: &R, opts: &RenderOptions) -> crat
         Format::Json => json(report),
         Format::Table => {
             let mut out = String::new();
-            for t in report.tables() {
+            for t in report.person_tables() {
                 out.push_str(&terminal_table(&t, opts));
             }
             for n in report.notes() {
@@ -182,7 +201,7 @@ pub fn render_with<R: Report + ?Sized>(report: &R, opts: &RenderOptions) -> crat
         }
         Format::Markdown => {
             let mut out = String::new();
-            for t in report.tables() {
+            for t in report.person_tables() {
                 out.push_str(&markdown_table(&t));
             }
             for n in report.notes() {
@@ -348,7 +367,7 @@ fn styled(text: String, header: &str, color: bool) -> comfy_table::Cell {
 
 #[cfg(feature = "table")]
 fn comfy(t: &TableData, style: TableStyle, width: Option<u16>, color: bool) -> String {
-    let mut table = Table::new();
+    let mut table = Comfy::new();
     table.load_style(style).force_no_tty();
     if color {
         table.enforce_styling();
@@ -494,8 +513,8 @@ mod tests {
             }
         }
         impl Report for R {
-            fn tables(&self) -> Vec<TableData> {
-                vec![self.0.clone()]
+            fn tables(&self) -> Vec<Table> {
+                vec![self.0.clone().into()]
             }
         }
         for f in [Format::Table, Format::Markdown] {
@@ -530,10 +549,10 @@ mod tests {
         n: u32,
     }
     impl Report for R {
-        fn tables(&self) -> Vec<TableData> {
+        fn tables(&self) -> Vec<Table> {
             let mut t = TableData::new(Some("t"), ["a", "b"]);
             t.push([self.n.to_string(), "x,y".to_string()]);
-            vec![t]
+            vec![t.into()]
         }
     }
 
@@ -542,25 +561,32 @@ mod tests {
         n: u32,
     }
     impl Report for Wide {
-        fn tables(&self) -> Vec<TableData> {
-            let mut t =
-                TableData::new(Some("Checks"), ["check", "status", "message"]).wrapping("message");
+        fn tables(&self) -> Vec<Table> {
+            let mut t = Table::person(
+                Some("Checks"),
+                [
+                    Column::new("check"),
+                    Column::new("status"),
+                    Column::new("message").wrapping(),
+                ],
+            );
             t.push([
-                "annotations.ranges_long_id",
-                "PASS",
-                "0 angle(s) outside ±180, 0 empty box(es); 3 file(s) with an angle beyond ±90 in Bengal-HP_RU/train/npz_train/a_file_name_0.npz",
+                Cell::text("annotations.ranges_long_id"),
+                Cell::text("PASS"),
+                Cell::text("0 angle(s) outside ±180, 0 empty box(es); 3 file(s) with an angle beyond ±90 in Bengal-HP_RU/train/npz_train/a_file_name_0.npz"),
             ]);
-            t.push(["counts.head_images", "FAIL", "12894 expected"]);
-            vec![t]
+            t.push([
+                Cell::text("counts.head_images"),
+                Cell::text("FAIL"),
+                Cell::text("12894 expected"),
+            ]);
+            let mut xy = Table::data("xy", None, [Column::new("x"), Column::new("y")]);
+            xy.push([Cell::full(1.0 / 3.0), Cell::full(f64::NAN)]);
+            let e = Table::data("empty", None, [Column::new("z")]);
+            vec![t, xy, e]
         }
         fn notes(&self) -> Vec<String> {
             vec!["FAILED: 1 passed".into()]
-        }
-        fn data_tables(&self) -> Vec<TableData> {
-            let mut t = TableData::new(None, ["x", "y"]).named("xy");
-            t.push([num(1.0 / 3.0), num(f64::NAN)]);
-            let e = TableData::new(None, ["z"]).named("empty");
-            vec![t, e]
         }
     }
 
@@ -649,6 +675,76 @@ mod tests {
         assert_eq!(fmt_pct(0.5, 2), "50.00%");
         assert_eq!(fmt_pct(1.0 / 3.0, 1), "33.3%");
         assert_eq!(fmt_pct(f64::NAN, 2), "-");
+    }
+
+    /// One cell of every kind, in one typed table.
+    #[derive(Serialize)]
+    struct Kinds;
+    impl Report for Kinds {
+        fn tables(&self) -> Vec<Table> {
+            let mut t = Table::new(
+                "kinds",
+                Some("Kinds"),
+                [
+                    Column::new("count"),
+                    Column::named("num 2", "num"),
+                    Column::new("full"),
+                    Column::named("share", "share"),
+                    Column::new("text"),
+                    Column::new("release"),
+                    Column::new("status"),
+                    Column::named("label", "label"),
+                    Column::new("missing"),
+                    Column::split("95% CI", &["ci95_lo", "ci95_hi"]),
+                    Column::split("p/y/r", &["pitch", "yaw", "roll"]),
+                ],
+            );
+            t.push([
+                Cell::count(3),
+                Cell::num(2.0 / 3.0, 2),
+                Cell::full(0.1),
+                Cell::pct(0.125, 1),
+                Cell::text("x,y"),
+                Cell::release("a|b\u{1b}"),
+                Cell::status("fail"),
+                Cell::label("heads in OLD", "heads_old"),
+                Cell::Missing,
+                Cell::interval([1.0, 2.25], 2),
+                Cell::triple([1.0, f64::NAN, -3.5], 1),
+            ]);
+            vec![t]
+        }
+    }
+
+    #[test]
+    fn typed_cells_in_table_markdown_and_csv() {
+        let md = render(&Kinds, Format::Markdown);
+        assert!(
+            md.contains(
+                "| 3     | 0.67  | 0.1  | 12.5% | x,y  | a\\|b\\u{1b} | FAIL   | heads in OLD | -       | [1.00, 2.25] | 1.0 / - / -3.5 |"
+            ),
+            "{md}"
+        );
+        let table = render(&Kinds, Format::Table);
+        assert!(table.starts_with("Kinds\n"), "{table}");
+        assert!(table.contains("┆ 0.67  ┆"), "{table}");
+        assert!(table.contains("┆ -       ┆ [1.00, 2.25] ┆"), "{table}");
+        // CSV: full precision, the share as a share, missing values empty, the
+        // interval and the triple as columns of their own.
+        assert_eq!(
+            render(&Kinds, Format::Csv),
+            "count,num,full,share,text,release,status,label,missing,ci95_lo,ci95_hi,pitch,yaw,roll\n\
+             3,0.6666666666666666,0.1,0.125,\"x,y\",a|b\u{1b},fail,heads_old,,1,2.25,1,,-3.5\n"
+        );
+        // `--table NAME` in Markdown shows the machine view.
+        let opts = RenderOptions {
+            format: Format::Markdown,
+            table: Some("kinds".into()),
+            ..RenderOptions::default()
+        };
+        let md = render_with(&Kinds, &opts).unwrap();
+        assert!(md.contains("| 0.6666666666666666 |"), "{md}");
+        assert!(md.contains("| heads_old |"), "{md}");
     }
 
     #[test]

@@ -205,8 +205,8 @@ pub fn summarise(
     }
 }
 
-impl crate::render::Report for AgreementReport {
-    fn tables(&self) -> Vec<crate::render::TableData> {
+impl AgreementReport {
+    fn person_v0(&self) -> Vec<crate::render::TableData> {
         use crate::render::{fmt_f, fmt_pct, TableData};
         let mut t = TableData::new(
             Some("Agreement with the stored labels (annotator − stored, degrees)"),
@@ -250,7 +250,7 @@ impl crate::render::Report for AgreementReport {
         vec![t, m]
     }
 
-    fn data_tables(&self) -> Vec<crate::render::TableData> {
+    fn data_v0(&self) -> Vec<crate::render::TableData> {
         use crate::render::{num, TableData};
         let mut t = TableData::new(
             None,
@@ -294,7 +294,7 @@ impl crate::render::Report for AgreementReport {
         vec![t, m]
     }
 
-    fn notes(&self) -> Vec<String> {
+    fn notes_v0(&self) -> Vec<String> {
         vec![format!(
             "{} heads compared{}; {} excluded by the annotator{}; all three axes within 5°: {:.1}%, within 10°: {:.1}%; intervals: {} bootstrap resamples over heads, seed {}",
             self.compared,
@@ -313,5 +313,15 @@ impl crate::render::Report for AgreementReport {
             self.resamples,
             self.seed
         )]
+    }
+}
+
+impl crate::render::Report for AgreementReport {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        crate::render::table::twins(self.person_v0(), self.data_v0())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.notes_v0()
     }
 }

@@ -299,9 +299,9 @@ pub(crate) fn refuse_unlabelled(release: &Release, inputs: &StatsInputs) -> Resu
 /// The most unreadable files listed in table output (JSON lists all).
 const LISTED: usize = 20;
 
-impl Report for ReleaseStats {
-    fn tables(&self) -> Vec<TableData> {
-        let mut t = self.report.tables();
+impl ReleaseStats {
+    fn person_v0(&self) -> Vec<TableData> {
+        let mut t = self.report.person_v0();
         let m = &self.missing_data;
         if !m.is_empty() {
             let mut u = TableData::new(
@@ -330,7 +330,7 @@ impl Report for ReleaseStats {
         t
     }
 
-    fn data_tables(&self) -> Vec<TableData> {
+    fn data_v0(&self) -> Vec<TableData> {
         let mut t = self.report.data();
         let mut u = TableData::new(
             Some("Files that could not be read (left out of the statistics)"),
@@ -349,7 +349,7 @@ impl Report for ReleaseStats {
         t
     }
 
-    fn notes(&self) -> Vec<String> {
+    fn notes_v0(&self) -> Vec<String> {
         let mut n = self.report.notes();
         let m = &self.missing_data;
         if !m.is_empty() {
@@ -366,5 +366,15 @@ impl Report for ReleaseStats {
             ));
         }
         n
+    }
+}
+
+impl Report for ReleaseStats {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        crate::render::table::twins(self.person_v0(), self.data_v0())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.notes_v0()
     }
 }

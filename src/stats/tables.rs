@@ -14,8 +14,8 @@ const RATIO: usize = 4;
 /// What a missing label prints as.
 const NOT_GIVEN: &str = "(not given)";
 
-impl Report for StatsReport {
-    fn tables(&self) -> Vec<TableData> {
+impl StatsReport {
+    pub(crate) fn person_v0(&self) -> Vec<TableData> {
         let mut out = vec![self.counts_table(), self.distributions_table()];
         out.push(self.histogram_table());
         for (name, s) in self.splits.named() {
@@ -27,11 +27,11 @@ impl Report for StatsReport {
         out
     }
 
-    fn data_tables(&self) -> Vec<TableData> {
+    fn data_v0(&self) -> Vec<TableData> {
         self.data()
     }
 
-    fn notes(&self) -> Vec<String> {
+    fn notes_v0(&self) -> Vec<String> {
         let c = &self.splits.all.coverage;
         let a = &self.splits.all;
         let mut n = Vec::new();
@@ -473,5 +473,15 @@ impl StatsReport {
             years.push(r);
         }
         vec![counts, dist, hist, joint, up, lic, years]
+    }
+}
+
+impl Report for StatsReport {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        crate::render::table::twins(self.person_v0(), self.data_v0())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.notes_v0()
     }
 }

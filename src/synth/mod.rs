@@ -219,7 +219,7 @@ pub struct SynthSummary {
 /// `synth`'s summary is a report like every command's: its counts as a table, the
 /// line the CLI prints as its note.
 impl crate::render::Report for SynthSummary {
-    fn tables(&self) -> Vec<crate::render::TableData> {
+    fn tables(&self) -> Vec<crate::render::Table> {
         let mut t = crate::render::TableData::new(
             Some("Written"),
             ["split", "head_images", "source_images", "uploaders"],
@@ -234,7 +234,7 @@ impl crate::render::Report for SynthSummary {
                 c.uploaders.to_string(),
             ]);
         }
-        vec![t]
+        vec![t.into()]
     }
 
     fn notes(&self) -> Vec<String> {

@@ -158,8 +158,8 @@ fn short(v: &Value) -> String {
     }
 }
 
-impl Report for VerifyReport {
-    fn tables(&self) -> Vec<TableData> {
+impl VerifyReport {
+    fn person_v0(&self) -> Vec<TableData> {
         let mut t = TableData::new(
             Some(&format!("{} against profile {:?}", self.path, self.profile)),
             ["check", "status", "message"],
@@ -196,7 +196,7 @@ impl Report for VerifyReport {
         }
     }
 
-    fn data_tables(&self) -> Vec<TableData> {
+    fn data_v0(&self) -> Vec<TableData> {
         let json = |v: &Value| match v {
             Value::Null => String::new(),
             Value::String(s) => s.clone(),
@@ -240,7 +240,7 @@ impl Report for VerifyReport {
         vec![checks, examples, warnings]
     }
 
-    fn notes(&self) -> Vec<String> {
+    fn notes_v0(&self) -> Vec<String> {
         let count = |s| self.checks.iter().filter(|c| c.status == s).count();
         vec![format!(
             "{}: {} passed, {} warned, {} failed, {} skipped",
@@ -250,5 +250,15 @@ impl Report for VerifyReport {
             count(Status::Fail),
             count(Status::Skip)
         )]
+    }
+}
+
+impl Report for VerifyReport {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        crate::render::table::twins(self.person_v0(), self.data_v0())
+    }
+
+    fn notes(&self) -> Vec<String> {
+        self.notes_v0()
     }
 }
