@@ -4,7 +4,7 @@ use serde::Serialize;
 use serde_json::Value;
 
 use crate::hint::Hint;
-use crate::render::{Report, TableData};
+use crate::render::{Cell, Column, Report, Table};
 
 /// Most examples listed per check.
 pub const MAX_EXAMPLES: usize = 10;
@@ -158,89 +158,83 @@ fn short(v: &Value) -> String {
     }
 }
 
-impl VerifyReport {
-    fn person_v0(&self) -> Vec<TableData> {
-        let mut t = TableData::new(
+impl Report for VerifyReport {
+    fn tables(&self) -> Vec<Table> {
+        let mut checks = Table::new(
+            "checks",
             Some(&format!("{} against profile {:?}", self.path, self.profile)),
-            ["check", "status", "message"],
+            [
+                Column::new("check"),
+                Column::new("status"),
+                Column::new("message").wrapping(),
+                Column::data_only("expected"),
+                Column::data_only("actual"),
+                Column::data_only("examples"),
+            ],
         )
-        .wrapping("message");
-        for c in &self.checks {
-            t.push([
-                c.id.clone(),
-                c.status.name().to_uppercase(),
-                c.message.clone(),
-            ]);
-        }
-        let mut d = TableData::new(
-            Some("Details"),
-            ["check", "status", "expected", "actual", "examples"],
+        .data_title(Some("Checks"));
+        let mut examples = Table::data(
+            "examples",
+            Some("Examples"),
+            [
+                Column::new("check"),
+                Column::new("status"),
+                Column::new("example"),
+            ],
         );
+        for c in &self.checks {
+            checks.push([
+                Cell::text(&c.id),
+                Cell::status(c.status.name()),
+                Cell::text(&c.message),
+                Cell::text(short(&c.expected)),
+                Cell::text(short(&c.actual)),
+                Cell::count(c.examples.len()),
+            ]);
+            for e in &c.examples {
+                examples.push([
+                    Cell::text(&c.id),
+                    Cell::text(c.status.name()),
+                    Cell::text(e),
+                ]);
+            }
+        }
+        // For people, the expected and actual values of what failed or warned.
+        let mut details = Table::person(
+            Some("Details"),
+            ["check", "status", "expected", "actual", "examples"].map(Column::new),
+        )
+        .person_when_rows();
         for c in self
             .checks
             .iter()
             .filter(|c| matches!(c.status, Status::Fail | Status::Warn))
         {
-            d.push([
-                c.id.clone(),
-                c.status.name().to_string(),
-                short(&c.expected),
-                short(&c.actual),
-                c.examples.join("\n"),
+            details.push([
+                Cell::text(&c.id),
+                Cell::text(c.status.name()),
+                Cell::text(short(&c.expected)),
+                Cell::text(short(&c.actual)),
+                Cell::text(c.examples.join("\n")),
             ]);
         }
-        if d.rows.is_empty() {
-            vec![t]
-        } else {
-            vec![t, d]
-        }
-    }
-
-    fn data_v0(&self) -> Vec<TableData> {
-        let json = |v: &Value| match v {
-            Value::Null => String::new(),
-            Value::String(s) => s.clone(),
-            other => other.to_string(),
-        };
-        let mut checks = TableData::new(
-            Some("Checks"),
-            [
-                "check", "status", "message", "expected", "actual", "examples",
-            ],
-        )
-        .named("checks");
-        let mut examples =
-            TableData::new(Some("Examples"), ["check", "status", "example"]).named("examples");
-        for c in &self.checks {
-            checks.push([
-                c.id.clone(),
-                c.status.name().to_string(),
-                c.message.clone(),
-                json(&c.expected),
-                json(&c.actual),
-                c.examples.len().to_string(),
-            ]);
-            for e in &c.examples {
-                examples.push([c.id.clone(), c.status.name().to_string(), e.clone()]);
-            }
-        }
-        let mut warnings = TableData::new(
+        let mut warnings = Table::data(
+            "warnings",
             Some("Plausibility findings"),
-            ["finding", "status", "message", "fix"],
-        )
-        .named("warnings");
+            ["finding", "status", "message", "fix"].map(Column::new),
+        );
         for f in &self.warnings {
             warnings.push([
-                f.id.to_string(),
-                f.status.name().to_string(),
-                f.message.clone(),
-                f.fix.clone(),
+                Cell::text(f.id),
+                Cell::text(f.status.name()),
+                Cell::text(&f.message),
+                Cell::text(&f.fix),
             ]);
         }
-        vec![checks, examples, warnings]
+        vec![checks, details, examples, warnings]
     }
 
-    fn notes_v0(&self) -> Vec<String> {
+    fn notes(&self) -> Vec<String> {
         let count = |s| self.checks.iter().filter(|c| c.status == s).count();
         vec![format!(
             "{}: {} passed, {} warned, {} failed, {} skipped",
@@ -250,15 +244,5 @@ impl VerifyReport {
             count(Status::Fail),
             count(Status::Skip)
         )]
-    }
-}
-
-impl Report for VerifyReport {
-    fn tables(&self) -> Vec<crate::render::Table> {
-        crate::render::table::twins(self.person_v0(), self.data_v0())
-    }
-
-    fn notes(&self) -> Vec<String> {
-        self.notes_v0()
     }
 }
