@@ -25,7 +25,7 @@ use serde::Serialize;
 
 use crate::pnp::{Derivation, DeriveStatus};
 use crate::pose::{angular_distance, Axis, EulerAngles};
-use crate::render::{fmt_f, fmt_pct, Report, TableData};
+use crate::render::{Report, TableData};
 use crate::sample::{SampleError, Split};
 
 /// One sample handed to [`summarize`].
