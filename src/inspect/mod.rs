@@ -13,7 +13,7 @@ pub use crate::release::survey::{
     read_all_npz, survey_npz, survey_of, NpzRead, NpzSurvey, SurveySet, SURVEY_VALUES_UP_TO,
 };
 use crate::release::Release;
-use crate::render::{Report, TableData};
+use crate::render::Report;
 use crate::sample::Split;
 use crate::schema::{
     classify, detect, point_shape, shape_text, KeyRole, Schema, SchemaOverrides, LANDMARK_COUNTS,

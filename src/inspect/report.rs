@@ -2,95 +2,15 @@
 //! as every other command's report.
 
 use super::*;
+use crate::render::{Cell, Column, Table};
 
-impl InspectReport {
-    fn person_v0(&self) -> Vec<TableData> {
+impl Report for InspectReport {
+    fn tables(&self) -> Vec<Table> {
+        // For people a table per key set, its files in the title; for machines one
+        // table of every key, its set in columns of its own.
         let mut out = Vec::new();
-        for (i, set) in self.key_sets.iter().enumerate() {
-            let title = format!(
-                "Key set {} of {}: {} file(s), e.g. {}",
-                i + 1,
-                self.key_sets.len(),
-                set.files,
-                set.example
-            );
-            let mut t = TableData::new(
-                Some(&title),
-                ["key", "dtype", "shape", "detected as", "problem"],
-            );
-            for k in &set.keys {
-                t.push([
-                    k.name.clone(),
-                    k.dtype.clone(),
-                    shape_text(&k.shape),
-                    serde_json::to_value(k.role)
-                        .ok()
-                        .and_then(|v| v.as_str().map(str::to_string))
-                        .unwrap_or_default(),
-                    k.problem.clone().unwrap_or_default(),
-                ]);
-            }
-            out.push(t);
-        }
-        let mut s = TableData::new(Some("Schema"), ["field", "key"]);
-        match &self.schema {
-            Some(sc) => {
-                s.push(["landmarks".to_string(), sc.landmarks.clone()]);
-                s.push([
-                    "mesh".to_string(),
-                    match (&sc.mesh, sc.mesh_files) {
-                        (Some(m), Some(c)) => format!("{m} (in {} of {} files)", c.files, c.of),
-                        (Some(m), None) => m.clone(),
-                        (None, _) => "-".into(),
-                    },
-                ]);
-                s.push([
-                    "bbox".to_string(),
-                    sc.bbox
-                        .as_ref()
-                        .map(|b| format!("{b} ({:?})", sc.bbox_format).to_lowercase())
-                        .unwrap_or_else(|| "-".into()),
-                ]);
-                let angles = match &sc.angles {
-                    None => "-".to_string(),
-                    Some(crate::schema::AngleSource::Named { pitch, yaw, roll }) => {
-                        format!("pitch={pitch}, yaw={yaw}, roll={roll}")
-                    }
-                    Some(crate::schema::AngleSource::Vector { key, order }) => format!(
-                        "{key} as [{}]",
-                        order
-                            .iter()
-                            .map(|a| a.name())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                };
-                s.push(["angles".to_string(), angles]);
-            }
-            None => s.push([
-                "error".to_string(),
-                self.schema_error.clone().unwrap_or_default(),
-            ]),
-        }
-        out.push(s);
-        for c in &self.csv {
-            let mut t = TableData::new(
-                Some(&format!("{}.csv: {} rows", c.split, c.rows)),
-                ["field", "column"],
-            );
-            for (f, col) in &c.columns {
-                t.push([
-                    f.clone(),
-                    col.clone().unwrap_or_else(|| "(not found)".into()),
-                ]);
-            }
-            out.push(t);
-        }
-        out
-    }
-
-    fn data_v0(&self) -> Vec<TableData> {
-        let mut keys = TableData::new(
+        let mut keys = Table::data(
+            "keys",
             Some("Keys"),
             [
                 "key_set",
@@ -101,83 +21,85 @@ impl InspectReport {
                 "shape",
                 "detected_as",
                 "problem",
-            ],
-        )
-        .named("keys");
+            ]
+            .map(Column::new),
+        );
         for (i, set) in self.key_sets.iter().enumerate() {
+            let title = format!(
+                "Key set {} of {}: {} file(s), e.g. {}",
+                i + 1,
+                self.key_sets.len(),
+                set.files,
+                set.example
+            );
+            let mut t = Table::person(
+                Some(&title),
+                ["key", "dtype", "shape", "detected as", "problem"].map(Column::new),
+            );
             for k in &set.keys {
-                keys.push([
-                    (i + 1).to_string(),
-                    set.files.to_string(),
-                    set.example.clone(),
-                    k.name.clone(),
-                    k.dtype.clone(),
-                    shape_text(&k.shape),
-                    serde_json::to_value(k.role)
-                        .ok()
-                        .and_then(|v| v.as_str().map(str::to_string))
-                        .unwrap_or_default(),
-                    k.problem.clone().unwrap_or_default(),
-                ]);
+                let cells = [
+                    Cell::text(&k.name),
+                    Cell::text(&k.dtype),
+                    Cell::text(shape_text(&k.shape)),
+                    Cell::text(
+                        serde_json::to_value(k.role)
+                            .ok()
+                            .and_then(|v| v.as_str().map(str::to_string))
+                            .unwrap_or_default(),
+                    ),
+                    Cell::text(k.problem.clone().unwrap_or_default()),
+                ];
+                let mut row = vec![
+                    Cell::count(i + 1),
+                    Cell::count(set.files),
+                    Cell::text(&set.example),
+                ];
+                row.extend(cells.iter().cloned());
+                keys.push(row);
+                t.push(cells);
             }
+            out.push(t);
         }
-        let mut s = TableData::new(Some("Schema"), ["field", "value"]).named("schema");
-        match &self.schema {
-            Some(sc) => {
-                s.push(["landmarks".to_string(), sc.landmarks.clone()]);
-                s.push(["mesh".to_string(), sc.mesh.clone().unwrap_or_default()]);
-                if let Some(c) = sc.mesh_files {
-                    s.push(["mesh_files".to_string(), c.files.to_string()]);
-                    s.push(["mesh_files_of".to_string(), c.of.to_string()]);
-                }
-                s.push(["bbox".to_string(), sc.bbox.clone().unwrap_or_default()]);
-                s.push([
-                    "bbox_format".to_string(),
-                    format!("{:?}", sc.bbox_format).to_lowercase(),
-                ]);
-                match &sc.angles {
-                    None => {}
-                    Some(crate::schema::AngleSource::Named { pitch, yaw, roll }) => {
-                        s.push(["pitch".to_string(), pitch.clone()]);
-                        s.push(["yaw".to_string(), yaw.clone()]);
-                        s.push(["roll".to_string(), roll.clone()]);
-                    }
-                    Some(crate::schema::AngleSource::Vector { key, order }) => {
-                        s.push(["angles".to_string(), key.clone()]);
-                        for (i, a) in order.iter().enumerate() {
-                            s.push([format!("angles_{i}"), a.name().to_string()]);
-                        }
-                    }
-                }
-            }
-            None => s.push([
-                "error".to_string(),
-                self.schema_error.clone().unwrap_or_default(),
-            ]),
-        }
-        let mut cols = TableData::new(
+        out.push(keys);
+        out.push(self.schema_table());
+        let mut cols = Table::data(
+            "columns",
             Some("Metadata columns"),
-            ["split", "rows", "field", "column"],
-        )
-        .named("columns");
+            ["split", "rows", "field", "column"].map(Column::new),
+        );
         for c in &self.csv {
+            let mut t = Table::person(
+                Some(&format!("{}.csv: {} rows", c.split, c.rows)),
+                ["field", "column"].map(Column::new),
+            );
             for (f, col) in &c.columns {
+                let column = col
+                    .as_ref()
+                    .map_or(Cell::label("(not found)", ""), Cell::text);
+                t.push([Cell::text(f), column.clone()]);
                 cols.push([
-                    c.split.name().to_string(),
-                    c.rows.to_string(),
-                    f.clone(),
-                    col.clone().unwrap_or_default(),
+                    Cell::text(c.split.name()),
+                    Cell::count(c.rows),
+                    Cell::text(f),
+                    column,
                 ]);
             }
+            out.push(t);
         }
-        let mut u = TableData::new(Some("Unreadable files"), ["file"]).named("unreadable");
+        out.push(cols);
+        let mut u = Table::data(
+            "unreadable",
+            Some("Unreadable files"),
+            [Column::new("file")],
+        );
         for f in &self.unreadable {
-            u.push([f.clone()]);
+            u.push([Cell::text(f)]);
         }
-        vec![keys, s, cols, u]
+        out.push(u);
+        out
     }
 
-    fn notes_v0(&self) -> Vec<String> {
+    fn notes(&self) -> Vec<String> {
         let mut n = self.readings.clone();
         if let Some(keys) = &self.demo_reads {
             n.push(if keys.is_empty() {
@@ -205,12 +127,67 @@ impl InspectReport {
     }
 }
 
-impl Report for InspectReport {
-    fn tables(&self) -> Vec<crate::render::Table> {
-        crate::render::table::twins(self.person_v0(), self.data_v0())
-    }
-
-    fn notes(&self) -> Vec<String> {
-        self.notes_v0()
+impl InspectReport {
+    /// The schema detected: one row per key for machines; for people the
+    /// angles, the mesh's coverage and the box's format beside their keys.
+    fn schema_table(&self) -> Table {
+        let mut s = Table::new(
+            "schema",
+            Some("Schema"),
+            [Column::new("field"), Column::named("key", "value")],
+        );
+        let Some(sc) = &self.schema else {
+            s.push([
+                Cell::text("error"),
+                Cell::text(self.schema_error.clone().unwrap_or_default()),
+            ]);
+            return s;
+        };
+        s.push([Cell::text("landmarks"), Cell::text(&sc.landmarks)]);
+        s.push([
+            Cell::text("mesh"),
+            match (&sc.mesh, sc.mesh_files) {
+                (Some(m), Some(c)) => {
+                    Cell::label(format!("{m} (in {} of {} files)", c.files, c.of), m)
+                }
+                (Some(m), None) => Cell::text(m),
+                (None, _) => Cell::Missing,
+            },
+        ]);
+        if let Some(c) = sc.mesh_files {
+            s.push_data([Cell::text("mesh_files"), Cell::count(c.files)]);
+            s.push_data([Cell::text("mesh_files_of"), Cell::count(c.of)]);
+        }
+        let bbox_format = format!("{:?}", sc.bbox_format).to_lowercase();
+        s.push([
+            Cell::text("bbox"),
+            sc.bbox.as_ref().map_or(Cell::Missing, |b| {
+                Cell::label(format!("{b} ({bbox_format})").to_lowercase(), b)
+            }),
+        ]);
+        s.push_data([Cell::text("bbox_format"), Cell::text(bbox_format)]);
+        match &sc.angles {
+            None => s.push_person([Cell::text("angles"), Cell::Missing]),
+            Some(crate::schema::AngleSource::Named { pitch, yaw, roll }) => {
+                s.push_person([
+                    Cell::text("angles"),
+                    Cell::text(format!("pitch={pitch}, yaw={yaw}, roll={roll}")),
+                ]);
+                s.push_data([Cell::text("pitch"), Cell::text(pitch)]);
+                s.push_data([Cell::text("yaw"), Cell::text(yaw)]);
+                s.push_data([Cell::text("roll"), Cell::text(roll)]);
+            }
+            Some(crate::schema::AngleSource::Vector { key, order }) => {
+                let names: Vec<&str> = order.iter().map(|a| a.name()).collect();
+                s.push([
+                    Cell::text("angles"),
+                    Cell::label(format!("{key} as [{}]", names.join(", ")), key),
+                ]);
+                for (i, a) in names.iter().enumerate() {
+                    s.push_data([Cell::text(format!("angles_{i}")), Cell::text(*a)]);
+                }
+            }
+        }
+        s
     }
 }
