@@ -16,7 +16,7 @@ use crate::names::stem;
 use crate::numeric::percentile_sorted;
 use crate::pose::{angular_distance, Axis};
 use crate::release::Release;
-use crate::render::{Report, TableData};
+use crate::render::{Cell, Column, Report, Table};
 use crate::sample::{Annotation, Split};
 use crate::schema::Schema;
 
@@ -380,225 +380,167 @@ pub fn diff(old: &Release, new: &Release, opts: &DiffOptions) -> Result<DiffRepo
     })
 }
 
-fn opt(v: Option<f64>) -> String {
-    v.map(|v| format!("{v:.4}")).unwrap_or_else(|| "-".into())
-}
-
 /// Most names listed per kind in the tables (the JSON has all).
 const SHOWN: usize = 20;
 
-impl DiffReport {
-    fn person_v0(&self) -> Vec<TableData> {
-        let mut s = TableData::new(
+impl Report for DiffReport {
+    fn tables(&self) -> Vec<Table> {
+        let mut s = Table::new(
+            "summary",
             Some(&format!("{} → {}", self.old, self.new)),
-            ["what", "count"],
-        );
-        for (what, n) in [
-            ("heads in OLD", self.heads_old),
-            ("heads in NEW", self.heads_new),
-            ("heads added", self.heads.added.len()),
-            ("heads removed", self.heads.removed.len()),
-            ("heads moved between splits", self.heads.moved.len()),
-            ("heads in both that changed", self.heads_changed),
-            ("images not byte-identical", self.images_changed),
-            ("annotations changed", self.annotations_changed),
-            ("source rows added", self.sources.added.len()),
-            ("source rows removed", self.sources.removed.len()),
-            ("source rows moved", self.sources.moved.len()),
-            ("source fields changed", self.source_fields.len()),
+            [Column::new("what"), Column::new("count")],
+        )
+        .data_title(Some("Summary"));
+        for (person, data, n) in [
+            ("heads in OLD", "heads_old", self.heads_old),
+            ("heads in NEW", "heads_new", self.heads_new),
+            ("heads added", "heads_added", self.heads.added.len()),
+            ("heads removed", "heads_removed", self.heads.removed.len()),
+            (
+                "heads moved between splits",
+                "heads_moved",
+                self.heads.moved.len(),
+            ),
+            (
+                "heads in both that changed",
+                "heads_changed",
+                self.heads_changed,
+            ),
+            (
+                "images not byte-identical",
+                "images_changed",
+                self.images_changed,
+            ),
+            (
+                "annotations changed",
+                "annotations_changed",
+                self.annotations_changed,
+            ),
+            (
+                "source rows added",
+                "source_rows_added",
+                self.sources.added.len(),
+            ),
+            (
+                "source rows removed",
+                "source_rows_removed",
+                self.sources.removed.len(),
+            ),
+            (
+                "source rows moved",
+                "source_rows_moved",
+                self.sources.moved.len(),
+            ),
+            (
+                "source fields changed",
+                "source_fields_changed",
+                self.source_fields.len(),
+            ),
         ] {
-            s.push([what.to_string(), n.to_string()]);
+            s.push([Cell::label(person, data), Cell::count(n)]);
         }
-        let mut a = TableData::new(
+        let mut a = Table::new(
+            "angles",
             Some("Stored angles, |NEW − OLD| over the heads that changed (degrees)"),
-            ["axis", "changed", "mean", "p95", "max"],
+            ["axis", "changed", "mean", "p95", "max"].map(Column::new),
         );
         for d in &self.angles {
             a.push([
-                d.axis.name().to_string(),
-                d.changed.to_string(),
-                opt(d.mean),
-                opt(d.p95),
-                opt(d.max),
+                Cell::text(d.axis.name()),
+                Cell::count(d.changed),
+                Cell::num_opt(d.mean, 4),
+                Cell::num_opt(d.p95, 4),
+                Cell::num_opt(d.max, 4),
             ]);
         }
-        let mut out = vec![s, a];
-        let mut names = TableData::new(Some("Heads and sources"), ["change", "name"]);
-        for (kind, list) in [
-            ("head added", &self.heads.added),
-            ("head removed", &self.heads.removed),
-            ("head moved", &self.heads.moved),
-            ("source added", &self.sources.added),
-            ("source removed", &self.sources.removed),
-            ("source moved", &self.sources.moved),
+        // People see the first SHOWN of each list, machines all of them.
+        let mut names = Table::new(
+            "names",
+            Some("Heads and sources"),
+            [Column::new("change"), Column::new("name")],
+        )
+        .person_when_rows();
+        for (person, data, list) in [
+            ("head added", "head_added", &self.heads.added),
+            ("head removed", "head_removed", &self.heads.removed),
+            ("head moved", "head_moved", &self.heads.moved),
+            ("source added", "source_added", &self.sources.added),
+            ("source removed", "source_removed", &self.sources.removed),
+            ("source moved", "source_moved", &self.sources.moved),
         ] {
-            for n in list.iter().take(SHOWN) {
-                names.push([kind.to_string(), crate::render::escape(n)]);
+            for (i, n) in list.iter().enumerate() {
+                names.push_if_person(i < SHOWN, [Cell::label(person, data), Cell::release(n)]);
             }
             if list.len() > SHOWN {
-                names.push([
-                    kind.to_string(),
-                    format!("… and {} more", list.len() - SHOWN),
+                names.push_person([
+                    Cell::label(person, data),
+                    Cell::text(format!("… and {} more", list.len() - SHOWN)),
                 ]);
             }
         }
-        if !names.rows.is_empty() {
-            out.push(names);
-        }
-        if !self.source_fields.is_empty() {
-            let mut f = TableData::new(
-                Some("Source fields changed"),
-                ["file", "field", "old", "new"],
-            );
-            let show = |v: &Option<String>| {
-                v.as_deref()
-                    .map(crate::render::escape)
-                    .unwrap_or_else(|| "-".into())
-            };
-            for c in self.source_fields.iter().take(SHOWN) {
-                f.push([
-                    crate::render::escape(&c.file),
-                    c.field.clone(),
-                    show(&c.old),
-                    show(&c.new),
-                ]);
-            }
-            out.push(f);
-        }
-        if !self.changes.is_empty() {
-            let mut h = TableData::new(
-                Some(&format!(
-                    "Heads that changed (first 20{})",
-                    crate::hint::Hint::ChangesFile.clause("; ", " writes all")
-                )),
+        let mut f = Table::new(
+            "source_fields",
+            Some("Source fields changed"),
+            ["file", "field", "old", "new"].map(Column::new),
+        )
+        .person_when_rows();
+        for (i, c) in self.source_fields.iter().enumerate() {
+            f.push_if_person(
+                i < SHOWN,
                 [
-                    "split",
-                    "image",
-                    "moved from",
-                    "image",
-                    "landmarks px",
-                    "box px",
-                    "Δyaw",
-                    "Δpitch",
-                    "Δroll",
+                    Cell::release(&c.file),
+                    Cell::text(&c.field),
+                    Cell::release_opt(c.old.as_deref()),
+                    Cell::release_opt(c.new.as_deref()),
                 ],
             );
-            for c in self.changes.iter().take(SHOWN) {
-                h.push([
-                    c.split.name().to_string(),
-                    crate::render::escape(&c.image),
-                    c.moved_from
-                        .map(|s| s.name().to_string())
-                        .unwrap_or_else(|| "-".into()),
-                    if c.image_identical { "same" } else { "differs" }.to_string(),
-                    opt(c.landmark_max_move_px),
-                    opt(c.bbox_max_change_px),
-                    opt(c.d_yaw),
-                    opt(c.d_pitch),
-                    opt(c.d_roll),
-                ]);
-            }
-            out.push(h);
         }
-        out
-    }
-
-    fn data_v0(&self) -> Vec<TableData> {
-        use crate::render::num_opt;
-        let mut s = TableData::new(Some("Summary"), ["what", "count"]).named("summary");
-        for (what, n) in [
-            ("heads_old", self.heads_old),
-            ("heads_new", self.heads_new),
-            ("heads_added", self.heads.added.len()),
-            ("heads_removed", self.heads.removed.len()),
-            ("heads_moved", self.heads.moved.len()),
-            ("heads_changed", self.heads_changed),
-            ("images_changed", self.images_changed),
-            ("annotations_changed", self.annotations_changed),
-            ("source_rows_added", self.sources.added.len()),
-            ("source_rows_removed", self.sources.removed.len()),
-            ("source_rows_moved", self.sources.moved.len()),
-            ("source_fields_changed", self.source_fields.len()),
-        ] {
-            s.push([what.to_string(), n.to_string()]);
-        }
-        let mut a = TableData::new(
-            Some("Stored angles, |NEW − OLD| over the heads that changed (degrees)"),
-            ["axis", "changed", "mean", "p95", "max"],
-        )
-        .named("angles");
-        for d in &self.angles {
-            a.push([
-                d.axis.name().to_string(),
-                d.changed.to_string(),
-                num_opt(d.mean),
-                num_opt(d.p95),
-                num_opt(d.max),
-            ]);
-        }
-        let mut names =
-            TableData::new(Some("Heads and sources"), ["change", "name"]).named("names");
-        for (kind, list) in [
-            ("head_added", &self.heads.added),
-            ("head_removed", &self.heads.removed),
-            ("head_moved", &self.heads.moved),
-            ("source_added", &self.sources.added),
-            ("source_removed", &self.sources.removed),
-            ("source_moved", &self.sources.moved),
-        ] {
-            for n in list {
-                names.push([kind.to_string(), n.clone()]);
-            }
-        }
-        let mut f = TableData::new(
-            Some("Source fields changed"),
-            ["file", "field", "old", "new"],
-        )
-        .named("source_fields");
-        for c in &self.source_fields {
-            f.push([
-                c.file.clone(),
-                c.field.clone(),
-                c.old.clone().unwrap_or_default(),
-                c.new.clone().unwrap_or_default(),
-            ]);
-        }
-        let mut h = TableData::new(
-            Some("Heads that changed"),
+        let mut h = Table::new(
+            "changes",
+            Some(&format!(
+                "Heads that changed (first 20{})",
+                crate::hint::Hint::ChangesFile.clause("; ", " writes all")
+            )),
             [
-                "split",
-                "image",
-                "moved_from",
-                "image_identical",
-                "landmark_max_move_px",
-                "bbox_max_change_px",
-                "d_yaw",
-                "d_pitch",
-                "d_roll",
-                "note",
+                Column::new("split"),
+                Column::new("image"),
+                Column::named("moved from", "moved_from"),
+                Column::named("image", "image_identical"),
+                Column::named("landmarks px", "landmark_max_move_px"),
+                Column::named("box px", "bbox_max_change_px"),
+                Column::named("Δyaw", "d_yaw"),
+                Column::named("Δpitch", "d_pitch"),
+                Column::named("Δroll", "d_roll"),
+                Column::data_only("note"),
             ],
         )
-        .named("changes");
-        for c in &self.changes {
-            h.push([
-                c.split.name().to_string(),
-                c.image.clone(),
-                c.moved_from
-                    .map(|s| s.name().to_string())
-                    .unwrap_or_default(),
-                c.image_identical.to_string(),
-                num_opt(c.landmark_max_move_px),
-                num_opt(c.bbox_max_change_px),
-                num_opt(c.d_yaw),
-                num_opt(c.d_pitch),
-                num_opt(c.d_roll),
-                c.note.clone().unwrap_or_default(),
-            ]);
+        .data_title(Some("Heads that changed"))
+        .person_when_rows();
+        for (i, c) in self.changes.iter().enumerate() {
+            h.push_if_person(
+                i < SHOWN,
+                [
+                    Cell::text(c.split.name()),
+                    Cell::release(&c.image),
+                    c.moved_from.map_or(Cell::Missing, |s| Cell::text(s.name())),
+                    if c.image_identical {
+                        Cell::label("same", "true")
+                    } else {
+                        Cell::label("differs", "false")
+                    },
+                    Cell::num_opt(c.landmark_max_move_px, 4),
+                    Cell::num_opt(c.bbox_max_change_px, 4),
+                    Cell::num_opt(c.d_yaw, 4),
+                    Cell::num_opt(c.d_pitch, 4),
+                    Cell::num_opt(c.d_roll, 4),
+                    Cell::text(c.note.clone().unwrap_or_default()),
+                ],
+            );
         }
         vec![s, a, names, f, h]
     }
 
-    fn notes_v0(&self) -> Vec<String> {
+    fn notes(&self) -> Vec<String> {
         vec![
             format!("Compared {}.", self.compared),
             if self.same {
@@ -647,14 +589,4 @@ pub fn changes_csv(report: &DiffReport) -> Result<Vec<u8>> {
     }
     w.into_inner()
         .map_err(|e| crate::Error::Invalid(format!("writing the changes CSV: {e}")))
-}
-
-impl Report for DiffReport {
-    fn tables(&self) -> Vec<crate::render::Table> {
-        crate::render::table::twins(self.person_v0(), self.data_v0())
-    }
-
-    fn notes(&self) -> Vec<String> {
-        self.notes_v0()
-    }
 }
