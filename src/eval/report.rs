@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::{Cluster, SplitSel, Vectors, Wrap};
-use crate::render::{fmt_f, fmt_pct, num, num_opt, Report, TableData};
+use crate::render::{fmt_f, Cell, Column, Report, Table};
 
 /// MAE per axis and the mean of the three, degrees.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -300,44 +300,39 @@ pub fn rank_order(models: &[ModelReport]) -> Vec<usize> {
     idx
 }
 
-fn interval(v: [f64; 2]) -> String {
-    if v[0].is_finite() && v[1].is_finite() {
-        format!("[{}, {}]", fmt_f(v[0], 2), fmt_f(v[1], 2))
-    } else {
-        "-".into()
-    }
-}
-
-impl EvalReport {
-    fn person_v0(&self) -> Vec<TableData> {
+impl Report for EvalReport {
+    fn tables(&self) -> Vec<Table> {
         let wrap = self.settings.wrap;
-        let mut header = vec![
-            "#".to_string(),
-            "model".into(),
-            "n".into(),
-            "missing".into(),
-            "dropped".into(),
-            "MAE yaw".into(),
-            "MAE pitch".into(),
-            "MAE roll".into(),
-            "MAE mean".into(),
-            "95% CI mean".into(),
+        let (vec_person, vec_data) = match self.settings.vectors {
+            Vectors::Columns => ("column", "maev"),
+            Vectors::Rows => ("row", "vmae"),
+        };
+        let mut columns = vec![
+            Column::named("#", "rank"),
+            Column::new("model"),
+            Column::new("n"),
+            Column::new("missing"),
+            Column::new("dropped"),
+            Column::named("MAE yaw", "mae_yaw"),
+            Column::named("MAE pitch", "mae_pitch"),
+            Column::named("MAE roll", "mae_roll"),
+            Column::named("MAE mean", "mae_mean"),
+            Column::split("95% CI mean", &["ci95_lo", "ci95_hi"]),
         ];
         if wrap != Wrap::None {
-            header.push(format!("MAE mean (wrap {})", wrap.name()));
+            columns.push(Column::named(
+                &format!("MAE mean (wrap {})", wrap.name()),
+                "mae_mean_wrapped",
+            ));
         }
-        header.extend([
-            "geodesic mean".to_string(),
-            "geodesic median".into(),
+        columns.extend([
+            Column::named("geodesic mean", "geodesic_mean"),
+            Column::named("geodesic median", "geodesic_median"),
             match self.settings.vectors {
-                Vectors::Columns => "MAEV".into(),
-                Vectors::Rows => "VMAE (rows)".into(),
+                Vectors::Columns => Column::named("MAEV", vec_data),
+                Vectors::Rows => Column::named("VMAE (rows)", vec_data),
             },
         ]);
-        let vec_name = match self.settings.vectors {
-            Vectors::Columns => "column",
-            Vectors::Rows => "row",
-        };
         let title = if self.settings.labels == "release" {
             format!(
                 "Leaderboard: {} split, {} labelled images (degrees)",
@@ -350,186 +345,60 @@ impl EvalReport {
                 self.settings.labels, self.n_labels
             )
         };
-        let mut board = TableData::new(Some(&title), header);
-        for (rank, &m) in self.ranking().iter().enumerate() {
-            let r = &self.models[m];
-            let mut row = vec![
-                (rank + 1).to_string(),
-                r.name.clone(),
-                r.n.to_string(),
-                r.missing.to_string(),
-                r.dropped.to_string(),
-                fmt_f(r.mae.yaw, 2),
-                fmt_f(r.mae.pitch, 2),
-                fmt_f(r.mae.roll, 2),
-                fmt_f(r.mae.mean, 2),
-                interval(r.ci95.mean),
-            ];
-            if let Some(w) = &r.mae_wrapped {
-                row.push(fmt_f(w.mean, 2));
-            }
-            row.extend([
-                fmt_f(r.geodesic.mean, 2),
-                fmt_f(r.geodesic.median, 2),
-                fmt_f(r.maev.mean, 2),
-            ]);
-            board.push(row);
-        }
-
-        let mut spread = TableData::new(
+        let mut board = Table::new("leaderboard", Some(&title), columns)
+            .data_title(Some("Leaderboard (degrees)"));
+        let mut spread = Table::new(
+            "spread",
             Some(&format!(
-                "Absolute error per axis: median and standard deviation; {} per {vec_name} (degrees)",
+                "Absolute error per axis: median and standard deviation; {} per {vec_person} (degrees)",
                 match self.settings.vectors {
                     Vectors::Columns => "MAEV",
                     Vectors::Rows => "VMAE",
                 }
             )),
             [
-                "model".to_string(),
-                "median yaw".into(),
-                "median pitch".into(),
-                "median roll".into(),
-                "std yaw".into(),
-                "std pitch".into(),
-                "std roll".into(),
-                format!("{vec_name} 1"),
-                format!("{vec_name} 2"),
-                format!("{vec_name} 3"),
+                Column::new("model"),
+                Column::named("median yaw", "median_yaw"),
+                Column::named("median pitch", "median_pitch"),
+                Column::named("median roll", "median_roll"),
+                Column::named("std yaw", "std_yaw"),
+                Column::named("std pitch", "std_pitch"),
+                Column::named("std roll", "std_roll"),
+                Column::named(&format!("{vec_person} 1"), &format!("{vec_data}_1")),
+                Column::named(&format!("{vec_person} 2"), &format!("{vec_data}_2")),
+                Column::named(&format!("{vec_person} 3"), &format!("{vec_data}_3")),
             ],
+        )
+        .data_title(Some("Absolute error per axis (degrees)"));
+        // Accuracy and the |yaw| bins: a column per threshold or bin for people,
+        // a row each for machines.
+        let thresholds = &self.settings.thresholds;
+        let mut acc_columns = vec![Column::new("model")];
+        for t in thresholds {
+            acc_columns.push(Column::new(&format!("max axis ≤ {t}°")));
+        }
+        for t in thresholds {
+            acc_columns.push(Column::new(&format!("geodesic ≤ {t}°")));
+        }
+        let acc_title = Some("Accuracy within thresholds (share of images)");
+        let mut acc = Table::person(acc_title, acc_columns);
+        let mut acc_rows = Table::data(
+            "accuracy",
+            acc_title,
+            ["model", "threshold", "max_axis", "geodesic"].map(Column::new),
         );
-        for &m in &self.ranking() {
-            let r = &self.models[m];
-            let (md, sd) = (r.abs_error.median, r.abs_error.std);
-            spread.push([
-                r.name.clone(),
-                fmt_f(md.yaw, 2),
-                fmt_f(md.pitch, 2),
-                fmt_f(md.roll, 2),
-                fmt_f(sd.yaw, 2),
-                fmt_f(sd.pitch, 2),
-                fmt_f(sd.roll, 2),
-                fmt_f(r.maev.v1, 2),
-                fmt_f(r.maev.v2, 2),
-                fmt_f(r.maev.v3, 2),
-            ]);
-        }
-
-        let mut acc_header = vec!["model".to_string()];
-        for t in &self.settings.thresholds {
-            acc_header.push(format!("max axis ≤ {t}°"));
-        }
-        for t in &self.settings.thresholds {
-            acc_header.push(format!("geodesic ≤ {t}°"));
-        }
-        let mut acc = TableData::new(
-            Some("Accuracy within thresholds (share of images)"),
-            acc_header,
-        );
-        for &m in &self.ranking() {
-            let r = &self.models[m];
-            let mut row = vec![r.name.clone()];
-            row.extend(r.accuracy.iter().map(|w| fmt_pct(w.max_axis, 1)));
-            row.extend(r.accuracy.iter().map(|w| fmt_pct(w.geodesic, 1)));
-            acc.push(row);
-        }
-
-        let mut bins_header = vec!["model".to_string()];
+        let mut bins_columns = vec![Column::new("model")];
         if let Some(first) = self.models.first() {
             for b in &first.by_yaw_bin {
-                bins_header.push(match b.hi {
+                bins_columns.push(Column::new(&match b.hi {
                     Some(hi) => format!("|yaw| {}–{}", b.lo, hi),
                     None => format!("|yaw| ≥ {}", b.lo),
-                });
+                }));
             }
         }
-        let mut bins = TableData::new(Some("Mean MAE by label |yaw| (n)"), bins_header);
-        for &m in &self.ranking() {
-            let r = &self.models[m];
-            let mut row = vec![r.name.clone()];
-            row.extend(
-                r.by_yaw_bin
-                    .iter()
-                    .map(|b| format!("{} ({})", fmt_f(b.mae.mean, 2), b.n)),
-            );
-            bins.push(row);
-        }
-
-        let mut out = vec![board, spread];
-        if !self.settings.thresholds.is_empty() {
-            out.push(acc);
-        }
-        out.push(bins);
-        if !self.pairs.is_empty() {
-            let mut pairs = TableData::new(
-                Some("Paired bootstrap of mean MAE (a − b)"),
-                ["a", "b", "diff", "95% CI", "flip share"],
-            );
-            for p in &self.pairs {
-                pairs.push([
-                    p.a.clone(),
-                    p.b.clone(),
-                    fmt_f(p.diff_mean_mae, 3),
-                    interval(p.ci95),
-                    fmt_f(p.flip_share, 3),
-                ]);
-            }
-            out.push(pairs);
-        }
-        out
-    }
-
-    fn data_v0(&self) -> Vec<TableData> {
-        let vec_name = match self.settings.vectors {
-            Vectors::Columns => "maev",
-            Vectors::Rows => "vmae",
-        };
-        let mut header: Vec<String> = [
-            "rank",
-            "model",
-            "n",
-            "missing",
-            "dropped",
-            "mae_yaw",
-            "mae_pitch",
-            "mae_roll",
-            "mae_mean",
-            "ci95_lo",
-            "ci95_hi",
-        ]
-        .map(String::from)
-        .into();
-        let wrapped = self.settings.wrap != Wrap::None;
-        if wrapped {
-            header.push("mae_mean_wrapped".into());
-        }
-        header.extend([
-            "geodesic_mean".to_string(),
-            "geodesic_median".into(),
-            vec_name.into(),
-        ]);
-        let mut board = TableData::new(Some("Leaderboard (degrees)"), header).named("leaderboard");
-        let mut spread = TableData::new(
-            Some("Absolute error per axis (degrees)"),
-            [
-                "model".to_string(),
-                "median_yaw".into(),
-                "median_pitch".into(),
-                "median_roll".into(),
-                "std_yaw".into(),
-                "std_pitch".into(),
-                "std_roll".into(),
-                format!("{vec_name}_1"),
-                format!("{vec_name}_2"),
-                format!("{vec_name}_3"),
-            ],
-        )
-        .named("spread");
-        let mut acc = TableData::new(
-            Some("Accuracy within thresholds (share of images)"),
-            ["model", "threshold", "max_axis", "geodesic"],
-        )
-        .named("accuracy");
-        let mut bins = TableData::new(
+        let mut bins = Table::person(Some("Mean MAE by label |yaw| (n)"), bins_columns);
+        let mut bin_rows = Table::data(
+            "yaw_bins",
             Some("Mean MAE by label |yaw|"),
             [
                 "model",
@@ -540,93 +409,107 @@ impl EvalReport {
                 "mae_pitch",
                 "mae_roll",
                 "mae_mean",
-            ],
-        )
-        .named("yaw_bins");
+            ]
+            .map(Column::new),
+        );
         for (rank, &m) in self.ranking().iter().enumerate() {
             let r = &self.models[m];
             let mut row = vec![
-                (rank + 1).to_string(),
-                r.name.clone(),
-                r.n.to_string(),
-                r.missing.to_string(),
-                r.dropped.to_string(),
-                num(r.mae.yaw),
-                num(r.mae.pitch),
-                num(r.mae.roll),
-                num(r.mae.mean),
-                num(r.ci95.mean[0]),
-                num(r.ci95.mean[1]),
+                Cell::count(rank + 1),
+                Cell::text(&r.name),
+                Cell::count(r.n),
+                Cell::count(r.missing),
+                Cell::count(r.dropped),
+                Cell::num(r.mae.yaw, 2),
+                Cell::num(r.mae.pitch, 2),
+                Cell::num(r.mae.roll, 2),
+                Cell::num(r.mae.mean, 2),
+                Cell::interval(r.ci95.mean, 2),
             ];
-            if wrapped {
-                row.push(r.mae_wrapped.map(|w| num(w.mean)).unwrap_or_default());
+            if wrap != Wrap::None {
+                row.push(Cell::num_opt(r.mae_wrapped.map(|w| w.mean), 2));
             }
             row.extend([
-                num(r.geodesic.mean),
-                num(r.geodesic.median),
-                num(r.maev.mean),
+                Cell::num(r.geodesic.mean, 2),
+                Cell::num(r.geodesic.median, 2),
+                Cell::num(r.maev.mean, 2),
             ]);
             board.push(row);
             let (md, sd) = (r.abs_error.median, r.abs_error.std);
             spread.push([
-                r.name.clone(),
-                num(md.yaw),
-                num(md.pitch),
-                num(md.roll),
-                num(sd.yaw),
-                num(sd.pitch),
-                num(sd.roll),
-                num(r.maev.v1),
-                num(r.maev.v2),
-                num(r.maev.v3),
+                Cell::text(&r.name),
+                Cell::num(md.yaw, 2),
+                Cell::num(md.pitch, 2),
+                Cell::num(md.roll, 2),
+                Cell::num(sd.yaw, 2),
+                Cell::num(sd.pitch, 2),
+                Cell::num(sd.roll, 2),
+                Cell::num(r.maev.v1, 2),
+                Cell::num(r.maev.v2, 2),
+                Cell::num(r.maev.v3, 2),
             ]);
+            let mut row = vec![Cell::text(&r.name)];
+            row.extend(r.accuracy.iter().map(|w| Cell::pct(w.max_axis, 1)));
+            row.extend(r.accuracy.iter().map(|w| Cell::pct(w.geodesic, 1)));
+            acc.push(row);
             for w in &r.accuracy {
-                acc.push([
-                    r.name.clone(),
-                    num(w.threshold),
-                    num(w.max_axis),
-                    num(w.geodesic),
+                acc_rows.push([
+                    Cell::text(&r.name),
+                    Cell::full(w.threshold),
+                    Cell::full(w.max_axis),
+                    Cell::full(w.geodesic),
                 ]);
             }
+            let mut row = vec![Cell::text(&r.name)];
+            row.extend(
+                r.by_yaw_bin
+                    .iter()
+                    .map(|b| Cell::text(format!("{} ({})", fmt_f(b.mae.mean, 2), b.n))),
+            );
+            bins.push(row);
             for b in &r.by_yaw_bin {
-                bins.push([
-                    r.name.clone(),
-                    num(b.lo),
-                    num_opt(b.hi),
-                    b.n.to_string(),
-                    num(b.mae.yaw),
-                    num(b.mae.pitch),
-                    num(b.mae.roll),
-                    num(b.mae.mean),
+                bin_rows.push([
+                    Cell::text(&r.name),
+                    Cell::full(b.lo),
+                    Cell::full_opt(b.hi),
+                    Cell::count(b.n),
+                    Cell::full(b.mae.yaw),
+                    Cell::full(b.mae.pitch),
+                    Cell::full(b.mae.roll),
+                    Cell::full(b.mae.mean),
                 ]);
             }
         }
-        let mut pairs = TableData::new(
+        let mut pairs = Table::new(
+            "pairs",
             Some("Paired bootstrap of mean MAE (a − b)"),
             [
-                "a",
-                "b",
-                "diff_mean_mae",
-                "ci95_lo",
-                "ci95_hi",
-                "flip_share",
+                Column::new("a"),
+                Column::new("b"),
+                Column::named("diff", "diff_mean_mae"),
+                Column::split("95% CI", &["ci95_lo", "ci95_hi"]),
+                Column::named("flip share", "flip_share"),
             ],
         )
-        .named("pairs");
+        .person_when_rows();
         for p in &self.pairs {
             pairs.push([
-                p.a.clone(),
-                p.b.clone(),
-                num(p.diff_mean_mae),
-                num(p.ci95[0]),
-                num(p.ci95[1]),
-                num(p.flip_share),
+                Cell::text(&p.a),
+                Cell::text(&p.b),
+                Cell::num(p.diff_mean_mae, 3),
+                Cell::interval(p.ci95, 2),
+                Cell::num(p.flip_share, 3),
             ]);
         }
-        vec![board, spread, acc, bins, pairs]
+        let mut out = vec![board, spread];
+        if !thresholds.is_empty() {
+            out.push(acc);
+        }
+        out.extend([acc_rows, bins, bin_rows, pairs]);
+        out
     }
 
-    fn notes_v0(&self) -> Vec<String> {
+    fn notes(&self) -> Vec<String> {
         let s = &self.settings;
         let mut notes = vec![format!(
             "MAE: plain |pred − label| per axis{}; geodesic: angle of Rpᵀ·Rg; {}.",
@@ -715,15 +598,5 @@ impl EvalReport {
             ));
         }
         notes
-    }
-}
-
-impl Report for EvalReport {
-    fn tables(&self) -> Vec<crate::render::Table> {
-        crate::render::table::twins(self.person_v0(), self.data_v0())
-    }
-
-    fn notes(&self) -> Vec<String> {
-        self.notes_v0()
     }
 }
