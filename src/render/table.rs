@@ -90,9 +90,9 @@ pub enum Cell {
 }
 
 impl Cell {
-    /// A count.
-    pub fn count(n: usize) -> Self {
-        Cell::Count(n as u64)
+    /// A count (any unsigned integer).
+    pub fn count<N: TryInto<u64>>(n: N) -> Self {
+        Cell::Count(n.try_into().unwrap_or(u64::MAX))
     }
 
     /// A number shown to people with `digits` decimals.

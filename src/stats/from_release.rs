@@ -17,7 +17,7 @@ use crate::hint::Hint;
 use crate::link::SourceIndex;
 use crate::metadata;
 use crate::release::Release;
-use crate::render::{Report, TableData};
+use crate::render::{Cell, Column, Report, Table};
 use crate::sample::Split;
 use crate::schema::{KeyRole, Schema};
 
@@ -299,57 +299,46 @@ pub(crate) fn refuse_unlabelled(release: &Release, inputs: &StatsInputs) -> Resu
 /// The most unreadable files listed in table output (JSON lists all).
 const LISTED: usize = 20;
 
-impl ReleaseStats {
-    fn person_v0(&self) -> Vec<TableData> {
-        let mut t = self.report.person_v0();
+impl Report for ReleaseStats {
+    fn tables(&self) -> Vec<Table> {
+        let mut t = self.report.tables();
         let m = &self.missing_data;
-        if !m.is_empty() {
-            let mut u = TableData::new(
-                Some("Files that could not be read (left out of the statistics)"),
-                ["split", "kind", "file", "reason"],
-            )
-            .wrapping("reason");
-            for f in m.files.iter().take(LISTED) {
-                u.push([
-                    f.split.name().to_string(),
-                    f.kind.name().to_string(),
-                    f.file.clone(),
-                    f.message.clone(),
-                ]);
-            }
-            if m.files.len() > LISTED {
-                u.push([
-                    "…".to_string(),
-                    String::new(),
-                    format!("{} more", m.files.len() - LISTED),
-                    String::new(),
-                ]);
-            }
-            t.push(u);
-        }
-        t
-    }
-
-    fn data_v0(&self) -> Vec<TableData> {
-        let mut t = self.report.data();
-        let mut u = TableData::new(
+        // People see the first LISTED, machines all.
+        let mut u = Table::new(
+            "unreadable",
             Some("Files that could not be read (left out of the statistics)"),
-            ["split", "kind", "file", "reason"],
+            [
+                Column::new("split"),
+                Column::new("kind"),
+                Column::new("file"),
+                Column::new("reason").wrapping(),
+            ],
         )
-        .named("unreadable");
-        for f in &self.missing_data.files {
-            u.push([
-                f.split.name().to_string(),
-                f.kind.name().to_string(),
-                f.file.clone(),
-                f.message.clone(),
+        .person_when_rows();
+        for (i, f) in m.files.iter().enumerate() {
+            u.push_if_person(
+                i < LISTED,
+                [
+                    Cell::text(f.split.name()),
+                    Cell::text(f.kind.name()),
+                    Cell::text(&f.file),
+                    Cell::text(&f.message),
+                ],
+            );
+        }
+        if m.files.len() > LISTED {
+            u.push_person([
+                Cell::text("…"),
+                Cell::text(""),
+                Cell::text(format!("{} more", m.files.len() - LISTED)),
+                Cell::text(""),
             ]);
         }
         t.push(u);
         t
     }
 
-    fn notes_v0(&self) -> Vec<String> {
+    fn notes(&self) -> Vec<String> {
         let mut n = self.report.notes();
         let m = &self.missing_data;
         if !m.is_empty() {
@@ -366,15 +355,5 @@ impl ReleaseStats {
             ));
         }
         n
-    }
-}
-
-impl Report for ReleaseStats {
-    fn tables(&self) -> Vec<crate::render::Table> {
-        crate::render::table::twins(self.person_v0(), self.data_v0())
-    }
-
-    fn notes(&self) -> Vec<String> {
-        self.notes_v0()
     }
 }
