@@ -500,20 +500,6 @@ impl From<TableData> for Table {
     }
 }
 
-/// A report's person tables and data tables, built apart, as tables of one view
-/// each: the step before a report builds each table once.
-pub fn twins(person: Vec<TableData>, data: Vec<TableData>) -> Vec<Table> {
-    let person = person.into_iter().map(|t| Table {
-        views: In::Only(View::Person),
-        ..Table::from(t)
-    });
-    let data = data.into_iter().map(|t| Table {
-        views: In::Only(View::Data),
-        ..Table::from(t)
-    });
-    person.chain(data).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -205,96 +205,61 @@ pub fn summarise(
     }
 }
 
-impl AgreementReport {
-    fn person_v0(&self) -> Vec<crate::render::TableData> {
-        use crate::render::{fmt_f, fmt_pct, TableData};
-        let mut t = TableData::new(
+impl crate::render::Report for AgreementReport {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        use crate::render::{Cell, Column, Table};
+        let mut t = Table::new(
+            "agreement",
             Some("Agreement with the stored labels (annotator − stored, degrees)"),
             [
-                "axis",
-                "mean |diff|",
-                "95% CI low",
-                "95% CI high",
-                "within 5°",
-                "within 10°",
-                "mean signed",
+                Column::new("axis"),
+                Column::named("mean |diff|", "mean_abs"),
+                Column::named("95% CI low", "ci_low"),
+                Column::named("95% CI high", "ci_high"),
+                Column::named("within 5°", "within_5"),
+                Column::named("within 10°", "within_10"),
+                Column::named("mean signed", "mean_signed"),
             ],
         )
-        .named("agreement");
+        .data_title(None);
         for a in &self.axes {
             t.push([
-                a.axis.to_string(),
-                fmt_f(a.mean_abs, 2),
-                fmt_f(a.mean_abs_ci[0], 2),
-                fmt_f(a.mean_abs_ci[1], 2),
-                fmt_pct(a.within_5, 1),
-                fmt_pct(a.within_10, 1),
-                fmt_f(a.mean_signed, 2),
+                Cell::text(a.axis.to_string()),
+                Cell::num(a.mean_abs, 2),
+                Cell::num(a.mean_abs_ci[0], 2),
+                Cell::num(a.mean_abs_ci[1], 2),
+                Cell::pct(a.within_5, 1),
+                Cell::pct(a.within_10, 1),
+                Cell::num(a.mean_signed, 2),
             ]);
         }
-        let mut m = TableData::new(
+        let mut m = Table::new(
+            "most_different",
             Some("The heads that differ most"),
-            ["split", "image", "pitch", "yaw", "roll", "max |diff|"],
-        )
-        .named("most_different");
-        for h in &self.most_different {
-            m.push([
-                h.split.to_string(),
-                crate::render::escape(&h.image),
-                fmt_f(h.diff[0], 2),
-                fmt_f(h.diff[1], 2),
-                fmt_f(h.diff[2], 2),
-                fmt_f(h.max_abs, 2),
-            ]);
-        }
-        vec![t, m]
-    }
-
-    fn data_v0(&self) -> Vec<crate::render::TableData> {
-        use crate::render::{num, TableData};
-        let mut t = TableData::new(
-            None,
             [
-                "axis",
-                "mean_abs",
-                "ci_low",
-                "ci_high",
-                "within_5",
-                "within_10",
-                "mean_signed",
+                Column::new("split"),
+                Column::new("image"),
+                Column::named("pitch", "d_pitch"),
+                Column::named("yaw", "d_yaw"),
+                Column::named("roll", "d_roll"),
+                Column::named("max |diff|", "max_abs"),
             ],
         )
-        .named("agreement");
-        for a in &self.axes {
-            t.push([
-                a.axis.to_string(),
-                num(a.mean_abs),
-                num(a.mean_abs_ci[0]),
-                num(a.mean_abs_ci[1]),
-                num(a.within_5),
-                num(a.within_10),
-                num(a.mean_signed),
-            ]);
-        }
-        let mut m = TableData::new(
-            None,
-            ["split", "image", "d_pitch", "d_yaw", "d_roll", "max_abs"],
-        )
-        .named("most_different");
+        .data_title(None);
         for h in &self.most_different {
             m.push([
-                h.split.to_string(),
-                h.image.clone(),
-                num(h.diff[0]),
-                num(h.diff[1]),
-                num(h.diff[2]),
-                num(h.max_abs),
+                Cell::text(h.split.to_string()),
+                Cell::release(&h.image),
+                Cell::num(h.diff[0], 2),
+                Cell::num(h.diff[1], 2),
+                Cell::num(h.diff[2], 2),
+                Cell::num(h.max_abs, 2),
             ]);
         }
         vec![t, m]
     }
 
-    fn notes_v0(&self) -> Vec<String> {
+    fn notes(&self) -> Vec<String> {
         vec![format!(
             "{} heads compared{}; {} excluded by the annotator{}; all three axes within 5°: {:.1}%, within 10°: {:.1}%; intervals: {} bootstrap resamples over heads, seed {}",
             self.compared,
@@ -313,15 +278,5 @@ impl AgreementReport {
             self.resamples,
             self.seed
         )]
-    }
-}
-
-impl crate::render::Report for AgreementReport {
-    fn tables(&self) -> Vec<crate::render::Table> {
-        crate::render::table::twins(self.person_v0(), self.data_v0())
-    }
-
-    fn notes(&self) -> Vec<String> {
-        self.notes_v0()
     }
 }
