@@ -150,6 +150,15 @@ pub struct DiffReport {
     pub source_fields: Vec<FieldChange>,
     /// Every changed head (what `--out` writes).
     pub changes: Vec<HeadChange>,
+    /// How the titles spell their advice (see [`crate::hint::Spelling`]).
+    #[serde(skip)]
+    pub spelling: crate::hint::Spelling,
+}
+
+impl crate::hint::Spell for DiffReport {
+    fn spell(&mut self, speller: crate::hint::Speller) {
+        self.spelling = crate::hint::Spelling(Some(speller));
+    }
 }
 
 /// The text of [`DiffReport::compared`].
@@ -360,6 +369,7 @@ pub fn diff(old: &Release, new: &Release, opts: &DiffOptions) -> Result<DiffRepo
     let same = membership.is_empty() && changes.is_empty() && smem.is_empty() && fields.is_empty();
     let in_both: BTreeSet<&String> = hn.keys().filter(|k| ho.contains_key(*k)).collect();
     Ok(DiffReport {
+        spelling: crate::hint::Spelling::default(),
         old: old.location().to_string(),
         new: new.location().to_string(),
         same,
@@ -469,7 +479,11 @@ impl Report for DiffReport {
             let mut h = TableData::new(
                 Some(&format!(
                     "Heads that changed (first 20{})",
-                    crate::hint::Hint::ChangesFile.clause("; ", " writes all")
+                    self.spelling.text(&crate::hint::Text::default().clause(
+                        "; ",
+                        crate::hint::Hint::ChangesFile,
+                        " writes all"
+                    ))
                 )),
                 [
                     "split",

@@ -1,6 +1,6 @@
 //! The library's one error type. Every variant names the file (or zip entry) and the problem.
 
-use crate::hint::Hint;
+use crate::hint::{Hint, Speller, Text};
 
 /// Errors returned by the library.
 #[derive(Debug, thiserror::Error)]
@@ -111,8 +111,8 @@ pub enum Error {
     #[error("{0}")]
     Invalid(String),
     /// An error with advice: what the user can change to get past it. Displayed as
-    /// the error itself (the advice, spelled by the program's speller, is already in
-    /// its message; see [`crate::hint`]).
+    /// the error itself, without the advice; [`Error::spelled`] words the advice
+    /// in a program's terms (see [`crate::hint`]).
     #[error(transparent)]
     Hinted(Box<Hinted>),
 }
@@ -122,8 +122,12 @@ pub enum Error {
 pub struct Hinted {
     /// The error.
     pub error: Error,
-    /// What the user can change.
-    pub hint: Hint,
+    /// What the user can change (`None`: the advice names no fix, e.g. a refusal
+    /// that no setting lifts).
+    pub hint: Option<Hint>,
+    /// The error's message with its advice (the message of `error` is this text
+    /// as it is, advice left out); `None`: the message has no advice to spell.
+    pub text: Option<Text>,
 }
 
 impl std::fmt::Display for Hinted {
@@ -152,13 +156,184 @@ impl Error {
 
     /// This error with the hint of its advice ([`Error::Hinted`]).
     pub fn with_hint(self, hint: Hint) -> Self {
-        Error::Hinted(Box::new(Hinted { error: self, hint }))
+        Error::Hinted(Box::new(Hinted {
+            error: self,
+            hint: Some(hint),
+            text: None,
+        }))
+    }
+
+    /// This error with the hint of its advice and its message as `text`: the
+    /// message shows `text` as it is (advice left out), [`Error::spelled`] with
+    /// the advice. (An error with no message of its own keeps it.)
+    pub fn advised(self, hint: Hint, text: Text) -> Self {
+        self.worded(Some(hint), text)
+    }
+
+    /// [`Error::advised`] with no hint to match on: advice that names a setting
+    /// without being the fix (e.g. "not even with --force"), or the text of other
+    /// errors quoted in this one. A text without advice is the plain message.
+    pub fn with_text(self, text: Text) -> Self {
+        self.worded(None, text)
+    }
+
+    fn worded(mut self, hint: Option<Hint>, text: Text) -> Self {
+        self.set_message(text.to_string());
+        if hint.is_none() && text.hints().is_empty() {
+            // Nothing to spell: the error as it is.
+            return self;
+        }
+        Error::Hinted(Box::new(Hinted {
+            error: self,
+            hint,
+            text: Some(text),
+        }))
+    }
+
+    /// The error as a program prints it: its message with the advice, every hint
+    /// spelled by `speller` (the [`std::fmt::Display`] of the error leaves the
+    /// advice out).
+    pub fn spelled(&self, speller: Speller) -> String {
+        self.text().spell(speller)
+    }
+
+    /// The error's whole message as a [`Text`]: shown as it is, the error's
+    /// [`std::fmt::Display`]; spelled, with its advice. For a report that keeps
+    /// the text of an error (a file that could not be read, and why).
+    pub fn text(&self) -> Text {
+        match self {
+            Error::Hinted(h) => match &h.text {
+                Some(t) => {
+                    // The message's place in the whole: the error shown around a mark.
+                    const MARK: &str = "\u{0}";
+                    match h.error.unhinted().with_message(MARK.to_string()) {
+                        Some(e) => {
+                            let whole = e.to_string();
+                            match whole.split_once(MARK) {
+                                Some((before, after)) => {
+                                    Text::new(before).append(t.clone()).plain(after)
+                                }
+                                None => Text::new(self.to_string()),
+                            }
+                        }
+                        None => h.error.text(),
+                    }
+                }
+                None => h.error.text(),
+            },
+            e => Text::new(e.to_string()),
+        }
+    }
+
+    /// Puts `message` in the field that holds the variant's message (the lines of
+    /// [`Error::PredictionProblems`], one per line); false for a variant without one.
+    fn set_message(&mut self, message: String) -> bool {
+        if let Error::PredictionProblems { lines, .. } = self {
+            *lines = message.split('\n').map(str::to_string).collect();
+            return true;
+        }
+        match self.message_mut() {
+            Some(m) => {
+                *m = message;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The field that holds the variant's message (the reason, the wanted column).
+    fn message_mut(&mut self) -> Option<&mut String> {
+        match self {
+            Error::NotARelease { reason, .. } => Some(reason),
+            Error::Zip { message, .. }
+            | Error::Npz { message, .. }
+            | Error::Schema { message, .. }
+            | Error::Csv { message, .. }
+            | Error::Image { message, .. }
+            | Error::Predictions { message, .. }
+            | Error::Output { message, .. } => Some(message),
+            Error::MissingColumn { wanted, .. } => Some(wanted),
+            Error::Invalid(m) => Some(m),
+            Error::Hinted(h) => h.error.message_mut(),
+            Error::Io { .. } | Error::PredictionProblems { .. } | Error::Pnp(_) => None,
+        }
+    }
+
+    /// A copy of this error with `message` in place of its message; `None` for a
+    /// variant without one.
+    fn with_message(&self, message: String) -> Option<Error> {
+        let mut e = match self {
+            Error::NotARelease { path, reason } => Error::NotARelease {
+                path: path.clone(),
+                reason: reason.clone(),
+            },
+            Error::Zip { path, message } => Error::Zip {
+                path: path.clone(),
+                message: message.clone(),
+            },
+            Error::Npz { path, message } => Error::Npz {
+                path: path.clone(),
+                message: message.clone(),
+            },
+            Error::Schema {
+                path,
+                message,
+                found,
+            } => Error::Schema {
+                path: path.clone(),
+                message: message.clone(),
+                found: found.clone(),
+            },
+            Error::Csv {
+                path,
+                line,
+                message,
+            } => Error::Csv {
+                path: path.clone(),
+                line: *line,
+                message: message.clone(),
+            },
+            Error::MissingColumn {
+                path,
+                wanted,
+                header,
+            } => Error::MissingColumn {
+                path: path.clone(),
+                wanted: wanted.clone(),
+                header: header.clone(),
+            },
+            Error::Image { path, message } => Error::Image {
+                path: path.clone(),
+                message: message.clone(),
+            },
+            Error::Predictions {
+                path,
+                line,
+                message,
+            } => Error::Predictions {
+                path: path.clone(),
+                line: *line,
+                message: message.clone(),
+            },
+            Error::Output { path, message } => Error::Output {
+                path: path.clone(),
+                message: message.clone(),
+            },
+            Error::PredictionProblems { path, count, lines } => Error::PredictionProblems {
+                path: path.clone(),
+                count: *count,
+                lines: lines.clone(),
+            },
+            Error::Invalid(m) => Error::Invalid(m.clone()),
+            Error::Io { .. } | Error::Pnp(_) | Error::Hinted(_) => return None,
+        };
+        e.set_message(message).then_some(e)
     }
 
     /// The hint of this error's advice, if it has one.
     pub fn hint(&self) -> Option<&Hint> {
         match self {
-            Error::Hinted(h) => Some(&h.hint),
+            Error::Hinted(h) => h.hint.as_ref().or_else(|| h.error.hint()),
             _ => None,
         }
     }

@@ -17,7 +17,7 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::hint::{Hint, Limit};
+use crate::hint::{Hint, Limit, Text};
 
 /// Explicit bounds on what the tool reads. Every bound is overridable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -91,15 +91,16 @@ impl Limits {
         let pixels = u64::from(width) * u64::from(height);
         if pixels > self.max_image_pixels {
             let hint = Hint::RaiseLimit(Limit::ImagePixels);
+            let text = Text::new(format!(
+                "declares {width}×{height} = {pixels} pixels, more than the limit of {}",
+                self.max_image_pixels
+            ))
+            .clause(" (raise it with ", hint.clone(), ")");
             return Err(Error::Image {
                 path: path.to_string(),
-                message: format!(
-                    "declares {width}×{height} = {pixels} pixels, more than the limit of {}{}",
-                    self.max_image_pixels,
-                    hint.clause(" (raise it with ", ")")
-                ),
+                message: String::new(),
             }
-            .with_hint(hint));
+            .advised(hint, text));
         }
         Ok(())
     }
@@ -320,11 +321,12 @@ impl Budget {
             } else {
                 String::new()
             };
-            return Err(Error::Invalid(format!(
-                "{what}: inflating {size} bytes from {compressed}{model} would take this run past the limit of {cap} bytes inflated beyond {INFLATE_FREE_RATIO}x their compressed size (a zip bomb?{})",
-                hint.clause("; raise it with ", "")
+            let text = Text::new(format!(
+                "{what}: inflating {size} bytes from {compressed}{model} would take this run past the limit of {cap} bytes inflated beyond {INFLATE_FREE_RATIO}x their compressed size (a zip bomb?"
             ))
-            .with_hint(hint));
+            .clause("; raise it with ", hint.clone(), "")
+            .plain(")");
+            return Err(Error::Invalid(String::new()).advised(hint, text));
         }
         Ok(())
     }

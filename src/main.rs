@@ -27,7 +27,6 @@ use clap::Parser;
 
 fn main() -> ExitCode {
     // The library words its advice around typed hints; this names their flags.
-    cli::hint::install();
     let args = cli::Cli::parse();
     let code = match cli::run(args) {
         Ok(code) => code,

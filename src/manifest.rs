@@ -298,14 +298,9 @@ pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Res
             }
             if files.len() >= max_files {
                 let hint = crate::hint::Hint::RaiseLimit(crate::hint::Limit::Entries);
-                return Err(bad(
-                    i + 1,
-                    format!(
-                        "more than {max_files} files listed{}",
-                        hint.clause(" (raise the limit with ", ")")
-                    ),
-                )
-                .with_hint(hint));
+                let text = crate::hint::Text::new(format!("more than {max_files} files listed"))
+                    .clause(" (raise the limit with ", hint.clone(), ")");
+                return Err(bad(i + 1, String::new()).advised(hint, text));
             }
             let (escaped, line) = match line.strip_prefix('\\') {
                 Some(rest) => (true, rest),

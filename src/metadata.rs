@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::hint::{Hint, Limit};
+use crate::hint::{Hint, Limit, Text};
 use crate::names::nfc;
 use crate::sample::Split;
 use crate::schema::normalise_key;
@@ -196,14 +196,17 @@ fn ambiguous(path: &str, f: Field, header: &[String], hits: &[usize], why: &str)
     Error::Csv {
         path: path.to_string(),
         line: Some(1),
-        message: format!(
-            "columns {} {why} the {} field{}",
-            cols.join(" and "),
-            f.name(),
-            hint.clause("; name the one to use: ", "")
-        ),
+        message: String::new(),
     }
-    .with_hint(hint)
+    .advised(
+        hint.clone(),
+        Text::new(format!(
+            "columns {} {why} the {} field",
+            cols.join(" and "),
+            f.name()
+        ))
+        .clause("; name the one to use: ", hint, ""),
+    )
 }
 
 /// The column `--column FIELD=NAME` names: the column with exactly that name, else
@@ -243,19 +246,21 @@ fn overridden_column(
             return Ok(n - 1);
         }
     }
+    let hint = Hint::NameColumn {
+        field: f,
+        candidates: vec![name.to_string()],
+    };
     Err(Error::MissingColumn {
         path: path.to_string(),
-        wanted: format!(
-            "{} (named {name:?}{})",
-            f.name(),
-            Hint::NameColumn {
-                field: f,
-                candidates: vec![name.to_string()],
-            }
-            .clause(" by ", "")
-        ),
+        wanted: String::new(),
         header: shown_header(header),
-    })
+    }
+    .advised(
+        hint.clone(),
+        Text::new(format!("{} (named {name:?}", f.name()))
+            .clause(" by ", hint, "")
+            .plain(")"),
+    ))
 }
 
 /// Finds the column for every field in a header. An alias that two columns match
@@ -638,8 +643,12 @@ fn on_header_line(e: Error, header_line: u64) -> Error {
             message,
         },
         Error::Hinted(h) => {
-            let crate::error::Hinted { error, hint } = *h;
-            on_header_line(error, header_line).with_hint(hint)
+            let crate::error::Hinted { error, hint, text } = *h;
+            Error::Hinted(Box::new(crate::error::Hinted {
+                error: on_header_line(error, header_line),
+                hint,
+                text,
+            }))
         }
         e => e,
     }
@@ -670,8 +679,9 @@ pub fn parse_metadata_bounded(
         if let Some((line, message)) = crate::limits::long_line(&decoded.bytes[nl + 1..], max_line)
         {
             let hint = Hint::RaiseLimit(Limit::CsvField);
-            let raise = hint.clause(" (raise the field limit with ", ")");
-            return Err(err(Some(line + 1), format!("{message}{raise}")).with_hint(hint));
+            let text =
+                Text::new(message).clause(" (raise the field limit with ", hint.clone(), ")");
+            return Err(err(Some(line + 1), String::new()).advised(hint, text));
         }
     }
     if let Some(at) = decoded.bytes.iter().position(|&b| b == 0) {
@@ -732,27 +742,30 @@ pub fn parse_metadata_bounded(
     if header_bytes > max_field {
         return Err(err(
             Some(header_line),
-            format!(
-                "the header has {header_bytes} bytes in {} columns, over the field limit of {max_field} (is it a metadata CSV?{})",
-                rec.len(),
-                FIELD_LIMIT.clause(" raise it with ", "")
-            ),
+            String::new(),
         )
-        .with_hint(FIELD_LIMIT));
+        .advised(
+            FIELD_LIMIT,
+            Text::new(format!(
+                "the header has {header_bytes} bytes in {} columns, over the field limit of {max_field} (is it a metadata CSV?",
+                rec.len()
+            ))
+            .clause(" raise it with ", FIELD_LIMIT, "")
+            .plain(")"),
+        ));
     }
     let mut header = Vec::with_capacity(rec.len());
     for (i, h) in rec.iter().enumerate() {
         if h.len() > max_field {
-            return Err(err(
-                Some(header_line),
-                format!(
-                    "header column {} has {} bytes, over the limit of {max_field}{}",
+            return Err(err(Some(header_line), String::new()).advised(
+                FIELD_LIMIT,
+                Text::new(format!(
+                    "header column {} has {} bytes, over the limit of {max_field}",
                     i + 1,
-                    h.len(),
-                    FIELD_LIMIT.clause(" (raise it with ", ")")
-                ),
-            )
-            .with_hint(FIELD_LIMIT));
+                    h.len()
+                ))
+                .clause(" (raise it with ", FIELD_LIMIT, ")"),
+            ));
         }
         let h = std::str::from_utf8(h).map_err(|e| {
             err(
@@ -778,14 +791,18 @@ pub fn parse_metadata_bounded(
         };
         Error::MissingColumn {
             path: path.to_string(),
-            wanted: format!(
-                "file-name column (looked for: {}{})",
-                Field::File.aliases().join(", "),
-                hint.clause("; name it with ", "")
-            ),
+            wanted: String::new(),
             header: shown_header(&header),
         }
-        .with_hint(hint)
+        .advised(
+            hint.clone(),
+            Text::new(format!(
+                "file-name column (looked for: {}",
+                Field::File.aliases().join(", ")
+            ))
+            .clause("; name it with ", hint, "")
+            .plain(")"),
+        )
     })?;
     let mut records = Vec::new();
     let mut blank_rows = 0;
@@ -793,25 +810,24 @@ pub fn parse_metadata_bounded(
         let line = line_at(rec.position());
         if records.len() >= max_rows {
             let rows_limit = Hint::RaiseLimit(Limit::CsvRows);
-            return Err(err(
-                Some(line),
-                format!(
-                    "more than {max_rows} rows{}",
-                    rows_limit.clause(" (raise the limit with ", ")")
+            return Err(err(Some(line), String::new()).advised(
+                rows_limit.clone(),
+                Text::new(format!("more than {max_rows} rows")).clause(
+                    " (raise the limit with ",
+                    rows_limit,
+                    ")",
                 ),
-            )
-            .with_hint(rows_limit));
+            ));
         }
         if let Some(f) = rec.iter().find(|f| f.len() > max_field) {
-            return Err(err(
-                Some(line),
-                format!(
-                    "a field of {} bytes exceeds the limit of {max_field}{}",
-                    f.len(),
-                    FIELD_LIMIT.clause(" (raise it with ", ")")
-                ),
-            )
-            .with_hint(FIELD_LIMIT));
+            return Err(err(Some(line), String::new()).advised(
+                FIELD_LIMIT,
+                Text::new(format!(
+                    "a field of {} bytes exceeds the limit of {max_field}",
+                    f.len()
+                ))
+                .clause(" (raise it with ", FIELD_LIMIT, ")"),
+            ));
         }
         if dialect::is_blank(&rec) {
             blank_rows += 1;

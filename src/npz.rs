@@ -11,7 +11,7 @@ use ndarray_npy::npy::header::Header;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::hint::{Hint, Limit};
+use crate::hint::{Hint, Limit, Text};
 use crate::limits::Budget;
 
 /// The largest PPMd model an `.npz` member may ask for (numpy never writes
@@ -635,12 +635,13 @@ fn read_npz_with(
                 let budget = limit.max(DECODE_FLOOR);
                 if decoded.saturating_add(data.len() as u64) > budget {
                     let hint = Hint::RaiseLimit(Limit::EntryBytes);
-                    return Err(bad(format!(
-                        "its arrays decode to more than the limit of {budget} bytes as 64-bit floats (at array {name:?}, {} values{})",
-                        arr.len(),
-                        hint.clause("; raise it with ", "")
+                    let text = Text::new(format!(
+                        "its arrays decode to more than the limit of {budget} bytes as 64-bit floats (at array {name:?}, {} values",
+                        arr.len()
                     ))
-                    .with_hint(hint));
+                    .clause("; raise it with ", hint.clone(), "")
+                    .plain(")");
+                    return Err(bad(String::new()).advised(hint, text));
                 }
                 with_values(arr, &data[start..])
             }

@@ -9,7 +9,7 @@ use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::{Error, Result};
-use crate::hint::Hint;
+use crate::hint::{Hint, Text};
 
 /// A file's identity: its device and inode (Unix), so that two paths to one
 /// folder (a symbolic link, a bind mount, `..`) compare equal.
@@ -145,11 +145,13 @@ pub fn refuse_inside(release: &Path, out: &Path) -> Result<()> {
     };
     Err(Error::Output {
         path: out.display().to_string(),
-        message: format!(
-            "{what}; the release is never written to{}: write the output elsewhere",
-            Hint::Force.clause(", not even with ", "")
-        ),
-    })
+        message: String::new(),
+    }
+    .with_text(
+        Text::new(format!("{what}; the release is never written to"))
+            .clause(", not even with ", Hint::Force, "")
+            .plain(": write the output elsewhere"),
+    ))
 }
 
 /// Opens an existing non-regular file (a device, a FIFO, a terminal) for
@@ -221,12 +223,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
 fn exists(path: &Path) -> Error {
     Error::Output {
         path: path.display().to_string(),
-        message: format!(
-            "already exists; not overwritten{}",
-            Hint::Force.clause(" (pass ", " to overwrite)")
-        ),
+        message: String::new(),
     }
-    .with_hint(Hint::Force)
+    .advised(
+        Hint::Force,
+        Text::new("already exists; not overwritten").clause(
+            " (pass ",
+            Hint::Force,
+            " to overwrite)",
+        ),
+    )
 }
 
 fn write_regular(path: &Path, bytes: &[u8], force: bool) -> Result<()> {

@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::hint::{Hint, Limit};
+use crate::hint::{Hint, Limit, Text};
 use crate::layout;
 use crate::limits::Limits;
 use crate::metadata::{parse_metadata_bounded, ColumnOverrides, Metadata};
@@ -795,14 +795,14 @@ impl Release {
                 // megabytes of metadata segments is found by all of them.
                 Err(_) if max >= limit => {
                     let hint = Hint::RaiseLimit(Limit::EntryBytes);
+                    let text =
+                        Text::new(format!("no image header found in the first {limit} bytes"))
+                            .clause(" (raise the limit with ", hint.clone(), ")");
                     return Err(Error::Image {
                         path: self.display(&rel),
-                        message: format!(
-                            "no image header found in the first {limit} bytes{}",
-                            hint.clause(" (raise the limit with ", ")")
-                        ),
+                        message: String::new(),
                     }
-                    .with_hint(hint));
+                    .advised(hint, text));
                 }
                 Err(_) => max = max.saturating_mul(8).min(limit),
             }

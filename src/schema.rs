@@ -181,19 +181,23 @@ impl SchemaNeeds {
                 schema.mesh_files = None;
             }
             MeshNeed::Required if schema.mesh.is_none() => {
-                use crate::hint::{advice, Hint};
+                use crate::hint::{Hint, Text, Word};
                 use crate::vocab::PointSet;
                 let key = Hint::NameKey(KeyRole::Mesh);
-                return Err(crate::Error::Invalid(format!(
-                    "{location}: {}, but the annotation files store no 478/468-point mesh{}",
-                    Hint::Points(PointSet::Mesh).spelled_or("the pose is derived from the mesh"),
-                    advice(|s| format!(
-                        " (name its key with {}, or use {})",
-                        s(&key),
-                        s(&Hint::Points(PointSet::Landmarks))
-                    ))
-                ))
-                .with_hint(key));
+                let text = Text::new(format!("{location}: "))
+                    .named(
+                        Hint::Points(PointSet::Mesh),
+                        "the pose is derived from the mesh",
+                    )
+                    .plain(", but the annotation files store no 478/468-point mesh")
+                    .advice([
+                        Word::from(" (name its key with "),
+                        Word::Hint(key.clone()),
+                        Word::from(", or use "),
+                        Word::Hint(Hint::Points(PointSet::Landmarks)),
+                        Word::from(")"),
+                    ]);
+                return Err(crate::Error::Invalid(String::new()).advised(key, text));
             }
             MeshNeed::IfStored | MeshNeed::Required => {}
         }

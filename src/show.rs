@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::hint::Hint;
+use crate::hint::{Hint, Text};
 use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::pose::{angular_distance, EulerAngles};
@@ -58,16 +58,16 @@ pub fn find_image(release: &Release, name: &str, split: Option<Split>) -> Result
         ))),
         _ => {
             let hint = Hint::Split(Split::ALL.to_vec());
-            Err(Error::Invalid(format!(
-                "{}: the name {base:?} is ambiguous; it matches {}{}",
+            let text = Text::new(format!(
+                "{}: the name {base:?} is ambiguous; it matches {}",
                 release.location(),
                 hits.iter()
                     .map(|(s, i)| release.image_path(*s, i))
                     .collect::<Vec<_>>()
-                    .join(" and "),
-                hint.clause(" (pass ", ")")
+                    .join(" and ")
             ))
-            .with_hint(hint))
+            .clause(" (pass ", hint.clone(), ")");
+            Err(Error::Invalid(String::new()).advised(hint, text))
         }
     }
 }
@@ -174,11 +174,10 @@ pub fn show_sample(
     min_side: Option<u32>,
 ) -> Result<Shown> {
     if let Some(t) = min_side.filter(|t| *t == 0 || *t > MAX_UPSCALE) {
-        return Err(Error::Invalid(format!(
-            "{} takes 1 to {MAX_UPSCALE} pixels, got {t}",
-            Hint::Upscale.spelled_or("the upscaled side")
-        ))
-        .with_hint(Hint::Upscale));
+        let text = Text::default()
+            .named(Hint::Upscale, "the upscaled side")
+            .plain(format!(" takes 1 to {MAX_UPSCALE} pixels, got {t}"));
+        return Err(Error::Invalid(String::new()).advised(Hint::Upscale, text));
     }
     let sample = release.sample(split, image, schema)?;
     let img = decode_image(release, split, image)?;
@@ -364,12 +363,10 @@ pub fn show_grid(
     progress: &dyn crate::progress::Progress,
 ) -> Result<Grid> {
     if opts.n == 0 || opts.n > MAX_GRID {
-        return Err(Error::Invalid(format!(
-            "{} takes 1 to {MAX_GRID} samples, got {}",
-            Hint::Grid.spelled_or("a grid"),
-            opts.n
-        ))
-        .with_hint(Hint::Grid));
+        let text = Text::default()
+            .named(Hint::Grid, "a grid")
+            .plain(format!(" takes 1 to {MAX_GRID} samples, got {}", opts.n));
+        return Err(Error::Invalid(String::new()).advised(Hint::Grid, text));
     }
     let splits: Vec<Split> = match opts.split {
         Some(s) => vec![s],

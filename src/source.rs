@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::borrow::Cow;
 
 use crate::error::{Error, Result};
-use crate::hint::{Hint, Limit};
+use crate::hint::{Hint, Limit, Text};
 use crate::layout;
 use crate::limits::{Budget, Limits};
 pub use crate::listing::{Entry, Listing};
@@ -192,12 +192,14 @@ const ENTRY_LIMIT: Hint = Hint::RaiseLimit(Limit::EntryBytes);
 
 /// The refusal of `full`, `len` bytes, over `limit`.
 fn too_large(full: &Path, len: u64, limit: u64) -> Error {
-    Error::Invalid(format!(
-        "{}: {len} bytes, more than the limit of {limit}{}",
-        full.display(),
-        ENTRY_LIMIT.clause(" (raise it with ", ")")
-    ))
-    .with_hint(ENTRY_LIMIT)
+    Error::Invalid(String::new()).advised(
+        ENTRY_LIMIT,
+        Text::new(format!(
+            "{}: {len} bytes, more than the limit of {limit}",
+            full.display()
+        ))
+        .clause(" (raise it with ", ENTRY_LIMIT, ")"),
+    )
 }
 
 fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<Vec<u8>> {
@@ -207,11 +209,14 @@ fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<V
         .read_to_end(&mut buf)
         .map_err(|e| Error::io(what, e))?;
     if buf.len() as u64 > limit {
-        return Err(Error::Invalid(format!(
-            "{what}: larger than the limit of {limit} bytes{}",
-            ENTRY_LIMIT.clause(" (raise it with ", ")")
-        ))
-        .with_hint(ENTRY_LIMIT));
+        return Err(Error::Invalid(String::new()).advised(
+            ENTRY_LIMIT,
+            Text::new(format!("{what}: larger than the limit of {limit} bytes")).clause(
+                " (raise it with ",
+                ENTRY_LIMIT,
+                ")",
+            ),
+        ));
     }
     Ok(buf)
 }
@@ -393,13 +398,13 @@ impl DirSource {
             );
             if files.entries.len() > limits.max_entries {
                 let hint = Hint::RaiseLimit(Limit::Entries);
-                return Err(Error::Invalid(format!(
-                    "{}: more than {} files{}",
+                let text = Text::new(format!(
+                    "{}: more than {} files",
                     root.display(),
-                    limits.max_entries,
-                    hint.clause(" (raise the limit with ", ")")
+                    limits.max_entries
                 ))
-                .with_hint(hint));
+                .clause(" (raise the limit with ", hint.clone(), ")");
+                return Err(Error::Invalid(String::new()).advised(hint, text));
             }
         }
         if let Some((a, b)) = files.nfc_collision() {
@@ -735,15 +740,16 @@ impl ZipSource {
         // crate reads (and holds) the whole central directory.
         if let Some(n) = declared_entries(&reader).filter(|&n| n > limits.max_entries as u64) {
             let hint = Hint::RaiseLimit(Limit::Entries);
+            let text = Text::new(format!(
+                "{n} entries, more than the limit of {}",
+                limits.max_entries
+            ))
+            .clause(" (raise it with ", hint.clone(), ")");
             return Err(Error::Zip {
                 path: location,
-                message: format!(
-                    "{n} entries, more than the limit of {}{}",
-                    limits.max_entries,
-                    hint.clause(" (raise it with ", ")")
-                ),
+                message: String::new(),
             }
-            .with_hint(hint));
+            .advised(hint, text));
         }
         let mut archive = zip::ZipArchive::new(reader.clone()).map_err(|e| Error::Zip {
             path: location.clone(),
@@ -772,16 +778,17 @@ impl ZipSource {
         }
         if archive.len() > limits.max_entries {
             let hint = Hint::RaiseLimit(Limit::Entries);
+            let text = Text::new(format!(
+                "{} entries, more than the limit of {}",
+                archive.len(),
+                limits.max_entries
+            ))
+            .clause(" (raise it with ", hint.clone(), ")");
             return Err(Error::Zip {
                 path: location,
-                message: format!(
-                    "{} entries, more than the limit of {}{}",
-                    archive.len(),
-                    limits.max_entries,
-                    hint.clause(" (raise it with ", ")")
-                ),
+                message: String::new(),
             }
-            .with_hint(hint));
+            .advised(hint, text));
         }
         let mut files = Collector::default();
         let mut issues = Vec::new();
@@ -835,15 +842,16 @@ impl ZipSource {
             .saturating_add(1 << 30);
         if declared > allowed {
             let hint = Hint::RaiseLimit(Limit::ZipRatio);
+            let text = Text::new(format!(
+                "its entries declare {declared} bytes uncompressed from {compressed} compressed, more than {} times as much (+1 GiB): a zip bomb?",
+                limits.max_zip_ratio
+            ))
+            .clause(" (raise it with ", hint.clone(), ")");
             return Err(Error::Zip {
                 path: location,
-                message: format!(
-                    "its entries declare {declared} bytes uncompressed from {compressed} compressed, more than {} times as much (+1 GiB): a zip bomb?{}",
-                    limits.max_zip_ratio,
-                    hint.clause(" (raise it with ", ")")
-                ),
+                message: String::new(),
             }
-            .with_hint(hint));
+            .advised(hint, text));
         }
         for i in 0..archive.len() {
             let f = match archive.by_index_raw(i) {
@@ -1032,14 +1040,16 @@ impl ZipSource {
                 let limit = limits.max_inner_zip_bytes;
                 if declared > limit {
                     let hint = Hint::RaiseLimit(Limit::InnerZipBytes);
-                    let advice = hint.clause("raise it with ", ", or ");
+                    let text = Text::new(format!(
+                        "this release zip is compressed inside the outer one and declares {declared} bytes, more than the limit of {limit} inflated to a temporary file: "
+                    ))
+                    .clause("raise it with ", hint.clone(), ", or ")
+                    .plain(format!("extract {key} from the outer zip and pass it"));
                     return Err(Error::Zip {
                         path: what,
-                        message: format!(
-                            "this release zip is compressed inside the outer one and declares {declared} bytes, more than the limit of {limit} inflated to a temporary file: {advice}extract {key} from the outer zip and pass it"
-                        ),
+                        message: String::new(),
                     }
-                    .with_hint(hint));
+                    .advised(hint, text));
                 }
                 let file = self.inflate_to_temp(key, declared, &what)?;
                 SharedFile {
@@ -1156,15 +1166,17 @@ impl Source for ZipSource {
             message: e.to_string(),
         })?;
         if f.size() > limit {
+            let text = Text::new(format!(
+                "declares {} bytes, more than the limit of {limit} (a zip bomb?",
+                f.size()
+            ))
+            .clause(" raise it with ", ENTRY_LIMIT, "")
+            .plain(")");
             return Err(Error::Zip {
                 path: what,
-                message: format!(
-                    "declares {} bytes, more than the limit of {limit} (a zip bomb?{})",
-                    f.size(),
-                    ENTRY_LIMIT.clause(" raise it with ", "")
-                ),
+                message: String::new(),
             }
-            .with_hint(ENTRY_LIMIT));
+            .advised(ENTRY_LIMIT, text));
         }
         let declared = f.size();
         // Never inflate more than one byte past the declared size: an entry that

@@ -98,7 +98,7 @@ fn to_py(py: Python<'_>, e: Error) -> PyErr {
         Some(h) => (Some(spell::key(h)), Some(spell::python(h))),
         None => (None, None),
     };
-    let message = e.to_string();
+    let message = e.spelled(spell::python);
     let make = || -> PyResult<PyErr> {
         let module = py.import("bengal_hp.errors")?;
         let cls = module.getattr(class)?;
@@ -141,10 +141,13 @@ fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> Res<T> + Send) -> PyRes
     })
 }
 
-/// A report as the CLI's `--format json` prints it.
-fn json_of<R: Report>(report: &R) -> Res<String> {
+/// A report as the CLI's `--format json` prints it, its advice spelled as keyword
+/// arguments.
+fn json_of<R: Report + bengal_hp::hint::Spell + Clone>(report: &R) -> Res<String> {
+    let mut report = report.clone();
+    report.spell(spell::python);
     Ok(render_with(
-        report,
+        &report,
         &RenderOptions {
             format: Format::Json,
             ..RenderOptions::default()
@@ -368,13 +371,16 @@ impl PyRelease {
             .into_iter()
             .find(|f| f.status == bengal_hp::verify::Status::Fail)
         {
-            return Err(Error::Invalid(format!(
-                "{}: the labels look misread: {}",
-                self.release.location(),
-                f.message
-            ))
-            .with_hint(f.hint)
-            .into());
+            return Err(Error::Invalid(String::new())
+                .advised(
+                    f.hint,
+                    bengal_hp::hint::Text::new(format!(
+                        "{}: the labels look misread: ",
+                        self.release.location()
+                    ))
+                    .append(f.text),
+                )
+                .into());
         }
         Ok(self.records.get_or_init(|| records))
     }
@@ -1094,7 +1100,6 @@ fn default_model_names(paths: Vec<String>) -> Vec<String> {
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    bengal_hp::hint::set_speller(spell::python);
     m.add_class::<PyRelease>()?;
     m.add_function(wrap_pyfunction!(open, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;

@@ -70,6 +70,7 @@ pub fn run(a: DiffArgs) -> Result<ExitCode> {
             );
         }
     }
+    let report = super::hint::spelled(report);
     emit(&report, &a.output)?;
     Ok(if report.same {
         ExitCode::SUCCESS

@@ -322,6 +322,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());
         }
     }
+    let report = super::hint::spelled(report);
     emit(&report, &a.out)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -348,7 +349,10 @@ fn read_labels_file(
                 file.display()
             );
         }
-        anyhow::anyhow!("the --labels file (read as image,yaw,pitch,roll): {e}")
+        anyhow::anyhow!(
+            "the --labels file (read as image,yaw,pitch,roll): {}",
+            e.spelled(super::hint::flag_text)
+        )
     })?;
     if rows.rows.is_empty() {
         anyhow::bail!("{}: the labels file has no rows", file.display());

@@ -205,6 +205,7 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
     }
     let defaults = ExportOptions::default();
     let options = ExportOptions {
+        spelling: bengal_hp::hint::Spelling(Some(super::hint::flag_text)),
         target,
         splits: match a.split {
             SplitArg::Train => vec![Split::Train],

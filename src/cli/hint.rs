@@ -1,6 +1,7 @@
 //! The flags of every [`Hint`]: the one place the library's advice meets flag names.
-//! [`install`] makes it the library's speller (see `bengal_hp::hint`), so every
-//! message the library words with a hint names the flag that does it.
+//! The CLI spells the library's advice with [`flag_text`] when it prints: an error
+//! through `bengal_hp::Error::spelled` (see `super::error_text`), a report through
+//! [`spelled`] before it is emitted (see `bengal_hp::hint`).
 
 use bengal_hp::hint::{Hint, Limit};
 use bengal_hp::metadata::Field;
@@ -8,9 +9,11 @@ use bengal_hp::render::Format;
 use bengal_hp::schema::{AngleUnit, KeyRole};
 use clap::ValueEnum;
 
-/// Installs [`flag_text`] as the library's speller (once per process).
-pub fn install() {
-    bengal_hp::hint::set_speller(flag_text);
+/// `report` with its advice spelled in the CLI's flags (its messages, notes and
+/// findings' `fix`), ready to print or serialise.
+pub fn spelled<T: bengal_hp::hint::Spell>(mut report: T) -> T {
+    report.spell(flag_text);
+    report
 }
 
 /// The flag (with its value) that does what `hint` says, e.g. `--max-entry-bytes`,
@@ -154,7 +157,7 @@ mod tests {
     use bengal_hp::schema::{AngleUnit, BBoxFormat, KeyRole};
     use bengal_hp::Split;
 
-    use super::{flag_text, install};
+    use super::flag_text;
 
     fn names(c: &[&str]) -> Vec<String> {
         c.iter().map(|c| c.to_string()).collect()
@@ -222,8 +225,7 @@ mod tests {
     }
 
     #[test]
-    fn library_messages_name_the_flag_once_it_is_installed() {
-        install();
+    fn library_messages_name_the_flag_when_the_cli_spells_them() {
         // A bound (tests/it/hostile.rs checks the hint of the same error).
         let limits = Limits {
             max_image_pixels: 120 * 90 - 1,
@@ -231,7 +233,7 @@ mod tests {
         };
         let e = limits.check_image_pixels("a.jpg", 120, 90).unwrap_err();
         assert_eq!(
-            e.to_string(),
+            e.spelled(flag_text),
             "a.jpg: image: declares 120×90 = 10800 pixels, more than the limit of 10799 \
              (raise it with --max-image-pixels)"
         );
@@ -245,7 +247,7 @@ mod tests {
                 1 << 20,
             )
             .unwrap_err()
-            .to_string()
+            .spelled(flag_text)
         };
         assert_eq!(
             parse("filename,Uploader,x,uploader\na.jpg,u,1,v\n"),
@@ -270,12 +272,12 @@ mod tests {
             &EvalOptions::default(),
         )
         .unwrap_err()
-        .to_string();
+        .spelled(flag_text);
         assert!(e.ends_with("; name one with --pred-column yaw=NAME"), "{e}");
         let rad = b"image,yaw,pitch,roll\na,0.5,-1.2,3.1\nb,0.1,0.2,0.3\n";
         let e = parse_predictions(rad, "r.csv", &EvalOptions::default())
             .unwrap_err()
-            .to_string();
+            .spelled(flag_text);
         assert!(
             e.ends_with("radians? pass --radians, or --degrees to confirm they are degrees"),
             "{e}"
@@ -285,7 +287,7 @@ mod tests {
         std::fs::write(&p, "image,yaw,pitch,roll\na.jpg,1,2,3\n").unwrap();
         let e = read_predictions_limited(&p, &EvalOptions::default(), 10)
             .unwrap_err()
-            .to_string();
+            .spelled(flag_text);
         assert!(
             e.ends_with("more than the limit of 10 (raise it with --max-entry-bytes)"),
             "{e}"
@@ -295,7 +297,7 @@ mod tests {
         {
             let e = bengal_hp::render::plot::FigureOptions::new(20)
                 .unwrap_err()
-                .to_string();
+                .spelled(flag_text);
             assert!(e.ends_with("is outside 50..=600 (--dpi)"), "{e}");
         }
     }

@@ -334,7 +334,7 @@ pub fn print_findings(found: &[bengal_hp::verify::plausible::Finding], quiet: bo
             } else {
                 "warning"
             };
-            eprintln!("{level}: {}", f.message);
+            eprintln!("{level}: {}", f.text.spell(hint::flag_text));
         }
     }
     found.iter().any(|f| f.status == Status::Fail)
@@ -627,7 +627,11 @@ pub fn progress_bar(quiet: bool, message: &str) -> Bar {
 pub fn error_text(e: &anyhow::Error) -> String {
     let mut out = String::new();
     for cause in e.chain() {
-        let t = cause.to_string();
+        // A library error is printed with its advice, in the CLI's flags.
+        let t = match cause.downcast_ref::<bengal_hp::Error>() {
+            Some(e) => e.spelled(hint::flag_text),
+            None => cause.to_string(),
+        };
         if t.is_empty() || out.contains(&t) {
             continue;
         }
@@ -645,7 +649,7 @@ pub fn error_text(e: &anyhow::Error) -> String {
 /// most `limit` bytes. The error names the path and the flag.
 pub fn read_flag_file(flag: &str, path: &std::path::Path, limit: u64) -> Result<Vec<u8>> {
     bengal_hp::source::read_file_limited(path, limit)
-        .map_err(|e| anyhow::anyhow!("{e} (the file given to {flag})"))
+        .map_err(|e| anyhow::anyhow!("{} (the file given to {flag})", e.spelled(hint::flag_text)))
 }
 
 /// [`read_flag_file`] as UTF-8 text.

@@ -147,6 +147,7 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
         }
     }
     report.warnings = bengal_hp::verify::plausible::release_findings(&release, &schema);
+    let report = super::hint::spelled(report);
     let misread = super::print_findings(&report.warnings, a.output.quiet);
     emit(&report, &a.output)?;
     let failed: Vec<&bengal_hp::rederive::RederiveRow> =

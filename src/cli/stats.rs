@@ -80,6 +80,7 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
         }
     }
     report.warnings = bengal_hp::verify::plausible::release_findings(&release, &schema);
+    let report = super::hint::spelled(report);
     let misread = super::print_findings(&report.warnings, a.out.quiet);
     emit(&report, &a.out)?;
     Ok(if report.missing_data.is_empty() && !misread {

@@ -89,6 +89,7 @@ pub fn run(a: VerifyArgs) -> Result<ExitCode> {
         &bar,
     );
     bar.finish();
+    let report = super::hint::spelled(report);
     emit(&report, &a.out)?;
     Ok(if report.ok {
         ExitCode::SUCCESS

@@ -6,7 +6,7 @@ use super::predictions::Predictions;
 use super::rotation::{Frame, InputForm, MatrixLayout, QuatOrder, Reading};
 use super::EvalOptions;
 use crate::error::{Error, Result};
-use crate::hint::{advice, Hint};
+use crate::hint::{Hint, Text, Word};
 use crate::pose::{Axis, EulerAngles};
 use crate::schema::AngleUnit;
 
@@ -166,38 +166,36 @@ pub(crate) fn check_reading(
             let drop_negate = n.is_empty() && !opts.negate.is_empty();
             let msg = format!(
                 "{}: these {} predictions fit the labels far better read as {}{} (MAE {m:.2}°) \
-                 than as read by default, {}{} ({default:.2}°){}",
+                 than as read by default, {}{} ({default:.2}°)",
                 preds.path,
                 r.form.name(),
                 c.describe(),
                 negated(n),
                 r.describe(),
-                negated(&opts.negate),
-                advice(|s| {
-                    let mut words: Vec<String> = hs.iter().map(s).collect();
-                    let mut out = String::new();
-                    if !words.is_empty() {
-                        out = format!(": pass {}", words.join(" "));
-                    }
-                    if drop_negate {
-                        let sep = if out.is_empty() { ": " } else { " and " };
-                        out.push_str(&format!("{sep}leave out {}", s(&Hint::Negate)));
-                    }
-                    words.clear();
-                    if out.is_empty() {
-                        out
-                    } else {
-                        format!("{out} (or name the default to keep it)")
-                    }
-                })
+                negated(&opts.negate)
             );
-            let mut e = Error::Invalid(msg);
-            if let Some(h) = hs.into_iter().next() {
-                e = e.with_hint(h);
-            } else if drop_negate {
-                e = e.with_hint(Hint::Negate);
+            let mut words: Vec<Word> = Vec::new();
+            for (i, h) in hs.iter().enumerate() {
+                words.push(Word::from(if i == 0 { ": pass " } else { " " }));
+                words.push(Word::Hint(h.clone()));
             }
-            return Err(e);
+            if drop_negate {
+                let sep = if words.is_empty() { ": " } else { " and " };
+                words.push(Word::from(format!("{sep}leave out ")));
+                words.push(Word::Hint(Hint::Negate));
+            }
+            if !words.is_empty() {
+                words.push(Word::from(" (or name the default to keep it)"));
+            }
+            let text = Text::new(msg).advice(words);
+            let e = Error::Invalid(String::new());
+            return Err(if let Some(h) = hs.into_iter().next() {
+                e.advised(h, text)
+            } else if drop_negate {
+                e.advised(Hint::Negate, text)
+            } else {
+                e.with_text(text)
+            });
         }
     }
     Ok(None)

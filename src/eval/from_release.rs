@@ -45,11 +45,10 @@ pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Ve
         .into_iter()
         .find(|f| f.id == "angle_unit")
     {
-        return Err(Error::Invalid(format!(
-            "{}: the labels look misread: {}",
-            release.location(),
-            f.message
-        )));
+        return Err(Error::Invalid(String::new()).with_text(
+            crate::hint::Text::new(format!("{}: the labels look misread: ", release.location()))
+                .append(f.text),
+        ));
     }
     work.par_iter()
         .map(|&(split, image)| {

@@ -163,13 +163,20 @@ pub(crate) fn missing_error(
     Error::Csv {
         path: preds.path.clone(),
         line: None,
-        message: format!(
-            "{} labelled image(s) of the {} split have no prediction: {}{more}{}",
+        message: String::new(),
+    }
+    .advised(
+        Hint::AllowMissing,
+        crate::hint::Text::new(format!(
+            "{} labelled image(s) of the {} split have no prediction: {}{more}",
             missing.len(),
             split.name(),
-            shown.join(", "),
-            Hint::AllowMissing.clause(" (pass ", " to score the rest and report coverage)")
+            shown.join(", ")
+        ))
+        .clause(
+            " (pass ",
+            Hint::AllowMissing,
+            " to score the rest and report coverage)",
         ),
-    }
-    .with_hint(Hint::AllowMissing)
+    )
 }

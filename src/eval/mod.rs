@@ -318,6 +318,7 @@ fn run(
     }
 
     Ok(EvalReport {
+        spelling: crate::hint::Spelling::default(),
         split,
         n_labels: selected.len(),
         models: sorted,

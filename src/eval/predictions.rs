@@ -16,7 +16,7 @@ use std::io::Read;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::hint::{advice, Hint};
+use crate::hint::{Hint, Text, Word};
 use crate::pose::{Axis, EulerAngles};
 
 use super::matching::basename;
@@ -325,30 +325,27 @@ fn find_columns(
                     }
                     many => {
                         let hint = Hint::PredColumn(None);
-                        return Err(header_error(
-                            path,
-                            format!(
-                                "columns {} both name the image{}",
-                                listed(many),
-                                hint.clause("; name one with ", "")
-                            ),
-                        )
-                        .with_hint(hint));
+                        let text =
+                            Text::new(format!("columns {} both name the image", listed(many)))
+                                .clause("; name one with ", hint.clone(), "");
+                        return Err(header_error(path, String::new()).advised(hint, text));
                     }
                 }
             }
             found.ok_or_else(|| {
                 let hint = Hint::PredColumn(None);
+                let text = Text::new(format!(
+                    "image ({}; any case, `_`/`-`/space ignored",
+                    IMAGE_ALIASES.join(", ")
+                ))
+                .clause("; or ", hint.clone(), "")
+                .plain(")");
                 Error::MissingColumn {
                     path: path.to_string(),
-                    wanted: format!(
-                        "image ({}; any case, `_`/`-`/space ignored{})",
-                        IMAGE_ALIASES.join(", "),
-                        hint.clause("; or ", "")
-                    ),
+                    wanted: String::new(),
                     header: header.to_vec(),
                 }
-                .with_hint(hint)
+                .advised(hint, text)
             })?
         }
     };
@@ -366,32 +363,26 @@ fn find_columns(
             ([], _) => None,
             ([(f, _)], true) => {
                 let hint = Hint::PredInput(vec![InputForm::Euler, *f]);
-                return Err(header_error(
-                    path,
-                    format!(
-                        "it holds yaw, pitch and roll columns and {} columns ({}){}",
-                        f.name(),
-                        f.columns().join(", "),
-                        hint.clause(": say which to score with ", "")
-                    ),
-                )
-                .with_hint(hint));
+                let text = Text::new(format!(
+                    "it holds yaw, pitch and roll columns and {} columns ({})",
+                    f.name(),
+                    f.columns().join(", ")
+                ))
+                .clause(": say which to score with ", hint.clone(), "");
+                return Err(header_error(path, String::new()).advised(hint, text));
             }
             ([one], false) => Some(one.clone()),
             (many, _) => {
                 let hint = Hint::PredInput(Vec::new());
-                return Err(header_error(
-                    path,
-                    format!(
-                        "it holds the columns of several rotation forms ({}){}",
-                        many.iter()
-                            .map(|(f, _)| f.name())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        hint.clause(": say which with ", "")
-                    ),
-                )
-                .with_hint(hint));
+                let text = Text::new(format!(
+                    "it holds the columns of several rotation forms ({})",
+                    many.iter()
+                        .map(|(f, _)| f.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+                .clause(": say which with ", hint.clone(), "");
+                return Err(header_error(path, String::new()).advised(hint, text));
             }
         },
         form => Some(
@@ -434,18 +425,15 @@ fn find_columns(
         ) {
             // `yaw` beside `yaw_pred`: the plain one may well be the label.
             let hint = Hint::PredColumn(Some(axis));
-            return Err(header_error(
-                path,
-                format!(
-                    "columns {} and {} both may hold the predicted {}: the first looks like a \
-                     label, the second like a prediction{}",
-                    listed(&[plain]),
-                    listed(&[pred]),
-                    axis.name(),
-                    hint.clause("; say which with ", "")
-                ),
-            )
-            .with_hint(hint));
+            let text = Text::new(format!(
+                "columns {} and {} both may hold the predicted {}: the first looks like a \
+                 label, the second like a prediction",
+                listed(&[plain]),
+                listed(&[pred]),
+                axis.name()
+            ))
+            .clause("; say which with ", hint.clone(), "");
+            return Err(header_error(path, String::new()).advised(hint, text));
         }
         let hits = if exact.is_empty() { affixed } else { exact };
         *slot = match hits.as_slice() {
@@ -457,17 +445,14 @@ fn find_columns(
                 if !any_axis {
                     // Neither angles nor a rotation form: say what each form needs.
                     let hint = Hint::PredInput(Vec::new());
-                    return Err(header_error(
-                        path,
-                        format!(
-                            "no yaw, pitch, roll columns and no rotation columns found \
-                             (header: {}); a rotation needs the columns of one of: {}{}",
-                            header.join(", "),
-                            rotation_columns(),
-                            hint.clause(" (or name the form with ", ")")
-                        ),
-                    )
-                    .with_hint(hint));
+                    let text = Text::new(format!(
+                        "no yaw, pitch, roll columns and no rotation columns found \
+                         (header: {}); a rotation needs the columns of one of: {}",
+                        header.join(", "),
+                        rotation_columns()
+                    ))
+                    .clause(" (or name the form with ", hint.clone(), ")");
+                    return Err(header_error(path, String::new()).advised(hint, text));
                 }
                 return Err(Error::MissingColumn {
                     path: path.to_string(),
@@ -477,33 +462,27 @@ fn find_columns(
             }
             many if many.iter().all(|&i| norm[i] == axis.name()) => {
                 let hint = Hint::PredColumn(Some(axis));
-                return Err(header_error(
-                    path,
-                    format!(
-                        "column {:?} appears {} times (columns {}){}",
-                        axis.name(),
-                        many.len(),
-                        many.iter()
-                            .map(|i| (i + 1).to_string())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        hint.clause("; name one with ", "")
-                    ),
-                )
-                .with_hint(hint));
+                let text = Text::new(format!(
+                    "column {:?} appears {} times (columns {})",
+                    axis.name(),
+                    many.len(),
+                    many.iter()
+                        .map(|i| (i + 1).to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+                .clause("; name one with ", hint.clone(), "");
+                return Err(header_error(path, String::new()).advised(hint, text));
             }
             many => {
                 let hint = Hint::PredColumn(Some(axis));
-                return Err(header_error(
-                    path,
-                    format!(
-                        "columns {} all look like the predicted {}{}",
-                        listed(many),
-                        axis.name(),
-                        hint.clause("; name one with ", "")
-                    ),
-                )
-                .with_hint(hint));
+                let text = Text::new(format!(
+                    "columns {} all look like the predicted {}",
+                    listed(many),
+                    axis.name()
+                ))
+                .clause("; name one with ", hint.clone(), "");
+                return Err(header_error(path, String::new()).advised(hint, text));
             }
         };
     }
@@ -517,7 +496,7 @@ fn find_columns(
 
 /// One kind of problem: its description, the first [`MAX_PROBLEMS_PER_KIND`]
 /// (line, message) pairs, and how many in all.
-type ProblemKind = (&'static str, Vec<(u64, String)>, usize);
+type ProblemKind = (&'static str, Vec<(u64, Text)>, usize);
 
 /// Problems found in the rows, collected so that all are reported at once.
 #[derive(Default)]
@@ -526,7 +505,8 @@ struct Problems {
 }
 
 impl Problems {
-    fn push(&mut self, kind: &'static str, line: u64, message: String) {
+    fn push(&mut self, kind: &'static str, line: u64, message: impl Into<Text>) {
+        let message = message.into();
         let i = match self.kinds.iter().position(|k| k.0 == kind) {
             Some(i) => i,
             None => {
@@ -553,26 +533,31 @@ impl Problems {
             1 => {
                 let (_, mut v, _) = self.kinds.into_iter().next().expect("one kind");
                 let (line, message) = v.remove(0);
-                Err(perr(path, line, message))
+                Err(perr(path, line, String::new()).with_text(message))
             }
             total => {
-                let mut lines = Vec::new();
+                let mut lines = Text::default();
+                let mut sep = "";
                 for (kind, shown, count) in self.kinds {
-                    for (line, m) in &shown {
-                        lines.push(format!("  {path}:{line}: {m}"));
+                    let listed = shown.len();
+                    for (line, m) in shown {
+                        lines = lines.plain(format!("{sep}  {path}:{line}: ")).append(m);
+                        sep = "\n";
                     }
-                    if count > shown.len() {
-                        lines.push(format!(
-                            "  … and {} more line(s): {kind}",
-                            count - shown.len()
+                    if count > listed {
+                        lines = lines.plain(format!(
+                            "{sep}  … and {} more line(s): {kind}",
+                            count - listed
                         ));
+                        sep = "\n";
                     }
                 }
-                Err(Error::PredictionProblems {
+                let e = Error::PredictionProblems {
                     path: path.to_string(),
                     count: total,
-                    lines,
-                })
+                    lines: Vec::new(),
+                };
+                Err(e.with_text(lines))
             }
         }
     }
@@ -782,20 +767,18 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
             Ok(p) => p,
             Err(why) => {
                 // A scaled camera matrix is SynergyNet's (3DDFA's) output: P2sRt reads it.
-                let scaled = if cols.form == InputForm::Matrix && !reading.given.frame {
-                    Hint::PredFrame(Frame::Synergynet)
-                        .clause(" (a scaled camera matrix? ", " reads it through P2sRt)")
-                } else {
-                    String::new()
-                };
-                problems.push(
-                    "a value that is not a rotation",
-                    line,
-                    format!(
-                        "the {} for image {image:?} is {why}{scaled}",
-                        cols.form.name()
-                    ),
-                );
+                let mut message = Text::new(format!(
+                    "the {} for image {image:?} is {why}",
+                    cols.form.name()
+                ));
+                if cols.form == InputForm::Matrix && !reading.given.frame {
+                    message = message.clause(
+                        " (a scaled camera matrix? ",
+                        Hint::PredFrame(Frame::Synergynet),
+                        " reads it through P2sRt)",
+                    );
+                }
+                problems.push("a value that is not a rotation", line, message);
                 continue;
             }
         };
@@ -825,11 +808,17 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
             Hint::PredUnit(AngleUnit::Rad),
             Hint::PredUnit(AngleUnit::Deg),
         );
-        return Err(Error::Invalid(format!(
-            "{path}: every predicted angle lies within ±π (the largest |value| is {largest}): radians?{}",
-            advice(|s| format!(" pass {}, or {} to confirm they are degrees", s(&rad), s(&deg)))
+        let text = Text::new(format!(
+            "{path}: every predicted angle lies within ±π (the largest |value| is {largest}): radians?"
         ))
-        .with_hint(rad));
+        .advice([
+            Word::from(" pass "),
+            Word::Hint(rad.clone()),
+            Word::from(", or "),
+            Word::Hint(deg),
+            Word::from(" to confirm they are degrees"),
+        ]);
+        return Err(Error::Invalid(String::new()).advised(rad, text));
     }
     // A rotation vector longer than π is no rotation in radians: degrees?
     if reading.form == InputForm::Rotvec
@@ -837,11 +826,15 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
         && largest_norm > std::f64::consts::PI + 1e-9
     {
         let deg = Hint::PredUnit(AngleUnit::Deg);
-        return Err(Error::Invalid(format!(
-            "{path}: a rotation vector has norm {largest_norm:.4}, more than π: not radians{}",
-            deg.clause(" (if the vectors are axis × angle in degrees, pass ", ")")
+        let text = Text::new(format!(
+            "{path}: a rotation vector has norm {largest_norm:.4}, more than π: not radians"
         ))
-        .with_hint(deg));
+        .clause(
+            " (if the vectors are axis × angle in degrees, pass ",
+            deg.clone(),
+            ")",
+        );
+        return Err(Error::Invalid(String::new()).advised(deg, text));
     }
     Ok(Predictions {
         path: path.to_string(),

@@ -277,6 +277,15 @@ pub struct EvalReport {
     /// Per-image errors of each model, in the order of `models` (for the figures).
     #[serde(skip)]
     pub curves: Vec<ModelCurves>,
+    /// How the notes spell their advice (see [`crate::hint::Spelling`]).
+    #[serde(skip)]
+    pub spelling: crate::hint::Spelling,
+}
+
+impl crate::hint::Spell for EvalReport {
+    fn spell(&mut self, speller: crate::hint::Speller) {
+        self.spelling = crate::hint::Spelling(Some(speller));
+    }
 }
 
 impl EvalReport {
@@ -698,7 +707,11 @@ impl Report for EvalReport {
                     r.reading.frame.name(),
                     fmt_f(b.mae_scored, 2),
                     fmt_f(b.mae_nearest, 2),
-                    crate::hint::Hint::NearestTriple.clause(" (", ")"),
+                    self.spelling.text(&crate::hint::Text::default().clause(
+                        " (",
+                        crate::hint::Hint::NearestTriple,
+                        ")"
+                    )),
                     fmt_f(b.geodesic_mean, 2)
                 ));
             }
@@ -711,7 +724,11 @@ impl Report for EvalReport {
                     .map(|a| a.name())
                     .collect::<Vec<_>>()
                     .join(", "),
-                crate::hint::Hint::Negate.clause(" (", ")")
+                self.spelling.text(&crate::hint::Text::default().clause(
+                    " (",
+                    crate::hint::Hint::Negate,
+                    ")"
+                ))
             ));
         }
         notes

@@ -147,12 +147,16 @@ pub fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec
             path: release
                 .npz_for(r.split, &r.image)
                 .map_or_else(shown, |n| release.display(&release.npz_path(r.split, n))),
-            message: format!(
-                "no face box: fsanet-npz crops from the box{}",
-                hint().clause(" (name its key with ", ")")
-            ),
+            message: String::new(),
         }
-        .with_hint(hint())
+        .advised(
+            hint(),
+            crate::hint::Text::new("no face box: fsanet-npz crops from the box").clause(
+                " (name its key with ",
+                hint(),
+                ")",
+            ),
+        )
     })?;
     let img = load_rgb(release, r)?;
     let (w, h) = img.dimensions();

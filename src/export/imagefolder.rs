@@ -39,7 +39,13 @@ pub fn plan(release: &Release, dir: &Path, splits: &[Split]) -> Result<ImagePlan
 /// Writes each split's `metadata.jsonl` and the card into `dir` (the images
 /// are placed by [`plan`]'s plan); `bound` and `left_out` are the angle bound
 /// applied and how many heads it left out, for the card.
-pub fn write(dir: &Path, records: &[Record], bound: Option<f64>, left_out: usize) -> Result<()> {
+pub fn write(
+    dir: &Path,
+    records: &[Record],
+    bound: Option<f64>,
+    left_out: usize,
+    spelling: crate::hint::Spelling,
+) -> Result<()> {
     let splits: Vec<Split> = Split::ALL
         .into_iter()
         .filter(|s| records.iter().any(|r| r.split == *s))
@@ -64,7 +70,7 @@ pub fn write(dir: &Path, records: &[Record], bound: Option<f64>, left_out: usize
     }
     write_file(
         &dir.join("README.md"),
-        card(records, bound, left_out).as_bytes(),
+        card(records, bound, left_out, spelling).as_bytes(),
     )
 }
 
@@ -93,7 +99,12 @@ pub fn card_text(s: &str) -> String {
 
 /// The dataset card: no path of the machine that exported it, release text
 /// escaped ([`card_text`]), the angle convention and the angle bound.
-pub fn card(records: &[Record], bound: Option<f64>, left_out: usize) -> String {
+pub fn card(
+    records: &[Record],
+    bound: Option<f64>,
+    left_out: usize,
+    spelling: crate::hint::Spelling,
+) -> String {
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     let mut licences: BTreeMap<&str, usize> = BTreeMap::new();
     for r in records {
@@ -114,8 +125,11 @@ pub fn card(records: &[Record], bound: Option<f64>, left_out: usize) -> String {
     s.push_str(&format!(
         "Exported{}. Load it with\n\n\
          ```python\nfrom datasets import load_dataset\nds = load_dataset(\"imagefolder\", data_dir=\"THIS_FOLDER\")\n```\n\n",
-        crate::hint::Hint::ExportTo(vec![super::Target::ImageFolder])
-            .clause(" with `bengal-hp export ", "`")
+        spelling.text(&crate::hint::Text::default().clause(
+            " with `bengal-hp export ",
+            crate::hint::Hint::ExportTo(vec![super::Target::ImageFolder]),
+            "`"
+        ))
     ));
     s.push_str(
         "## Angles\n\nDegrees, in the image frame (x right, y down), as seen in the image: \

@@ -92,6 +92,9 @@ pub struct ExportOptions {
     pub max_abs_angle: Option<f64>,
     /// The channel order of fsanet-npz's crops.
     pub channels: fsanet::Channels,
+    /// How the dataset card (imagefolder's README) spells the command that made
+    /// it (see [`crate::hint`]); none: the card leaves it out.
+    pub spelling: crate::hint::Spelling,
 }
 
 /// The range Hopenet's 66 bins cover, and 6DRepNet's and FSA-Net's training
@@ -122,6 +125,7 @@ impl Default for ExportOptions {
             link: LinkMode::Copy,
             max_abs_angle: None,
             channels: fsanet::Channels::Bgr,
+            spelling: crate::hint::Spelling::default(),
         }
     }
 }
@@ -353,9 +357,13 @@ fn export_staged(
     };
     match options.target {
         Target::Table(format) => table::write(staging.path(), &records, format)?,
-        Target::ImageFolder => {
-            imagefolder::write(staging.path(), &records, options.max_abs_angle, left.len())?
-        }
+        Target::ImageFolder => imagefolder::write(
+            staging.path(),
+            &records,
+            options.max_abs_angle,
+            left.len(),
+            options.spelling,
+        )?,
         Target::W300lp => w300lp::write(
             release,
             staging.path(),
@@ -411,12 +419,14 @@ fn plausible_or_fail(release: &Release, schema: &Schema) -> Result<()> {
         .find(|f| f.status == crate::verify::Status::Fail);
     match failed {
         None => Ok(()),
-        Some(f) => Err(Error::Invalid(format!(
-            "{}: the labels look misread, so export would write wrong ones: {}",
-            release.location(),
-            f.message
-        ))
-        .with_hint(f.hint)),
+        Some(f) => Err(Error::Invalid(String::new()).advised(
+            f.hint,
+            crate::hint::Text::new(format!(
+                "{}: the labels look misread, so export would write wrong ones: ",
+                release.location()
+            ))
+            .append(f.text),
+        )),
     }
 }
 
@@ -577,14 +587,13 @@ fn records_with(
                 let pose = a.pose.ok_or_else(|| {
                     Error::Npz {
                         path: path(),
-                        message: format!(
-                            "no stored pose (yaw, pitch, roll) to export{}",
-                            crate::hint::angle_keys_clause("; name its keys with ", "")
-                        ),
+                        message: String::new(),
                     }
-                    .with_hint(crate::hint::Hint::NameKey(
-                        crate::schema::KeyRole::AngleVector,
-                    ))
+                    .advised(
+                        crate::hint::Hint::NameKey(crate::schema::KeyRole::AngleVector),
+                        crate::hint::Text::new("no stored pose (yaw, pitch, roll) to export")
+                            .angle_keys("; name its keys with ", ""),
+                    )
                 })?;
                 if a.landmarks.len() != 68 {
                     return Err(Error::Npz {

@@ -105,14 +105,14 @@ impl Staging {
                 let mut it = std::fs::read_dir(&target).map_err(|e| Error::io(&shown, e))?;
                 if it.next().is_some() && !force {
                     let hint = crate::hint::Hint::Force;
+                    let text =
+                        crate::hint::Text::new("already exists and is not empty; not replaced")
+                            .clause(" (pass ", hint.clone(), " to replace it)");
                     return Err(Error::Output {
                         path: shown,
-                        message: format!(
-                            "already exists and is not empty; not replaced{}",
-                            hint.clause(" (pass ", " to replace it)")
-                        ),
+                        message: String::new(),
                     }
-                    .with_hint(hint));
+                    .advised(hint, text));
                 }
                 Some(identity(&m))
             }
@@ -151,14 +151,19 @@ impl Staging {
     /// The refusal when `--out` changed during the run.
     fn changed(&self, what: &str) -> Error {
         let hint = crate::hint::Hint::Force;
+        let text = crate::hint::Text::new(format!(
+            "{what} while the export ran; not replaced, and the export was discarded"
+        ))
+        .clause(
+            " (run it again, or pass ",
+            hint.clone(),
+            " to replace what is there)",
+        );
         Error::Output {
             path: self.shown.clone(),
-            message: format!(
-                "{what} while the export ran; not replaced, and the export was discarded{}",
-                hint.clause(" (run it again, or pass ", " to replace what is there)")
-            ),
+            message: String::new(),
         }
-        .with_hint(hint)
+        .advised(hint, text)
     }
 
     /// Moves the temporary folder into place and returns the output's path.

@@ -226,14 +226,13 @@ fn list_name(release: &Release, split: Split, image: &str) -> Result<String> {
             super::Target::ImageFolder,
             super::Target::Table(super::TableFormat::Csv),
         ]);
+        let text = crate::hint::Text::new("not a .jpg: the 300W-LP loaders open <name>.jpg")
+            .clause(" (use ", hint.clone(), ")");
         return Err(Error::Image {
             path: shown(),
-            message: format!(
-                "not a .jpg: the 300W-LP loaders open <name>.jpg{}",
-                hint.clause(" (use ", ")")
-            ),
+            message: String::new(),
         }
-        .with_hint(hint));
+        .advised(hint, text));
     }
     let s = stem(image);
     if super::line_boundary_in(s).is_some() || s.trim() != s {

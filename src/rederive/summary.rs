@@ -116,6 +116,12 @@ pub struct RederiveReport {
     pub warnings: Vec<crate::verify::plausible::Finding>,
 }
 
+impl crate::hint::Spell for RederiveReport {
+    fn spell(&mut self, speller: crate::hint::Speller) {
+        self.warnings.spell(speller);
+    }
+}
+
 pub(super) fn axis_stats(mut errs: Vec<f64>) -> AxisStats {
     use crate::numeric::{mean, percentile_sorted};
     errs.sort_by(f64::total_cmp);

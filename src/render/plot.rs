@@ -83,13 +83,15 @@ impl FigureOptions {
         if DPI_RANGE.contains(&dpi) {
             Ok(FigureOptions { dpi })
         } else {
-            Err(Error::Invalid(format!(
-                "a figure resolution of {dpi} dpi is outside {}..={}{}",
-                DPI_RANGE.start(),
-                DPI_RANGE.end(),
-                Hint::Dpi.clause(" (", ")")
+            Err(Error::Invalid(String::new()).advised(
+                Hint::Dpi,
+                crate::hint::Text::new(format!(
+                    "a figure resolution of {dpi} dpi is outside {}..={}",
+                    DPI_RANGE.start(),
+                    DPI_RANGE.end()
+                ))
+                .clause(" (", Hint::Dpi, ")"),
             ))
-            .with_hint(Hint::Dpi))
         }
     }
 
@@ -1143,14 +1145,14 @@ fn write_figures(dir: &Path, figures: &[(String, Vec<u8>)], force: bool) -> Resu
         for (name, _) in figures {
             let p = dir.join(name);
             if p.exists() {
-                return Err(output(
-                    &p,
-                    format!(
-                        "exists; not overwritten{}",
-                        Hint::Force.clause(" (use ", ")")
+                return Err(output(&p, String::new()).advised(
+                    Hint::Force,
+                    crate::hint::Text::new("exists; not overwritten").clause(
+                        " (use ",
+                        Hint::Force,
+                        ")",
                     ),
-                )
-                .with_hint(Hint::Force));
+                ));
             }
         }
     }

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::{compute, HeadRecord, SourceRecord, StatsOptions, StatsReport};
 use crate::error::Result;
-use crate::hint::Hint;
+use crate::hint::{Hint, Spell, Speller, Spelling, Text};
 use crate::link::SourceIndex;
 use crate::metadata;
 use crate::release::Release;
@@ -53,8 +53,17 @@ pub struct Unreadable {
     pub kind: FileKind,
     /// The file, as [`Release::display`] names it.
     pub file: String,
-    /// Why it could not be read.
+    /// Why it could not be read (advice left out until [`Spell::spell`]).
     pub message: String,
+    /// Why it could not be read, with the advice (see [`crate::hint`]).
+    #[serde(skip)]
+    pub text: Text,
+}
+
+impl Spell for Unreadable {
+    fn spell(&mut self, speller: Speller) {
+        self.message = self.text.spell(speller);
+    }
 }
 
 /// The records of a release, ready for [`super::compute`].
@@ -92,6 +101,7 @@ pub(crate) fn read_metadata(
                 kind: FileKind::Metadata,
                 file: release.display(crate::layout::csv_path(split)),
                 message: e.to_string(),
+                text: e.text(),
             });
             Vec::new()
         }
@@ -153,6 +163,7 @@ fn head_record(
                 kind: FileKind::Annotation,
                 file,
                 message: e.to_string(),
+                text: e.text(),
             });
             (None, None)
         }
@@ -165,6 +176,7 @@ fn head_record(
                 kind: FileKind::Image,
                 file: release.display(&release.image_path(split, image)),
                 message: e.to_string(),
+                text: e.text(),
             });
             None
         }
@@ -225,6 +237,17 @@ pub struct ReleaseStats {
     /// [`crate::verify::plausible`].
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub warnings: Vec<crate::verify::plausible::Finding>,
+    /// How the notes spell their advice (see [`crate::hint::Spelling`]).
+    #[serde(skip)]
+    pub spelling: Spelling,
+}
+
+impl Spell for ReleaseStats {
+    fn spell(&mut self, speller: Speller) {
+        self.missing_data.files.spell(speller);
+        self.warnings.spell(speller);
+        self.spelling = Spelling(Some(speller));
+    }
 }
 
 /// The statistics of a whole release: [`stats_inputs`] then [`compute`].
@@ -242,6 +265,7 @@ pub fn release_stats(
         report,
         missing_data: MissingData::of(inputs.unreadable),
         warnings: Vec::new(),
+        spelling: Spelling::default(),
     })
 }
 
@@ -259,38 +283,43 @@ pub(crate) fn refuse_unlabelled(release: &Release, inputs: &StatsInputs) -> Resu
             continue;
         }
         let dir = crate::layout::npz_dir(split);
-        let why: Vec<String> = inputs
+        let why: Vec<Text> = inputs
             .unreadable
             .iter()
             .filter(|u| u.split == split && u.kind == FileKind::Annotation)
             .take(5)
-            .map(|u| format!("{}: {}", u.file, u.message))
+            .map(|u| Text::new(format!("{}: ", u.file)).append(u.text.clone()))
             .collect();
         let no_angles = heads > 0 && why.is_empty();
         let detail = if heads == 0 {
-            format!(
+            Text::new(format!(
                 "it has no head images in {}",
                 crate::layout::images_dir(split)
-            )
+            ))
         } else if no_angles {
-            format!(
-                "none of its {heads} annotation files in {dir} holds angles under the detected schema{}",
-                crate::hint::angle_keys_clause(" (name them with ", ")")
-            )
+            Text::new(format!(
+                "none of its {heads} annotation files in {dir} holds angles under the detected schema"
+            ))
+            .angle_keys(" (name them with ", ")")
         } else {
-            format!(
-                "none of its {heads} head images has a readable annotation in {dir}; e.g. {}",
-                why.join("; ")
-            )
+            let mut t = Text::new(format!(
+                "none of its {heads} head images has a readable annotation in {dir}; e.g. "
+            ));
+            for (i, w) in why.into_iter().enumerate() {
+                t = t.plain(if i > 0 { "; " } else { "" }).append(w);
+            }
+            t
         };
-        let e = crate::Error::Invalid(format!(
-            "{}: the {split} split has no labels: {detail}",
+        let text = Text::new(format!(
+            "{}: the {split} split has no labels: ",
             release.location()
-        ));
+        ))
+        .append(detail);
+        let e = crate::Error::Invalid(String::new());
         return Err(if no_angles {
-            e.with_hint(Hint::NameKey(KeyRole::AngleVector))
+            e.advised(Hint::NameKey(KeyRole::AngleVector), text)
         } else {
-            e
+            e.with_text(text)
         });
     }
     Ok(())
@@ -359,7 +388,11 @@ impl Report for ReleaseStats {
                 m.images,
                 m.metadata,
                 if m.files.len() > LISTED {
-                    Hint::Format(crate::render::Format::Json).clause(" (all are listed in ", ")")
+                    self.spelling.text(&Text::default().clause(
+                        " (all are listed in ",
+                        Hint::Format(crate::render::Format::Json),
+                        ")",
+                    ))
                 } else {
                     String::new()
                 }

@@ -439,14 +439,16 @@ fn check_out(opts: &SynthOptions) -> Result<()> {
         let mut entries = std::fs::read_dir(out).map_err(|e| Error::io(&shown, e))?;
         if entries.next().is_some() && !opts.force {
             let hint = crate::hint::Hint::Force;
+            let text = crate::hint::Text::new("folder is not empty").clause(
+                " (use ",
+                hint.clone(),
+                " to write into it)",
+            );
             return Err(Error::Output {
                 path: shown.to_string(),
-                message: format!(
-                    "folder is not empty{}",
-                    hint.clause(" (use ", " to write into it)")
-                ),
+                message: String::new(),
             }
-            .with_hint(hint));
+            .advised(hint, text));
         }
     }
     Ok(())

@@ -8,7 +8,7 @@ use serde_json::json;
 use super::plausible::{findings, FileSigns, Finding};
 use super::report::{CheckResult, Status};
 use super::scan::{ImageFacts, NpzFacts, ScanFacts};
-use crate::hint::{advice, angle_keys_clause, Hint};
+use crate::hint::{Hint, Text, Word};
 use crate::names::stem;
 use crate::release::Release;
 use crate::sample::Split;
@@ -180,10 +180,12 @@ pub fn annotations(
         CheckResult::new(
             "annotations.schema",
             Status::Fail,
-            format!(
-                "no schema detected{}",
-                advice(|s| format!(": pass {} / {}", s(&key), s(&Hint::SchemaFile)))
-            ),
+            Text::new("no schema detected").advice([
+                Word::from(": pass "),
+                Word::Hint(key.clone()),
+                Word::from(" / "),
+                Word::Hint(Hint::SchemaFile),
+            ]),
         )
         .hint(key)
         .values(json!("landmarks (68, 2|3), bbox (4), angles"), json!(e))
@@ -350,12 +352,12 @@ fn no_angles(release: &Release, facts: &ScanFacts, schema: Option<&Schema>) -> O
         CheckResult::new(
             "annotations.schema",
             Status::Fail,
-            format!(
-                "{} of {} annotation files hold {why}{}",
+            Text::new(format!(
+                "{} of {} annotation files hold {why}",
                 without.len(),
-                facts.npz().count(),
-                angle_keys_clause(": name them with ", "")
-            ),
+                facts.npz().count()
+            ))
+            .angle_keys(": name them with ", ""),
         )
         .hint(Hint::NameKey(crate::schema::KeyRole::AngleVector))
         .values(
@@ -438,19 +440,18 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
         !no_eoi.is_empty(),
     );
     let mode = if deep {
-        "fully decoded (strict)".to_string()
+        Text::new("fully decoded (strict)")
     } else {
-        format!(
-            "headers read{}",
-            Hint::Deep.clause(" (pass ", " to decode every pixel)")
-        )
+        Text::new("headers read").clause(" (pass ", Hint::Deep, " to decode every pixel)")
     };
-    let message = format!(
-        "{n} images {mode}: {} unreadable, {} without an end marker, {} with a misleading extension",
-        fails.len(),
-        no_eoi.len(),
-        mismatched.len()
-    );
+    let message = Text::new(format!("{n} images "))
+        .append(mode)
+        .plain(format!(
+            ": {} unreadable, {} without an end marker, {} with a misleading extension",
+            fails.len(),
+            no_eoi.len(),
+            mismatched.len()
+        ));
     let hints = if deep { Vec::new() } else { vec![Hint::Deep] };
     CheckResult::new("images.decode", status, message)
         .hints(hints)
@@ -517,19 +518,19 @@ pub fn duplicates(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResu
         });
     }
     let status = Status::from_flags(!groups.is_empty(), !near.is_empty());
-    let message = format!(
-        "{} group(s) of byte-identical images ({} across splits){}",
+    let message = Text::new(format!(
+        "{} group(s) of byte-identical images ({} across splits)",
         groups.len(),
-        cross_exact,
-        if deep {
-            format!(
-                "; {} near-identical train/test pair(s) by perceptual hash",
-                near.len()
-            )
-        } else {
-            Hint::Deep.clause("; perceptual near-duplicates need ", "")
-        }
-    );
+        cross_exact
+    ));
+    let message = if deep {
+        message.plain(format!(
+            "; {} near-identical train/test pair(s) by perceptual hash",
+            near.len()
+        ))
+    } else {
+        message.clause("; perceptual near-duplicates need ", Hint::Deep, "")
+    };
     let hints = if deep { Vec::new() } else { vec![Hint::Deep] };
     CheckResult::new("images.duplicates", status, message)
         .hints(hints)

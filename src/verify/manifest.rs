@@ -18,8 +18,11 @@ pub const ID: &str = "files.manifest";
 pub fn check(release: &Release, facts: &ScanFacts, expected: Option<&Expected>) -> CheckResult {
     let Some(expected) = expected else {
         let hint = crate::hint::Hint::Manifest;
-        return CheckResult::skip(ID, format!("no manifest given{}", hint.clause(" (", ")")))
-            .hint(hint);
+        return CheckResult::skip(
+            ID,
+            crate::hint::Text::new("no manifest given").clause(" (", hint.clone(), ")"),
+        )
+        .hint(hint);
     };
     let mut scanned: HashMap<String, Option<&str>> = HashMap::new();
     for i in facts.images() {

@@ -10,7 +10,7 @@
 use serde::Serialize;
 
 use super::report::Status;
-use crate::hint::{advice, Hint};
+use crate::hint::{Hint, Spell, Speller, Text, Word};
 use crate::pnp::Convention;
 use crate::pnp::{derive_from_annotation, DeriveOptions, Fix, PointSet};
 use crate::pose::{angular_distance, Axis, EulerAngles};
@@ -115,25 +115,37 @@ pub struct Finding {
     pub id: &'static str,
     /// `fail` (the figures read are wrong) or `warn` (they probably are).
     pub status: Status,
-    /// One line naming an example file and its values (and the fix, spelled).
+    /// One line naming an example file and its values (and the fix, once
+    /// spelled: [`Spell::spell`]).
     pub message: String,
-    /// The setting that would read it right, as the program's speller spells it
-    /// (the CLI's flags); empty without a speller.
+    /// The setting that would read it right, in the program's words once spelled
+    /// ([`Spell::spell`]: the CLI's flags); empty until then.
     pub fix: String,
     /// The setting that would read it right.
     #[serde(skip)]
     pub hint: Hint,
+    /// The message with its advice (see [`crate::hint`]).
+    #[serde(skip)]
+    pub text: Text,
 }
 
 impl Finding {
-    fn new(id: &'static str, status: Status, message: String, hint: Hint) -> Self {
+    fn new(id: &'static str, status: Status, text: Text, hint: Hint) -> Self {
         Finding {
             id,
             status,
-            message,
-            fix: hint.spelled().unwrap_or_default(),
+            message: text.to_string(),
+            fix: String::new(),
             hint,
+            text,
         }
+    }
+}
+
+impl Spell for Finding {
+    fn spell(&mut self, speller: Speller) {
+        self.message = self.text.spell(speller);
+        self.fix = speller(&self.hint);
     }
 }
 
@@ -231,20 +243,22 @@ pub fn findings(
         out.push(Finding::new(
             "angle_unit",
             Status::Fail,
-            format!(
-                "every stored angle of {} file(s) is within ±π (largest |angle| {}): radians suspected, e.g. {}: pitch {}, yaw {}, roll {}{}",
+            Text::new(format!(
+                "every stored angle of {} file(s) is within ±π (largest |angle| {}): radians suspected, e.g. {}: pitch {}, yaw {}, roll {}",
                 poses.len(),
                 fmt_num(max_abs),
                 name(i),
                 fmt_num(p.pitch),
                 fmt_num(p.yaw),
-                fmt_num(p.roll),
-                advice(|s| format!(
-                    "; pass {} (or {} if they are degrees)",
-                    s(&hint),
-                    s(&Hint::AngleUnit(AngleUnit::Deg))
-                ))
-            ),
+                fmt_num(p.roll)
+            ))
+            .advice([
+                Word::from("; pass "),
+                Word::Hint(hint.clone()),
+                Word::from(" (or "),
+                Word::Hint(Hint::AngleUnit(AngleUnit::Deg)),
+                Word::from(" if they are degrees)"),
+            ]),
             hint,
         ));
     }
@@ -259,17 +273,19 @@ pub fn findings(
         out.push(Finding::new(
             "landmark_units",
             Status::Fail,
-            format!(
-                "every landmark and mesh point of {checked} file(s) is inside [0, 1]² (give or take {UNIT_MARGIN}): normalised coordinates suspected, e.g. {}: landmark at ({}, {}) on a {w}×{h} image{}",
+            Text::new(format!(
+                "every landmark and mesh point of {checked} file(s) is inside [0, 1]² (give or take {UNIT_MARGIN}): normalised coordinates suspected, e.g. {}: landmark at ({}, {}) on a {w}×{h} image",
                 name(i),
                 fmt_num(p[0]),
-                fmt_num(p[1]),
-                advice(|s| format!(
-                    "; pass {} (or {} if they are pixels)",
-                    s(&hint),
-                    s(&Hint::LandmarkUnits(LandmarkUnits::Pixels))
-                ))
-            ),
+                fmt_num(p[1])
+            ))
+            .advice([
+                Word::from("; pass "),
+                Word::Hint(hint.clone()),
+                Word::from(" (or "),
+                Word::Hint(Hint::LandmarkUnits(LandmarkUnits::Pixels)),
+                Word::from(" if they are pixels)"),
+            ]),
             hint,
         ));
     }
@@ -286,13 +302,13 @@ pub fn findings(
         out.push(Finding::new(
             "bbox_format",
             Status::Fail,
-            format!(
-                "{} box(es) empty or inverted read as {read}, e.g. {}: [{}]{}",
+            Text::new(format!(
+                "{} box(es) empty or inverted read as {read}, e.g. {}: [{}]",
                 bad.len(),
                 name(i),
-                b.map(fmt_num).join(", "),
-                hint.clause("; pass ", "")
-            ),
+                b.map(fmt_num).join(", ")
+            ))
+            .clause("; pass ", hint.clone(), ""),
             hint,
         ));
     }
@@ -344,15 +360,18 @@ fn order_finding(signs: &[FileSigns], schema: &Schema) -> Option<Finding> {
     Some(Finding::new(
         "angle_order",
         Status::Warn,
-        format!(
-            "the stored angles agree with the ones re-derived from the landmarks far better in the axis order {}{}: mean error {}° against {}° reading {read_as}, over {} heads{}",
-            axis_list(&best),
-            Hint::AngleOrder(best).clause(" (", ")"),
+        Text::new(format!(
+            "the stored angles agree with the ones re-derived from the landmarks far better in the axis order {}",
+            axis_list(&best)
+        ))
+        .clause(" (", Hint::AngleOrder(best), ")")
+        .plain(format!(
+            ": mean error {}° against {}° reading {read_as}, over {} heads",
             fmt_num(err),
             fmt_num(as_read),
-            pairs.len(),
-            hint.clause("; pass ", "")
-        ),
+            pairs.len()
+        ))
+        .clause("; pass ", hint.clone(), ""),
         hint,
     ))
 }

@@ -3,7 +3,7 @@
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::hint::Hint;
+use crate::hint::{Hint, Spell, Speller, Text};
 use crate::render::{Report, TableData};
 
 /// Most examples listed per check.
@@ -62,18 +62,37 @@ pub struct CheckResult {
     /// Up to [`MAX_EXAMPLES`] offending files or names.
     pub examples: Vec<String>,
     /// What the user can change about it, when the message advises something
-    /// (spelled in the message by the program's speller; see [`crate::hint`]).
+    /// (the advice is in [`CheckResult::text`], spelled by [`Spell::spell`]; see
+    /// [`crate::hint`]).
     #[serde(skip)]
     pub hints: Vec<Hint>,
+    /// The message with its advice.
+    #[serde(skip)]
+    pub text: Text,
+}
+
+impl Spell for CheckResult {
+    fn spell(&mut self, speller: Speller) {
+        self.message = self.text.spell(speller);
+    }
+}
+
+impl Spell for VerifyReport {
+    fn spell(&mut self, speller: Speller) {
+        self.checks.spell(speller);
+        self.warnings.spell(speller);
+    }
 }
 
 impl CheckResult {
     /// A result with no expected/actual values and no examples.
-    pub fn new(id: &str, status: Status, message: impl Into<String>) -> Self {
+    pub fn new(id: &str, status: Status, message: impl Into<Text>) -> Self {
+        let text = message.into();
         CheckResult {
             id: id.to_string(),
             status,
-            message: message.into(),
+            message: text.to_string(),
+            text,
             expected: Value::Null,
             actual: Value::Null,
             examples: Vec::new(),
@@ -111,7 +130,7 @@ impl CheckResult {
     }
 
     /// A skipped check.
-    pub fn skip(id: &str, why: impl Into<String>) -> Self {
+    pub fn skip(id: &str, why: impl Into<Text>) -> Self {
         Self::new(id, Status::Skip, why)
     }
 }

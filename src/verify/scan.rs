@@ -5,7 +5,6 @@
 use rayon::prelude::*;
 
 use super::plausible::{is_sampled, signs_of, FileSigns};
-use crate::hint::{Hint, Limit};
 use crate::image_io;
 use crate::manifest::DigestKind;
 use crate::release::Release;
@@ -261,9 +260,10 @@ fn scan_image(
         let pixels = u64::from(w) * u64::from(h);
         let limit = release.options().limits.max_image_pixels;
         if pixels > limit {
+            // The advice (raise it with the image-pixel bound) is the check's
+            // hint: the check lists this as an example, which is not spelled.
             f.problems_mut().decode_error = Some(format!(
-                "{w}×{h} = {pixels} pixels, more than the decode limit of {limit}{}",
-                Hint::RaiseLimit(Limit::ImagePixels).clause(" (raise it with ", ")")
+                "{w}×{h} = {pixels} pixels, more than the decode limit of {limit}"
             ));
             return f;
         }

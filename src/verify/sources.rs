@@ -8,6 +8,7 @@ use serde_json::json;
 use super::profile::Profile;
 use super::report::{CheckResult, Status};
 use crate::greedy::greedy_split;
+use crate::hint::Text;
 use crate::link::{Link, Linker};
 use crate::metadata::{Field, Metadata};
 use crate::release::Release;
@@ -124,12 +125,14 @@ pub fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
     // skipped when parsing, counted here.
     let blank = Split::ALL.map(|s| csvs.get(s).as_ref().map(|m| m.blank_rows).unwrap_or(0));
     if blank.iter().any(|&b| b > 0) {
-        sources.message.push_str(&format!(
+        let blanks = format!(
             "; {} blank row(s) skipped (train {}, test {})",
             blank[0] + blank[1],
             blank[0],
             blank[1]
-        ));
+        );
+        sources.message.push_str(&blanks);
+        sources.text = std::mem::take(&mut sources.text).plain(blanks);
         if let Some(a) = sources.actual.as_object_mut() {
             a.insert(
                 "blank_rows_skipped".into(),
@@ -145,32 +148,35 @@ pub fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
             [p.uploaders.train, p.uploaders.test],
             [sets[0].len(), sets[1].len()],
         )),
-        Err(e) => {
-            out.push(CheckResult::new("counts.uploaders", Status::Fail, e.clone()).examples([e]))
-        }
+        Err(e) => out.push(
+            CheckResult::new("counts.uploaders", Status::Fail, e.clone()).examples([e.to_string()]),
+        ),
     }
     out
 }
 
-fn uploader_column_missing(m: &Metadata) -> Option<String> {
+fn uploader_column_missing(m: &Metadata) -> Option<Text> {
     m.columns.index(Field::Uploader).is_none().then(|| {
-        format!(
-            "{}: no uploader column (looked for {}; the artist is attribution, not the uploader{}); header: {}",
+        Text::new(format!(
+            "{}: no uploader column (looked for {}; the artist is attribution, not the uploader",
             m.path,
-            Field::Uploader.aliases().join(", "),
+            Field::Uploader.aliases().join(", ")
+        ))
+        .clause(
+            "; name it with ",
             crate::hint::Hint::NameColumn {
                 field: Field::Uploader,
-                candidates: Vec::new()
-            }
-            .clause("; name it with ", ""),
-            m.header.join(", ")
+                candidates: Vec::new(),
+            },
+            "",
         )
+        .plain(format!("); header: {}", m.header.join(", ")))
     })
 }
 
 /// The distinct uploaders of each split, or why they can't be known.
-fn uploader_sets(csvs: &Csvs) -> Result<[BTreeSet<String>; 2], String> {
-    let (tr, te) = csvs.both()?;
+fn uploader_sets(csvs: &Csvs) -> Result<[BTreeSet<String>; 2], Text> {
+    let (tr, te) = csvs.both().map_err(Text::new)?;
     if let Some(e) = uploader_column_missing(tr).or_else(|| uploader_column_missing(te)) {
         return Err(e);
     }
