@@ -104,6 +104,15 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+    /// An image whose header or pixels cannot be decoded, with the decoder's error.
+    #[error("{path}: image: {source}")]
+    Decode {
+        /// The file.
+        path: String,
+        /// Why.
+        #[source]
+        source: DecodeError,
+    },
     /// The PnP pipeline could not run on the points given.
     #[error(transparent)]
     Pnp(#[from] crate::vocab::PnpError),
@@ -115,6 +124,50 @@ pub enum Error {
     /// in a program's terms (see [`crate::hint`]).
     #[error(transparent)]
     Hinted(Box<Hinted>),
+}
+
+/// Why an image could not be decoded (the file is named by [`Error::Decode`], or by
+/// the caller).
+#[derive(Debug, thiserror::Error)]
+pub enum DecodeError {
+    /// The `image` crate's error (the format guessed, the header, the pixels).
+    #[error("{0}")]
+    Image(#[from] image::ImageError),
+    /// The strict JPEG decoder's error (zune-jpeg's, as it words it).
+    #[error("{0}")]
+    Jpeg(String),
+    /// A JPEG whose last scan has no end-of-image marker after it.
+    #[error("truncated JPEG: no end-of-image marker after the last scan")]
+    Truncated,
+    /// The decoder's output is not what its header said.
+    #[error("{0}")]
+    Output(&'static str),
+    /// Refused by a bound of [`crate::limits::Limits`]: the message without the
+    /// file's name, and the bound's error (its hint).
+    #[error("{message}")]
+    Refused {
+        /// The refusal, without the file's name.
+        message: String,
+        /// The error of the bound.
+        #[source]
+        error: Box<Error>,
+    },
+}
+
+impl DecodeError {
+    /// The message as a [`Text`], with the advice of a refusal by a bound.
+    pub fn text(&self) -> Text {
+        if let DecodeError::Refused { error, .. } = self {
+            if let Error::Hinted(h) = &**error {
+                if let Some(t) = &h.text {
+                    if matches!(h.error.unhinted(), Error::Image { .. }) {
+                        return t.clone();
+                    }
+                }
+            }
+        }
+        Text::new(self.to_string())
+    }
 }
 
 /// An [`Error`] and the [`Hint`] of its advice ([`Error::Hinted`]).
@@ -255,7 +308,10 @@ impl Error {
             Error::MissingColumn { wanted, .. } => Some(wanted),
             Error::Invalid(m) => Some(m),
             Error::Hinted(h) => h.error.message_mut(),
-            Error::Io { .. } | Error::PredictionProblems { .. } | Error::Pnp(_) => None,
+            Error::Io { .. }
+            | Error::PredictionProblems { .. }
+            | Error::Decode { .. }
+            | Error::Pnp(_) => None,
         }
     }
 
@@ -325,7 +381,9 @@ impl Error {
                 lines: lines.clone(),
             },
             Error::Invalid(m) => Error::Invalid(m.clone()),
-            Error::Io { .. } | Error::Pnp(_) | Error::Hinted(_) => return None,
+            Error::Io { .. } | Error::Decode { .. } | Error::Pnp(_) | Error::Hinted(_) => {
+                return None
+            }
         };
         e.set_message(message).then_some(e)
     }

@@ -8,7 +8,7 @@
 //! - [`jpeg_is_truncated`]: the ONE definition of a truncated JPEG: a scan with no
 //!   end-of-image marker after it (bytes after the marker are allowed).
 
-use crate::error::{Error, Result};
+use crate::error::{DecodeError, Error, Result};
 use crate::limits::Limits;
 
 /// Width and height from the header bytes alone (the `imagesize` crate reads the
@@ -21,15 +21,14 @@ fn quick_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
 }
 
 /// Width and height from the first bytes of an image file.
-pub fn dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
+pub fn dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), DecodeError> {
     if let Some(d) = quick_dimensions(bytes) {
         return Ok(d);
     }
-    image::ImageReader::new(std::io::Cursor::new(bytes))
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
-        .map_err(|e| e.to_string())?
-        .into_dimensions()
-        .map_err(|e| e.to_string())
+        .map_err(|e| DecodeError::Image(e.into()))?;
+    Ok(reader.into_dimensions()?)
 }
 
 /// The decode budget shared by every thread: bytes reserved by decodes in flight.
@@ -98,16 +97,16 @@ fn decode_budgeted(
     limits: &Limits,
     budgeted: bool,
 ) -> Result<image::DynamicImage> {
-    let err = |e: &dyn std::fmt::Display| Error::Image {
+    let err = |e: DecodeError| Error::Decode {
         path: path.to_string(),
-        message: e.to_string(),
+        source: e,
     };
     let reader = || {
         image::ImageReader::new(std::io::Cursor::new(bytes))
             .with_guessed_format()
-            .map_err(|e| err(&e))
+            .map_err(|e| err(DecodeError::Image(e.into())))
     };
-    let (width, height) = reader()?.into_dimensions().map_err(|e| err(&e))?;
+    let (width, height) = reader()?.into_dimensions().map_err(|e| err(e.into()))?;
     limits.check_image_pixels(path, width, height)?;
     let mut bounds = image::Limits::default();
     bounds.max_image_width = Some(width);
@@ -115,9 +114,7 @@ fn decode_budgeted(
     bounds.max_alloc = Some(limits.max_image_pixels.saturating_mul(8).max(1 << 20));
     let mut r = reader()?;
     if r.format() == Some(image::ImageFormat::Jpeg) && jpeg_is_truncated(bytes) {
-        return Err(err(
-            &"truncated JPEG: no end-of-image marker after the last scan",
-        ));
+        return Err(err(DecodeError::Truncated));
     }
     r.limits(bounds);
     let _permit = budgeted.then(|| {
@@ -126,7 +123,7 @@ fn decode_budgeted(
             limits.max_decode_bytes,
         )
     });
-    r.decode().map_err(|e| err(&e))
+    r.decode().map_err(|e| err(e.into()))
 }
 
 /// True when a JPEG has a scan (SOS, `FF DA`) with no end-of-image marker
@@ -149,15 +146,10 @@ pub fn decode_luma_strict(
     path: &str,
     bytes: &[u8],
     limits: &Limits,
-) -> std::result::Result<image::GrayImage, String> {
+) -> std::result::Result<image::GrayImage, DecodeError> {
     let format = image::guess_format(bytes).ok();
     let (w, h) = dimensions(bytes)?;
-    limits
-        .check_image_pixels(path, w, h)
-        .map_err(|e| match e.into_unhinted() {
-            Error::Image { message, .. } => message,
-            e => e.to_string(),
-        })?;
+    limits.check_image_pixels(path, w, h).map_err(refused)?;
     // Held until the luma plane is made: the decoded image and its copies
     // count against the budget shared by every thread.
     let _permit = reserve_decode(decode_cost(format, w, h), limits.max_decode_bytes);
@@ -166,10 +158,23 @@ pub fn decode_luma_strict(
     }
     match decode_budgeted(path, bytes, limits, false) {
         Ok(img) => Ok(luma_601(&img.into_rgb8())),
-        Err(e) => match e.into_unhinted() {
-            Error::Image { message, .. } => Err(message),
-            e => Err(e.to_string()),
+        Err(e) => match e {
+            Error::Decode { source, .. } => Err(source),
+            e => Err(refused(e)),
         },
+    }
+}
+
+/// A library error as a [`DecodeError::Refused`]: an image error's message
+/// (without the file's name), else the whole message.
+fn refused(e: Error) -> DecodeError {
+    let message = match e.unhinted() {
+        Error::Image { message, .. } => message.clone(),
+        e => e.to_string(),
+    };
+    DecodeError::Refused {
+        message,
+        error: Box::new(e),
     }
 }
 
@@ -179,7 +184,7 @@ pub fn decode_luma_strict(
 /// interleaved in the stream, and that is where damage shows); only the chroma
 /// planes' reconstruction and the colour conversion are skipped, since the
 /// perceptual hash reads luma.
-pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, String> {
+pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, DecodeError> {
     use zune_core::bytestream::ZCursor;
     use zune_core::colorspace::ColorSpace;
     use zune_core::options::DecoderOptions;
@@ -188,7 +193,8 @@ pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, String> {
         ZCursor::new(bytes),
         strict.jpeg_set_out_colorspace(ColorSpace::Luma),
     );
-    dec.decode_headers().map_err(|e| format!("{e:?}"))?;
+    dec.decode_headers()
+        .map_err(|e| DecodeError::Jpeg(format!("{e:?}")))?;
     // The decoder maps CMYK and YCCK (Adobe) only to RGB: such a JPEG is
     // converted to RGB, as every other command reads it, then to BT.601 luma.
     let four_channel = matches!(
@@ -201,17 +207,20 @@ pub fn jpeg_strict_decode(bytes: &[u8]) -> Result<image::GrayImage, String> {
             strict.jpeg_set_out_colorspace(ColorSpace::RGB),
         );
     }
-    let pixels = dec.decode().map_err(|e| format!("{e:?}"))?;
-    let (w, h) = dec.dimensions().ok_or("no dimensions after decoding")?;
-    let w = u32::try_from(w).map_err(|_| "width too large")?;
-    let h = u32::try_from(h).map_err(|_| "height too large")?;
+    let pixels = dec
+        .decode()
+        .map_err(|e| DecodeError::Jpeg(format!("{e:?}")))?;
+    let (w, h) = dec
+        .dimensions()
+        .ok_or(DecodeError::Output("no dimensions after decoding"))?;
+    let w = u32::try_from(w).map_err(|_| DecodeError::Output("width too large"))?;
+    let h = u32::try_from(h).map_err(|_| DecodeError::Output("height too large"))?;
+    let wrong = || DecodeError::Output("decoded buffer has the wrong size");
     if four_channel {
-        let rgb = image::RgbImage::from_raw(w, h, pixels)
-            .ok_or_else(|| "decoded buffer has the wrong size".to_string())?;
+        let rgb = image::RgbImage::from_raw(w, h, pixels).ok_or_else(wrong)?;
         return Ok(luma_601(&rgb));
     }
-    image::GrayImage::from_raw(w, h, pixels)
-        .ok_or_else(|| "decoded buffer has the wrong size".to_string())
+    image::GrayImage::from_raw(w, h, pixels).ok_or_else(wrong)
 }
 
 /// The luma plane of an RGB image with JPEG's (BT.601) weights, so that a
@@ -387,7 +396,7 @@ mod tests {
                 let b = encode(w, h, f);
                 assert_eq!(quick_dimensions(&b), Some((w, h)), "{f:?}");
                 assert_eq!(by_decoder(&b), Ok((w, h)));
-                assert_eq!(dimensions(&b), Ok((w, h)));
+                assert_eq!(dimensions(&b).ok(), Some((w, h)));
             }
         }
     }
@@ -403,7 +412,7 @@ mod tests {
         spliced.extend(&app1);
         spliced.extend(&b[2..]);
         // Fill bytes before a marker are legal; whichever path reads them, the size is right.
-        assert_eq!(dimensions(&spliced), Ok((321, 123)));
+        assert_eq!(dimensions(&spliced).ok(), Some((321, 123)));
         assert_eq!(by_decoder(&spliced), Ok((321, 123)));
         let mut plain = b[..2].to_vec();
         plain.extend(&app1[2..]);

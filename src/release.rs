@@ -784,10 +784,10 @@ impl Release {
             let bytes = self.read_prefix(&rel, max)?;
             match crate::image_io::dimensions(&bytes) {
                 Ok(d) => return Ok(d),
-                Err(e) if (bytes.len() as u64) < max => {
-                    return Err(Error::Image {
+                Err(source) if (bytes.len() as u64) < max => {
+                    return Err(Error::Decode {
                         path: self.display(&rel),
-                        message: e,
+                        source,
                     })
                 }
                 // The last step reads up to the entry bound itself, as every

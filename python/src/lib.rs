@@ -82,7 +82,7 @@ fn class_of(e: &Error) -> &'static str {
         Error::Npz { .. } => "AnnotationError",
         Error::Schema { .. } => "SchemaError",
         Error::Csv { .. } | Error::MissingColumn { .. } => "MetadataError",
-        Error::Image { .. } => "ImageError",
+        Error::Image { .. } | Error::Decode { .. } => "ImageError",
         Error::Predictions { .. } | Error::PredictionProblems { .. } => "PredictionsError",
         Error::Output { .. } => "OutputError",
         Error::Pnp(_) => "PnpError",

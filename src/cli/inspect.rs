@@ -51,6 +51,7 @@ pub fn run(a: InspectArgs) -> Result<ExitCode> {
         super::refuse_outputs_in(&release, &a.path, &[a.out.file()])?;
         inspect_release(&release)?
     };
+    let report = super::hint::spelled(report);
     emit(&report, &a.out)?;
     Ok(if report.is_clean() {
         ExitCode::SUCCESS

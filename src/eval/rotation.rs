@@ -246,14 +246,46 @@ pub struct Converted {
     pub vectors: Matrix3<f64>,
 }
 
+/// Why one row's values are no rotation (the message names the value's problem; the
+/// caller names the file, line and image).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NotARotation {
+    /// A matrix row without nine values.
+    #[error("nine values expected")]
+    NotNineValues,
+    /// A scaled camera matrix with a zero first or second row.
+    #[error("not a camera rotation (a zero first or second row)")]
+    ZeroCameraRow,
+    /// A matrix that is not orthonormal with determinant 1 (to [`MATRIX_TOLERANCE`]).
+    #[error("not a rotation matrix (max |RᵀR − I| = {off:.3e}, det = {det:.4})")]
+    Matrix {
+        /// The largest entry of |RᵀR − I|.
+        off: f64,
+        /// The determinant.
+        det: f64,
+    },
+    /// A quaternion far from unit length.
+    #[error("not a unit quaternion (norm {norm})")]
+    Quaternion {
+        /// Its norm.
+        norm: f64,
+    },
+    /// A TriNet vector of length zero (or not a number).
+    #[error("a zero vector")]
+    ZeroVector,
+    /// TriNet vectors forming a left-handed frame.
+    #[error("the vectors form a left-handed frame (det ≤ 0)")]
+    LeftHanded,
+}
+
 /// SynergyNet's `P2sRt` on the rotation part: the first two rows normalised, the third
 /// their cross product.
-fn p2srt(m: &Matrix3<f64>) -> Result<Matrix3<f64>, String> {
+fn p2srt(m: &Matrix3<f64>) -> Result<Matrix3<f64>, NotARotation> {
     let r1 = m.row(0).transpose();
     let r2 = m.row(1).transpose();
     let (n1, n2) = (r1.norm(), r2.norm());
     if !(n1 > 0.0 && n2 > 0.0) {
-        return Err("not a camera rotation (a zero first or second row)".into());
+        return Err(NotARotation::ZeroCameraRow);
     }
     let (r1, r2) = (r1 / n1, r2 / n2);
     let r3 = r1.cross(&r2);
@@ -266,13 +298,13 @@ fn p2srt(m: &Matrix3<f64>) -> Result<Matrix3<f64>, String> {
 
 /// A matrix checked to be a rotation (to [`MATRIX_TOLERANCE`]) and, unless orthonormal to
 /// rounding, replaced by the nearest rotation.
-fn checked_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, String> {
+fn checked_rotation(m: &Matrix3<f64>) -> Result<Matrix3<f64>, NotARotation> {
     let off = (m.transpose() * m - Matrix3::identity()).abs().max();
     if off > MATRIX_TOLERANCE || m.determinant() <= 0.0 {
-        return Err(format!(
-            "not a rotation matrix (max |RᵀR − I| = {off:.3e}, det = {:.4})",
-            m.determinant()
-        ));
+        return Err(NotARotation::Matrix {
+            off,
+            det: m.determinant(),
+        });
     }
     Ok(if off < 1e-12 { *m } else { nearest_rotation(m) })
 }
@@ -323,11 +355,11 @@ impl Reading {
 
     /// The frame's angles and the release's rotation of one row's values (in the form's
     /// column order).
-    pub fn convert(&self, v: &[f64]) -> Result<Converted, String> {
+    pub fn convert(&self, v: &[f64]) -> Result<Converted, NotARotation> {
         let frame = self.frame;
         let m = match self.form {
             InputForm::Matrix => {
-                let a: [f64; 9] = v.try_into().map_err(|_| "nine values expected")?;
+                let a: [f64; 9] = v.try_into().map_err(|_| NotARotation::NotNineValues)?;
                 let m = match self.layout.unwrap_or_default() {
                     MatrixLayout::Rows => Matrix3::from_row_slice(&a),
                     MatrixLayout::Columns => Matrix3::from_column_slice(&a),
@@ -350,7 +382,7 @@ impl Reading {
                 };
                 let n = q.norm();
                 if (n - 1.0).abs() > 1e-2 {
-                    return Err(format!("not a unit quaternion (norm {n})"));
+                    return Err(NotARotation::Quaternion { norm: n });
                 }
                 *UnitQuaternion::from_quaternion(q)
                     .to_rotation_matrix()
@@ -368,7 +400,7 @@ impl Reading {
                     .map(|k| Vector3::new(v[3 * k], v[3 * k + 1], v[3 * k + 2]))
                     .collect();
                 if cols.iter().any(|c| c.norm().is_nan() || c.norm() == 0.0) {
-                    return Err("a zero vector".into());
+                    return Err(NotARotation::ZeroVector);
                 }
                 let raw = Matrix3::from_columns(&[
                     cols[0] / cols[0].norm(),
@@ -377,7 +409,7 @@ impl Reading {
                 ]);
                 let r = nearest_rotation(&raw);
                 if r.determinant() <= 0.0 {
-                    return Err("the vectors form a left-handed frame (det ≤ 0)".into());
+                    return Err(NotARotation::LeftHanded);
                 }
                 return Ok(Converted {
                     pose: frame.euler(&r),
@@ -449,14 +481,14 @@ pub fn euler_of_rotation(r: &Rotation3<f64>) -> EulerAngles {
 }
 
 /// A row-major matrix read from a file, checked to be a rotation.
-pub fn from_matrix(m: [f64; 9]) -> Result<EulerAngles, String> {
+pub fn from_matrix(m: [f64; 9]) -> Result<EulerAngles, NotARotation> {
     let m = Matrix3::from_row_slice(&m);
     let off = (m.transpose() * m - Matrix3::identity()).abs().max();
     if off > MATRIX_TOLERANCE || m.determinant() <= 0.0 {
-        return Err(format!(
-            "not a rotation matrix (max |RᵀR − I| = {off:.3e}, det = {:.4})",
-            m.determinant()
-        ));
+        return Err(NotARotation::Matrix {
+            off,
+            det: m.determinant(),
+        });
     }
     // Orthonormal to rounding: read as it is; otherwise the nearest rotation.
     let r = if off < 1e-12 {
@@ -468,11 +500,11 @@ pub fn from_matrix(m: [f64; 9]) -> Result<EulerAngles, String> {
 }
 
 /// A quaternion (scalar first); normalised, refused when far from unit length.
-pub fn from_quaternion(q: [f64; 4]) -> Result<EulerAngles, String> {
+pub fn from_quaternion(q: [f64; 4]) -> Result<EulerAngles, NotARotation> {
     let q = Quaternion::new(q[0], q[1], q[2], q[3]);
     let n = q.norm();
     if (n - 1.0).abs() > 1e-2 {
-        return Err(format!("not a unit quaternion (norm {n})"));
+        return Err(NotARotation::Quaternion { norm: n });
     }
     Ok(euler_of_rotation(
         &UnitQuaternion::from_quaternion(q).to_rotation_matrix(),
@@ -551,12 +583,16 @@ mod tests {
 
     #[test]
     fn bad_forms_are_refused() {
-        assert!(from_matrix([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0])
-            .unwrap_err()
-            .contains("det"));
+        let e = from_matrix([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0]).unwrap_err();
+        assert!(
+            matches!(e, NotARotation::Matrix { det, .. } if (det + 1.0).abs() < 1e-12),
+            "{e}"
+        );
+        assert!(e.to_string().contains("det = -1.0000"), "{e}");
         assert!(from_matrix([2.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]).is_err());
-        assert!(from_quaternion([2.0, 0.0, 0.0, 0.0])
-            .unwrap_err()
-            .contains("unit quaternion"));
+        assert_eq!(
+            from_quaternion([2.0, 0.0, 0.0, 0.0]).unwrap_err(),
+            NotARotation::Quaternion { norm: 2.0 }
+        );
     }
 }

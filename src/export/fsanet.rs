@@ -119,7 +119,10 @@ pub fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
         path: path.clone(),
         message,
     };
-    let (w, h) = crate::image_io::dimensions(&bytes).map_err(fail)?;
+    let (w, h) = crate::image_io::dimensions(&bytes).map_err(|source| Error::Decode {
+        path: path.clone(),
+        source,
+    })?;
     release.options().limits.check_image_pixels(&path, w, h)?;
     let opts = DecoderOptions::default()
         .set_strict_mode(true)

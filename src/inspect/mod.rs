@@ -72,6 +72,26 @@ pub struct CsvInfo {
     pub columns: BTreeMap<String, Option<String>>,
 }
 
+/// The texts of an [`InspectReport`] with their advice.
+#[derive(Debug, Clone, Default)]
+pub struct InspectTexts {
+    /// One per [`InspectReport::unreadable`].
+    pub unreadable: Vec<crate::hint::Text>,
+    /// [`InspectReport::schema_error`].
+    pub schema_error: Option<crate::hint::Text>,
+}
+
+impl crate::hint::Spell for InspectReport {
+    fn spell(&mut self, speller: crate::hint::Speller) {
+        for (u, t) in self.unreadable.iter_mut().zip(&self.texts.unreadable) {
+            *u = t.spell(speller);
+        }
+        if let (Some(e), Some(t)) = (&mut self.schema_error, &self.texts.schema_error) {
+            *e = t.spell(speller);
+        }
+    }
+}
+
 /// The inspect report.
 #[derive(Debug, Clone, Serialize)]
 pub struct InspectReport {
@@ -93,6 +113,10 @@ pub struct InspectReport {
     pub schema: Option<Schema>,
     /// Why detection failed, if it did.
     pub schema_error: Option<String>,
+    /// `unreadable` and `schema_error` with their advice (see [`crate::hint`]),
+    /// spelled into them by [`crate::hint::Spell::spell`].
+    #[serde(skip)]
+    pub texts: InspectTexts,
     /// The metadata CSVs (release only).
     pub csv: Vec<CsvInfo>,
     /// How points keys were read where not as stored (transposed, reshaped) and
@@ -119,7 +143,7 @@ pub fn inspect_npz_file(
     let arrays = read_npz(&shown, &bytes, max_bytes)?;
     let (schema, schema_error) = match detect(&shown, &arrays, overrides) {
         Ok(s) => (Some(s), None),
-        Err(e) => (None, Some(e.to_string())),
+        Err(e) => (None, Some(e.text())),
     };
     let keys = key_signature(&arrays);
     let readings = schema
@@ -140,7 +164,11 @@ pub fn inspect_npz_file(
         unreadable: Vec::new(),
         unreadable_count: 0,
         schema,
-        schema_error,
+        schema_error: schema_error.as_ref().map(|t| t.to_string()),
+        texts: InspectTexts {
+            unreadable: Vec::new(),
+            schema_error,
+        },
         csv: Vec::new(),
     })
 }
@@ -148,9 +176,9 @@ pub fn inspect_npz_file(
 /// Inspects every annotation file and both CSVs of a release.
 pub fn inspect_release(release: &Release) -> Result<InspectReport> {
     let survey = release.survey();
-    let mut unreadable = Vec::new();
+    let mut unreadable: Vec<crate::hint::Text> = Vec::new();
     let mut unreadable_count = 0;
-    let mut note = |message: String| {
+    let mut note = |message: crate::hint::Text| {
         unreadable_count += 1;
         if unreadable.len() < 20 {
             unreadable.push(message);
@@ -162,7 +190,7 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
         } else {
             issue.path.clone()
         };
-        note(format!("{shown}: {}", issue.problem));
+        note(format!("{shown}: {}", issue.problem).into());
     }
     for (_, _, e) in &survey.unreadable {
         note(e.clone());
@@ -179,7 +207,7 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
     let demo_reads = release.demo_keys();
     let (schema, schema_error) = match release.detect_schema_from(survey) {
         Ok(s) => (Some(s), None),
-        Err(e) => (None, Some(e.to_string())),
+        Err(e) => (None, Some(e.text())),
     };
     let readings = schema
         .as_ref()
@@ -197,7 +225,7 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
                     .map(|f| (f.name().to_string(), m.columns.name(*f).map(str::to_string)))
                     .collect(),
             }),
-            Err(e) => note(e.to_string()),
+            Err(e) => note(e.text()),
         }
     }
     Ok(InspectReport {
@@ -205,10 +233,14 @@ pub fn inspect_release(release: &Release) -> Result<InspectReport> {
         kind: "release".into(),
         files: survey.files,
         key_sets,
-        unreadable,
+        unreadable: unreadable.iter().map(|t| t.to_string()).collect(),
         unreadable_count,
         schema,
-        schema_error,
+        schema_error: schema_error.as_ref().map(|t| t.to_string()),
+        texts: InspectTexts {
+            unreadable,
+            schema_error,
+        },
         csv,
         readings,
         demo_reads,

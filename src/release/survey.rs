@@ -38,8 +38,8 @@ pub struct NpzSurvey {
     pub files: usize,
     /// The distinct key sets, most common first.
     pub sets: Vec<SurveySet>,
-    /// Files that could not be read: split, position in the split's list, why.
-    pub unreadable: Vec<(Split, usize, String)>,
+    /// Files that could not be read: split, position in the split's list, why (with its advice).
+    pub unreadable: Vec<(Split, usize, crate::hint::Text)>,
     /// Every readable 4-number array, by key: split, npz position, the values.
     pub boxes: BTreeMap<String, Vec<(Split, usize, [f64; 4])>>,
 }
@@ -97,7 +97,7 @@ pub fn survey_of(release: &Release, read: &[NpzRead]) -> NpzSurvey {
         let arrays = match r {
             Ok(a) => a,
             Err(e) => {
-                survey.unreadable.push((split, i, e.to_string()));
+                survey.unreadable.push((split, i, e.text()));
                 continue;
             }
         };

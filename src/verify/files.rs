@@ -388,26 +388,29 @@ fn plausible(release: &Release, ok: &[&NpzFacts], schema: &Schema) -> (CheckResu
         )
     };
     let message = if found.is_empty() {
-        format!(
+        Text::new(format!(
             "angles read as degrees, landmarks as pixels, boxes as {}; {order}",
             match schema.bbox_format {
                 crate::schema::BBoxFormat::Xyxy => "xyxy",
                 crate::schema::BBoxFormat::Xywh => "xywh",
             }
-        )
+        ))
     } else {
-        found
-            .iter()
-            .map(|f| f.message.as_str())
-            .collect::<Vec<_>>()
-            .join(" | ")
+        let mut t = Text::default();
+        for (i, f) in found.iter().enumerate() {
+            t = t
+                .plain(if i > 0 { " | " } else { "" })
+                .append(f.text.clone());
+        }
+        t
     };
     let check = CheckResult::new("annotations.plausible", status, message)
         .values(
             json!({"angles": "degrees, not all within ±π", "landmarks": "pixels, not all inside [0, 1]²", "bbox": "non-empty under the layout read", "angle_order": "fits the re-derived poses"}),
             json!({"findings": found.iter().map(|f| f.id).collect::<Vec<_>>(), "fix": found.iter().map(|f| f.fix.as_str()).collect::<Vec<_>>(), "heads_rederived": derived}),
         )
-        .examples(found.iter().map(|f| f.message.clone()))
+        .example_texts(found.iter().map(|f| f.text.clone()))
+        .fixes(found.iter().map(|f| f.hint.clone()))
         .hints(found.iter().map(|f| f.hint.clone()));
     (check, found)
 }
@@ -415,12 +418,12 @@ fn plausible(release: &Release, ok: &[&NpzFacts], schema: &Schema) -> (CheckResu
 /// `images.decode`: headers (or full decodes with `deep`) of every image.
 pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
     let path = |f: &ImageFacts| release.image_path(f.split, f.name(release));
-    let mut fails: Vec<String> = Vec::new();
+    let mut fails: Vec<Text> = Vec::new();
     for f in facts.images() {
         if let Some(e) = f.error() {
-            fails.push(e.to_string());
+            fails.push(e.clone());
         } else if let Some(e) = f.decode_error() {
-            fails.push(format!("{}: {e}", path(f)));
+            fails.push(Text::new(format!("{}: ", path(f))).append(e.clone()));
         }
     }
     let no_eoi: Vec<String> = facts
@@ -456,7 +459,12 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
     CheckResult::new("images.decode", status, message)
         .hints(hints)
         .values(json!({"unreadable": 0, "format_mismatch": 0}), json!({"unreadable": fails.len(), "missing_end_marker": no_eoi.len(), "format_mismatch": mismatched.len(), "deep": deep}))
-        .examples(fails.into_iter().chain(no_eoi).chain(mismatched))
+        .example_texts(
+            fails
+                .into_iter()
+                .chain(no_eoi.into_iter().map(Text::new))
+                .chain(mismatched.into_iter().map(Text::new)),
+        )
 }
 
 /// Perceptual hashes this close (Hamming distance, of 64 bits) count as near-duplicates.

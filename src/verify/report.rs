@@ -69,11 +69,30 @@ pub struct CheckResult {
     /// The message with its advice.
     #[serde(skip)]
     pub text: Text,
+    /// The examples with their advice, when they have any (else empty).
+    #[serde(skip)]
+    pub example_texts: Vec<Text>,
+    /// The settings `actual["fix"]` lists, spelled there by [`Spell::spell`].
+    #[serde(skip)]
+    pub fixes: Vec<Hint>,
 }
 
 impl Spell for CheckResult {
     fn spell(&mut self, speller: Speller) {
         self.message = self.text.spell(speller);
+        if !self.example_texts.is_empty() {
+            self.examples = self
+                .example_texts
+                .iter()
+                .map(|t| t.spell(speller))
+                .collect();
+        }
+        if !self.fixes.is_empty() {
+            if let Some(a) = self.actual.as_object_mut() {
+                let fixes = self.fixes.iter().map(|h| Value::from(speller(h))).collect();
+                a.insert("fix".into(), Value::Array(fixes));
+            }
+        }
     }
 }
 
@@ -93,6 +112,8 @@ impl CheckResult {
             status,
             message: text.to_string(),
             text,
+            example_texts: Vec::new(),
+            fixes: Vec::new(),
             expected: Value::Null,
             actual: Value::Null,
             examples: Vec::new(),
@@ -126,6 +147,19 @@ impl CheckResult {
         S: Into<String>,
     {
         self.examples = ex.into_iter().take(MAX_EXAMPLES).map(Into::into).collect();
+        self
+    }
+
+    /// [`CheckResult::examples`] of texts with advice (see [`crate::hint`]).
+    pub fn example_texts(mut self, ex: impl IntoIterator<Item = Text>) -> Self {
+        self.example_texts = ex.into_iter().take(MAX_EXAMPLES).collect();
+        self.examples = self.example_texts.iter().map(|t| t.to_string()).collect();
+        self
+    }
+
+    /// The settings `actual["fix"]` lists (spelled there by [`Spell::spell`]).
+    pub fn fixes(mut self, fixes: impl IntoIterator<Item = Hint>) -> Self {
+        self.fixes = fixes.into_iter().collect();
         self
     }
 

@@ -5,6 +5,7 @@
 use rayon::prelude::*;
 
 use super::plausible::{is_sampled, signs_of, FileSigns};
+use crate::hint::{Hint, Limit, Text};
 use crate::image_io;
 use crate::manifest::DigestKind;
 use crate::release::Release;
@@ -20,10 +21,10 @@ pub const BBOX_TOLERANCE_PX: f64 = 2.0;
 /// image has nothing here.
 #[derive(Debug, Clone, Default)]
 pub struct ImageProblems {
-    /// Could not be read or its header not parsed.
-    pub error: Option<String>,
+    /// Could not be read or its header not parsed (with its advice, see [`crate::hint`]).
+    pub error: Option<Text>,
     /// The full decode failed (only with `deep`).
-    pub decode_error: Option<String>,
+    pub decode_error: Option<Text>,
     /// The content's format differs from the extension (e.g. a PNG named .jpg).
     pub format_mismatch: Option<String>,
 }
@@ -56,12 +57,12 @@ impl ImageFacts {
         &release.files(self.split).images[self.index]
     }
     /// Why it could not be read or its header not parsed.
-    pub fn error(&self) -> Option<&str> {
-        self.problems.as_ref()?.error.as_deref()
+    pub fn error(&self) -> Option<&Text> {
+        self.problems.as_ref()?.error.as_ref()
     }
     /// Why the full decode failed (only with `deep`).
-    pub fn decode_error(&self) -> Option<&str> {
-        self.problems.as_ref()?.decode_error.as_deref()
+    pub fn decode_error(&self) -> Option<&Text> {
+        self.problems.as_ref()?.decode_error.as_ref()
     }
     /// How the content's format differs from the extension.
     pub fn format_mismatch(&self) -> Option<&str> {
@@ -228,14 +229,14 @@ fn scan_image(
     let bytes = match release.read(&rel) {
         Ok(b) => b,
         Err(e) => {
-            f.problems_mut().error = Some(e.to_string());
+            f.problems_mut().error = Some(e.text());
             return f;
         }
     };
     f.hash = Some(*blake3::hash(&bytes).as_bytes());
     f.digest = digest.map(|k| k.hex(&bytes).into());
     if bytes.is_empty() {
-        f.problems_mut().error = Some(format!("{}: empty file", release.display(&rel)));
+        f.problems_mut().error = Some(format!("{}: empty file", release.display(&rel)).into());
         return f;
     }
     let format = image::guess_format(&bytes).ok();
@@ -249,7 +250,7 @@ fn scan_image(
     match image_io::dimensions(&bytes) {
         Ok(d) => f.size = Some(d),
         Err(e) => {
-            f.problems_mut().error = Some(format!("{}: {e}", release.display(&rel)));
+            f.problems_mut().error = Some(format!("{}: {e}", release.display(&rel)).into());
             return f;
         }
     }
@@ -260,18 +261,23 @@ fn scan_image(
         let pixels = u64::from(w) * u64::from(h);
         let limit = release.options().limits.max_image_pixels;
         if pixels > limit {
-            // The advice (raise it with the image-pixel bound) is the check's
-            // hint: the check lists this as an example, which is not spelled.
-            f.problems_mut().decode_error = Some(format!(
-                "{w}×{h} = {pixels} pixels, more than the decode limit of {limit}"
-            ));
+            f.problems_mut().decode_error = Some(
+                Text::new(format!(
+                    "{w}×{h} = {pixels} pixels, more than the decode limit of {limit}"
+                ))
+                .clause(
+                    " (raise it with ",
+                    Hint::RaiseLimit(Limit::ImagePixels),
+                    ")",
+                ),
+            );
             return f;
         }
         let decoded =
             image_io::decode_luma_strict(&release.display(&rel), &bytes, &release.options().limits);
         match decoded {
             Ok(img) => f.phash = Some(phash(&img)),
-            Err(e) => f.problems_mut().decode_error = Some(e),
+            Err(e) => f.problems_mut().decode_error = Some(e.text()),
         }
     }
     f

@@ -16,23 +16,23 @@ use crate::sample::Split;
 
 /// The two CSVs, each parsed or failed.
 pub struct Csvs {
-    /// Train's, or why it failed.
-    pub train: Result<Metadata, String>,
+    /// Train's, or why it failed (the error's text, with its advice).
+    pub train: Result<Metadata, Text>,
     /// Test's, or why it failed.
-    pub test: Result<Metadata, String>,
+    pub test: Result<Metadata, Text>,
 }
 
 impl Csvs {
     /// Reads both.
     pub fn read(release: &Release) -> Self {
-        let r = |s| release.metadata(s).map_err(|e| e.to_string());
+        let r = |s| release.metadata(s).map_err(|e| e.text());
         Csvs {
             train: r(Split::Train),
             test: r(Split::Test),
         }
     }
 
-    fn get(&self, s: Split) -> &Result<Metadata, String> {
+    fn get(&self, s: Split) -> &Result<Metadata, Text> {
         match s {
             Split::Train => &self.train,
             Split::Test => &self.test,
@@ -40,7 +40,7 @@ impl Csvs {
     }
 
     /// Both, or the first error.
-    pub fn both(&self) -> Result<(&Metadata, &Metadata), String> {
+    pub fn both(&self) -> Result<(&Metadata, &Metadata), Text> {
         match (&self.train, &self.test) {
             (Ok(a), Ok(b)) => Ok((a, b)),
             (Err(e), _) | (_, Err(e)) => Err(e.clone()),
@@ -95,7 +95,7 @@ pub fn head_counts(release: &Release, p: &Profile) -> CheckResult {
 /// `counts.source_images` and `counts.uploaders`.
 pub fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
     let mut out = Vec::new();
-    let errs: Vec<String> = Split::ALL
+    let errs: Vec<Text> = Split::ALL
         .iter()
         .filter_map(|&s| csvs.get(s).as_ref().err().cloned())
         .collect();
@@ -106,7 +106,7 @@ pub fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
                 Status::Fail,
                 "a metadata CSV cannot be read",
             )
-            .examples(errs.clone()),
+            .example_texts(errs.clone()),
         );
         out.push(CheckResult::skip(
             "counts.uploaders",
@@ -176,7 +176,7 @@ fn uploader_column_missing(m: &Metadata) -> Option<Text> {
 
 /// The distinct uploaders of each split, or why they can't be known.
 fn uploader_sets(csvs: &Csvs) -> Result<[BTreeSet<String>; 2], Text> {
-    let (tr, te) = csvs.both().map_err(Text::new)?;
+    let (tr, te) = csvs.both()?;
     if let Some(e) = uploader_column_missing(tr).or_else(|| uploader_column_missing(te)) {
         return Err(e);
     }
