@@ -119,7 +119,10 @@ pub fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
         path: path.clone(),
         message,
     };
-    let (w, h) = crate::image_io::dimensions(&bytes).map_err(fail)?;
+    let (w, h) = crate::image_io::dimensions(&bytes).map_err(|source| Error::Decode {
+        path: path.clone(),
+        source,
+    })?;
     release.options().limits.check_image_pixels(&path, w, h)?;
     let opts = DecoderOptions::default()
         .set_strict_mode(true)
@@ -147,12 +150,16 @@ pub fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec
             path: release
                 .npz_for(r.split, &r.image)
                 .map_or_else(shown, |n| release.display(&release.npz_path(r.split, n))),
-            message: format!(
-                "no face box: fsanet-npz crops from the box{}",
-                hint().clause(" (name its key with ", ")")
-            ),
+            message: String::new(),
         }
-        .with_hint(hint())
+        .advised(
+            hint(),
+            crate::hint::Text::new("no face box: fsanet-npz crops from the box").clause(
+                " (name its key with ",
+                hint(),
+                ")",
+            ),
+        )
     })?;
     let img = load_rgb(release, r)?;
     let (w, h) = img.dimensions();

@@ -8,7 +8,7 @@ use serde_json::json;
 use super::plausible::{findings, FileSigns, Finding};
 use super::report::{CheckResult, Status};
 use super::scan::{ImageFacts, NpzFacts, ScanFacts};
-use crate::hint::{advice, angle_keys_clause, Hint};
+use crate::hint::{Hint, Text, Word};
 use crate::names::stem;
 use crate::release::Release;
 use crate::sample::Split;
@@ -180,10 +180,12 @@ pub fn annotations(
         CheckResult::new(
             "annotations.schema",
             Status::Fail,
-            format!(
-                "no schema detected{}",
-                advice(|s| format!(": pass {} / {}", s(&key), s(&Hint::SchemaFile)))
-            ),
+            Text::new("no schema detected").advice([
+                Word::from(": pass "),
+                Word::Hint(key.clone()),
+                Word::from(" / "),
+                Word::Hint(Hint::SchemaFile),
+            ]),
         )
         .hint(key)
         .values(json!("landmarks (68, 2|3), bbox (4), angles"), json!(e))
@@ -391,12 +393,12 @@ fn no_angles(release: &Release, facts: &ScanFacts, schema: Option<&Schema>) -> O
         CheckResult::new(
             "annotations.schema",
             Status::Fail,
-            format!(
-                "{} of {} annotation files hold {why}{}",
+            Text::new(format!(
+                "{} of {} annotation files hold {why}",
                 without.len(),
-                facts.npz().count(),
-                angle_keys_clause(": name them with ", "")
-            ),
+                facts.npz().count()
+            ))
+            .angle_keys(": name them with ", ""),
         )
         .hint(Hint::NameKey(crate::schema::KeyRole::AngleVector))
         .values(
@@ -427,26 +429,29 @@ fn plausible(release: &Release, ok: &[&NpzFacts], schema: &Schema) -> (CheckResu
         )
     };
     let message = if found.is_empty() {
-        format!(
+        Text::new(format!(
             "angles read as degrees, landmarks as pixels, boxes as {}; {order}",
             match schema.bbox_format {
                 crate::schema::BBoxFormat::Xyxy => "xyxy",
                 crate::schema::BBoxFormat::Xywh => "xywh",
             }
-        )
+        ))
     } else {
-        found
-            .iter()
-            .map(|f| f.message.as_str())
-            .collect::<Vec<_>>()
-            .join(" | ")
+        let mut t = Text::default();
+        for (i, f) in found.iter().enumerate() {
+            t = t
+                .plain(if i > 0 { " | " } else { "" })
+                .append(f.text.clone());
+        }
+        t
     };
     let check = CheckResult::new("annotations.plausible", status, message)
         .values(
             json!({"angles": "degrees, not all within ±π", "landmarks": "pixels, not all inside [0, 1]²", "bbox": "non-empty under the layout read", "angle_order": "fits the re-derived poses"}),
             json!({"findings": found.iter().map(|f| f.id).collect::<Vec<_>>(), "fix": found.iter().map(|f| f.fix.as_str()).collect::<Vec<_>>(), "heads_rederived": derived}),
         )
-        .examples(found.iter().map(|f| f.message.clone()))
+        .example_texts(found.iter().map(|f| f.text.clone()))
+        .fixes(found.iter().map(|f| f.hint.clone()))
         .hints(found.iter().map(|f| f.hint.clone()));
     (check, found)
 }
@@ -454,12 +459,12 @@ fn plausible(release: &Release, ok: &[&NpzFacts], schema: &Schema) -> (CheckResu
 /// `images.decode`: headers (or full decodes with `deep`) of every image.
 pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
     let path = |f: &ImageFacts| release.image_path(f.split, f.name(release));
-    let mut fails: Vec<String> = Vec::new();
+    let mut fails: Vec<Text> = Vec::new();
     for f in facts.images() {
         if let Some(e) = f.error() {
-            fails.push(e.to_string());
+            fails.push(e.clone());
         } else if let Some(e) = f.decode_error() {
-            fails.push(format!("{}: {e}", path(f)));
+            fails.push(Text::new(format!("{}: ", path(f))).append(e.clone()));
         }
     }
     let no_eoi: Vec<String> = facts
@@ -479,24 +484,28 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
         !no_eoi.is_empty(),
     );
     let mode = if deep {
-        "fully decoded (strict)".to_string()
+        Text::new("fully decoded (strict)")
     } else {
-        format!(
-            "headers read{}",
-            Hint::Deep.clause(" (pass ", " to decode every pixel)")
-        )
+        Text::new("headers read").clause(" (pass ", Hint::Deep, " to decode every pixel)")
     };
-    let message = format!(
-        "{n} images {mode}: {} unreadable, {} without an end marker, {} with a misleading extension",
-        fails.len(),
-        no_eoi.len(),
-        mismatched.len()
-    );
+    let message = Text::new(format!("{n} images "))
+        .append(mode)
+        .plain(format!(
+            ": {} unreadable, {} without an end marker, {} with a misleading extension",
+            fails.len(),
+            no_eoi.len(),
+            mismatched.len()
+        ));
     let hints = if deep { Vec::new() } else { vec![Hint::Deep] };
     CheckResult::new("images.decode", status, message)
         .hints(hints)
         .values(json!({"unreadable": 0, "format_mismatch": 0}), json!({"unreadable": fails.len(), "missing_end_marker": no_eoi.len(), "format_mismatch": mismatched.len(), "deep": deep}))
-        .examples(fails.into_iter().chain(no_eoi).chain(mismatched))
+        .example_texts(
+            fails
+                .into_iter()
+                .chain(no_eoi.into_iter().map(Text::new))
+                .chain(mismatched.into_iter().map(Text::new)),
+        )
 }
 
 /// Perceptual hashes this close (Hamming distance, of 64 bits) count as near-duplicates.
@@ -558,19 +567,19 @@ pub fn duplicates(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResu
         });
     }
     let status = Status::from_flags(!groups.is_empty(), !near.is_empty());
-    let message = format!(
-        "{} group(s) of byte-identical images ({} across splits){}",
+    let message = Text::new(format!(
+        "{} group(s) of byte-identical images ({} across splits)",
         groups.len(),
-        cross_exact,
-        if deep {
-            format!(
-                "; {} near-identical train/test pair(s) by perceptual hash",
-                near.len()
-            )
-        } else {
-            Hint::Deep.clause("; perceptual near-duplicates need ", "")
-        }
-    );
+        cross_exact
+    ));
+    let message = if deep {
+        message.plain(format!(
+            "; {} near-identical train/test pair(s) by perceptual hash",
+            near.len()
+        ))
+    } else {
+        message.clause("; perceptual near-duplicates need ", Hint::Deep, "")
+    };
     let hints = if deep { Vec::new() } else { vec![Hint::Deep] };
     CheckResult::new("images.duplicates", status, message)
         .hints(hints)

@@ -3,7 +3,7 @@
 use serde::Serialize;
 use serde_json::Value;
 
-use crate::hint::Hint;
+use crate::hint::{Hint, Spell, Speller, Text};
 use crate::render::{Cell, Column, Report, Table};
 
 /// Most examples listed per check.
@@ -62,18 +62,58 @@ pub struct CheckResult {
     /// Up to [`MAX_EXAMPLES`] offending files or names.
     pub examples: Vec<String>,
     /// What the user can change about it, when the message advises something
-    /// (spelled in the message by the program's speller; see [`crate::hint`]).
+    /// (the advice is in [`CheckResult::text`], spelled by [`Spell::spell`]; see
+    /// [`crate::hint`]).
     #[serde(skip)]
     pub hints: Vec<Hint>,
+    /// The message with its advice.
+    #[serde(skip)]
+    pub text: Text,
+    /// The examples with their advice, when they have any (else empty).
+    #[serde(skip)]
+    pub example_texts: Vec<Text>,
+    /// The settings `actual["fix"]` lists, spelled there by [`Spell::spell`].
+    #[serde(skip)]
+    pub fixes: Vec<Hint>,
+}
+
+impl Spell for CheckResult {
+    fn spell(&mut self, speller: Speller) {
+        self.message = self.text.spell(speller);
+        if !self.example_texts.is_empty() {
+            self.examples = self
+                .example_texts
+                .iter()
+                .map(|t| t.spell(speller))
+                .collect();
+        }
+        if !self.fixes.is_empty() {
+            if let Some(a) = self.actual.as_object_mut() {
+                let fixes = self.fixes.iter().map(|h| Value::from(speller(h))).collect();
+                a.insert("fix".into(), Value::Array(fixes));
+            }
+        }
+    }
+}
+
+impl Spell for VerifyReport {
+    fn spell(&mut self, speller: Speller) {
+        self.checks.spell(speller);
+        self.warnings.spell(speller);
+    }
 }
 
 impl CheckResult {
     /// A result with no expected/actual values and no examples.
-    pub fn new(id: &str, status: Status, message: impl Into<String>) -> Self {
+    pub fn new(id: &str, status: Status, message: impl Into<Text>) -> Self {
+        let text = message.into();
         CheckResult {
             id: id.to_string(),
             status,
-            message: message.into(),
+            message: text.to_string(),
+            text,
+            example_texts: Vec::new(),
+            fixes: Vec::new(),
             expected: Value::Null,
             actual: Value::Null,
             examples: Vec::new(),
@@ -110,8 +150,21 @@ impl CheckResult {
         self
     }
 
+    /// [`CheckResult::examples`] of texts with advice (see [`crate::hint`]).
+    pub fn example_texts(mut self, ex: impl IntoIterator<Item = Text>) -> Self {
+        self.example_texts = ex.into_iter().take(MAX_EXAMPLES).collect();
+        self.examples = self.example_texts.iter().map(|t| t.to_string()).collect();
+        self
+    }
+
+    /// The settings `actual["fix"]` lists (spelled there by [`Spell::spell`]).
+    pub fn fixes(mut self, fixes: impl IntoIterator<Item = Hint>) -> Self {
+        self.fixes = fixes.into_iter().collect();
+        self
+    }
+
     /// A skipped check.
-    pub fn skip(id: &str, why: impl Into<String>) -> Self {
+    pub fn skip(id: &str, why: impl Into<Text>) -> Self {
         Self::new(id, Status::Skip, why)
     }
 }
