@@ -6,6 +6,7 @@ run, the cases alternating round by round, N rounds.
     cargo build --release
     cargo bench --bench decode_floor --no-run      # the fsanet-npz baseline
     python3 bench/export.py [--runs 5] [--work /tmp/bhp-export] [--only imagefolder,...]
+                            [--baseline OTHER/bengal-hp]
 
 Baselines: `cp -r` of the two image folders (for `imagefolder` and `300w-lp`), and
 the decode floor (read and decode every JPEG once to RGB, zune-jpeg strict, all
@@ -13,6 +14,8 @@ cores: `benches/decode_floor.rs --rgb`, its own timer) for `fsanet-npz`. Every
 output folder is removed before its run, outside the timing. Wall-clock seconds and
 CPU seconds (user + sys of the child) are both printed: on a shared machine the
 CPU figure moves less with the load. Prints the load average before and after.
+`--baseline BIN` adds every export case run by another build (e.g. main's release
+binary), in the same rounds, so that a change is compared on one machine state.
 """
 import argparse
 import glob
@@ -58,6 +61,7 @@ def main():
     ap.add_argument("--work", default="/tmp/bhp-export")
     ap.add_argument("--scale", default="paper", help="synth --scale of the release (paper: 12,894 heads)")
     ap.add_argument("--only", default="", help="comma-separated case names to keep (and their baselines)")
+    ap.add_argument("--baseline", default="", help="another bengal-hp binary whose export cases run beside ours")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     rel = os.path.join(a.work, f"{a.scale}1")
@@ -76,8 +80,8 @@ def main():
     need_floor = not a.only or "fsanet-npz" in a.only.split(",")
     floor = floor_bin() if need_floor else None
 
-    def exp(src, to):
-        return [BIN, "export", src, "--to", to, "--out", out, "-q"]
+    def exp(src, to, binary=BIN):
+        return [binary, "export", src, "--to", to, "--out", out, "-q"]
 
     cases = {
         "cp -r images": (["cp", "-r", os.path.join(root, "train", "images_train"),
@@ -92,6 +96,10 @@ def main():
         "fsanet-npz (folder)": (exp(rel, "fsanet-npz"), False),
         "fsanet-npz (zip)": (exp(zpath, "fsanet-npz"), False),
     }
+    if a.baseline:
+        for k in [k for k in cases if k.split(" ")[0] in ("imagefolder", "300w-lp", "table", "fsanet-npz")]:
+            cmd, mk = cases[k]
+            cases[k + " [baseline]"] = ([a.baseline] + cmd[1:], mk)
     if a.only:
         keep = set(a.only.split(","))
         cases = {k: v for k, v in cases.items()

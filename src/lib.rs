@@ -28,6 +28,7 @@
 //! # Ok::<(), bengal_hp::Error>(())
 //! ```
 #![deny(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod annotation;
 pub mod camera;

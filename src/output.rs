@@ -208,15 +208,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
                 if !force {
                     return Err(exists(path));
                 }
-                return write_regular(&real, bytes, true);
+                return write_regular(&real, bytes, Place::Replace);
             }
             Ok(_) => {}
         }
     }
-    write_regular(path, bytes, force)
+    write_regular(path, bytes, if force { Place::Replace } else { Place::New })
 }
 
-/// [`write_atomic`] for a path that is a regular file or does not exist.
 /// The refusal to overwrite `path` without force.
 fn exists(path: &Path) -> Error {
     Error::Output {
@@ -229,7 +228,25 @@ fn exists(path: &Path) -> Error {
     .with_hint(Hint::Force)
 }
 
-fn write_regular(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
+/// How [`write_regular`] puts the finished temporary file in place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Place {
+    /// Only where nothing is at the path (refused with [`exists`] otherwise).
+    New,
+    /// Over whatever regular file is there.
+    Replace,
+    /// Over whatever is there, and the folder flushed after the rename, so
+    /// that the new name survives a crash too ([`write_durable`]).
+    ReplaceDurably,
+}
+
+/// The one writer of a single output file: a temporary file beside `path`
+/// (created new, so never someone else's), written and flushed to disk, then
+/// put in place as `how` says. A failure at any step removes the temporary
+/// file, and the error names `path`, never the hidden temporary name.
+/// (Not `tempfile`: its errors carry the temporary path in their text, and
+/// its files are created 0600 where an output gets the usual permissions.)
+fn write_regular(path: &Path, bytes: &[u8], how: Place) -> Result<()> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
@@ -249,44 +266,97 @@ fn write_regular(path: &Path, bytes: &[u8], force: bool) -> Result<()> {
         f.write_all(bytes)?;
         f.sync_all()
     };
-    if let Err(e) = write() {
+    let io = |e: std::io::Error| {
         let _ = std::fs::remove_file(&tmp);
-        // The hidden temporary file is this function's business: the error
-        // names the output asked for.
-        return Err(Error::io(path.display(), e));
-    }
-    let placed = if force {
-        std::fs::rename(&tmp, path)
-    } else {
-        // A hard link fails if the target exists: no check-then-write race.
-        match std::fs::hard_link(&tmp, path) {
-            Ok(()) => std::fs::remove_file(&tmp),
+        Error::io(path.display(), e)
+    };
+    write().map_err(io)?;
+    match how {
+        Place::New => match std::fs::hard_link(&tmp, path) {
+            // A hard link fails if the target exists: no check-then-write race.
+            Ok(()) => std::fs::remove_file(&tmp).map_err(io)?,
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                 let _ = std::fs::remove_file(&tmp);
                 return Err(exists(path));
             }
             // File systems without hard links: check, then rename.
-            Err(_) if !path.exists() => std::fs::rename(&tmp, path),
-            Err(e) => Err(e),
+            Err(_) if !path.exists() => std::fs::rename(&tmp, path).map_err(io)?,
+            Err(e) => return Err(io(e)),
+        },
+        Place::Replace | Place::ReplaceDurably => std::fs::rename(&tmp, path).map_err(io)?,
+    }
+    #[cfg(unix)]
+    if how == Place::ReplaceDurably {
+        std::fs::File::open(&dir)
+            .and_then(|d| d.sync_all())
+            .map_err(|e| Error::io(path.display(), e))?;
+    }
+    Ok(())
+}
+
+/// Writes `bytes` to `path` durably, replacing what is there: a temporary
+/// file in the same folder, flushed to disk, renamed over `path`, then the
+/// folder flushed. When this returns the new content survives a crash, and a
+/// crash before leaves the old content whole (review's corrections file).
+pub fn write_durable(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_regular(path, bytes, Place::ReplaceDurably)
+}
+
+/// A request to stop, shared between whoever may ask (the CLI's SIGINT
+/// handler) and the library's long writers (export, synth, apply, figures),
+/// which check it between files and give up cleanly: their staged folder is
+/// removed rather than left half-written, and they return
+/// [`interrupted_error`]. The library installs no signal handler; a
+/// `Cancel::default()` nobody holds is never set.
+#[derive(Debug, Clone, Default)]
+pub struct Cancel(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+impl Cancel {
+    /// A fresh token, not set.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// A token set through `flag` (e.g. by a signal handler that stores `true`).
+    pub fn from_flag(flag: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Self {
+        Self(flag)
+    }
+
+    /// The flag behind the token, to hand to whatever sets it.
+    pub fn flag(&self) -> &std::sync::Arc<std::sync::atomic::AtomicBool> {
+        &self.0
+    }
+
+    /// Asks every holder to stop.
+    pub fn cancel(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+
+    /// True once [`Cancel::cancel`] was called (or the flag set).
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    /// `Err(`[`interrupted_error`]`(out))` once cancelled: `out` is what the
+    /// caller was writing.
+    pub fn check(&self, out: &Path) -> Result<()> {
+        if self.is_cancelled() {
+            Err(interrupted_error(out))
+        } else {
+            Ok(())
         }
-    };
-    placed.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(path.display(), e)
-    })
+    }
 }
 
-/// Set when the user asked the run to stop (SIGINT, once [`stop_on_interrupt`]
-/// is armed): long writers check [`interrupted`] and give up cleanly, so that
-/// their [`StagedDir`] is removed rather than left half-written.
-static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// True once SIGINT arrived after [`stop_on_interrupt`].
-pub fn interrupted() -> bool {
-    INTERRUPTED.load(Ordering::Relaxed)
+/// Two tokens are equal when they are the same token.
+impl PartialEq for Cancel {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
 }
 
-/// The error a writer returns when [`interrupted`]: `out` is what it was writing.
+/// The error a writer returns once its [`Cancel`] is set: `out` is what it
+/// was writing.
 pub fn interrupted_error(out: &Path) -> Error {
     Error::Output {
         path: out.display().to_string(),
@@ -294,28 +364,38 @@ pub fn interrupted_error(out: &Path) -> Error {
     }
 }
 
-/// Makes the first SIGINT set [`interrupted`] instead of killing the process
-/// (a second one kills it as usual). For commands that write a folder of
-/// output and check [`interrupted`] between files.
-#[cfg(unix)]
-pub fn stop_on_interrupt() {
-    extern "C" fn on_sigint(_: libc::c_int) {
-        INTERRUPTED.store(true, Ordering::Relaxed);
-    }
-    // SAFETY: the handler only stores to an atomic (async-signal-safe);
-    // SA_RESETHAND restores the default action after the first signal.
-    unsafe {
-        let mut sa: libc::sigaction = std::mem::zeroed();
-        sa.sa_sigaction = on_sigint as extern "C" fn(libc::c_int) as usize;
-        sa.sa_flags = libc::SA_RESETHAND;
-        libc::sigemptyset(&mut sa.sa_mask);
-        libc::sigaction(libc::SIGINT, &sa, std::ptr::null_mut());
+/// `e` with every path inside the hidden staging folder `tmp` named as the
+/// same path under `out` (the folder the user asked for, as they wrote it):
+/// a full disk or a failed write names the user's output, never the staging
+/// folder, which is removed by then anyway.
+pub fn name_target(tmp: &Path, out: &Path, e: Error) -> Error {
+    let from = tmp.display().to_string();
+    let to = out.display().to_string();
+    let swap = |p: &mut String| {
+        if let Some(rest) = p.strip_prefix(&from) {
+            *p = format!("{to}{rest}");
+        }
+    };
+    match e {
+        Error::Io { mut path, source } => {
+            swap(&mut path);
+            Error::Io { path, source }
+        }
+        Error::Output { mut path, message } => {
+            swap(&mut path);
+            Error::Output { path, message }
+        }
+        Error::Image { mut path, message } => {
+            swap(&mut path);
+            Error::Image { path, message }
+        }
+        Error::Hinted(mut h) => {
+            h.error = name_target(tmp, out, h.error);
+            Error::Hinted(h)
+        }
+        e => e,
     }
 }
-
-/// Without signals, SIGINT (Ctrl-C) keeps its default action.
-#[cfg(not(unix))]
-pub fn stop_on_interrupt() {}
 
 /// A folder of outputs being built: a hidden temporary folder beside the
 /// target, moved into place by [`StagedDir::finish`] and removed if dropped
@@ -522,5 +602,65 @@ mod tests {
             1,
             "no temp file left"
         );
+    }
+
+    #[test]
+    fn errors_in_the_staging_folder_name_the_target() {
+        let tmp = Path::new("/o/.out.export-1-0.tmp");
+        let out = Path::new("my/out");
+        let full = std::io::Error::from_raw_os_error(28);
+        let e = name_target(tmp, out, Error::io(tmp.join("train/a.jpg").display(), full));
+        assert_eq!(e.to_string().split(':').next(), Some("my/out/train/a.jpg"));
+        let e = Error::Output {
+            path: tmp.join("test.npz").display().to_string(),
+            message: "x".into(),
+        }
+        .with_hint(Hint::Force);
+        let e = name_target(tmp, out, e);
+        assert!(e.to_string().starts_with("my/out/test.npz"), "{e}");
+        assert_eq!(e.hint(), Some(&Hint::Force));
+        // A path elsewhere is left as it is.
+        let e = name_target(
+            tmp,
+            out,
+            Error::io("/release/a.jpg", std::io::ErrorKind::Other.into()),
+        );
+        assert!(e.to_string().starts_with("/release/a.jpg"), "{e}");
+    }
+
+    #[test]
+    fn a_durable_write_replaces_and_leaves_no_temporary_file() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("c.csv");
+        write_durable(&p, b"1").unwrap();
+        write_durable(&p, b"22").unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), b"22");
+        assert_eq!(std::fs::read_dir(d.path()).unwrap().count(), 1);
+        #[cfg(unix)]
+        {
+            // The permissions of a file made the usual way (the umask
+            // applied to 0666).
+            use std::os::unix::fs::PermissionsExt;
+            let usual = d.path().join("usual");
+            std::fs::write(&usual, b"u").unwrap();
+            let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+            assert_eq!(mode(&p), mode(&usual));
+            std::fs::remove_file(&usual).unwrap();
+        }
+        let e = write_durable(&d.path().join("no/such/dir/c.csv"), b"1").unwrap_err();
+        assert!(e.to_string().contains("no/such/dir/c.csv"), "{e}");
+    }
+
+    #[test]
+    fn a_cancel_token_is_shared_by_its_clones() {
+        let c = Cancel::new();
+        let held = c.clone();
+        assert!(c.check(Path::new("o")).is_ok());
+        assert_eq!(c, held);
+        assert_ne!(c, Cancel::default());
+        held.cancel();
+        assert!(c.is_cancelled());
+        let e = c.check(Path::new("o")).unwrap_err().to_string();
+        assert!(e.contains("interrupted; nothing was written"), "{e}");
     }
 }

@@ -231,6 +231,15 @@ pub fn read_file_limited(full: &Path, limit: u64) -> Result<Vec<u8>> {
     read_limited(f, limit, len, &full.display().to_string())
 }
 
+/// [`read_file_limited`] for a file already opened (and checked) by the
+/// caller: `len` is its size from `fstat`, `full` names it in errors.
+pub(crate) fn read_opened(f: File, len: u64, full: &Path, limit: u64) -> Result<Vec<u8>> {
+    if len > limit {
+        return Err(too_large(full, len, limit));
+    }
+    read_limited(f, limit, len, &full.display().to_string())
+}
+
 /// Opens a file of a folder release for reading, confirming after the open
 /// (fstat) that it is a regular file: a FIFO, socket or device put in a
 /// listed file's place is refused, and the open itself does not block on a

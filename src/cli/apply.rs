@@ -87,7 +87,7 @@ pub fn run(a: ApplyArgs) -> Result<ExitCode> {
         );
     }
     let corrections = Corrections::read(&a.corrections)?;
-    bengal_hp::output::stop_on_interrupt();
+    let interrupt = super::interrupt::Interrupt::arm();
     let bar = super::progress_bar(a.quiet, "copying");
     let summary = apply(
         &release,
@@ -97,6 +97,7 @@ pub fn run(a: ApplyArgs) -> Result<ExitCode> {
         &expected,
         a.force,
         &bar,
+        &interrupt.cancel(),
     )?;
     drop(bar);
     if let Some(p) = &a.expect_out {

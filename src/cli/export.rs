@@ -233,6 +233,8 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
             Some(ChannelsArg::Rgb) => Channels::Rgb,
             _ => Channels::Bgr,
         },
+        // The token is the run's: set once Ctrl-C's hook is armed below.
+        cancel: bengal_hp::output::Cancel::default(),
     };
     if options.link != LinkMode::Copy && !a.quiet {
         eprintln!(
@@ -242,9 +244,14 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
     }
     let release = a.release.open(&a.path)?;
     // Ctrl-C stops the export; the staged output is then removed.
-    bengal_hp::output::stop_on_interrupt();
+    let interrupt = super::interrupt::Interrupt::arm();
+    let options = ExportOptions {
+        cancel: interrupt.cancel(),
+        ..options
+    };
     let bar = progress_bar(a.quiet, "exporting");
     let result = export::export(&release, &a.out, &options, &bar);
+    drop(interrupt);
     bar.finish();
     let s = result?;
     if !a.quiet {

@@ -6,6 +6,7 @@ mod eval;
 mod export;
 pub mod hint;
 mod inspect;
+mod interrupt;
 mod manifest;
 mod rederive;
 mod review;
@@ -377,12 +378,11 @@ pub fn terminal_width() -> u16 {
     }
     #[cfg(unix)]
     {
-        // SAFETY: TIOCGWINSZ fills a `winsize` for a terminal descriptor and
-        // fails (leaving it zeroed) for anything else.
-        let mut ws: libc::winsize = unsafe { std::mem::zeroed() };
-        let rc = unsafe { libc::ioctl(libc::STDOUT_FILENO, libc::TIOCGWINSZ, &mut ws) };
-        if rc == 0 && ws.ws_col > 0 {
-            return ws.ws_col;
+        // TIOCGWINSZ through rustix: fails for anything but a terminal.
+        if let Ok(ws) = rustix::termios::tcgetwinsize(std::io::stdout()) {
+            if ws.ws_col > 0 {
+                return ws.ws_col;
+            }
         }
     }
     100
@@ -433,14 +433,15 @@ pub fn write_plots_staged(
         .into());
     }
     // Ctrl-C stops the run once the figures are drawn; the staged
-    // folder is then removed (dropped) and `dir` never appears.
-    bengal_hp::output::stop_on_interrupt();
+    // folder is then removed (dropped) and `dir` never appears. The hook
+    // lasts while the figures are written, no longer.
+    let interrupt = interrupt::Interrupt::arm();
     let staged = bengal_hp::output::StagedDir::new(dir, "plot")?;
     let written = write(staged.path());
-    if bengal_hp::output::interrupted() {
-        return Err(bengal_hp::output::interrupted_error(dir).into());
-    }
-    let written = written?;
+    interrupt.cancel().check(dir)?;
+    drop(interrupt);
+    // A failed write names the figure under `dir`, not in the staging folder.
+    let written = written.map_err(|e| bengal_hp::output::name_target(staged.path(), dir, e))?;
     let names: Vec<std::ffi::OsString> = written
         .iter()
         .filter_map(|p| p.file_name().map(|n| n.to_os_string()))

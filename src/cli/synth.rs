@@ -69,9 +69,11 @@ pub fn run(a: SynthArgs) -> Result<ExitCode> {
     opts.force = a.force;
     // Ctrl-C stops the writing between batches of heads; the temporary folder
     // is then removed and `--out` never appears.
-    bengal_hp::output::stop_on_interrupt();
+    let interrupt = super::interrupt::Interrupt::arm();
+    opts.cancel = interrupt.cancel();
     let bar = progress_bar(a.quiet, "writing");
     let summary = synth::generate_with_progress(&opts, &bar);
+    drop(interrupt);
     bar.finish();
     let summary = summary?;
     if !a.quiet {

@@ -20,6 +20,7 @@ use ndarray::{Array2, Array4};
 use ndarray_npy::NpzWriter;
 use rayon::prelude::*;
 
+use super::place::ReleaseDir;
 use super::{ExportOptions, Record};
 use crate::error::{Error, Result};
 use crate::release::Release;
@@ -104,17 +105,53 @@ pub fn crop_rect(b: &BBox, margin: f64, w: u32, h: u32) -> Option<(u32, u32, u32
 /// Decodes a record's image to RGB: a JPEG straight with zune-jpeg in strict
 /// mode (truncated or corrupt data fails; the declared size is checked against
 /// the pixel limit first), anything else (and a JPEG that does not decode to
-/// three channels, e.g. greyscale) through [`Release::load_image`].
+/// three channels, e.g. greyscale) through the general decoder
+/// ([`crate::image_io::decode`], the one [`Release::load_image`] uses). The
+/// file is read once: every path decodes the bytes of that one read.
 pub fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
+    load_rgb_from(release, None, r)
+}
+
+/// Reads a record's image once: from a release folder, from the handle
+/// [`ReleaseDir::open_file`] opened and checked to be a regular file inside
+/// the release (the check export's image placement makes); from a zip, the
+/// entry. Bounded by the entry limit and charged to the run's budget, as
+/// [`Release::read`] does.
+fn read_image(
+    release: &Release,
+    dir: Option<&ReleaseDir>,
+    rel: &str,
+) -> Result<crate::limits::Held> {
+    let Some(dir) = dir else {
+        return release.read(rel);
+    };
+    let on_disk = format!("{}{rel}", release.root_prefix());
+    let (f, len) = dir.open_file(Path::new(&on_disk))?;
+    let limit = release.options().limits.max_entry_bytes;
+    let permit = release.budget().reserve(len.min(limit));
+    let full = Path::new(release.location()).join(&on_disk);
+    let bytes = crate::source::read_opened(f, len, &full, limit)?;
+    Ok(crate::limits::Budget::hold(bytes, permit))
+}
+
+/// [`load_rgb`] reading through `dir` where the release is a folder.
+fn load_rgb_from(
+    release: &Release,
+    dir: Option<&ReleaseDir>,
+    r: &Record,
+) -> Result<image::RgbImage> {
     use zune_core::bytestream::ZCursor;
     use zune_core::colorspace::ColorSpace;
     use zune_core::options::DecoderOptions;
     let rel = release.image_path(r.split, &r.image);
-    let bytes = release.read(&rel)?;
-    if !bytes.starts_with(&[0xFF, 0xD8]) {
-        return Ok(release.load_image(r.split, &r.image)?.into_rgb8());
-    }
+    let bytes = read_image(release, dir, &rel)?;
     let path = release.display(&rel);
+    let general = || -> Result<image::RgbImage> {
+        Ok(crate::image_io::decode(&path, &bytes, &release.options().limits)?.into_rgb8())
+    };
+    if !bytes.starts_with(&[0xFF, 0xD8]) {
+        return general();
+    }
     let fail = |message: String| Error::Image {
         path: path.clone(),
         message,
@@ -130,7 +167,7 @@ pub fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
     let pixels = dec.decode().map_err(|e| fail(format!("{e:?}")))?;
     if pixels.len() != w as usize * h as usize * 3 {
         // Greyscale (or another layout zune-jpeg hands back as is): the general path.
-        return Ok(release.load_image(r.split, &r.image)?.into_rgb8());
+        return general();
     }
     image::RgbImage::from_raw(w, h, pixels)
         .ok_or_else(|| fail("decoded size differs from the header's".into()))
@@ -140,6 +177,17 @@ pub fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
 /// ([`crop_rect`]) and resized ([`resize_crop`]), the pixels `--to fsanet-npz`
 /// writes (the Python binding's `HeadPoseDataset` reads them through this too).
 pub fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec<u8>> {
+    crop_from(release, None, r, size, margin)
+}
+
+/// [`crop`] reading through `dir` where the release is a folder.
+fn crop_from(
+    release: &Release,
+    dir: Option<&ReleaseDir>,
+    r: &Record,
+    size: u32,
+    margin: f64,
+) -> Result<Vec<u8>> {
     let shown = || release.display(&r.image_path);
     let hint = || crate::hint::Hint::NameKey(crate::schema::KeyRole::BBox);
     let b = r.bbox.ok_or_else(|| {
@@ -154,7 +202,7 @@ pub fn crop(release: &Release, r: &Record, size: u32, margin: f64) -> Result<Vec
         }
         .with_hint(hint())
     })?;
-    let img = load_rgb(release, r)?;
+    let img = load_rgb_from(release, dir, r)?;
     let (w, h) = img.dimensions();
     let (x0, y0, x1, y1) = crop_rect(&b, margin, w, h).ok_or_else(|| Error::Image {
         path: shown(),
@@ -238,6 +286,12 @@ pub fn write(
     }
     let side = size as usize;
     let per = side * side * 3;
+    // A folder's images are read from handles checked to be inside it.
+    let from = if release.is_zip() {
+        None
+    } else {
+        Some(ReleaseDir::open(Path::new(release.location()))?)
+    };
     for &split in splits {
         let part: Vec<&Record> = records.iter().filter(|r| r.split == split).collect();
         let bytes = (part.len() * per) as u64;
@@ -254,10 +308,10 @@ pub fn write(
         flat.par_chunks_mut(per.max(1))
             .zip(part.par_iter())
             .try_for_each(|(dst, r)| {
-                if crate::output::interrupted() {
+                if options.cancel.is_cancelled() {
                     return Err(super::interrupted());
                 }
-                dst.copy_from_slice(&crop(release, r, size, options.margin)?);
+                dst.copy_from_slice(&crop_from(release, from.as_ref(), r, size, options.margin)?);
                 if options.channels == Channels::Bgr {
                     for px in dst.chunks_exact_mut(3) {
                         px.swap(0, 2);

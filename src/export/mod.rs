@@ -92,6 +92,9 @@ pub struct ExportOptions {
     pub max_abs_angle: Option<f64>,
     /// The channel order of fsanet-npz's crops.
     pub channels: fsanet::Channels,
+    /// Checked between files: once set, the export stops and its staged
+    /// output is removed ([`crate::output::interrupted_error`]).
+    pub cancel: crate::output::Cancel,
 }
 
 /// The range Hopenet's 66 bins cover, and 6DRepNet's and FSA-Net's training
@@ -122,6 +125,7 @@ impl Default for ExportOptions {
             link: LinkMode::Copy,
             max_abs_angle: None,
             channels: fsanet::Channels::Bgr,
+            cancel: crate::output::Cancel::default(),
         }
     }
 }
@@ -196,7 +200,7 @@ pub fn export_len(release: &Release, options: &ExportOptions) -> u64 {
     (n * per) as u64
 }
 
-/// The error the loops return once Ctrl-C arrived; [`export`] reports it as
+/// The error the loops return once the run is cancelled; [`export`] reports it as
 /// [`crate::output::interrupted_error`].
 fn interrupted() -> Error {
     Error::Invalid("interrupted".into())
@@ -263,8 +267,8 @@ fn left_out_csv(records: &[&Record]) -> Result<Vec<u8>> {
 }
 
 /// Exports `release` into `out`; `progress` is told the total ([`export_len`])
-/// and each unit done. After [`crate::output::stop_on_interrupt`], Ctrl-C
-/// stops it and the staged output is removed.
+/// and each unit done. Once [`ExportOptions::cancel`] is set it stops and the
+/// staged output is removed.
 pub fn export(
     release: &Release,
     out: &Path,
@@ -272,9 +276,7 @@ pub fn export(
     progress: &dyn crate::progress::Progress,
 ) -> Result<ExportSummary> {
     let r = export_staged(release, out, options, progress);
-    if crate::output::interrupted() {
-        return Err(crate::output::interrupted_error(out));
-    }
+    options.cancel.check(out)?;
     r
 }
 
@@ -307,6 +309,21 @@ fn export_staged(
         names_one_line_or_fail(release, &options.splits)?;
     }
     let staging = Staging::new(release, out, options.force)?;
+    let tmp = staging.path().to_path_buf();
+    fill(release, out, options, progress, staging)
+        .map_err(|e| crate::output::name_target(&tmp, out, e))
+}
+
+/// [`export_staged`] once the staging folder is made: every file written
+/// into it, then the folder moved into place. An error may name a file in the
+/// staging folder; the caller names it under `out`.
+fn fill(
+    release: &Release,
+    out: &Path,
+    options: &ExportOptions,
+    progress: &dyn crate::progress::Progress,
+    staging: Staging,
+) -> Result<ExportSummary> {
     progress.total(export_len(release, options));
     // The image formats place their images (found in the listing, not in the
     // labels) while the labels are read: the two passes share the threads.
@@ -318,14 +335,14 @@ fn export_staged(
     let ((schema, all), placed) = match &plan {
         Some(plan) => {
             let (records, placed) = rayon::join(
-                || read_records(release, &options.splits, progress),
-                || place_images(release, plan, options.link, progress),
+                || read_records_with(release, &options.splits, progress, &options.cancel),
+                || place_images(release, plan, options.link, progress, &options.cancel),
             );
             // A label error first: it names the annotation file.
             (records?, placed?)
         }
         None => (
-            read_records(release, &options.splits, progress)?,
+            read_records_with(release, &options.splits, progress, &options.cancel)?,
             Placed::default(),
         ),
     };
@@ -362,6 +379,7 @@ fn export_staged(
             &records,
             &options.splits,
             options.negate,
+            &options.cancel,
         )?,
         Target::FsaNet => fsanet::write(
             release,
@@ -372,6 +390,7 @@ fn export_staged(
             progress,
         )?,
     }
+    options.cancel.check(out)?;
     let out_name = staging.finish()?;
     Ok(ExportSummary {
         target: options.target.name(),
@@ -494,6 +513,16 @@ pub fn read_records(
     splits: &[Split],
     progress: &dyn crate::progress::Progress,
 ) -> Result<(Schema, Vec<Record>)> {
+    read_records_with(release, splits, progress, &crate::output::Cancel::default())
+}
+
+/// [`read_records`], stopping between files once `cancel` is set.
+fn read_records_with(
+    release: &Release,
+    splits: &[Split],
+    progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
+) -> Result<(Schema, Vec<Record>)> {
     let read = crate::inspect::read_all_npz(release, LABEL_VALUES_UP_TO);
     let schema = release.detect_schema_from(&crate::inspect::survey_of(release, &read))?;
     let labels = Schema {
@@ -531,7 +560,7 @@ pub fn read_records(
         }
         release.sample(split, image, &labels)
     };
-    let records = records_with(release, splits, progress, &sample)?;
+    let records = records_with(release, splits, progress, cancel, &sample)?;
     Ok((schema, records))
 }
 
@@ -546,7 +575,8 @@ pub fn records(
     splits: &[Split],
     progress: &dyn crate::progress::Progress,
 ) -> Result<Vec<Record>> {
-    records_with(release, splits, progress, &|split, image| {
+    let never = crate::output::Cancel::default();
+    records_with(release, splits, progress, &never, &|split, image| {
         release.sample(split, image, schema)
     })
 }
@@ -555,6 +585,7 @@ fn records_with(
     release: &Release,
     splits: &[Split],
     progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
     sample: &(dyn Fn(Split, &str) -> Result<crate::sample::Sample> + Sync),
 ) -> Result<Vec<Record>> {
     let meta = [
@@ -568,7 +599,7 @@ fn records_with(
         let part: Vec<Record> = images
             .par_iter()
             .map(|image| {
-                if crate::output::interrupted() {
+                if cancel.is_cancelled() {
                     return Err(interrupted());
                 }
                 let s = sample(split, image)?;
@@ -624,20 +655,12 @@ fn records_with(
     Ok(out)
 }
 
-/// The path on disk of a root-relative file of a release read from a folder.
-fn disk_path(release: &Release, rel: &str) -> Option<PathBuf> {
-    if release.is_zip() {
-        return None;
-    }
-    Some(Path::new(release.location()).join(format!("{}{rel}", release.root_prefix())))
-}
-
 /// Puts one image of the release at `dst`: from a folder, a copy (or clone)
 /// of the file opened once ([`place::place_file`]), or the link `mode` asks
 /// for; from a zip, the entry's bytes.
 fn place_image(
     release: &Release,
-    root: Option<&Path>,
+    root: Option<&place::ReleaseDir>,
     split: Split,
     image: &str,
     dst: &Path,
@@ -645,8 +668,9 @@ fn place_image(
     placed: &Placed,
 ) -> Result<()> {
     let rel = release.image_path(split, image);
-    if let (Some(src), Some(root)) = (disk_path(release, &rel), root) {
-        return place::place_file(&src, root, dst, mode, placed);
+    if let Some(dir) = root {
+        let src = format!("{}{rel}", release.root_prefix());
+        return place::place_file(dir, Path::new(&src), dst, mode, placed);
     }
     let bytes = release.read(&rel)?;
     let mut f = std::fs::File::create_new(dst).map_err(|e| Error::io(dst.display(), e))?;
@@ -701,22 +725,20 @@ fn place_images(
     plan: &ImagePlan,
     mode: LinkMode,
     progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
 ) -> Result<Placed> {
     let placed = Placed::default();
     let root = if release.is_zip() {
         None
     } else {
-        Some(
-            std::fs::canonicalize(release.location())
-                .map_err(|e| Error::io(release.location(), e))?,
-        )
+        Some(place::ReleaseDir::open(Path::new(release.location()))?)
     };
     read_order(release, plan).par_iter().try_for_each(|&i| {
-        if crate::output::interrupted() {
+        if cancel.is_cancelled() {
             return Err(interrupted());
         }
         let (split, image, dst) = &plan.images[i];
-        place_image(release, root.as_deref(), *split, image, dst, mode, &placed)?;
+        place_image(release, root.as_ref(), *split, image, dst, mode, &placed)?;
         progress.inc(1);
         Ok::<(), Error>(())
     })?;

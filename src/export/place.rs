@@ -43,6 +43,120 @@ pub struct Placed {
 /// Set once a clone failed for want of support: the rest are copied directly.
 static NO_CLONE: AtomicBool = AtomicBool::new(false);
 
+/// Set once `openat2` is found missing (an old kernel, a seccomp filter): the
+/// rest are opened by path and checked through `/proc/self/fd`.
+static NO_OPENAT2: AtomicBool = AtomicBool::new(false);
+
+/// Set once `copy_file_range` is refused: the rest are copied through memory.
+static NO_COPY_RANGE: AtomicBool = AtomicBool::new(false);
+
+/// A release folder the images are read from: its canonical path, and on
+/// Linux the folder opened once, so that each file is opened beneath it
+/// (`openat2` with `RESOLVE_BENEATH`: the kernel refuses a path, `..` or
+/// symbolic link that leads out of the folder) with no per-file `/proc`
+/// look-up.
+#[derive(Debug)]
+pub struct ReleaseDir {
+    /// The folder as given (the base of the paths errors show).
+    given: PathBuf,
+    /// Its canonical path.
+    root: PathBuf,
+    #[cfg(target_os = "linux")]
+    fd: Option<std::os::fd::OwnedFd>,
+}
+
+impl ReleaseDir {
+    /// Opens the release folder `dir`.
+    pub fn open(dir: &Path) -> Result<Self> {
+        let root = std::fs::canonicalize(dir).map_err(|e| Error::io(dir.display(), e))?;
+        #[cfg(target_os = "linux")]
+        let fd = {
+            use rustix::fs::{open, Mode, OFlags};
+            open(
+                &root,
+                OFlags::PATH | OFlags::DIRECTORY | OFlags::CLOEXEC,
+                Mode::empty(),
+            )
+            .ok()
+        };
+        Ok(Self {
+            given: dir.to_path_buf(),
+            root,
+            #[cfg(target_os = "linux")]
+            fd,
+        })
+    }
+
+    /// The canonical path of the folder.
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// Opens `rel` (a path relative to the folder) for reading and confirms
+    /// on the handle that it is a regular file inside the folder: beneath the
+    /// folder's handle where the kernel offers `openat2`, else through
+    /// [`open_inside`]. Returns the file and its size.
+    pub fn open_file(&self, rel: &Path) -> Result<(File, u64)> {
+        let shown = || self.given.join(rel).display().to_string();
+        #[cfg(target_os = "linux")]
+        if let Some(fd) = self
+            .fd
+            .as_ref()
+            .filter(|_| !NO_OPENAT2.load(Ordering::Relaxed))
+        {
+            use rustix::fs::{openat2, Mode, OFlags, ResolveFlags};
+            use rustix::io::Errno;
+            let flags = OFlags::RDONLY | OFlags::NONBLOCK | OFlags::CLOEXEC;
+            let resolve = ResolveFlags::BENEATH | ResolveFlags::NO_MAGICLINKS;
+            let mut tries = 0;
+            loop {
+                match openat2(fd, rel, flags, Mode::empty(), resolve) {
+                    Ok(owned) => {
+                        let f = File::from(owned);
+                        let meta = f.metadata().map_err(|e| Error::io(shown(), e))?;
+                        if !meta.is_file() {
+                            return Err(not_regular(shown()));
+                        }
+                        return Ok((f, meta.len()));
+                    }
+                    // Out of the folder, or an absolute link (which may
+                    // still land inside): decided by the path check below.
+                    Err(Errno::XDEV) => break,
+                    // A rename elsewhere in the tree raced the look-up: again.
+                    Err(Errno::AGAIN) if tries < 3 => tries += 1,
+                    Err(Errno::NOSYS | Errno::PERM | Errno::INVAL | Errno::AGAIN) => {
+                        NO_OPENAT2.store(true, Ordering::Relaxed);
+                        break;
+                    }
+                    Err(e) => return Err(Error::io(shown(), e.into())),
+                }
+            }
+        }
+        let (f, _) = open_inside(&self.given.join(rel), &self.root)?;
+        let len = f.metadata().map_err(|e| Error::io(shown(), e))?.len();
+        Ok((f, len))
+    }
+}
+
+/// The refusal of a file that is not a regular file.
+fn not_regular(shown: String) -> Error {
+    Error::Image {
+        path: shown,
+        message: "not a regular file (not exported)".into(),
+    }
+}
+
+/// The refusal of a file that resolves outside the release (to `real`, where known).
+fn outside(shown: String, real: &Path) -> Error {
+    Error::Image {
+        path: shown,
+        message: format!(
+            "resolves outside the release (to {}); not exported",
+            crate::render::escape(&real.display().to_string())
+        ),
+    }
+}
+
 /// Opens `src`, a file of a release folder whose canonical root is `root`,
 /// and confirms on the handle that it is a regular file inside `root`
 /// (through `/proc/self/fd` where there is one, else by comparing the
@@ -59,23 +173,14 @@ pub fn open_inside(src: &Path, root: &Path) -> Result<(File, PathBuf)> {
     let f = opts.open(src).map_err(|e| Error::io(shown(), e))?;
     let meta = f.metadata().map_err(|e| Error::io(shown(), e))?;
     if !meta.is_file() {
-        return Err(Error::Image {
-            path: shown(),
-            message: "not a regular file (not exported)".into(),
-        });
+        return Err(not_regular(shown()));
     }
     let real = real_path(&f, src, &meta).ok_or_else(|| Error::Image {
         path: shown(),
         message: "changed while it was opened (not exported)".into(),
     })?;
     if !real.starts_with(root) {
-        return Err(Error::Image {
-            path: shown(),
-            message: format!(
-                "resolves outside the release (to {}); not exported",
-                crate::render::escape(&real.display().to_string())
-            ),
-        });
+        return Err(outside(shown(), &real));
     }
     Ok((f, real))
 }
@@ -104,15 +209,18 @@ fn real_path(f: &File, src: &Path, meta: &std::fs::Metadata) -> Option<PathBuf> 
     Some(p)
 }
 
-/// Places the release file `src` (canonical root `root`) at `dst` as `mode` says.
+/// Places the file `rel` of the release folder `dir` at `dst` as `mode` says.
+/// Per copied file: one open beneath the folder, one `fstat`, one create, the
+/// kernel's `copy_file_range` until it reports the end (the first file also
+/// tries a clone); no path is looked up twice.
 pub fn place_file(
-    src: &Path,
-    root: &Path,
+    dir: &ReleaseDir,
+    rel: &Path,
     dst: &Path,
     mode: LinkMode,
     placed: &Placed,
 ) -> Result<()> {
-    let (mut f, real) = open_inside(src, root)?;
+    let (mut f, len) = dir.open_file(rel)?;
     let err = |e: std::io::Error| Error::io(dst.display(), e);
     match mode {
         LinkMode::Copy => {
@@ -126,20 +234,64 @@ pub fn place_file(
                     Err(_) => NO_CLONE.store(true, Ordering::Relaxed),
                 }
             }
-            // `std::io::copy` between files is `copy_file_range` on Linux.
-            std::io::copy(&mut f, &mut out).map_err(err)?;
+            copy(&mut f, &mut out, len).map_err(err)?;
             placed.copied.fetch_add(1, Ordering::Relaxed);
         }
-        LinkMode::Hard => {
-            hard_link_handle(&f, &real, dst).map_err(err)?;
-            placed.linked.fetch_add(1, Ordering::Relaxed);
-        }
-        LinkMode::Symlink => {
-            symlink(&real, dst).map_err(err)?;
+        LinkMode::Hard | LinkMode::Symlink => {
+            let real = real_of(&f, dir, rel)?;
+            if mode == LinkMode::Hard {
+                hard_link_handle(&f, &real, dst).map_err(err)?;
+            } else {
+                symlink(&real, dst).map_err(err)?;
+            }
             placed.linked.fetch_add(1, Ordering::Relaxed);
         }
     }
     Ok(())
+}
+
+/// The checked path of the file `f` has open (for the links, which name it).
+fn real_of(f: &File, dir: &ReleaseDir, rel: &Path) -> Result<PathBuf> {
+    let src = dir.given.join(rel);
+    let meta = f.metadata().map_err(|e| Error::io(src.display(), e))?;
+    let real = real_path(f, &src, &meta).ok_or_else(|| Error::Image {
+        path: src.display().to_string(),
+        message: "changed while it was opened (not exported)".into(),
+    })?;
+    if !real.starts_with(&dir.root) {
+        return Err(outside(src.display().to_string(), &real));
+    }
+    Ok(real)
+}
+
+/// Copies `src` (of `len` bytes when opened) into `dst`: `copy_file_range`
+/// until it returns 0 (a file that grew meanwhile is copied whole), or
+/// through memory where the kernel refuses it.
+fn copy(src: &mut File, dst: &mut File, len: u64) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    if !NO_COPY_RANGE.load(Ordering::Relaxed) {
+        use rustix::io::Errno;
+        let mut done = 0u64;
+        loop {
+            let want = usize::try_from(len.saturating_sub(done))
+                .unwrap_or(usize::MAX)
+                .clamp(1 << 16, 1 << 30);
+            match rustix::fs::copy_file_range(&*src, None, &*dst, None, want) {
+                Ok(0) => return Ok(()),
+                Ok(n) => done += n as u64,
+                Err(Errno::INTR) => {}
+                Err(Errno::XDEV | Errno::INVAL | Errno::NOSYS | Errno::OPNOTSUPP | Errno::PERM)
+                    if done == 0 =>
+                {
+                    NO_COPY_RANGE.store(true, Ordering::Relaxed);
+                    break;
+                }
+                Err(e) => return Err(e.into()),
+            }
+        }
+    }
+    let _ = len;
+    std::io::copy(src, dst).map(|_| ())
 }
 
 /// A copy-on-write clone of `src`'s bytes into `dst` (`FICLONE`).
@@ -196,7 +348,8 @@ mod tests {
         std::fs::write(&src, b"original").unwrap();
         let placed = Placed::default();
         let dst = d.path().join("a.jpg");
-        place_file(&src, &root, &dst, LinkMode::Copy, &placed).unwrap();
+        let dir = ReleaseDir::open(&root).unwrap();
+        place_file(&dir, Path::new("a.jpg"), &dst, LinkMode::Copy, &placed).unwrap();
         std::fs::write(&dst, b"edited").unwrap();
         assert_eq!(std::fs::read(&src).unwrap(), b"original");
         assert_eq!(
@@ -204,7 +357,7 @@ mod tests {
             1
         );
         // An existing file is never written over.
-        assert!(place_file(&src, &root, &dst, LinkMode::Copy, &placed).is_err());
+        assert!(place_file(&dir, Path::new("a.jpg"), &dst, LinkMode::Copy, &placed).is_err());
     }
 
     #[cfg(unix)]
@@ -219,12 +372,70 @@ mod tests {
         let placed = Placed::default();
         for mode in [LinkMode::Copy, LinkMode::Hard, LinkMode::Symlink] {
             let dst = base.join(format!("out-{mode:?}.jpg"));
-            let e = place_file(&root.join("a.jpg"), &root, &dst, mode, &placed).unwrap_err();
+            let dir = ReleaseDir::open(&root).unwrap();
+            let e = place_file(&dir, Path::new("a.jpg"), &dst, mode, &placed).unwrap_err();
             assert!(
                 e.to_string().contains("resolves outside the release"),
                 "{e}"
             );
             assert!(!dst.exists());
         }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn large_files_are_copied_whole_and_links_inside_are_followed() {
+        let d = tempfile::tempdir().unwrap();
+        let base = std::fs::canonicalize(d.path()).unwrap();
+        let root = base.join("rel");
+        std::fs::create_dir_all(root.join("train")).unwrap();
+        // 3 MiB and a bit of xorshift bytes: several copy_file_range calls.
+        let mut x = 0x9E37_79B9_u32;
+        let big: Vec<u8> = (0..3 * 1024 * 1024 + 17)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                x as u8
+            })
+            .collect();
+        std::fs::write(root.join("train/big.jpg"), &big).unwrap();
+        std::fs::write(root.join("empty.jpg"), b"").unwrap();
+        // A relative link and an absolute one, both landing inside.
+        std::os::unix::fs::symlink("train/big.jpg", root.join("rel.jpg")).unwrap();
+        std::os::unix::fs::symlink(root.join("train/big.jpg"), root.join("abs.jpg")).unwrap();
+        std::fs::create_dir(root.join("sub")).unwrap();
+        std::fs::write(base.join("secret"), b"s").unwrap();
+        let dir = ReleaseDir::open(&root).unwrap();
+        let placed = Placed::default();
+        for (i, name) in ["train/big.jpg", "rel.jpg", "abs.jpg"].iter().enumerate() {
+            let dst = base.join(format!("out{i}.jpg"));
+            place_file(&dir, Path::new(name), &dst, LinkMode::Copy, &placed).unwrap();
+            assert_eq!(std::fs::read(&dst).unwrap(), big, "{name}");
+        }
+        let dst = base.join("empty-out.jpg");
+        place_file(&dir, Path::new("empty.jpg"), &dst, LinkMode::Copy, &placed).unwrap();
+        assert_eq!(std::fs::read(&dst).unwrap(), b"");
+        // `..` out of the folder, and a folder: refused, nothing created.
+        let dst = base.join("esc.jpg");
+        let e = place_file(
+            &dir,
+            Path::new("sub/../../secret"),
+            &dst,
+            LinkMode::Copy,
+            &placed,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("resolves outside the release"), "{e}");
+        let e = place_file(&dir, Path::new("sub"), &dst, LinkMode::Copy, &placed)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+        assert!(!dst.exists());
+        assert_eq!(
+            placed.copied.load(Ordering::Relaxed) + placed.cloned.load(Ordering::Relaxed),
+            4
+        );
     }
 }

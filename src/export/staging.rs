@@ -170,9 +170,6 @@ impl Staging {
     /// put into it meanwhile); with `force`, the two are exchanged atomically
     /// (`RENAME_EXCHANGE`) and the old one removed.
     pub fn finish(mut self) -> Result<String> {
-        if crate::output::interrupted() {
-            return Err(crate::output::interrupted_error(&self.out));
-        }
         let io = |e: std::io::Error| Error::io(&self.shown, e);
         if !no_replace_rename(&self.tmp, &self.out).map_err(io)? {
             let now = match std::fs::symlink_metadata(&self.out) {

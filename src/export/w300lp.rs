@@ -289,6 +289,7 @@ pub fn write(
     records: &[Record],
     splits: &[Split],
     negate: Negate,
+    cancel: &crate::output::Cancel,
 ) -> Result<()> {
     let names: Vec<String> = records
         .iter()
@@ -296,7 +297,7 @@ pub fn write(
         .collect::<Result<_>>()?;
     let template = MatTemplate::new(&dir.join(".template.mat"))?;
     records.par_iter().zip(&names).try_for_each(|(r, n)| {
-        if crate::output::interrupted() {
+        if cancel.is_cancelled() {
             return Err(super::interrupted());
         }
         let bytes = template.bytes(&pose_para(r, negate), &pt2d(r))?;

@@ -103,6 +103,7 @@ pub fn apply(
     expected: &Profile,
     force: bool,
     progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
 ) -> Result<ApplySummary> {
     check_corrections(release, corrections)?;
     let Some(angle_source) = schema.angles.clone() else {
@@ -149,48 +150,53 @@ pub fn apply(
         .map(|(p, s)| (p.to_string(), s))
         .collect();
     progress.total(files.len() as u64);
-    let mut copied = 0usize;
-    for (rel, _) in &files {
-        if crate::output::interrupted() {
-            return Err(crate::output::interrupted_error(out));
-        }
-        progress.inc(1);
-        if skip.contains_key(rel) {
-            continue;
-        }
-        let safe = !rel.is_empty()
-            && Path::new(rel)
-                .components()
-                .all(|c| matches!(c, std::path::Component::Normal(_)));
-        if !safe {
-            return Err(Error::Invalid(format!(
-                "{}: the release holds a file named {:?}, which cannot be copied safely",
-                release.location(),
-                crate::render::escape(rel)
-            )));
-        }
-        let bytes = release.read(rel)?;
-        let dst = staging.path().join(rel);
-        if let Some(parent) = dst.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| Error::io(parent.display(), e))?;
-        }
-        let written = match plan.get(rel) {
-            Some(p) if p.status == Status::Corrected => {
-                let angles = p.angles.unwrap_or_else(|| unreachable!("checked"));
-                rewrite_npz(&bytes, &angle_source, schema.angle_unit, &angles).map_err(|m| {
-                    Error::Npz {
-                        path: release.display(rel),
-                        message: format!("cannot write the correction of {}: {m}", p.label),
-                    }
-                })?
+    // A failed write names the file under `out`, not in the staging folder.
+    let tmp = staging.path().to_path_buf();
+    let copied = (|| -> Result<usize> {
+        let mut copied = 0usize;
+        for (rel, _) in &files {
+            cancel.check(out)?;
+            progress.inc(1);
+            if skip.contains_key(rel) {
+                continue;
             }
-            _ => {
-                copied += 1;
-                bytes.into_vec()
+            let safe = !rel.is_empty()
+                && Path::new(rel)
+                    .components()
+                    .all(|c| matches!(c, std::path::Component::Normal(_)));
+            if !safe {
+                return Err(Error::Invalid(format!(
+                    "{}: the release holds a file named {:?}, which cannot be copied safely",
+                    release.location(),
+                    crate::render::escape(rel)
+                )));
             }
-        };
-        std::fs::write(&dst, &written).map_err(|e| Error::io(dst.display(), e))?;
-    }
+            let bytes = release.read(rel)?;
+            let dst = staging.path().join(rel);
+            if let Some(parent) = dst.parent() {
+                std::fs::create_dir_all(parent).map_err(|e| Error::io(parent.display(), e))?;
+            }
+            let written = match plan.get(rel) {
+                Some(p) if p.status == Status::Corrected => {
+                    let angles = p.angles.unwrap_or_else(|| unreachable!("checked"));
+                    rewrite_npz(&bytes, &angle_source, schema.angle_unit, &angles).map_err(|m| {
+                        Error::Npz {
+                            path: release.display(rel),
+                            message: format!("cannot write the correction of {}: {m}", p.label),
+                        }
+                    })?
+                }
+                _ => {
+                    copied += 1;
+                    bytes.into_vec()
+                }
+            };
+            std::fs::write(&dst, &written).map_err(|e| Error::io(dst.display(), e))?;
+        }
+        Ok(copied)
+    })()
+    .map_err(|e| crate::output::name_target(&tmp, out, e))?;
+    cancel.check(out)?;
     let shown = staging.finish()?;
     let heads = PerSplit {
         train: release.files(Split::Train).images.len() - gone[0],

@@ -11,7 +11,6 @@
 //! however it ends), and a second writer is refused.
 
 use std::collections::HashMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -264,40 +263,6 @@ fn csv_error(path: &str, line: Option<u64>, message: String) -> Error {
     }
 }
 
-/// Writes `bytes` to `path` durably: a temporary file in the same folder,
-/// flushed to disk, renamed over `path`, then the folder flushed, so that when
-/// this returns the new content survives a crash, and a crash before leaves the
-/// old content whole.
-pub fn write_durable(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| Error::Output {
-            path: path.display().to_string(),
-            message: "not a file name".into(),
-        })?;
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let io = |e| Error::io(path.display(), e);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)?;
-        #[cfg(unix)]
-        std::fs::File::open(&dir)?.sync_all()?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(io)
-}
-
 /// A corrections file held open for writing by one process.
 #[derive(Debug)]
 pub struct CorrectionsFile {
@@ -313,19 +278,15 @@ pub fn lock_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// Takes the exclusive lock on `f` without waiting: `Ok(false)` when another
+/// process holds it.
 #[cfg(unix)]
 fn try_lock(f: &std::fs::File) -> std::io::Result<bool> {
-    use std::os::unix::io::AsRawFd;
-    // SAFETY: flock on a descriptor this process owns; plain integer flags.
-    let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
-    if rc == 0 {
-        return Ok(true);
-    }
-    let e = std::io::Error::last_os_error();
-    if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
-        Ok(false)
-    } else {
-        Err(e)
+    use rustix::fs::{flock, FlockOperation};
+    match flock(f, FlockOperation::NonBlockingLockExclusive) {
+        Ok(()) => Ok(true),
+        Err(rustix::io::Errno::WOULDBLOCK) => Ok(false),
+        Err(e) => Err(e.into()),
     }
 }
 
@@ -396,7 +357,7 @@ impl CorrectionsFile {
             .map_err(|m| Error::Invalid(format!("{} ({}): {m}", row.image, row.split)))?;
         let mut next = self.rows.clone();
         next.set(row);
-        write_durable(&self.path, &next.to_csv()?)?;
+        crate::output::write_durable(&self.path, &next.to_csv()?)?;
         self.rows = next;
         Ok(())
     }

@@ -121,6 +121,9 @@ pub struct SynthOptions {
     pub csv_variant: CsvVariant,
     /// Write into a non-empty `out` (replacing a previous release and manifest there).
     pub force: bool,
+    /// Checked between batches of heads: once set, nothing is written and the
+    /// staged folder is removed.
+    pub cancel: crate::output::Cancel,
 }
 
 impl SynthOptions {
@@ -136,6 +139,7 @@ impl SynthOptions {
             npz_variant: NpzVariant::Default,
             csv_variant: CsvVariant::Default,
             force: false,
+            cancel: crate::output::Cancel::default(),
         }
     }
 }
@@ -481,12 +485,29 @@ pub fn generate_with_progress(
     opts: &SynthOptions,
     progress: &dyn crate::progress::Progress,
 ) -> Result<SynthSummary> {
+    let mut tmp = None;
+    let r = generate_staged(opts, progress, &mut tmp);
+    // A failed write (a full disk) names the file under `out`, never the
+    // hidden staging folder, which is gone by then.
+    match tmp {
+        Some(t) => r.map_err(|e| crate::output::name_target(&t, &opts.out, e)),
+        None => r,
+    }
+}
+
+/// [`generate_with_progress`]; `tmp` is set to the staging folder once made.
+fn generate_staged(
+    opts: &SynthOptions,
+    progress: &dyn crate::progress::Progress,
+    tmp: &mut Option<PathBuf>,
+) -> Result<SynthSummary> {
     let plan = make_plan(opts.scale, opts.seed)?;
     check_out(opts)?;
     // Everything is written into a temporary folder beside `out` and moved
     // into place at the end: an error, a full disk or an interruption leaves
     // neither `out` nor the temporary folder behind.
     let staged = crate::output::StagedDir::new(&opts.out, "synth")?;
+    *tmp = Some(staged.path().to_path_buf());
     let release_name = if opts.zip {
         format!("{ROOT_NAME}.zip")
     } else {
@@ -526,9 +547,7 @@ pub fn generate_with_progress(
     let mut behind_camera = Vec::new();
     const CHUNK: usize = 256;
     for (c, chunk) in plan.heads.chunks(CHUNK).enumerate() {
-        if crate::output::interrupted() {
-            return Err(crate::output::interrupted_error(&opts.out));
-        }
+        opts.cancel.check(&opts.out)?;
         let made: Vec<Result<Made>> = chunk
             .par_iter()
             .enumerate()
@@ -602,9 +621,7 @@ pub fn generate_with_progress(
         &opts.out.join(MANIFEST_NAME),
         &manifest,
     )?;
-    if crate::output::interrupted() {
-        return Err(crate::output::interrupted_error(&opts.out));
-    }
+    opts.cancel.check(&opts.out)?;
     if opts.out.exists() {
         clear_previous(&opts.out)?;
     }

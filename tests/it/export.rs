@@ -1371,3 +1371,44 @@ fn the_readme_export_examples_run_as_written() {
     }
     assert_eq!(ran, 4, "one export per format");
 }
+
+/// A write that fails part-way (a file-size limit: the shell's `ulimit -f`,
+/// 512-byte blocks, SIGXFSZ ignored, fails writes with EFBIG as a full disk
+/// fails them with ENOSPC): every format exits 2 naming a file under the
+/// `--out` the user gave, never the hidden staging folder, and leaves neither.
+#[cfg(unix)]
+#[test]
+fn a_failed_write_names_the_out_folder_not_the_staging_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let outs = d.path().join("outs");
+    std::fs::create_dir(&outs).unwrap();
+    for to in ["table", "imagefolder", "300w-lp", "fsanet-npz"] {
+        let out = outs.join(to);
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg("trap '' XFSZ; ulimit -f 4 && exec \"$0\" \"$@\"")
+            .arg(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+            .arg("export")
+            .arg(mini())
+            .args(["--to", to, "-q", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{to}: {stderr}");
+        assert!(stderr.contains("File too large"), "{to}: {stderr}");
+        assert!(
+            stderr.contains(&format!("{}/", out.display())),
+            "{to}: names a file under --out: {stderr}"
+        );
+        assert!(
+            !stderr
+                .replace(d.path().to_str().unwrap(), "DIR")
+                .contains(".tmp"),
+            "{to}: {stderr}"
+        );
+        assert!(!out.exists(), "{to}: no --out after a failed write");
+        let left: Vec<_> = std::fs::read_dir(&outs).unwrap().collect();
+        assert!(left.is_empty(), "{to}: no staging folder left");
+    }
+}

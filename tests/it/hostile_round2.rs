@@ -679,3 +679,53 @@ fn csv_rows_are_kept_compact() {
     );
     assert!(per_row < 320, "{per_row} bytes a row");
 }
+
+/// `stats --plot DIR`: Ctrl-C while the figures are drawn stops the run (exit
+/// 2, "nothing was written"), `DIR` never appears and its staging folder is
+/// removed. (That the hook is not kept once the figures are written is
+/// checked in the binary's `cli::interrupt` tests, by raising SIGINT after.)
+#[test]
+fn stats_plot_interrupted_by_sigint_leaves_no_figures() {
+    let d = tempfile::tempdir().unwrap();
+    let figs = d.path().join("figs");
+    let mut child = Command::new(bin())
+        .arg("stats")
+        .arg(mini())
+        // 600 dpi: seconds of drawing in a debug build, so the signal comes
+        // while the staging folder is being filled.
+        .args(["--dpi", "600", "-q", "--plot"])
+        .arg(&figs)
+        .env("RAYON_NUM_THREADS", "1")
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while hidden(d.path()).len() != 1 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "stats ended before it was interrupted"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no staging folder"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let status = child.wait().unwrap();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("interrupted; nothing was written"),
+        "{stderr}"
+    );
+    assert!(!figs.exists(), "no figures folder after Ctrl-C");
+    assert_eq!(
+        hidden(d.path()),
+        Vec::<String>::new(),
+        "no staging folder left"
+    );
+}
