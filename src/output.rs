@@ -397,10 +397,54 @@ pub fn name_target(tmp: &Path, out: &Path, e: Error) -> Error {
     }
 }
 
-/// A folder of outputs being built: a hidden temporary folder beside the
-/// target, moved into place by [`StagedDir::finish`] and removed if dropped
-/// before (an error, a full disk, an interruption). The target therefore
-/// either does not appear at all or appears whole.
+/// Renames `from` to `to` unless `to` exists: `Ok(false)` when it does.
+/// Atomic (`renameat2` with `RENAME_NOREPLACE`) on Linux; where the file
+/// system does not support the flag, a check then a rename.
+pub(crate) fn no_replace_rename(from: &Path, to: &Path) -> std::io::Result<bool> {
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    {
+        use rustix::fs::{renameat_with, RenameFlags, CWD};
+        match renameat_with(CWD, from, CWD, to, RenameFlags::NOREPLACE) {
+            Ok(()) => return Ok(true),
+            Err(rustix::io::Errno::EXIST) => return Ok(false),
+            Err(rustix::io::Errno::INVAL | rustix::io::Errno::NOSYS) => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    if std::fs::symlink_metadata(to).is_ok() {
+        return Ok(false);
+    }
+    std::fs::rename(from, to).map(|()| true)
+}
+
+/// Swaps two folders: atomic (`RENAME_EXCHANGE`) on Linux, else by a third name.
+pub(crate) fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
+    #[cfg(any(target_os = "linux", target_os = "android"))]
+    {
+        use rustix::fs::{renameat_with, RenameFlags, CWD};
+        match renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE) {
+            Ok(()) => return Ok(()),
+            Err(rustix::io::Errno::INVAL | rustix::io::Errno::NOSYS) => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let third = a.with_extension("swap");
+    std::fs::rename(b, &third)?;
+    if let Err(e) = std::fs::rename(a, b) {
+        let _ = std::fs::rename(&third, b);
+        return Err(e);
+    }
+    std::fs::rename(&third, a)
+}
+
+/// A folder of outputs being built: a hidden temporary folder
+/// (`.NAME.TAG-PID-N.tmp`) beside the target, moved into place at the end and
+/// removed if dropped before (an error, a full disk, an interruption). The
+/// target therefore either does not appear at all or appears whole. Every
+/// command that stages uses it: `synth` and `--plot` through
+/// [`StagedDir::finish`] (merged into an existing folder), `export` and
+/// `apply` through `export::Staging` (the whole folder, never over what
+/// appeared meanwhile), which builds on it.
 #[derive(Debug)]
 pub struct StagedDir {
     tmp: PathBuf,
@@ -452,29 +496,34 @@ impl StagedDir {
         &self.out
     }
 
+    /// Hands the temporary folder over to the caller, who moves it: it is no
+    /// longer removed on drop. Returns its path.
+    pub(crate) fn keep(mut self) -> PathBuf {
+        self.done = true;
+        std::mem::take(&mut self.tmp)
+    }
+
     /// Moves the outputs into place. When the target does not exist the whole
-    /// temporary folder is renamed to it (one atomic step). When it does (an
-    /// existing folder the caller accepted), each top-level item of the
+    /// temporary folder is renamed to it (one atomic step that never replaces
+    /// a folder that appeared meanwhile, [`no_replace_rename`]). When it does
+    /// (an existing folder the caller accepted), each top-level item of the
     /// temporary folder replaces its namesake there, then the temporary
     /// folder is removed; items of the target not written are kept.
     pub fn finish(mut self) -> Result<()> {
         let shown = self.out.display().to_string();
-        match std::fs::symlink_metadata(&self.out) {
-            Err(_) => {
-                std::fs::rename(&self.tmp, &self.out).map_err(|e| Error::io(&shown, e))?;
-            }
-            Ok(_) => {
-                let items = std::fs::read_dir(&self.tmp).map_err(|e| Error::io(&shown, e))?;
-                for item in items {
-                    let item = item.map_err(|e| Error::io(&shown, e))?;
-                    let dst = self.out.join(item.file_name());
-                    if std::fs::symlink_metadata(&dst).is_ok_and(|m| m.is_dir()) {
-                        std::fs::remove_dir_all(&dst).map_err(|e| Error::io(dst.display(), e))?;
-                    }
-                    std::fs::rename(item.path(), &dst).map_err(|e| Error::io(dst.display(), e))?;
+        let moved = std::fs::symlink_metadata(&self.out).is_err()
+            && no_replace_rename(&self.tmp, &self.out).map_err(|e| Error::io(&shown, e))?;
+        if !moved {
+            let items = std::fs::read_dir(&self.tmp).map_err(|e| Error::io(&shown, e))?;
+            for item in items {
+                let item = item.map_err(|e| Error::io(&shown, e))?;
+                let dst = self.out.join(item.file_name());
+                if std::fs::symlink_metadata(&dst).is_ok_and(|m| m.is_dir()) {
+                    std::fs::remove_dir_all(&dst).map_err(|e| Error::io(dst.display(), e))?;
                 }
-                let _ = std::fs::remove_dir_all(&self.tmp);
+                std::fs::rename(item.path(), &dst).map_err(|e| Error::io(dst.display(), e))?;
             }
+            let _ = std::fs::remove_dir_all(&self.tmp);
         }
         self.done = true;
         Ok(())

@@ -332,21 +332,28 @@ fn fill(
         Target::W300lp => Some(w300lp::plan(release, staging.path(), &options.splits)?),
         Target::Table(_) | Target::FsaNet => None,
     };
-    let ((schema, all), placed) = match &plan {
+    let ((_, all), placed) = match &plan {
         Some(plan) => {
+            // The plausibility check (a sample of heads read again) runs
+            // beside the placement too, rather than after it.
             let (records, placed) = rayon::join(
-                || read_records_with(release, &options.splits, progress, &options.cancel),
+                || {
+                    let (schema, all) =
+                        read_records_with(release, &options.splits, progress, &options.cancel)?;
+                    plausible_or_fail(release, &schema)?;
+                    Ok::<_, Error>((schema, all))
+                },
                 || place_images(release, plan, options.link, progress, &options.cancel),
             );
             // A label error first: it names the annotation file.
             (records?, placed?)
         }
-        None => (
-            read_records_with(release, &options.splits, progress, &options.cancel)?,
-            Placed::default(),
-        ),
+        None => {
+            let read = read_records_with(release, &options.splits, progress, &options.cancel)?;
+            plausible_or_fail(release, &read.0)?;
+            (read, Placed::default())
+        }
     };
-    plausible_or_fail(release, &schema)?;
     // The angle bound: heads beyond it are left out (their placed images removed).
     let (records, left): (Vec<Record>, Vec<Record>) = match options.max_abs_angle {
         Some(b) => all.into_iter().partition(|r| !beyond(r, b)),

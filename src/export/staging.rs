@@ -3,10 +3,9 @@
 //! then (not only what was there when the export began).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::{Error, Result};
-use crate::output::Relation;
+use crate::output::{exchange, name_target, no_replace_rename, Relation, StagedDir};
 use crate::release::Release;
 
 /// A folder's identity: device and inode (zeros without Unix inodes).
@@ -58,14 +57,14 @@ pub(crate) fn resolve(p: &Path) -> Result<PathBuf> {
 /// interruption).
 #[derive(Debug)]
 pub struct Staging {
-    tmp: PathBuf,
+    /// The temporary folder (removed when dropped unfinished).
+    staged: StagedDir,
     out: PathBuf,
     shown: String,
     force: bool,
     /// The folder at `out` when the export began (an empty one, or with
     /// `force` any): the only folder [`Staging::finish`] replaces without `force`.
     found: Option<(u64, u64)>,
-    done: bool,
 }
 
 impl Staging {
@@ -118,34 +117,20 @@ impl Staging {
             }
             Err(_) => None,
         };
-        let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
-            return Err(Error::Output {
-                path: shown,
-                message: "not a folder name".into(),
-            });
-        };
-        std::fs::create_dir_all(parent).map_err(|e| Error::io(parent.display(), e))?;
-        static COUNTER: AtomicU64 = AtomicU64::new(0);
-        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let tmp = parent.join(format!(
-            ".{}.export-{}-{n}.tmp",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
-        std::fs::create_dir(&tmp).map_err(|e| Error::io(&shown, e))?;
+        // The one staged-folder type: `.NAME.export-PID-N.tmp` beside `--out`.
+        let staged = StagedDir::new(&target, "export").map_err(|e| name_target(&target, out, e))?;
         Ok(Self {
-            tmp,
+            staged,
             out: target,
             shown,
             force,
             found,
-            done: false,
         })
     }
 
     /// The temporary folder to write into.
     pub fn path(&self) -> &Path {
-        &self.tmp
+        self.staged.path()
     }
 
     /// The refusal when `--out` changed during the run.
@@ -169,9 +154,10 @@ impl Staging {
     /// when the export began, by one `rename` (which fails if anything was
     /// put into it meanwhile); with `force`, the two are exchanged atomically
     /// (`RENAME_EXCHANGE`) and the old one removed.
-    pub fn finish(mut self) -> Result<String> {
+    pub fn finish(self) -> Result<String> {
         let io = |e: std::io::Error| Error::io(&self.shown, e);
-        if !no_replace_rename(&self.tmp, &self.out).map_err(io)? {
+        let tmp = self.staged.path();
+        if !no_replace_rename(tmp, &self.out).map_err(io)? {
             let now = match std::fs::symlink_metadata(&self.out) {
                 Ok(m) => m,
                 Err(e) => return Err(io(e)),
@@ -180,16 +166,16 @@ impl Staging {
                 return Err(self.changed("became something other than a folder"));
             }
             if self.force {
-                exchange(&self.tmp, &self.out).map_err(io)?;
+                exchange(tmp, &self.out).map_err(io)?;
                 // The temporary path now holds what `--out` held.
-                self.done = true;
-                let _ = std::fs::remove_dir_all(&self.tmp);
+                let old = self.staged.keep();
+                let _ = std::fs::remove_dir_all(&old);
                 return Ok(self.out.display().to_string());
             }
             if self.found != Some(identity(&now)) {
                 return Err(self.changed("appeared or was replaced by another folder"));
             }
-            if let Err(e) = std::fs::rename(&self.tmp, &self.out) {
+            if let Err(e) = std::fs::rename(tmp, &self.out) {
                 return Err(match e.kind() {
                     std::io::ErrorKind::DirectoryNotEmpty | std::io::ErrorKind::AlreadyExists => {
                         self.changed("was written into")
@@ -201,56 +187,8 @@ impl Staging {
                 });
             }
         }
-        self.done = true;
+        self.staged.keep();
         Ok(self.out.display().to_string())
-    }
-}
-
-/// Renames `from` to `to` unless `to` exists: `Ok(false)` when it does.
-/// Atomic (`renameat2` with `RENAME_NOREPLACE`) on Linux; where the file
-/// system does not support the flag, a check then a rename.
-fn no_replace_rename(from: &Path, to: &Path) -> std::io::Result<bool> {
-    #[cfg(any(target_os = "linux", target_os = "android"))]
-    {
-        use rustix::fs::{renameat_with, RenameFlags, CWD};
-        match renameat_with(CWD, from, CWD, to, RenameFlags::NOREPLACE) {
-            Ok(()) => return Ok(true),
-            Err(rustix::io::Errno::EXIST) => return Ok(false),
-            Err(rustix::io::Errno::INVAL | rustix::io::Errno::NOSYS) => {}
-            Err(e) => return Err(e.into()),
-        }
-    }
-    if std::fs::symlink_metadata(to).is_ok() {
-        return Ok(false);
-    }
-    std::fs::rename(from, to).map(|()| true)
-}
-
-/// Swaps two folders: atomic (`RENAME_EXCHANGE`) on Linux, else by a third name.
-fn exchange(a: &Path, b: &Path) -> std::io::Result<()> {
-    #[cfg(any(target_os = "linux", target_os = "android"))]
-    {
-        use rustix::fs::{renameat_with, RenameFlags, CWD};
-        match renameat_with(CWD, a, CWD, b, RenameFlags::EXCHANGE) {
-            Ok(()) => return Ok(()),
-            Err(rustix::io::Errno::INVAL | rustix::io::Errno::NOSYS) => {}
-            Err(e) => return Err(e.into()),
-        }
-    }
-    let third = a.with_extension("swap");
-    std::fs::rename(b, &third)?;
-    if let Err(e) = std::fs::rename(a, b) {
-        let _ = std::fs::rename(&third, b);
-        return Err(e);
-    }
-    std::fs::rename(&third, a)
-}
-
-impl Drop for Staging {
-    fn drop(&mut self) {
-        if !self.done {
-            let _ = std::fs::remove_dir_all(&self.tmp);
-        }
     }
 }
 
