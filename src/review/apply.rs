@@ -95,6 +95,8 @@ pub fn check_corrections(release: &Release, corrections: &Corrections) -> Result
 /// Writes the corrected copy of `release` to `out` (see the module). `expected`
 /// is what the release itself should verify with (its profile); the summary's
 /// profile is that minus the excluded heads.
+// The run's cancel token made it eight; the arguments are each one thing.
+#[allow(clippy::too_many_arguments)]
 pub fn apply(
     release: &Release,
     schema: &Schema,
