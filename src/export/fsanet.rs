@@ -483,4 +483,45 @@ mod tests {
             Some((71, 0, 179, 212))
         );
     }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_folder_image_is_read_from_a_handle_checked_inside_the_release() {
+        fn copy_dir(from: &Path, to: &Path) {
+            std::fs::create_dir_all(to).unwrap();
+            for e in std::fs::read_dir(from).unwrap() {
+                let e = e.unwrap();
+                if e.file_type().unwrap().is_dir() {
+                    copy_dir(&e.path(), &to.join(e.file_name()));
+                } else {
+                    std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+                }
+            }
+        }
+        let d = tempfile::tempdir().unwrap();
+        let root = d.path().join("rel");
+        copy_dir(
+            Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mini")),
+            &root,
+        );
+        let release = Release::open(&root).unwrap();
+        let (_, records) =
+            crate::export::read_records(&release, &[Split::Test], &crate::progress::NoProgress)
+                .unwrap();
+        let r = &records[0];
+        let dir = ReleaseDir::open(Path::new(release.location())).unwrap();
+        // Read through the handle: the same pixels as the path-based read.
+        let by_handle = load_rgb_from(&release, Some(&dir), r).unwrap();
+        assert_eq!(by_handle, load_rgb(&release, r).unwrap());
+        // The image swapped for a link to a file outside the release after
+        // the listing was made: refused, not read.
+        let img = root.join(format!("{}{}", release.root_prefix(), r.image_path));
+        let outside = d.path().join("outside.jpg");
+        std::fs::rename(&img, &outside).unwrap();
+        std::os::unix::fs::symlink(&outside, &img).unwrap();
+        let e = load_rgb_from(&release, Some(&dir), r)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("resolves outside the release"), "{e}");
+    }
 }
