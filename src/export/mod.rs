@@ -88,6 +88,9 @@ pub struct ExportOptions {
     /// How the dataset card (imagefolder's README) spells the command that made
     /// it (see [`crate::hint`]); none: the card leaves it out.
     pub spelling: crate::hint::Spelling,
+    /// Checked between files: once set, the export stops and its staged
+    /// output is removed ([`crate::output::interrupted_error`]).
+    pub cancel: crate::output::Cancel,
 }
 
 /// The range Hopenet's 66 bins cover, and 6DRepNet's and FSA-Net's training
@@ -119,6 +122,7 @@ impl Default for ExportOptions {
             max_abs_angle: None,
             channels: fsanet::Channels::Bgr,
             spelling: crate::hint::Spelling::default(),
+            cancel: crate::output::Cancel::default(),
         }
     }
 }
@@ -193,7 +197,7 @@ pub fn export_len(release: &Release, options: &ExportOptions) -> u64 {
     (n * per) as u64
 }
 
-/// The error the loops return once Ctrl-C arrived; [`export`] reports it as
+/// The error the loops return once the run is cancelled; [`export`] reports it as
 /// [`crate::output::interrupted_error`].
 fn interrupted() -> Error {
     Error::Invalid("interrupted".into())
@@ -260,8 +264,8 @@ fn left_out_csv(records: &[&Record]) -> Result<Vec<u8>> {
 }
 
 /// Exports `release` into `out`; `progress` is told the total ([`export_len`])
-/// and each unit done. After [`crate::output::stop_on_interrupt`], Ctrl-C
-/// stops it and the staged output is removed.
+/// and each unit done. Once [`ExportOptions::cancel`] is set it stops and the
+/// staged output is removed.
 pub fn export(
     release: &Release,
     out: &Path,
@@ -269,9 +273,7 @@ pub fn export(
     progress: &dyn crate::progress::Progress,
 ) -> Result<ExportSummary> {
     let r = export_staged(release, out, options, progress);
-    if crate::output::interrupted() {
-        return Err(crate::output::interrupted_error(out));
-    }
+    options.cancel.check(out)?;
     r
 }
 
@@ -304,6 +306,21 @@ fn export_staged(
         names_one_line_or_fail(release, &options.splits)?;
     }
     let staging = Staging::new(release, out, options.force)?;
+    let tmp = staging.path().to_path_buf();
+    fill(release, out, options, progress, staging)
+        .map_err(|e| crate::output::name_target(&tmp, out, e))
+}
+
+/// [`export_staged`] once the staging folder is made: every file written
+/// into it, then the folder moved into place. An error may name a file in the
+/// staging folder; the caller names it under `out`.
+fn fill(
+    release: &Release,
+    out: &Path,
+    options: &ExportOptions,
+    progress: &dyn crate::progress::Progress,
+    staging: Staging,
+) -> Result<ExportSummary> {
     progress.total(export_len(release, options));
     // The image formats place their images (found in the listing, not in the
     // labels) while the labels are read: the two passes share the threads.
@@ -312,21 +329,28 @@ fn export_staged(
         Target::W300lp => Some(w300lp::plan(release, staging.path(), &options.splits)?),
         Target::Table(_) | Target::FsaNet => None,
     };
-    let ((schema, all), placed) = match &plan {
+    let ((_, all), placed) = match &plan {
         Some(plan) => {
+            // The plausibility check (a sample of heads read again) runs
+            // beside the placement too, rather than after it.
             let (records, placed) = rayon::join(
-                || read_records(release, &options.splits, progress),
-                || place_images(release, plan, options.link, progress),
+                || {
+                    let (schema, all) =
+                        read_records_with(release, &options.splits, progress, &options.cancel)?;
+                    plausible_or_fail(release, &schema)?;
+                    Ok::<_, Error>((schema, all))
+                },
+                || place_images(release, plan, options.link, progress, &options.cancel),
             );
             // A label error first: it names the annotation file.
             (records?, placed?)
         }
-        None => (
-            read_records(release, &options.splits, progress)?,
-            Placed::default(),
-        ),
+        None => {
+            let read = read_records_with(release, &options.splits, progress, &options.cancel)?;
+            plausible_or_fail(release, &read.0)?;
+            (read, Placed::default())
+        }
     };
-    plausible_or_fail(release, &schema)?;
     // The angle bound: heads beyond it are left out (their placed images removed).
     let (records, left): (Vec<Record>, Vec<Record>) = match options.max_abs_angle {
         Some(b) => all.into_iter().partition(|r| !beyond(r, b)),
@@ -363,6 +387,7 @@ fn export_staged(
             &records,
             &options.splits,
             options.negate,
+            &options.cancel,
         )?,
         Target::FsaNet => fsanet::write(
             release,
@@ -373,6 +398,7 @@ fn export_staged(
             progress,
         )?,
     }
+    options.cancel.check(out)?;
     let out_name = staging.finish()?;
     Ok(ExportSummary {
         target: options.target.name(),
@@ -497,6 +523,16 @@ pub fn read_records(
     splits: &[Split],
     progress: &dyn crate::progress::Progress,
 ) -> Result<(Schema, Vec<Record>)> {
+    read_records_with(release, splits, progress, &crate::output::Cancel::default())
+}
+
+/// [`read_records`], stopping between files once `cancel` is set.
+fn read_records_with(
+    release: &Release,
+    splits: &[Split],
+    progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
+) -> Result<(Schema, Vec<Record>)> {
     let read = crate::release::survey::read_all_npz(release, LABEL_VALUES_UP_TO);
     let schema = release.detect_schema_from(release.survey_from(&read))?;
     let labels = Schema {
@@ -534,7 +570,7 @@ pub fn read_records(
         }
         release.sample(split, image, &labels)
     };
-    let records = records_with(release, splits, progress, &sample)?;
+    let records = records_with(release, splits, progress, cancel, &sample)?;
     Ok((schema, records))
 }
 
@@ -549,7 +585,8 @@ pub fn records(
     splits: &[Split],
     progress: &dyn crate::progress::Progress,
 ) -> Result<Vec<Record>> {
-    records_with(release, splits, progress, &|split, image| {
+    let never = crate::output::Cancel::default();
+    records_with(release, splits, progress, &never, &|split, image| {
         release.sample(split, image, schema)
     })
 }
@@ -558,6 +595,7 @@ fn records_with(
     release: &Release,
     splits: &[Split],
     progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
     sample: &(dyn Fn(Split, &str) -> Result<crate::sample::Sample> + Sync),
 ) -> Result<Vec<Record>> {
     let meta = [
@@ -571,7 +609,7 @@ fn records_with(
         let part: Vec<Record> = images
             .par_iter()
             .map(|image| {
-                if crate::output::interrupted() {
+                if cancel.is_cancelled() {
                     return Err(interrupted());
                 }
                 let s = sample(split, image)?;
@@ -626,20 +664,12 @@ fn records_with(
     Ok(out)
 }
 
-/// The path on disk of a root-relative file of a release read from a folder.
-fn disk_path(release: &Release, rel: &str) -> Option<PathBuf> {
-    if release.is_zip() {
-        return None;
-    }
-    Some(Path::new(release.location()).join(format!("{}{rel}", release.root_prefix())))
-}
-
 /// Puts one image of the release at `dst`: from a folder, a copy (or clone)
 /// of the file opened once ([`place::place_file`]), or the link `mode` asks
 /// for; from a zip, the entry's bytes.
 fn place_image(
     release: &Release,
-    root: Option<&Path>,
+    root: Option<&place::ReleaseDir>,
     split: Split,
     image: &str,
     dst: &Path,
@@ -647,8 +677,9 @@ fn place_image(
     placed: &Placed,
 ) -> Result<()> {
     let rel = release.image_path(split, image);
-    if let (Some(src), Some(root)) = (disk_path(release, &rel), root) {
-        return place::place_file(&src, root, dst, mode, placed);
+    if let Some(dir) = root {
+        let src = format!("{}{rel}", release.root_prefix());
+        return place::place_file(dir, Path::new(&src), dst, mode, placed);
     }
     let bytes = release.read(&rel)?;
     let mut f = std::fs::File::create_new(dst).map_err(|e| Error::io(dst.display(), e))?;
@@ -703,22 +734,20 @@ fn place_images(
     plan: &ImagePlan,
     mode: LinkMode,
     progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
 ) -> Result<Placed> {
     let placed = Placed::default();
     let root = if release.is_zip() {
         None
     } else {
-        Some(
-            std::fs::canonicalize(release.location())
-                .map_err(|e| Error::io(release.location(), e))?,
-        )
+        Some(place::ReleaseDir::open(Path::new(release.location()))?)
     };
     read_order(release, plan).par_iter().try_for_each(|&i| {
-        if crate::output::interrupted() {
+        if cancel.is_cancelled() {
             return Err(interrupted());
         }
         let (split, image, dst) = &plan.images[i];
-        place_image(release, root.as_deref(), *split, image, dst, mode, &placed)?;
+        place_image(release, root.as_ref(), *split, image, dst, mode, &placed)?;
         progress.inc(1);
         Ok::<(), Error>(())
     })?;

@@ -198,6 +198,7 @@ pub fn write(
     records: &[Record],
     splits: &[Split],
     negate: Negate,
+    cancel: &crate::output::Cancel,
 ) -> Result<()> {
     let names: Vec<String> = records
         .iter()
@@ -205,7 +206,7 @@ pub fn write(
         .collect::<Result<_>>()?;
     let checked = std::sync::Once::new();
     records.par_iter().zip(&names).try_for_each(|(r, n)| {
-        if crate::output::interrupted() {
+        if cancel.is_cancelled() {
             return Err(super::interrupted());
         }
         let (pose, pts) = (pose_para(r, negate), pt2d(r));
