@@ -9,7 +9,7 @@
 //!   end-of-image marker after it (bytes after the marker are allowed).
 
 use crate::error::{Error, Result};
-use crate::limits::Limits;
+use crate::limits::{Budget, Limits};
 
 /// Width and height from the header bytes alone (the `imagesize` crate reads the
 /// PNG IHDR or the JPEG frame header without decoding); `None` when it cannot.
@@ -32,39 +32,6 @@ pub fn dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
         .map_err(|e| e.to_string())
 }
 
-/// The decode budget shared by every thread: bytes reserved by decodes in flight.
-static IN_FLIGHT: std::sync::Mutex<u64> = std::sync::Mutex::new(0);
-static RELEASED: std::sync::Condvar = std::sync::Condvar::new();
-
-/// A share of the decode budget ([`Limits::max_decode_bytes`]), held while an
-/// image is decoded and returned when dropped.
-#[derive(Debug)]
-pub struct DecodePermit {
-    bytes: u64,
-}
-
-/// Waits until `bytes` fit in the decode budget of `budget` bytes beside the
-/// decodes already in flight, and reserves them. A request larger than the
-/// whole budget waits until nothing else is in flight, then runs alone, so
-/// every image can still be decoded and memory never exceeds the larger of
-/// the budget and the largest single image.
-pub fn reserve_decode(bytes: u64, budget: u64) -> DecodePermit {
-    let mut used = IN_FLIGHT.lock().unwrap_or_else(|p| p.into_inner());
-    while *used > 0 && used.saturating_add(bytes) > budget {
-        used = RELEASED.wait(used).unwrap_or_else(|p| p.into_inner());
-    }
-    *used = used.saturating_add(bytes);
-    DecodePermit { bytes }
-}
-
-impl Drop for DecodePermit {
-    fn drop(&mut self) {
-        let mut used = IN_FLIGHT.lock().unwrap_or_else(|p| p.into_inner());
-        *used = used.saturating_sub(self.bytes);
-        RELEASED.notify_all();
-    }
-}
-
 /// The bytes decoding a `width`×`height` image is estimated to hold at its
 /// peak, from the header: a JPEG decoded to luma keeps its component planes
 /// and output (4 bytes a pixel); any other format up to 8 bytes a pixel
@@ -85,18 +52,24 @@ pub fn decode_cost(format: Option<image::ImageFormat>, width: u32, height: u32) 
 /// dimensions and at 8 bytes per allowed pixel, so a header that lies cannot
 /// make it allocate more. The format is taken from the bytes, not the name.
 ///
-/// The decode waits for its share of the decode budget
-/// ([`Limits::max_decode_bytes`], see [`reserve_decode`]), so threads decoding
-/// large images at once cannot together exceed it.
-pub fn decode(path: &str, bytes: &[u8], limits: &Limits) -> Result<image::DynamicImage> {
-    decode_budgeted(path, bytes, limits, true)
+/// The decode waits for its share of the run's `budget` (the release's
+/// [`Budget`], of [`Limits::max_decode_bytes`]; see [`Budget::reserve`]): the
+/// pixels being decoded count in the same pool as the bytes read and held,
+/// so threads decoding large images at once cannot together exceed it.
+pub fn decode(
+    path: &str,
+    bytes: &[u8],
+    limits: &Limits,
+    budget: &Budget,
+) -> Result<image::DynamicImage> {
+    decode_budgeted(path, bytes, limits, Some(budget))
 }
 
 fn decode_budgeted(
     path: &str,
     bytes: &[u8],
     limits: &Limits,
-    budgeted: bool,
+    budget: Option<&Budget>,
 ) -> Result<image::DynamicImage> {
     let err = |e: &dyn std::fmt::Display| Error::Image {
         path: path.to_string(),
@@ -120,12 +93,7 @@ fn decode_budgeted(
         ));
     }
     r.limits(bounds);
-    let _permit = budgeted.then(|| {
-        reserve_decode(
-            decode_cost(r.format(), width, height),
-            limits.max_decode_bytes,
-        )
-    });
+    let _permit = budget.map(|b| b.reserve(decode_cost(r.format(), width, height)));
     r.decode().map_err(|e| err(&e))
 }
 
@@ -144,11 +112,13 @@ pub fn jpeg_is_truncated(bytes: &[u8]) -> bool {
 /// What `verify --deep` decodes: a JPEG strictly to its luma plane
 /// ([`jpeg_strict_decode`]); any other format through [`decode`] (bounded by
 /// `limits`) and then to BT.601 luma, so it hashes like a JPEG of the same pixels.
+/// The decode holds its share of the run's `budget` as [`decode`] does.
 /// The error is the decoder's message (the caller names the file).
 pub fn decode_luma_strict(
     path: &str,
     bytes: &[u8],
     limits: &Limits,
+    budget: &Budget,
 ) -> std::result::Result<image::GrayImage, String> {
     let format = image::guess_format(bytes).ok();
     let (w, h) = dimensions(bytes)?;
@@ -160,11 +130,11 @@ pub fn decode_luma_strict(
         })?;
     // Held until the luma plane is made: the decoded image and its copies
     // count against the budget shared by every thread.
-    let _permit = reserve_decode(decode_cost(format, w, h), limits.max_decode_bytes);
+    let _permit = budget.reserve(decode_cost(format, w, h));
     if format == Some(image::ImageFormat::Jpeg) {
         return jpeg_strict_decode(bytes);
     }
-    match decode_budgeted(path, bytes, limits, false) {
+    match decode_budgeted(path, bytes, limits, None) {
         Ok(img) => Ok(luma_601(&img.into_rgb8())),
         Err(e) => match e.into_unhinted() {
             Error::Image { message, .. } => Err(message),
@@ -231,6 +201,11 @@ mod tests {
     use crate::limits::Limits;
     use std::io::Cursor;
 
+    /// A fresh run budget under the default limits.
+    fn run() -> Budget {
+        Budget::new(&Limits::default())
+    }
+
     fn png(w: u32, h: u32) -> Vec<u8> {
         let img = image::RgbImage::from_pixel(w, h, image::Rgb([10, 20, 30]));
         let mut out = std::io::Cursor::new(Vec::new());
@@ -245,7 +220,7 @@ mod tests {
             max_image_pixels: 40 * 30 - 1,
             ..Limits::default()
         };
-        let e = decode("a.png", &bytes, &tight).unwrap_err().to_string();
+        let e = decode("a.png", &bytes, &tight, &run()).unwrap_err().to_string();
         assert!(
             e.starts_with(
                 "a.png: image: declares 40×30 = 1200 pixels, more than the limit of 1199"
@@ -256,7 +231,7 @@ mod tests {
             max_image_pixels: 40 * 30,
             ..Limits::default()
         };
-        let img = decode("a.png", &bytes, &exact).unwrap().to_rgb8();
+        let img = decode("a.png", &bytes, &exact, &run()).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (40, 30));
         assert_eq!(img.get_pixel(39, 29).0, [10, 20, 30]);
     }
@@ -271,7 +246,7 @@ mod tests {
         bytes[20..24].copy_from_slice(&100_000u32.to_be_bytes());
         let crc = crc32fast::hash(&bytes[12..29]);
         bytes[29..33].copy_from_slice(&crc.to_be_bytes());
-        let e = decode("big.png", &bytes, &Limits::default())
+        let e = decode("big.png", &bytes, &Limits::default(), &run())
             .unwrap_err()
             .to_string();
         assert!(
@@ -288,11 +263,11 @@ mod tests {
         img.write_to(&mut out, image::ImageFormat::Jpeg).unwrap();
         let bytes = out.into_inner();
         assert_eq!(&bytes[bytes.len() - 2..], &[0xFF, 0xD9]);
-        let whole = decode("a.jpg", &bytes, &Limits::default()).unwrap();
+        let whole = decode("a.jpg", &bytes, &Limits::default(), &run()).unwrap();
         assert_eq!((whole.width(), whole.height()), (64, 48));
         let sos = bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]).unwrap();
         for cut in [bytes.len() - 2, (sos + bytes.len()) / 2] {
-            let e = decode("a.jpg", &bytes[..cut], &Limits::default())
+            let e = decode("a.jpg", &bytes[..cut], &Limits::default(), &run())
                 .unwrap_err()
                 .to_string();
             assert_eq!(
@@ -303,13 +278,13 @@ mod tests {
         // Trailing bytes after the end-of-image marker are allowed.
         let mut padded = bytes.clone();
         padded.extend([0u8; 16]);
-        assert!(decode("a.jpg", &padded, &Limits::default()).is_ok());
+        assert!(decode("a.jpg", &padded, &Limits::default(), &run()).is_ok());
     }
 
     #[test]
     fn garbage_and_empty_bytes_are_errors_naming_the_file() {
         for bytes in [&b""[..], b"\xff\xd8\xff", b"not an image"] {
-            let e = decode("x.jpg", bytes, &Limits::default())
+            let e = decode("x.jpg", bytes, &Limits::default(), &run())
                 .unwrap_err()
                 .to_string();
             assert!(e.starts_with("x.jpg: image: "), "{e}");
@@ -332,27 +307,7 @@ mod tests {
     }
 
     #[test]
-    fn the_decode_budget_bounds_bytes_in_flight_and_lets_a_large_image_run_alone() {
-        use std::sync::atomic::{AtomicU64, Ordering};
-        // Reservations of 60 under a budget of 100 never overlap (here: this
-        // test's own count of holders; other tests may hold permits too, which
-        // only makes these wait longer).
-        let held = AtomicU64::new(0);
-        let most = AtomicU64::new(0);
-        std::thread::scope(|s| {
-            for _ in 0..6 {
-                s.spawn(|| {
-                    let _p = reserve_decode(60, 100);
-                    let now = held.fetch_add(60, Ordering::SeqCst) + 60;
-                    most.fetch_max(now, Ordering::SeqCst);
-                    std::thread::sleep(std::time::Duration::from_millis(5));
-                    held.fetch_sub(60, Ordering::SeqCst);
-                });
-            }
-        });
-        assert_eq!(most.load(Ordering::SeqCst), 60);
-        // Larger than the whole budget: it still gets through, alone.
-        drop(reserve_decode(500, 100));
+    fn decode_costs_follow_the_format() {
         assert_eq!(
             decode_cost(Some(image::ImageFormat::Jpeg), 8192, 8192),
             256 << 20
@@ -363,15 +318,53 @@ mod tests {
         );
     }
 
+    #[test]
+    fn a_decode_holds_its_cost_in_the_run_budget_and_gives_it_back() {
+        // 600×433 PNG: 12 bytes a pixel. Another thread's share of 3 MB under
+        // a cap of 4 MB leaves no room, so the decode waits until it is given
+        // back: the decode and the held bytes are one pool.
+        let png = encode(600, 433, image::ImageFormat::Png);
+        let png_len = png.len() as u64;
+        let cost = decode_cost(Some(image::ImageFormat::Png), 600, 433);
+        assert_eq!(cost, 600 * 433 * 12);
+        let budget = Budget::new(&Limits {
+            max_decode_bytes: 4_000_000,
+            ..Limits::default()
+        });
+        let seen = std::sync::Mutex::new(Vec::new());
+        std::thread::scope(|s| {
+            let other = budget.reserve(3_000_000);
+            let (budget, seen) = (&budget, &seen);
+            let t = s.spawn(move || {
+                // The file's bytes, held as `Release::read` holds them: a
+                // holder still waits while another holder runs.
+                let _bytes = budget.reserve(png.len() as u64);
+                let img = decode("a.png", &png, &Limits::default(), budget).unwrap();
+                seen.lock().unwrap().push("decoded");
+                img.width()
+            });
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            // Still waiting for room: nothing decoded while the share is held.
+            assert!(seen.lock().unwrap().is_empty());
+            assert_eq!(budget.held(), 3_000_000 + png_len);
+            seen.lock().unwrap().push("given back");
+            drop(other);
+            assert_eq!(t.join().unwrap(), 600);
+        });
+        assert_eq!(*seen.lock().unwrap(), ["given back", "decoded"]);
+        assert_eq!(budget.held(), 0);
+    }
+
     const CMYK: &[u8] = include_bytes!("../fixtures/hostile/cmyk.jpg");
 
     #[test]
     fn a_cmyk_jpeg_decodes_converted() {
-        let rgb = decode("cmyk.jpg", CMYK, &Limits::default())
+        let budget = Budget::new(&Limits::default());
+        let rgb = decode("cmyk.jpg", CMYK, &Limits::default(), &budget)
             .unwrap()
             .to_rgb8();
         assert_eq!(rgb.dimensions(), (64, 48));
-        let luma = decode_luma_strict("cmyk.jpg", CMYK, &Limits::default()).unwrap();
+        let luma = decode_luma_strict("cmyk.jpg", CMYK, &Limits::default(), &budget).unwrap();
         assert_eq!(luma.dimensions(), (64, 48));
         // Adobe CMYK is stored inverted: block (0, 0) holds C 0, M 0, Y 40, K 30.
         assert_eq!(rgb.get_pixel(0, 0).0, [225, 225, 190]);

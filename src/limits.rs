@@ -5,10 +5,10 @@
 //! | [`Limits::max_entry_bytes`] | 128 MiB | `--max-entry-bytes` | `source` (every file / zip entry read, declared size checked first), `npz` (every array) |
 //! | [`Limits::max_image_pixels`] | 16 Mi pixels | `--max-image-pixels` | [`crate::image_io::decode`] (header checked before decoding) |
 //! | [`Limits::max_csv_field_bytes`] | 1 MiB | `--max-csv-field` | `metadata::parse_metadata` |
-//! | [`Limits::max_csv_rows`] | 200,000 | `--max-csv-rows` | `metadata::parse_metadata_bounded` (the header as a whole is bounded by `--max-csv-field`) |
+//! | [`Limits::max_csv_rows`] | 200,000 | `--max-csv-rows` | `metadata::parse_metadata_bounded` (the header as a whole is bounded by `--max-csv-field`), `eval::parse_predictions_bounded` (predictions and `--labels` files) |
 //! | [`Limits::max_entries`] | 200,000 | `--max-entries` | `source` (zip central directory, directory walk) |
 //! | [`Limits::max_zip_ratio`] | 200 | `--max-zip-ratio` | `source` (a zip's entries may declare at most this many times their compressed bytes, + 1 GiB, in all) |
-//! | [`Limits::max_decode_bytes`] | 128 MiB | `--max-decode-bytes` | [`crate::image_io`] (bytes of pixels being decoded by all threads at once; an image estimated larger decodes alone), and, as a second pool of the same size owned by the source ([`Budget`]), the bytes of entries read and held at once |
+//! | [`Limits::max_decode_bytes`] | 128 MiB | `--max-decode-bytes` | [`Budget::reserve`], one pool per run owned by the source (and so by the release): the bytes of entries read and held at once and the pixels [`crate::image_io`] decodes (estimated from each header), by all threads together; a request larger than the pool runs alone |
 //! | [`Limits::max_inner_zip_bytes`] | 256 MiB | `--max-inner-zip-bytes` | `source` (a compressed release zip inside the downloaded zip, streamed to an unlinked temporary file; a stored one is read in place) |
 //! | [`Limits::max_inflate_bytes`] | 512 MiB | `--max-inflate-bytes` | [`Budget::charge_inflate`]: what every compressed zip entry and `.npz` member of one run inflates to beyond 4× its compressed size, plus each PPMd model, counted for the whole run |
 //!
@@ -38,11 +38,11 @@ pub struct Limits {
     /// How many times its compressed bytes a zip's entries may declare in all
     /// (plus 1 GiB): a cumulative inflation budget for the whole archive.
     pub max_zip_ratio: u64,
-    /// The most rows in one metadata CSV.
+    /// The most data rows in one metadata, predictions or labels CSV.
     pub max_csv_rows: usize,
-    /// The most bytes of decoded pixels (and decoder buffers, estimated from
-    /// each image's header) in memory at once across all threads; an image
-    /// estimated larger than this decodes alone.
+    /// The most bytes held at once across all threads of a run: entries read
+    /// and decoded pixels (and decoder buffers, estimated from each image's
+    /// header), in one pool ([`Budget`]); a request larger than this runs alone.
     pub max_decode_bytes: u64,
     /// The bytes every compressed zip entry and `.npz` member of one run may
     /// inflate to beyond [`INFLATE_FREE_RATIO`] times its compressed size, in
@@ -135,9 +135,11 @@ pub fn long_line(bytes: &[u8], max: usize) -> Option<(u64, String)> {
 /// The resources one run shares, owned by the source it reads (and so by the
 /// release) and cloned by value into whatever reads it: no global state.
 ///
-/// - bytes of entries held at once by all threads ([`Budget::reserve`]): a
-///   counting semaphore of [`Limits::max_decode_bytes`]; a request larger than
-///   it waits until nothing else is held, then runs alone;
+/// - bytes held at once by all threads ([`Budget::reserve`]): the entries
+///   read ([`Held`]) and the images being decoded
+///   ([`crate::image_io::decode`], [`crate::image_io::decode_luma_strict`]),
+///   one counting semaphore of [`Limits::max_decode_bytes`] for the run; a
+///   request larger than it waits until nothing else is held, then runs alone;
 /// - bytes inflated past [`INFLATE_FREE_RATIO`]× their compressed size, and
 ///   PPMd models, for the whole run ([`Budget::charge_inflate`]), against
 ///   [`Limits::max_inflate_bytes`].
@@ -149,9 +151,13 @@ pub struct Budget {
 #[derive(Debug, Default)]
 struct HeldState {
     total: u64,
-    /// What each thread holds: a thread that already holds a share never
-    /// waits (it may be waiting on itself otherwise), so nothing deadlocks.
+    /// What each thread holds.
     by_thread: std::collections::HashMap<std::thread::ThreadId, u64>,
+    /// The threads that hold a share and wait for more (an image's bytes
+    /// waiting for room to decode them). A holder waits only while another
+    /// holder is not waiting, so the last one goes ahead and nothing
+    /// deadlocks.
+    waiting_holders: std::collections::HashSet<std::thread::ThreadId>,
 }
 
 #[derive(Debug)]
@@ -247,18 +253,36 @@ impl Budget {
         })
     }
 
-    /// Waits until `bytes` fit beside what is held (or nothing is), and
-    /// holds them. A thread that already holds a share of this budget does
-    /// not wait: its further requests are counted and go ahead.
+    /// Waits until `bytes` fit beside what is held (or nothing is held by
+    /// other threads), and holds them.
+    ///
+    /// A thread that already holds a share (an image's bytes, asking for room
+    /// to decode them) waits too, but only while some other holder is not
+    /// itself waiting: that one will give its share back. When every other
+    /// holder waits, it goes ahead past the budget, so nothing deadlocks; the
+    /// peak then exceeds the budget by at most what that one thread holds.
     pub fn reserve(&self, bytes: u64) -> Permit {
         let inner = &self.inner;
         let owner = std::thread::current().id();
         let mut held = inner.held.lock().unwrap_or_else(|p| p.into_inner());
-        while held.total > 0
-            && held.total.saturating_add(bytes) > inner.hold_cap
-            && !held.by_thread.contains_key(&owner)
-        {
+        loop {
+            let mine = held.by_thread.get(&owner).copied().unwrap_or(0);
+            let others = held.total.saturating_sub(mine);
+            if others == 0 || held.total.saturating_add(bytes) <= inner.hold_cap {
+                break;
+            }
+            if mine > 0 {
+                let another_runs = held
+                    .by_thread
+                    .keys()
+                    .any(|t| *t != owner && !held.waiting_holders.contains(t));
+                if !another_runs {
+                    break;
+                }
+                held.waiting_holders.insert(owner);
+            }
             held = inner.released.wait(held).unwrap_or_else(|p| p.into_inner());
+            held.waiting_holders.remove(&owner);
         }
         held.total = held.total.saturating_add(bytes);
         *held.by_thread.entry(owner).or_insert(0) += bytes;
@@ -365,6 +389,49 @@ mod tests {
         let second = b.reserve(90);
         assert_eq!(b.held(), 180);
         drop((first, second));
+        assert_eq!(b.held(), 0);
+    }
+
+    #[test]
+    fn holders_asking_for_more_wait_for_room_and_never_deadlock() {
+        // Eight threads each hold a file's bytes (5) and ask for room to
+        // decode it (40) under a cap of 100: decodes overlap only as far as
+        // the cap allows, counted with the bytes held. (When a holder could
+        // never wait, as before issue 26's second round, this peaked at 8 × 45.)
+        let b = Budget::new(&Limits {
+            max_decode_bytes: 100,
+            ..Limits::default()
+        });
+        let peak = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+        std::thread::scope(|s| {
+            for _ in 0..8 {
+                let (b, peak) = (b.clone(), peak.clone());
+                s.spawn(move || {
+                    for _ in 0..50 {
+                        let _file = b.reserve(5);
+                        let _decode = b.reserve(40);
+                        peak.fetch_max(b.held(), std::sync::atomic::Ordering::Relaxed);
+                        std::thread::yield_now();
+                    }
+                });
+            }
+        });
+        let peak = peak.load(std::sync::atomic::Ordering::Relaxed);
+        assert!((45..=100).contains(&peak), "{peak}");
+        assert_eq!(b.held(), 0);
+        // Holders whose next requests cannot all fit (50 held, 50 more asked,
+        // by two threads under 100): the last to ask goes ahead, nothing hangs.
+        let both_held = std::sync::Barrier::new(2);
+        std::thread::scope(|s| {
+            for _ in 0..2 {
+                let (b, both_held) = (b.clone(), &both_held);
+                s.spawn(move || {
+                    let _first = b.reserve(50);
+                    both_held.wait();
+                    let _second = b.reserve(50);
+                });
+            }
+        });
         assert_eq!(b.held(), 0);
     }
 

@@ -711,7 +711,12 @@ impl Release {
     pub fn load_image(&self, split: Split, image: &str) -> Result<image::DynamicImage> {
         let rel = self.image_path(split, image);
         let bytes = self.read(&rel)?;
-        crate::image_io::decode(&self.display(&rel), &bytes, &self.options.limits)
+        crate::image_io::decode(
+            &self.display(&rel),
+            &bytes,
+            &self.options.limits,
+            self.budget(),
+        )
     }
 
     /// The annotation file name that pairs with an image (same stem), if present.

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use bengal_hp::eval::{
-    default_model_names, evaluate, labels_from_release, read_predictions_limited, Cluster,
+    default_model_names, evaluate, labels_from_release, read_predictions_bounded, Cluster,
     EvalOptions, Frame, InputForm, Label, MatrixLayout, QuatOrder, SplitSel, Triple, Vectors, Wrap,
     DEFAULT_THRESHOLDS,
 };
@@ -275,17 +275,17 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         quaternion_order: a.quat_order,
         triple: a.triple,
     };
-    let (labels, max_bytes) = match (&path, &a.labels) {
+    let (labels, limits) = match (&path, &a.labels) {
         (Some(path), _) => {
             // The release first: its files are named before a predictions file over the same bound.
             let release = a.release.open(path)?;
             super::refuse_outputs_in(&release, path, &[a.out.file(), a.plot.as_deref()])?;
             let labels = labels_from_release(&release)?;
-            (labels, release.options().limits.max_entry_bytes)
+            (labels, release.options().limits)
         }
         (None, Some(file)) => {
-            let max_bytes = bengal_hp::limits::Limits::default().max_entry_bytes;
-            (read_labels_file(file, a.labels_unit, max_bytes)?, max_bytes)
+            let limits = a.release.limits();
+            (read_labels_file(file, a.labels_unit, &limits)?, limits)
         }
         (None, None) => unreachable!("a release path or --labels"),
     };
@@ -309,7 +309,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
             .cloned()
             .or_else(|| named.clone())
             .unwrap_or_else(|| defaults[i].clone());
-        models.push((name, read_predictions_limited(p, &opts, max_bytes)?));
+        models.push((name, read_predictions_bounded(p, &opts, &limits)?));
     }
     let report = evaluate(&labels, a.split, &models, &opts)?;
     #[cfg(feature = "plot")]
@@ -331,7 +331,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
 fn read_labels_file(
     file: &std::path::Path,
     unit: Option<AngleUnit>,
-    max_bytes: u64,
+    limits: &bengal_hp::limits::Limits,
 ) -> Result<Vec<Label>> {
     let label_opts = EvalOptions {
         radians: unit == Some(AngleUnit::Rad),
@@ -339,7 +339,7 @@ fn read_labels_file(
         ..Default::default()
     };
     // The parser speaks of predictions; say that this file holds the labels.
-    let rows = read_predictions_limited(file, &label_opts, max_bytes).map_err(|e| {
+    let rows = read_predictions_bounded(file, &label_opts, limits).map_err(|e| {
         if let Some(bengal_hp::hint::Hint::PredUnit(_)) = e.hint() {
             // The predictions' unit flags do not apply here: say the labels' own.
             return anyhow::anyhow!(

@@ -216,11 +216,11 @@ pub struct ReleaseArgs {
     /// (plus 1 GiB) before the archive is refused as a zip bomb.
     #[arg(long, value_name = "N")]
     pub max_zip_ratio: Option<u64>,
-    /// The most rows in one metadata CSV.
+    /// The most rows in one metadata, predictions or --labels CSV.
     #[arg(long, value_name = "N")]
     pub max_csv_rows: Option<usize>,
-    /// The most bytes of pixels being decoded at once, across all threads (an
-    /// image larger than this decodes alone).
+    /// The most bytes held at once, across all threads: files read and pixels
+    /// being decoded, in one budget for the run (a larger one runs alone).
     #[arg(long, value_name = "BYTES")]
     pub max_decode_bytes: Option<u64>,
     /// The bytes all compressed entries and .npz members of one run may inflate

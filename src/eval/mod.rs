@@ -45,8 +45,9 @@ pub use options::{
     Cluster, EvalOptions, SplitSel, Triple, Vectors, Wrap, DEFAULT_THRESHOLDS, MAX_BOOTSTRAP,
 };
 pub use predictions::{
-    default_model_names, parse_predictions, read_predictions, read_predictions_from_reader,
-    read_predictions_limited, PredictionRow, Predictions, IMAGE_ALIASES,
+    default_model_names, parse_predictions, parse_predictions_bounded, read_predictions,
+    read_predictions_bounded, read_predictions_from_reader, read_predictions_limited,
+    PredictionRow, Predictions, IMAGE_ALIASES,
 };
 pub use report::{
     AbsSpread, EvalReport, Geodesic, Mae, MaeCi, Maev, ModelCurves, ModelInput, ModelReport,

@@ -16,7 +16,8 @@ use std::io::Read;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::hint::{advice, Hint};
+use crate::hint::{advice, Hint, Limit};
+use crate::limits::Limits;
 use crate::pose::{Axis, EulerAngles};
 
 use super::matching::basename;
@@ -51,18 +52,34 @@ pub struct Predictions {
 
 /// Reads and checks the predictions file at `path` (only `opts.radians` is used).
 pub fn read_predictions(path: &Path, opts: &EvalOptions) -> Result<Predictions> {
-    read_predictions_limited(path, opts, crate::limits::Limits::default().max_entry_bytes)
+    read_predictions_bounded(path, opts, &Limits::default())
 }
 
 /// [`read_predictions`], refusing a file larger than `max_bytes` before reading it
-/// (the CLI passes `--max-entry-bytes`).
+/// (the other bounds at their defaults; see [`read_predictions_bounded`]).
 pub fn read_predictions_limited(
     path: &Path,
     opts: &EvalOptions,
     max_bytes: u64,
 ) -> Result<Predictions> {
-    let bytes = crate::source::read_file_limited(path, max_bytes)?;
-    parse_predictions(&bytes, &path.display().to_string(), opts)
+    let limits = Limits {
+        max_entry_bytes: max_bytes,
+        ..Limits::default()
+    };
+    read_predictions_bounded(path, opts, &limits)
+}
+
+/// [`read_predictions`] under `limits`: a file larger than
+/// [`Limits::max_entry_bytes`] is refused before it is read, then
+/// [`parse_predictions_bounded`] bounds its lines and rows (the CLI passes
+/// the reading flags, for a predictions file and a `--labels` file alike).
+pub fn read_predictions_bounded(
+    path: &Path,
+    opts: &EvalOptions,
+    limits: &Limits,
+) -> Result<Predictions> {
+    let bytes = crate::source::read_file_limited(path, limits.max_entry_bytes)?;
+    parse_predictions_bounded(&bytes, &path.display().to_string(), opts, limits)
 }
 
 /// Parses predictions from any reader; `path` names the source in errors.
@@ -659,12 +676,29 @@ fn reading_of(form: InputForm, opts: &EvalOptions) -> Reading {
     }
 }
 
-/// Parses predictions from bytes; `path` names the source in errors.
+/// Parses predictions from bytes under the default [`Limits`]; `path` names
+/// the source in errors.
 pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result<Predictions> {
+    parse_predictions_bounded(bytes, path, opts, &Limits::default())
+}
+
+/// Parses predictions from bytes; `path` names the source in errors. A line
+/// longer than [`crate::limits::CSV_LINE_FIELDS`] ×
+/// [`Limits::max_csv_field_bytes`] is refused before it is split, and a file of
+/// more than [`Limits::max_csv_rows`] data rows when the row after the bound is
+/// reached, as a metadata CSV is; each error names the line and the limit's
+/// [`Hint`].
+pub fn parse_predictions_bounded(
+    bytes: &[u8],
+    path: &str,
+    opts: &EvalOptions,
+    limits: &Limits,
+) -> Result<Predictions> {
     // Bounded before the csv crate splits a line (a line of commas is
     // millions of fields); the line's start is shown escaped, never all of it.
-    let max_line =
-        crate::limits::Limits::default().max_csv_field_bytes * crate::limits::CSV_LINE_FIELDS;
+    let max_line = limits
+        .max_csv_field_bytes
+        .saturating_mul(crate::limits::CSV_LINE_FIELDS);
     if let Some((line, message)) = crate::limits::long_line(bytes, max_line) {
         return Err(perr(path, line, message));
     }
@@ -692,8 +726,30 @@ pub fn parse_predictions(bytes: &[u8], path: &str, opts: &EvalOptions) -> Result
     let mut record = csv::StringRecord::new();
     let mut largest = 0.0f64;
     let mut largest_norm = 0.0f64;
+    let max_rows = limits.max_csv_rows;
+    let mut read = 0usize;
     loop {
-        match rdr.read_record(&mut record) {
+        let next = rdr.read_record(&mut record);
+        if !matches!(next, Ok(false)) {
+            if read >= max_rows {
+                let line = match &next {
+                    Ok(_) => lines.line(record.position()),
+                    Err(e) => lines.line(e.position()),
+                };
+                let rows_limit = Hint::RaiseLimit(Limit::CsvRows);
+                return Err(perr(
+                    path,
+                    line,
+                    format!(
+                        "more than {max_rows} rows{}",
+                        rows_limit.clause(" (raise the limit with ", ")")
+                    ),
+                )
+                .with_hint(rows_limit));
+            }
+            read += 1;
+        }
+        match next {
             Ok(true) => {}
             Ok(false) => break,
             Err(e) => {
@@ -907,6 +963,40 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("p.csv:3:"), "{e}");
+    }
+
+    #[test]
+    fn rows_past_the_bound_are_refused_naming_the_line_and_the_limit() {
+        let limits = Limits {
+            max_csv_rows: 2,
+            ..Limits::default()
+        };
+        let two = "image,yaw,pitch,roll\na,10,20,30\n\nb,40,50,60\n";
+        let p = parse_predictions_bounded(two.as_bytes(), "p.csv", &degrees(), &limits).unwrap();
+        assert_eq!(p.rows.len(), 2);
+        // A third row, even a ragged one, is past the bound: named on its line.
+        for third in ["c,70,80,90\n", "c,70\n"] {
+            let e = parse_predictions_bounded(
+                format!("{two}{third}").as_bytes(),
+                "p.csv",
+                &degrees(),
+                &limits,
+            )
+            .unwrap_err();
+            assert_eq!(e.hint(), Some(&Hint::RaiseLimit(Limit::CsvRows)));
+            let e = e.to_string();
+            assert!(e.starts_with("p.csv:5: more than 2 rows"), "{e}");
+        }
+        // The line bound follows the field bound given (4 × 8 bytes here).
+        let limits = Limits {
+            max_csv_field_bytes: 8,
+            ..Limits::default()
+        };
+        let long = format!("image,yaw,pitch,roll\n{},1,2,3\n", "x".repeat(40));
+        let e = parse_predictions_bounded(long.as_bytes(), "p.csv", &degrees(), &limits)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("p.csv:2: a line of 46 bytes, more than the limit of 32"), "{e}");
     }
 
     #[test]

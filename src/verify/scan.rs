@@ -267,8 +267,12 @@ fn scan_image(
             ));
             return f;
         }
-        let decoded =
-            image_io::decode_luma_strict(&release.display(&rel), &bytes, &release.options().limits);
+        let decoded = image_io::decode_luma_strict(
+            &release.display(&rel),
+            &bytes,
+            &release.options().limits,
+            release.budget(),
+        );
         match decoded {
             Ok(img) => f.phash = Some(phash(&img)),
             Err(e) => f.problems_mut().decode_error = Some(e),
