@@ -220,7 +220,9 @@ mod tests {
             max_image_pixels: 40 * 30 - 1,
             ..Limits::default()
         };
-        let e = decode("a.png", &bytes, &tight, &run()).unwrap_err().to_string();
+        let e = decode("a.png", &bytes, &tight, &run())
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with(
                 "a.png: image: declares 40×30 = 1200 pixels, more than the limit of 1199"

@@ -996,7 +996,10 @@ mod tests {
         let e = parse_predictions_bounded(long.as_bytes(), "p.csv", &degrees(), &limits)
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("p.csv:2: a line of 46 bytes, more than the limit of 32"), "{e}");
+        assert!(
+            e.starts_with("p.csv:2: a line of 46 bytes, more than the limit of 32"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -16,6 +16,7 @@ mod hostile;
 mod hostile_more;
 mod hostile_round2;
 mod hostile_round3;
+mod hostile_round3b;
 mod limits_flags;
 mod manifest;
 mod outputs;
