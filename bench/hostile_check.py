@@ -3,8 +3,9 @@
 
 Rebuilds each attack of the issue from the mini release (fixtures/mini) in a
 scratch folder, runs the binary on it under the DEFAULT limits, and reports per
-run: exit code, peak RSS (the child's VmHWM from /proc, polled every 5 ms, as
-tests/it/hostile_round2.rs's `measured` reads it), wall and CPU seconds, the
+run: exit code, peak RSS (GNU time's %M, and the child's VmHWM from /proc
+polled every 5 ms as tests/it/hostile_round2.rs's `measured` reads it; the
+larger), wall and CPU seconds, the
 bytes of stderr, and whether anything in the scratch folder other than the
 output the command was told to write changed (paths, sizes, inodes, mtimes and
 SHA-256 of every file, before and after).
@@ -111,7 +112,13 @@ def write_zip(path, entries):
         for c in central:
             f.write(c)
         size = f.tell() - start
-        count = min(len(entries), 0xFFFF)
+        count = len(entries)
+        if count > 0xFFFE:
+            # Zip64 end record and locator (APPNOTE 4.3.14, 4.3.15): the count does not fit 16 bits.
+            at = f.tell()
+            f.write(struct.pack("<IQHHIIQQQQ", 0x06064B50, 44, 45, 45, 0, 0, count, count, size, start))
+            f.write(struct.pack("<IIQI", 0x07064B50, 0, at, 1))
+            count = 0xFFFF
         f.write(struct.pack("<IHHHHIIH", 0x06054B50, 0, 0, count, count, size, start, 0))
 
 
@@ -179,18 +186,38 @@ def changed_outside(before, after, named):
     def inside(rel):
         return any(rel == n or rel.startswith(n + os.sep) for n in named)
 
+    def holds_named(rel):
+        # A folder an output was written into: its mtime changes; its other fields must not.
+        return any(n.startswith(rel + os.sep) for n in named)
+
+    def same(k):
+        a, b = before.get(k), after.get(k)
+        if holds_named(k) and a and b:
+            return a[:2] == b[:2]
+        return a == b
+
     keys = set(before) | set(after)
-    return sorted(k for k in keys if not inside(k) and before.get(k) != after.get(k))
+    return sorted(k for k in keys if not inside(k) and not same(k))
 
 
 def run(binary, args, threads, timeout, env_extra=None, wrapper=None):
     env = dict(os.environ, RAYON_NUM_THREADS=str(threads), MALLOC_ARENA_MAX="2", NO_COLOR="1")
     env.update(env_extra or {})
+    if args and args[0] == "verify":
+        # Against the mini release's own profile, so that the untouched release
+        # passes and a failure is the attack's.
+        args = list(args) + ["--expect", MINI.parent / "expected.json"]
     cmd = (wrapper or []) + [str(binary)] + [str(a) for a in args]
     if wrapper == ["script"]:
         # On a terminal: `script` gives the command a pty and copies what it prints.
         # (stderr, where the progress bar draws, is left out: stdout is checked.)
         cmd = ["script", "-qefc", shlex.join(cmd[1:]) + " 2>/dev/null", "/dev/null"]
+    # GNU time's %M: the peak RSS of a run too short for the polling below to see
+    # (time is a small process, so its child's high-water mark starts small).
+    timed = None
+    if os.path.exists("/usr/bin/time"):
+        timed = Path(os.environ.get("TMPDIR", "/tmp")) / f"hostile-check-{os.getpid()}.time"
+        cmd = ["/usr/bin/time", "-f", "%M", "-o", str(timed)] + cmd
     scratch = Path(os.environ.get("TMPDIR", "/tmp"))
     out_path = scratch / f"hostile-check-{os.getpid()}.out"
     err_path = scratch / f"hostile-check-{os.getpid()}.err"
@@ -226,6 +253,12 @@ def run(binary, args, threads, timeout, env_extra=None, wrapper=None):
     with open(out_path, "rb") as f:
         stdout = f.read(64 * MIB)
     out_path.unlink()
+    if timed is not None:
+        try:
+            hwm = max(hwm, int(timed.read_text().split()[-1]))
+        except (OSError, ValueError, IndexError):
+            pass
+        timed.unlink(missing_ok=True)
     return {
         "stdout": stdout,
         "code": None if killed else p.returncode,
@@ -316,7 +349,20 @@ def case_csv(w):
         f.write(lines[0] + b"\n")
         for i in range(2_000_000):
             f.write(b"x%d.JPG,a,b,c,d,e,f,g,h,i,j\n" % i)
-    return [("eval, a 250 MB line of commas", ["eval", MINI, preds], 2, [], "refused"),
+    preds100 = w / "line100.csv"
+    with open(preds100, "wb") as f:
+        f.write(b"image,yaw,pitch,roll\n\x1b]0;owned\x07")
+        f.write(b"," * (100 * 1000 * 1000) + b"\n")
+    root100 = w / "c100" / "Bengal-HP_RU"
+    shutil.copytree(MINI, root100)
+    with open(root100 / "train.csv", "wb") as f:
+        f.write(text.split(b"\n", 1)[0] + b"\n" + b"," * (100 * MIB) + b"\n")
+    return [("eval, a 100 MB line of commas (under the entry bound)", ["eval", MINI, preds100], 2, [], "refused"),
+            ("eval --labels, a 100 MB line", ["eval", "--labels", preds100, rows], 2, [], "refused"),
+            ("stats, train.csv of 100 MiB of commas", ["stats", root100], 2, [], "refused"),
+            ("export, train.csv of 100 MiB of commas", ["export", root100, "--to", "imagefolder", "--out",
+             w / "c100-out"], 2, ["c100-out"], "refused"),
+            ("eval, a 250 MB line of commas", ["eval", MINI, preds], 2, [], "refused"),
             ("eval --labels, a 250 MB line", ["eval", "--labels", preds, rows], 2, [], "refused"),
             ("eval, 2 M prediction rows", ["eval", MINI, rows], 2, [], "refused"),
             ("eval --labels, 2 M rows", ["eval", "--labels", rows, rows], 2, [], "refused"),
@@ -501,7 +547,7 @@ def main():
             ok = r.get("ok_extra", True)
             code = r["code"]
             if isinstance(code, list):
-                notes.append(f"exits {code}")
+                pass
             elif code not in (0, 1, 2):
                 ok = False
                 notes.append(f"exit {code}")
@@ -532,6 +578,11 @@ def main():
                 notes.append("not refused as inside the release")
             if "note" in r:
                 notes.append(r["note"])
+            if code == 1 and not r["stderr"].strip():
+                said = [l for l in r["stdout"].decode("utf-8", "replace").splitlines()
+                        if "FAIL" in l or "fail" in l or "error" in l]
+                if said:
+                    notes.append("says: " + " ".join(said[0].split())[:100])
             rows.append((key, label, r, "; ".join(notes), ok))
             print(f"{key:10} {label:60} exit {code} {r['peak_kib'] / 1024:7.1f} MiB "
                   f"{r['wall']:6.2f} s {len(r['stderr']):8d} B stderr {'ok' if ok else 'FAIL'} {'; '.join(notes)}",
