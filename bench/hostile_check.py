@@ -580,26 +580,27 @@ def main():
                 notes.append(r["note"])
             if code == 1 and not r["stderr"].strip():
                 said = [l for l in r["stdout"].decode("utf-8", "replace").splitlines()
-                        if "FAIL" in l or "fail" in l or "error" in l]
+                        if "┆ FAIL ┆" in l or "│ error" in l or l.startswith("FAIL")]
                 if said:
                     notes.append("says: " + " ".join(said[0].split())[:100])
             rows.append((key, label, r, "; ".join(notes), ok))
             print(f"{key:10} {label:60} exit {code} {r['peak_kib'] / 1024:7.1f} MiB "
-                  f"{r['wall']:6.2f} s {len(r['stderr']):8d} B stderr {'ok' if ok else 'FAIL'} {'; '.join(notes)}",
+                  f"{r['wall']:6.2f} s {r['cpu']:6.2f} CPU-s {len(r['stderr']):8d} B stderr {'ok' if ok else 'FAIL'} {'; '.join(notes)}",
                   flush=True)
             first = r["stderr"].split(b"\n", 1)[0][:160].decode("utf-8", "backslashreplace")
             print(f"           {first.encode('unicode_escape').decode()}", flush=True)
         shutil.rmtree(w, ignore_errors=True)
-    lines = ["| case | run | exit | peak RSS | wall | stderr | outside changed | verdict |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| case | run | exit | peak RSS | wall | CPU | stderr | outside changed | verdict |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for row in rows:
         if row[2] is None:
-            lines.append(f"| {row[0]} | {row[1]} | | | | | | {row[3]} |")
+            lines.append(f"| {row[0]} | {row[1]} | | | | | | | {row[3]} |")
             continue
         key, label, r, notes, ok = row
         peak = f"{r['peak_kib'] / 1024:.0f} MiB" if r["peak_kib"] else "—"
         outside = "yes" if "changed:" in notes else "no"
-        lines.append(f"| {key} | {label} | {r['code']} | {peak} | {r['wall']:.2f} s | {len(r['stderr'])} B | "
+        lines.append(f"| {key} | {label} | {r['code']} | {peak} | {r['wall']:.2f} s | {r['cpu']:.2f} s | "
+                     f"{len(r['stderr'])} B | "
                      f"{outside} | {'bounded' if ok else 'FAIL'}{' (' + notes + ')' if notes else ''} |")
     table = "\n".join(lines)
     print(table)
