@@ -32,7 +32,11 @@ fuzz_target!(|data: &[u8]| {
         }
         Err(e) => {
             // Messages never echo a whole long line.
-            assert!(e.to_string().len() < 4096, "{} bytes of message", e.to_string().len());
+            assert!(
+                e.to_string().len() < 4096,
+                "{} bytes of message",
+                e.to_string().len()
+            );
         }
     }
 });

@@ -1,7 +1,9 @@
-//! Predictions CSV parsing (`eval`). The first byte picks degrees or radians.
+//! Predictions CSV parsing (`eval`). The first byte picks degrees or radians
+//! (bit 0) and the default bounds or small ones (bit 1: 4 rows, 16-byte fields).
 #![no_main]
 
-use bengal_hp::eval::{parse_predictions, EvalOptions};
+use bengal_hp::eval::{parse_predictions_bounded, EvalOptions};
+use bengal_hp::limits::Limits;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
@@ -12,8 +14,21 @@ fuzz_target!(|data: &[u8]| {
         radians: mode & 1 == 1,
         ..EvalOptions::default()
     };
-    match parse_predictions(rest, "fuzz.csv", &opts) {
+    let limits = if mode & 2 == 2 {
+        Limits {
+            max_csv_rows: 4,
+            max_csv_field_bytes: 16,
+            ..Limits::default()
+        }
+    } else {
+        Limits::default()
+    };
+    match parse_predictions_bounded(rest, "fuzz.csv", &opts, &limits) {
         Ok(p) => {
+            assert!(
+                p.rows.len() <= limits.max_csv_rows,
+                "more rows than the bound"
+            );
             for r in &p.rows {
                 assert!(r.line >= 2, "data rows start on line 2 or later");
                 assert!(
