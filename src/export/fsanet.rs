@@ -147,7 +147,10 @@ fn load_rgb_from(
     let bytes = read_image(release, dir, &rel)?;
     let path = release.display(&rel);
     let general = || -> Result<image::RgbImage> {
-        Ok(crate::image_io::decode(&path, &bytes, &release.options().limits, release.budget())?.into_rgb8())
+        Ok(
+            crate::image_io::decode(&path, &bytes, &release.options().limits, release.budget())?
+                .into_rgb8(),
+        )
     };
     if !bytes.starts_with(&[0xFF, 0xD8]) {
         return general();
