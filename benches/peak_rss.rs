@@ -1,5 +1,5 @@
 //! Runs a command and prints its wall time, CPU time and peak resident set size,
-//! for `bench/run.py`: `peak_rss CMD [ARGS…]` prints
+//! for `benches/run.py`: `peak_rss CMD [ARGS…]` prints
 //! `wall_s cpu_s maxrss_kib exit_code` on one line; the command's stdout is
 //! discarded, its stderr passed through.
 //!

@@ -2,7 +2,7 @@
 //! Rodrigues + RQDecomp3x3 + fix) over the OpenCV reference inputs.
 //!
 //! Run: `cargo bench --bench pnp` (release build). Compare with
-//! `python3 bench/pnp_opencv.py`, which times the OpenCV call chain on the same inputs.
+//! `python3 benches/pnp_opencv.py`, which times the OpenCV call chain on the same inputs.
 
 use std::hint::black_box;
 use std::time::Instant;

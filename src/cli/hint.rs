@@ -226,7 +226,7 @@ mod tests {
 
     #[test]
     fn library_messages_name_the_flag_when_the_cli_spells_them() {
-        // A bound (tests/it/hostile.rs checks the hint of the same error).
+        // A bound (tests/it/hostile_sweep.rs checks the hint of the same error).
         let limits = Limits {
             max_image_pixels: 120 * 90 - 1,
             ..Limits::default()

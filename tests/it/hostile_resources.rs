@@ -1,4 +1,4 @@
-//! Hostile inputs, round 2 (issue 17): memory that grows with threads, files
+//! Resources under attack (first filed as issue 17): memory that grows with threads, files
 //! named by flags, compact CSV rows, no partial output after an interruption,
 //! CMYK and huge-APP-segment JPEGs, and I/O errors said once. Every run is
 //! bounded in time (and, where memory is the point, its peak RSS is measured).

@@ -7,7 +7,7 @@ holds the figures.
 
     bengal-hp synth --out /tmp/paper --scale paper --quiet
     bengal-hp export /tmp/paper --to imagefolder --out /tmp/paper-if --quiet
-    python bench/python_dataset.py /tmp/paper /tmp/paper-if [--workers 1 2] [--limit N]
+    python benches/python_dataset.py /tmp/paper /tmp/paper-if [--workers 1 2] [--limit N]
 
 Workers are ``multiprocessing`` processes (spawn) that each unpickle the dataset and read
 a contiguous share of the indices, as DataLoader workers do (torch is not needed); the

@@ -5,7 +5,7 @@ paper-scale synthetic release as a folder and as a zip.
 
     cargo build --release --benches
     pip install opencv-python-headless==4.10.0.84 numpy
-    python3 bench/run.py [--runs 5] [--scale paper] [--work /tmp/bhp-bench]
+    python3 benches/run.py [--runs 5] [--scale paper] [--work /tmp/bhp-bench]
 
 Every figure comes from this one run on this machine, so the ratios compare like
 with like. The page cache is warm (each release is read once before timing).

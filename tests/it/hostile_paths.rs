@@ -1,4 +1,4 @@
-//! More hostile inputs (issue 17): outputs aimed into the release, non-regular
+//! Outputs and paths under attack (first filed as issue 17): outputs aimed into the release, non-regular
 //! files and links leaving the release. Each run is bounded in time and address
 //! space by `crate::support::run_cli` (see docs/robustness.md).
 

@@ -1,7 +1,7 @@
-//! Hostile inputs, round 3, second part (issue 26). Images under the default limits: a PNG bomb (a small
+//! Images and rows under the default limits (issue 26): a PNG bomb (a small
 //! file whose pixels decode to the largest image the pixel bound allows) and
 //! a 5 KB JPEG whose header claims 8192 × 8192, through `show` and
-//! `verify --deep`, each run by [`crate::hostile_round2::measured`] (the
+//! `verify --deep`, each run by [`crate::hostile_resources::measured`] (the
 //! child's peak RSS, CPU seconds, killed after 60 s) and bounded under the
 //! promise of docs/robustness.md (400 MB, 60 s) or refused. And prediction
 //! and `--labels` files of many rows, bounded by `--max-csv-rows` as metadata is.
@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use crate::hostile_round2::{measured, Measured};
+use crate::hostile_resources::{measured, Measured};
 use crate::support::*;
 
 /// The promise of docs/robustness.md, in KiB of peak RSS.

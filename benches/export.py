@@ -5,7 +5,7 @@ run, the cases alternating round by round, N rounds.
 
     cargo build --release
     cargo bench --bench decode_floor --no-run      # the fsanet-npz baseline
-    python3 bench/export.py [--runs 5] [--work /tmp/bhp-export] [--only imagefolder,...]
+    python3 benches/export.py [--runs 5] [--work /tmp/bhp-export] [--only imagefolder,...]
                             [--baseline OTHER/bengal-hp]
 
 Baselines: `cp -r` of the two image folders (for `imagefolder` and `300w-lp`), and

@@ -4,13 +4,13 @@ fixtures/pnp/solvepnp.csv: cv2.solvePnP(SOLVEPNP_ITERATIVE) + cv2.Rodrigues +
 cv2.RQDecomp3x3 (+ the camera matrix built per image, as the pipeline does).
 
     pip install opencv-python-headless==4.10.0.84 numpy pillow
-    python3 bench/pnp_opencv.py
+    python3 benches/pnp_opencv.py
 
 Compare with `cargo bench --bench pnp`. OpenCV is pinned to one thread.
 
 Whole-release mode (the Python baseline of `bengal-hp rederive`):
 
-    python3 bench/pnp_opencv.py --release DIR [--key landmarks]
+    python3 benches/pnp_opencv.py --release DIR [--key landmarks]
 
 walks DIR/train/npz_train and DIR/test/npz_test; per annotation it does np.load, reads
 the head image's size (PIL header read when Pillow is installed, else cv2.imread), picks

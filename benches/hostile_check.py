@@ -4,13 +4,13 @@
 Rebuilds each attack of the issue from the mini release (fixtures/mini) in a
 scratch folder, runs the binary on it under the DEFAULT limits, and reports per
 run: exit code, peak RSS (GNU time's %M, and the child's VmHWM from /proc
-polled every 5 ms as tests/it/hostile_round2.rs's `measured` reads it; the
+polled every 5 ms as tests/it/hostile_resources.rs's `measured` reads it; the
 larger), wall and CPU seconds, the
 bytes of stderr, and whether anything in the scratch folder other than the
 output the command was told to write changed (paths, sizes, inodes, mtimes and
 SHA-256 of every file, before and after).
 
-    nice -n 19 python3 bench/hostile_check.py --bin target/release/bengal-hp \
+    nice -n 19 python3 benches/hostile_check.py --bin target/release/bengal-hp \
         --work /tmp/hostile-check [--only ppmd,csv] [--markdown table.md]
 
 A run passes when it exits 0, 1 or 2, stays under 400 MB and 60 s, changes

@@ -3,7 +3,7 @@
 # after one untimed warm-up) and peak RSS at 0.25x, 1x and 4x paper scale (3,224, 12,894
 # and 51,576 heads), folders written by `bengal-hp synth` into WORK (kept for later runs).
 #
-#   bench/rederive_scaling.sh      # RUNS=5 SCALES="3224 paper 51576" WORK=/tmp/bengal-hp-bench
+#   benches/rederive_scaling.sh      # RUNS=5 SCALES="3224 paper 51576" WORK=/tmp/bengal-hp-bench
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUNS=${RUNS:-5}

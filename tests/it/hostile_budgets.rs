@@ -1,6 +1,6 @@
-//! Hostile inputs, round 3 (issue 26): the 400 MB / 60 s promise under the
+//! Run-wide budgets (issue 26): the 400 MB / 60 s promise under the
 //! default limits. Each attack is built at test time, run by
-//! [`crate::hostile_round2::measured`] (peak RSS from `wait4`, CPU seconds,
+//! [`crate::hostile_resources::measured`] (peak RSS from `wait4`, CPU seconds,
 //! killed after 60 s) with the default limits, and its figures printed before
 //! anything is asserted (`BENGAL_HP_MEASURE_BIN=old-binary` measures another
 //! build on the same inputs).
@@ -10,7 +10,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use crate::hostile_round2::{measured, Measured};
+use crate::hostile_resources::{measured, Measured};
 use crate::support::*;
 
 /// The promise of docs/robustness.md, in KiB of peak RSS.

@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
 # `bengal-hp rederive` against the Python loop a researcher would write
-# (bench/rederive_python.py: per image np.load, the image size, cv2.solvePnP +
+# (benches/rederive_python.py: per image np.load, the image size, cv2.solvePnP +
 # cv2.Rodrigues + cv2.RQDecomp3x3, one process), on a paper-scale synthetic release
 # (12,894 heads, images 150-600 px), as a folder and as a zip.
 #
 #   pip install numpy opencv-python-headless==4.10.0.84 pillow
-#   bench/rederive.sh            # RUNS=5 SCALE=paper SEED=1 WORK=/tmp/bengal-hp-bench
+#   benches/rederive.sh            # RUNS=5 SCALE=paper SEED=1 WORK=/tmp/bengal-hp-bench
 #
 # Every command runs once untimed (warm page cache), then RUNS times, interleaved; the
 # table gives the median wall time of the whole process with min-max, and its peak RSS.
@@ -42,7 +42,7 @@ cmds = [
     ("bengal-hp rederive (folder, all cores)", [binary, "rederive", rel, "--format", "json"], None),
     ("bengal-hp rederive (zip, all cores)", [binary, "rederive", zip_, "--format", "json"], None),
     ("bengal-hp rederive (folder, 1 thread)", [binary, "rederive", rel, "--format", "json"], one),
-    ("python loop (np.load + PIL size + cv2 chain)", [sys.executable, "bench/rederive_python.py", rel], None),
+    ("python loop (np.load + PIL size + cv2 chain)", [sys.executable, "benches/rederive_python.py", rel], None),
 ]
 
 def run(cmd, env):

@@ -5,7 +5,7 @@ against a header-only `verify` of both, on a paper-scale synthetic release (seed
 interleaved runs, median of N.
 
     cargo build --release
-    python3 bench/versions.py [--runs 5] [--work /tmp/bhp-versions]
+    python3 benches/versions.py [--runs 5] [--work /tmp/bhp-versions]
 
 Prints a Markdown table. Every figure is from this one run on this machine.
 """

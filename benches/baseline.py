@@ -3,7 +3,7 @@
 `bengal-hp rederive`: the Python baseline of docs/benchmarks.md (issue 7).
 
     pip install opencv-python-headless==4.10.0.84 numpy
-    python3 bench/baseline.py RELEASE [--workers 2]
+    python3 benches/baseline.py RELEASE [--workers 2]
 
 RELEASE is a release root folder or a .zip holding one (read in place with zipfile).
 It reads both CSVs, checks uploader disjointness, pairs images and npz files by stem,

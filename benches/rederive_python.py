@@ -5,7 +5,7 @@ cv2.Rodrigues + cv2.RQDecomp3x3, the paper's mirror fix, and the error against t
 angles; then MAE per axis and the share within the tolerance.
 
     pip install numpy opencv-python-headless==4.10.0.84 pillow
-    python3 bench/rederive_python.py RELEASE_DIR [--size pil|imread] [--out FILE.csv]
+    python3 benches/rederive_python.py RELEASE_DIR [--size pil|imread] [--out FILE.csv]
 
 RELEASE_DIR is the folder holding train.csv, test.csv, train/ and test/. The image size is
 read from the header with Pillow (--size pil, the default: the fair, fast choice) or by
