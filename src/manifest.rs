@@ -268,6 +268,19 @@ pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Res
     let (kind, mut files) = if text.trim_start().starts_with('{') {
         let m: ManifestIn = serde_json::from_str(text)
             .map_err(|e| Error::Invalid(format!("{source}: not a bengal-hp manifest: {e}")))?;
+        // A digest that is not 64 hex digits is refused (found by the
+        // checksum_file fuzzer: 65 characters with a `$` were accepted).
+        if let Some(f) = m
+            .files
+            .iter()
+            .find(|f| f.sha256.len() != 64 || !f.sha256.bytes().all(|b| b.is_ascii_hexdigit()))
+        {
+            return Err(Error::Invalid(format!(
+                "{source}: the sha256 of {} is not 64 hex digits: {}",
+                crate::untrusted::escape(&f.path),
+                crate::untrusted::escape(&f.sha256)
+            )));
+        }
         let files = m
             .files
             .into_iter()
@@ -488,6 +501,25 @@ pub fn compare(expected: &Expected, actual: &[ActualFile]) -> Comparison {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_json_manifest_digest_that_is_not_64_hex_digits_is_refused() {
+        // fuzz/crashes/checksum_file-json-digest-not-hex: 65 characters, one `$`.
+        let bad = include_str!("../fuzz/crashes/checksum_file-json-digest-not-hex");
+        let e = parse_expected_bounded("m.json", bad, 10)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("m.json: the sha256 of a is not 64 hex digits"),
+            "{e}"
+        );
+        let good = format!(
+            r#"{{"files":[{{"path":"a","size":1,"sha256":"{}"}}]}}"#,
+            "e".repeat(64)
+        );
+        let ok = parse_expected_bounded("m.json", &good, 10).unwrap();
+        assert_eq!(ok.files[0].digest, "e".repeat(64));
+    }
 
     #[test]
     fn digests_match_the_reference_values() {
