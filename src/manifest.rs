@@ -410,16 +410,22 @@ fn strip_common_root(files: &mut [ExpectedFile]) {
     };
     let prefix = format!("{first}/");
     let all = files.iter().all(|f| f.path.starts_with(&prefix));
-    let looks_like_root = files.iter().any(|f| {
-        let rel = &f.path[prefix.len().min(f.path.len())..];
-        rel == "train.csv"
-            || rel == "test.csv"
-            || rel.starts_with("train/")
-            || rel.starts_with("test/")
-    });
+    // Only paths under the prefix are cut (never at a byte inside a character:
+    // a checksum_file fuzz find).
+    let looks_like_root = files
+        .iter()
+        .filter_map(|f| f.path.strip_prefix(prefix.as_str()))
+        .any(|rel| {
+            rel == "train.csv"
+                || rel == "test.csv"
+                || rel.starts_with("train/")
+                || rel.starts_with("test/")
+        });
     if all && looks_like_root && first != "train" && first != "test" {
         for f in files.iter_mut() {
-            f.path = f.path[prefix.len()..].to_string();
+            if let Some(rel) = f.path.strip_prefix(prefix.as_str()) {
+                f.path = rel.to_string();
+            }
         }
     }
 }
@@ -514,6 +520,25 @@ mod tests {
         );
         let ok = parse_expected_bounded("m.json", &good, 10).unwrap();
         assert_eq!(ok.files[0].digest, "e".repeat(64));
+    }
+
+    #[test]
+    fn a_path_shorter_than_the_first_ones_folder_is_not_cut_inside_a_character() {
+        // fuzz/crashes/checksum_file-strip-root-char-boundary: the first path's
+        // folder is longer than a later path, which ends in a two-byte character.
+        let bytes = include_bytes!("../fuzz/crashes/checksum_file-strip-root-char-boundary");
+        let text = String::from_utf8_lossy(bytes);
+        let _ = parse_expected_bounded("c.sha256", &text, 1000);
+        let d = "d".repeat(64);
+        // `aaa/` is 4 bytes; byte 4 of `aaa\u{61e}` is inside its last character.
+        let text = format!("{d}  aaa/train.csv\n{d}  aaa\u{61e}\n");
+        let e = parse_expected_bounded("c.sha256", &text, 10).unwrap();
+        let paths: Vec<&str> = e.files.iter().map(|f| f.path.as_str()).collect();
+        assert_eq!(paths, ["aaa/train.csv", "aaa\u{61e}"]);
+        let text = format!("{d}  top/train.csv\n{d}  top/test/x.jpg\n");
+        let e = parse_expected_bounded("c.sha256", &text, 10).unwrap();
+        let paths: Vec<&str> = e.files.iter().map(|f| f.path.as_str()).collect();
+        assert_eq!(paths, ["train.csv", "test/x.jpg"]);
     }
 
     #[test]
