@@ -266,8 +266,14 @@ pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Res
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let bad = |line: usize, msg: String| Error::Invalid(format!("{source}:{line}: {msg}"));
     let (kind, mut files) = if text.trim_start().starts_with('{') {
-        let m: ManifestIn = serde_json::from_str(text)
-            .map_err(|e| Error::Invalid(format!("{source}: not a bengal-hp manifest: {e}")))?;
+        let m: ManifestIn = serde_json::from_str(text).map_err(|e| {
+            // serde_json's message quotes the offending value whole: escaped and cut
+            // (a checksum_file fuzz find: a 4 KB message).
+            Error::Invalid(format!(
+                "{source}: not a bengal-hp manifest: {}",
+                crate::untrusted::escape(&e.to_string())
+            ))
+        })?;
         // A digest that is not 64 hex digits is refused (found by the
         // checksum_file fuzzer: 65 characters with a `$` were accepted).
         if let Some(f) = m
@@ -539,6 +545,18 @@ mod tests {
         let e = parse_expected_bounded("c.sha256", &text, 10).unwrap();
         let paths: Vec<&str> = e.files.iter().map(|f| f.path.as_str()).collect();
         assert_eq!(paths, ["train.csv", "test/x.jpg"]);
+    }
+
+    #[test]
+    fn a_json_error_does_not_echo_a_long_value() {
+        // fuzz/crashes/checksum_file-json-error-echoes-value.
+        let bytes = include_bytes!("../fuzz/crashes/checksum_file-json-error-echoes-value");
+        let text = String::from_utf8_lossy(bytes);
+        let e = parse_expected_bounded("m.json", &text, 1000)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("m.json: not a bengal-hp manifest: "), "{e}");
+        assert!(e.len() < 1024, "{} bytes", e.len());
     }
 
     #[test]
