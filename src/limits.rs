@@ -168,6 +168,8 @@ struct BudgetInner {
     hold_cap: u64,
     inflated: std::sync::atomic::AtomicU64,
     inflate_cap: u64,
+    /// The most held at once so far.
+    peak: std::sync::atomic::AtomicU64,
 }
 
 /// A share of a [`Budget`]'s held bytes, returned when dropped.
@@ -240,6 +242,7 @@ impl Budget {
                 hold_cap: limits.max_decode_bytes,
                 inflated: std::sync::atomic::AtomicU64::new(0),
                 inflate_cap: limits.max_inflate_bytes,
+                peak: std::sync::atomic::AtomicU64::new(0),
             }),
         }
     }
@@ -286,6 +289,9 @@ impl Budget {
             held.waiting_holders.remove(&owner);
         }
         held.total = held.total.saturating_add(bytes);
+        inner
+            .peak
+            .fetch_max(held.total, std::sync::atomic::Ordering::Relaxed);
         *held.by_thread.entry(owner).or_insert(0) += bytes;
         Permit {
             budget: self.clone(),
@@ -309,6 +315,11 @@ impl Budget {
             .lock()
             .unwrap_or_else(|p| p.into_inner())
             .total
+    }
+
+    /// The most bytes held at once so far (for tests and benchmarks).
+    pub fn peak(&self) -> u64 {
+        self.inner.peak.load(std::sync::atomic::Ordering::Relaxed)
     }
 
     /// The bytes charged so far against [`Limits::max_inflate_bytes`].

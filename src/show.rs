@@ -303,49 +303,11 @@ struct Candidate {
     score: Option<f64>,
 }
 
-/// Most pixels of head images decoded at once for a contact sheet (about 100 MB
-/// of RGB): small images are drawn in parallel, an image larger than this alone.
-pub const GRID_DECODE_BUDGET_PX: u64 = 32 * 1024 * 1024;
-
-/// A count of pixels shared by the threads decoding tiles.
-struct PixelBudget {
-    total: u64,
-    used: std::sync::Mutex<u64>,
-    freed: std::sync::Condvar,
-}
-
-struct Permit<'a> {
-    budget: &'a PixelBudget,
-    n: u64,
-}
-
-impl PixelBudget {
-    fn new(total: u64) -> Self {
-        PixelBudget {
-            total: total.max(1),
-            used: std::sync::Mutex::new(0),
-            freed: std::sync::Condvar::new(),
-        }
-    }
-
-    /// Waits until `n` pixels (at most the whole budget) are free and takes them.
-    fn acquire(&self, n: u64) -> Permit<'_> {
-        let n = n.clamp(1, self.total);
-        let mut used = self.used.lock().unwrap_or_else(|p| p.into_inner());
-        while *used + n > self.total {
-            used = self.freed.wait(used).unwrap_or_else(|p| p.into_inner());
-        }
-        *used += n;
-        Permit { budget: self, n }
-    }
-}
-
-impl Drop for Permit<'_> {
-    fn drop(&mut self) {
-        let mut used = self.budget.used.lock().unwrap_or_else(|p| p.into_inner());
-        *used = used.saturating_sub(self.n);
-        self.budget.freed.notify_all();
-    }
+/// Bytes a decoded tile image holds (RGB) from its decode until it is scaled
+/// to its tile: charged to the run's budget ([`crate::limits::Budget`],
+/// [`crate::limits::Limits::max_decode_bytes`]) beside the decode itself.
+fn held_rgb_bytes(w: u32, h: u32) -> u64 {
+    u64::from(w) * u64::from(h) * 3
 }
 
 /// Picks samples by `opts.filter` and lays them out as a contact sheet.
@@ -354,8 +316,10 @@ impl Drop for Permit<'_> {
 ///
 /// Memory stays bounded by the sheet, not the release: choosing keeps each
 /// sample's pose and score only, and each chosen image is decoded, scaled to
-/// the tile, drawn, placed on the sheet and dropped before the next, with at
-/// most [`GRID_DECODE_BUDGET_PX`] pixels decoded at a time.
+/// the tile, drawn, placed on the sheet and dropped before the next: each
+/// image, from before its decode until its tile is made, holds its share of
+/// the run's one budget (the release's [`crate::limits::Budget`]), so the
+/// threads drawing tiles and everything else the run reads share one bound.
 pub fn show_grid(
     release: &Release,
     schema: &Schema,
@@ -443,14 +407,13 @@ pub fn show_grid(
         .unwrap_or_else(|| ((chosen.len().max(1) as f64).sqrt().ceil()) as usize);
     let tile = opts.tile_px.clamp(16, MAX_TILE_PX);
     let sheet = std::sync::Mutex::new(Sheet::new(&captions, columns, tile));
-    let budget = PixelBudget::new(GRID_DECODE_BUDGET_PX);
     chosen
         .par_iter()
         .enumerate()
         .try_for_each(|(k, &i)| -> Result<()> {
             let c = &cands[i];
             let (w, h) = release.image_size(c.split, &c.image)?;
-            let permit = budget.acquire(u64::from(w) * u64::from(h));
+            let permit = release.budget().reserve(held_rgb_bytes(w, h));
             let ann = release
                 .sample(c.split, &c.image, schema)
                 .map(|s| s.annotation)
@@ -700,26 +663,48 @@ mod tests {
     }
 
     #[test]
-    fn pixel_budget_bounds_what_is_decoded_at_once() {
-        use std::sync::atomic::{AtomicU64, Ordering};
-        let budget = PixelBudget::new(100);
-        let (now, peak) = (AtomicU64::new(0), AtomicU64::new(0));
-        // Sizes around and above the budget: a larger one takes it whole, alone.
-        let sizes = [30u64, 60, 90, 250, 10, 40, 70, 1000, 5, 55];
-        std::thread::scope(|s| {
-            for &n in &sizes {
-                let (budget, now, peak) = (&budget, &now, &peak);
-                s.spawn(move || {
-                    let _p = budget.acquire(n);
-                    let held = now.fetch_add(n.min(100), Ordering::SeqCst) + n.min(100);
-                    peak.fetch_max(held, Ordering::SeqCst);
-                    std::thread::sleep(std::time::Duration::from_millis(5));
-                    now.fetch_sub(n.min(100), Ordering::SeqCst);
-                });
-            }
-        });
-        assert!(peak.load(Ordering::SeqCst) <= 100);
-        assert_eq!(*budget.used.lock().unwrap(), 0);
+    fn a_grids_tiles_are_held_in_the_runs_one_budget() {
+        // One thread, so that the peak is one image's: its decoded RGB held
+        // until the tile is made, beside the decode's own share and the
+        // file's bytes. Before, the tiles had a pixel count of their own and
+        // the run's budget saw only the decode (at most bytes + 4·w·h here).
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mini");
+        let release = Release::open(root).unwrap();
+        let schema = release.detect_schema().unwrap();
+        let opts = GridOptions {
+            n: 6,
+            filter: GridFilter::Random,
+            seed: 3,
+            split: None,
+            derived: false,
+            columns: None,
+            tile_px: 64,
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let grid = pool
+            .install(|| show_grid(&release, &schema, &opts, &crate::progress::NoProgress))
+            .unwrap();
+        assert_eq!(grid.tiles.len(), 6);
+        let peak = release.budget().peak();
+        let largest = grid
+            .tiles
+            .iter()
+            .map(|t| {
+                let bytes = release
+                    .read(&release.image_path(t.split, &t.image))
+                    .unwrap();
+                let (w, h) = release.image_size(t.split, &t.image).unwrap();
+                let format = image::guess_format(&bytes).ok();
+                held_rgb_bytes(w, h) + crate::image_io::decode_cost(format, w, h)
+            })
+            .max()
+            .unwrap();
+        assert!(peak >= largest, "peak {peak} < {largest}");
+        assert!(peak <= release.options().limits.max_decode_bytes, "{peak}");
+        assert_eq!(release.budget().held(), 0);
     }
 
     #[test]

@@ -106,7 +106,10 @@ def evaluate(rel_or_labels: Any, predictions: Any, **options: Any) -> Report:
     ``"all"``), ``radians``, ``degrees``, ``negate`` (``["pitch"]``), ``pred_columns``
     (``{"yaw": "Y"}``), ``input``, ``allow_missing``, ``wrap`` (``"360"``,
     ``"6drepnet"``), ``vectors``, ``max_abs_angle``, ``bootstrap``, ``seed``,
-    ``cluster``, ``thresholds``; ``name`` names a single model."""
+    ``cluster``, ``thresholds``; ``name`` names a single model. The predictions
+    (and a labels table) are read under the bounds ``max_entry_bytes``,
+    ``max_csv_field`` and ``max_csv_rows``: by default the release's (those it
+    was opened with), or the defaults for a labels table."""
     name = options.pop("name", None)
     unknown = sorted(set(options) - set(_native.EVAL_KEYS))
     if unknown:

@@ -918,12 +918,37 @@ pub const EVAL_KEYS: &[&str] = &[
     "layout",
     "quat_order",
     "triple",
+    "max_entry_bytes",
+    "max_csv_field",
+    "max_csv_rows",
 ];
 
-fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel)> {
+/// The bounds the predictions and labels files are read under, given to
+/// `evaluate`: each `None` keeps the release's (or, for a labels table, the
+/// default).
+#[derive(Default)]
+struct ReadBounds {
+    entry_bytes: Option<u64>,
+    csv_field: Option<usize>,
+    csv_rows: Option<usize>,
+}
+
+impl ReadBounds {
+    fn over(&self, base: &Limits) -> Limits {
+        Limits {
+            max_entry_bytes: self.entry_bytes.unwrap_or(base.max_entry_bytes),
+            max_csv_field_bytes: self.csv_field.unwrap_or(base.max_csv_field_bytes),
+            max_csv_rows: self.csv_rows.unwrap_or(base.max_csv_rows),
+            ..*base
+        }
+    }
+}
+
+fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel, ReadBounds)> {
     let m = options_map(json)?;
     let mut o = EvalOptions::default();
     let mut split = SplitSel::Test;
+    let mut bounds = ReadBounds::default();
     for (k, v) in &m {
         if v.is_null() {
             continue;
@@ -991,6 +1016,9 @@ fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel)> {
                     v => vec![parse_f64(k, v)?],
                 }
             }
+            "max_entry_bytes" => bounds.entry_bytes = Some(parse_u64(k, v)?),
+            "max_csv_field" => bounds.csv_field = Some(parse_u64(k, v)? as usize),
+            "max_csv_rows" => bounds.csv_rows = Some(parse_u64(k, v)? as usize),
             other => {
                 return Err(invalid(format!(
                     "evaluate(): unknown option {other:?}; the options are {}",
@@ -999,7 +1027,7 @@ fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel)> {
             }
         }
     }
-    Ok((o, split))
+    Ok((o, split, bounds))
 }
 
 /// Predictions given to [`evaluate`]: read from `path`, or parsed from `data` (CSV
@@ -1009,11 +1037,11 @@ type ModelArg = (String, Option<String>, Option<Vec<u8>>, String);
 fn predictions_of(
     (_, path, data, shown): &ModelArg,
     opts: &EvalOptions,
-    max_bytes: u64,
+    limits: &Limits,
 ) -> Res<Predictions> {
     Ok(match (path, data) {
-        (Some(p), _) => eval::read_predictions_limited(Path::new(p), opts, max_bytes)?,
-        (None, Some(bytes)) => eval::parse_predictions(bytes, shown, opts)?,
+        (Some(p), _) => eval::read_predictions_bounded(Path::new(p), opts, limits)?,
+        (None, Some(bytes)) => eval::parse_predictions_bounded(bytes, shown, opts, limits)?,
         (None, None) => return Err(invalid("a model without predictions")),
     })
 }
@@ -1030,14 +1058,14 @@ fn evaluate(
     options: &str,
 ) -> PyResult<String> {
     detached(py, || {
-        let (mut opts, split) = eval_options(options)?;
+        let (mut opts, split, bounds) = eval_options(options)?;
         if models.is_empty() {
             return Err(invalid("evaluate(): no predictions given"));
         }
-        let (labels, max_bytes) = match (release, &labels) {
+        let (labels, limits) = match (release, &labels) {
             (Some(r), _) => (
                 eval::labels_from_release(&r.release)?,
-                r.release.options().limits.max_entry_bytes,
+                bounds.over(&r.release.options().limits),
             ),
             (None, Some(file)) => {
                 if opts.cluster == eval::Cluster::Uploader {
@@ -1052,15 +1080,24 @@ fn evaluate(
                          the test split (leave split out)",
                     ));
                 }
-                let max_bytes = Limits::default().max_entry_bytes;
+                let limits = bounds.over(&Limits::default());
                 let label_opts = EvalOptions {
                     radians: opts.radians,
                     degrees: opts.degrees,
                     ..Default::default()
                 };
-                let rows = predictions_of(file, &label_opts, max_bytes).map_err(|e| match e {
+                let rows = predictions_of(file, &label_opts, &limits).map_err(|e| match e {
+                    // The labels' error, its advice (a bound to raise) kept.
                     Fail::Lib(e) => {
-                        invalid(format!("the labels (read as image,yaw,pitch,roll): {e}"))
+                        let text = bengal_hp::hint::Text::new(
+                            "the labels (read as image,yaw,pitch,roll): ",
+                        )
+                        .append(e.text());
+                        let error = Error::Invalid(String::new());
+                        Fail::Lib(match e.hint() {
+                            Some(h) => error.advised(h.clone(), text),
+                            None => error.with_text(text),
+                        })
                     }
                     e => e,
                 })?;
@@ -1078,13 +1115,13 @@ fn evaluate(
                         uploader: None,
                     })
                     .collect();
-                (labels, max_bytes)
+                (labels, limits)
             }
             (None, None) => return Err(invalid("evaluate(): give a release or labels")),
         };
         let mut scored = Vec::with_capacity(models.len());
         for m in &models {
-            scored.push((m.0.clone(), predictions_of(m, &opts, max_bytes)?));
+            scored.push((m.0.clone(), predictions_of(m, &opts, &limits)?));
         }
         let report = eval::evaluate(&labels, split, &scored, &opts)?;
         json_of(&report)

@@ -100,3 +100,39 @@ def test_refusals_are_the_clis(preds, tmp_path):
     assert ok["models"][0]["n"] == len(short["image"]) or "missing" in str(ok)
     with pytest.raises(bengal_hp.InvalidError, match="unknown option"):
         bengal_hp.evaluate(MINI, path, allowmissing=True)
+
+
+def test_predictions_are_read_under_the_reading_bounds(preds, tmp_path):
+    # 50 rows against a row bound of 40, which the mini release's metadata
+    # (32 and 10 rows) passes: the bound of the release the predictions are
+    # scored on applies to them, as `eval --max-csv-rows` does.
+    path, cols = preds
+    many = tmp_path / "many.csv"
+    with open(many, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["image", "yaw", "pitch", "roll"])
+        for i in range(50):
+            w.writerow([f"x{i}.jpg", 1.0, 2.0, 3.0])
+    p = run_cli("eval", MINI, many, "--max-csv-rows", "40", ok_codes=(2,))
+    assert "--max-csv-rows" in p.stderr and "many.csv" in p.stderr
+    small = bengal_hp.open(MINI, max_csv_rows=40)
+    with pytest.raises(bengal_hp.BengalHpError) as e:
+        bengal_hp.evaluate(small, many, bootstrap=0)
+    assert e.value.hint == "max_csv_rows"
+    # The 16 test heads' predictions pass under it and score as without it.
+    ok = bengal_hp.evaluate(small, path, bootstrap=0)
+    assert ok["models"][0]["n"] == len(cols["image"]) == 16
+    # evaluate's own bound over the release's.
+    with pytest.raises(bengal_hp.BengalHpError) as e:
+        bengal_hp.evaluate(bengal_hp.open(MINI), path, bootstrap=0, max_csv_rows=10)
+    assert e.value.hint == "max_csv_rows"
+    # In-memory predictions (a dict of columns) are bounded alike.
+    with pytest.raises(bengal_hp.BengalHpError) as e:
+        bengal_hp.evaluate(small, cols, bootstrap=0, max_csv_rows=10)
+    assert e.value.hint == "max_csv_rows"
+    # A labels table has no release: the default bound, or evaluate's.
+    with pytest.raises(bengal_hp.BengalHpError) as e:
+        bengal_hp.evaluate(many, path, bootstrap=0, max_csv_rows=40)
+    assert e.value.hint == "max_csv_rows"
+    assert str(e.value).startswith("the labels (read as image,yaw,pitch,roll): ")
+    assert "max_csv_rows" in str(e.value) and "many.csv:42" in str(e.value)
