@@ -603,10 +603,8 @@ impl PyRelease {
             let opts = bengal_hp::stats::StatsOptions { bin_width };
             bengal_hp::stats::Bins::new(opts.bin_width)?;
             let schema = self.release.detect_schema()?;
-            let mut report =
+            let report =
                 bengal_hp::stats::release_stats(&self.release, &schema, &opts, &NoProgress)?;
-            report.warnings =
-                bengal_hp::verify::plausible::release_findings(&self.release, &schema);
             let misread = report
                 .warnings
                 .iter()
@@ -621,8 +619,7 @@ impl PyRelease {
     fn rederive(&self, py: Python<'_>, options: &str) -> PyResult<(String, bool)> {
         use bengal_hp::pnp::{canonical_model, DeriveOptions};
         use bengal_hp::rederive::{
-            best_convention, parse_model, rederive_rows, schema_needs, summarize, Convention,
-            RederiveOptions,
+            parse_model, rederive_report, schema_needs, CompareOptions, RederiveOptions, Rederived,
         };
         detached(py, || {
             let m = options_map(options)?;
@@ -671,14 +668,13 @@ impl PyRelease {
                 return Err(invalid("tolerance must be a finite number of degrees >= 0"));
             }
             let schema = self.release.detect_schema_for(schema_needs(opts.points))?;
-            let rows = rederive_rows(&self.release, &schema, &opts, &NoProgress);
-            let mut report = if auto {
-                best_convention(&rows, tolerance, worst, &Convention::candidates()).1
-            } else {
-                summarize(&rows, tolerance, worst, &Convention::with_fix(opts.fix()))
+            let compare = CompareOptions {
+                tolerance_deg: tolerance,
+                worst,
+                auto_convention: auto,
             };
-            report.warnings =
-                bengal_hp::verify::plausible::release_findings(&self.release, &schema);
+            let Rederived { rows, report, .. } =
+                rederive_report(&self.release, &schema, &opts, &compare, &NoProgress);
             let misread = report
                 .warnings
                 .iter()

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use bengal_hp::review::apply::apply;
 use bengal_hp::review::Corrections;
+use bengal_hp::verify::plausible::{checked, OnMisread};
 use bengal_hp::verify::Profile;
 use clap::Args;
 
@@ -80,26 +81,28 @@ pub fn run(a: ApplyArgs) -> Result<ExitCode> {
         &[Some(a.out.as_path()), a.expect_out.as_deref()],
     )?;
     let schema = release.detect_schema()?;
-    let found = bengal_hp::verify::plausible::release_findings(&release, &schema);
-    if super::print_findings(&found, a.quiet) {
+    let checked = checked(&release, &schema, OnMisread::Refuse, || {
+        let corrections = Corrections::read(&a.corrections)?;
+        let interrupt = super::interrupt::Interrupt::arm();
+        let bar = super::progress_bar(a.quiet, "copying");
+        apply(
+            &release,
+            &schema,
+            &corrections,
+            &a.out,
+            &expected,
+            a.force,
+            &bar,
+            &interrupt.cancel(),
+        )
+    });
+    super::print_findings(&checked.findings, a.quiet);
+    let Some(summary) = checked.ran else {
         anyhow::bail!(
             "the stored labels look misread (above); fix the reading flags before correcting them"
         );
-    }
-    let corrections = Corrections::read(&a.corrections)?;
-    let interrupt = super::interrupt::Interrupt::arm();
-    let bar = super::progress_bar(a.quiet, "copying");
-    let summary = apply(
-        &release,
-        &schema,
-        &corrections,
-        &a.out,
-        &expected,
-        a.force,
-        &bar,
-        &interrupt.cancel(),
-    )?;
-    drop(bar);
+    };
+    let summary = summary?;
     if let Some(p) = &a.expect_out {
         let json = serde_json::to_vec_pretty(&summary.profile)?;
         super::write_output(p, &json, a.force)?;

@@ -341,6 +341,27 @@ pub fn print_findings(found: &[bengal_hp::verify::plausible::Finding], quiet: bo
     found.iter().any(|f| f.status == Status::Fail)
 }
 
+/// What a command behind the plausibility check returned
+/// (`bengal_hp::verify::plausible::checked`); `None` (refused) is an error the
+/// caller words itself, so it is never reached with `OnMisread::Run`.
+pub fn ran<T>(ran: Option<bengal_hp::Result<T>>) -> Result<T> {
+    match ran {
+        Some(r) => Ok(r?),
+        None => anyhow::bail!("the labels look misread (above)"),
+    }
+}
+
+/// Prints a report's notes on stderr, one a line, unless `quiet`: what a command
+/// that writes files (show, export, synth) says it wrote.
+pub fn print_notes<R: Report>(report: &R, quiet: bool) {
+    if quiet {
+        return;
+    }
+    for note in report.notes() {
+        eprintln!("{note}");
+    }
+}
+
 /// Refuses every output path in `outs` that lies inside the release opened
 /// from `given` (its root folder, or the zip archive itself), through
 /// [`bengal_hp::output::refuse_inside`]: with or without `--force`.

@@ -6,8 +6,8 @@ use std::process::ExitCode;
 use anyhow::{bail, Result};
 use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
 use bengal_hp::rederive::{
-    best_convention, csv_document, parse_model, rederive_rows, schema_needs, summarize, Convention,
-    RederiveOptions,
+    csv_document, parse_model, rederive_report, schema_needs, CompareOptions, RederiveOptions,
+    Rederived,
 };
 use clap::{Args, ValueEnum};
 
@@ -129,24 +129,23 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
         a.output.quiet || a.output.format() == FormatArg::Json,
         "rederiving",
     );
-    let rows = rederive_rows(&release, &schema, &opts, &bar);
-    bar.finish();
-    let (convention, mut report) = match a.convention {
-        ConventionArg::Paper => {
-            let c = Convention::with_fix(opts.fix());
-            (c, summarize(&rows, a.tolerance, a.worst, &c))
-        }
-        ConventionArg::Auto => {
-            best_convention(&rows, a.tolerance, a.worst, &Convention::candidates())
-        }
+    let compare = CompareOptions {
+        tolerance_deg: a.tolerance,
+        worst: a.worst,
+        auto_convention: a.convention == ConventionArg::Auto,
     };
+    let Rederived {
+        rows,
+        convention,
+        report,
+    } = rederive_report(&release, &schema, &opts, &compare, &bar);
+    bar.finish();
     if let Some(p) = &a.out {
         super::write_output(p, &csv_document(&rows, &convention)?, a.output.force)?;
         if !a.output.quiet {
             eprintln!("wrote {} ({} rows)", p.display(), rows.len());
         }
     }
-    report.warnings = bengal_hp::verify::plausible::release_findings(&release, &schema);
     let report = super::hint::spelled(report);
     let misread = super::print_findings(&report.warnings, a.output.quiet);
     emit(&report, &a.output)?;

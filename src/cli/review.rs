@@ -136,6 +136,7 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
 pub fn run(a: ReviewArgs) -> Result<ExitCode> {
     use bengal_hp::review::server::Review;
     use bengal_hp::review::{build_queue, CorrectionsFile, QueueOptions};
+    use bengal_hp::verify::plausible::{checked, OnMisread};
     if a.report {
         return report(a);
     }
@@ -148,26 +149,28 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
     let root = release_root(&release, &a.path);
     let file = CorrectionsFile::open(&a.corrections, &root)?;
     let schema = release.detect_schema()?;
-    let found = bengal_hp::verify::plausible::release_findings(&release, &schema);
-    if super::print_findings(&found, a.output.quiet) {
+    let checked = checked(&release, &schema, OnMisread::Refuse, || {
+        let bar = super::progress_bar(a.output.quiet, "queueing");
+        build_queue(
+            &release,
+            &schema,
+            &QueueOptions {
+                filter,
+                order: a.order,
+                seed: a.seed,
+                split: a.split,
+                limit: a.limit,
+            },
+            &bar,
+        )
+    });
+    super::print_findings(&checked.findings, a.output.quiet);
+    let Some(queue) = checked.ran else {
         anyhow::bail!(
             "the labels look misread (above); fix the reading flags before reviewing them"
         );
-    }
-    let bar = super::progress_bar(a.output.quiet, "queueing");
-    let queue = build_queue(
-        &release,
-        &schema,
-        &QueueOptions {
-            filter,
-            order: a.order,
-            seed: a.seed,
-            split: a.split,
-            limit: a.limit,
-        },
-        &bar,
-    )?;
-    drop(bar);
+    };
+    let queue = queue?;
     let annotator = a
         .annotator
         .clone()
@@ -193,35 +196,39 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
 fn report(a: ReviewArgs) -> Result<ExitCode> {
     use bengal_hp::review::agreement::{agreement, AgreementOptions};
     use bengal_hp::review::Corrections;
+    use bengal_hp::verify::plausible::{checked, OnMisread};
     if a.port.is_some() || a.filter.is_some() || a.order.is_some() || a.limit.is_some() {
         anyhow::bail!("--report reads the corrections file; --port, --filter, --order and --limit go with the page");
     }
     let release = a.release.open(&a.path)?;
     super::refuse_outputs_in(&release, &a.path, &[a.output.file()])?;
     let schema = release.detect_schema()?;
-    let found = bengal_hp::verify::plausible::release_findings(&release, &schema);
-    if super::print_findings(&found, a.output.quiet) {
-        anyhow::bail!("the stored labels look misread (above); fix the reading flags first");
-    }
-    let mut corrections = Corrections::read(&a.corrections)?;
-    if let Some(s) = a.split {
-        let mut kept = Corrections::new();
-        for r in corrections.rows().iter().filter(|r| r.split == s) {
-            kept.set(r.clone());
+    let checked = checked(&release, &schema, OnMisread::Refuse, || {
+        let mut corrections = Corrections::read(&a.corrections)?;
+        if let Some(s) = a.split {
+            let mut kept = Corrections::new();
+            for r in corrections.rows().iter().filter(|r| r.split == s) {
+                kept.set(r.clone());
+            }
+            corrections = kept;
         }
-        corrections = kept;
-    }
-    let report = agreement(
-        &release,
-        &schema,
-        &corrections,
-        &AgreementOptions {
-            annotator: a.annotator.clone(),
-            resamples: a.resamples,
-            seed: a.seed,
-            top: a.top,
-        },
-    )?;
+        agreement(
+            &release,
+            &schema,
+            &corrections,
+            &AgreementOptions {
+                annotator: a.annotator.clone(),
+                resamples: a.resamples,
+                seed: a.seed,
+                top: a.top,
+            },
+        )
+    });
+    super::print_findings(&checked.findings, a.output.quiet);
+    let Some(report) = checked.ran else {
+        anyhow::bail!("the stored labels look misread (above); fix the reading flags first");
+    };
+    let report = report?;
     emit(&report, &a.output)?;
     Ok(ExitCode::SUCCESS)
 }

@@ -105,6 +105,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
     use bengal_hp::show::{
         find_image, show_grid, show_sample, GridFilter, GridOptions, DEFAULT_MIN_SIDE, MAX_UPSCALE,
     };
+    use bengal_hp::verify::plausible::{checked, OnMisread};
 
     if !a
         .out
@@ -133,9 +134,8 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
     let release = a.release.open(&a.path)?;
     super::refuse_outputs_in(&release, &a.path, &[Some(a.out.as_path())])?;
     let schema = release.detect_schema()?;
-    let found = bengal_hp::verify::plausible::release_findings(&release, &schema);
-    let misread = super::print_findings(&found, a.quiet);
-    match (a.grid, &a.image) {
+    // Drawn whatever the findings say (printed first, before any error).
+    let misread = match (a.grid, &a.image) {
         (Some(n), _) => {
             let opts = GridOptions {
                 n,
@@ -146,41 +146,46 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
                 columns: a.sheet_columns,
                 tile_px: a.tile.unwrap_or_else(|| scaled(256).min(MAX_TILE_PX)),
             };
-            let bar = super::progress_bar(a.quiet, "choosing");
-            let grid = show_grid(&release, &schema, &opts, &bar);
-            bar.finish();
-            let grid = grid?;
+            let checked = checked(&release, &schema, OnMisread::Run, || {
+                let bar = super::progress_bar(a.quiet, "choosing");
+                let grid = show_grid(&release, &schema, &opts, &bar);
+                bar.finish();
+                grid
+            });
+            let misread = super::print_findings(&checked.findings, a.quiet);
+            let grid = super::ran(checked.ran)?;
             if grid.tiles.is_empty() {
                 anyhow::bail!("no sample matches --filter {filter_text}");
             }
             save_png_dpi(&grid.picture, &a.out, a.force, Some(dpi))?;
-            if !a.quiet {
-                let summary = grid.summary(&a.out.display().to_string(), n, &filter);
-                for line in bengal_hp::render::Report::notes(&summary) {
-                    eprintln!("{line}");
-                }
-            }
+            let summary = grid.summary(&a.out.display().to_string(), n, &filter);
+            super::print_notes(&summary, a.quiet);
+            misread
         }
         (None, Some(name)) => {
-            let (split, image) = find_image(&release, name, a.split)?;
             let min_side = if a.no_upscale {
                 1
             } else {
                 a.upscale
                     .unwrap_or_else(|| scaled(DEFAULT_MIN_SIDE).min(MAX_UPSCALE))
             };
-            let shown = show_sample(&release, &schema, split, &image, a.derived, Some(min_side))?;
+            let checked = checked(&release, &schema, OnMisread::Run, || {
+                let (split, image) = find_image(&release, name, a.split)?;
+                show_sample(&release, &schema, split, &image, a.derived, Some(min_side))
+            });
+            let misread = super::print_findings(&checked.findings, a.quiet);
+            let shown = super::ran(checked.ran)?;
             save_png_dpi(&shown.picture, &a.out, a.force, Some(dpi))?;
-            if !a.quiet {
-                for line in
-                    bengal_hp::render::Report::notes(&shown.summary(&a.out.display().to_string()))
-                {
-                    eprintln!("{line}");
-                }
-            }
+            super::print_notes(&shown.summary(&a.out.display().to_string()), a.quiet);
+            misread
         }
-        (None, None) => anyhow::bail!("give an IMAGE or --grid N"),
-    }
+        (None, None) => {
+            // The findings first, as for a picture.
+            let checked = checked(&release, &schema, OnMisread::Run, || Ok(()));
+            super::print_findings(&checked.findings, a.quiet);
+            anyhow::bail!("give an IMAGE or --grid N")
+        }
+    };
     // Drawn, but from annotations that look misread: the pose axes are not to be trusted.
     Ok(if misread {
         ExitCode::from(1)

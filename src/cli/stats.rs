@@ -68,7 +68,7 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     let bar = progress_bar(a.out.quiet || a.out.format() == FormatArg::Json, "reading");
     let report = release_stats(&release, &schema, &opts, &bar);
     bar.finish();
-    let mut report = report?;
+    let report = report?;
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
         let figures = bengal_hp::render::plot::FigureOptions::new(a.dpi.dpi)?;
@@ -79,7 +79,6 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());
         }
     }
-    report.warnings = bengal_hp::verify::plausible::release_findings(&release, &schema);
     let report = super::hint::spelled(report);
     let misread = super::print_findings(&report.warnings, a.out.quiet);
     emit(&report, &a.out)?;

@@ -76,11 +76,7 @@ pub fn run(a: SynthArgs) -> Result<ExitCode> {
     drop(interrupt);
     bar.finish();
     let summary = summary?;
-    if !a.quiet {
-        // The summary line is the report's note (its counts are its table).
-        for note in bengal_hp::render::Report::notes(&summary) {
-            eprintln!("{note}");
-        }
-    }
+    // The summary line is the report's note (its counts are its table).
+    super::print_notes(&summary, a.quiet);
     Ok(ExitCode::SUCCESS)
 }

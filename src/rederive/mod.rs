@@ -1,9 +1,9 @@
 //! The summary behind `bengal-hp rederive`: stored angles against the angles the paper's
 //! Stage 1 pipeline ([`crate::pnp::derive_pose`]) re-derives from the stored landmarks.
 //!
-//! The caller (the CLI) reads the samples, runs the pipeline and hands one
+//! [`rederive_report`] reads the samples, runs the pipeline and hands one
 //! [`RederiveRow`] per sample to [`summarize`] (or [`best_convention`] for
-//! `--convention auto`). Errors are the wrapped angular distance
+//! `--convention auto`), the plausibility findings in the report. Errors are the wrapped angular distance
 //! ([`crate::pose::angular_distance`]) per axis. `within_tolerance` is the fraction of the
 //! compared samples (solved and carrying a stored pose) whose three axes are all within the
 //! tolerance; failed samples and samples without a stored pose are counted but not compared.
@@ -16,7 +16,10 @@ mod table;
 
 pub use crate::pnp::Convention;
 pub use options::{parse_model, RederiveOptions};
-pub use run::{rederive_one, rederive_release, rederive_rows, rederive_samples, schema_needs};
+pub use run::{
+    rederive_one, rederive_release, rederive_report, rederive_rows, rederive_samples, schema_needs,
+    CompareOptions, Rederived,
+};
 pub use table::{csv_document, csv_header, csv_record, out_table, CSV_HEADER, CSV_ROBUST_HEADER};
 
 use std::collections::BTreeMap;

@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 
 use super::options::RederiveOptions;
-use super::RederiveRow;
+use super::{best_convention, summarize, Convention, RederiveReport, RederiveRow};
 use crate::annotation::annotation_from_arrays_for;
 use crate::names::stem;
 use crate::npz::NpyArray;
@@ -189,4 +189,55 @@ pub fn rederive_rows(
             row
         })
         .collect()
+}
+
+/// How `rederive` compares the stored angles with the derived ones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompareOptions {
+    /// Degrees: a sample agrees when all three axes are within this.
+    pub tolerance_deg: f64,
+    /// How many of the worst-agreeing samples to list.
+    pub worst: usize,
+    /// Try every candidate convention ([`Convention::candidates`]) and report the
+    /// best ([`best_convention`]); otherwise the paper's with the options' fix.
+    pub auto_convention: bool,
+}
+
+/// What `rederive` found: the rows, the convention they were compared under, and
+/// the report, which holds the release's plausibility findings (`warnings`).
+#[derive(Debug, Clone)]
+pub struct Rederived {
+    /// One row per sample, in [`rederive_samples`] order.
+    pub rows: Vec<RederiveRow>,
+    /// The convention of the report (and of the `--out` table).
+    pub convention: Convention,
+    /// The summary, with its `warnings`.
+    pub report: RederiveReport,
+}
+
+/// `rederive` of a release under `schema`: [`rederive_rows`], the summary under
+/// the paper's convention or the best one ([`CompareOptions::auto_convention`]), and
+/// the plausibility findings ([`crate::verify::plausible::release_findings`]) in the
+/// report's `warnings`.
+pub fn rederive_report(
+    release: &Release,
+    schema: &Schema,
+    opts: &RederiveOptions,
+    compare: &CompareOptions,
+    progress: &dyn crate::progress::Progress,
+) -> Rederived {
+    let rows = rederive_rows(release, schema, opts, progress);
+    let (tolerance, worst) = (compare.tolerance_deg, compare.worst);
+    let (convention, mut report) = if compare.auto_convention {
+        best_convention(&rows, tolerance, worst, &Convention::candidates())
+    } else {
+        let c = Convention::with_fix(opts.fix());
+        (c, summarize(&rows, tolerance, worst, &c))
+    };
+    report.warnings = crate::verify::plausible::release_findings(release, schema);
+    Rederived {
+        rows,
+        convention,
+        report,
+    }
 }

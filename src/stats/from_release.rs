@@ -250,8 +250,9 @@ impl Spell for ReleaseStats {
     }
 }
 
-/// The statistics of a whole release: [`stats_inputs`] then [`compute`].
-/// Fails only on bad options.
+/// The statistics of a whole release: [`stats_inputs`] then [`compute`], with
+/// the plausibility findings of the release in `warnings`
+/// ([`crate::verify::plausible::release_findings`]). Fails only on bad options.
 pub fn release_stats(
     release: &Release,
     schema: &Schema,
@@ -264,7 +265,7 @@ pub fn release_stats(
     Ok(ReleaseStats {
         report,
         missing_data: MissingData::of(inputs.unreadable),
-        warnings: Vec::new(),
+        warnings: crate::verify::plausible::release_findings(release, schema),
         spelling: Spelling::default(),
     })
 }

@@ -5,7 +5,8 @@
 //! setting fixes it ([`findings`]: a [`Hint`], spelled by the program's speller).
 //!
 //! `verify` keeps the signs of every file (its `annotations.plausible` check);
-//! `stats`, `rederive` and `show` look at a bounded sample ([`release_findings`]).
+//! `stats`, `rederive`, `eval` and `export` look at a bounded sample ([`release_findings`]);
+//! `show`, `review` and `review apply` run behind it ([`checked`]).
 
 use serde::Serialize;
 
@@ -401,6 +402,52 @@ pub fn release_findings(release: &Release, schema: &Schema) -> Vec<Finding> {
         .collect();
     let (names, signs): (Vec<String>, Vec<FileSigns>) = read.into_iter().unzip();
     findings(&signs, &|i| names[i].clone(), schema)
+}
+
+/// What a command does when the labels look misread ([`checked`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnMisread {
+    /// Run anyway: the findings go with the result (`show` draws, and exits 1).
+    Run,
+    /// Do not run: misread labels would be written or reviewed as they are
+    /// (`review`'s page and report, `review apply`).
+    Refuse,
+}
+
+/// A command's result together with the plausibility findings of the release
+/// it read ([`checked`]).
+#[derive(Debug)]
+pub struct Checked<T> {
+    /// The findings of [`release_findings`], in its order.
+    pub findings: Vec<Finding>,
+    /// What the command returned; `None` when it was refused
+    /// ([`OnMisread::Refuse`] and a finding is a failure).
+    pub ran: Option<crate::Result<T>>,
+}
+
+impl<T> Checked<T> {
+    /// Whether a finding is a failure (the figures read are wrong).
+    pub fn misread(&self) -> bool {
+        self.findings.iter().any(|f| f.status == Status::Fail)
+    }
+}
+
+/// Runs a command behind the plausibility check: [`release_findings`] first, then
+/// `run` unless `on_misread` refuses misread labels. The findings come back even
+/// when `run` fails, so a caller prints them before its error.
+pub fn checked<T>(
+    release: &Release,
+    schema: &Schema,
+    on_misread: OnMisread,
+    run: impl FnOnce() -> crate::Result<T>,
+) -> Checked<T> {
+    let findings = release_findings(release, schema);
+    let refused =
+        on_misread == OnMisread::Refuse && findings.iter().any(|f| f.status == Status::Fail);
+    Checked {
+        findings,
+        ran: (!refused).then(run),
+    }
 }
 
 #[cfg(test)]
