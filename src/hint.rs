@@ -111,6 +111,8 @@ pub enum Hint {
     ChangesFile,
     /// Export into one of these layouts.
     ExportTo(Vec<Target>),
+    /// Export every head, whatever its angles (no angle bound).
+    KeepAllAngles,
 }
 
 /// One bound of [`crate::limits::Limits`].

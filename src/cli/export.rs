@@ -239,42 +239,7 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
     drop(interrupt);
     bar.finish();
     let s = result?;
-    if !a.quiet {
-        let counts: Vec<String> = s.counts.iter().map(|(k, n)| format!("{k} {n}")).collect();
-        let total: usize = s.counts.iter().map(|(_, n)| n).sum();
-        let mut line = format!(
-            "exported {total} head images ({}) to {} as {}",
-            counts.join(", "),
-            s.out,
-            s.target
-        );
-        if s.linked + s.copied + s.cloned > 0 {
-            line.push_str(&format!(
-                "; images: {} copied, {} cloned (copy-on-write), {} linked",
-                s.copied, s.cloned, s.linked
-            ));
-        }
-        println!("{line}");
-        if let Some(b) = s.max_abs_angle {
-            match &s.left_out_list {
-                Some(list) => eprintln!(
-                    "note: left out {} head{} with an angle beyond ±{b}° (listed in {}); \
-                     --max-abs-angle none keeps them",
-                    s.left_out,
-                    if s.left_out == 1 { "" } else { "s" },
-                    std::path::Path::new(&s.out).join(list).display()
-                ),
-                None => eprintln!("note: no head has an angle beyond ±{b}°; none left out"),
-            }
-        }
-        if s.unlinked > 0 {
-            eprintln!(
-                "note: {} head images link to no single source row; their source, uploader, \
-                 licence and attribution fields are empty",
-                s.unlinked
-            );
-        }
-    }
+    super::print_summary(Some(&s.result_line()), &s, a.quiet);
     Ok(ExitCode::SUCCESS)
 }
 

@@ -74,6 +74,7 @@ pub fn flag_text(hint: &Hint) -> String {
         Hint::Manifest => "verify --manifest FILE".into(),
         Hint::Format(f) => format!("--format {}", value(&super::FormatArg::from(*f))),
         Hint::ChangesFile => "--out FILE".into(),
+        Hint::KeepAllAngles => "--max-abs-angle none".into(),
         Hint::ExportTo(targets) => format!(
             "--to {}",
             targets

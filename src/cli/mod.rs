@@ -351,11 +351,15 @@ pub fn ran<T>(ran: Option<bengal_hp::Result<T>>) -> Result<T> {
     }
 }
 
-/// Prints a report's notes on stderr, one a line, unless `quiet`: what a command
-/// that writes files (show, export, synth) says it wrote.
-pub fn print_notes<R: Report>(report: &R, quiet: bool) {
+/// What a command that writes files (show, export, synth) says it wrote, unless
+/// `quiet`: its `result` line (the one a script reads) on stdout, then the
+/// report's notes on stderr, one a line.
+pub fn print_summary<R: Report>(result: Option<&str>, report: &R, quiet: bool) {
     if quiet {
         return;
+    }
+    if let Some(line) = result {
+        println!("{line}");
     }
     for note in report.notes() {
         eprintln!("{note}");

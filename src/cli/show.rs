@@ -159,7 +159,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             }
             save_png_dpi(&grid.picture, &a.out, a.force, Some(dpi))?;
             let summary = grid.summary(&a.out.display().to_string(), n, &filter);
-            super::print_notes(&summary, a.quiet);
+            super::print_summary(None, &summary, a.quiet);
             misread
         }
         (None, Some(name)) => {
@@ -176,7 +176,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             let misread = super::print_findings(&checked.findings, a.quiet);
             let shown = super::ran(checked.ran)?;
             save_png_dpi(&shown.picture, &a.out, a.force, Some(dpi))?;
-            super::print_notes(&shown.summary(&a.out.display().to_string()), a.quiet);
+            super::print_summary(None, &shown.summary(&a.out.display().to_string()), a.quiet);
             misread
         }
         (None, None) => {

@@ -77,6 +77,6 @@ pub fn run(a: SynthArgs) -> Result<ExitCode> {
     bar.finish();
     let summary = summary?;
     // The summary line is the report's note (its counts are its table).
-    super::print_notes(&summary, a.quiet);
+    super::print_summary(None, &summary, a.quiet);
     Ok(ExitCode::SUCCESS)
 }

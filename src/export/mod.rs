@@ -180,6 +180,80 @@ pub struct ExportSummary {
     /// Head images with no (or no unique) source row in the metadata: their
     /// source, uploader, licence and attribution fields are empty.
     pub unlinked: usize,
+    /// How the notes spell their advice ([`ExportOptions::spelling`]).
+    #[serde(skip)]
+    pub spelling: crate::hint::Spelling,
+}
+
+impl ExportSummary {
+    /// The one line that says what was exported (the CLI prints it on stdout):
+    /// the counts per split, the folder and the format, and how the images were
+    /// placed.
+    pub fn result_line(&self) -> String {
+        let counts: Vec<String> = self
+            .counts
+            .iter()
+            .map(|(k, n)| format!("{k} {n}"))
+            .collect();
+        let total: usize = self.counts.iter().map(|(_, n)| n).sum();
+        let mut line = format!(
+            "exported {total} head images ({}) to {} as {}",
+            counts.join(", "),
+            self.out,
+            self.target
+        );
+        if self.linked + self.copied + self.cloned > 0 {
+            line.push_str(&format!(
+                "; images: {} copied, {} cloned (copy-on-write), {} linked",
+                self.copied, self.cloned, self.linked
+            ));
+        }
+        line
+    }
+}
+
+/// An export's summary is a report like every command's: its counts as a table,
+/// its notes the heads left out by the angle bound and the heads without a
+/// source row.
+impl crate::render::Report for ExportSummary {
+    fn tables(&self) -> Vec<crate::render::Table> {
+        let mut t = crate::render::TableData::new(Some("Exported"), ["split", "head_images"])
+            .named("counts");
+        for (split, n) in &self.counts {
+            t.push([split.to_string(), n.to_string()]);
+        }
+        vec![t.into()]
+    }
+
+    fn notes(&self) -> Vec<String> {
+        let mut notes = Vec::new();
+        if let Some(b) = self.max_abs_angle {
+            notes.push(match &self.left_out_list {
+                Some(list) => self.spelling.text(
+                    &crate::hint::Text::new(format!(
+                        "note: left out {} head{} with an angle beyond ±{b}° (listed in {})",
+                        self.left_out,
+                        if self.left_out == 1 { "" } else { "s" },
+                        Path::new(&self.out).join(list).display()
+                    ))
+                    .clause(
+                        "; ",
+                        crate::hint::Hint::KeepAllAngles,
+                        " keeps them",
+                    ),
+                ),
+                None => format!("note: no head has an angle beyond ±{b}°; none left out"),
+            });
+        }
+        if self.unlinked > 0 {
+            notes.push(format!(
+                "note: {} head images link to no single source row; their source, uploader, \
+                 licence and attribution fields are empty",
+                self.unlinked
+            ));
+        }
+        notes
+    }
 }
 
 /// The progress units [`export`] reports in all: one per head image read, and
@@ -415,6 +489,7 @@ fn fill(
         max_abs_angle: options.max_abs_angle,
         left_out_list,
         unlinked: records.iter().filter(|r| r.source_file.is_none()).count(),
+        spelling: options.spelling,
     })
 }
 
