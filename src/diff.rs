@@ -16,7 +16,7 @@ use crate::names::stem;
 use crate::numeric::percentile_sorted;
 use crate::pose::{angular_distance, Axis};
 use crate::release::Release;
-use crate::render::{Cell, Column, Report, Table};
+use crate::render::{Cell, Column, Report, Table, View};
 use crate::sample::{Annotation, Split};
 use crate::schema::Schema;
 
@@ -224,7 +224,11 @@ fn compare_annotations(old: &Annotation, new: &Annotation, c: &mut HeadChange) {
         (Some(a), Some(b)) => {
             let d = |axis| {
                 let s = crate::pose::wrap180(b.get(axis) - a.get(axis));
-                debug_assert!((s.abs() - angular_distance(a.get(axis), b.get(axis))).abs() < 1e-9);
+                // A stored NaN gives NaN (written empty, as every missing number).
+                debug_assert!(
+                    s.is_nan()
+                        || (s.abs() - angular_distance(a.get(axis), b.get(axis))).abs() < 1e-9
+                );
                 s
             };
             c.d_pitch = Some(d(Axis::Pitch));
@@ -393,6 +397,60 @@ pub fn diff(old: &Release, new: &Release, opts: &DiffOptions) -> Result<DiffRepo
 /// Most names listed per kind in the tables (the JSON has all).
 const SHOWN: usize = 20;
 
+impl DiffReport {
+    /// The `changes` table: one row per changed head (the first 20 for people),
+    /// built once for the report's tables and for `--out` ([`changes_csv`]).
+    fn changes_table(&self) -> Table {
+        let mut h = Table::new(
+            "changes",
+            Some(&format!(
+                "Heads that changed (first 20{})",
+                self.spelling.text(&crate::hint::Text::default().clause(
+                    "; ",
+                    crate::hint::Hint::ChangesFile,
+                    " writes all"
+                ))
+            )),
+            [
+                Column::new("split"),
+                Column::new("image"),
+                Column::named("moved from", "moved_from"),
+                Column::named("image", "image_identical"),
+                Column::named("landmarks px", "landmark_max_move_px"),
+                Column::named("box px", "bbox_max_change_px"),
+                Column::named("Δyaw", "d_yaw"),
+                Column::named("Δpitch", "d_pitch"),
+                Column::named("Δroll", "d_roll"),
+                Column::data_only("note"),
+            ],
+        )
+        .data_title(Some("Heads that changed"))
+        .person_when_rows();
+        for (i, c) in self.changes.iter().enumerate() {
+            h.push_if_person(
+                i < SHOWN,
+                [
+                    Cell::text(c.split.name()),
+                    Cell::release(&c.image),
+                    c.moved_from.map_or(Cell::Missing, |s| Cell::text(s.name())),
+                    if c.image_identical {
+                        Cell::label("same", "true")
+                    } else {
+                        Cell::label("differs", "false")
+                    },
+                    Cell::num_opt(c.landmark_max_move_px, 4),
+                    Cell::num_opt(c.bbox_max_change_px, 4),
+                    Cell::num_opt(c.d_yaw, 4),
+                    Cell::num_opt(c.d_pitch, 4),
+                    Cell::num_opt(c.d_roll, 4),
+                    Cell::text(c.note.clone().unwrap_or_default()),
+                ],
+            );
+        }
+        h
+    }
+}
+
 impl Report for DiffReport {
     fn tables(&self) -> Vec<Table> {
         let mut s = Table::new(
@@ -505,53 +563,7 @@ impl Report for DiffReport {
                 ],
             );
         }
-        let mut h = Table::new(
-            "changes",
-            Some(&format!(
-                "Heads that changed (first 20{})",
-                self.spelling.text(&crate::hint::Text::default().clause(
-                    "; ",
-                    crate::hint::Hint::ChangesFile,
-                    " writes all"
-                ))
-            )),
-            [
-                Column::new("split"),
-                Column::new("image"),
-                Column::named("moved from", "moved_from"),
-                Column::named("image", "image_identical"),
-                Column::named("landmarks px", "landmark_max_move_px"),
-                Column::named("box px", "bbox_max_change_px"),
-                Column::named("Δyaw", "d_yaw"),
-                Column::named("Δpitch", "d_pitch"),
-                Column::named("Δroll", "d_roll"),
-                Column::data_only("note"),
-            ],
-        )
-        .data_title(Some("Heads that changed"))
-        .person_when_rows();
-        for (i, c) in self.changes.iter().enumerate() {
-            h.push_if_person(
-                i < SHOWN,
-                [
-                    Cell::text(c.split.name()),
-                    Cell::release(&c.image),
-                    c.moved_from.map_or(Cell::Missing, |s| Cell::text(s.name())),
-                    if c.image_identical {
-                        Cell::label("same", "true")
-                    } else {
-                        Cell::label("differs", "false")
-                    },
-                    Cell::num_opt(c.landmark_max_move_px, 4),
-                    Cell::num_opt(c.bbox_max_change_px, 4),
-                    Cell::num_opt(c.d_yaw, 4),
-                    Cell::num_opt(c.d_pitch, 4),
-                    Cell::num_opt(c.d_roll, 4),
-                    Cell::text(c.note.clone().unwrap_or_default()),
-                ],
-            );
-        }
-        vec![s, a, names, f, h]
+        vec![s, a, names, f, self.changes_table()]
     }
 
     fn notes(&self) -> Vec<String> {
@@ -566,41 +578,18 @@ impl Report for DiffReport {
     }
 }
 
-/// The rows `diff --out FILE` writes: one per changed head, as CSV.
-pub fn changes_csv(report: &DiffReport) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let csv_err = |e: csv::Error| crate::Error::Invalid(format!("writing the changes CSV: {e}"));
-    w.write_record([
-        "split",
-        "image",
-        "moved_from",
-        "image_identical",
-        "landmark_max_move_px",
-        "bbox_max_change_px",
-        "d_yaw",
-        "d_pitch",
-        "d_roll",
-        "note",
-    ])
-    .map_err(csv_err)?;
-    let num = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
-    for c in &report.changes {
-        w.write_record([
-            c.split.name().to_string(),
-            c.image.clone(),
-            c.moved_from
-                .map(|s| s.name().to_string())
-                .unwrap_or_default(),
-            c.image_identical.to_string(),
-            num(c.landmark_max_move_px),
-            num(c.bbox_max_change_px),
-            num(c.d_yaw),
-            num(c.d_pitch),
-            num(c.d_roll),
-            c.note.clone().unwrap_or_default(),
-        ])
-        .map_err(csv_err)?;
-    }
-    w.into_inner()
-        .map_err(|e| crate::Error::Invalid(format!("writing the changes CSV: {e}")))
+/// The rows `diff --out FILE` writes: the report's `changes` table as machines
+/// see it (its data view, as in [`Report::data_tables`]: every changed head, full precision, a
+/// missing or non-finite number empty), as CSV through the render layer.
+pub fn changes_csv(report: &DiffReport) -> Vec<u8> {
+    let opts = crate::render::RenderOptions {
+        format: crate::render::Format::Csv,
+        ..Default::default()
+    };
+    // The table is in both views (only its rows are cut for people).
+    report
+        .changes_table()
+        .view(View::Data)
+        .map(|t| crate::render::render_table(&t, &opts).into_bytes())
+        .unwrap_or_default()
 }

@@ -61,7 +61,7 @@ pub fn run(a: DiffArgs) -> Result<ExitCode> {
         },
     )?;
     if let Some(path) = &a.out {
-        super::write_output(path, &changes_csv(&report)?, a.output.force)?;
+        super::write_output(path, &changes_csv(&report), a.output.force)?;
         if !a.output.quiet {
             eprintln!(
                 "wrote {} ({} changed heads)",

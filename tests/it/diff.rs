@@ -179,3 +179,71 @@ fn added_removed_and_unreadable() {
     assert_eq!(code, 2, "{out}");
     assert!(err.contains("nope"), "{err}");
 }
+
+#[test]
+fn out_writes_the_reports_changes_table_with_empty_cells_for_nan() {
+    // NEW: one head's stored yaw is NaN and its landmark 0 moved by (3, 4).
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    let npz = root.join("train/npz_train/Tasnim_Sultana_2009_0.npz");
+    rewrite_npz(&npz, |arrays| {
+        for a in arrays.iter_mut() {
+            match a.0.as_str() {
+                "yaw" => a.2[0] = f64::NAN,
+                "landmarks_68" => {
+                    a.2[0] += 3.0;
+                    a.2[1] += 4.0;
+                }
+                _ => {}
+            }
+        }
+    });
+    let out = tmp.path().join("changes.csv");
+    let (code, v) = diff_json(&mini(), &root, &["--out", s(&out)]);
+    assert_eq!(code, 1, "{v:#}");
+    assert_eq!(v["heads_changed"], 1);
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert!(!written.contains("NaN"), "{written}");
+    // The same table as `--table changes --format csv` prints: one table.
+    let (code, table, err) = run(&[
+        "diff",
+        s(&mini()),
+        s(&root),
+        "--format",
+        "csv",
+        "--table",
+        "changes",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(written, table);
+    let mut rd = csv::Reader::from_reader(written.as_bytes());
+    let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(
+        header,
+        [
+            "split",
+            "image",
+            "moved_from",
+            "image_identical",
+            "landmark_max_move_px",
+            "bbox_max_change_px",
+            "d_yaw",
+            "d_pitch",
+            "d_roll",
+            "note"
+        ]
+    );
+    let rows: Vec<csv::StringRecord> = rd.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    assert_eq!(&r[0], "train");
+    assert_eq!(&r[1], "Tasnim_Sultana_2009_0.jpg");
+    assert_eq!(&r[2], "");
+    assert_eq!(&r[3], "true");
+    assert_eq!(&r[4], "5");
+    assert_eq!(&r[5], "0");
+    // NaN − stored yaw is no number: empty, as in every CSV of the tool.
+    assert_eq!(&r[6], "");
+    assert_eq!(&r[7], "0");
+    assert_eq!(&r[8], "0");
+}
