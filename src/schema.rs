@@ -162,6 +162,27 @@ pub struct KeyAlternate {
     pub example: String,
 }
 
+/// The key a file holds for `role`, whose schema key is `key`: `key` when
+/// `holds(key)`, else the first of `alternates` for that role and key that the
+/// file holds, else `key` (whose absence the reader then reports). The one rule
+/// behind [`Schema::key_in`] (a file's arrays) and `review apply` (a file's
+/// members).
+pub fn key_held<'a>(
+    alternates: &'a [KeyAlternate],
+    holds: impl Fn(&str) -> bool,
+    role: KeyRole,
+    key: &'a str,
+) -> &'a str {
+    if holds(key) {
+        return key;
+    }
+    alternates
+        .iter()
+        .filter(|alt| alt.role == role && alt.instead_of == key)
+        .find(|alt| holds(&alt.key))
+        .map_or(key, |alt| alt.key.as_str())
+}
+
 /// What a command reads from the annotation files, handed to
 /// [`crate::release::Release::detect_schema_for`]: the one schema detection entry point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -331,14 +352,12 @@ impl Schema {
     /// has it, else the file's [`KeyAlternate`] for the role, else `key` (whose
     /// absence the reader then reports).
     pub fn key_in<'a>(&'a self, arrays: &[NpyArray], role: KeyRole, key: &'a str) -> &'a str {
-        if arrays.iter().any(|a| a.name == key) {
-            return key;
-        }
-        self.alternates
-            .iter()
-            .filter(|alt| alt.role == role && alt.instead_of == key)
-            .find(|alt| arrays.iter().any(|a| a.name == alt.key))
-            .map_or(key, |alt| alt.key.as_str())
+        key_held(
+            &self.alternates,
+            |k| arrays.iter().any(|a| a.name == k),
+            role,
+            key,
+        )
     }
 
     /// The npz keys this schema reads (landmarks, mesh, box, angles, and their

@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::pose::{Axis, EulerAngles};
 use crate::release::Release;
 use crate::sample::Split;
-use crate::schema::{AngleSource, AngleUnit, Schema};
+use crate::schema::{key_held, AngleSource, AngleUnit, KeyAlternate, KeyRole, Schema};
 use crate::verify::{PerSplit, Profile};
 
 /// What [`apply`] did.
@@ -181,11 +181,16 @@ pub fn apply(
             let written = match plan.get(rel) {
                 Some(p) if p.status == Status::Corrected => {
                     let angles = p.angles.unwrap_or_else(|| unreachable!("checked"));
-                    rewrite_npz(&bytes, &angle_source, schema.angle_unit, &angles).map_err(|m| {
-                        Error::Npz {
-                            path: release.display(rel),
-                            message: format!("cannot write the correction of {}: {m}", p.label),
-                        }
+                    rewrite_npz(
+                        &bytes,
+                        &angle_source,
+                        schema.angle_unit,
+                        &schema.alternates,
+                        &angles,
+                    )
+                    .map_err(|m| Error::Npz {
+                        path: release.display(rel),
+                        message: format!("cannot write the correction of {}: {m}", p.label),
                     })?
                 }
                 _ => {
@@ -223,17 +228,21 @@ pub fn apply(
 
 /// The npz `bytes` with the angle members rewritten to `angles` (degrees; in
 /// radians when the schema says they are stored so), every other member copied
-/// as it is stored.
+/// as it is stored. An angle vector stored under another alias in this file
+/// (one of `alternates`, [`crate::schema::KeyAlternate`]) is rewritten under the
+/// key the file holds.
 pub fn rewrite_npz(
     bytes: &[u8],
     source: &AngleSource,
     unit: Option<AngleUnit>,
+    alternates: &[KeyAlternate],
     angles: &EulerAngles,
 ) -> std::result::Result<Vec<u8>, String> {
     let conv = |v: f64| match unit {
         Some(AngleUnit::Rad) => v.to_radians(),
         _ => v,
     };
+    let mut zin = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| e.to_string())?;
     // member name (key) → the values to put at each position.
     let mut targets: HashMap<String, Vec<f64>> = HashMap::new();
     match source {
@@ -243,13 +252,23 @@ pub fn rewrite_npz(
             targets.insert(roll.clone(), vec![conv(angles.roll)]);
         }
         AngleSource::Vector { key, order } => {
+            let members: std::collections::HashSet<String> = zin
+                .file_names()
+                .filter_map(|n| n.ok())
+                .map(|n| n.strip_suffix(".npy").unwrap_or(&n).to_string())
+                .collect();
+            let held = key_held(
+                alternates,
+                |k| members.contains(k),
+                KeyRole::AngleVector,
+                key,
+            );
             targets.insert(
-                key.clone(),
+                held.to_string(),
                 order.iter().map(|a: &Axis| conv(angles.get(*a))).collect(),
             );
         }
     }
-    let mut zin = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| e.to_string())?;
     let mut zout = zip::ZipWriter::new(Cursor::new(Vec::with_capacity(bytes.len() + 256)));
     let mut done = 0usize;
     for i in 0..zin.len() {
@@ -437,7 +456,7 @@ mod tests {
             order: [Axis::Yaw, Axis::Pitch, Axis::Roll],
         };
         let pose = EulerAngles::new(10.0, -30.0, 45.0);
-        let out = rewrite_npz(&bytes, &source, Some(AngleUnit::Rad), &pose).unwrap();
+        let out = rewrite_npz(&bytes, &source, Some(AngleUnit::Rad), &[], &pose).unwrap();
         let mut a = zip::ZipArchive::new(Cursor::new(&bytes[..])).unwrap();
         let mut b = zip::ZipArchive::new(Cursor::new(&out[..])).unwrap();
         assert_eq!(b.len(), 2);
@@ -480,6 +499,6 @@ mod tests {
             yaw: "yaw".into(),
             roll: "roll".into(),
         };
-        assert!(rewrite_npz(&bytes, &named, None, &pose).is_err());
+        assert!(rewrite_npz(&bytes, &named, None, &[], &pose).is_err());
     }
 }

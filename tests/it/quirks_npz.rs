@@ -736,3 +736,103 @@ fn two_landmark_aliases_in_one_file_still_fail() {
         "{e}"
     );
 }
+
+#[test]
+fn review_apply_rewrites_an_angle_vector_under_the_alias_its_file_holds() {
+    use bengal_hp::output::Cancel;
+    use bengal_hp::progress::NoProgress;
+    use bengal_hp::review::{apply::apply, Corrections};
+    use bengal_hp::schema::{AngleSource, KeyRole};
+    use bengal_hp::synth::{self, NpzVariant, Scale, SynthOptions};
+    use bengal_hp::verify::Profile;
+
+    // A synthetic release whose files hold the angles as `pose` (3,) [pitch, yaw,
+    // roll]; one of them names it `euler`, another alias of the angle vector.
+    let tmp = tempfile::tempdir().unwrap();
+    let mut o = SynthOptions::new(tmp.path().join("s"), Scale::Heads(12), 5);
+    o.npz_variant = NpzVariant::Plain;
+    synth::generate(&o).unwrap();
+    let root = tmp.path().join("s/Bengal-HP_RU");
+    let release = Release::open(&root).unwrap();
+    let (split, image) = release
+        .images()
+        .find(|(s, _)| *s == Split::Train)
+        .map(|(s, i)| (s, i.to_string()))
+        .unwrap();
+    let npz = root.join(format!(
+        "train/npz_train/{}.npz",
+        image.rsplit_once('.').unwrap().0
+    ));
+    let arrays = read_npz("t", &std::fs::read(&npz).unwrap(), u64::MAX).unwrap();
+    let renamed: Vec<(String, Vec<u8>)> = arrays
+        .iter()
+        .map(|a| {
+            let (name, bytes) = same(a);
+            (if name == "pose" { "euler".into() } else { name }, bytes)
+        })
+        .collect();
+    std::fs::write(&npz, npz_of(&renamed)).unwrap();
+    let release = Release::open(&root).unwrap();
+    let schema = release.detect_schema().unwrap();
+    assert!(
+        matches!(&schema.angles, Some(AngleSource::Vector { key, .. }) if key == "pose"),
+        "{schema:?}"
+    );
+    let alts: Vec<(KeyRole, &str, &str, usize)> = schema
+        .alternates
+        .iter()
+        .map(|a| (a.role, a.key.as_str(), a.instead_of.as_str(), a.files))
+        .collect();
+    assert_eq!(alts, [(KeyRole::AngleVector, "euler", "pose", 1)]);
+
+    // Correct that head: its `euler` member is rewritten, no `pose` member added.
+    let csv = tmp.path().join("fix.csv");
+    std::fs::write(
+        &csv,
+        format!(
+            "image,split,yaw,pitch,roll,status,annotator,utc,note\n\
+             {image},train,40.5,-3.25,2,corrected,A,2026-12-22T00:00:00Z,\n"
+        ),
+    )
+    .unwrap();
+    let out = tmp.path().join("fixed");
+    let summary = apply(
+        &release,
+        &schema,
+        &Corrections::read(&csv).unwrap(),
+        &out,
+        &Profile::paper(),
+        false,
+        &NoProgress,
+        &Cancel::default(),
+    )
+    .unwrap();
+    assert_eq!(summary.corrected.len(), 1);
+    let fixed_npz = out.join(npz.strip_prefix(&root).unwrap());
+    let names = |p: &Path| -> Vec<String> {
+        read_npz("t", &std::fs::read(p).unwrap(), u64::MAX)
+            .unwrap()
+            .into_iter()
+            .map(|a| a.name)
+            .collect()
+    };
+    assert_eq!(names(&fixed_npz), names(&npz));
+    assert!(names(&fixed_npz).contains(&"euler".to_string()));
+    // Read back through the library: the corrected pose, and the others as stored.
+    let fixed = Release::open(&out).unwrap();
+    let fixed_schema = fixed.detect_schema().unwrap();
+    let pose = fixed
+        .sample(split, &image, &fixed_schema)
+        .unwrap()
+        .annotation
+        .pose
+        .unwrap();
+    assert_eq!((pose.pitch, pose.yaw, pose.roll), (-3.25, 40.5, 2.0));
+    for (s, other) in release.images().filter(|(_, i)| *i != image) {
+        assert_eq!(
+            fixed.sample(s, other, &fixed_schema).unwrap().annotation.pose,
+            release.sample(s, other, &schema).unwrap().annotation.pose,
+            "{other}"
+        );
+    }
+}
