@@ -1237,7 +1237,7 @@ fn the_card_says_the_angle_convention_and_escapes_release_text() {
 #[test]
 fn ctrl_c_during_an_export_leaves_no_staging_folder() {
     use std::process::Stdio;
-    use std::time::{Duration, Instant};
+    use std::time::Duration;
     let d = tempfile::tempdir().unwrap();
     let rel = d.path().join("rel");
     let (code, _, err) = run(&[
@@ -1266,39 +1266,15 @@ fn ctrl_c_during_an_export_leaves_no_staging_folder() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let hidden = || -> Vec<std::path::PathBuf> {
-        std::fs::read_dir(&outs)
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with('.'))
-            .collect()
-    };
-    let start = Instant::now();
-    loop {
-        let tmp = hidden();
-        if tmp.len() == 1 {
+    let hidden = || hidden_entries(&outs);
+    interrupt_when(&mut child, "export", Duration::from_millis(5), || {
+        let ready = hidden().len() == 1;
+        if ready {
+            // Well into the export, not just after the staging folder appears.
             std::thread::sleep(Duration::from_millis(300));
-            break;
         }
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "export ended before it was interrupted"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "export wrote nothing"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
-    let status = child.wait().unwrap();
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
-    assert_eq!(status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("interrupted; nothing was written"),
-        "{stderr}"
-    );
+        ready
+    });
     assert!(!out.exists(), "no --out after Ctrl-C");
     assert_eq!(
         hidden(),

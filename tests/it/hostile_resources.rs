@@ -485,8 +485,7 @@ fn synth_interrupted_by_sigint_leaves_no_out_folder() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait until it has written some heads into its temporary folder.
-    let start = Instant::now();
+    // Interrupted once it has written some heads into its temporary folder.
     let written = |dir: &Path| {
         walkdir::WalkDir::new(dir)
             .into_iter()
@@ -494,41 +493,11 @@ fn synth_interrupted_by_sigint_leaves_no_out_folder() {
             .filter(|e| e.file_type().is_file())
             .count()
     };
-    loop {
+    interrupt_when(&mut child, "synth", Duration::from_millis(20), || {
         let tmp = hidden(d.path());
-        if tmp.len() == 1 && written(&d.path().join(&tmp[0])) > 20 {
-            break;
-        }
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "synth ended before it was interrupted"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "synth wrote nothing"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    assert!(!out.exists(), "--out appears only when complete");
-    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
-    let waited = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if waited.elapsed() > Duration::from_secs(60) {
-            let _ = child.kill();
-            panic!("synth did not stop after SIGINT");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
-    assert_eq!(status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("interrupted; nothing was written"),
-        "{stderr}"
-    );
+        assert!(!out.exists(), "--out appears only when complete");
+        tmp.len() == 1 && written(&d.path().join(&tmp[0])) > 20
+    });
     assert!(!out.exists(), "no --out folder after SIGINT");
     assert_eq!(
         hidden(d.path()),
@@ -701,27 +670,9 @@ fn stats_plot_interrupted_by_sigint_leaves_no_figures() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    while hidden(d.path()).len() != 1 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "stats ended before it was interrupted"
-        );
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no staging folder"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    }
-    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
-    let status = child.wait().unwrap();
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
-    assert_eq!(status.code(), Some(2), "{stderr}");
-    assert!(
-        stderr.contains("interrupted; nothing was written"),
-        "{stderr}"
-    );
+    interrupt_when(&mut child, "stats", Duration::from_millis(2), || {
+        hidden(d.path()).len() == 1
+    });
     assert!(!figs.exists(), "no figures folder after Ctrl-C");
     assert_eq!(
         hidden(d.path()),

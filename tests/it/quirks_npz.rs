@@ -830,7 +830,11 @@ fn review_apply_rewrites_an_angle_vector_under_the_alias_its_file_holds() {
     assert_eq!((pose.pitch, pose.yaw, pose.roll), (-3.25, 40.5, 2.0));
     for (s, other) in release.images().filter(|(_, i)| *i != image) {
         assert_eq!(
-            fixed.sample(s, other, &fixed_schema).unwrap().annotation.pose,
+            fixed
+                .sample(s, other, &fixed_schema)
+                .unwrap()
+                .annotation
+                .pose,
             release.sample(s, other, &schema).unwrap().annotation.pose,
             "{other}"
         );

@@ -757,3 +757,59 @@ pub fn assert_json_close(got: &serde_json::Value, want: &serde_json::Value, at: 
         _ => assert_eq!(got, want, "at {at}"),
     }
 }
+
+/// Entries of `dir` whose names start with `.` (a command's staging folders).
+pub fn hidden_entries(dir: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with('.'))
+        .collect()
+}
+
+/// Ctrl-C in the middle of a write: polls every `poll` (for at most 60 s) until
+/// `ready()` while `child` (spawned with its stderr piped) still runs, sends it
+/// SIGINT, waits for it to end (at most 60 s more) and checks that it stopped
+/// as interrupted: exit 2 and "interrupted; nothing was written". Returns its
+/// stderr. `what` names the command in a failure.
+#[cfg(unix)]
+pub fn interrupt_when(
+    child: &mut std::process::Child,
+    what: &str,
+    poll: Duration,
+    mut ready: impl FnMut() -> bool,
+) -> String {
+    let start = Instant::now();
+    while !ready() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "{what} ended before it was interrupted"
+        );
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "{what}: nothing to interrupt after 60 s"
+        );
+        std::thread::sleep(poll);
+    }
+    // SAFETY: kill(2) on the child's pid, which has not been reaped yet.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let waited = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if waited.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("{what} did not stop after SIGINT");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
+    assert_eq!(status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("interrupted; nothing was written"),
+        "{stderr}"
+    );
+    stderr
+}
