@@ -360,25 +360,36 @@ impl Budget {
 mod tests {
     use super::*;
 
-    #[test]
-    fn held_bytes_wait_for_room_and_a_large_request_runs_alone() {
-        let b = Budget::new(&Limits {
-            max_decode_bytes: 100,
-            ..Limits::default()
-        });
-        let peak = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    /// Eight threads each running `round` `rounds` times against `b` (its
+    /// result held while the bytes held are measured): the peak held.
+    fn peak_held<T>(b: &Budget, rounds: usize, round: impl Fn(&Budget) -> T + Sync) -> u64 {
+        let peak = std::sync::atomic::AtomicU64::new(0);
         std::thread::scope(|s| {
             for _ in 0..8 {
-                let (b, peak) = (b.clone(), peak.clone());
+                let (peak, round) = (&peak, &round);
                 s.spawn(move || {
-                    for _ in 0..20 {
-                        let _p = b.reserve(60);
+                    for _ in 0..rounds {
+                        let _held = round(b);
                         peak.fetch_max(b.held(), std::sync::atomic::Ordering::Relaxed);
+                        std::thread::yield_now();
                     }
                 });
             }
         });
-        assert_eq!(peak.load(std::sync::atomic::Ordering::Relaxed), 60);
+        peak.into_inner()
+    }
+
+    fn budget_of_100() -> Budget {
+        Budget::new(&Limits {
+            max_decode_bytes: 100,
+            ..Limits::default()
+        })
+    }
+
+    #[test]
+    fn held_bytes_wait_for_room_and_a_large_request_runs_alone() {
+        let b = budget_of_100();
+        assert_eq!(peak_held(&b, 20, |b| b.reserve(60)), 60);
         assert_eq!(b.held(), 0);
         let held = Budget::hold(vec![1, 2, 3], b.reserve(500));
         assert_eq!(b.held(), 500);
@@ -400,25 +411,11 @@ mod tests {
         // decode it (40) under a cap of 100: decodes overlap only as far as
         // the cap allows, counted with the bytes held. (When a holder could
         // never wait, as before issue 26's second round, this peaked at 8 × 45.)
-        let b = Budget::new(&Limits {
-            max_decode_bytes: 100,
-            ..Limits::default()
+        let b = budget_of_100();
+        let peak = peak_held(&b, 50, |b| {
+            let file = b.reserve(5);
+            (file, b.reserve(40))
         });
-        let peak = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
-        std::thread::scope(|s| {
-            for _ in 0..8 {
-                let (b, peak) = (b.clone(), peak.clone());
-                s.spawn(move || {
-                    for _ in 0..50 {
-                        let _file = b.reserve(5);
-                        let _decode = b.reserve(40);
-                        peak.fetch_max(b.held(), std::sync::atomic::Ordering::Relaxed);
-                        std::thread::yield_now();
-                    }
-                });
-            }
-        });
-        let peak = peak.load(std::sync::atomic::Ordering::Relaxed);
         assert!((45..=100).contains(&peak), "{peak}");
         assert_eq!(b.held(), 0);
         // Holders whose next requests cannot all fit (50 held, 50 more asked,

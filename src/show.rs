@@ -621,8 +621,9 @@ impl crate::render::Report for GridSummary {
             t.push([
                 tile.split.to_string(),
                 tile.image.clone(),
-                crate::render::num_opt(tile.stored.map(|p| p.yaw)),
-                crate::render::num_opt(tile.disagreement),
+                tile.stored
+                    .map_or(String::new(), |p| crate::render::num(p.yaw)),
+                tile.disagreement.map_or(String::new(), crate::render::num),
             ]);
         }
         vec![t.into()]

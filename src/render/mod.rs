@@ -469,11 +469,6 @@ pub fn num(v: f64) -> String {
     }
 }
 
-/// [`num`] of an optional number.
-pub fn num_opt(v: Option<f64>) -> String {
-    v.map(num).unwrap_or_default()
-}
-
 /// Formats a float with a fixed number of decimals, `-` for NaN/missing.
 pub fn fmt_f(v: f64, decimals: usize) -> String {
     if v.is_finite() {
@@ -490,11 +485,6 @@ pub fn fmt_pct(share: f64, decimals: usize) -> String {
     } else {
         "-".to_string()
     }
-}
-
-/// Formats an optional float.
-pub fn fmt_opt(v: Option<f64>, decimals: usize) -> String {
-    v.map(|x| fmt_f(x, decimals)).unwrap_or_else(|| "-".into())
 }
 
 #[cfg(test)]
