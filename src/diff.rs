@@ -569,7 +569,10 @@ impl Report for DiffReport {
 /// The rows `diff --out FILE` writes: one per changed head, as CSV.
 pub fn changes_csv(report: &DiffReport) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let csv_err = |e: csv::Error| crate::Error::Invalid(format!("writing the changes CSV: {e}"));
+    let csv_err = |e: csv::Error| crate::Error::Encode {
+        what: crate::error::Encoding::Changes,
+        source: Box::new(e),
+    };
     w.write_record([
         "split",
         "image",
@@ -601,6 +604,8 @@ pub fn changes_csv(report: &DiffReport) -> Result<Vec<u8>> {
         ])
         .map_err(csv_err)?;
     }
-    w.into_inner()
-        .map_err(|e| crate::Error::Invalid(format!("writing the changes CSV: {e}")))
+    w.into_inner().map_err(|e| crate::Error::Encode {
+        what: crate::error::Encoding::Changes,
+        source: Box::new(e),
+    })
 }

@@ -29,6 +29,9 @@ pub enum Error {
         path: String,
         /// What went wrong.
         message: String,
+        /// The zip crate's error, when it gave one (its words are in `message`).
+        #[source]
+        source: Option<zip::result::ZipError>,
     },
     /// An `.npz`/`.npy` file that cannot be read.
     #[error("{path}: cannot read annotation: {message}")]
@@ -116,9 +119,51 @@ pub enum Error {
     /// The PnP pipeline could not run on the points given.
     #[error(transparent)]
     Pnp(#[from] crate::vocab::PnpError),
-    /// Bad options or arguments.
-    #[error("{0}")]
-    Invalid(String),
+    /// Bad options or arguments of a command.
+    #[error(transparent)]
+    Options(#[from] OptionError),
+    /// A file the release's listing refused.
+    #[error(transparent)]
+    Listing(#[from] ListingError),
+    /// Eval's inputs that cannot be scored.
+    #[error(transparent)]
+    Eval(#[from] EvalError),
+    /// Review's corrections that cannot be taken.
+    #[error(transparent)]
+    Review(#[from] ReviewError),
+    /// Export's inputs that cannot be exported.
+    #[error(transparent)]
+    Export(#[from] ExportError),
+    /// A settings file that cannot be read.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// A checksum file or manifest that cannot be read.
+    #[error(transparent)]
+    Manifest(#[from] ManifestError),
+    /// A synthetic release that cannot be laid out.
+    #[error(transparent)]
+    Synth(#[from] SynthError),
+    /// An in-memory table that could not be written.
+    #[error("{what}{source}")]
+    Encode {
+        /// What was written.
+        what: Encoding,
+        /// The writer's error.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A bug.
+    #[error(transparent)]
+    Internal(#[from] InternalError),
+    /// A refusal whose message is advice text (a bound to raise, a unit to pass):
+    /// `kind` says what is refused, the message is the words of its [`Text`].
+    #[error("{message}")]
+    Refused {
+        /// What is refused.
+        kind: Refusal,
+        /// The message (without the advice).
+        message: String,
+    },
     /// An error with advice: what the user can change to get past it. Displayed as
     /// the error itself, without the advice; [`Error::spelled`] words the advice
     /// in a program's terms (see [`crate::hint`]).
@@ -168,6 +213,575 @@ impl DecodeError {
         }
         Text::new(self.to_string())
     }
+}
+
+/// What a refusal whose message is advice text ([`Error::Refused`]) refuses:
+/// the words (and their hints) are the message's [`Text`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    /// A file or zip entry over [`crate::limits::Limits::max_entry_bytes`].
+    EntryBytes,
+    /// A release folder of more files than [`crate::limits::Limits::max_entries`].
+    Entries,
+    /// Inflating a zip past the run's budget of inflated bytes (a zip bomb?).
+    Inflated,
+    /// A figure resolution outside the range figures take.
+    Dpi,
+    /// An upscaled side outside the range `show` takes.
+    Upscale,
+    /// A grid of no samples or of more than `show` draws.
+    Grid,
+    /// A head image name that matches heads in both splits.
+    AmbiguousName,
+    /// Labels that look misread (a plausibility failure).
+    Misread,
+    /// A split with no labels to read.
+    NoLabels,
+    /// Predictions whose angles look like radians read as degrees.
+    RadiansAsDegrees,
+    /// Rotation vectors longer than π read as radians.
+    RotvecNorm,
+    /// Predictions whose axes or signs disagree with the labels'.
+    Convention,
+    /// A mesh asked for that the annotation files name no key of.
+    NoMesh,
+}
+
+/// Bad options or arguments of a command (the value given and what it takes).
+#[derive(Debug, thiserror::Error)]
+pub enum OptionError {
+    /// A histogram bin width that is not a positive number.
+    #[error("bin width must be a positive number of degrees, got {width}")]
+    BinWidth {
+        /// The width given.
+        width: f64,
+    },
+    /// A histogram bin width that gives too many bins.
+    #[error("bin width {width} gives more than {max} bins over [-90, 90]")]
+    TooManyBins {
+        /// The width given.
+        width: f64,
+        /// The most bins.
+        max: usize,
+    },
+    /// An FSA-Net crop size outside 8 to 1024 pixels.
+    #[error("crop size {size}: expected 8 to 1024 pixels")]
+    CropSize {
+        /// The size given.
+        size: u32,
+    },
+    /// A crop margin outside 0 to 4.
+    #[error("margin {margin}: expected 0 to 4 (a fraction of the box per side)")]
+    Margin {
+        /// The margin given.
+        margin: f64,
+    },
+    /// An export of no split.
+    #[error("no split to export")]
+    NoSplit,
+    /// An export angle bound that is not a number of degrees, 0 or more.
+    #[error("angle bound {bound}: expected a number of degrees, 0 or more")]
+    AngleBound {
+        /// The bound given.
+        bound: f64,
+    },
+    /// Links asked of an export that can only copy.
+    #[error(
+        "links to the release's images need an image format (imagefolder, 300w-lp) \
+         and a release folder (a zip's images can only be copied)"
+    )]
+    LinkNeedsImages,
+    /// An eval angle bound that is not a positive number.
+    #[error("max_abs_angle must be a positive number of degrees, got {got}")]
+    MaxAbsAngle {
+        /// The bound given.
+        got: f64,
+    },
+    /// More bootstrap resamples than eval draws.
+    #[error("bootstrap: at most {max} resamples, got {got}")]
+    Bootstrap {
+        /// The most resamples.
+        max: usize,
+        /// The number given.
+        got: usize,
+    },
+    /// An eval threshold that is not a finite number, 0 or more.
+    #[error("thresholds must be finite numbers of degrees, at least 0; got {got}")]
+    Threshold {
+        /// The threshold given.
+        got: f64,
+    },
+    /// An eval of no predictions.
+    #[error("no predictions to evaluate")]
+    NoPredictions,
+    /// Two prediction files under one model name.
+    #[error("two models are named {name:?} ({first} and {second}); give them distinct names")]
+    DuplicateModel {
+        /// The name.
+        name: String,
+        /// The first file.
+        first: String,
+        /// The second file.
+        second: String,
+    },
+    /// A table name the report has no table of.
+    #[error("no table named {name:?} in this report; its tables are: {}", tables.join(", "))]
+    NoTable {
+        /// The name asked for (escaped).
+        name: String,
+        /// The report's tables.
+        tables: Vec<String>,
+    },
+    /// A table asked of JSON output.
+    #[error(
+        "JSON output holds every table; a table is chosen by name for table, CSV and Markdown output only"
+    )]
+    TableOfJson,
+    /// A head image name that no image of the splits has.
+    #[error("{location}: no head image named {name:?} in {}", folders.join(" or "))]
+    NoImage {
+        /// The release.
+        location: String,
+        /// The name asked for.
+        name: String,
+        /// The image folders looked in.
+        folders: Vec<String>,
+    },
+    /// A review of no head.
+    #[error("no head to review: the filter and split chose none")]
+    NoHeadToReview,
+    /// An annotator name too long or holding control characters.
+    #[error("the annotator name {name:?} is over {max} characters or holds control characters")]
+    AnnotatorName {
+        /// The name given (escaped).
+        name: String,
+        /// The most characters.
+        max: usize,
+    },
+    /// A synthetic release too small to split.
+    #[error("synth scale {heads}: at least 10 head images are needed for a train/test split")]
+    SynthScale {
+        /// The head images asked for.
+        heads: usize,
+    },
+    /// A bad argument, in the caller's words (the Python binding's).
+    #[error("{0}")]
+    Argument(String),
+}
+
+/// A release's listing refused a file.
+#[derive(Debug, thiserror::Error)]
+pub enum ListingError {
+    /// A path that is not a regular file.
+    #[error("{path}: {what} (not read)")]
+    NotRegular {
+        /// The file.
+        path: String,
+        /// What it is instead (a FIFO, a socket…).
+        what: &'static str,
+    },
+    /// Two names that are one once Unicode-normalised.
+    #[error("{root}: {message}")]
+    NfcCollision {
+        /// The release folder.
+        root: String,
+        /// The two names and why that is refused.
+        message: String,
+    },
+    /// A path the listing left out, asked for.
+    #[error("{path}: {problem}")]
+    LeftOut {
+        /// The file.
+        path: String,
+        /// Why it was left out.
+        problem: String,
+    },
+}
+
+/// Eval's inputs that cannot be scored.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// A split with no head images.
+    #[error(
+        "{location}: the {split} split has no labels: no head images in {images} (and so no annotations read from {annotations})"
+    )]
+    NoImages {
+        /// The release.
+        location: String,
+        /// The split.
+        split: String,
+        /// Its image folder.
+        images: String,
+        /// Its annotation folder.
+        annotations: String,
+    },
+    /// More clusters than a resample can index.
+    #[error("too many clusters to resample: {clusters}")]
+    TooManyClusters {
+        /// The clusters.
+        clusters: usize,
+    },
+    /// A given resample that draws no cluster.
+    #[error("resample {resample} draws no cluster")]
+    EmptyResample {
+        /// The resample (0-based).
+        resample: usize,
+    },
+    /// A given resample that draws a cluster past the last.
+    #[error("resample {resample} draws cluster {cluster}, but there are only {clusters} clusters")]
+    NoSuchCluster {
+        /// The resample (0-based).
+        resample: usize,
+        /// The cluster drawn.
+        cluster: u32,
+        /// The clusters there are.
+        clusters: usize,
+    },
+    /// A label that is not finite.
+    #[error("the label of {image} ({split}) is not finite: {pose:?}")]
+    LabelNotFinite {
+        /// The head image.
+        image: String,
+        /// Its split.
+        split: String,
+        /// The label.
+        pose: crate::pose::EulerAngles,
+    },
+    /// Scored images with no uploader, clustered by uploader.
+    #[error(
+        "cluster by uploader: {count} scored image(s) have no uploader, e.g. {}",
+        examples.join(", ")
+    )]
+    NoUploader {
+        /// How many.
+        count: usize,
+        /// The first few.
+        examples: Vec<String>,
+    },
+}
+
+/// Review's corrections that cannot be taken.
+#[derive(Debug, thiserror::Error)]
+pub enum ReviewError {
+    /// A head image name that no head has.
+    #[error("{location}: no head image named {name:?}")]
+    NoHead {
+        /// The release.
+        location: String,
+        /// The name asked for.
+        name: String,
+    },
+    /// A head image name that several heads have.
+    #[error("{location}: the name {name:?} matches {} heads ({}); choose a split", heads.len(), heads.join(", "))]
+    AmbiguousName {
+        /// The release.
+        location: String,
+        /// The name asked for.
+        name: String,
+        /// The heads it matches (`split/image`).
+        heads: Vec<String>,
+    },
+    /// Corrections that do not match the release.
+    #[error("{count} correction(s) refused:\n  {}", problems.join("\n  "))]
+    Refused {
+        /// How many in all.
+        count: usize,
+        /// The first ones, one line each.
+        problems: Vec<String>,
+    },
+    /// Annotation files with no angles to correct.
+    #[error("{location}: the annotation files have no angles to correct")]
+    NoAngles {
+        /// The release.
+        location: String,
+    },
+    /// A release file whose name cannot be copied safely.
+    #[error("{location}: the release holds a file named {name:?}, which cannot be copied safely")]
+    UnsafeName {
+        /// The release.
+        location: String,
+        /// The name (escaped).
+        name: String,
+    },
+    /// Corrections with no kept or corrected row to compare.
+    #[error(
+        "no head to compare: the corrections hold no kept or corrected row{}",
+        annotator.as_ref().map(|a| format!(" by annotator {a:?}")).unwrap_or_default()
+    )]
+    NoHeadToCompare {
+        /// The annotator asked for (escaped).
+        annotator: Option<String>,
+    },
+    /// A correction row refused.
+    #[error("{image} ({split}): {problem}")]
+    BadRow {
+        /// The head image.
+        image: String,
+        /// Its split.
+        split: String,
+        /// What is wrong.
+        problem: CorrectionProblem,
+    },
+}
+
+/// What is wrong with one correction row.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CorrectionProblem {
+    /// An angle not finite or past ±`max` degrees.
+    #[error("{angle} {value} is out of range (-{max} to {max} degrees)")]
+    OutOfRange {
+        /// The angle (`yaw`, `pitch`, `roll`).
+        angle: &'static str,
+        /// Its value.
+        value: f64,
+        /// The bound.
+        max: f64,
+    },
+    /// An angle missing from a row that needs it.
+    #[error("{angle} is missing (needed when {status})")]
+    Missing {
+        /// The angle (`yaw`, `pitch`, `roll`).
+        angle: &'static str,
+        /// The row's status.
+        status: &'static str,
+    },
+    /// An image name that is not a file name.
+    #[error("{image:?} is not a head image's file name")]
+    ImageName {
+        /// The name.
+        image: String,
+    },
+    /// A note over the bound.
+    #[error("the note is over {max} characters")]
+    NoteTooLong {
+        /// The most characters.
+        max: usize,
+    },
+    /// An annotator name over the bound.
+    #[error("the annotator name is over {max} characters")]
+    AnnotatorTooLong {
+        /// The most characters.
+        max: usize,
+    },
+}
+
+/// Export's inputs that cannot be exported.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The run was cancelled.
+    #[error("interrupted")]
+    Interrupted,
+    /// An entry the listing left out, in an exported folder.
+    #[error(
+        "{path}: {problem}; export would leave it out ({count} such entr{} in the exported folders): \
+         replace a link by the file it names, or remove the entry (and its annotation)",
+        if *count == 1 { "y" } else { "ies" }
+    )]
+    LeftOut {
+        /// The entry.
+        path: String,
+        /// Why it was left out.
+        problem: String,
+        /// How many such entries.
+        count: usize,
+    },
+    /// 2D points of the wrong length for a `.mat` file.
+    #[error("pt2d holds {len} values, expected {expected} (2 × 68)")]
+    Points {
+        /// The values given.
+        len: usize,
+        /// The values expected.
+        expected: usize,
+    },
+    /// Crops that would take more memory than allowed.
+    #[error(
+        "{crops} crops of {size}×{size} need {bytes} bytes, more than {max}: choose a smaller size"
+    )]
+    CropBytes {
+        /// The crops.
+        crops: usize,
+        /// The side of one.
+        size: u32,
+        /// The bytes they need.
+        bytes: u64,
+        /// The most bytes.
+        max: u64,
+    },
+}
+
+/// A settings file (model points, schema overrides, a profile) that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// A model file that is not six 3D points.
+    #[error("{path}: bad model file: {problem}")]
+    Model {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        problem: ModelProblem,
+    },
+    /// A schema file that is not the overrides' JSON.
+    #[error("{path}: bad schema file: {source}")]
+    Schema {
+        /// The file.
+        path: String,
+        /// The parser's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A profile file that is not a profile's JSON.
+    #[error("{path}: bad profile: {source}")]
+    Profile {
+        /// The file.
+        path: String,
+        /// The parser's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A profile's train fraction outside (0, 1).
+    #[error("{path}: train_fraction must be between 0 and 1, got {got}")]
+    TrainFraction {
+        /// The file.
+        path: String,
+        /// The fraction given.
+        got: f64,
+    },
+}
+
+/// What is wrong with a model file ([`ConfigError::Model`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelProblem {
+    /// Not a list of points.
+    #[error("expected six [x, y, z] points, e.g. [[0,0,0],[0,-330,-65],...]")]
+    NotPoints,
+    /// Not six points.
+    #[error("{given} points given, expected 6")]
+    Count {
+        /// The points given.
+        given: usize,
+    },
+    /// A point that is not three finite numbers.
+    #[error("point {index} is {value:?}; expected three finite numbers")]
+    Point {
+        /// The point (0-based).
+        index: usize,
+        /// What it holds.
+        value: Vec<f64>,
+    },
+}
+
+/// A checksum file or manifest that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestError {
+    /// A bad line.
+    #[error("{file}:{line}: {message}")]
+    Line {
+        /// The checksum file.
+        file: String,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A JSON file that is not a manifest.
+    #[error("{file}: not a bengal-hp manifest: {message}")]
+    NotAManifest {
+        /// The file.
+        file: String,
+        /// The parser's message (escaped).
+        message: String,
+    },
+    /// A digest that is not 64 hex digits.
+    #[error("{file}: the sha256 of {path} is not 64 hex digits: {digest}")]
+    DigestNotHex {
+        /// The file.
+        file: String,
+        /// The path listed (escaped).
+        path: String,
+        /// The digest (escaped).
+        digest: String,
+    },
+    /// A checksum file with no digest.
+    #[error("{file}: no digests in it")]
+    NoDigests {
+        /// The file.
+        file: String,
+    },
+    /// A path listed twice.
+    #[error(
+        "{file}: {path} is listed twice (which digest is meant is ambiguous; `sha256sum -c` checks both): remove one line"
+    )]
+    ListedTwice {
+        /// The file.
+        file: String,
+        /// The path (escaped).
+        path: String,
+    },
+}
+
+/// A synthetic release that cannot be laid out.
+#[derive(Debug, thiserror::Error)]
+pub enum SynthError {
+    /// Targets that the layout cannot meet.
+    #[error("synth: cannot lay out {targets}: {why}")]
+    Layout {
+        /// The targets (as Rust writes them).
+        targets: String,
+        /// Why.
+        why: &'static str,
+    },
+    /// Heads that cannot be spread over the sources.
+    #[error("synth: cannot spread {heads} heads over {sources} sources")]
+    Spread {
+        /// The heads.
+        heads: usize,
+        /// The sources.
+        sources: usize,
+    },
+}
+
+/// What an in-memory table was being written as ([`Error::Encode`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Encoding {
+    /// Export's CSV tables.
+    Csv,
+    /// Review's corrections file.
+    Corrections,
+    /// Diff's changes CSV.
+    Changes,
+    /// A JSON Lines row.
+    Json,
+}
+
+impl std::fmt::Display for Encoding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Encoding::Csv => "writing CSV: ",
+            Encoding::Corrections => "writing the corrections: ",
+            Encoding::Changes => "writing the changes CSV: ",
+            Encoding::Json => "",
+        })
+    }
+}
+
+/// A bug: what the code assumes did not hold.
+#[derive(Debug, thiserror::Error)]
+pub enum InternalError {
+    /// The synthetic release ran out of source names.
+    #[error("synth: ran out of source names (internal error)")]
+    SynthNames,
+    /// The synthetic release's plan does not split as planned.
+    #[error("synth: the greedy rule does not reproduce the planned split (internal error)")]
+    SynthSplit,
+    /// The embedded plot font cannot be loaded.
+    #[error("the embedded plot font cannot be loaded")]
+    Font,
+    /// A freshly made array is not contiguous.
+    #[error("crop array is not contiguous")]
+    NotContiguous,
+    /// A panic, caught (the Python binding).
+    #[error("internal error (a bug; please report it): {0}")]
+    Panic(String),
 }
 
 /// An [`Error`] and the [`Hint`] of its advice ([`Error::Hinted`]).
@@ -306,12 +920,23 @@ impl Error {
             | Error::Predictions { message, .. }
             | Error::Output { message, .. } => Some(message),
             Error::MissingColumn { wanted, .. } => Some(wanted),
-            Error::Invalid(m) => Some(m),
+            Error::Refused { message, .. }
+            | Error::Manifest(ManifestError::Line { message, .. }) => Some(message),
             Error::Hinted(h) => h.error.message_mut(),
             Error::Io { .. }
             | Error::PredictionProblems { .. }
             | Error::Decode { .. }
-            | Error::Pnp(_) => None,
+            | Error::Pnp(_)
+            | Error::Options(_)
+            | Error::Listing(_)
+            | Error::Eval(_)
+            | Error::Review(_)
+            | Error::Export(_)
+            | Error::Config(_)
+            | Error::Manifest(_)
+            | Error::Synth(_)
+            | Error::Encode { .. }
+            | Error::Internal(_) => None,
         }
     }
 
@@ -323,9 +948,10 @@ impl Error {
                 path: path.clone(),
                 reason: reason.clone(),
             },
-            Error::Zip { path, message } => Error::Zip {
+            Error::Zip { path, message, .. } => Error::Zip {
                 path: path.clone(),
                 message: message.clone(),
+                source: None,
             },
             Error::Npz { path, message } => Error::Npz {
                 path: path.clone(),
@@ -380,10 +1006,20 @@ impl Error {
                 count: *count,
                 lines: lines.clone(),
             },
-            Error::Invalid(m) => Error::Invalid(m.clone()),
-            Error::Io { .. } | Error::Decode { .. } | Error::Pnp(_) | Error::Hinted(_) => {
-                return None
-            }
+            Error::Refused { kind, message } => Error::Refused {
+                kind: *kind,
+                message: message.clone(),
+            },
+            Error::Manifest(ManifestError::Line {
+                file,
+                line,
+                message,
+            }) => Error::Manifest(ManifestError::Line {
+                file: file.clone(),
+                line: *line,
+                message: message.clone(),
+            }),
+            _ => return None,
         };
         e.set_message(message).then_some(e)
     }

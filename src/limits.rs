@@ -350,7 +350,11 @@ impl Budget {
             ))
             .clause("; raise it with ", hint.clone(), "")
             .plain(")");
-            return Err(Error::Invalid(String::new()).advised(hint, text));
+            return Err(Error::Refused {
+                kind: crate::error::Refusal::Inflated,
+                message: String::new(),
+            }
+            .advised(hint, text));
         }
         Ok(())
     }

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ManifestError, Result};
 use crate::release::Release;
 use crate::sample::Split;
 use crate::schema::Schema;
@@ -264,15 +264,22 @@ pub fn parse_expected(source: &str, text: &str) -> Result<Expected> {
 /// backslash) are read.
 pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Result<Expected> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let bad = |line: usize, msg: String| Error::Invalid(format!("{source}:{line}: {msg}"));
+    let bad = |line: usize, message: String| -> Error {
+        ManifestError::Line {
+            file: source.to_string(),
+            line,
+            message,
+        }
+        .into()
+    };
     let (kind, mut files) = if text.trim_start().starts_with('{') {
         let m: ManifestIn = serde_json::from_str(text).map_err(|e| {
             // serde_json's message quotes the offending value whole: escaped and cut
             // (a checksum_file fuzz find: a 4 KB message).
-            Error::Invalid(format!(
-                "{source}: not a bengal-hp manifest: {}",
-                crate::untrusted::escape(&e.to_string())
-            ))
+            ManifestError::NotAManifest {
+                file: source.to_string(),
+                message: crate::untrusted::escape(&e.to_string()),
+            }
         })?;
         // A digest that is not 64 hex digits is refused (found by the
         // checksum_file fuzzer: 65 characters with a `$` were accepted).
@@ -281,11 +288,12 @@ pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Res
             .iter()
             .find(|f| f.sha256.len() != 64 || !f.sha256.bytes().all(|b| b.is_ascii_hexdigit()))
         {
-            return Err(Error::Invalid(format!(
-                "{source}: the sha256 of {} is not 64 hex digits: {}",
-                crate::untrusted::escape(&f.path),
-                crate::untrusted::escape(&f.sha256)
-            )));
+            return Err(ManifestError::DigestNotHex {
+                file: source.to_string(),
+                path: crate::untrusted::escape(&f.path),
+                digest: crate::untrusted::escape(&f.sha256),
+            }
+            .into());
         }
         let files = m
             .files
@@ -379,7 +387,9 @@ pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Res
                 digest: digest.to_ascii_lowercase(),
             });
         }
-        let kind = kind.ok_or_else(|| Error::Invalid(format!("{source}: no digests in it")))?;
+        let kind = kind.ok_or_else(|| ManifestError::NoDigests {
+            file: source.to_string(),
+        })?;
         (kind, files)
     };
     for f in &mut files {
@@ -390,10 +400,11 @@ pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Res
     }
     let mut seen = std::collections::HashSet::new();
     if let Some(f) = files.iter().find(|f| !seen.insert(f.path.as_str())) {
-        return Err(Error::Invalid(format!(
-            "{source}: {} is listed twice (which digest is meant is ambiguous; `sha256sum -c` checks both): remove one line",
-            crate::render::escape(&f.path)
-        )));
+        return Err(ManifestError::ListedTwice {
+            file: source.to_string(),
+            path: crate::render::escape(&f.path),
+        }
+        .into());
     }
     strip_common_root(&mut files);
     Ok(Expected {

@@ -121,17 +121,22 @@ impl Field {
     }
 }
 
+/// A field name that is none of [`Field::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown field {name:?} (expected one of: {})", Field::ALL.map(Field::name).join(", "))]
+pub struct UnknownField {
+    /// The name given.
+    pub name: String,
+}
+
 impl std::str::FromStr for Field {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    type Err = UnknownField;
+    fn from_str(s: &str) -> std::result::Result<Self, UnknownField> {
         Field::ALL
             .into_iter()
             .find(|f| normalise_key(f.name()) == normalise_key(s))
-            .ok_or_else(|| {
-                format!(
-                    "unknown field {s:?} (expected one of: {})",
-                    Field::ALL.map(Field::name).join(", ")
-                )
+            .ok_or_else(|| UnknownField {
+                name: s.to_string(),
             })
     }
 }

@@ -221,7 +221,11 @@ impl SchemaNeeds {
                         Word::Hint(Hint::Points(PointSet::Landmarks)),
                         Word::from(")"),
                     ]);
-                return Err(crate::Error::Invalid(String::new()).advised(key, text));
+                return Err(crate::Error::Refused {
+                    kind: crate::error::Refusal::NoMesh,
+                    message: String::new(),
+                }
+                .advised(key, text));
             }
             MeshNeed::IfStored | MeshNeed::Required => {}
         }
@@ -391,8 +395,13 @@ pub struct SchemaOverrides {
 impl SchemaOverrides {
     /// Reads overrides from a JSON file's text.
     pub fn from_json(path: &str, text: &str) -> Result<Self> {
-        serde_json::from_str(text)
-            .map_err(|e| Error::Invalid(format!("{path}: bad schema file: {e}")))
+        serde_json::from_str(text).map_err(|source| {
+            crate::error::ConfigError::Schema {
+                path: path.to_string(),
+                source,
+            }
+            .into()
+        })
     }
 
     /// Fills every field left empty here from `other`.

@@ -9,7 +9,7 @@ use image::RgbImage;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Refusal, Result};
 use crate::hint::{Hint, Text};
 use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
@@ -47,15 +47,15 @@ pub fn find_image(release: &Release, name: &str, split: Option<Split>) -> Result
     }
     match hits.len() {
         1 => Ok(hits.remove(0)),
-        0 => Err(Error::Invalid(format!(
-            "{}: no head image named {base:?} in {}",
-            release.location(),
-            splits
+        0 => Err(crate::error::OptionError::NoImage {
+            location: release.location().to_string(),
+            name: base.to_string(),
+            folders: splits
                 .iter()
-                .map(|s| crate::layout::images_dir(*s))
-                .collect::<Vec<_>>()
-                .join(" or ")
-        ))),
+                .map(|s| crate::layout::images_dir(*s).to_string())
+                .collect(),
+        }
+        .into()),
         _ => {
             let hint = Hint::Split(Split::ALL.to_vec());
             let text = Text::new(format!(
@@ -67,8 +67,16 @@ pub fn find_image(release: &Release, name: &str, split: Option<Split>) -> Result
                     .join(" and ")
             ))
             .clause(" (pass ", hint.clone(), ")");
-            Err(Error::Invalid(String::new()).advised(hint, text))
+            Err(refused(Refusal::AmbiguousName).advised(hint, text))
         }
+    }
+}
+
+/// An [`Error::Refused`] of `kind`, its message to come from its text.
+fn refused(kind: Refusal) -> Error {
+    Error::Refused {
+        kind,
+        message: String::new(),
     }
 }
 
@@ -81,9 +89,12 @@ pub fn decode_image(release: &Release, split: Split, image: &str) -> Result<RgbI
 }
 
 /// The paper's Stage 1 pipeline on the stored landmarks of an image of `w` × `h`.
-pub fn derive(ann: &Annotation, w: u32, h: u32) -> std::result::Result<Derivation, String> {
+pub fn derive(
+    ann: &Annotation,
+    w: u32,
+    h: u32,
+) -> std::result::Result<Derivation, crate::vocab::PnpError> {
     derive_from_annotation(ann, PointSet::Landmarks, w, h, &DeriveOptions::default())
-        .map_err(|e| e.to_string())
 }
 
 /// The largest wrapped difference over the three axes, degrees.
@@ -158,7 +169,7 @@ pub struct Shown {
     /// The stored pose, when the annotation has one.
     pub stored: Option<EulerAngles>,
     /// The re-derived pose (when asked for), or why it failed.
-    pub derived: Option<std::result::Result<EulerAngles, String>>,
+    pub derived: Option<std::result::Result<EulerAngles, crate::vocab::PnpError>>,
 }
 
 /// Draws one head image with its landmarks, box and stored pose axis; with
@@ -177,7 +188,7 @@ pub fn show_sample(
         let text = Text::default()
             .named(Hint::Upscale, "the upscaled side")
             .plain(format!(" takes 1 to {MAX_UPSCALE} pixels, got {t}"));
-        return Err(Error::Invalid(String::new()).advised(Hint::Upscale, text));
+        return Err(refused(Refusal::Upscale).advised(Hint::Upscale, text));
     }
     let sample = release.sample(split, image, schema)?;
     let img = decode_image(release, split, image)?;
@@ -366,7 +377,7 @@ pub fn show_grid(
         let text = Text::default()
             .named(Hint::Grid, "a grid")
             .plain(format!(" takes 1 to {MAX_GRID} samples, got {}", opts.n));
-        return Err(Error::Invalid(String::new()).advised(Hint::Grid, text));
+        return Err(refused(Refusal::Grid).advised(Hint::Grid, text));
     }
     let splits: Vec<Split> = match opts.split {
         Some(s) => vec![s],
@@ -516,7 +527,7 @@ impl Shown {
     pub fn summary(&self, out: &str) -> SampleSummary {
         let (derived, derived_error) = match &self.derived {
             Some(Ok(p)) => (Some(*p), None),
-            Some(Err(e)) => (None, Some(e.clone())),
+            Some(Err(e)) => (None, Some(e.to_string())),
             None => (None, None),
         };
         SampleSummary {

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use std::borrow::Cow;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, ListingError, Refusal, Result};
 use crate::hint::{Hint, Limit, Text};
 use crate::layout;
 use crate::limits::{Budget, Limits};
@@ -190,9 +190,17 @@ fn buffer_for(size: u64) -> Vec<u8> {
 /// The advice of a file or entry over [`Limits::max_entry_bytes`].
 const ENTRY_LIMIT: Hint = Hint::RaiseLimit(Limit::EntryBytes);
 
+/// An [`Error::Refused`] of `kind`, its message to come from its text.
+fn refused(kind: Refusal) -> Error {
+    Error::Refused {
+        kind,
+        message: String::new(),
+    }
+}
+
 /// The refusal of `full`, `len` bytes, over `limit`.
 fn too_large(full: &Path, len: u64, limit: u64) -> Error {
-    Error::Invalid(String::new()).advised(
+    refused(Refusal::EntryBytes).advised(
         ENTRY_LIMIT,
         Text::new(format!(
             "{}: {len} bytes, more than the limit of {limit}",
@@ -209,7 +217,7 @@ fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<V
         .read_to_end(&mut buf)
         .map_err(|e| Error::io(what, e))?;
     if buf.len() as u64 > limit {
-        return Err(Error::Invalid(String::new()).advised(
+        return Err(refused(Refusal::EntryBytes).advised(
             ENTRY_LIMIT,
             Text::new(format!("{what}: larger than the limit of {limit} bytes")).clause(
                 " (raise it with ",
@@ -260,11 +268,11 @@ fn open_regular(full: &Path) -> Result<(File, u64)> {
     let f = opts.open(full).map_err(|e| Error::io(full.display(), e))?;
     let meta = f.metadata().map_err(|e| Error::io(full.display(), e))?;
     if !meta.is_file() {
-        return Err(Error::Invalid(format!(
-            "{}: {} (not read)",
-            full.display(),
-            not_regular(&meta.file_type())
-        )));
+        return Err(ListingError::NotRegular {
+            path: full.display().to_string(),
+            what: not_regular(&meta.file_type()),
+        }
+        .into());
     }
     Ok((f, meta.len()))
 }
@@ -413,15 +421,15 @@ impl DirSource {
                     limits.max_entries
                 ))
                 .clause(" (raise the limit with ", hint.clone(), ")");
-                return Err(Error::Invalid(String::new()).advised(hint, text));
+                return Err(refused(Refusal::Entries).advised(hint, text));
             }
         }
         if let Some((a, b)) = files.nfc_collision() {
-            return Err(Error::Invalid(format!(
-                "{}: {}",
-                root.display(),
-                Collector::nfc_collision_message(&a, &b)
-            )));
+            return Err(ListingError::NfcCollision {
+                root: root.display().to_string(),
+                message: Collector::nfc_collision_message(&a, &b),
+            }
+            .into());
         }
         issues.extend(leaving);
         issues.sort_by(|a, b| a.path.cmp(&b.path));
@@ -456,7 +464,11 @@ impl DirSource {
         if !self.entries.contains_key(path) {
             let shown = full.display().to_string();
             return Err(match self.issues.iter().find(|i| i.path == shown) {
-                Some(i) => Error::Invalid(format!("{shown}: {}", i.problem)),
+                Some(i) => ListingError::LeftOut {
+                    path: shown,
+                    problem: i.problem.clone(),
+                }
+                .into(),
                 None => Error::io(shown, std::io::ErrorKind::NotFound.into()),
             });
         }
@@ -757,12 +769,14 @@ impl ZipSource {
             return Err(Error::Zip {
                 path: location,
                 message: String::new(),
+                source: None,
             }
             .advised(hint, text));
         }
         let mut archive = zip::ZipArchive::new(reader.clone()).map_err(|e| Error::Zip {
             path: location.clone(),
             message: format!("{e} (is it a zip file, and was the download complete?)"),
+            source: Some(e),
         })?;
         // A release zip cut short has lost its own directory; the last one left
         // is that of an `.npz` stored inside it, found past the file's start.
@@ -775,6 +789,7 @@ impl ZipSource {
             return Err(Error::Zip {
                 path: location,
                 message: "the download is truncated: the archive's end is missing, and the only directory left is that of an .npz stored inside it (download it again)".into(),
+                source: None,
             });
         }
         // The zip crate keeps one entry per name (the last), so which copy a
@@ -783,6 +798,7 @@ impl ZipSource {
             return Err(Error::Zip {
                 path: location,
                 message: "it holds several entries under one name (a damaged or tampered archive: zip tools disagree on which one is read)".into(),
+                source: None,
             });
         }
         if archive.len() > limits.max_entries {
@@ -796,6 +812,7 @@ impl ZipSource {
             return Err(Error::Zip {
                 path: location,
                 message: String::new(),
+                source: None,
             }
             .advised(hint, text));
         }
@@ -830,6 +847,7 @@ impl ZipSource {
                                 crate::untrusted::escape(&first),
                                 crate::untrusted::escape(&raw)
                             ),
+                            source: None,
                         });
                     }
                 }
@@ -844,6 +862,7 @@ impl ZipSource {
                     w[0].2.min(w[1].2),
                     w[0].2.max(w[1].2)
                 ),
+                source: None,
             });
         }
         let allowed = compressed
@@ -859,6 +878,7 @@ impl ZipSource {
             return Err(Error::Zip {
                 path: location,
                 message: String::new(),
+                source: None,
             }
             .advised(hint, text));
         }
@@ -924,6 +944,7 @@ impl ZipSource {
             let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
                 path: location.clone(),
                 message: format!("entry #{i}: {e}"),
+                source: Some(e),
             })?;
             files.push(
                 rel,
@@ -947,6 +968,7 @@ impl ZipSource {
                     if total == 1 { "s" } else { "" },
                     methods.join(", ")
                 ),
+                source: None,
             });
         }
         if files.entries.is_empty() && encrypted > 0 {
@@ -955,6 +977,7 @@ impl ZipSource {
                 message: format!(
                     "every readable entry ({encrypted}) is encrypted (password-protected): extract it with its password and pass the folder"
                 ),
+                source: None,
             });
         }
         if let Some((a, b)) = files.nfc_collision() {
@@ -964,6 +987,7 @@ impl ZipSource {
                     "it holds two entries under one name: {}",
                     Collector::nfc_collision_message(&a, &b)
                 ),
+                source: None,
             });
         }
         let (entries, dropped) = Listing::new(files.entries);
@@ -1020,6 +1044,7 @@ impl ZipSource {
         let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
             path: what.clone(),
             message: e.to_string(),
+            source: Some(e),
         })?;
         let stored = f.compression() == zip::CompressionMethod::Stored;
         let (declared, packed, start) = (f.size(), f.compressed_size(), f.data_start());
@@ -1036,6 +1061,7 @@ impl ZipSource {
                             "the inner archive runs past the end of {} (was the download complete?)",
                             self.location
                         ),
+                        source: None,
                     });
                 }
                 SharedFile {
@@ -1057,6 +1083,7 @@ impl ZipSource {
                     return Err(Error::Zip {
                         path: what,
                         message: String::new(),
+                        source: None,
                     }
                     .advised(hint, text));
                 }
@@ -1093,6 +1120,7 @@ impl ZipSource {
         let err = |message: String| Error::Zip {
             path: what.to_string(),
             message,
+            source: None,
         };
         self.charge(&mut archive, i, what)?;
         let f = archive.by_index(i).map_err(|e| err(e.to_string()))?;
@@ -1131,6 +1159,7 @@ impl ZipSource {
         let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
             path: what.to_string(),
             message: e.to_string(),
+            source: Some(e),
         })?;
         if f.compression() == zip::CompressionMethod::Stored {
             return Ok(());
@@ -1148,6 +1177,7 @@ impl ZipSource {
             .ok_or_else(|| Error::Zip {
                 path: self.display(path),
                 message: "no such entry".into(),
+                source: None,
             })?;
         Ok((self.archive.clone(), i))
     }
@@ -1173,6 +1203,7 @@ impl Source for ZipSource {
         let f = archive.by_index(i).map_err(|e| Error::Zip {
             path: what.clone(),
             message: e.to_string(),
+            source: Some(e),
         })?;
         if f.size() > limit {
             let text = Text::new(format!(
@@ -1184,6 +1215,7 @@ impl Source for ZipSource {
             return Err(Error::Zip {
                 path: what,
                 message: String::new(),
+                source: None,
             }
             .advised(ENTRY_LIMIT, text));
         }
@@ -1196,6 +1228,7 @@ impl Source for ZipSource {
             .map_err(|e| Error::Zip {
                 path: what.clone(),
                 message: format!("corrupt entry: {e}"),
+                source: None,
             })?;
         if buf.len() as u64 != declared {
             let holds = if buf.len() as u64 > declared {
@@ -1206,6 +1239,7 @@ impl Source for ZipSource {
             return Err(Error::Zip {
                 path: what,
                 message: format!("entry declares {declared} bytes but holds {holds}"),
+                source: None,
             });
         }
         Ok(buf)
@@ -1217,11 +1251,13 @@ impl Source for ZipSource {
         let f = archive.by_index(i).map_err(|e| Error::Zip {
             path: what.clone(),
             message: e.to_string(),
+            source: Some(e),
         })?;
         let mut buf = Vec::new();
         f.take(max).read_to_end(&mut buf).map_err(|e| Error::Zip {
             path: what,
             message: format!("corrupt entry: {e}"),
+            source: None,
         })?;
         Ok(buf)
     }
@@ -1236,6 +1272,7 @@ impl Source for ZipSource {
         let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
             path: self.display(path),
             message: e.to_string(),
+            source: Some(e),
         })?;
         Ok(entry_overhead(f))
     }

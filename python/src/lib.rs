@@ -52,7 +52,7 @@ impl From<PyErr> for Fail {
 type Res<T> = std::result::Result<T, Fail>;
 
 fn invalid(message: impl Into<String>) -> Fail {
-    Fail::Lib(Error::Invalid(message.into()))
+    Fail::Lib(bengal_hp::error::OptionError::Argument(message.into()).into())
 }
 
 /// The `bengal_hp.errors` class an error is raised as: by its hint first (what the
@@ -126,7 +126,7 @@ fn guard<T>(py: Python<'_>, f: impl FnOnce() -> Res<T>) -> PyResult<T> {
                 .unwrap_or_else(|| "unknown".into());
             Err(to_py(
                 py,
-                Error::Invalid(format!("internal error (a bug; please report it): {what}")),
+                bengal_hp::error::InternalError::Panic(what).into(),
             ))
         }
     }
@@ -296,7 +296,9 @@ fn open_options(json: &str) -> Res<OpenOptions> {
             "landmark_units" => flags.landmark_units = Some(parse_enum(k, v)?),
             "columns" => {
                 for (f, n) in parse_pairs(k, v)? {
-                    let field: Field = f.parse().map_err(|e: String| invalid(e))?;
+                    let field: Field = f
+                        .parse()
+                        .map_err(|e: bengal_hp::metadata::UnknownField| invalid(e.to_string()))?;
                     columns.push((field, n));
                 }
             }
@@ -371,16 +373,19 @@ impl PyRelease {
             .into_iter()
             .find(|f| f.status == bengal_hp::verify::Status::Fail)
         {
-            return Err(Error::Invalid(String::new())
-                .advised(
-                    f.hint,
-                    bengal_hp::hint::Text::new(format!(
-                        "{}: the labels look misread: ",
-                        self.release.location()
-                    ))
-                    .append(f.text),
-                )
-                .into());
+            return Err(Error::Refused {
+                kind: bengal_hp::error::Refusal::Misread,
+                message: String::new(),
+            }
+            .advised(
+                f.hint,
+                bengal_hp::hint::Text::new(format!(
+                    "{}: the labels look misread: ",
+                    self.release.location()
+                ))
+                .append(f.text),
+            )
+            .into());
         }
         Ok(self.records.get_or_init(|| records))
     }

@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use super::report::MaeCi;
-use crate::error::{Error, Result};
+use crate::error::{EvalError, Result};
 
 /// Per-cluster sums of several models' `[pitch, yaw, roll]` errors over the same items.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,9 +107,7 @@ pub fn resample_means(sums: &ClusterSums, draws: &Draws) -> Result<Vec<Vec<[f64;
     let g = sums.clusters();
     let models = sums.models();
     if g > u32::MAX as usize {
-        return Err(Error::Invalid(format!(
-            "too many clusters to resample: {g}"
-        )));
+        return Err(EvalError::TooManyClusters { clusters: g }.into());
     }
     let per_b: Vec<Vec<[f64; 3]>> = match *draws {
         _ if g == 0 => Vec::new(),
@@ -124,12 +122,15 @@ pub fn resample_means(sums: &ClusterSums, draws: &Draws) -> Result<Vec<Vec<[f64;
         Draws::Given(rows) => {
             for (b, row) in rows.iter().enumerate() {
                 if row.is_empty() {
-                    return Err(Error::Invalid(format!("resample {b} draws no cluster")));
+                    return Err(EvalError::EmptyResample { resample: b }.into());
                 }
                 if let Some(bad) = row.iter().find(|&&i| i as usize >= g) {
-                    return Err(Error::Invalid(format!(
-                        "resample {b} draws cluster {bad}, but there are only {g} clusters"
-                    )));
+                    return Err(EvalError::NoSuchCluster {
+                        resample: b,
+                        cluster: *bad,
+                        clusters: g,
+                    }
+                    .into());
                 }
             }
             rows.par_iter()

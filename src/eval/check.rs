@@ -188,7 +188,10 @@ pub(crate) fn check_reading(
                 words.push(Word::from(" (or name the default to keep it)"));
             }
             let text = Text::new(msg).advice(words);
-            let e = Error::Invalid(String::new());
+            let e = Error::Refused {
+                kind: crate::error::Refusal::Convention,
+                message: String::new(),
+            };
             return Err(if let Some(h) = hs.into_iter().next() {
                 e.advised(h, text)
             } else if drop_negate {

@@ -32,12 +32,13 @@ pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Ve
     let work: Vec<(Split, &str)> = release.images().collect();
     for split in Split::ALL {
         if release.files(split).images.is_empty() {
-            return Err(Error::Invalid(format!(
-                "{}: the {split} split has no labels: no head images in {} (and so no annotations read from {})",
-                release.location(),
-                crate::layout::images_dir(split),
-                crate::layout::npz_dir(split)
-            )));
+            return Err(crate::error::EvalError::NoImages {
+                location: release.location().to_string(),
+                split: split.to_string(),
+                images: crate::layout::images_dir(split).to_string(),
+                annotations: crate::layout::npz_dir(split).to_string(),
+            }
+            .into());
         }
     }
     // Labels in radians read as degrees would score every model wrongly: refused.
@@ -45,7 +46,11 @@ pub fn labels_from_release_with(release: &Release, schema: &Schema) -> Result<Ve
         .into_iter()
         .find(|f| f.id == "angle_unit")
     {
-        return Err(Error::Invalid(String::new()).with_text(
+        return Err(Error::Refused {
+            kind: crate::error::Refusal::Misread,
+            message: String::new(),
+        }
+        .with_text(
             crate::hint::Text::new(format!("{}: the labels look misread: ", release.location()))
                 .append(f.text),
         ));

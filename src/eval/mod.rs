@@ -34,7 +34,7 @@ pub mod rotation;
 
 use std::collections::HashMap;
 
-use crate::error::{Error, Result};
+use crate::error::{OptionError, Result};
 use crate::pose::EulerAngles;
 use crate::sample::Split;
 
@@ -110,36 +110,35 @@ struct Scored {
 fn validate(opts: &EvalOptions, models: &[(String, Predictions)]) -> Result<()> {
     if let Some(m) = opts.max_abs_angle {
         if !(m.is_finite() && m > 0.0) {
-            return Err(Error::Invalid(format!(
-                "max_abs_angle must be a positive number of degrees, got {m}"
-            )));
+            return Err(OptionError::MaxAbsAngle { got: m }.into());
         }
     }
     if opts.bootstrap > MAX_BOOTSTRAP {
-        return Err(Error::Invalid(format!(
-            "bootstrap: at most {MAX_BOOTSTRAP} resamples, got {}",
-            opts.bootstrap
-        )));
+        return Err(OptionError::Bootstrap {
+            max: MAX_BOOTSTRAP,
+            got: opts.bootstrap,
+        }
+        .into());
     }
     if let Some(t) = opts
         .thresholds
         .iter()
         .find(|t| !(t.is_finite() && **t >= 0.0))
     {
-        return Err(Error::Invalid(format!(
-            "thresholds must be finite numbers of degrees, at least 0; got {t}"
-        )));
+        return Err(OptionError::Threshold { got: *t }.into());
     }
     if models.is_empty() {
-        return Err(Error::Invalid("no predictions to evaluate".into()));
+        return Err(OptionError::NoPredictions.into());
     }
     let mut seen: HashMap<&str, &str> = HashMap::new();
     for (name, p) in models {
         if let Some(other) = seen.insert(name.as_str(), p.path.as_str()) {
-            return Err(Error::Invalid(format!(
-                "two models are named {name:?} ({other} and {}); give them distinct names",
-                p.path
-            )));
+            return Err(OptionError::DuplicateModel {
+                name: name.clone(),
+                first: other.to_string(),
+                second: p.path.clone(),
+            }
+            .into());
         }
     }
     Ok(())
@@ -155,10 +154,12 @@ fn run(
     validate(opts, models)?;
     for l in labels {
         if !l.pose.is_finite() {
-            return Err(Error::Invalid(format!(
-                "the label of {} ({}) is not finite: {:?}",
-                l.image, l.split, l.pose
-            )));
+            return Err(crate::error::EvalError::LabelNotFinite {
+                image: l.image.clone(),
+                split: l.split.to_string(),
+                pose: l.pose,
+            }
+            .into());
         }
     }
     // Positions into `labels` of the selected split, in input order.
@@ -442,16 +443,11 @@ fn cluster_sums(
                 }
             }
             if !unnamed.is_empty() {
-                return Err(Error::Invalid(format!(
-                    "cluster by uploader: {} scored image(s) have no uploader, e.g. {}",
-                    unnamed.len(),
-                    unnamed
-                        .iter()
-                        .take(3)
-                        .copied()
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )));
+                return Err(crate::error::EvalError::NoUploader {
+                    count: unnamed.len(),
+                    examples: unnamed.iter().take(3).map(|s| s.to_string()).collect(),
+                }
+                .into());
             }
             out
         }

@@ -873,7 +873,11 @@ pub fn parse_predictions_bounded(
             Word::Hint(deg),
             Word::from(" to confirm they are degrees"),
         ]);
-        return Err(Error::Invalid(String::new()).advised(rad, text));
+        return Err(Error::Refused {
+            kind: crate::error::Refusal::RadiansAsDegrees,
+            message: String::new(),
+        }
+        .advised(rad, text));
     }
     // A rotation vector longer than π is no rotation in radians: degrees?
     if reading.form == InputForm::Rotvec
@@ -889,7 +893,11 @@ pub fn parse_predictions_bounded(
             deg.clone(),
             ")",
         );
-        return Err(Error::Invalid(String::new()).advised(deg, text));
+        return Err(Error::Refused {
+            kind: crate::error::Refusal::RotvecNorm,
+            message: String::new(),
+        }
+        .advised(deg, text));
     }
     Ok(Predictions {
         path: path.to_string(),

@@ -53,15 +53,18 @@ impl From<Frame> for &'static str {
     }
 }
 
+/// A frame name that is none of [`Frame::ALL`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown frame {name:?} (expected one of {})", Frame::ALL.map(Frame::name).join(", "))]
+pub struct UnknownFrame {
+    /// The name given.
+    pub name: String,
+}
+
 impl TryFrom<String> for Frame {
-    type Error = String;
-    fn try_from(s: String) -> Result<Self, String> {
-        s.parse().map_err(|_| {
-            format!(
-                "unknown frame {s:?} (expected one of {})",
-                Frame::ALL.map(Frame::name).join(", ")
-            )
-        })
+    type Error = UnknownFrame;
+    fn try_from(s: String) -> Result<Self, UnknownFrame> {
+        s.parse().map_err(|_| UnknownFrame { name: s })
     }
 }
 

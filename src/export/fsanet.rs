@@ -284,15 +284,13 @@ pub fn write(
 ) -> Result<()> {
     let size = options.size;
     if !(8..=1024).contains(&size) {
-        return Err(Error::Invalid(format!(
-            "crop size {size}: expected 8 to 1024 pixels"
-        )));
+        return Err(crate::error::OptionError::CropSize { size }.into());
     }
     if !(0.0..=4.0).contains(&options.margin) {
-        return Err(Error::Invalid(format!(
-            "margin {}: expected 0 to 4 (a fraction of the box per side)",
-            options.margin
-        )));
+        return Err(crate::error::OptionError::Margin {
+            margin: options.margin,
+        }
+        .into());
     }
     let side = size as usize;
     let per = side * side * 3;
@@ -306,15 +304,18 @@ pub fn write(
         let part: Vec<&Record> = records.iter().filter(|r| r.split == split).collect();
         let bytes = (part.len() * per) as u64;
         if bytes > MAX_CROP_BYTES {
-            return Err(Error::Invalid(format!(
-                "{} crops of {size}×{size} need {bytes} bytes, more than {MAX_CROP_BYTES}: choose a smaller size",
-                part.len()
-            )));
+            return Err(crate::error::ExportError::CropBytes {
+                crops: part.len(),
+                size,
+                bytes,
+                max: MAX_CROP_BYTES,
+            }
+            .into());
         }
         let mut images = Array4::<u8>::zeros((part.len(), side, side, 3));
         let flat = images
             .as_slice_mut()
-            .ok_or_else(|| Error::Invalid("crop array is not contiguous".into()))?;
+            .ok_or(crate::error::InternalError::NotContiguous)?;
         flat.par_chunks_mut(per.max(1))
             .zip(part.par_iter())
             .try_for_each(|(dst, r)| {

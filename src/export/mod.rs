@@ -25,7 +25,7 @@ use std::sync::atomic::Ordering;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, OptionError, Result};
 use crate::link::SourceIndex;
 use crate::release::Release;
 use crate::sample::{BBox, Split};
@@ -200,7 +200,7 @@ pub fn export_len(release: &Release, options: &ExportOptions) -> u64 {
 /// The error the loops return once the run is cancelled; [`export`] reports it as
 /// [`crate::output::interrupted_error`].
 fn interrupted() -> Error {
-    Error::Invalid("interrupted".into())
+    crate::error::ExportError::Interrupted.into()
 }
 
 /// The Unicode line boundaries Python's `str.splitlines` splits on (the
@@ -246,7 +246,10 @@ fn beyond(r: &Record, bound: f64) -> bool {
 /// The list of heads left out: `split,image,yaw,pitch,roll`.
 fn left_out_csv(records: &[&Record]) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let err = |e: csv::Error| Error::Invalid(format!("writing CSV: {e}"));
+    let err = |e: csv::Error| Error::Encode {
+        what: crate::error::Encoding::Csv,
+        source: Box::new(e),
+    };
     w.write_record(["split", "image", "yaw", "pitch", "roll"])
         .map_err(err)?;
     for r in records {
@@ -259,8 +262,10 @@ fn left_out_csv(records: &[&Record]) -> Result<Vec<u8>> {
         ])
         .map_err(err)?;
     }
-    w.into_inner()
-        .map_err(|e| Error::Invalid(format!("writing CSV: {e}")))
+    w.into_inner().map_err(|e| Error::Encode {
+        what: crate::error::Encoding::Csv,
+        source: Box::new(e),
+    })
 }
 
 /// Exports `release` into `out`; `progress` is told the total ([`export_len`])
@@ -284,22 +289,16 @@ fn export_staged(
     progress: &dyn crate::progress::Progress,
 ) -> Result<ExportSummary> {
     if options.splits.is_empty() {
-        return Err(Error::Invalid("no split to export".into()));
+        return Err(OptionError::NoSplit.into());
     }
     if let Some(b) = options.max_abs_angle {
         if !(b.is_finite() && b >= 0.0) {
-            return Err(Error::Invalid(format!(
-                "angle bound {b}: expected a number of degrees, 0 or more"
-            )));
+            return Err(OptionError::AngleBound { bound: b }.into());
         }
     }
     let images = matches!(options.target, Target::ImageFolder | Target::W300lp);
     if options.link != LinkMode::Copy && (!images || release.is_zip()) {
-        return Err(Error::Invalid(
-            "links to the release's images need an image format (imagefolder, 300w-lp) \
-             and a release folder (a zip's images can only be copied)"
-                .into(),
-        ));
+        return Err(OptionError::LinkNeedsImages.into());
     }
     complete_or_fail(release, &options.splits)?;
     if options.target != Target::FsaNet {
@@ -438,7 +437,11 @@ fn plausible_or_fail(release: &Release, schema: &Schema) -> Result<()> {
         .find(|f| f.status == crate::verify::Status::Fail);
     match failed {
         None => Ok(()),
-        Some(f) => Err(Error::Invalid(String::new()).advised(
+        Some(f) => Err(Error::Refused {
+            kind: crate::error::Refusal::Misread,
+            message: String::new(),
+        }
+        .advised(
             f.hint,
             crate::hint::Text::new(format!(
                 "{}: the labels look misread, so export would write wrong ones: ",
@@ -466,14 +469,12 @@ pub fn complete_or_fail(release: &Release, splits: &[Split]) -> Result<()> {
         .filter(|i| folders.iter().any(|f| i.path.contains(f)))
         .collect();
     if let Some(i) = issues.first() {
-        return Err(Error::Invalid(format!(
-            "{}: {}; export would leave it out ({} such entr{} in the exported folders): \
-             replace a link by the file it names, or remove the entry (and its annotation)",
-            i.path,
-            i.problem,
-            issues.len(),
-            if issues.len() == 1 { "y" } else { "ies" }
-        )));
+        return Err(crate::error::ExportError::LeftOut {
+            path: i.path.clone(),
+            problem: i.problem.clone(),
+            count: issues.len(),
+        }
+        .into());
     }
     for &split in splits {
         let files = release.files(split);

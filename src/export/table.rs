@@ -14,7 +14,7 @@ use std::path::Path;
 use serde::ser::{SerializeMap, Serializer};
 
 use super::{write_file, Record, TableFormat};
-use crate::error::{Error, Result};
+use crate::error::{Encoding, Error, Result};
 
 /// The file name each format writes.
 pub fn file_name(format: TableFormat) -> &'static str {
@@ -111,7 +111,10 @@ pub(crate) fn jsonl<'a>(
             image,
             columns: &columns,
         };
-        serde_json::to_writer(&mut out, &row).map_err(|e| Error::Invalid(e.to_string()))?;
+        serde_json::to_writer(&mut out, &row).map_err(|e| Error::Encode {
+            what: Encoding::Json,
+            source: Box::new(e),
+        })?;
         out.push(b'\n');
     }
     Ok(out)
@@ -120,7 +123,10 @@ pub(crate) fn jsonl<'a>(
 /// The records as CSV bytes (header first).
 pub fn csv_bytes(records: &[Record]) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let err = |e: csv::Error| Error::Invalid(format!("writing CSV: {e}"));
+    let err = |e: csv::Error| Error::Encode {
+        what: Encoding::Csv,
+        source: Box::new(e),
+    };
     w.write_record(columns()).map_err(err)?;
     for r in records {
         let row: Vec<String> = cells(r, &r.image_path)
@@ -133,8 +139,10 @@ pub fn csv_bytes(records: &[Record]) -> Result<Vec<u8>> {
             .collect();
         w.write_record(&row).map_err(err)?;
     }
-    w.into_inner()
-        .map_err(|e| Error::Invalid(format!("writing CSV: {e}")))
+    w.into_inner().map_err(|e| Error::Encode {
+        what: Encoding::Csv,
+        source: Box::new(e),
+    })
 }
 
 /// Writes `labels.csv` or `labels.jsonl` into `dir`.

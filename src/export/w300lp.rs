@@ -63,10 +63,11 @@ const PT2D_LEN: usize = 136;
 /// column-major), written by [`super::mat5`].
 pub fn mat_bytes(pose: &[f64; 7], pt2d: &[f64]) -> Result<Vec<u8>> {
     if pt2d.len() != PT2D_LEN {
-        return Err(Error::Invalid(format!(
-            "pt2d holds {} values, expected {PT2D_LEN} (2 × 68)",
-            pt2d.len()
-        )));
+        return Err(crate::error::ExportError::Points {
+            len: pt2d.len(),
+            expected: PT2D_LEN,
+        }
+        .into());
     }
     Ok(mat5::file(
         HEADER_TEXT,

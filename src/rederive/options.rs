@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Error, ModelProblem, Result};
 use crate::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
 
 /// Options of [`super::rederive_release`].
@@ -51,26 +51,29 @@ pub fn parse_model(path: &str, text: &str) -> Result<[Vector3<f64>; 6]> {
         Bare(Vec<Vec<f64>>),
         Object { points: Vec<Vec<f64>> },
     }
-    let bad = |m: String| Error::Invalid(format!("{path}: bad model file: {m}"));
+    let bad = |problem: ModelProblem| -> Error {
+        ConfigError::Model {
+            path: path.to_string(),
+            problem,
+        }
+        .into()
+    };
     let pts = match serde_json::from_str::<ModelFile>(text) {
         Ok(ModelFile::Bare(p)) | Ok(ModelFile::Object { points: p }) => p,
-        Err(_) => {
-            return Err(bad(
-                "expected six [x, y, z] points, e.g. [[0,0,0],[0,-330,-65],...]".into(),
-            ))
-        }
+        Err(_) => return Err(bad(ModelProblem::NotPoints)),
     };
     if pts.len() != 6 {
-        return Err(bad(format!("{} points given, expected 6", pts.len())));
+        return Err(bad(ModelProblem::Count { given: pts.len() }));
     }
     let mut model = canonical_model();
     for (i, (m, p)) in model.iter_mut().zip(&pts).enumerate() {
         match p.as_slice() {
             [x, y, z] if [x, y, z].iter().all(|v| v.is_finite()) => *m = Vector3::new(*x, *y, *z),
             _ => {
-                return Err(bad(format!(
-                    "point {i} is {p:?}; expected three finite numbers"
-                )))
+                return Err(bad(ModelProblem::Point {
+                    index: i,
+                    value: p.clone(),
+                }))
             }
         }
     }

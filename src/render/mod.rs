@@ -166,11 +166,11 @@ pub fn find_table<R: Report + ?Sized>(report: &R, name: &str) -> crate::Result<T
     let tables = report.data_tables();
     let names: Vec<String> = tables.iter().map(|t| t.name.clone()).collect();
     tables.into_iter().find(|t| t.name == name).ok_or_else(|| {
-        crate::Error::Invalid(format!(
-            "no table named {:?} in this report; its tables are: {}",
-            escape(name),
-            names.join(", ")
-        ))
+        crate::error::OptionError::NoTable {
+            name: escape(name),
+            tables: names,
+        }
+        .into()
     })
 }
 
@@ -179,9 +179,7 @@ pub fn find_table<R: Report + ?Sized>(report: &R, name: &str) -> crate::Result<T
 pub fn render_with<R: Report + ?Sized>(report: &R, opts: &RenderOptions) -> crate::Result<String> {
     if let Some(name) = &opts.table {
         if opts.format == Format::Json {
-            return Err(crate::Error::Invalid(
-                "JSON output holds every table; a table is chosen by name for table, CSV and Markdown output only".into(),
-            ));
+            return Err(crate::error::OptionError::TableOfJson.into());
         }
         let t = find_table(report, name)?;
         return Ok(render_table(&t, opts));

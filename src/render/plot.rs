@@ -46,9 +46,7 @@ pub(crate) fn ensure_font() -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(Error::Invalid(
-            "the embedded plot font cannot be loaded".into(),
-        ))
+        Err(crate::error::InternalError::Font.into())
     }
 }
 
@@ -78,12 +76,16 @@ impl Default for FigureOptions {
 }
 
 impl FigureOptions {
-    /// The options, or [`Error::Invalid`] when `dpi` is outside [`DPI_RANGE`].
+    /// The options, or an [`Error::Refused`] ([`crate::error::Refusal::Dpi`]) when `dpi` is outside [`DPI_RANGE`].
     pub fn new(dpi: u32) -> Result<Self> {
         if DPI_RANGE.contains(&dpi) {
             Ok(FigureOptions { dpi })
         } else {
-            Err(Error::Invalid(String::new()).advised(
+            Err(Error::Refused {
+                kind: crate::error::Refusal::Dpi,
+                message: String::new(),
+            }
+            .advised(
                 Hint::Dpi,
                 crate::hint::Text::new(format!(
                     "a figure resolution of {dpi} dpi is outside {}..={}",

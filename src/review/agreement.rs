@@ -12,7 +12,7 @@
 use serde::Serialize;
 
 use super::corrections::{Corrections, Status};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::eval::bootstrap::{mae_intervals, resample_means, ClusterSums, Draws};
 use crate::pose::wrap180;
 use crate::release::Release;
@@ -137,13 +137,10 @@ pub fn agreement(
         });
     }
     if heads.is_empty() {
-        return Err(Error::Invalid(format!(
-            "no head to compare: the corrections hold no kept or corrected row{}",
-            opts.annotator
-                .as_ref()
-                .map(|a| format!(" by annotator {:?}", crate::render::escape(a)))
-                .unwrap_or_default()
-        )));
+        return Err(crate::error::ReviewError::NoHeadToCompare {
+            annotator: opts.annotator.as_ref().map(|a| crate::render::escape(a)),
+        }
+        .into());
     }
     Ok(summarise(heads, excluded, unreadable, opts))
 }

@@ -18,7 +18,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::corrections::{Corrections, Status};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, ReviewError};
 use crate::pose::{Axis, EulerAngles};
 use crate::release::Release;
 use crate::sample::Split;
@@ -86,10 +86,7 @@ pub fn check_corrections(release: &Release, corrections: &Corrections) -> Result
     }
     let n = problems.len();
     problems.truncate(20);
-    Err(Error::Invalid(format!(
-        "{n} correction(s) refused:\n  {}",
-        problems.join("\n  ")
-    )))
+    Err(ReviewError::Refused { count: n, problems }.into())
 }
 
 /// Writes the corrected copy of `release` to `out` (see the module). `expected`
@@ -109,10 +106,10 @@ pub fn apply(
 ) -> Result<ApplySummary> {
     check_corrections(release, corrections)?;
     let Some(angle_source) = schema.angles.clone() else {
-        return Err(Error::Invalid(format!(
-            "{}: the annotation files have no angles to correct",
-            release.location()
-        )));
+        return Err(ReviewError::NoAngles {
+            location: release.location().to_string(),
+        }
+        .into());
     };
     // Root-relative paths of the files a decision touches.
     let mut plan: HashMap<String, Planned> = HashMap::new();
@@ -167,11 +164,11 @@ pub fn apply(
                     .components()
                     .all(|c| matches!(c, std::path::Component::Normal(_)));
             if !safe {
-                return Err(Error::Invalid(format!(
-                    "{}: the release holds a file named {:?}, which cannot be copied safely",
-                    release.location(),
-                    crate::render::escape(rel)
-                )));
+                return Err(ReviewError::UnsafeName {
+                    location: release.location().to_string(),
+                    name: crate::render::escape(rel),
+                }
+                .into());
             }
             let bytes = release.read(rel)?;
             let dst = staging.path().join(rel);

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{CorrectionProblem, Encoding, Error, Result, ReviewError};
 use crate::sample::Split;
 
 /// The columns of the corrections file, in order.
@@ -107,7 +107,7 @@ impl Correction {
 
     /// Checks the row's values: angles finite and within ±180° (required for
     /// kept and corrected), the note and the annotator within bounds.
-    pub fn check(&self) -> std::result::Result<(), String> {
+    pub fn check(&self) -> std::result::Result<(), CorrectionProblem> {
         for (name, v) in [
             ("yaw", self.yaw),
             ("pitch", self.pitch),
@@ -115,29 +115,35 @@ impl Correction {
         ] {
             match v {
                 Some(x) if !x.is_finite() || x.abs() > MAX_ANGLE_DEG => {
-                    return Err(format!(
-                        "{name} {x} is out of range (-{MAX_ANGLE_DEG} to {MAX_ANGLE_DEG} degrees)"
-                    ))
+                    return Err(CorrectionProblem::OutOfRange {
+                        angle: name,
+                        value: x,
+                        max: MAX_ANGLE_DEG,
+                    })
                 }
                 None if self.status != Status::Excluded => {
-                    return Err(format!(
-                        "{name} is missing (needed when {})",
-                        self.status.name()
-                    ))
+                    return Err(CorrectionProblem::Missing {
+                        angle: name,
+                        status: self.status.name(),
+                    })
                 }
                 _ => {}
             }
         }
         if self.image.is_empty() || self.image.contains(['/', '\\', '\0']) {
-            return Err(format!("{:?} is not a head image's file name", self.image));
+            return Err(CorrectionProblem::ImageName {
+                image: self.image.clone(),
+            });
         }
         if self.note.chars().count() > MAX_NOTE_CHARS {
-            return Err(format!("the note is over {MAX_NOTE_CHARS} characters"));
+            return Err(CorrectionProblem::NoteTooLong {
+                max: MAX_NOTE_CHARS,
+            });
         }
         if self.annotator.chars().count() > MAX_ANNOTATOR_CHARS {
-            return Err(format!(
-                "the annotator name is over {MAX_ANNOTATOR_CHARS} characters"
-            ));
+            return Err(CorrectionProblem::AnnotatorTooLong {
+                max: MAX_ANNOTATOR_CHARS,
+            });
         }
         Ok(())
     }
@@ -233,7 +239,10 @@ impl Corrections {
         let mut w = csv::WriterBuilder::new()
             .has_headers(false)
             .from_writer(Vec::new());
-        let csv_err = |e: csv::Error| Error::Invalid(format!("writing the corrections: {e}"));
+        let csv_err = |e: csv::Error| Error::Encode {
+            what: Encoding::Corrections,
+            source: Box::new(e),
+        };
         w.write_record(COLUMNS).map_err(csv_err)?;
         for r in &self.rows {
             let num = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
@@ -250,8 +259,10 @@ impl Corrections {
             ])
             .map_err(csv_err)?;
         }
-        w.into_inner()
-            .map_err(|e| Error::Invalid(format!("writing the corrections: {e}")))
+        w.into_inner().map_err(|e| Error::Encode {
+            what: Encoding::Corrections,
+            source: Box::new(e),
+        })
     }
 }
 
@@ -353,8 +364,11 @@ impl CorrectionsFile {
     /// that fails [`Correction::check`] is refused and nothing is written; when
     /// the write fails the decision is not kept either.
     pub fn save(&mut self, row: Correction) -> Result<()> {
-        row.check()
-            .map_err(|m| Error::Invalid(format!("{} ({}): {m}", row.image, row.split)))?;
+        row.check().map_err(|m| ReviewError::BadRow {
+            image: row.image.clone(),
+            split: row.split.to_string(),
+            problem: m,
+        })?;
         let mut next = self.rows.clone();
         next.set(row);
         crate::output::write_durable(&self.path, &next.to_csv()?)?;

@@ -176,22 +176,17 @@ pub fn rederive_one(
     schema: &Schema,
     split: Split,
     image: &str,
-) -> std::result::Result<EulerAngles, String> {
-    let sample = release
-        .sample(split, image, schema)
-        .map_err(|e| e.to_string())?;
-    let (w, h) = release
-        .image_size(split, image)
-        .map_err(|e| e.to_string())?;
-    derive_from_annotation(
+) -> Result<EulerAngles> {
+    let sample = release.sample(split, image, schema)?;
+    let (w, h) = release.image_size(split, image)?;
+    Ok(derive_from_annotation(
         &sample.annotation,
         PointSet::Landmarks,
         w,
         h,
         &DeriveOptions::default(),
     )
-    .map(|d| d.angles)
-    .map_err(|e| e.to_string())
+    .map(|d| d.angles)?)
 }
 
 /// The largest wrapped difference over the three axes, degrees.
@@ -219,19 +214,16 @@ pub fn resolve_name(release: &Release, name: &str, splits: &[Split]) -> Result<(
     }
     match hits.len() {
         1 => Ok(hits.remove(0)),
-        0 => Err(Error::Invalid(format!(
-            "{}: no head image named {name:?}",
-            release.location()
-        ))),
-        _ => Err(Error::Invalid(format!(
-            "{}: the name {name:?} matches {} heads ({}); choose a split",
-            release.location(),
-            hits.len(),
-            hits.iter()
-                .map(|(s, i)| format!("{s}/{i}"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ))
+        0 => Err(crate::error::ReviewError::NoHead {
+            location: release.location().to_string(),
+            name: name.to_string(),
+        }
+        .into()),
+        _ => Err(Error::from(crate::error::ReviewError::AmbiguousName {
+            location: release.location().to_string(),
+            name: name.to_string(),
+            heads: hits.iter().map(|(s, i)| format!("{s}/{i}")).collect(),
+        })
         .with_hint(crate::hint::Hint::Split(Split::ALL.to_vec()))),
     }
 }

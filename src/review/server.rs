@@ -237,18 +237,16 @@ impl Review {
         annotator: String,
     ) -> Result<Self> {
         if queue.is_empty() {
-            return Err(Error::Invalid(
-                "no head to review: the filter and split chose none".into(),
-            ));
+            return Err(crate::error::OptionError::NoHeadToReview.into());
         }
         if annotator.chars().count() > super::corrections::MAX_ANNOTATOR_CHARS
             || annotator.chars().any(char::is_control)
         {
-            return Err(Error::Invalid(format!(
-                "the annotator name {:?} is over {} characters or holds control characters",
-                crate::render::escape(&annotator),
-                super::corrections::MAX_ANNOTATOR_CHARS
-            )));
+            return Err(crate::error::OptionError::AnnotatorName {
+                name: crate::render::escape(&annotator),
+                max: super::corrections::MAX_ANNOTATOR_CHARS,
+            }
+            .into());
         }
         Ok(Self {
             release,
@@ -403,7 +401,7 @@ impl Review {
         let (derived, derived_error) = match rederive_one(&self.release, &self.schema, split, image)
         {
             Ok(d) => (Some(d), None),
-            Err(e) => (None, Some(e)),
+            Err(e) => (None, Some(e.to_string())),
         };
         let url = format!(
             "/image?split={split}&name={}&t={}",
@@ -481,7 +479,7 @@ impl Review {
             })),
             Err(e) => Reply::error(
                 match e.unhinted() {
-                    Error::Invalid(_) => 400,
+                    Error::Review(_) | Error::Options(_) => 400,
                     _ => 500,
                 },
                 &e.to_string(),

@@ -315,7 +315,10 @@ pub(crate) fn refuse_unlabelled(release: &Release, inputs: &StatsInputs) -> Resu
             release.location()
         ))
         .append(detail);
-        let e = crate::Error::Invalid(String::new());
+        let e = crate::Error::Refused {
+            kind: crate::error::Refusal::NoLabels,
+            message: String::new(),
+        };
         return Err(if no_angles {
             e.advised(Hint::NameKey(KeyRole::AngleVector), text)
         } else {

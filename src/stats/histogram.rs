@@ -7,7 +7,7 @@
 
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// The lower end of the regular bins, degrees.
 pub const RANGE_LO: f64 = -90.0;
@@ -38,17 +38,17 @@ impl Bins {
     /// positive and gives at most [`MAX_BINS`] regular bins.
     pub fn new(width: f64) -> Result<Self> {
         if !width.is_finite() || width <= 0.0 {
-            return Err(Error::Invalid(format!(
-                "bin width must be a positive number of degrees, got {width}"
-            )));
+            return Err(crate::error::OptionError::BinWidth { width }.into());
         }
         let span = RANGE_HI - RANGE_LO;
         // The tolerance keeps 180 / 15 = 12 from becoming 13 through rounding.
         let m = ((span / width) - 1e-9).ceil().max(1.0);
         if m > MAX_BINS as f64 {
-            return Err(Error::Invalid(format!(
-                "bin width {width} gives more than {MAX_BINS} bins over [-90, 90]"
-            )));
+            return Err(crate::error::OptionError::TooManyBins {
+                width,
+                max: MAX_BINS,
+            }
+            .into());
         }
         let m = m as usize;
         let mut edges: Vec<f64> = (0..m).map(|i| RANGE_LO + i as f64 * width).collect();

@@ -398,9 +398,9 @@ fn make_plan(scale: Scale, seed: u64) -> Result<Plan> {
         owners.shuffle(&mut rng);
         let per_source = plan::heads_per_source(&mut rng, t.sources[s], t.heads[s])?;
         for (owner, &k) in owners.iter().zip(per_source.iter()) {
-            let file = file_iter.next().ok_or_else(|| {
-                Error::Invalid("synth: ran out of source names (internal error)".into())
-            })?;
+            let file = file_iter
+                .next()
+                .ok_or(crate::error::InternalError::SynthNames)?;
             let mut mrng = rng_for(seed, "meta", source_index);
             source_index += 1;
             let stem = metadata::head_stem(&file);

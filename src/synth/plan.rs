@@ -5,7 +5,7 @@ use rand::Rng;
 use rand_distr::{Distribution, LogNormal};
 
 use super::Scale;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, SynthError};
 use crate::greedy::greedy_split;
 
 /// The paper's train fraction for the greedy rule.
@@ -48,9 +48,7 @@ impl Targets {
             Scale::Paper => Ok(PAPER),
             Scale::Heads(n) => {
                 if n < 10 {
-                    return Err(Error::Invalid(format!(
-                        "synth scale {n}: at least 10 head images are needed for a train/test split"
-                    )));
+                    return Err(crate::error::OptionError::SynthScale { heads: n }.into());
                 }
                 let p = PAPER;
                 let total_heads = p.heads[0] + p.heads[1];
@@ -129,7 +127,13 @@ pub fn uploader_counts<R: Rng>(rng: &mut R, t: &Targets) -> Result<[Vec<usize>; 
     let [s_tr, s_te] = t.sources;
     let total = s_tr + s_te;
     let target = TRAIN_FRACTION * total as f64;
-    let bad = |why: &str| Error::Invalid(format!("synth: cannot lay out {t:?}: {why}"));
+    let bad = |why: &'static str| -> Error {
+        SynthError::Layout {
+            targets: format!("{t:?}"),
+            why,
+        }
+        .into()
+    };
     if (s_tr as f64) < target {
         return Err(bad("train holds less than the greedy target"));
     }
@@ -155,9 +159,7 @@ pub fn check_greedy(names: &[Vec<String>; 2], counts: &[Vec<usize>; 2]) -> Resul
     let g = greedy_split(&pairs, TRAIN_FRACTION);
     let want: std::collections::BTreeSet<String> = names[0].iter().cloned().collect();
     if g.train != want {
-        return Err(Error::Invalid(
-            "synth: the greedy rule does not reproduce the planned split (internal error)".into(),
-        ));
+        return Err(crate::error::InternalError::SynthSplit.into());
     }
     Ok(())
 }
@@ -165,11 +167,8 @@ pub fn check_greedy(names: &[Vec<String>; 2], counts: &[Vec<usize>; 2]) -> Resul
 /// Head images per source: `sources` parts summing to `heads`, each at least 1.
 pub fn heads_per_source<R: Rng>(rng: &mut R, sources: usize, heads: usize) -> Result<Vec<usize>> {
     let cap = heads.div_ceil(sources.max(1)).max(30.min(heads));
-    compose(rng, sources, heads, 1, cap, 0.0, 0.8).ok_or_else(|| {
-        Error::Invalid(format!(
-            "synth: cannot spread {heads} heads over {sources} sources"
-        ))
-    })
+    compose(rng, sources, heads, 1, cap, 0.0, 0.8)
+        .ok_or_else(|| SynthError::Spread { heads, sources }.into())
 }
 
 #[cfg(test)]

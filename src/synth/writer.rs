@@ -103,6 +103,7 @@ impl ZipSink {
         Error::Zip {
             path: self.shown.display().to_string(),
             message: e.to_string(),
+            source: None,
         }
     }
 
@@ -153,6 +154,7 @@ impl Sink for ZipSink {
         let mut inner = self.zip.finish().map_err(|e| Error::Zip {
             path: shown.display().to_string(),
             message: e.to_string(),
+            source: Some(e),
         })?;
         inner.flush().map_err(|e| Error::io(shown.display(), e))?;
         drop(inner);

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{ConfigError, Result};
 use crate::sample::Split;
 
 /// A figure per split.
@@ -68,13 +68,16 @@ impl Profile {
 
     /// Parses a profile file's JSON text; `path` names it in errors.
     pub fn from_json(path: &str, text: &str) -> Result<Self> {
-        let p: Profile = serde_json::from_str(text)
-            .map_err(|e| Error::Invalid(format!("{path}: bad profile: {e}")))?;
+        let p: Profile = serde_json::from_str(text).map_err(|source| ConfigError::Profile {
+            path: path.to_string(),
+            source,
+        })?;
         if !(p.train_fraction > 0.0 && p.train_fraction < 1.0) {
-            return Err(Error::Invalid(format!(
-                "{path}: train_fraction must be between 0 and 1, got {}",
-                p.train_fraction
-            )));
+            return Err(ConfigError::TrainFraction {
+                path: path.to_string(),
+                got: p.train_fraction,
+            }
+            .into());
         }
         Ok(p)
     }

@@ -561,8 +561,8 @@ fn progress_reaches_the_total_and_tiny_scales_are_refused() {
     assert_eq!(seen, vec![(256, 260), (260, 260)]);
     let t2 = tempfile::tempdir().expect("tmp");
     match synth::generate(&SynthOptions::new(t2.path(), Scale::Heads(5), 1)) {
-        Err(Error::Invalid(m)) => assert!(m.contains("at least 10"), "{m}"),
-        other => panic!("expected Invalid, got {other:?}"),
+        Err(Error::Options(bengal_hp::error::OptionError::SynthScale { heads: 5 })) => {}
+        other => panic!("expected OptionError::SynthScale, got {other:?}"),
     }
     assert_eq!("12,894".parse::<Scale>(), Ok(Scale::Heads(12894)));
     assert_eq!("Paper".parse::<Scale>(), Ok(Scale::Paper));
