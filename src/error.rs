@@ -609,6 +609,62 @@ pub enum ExportError {
     },
 }
 
+/// A head filter (`show --grid`'s, `review`'s) that cannot be parsed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FilterError {
+    /// None of `show`'s filters.
+    #[error(
+        "unknown filter {filter:?} (expected yaw:LO:HI, e.g. yaw:45:90 or yaw::-60, disagreement or random)"
+    )]
+    UnknownGrid {
+        /// The filter given.
+        filter: String,
+    },
+    /// None of `review`'s filters.
+    #[error(
+        "unknown filter {filter:?} (expected all, disagreement, disagreement:DEG, yaw:LO:HI \
+         such as yaw:45:90 or yaw::-60, or images:A,B,...)"
+    )]
+    UnknownReview {
+        /// The filter given.
+        filter: String,
+    },
+    /// A bound that is not a number of degrees.
+    #[error("filter {filter:?}: {value:?} is not a number of degrees")]
+    NotDegrees {
+        /// The filter given.
+        filter: String,
+        /// The bound.
+        value: String,
+    },
+    /// A disagreement threshold that is not a number of degrees.
+    #[error("filter {filter:?}: {value:?} is not a number of degrees (e.g. disagreement:5)")]
+    NotDisagreement {
+        /// The filter given.
+        filter: String,
+        /// The threshold.
+        value: String,
+    },
+    /// A yaw range whose low bound is not below its high one.
+    #[error("filter {filter:?}: LO must be below HI")]
+    Order {
+        /// The filter given.
+        filter: String,
+    },
+    /// A yaw filter without its two bounds.
+    #[error("filter {filter:?}: expected yaw:LO:HI")]
+    ExpectedYaw {
+        /// The filter given.
+        filter: String,
+    },
+    /// An image list that names no image.
+    #[error("filter {filter:?} names no image")]
+    NoImage {
+        /// The filter given.
+        filter: String,
+    },
+}
+
 /// A settings file (model points, schema overrides, a profile) that cannot be read.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {

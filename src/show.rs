@@ -9,7 +9,7 @@ use image::RgbImage;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::error::{Error, Refusal, Result};
+use crate::error::{Error, FilterError, Refusal, Result};
 use crate::hint::{Hint, Text};
 use crate::names::stem;
 use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
@@ -223,7 +223,7 @@ pub enum GridFilter {
 }
 
 impl std::str::FromStr for GridFilter {
-    type Err = String;
+    type Err = FilterError;
     fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
         let t = s.trim().to_ascii_lowercase();
         match t.as_str() {
@@ -231,26 +231,29 @@ impl std::str::FromStr for GridFilter {
             "random" => return Ok(GridFilter::Random),
             _ => {}
         }
-        let bad = || {
-            format!(
-                "unknown filter {s:?} (expected yaw:LO:HI, e.g. yaw:45:90 or yaw::-60, disagreement or random)"
-            )
+        let bad = || FilterError::UnknownGrid {
+            filter: s.to_string(),
         };
         let rest = t.strip_prefix("yaw:").ok_or_else(bad)?;
         let (lo, hi) = rest.split_once(':').ok_or_else(bad)?;
-        let num = |v: &str| -> std::result::Result<Option<f64>, String> {
+        let num = |v: &str| -> std::result::Result<Option<f64>, FilterError> {
             if v.trim().is_empty() {
                 return Ok(None);
             }
             match v.trim().parse::<f64>() {
                 Ok(x) if x.is_finite() => Ok(Some(x)),
-                _ => Err(format!("filter {s:?}: {v:?} is not a number of degrees")),
+                _ => Err(FilterError::NotDegrees {
+                    filter: s.to_string(),
+                    value: v.to_string(),
+                }),
             }
         };
         let (lo, hi) = (num(lo)?, num(hi)?);
         if let (Some(a), Some(b)) = (lo, hi) {
             if a >= b {
-                return Err(format!("filter {s:?}: LO must be below HI"));
+                return Err(FilterError::Order {
+                    filter: s.to_string(),
+                });
             }
         }
         Ok(GridFilter::Yaw { lo, hi })

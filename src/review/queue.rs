@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, FilterError, Result};
 use crate::pnp::{derive_from_annotation, DeriveOptions, PointSet};
 use crate::pose::{angular_distance, EulerAngles};
 use crate::release::Release;
@@ -35,10 +35,10 @@ pub enum Filter {
 }
 
 impl std::str::FromStr for Filter {
-    type Err = String;
+    type Err = FilterError;
     /// `all`, `disagreement`, `disagreement:DEG`, `yaw:LO:HI` (as `show`'s) or
     /// `images:A,B,...`.
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
+    fn from_str(s: &str) -> std::result::Result<Self, FilterError> {
         let t = s.trim();
         let lower = t.to_ascii_lowercase();
         if lower == "all" {
@@ -50,9 +50,10 @@ impl std::str::FromStr for Filter {
         if let Some(v) = lower.strip_prefix("disagreement:") {
             return match v.trim().parse::<f64>() {
                 Ok(x) if x.is_finite() && x >= 0.0 => Ok(Filter::Disagreement { min: Some(x) }),
-                _ => Err(format!(
-                    "filter {s:?}: {v:?} is not a number of degrees (e.g. disagreement:5)"
-                )),
+                _ => Err(FilterError::NotDisagreement {
+                    filter: s.to_string(),
+                    value: v.to_string(),
+                }),
             };
         }
         if let Some(list) = t
@@ -66,7 +67,9 @@ impl std::str::FromStr for Filter {
                 .map(str::to_string)
                 .collect();
             if names.is_empty() {
-                return Err(format!("filter {s:?} names no image"));
+                return Err(FilterError::NoImage {
+                    filter: s.to_string(),
+                });
             }
             return Ok(Filter::Images(names));
         }
@@ -75,7 +78,9 @@ impl std::str::FromStr for Filter {
             {
                 return match t.parse::<crate::show::GridFilter>()? {
                     crate::show::GridFilter::Yaw { lo, hi } => Ok(Filter::Yaw { lo, hi }),
-                    _ => Err(format!("filter {s:?}: expected yaw:LO:HI")),
+                    _ => Err(FilterError::ExpectedYaw {
+                        filter: s.to_string(),
+                    }),
                 };
             }
             #[cfg(not(feature = "plot"))]
@@ -83,31 +88,34 @@ impl std::str::FromStr for Filter {
                 return parse_yaw(s, _range);
             }
         }
-        Err(format!(
-            "unknown filter {s:?} (expected all, disagreement, disagreement:DEG, yaw:LO:HI \
-             such as yaw:45:90 or yaw::-60, or images:A,B,...)"
-        ))
+        Err(FilterError::UnknownReview {
+            filter: s.to_string(),
+        })
     }
 }
 
 #[cfg(not(feature = "plot"))]
-fn parse_yaw(s: &str, rest: &str) -> std::result::Result<Filter, String> {
+fn parse_yaw(s: &str, rest: &str) -> std::result::Result<Filter, FilterError> {
+    let filter = || s.to_string();
     let (lo, hi) = rest
         .split_once(':')
-        .ok_or_else(|| format!("filter {s:?}: expected yaw:LO:HI"))?;
-    let num = |v: &str| -> std::result::Result<Option<f64>, String> {
+        .ok_or_else(|| FilterError::ExpectedYaw { filter: filter() })?;
+    let num = |v: &str| -> std::result::Result<Option<f64>, FilterError> {
         if v.trim().is_empty() {
             return Ok(None);
         }
         match v.trim().parse::<f64>() {
             Ok(x) if x.is_finite() => Ok(Some(x)),
-            _ => Err(format!("filter {s:?}: {v:?} is not a number of degrees")),
+            _ => Err(FilterError::NotDegrees {
+                filter: filter(),
+                value: v.to_string(),
+            }),
         }
     };
     let (lo, hi) = (num(lo)?, num(hi)?);
     if let (Some(a), Some(b)) = (lo, hi) {
         if a >= b {
-            return Err(format!("filter {s:?}: LO must be below HI"));
+            return Err(FilterError::Order { filter: filter() });
         }
     }
     Ok(Filter::Yaw { lo, hi })
