@@ -1104,3 +1104,217 @@ impl Error {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kinds word their messages as the strings they replaced did (the
+    /// `format!` each site held before the kinds were typed).
+    #[test]
+    fn kinds_word_their_messages_as_before() {
+        let cases: Vec<(Error, &str)> = vec![
+            (
+                OptionError::TooManyBins { width: 0.25, max: 360 }.into(),
+                "bin width 0.25 gives more than 360 bins over [-90, 90]",
+            ),
+            (
+                OptionError::DuplicateModel {
+                    name: "m".into(),
+                    first: "a.csv".into(),
+                    second: "b.csv".into(),
+                }
+                .into(),
+                "two models are named \"m\" (a.csv and b.csv); give them distinct names",
+            ),
+            (
+                OptionError::NoTable {
+                    name: "nope".into(),
+                    tables: vec!["xy".into(), "empty".into()],
+                }
+                .into(),
+                "no table named \"nope\" in this report; its tables are: xy, empty",
+            ),
+            (
+                OptionError::NoImage {
+                    location: "r".into(),
+                    name: "a".into(),
+                    folders: vec!["train/img".into(), "test/img".into()],
+                }
+                .into(),
+                "r: no head image named \"a\" in train/img or test/img",
+            ),
+            (
+                ReviewError::AmbiguousName {
+                    location: "r".into(),
+                    name: "a".into(),
+                    heads: vec!["train/a.jpg".into(), "test/a.jpg".into()],
+                }
+                .into(),
+                "r: the name \"a\" matches 2 heads (train/a.jpg, test/a.jpg); choose a split",
+            ),
+            (
+                ReviewError::Refused {
+                    count: 3,
+                    problems: vec!["x".into(), "y".into()],
+                }
+                .into(),
+                "3 correction(s) refused:\n  x\n  y",
+            ),
+            (
+                ReviewError::NoHeadToCompare { annotator: None }.into(),
+                "no head to compare: the corrections hold no kept or corrected row",
+            ),
+            (
+                ReviewError::NoHeadToCompare {
+                    annotator: Some("ann".into()),
+                }
+                .into(),
+                "no head to compare: the corrections hold no kept or corrected row by annotator \"ann\"",
+            ),
+            (
+                ReviewError::BadRow {
+                    image: "a.jpg".into(),
+                    split: "train".into(),
+                    problem: CorrectionProblem::OutOfRange {
+                        angle: "yaw",
+                        value: 200.5,
+                        max: 180.0,
+                    },
+                }
+                .into(),
+                "a.jpg (train): yaw 200.5 is out of range (-180 to 180 degrees)",
+            ),
+            (
+                ExportError::LeftOut {
+                    path: "p".into(),
+                    problem: "a link".into(),
+                    count: 1,
+                }
+                .into(),
+                "p: a link; export would leave it out (1 such entry in the exported folders): \
+                 replace a link by the file it names, or remove the entry (and its annotation)",
+            ),
+            (
+                ExportError::LeftOut {
+                    path: "p".into(),
+                    problem: "a link".into(),
+                    count: 2,
+                }
+                .into(),
+                "p: a link; export would leave it out (2 such entries in the exported folders): \
+                 replace a link by the file it names, or remove the entry (and its annotation)",
+            ),
+            (
+                ExportError::CropBytes {
+                    crops: 2,
+                    size: 8,
+                    bytes: 384,
+                    max: 100,
+                }
+                .into(),
+                "2 crops of 8×8 need 384 bytes, more than 100: choose a smaller size",
+            ),
+            (
+                EvalError::NoUploader {
+                    count: 4,
+                    examples: vec!["a".into(), "b".into()],
+                }
+                .into(),
+                "cluster by uploader: 4 scored image(s) have no uploader, e.g. a, b",
+            ),
+            (
+                ConfigError::Model {
+                    path: "m.json".into(),
+                    problem: ModelProblem::Point {
+                        index: 2,
+                        value: vec![0.0, 1.5],
+                    },
+                }
+                .into(),
+                "m.json: bad model file: point 2 is [0.0, 1.5]; expected three finite numbers",
+            ),
+            (
+                ManifestError::Line {
+                    file: "s.txt".into(),
+                    line: 3,
+                    message: "bad".into(),
+                }
+                .into(),
+                "s.txt:3: bad",
+            ),
+            (
+                Error::Encode {
+                    what: Encoding::Json,
+                    source: "x".into(),
+                },
+                "x",
+            ),
+            (
+                Error::Encode {
+                    what: Encoding::Changes,
+                    source: "x".into(),
+                },
+                "writing the changes CSV: x",
+            ),
+            (
+                SynthError::Layout {
+                    targets: "T".into(),
+                    why: "why",
+                }
+                .into(),
+                "synth: cannot lay out T: why",
+            ),
+        ];
+        for (e, words) in cases {
+            assert_eq!(e.to_string(), words);
+        }
+        assert_eq!(
+            FilterError::UnknownReview { filter: "x".into() }.to_string(),
+            "unknown filter \"x\" (expected all, disagreement, disagreement:DEG, yaw:LO:HI \
+             such as yaw:45:90 or yaw::-60, or images:A,B,...)"
+        );
+    }
+
+    /// An advised refusal keeps its advice through [`Error::text`], and a zip
+    /// error its zip crate source.
+    #[test]
+    fn refusals_keep_advice_and_zip_errors_their_source() {
+        let text = Text::new("a figure resolution of 20 dpi is outside 50..=600").clause(
+            " (",
+            Hint::Dpi,
+            ")",
+        );
+        let e = Error::Refused {
+            kind: Refusal::Dpi,
+            message: String::new(),
+        }
+        .advised(Hint::Dpi, text.clone());
+        assert_eq!(
+            e.to_string(),
+            "a figure resolution of 20 dpi is outside 50..=600"
+        );
+        assert_eq!(e.hint(), Some(&Hint::Dpi));
+        assert_eq!(e.text().to_string(), text.to_string());
+        assert_eq!(e.text().hints().len(), 1);
+        assert!(matches!(
+            e.unhinted(),
+            Error::Refused {
+                kind: Refusal::Dpi,
+                ..
+            }
+        ));
+        let z = Error::Zip {
+            path: "a.zip".into(),
+            message: "entry #0: specified file not found in archive".into(),
+            source: Some(zip::result::ZipError::FileNotFound),
+        };
+        assert!(std::error::Error::source(&z)
+            .and_then(|s| s.downcast_ref::<zip::result::ZipError>())
+            .is_some());
+        assert_eq!(
+            z.to_string(),
+            "a.zip: bad zip archive: entry #0: specified file not found in archive"
+        );
+    }
+}

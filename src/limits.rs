@@ -452,10 +452,18 @@ mod tests {
         assert_eq!(b.inflated(), 0);
         b.charge_inflate("b", 900, 100, 0).unwrap();
         assert_eq!(b.inflated(), 500);
-        let e = b
-            .charge_inflate("c.npz", 600, 0, 0)
-            .unwrap_err()
-            .to_string();
+        let e = b.charge_inflate("c.npz", 600, 0, 0).unwrap_err();
+        assert!(
+            matches!(
+                e.unhinted(),
+                Error::Refused {
+                    kind: crate::error::Refusal::Inflated,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        let e = e.to_string();
         assert!(e.starts_with("c.npz: inflating 600 bytes from 0 "), "{e}");
         assert!(e.contains("limit of 1000 bytes"), "{e}");
         // A PPMd model counts in full.

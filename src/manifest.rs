@@ -524,12 +524,10 @@ mod tests {
     fn a_json_manifest_digest_that_is_not_64_hex_digits_is_refused() {
         // fuzz/crashes/checksum_file-json-digest-not-hex: 65 characters, one `$`.
         let bad = include_str!("../fuzz/crashes/checksum_file-json-digest-not-hex");
-        let e = parse_expected_bounded("m.json", bad, 10)
-            .unwrap_err()
-            .to_string();
+        let e = parse_expected_bounded("m.json", bad, 10).unwrap_err();
         assert!(
-            e.contains("m.json: the sha256 of a is not 64 hex digits"),
-            "{e}"
+            matches!(&e, Error::Manifest(ManifestError::DigestNotHex { file, path, .. }) if file == "m.json" && path == "a"),
+            "{e:?}"
         );
         let good = format!(
             r#"{{"files":[{{"path":"a","size":1,"sha256":"{}"}}]}}"#,
@@ -608,10 +606,11 @@ mod tests {
         let mixed = format!("{}  a\n{}  b\n", "0".repeat(64), "1".repeat(32));
         let e = parse_expected("s.txt", &mixed).unwrap_err().to_string();
         assert!(e.contains("s.txt:2: SHA-256 and MD5 digests mixed"), "{e}");
-        let e = parse_expected("s.txt", "\n# only comments\n")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("no digests"), "{e}");
+        let e = parse_expected("s.txt", "\n# only comments\n").unwrap_err();
+        assert!(
+            matches!(&e, Error::Manifest(ManifestError::NoDigests { file }) if file == "s.txt"),
+            "{e:?}"
+        );
     }
 
     #[test]

@@ -281,8 +281,14 @@ mod tests {
     fn a_wrong_shape_is_refused() {
         let e = mat_bytes(&[0.0; 7], &[1.0; 10]).unwrap_err();
         assert!(
-            e.to_string().contains("pt2d holds 10 values, expected 136"),
-            "{e}"
+            matches!(
+                e,
+                Error::Export(crate::error::ExportError::Points {
+                    len: 10,
+                    expected: 136
+                })
+            ),
+            "{e:?}"
         );
     }
 }

@@ -94,14 +94,23 @@ mod tests {
         )
         .unwrap();
         assert_eq!(m[5], Vector3::new(0.5, 0.25, -7.0));
-        for bad in [
-            "",
-            "[[0,0,0]]",
-            "[[0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0]]",
-            "{\"model\": []}",
+        for (bad, problem) in [
+            ("", ModelProblem::NotPoints),
+            ("[[0,0,0]]", ModelProblem::Count { given: 1 }),
+            (
+                "[[0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0],[0,0,0]]",
+                ModelProblem::Point {
+                    index: 0,
+                    value: vec![0.0, 0.0],
+                },
+            ),
+            ("{\"model\": []}", ModelProblem::NotPoints),
         ] {
-            let e = parse_model("m.json", bad).unwrap_err().to_string();
-            assert!(e.starts_with("m.json: bad model file"), "{e}");
+            let e = parse_model("m.json", bad).unwrap_err();
+            assert!(
+                matches!(&e, Error::Config(ConfigError::Model { path, problem: p }) if path == "m.json" && *p == problem),
+                "{e:?}"
+            );
         }
     }
 

@@ -654,9 +654,21 @@ mod tests {
             )
         };
         assert_eq!(pick("empty", Format::Csv).unwrap(), "z\n");
-        let e = pick("nope", Format::Csv).unwrap_err().to_string();
-        assert!(e.contains("\"nope\"") && e.contains("xy, empty"), "{e}");
-        assert!(pick("xy", Format::Json).is_err());
+        let e = pick("nope", Format::Csv).unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                crate::Error::Options(crate::error::OptionError::NoTable { name, tables })
+                    if name == "nope" && tables == &["xy", "empty"]
+            ),
+            "{e:?}"
+        );
+        assert!(matches!(
+            pick("xy", Format::Json),
+            Err(crate::Error::Options(
+                crate::error::OptionError::TableOfJson
+            ))
+        ));
         assert_eq!(table_names(&r), ["xy", "empty"]);
         let json: serde_json::Value = serde_json::from_str(&render(&r, Format::Json)).unwrap();
         assert_eq!(

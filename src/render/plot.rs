@@ -1203,6 +1203,16 @@ mod eval_plot_tests {
         assert!(FigureOptions::new(300).is_ok());
         // The advice is the hint (the CLI spells it: tests/it/figures.rs).
         let e = FigureOptions::new(20).unwrap_err();
+        assert!(
+            matches!(
+                e.unhinted(),
+                Error::Refused {
+                    kind: crate::error::Refusal::Dpi,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
         assert!(e.to_string().contains("20 dpi"), "{e}");
         assert_eq!(e.hint(), Some(&Hint::Dpi));
     }

@@ -544,6 +544,18 @@ fn bad_inputs_exit_2_naming_file_and_line() {
         let (code, _, err) = run(&a);
         assert_eq!(code, 2, "{extra:?}: {err}");
     }
+    // The words of a typed library error, as the CLI prints them (the library's
+    // tests match the kind, error::OptionError::DuplicateModel).
+    let (a, b) = (format!("m={}", s(&good)), format!("m={}", s(&good)));
+    let (code, _, err) = run(&["eval", s(&mini), &a, &b]);
+    assert_eq!(code, 2, "{err}");
+    let g = s(&good);
+    assert!(
+        err.contains(&format!(
+            "two models are named \"m\" ({g} and {g}); give them distinct names"
+        )),
+        "{err}"
+    );
     let (code, _, err) = run(&["eval", s(&mini), "/no/such/preds.csv"]);
     assert_eq!(code, 2);
     assert!(err.contains("/no/such/preds.csv"), "{err}");

@@ -417,16 +417,27 @@ fn bad_options_and_labels() {
         &[("m".into(), p.clone()), ("m".into(), p)],
         &opts,
     )
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("two models are named \"m\""), "{e}");
+    .unwrap_err();
+    assert!(
+        matches!(
+            e.unhinted(),
+            bengal_hp::Error::Options(bengal_hp::error::OptionError::DuplicateModel { name, first, second })
+                if name == "m" && first == "preds.csv" && second == "preds.csv"
+        ),
+        "{e:?}"
+    );
     let mut labels = small_labels();
     labels[0].pose.roll = f64::INFINITY;
     let p = eval::parse_predictions(rows.as_bytes(), "preds.csv", &opts).unwrap();
-    let e = eval::evaluate(&labels, SplitSel::Test, &[("m".into(), p)], &opts)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("a_0.jpg") && e.contains("not finite"), "{e}");
+    let e = eval::evaluate(&labels, SplitSel::Test, &[("m".into(), p)], &opts).unwrap_err();
+    assert!(
+        matches!(
+            e.unhinted(),
+            bengal_hp::Error::Eval(bengal_hp::error::EvalError::LabelNotFinite { image, pose, .. })
+                if image == "a_0.jpg" && pose.roll.is_infinite()
+        ),
+        "{e:?}"
+    );
     let e = eval::read_predictions(Path::new("/nonexistent/p.csv"), &opts)
         .unwrap_err()
         .to_string();
