@@ -186,12 +186,14 @@ fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
     })
 }
 
-fn parse_header(bytes: &[u8]) -> std::result::Result<RawHeader, String> {
+fn parse_header(
+    bytes: &[u8],
+) -> std::result::Result<RawHeader, ndarray_npy::npy::header::ReadHeaderError> {
     if let Some(h) = numpy_written_header(bytes) {
         return Ok(h);
     }
     let mut cur = Cursor::new(bytes);
-    let header = Header::from_reader(&mut cur).map_err(|e| format!("bad .npy header: {e}"))?;
+    let header = Header::from_reader(&mut cur)?;
     let descr = header.type_descriptor.to_string();
     Ok(RawHeader {
         dtype: descr
@@ -268,7 +270,7 @@ fn read_header(name: &str, bytes: &[u8], total: u64) -> (NpyArray, Option<usize>
     let header = match parse_header(bytes) {
         Ok(h) => h,
         Err(e) => {
-            arr.problem = Some(e);
+            arr.problem = Some(format!("bad .npy header: {e}"));
             return (arr, None);
         }
     };
