@@ -46,9 +46,7 @@ pub(crate) fn ensure_font() -> Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(Error::Invalid(
-            "the embedded plot font cannot be loaded".into(),
-        ))
+        Err(crate::error::InternalError::Font.into())
     }
 }
 
@@ -78,12 +76,16 @@ impl Default for FigureOptions {
 }
 
 impl FigureOptions {
-    /// The options, or [`Error::Invalid`] when `dpi` is outside [`DPI_RANGE`].
+    /// The options, or an [`Error::Refused`] ([`crate::error::Refusal::Dpi`]) when `dpi` is outside [`DPI_RANGE`].
     pub fn new(dpi: u32) -> Result<Self> {
         if DPI_RANGE.contains(&dpi) {
             Ok(FigureOptions { dpi })
         } else {
-            Err(Error::Invalid(String::new()).advised(
+            Err(Error::Refused {
+                kind: crate::error::Refusal::Dpi,
+                message: String::new(),
+            }
+            .advised(
                 Hint::Dpi,
                 crate::hint::Text::new(format!(
                     "a figure resolution of {dpi} dpi is outside {}..={}",
@@ -1201,6 +1203,16 @@ mod eval_plot_tests {
         assert!(FigureOptions::new(300).is_ok());
         // The advice is the hint (the CLI spells it: tests/it/figures.rs).
         let e = FigureOptions::new(20).unwrap_err();
+        assert!(
+            matches!(
+                e.unhinted(),
+                Error::Refused {
+                    kind: crate::error::Refusal::Dpi,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
         assert!(e.to_string().contains("20 dpi"), "{e}");
         assert_eq!(e.hint(), Some(&Hint::Dpi));
     }
