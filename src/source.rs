@@ -6,6 +6,7 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use rayon::prelude::*;
 use std::borrow::Cow;
 
 use crate::error::{Error, Result};
@@ -328,6 +329,9 @@ impl DirSource {
     /// to one) are recorded as listing issues and left out. Litter is set aside.
     pub fn open(root: &Path, limits: &Limits) -> Result<Self> {
         let mut files = Collector::default();
+        // The regular files found: path in the listing, on disk, and whether
+        // the walk followed a symbolic link to it.
+        let mut pending: Vec<(String, PathBuf, bool)> = Vec::new();
         let mut issues = Vec::new();
         let mut leaving = Vec::new();
         let canon_root = std::fs::canonicalize(root).map_err(|e| Error::io(root.display(), e))?;
@@ -374,6 +378,7 @@ impl DirSource {
                     continue;
                 }
             };
+            let follow = item.path_is_symlink();
             if !item.file_type().is_file() {
                 if !item.file_type().is_dir() {
                     issues.push(ListingIssue {
@@ -395,17 +400,13 @@ impl DirSource {
                 continue;
             };
             let rel = rel.replace(std::path::MAIN_SEPARATOR, "/");
-            let size = item.metadata().map(|m| m.len()).unwrap_or(0);
-            files.push(
-                rel,
-                Entry {
-                    size,
-                    crc32: None,
-                    index: None,
-                    raw: None,
-                },
-            );
-            if files.entries.len() > limits.max_entries {
+            if names::is_litter(&rel) {
+                files.ignored.push(rel);
+                continue;
+            }
+            // Sized below, all at once.
+            pending.push((rel, item.into_path(), follow));
+            if pending.len() > limits.max_entries {
                 let hint = Hint::RaiseLimit(Limit::Entries);
                 let text = Text::new(format!(
                     "{}: more than {} files",
@@ -415,6 +416,30 @@ impl DirSource {
                 .clause(" (raise the limit with ", hint.clone(), ")");
                 return Err(Error::Invalid(String::new()).advised(hint, text));
             }
+        }
+        // Each file's size: one `stat` of its path (following the link the
+        // walk followed to it), in parallel (the walk itself is serial).
+        let sizes: Vec<u64> = pending
+            .par_iter()
+            .map(|(_, path, follow)| {
+                let meta = if *follow {
+                    std::fs::metadata(path)
+                } else {
+                    std::fs::symlink_metadata(path)
+                };
+                meta.map(|m| m.len()).unwrap_or(0)
+            })
+            .collect();
+        for ((rel, _, _), size) in pending.into_iter().zip(sizes) {
+            files.push(
+                rel,
+                Entry {
+                    size,
+                    crc32: None,
+                    index: None,
+                    raw: None,
+                },
+            );
         }
         if let Some((a, b)) = files.nfc_collision() {
             return Err(Error::Invalid(format!(
@@ -614,6 +639,71 @@ pub(crate) fn entry_overhead<R: Read>(mut f: zip::read::ZipFile<'_, R>) -> u64 {
     }
 }
 
+/// An entry's local header, read with one `pread` of its 30 fixed bytes and
+/// as many name bytes as the central directory's name holds.
+struct LocalHeader {
+    method: u16,
+    name_len: usize,
+    extra_len: usize,
+    /// The first bytes of the local name (the central name's length of them).
+    name: Vec<u8>,
+}
+
+impl LocalHeader {
+    /// The local header at `start`, guessing its name is `name_len` bytes
+    /// long; `None` when those bytes cannot be read or hold no local header
+    /// signature (the callers then ask the zip crate, or read it again, to
+    /// say what is wrong).
+    fn read(reader: &SharedFile, start: u64, name_len: usize) -> Option<Self> {
+        let mut r = reader.clone();
+        let mut buf = vec![0u8; 30 + name_len];
+        r.seek(SeekFrom::Start(start)).ok()?;
+        r.read_exact(&mut buf).ok()?;
+        if &buf[..4] != b"PK\x03\x04" {
+            return None;
+        }
+        Some(Self {
+            method: u16::from_le_bytes([buf[8], buf[9]]),
+            name_len: usize::from(u16::from_le_bytes([buf[26], buf[27]])),
+            extra_len: usize::from(u16::from_le_bytes([buf[28], buf[29]])),
+            name: buf.split_off(30),
+        })
+    }
+
+    /// Where the entry's data ends (`None` on overflow), as the zip crate
+    /// computes it when it finds an entry's data.
+    fn data_end(&self, start: u64, compressed: u64) -> Option<u64> {
+        start
+            .checked_add(30)?
+            .checked_add((self.name_len + self.extra_len) as u64)?
+            .checked_add(compressed)
+    }
+
+    /// [`local_header_disagrees`] from this read: `None` when it cannot
+    /// tell (the local name is not the length of the central one).
+    fn verdict(&self, name: &str, method: zip::CompressionMethod) -> Option<Option<String>> {
+        if self.name_len != self.name.len() {
+            return None;
+        }
+        let local_name = String::from_utf8_lossy(&self.name);
+        if local_name != name {
+            return Some(Some(format!(
+                "its local header names it {} (a reader going by local headers would write another file): skipped",
+                crate::untrusted::escape(&local_name)
+            )));
+        }
+        #[allow(deprecated)]
+        let central = method.to_u16();
+        if self.method != central {
+            return Some(Some(format!(
+                "its local header says compression method {}, the central directory {central}: skipped",
+                self.method
+            )));
+        }
+        Some(None)
+    }
+}
+
 /// Why an entry's local header (at `start`) disagrees with the central
 /// directory's record of it (`name`, `method`), if it does: a reader that
 /// goes by the local header (a streaming unzip) would see another file, or
@@ -632,27 +722,18 @@ fn local_header_disagrees(
     if &head[..4] != b"PK\x03\x04" {
         return Some("no local header where the central directory says it starts: skipped".into());
     }
-    let local_method = u16::from_le_bytes([head[8], head[9]]);
     let n = usize::from(u16::from_le_bytes([head[26], head[27]]));
     let mut local_name = vec![0u8; n];
     if r.read_exact(&mut local_name).is_err() {
         return Some("its local header is cut short: skipped".into());
     }
-    let local_name = String::from_utf8_lossy(&local_name);
-    if local_name != name {
-        return Some(format!(
-            "its local header names it {} (a reader going by local headers would write another file): skipped",
-            crate::untrusted::escape(&local_name)
-        ));
-    }
-    #[allow(deprecated)]
-    let central = method.to_u16();
-    if local_method != central {
-        return Some(format!(
-            "its local header says compression method {local_method}, the central directory {central}: skipped"
-        ));
-    }
-    None
+    let header = LocalHeader {
+        method: u16::from_le_bytes([head[8], head[9]]),
+        name_len: n,
+        extra_len: usize::from(u16::from_le_bytes([head[28], head[29]])),
+        name: local_name,
+    };
+    header.verdict(name, method).flatten()
 }
 
 /// The number of entries a zip's end-of-central-directory record declares
@@ -809,8 +890,25 @@ impl ZipSource {
         let mut normalised: std::collections::HashMap<String, String> = Default::default();
         let (mut declared, mut compressed) = (0u64, 0u64);
         let mut encrypted = 0usize;
+        // Each entry's local header, read once (one `pread`): whether the zip
+        // crate can find its data (the test `by_index_raw` makes, asked of the
+        // crate itself only where this read finds a problem) and, below,
+        // whether it agrees with the central directory.
+        let mut local: Vec<Option<LocalHeader>> = Vec::with_capacity(archive.len());
+        let mut readable: Vec<bool> = Vec::with_capacity(archive.len());
         for i in 0..archive.len() {
-            if let Ok(f) = archive.by_index_raw(i) {
+            let head = archive.by_index_data(i).ok().and_then(|f| {
+                LocalHeader::read(&reader, f.header_start(), f.name_raw().len())
+                    .filter(|h| h.data_end(f.header_start(), f.compressed_size()).is_some())
+            });
+            readable.push(head.is_some() || archive.by_index_raw(i).is_ok());
+            local.push(head);
+        }
+        for i in 0..archive.len() {
+            if !readable[i] {
+                continue;
+            }
+            if let Ok(f) = archive.by_index_data(i) {
                 let start = f.header_start();
                 ranges.push((
                     start,
@@ -863,7 +961,16 @@ impl ZipSource {
             .advised(hint, text));
         }
         for i in 0..archive.len() {
-            let f = match archive.by_index_raw(i) {
+            if !readable[i] {
+                if let Err(e) = archive.by_index_raw(i) {
+                    issues.push(ListingIssue {
+                        path: format!("entry #{i}"),
+                        problem: e.to_string(),
+                    });
+                    continue;
+                }
+            }
+            let f = match archive.by_index_data(i) {
                 Ok(f) => f,
                 Err(e) => {
                     issues.push(ListingIssue {
@@ -916,15 +1023,16 @@ impl ZipSource {
             }
             let method = f.compression();
             let start = f.header_start();
-            drop(f);
-            if let Some(problem) = local_header_disagrees(&reader, start, &raw_name, method) {
+            // From the header read above; read again only where that read
+            // could not tell (the local name's length differs from the central one).
+            let disagrees = match local[i].as_ref().and_then(|h| h.verdict(&raw_name, method)) {
+                Some(v) => v,
+                None => local_header_disagrees(&reader, start, &raw_name, method),
+            };
+            if let Some(problem) = disagrees {
                 issues.push(ListingIssue { path: rel, problem });
                 continue;
             }
-            let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
-                path: location.clone(),
-                message: format!("entry #{i}: {e}"),
-            })?;
             files.push(
                 rel,
                 Entry {

@@ -23,6 +23,7 @@ use rayon::prelude::*;
 use super::place::ReleaseDir;
 use super::{ExportOptions, Record};
 use crate::error::{Error, Result};
+use crate::limits::Permit;
 use crate::release::Release;
 use crate::sample::{BBox, Split};
 
@@ -109,7 +110,24 @@ pub fn crop_rect(b: &BBox, margin: f64, w: u32, h: u32) -> Option<(u32, u32, u32
 /// ([`crate::image_io::decode`], the one [`Release::load_image`] uses). The
 /// file is read once: every path decodes the bytes of that one read.
 pub fn load_rgb(release: &Release, r: &Record) -> Result<image::RgbImage> {
-    load_rgb_from(release, None, r)
+    load_rgb_from(release, None, r, &|_, _| 0).map(|(img, _)| img)
+}
+
+/// The bytes a `w × h` image decoded to RGB holds at its peak, counted in the
+/// run's budget while it is decoded and used: its 3 bytes a pixel and as much
+/// again for the decoder's component planes.
+pub const RGB_DECODE_BYTES_PER_PIXEL: u64 = 6;
+
+/// The bytes a crop of a `w × h` image holds beside the decoded image (see
+/// [`crop_rect`]): the rectangle copied out, the resizer's one-pass rows
+/// (`size` columns of the rectangle's height) and the `size × size` output,
+/// 3 bytes a pixel each.
+pub fn crop_bytes(rect: Option<(u32, u32, u32, u32)>, size: u32) -> u64 {
+    let size = u64::from(size);
+    let (cw, ch) = rect.map_or((0, 0), |(x0, y0, x1, y1)| {
+        (u64::from(x1 - x0), u64::from(y1 - y0))
+    });
+    3 * (cw * ch + size * ch + size * size)
 }
 
 /// Reads a record's image once: from a release folder, from the handle
@@ -134,26 +152,45 @@ fn read_image(
     Ok(crate::limits::Budget::hold(bytes, permit))
 }
 
-/// [`load_rgb`] reading through `dir` where the release is a folder.
+/// [`load_rgb`] reading through `dir` where the release is a folder. The
+/// decoded pixels ([`RGB_DECODE_BYTES_PER_PIXEL`]) and what the caller makes
+/// of them (`extra(width, height)` bytes) hold a share of the run's budget
+/// from before the decode until the caller drops the permit returned; the
+/// file's bytes hold theirs meanwhile ([`read_image`]), so threads cropping
+/// large images wait for room instead of piling up.
 fn load_rgb_from(
     release: &Release,
     dir: Option<&ReleaseDir>,
     r: &Record,
-) -> Result<image::RgbImage> {
+    extra: &dyn Fn(u32, u32) -> u64,
+) -> Result<(image::RgbImage, Permit)> {
     use zune_core::bytestream::ZCursor;
     use zune_core::colorspace::ColorSpace;
     use zune_core::options::DecoderOptions;
     let rel = release.image_path(r.split, &r.image);
     let bytes = read_image(release, dir, &rel)?;
     let path = release.display(&rel);
-    let general = || -> Result<image::RgbImage> {
-        Ok(
-            crate::image_io::decode(&path, &bytes, &release.options().limits, release.budget())?
-                .into_rgb8(),
+    let limits = &release.options().limits;
+    let hold = |w: u32, h: u32| {
+        let pixels = u64::from(w) * u64::from(h);
+        release.budget().reserve(
+            pixels
+                .saturating_mul(RGB_DECODE_BYTES_PER_PIXEL)
+                .saturating_add(extra(w, h)),
         )
     };
+    let general = |permit: Permit| -> Result<(image::RgbImage, Permit)> {
+        let img = crate::image_io::decode(&path, &bytes, limits, release.budget())?.into_rgb8();
+        Ok((img, permit))
+    };
     if !bytes.starts_with(&[0xFF, 0xD8]) {
-        return general();
+        // Held only once the header is known to be within the pixel limit
+        // (else the decoder refuses it, holding nothing).
+        let permit = match crate::image_io::dimensions(&bytes) {
+            Ok((w, h)) if limits.check_image_pixels(&path, w, h).is_ok() => hold(w, h),
+            _ => release.budget().reserve(0),
+        };
+        return general(permit);
     }
     let fail = |message: String| Error::Image {
         path: path.clone(),
@@ -163,7 +200,8 @@ fn load_rgb_from(
         path: path.clone(),
         source,
     })?;
-    release.options().limits.check_image_pixels(&path, w, h)?;
+    limits.check_image_pixels(&path, w, h)?;
+    let permit = hold(w, h);
     let opts = DecoderOptions::default()
         .set_strict_mode(true)
         .set_max_width(w as usize)
@@ -173,10 +211,12 @@ fn load_rgb_from(
     let pixels = dec.decode().map_err(|e| fail(format!("{e:?}")))?;
     if pixels.len() != w as usize * h as usize * 3 {
         // Greyscale (or another layout zune-jpeg hands back as is): the general path.
-        return general();
+        drop(pixels);
+        return general(permit);
     }
-    image::RgbImage::from_raw(w, h, pixels)
-        .ok_or_else(|| fail("decoded size differs from the header's".into()))
+    let img = image::RgbImage::from_raw(w, h, pixels)
+        .ok_or_else(|| fail("decoded size differs from the header's".into()))?;
+    Ok((img, permit))
 }
 
 /// One record's crop, `size × size × 3` bytes: the face box grown by `margin`
@@ -212,7 +252,10 @@ fn crop_from(
             ),
         )
     })?;
-    let img = load_rgb_from(release, dir, r)?;
+    // The crop's buffers are counted with the decoded image's, from the header.
+    let (img, _permit) = load_rgb_from(release, dir, r, &|w, h| {
+        crop_bytes(crop_rect(&b, margin, w, h), size)
+    })?;
     let (w, h) = img.dimensions();
     let (x0, y0, x1, y1) = crop_rect(&b, margin, w, h).ok_or_else(|| Error::Image {
         path: shown(),
@@ -521,7 +564,7 @@ mod tests {
         let r = &records[0];
         let dir = ReleaseDir::open(Path::new(release.location())).unwrap();
         // Read through the handle: the same pixels as the path-based read.
-        let by_handle = load_rgb_from(&release, Some(&dir), r).unwrap();
+        let (by_handle, _) = load_rgb_from(&release, Some(&dir), r, &|_, _| 0).unwrap();
         assert_eq!(by_handle, load_rgb(&release, r).unwrap());
         // The image swapped for a link to a file outside the release after
         // the listing was made: refused, not read.
@@ -529,9 +572,48 @@ mod tests {
         let outside = d.path().join("outside.jpg");
         std::fs::rename(&img, &outside).unwrap();
         std::os::unix::fs::symlink(&outside, &img).unwrap();
-        let e = load_rgb_from(&release, Some(&dir), r)
+        let e = load_rgb_from(&release, Some(&dir), r, &|_, _| 0)
             .unwrap_err()
             .to_string();
         assert!(e.contains("resolves outside the release"), "{e}");
+    }
+
+    #[test]
+    fn a_crop_holds_its_pixels_in_the_run_budget() {
+        let root = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mini"));
+        let release = Release::open(root).unwrap();
+        let (_, records) =
+            crate::export::read_records(&release, &[Split::Test], &crate::progress::NoProgress)
+                .unwrap();
+        let r = records[0].clone();
+        let (w, h) = release.image_size(r.split, &r.image).unwrap();
+        let file = release.entry(&r.image_path).unwrap().size;
+        let rect = crop_rect(&r.bbox.unwrap(), DEFAULT_MARGIN, w, h);
+        let pixels = u64::from(w) * u64::from(h) * RGB_DECODE_BYTES_PER_PIXEL;
+        let need = pixels + crop_bytes(rect, DEFAULT_SIZE);
+        // 140 × 153 pixels: the crop holds about 7 times the file's bytes.
+        assert!(need > 4 * file, "{need} {file}");
+        let expected = crop(&release, &r, DEFAULT_SIZE, DEFAULT_MARGIN).unwrap();
+        assert_eq!(release.budget().held(), 0);
+        // Another holder takes the whole pool but room for the file's bytes:
+        // the crop reads its file, then waits for room for its pixels.
+        let cap = release.options().limits.max_decode_bytes;
+        let other = release.budget().reserve(cap - file);
+        let done = std::sync::atomic::AtomicBool::new(false);
+        std::thread::scope(|s| {
+            let t = s.spawn(|| {
+                let c = crop(&release, &r, DEFAULT_SIZE, DEFAULT_MARGIN);
+                done.store(true, std::sync::atomic::Ordering::SeqCst);
+                c
+            });
+            // Before issue 25's round 4 the decode and the crop held nothing
+            // and it finished at once.
+            std::thread::sleep(std::time::Duration::from_millis(300));
+            assert!(!done.load(std::sync::atomic::Ordering::SeqCst));
+            assert_eq!(release.budget().held(), cap);
+            drop(other);
+            assert_eq!(t.join().unwrap().unwrap(), expected);
+        });
+        assert_eq!(release.budget().held(), 0);
     }
 }

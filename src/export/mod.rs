@@ -334,22 +334,16 @@ fn fill(
             // The plausibility check (a sample of heads read again) runs
             // beside the placement too, rather than after it.
             let (records, placed) = rayon::join(
-                || {
-                    let (schema, all) =
-                        read_records_with(release, &options.splits, progress, &options.cancel)?;
-                    plausible_or_fail(release, &schema)?;
-                    Ok::<_, Error>((schema, all))
-                },
+                || read_checked(release, &options.splits, progress, &options.cancel),
                 || place_images(release, plan, options.link, progress, &options.cancel),
             );
             // A label error first: it names the annotation file.
             (records?, placed?)
         }
-        None => {
-            let read = read_records_with(release, &options.splits, progress, &options.cancel)?;
-            plausible_or_fail(release, &read.0)?;
-            (read, Placed::default())
-        }
+        None => (
+            read_checked(release, &options.splits, progress, &options.cancel)?,
+            Placed::default(),
+        ),
     };
     // The angle bound: heads beyond it are left out (their placed images removed).
     let (records, left): (Vec<Record>, Vec<Record>) = match options.max_abs_angle {
@@ -432,8 +426,14 @@ fn finite_or_fail(path: &dyn Fn() -> String, what: &str, v: &[f64]) -> Result<()
 /// normalised landmarks read as pixels, inverted boxes: the failures of
 /// [`crate::verify::plausible::release_findings`], the check stats, show,
 /// rederive and eval make): exported, they would be wrong training labels.
-fn plausible_or_fail(release: &Release, schema: &Schema) -> Result<()> {
-    let failed = crate::verify::plausible::release_findings(release, schema)
+/// Each sampled head is read by `sample_of` (the annotation files export has
+/// read already), as [`crate::verify::plausible::release_findings`] would.
+fn plausible_or_fail(
+    release: &Release,
+    schema: &Schema,
+    sample_of: &(dyn Fn(Split, &str) -> Option<crate::sample::Sample> + Sync),
+) -> Result<()> {
+    let failed = crate::verify::plausible::release_findings_with(release, schema, sample_of)
         .into_iter()
         .find(|f| f.status == crate::verify::Status::Fail);
     match failed {
@@ -533,7 +533,44 @@ fn read_records_with(
     progress: &dyn crate::progress::Progress,
     cancel: &crate::output::Cancel,
 ) -> Result<(Schema, Vec<Record>)> {
-    let read = crate::release::survey::read_all_npz(release, LABEL_VALUES_UP_TO);
+    read_records_checked(release, splits, progress, cancel, false)
+}
+
+/// [`read_records_with`], then the plausibility check ([`plausible_or_fail`]),
+/// which takes its sample of heads from the same one read of each file.
+fn read_checked(
+    release: &Release,
+    splits: &[Split],
+    progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
+) -> Result<(Schema, Vec<Record>)> {
+    read_records_checked(release, splits, progress, cancel, true)
+}
+
+fn read_records_checked(
+    release: &Release,
+    splits: &[Split],
+    progress: &dyn crate::progress::Progress,
+    cancel: &crate::output::Cancel,
+    check: bool,
+) -> Result<(Schema, Vec<Record>)> {
+    // The plausibility check's sample is read whole (its mesh too, which the
+    // check looks at), every other file only up to the labels' sizes.
+    let sampled: std::collections::HashSet<(Split, usize)> = if check {
+        crate::verify::plausible::sampled_heads(release)
+            .into_iter()
+            .filter_map(|(split, image)| Some((split, release.npz_index_for(split, image)?)))
+            .collect()
+    } else {
+        Default::default()
+    };
+    let read = crate::release::survey::read_all_npz_with(release, &|split, i| {
+        if sampled.contains(&(split, i)) {
+            usize::MAX
+        } else {
+            LABEL_VALUES_UP_TO
+        }
+    });
     let schema = release.detect_schema_from(release.survey_from(&read))?;
     let labels = Schema {
         mesh: None,
@@ -553,10 +590,12 @@ fn read_records_with(
             _ => None,
         }
     };
-    let keys = labels.keys();
-    let sample = |split: Split, image: &str| -> Result<crate::sample::Sample> {
+    // A head's sample under `schema` from the one read, where every array
+    // the schema names was decoded in it; else read on its own.
+    let sample = |split: Split, image: &str, schema: &Schema| -> Result<crate::sample::Sample> {
         let i = release.npz_index_for(split, image);
-        if let Some(arrays) = i.and_then(|i| arrays_of(split, i)) {
+        if let Some((i, arrays)) = i.and_then(|i| Some((i, arrays_of(split, i)?))) {
+            let keys = schema.keys();
             let decoded = keys.iter().all(|k| {
                 arrays
                     .iter()
@@ -564,13 +603,20 @@ fn read_records_with(
                     .all(|a| a.values.is_some())
             });
             if decoded {
-                let npz = &release.files(split).npz[i.unwrap_or_default()];
-                return release.sample_from_arrays(split, image, npz, arrays, &labels);
+                let npz = &release.files(split).npz[i];
+                return release.sample_from_arrays(split, image, npz, arrays, schema);
             }
         }
-        release.sample(split, image, &labels)
+        release.sample(split, image, schema)
     };
-    let records = records_with(release, splits, progress, cancel, &sample)?;
+    let records = records_with(release, splits, progress, cancel, &|split, image| {
+        sample(split, image, &labels)
+    })?;
+    if check {
+        plausible_or_fail(release, &schema, &|split, image| {
+            sample(split, image, &schema).ok()
+        })?;
+    }
     Ok((schema, records))
 }
 

@@ -62,6 +62,17 @@ pub type NpzRead = ((Split, usize), Result<Vec<NpyArray>>);
 /// caller that needs both a survey ([`survey_of`]) and the small arrays' values
 /// (the labels) reads each file once this way.
 pub fn read_all_npz(release: &Release, values_up_to: usize) -> Vec<NpzRead> {
+    read_all_npz_with(release, &|_, _| values_up_to)
+}
+
+/// [`read_all_npz`] keeping, for the file at position `i` of `split`'s list,
+/// the values of arrays of at most `values_up_to(split, i)` elements (a
+/// caller that reads some files whole, e.g. a sample it checks, gets them in
+/// the same pass).
+pub fn read_all_npz_with(
+    release: &Release,
+    values_up_to: &(dyn Fn(Split, usize) -> usize + Sync),
+) -> Vec<NpzRead> {
     let jobs: Vec<(Split, usize)> = Split::ALL
         .iter()
         .flat_map(|&s| (0..release.files(s).npz.len()).map(move |i| (s, i)))
@@ -76,7 +87,7 @@ pub fn read_all_npz(release: &Release, values_up_to: usize) -> Vec<NpzRead> {
                     &bytes,
                     limit,
                     release.budget(),
-                    values_up_to,
+                    values_up_to(split, i),
                 )
             });
             ((split, i), read)

@@ -381,19 +381,37 @@ fn order_finding(signs: &[FileSigns], schema: &Schema) -> Option<Finding> {
 /// applied) with its image size from the header. Files that cannot be read are left
 /// out (the commands report them).
 pub fn release_findings(release: &Release, schema: &Schema) -> Vec<Finding> {
-    use rayon::prelude::*;
+    release_findings_with(release, schema, &|split, image| {
+        release.sample(split, image, schema).ok()
+    })
+}
+
+/// The heads [`release_findings`] reads: at most [`ORDER_SAMPLE`], evenly
+/// spaced over the release's images, train first.
+pub fn sampled_heads(release: &Release) -> Vec<(Split, &str)> {
     let work: Vec<(Split, &str)> = release.images().collect();
     let n = work.len();
-    let picked: Vec<(Split, &str)> = work
-        .into_iter()
+    work.into_iter()
         .enumerate()
         .filter(|(i, _)| is_sampled(*i, n))
         .map(|(_, w)| w)
-        .collect();
+        .collect()
+}
+
+/// [`release_findings`] with each sampled head ([`sampled_heads`]) read by
+/// `sample_of` (as [`Release::sample`] reads it under `schema`; `None`: left
+/// out), for a caller that has read the annotation files already.
+pub fn release_findings_with(
+    release: &Release,
+    schema: &Schema,
+    sample_of: &(dyn Fn(Split, &str) -> Option<crate::sample::Sample> + Sync),
+) -> Vec<Finding> {
+    use rayon::prelude::*;
+    let picked = sampled_heads(release);
     let read: Vec<(String, FileSigns)> = picked
         .par_iter()
         .filter_map(|&(split, image)| {
-            let sample = release.sample(split, image, schema).ok()?;
+            let sample = sample_of(split, image)?;
             let size = release.image_size(split, image).ok();
             let signs = signs_of(&sample.annotation, size, schema, true);
             Some((release.npz_path(split, &sample.npz), signs))
