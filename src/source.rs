@@ -555,6 +555,96 @@ struct SharedFile {
     base: u64,
     pos: u64,
     len: u64,
+    /// The archive's end (its central directory) read into memory while the
+    /// archive is opened, shared by every clone: the zip crate reads the
+    /// directory record by record, two small reads each, which this serves
+    /// from memory. Emptied once the listing is made.
+    directory: Arc<std::sync::Mutex<Option<Window>>>,
+}
+
+/// Bytes of a [`SharedFile`] held in memory: `bytes` from position `start`.
+#[derive(Debug)]
+struct Window {
+    start: u64,
+    bytes: Vec<u8>,
+}
+
+/// The most bytes of an archive's end [`SharedFile::hold_directory`] reads
+/// into memory; a larger central directory is read from the file.
+const HELD_DIRECTORY_MAX: u64 = 64 << 20;
+
+impl SharedFile {
+    fn new(backing: Backing, base: u64, len: u64) -> Self {
+        Self {
+            backing,
+            base,
+            pos: 0,
+            len,
+            directory: Arc::default(),
+        }
+    }
+
+    /// Reads `buf.len()` bytes at `at` from the file (not the held window).
+    fn read_exact_at(&self, buf: &mut [u8], at: u64) -> std::io::Result<()> {
+        let mut r = Self::new(self.backing.clone(), self.base, self.len);
+        r.pos = at;
+        r.read_exact(buf)
+    }
+
+    /// Reads the archive's central directory (from the end record's size and
+    /// position, found in the last 64 KiB) into memory for the clones to read
+    /// from, up to [`HELD_DIRECTORY_MAX`] bytes. Whatever is found, the bytes
+    /// held are the file's own, so a wrong guess only means reads from the file.
+    fn hold_directory(&self) {
+        let tail_len = self.len.min(65_535 + 22);
+        let mut tail = vec![0u8; tail_len as usize];
+        if self.read_exact_at(&mut tail, self.len - tail_len).is_err() {
+            return;
+        }
+        let Some(at) = (0..tail.len().saturating_sub(21))
+            .rev()
+            .find(|&i| tail[i..].starts_with(b"PK\x05\x06"))
+        else {
+            return;
+        };
+        let size = u64::from(u32::from_le_bytes([
+            tail[at + 12],
+            tail[at + 13],
+            tail[at + 14],
+            tail[at + 15],
+        ]));
+        // Room for a zip64 end record and locator before the end record.
+        let end = self.len - tail_len + at as u64;
+        let start = end.saturating_sub(size.saturating_add(56 + 20));
+        if size == 0xFFFF_FFFF || self.len - start > HELD_DIRECTORY_MAX {
+            return;
+        }
+        let mut bytes = vec![0u8; (self.len - start) as usize];
+        if self.read_exact_at(&mut bytes, start).is_ok() {
+            *self.directory.lock().unwrap_or_else(|p| p.into_inner()) =
+                Some(Window { start, bytes });
+        }
+    }
+
+    /// Lets go of the bytes [`SharedFile::hold_directory`] read (for every clone).
+    fn drop_directory(&self) {
+        *self.directory.lock().unwrap_or_else(|p| p.into_inner()) = None;
+    }
+
+    /// Fills the start of `buf` from the held window, if it holds the
+    /// current position; how many bytes.
+    fn read_held(&self, buf: &mut [u8]) -> Option<usize> {
+        let held = self.directory.lock().unwrap_or_else(|p| p.into_inner());
+        let w = held.as_ref()?;
+        let off = usize::try_from(self.pos.checked_sub(w.start)?).ok()?;
+        let src = w.bytes.get(off..)?;
+        let n = buf.len().min(src.len());
+        if n == 0 {
+            return None;
+        }
+        buf[..n].copy_from_slice(&src[..n]);
+        Some(n)
+    }
 }
 
 impl Read for SharedFile {
@@ -565,6 +655,10 @@ impl Read for SharedFile {
             return Ok(0);
         }
         let buf = &mut buf[..want];
+        if let Some(n) = self.read_held(buf) {
+            self.pos += n as u64;
+            return Ok(n);
+        }
         let n = match &self.backing {
             #[cfg(unix)]
             Backing::File(f) => {
@@ -811,12 +905,7 @@ impl ZipSource {
         let location = path.display().to_string();
         let file = File::open(path).map_err(|e| Error::io(&location, e))?;
         let len = file.metadata().map_err(|e| Error::io(&location, e))?.len();
-        let reader = SharedFile {
-            backing: Backing::File(Arc::new(file)),
-            base: 0,
-            pos: 0,
-            len,
-        };
+        let reader = SharedFile::new(Backing::File(Arc::new(file)), 0, len);
         Self::from_reader(location, reader, limits, Budget::new(limits))
     }
 
@@ -841,6 +930,9 @@ impl ZipSource {
             }
             .advised(hint, text));
         }
+        // The directory, read once into memory for the zip crate's many small
+        // reads of it; let go of once the listing is made.
+        reader.hold_directory();
         let mut archive = zip::ZipArchive::new(reader.clone()).map_err(|e| Error::Zip {
             path: location.clone(),
             message: format!("{e} (is it a zip file, and was the download complete?)"),
@@ -894,16 +986,24 @@ impl ZipSource {
         // crate can find its data (the test `by_index_raw` makes, asked of the
         // crate itself only where this read finds a problem) and, below,
         // whether it agrees with the central directory.
-        let mut local: Vec<Option<LocalHeader>> = Vec::with_capacity(archive.len());
-        let mut readable: Vec<bool> = Vec::with_capacity(archive.len());
-        for i in 0..archive.len() {
-            let head = archive.by_index_data(i).ok().and_then(|f| {
-                LocalHeader::read(&reader, f.header_start(), f.name_raw().len())
-                    .filter(|h| h.data_end(f.header_start(), f.compressed_size()).is_some())
-            });
-            readable.push(head.is_some() || archive.by_index_raw(i).is_ok());
-            local.push(head);
-        }
+        // (The reads are spread over the archive: made in parallel.)
+        let places: Vec<Option<(u64, u64, usize)>> = (0..archive.len())
+            .map(|i| {
+                let f = archive.by_index_data(i).ok()?;
+                Some((f.header_start(), f.compressed_size(), f.name_raw().len()))
+            })
+            .collect();
+        let local: Vec<Option<LocalHeader>> = places
+            .par_iter()
+            .map(|place| {
+                let (start, compressed, name_len) = (*place)?;
+                LocalHeader::read(&reader, start, name_len)
+                    .filter(|h| h.data_end(start, compressed).is_some())
+            })
+            .collect();
+        let readable: Vec<bool> = (0..archive.len())
+            .map(|i| local[i].is_some() || archive.by_index_raw(i).is_ok())
+            .collect();
         for i in 0..archive.len() {
             if !readable[i] {
                 continue;
@@ -1074,6 +1174,7 @@ impl ZipSource {
                 ),
             });
         }
+        reader.drop_directory();
         let (entries, dropped) = Listing::new(files.entries);
         issues.extend(dropped.into_iter().map(|path| ListingIssue {
             path,
@@ -1146,12 +1247,11 @@ impl ZipSource {
                         ),
                     });
                 }
-                SharedFile {
-                    backing: self.reader.backing.clone(),
-                    base: self.reader.base + start,
-                    pos: 0,
-                    len: declared,
-                }
+                SharedFile::new(
+                    self.reader.backing.clone(),
+                    self.reader.base + start,
+                    declared,
+                )
             }
             _ => {
                 let limit = limits.max_inner_zip_bytes;
@@ -1169,12 +1269,7 @@ impl ZipSource {
                     .advised(hint, text));
                 }
                 let file = self.inflate_to_temp(key, declared, &what)?;
-                SharedFile {
-                    backing: Backing::File(Arc::new(file)),
-                    base: 0,
-                    pos: 0,
-                    len: declared,
-                }
+                SharedFile::new(Backing::File(Arc::new(file)), 0, declared)
             }
         };
         let mut inner = ZipSource::from_reader(what, reader, limits, self.budget.clone())?;
@@ -1404,12 +1499,7 @@ mod tests {
         let tmp = tempfile_path();
         std::fs::write(&tmp, &bytes).unwrap();
         {
-            let mut w = SharedFile {
-                backing: Backing::File(Arc::new(File::open(&tmp).unwrap())),
-                base: 10,
-                pos: 0,
-                len: 20,
-            };
+            let mut w = SharedFile::new(Backing::File(Arc::new(File::open(&tmp).unwrap())), 10, 20);
             let mut all = Vec::new();
             w.clone().read_to_end(&mut all).unwrap();
             assert_eq!(all, (10..30u8).collect::<Vec<_>>());
