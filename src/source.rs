@@ -1004,10 +1004,7 @@ impl ZipSource {
         let readable: Vec<bool> = (0..archive.len())
             .map(|i| local[i].is_some() || archive.by_index_raw(i).is_ok())
             .collect();
-        for i in 0..archive.len() {
-            if !readable[i] {
-                continue;
-            }
+        for (i, _) in readable.iter().enumerate().filter(|(_, r)| **r) {
             if let Ok(f) = archive.by_index_data(i) {
                 let start = f.header_start();
                 ranges.push((
