@@ -6,6 +6,7 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use rayon::prelude::*;
 use std::borrow::Cow;
 
 use crate::error::{Error, ListingError, Refusal, Result};
@@ -336,6 +337,9 @@ impl DirSource {
     /// to one) are recorded as listing issues and left out. Litter is set aside.
     pub fn open(root: &Path, limits: &Limits) -> Result<Self> {
         let mut files = Collector::default();
+        // The regular files found: path in the listing, on disk, and whether
+        // the walk followed a symbolic link to it.
+        let mut pending: Vec<(String, PathBuf, bool)> = Vec::new();
         let mut issues = Vec::new();
         let mut leaving = Vec::new();
         let canon_root = std::fs::canonicalize(root).map_err(|e| Error::io(root.display(), e))?;
@@ -382,6 +386,7 @@ impl DirSource {
                     continue;
                 }
             };
+            let follow = item.path_is_symlink();
             if !item.file_type().is_file() {
                 if !item.file_type().is_dir() {
                     issues.push(ListingIssue {
@@ -403,17 +408,13 @@ impl DirSource {
                 continue;
             };
             let rel = rel.replace(std::path::MAIN_SEPARATOR, "/");
-            let size = item.metadata().map(|m| m.len()).unwrap_or(0);
-            files.push(
-                rel,
-                Entry {
-                    size,
-                    crc32: None,
-                    index: None,
-                    raw: None,
-                },
-            );
-            if files.entries.len() > limits.max_entries {
+            if names::is_litter(&rel) {
+                files.ignored.push(rel);
+                continue;
+            }
+            // Sized below, all at once.
+            pending.push((rel, item.into_path(), follow));
+            if pending.len() > limits.max_entries {
                 let hint = Hint::RaiseLimit(Limit::Entries);
                 let text = Text::new(format!(
                     "{}: more than {} files",
@@ -423,6 +424,30 @@ impl DirSource {
                 .clause(" (raise the limit with ", hint.clone(), ")");
                 return Err(refused(Refusal::Entries).advised(hint, text));
             }
+        }
+        // Each file's size: one `stat` of its path (following the link the
+        // walk followed to it), in parallel (the walk itself is serial).
+        let sizes: Vec<u64> = pending
+            .par_iter()
+            .map(|(_, path, follow)| {
+                let meta = if *follow {
+                    std::fs::metadata(path)
+                } else {
+                    std::fs::symlink_metadata(path)
+                };
+                meta.map(|m| m.len()).unwrap_or(0)
+            })
+            .collect();
+        for ((rel, _, _), size) in pending.into_iter().zip(sizes) {
+            files.push(
+                rel,
+                Entry {
+                    size,
+                    crc32: None,
+                    index: None,
+                    raw: None,
+                },
+            );
         }
         if let Some((a, b)) = files.nfc_collision() {
             return Err(ListingError::NfcCollision {
@@ -542,6 +567,96 @@ struct SharedFile {
     base: u64,
     pos: u64,
     len: u64,
+    /// The archive's end (its central directory) read into memory while the
+    /// archive is opened, shared by every clone: the zip crate reads the
+    /// directory record by record, two small reads each, which this serves
+    /// from memory. Emptied once the listing is made.
+    directory: Arc<std::sync::Mutex<Option<Window>>>,
+}
+
+/// Bytes of a [`SharedFile`] held in memory: `bytes` from position `start`.
+#[derive(Debug)]
+struct Window {
+    start: u64,
+    bytes: Vec<u8>,
+}
+
+/// The most bytes of an archive's end [`SharedFile::hold_directory`] reads
+/// into memory; a larger central directory is read from the file.
+const HELD_DIRECTORY_MAX: u64 = 64 << 20;
+
+impl SharedFile {
+    fn new(backing: Backing, base: u64, len: u64) -> Self {
+        Self {
+            backing,
+            base,
+            pos: 0,
+            len,
+            directory: Arc::default(),
+        }
+    }
+
+    /// Reads `buf.len()` bytes at `at` from the file (not the held window).
+    fn read_exact_at(&self, buf: &mut [u8], at: u64) -> std::io::Result<()> {
+        let mut r = Self::new(self.backing.clone(), self.base, self.len);
+        r.pos = at;
+        r.read_exact(buf)
+    }
+
+    /// Reads the archive's central directory (from the end record's size and
+    /// position, found in the last 64 KiB) into memory for the clones to read
+    /// from, up to [`HELD_DIRECTORY_MAX`] bytes. Whatever is found, the bytes
+    /// held are the file's own, so a wrong guess only means reads from the file.
+    fn hold_directory(&self) {
+        let tail_len = self.len.min(65_535 + 22);
+        let mut tail = vec![0u8; tail_len as usize];
+        if self.read_exact_at(&mut tail, self.len - tail_len).is_err() {
+            return;
+        }
+        let Some(at) = (0..tail.len().saturating_sub(21))
+            .rev()
+            .find(|&i| tail[i..].starts_with(b"PK\x05\x06"))
+        else {
+            return;
+        };
+        let size = u64::from(u32::from_le_bytes([
+            tail[at + 12],
+            tail[at + 13],
+            tail[at + 14],
+            tail[at + 15],
+        ]));
+        // Room for a zip64 end record and locator before the end record.
+        let end = self.len - tail_len + at as u64;
+        let start = end.saturating_sub(size.saturating_add(56 + 20));
+        if size == 0xFFFF_FFFF || self.len - start > HELD_DIRECTORY_MAX {
+            return;
+        }
+        let mut bytes = vec![0u8; (self.len - start) as usize];
+        if self.read_exact_at(&mut bytes, start).is_ok() {
+            *self.directory.lock().unwrap_or_else(|p| p.into_inner()) =
+                Some(Window { start, bytes });
+        }
+    }
+
+    /// Lets go of the bytes [`SharedFile::hold_directory`] read (for every clone).
+    fn drop_directory(&self) {
+        *self.directory.lock().unwrap_or_else(|p| p.into_inner()) = None;
+    }
+
+    /// Fills the start of `buf` from the held window, if it holds the
+    /// current position; how many bytes.
+    fn read_held(&self, buf: &mut [u8]) -> Option<usize> {
+        let held = self.directory.lock().unwrap_or_else(|p| p.into_inner());
+        let w = held.as_ref()?;
+        let off = usize::try_from(self.pos.checked_sub(w.start)?).ok()?;
+        let src = w.bytes.get(off..)?;
+        let n = buf.len().min(src.len());
+        if n == 0 {
+            return None;
+        }
+        buf[..n].copy_from_slice(&src[..n]);
+        Some(n)
+    }
 }
 
 impl Read for SharedFile {
@@ -552,6 +667,10 @@ impl Read for SharedFile {
             return Ok(0);
         }
         let buf = &mut buf[..want];
+        if let Some(n) = self.read_held(buf) {
+            self.pos += n as u64;
+            return Ok(n);
+        }
         let n = match &self.backing {
             #[cfg(unix)]
             Backing::File(f) => {
@@ -626,6 +745,71 @@ pub(crate) fn entry_overhead<R: Read>(mut f: zip::read::ZipFile<'_, R>) -> u64 {
     }
 }
 
+/// An entry's local header, read with one `pread` of its 30 fixed bytes and
+/// as many name bytes as the central directory's name holds.
+struct LocalHeader {
+    method: u16,
+    name_len: usize,
+    extra_len: usize,
+    /// The first bytes of the local name (the central name's length of them).
+    name: Vec<u8>,
+}
+
+impl LocalHeader {
+    /// The local header at `start`, guessing its name is `name_len` bytes
+    /// long; `None` when those bytes cannot be read or hold no local header
+    /// signature (the callers then ask the zip crate, or read it again, to
+    /// say what is wrong).
+    fn read(reader: &SharedFile, start: u64, name_len: usize) -> Option<Self> {
+        let mut r = reader.clone();
+        let mut buf = vec![0u8; 30 + name_len];
+        r.seek(SeekFrom::Start(start)).ok()?;
+        r.read_exact(&mut buf).ok()?;
+        if &buf[..4] != b"PK\x03\x04" {
+            return None;
+        }
+        Some(Self {
+            method: u16::from_le_bytes([buf[8], buf[9]]),
+            name_len: usize::from(u16::from_le_bytes([buf[26], buf[27]])),
+            extra_len: usize::from(u16::from_le_bytes([buf[28], buf[29]])),
+            name: buf.split_off(30),
+        })
+    }
+
+    /// Where the entry's data ends (`None` on overflow), as the zip crate
+    /// computes it when it finds an entry's data.
+    fn data_end(&self, start: u64, compressed: u64) -> Option<u64> {
+        start
+            .checked_add(30)?
+            .checked_add((self.name_len + self.extra_len) as u64)?
+            .checked_add(compressed)
+    }
+
+    /// [`local_header_disagrees`] from this read: `None` when it cannot
+    /// tell (the local name is not the length of the central one).
+    fn verdict(&self, name: &str, method: zip::CompressionMethod) -> Option<Option<String>> {
+        if self.name_len != self.name.len() {
+            return None;
+        }
+        let local_name = String::from_utf8_lossy(&self.name);
+        if local_name != name {
+            return Some(Some(format!(
+                "its local header names it {} (a reader going by local headers would write another file): skipped",
+                crate::untrusted::escape(&local_name)
+            )));
+        }
+        #[allow(deprecated)]
+        let central = method.to_u16();
+        if self.method != central {
+            return Some(Some(format!(
+                "its local header says compression method {}, the central directory {central}: skipped",
+                self.method
+            )));
+        }
+        Some(None)
+    }
+}
+
 /// Why an entry's local header (at `start`) disagrees with the central
 /// directory's record of it (`name`, `method`), if it does: a reader that
 /// goes by the local header (a streaming unzip) would see another file, or
@@ -644,27 +828,18 @@ fn local_header_disagrees(
     if &head[..4] != b"PK\x03\x04" {
         return Some("no local header where the central directory says it starts: skipped".into());
     }
-    let local_method = u16::from_le_bytes([head[8], head[9]]);
     let n = usize::from(u16::from_le_bytes([head[26], head[27]]));
     let mut local_name = vec![0u8; n];
     if r.read_exact(&mut local_name).is_err() {
         return Some("its local header is cut short: skipped".into());
     }
-    let local_name = String::from_utf8_lossy(&local_name);
-    if local_name != name {
-        return Some(format!(
-            "its local header names it {} (a reader going by local headers would write another file): skipped",
-            crate::untrusted::escape(&local_name)
-        ));
-    }
-    #[allow(deprecated)]
-    let central = method.to_u16();
-    if local_method != central {
-        return Some(format!(
-            "its local header says compression method {local_method}, the central directory {central}: skipped"
-        ));
-    }
-    None
+    let header = LocalHeader {
+        method: u16::from_le_bytes([head[8], head[9]]),
+        name_len: n,
+        extra_len: usize::from(u16::from_le_bytes([head[28], head[29]])),
+        name: local_name,
+    };
+    header.verdict(name, method).flatten()
 }
 
 /// The number of entries a zip's end-of-central-directory record declares
@@ -742,12 +917,7 @@ impl ZipSource {
         let location = path.display().to_string();
         let file = File::open(path).map_err(|e| Error::io(&location, e))?;
         let len = file.metadata().map_err(|e| Error::io(&location, e))?.len();
-        let reader = SharedFile {
-            backing: Backing::File(Arc::new(file)),
-            base: 0,
-            pos: 0,
-            len,
-        };
+        let reader = SharedFile::new(Backing::File(Arc::new(file)), 0, len);
         Self::from_reader(location, reader, limits, Budget::new(limits))
     }
 
@@ -773,6 +943,9 @@ impl ZipSource {
             }
             .advised(hint, text));
         }
+        // The directory, read once into memory for the zip crate's many small
+        // reads of it; let go of once the listing is made.
+        reader.hold_directory();
         let mut archive = zip::ZipArchive::new(reader.clone()).map_err(|e| Error::Zip {
             path: location.clone(),
             message: format!("{e} (is it a zip file, and was the download complete?)"),
@@ -826,8 +999,30 @@ impl ZipSource {
         let mut normalised: std::collections::HashMap<String, String> = Default::default();
         let (mut declared, mut compressed) = (0u64, 0u64);
         let mut encrypted = 0usize;
-        for i in 0..archive.len() {
-            if let Ok(f) = archive.by_index_raw(i) {
+        // Each entry's local header, read once (one `pread`): whether the zip
+        // crate can find its data (the test `by_index_raw` makes, asked of the
+        // crate itself only where this read finds a problem) and, below,
+        // whether it agrees with the central directory.
+        // (The reads are spread over the archive: made in parallel.)
+        let places: Vec<Option<(u64, u64, usize)>> = (0..archive.len())
+            .map(|i| {
+                let f = archive.by_index_data(i).ok()?;
+                Some((f.header_start(), f.compressed_size(), f.name_raw().len()))
+            })
+            .collect();
+        let local: Vec<Option<LocalHeader>> = places
+            .par_iter()
+            .map(|place| {
+                let (start, compressed, name_len) = (*place)?;
+                LocalHeader::read(&reader, start, name_len)
+                    .filter(|h| h.data_end(start, compressed).is_some())
+            })
+            .collect();
+        let readable: Vec<bool> = (0..archive.len())
+            .map(|i| local[i].is_some() || archive.by_index_raw(i).is_ok())
+            .collect();
+        for (i, _) in readable.iter().enumerate().filter(|(_, r)| **r) {
+            if let Ok(f) = archive.by_index_data(i) {
                 let start = f.header_start();
                 ranges.push((
                     start,
@@ -883,7 +1078,16 @@ impl ZipSource {
             .advised(hint, text));
         }
         for i in 0..archive.len() {
-            let f = match archive.by_index_raw(i) {
+            if !readable[i] {
+                if let Err(e) = archive.by_index_raw(i) {
+                    issues.push(ListingIssue {
+                        path: format!("entry #{i}"),
+                        problem: e.to_string(),
+                    });
+                    continue;
+                }
+            }
+            let f = match archive.by_index_data(i) {
                 Ok(f) => f,
                 Err(e) => {
                     issues.push(ListingIssue {
@@ -936,16 +1140,16 @@ impl ZipSource {
             }
             let method = f.compression();
             let start = f.header_start();
-            drop(f);
-            if let Some(problem) = local_header_disagrees(&reader, start, &raw_name, method) {
+            // From the header read above; read again only where that read
+            // could not tell (the local name's length differs from the central one).
+            let disagrees = match local[i].as_ref().and_then(|h| h.verdict(&raw_name, method)) {
+                Some(v) => v,
+                None => local_header_disagrees(&reader, start, &raw_name, method),
+            };
+            if let Some(problem) = disagrees {
                 issues.push(ListingIssue { path: rel, problem });
                 continue;
             }
-            let f = archive.by_index_raw(i).map_err(|e| Error::Zip {
-                path: location.clone(),
-                message: format!("entry #{i}: {e}"),
-                source: Some(e),
-            })?;
             files.push(
                 rel,
                 Entry {
@@ -990,6 +1194,7 @@ impl ZipSource {
                 source: None,
             });
         }
+        reader.drop_directory();
         let (entries, dropped) = Listing::new(files.entries);
         issues.extend(dropped.into_iter().map(|path| ListingIssue {
             path,
@@ -1064,12 +1269,11 @@ impl ZipSource {
                         source: None,
                     });
                 }
-                SharedFile {
-                    backing: self.reader.backing.clone(),
-                    base: self.reader.base + start,
-                    pos: 0,
-                    len: declared,
-                }
+                SharedFile::new(
+                    self.reader.backing.clone(),
+                    self.reader.base + start,
+                    declared,
+                )
             }
             _ => {
                 let limit = limits.max_inner_zip_bytes;
@@ -1088,12 +1292,7 @@ impl ZipSource {
                     .advised(hint, text));
                 }
                 let file = self.inflate_to_temp(key, declared, &what)?;
-                SharedFile {
-                    backing: Backing::File(Arc::new(file)),
-                    base: 0,
-                    pos: 0,
-                    len: declared,
-                }
+                SharedFile::new(Backing::File(Arc::new(file)), 0, declared)
             }
         };
         let mut inner = ZipSource::from_reader(what, reader, limits, self.budget.clone())?;
@@ -1333,12 +1532,7 @@ mod tests {
         let tmp = tempfile_path();
         std::fs::write(&tmp, &bytes).unwrap();
         {
-            let mut w = SharedFile {
-                backing: Backing::File(Arc::new(File::open(&tmp).unwrap())),
-                base: 10,
-                pos: 0,
-                len: 20,
-            };
+            let mut w = SharedFile::new(Backing::File(Arc::new(File::open(&tmp).unwrap())), 10, 20);
             let mut all = Vec::new();
             w.clone().read_to_end(&mut all).unwrap();
             assert_eq!(all, (10..30u8).collect::<Vec<_>>());
