@@ -5,7 +5,7 @@ import cycle between modules.
 Every `crate::PATH` (and `super::PATH`) in src/, outside src/cli/, src/main.rs and src/lib.rs
 (which sit on top of everything), is a dependency of the file's unit on the unit PATH names.
 A unit is a top-level module (`src/NAME.rs` or `src/NAME/`), or a submodule listed below by
-its path (`render::plot`: src/render/plot.rs), which then counts apart from its parent.
+its path (`release::schema`: src/release/schema.rs), which then counts apart from its parent.
 The check fails, naming the file and line, on:
 
   - an upward import: a unit using a unit of a layer above its own;
@@ -25,24 +25,24 @@ import sys
 
 # Bottom first. A unit may use units of its own layer and of the layers before it.
 LAYERS = [
-    ("vocabulary", ["vocab", "untrusted", "names", "numeric", "pose", "camera", "progress", "greedy"]),
-    ("errors", ["hint", "error"]),
+    ("vocabulary", ["vocab", "vocab::untrusted", "vocab::names", "vocab::numeric", "vocab::pose", "vocab::camera", "vocab::progress", "vocab::greedy"]),
+    ("errors", ["error::hint", "error"]),
     ("model", ["sample"]),
     ("geometry", ["pnp"]),
     (
         "reading",
         [
-            "limits", "image_io", "listing", "source", "npz", "schema", "annotation",
-            "metadata", "layout", "link", "release",
+            "release::limits", "release::image_io", "release::listing", "release::source", "release::npz", "release::schema", "release::annotation",
+            "release::metadata", "release::layout", "release::link", "release",
         ],
     ),
     ("writing", ["output"]),
     ("render", ["render"]),
     (
         "commands",
-        ["manifest", "rederive", "verify", "stats", "eval", "diff", "export", "inspect"],
+        ["commands", "commands::manifest", "commands::rederive", "commands::verify", "commands::stats", "commands::eval", "commands::diff", "commands::export", "commands::inspect"],
     ),
-    ("figures", ["render::plot", "render::overlay", "render::text", "show"]),
+    ("figures", ["figures", "figures::plot", "figures::overlay", "figures::text", "figures::show"]),
     ("tools", ["review"]),
     ("synthetic", ["synth"]),
 ]
@@ -51,9 +51,9 @@ LAYERS = [
 ROOT_ITEMS = {
     "Error": "error",
     "Result": "error",
-    "Camera": "camera",
-    "Axis": "pose",
-    "EulerAngles": "pose",
+    "Camera": "vocab::camera",
+    "Axis": "vocab::pose",
+    "EulerAngles": "vocab::pose",
     "Annotation": "sample",
     "BBox": "sample",
     "Sample": "sample",
@@ -63,9 +63,12 @@ ROOT_ITEMS = {
 SKIP = ("src/cli/", "src/main.rs", "src/lib.rs")
 
 IDENT = r"[A-Za-z_][A-Za-z0-9_]*"
-PATH = re.compile(rf"(?<![A-Za-z0-9_$])(crate|super)((?:::{IDENT})+)")
-# `use crate::{a::X, b}` names several units in one braced group.
-GROUP = re.compile(r"(?<![A-Za-z0-9_$])crate::\{")
+# A path not followed by a braced group (possessive: `crate::a::{…}` is a GROUP, not `crate::a`).
+PATH = re.compile(rf"(?<![A-Za-z0-9_$])(crate|super)((?:::{IDENT})++)(?!::\{{)")
+# `use crate::{a::X, b}`, `use crate::release::{schema::{self, S}, npz}`: a braced group
+# (nested ones included) names several units.
+GROUP = re.compile(rf"(?<![A-Za-z0-9_$])(crate|super)((?:::{IDENT})*)::\{{")
+TOKEN = re.compile(rf"\s*({IDENT}|::|[{{}},*])")
 # A unit's own tests may compare it with another unit: `#[cfg(test)] mod NAME { … }` is skipped.
 TESTS = re.compile(r"#\[cfg\(test\)\]\s*mod\s+\w+\s*\{")
 
@@ -105,34 +108,49 @@ def strip_comment(line):
     return line
 
 
-def group_heads(text, start):
-    """The first path segment of every item of the braced group opening at `start`."""
-    depth, i, names, token, at_start = 0, start, [], "", True
-    while i < len(text):
-        c = text[i]
-        if c in "{,}" or (c == ":" and token):
-            if at_start and token and depth == 1:
-                names.append(token)
-            token = ""
-            if c == "{":
-                depth += 1
-                at_start = True
-            elif c == "}":
-                depth -= 1
-                at_start = False
-                if depth == 0:
-                    break
-            elif c == ",":
-                at_start = True
-            else:
-                at_start = False
-        elif c.isalnum() or c == "_":
-            if at_start:
-                token += c
-        elif not c.isspace():
-            at_start = False
-        i += 1
-    return names
+def group_paths(text, start):
+    """Every path (list of segments) of the braced group opening at `start`, nested groups
+    flattened; `self`, `*` and `as NAME` dropped (`a::{self, b}` gives `a` and `a::b`)."""
+    tokens, pos = [], start
+    depth = 0
+    while pos < len(text):
+        m = TOKEN.match(text, pos)
+        if not m:
+            break
+        tok, pos = m.group(1), m.end()
+        tokens.append(tok)
+        depth += {"{": 1, "}": -1}.get(tok, 0)
+        if depth == 0:
+            break
+
+    def tree(i, segs):
+        out = []
+        while i < len(tokens):
+            tok = tokens[i]
+            if tok == "{":
+                i += 1
+                while i < len(tokens) and tokens[i] != "}":
+                    if tokens[i] == ",":
+                        i += 1
+                        continue
+                    sub, i = tree(i, list(segs))
+                    out += sub
+                return out, i + 1
+            if tok == "*":
+                return [segs], i + 1
+            if tok in ("}", ","):
+                return [segs], i
+            if tok == "as":
+                return [segs], i + 2
+            if tok != "self":
+                segs = segs + [tok]
+            i += 1
+            if i < len(tokens) and tokens[i] == "::":
+                i += 1
+                continue
+        return [segs], i
+
+    return tree(0, [])[0]
 
 
 class Units:
@@ -234,7 +252,13 @@ def main():
                     segs = mods[:-1] + segs
                 uses.append((m.start(), units.of_segments(segs)))
             for m in GROUP.finditer(text):
-                uses += [(m.start(), units.of_segments([n])) for n in group_heads(text, m.end() - 1)]
+                prefix = m.group(2).split("::")[1:]
+                if m.group(1) == "super":
+                    if len(mods) < 2:
+                        continue
+                    prefix = mods[:-1] + prefix
+                for segs in group_paths(text, m.end() - 1):
+                    uses.append((m.start(), units.of_segments(prefix + segs)))
             for pos, target in uses:
                 if target is None or target == unit:
                     continue

@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use bengal_hp::image_io::jpeg_strict_decode;
+use bengal_hp::release::image_io::jpeg_strict_decode;
 use bengal_hp::release::Release;
 use bengal_hp::Split;
 use rayon::prelude::*;

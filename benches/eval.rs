@@ -12,7 +12,7 @@
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use bengal_hp::eval::{self, Cluster, EvalOptions, Label, Predictions, SplitSel, Wrap};
+use bengal_hp::commands::eval::{self, Cluster, EvalOptions, Label, Predictions, SplitSel, Wrap};
 use bengal_hp::{EulerAngles, Split};
 use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Normal};

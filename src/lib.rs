@@ -5,14 +5,14 @@
 //! re-derive the Stage 1 PnP angles, summarise the pose distribution and score
 //! model predictions.
 //!
-//! The flow is one direction: a [`source`] (folder or zip, read in place) →
+//! The flow is one direction: a [`release::source`] (folder or zip, read in place) →
 //! a [`release::Release`] (layout, metadata CSVs, detected annotation
-//! [`schema`]) → lazily read [`Sample`]s → pure functions that check, re-derive,
+//! [`release::schema`]) → lazily read [`Sample`]s → pure functions that check, re-derive,
 //! summarise or score them and return serialisable reports → [`render`].
 //!
 //! ```
 //! use bengal_hp::release::Release;
-//! use bengal_hp::verify::{verify, Profile, VerifyOptions};
+//! use bengal_hp::commands::verify::{verify, Profile, VerifyOptions};
 //! use bengal_hp::Split;
 //!
 //! let root = concat!(env!("CARGO_MANIFEST_DIR"), "/fixtures/mini");
@@ -30,46 +30,21 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
-pub mod annotation;
-pub mod camera;
-pub mod diff;
+pub mod commands;
 pub mod error;
-pub mod eval;
-pub mod export;
-pub mod greedy;
-pub mod hint;
-pub mod image_io;
-pub mod inspect;
-pub mod layout;
-pub mod limits;
-pub mod link;
-pub mod listing;
-pub mod manifest;
-pub mod metadata;
-pub mod names;
-pub mod npz;
-pub mod numeric;
+#[cfg(feature = "plot")]
+pub mod figures;
 pub mod output;
 pub mod pnp;
-pub mod pose;
-pub mod progress;
-pub mod rederive;
 pub mod release;
 pub mod render;
 pub mod review;
 pub mod sample;
-pub mod schema;
-#[cfg(feature = "plot")]
-pub mod show;
-pub mod source;
-pub mod stats;
 #[cfg(feature = "synth")]
 pub mod synth;
-pub mod untrusted;
-pub mod verify;
 pub mod vocab;
 
-pub use camera::Camera;
 pub use error::{Error, Result};
-pub use pose::{Axis, EulerAngles};
 pub use sample::{Annotation, BBox, Sample, Split};
+pub use vocab::camera::Camera;
+pub use vocab::pose::{Axis, EulerAngles};

@@ -8,8 +8,8 @@ use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use crate::error::hint::{Hint, Text};
 use crate::error::{Error, Result};
-use crate::hint::{Hint, Text};
 
 /// A file's identity: its device and inode (Unix), so that two paths to one
 /// folder (a symbolic link, a bind mount, `..`) compare equal.

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::pose::EulerAngles;
+use crate::vocab::pose::EulerAngles;
 pub use crate::vocab::Split;
 
 impl Split {

@@ -1,5 +1,5 @@
 // The review page of `bengal-hp review`: plain script, no dependencies.
-// The drawing follows src/render/overlay.rs (draw_on): the face box (yellow),
+// The drawing follows src/figures/overlay.rs (draw_on): the face box (yellow),
 // the 68 landmarks (cyan), the pose axis R = Rz(roll)·Ry(yaw)·Rx(pitch)
 // projected orthographically (x red, y green, z blue) from the origin and with
 // the length the server computes with overlay::axis_origin / axis_length, and

@@ -4,7 +4,7 @@
 //! written line reads back as itself.
 #![no_main]
 
-use bengal_hp::manifest::{parse_expected_bounded, sha256sum_line};
+use bengal_hp::commands::manifest::{parse_expected_bounded, sha256sum_line};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

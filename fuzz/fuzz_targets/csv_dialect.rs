@@ -4,7 +4,7 @@
 //! short whatever the input.
 #![no_main]
 
-use bengal_hp::metadata::dialect::{decode_text, sniff_delimiter, strip_sep_line};
+use bengal_hp::release::metadata::dialect::{decode_text, sniff_delimiter, strip_sep_line};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
@@ -23,7 +23,7 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     // Bounded lines: the message of a long line is cut.
-    if let Some((line, message)) = bengal_hp::limits::long_line(data, 64) {
+    if let Some((line, message)) = bengal_hp::release::limits::long_line(data, 64) {
         assert!(line >= 1);
         assert!(message.len() < 2048);
     }

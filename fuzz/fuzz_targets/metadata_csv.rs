@@ -2,8 +2,8 @@
 //! The first byte picks the split and the field limit.
 #![no_main]
 
-use bengal_hp::link::Linker;
-use bengal_hp::metadata::{parse_metadata, ColumnOverrides};
+use bengal_hp::release::link::Linker;
+use bengal_hp::release::metadata::{parse_metadata, ColumnOverrides};
 use bengal_hp::Split;
 use libfuzzer_sys::fuzz_target;
 

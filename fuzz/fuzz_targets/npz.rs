@@ -5,9 +5,9 @@
 //! fuzzer reaches the npy header parser without having to forge zip CRCs).
 #![no_main]
 
-use bengal_hp::annotation::annotation_from_arrays;
-use bengal_hp::npz::{read_npy, read_npz, NpyArray};
-use bengal_hp::schema::{classify, describe_keys, detect, SchemaOverrides};
+use bengal_hp::release::annotation::annotation_from_arrays;
+use bengal_hp::release::npz::{read_npy, read_npz, NpyArray};
+use bengal_hp::release::schema::{classify, describe_keys, detect, SchemaOverrides};
 use libfuzzer_sys::fuzz_target;
 
 /// The per-array bound used here (the default is far larger; what matters is that

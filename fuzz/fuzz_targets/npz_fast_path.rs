@@ -3,7 +3,7 @@
 //! bytes: where both read an archive, they agree on its arrays.
 #![no_main]
 
-use bengal_hp::npz::{read_npz, read_npz_headers};
+use bengal_hp::release::npz::{read_npz, read_npz_headers};
 use libfuzzer_sys::fuzz_target;
 
 const LIMIT: u64 = 1 << 20;

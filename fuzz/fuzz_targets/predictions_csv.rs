@@ -2,8 +2,8 @@
 //! (bit 0) and the default bounds or small ones (bit 1: 4 rows, 16-byte fields).
 #![no_main]
 
-use bengal_hp::eval::{parse_predictions_bounded, EvalOptions};
-use bengal_hp::limits::Limits;
+use bengal_hp::commands::eval::{parse_predictions_bounded, EvalOptions};
+use bengal_hp::release::limits::Limits;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -5,8 +5,8 @@
 
 use std::io::Write;
 
-use bengal_hp::inspect::inspect_release;
-use bengal_hp::limits::Limits;
+use bengal_hp::commands::inspect::inspect_release;
+use bengal_hp::release::limits::Limits;
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::Split;
 use libfuzzer_sys::fuzz_target;

@@ -13,15 +13,15 @@ use std::path::Path;
 use std::str::FromStr;
 use std::sync::OnceLock;
 
-use bengal_hp::eval::{self, EvalOptions, Label, Predictions, SplitSel};
-use bengal_hp::export::{fsanet, Record};
-use bengal_hp::hint::Hint;
-use bengal_hp::limits::Limits;
-use bengal_hp::metadata::{ColumnOverrides, Field};
-use bengal_hp::progress::NoProgress;
+use bengal_hp::commands::eval::{self, EvalOptions, Label, Predictions, SplitSel};
+use bengal_hp::commands::export::{fsanet, Record};
+use bengal_hp::error::hint::Hint;
+use bengal_hp::release::limits::Limits;
+use bengal_hp::release::metadata::{ColumnOverrides, Field};
+use bengal_hp::release::schema::SchemaOverrides;
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::render::{render_with, Format, RenderOptions, Report};
-use bengal_hp::schema::SchemaOverrides;
+use bengal_hp::vocab::progress::NoProgress;
 use bengal_hp::{Axis, Error, Split};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::PyArray;
@@ -143,7 +143,7 @@ fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> Res<T> + Send) -> PyRes
 
 /// A report as the CLI's `--format json` prints it, its advice spelled as keyword
 /// arguments.
-fn json_of<R: Report + bengal_hp::hint::Spell + Clone>(report: &R) -> Res<String> {
+fn json_of<R: Report + bengal_hp::error::hint::Spell + Clone>(report: &R) -> Res<String> {
     let mut report = report.clone();
     report.spell(spell::python);
     Ok(render_with(
@@ -296,9 +296,11 @@ fn open_options(json: &str) -> Res<OpenOptions> {
             "landmark_units" => flags.landmark_units = Some(parse_enum(k, v)?),
             "columns" => {
                 for (f, n) in parse_pairs(k, v)? {
-                    let field: Field = f
-                        .parse()
-                        .map_err(|e: bengal_hp::metadata::UnknownField| invalid(e.to_string()))?;
+                    let field: Field =
+                        f.parse()
+                            .map_err(|e: bengal_hp::release::metadata::UnknownField| {
+                                invalid(e.to_string())
+                            })?;
                     columns.push((field, n));
                 }
             }
@@ -335,7 +337,7 @@ fn open_options(json: &str) -> Res<OpenOptions> {
 
 /// A file named by an option, read with the release's bounds, as UTF-8.
 fn read_text(path: &Path, limit: u64, option: &str) -> Res<String> {
-    let bytes = bengal_hp::source::read_file_limited(path, limit)?;
+    let bytes = bengal_hp::release::source::read_file_limited(path, limit)?;
     String::from_utf8(bytes).map_err(|_| {
         invalid(format!(
             "{}: not UTF-8 text (the file given as {option}=)",
@@ -364,14 +366,15 @@ impl PyRelease {
             return Ok(r);
         }
         let splits = Split::ALL.to_vec();
-        bengal_hp::export::complete_or_fail(&self.release, &splits)?;
+        bengal_hp::commands::export::complete_or_fail(&self.release, &splits)?;
         let (schema, records) =
-            bengal_hp::export::read_records(&self.release, &splits, &NoProgress)?;
+            bengal_hp::commands::export::read_records(&self.release, &splits, &NoProgress)?;
         // The plausibility failures export refuses on: misread labels are wrong
         // training labels.
-        if let Some(f) = bengal_hp::verify::plausible::release_findings(&self.release, &schema)
-            .into_iter()
-            .find(|f| f.status == bengal_hp::verify::Status::Fail)
+        if let Some(f) =
+            bengal_hp::commands::verify::plausible::release_findings(&self.release, &schema)
+                .into_iter()
+                .find(|f| f.status == bengal_hp::commands::verify::Status::Fail)
         {
             return Err(Error::Refused {
                 kind: bengal_hp::error::Refusal::Misread,
@@ -379,7 +382,7 @@ impl PyRelease {
             }
             .advised(
                 f.hint,
-                bengal_hp::hint::Text::new(format!(
+                bengal_hp::error::hint::Text::new(format!(
                     "{}: the labels look misread: ",
                     self.release.location()
                 ))
@@ -441,7 +444,7 @@ impl PyRelease {
                 path: shown(),
                 message: "no face box: a crop is cut from the box".into(),
             }
-            .with_hint(Hint::NameKey(bengal_hp::schema::KeyRole::BBox))
+            .with_hint(Hint::NameKey(bengal_hp::release::schema::KeyRole::BBox))
         };
         let (h, w, mut px) = match (margin, size) {
             (Some(m), Some(s)) => {
@@ -575,22 +578,22 @@ impl PyRelease {
         detached(py, || {
             let limit = self.release.options().limits.max_entry_bytes;
             let profile = match &expect {
-                Some(p) => bengal_hp::verify::Profile::from_json(
+                Some(p) => bengal_hp::commands::verify::Profile::from_json(
                     p,
                     &read_text(Path::new(p), limit, "expect")?,
                 )?,
-                None => bengal_hp::verify::Profile::paper(),
+                None => bengal_hp::commands::verify::Profile::paper(),
             };
             let manifest = match &manifest {
-                Some(p) => Some(bengal_hp::manifest::parse_expected(
+                Some(p) => Some(bengal_hp::commands::manifest::parse_expected(
                     p,
                     &read_text(Path::new(p), limit, "manifest")?,
                 )?),
                 None => None,
             };
-            let report = bengal_hp::verify::verify(
+            let report = bengal_hp::commands::verify::verify(
                 &self.release,
-                &bengal_hp::verify::VerifyOptions {
+                &bengal_hp::commands::verify::VerifyOptions {
                     profile,
                     deep,
                     manifest,
@@ -605,15 +608,19 @@ impl PyRelease {
     #[pyo3(signature = (bin_width=15.0))]
     fn stats(&self, py: Python<'_>, bin_width: f64) -> PyResult<(String, bool)> {
         detached(py, || {
-            let opts = bengal_hp::stats::StatsOptions { bin_width };
-            bengal_hp::stats::Bins::new(opts.bin_width)?;
+            let opts = bengal_hp::commands::stats::StatsOptions { bin_width };
+            bengal_hp::commands::stats::Bins::new(opts.bin_width)?;
             let schema = self.release.detect_schema()?;
-            let report =
-                bengal_hp::stats::release_stats(&self.release, &schema, &opts, &NoProgress)?;
+            let report = bengal_hp::commands::stats::release_stats(
+                &self.release,
+                &schema,
+                &opts,
+                &NoProgress,
+            )?;
             let misread = report
                 .warnings
                 .iter()
-                .any(|f| f.status == bengal_hp::verify::Status::Fail);
+                .any(|f| f.status == bengal_hp::commands::verify::Status::Fail);
             let ok = report.missing_data.is_empty() && !misread;
             Ok((json_of(&report)?, ok))
         })
@@ -622,10 +629,10 @@ impl PyRelease {
     /// `rederive`'s report as JSON, and whether every sample was read (and looks read right).
     #[pyo3(signature = (options="{}"))]
     fn rederive(&self, py: Python<'_>, options: &str) -> PyResult<(String, bool)> {
-        use bengal_hp::pnp::{canonical_model, DeriveOptions};
-        use bengal_hp::rederive::{
+        use bengal_hp::commands::rederive::{
             parse_model, rederive_report, schema_needs, CompareOptions, RederiveOptions, Rederived,
         };
+        use bengal_hp::pnp::{canonical_model, DeriveOptions};
         detached(py, || {
             let m = options_map(options)?;
             let mut opts = RederiveOptions {
@@ -683,7 +690,7 @@ impl PyRelease {
             let misread = report
                 .warnings
                 .iter()
-                .any(|f| f.status == bengal_hp::verify::Status::Fail);
+                .any(|f| f.status == bengal_hp::commands::verify::Status::Fail);
             let unread = rows
                 .iter()
                 .filter(|r| matches!(&r.result, Err(why) if why.is_annotation_failure()))
@@ -769,7 +776,7 @@ impl PyRelease {
                 Some(s) => vec![split_of(s)?],
                 None => Split::ALL.to_vec(),
             };
-            let base = bengal_hp::names::basename(name);
+            let base = bengal_hp::vocab::names::basename(name);
             let found = splits.iter().find_map(|&s| {
                 self.release
                     .files(s)
@@ -1090,11 +1097,12 @@ fn evaluate(
                 let rows = predictions_of(file, &label_opts, &limits).map_err(|e| match e {
                     // The labels' error, its advice (a bound to raise) kept.
                     Fail::Lib(e) => {
-                        let text = bengal_hp::hint::Text::new(
+                        let text = bengal_hp::error::hint::Text::new(
                             "the labels (read as image,yaw,pitch,roll): ",
                         )
                         .append(e.text());
-                        let error: Error = bengal_hp::error::OptionError::Argument(String::new()).into();
+                        let error: Error =
+                            bengal_hp::error::OptionError::Argument(String::new()).into();
                         Fail::Lib(match e.hint() {
                             Some(h) => error.advised(h.clone(), text),
                             None => error.with_text(text),
@@ -1110,7 +1118,7 @@ fn evaluate(
                     .rows
                     .into_iter()
                     .map(|r| Label {
-                        image: bengal_hp::names::basename(&r.image).to_string(),
+                        image: bengal_hp::vocab::names::basename(&r.image).to_string(),
                         split: Split::Test,
                         pose: r.pose,
                         uploader: None,

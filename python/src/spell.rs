@@ -2,8 +2,8 @@
 //! it (`angle_unit="rad"`, `max_entry_bytes=...`), as `src/cli/hint.rs` spells the same
 //! hints as the CLI's flags. [`key`] is the name an exception's `hint` carries.
 
-use bengal_hp::hint::{Hint, Limit};
-use bengal_hp::schema::KeyRole;
+use bengal_hp::error::hint::{Hint, Limit};
+use bengal_hp::release::schema::KeyRole;
 
 /// The keyword argument of a resource bound.
 pub fn limit_key(l: Limit) -> &'static str {
@@ -70,8 +70,8 @@ pub fn key(h: &Hint) -> String {
         Hint::NameColumn { .. } => "columns".into(),
         Hint::PredColumn(_) => "pred_columns".into(),
         Hint::PredInput(_) => "input".into(),
-        Hint::PredUnit(bengal_hp::schema::AngleUnit::Rad) => "radians".into(),
-        Hint::PredUnit(bengal_hp::schema::AngleUnit::Deg) => "degrees".into(),
+        Hint::PredUnit(bengal_hp::release::schema::AngleUnit::Rad) => "radians".into(),
+        Hint::PredUnit(bengal_hp::release::schema::AngleUnit::Deg) => "degrees".into(),
         Hint::ExportTo(_) => "to".into(),
         Hint::PredFrame(_) => "frame".into(),
         Hint::PredLayout(_) => "layout".into(),
@@ -125,8 +125,8 @@ pub fn python(h: &Hint) -> String {
             .map(|f| format!("input=\"{}\"", f.name()))
             .collect::<Vec<_>>()
             .join(" or "),
-        Hint::PredUnit(bengal_hp::schema::AngleUnit::Rad) => "radians=True".into(),
-        Hint::PredUnit(bengal_hp::schema::AngleUnit::Deg) => "degrees=True".into(),
+        Hint::PredUnit(bengal_hp::release::schema::AngleUnit::Rad) => "radians=True".into(),
+        Hint::PredUnit(bengal_hp::release::schema::AngleUnit::Deg) => "degrees=True".into(),
         Hint::AllowMissing => "allow_missing=True".into(),
         Hint::Negate => "negate=[...]".into(),
         Hint::Split(splits) if splits.is_empty() => "split=...".into(),

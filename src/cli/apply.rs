@@ -4,10 +4,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
+use bengal_hp::commands::verify::plausible::{checked, OnMisread};
+use bengal_hp::commands::verify::Profile;
 use bengal_hp::review::apply::apply;
 use bengal_hp::review::Corrections;
-use bengal_hp::verify::plausible::{checked, OnMisread};
-use bengal_hp::verify::Profile;
 use clap::Args;
 
 use super::ReleaseArgs;

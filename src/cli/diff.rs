@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use bengal_hp::diff::{changes_csv, diff, DiffOptions};
+use bengal_hp::commands::diff::{changes_csv, diff, DiffOptions};
 use clap::Args;
 
 use super::{emit, OutputArgs, ReleaseArgs};

@@ -4,13 +4,13 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use bengal_hp::eval::{
+use bengal_hp::commands::eval::{
     default_model_names, evaluate, labels_from_release, read_predictions_bounded, Cluster,
     EvalOptions, Frame, InputForm, Label, MatrixLayout, QuatOrder, SplitSel, Triple, Vectors, Wrap,
     DEFAULT_THRESHOLDS,
 };
-use bengal_hp::pose::Negate;
-use bengal_hp::schema::AngleUnit;
+use bengal_hp::release::schema::AngleUnit;
+use bengal_hp::vocab::pose::Negate;
 use bengal_hp::Split;
 use clap::Args;
 
@@ -205,7 +205,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     if a.labels.is_some() {
         if let Some(r) = predictions.iter().find(|p| {
             let path = std::path::Path::new(p);
-            path.is_dir() || bengal_hp::names::has_extension(p, &["zip"])
+            path.is_dir() || bengal_hp::vocab::names::has_extension(p, &["zip"])
         }) {
             anyhow::bail!(
                 "{r}: a release, but --labels replaces the release; give either the release \
@@ -307,9 +307,9 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     let report = evaluate(&labels, a.split, &models, &opts)?;
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
-        let figures = bengal_hp::render::plot::FigureOptions::new(a.dpi.dpi)?;
+        let figures = bengal_hp::figures::plot::FigureOptions::new(a.dpi.dpi)?;
         let written = super::write_plots_staged(dir, a.out.force, |d| {
-            bengal_hp::render::plot::write_eval_plots_with(&report, d, true, &figures)
+            bengal_hp::figures::plot::write_eval_plots_with(&report, d, true, &figures)
         })?;
         if !a.out.quiet {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());
@@ -325,7 +325,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
 fn read_labels_file(
     file: &std::path::Path,
     unit: Option<AngleUnit>,
-    limits: &bengal_hp::limits::Limits,
+    limits: &bengal_hp::release::limits::Limits,
 ) -> Result<Vec<Label>> {
     let label_opts = EvalOptions {
         radians: unit == Some(AngleUnit::Rad),
@@ -334,7 +334,7 @@ fn read_labels_file(
     };
     // The parser speaks of predictions; say that this file holds the labels.
     let rows = read_predictions_bounded(file, &label_opts, limits).map_err(|e| {
-        if let Some(bengal_hp::hint::Hint::PredUnit(_)) = e.hint() {
+        if let Some(bengal_hp::error::hint::Hint::PredUnit(_)) = e.hint() {
             // The predictions' unit flags do not apply here: say the labels' own.
             return anyhow::anyhow!(
                 "{}: every label angle lies within ±π: radians? pass --labels-unit rad, or \
@@ -354,7 +354,7 @@ fn read_labels_file(
         .rows
         .into_iter()
         .map(|r| Label {
-            image: bengal_hp::names::basename(&r.image).to_string(),
+            image: bengal_hp::vocab::names::basename(&r.image).to_string(),
             split: Split::Test,
             pose: r.pose,
             uploader: None,

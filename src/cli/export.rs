@@ -4,8 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use bengal_hp::export::fsanet::Channels;
-use bengal_hp::export::{self, ExportOptions, LinkMode, Negate, TableFormat, Target};
+use bengal_hp::commands::export::fsanet::Channels;
+use bengal_hp::commands::export::{self, ExportOptions, LinkMode, Negate, TableFormat, Target};
 use bengal_hp::Split;
 use clap::{Args, ValueEnum};
 
@@ -191,7 +191,7 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
     }
     let defaults = ExportOptions::default();
     let options = ExportOptions {
-        spelling: bengal_hp::hint::Spelling(Some(super::hint::flag_text)),
+        spelling: bengal_hp::error::hint::Spelling(Some(super::hint::flag_text)),
         target,
         splits: match a.split {
             SplitArg::Train => vec![Split::Train],

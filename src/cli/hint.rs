@@ -1,17 +1,17 @@
 //! The flags of every [`Hint`]: the one place the library's advice meets flag names.
 //! The CLI spells the library's advice with [`flag_text`] when it prints: an error
 //! through `bengal_hp::Error::spelled` (see `super::error_text`), a report through
-//! [`spelled`] before it is emitted (see `bengal_hp::hint`).
+//! [`spelled`] before it is emitted (see `bengal_hp::error::hint`).
 
-use bengal_hp::hint::{Hint, Limit};
-use bengal_hp::metadata::Field;
+use bengal_hp::error::hint::{Hint, Limit};
+use bengal_hp::release::metadata::Field;
+use bengal_hp::release::schema::{AngleUnit, KeyRole};
 use bengal_hp::render::Format;
-use bengal_hp::schema::{AngleUnit, KeyRole};
 use clap::ValueEnum;
 
 /// `report` with its advice spelled in the CLI's flags (its messages, notes and
 /// findings' `fix`), ready to print or serialise.
-pub fn spelled<T: bengal_hp::hint::Spell>(mut report: T) -> T {
+pub fn spelled<T: bengal_hp::error::hint::Spell>(mut report: T) -> T {
     report.spell(flag_text);
     report
 }
@@ -149,13 +149,13 @@ mod tests {
     //! The CLI text of the library's advice: each library test that checks a hint has
     //! its flags checked here (or in tests/it, through the binary).
 
-    use bengal_hp::eval::predictions::{parse_predictions, read_predictions_limited};
-    use bengal_hp::eval::EvalOptions;
-    use bengal_hp::hint::{Hint, Limit};
-    use bengal_hp::limits::Limits;
-    use bengal_hp::metadata::{parse_metadata, ColumnOverrides, Field};
-    use bengal_hp::pose::Axis;
-    use bengal_hp::schema::{AngleUnit, BBoxFormat, KeyRole};
+    use bengal_hp::commands::eval::predictions::{parse_predictions, read_predictions_limited};
+    use bengal_hp::commands::eval::EvalOptions;
+    use bengal_hp::error::hint::{Hint, Limit};
+    use bengal_hp::release::limits::Limits;
+    use bengal_hp::release::metadata::{parse_metadata, ColumnOverrides, Field};
+    use bengal_hp::release::schema::{AngleUnit, BBoxFormat, KeyRole};
+    use bengal_hp::vocab::pose::Axis;
     use bengal_hp::Split;
 
     use super::flag_text;
@@ -296,7 +296,7 @@ mod tests {
         // A figure resolution (render/plot.rs checks the hint).
         #[cfg(feature = "plot")]
         {
-            let e = bengal_hp::render::plot::FigureOptions::new(20)
+            let e = bengal_hp::figures::plot::FigureOptions::new(20)
                 .unwrap_err()
                 .spelled(flag_text);
             assert!(e.ends_with("is outside 50..=600 (--dpi)"), "{e}");

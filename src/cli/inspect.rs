@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use bengal_hp::inspect::{inspect_npz_file, inspect_release};
+use bengal_hp::commands::inspect::{inspect_npz_file, inspect_release};
 use clap::Args;
 
 use super::{emit, OutputArgs, ReleaseArgs};

@@ -58,7 +58,7 @@ pub fn run(a: ManifestArgs) -> Result<ExitCode> {
     let release = a.release.open(&a.path)?;
     super::refuse_outputs_in(&release, &a.path, &[a.output.as_deref()])?;
     let bar = progress_bar(a.quiet, "digesting");
-    let m = bengal_hp::manifest::build(&release, &bar);
+    let m = bengal_hp::commands::manifest::build(&release, &bar);
     bar.finish();
     let m = m?;
     let text = match a.format {

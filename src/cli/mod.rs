@@ -20,11 +20,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use bengal_hp::limits::Limits;
-use bengal_hp::metadata::{ColumnOverrides, Field};
+use bengal_hp::release::limits::Limits;
+use bengal_hp::release::metadata::{ColumnOverrides, Field};
+use bengal_hp::release::schema::{AngleUnit, BBoxFormat, LandmarkUnits, SchemaOverrides};
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::render::{render_with, Format, RenderOptions, Report};
-use bengal_hp::schema::{AngleUnit, BBoxFormat, LandmarkUnits, SchemaOverrides};
 use bengal_hp::Axis;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -324,10 +324,13 @@ impl ReleaseArgs {
     }
 }
 
-/// Prints the plausibility findings (see `bengal_hp::verify::plausible`) on stderr;
+/// Prints the plausibility findings (see `bengal_hp::commands::verify::plausible`) on stderr;
 /// true when one of them is a failure (the figures read are wrong).
-pub fn print_findings(found: &[bengal_hp::verify::plausible::Finding], quiet: bool) -> bool {
-    use bengal_hp::verify::Status;
+pub fn print_findings(
+    found: &[bengal_hp::commands::verify::plausible::Finding],
+    quiet: bool,
+) -> bool {
+    use bengal_hp::commands::verify::Status;
     for f in found {
         if !quiet || f.status == Status::Fail {
             let level = if f.status == Status::Fail {
@@ -342,7 +345,7 @@ pub fn print_findings(found: &[bengal_hp::verify::plausible::Finding], quiet: bo
 }
 
 /// What a command behind the plausibility check returned
-/// (`bengal_hp::verify::plausible::checked`); `None` (refused) is an error the
+/// (`bengal_hp::commands::verify::plausible::checked`); `None` (refused) is an error the
 /// caller words itself, so it is never reached with `OnMisread::Run`.
 pub fn ran<T>(ran: Option<bengal_hp::Result<T>>) -> Result<T> {
     match ran {
@@ -573,7 +576,7 @@ fn emit_all<R: Report>(report: &R, out: &OutputArgs, format: Format) -> Result<(
 /// thousands separators; `NO_COLOR` turns its colours off.
 pub struct Bar(Option<indicatif::ProgressBar>);
 
-impl bengal_hp::progress::Progress for Bar {
+impl bengal_hp::vocab::progress::Progress for Bar {
     fn total(&self, n: u64) {
         if let Some(b) = &self.0 {
             b.set_length(n);
@@ -674,7 +677,7 @@ pub fn error_text(e: &anyhow::Error) -> String {
 /// (a FIFO or device such as `/dev/zero` is refused, without blocking), at
 /// most `limit` bytes. The error names the path and the flag.
 pub fn read_flag_file(flag: &str, path: &std::path::Path, limit: u64) -> Result<Vec<u8>> {
-    bengal_hp::source::read_file_limited(path, limit)
+    bengal_hp::release::source::read_file_limited(path, limit)
         .map_err(|e| anyhow::anyhow!("{} (the file given to {flag})", e.spelled(hint::flag_text)))
 }
 

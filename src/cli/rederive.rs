@@ -4,11 +4,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::{bail, Result};
-use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
-use bengal_hp::rederive::{
+use bengal_hp::commands::rederive::{
     csv_document, parse_model, rederive_report, schema_needs, CompareOptions, RederiveOptions,
     Rederived,
 };
+use bengal_hp::pnp::{canonical_model, DeriveOptions, Fix, PointSet, Solver};
 use clap::{Args, ValueEnum};
 
 use super::{emit, FormatArg, OutputArgs, ReleaseArgs};
@@ -149,7 +149,7 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
     let report = super::hint::spelled(report);
     let misread = super::print_findings(&report.warnings, a.output.quiet);
     emit(&report, &a.output)?;
-    let failed: Vec<&bengal_hp::rederive::RederiveRow> =
+    let failed: Vec<&bengal_hp::commands::rederive::RederiveRow> =
         rows.iter().filter(|r| r.result.is_err()).collect();
     if !failed.is_empty() && !a.output.quiet {
         eprintln!("{} sample(s) could not be derived:", failed.len());

@@ -134,9 +134,9 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
 
 #[cfg(feature = "review")]
 pub fn run(a: ReviewArgs) -> Result<ExitCode> {
+    use bengal_hp::commands::verify::plausible::{checked, OnMisread};
     use bengal_hp::review::server::Review;
     use bengal_hp::review::{build_queue, CorrectionsFile, QueueOptions};
-    use bengal_hp::verify::plausible::{checked, OnMisread};
     if a.report {
         return report(a);
     }
@@ -194,9 +194,9 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
 }
 
 fn report(a: ReviewArgs) -> Result<ExitCode> {
+    use bengal_hp::commands::verify::plausible::{checked, OnMisread};
     use bengal_hp::review::agreement::{agreement, AgreementOptions};
     use bengal_hp::review::Corrections;
-    use bengal_hp::verify::plausible::{checked, OnMisread};
     if a.port.is_some() || a.filter.is_some() || a.order.is_some() || a.limit.is_some() {
         anyhow::bail!("--report reads the corrections file; --port, --filter, --order and --limit go with the page");
     }

@@ -101,11 +101,11 @@ pub fn run(_a: ShowArgs) -> Result<ExitCode> {
 
 #[cfg(feature = "plot")]
 pub fn run(a: ShowArgs) -> Result<ExitCode> {
-    use bengal_hp::render::overlay::{save_png_dpi, MAX_TILE_PX};
-    use bengal_hp::show::{
+    use bengal_hp::commands::verify::plausible::{checked, OnMisread};
+    use bengal_hp::figures::overlay::{save_png_dpi, MAX_TILE_PX};
+    use bengal_hp::figures::show::{
         find_image, show_grid, show_sample, GridFilter, GridOptions, DEFAULT_MIN_SIDE, MAX_UPSCALE,
     };
-    use bengal_hp::verify::plausible::{checked, OnMisread};
 
     if !a
         .out

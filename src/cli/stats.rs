@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use bengal_hp::stats::{release_stats, StatsOptions};
+use bengal_hp::commands::stats::{release_stats, StatsOptions};
 use clap::Args;
 
 use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
@@ -61,7 +61,7 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
         bin_width: a.bin_width,
     };
     // Checked before the release is read.
-    bengal_hp::stats::Bins::new(opts.bin_width)?;
+    bengal_hp::commands::stats::Bins::new(opts.bin_width)?;
     let release = a.release.open(&a.path)?;
     super::refuse_outputs_in(&release, &a.path, &[a.plot.as_deref(), a.out.file()])?;
     let schema = release.detect_schema()?;
@@ -71,9 +71,9 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     let report = report?;
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
-        let figures = bengal_hp::render::plot::FigureOptions::new(a.dpi.dpi)?;
+        let figures = bengal_hp::figures::plot::FigureOptions::new(a.dpi.dpi)?;
         let written = super::write_plots_staged(dir, a.out.force, |d| {
-            bengal_hp::render::plot::write_plots_with(&report.report, d, true, &figures)
+            bengal_hp::figures::plot::write_plots_with(&report.report, d, true, &figures)
         })?;
         if !a.out.quiet {
             eprintln!("wrote {} figures into {}", written.len(), dir.display());

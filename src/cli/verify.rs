@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use bengal_hp::verify::{self, Profile, VerifyOptions};
+use bengal_hp::commands::verify::{self, Profile, VerifyOptions};
 use clap::Args;
 
 use super::{emit, progress_bar, FormatArg, OutputArgs, ReleaseArgs};
@@ -68,7 +68,7 @@ pub fn run(a: VerifyArgs) -> Result<ExitCode> {
     let manifest = match &a.manifest {
         Some(p) => {
             let text = super::read_flag_text("--manifest", p, a.release.limits().max_entry_bytes)?;
-            Some(bengal_hp::manifest::parse_expected(
+            Some(bengal_hp::commands::manifest::parse_expected(
                 &p.display().to_string(),
                 &text,
             )?)

@@ -1,10 +1,10 @@
 //! The conventions `--convention auto` tries: how raw RQDecomp3x3 angles may have
 //! become the stored labels (fix, signs, swap). Here, beside [`Fix`], because both
 //! `rederive` and `verify`'s plausibility checks use it (re-exported as
-//! [`crate::rederive::Convention`]).
+//! [`crate::commands::rederive::Convention`]).
 
 use super::{apply_fix, Fix};
-use crate::pose::EulerAngles;
+use crate::vocab::pose::EulerAngles;
 
 /// How a release may have turned the pipeline's raw angles into stored labels:
 /// `fix` on the raw RQDecomp3x3 angles, then a sign per axis, then optionally pitch and
@@ -58,7 +58,13 @@ impl Convention {
     /// The stored-label form of raw RQDecomp3x3 angles under this convention.
     pub fn apply(&self, raw: EulerAngles) -> EulerAngles {
         let f = apply_fix(raw, self.fix);
-        let sg = |v: f64, s: i8| if s < 0 { crate::pose::wrap180(-v) } else { v };
+        let sg = |v: f64, s: i8| {
+            if s < 0 {
+                crate::vocab::pose::wrap180(-v)
+            } else {
+                v
+            }
+        };
         let (p, y, r) = (
             sg(f.pitch, self.signs[0]),
             sg(f.yaw, self.signs[1]),

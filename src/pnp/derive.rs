@@ -10,9 +10,9 @@ use super::model::{canonical_model, six_points, PointSet};
 use super::robust::{is_behind_camera, reprojection_rmse, solve_pnp_robust};
 use super::rodrigues::rodrigues;
 use super::rq::rq_decomp3x3;
-use crate::camera::Camera;
-use crate::pose::EulerAngles;
 use crate::sample::Annotation;
+use crate::vocab::camera::Camera;
+use crate::vocab::pose::EulerAngles;
 
 /// The correction applied to the raw RQDecomp3x3 angles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, strum::EnumString)]

@@ -5,7 +5,7 @@ use nalgebra::{Vector2, Vector3};
 use super::dlt::{dlt_start, is_planar};
 use super::error::PnpError;
 use super::levmarq::refine;
-use crate::camera::Camera;
+use crate::vocab::camera::Camera;
 
 /// A pose: camera = R(rvec)·model + tvec.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -7,7 +7,7 @@
 use nalgebra::{SMatrix, SVector, Vector2, Vector3};
 
 use super::project::{residuals, residuals_and_jacobian};
-use crate::camera::Camera;
+use crate::vocab::camera::Camera;
 
 /// The most iterations OpenCV allows the refinement.
 pub const MAX_ITER: usize = 20;

@@ -12,7 +12,7 @@
 //!
 //! ```
 //! use bengal_hp::pnp::{canonical_model, derive_pose, project_points, rodrigues_inverse, DeriveOptions};
-//! use bengal_hp::pose::{rx, ry, rz};
+//! use bengal_hp::vocab::pose::{rx, ry, rz};
 //! use bengal_hp::Camera;
 //! use nalgebra::Vector3;
 //!

@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
 
 use super::rodrigues::{rodrigues, rodrigues_with_jacobian};
-use crate::camera::Camera;
+use crate::vocab::camera::Camera;
 
 /// Projects model points through the rotation vector `rvec` and translation `tvec`
 /// (camera = R·model + t) with the camera `cam`, ignoring cheirality. A point at depth

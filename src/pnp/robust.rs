@@ -10,8 +10,8 @@ use super::iterative::{
 };
 use super::project::project_points;
 use super::rodrigues::{rodrigues, rodrigues_inverse};
-use crate::camera::Camera;
-use crate::pose::EulerAngles;
+use crate::vocab::camera::Camera;
+use crate::vocab::pose::EulerAngles;
 
 /// Seed orientations (pitch, yaw) in degrees around the frontal pose `R = Rx(180°)`.
 const SEEDS: [(f64, f64); 9] = [

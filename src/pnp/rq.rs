@@ -3,7 +3,7 @@
 
 use nalgebra::Matrix3;
 
-use crate::pose::EulerAngles;
+use crate::vocab::pose::EulerAngles;
 
 /// The result of [`rq_decomp3x3`]: `m = r · q`, `q = Qzᵀ·Qyᵀ·Qxᵀ`.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,7 +1,7 @@
 //! The survey of a release's annotation files: one parallel pass over the headers of
 //! every `.npz` of both splits, giving the distinct key sets, the unreadable files and the
 //! 4-number arrays' values. Made once per release ([`Release::survey`]); schema
-//! detection ([`Release::detect_schema`]) and `inspect` ([`crate::inspect::inspect_release`],
+//! detection ([`Release::detect_schema`]) and `inspect` ([`crate::commands::inspect::inspect_release`],
 //! which re-exports these) both read that one.
 
 use std::collections::BTreeMap;
@@ -10,7 +10,7 @@ use rayon::prelude::*;
 
 use super::Release;
 use crate::error::Result;
-use crate::npz::{read_npz_headers_in, NpyArray};
+use crate::release::npz::{read_npz_headers_in, NpyArray};
 use crate::sample::Split;
 
 /// One distinct key set seen by [`survey_npz`].
@@ -39,7 +39,7 @@ pub struct NpzSurvey {
     /// The distinct key sets, most common first.
     pub sets: Vec<SurveySet>,
     /// Files that could not be read: split, position in the split's list, why (with its advice).
-    pub unreadable: Vec<(Split, usize, crate::hint::Text)>,
+    pub unreadable: Vec<(Split, usize, crate::error::hint::Text)>,
     /// Every readable 4-number array, by key: split, npz position, the values.
     pub boxes: BTreeMap<String, Vec<(Split, usize, [f64; 4])>>,
 }
@@ -47,7 +47,7 @@ pub struct NpzSurvey {
 /// The headers of every annotation file of both splits, read in parallel (npz
 /// directory and `.npy` headers only; values just for 4-number arrays): a copy of
 /// the release's one survey ([`Release::survey`], read on first use), which both
-/// [`Release::detect_schema`] and [`crate::inspect::inspect_release`] use.
+/// [`Release::detect_schema`] and [`crate::commands::inspect::inspect_release`] use.
 pub fn survey_npz(release: &Release) -> NpzSurvey {
     release.survey().clone()
 }

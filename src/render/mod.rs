@@ -24,7 +24,7 @@ impl std::str::FromStr for Format {
     }
 }
 
-pub use crate::untrusted::{escape, is_unsafe_char, push_safe, MAX_SHOWN_CHARS};
+pub use crate::vocab::untrusted::{escape, is_unsafe_char, push_safe, MAX_SHOWN_CHARS};
 
 pub mod table;
 pub use table::{Cell, Column, Table, View};
@@ -760,10 +760,3 @@ mod tests {
         assert!(render(&r, Format::Table).contains('7'));
     }
 }
-
-#[cfg(feature = "plot")]
-pub mod overlay;
-#[cfg(feature = "plot")]
-pub mod plot;
-#[cfg(feature = "plot")]
-pub mod text;

@@ -4,7 +4,7 @@
 //! For every head the annotator kept or corrected, the difference is the
 //! annotator's angle minus the stored one, wrapped to [-180, 180), per axis.
 //! The report gives per axis the mean absolute difference with a 95% bootstrap
-//! interval over heads ([`crate::eval::bootstrap`]: the heads resampled with
+//! interval over heads ([`crate::commands::eval::bootstrap`]: the heads resampled with
 //! replacement, ChaCha8 draws from the seed), the share of heads within 5° and
 //! 10°, the mean signed difference (the annotator's bias), and the heads that
 //! differ most. Excluded heads are counted, not compared.
@@ -12,11 +12,11 @@
 use serde::Serialize;
 
 use super::corrections::{Corrections, Status};
+use crate::commands::eval::bootstrap::{mae_intervals, resample_means, ClusterSums, Draws};
 use crate::error::Result;
-use crate::eval::bootstrap::{mae_intervals, resample_means, ClusterSums, Draws};
-use crate::pose::wrap180;
+use crate::release::schema::Schema;
 use crate::release::Release;
-use crate::schema::Schema;
+use crate::vocab::pose::wrap180;
 
 /// Options of [`agreement`].
 #[derive(Debug, Clone, PartialEq)]

@@ -18,12 +18,12 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::corrections::{Corrections, Status};
+use crate::commands::verify::{PerSplit, Profile};
 use crate::error::{Error, Result, ReviewError};
-use crate::pose::{Axis, EulerAngles};
+use crate::release::schema::{key_held, AngleSource, AngleUnit, KeyAlternate, KeyRole, Schema};
 use crate::release::Release;
 use crate::sample::Split;
-use crate::schema::{key_held, AngleSource, AngleUnit, KeyAlternate, KeyRole, Schema};
-use crate::verify::{PerSplit, Profile};
+use crate::vocab::pose::{Axis, EulerAngles};
 
 /// What [`apply`] did.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -101,7 +101,7 @@ pub fn apply(
     out: &Path,
     expected: &Profile,
     force: bool,
-    progress: &dyn crate::progress::Progress,
+    progress: &dyn crate::vocab::progress::Progress,
     cancel: &crate::output::Cancel,
 ) -> Result<ApplySummary> {
     check_corrections(release, corrections)?;
@@ -143,7 +143,7 @@ pub fn apply(
             }
         }
     }
-    let staging = crate::export::Staging::new(release, out, force)?;
+    let staging = crate::commands::export::Staging::new(release, out, force)?;
     let files: Vec<(String, u64)> = release
         .file_paths()
         .map(|(p, s)| (p.to_string(), s))
@@ -226,7 +226,7 @@ pub fn apply(
 /// The npz `bytes` with the angle members rewritten to `angles` (degrees; in
 /// radians when the schema says they are stored so), every other member copied
 /// as it is stored. An angle vector stored under another alias in this file
-/// (one of `alternates`, [`crate::schema::KeyAlternate`]) is rewritten under the
+/// (one of `alternates`, [`crate::release::schema::KeyAlternate`]) is rewritten under the
 /// key the file holds.
 pub fn rewrite_npz(
     bytes: &[u8],
@@ -332,7 +332,7 @@ pub fn rewrite_npy(npy: &[u8], values: &[f64]) -> std::result::Result<Vec<u8>, S
         .nth(1)
         .and_then(|r| r.split('\'').nth(1))
         .ok_or("no descr in the header")?;
-    let parsed = crate::npz::read_npy("angles", npy);
+    let parsed = crate::release::npz::read_npy("angles", npy);
     if parsed.len() != values.len() {
         return Err(format!(
             "holds {} values where {} angle(s) are written",
@@ -422,7 +422,7 @@ mod tests {
         let c = npy(">f4", "(3,)", &be);
         let d = rewrite_npy(&c, &[4.5, 5.5, 6.5]).unwrap();
         assert_eq!(d[d.len() - 4..], 6.5f32.to_be_bytes());
-        let arr = crate::npz::read_npy("x", &d);
+        let arr = crate::release::npz::read_npy("x", &d);
         assert_eq!(arr.values, Some(vec![4.5, 5.5, 6.5]));
         // Integer angles are refused, as is a count mismatch.
         assert!(rewrite_npy(&npy("<i4", "()", &[0; 4]), &[1.0]).is_err());
@@ -478,7 +478,7 @@ mod tests {
         let mut f = b.by_index(1).unwrap();
         let mut v = Vec::new();
         f.read_to_end(&mut v).unwrap();
-        let arr = crate::npz::read_npy("angles", &v);
+        let arr = crate::release::npz::read_npy("angles", &v);
         assert_eq!(arr.dtype, "<f4");
         assert_eq!(arr.shape, vec![3]);
         let got = arr.values.unwrap();

@@ -97,8 +97,8 @@ impl Correction {
     }
 
     /// The angles as (pitch, yaw, roll), when all three are there.
-    pub fn angles(&self) -> Option<crate::pose::EulerAngles> {
-        Some(crate::pose::EulerAngles::new(
+    pub fn angles(&self) -> Option<crate::vocab::pose::EulerAngles> {
+        Some(crate::vocab::pose::EulerAngles::new(
             self.pitch?,
             self.yaw?,
             self.roll?,
@@ -230,7 +230,7 @@ impl Corrections {
 
     /// Reads a corrections file (at most [`MAX_FILE_BYTES`]).
     pub fn read(path: &Path) -> Result<Self> {
-        let bytes = crate::source::read_file_limited(path, MAX_FILE_BYTES)?;
+        let bytes = crate::release::source::read_file_limited(path, MAX_FILE_BYTES)?;
         Self::parse(&path.display().to_string(), &bytes)
     }
 

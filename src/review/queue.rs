@@ -5,10 +5,10 @@ use serde::Serialize;
 
 use crate::error::{Error, FilterError, Result};
 use crate::pnp::{derive_from_annotation, DeriveOptions, PointSet};
-use crate::pose::{angular_distance, EulerAngles};
+use crate::release::schema::Schema;
 use crate::release::Release;
 use crate::sample::Split;
-use crate::schema::Schema;
+use crate::vocab::pose::{angular_distance, EulerAngles};
 
 /// Which heads are reviewed.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,8 +76,8 @@ impl std::str::FromStr for Filter {
         if let Some(_range) = lower.strip_prefix("yaw:") {
             #[cfg(feature = "plot")]
             {
-                return match t.parse::<crate::show::GridFilter>()? {
-                    crate::show::GridFilter::Yaw { lo, hi } => Ok(Filter::Yaw { lo, hi }),
+                return match t.parse::<crate::figures::show::GridFilter>()? {
+                    crate::figures::show::GridFilter::Yaw { lo, hi } => Ok(Filter::Yaw { lo, hi }),
                     _ => Err(FilterError::ExpectedYaw {
                         filter: s.to_string(),
                     }),
@@ -215,7 +215,7 @@ pub fn resolve_name(release: &Release, name: &str, splits: &[Split]) -> Result<(
             hits.extend(
                 images
                     .iter()
-                    .filter(|i| crate::names::stem(i) == name)
+                    .filter(|i| crate::vocab::names::stem(i) == name)
                     .map(|i| (s, i.clone())),
             );
         }
@@ -232,7 +232,7 @@ pub fn resolve_name(release: &Release, name: &str, splits: &[Split]) -> Result<(
             name: name.to_string(),
             heads: hits.iter().map(|(s, i)| format!("{s}/{i}")).collect(),
         })
-        .with_hint(crate::hint::Hint::Split(Split::ALL.to_vec()))),
+        .with_hint(crate::error::hint::Hint::Split(Split::ALL.to_vec()))),
     }
 }
 
@@ -243,7 +243,7 @@ pub fn build_queue(
     release: &Release,
     schema: &Schema,
     opts: &QueueOptions,
-    progress: &dyn crate::progress::Progress,
+    progress: &dyn crate::vocab::progress::Progress,
 ) -> Result<Vec<QueueItem>> {
     let splits: Vec<Split> = match opts.split {
         Some(s) => vec![s],

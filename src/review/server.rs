@@ -17,11 +17,11 @@ use serde::{Deserialize, Serialize};
 use super::corrections::{utc_now, Correction, CorrectionsFile, Status};
 use super::queue::{rederive_one, QueueItem};
 use crate::error::{Error, Result};
-use crate::pose::EulerAngles;
+use crate::figures::overlay::{axis_ends, axis_length, axis_origin};
+use crate::release::schema::Schema;
 use crate::release::Release;
-use crate::render::overlay::{axis_ends, axis_length, axis_origin};
 use crate::sample::{Annotation, BBox, Split};
-use crate::schema::Schema;
+use crate::vocab::pose::EulerAngles;
 
 /// The page.
 pub const INDEX_HTML: &str = include_str!("../../assets/review/index.html");
@@ -369,9 +369,9 @@ impl Review {
         if !listed {
             return Reply::error(404, "no such head image in the release");
         }
-        let content_type = if crate::names::has_extension(name, &["png"]) {
+        let content_type = if crate::vocab::names::has_extension(name, &["png"]) {
             "image/png"
-        } else if crate::names::has_extension(name, &["jpg", "jpeg"]) {
+        } else if crate::vocab::names::has_extension(name, &["jpg", "jpeg"]) {
             "image/jpeg"
         } else {
             "application/octet-stream"

@@ -8,8 +8,8 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::camera::Camera;
-use crate::pose::{rx, EulerAngles};
+use crate::vocab::camera::Camera;
+use crate::vocab::pose::{rx, EulerAngles};
 
 /// The paper's canonical 6-point model and the indices of its points among the
 /// 68 landmarks and in the mesh: the PnP port's own constants, so the generator
@@ -158,7 +158,7 @@ pub fn mesh_model() -> Vec<[f64; 3]> {
 /// It is `Rz(roll) · Ry(yaw) · Rx(180° − pitch)`: the model rotated by the pose
 /// and flipped 180° about x (the model's y points up, the camera's down).
 pub fn camera_rotation(pose: &EulerAngles) -> Matrix3<f64> {
-    crate::pose::rz(pose.roll) * crate::pose::ry(pose.yaw) * rx(180.0 - pose.pitch)
+    crate::vocab::pose::rz(pose.roll) * crate::vocab::pose::ry(pose.yaw) * rx(180.0 - pose.pitch)
 }
 
 /// A face placed in front of the camera.

@@ -5,8 +5,8 @@ use rand::Rng;
 use rand_distr::{Distribution, Normal};
 
 use super::face;
-use crate::camera::Camera;
-use crate::pose::EulerAngles;
+use crate::vocab::camera::Camera;
+use crate::vocab::pose::EulerAngles;
 
 /// Fraction of samples whose stored label is perturbed, mimicking manual correction.
 pub const PERTURBED_FRACTION: f64 = 0.10;

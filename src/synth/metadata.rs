@@ -287,7 +287,7 @@ fn source_name<R: Rng>(rng: &mut R, year: u32) -> String {
     }
 }
 
-use crate::names::stem;
+use crate::vocab::names::stem;
 
 /// The head-image stem of a source file: its stem with spaces replaced by `_`.
 pub fn head_stem(source: &str) -> String {

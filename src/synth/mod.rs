@@ -7,7 +7,7 @@
 //!
 //! What is in it:
 //! - uploaders and their source counts laid out so that the paper's greedy rule
-//!   ([`crate::greedy::greedy_split`], fraction 0.8) reproduces the split;
+//!   ([`crate::vocab::greedy::greedy_split`], fraction 0.8) reproduces the split;
 //!   [`Scale::Paper`] reproduces Table 1 (21/275 uploaders, 2,876/715 sources,
 //!   10,494/2,400 heads);
 //! - head images `<source stem>_<k>.jpg` (spaces in the stem become `_`, `k` from 0),
@@ -42,9 +42,9 @@ pub use npz::NpzVariant;
 pub use plan::Targets;
 
 use crate::error::{Error, Result};
-use crate::layout;
-use crate::pose::EulerAngles;
+use crate::release::layout;
 use crate::sample::Split;
+use crate::vocab::pose::EulerAngles;
 use writer::{DirSink, EntryKind, Sink, ZipSink};
 
 /// The name of the release root folder (and of the zip, plus `.zip`).
@@ -442,8 +442,8 @@ fn check_out(opts: &SynthOptions) -> Result<()> {
         }
         let mut entries = std::fs::read_dir(out).map_err(|e| Error::io(&shown, e))?;
         if entries.next().is_some() && !opts.force {
-            let hint = crate::hint::Hint::Force;
-            let text = crate::hint::Text::new("folder is not empty").clause(
+            let hint = crate::error::hint::Hint::Force;
+            let text = crate::error::hint::Text::new("folder is not empty").clause(
                 " (use ",
                 hint.clone(),
                 " to write into it)",
@@ -478,14 +478,14 @@ fn clear_previous(out: &Path) -> Result<()> {
 
 /// Writes a synthetic release; see the module documentation.
 pub fn generate(opts: &SynthOptions) -> Result<SynthSummary> {
-    generate_with_progress(opts, &crate::progress::NoProgress)
+    generate_with_progress(opts, &crate::vocab::progress::NoProgress)
 }
 
 /// [`generate`], telling `progress` the number of head images once the plan is
 /// made and counting them as they are written.
 pub fn generate_with_progress(
     opts: &SynthOptions,
-    progress: &dyn crate::progress::Progress,
+    progress: &dyn crate::vocab::progress::Progress,
 ) -> Result<SynthSummary> {
     let mut tmp = None;
     let r = generate_staged(opts, progress, &mut tmp);
@@ -500,7 +500,7 @@ pub fn generate_with_progress(
 /// [`generate_with_progress`]; `tmp` is set to the staging folder once made.
 fn generate_staged(
     opts: &SynthOptions,
-    progress: &dyn crate::progress::Progress,
+    progress: &dyn crate::vocab::progress::Progress,
     tmp: &mut Option<PathBuf>,
 ) -> Result<SynthSummary> {
     let plan = make_plan(opts.scale, opts.seed)?;
@@ -572,7 +572,7 @@ fn generate_staged(
             .collect();
         for (ph, m) in chunk.iter().zip(made) {
             let (jpg, npz_bytes, h) = m?;
-            let stem = crate::names::stem(&ph.image);
+            let stem = crate::vocab::names::stem(&ph.image);
             sink.write(
                 &format!("{}/{}", layout::images_dir(ph.split), ph.image),
                 &jpg,

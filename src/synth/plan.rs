@@ -6,7 +6,7 @@ use rand_distr::{Distribution, LogNormal};
 
 use super::Scale;
 use crate::error::{Error, Result, SynthError};
-use crate::greedy::greedy_split;
+use crate::vocab::greedy::greedy_split;
 
 /// The paper's train fraction for the greedy rule.
 pub const TRAIN_FRACTION: f64 = 0.8;

@@ -826,7 +826,7 @@ fn mini_auto_finds_flipped_yaw() {
 
 #[test]
 fn library_rows_and_progress() {
-    use bengal_hp::rederive::{rederive_release, RederiveOptions};
+    use bengal_hp::commands::rederive::{rederive_release, RederiveOptions};
     use std::sync::atomic::{AtomicU64, Ordering};
     let tmp = tempfile::tempdir().expect("tmp");
     let (samples, cases) = reference_samples(false);

@@ -7,9 +7,9 @@
 
 use std::path::PathBuf;
 
-use bengal_hp::eval::rotation::{nearest_triple, Given, Reading};
-use bengal_hp::eval::{Frame, InputForm, MatrixLayout, QuatOrder};
-use bengal_hp::schema::AngleUnit;
+use bengal_hp::commands::eval::rotation::{nearest_triple, Given, Reading};
+use bengal_hp::commands::eval::{Frame, InputForm, MatrixLayout, QuatOrder};
+use bengal_hp::release::schema::AngleUnit;
 use bengal_hp::EulerAngles;
 
 use crate::support::run;

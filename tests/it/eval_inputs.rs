@@ -246,11 +246,12 @@ fn fixture(name: &str) -> PathBuf {
 fn matrices_quaternions_and_rotation_vectors_convert_as_scipy_does() {
     // fixtures/eval/rotations/make_rotations.py wrote the same 40 rotations in three
     // forms and their angles by SciPy's Rotation.as_euler("ZYX"), the release's convention.
-    let opts = bengal_hp::eval::EvalOptions::default();
-    let expected = bengal_hp::eval::read_predictions(&fixture("expected.csv"), &opts).unwrap();
+    let opts = bengal_hp::commands::eval::EvalOptions::default();
+    let expected =
+        bengal_hp::commands::eval::read_predictions(&fixture("expected.csv"), &opts).unwrap();
     assert_eq!(expected.rows.len(), 40);
     for form in ["matrix.csv", "quaternion.csv", "rotvec.csv"] {
-        let got = bengal_hp::eval::read_predictions(&fixture(form), &opts).unwrap();
+        let got = bengal_hp::commands::eval::read_predictions(&fixture(form), &opts).unwrap();
         assert_eq!(got.rows.len(), 40, "{form}");
         for (g, e) in got.rows.iter().zip(&expected.rows) {
             assert_eq!(g.image, e.image);

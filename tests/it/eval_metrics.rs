@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::support::{close, mini_dir, reference, run, s};
-use bengal_hp::eval::{self, EvalOptions, Label, Predictions, SplitSel, Vectors};
+use bengal_hp::commands::eval::{self, EvalOptions, Label, Predictions, SplitSel, Vectors};
 use bengal_hp::render::{render, Format};
 use bengal_hp::{EulerAngles, Split};
 use serde_json::Value;

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use bengal_hp::eval::{
+use bengal_hp::commands::eval::{
     self, Cluster, EvalOptions, EvalReport, Label, Predictions, SplitSel, Vectors, Wrap,
 };
 use bengal_hp::render::{render, Format};

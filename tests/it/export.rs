@@ -8,8 +8,8 @@ use std::path::Path;
 
 use crate::support::*;
 use assert_cmd::Command;
-use bengal_hp::export::w300lp::read_mat;
-use bengal_hp::link::SourceIndex;
+use bengal_hp::commands::export::w300lp::read_mat;
+use bengal_hp::release::link::SourceIndex;
 use bengal_hp::release::Release;
 use bengal_hp::{Sample, Split};
 use ndarray::{Array0, Array2, Array4};
@@ -439,8 +439,8 @@ fn fsanet_npz_holds_crops_and_poses() {
         let y0 = (b.y1 - 0.4 * bh).floor().clamp(0.0, h) as u32;
         let y1 = (b.y2 + 0.4 * bh).ceil().clamp(0.0, h) as u32;
         // Resized as OpenCV's INTER_LINEAR does (resize_crop: tested against
-        // OpenCV's bytes in src/export/fsanet.rs).
-        let small = bengal_hp::export::fsanet::resize_crop(
+        // OpenCV's bytes in src/commands/export/fsanet.rs).
+        let small = bengal_hp::commands::export::fsanet::resize_crop(
             img.as_raw(),
             img.width(),
             img.height(),
@@ -551,12 +551,13 @@ fn the_one_pass_read_gives_the_labels_of_the_per_file_read() {
     let r = Release::open(mini()).unwrap();
     let schema = r.detect_schema().unwrap();
     let none = |_: u64| {};
-    let (got_schema, got) = bengal_hp::export::read_records(&r, &Split::ALL, &none).unwrap();
-    let want = bengal_hp::export::records(&r, &schema, &Split::ALL, &none).unwrap();
+    let (got_schema, got) =
+        bengal_hp::commands::export::read_records(&r, &Split::ALL, &none).unwrap();
+    let want = bengal_hp::commands::export::records(&r, &schema, &Split::ALL, &none).unwrap();
     assert_eq!(got_schema, schema);
     assert_eq!(got.len(), 72);
     assert_eq!(got, want);
-    let test_only = bengal_hp::export::read_records(&r, &[Split::Test], &none)
+    let test_only = bengal_hp::commands::export::read_records(&r, &[Split::Test], &none)
         .unwrap()
         .1;
     assert_eq!(test_only, want[56..].to_vec());
@@ -686,15 +687,15 @@ fn fsanet_default_margin_is_fsanets_0_6() {
         let y0 = (b.y1 - 0.6 * bh).floor().clamp(0.0, h) as u32;
         let y1 = (b.y2 + 0.6 * bh).ceil().clamp(0.0, h) as u32;
         assert_eq!(
-            bengal_hp::export::fsanet::crop_rect(
+            bengal_hp::commands::export::fsanet::crop_rect(
                 &b,
-                bengal_hp::export::fsanet::DEFAULT_MARGIN,
+                bengal_hp::commands::export::fsanet::DEFAULT_MARGIN,
                 img.width(),
                 img.height()
             ),
             Some((x0, y0, x1, y1))
         );
-        let small = bengal_hp::export::fsanet::resize_crop(
+        let small = bengal_hp::commands::export::fsanet::resize_crop(
             img.as_raw(),
             img.width(),
             img.height(),

@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::support::{mini_copy, mini_dir, reference, run, s};
-use bengal_hp::render::text::{self, Align, Face, VAlign};
+use bengal_hp::figures::text::{self, Align, Face, VAlign};
 
 const BENGALI: &str = "রহিম";
 /// Two characters neither embedded font has: two `.notdef` boxes.

@@ -578,7 +578,7 @@ fn checksum_files_bound_their_lines_and_refuse_a_file_listed_twice() {
 
 #[test]
 fn sha256sum_lines_are_written_and_read_in_gnu_escaped_form() {
-    use bengal_hp::manifest::{parse_expected, sha256sum_line};
+    use bengal_hp::commands::manifest::{parse_expected, sha256sum_line};
     let d = "ab".repeat(32);
     let name = "train/images_train/a\\b\nc.jpg";
     let line = sha256sum_line(&d, name);

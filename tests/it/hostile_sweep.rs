@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use crate::support::*;
-use bengal_hp::limits::Limits;
-use bengal_hp::npz::read_npz;
+use bengal_hp::release::limits::Limits;
+use bengal_hp::release::npz::read_npz;
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::Split;
 
@@ -849,8 +849,8 @@ fn the_pixel_bound_is_applied_from_the_header() {
     );
     assert_eq!(
         e.hint(),
-        Some(&bengal_hp::hint::Hint::RaiseLimit(
-            bengal_hp::hint::Limit::ImagePixels
+        Some(&bengal_hp::error::hint::Hint::RaiseLimit(
+            bengal_hp::error::hint::Limit::ImagePixels
         ))
     );
     // The header of a 10^10-pixel claim is refused under the default bound too.

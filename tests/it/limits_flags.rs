@@ -1,4 +1,4 @@
-//! Each resource bound of `bengal_hp::limits::Limits` is enforced where the
+//! Each resource bound of `bengal_hp::release::limits::Limits` is enforced where the
 //! reading happens and can be moved with its flag, for every subcommand in
 //! `crate::support::SUBCOMMANDS` that reads what it bounds.
 

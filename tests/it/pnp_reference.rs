@@ -4,7 +4,7 @@ use bengal_hp::pnp::{
     apply_fix, canonical_model, derive_pose, reprojection_rmse, rodrigues, rodrigues_inverse,
     rq_decomp3x3, solve_pnp_from_guess, DeriveOptions, DeriveStatus, Fix, Solver,
 };
-use bengal_hp::pose::{angular_distance, rx};
+use bengal_hp::vocab::pose::{angular_distance, rx};
 use bengal_hp::{Camera, EulerAngles};
 use nalgebra::{Matrix3, Vector2, Vector3};
 

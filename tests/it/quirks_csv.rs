@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::support::*;
-use bengal_hp::metadata::{Encoding, Field};
+use bengal_hp::release::metadata::{Encoding, Field};
 use bengal_hp::release::Release;
 use bengal_hp::Split;
 use serde_json::Value;

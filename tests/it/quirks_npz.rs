@@ -7,11 +7,11 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::support::{mini, mini_copy, run, s};
-use bengal_hp::npz::{read_npz, NpyArray};
+use bengal_hp::commands::rederive::{rederive_release, RederiveOptions};
 use bengal_hp::pnp::PointSet;
-use bengal_hp::rederive::{rederive_release, RederiveOptions};
+use bengal_hp::release::npz::{read_npz, NpyArray};
+use bengal_hp::release::schema::Coverage;
 use bengal_hp::release::Release;
-use bengal_hp::schema::Coverage;
 use bengal_hp::{Annotation, Split};
 
 /// Every annotation of a release, by (split, npz name), under its detected schema.
@@ -204,7 +204,7 @@ fn flat_and_transposed_points_are_reshaped_and_said_so() {
             rederive_release(
                 &Release::open(root).unwrap(),
                 &opts,
-                &bengal_hp::progress::NoProgress,
+                &bengal_hp::vocab::progress::NoProgress,
             )
             .unwrap()
             .into_iter()
@@ -281,11 +281,11 @@ fn a_mesh_in_some_files_is_optional_and_rederive_uses_it_where_present() {
         points: PointSet::Mesh,
         ..Default::default()
     };
-    let rows = rederive_release(&r, &opts, &bengal_hp::progress::NoProgress).unwrap();
+    let rows = rederive_release(&r, &opts, &bengal_hp::vocab::progress::NoProgress).unwrap();
     let full = rederive_release(
         &Release::open(mini()).unwrap(),
         &opts,
-        &bengal_hp::progress::NoProgress,
+        &bengal_hp::vocab::progress::NoProgress,
     )
     .unwrap();
     assert_eq!(rows.len(), 72);
@@ -413,7 +413,10 @@ fn compact_boxes_are_read_as_xywh_from_all_boxes() {
     let c = compact.join("Bengal-HP_RU");
     let schema = Release::open(&c).unwrap().detect_schema().unwrap();
     assert_eq!(schema.bbox.as_deref(), Some("face_box"));
-    assert_eq!(schema.bbox_format, bengal_hp::schema::BBoxFormat::Xywh);
+    assert_eq!(
+        schema.bbox_format,
+        bengal_hp::release::schema::BBoxFormat::Xywh
+    );
     let (wd, wc) = (bbox_widths(&def.join("Bengal-HP_RU")), bbox_widths(&c));
     assert_eq!(wc, wd);
     for split in wc.as_object().unwrap().values() {
@@ -450,12 +453,18 @@ fn compact_boxes_are_read_as_xywh_from_all_boxes() {
     rewrite_all(&root, to_xywh(false));
     let schema = Release::open(&root).unwrap().detect_schema().unwrap();
     // Nothing decides: the default stays (a documented limit).
-    assert_eq!(schema.bbox_format, bengal_hp::schema::BBoxFormat::Xyxy);
+    assert_eq!(
+        schema.bbox_format,
+        bengal_hp::release::schema::BBoxFormat::Xyxy
+    );
     let tmp3 = tempfile::tempdir().unwrap();
     let root = mini_copy(tmp3.path());
     rewrite_all(&root, to_xywh(true));
     let schema = Release::open(&root).unwrap().detect_schema().unwrap();
-    assert_eq!(schema.bbox_format, bengal_hp::schema::BBoxFormat::Xywh);
+    assert_eq!(
+        schema.bbox_format,
+        bengal_hp::release::schema::BBoxFormat::Xywh
+    );
 }
 
 #[test]
@@ -699,7 +708,7 @@ fn a_role_under_another_alias_in_some_files_is_read_and_warned() {
         let rows = rederive_release(
             &rel,
             &RederiveOptions::default(),
-            &bengal_hp::progress::NoProgress,
+            &bengal_hp::vocab::progress::NoProgress,
         )
         .unwrap();
         rows.iter()
@@ -739,12 +748,12 @@ fn two_landmark_aliases_in_one_file_still_fail() {
 
 #[test]
 fn review_apply_rewrites_an_angle_vector_under_the_alias_its_file_holds() {
+    use bengal_hp::commands::verify::Profile;
     use bengal_hp::output::Cancel;
-    use bengal_hp::progress::NoProgress;
+    use bengal_hp::release::schema::{AngleSource, KeyRole};
     use bengal_hp::review::{apply::apply, Corrections};
-    use bengal_hp::schema::{AngleSource, KeyRole};
     use bengal_hp::synth::{self, NpzVariant, Scale, SynthOptions};
-    use bengal_hp::verify::Profile;
+    use bengal_hp::vocab::progress::NoProgress;
 
     // A synthetic release whose files hold the angles as `pose` (3,) [pitch, yaw,
     // roll]; one of them names it `euler`, another alias of the angle vector.

@@ -7,7 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::support::*;
-use bengal_hp::limits::Limits;
+use bengal_hp::release::limits::Limits;
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::Split;
 use serde_json::Value;
@@ -487,8 +487,8 @@ fn a_stored_inner_zip_needs_no_memory_and_a_deflated_one_obeys_its_limit() {
     // The library says what to raise as a hint; the CLI names the flag (below).
     assert_eq!(
         e.hint(),
-        Some(&bengal_hp::hint::Hint::RaiseLimit(
-            bengal_hp::hint::Limit::InnerZipBytes
+        Some(&bengal_hp::error::hint::Hint::RaiseLimit(
+            bengal_hp::error::hint::Limit::InnerZipBytes
         ))
     );
     let e = e.to_string();

@@ -3,12 +3,12 @@
 
 use std::path::Path;
 
-use bengal_hp::annotation::annotation_from_arrays;
-use bengal_hp::npz::read_npz;
-use bengal_hp::schema::{detect, AngleSource, BBoxFormat, SchemaOverrides};
+use bengal_hp::release::annotation::annotation_from_arrays;
+use bengal_hp::release::npz::read_npz;
+use bengal_hp::release::schema::{detect, AngleSource, BBoxFormat, SchemaOverrides};
 use bengal_hp::{Axis, EulerAngles};
 
-fn arrays(name: &str) -> Vec<bengal_hp::npz::NpyArray> {
+fn arrays(name: &str) -> Vec<bengal_hp::release::npz::NpyArray> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("fixtures/npz")
         .join(name);

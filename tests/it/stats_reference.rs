@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use bengal_hp::commands::stats::{compute, HeadRecord, SourceRecord, StatsOptions, StatsReport};
 use bengal_hp::render::{render, Format};
-use bengal_hp::stats::{compute, HeadRecord, SourceRecord, StatsOptions, StatsReport};
 use bengal_hp::{BBox, EulerAngles, Split};
 use serde_json::Value;
 
@@ -570,7 +570,7 @@ fn tiny_release_by_hand() {
         src(Split::Test, "c", None),
     ];
     let r = compute(&heads, &sources, &StatsOptions { bin_width: 60.0 }).unwrap();
-    let counts = |s: &bengal_hp::stats::SplitStats| -> Vec<u64> {
+    let counts = |s: &bengal_hp::commands::stats::SplitStats| -> Vec<u64> {
         s.angles.yaw.histogram.iter().map(|b| b.count).collect()
     };
     assert_eq!(counts(&r.splits.train), vec![1, 1, 1, 1, 0]);
@@ -655,7 +655,7 @@ fn empty_input_and_bad_width() {
 #[cfg(feature = "plot")]
 mod plots {
     use super::*;
-    use bengal_hp::render::plot::write_plots;
+    use bengal_hp::figures::plot::write_plots;
 
     const STEMS: [(&str, (u32, u32)); 5] = [
         ("hist_yaw", (820, 500)),
@@ -708,7 +708,7 @@ mod plots {
             matches!(err.unhinted(), bengal_hp::Error::Output { .. }),
             "{err}"
         );
-        assert_eq!(err.hint(), Some(&bengal_hp::hint::Hint::Force));
+        assert_eq!(err.hint(), Some(&bengal_hp::error::hint::Hint::Force));
         assert_eq!(std::fs::read(out.join("hist_yaw.png")).unwrap(), before);
         // With force it overwrites.
         assert_eq!(write_plots(&report, &out, true).unwrap().len(), 10);
@@ -822,7 +822,7 @@ fn doc_figures() {
     assert_eq!(synth.splits.all.uploaders, 296);
     for (name, report) in [("stats_reference", report_for("15")), ("synthetic", synth)] {
         let sub = dir.join(name);
-        for p in bengal_hp::render::plot::write_plots(&report, &sub, true).unwrap() {
+        for p in bengal_hp::figures::plot::write_plots(&report, &sub, true).unwrap() {
             if p.extension().is_some_and(|e| e == "svg") {
                 std::fs::remove_file(p).unwrap();
             }
@@ -904,7 +904,7 @@ fn synthetic_face(pose: EulerAngles, size: u32) -> (image::RgbImage, bengal_hp::
 #[test]
 #[ignore]
 fn doc_overlays() {
-    use bengal_hp::render::overlay::{contact_sheet, draw_annotation, save_png};
+    use bengal_hp::figures::overlay::{contact_sheet, draw_annotation, save_png};
     let Ok(dir) = std::env::var("BENGAL_HP_FIGURES") else {
         return;
     };

@@ -5,8 +5,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use bengal_hp::greedy::greedy_split;
 use bengal_hp::synth::{self, CsvVariant, NpzVariant, Scale, SynthOptions};
+use bengal_hp::vocab::greedy::greedy_split;
 use bengal_hp::Error;
 use ndarray::{Array0, Array1, Array2};
 use ndarray_npy::NpzReader;
@@ -429,7 +429,7 @@ fn refuses_a_non_empty_folder_unless_forced() {
     let mut o = SynthOptions::new(tmp.path(), Scale::Heads(10), 1);
     match synth::generate(&o) {
         Err(e) if matches!(e.unhinted(), Error::Output { .. }) => {
-            assert_eq!(e.hint(), Some(&bengal_hp::hint::Hint::Force));
+            assert_eq!(e.hint(), Some(&bengal_hp::error::hint::Hint::Force));
         }
         other => panic!("expected an output error, got {other:?}"),
     }
@@ -542,7 +542,7 @@ fn progress_reaches_the_total_and_tiny_scales_are_refused() {
     /// Units done, the total, and each step's (done, total).
     type Steps = (usize, usize, Vec<(usize, usize)>);
     struct Seen(std::sync::Mutex<Steps>);
-    impl bengal_hp::progress::Progress for Seen {
+    impl bengal_hp::vocab::progress::Progress for Seen {
         fn total(&self, n: u64) {
             self.0.lock().expect("lock").1 = n as usize;
         }

@@ -94,7 +94,7 @@ pub fn zip_dir_with(
 /// Rewrites an npz file, letting `edit` change the arrays (name, shape, values).
 pub fn rewrite_npz(path: &Path, edit: impl Fn(&mut Vec<(String, Vec<usize>, Vec<f64>)>)) {
     let bytes = std::fs::read(path).unwrap();
-    let arrays = bengal_hp::npz::read_npz("t", &bytes, u64::MAX).unwrap();
+    let arrays = bengal_hp::release::npz::read_npz("t", &bytes, u64::MAX).unwrap();
     let mut v: Vec<(String, Vec<usize>, Vec<f64>)> = arrays
         .into_iter()
         .map(|a| (a.name, a.shape, a.values.unwrap()))
@@ -692,13 +692,13 @@ pub fn eval_fixture(name: &str) -> PathBuf {
 }
 
 /// The reference labels (`fixtures/eval/labels.csv`).
-pub fn eval_labels() -> Vec<bengal_hp::eval::Label> {
+pub fn eval_labels() -> Vec<bengal_hp::commands::eval::Label> {
     let mut r = csv::Reader::from_path(eval_fixture("labels.csv")).unwrap();
     r.records()
         .map(|rec| {
             let rec = rec.unwrap();
             let f = |i: usize| rec[i].parse::<f64>().unwrap();
-            bengal_hp::eval::Label {
+            bengal_hp::commands::eval::Label {
                 image: rec[0].to_string(),
                 split: rec[1].parse().unwrap(),
                 pose: bengal_hp::EulerAngles::new(f(2), f(3), f(4)),
@@ -720,9 +720,9 @@ pub fn eval_indices(name: &str) -> Vec<Vec<u32>> {
 /// One model's predictions from `fixtures/eval`, named by the file's stem.
 pub fn eval_model(
     file: &str,
-    opts: &bengal_hp::eval::EvalOptions,
-) -> (String, bengal_hp::eval::Predictions) {
-    let p = bengal_hp::eval::read_predictions(&eval_fixture(file), opts).unwrap();
+    opts: &bengal_hp::commands::eval::EvalOptions,
+) -> (String, bengal_hp::commands::eval::Predictions) {
+    let p = bengal_hp::commands::eval::read_predictions(&eval_fixture(file), opts).unwrap();
     (file.trim_end_matches(".csv").to_string(), p)
 }
 

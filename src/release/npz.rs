@@ -1,0 +1,875 @@
+//! Reading `.npz` archives array by array, without assuming key names or dtypes.
+//!
+//! Every array's header is parsed first (ndarray-npy's header parser) and its
+//! declared size is checked against the bytes present before anything is
+//! allocated, so an absurd shape fails fast.
+
+use std::io::{Cursor, Read};
+
+use ndarray::ArrayD;
+use ndarray_npy::npy::header::Header;
+use serde::Serialize;
+
+use crate::error::hint::{Hint, Limit, Text};
+use crate::error::{Error, Result};
+use crate::release::limits::Budget;
+
+/// The largest PPMd model an `.npz` member may ask for (numpy never writes
+/// PPMd; the zip crate's decoder allocates and zero-fills the whole model
+/// each time a member is opened, up to 256 MiB).
+pub const MAX_NPZ_PPMD_MODEL: u64 = 16 << 20;
+
+/// One array of an `.npz` file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NpyArray {
+    /// The key (the entry name without `.npy`).
+    pub name: String,
+    /// The numpy type descriptor as stored, e.g. `<f4`, `|u1`, `|O`.
+    pub dtype: String,
+    /// The declared shape; empty for a 0-d scalar.
+    pub shape: Vec<usize>,
+    /// True when stored in Fortran order.
+    pub fortran_order: bool,
+    /// The values in C (row-major) order converted to f64; `None` when the dtype is
+    /// not numeric (see `problem`), or when only the header was read
+    /// ([`read_npz_headers`]; then `problem` is `None`).
+    #[serde(skip)]
+    pub values: Option<Vec<f64>>,
+    /// Why the values could not be read, when they could not.
+    pub problem: Option<String>,
+}
+
+impl NpyArray {
+    /// True when the array's values can be read: a numeric dtype and a declared
+    /// shape that matches the data present (whether or not the values were loaded).
+    pub fn is_readable(&self) -> bool {
+        self.problem.is_none()
+    }
+
+    /// The shape with every axis of length 1 removed.
+    pub fn squeezed_shape(&self) -> Vec<usize> {
+        self.shape.iter().copied().filter(|&d| d != 1).collect()
+    }
+
+    /// Number of elements.
+    pub fn len(&self) -> usize {
+        self.shape.iter().product()
+    }
+
+    /// True for an array with no elements.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// `"<f4 (68, 2)"`-style description.
+    pub fn describe(&self) -> String {
+        let dims: Vec<String> = self.shape.iter().map(|d| d.to_string()).collect();
+        let shape = match dims.len() {
+            1 => format!("({},)", dims[0]),
+            _ => format!("({})", dims.join(", ")),
+        };
+        format!("{} {}", self.dtype, shape)
+    }
+}
+
+/// Element size in bytes for the numeric descriptors we can read.
+fn numeric_itemsize(descr: &str) -> Option<usize> {
+    let code = descr.trim_start_matches(['<', '>', '|', '=']);
+    match code {
+        "f8" | "i8" | "u8" => Some(8),
+        "f4" | "i4" | "u4" => Some(4),
+        "i2" | "u2" | "f2" | "e" => Some(2),
+        "i1" | "u1" | "b1" | "b" | "B" => Some(1),
+        _ => None,
+    }
+}
+
+/// Converts the raw data bytes of a numeric array to f64, in storage order.
+fn decode_raw(data: &[u8], descr: &str) -> std::result::Result<Vec<f64>, String> {
+    let big = descr.starts_with('>');
+    let code = descr.trim_start_matches(['<', '>', '|', '=']);
+    macro_rules! conv {
+        ($t:ty, $n:expr) => {
+            data.chunks_exact($n)
+                .map(|c| {
+                    let mut b = [0u8; $n];
+                    b.copy_from_slice(c);
+                    (if big {
+                        <$t>::from_be_bytes(b)
+                    } else {
+                        <$t>::from_le_bytes(b)
+                    }) as f64
+                })
+                .collect()
+        };
+    }
+    Ok(match code {
+        "f8" => conv!(f64, 8),
+        "f4" => conv!(f32, 4),
+        "i8" => conv!(i64, 8),
+        "u8" => conv!(u64, 8),
+        "i4" => conv!(i32, 4),
+        "u4" => conv!(u32, 4),
+        "i2" => conv!(i16, 2),
+        "u2" => conv!(u16, 2),
+        // IEEE binary16, widened exactly (every half value is a double).
+        "f2" | "e" => data
+            .chunks_exact(2)
+            .map(|c| {
+                let bits = if big {
+                    u16::from_be_bytes([c[0], c[1]])
+                } else {
+                    u16::from_le_bytes([c[0], c[1]])
+                };
+                half::f16::from_bits(bits).to_f64()
+            })
+            .collect(),
+        "i1" | "b" => data.iter().map(|&v| f64::from(v as i8)).collect(),
+        "u1" | "B" => data.iter().map(|&v| f64::from(v)).collect(),
+        "b1" => data.iter().map(|&v| f64::from(u8::from(v != 0))).collect(),
+        _ => return Err(format!("unsupported dtype {descr}")),
+    })
+}
+
+/// A parsed `.npy` header.
+struct RawHeader {
+    dtype: String,
+    fortran: bool,
+    shape: Vec<usize>,
+    data_start: usize,
+}
+
+/// The header as numpy itself writes it (`{'descr': '<f4', 'fortran_order':
+/// False, 'shape': (68, 2), }`), read without a general Python-literal parser.
+/// `None` for anything else, which then goes to ndarray-npy's full parser.
+fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
+    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
+        return None;
+    }
+    let (len, start): (usize, usize) = match bytes[6] {
+        1 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
+        2 | 3 if bytes.len() >= 12 => (
+            u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+            12,
+        ),
+        _ => return None,
+    };
+    let text = std::str::from_utf8(bytes.get(start..start.checked_add(len)?)?).ok()?;
+    let body = text
+        .trim()
+        .strip_prefix('{')?
+        .trim_end()
+        .strip_suffix('}')?;
+    let after = |key: &str| body.split_once(key).map(|(_, rest)| rest.trim_start());
+    let descr = after("'descr':")?.strip_prefix('\'')?;
+    let descr = &descr[..descr.find('\'')?];
+    let fortran = match after("'fortran_order':")? {
+        r if r.starts_with("False") => false,
+        r if r.starts_with("True") => true,
+        _ => return None,
+    };
+    let shape_text = after("'shape':")?.strip_prefix('(')?;
+    let shape_text = &shape_text[..shape_text.find(')')?];
+    let mut shape = Vec::new();
+    for part in shape_text
+        .split(',')
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+    {
+        shape.push(part.parse::<usize>().ok()?);
+    }
+    Some(RawHeader {
+        dtype: descr.to_string(),
+        fortran,
+        shape,
+        data_start: start + len,
+    })
+}
+
+fn parse_header(
+    bytes: &[u8],
+) -> std::result::Result<RawHeader, ndarray_npy::npy::header::ReadHeaderError> {
+    if let Some(h) = numpy_written_header(bytes) {
+        return Ok(h);
+    }
+    let mut cur = Cursor::new(bytes);
+    let header = Header::from_reader(&mut cur)?;
+    let descr = header.type_descriptor.to_string();
+    Ok(RawHeader {
+        dtype: descr
+            .strip_prefix('\'')
+            .and_then(|d| d.strip_suffix('\''))
+            .unwrap_or(&descr)
+            .to_string(),
+        fortran: header.layout.is_fortran(),
+        shape: header.shape,
+        data_start: cur.position() as usize,
+    })
+}
+
+fn unsupported_reason(descr: &str) -> String {
+    let code = descr.trim_start_matches(['<', '>', '|', '=']);
+    match code.chars().next() {
+        Some('O') => {
+            "object array (needs Python's pickle; re-save it with allow_pickle=False)".into()
+        }
+        Some('U') | Some('S') => format!("string array ({descr}): not numeric"),
+        Some('c') => format!("complex array ({descr}): not supported"),
+        _ => format!("unsupported dtype {descr}"),
+    }
+}
+
+/// The header's declared length must fit in the bytes present (`total`, the
+/// payload's whole length; `bytes` may be only its start): ndarray-npy
+/// allocates that many bytes before reading them, and a version 2/3 header
+/// declares its length in 4 bytes (up to 4 GiB), so a 20-byte payload could
+/// otherwise make it allocate gigabytes. `None` when the length fits (or the
+/// payload is too short or not `.npy` at all: the header parser says why).
+fn header_len_problem(bytes: &[u8], total: u64) -> Option<String> {
+    let (start, len) = declared_header(bytes)?;
+    let present = total.saturating_sub(start as u64);
+    (len > present).then(|| {
+        format!("bad .npy header: it declares {len} header bytes but only {present} follow")
+    })
+}
+
+/// Where the header dictionary starts and how long it says it is.
+fn declared_header(bytes: &[u8]) -> Option<(usize, u64)> {
+    if bytes.len() < 10 || !bytes.starts_with(b"\x93NUMPY") {
+        return None;
+    }
+    match bytes[6] {
+        1 => Some((10, u64::from(u16::from_le_bytes([bytes[8], bytes[9]])))),
+        _ if bytes.len() >= 12 => Some((
+            12,
+            u64::from(u32::from_le_bytes([
+                bytes[8], bytes[9], bytes[10], bytes[11],
+            ])),
+        )),
+        _ => None,
+    }
+}
+
+/// The header of one `.npy` payload whose first bytes are `bytes` and whose whole
+/// length is `total`: name, dtype, shape, order and any problem (unreadable
+/// header, unsupported dtype, a shape that does not match the data length).
+/// With no problem, also where the data starts.
+fn read_header(name: &str, bytes: &[u8], total: u64) -> (NpyArray, Option<usize>) {
+    let mut arr = NpyArray {
+        name: name.to_string(),
+        dtype: "?".into(),
+        shape: Vec::new(),
+        fortran_order: false,
+        values: None,
+        problem: None,
+    };
+    if let Some(problem) = header_len_problem(bytes, total) {
+        arr.problem = Some(problem);
+        return (arr, None);
+    }
+    let header = match parse_header(bytes) {
+        Ok(h) => h,
+        Err(e) => {
+            arr.problem = Some(format!("bad .npy header: {e}"));
+            return (arr, None);
+        }
+    };
+    arr.dtype = header.dtype;
+    arr.shape = header.shape;
+    arr.fortran_order = header.fortran;
+    let Some(itemsize) = numeric_itemsize(&arr.dtype) else {
+        arr.problem = Some(unsupported_reason(&arr.dtype));
+        return (arr, None);
+    };
+    let data_len = total.saturating_sub(header.data_start as u64);
+    let needed = arr
+        .shape
+        .iter()
+        .try_fold(itemsize as u64, |acc, &d| acc.checked_mul(d as u64));
+    match needed {
+        None => {
+            arr.problem = Some(format!("declared shape {:?} overflows", arr.shape));
+        }
+        Some(n) if n != data_len => {
+            arr.problem = Some(format!(
+                "declared shape {:?} of {} needs {n} data bytes but {data_len} are present{}",
+                arr.shape,
+                arr.dtype,
+                if n > data_len { " (truncated?)" } else { "" }
+            ));
+        }
+        Some(_) => return (arr, Some(header.data_start)),
+    }
+    (arr, None)
+}
+
+/// Parses one `.npy` payload (header + data). Problems are recorded in the
+/// returned array's `problem`, never raised: one bad key does not hide the others.
+pub fn read_npy(name: &str, bytes: &[u8]) -> NpyArray {
+    let (arr, start) = read_header(name, bytes, bytes.len() as u64);
+    match start {
+        Some(start) => with_values(arr, &bytes[start.min(bytes.len())..]),
+        None => arr,
+    }
+}
+
+/// `arr` (a readable header) with its values decoded from `data`.
+fn with_values(mut arr: NpyArray, data: &[u8]) -> NpyArray {
+    match decode_raw(data, &arr.dtype) {
+        Ok(v) if arr.fortran_order && arr.shape.len() > 1 => {
+            // Storage order is column-major: reorder to row-major.
+            let shape = ndarray::IxDyn(&arr.shape);
+            match ArrayD::from_shape_vec(ndarray::ShapeBuilder::f(shape), v) {
+                Ok(a) => arr.values = Some(a.iter().copied().collect()),
+                Err(e) => arr.problem = Some(e.to_string()),
+            }
+        }
+        Ok(v) => arr.values = Some(v),
+        Err(e) => arr.problem = Some(e),
+    }
+    arr
+}
+
+/// Reads every array of an `.npz` archive held in memory. `path` names the file
+/// in errors; `limit` bounds each array's declared size.
+///
+/// The values decoded from one file, widened to `f64` (8 bytes a value,
+/// whatever the stored type), with the raw bytes of the array being decoded,
+/// may total at most `limit` bytes too (at least 16 MiB): a small
+/// compressed file holding a huge array of zeros is refused before that array
+/// is decoded.
+pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
+    read_npz_with(
+        path,
+        bytes,
+        limit,
+        &Budget::unbounded(),
+        usize::MAX,
+        &|_| true,
+    )
+}
+
+/// [`read_npz_selected`] within a run's [`Budget`]: every compressed member's
+/// inflation (and PPMd model) is charged to it before the member is opened.
+pub fn read_npz_in(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    budget: &Budget,
+    wanted: &dyn Fn(&str) -> bool,
+) -> Result<Vec<NpyArray>> {
+    read_npz_with(path, bytes, limit, budget, usize::MAX, wanted)
+}
+
+/// Like [`read_npz`], but only the arrays whose name `wanted` accepts (the
+/// keys a schema uses) have their values decoded and counted against the
+/// bound; the others come back header only (`values: None`), and their bytes
+/// are streamed past (their CRC still checked), never held.
+pub fn read_npz_selected(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    wanted: &dyn Fn(&str) -> bool,
+) -> Result<Vec<NpyArray>> {
+    read_npz_with(path, bytes, limit, &Budget::unbounded(), usize::MAX, wanted)
+}
+
+/// The decoded-size bound of one file is the entry bound, but never under
+/// this (a real annotation file decodes to about 13 KB), so that an entry
+/// bound set to a file's exact size still lets it be decoded.
+const DECODE_FLOOR: u64 = 16 << 20;
+
+/// How much of an array not decoded is kept to read its header (a numpy
+/// header is at most a few KiB; a longer one is reported as unreadable).
+const HEADER_PREFIX: u64 = 64 * 1024;
+
+/// Like [`read_npz`], but only each array's header is parsed (dtype, shape, and
+/// whether the declared shape matches the data length), except for arrays of at
+/// most `values_up_to` elements, whose values are read too. The other arrays
+/// come back with `values: None` and, when readable, `problem: None`
+/// ([`NpyArray::is_readable`]). Detection needs no more than this.
+pub fn read_npz_headers(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    values_up_to: usize,
+) -> Result<Vec<NpyArray>> {
+    read_npz_headers_in(path, bytes, limit, &Budget::unbounded(), values_up_to)
+}
+
+/// [`read_npz_headers`] within a run's [`Budget`] (see [`read_npz_in`]).
+pub fn read_npz_headers_in(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    budget: &Budget,
+    values_up_to: usize,
+) -> Result<Vec<NpyArray>> {
+    // numpy's `savez` writes stored entries: their headers are read in place.
+    if let Some(entries) = stored_entries(bytes).filter(|e| !e.is_empty()) {
+        if let Some(name) = duplicate(entries.iter().map(|(n, _)| n.as_str())) {
+            return Err(duplicate_member(path, name));
+        }
+        if entries.iter().all(|(_, r)| r.len() as u64 <= limit) {
+            return Ok(entries
+                .into_iter()
+                .map(|(name, range)| {
+                    let data = &bytes[range];
+                    match read_header(&name, data, data.len() as u64) {
+                        (arr, Some(start)) if arr.len() <= values_up_to => {
+                            with_values(arr, &data[start..])
+                        }
+                        (arr, _) => arr,
+                    }
+                })
+                .collect());
+        }
+    }
+    read_npz_with(path, bytes, limit, budget, values_up_to, &|_| true)
+}
+
+/// The entry names of a zip's central directory, in order (the end record
+/// found within its last 64 KiB; no zip64). `None` when it cannot be walked.
+fn central_names(b: &[u8]) -> Option<Vec<String>> {
+    let from = b.len().saturating_sub(65_535 + 22);
+    let eocd = (from..b.len().checked_sub(21)?)
+        .rev()
+        .find(|&i| b[i..].starts_with(b"PK\x05\x06"))?;
+    let total = le16(b, eocd + 10)?;
+    let mut at = le32(b, eocd + 16)?;
+    let mut out = Vec::with_capacity(total);
+    for _ in 0..total {
+        if b.get(at..at + 4)? != b"PK\x01\x02" {
+            return None;
+        }
+        let (n, e, c) = (le16(b, at + 28)?, le16(b, at + 30)?, le16(b, at + 32)?);
+        out.push(String::from_utf8_lossy(b.get(at + 46..at + 46 + n)?).into_owned());
+        at += 46 + n + e + c;
+    }
+    Some(out)
+}
+
+/// The first name met twice, if any.
+fn duplicate<'a>(names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let mut seen = std::collections::HashSet::new();
+    names.into_iter().find(|n| !seen.insert(*n))
+}
+
+/// The refusal of an archive holding one member twice: NumPy's `np.load`
+/// reads the last, a zip reader going by the first would read another array.
+fn duplicate_member(path: &str, name: &str) -> Error {
+    Error::Npz {
+        path: path.to_string(),
+        message: format!(
+            "it holds the array {} twice (NumPy reads the last, other readers the first: which is meant is ambiguous); re-save it with one",
+            crate::vocab::untrusted::escape(name)
+        ),
+    }
+}
+
+fn le16(b: &[u8], at: usize) -> Option<usize> {
+    Some(usize::from(u16::from_le_bytes(
+        b.get(at..at + 2)?.try_into().ok()?,
+    )))
+}
+
+fn le32(b: &[u8], at: usize) -> Option<usize> {
+    usize::try_from(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?)).ok()
+}
+
+/// The arrays of a plain npz: a zip whose every entry is stored (not deflated),
+/// unencrypted, without zip64 or an archive comment, as numpy's `savez` writes
+/// it. Names (without `.npy`) and where each entry's bytes are; every entry's
+/// CRC is checked. `None` for anything else, or anything inconsistent: the zip
+/// crate then reads it.
+fn stored_entries(b: &[u8]) -> Option<Vec<(String, std::ops::Range<usize>)>> {
+    let eocd = b.len().checked_sub(22)?;
+    if b.get(eocd..eocd + 4)? != b"PK\x05\x06" || le16(b, eocd + 20)? != 0 {
+        return None;
+    }
+    let (disk, cd_disk) = (le16(b, eocd + 4)?, le16(b, eocd + 6)?);
+    let (here, total) = (le16(b, eocd + 8)?, le16(b, eocd + 10)?);
+    let (cd_size, cd_off) = (le32(b, eocd + 12)?, le32(b, eocd + 16)?);
+    if disk != 0 || cd_disk != 0 || here != total || total == 0xFFFF || cd_off == 0xFFFF_FFFF {
+        return None;
+    }
+    if cd_off.checked_add(cd_size)? != eocd {
+        return None;
+    }
+    let mut out = Vec::with_capacity(total);
+    let mut at = cd_off;
+    for _ in 0..total {
+        if b.get(at..at + 4)? != b"PK\x01\x02" {
+            return None;
+        }
+        let (flags, method) = (le16(b, at + 8)?, le16(b, at + 10)?);
+        let (csize, usize_) = (le32(b, at + 20)?, le32(b, at + 24)?);
+        let (n, e, c) = (le16(b, at + 28)?, le16(b, at + 30)?, le16(b, at + 32)?);
+        let crc = u32::from_le_bytes(b.get(at + 16..at + 20)?.try_into().ok()?);
+        let local = le32(b, at + 42)?;
+        let name = b.get(at + 46..at + 46 + n)?;
+        at += 46 + n + e + c;
+        if flags & 1 != 0 || method != 0 || csize != usize_ || usize_ == 0xFFFF_FFFF {
+            return None;
+        }
+        if b.get(local..local + 4)? != b"PK\x03\x04" {
+            return None;
+        }
+        let start = local + 30 + le16(b, local + 26)? + le16(b, local + 28)?;
+        let end = start.checked_add(usize_)?;
+        // A damaged entry goes to the zip crate, which says what is wrong.
+        if end > cd_off || crc32fast::hash(&b[start..end]) != crc {
+            return None;
+        }
+        let name = String::from_utf8_lossy(name);
+        if name.ends_with('/') {
+            continue;
+        }
+        out.push((
+            name.strip_suffix(".npy").unwrap_or(&name).to_string(),
+            start..end,
+        ));
+    }
+    (at == eocd).then_some(out)
+}
+
+fn read_npz_with(
+    path: &str,
+    bytes: &[u8],
+    limit: u64,
+    budget: &Budget,
+    values_up_to: usize,
+    wanted: &dyn Fn(&str) -> bool,
+) -> Result<Vec<NpyArray>> {
+    let mut decoded: u64 = 0;
+    let bad = |message: String| Error::Npz {
+        path: path.to_string(),
+        message,
+    };
+    let mut zip = zip::ZipArchive::new(Cursor::new(bytes))
+        .map_err(|e| bad(format!("not an npz (zip) archive: {e}")))?;
+    if zip.has_duplicate_names() {
+        // The zip crate keeps one entry per name: the names are read from
+        // the central directory itself.
+        let names = central_names(bytes).unwrap_or_default();
+        let name = duplicate(names.iter().map(String::as_str)).unwrap_or("?");
+        return Err(duplicate_member(
+            path,
+            name.strip_suffix(".npy").unwrap_or(name),
+        ));
+    }
+    let mut out = Vec::with_capacity(zip.len());
+    for i in 0..zip.len() {
+        // What opening the member costs is charged before it is opened: its
+        // inflation past 4x (only its header's worth for a member not
+        // decoded) and a PPMd decoder's model.
+        {
+            let raw = zip
+                .by_index_raw(i)
+                .map_err(|e| bad(format!("entry #{i}: {e}")))?;
+            if raw.compression() != zip::CompressionMethod::Stored && !raw.is_dir() {
+                let entry = String::from_utf8_lossy(raw.name_raw()).into_owned();
+                let name = entry.strip_suffix(".npy").unwrap_or(&entry).to_string();
+                let (size, packed) = (raw.size(), raw.compressed_size());
+                // Its header's worth now; the rest only if its values are read.
+                let size = size.min(HEADER_PREFIX);
+                let model = crate::release::source::entry_overhead(raw);
+                if model > MAX_NPZ_PPMD_MODEL {
+                    return Err(bad(format!(
+                        "array {name:?} is PPMd-compressed with a {model}-byte model, more than the {MAX_NPZ_PPMD_MODEL} bytes allowed in an .npz (numpy never writes PPMd): re-save it with numpy"
+                    )));
+                }
+                budget.charge_inflate(&format!("{path}: array {name:?}"), size, packed, model)?;
+            }
+        }
+        let mut f = zip
+            .by_index(i)
+            .map_err(|e| bad(format!("entry #{i}: {e}")))?;
+        if f.is_dir() {
+            continue;
+        }
+        let entry = String::from_utf8_lossy(f.name_raw()).into_owned();
+        let name = entry.strip_suffix(".npy").unwrap_or(&entry).to_string();
+        // The header first. A member whose values are not read (not wanted,
+        // or larger than `values_up_to`, or unreadable from its header) is
+        // not inflated further (a member of a few hundred bytes may inflate
+        // to hundreds of MiB): its declared size stands for its length, and
+        // its CRC goes unchecked.
+        let mut data = Vec::with_capacity(f.size().min(HEADER_PREFIX) as usize);
+        (&mut f)
+            .take(HEADER_PREFIX)
+            .read_to_end(&mut data)
+            .map_err(|e| bad(format!("array {name:?}: {e}")))?;
+        let declared = f.size().max(data.len() as u64);
+        let (head, start) = read_header(&name, &data, declared);
+        let values = wanted(&name) && start.is_some() && head.len() <= values_up_to;
+        if !values {
+            out.push(head);
+            continue;
+        }
+        if f.size() > limit {
+            return Err(bad(format!(
+                "array {name:?} declares {} bytes, more than the limit of {limit}",
+                f.size()
+            )));
+        }
+        if declared > HEADER_PREFIX && f.compression() != zip::CompressionMethod::Stored {
+            budget.charge_inflate(
+                &format!("{path}: array {name:?}"),
+                declared - HEADER_PREFIX,
+                f.compressed_size(),
+                0,
+            )?;
+        }
+        // The declared size is only a hint: a hostile entry may declare the
+        // limit and hold nothing, so the reservation is capped. The rest is
+        // read to its end, so that the zip crate checks its CRC.
+        data.reserve(f.size().saturating_sub(data.len() as u64).min(1 << 20) as usize);
+        (&mut f)
+            .take(limit.saturating_add(1))
+            .read_to_end(&mut data)
+            .map_err(|e| bad(format!("array {name:?}: {e}")))?;
+        let (arr, start) = read_header(&name, &data, data.len() as u64);
+        out.push(match start {
+            Some(start) if arr.len() <= values_up_to => {
+                // The raw bytes are held while they are widened: both count.
+                decoded = decoded.saturating_add((arr.len() as u64).saturating_mul(8));
+                let budget = limit.max(DECODE_FLOOR);
+                if decoded.saturating_add(data.len() as u64) > budget {
+                    let hint = Hint::RaiseLimit(Limit::EntryBytes);
+                    let text = Text::new(format!(
+                        "its arrays decode to more than the limit of {budget} bytes as 64-bit floats (at array {name:?}, {} values",
+                        arr.len()
+                    ))
+                    .clause("; raise it with ", hint.clone(), "")
+                    .plain(")");
+                    return Err(bad(String::new()).advised(hint, text));
+                }
+                with_values(arr, &data[start..])
+            }
+            _ => arr,
+        });
+    }
+    if out.is_empty() {
+        return Err(bad("the archive holds no arrays".into()));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn npy(header: &str, data: &[u8]) -> Vec<u8> {
+        let mut h = header.to_string();
+        while !(10 + h.len() + 1).is_multiple_of(64) {
+            h.push(' ');
+        }
+        h.push('\n');
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend_from_slice(&(h.len() as u16).to_le_bytes());
+        out.extend_from_slice(h.as_bytes());
+        out.extend_from_slice(data);
+        out
+    }
+
+    #[test]
+    fn big_endian_and_fortran_order() {
+        let data: Vec<u8> = [1i32, 2, 3, 4, 5, 6]
+            .iter()
+            .flat_map(|v| v.to_be_bytes())
+            .collect();
+        let a = read_npy(
+            "x",
+            &npy(
+                "{'descr': '>i4', 'fortran_order': True, 'shape': (2, 3), }",
+                &data,
+            ),
+        );
+        assert_eq!(a.problem, None);
+        // Column-major storage of [[1, 3, 5], [2, 4, 6]].
+        assert_eq!(a.values.unwrap(), [1.0, 3.0, 5.0, 2.0, 4.0, 6.0]);
+    }
+
+    #[test]
+    fn unusual_header_goes_to_the_full_parser() {
+        let data: Vec<u8> = [0.5f64, -2.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        // Keys in another order, double quotes: not numpy's own spelling.
+        let bytes = npy(
+            "{\"shape\": (2,), \"fortran_order\": False, \"descr\": \"<f8\"}",
+            &data,
+        );
+        assert!(numpy_written_header(&bytes).is_none());
+        let a = read_npy("x", &bytes);
+        assert_eq!((a.dtype.as_str(), a.shape.as_slice()), ("<f8", &[2][..]));
+        assert_eq!(a.values.unwrap(), [0.5, -2.0]);
+        // 0-d scalar through the fast path.
+        let a = read_npy(
+            "s",
+            &npy(
+                "{'descr': '<f8', 'fortran_order': False, 'shape': (), }",
+                &3.25f64.to_le_bytes(),
+            ),
+        );
+        assert_eq!((a.shape.len(), a.values.unwrap()), (0, vec![3.25]));
+    }
+
+    /// Found by `cargo fuzz run npz`: a version 2.0 header declaring a
+    /// 3.6 GB header length over a few bytes made ndarray-npy allocate it.
+    #[test]
+    fn a_header_length_past_the_end_is_refused_before_allocating() {
+        let mut b = b"\x93NUMPY\x02\x00".to_vec();
+        b.extend(0xD885_0576u32.to_le_bytes());
+        b.extend(b"{'descr': '<U1'");
+        let a = read_npy("k", &b);
+        assert_eq!(
+            a.problem.as_deref(),
+            Some("bad .npy header: it declares 3632596342 header bytes but only 15 follow")
+        );
+        // Version 1.0: a 2-byte length.
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend(500u16.to_le_bytes());
+        b.extend([b' '; 20]);
+        let a = read_npy("k", &b);
+        assert_eq!(
+            a.problem.as_deref(),
+            Some("bad .npy header: it declares 500 header bytes but only 20 follow")
+        );
+    }
+
+    #[test]
+    fn a_well_formed_version_2_header_still_reads() {
+        let dict = b"{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }";
+        let mut h = dict.to_vec();
+        while !(12 + h.len() + 1).is_multiple_of(64) {
+            h.push(b' ');
+        }
+        h.push(b'\n');
+        let mut b = b"\x93NUMPY\x02\x00".to_vec();
+        b.extend((h.len() as u32).to_le_bytes());
+        b.extend(&h);
+        b.extend(1.5f64.to_le_bytes());
+        b.extend((-2.0f64).to_le_bytes());
+        let a = read_npy("k", &b);
+        assert_eq!(a.problem, None);
+        assert_eq!(a.values, Some(vec![1.5, -2.0]));
+    }
+
+    #[test]
+    fn float16_in_both_byte_orders_widens_exactly() {
+        // 1.5, -2.0, 65504 (the largest half), 2^-24 (the smallest subnormal).
+        let bits = [0x3E00u16, 0xC000, 0x7BFF, 0x0001];
+        let le: Vec<u8> = bits.iter().flat_map(|b| b.to_le_bytes()).collect();
+        let be: Vec<u8> = bits.iter().flat_map(|b| b.to_be_bytes()).collect();
+        let want = vec![1.5, -2.0, 65504.0, 2f64.powi(-24)];
+        for (d, data) in [("<f2", le), (">f2", be)] {
+            let h = format!("{{'descr': '{d}', 'fortran_order': False, 'shape': (4,), }}");
+            let a = read_npy("h", &npy(&h, &data));
+            assert_eq!(a.problem, None, "{d}");
+            assert_eq!(a.values.as_ref(), Some(&want), "{d}");
+        }
+    }
+
+    #[test]
+    fn headers_only_keep_small_values_and_report_problems() {
+        let big: Vec<u8> = (0..136).flat_map(|v| f64::from(v).to_le_bytes()).collect();
+        let small: Vec<u8> = [1.0f64, 2.0, 3.0, 4.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let entries = [
+            (
+                "lm",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (136,), }",
+                    &big,
+                ),
+            ),
+            (
+                "box",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (4,), }",
+                    &small,
+                ),
+            ),
+            (
+                "cut",
+                npy(
+                    "{'descr': '<f8', 'fortran_order': False, 'shape': (68, 2), }",
+                    &small,
+                ),
+            ),
+            (
+                "s",
+                npy(
+                    "{'descr': '<U3', 'fortran_order': False, 'shape': (), }",
+                    &[0; 12],
+                ),
+            ),
+        ];
+        let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        for (name, bytes) in &entries {
+            z.start_file(
+                format!("{name}.npy"),
+                zip::write::SimpleFileOptions::default(),
+            )
+            .unwrap();
+            std::io::Write::write_all(&mut z, bytes).unwrap();
+        }
+        let bytes = z.finish().unwrap().into_inner();
+        let heads = read_npz_headers("x.npz", &bytes, u64::MAX, 4).unwrap();
+        let full = read_npz("x.npz", &bytes, u64::MAX).unwrap();
+        // Deflated entries: the zip crate's path; stored ones: read in place. Same answer.
+        assert!(stored_entries(&bytes).is_none());
+        let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        let stored = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Stored);
+        for (name, bytes) in &entries {
+            z.start_file(format!("{name}.npy"), stored).unwrap();
+            std::io::Write::write_all(&mut z, bytes).unwrap();
+        }
+        let plain = z.finish().unwrap().into_inner();
+        assert_eq!(stored_entries(&plain).map(|e| e.len()), Some(4));
+        assert_eq!(
+            read_npz_headers("x.npz", &plain, u64::MAX, 4).unwrap(),
+            heads
+        );
+        // Cut short: not read in place (the zip crate says why).
+        assert!(stored_entries(&plain[..plain.len() - 1]).is_none());
+        assert!(read_npz_headers("x.npz", &plain[..plain.len() - 1], u64::MAX, 4).is_err());
+        // One data byte flipped (a value of `lm`, not a header): the CRC catches it,
+        // on both paths, as in a full read.
+        let at = plain
+            .windows(8)
+            .position(|w| w == 100f64.to_le_bytes())
+            .unwrap();
+        let mut flipped = plain.clone();
+        flipped[at] ^= 1;
+        assert!(stored_entries(&flipped).is_none());
+        let e = read_npz_headers("x.npz", &flipped, u64::MAX, 4).unwrap_err();
+        assert!(e.to_string().contains("lm"), "{e}");
+        assert!(read_npz("x.npz", &flipped, u64::MAX).is_err());
+        let at = bytes.len() / 2;
+        let mut flipped = bytes.clone();
+        flipped[at] ^= 0x55;
+        assert!(read_npz_headers("x.npz", &flipped, u64::MAX, 4).is_err());
+        assert_eq!(heads.len(), 4);
+        for (h, f) in heads.iter().zip(&full) {
+            assert_eq!((&h.name, &h.dtype, &h.shape), (&f.name, &f.dtype, &f.shape));
+            assert_eq!(h.problem, f.problem, "{}", h.name);
+        }
+        assert!(heads[0].is_readable() && heads[0].values.is_none());
+        assert_eq!(heads[1].values, Some(vec![1.0, 2.0, 3.0, 4.0]));
+        assert_eq!(
+            heads[2].problem.as_deref(),
+            Some("declared shape [68, 2] of <f8 needs 1088 data bytes but 32 are present (truncated?)")
+        );
+        assert_eq!(
+            heads[3].problem.as_deref(),
+            Some("string array (<U3): not numeric")
+        );
+    }
+}
