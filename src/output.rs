@@ -60,7 +60,7 @@ fn existing_part(path: &Path) -> Option<(PathBuf, Vec<std::ffi::OsString>)> {
 
 /// How an output path stands to the release being read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Relation {
+pub(crate) enum Relation {
     /// The output is the release (its root folder or its archive) or lies
     /// inside it.
     Inside,
@@ -75,7 +75,7 @@ pub enum Relation {
 /// from `out` up to `/` is compared with the release, and every folder from
 /// the release up with `out`, so that a symbolic link, `..` or a bind mount
 /// of the release (same device and inode under another path) is seen through.
-pub fn relation(release: &Path, out: &Path) -> Relation {
+pub(crate) fn relation(release: &Path, out: &Path) -> Relation {
     let Ok(root) = std::fs::metadata(release) else {
         return Relation::Apart;
     };
@@ -304,7 +304,7 @@ fn write_regular(path: &Path, bytes: &[u8], how: Place) -> Result<()> {
 /// file in the same folder, flushed to disk, renamed over `path`, then the
 /// folder flushed. When this returns the new content survives a crash, and a
 /// crash before leaves the old content whole (review's corrections file).
-pub fn write_durable(path: &Path, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write_durable(path: &Path, bytes: &[u8]) -> Result<()> {
     write_regular(path, bytes, Place::ReplaceDurably)
 }
 
@@ -363,7 +363,7 @@ impl PartialEq for Cancel {
 
 /// The error a writer returns once its [`Cancel`] is set: `out` is what it
 /// was writing.
-pub fn interrupted_error(out: &Path) -> Error {
+pub(crate) fn interrupted_error(out: &Path) -> Error {
     Error::Output {
         path: out.display().to_string(),
         message: "interrupted; nothing was written".into(),

@@ -221,7 +221,7 @@ fn unescape_gnu(path: &str) -> Option<String> {
 /// The longest line of a checksum file read: a path is at most 4 KiB on
 /// Linux, so a longer line is not a checksum line (and is refused before
 /// it is split or echoed).
-pub const MAX_CHECKSUM_LINE: usize = 64 * 1024;
+pub(crate) const MAX_CHECKSUM_LINE: usize = 64 * 1024;
 
 impl Manifest {}
 

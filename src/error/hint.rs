@@ -139,7 +139,7 @@ pub enum Limit {
 }
 
 /// How a program spells a hint: the setting (and value) that does it, in its words.
-pub type Speller = fn(&Hint) -> String;
+pub(crate) type Speller = fn(&Hint) -> String;
 
 /// The speller a report spells its notes and titles with when it renders them
 /// (set by [`Spell::spell`]; `None`: the advice left out). Every two compare equal:
@@ -218,7 +218,7 @@ impl Text {
     }
 
     /// Appends a clause of advice: `before`, `hint` spelled, `after`.
-    pub fn clause(self, before: &str, hint: Hint, after: &str) -> Self {
+    pub(crate) fn clause(self, before: &str, hint: Hint, after: &str) -> Self {
         self.advice([Word::from(before), Word::Hint(hint), Word::from(after)])
     }
 
@@ -247,7 +247,7 @@ impl Text {
     /// Appends the advice naming where the angles are: `before`, the key of a
     /// three-angle vector or the three scalar keys, then `after`. Its hint is
     /// `NameKey(KeyRole::AngleVector)`.
-    pub fn angle_keys(self, before: &str, after: &str) -> Self {
+    pub(crate) fn angle_keys(self, before: &str, after: &str) -> Self {
         self.advice([
             Word::from(before),
             Word::Hint(Hint::NameKey(KeyRole::AngleVector)),
@@ -283,7 +283,7 @@ impl Text {
     }
 
     /// [`Text::spell`] with a speller, else the text as it is.
-    pub fn spell_or_plain(&self, speller: Option<Speller>) -> String {
+    pub(crate) fn spell_or_plain(&self, speller: Option<Speller>) -> String {
         self.render(speller)
     }
 

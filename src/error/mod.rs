@@ -1098,13 +1098,6 @@ impl Error {
         }
     }
 
-    /// [`Error::unhinted`], by value.
-    pub fn into_unhinted(self) -> Error {
-        match self {
-            Error::Hinted(h) => h.error.into_unhinted(),
-            e => e,
-        }
-    }
 }
 
 #[cfg(test)]

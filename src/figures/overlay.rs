@@ -21,11 +21,11 @@ use crate::sample::Annotation;
 use crate::vocab::pose::EulerAngles;
 
 /// Colour of the landmarks.
-pub const LANDMARK_COLOR: RGBColor = RGBColor(0, 255, 255);
+pub(crate) const LANDMARK_COLOR: RGBColor = RGBColor(0, 255, 255);
 /// Colour of the face box.
-pub const BBOX_COLOR: RGBColor = RGBColor(255, 215, 0);
+pub(crate) const BBOX_COLOR: RGBColor = RGBColor(255, 215, 0);
 /// Colours of the pose axes x, y, z.
-pub const AXIS_COLORS: [RGBColor; 3] = [
+pub(crate) const AXIS_COLORS: [RGBColor; 3] = [
     RGBColor(255, 0, 0),
     RGBColor(0, 200, 0),
     RGBColor(0, 0, 255),
@@ -36,11 +36,11 @@ const NOSE_TIP: usize = 30;
 /// Largest tile side a contact sheet accepts, pixels.
 pub const MAX_TILE_PX: u32 = 2048;
 /// Most columns a contact sheet accepts.
-pub const MAX_COLUMNS: usize = 64;
+pub(crate) const MAX_COLUMNS: usize = 64;
 
 /// Where the pose axis starts: the nose tip (landmark 30) when present,
 /// else the centre of the face box, else the centre of the image.
-pub fn axis_origin(ann: &Annotation, width: u32, height: u32) -> (f64, f64) {
+pub(crate) fn axis_origin(ann: &Annotation, width: u32, height: u32) -> (f64, f64) {
     if let Some(p) = ann.landmarks.get(NOSE_TIP) {
         if p[0].is_finite() && p[1].is_finite() {
             return (p[0], p[1]);
@@ -54,7 +54,7 @@ pub fn axis_origin(ann: &Annotation, width: u32, height: u32) -> (f64, f64) {
 
 /// The length of the pose axis in pixels: half the smaller side of the face
 /// box, or a quarter of the smaller side of the image.
-pub fn axis_length(ann: &Annotation, width: u32, height: u32) -> f64 {
+pub(crate) fn axis_length(ann: &Annotation, width: u32, height: u32) -> f64 {
     match ann
         .bbox
         .filter(|b| b.is_finite() && b.width() > 0.0 && b.height() > 0.0)
@@ -66,7 +66,7 @@ pub fn axis_length(ann: &Annotation, width: u32, height: u32) -> f64 {
 
 /// The image-plane end points of the x, y and z axes of `pose`, starting at
 /// `origin` with `length` pixels.
-pub fn axis_ends(pose: &EulerAngles, origin: (f64, f64), length: f64) -> [(f64, f64); 3] {
+pub(crate) fn axis_ends(pose: &EulerAngles, origin: (f64, f64), length: f64) -> [(f64, f64); 3] {
     let r = pose.to_matrix();
     [0, 1, 2].map(|k| (origin.0 + length * r[(0, k)], origin.1 + length * r[(1, k)]))
 }
@@ -121,7 +121,7 @@ struct PendingText {
 }
 
 /// The value lines of the overlay: stored, and re-derived when given.
-pub fn value_lines(stored: Option<EulerAngles>, derived: Option<EulerAngles>) -> Vec<String> {
+pub(crate) fn value_lines(stored: Option<EulerAngles>, derived: Option<EulerAngles>) -> Vec<String> {
     let fmt = |p: &EulerAngles| format!("P {:.1}  Y {:.1}  R {:.1}", p.pitch, p.yaw, p.roll);
     let mut lines = Vec::new();
     match (stored, derived) {
@@ -137,7 +137,7 @@ pub fn value_lines(stored: Option<EulerAngles>, derived: Option<EulerAngles>) ->
 }
 
 /// Smallest size the overlay's text is drawn at, pixels.
-pub const MIN_TEXT_PX: f32 = 10.0;
+pub(crate) const MIN_TEXT_PX: f32 = 10.0;
 
 /// The size of the overlay's values on an image `w` × `h` and the lines they
 /// wrap to, or `None` when they would cover more than 40% of its height.
@@ -322,7 +322,7 @@ fn dashes(a: (f64, f64), b: (f64, f64), dash: f64, gap: f64) -> Vec<((f64, f64),
 /// (at spaces, else after `_`, `-` or `.`), and the caption strip under every
 /// row is as tall as that, at least `tile/9` pixels (14 to 28).
 #[derive(Debug, Clone)]
-pub struct Sheet {
+pub(crate) struct Sheet {
     img: RgbImage,
     columns: usize,
     tile: u32,
@@ -373,8 +373,9 @@ impl Sheet {
         }
     }
 
+    #[cfg(test)]
     /// The height of the caption strip under each row, pixels.
-    pub fn caption_height(&self) -> u32 {
+    pub(crate) fn caption_height(&self) -> u32 {
         self.caption_h
     }
 

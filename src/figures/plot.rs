@@ -33,9 +33,9 @@ use super::text::{self, Align, VAlign};
 pub(crate) const FONT: &str = text::FAMILIES;
 
 /// Colour of the training split.
-pub const TRAIN_COLOR: RGBColor = RGBColor(31, 119, 180);
+pub(crate) const TRAIN_COLOR: RGBColor = RGBColor(31, 119, 180);
 /// Colour of the test split.
-pub const TEST_COLOR: RGBColor = RGBColor(230, 110, 10);
+pub(crate) const TEST_COLOR: RGBColor = RGBColor(230, 110, 10);
 
 /// Registers the embedded font with plotters (once per process).
 pub(crate) fn ensure_font() -> Result<()> {
@@ -56,9 +56,9 @@ const HEAT_SIZE: (u32, u32) = (820, 760);
 const UPLOADER_SIZE: (u32, u32) = (1160, 540);
 
 /// The resolution the pixel sizes of the figures are given at.
-pub const BASE_DPI: u32 = 100;
+pub(crate) const BASE_DPI: u32 = 100;
 /// The resolutions [`FigureOptions::dpi`] takes.
-pub const DPI_RANGE: std::ops::RangeInclusive<u32> = 50..=600;
+pub(crate) const DPI_RANGE: std::ops::RangeInclusive<u32> = 50..=600;
 
 /// How PNG figures are drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -393,7 +393,7 @@ pub(crate) fn encode_png_rgb(buf: &[u8], w: u32, h: u32) -> std::result::Result<
 /// Inserts a `pHYs` chunk (pixels per metre, both axes) after the IHDR chunk of
 /// a PNG, so that a viewer or a typesetter sizes it at `dpi`. Bytes that are not
 /// a PNG with an IHDR first are returned as they are.
-pub fn with_dpi(png: Vec<u8>, dpi: u32) -> Vec<u8> {
+pub(crate) fn with_dpi(png: Vec<u8>, dpi: u32) -> Vec<u8> {
     const SIG: usize = 8;
     const IHDR_END: usize = SIG + 8 + 13 + 4;
     if png.len() < IHDR_END || &png[SIG + 4..SIG + 8] != b"IHDR" || dpi == 0 {
@@ -946,14 +946,14 @@ fn draw_uploaders<DB: DrawingBackend>(
 const EVAL_SIZE: (u32, u32) = (900, 560);
 
 /// Width of the `|yaw|` bins of `eval_error_vs_yaw`, degrees.
-pub const EVAL_YAW_BIN: f64 = 10.0;
+pub(crate) const EVAL_YAW_BIN: f64 = 10.0;
 
 /// One line of a line chart: the model's name and its points.
 type Line = (String, Vec<(f64, f64)>);
 
 /// The cumulative distribution of `errors` as a step curve in percent: at each distinct
 /// error, the share of images with an error at most that value (starts at `(0, share of zeros)`).
-pub fn cumulative_curve(errors: &[f64]) -> Vec<(f64, f64)> {
+pub(crate) fn cumulative_curve(errors: &[f64]) -> Vec<(f64, f64)> {
     let mut v: Vec<f64> = errors.iter().copied().filter(|e| e.is_finite()).collect();
     v.sort_by(f64::total_cmp);
     let n = v.len() as f64;
@@ -975,7 +975,7 @@ pub fn cumulative_curve(errors: &[f64]) -> Vec<(f64, f64)> {
 
 /// The mean of `values` per bin of `keys` of width `width` starting at 0: `(bin centre, mean)`
 /// for every bin that holds an image.
-pub fn binned_means(keys: &[f64], values: &[f64], width: f64) -> Vec<(f64, f64)> {
+pub(crate) fn binned_means(keys: &[f64], values: &[f64], width: f64) -> Vec<(f64, f64)> {
     let mut sums: std::collections::BTreeMap<u64, (f64, usize)> = Default::default();
     for (k, v) in keys.iter().zip(values) {
         if k.is_finite() && v.is_finite() {
@@ -990,20 +990,7 @@ pub fn binned_means(keys: &[f64], values: &[f64], width: f64) -> Vec<(f64, f64)>
         .collect()
 }
 
-/// Writes the figures of an [`crate::commands::eval::EvalReport`] into `dir` (created if missing),
-/// each as PNG and SVG, one line per model named in the legend: `eval_ced_mae` and
-/// `eval_ced_geodesic` (cumulative error distributions) and `eval_error_vs_yaw` (mean MAE
-/// per 10° of label `|yaw|`). Returns the paths written. Like [`write_plots`], nothing is
-/// written when a target exists and `force` is false.
-pub fn write_eval_plots(
-    report: &crate::commands::eval::EvalReport,
-    dir: &Path,
-    force: bool,
-) -> Result<Vec<PathBuf>> {
-    write_eval_plots_with(report, dir, force, &FigureOptions::default())
-}
-
-/// [`write_eval_plots`] at the resolution of `fig`.
+/// Writes the eval figures into `dir` at the resolution of `fig`.
 pub fn write_eval_plots_with(
     report: &crate::commands::eval::EvalReport,
     dir: &Path,

@@ -83,7 +83,7 @@ fn refused(kind: Refusal) -> Error {
 /// Decodes a head image to RGB through [`Release::load_image`]: images over
 /// the release's `max_image_pixels` limit are refused from their header before
 /// decoding, and a truncated JPEG is an error rather than a grey-filled image.
-pub fn decode_image(release: &Release, split: Split, image: &str) -> Result<RgbImage> {
+pub(crate) fn decode_image(release: &Release, split: Split, image: &str) -> Result<RgbImage> {
     // into_rgb8: a JPEG decodes to RGB already, and is not copied again.
     Ok(release.load_image(split, image)?.into_rgb8())
 }
@@ -280,7 +280,7 @@ pub struct GridOptions {
 }
 
 /// The most tiles one contact sheet takes.
-pub const MAX_GRID: usize = 400;
+pub(crate) const MAX_GRID: usize = 400;
 
 /// One tile of a contact sheet.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -15,9 +15,9 @@ use std::sync::OnceLock;
 use ab_glyph::{Font, FontRef, Glyph, GlyphId, PxScale};
 
 /// Noto Sans Regular, subset (see `assets/fonts/subset.sh`).
-pub static LATIN_FONT: &[u8] = include_bytes!("../../assets/fonts/NotoSans-Regular-subset.ttf");
+pub(crate) static LATIN_FONT: &[u8] = include_bytes!("../../assets/fonts/NotoSans-Regular-subset.ttf");
 /// Noto Sans Bengali Regular, subset.
-pub static BENGALI_FONT: &[u8] =
+pub(crate) static BENGALI_FONT: &[u8] =
     include_bytes!("../../assets/fonts/NotoSansBengali-Regular-subset.ttf");
 
 /// The CSS font families SVG figures name, Latin first.
@@ -96,7 +96,7 @@ fn fonts() -> Option<&'static Fonts> {
 }
 
 /// True when the embedded fonts parse (they always do; checked once).
-pub fn available() -> bool {
+pub(crate) fn available() -> bool {
     fonts().is_some()
 }
 
@@ -206,7 +206,7 @@ pub fn shape(text: &str, px: f32) -> Shaped {
 /// Rasterises `shaped` with its origin on the baseline at `(x, y)`: calls
 /// `put(px, py, coverage)` for every pixel the glyphs cover (coverage in
 /// `(0, 1]`). Pixels may lie outside any target; the caller clips.
-pub fn rasterise(shaped: &Shaped, (x, y): (f32, f32), mut put: impl FnMut(i32, i32, f32)) {
+pub(crate) fn rasterise(shaped: &Shaped, (x, y): (f32, f32), mut put: impl FnMut(i32, i32, f32)) {
     let Some(f) = fonts() else { return };
     let k = shaped.px / f.latin.height_unscaled();
     for g in &shaped.glyphs {

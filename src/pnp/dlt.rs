@@ -12,7 +12,7 @@ pub(crate) const MAX_SWEEPS: usize = 1000;
 
 /// True when the model is planar by OpenCV's test: the smallest singular value of the
 /// centred scatter matrix is below 1e-3 of the middle one.
-pub fn is_planar(model: &[Vector3<f64>]) -> bool {
+pub(crate) fn is_planar(model: &[Vector3<f64>]) -> bool {
     let n = model.len() as f64;
     let mc = model.iter().fold(Vector3::zeros(), |a, m| a + m) / n;
     let mut mm = Matrix3::zeros();
@@ -123,7 +123,7 @@ fn smallest_ll_eigvec(b: &Blocks) -> Option<SVector<f64, 12>> {
 /// `LᵀL`, as OpenCV takes the last singular vector of `LᵀL`), its sign chosen so the 3×3
 /// part has a positive determinant, that part replaced by its nearest rotation, and the
 /// translation rescaled by `|R|_F / |RR|_F`. Returns `(rvec, tvec)`.
-pub fn dlt_start(
+pub(crate) fn dlt_start(
     model: &[Vector3<f64>],
     normalised: &[Vector2<f64>],
 ) -> Result<(Vector3<f64>, Vector3<f64>), PnpError> {

@@ -10,17 +10,17 @@ use super::project::{residuals, residuals_and_jacobian};
 use crate::vocab::camera::Camera;
 
 /// The most iterations OpenCV allows the refinement.
-pub const MAX_ITER: usize = 20;
+pub(crate) const MAX_ITER: usize = 20;
 
 /// Termination threshold on `|Δparam| / |param|` (OpenCV passes `FLT_EPSILON`).
-pub const EPS: f64 = f32::EPSILON as f64;
+pub(crate) const EPS: f64 = f32::EPSILON as f64;
 
 type M6 = SMatrix<f64, 6, 6>;
 type V6 = SVector<f64, 6>;
 
 /// Outcome of [`refine`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Refined {
+pub(crate) struct Refined {
     /// The final `[rvec, tvec]`.
     pub param: [f64; 6],
     /// Iterations counted as OpenCV counts them (accepted or exhausted λ steps).
@@ -67,7 +67,7 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 /// Refines `param0` by OpenCV's Levenberg–Marquardt schedule.
-pub fn refine(
+pub(crate) fn refine(
     model: &[Vector3<f64>],
     image: &[Vector2<f64>],
     cam: &Camera,

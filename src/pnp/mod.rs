@@ -35,7 +35,7 @@ mod derive;
 mod dlt;
 mod error;
 mod iterative;
-pub mod levmarq;
+pub(crate) mod levmarq;
 mod model;
 mod project;
 mod robust;
@@ -47,7 +47,6 @@ pub use derive::{
     apply_fix, derive_from_annotation, derive_pose, Derivation, DeriveOptions, DeriveStatus, Fix,
     Solver,
 };
-pub use dlt::{dlt_start, is_planar};
 pub use error::PnpError;
 pub use iterative::{solve_pnp_from_guess, solve_pnp_iterative, PnpSolution};
 pub use model::{

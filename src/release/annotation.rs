@@ -66,7 +66,7 @@ fn points(path: &str, a: &NpyArray, counts: &[usize]) -> Result<(Vec<[f64; 3]>, 
 }
 
 /// Converts four numbers to a box in corner form.
-pub fn bbox_from(v: [f64; 4], format: BBoxFormat) -> BBox {
+pub(crate) fn bbox_from(v: [f64; 4], format: BBoxFormat) -> BBox {
     match format {
         BBoxFormat::Xyxy => BBox {
             x1: v[0],
@@ -84,7 +84,7 @@ pub fn bbox_from(v: [f64; 4], format: BBoxFormat) -> BBox {
 }
 
 /// Stored angles in degrees: multiplied by 180/π when `unit` is radians.
-pub fn angles_in_degrees(e: EulerAngles, unit: Option<AngleUnit>) -> EulerAngles {
+pub(crate) fn angles_in_degrees(e: EulerAngles, unit: Option<AngleUnit>) -> EulerAngles {
     match unit {
         Some(AngleUnit::Rad) => EulerAngles::new(
             e.pitch.to_degrees(),
@@ -97,7 +97,7 @@ pub fn angles_in_degrees(e: EulerAngles, unit: Option<AngleUnit>) -> EulerAngles
 
 /// Scales normalised x, y (fractions of the image) of landmarks and mesh to pixels
 /// of an image `size` = (width, height); z is left as stored.
-pub fn scale_normalised(ann: &mut Annotation, (w, h): (u32, u32)) {
+pub(crate) fn scale_normalised(ann: &mut Annotation, (w, h): (u32, u32)) {
     let (w, h) = (f64::from(w), f64::from(h));
     let scale = |p: &mut [f64; 3]| {
         p[0] *= w;
@@ -113,7 +113,7 @@ pub fn scale_normalised(ann: &mut Annotation, (w, h): (u32, u32)) {
 /// (`angle_unit`), normalised landmark and mesh coordinates to pixels
 /// (`landmark_units`, which needs the paired image's `size`; without one this is an
 /// error naming `path`, never unscaled values).
-pub fn apply_units(
+pub(crate) fn apply_units(
     path: &str,
     ann: &mut Annotation,
     schema: &Schema,
@@ -137,7 +137,7 @@ pub fn apply_units(
 /// [`apply_units`]; `size` is the paired image's (width, height), needed only for
 /// normalised landmarks). Shapes are checked; values are not (NaN and ranges are the
 /// verifier's business).
-pub fn annotation_from_arrays_sized(
+pub(crate) fn annotation_from_arrays_sized(
     path: &str,
     arrays: &[NpyArray],
     schema: &Schema,
@@ -149,7 +149,7 @@ pub fn annotation_from_arrays_sized(
 /// [`annotation_from_arrays_sized`] for a pipeline that reads `points`: with
 /// `PointSet::Mesh` the landmarks are not required (a file whose landmarks are missing
 /// or misshapen is read with none, and its mesh is what counts).
-pub fn annotation_from_arrays_for(
+pub(crate) fn annotation_from_arrays_for(
     path: &str,
     arrays: &[NpyArray],
     schema: &Schema,
@@ -235,7 +235,7 @@ fn annotation_as_stored(
 
 /// The stored angles of one file's arrays, from where `source` says they are, as
 /// stored (see [`angles_in_degrees`] for the unit).
-pub fn pose_from_arrays(
+pub(crate) fn pose_from_arrays(
     path: &str,
     arrays: &[NpyArray],
     source: &AngleSource,
@@ -284,18 +284,6 @@ pub fn pose_from_arrays(
             e
         }
     })
-}
-
-/// The points stored under `key` in one file's arrays: shape (n, 2) or (n, 3) with `n`
-/// one of `counts` (or (2|3, n), read transposed, or (n * 2|3,), read as numpy's
-/// `reshape(n, 2|3)`; see [`point_shape`]), as (x, y, z) with z = 0 for two columns.
-pub fn points_from_arrays(
-    path: &str,
-    arrays: &[NpyArray],
-    key: &str,
-    counts: &[usize],
-) -> Result<Vec<[f64; 3]>> {
-    Ok(points(path, values(path, arrays, key)?, counts)?.0)
 }
 
 #[cfg(test)]

@@ -35,7 +35,7 @@ pub fn dimensions(bytes: &[u8]) -> std::result::Result<(u32, u32), DecodeError> 
 /// peak, from the header: a JPEG decoded to luma keeps its component planes
 /// and output (4 bytes a pixel); any other format up to 8 bytes a pixel
 /// decoded (16-bit RGBA), its 8-bit RGB copy and the luma plane (12).
-pub fn decode_cost(format: Option<image::ImageFormat>, width: u32, height: u32) -> u64 {
+pub(crate) fn decode_cost(format: Option<image::ImageFormat>, width: u32, height: u32) -> u64 {
     let pixels = u64::from(width) * u64::from(height);
     let per_pixel = if format == Some(image::ImageFormat::Jpeg) {
         4
@@ -99,7 +99,7 @@ fn decode_budgeted(
 /// success, so truncation is checked here. Inside entropy-coded data every
 /// `FF` is followed by `00` or a restart marker, so neither marker can occur
 /// there by chance.
-pub fn jpeg_is_truncated(bytes: &[u8]) -> bool {
+pub(crate) fn jpeg_is_truncated(bytes: &[u8]) -> bool {
     match bytes.windows(2).rposition(|w| w == [0xFF, 0xDA]) {
         Some(sos) => !bytes[sos..].windows(2).any(|w| w == [0xFF, 0xD9]),
         None => false,
@@ -111,7 +111,7 @@ pub fn jpeg_is_truncated(bytes: &[u8]) -> bool {
 /// `limits`) and then to BT.601 luma, so it hashes like a JPEG of the same pixels.
 /// The decode holds its share of the run's `budget` as [`decode`] does.
 /// The error is the decoder's message (the caller names the file).
-pub fn decode_luma_strict(
+pub(crate) fn decode_luma_strict(
     path: &str,
     bytes: &[u8],
     limits: &Limits,

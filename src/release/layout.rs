@@ -11,7 +11,7 @@ pub fn csv_path(split: Split) -> &'static str {
 }
 
 /// The head-image folder of a split, relative to the root.
-pub fn images_dir(split: Split) -> &'static str {
+pub(crate) fn images_dir(split: Split) -> &'static str {
     match split {
         Split::Train => "train/images_train",
         Split::Test => "test/images_test",
@@ -27,7 +27,7 @@ pub fn npz_dir(split: Split) -> &'static str {
 }
 
 /// The optional example script at the root.
-pub const DEMO_SCRIPT: &str = "demo.py";
+pub(crate) const DEMO_SCRIPT: &str = "demo.py";
 
 /// File extensions accepted as head images (lower case).
-pub const IMAGE_EXTENSIONS: [&str; 4] = ["jpg", "jpeg", "png", "webp"];
+pub(crate) const IMAGE_EXTENSIONS: [&str; 4] = ["jpg", "jpeg", "png", "webp"];

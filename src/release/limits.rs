@@ -54,7 +54,7 @@ pub struct Limits {
 /// Inflating up to this many times its compressed size costs an entry nothing
 /// against [`Limits::max_inflate_bytes`]: JPEGs, float arrays and metadata text
 /// deflate by less; zeros and repeated bytes (zip bombs) by far more.
-pub const INFLATE_FREE_RATIO: u64 = 4;
+pub(crate) const INFLATE_FREE_RATIO: u64 = 4;
 
 /// How many bytes of [`Limits::max_inflate_bytes`] one byte a PPMd decoder
 /// writes costs: the zip crate's PPMd decoder (ppmd-rust) ran at about
@@ -63,10 +63,10 @@ pub const INFLATE_FREE_RATIO: u64 = 4;
 /// is budgeted by time: the default budget lets about 0.5 MiB of PPMd output
 /// be decoded in one run (a few seconds), then refuses with the advice to
 /// re-zip.
-pub const PPMD_COST_FACTOR: u64 = 1024;
+pub(crate) const PPMD_COST_FACTOR: u64 = 1024;
 
 /// The default bound on the rows of one metadata CSV ([`Limits::max_csv_rows`]).
-pub const DEFAULT_MAX_CSV_ROWS: usize = 200_000;
+pub(crate) const DEFAULT_MAX_CSV_ROWS: usize = 200_000;
 
 impl Default for Limits {
     fn default() -> Self {
@@ -111,7 +111,7 @@ impl Limits {
 /// fields. Checked on the bytes before the csv crate splits them, so a line of
 /// 100 MB of commas (100 M fields, each an 8-byte bound in the record) is
 /// refused instead of split.
-pub const CSV_LINE_FIELDS: usize = 4;
+pub(crate) const CSV_LINE_FIELDS: usize = 4;
 
 /// The first line (`\n`-separated) of `bytes` longer than `max` bytes, as
 /// `(1-based line number, message)`: its length, the limit, and its start
@@ -205,7 +205,7 @@ pub struct Held {
 
 impl Held {
     /// The bytes, giving the share back.
-    pub fn into_vec(self) -> Vec<u8> {
+    pub(crate) fn into_vec(self) -> Vec<u8> {
         self.bytes
     }
 }
@@ -227,7 +227,7 @@ impl AsRef<[u8]> for Held {
 /// compressed data (APPNOTE 5.10: order − 1 in bits 0–3, model size in MiB − 1
 /// in bits 4–11): the model size in bytes, which the decoder allocates and
 /// zero-fills every time the entry is opened.
-pub fn ppmd_model_bytes(first: [u8; 2]) -> u64 {
+pub(crate) fn ppmd_model_bytes(first: [u8; 2]) -> u64 {
     let p = u16::from_le_bytes(first);
     (u64::from((p >> 4) & 0xFF) + 1) << 20
 }
@@ -249,7 +249,7 @@ impl Budget {
 
     /// A budget that never waits or refuses (for readers given bytes by a
     /// caller that bounds them itself).
-    pub fn unbounded() -> Self {
+    pub(crate) fn unbounded() -> Self {
         Self::new(&Limits {
             max_decode_bytes: u64::MAX,
             max_inflate_bytes: u64::MAX,
@@ -265,7 +265,7 @@ impl Budget {
     /// itself waiting: that one will give its share back. When every other
     /// holder waits, it goes ahead past the budget, so nothing deadlocks; the
     /// peak then exceeds the budget by at most what that one thread holds.
-    pub fn reserve(&self, bytes: u64) -> Permit {
+    pub(crate) fn reserve(&self, bytes: u64) -> Permit {
         let inner = &self.inner;
         let owner = std::thread::current().id();
         let mut held = inner.held.lock().unwrap_or_else(|p| p.into_inner());
@@ -332,7 +332,7 @@ impl Budget {
     /// Charges the inflation of one compressed entry (declared `size` from
     /// `compressed` bytes; `model`: a PPMd decoder's model, 0 for other
     /// methods) before it is inflated. `what` names it in the refusal.
-    pub fn charge_inflate(&self, what: &str, size: u64, compressed: u64, model: u64) -> Result<()> {
+    pub(crate) fn charge_inflate(&self, what: &str, size: u64, compressed: u64, model: u64) -> Result<()> {
         let cost = if model > 0 {
             // PPMd: every byte costs, by time (see PPMD_COST_FACTOR).
             size.saturating_mul(PPMD_COST_FACTOR).saturating_add(model)

@@ -12,7 +12,7 @@ use crate::sample::Split;
 use crate::vocab::names::stem;
 
 /// The normal form of a stem used for matching.
-pub fn link_key(s: &str) -> String {
+pub(crate) fn link_key(s: &str) -> String {
     s.trim()
         .chars()
         .map(|c| if c == ' ' || c == '-' { '_' } else { c })
@@ -61,7 +61,7 @@ impl Linker {
     }
 
     /// Indexes source file names of both splits, in row order.
-    pub fn from_files<'s>(
+    pub(crate) fn from_files<'s>(
         train: impl Iterator<Item = &'s str>,
         test: impl Iterator<Item = &'s str>,
     ) -> Self {
@@ -153,7 +153,7 @@ impl<'a> SourceIndex<'a> {
     }
 
     /// The metadata row a head image links to, when exactly one matches.
-    pub fn record_of(&self, image: &str) -> Option<&'a SourceRecord> {
+    pub(crate) fn record_of(&self, image: &str) -> Option<&'a SourceRecord> {
         match self.linker.link(image) {
             Link::Linked { split, index } => {
                 let i = usize::from(split == Split::Test);

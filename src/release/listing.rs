@@ -60,7 +60,7 @@ impl Listing {
     }
 
     /// Whether some listed path starts with `prefix`.
-    pub fn has_prefix(&self, prefix: &str) -> bool {
+    pub(crate) fn has_prefix(&self, prefix: &str) -> bool {
         let i = self.position(prefix).unwrap_or_else(|i| i);
         self.items
             .get(i)
@@ -68,7 +68,7 @@ impl Listing {
     }
 
     /// The paths starting with `prefix`, sorted (one contiguous run of the listing).
-    pub fn with_prefix<'a>(&'a self, prefix: &'a str) -> impl Iterator<Item = &'a str> + 'a {
+    pub(crate) fn with_prefix<'a>(&'a self, prefix: &'a str) -> impl Iterator<Item = &'a str> + 'a {
         let i = self.position(prefix).unwrap_or_else(|i| i);
         self.items[i..]
             .iter()
@@ -78,7 +78,7 @@ impl Listing {
 
     /// The names directly under the folder `prefix` ("" for the top, else ending
     /// in `/`), sorted, each once, with whether it is a folder (has paths below it).
-    pub fn children<'a>(&'a self, prefix: &'a str) -> Vec<(&'a str, bool)> {
+    pub(crate) fn children<'a>(&'a self, prefix: &'a str) -> Vec<(&'a str, bool)> {
         let mut out: Vec<(&str, bool)> = Vec::new();
         for p in self.with_prefix(prefix) {
             let rest = &p[prefix.len()..];

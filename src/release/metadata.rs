@@ -276,7 +276,7 @@ fn overridden_column(
 /// (`Uploader` and `uploader`, `file name` and `file_name`: equal after
 /// normalisation) is an error naming both, unless `--column` names the field;
 /// columns the tool doesn't use may repeat freely.
-pub fn detect_columns(path: &str, header: &[String], ov: &ColumnOverrides) -> Result<ColumnMap> {
+pub(crate) fn detect_columns(path: &str, header: &[String], ov: &ColumnOverrides) -> Result<ColumnMap> {
     let norm: Vec<String> = header.iter().map(|h| normalise_key(h)).collect();
     let mut map = ColumnMap::default();
     let mut used = vec![false; header.len()];
@@ -435,7 +435,7 @@ impl SourceRecord {
     }
 
     /// The row's fields as owned strings.
-    pub fn to_row(&self) -> SourceRow {
+    pub(crate) fn to_row(&self) -> SourceRow {
         let own = |s: Option<&str>| s.map(str::to_string);
         SourceRow {
             split: self.split,
@@ -497,7 +497,7 @@ pub struct Metadata {
 /// Removes HTML tags and decodes the common entities (`&amp;`, `&lt;`, `&gt;`,
 /// `&quot;`, `&#39;`, `&nbsp;`), collapsing whitespace. Commons' `Artist` and
 /// `LicenseShortName` fields often carry markup.
-pub fn strip_markup(s: &str) -> String {
+pub(crate) fn strip_markup(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     let mut in_tag = false;
     for c in s.chars() {
@@ -523,7 +523,7 @@ pub fn strip_markup(s: &str) -> String {
 
 /// The bare file name from a cell: a `File:` prefix, a URL's path and
 /// percent-escapes are removed.
-pub fn file_name_of(cell: &str) -> String {
+pub(crate) fn file_name_of(cell: &str) -> String {
     let s = cell.trim();
     let s = s.rsplit('/').next().unwrap_or(s);
     let s = s
@@ -576,7 +576,7 @@ fn nonempty(s: &str) -> Option<String> {
 /// Whether a name looks damaged by a legacy code page: a run of two or more `?`
 /// (what a non-Unicode export writes for every character it can't represent) or a
 /// U+FFFD replacement character.
-pub fn looks_damaged(s: &str) -> bool {
+pub(crate) fn looks_damaged(s: &str) -> bool {
     s.contains('\u{FFFD}') || s.contains("??")
 }
 
@@ -620,7 +620,7 @@ pub fn parse_metadata(
 
 /// The default bound on a metadata CSV's rows ([`parse_metadata`]); the
 /// paper's CSVs hold 2,876 and 715.
-pub const DEFAULT_MAX_ROWS: usize = crate::release::limits::DEFAULT_MAX_CSV_ROWS;
+pub(crate) const DEFAULT_MAX_ROWS: usize = crate::release::limits::DEFAULT_MAX_CSV_ROWS;
 
 /// The header as shown in a message: at most 20 columns, each escaped and cut
 /// ([`crate::vocab::untrusted::escape`]), and how many more there are.
@@ -666,7 +666,7 @@ fn on_header_line(e: Error, header_line: u64) -> Error {
 /// [`parse_metadata`] with a bound on the rows too: the header as a whole is
 /// bounded like one field (`max_field` bytes), and a CSV with more than
 /// `max_rows` rows is refused.
-pub fn parse_metadata_bounded(
+pub(crate) fn parse_metadata_bounded(
     path: &str,
     bytes: &[u8],
     split: Split,

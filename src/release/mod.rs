@@ -21,18 +21,18 @@ use crate::vocab::names::{self, has_extension, stem};
 
 pub mod annotation;
 pub mod image_io;
-pub mod layout;
+pub(crate) mod layout;
 pub mod limits;
 pub mod link;
-pub mod listing;
+pub(crate) mod listing;
 pub mod metadata;
 pub mod npz;
 pub mod schema;
 pub mod source;
-pub mod survey;
+pub(crate) mod survey;
 
 /// How much of `demo.py` [`Release::demo_keys`] reads.
-pub const DEMO_SCRIPT_BYTES: u64 = 1 << 20;
+pub(crate) const DEMO_SCRIPT_BYTES: u64 = 1 << 20;
 
 /// How to open a release.
 #[derive(Debug, Clone, Default)]
@@ -69,7 +69,7 @@ impl SplitFiles {
 
     /// The position in `npz` of the annotation file whose stem is `stem` (its
     /// extension in any case: `Foo_0.NPZ` pairs with `Foo_0.jpg`).
-    pub fn npz_with_stem(&self, want: &str) -> Option<usize> {
+    pub(crate) fn npz_with_stem(&self, want: &str) -> Option<usize> {
         self.npz_by_stem
             .binary_search_by(|&i| stem(&self.npz[i as usize]).cmp(want))
             .ok()
@@ -133,7 +133,7 @@ fn score_root(entries: &Listing, prefix: &str) -> usize {
 /// How many folders deep the root may be inside what was passed
 /// (`xbw9kr37jb-2/Bengal-HP_RU/…` is two): the one release root within this
 /// many levels is read whatever else lies beside it.
-pub const MAX_ROOT_DEPTH: usize = 4;
+pub(crate) const MAX_ROOT_DEPTH: usize = 4;
 
 /// The split sub-folders a root holds (`images_train`, …), by name.
 fn split_folder_names() -> [&'static str; 4] {
@@ -326,7 +326,7 @@ impl Release {
     }
 
     /// Opens a release from an already opened source.
-    pub fn from_source(source: Box<dyn Source>, options: OpenOptions) -> Result<Release> {
+    pub(crate) fn from_source(source: Box<dyn Source>, options: OpenOptions) -> Result<Release> {
         let root = find_root(source.as_ref())?;
         let mut splits: BTreeMap<Split, SplitFiles> = BTreeMap::new();
         let mut extra = Vec::new();
@@ -424,7 +424,7 @@ impl Release {
 
     /// The one list of heads: every head image of `splits` as (split, file name),
     /// in the order given, each split's images sorted by name.
-    pub fn images_of<'a>(
+    pub(crate) fn images_of<'a>(
         &'a self,
         splits: &'a [Split],
     ) -> impl Iterator<Item = (Split, &'a str)> + 'a {
@@ -455,7 +455,7 @@ impl Release {
 
     /// Archive and desktop litter (`__MACOSX/`, `._*`, `.DS_Store`, …) that was
     /// left out of the listing, as named in the source.
-    pub fn ignored_files(&self) -> &[String] {
+    pub(crate) fn ignored_files(&self) -> &[String] {
         self.source.ignored()
     }
 
@@ -465,7 +465,7 @@ impl Release {
     }
 
     /// Every file under the root: root-relative path and size, sorted by path.
-    pub fn file_paths(&self) -> impl Iterator<Item = (&str, u64)> + '_ {
+    pub(crate) fn file_paths(&self) -> impl Iterator<Item = (&str, u64)> + '_ {
         let root = self.root.as_str();
         self.source
             .entries()
@@ -515,7 +515,7 @@ impl Release {
     }
 
     /// Reads the first `max` bytes of a root-relative file.
-    pub fn read_prefix(&self, rel: &str, max: u64) -> Result<Vec<u8>> {
+    pub(crate) fn read_prefix(&self, rel: &str, max: u64) -> Result<Vec<u8>> {
         self.source.read_prefix(&format!("{}{rel}", self.root), max)
     }
 
@@ -546,7 +546,7 @@ impl Release {
     }
 
     /// Every array of one annotation file.
-    pub fn npz_arrays(&self, split: Split, npz: &str) -> Result<Vec<NpyArray>> {
+    pub(crate) fn npz_arrays(&self, split: Split, npz: &str) -> Result<Vec<NpyArray>> {
         let rel = self.npz_path(split, npz);
         let bytes = self.read(&rel)?;
         crate::release::npz::read_npz_in(
@@ -574,7 +574,7 @@ impl Release {
     /// [`Release::survey`], made from files already read by
     /// [`survey::read_all_npz`] when it was not made yet (export reads every
     /// file once for its labels and surveys that read): one survey per release.
-    pub fn survey_from(&self, read: &[survey::NpzRead]) -> &survey::NpzSurvey {
+    pub(crate) fn survey_from(&self, read: &[survey::NpzRead]) -> &survey::NpzSurvey {
         self.survey.get_or_init(|| survey::survey_of(self, read))
     }
 
@@ -598,7 +598,7 @@ impl Release {
     /// unless overridden, is decided from every box of both splits (see
     /// [`infer_bbox_format`]; image sizes are read only when some box cannot be
     /// corners).
-    pub fn detect_schema_from(&self, survey: &survey::NpzSurvey) -> Result<Schema> {
+    pub(crate) fn detect_schema_from(&self, survey: &survey::NpzSurvey) -> Result<Schema> {
         let Some(first) = survey.sets.first() else {
             // No file could be read: the first one's own error says why.
             if let Some(&(split, i, _)) = survey.unreadable.first() {
@@ -663,7 +663,7 @@ impl Release {
     /// The npz keys the release's `demo.py` reads by name (see
     /// [`demo_script_keys`]): its first [`DEMO_SCRIPT_BYTES`] are scanned as text,
     /// never run. `None` when there is no `demo.py` or it cannot be read.
-    pub fn demo_keys(&self) -> Option<Vec<String>> {
+    pub(crate) fn demo_keys(&self) -> Option<Vec<String>> {
         self.entry(layout::DEMO_SCRIPT)?;
         let bytes = self
             .read_prefix(layout::DEMO_SCRIPT, DEMO_SCRIPT_BYTES)
@@ -672,8 +672,8 @@ impl Release {
     }
 
     /// The arrays of one annotation file that `schema` uses, decoded; the
-    /// others header only ([`crate::release::npz::read_npz_selected`]).
-    pub fn npz_arrays_for(
+    /// others header only ([`crate::release::npz::read_npz_in`]).
+    pub(crate) fn npz_arrays_for(
         &self,
         split: Split,
         npz: &str,
@@ -684,7 +684,7 @@ impl Release {
     }
 
     /// [`Release::npz_arrays_for`] of an annotation file's bytes already read.
-    pub fn npz_arrays_of(
+    pub(crate) fn npz_arrays_of(
         &self,
         split: Split,
         npz: &str,
@@ -705,7 +705,7 @@ impl Release {
     /// annotation file's `bytes` ([`Release::npz_arrays_of`]), with the schema's units
     /// applied ([`crate::release::annotation::annotation_from_arrays_sized`]; `size` is the
     /// paired image's, needed only for normalised landmarks).
-    pub fn annotation_of(
+    pub(crate) fn annotation_of(
         &self,
         split: Split,
         npz: &str,
@@ -763,7 +763,7 @@ impl Release {
     }
 
     /// [`Release::npz_for`] as a position in the split's annotation list.
-    pub fn npz_index_for(&self, split: Split, image: &str) -> Option<usize> {
+    pub(crate) fn npz_index_for(&self, split: Split, image: &str) -> Option<usize> {
         self.files(split).npz_with_stem(stem(image))
     }
 
@@ -783,7 +783,7 @@ impl Release {
 
     /// [`Release::sample`] from the arrays of its annotation file `npz`, already
     /// read (at least the schema's keys with their values).
-    pub fn sample_from_arrays(
+    pub(crate) fn sample_from_arrays(
         &self,
         split: Split,
         image: &str,

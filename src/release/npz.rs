@@ -17,7 +17,7 @@ use crate::release::limits::Budget;
 /// The largest PPMd model an `.npz` member may ask for (numpy never writes
 /// PPMd; the zip crate's decoder allocates and zero-fills the whole model
 /// each time a member is opened, up to 256 MiB).
-pub const MAX_NPZ_PPMD_MODEL: u64 = 16 << 20;
+pub(crate) const MAX_NPZ_PPMD_MODEL: u64 = 16 << 20;
 
 /// One array of an `.npz` file.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -349,9 +349,9 @@ pub fn read_npz(path: &str, bytes: &[u8], limit: u64) -> Result<Vec<NpyArray>> {
     )
 }
 
-/// [`read_npz_selected`] within a run's [`Budget`]: every compressed member's
+/// Only the arrays `wanted` accepts decoded, within a run's [`Budget`]: every compressed member's
 /// inflation (and PPMd model) is charged to it before the member is opened.
-pub fn read_npz_in(
+pub(crate) fn read_npz_in(
     path: &str,
     bytes: &[u8],
     limit: u64,
@@ -359,19 +359,6 @@ pub fn read_npz_in(
     wanted: &dyn Fn(&str) -> bool,
 ) -> Result<Vec<NpyArray>> {
     read_npz_with(path, bytes, limit, budget, usize::MAX, wanted)
-}
-
-/// Like [`read_npz`], but only the arrays whose name `wanted` accepts (the
-/// keys a schema uses) have their values decoded and counted against the
-/// bound; the others come back header only (`values: None`), and their bytes
-/// are streamed past (their CRC still checked), never held.
-pub fn read_npz_selected(
-    path: &str,
-    bytes: &[u8],
-    limit: u64,
-    wanted: &dyn Fn(&str) -> bool,
-) -> Result<Vec<NpyArray>> {
-    read_npz_with(path, bytes, limit, &Budget::unbounded(), usize::MAX, wanted)
 }
 
 /// The decoded-size bound of one file is the entry bound, but never under
@@ -398,7 +385,7 @@ pub fn read_npz_headers(
 }
 
 /// [`read_npz_headers`] within a run's [`Budget`] (see [`read_npz_in`]).
-pub fn read_npz_headers_in(
+pub(crate) fn read_npz_headers_in(
     path: &str,
     bytes: &[u8],
     limit: u64,

@@ -11,7 +11,7 @@ use crate::vocab::pose::Axis;
 pub use crate::vocab::{AngleUnit, BBoxFormat, KeyRole, LandmarkUnits};
 
 /// Aliases for the 68-landmark array (compared after [`normalise_key`]).
-pub const LANDMARK_ALIASES: &[&str] = &[
+pub(crate) const LANDMARK_ALIASES: &[&str] = &[
     "landmarks",
     "landmarks68",
     "landmark68",
@@ -34,7 +34,7 @@ pub const LANDMARK_ALIASES: &[&str] = &[
     "lms",
 ];
 /// Aliases for the dense mesh.
-pub const MESH_ALIASES: &[&str] = &[
+pub(crate) const MESH_ALIASES: &[&str] = &[
     "mesh",
     "mesh478",
     "mesh468",
@@ -48,7 +48,7 @@ pub const MESH_ALIASES: &[&str] = &[
     "landmarks3d",
 ];
 /// Aliases for the face box.
-pub const BBOX_ALIASES: &[&str] = &[
+pub(crate) const BBOX_ALIASES: &[&str] = &[
     "bbox",
     "box",
     "face_bbox",
@@ -64,7 +64,7 @@ pub const BBOX_ALIASES: &[&str] = &[
     "detection",
 ];
 /// Aliases for one 3-vector of angles.
-pub const ANGLE_VECTOR_ALIASES: &[&str] = &[
+pub(crate) const ANGLE_VECTOR_ALIASES: &[&str] = &[
     "euler",
     "euler_angles",
     "eulerangles",
@@ -83,7 +83,7 @@ pub const ANGLE_VECTOR_ALIASES: &[&str] = &[
 
 /// Lower-cases a key and drops everything but letters and digits, so that
 /// `Face_BBox`, `face-bbox` and `facebbox` compare equal.
-pub fn normalise_key(key: &str) -> String {
+pub(crate) fn normalise_key(key: &str) -> String {
     key.chars()
         .filter(|c| c.is_alphanumeric())
         .flat_map(char::to_lowercase)
@@ -266,7 +266,7 @@ pub struct Coverage {
 /// How a stored points array maps to `count` rows of `cols` coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
-pub enum PointLayout {
+pub(crate) enum PointLayout {
     /// `(count, cols)`: as stored.
     Rows,
     /// `(cols, count)`: one row per coordinate, read transposed.
@@ -278,7 +278,7 @@ pub enum PointLayout {
 
 /// The point count, the columns and the layout of a points array.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub struct PointShape {
+pub(crate) struct PointShape {
     /// Rows (68, 478 or 468).
     pub count: usize,
     /// Coordinates per point (2 or 3).
@@ -292,7 +292,7 @@ pub struct PointShape {
 /// `reshape(n, c)`. The flat lengths of the counts used (68: 136, 204; 478: 956,
 /// 1434; 468: 936, 1404) are all distinct and none is a bbox (4) or an angle
 /// vector (3), so a flat vector is never read as two things.
-pub fn point_shape(squeezed: &[usize], counts: &[usize]) -> Option<PointShape> {
+pub(crate) fn point_shape(squeezed: &[usize], counts: &[usize]) -> Option<PointShape> {
     let shape = |count, cols, layout| {
         Some(PointShape {
             count,
@@ -314,9 +314,9 @@ pub fn point_shape(squeezed: &[usize], counts: &[usize]) -> Option<PointShape> {
 }
 
 /// The landmark count.
-pub const LANDMARK_COUNTS: &[usize] = &[68];
+pub(crate) const LANDMARK_COUNTS: &[usize] = &[68];
 /// The mesh point counts (MediaPipe with and without the iris points).
-pub const MESH_COUNTS: &[usize] = &[478, 468];
+pub(crate) const MESH_COUNTS: &[usize] = &[478, 468];
 
 impl PointShape {
     /// How a stored `shape` was read, when not as stored: `"(2, 68) read
@@ -336,7 +336,7 @@ impl PointShape {
 }
 
 /// `(68, 2)`, `(136,)`, `()`: a shape as numpy prints it.
-pub fn shape_text(shape: &[usize]) -> String {
+pub(crate) fn shape_text(shape: &[usize]) -> String {
     match shape {
         [] => "()".into(),
         [d] => format!("({d},)"),
@@ -355,7 +355,7 @@ impl Schema {
     /// The key one file's arrays hold for `role`: the schema's `key` when the file
     /// has it, else the file's [`KeyAlternate`] for the role, else `key` (whose
     /// absence the reader then reports).
-    pub fn key_in<'a>(&'a self, arrays: &[NpyArray], role: KeyRole, key: &'a str) -> &'a str {
+    pub(crate) fn key_in<'a>(&'a self, arrays: &[NpyArray], role: KeyRole, key: &'a str) -> &'a str {
         key_held(
             &self.alternates,
             |k| arrays.iter().any(|a| a.name == k),
@@ -442,7 +442,7 @@ impl SchemaOverrides {
 }
 
 /// The axis a scalar key names, if any: `pitch`, `Yaw_deg`, `final_roll`…
-pub fn axis_of_key(key: &str) -> Option<Axis> {
+pub(crate) fn axis_of_key(key: &str) -> Option<Axis> {
     let k = normalise_key(key);
     Axis::ALL.into_iter().find(|a| {
         let n = a.name();
@@ -566,7 +566,7 @@ pub fn detect(path: &str, arrays: &[NpyArray], ov: &SchemaOverrides) -> Result<S
 
 /// One distinct key set of a release's annotation files and how many files have it.
 #[derive(Debug, Clone, Copy)]
-pub struct KeySetRef<'a> {
+pub(crate) struct KeySetRef<'a> {
     /// The arrays of one file with this key set (values need not be loaded).
     pub arrays: &'a [NpyArray],
     /// How many files have it.
@@ -582,7 +582,7 @@ pub struct KeySetRef<'a> {
 /// the landmarks and angles are required: files without them fail when read.
 /// `preferred` (the keys the release's demo script reads) settles a choice
 /// between several arrays that fit a field. `example` names the error.
-pub fn detect_from_key_sets(
+pub(crate) fn detect_from_key_sets(
     example: &str,
     sets: &[KeySetRef<'_>],
     ov: &SchemaOverrides,
@@ -879,7 +879,7 @@ fn detect_angles(
 /// names to `np.load(…)` (`data = np.load(p)`, `with np.load(p) as f:`), only
 /// reads from those names count; otherwise every such read does. The text is
 /// only scanned (comments skipped), never run.
-pub fn demo_script_keys(text: &str) -> Vec<String> {
+pub(crate) fn demo_script_keys(text: &str) -> Vec<String> {
     let lines: Vec<&str> = text.lines().map(strip_comment).collect();
     let mut bound: Vec<&str> = Vec::new();
     for line in &lines {
@@ -980,14 +980,14 @@ fn subscripts(line: &str) -> Vec<(&str, &str)> {
 }
 
 /// Four raw box numbers and, where known, the image's (width, height).
-pub type BoxSample = ([f64; 4], Option<(u32, u32)>);
+pub(crate) type BoxSample = ([f64; 4], Option<(u32, u32)>);
 
 /// Infers the bbox layout from raw boxes and, where known, their image sizes:
 /// `xywh` when some box read as corners would be empty or inverted (x2 <= x1 or
 /// y2 <= y1), `xyxy` when some box read as x, y, w, h would leave the image.
 /// `None` when the boxes fit both readings (then the default, xyxy, applies) or
 /// contradict both.
-pub fn infer_bbox_format(boxes: &[BoxSample]) -> Option<BBoxFormat> {
+pub(crate) fn infer_bbox_format(boxes: &[BoxSample]) -> Option<BBoxFormat> {
     let not_xyxy = boxes.iter().any(|(b, _)| b[2] <= b[0] || b[3] <= b[1]);
     let not_xywh = boxes.iter().any(|(b, size)| {
         size.is_some_and(|(w, h)| {

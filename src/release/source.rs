@@ -27,7 +27,7 @@ pub struct ListingIssue {
 }
 
 /// Read-only access to the files of a release.
-pub trait Source: Send + Sync {
+pub(crate) trait Source: Send + Sync {
     /// The path the user gave, for messages (`outer.zip!/inner.zip` for a zip
     /// read inside another).
     fn location(&self) -> &str;
@@ -71,7 +71,7 @@ pub trait Source: Send + Sync {
 /// one other zip (a repository's "download all") is read through to that inner
 /// zip, without extracting it. A single image, annotation or CSV file is refused
 /// with what to pass instead.
-pub fn open_source(path: &Path, limits: &Limits) -> Result<Box<dyn Source>> {
+pub(crate) fn open_source(path: &Path, limits: &Limits) -> Result<Box<dyn Source>> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path.display(), e))?;
     if meta.is_dir() {
         return Ok(Box::new(DirSource::open(path, limits)?));
@@ -321,7 +321,7 @@ fn normalised_name(raw: &str) -> String {
 
 /// A release unpacked on disk.
 #[derive(Debug)]
-pub struct DirSource {
+pub(crate) struct DirSource {
     location: String,
     root: PathBuf,
     entries: Listing,
@@ -901,7 +901,7 @@ fn unlinked_temp_file() -> std::io::Result<File> {
 
 /// A release read in place from a zip archive (or from a zip inside one).
 #[derive(Debug)]
-pub struct ZipSource {
+pub(crate) struct ZipSource {
     location: String,
     reader: SharedFile,
     archive: zip::ZipArchive<SharedFile>,

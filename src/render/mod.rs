@@ -26,7 +26,7 @@ impl std::str::FromStr for Format {
 
 pub use crate::vocab::untrusted::{escape, is_unsafe_char, push_safe, MAX_SHOWN_CHARS};
 
-pub mod table;
+pub(crate) mod table;
 pub use table::{Cell, Column, Table, View};
 
 /// Whole output text for a terminal: every [`is_unsafe_char`] but the line
@@ -131,8 +131,9 @@ pub trait Report: Serialize {
     }
 }
 
+#[cfg(test)]
 /// The names of a report's data tables, in order (the first is the default).
-pub fn table_names<R: Report + ?Sized>(report: &R) -> Vec<String> {
+pub(crate) fn table_names<R: Report + ?Sized>(report: &R) -> Vec<String> {
     report.data_tables().into_iter().map(|t| t.name).collect()
 }
 
@@ -162,7 +163,7 @@ pub fn render<R: Report + ?Sized>(report: &R, format: Format) -> String {
 }
 
 /// The data table of `report` named `name`; the error lists the names there are.
-pub fn find_table<R: Report + ?Sized>(report: &R, name: &str) -> crate::Result<TableData> {
+pub(crate) fn find_table<R: Report + ?Sized>(report: &R, name: &str) -> crate::Result<TableData> {
     let tables = report.data_tables();
     let names: Vec<String> = tables.iter().map(|t| t.name.clone()).collect();
     tables.into_iter().find(|t| t.name == name).ok_or_else(|| {
@@ -468,7 +469,7 @@ pub fn num(v: f64) -> String {
 }
 
 /// Formats a float with a fixed number of decimals, `-` for NaN/missing.
-pub fn fmt_f(v: f64, decimals: usize) -> String {
+pub(crate) fn fmt_f(v: f64, decimals: usize) -> String {
     if v.is_finite() {
         format!("{v:.decimals$}")
     } else {
@@ -477,7 +478,7 @@ pub fn fmt_f(v: f64, decimals: usize) -> String {
 }
 
 /// Formats a share (0–1) as a percentage with `decimals` decimals, `-` for NaN.
-pub fn fmt_pct(share: f64, decimals: usize) -> String {
+pub(crate) fn fmt_pct(share: f64, decimals: usize) -> String {
     if share.is_finite() {
         format!("{:.decimals$}%", 100.0 * share)
     } else {

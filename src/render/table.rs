@@ -112,17 +112,17 @@ impl Cell {
     }
 
     /// [`Cell::num`] of an optional number; [`Cell::Missing`] when `None`.
-    pub fn num_opt(value: Option<f64>, digits: usize) -> Self {
+    pub(crate) fn num_opt(value: Option<f64>, digits: usize) -> Self {
         value.map_or(Cell::Missing, |v| Cell::num(v, digits))
     }
 
     /// [`Cell::full`] of an optional number; [`Cell::Missing`] when `None`.
-    pub fn full_opt(value: Option<f64>) -> Self {
+    pub(crate) fn full_opt(value: Option<f64>) -> Self {
         value.map_or(Cell::Missing, Cell::full)
     }
 
     /// A share shown to people as a percentage with `digits` decimals.
-    pub fn pct(share: f64, digits: usize) -> Self {
+    pub(crate) fn pct(share: f64, digits: usize) -> Self {
         Cell::Pct { share, digits }
     }
 
@@ -137,7 +137,7 @@ impl Cell {
     }
 
     /// [`Cell::release`] of optional text; [`Cell::Missing`] when `None`.
-    pub fn release_opt(s: Option<&str>) -> Self {
+    pub(crate) fn release_opt(s: Option<&str>) -> Self {
         s.map_or(Cell::Missing, Cell::release)
     }
 
@@ -169,7 +169,7 @@ impl Cell {
     }
 
     /// The cell for a person.
-    pub fn person(&self) -> String {
+    pub(crate) fn person(&self) -> String {
         match self {
             Cell::Count(n) => n.to_string(),
             Cell::Num { value, digits } => match digits {
@@ -267,7 +267,7 @@ impl Column {
     }
 
     /// A column for people only.
-    pub fn person_only(person: &str) -> Self {
+    pub(crate) fn person_only(person: &str) -> Self {
         Self {
             person: Some(person.to_string()),
             ..Self::default()
@@ -275,7 +275,7 @@ impl Column {
     }
 
     /// A column for machines only.
-    pub fn data_only(data: &str) -> Self {
+    pub(crate) fn data_only(data: &str) -> Self {
         Self {
             data: vec![data.to_string()],
             ..Self::default()
@@ -343,7 +343,7 @@ impl Table {
     }
 
     /// A table for people only (table and Markdown output).
-    pub fn person(title: Option<&str>, columns: impl IntoIterator<Item = Column>) -> Self {
+    pub(crate) fn person(title: Option<&str>, columns: impl IntoIterator<Item = Column>) -> Self {
         Self {
             views: In::Only(View::Person),
             ..Self::new("", title, columns)
@@ -364,14 +364,14 @@ impl Table {
 
     /// The table with another title for machines (`--table NAME` in table or
     /// Markdown output prints it).
-    pub fn data_title(mut self, title: Option<&str>) -> Self {
+    pub(crate) fn data_title(mut self, title: Option<&str>) -> Self {
         self.data_title = title.map(str::to_string);
         self
     }
 
     /// The table shown to people only when it has a row for them (machines
     /// always get it, with its header).
-    pub fn person_when_rows(mut self) -> Self {
+    pub(crate) fn person_when_rows(mut self) -> Self {
         self.person_needs_rows = true;
         self
     }
@@ -382,18 +382,18 @@ impl Table {
     }
 
     /// Appends a row for people only (`… and 12 more`).
-    pub fn push_person(&mut self, cells: impl IntoIterator<Item = Cell>) {
+    pub(crate) fn push_person(&mut self, cells: impl IntoIterator<Item = Cell>) {
         self.push_in(In::Only(View::Person), cells);
     }
 
     /// Appends a row for machines only.
-    pub fn push_data(&mut self, cells: impl IntoIterator<Item = Cell>) {
+    pub(crate) fn push_data(&mut self, cells: impl IntoIterator<Item = Cell>) {
         self.push_in(In::Only(View::Data), cells);
     }
 
     /// Appends a row for people too when `person` holds, for machines always
     /// (the first rows of a long list).
-    pub fn push_if_person(&mut self, person: bool, cells: impl IntoIterator<Item = Cell>) {
+    pub(crate) fn push_if_person(&mut self, person: bool, cells: impl IntoIterator<Item = Cell>) {
         if person {
             self.push(cells);
         } else {

@@ -57,7 +57,7 @@ struct Planned {
 /// Checks every row against the release: the head must exist in the split named
 /// (exactly, by file name), its values in range. All problems are listed in one
 /// error (at most 20 shown).
-pub fn check_corrections(release: &Release, corrections: &Corrections) -> Result<()> {
+pub(crate) fn check_corrections(release: &Release, corrections: &Corrections) -> Result<()> {
     let mut problems = Vec::new();
     for r in corrections.rows() {
         if let Err(m) = r.check() {
@@ -310,7 +310,7 @@ pub fn rewrite_npz(
 
 /// One `.npy` with its data replaced by `values` in its own dtype, the header
 /// (and so the shape and order) unchanged.
-pub fn rewrite_npy(npy: &[u8], values: &[f64]) -> std::result::Result<Vec<u8>, String> {
+pub(crate) fn rewrite_npy(npy: &[u8], values: &[f64]) -> std::result::Result<Vec<u8>, String> {
     if npy.len() < 10 || &npy[..6] != b"\x93NUMPY" {
         return Err("not a .npy array".into());
     }

@@ -32,13 +32,13 @@ pub const COLUMNS: [&str; 9] = [
 ];
 
 /// The largest corrections file read, bytes.
-pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
+pub(crate) const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
 /// The longest note kept, characters.
-pub const MAX_NOTE_CHARS: usize = 500;
+pub(crate) const MAX_NOTE_CHARS: usize = 500;
 /// The longest annotator name, characters.
-pub const MAX_ANNOTATOR_CHARS: usize = 64;
+pub(crate) const MAX_ANNOTATOR_CHARS: usize = 64;
 /// The largest magnitude of a stored angle, degrees (verify's `annotations.ranges`).
-pub const MAX_ANGLE_DEG: f64 = 180.0;
+pub(crate) const MAX_ANGLE_DEG: f64 = 180.0;
 
 /// What the annotator decided about a head.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, strum::EnumString)]
@@ -235,7 +235,7 @@ impl Corrections {
     }
 
     /// The CSV text of the rows (header first).
-    pub fn to_csv(&self) -> Result<Vec<u8>> {
+    pub(crate) fn to_csv(&self) -> Result<Vec<u8>> {
         let mut w = csv::WriterBuilder::new()
             .has_headers(false)
             .from_writer(Vec::new());
@@ -283,7 +283,7 @@ pub struct CorrectionsFile {
 }
 
 /// The lock file beside a corrections file.
-pub fn lock_path(path: &Path) -> PathBuf {
+pub(crate) fn lock_path(path: &Path) -> PathBuf {
     let mut name = path.file_name().unwrap_or_default().to_os_string();
     name.push(".lock");
     path.with_file_name(name)
@@ -393,8 +393,9 @@ fn canonical(path: &Path) -> PathBuf {
     }
 }
 
+#[cfg(feature = "review")]
 /// The time now as `YYYY-MM-DDTHH:MM:SSZ` (UTC).
-pub fn utc_now() -> String {
+pub(crate) fn utc_now() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
@@ -402,8 +403,9 @@ pub fn utc_now() -> String {
     utc_text(secs)
 }
 
+#[cfg(any(feature = "review", test))]
 /// Seconds since 1970 as `YYYY-MM-DDTHH:MM:SSZ`.
-pub fn utc_text(secs: u64) -> String {
+pub(crate) fn utc_text(secs: u64) -> String {
     let days = (secs / 86_400) as i64;
     let rem = secs % 86_400;
     // Howard Hinnant's civil_from_days.

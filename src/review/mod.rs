@@ -9,8 +9,8 @@
 
 pub mod agreement;
 pub mod apply;
-pub mod corrections;
-pub mod queue;
+pub(crate) mod corrections;
+pub(crate) mod queue;
 #[cfg(feature = "review")]
 pub mod server;
 

@@ -24,17 +24,17 @@ use crate::sample::{Annotation, BBox, Split};
 use crate::vocab::pose::EulerAngles;
 
 /// The page.
-pub const INDEX_HTML: &str = include_str!("../../assets/review/index.html");
+pub(crate) const INDEX_HTML: &str = include_str!("../../assets/review/index.html");
 /// Its script.
-pub const REVIEW_JS: &str = include_str!("../../assets/review/review.js");
+pub(crate) const REVIEW_JS: &str = include_str!("../../assets/review/review.js");
 /// Its style sheet.
-pub const REVIEW_CSS: &str = include_str!("../../assets/review/review.css");
+pub(crate) const REVIEW_CSS: &str = include_str!("../../assets/review/review.css");
 
 /// The longer side the page draws a head at, pixels (the canvas's size; `show
 /// --upscale` of the same number draws the same geometry).
-pub const DEFAULT_SIDE: u32 = 560;
+pub(crate) const DEFAULT_SIDE: u32 = 560;
 /// The largest request body read, bytes.
-pub const MAX_BODY_BYTES: u64 = 64 * 1024;
+pub(crate) const MAX_BODY_BYTES: u64 = 64 * 1024;
 
 /// A response: status, content type, body.
 #[derive(Debug, Clone, PartialEq)]
@@ -137,7 +137,7 @@ struct SaveRequest {
 }
 
 /// A new random token: 32 bytes from the operating system's generator, as hex.
-pub fn new_token() -> String {
+pub(crate) fn new_token() -> String {
     let mut b = [0u8; 32];
     rand::TryRngCore::try_fill_bytes(&mut rand::rngs::OsRng, &mut b)
         .unwrap_or_else(|_| rand::RngCore::fill_bytes(&mut rand::rng(), &mut b));
@@ -145,7 +145,7 @@ pub fn new_token() -> String {
 }
 
 /// Percent-decodes a URL component (`+` is a space).
-pub fn percent_decode(s: &str) -> Option<String> {
+pub(crate) fn percent_decode(s: &str) -> Option<String> {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
@@ -193,7 +193,7 @@ fn same_secret(a: &str, b: &str) -> bool {
 
 /// The canvas size a `w` × `h` image is drawn at, the longer side `side`
 /// (rounded as `show::fit` rounds).
-pub fn canvas_size(w: u32, h: u32, side: u32) -> (u32, u32) {
+pub(crate) fn canvas_size(w: u32, h: u32, side: u32) -> (u32, u32) {
     let long = w.max(h);
     if long == 0 || long == side {
         return (w, h);
@@ -206,7 +206,7 @@ pub fn canvas_size(w: u32, h: u32, side: u32) -> (u32, u32) {
 }
 
 /// The annotation scaled to a canvas of `cw` × `ch` (as `show::fit` scales it).
-pub fn scale_annotation(ann: &Annotation, (w, h): (u32, u32), (cw, ch): (u32, u32)) -> Annotation {
+pub(crate) fn scale_annotation(ann: &Annotation, (w, h): (u32, u32), (cw, ch): (u32, u32)) -> Annotation {
     let (kx, ky) = (
         f64::from(cw) / f64::from(w.max(1)),
         f64::from(ch) / f64::from(h.max(1)),
@@ -285,7 +285,7 @@ impl Review {
 
     /// Where the page starts: the first head not yet decided (the first head
     /// when all are).
-    pub fn resume_at(&self) -> usize {
+    pub(crate) fn resume_at(&self) -> usize {
         self.queue
             .iter()
             .position(|q| self.file.rows().get(q.split, &q.image).is_none())
@@ -293,7 +293,7 @@ impl Review {
     }
 
     /// Accepts these `Host` header values (e.g. `127.0.0.1:PORT`).
-    pub fn allow_hosts(&mut self, hosts: Vec<String>) {
+    pub(crate) fn allow_hosts(&mut self, hosts: Vec<String>) {
         self.hosts = hosts;
     }
 

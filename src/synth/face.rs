@@ -22,7 +22,7 @@ pub use crate::pnp::{
 pub const MESH_POINTS: usize = 478;
 
 /// The 68-point model (iBUG order), in canonical model units.
-pub fn model_68() -> [[f64; 3]; 68] {
+pub(crate) fn model_68() -> [[f64; 3]; 68] {
     let mut m = [[0.0; 3]; 68];
     // Jaw 0..16: from the right of the image-left side, round the chin (8), up the other side.
     for (i, p) in m.iter_mut().enumerate().take(17) {
@@ -121,7 +121,7 @@ fn surface_z(x: f64, y: f64) -> f64 {
 /// The dense 478-point mesh in model units. The six MediaPipe anchor indices
 /// hold the canonical points exactly; 468..477 are two irises (centre + 4 each);
 /// the rest are spread over the face surface on a sunflower spiral.
-pub fn mesh_model() -> Vec<[f64; 3]> {
+pub(crate) fn mesh_model() -> Vec<[f64; 3]> {
     let mut mesh = vec![[0.0; 3]; MESH_POINTS];
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     let n = 468usize;
@@ -157,13 +157,13 @@ pub fn mesh_model() -> Vec<[f64; 3]> {
 ///
 /// It is `Rz(roll) · Ry(yaw) · Rx(180° − pitch)`: the model rotated by the pose
 /// and flipped 180° about x (the model's y points up, the camera's down).
-pub fn camera_rotation(pose: &EulerAngles) -> Matrix3<f64> {
+pub(crate) fn camera_rotation(pose: &EulerAngles) -> Matrix3<f64> {
     crate::vocab::pose::rz(pose.roll) * crate::vocab::pose::ry(pose.yaw) * rx(180.0 - pose.pitch)
 }
 
 /// A face placed in front of the camera.
 #[derive(Debug, Clone)]
-pub struct Projection {
+pub(crate) struct Projection {
     /// The 68 landmarks in pixels.
     pub landmarks: Vec<[f64; 2]>,
     /// Relative depth of each landmark in pixels (camera z minus the translation's z, times fx / tz).
@@ -173,7 +173,7 @@ pub struct Projection {
 }
 
 /// Projects the 68-point model and the mesh with rotation `r` and translation `t`.
-pub fn project(
+pub(crate) fn project(
     cam: &Camera,
     r: &Matrix3<f64>,
     t: &Vector3<f64>,
@@ -213,7 +213,7 @@ pub fn six_points(landmarks: &[[f64; 2]]) -> [[f64; 2]; 6] {
 
 /// What the paper's Stage 1 gives for one sample's landmarks.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PipelineOutput {
+pub(crate) struct PipelineOutput {
     /// The angles, after normalisation and the mirror fix.
     pub angles: EulerAngles,
     /// The solution put the face behind the camera (the DLT trap): the label is
@@ -255,7 +255,7 @@ pub fn pipeline_angles(
 }
 
 /// What [`pipeline_angles`] computes, recorded in the manifest.
-pub const ANGLES_SOURCE: &str =
+pub(crate) const ANGLES_SOURCE: &str =
     "paper Stage 1 (crate::pnp::derive_pose, faithful solver, mirror fix) on the stored landmarks";
 
 #[cfg(test)]

@@ -9,13 +9,13 @@ use crate::vocab::camera::Camera;
 use crate::vocab::pose::EulerAngles;
 
 /// Fraction of samples whose stored label is perturbed, mimicking manual correction.
-pub const PERTURBED_FRACTION: f64 = 0.10;
+pub(crate) const PERTURBED_FRACTION: f64 = 0.10;
 /// Smallest perturbation on a perturbed axis, degrees.
-pub const PERTURB_MIN_DEG: f64 = 3.0;
+pub(crate) const PERTURB_MIN_DEG: f64 = 3.0;
 /// Largest perturbation on a perturbed axis, degrees.
-pub const PERTURB_MAX_DEG: f64 = 8.0;
+pub(crate) const PERTURB_MAX_DEG: f64 = 8.0;
 /// Largest landmark noise, pixels (each coordinate).
-pub const NOISE_MAX_PX: f64 = 2.0;
+pub(crate) const NOISE_MAX_PX: f64 = 2.0;
 
 /// Everything generated for one head image except its pixels.
 #[derive(Debug, Clone)]
@@ -51,7 +51,7 @@ fn clamp(v: f64, lo: f64, hi: f64) -> f64 {
 }
 
 /// Samples a pose like an in-the-wild dataset: yaw wide (±85°), pitch and roll narrower.
-pub fn sample_pose<R: Rng>(rng: &mut R) -> EulerAngles {
+pub(crate) fn sample_pose<R: Rng>(rng: &mut R) -> EulerAngles {
     let n = |s: f64| Normal::new(0.0, s).unwrap_or_else(|_| unreachable_normal());
     let yaw = if rng.random_bool(0.7) {
         n(25.0).sample(rng)

@@ -198,7 +198,7 @@ pub fn draw<R: Rng>(rng: &mut R, width: u32, height: u32, lm: &[[f64; 2]]) -> Rg
 }
 
 /// Encodes an image as baseline JPEG at `quality` (1–100).
-pub fn encode_jpeg(img: &RgbImage, quality: u8, name: &str) -> Result<Vec<u8>> {
+pub(crate) fn encode_jpeg(img: &RgbImage, quality: u8, name: &str) -> Result<Vec<u8>> {
     let mut buf = Vec::with_capacity(img.len() / 8 + 1024);
     JpegEncoder::new_with_quality(&mut buf, quality)
         .encode_image(img)

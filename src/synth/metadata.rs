@@ -91,7 +91,7 @@ impl CsvVariant {
 }
 
 /// The free licences used, with their share (weights).
-pub const LICENSES: [(&str, u32); 8] = [
+pub(crate) const LICENSES: [(&str, u32); 8] = [
     ("CC BY-SA 4.0", 45),
     ("CC BY 4.0", 15),
     ("CC BY-SA 3.0", 12),
@@ -157,7 +157,7 @@ const BENGALI_NAMES: [&str; 12] = [
 ];
 
 /// `n` distinct Wikimedia-like user names.
-pub fn uploader_names<R: Rng>(rng: &mut R, n: usize) -> Vec<String> {
+pub(crate) fn uploader_names<R: Rng>(rng: &mut R, n: usize) -> Vec<String> {
     let mut seen = BTreeSet::new();
     let mut out = Vec::with_capacity(n);
     let mut tries = 0usize;
@@ -290,13 +290,13 @@ fn source_name<R: Rng>(rng: &mut R, year: u32) -> String {
 use crate::vocab::names::stem;
 
 /// The head-image stem of a source file: its stem with spaces replaced by `_`.
-pub fn head_stem(source: &str) -> String {
+pub(crate) fn head_stem(source: &str) -> String {
     stem(source).replace(' ', "_")
 }
 
 /// One source image's metadata.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SourceMeta {
+pub(crate) struct SourceMeta {
     /// File name on Commons, e.g. `Baul singer at Kushtia (2019).jpg`.
     pub filename: String,
     /// The uploader's user name.
@@ -316,7 +316,7 @@ pub struct SourceMeta {
 }
 
 /// Makes `n` distinct source file names; their head stems are distinct too.
-pub fn source_names<R: Rng>(rng: &mut R, n: usize) -> Vec<String> {
+pub(crate) fn source_names<R: Rng>(rng: &mut R, n: usize) -> Vec<String> {
     let mut stems = BTreeSet::new();
     let mut out = Vec::with_capacity(n);
     while out.len() < n {
@@ -335,7 +335,7 @@ pub fn source_names<R: Rng>(rng: &mut R, n: usize) -> Vec<String> {
 }
 
 /// Samples the rest of a source's metadata.
-pub fn source_meta<R: Rng>(rng: &mut R, filename: &str, uploader: &str) -> SourceMeta {
+pub(crate) fn source_meta<R: Rng>(rng: &mut R, filename: &str, uploader: &str) -> SourceMeta {
     let year = rng.random_range(2010..2025u32);
     let (mo, d) = (rng.random_range(1..13u32), rng.random_range(1..29u32));
     let (hh, mm, ss) = (
@@ -439,7 +439,7 @@ fn url_encode(s: &str) -> String {
 }
 
 /// `(image_url, page_url)` of a Commons file.
-pub fn urls(filename: &str) -> (String, String) {
+pub(crate) fn urls(filename: &str) -> (String, String) {
     let under = filename.replace(' ', "_");
     let h = blake3::hash(under.as_bytes()).to_hex();
     let enc = url_encode(&under);
@@ -486,7 +486,7 @@ fn row(v: CsvVariant, m: &SourceMeta) -> Vec<String> {
 }
 
 /// The bytes of one split's CSV.
-pub fn csv_bytes(v: CsvVariant, rows: &[SourceMeta], name: &str) -> Result<Vec<u8>> {
+pub(crate) fn csv_bytes(v: CsvVariant, rows: &[SourceMeta], name: &str) -> Result<Vec<u8>> {
     let terminator = match v {
         CsvVariant::Spreadsheet => csv::Terminator::CRLF,
         _ => csv::Terminator::Any(b'\n'),
@@ -514,7 +514,7 @@ pub fn csv_bytes(v: CsvVariant, rows: &[SourceMeta], name: &str) -> Result<Vec<u
 }
 
 /// A short loader script, as the release's `demo.py` might read.
-pub const DEMO_PY: &str = r#"""Load a Bengal-HP_RU annotation and draw it on its image.
+pub(crate) const DEMO_PY: &str = r#"""Load a Bengal-HP_RU annotation and draw it on its image.
 
 Usage: python demo.py train/images_train/<name>.jpg
 """

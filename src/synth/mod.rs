@@ -20,13 +20,13 @@
 //!   samples is offset by 3–8° on one to three axes to mimic manual correction,
 //!   and the manifest lists them.
 
-pub mod face;
+pub(crate) mod face;
 pub mod head;
-pub mod image;
-pub mod metadata;
-pub mod npz;
-pub mod plan;
-pub mod writer;
+pub(crate) mod image;
+pub(crate) mod metadata;
+pub(crate) mod npz;
+pub(crate) mod plan;
+pub(crate) mod writer;
 
 use std::path::{Path, PathBuf};
 
@@ -39,7 +39,7 @@ use serde::Serialize;
 
 pub use metadata::CsvVariant;
 pub use npz::NpzVariant;
-pub use plan::Targets;
+pub(crate) use plan::Targets;
 
 use crate::error::{Error, Result};
 use crate::release::layout;
@@ -48,9 +48,9 @@ use crate::vocab::pose::EulerAngles;
 use writer::{DirSink, EntryKind, Sink, ZipSink};
 
 /// The name of the release root folder (and of the zip, plus `.zip`).
-pub const ROOT_NAME: &str = "Bengal-HP_RU";
+pub(crate) const ROOT_NAME: &str = "Bengal-HP_RU";
 /// The manifest written next to the root.
-pub const MANIFEST_NAME: &str = "synth_manifest.json";
+pub(crate) const MANIFEST_NAME: &str = "synth_manifest.json";
 
 /// How big a release to make.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -311,7 +311,7 @@ pub struct Manifest {
 }
 
 /// A ChaCha stream for `(seed, purpose, index)`.
-pub fn rng_for(seed: u64, purpose: &str, index: u64) -> ChaCha12Rng {
+pub(crate) fn rng_for(seed: u64, purpose: &str, index: u64) -> ChaCha12Rng {
     let mut h = blake3::Hasher::new();
     h.update(b"bengal-hp synth v1\0");
     h.update(&seed.to_le_bytes());

@@ -9,17 +9,17 @@ use crate::error::{Error, Result, SynthError};
 use crate::vocab::greedy::greedy_split;
 
 /// The paper's train fraction for the greedy rule.
-pub const TRAIN_FRACTION: f64 = 0.8;
+pub(crate) const TRAIN_FRACTION: f64 = 0.8;
 
 /// The paper's Table 1: uploaders, source images, head images, `[train, test]`.
-pub const PAPER: Targets = Targets {
+pub(crate) const PAPER: Targets = Targets {
     uploaders: [21, 275],
     sources: [2876, 715],
     heads: [10494, 2400],
 };
 
 /// The committed mini release.
-pub const MINI: Targets = Targets {
+pub(crate) const MINI: Targets = Targets {
     uploaders: [5, 6],
     sources: [28, 7],
     heads: [56, 16],
@@ -27,7 +27,7 @@ pub const MINI: Targets = Targets {
 
 /// Counts per split, `[train, test]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Targets {
+pub(crate) struct Targets {
     /// Distinct uploaders.
     pub uploaders: [usize; 2],
     /// Source images (CSV rows).
@@ -42,7 +42,7 @@ fn round_share(n: usize, num: usize, den: usize) -> usize {
 
 impl Targets {
     /// The counts for a scale; `Heads(n)` keeps the paper's proportions.
-    pub fn for_scale(scale: Scale) -> Result<Targets> {
+    pub(crate) fn for_scale(scale: Scale) -> Result<Targets> {
         match scale {
             Scale::Mini => Ok(MINI),
             Scale::Paper => Ok(PAPER),
@@ -76,7 +76,7 @@ impl Targets {
 
 /// Splits `total` into `n` parts within `min..=max`, large parts first-weighted
 /// (weight `(i+1)^-alpha` times log-normal noise). `None` when infeasible.
-pub fn compose<R: Rng>(
+pub(crate) fn compose<R: Rng>(
     rng: &mut R,
     n: usize,
     total: usize,
@@ -122,7 +122,7 @@ pub fn compose<R: Rng>(
 
 /// Source-image counts per uploader, `[train, test]`, such that the greedy rule
 /// puts exactly the first list in train.
-pub fn uploader_counts<R: Rng>(rng: &mut R, t: &Targets) -> Result<[Vec<usize>; 2]> {
+pub(crate) fn uploader_counts<R: Rng>(rng: &mut R, t: &Targets) -> Result<[Vec<usize>; 2]> {
     let [u_tr, u_te] = t.uploaders;
     let [s_tr, s_te] = t.sources;
     let total = s_tr + s_te;
@@ -152,7 +152,7 @@ pub fn uploader_counts<R: Rng>(rng: &mut R, t: &Targets) -> Result<[Vec<usize>; 
 }
 
 /// Checks that the greedy rule reproduces the intended split of `names`.
-pub fn check_greedy(names: &[Vec<String>; 2], counts: &[Vec<usize>; 2]) -> Result<()> {
+pub(crate) fn check_greedy(names: &[Vec<String>; 2], counts: &[Vec<usize>; 2]) -> Result<()> {
     let pairs: Vec<(String, usize)> = (0..2)
         .flat_map(|s| names[s].iter().cloned().zip(counts[s].iter().copied()))
         .collect();
@@ -165,7 +165,7 @@ pub fn check_greedy(names: &[Vec<String>; 2], counts: &[Vec<usize>; 2]) -> Resul
 }
 
 /// Head images per source: `sources` parts summing to `heads`, each at least 1.
-pub fn heads_per_source<R: Rng>(rng: &mut R, sources: usize, heads: usize) -> Result<Vec<usize>> {
+pub(crate) fn heads_per_source<R: Rng>(rng: &mut R, sources: usize, heads: usize) -> Result<Vec<usize>> {
     let cap = heads.div_ceil(sources.max(1)).max(30.min(heads));
     compose(rng, sources, heads, 1, cap, 0.0, 0.8)
         .ok_or_else(|| SynthError::Spread { heads, sources }.into())

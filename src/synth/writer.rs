@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 
 /// What a file is, which decides how it is stored in a zip.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EntryKind {
+pub(crate) enum EntryKind {
     /// A head image (stored: JPEG does not deflate).
     Image,
     /// An annotation (stored, as a download tool would leave it).
@@ -21,12 +21,12 @@ pub enum EntryKind {
 }
 
 /// The fixed timestamp of every zip entry (and of the arrays inside each npz).
-pub fn fixed_time() -> DateTime {
+pub(crate) fn fixed_time() -> DateTime {
     DateTime::from_date_and_time(2025, 1, 1, 0, 0, 0).unwrap_or_default()
 }
 
 /// A destination for the files of a release, addressed by paths relative to the root.
-pub trait Sink {
+pub(crate) trait Sink {
     /// Writes one file; parent folders are created as needed.
     fn write(&mut self, rel: &str, bytes: &[u8], kind: EntryKind) -> Result<()>;
     /// Finishes the output; returns the bytes written (file contents for a
@@ -35,7 +35,7 @@ pub trait Sink {
 }
 
 /// Writes files under a root directory.
-pub struct DirSink {
+pub(crate) struct DirSink {
     root: PathBuf,
     shown: PathBuf,
     bytes: u64,
@@ -74,7 +74,7 @@ impl Sink for DirSink {
 
 /// Writes files into a zip archive, all under one top folder (`prefix/`), with
 /// folder entries, fixed timestamps, images and npz stored and text deflated.
-pub struct ZipSink {
+pub(crate) struct ZipSink {
     path: PathBuf,
     shown: PathBuf,
     prefix: String,

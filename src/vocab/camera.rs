@@ -35,13 +35,6 @@ impl Camera {
         Matrix3::new(self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0)
     }
 
-    /// Projects a point given in camera coordinates; `None` when it is not in front
-    /// of the camera (z <= 0).
-    pub fn project_camera_point(&self, p: &Vector3<f64>) -> Option<Vector2<f64>> {
-        (p.z > 0.0)
-            .then(|| Vector2::new(self.fx * p.x / p.z + self.cx, self.fy * p.y / p.z + self.cy))
-    }
-
     /// Projects a model point through rotation `r` and translation `t`
     /// (camera = r · model + t), ignoring cheirality.
     pub fn project(

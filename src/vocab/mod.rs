@@ -8,13 +8,13 @@
 //! [`crate::release::schema::AngleUnit`], [`crate::render::Format`]); their behaviour (methods,
 //! parsing) stays with those modules.
 
-pub mod camera;
+pub(crate) mod camera;
 pub mod greedy;
 pub mod names;
 pub mod numeric;
 pub mod pose;
 pub mod progress;
-pub mod untrusted;
+pub(crate) mod untrusted;
 
 use serde::{Deserialize, Serialize};
 
@@ -73,7 +73,7 @@ pub enum KeyRole {
 
 impl KeyRole {
     /// The role in words: "landmarks", "angle vector"…
-    pub fn noun(self) -> &'static str {
+    pub(crate) fn noun(self) -> &'static str {
         match self {
             KeyRole::Landmarks => "landmarks",
             KeyRole::Mesh => "mesh",

@@ -60,7 +60,7 @@ const LITTER_NAMES: [&str; 3] = [".ds_store", "thumbs.db", "desktop.ini"];
 /// Whether a `/`-separated relative path is archive or desktop litter: anything
 /// under a `__MACOSX` folder, an AppleDouble file (`._Foo.jpg`), `.DS_Store`,
 /// `Thumbs.db` or `desktop.ini`. These are ignored everywhere.
-pub fn is_litter(path: &str) -> bool {
+pub(crate) fn is_litter(path: &str) -> bool {
     if path.split('/').any(|c| c == "__MACOSX") {
         return true;
     }

@@ -12,7 +12,7 @@ pub use crate::vocab::pose::{angular_distance, wrap180};
 /// virtual index is `q·(n−1)` with `q = p/100`, and the interpolation is computed
 /// from the nearer end as numpy's `_lerp` does (so `t = 1` gives exactly the upper
 /// value). `None` when empty or `p` is outside `[0, 100]`.
-pub fn percentile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
+pub(crate) fn percentile_sorted(sorted: &[f64], p: f64) -> Option<f64> {
     if sorted.is_empty() || !(0.0..=100.0).contains(&p) {
         return None;
     }

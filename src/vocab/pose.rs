@@ -163,7 +163,7 @@ impl EulerAngles {
     }
 
     /// Angles in radians converted to degrees.
-    pub fn from_radians(pitch: f64, yaw: f64, roll: f64) -> Self {
+    pub(crate) fn from_radians(pitch: f64, yaw: f64, roll: f64) -> Self {
         Self::new(pitch.to_degrees(), yaw.to_degrees(), roll.to_degrees())
     }
 }

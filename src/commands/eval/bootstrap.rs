@@ -16,7 +16,7 @@ use crate::error::{EvalError, Result};
 
 /// Per-cluster sums of several models' `[pitch, yaw, roll]` errors over the same items.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ClusterSums {
+pub(crate) struct ClusterSums {
     models: usize,
     /// `sums[g * models + m]`.
     sums: Vec<[f64; 3]>,
@@ -26,7 +26,7 @@ pub struct ClusterSums {
 impl ClusterSums {
     /// Sums `errors[m][i]` into cluster `cluster_of[i]`; clusters are numbered from 0 and
     /// every number below the largest must be used. Each `errors[m]` is as long as `cluster_of`.
-    pub fn from_items(errors: &[&[[f64; 3]]], cluster_of: &[usize]) -> Self {
+    pub(crate) fn from_items(errors: &[&[[f64; 3]]], cluster_of: &[usize]) -> Self {
         let models = errors.len();
         let clusters = cluster_of.iter().max().map_or(0, |m| m + 1);
         let mut sums = vec![[0.0; 3]; clusters * models];
@@ -95,7 +95,7 @@ pub enum Draws<'a> {
 }
 
 /// The cluster indices of random resample `b`: `clusters` uniform draws in `0..clusters`.
-pub fn random_picks(seed: u64, b: usize, clusters: usize) -> impl Iterator<Item = usize> {
+pub(crate) fn random_picks(seed: u64, b: usize, clusters: usize) -> impl Iterator<Item = usize> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(b as u64);
     let n = clusters as u32;
@@ -103,7 +103,7 @@ pub fn random_picks(seed: u64, b: usize, clusters: usize) -> impl Iterator<Item 
 }
 
 /// Per-model, per-resample `[pitch, yaw, roll]` MAEs: `out[m][b]`.
-pub fn resample_means(sums: &ClusterSums, draws: &Draws) -> Result<Vec<Vec<[f64; 3]>>> {
+pub(crate) fn resample_means(sums: &ClusterSums, draws: &Draws) -> Result<Vec<Vec<[f64; 3]>>> {
     let g = sums.clusters();
     let models = sums.models();
     if g > u32::MAX as usize {
@@ -153,12 +153,12 @@ pub fn resample_means(sums: &ClusterSums, draws: &Draws) -> Result<Vec<Vec<[f64;
 
 /// [`crate::vocab::numeric::percentile_sorted`] (numpy's linear rule, `q` in 0–100) with
 /// the report's convention: NaN when empty.
-pub fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
+pub(crate) fn percentile_sorted(sorted: &[f64], q: f64) -> f64 {
     crate::vocab::numeric::percentile_sorted(sorted, q).unwrap_or(f64::NAN)
 }
 
 /// The 95% percentile interval `[p2.5, p97.5]` of the values; NaN bounds when empty.
-pub fn interval95(values: impl IntoIterator<Item = f64>) -> [f64; 2] {
+pub(crate) fn interval95(values: impl IntoIterator<Item = f64>) -> [f64; 2] {
     let mut v: Vec<f64> = values.into_iter().collect();
     v.sort_by(f64::total_cmp);
     [percentile_sorted(&v, 2.5), percentile_sorted(&v, 97.5)]
@@ -169,7 +169,7 @@ fn mean3(v: &[f64; 3]) -> f64 {
 }
 
 /// The 95% intervals of each axis's MAE and of their mean, from one model's resamples.
-pub fn mae_intervals(resamples: &[[f64; 3]]) -> MaeCi {
+pub(crate) fn mae_intervals(resamples: &[[f64; 3]]) -> MaeCi {
     let axis = |k: usize| interval95(resamples.iter().map(|r| r[k]));
     MaeCi {
         pitch: axis(0),

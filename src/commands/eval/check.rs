@@ -11,13 +11,13 @@ use crate::release::schema::AngleUnit;
 use crate::vocab::pose::{Axis, EulerAngles};
 
 /// Fewer matched rows than this and the default reading is used unchecked (said in the notes).
-pub const MIN_ROWS_TO_CHECK: usize = 10;
+pub(crate) const MIN_ROWS_TO_CHECK: usize = 10;
 
 /// Another reading is "clearly better" when its mean MAE is at most this share of the
 /// default's …
-pub const CLEARLY_BETTER_RATIO: f64 = 0.5;
+pub(crate) const CLEARLY_BETTER_RATIO: f64 = 0.5;
 /// … and at least this many degrees lower.
-pub const CLEARLY_BETTER_DEGREES: f64 = 1.0;
+pub(crate) const CLEARLY_BETTER_DEGREES: f64 = 1.0;
 
 /// Every reading that differs from `r` only in what the options left to the defaults.
 fn candidates(r: &Reading) -> Vec<Reading> {

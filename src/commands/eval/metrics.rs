@@ -9,11 +9,11 @@ use super::{Vectors, Wrap};
 use crate::vocab::pose::EulerAngles;
 
 /// Lower edges of the `|yaw|` bins (degrees); the last bin has no upper edge.
-pub const YAW_BIN_EDGES: [f64; 4] = [0.0, 30.0, 60.0, 90.0];
+pub(crate) const YAW_BIN_EDGES: [f64; 4] = [0.0, 30.0, 60.0, 90.0];
 
 /// The errors of one prediction against its label.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SampleErrors {
+pub(crate) struct SampleErrors {
     /// Plain `|pred − label|` per axis, `[pitch, yaw, roll]`.
     pub abs: [f64; 3],
     /// The wrapped difference per axis under the chosen [`Wrap`] (equal to `abs` for `Wrap::None`).
@@ -27,7 +27,7 @@ pub struct SampleErrors {
 }
 
 /// The per-axis error of a difference `d = pred − label` under `wrap`.
-pub fn wrapped_error(d: f64, wrap: Wrap) -> f64 {
+pub(crate) fn wrapped_error(d: f64, wrap: Wrap) -> f64 {
     match wrap {
         Wrap::None => d.abs(),
         Wrap::W360 => {
@@ -46,7 +46,7 @@ pub fn wrapped_error(d: f64, wrap: Wrap) -> f64 {
 /// The angle in degrees of the rotation `aᵀ·b`: `arccos((tr(aᵀb) − 1)/2)`, computed as
 /// `atan2(‖v‖, tr − 1)` with `v` the skew part of `aᵀb`, which is the same angle but
 /// accurate near 0° and 180°, where the arccos form loses digits.
-pub fn geodesic_deg(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+pub(crate) fn geodesic_deg(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
     let r = a.transpose() * b;
     let tr = r.trace();
     let v = Vector3::new(
@@ -58,18 +58,19 @@ pub fn geodesic_deg(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
 }
 
 /// The angle in degrees between two vectors, `atan2(‖a×b‖, a·b)`.
-pub fn vector_angle_deg(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+pub(crate) fn vector_angle_deg(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     a.cross(b).norm().atan2(a.dot(b)).to_degrees()
 }
 
+#[cfg(test)]
 /// The mean angle between corresponding columns (or rows) of two rotation matrices.
-pub fn vector_error_deg(a: &Matrix3<f64>, b: &Matrix3<f64>, vectors: Vectors) -> f64 {
+pub(crate) fn vector_error_deg(a: &Matrix3<f64>, b: &Matrix3<f64>, vectors: Vectors) -> f64 {
     let v = vector_errors_deg(a, b, vectors);
     (v[0] + v[1] + v[2]) / 3.0
 }
 
 /// The angle between each pair of corresponding columns (or rows) of two rotation matrices.
-pub fn vector_errors_deg(a: &Matrix3<f64>, b: &Matrix3<f64>, vectors: Vectors) -> [f64; 3] {
+pub(crate) fn vector_errors_deg(a: &Matrix3<f64>, b: &Matrix3<f64>, vectors: Vectors) -> [f64; 3] {
     [0, 1, 2].map(|k| match vectors {
         Vectors::Columns => vector_angle_deg(&a.column(k).into_owned(), &b.column(k).into_owned()),
         Vectors::Rows => vector_angle_deg(
@@ -79,20 +80,9 @@ pub fn vector_errors_deg(a: &Matrix3<f64>, b: &Matrix3<f64>, vectors: Vectors) -
     })
 }
 
-/// All errors of `pred` against `label`.
-pub fn sample_errors(
-    pred: &EulerAngles,
-    label: &EulerAngles,
-    wrap: Wrap,
-    vectors: Vectors,
-) -> SampleErrors {
-    let rp = pred.to_matrix();
-    sample_errors_with(pred, label, &rp, &rp, wrap, vectors)
-}
-
 /// All errors of `pred` against `label`, the geodesic error from the predicted rotation
 /// `rotation` and MAEV from `vecs` (both in the release's matrix convention).
-pub fn sample_errors_with(
+pub(crate) fn sample_errors_with(
     pred: &EulerAngles,
     label: &EulerAngles,
     rotation: &Matrix3<f64>,
@@ -144,7 +134,7 @@ pub fn mae(errors: impl IntoIterator<Item = [f64; 3]>) -> Mae {
 }
 
 /// The population standard deviation (numpy's `std`, `ddof = 0`), two-pass; NaN when empty.
-pub fn std_dev(values: &[f64]) -> f64 {
+pub(crate) fn std_dev(values: &[f64]) -> f64 {
     if values.is_empty() {
         return f64::NAN;
     }
@@ -154,7 +144,7 @@ pub fn std_dev(values: &[f64]) -> f64 {
 }
 
 /// The share of `values` that are `<= threshold` (NaN when empty).
-pub fn share_within(values: &[f64], threshold: f64) -> f64 {
+pub(crate) fn share_within(values: &[f64], threshold: f64) -> f64 {
     if values.is_empty() {
         return f64::NAN;
     }
@@ -162,7 +152,7 @@ pub fn share_within(values: &[f64], threshold: f64) -> f64 {
 }
 
 /// Per-axis median and standard deviation of the plain absolute errors.
-pub fn abs_error_spread(errors: &[SampleErrors]) -> AbsSpread {
+pub(crate) fn abs_error_spread(errors: &[SampleErrors]) -> AbsSpread {
     let axis = |k: usize| -> Vec<f64> { errors.iter().map(|e| e.abs[k]).collect() };
     let (p, y, r) = (axis(0), axis(1), axis(2));
     AbsSpread {
@@ -210,7 +200,7 @@ pub fn maev(errors: &[SampleErrors], vectors: Vectors) -> Maev {
 }
 
 /// The bin of `|yaw|` (an index into [`YAW_BIN_EDGES`]).
-pub fn yaw_bin(yaw: f64) -> usize {
+pub(crate) fn yaw_bin(yaw: f64) -> usize {
     let a = yaw.abs();
     YAW_BIN_EDGES.iter().rposition(|&lo| a >= lo).unwrap_or(0)
 }

@@ -22,14 +22,14 @@
 //! assert!((report.models[0].mae.yaw - 5.0).abs() < 1e-12);
 //! ```
 
-pub mod bootstrap;
+pub(crate) mod bootstrap;
 mod check;
 mod from_release;
 mod matching;
-pub mod metrics;
-pub mod options;
+pub(crate) mod metrics;
+pub(crate) mod options;
 pub mod predictions;
-pub mod report;
+pub(crate) mod report;
 pub mod rotation;
 
 use std::collections::HashMap;

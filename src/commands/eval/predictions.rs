@@ -190,7 +190,7 @@ pub fn default_model_names(paths: &[&Path]) -> Vec<String> {
 }
 
 /// Most problems of one kind listed in an error (then a count).
-pub const MAX_PROBLEMS_PER_KIND: usize = 20;
+pub(crate) const MAX_PROBLEMS_PER_KIND: usize = 20;
 
 /// Accepted names of the image column after normalisation (lower case, letters and
 /// digits only), in order of preference.
@@ -212,7 +212,7 @@ pub const IMAGE_ALIASES: [&str; 12] = [
 /// Prefixes and suffixes a predicted-angle column may carry around the axis name
 /// (after normalisation): `pred_yaw`, `yaw_pred`, `Yaw_deg`, `yaw_hat`,
 /// `predicted_yaw`, `yaw_est`.
-pub const AXIS_AFFIXES: [&str; 7] = [
+pub(crate) const AXIS_AFFIXES: [&str; 7] = [
     "pred",
     "predicted",
     "prediction",

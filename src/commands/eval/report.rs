@@ -20,7 +20,7 @@ pub struct Mae {
 
 impl Mae {
     /// From `[pitch, yaw, roll]`.
-    pub fn from_axes(v: [f64; 3]) -> Self {
+    pub(crate) fn from_axes(v: [f64; 3]) -> Self {
         Self {
             pitch: v[0],
             yaw: v[1],
@@ -291,13 +291,13 @@ impl crate::error::hint::Spell for EvalReport {
 impl EvalReport {
     /// Model indices sorted by mean MAE, best first (ties and NaN keep input order, NaN last).
     /// [`crate::commands::eval::evaluate`] already stores the models in this order.
-    pub fn ranking(&self) -> Vec<usize> {
+    pub(crate) fn ranking(&self) -> Vec<usize> {
         rank_order(&self.models)
     }
 }
 
 /// Indices of `models` sorted by mean MAE, best first (ties keep input order, NaN last).
-pub fn rank_order(models: &[ModelReport]) -> Vec<usize> {
+pub(crate) fn rank_order(models: &[ModelReport]) -> Vec<usize> {
     let mut idx: Vec<usize> = (0..models.len()).collect();
     idx.sort_by(|&a, &b| {
         let (x, y) = (models[a].mae.mean, models[b].mae.mean);

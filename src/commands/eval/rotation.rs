@@ -45,7 +45,7 @@ impl InputForm {
 
 /// How far from orthonormal (max |RᵀR − I|) a predicted matrix may be; it is
 /// then replaced by the nearest rotation.
-pub const MATRIX_TOLERANCE: f64 = 1e-3;
+pub(crate) const MATRIX_TOLERANCE: f64 = 1e-3;
 
 impl From<Frame> for &'static str {
     fn from(f: Frame) -> Self {
@@ -159,7 +159,7 @@ impl Frame {
 
     /// The release's matrix `R` of the rotation this frame writes as `m` (its own inverse:
     /// [`Frame::from_release`] is the same map).
-    pub fn to_release(self, m: &Matrix3<f64>) -> Matrix3<f64> {
+    pub(crate) fn to_release(self, m: &Matrix3<f64>) -> Matrix3<f64> {
         match self {
             Frame::Release | Frame::SixDRepNet => *m,
             Frame::Img2pose => mirror_x(&m.transpose()),
@@ -446,7 +446,7 @@ impl Reading {
 
 /// The other Euler triple of the same rotation in any of these frames' three-turn
 /// products, `(p + 180, 180 − y, r + 180)`, each wrapped into [−180, 180).
-pub fn other_triple(e: &EulerAngles) -> EulerAngles {
+pub(crate) fn other_triple(e: &EulerAngles) -> EulerAngles {
     let w = crate::vocab::pose::wrap180;
     EulerAngles::new(w(e.pitch + 180.0), w(180.0 - e.yaw), w(e.roll + 180.0))
 }
@@ -476,15 +476,16 @@ pub fn nearest_triple(pred: &EulerAngles, label: &EulerAngles) -> EulerAngles {
 }
 
 /// The release's angles of a rotation matrix `R = Rz(roll)·Ry(yaw)·Rx(pitch)`.
-pub fn euler_of_rotation(r: &Rotation3<f64>) -> EulerAngles {
+pub(crate) fn euler_of_rotation(r: &Rotation3<f64>) -> EulerAngles {
     // nalgebra's euler_angles() returns (about x, about y, about z) for
     // R = Rz(c)·Ry(b)·Rx(a): the release's (pitch, yaw, roll).
     let (x, y, z) = r.euler_angles();
     EulerAngles::from_radians(x, y, z)
 }
 
+#[cfg(test)]
 /// A row-major matrix read from a file, checked to be a rotation.
-pub fn from_matrix(m: [f64; 9]) -> Result<EulerAngles, NotARotation> {
+pub(crate) fn from_matrix(m: [f64; 9]) -> Result<EulerAngles, NotARotation> {
     let m = Matrix3::from_row_slice(&m);
     let off = (m.transpose() * m - Matrix3::identity()).abs().max();
     if off > MATRIX_TOLERANCE || m.determinant() <= 0.0 {
@@ -502,8 +503,9 @@ pub fn from_matrix(m: [f64; 9]) -> Result<EulerAngles, NotARotation> {
     Ok(euler_of_rotation(&r))
 }
 
+#[cfg(test)]
 /// A quaternion (scalar first); normalised, refused when far from unit length.
-pub fn from_quaternion(q: [f64; 4]) -> Result<EulerAngles, NotARotation> {
+pub(crate) fn from_quaternion(q: [f64; 4]) -> Result<EulerAngles, NotARotation> {
     let q = Quaternion::new(q[0], q[1], q[2], q[3]);
     let n = q.norm();
     if (n - 1.0).abs() > 1e-2 {
@@ -512,11 +514,6 @@ pub fn from_quaternion(q: [f64; 4]) -> Result<EulerAngles, NotARotation> {
     Ok(euler_of_rotation(
         &UnitQuaternion::from_quaternion(q).to_rotation_matrix(),
     ))
-}
-
-/// A rotation vector (axis × angle, radians).
-pub fn from_rotvec(v: [f64; 3]) -> EulerAngles {
-    euler_of_rotation(&Rotation3::new(Vector3::new(v[0], v[1], v[2])))
 }
 
 #[cfg(test)]

@@ -28,7 +28,7 @@ use crate::release::Release;
 use crate::sample::{BBox, Split};
 
 /// The default crop side, FSA-Net's 64 pixels.
-pub const DEFAULT_SIZE: u32 = 64;
+pub(crate) const DEFAULT_SIZE: u32 = 64;
 /// The default margin around the face box, a fraction of its size per side:
 /// FSA-Net's own, the `--ad` default (0.6) of its 300W-LP / AFLW2000
 /// preprocessing script (`data/type1/TYY_create_db_type1.py`, which
@@ -85,7 +85,7 @@ impl ndarray_npy::WritableElement for Bytes3 {
 }
 
 /// The most bytes of crops held for one split.
-pub const MAX_CROP_BYTES: u64 = 8 << 30;
+pub(crate) const MAX_CROP_BYTES: u64 = 8 << 30;
 
 /// The pixel rectangle `[x0, x1) × [y0, y1)` cropped from a `w × h` image:
 /// the box grown by `margin` per side, clamped to the image. `None` when

@@ -23,7 +23,7 @@ use crate::release::Release;
 use crate::sample::Split;
 
 /// The metadata column holding the image's path inside the release.
-pub const IMAGE_PATH_KEY: &str = "release_path";
+pub(crate) const IMAGE_PATH_KEY: &str = "release_path";
 
 /// Creates `dir/<split>/` for each split and plans each image at
 /// `dir/<split>/<name>`.
@@ -77,7 +77,7 @@ pub fn write(
 /// Release text made safe for the card: control and format characters
 /// (ESC, bidi overrides) escaped as `\u{..}`, Markdown's table and emphasis
 /// characters backslash-escaped, and bounded.
-pub fn card_text(s: &str) -> String {
+pub(crate) fn card_text(s: &str) -> String {
     let mut out = String::new();
     for (i, c) in s.chars().enumerate() {
         if i == 300 {

@@ -9,15 +9,15 @@
 //! holding it) is refused.
 
 pub mod fsanet;
-pub mod imagefolder;
-pub mod mat5;
-pub mod place;
-pub mod staging;
-pub mod table;
+pub(crate) mod imagefolder;
+pub(crate) mod mat5;
+pub(crate) mod place;
+pub(crate) mod staging;
+pub(crate) mod table;
 pub mod w300lp;
 
 pub use place::{LinkMode, Placed};
-pub use staging::Staging;
+pub(crate) use staging::Staging;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -95,10 +95,10 @@ pub struct ExportOptions {
 
 /// The range Hopenet's 66 bins cover, and 6DRepNet's and FSA-Net's training
 /// lists keep: |angle| <= 99°.
-pub const HOPENET_RANGE: f64 = 99.0;
+pub(crate) const HOPENET_RANGE: f64 = 99.0;
 
 /// The file listing the heads an export left out (by [`ExportOptions::max_abs_angle`]).
-pub const LEFT_OUT_FILE: &str = "left_out.csv";
+pub(crate) const LEFT_OUT_FILE: &str = "left_out.csv";
 
 /// Each format's default angle bound: ±99° for 300W-LP (its training code bins
 /// over [−99°, 99°], and a head beyond falls outside every bin), none for the others.
@@ -258,7 +258,7 @@ impl crate::render::Report for ExportSummary {
 
 /// The progress units [`export`] reports in all: one per head image read, and
 /// one more per image written for the formats that write images.
-pub fn export_len(release: &Release, options: &ExportOptions) -> u64 {
+pub(crate) fn export_len(release: &Release, options: &ExportOptions) -> u64 {
     let n: usize = options
         .splits
         .iter()
@@ -279,12 +279,12 @@ fn interrupted() -> Error {
 
 /// The Unicode line boundaries Python's `str.splitlines` splits on (the
 /// loaders read their file lists with it), beyond `\n` and `\r`.
-pub const LINE_BOUNDARIES: [char; 10] = [
+pub(crate) const LINE_BOUNDARIES: [char; 10] = [
     '\n', '\r', '\u{0b}', '\u{0c}', '\u{1c}', '\u{1d}', '\u{1e}', '\u{85}', '\u{2028}', '\u{2029}',
 ];
 
 /// The first line boundary in `name` ([`LINE_BOUNDARIES`]), if any.
-pub fn line_boundary_in(name: &str) -> Option<char> {
+pub(crate) fn line_boundary_in(name: &str) -> Option<char> {
     name.chars().find(|c| LINE_BOUNDARIES.contains(c))
 }
 
@@ -897,7 +897,7 @@ fn write_file(p: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// The citation of the paper, for dataset cards.
-pub const CITATION: &str = "Md. Ahanaf Arif Khan, Md. Tawhidur Rahman, Sangeeta Biswas, \
+pub(crate) const CITATION: &str = "Md. Ahanaf Arif Khan, Md. Tawhidur Rahman, Sangeeta Biswas, \
 Md. Iqbal Aziz Khan, Subrata Pramanik, Sanjoy Kumar Chakravarty, Bimal Kumar Pramanik. \
 Bengal-HP_RU: A Dataset of Bengal People For Head Pose Estimation. \
 Data: Mendeley Data, https://doi.org/10.17632/xbw9kr37jb.2";

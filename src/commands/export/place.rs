@@ -56,7 +56,7 @@ static NO_COPY_RANGE: AtomicBool = AtomicBool::new(false);
 /// symbolic link that leads out of the folder) with no per-file `/proc`
 /// look-up.
 #[derive(Debug)]
-pub struct ReleaseDir {
+pub(crate) struct ReleaseDir {
     /// The folder as given (the base of the paths errors show).
     given: PathBuf,
     /// Its canonical path.
@@ -87,16 +87,11 @@ impl ReleaseDir {
         })
     }
 
-    /// The canonical path of the folder.
-    pub fn root(&self) -> &Path {
-        &self.root
-    }
-
     /// Opens `rel` (a path relative to the folder) for reading and confirms
     /// on the handle that it is a regular file inside the folder: beneath the
     /// folder's handle where the kernel offers `openat2`, else through
     /// [`open_inside`]. Returns the file and its size.
-    pub fn open_file(&self, rel: &Path) -> Result<(File, u64)> {
+    pub(crate) fn open_file(&self, rel: &Path) -> Result<(File, u64)> {
         let shown = || self.given.join(rel).display().to_string();
         #[cfg(target_os = "linux")]
         if let Some(fd) = self
@@ -161,7 +156,7 @@ fn outside(shown: String, real: &Path) -> Error {
 /// and confirms on the handle that it is a regular file inside `root`
 /// (through `/proc/self/fd` where there is one, else by comparing the
 /// canonical path's device and inode with the handle's).
-pub fn open_inside(src: &Path, root: &Path) -> Result<(File, PathBuf)> {
+pub(crate) fn open_inside(src: &Path, root: &Path) -> Result<(File, PathBuf)> {
     let shown = || src.display().to_string();
     let mut opts = std::fs::OpenOptions::new();
     opts.read(true);
@@ -213,7 +208,7 @@ fn real_path(f: &File, src: &Path, meta: &std::fs::Metadata) -> Option<PathBuf> 
 /// Per copied file: one open beneath the folder, one `fstat`, one create, the
 /// kernel's `copy_file_range` until it reports the end (the first file also
 /// tries a clone); no path is looked up twice.
-pub fn place_file(
+pub(crate) fn place_file(
     dir: &ReleaseDir,
     rel: &Path,
     dst: &Path,

@@ -56,7 +56,7 @@ pub(crate) fn resolve(p: &Path) -> Result<PathBuf> {
 /// `out` by [`Staging::finish`] and removed if dropped before (an error, an
 /// interruption).
 #[derive(Debug)]
-pub struct Staging {
+pub(crate) struct Staging {
     /// The temporary folder (removed when dropped unfinished).
     staged: StagedDir,
     out: PathBuf,

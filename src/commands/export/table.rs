@@ -121,7 +121,7 @@ pub(crate) fn jsonl<'a>(
 }
 
 /// The records as CSV bytes (header first).
-pub fn csv_bytes(records: &[Record]) -> Result<Vec<u8>> {
+pub(crate) fn csv_bytes(records: &[Record]) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let err = |e: csv::Error| Error::Encode {
         what: Encoding::Csv,

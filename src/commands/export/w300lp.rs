@@ -34,7 +34,7 @@ use crate::vocab::names::{has_extension, stem};
 /// `Pose_Para` of a record: pitch, yaw, roll in radians (degrees ×
 /// π/180, `f64::to_radians`), after `negate`, then four zeros (the translation
 /// and scale 300W-LP stores; unused by the training code).
-pub fn pose_para(r: &Record, negate: Negate) -> [f64; 7] {
+pub(crate) fn pose_para(r: &Record, negate: Negate) -> [f64; 7] {
     let (p, y, ro) = negate.apply(r);
     [
         p.to_radians(),
@@ -54,14 +54,14 @@ pub fn pt2d(r: &Record) -> Vec<f64> {
 
 /// The 116 bytes of text every exported `.mat` file starts with (MATLAB pads
 /// its own with spaces): no date, no machine, so the files are reproducible.
-pub const HEADER_TEXT: &str = "MATLAB 5.0 MAT-file, written by bengal-hp export";
+pub(crate) const HEADER_TEXT: &str = "MATLAB 5.0 MAT-file, written by bengal-hp export";
 
 /// The number of `pt2d` values: 2 × 68.
 const PT2D_LEN: usize = 136;
 
 /// The `.mat` file of one record: `Pose_Para` (1 × 7) and `pt2d` (2 × 68,
 /// column-major), written by [`super::mat5`].
-pub fn mat_bytes(pose: &[f64; 7], pt2d: &[f64]) -> Result<Vec<u8>> {
+pub(crate) fn mat_bytes(pose: &[f64; 7], pt2d: &[f64]) -> Result<Vec<u8>> {
     if pt2d.len() != PT2D_LEN {
         return Err(crate::error::ExportError::Points {
             len: pt2d.len(),

@@ -39,7 +39,7 @@ impl AxesStats {
     }
 
     /// Mean of the three MAEs (what `--convention auto` minimises).
-    pub fn mean_mae(&self) -> f64 {
+    pub(crate) fn mean_mae(&self) -> f64 {
         (self.pitch.mae + self.yaw.mae + self.roll.mae) / 3.0
     }
 }

@@ -10,11 +10,11 @@ use serde::Serialize;
 use crate::error::Result;
 
 /// The lower end of the regular bins, degrees.
-pub const RANGE_LO: f64 = -90.0;
+pub(crate) const RANGE_LO: f64 = -90.0;
 /// The upper end of the regular bins, degrees.
-pub const RANGE_HI: f64 = 90.0;
+pub(crate) const RANGE_HI: f64 = 90.0;
 /// The largest number of regular bins accepted (a width of 0.5°).
-pub const MAX_BINS: usize = 360;
+pub(crate) const MAX_BINS: usize = 360;
 
 /// One histogram bin with its count.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -113,7 +113,7 @@ impl Bins {
     }
 
     /// Bins carrying the given counts (one per bin).
-    pub fn with_counts(&self, counts: &[u64]) -> Vec<Bin> {
+    pub(crate) fn with_counts(&self, counts: &[u64]) -> Vec<Bin> {
         (0..self.len())
             .map(|i| {
                 let (lo, hi) = self.bounds(i);

@@ -33,20 +33,21 @@
 
 mod compute;
 pub mod from_release;
-pub mod histogram;
-pub mod select;
+pub(crate) mod histogram;
+#[cfg(feature = "plot")]
+pub(crate) mod select;
 pub mod summary;
 mod tables;
 
 use serde::Serialize;
 
-use crate::sample::{BBox, Sample, Split};
+use crate::sample::{BBox, Split};
 use crate::vocab::pose::EulerAngles;
 
 pub use compute::compute;
 pub use from_release::{release_stats, stats_inputs, MissingData, ReleaseStats, StatsInputs};
 pub use histogram::{Bin, Bins};
-pub use summary::{percentile_sorted, CountSummary, Summary};
+pub use summary::{CountSummary, Summary};
 
 /// What the statistics need to know about one head image.
 #[derive(Debug, Clone, PartialEq)]
@@ -67,22 +68,6 @@ pub struct HeadRecord {
 }
 
 impl HeadRecord {
-    /// The record of a loaded sample: its split, image name, stored pose and
-    /// face box, with the image size and source link the caller knows.
-    pub fn from_sample(
-        sample: &Sample,
-        image_size: Option<(u32, u32)>,
-        source: Option<String>,
-    ) -> Self {
-        Self {
-            split: sample.split,
-            image: sample.image.clone(),
-            pose: sample.annotation.pose,
-            image_size,
-            bbox: sample.annotation.bbox,
-            source,
-        }
-    }
 }
 
 /// What the statistics need to know about one source image (a metadata row).
@@ -114,7 +99,7 @@ impl Default for StatsOptions {
 }
 
 /// How many uploaders [`UploaderStats::top`] lists.
-pub const TOP_UPLOADERS: usize = 10;
+pub(crate) const TOP_UPLOADERS: usize = 10;
 
 /// The whole `stats` report.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -9,7 +9,7 @@ use crate::vocab::pose::EulerAngles;
 
 /// Indices of the poses whose yaw lies in `[lo, hi)`; `None` leaves that end
 /// open. Missing or non-finite yaws never match. Input order is kept.
-pub fn in_yaw_bin(poses: &[Option<EulerAngles>], lo: Option<f64>, hi: Option<f64>) -> Vec<usize> {
+pub(crate) fn in_yaw_bin(poses: &[Option<EulerAngles>], lo: Option<f64>, hi: Option<f64>) -> Vec<usize> {
     poses
         .iter()
         .enumerate()
@@ -38,7 +38,7 @@ pub fn largest(scores: &[Option<f64>], n: usize) -> Vec<usize> {
 /// chosen with a ChaCha8 generator seeded by `seed`. The same seed and input
 /// always give the same choice, on every platform and version of this crate:
 /// the shuffle uses only the generator's raw 64-bit output.
-pub fn random_sample<T: Clone>(items: &[T], n: usize, seed: u64) -> Vec<T> {
+pub(crate) fn random_sample<T: Clone>(items: &[T], n: usize, seed: u64) -> Vec<T> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut idx: Vec<usize> = (0..items.len()).collect();
     let k = n.min(idx.len());

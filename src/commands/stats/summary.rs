@@ -1,7 +1,7 @@
 //! Descriptive statistics of a list of numbers: mean, population standard
 //! deviation and percentiles by linear interpolation (numpy's default method).
 
-pub use crate::vocab::numeric::percentile_sorted;
+pub(crate) use crate::vocab::numeric::percentile_sorted;
 use serde::Serialize;
 
 /// Mean, spread and percentiles of one quantity. Every statistic is `None`

@@ -354,7 +354,7 @@ pub fn annotations(
 /// `annotations.schema` failing when annotation files read under the schema hold no
 /// angles (`None` when every readable one has them).
 /// "3 files name the landmarks `points`, the rest `landmarks` (read as the landmarks)".
-pub fn alternates_text(alts: &[crate::release::schema::KeyAlternate]) -> String {
+pub(crate) fn alternates_text(alts: &[crate::release::schema::KeyAlternate]) -> String {
     alts.iter()
         .map(|alt| {
             format!(
@@ -509,7 +509,7 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
 }
 
 /// Perceptual hashes this close (Hamming distance, of 64 bits) count as near-duplicates.
-pub const NEAR_DUPLICATE_BITS: u32 = 2;
+pub(crate) const NEAR_DUPLICATE_BITS: u32 = 2;
 
 /// `images.duplicates`: byte-identical images anywhere fail; with `deep`,
 /// near-identical pixels across splits warn.

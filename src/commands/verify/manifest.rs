@@ -11,7 +11,7 @@ use crate::commands::manifest::{compare, ActualFile, Expected};
 use crate::release::Release;
 
 /// The check id.
-pub const ID: &str = "files.manifest";
+pub(crate) const ID: &str = "files.manifest";
 
 /// Compares the copy with `expected`. Images and annotations were digested by
 /// the scan (`facts`); the few other files (CSVs, `demo.py`, extras) are read here.

@@ -4,14 +4,14 @@
 //! expected and actual figures and up to ten examples. File-level checks share
 //! one parallel pass over the files ([`scan`]).
 
-pub mod files;
-pub mod manifest;
-pub mod near;
+pub(crate) mod files;
+pub(crate) mod manifest;
+pub(crate) mod near;
 pub mod plausible;
-pub mod profile;
-pub mod report;
-pub mod scan;
-pub mod sources;
+pub(crate) mod profile;
+pub(crate) mod report;
+pub(crate) mod scan;
+pub(crate) mod sources;
 
 pub use profile::{PerSplit, Profile};
 pub use report::{CheckResult, Status, VerifyReport};
@@ -42,7 +42,7 @@ impl Default for VerifyOptions {
 }
 
 /// Every check id, in report order.
-pub const CHECK_IDS: [&str; 17] = [
+pub(crate) const CHECK_IDS: [&str; 17] = [
     "layout",
     "counts.head_images",
     "counts.source_images",
@@ -63,7 +63,7 @@ pub const CHECK_IDS: [&str; 17] = [
 ];
 
 /// Runs every check. `progress` counts the head images read (with their
-/// annotations), and annotation files without an image; see [`scan::scan_len`].
+/// annotations), and annotation files without an image.
 pub fn verify(
     release: &Release,
     opts: &VerifyOptions,

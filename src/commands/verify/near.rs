@@ -27,7 +27,7 @@ fn block(h: u64, (lo, hi): (u32, u32)) -> u64 {
 }
 
 /// Every `(i, j)` with `(a[i] ^ b[j]).count_ones() <= max_bits`, sorted.
-pub fn near_pairs(a: &[u64], b: &[u64], max_bits: u32) -> Vec<(usize, usize)> {
+pub(crate) fn near_pairs(a: &[u64], b: &[u64], max_bits: u32) -> Vec<(usize, usize)> {
     let spans = blocks((max_bits + 1).min(64));
     let index: Vec<HashMap<u64, Vec<usize>>> = spans
         .iter()

@@ -20,25 +20,25 @@ use crate::sample::{Annotation, Split};
 use crate::vocab::pose::{angular_distance, Axis, EulerAngles};
 
 /// The most heads whose pose is re-derived for the axis-order comparison.
-pub const ORDER_SAMPLE: usize = 500;
+pub(crate) const ORDER_SAMPLE: usize = 500;
 /// Images at most this many pixels wide or high say nothing about normalised landmarks.
-pub const MIN_IMAGE_PX: u32 = 8;
+pub(crate) const MIN_IMAGE_PX: u32 = 8;
 /// Normalised points may lie this far outside [0, 1] (MediaPipe extrapolates past the
 /// crop edge) and still count as inside.
-pub const UNIT_MARGIN: f64 = 0.25;
+pub(crate) const UNIT_MARGIN: f64 = 0.25;
 /// Stored angles all within this of zero are "all zero", not radians.
-pub const ZERO_ANGLE: f64 = 1e-3;
+pub(crate) const ZERO_ANGLE: f64 = 1e-3;
 /// The fewest re-derived heads the axis-order comparison needs.
-pub const MIN_ORDER_HEADS: usize = 10;
+pub(crate) const MIN_ORDER_HEADS: usize = 10;
 /// Another axis order "fits far better" when its mean error is at most this share of
 /// the order read…
-pub const ORDER_RATIO: f64 = 0.5;
+pub(crate) const ORDER_RATIO: f64 = 0.5;
 /// …and at least this many degrees smaller.
-pub const ORDER_MARGIN_DEG: f64 = 5.0;
+pub(crate) const ORDER_MARGIN_DEG: f64 = 5.0;
 
 /// Whether position `i` of `n` samples is one of the (at most [`ORDER_SAMPLE`])
 /// evenly spaced ones whose pose is re-derived.
-pub fn is_sampled(i: usize, n: usize) -> bool {
+pub(crate) fn is_sampled(i: usize, n: usize) -> bool {
     let stride = n.div_ceil(ORDER_SAMPLE).max(1);
     i.is_multiple_of(stride)
 }
@@ -63,7 +63,7 @@ pub struct FileSigns {
 }
 
 /// The signs of one annotation; `derive` re-derives its pose (needs `size`).
-pub fn signs_of(
+pub(crate) fn signs_of(
     ann: &Annotation,
     size: Option<(u32, u32)>,
     schema: &Schema,

@@ -7,7 +7,7 @@ use crate::error::hint::{Hint, Spell, Speller, Text};
 use crate::render::{Cell, Column, Report, Table};
 
 /// Most examples listed per check.
-pub const MAX_EXAMPLES: usize = 10;
+pub(crate) const MAX_EXAMPLES: usize = 10;
 
 /// A check's outcome.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, PartialOrd, Ord)]
@@ -25,7 +25,7 @@ pub enum Status {
 
 impl Status {
     /// Fail when `fail`, else warn when `warn`, else pass.
-    pub fn from_flags(fail: bool, warn: bool) -> Status {
+    pub(crate) fn from_flags(fail: bool, warn: bool) -> Status {
         if fail {
             Status::Fail
         } else if warn {
@@ -151,7 +151,7 @@ impl CheckResult {
     }
 
     /// [`CheckResult::examples`] of texts with advice (see [`crate::error::hint`]).
-    pub fn example_texts(mut self, ex: impl IntoIterator<Item = Text>) -> Self {
+    pub(crate) fn example_texts(mut self, ex: impl IntoIterator<Item = Text>) -> Self {
         self.example_texts = ex.into_iter().take(MAX_EXAMPLES).collect();
         self.examples = self.example_texts.iter().map(|t| t.to_string()).collect();
         self

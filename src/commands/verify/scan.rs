@@ -13,14 +13,14 @@ use crate::release::Release;
 use crate::sample::{Annotation, Split};
 
 /// Landmarks may fall this many pixels outside the image before they count as outside.
-pub const LANDMARK_TOLERANCE_PX: f64 = 2.0;
+pub(crate) const LANDMARK_TOLERANCE_PX: f64 = 2.0;
 /// A box may exceed the image by this many pixels.
-pub const BBOX_TOLERANCE_PX: f64 = 2.0;
+pub(crate) const BBOX_TOLERANCE_PX: f64 = 2.0;
 
 /// What went wrong with one image; boxed in [`ImageFacts`], since almost every
 /// image has nothing here.
 #[derive(Debug, Clone, Default)]
-pub struct ImageProblems {
+pub(crate) struct ImageProblems {
     /// Could not be read or its header not parsed (with its advice, see [`crate::error::hint`]).
     pub error: Option<Text>,
     /// The full decode failed (only with `deep`).
@@ -32,7 +32,7 @@ pub struct ImageProblems {
 /// What the pass learns about one image. It is kept for every image until the
 /// checks run, so it holds no names: [`ImageFacts::name`] looks the name up.
 #[derive(Debug, Clone)]
-pub struct ImageFacts {
+pub(crate) struct ImageFacts {
     /// Split.
     pub split: Split,
     /// Position in the split's image list ([`Release::files`]).
@@ -65,7 +65,7 @@ impl ImageFacts {
         self.problems.as_ref()?.decode_error.as_ref()
     }
     /// How the content's format differs from the extension.
-    pub fn format_mismatch(&self) -> Option<&str> {
+    pub(crate) fn format_mismatch(&self) -> Option<&str> {
         self.problems.as_ref()?.format_mismatch.as_deref()
     }
     fn problems_mut(&mut self) -> &mut ImageProblems {
@@ -74,11 +74,11 @@ impl ImageFacts {
 }
 
 /// Fields an annotation may hold NaN or infinite values in, in report order.
-pub const NONFINITE_FIELDS: [&str; 4] = ["landmarks", "mesh", "bbox", "angles"];
+pub(crate) const NONFINITE_FIELDS: [&str; 4] = ["landmarks", "mesh", "bbox", "angles"];
 
 /// What the pass learns about one annotation file (no name: see [`NpzFacts::name`]).
 #[derive(Debug, Clone)]
-pub struct NpzFacts {
+pub(crate) struct NpzFacts {
     /// Split.
     pub split: Split,
     /// Position in the split's annotation list ([`Release::files`]).
@@ -113,7 +113,7 @@ impl NpzFacts {
         &release.files(self.split).npz[self.index]
     }
     /// The fields holding NaN or infinite values.
-    pub fn nonfinite_fields(&self) -> Vec<&'static str> {
+    pub(crate) fn nonfinite_fields(&self) -> Vec<&'static str> {
         NONFINITE_FIELDS
             .iter()
             .enumerate()
@@ -131,7 +131,7 @@ impl NpzFacts {
 /// The facts of a whole release: one entry per image (with its paired
 /// annotation, if any) or per annotation without an image, in listing order.
 #[derive(Debug, Clone, Default)]
-pub struct ScanFacts {
+pub(crate) struct ScanFacts {
     /// The facts, as the pass produced them (collected once, exactly sized).
     pub items: Vec<(Option<ImageFacts>, Option<NpzFacts>)>,
 }
@@ -386,7 +386,8 @@ fn facts_of(f: &mut NpzFacts, a: &Annotation, size: Option<(u32, u32)>, want_bbo
 
 /// Reads every image and annotation once (in parallel), pairing them by stem so
 /// that range checks know the image size; with `digest`, each file's digest is
-/// taken from the same read. `progress` is told [`scan_len`] and counts one per
+/// taken from the same read. `progress` is told how many (the head images, and the annotation files that have no
+/// image) and counts one per
 /// head image (read with its annotation) and one per annotation without an image.
 pub fn scan(
     release: &Release,
@@ -438,22 +439,4 @@ pub fn scan(
         })
         .collect_into_vec(&mut items);
     ScanFacts { items }
-}
-
-/// How many units [`scan`] reports progress for: the head images, and the
-/// annotation files that have no image.
-pub fn scan_len(release: &Release) -> u64 {
-    Split::ALL
-        .iter()
-        .map(|&s| {
-            let files = release.files(s);
-            let mut paired = vec![false; files.npz.len()];
-            for img in &files.images {
-                if let Some(n) = release.npz_index_for(s, img) {
-                    paired[n] = true;
-                }
-            }
-            (files.images.len() + paired.iter().filter(|&&p| !p).count()) as u64
-        })
-        .sum()
 }

@@ -15,7 +15,7 @@ use crate::sample::Split;
 use crate::vocab::greedy::greedy_split;
 
 /// The two CSVs, each parsed or failed.
-pub struct Csvs {
+pub(crate) struct Csvs {
     /// Train's, or why it failed (the error's text, with its advice).
     pub train: Result<Metadata, Text>,
     /// Test's, or why it failed.
@@ -82,7 +82,7 @@ fn compare(id: &str, what: &str, expected: [usize; 2], actual: [usize; 2]) -> Ch
 }
 
 /// `counts.head_images`.
-pub fn head_counts(release: &Release, p: &Profile) -> CheckResult {
+pub(crate) fn head_counts(release: &Release, p: &Profile) -> CheckResult {
     let a = Split::ALL.map(|s| release.files(s).images.len());
     compare(
         "counts.head_images",
@@ -93,7 +93,7 @@ pub fn head_counts(release: &Release, p: &Profile) -> CheckResult {
 }
 
 /// `counts.source_images` and `counts.uploaders`.
-pub fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
+pub(crate) fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
     let mut out = Vec::new();
     let errs: Vec<Text> = Split::ALL
         .iter()
@@ -190,7 +190,7 @@ fn uploader_sets(csvs: &Csvs) -> Result<[BTreeSet<String>; 2], Text> {
 }
 
 /// `uploaders.disjoint`.
-pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
+pub(crate) fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
     let sets = match uploader_sets(csvs) {
         Ok(s) => s,
         Err(e) => return CheckResult::skip("uploaders.disjoint", e),
@@ -248,7 +248,7 @@ pub fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
 }
 
 /// `sources.disjoint`: no source file in both CSVs, none twice in one.
-pub fn sources_disjoint(csvs: &Csvs) -> CheckResult {
+pub(crate) fn sources_disjoint(csvs: &Csvs) -> CheckResult {
     let (tr, te) = match csvs.both() {
         Ok(x) => x,
         Err(e) => return CheckResult::skip("sources.disjoint", e),
@@ -364,7 +364,7 @@ pub fn greedy(csvs: &Csvs, p: &Profile) -> CheckResult {
 
 /// The share of heads the naming scheme must link for an unlinked head to fail
 /// `links.head_to_source` (below it, the scheme is in doubt and it warns).
-pub const LINK_SCHEME_SHARE: f64 = 0.95;
+pub(crate) const LINK_SCHEME_SHARE: f64 = 0.95;
 
 /// `links.head_to_source`: every head names its source row, in its own split.
 pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
@@ -439,7 +439,7 @@ pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
 
 /// True for the free licences Commons accepts for photos: CC BY, CC BY-SA, CC0,
 /// public domain (and their versions and ports).
-pub fn is_free_license(s: &str) -> bool {
+pub(crate) fn is_free_license(s: &str) -> bool {
     let l: String = s
         .to_ascii_lowercase()
         .chars()

@@ -37,7 +37,7 @@ impl Encoding {
 }
 
 /// The delimiters tried by [`sniff_delimiter`], the default first.
-pub const DELIMITERS: [u8; 3] = [b',', b';', b'\t'];
+pub(crate) const DELIMITERS: [u8; 3] = [b',', b';', b'\t'];
 
 /// How many rows after the header [`sniff_delimiter`] looks at.
 const SNIFF_ROWS: usize = 20;
@@ -219,7 +219,7 @@ pub fn sniff_delimiter(text: &[u8]) -> u8 {
 }
 
 /// Whether every field of a record is empty or whitespace (a spreadsheet's `,,,,` row).
-pub fn is_blank(rec: &csv::ByteRecord) -> bool {
+pub(crate) fn is_blank(rec: &csv::ByteRecord) -> bool {
     rec.iter().all(|f| f.iter().all(u8::is_ascii_whitespace))
 }
 
@@ -282,7 +282,7 @@ fn preview(s: &str, max: usize) -> String {
 /// What is wrong with a field that is not valid UTF-8 and what it probably is:
 /// the first bad byte and, when the field reads as Windows-1252 / Latin-1, what it
 /// would say in that encoding. No file, line or column: the caller adds them.
-pub fn describe_invalid_utf8(field: &[u8], err: &std::str::Utf8Error) -> String {
+pub(crate) fn describe_invalid_utf8(field: &[u8], err: &std::str::Utf8Error) -> String {
     let at = err.valid_up_to();
     let byte = field.get(at).copied().unwrap_or(0);
     let guess = if field.contains(&0) {
