@@ -10,6 +10,36 @@
 //! [`release::schema`]) → lazily read [`Sample`]s → pure functions that check, re-derive,
 //! summarise or score them and return serialisable reports → [`render`].
 //!
+//! ## The public entry points, per layer
+//!
+//! The library is one folder per layer (docs/architecture.md); what is `pub` here is
+//! what the CLI, the Python binding, the tests, the benchmarks and the fuzz targets
+//! use, everything else is `pub(crate)`.
+//!
+//! - **vocabulary** ([`vocab`]): the shared enums ([`Split`], [`vocab::Format`]…),
+//!   [`EulerAngles`] and [`Axis`] ([`vocab::pose`]), [`Camera`], file-name rules
+//!   ([`vocab::names`]), [`vocab::progress::Progress`], [`render::escape`] (release text made safe to print).
+//! - **errors** ([`error`]): [`Error`] and [`Result`]; advice as data,
+//!   [`error::hint::Hint`] and [`error::hint::Text`].
+//! - **model** ([`sample`]): [`Sample`], [`Annotation`], [`BBox`], [`sample::SampleError`].
+//! - **geometry** ([`pnp`]): the Stage 1 PnP pipeline ([`pnp::derive_from_annotation`]).
+//! - **reading** ([`release`]): [`release::Release::open`] (any copy: folder, zip, zip in
+//!   a zip), [`release::Release::detect_schema`], [`release::Release::samples`]; the
+//!   bounds ([`release::limits::Limits`]), the annotation reader ([`release::npz`]), the
+//!   metadata CSVs ([`release::metadata`]).
+//! - **writing** ([`output`]): atomic, no-clobber outputs ([`output::write_atomic`]).
+//! - **render** ([`render`]): [`render::Report`], [`render::render`] in every
+//!   [`render::Format`].
+//! - **commands** ([`commands`]): one call per command, each returning its report:
+//!   [`commands::verify::verify`], [`commands::rederive::rederive_report`],
+//!   [`commands::stats::release_stats`], [`commands::eval::evaluate`],
+//!   [`commands::diff::diff`], [`commands::manifest::build`],
+//!   [`commands::export::export`], [`commands::inspect::inspect_release`].
+//! - **figures** (`figures`, feature `plot`): `figures::show::show_sample`,
+//!   `figures::plot` (the stats and eval figures).
+//! - **tools** ([`review`]): the Stage 2 review queue, corrections and their apply.
+//! - **synthetic** (`synth`, feature `synth`): `synth::generate`, releases for tests.
+//!
 //! ```
 //! use bengal_hp::release::Release;
 //! use bengal_hp::commands::verify::{verify, Profile, VerifyOptions};

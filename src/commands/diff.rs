@@ -162,7 +162,8 @@ impl crate::error::hint::Spell for DiffReport {
 }
 
 /// The text of [`DiffReport::compared`].
-pub(crate) const COMPARED: &str = "what the tool reads: heads by image stem and split, image bytes, \
+pub(crate) const COMPARED: &str =
+    "what the tool reads: heads by image stem and split, image bytes, \
 annotation values under each side's own schema (not the bytes of .npz files), source rows by \
 file name and field";
 

@@ -1097,7 +1097,6 @@ impl Error {
             e => e,
         }
     }
-
 }
 
 #[cfg(test)]

@@ -121,7 +121,10 @@ struct PendingText {
 }
 
 /// The value lines of the overlay: stored, and re-derived when given.
-pub(crate) fn value_lines(stored: Option<EulerAngles>, derived: Option<EulerAngles>) -> Vec<String> {
+pub(crate) fn value_lines(
+    stored: Option<EulerAngles>,
+    derived: Option<EulerAngles>,
+) -> Vec<String> {
     let fmt = |p: &EulerAngles| format!("P {:.1}  Y {:.1}  R {:.1}", p.pitch, p.yaw, p.roll);
     let mut lines = Vec::new();
     match (stored, derived) {

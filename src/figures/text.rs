@@ -15,7 +15,8 @@ use std::sync::OnceLock;
 use ab_glyph::{Font, FontRef, Glyph, GlyphId, PxScale};
 
 /// Noto Sans Regular, subset (see `assets/fonts/subset.sh`).
-pub(crate) static LATIN_FONT: &[u8] = include_bytes!("../../assets/fonts/NotoSans-Regular-subset.ttf");
+pub(crate) static LATIN_FONT: &[u8] =
+    include_bytes!("../../assets/fonts/NotoSans-Regular-subset.ttf");
 /// Noto Sans Bengali Regular, subset.
 pub(crate) static BENGALI_FONT: &[u8] =
     include_bytes!("../../assets/fonts/NotoSansBengali-Regular-subset.ttf");

@@ -332,7 +332,13 @@ impl Budget {
     /// Charges the inflation of one compressed entry (declared `size` from
     /// `compressed` bytes; `model`: a PPMd decoder's model, 0 for other
     /// methods) before it is inflated. `what` names it in the refusal.
-    pub(crate) fn charge_inflate(&self, what: &str, size: u64, compressed: u64, model: u64) -> Result<()> {
+    pub(crate) fn charge_inflate(
+        &self,
+        what: &str,
+        size: u64,
+        compressed: u64,
+        model: u64,
+    ) -> Result<()> {
         let cost = if model > 0 {
             // PPMd: every byte costs, by time (see PPMD_COST_FACTOR).
             size.saturating_mul(PPMD_COST_FACTOR).saturating_add(model)

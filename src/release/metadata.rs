@@ -276,7 +276,11 @@ fn overridden_column(
 /// (`Uploader` and `uploader`, `file name` and `file_name`: equal after
 /// normalisation) is an error naming both, unless `--column` names the field;
 /// columns the tool doesn't use may repeat freely.
-pub(crate) fn detect_columns(path: &str, header: &[String], ov: &ColumnOverrides) -> Result<ColumnMap> {
+pub(crate) fn detect_columns(
+    path: &str,
+    header: &[String],
+    ov: &ColumnOverrides,
+) -> Result<ColumnMap> {
     let norm: Vec<String> = header.iter().map(|h| normalise_key(h)).collect();
     let mut map = ColumnMap::default();
     let mut used = vec![false; header.len()];

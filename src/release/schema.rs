@@ -355,7 +355,12 @@ impl Schema {
     /// The key one file's arrays hold for `role`: the schema's `key` when the file
     /// has it, else the file's [`KeyAlternate`] for the role, else `key` (whose
     /// absence the reader then reports).
-    pub(crate) fn key_in<'a>(&'a self, arrays: &[NpyArray], role: KeyRole, key: &'a str) -> &'a str {
+    pub(crate) fn key_in<'a>(
+        &'a self,
+        arrays: &[NpyArray],
+        role: KeyRole,
+        key: &'a str,
+    ) -> &'a str {
         key_held(
             &self.alternates,
             |k| arrays.iter().any(|a| a.name == k),

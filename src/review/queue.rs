@@ -205,7 +205,11 @@ pub fn disagreement(a: &EulerAngles, b: &EulerAngles) -> f64 {
 }
 
 /// Finds a head by file name (or stem) in `splits`: exactly one match, else an error.
-pub(crate) fn resolve_name(release: &Release, name: &str, splits: &[Split]) -> Result<(Split, String)> {
+pub(crate) fn resolve_name(
+    release: &Release,
+    name: &str,
+    splits: &[Split],
+) -> Result<(Split, String)> {
     let mut hits = Vec::new();
     for &s in splits {
         let images = &release.files(s).images;

@@ -206,7 +206,11 @@ pub(crate) fn canvas_size(w: u32, h: u32, side: u32) -> (u32, u32) {
 }
 
 /// The annotation scaled to a canvas of `cw` × `ch` (as `show::fit` scales it).
-pub(crate) fn scale_annotation(ann: &Annotation, (w, h): (u32, u32), (cw, ch): (u32, u32)) -> Annotation {
+pub(crate) fn scale_annotation(
+    ann: &Annotation,
+    (w, h): (u32, u32),
+    (cw, ch): (u32, u32),
+) -> Annotation {
     let (kx, ky) = (
         f64::from(cw) / f64::from(w.max(1)),
         f64::from(ch) / f64::from(h.max(1)),

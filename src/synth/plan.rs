@@ -165,7 +165,11 @@ pub(crate) fn check_greedy(names: &[Vec<String>; 2], counts: &[Vec<usize>; 2]) -
 }
 
 /// Head images per source: `sources` parts summing to `heads`, each at least 1.
-pub(crate) fn heads_per_source<R: Rng>(rng: &mut R, sources: usize, heads: usize) -> Result<Vec<usize>> {
+pub(crate) fn heads_per_source<R: Rng>(
+    rng: &mut R,
+    sources: usize,
+    heads: usize,
+) -> Result<Vec<usize>> {
     let cap = heads.div_ceil(sources.max(1)).max(30.min(heads));
     compose(rng, sources, heads, 1, cap, 0.0, 0.8)
         .ok_or_else(|| SynthError::Spread { heads, sources }.into())

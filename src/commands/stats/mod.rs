@@ -67,9 +67,6 @@ pub struct HeadRecord {
     pub source: Option<String>,
 }
 
-impl HeadRecord {
-}
-
 /// What the statistics need to know about one source image (a metadata row).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SourceRecord {

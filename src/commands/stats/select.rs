@@ -9,7 +9,11 @@ use crate::vocab::pose::EulerAngles;
 
 /// Indices of the poses whose yaw lies in `[lo, hi)`; `None` leaves that end
 /// open. Missing or non-finite yaws never match. Input order is kept.
-pub(crate) fn in_yaw_bin(poses: &[Option<EulerAngles>], lo: Option<f64>, hi: Option<f64>) -> Vec<usize> {
+pub(crate) fn in_yaw_bin(
+    poses: &[Option<EulerAngles>],
+    lo: Option<f64>,
+    hi: Option<f64>,
+) -> Vec<usize> {
     poses
         .iter()
         .enumerate()
