@@ -1,8 +1,13 @@
 //! Reading `.npz` archives array by array, without assuming key names or dtypes.
 //!
-//! Every array's header is parsed first (ndarray-npy's header parser) and its
-//! declared size is checked against the bytes present before anything is
-//! allocated, so an absurd shape fails fast.
+//! The archive is the `zip` crate's (the central directory is walked once more
+//! by hand only to find a member named twice, which the crate's index hides).
+//! Every array's header is parsed first, and its declared size is checked
+//! against the bytes present before anything is allocated, so an absurd shape
+//! fails fast. A header spelled exactly as numpy writes it is read directly;
+//! any other spelling goes to ndarray-npy's general parser, which reads a
+//! Python literal as numpy does (docs/benchmarks.md, "Who reads an npz": the
+//! direct reading is where the survey's speed is).
 
 use std::io::{Cursor, Read};
 
@@ -139,9 +144,13 @@ struct RawHeader {
     data_start: usize,
 }
 
-/// The header as numpy itself writes it (`{'descr': '<f4', 'fortran_order':
-/// False, 'shape': (68, 2), }`), read without a general Python-literal parser.
-/// `None` for anything else, which then goes to ndarray-npy's full parser.
+/// The header exactly as numpy itself writes it (`{'descr': '<f4', 'fortran_order':
+/// False, 'shape': (68, 2), }`, then spaces and a newline: `numpy.lib.format`'s
+/// `_write_array_header`, keys sorted), read without a general Python-literal
+/// parser. `None` for any other spelling (other key order, other quotes, a key
+/// twice, another key, a Python 2 `68L`), which then goes to ndarray-npy's full
+/// parser: a lenient reading could take the first of two `'descr'` keys where
+/// numpy's `literal_eval` takes the last.
 fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return None;
@@ -155,27 +164,45 @@ fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
         _ => return None,
     };
     let text = std::str::from_utf8(bytes.get(start..start.checked_add(len)?)?).ok()?;
-    let body = text
-        .trim()
-        .strip_prefix('{')?
-        .trim_end()
-        .strip_suffix('}')?;
-    let after = |key: &str| body.split_once(key).map(|(_, rest)| rest.trim_start());
-    let descr = after("'descr':")?.strip_prefix('\'')?;
-    let descr = &descr[..descr.find('\'')?];
-    let fortran = match after("'fortran_order':")? {
-        r if r.starts_with("False") => false,
-        r if r.starts_with("True") => true,
-        _ => return None,
-    };
-    let shape_text = after("'shape':")?.strip_prefix('(')?;
-    let shape_text = &shape_text[..shape_text.find(')')?];
-    let mut shape = Vec::new();
-    for part in shape_text
-        .split(',')
-        .map(str::trim)
-        .filter(|p| !p.is_empty())
+    let rest = text
+        .trim_end_matches([' ', '\n'])
+        .strip_prefix("{'descr': '")?;
+    let (descr, rest) = rest.split_once('\'')?;
+    if descr.is_empty()
+        || !descr
+            .bytes()
+            .all(|c| c.is_ascii_alphanumeric() || b"<>|=".contains(&c))
     {
+        return None;
+    }
+    let rest = rest.strip_prefix(", 'fortran_order': ")?;
+    let (fortran, rest) = if let Some(r) = rest.strip_prefix("False") {
+        (false, r)
+    } else {
+        (true, rest.strip_prefix("True")?)
+    };
+    let (shape_text, rest) = rest.strip_prefix(", 'shape': (")?.split_once(')')?;
+    if rest != ", }" {
+        return None;
+    }
+    // Python's repr of a tuple: `()`, `(68,)`, `(68, 2)`.
+    let parts: Vec<&str> = match shape_text.strip_suffix(',') {
+        Some(one) => vec![one],
+        None if shape_text.is_empty() => Vec::new(),
+        None => shape_text.split(", ").collect(),
+    };
+    if parts.len() == 1 && !shape_text.ends_with(',') {
+        return None;
+    }
+    let mut shape = Vec::with_capacity(parts.len());
+    for part in parts {
+        // Plain decimal, as repr writes it (no sign, no leading zero).
+        let plain = !part.is_empty()
+            && part.bytes().all(|c| c.is_ascii_digit())
+            && (part == "0" || !part.starts_with('0'));
+        if !plain {
+            return None;
+        }
         shape.push(part.parse::<usize>().ok()?);
     }
     Some(RawHeader {
@@ -186,12 +213,10 @@ fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
     })
 }
 
-fn parse_header(
+/// The header by ndarray-npy's full parser (any Python-literal spelling).
+fn full_header(
     bytes: &[u8],
 ) -> std::result::Result<RawHeader, ndarray_npy::npy::header::ReadHeaderError> {
-    if let Some(h) = numpy_written_header(bytes) {
-        return Ok(h);
-    }
     let mut cur = Cursor::new(bytes);
     let header = Header::from_reader(&mut cur)?;
     let descr = header.type_descriptor.to_string();
@@ -205,6 +230,35 @@ fn parse_header(
         shape: header.shape,
         data_start: cur.position() as usize,
     })
+}
+
+fn parse_header(
+    bytes: &[u8],
+) -> std::result::Result<RawHeader, ndarray_npy::npy::header::ReadHeaderError> {
+    match numpy_written_header(bytes) {
+        Some(h) => Ok(h),
+        None => full_header(bytes),
+    }
+}
+
+/// One reading of an `.npy` header: type descriptor, Fortran order, shape, and
+/// where the data starts.
+pub type HeaderReading = (String, bool, Vec<usize>, usize);
+
+/// An `.npy` payload's header as the reader of numpy's own spelling reads it,
+/// and as ndarray-npy's full parser does (`None` where a reader declines or
+/// fails; the full parser is not asked when the declared header length runs
+/// past `bytes`). For the fuzz target `npz_fast_path`: where the first reads a
+/// header, the second must read it the same.
+#[doc(hidden)]
+pub fn header_readings(bytes: &[u8]) -> (Option<HeaderReading>, Option<HeaderReading>) {
+    let reading = |h: RawHeader| (h.dtype, h.fortran, h.shape, h.data_start);
+    let fast = numpy_written_header(bytes).map(reading);
+    let full = header_len_problem(bytes, bytes.len() as u64)
+        .is_none()
+        .then(|| full_header(bytes).ok().map(reading))
+        .flatten();
+    (fast, full)
 }
 
 fn unsupported_reason(descr: &str) -> String {
@@ -392,26 +446,6 @@ pub(crate) fn read_npz_headers_in(
     budget: &Budget,
     values_up_to: usize,
 ) -> Result<Vec<NpyArray>> {
-    // numpy's `savez` writes stored entries: their headers are read in place.
-    if let Some(entries) = stored_entries(bytes).filter(|e| !e.is_empty()) {
-        if let Some(name) = duplicate(entries.iter().map(|(n, _)| n.as_str())) {
-            return Err(duplicate_member(path, name));
-        }
-        if entries.iter().all(|(_, r)| r.len() as u64 <= limit) {
-            return Ok(entries
-                .into_iter()
-                .map(|(name, range)| {
-                    let data = &bytes[range];
-                    match read_header(&name, data, data.len() as u64) {
-                        (arr, Some(start)) if arr.len() <= values_up_to => {
-                            with_values(arr, &data[start..])
-                        }
-                        (arr, _) => arr,
-                    }
-                })
-                .collect());
-        }
-    }
     read_npz_with(path, bytes, limit, budget, values_up_to, &|_| true)
 }
 
@@ -462,62 +496,6 @@ fn le16(b: &[u8], at: usize) -> Option<usize> {
 
 fn le32(b: &[u8], at: usize) -> Option<usize> {
     usize::try_from(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?)).ok()
-}
-
-/// The arrays of a plain npz: a zip whose every entry is stored (not deflated),
-/// unencrypted, without zip64 or an archive comment, as numpy's `savez` writes
-/// it. Names (without `.npy`) and where each entry's bytes are; every entry's
-/// CRC is checked. `None` for anything else, or anything inconsistent: the zip
-/// crate then reads it.
-fn stored_entries(b: &[u8]) -> Option<Vec<(String, std::ops::Range<usize>)>> {
-    let eocd = b.len().checked_sub(22)?;
-    if b.get(eocd..eocd + 4)? != b"PK\x05\x06" || le16(b, eocd + 20)? != 0 {
-        return None;
-    }
-    let (disk, cd_disk) = (le16(b, eocd + 4)?, le16(b, eocd + 6)?);
-    let (here, total) = (le16(b, eocd + 8)?, le16(b, eocd + 10)?);
-    let (cd_size, cd_off) = (le32(b, eocd + 12)?, le32(b, eocd + 16)?);
-    if disk != 0 || cd_disk != 0 || here != total || total == 0xFFFF || cd_off == 0xFFFF_FFFF {
-        return None;
-    }
-    if cd_off.checked_add(cd_size)? != eocd {
-        return None;
-    }
-    let mut out = Vec::with_capacity(total);
-    let mut at = cd_off;
-    for _ in 0..total {
-        if b.get(at..at + 4)? != b"PK\x01\x02" {
-            return None;
-        }
-        let (flags, method) = (le16(b, at + 8)?, le16(b, at + 10)?);
-        let (csize, usize_) = (le32(b, at + 20)?, le32(b, at + 24)?);
-        let (n, e, c) = (le16(b, at + 28)?, le16(b, at + 30)?, le16(b, at + 32)?);
-        let crc = u32::from_le_bytes(b.get(at + 16..at + 20)?.try_into().ok()?);
-        let local = le32(b, at + 42)?;
-        let name = b.get(at + 46..at + 46 + n)?;
-        at += 46 + n + e + c;
-        if flags & 1 != 0 || method != 0 || csize != usize_ || usize_ == 0xFFFF_FFFF {
-            return None;
-        }
-        if b.get(local..local + 4)? != b"PK\x03\x04" {
-            return None;
-        }
-        let start = local + 30 + le16(b, local + 26)? + le16(b, local + 28)?;
-        let end = start.checked_add(usize_)?;
-        // A damaged entry goes to the zip crate, which says what is wrong.
-        if end > cd_off || crc32fast::hash(&b[start..end]) != crc {
-            return None;
-        }
-        let name = String::from_utf8_lossy(name);
-        if name.ends_with('/') {
-            continue;
-        }
-        out.push((
-            name.strip_suffix(".npy").unwrap_or(&name).to_string(),
-            start..end,
-        ));
-    }
-    (at == eocd).then_some(out)
 }
 
 fn read_npz_with(
@@ -591,6 +569,13 @@ fn read_npz_with(
         let (head, start) = read_header(&name, &data, declared);
         let values = wanted(&name) && start.is_some() && head.len() <= values_up_to;
         if !values {
+            if f.compression() == zip::CompressionMethod::Stored {
+                // A stored member costs no inflation (its bytes are in the
+                // archive): it is read through so that the zip crate checks its
+                // CRC, as in a full read.
+                std::io::copy(&mut f, &mut std::io::sink())
+                    .map_err(|e| bad(format!("array {name:?}: {e}")))?;
+            }
             out.push(head);
             continue;
         }
@@ -704,6 +689,71 @@ mod tests {
         assert_eq!((a.shape.len(), a.values.unwrap()), (0, vec![3.25]));
     }
 
+    /// numpy's `literal_eval` takes the last of two `'descr'` keys (NumPy 2.4:
+    /// `np.load` of these bytes gives `[1.5, -2.0]` as `<f4`): the reader of
+    /// numpy's own spelling declines the header rather than take the first
+    /// (`<i4`, which would read the float bits as integers).
+    #[test]
+    fn a_key_given_twice_is_not_read_by_the_first() {
+        let data: Vec<u8> = [1.5f32, -2.0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        let bytes = npy(
+            "{'descr': '<i4', 'fortran_order': False, 'shape': (2,), 'descr': '<f4', }",
+            &data,
+        );
+        assert!(numpy_written_header(&bytes).is_none());
+        // ndarray-npy's parser, like numpy, takes the last.
+        let a = read_npy("x", &bytes);
+        assert_eq!((a.dtype.as_str(), &a.shape), ("<f4", &vec![2]));
+        assert_eq!((a.values, a.problem), (Some(vec![1.5, -2.0]), None));
+        // A key numpy refuses (`extra`) is not numpy's spelling either.
+        let bytes = npy(
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (2,), 'extra': 1, }",
+            &data,
+        );
+        assert!(numpy_written_header(&bytes).is_none());
+        let a = read_npy("x", &bytes);
+        assert_eq!(a.values, None);
+        let problem = a
+            .problem
+            .expect("a header with an unknown key is a problem");
+        assert!(
+            problem.contains("unknown key") && problem.contains("extra"),
+            "{problem}"
+        );
+        // numpy's own spellings still take the fast reader, 0-d to 2-d.
+        for (header, shape) in [
+            (
+                "{'descr': '<f4', 'fortran_order': False, 'shape': (), }",
+                vec![],
+            ),
+            (
+                "{'descr': '<f4', 'fortran_order': False, 'shape': (2,), }",
+                vec![2],
+            ),
+            (
+                "{'descr': '<f4', 'fortran_order': True, 'shape': (1, 2), }",
+                vec![1, 2],
+            ),
+        ] {
+            let h = numpy_written_header(&npy(header, &data)).expect(header);
+            assert_eq!((h.dtype.as_str(), h.shape), ("<f4", shape), "{header}");
+        }
+        // Not a tuple, a sign, a leading zero: the full parser's.
+        for header in [
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (2), }",
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (+2,), }",
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (02,), }",
+        ] {
+            assert!(
+                numpy_written_header(&npy(header, &data)).is_none(),
+                "{header}"
+            );
+        }
+    }
+
     /// Found by `cargo fuzz run npz`: a version 2.0 header declaring a
     /// 3.6 GB header length over a few bytes made ndarray-npy allocate it.
     #[test]
@@ -809,8 +859,7 @@ mod tests {
         let bytes = z.finish().unwrap().into_inner();
         let heads = read_npz_headers("x.npz", &bytes, u64::MAX, 4).unwrap();
         let full = read_npz("x.npz", &bytes, u64::MAX).unwrap();
-        // Deflated entries: the zip crate's path; stored ones: read in place. Same answer.
-        assert!(stored_entries(&bytes).is_none());
+        // Deflated entries and stored ones: the same answer.
         let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
         let stored = zip::write::SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Stored);
@@ -819,23 +868,21 @@ mod tests {
             std::io::Write::write_all(&mut z, bytes).unwrap();
         }
         let plain = z.finish().unwrap().into_inner();
-        assert_eq!(stored_entries(&plain).map(|e| e.len()), Some(4));
         assert_eq!(
             read_npz_headers("x.npz", &plain, u64::MAX, 4).unwrap(),
             heads
         );
-        // Cut short: not read in place (the zip crate says why).
-        assert!(stored_entries(&plain[..plain.len() - 1]).is_none());
+        // Cut short: the zip crate says why.
         assert!(read_npz_headers("x.npz", &plain[..plain.len() - 1], u64::MAX, 4).is_err());
-        // One data byte flipped (a value of `lm`, not a header): the CRC catches it,
-        // on both paths, as in a full read.
+        // One data byte flipped (a value of `lm`, not a header, and not decoded
+        // here): a stored member is read through, so the CRC catches it, as in a
+        // full read.
         let at = plain
             .windows(8)
             .position(|w| w == 100f64.to_le_bytes())
             .unwrap();
         let mut flipped = plain.clone();
         flipped[at] ^= 1;
-        assert!(stored_entries(&flipped).is_none());
         let e = read_npz_headers("x.npz", &flipped, u64::MAX, 4).unwrap_err();
         assert!(e.to_string().contains("lm"), "{e}");
         assert!(read_npz("x.npz", &flipped, u64::MAX).is_err());
