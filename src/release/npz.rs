@@ -146,8 +146,8 @@ struct RawHeader {
 
 /// The header exactly as numpy itself writes it (`{'descr': '<f4', 'fortran_order':
 /// False, 'shape': (68, 2), }`, then spaces and a newline: `numpy.lib.format`'s
-/// `_write_array_header`, keys sorted), read without a general Python-literal
-/// parser. `None` for any other spelling (other key order, other quotes, a key
+/// `_write_array_header`, keys sorted; ndarray-npy writes the same without the
+/// last `, `), read without a general Python-literal parser. `None` for any other spelling (other key order, other quotes, a key
 /// twice, another key, a Python 2 `68L`), which then goes to ndarray-npy's full
 /// parser: a lenient reading could take the first of two `'descr'` keys where
 /// numpy's `literal_eval` takes the last.
@@ -182,7 +182,8 @@ fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
         (true, rest.strip_prefix("True")?)
     };
     let (shape_text, rest) = rest.strip_prefix(", 'shape': (")?.split_once(')')?;
-    if rest != ", }" {
+    // numpy ends with `, }`; ndarray-npy's writer (and `bengal-hp synth`) with `}`.
+    if rest != ", }" && rest != "}" {
         return None;
     }
     // Python's repr of a tuple: `()`, `(68,)`, `(68, 2)`.
@@ -689,6 +690,42 @@ mod tests {
         assert_eq!((a.shape.len(), a.values.unwrap()), (0, vec![3.25]));
     }
 
+    /// The direct reader is where the survey's speed is (docs/benchmarks.md):
+    /// it must read what numpy (`fixtures/npz/make_npz.py`'s files) and
+    /// ndarray-npy (`bengal-hp synth`) write, the same as the full parser.
+    #[test]
+    fn numpy_and_ndarray_npy_headers_take_the_direct_reader() {
+        use ndarray_npy::WriteNpyExt;
+        let mut payloads = Vec::new();
+        for file in [
+            &include_bytes!("../../fixtures/npz/a_named_scalars.npz")[..],
+            &include_bytes!("../../fixtures/npz/b_vector_compressed.npz")[..],
+            &include_bytes!("../../fixtures/npz/c_ypr_batch.npz")[..],
+        ] {
+            let mut z = zip::ZipArchive::new(Cursor::new(file)).unwrap();
+            for i in 0..z.len() {
+                let mut data = Vec::new();
+                z.by_index(i).unwrap().read_to_end(&mut data).unwrap();
+                payloads.push(data);
+            }
+        }
+        assert_eq!(payloads.len(), 6 + 3 + 3);
+        for shape in [vec![], vec![4], vec![68, 2], vec![1, 68, 3]] {
+            let mut data = Vec::new();
+            ArrayD::<f32>::zeros(shape).write_npy(&mut data).unwrap();
+            payloads.push(data);
+        }
+        for data in &payloads {
+            let (fast, full) = header_readings(data);
+            assert!(
+                fast.is_some(),
+                "{:?}",
+                String::from_utf8_lossy(&data[..128])
+            );
+            assert_eq!(fast, full);
+        }
+    }
+
     /// numpy's `literal_eval` takes the last of two `'descr'` keys (NumPy 2.4:
     /// `np.load` of these bytes gives `[1.5, -2.0]` as `<f4`): the reader of
     /// numpy's own spelling declines the header rather than take the first
@@ -723,8 +760,13 @@ mod tests {
             problem.contains("unknown key") && problem.contains("extra"),
             "{problem}"
         );
-        // numpy's own spellings still take the fast reader, 0-d to 2-d.
+        // numpy's own spellings (and ndarray-npy's, without the last comma)
+        // still take the fast reader, 0-d to 2-d.
         for (header, shape) in [
+            (
+                "{'descr': '<f4', 'fortran_order': False, 'shape': (2,)}",
+                vec![2],
+            ),
             (
                 "{'descr': '<f4', 'fortran_order': False, 'shape': (), }",
                 vec![],
