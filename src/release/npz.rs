@@ -147,10 +147,11 @@ struct RawHeader {
 /// The header exactly as numpy itself writes it (`{'descr': '<f4', 'fortran_order':
 /// False, 'shape': (68, 2), }`, then spaces and a newline: `numpy.lib.format`'s
 /// `_write_array_header`, keys sorted; ndarray-npy writes the same without the
-/// last `, `), read without a general Python-literal parser. `None` for any other spelling (other key order, other quotes, a key
-/// twice, another key, a Python 2 `68L`), which then goes to ndarray-npy's full
-/// parser: a lenient reading could take the first of two `'descr'` keys where
-/// numpy's `literal_eval` takes the last.
+/// last `, `), read without a general Python-literal parser. `None` for any
+/// other spelling (other key order, other quotes, a key twice, another key, a
+/// Python 2 `68L`), which then goes to ndarray-npy's full parser: a lenient
+/// reading could take the first of two `'descr'` keys where numpy's
+/// `literal_eval` takes the last.
 fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return None;
