@@ -156,9 +156,10 @@ fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return None;
     }
-    let (len, start): (usize, usize) = match bytes[6] {
-        1 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
-        2 | 3 if bytes.len() >= 12 => (
+    // Versions 1.0, 2.0 and 3.0 only, as numpy (and ndarray-npy) read.
+    let (len, start): (usize, usize) = match (bytes[6], bytes[7]) {
+        (1, 0) => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
+        (2 | 3, 0) if bytes.len() >= 12 => (
             u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
             12,
         ),
@@ -784,6 +785,18 @@ mod tests {
             let h = numpy_written_header(&npy(header, &data)).expect(header);
             assert_eq!((h.dtype.as_str(), h.shape), ("<f4", shape), "{header}");
         }
+        // A minor version numpy does not write (`1.32`): numpy and ndarray-npy
+        // refuse the file, so the direct reader declines it (found by
+        // `npz_fast_path`: fuzz/crashes/npz_fast_path-minor-version).
+        let mut minor = npy(
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (2,), }",
+            &data,
+        );
+        minor[7] = 32;
+        assert!(numpy_written_header(&minor).is_none());
+        let a = read_npy("x", &minor);
+        assert_eq!(a.values, None);
+        assert!(a.problem.is_some(), "{a:?}");
         // Not a tuple, a sign, a leading zero: the full parser's.
         for header in [
             "{'descr': '<f4', 'fortran_order': False, 'shape': (2), }",
