@@ -147,11 +147,13 @@ struct RawHeader {
 /// The header exactly as numpy itself writes it (`{'descr': '<f4', 'fortran_order':
 /// False, 'shape': (68, 2), }`, then spaces and a newline: `numpy.lib.format`'s
 /// `_write_array_header`, keys sorted; ndarray-npy writes the same without the
-/// last `, `), read without a general Python-literal parser. `None` for any
-/// other spelling (other key order, other quotes, a key twice, another key, a
-/// Python 2 `68L`), which then goes to ndarray-npy's full parser: a lenient
-/// reading could take the first of two `'descr'` keys where numpy's
-/// `literal_eval` takes the last.
+/// last `, `; both end with the newline ndarray-npy requires), read without a
+/// general Python-literal parser. `None` for any other spelling (other key
+/// order, other quotes, a key twice, another key, a Python 2 `68L`, a version
+/// other than 1.0, 2.0 or 3.0), which then goes to ndarray-npy's full parser: a
+/// lenient reading could take the first of two `'descr'` keys where numpy's
+/// `literal_eval` takes the last. The fuzz target `npz_fast_path` holds the two
+/// readers to the same answer wherever this one reads.
 fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return None;
@@ -166,8 +168,11 @@ fn numpy_written_header(bytes: &[u8]) -> Option<RawHeader> {
         _ => return None,
     };
     let text = std::str::from_utf8(bytes.get(start..start.checked_add(len)?)?).ok()?;
+    // The dict, padded with spaces, and a newline last (ndarray-npy refuses a
+    // header without it).
     let rest = text
-        .trim_end_matches([' ', '\n'])
+        .strip_suffix('\n')?
+        .trim_end_matches(' ')
         .strip_prefix("{'descr': '")?;
     let (descr, rest) = rest.split_once('\'')?;
     if descr.is_empty()
@@ -797,6 +802,17 @@ mod tests {
         let a = read_npy("x", &minor);
         assert_eq!(a.values, None);
         assert!(a.problem.is_some(), "{a:?}");
+        // No newline at the end (numpy always writes one; ndarray-npy refuses
+        // the file without it): declined too (npz_fast_path-no-newline).
+        let mut no_newline = npy(
+            "{'descr': '<f4', 'fortran_order': False, 'shape': (2,), }",
+            &data,
+        );
+        let last = no_newline.len() - data.len() - 1;
+        assert_eq!(no_newline[last], b'\n');
+        no_newline[last] = b' ';
+        assert!(numpy_written_header(&no_newline).is_none());
+        assert!(read_npy("x", &no_newline).problem.is_some());
         // Not a tuple, a sign, a leading zero: the full parser's.
         for header in [
             "{'descr': '<f4', 'fortran_order': False, 'shape': (2), }",
