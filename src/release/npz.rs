@@ -255,18 +255,21 @@ pub type HeaderReading = (String, bool, Vec<usize>, usize);
 
 /// An `.npy` payload's header as the reader of numpy's own spelling reads it,
 /// and as ndarray-npy's full parser does (`None` where a reader declines or
-/// fails; the full parser is not asked when the declared header length runs
-/// past `bytes`). For the fuzz target `npz_fast_path`: where the first reads a
-/// header, the second must read it the same.
+/// fails). Neither is asked, as in [`read_npy`], when the header is refused
+/// before parsing (its declared length runs past `bytes`, it is longer than
+/// numpy reads, or its brackets nest too deep). For the fuzz target
+/// `npz_fast_path`: where the first reads a header, the second must read it the
+/// same.
 #[doc(hidden)]
 pub fn header_readings(bytes: &[u8]) -> (Option<HeaderReading>, Option<HeaderReading>) {
     let reading = |h: RawHeader| (h.dtype, h.fortran, h.shape, h.data_start);
-    let fast = numpy_written_header(bytes).map(reading);
-    let full = header_len_problem(bytes, bytes.len() as u64)
-        .is_none()
-        .then(|| full_header(bytes).ok().map(reading))
-        .flatten();
-    (fast, full)
+    if header_len_problem(bytes, bytes.len() as u64).is_some() {
+        return (None, None);
+    }
+    (
+        numpy_written_header(bytes).map(reading),
+        full_header(bytes).ok().map(reading),
+    )
 }
 
 fn unsupported_reason(descr: &str) -> String {
@@ -290,9 +293,59 @@ fn unsupported_reason(descr: &str) -> String {
 fn header_len_problem(bytes: &[u8], total: u64) -> Option<String> {
     let (start, len) = declared_header(bytes)?;
     let present = total.saturating_sub(start as u64);
-    (len > present).then(|| {
-        format!("bad .npy header: it declares {len} header bytes but only {present} follow")
+    if len > present {
+        return Some(format!(
+            "bad .npy header: it declares {len} header bytes but only {present} follow"
+        ));
+    }
+    if len > MAX_HEADER_LEN {
+        return Some(format!(
+            "bad .npy header: it is {len} bytes long, more than the {MAX_HEADER_LEN} numpy reads (np.load's max_header_size); numpy never writes one this long"
+        ));
+    }
+    let text = bytes.get(start..start + len as usize)?;
+    let depth = bracket_depth(text);
+    (depth > MAX_HEADER_DEPTH).then(|| {
+        format!(
+            "bad .npy header: its brackets nest {depth} deep, more than the {MAX_HEADER_DEPTH} a numeric array's header needs"
+        )
     })
+}
+
+/// numpy's `np.load` refuses a header longer than this (its `max_header_size`
+/// default since NumPy 1.24), and so does this reader.
+const MAX_HEADER_LEN: u64 = 10_000;
+
+/// The deepest bracket nesting handed to ndarray-npy's parser, whose grammar
+/// backtracks exponentially in unclosed brackets (found by `npz_fast_path`: a
+/// 30-byte header of `{[` ten times took 131 s to refuse, in a release build).
+/// A numeric array's header nests 2 deep (the dict, its shape); a structured
+/// dtype (refused anyway) a few more.
+const MAX_HEADER_DEPTH: usize = 6;
+
+/// How deep the brackets `()[]{}` of a header nest, outside its quoted strings.
+fn bracket_depth(text: &[u8]) -> usize {
+    let (mut depth, mut deepest) = (0usize, 0usize);
+    let mut quote: Option<u8> = None;
+    let mut escaped = false;
+    for &c in text {
+        match quote {
+            Some(_) if escaped => escaped = false,
+            Some(_) if c == b'\\' => escaped = true,
+            Some(q) if c == q => quote = None,
+            Some(_) => {}
+            None => match c {
+                b'\'' | b'"' => quote = Some(c),
+                b'(' | b'[' | b'{' => {
+                    depth += 1;
+                    deepest = deepest.max(depth);
+                }
+                b')' | b']' | b'}' => depth = depth.saturating_sub(1),
+                _ => {}
+            },
+        }
+    }
+    deepest
 }
 
 /// Where the header dictionary starts and how long it says it is.
@@ -563,11 +616,11 @@ fn read_npz_with(
         }
         let entry = String::from_utf8_lossy(f.name_raw()).into_owned();
         let name = entry.strip_suffix(".npy").unwrap_or(&entry).to_string();
-        // The header first. A member whose values are not read (not wanted,
-        // or larger than `values_up_to`, or unreadable from its header) is
-        // not inflated further (a member of a few hundred bytes may inflate
-        // to hundreds of MiB): its declared size stands for its length, and
-        // its CRC goes unchecked.
+        // The header first. A compressed member whose values are not read (not
+        // wanted, or larger than `values_up_to`, or unreadable from its header)
+        // is not inflated further (a member of a few hundred bytes may inflate
+        // to hundreds of MiB): its declared size stands for its length, and its
+        // CRC goes unchecked. A stored one is read through (below).
         let mut data = Vec::with_capacity(f.size().min(HEADER_PREFIX) as usize);
         (&mut f)
             .take(HEADER_PREFIX)
@@ -824,6 +877,47 @@ mod tests {
                 "{header}"
             );
         }
+    }
+
+    /// Found by `npz_fast_path`: ndarray-npy's parser backtracks exponentially
+    /// in unclosed brackets (`{[` ten times: 131 s for one 30-byte header, a
+    /// release build). Headers nesting deeper than a numeric array's need, or
+    /// longer than numpy reads, are refused before that parser sees them.
+    #[test]
+    fn deep_or_long_headers_are_refused_before_the_full_parser() {
+        let nested = npy(&"{[".repeat(10), &[]);
+        let a = read_npy("x", &nested);
+        let problem = a.problem.expect("refused");
+        assert!(problem.contains("nest 20 deep"), "{problem}");
+        assert_eq!(header_readings(&nested), (None, None));
+        // The fuzzer's own input (a slow unit, kept): refused at once.
+        let slow = include_bytes!("../../fuzz/crashes/npz_fast_path-nested-brackets-slow");
+        assert!(read_npy("x", slow).problem.unwrap().contains("deep"));
+        // Brackets inside a quoted string do not count; a structured dtype
+        // (3 deep) still reaches the parser and is refused as before.
+        assert_eq!(bracket_depth(b"{'descr': '[[[[[[[[', 'x': ((1,),)}"), 3);
+        assert_eq!(bracket_depth(b"{'a': '\\'[[[[[[[[', }"), 1);
+        let structured = npy(
+            "{'descr': [('a', '<f4')], 'fortran_order': False, 'shape': (2,), }",
+            &[0; 8],
+        );
+        let problem = read_npy("x", &structured).problem.unwrap();
+        assert!(!problem.contains("deep"), "{problem}");
+        // Longer than numpy's 10,000 bytes (np.load refuses it too).
+        let long = format!(
+            "{{'descr': '<f4', 'fortran_order': False, 'shape': (2,), }}{}",
+            " ".repeat(10_000)
+        );
+        let mut b = b"\x93NUMPY\x02\x00".to_vec();
+        let h = format!("{long}\n");
+        b.extend((h.len() as u32).to_le_bytes());
+        b.extend(h.as_bytes());
+        b.extend([0; 8]);
+        let problem = read_npy("x", &b).problem.unwrap();
+        assert!(
+            problem.contains("more than the 10000 numpy reads"),
+            "{problem}"
+        );
     }
 
     /// Found by `cargo fuzz run npz`: a version 2.0 header declaring a

@@ -450,6 +450,59 @@ fn duplicate_npz_members_are_refused_naming_the_file_and_the_array() {
     }
 }
 
+/// An `.npy` header of unclosed brackets (`{[` twelve times, 24 bytes) in every
+/// annotation file: ndarray-npy's parser backtracks exponentially on it (ten
+/// pairs took 131 s for one member, a release build, before the depth bound;
+/// found by the fuzz target `npz_fast_path`). Refused from its bracket depth,
+/// naming the array, within the promise.
+#[test]
+fn deeply_nested_npy_headers_are_refused_before_the_parser_backtracks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = mini_copy(tmp.path());
+    let mut h = "{[".repeat(12);
+    while !(10 + h.len() + 1).is_multiple_of(64) {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut npy = b"\x93NUMPY\x01\x00".to_vec();
+    npy.extend_from_slice(&(h.len() as u16).to_le_bytes());
+    npy.extend_from_slice(h.as_bytes());
+    let extra = extra_member("nested.npy", &npy, zip::CompressionMethod::Stored);
+    let files = npz_files(&root);
+    for p in &files {
+        recompress_npz(p, zip::CompressionMethod::Stored, None, Some(&extra));
+    }
+    for a in [
+        args(&["inspect", s(&root)]),
+        args(&["inspect", s(&files[0])]),
+        verify_args(&root),
+        args(&["stats", s(&root), "--format", "json"]),
+    ] {
+        let m = measured(&a, 2, TIMEOUT);
+        bounded(&format!("{} nested header", a[0]), &m);
+        let text = m.all_text();
+        if a[0] == "inspect" {
+            // The array is named unreadable, and why.
+            assert_eq!(m.code, Some(1), "{text}");
+            assert!(
+                text.contains("nested") && text.contains("nest 24 deep"),
+                "{text}"
+            );
+        } else {
+            // No role uses it: the annotations read as the mini release's.
+            assert_eq!(m.code, Some(0), "{text}");
+        }
+        if a[0] == "stats" {
+            let plain = measured(
+                &args(&["stats", s(&mini()), "--format", "json"]),
+                2,
+                TIMEOUT,
+            );
+            assert_eq!(m.stdout, plain.stdout);
+        }
+    }
+}
+
 impl Measured {
     fn all_text(&self) -> String {
         format!("{}\n{}", self.stdout, self.stderr)
