@@ -240,15 +240,6 @@ fn full_header(
     })
 }
 
-fn parse_header(
-    bytes: &[u8],
-) -> std::result::Result<RawHeader, ndarray_npy::npy::header::ReadHeaderError> {
-    match numpy_written_header(bytes) {
-        Some(h) => Ok(h),
-        None => full_header(bytes),
-    }
-}
-
 /// One reading of an `.npy` header: type descriptor, Fortran order, shape, and
 /// where the data starts.
 pub type HeaderReading = (String, bool, Vec<usize>, usize);
@@ -266,10 +257,11 @@ pub fn header_readings(bytes: &[u8]) -> (Option<HeaderReading>, Option<HeaderRea
     if header_len_problem(bytes, bytes.len() as u64).is_some() {
         return (None, None);
     }
-    (
-        numpy_written_header(bytes).map(reading),
-        full_header(bytes).ok().map(reading),
-    )
+    let full = header_depth_problem(bytes)
+        .is_none()
+        .then(|| full_header(bytes).ok().map(reading))
+        .flatten();
+    (numpy_written_header(bytes).map(reading), full)
 }
 
 fn unsupported_reason(descr: &str) -> String {
@@ -298,12 +290,18 @@ fn header_len_problem(bytes: &[u8], total: u64) -> Option<String> {
             "bad .npy header: it declares {len} header bytes but only {present} follow"
         ));
     }
-    if len > MAX_HEADER_LEN {
-        return Some(format!(
+    (len > MAX_HEADER_LEN).then(|| {
+        format!(
             "bad .npy header: it is {len} bytes long, more than the {MAX_HEADER_LEN} numpy reads (np.load's max_header_size); numpy never writes one this long"
-        ));
-    }
-    let text = bytes.get(start..start + len as usize)?;
+        )
+    })
+}
+
+/// A header whose brackets nest too deep for ndarray-npy's parser (checked
+/// after [`header_len_problem`], only where the direct reader declines).
+fn header_depth_problem(bytes: &[u8]) -> Option<String> {
+    let (start, len) = declared_header(bytes)?;
+    let text = bytes.get(start..start.checked_add(usize::try_from(len).ok()?)?)?;
     let depth = bracket_depth(text);
     (depth > MAX_HEADER_DEPTH).then(|| {
         format!(
@@ -382,11 +380,22 @@ fn read_header(name: &str, bytes: &[u8], total: u64) -> (NpyArray, Option<usize>
         arr.problem = Some(problem);
         return (arr, None);
     }
-    let header = match parse_header(bytes) {
-        Ok(h) => h,
-        Err(e) => {
-            arr.problem = Some(format!("bad .npy header: {e}"));
-            return (arr, None);
+    // numpy's own spelling read directly; any other by ndarray-npy's parser,
+    // once its brackets are known not to nest too deep for it.
+    let header = match numpy_written_header(bytes) {
+        Some(h) => h,
+        None => {
+            if let Some(problem) = header_depth_problem(bytes) {
+                arr.problem = Some(problem);
+                return (arr, None);
+            }
+            match full_header(bytes) {
+                Ok(h) => h,
+                Err(e) => {
+                    arr.problem = Some(format!("bad .npy header: {e}"));
+                    return (arr, None);
+                }
+            }
         }
     };
     arr.dtype = header.dtype;
