@@ -979,6 +979,7 @@ impl Error {
             | Error::Output { message, .. } => Some(message),
             Error::MissingColumn { wanted, .. } => Some(wanted),
             Error::Refused { message, .. }
+            | Error::Options(OptionError::Argument(message))
             | Error::Manifest(ManifestError::Line { message, .. }) => Some(message),
             Error::Hinted(h) => h.error.message_mut(),
             Error::Io { .. }
@@ -1102,6 +1103,15 @@ impl Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_argument_error_takes_the_text_it_is_given() {
+        // The Python binding words the labels' errors this way: the message is
+        // the text, and the advice stays a hint (found by its pytest).
+        let e: Error = OptionError::Argument(String::new()).into();
+        let e = e.with_text(hint::Text::new("the labels: too many rows"));
+        assert_eq!(e.to_string(), "the labels: too many rows");
+    }
 
     /// The kinds word their messages as the strings they replaced did (the
     /// `format!` each site held before the kinds were typed).
