@@ -1069,6 +1069,9 @@ impl Error {
                 kind: *kind,
                 message: message.clone(),
             },
+            Error::Options(OptionError::Argument(message)) => {
+                Error::Options(OptionError::Argument(message.clone()))
+            }
             Error::Manifest(ManifestError::Line {
                 file,
                 line,
@@ -1111,6 +1114,15 @@ mod tests {
         let e: Error = OptionError::Argument(String::new()).into();
         let e = e.with_text(hint::Text::new("the labels: too many rows"));
         assert_eq!(e.to_string(), "the labels: too many rows");
+        // Given advice, its text keeps the advice's hint (to be spelled).
+        let h = hint::Hint::RaiseLimit(hint::Limit::CsvRows);
+        let e: Error = OptionError::Argument(String::new()).into();
+        let e = e.advised(
+            h.clone(),
+            hint::Text::new("the labels: too many rows").clause(" (raise ", h.clone(), ")"),
+        );
+        assert_eq!(e.to_string(), "the labels: too many rows");
+        assert_eq!(e.text().hints(), vec![&h]);
     }
 
     /// The kinds word their messages as the strings they replaced did (the
