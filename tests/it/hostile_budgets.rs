@@ -459,15 +459,8 @@ fn duplicate_npz_members_are_refused_naming_the_file_and_the_array() {
 fn deeply_nested_npy_headers_are_refused_before_the_parser_backtracks() {
     let tmp = tempfile::tempdir().unwrap();
     let root = mini_copy(tmp.path());
-    let mut h = "{[".repeat(12);
-    while !(10 + h.len() + 1).is_multiple_of(64) {
-        h.push(' ');
-    }
-    h.push('\n');
-    let mut npy = b"\x93NUMPY\x01\x00".to_vec();
-    npy.extend_from_slice(&(h.len() as u16).to_le_bytes());
-    npy.extend_from_slice(h.as_bytes());
-    let extra = extra_member("nested.npy", &npy, zip::CompressionMethod::Stored);
+    let nested = npy(&"{[".repeat(12), &[]);
+    let extra = extra_member("nested.npy", &nested, zip::CompressionMethod::Stored);
     let files = npz_files(&root);
     for p in &files {
         recompress_npz(p, zip::CompressionMethod::Stored, None, Some(&extra));
