@@ -77,6 +77,7 @@ pub fn key(h: &Hint) -> String {
         Hint::PredLayout(_) => "layout".into(),
         Hint::PredQuatOrder(_) => "quat_order".into(),
         Hint::NearestTriple => "triple".into(),
+        Hint::ConventionFile => "convention".into(),
         other => {
             let debug = format!("{other:?}");
             let name = debug
@@ -142,6 +143,8 @@ pub fn python(h: &Hint) -> String {
         Hint::PredLayout(l) => format!("layout=\"{}\"", value(l)),
         Hint::PredQuatOrder(q) => format!("quat_order=\"{}\"", value(q)),
         Hint::NearestTriple => "triple=\"nearest\"".into(),
+        Hint::ConventionFile => "convention=\"FILE.toml\"".into(),
+        Hint::ConventionChecked => "convention_checked=True".into(),
         other => format!("{}=...", key(other)),
     }
 }

@@ -49,18 +49,23 @@ use super::{emit, OutputArgs, ReleaseArgs};
 /// --labels-unit is its unit; --radians, --degrees, --negate and --pred-column apply
 /// only to the predictions.
 ///
-/// Rotations (r11 … r33, qw qx qy qz, rx ry rz, TriNet's v1x … v3z) become angles
-/// through --frame, the conversion of one family's own code (release, 6drepnet,
-/// img2pose, trinet, synergynet; docs/conventions.md). Without --frame, --layout,
-/// --quat-order or a unit, eval checks the defaults against the labels and exits 2,
-/// naming the flag and both MAEs, when another reading fits clearly better. A file
-/// with both yaw and yaw_pred columns is refused until --pred-column names one.
+/// Rotations (r11 … r33, qw qx qy qz, rx ry rz, TriNet's v1x … v3z) and Euler angles
+/// are read by a convention: a repository's (--frame NAME) or one written in a file
+/// (--convention FILE.toml). Every input is also scored under every preset and the
+/// simple variants of its reading (signs, swapped axes, transpose, ±180° on an axis,
+/// layout, quaternion order, unit). With no convention named, eval exits 2 when one of
+/// them fits the labels clearly better, naming the flag and both MAEs; with one named,
+/// it scores as told and exits 1 with a warning (--convention-checked accepts it).
+/// docs/metrics.md defines "clearly better". A file with both yaw and yaw_pred columns
+/// is refused until --pred-column names one.
 ///
 /// --plot DIR writes the figures papers show, each as PNG and SVG, one line per model:
 /// eval_ced_mae and eval_ced_geodesic (cumulative error distributions: the share of
 /// images within each error) and eval_error_vs_yaw (mean MAE per 10° of label |yaw|).
 ///
-/// Exit codes: 0 scored; 2 bad input (the message says what and where).
+/// Exit codes: 0 scored; 1 scored, but the named convention fits the labels clearly
+/// worse than another reading (a warning says which); 2 bad input (the message says
+/// what and where).
 ///
 /// Examples:
 ///   bengal-hp eval Bengal-HP_RU.zip 6drepnet.csv
@@ -71,7 +76,10 @@ use super::{emit, OutputArgs, ReleaseArgs};
 ///   bengal-hp eval Bengal-HP_RU a.csv b.csv --thresholds 5,10,30 --plot figures/
 ///   bengal-hp eval --labels aflw2000_labels.csv hopenet.csv 6drepnet.csv --max-abs-angle 99
 ///   bengal-hp eval --labels aflw2000.csv img2pose_rotvecs.csv --frame img2pose
-///   bengal-hp eval --labels aflw2000.csv trinet.csv --frame trinet --wrap 6drepnet --vectors rows
+///   bengal-hp eval --labels aflw2000.csv trinet.csv --frame trinet --wrap 6drepnet
+///   bengal-hp eval Bengal-HP_RU openface.csv --frame openface --pred-column yaw=pose_Ry \
+///       --pred-column pitch=pose_Rx --pred-column roll=pose_Rz
+///   bengal-hp eval Bengal-HP_RU mine.csv --convention mine.toml
 #[derive(Debug, Args)]
 #[command(
     after_help = concat!("Tables (--table NAME; csv writes the first; --table all -o DIR writes each): ", "leaderboard, spread, accuracy, yaw_bins, pairs"),
@@ -118,13 +126,28 @@ pub struct EvalArgs {
     /// all lie within ±π is refused).
     #[arg(long, value_name = "UNIT", requires = "labels")]
     pub labels_unit: Option<AngleUnit>,
-    /// Whose conversion turns a predicted rotation into yaw, pitch, roll: release (the
-    /// paper's RQDecomp3x3), 6drepnet (also 6DRepNet360, TokenHPE), img2pose, trinet,
-    /// synergynet (3DDFA). docs/conventions.md names each one's code. Without it a
-    /// rotation input is read in the release's frame, unless another frame fits the
-    /// labels clearly better (then eval refuses, naming both figures).
-    #[arg(long, value_name = "FRAME")]
+    /// The repository whose reading of a pose to use (docs/conventions.md names each
+    /// one's repository, file and function): release (the paper's RQDecomp3x3),
+    /// 6drepnet (also 6DRepNet360, TokenHPE), 6drepnet-full (DirectMHP's and HPE_5D's
+    /// full_range=True), img2pose, trinet, synergynet, 3ddfa (3DDFA's matrix2angle and
+    /// parse_pose, as DirectMHP's compare_3ddfa.py scores them), 3ddfa-v2, opal23,
+    /// openface (pose_Rx, pose_Ry, pose_Rz), vggheads, dad3dheads (also a raw solvePnP
+    /// rotation of this release's pipeline). It applies to Euler angles as well as to
+    /// rotations. Without it (and without --convention), eval refuses a file that fits
+    /// the labels clearly better in another reading, naming both figures.
+    #[arg(long, value_name = "NAME", conflicts_with = "convention")]
     pub frame: Option<Frame>,
+    /// A repository's convention written in a file (TOML, or JSON): its Euler sequence
+    /// in SciPy's notation, which angle is yaw, pitch and roll, signs, offsets, transpose,
+    /// gimbal rule (docs/conventions.md, "Writing a convention"). Recorded in the JSON's
+    /// settings.
+    #[arg(long, value_name = "FILE.toml")]
+    pub convention: Option<PathBuf>,
+    /// Keep the named convention (--frame or --convention) even where another reading
+    /// fits the labels clearly better; without it eval scores as told but exits 1 with a
+    /// warning naming the better reading and both figures.
+    #[arg(long)]
+    pub convention_checked: bool,
     /// The layout of predicted matrices under r11 … r33: rows (row-major, the default)
     /// or columns (column-major, e.g. a Fortran-order flatten).
     #[arg(long, value_name = "LAYOUT")]
@@ -267,6 +290,12 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         layout: a.layout,
         quaternion_order: a.quat_order,
         triple: a.triple,
+        convention: a
+            .convention
+            .as_deref()
+            .map(bengal_hp::commands::eval::Convention::read)
+            .transpose()?,
+        convention_checked: a.convention_checked,
     };
     let (labels, limits) = match (&path, &a.labels) {
         (Some(path), _) => {
@@ -317,6 +346,21 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     }
     let report = super::hint::spelled(report);
     emit(&report, &a.out)?;
+    if report.convention_warned() {
+        if !a.out.quiet {
+            for m in report.models.iter() {
+                if let Some(c) = m.convention_check.as_ref().filter(|c| !c.accepted) {
+                    eprintln!(
+                        "warning: {}: read as {} (MAE {:.2}°), these predictions fit the labels \
+                         far better read as {} (MAE {:.2}°); --convention-checked keeps the \
+                         named convention",
+                        m.name, c.read_as, c.mae, c.better, c.better_mae
+                    );
+                }
+            }
+        }
+        return Ok(ExitCode::from(1));
+    }
     Ok(ExitCode::SUCCESS)
 }
 

@@ -60,6 +60,8 @@ pub fn flag_text(hint: &Hint) -> String {
         Hint::LabelsUnit(u) => format!("--labels-unit {}", value(u)),
         Hint::AllowMissing => "--allow-missing".into(),
         Hint::Negate => "--negate".into(),
+        Hint::ConventionFile => "--convention FILE.toml".into(),
+        Hint::ConventionChecked => "--convention-checked".into(),
         Hint::Split(splits) if splits.is_empty() => "--split".into(),
         Hint::Split(splits) => splits
             .iter()

@@ -91,6 +91,10 @@ pub enum Hint {
     AllowMissing,
     /// Negate predicted angles when they are read.
     Negate,
+    /// Give a repository's convention in full, in a file (TOML or JSON).
+    ConventionFile,
+    /// Accept the named convention although another reading fits better.
+    ConventionChecked,
     /// Pick one of these splits.
     Split(Vec<Split>),
     /// Derive the pose from this point set.

@@ -696,6 +696,14 @@ pub enum ConfigError {
         #[source]
         source: serde_json::Error,
     },
+    /// A convention file (`eval --convention`) that cannot be used.
+    #[error("{path}: bad convention file: {problem} (docs/conventions.md says how to write one)")]
+    Convention {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        problem: crate::commands::eval::convention::ConventionProblem,
+    },
     /// A profile's train fraction outside (0, 1).
     #[error("{path}: train_fraction must be between 0 and 1, got {got}")]
     TrainFraction {

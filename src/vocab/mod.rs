@@ -241,13 +241,10 @@ pub enum InputForm {
     TrinetVectors,
 }
 
-/// Whose conversion turns a predicted rotation into (pitch, yaw, roll): one frame per
-/// model family, each the exact Euler conversion of that family's evaluation code
-/// (docs/conventions.md names the repository, file and function of each).
-///
-/// A frame also says how its matrix `M` relates to the release's `R = Rz(roll)·Ry(yaw)·Rx(pitch)`
-/// of the same head pose ([`Frame::to_release`]), so that the geodesic error and MAEV are
-/// computed on the same physical rotation whatever the frame.
+/// A repository's convention by name (`--frame NAME`): each is a preset
+/// [`crate::commands::eval::convention::Convention`], the exact reading of that
+/// repository's evaluation code (docs/conventions.md names the repository, file and
+/// function of each).
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, strum::EnumString,
 )]
@@ -281,10 +278,48 @@ pub enum Frame {
     #[strum(serialize = "trinet")]
     #[cfg_attr(feature = "cli", value(name = "trinet"))]
     Trinet,
-    /// SynergyNet's (3DDFA's) `P2sRt` then `matrix2angle` of the camera matrix's rotation.
-    #[strum(serialize = "synergynet", serialize = "3ddfa")]
-    #[cfg_attr(feature = "cli", value(name = "synergynet", alias = "3ddfa"))]
+    /// SynergyNet's `P2sRt` then its `matrix2angle` (R₂₃, R₁₂: not 3DDFA's) of the camera matrix.
+    #[strum(serialize = "synergynet")]
+    #[cfg_attr(feature = "cli", value(name = "synergynet"))]
     Synergynet,
+    /// 6DRepNet's conversion with `full_range=True` (the DirectMHP and HPE_5D forks):
+    /// the yaw's cosine takes the sign of M₁₁, so yaw spans ±180°.
+    #[strum(
+        serialize = "6drepnet-full",
+        serialize = "directmhp",
+        serialize = "hpe_5d"
+    )]
+    #[cfg_attr(
+        feature = "cli",
+        value(name = "6drepnet-full", alias = "directmhp", alias = "hpe_5d")
+    )]
+    SixDRepNetFull,
+    /// 3DDFA's `matrix2angle` (R₃₁, R₃₂, R₂₁) of `P2sRt`'s rotation, scored as DirectMHP's
+    /// `compare_3ddfa.py` does (pitch and roll negated); its `parse_pose` triples in radians.
+    #[strum(serialize = "3ddfa")]
+    #[cfg_attr(feature = "cli", value(name = "3ddfa"))]
+    ThreeDdfa,
+    /// 3DDFA_V2's `matrix2angle`: 3DDFA's, its gimbal branch from |R₃₁| > 0.998.
+    #[strum(serialize = "3ddfa-v2", serialize = "3ddfa_v2")]
+    #[cfg_attr(feature = "cli", value(name = "3ddfa-v2", alias = "3ddfa_v2"))]
+    ThreeDdfaV2,
+    /// OPAL23's `test/evaluator.py`: `R = Rx·Ry·Rz`, SciPy's intrinsic `as_euler('XYZ')`.
+    #[strum(serialize = "opal23", serialize = "opal")]
+    #[cfg_attr(feature = "cli", value(name = "opal23", alias = "opal"))]
+    Opal23,
+    /// OpenFace 2.0's `pose_Rx, pose_Ry, pose_Rz`: radians, `R = Rx·Ry·Rz`.
+    #[strum(serialize = "openface")]
+    #[cfg_attr(feature = "cli", value(name = "openface"))]
+    Openface,
+    /// VGGHeads' `evaluate_pose.py`: a FLAME matrix, `Rᵀ = Rz·Ry·Rx(pitch + 180°)`.
+    #[strum(serialize = "vggheads")]
+    #[cfg_attr(feature = "cli", value(name = "vggheads"))]
+    Vggheads,
+    /// DAD-3DHeads' `benchmark.py`: the camera rotation `Rz·Ry·Rx(180° − pitch)`, a raw
+    /// solvePnP rotation of this release's pipeline.
+    #[strum(serialize = "dad3dheads", serialize = "dad-3dheads")]
+    #[cfg_attr(feature = "cli", value(name = "dad3dheads", alias = "dad-3dheads"))]
+    Dad3dheads,
 }
 
 /// How nine matrix values are laid out in a row of the file.

@@ -218,8 +218,19 @@ fn rows_variant_and_wrapping_across_180() {
     let wrap = write_preds(&tmp.path().join("w.csv"), &test, |l| {
         [l.yaw + 182.0, l.pitch, l.roll]
     });
+    // Read as written, 180° on yaw fits far better: refused with no convention named …
+    let (code, _, err) = run(&["eval", s(&mini), s(&wrap), "--bootstrap", "0"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("with 180° added to yaw") && err.contains("--convention"),
+        "{err}"
+    );
+    // … and scored as written once the convention is named and accepted.
+    let named = ["--frame", "release", "--convention-checked"];
     for (mode, wrapped) in [("360", 178.0), ("6drepnet", 2.0)] {
-        let v = eval_json(&[s(&mini), s(&wrap), "--wrap", mode, "--bootstrap", "0"]);
+        let mut a = vec![s(&mini), s(&wrap), "--wrap", mode, "--bootstrap", "0"];
+        a.extend_from_slice(&named);
+        let v = eval_json(&a);
         let m = &v["models"][0];
         assert_eq!(m["wrap"], mode);
         assert!(close(f(&m["mae"]["yaw"]), 182.0, 1e-9));

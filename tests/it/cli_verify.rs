@@ -10,7 +10,7 @@ use assert_cmd::Command;
 use serde_json::Value;
 
 fn verify_json(path: &Path, extra: &[&str]) -> (i32, Value) {
-    let out = Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    let out = Command::new(crate::support::bin_path())
         .arg("verify")
         .arg(path)
         .arg("--expect")
@@ -90,7 +90,7 @@ fn mini_fixture_is_clean_on_dir_parent_and_zips() {
 
 #[test]
 fn paper_profile_fails_only_the_counts_on_the_mini_fixture() {
-    let out = Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    let out = Command::new(crate::support::bin_path())
         .args(["verify", "--format", "json"])
         .arg(mini())
         .output()
@@ -320,7 +320,7 @@ fn truncated_jpeg_without_deep_is_a_warning_about_the_end_marker() {
 
 #[test]
 fn table_output_and_bad_arguments() {
-    Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    Command::new(crate::support::bin_path())
         .arg("verify")
         .arg(mini())
         .arg("--expect")
@@ -330,7 +330,7 @@ fn table_output_and_bad_arguments() {
         .stdout(
             predicates::str::contains("split.greedy").and(predicates::str::contains("16 passed")),
         );
-    Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    Command::new(crate::support::bin_path())
         .args(["verify", "/nonexistent/release"])
         .assert()
         .code(2)
@@ -338,7 +338,7 @@ fn table_output_and_bad_arguments() {
     let tmp = tempfile::tempdir().unwrap();
     let bad = tmp.path().join("p.json");
     std::fs::write(&bad, "{\"name\": 3}").unwrap();
-    Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    Command::new(crate::support::bin_path())
         .arg("verify")
         .arg(mini())
         .arg("--expect")

@@ -48,14 +48,21 @@ fn cases() -> Vec<Case> {
 }
 
 fn reading(form: InputForm, frame: Frame) -> Reading {
-    Reading {
-        form,
-        frame,
-        layout: (form == InputForm::Matrix).then_some(MatrixLayout::Rows),
-        quaternion_order: (form == InputForm::Quaternion).then_some(QuatOrder::Wxyz),
-        unit: (form == InputForm::Rotvec).then_some(AngleUnit::Rad),
-        given: Given::default(),
-    }
+    let r = Reading::of(form, frame.convention());
+    assert_eq!(
+        r.layout,
+        (form == InputForm::Matrix).then_some(MatrixLayout::Rows)
+    );
+    assert_eq!(
+        r.quaternion_order,
+        (form == InputForm::Quaternion).then_some(QuatOrder::Wxyz)
+    );
+    assert_eq!(
+        r.unit,
+        (form == InputForm::Rotvec).then_some(AngleUnit::Rad)
+    );
+    assert_eq!(r.given, Given::default());
+    r
 }
 
 fn assert_close(got: EulerAngles, want: EulerAngles, tol: f64, what: &str) {
@@ -266,10 +273,11 @@ fn each_family_gets_its_own_number_with_the_flags_and_a_refusal_without() {
 
 #[test]
 fn trinet_raw_vectors_give_trinet_s_maev_and_wrapped_mae() {
-    // The form names its frame: no flag needed, nothing to refuse.
+    // The form names its frame: no flag needed, nothing to refuse. MAEV compares the
+    // columns of TriNet's own matrices (its W300_Get_MAE_NPY), in its frame.
     let (code, out, err) = eval(
         "trinet_vectors.csv",
-        &["--wrap", "6drepnet", "--vectors", "rows"],
+        &["--wrap", "6drepnet", "--vectors", "columns"],
     );
     assert_eq!(code, 0, "{err}");
     assert!((mae(&out, "mae_wrapped") - expected("trinet_vectors")).abs() < 1e-4);
@@ -399,7 +407,7 @@ fn units_and_too_few_rows() {
     // Three rows: too few to check the other readings; the report says which was used.
     let note = v["models"][0]["unchecked"].as_str().unwrap();
     assert!(
-        note.contains("only 3 scored row(s)") && note.contains("release frame"),
+        note.contains("only 3 scored row(s)") && note.contains("release convention"),
         "{note}"
     );
     // A labels file in radians is refused naming its own flag, then read with it.

@@ -146,6 +146,7 @@ fn json_shape_is_the_issue_s() {
             "missing",
             "n",
             "name",
+            "pose_error",
             "rank",
             "wrap"
         ]

@@ -18,7 +18,7 @@ use serde_json::Value;
 
 /// Runs `export` and returns (code, stdout, stderr).
 fn export(release: &Path, out: &Path, extra: &[&str]) -> (i32, String, String) {
-    let o = Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    let o = Command::new(crate::support::bin_path())
         .arg("export")
         .arg(release)
         .arg("--out")
@@ -1254,7 +1254,7 @@ fn ctrl_c_during_an_export_leaves_no_staging_folder() {
     let outs = d.path().join("outs");
     std::fs::create_dir(&outs).unwrap();
     let out = outs.join("hf");
-    let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    let mut child = std::process::Command::new(crate::support::bin_path())
         .arg("export")
         .arg(rel.join("Bengal-HP_RU"))
         // fsanet-npz decodes every image (seconds on one thread in a debug
@@ -1305,7 +1305,7 @@ fn the_readme_export_examples_run_as_written() {
     for line in &lines {
         let words: Vec<&str> = line.split_whitespace().collect();
         if words[0] == "bengal-hp" {
-            let o = Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+            let o = Command::new(crate::support::bin_path())
                 .args(&words[1..])
                 .current_dir(d.path())
                 .output()
@@ -1364,7 +1364,7 @@ fn a_failed_write_names_the_out_folder_not_the_staging_folder() {
         let o = std::process::Command::new("sh")
             .arg("-c")
             .arg("trap '' XFSZ; ulimit -f 4 && exec \"$0\" \"$@\"")
-            .arg(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+            .arg(crate::support::bin_path())
             .arg("export")
             .arg(mini())
             .args(["--to", to, "-q", "--out"])

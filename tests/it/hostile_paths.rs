@@ -463,7 +463,7 @@ fn stderr_on_a_full_device_exits_2_without_a_panic() {
             out.to_str().unwrap(),
         ]),
     ] {
-        let status = std::process::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+        let status = std::process::Command::new(crate::support::bin_path())
             .args(&line)
             .stdout(std::process::Stdio::null())
             .stderr(full())

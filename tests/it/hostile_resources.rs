@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use crate::support::*;
 
 fn bin() -> &'static Path {
-    assert_cmd::cargo::cargo_bin!("bengal-hp")
+    crate::support::bin_path()
 }
 
 /// The binary [`measured`] runs: `BENGAL_HP_MEASURE_BIN` when set (to measure

@@ -377,7 +377,7 @@ fn a_failed_output_says_the_os_error_once() {
 /// colour codes kept.
 #[cfg(target_os = "linux")]
 fn pty(args: &[&str], env: &[(&str, &str)], stderr: bool) -> String {
-    let bin = assert_cmd::cargo::cargo_bin!("bengal-hp");
+    let bin = crate::support::bin_path();
     let quoted: Vec<String> = std::iter::once(bin.display().to_string())
         .chain(args.iter().map(|a| a.to_string()))
         .map(|a| format!("'{}'", a.replace('\'', "'\\''")))

@@ -179,7 +179,7 @@ fn a_bind_mount_of_the_release_is_inside_it() {
         return;
     }
     let before = snapshot(&root);
-    let bin = assert_cmd::cargo::cargo_bin!("bengal-hp");
+    let bin = crate::support::bin_path();
     let v = view.display().to_string();
     let cases: Vec<Vec<String>> = vec![
         vec![

@@ -11,7 +11,7 @@ use std::process::{Child, Command, Stdio};
 use super::support::{mini, mini_profile};
 
 fn bin() -> Command {
-    Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    Command::new(crate::support::bin_path())
 }
 
 /// A running `review` server, killed (SIGKILL) when dropped.

@@ -1,7 +1,17 @@
-//! No silent frame, layout, order or unit: a rotation input read with defaults is scored
-//! only when no other reading fits the labels clearly better (verify's angle-order check,
-//! applied to predictions). The rule is in `docs/metrics.md`.
+//! One guard for every input: a predictions file is scored under every preset
+//! convention and the simple variants of its own reading (sign flips, swapped axes,
+//! a transpose, ±180° on an axis, the other layout, order or unit), and the reading
+//! used is compared with the best of them on the same rows. The rule is in
+//! `docs/metrics.md` ("Which convention").
+//!
+//! - No convention named (no `--frame`, no `--convention`): a clearly better reading
+//!   refuses the file (exit 2), naming the setting and both figures.
+//! - A convention named: it is scored as told, with a warning (exit 1) naming the
+//!   better reading, unless `--convention-checked`.
 
+use serde::Serialize;
+
+use super::convention::Convention;
 use super::predictions::Predictions;
 use super::rotation::{Frame, InputForm, MatrixLayout, QuatOrder, Reading};
 use super::EvalOptions;
@@ -10,196 +20,419 @@ use crate::error::{Error, Result};
 use crate::release::schema::AngleUnit;
 use crate::vocab::pose::{Axis, EulerAngles};
 
-/// Fewer matched rows than this and the default reading is used unchecked (said in the notes).
+/// Fewer matched rows than this and the reading is used unchecked (said in the notes).
 pub(crate) const MIN_ROWS_TO_CHECK: usize = 10;
 
-/// Another reading is "clearly better" when its mean MAE is at most this share of the
-/// default's …
-pub(crate) const CLEARLY_BETTER_RATIO: f64 = 0.5;
-/// … and at least this many degrees lower.
-pub(crate) const CLEARLY_BETTER_DEGREES: f64 = 1.0;
+/// Another reading is "clearly better" when its mean MAE is lower by at least this many
+/// degrees …
+pub(crate) const MIN_GAIN_DEGREES: f64 = 0.5;
+/// … and by at least this share of the reading's own MAE …
+pub(crate) const MIN_GAIN_SHARE: f64 = 0.05;
+/// … and the per-row gain is this many standard errors above zero (a paired test over
+/// the rows: a bad model, whose readings are all alike, never reaches it).
+pub(crate) const MIN_GAIN_Z: f64 = 4.0;
 
-/// Every reading that differs from `r` only in what the options left to the defaults.
-fn candidates(r: &Reading) -> Vec<Reading> {
-    let frames: Vec<Frame> = if r.given.frame {
-        vec![r.frame]
-    } else {
-        Frame::ALL.to_vec()
-    };
-    let layouts: Vec<Option<MatrixLayout>> = match r.layout {
+/// What the guard found for one model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConventionCheck {
+    /// The reading scored, in words.
+    pub read_as: String,
+    /// Its mean MAE on the checked rows.
+    pub mae: f64,
+    /// The better reading, in words.
+    pub better: String,
+    /// Its mean MAE on the same rows.
+    pub better_mae: f64,
+    /// The better reading's convention in full (save it as a `--convention` file).
+    pub better_convention: Convention,
+    /// The user accepted the named convention (`--convention-checked`).
+    pub accepted: bool,
+}
+
+/// How one candidate differs from the reading checked.
+#[derive(Debug, Clone)]
+struct Candidate {
+    reading: Reading,
+    /// A preset names it.
+    preset: Option<Frame>,
+    /// The user's `--negate` is left out.
+    drops_negate: bool,
+    /// Words for the variant (sign flips, a swap …), when no flag names it.
+    variant: Option<String>,
+}
+
+fn layouts(r: &Reading) -> Vec<Option<MatrixLayout>> {
+    match r.layout {
         Some(_) if !r.given.layout => vec![Some(MatrixLayout::Rows), Some(MatrixLayout::Columns)],
         l => vec![l],
-    };
-    let orders: Vec<Option<QuatOrder>> = match r.quaternion_order {
+    }
+}
+
+fn orders(r: &Reading) -> Vec<Option<QuatOrder>> {
+    match r.quaternion_order {
         Some(_) if !r.given.order => vec![Some(QuatOrder::Wxyz), Some(QuatOrder::Xyzw)],
         o => vec![o],
-    };
-    let units: Vec<Option<AngleUnit>> = if r.form == InputForm::Rotvec && !r.given.unit {
+    }
+}
+
+fn units(r: &Reading) -> Vec<Option<AngleUnit>> {
+    if r.form == InputForm::Rotvec && !r.given.unit {
         vec![Some(AngleUnit::Rad), Some(AngleUnit::Deg)]
     } else {
         vec![r.unit]
-    };
+    }
+}
+
+/// Every candidate reading: the presets (as negated and, with `--negate`, as written)
+/// in every layout, order and unit not given, then the simple variants of `r` itself.
+fn candidates(r: &Reading, negate: &[Axis]) -> Vec<Candidate> {
+    let euler = matches!(r.form, InputForm::Euler | InputForm::Auto);
     let mut out = Vec::new();
-    for &frame in &frames {
-        for &layout in &layouts {
-            for &quaternion_order in &orders {
-                for &unit in &units {
-                    out.push(Reading {
-                        frame,
-                        layout,
-                        quaternion_order,
-                        unit,
-                        ..*r
-                    });
+    let negations: Vec<(&[Axis], bool)> = if negate.is_empty() {
+        vec![(&[], false)]
+    } else {
+        vec![(negate, false), (&[], true)]
+    };
+    for f in Frame::ALL {
+        for &(neg, drops) in &negations {
+            let conv = f.convention().negated(neg, euler);
+            for layout in layouts(r) {
+                for quaternion_order in orders(r) {
+                    for unit in units(r) {
+                        let mut c = Reading::of(r.form, conv.clone());
+                        c.layout = layout;
+                        c.quaternion_order = quaternion_order;
+                        // A unit the user gave stays; else the preset's own (for Euler).
+                        c.unit = if r.given.unit || !euler { unit } else { c.unit };
+                        c.given = r.given;
+                        out.push(Candidate {
+                            reading: c,
+                            preset: Some(f),
+                            drops_negate: drops,
+                            variant: None,
+                        });
+                    }
                 }
             }
         }
+    }
+    // The simple variants of the reading itself.
+    let variant = |conv: Convention, words: String| {
+        let mut c = r.clone();
+        c.convention = conv;
+        Candidate {
+            reading: c,
+            preset: None,
+            drops_negate: false,
+            variant: Some(words),
+        }
+    };
+    let base = &r.convention;
+    for mask in 1..8u8 {
+        let axes: Vec<Axis> = Axis::ALL
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| mask & (1 << i) != 0)
+            .map(|(_, a)| a)
+            .collect();
+        let names: Vec<&str> = axes.iter().map(|a| a.name()).collect();
+        out.push(variant(
+            base.negated(&axes, euler),
+            format!("with {} negated", names.join(", ")),
+        ));
+    }
+    for (a, b) in [
+        (Axis::Pitch, Axis::Yaw),
+        (Axis::Yaw, Axis::Roll),
+        (Axis::Pitch, Axis::Roll),
+    ] {
+        let mut c = base.clone();
+        let swap = |angles: &mut [Axis; 3]| {
+            for x in angles.iter_mut() {
+                *x = if *x == a {
+                    b
+                } else if *x == b {
+                    a
+                } else {
+                    *x
+                };
+            }
+        };
+        if euler {
+            let mut e = c.euler_input();
+            swap(&mut e.angles);
+            c.euler = Some(e);
+        } else {
+            let e = c.euler_input();
+            swap(&mut c.angles);
+            c.euler = Some(e);
+        }
+        out.push(variant(
+            c,
+            format!("with {} and {} swapped", a.name(), b.name()),
+        ));
+    }
+    for a in Axis::ALL {
+        let mut c = base.clone();
+        if euler {
+            let mut e = c.euler_input();
+            e.offsets = shifted(e.offsets, a);
+            c.euler = Some(e);
+        } else {
+            c.offsets = shifted(c.offsets, a);
+        }
+        out.push(variant(c, format!("with 180° added to {}", a.name())));
+    }
+    if r.form != InputForm::Matrix {
+        // A matrix's transpose is its other layout, above.
+        let mut c = base.clone();
+        if euler {
+            let mut e = c.euler_input();
+            e.transpose = !e.transpose;
+            c.euler = Some(e);
+        } else {
+            c.transpose = !c.transpose;
+        }
+        out.push(variant(c, "transposed".into()));
     }
     out
 }
 
-/// The plain mean MAE of `pairs` (row, label) read with `r`, the `negate`d axes flipped;
+fn shifted(mut o: super::convention::PerAxis, a: Axis) -> super::convention::PerAxis {
+    match a {
+        Axis::Pitch => o.pitch += 180.0,
+        Axis::Yaw => o.yaw += 180.0,
+        Axis::Roll => o.roll += 180.0,
+    }
+    o
+}
+
+/// The per-row mean error over the axes of `pairs` (row, label) read with `r`, each
+/// axis's difference under the report's `wrap` (plain `|d|` unless `--wrap` is given);
 /// `None` when a row does not convert.
-fn mae_of(
+fn errors_of(
     preds: &Predictions,
     pairs: &[(usize, &EulerAngles)],
     r: &Reading,
-    negate: &[Axis],
-) -> Option<f64> {
-    let mut sum = 0.0;
-    for &(row, label) in pairs {
-        let mut p = r.convert(&preds.rows[row].values).ok()?.pose;
-        for axis in negate {
-            match axis {
-                Axis::Pitch => p.pitch = -p.pitch,
-                Axis::Yaw => p.yaw = -p.yaw,
-                Axis::Roll => p.roll = -p.roll,
-            }
-        }
-        sum += ((p.pitch - label.pitch).abs()
-            + (p.yaw - label.yaw).abs()
-            + (p.roll - label.roll).abs())
-            / 3.0;
-    }
-    Some(sum / pairs.len() as f64)
+    wrap: super::Wrap,
+) -> Option<Vec<f64>> {
+    let e = |d: f64| super::metrics::wrapped_error(d, wrap);
+    pairs
+        .iter()
+        .map(|&(row, label)| {
+            let p = r.convert(&preds.rows[row].values).ok()?.pose;
+            Some((e(p.pitch - label.pitch) + e(p.yaw - label.yaw) + e(p.roll - label.roll)) / 3.0)
+        })
+        .collect()
 }
 
-/// The settings that turn `from` into `to`, as hints.
-fn hints(from: &Reading, to: &Reading) -> Vec<Hint> {
-    let mut h = Vec::new();
-    if from.frame != to.frame {
-        h.push(Hint::PredFrame(to.frame));
+/// The mean gain of `cand` over `base` (per row, `base − cand`) when it is clearly
+/// better ([`MIN_GAIN_DEGREES`], [`MIN_GAIN_SHARE`], [`MIN_GAIN_Z`]).
+pub(crate) fn clear_gain(base: &[f64], cand: &[f64]) -> Option<f64> {
+    let n = base.len();
+    if n < 2 || cand.len() != n {
+        return None;
     }
-    if let (Some(a), Some(b)) = (from.layout, to.layout) {
+    let d: Vec<f64> = base.iter().zip(cand).map(|(a, b)| a - b).collect();
+    let mean = d.iter().sum::<f64>() / n as f64;
+    let mean_base = base.iter().sum::<f64>() / n as f64;
+    let var = d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
+    let se = (var / n as f64).sqrt();
+    let z_ok = se == 0.0 || mean / se >= MIN_GAIN_Z;
+    (mean >= MIN_GAIN_DEGREES && mean >= MIN_GAIN_SHARE * mean_base && z_ok).then_some(mean)
+}
+
+/// The settings that turn `from` into the candidate, as hints.
+fn hints(from: &Reading, to: &Candidate) -> Vec<Hint> {
+    let mut h = Vec::new();
+    if let Some(f) = to.preset {
+        if from.frame != f.name() || from.given.frame {
+            h.push(Hint::PredFrame(f));
+        }
+    }
+    if let (Some(a), Some(b)) = (from.layout, to.reading.layout) {
         if a != b {
             h.push(Hint::PredLayout(b));
         }
     }
-    if let (Some(a), Some(b)) = (from.quaternion_order, to.quaternion_order) {
+    if let (Some(a), Some(b)) = (from.quaternion_order, to.reading.quaternion_order) {
         if a != b {
             h.push(Hint::PredQuatOrder(b));
         }
     }
-    if let (Some(a), Some(b)) = (from.unit, to.unit) {
+    if let (Some(a), Some(b)) = (from.unit, to.reading.unit) {
         if a != b {
             h.push(Hint::PredUnit(b));
         }
     }
+    if to.variant.is_some() {
+        h.push(Hint::ConventionFile);
+    }
     h
 }
 
-/// Checks the default parts of a rotation input's reading against the labels of the
-/// matched rows: an error naming the setting when another reading fits clearly better, a
-/// note when there are too few rows to tell, `None` otherwise.
+/// What [`check_reading`] concluded for one model.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Checked {
+    /// A note for the report (too few rows to check).
+    pub note: Option<String>,
+    /// A better reading of a named convention (a warning, or a note once accepted).
+    pub found: Option<ConventionCheck>,
+}
+
+/// Checks a predictions file's reading against every other on the matched rows: an
+/// error naming the setting when no convention was named and another reading fits
+/// clearly better; a finding when one was named; a note when there are too few rows.
 pub(crate) fn check_reading(
     preds: &Predictions,
     pairs: &[(usize, &EulerAngles)],
     opts: &EvalOptions,
-) -> Result<Option<String>> {
-    let r = preds.reading;
-    if matches!(r.form, InputForm::Euler | InputForm::Auto) {
-        return Ok(None);
-    }
-    // Each reading as negated, and, when axes are negated, as written: a sign flip must
-    // not stand in for the right frame.
-    let negations: Vec<&[Axis]> = if opts.negate.is_empty() {
-        vec![&[]]
-    } else {
-        vec![&opts.negate, &[]]
-    };
-    let all: Vec<(Reading, &[Axis])> = candidates(&r)
-        .into_iter()
-        .flat_map(|c| negations.iter().map(move |n| (c, *n)))
-        .collect();
-    if all.len() < 2 {
-        return Ok(None);
-    }
+) -> Result<Checked> {
+    let r = &preds.reading;
     if pairs.len() < MIN_ROWS_TO_CHECK {
-        return Ok(Some(format!(
-            "only {} scored row(s), too few to check the reading against others \
-             (at least {MIN_ROWS_TO_CHECK}); read with the defaults: {}.",
-            pairs.len(),
-            r.describe()
-        )));
+        let euler = matches!(r.form, InputForm::Euler | InputForm::Auto);
+        // Euler files read with the defaults are the common case: say nothing.
+        if euler && !r.given.frame {
+            return Ok(Checked::default());
+        }
+        return Ok(Checked {
+            note: Some(format!(
+                "only {} scored row(s), too few to check the reading against others \
+                 (at least {MIN_ROWS_TO_CHECK}); read as {}.",
+                pairs.len(),
+                r.describe()
+            )),
+            found: None,
+        });
     }
-    let Some(default) = mae_of(preds, pairs, &r, &opts.negate) else {
-        return Ok(None);
+    let Some(base) = errors_of(preds, pairs, r, opts.wrap) else {
+        return Ok(Checked::default());
     };
-    let best = all
-        .iter()
-        .filter(|(c, n)| !(*c == r && *n == opts.negate.as_slice()))
-        .filter_map(|(c, n)| mae_of(preds, pairs, c, n).map(|m| (c, *n, m)))
-        .min_by(|a, b| a.2.total_cmp(&b.2));
-    if let Some((c, n, m)) = best {
-        if m <= CLEARLY_BETTER_RATIO * default && default - m >= CLEARLY_BETTER_DEGREES {
-            let hs = hints(&r, c);
-            let negated = |neg: &[Axis]| {
-                if neg.is_empty() {
-                    String::new()
-                } else {
-                    format!(
-                        " with {} negated",
-                        neg.iter().map(|a| a.name()).collect::<Vec<_>>().join(", ")
-                    )
-                }
-            };
-            let drop_negate = n.is_empty() && !opts.negate.is_empty();
-            let msg = format!(
-                "{}: these {} predictions fit the labels far better read as {}{} (MAE {m:.2}°) \
-                 than as read by default, {}{} ({default:.2}°)",
-                preds.path,
-                r.form.name(),
-                c.describe(),
-                negated(n),
-                r.describe(),
-                negated(&opts.negate)
-            );
-            let mut words: Vec<Word> = Vec::new();
-            for (i, h) in hs.iter().enumerate() {
-                words.push(Word::from(if i == 0 { ": pass " } else { " " }));
-                words.push(Word::Hint(h.clone()));
+    let mean_base = base.iter().sum::<f64>() / base.len() as f64;
+    let mut best: Option<(Candidate, f64)> = None;
+    for c in candidates(r, &opts.negate) {
+        if c.reading.convention == r.convention
+            && c.reading.layout == r.layout
+            && c.reading.quaternion_order == r.quaternion_order
+            && c.reading.unit == r.unit
+        {
+            continue;
+        }
+        let Some(errs) = errors_of(preds, pairs, &c.reading, opts.wrap) else {
+            continue;
+        };
+        if let Some(gain) = clear_gain(&base, &errs) {
+            if best.as_ref().is_none_or(|(_, g)| gain > *g) {
+                best = Some((c, gain));
             }
-            if drop_negate {
-                let sep = if words.is_empty() { ": " } else { " and " };
-                words.push(Word::from(format!("{sep}leave out ")));
-                words.push(Word::Hint(Hint::Negate));
-            }
-            if !words.is_empty() {
-                words.push(Word::from(" (or name the default to keep it)"));
-            }
-            let text = Text::new(msg).advice(words);
-            let e = Error::Refused {
-                kind: crate::error::Refusal::Convention,
-                message: String::new(),
-            };
-            return Err(if let Some(h) = hs.into_iter().next() {
-                e.advised(h, text)
-            } else if drop_negate {
-                e.advised(Hint::Negate, text)
-            } else {
-                e.with_text(text)
-            });
         }
     }
-    Ok(None)
+    let Some((c, gain)) = best else {
+        return Ok(Checked::default());
+    };
+    let m = mean_base - gain;
+    let describe = |c: &Candidate| match &c.variant {
+        Some(v) => format!("{} {v}", c.reading.describe()),
+        None if c.drops_negate => format!("{} without --negate", c.reading.describe()),
+        None => c.reading.describe(),
+    };
+    let found = ConventionCheck {
+        read_as: r.describe(),
+        mae: mean_base,
+        better: describe(&c),
+        better_mae: m,
+        better_convention: c.reading.convention.clone(),
+        accepted: opts.convention_checked,
+    };
+    if r.given.frame {
+        return Ok(Checked {
+            note: None,
+            found: Some(found),
+        });
+    }
+    let hs = hints(r, &c);
+    let msg = format!(
+        "{}: these {} predictions fit the labels far better read as {} (MAE {m:.2}°) \
+         than as read by default, {} ({mean_base:.2}°)",
+        preds.path,
+        r.form.name(),
+        found.better,
+        found.read_as,
+    );
+    let mut words: Vec<Word> = Vec::new();
+    for (i, h) in hs.iter().enumerate() {
+        words.push(Word::from(if i == 0 { ": pass " } else { " " }));
+        words.push(Word::Hint(h.clone()));
+    }
+    if c.drops_negate {
+        let sep = if words.is_empty() { ": " } else { " and " };
+        words.push(Word::from(format!("{sep}leave out ")));
+        words.push(Word::Hint(Hint::Negate));
+    }
+    if c.variant.is_some() {
+        words.push(Word::from(format!(
+            " holding this convention:\n{}",
+            c.reading.convention.to_toml()
+        )));
+    }
+    if !words.is_empty() {
+        words.push(Word::from(
+            "(or name the convention you mean with --frame or --convention to keep it)",
+        ));
+    }
+    let text = Text::new(msg).advice(words);
+    let e = Error::Refused {
+        kind: crate::error::Refusal::Convention,
+        message: String::new(),
+    };
+    Err(if let Some(h) = hs.into_iter().next() {
+        e.advised(h, text)
+    } else if c.drops_negate {
+        e.advised(Hint::Negate, text)
+    } else {
+        e.with_text(text)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (no dependency on the bootstrap's).
+    fn noise(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn clearly_better_is_a_real_gain_and_never_a_coin_toss() {
+        // Readings alike (a bad model): the per-row differences are noise around 0.
+        let a: Vec<f64> = noise(2400, 1).iter().map(|x| 30.0 + 20.0 * x).collect();
+        let b: Vec<f64> = noise(2400, 2).iter().map(|x| 30.0 + 20.0 * x).collect();
+        assert_eq!(clear_gain(&a, &b), None);
+        // A mean predictor whose sign flip gains 0.5° of 20°: under the 5% share.
+        let base = vec![20.0; 100];
+        let flip = vec![19.5; 100];
+        assert_eq!(clear_gain(&base, &flip), None);
+        // A reading 0.68° better on every row of a 6° model (the SynergyNet case):
+        // 11% of the MAE, far beyond noise.
+        let base: Vec<f64> = noise(16, 3).iter().map(|x| 6.84 + x).collect();
+        let better: Vec<f64> = base.iter().map(|x| x - 0.68).collect();
+        assert!((clear_gain(&base, &better).unwrap() - 0.68).abs() < 1e-9);
+        // Under half a degree is never enough, however consistent.
+        let better: Vec<f64> = base.iter().map(|x| x - 0.4).collect();
+        assert_eq!(clear_gain(&base, &better), None);
+        // A large gain on average that is not consistent across rows (z < 4).
+        let wild: Vec<f64> = noise(16, 4).iter().map(|x| 6.0 + 40.0 * x).collect();
+        let mixed: Vec<f64> = base.iter().zip(&wild).map(|(_, w)| *w).collect();
+        let g = clear_gain(&base, &mixed);
+        assert!(g.is_none(), "{g:?}");
+    }
 }

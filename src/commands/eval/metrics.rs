@@ -20,6 +20,8 @@ pub(crate) struct SampleErrors {
     pub wrapped: [f64; 3],
     /// The geodesic angle between the two rotation matrices.
     pub geodesic: f64,
+    /// DAD-3DHeads' pose error `‖I − R_pred·R_labelᵀ‖_F`.
+    pub frobenius: f64,
     /// The mean angle between corresponding columns (or rows) of the two matrices.
     pub vector: f64,
     /// The angle between each pair of corresponding columns (or rows): first, second, third.
@@ -80,12 +82,21 @@ pub(crate) fn vector_errors_deg(a: &Matrix3<f64>, b: &Matrix3<f64>, vectors: Vec
     })
 }
 
-/// All errors of `pred` against `label`, the geodesic error from the predicted rotation
-/// `rotation` and MAEV from `vecs` (both in the release's matrix convention).
+/// DAD-3DHeads' pose error (`benchmark.py`): the Frobenius norm `‖I − A·Bᵀ‖_F` of two
+/// rotation matrices: `√(6 − 2·tr(A·Bᵀ)) = 2√2·sin(θ/2)` for their geodesic angle θ,
+/// between 0 and 2√2.
+pub(crate) fn frobenius(a: &Matrix3<f64>, b: &Matrix3<f64>) -> f64 {
+    (Matrix3::identity() - a * b.transpose()).norm()
+}
+
+/// All errors of `pred` against `label`; the geodesic error, the Frobenius pose error and
+/// MAEV compare the predicted matrix `rotation` (and `vecs`) with the label's matrix
+/// `label_rotation`, both built by one convention.
 pub(crate) fn sample_errors_with(
     pred: &EulerAngles,
     label: &EulerAngles,
     rotation: &Matrix3<f64>,
+    label_rotation: &Matrix3<f64>,
     vecs: &Matrix3<f64>,
     wrap: Wrap,
     vectors: Vectors,
@@ -99,12 +110,12 @@ pub(crate) fn sample_errors_with(
         abs[k] = d.abs();
         wrapped[k] = wrapped_error(d, wrap);
     }
-    let rg = label.to_matrix();
-    let each = vector_errors_deg(vecs, &rg, vectors);
+    let each = vector_errors_deg(vecs, label_rotation, vectors);
     SampleErrors {
         abs,
         wrapped,
-        geodesic: geodesic_deg(rotation, &rg),
+        geodesic: geodesic_deg(rotation, label_rotation),
+        frobenius: frobenius(rotation, label_rotation),
         vector: (each[0] + each[1] + each[2]) / 3.0,
         vectors: each,
     }

@@ -24,6 +24,7 @@
 
 pub(crate) mod bootstrap;
 mod check;
+pub mod convention;
 mod from_release;
 mod matching;
 pub(crate) mod metrics;
@@ -39,6 +40,8 @@ use crate::sample::Split;
 use crate::vocab::pose::EulerAngles;
 
 pub use bootstrap::Draws;
+pub use check::ConventionCheck;
+pub use convention::Convention;
 pub use from_release::{labels_from_release, labels_from_release_with};
 pub use matching::{basename, stem};
 pub use options::{
@@ -105,6 +108,7 @@ struct Scored {
     missing: usize,
     beyond_reach: Option<report::Reach>,
     unchecked: Option<String>,
+    convention_check: Option<ConventionCheck>,
 }
 
 fn validate(opts: &EvalOptions, models: &[(String, Predictions)]) -> Result<()> {
@@ -197,7 +201,7 @@ fn run(
             .iter()
             .filter_map(|&k| slots[k].map(|r| (r, &labels[selected[k]].pose)))
             .collect();
-        let unchecked = check::check_reading(preds, &pairs, opts)?;
+        let checked = check::check_reading(preds, &pairs, opts)?;
         let scored_pairs: Vec<(EulerAngles, SampleErrors)> = pairs
             .iter()
             .map(|&(r, label)| score_row(preds, r, label, opts, opts.triple))
@@ -209,7 +213,8 @@ fn run(
             errors,
             missing: missing.len(),
             beyond_reach,
-            unchecked,
+            unchecked: checked.note,
+            convention_check: checked.found,
         });
     }
 
@@ -272,13 +277,15 @@ fn run(
                 mean: metrics::mean(s.errors.iter().map(|e| e.geodesic)),
                 median: metrics::median(s.errors.iter().map(|e| e.geodesic).collect()),
             },
+            pose_error: metrics::mean(s.errors.iter().map(|e| e.frobenius)),
             abs_error: metrics::abs_error_spread(&s.errors),
             accuracy: metrics::accuracy(&s.errors, &opts.thresholds),
             maev: metrics::maev(&s.errors, opts.vectors),
             by_yaw_bin: metrics::yaw_bins(&yaw_labels, &s.errors),
-            reading: models[m].1.reading,
+            reading: models[m].1.reading.clone(),
             beyond_reach: s.beyond_reach,
             unchecked: s.unchecked.clone(),
+            convention_check: s.convention_check.clone(),
         });
     }
 
@@ -348,15 +355,16 @@ fn run(
                 .iter()
                 .map(|(name, p)| report::ModelInput {
                     model: name.clone(),
-                    reading: p.reading,
+                    reading: p.reading.clone(),
                 })
                 .collect(),
         },
     })
 }
 
-/// One matched row's scored angles and errors: the frame's triple (or the nearest one),
-/// the geodesic error and MAEV from the predicted rotation itself.
+/// One matched row's scored angles and errors: the convention's triple (or the nearest
+/// one); the geodesic error, the pose error and MAEV from the predicted matrix as read
+/// and the label's matrix by the same convention.
 fn score_row(
     preds: &Predictions,
     row: usize,
@@ -365,22 +373,27 @@ fn score_row(
     triple: Triple,
 ) -> (EulerAngles, SampleErrors) {
     let r = &preds.rows[row];
-    let (rotation, vecs) = match preds.reading.form {
-        // Negated axes change the angles only: their matrix is the release's of them.
-        _ if !opts.negate.is_empty() => (r.pose.to_matrix(), r.pose.to_matrix()),
-        InputForm::Euler | InputForm::Auto => (r.pose.to_matrix(), r.pose.to_matrix()),
-        _ => match preds.reading.convert(&r.values) {
-            Ok(c) => (c.rotation, c.vectors),
-            Err(_) => (r.pose.to_matrix(), r.pose.to_matrix()),
-        },
+    let conv = &preds.reading.convention;
+    let (rotation, vecs) = match preds.reading.convert(&r.values) {
+        Ok(c) => (c.rotation, c.vectors),
+        Err(_) => (conv.matrix(&r.pose), conv.matrix(&r.pose)),
     };
     let pose = match triple {
         Triple::Converted => r.pose,
-        Triple::Nearest => rotation::nearest_triple(&r.pose, label),
+        Triple::Nearest => conv.nearest_triple(&r.pose, label),
     };
+    let label_rotation = conv.matrix(label);
     (
         pose,
-        metrics::sample_errors_with(&pose, label, &rotation, &vecs, opts.wrap, opts.vectors),
+        metrics::sample_errors_with(
+            &pose,
+            label,
+            &rotation,
+            &label_rotation,
+            &vecs,
+            opts.wrap,
+            opts.vectors,
+        ),
     )
 }
 

@@ -189,6 +189,11 @@ pub struct EvalOptions {
     pub quaternion_order: Option<super::rotation::QuatOrder>,
     /// Which Euler triple of a predicted rotation is scored.
     pub triple: Triple,
+    /// A repository's convention given in full (a `--convention` file); wins over `frame`.
+    pub convention: Option<super::convention::Convention>,
+    /// The named convention was checked by the user: a better-fitting reading is noted,
+    /// not a warning (`--convention-checked`).
+    pub convention_checked: bool,
 }
 
 /// The default accuracy thresholds, degrees.
@@ -215,6 +220,8 @@ impl Default for EvalOptions {
             layout: None,
             quaternion_order: None,
             triple: Triple::Converted,
+            convention: None,
+            convention_checked: false,
         }
     }
 }

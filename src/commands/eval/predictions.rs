@@ -631,36 +631,47 @@ fn normalised_text(bytes: &[u8], path: &str) -> Result<(Vec<u8>, u8)> {
     Ok((text, d))
 }
 
-/// How `opts` read values of `form`: the frame, layout, order and unit given, or the defaults.
+/// How `opts` read values of `form`: the convention (a `--convention` file, a `--frame`
+/// preset, or the release's), `--negate` folded into it, and the layout, order and unit
+/// the flags give (else the convention's, else the defaults).
 fn reading_of(form: InputForm, opts: &EvalOptions) -> Reading {
-    let unit_given = opts.radians || opts.degrees;
-    let unit = if opts.degrees {
-        AngleUnit::Deg
-    } else if opts.radians || form == InputForm::Rotvec {
-        AngleUnit::Rad
-    } else {
-        AngleUnit::Deg
-    };
-    let default_frame = match form {
-        InputForm::TrinetVectors => Frame::Trinet,
-        _ => Frame::Release,
-    };
-    Reading {
-        form,
-        frame: opts.frame.unwrap_or(default_frame),
-        layout: (form == InputForm::Matrix).then(|| opts.layout.unwrap_or_default()),
-        quaternion_order: (form == InputForm::Quaternion)
-            .then(|| opts.quaternion_order.unwrap_or_default()),
-        unit: matches!(form, InputForm::Euler | InputForm::Auto | InputForm::Rotvec)
-            .then_some(unit),
-        given: Given {
-            // TriNet's raw vectors name their frame by their form.
-            frame: opts.frame.is_some() || form == InputForm::TrinetVectors,
-            layout: opts.layout.is_some(),
-            order: opts.quaternion_order.is_some(),
-            unit: unit_given,
-        },
+    let named = opts
+        .convention
+        .clone()
+        .or_else(|| opts.frame.map(Frame::convention));
+    let convention = named.clone().unwrap_or_else(|| match form {
+        // TriNet's raw vectors name their convention by their form.
+        InputForm::TrinetVectors => Frame::Trinet.convention(),
+        _ => Frame::Release.convention(),
+    });
+    let euler = matches!(form, InputForm::Euler | InputForm::Auto);
+    let convention_unit = convention.euler.as_ref().and_then(|e| e.unit);
+    let mut r = Reading::of(form, convention.negated(&opts.negate, euler));
+    if form == InputForm::Matrix {
+        if let Some(l) = opts.layout {
+            r.layout = Some(l);
+        }
     }
+    if form == InputForm::Quaternion {
+        if let Some(o) = opts.quaternion_order {
+            r.quaternion_order = Some(o);
+        }
+    }
+    if euler || form == InputForm::Rotvec {
+        if opts.degrees {
+            r.unit = Some(AngleUnit::Deg);
+        } else if opts.radians {
+            r.unit = Some(AngleUnit::Rad);
+        }
+    }
+    r.given = Given {
+        frame: named.is_some() || form == InputForm::TrinetVectors,
+        layout: opts.layout.is_some() || (named.is_some() && convention.layout.is_some()),
+        order: opts.quaternion_order.is_some()
+            || (named.is_some() && convention.quaternion_order.is_some()),
+        unit: opts.radians || opts.degrees || (euler && convention_unit.is_some()),
+    };
+    r
 }
 
 /// Parses predictions from bytes under the default [`Limits`]; `path` names
@@ -820,7 +831,7 @@ pub fn parse_predictions_bounded(
             _ => {}
         }
         let converted = reading.convert(&v).map(|c| c.pose);
-        let mut pose = match converted {
+        let pose = match converted {
             Ok(p) => p,
             Err(why) => {
                 // A scaled camera matrix is SynergyNet's (3DDFA's) output: P2sRt reads it.
@@ -839,13 +850,6 @@ pub fn parse_predictions_bounded(
                 continue;
             }
         };
-        for axis in &opts.negate {
-            match axis {
-                Axis::Pitch => pose.pitch = -pose.pitch,
-                Axis::Yaw => pose.yaw = -pose.yaw,
-                Axis::Roll => pose.roll = -pose.roll,
-            }
-        }
         rows.push(PredictionRow {
             line,
             image,
@@ -855,8 +859,8 @@ pub fn parse_predictions_bounded(
     }
     problems.into_result(path)?;
     // Every value within ±π (and some not 0): degrees are very unlikely.
-    if !opts.radians
-        && !opts.degrees
+    if !reading.given.unit
+        && matches!(reading.form, InputForm::Euler | InputForm::Auto)
         && !rows.is_empty()
         && largest > 0.0
         && largest <= std::f64::consts::PI

@@ -146,6 +146,9 @@ pub struct ModelReport {
     pub ci95: MaeCi,
     /// Geodesic error.
     pub geodesic: Geodesic,
+    /// DAD-3DHeads' pose error: the mean of `‖I − R_pred·R_labelᵀ‖_F` over the images
+    /// (`benchmark.py`), both matrices by the reading's convention.
+    pub pose_error: f64,
     /// Per-axis median and standard deviation of the plain absolute error.
     pub abs_error: AbsSpread,
     /// Accuracy within each threshold (largest axis error and geodesic error).
@@ -166,6 +169,10 @@ pub struct ModelReport {
     /// Why the default reading was not checked against the others (too few rows).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unchecked: Option<String>,
+    /// A reading that fits the labels clearly better than the named convention
+    /// (docs/metrics.md, "Which convention"): a warning, exit 1, unless accepted.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub convention_check: Option<super::ConventionCheck>,
 }
 
 /// Scored labels whose |yaw| exceeds 90°, which a ±90° decomposition never returns.
@@ -289,6 +296,14 @@ impl crate::error::hint::Spell for EvalReport {
 }
 
 impl EvalReport {
+    /// Whether a named convention fits the labels clearly worse than another reading
+    /// and the user did not accept it (the CLI then exits 1).
+    pub fn convention_warned(&self) -> bool {
+        self.models
+            .iter()
+            .any(|m| m.convention_check.as_ref().is_some_and(|c| !c.accepted))
+    }
+
     /// Model indices sorted by mean MAE, best first (ties and NaN keep input order, NaN last).
     /// [`crate::commands::eval::evaluate`] already stores the models in this order.
     pub(crate) fn ranking(&self) -> Vec<usize> {
@@ -580,6 +595,27 @@ impl Report for EvalReport {
             if let Some(u) = &r.unchecked {
                 notes.push(format!("{}: {u}", r.name));
             }
+            if let Some(c) = &r.convention_check {
+                let advice = crate::error::hint::Text::default().clause(
+                    " (",
+                    crate::error::hint::Hint::ConventionChecked,
+                    " accepts it)",
+                );
+                notes.push(format!(
+                    "{}{}: read as {} (MAE {}°), these predictions fit the labels far better                      read as {} (MAE {}°){}.",
+                    if c.accepted { "" } else { "WARNING " },
+                    r.name,
+                    c.read_as,
+                    fmt_f(c.mae, 2),
+                    c.better,
+                    fmt_f(c.better_mae, 2),
+                    if c.accepted {
+                        "; kept as named".to_string()
+                    } else {
+                        self.spelling.text(&advice)
+                    }
+                ));
+            }
             if let Some(b) = &r.beyond_reach {
                 notes.push(format!(
                     "{}: {} scored label(s) have |yaw| > 90°, which the {} frame's conversion \
@@ -587,7 +623,7 @@ impl Report for EvalReport {
                      geodesic {}.",
                     r.name,
                     b.n,
-                    r.reading.frame.name(),
+                    r.reading.frame,
                     fmt_f(b.mae_scored, 2),
                     fmt_f(b.mae_nearest, 2),
                     self.spelling

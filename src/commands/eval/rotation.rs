@@ -1,15 +1,16 @@
 //! Rotation forms a predictions file may hold, and their conversion to the
 //! release's angles.
 //!
-//! The release's convention (docs/conventions.md): `R = Rz(roll) · Ry(yaw) · Rx(pitch)`,
-//! angles in degrees — an intrinsic Z-Y-X sequence. A matrix is read row-major
-//! (`r11 r12 r13 r21 … r33`), a quaternion scalar first (`qw qx qy qz`), a rotation
-//! vector as axis × angle in radians (`rx ry rz`). Each is turned into `R` (nalgebra),
-//! then into (pitch, yaw, roll) by the Z-Y-X decomposition.
+//! A matrix is read row-major (`r11 r12 r13 r21 … r33`, or `--layout columns`), a
+//! quaternion scalar first (`qw qx qy qz`), a rotation vector as axis × angle in radians
+//! (`rx ry rz`). Each becomes the repository's matrix, which its
+//! [`Convention`] turns into (pitch, yaw, roll); an Euler triple is composed by the
+//! convention first (docs/conventions.md).
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
+use super::convention::{preset_of, Convention};
 use crate::vocab::pose::EulerAngles;
 
 pub use crate::vocab::{Frame, InputForm, MatrixLayout, QuatOrder};
@@ -68,30 +69,21 @@ impl TryFrom<String> for Frame {
     }
 }
 
-/// `diag(1, −1, 1)`·`M`·`diag(1, −1, 1)` (`y` mirrored): negates the x and z turns.
-fn mirror_y(m: &Matrix3<f64>) -> Matrix3<f64> {
-    let d = Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0));
-    d * m * d
-}
-
-/// `diag(−1, 1, 1)`·`M`·`diag(−1, 1, 1)` (`x` mirrored): negates the y and z turns.
-fn mirror_x(m: &Matrix3<f64>) -> Matrix3<f64> {
-    let d = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0));
-    d * m * d
-}
-
-fn deg(p: f64, y: f64, r: f64) -> EulerAngles {
-    EulerAngles::from_radians(p, y, r)
-}
-
 impl Frame {
     /// Every frame, the default first.
-    pub const ALL: [Frame; 5] = [
+    pub const ALL: [Frame; 12] = [
         Frame::Release,
         Frame::SixDRepNet,
+        Frame::SixDRepNetFull,
         Frame::Img2pose,
         Frame::Trinet,
         Frame::Synergynet,
+        Frame::ThreeDdfa,
+        Frame::ThreeDdfaV2,
+        Frame::Opal23,
+        Frame::Openface,
+        Frame::Vggheads,
+        Frame::Dad3dheads,
     ];
 
     /// The name on the command line, in messages and in the JSON.
@@ -99,83 +91,32 @@ impl Frame {
         match self {
             Frame::Release => "release",
             Frame::SixDRepNet => "6drepnet",
+            Frame::SixDRepNetFull => "6drepnet-full",
             Frame::Img2pose => "img2pose",
             Frame::Trinet => "trinet",
             Frame::Synergynet => "synergynet",
+            Frame::ThreeDdfa => "3ddfa",
+            Frame::ThreeDdfaV2 => "3ddfa-v2",
+            Frame::Opal23 => "opal23",
+            Frame::Openface => "openface",
+            Frame::Vggheads => "vggheads",
+            Frame::Dad3dheads => "dad3dheads",
         }
     }
 
-    /// The family's (pitch, yaw, roll) of its matrix `m`, exactly as its code computes them.
+    /// The repository's convention.
+    pub fn convention(self) -> Convention {
+        preset_of(self)
+    }
+
+    /// The repository's (pitch, yaw, roll) of its matrix `m`, as its code computes them.
     pub fn euler(self, m: &Matrix3<f64>) -> EulerAngles {
-        match self {
-            Frame::Release => euler_of_rotation(&Rotation3::from_matrix_unchecked(*m)),
-            Frame::SixDRepNet => {
-                let sy = (m[(0, 0)] * m[(0, 0)] + m[(1, 0)] * m[(1, 0)]).sqrt();
-                let yaw = (-m[(2, 0)]).atan2(sy);
-                if sy < 1e-6 {
-                    deg((-m[(1, 2)]).atan2(m[(1, 1)]), yaw, 0.0)
-                } else {
-                    deg(m[(2, 1)].atan2(m[(2, 2)]), yaw, m[(1, 0)].atan2(m[(0, 0)]))
-                }
-            }
-            Frame::Img2pose => {
-                // SciPy's extrinsic 'xyz' of T = Mᵀ: T = Rz(c)·Ry(b)·Rx(a).
-                let t = m.transpose();
-                let b = (-t[(2, 0)]).atan2(t[(0, 0)].hypot(t[(1, 0)]));
-                let (a, c) = if (b.abs() - std::f64::consts::FRAC_PI_2).abs() <= 1e-7 {
-                    // Gimbal lock (SciPy's 1e-7): SciPy sets the third angle to zero.
-                    ((-t[(1, 2)]).atan2(t[(1, 1)]), 0.0)
-                } else {
-                    (t[(2, 1)].atan2(t[(2, 2)]), t[(1, 0)].atan2(t[(0, 0)]))
-                };
-                deg(a, -b, -c)
-            }
-            Frame::Trinet => {
-                let yaw = -m[(0, 2)].clamp(-1.0, 1.0).asin();
-                let roll = (-m[(0, 1)]).atan2(m[(0, 0)]);
-                let pitch = (-m[(1, 2)]).atan2(m[(2, 2)]);
-                deg(pitch, yaw, roll)
-            }
-            Frame::Synergynet => {
-                let r20 = m[(2, 0)];
-                if r20 != 1.0 && r20 != -1.0 {
-                    let x = r20.clamp(-1.0, 1.0).asin();
-                    let c = x.cos();
-                    let y = (m[(1, 2)] / c).atan2(m[(2, 2)] / c);
-                    let z = (m[(0, 1)] / c).atan2(m[(0, 0)] / c);
-                    deg(y, x, z)
-                } else if r20 == -1.0 {
-                    deg(m[(0, 1)].atan2(m[(0, 2)]), std::f64::consts::FRAC_PI_2, 0.0)
-                } else {
-                    deg(
-                        (-m[(0, 1)]).atan2(-m[(0, 2)]),
-                        -std::f64::consts::FRAC_PI_2,
-                        0.0,
-                    )
-                }
-            }
-        }
+        self.convention().angles(m)
     }
 
-    /// The release's matrix `R` of the rotation this frame writes as `m` (its own inverse:
-    /// [`Frame::from_release`] is the same map).
-    pub(crate) fn to_release(self, m: &Matrix3<f64>) -> Matrix3<f64> {
-        match self {
-            Frame::Release | Frame::SixDRepNet => *m,
-            Frame::Img2pose => mirror_x(&m.transpose()),
-            Frame::Trinet => mirror_y(&m.transpose()),
-            Frame::Synergynet => m.transpose(),
-        }
-    }
-
-    /// This frame's matrix of the release's rotation `r`.
-    pub fn from_release(self, r: &Matrix3<f64>) -> Matrix3<f64> {
-        self.to_release(r)
-    }
-
-    /// This frame's matrix of the angles `e` (what its code builds from a label).
+    /// The repository's matrix of the angles `e` (what its code builds from a label).
     pub fn matrix(self, e: &EulerAngles) -> Matrix3<f64> {
-        self.from_release(&e.to_matrix())
+        self.convention().matrix(e)
     }
 }
 
@@ -199,15 +140,16 @@ impl QuatOrder {
     }
 }
 
-/// How the value columns of a predictions file were read: the form and, for a rotation,
-/// the frame, layout, quaternion order and unit. Recorded per model in the report.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+/// How the value columns of a predictions file were read: the form, the convention,
+/// and the layout, quaternion order and unit. Recorded per model in the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Reading {
     /// The form the values hold (never `auto`).
     pub form: InputForm,
-    /// Whose conversion gives the angles (`release` for Euler angles: only the geodesic
-    /// error and MAEV use it).
-    pub frame: Frame,
+    /// The convention's name: a preset's (`--frame`), or the one a `--convention` file gives.
+    pub frame: String,
+    /// The convention the values were read by, in full (as a `--convention` file says it).
+    pub convention: Convention,
     /// The matrix layout (matrices only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub layout: Option<MatrixLayout>,
@@ -218,7 +160,7 @@ pub struct Reading {
     /// quaternions and vectors.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub unit: Option<crate::release::schema::AngleUnit>,
-    /// Which of frame, layout, order and unit were given rather than defaulted.
+    /// Which of convention, layout, order and unit were given rather than defaulted.
     #[serde(skip)]
     pub given: Given,
 }
@@ -226,7 +168,7 @@ pub struct Reading {
 /// Which parts of a [`Reading`] the options named.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Given {
-    /// The frame was named.
+    /// The convention was named (`--frame` or `--convention`).
     pub frame: bool,
     /// The matrix layout was named.
     pub layout: bool,
@@ -236,13 +178,14 @@ pub struct Given {
     pub unit: bool,
 }
 
-/// One predicted rotation after reading: the family's angles, and the rotation in the
-/// release's matrix convention (for the geodesic error) and the vectors MAEV compares.
+/// One predicted rotation after reading: the repository's angles, its matrix (for the
+/// geodesic error, against the label's matrix by the same convention) and the vectors
+/// MAEV compares.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Converted {
-    /// The angles, degrees, as the frame's code computes them.
+    /// The angles, degrees, as the repository's code computes them.
     pub pose: EulerAngles,
-    /// The release's `R` of the predicted rotation.
+    /// The repository's matrix of the prediction.
     pub rotation: Matrix3<f64>,
     /// The matrix whose rows or columns MAEV compares (`rotation`, except for TriNet's raw
     /// vectors, which are not orthonormal).
@@ -256,6 +199,9 @@ pub enum NotARotation {
     /// A matrix row without nine values.
     #[error("nine values expected")]
     NotNineValues,
+    /// An Euler row without three values.
+    #[error("three values expected")]
+    NotThreeValues,
     /// A scaled camera matrix with a zero first or second row.
     #[error("not a camera rotation (a zero first or second row)")]
     ZeroCameraRow,
@@ -322,24 +268,43 @@ fn nearest_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
 }
 
 impl Reading {
-    /// Euler angles in degrees (the release's frame): what a predictions file of yaw,
-    /// pitch and roll columns is read as by default.
+    /// Euler angles in degrees (the release's convention): what a predictions file of
+    /// yaw, pitch and roll columns is read as by default.
     pub fn euler() -> Reading {
+        Reading::of(InputForm::Euler, Convention::default())
+    }
+
+    /// `form` read by `convention`, with the defaults of layout, order and unit.
+    pub fn of(form: InputForm, convention: Convention) -> Reading {
+        use crate::release::schema::AngleUnit;
+        let unit = match form {
+            InputForm::Euler | InputForm::Auto => Some(
+                convention
+                    .euler
+                    .as_ref()
+                    .and_then(|e| e.unit)
+                    .unwrap_or(AngleUnit::Deg),
+            ),
+            InputForm::Rotvec => Some(AngleUnit::Rad),
+            _ => None,
+        };
         Reading {
-            form: InputForm::Euler,
-            frame: Frame::Release,
-            layout: None,
-            quaternion_order: None,
-            unit: Some(crate::release::schema::AngleUnit::Deg),
+            form,
+            frame: convention.name.clone(),
+            layout: (form == InputForm::Matrix).then(|| convention.layout.unwrap_or_default()),
+            quaternion_order: (form == InputForm::Quaternion)
+                .then(|| convention.quaternion_order.unwrap_or_default()),
+            unit,
+            convention,
             given: Given::default(),
         }
     }
 
-    /// In words, for the report's notes: "matrix, img2pose's frame, rows layout".
+    /// In words, for the report's notes: "matrix, img2pose's convention, rows layout".
     pub fn describe(&self) -> String {
         let mut parts = vec![self.form.name().to_string()];
-        if self.form != InputForm::Euler {
-            parts.push(format!("{} frame", self.frame.name()));
+        if self.form != InputForm::Euler || self.frame != "release" {
+            parts.push(format!("{} convention", self.frame));
         }
         if let Some(l) = self.layout {
             parts.push(format!("{} layout", l.name()));
@@ -356,27 +321,34 @@ impl Reading {
         parts.join(", ")
     }
 
-    /// The frame's angles and the release's rotation of one row's values (in the form's
-    /// column order).
+    /// The repository's angles and matrix of one row's values (in the form's column
+    /// order; pitch, yaw, roll for Euler angles).
     pub fn convert(&self, v: &[f64]) -> Result<Converted, NotARotation> {
-        let frame = self.frame;
-        let m = match self.form {
+        let conv = &self.convention;
+        let plain = |m: Matrix3<f64>| Converted {
+            pose: conv.angles(&m),
+            rotation: m,
+            vectors: m,
+        };
+        match self.form {
             InputForm::Matrix => {
                 let a: [f64; 9] = v.try_into().map_err(|_| NotARotation::NotNineValues)?;
                 let m = match self.layout.unwrap_or_default() {
                     MatrixLayout::Rows => Matrix3::from_row_slice(&a),
                     MatrixLayout::Columns => Matrix3::from_column_slice(&a),
                 };
-                if frame == Frame::Synergynet {
-                    let r = p2srt(&m)?;
-                    let rotation = frame.to_release(&checked_rotation(&r)?);
+                let m = if conv.camera_matrix { p2srt(&m)? } else { m };
+                if conv.camera_matrix {
+                    // The repository reads P2sRt's rows as they are; the geodesic error
+                    // takes the nearest rotation.
+                    let r = checked_rotation(&m)?;
                     return Ok(Converted {
-                        pose: frame.euler(&r),
-                        rotation,
-                        vectors: rotation,
+                        pose: conv.angles(&m),
+                        rotation: r,
+                        vectors: r,
                     });
                 }
-                checked_rotation(&m)?
+                Ok(plain(checked_rotation(&m)?))
             }
             InputForm::Quaternion => {
                 let q = match self.quaternion_order.unwrap_or_default() {
@@ -387,16 +359,20 @@ impl Reading {
                 if (n - 1.0).abs() > 1e-2 {
                     return Err(NotARotation::Quaternion { norm: n });
                 }
-                *UnitQuaternion::from_quaternion(q)
-                    .to_rotation_matrix()
-                    .matrix()
+                Ok(plain(
+                    *UnitQuaternion::from_quaternion(q)
+                        .to_rotation_matrix()
+                        .matrix(),
+                ))
             }
             InputForm::Rotvec => {
                 let k = match self.unit {
                     Some(crate::release::schema::AngleUnit::Deg) => std::f64::consts::PI / 180.0,
                     _ => 1.0,
                 };
-                *Rotation3::new(Vector3::new(v[0] * k, v[1] * k, v[2] * k)).matrix()
+                Ok(plain(
+                    *Rotation3::new(Vector3::new(v[0] * k, v[1] * k, v[2] * k)).matrix(),
+                ))
             }
             InputForm::TrinetVectors => {
                 let cols: Vec<Vector3<f64>> = (0..3)
@@ -414,68 +390,49 @@ impl Reading {
                 if r.determinant() <= 0.0 {
                     return Err(NotARotation::LeftHanded);
                 }
-                return Ok(Converted {
-                    pose: frame.euler(&r),
-                    rotation: frame.to_release(&r),
-                    vectors: frame.to_release(&raw),
-                });
+                Ok(Converted {
+                    pose: conv.angles(&r),
+                    rotation: r,
+                    vectors: raw,
+                })
             }
             InputForm::Euler | InputForm::Auto => {
-                let pose = match self.unit {
+                if v.len() != 3 {
+                    return Err(NotARotation::NotThreeValues);
+                }
+                let e = match self.unit {
                     Some(crate::release::schema::AngleUnit::Rad) => {
                         EulerAngles::from_radians(v[0], v[1], v[2])
                     }
                     _ => EulerAngles::new(v[0], v[1], v[2]),
                 };
-                let rotation = pose.to_matrix();
-                return Ok(Converted {
+                let (pose, m) = conv.read_euler(&e);
+                Ok(Converted {
                     pose,
-                    rotation,
-                    vectors: rotation,
-                });
+                    rotation: m,
+                    vectors: m,
+                })
             }
-        };
-        let rotation = frame.to_release(&m);
-        Ok(Converted {
-            pose: frame.euler(&m),
-            rotation,
-            vectors: rotation,
-        })
+        }
     }
 }
 
-/// The other Euler triple of the same rotation in any of these frames' three-turn
-/// products, `(p + 180, 180 − y, r + 180)`, each wrapped into [−180, 180).
+/// The other Euler triple of the same rotation in the release's convention,
+/// `(p + 180, 180 − y, r + 180)`, each wrapped into [−180, 180).
+#[cfg(test)]
 pub(crate) fn other_triple(e: &EulerAngles) -> EulerAngles {
-    let w = crate::vocab::pose::wrap180;
-    EulerAngles::new(w(e.pitch + 180.0), w(180.0 - e.yaw), w(e.roll + 180.0))
+    Convention::default().other_triple(e)
 }
 
-/// Of the two triples of `pred`'s rotation, the one nearer `label` (least sum of circular
-/// per-axis distances), each angle moved by whole turns to lie nearest its label.
+/// Of the two triples of `pred`'s rotation in the release's convention, the one nearer
+/// `label` (least sum of circular per-axis distances), each angle moved by whole turns
+/// to lie nearest its label ([`Convention::nearest_triple`] for another convention).
 pub fn nearest_triple(pred: &EulerAngles, label: &EulerAngles) -> EulerAngles {
-    let w = crate::vocab::pose::wrap180;
-    let near = |e: &EulerAngles| {
-        let d = [
-            w(e.pitch - label.pitch),
-            w(e.yaw - label.yaw),
-            w(e.roll - label.roll),
-        ];
-        (
-            d.iter().map(|x| x.abs()).sum::<f64>(),
-            EulerAngles::new(label.pitch + d[0], label.yaw + d[1], label.roll + d[2]),
-        )
-    };
-    let (a, ea) = near(pred);
-    let (b, eb) = near(&other_triple(pred));
-    if b < a {
-        eb
-    } else {
-        ea
-    }
+    Convention::default().nearest_triple(pred, label)
 }
 
 /// The release's angles of a rotation matrix `R = Rz(roll)·Ry(yaw)·Rx(pitch)`.
+#[cfg(test)]
 pub(crate) fn euler_of_rotation(r: &Rotation3<f64>) -> EulerAngles {
     // nalgebra's euler_angles() returns (about x, about y, about z) for
     // R = Rz(c)·Ry(b)·Rx(a): the release's (pitch, yaw, roll).
@@ -547,7 +504,8 @@ mod tests {
             assert_eq!(serde_json::from_str::<Frame>(&j).unwrap(), f);
         }
         assert_eq!("TokenHPE".parse::<Frame>().unwrap(), Frame::SixDRepNet);
-        assert_eq!("3ddfa".parse::<Frame>().unwrap(), Frame::Synergynet);
+        // 3DDFA's matrix2angle is not SynergyNet's: each has its own preset.
+        assert_eq!("3ddfa".parse::<Frame>().unwrap(), Frame::ThreeDdfa);
         assert!(serde_json::from_str::<Frame>("\"hopenet\"").is_err());
         assert_eq!(
             "column-major".parse::<MatrixLayout>().unwrap(),
@@ -571,8 +529,13 @@ mod tests {
             let (a, b) = (f.matrix(&e), f.matrix(&o));
             assert!((a - b).abs().max() < 1e-12, "{f:?}");
             // The frame returns |yaw| ≤ 90°: the other triple, except for SynergyNet's
-            // matrix2angle, which is no exact inverse.
-            if f != Frame::Synergynet {
+            // matrix2angle, which is no exact inverse, and the full-range branch, which
+            // returns the label itself.
+            if f == Frame::SixDRepNetFull {
+                let back = f.euler(&a);
+                let d = (back.yaw - e.yaw).abs().max((back.pitch - e.pitch).abs());
+                assert!(d < 1e-9 && (back.roll - e.roll).abs() < 1e-9, "{back:?}");
+            } else if f != Frame::Synergynet {
                 let back = f.euler(&a);
                 assert!((back.yaw - o.yaw).abs() < 1e-9, "{f:?} {back:?} {o:?}");
                 let n = nearest_triple(&back, &e);

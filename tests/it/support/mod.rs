@@ -144,9 +144,24 @@ pub fn reference() -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
 }
 
+/// The CLI under test: `BENGAL_HP_BIN` when set (CI builds the release binary before
+/// `cargo test` and points the tests at it: the same tests in a fraction of the time),
+/// else the debug binary cargo built for this test run.
+pub fn bin_path() -> &'static Path {
+    static PATH: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    PATH.get_or_init(|| match std::env::var_os("BENGAL_HP_BIN") {
+        Some(p) if !p.is_empty() => {
+            let p = PathBuf::from(p);
+            assert!(p.is_file(), "BENGAL_HP_BIN={} is not a file", p.display());
+            p
+        }
+        _ => assert_cmd::cargo::cargo_bin!("bengal-hp").to_path_buf(),
+    })
+}
+
 /// The binary.
 pub fn bin() -> assert_cmd::Command {
-    assert_cmd::Command::new(assert_cmd::cargo::cargo_bin!("bengal-hp"))
+    assert_cmd::Command::new(bin_path())
 }
 
 /// Runs the binary; returns (exit code, stdout, stderr).
@@ -416,7 +431,7 @@ impl Run {
 /// Runs the CLI with `args` under an address-space cap and a timeout, in `cwd`.
 /// stdout and stderr go to files (no pipe can fill and stall the child).
 pub fn run_cli(args: &[String], cwd: &Path) -> Run {
-    let bin = assert_cmd::cargo::cargo_bin!("bengal-hp");
+    let bin = bin_path();
     let logs = tempfile::tempdir().unwrap();
     let out_path = logs.path().join("stdout");
     let err_path = logs.path().join("stderr");
