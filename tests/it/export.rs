@@ -1271,8 +1271,9 @@ fn ctrl_c_during_an_export_leaves_no_staging_folder() {
     interrupt_when(&mut child, "export", Duration::from_millis(5), || {
         let ready = hidden().len() == 1;
         if ready {
-            // Well into the export, not just after the staging folder appears.
-            std::thread::sleep(Duration::from_millis(300));
+            // Into the export, not just after the staging folder appears (the release
+            // CLI writes these 300 heads in about 0.3 s on one thread).
+            std::thread::sleep(Duration::from_millis(20));
         }
         ready
     });

@@ -47,53 +47,94 @@ pub(crate) struct Measured {
 }
 
 /// Runs the binary with `threads` rayon threads, killed after `timeout`, and
-/// returns its exit code, output and peak resident set size (`ru_maxrss` from
-/// `wait4`, as `benches/peak_rss.rs` reads it; the child is started from this
-/// test process directly, so no shell's memory is counted).
+/// returns its exit code, output and peak resident set size: the child's own
+/// high-water mark (`VmHWM` of its address space), read when it stops at its exit
+/// under ptrace (`PTRACE_O_TRACEEXIT`: its memory is still mapped then), so a child
+/// that ends within a millisecond is measured as well as one that runs for minutes.
+/// `ru_maxrss` is not used: it counts the memory this test process had when the
+/// child was spawned (the kernel keeps that high-water mark across exec).
 pub(crate) fn measured(args: &[String], threads: usize, timeout: Duration) -> Measured {
+    use std::os::unix::process::CommandExt;
     let logs = tempfile::tempdir().unwrap();
     let out = logs.path().join("stdout");
     let err = logs.path().join("stderr");
-    // Reaped by wait4 below (for its rusage), not by Child::wait.
-    #[allow(clippy::zombie_processes)]
-    let child = Command::new(measured_bin())
-        .args(args)
+    let mut cmd = Command::new(measured_bin());
+    cmd.args(args)
         .env("RAYON_NUM_THREADS", threads.to_string())
         .env("MALLOC_ARENA_MAX", "2")
         .env("NO_COLOR", "1")
         .stdin(Stdio::null())
         .stdout(std::fs::File::create(&out).unwrap())
-        .stderr(std::fs::File::create(&err).unwrap())
-        .spawn()
-        .unwrap();
+        .stderr(std::fs::File::create(&err).unwrap());
+    // SAFETY: ptrace(PTRACE_TRACEME) is async-signal-safe; the child stops at its
+    // exec and waits for this process.
+    unsafe {
+        cmd.pre_exec(|| {
+            if libc::ptrace(libc::PTRACE_TRACEME, 0, 0, 0) == -1 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    // Reaped by wait4 below (for its rusage), not by Child::wait.
+    #[allow(clippy::zombie_processes)]
+    let child = cmd.spawn().unwrap();
     let pid = child.id() as libc::pid_t;
     let start = Instant::now();
     let mut status = 0;
-    // SAFETY: rusage is plain data; wait4 reaps our own child, whose handle is
-    // not waited on afterwards.
+    // SAFETY: rusage is plain data; wait4 and ptrace act on our own child, whose
+    // handle is not waited on afterwards.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
-    // `ru_maxrss` counts the memory this (test) process had when the child
-    // was spawned (the child starts as a copy of it, or shares it under
-    // vfork, and the kernel keeps that high-water mark across exec), so a
-    // test process grown by building a large input would be counted too.
-    // The child's own high-water mark (VmHWM of its new address space) is
-    // read while it runs, every few milliseconds; it only grows, so a read
-    // after the peak sees it.
+    // The stop at exec: from here on, stop at the exit too.
+    let r = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert!(
+        r == pid && libc::WIFSTOPPED(status),
+        "the child did not stop at exec"
+    );
+    unsafe {
+        libc::ptrace(
+            libc::PTRACE_SETOPTIONS,
+            pid,
+            0,
+            libc::PTRACE_O_TRACEEXIT as libc::c_long,
+        );
+        libc::ptrace(libc::PTRACE_CONT, pid, 0, 0);
+    }
     let status_file = format!("/proc/{pid}/status");
-    let mut hwm_kib: Option<i64> = None;
-    loop {
-        if let Some(kib) = std::fs::read_to_string(&status_file).ok().and_then(|t| {
+    let read_hwm = || {
+        std::fs::read_to_string(&status_file).ok().and_then(|t| {
             t.lines()
                 .find_map(|l| l.strip_prefix("VmHWM:"))
                 .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<i64>().ok())
-        }) {
-            hwm_kib = Some(hwm_kib.map_or(kib, |h| h.max(kib)));
-        }
+        })
+    };
+    let mut hwm_kib: Option<i64> = None;
+    loop {
         let r = unsafe { libc::wait4(pid, &mut status, libc::WNOHANG, &mut usage) };
         if r == pid {
-            break;
+            if libc::WIFEXITED(status) || libc::WIFSIGNALED(status) {
+                break;
+            }
+            if libc::WIFSTOPPED(status) {
+                let event = (status >> 16) & 0xff;
+                let signal = if event == libc::PTRACE_EVENT_EXIT {
+                    // Stopped in exit, its memory still mapped: the last reading.
+                    if let Some(kib) = read_hwm() {
+                        hwm_kib = Some(hwm_kib.map_or(kib, |h| h.max(kib)));
+                    }
+                    0
+                } else {
+                    libc::WSTOPSIG(status)
+                };
+                // Deliver what stopped it (a signal), or go on from the exit stop.
+                unsafe { libc::ptrace(libc::PTRACE_CONT, pid, 0, signal as libc::c_long) };
+                continue;
+            }
         }
-        assert!(r == 0, "wait4 failed");
+        assert!(r == 0 || r == pid, "wait4 failed");
+        if let Some(kib) = read_hwm() {
+            hwm_kib = Some(hwm_kib.map_or(kib, |h| h.max(kib)));
+        }
         if start.elapsed() > timeout {
             unsafe { libc::kill(pid, libc::SIGKILL) };
             unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
@@ -107,7 +148,7 @@ pub(crate) fn measured(args: &[String], threads: usize, timeout: Duration) -> Me
         code,
         stdout: read(&out),
         stderr: read(&err),
-        peak_rss_kib: hwm_kib.unwrap_or(usage.ru_maxrss),
+        peak_rss_kib: hwm_kib.expect("the child's VmHWM, read at its exit stop"),
         cpu_s: (usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) as f64
             + (usage.ru_utime.tv_usec + usage.ru_stime.tv_usec) as f64 / 1e6,
     };

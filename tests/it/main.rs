@@ -6,6 +6,7 @@ mod cli_show;
 mod cli_stats;
 mod cli_verify;
 mod diff;
+mod eval_conventions;
 mod eval_frames;
 mod eval_inputs;
 mod eval_metrics;

@@ -31,6 +31,10 @@ pub(crate) const MIN_GAIN_SHARE: f64 = 0.05;
 /// … and the per-row gain is this many standard errors above zero (a paired test over
 /// the rows: a bad model, whose readings are all alike, never reaches it).
 pub(crate) const MIN_GAIN_Z: f64 = 4.0;
+/// Rows whose label lies within this many degrees of either reading's gimbal lock are
+/// left out of the comparison: there readings differ by their branch rules (3DDFA_V2's
+/// 0.998, 6DRepNet's 1e-6), which are no evidence of another convention.
+pub(crate) const LOCK_MARGIN_DEGREES: f64 = 10.0;
 
 /// What the guard found for one model.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -308,8 +312,7 @@ pub(crate) fn check_reading(
     let Some(base) = errors_of(preds, pairs, r, opts.wrap) else {
         return Ok(Checked::default());
     };
-    let mean_base = base.iter().sum::<f64>() / base.len() as f64;
-    let mut best: Option<(Candidate, f64)> = None;
+    let mut best: Option<(Candidate, f64, f64)> = None;
     for c in candidates(r, &opts.negate) {
         if c.reading.convention == r.convention
             && c.reading.layout == r.layout
@@ -321,13 +324,36 @@ pub(crate) fn check_reading(
         let Some(errs) = errors_of(preds, pairs, &c.reading, opts.wrap) else {
             continue;
         };
-        if let Some(gain) = clear_gain(&base, &errs) {
-            if best.as_ref().is_none_or(|(_, g)| gain > *g) {
-                best = Some((c, gain));
+        // The rows away from both readings' gimbal lock.
+        let (mut b, mut e) = (
+            Vec::with_capacity(base.len()),
+            Vec::with_capacity(base.len()),
+        );
+        for (k, &(_, label)) in pairs.iter().enumerate() {
+            if !r.convention.near_lock(label, LOCK_MARGIN_DEGREES)
+                && !c.reading.convention.near_lock(label, LOCK_MARGIN_DEGREES)
+            {
+                b.push(base[k]);
+                e.push(errs[k]);
+            }
+        }
+        if b.len() < MIN_ROWS_TO_CHECK {
+            continue;
+        }
+        if let Some(gain) = clear_gain(&b, &e) {
+            // Readings that fit alike (a transpose of another composition order, say):
+            // the one that changes fewer settings.
+            let better = best.as_ref().is_none_or(|(bc, g, _)| {
+                gain > *g + 1e-9 * g.max(1.0)
+                    || (gain >= *g - 1e-9 * g.max(1.0) && hints(r, &c).len() < hints(r, bc).len())
+            });
+            if better {
+                let mean_b = b.iter().sum::<f64>() / b.len() as f64;
+                best = Some((c, gain, mean_b));
             }
         }
     }
-    let Some((c, gain)) = best else {
+    let Some((c, gain, mean_base)) = best else {
         return Ok(Checked::default());
     };
     let m = mean_base - gain;

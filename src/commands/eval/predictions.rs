@@ -839,12 +839,19 @@ pub fn parse_predictions_bounded(
                     "the {} for image {image:?} is {why}",
                     cols.form.name()
                 ));
-                if cols.form == InputForm::Matrix && !reading.given.frame {
-                    message = message.clause(
-                        " (a scaled camera matrix? ",
-                        Hint::PredFrame(Frame::Synergynet),
-                        " reads it through P2sRt)",
-                    );
+                if cols.form == InputForm::Matrix && !reading.convention.camera_matrix {
+                    message = message
+                        .clause(
+                            " (a scaled camera matrix? ",
+                            Hint::PredFrame(Frame::ThreeDdfa),
+                            ",",
+                        )
+                        .clause(" ", Hint::PredFrame(Frame::ThreeDdfaV2), " or")
+                        .clause(
+                            " ",
+                            Hint::PredFrame(Frame::Synergynet),
+                            " read it through P2sRt)",
+                        );
                 }
                 problems.push("a value that is not a rotation", line, message);
                 continue;

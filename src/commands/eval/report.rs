@@ -248,10 +248,13 @@ pub struct Settings {
     pub inputs: Vec<ModelInput>,
 }
 
+/// Every input is Euler angles read by the release's own convention (then the settings
+/// leave the readings out, as before conventions were data).
 fn all_euler(inputs: &[ModelInput]) -> bool {
-    inputs
-        .iter()
-        .all(|m| m.reading.form == super::rotation::InputForm::Euler)
+    let release = super::convention::Convention::default();
+    inputs.iter().all(|m| {
+        m.reading.form == super::rotation::InputForm::Euler && m.reading.convention == release
+    })
 }
 
 fn is_converted(t: &super::Triple) -> bool {

@@ -437,6 +437,20 @@ impl Convention {
             && e.offsets == self.offsets
     }
 
+    /// Whether the label `l` lies within `margin` degrees of this convention's gimbal
+    /// lock (its middle angle at ±90° for a Tait-Bryan sequence, 0° or 180° for a proper
+    /// Euler one), where readings differ by their branch rules rather than by convention.
+    pub fn near_lock(&self, l: &EulerAngles, margin: f64) -> bool {
+        let ax = self.angles[1];
+        let a = (self.signs.get(ax) * l.get(ax) + self.offsets.get(ax)).to_radians();
+        let edge = margin.to_radians().sin();
+        if self.sequence.is_proper() {
+            a.sin().abs() < edge
+        } else {
+            a.cos().abs() < edge
+        }
+    }
+
     /// The other Euler triple of the same rotation: in the sequence's own angles
     /// (a, b, c) → (a + 180°, 180° − b, c + 180°) for Tait-Bryan sequences, (a + 180°, −b,
     /// c + 180°) for proper Euler ones; each wrapped into [−180, 180).

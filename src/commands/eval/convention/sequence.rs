@@ -199,12 +199,27 @@ impl Sequence {
             };
             if locked {
                 let sign = if sb >= 0.0 { 1.0 } else { -1.0 };
-                let bj = turn_sc(j, sign, 0.0);
                 let (a, g) = if rev {
-                    // The third angle written is the first intrinsic one: α = 0.
-                    (0.0, angle_of_turn(k, &(bj.transpose() * m)))
+                    // The third angle written is the first intrinsic one: α = 0, and
+                    // R = Rj(±90°)·Rk(γ), whose row k is σ·(row i of Rk(γ)) with
+                    // σ = −s·sin β (3DDFA_V2's and nalgebra's entries for "xyz": R₁₂, R₁₃).
+                    let sigma = -s * sign;
+                    let (k1, k2) = ((k + 1) % 3, (k + 2) % 3);
+                    let g = if i == k1 {
+                        (-sigma * m[(k, k2)]).atan2(sigma * m[(k, k1)])
+                    } else {
+                        (sigma * m[(k, k1)]).atan2(sigma * m[(k, k2)])
+                    };
+                    (0.0, g)
                 } else {
-                    (angle_of_turn(i, &(m * bj.transpose())), 0.0)
+                    // γ = 0: R = Ri(α)·Rj(±90°), whose column j is Ri(α)'s.
+                    let (i1, i2) = ((i + 1) % 3, (i + 2) % 3);
+                    let a = if j == i1 {
+                        m[(i2, j)].atan2(m[(i1, j)])
+                    } else {
+                        (-m[(i1, j)]).atan2(m[(i2, j)])
+                    };
+                    (a, 0.0)
                 };
                 (alpha, beta, gamma) = (a, sign * half_pi, g);
             } else {
