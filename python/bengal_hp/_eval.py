@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import warnings
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
@@ -106,7 +107,17 @@ def evaluate(rel_or_labels: Any, predictions: Any, **options: Any) -> Report:
     ``"all"``), ``radians``, ``degrees``, ``negate`` (``["pitch"]``), ``pred_columns``
     (``{"yaw": "Y"}``), ``input``, ``allow_missing``, ``wrap`` (``"360"``,
     ``"6drepnet"``), ``vectors``, ``max_abs_angle``, ``bootstrap``, ``seed``,
-    ``cluster``, ``thresholds``; ``name`` names a single model. The predictions
+    ``cluster``, ``thresholds``; ``name`` names a single model. A repository's
+    convention (docs/conventions.md): ``frame`` (a preset: ``"6drepnet"``,
+    ``"3ddfa"``, ``"openface"``, …), or ``convention``, a TOML/JSON file path or a dict
+    of the convention's fields (``{"sequence": "XYZ", "angles": ["pitch", "yaw",
+    "roll"]}``); ``layout`` (``"rows"``, ``"columns"``) and ``quat_order``
+    (``"wxyz"``, ``"xyzw"``) for matrices and quaternions; ``triple``
+    (``"converted"``, ``"nearest"``). Without a convention, a file that fits the labels
+    clearly better read another way raises ``PredictionsError`` naming the setting;
+    with one named that fits clearly worse than another reading, the report is
+    returned and a ``UserWarning`` names the better reading (``convention_checked=True``
+    accepts the named one). The predictions
     (and a labels table) are read under the bounds ``max_entry_bytes``,
     ``max_csv_field`` and ``max_csv_rows``: by default the release's (those it
     was opened with), or the defaults for a labels table."""
@@ -136,4 +147,18 @@ def evaluate(rel_or_labels: Any, predictions: Any, **options: Any) -> Report:
     text = _native.evaluate(
         None if release is None else release._native, labels, models, json.dumps(options)
     )
-    return Report(text, True, "eval")
+    report = Report(text, True, "eval")
+    for m in report.get("models", []):
+        check = m.get("convention_check")
+        if check and not check.get("accepted"):
+            # The CLI's exit 1: scored as told, but another reading fits far better.
+            report.ok = False
+            warnings.warn(
+                f"{m['name']}: read as {check['read_as']} (MAE {check['mae']:.2f}°), these "
+                f"predictions fit the labels far better read as {check['better']} "
+                f"(MAE {check['better_mae']:.2f}°); convention_checked=True keeps the "
+                "named convention",
+                UserWarning,
+                stacklevel=2,
+            )
+    return report

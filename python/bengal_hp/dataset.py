@@ -26,8 +26,14 @@ BIN_EDGES = np.array(range(-99, 102, 3))
 
 def bins_of(angles: np.ndarray) -> np.ndarray:
     """Hopenet's bins of yaw, pitch, roll (degrees): ``np.digitize(x, range(-99, 102,
-    3)) - 1``, 0 … 65 inside ±99°."""
-    return np.digitize(angles, BIN_EDGES) - 1
+    3)) - 1``, always within 0 … 65 (Hopenet's 66-way classifier): an angle of exactly
+    +99° is in the last bin, [96°, 99°] (``np.digitize`` alone gives it 66). An angle
+    beyond ±99° has no bin and raises ``ValueError`` (``HeadPoseDataset`` leaves such
+    heads out: ``max_abs_angle``)."""
+    a = np.asarray(angles, dtype=np.float64)
+    if np.any(~(np.abs(a) <= 99.0)):
+        raise ValueError("an angle beyond ±99° (or not a number) has no Hopenet bin")
+    return np.minimum(np.digitize(a, BIN_EDGES) - 1, 65)
 
 
 class HeadPoseDataset:
@@ -39,9 +45,14 @@ class HeadPoseDataset:
     - ``"euler"``: float64 (yaw, pitch, roll), degrees, as the release stores them;
     - ``"matrix"``: 3 × 3 float64, R = Rz(roll) · Ry(yaw) · Rx(pitch) (the library's,
       the convention ``eval`` scores in);
-    - ``"bins"``: ``(bins, angles)``: int64 Hopenet bins (``bins_of``) and the float64
-      angles; samples with an angle beyond ±99° are left out (as 6DRepNet's file
-      list leaves them out; ``dropped`` counts them).
+    - ``"bins"``: ``(bins, angles)``: int64 Hopenet bins (``bins_of``, always 0 … 65)
+      and the float64 angles.
+
+    ``max_abs_angle``: heads with an |angle| beyond it on any axis are left out, as
+    6DRepNet's ``create_filename_list.py`` keeps |angle| ≤ 99° and ``export --to
+    300w-lp`` leaves them out (``dropped`` counts them). Default: 99 for
+    ``target="bins"`` (the bins end there; more is refused), ``None`` (every head)
+    otherwise.
 
     ``crop``: ``"box"`` (the face box), ``"loose"`` (the box grown by 0.6 per side, the
     export's default margin), a float margin, or ``None`` (the whole image). ``size``:
@@ -57,7 +68,8 @@ class HeadPoseDataset:
 
     def __init__(self, path: Union[PathLike, Release], split: str, crop: Union[str, float, None] = "box",
                  size: Optional[int] = None, transform: Optional[Callable[[np.ndarray], Any]] = None,
-                 target: str = "euler", flip: Union[bool, float] = False, **overrides: Any):
+                 target: str = "euler", flip: Union[bool, float] = False,
+                 max_abs_angle: Union[float, None, str] = "default", **overrides: Any):
         rel = path if isinstance(path, Release) else Release(path, **overrides)
         self.path = rel.path
         self.overrides = rel.overrides
@@ -87,8 +99,21 @@ class HeadPoseDataset:
         poses = cols["pose"]
         boxes = cols["bbox"]
         keep = np.arange(len(names))
-        if target == "bins":
-            keep = keep[np.all(np.abs(poses) <= 99.0, axis=1)]
+        if isinstance(max_abs_angle, str):
+            if max_abs_angle != "default":
+                raise InvalidError(f"max_abs_angle {max_abs_angle!r}: expected degrees or None")
+            max_abs_angle = 99.0 if target == "bins" else None
+        if max_abs_angle is not None:
+            max_abs_angle = float(max_abs_angle)
+            if not max_abs_angle > 0.0:
+                raise InvalidError(f"max_abs_angle {max_abs_angle!r}: expected degrees above 0 or None")
+        if target == "bins" and (max_abs_angle is None or max_abs_angle > 99.0):
+            raise InvalidError(
+                f"max_abs_angle {max_abs_angle!r}: target='bins' needs max_abs_angle <= 99 "
+                "(Hopenet's bins end at ±99°)")
+        self.max_abs_angle = max_abs_angle
+        if max_abs_angle is not None:
+            keep = keep[np.all(np.abs(poses) <= max_abs_angle, axis=1)]
         self.dropped = len(names) - len(keep)
         self.names = [names[i] for i in keep]
         self.poses = np.ascontiguousarray(poses[keep])

@@ -69,9 +69,17 @@ fn class_of(e: &Error) -> &'static str {
         ) => return "UnitError",
         Some(Hint::NameKey(_) | Hint::SchemaFile | Hint::AngleKeys { .. }) => return "SchemaError",
         Some(Hint::NameColumn { .. }) => return "ColumnError",
-        Some(Hint::AllowMissing | Hint::PredColumn(_) | Hint::PredInput(_) | Hint::Negate) => {
-            return "PredictionsError"
-        }
+        Some(
+            Hint::AllowMissing
+            | Hint::PredColumn(_)
+            | Hint::PredInput(_)
+            | Hint::Negate
+            | Hint::PredFrame(_)
+            | Hint::PredLayout(_)
+            | Hint::PredQuatOrder(_)
+            | Hint::ConventionFile
+            | Hint::ConventionChecked,
+        ) => return "PredictionsError",
         Some(Hint::Force) => return "OutputError",
         _ => {}
     }
@@ -923,6 +931,8 @@ pub const EVAL_KEYS: &[&str] = &[
     "cluster",
     "thresholds",
     "frame",
+    "convention",
+    "convention_checked",
     "layout",
     "quat_order",
     "triple",
@@ -1007,6 +1017,28 @@ fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel, ReadBounds)> {
             "seed" => o.seed = parse_u64(k, v)?,
             "cluster" => o.cluster = parse_enum(k, v)?,
             "frame" => o.frame = Some(parse_enum(k, v)?),
+            "convention" => {
+                o.convention = Some(match v {
+                    // A file, as `eval --convention FILE` reads it.
+                    Value::String(path) => eval::Convention::read(Path::new(path))?,
+                    // The convention's fields, as the file would hold them.
+                    Value::Object(_) => {
+                        let mut c: eval::Convention = serde_json::from_value(v.clone())
+                            .map_err(|e| invalid(format!("convention: {e}")))?;
+                        if c.name.is_empty() {
+                            c.name = "convention".into();
+                        }
+                        c.checked()
+                            .map_err(|e| invalid(format!("convention: {e}")))?
+                    }
+                    v => {
+                        return Err(invalid(format!(
+                            "convention: a file path or a dict of the convention's fields, got {v}"
+                        )))
+                    }
+                })
+            }
+            "convention_checked" => o.convention_checked = bool_of(v)?,
             "layout" => o.layout = Some(parse_enum(k, v)?),
             "quat_order" => o.quaternion_order = Some(parse_enum(k, v)?),
             "triple" => o.triple = parse_enum(k, v)?,

@@ -65,8 +65,29 @@ def test_bins_are_hopenets():
     for i, (b, cont) in enumerate(ds[j][1] for j in range(len(ds))):
         want = pose[keep][i]
         np.testing.assert_array_equal(cont, want)
-        np.testing.assert_array_equal(b, np.digitize(want, range(-99, 102, 3)) - 1)
+        np.testing.assert_array_equal(b, np.minimum(np.digitize(want, range(-99, 102, 3)) - 1, 65))
         assert b.min() >= 0 and b.max() <= 65
+
+
+def test_bins_at_plus_and_minus_99_exactly_stay_within_0_to_65():
+    # np.digitize alone puts +99.0 in class 66, past Hopenet's 66-way classifier.
+    assert (np.digitize([99.0], range(-99, 102, 3)) - 1)[0] == 66
+    b = bengal_hp.bins_of(np.array([-99.0, -98.9, 0.0, 95.9, 96.0, 98.99, 99.0]))
+    assert b.tolist() == [0, 0, 33, 64, 65, 65, 65]
+    with pytest.raises(ValueError):
+        bengal_hp.bins_of(np.array([99.0001]))
+    with pytest.raises(ValueError):
+        bengal_hp.bins_of(np.array([float("nan")]))
+    # target="bins" never goes past 99: a wider bound is refused.
+    with pytest.raises(bengal_hp.InvalidError):
+        bengal_hp.HeadPoseDataset(MINI, "train", target="bins", max_abs_angle=120)
+    with pytest.raises(bengal_hp.InvalidError):
+        bengal_hp.HeadPoseDataset(MINI, "train", target="bins", max_abs_angle=None)
+    # max_abs_angle applies to every target, as export --to 300w-lp's bound does.
+    pose = bengal_hp.open(MINI).poses("train")
+    ds = bengal_hp.HeadPoseDataset(MINI, "train", max_abs_angle=30, crop=None, size=8)
+    keep = np.all(np.abs(pose) <= 30, axis=1)
+    assert len(ds) == keep.sum() and ds.dropped == (~keep).sum() and ds.dropped > 0
 
 
 def test_matrix_target_is_rz_ry_rx():

@@ -136,3 +136,49 @@ def test_predictions_are_read_under_the_reading_bounds(preds, tmp_path):
     assert e.value.hint == "max_csv_rows"
     assert str(e.value).startswith("the labels (read as image,yaw,pitch,roll): ")
     assert "max_csv_rows" in str(e.value) and "many.csv:42" in str(e.value)
+
+
+CONV = MINI.parent / "eval" / "conventions"
+
+
+def _conv_expected():
+    import json
+
+    return json.loads((CONV / "expected.json").read_text())
+
+
+def test_presets_and_convention_dicts_give_the_repositories_numbers():
+    """The same conventions as `eval --frame` / `--convention`, against the numbers
+    fixtures/eval/conventions/make_conventions.py computed with NumPy/SciPy."""
+    exp = _conv_expected()
+    labels = CONV / "labels.csv"
+    got = bengal_hp.evaluate(labels, CONV / "opal23_noisy.csv", frame="opal23", bootstrap=0,
+                             convention_checked=True)
+    assert got["models"][0]["mae"]["mean"] == pytest.approx(exp["opal23_noisy"]["mean"], abs=1e-6)
+    assert got["models"][0]["pose_error"] == pytest.approx(exp["opal23_noisy"]["pose_error"], abs=1e-6)
+    assert got["settings"]["inputs"][0]["convention"]["sequence"] == "XYZ"
+    # VGGHeads written as a dict of the convention's fields, as a file would hold them.
+    vgg = {"sequence": "xyz", "angles": ["pitch", "yaw", "roll"], "transpose": True,
+           "offsets": {"pitch": 180}}
+    got = bengal_hp.evaluate(labels, CONV / "vggheads_noisy.csv", convention=vgg, bootstrap=0)
+    assert got.ok
+    assert got["models"][0]["mae"]["mean"] == pytest.approx(exp["vggheads_noisy"]["mean"], abs=1e-6)
+    # OpenFace's radians under its own column names.
+    got = bengal_hp.evaluate(labels, CONV / "openface_noisy.csv", frame="openface", bootstrap=0,
+                             pred_columns={"yaw": "pose_Ry", "pitch": "pose_Rx", "roll": "pose_Rz"},
+                             convention_checked=True)
+    assert got["models"][0]["mae"]["mean"] == pytest.approx(exp["openface_noisy"]["mean"], abs=1e-6)
+
+
+def test_no_convention_refuses_and_a_wrong_one_warns():
+    labels = CONV / "labels.csv"
+    with pytest.raises(bengal_hp.PredictionsError) as e:
+        bengal_hp.evaluate(labels, CONV / "opal23_noisy.csv", bootstrap=0)
+    assert 'frame="opal23"' in str(e.value)
+    with pytest.warns(UserWarning, match="opal23"):
+        got = bengal_hp.evaluate(labels, CONV / "opal23_noisy.csv", frame="release", bootstrap=0)
+    assert not got.ok
+    assert got["models"][0]["convention_check"]["accepted"] is False
+    with pytest.raises(bengal_hp.InvalidError):
+        bengal_hp.evaluate(labels, CONV / "opal23_noisy.csv", bootstrap=0,
+                           convention={"sequence": "xyy", "angles": ["pitch", "yaw", "roll"]})

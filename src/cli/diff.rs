@@ -32,7 +32,8 @@ pub struct DiffArgs {
     pub old: PathBuf,
     /// The newer copy.
     pub new: PathBuf,
-    /// Write one CSV row per changed head to FILE (atomically).
+    /// Write one CSV row per changed head to FILE (atomically); `-` is standard output
+    /// (the report then goes only to a file -o names).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Count differences up to this much (pixels or degrees) as equal.
@@ -50,7 +51,10 @@ pub fn run(a: DiffArgs) -> Result<ExitCode> {
     }
     let old = a.release.open(&a.old).context("OLD")?;
     let new = a.release.open(&a.new).context("NEW")?;
-    let outs = [a.out.as_deref(), a.output.file()];
+    let outs = [
+        a.out.as_deref().filter(|p| !super::is_stdout(p)),
+        a.output.file(),
+    ];
     super::refuse_outputs_in(&old, &a.old, &outs)?;
     super::refuse_outputs_in(&new, &a.new, &outs)?;
     let report = diff(
@@ -60,9 +64,10 @@ pub fn run(a: DiffArgs) -> Result<ExitCode> {
             tolerance: a.tolerance,
         },
     )?;
+    let mut to_stdout = false;
     if let Some(path) = &a.out {
-        super::write_output(path, &changes_csv(&report), a.output.force)?;
-        if !a.output.quiet {
+        to_stdout = super::write_output_or_stdout(path, &changes_csv(&report), a.output.force)?;
+        if !a.output.quiet && !to_stdout {
             eprintln!(
                 "wrote {} ({} changed heads)",
                 path.display(),
@@ -71,7 +76,10 @@ pub fn run(a: DiffArgs) -> Result<ExitCode> {
         }
     }
     let report = super::hint::spelled(report);
-    emit(&report, &a.output)?;
+    // `--out -` took standard output: the report goes only to a file -o names.
+    if !to_stdout || a.output.file().is_some() {
+        emit(&report, &a.output)?;
+    }
     Ok(if report.same {
         ExitCode::SUCCESS
     } else {

@@ -182,8 +182,8 @@ pub struct EvalArgs {
     /// test.py, min(|d|, |d±360|, |d±180|), at most 90° per axis.
     #[arg(long, default_value = "none", value_name = "WRAP")]
     pub wrap: Wrap,
-    /// MAEV over the release matrix's rows (what TriNet's computeMAE.py and 6DRepNet's
-    /// test.py compute: their matrices are the transpose of the release's) or columns.
+    /// MAEV over the columns of the convention's matrices (TriNet's computeMAE.py, in its
+    /// convention) or their rows (6DRepNet's test.py VMAE).
     #[arg(long, default_value = "columns", value_name = "VECTORS")]
     pub vectors: Vectors,
     /// Drop samples whose label exceeds this on any axis (the AFLW2000 protocol uses 99).
@@ -337,7 +337,7 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
         let figures = bengal_hp::figures::plot::FigureOptions::new(a.dpi.dpi)?;
-        let written = super::write_plots_staged(dir, a.out.force, |d| {
+        let written = super::write_staged(dir, a.out.force, "plot", |d| {
             bengal_hp::figures::plot::write_eval_plots_with(&report, d, true, &figures)
         })?;
         if !a.out.quiet {

@@ -32,7 +32,7 @@ pub struct ManifestArgs {
     /// json (the manifest) or sha256sum (plain checksum lines).
     #[arg(long, value_enum, default_value_t = ManifestFormat::Json)]
     pub format: ManifestFormat,
-    /// Write to FILE instead of standard output (atomically).
+    /// Write to FILE instead of standard output (atomically); `-` is standard output.
     #[arg(short = 'o', long = "output", value_name = "FILE")]
     pub output: Option<PathBuf>,
     /// Overwrite an output file that already exists.
@@ -56,7 +56,11 @@ pub enum ManifestFormat {
 
 pub fn run(a: ManifestArgs) -> Result<ExitCode> {
     let release = a.release.open(&a.path)?;
-    super::refuse_outputs_in(&release, &a.path, &[a.output.as_deref()])?;
+    super::refuse_outputs_in(
+        &release,
+        &a.path,
+        &[a.output.as_deref().filter(|p| !super::is_stdout(p))],
+    )?;
     let bar = progress_bar(a.quiet, "digesting");
     let m = bengal_hp::commands::manifest::build(&release, &bar);
     bar.finish();
@@ -65,7 +69,7 @@ pub fn run(a: ManifestArgs) -> Result<ExitCode> {
         ManifestFormat::Json => m.to_json(),
         ManifestFormat::Sha256sum => m.to_sha256sum(),
     };
-    match &a.output {
+    match a.output.as_deref().filter(|p| !super::is_stdout(p)) {
         Some(path) => {
             super::write_output(path, text.as_bytes(), a.force)?;
             if !a.quiet {

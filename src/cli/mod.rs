@@ -432,6 +432,25 @@ pub fn write_output(path: &std::path::Path, bytes: &[u8], force: bool) -> Result
     })
 }
 
+/// Whether an output path is `-`: standard output, for every command that writes one
+/// file (`-o -`, `--out -`).
+pub fn is_stdout(path: &std::path::Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Writes `bytes` to `path` as [`write_output`] does, or to standard output when the
+/// path is `-`. Returns true when it went to standard output.
+pub fn write_output_or_stdout(path: &std::path::Path, bytes: &[u8], force: bool) -> Result<bool> {
+    if is_stdout(path) {
+        let mut stdout = std::io::stdout().lock();
+        stdout.write_all(bytes)?;
+        stdout.flush()?;
+        return Ok(true);
+    }
+    write_output(path, bytes, force)?;
+    Ok(false)
+}
+
 /// The file extension of a format (for `--table all`).
 fn extension(f: Format) -> &'static str {
     match f {
@@ -442,29 +461,30 @@ fn extension(f: Format) -> &'static str {
     }
 }
 
-/// Writes a `--plot DIR` set of figures through `write` (the library's plot
-/// writer) into a temporary folder beside `dir`, then moves them in: an error,
-/// a full disk or an interruption leaves no partial set (and no temporary
-/// folder). Without `force` a figure already in `dir` is refused before any is
-/// moved. Returns the figures' paths in `dir`.
-#[cfg(feature = "plot")]
-pub fn write_plots_staged(
+/// Writes a set of files (`--plot DIR`'s figures, `--table all -o DIR`'s tables)
+/// through `write` into a temporary folder beside `dir`, then moves them in: an
+/// error, a full disk or an interruption leaves no partial set (and no temporary
+/// folder). Without `force` a file already in `dir` is refused before any is
+/// moved. Returns the files' paths in `dir`. `tag` names the writer in the
+/// temporary folder's name.
+pub fn write_staged(
     dir: &std::path::Path,
     force: bool,
+    tag: &str,
     write: impl FnOnce(&std::path::Path) -> bengal_hp::Result<Vec<PathBuf>>,
 ) -> Result<Vec<PathBuf>> {
     if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
         return Err(bengal_hp::Error::Output {
             path: dir.display().to_string(),
-            message: "exists and is not a folder; name a folder for the figures".into(),
+            message: format!("exists and is not a folder; name a folder for the {tag} files"),
         }
         .into());
     }
-    // Ctrl-C stops the run once the figures are drawn; the staged
+    // Ctrl-C stops the run once the files are written; the staged
     // folder is then removed (dropped) and `dir` never appears. The hook
-    // lasts while the figures are written, no longer.
+    // lasts while the files are written, no longer.
     let interrupt = interrupt::Interrupt::arm();
-    let staged = bengal_hp::output::StagedDir::new(dir, "plot")?;
+    let staged = bengal_hp::output::StagedDir::new(dir, tag)?;
     let written = write(staged.path());
     interrupt.cancel().check(dir)?;
     drop(interrupt);
@@ -560,10 +580,17 @@ fn emit_all<R: Report>(report: &R, out: &OutputArgs, format: Format) -> Result<(
             );
         }
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
-    for (path, text) in &files {
-        write_output(path, text.as_bytes(), out.force)?;
-    }
+    // Staged whole: a full disk or Ctrl-C leaves no partial set of tables.
+    write_staged(dir, out.force, "tables", |staged| {
+        let mut written = Vec::with_capacity(files.len());
+        for (path, text) in &files {
+            let name = path.file_name().unwrap_or_default();
+            let p = staged.join(name);
+            bengal_hp::output::write_atomic(&p, text.as_bytes(), false)?;
+            written.push(p);
+        }
+        Ok(written)
+    })?;
     if !out.quiet {
         eprintln!("wrote {} table(s) into {}", files.len(), dir.display());
     }

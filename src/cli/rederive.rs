@@ -74,6 +74,7 @@ pub struct RederiveArgs {
     pub convention: ConventionArg,
     /// Write one CSV row per sample to FILE (split, image, stored and derived angles,
     /// reprojection RMS error in pixels, status); refuses to overwrite without --force.
+    /// `-` is standard output (the report then goes only to a file -o names).
     #[arg(long, value_name = "FILE.csv")]
     pub out: Option<PathBuf>,
     #[command(flatten)]
@@ -115,8 +116,9 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
     }
     let opts = options(&a)?;
     let release = a.release.open(&a.path)?;
-    super::refuse_outputs_in(&release, &a.path, &[a.out.as_deref(), a.output.file()])?;
-    if let Some(p) = &a.out {
+    let out_file = a.out.as_deref().filter(|p| !super::is_stdout(p));
+    super::refuse_outputs_in(&release, &a.path, &[out_file, a.output.file()])?;
+    if let Some(p) = out_file {
         if super::exists_as_file(p) && !a.output.force {
             bail!(
                 "{}: already exists; not overwritten (pass --force to overwrite)",
@@ -140,15 +142,20 @@ pub fn run(a: RederiveArgs) -> Result<ExitCode> {
         report,
     } = rederive_report(&release, &schema, &opts, &compare, &bar);
     bar.finish();
+    let mut to_stdout = false;
     if let Some(p) = &a.out {
-        super::write_output(p, &csv_document(&rows, &convention)?, a.output.force)?;
-        if !a.output.quiet {
+        to_stdout =
+            super::write_output_or_stdout(p, &csv_document(&rows, &convention)?, a.output.force)?;
+        if !a.output.quiet && !to_stdout {
             eprintln!("wrote {} ({} rows)", p.display(), rows.len());
         }
     }
     let report = super::hint::spelled(report);
     let misread = super::print_findings(&report.warnings, a.output.quiet);
-    emit(&report, &a.output)?;
+    // `--out -` took standard output: the report goes only to a file -o names.
+    if !to_stdout || a.output.file().is_some() {
+        emit(&report, &a.output)?;
+    }
     let failed: Vec<&bengal_hp::commands::rederive::RederiveRow> =
         rows.iter().filter(|r| r.result.is_err()).collect();
     if !failed.is_empty() && !a.output.quiet {

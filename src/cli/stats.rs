@@ -72,7 +72,7 @@ pub fn run(a: StatsArgs) -> Result<ExitCode> {
     #[cfg(feature = "plot")]
     if let Some(dir) = &a.plot {
         let figures = bengal_hp::figures::plot::FigureOptions::new(a.dpi.dpi)?;
-        let written = super::write_plots_staged(dir, a.out.force, |d| {
+        let written = super::write_staged(dir, a.out.force, "plot", |d| {
             bengal_hp::figures::plot::write_plots_with(&report.report, d, true, &figures)
         })?;
         if !a.out.quiet {

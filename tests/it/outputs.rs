@@ -530,3 +530,89 @@ fn the_progress_bar_counts_head_images_with_whole_rates() {
     assert!(!shown.contains("0/0"), "an empty bar:\n{shown}");
     assert!(shown.contains("wrote "), "{shown}");
 }
+
+/// `-` is standard output for every command that writes one file: nothing named `-`
+/// appears in the working folder, and the bytes are on stdout.
+#[test]
+fn dash_is_standard_output_for_every_single_file_output() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cwd = tmp.path().join("cwd");
+    std::fs::create_dir(&cwd).unwrap();
+    let mini = mini().display().to_string();
+    let pred = preds(tmp.path()).display().to_string();
+    let runs: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["manifest", &mini, "-o", "-"], "\"files\""),
+        (
+            vec!["manifest", &mini, "-o", "-", "--format", "sha256sum"],
+            "  train/",
+        ),
+        (vec!["rederive", &mini, "--out", "-", "-q"], "split,image,"),
+        (vec!["diff", &mini, &mini, "--out", "-"], "split,image"),
+        (
+            vec!["stats", &mini, "-o", "-", "--format", "json"],
+            "\"counts\"",
+        ),
+        (
+            vec!["eval", &mini, &pred, "-o", "-", "--format", "json"],
+            "\"models\"",
+        ),
+        (
+            vec!["verify", &mini, "-o", "-", "--format", "json"],
+            "\"checks\"",
+        ),
+    ];
+    for (args, want) in runs {
+        let o = bin().args(&args).current_dir(&cwd).output().unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.code().is_some_and(|c| c <= 1),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(stdout.contains(want), "{args:?}: stdout {stdout:.300}");
+        assert!(!cwd.join("-").exists(), "{args:?} wrote a file named -");
+    }
+}
+
+/// `--table all -o DIR` is staged and moved into place whole: a write that fails
+/// part-way (a file-size limit, as a full disk fails with ENOSPC) exits 2 naming a
+/// table under DIR and leaves neither DIR nor a staging folder.
+#[cfg(unix)]
+#[test]
+fn table_all_on_a_full_disk_leaves_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let outs = tmp.path().join("outs");
+    std::fs::create_dir(&outs).unwrap();
+    let pred = preds(tmp.path());
+    // stats' tables pass 1 KiB part-way through the set; eval's are each smaller, so
+    // its first write fails (the empty folder the issue saw).
+    for (cmd, blocks, extra) in [
+        ("stats", 2, vec![]),
+        ("eval", 0, vec![pred.display().to_string()]),
+    ] {
+        let dir = outs.join(cmd);
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "trap '' XFSZ; ulimit -f {blocks} && exec \"$0\" \"$@\""
+            ))
+            .arg(bin_path())
+            .arg(cmd)
+            .arg(mini())
+            .args(&extra)
+            .args(["--table", "all", "--format", "csv", "-o"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {stderr}");
+        assert!(stderr.contains("File too large"), "{cmd}: {stderr}");
+        assert!(
+            stderr.contains(&format!("{}/", dir.display())),
+            "{cmd}: {stderr}"
+        );
+        assert!(!dir.exists(), "{cmd}: no partial folder");
+        let left: Vec<_> = std::fs::read_dir(&outs).unwrap().collect();
+        assert!(left.is_empty(), "{cmd}: no staging folder left: {left:?}");
+    }
+}

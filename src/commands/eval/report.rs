@@ -539,7 +539,7 @@ impl Report for EvalReport {
     fn notes(&self) -> Vec<String> {
         let s = &self.settings;
         let mut notes = vec![format!(
-            "MAE: plain |pred − label| per axis{}; geodesic: angle of Rpᵀ·Rg; {}.",
+            "MAE: plain |pred − label| per axis{}; geodesic: angle of Rpᵀ·Rg (both by the reading's convention); {}.",
             match s.wrap {
                 Wrap::None => String::new(),
                 Wrap::W360 => ", wrapped column: min(|d|, 360 − |d|)".into(),
@@ -547,8 +547,8 @@ impl Report for EvalReport {
                     ", wrapped column: 6DRepNet's min(|d|, |d±360|, |d±180|)".into(),
             },
             match s.vectors {
-                Vectors::Columns => "MAEV over the release matrix's columns",
-                Vectors::Rows => "MAEV over the release matrix's rows (TriNet's, 6DRepNet's)",
+                Vectors::Columns => "MAEV over the matrices' columns",
+                Vectors::Rows => "MAEV over the matrices' rows",
             }
         )];
         notes.push(format!(
