@@ -189,7 +189,7 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
     writeln!(out, "{url}")?;
     out.flush()?;
     drop(out);
-    review.serve(&server);
+    review.serve(server)?;
     Ok(ExitCode::SUCCESS)
 }
 

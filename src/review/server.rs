@@ -1,4 +1,4 @@
-//! The review page's local web server (feature `review`, on tiny_http).
+//! The review page's local web server (feature `review`, on hyper and tokio).
 //!
 //! It listens on 127.0.0.1 only and answers a request only when it carries the
 //! session's token (`?t=TOKEN`, 256 random bits, printed in the URL) and a
@@ -6,11 +6,10 @@
 //! web page in the browser (DNS rebinding) or a guessed URL reads nothing.
 //! It serves the page's embedded assets, a JSON API over the queue, and the
 //! release's head images named exactly as the release lists them, nothing
-//! else (no path is ever joined to a folder). Requests are handled one at a
-//! time; a save answers success only after the corrections file is on disk
-//! ([`CorrectionsFile::save`]).
-
-use std::io::Read;
+//! else (no path is ever joined to a folder). Connections are served
+//! concurrently and the session one request at a time; a save answers success
+//! only after the corrections file is on disk ([`CorrectionsFile::save`]). What
+//! no request can do to the server is in [`http`].
 
 use serde::{Deserialize, Serialize};
 
@@ -493,69 +492,286 @@ impl Review {
 
     /// Listens on `127.0.0.1:port` (0: a free port) and returns the listener and
     /// the page's URL.
-    pub fn bind(&mut self, port: u16) -> Result<(tiny_http::Server, String)> {
-        let server = tiny_http::Server::http(("127.0.0.1", port)).map_err(|e| Error::Output {
-            path: format!("127.0.0.1:{port}"),
-            message: format!("cannot listen: {e}"),
-        })?;
-        let bound = server
-            .server_addr()
-            .to_ip()
-            .map(|a| a.port())
-            .unwrap_or(port);
+    pub fn bind(&mut self, port: u16) -> Result<(std::net::TcpListener, String)> {
+        let listener =
+            std::net::TcpListener::bind(("127.0.0.1", port)).map_err(|e| Error::Output {
+                path: format!("127.0.0.1:{port}"),
+                message: format!("cannot listen: {e}"),
+            })?;
+        let bound = listener.local_addr().map(|a| a.port()).unwrap_or(port);
         self.allow_hosts(vec![
             format!("127.0.0.1:{bound}"),
             format!("localhost:{bound}"),
         ]);
         let url = format!("http://127.0.0.1:{bound}/?t={}", self.token);
-        Ok((server, url))
+        Ok((listener, url))
     }
 
-    /// Serves requests until the process is stopped.
-    pub fn serve(&mut self, server: &tiny_http::Server) {
-        for mut request in server.incoming_requests() {
-            let method = request.method().as_str().to_string();
-            let url = request.url().to_string();
-            let host = request
-                .headers()
-                .iter()
-                .find(|h| h.field.equiv("Host"))
-                .map(|h| h.value.as_str().to_string());
-            let mut body = Vec::new();
-            let too_big = request
-                .body_length()
-                .is_some_and(|n| n as u64 > MAX_BODY_BYTES);
-            let reply = if too_big {
-                Reply::error(413, "request too large")
-            } else {
-                let _ = request
-                    .as_reader()
-                    .take(MAX_BODY_BYTES)
-                    .read_to_end(&mut body);
-                self.handle(&method, &url, host.as_deref(), &body)
-            };
-            let header =
-                |k: &str, v: &str| tiny_http::Header::from_bytes(k.as_bytes(), v.as_bytes()).ok();
-            let mut response =
-                tiny_http::Response::from_data(reply.body).with_status_code(reply.status);
-            for h in [
-                header("Content-Type", reply.content_type),
-                header("Cache-Control", "no-store"),
-                header("X-Content-Type-Options", "nosniff"),
-                header("Referrer-Policy", "no-referrer"),
-                header(
-                    "Content-Security-Policy",
-                    "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self'; \
-                     connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'",
-                ),
-            ]
-            .into_iter()
-            .flatten()
-            {
-                response.add_header(h);
+    /// Serves requests until the process is stopped (see [`http`]).
+    pub fn serve(self, listener: std::net::TcpListener) -> Result<()> {
+        http::serve(self, listener)
+    }
+}
+
+/// The HTTP side, on hyper (HTTP/1.1) and tokio: what no request may do to the server.
+///
+/// - A connection that has not sent its whole header within [`http::HEADER_TIMEOUT`] is
+///   closed (hyper's `header_read_timeout`), and a header larger than
+///   [`http::MAX_HEADER_BYTES`] is refused (hyper's `max_buf_size`): an endless header
+///   line costs that bound, not memory.
+/// - Connections are served concurrently (tokio tasks): a client that withholds its
+///   body stalls only itself, for at most [`http::BODY_TIMEOUT`].
+/// - Exactly one `Host` of this address and the token are checked before any body is
+///   read; a POST also needs a same-origin `Origin` (or `Sec-Fetch-Site: same-origin`)
+///   and a JSON content type; a `Content-Length` over [`MAX_BODY_BYTES`] is refused
+///   unread, and a body is read under that bound (http-body-util's `Limited`).
+/// - At most [`http::max_connections`] are open at once (from the open-file limit): one
+///   more is closed at once, and an accept error (EMFILE) never stops the listener.
+/// - The session is handled in a blocking task: a panic there is a 500 for that
+///   request, and the next one is served.
+pub(crate) mod http {
+    use std::sync::{Arc, Mutex};
+    use std::time::Duration;
+
+    use http_body_util::{BodyExt, Full, Limited};
+    use hyper::body::{Bytes, Incoming};
+    use hyper::header::{HeaderValue, CONTENT_LENGTH, CONTENT_TYPE, HOST, ORIGIN};
+    use hyper::{Request, Response, StatusCode};
+    use hyper_util::rt::{TokioIo, TokioTimer};
+
+    use super::{Reply, Review, MAX_BODY_BYTES};
+    use crate::error::{Error, Result};
+
+    /// A connection's whole request header must arrive within this.
+    pub(crate) const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
+    /// A request body must arrive within this.
+    pub(crate) const BODY_TIMEOUT: Duration = Duration::from_secs(10);
+    /// The largest request header read, bytes (hyper's smallest allowed buffer is 8 KiB).
+    pub(crate) const MAX_HEADER_BYTES: usize = 16 * 1024;
+
+    /// Connections open at once: the open-file limit less a margin for the release's
+    /// files, between 16 and 4,096.
+    pub(crate) fn max_connections() -> usize {
+        #[cfg(unix)]
+        {
+            let r = rustix::process::getrlimit(rustix::process::Resource::Nofile);
+            if let Some(soft) = r.current {
+                return usize::try_from(soft)
+                    .unwrap_or(usize::MAX)
+                    .saturating_sub(64)
+                    .clamp(16, 4096);
             }
-            let _ = request.respond(response);
+            4096
         }
+        #[cfg(not(unix))]
+        1024
+    }
+
+    fn plain(status: StatusCode, text: &'static str) -> Response<Full<Bytes>> {
+        let mut r = Response::new(Full::new(Bytes::from_static(text.as_bytes())));
+        *r.status_mut() = status;
+        r.headers_mut().insert(
+            CONTENT_TYPE,
+            HeaderValue::from_static("text/plain; charset=utf-8"),
+        );
+        r
+    }
+
+    fn response(reply: Reply) -> Response<Full<Bytes>> {
+        let mut r = Response::new(Full::new(Bytes::from(reply.body)));
+        *r.status_mut() = StatusCode::from_u16(reply.status).unwrap_or(StatusCode::OK);
+        let h = r.headers_mut();
+        h.insert(CONTENT_TYPE, HeaderValue::from_static(reply.content_type));
+        h.insert("cache-control", HeaderValue::from_static("no-store"));
+        h.insert(
+            "x-content-type-options",
+            HeaderValue::from_static("nosniff"),
+        );
+        h.insert("referrer-policy", HeaderValue::from_static("no-referrer"));
+        h.insert(
+            "content-security-policy",
+            HeaderValue::from_static(
+                "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self'; \
+                 connect-src 'self'; base-uri 'none'; form-action 'none'; frame-ancestors 'none'",
+            ),
+        );
+        r
+    }
+
+    /// What is checked before a body is read: one allowed `Host`, the token, and for a
+    /// POST a same-origin request with a JSON body of a bounded declared length.
+    fn admit(
+        req: &Request<Incoming>,
+        hosts: &[String],
+        token: &str,
+    ) -> Option<Response<Full<Bytes>>> {
+        let forbidden = || {
+            Some(plain(
+                StatusCode::FORBIDDEN,
+                "403 forbidden: this URL needs the token the review printed\n",
+            ))
+        };
+        let mut host_values = req.headers().get_all(HOST).iter();
+        let host = match (host_values.next(), host_values.next()) {
+            (Some(h), None) => h.to_str().ok(),
+            _ => None,
+        };
+        let Some(host) = host.filter(|h| hosts.iter().any(|a| a == h)) else {
+            return forbidden();
+        };
+        let query = req.uri().query().unwrap_or("");
+        let token_ok = super::split_url(&format!("/?{query}"))
+            .1
+            .iter()
+            .any(|(k, v)| k == "t" && super::same_secret(v, token));
+        if !token_ok {
+            return forbidden();
+        }
+        if req.method() == hyper::Method::POST {
+            let origin = req.headers().get(ORIGIN).and_then(|o| o.to_str().ok());
+            let site = req
+                .headers()
+                .get("sec-fetch-site")
+                .and_then(|o| o.to_str().ok());
+            let same_origin = match origin {
+                Some(o) => o == format!("http://{host}"),
+                None => site == Some("same-origin"),
+            };
+            if !same_origin || site.is_some_and(|s| s != "same-origin") {
+                return Some(plain(
+                    StatusCode::FORBIDDEN,
+                    "403 forbidden: a save must come from the review page itself\n",
+                ));
+            }
+            let json = req
+                .headers()
+                .get(CONTENT_TYPE)
+                .and_then(|c| c.to_str().ok())
+                .is_some_and(|c| {
+                    c.split(';')
+                        .next()
+                        .is_some_and(|t| t.trim() == "application/json")
+                });
+            if !json {
+                return Some(plain(
+                    StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                    "415: a save is application/json\n",
+                ));
+            }
+        }
+        let declared = req
+            .headers()
+            .get(CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .map(|v| v.trim().parse::<u64>().unwrap_or(u64::MAX));
+        if declared.is_some_and(|n| n > MAX_BODY_BYTES) {
+            return Some(plain(
+                StatusCode::PAYLOAD_TOO_LARGE,
+                "413: request too large\n",
+            ));
+        }
+        None
+    }
+
+    async fn answer(
+        state: Arc<Mutex<Review>>,
+        hosts: Arc<Vec<String>>,
+        token: Arc<String>,
+        req: Request<Incoming>,
+    ) -> std::result::Result<Response<Full<Bytes>>, std::convert::Infallible> {
+        if let Some(refused) = admit(&req, &hosts, &token) {
+            return Ok(refused);
+        }
+        let method = req.method().as_str().to_string();
+        let url = req
+            .uri()
+            .path_and_query()
+            .map(|p| p.as_str().to_string())
+            .unwrap_or_else(|| "/".into());
+        let host = req
+            .headers()
+            .get(HOST)
+            .and_then(|h| h.to_str().ok())
+            .map(str::to_string);
+        let limited = Limited::new(req.into_body(), MAX_BODY_BYTES as usize);
+        let body = match tokio::time::timeout(BODY_TIMEOUT, limited.collect()).await {
+            Err(_) => {
+                return Ok(plain(
+                    StatusCode::REQUEST_TIMEOUT,
+                    "408: the body did not come\n",
+                ))
+            }
+            Ok(Err(_)) => {
+                return Ok(plain(
+                    StatusCode::PAYLOAD_TOO_LARGE,
+                    "413: request too large\n",
+                ))
+            }
+            Ok(Ok(b)) => b.to_bytes(),
+        };
+        let handled = tokio::task::spawn_blocking(move || {
+            // A panic in an earlier request poisons the lock; the session's state is
+            // what the files on disk say, so serving on is right.
+            let mut review = state.lock().unwrap_or_else(|e| e.into_inner());
+            review.handle(&method, &url, host.as_deref(), &body)
+        })
+        .await;
+        Ok(match handled {
+            Ok(reply) => response(reply),
+            Err(_) => response(Reply::error(
+                500,
+                "internal error (a bug): this request failed",
+            )),
+        })
+    }
+
+    /// Serves `review` on `listener` until the process is stopped.
+    pub(crate) fn serve(review: Review, listener: std::net::TcpListener) -> Result<()> {
+        let io = |e: std::io::Error| Error::Output {
+            path: "127.0.0.1".into(),
+            message: format!("cannot serve: {e}"),
+        };
+        listener.set_nonblocking(true).map_err(io)?;
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .max_blocking_threads(4)
+            .enable_all()
+            .build()
+            .map_err(io)?;
+        let hosts = Arc::new(review.hosts.clone());
+        let token = Arc::new(review.token.clone());
+        let state = Arc::new(Mutex::new(review));
+        runtime.block_on(async move {
+            let listener = tokio::net::TcpListener::from_std(listener).map_err(io)?;
+            let open = Arc::new(tokio::sync::Semaphore::new(max_connections()));
+            loop {
+                let stream = match listener.accept().await {
+                    Ok((s, _)) => s,
+                    Err(_) => {
+                        // EMFILE and friends: wait for connections to close, go on.
+                        tokio::time::sleep(Duration::from_millis(50)).await;
+                        continue;
+                    }
+                };
+                let Ok(permit) = open.clone().try_acquire_owned() else {
+                    drop(stream);
+                    continue;
+                };
+                let (state, hosts, token) = (state.clone(), hosts.clone(), token.clone());
+                tokio::spawn(async move {
+                    let service = hyper::service::service_fn(move |req| {
+                        answer(state.clone(), hosts.clone(), token.clone(), req)
+                    });
+                    let _ = hyper::server::conn::http1::Builder::new()
+                        .timer(TokioTimer::new())
+                        .header_read_timeout(HEADER_TIMEOUT)
+                        .max_buf_size(MAX_HEADER_BYTES)
+                        .serve_connection(TokioIo::new(stream), service)
+                        .await;
+                    drop(permit);
+                });
+            }
+        })
     }
 }
 

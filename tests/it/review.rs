@@ -29,7 +29,12 @@ impl Drop for Server {
 }
 
 fn start(corrections: &Path, extra: &[&str]) -> Server {
-    let mut child = bin()
+    start_with(bin(), corrections, extra)
+}
+
+/// `start` through `cmd` (the binary, or a shell that sets limits and execs it).
+fn start_with(mut cmd: Command, corrections: &Path, extra: &[&str]) -> Server {
+    let mut child = cmd
         .arg("review")
         .arg(mini())
         .arg("--corrections")
@@ -61,9 +66,15 @@ fn start(corrections: &Path, extra: &[&str]) -> Server {
 fn http(port: u16, method: &str, target: &str, host: Option<&str>, body: &[u8]) -> (u16, Vec<u8>) {
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();
     let host = host.map_or(format!("127.0.0.1:{port}"), str::to_string);
+    // A browser's fetch from the page sends its Origin with a POST.
+    let origin = if method == "POST" {
+        format!("Origin: http://{host}\r\n")
+    } else {
+        String::new()
+    };
     write!(
         s,
-        "{method} {target} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+        "{method} {target} HTTP/1.1\r\nHost: {host}\r\n{origin}Connection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
         body.len()
     )
     .unwrap();
@@ -620,4 +631,138 @@ fn agreement_matches_numpy() {
     got.sort();
     exp.sort();
     assert_eq!(got, exp);
+}
+
+/// The server's resident set size now, KiB (VmRSS).
+fn rss_kib(pid: u32) -> u64 {
+    let t = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    t.lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap()
+}
+
+/// No request can stall, kill or bloat the server (issue 34): under `ulimit -n 1024`,
+/// while one client withholds a body it announced (with and without the token), one
+/// sends a `Content-Length` of 2⁶⁴ − 1, one an endless 1 MiB header line, and 900 sit
+/// idle, a request with the token is answered within 2 s, the server stays under 200 MB
+/// and is alive afterwards.
+#[cfg(target_os = "linux")]
+#[test]
+fn no_request_can_stall_kill_or_bloat_the_server() {
+    use std::time::{Duration, Instant};
+    // This process opens a thousand sockets too: its own soft limit up to the hard one.
+    unsafe {
+        let mut r: libc::rlimit = std::mem::zeroed();
+        libc::getrlimit(libc::RLIMIT_NOFILE, &mut r);
+        r.rlim_cur = r.rlim_max.min(8192);
+        libc::setrlimit(libc::RLIMIT_NOFILE, &r);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("c.csv");
+    let mut sh = Command::new("sh");
+    sh.arg("-c")
+        .arg("ulimit -n 1024 && exec \"$0\" \"$@\"")
+        .arg(crate::support::bin_path());
+    let s = start_with(sh, &csv, &[]);
+    let (port, t) = (s.port, s.token.clone());
+    let connect = || TcpStream::connect(("127.0.0.1", port)).unwrap();
+    let mut held = Vec::new();
+    // A POST from another Host announcing 60,000 bytes, then nothing.
+    let mut c = connect();
+    write!(
+        c,
+        "POST /api/save HTTP/1.1\r\nHost: evil.com\r\nContent-Length: 60000\r\n\r\n"
+    )
+    .unwrap();
+    held.push(c);
+    // The same with the token and this Host (admitted, then its body never comes).
+    let mut c = connect();
+    write!(
+        c,
+        "POST /api/save?t={t} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nOrigin: http://127.0.0.1:{port}\r\n\
+         Content-Type: application/json\r\nContent-Length: 60000\r\n\r\n{{"
+    )
+    .unwrap();
+    held.push(c);
+    // 2^64 - 1 bytes announced, no token.
+    let mut c = connect();
+    write!(c, "POST /api/save HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nContent-Length: 18446744073709551615\r\n\r\n").unwrap();
+    held.push(c);
+    // A 1 MiB header line without its end.
+    let mut c = connect();
+    c.set_write_timeout(Some(Duration::from_secs(5))).unwrap();
+    let _ = write!(c, "GET / HTTP/1.1\r\nX-Long: ");
+    let _ = c.write_all(&vec![b'a'; 1 << 20]);
+    held.push(c);
+    // 900 idle connections.
+    for _ in 0..900 {
+        held.push(connect());
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let asked = Instant::now();
+    let (status, body) = http(port, "GET", &format!("/api/queue?t={t}"), None, b"");
+    let took = asked.elapsed();
+    assert_eq!(status, 200);
+    assert!(json(&body)["items"]
+        .as_array()
+        .is_some_and(|a| !a.is_empty()));
+    assert!(took < Duration::from_secs(2), "answered in {took:?}");
+    let rss = rss_kib(s.child.id());
+    eprintln!("answered in {took:?} beside 904 hostile connections; server RSS {rss} KiB");
+    assert!(rss < 200 * 1024, "RSS {rss} KiB");
+    drop(held);
+    std::thread::sleep(Duration::from_millis(200));
+    let (status, _) = http(port, "GET", &format!("/api/queue?t={t}"), None, b"");
+    assert_eq!(status, 200, "alive afterwards");
+    let mut s = s;
+    assert!(s.child.try_wait().unwrap().is_none(), "still running");
+}
+
+/// A POST from another origin, or without a JSON type, or with two Hosts, writes
+/// nothing even with the token.
+#[test]
+fn a_cross_origin_post_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("c.csv");
+    let s = start(&csv, &[]);
+    let (port, t) = (s.port, s.token.clone());
+    let (_, q) = get(&s, &format!("/api/queue?t={t}"));
+    let item = &json(&q)["items"][0];
+    let body = save_body(item, 0, 1.0, "save");
+    let raw = |head: String| {
+        let mut c = TcpStream::connect(("127.0.0.1", port)).unwrap();
+        write!(
+            c,
+            "{head}Content-Length: {}\r\nConnection: close\r\n\r\n",
+            body.len()
+        )
+        .unwrap();
+        c.write_all(&body).unwrap();
+        let mut out = Vec::new();
+        c.read_to_end(&mut out).unwrap();
+        String::from_utf8_lossy(&out)
+            .split_whitespace()
+            .nth(1)
+            .unwrap()
+            .to_string()
+    };
+    let base = format!("POST /api/save?t={t} HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\n");
+    for (what, head) in [
+        ("evil Origin, text/plain", format!("{base}Origin: http://evil.com\r\nContent-Type: text/plain\r\n")),
+        ("evil Origin, JSON", format!("{base}Origin: http://evil.com\r\nContent-Type: application/json\r\n")),
+        ("no Origin, cross-site", format!("{base}Sec-Fetch-Site: cross-site\r\nContent-Type: application/json\r\n")),
+        ("no Origin at all", format!("{base}Content-Type: application/json\r\n")),
+        ("text/plain from the page", format!("{base}Origin: http://127.0.0.1:{port}\r\nContent-Type: text/plain\r\n")),
+        ("two Hosts", format!("{base}Host: 127.0.0.1:{port}\r\nOrigin: http://127.0.0.1:{port}\r\nContent-Type: application/json\r\n")),
+    ] {
+        let status = raw(head);
+        assert!(status == "403" || status == "415", "{what}: {status}");
+        let rows = std::fs::read_to_string(&csv).unwrap_or_default();
+        assert!(rows.lines().count() <= 1, "{what}: written: {rows}");
+    }
+    // The page's own request is written.
+    let (status, _) = http(port, "POST", &format!("/api/save?t={t}"), None, &body);
+    assert_eq!(status, 200);
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 2);
 }
