@@ -14,8 +14,23 @@ const BBOX_COLOR = 'rgb(255,215,0)';
 
 const state = {
   queue: null, pos: 0, item: null, img: null,
-  cur: { pitch: 0, yaw: 0, roll: 0 }, selected: 'yaw', showDerived: true, busy: false,
+  cur: { pitch: 0, yaw: 0, roll: 0 }, selected: 'yaw', showDerived: true,
+  // The angles the head was shown with (the unsaved-edit mark compares with them), and
+  // the axes whose typed value is refused (out of range, not a number).
+  start: null, startNote: '', invalid: {},
+  // Every action (keys, buttons) runs after the one before it: keys typed while a
+  // head loads or a save is on its way are queued in order, never dropped.
+  chain: Promise.resolve(),
 };
+
+// The number fields show angles to this many decimals; a typed angle is saved exactly
+// as typed, the slider moves in 0.1° steps, the keys by whole degrees.
+const DECIMALS = 3;
+
+function queued(action) {
+  state.chain = state.chain.then(action).catch(e => message('error: ' + e, 'error'));
+  return state.chain;
+}
 
 function api(path) {
   return path + (path.includes('?') ? '&' : '?') + 't=' + encodeURIComponent(TOKEN);
@@ -131,10 +146,10 @@ function buildControls() {
     Object.assign(slider, { type: 'range', min: -180, max: 180, step: 0.1, id: 'slider-' + a });
     slider.setAttribute('aria-label', a + ' slider');
     const num = document.createElement('input');
-    Object.assign(num, { type: 'number', min: -180, max: 180, step: 0.1, id: 'num-' + a });
+    Object.assign(num, { type: 'number', min: -180, max: 180, step: 'any', id: 'num-' + a });
     num.setAttribute('aria-label', a + ' degrees');
-    slider.addEventListener('input', () => setAngle(a, parseFloat(slider.value)));
-    num.addEventListener('input', () => { const v = parseFloat(num.value); if (Number.isFinite(v)) setAngle(a, v, true); });
+    slider.addEventListener('input', () => { setInvalid(a, false); setAngle(a, parseFloat(slider.value)); });
+    num.addEventListener('input', () => typed(a, num.value));
     for (const el of [slider, num]) el.addEventListener('focus', () => select(a, false));
     row.append(label, slider, num);
     box.appendChild(row);
@@ -143,17 +158,74 @@ function buildControls() {
 
 function clamp(v) { return Math.max(-180, Math.min(180, v)); }
 
-// Sets an axis. `exact` keeps the value as it is (the stored or saved angles,
-// so that saving them unchanged is "kept"); a value the user makes is rounded
-// to 0.1°.
+// A value within a millionth of a degree of the stored one is the stored one (an
+// angle moved away and back saves unchanged: "kept", no drift).
+function snapToStored(a, v) {
+  const it = state.item;
+  const stored = it && it.stored ? it.stored[a] : null;
+  return stored !== null && Math.abs(v - stored) < 1e-6 ? stored : v;
+}
+
+function setInvalid(a, why) {
+  if (why) state.invalid[a] = why; else delete state.invalid[a];
+  const num = document.getElementById('num-' + a);
+  num.classList.toggle('invalid', !!why);
+  num.setAttribute('aria-invalid', why ? 'true' : 'false');
+}
+
+// A value typed in a number field: kept exactly as typed, or refused visibly when
+// out of range, never clamped. The stored value as shown (to DECIMALS) is the stored
+// value itself, so that typing back what the field showed is "kept".
+function typed(a, text) {
+  const v = Number(text);
+  if (text.trim() === '' || !Number.isFinite(v)) {
+    setInvalid(a, a + ' ' + JSON.stringify(text) + ' is not a number');
+  } else if (v < -180 || v > 180) {
+    setInvalid(a, a + ' ' + v + ' is outside -180…180°');
+  } else {
+    setInvalid(a, false);
+    // The stored value as the field shows it (to DECIMALS) is the stored value.
+    const it = state.item;
+    const stored = it && it.stored ? it.stored[a] : null;
+    const back = stored !== null && Math.abs(v - stored) <= 0.5 / 10 ** DECIMALS;
+    setAngle(a, back ? stored : v, true, true);
+    return;
+  }
+  message('not set: ' + state.invalid[a], 'error');
+  renderDirty();
+}
+
+// Sets an axis. `exact` keeps the value as it is (the stored or saved angles, a
+// typed value, a nudge); a slider value is rounded to its 0.1° step.
 function setAngle(a, v, fromNumber, exact) {
-  v = exact ? v : clamp(Math.round(v * 10) / 10);
+  v = exact ? v : snapToStored(a, clamp(Math.round(v * 10) / 10));
   state.cur[a] = v;
-  const shown = Math.round(v * 10) / 10;
-  document.getElementById('slider-' + a).value = shown;
-  if (!fromNumber) document.getElementById('num-' + a).value = shown;
+  document.getElementById('slider-' + a).value = Math.round(v * 10) / 10;
+  if (!fromNumber) {
+    document.getElementById('num-' + a).value = String(Math.round(v * 10 ** DECIMALS) / 10 ** DECIMALS);
+    setInvalid(a, false);
+  }
   renderTable();
+  renderDirty();
   draw();
+}
+
+// Whether the head has edits not saved.
+function dirty() {
+  if (!state.item || !state.start) return false;
+  return Object.keys(state.invalid).length > 0 || AXES.some(a => state.cur[a] !== state.start[a])
+    || document.getElementById('note').value !== state.startNote;
+}
+
+function renderDirty() {
+  const d = dirty();
+  document.getElementById('unsaved').hidden = !d;
+  document.title = (d ? '* ' : '') + 'bengal-hp review';
+}
+
+// Leaving a head with unsaved edits asks first (the page never saves by itself).
+function mayLeave() {
+  return !dirty() || window.confirm('This head has edits that are not saved. Leave it without saving?');
 }
 
 function select(a, focus) {
@@ -183,9 +255,10 @@ function renderDecision() {
   if (it.derived_error) el.textContent += ' · re-derivation failed: ' + it.derived_error;
 }
 
-async function show(i) {
+async function show(i, leaving) {
   const q = state.queue;
   if (i < 0 || i >= q.total) { message(i < 0 ? 'this is the first head' : 'this is the last head'); return; }
+  if (leaving && !mayLeave()) { message('stayed: the edits are not saved'); return; }
   document.body.dataset.ready = '0';
   const r = await fetch(api('/api/item?i=' + i));
   const it = await r.json();
@@ -195,8 +268,11 @@ async function show(i) {
   const start = (it.decision && it.decision.pitch !== null && it.decision.yaw !== null && it.decision.roll !== null)
     ? it.decision : (it.stored || it.derived || { pitch: 0, yaw: 0, roll: 0 });
   for (const a of AXES) state.cur[a] = start[a];
+  state.start = Object.assign({}, state.cur);
+  state.invalid = {};
   document.getElementById('name').textContent = it.split + ' / ' + it.image + ' (' + it.width + ' × ' + it.height + ')';
   document.getElementById('note').value = it.decision ? it.decision.note : '';
+  state.startNote = document.getElementById('note').value;
   for (const a of AXES) setAngle(a, state.cur[a], false, true);
   renderHeader();
   renderDecision();
@@ -217,8 +293,9 @@ function reset() {
 }
 
 async function save(action) {
-  if (state.busy || !state.item) return;
-  state.busy = true;
+  if (!state.item) return;
+  const bad = Object.values(state.invalid);
+  if (action === 'save' && bad.length) { message('NOT saved: ' + bad.join('; '), 'error'); return; }
   const it = state.item;
   const body = { i: state.pos, split: it.split, image: it.image, action,
     pitch: state.cur.pitch, yaw: state.cur.yaw, roll: state.cur.roll,
@@ -229,21 +306,30 @@ async function save(action) {
     if (!r.ok || !res.ok) { message('NOT saved: ' + (res.error || r.status), 'error'); return; }
     state.queue.items[state.pos].status = res.row.status;
     state.queue.done = res.done;
-    message('saved: ' + res.row.status, 'ok');
-    if (state.pos + 1 < state.queue.total) await show(state.pos + 1);
-    else { it.decision = res.row; renderHeader(); renderDecision(); message('saved: ' + res.row.status + ' — that was the last head', 'ok'); }
+    it.decision = res.row;
+    state.start = Object.assign({}, state.cur);
+    state.startNote = document.getElementById('note').value;
+    renderDirty();
+    const last = state.pos + 1 >= state.queue.total;
+    if (!last) await show(state.pos + 1);
+    else { renderHeader(); renderDecision(); }
+    message('saved: ' + res.row.status + ' (' + it.image + ')' + (last ? ': that was the last head' : ''), 'ok');
   } catch (e) {
     message('NOT saved: ' + e, 'error');
-  } finally {
-    state.busy = false;
   }
 }
 
-function nudge(d) { setAngle(state.selected, state.cur[state.selected] + d); }
+// ±d degrees from the current value, exactly (never snapped to a grid, so that
+// moving away and back returns the stored value itself).
+function nudge(d) {
+  const a = state.selected;
+  setInvalid(a, false);
+  setAngle(a, snapToStored(a, clamp(state.cur[a] + d)), false, true);
+}
 
 function firstUndecided() {
   const i = state.queue.items.findIndex(x => !x.status);
-  show(i < 0 ? 0 : i);
+  return show(i < 0 ? 0 : i, true);
 }
 
 function onKey(e) {
@@ -259,24 +345,24 @@ function onKey(e) {
   if (inNumber && e.key !== 'ArrowUp' && e.key !== 'ArrowDown' && e.key !== 'PageUp' && e.key !== 'PageDown' && e.key !== 'Escape' && e.key !== 'Enter') return;
   let handled = true;
   switch (e.key) {
-    case 'ArrowRight': case 'j': show(state.pos + 1); break;
-    case 'ArrowLeft': case 'k': show(state.pos - 1); break;
+    case 'ArrowRight': case 'j': queued(() => show(state.pos + 1, true)); break;
+    case 'ArrowLeft': case 'k': queued(() => show(state.pos - 1, true)); break;
     case 's': case 'Enter':
       if (t && t.tagName === 'BUTTON' && e.key === 'Enter') { handled = false; break; }
       if (inNumber) t.blur();
-      save('save'); break;
-    case 'x': save('exclude'); break;
-    case 'r': reset(); break;
+      queued(() => save('save')); break;
+    case 'x': queued(() => save('exclude')); break;
+    case 'r': queued(reset); break;
     case '1': select('pitch', true); break;
     case '2': select('yaw', true); break;
     case '3': select('roll', true); break;
-    case 'ArrowUp': nudge(e.shiftKey ? 5 : 1); break;
-    case 'ArrowDown': nudge(e.shiftKey ? -5 : -1); break;
-    case 'PageUp': nudge(5); break;
-    case 'PageDown': nudge(-5); break;
+    case 'ArrowUp': { const d = e.shiftKey ? 5 : 1; queued(() => nudge(d)); break; }
+    case 'ArrowDown': { const d = e.shiftKey ? -5 : -1; queued(() => nudge(d)); break; }
+    case 'PageUp': queued(() => nudge(5)); break;
+    case 'PageDown': queued(() => nudge(-5)); break;
     case 'd': state.showDerived = !state.showDerived; draw(); message(state.showDerived ? 're-derived axis shown (dashed)' : 're-derived axis hidden'); break;
     case 'n': document.getElementById('note').focus(); break;
-    case 'g': firstUndecided(); break;
+    case 'g': queued(firstUndecided); break;
     case 'Escape': if (t && t.blur) t.blur(); break;
     default: handled = false;
   }
@@ -287,11 +373,14 @@ async function start() {
   buildControls();
   select(state.selected, false);
   document.addEventListener('keydown', onKey, true);
-  document.getElementById('prev').addEventListener('click', () => show(state.pos - 1));
-  document.getElementById('next').addEventListener('click', () => show(state.pos + 1));
-  document.getElementById('save').addEventListener('click', () => save('save'));
-  document.getElementById('exclude').addEventListener('click', () => save('exclude'));
-  document.getElementById('reset').addEventListener('click', reset);
+  document.getElementById('prev').addEventListener('click', () => queued(() => show(state.pos - 1, true)));
+  document.getElementById('next').addEventListener('click', () => queued(() => show(state.pos + 1, true)));
+  document.getElementById('save').addEventListener('click', () => queued(() => save('save')));
+  document.getElementById('exclude').addEventListener('click', () => queued(() => save('exclude')));
+  document.getElementById('reset').addEventListener('click', () => queued(reset));
+  document.getElementById('note').addEventListener('input', renderDirty);
+  // A reload or a closed tab with unsaved edits asks (the browser's own question).
+  window.addEventListener('beforeunload', e => { if (dirty()) { e.preventDefault(); e.returnValue = ''; } });
   const r = await fetch(api('/api/queue'));
   if (!r.ok) { message('cannot load the queue: ' + r.status, 'error'); return; }
   state.queue = await r.json();
@@ -299,5 +388,5 @@ async function start() {
 }
 
 // For the browser tests: the state and the axis formula.
-window.bengalReview = { state, axisEnds, rotation, show };
+window.bengalReview = { state, axisEnds, rotation, show, dirty };
 start();

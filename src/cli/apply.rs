@@ -82,7 +82,8 @@ pub fn run(a: ApplyArgs) -> Result<ExitCode> {
     )?;
     let schema = release.detect_schema()?;
     let checked = checked(&release, &schema, OnMisread::Refuse, || {
-        let corrections = Corrections::read(&a.corrections)?;
+        let corrections =
+            Corrections::read_bounded(&a.corrections, release.options().limits.max_csv_rows)?;
         let interrupt = super::interrupt::Interrupt::arm();
         let bar = super::progress_bar(a.quiet, "copying");
         apply(

@@ -147,7 +147,11 @@ pub fn run(a: ReviewArgs) -> Result<ExitCode> {
     let release = a.release.open(&a.path)?;
     super::refuse_outputs_in(&release, &a.path, &[Some(a.corrections.as_path())])?;
     let root = release_root(&release, &a.path);
-    let file = CorrectionsFile::open(&a.corrections, &root)?;
+    let file = CorrectionsFile::open_bounded(
+        &a.corrections,
+        &root,
+        release.options().limits.max_csv_rows,
+    )?;
     let schema = release.detect_schema()?;
     let checked = checked(&release, &schema, OnMisread::Refuse, || {
         let bar = super::progress_bar(a.output.quiet, "queueing");
@@ -204,7 +208,8 @@ fn report(a: ReviewArgs) -> Result<ExitCode> {
     super::refuse_outputs_in(&release, &a.path, &[a.output.file()])?;
     let schema = release.detect_schema()?;
     let checked = checked(&release, &schema, OnMisread::Refuse, || {
-        let mut corrections = Corrections::read(&a.corrections)?;
+        let mut corrections =
+            Corrections::read_bounded(&a.corrections, release.options().limits.max_csv_rows)?;
         if let Some(s) = a.split {
             let mut kept = Corrections::new();
             for r in corrections.rows().iter().filter(|r| r.split == s) {

@@ -228,10 +228,40 @@ impl Corrections {
         Ok(out)
     }
 
-    /// Reads a corrections file (at most [`MAX_FILE_BYTES`]).
+    /// Reads a corrections file (at most [`MAX_FILE_BYTES`]) of at most the default
+    /// [`crate::release::limits::Limits::max_csv_rows`] rows.
     pub fn read(path: &Path) -> Result<Self> {
+        Self::read_bounded(path, crate::release::limits::Limits::default().max_csv_rows)
+    }
+
+    /// Reads a corrections file (at most [`MAX_FILE_BYTES`]) of at most `max_rows`
+    /// data rows: one more is refused naming the line and the limit, before it is
+    /// held (a 2-million-row file would otherwise take gigabytes).
+    pub fn read_bounded(path: &Path, max_rows: usize) -> Result<Self> {
         let bytes = crate::release::source::read_file_limited(path, MAX_FILE_BYTES)?;
-        Self::parse(&path.display().to_string(), &bytes)
+        Self::parse_bounded(&path.display().to_string(), &bytes, max_rows)
+    }
+
+    /// [`Corrections::parse`] with a bound on the data rows.
+    pub fn parse_bounded(path: &str, text: &[u8], max_rows: usize) -> Result<Self> {
+        let rows = text
+            .split(|&b| b == b'\n')
+            .filter(|l| !l.is_empty())
+            .count();
+        // The header is one line; a quoted field spanning lines only makes this count
+        // larger than the rows, never smaller.
+        if rows.saturating_sub(1) > max_rows {
+            let hint = crate::error::hint::Hint::RaiseLimit(crate::error::hint::Limit::CsvRows);
+            return Err(csv_error(path, None, String::new()).advised(
+                hint.clone(),
+                crate::error::hint::Text::new(format!(
+                    "{path}: more than {max_rows} rows ({} lines)",
+                    rows
+                ))
+                .clause(" (raise the limit with ", hint, ")"),
+            ));
+        }
+        Self::parse(path, text)
     }
 
     /// The CSV text of the rows (header first).
@@ -312,8 +342,21 @@ impl CorrectionsFile {
     /// `release` is the release's root folder or zip: a file inside it is refused
     /// ([`crate::output::refuse_inside`]).
     pub fn open(path: &Path, release: &Path) -> Result<Self> {
+        Self::open_bounded(
+            path,
+            release,
+            crate::release::limits::Limits::default().max_csv_rows,
+        )
+    }
+
+    /// [`CorrectionsFile::open`], reading at most `max_rows` rows
+    /// ([`Corrections::read_bounded`]). Temporary files a killed save left beside the
+    /// file (`.NAME.PID.N.tmp`) are removed once the lock is held: no other writer of
+    /// this file can be running then.
+    pub fn open_bounded(path: &Path, release: &Path, max_rows: usize) -> Result<Self> {
         crate::output::refuse_inside(release, path)?;
-        // One lock per file, however it is named (a link, another relative path).
+        // One lock per file, however it is named (a link, another relative path, a
+        // link to a file not written yet).
         let path = &canonical(path);
         if path.is_dir() {
             return Err(Error::Output {
@@ -338,8 +381,9 @@ impl CorrectionsFile {
                 ),
             });
         }
+        remove_stale_temps(path);
         let rows = if path.exists() {
-            Corrections::read(path)?
+            Corrections::read_bounded(path, max_rows)?
         } else {
             Corrections::new()
         };
@@ -378,10 +422,24 @@ impl CorrectionsFile {
 }
 
 /// `path` with links resolved: the file itself when it exists, else its folder
-/// resolved and the name appended (as given when neither resolves).
+/// resolved and the name appended (as given when neither resolves). A link to a file
+/// not written yet is followed (up to 40 links, as the kernel does), so a review on
+/// `fixes.csv` and one on a link to it take the same lock before the first save.
 fn canonical(path: &Path) -> PathBuf {
-    if let Ok(p) = std::fs::canonicalize(path) {
-        return p;
+    let mut path = path.to_path_buf();
+    for _ in 0..40 {
+        if let Ok(p) = std::fs::canonicalize(&path) {
+            return p;
+        }
+        match std::fs::read_link(&path) {
+            Ok(target) => {
+                path = match path.parent() {
+                    Some(d) if target.is_relative() => d.join(target),
+                    _ => target,
+                };
+            }
+            Err(_) => break,
+        }
     }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
@@ -390,6 +448,35 @@ fn canonical(path: &Path) -> PathBuf {
     match (std::fs::canonicalize(dir), path.file_name()) {
         (Ok(d), Some(n)) => d.join(n),
         _ => path.to_path_buf(),
+    }
+}
+
+/// Removes the temporary files [`crate::output::write_durable`] writes beside `path`
+/// (`.NAME.PID.N.tmp`) that a killed save left behind. Called with the lock held.
+fn remove_stale_temps(path: &Path) {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
+        return;
+    };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let n = e.file_name();
+        let n = n.to_string_lossy();
+        let Some(rest) = n.strip_prefix(&prefix).and_then(|r| r.strip_suffix(".tmp")) else {
+            continue;
+        };
+        // PID.N, both decimal: nothing else of the user's is ever matched.
+        let ours = rest.split_once('.').is_some_and(|(a, b)| {
+            !a.is_empty()
+                && !b.is_empty()
+                && a.bytes().all(|c| c.is_ascii_digit())
+                && b.bytes().all(|c| c.is_ascii_digit())
+        });
+        if ours && e.file_type().is_ok_and(|t| t.is_file()) {
+            let _ = std::fs::remove_file(e.path());
+        }
     }
 }
 
@@ -518,5 +605,67 @@ mod tests {
             assert!(CorrectionsFile::open(&link, &release).is_err());
         }
         assert!(CorrectionsFile::open(&release.join("c.csv"), &release).is_err());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_link_to_a_file_not_written_yet_takes_the_same_lock() {
+        let dir = tempfile::tempdir().unwrap();
+        let release = dir.path().join("release");
+        std::fs::create_dir(&release).unwrap();
+        let path = dir.path().join("fixes.csv");
+        let link = dir.path().join("link.csv");
+        std::os::unix::fs::symlink("fixes.csv", &link).unwrap();
+        let mut a = CorrectionsFile::open(&path, &release).unwrap();
+        let e = CorrectionsFile::open(&link, &release)
+            .err()
+            .expect("one writer");
+        assert!(e.to_string().contains("another review"), "{e}");
+        a.save(row("a.jpg", 3.0, Status::Corrected)).unwrap();
+        // The save wrote the file, not over the link.
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(Corrections::read(&link).unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_killed_save_s_temporary_file_is_removed_at_start() {
+        let dir = tempfile::tempdir().unwrap();
+        let release = dir.path().join("release");
+        std::fs::create_dir(&release).unwrap();
+        let path = dir.path().join("c.csv");
+        let stale = dir.path().join(".c.csv.4242.7.tmp");
+        std::fs::write(&stale, b"half a file").unwrap();
+        let mine = dir.path().join(".c.csv.notes.tmp");
+        std::fs::write(&mine, b"the user's").unwrap();
+        let _f = CorrectionsFile::open(&path, &release).unwrap();
+        assert!(!stale.exists(), "stale temp removed");
+        assert!(mine.exists(), "nothing else touched");
+    }
+
+    #[test]
+    fn a_file_of_more_rows_than_the_bound_is_refused_naming_it() {
+        let mut text = String::from("image,split,yaw,pitch,roll,status,annotator,utc,note\n");
+        for i in 0..11 {
+            text.push_str(&format!(
+                "a{i}.jpg,test,1,2,3,corrected,x,2026-01-01T00:00:00Z,\n"
+            ));
+        }
+        let e = Corrections::parse_bounded("c.csv", text.as_bytes(), 10).unwrap_err();
+        assert_eq!(
+            e.hint(),
+            Some(&crate::error::hint::Hint::RaiseLimit(
+                crate::error::hint::Limit::CsvRows
+            ))
+        );
+        assert!(e.to_string().contains("more than 10 rows"), "{e}");
+        assert_eq!(
+            Corrections::parse_bounded("c.csv", text.as_bytes(), 11)
+                .unwrap()
+                .len(),
+            11
+        );
     }
 }

@@ -457,7 +457,24 @@ impl Review {
                         (pitch, yaw, roll) = (Some(s.pitch), Some(s.yaw), Some(s.roll));
                         Status::Kept
                     }
-                    _ => Status::Corrected,
+                    Some(s) => {
+                        // An axis left as stored keeps the stored bits (a JSON round trip
+                        // may move the last one); the changed ones are saved as sent.
+                        let keep = |got: f64, stored: f64| {
+                            Some(if (got - stored).abs() < 1e-9 {
+                                stored
+                            } else {
+                                got
+                            })
+                        };
+                        (pitch, yaw, roll) = (
+                            keep(mine.pitch, s.pitch),
+                            keep(mine.yaw, s.yaw),
+                            keep(mine.roll, s.roll),
+                        );
+                        Status::Corrected
+                    }
+                    None => Status::Corrected,
                 }
             }
             other => return Reply::error(400, &format!("unknown action {other:?}")),

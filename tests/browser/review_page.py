@@ -24,6 +24,8 @@ from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.action_chains import ActionChains
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
+from selenium.webdriver.support import expected_conditions as EC
+from selenium.webdriver.support.ui import WebDriverWait
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 MINI = os.path.join(ROOT, "fixtures", "mini")
@@ -121,6 +123,60 @@ COLORS = {
 }
 
 
+def type_into(driver, field, text):
+    el = driver.find_element(By.ID, field)
+    el.click()
+    el.send_keys(Keys.CONTROL, "a")
+    el.send_keys(text)
+    driver.execute_script("document.activeElement.blur()")
+
+
+def exact_checks(driver, corrections, items, before):
+    """Issue 34, items 1, 2 and 4, at head 4 (and 5): what is typed is saved exactly,
+    an out-of-range value is refused visibly, an angle moved away and back is kept,
+    and keys typed while a head loads are queued."""
+    pos = st(driver, "pos")
+    stored = st(driver, "item")["stored"]
+    # 200 is refused visibly, never clamped: the save is refused and nothing written.
+    type_into(driver, "num-roll", "200")
+    cls = driver.find_element(By.ID, "num-roll").get_attribute("class")
+    keys(driver, "s")
+    time.sleep(0.4)
+    msg = driver.find_element(By.ID, "message").text
+    check("invalid" in cls and msg.startswith("NOT saved") and len(rows(corrections)) == before,
+          "roll 200 is refused visibly (%r, %r) and nothing is saved" % (cls, msg))
+    # 12.34 typed is 12.34 saved; roll back at its stored value by the keys.
+    type_into(driver, "num-yaw", "12.34")
+    type_into(driver, "num-roll", str(stored["roll"]))
+    keys(driver, "3", Keys.ARROW_UP, Keys.ARROW_DOWN)
+    check(st(driver, "cur")["roll"] == stored["roll"], "3 ↑ ↓ returns roll to its stored value exactly")
+    keys(driver, "s")
+    wait_ready(driver, pos + 1)
+    got = rows(corrections)
+    last = got[-1] if got else {}
+    check(len(got) == before + 1 and last.get("status") == "corrected"
+          and float(last["yaw"]) == 12.34 and float(last["roll"]) == stored["roll"]
+          and float(last["pitch"]) == stored["pitch"],
+          "typed 12.34 is saved as 12.34, the untouched angles bit-exact (%s)" % last)
+    # Head 5 (the last): 2 ↑ ↓ s is kept with the stored values, not a 0.04° change.
+    stored5 = st(driver, "item")["stored"]
+    keys(driver, "2", Keys.ARROW_UP, Keys.ARROW_DOWN, "s")
+    deadline = time.time() + 10
+    while len(rows(corrections)) < before + 2 and time.time() < deadline:
+        time.sleep(0.1)
+    got = rows(corrections)
+    last = got[-1] if got else {}
+    check(last.get("status") == "kept" and float(last["yaw"]) == stored5["yaw"],
+          "2 ↑ ↓ s saves kept with the stored yaw %r exactly (%s)" % (stored5["yaw"], last))
+    # Keys typed while heads load are queued in order, none dropped: from the last
+    # head, k four times lands on the first.
+    keys(driver, "k", "k", "k", "k")
+    deadline = time.time() + 10
+    while st(driver, "pos") != 0 and time.time() < deadline:
+        time.sleep(0.1)
+    check(st(driver, "pos") == 0, "k k k k typed at once moves four heads back (at %s)" % st(driver, "pos"))
+
+
 def main():
     binary = os.path.abspath(sys.argv[1])
     shot = None
@@ -169,10 +225,20 @@ def main():
         ActionChains(driver).key_down(Keys.SHIFT).send_keys(Keys.ARROW_UP).key_up(Keys.SHIFT).perform()
         keys(driver, "3", Keys.ARROW_DOWN)
         cur = st(driver, "cur")
-        want_pitch = round(round(stored0["pitch"] * 10) / 10 + 7, 1)
-        want_roll = round(round(stored0["roll"] * 10) / 10 - 1, 1)
-        check(abs(cur["pitch"] - want_pitch) < 1e-6 and abs(cur["roll"] - want_roll) < 1e-6,
-              "1 ↑ ↑ Shift+↑ and 3 ↓ nudge pitch by +7° and roll by −1° (%s)" % cur)
+        # Nudges are exact: the stored value ± whole degrees, never snapped to a grid.
+        want_pitch = stored0["pitch"] + 7
+        want_roll = stored0["roll"] - 1
+        check(abs(cur["pitch"] - want_pitch) < 1e-9 and abs(cur["roll"] - want_roll) < 1e-9,
+              "1 ↑ ↑ Shift+↑ and 3 ↓ nudge pitch by +7° and roll by −1° exactly (%s)" % cur)
+        check(driver.find_element(By.ID, "unsaved").is_displayed(),
+              "the unsaved-edit mark shows after an edit")
+        # Leaving with unsaved edits asks; dismissing stays on the head, edits kept.
+        keys(driver, "j")
+        WebDriverWait(driver, 5).until(EC.alert_is_present())
+        driver.switch_to.alert.dismiss()
+        time.sleep(0.3)
+        check(st(driver, "pos") == 0 and abs(st(driver, "cur")["pitch"] - want_pitch) < 1e-9,
+              "j with unsaved edits asks, and dismissing keeps the head and its edits")
         keys(driver, "s")
         wait_ready(driver, 1)
         keys(driver, "s")  # unchanged: kept
@@ -226,6 +292,7 @@ def main():
             ok = a is not None and b is not None and math.dist(a, b) <= TIP_TOLERANCE_PX \
                 and math.dist(a, exp) <= TIP_TOLERANCE_PX
             check(ok, "axis %s tip: page %s, show %s, expected (%.1f, %.1f)" % (name, a, b, exp[0], exp[1]))
+        exact_checks(driver, corrections, items, len(rows(corrections)))
         if shot:
             # The re-derived axis back on, and yaw moved by 15° so that the edited
             # (solid) and re-derived (dashed) axes part.
