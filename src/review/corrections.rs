@@ -617,9 +617,9 @@ mod tests {
         let link = dir.path().join("link.csv");
         std::os::unix::fs::symlink("fixes.csv", &link).unwrap();
         let mut a = CorrectionsFile::open(&path, &release).unwrap();
-        let e = CorrectionsFile::open(&link, &release)
-            .err()
-            .expect("one writer");
+        let Err(e) = CorrectionsFile::open(&link, &release) else {
+            panic!("a second writer through the link was let in");
+        };
         assert!(e.to_string().contains("another review"), "{e}");
         a.save(row("a.jpg", 3.0, Status::Corrected)).unwrap();
         // The save wrote the file, not over the link.
