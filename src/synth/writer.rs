@@ -78,7 +78,10 @@ pub(crate) struct ZipSink {
     path: PathBuf,
     shown: PathBuf,
     prefix: String,
-    zip: ZipWriter<BufWriter<File>>,
+    /// `None` once a write failed: the writer is then let go unfinished (its drop
+    /// would try to finish the archive on the same full disk and print its own error
+    /// before ours; the caller removes the file).
+    zip: Option<ZipWriter<BufWriter<File>>>,
     dirs: std::collections::BTreeSet<String>,
 }
 
@@ -91,7 +94,7 @@ impl ZipSink {
             path: path.to_path_buf(),
             shown: shown.to_path_buf(),
             prefix: prefix.trim_end_matches('/').to_string(),
-            zip: ZipWriter::new(BufWriter::new(file)),
+            zip: Some(ZipWriter::new(BufWriter::new(file))),
             dirs: Default::default(),
         };
         let top = format!("{}/", sink.prefix);
@@ -107,12 +110,33 @@ impl ZipSink {
         }
     }
 
+    /// The writer, or the error of the write that failed before.
+    fn zip(&mut self) -> Result<&mut ZipWriter<BufWriter<File>>> {
+        let shown = self.shown.display().to_string();
+        self.zip.as_mut().ok_or_else(|| Error::Zip {
+            path: shown,
+            message: "an earlier write failed".into(),
+            source: None,
+        })
+    }
+
+    /// `e`, after letting the writer go unfinished (see [`ZipSink::zip`]'s field).
+    fn failed(&mut self, e: Error) -> Error {
+        if let Some(z) = self.zip.take() {
+            std::mem::forget(z);
+        }
+        e
+    }
+
     fn add_dir(&mut self, dir: &str) -> Result<()> {
         if self.dirs.insert(dir.to_string()) {
             let opts = SimpleFileOptions::default()
                 .last_modified_time(fixed_time())
                 .unix_permissions(0o755);
-            self.zip.add_directory(dir, opts).map_err(|e| self.err(e))?;
+            if let Err(e) = self.zip()?.add_directory(dir, opts) {
+                let e = self.err(e);
+                return Err(self.failed(e));
+            }
         }
         Ok(())
     }
@@ -139,19 +163,26 @@ impl Sink for ZipSink {
             .last_modified_time(fixed_time())
             .unix_permissions(0o644)
             .large_file(false);
-        self.zip
-            .start_file(name.as_str(), opts)
-            .map_err(|e| self.err(e))?;
-        self.zip
-            .write_all(bytes)
-            .map_err(|e| Error::io(self.shown.display(), e))?;
+        if let Err(e) = self.zip()?.start_file(name.as_str(), opts) {
+            let e = self.err(e);
+            return Err(self.failed(e));
+        }
+        if let Err(e) = self.zip()?.write_all(bytes) {
+            let e = Error::io(self.shown.display(), e);
+            return Err(self.failed(e));
+        }
         Ok(())
     }
 
-    fn finish(self: Box<Self>) -> Result<u64> {
+    fn finish(mut self: Box<Self>) -> Result<u64> {
         let path = self.path.clone();
         let shown = self.shown.clone();
-        let mut inner = self.zip.finish().map_err(|e| Error::Zip {
+        let zip = self.zip.take().ok_or_else(|| Error::Zip {
+            path: shown.display().to_string(),
+            message: "an earlier write failed".into(),
+            source: None,
+        })?;
+        let mut inner = zip.finish().map_err(|e| Error::Zip {
             path: shown.display().to_string(),
             message: e.to_string(),
             source: Some(e),

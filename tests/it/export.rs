@@ -1375,6 +1375,9 @@ fn a_failed_write_names_the_out_folder_not_the_staging_folder() {
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{to}: {stderr}");
         assert!(stderr.contains("File too large"), "{to}: {stderr}");
+        // One error, ours: no stray message from the zip writer's drop before it.
+        assert!(!stderr.contains("ZipWriter::drop"), "{to}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{to}: {stderr}");
         assert!(
             stderr.contains(&format!("{}/", out.display())),
             "{to}: names a file under --out: {stderr}"
@@ -1389,4 +1392,17 @@ fn a_failed_write_names_the_out_folder_not_the_staging_folder() {
         let left: Vec<_> = std::fs::read_dir(&outs).unwrap().collect();
         assert!(left.is_empty(), "{to}: no staging folder left");
     }
+    // synth --zip on the same full disk: one error, no stray message.
+    let zip_out = outs.join("synth");
+    let o = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 40 && exec \"$0\" \"$@\"")
+        .arg(crate::support::bin_path())
+        .args(["synth", "--scale", "mini", "--zip", "-q", "--out"])
+        .arg(&zip_out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "synth --zip: {stderr}");
+    assert!(!stderr.contains("ZipWriter::drop"), "synth --zip: {stderr}");
 }

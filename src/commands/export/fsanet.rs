@@ -394,20 +394,24 @@ pub fn write(
             .last_modified_time(zip::DateTime::default())
             .unix_permissions(0o644);
         let mut npz = NpzWriter::new_with_options(std::io::BufWriter::new(file), zip_options);
-        npz.add_array("image", &images)
-            .map_err(|e| err(e.to_string()))?;
-        npz.add_array("pose", &pose)
-            .map_err(|e| err(e.to_string()))?;
-        npz.add_array("img_size", &ndarray::arr0(i64::from(size)))
-            .map_err(|e| err(e.to_string()))?;
         let order: [u8; 3] = options
             .channels
             .name()
             .as_bytes()
             .try_into()
             .map_err(|_| err("channel order".into()))?;
-        npz.add_array("channels", &ndarray::arr0(Bytes3(order)))
-            .map_err(|e| err(e.to_string()))?;
+        let added = npz
+            .add_array("image", &images)
+            .and_then(|()| npz.add_array("pose", &pose))
+            .and_then(|()| npz.add_array("img_size", &ndarray::arr0(i64::from(size))))
+            .and_then(|()| npz.add_array("channels", &ndarray::arr0(Bytes3(order))));
+        if let Err(e) = added {
+            // The zip writer's drop would try to finish the archive on the same full
+            // disk and print its own error before ours: it is let go unfinished (its
+            // file is removed with the staging folder), so the one error is ours.
+            std::mem::forget(npz);
+            return Err(err(e.to_string()));
+        }
         let w = npz.finish().map_err(|e| err(e.to_string()))?;
         w.into_inner()
             .map_err(|e| err(e.to_string()))?
