@@ -7,7 +7,7 @@ plausibility checks, resource bounds). See docs/python.md.
     >>> rel.verify().ok
     >>> rel.labels("train")            # DataFrame (pandas) or dict of arrays
     >>> ds = bengal_hp.HeadPoseDataset("Bengal-HP_RU.zip", "train", crop="loose", size=224)
-    >>> bengal_hp.evaluate(rel, "preds.csv")["models"][0]["mae"]
+    >>> bengal_hp.evaluate(rel, "fixtures/eval/mini_model.csv")["models"][0]["mae"]
 """
 
 from . import errors
@@ -30,4 +30,5 @@ __all__ = [
     "TABLE_COLUMNS",
     "errors",
     "__version__",
-] + errors.__all__
+]
+__all__ += errors.__all__

@@ -129,6 +129,12 @@ class HeadPoseDataset:
     def __len__(self) -> int:
         return len(self.names)
 
+    def __repr__(self) -> str:
+        bound = "" if self.max_abs_angle is None else f", max_abs_angle={self.max_abs_angle:g}"
+        return (f"HeadPoseDataset({str(self.path)!r}, {self.split!r}, crop={self.crop!r}, "
+                f"size={self.size}, target={self.target!r}{bound}): {len(self)} heads"
+                + (f", {self.dropped} left out" if self.dropped else ""))
+
     def __getstate__(self):
         state = self.__dict__.copy()
         state["_rel"] = None  # each worker opens its own reader
@@ -146,6 +152,10 @@ class HeadPoseDataset:
                                             self.size, bool(flip))
 
     def _index(self, i: int) -> int:
+        if isinstance(i, bool) or not isinstance(i, (int, np.integer)):
+            raise TypeError(
+                f"HeadPoseDataset indices are integers, not {type(i).__name__} "
+                f"({i!r}); a slice, ds[a:b], gives a list of items")
         if not -len(self) <= i < len(self):
             raise IndexError(f"index {i} out of range for {len(self)} images")
         return int(i) % len(self)
@@ -153,7 +163,10 @@ class HeadPoseDataset:
     def _flip(self) -> bool:
         return self.flip_p > 0.0 and (self.flip_p >= 1.0 or random.random() < self.flip_p)
 
-    def __getitem__(self, i: int):
+    def __getitem__(self, i: Union[int, slice]):
+        if isinstance(i, slice):
+            # A list of items, decoded as one batch (``__getitems__``).
+            return self.__getitems__(list(range(len(self)))[i])
         i = self._index(i)
         flip = self._flip()
         return self._item(i, self.image(i, flip), flip)
@@ -185,6 +198,3 @@ class HeadPoseDataset:
             img = self.transform(img)
         return img, target
 
-    def __repr__(self) -> str:
-        return (f"HeadPoseDataset({self.path!r}, {self.split!r}, crop={self.crop!r}, "
-                f"size={self.size!r}, target={self.target!r}, n={len(self)})")

@@ -166,3 +166,28 @@ def test_a_batch_is_its_items(exports):
         assert (yaw, roll) == (-z["pose"][i][0], -z["pose"][i][2])
     with pytest.raises(IndexError):
         ds.__getitems__([0, len(ds)])
+
+
+def test_indexing_takes_integers_and_slices_and_refuses_the_rest_clearly():
+    ds = bengal_hp.HeadPoseDataset(MINI, "test", crop=None, size=8)
+    items = ds[0:3]
+    assert isinstance(items, list) and len(items) == 3
+    for k, (img, target) in enumerate(items):
+        want_img, want_target = ds[k]
+        np.testing.assert_array_equal(img, want_img)
+        np.testing.assert_array_equal(target, want_target)
+    assert len(ds[::5]) == len(range(0, len(ds), 5))
+    np.testing.assert_array_equal(ds[np.int64(1)][1], ds[1][1])
+    np.testing.assert_array_equal(ds[-1][1], ds[len(ds) - 1][1])
+    for bad in ("x", 1.0, None, True):
+        with pytest.raises(TypeError, match="indices are integers"):
+            ds[bad]
+    with pytest.raises(IndexError):
+        ds[len(ds)]
+
+
+def test_the_repr_shows_the_crop_and_the_counts():
+    ds = bengal_hp.HeadPoseDataset(MINI, "train", crop="loose", size=64, target="bins")
+    r = repr(ds)
+    assert "crop='loose'" in r and "size=64" in r and "target='bins'" in r
+    assert f"{len(ds)} heads" in r and "max_abs_angle=99" in r

@@ -37,3 +37,15 @@ def test_the_training_loop_runs():
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                          env=env, timeout=600)
     assert out.returncode == 0, out.stderr
+
+
+def test_mypy_is_clean_on_the_docs_blocks_and_a_typed_example(tmp_path):
+    """The package is typed (py.typed, _native.pyi): mypy checks the docs' blocks as a
+    user's script and python/examples/typed_example.py in strict mode."""
+    pytest.importorskip("mypy")
+    blocks = tmp_path / "docs_blocks.py"
+    blocks.write_text("\n".join(b for b in BLOCKS if "import torch" not in b))
+    for args in ([str(blocks)], ["--strict", str(ROOT / "python" / "examples" / "typed_example.py")]):
+        out = subprocess.run([sys.executable, "-m", "mypy", "--no-incremental", *args],
+                             cwd=tmp_path, capture_output=True, text=True)
+        assert out.returncode == 0, out.stdout + out.stderr
