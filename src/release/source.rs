@@ -343,10 +343,40 @@ impl DirSource {
         let mut issues = Vec::new();
         let mut leaving = Vec::new();
         let canon_root = std::fs::canonicalize(root).map_err(|e| Error::io(root.display(), e))?;
+        // Every folder is walked once, by device and inode: links that reach one folder
+        // by several paths (a maze of links with no loop, 2^N paths through N levels)
+        // are not walked again. The folders and other non-files walked count against
+        // --max-entries as the files do.
+        let mut seen_dirs: std::collections::HashSet<(u64, u64)> = Default::default();
+        let mut twice = Vec::new();
+        let walked = std::cell::Cell::new(0usize);
         let walk = walkdir::WalkDir::new(root)
             .follow_links(true)
             .into_iter()
             .filter_entry(|e| {
+                // Files count as the listing's entries below; every other path walked
+                // (folders, links to nothing, FIFOs) counts here.
+                if !e.file_type().is_file() {
+                    walked.set(walked.get() + 1);
+                }
+                if walked.get() > limits.max_entries {
+                    return false;
+                }
+                #[cfg(unix)]
+                if e.file_type().is_dir() {
+                    use std::os::unix::fs::MetadataExt;
+                    if let Ok(m) = e.metadata() {
+                        if !seen_dirs.insert((m.dev(), m.ino())) {
+                            twice.push(ListingIssue {
+                                path: e.path().display().to_string(),
+                                problem: "a folder reached again through a symbolic link \
+                                          (walked once, not again)"
+                                    .into(),
+                            });
+                            return false;
+                        }
+                    }
+                }
                 if e.depth() == 0 || !e.path_is_symlink() {
                     return true;
                 }
@@ -456,7 +486,18 @@ impl DirSource {
             }
             .into());
         }
+        if walked.get() > limits.max_entries {
+            let hint = Hint::RaiseLimit(Limit::Entries);
+            let text = Text::new(format!(
+                "{}: more than {} folders and other non-files walked (links followed)",
+                root.display(),
+                limits.max_entries
+            ))
+            .clause(" (raise the limit with ", hint.clone(), ")");
+            return Err(refused(Refusal::Entries).advised(hint, text));
+        }
         issues.extend(leaving);
+        issues.extend(twice);
         issues.sort_by(|a, b| a.path.cmp(&b.path));
         // A folder cannot hold one path twice, and NFC collisions were refused
         // above, so nothing is dropped.

@@ -587,3 +587,55 @@ fn a_link_to_itself_is_named_once() {
         .unwrap();
     assert_eq!(line.matches(&shown).count(), 1, "{line}");
 }
+
+/// A maze of links with no loop (levels x0 … x24, each with links `a` and `b` to the
+/// next: 2^24 paths) is walked once per folder, by device and inode: inspect, verify
+/// and manifest finish in seconds and say which folders were reached again.
+#[test]
+fn a_symlink_maze_is_walked_once_per_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let maze = root.join("train/maze");
+    std::fs::create_dir(&maze).unwrap();
+    for level in 0..=24 {
+        std::fs::create_dir(maze.join(format!("x{level}"))).unwrap();
+    }
+    for level in 0..24 {
+        for link in ["a", "b"] {
+            std::os::unix::fs::symlink(
+                format!("../x{}", level + 1),
+                maze.join(format!("x{level}/{link}")),
+            )
+            .unwrap();
+        }
+    }
+    let out = tempfile::tempdir().unwrap();
+    let r = run_cli(
+        &args(&["inspect", root.to_str().unwrap(), "--format", "json"]),
+        out.path(),
+    );
+    r.assert_sane(&[0, 1]);
+    assert!(
+        r.elapsed < std::time::Duration::from_secs(20),
+        "{:?}",
+        r.elapsed
+    );
+    assert!(
+        r.stdout
+            .contains("a folder reached again through a symbolic link"),
+        "{}",
+        r.stdout
+    );
+    for cmd in [
+        vec!["verify", root.to_str().unwrap()],
+        vec!["manifest", root.to_str().unwrap(), "-o", "-"],
+    ] {
+        let r = run_cli(&args(&cmd), out.path());
+        r.assert_sane(&[0, 1]);
+        assert!(
+            r.elapsed < std::time::Duration::from_secs(20),
+            "{cmd:?}: {:?}",
+            r.elapsed
+        );
+    }
+}
