@@ -696,7 +696,9 @@ pub fn error_text(e: &anyhow::Error) -> String {
         }
         out.push_str(&t);
     }
-    out
+    // Names from the release (or a corrections file) may hold control characters:
+    // escaped on a terminal, a pipe or a file alike; line breaks kept.
+    bengal_hp::render::terminal_safe(&out)
 }
 
 /// Reads a file named by a flag (`--expect`, `--schema`, `--model`,

@@ -193,7 +193,9 @@ pub fn render_with<R: Report + ?Sized>(report: &R, opts: &RenderOptions) -> crat
                 out.push_str(&terminal_table(&t, opts));
             }
             for n in report.notes() {
-                out.push_str(&n);
+                // Notes quote release text (file names, CSV fields): escaped on a
+                // terminal, a pipe or a file alike.
+                out.push_str(&printable(&n));
                 out.push('\n');
             }
             out

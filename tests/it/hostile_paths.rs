@@ -639,3 +639,55 @@ fn a_symlink_maze_is_walked_once_per_folder() {
         );
     }
 }
+
+/// A file name with terminal control characters (`ESC ] 0 ; … BEL` retitles a
+/// terminal) is printed escaped on a pipe as on a terminal: in inspect's list of files
+/// that could not be read, in rederive's and verify's output, and in the messages of
+/// apply and review --report about a corrections row naming it.
+#[test]
+fn control_characters_in_names_are_escaped_on_a_pipe() {
+    let d = tempfile::tempdir().unwrap();
+    let root = mini_copy(d.path());
+    let evil = "\u{1b}]0;owned\u{7}";
+    std::fs::write(
+        root.join(format!("train/npz_train/{evil}.npz")),
+        b"not a zip",
+    )
+    .unwrap();
+    let corrections = d.path().join("c.csv");
+    std::fs::write(
+        &corrections,
+        format!(
+            "image,split,yaw,pitch,roll,status,annotator,utc,note\n\
+             {evil}.jpg,train,999,0,0,corrected,x,2026-01-01T00:00:00Z,\n"
+        ),
+    )
+    .unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let r = root.to_str().unwrap();
+    let c = corrections.to_str().unwrap();
+    let fixed = out.path().join("fixed");
+    for cmd in [
+        vec!["inspect", r],
+        vec!["verify", r],
+        vec!["rederive", r],
+        vec!["stats", r],
+        vec!["apply", r, c, "--out", fixed.to_str().unwrap()],
+        vec!["review", r, "--corrections", c, "--report"],
+    ] {
+        let run = run_cli(&args(&cmd), out.path());
+        run.assert_sane(&[0, 1, 2]);
+        assert!(
+            !run.stdout.contains('\u{1b}') && !run.stderr.contains('\u{1b}'),
+            "{cmd:?} printed a raw ESC:\n{}\n{}",
+            run.stdout,
+            run.stderr
+        );
+    }
+    let run = run_cli(&args(&["inspect", r]), out.path());
+    assert!(
+        run.stdout.contains("\\u{1b}]0;owned\\u{7}.npz"),
+        "{}",
+        run.stdout
+    );
+}
