@@ -702,7 +702,7 @@ pub enum ConfigError {
         /// The file.
         path: String,
         /// What is wrong.
-        problem: crate::commands::eval::convention::ConventionProblem,
+        problem: ConventionProblem,
     },
     /// A profile's train fraction outside (0, 1).
     #[error("{path}: train_fraction must be between 0 and 1, got {got}")]
@@ -712,6 +712,29 @@ pub enum ConfigError {
         /// The fraction given.
         got: f64,
     },
+}
+
+/// Why a convention file cannot be used ([`ConfigError::Convention`]; the type
+/// is `bengal_hp::commands::eval::convention::Convention`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConventionProblem {
+    /// The text is no TOML or JSON of a convention.
+    #[error("{0}")]
+    Syntax(String),
+    /// `angles` names an axis twice.
+    #[error("`angles` names {0} twice: each of pitch, yaw and roll once")]
+    AxisTwice(&'static str),
+    /// A sign other than 1 or −1.
+    #[error("the sign of {axis} is {value}: 1 or -1")]
+    Sign {
+        /// The axis.
+        axis: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// An offset or threshold that is not finite.
+    #[error("{0} is not a finite number")]
+    NotFinite(&'static str),
 }
 
 /// What is wrong with a model file ([`ConfigError::Model`]).

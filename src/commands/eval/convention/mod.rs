@@ -219,27 +219,7 @@ pub struct Convention {
     pub euler: Option<EulerInput>,
 }
 
-/// Why a convention file cannot be used.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ConventionProblem {
-    /// The text is no TOML or JSON of a convention.
-    #[error("{0}")]
-    Syntax(String),
-    /// `angles` names an axis twice.
-    #[error("`angles` names {0} twice: each of pitch, yaw and roll once")]
-    AxisTwice(&'static str),
-    /// A sign other than 1 or −1.
-    #[error("the sign of {axis} is {value}: 1 or -1")]
-    Sign {
-        /// The axis.
-        axis: &'static str,
-        /// The value given.
-        value: f64,
-    },
-    /// An offset or threshold that is not finite.
-    #[error("{0} is not a finite number")]
-    NotFinite(&'static str),
-}
+pub use crate::error::ConventionProblem;
 
 impl Default for Convention {
     fn default() -> Self {
