@@ -130,6 +130,10 @@ function renderTable() {
     }
     body.appendChild(tr);
   }
+  // The drawn pose in words, for a screen reader (the canvas's description).
+  const words = p => p ? AXES.map(a => a + ' ' + fmt(p[a]) + '°').join(', ') : 'none';
+  document.getElementById('pose-text').textContent = 'Pose drawn: ' + words(state.cur)
+    + '. Stored: ' + words(it.stored) + '. Re-derived: ' + words(it.derived) + '.';
 }
 
 function buildControls() {
@@ -244,6 +248,10 @@ function renderHeader() {
   const q = state.queue;
   document.getElementById('position').textContent = 'head ' + (state.pos + 1) + ' of ' + q.total;
   document.getElementById('done').textContent = q.done + ' done';
+  const bar = document.getElementById('progress');
+  bar.max = Math.max(1, q.total);
+  bar.value = q.done;
+  bar.title = q.done + ' of ' + q.total + ' decided';
   document.getElementById('annotator').textContent = 'annotator: ' + q.annotator;
 }
 
@@ -296,6 +304,10 @@ async function save(action) {
   if (!state.item) return;
   const bad = Object.values(state.invalid);
   if (action === 'save' && bad.length) { message('NOT saved: ' + bad.join('; '), 'error'); return; }
+  if (action === 'exclude' && !window.confirm('Exclude this head from the corrected release?')) {
+    message('not excluded');
+    return;
+  }
   const it = state.item;
   const body = { i: state.pos, split: it.split, image: it.image, action,
     pitch: state.cur.pitch, yaw: state.cur.yaw, roll: state.cur.roll,
@@ -325,6 +337,17 @@ function nudge(d) {
   const a = state.selected;
   setInvalid(a, false);
   setAngle(a, snapToStored(a, clamp(state.cur[a] + d)), false, true);
+}
+
+// Goes to a head by its number in the queue (1-based) or its file name.
+function jump() {
+  const q = state.queue;
+  const answer = window.prompt('Go to head (1–' + q.total + ', or a file name):', '');
+  if (answer === null || answer.trim() === '') return undefined;
+  const t = answer.trim();
+  let i = /^[0-9]+$/.test(t) ? Number(t) - 1 : q.items.findIndex(x => x.image === t || x.image.replace(/\.[^.]*$/, '') === t);
+  if (!(i >= 0 && i < q.total)) { message('no head ' + JSON.stringify(t) + ' in this queue', 'error'); return undefined; }
+  return show(i, true);
 }
 
 function firstUndecided() {
@@ -363,6 +386,7 @@ function onKey(e) {
     case 'd': state.showDerived = !state.showDerived; draw(); message(state.showDerived ? 're-derived axis shown (dashed)' : 're-derived axis hidden'); break;
     case 'n': document.getElementById('note').focus(); break;
     case 'g': queued(firstUndecided); break;
+    case 'G': queued(jump); break;
     case 'Escape': if (t && t.blur) t.blur(); break;
     default: handled = false;
   }

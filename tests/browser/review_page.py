@@ -243,7 +243,15 @@ def main():
         wait_ready(driver, 1)
         keys(driver, "s")  # unchanged: kept
         wait_ready(driver, 2)
+        keys(driver, "x")  # asks first: dismissed, nothing saved
+        WebDriverWait(driver, 5).until(EC.alert_is_present())
+        driver.switch_to.alert.dismiss()
+        time.sleep(0.3)
+        check(st(driver, "pos") == 2 and len(rows(corrections)) == 2,
+              "x asks before excluding, and a dismissed question excludes nothing")
         keys(driver, "x")  # excluded
+        WebDriverWait(driver, 5).until(EC.alert_is_present())
+        driver.switch_to.alert.accept()
         wait_ready(driver, 3)
         keys(driver, "k")
         wait_ready(driver, 2)
@@ -293,6 +301,26 @@ def main():
                 and math.dist(a, exp) <= TIP_TOLERANCE_PX
             check(ok, "axis %s tip: page %s, show %s, expected (%.1f, %.1f)" % (name, a, b, exp[0], exp[1]))
         exact_checks(driver, corrections, items, len(rows(corrections)))
+        # G goes to a head by number; the progress bar and the pose in words follow.
+        keys(driver, "G")
+        WebDriverWait(driver, 5).until(EC.alert_is_present())
+        a = driver.switch_to.alert
+        a.send_keys("3")
+        a.accept()
+        wait_ready(driver, 2)
+        bar = driver.execute_script("const b = document.getElementById('progress'); return [b.value, b.max]")
+        words = driver.find_element(By.ID, "pose-text").get_attribute("textContent")
+        check(st(driver, "pos") == 2 and bar == [5, 5] and words.startswith("Pose drawn: pitch"),
+              "G 3 shows head 3; the progress bar reads 5 of 5; the pose in words: %r" % words)
+        # A phone-width window: the controls get the width, the canvas fits.
+        driver.set_window_size(390, 844)
+        time.sleep(0.3)
+        w = driver.execute_script(
+            "return [document.getElementById('controls').getBoundingClientRect().width,"
+            " document.getElementById('canvas').getBoundingClientRect().width,"
+            " document.documentElement.clientWidth]")
+        check(w[0] > 250 and w[1] <= w[2], "at 390 px the controls are %.0f px wide and the canvas fits (%s)" % (w[0], w))
+        driver.set_window_size(1280, 800)
         if shot:
             # The re-derived axis back on, and yaw moved by 15° so that the edited
             # (solid) and re-derived (dashed) axes part.
