@@ -21,6 +21,8 @@ const state = {
   // Every action (keys, buttons) runs after the one before it: keys typed while a
   // head loads or a save is on its way are queued in order, never dropped.
   chain: Promise.resolve(),
+  // The decisions saved from this page, last first out: what `u` undoes.
+  undo: [],
 };
 
 // The number fields show angles to this many decimals; a typed angle is saved exactly
@@ -300,6 +302,32 @@ function reset() {
   message('reset to the stored angles');
 }
 
+// Posts one decision about the head at `pos` (`body` without its position); returns
+// the server's answer, or null after saying why it was refused. A conflict (another tab
+// decided the head since this page showed it) shows both decisions and saves nothing;
+// the page then knows the other decision, so saving again overwrites it knowingly.
+async function post(it, pos, body) {
+  const full = Object.assign({ i: pos, split: it.split, image: it.image, version: it.version }, body);
+  const r = await fetch(api('/api/save'), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(full) });
+  const res = await r.json();
+  if (r.status === 409 && res.conflict) {
+    const d = res.theirs;
+    const theirs = d ? d.status + (d.yaw === null ? '' : ' (yaw ' + fmt(d.yaw) + ', pitch ' + fmt(d.pitch) + ', roll ' + fmt(d.roll) + ')') : 'not decided';
+    const y = res.yours;
+    const yours = y.action + (y.yaw === null || y.yaw === undefined ? '' : ' (yaw ' + fmt(y.yaw) + ', pitch ' + fmt(y.pitch) + ', roll ' + fmt(y.roll) + ')');
+    it.version = res.version;
+    it.decision = d;
+    renderDecision();
+    message('NOT saved: another tab decided this head: ' + theirs + '; yours: ' + yours + '. Save again to replace it.', 'error');
+    return null;
+  }
+  if (!r.ok || !res.ok) { message('NOT saved: ' + (res.error || r.status), 'error'); return null; }
+  it.version = res.version;
+  state.queue.items[pos].status = res.row ? res.row.status : null;
+  state.queue.done = res.done;
+  return res;
+}
+
 async function save(action) {
   if (!state.item) return;
   const bad = Object.values(state.invalid);
@@ -309,26 +337,44 @@ async function save(action) {
     return;
   }
   const it = state.item;
-  const body = { i: state.pos, split: it.split, image: it.image, action,
-    pitch: state.cur.pitch, yaw: state.cur.yaw, roll: state.cur.roll,
-    note: document.getElementById('note').value };
+  const pos = state.pos;
+  const before = it.decision || null;
   try {
-    const r = await fetch(api('/api/save'), { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: JSON.stringify(body) });
-    const res = await r.json();
-    if (!r.ok || !res.ok) { message('NOT saved: ' + (res.error || r.status), 'error'); return; }
-    state.queue.items[state.pos].status = res.row.status;
-    state.queue.done = res.done;
+    const res = await post(it, pos, { action,
+      pitch: state.cur.pitch, yaw: state.cur.yaw, roll: state.cur.roll,
+      note: document.getElementById('note').value });
+    if (!res) return;
+    state.undo.push({ pos, image: it.image, before });
     it.decision = res.row;
     state.start = Object.assign({}, state.cur);
     state.startNote = document.getElementById('note').value;
     renderDirty();
-    const last = state.pos + 1 >= state.queue.total;
-    if (!last) await show(state.pos + 1);
+    const last = pos + 1 >= state.queue.total;
+    if (!last) await show(pos + 1);
     else { renderHeader(); renderDecision(); }
     message('saved: ' + res.row.status + ' (' + it.image + ')' + (last ? ': that was the last head' : ''), 'ok');
   } catch (e) {
     message('NOT saved: ' + e, 'error');
   }
+}
+
+// Undoes the last decision saved from this page (an exclude included): the head gets
+// its decision from before back, or is "not decided" again.
+async function undo() {
+  const u = state.undo.pop();
+  if (!u) { message('nothing to undo'); return; }
+  if (state.pos !== u.pos) await show(u.pos, true);
+  if (state.pos !== u.pos) { state.undo.push(u); return; }
+  const it = state.item;
+  const b = u.before;
+  const body = !b ? { action: 'clear' }
+    : b.status === 'excluded' ? { action: 'exclude', note: b.note }
+    : { action: 'save', pitch: b.pitch, yaw: b.yaw, roll: b.roll, note: b.note };
+  const res = await post(it, u.pos, body);
+  if (!res) { state.undo.push(u); return; }
+  await show(u.pos);
+  renderHeader();
+  message('undone: ' + u.image + ' is ' + (res.row ? res.row.status : 'not decided') + ' again', 'ok');
 }
 
 // ±d degrees from the current value, exactly (never snapped to a grid, so that
@@ -350,7 +396,11 @@ function jump() {
   return show(i, true);
 }
 
-function firstUndecided() {
+// The first head not decided, by the server's statuses now (another tab may have
+// decided some since this page loaded the queue).
+async function firstUndecided() {
+  const r = await fetch(api('/api/queue'));
+  if (r.ok) { state.queue = await r.json(); renderHeader(); }
   const i = state.queue.items.findIndex(x => !x.status);
   return show(i < 0 ? 0 : i, true);
 }
@@ -387,6 +437,7 @@ function onKey(e) {
     case 'n': document.getElementById('note').focus(); break;
     case 'g': queued(firstUndecided); break;
     case 'G': queued(jump); break;
+    case 'u': queued(undo); break;
     case 'Escape': if (t && t.blur) t.blur(); break;
     default: handled = false;
   }

@@ -175,6 +175,18 @@ impl Corrections {
         }
     }
 
+    /// Forgets the decision about a head ("not decided" again); returns it.
+    pub fn remove(&mut self, split: Split, image: &str) -> Option<Correction> {
+        let i = self.index.remove(&(split, image.to_string()))?;
+        let row = self.rows.remove(i);
+        for v in self.index.values_mut() {
+            if *v > i {
+                *v -= 1;
+            }
+        }
+        Some(row)
+    }
+
     /// The decision about a head, if any.
     pub fn get(&self, split: Split, image: &str) -> Option<&Correction> {
         self.index
@@ -402,6 +414,18 @@ impl CorrectionsFile {
     /// The file's path.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Forgets the decision about a head and writes the file durably before returning
+    /// (the head is "not decided" again). Nothing is written when it had none.
+    pub fn clear(&mut self, split: Split, image: &str) -> Result<Option<Correction>> {
+        let mut next = self.rows.clone();
+        let Some(old) = next.remove(split, image) else {
+            return Ok(None);
+        };
+        crate::output::write_durable(&self.path, &next.to_csv()?)?;
+        self.rows = next;
+        Ok(Some(old))
     }
 
     /// Records a decision and writes the file durably before returning. A row

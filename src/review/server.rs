@@ -87,6 +87,10 @@ pub struct Review {
     side: u32,
     /// The `Host` values accepted (set by [`Review::serve`] from the bound port).
     hosts: Vec<String>,
+    /// Each head's decision version: how many times this server changed it. A save
+    /// names the version its page saw; one over a decision it has not seen (another
+    /// tab's) is refused, showing both.
+    versions: std::collections::HashMap<(Split, String), u64>,
 }
 
 /// One queue entry as the page sees it.
@@ -118,6 +122,8 @@ struct Detail {
     derived: Option<EulerAngles>,
     derived_error: Option<String>,
     decision: Option<Correction>,
+    /// The decision's version (see [`Review`]'s `versions`).
+    version: u64,
 }
 
 /// What the page sends to save a decision.
@@ -129,10 +135,14 @@ struct SaveRequest {
     pitch: Option<f64>,
     yaw: Option<f64>,
     roll: Option<f64>,
-    /// `save` (kept or corrected, decided by comparing with the stored angles) or `exclude`.
+    /// `save` (kept or corrected, decided by comparing with the stored angles),
+    /// `exclude`, or `clear` (forget the decision: "not decided" again, for undo).
     action: String,
     #[serde(default)]
     note: String,
+    /// The version of the head's decision the page saw; `None`: not checked.
+    #[serde(default)]
+    version: Option<u64>,
 }
 
 /// A new random token: 32 bytes from the operating system's generator, as hex.
@@ -260,6 +270,7 @@ impl Review {
             token: new_token(),
             side: DEFAULT_SIDE,
             hosts: Vec::new(),
+            versions: Default::default(),
         })
     }
 
@@ -428,7 +439,15 @@ impl Review {
             derived,
             derived_error,
             decision: self.file.rows().get(split, image).cloned(),
+            version: self.version_of(split, image),
         })
+    }
+
+    fn version_of(&self, split: Split, image: &str) -> u64 {
+        self.versions
+            .get(&(split, image.to_string()))
+            .copied()
+            .unwrap_or(0)
     }
 
     fn save(&mut self, body: &[u8]) -> Reply {
@@ -441,6 +460,42 @@ impl Review {
         };
         if item.split != req.split || item.image != req.image {
             return Reply::error(400, "the head named is not the one at that queue position");
+        }
+        let key = (item.split, item.image.clone());
+        let current = self.version_of(item.split, &item.image);
+        if req.version.is_some_and(|v| v != current) {
+            // Another tab decided this head since this page loaded it: nothing is
+            // written, and both decisions are shown.
+            let theirs = self.file.rows().get(item.split, &item.image).cloned();
+            return Reply {
+                status: 409,
+                content_type: "application/json",
+                body: serde_json::to_vec(&serde_json::json!({
+                    "ok": false,
+                    "conflict": true,
+                    "error": "this head was decided in another tab since this page showed it; \
+                              nothing was saved",
+                    "theirs": theirs,
+                    "yours": {"action": req.action, "pitch": req.pitch, "yaw": req.yaw, "roll": req.roll},
+                    "version": current,
+                }))
+                .unwrap_or_default(),
+            };
+        }
+        if req.action == "clear" {
+            let (split, image) = (item.split, item.image.clone());
+            return match self.file.clear(split, &image) {
+                Ok(_) => {
+                    *self.versions.entry(key).or_insert(0) += 1;
+                    Reply::json(&serde_json::json!({
+                        "ok": true,
+                        "row": null,
+                        "done": self.done(),
+                        "version": self.version_of(split, &image),
+                    }))
+                }
+                Err(e) => Reply::error(500, &e.to_string()),
+            };
         }
         let (mut pitch, mut yaw, mut roll) = (req.pitch, req.yaw, req.roll);
         let status = match req.action.as_str() {
@@ -492,11 +547,15 @@ impl Review {
             note,
         };
         match self.file.save(row.clone()) {
-            Ok(()) => Reply::json(&serde_json::json!({
-                "ok": true,
-                "row": row,
-                "done": self.done(),
-            })),
+            Ok(()) => {
+                *self.versions.entry(key.clone()).or_insert(0) += 1;
+                Reply::json(&serde_json::json!({
+                    "ok": true,
+                    "row": row,
+                    "done": self.done(),
+                    "version": self.version_of(key.0, &key.1),
+                }))
+            }
             Err(e) => Reply::error(
                 match e.unhinted() {
                     Error::Review(_) | Error::Options(_) => 400,

@@ -177,6 +177,73 @@ def exact_checks(driver, corrections, items, before):
     check(st(driver, "pos") == 0, "k k k k typed at once moves four heads back (at %s)" % st(driver, "pos"))
 
 
+def row_of(corrections, image):
+    return next((r for r in rows(corrections) if r["image"] == image), None)
+
+
+def two_tabs_and_undo(driver, url, corrections):
+    """Issue 34, item 5 and undo: two tabs on one head never overwrite each other
+    silently, and `u` undoes a save (an exclude too) by restoring what was there."""
+    a = driver.current_window_handle
+    pos = st(driver, "pos")
+    item = st(driver, "item")
+    image, stored = item["image"], item["stored"]
+    # Tab B decides the head: yaw + 5.
+    driver.switch_to.new_window("tab")
+    driver.get(url)
+    wait_ready(driver)
+    keys(driver, "G")
+    WebDriverWait(driver, 5).until(EC.alert_is_present())
+    al = driver.switch_to.alert
+    al.send_keys(str(pos + 1))
+    al.accept()
+    wait_ready(driver, pos)
+    keys(driver, "2")
+    ActionChains(driver).key_down(Keys.SHIFT).send_keys(Keys.ARROW_UP).key_up(Keys.SHIFT).perform()
+    keys(driver, "s")
+    wait_ready(driver, pos + 1)
+    theirs = row_of(corrections, image)
+    b = driver.current_window_handle
+    driver.switch_to.window(a)
+    # Tab A, on the same head since before: yaw - 5, refused, both shown.
+    keys(driver, "2")
+    ActionChains(driver).key_down(Keys.SHIFT).send_keys(Keys.ARROW_DOWN).key_up(Keys.SHIFT).perform()
+    keys(driver, "s")
+    time.sleep(0.5)
+    msg = driver.find_element(By.ID, "message").text
+    check(st(driver, "pos") == pos and "another tab" in msg and row_of(corrections, image) == theirs
+          and float(theirs["yaw"]) == stored["yaw"] + 5,
+          "a save over another tab's decision is refused, showing both (%r)" % msg)
+    # Saving again replaces it knowingly; u restores the other tab's decision.
+    keys(driver, "s")
+    wait_ready(driver, pos + 1)
+    mine = row_of(corrections, image)
+    check(float(mine["yaw"]) == stored["yaw"] - 5, "saving again replaces it (%s)" % mine)
+    keys(driver, "u")
+    deadline = time.time() + 10
+    while row_of(corrections, image) != theirs and time.time() < deadline:
+        time.sleep(0.1)
+    back = row_of(corrections, image)
+    check(back is not None and float(back["yaw"]) == stored["yaw"] + 5 and st(driver, "pos") == pos,
+          "u undoes it: the other tab's yaw is back (%s)" % back)
+    # An exclude, undone.
+    keys(driver, "x")
+    WebDriverWait(driver, 5).until(EC.alert_is_present())
+    driver.switch_to.alert.accept()
+    wait_ready(driver, pos + 1)
+    check(row_of(corrections, image)["status"] == "excluded", "x excludes")
+    keys(driver, "u")
+    deadline = time.time() + 10
+    while row_of(corrections, image)["status"] == "excluded" and time.time() < deadline:
+        time.sleep(0.1)
+    back = row_of(corrections, image)
+    check(back["status"] == "corrected" and float(back["yaw"]) == stored["yaw"] + 5,
+          "u undoes the exclude (%s)" % back)
+    driver.switch_to.window(b)
+    driver.close()
+    driver.switch_to.window(a)
+
+
 def main():
     binary = os.path.abspath(sys.argv[1])
     shot = None
@@ -321,6 +388,7 @@ def main():
             " document.documentElement.clientWidth]")
         check(w[0] > 250 and w[1] <= w[2], "at 390 px the controls are %.0f px wide and the canvas fits (%s)" % (w[0], w))
         driver.set_window_size(1280, 800)
+        two_tabs_and_undo(driver, url, corrections)
         if shot:
             # The re-derived axis back on, and yaw moved by 15° so that the edited
             # (solid) and re-derived (dashed) axes part.

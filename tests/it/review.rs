@@ -766,3 +766,70 @@ fn a_cross_origin_post_writes_nothing() {
     assert_eq!(status, 200);
     assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 2);
 }
+
+/// Each head's decision carries a version: a save naming a version the server has moved
+/// past (another tab saved) is refused with 409, showing the other decision, and writes
+/// nothing; `clear` makes a head "not decided" again (undo).
+#[test]
+fn a_save_over_a_decision_not_seen_is_refused_and_clear_undoes() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("c.csv");
+    let s = start(&csv, &[]);
+    let t = s.token.clone();
+    let (_, q) = get(&s, &format!("/api/queue?t={t}"));
+    let item = json(&q)["items"][0].clone();
+    let (_, d) = get(&s, &format!("/api/item?i=0&t={t}"));
+    let seen = json(&d)["version"].as_u64().unwrap();
+    let with_version = |delta: f64, action: &str, version: u64| {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&save_body(&item, 0, delta, action)).unwrap();
+        v["version"] = version.into();
+        serde_json::to_vec(&v).unwrap()
+    };
+    // Tab B saves first, from the same version.
+    let (status, body) = http(
+        s.port,
+        "POST",
+        &format!("/api/save?t={t}"),
+        None,
+        &with_version(5.0, "save", seen),
+    );
+    assert_eq!(status, 200);
+    let after = json(&body)["version"].as_u64().unwrap();
+    assert_eq!(after, seen + 1);
+    let written = std::fs::read_to_string(&csv).unwrap();
+    // Tab A, still at the old version: refused, both shown, nothing written.
+    let (status, body) = http(
+        s.port,
+        "POST",
+        &format!("/api/save?t={t}"),
+        None,
+        &with_version(-5.0, "save", seen),
+    );
+    assert_eq!(status, 409);
+    let v = json(&body);
+    assert_eq!(v["conflict"], true);
+    let stored_yaw = item["stored"]["yaw"].as_f64().unwrap();
+    assert_eq!(v["theirs"]["yaw"].as_f64().unwrap(), stored_yaw + 5.0);
+    assert_eq!(v["yours"]["yaw"].as_f64().unwrap(), stored_yaw - 5.0);
+    assert_eq!(
+        std::fs::read_to_string(&csv).unwrap(),
+        written,
+        "nothing written"
+    );
+    // Clear (undo) at the current version: not decided again.
+    let (status, body) = http(
+        s.port,
+        "POST",
+        &format!("/api/save?t={t}"),
+        None,
+        &with_version(0.0, "clear", after),
+    );
+    assert_eq!(status, 200, "{}", String::from_utf8_lossy(&body));
+    assert_eq!(json(&body)["done"], 0);
+    assert_eq!(
+        std::fs::read_to_string(&csv).unwrap().lines().count(),
+        1,
+        "header only"
+    );
+}
