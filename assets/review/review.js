@@ -23,7 +23,18 @@ const state = {
   chain: Promise.resolve(),
   // The decisions saved from this page, last first out: what `u` undoes.
   undo: [],
+  // The view: magnification (1 … 8) and the pan of the view's centre, canvas pixels.
+  zoom: 1, pan: [0, 0],
 };
+
+function setZoom(z, pan) {
+  state.zoom = Math.max(1, Math.min(8, z));
+  const it = state.item;
+  const lim = it ? [it.canvas[0] / 2, it.canvas[1] / 2] : [0, 0];
+  const p = state.zoom === 1 ? [0, 0] : (pan || state.pan);
+  state.pan = [Math.max(-lim[0], Math.min(lim[0], p[0])), Math.max(-lim[1], Math.min(lim[1], p[1]))];
+  draw();
+}
 
 // The number fields show angles to this many decimals; a typed angle is saved exactly
 // as typed, the slider moves in 0.1° steps, the keys by whole degrees.
@@ -68,7 +79,14 @@ function draw() {
   canvas.width = w;
   canvas.height = h;
   const ctx = canvas.getContext('2d');
+  ctx.setTransform(1, 0, 0, 1, 0, 0);
   ctx.clearRect(0, 0, w, h);
+  // Zoom and pan: the whole drawing magnified about the view's centre, moved by the pan.
+  const z = state.zoom;
+  if (z !== 1) {
+    const [cx, cy] = [w / 2 + state.pan[0], h / 2 + state.pan[1]];
+    ctx.setTransform(z, 0, 0, z, w / 2 - z * cx, h / 2 - z * cy);
+  }
   if (state.img && state.img.complete) ctx.drawImage(state.img, 0, 0, w, h);
   const scale = Math.max(Math.max(w, h) / 400, 0.6);
   const thick = Math.max(2, Math.round(2 * scale));
@@ -438,6 +456,9 @@ function onKey(e) {
     case 'g': queued(firstUndecided); break;
     case 'G': queued(jump); break;
     case 'u': queued(undo); break;
+    case '+': case '=': setZoom(state.zoom * 2); break;
+    case '-': setZoom(state.zoom / 2); break;
+    case '0': setZoom(1); break;
     case 'Escape': if (t && t.blur) t.blur(); break;
     default: handled = false;
   }
@@ -454,6 +475,17 @@ async function start() {
   document.getElementById('exclude').addEventListener('click', () => queued(() => save('exclude')));
   document.getElementById('reset').addEventListener('click', () => queued(reset));
   document.getElementById('note').addEventListener('input', renderDirty);
+  // Zoom with the wheel, pan by dragging the magnified head.
+  const canvas = document.getElementById('canvas');
+  canvas.addEventListener('wheel', e => { e.preventDefault(); setZoom(state.zoom * (e.deltaY < 0 ? 1.25 : 0.8)); }, { passive: false });
+  let drag = null;
+  canvas.addEventListener('mousedown', e => { if (state.zoom > 1) drag = [e.clientX, e.clientY, state.pan[0], state.pan[1]]; });
+  window.addEventListener('mouseup', () => { drag = null; });
+  window.addEventListener('mousemove', e => {
+    if (!drag) return;
+    const k = canvas.width / canvas.getBoundingClientRect().width / state.zoom;
+    setZoom(state.zoom, [drag[2] - (e.clientX - drag[0]) * k, drag[3] - (e.clientY - drag[1]) * k]);
+  });
   // A reload or a closed tab with unsaved edits asks (the browser's own question).
   window.addEventListener('beforeunload', e => { if (dirty()) { e.preventDefault(); e.returnValue = ''; } });
   const r = await fetch(api('/api/queue'));

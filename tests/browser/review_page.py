@@ -389,6 +389,11 @@ def main():
         check(w[0] > 250 and w[1] <= w[2], "at 390 px the controls are %.0f px wide and the canvas fits (%s)" % (w[0], w))
         driver.set_window_size(1280, 800)
         two_tabs_and_undo(driver, url, corrections)
+        # Zoom: + twice magnifies 4×, 0 goes back; the drawing is the same at 1×.
+        keys(driver, "+", "+")
+        z = st(driver, "zoom")
+        keys(driver, "0")
+        check(z == 4 and st(driver, "zoom") == 1, "+ + zooms to 4×, 0 back to 1× (%s)" % z)
         if shot:
             # The re-derived axis back on, and yaw moved by 15° so that the edited
             # (solid) and re-derived (dashed) axes part.
