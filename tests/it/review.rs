@@ -280,8 +280,16 @@ fn an_acknowledged_save_survives_kill_9_and_the_queue_resumes() {
         names.iter().all(|n| n == "c.csv" || n == "c.csv.lock"),
         "{names:?}"
     );
+    // A save killed half-way leaves its temporary file (`.c.csv.PID.N.tmp`): the next
+    // start removes it, once it holds the lock.
+    let stale = dir.path().join(".c.csv.424242.3.tmp");
+    std::fs::write(&stale, b"image,split,yaw").unwrap();
     // Started again, it resumes at the third head with two done.
     let s2 = start(&csv, &[]);
+    assert!(
+        !stale.exists(),
+        "a killed save's temporary file is removed at start"
+    );
     let q = json(&get(&s2, &format!("/api/queue?t={}", s2.token)).1);
     assert_eq!(q["done"], 2);
     assert_eq!(q["resume"], 2);
