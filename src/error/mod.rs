@@ -465,6 +465,20 @@ pub enum EvalError {
 /// Review's corrections that cannot be taken.
 #[derive(Debug, thiserror::Error)]
 pub enum ReviewError {
+    /// Files of the release whose names the listing could not read (not UTF-8): a copy
+    /// would leave them out.
+    #[error(
+        "{location}: {} file(s) have names that are not UTF-8 and would be left out of the \
+         copy: {} (rename them, then apply again)",
+        paths.len(),
+        paths.join(", ")
+    )]
+    NamesNotUtf8 {
+        /// The release.
+        location: String,
+        /// The files, as the listing shows them (escaped).
+        paths: Vec<String>,
+    },
     /// A head image name that no head has.
     #[error("{location}: no head image named {name:?}")]
     NoHead {

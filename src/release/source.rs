@@ -17,6 +17,10 @@ pub use crate::release::listing::{Entry, Listing};
 use crate::sample::Split;
 use crate::vocab::names;
 
+/// The listing issue of a file whose name is not UTF-8: it is left out of the listing,
+/// and a copy of the release (`apply`) refuses to run without it.
+pub(crate) const NOT_UTF8: &str = "file name is not valid UTF-8 (skipped)";
+
 /// A problem seen while listing a source that does not stop it from being read.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ListingIssue {
@@ -433,7 +437,7 @@ impl DirSource {
             let Some(rel) = rel.to_str() else {
                 issues.push(ListingIssue {
                     path: item.path().display().to_string(),
-                    problem: "file name is not valid UTF-8 (skipped)".into(),
+                    problem: NOT_UTF8.into(),
                 });
                 continue;
             };

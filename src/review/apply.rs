@@ -105,6 +105,20 @@ pub fn apply(
     cancel: &crate::output::Cancel,
 ) -> Result<ApplySummary> {
     check_corrections(release, corrections)?;
+    // A name the listing could not read is a file the copy would silently lack.
+    let unnamed: Vec<String> = release
+        .listing_issues()
+        .iter()
+        .filter(|i| i.problem == crate::release::source::NOT_UTF8)
+        .map(|i| crate::vocab::untrusted::escape(&i.path))
+        .collect();
+    if !unnamed.is_empty() {
+        return Err(ReviewError::NamesNotUtf8 {
+            location: release.location().to_string(),
+            paths: unnamed,
+        }
+        .into());
+    }
     let Some(angle_source) = schema.angles.clone() else {
         return Err(ReviewError::NoAngles {
             location: release.location().to_string(),

@@ -841,3 +841,35 @@ fn a_save_over_a_decision_not_seen_is_refused_and_clear_undoes() {
         "header only"
     );
 }
+
+/// A file whose name is not UTF-8 cannot be listed, so a copy would silently lack it:
+/// `apply` refuses, naming it, and writes nothing.
+#[cfg(unix)]
+#[test]
+fn apply_refuses_a_release_holding_a_name_that_is_not_utf8() {
+    use std::os::unix::ffi::OsStrExt;
+    let dir = tempfile::tempdir().unwrap();
+    let root = dir.path().join("Bengal-HP_RU");
+    crate::support::copy_tree(&mini(), &root);
+    let odd = root
+        .join("train")
+        .join(std::ffi::OsStr::from_bytes(b"notes_\xff\xfe.txt"));
+    std::fs::write(&odd, b"the annotator's notes").unwrap();
+    let (corrections, _) = corrections_for(dir.path());
+    let out = dir.path().join("fixed");
+    let o = bin()
+        .arg("apply")
+        .arg(&root)
+        .arg(&corrections)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("not UTF-8") && stderr.contains("notes_"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "nothing written");
+}
