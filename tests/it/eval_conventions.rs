@@ -257,3 +257,30 @@ fn a_bad_model_whose_readings_are_alike_is_never_refused() {
     let v: Value = serde_json::from_str(&out).unwrap();
     assert!(v["models"][0]["mae"]["mean"].as_f64().unwrap() > 20.0);
 }
+
+/// A preset's own unit is checked like any other part: a file of degrees read with
+/// `--frame openface` (radians) is scored as told but warned (exit 1), naming degrees.
+#[test]
+fn a_preset_s_unit_is_checked_too() {
+    let m = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/eval/mini_model.csv");
+    let mini = crate::support::mini();
+    let (code, out, err) = run(&[
+        "eval",
+        mini.to_str().unwrap(),
+        m.to_str().unwrap(),
+        "--frame",
+        "openface",
+        "--bootstrap",
+        "0",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(code, 1, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let check = &v["models"][0]["convention_check"];
+    assert!(
+        check["better"].as_str().unwrap().contains("degrees"),
+        "{check}"
+    );
+    assert!(check["better_mae"].as_f64().unwrap() < 5.0, "{check}");
+}

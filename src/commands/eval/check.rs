@@ -79,8 +79,14 @@ fn orders(r: &Reading) -> Vec<Option<QuatOrder>> {
     }
 }
 
+/// The units tried: both for Euler angles and rotation vectors unless a flag named one
+/// (a convention's own unit, OpenFace's radians say, is checked like any other part).
 fn units(r: &Reading) -> Vec<Option<AngleUnit>> {
-    if r.form == InputForm::Rotvec && !r.given.unit {
+    let angles = matches!(
+        r.form,
+        InputForm::Rotvec | InputForm::Euler | InputForm::Auto
+    );
+    if angles && !r.given.unit_flag {
         vec![Some(AngleUnit::Rad), Some(AngleUnit::Deg)]
     } else {
         vec![r.unit]
@@ -106,8 +112,7 @@ fn candidates(r: &Reading, negate: &[Axis]) -> Vec<Candidate> {
                         let mut c = Reading::of(r.form, conv.clone());
                         c.layout = layout;
                         c.quaternion_order = quaternion_order;
-                        // A unit the user gave stays; else the preset's own (for Euler).
-                        c.unit = if r.given.unit || !euler { unit } else { c.unit };
+                        c.unit = unit;
                         c.given = r.given;
                         out.push(Candidate {
                             reading: c,

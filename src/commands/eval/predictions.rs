@@ -670,6 +670,7 @@ fn reading_of(form: InputForm, opts: &EvalOptions) -> Reading {
         order: opts.quaternion_order.is_some()
             || (named.is_some() && convention.quaternion_order.is_some()),
         unit: opts.radians || opts.degrees || (euler && convention_unit.is_some()),
+        unit_flag: opts.radians || opts.degrees,
     };
     r
 }

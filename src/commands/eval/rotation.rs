@@ -174,8 +174,11 @@ pub struct Given {
     pub layout: bool,
     /// The quaternion order was named.
     pub order: bool,
-    /// The unit was named.
+    /// The unit was named (by a flag, or by the named convention's `[euler]` unit).
     pub unit: bool,
+    /// The unit was named by a flag (`--radians`, `--degrees`): the guard then tries no
+    /// other unit.
+    pub unit_flag: bool,
 }
 
 /// One predicted rotation after reading: the repository's angles, its matrix (for the

@@ -68,12 +68,6 @@ impl PerAxis {
         yaw: 0.0,
         roll: 0.0,
     };
-    /// One on every axis.
-    pub const ONE: PerAxis = PerAxis {
-        pitch: 1.0,
-        yaw: 1.0,
-        roll: 1.0,
-    };
 
     /// The value of `axis`.
     pub fn get(&self, axis: Axis) -> f64 {
@@ -229,15 +223,33 @@ impl Default for Convention {
 
 impl EulerInput {
     fn matrix(&self, e: &EulerAngles) -> Matrix3<f64> {
-        let a = self
-            .angles
-            .map(|ax| (self.signs.get(ax) * e.get(ax) + self.offsets.get(ax)).to_radians());
-        let m = self.sequence.compose(a);
-        if self.transpose {
-            m.transpose()
-        } else {
-            m
-        }
+        composed(
+            self.sequence,
+            &self.angles,
+            &self.signs,
+            &self.offsets,
+            self.transpose,
+            e,
+        )
+    }
+}
+
+/// The matrix of `e` by a sequence: its angle for an axis is `sign · e + offset`
+/// (degrees), transposed when asked (a label's matrix, and a file's Euler triple's).
+fn composed(
+    sequence: Sequence,
+    angles: &[Axis; 3],
+    signs: &Signs,
+    offsets: &PerAxis,
+    transpose: bool,
+    e: &EulerAngles,
+) -> Matrix3<f64> {
+    let a = angles.map(|ax| (signs.get(ax) * e.get(ax) + offsets.get(ax)).to_radians());
+    let m = sequence.compose(a);
+    if transpose {
+        m.transpose()
+    } else {
+        m
     }
 }
 
@@ -320,15 +332,14 @@ impl Convention {
 
     /// The repository's matrix of a label.
     pub fn matrix(&self, label: &EulerAngles) -> Matrix3<f64> {
-        let a = self
-            .angles
-            .map(|ax| (self.signs.get(ax) * label.get(ax) + self.offsets.get(ax)).to_radians());
-        let m = self.sequence.compose(a);
-        if self.transpose {
-            m.transpose()
-        } else {
-            m
-        }
+        composed(
+            self.sequence,
+            &self.angles,
+            &self.signs,
+            &self.offsets,
+            self.transpose,
+            label,
+        )
     }
 
     /// The angles the repository reads from its matrix `m` (a rotation).
@@ -404,17 +415,6 @@ impl Convention {
             }
         }
         c
-    }
-
-    /// Whether the file's Euler angles are the label's own (no `[euler]` reading, or one
-    /// equal to the matrix's).
-    pub fn euler_is_identity(&self) -> bool {
-        let e = self.euler_input();
-        e.sequence == self.sequence
-            && e.angles == self.angles
-            && e.transpose == self.transpose
-            && e.signs == self.signs
-            && e.offsets == self.offsets
     }
 
     /// Whether the label `l` lies within `margin` degrees of this convention's gimbal
