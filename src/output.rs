@@ -308,41 +308,9 @@ pub(crate) fn write_durable(path: &Path, bytes: &[u8]) -> Result<()> {
     write_regular(path, bytes, Place::ReplaceDurably)
 }
 
-/// A request to stop, shared between whoever may ask (the CLI's SIGINT
-/// handler) and the library's long writers (export, synth, apply, figures),
-/// which check it between files and give up cleanly: their staged folder is
-/// removed rather than left half-written, and they return
-/// [`interrupted_error`]. The library installs no signal handler; a
-/// `Cancel::default()` nobody holds is never set.
-#[derive(Debug, Clone, Default)]
-pub struct Cancel(std::sync::Arc<std::sync::atomic::AtomicBool>);
+pub use crate::vocab::progress::Cancel;
 
 impl Cancel {
-    /// A fresh token, not set.
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// A token set through `flag` (e.g. by a signal handler that stores `true`).
-    pub fn from_flag(flag: std::sync::Arc<std::sync::atomic::AtomicBool>) -> Self {
-        Self(flag)
-    }
-
-    /// The flag behind the token, to hand to whatever sets it.
-    pub fn flag(&self) -> &std::sync::Arc<std::sync::atomic::AtomicBool> {
-        &self.0
-    }
-
-    /// Asks every holder to stop.
-    pub fn cancel(&self) {
-        self.0.store(true, Ordering::Relaxed);
-    }
-
-    /// True once [`Cancel::cancel`] was called (or the flag set).
-    pub fn is_cancelled(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
-    }
-
     /// `Err(`[`interrupted_error`]`(out))` once cancelled: `out` is what the
     /// caller was writing.
     pub fn check(&self, out: &Path) -> Result<()> {
@@ -351,13 +319,6 @@ impl Cancel {
         } else {
             Ok(())
         }
-    }
-}
-
-/// Two tokens are equal when they are the same token.
-impl PartialEq for Cancel {
-    fn eq(&self, other: &Self) -> bool {
-        std::sync::Arc::ptr_eq(&self.0, &other.0)
     }
 }
 

@@ -14,14 +14,17 @@ use std::str::FromStr;
 use std::sync::OnceLock;
 
 use bengal_hp::commands::eval::{self, EvalOptions, Label, Predictions, SplitSel};
-use bengal_hp::commands::export::{fsanet, Record};
+use bengal_hp::commands::export::crops::{
+    crop_batch, crop_image, Crop, CropItem, CropPixels, CropSpec, PixelLayout,
+};
+use bengal_hp::commands::export::Record;
 use bengal_hp::error::hint::Hint;
 use bengal_hp::release::limits::Limits;
 use bengal_hp::release::metadata::{ColumnOverrides, Field};
 use bengal_hp::release::schema::SchemaOverrides;
 use bengal_hp::release::{OpenOptions, Release};
 use bengal_hp::render::{render_with, Format, RenderOptions, Report};
-use bengal_hp::vocab::progress::NoProgress;
+use bengal_hp::vocab::progress::Cancel;
 use bengal_hp::{Axis, Error, Split};
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::PyArray;
@@ -101,6 +104,9 @@ fn class_of(e: &Error) -> &'static str {
 /// The Python exception of a library error: `bengal_hp.errors.<class>(message,
 /// hint=..., setting=...)`.
 fn to_py(py: Python<'_>, e: Error) -> PyErr {
+    if matches!(e.unhinted(), Error::Interrupted) {
+        return pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted");
+    }
     let class = class_of(&e);
     let (hint, setting) = match e.hint() {
         Some(h) => (Some(spell::key(h)), Some(spell::python(h))),
@@ -148,6 +154,58 @@ fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> Res<T> + Send) -> PyRes
         Err(panic) => std::panic::resume_unwind(panic),
     })
 }
+
+/// [`detached`] for long work, which Ctrl-C stops: `f` runs on a thread of its own
+/// while this one, the GIL released, looks at Python's signals every
+/// [`SIGNAL_POLL`]. A signal's exception (`KeyboardInterrupt` for Ctrl-C) sets the
+/// token `f` is given; the library's readers stop between files once it is set
+/// (their partial result is dropped here), and the exception is raised as it is.
+/// Nothing is cached from a stopped run, so the next call works.
+fn interruptible<T: Send>(py: Python<'_>, f: impl FnOnce(&Cancel) -> Res<T> + Send) -> PyResult<T> {
+    use std::sync::mpsc::{channel, RecvTimeoutError};
+    let stop = Cancel::new();
+    let (out, signal) = py.detach(|| {
+        std::thread::scope(|s| {
+            let (tx, rx) = channel();
+            let token = &stop;
+            s.spawn(move || {
+                let _ = tx.send(catch_unwind(AssertUnwindSafe(|| f(token))));
+            });
+            let mut signal: Option<PyErr> = None;
+            loop {
+                match rx.recv_timeout(SIGNAL_POLL) {
+                    Ok(out) => return (Some(out), signal),
+                    Err(RecvTimeoutError::Timeout) => {
+                        if signal.is_none() {
+                            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                                stop.cancel();
+                                signal = Some(e);
+                            }
+                        }
+                    }
+                    // The worker catches its panics, so it always sends.
+                    Err(RecvTimeoutError::Disconnected) => return (None, signal),
+                }
+            }
+        })
+    });
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    guard(py, || match out {
+        Some(Ok(r)) => r,
+        Some(Err(panic)) => std::panic::resume_unwind(panic),
+        None => Err(Fail::Lib(
+            bengal_hp::error::InternalError::Panic(
+                "the worker thread ended without a result".into(),
+            )
+            .into(),
+        )),
+    })
+}
+
+/// How often [`interruptible`] looks at Python's signals.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(40);
 
 /// A report as the CLI's `--format json` prints it, its advice spelled as keyword
 /// arguments.
@@ -340,6 +398,7 @@ fn open_options(json: &str) -> Res<OpenOptions> {
         limits,
         schema: flags.or(file),
         columns: ColumnOverrides(columns),
+        stop: Cancel::default(),
     })
 }
 
@@ -369,14 +428,15 @@ struct PyRelease {
 }
 
 impl PyRelease {
-    fn records(&self) -> Res<&[Record]> {
+    /// Stopped by `stop` (a run stopped keeps nothing).
+    fn records(&self, stop: &Cancel) -> Res<&[Record]> {
         if let Some(r) = self.records.get() {
             return Ok(r);
         }
         let splits = Split::ALL.to_vec();
         bengal_hp::commands::export::complete_or_fail(&self.release, &splits)?;
         let (schema, records) =
-            bengal_hp::commands::export::read_records(&self.release, &splits, &NoProgress)?;
+            bengal_hp::commands::export::read_records(&self.release, &splits, stop)?;
         // The plausibility failures export refuses on: misread labels are wrong
         // training labels.
         if let Some(f) =
@@ -401,153 +461,48 @@ impl PyRelease {
         Ok(self.records.get_or_init(|| records))
     }
 
-    /// One head image cropped, resized and mirrored as [`PyRelease::crop`] says:
-    /// `(height, width, RGB bytes)`.
-    fn crop_one(
-        &self,
-        split: Split,
-        name: &str,
-        bbox: Option<[f64; 4]>,
-        margin: Option<f64>,
-        size: Option<u32>,
-        flip: bool,
-    ) -> Res<(usize, usize, Vec<u8>)> {
-        if let Some(m) = margin {
-            if !(0.0..=4.0).contains(&m) {
-                return Err(invalid(format!(
-                    "margin {m}: expected 0 to 4 (a fraction of the box per side)"
-                )));
-            }
-        }
-        if let Some(s) = size {
-            if !(8..=1024).contains(&s) {
-                return Err(invalid(format!("size {s}: expected 8 to 1024 pixels")));
-            }
-        }
-        let images = &self.release.files(split).images;
-        if images.binary_search_by(|i| i.as_str().cmp(name)).is_err()
-            && !images.iter().any(|i| i == name)
-        {
-            return Err(invalid(format!(
-                "{name:?}: no head image of that name in the {split} split"
-            )));
-        }
-        let r = Record {
-            split,
-            image: name.to_string(),
-            image_path: self.release.image_path(split, name),
-            yaw: 0.0,
-            pitch: 0.0,
-            roll: 0.0,
-            bbox: bbox.map(|[x1, y1, x2, y2]| bengal_hp::BBox { x1, y1, x2, y2 }),
-            landmarks: Vec::new(),
-            source_file: None,
-            uploader: None,
-            license: None,
-            attribution: None,
-        };
-        let shown = || self.release.display(&r.image_path);
-        let no_box = || {
-            Error::Npz {
-                path: shown(),
-                message: "no face box: a crop is cut from the box".into(),
-            }
-            .with_hint(Hint::NameKey(bengal_hp::release::schema::KeyRole::BBox))
-        };
-        let (h, w, mut px) = match (margin, size) {
-            (Some(m), Some(s)) => {
-                if r.bbox.is_none() {
-                    return Err(no_box().into());
-                }
-                (
-                    s as usize,
-                    s as usize,
-                    fsanet::crop(&self.release, &r, s, m)?,
-                )
-            }
-            (margin, size) => {
-                let img = fsanet::load_rgb(&self.release, &r)?;
-                let (w, h) = img.dimensions();
-                let rect = match margin {
-                    None => (0, 0, w, h),
-                    Some(m) => {
-                        let b = r.bbox.ok_or_else(no_box)?;
-                        let (x0, y0, x1, y1) =
-                            fsanet::crop_rect(&b, m, w, h).ok_or_else(|| Error::Image {
-                                path: shown(),
-                                message: format!(
-                                    "the face box [{}, {}, {}, {}] grown by {m} holds no \
-                                     pixel of the {w}×{h} image",
-                                    b.x1, b.y1, b.x2, b.y2
-                                ),
-                            })?;
-                        (x0, y0, x1 - x0, y1 - y0)
-                    }
-                };
-                match size {
-                    Some(s) => (
-                        s as usize,
-                        s as usize,
-                        fsanet::resize_crop(img.as_raw(), w, h, rect, s).map_err(|message| {
-                            Error::Image {
-                                path: shown(),
-                                message: format!("resizing: {message}"),
-                            }
-                        })?,
-                    ),
-                    None => {
-                        let (x0, y0, cw, ch) = (
-                            rect.0 as usize,
-                            rect.1 as usize,
-                            rect.2 as usize,
-                            rect.3 as usize,
-                        );
-                        let raw = img.as_raw();
-                        let stride = w as usize * 3;
-                        let mut out = Vec::with_capacity(cw * ch * 3);
-                        for y in y0..y0 + ch {
-                            out.extend_from_slice(
-                                &raw[y * stride + x0 * 3..y * stride + (x0 + cw) * 3],
-                            );
-                        }
-                        (ch, cw, out)
-                    }
-                }
-            }
-        };
-        if flip {
-            mirror(h, w, &mut px);
-        }
-        Ok((h, w, px))
-    }
-
-    fn split_records(&self, split: Split) -> Res<Vec<&Record>> {
+    fn split_records(&self, split: Split, stop: &Cancel) -> Res<Vec<&Record>> {
         Ok(self
-            .records()?
+            .records(stop)?
             .iter()
             .filter(|r| r.split == split)
             .collect())
     }
 }
 
-/// `H × W × 3` bytes as a NumPy array owning them.
-fn image_array(py: Python<'_>, (h, w, bytes): (usize, usize, Vec<u8>)) -> PyResult<Py<PyAny>> {
-    let a = Array3::from_shape_vec((h, w, 3), bytes)
-        .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
-    Ok(PyArray::from_owned_array(py, a).into_any().unbind())
+/// A crop as a NumPy array owning its buffer: `H × W × 3` uint8 or `3 × H × W`
+/// float32.
+fn crop_array(py: Python<'_>, c: Crop) -> PyResult<Py<PyAny>> {
+    let shape_err =
+        |e: numpy::ndarray::ShapeError| pyo3::exceptions::PyRuntimeError::new_err(e.to_string());
+    Ok(match c.pixels {
+        CropPixels::Uint8(px) => {
+            let a = Array3::from_shape_vec((c.height, c.width, 3), px).map_err(shape_err)?;
+            PyArray::from_owned_array(py, a).into_any().unbind()
+        }
+        CropPixels::Float32(px) => {
+            let a = Array3::from_shape_vec((3, c.height, c.width), px).map_err(shape_err)?;
+            PyArray::from_owned_array(py, a).into_any().unbind()
+        }
+    })
 }
 
-/// Mirrors an `h × w × 3` image left to right, in place.
-fn mirror(h: usize, w: usize, px: &mut [u8]) {
-    for row in px.chunks_exact_mut(w * 3).take(h) {
-        let (mut a, mut b) = (0, w.saturating_sub(1));
-        while a < b {
-            for c in 0..3 {
-                row.swap(a * 3 + c, b * 3 + c);
-            }
-            a += 1;
-            b -= 1;
-        }
+/// The pixel layout `mean` and `std` ask for: float32 CHW when both are given.
+fn layout_of(mean: Option<[f32; 3]>, std: Option<[f32; 3]>) -> Res<PixelLayout> {
+    match (mean, std) {
+        (None, None) => Ok(PixelLayout::Uint8),
+        (Some(mean), Some(std)) => Ok(PixelLayout::Float32 { mean, std }.checked()?),
+        _ => Err(invalid(
+            "mean and std: give both (float32 output) or neither (uint8)",
+        )),
+    }
+}
+
+fn item_of(name: &str, bbox: Option<[f64; 4]>, flip: bool) -> CropItem {
+    CropItem {
+        image: name.to_string(),
+        bbox: bbox.map(|[x1, y1, x2, y2]| bengal_hp::BBox { x1, y1, x2, y2 }),
+        flip,
     }
 }
 
@@ -583,7 +538,7 @@ impl PyRelease {
         expect: Option<String>,
         manifest: Option<String>,
     ) -> PyResult<(String, bool)> {
-        detached(py, || {
+        interruptible(py, |stop| {
             let limit = self.release.options().limits.max_entry_bytes;
             let profile = match &expect {
                 Some(p) => bengal_hp::commands::verify::Profile::from_json(
@@ -606,7 +561,7 @@ impl PyRelease {
                     deep,
                     manifest,
                 },
-                &NoProgress,
+                stop,
             );
             Ok((json_of(&report)?, report.ok))
         })
@@ -615,16 +570,12 @@ impl PyRelease {
     /// `stats`' report as JSON, and whether everything was read (and looks read right).
     #[pyo3(signature = (bin_width=15.0))]
     fn stats(&self, py: Python<'_>, bin_width: f64) -> PyResult<(String, bool)> {
-        detached(py, || {
+        interruptible(py, |stop| {
             let opts = bengal_hp::commands::stats::StatsOptions { bin_width };
             bengal_hp::commands::stats::Bins::new(opts.bin_width)?;
             let schema = self.release.detect_schema()?;
-            let report = bengal_hp::commands::stats::release_stats(
-                &self.release,
-                &schema,
-                &opts,
-                &NoProgress,
-            )?;
+            let report =
+                bengal_hp::commands::stats::release_stats(&self.release, &schema, &opts, stop)?;
             let misread = report
                 .warnings
                 .iter()
@@ -641,7 +592,7 @@ impl PyRelease {
             parse_model, rederive_report, schema_needs, CompareOptions, RederiveOptions, Rederived,
         };
         use bengal_hp::pnp::{canonical_model, DeriveOptions};
-        detached(py, || {
+        interruptible(py, |stop| {
             let m = options_map(options)?;
             let mut opts = RederiveOptions {
                 points: Default::default(),
@@ -694,7 +645,7 @@ impl PyRelease {
                 auto_convention: auto,
             };
             let Rederived { rows, report, .. } =
-                rederive_report(&self.release, &schema, &opts, &compare, &NoProgress);
+                rederive_report(&self.release, &schema, &opts, &compare, stop);
             let misread = report
                 .warnings
                 .iter()
@@ -719,10 +670,10 @@ impl PyRelease {
             has_bbox: Array1<bool>,
             landmarks: Array3<f64>,
         }
-        let cols = detached(py, || {
+        let cols = interruptible(py, |stop| {
             let records: Vec<&Record> = match split {
-                Some(s) => self.split_records(split_of(s)?)?,
-                None => self.records()?.iter().collect(),
+                Some(s) => self.split_records(split_of(s)?, stop)?,
+                None => self.records(stop)?.iter().collect(),
             };
             let n = records.len();
             let text_of = |f: &dyn Fn(&Record) -> Option<String>| -> Vec<Option<String>> {
@@ -779,49 +730,21 @@ impl PyRelease {
     /// in strict mode, within the pixel limit).
     #[pyo3(signature = (name, split=None))]
     fn image(&self, py: Python<'_>, name: &str, split: Option<&str>) -> PyResult<Py<PyAny>> {
-        let px = detached(py, || {
+        let c = detached(py, || {
             let splits = match split {
                 Some(s) => vec![split_of(s)?],
                 None => Split::ALL.to_vec(),
             };
-            let base = bengal_hp::vocab::names::basename(name);
-            let found = splits.iter().find_map(|&s| {
-                self.release
-                    .files(s)
-                    .images
-                    .iter()
-                    .find(|i| i.as_str() == base)
-                    .map(|i| (s, i.clone()))
-            });
-            let (s, image) = found.ok_or_else(|| {
-                invalid(format!(
-                    "{name:?}: no head image of that name in the release's {}",
-                    splits
-                        .iter()
-                        .map(|s| s.name())
-                        .collect::<Vec<_>>()
-                        .join(" or ")
-                ))
-            })?;
-            let record = Record {
-                split: s,
-                image_path: self.release.image_path(s, &image),
-                image,
-                yaw: 0.0,
-                pitch: 0.0,
-                roll: 0.0,
-                bbox: None,
-                landmarks: Vec::new(),
-                source_file: None,
-                uploader: None,
-                license: None,
-                attribution: None,
-            };
-            let img = fsanet::load_rgb(&self.release, &record)?;
-            let (w, h) = img.dimensions();
-            Ok((h as usize, w as usize, img.into_raw()))
+            let (s, image) = self.release.find_head(name, &splits)?;
+            Ok(crop_image(
+                &self.release,
+                s,
+                &item_of(image, None, false),
+                &CropSpec::default(),
+                &PixelLayout::Uint8,
+            )?)
         })?;
-        image_array(py, px)
+        crop_array(py, c)
     }
 
     /// Head image `name` of `split`: the export's crop (the face box `bbox` = x1, y1,
@@ -830,7 +753,7 @@ impl PyRelease {
     /// given; mirrored left to right when `flip`. `H × W × 3` uint8, decoded with the
     /// GIL released. The labels come from the caller (a Dataset holds them), so a
     /// worker process reads only the image.
-    #[pyo3(signature = (split, name, bbox=None, margin=None, size=None, flip=false))]
+    #[pyo3(signature = (split, name, bbox=None, margin=None, size=None, flip=false, mean=None, std=None))]
     #[allow(clippy::too_many_arguments)]
     fn crop(
         &self,
@@ -841,16 +764,25 @@ impl PyRelease {
         margin: Option<f64>,
         size: Option<u32>,
         flip: bool,
+        mean: Option<[f32; 3]>,
+        std: Option<[f32; 3]>,
     ) -> PyResult<Py<PyAny>> {
-        let px = detached(py, || {
-            self.crop_one(split_of(split)?, name, bbox, margin, size, flip)
+        let c = detached(py, || {
+            Ok(crop_image(
+                &self.release,
+                split_of(split)?,
+                &item_of(name, bbox, flip),
+                &CropSpec { margin, size },
+                &layout_of(mean, std)?,
+            )?)
         })?;
-        image_array(py, px)
+        crop_array(py, c)
     }
 
     /// Several images at once ([`PyRelease::crop`] each), decoded in parallel on the
-    /// library's thread pool with the GIL released: a list of `H × W × 3` arrays.
-    #[pyo3(signature = (split, names, bboxes, margin=None, size=None, flips=None))]
+    /// library's thread pool with the GIL released, within the release's decode
+    /// budget (`crop_batch`); Ctrl-C stops it. A list of arrays.
+    #[pyo3(signature = (split, names, bboxes, margin=None, size=None, flips=None, mean=None, std=None))]
     #[allow(clippy::too_many_arguments)]
     fn crops(
         &self,
@@ -861,24 +793,30 @@ impl PyRelease {
         margin: Option<f64>,
         size: Option<u32>,
         flips: Option<Vec<bool>>,
+        mean: Option<[f32; 3]>,
+        std: Option<[f32; 3]>,
     ) -> PyResult<Vec<Py<PyAny>>> {
-        use rayon::prelude::*;
-        let all = detached(py, || {
+        let all = interruptible(py, |stop| {
             let split = split_of(split)?;
             if bboxes.len() != names.len() || flips.as_ref().is_some_and(|f| f.len() != names.len())
             {
                 return Err(invalid("crops(): names, bboxes and flips differ in length"));
             }
-            names
-                .par_iter()
+            let items: Vec<CropItem> = names
+                .iter()
                 .enumerate()
-                .map(|(i, n)| {
-                    let flip = flips.as_ref().is_some_and(|f| f[i]);
-                    self.crop_one(split, n, bboxes[i], margin, size, flip)
-                })
-                .collect::<Res<Vec<_>>>()
+                .map(|(i, n)| item_of(n, bboxes[i], flips.as_ref().is_some_and(|f| f[i])))
+                .collect();
+            Ok(crop_batch(
+                &self.release,
+                split,
+                &items,
+                &CropSpec { margin, size },
+                &layout_of(mean, std)?,
+                stop,
+            )?)
         })?;
-        all.into_iter().map(|px| image_array(py, px)).collect()
+        all.into_iter().map(|c| crop_array(py, c)).collect()
     }
 
     /// The number of head images in `split`.
@@ -892,8 +830,14 @@ impl PyRelease {
 #[pyfunction]
 #[pyo3(signature = (path, options="{}"))]
 fn open(py: Python<'_>, path: &str, options: &str) -> PyResult<PyRelease> {
-    detached(py, || {
-        let release = Release::open_with(path, open_options(options)?)?;
+    interruptible(py, |stop| {
+        let release = Release::open_with(
+            path,
+            OpenOptions {
+                stop: stop.clone(),
+                ..open_options(options)?
+            },
+        )?;
         Ok(PyRelease {
             release,
             records: OnceLock::new(),
@@ -1176,8 +1120,15 @@ fn default_model_names(paths: Vec<String>) -> Vec<String> {
     eval::default_model_names(&p)
 }
 
+/// The Rust library of bengal-hp under the `bengal_hp` package: a release opened
+/// read-only (`open`, `Release`), its labels and images as NumPy arrays, crops in
+/// Rust with the GIL released, and `evaluate`. Not a public API: use the package's
+/// names (`bengal_hp.open`, `HeadPoseDataset`, `evaluate`), which document it.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // NumPy's C API is looked up now, once: looked up on a first array, it could
+    // meet a pending Ctrl-C and fail there.
+    numpy::PyArray1::<u8>::zeros(m.py(), 0, false);
     m.add_class::<PyRelease>()?;
     m.add_function(wrap_pyfunction!(open, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;

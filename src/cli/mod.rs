@@ -282,6 +282,7 @@ impl ReleaseArgs {
             limits,
             schema: self.schema_overrides()?,
             columns: ColumnOverrides(cols),
+            stop: Default::default(),
         })
     }
 

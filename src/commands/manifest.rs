@@ -119,6 +119,9 @@ pub fn build(
     let files = paths
         .par_iter()
         .map(|&(path, _)| {
+            if progress.stopped() {
+                return Err(Error::Interrupted);
+            }
             let bytes = release.read(path)?;
             progress.inc(1);
             Ok(ManifestFile {

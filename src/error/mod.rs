@@ -154,6 +154,10 @@ pub enum Error {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// A run stopped on the caller's request (a set [`crate::vocab::progress::Cancel`]:
+    /// Python's Ctrl-C) before it finished; nothing it read is returned.
+    #[error("interrupted")]
+    Interrupted,
     /// A bug.
     #[error(transparent)]
     Internal(#[from] InternalError),
@@ -247,6 +251,8 @@ pub enum Refusal {
     Convention,
     /// A mesh asked for that the annotation files name no key of.
     NoMesh,
+    /// A batch of images whose pixels come to more than the decode budget.
+    DecodeBytes,
 }
 
 /// Bad options or arguments of a command (the value given and what it takes).
@@ -271,6 +277,14 @@ pub enum OptionError {
     CropSize {
         /// The size given.
         size: u32,
+    },
+    /// A head image name that no split asked of holds.
+    #[error("{name:?}: no head image of that name in the release's {splits}")]
+    NoSuchHead {
+        /// The name given.
+        name: String,
+        /// The splits looked in (`train`, `test`, `train or test`).
+        splits: String,
     },
     /// A crop margin outside 0 to 4.
     #[error("margin {margin}: expected 0 to 4 (a fraction of the box per side)")]
@@ -1040,6 +1054,7 @@ impl Error {
             | Error::Manifest(_)
             | Error::Synth(_)
             | Error::Encode { .. }
+            | Error::Interrupted
             | Error::Internal(_) => None,
         }
     }

@@ -43,6 +43,8 @@ pub struct OpenOptions {
     pub schema: SchemaOverrides,
     /// Explicit CSV columns.
     pub columns: ColumnOverrides,
+    /// Stops the opening (a folder's walk) once set: [`Error::Interrupted`].
+    pub stop: crate::vocab::progress::Cancel,
 }
 
 /// The files of one split, by file name (no directories), sorted.
@@ -321,7 +323,7 @@ impl Release {
     /// [`MAX_ROOT_DEPTH`] levels of single folders), a `.zip` holding it the same
     /// way, or a `.zip` holding that `.zip`.
     pub fn open_with(path: impl AsRef<Path>, options: OpenOptions) -> Result<Release> {
-        let source = open_source(path.as_ref(), &options.limits)?;
+        let source = open_source(path.as_ref(), &options.limits, &options.stop)?;
         Self::from_source(source, options)
     }
 
@@ -404,6 +406,31 @@ impl Release {
     /// True when read from a zip archive.
     pub fn is_zip(&self) -> bool {
         self.source.is_zip()
+    }
+
+    /// The split and file name of head image `name` (a file name, or a path whose
+    /// last component is one) in the first of `splits` that holds it; an
+    /// [`crate::error::OptionError::NoSuchHead`] when none does.
+    pub fn find_head(&self, name: &str, splits: &[Split]) -> Result<(Split, &str)> {
+        let base = crate::vocab::names::basename(name);
+        for &s in splits {
+            let images = &self.files(s).images;
+            if let Ok(i) = images.binary_search_by(|i| i.as_str().cmp(base)) {
+                return Ok((s, images[i].as_str()));
+            }
+            if let Some(i) = images.iter().find(|i| i.as_str() == base) {
+                return Ok((s, i.as_str()));
+            }
+        }
+        Err(crate::error::OptionError::NoSuchHead {
+            name: name.to_string(),
+            splits: splits
+                .iter()
+                .map(|s| s.name())
+                .collect::<Vec<_>>()
+                .join(" or "),
+        }
+        .into())
     }
 
     /// The options it was opened with.

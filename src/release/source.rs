@@ -75,10 +75,15 @@ pub(crate) trait Source: Send + Sync {
 /// one other zip (a repository's "download all") is read through to that inner
 /// zip, without extracting it. A single image, annotation or CSV file is refused
 /// with what to pass instead.
-pub(crate) fn open_source(path: &Path, limits: &Limits) -> Result<Box<dyn Source>> {
+/// A folder's walk stops once `stop` is set ([`Error::Interrupted`]).
+pub(crate) fn open_source(
+    path: &Path,
+    limits: &Limits,
+    stop: &crate::vocab::progress::Cancel,
+) -> Result<Box<dyn Source>> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path.display(), e))?;
     if meta.is_dir() {
-        return Ok(Box::new(DirSource::open(path, limits)?));
+        return Ok(Box::new(DirSource::walk(path, limits, stop)?));
     }
     if let Some(reason) = wrong_kind_of_file(path) {
         return Err(Error::NotARelease {
@@ -339,7 +344,13 @@ impl DirSource {
     /// stay inside it; a link loop, a link leaving `root` (to a file or a
     /// folder: not read, not walked) and a FIFO, socket or device (or a link
     /// to one) are recorded as listing issues and left out. Litter is set aside.
-    pub fn open(root: &Path, limits: &Limits) -> Result<Self> {
+    /// Stops with [`Error::Interrupted`] once `stop` is set (checked at every path
+    /// walked).
+    pub fn walk(
+        root: &Path,
+        limits: &Limits,
+        stop: &crate::vocab::progress::Cancel,
+    ) -> Result<Self> {
         let mut files = Collector::default();
         // The regular files found: path in the listing, on disk, and whether
         // the walk followed a symbolic link to it.
@@ -363,7 +374,7 @@ impl DirSource {
                 if !e.file_type().is_file() {
                     walked.set(walked.get() + 1);
                 }
-                if walked.get() > limits.max_entries {
+                if walked.get() > limits.max_entries || stop.is_cancelled() {
                     return false;
                 }
                 #[cfg(unix)]
@@ -401,6 +412,9 @@ impl DirSource {
                 }
             });
         for item in walk {
+            if stop.is_cancelled() {
+                return Err(Error::Interrupted);
+            }
             let item = match item {
                 Ok(i) => i,
                 Err(e) => {
@@ -458,6 +472,9 @@ impl DirSource {
                 .clause(" (raise the limit with ", hint.clone(), ")");
                 return Err(refused(Refusal::Entries).advised(hint, text));
             }
+        }
+        if stop.is_cancelled() {
+            return Err(Error::Interrupted);
         }
         // Each file's size: one `stat` of its path (following the link the
         // walk followed to it), in parallel (the walk itself is serial).

@@ -8,6 +8,7 @@
 //! partial output. The release is never written to: an output inside it (or
 //! holding it) is refused.
 
+pub mod crops;
 pub mod fsanet;
 pub(crate) mod imagefolder;
 pub(crate) mod mat5;
@@ -737,7 +738,7 @@ fn records_with(
         let part: Vec<Record> = images
             .par_iter()
             .map(|image| {
-                if cancel.is_cancelled() {
+                if cancel.is_cancelled() || progress.stopped() {
                     return Err(interrupted());
                 }
                 let s = sample(split, image)?;

@@ -184,10 +184,14 @@ pub fn rederive_rows(
     samples
         .par_iter()
         .map(|&(split, image)| {
-            let row = rederive_one(release, split, image, schema, opts);
-            progress.inc(1);
-            row
+            // Stopped (progress.stopped()): the rest is skipped, the rows incomplete.
+            (!progress.stopped()).then(|| {
+                let row = rederive_one(release, split, image, schema, opts);
+                progress.inc(1);
+                row
+            })
         })
+        .while_some()
         .collect()
 }
 

@@ -125,10 +125,14 @@ pub fn stats_inputs(
     let per_image: Vec<(HeadRecord, Vec<Unreadable>)> = work
         .par_iter()
         .map(|&(split, image)| {
-            let r = head_record(release, schema, &index, split, image);
-            progress.inc(1);
-            r
+            // Stopped (progress.stopped()): the rest is skipped, the result incomplete.
+            (!progress.stopped()).then(|| {
+                let r = head_record(release, schema, &index, split, image);
+                progress.inc(1);
+                r
+            })
         })
+        .while_some()
         .collect();
     let mut heads = Vec::with_capacity(per_image.len());
     for (h, problems) in per_image {

@@ -423,20 +423,29 @@ pub fn scan(
     }
     let mut items = Vec::new();
     progress.total(jobs.len() as u64);
-    jobs.par_iter()
-        .map(|job| match *job {
-            Job::Pair(split, img, npz, derive) => {
-                let i = scan_image(release, split, img, deep, digest);
-                let n = npz.map(|n| scan_npz(release, split, n, schema, i.size, derive, digest));
-                progress.inc(1);
-                (Some(i), n)
-            }
-            Job::LoneNpz(split, n) => {
-                let r = scan_npz(release, split, n, schema, None, false, digest);
-                progress.inc(1);
-                (None, Some(r))
-            }
-        })
-        .collect_into_vec(&mut items);
+    // Stopped (progress.stopped()): the rest is skipped, the facts incomplete.
+    items.par_extend(
+        jobs.par_iter()
+            .map(|job| {
+                if progress.stopped() {
+                    return None;
+                }
+                Some(match *job {
+                    Job::Pair(split, img, npz, derive) => {
+                        let i = scan_image(release, split, img, deep, digest);
+                        let n = npz
+                            .map(|n| scan_npz(release, split, n, schema, i.size, derive, digest));
+                        progress.inc(1);
+                        (Some(i), n)
+                    }
+                    Job::LoneNpz(split, n) => {
+                        let r = scan_npz(release, split, n, schema, None, false, digest);
+                        progress.inc(1);
+                        (None, Some(r))
+                    }
+                })
+            })
+            .while_some(),
+    );
     ScanFacts { items }
 }
