@@ -32,7 +32,7 @@ LAYERS = [
     (
         "reading",
         [
-            "release::limits", "release::image_io", "release::listing", "release::source", "release::npz", "release::schema", "release::annotation",
+            "release::limits", "release::image_io", "release::listing", "release::beneath", "release::source", "release::npz", "release::schema", "release::annotation",
             "release::metadata", "release::layout", "release::link", "release",
         ],
     ),

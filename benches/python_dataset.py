@@ -8,6 +8,14 @@ holds the figures.
     bengal-hp synth --out /tmp/paper --scale paper --quiet
     bengal-hp export /tmp/paper --to imagefolder --out /tmp/paper-if --quiet
     python benches/python_dataset.py /tmp/paper /tmp/paper-if [--workers 1 2] [--limit N]
+    pip install simplejpeg          # for the CPU table against libjpeg-turbo
+
+First, CPU time per item in this one process (``time.process_time``, every thread
+counted), side by side in interleaved rounds (the median round is printed):
+libjpeg-turbo's decode alone of the same JPEG files (simplejpeg, the bytes read
+beforehand), HeadPoseDataset's whole images (its own decode, zune-jpeg, with the file's
+read and no crop or resize), its uint8 and float32 items, and the PIL dataset, with each
+one's ratio to libjpeg-turbo's decode.
 
 Workers are ``multiprocessing`` processes (spawn) that each unpickle the dataset and read
 a contiguous share of the indices, as DataLoader workers do (torch is not needed); the
@@ -106,6 +114,44 @@ def epoch(ds, workers: int, n: int, batch: int = 0):
     return dt, [o[2] / 1024 for o in out]
 
 
+def cpu_side_by_side(ours, ours_f32, pil, folder, split, n, rounds):
+    """CPU ms per item of each reader, the median of ``rounds`` interleaved rounds."""
+    try:
+        import simplejpeg
+    except ImportError:
+        simplejpeg = None
+        print("(simplejpeg is not installed: `pip install simplejpeg` for the libjpeg-turbo row)")
+    blobs = []
+    if simplejpeg is not None:
+        images = os.path.join(folder, split)
+        for name in pil.files[:n]:
+            with open(os.path.join(images, name), "rb") as f:
+                blobs.append(f.read())
+    runs = []
+    if simplejpeg is not None:
+        runs.append(("libjpeg-turbo decode alone (simplejpeg)", lambda i: simplejpeg.decode_jpeg(blobs[i])))
+    whole = ours_f32.__class__(ours.path, ours.split, crop=None)
+    runs += [("HeadPoseDataset, whole image (zune-jpeg decode, no crop or resize)", lambda i: whole[i]),
+             ("HeadPoseDataset, uint8", lambda i: ours[i]),
+             ("HeadPoseDataset, float32 normalised", lambda i: ours_f32[i]),
+             ("PIL + NumPy, uint8", lambda i: pil[i])]
+    times = {name: [] for name, _ in runs}
+    for _ in range(rounds):
+        for name, f in runs:
+            t = time.process_time()
+            for i in range(n):
+                f(i)
+            times[name].append((time.process_time() - t) / n * 1000)
+    print("| reader | CPU ms per item (median of %d rounds) | / decode |" % rounds)
+    print("|---|---:|---:|")
+    base = None
+    for name, _ in runs:
+        ms = sorted(times[name])[len(times[name]) // 2]
+        base = ms if base is None and simplejpeg is not None else base
+        ratio = f"{ms / base:.2f}x" if base else "-"
+        print(f"| {name} | {ms:.3f} | {ratio} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("release")
@@ -116,6 +162,9 @@ def main():
     ap.add_argument("--limit", type=int, default=None, help="the first N images only")
     ap.add_argument("--batch", type=int, default=32,
                     help="also time HeadPoseDataset.__getitems__ in batches of N (0: no)")
+    ap.add_argument("--cpu-items", type=int, default=1000,
+                    help="items per round of the CPU table (0: no table)")
+    ap.add_argument("--rounds", type=int, default=5, help="rounds of the CPU table")
     args = ap.parse_args()
 
     import bengal_hp
@@ -135,6 +184,12 @@ def main():
         print(f"Pillow {PIL.__version__}, NumPy {np.__version__}, bengal_hp {bengal_hp.__version__}")
     except ImportError:
         pass
+    if args.cpu_items:
+        ours_f32 = bengal_hp.HeadPoseDataset(args.release, args.split, crop="loose", size=args.size,
+                                             output="float32")
+        cpu_side_by_side(ours, ours_f32, pil, args.imagefolder, args.split,
+                         min(args.cpu_items, n), args.rounds)
+        print()
     print("| dataset | workers | seconds | images/s | peak RSS per worker (MiB) |")
     print("|---|---:|---:|---:|---|")
     rates = {}

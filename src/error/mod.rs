@@ -404,6 +404,21 @@ pub enum ListingError {
         /// The two names and why that is refused.
         message: String,
     },
+    /// A file of a release folder that resolves outside it (a link, or a file or
+    /// folder swapped for one while the command ran).
+    #[error("{path}: resolves outside the release (to {target}); not read")]
+    Outside {
+        /// The file.
+        path: String,
+        /// Where it leads (escaped).
+        target: String,
+    },
+    /// A file that changed between its open and the check of what was opened.
+    #[error("{path}: changed while it was opened; not read")]
+    Changed {
+        /// The file.
+        path: String,
+    },
     /// A path the listing left out, asked for.
     #[error("{path}: {problem}")]
     LeftOut {
@@ -479,19 +494,24 @@ pub enum EvalError {
 /// Review's corrections that cannot be taken.
 #[derive(Debug, thiserror::Error)]
 pub enum ReviewError {
-    /// Files of the release whose names the listing could not read (not UTF-8): a copy
-    /// would leave them out.
+    /// Entries of the release the listing left out (names that are not UTF-8, links
+    /// leaving the release, link loops, FIFOs, folders reached twice): a copy would
+    /// silently lack them.
     #[error(
-        "{location}: {} file(s) have names that are not UTF-8 and would be left out of the \
-         copy: {} (rename them, then apply again)",
-        paths.len(),
-        paths.join(", ")
+        "{location}: {count} entr{} of the release could not be listed and would be missing \
+         from the copy: {}{} (rename a name that is not UTF-8, replace a link by the file it \
+         names, or remove the entry; then apply again)",
+        if *count == 1 { "y" } else { "ies" },
+        entries.join("; "),
+        if *count > entries.len() { format!("; and {} more", count - entries.len()) } else { String::new() }
     )]
-    NamesNotUtf8 {
+    LeftOut {
         /// The release.
         location: String,
-        /// The files, as the listing shows them (escaped).
-        paths: Vec<String>,
+        /// How many entries.
+        count: usize,
+        /// The first of them, each `path: why` (escaped).
+        entries: Vec<String>,
     },
     /// A head image name that no head has.
     #[error("{location}: no head image named {name:?}")]

@@ -20,6 +20,7 @@ use crate::sample::{Annotation, Sample, Split};
 use crate::vocab::names::{self, has_extension, stem};
 
 pub mod annotation;
+pub(crate) mod beneath;
 pub mod image_io;
 pub(crate) mod layout;
 pub mod limits;

@@ -287,26 +287,7 @@ fn open_regular(full: &Path) -> Result<(File, u64)> {
     Ok((f, meta.len()))
 }
 
-/// What a file that is neither a regular file nor a folder is, for messages.
-fn not_regular(t: &std::fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return "a FIFO (named pipe), not a regular file";
-        }
-        if t.is_socket() {
-            return "a socket, not a regular file";
-        }
-        if t.is_block_device() || t.is_char_device() {
-            return "a device, not a regular file";
-        }
-    }
-    if t.is_symlink() {
-        return "a symbolic link to nothing";
-    }
-    "not a regular file"
-}
+use crate::release::beneath::what_is as not_regular;
 
 /// An absolute name (`/x`, `\\x`, `C:x`) or one with a `..` component. The
 /// zip crate's `enclosed_name` accepts both when they stay inside the archive
@@ -337,6 +318,8 @@ pub(crate) struct DirSource {
     issues: Vec<ListingIssue>,
     ignored: Vec<String>,
     budget: Budget,
+    /// The folder, every file opened beneath it.
+    dir: crate::release::beneath::ReleaseDir,
 }
 
 impl DirSource {
@@ -531,6 +514,7 @@ impl DirSource {
             issues,
             ignored: files.ignored,
             budget: Budget::new(limits),
+            dir: crate::release::beneath::ReleaseDir::open(root)?,
         })
     }
 
@@ -544,8 +528,10 @@ impl DirSource {
         self.root.join(raw)
     }
 
-    /// The file on disk of a listed path, opened and confirmed regular; a path
-    /// the listing left out is refused with why it was left out.
+    /// The file on disk of a listed path, opened beneath the release folder and
+    /// confirmed regular ([`crate::release::beneath`]: a file or folder swapped for
+    /// a link out of the release since the listing is refused); a path the listing
+    /// left out is refused with why it was left out.
     fn open_listed(&self, path: &str) -> Result<(PathBuf, File, u64)> {
         let full = self.full_path(path);
         if !self.entries.contains_key(path) {
@@ -559,7 +545,12 @@ impl DirSource {
                 None => Error::io(shown, std::io::ErrorKind::NotFound.into()),
             });
         }
-        let (f, len) = open_regular(&full)?;
+        let raw = self
+            .entries
+            .get(path)
+            .and_then(|e| e.raw.as_deref())
+            .unwrap_or(path);
+        let (f, len) = self.dir.open_file(Path::new(raw))?;
         Ok((full, f, len))
     }
 }

@@ -89,6 +89,9 @@ pub(crate) fn check_corrections(release: &Release, corrections: &Corrections) ->
     Err(ReviewError::Refused { count: n, problems }.into())
 }
 
+/// How many left-out entries an apply refusal names.
+const LEFT_OUT_SHOWN: usize = 10;
+
 /// Writes the corrected copy of `release` to `out` (see the module). `expected`
 /// is what the release itself should verify with (its profile); the summary's
 /// profile is that minus the excluded heads.
@@ -105,17 +108,23 @@ pub fn apply(
     cancel: &crate::output::Cancel,
 ) -> Result<ApplySummary> {
     check_corrections(release, corrections)?;
-    // A name the listing could not read is a file the copy would silently lack.
-    let unnamed: Vec<String> = release
-        .listing_issues()
-        .iter()
-        .filter(|i| i.problem == crate::release::source::NOT_UTF8)
-        .map(|i| crate::vocab::untrusted::escape(&i.path))
-        .collect();
-    if !unnamed.is_empty() {
-        return Err(ReviewError::NamesNotUtf8 {
+    // An entry the listing left out is a file the copy would silently lack.
+    let issues = release.listing_issues();
+    if !issues.is_empty() {
+        return Err(ReviewError::LeftOut {
             location: release.location().to_string(),
-            paths: unnamed,
+            count: issues.len(),
+            entries: issues
+                .iter()
+                .take(LEFT_OUT_SHOWN)
+                .map(|i| {
+                    format!(
+                        "{}: {}",
+                        crate::vocab::untrusted::escape(&i.path),
+                        crate::vocab::untrusted::escape(&i.problem)
+                    )
+                })
+                .collect(),
         }
         .into());
     }

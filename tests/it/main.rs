@@ -16,6 +16,8 @@ mod figures;
 mod hostile_budgets;
 mod hostile_images;
 mod hostile_paths;
+#[cfg(unix)]
+mod hostile_races;
 mod hostile_resources;
 mod hostile_sweep;
 mod limits_flags;

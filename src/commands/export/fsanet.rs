@@ -302,15 +302,23 @@ pub fn resize_crop(
             "the rectangle {cw}×{ch} at ({x0}, {y0}) is not inside the {width}×{height} image"
         ));
     }
-    let mut crop = Vec::with_capacity(cw * ch * 3);
-    for y in y0..y0 + ch {
-        crop.extend_from_slice(&rgb[(y * w + x0) * 3..(y * w + x0 + cw) * 3]);
-    }
-    let src = fr::images::Image::from_vec_u8(rect.2, rect.3, crop, fr::PixelType::U8x3)
-        .map_err(|e| e.to_string())?;
     let mut dst = fr::images::Image::new(size, size, fr::PixelType::U8x3);
     let options =
         fr::ResizeOptions::new().resize_alg(fr::ResizeAlg::Interpolation(fr::FilterType::Bilinear));
+    // The whole image is resized in place; a part of it is copied out first.
+    let copied;
+    let pixels = if (x0, y0, cw, ch) == (0, 0, w, height as usize) {
+        rgb
+    } else {
+        let mut crop = Vec::with_capacity(cw * ch * 3);
+        for y in y0..y0 + ch {
+            crop.extend_from_slice(&rgb[(y * w + x0) * 3..(y * w + x0 + cw) * 3]);
+        }
+        copied = crop;
+        &copied[..]
+    };
+    let src = fr::images::ImageRef::new(rect.2, rect.3, pixels, fr::PixelType::U8x3)
+        .map_err(|e| e.to_string())?;
     fr::Resizer::new()
         .resize(&src, &mut dst, &options)
         .map_err(|e| e.to_string())?;

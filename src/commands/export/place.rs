@@ -11,6 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+pub(crate) use crate::release::beneath::ReleaseDir;
 
 /// How images reach the output.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
@@ -43,166 +44,8 @@ pub struct Placed {
 /// Set once a clone failed for want of support: the rest are copied directly.
 static NO_CLONE: AtomicBool = AtomicBool::new(false);
 
-/// Set once `openat2` is found missing (an old kernel, a seccomp filter): the
-/// rest are opened by path and checked through `/proc/self/fd`.
-static NO_OPENAT2: AtomicBool = AtomicBool::new(false);
-
 /// Set once `copy_file_range` is refused: the rest are copied through memory.
 static NO_COPY_RANGE: AtomicBool = AtomicBool::new(false);
-
-/// A release folder the images are read from: its canonical path, and on
-/// Linux the folder opened once, so that each file is opened beneath it
-/// (`openat2` with `RESOLVE_BENEATH`: the kernel refuses a path, `..` or
-/// symbolic link that leads out of the folder) with no per-file `/proc`
-/// look-up.
-#[derive(Debug)]
-pub(crate) struct ReleaseDir {
-    /// The folder as given (the base of the paths errors show).
-    given: PathBuf,
-    /// Its canonical path.
-    root: PathBuf,
-    #[cfg(target_os = "linux")]
-    fd: Option<std::os::fd::OwnedFd>,
-}
-
-impl ReleaseDir {
-    /// Opens the release folder `dir`.
-    pub fn open(dir: &Path) -> Result<Self> {
-        let root = std::fs::canonicalize(dir).map_err(|e| Error::io(dir.display(), e))?;
-        #[cfg(target_os = "linux")]
-        let fd = {
-            use rustix::fs::{open, Mode, OFlags};
-            open(
-                &root,
-                OFlags::PATH | OFlags::DIRECTORY | OFlags::CLOEXEC,
-                Mode::empty(),
-            )
-            .ok()
-        };
-        Ok(Self {
-            given: dir.to_path_buf(),
-            root,
-            #[cfg(target_os = "linux")]
-            fd,
-        })
-    }
-
-    /// Opens `rel` (a path relative to the folder) for reading and confirms
-    /// on the handle that it is a regular file inside the folder: beneath the
-    /// folder's handle where the kernel offers `openat2`, else through
-    /// [`open_inside`]. Returns the file and its size.
-    pub(crate) fn open_file(&self, rel: &Path) -> Result<(File, u64)> {
-        let shown = || self.given.join(rel).display().to_string();
-        #[cfg(target_os = "linux")]
-        if let Some(fd) = self
-            .fd
-            .as_ref()
-            .filter(|_| !NO_OPENAT2.load(Ordering::Relaxed))
-        {
-            use rustix::fs::{openat2, Mode, OFlags, ResolveFlags};
-            use rustix::io::Errno;
-            let flags = OFlags::RDONLY | OFlags::NONBLOCK | OFlags::CLOEXEC;
-            let resolve = ResolveFlags::BENEATH | ResolveFlags::NO_MAGICLINKS;
-            let mut tries = 0;
-            loop {
-                match openat2(fd, rel, flags, Mode::empty(), resolve) {
-                    Ok(owned) => {
-                        let f = File::from(owned);
-                        let meta = f.metadata().map_err(|e| Error::io(shown(), e))?;
-                        if !meta.is_file() {
-                            return Err(not_regular(shown()));
-                        }
-                        return Ok((f, meta.len()));
-                    }
-                    // Out of the folder, or an absolute link (which may
-                    // still land inside): decided by the path check below.
-                    Err(Errno::XDEV) => break,
-                    // A rename elsewhere in the tree raced the look-up: again.
-                    Err(Errno::AGAIN) if tries < 3 => tries += 1,
-                    Err(Errno::NOSYS | Errno::PERM | Errno::INVAL | Errno::AGAIN) => {
-                        NO_OPENAT2.store(true, Ordering::Relaxed);
-                        break;
-                    }
-                    Err(e) => return Err(Error::io(shown(), e.into())),
-                }
-            }
-        }
-        let (f, _) = open_inside(&self.given.join(rel), &self.root)?;
-        let len = f.metadata().map_err(|e| Error::io(shown(), e))?.len();
-        Ok((f, len))
-    }
-}
-
-/// The refusal of a file that is not a regular file.
-fn not_regular(shown: String) -> Error {
-    Error::Image {
-        path: shown,
-        message: "not a regular file (not exported)".into(),
-    }
-}
-
-/// The refusal of a file that resolves outside the release (to `real`, where known).
-fn outside(shown: String, real: &Path) -> Error {
-    Error::Image {
-        path: shown,
-        message: format!(
-            "resolves outside the release (to {}); not exported",
-            crate::render::escape(&real.display().to_string())
-        ),
-    }
-}
-
-/// Opens `src`, a file of a release folder whose canonical root is `root`,
-/// and confirms on the handle that it is a regular file inside `root`
-/// (through `/proc/self/fd` where there is one, else by comparing the
-/// canonical path's device and inode with the handle's).
-pub(crate) fn open_inside(src: &Path, root: &Path) -> Result<(File, PathBuf)> {
-    let shown = || src.display().to_string();
-    let mut opts = std::fs::OpenOptions::new();
-    opts.read(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        opts.custom_flags(libc::O_NONBLOCK);
-    }
-    let f = opts.open(src).map_err(|e| Error::io(shown(), e))?;
-    let meta = f.metadata().map_err(|e| Error::io(shown(), e))?;
-    if !meta.is_file() {
-        return Err(not_regular(shown()));
-    }
-    let real = real_path(&f, src, &meta).ok_or_else(|| Error::Image {
-        path: shown(),
-        message: "changed while it was opened (not exported)".into(),
-    })?;
-    if !real.starts_with(root) {
-        return Err(outside(shown(), &real));
-    }
-    Ok((f, real))
-}
-
-/// The path of the file `f` has open.
-fn real_path(f: &File, src: &Path, meta: &std::fs::Metadata) -> Option<PathBuf> {
-    #[cfg(target_os = "linux")]
-    {
-        use std::os::unix::io::AsRawFd;
-        if let Ok(p) = std::fs::read_link(format!("/proc/self/fd/{}", f.as_raw_fd())) {
-            return Some(p);
-        }
-    }
-    let _ = f;
-    let p = std::fs::canonicalize(src).ok()?;
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::MetadataExt;
-        let m = std::fs::metadata(&p).ok()?;
-        if (m.dev(), m.ino()) != (meta.dev(), meta.ino()) {
-            return None;
-        }
-    }
-    #[cfg(not(unix))]
-    let _ = meta;
-    Some(p)
-}
 
 /// Places the file `rel` of the release folder `dir` at `dst` as `mode` says.
 /// Per copied file: one open beneath the folder, one `fstat`, one create, the
@@ -247,16 +90,7 @@ pub(crate) fn place_file(
 
 /// The checked path of the file `f` has open (for the links, which name it).
 fn real_of(f: &File, dir: &ReleaseDir, rel: &Path) -> Result<PathBuf> {
-    let src = dir.given.join(rel);
-    let meta = f.metadata().map_err(|e| Error::io(src.display(), e))?;
-    let real = real_path(f, &src, &meta).ok_or_else(|| Error::Image {
-        path: src.display().to_string(),
-        message: "changed while it was opened (not exported)".into(),
-    })?;
-    if !real.starts_with(&dir.root) {
-        return Err(outside(src.display().to_string(), &real));
-    }
-    Ok(real)
+    dir.real_of(f, rel)
 }
 
 /// Copies `src` (of `len` bytes when opened) into `dst`: `copy_file_range`
