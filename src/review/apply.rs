@@ -306,8 +306,27 @@ pub fn rewrite_npz(
         let method = f.compression();
         let mtime = f.last_modified();
         let large = f.size() >= 0xFFFF_FFFF;
+        // One head's angle array holds a few values: a member declaring more than
+        // the bound (deflated zeros, a lying size) is refused before it is inflated.
+        if f.size() > ANGLE_MEMBER_BYTES {
+            return Err(format!(
+                "{name}: the angle member declares {} bytes inflated, more than the {} an \
+                 angle array of one head may hold (not inflated)",
+                f.size(),
+                ANGLE_MEMBER_BYTES
+            ));
+        }
         let mut npy = Vec::new();
-        f.read_to_end(&mut npy).map_err(|e| e.to_string())?;
+        (&mut f)
+            .take(ANGLE_MEMBER_BYTES + 1)
+            .read_to_end(&mut npy)
+            .map_err(|e| e.to_string())?;
+        if npy.len() as u64 > ANGLE_MEMBER_BYTES {
+            return Err(format!(
+                "{name}: the angle member inflates past the {ANGLE_MEMBER_BYTES} bytes an angle \
+                 array of one head may hold"
+            ));
+        }
         drop(f);
         let new = rewrite_npy(&npy, values).map_err(|m| format!("{name}: {m}"))?;
         let mut opts = zip::write::SimpleFileOptions::default()
@@ -330,6 +349,10 @@ pub fn rewrite_npz(
     }
     Ok(zout.finish().map_err(|e| e.to_string())?.into_inner())
 }
+
+/// The most bytes an angle member of one head's npz may inflate to when `apply`
+/// rewrites it: NumPy's largest version-1 header (64 KiB) and a few values, with room.
+pub(crate) const ANGLE_MEMBER_BYTES: u64 = 1 << 20;
 
 /// One `.npy` with its data replaced by `values` in its own dtype, the header
 /// (and so the shape and order) unchanged.
@@ -429,6 +452,37 @@ mod tests {
         out.extend(h.as_bytes());
         out.extend(data);
         out
+    }
+
+    #[test]
+    fn an_angle_member_declaring_more_than_one_heads_values_is_refused_uninflated() {
+        use std::io::Write;
+        // 64 MiB of zeros after a valid header: a few kB deflated.
+        let mut z = zip::ZipWriter::new(Cursor::new(Vec::new()));
+        let deflated = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .large_file(false);
+        z.start_file("yaw.npy", deflated).unwrap();
+        z.write_all(&npy("<f8", "(8388608,)", &[])).unwrap();
+        let zeros = vec![0u8; 1 << 20];
+        for _ in 0..64 {
+            z.write_all(&zeros).unwrap();
+        }
+        let bytes = z.finish().unwrap().into_inner();
+        assert!(bytes.len() < 1 << 20, "{} bytes", bytes.len());
+        let source = AngleSource::Named {
+            pitch: "pitch".into(),
+            yaw: "yaw".into(),
+            roll: "roll".into(),
+        };
+        let e =
+            rewrite_npz(&bytes, &source, None, &[], &EulerAngles::new(1.0, 2.0, 3.0)).unwrap_err();
+        assert!(
+            e.contains("yaw.npy")
+                && e.contains("declares")
+                && e.contains(&format!("{ANGLE_MEMBER_BYTES}")),
+            "{e}"
+        );
     }
 
     #[test]
