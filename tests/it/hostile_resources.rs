@@ -721,3 +721,68 @@ fn stats_plot_interrupted_by_sigint_leaves_no_figures() {
         "no staging folder left"
     );
 }
+
+#[test]
+fn apply_does_not_inflate_an_angle_member_declaring_hundreds_of_megabytes() {
+    use std::io::{Read, Write};
+    let dir = tempfile::tempdir().unwrap();
+    let root = mini_copy(dir.path());
+    let npz = root.join("train/npz_train/DSC_4190_1.npz");
+    // The file's members as they are, but yaw.npy: a valid header declaring
+    // 32 M float64 values, and 256 MiB of zeros (a few hundred kB deflated).
+    let bytes = std::fs::read(&npz).unwrap();
+    let mut zin = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
+    let mut zout = zip::ZipWriter::new(std::fs::File::create(&npz).unwrap());
+    let deflated = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .large_file(false);
+    for i in 0..zin.len() {
+        let mut f = zin.by_index(i).unwrap();
+        let name = f.name().unwrap().into_owned();
+        zout.start_file(name.as_str(), deflated).unwrap();
+        if name == "yaw.npy" {
+            let mut h =
+                "{'descr': '<f8', 'fortran_order': False, 'shape': (33554432,), }".to_string();
+            while (10 + h.len() + 1) % 64 != 0 {
+                h.push(' ');
+            }
+            h.push('\n');
+            zout.write_all(b"\x93NUMPY\x01\x00").unwrap();
+            zout.write_all(&(h.len() as u16).to_le_bytes()).unwrap();
+            zout.write_all(h.as_bytes()).unwrap();
+            let zeros = vec![0u8; 1 << 20];
+            for _ in 0..256 {
+                zout.write_all(&zeros).unwrap();
+            }
+        } else {
+            let mut v = Vec::new();
+            f.read_to_end(&mut v).unwrap();
+            zout.write_all(&v).unwrap();
+        }
+    }
+    zout.finish().unwrap();
+    assert!(std::fs::metadata(&npz).unwrap().len() < 2 << 20);
+    let csv = dir.path().join("fix.csv");
+    std::fs::write(
+        &csv,
+        "image,split,yaw,pitch,roll,status,annotator,utc,note\n\
+         DSC_4190_1.jpg,train,10,10,10,corrected,A,2026-12-22T00:00:00Z,\n",
+    )
+    .unwrap();
+    let out = dir.path().join("fixed");
+    let m = measured(
+        &args(&["apply", s(&root), s(&csv), "--out", s(&out)]),
+        2,
+        Duration::from_secs(60),
+    );
+    eprintln!(
+        "apply: exit {:?}, peak {} MiB: {}",
+        m.code,
+        m.peak_rss_kib / 1024,
+        m.stderr
+    );
+    assert_ne!(m.code, Some(0), "{}", m.stderr);
+    assert!(m.stderr.contains("DSC_4190_1"), "{}", m.stderr);
+    assert!(m.peak_rss_kib < 100 * 1024, "peak {} KiB", m.peak_rss_kib);
+    assert!(!out.exists());
+}
