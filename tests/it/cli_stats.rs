@@ -545,3 +545,33 @@ fn bad_arguments_exit_2() {
     assert_eq!(code, 2);
     assert!(err.contains("/no/such/release"), "{err}");
 }
+
+#[test]
+fn thousands_of_unreadable_files_are_counted_exactly_and_the_first_ten_thousand_listed() {
+    // 5,001 head images without annotation or pixels: two problems each, 10,002.
+    let dir = tempfile::tempdir().unwrap();
+    let root = crate::support::mini_copy(dir.path());
+    for i in 0..5001 {
+        std::fs::write(
+            root.join(format!("train/images_train/zz_empty_{i:05}.jpg")),
+            b"",
+        )
+        .unwrap();
+    }
+    let (code, out, err) = run(&["stats", s(&root), "--format", "json"]);
+    assert_eq!(code, 1, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    let m = &v["missing_data"];
+    assert_eq!(m["annotations"], 5001);
+    assert_eq!(m["images"], 5001);
+    assert_eq!(m["files"].as_array().unwrap().len(), 10_000);
+    assert_eq!(m["not_listed"], 2);
+    let (_, table, _) = run(&["stats", s(&root)]);
+    assert!(
+        table.contains("the first 10000 are listed in --format json"),
+        "{table}"
+    );
+    // The mini release lists every file: no `not_listed` key.
+    let v = stats_json(s(&mini_dir()), &[]);
+    assert!(v["missing_data"].get("not_listed").is_none());
+}

@@ -73,8 +73,28 @@ pub struct StatsInputs {
     pub heads: Vec<HeadRecord>,
     /// One record per metadata row, train first, in file order.
     pub sources: Vec<SourceRecord>,
-    /// The files that could not be read, in the order met.
+    /// The files that could not be read, in the order met: the first
+    /// [`MAX_UNREADABLE_LISTED`] (the rest counted in `unreadable_counts`).
     pub unreadable: Vec<Unreadable>,
+    /// How many files of each kind could not be read (annotations, images,
+    /// metadata), listed or not.
+    pub unreadable_counts: [usize; 3],
+}
+
+/// The most unreadable files a stats run keeps to list: beyond it they are counted
+/// only, so that a release of 200,000 bad files is summarised in bounded memory.
+pub const MAX_UNREADABLE_LISTED: usize = 10_000;
+
+/// Head images read per parallel pass (what one pass holds before its problems are
+/// counted and all but the first [`MAX_UNREADABLE_LISTED`] dropped).
+const CHUNK: usize = 4096;
+
+fn kind_index(k: FileKind) -> usize {
+    match k {
+        FileKind::Annotation => 0,
+        FileKind::Image => 1,
+        FileKind::Metadata => 2,
+    }
 }
 
 /// The statistics' view of a metadata row.
@@ -119,31 +139,44 @@ pub fn stats_inputs(
     progress: &dyn crate::vocab::progress::Progress,
 ) -> StatsInputs {
     let (recs, mut unreadable) = read_metadata(release);
+    let mut unreadable_counts = [0, 0, unreadable.len()];
     let index = SourceIndex::new(&recs);
     let work: Vec<(Split, &str)> = release.images().collect();
     progress.total(work.len() as u64);
-    let per_image: Vec<(HeadRecord, Vec<Unreadable>)> = work
-        .par_iter()
-        .map(|&(split, image)| {
-            // Stopped (progress.stopped()): the rest is skipped, the result incomplete.
-            (!progress.stopped()).then(|| {
-                let r = head_record(release, schema, &index, split, image);
-                progress.inc(1);
-                r
+    let mut heads = Vec::with_capacity(work.len());
+    for chunk in work.chunks(CHUNK) {
+        let per_image: Vec<(HeadRecord, Vec<Unreadable>)> = chunk
+            .par_iter()
+            .map(|&(split, image)| {
+                // Stopped (progress.stopped()): the rest is skipped, the result incomplete.
+                (!progress.stopped()).then(|| {
+                    let r = head_record(release, schema, &index, split, image);
+                    progress.inc(1);
+                    r
+                })
             })
-        })
-        .while_some()
-        .collect();
-    let mut heads = Vec::with_capacity(per_image.len());
-    for (h, problems) in per_image {
-        heads.push(h);
-        unreadable.extend(problems);
+            .while_some()
+            .collect();
+        let done = per_image.len();
+        for (h, problems) in per_image {
+            heads.push(h);
+            for p in problems {
+                unreadable_counts[kind_index(p.kind)] += 1;
+                if unreadable.len() < MAX_UNREADABLE_LISTED {
+                    unreadable.push(p);
+                }
+            }
+        }
+        if done < chunk.len() {
+            break;
+        }
     }
     let sources = recs.iter().flatten().map(source_record).collect();
     StatsInputs {
         heads,
         sources,
         unreadable,
+        unreadable_counts,
     }
 }
 
@@ -205,18 +238,36 @@ pub struct MissingData {
     pub images: usize,
     /// Metadata CSVs that could not be read.
     pub metadata: usize,
-    /// Every such file, with the reason.
+    /// Such files, with the reason, in the order met: all of them, or the first
+    /// [`MAX_UNREADABLE_LISTED`].
     pub files: Vec<Unreadable>,
+    /// How many more could not be read than `files` lists (0: all are listed).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub not_listed: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl MissingData {
     /// Counts `files` by kind.
     pub fn of(files: Vec<Unreadable>) -> Self {
-        let count = |k: FileKind| files.iter().filter(|u| u.kind == k).count();
+        let mut counts = [0; 3];
+        for f in &files {
+            counts[kind_index(f.kind)] += 1;
+        }
+        Self::listing(files, counts)
+    }
+
+    /// `counts` (annotations, images, metadata) of which `files` lists the first.
+    pub fn listing(files: Vec<Unreadable>, counts: [usize; 3]) -> Self {
+        let total: usize = counts.iter().sum();
         Self {
-            annotations: count(FileKind::Annotation),
-            images: count(FileKind::Image),
-            metadata: count(FileKind::Metadata),
+            annotations: counts[0],
+            images: counts[1],
+            metadata: counts[2],
+            not_listed: total.saturating_sub(files.len()),
             files,
         }
     }
@@ -268,7 +319,7 @@ pub fn release_stats(
     let report = compute(&inputs.heads, &inputs.sources, opts)?;
     Ok(ReleaseStats {
         report,
-        missing_data: MissingData::of(inputs.unreadable),
+        missing_data: MissingData::listing(inputs.unreadable, inputs.unreadable_counts),
         warnings: crate::commands::verify::plausible::release_findings(release, schema),
         spelling: Spelling::default(),
     })
@@ -333,7 +384,7 @@ pub(crate) fn refuse_unlabelled(release: &Release, inputs: &StatsInputs) -> Resu
     Ok(())
 }
 
-/// The most unreadable files listed in table output (JSON lists all).
+/// The most unreadable files listed in table output (JSON lists all it keeps).
 const LISTED: usize = 20;
 
 impl Report for ReleaseStats {
@@ -363,11 +414,12 @@ impl Report for ReleaseStats {
                 ],
             );
         }
-        if m.files.len() > LISTED {
+        let total = m.files.len() + m.not_listed;
+        if total > LISTED {
             u.push_person([
                 Cell::text("…"),
                 Cell::text(""),
-                Cell::text(format!("{} more", m.files.len() - LISTED)),
+                Cell::text(format!("{} more", total - LISTED)),
                 Cell::text(""),
             ]);
         }
@@ -384,7 +436,13 @@ impl Report for ReleaseStats {
                 m.annotations,
                 m.images,
                 m.metadata,
-                if m.files.len() > LISTED {
+                if m.not_listed > 0 {
+                    self.spelling.text(&Text::default().clause(
+                        &format!(" (the first {} are listed in ", m.files.len()),
+                        Hint::Format(crate::render::Format::Json),
+                        ")",
+                    ))
+                } else if m.files.len() > LISTED {
                     self.spelling.text(&Text::default().clause(
                         " (all are listed in ",
                         Hint::Format(crate::render::Format::Json),
