@@ -277,7 +277,7 @@ impl Corrections {
     }
 
     /// The CSV text of the rows (header first).
-    pub(crate) fn to_csv(&self) -> Result<Vec<u8>> {
+    pub fn to_csv(&self) -> Result<Vec<u8>> {
         let mut w = csv::WriterBuilder::new()
             .has_headers(false)
             .from_writer(Vec::new());
