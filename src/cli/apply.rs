@@ -58,6 +58,7 @@ pub struct ApplyArgs {
 }
 
 pub fn run(a: ApplyArgs) -> Result<ExitCode> {
+    super::refuse_stdout_folder(&a.out, "apply")?;
     let limit = a.release.limits().max_entry_bytes;
     let expected = match &a.expect {
         Some(p) => {
@@ -78,7 +79,10 @@ pub fn run(a: ApplyArgs) -> Result<ExitCode> {
     super::refuse_outputs_in(
         &release,
         &a.path,
-        &[Some(a.out.as_path()), a.expect_out.as_deref()],
+        &[
+            Some(a.out.as_path()),
+            a.expect_out.as_deref().filter(|p| !super::is_stdout(p)),
+        ],
     )?;
     let schema = release.detect_schema()?;
     let checked = checked(&release, &schema, OnMisread::Refuse, || {
@@ -106,7 +110,7 @@ pub fn run(a: ApplyArgs) -> Result<ExitCode> {
     let summary = summary?;
     if let Some(p) = &a.expect_out {
         let json = serde_json::to_vec_pretty(&summary.profile)?;
-        super::write_output(p, &json, a.force)?;
+        super::write_output_or_stdout(p, &json, a.force)?;
     }
     if !a.quiet {
         eprintln!(

@@ -165,6 +165,7 @@ pub enum TableArg {
 }
 
 pub fn run(a: ExportArgs) -> Result<ExitCode> {
+    super::refuse_stdout_folder(&a.out, "export")?;
     let target = match a.to {
         ToArg::Table => Target::Table(match a.format.unwrap_or(TableArg::Csv) {
             TableArg::Csv => TableFormat::Csv,

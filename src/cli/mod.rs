@@ -439,6 +439,22 @@ pub fn is_stdout(path: &std::path::Path) -> bool {
     path.as_os_str() == "-"
 }
 
+/// Refuses `-` where a command writes a folder of files (`what`): standard output
+/// holds one file, and a folder named `-` is not what `-` means anywhere else.
+pub fn refuse_stdout_folder(dir: &std::path::Path, what: &str) -> Result<()> {
+    if is_stdout(dir) {
+        return Err(bengal_hp::Error::Output {
+            path: "-".into(),
+            message: format!(
+                "standard output holds one file, and the {what} output is a folder of files: \
+                 name a folder"
+            ),
+        }
+        .into());
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` as [`write_output`] does, or to standard output when the
 /// path is `-`. Returns true when it went to standard output.
 pub fn write_output_or_stdout(path: &std::path::Path, bytes: &[u8], force: bool) -> Result<bool> {
@@ -474,6 +490,7 @@ pub fn write_staged(
     tag: &str,
     write: impl FnOnce(&std::path::Path) -> bengal_hp::Result<Vec<PathBuf>>,
 ) -> Result<Vec<PathBuf>> {
+    refuse_stdout_folder(dir, tag)?;
     if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
         return Err(bengal_hp::Error::Output {
             path: dir.display().to_string(),

@@ -102,22 +102,30 @@ pub fn run(_a: ShowArgs) -> Result<ExitCode> {
 #[cfg(feature = "plot")]
 pub fn run(a: ShowArgs) -> Result<ExitCode> {
     use bengal_hp::commands::verify::plausible::{checked, OnMisread};
-    use bengal_hp::figures::overlay::{save_png_dpi, MAX_TILE_PX};
+    use bengal_hp::figures::overlay::{png_bytes_dpi, save_png_dpi, MAX_TILE_PX};
     use bengal_hp::figures::show::{
         find_image, show_grid, show_sample, GridFilter, GridOptions, DEFAULT_MIN_SIDE, MAX_UPSCALE,
     };
 
-    if !a
-        .out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    let to_stdout = super::is_stdout(&a.out);
+    if to_stdout && std::io::IsTerminal::is_terminal(&std::io::stdout()) {
+        anyhow::bail!(
+            "--out -: standard output is a terminal, and a PNG would print there as binary; \
+             redirect it (--out - > sheet.png) or name a file"
+        );
+    }
+    if !to_stdout
+        && !a
+            .out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
     {
         anyhow::bail!(
             "--out {}: the picture is a PNG; name it *.png",
             a.out.display()
         );
     }
-    if !a.force && super::exists_as_file(&a.out) {
+    if !to_stdout && !a.force && super::exists_as_file(&a.out) {
         anyhow::bail!(
             "{}: already exists; not overwritten (pass --force to overwrite)",
             a.out.display()
@@ -132,7 +140,21 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
     let filter_text = a.filter.as_deref().unwrap_or("random");
     let filter: GridFilter = filter_text.parse().map_err(anyhow::Error::msg)?;
     let release = a.release.open(&a.path)?;
-    super::refuse_outputs_in(&release, &a.path, &[Some(a.out.as_path())])?;
+    super::refuse_outputs_in(
+        &release,
+        &a.path,
+        &[Some(a.out.as_path()).filter(|_| !to_stdout)],
+    )?;
+    // The picture to `--out` (a file, or standard output for `-`).
+    let save = |picture: &image::RgbImage| -> Result<()> {
+        if to_stdout {
+            let bytes = png_bytes_dpi(picture, "standard output", Some(dpi))?;
+            super::write_output_or_stdout(&a.out, &bytes, a.force)?;
+        } else {
+            save_png_dpi(picture, &a.out, a.force, Some(dpi))?;
+        }
+        Ok(())
+    };
     let schema = release.detect_schema()?;
     // Drawn whatever the findings say (printed first, before any error).
     let misread = match (a.grid, &a.image) {
@@ -157,7 +179,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             if grid.tiles.is_empty() {
                 anyhow::bail!("no sample matches --filter {filter_text}");
             }
-            save_png_dpi(&grid.picture, &a.out, a.force, Some(dpi))?;
+            save(&grid.picture)?;
             let summary = grid.summary(&a.out.display().to_string(), n, &filter);
             super::print_summary(None, &summary, a.quiet);
             misread
@@ -175,7 +197,7 @@ pub fn run(a: ShowArgs) -> Result<ExitCode> {
             });
             let misread = super::print_findings(&checked.findings, a.quiet);
             let shown = super::ran(checked.ran)?;
-            save_png_dpi(&shown.picture, &a.out, a.force, Some(dpi))?;
+            save(&shown.picture)?;
             super::print_summary(None, &shown.summary(&a.out.display().to_string()), a.quiet);
             misread
         }

@@ -59,6 +59,7 @@ pub struct SynthArgs {
 }
 
 pub fn run(a: SynthArgs) -> Result<ExitCode> {
+    super::refuse_stdout_folder(&a.out, "synth")?;
     let scale: Scale = a.scale.parse().map_err(anyhow::Error::msg)?;
     let mut opts = SynthOptions::new(&a.out, scale, a.seed);
     opts.zip = a.zip;

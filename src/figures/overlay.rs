@@ -457,16 +457,22 @@ pub fn save_png(img: &RgbImage, path: &Path, force: bool) -> Result<()> {
 
 /// [`save_png`] recording a resolution (a `pHYs` chunk) when `dpi` is given.
 pub fn save_png_dpi(img: &RgbImage, path: &Path, force: bool, dpi: Option<u32>) -> Result<()> {
+    let bytes = png_bytes_dpi(img, &path.display().to_string(), dpi)?;
+    write_atomic(path, &bytes, force)
+}
+
+/// The PNG bytes [`save_png_dpi`] writes (for standard output, `--out -`); `shown`
+/// names the output in an error.
+pub fn png_bytes_dpi(img: &RgbImage, shown: &str, dpi: Option<u32>) -> Result<Vec<u8>> {
     let (w, h) = img.dimensions();
     let bytes = encode_png_rgb(img.as_raw(), w, h).map_err(|m| Error::Output {
-        path: path.display().to_string(),
+        path: shown.to_string(),
         message: m,
     })?;
-    let bytes = match dpi {
+    Ok(match dpi {
         Some(d) => with_dpi(bytes, d),
         None => bytes,
-    };
-    write_atomic(path, &bytes, force)
+    })
 }
 
 #[cfg(test)]

@@ -572,6 +572,99 @@ fn dash_is_standard_output_for_every_single_file_output() {
         assert!(stdout.contains(want), "{args:?}: stdout {stdout:.300}");
         assert!(!cwd.join("-").exists(), "{args:?} wrote a file named -");
     }
+    // A picture to standard output: the PNG's bytes, the same as to a file.
+    let file = cwd.join("a.png");
+    let o = bin()
+        .args(["show", &mini, "DSC_4190_1", "--out"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = bin()
+        .args(["show", &mini, "DSC_4190_1", "--out", "-"])
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(o.stdout, std::fs::read(&file).unwrap());
+    assert!(!cwd.join("-").exists());
+    // `--expect-out -`: the JSON figures on standard output.
+    let csv = tmp.path().join("fix.csv");
+    std::fs::write(
+        &csv,
+        "image,split,yaw,pitch,roll,status,annotator,utc,note\n\
+         DSC_4190_1.jpg,train,,,,excluded,A,2026-12-22T00:00:00Z,\n",
+    )
+    .unwrap();
+    let new = tmp.path().join("new");
+    let o = bin()
+        .args(["apply", &mini])
+        .arg(&csv)
+        .arg("--out")
+        .arg(&new)
+        .args(["--expect-out", "-", "--quiet"])
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let profile: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(profile["head_images"]["train"].is_number(), "{profile}");
+    assert!(!cwd.join("-").exists());
+}
+
+/// `-` names standard output, which holds one file: every output that is a folder
+/// of files refuses it (`stats --plot -` wrote a folder named `-`, exit 0).
+#[test]
+fn dash_is_refused_where_the_output_is_a_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cwd = tmp.path().join("cwd");
+    std::fs::create_dir(&cwd).unwrap();
+    let mini = mini().display().to_string();
+    let pred = preds(tmp.path()).display().to_string();
+    let csv = tmp.path().join("fix.csv");
+    std::fs::write(
+        &csv,
+        "image,split,yaw,pitch,roll,status,annotator,utc,note\n",
+    )
+    .unwrap();
+    let csv = csv.display().to_string();
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["stats", &mini, "--plot", "-"],
+        vec!["stats", &mini, "--table", "all", "-o", "-"],
+        vec!["eval", &mini, &pred, "--table", "all", "-o", "-"],
+        vec!["export", &mini, "--to", "table", "--out", "-"],
+        vec!["apply", &mini, &csv, "--out", "-"],
+        vec!["synth", "--out", "-"],
+    ];
+    for args in runs {
+        let o = bin().args(&args).current_dir(&cwd).output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("standard output holds one file")
+                || stderr.contains("name their folder"),
+            "{args:?}: {stderr}"
+        );
+        assert!(
+            std::fs::read_dir(&cwd).unwrap().next().is_none(),
+            "{args:?} wrote into the working folder"
+        );
+    }
 }
 
 /// `--table all -o DIR` is staged and moved into place whole: a write that fails
