@@ -743,7 +743,7 @@ fn apply_does_not_inflate_an_angle_member_declaring_hundreds_of_megabytes() {
         if name == "yaw.npy" {
             let mut h =
                 "{'descr': '<f8', 'fortran_order': False, 'shape': (33554432,), }".to_string();
-            while (10 + h.len() + 1) % 64 != 0 {
+            while !(10 + h.len() + 1).is_multiple_of(64) {
                 h.push(' ');
             }
             h.push('\n');
