@@ -1,6 +1,7 @@
 //! Checks on the layout and on the files themselves: `layout`, `pairing`,
 //! `annotations.*`, `images.*`.
 
+use super::check_id::CheckId;
 use std::collections::{BTreeMap, HashMap};
 
 use serde_json::json;
@@ -61,7 +62,7 @@ pub fn layout(release: &Release) -> CheckResult {
         .map(|m| format!("missing: {m}"))
         .chain(bad)
         .chain(extra.iter().map(|e| format!("extra: {e}")));
-    CheckResult::new("layout", status, message)
+    CheckResult::new(CheckId::Layout, status, message)
         .values(
             json!([
                 "train.csv",
@@ -156,7 +157,7 @@ pub fn pairing(release: &Release) -> CheckResult {
     } else {
         format!("{} orphan(s)", orphans.len())
     };
-    CheckResult::new("pairing", status, message)
+    CheckResult::new(CheckId::Pairing, status, message)
         .values(json!({"train": {"images_without_npz": 0, "npz_without_image": 0}, "test": {"images_without_npz": 0, "npz_without_image": 0}}), json!(counts))
         .examples(orphans)
 }
@@ -178,7 +179,7 @@ pub fn annotations(
     let schema = if let Some(e) = schema_error {
         let key = Hint::NameKey(crate::release::schema::KeyRole::Landmarks);
         CheckResult::new(
-            "annotations.schema",
+            CheckId::Schema,
             Status::Fail,
             Text::new("no schema detected").advice([
                 Word::from(": pass "),
@@ -192,7 +193,7 @@ pub fn annotations(
         .examples([e.to_string()])
     } else if n == 0 {
         CheckResult::new(
-            "annotations.schema",
+            CheckId::Schema,
             Status::Fail,
             "no annotation files found: nothing was read",
         )
@@ -206,7 +207,7 @@ pub fn annotations(
             .filter(|a| !a.is_empty()),
     ) {
         CheckResult::new(
-            "annotations.schema",
+            CheckId::Schema,
             Status::Warn,
             format!(
                 "all {n} annotation files readable with a valid schema, but not every file names a role alike: {}",
@@ -225,14 +226,14 @@ pub fn annotations(
         }))
     } else if errors.is_empty() {
         CheckResult::new(
-            "annotations.schema",
+            CheckId::Schema,
             Status::Pass,
             format!("all {n} annotation files readable with a valid schema"),
         )
         .values(json!(n), json!(n))
     } else {
         CheckResult::new(
-            "annotations.schema",
+            CheckId::Schema,
             Status::Fail,
             format!(
                 "{} of {n} annotation files unreadable or malformed",
@@ -250,9 +251,9 @@ pub fn annotations(
         return (
             vec![
                 schema,
-                CheckResult::skip("annotations.finite", "no readable annotation files"),
-                CheckResult::skip("annotations.ranges", "no readable annotation files"),
-                CheckResult::skip("annotations.plausible", "no readable annotation files"),
+                CheckResult::skip(CheckId::Finite, "no readable annotation files"),
+                CheckResult::skip(CheckId::Ranges, "no readable annotation files"),
+                CheckResult::skip(CheckId::Plausible, "no readable annotation files"),
             ],
             Vec::new(),
         );
@@ -269,7 +270,7 @@ pub fn annotations(
         })
         .collect();
     let finite = CheckResult::new(
-        "annotations.finite",
+        CheckId::Finite,
         if nonfinite.is_empty() {
             Status::Pass
         } else {
@@ -334,7 +335,7 @@ pub fn annotations(
         box_out.len(),
         100.0 * fraction_out
     );
-    let ranges = CheckResult::new("annotations.ranges", status, message)
+    let ranges = CheckResult::new(CheckId::Ranges, status, message)
         .values(
             json!({"angles_deg": [-180, 180], "bbox": "non-empty, inside the image", "landmark_tolerance_px": super::scan::LANDMARK_TOLERANCE_PX}),
             json!({"angles_outside_180": out_of_range.len(), "angles_beyond_90": beyond90, "empty_bbox": empty_box.len(), "bbox_outside": box_out.len(), "landmarks_outside_fraction": fraction_out}),
@@ -391,7 +392,7 @@ fn no_angles(release: &Release, facts: &ScanFacts, schema: Option<&Schema>) -> O
     };
     Some(
         CheckResult::new(
-            "annotations.schema",
+            CheckId::Schema,
             Status::Fail,
             Text::new(format!(
                 "{} of {} annotation files hold {why}",
@@ -445,7 +446,7 @@ fn plausible(release: &Release, ok: &[&NpzFacts], schema: &Schema) -> (CheckResu
         }
         t
     };
-    let check = CheckResult::new("annotations.plausible", status, message)
+    let check = CheckResult::new(CheckId::Plausible, status, message)
         .values(
             json!({"angles": "degrees, not all within ±π", "landmarks": "pixels, not all inside [0, 1]²", "bbox": "non-empty under the layout read", "angle_order": "fits the re-derived poses"}),
             json!({"findings": found.iter().map(|f| f.id).collect::<Vec<_>>(), "fix": found.iter().map(|f| f.fix.as_str()).collect::<Vec<_>>(), "heads_rederived": derived}),
@@ -497,7 +498,7 @@ pub fn decode(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResult {
             mismatched.len()
         ));
     let hints = if deep { Vec::new() } else { vec![Hint::Deep] };
-    CheckResult::new("images.decode", status, message)
+    CheckResult::new(CheckId::Decode, status, message)
         .hints(hints)
         .values(json!({"unreadable": 0, "format_mismatch": 0}), json!({"unreadable": fails.len(), "missing_end_marker": no_eoi.len(), "format_mismatch": mismatched.len(), "deep": deep}))
         .example_texts(
@@ -581,7 +582,7 @@ pub fn duplicates(release: &Release, facts: &ScanFacts, deep: bool) -> CheckResu
         message.clause("; perceptual near-duplicates need ", Hint::Deep, "")
     };
     let hints = if deep { Vec::new() } else { vec![Hint::Deep] };
-    CheckResult::new("images.duplicates", status, message)
+    CheckResult::new(CheckId::Duplicates, status, message)
         .hints(hints)
         .values(json!({"identical_groups": 0}), json!({"identical_groups": groups.len(), "identical_across_splits": cross_exact, "near_duplicates_across_splits": if deep { json!(near.len()) } else { json!(null) }}))
         .examples(groups.iter().map(|g| format!("identical: {}", g.join(" = "))).chain(near))

@@ -1,6 +1,7 @@
 //! `files.manifest`: every file of the copy present with the size and digest a
 //! manifest (or a `sha256sum` / `md5sum` file) gives for it.
 
+use super::check_id::CheckId;
 use std::collections::HashMap;
 
 use serde_json::json;
@@ -11,7 +12,7 @@ use crate::commands::manifest::{compare, ActualFile, Expected};
 use crate::release::Release;
 
 /// The check id.
-pub(crate) const ID: &str = "files.manifest";
+pub(crate) const ID: CheckId = CheckId::Manifest;
 
 /// Compares the copy with `expected`. Images and annotations were digested by
 /// the scan (`facts`); the few other files (CSVs, `demo.py`, extras) are read here.

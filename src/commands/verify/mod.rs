@@ -4,6 +4,7 @@
 //! expected and actual figures and up to ten examples. File-level checks share
 //! one parallel pass over the files ([`scan`]).
 
+pub(crate) mod check_id;
 pub(crate) mod files;
 pub(crate) mod manifest;
 pub(crate) mod near;
@@ -13,6 +14,7 @@ pub(crate) mod report;
 pub(crate) mod scan;
 pub(crate) mod sources;
 
+pub use check_id::CheckId;
 pub use profile::{PerSplit, Profile};
 pub use report::{CheckResult, Status, VerifyReport};
 
@@ -40,27 +42,6 @@ impl Default for VerifyOptions {
         }
     }
 }
-
-/// Every check id, in report order.
-pub(crate) const CHECK_IDS: [&str; 17] = [
-    "layout",
-    "counts.head_images",
-    "counts.source_images",
-    "counts.uploaders",
-    "pairing",
-    "uploaders.disjoint",
-    "sources.disjoint",
-    "split.greedy",
-    "links.head_to_source",
-    "annotations.schema",
-    "annotations.finite",
-    "annotations.ranges",
-    "annotations.plausible",
-    "images.decode",
-    "images.duplicates",
-    "metadata.licenses",
-    "files.manifest",
-];
 
 /// Runs every check. `progress` counts the head images read (with their
 /// annotations), and annotation files without an image.
@@ -97,8 +78,8 @@ pub fn verify(
     checks.push(licenses);
     checks.push(manifest::check(release, &facts, opts.manifest.as_ref()));
     debug_assert_eq!(
-        checks.iter().map(|c| c.id.as_str()).collect::<Vec<_>>(),
-        CHECK_IDS
+        checks.iter().map(|c| c.id).collect::<Vec<_>>(),
+        CheckId::ALL
     );
     let mut report = VerifyReport::new(release.location().to_string(), p.name.clone(), checks);
     report.warnings = warnings;

@@ -49,8 +49,8 @@ impl Status {
 /// One check's result.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CheckResult {
-    /// Stable id, e.g. `counts.head_images`.
-    pub id: String,
+    /// Stable id, e.g. `counts.head_images` (serialised as that name).
+    pub id: super::CheckId,
     /// Outcome.
     pub status: Status,
     /// One line for people.
@@ -105,10 +105,10 @@ impl Spell for VerifyReport {
 
 impl CheckResult {
     /// A result with no expected/actual values and no examples.
-    pub fn new(id: &str, status: Status, message: impl Into<Text>) -> Self {
+    pub fn new(id: super::CheckId, status: Status, message: impl Into<Text>) -> Self {
         let text = message.into();
         CheckResult {
-            id: id.to_string(),
+            id,
             status,
             message: text.to_string(),
             text,
@@ -164,7 +164,7 @@ impl CheckResult {
     }
 
     /// A skipped check.
-    pub fn skip(id: &str, why: impl Into<Text>) -> Self {
+    pub fn skip(id: super::CheckId, why: impl Into<Text>) -> Self {
         Self::new(id, Status::Skip, why)
     }
 }
@@ -237,7 +237,7 @@ impl Report for VerifyReport {
         );
         for c in &self.checks {
             checks.push([
-                Cell::text(&c.id),
+                Cell::text(c.id.name()),
                 Cell::status(c.status.name()),
                 Cell::text(&c.message),
                 Cell::text(short(&c.expected)),
@@ -246,7 +246,7 @@ impl Report for VerifyReport {
             ]);
             for e in &c.examples {
                 examples.push([
-                    Cell::text(&c.id),
+                    Cell::text(c.id.name()),
                     Cell::text(c.status.name()),
                     Cell::text(e),
                 ]);
@@ -264,7 +264,7 @@ impl Report for VerifyReport {
             .filter(|c| matches!(c.status, Status::Fail | Status::Warn))
         {
             details.push([
-                Cell::text(&c.id),
+                Cell::text(c.id.name()),
                 Cell::text(c.status.name()),
                 Cell::text(short(&c.expected)),
                 Cell::text(short(&c.actual)),

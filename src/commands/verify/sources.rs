@@ -1,6 +1,7 @@
 //! Checks on the metadata CSVs and the split: `counts.*`, `uploaders.disjoint`,
 //! `sources.disjoint`, `split.greedy`, `links.head_to_source`, `metadata.licenses`.
 
+use super::check_id::CheckId;
 use std::collections::{BTreeMap, BTreeSet};
 
 use serde_json::json;
@@ -48,7 +49,7 @@ impl Csvs {
     }
 }
 
-fn compare(id: &str, what: &str, expected: [usize; 2], actual: [usize; 2]) -> CheckResult {
+fn compare(id: CheckId, what: &str, expected: [usize; 2], actual: [usize; 2]) -> CheckResult {
     let ok = expected == actual;
     let message = format!(
         "{what}: train {} / test {} / total {} (expected {} / {} / {})",
@@ -85,7 +86,7 @@ fn compare(id: &str, what: &str, expected: [usize; 2], actual: [usize; 2]) -> Ch
 pub(crate) fn head_counts(release: &Release, p: &Profile) -> CheckResult {
     let a = Split::ALL.map(|s| release.files(s).images.len());
     compare(
-        "counts.head_images",
+        CheckId::HeadImages,
         "head images",
         [p.head_images.train, p.head_images.test],
         a,
@@ -102,21 +103,21 @@ pub(crate) fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
     if !errs.is_empty() {
         out.push(
             CheckResult::new(
-                "counts.source_images",
+                CheckId::SourceImages,
                 Status::Fail,
                 "a metadata CSV cannot be read",
             )
             .example_texts(errs.clone()),
         );
         out.push(CheckResult::skip(
-            "counts.uploaders",
+            CheckId::Uploaders,
             "a metadata CSV cannot be read",
         ));
         return out;
     }
     let rows = Split::ALL.map(|s| csvs.get(s).as_ref().map(|m| m.records.len()).unwrap_or(0));
     let mut sources = compare(
-        "counts.source_images",
+        CheckId::SourceImages,
         "source images (CSV rows)",
         [p.source_images.train, p.source_images.test],
         rows,
@@ -143,13 +144,13 @@ pub(crate) fn source_counts(csvs: &Csvs, p: &Profile) -> Vec<CheckResult> {
     out.push(sources);
     match uploader_sets(csvs) {
         Ok(sets) => out.push(compare(
-            "counts.uploaders",
+            CheckId::Uploaders,
             "distinct uploaders",
             [p.uploaders.train, p.uploaders.test],
             [sets[0].len(), sets[1].len()],
         )),
         Err(e) => out.push(
-            CheckResult::new("counts.uploaders", Status::Fail, e.clone()).examples([e.to_string()]),
+            CheckResult::new(CheckId::Uploaders, Status::Fail, e.clone()).examples([e.to_string()]),
         ),
     }
     out
@@ -193,7 +194,7 @@ fn uploader_sets(csvs: &Csvs) -> Result<[BTreeSet<String>; 2], Text> {
 pub(crate) fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
     let sets = match uploader_sets(csvs) {
         Ok(s) => s,
-        Err(e) => return CheckResult::skip("uploaders.disjoint", e),
+        Err(e) => return CheckResult::skip(CheckId::UploadersDisjoint, e),
     };
     let both: Vec<&String> = sets[0].intersection(&sets[1]).collect();
     let (tr, te) = csvs
@@ -225,7 +226,7 @@ pub(crate) fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
             both.len()
         )
     };
-    CheckResult::new("uploaders.disjoint", status, message)
+    CheckResult::new(CheckId::UploadersDisjoint, status, message)
         .values(
             json!(0),
             json!({"in_both": both.len(), "rows_without_uploader": missing}),
@@ -251,7 +252,7 @@ pub(crate) fn uploaders_disjoint(csvs: &Csvs) -> CheckResult {
 pub(crate) fn sources_disjoint(csvs: &Csvs) -> CheckResult {
     let (tr, te) = match csvs.both() {
         Ok(x) => x,
-        Err(e) => return CheckResult::skip("sources.disjoint", e),
+        Err(e) => return CheckResult::skip(CheckId::SourcesDisjoint, e),
     };
     let mut problems = Vec::new();
     let mut dups = 0;
@@ -285,7 +286,7 @@ pub(crate) fn sources_disjoint(csvs: &Csvs) -> CheckResult {
     }
     let ok = problems.is_empty();
     CheckResult::new(
-        "sources.disjoint",
+        CheckId::SourcesDisjoint,
         if ok { Status::Pass } else { Status::Fail },
         if ok {
             "no source image in both CSVs, none listed twice".to_string()
@@ -305,7 +306,7 @@ pub(crate) fn sources_disjoint(csvs: &Csvs) -> CheckResult {
 
 /// `split.greedy`: the paper's rule reproduces the published split.
 pub fn greedy(csvs: &Csvs, p: &Profile) -> CheckResult {
-    let id = "split.greedy";
+    let id = CheckId::GreedySplit;
     let sets = match uploader_sets(csvs) {
         Ok(s) => s,
         Err(e) => return CheckResult::skip(id, e),
@@ -368,7 +369,7 @@ pub(crate) const LINK_SCHEME_SHARE: f64 = 0.95;
 
 /// `links.head_to_source`: every head names its source row, in its own split.
 pub fn links(release: &Release, csvs: &Csvs) -> CheckResult {
-    let id = "links.head_to_source";
+    let id = CheckId::HeadToSource;
     let (tr, te) = match csvs.both() {
         Ok(x) => x,
         Err(e) => return CheckResult::skip(id, e),
@@ -472,7 +473,7 @@ pub(crate) fn is_free_license(s: &str) -> bool {
 
 /// `metadata.licenses`.
 pub fn licenses(csvs: &Csvs) -> CheckResult {
-    let id = "metadata.licenses";
+    let id = CheckId::Licenses;
     let (tr, te) = match csvs.both() {
         Ok(x) => x,
         Err(e) => return CheckResult::skip(id, e),
