@@ -596,9 +596,9 @@ pub enum CorrectionProblem {
         status: &'static str,
     },
     /// An image name that is not a file name.
-    #[error("{image:?} is not a head image's file name")]
+    #[error("\"{image}\" is not a head image's file name")]
     ImageName {
-        /// The name.
+        /// The name, escaped and cut (`crate::vocab::untrusted::escape`).
         image: String,
     },
     /// A note over the bound.

@@ -132,7 +132,7 @@ impl Correction {
         }
         if self.image.is_empty() || self.image.contains(['/', '\\', '\0']) {
             return Err(CorrectionProblem::ImageName {
-                image: self.image.clone(),
+                image: crate::vocab::untrusted::escape(&self.image),
             });
         }
         if self.note.chars().count() > MAX_NOTE_CHARS {
@@ -232,8 +232,17 @@ impl Corrections {
                 let line = e.position().map(|p| p.line());
                 csv_error(path, line, e.to_string())
             })?;
+            // The name is the file's text: escaped and cut, as every name printed.
             row.check().map_err(|m| {
-                csv_error(path, None, format!("{} ({}): {m}", row.image, row.split))
+                csv_error(
+                    path,
+                    None,
+                    format!(
+                        "{} ({}): {m}",
+                        crate::vocab::untrusted::escape(&row.image),
+                        row.split
+                    ),
+                )
             })?;
             out.set(row);
         }
@@ -553,6 +562,24 @@ mod tests {
             utc: utc_text(0),
             note: "line\nbreak".into(),
         }
+    }
+
+    #[test]
+    fn a_long_bad_name_is_cut_in_the_message() {
+        // The fuzzer's find: a 3,500-character name with a '/' gave an 8,753-byte
+        // message (the name twice, whole).
+        let name = format!("a/{}", "R".repeat(3500));
+        let text = format!(
+            "image,split,yaw,pitch,roll,status,annotator,utc,note\n{name},train,1,2,3,corrected,A,,\n"
+        );
+        let e = Corrections::parse("c.csv", text.as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 1024, "{} bytes: {e}", e.len());
+        assert!(
+            e.contains("is not a head image's file name") && e.contains('…'),
+            "{e}"
+        );
     }
 
     #[test]
