@@ -9,9 +9,15 @@ paper-scale synthetic release as a folder and as a zip.
 
 Every figure comes from this one run on this machine, so the ratios compare like
 with like. The page cache is warm (each release is read once before timing).
+
+The ratios (verify --deep against both decode floors, zip against folder) are then
+compared with the ones committed in benches/ratios.json (the figures of
+docs/benchmarks.md): one that moved by more than 15% either way is flagged, and the
+script exits 1. `--write-ratios` records this run's ratios there instead.
 """
 import argparse
 import glob
+import json
 import os
 import statistics
 import subprocess
@@ -19,6 +25,39 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BIN = os.path.join(ROOT, "target", "release", "bengal-hp")
+RATIOS = os.path.join(ROOT, "benches", "ratios.json")
+#: How far a ratio may move against the committed one before it is flagged.
+TOLERANCE = 0.15
+
+
+def check_ratios(ratios, write):
+    """Compares `ratios` with benches/ratios.json (or writes them there). Returns the
+    names of the ratios that moved by more than TOLERANCE."""
+    if write:
+        with open(RATIOS, "w") as f:
+            json.dump({k: round(v, 3) for k, v in sorted(ratios.items())}, f, indent=1)
+            f.write("\n")
+        print(f"wrote {RATIOS}")
+        return []
+    try:
+        with open(RATIOS) as f:
+            committed = json.load(f)
+    except FileNotFoundError:
+        print(f"(no {RATIOS}: nothing to compare with; --write-ratios records this run)")
+        return []
+    moved = []
+    print()
+    print("| ratio | committed | this run | move |")
+    print("| --- | ---: | ---: | ---: |")
+    for k in sorted(ratios):
+        if k not in committed:
+            continue
+        move = ratios[k] / committed[k] - 1
+        flag = abs(move) > TOLERANCE
+        if flag:
+            moved.append(k)
+        print(f"| {k} | {committed[k]:.2f} | {ratios[k]:.2f} | {move:+.0%}{' **FLAGGED**' if flag else ''} |")
+    return moved
 
 
 def bench_exe(name):
@@ -96,6 +135,8 @@ def main():
     ap.add_argument("--work", default="/tmp/bhp-bench")
     ap.add_argument("--scaling", default="", help="extra scales for the growth table, e.g. 3224,51576")
     ap.add_argument("--skip-python", action="store_true")
+    ap.add_argument("--write-ratios", action="store_true",
+                    help="record this run's ratios in benches/ratios.json instead of comparing")
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     py = [sys.executable, os.path.join(ROOT, "bench", "baseline.py")]
@@ -137,6 +178,13 @@ def main():
             print(f"- {kind}: one-process baseline / verify (headers) = {f('py1') / f('verify'):.1f}×")
     for k in ("verify", "deep", "rederive"):
         print(f"- zip / dir, {k}: {figures['zip', k] / figures['dir', k]:.2f}×")
+    ratios = {}
+    for kind in ("dir", "zip"):
+        ratios[f"{kind}: verify --deep / luma floor"] = figures[kind, "deep"] / figures[kind, "floor"]
+        ratios[f"{kind}: verify --deep / RGB floor"] = figures[kind, "deep"] / figures[kind, "floor_rgb"]
+    for k in ("verify", "deep", "rederive"):
+        ratios[f"zip / dir, {k}"] = figures["zip", k] / figures["dir", k]
+    moved = check_ratios(ratios, a.write_ratios)
     if a.scaling:
         print()
         print("| scale (heads) | verify s | verify peak RSS MiB | verify --deep s | --deep peak RSS MiB |")
@@ -149,6 +197,9 @@ def main():
                 w = [run([BIN, "verify", rel, "-q"] + extra) for _ in range(max(1, a.runs // 2))]
                 t.append((statistics.median(x[0] for x in w), max(x[2] for x in w)))
             print(f"| {sc} | {t[0][0]:.2f} | {t[0][1]:.0f} | {t[1][0]:.2f} | {t[1][1]:.0f} |")
+    if moved:
+        print(f"\n{len(moved)} ratio(s) moved by more than {TOLERANCE:.0%}: {', '.join(moved)}")
+        sys.exit(1)
 
 
 if __name__ == "__main__":
