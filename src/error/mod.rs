@@ -615,6 +615,89 @@ pub enum CorrectionProblem {
     },
 }
 
+/// Why a corrected head's `.npz` could not be rewritten (`apply`).
+#[derive(Debug, thiserror::Error)]
+pub enum RewriteError {
+    /// The archive could not be read or written.
+    #[error("{0}")]
+    Zip(#[from] zip::result::ZipError),
+    /// A member could not be read or written.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// A member that does not start as a `.npy` does.
+    #[error("not a .npy array")]
+    NotNpy,
+    /// A `.npy` format version not known.
+    #[error("npy version {0} is not known")]
+    Version(u8),
+    /// A header longer than the member.
+    #[error("the header runs past the end")]
+    HeaderPastEnd,
+    /// A header that is not text.
+    #[error("a header not text")]
+    HeaderNotText,
+    /// A header without a dtype.
+    #[error("no descr in the header")]
+    NoDescr,
+    /// A member holding another number of values than the angles written.
+    #[error("holds {held} values where {written} angle(s) are written")]
+    Count {
+        /// The values the member holds.
+        held: usize,
+        /// The angles written.
+        written: usize,
+    },
+    /// A byte order not known.
+    #[error("dtype {0:?} is not known")]
+    Dtype(String),
+    /// Angles not stored as floating point.
+    #[error(
+        "the angles are stored as {0:?}; a correction is written only into floating-point \
+         angles (f2, f4, f8)"
+    )]
+    NotFloat(String),
+    /// Data shorter than the header says.
+    #[error("the data is shorter than its header says")]
+    DataShort,
+    /// An angle member declaring more bytes than one head's angles take.
+    #[error(
+        "{member}: the angle member declares {declared} bytes inflated, more than the {max} \
+         an angle array of one head may hold (not inflated)"
+    )]
+    Declares {
+        /// The member.
+        member: String,
+        /// Its declared size.
+        declared: u64,
+        /// The bound.
+        max: u64,
+    },
+    /// An angle member inflating past its bound (its declared size lied).
+    #[error("{member}: the angle member inflates past the {max} bytes an angle array of one head may hold")]
+    Inflates {
+        /// The member.
+        member: String,
+        /// The bound.
+        max: u64,
+    },
+    /// A problem of one member.
+    #[error("{member}: {problem}")]
+    Member {
+        /// The member.
+        member: String,
+        /// What is wrong with it.
+        problem: Box<RewriteError>,
+    },
+    /// Angle keys the file does not hold.
+    #[error("{missing} of the angle keys ({keys}) are not in the file")]
+    MissingKeys {
+        /// How many.
+        missing: usize,
+        /// The keys looked for.
+        keys: String,
+    },
+}
+
 /// Export's inputs that cannot be exported.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {

@@ -19,7 +19,7 @@ use serde::Serialize;
 
 use super::corrections::{Corrections, Status};
 use crate::commands::verify::{PerSplit, Profile};
-use crate::error::{Error, Result, ReviewError};
+use crate::error::{Error, Result, ReviewError, RewriteError};
 use crate::release::schema::{key_held, AngleSource, AngleUnit, KeyAlternate, KeyRole, Schema};
 use crate::release::Release;
 use crate::sample::Split;
@@ -257,12 +257,12 @@ pub fn rewrite_npz(
     unit: Option<AngleUnit>,
     alternates: &[KeyAlternate],
     angles: &EulerAngles,
-) -> std::result::Result<Vec<u8>, String> {
+) -> std::result::Result<Vec<u8>, RewriteError> {
     let conv = |v: f64| match unit {
         Some(AngleUnit::Rad) => v.to_radians(),
         _ => v,
     };
-    let mut zin = zip::ZipArchive::new(Cursor::new(bytes)).map_err(|e| e.to_string())?;
+    let mut zin = zip::ZipArchive::new(Cursor::new(bytes))?;
     // member name (key) → the values to put at each position.
     let mut targets: HashMap<String, Vec<f64>> = HashMap::new();
     match source {
@@ -293,61 +293,60 @@ pub fn rewrite_npz(
     let mut done = 0usize;
     for i in 0..zin.len() {
         let name = {
-            let f = zin.by_index_raw(i).map_err(|e| e.to_string())?;
-            f.name().map_err(|e| e.to_string())?.into_owned()
+            let f = zin.by_index_raw(i)?;
+            f.name()?.into_owned()
         };
         let key = name.strip_suffix(".npy").unwrap_or(&name);
         let Some(values) = targets.get(key) else {
-            let f = zin.by_index_raw(i).map_err(|e| e.to_string())?;
-            zout.raw_copy_file(f).map_err(|e| e.to_string())?;
+            let f = zin.by_index_raw(i)?;
+            zout.raw_copy_file(f)?;
             continue;
         };
-        let mut f = zin.by_index(i).map_err(|e| e.to_string())?;
+        let mut f = zin.by_index(i)?;
         let method = f.compression();
         let mtime = f.last_modified();
         let large = f.size() >= 0xFFFF_FFFF;
         // One head's angle array holds a few values: a member declaring more than
         // the bound (deflated zeros, a lying size) is refused before it is inflated.
         if f.size() > ANGLE_MEMBER_BYTES {
-            return Err(format!(
-                "{name}: the angle member declares {} bytes inflated, more than the {} an \
-                 angle array of one head may hold (not inflated)",
-                f.size(),
-                ANGLE_MEMBER_BYTES
-            ));
+            return Err(RewriteError::Declares {
+                member: name.clone(),
+                declared: f.size(),
+                max: ANGLE_MEMBER_BYTES,
+            });
         }
         let mut npy = Vec::new();
         (&mut f)
             .take(ANGLE_MEMBER_BYTES + 1)
-            .read_to_end(&mut npy)
-            .map_err(|e| e.to_string())?;
+            .read_to_end(&mut npy)?;
         if npy.len() as u64 > ANGLE_MEMBER_BYTES {
-            return Err(format!(
-                "{name}: the angle member inflates past the {ANGLE_MEMBER_BYTES} bytes an angle \
-                 array of one head may hold"
-            ));
+            return Err(RewriteError::Inflates {
+                member: name.clone(),
+                max: ANGLE_MEMBER_BYTES,
+            });
         }
         drop(f);
-        let new = rewrite_npy(&npy, values).map_err(|m| format!("{name}: {m}"))?;
+        let new = rewrite_npy(&npy, values).map_err(|problem| RewriteError::Member {
+            member: name.clone(),
+            problem: Box::new(problem),
+        })?;
         let mut opts = zip::write::SimpleFileOptions::default()
             .compression_method(method)
             .large_file(large);
         if let Some(t) = mtime {
             opts = opts.last_modified_time(t);
         }
-        zout.start_file(name.clone(), opts)
-            .map_err(|e| e.to_string())?;
-        std::io::Write::write_all(&mut zout, &new).map_err(|e| e.to_string())?;
+        zout.start_file(name.clone(), opts)?;
+        std::io::Write::write_all(&mut zout, &new)?;
         done += 1;
     }
     if done != targets.len() {
-        return Err(format!(
-            "{} of the angle keys ({}) are not in the file",
-            targets.len() - done,
-            targets.keys().cloned().collect::<Vec<_>>().join(", ")
-        ));
+        return Err(RewriteError::MissingKeys {
+            missing: targets.len() - done,
+            keys: targets.keys().cloned().collect::<Vec<_>>().join(", "),
+        });
     }
-    Ok(zout.finish().map_err(|e| e.to_string())?.into_inner())
+    Ok(zout.finish()?.into_inner())
 }
 
 /// The most bytes an angle member of one head's npz may inflate to when `apply`
@@ -356,9 +355,12 @@ pub(crate) const ANGLE_MEMBER_BYTES: u64 = 1 << 20;
 
 /// One `.npy` with its data replaced by `values` in its own dtype, the header
 /// (and so the shape and order) unchanged.
-pub(crate) fn rewrite_npy(npy: &[u8], values: &[f64]) -> std::result::Result<Vec<u8>, String> {
+pub(crate) fn rewrite_npy(
+    npy: &[u8],
+    values: &[f64],
+) -> std::result::Result<Vec<u8>, RewriteError> {
     if npy.len() < 10 || &npy[..6] != b"\x93NUMPY" {
-        return Err("not a .npy array".into());
+        return Err(RewriteError::NotNpy);
     }
     let (hlen, start) = match npy[6] {
         1 => (usize::from(u16::from_le_bytes([npy[8], npy[9]])), 10),
@@ -366,31 +368,31 @@ pub(crate) fn rewrite_npy(npy: &[u8], values: &[f64]) -> std::result::Result<Vec
             u32::from_le_bytes([npy[8], npy[9], npy[10], npy[11]]) as usize,
             12,
         ),
-        v => return Err(format!("npy version {v} is not known")),
+        v => return Err(RewriteError::Version(v)),
     };
     let data_at = start + hlen;
     if npy.len() < data_at {
-        return Err("the header runs past the end".into());
+        return Err(RewriteError::HeaderPastEnd);
     }
-    let header = std::str::from_utf8(&npy[start..data_at]).map_err(|_| "a header not text")?;
+    let header =
+        std::str::from_utf8(&npy[start..data_at]).map_err(|_| RewriteError::HeaderNotText)?;
     let descr = header
         .split("'descr':")
         .nth(1)
         .and_then(|r| r.split('\'').nth(1))
-        .ok_or("no descr in the header")?;
+        .ok_or(RewriteError::NoDescr)?;
     let parsed = crate::release::npz::read_npy("angles", npy);
     if parsed.len() != values.len() {
-        return Err(format!(
-            "holds {} values where {} angle(s) are written",
-            parsed.len(),
-            values.len()
-        ));
+        return Err(RewriteError::Count {
+            held: parsed.len(),
+            written: values.len(),
+        });
     }
     let (order, kind) = descr.split_at(1);
     let little = match order {
         "<" | "=" | "|" => true,
         ">" => false,
-        _ => return Err(format!("dtype {descr:?} is not known")),
+        _ => return Err(RewriteError::Dtype(descr.to_string())),
     };
     let mut data = Vec::new();
     for &v in values {
@@ -418,18 +420,13 @@ pub(crate) fn rewrite_npy(npy: &[u8], values: &[f64]) -> std::result::Result<Vec
                     x.to_be_bytes().to_vec()
                 }
             }
-            _ => {
-                return Err(format!(
-                    "the angles are stored as {descr:?}; a correction is written only \
-                     into floating-point angles (f2, f4, f8)"
-                ))
-            }
+            _ => return Err(RewriteError::NotFloat(descr.to_string())),
         };
         data.extend(bytes);
     }
     let end = data_at + data.len();
     if npy.len() < end {
-        return Err("the data is shorter than its header says".into());
+        return Err(RewriteError::DataShort);
     }
     let mut out = npy[..data_at].to_vec();
     out.extend(data);
@@ -477,12 +474,18 @@ mod tests {
         };
         let e =
             rewrite_npz(&bytes, &source, None, &[], &EulerAngles::new(1.0, 2.0, 3.0)).unwrap_err();
-        assert!(
-            e.contains("yaw.npy")
-                && e.contains("declares")
-                && e.contains(&format!("{ANGLE_MEMBER_BYTES}")),
-            "{e}"
-        );
+        match &e {
+            RewriteError::Declares {
+                member,
+                declared,
+                max,
+            } => {
+                assert_eq!(member, "yaw.npy");
+                assert!(*declared > 64 << 20, "{declared}");
+                assert_eq!(*max, ANGLE_MEMBER_BYTES);
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]
