@@ -698,6 +698,33 @@ pub enum RewriteError {
     },
 }
 
+/// Why an image could not be resized (`export --to fsanet-npz`'s crops, the dataset's).
+#[derive(Debug, thiserror::Error)]
+pub enum ResizeError {
+    /// A rectangle that is not inside the image.
+    #[error("the rectangle {width}×{height} at ({x}, {y}) is not inside the {image_width}×{image_height} image")]
+    Outside {
+        /// Its left column.
+        x: usize,
+        /// Its top row.
+        y: usize,
+        /// Its width.
+        width: usize,
+        /// Its height.
+        height: usize,
+        /// The image's width.
+        image_width: u32,
+        /// The image's height.
+        image_height: u32,
+    },
+    /// The resizer's buffers did not fit the pixels.
+    #[error("{0}")]
+    Buffer(#[from] fast_image_resize::ImageBufferError),
+    /// The resizer's own error.
+    #[error("{0}")]
+    Resizer(#[from] fast_image_resize::ResizeError),
+}
+
 /// Export's inputs that cannot be exported.
 #[derive(Debug, thiserror::Error)]
 pub enum ExportError {

@@ -287,7 +287,7 @@ pub fn resize_crop(
     height: u32,
     rect: (u32, u32, u32, u32),
     size: u32,
-) -> std::result::Result<Vec<u8>, String> {
+) -> std::result::Result<Vec<u8>, crate::error::ResizeError> {
     use fast_image_resize as fr;
     let (x0, y0, cw, ch) = rect;
     let (x0, y0, cw, ch, w) = (
@@ -298,9 +298,14 @@ pub fn resize_crop(
         width as usize,
     );
     if x0 + cw > w || (y0 + ch) * w * 3 > rgb.len() || rgb.len() != w * height as usize * 3 {
-        return Err(format!(
-            "the rectangle {cw}×{ch} at ({x0}, {y0}) is not inside the {width}×{height} image"
-        ));
+        return Err(crate::error::ResizeError::Outside {
+            x: x0,
+            y: y0,
+            width: cw,
+            height: ch,
+            image_width: width,
+            image_height: height,
+        });
     }
     let mut dst = fr::images::Image::new(size, size, fr::PixelType::U8x3);
     let options =
@@ -317,11 +322,8 @@ pub fn resize_crop(
         copied = crop;
         &copied[..]
     };
-    let src = fr::images::ImageRef::new(rect.2, rect.3, pixels, fr::PixelType::U8x3)
-        .map_err(|e| e.to_string())?;
-    fr::Resizer::new()
-        .resize(&src, &mut dst, &options)
-        .map_err(|e| e.to_string())?;
+    let src = fr::images::ImageRef::new(rect.2, rect.3, pixels, fr::PixelType::U8x3)?;
+    fr::Resizer::new().resize(&src, &mut dst, &options)?;
     Ok(dst.into_vec())
 }
 
