@@ -170,10 +170,10 @@ fn draw_on(
     ann: &Annotation,
     stored: Option<EulerAngles>,
     derived: Option<EulerAngles>,
-) -> std::result::Result<Vec<PendingText>, String> {
-    let e = |e: DrawingAreaErrorKind<_>| e.to_string();
+) -> std::result::Result<Vec<PendingText>, super::plot::DrawError> {
+    let e = |e: DrawingAreaErrorKind<_>| super::plot::s(e);
     let backend = BitMapBackend::<plotters::backend::RGBPixel>::with_buffer_and_format(buf, (w, h))
-        .map_err(|e| e.to_string())?;
+        .map_err(super::plot::s)?;
     let root = backend.into_drawing_area();
     let scale = (f64::from(w.max(h)) / 400.0).max(0.6);
     let thick = (2.0 * scale).round().max(2.0) as u32;
@@ -467,7 +467,7 @@ pub fn png_bytes_dpi(img: &RgbImage, shown: &str, dpi: Option<u32>) -> Result<Ve
     let (w, h) = img.dimensions();
     let bytes = encode_png_rgb(img.as_raw(), w, h).map_err(|m| Error::Output {
         path: shown.to_string(),
-        message: m,
+        message: m.to_string(),
     })?;
     Ok(match dpi {
         Some(d) => with_dpi(bytes, d),

@@ -102,10 +102,28 @@ impl FigureOptions {
     }
 }
 
-type DrawResult = std::result::Result<(), String>;
+/// A drawing backend's error (plotters', the PNG encoder's), kept as its own type.
+#[derive(Debug)]
+pub(crate) struct DrawError(Box<dyn std::error::Error + Send + Sync>);
 
-fn s<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+impl std::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        self.0.fmt(f)
+    }
+}
+
+impl std::error::Error for DrawError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(self.0.as_ref())
+    }
+}
+
+type DrawResult = std::result::Result<(), DrawError>;
+
+/// A backend's error as a [`DrawError`]: plotters' are generic over the backend (not
+/// `'static`), so their message is what is kept.
+pub(crate) fn s<E: std::fmt::Display>(e: E) -> DrawError {
+    DrawError(e.to_string().into())
 }
 
 /// How one figure is being drawn: lengths in the code are pixels at 100 dpi,
@@ -352,10 +370,10 @@ pub fn write_plots_with(
     write_figures(dir, &figures, force)
 }
 
-fn output(path: &Path, message: String) -> Error {
+fn output(path: &Path, problem: DrawError) -> Error {
     Error::Output {
         path: path.display().to_string(),
-        message,
+        message: problem.to_string(),
     }
 }
 
@@ -370,23 +388,30 @@ fn render_png(
     (w, h): (u32, u32),
     dpi: u32,
     draw: impl FnOnce(DrawingArea<Shaping<BitMapBackend<'_>>, Shift>) -> DrawResult,
-) -> std::result::Result<Vec<u8>, String> {
+) -> std::result::Result<Vec<u8>, DrawError> {
     let mut buf = vec![255u8; (w as usize) * (h as usize) * 3];
     {
         let backend = BitMapBackend::with_buffer_and_format(&mut buf, (w, h)).map_err(s)?;
         let root = Shaping(backend).into_drawing_area();
         draw(root)?;
     }
-    Ok(with_dpi(encode_png_rgb(&buf, w, h)?, dpi))
+    Ok(with_dpi(encode_png_rgb(&buf, w, h).map_err(s)?, dpi))
 }
 
 /// Encodes an RGB8 buffer as PNG bytes.
-pub(crate) fn encode_png_rgb(buf: &[u8], w: u32, h: u32) -> std::result::Result<Vec<u8>, String> {
+pub(crate) fn encode_png_rgb(
+    buf: &[u8],
+    w: u32,
+    h: u32,
+) -> std::result::Result<Vec<u8>, image::ImageError> {
     use image::ImageEncoder;
     let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(buf, w, h, image::ExtendedColorType::Rgb8)
-        .map_err(s)?;
+    image::codecs::png::PngEncoder::new(&mut out).write_image(
+        buf,
+        w,
+        h,
+        image::ExtendedColorType::Rgb8,
+    )?;
     Ok(out)
 }
 
@@ -418,7 +443,7 @@ pub(crate) fn with_dpi(png: Vec<u8>, dpi: u32) -> Vec<u8> {
 fn render_svg(
     size: (u32, u32),
     draw: impl FnOnce(DrawingArea<SVGBackend<'_>, Shift>) -> DrawResult,
-) -> std::result::Result<String, String> {
+) -> std::result::Result<String, DrawError> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
@@ -1134,7 +1159,11 @@ fn write_figures(dir: &Path, figures: &[(String, Vec<u8>)], force: bool) -> Resu
         for (name, _) in figures {
             let p = dir.join(name);
             if p.exists() {
-                return Err(output(&p, String::new()).advised(
+                let exists = Error::Output {
+                    path: p.display().to_string(),
+                    message: String::new(),
+                };
+                return Err(exists.advised(
                     Hint::Force,
                     crate::error::hint::Text::new("exists; not overwritten").clause(
                         " (use ",

@@ -302,12 +302,13 @@ mod tests {
         }
     }
 
-    fn by_decoder(bytes: &[u8]) -> std::result::Result<(u32, u32), String> {
+    /// The image crate's own reading of the size (`None`: it could not read one).
+    fn by_decoder(bytes: &[u8]) -> Option<(u32, u32)> {
         image::ImageReader::new(Cursor::new(bytes))
             .with_guessed_format()
-            .map_err(|e| e.to_string())?
+            .ok()?
             .into_dimensions()
-            .map_err(|e| e.to_string())
+            .ok()
     }
 
     fn encode(w: u32, h: u32, format: image::ImageFormat) -> Vec<u8> {
@@ -390,7 +391,7 @@ mod tests {
             for f in [image::ImageFormat::Jpeg, image::ImageFormat::Png] {
                 let b = encode(w, h, f);
                 assert_eq!(quick_dimensions(&b), Some((w, h)), "{f:?}");
-                assert_eq!(by_decoder(&b), Ok((w, h)));
+                assert_eq!(by_decoder(&b), Some((w, h)));
                 assert_eq!(dimensions(&b).ok(), Some((w, h)));
             }
         }
@@ -408,7 +409,7 @@ mod tests {
         spliced.extend(&b[2..]);
         // Fill bytes before a marker are legal; whichever path reads them, the size is right.
         assert_eq!(dimensions(&spliced).ok(), Some((321, 123)));
-        assert_eq!(by_decoder(&spliced), Ok((321, 123)));
+        assert_eq!(by_decoder(&spliced), Some((321, 123)));
         let mut plain = b[..2].to_vec();
         plain.extend(&app1[2..]);
         plain.extend(&b[2..]);

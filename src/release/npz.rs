@@ -89,8 +89,13 @@ fn numeric_itemsize(descr: &str) -> Option<usize> {
     }
 }
 
+/// A dtype the values of which are not read (strings, objects, complex numbers…).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unsupported dtype {0}")]
+struct UnsupportedDtype(String);
+
 /// Converts the raw data bytes of a numeric array to f64, in storage order.
-fn decode_raw(data: &[u8], descr: &str) -> std::result::Result<Vec<f64>, String> {
+fn decode_raw(data: &[u8], descr: &str) -> std::result::Result<Vec<f64>, UnsupportedDtype> {
     let big = descr.starts_with('>');
     let code = descr.trim_start_matches(['<', '>', '|', '=']);
     macro_rules! conv {
@@ -132,7 +137,7 @@ fn decode_raw(data: &[u8], descr: &str) -> std::result::Result<Vec<f64>, String>
         "i1" | "b" => data.iter().map(|&v| f64::from(v as i8)).collect(),
         "u1" | "B" => data.iter().map(|&v| f64::from(v)).collect(),
         "b1" => data.iter().map(|&v| f64::from(u8::from(v != 0))).collect(),
-        _ => return Err(format!("unsupported dtype {descr}")),
+        _ => return Err(UnsupportedDtype(descr.to_string())),
     })
 }
 
@@ -449,7 +454,7 @@ fn with_values(mut arr: NpyArray, data: &[u8]) -> NpyArray {
             }
         }
         Ok(v) => arr.values = Some(v),
-        Err(e) => arr.problem = Some(e),
+        Err(e) => arr.problem = Some(e.to_string()),
     }
     arr
 }

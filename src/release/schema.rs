@@ -511,7 +511,7 @@ fn pick<'a>(
     aliases: &[&str],
     what: &str,
     preferred: &[String],
-) -> std::result::Result<Option<&'a NpyArray>, String> {
+) -> std::result::Result<Option<&'a NpyArray>, DetectProblem> {
     let cands: Vec<&NpyArray> = arrays.iter().filter(|a| classify(a) == role).collect();
     match cands.len() {
         0 => Ok(None),
@@ -532,14 +532,10 @@ fn pick<'a>(
             if named.len() == 1 {
                 Ok(Some(named[0]))
             } else {
-                Err(format!(
-                    "several keys could be the {what} ({}); name one with an override",
-                    cands
-                        .iter()
-                        .map(|a| a.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
+                Err(DetectProblem::Ambiguous {
+                    what: what.to_string(),
+                    keys: cands.iter().map(|a| a.name.clone()).collect(),
+                })
             }
         }
     }
@@ -553,18 +549,61 @@ fn order_for_vector_key(key: &str) -> [Axis; 3] {
     }
 }
 
-fn require_key<'a>(arrays: &'a [NpyArray], key: &str) -> std::result::Result<&'a NpyArray, String> {
+fn require_key<'a>(
+    arrays: &'a [NpyArray],
+    key: &str,
+) -> std::result::Result<&'a NpyArray, DetectProblem> {
     arrays
         .iter()
         .find(|a| a.name == key)
-        .ok_or_else(|| format!("override names key {key:?}, which is not in the file"))
+        .ok_or_else(|| DetectProblem::NotInFile {
+            key: key.to_string(),
+        })
+}
+
+/// Why one file's schema could not be detected (the message of [`Error::Schema`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+enum DetectProblem {
+    /// An override naming a key the file does not hold.
+    #[error("override names key {key:?}, which is not in the file")]
+    NotInFile {
+        /// The key named.
+        key: String,
+    },
+    /// Several keys of one role.
+    #[error("several keys could be the {what} ({}); name one with an override", keys.join(", "))]
+    Ambiguous {
+        /// The role.
+        what: String,
+        /// The keys.
+        keys: Vec<String>,
+    },
+    /// Several scalar keys for one angle.
+    #[error("several scalar keys could be the {} ({}); name one with --{}-key", axis.name(), keys.join(", "), axis.name())]
+    AmbiguousAngle {
+        /// The angle.
+        axis: Axis,
+        /// The keys.
+        keys: Vec<String>,
+    },
+    /// No landmarks.
+    #[error(
+        "no landmarks found: expected an array of shape (68, 2) or (68, 3) (aliases: landmarks, lmk68, pts, …)"
+    )]
+    NoLandmarks,
+    /// Scalars for some angles but not all.
+    #[error("angle scalars found for some axes but not for {missing}")]
+    SomeAngles {
+        /// The angles missing (`yaw, roll`).
+        missing: String,
+    },
 }
 
 /// Detects the schema of one annotation file. `path` names it in the error.
 pub fn detect(path: &str, arrays: &[NpyArray], ov: &SchemaOverrides) -> Result<Schema> {
-    detect_inner(arrays, ov, &[]).map_err(|message| Error::Schema {
+    detect_inner(arrays, ov, &[]).map_err(|problem| Error::Schema {
         path: path.to_string(),
-        message,
+        message: problem.to_string(),
         found: describe_keys(arrays),
     })
 }
@@ -623,9 +662,9 @@ pub(crate) fn detect_from_key_sets(
             best.clone()
         })
         .collect();
-    let mut schema = detect_inner(&arrays, ov, preferred).map_err(|message| Error::Schema {
+    let mut schema = detect_inner(&arrays, ov, preferred).map_err(|problem| Error::Schema {
         path: example.to_string(),
-        message,
+        message: problem.to_string(),
         found: describe_keys_counted(&arrays, &files_with, total),
     })?;
     schema.alternates = alternates;
@@ -750,14 +789,18 @@ fn detect_inner(
     arrays: &[NpyArray],
     ov: &SchemaOverrides,
     preferred: &[String],
-) -> std::result::Result<Schema, String> {
+) -> std::result::Result<Schema, DetectProblem> {
     let landmarks = match &ov.landmarks {
         Some(k) => require_key(arrays, k)?.name.clone(),
-        None => pick(arrays, KeyRole::Landmarks, LANDMARK_ALIASES, "landmarks", preferred)?
-            .map(|a| a.name.clone())
-            .ok_or_else(|| {
-                "no landmarks found: expected an array of shape (68, 2) or (68, 3) (aliases: landmarks, lmk68, pts, …)".to_string()
-            })?,
+        None => pick(
+            arrays,
+            KeyRole::Landmarks,
+            LANDMARK_ALIASES,
+            "landmarks",
+            preferred,
+        )?
+        .map(|a| a.name.clone())
+        .ok_or(DetectProblem::NoLandmarks)?,
     };
     let mesh = match &ov.mesh {
         Some(k) => Some(require_key(arrays, k)?.name.clone()),
@@ -789,7 +832,7 @@ fn detect_angles(
     arrays: &[NpyArray],
     ov: &SchemaOverrides,
     preferred: &[String],
-) -> std::result::Result<Option<AngleSource>, String> {
+) -> std::result::Result<Option<AngleSource>, DetectProblem> {
     if let Some(k) = &ov.angles {
         let a = require_key(arrays, k)?;
         return Ok(Some(AngleSource::Vector {
@@ -827,16 +870,10 @@ fn detect_angles(
             (0, 1) => Some(loose[0].name.clone()),
             (0, 0) => None,
             _ => {
-                return Err(format!(
-                    "several scalar keys could be the {} ({}); name one with --{}-key",
-                    axis.name(),
-                    loose
-                        .iter()
-                        .map(|a| a.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                    axis.name()
-                ))
+                return Err(DetectProblem::AmbiguousAngle {
+                    axis,
+                    keys: loose.iter().map(|a| a.name.clone()).collect(),
+                })
             }
         };
     }
@@ -856,10 +893,9 @@ fn detect_angles(
                 .filter(|(_, n)| n.is_none())
                 .map(|(a, _)| a.name())
                 .collect();
-            return Err(format!(
-                "angle scalars found for some axes but not for {}",
-                missing.join(", ")
-            ));
+            return Err(DetectProblem::SomeAngles {
+                missing: missing.join(", "),
+            });
         }
     }
     match pick(
