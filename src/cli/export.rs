@@ -4,10 +4,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
+use bengal_hp::commands::eval::SplitSel;
 use bengal_hp::commands::export::fsanet::Channels;
-use bengal_hp::commands::export::{self, ExportOptions, LinkMode, Negate, TableFormat, Target};
+use bengal_hp::commands::export::{self, ExportOptions, LinkMode, Negate, TableFormat};
+use bengal_hp::vocab::ExportFormat;
 use bengal_hp::Split;
-use clap::{Args, ValueEnum};
+use clap::Args;
 
 use super::{progress_bar, ReleaseArgs};
 
@@ -51,16 +53,16 @@ pub struct ExportArgs {
     pub path: PathBuf,
     /// The layout to write.
     #[arg(long, value_enum)]
-    pub to: ToArg,
+    pub to: ExportFormat,
     /// The output folder.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// The split(s) to export.
-    #[arg(long, value_enum, default_value_t = SplitArg::All)]
-    pub split: SplitArg,
+    #[arg(long, value_enum, default_value_t = SplitSel::All)]
+    pub split: SplitSel,
     /// The table's file format (--to table only; default csv).
     #[arg(long, value_enum)]
-    pub format: Option<TableArg>,
+    pub format: Option<TableFormat>,
     /// Negate these angles on the way out, e.g. pitch,roll (--to 300w-lp and
     /// fsanet-npz; see docs/conventions.md: none differ by default).
     #[arg(long, value_name = "AXES")]
@@ -78,7 +80,7 @@ pub struct ExportArgs {
     /// release's image and puts its labels out of step. symlink: the same, and
     /// the export breaks when the release moves.
     #[arg(long, value_enum, value_name = "KIND")]
-    pub link: Option<LinkArg>,
+    pub link: Option<LinkMode>,
     /// Leave out heads with any |yaw|, |pitch| or |roll| above DEG degrees,
     /// listed in DIR/left_out.csv; "none" keeps every head. Default: 99 for
     /// --to 300w-lp (Hopenet bins over [-99, 99]; 6DRepNet and FSA-Net train
@@ -88,7 +90,7 @@ pub struct ExportArgs {
     /// The crops' channel order (--to fsanet-npz only; default bgr, what
     /// FSA-Net's own files, released models and demos use).
     #[arg(long, value_enum)]
-    pub channels: Option<ChannelsArg>,
+    pub channels: Option<Channels>,
     /// Replace an existing non-empty output folder.
     #[arg(long)]
     pub force: bool,
@@ -97,39 +99,6 @@ pub struct ExportArgs {
     pub quiet: bool,
     #[command(flatten)]
     pub release: ReleaseArgs,
-}
-
-/// `--to`.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum ToArg {
-    /// CSV or JSON Lines, one row per head image.
-    Table,
-    /// Hugging Face imagefolder.
-    Imagefolder,
-    /// 300W-LP / AFLW2000 layout (.jpg + .mat).
-    #[value(name = "300w-lp")]
-    W300lp,
-    /// FSA-Net's preprocessed .npz.
-    #[value(name = "fsanet-npz")]
-    FsanetNpz,
-}
-
-/// `--link`.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum LinkArg {
-    /// Hard links: an in-place edit of an exported image rewrites the release's.
-    Hard,
-    /// Symbolic links (absolute): the same, and they break when the release moves.
-    Symlink,
-}
-
-/// `--channels`.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum ChannelsArg {
-    /// Blue, green, red (FSA-Net's own files).
-    Bgr,
-    /// Red, green, blue.
-    Rgb,
 }
 
 fn parse_bound(s: &str) -> Result<Option<f64>> {
@@ -144,50 +113,22 @@ fn parse_bound(s: &str) -> Result<Option<f64>> {
     }
 }
 
-/// `--split`.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum SplitArg {
-    /// The training split.
-    Train,
-    /// The test split.
-    Test,
-    /// Both.
-    All,
-}
-
-/// `--format` of `--to table`.
-#[derive(Debug, Clone, Copy, ValueEnum, PartialEq, Eq)]
-pub enum TableArg {
-    /// CSV.
-    Csv,
-    /// JSON Lines.
-    Jsonl,
-}
-
 pub fn run(a: ExportArgs) -> Result<ExitCode> {
     super::refuse_stdout_folder(&a.out, "export")?;
-    let target = match a.to {
-        ToArg::Table => Target::Table(match a.format.unwrap_or(TableArg::Csv) {
-            TableArg::Csv => TableFormat::Csv,
-            TableArg::Jsonl => TableFormat::Jsonl,
-        }),
-        ToArg::Imagefolder => Target::ImageFolder,
-        ToArg::W300lp => Target::W300lp,
-        ToArg::FsanetNpz => Target::FsaNet,
-    };
-    if a.format.is_some() && a.to != ToArg::Table {
+    let target = a.to.target(a.format.unwrap_or(TableFormat::Csv));
+    if a.format.is_some() && a.to != ExportFormat::Table {
         anyhow::bail!("--format applies to --to table only");
     }
-    if (a.size.is_some() || a.margin.is_some()) && a.to != ToArg::FsanetNpz {
+    if (a.size.is_some() || a.margin.is_some()) && a.to != ExportFormat::FsanetNpz {
         anyhow::bail!("--size and --margin apply to --to fsanet-npz only");
     }
-    if a.channels.is_some() && a.to != ToArg::FsanetNpz {
+    if a.channels.is_some() && a.to != ExportFormat::FsanetNpz {
         anyhow::bail!("--channels applies to --to fsanet-npz only");
     }
-    if a.link.is_some() && !matches!(a.to, ToArg::W300lp | ToArg::Imagefolder) {
+    if a.link.is_some() && !matches!(a.to, ExportFormat::W300lp | ExportFormat::Imagefolder) {
         anyhow::bail!("--link applies to --to imagefolder and 300w-lp only");
     }
-    if !a.negate.is_empty() && !matches!(a.to, ToArg::W300lp | ToArg::FsanetNpz) {
+    if !a.negate.is_empty() && !matches!(a.to, ExportFormat::W300lp | ExportFormat::FsanetNpz) {
         anyhow::bail!("--negate applies to --to 300w-lp and fsanet-npz only");
     }
     let defaults = ExportOptions::default();
@@ -195,9 +136,9 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
         spelling: bengal_hp::error::hint::Spelling(Some(super::hint::flag_text)),
         target,
         splits: match a.split {
-            SplitArg::Train => vec![Split::Train],
-            SplitArg::Test => vec![Split::Test],
-            SplitArg::All => Split::ALL.to_vec(),
+            SplitSel::Train => vec![Split::Train],
+            SplitSel::Test => vec![Split::Test],
+            SplitSel::All => Split::ALL.to_vec(),
         },
         force: a.force,
         negate: a
@@ -206,19 +147,12 @@ pub fn run(a: ExportArgs) -> Result<ExitCode> {
             .fold(Negate::default(), |all, n| all.union(*n)),
         size: a.size.unwrap_or(defaults.size),
         margin: a.margin.unwrap_or(defaults.margin),
-        link: match a.link {
-            None => LinkMode::Copy,
-            Some(LinkArg::Hard) => LinkMode::Hard,
-            Some(LinkArg::Symlink) => LinkMode::Symlink,
-        },
+        link: a.link.unwrap_or_default(),
         max_abs_angle: match a.max_abs_angle.as_deref() {
             Some(s) => parse_bound(s)?,
             None => export::default_max_abs_angle(target),
         },
-        channels: match a.channels {
-            Some(ChannelsArg::Rgb) => Channels::Rgb,
-            _ => Channels::Bgr,
-        },
+        channels: a.channels.unwrap_or_default(),
         // The token is the run's: set once Ctrl-C's hook is armed below.
         cancel: bengal_hp::output::Cancel::default(),
     };

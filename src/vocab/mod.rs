@@ -380,11 +380,40 @@ pub enum QuatOrder {
 /// The table formats of [`Target::Table`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum TableFormat {
     /// Comma-separated, one header line.
     Csv,
     /// One JSON object per line.
     Jsonl,
+}
+
+/// The layouts `export --to` names: a [`Target`] without its table format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum ExportFormat {
+    /// CSV or JSON Lines, one row per head image.
+    Table,
+    /// Hugging Face imagefolder.
+    Imagefolder,
+    /// 300W-LP / AFLW2000 layout (.jpg + .mat).
+    #[cfg_attr(feature = "cli", value(name = "300w-lp"))]
+    W300lp,
+    /// FSA-Net's preprocessed .npz.
+    #[cfg_attr(feature = "cli", value(name = "fsanet-npz"))]
+    FsanetNpz,
+}
+
+impl ExportFormat {
+    /// The target of this format (`table` in the table format given).
+    pub fn target(self, table: TableFormat) -> Target {
+        match self {
+            ExportFormat::Table => Target::Table(table),
+            ExportFormat::Imagefolder => Target::ImageFolder,
+            ExportFormat::W300lp => Target::W300lp,
+            ExportFormat::FsanetNpz => Target::FsaNet,
+        }
+    }
 }
 
 /// What to export into.

@@ -124,7 +124,7 @@ impl Cluster {
 pub enum SplitSel {
     /// The training split.
     Train,
-    /// The test split (the default).
+    /// The test split (eval's default).
     #[default]
     Test,
     /// Both splits.

@@ -38,6 +38,7 @@ pub const DEFAULT_MARGIN: f64 = 0.6;
 /// The channel order of the crops.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Channels {
     /// Blue, green, red: what FSA-Net's own `.npz` files hold (its database
     /// script reads with `cv2.imread`), so its released models and demos.

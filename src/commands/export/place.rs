@@ -16,6 +16,7 @@ pub(crate) use crate::release::beneath::ReleaseDir;
 /// How images reach the output.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum LinkMode {
     /// An independent copy (a copy-on-write clone where the file system
     /// offers it): editing the export never touches the release.
