@@ -9,6 +9,7 @@
 //! holding it) is refused.
 
 pub mod crops;
+pub(crate) mod exporter;
 pub mod fsanet;
 pub(crate) mod imagefolder;
 pub(crate) mod mat5;
@@ -39,12 +40,7 @@ pub use crate::vocab::Target;
 impl Target {
     /// The name `--to` takes.
     pub fn name(self) -> &'static str {
-        match self {
-            Target::Table(_) => "table",
-            Target::ImageFolder => "imagefolder",
-            Target::W300lp => "300w-lp",
-            Target::FsaNet => "fsanet-npz",
-        }
+        exporter::exporter(self).name()
     }
 }
 
@@ -104,10 +100,7 @@ pub(crate) const LEFT_OUT_FILE: &str = "left_out.csv";
 /// Each format's default angle bound: ±99° for 300W-LP (its training code bins
 /// over [−99°, 99°], and a head beyond falls outside every bin), none for the others.
 pub fn default_max_abs_angle(target: Target) -> Option<f64> {
-    match target {
-        Target::W300lp => Some(HOPENET_RANGE),
-        _ => None,
-    }
+    exporter::exporter(target).default_max_abs_angle()
 }
 
 impl Default for ExportOptions {
@@ -265,11 +258,7 @@ pub(crate) fn export_len(release: &Release, options: &ExportOptions) -> u64 {
         .iter()
         .map(|&s| release.files(s).images.len())
         .sum();
-    let per = match options.target {
-        Target::Table(_) => 1,
-        _ => 2,
-    };
-    (n * per) as u64
+    n as u64 * exporter::exporter(options.target).units_per_head()
 }
 
 /// The error the loops return once the run is cancelled; [`export`] reports it as
@@ -371,12 +360,12 @@ fn export_staged(
             return Err(OptionError::AngleBound { bound: b }.into());
         }
     }
-    let images = matches!(options.target, Target::ImageFolder | Target::W300lp);
-    if options.link != LinkMode::Copy && (!images || release.is_zip()) {
+    let format = exporter::exporter(options.target);
+    if options.link != LinkMode::Copy && (!format.places_images() || release.is_zip()) {
         return Err(OptionError::LinkNeedsImages.into());
     }
     complete_or_fail(release, &options.splits)?;
-    if options.target != Target::FsaNet {
+    if format.writes_names() {
         names_one_line_or_fail(release, &options.splits)?;
     }
     let staging = Staging::new(release, out, options.force)?;
@@ -398,11 +387,8 @@ fn fill(
     progress.total(export_len(release, options));
     // The image formats place their images (found in the listing, not in the
     // labels) while the labels are read: the two passes share the threads.
-    let plan = match options.target {
-        Target::ImageFolder => Some(imagefolder::plan(release, staging.path(), &options.splits)?),
-        Target::W300lp => Some(w300lp::plan(release, staging.path(), &options.splits)?),
-        Target::Table(_) | Target::FsaNet => None,
-    };
+    let format = exporter::exporter(options.target);
+    let plan = format.plan(release, staging.path(), &options.splits)?;
     let ((_, all), placed) = match &plan {
         Some(plan) => {
             // The plausibility check (a sample of heads read again) runs
@@ -440,32 +426,14 @@ fn fill(
         write_file(&staging.path().join(LEFT_OUT_FILE), &left_out_csv(&refs)?)?;
         Some(LEFT_OUT_FILE.to_string())
     };
-    match options.target {
-        Target::Table(format) => table::write(staging.path(), &records, format)?,
-        Target::ImageFolder => imagefolder::write(
-            staging.path(),
-            &records,
-            options.max_abs_angle,
-            left.len(),
-            options.spelling,
-        )?,
-        Target::W300lp => w300lp::write(
-            release,
-            staging.path(),
-            &records,
-            &options.splits,
-            options.negate,
-            &options.cancel,
-        )?,
-        Target::FsaNet => fsanet::write(
-            release,
-            staging.path(),
-            &records,
-            &options.splits,
-            options,
-            progress,
-        )?,
-    }
+    format.write(&exporter::Written {
+        release,
+        dir: staging.path(),
+        records: &records,
+        left_out: left.len(),
+        options,
+        progress,
+    })?;
     options.cancel.check(out)?;
     let out_name = staging.finish()?;
     Ok(ExportSummary {
