@@ -124,7 +124,10 @@ def test_a_batch_is_bounded_by_the_decode_budget():
 
 
 CHILD = textwrap.dedent("""
-    import sys, time
+    import signal, sys, time
+    # Python's own Ctrl-C handler, whatever was inherited: a shell running CI in the
+    # background starts its children with SIGINT ignored, and Python then keeps it so.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     import bengal_hp
     mode = sys.argv[1]
     ds = bengal_hp.HeadPoseDataset(sys.argv[2], "train", crop=None, size=16)
