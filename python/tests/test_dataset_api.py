@@ -156,7 +156,12 @@ def _interrupt(mode: str, delay: float):
     time.sleep(delay)
     sent = time.time()
     p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=60)
+    try:
+        out, err = p.communicate(timeout=60)
+    finally:
+        # A child that ignored the signal loops for ever: never left running.
+        p.kill()
+        p.wait()
     return out.split("\n"), err, sent
 
 
