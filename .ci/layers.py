@@ -33,7 +33,7 @@ LAYERS = [
         "reading",
         [
             "release::limits", "release::image_io", "release::listing", "release::beneath", "release::source", "release::npz", "release::schema", "release::annotation",
-            "release::metadata", "release::layout", "release::link", "release",
+            "release::csv_text", "release::metadata", "release::layout", "release::link", "release",
         ],
     ),
     ("writing", ["output"]),

@@ -4,7 +4,7 @@
 //! short whatever the input.
 #![no_main]
 
-use bengal_hp::release::metadata::dialect::{decode_text, sniff_delimiter, strip_sep_line};
+use bengal_hp::release::csv_text::dialect::{decode_text, sniff_delimiter, strip_sep_line};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -13,7 +13,8 @@ use crate::release::schema::normalise_key;
 use crate::sample::Split;
 use crate::vocab::names::nfc;
 
-pub mod dialect;
+pub use crate::release::csv_text::dialect;
+use crate::release::csv_text::{self, LineIndex};
 
 pub use dialect::{sniff_delimiter, Dialect, Encoding};
 
@@ -534,42 +535,7 @@ pub(crate) fn file_name_of(cell: &str) -> String {
         .strip_prefix("File:")
         .or_else(|| s.strip_prefix("file:"))
         .unwrap_or(s);
-    percent_decode(s)
-}
-
-fn percent_decode(s: &str) -> String {
-    if !s.contains('%') {
-        return s.to_string();
-    }
-    let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%' && i + 2 < b.len() {
-            let hex = |c: u8| (c as char).to_digit(16);
-            if let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2])) {
-                out.push((h * 16 + l) as u8);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8(out).unwrap_or_else(|_| s.to_string())
-}
-
-/// CRLF and a lone CR (both line ends to the csv crate) become LF.
-fn crlf_to_lf(b: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(b.len());
-    for (i, &c) in b.iter().enumerate() {
-        if c != b'\r' {
-            out.push(c);
-        } else if b.get(i + 1) != Some(&b'\n') {
-            out.push(b'\n');
-        }
-    }
-    out
+    csv_text::percent_decoded(s)
 }
 
 fn nonempty(s: &str) -> Option<String> {
@@ -582,15 +548,6 @@ fn nonempty(s: &str) -> Option<String> {
 /// U+FFFD replacement character.
 pub(crate) fn looks_damaged(s: &str) -> bool {
     s.contains('\u{FFFD}') || s.contains("??")
-}
-
-/// The offsets of every `c` in `b`.
-fn memchr_all(c: u8, b: &[u8]) -> Vec<usize> {
-    b.iter()
-        .enumerate()
-        .filter(|&(_, &x)| x == c)
-        .map(|(i, _)| i)
-        .collect()
 }
 
 /// How the delimiter reads in messages.
@@ -688,10 +645,7 @@ pub(crate) fn parse_metadata_bounded(
     // the csv crate; the header, line 1, has its own bound below): a line of
     // millions of empty fields is refused here.
     if let Some(nl) = decoded.bytes.iter().position(|&b| b == b'\n') {
-        let max_line = max_field.saturating_mul(crate::release::limits::CSV_LINE_FIELDS);
-        if let Some((line, message)) =
-            crate::release::limits::long_line(&decoded.bytes[nl + 1..], max_line)
-        {
+        if let Some((line, message)) = csv_text::long_line(&decoded.bytes[nl + 1..], max_field) {
             let hint = Hint::RaiseLimit(Limit::CsvField);
             let text =
                 Text::new(message).clause(" (raise the field limit with ", hint.clone(), ")");
@@ -710,7 +664,7 @@ pub(crate) fn parse_metadata_bounded(
     // field becomes LF, which changes no field we use).
     let lf;
     let text: &[u8] = if decoded.bytes.contains(&b'\r') {
-        lf = crlf_to_lf(&decoded.bytes);
+        lf = csv_text::crlf_to_lf(&decoded.bytes);
         &lf
     } else {
         &decoded.bytes
@@ -731,18 +685,8 @@ pub(crate) fn parse_metadata_bounded(
         .flexible(true)
         .has_headers(false)
         .from_reader(text);
-    // Lines from byte offsets: the csv crate's own line count misses blank lines.
-    let newlines: Vec<usize> = memchr_all(b'\n', text);
-    let line_at = |pos: Option<&csv::Position>| -> u64 {
-        let Some(pos) = pos else { return 0 };
-        let mut at = usize::try_from(pos.byte())
-            .unwrap_or(usize::MAX)
-            .min(text.len());
-        while text.get(at) == Some(&b'\n') {
-            at += 1;
-        }
-        1 + newlines.partition_point(|&n| n < at) as u64 + skipped_lines
-    };
+    let lines = LineIndex::new(text, skipped_lines);
+    let line_at = |pos: Option<&csv::Position>| lines.line(pos);
     let csv_err = |e: csv::Error| {
         let line = e.position().map(|p| line_at(Some(p)));
         err(line, e.to_string())
@@ -823,14 +767,9 @@ pub(crate) fn parse_metadata_bounded(
     while rdr.read_byte_record(&mut rec).map_err(csv_err)? {
         let line = line_at(rec.position());
         if records.len() >= max_rows {
-            let rows_limit = Hint::RaiseLimit(Limit::CsvRows);
-            return Err(err(Some(line), String::new()).advised(
-                rows_limit.clone(),
-                Text::new(format!("more than {max_rows} rows")).clause(
-                    " (raise the limit with ",
-                    rows_limit,
-                    ")",
-                ),
+            return Err(csv_text::too_many_rows(
+                err(Some(line), String::new()),
+                max_rows,
             ));
         }
         if let Some(f) = rec.iter().find(|f| f.len() > max_field) {

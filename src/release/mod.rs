@@ -21,6 +21,7 @@ use crate::vocab::names::{self, has_extension, stem};
 
 pub mod annotation;
 pub(crate) mod beneath;
+pub mod csv_text;
 pub mod image_io;
 pub(crate) mod layout;
 pub mod limits;

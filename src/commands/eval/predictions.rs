@@ -15,8 +15,9 @@ use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
 
-use crate::error::hint::{Hint, Limit, Text, Word};
+use crate::error::hint::{Hint, Text, Word};
 use crate::error::{Error, Result};
+use crate::release::csv_text::{self, LineIndex};
 use crate::release::limits::Limits;
 use crate::vocab::pose::{Axis, EulerAngles};
 
@@ -103,39 +104,7 @@ fn perr(path: &str, line: u64, message: String) -> Error {
     }
 }
 
-/// 1-based physical line numbers from byte offsets. The csv crate's own line count is off by
-/// one after CRLF line ends, and its record offsets may point at the line end before a
-/// record, so line ends at the offset are skipped.
-struct Lines<'a> {
-    bytes: &'a [u8],
-    newlines: Vec<usize>,
-}
-
-impl<'a> Lines<'a> {
-    fn new(bytes: &'a [u8]) -> Self {
-        // A lone CR ends a line too (the csv crate treats it as a record end).
-        let newlines = bytes
-            .iter()
-            .enumerate()
-            .filter(|&(i, b)| *b == b'\n' || (*b == b'\r' && bytes.get(i + 1) != Some(&b'\n')))
-            .map(|(i, _)| i)
-            .collect();
-        Self { bytes, newlines }
-    }
-
-    fn line(&self, pos: Option<&csv::Position>) -> u64 {
-        let Some(pos) = pos else { return 0 };
-        let mut at = usize::try_from(pos.byte())
-            .unwrap_or(usize::MAX)
-            .min(self.bytes.len());
-        while at < self.bytes.len() && matches!(self.bytes[at], b'\r' | b'\n') {
-            at += 1;
-        }
-        1 + self.newlines.partition_point(|&n| n < at) as u64
-    }
-}
-
-fn csv_error(path: &str, lines: &Lines, e: &csv::Error) -> Error {
+fn csv_error(path: &str, lines: &LineIndex, e: &csv::Error) -> Error {
     let line = lines.line(e.position());
     let message = match e.kind() {
         csv::ErrorKind::UnequalLengths {
@@ -587,7 +556,7 @@ impl Problems {
 /// words, and re-joined with tabs.
 fn normalised_text(bytes: &[u8], path: &str) -> Result<(Vec<u8>, u8)> {
     let decoded =
-        crate::release::metadata::dialect::decode_text(bytes).map_err(|(line, message)| {
+        crate::release::csv_text::dialect::decode_text(bytes).map_err(|(line, message)| {
             Error::Csv {
                 path: path.to_string(),
                 line: Some(line),
@@ -627,7 +596,7 @@ fn normalised_text(bytes: &[u8], path: &str) -> Result<(Vec<u8>, u8)> {
         }
         return Ok((out, b'\t'));
     }
-    let d = crate::release::metadata::dialect::sniff_delimiter(&text);
+    let d = crate::release::csv_text::dialect::sniff_delimiter(&text);
     Ok((text, d))
 }
 
@@ -695,15 +664,12 @@ pub fn parse_predictions_bounded(
 ) -> Result<Predictions> {
     // Bounded before the csv crate splits a line (a line of commas is
     // millions of fields); the line's start is shown escaped, never all of it.
-    let max_line = limits
-        .max_csv_field_bytes
-        .saturating_mul(crate::release::limits::CSV_LINE_FIELDS);
-    if let Some((line, message)) = crate::release::limits::long_line(bytes, max_line) {
+    if let Some((line, message)) = csv_text::long_line(bytes, limits.max_csv_field_bytes) {
         return Err(perr(path, line, message));
     }
     let (text, delimiter) = normalised_text(bytes, path)?;
     let bytes = text.as_slice();
-    let lines = Lines::new(bytes);
+    let lines = LineIndex::new(bytes, 0);
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .delimiter(delimiter)
@@ -735,14 +701,9 @@ pub fn parse_predictions_bounded(
                     Ok(_) => lines.line(record.position()),
                     Err(e) => lines.line(e.position()),
                 };
-                let rows_limit = Hint::RaiseLimit(Limit::CsvRows);
-                return Err(perr(path, line, String::new()).advised(
-                    rows_limit.clone(),
-                    Text::new(format!("more than {max_rows} rows")).clause(
-                        " (raise the limit with ",
-                        rows_limit,
-                        ")",
-                    ),
+                return Err(csv_text::too_many_rows(
+                    perr(path, line, String::new()),
+                    max_rows,
                 ));
             }
             read += 1;
@@ -997,7 +958,10 @@ mod tests {
                 &limits,
             )
             .unwrap_err();
-            assert_eq!(e.hint(), Some(&Hint::RaiseLimit(Limit::CsvRows)));
+            assert_eq!(
+                e.hint(),
+                Some(&Hint::RaiseLimit(crate::error::hint::Limit::CsvRows))
+            );
             let e = e.to_string();
             assert!(e.starts_with("p.csv:5: more than 2 rows"), "{e}");
         }
