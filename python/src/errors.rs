@@ -7,7 +7,8 @@ use bengal_hp::error::hint::Hint;
 use bengal_hp::vocab::progress::Cancel;
 use bengal_hp::Error;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyType};
+use pyo3::PyTypeInfo;
 
 use crate::spell;
 
@@ -35,20 +36,74 @@ pub(crate) fn invalid(message: impl Into<String>) -> Fail {
     Fail::Lib(bengal_hp::error::OptionError::Argument(message.into()).into())
 }
 
+/// The classes of `bengal_hp.errors` (defined in Python, with their `hint` and
+/// `setting`), as Rust types: a class is named once, here, and checked when the
+/// module is imported ([`check_classes`]).
+mod classes {
+    pyo3::import_exception!(bengal_hp.errors, BengalHpError);
+    pyo3::import_exception!(bengal_hp.errors, ReadError);
+    pyo3::import_exception!(bengal_hp.errors, NotAReleaseError);
+    pyo3::import_exception!(bengal_hp.errors, ZipError);
+    pyo3::import_exception!(bengal_hp.errors, AnnotationError);
+    pyo3::import_exception!(bengal_hp.errors, SchemaError);
+    pyo3::import_exception!(bengal_hp.errors, UnitError);
+    pyo3::import_exception!(bengal_hp.errors, LimitError);
+    pyo3::import_exception!(bengal_hp.errors, MetadataError);
+    pyo3::import_exception!(bengal_hp.errors, ColumnError);
+    pyo3::import_exception!(bengal_hp.errors, ImageError);
+    pyo3::import_exception!(bengal_hp.errors, PredictionsError);
+    pyo3::import_exception!(bengal_hp.errors, OutputError);
+    pyo3::import_exception!(bengal_hp.errors, PnpError);
+    pyo3::import_exception!(bengal_hp.errors, InvalidError);
+}
+
+/// A class of `bengal_hp.errors`, as its type object.
+type Class = for<'py> fn(Python<'py>) -> Bound<'py, PyType>;
+
+/// Every class the mapping raises, so that the module's import fails at once (not
+/// the first error) if `bengal_hp/errors.py` lacks one.
+const CLASSES: [Class; 15] = [
+    classes::BengalHpError::type_object,
+    classes::ReadError::type_object,
+    classes::NotAReleaseError::type_object,
+    classes::ZipError::type_object,
+    classes::AnnotationError::type_object,
+    classes::SchemaError::type_object,
+    classes::UnitError::type_object,
+    classes::LimitError::type_object,
+    classes::MetadataError::type_object,
+    classes::ColumnError::type_object,
+    classes::ImageError::type_object,
+    classes::PredictionsError::type_object,
+    classes::OutputError::type_object,
+    classes::PnpError::type_object,
+    classes::InvalidError::type_object,
+];
+
+/// Imports every class of [`CLASSES`] (at the native module's import; a class
+/// `bengal_hp/errors.py` lacks stops the import there, naming it).
+pub(crate) fn check_classes(py: Python<'_>) {
+    for class in CLASSES {
+        class(py);
+    }
+}
+
 /// The `bengal_hp.errors` class an error is raised as: by its hint first (what the
 /// user can change says most), else by its kind.
-pub(crate) fn class_of(e: &Error) -> &'static str {
+pub(crate) fn class_of(e: &Error) -> Class {
     match e.hint() {
-        Some(Hint::RaiseLimit(_)) => return "LimitError",
+        Some(Hint::RaiseLimit(_)) => return classes::LimitError::type_object,
         Some(
             Hint::AngleUnit(_)
             | Hint::LandmarkUnits(_)
             | Hint::BBoxFormat(_)
             | Hint::AngleOrder(_)
             | Hint::PredUnit(_),
-        ) => return "UnitError",
-        Some(Hint::NameKey(_) | Hint::SchemaFile | Hint::AngleKeys { .. }) => return "SchemaError",
-        Some(Hint::NameColumn { .. }) => return "ColumnError",
+        ) => return classes::UnitError::type_object,
+        Some(Hint::NameKey(_) | Hint::SchemaFile | Hint::AngleKeys { .. }) => {
+            return classes::SchemaError::type_object
+        }
+        Some(Hint::NameColumn { .. }) => return classes::ColumnError::type_object,
         Some(
             Hint::AllowMissing
             | Hint::PredColumn(_)
@@ -59,22 +114,26 @@ pub(crate) fn class_of(e: &Error) -> &'static str {
             | Hint::PredQuatOrder(_)
             | Hint::ConventionFile
             | Hint::ConventionChecked,
-        ) => return "PredictionsError",
-        Some(Hint::Force) => return "OutputError",
+        ) => return classes::PredictionsError::type_object,
+        Some(Hint::Force) => return classes::OutputError::type_object,
         _ => {}
     }
     match e.unhinted() {
-        Error::Io { .. } => "ReadError",
-        Error::NotARelease { .. } => "NotAReleaseError",
-        Error::Zip { .. } => "ZipError",
-        Error::Npz { .. } => "AnnotationError",
-        Error::Schema { .. } => "SchemaError",
-        Error::Csv { .. } | Error::MissingColumn { .. } => "MetadataError",
-        Error::Image { .. } | Error::Decode { .. } => "ImageError",
-        Error::Predictions { .. } | Error::PredictionProblems { .. } => "PredictionsError",
-        Error::Output { .. } => "OutputError",
-        Error::Pnp(_) => "PnpError",
-        _ => "InvalidError",
+        Error::Io { .. } => classes::ReadError::type_object,
+        Error::NotARelease { .. } => classes::NotAReleaseError::type_object,
+        Error::Zip { .. } => classes::ZipError::type_object,
+        Error::Npz { .. } => classes::AnnotationError::type_object,
+        Error::Schema { .. } => classes::SchemaError::type_object,
+        Error::Csv { .. } | Error::MissingColumn { .. } => classes::MetadataError::type_object,
+        Error::Image { .. } | Error::Decode { .. } => classes::ImageError::type_object,
+        Error::Predictions { .. } | Error::PredictionProblems { .. } => {
+            classes::PredictionsError::type_object
+        }
+        Error::Output { .. } => classes::OutputError::type_object,
+        Error::Pnp(_) => classes::PnpError::type_object,
+        // A bug: the base class, as docs/python.md says.
+        Error::Internal(_) => classes::BengalHpError::type_object,
+        _ => classes::InvalidError::type_object,
     }
 }
 
@@ -91,8 +150,7 @@ pub(crate) fn to_py(py: Python<'_>, e: Error) -> PyErr {
     };
     let message = e.spelled(spell::python);
     let make = || -> PyResult<PyErr> {
-        let module = py.import("bengal_hp.errors")?;
-        let cls = module.getattr(class)?;
+        let cls = class(py);
         let kwargs = PyDict::new(py);
         kwargs.set_item("hint", hint.clone())?;
         kwargs.set_item("setting", setting.clone())?;

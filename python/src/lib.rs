@@ -30,6 +30,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // NumPy's C API is looked up now, once: looked up on a first array, it could
     // meet a pending Ctrl-C and fail there.
     numpy::PyArray1::<u8>::zeros(m.py(), 0, false);
+    // The exception classes, imported now: a missing one fails the import.
+    errors::check_classes(m.py());
     m.add_class::<PyRelease>()?;
     m.add_function(wrap_pyfunction!(open, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
