@@ -23,8 +23,8 @@ fuzz_target!(|data: &[u8]| {
         }
     }
     // Bounded lines: the message of a long line is cut.
-    if let Some((line, message)) = bengal_hp::release::limits::long_line(data, 64) {
-        assert!(line >= 1);
-        assert!(message.len() < 2048);
+    if let Some(e) = bengal_hp::release::limits::long_line("f.csv", data, 64, 1) {
+        assert!(e.max == 64 && e.got.is_some_and(|g| g > 64));
+        assert!(e.to_string().len() < 2048);
     }
 });

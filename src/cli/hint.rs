@@ -237,7 +237,7 @@ mod tests {
         let e = limits.check_image_pixels("a.jpg", 120, 90).unwrap_err();
         assert_eq!(
             e.spelled(flag_text),
-            "a.jpg: image: declares 120×90 = 10800 pixels, more than the limit of 10799 \
+            "a.jpg: declares 120×90 = 10800 pixels, more than the limit of 10799 \
              (raise it with --max-image-pixels)"
         );
         // Two columns for one field (metadata.rs checks the hints).

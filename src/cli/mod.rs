@@ -347,7 +347,9 @@ pub fn print_findings(
 
 /// What a command behind the plausibility check returned
 /// (`bengal_hp::commands::verify::plausible::checked`); `None` (refused) is an error the
-/// caller words itself, so it is never reached with `OnMisread::Run`.
+/// caller words itself, so it is never reached with `OnMisread::Run`. (Only `show`
+/// runs behind the check, and only with its figures: feature `plot`.)
+#[cfg(feature = "plot")]
 pub fn ran<T>(ran: Option<bengal_hp::Result<T>>) -> Result<T> {
     match ran {
         Some(r) => Ok(r?),

@@ -334,11 +334,14 @@ pub fn parse_expected_bounded(source: &str, text: &str, max_files: usize) -> Res
                 continue;
             }
             if files.len() >= max_files {
-                let hint = crate::error::hint::Hint::RaiseLimit(crate::error::hint::Limit::Entries);
-                let text =
-                    crate::error::hint::Text::new(format!("more than {max_files} files listed"))
-                        .clause(" (raise the limit with ", hint.clone(), ")");
-                return Err(bad(i + 1, String::new()).advised(hint, text));
+                return Err(crate::error::LimitExceeded::new(
+                    crate::error::hint::Limit::Entries,
+                    format!("{source}:{}", i + 1),
+                    format!("{} files listed or more", max_files.saturating_add(1)),
+                    None,
+                    max_files as u64,
+                )
+                .into());
             }
             let (escaped, line) = match line.strip_prefix('\\') {
                 Some(rest) => (true, rest),

@@ -1,8 +1,11 @@
 //! The library's one error type. Every variant names the file (or zip entry) and the problem.
+//!
+//! (About 1,390 lines besides its tests, on purpose: every kind of error is one
+//! vocabulary, read together when a new one is added; `hint` is its own file.)
 
 pub mod hint;
 
-use crate::error::hint::{Hint, Speller, Text};
+use crate::error::hint::{Hint, Limit, Speller, Text};
 
 /// Errors returned by the library.
 #[derive(Debug, thiserror::Error)]
@@ -17,7 +20,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The path does not hold a release.
-    #[error("{path}: not a Bengal-HP_RU release: {reason}")]
+    #[error("{}", self.framed())]
     NotARelease {
         /// What was opened.
         path: String,
@@ -25,7 +28,7 @@ pub enum Error {
         reason: String,
     },
     /// A zip archive that cannot be read.
-    #[error("{path}: bad zip archive: {message}")]
+    #[error("{}", self.framed())]
     Zip {
         /// The archive (and entry, when known).
         path: String,
@@ -36,7 +39,7 @@ pub enum Error {
         source: Option<zip::result::ZipError>,
     },
     /// An `.npz`/`.npy` file that cannot be read.
-    #[error("{path}: cannot read annotation: {message}")]
+    #[error("{}", self.framed())]
     Npz {
         /// The file.
         path: String,
@@ -44,7 +47,7 @@ pub enum Error {
         message: String,
     },
     /// The annotation schema could not be detected; `found` lists every key with dtype and shape.
-    #[error("{path}: {message}\nkeys found:\n{found}")]
+    #[error("{}", self.framed())]
     Schema {
         /// The file.
         path: String,
@@ -54,7 +57,7 @@ pub enum Error {
         found: String,
     },
     /// A CSV file that cannot be parsed.
-    #[error("{path}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+    #[error("{}", self.framed())]
     Csv {
         /// The file.
         path: String,
@@ -64,7 +67,7 @@ pub enum Error {
         message: String,
     },
     /// A column the command needs is not in a CSV header.
-    #[error("{path}: no {wanted} column found (header: {})", header.join(", "))]
+    #[error("{}", self.framed())]
     MissingColumn {
         /// The file.
         path: String,
@@ -74,7 +77,7 @@ pub enum Error {
         header: Vec<String>,
     },
     /// An image that cannot be read or decoded.
-    #[error("{path}: image: {message}")]
+    #[error("{}", self.framed())]
     Image {
         /// The file.
         path: String,
@@ -82,7 +85,7 @@ pub enum Error {
         message: String,
     },
     /// A bad value in a predictions file.
-    #[error("{path}:{line}: {message}")]
+    #[error("{}", self.framed())]
     Predictions {
         /// The predictions file.
         path: String,
@@ -92,7 +95,7 @@ pub enum Error {
         message: String,
     },
     /// Several bad lines in a predictions file, listed by kind.
-    #[error("{path}: {count} problems:\n{}", lines.join("\n"))]
+    #[error("{}", self.framed())]
     PredictionProblems {
         /// The predictions file.
         path: String,
@@ -102,7 +105,7 @@ pub enum Error {
         lines: Vec<String>,
     },
     /// An output file that cannot be written (or would be overwritten without `--force`).
-    #[error("{path}: {message}")]
+    #[error("{}", self.framed())]
     Output {
         /// The output file.
         path: String,
@@ -154,6 +157,11 @@ pub enum Error {
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// A bound of [`crate::release::limits::Limits`] breached ([`LimitExceeded`]):
+    /// which one, what went over it and where; its advice, to raise that bound,
+    /// comes from the bound.
+    #[error(transparent)]
+    LimitExceeded(Box<LimitExceeded>),
     /// A run stopped on the caller's request (a set [`crate::vocab::progress::Cancel`]:
     /// Python's Ctrl-C) before it finished; nothing it read is returned.
     #[error("interrupted")]
@@ -163,7 +171,7 @@ pub enum Error {
     Internal(#[from] InternalError),
     /// A refusal whose message is advice text (a bound to raise, a unit to pass):
     /// `kind` says what is refused, the message is the words of its [`Text`].
-    #[error("{message}")]
+    #[error("{}", self.framed())]
     Refused {
         /// What is refused.
         kind: Refusal,
@@ -209,6 +217,9 @@ impl DecodeError {
     /// The message as a [`Text`], with the advice of a refusal by a bound.
     pub fn text(&self) -> Text {
         if let DecodeError::Refused { error, .. } = self {
+            if let Error::LimitExceeded(l) = error.unhinted() {
+                return l.unplaced_text();
+            }
             if let Error::Hinted(h) = &**error {
                 if let Some(t) = &h.text {
                     if matches!(h.error.unhinted(), Error::Image { .. }) {
@@ -222,15 +233,10 @@ impl DecodeError {
 }
 
 /// What a refusal whose message is advice text ([`Error::Refused`]) refuses:
-/// the words (and their hints) are the message's [`Text`].
+/// the words (and their hints) are the message's [`Text`]. (A bound of
+/// [`crate::release::limits::Limits`] breached is [`Error::LimitExceeded`].)
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Refusal {
-    /// A file or zip entry over [`crate::release::limits::Limits::max_entry_bytes`].
-    EntryBytes,
-    /// A release folder of more files than [`crate::release::limits::Limits::max_entries`].
-    Entries,
-    /// Inflating a zip past the run's budget of inflated bytes (a zip bomb?).
-    Inflated,
     /// A figure resolution outside the range figures take.
     Dpi,
     /// An upscaled side outside the range `show` takes.
@@ -251,8 +257,6 @@ pub enum Refusal {
     Convention,
     /// A mesh asked for that the annotation files name no key of.
     NoMesh,
-    /// A batch of images whose pixels come to more than the decode budget.
-    DecodeBytes,
 }
 
 /// Bad options or arguments of a command (the value given and what it takes).
@@ -921,7 +925,7 @@ pub enum ModelProblem {
 #[derive(Debug, thiserror::Error)]
 pub enum ManifestError {
     /// A bad line.
-    #[error("{file}:{line}: {message}")]
+    #[error("{}{message}", line_prefix(file, *line))]
     Line {
         /// The checksum file.
         file: String,
@@ -1031,6 +1035,86 @@ pub enum InternalError {
     Panic(String),
 }
 
+/// A bound of [`crate::release::limits::Limits`] breached, the one kind of every
+/// such refusal: shown as `PATH: WHAT, more than the limit of MAX` and its detail;
+/// spelled ([`Error::spelled`]), with the advice to raise the bound, which
+/// [`Limit`] names.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {}", self.unplaced())]
+pub struct LimitExceeded {
+    /// The bound.
+    pub limit: Limit,
+    /// The file, zip entry or folder (and line) over it.
+    pub path: String,
+    /// What is over the bound, in words with its size: `5 entries`,
+    /// `declares 40×30 = 1200 pixels`.
+    pub what: String,
+    /// The size found, in the bound's unit, when it is known (a read stopped at
+    /// the bound knows only that it is more).
+    pub got: Option<u64>,
+    /// The bound's value.
+    pub max: u64,
+    /// Words after the bound (`: a zip bomb?`), or nothing.
+    pub detail: String,
+    /// `Hint::RaiseLimit(limit)`, kept for [`Error::hint`].
+    hint: Hint,
+}
+
+impl LimitExceeded {
+    /// `path`'s `what` (of size `got`, when known) over the bound `limit` of `max`.
+    pub fn new(
+        limit: Limit,
+        path: impl std::fmt::Display,
+        what: impl Into<String>,
+        got: Option<u64>,
+        max: u64,
+    ) -> Self {
+        LimitExceeded {
+            limit,
+            path: path.to_string(),
+            what: what.into(),
+            got,
+            max,
+            detail: String::new(),
+            hint: Hint::RaiseLimit(limit),
+        }
+    }
+
+    /// With words after the bound.
+    pub fn detail(mut self, detail: impl Into<String>) -> Self {
+        self.detail = detail.into();
+        self
+    }
+
+    /// The message without the path: what is over the bound, the bound, the detail.
+    pub fn unplaced(&self) -> String {
+        format!(
+            "{}, more than the limit of {}{}",
+            self.what, self.max, self.detail
+        )
+    }
+
+    /// The message with its advice: to raise the bound.
+    pub fn text(&self) -> Text {
+        self.advice(Text::new(self.to_string()))
+    }
+
+    /// [`LimitExceeded::unplaced`] with its advice (where the caller names the file).
+    pub fn unplaced_text(&self) -> Text {
+        self.advice(Text::new(self.unplaced()))
+    }
+
+    fn advice(&self, text: Text) -> Text {
+        text.clause(" (raise it with ", self.hint.clone(), ")")
+    }
+}
+
+impl From<LimitExceeded> for Error {
+    fn from(e: LimitExceeded) -> Self {
+        Error::LimitExceeded(Box::new(e))
+    }
+}
+
 /// An [`Error`] and the [`Hint`] of its advice ([`Error::Hinted`]).
 #[derive(Debug)]
 pub struct Hinted {
@@ -1054,6 +1138,31 @@ impl std::error::Error for Hinted {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         std::error::Error::source(&self.error)
     }
+}
+
+/// A message-bearing error's message and the words around it ([`Error::frame`]).
+struct Frame<'a> {
+    /// The words before the message (the file, the line, the kind).
+    before: String,
+    /// The message, as it is (its advice, if any, left out).
+    message: std::borrow::Cow<'a, str>,
+    /// The words after it.
+    after: String,
+}
+
+impl<'a> Frame<'a> {
+    fn new(before: String, message: &'a str, after: String) -> Self {
+        Frame {
+            before,
+            message: std::borrow::Cow::Borrowed(message),
+            after,
+        }
+    }
+}
+
+/// `file:line: `, before the message of an error on one line of a file.
+fn line_prefix(file: &str, line: usize) -> String {
+    format!("{file}:{line}: ")
 }
 
 /// The library's result type.
@@ -1116,26 +1225,103 @@ impl Error {
     /// the text of an error (a file that could not be read, and why).
     pub fn text(&self) -> Text {
         match self {
-            Error::Hinted(h) => match &h.text {
-                Some(t) => {
-                    // The message's place in the whole: the error shown around a mark.
-                    const MARK: &str = "\u{0}";
-                    match h.error.unhinted().with_message(MARK.to_string()) {
-                        Some(e) => {
-                            let whole = e.to_string();
-                            match whole.split_once(MARK) {
-                                Some((before, after)) => {
-                                    Text::new(before).append(t.clone()).plain(after)
-                                }
-                                None => Text::new(self.to_string()),
-                            }
-                        }
-                        None => h.error.text(),
-                    }
+            Error::Hinted(h) => match (&h.text, h.error.frame()) {
+                // The message with its advice, in the words around it.
+                (Some(t), Some(frame)) => {
+                    Text::new(frame.before).append(t.clone()).plain(frame.after)
                 }
-                None => h.error.text(),
+                _ => h.error.text(),
             },
+            Error::LimitExceeded(l) => l.text(),
             e => Text::new(e.to_string()),
+        }
+    }
+
+    /// The words around the message of a variant that holds one (its
+    /// [`std::fmt::Display`] is made of them, written here once); `None` for a
+    /// variant without one.
+    fn frame(&self) -> Option<Frame<'_>> {
+        let frame = Frame::new;
+        Some(match self {
+            Error::NotARelease { path, reason } => frame(
+                format!("{path}: not a Bengal-HP_RU release: "),
+                reason,
+                String::new(),
+            ),
+            Error::Zip { path, message, .. } => {
+                frame(format!("{path}: bad zip archive: "), message, String::new())
+            }
+            Error::Npz { path, message } => frame(
+                format!("{path}: cannot read annotation: "),
+                message,
+                String::new(),
+            ),
+            Error::Schema {
+                path,
+                message,
+                found,
+            } => frame(
+                format!("{path}: "),
+                message,
+                format!("\nkeys found:\n{found}"),
+            ),
+            Error::Csv {
+                path,
+                line,
+                message,
+            } => frame(
+                format!(
+                    "{path}{}: ",
+                    line.map(|l| format!(":{l}")).unwrap_or_default()
+                ),
+                message,
+                String::new(),
+            ),
+            Error::MissingColumn {
+                path,
+                wanted,
+                header,
+            } => frame(
+                format!("{path}: no "),
+                wanted,
+                format!(" column found (header: {})", header.join(", ")),
+            ),
+            Error::Image { path, message } => {
+                frame(format!("{path}: image: "), message, String::new())
+            }
+            Error::Predictions {
+                path,
+                line,
+                message,
+            } => frame(format!("{path}:{line}: "), message, String::new()),
+            Error::PredictionProblems { path, count, lines } => Frame {
+                before: format!("{path}: {count} problems:\n"),
+                message: std::borrow::Cow::Owned(lines.join("\n")),
+                after: String::new(),
+            },
+            Error::Output { path, message } => frame(format!("{path}: "), message, String::new()),
+            Error::Refused { message, .. } | Error::Options(OptionError::Argument(message)) => {
+                frame(String::new(), message, String::new())
+            }
+            Error::Manifest(ManifestError::Line {
+                file,
+                line,
+                message,
+            }) => frame(line_prefix(file, *line), message, String::new()),
+            Error::Hinted(h) => return h.error.frame(),
+            _ => return None,
+        })
+    }
+
+    /// The message of a variant that holds one, in its words ([`Error::frame`]).
+    fn framed(&self) -> String {
+        match self.frame() {
+            Some(Frame {
+                before,
+                message,
+                after,
+            }) => format!("{before}{message}{after}"),
+            None => String::new(),
         }
     }
 
@@ -1184,102 +1370,17 @@ impl Error {
             | Error::Manifest(_)
             | Error::Synth(_)
             | Error::Encode { .. }
+            | Error::LimitExceeded(_)
             | Error::Interrupted
             | Error::Internal(_) => None,
         }
-    }
-
-    /// A copy of this error with `message` in place of its message; `None` for a
-    /// variant without one.
-    fn with_message(&self, message: String) -> Option<Error> {
-        let mut e = match self {
-            Error::NotARelease { path, reason } => Error::NotARelease {
-                path: path.clone(),
-                reason: reason.clone(),
-            },
-            Error::Zip { path, message, .. } => Error::Zip {
-                path: path.clone(),
-                message: message.clone(),
-                source: None,
-            },
-            Error::Npz { path, message } => Error::Npz {
-                path: path.clone(),
-                message: message.clone(),
-            },
-            Error::Schema {
-                path,
-                message,
-                found,
-            } => Error::Schema {
-                path: path.clone(),
-                message: message.clone(),
-                found: found.clone(),
-            },
-            Error::Csv {
-                path,
-                line,
-                message,
-            } => Error::Csv {
-                path: path.clone(),
-                line: *line,
-                message: message.clone(),
-            },
-            Error::MissingColumn {
-                path,
-                wanted,
-                header,
-            } => Error::MissingColumn {
-                path: path.clone(),
-                wanted: wanted.clone(),
-                header: header.clone(),
-            },
-            Error::Image { path, message } => Error::Image {
-                path: path.clone(),
-                message: message.clone(),
-            },
-            Error::Predictions {
-                path,
-                line,
-                message,
-            } => Error::Predictions {
-                path: path.clone(),
-                line: *line,
-                message: message.clone(),
-            },
-            Error::Output { path, message } => Error::Output {
-                path: path.clone(),
-                message: message.clone(),
-            },
-            Error::PredictionProblems { path, count, lines } => Error::PredictionProblems {
-                path: path.clone(),
-                count: *count,
-                lines: lines.clone(),
-            },
-            Error::Refused { kind, message } => Error::Refused {
-                kind: *kind,
-                message: message.clone(),
-            },
-            Error::Options(OptionError::Argument(message)) => {
-                Error::Options(OptionError::Argument(message.clone()))
-            }
-            Error::Manifest(ManifestError::Line {
-                file,
-                line,
-                message,
-            }) => Error::Manifest(ManifestError::Line {
-                file: file.clone(),
-                line: *line,
-                message: message.clone(),
-            }),
-            _ => return None,
-        };
-        e.set_message(message).then_some(e)
     }
 
     /// The hint of this error's advice, if it has one.
     pub fn hint(&self) -> Option<&Hint> {
         match self {
             Error::Hinted(h) => h.hint.as_ref().or_else(|| h.error.hint()),
+            Error::LimitExceeded(l) => Some(&l.hint),
             _ => None,
         }
     }

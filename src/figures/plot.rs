@@ -12,6 +12,11 @@
 //!
 //! Files are written atomically (a temporary file in the same folder, then a
 //! rename or hard link) and an existing file is never replaced unless `force`.
+//!
+//! (About 1,190 lines besides its tests: every stats and eval figure shares the
+//! shaped-text backend, the palette and the axes code defined here; splitting the
+//! figures apart would export those internals. A split is the next step if a
+//! figure is added.)
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

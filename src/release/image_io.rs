@@ -140,6 +140,7 @@ pub(crate) fn decode_luma_strict(
 fn refused(e: Error) -> DecodeError {
     let message = match e.unhinted() {
         Error::Image { message, .. } => message.clone(),
+        Error::LimitExceeded(l) => l.unplaced(),
         e => e.to_string(),
     };
     DecodeError::Refused {
@@ -229,14 +230,16 @@ mod tests {
             max_image_pixels: 40 * 30 - 1,
             ..Limits::default()
         };
-        let e = decode("a.png", &bytes, &tight, &run())
-            .unwrap_err()
-            .to_string();
+        let e = decode("a.png", &bytes, &tight, &run()).unwrap_err();
         assert!(
-            e.starts_with(
-                "a.png: image: declares 40×30 = 1200 pixels, more than the limit of 1199"
+            matches!(
+                e.unhinted(),
+                Error::LimitExceeded(l) if l.path == "a.png"
+                    && l.limit == crate::error::hint::Limit::ImagePixels
+                    && l.got == Some(1200)
+                    && l.max == 1199
             ),
-            "{e}"
+            "{e:?}"
         );
         let exact = Limits {
             max_image_pixels: 40 * 30,

@@ -16,8 +16,8 @@
 
 use serde::Serialize;
 
-use crate::error::hint::{Hint, Limit, Text};
-use crate::error::{Error, Result};
+use crate::error::hint::Limit;
+use crate::error::{LimitExceeded, Result};
 
 /// Explicit bounds on what the tool reads. Every bound is overridable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -90,17 +90,14 @@ impl Limits {
     pub fn check_image_pixels(&self, path: &str, width: u32, height: u32) -> Result<()> {
         let pixels = u64::from(width) * u64::from(height);
         if pixels > self.max_image_pixels {
-            let hint = Hint::RaiseLimit(Limit::ImagePixels);
-            let text = Text::new(format!(
-                "declares {width}×{height} = {pixels} pixels, more than the limit of {}",
-                self.max_image_pixels
-            ))
-            .clause(" (raise it with ", hint.clone(), ")");
-            return Err(Error::Image {
-                path: path.to_string(),
-                message: String::new(),
-            }
-            .advised(hint, text));
+            return Err(LimitExceeded::new(
+                Limit::ImagePixels,
+                path,
+                format!("declares {width}×{height} = {pixels} pixels"),
+                Some(pixels),
+                self.max_image_pixels,
+            )
+            .into());
         }
         Ok(())
     }
@@ -113,21 +110,28 @@ impl Limits {
 /// refused instead of split.
 pub(crate) const CSV_LINE_FIELDS: usize = 4;
 
-/// The first line (`\n`-separated) of `bytes` longer than `max` bytes, as
-/// `(1-based line number, message)`: its length, the limit, and its start
-/// escaped and cut ([`crate::vocab::untrusted::escape`]), never the whole line.
-pub fn long_line(bytes: &[u8], max: usize) -> Option<(u64, String)> {
+/// The first line (`\n`-separated) of `bytes` longer than `max` bytes (a bound
+/// of [`CSV_LINE_FIELDS`] × [`Limits::max_csv_field_bytes`]), refused as
+/// `path:LINE` (the first line of `bytes` is line `first`): its length, the
+/// limit, and its start escaped and cut ([`crate::vocab::untrusted::escape`]),
+/// never the whole line.
+pub fn long_line(path: &str, bytes: &[u8], max: usize, first: u64) -> Option<LimitExceeded> {
     for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
         if line.len() > max {
             let head = &line[..line.len().min(4 * crate::vocab::untrusted::MAX_SHOWN_CHARS)];
-            return Some((
-                i as u64 + 1,
-                format!(
-                    "a line of {} bytes, more than the limit of {max} ({CSV_LINE_FIELDS} times the largest field); it starts: {}",
-                    line.len(),
+            return Some(
+                LimitExceeded::new(
+                    Limit::CsvField,
+                    format!("{path}:{}", first + i as u64),
+                    format!("a line of {} bytes", line.len()),
+                    Some(line.len() as u64),
+                    max as u64,
+                )
+                .detail(format!(
+                    " ({CSV_LINE_FIELDS} times the largest field); it starts: {}",
                     crate::vocab::untrusted::escape(&String::from_utf8_lossy(head))
-                ),
-            ));
+                )),
+            );
         }
     }
     None
@@ -354,7 +358,6 @@ impl Budget {
             .fetch_add(cost, std::sync::atomic::Ordering::Relaxed);
         let cap = self.inner.inflate_cap;
         if before.saturating_add(cost) > cap {
-            let hint = Hint::RaiseLimit(Limit::InflateBytes);
             let model = if model > 0 {
                 format!(
                     " (PPMd: a {model}-byte model, and each byte decoded counts {PPMD_COST_FACTOR} times, PPMd decoding being slow; re-zip with Deflate)"
@@ -362,16 +365,18 @@ impl Budget {
             } else {
                 String::new()
             };
-            let text = Text::new(format!(
-                "{what}: inflating {size} bytes from {compressed}{model} would take this run past the limit of {cap} bytes inflated beyond {INFLATE_FREE_RATIO}x their compressed size (a zip bomb?"
-            ))
-            .clause("; raise it with ", hint.clone(), "")
-            .plain(")");
-            return Err(Error::Refused {
-                kind: crate::error::Refusal::Inflated,
-                message: String::new(),
-            }
-            .advised(hint, text));
+            let total = before.saturating_add(cost);
+            return Err(LimitExceeded::new(
+                Limit::InflateBytes,
+                what,
+                format!(
+                    "inflating {size} bytes from {compressed}{model} would take this run to {total} bytes inflated beyond {INFLATE_FREE_RATIO}x their compressed size"
+                ),
+                Some(total),
+                cap,
+            )
+            .detail(" (a zip bomb?)")
+            .into());
         }
         Ok(())
     }
@@ -470,16 +475,13 @@ mod tests {
         assert!(
             matches!(
                 e.unhinted(),
-                Error::Refused {
-                    kind: crate::error::Refusal::Inflated,
-                    ..
-                }
+                crate::Error::LimitExceeded(l) if l.limit == Limit::InflateBytes && l.max == 1000
             ),
             "{e:?}"
         );
         let e = e.to_string();
         assert!(e.starts_with("c.npz: inflating 600 bytes from 0 "), "{e}");
-        assert!(e.contains("limit of 1000 bytes"), "{e}");
+        assert!(e.contains("to 1100 bytes"), "{e}");
         // A PPMd model counts in full.
         let b = Budget::new(&Limits::default());
         let model = ppmd_model_bytes([0xf7, 0x0f]);

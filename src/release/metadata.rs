@@ -4,10 +4,13 @@
 //! documented aliases (case- and punctuation-insensitive) or named explicitly.
 //! Spreadsheet dialects (`;` or tab delimiters, UTF-16, `sep=` lines) are handled
 //! by [`dialect`]; blank rows are skipped and counted; matching cells are NFC.
+//!
+//! (About 840 lines besides its tests: the column detection and the records of
+//! one kind of file; its text, dialect and bounds are `release::csv_text`'s.)
 
 use serde::Serialize;
 
-use crate::error::hint::{Hint, Limit, Text};
+use crate::error::hint::{Hint, Text};
 use crate::error::{Error, Result};
 use crate::release::schema::normalise_key;
 use crate::sample::Split;
@@ -597,9 +600,6 @@ fn shown_header(header: &[String]) -> Vec<String> {
     out
 }
 
-/// The advice of a field over the limit.
-const FIELD_LIMIT: Hint = Hint::RaiseLimit(Limit::CsvField);
-
 /// A header error said of line 1 moved to the header's real line.
 fn on_header_line(e: Error, header_line: u64) -> Error {
     match e {
@@ -645,11 +645,8 @@ pub(crate) fn parse_metadata_bounded(
     // the csv crate; the header, line 1, has its own bound below): a line of
     // millions of empty fields is refused here.
     if let Some(nl) = decoded.bytes.iter().position(|&b| b == b'\n') {
-        if let Some((line, message)) = csv_text::long_line(&decoded.bytes[nl + 1..], max_field) {
-            let hint = Hint::RaiseLimit(Limit::CsvField);
-            let text =
-                Text::new(message).clause(" (raise the field limit with ", hint.clone(), ")");
-            return Err(err(Some(line + 1), String::new()).advised(hint, text));
+        if let Some(e) = csv_text::long_line(path, &decoded.bytes[nl + 1..], max_field, 2) {
+            return Err(e);
         }
     }
     if let Some(at) = decoded.bytes.iter().position(|&b| b == 0) {
@@ -698,31 +695,24 @@ pub(crate) fn parse_metadata_bounded(
     let header_line = line_at(rec.position());
     let header_bytes = rec.as_slice().len() + rec.len().saturating_sub(1);
     if header_bytes > max_field {
-        return Err(err(
-            Some(header_line),
-            String::new(),
-        )
-        .advised(
-            FIELD_LIMIT,
-            Text::new(format!(
-                "the header has {header_bytes} bytes in {} columns, over the field limit of {max_field} (is it a metadata CSV?",
+        return Err(csv_text::field_over(
+            format!("{path}:{header_line}"),
+            format!(
+                "the header has {header_bytes} bytes in {} columns (is it a metadata CSV?)",
                 rec.len()
-            ))
-            .clause(" raise it with ", FIELD_LIMIT, "")
-            .plain(")"),
+            ),
+            header_bytes,
+            max_field,
         ));
     }
     let mut header = Vec::with_capacity(rec.len());
     for (i, h) in rec.iter().enumerate() {
         if h.len() > max_field {
-            return Err(err(Some(header_line), String::new()).advised(
-                FIELD_LIMIT,
-                Text::new(format!(
-                    "header column {} has {} bytes, over the limit of {max_field}",
-                    i + 1,
-                    h.len()
-                ))
-                .clause(" (raise it with ", FIELD_LIMIT, ")"),
+            return Err(csv_text::field_over(
+                format!("{path}:{header_line}"),
+                format!("header column {} has {} bytes", i + 1, h.len()),
+                h.len(),
+                max_field,
             ));
         }
         let h = std::str::from_utf8(h).map_err(|e| {
@@ -767,19 +757,14 @@ pub(crate) fn parse_metadata_bounded(
     while rdr.read_byte_record(&mut rec).map_err(csv_err)? {
         let line = line_at(rec.position());
         if records.len() >= max_rows {
-            return Err(csv_text::too_many_rows(
-                err(Some(line), String::new()),
-                max_rows,
-            ));
+            return Err(csv_text::too_many_rows(path, line, max_rows));
         }
         if let Some(f) = rec.iter().find(|f| f.len() > max_field) {
-            return Err(err(Some(line), String::new()).advised(
-                FIELD_LIMIT,
-                Text::new(format!(
-                    "a field of {} bytes exceeds the limit of {max_field}",
-                    f.len()
-                ))
-                .clause(" (raise it with ", FIELD_LIMIT, ")"),
+            return Err(csv_text::field_over(
+                format!("{path}:{line}"),
+                format!("a field of {} bytes", f.len()),
+                f.len(),
+                max_field,
             ));
         }
         if dialect::is_blank(&rec) {

@@ -1,5 +1,9 @@
 //! Opening a release: any copy of it (root folder, the folder holding it, a zip),
 //! its layout, its files per split, and typed access to each piece.
+//!
+//! (About 880 lines, on purpose: `Release` is the one type every command reads
+//! through, and its methods are its API; the layout, the survey, the listing,
+//! the schema and the sources it calls are modules of their own.)
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -15,8 +15,8 @@ use ndarray::ArrayD;
 use ndarray_npy::npy::header::Header;
 use serde::Serialize;
 
-use crate::error::hint::{Hint, Limit, Text};
-use crate::error::{Error, Result};
+use crate::error::hint::Limit;
+use crate::error::{Error, LimitExceeded, Result};
 use crate::release::limits::Budget;
 
 /// The largest PPMd model an `.npz` member may ask for (numpy never writes
@@ -655,10 +655,14 @@ fn read_npz_with(
             continue;
         }
         if f.size() > limit {
-            return Err(bad(format!(
-                "array {name:?} declares {} bytes, more than the limit of {limit}",
-                f.size()
-            )));
+            return Err(LimitExceeded::new(
+                Limit::EntryBytes,
+                path,
+                format!("array {name:?} declares {} bytes", f.size()),
+                Some(f.size()),
+                limit,
+            )
+            .into());
         }
         if declared > HEADER_PREFIX && f.compression() != zip::CompressionMethod::Stored {
             budget.charge_inflate(
@@ -682,15 +686,19 @@ fn read_npz_with(
                 // The raw bytes are held while they are widened: both count.
                 decoded = decoded.saturating_add((arr.len() as u64).saturating_mul(8));
                 let budget = limit.max(DECODE_FLOOR);
-                if decoded.saturating_add(data.len() as u64) > budget {
-                    let hint = Hint::RaiseLimit(Limit::EntryBytes);
-                    let text = Text::new(format!(
-                        "its arrays decode to more than the limit of {budget} bytes as 64-bit floats (at array {name:?}, {} values",
-                        arr.len()
-                    ))
-                    .clause("; raise it with ", hint.clone(), "")
-                    .plain(")");
-                    return Err(bad(String::new()).advised(hint, text));
+                let held = decoded.saturating_add(data.len() as u64);
+                if held > budget {
+                    return Err(LimitExceeded::new(
+                        Limit::EntryBytes,
+                        path,
+                        format!(
+                            "its arrays decode to {held} bytes as 64-bit floats (at array {name:?}, {} values)",
+                            arr.len()
+                        ),
+                        Some(held),
+                        budget,
+                    )
+                    .into());
                 }
                 with_values(arr, &data[start..])
             }

@@ -272,15 +272,15 @@ impl Corrections {
         // The header is one line; a quoted field spanning lines only makes this count
         // larger than the rows, never smaller.
         if rows.saturating_sub(1) > max_rows {
-            let hint = crate::error::hint::Hint::RaiseLimit(crate::error::hint::Limit::CsvRows);
-            return Err(csv_error(path, None, String::new()).advised(
-                hint.clone(),
-                crate::error::hint::Text::new(format!(
-                    "{path}: more than {max_rows} rows ({} lines)",
-                    rows
-                ))
-                .clause(" (raise the limit with ", hint, ")"),
-            ));
+            // (The name was printed twice before: the path, then the message's own.)
+            return Err(crate::error::LimitExceeded::new(
+                crate::error::hint::Limit::CsvRows,
+                path,
+                format!("{} lines after the header", rows - 1),
+                Some(rows as u64 - 1),
+                max_rows as u64,
+            )
+            .into());
         }
         Self::parse(path, text)
     }
@@ -711,7 +711,13 @@ mod tests {
                 crate::error::hint::Limit::CsvRows
             ))
         );
-        assert!(e.to_string().contains("more than 10 rows"), "{e}");
+        assert!(
+            matches!(
+                e.unhinted(),
+                crate::Error::LimitExceeded(l) if l.path == "c.csv" && l.got == Some(11) && l.max == 10
+            ),
+            "{e:?}"
+        );
         assert_eq!(
             Corrections::parse_bounded("c.csv", text.as_bytes(), 11)
                 .unwrap()

@@ -10,6 +10,10 @@
 //! concurrently and the session one request at a time; a save answers success
 //! only after the corrections file is on disk ([`CorrectionsFile::save`]). What
 //! no request can do to the server is in [`http`].
+//!
+//! (About 870 lines besides its tests, on purpose: the routes, the token check and
+//! the request bounds are one security boundary, kept in one file to be read as
+//! one; the page's assets are in `assets/review/`, the saves in `corrections`.)
 
 use serde::{Deserialize, Serialize};
 

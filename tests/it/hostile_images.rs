@@ -220,7 +220,8 @@ fn predictions_and_labels_files_are_bounded_in_rows_naming_the_flag() {
     );
     assert_eq!(m.code, Some(2), "{}", m.stderr);
     assert!(
-        m.stderr.contains("big.csv:200002: more than 200000 rows")
+        m.stderr
+            .contains("big.csv:200002: 200001 rows or more, more than the limit of 200000")
             && m.stderr.contains("--max-csv-rows"),
         "{}",
         m.stderr
@@ -232,7 +233,8 @@ fn predictions_and_labels_files_are_bounded_in_rows_naming_the_flag() {
     );
     assert_eq!(m.code, Some(2), "{}", m.stderr);
     assert!(
-        m.stderr.contains("big.csv:200002: more than 200000 rows")
+        m.stderr
+            .contains("big.csv:200002: 200001 rows or more, more than the limit of 200000")
             && m.stderr.contains("--max-csv-rows"),
         "{}",
         m.stderr
@@ -258,7 +260,8 @@ fn predictions_and_labels_files_are_bounded_in_rows_naming_the_flag() {
     );
     assert_eq!(m.code, Some(2), "{}", m.stderr);
     assert!(
-        m.stderr.contains("four.csv:5: more than 3 rows"),
+        m.stderr
+            .contains("four.csv:5: 4 rows or more, more than the limit of 3"),
         "{}",
         m.stderr
     );

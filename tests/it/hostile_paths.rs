@@ -489,7 +489,7 @@ fn an_8_mb_csv_header_is_refused_quickly_and_not_echoed() {
         r.assert_sane(&[1, 2]);
         assert!(
             r.all().contains(
-                "the header has 8388608 bytes in 4194305 columns, over the field limit of 1048576"
+                "the header has 8388608 bytes in 4194305 columns (is it a metadata CSV?), more than the limit of 1048576"
             ),
             "{}\n{}",
             r.line,
@@ -538,8 +538,9 @@ fn max_csv_rows_bounds_the_rows() {
     let r = run_cli(&line, d.path());
     r.assert_sane(&[1, 2]);
     assert!(
-        r.all()
-            .contains("train.csv:5: more than 3 rows (raise the limit with --max-csv-rows)"),
+        r.all().contains(
+            "train.csv:5: 4 rows or more, more than the limit of 3 (raise it with --max-csv-rows)"
+        ),
         "{}",
         r.all()
     );

@@ -817,7 +817,21 @@ fn broken_images_are_errors_naming_the_file() {
         ("10G pixels", huge_png_header()),
     ] {
         let (_t, r) = release_with_image(&bytes, Limits::default());
-        let e = r.load_image(Split::Train, &image).unwrap_err().to_string();
+        let e = r.load_image(Split::Train, &image).unwrap_err();
+        if what == "10G pixels" {
+            // A bound, refused from the header: its one kind.
+            assert!(
+                matches!(
+                    e.unhinted(),
+                    bengal_hp::Error::LimitExceeded(l)
+                        if l.limit == bengal_hp::error::hint::Limit::ImagePixels
+                            && l.path.ends_with(&image)
+                ),
+                "{what}: {e:?}"
+            );
+            continue;
+        }
+        let e = e.to_string();
         assert!(e.contains(&image) && e.contains(": image: "), "{what}: {e}");
     }
     // A PNG under a .jpg name decodes by content, at its real size.

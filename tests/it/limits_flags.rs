@@ -101,7 +101,7 @@ fn max_csv_field_refuses_longer_fields_and_the_flag_raises_it() {
             let run = run_with(sub, release, &f.out, &["--max-csv-field", "4096"]);
             run.assert_sane(&[1, 2]);
             let all = run.all();
-            let want = "train.csv:2: a field of 5000 bytes exceeds the limit of 4096 (raise it with --max-csv-field)";
+            let want = "train.csv:2: a field of 5000 bytes, more than the limit of 4096 (raise it with --max-csv-field)";
             assert!(all.contains(want), "{}: wanted {want:?}\n{all}", run.line);
             run_with(sub, release, &f.out, &["--max-csv-field", "5000"]).assert_sane(&[0]);
         }
@@ -126,8 +126,9 @@ fn max_entries_refuses_larger_releases_and_the_flag_raises_it() {
         let run = run_with(sub, &f.dir, &f.out, &["--max-entries", "10"]);
         run.assert_sane(&[2]);
         assert!(
-            run.stderr
-                .contains("more than 10 files (raise the limit with --max-entries)"),
+            run.stderr.contains(
+                "11 files or more, more than the limit of 10 (raise it with --max-entries)"
+            ),
             "{}\n{}",
             run.line,
             run.stderr

@@ -494,15 +494,15 @@ fn a_stored_inner_zip_needs_no_memory_and_a_deflated_one_obeys_its_limit() {
     let e = e.to_string();
     assert!(
         e.starts_with(&format!(
-            "{}!/xbw9kr37jb-2/Bengal-HP_RU.zip: bad zip archive: this release zip is compressed inside the outer one and declares ",
+            "{}!/xbw9kr37jb-2/Bengal-HP_RU.zip: this release zip is compressed inside the outer one and declares ",
             deflated.display()
-        )) && e.contains("bytes, more than the limit of 0 inflated to a temporary file: extract xbw9kr37jb-2/Bengal-HP_RU.zip from the outer zip and pass it"),
+        )) && e.contains("bytes, more than the limit of 0 inflated to a temporary file (or extract xbw9kr37jb-2/Bengal-HP_RU.zip from the outer zip and pass it)"),
         "{e}"
     );
     let (code, _, err) = verify(&deflated, &["--max-inner-zip-bytes", "1000"]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("more than the limit of 1000 inflated to a temporary file: raise it with --max-inner-zip-bytes, or extract xbw9kr37jb-2/Bengal-HP_RU.zip from the outer zip and pass it"),
+        err.contains("more than the limit of 1000 inflated to a temporary file (or extract xbw9kr37jb-2/Bengal-HP_RU.zip from the outer zip and pass it) (raise it with --max-inner-zip-bytes)"),
         "{err}"
     );
     let (code, _, err) = verify(&deflated, &["--max-inner-zip-bytes", "100000000"]);

@@ -10,6 +10,10 @@
 //! rows for the same file name are an error. Every bad line is reported, up to
 //! [`MAX_PROBLEMS_PER_KIND`] per kind, not the first one only. A file whose values all lie
 //! within ±π is refused unless the unit is given (`radians` or `degrees`).
+//!
+//! (About 880 lines besides its tests: the columns, the forms and the bounded
+//! parse of one file; the CSV text itself is `release::csv_text`'s, the
+//! rotation forms `rotation`'s.)
 
 use std::collections::HashMap;
 use std::io::Read;
@@ -664,8 +668,8 @@ pub fn parse_predictions_bounded(
 ) -> Result<Predictions> {
     // Bounded before the csv crate splits a line (a line of commas is
     // millions of fields); the line's start is shown escaped, never all of it.
-    if let Some((line, message)) = csv_text::long_line(bytes, limits.max_csv_field_bytes) {
-        return Err(perr(path, line, message));
+    if let Some(e) = csv_text::long_line(path, bytes, limits.max_csv_field_bytes, 1) {
+        return Err(e);
     }
     let (text, delimiter) = normalised_text(bytes, path)?;
     let bytes = text.as_slice();
@@ -701,10 +705,7 @@ pub fn parse_predictions_bounded(
                     Ok(_) => lines.line(record.position()),
                     Err(e) => lines.line(e.position()),
                 };
-                return Err(csv_text::too_many_rows(
-                    perr(path, line, String::new()),
-                    max_rows,
-                ));
+                return Err(csv_text::too_many_rows(path, line, max_rows));
             }
             read += 1;
         }
@@ -962,8 +963,10 @@ mod tests {
                 e.hint(),
                 Some(&Hint::RaiseLimit(crate::error::hint::Limit::CsvRows))
             );
-            let e = e.to_string();
-            assert!(e.starts_with("p.csv:5: more than 2 rows"), "{e}");
+            assert!(
+                matches!(e.unhinted(), Error::LimitExceeded(l) if l.path == "p.csv:5" && l.max == 2),
+                "{e:?}"
+            );
         }
         // The line bound follows the field bound given (4 × 8 bytes here).
         let limits = Limits {

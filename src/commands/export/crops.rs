@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use super::fsanet;
 use super::Record;
 use crate::error::hint::{Hint, Limit, Text};
-use crate::error::{Error, OptionError, Refusal, Result};
+use crate::error::{Error, LimitExceeded, OptionError, Result};
 use crate::release::schema::KeyRole;
 use crate::release::Release;
 use crate::sample::{BBox, Split};
@@ -290,23 +290,25 @@ pub fn crop_batch(
         total = total.saturating_add(crop_output_bytes(release, split, item, &spec, &layout)?);
     }
     if total > max {
-        let hint = Hint::RaiseLimit(Limit::DecodeBytes);
-        let text = Text::new(format!(
-            "a batch of {} images comes to {total} bytes of pixels, more than the decode \
-             budget of {max}: ask for fewer items at once{}",
-            items.len(),
+        return Err(LimitExceeded::new(
+            Limit::DecodeBytes,
+            release.location(),
+            format!(
+                "a batch of {} images comes to {total} bytes of pixels",
+                items.len()
+            ),
+            Some(total),
+            max,
+        )
+        .detail(format!(
+            " (the decode budget): ask for fewer items at once{}",
             if spec.size.is_none() {
                 ", or resize them"
             } else {
                 ""
             }
         ))
-        .clause(", or raise the budget with ", hint.clone(), "");
-        return Err(Error::Refused {
-            kind: Refusal::DecodeBytes,
-            message: String::new(),
-        }
-        .advised(hint, text));
+        .into());
     }
     stop.total(items.len() as u64);
     items

@@ -7,6 +7,9 @@
 //! into place at the end ([`Staging`]), so an interrupted export leaves no
 //! partial output. The release is never written to: an output inside it (or
 //! holding it) is refused.
+//!
+//! (About 870 lines besides its tests: the plan, the checks every format shares
+//! and the run; each format is its own module and [`exporter`] implementation.)
 
 pub mod crops;
 pub(crate) mod exporter;

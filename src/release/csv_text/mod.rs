@@ -5,8 +5,8 @@
 
 pub mod dialect;
 
-use crate::error::hint::{Hint, Limit, Text};
-use crate::error::Error;
+use crate::error::hint::Limit;
+use crate::error::{Error, LimitExceeded};
 
 /// The line numbers of a CSV text from byte offsets. The csv crate's own line
 /// count misses blank lines, drifts on CRLF and stands still on a lone CR (which
@@ -62,24 +62,39 @@ pub(crate) fn crlf_to_lf(b: &[u8]) -> Vec<u8> {
     out
 }
 
-/// The first line of `bytes` longer than [`crate::release::limits::CSV_LINE_FIELDS`]
-/// fields of `max_field` bytes, as `(1-based line, message)`: refused before the
-/// csv crate splits it (a line of commas is millions of fields).
-pub(crate) fn long_line(bytes: &[u8], max_field: usize) -> Option<(u64, String)> {
+/// The first line of `bytes` (line `first` of `path` and on) longer than
+/// [`crate::release::limits::CSV_LINE_FIELDS`] fields of `max_field` bytes:
+/// refused before the csv crate splits it (a line of commas is millions of fields).
+pub(crate) fn long_line(path: &str, bytes: &[u8], max_field: usize, first: u64) -> Option<Error> {
     let max_line = max_field.saturating_mul(crate::release::limits::CSV_LINE_FIELDS);
-    crate::release::limits::long_line(bytes, max_line)
+    crate::release::limits::long_line(path, bytes, max_line, first).map(Error::from)
 }
 
-/// `e` (an error naming the file and line of the row past the bound) as the
-/// refusal of a CSV of more than `max_rows` data rows, with its advice.
-pub(crate) fn too_many_rows(e: Error, max_rows: usize) -> Error {
-    let hint = Hint::RaiseLimit(Limit::CsvRows);
-    let text = Text::new(format!("more than {max_rows} rows")).clause(
-        " (raise the limit with ",
-        hint.clone(),
-        ")",
-    );
-    e.advised(hint, text)
+/// A field of `path` (`where_`: its line) over [`Limits::max_csv_field_bytes`]
+/// ([`crate::release::limits::Limits`]): `what`, of `got` bytes.
+pub(crate) fn field_over(where_: String, what: String, got: usize, max_field: usize) -> Error {
+    LimitExceeded::new(
+        Limit::CsvField,
+        where_,
+        what,
+        Some(got as u64),
+        max_field as u64,
+    )
+    .into()
+}
+
+/// The refusal of a CSV of more than `max_rows` data rows, at `line` of `path`
+/// (the row past the bound).
+pub(crate) fn too_many_rows(path: &str, line: u64, max_rows: usize) -> Error {
+    let max = max_rows as u64;
+    LimitExceeded::new(
+        Limit::CsvRows,
+        format!("{path}:{line}"),
+        format!("{} rows or more", max.saturating_add(1)),
+        None,
+        max,
+    )
+    .into()
 }
 
 /// A cell's `%XX` escapes decoded (a Wikimedia Commons file URL); the cell as

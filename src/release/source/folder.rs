@@ -7,11 +7,9 @@ use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 
-use super::{
-    not_regular, read_limited, refused, too_large, Collector, ListingIssue, Source, NOT_UTF8,
-};
-use crate::error::hint::{Hint, Limit, Text};
-use crate::error::{Error, ListingError, Refusal, Result};
+use super::{not_regular, read_limited, too_large, Collector, ListingIssue, Source, NOT_UTF8};
+use crate::error::hint::Limit;
+use crate::error::{Error, LimitExceeded, ListingError, Result};
 use crate::release::limits::{Budget, Limits};
 use crate::release::listing::{Entry, Listing};
 use crate::vocab::names;
@@ -153,14 +151,14 @@ impl DirSource {
             // Sized below, all at once.
             pending.push((rel, item.into_path(), follow));
             if pending.len() > limits.max_entries {
-                let hint = Hint::RaiseLimit(Limit::Entries);
-                let text = Text::new(format!(
-                    "{}: more than {} files",
+                return Err(LimitExceeded::new(
+                    Limit::Entries,
                     root.display(),
-                    limits.max_entries
-                ))
-                .clause(" (raise the limit with ", hint.clone(), ")");
-                return Err(refused(Refusal::Entries).advised(hint, text));
+                    format!("{} files or more", pending.len()),
+                    None,
+                    limits.max_entries as u64,
+                )
+                .into());
             }
         }
         if stop.is_cancelled() {
@@ -198,14 +196,17 @@ impl DirSource {
             .into());
         }
         if walked.get() > limits.max_entries {
-            let hint = Hint::RaiseLimit(Limit::Entries);
-            let text = Text::new(format!(
-                "{}: more than {} folders and other non-files walked (links followed)",
+            return Err(LimitExceeded::new(
+                Limit::Entries,
                 root.display(),
-                limits.max_entries
-            ))
-            .clause(" (raise the limit with ", hint.clone(), ")");
-            return Err(refused(Refusal::Entries).advised(hint, text));
+                format!(
+                    "{} folders and other non-files walked (links followed)",
+                    walked.get()
+                ),
+                Some(walked.get() as u64),
+                limits.max_entries as u64,
+            )
+            .into());
         }
         issues.extend(leaving);
         issues.extend(twice);

@@ -23,8 +23,8 @@ pub(crate) use self::folder::DirSource;
 pub(crate) use self::zip::ZipSource;
 pub(crate) use self::zip_checks::entry_overhead;
 
-use crate::error::hint::{Hint, Limit, Text};
-use crate::error::{Error, ListingError, Refusal, Result};
+use crate::error::hint::Limit;
+use crate::error::{Error, LimitExceeded, ListingError, Result};
 use crate::release::layout;
 use crate::release::limits::{Budget, Limits};
 pub use crate::release::listing::{Entry, Listing};
@@ -211,27 +211,16 @@ fn buffer_for(size: u64) -> Vec<u8> {
     Vec::with_capacity(size.min(PREALLOCATE_MAX) as usize + 1)
 }
 
-/// The advice of a file or entry over [`Limits::max_entry_bytes`].
-const ENTRY_LIMIT: Hint = Hint::RaiseLimit(Limit::EntryBytes);
-
-/// An [`Error::Refused`] of `kind`, its message to come from its text.
-fn refused(kind: Refusal) -> Error {
-    Error::Refused {
-        kind,
-        message: String::new(),
-    }
-}
-
 /// The refusal of `full`, `len` bytes, over `limit`.
 fn too_large(full: &Path, len: u64, limit: u64) -> Error {
-    refused(Refusal::EntryBytes).advised(
-        ENTRY_LIMIT,
-        Text::new(format!(
-            "{}: {len} bytes, more than the limit of {limit}",
-            full.display()
-        ))
-        .clause(" (raise it with ", ENTRY_LIMIT, ")"),
+    LimitExceeded::new(
+        Limit::EntryBytes,
+        full.display(),
+        format!("{len} bytes"),
+        Some(len),
+        limit,
     )
+    .into()
 }
 
 fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<Vec<u8>> {
@@ -241,14 +230,15 @@ fn read_limited(mut r: impl Read, limit: u64, size: u64, what: &str) -> Result<V
         .read_to_end(&mut buf)
         .map_err(|e| Error::io(what, e))?;
     if buf.len() as u64 > limit {
-        return Err(refused(Refusal::EntryBytes).advised(
-            ENTRY_LIMIT,
-            Text::new(format!("{what}: larger than the limit of {limit} bytes")).clause(
-                " (raise it with ",
-                ENTRY_LIMIT,
-                ")",
-            ),
-        ));
+        // More than its size said: the file grew, or the entry's data ran past it.
+        return Err(LimitExceeded::new(
+            Limit::EntryBytes,
+            what,
+            format!("{} bytes or more, as read", limit.saturating_add(1)),
+            None,
+            limit,
+        )
+        .into());
     }
     Ok(buf)
 }

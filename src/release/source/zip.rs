@@ -14,11 +14,9 @@ use super::zip_checks::{
     declared_entries, entry_overhead, local_header_disagrees, method_name, unsupported_method,
     LocalHeader,
 };
-use super::{
-    buffer_for, is_unsafe_name, normalised_name, Collector, ListingIssue, Source, ENTRY_LIMIT,
-};
-use crate::error::hint::{Hint, Limit, Text};
-use crate::error::{Error, Result};
+use super::{buffer_for, is_unsafe_name, normalised_name, Collector, ListingIssue, Source};
+use crate::error::hint::Limit;
+use crate::error::{Error, LimitExceeded, Result};
 use crate::release::layout;
 use crate::release::limits::{Budget, Limits};
 use crate::release::listing::{Entry, Listing};
@@ -236,13 +234,17 @@ impl ZipSource {
             .saturating_mul(limits.max_zip_ratio)
             .saturating_add(1 << 30);
         if declared > allowed {
-            let hint = Hint::RaiseLimit(Limit::ZipRatio);
-            let text = Text::new(format!(
-                "its entries declare {declared} bytes uncompressed from {compressed} compressed, more than {} times as much (+1 GiB): a zip bomb?",
-                limits.max_zip_ratio
-            ))
-            .clause(" (raise it with ", hint.clone(), ")");
-            return Err(zip_error(String::new()).advised(hint, text));
+            return Err(LimitExceeded::new(
+                Limit::ZipRatio,
+                location,
+                format!(
+                    "its entries declare {declared} bytes uncompressed from {compressed} compressed"
+                ),
+                None,
+                limits.max_zip_ratio,
+            )
+            .detail(" times as much (+1 GiB): a zip bomb?")
+            .into());
         }
         Ok(located)
     }
@@ -410,18 +412,17 @@ impl ZipSource {
             _ => {
                 let limit = limits.max_inner_zip_bytes;
                 if declared > limit {
-                    let hint = Hint::RaiseLimit(Limit::InnerZipBytes);
-                    let text = Text::new(format!(
-                        "this release zip is compressed inside the outer one and declares {declared} bytes, more than the limit of {limit} inflated to a temporary file: "
+                    return Err(LimitExceeded::new(
+                        Limit::InnerZipBytes,
+                        what,
+                        format!("this release zip is compressed inside the outer one and declares {declared} bytes"),
+                        Some(declared),
+                        limit,
+                    )
+                    .detail(format!(
+                        " inflated to a temporary file (or extract {key} from the outer zip and pass it)"
                     ))
-                    .clause("raise it with ", hint.clone(), ", or ")
-                    .plain(format!("extract {key} from the outer zip and pass it"));
-                    return Err(Error::Zip {
-                        path: what,
-                        message: String::new(),
-                        source: None,
-                    }
-                    .advised(hint, text));
+                    .into());
                 }
                 let file = self.inflate_to_temp(key, declared, &what)?;
                 SharedFile::new(Backing::File(Arc::new(file)), 0, declared)
@@ -572,18 +573,14 @@ impl Listed {
 
 /// The refusal of an archive of `n` entries, over [`Limits::max_entries`].
 fn too_many_entries(location: String, n: u64, limits: &Limits) -> Error {
-    let hint = Hint::RaiseLimit(Limit::Entries);
-    let text = Text::new(format!(
-        "{n} entries, more than the limit of {}",
-        limits.max_entries
-    ))
-    .clause(" (raise it with ", hint.clone(), ")");
-    Error::Zip {
-        path: location,
-        message: String::new(),
-        source: None,
-    }
-    .advised(hint, text)
+    LimitExceeded::new(
+        Limit::Entries,
+        location,
+        format!("{n} entries"),
+        Some(n),
+        limits.max_entries as u64,
+    )
+    .into()
 }
 
 impl Source for ZipSource {
@@ -609,18 +606,15 @@ impl Source for ZipSource {
             source: Some(e),
         })?;
         if f.size() > limit {
-            let text = Text::new(format!(
-                "declares {} bytes, more than the limit of {limit} (a zip bomb?",
-                f.size()
-            ))
-            .clause(" raise it with ", ENTRY_LIMIT, "")
-            .plain(")");
-            return Err(Error::Zip {
-                path: what,
-                message: String::new(),
-                source: None,
-            }
-            .advised(ENTRY_LIMIT, text));
+            return Err(LimitExceeded::new(
+                Limit::EntryBytes,
+                what,
+                format!("declares {} bytes", f.size()),
+                Some(f.size()),
+                limit,
+            )
+            .detail(" (a zip bomb?)")
+            .into());
         }
         let declared = f.size();
         // Never inflate more than one byte past the declared size: an entry that
