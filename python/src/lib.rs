@@ -18,7 +18,7 @@ mod release;
 mod spell;
 
 use eval::{default_model_names, euler_to_matrix, evaluate};
-use options::{EVAL_KEYS, OPEN_KEYS};
+use options::{keys_of, EvalArgs, OpenArgs};
 use release::{open, PyRelease};
 
 /// The Rust library of bengal-hp under the `bengal_hp` package: a release opened
@@ -37,8 +37,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(euler_to_matrix, m)?)?;
     m.add_function(wrap_pyfunction!(default_model_names, m)?)?;
-    m.add("OPEN_KEYS", OPEN_KEYS.to_vec())?;
-    m.add("EVAL_KEYS", EVAL_KEYS.to_vec())?;
+    // The keywords, read off the option structs (options.rs).
+    m.add("OPEN_KEYS", keys_of::<OpenArgs>())?;
+    m.add("EVAL_KEYS", keys_of::<EvalArgs>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,187 +1,233 @@
-//! Options passed as JSON from the Python side (`bengal_hp.open`'s and
-//! `evaluate`'s keywords), parsed against the library's types.
+//! The keyword arguments of `bengal_hp.open`, `Release.rederive` and `evaluate`,
+//! passed as JSON from the Python side and deserialised (serde) into typed
+//! structs whose fields are the keywords: a keyword is named once, in its struct;
+//! `OPEN_KEYS` and `EVAL_KEYS` are read off the structs, and an unknown one is
+//! refused by serde, naming the keywords. Enum values are read through the library
+//! types' own `FromStr`, as the CLI's flags are.
 
 use std::path::Path;
 use std::str::FromStr;
 
-use bengal_hp::commands::eval::{self, EvalOptions, SplitSel};
+use bengal_hp::commands::eval::{self, Cluster, EvalOptions, SplitSel};
 use bengal_hp::release::limits::Limits;
 use bengal_hp::release::metadata::{ColumnOverrides, Field};
-use bengal_hp::release::schema::SchemaOverrides;
+use bengal_hp::release::schema::{AngleUnit, BBoxFormat, LandmarkUnits, SchemaOverrides};
 use bengal_hp::release::OpenOptions;
 use bengal_hp::vocab::progress::Cancel;
 use bengal_hp::{Axis, Split};
-use serde_json::{Map, Value};
+use serde::de::{DeserializeOwned, Error as _};
+use serde::{Deserialize, Deserializer};
+use serde_json::Value;
 
 use crate::errors::*;
 
-pub(crate) fn parse_enum<T: FromStr>(name: &str, v: &Value) -> Res<T> {
-    let s = v
-        .as_str()
-        .ok_or_else(|| invalid(format!("{name}: expected a string, got {v}")))?;
-    s.parse::<T>()
-        .map_err(|_| invalid(format!("{name}: unknown value {s:?}")))
+/// `json` (a mapping of keywords) as `T`, every error naming the keyword:
+/// `max_entries: invalid type: string "a", expected usize`.
+pub(crate) fn from_json<T: DeserializeOwned>(what: &str, json: &str) -> Res<T> {
+    let value: Value =
+        serde_json::from_str(json).map_err(|e| invalid(format!("{what}: options: {e}")))?;
+    if !value.is_object() {
+        return Err(invalid(format!(
+            "{what}: options: expected a mapping, got {value}"
+        )));
+    }
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if path == "." {
+            invalid(format!("{what}: {inner}"))
+        } else {
+            invalid(format!("{what}: {path}: {inner}"))
+        }
+    })
 }
 
-pub(crate) fn parse_serde<T: serde::de::DeserializeOwned>(name: &str, v: &Value) -> Res<T> {
-    serde_json::from_value(v.clone()).map_err(|e| invalid(format!("{name}: {e} (got {v})")))
+/// The keywords a struct of options takes, in their order.
+pub(crate) fn keys_of<'de, T: Deserialize<'de>>() -> Vec<&'static str> {
+    serde_aux::serde_introspection::serde_introspect::<T>().to_vec()
 }
 
-pub(crate) fn parse_str(name: &str, v: &Value) -> Res<String> {
-    v.as_str()
-        .map(str::to_string)
-        .ok_or_else(|| invalid(format!("{name}: expected a string, got {v}")))
+/// A value read by its type's `FromStr` (the CLI's spelling); `None` or null: unset.
+fn named<'de, D: Deserializer<'de>, T: FromStr>(d: D) -> Result<Option<T>, D::Error> {
+    match Option::<Value>::deserialize(d)? {
+        None | Some(Value::Null) => Ok(None),
+        // `wrap=360` may come as a number.
+        Some(Value::Number(n)) => n
+            .to_string()
+            .parse()
+            .map(Some)
+            .map_err(|_| D::Error::custom(format!("unknown value {n}"))),
+        Some(Value::String(s)) => s
+            .parse()
+            .map(Some)
+            .map_err(|_| D::Error::custom(format!("unknown value {s:?}"))),
+        Some(v) => Err(D::Error::custom(format!("expected a string, got {v}"))),
+    }
 }
 
-pub(crate) fn parse_u64(name: &str, v: &Value) -> Res<u64> {
-    v.as_u64()
-        .ok_or_else(|| invalid(format!("{name}: expected a whole number >= 0, got {v}")))
-}
-
-pub(crate) fn parse_f64(name: &str, v: &Value) -> Res<f64> {
-    v.as_f64()
-        .ok_or_else(|| invalid(format!("{name}: expected a number, got {v}")))
-}
-
-pub(crate) fn parse_axis(name: &str, s: &str) -> Res<Axis> {
+fn axis(s: &str) -> Result<Axis, String> {
     match s.trim().to_ascii_lowercase().as_str() {
         "pitch" => Ok(Axis::Pitch),
         "yaw" => Ok(Axis::Yaw),
         "roll" => Ok(Axis::Roll),
-        o => Err(invalid(format!(
-            "{name}: unknown axis {o:?} (expected pitch, yaw or roll)"
-        ))),
+        o => Err(format!("unknown axis {o:?} (expected pitch, yaw or roll)")),
     }
 }
 
 /// Axes given as `"yaw,roll"` or `["yaw", "roll"]`.
-pub(crate) fn parse_axes(name: &str, v: &Value) -> Res<Vec<Axis>> {
-    let parts: Vec<String> = match v {
-        Value::String(s) => s.split(',').map(str::to_string).collect(),
-        Value::Array(a) => a.iter().map(|x| parse_str(name, x)).collect::<Res<_>>()?,
-        _ => return Err(invalid(format!("{name}: expected axis names, got {v}"))),
+fn axes<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<Axis>>, D::Error> {
+    let parts: Vec<String> = match Option::<Value>::deserialize(d)? {
+        None | Some(Value::Null) => return Ok(None),
+        Some(Value::String(s)) => s.split(',').map(str::to_string).collect(),
+        Some(Value::Array(a)) => a
+            .into_iter()
+            .map(|x| match x {
+                Value::String(s) => Ok(s),
+                v => Err(D::Error::custom(format!("expected axis names, got {v}"))),
+            })
+            .collect::<Result<_, _>>()?,
+        Some(v) => return Err(D::Error::custom(format!("expected axis names, got {v}"))),
     };
-    parts.iter().map(|p| parse_axis(name, p)).collect()
+    parts
+        .iter()
+        .map(|p| axis(p).map_err(D::Error::custom))
+        .collect::<Result<Vec<_>, _>>()
+        .map(Some)
+}
+
+/// Pitch, yaw and roll, once each, in the order given.
+fn axis_order<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[Axis; 3]>, D::Error> {
+    match axes(d)? {
+        None => Ok(None),
+        Some(a) => match a.as_slice() {
+            [x, y, z] if x != y && y != z && x != z => Ok(Some([*x, *y, *z])),
+            _ => Err(D::Error::custom(
+                "needs pitch, yaw and roll once each, e.g. \"yaw,pitch,roll\"",
+            )),
+        },
+    }
 }
 
 /// `{"field": "name"}` or `["field=name", ...]` as (field, name) pairs.
-pub(crate) fn parse_pairs(name: &str, v: &Value) -> Res<Vec<(String, String)>> {
-    match v {
-        Value::Object(m) => m
-            .iter()
-            .map(|(k, x)| Ok((k.clone(), parse_str(name, x)?)))
-            .collect(),
-        Value::Array(a) => a
-            .iter()
+fn pairs<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<(String, String)>>, D::Error> {
+    let text = |v: Value| match v {
+        Value::String(s) => Ok(s),
+        v => Err(D::Error::custom(format!("expected a string, got {v}"))),
+    };
+    match Option::<Value>::deserialize(d)? {
+        None | Some(Value::Null) => Ok(None),
+        Some(Value::Object(m)) => m
+            .into_iter()
+            .map(|(k, v)| Ok((k, text(v)?)))
+            .collect::<Result<_, _>>()
+            .map(Some),
+        Some(Value::Array(a)) => a
+            .into_iter()
             .map(|x| {
-                let s = parse_str(name, x)?;
+                let s = text(x)?;
                 s.split_once('=')
                     .map(|(f, n)| (f.to_string(), n.to_string()))
-                    .ok_or_else(|| invalid(format!("{name}: {s:?}: expected FIELD=NAME")))
+                    .ok_or_else(|| D::Error::custom(format!("{s:?}: expected FIELD=NAME")))
             })
-            .collect(),
-        _ => Err(invalid(format!(
-            "{name}: expected {{field: name}}, got {v}"
+            .collect::<Result<_, _>>()
+            .map(Some),
+        Some(v) => Err(D::Error::custom(format!(
+            "expected {{field: name}}, got {v}"
         ))),
     }
 }
 
-pub(crate) fn options_map(json: &str) -> Res<Map<String, Value>> {
-    match serde_json::from_str::<Value>(json) {
-        Ok(Value::Object(m)) => Ok(m),
-        Ok(v) => Err(invalid(format!("options: expected a mapping, got {v}"))),
-        Err(e) => Err(invalid(format!("options: {e}"))),
+/// Numbers given as a list, `"1,2.5"` or one number.
+fn numbers<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<f64>>, D::Error> {
+    let number = |v: &Value| {
+        v.as_f64()
+            .ok_or_else(|| D::Error::custom(format!("expected a number, got {v}")))
+    };
+    match Option::<Value>::deserialize(d)? {
+        None | Some(Value::Null) => Ok(None),
+        Some(Value::Array(a)) => a.iter().map(number).collect::<Result<_, _>>().map(Some),
+        Some(Value::String(s)) => s
+            .split(',')
+            .map(|x| {
+                x.trim()
+                    .parse::<f64>()
+                    .map_err(|_| D::Error::custom(format!("{x:?} is not a number")))
+            })
+            .collect::<Result<_, _>>()
+            .map(Some),
+        Some(v) => Ok(Some(vec![number(&v)?])),
     }
 }
 
 /// The keyword arguments of `bengal_hp.open`: the CLI's "Reading the release" flags
 /// in snake case.
-pub const OPEN_KEYS: &[&str] = &[
-    "schema",
-    "landmarks_key",
-    "mesh_key",
-    "bbox_key",
-    "bbox_format",
-    "angles_key",
-    "angle_order",
-    "pitch_key",
-    "yaw_key",
-    "roll_key",
-    "angle_unit",
-    "landmark_units",
-    "columns",
-    "max_entry_bytes",
-    "max_image_pixels",
-    "max_csv_field",
-    "max_entries",
-    "max_inner_zip_bytes",
-    "max_zip_ratio",
-    "max_csv_rows",
-    "max_decode_bytes",
-    "max_inflate_bytes",
-];
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct OpenArgs {
+    schema: Option<String>,
+    landmarks_key: Option<String>,
+    mesh_key: Option<String>,
+    bbox_key: Option<String>,
+    #[serde(default, deserialize_with = "named")]
+    bbox_format: Option<BBoxFormat>,
+    angles_key: Option<String>,
+    #[serde(default, deserialize_with = "axis_order")]
+    angle_order: Option<[Axis; 3]>,
+    pitch_key: Option<String>,
+    yaw_key: Option<String>,
+    roll_key: Option<String>,
+    #[serde(default, deserialize_with = "named")]
+    angle_unit: Option<AngleUnit>,
+    #[serde(default, deserialize_with = "named")]
+    landmark_units: Option<LandmarkUnits>,
+    #[serde(default, deserialize_with = "pairs")]
+    columns: Option<Vec<(String, String)>>,
+    max_entry_bytes: Option<u64>,
+    max_image_pixels: Option<u64>,
+    max_csv_field: Option<usize>,
+    max_entries: Option<usize>,
+    max_inner_zip_bytes: Option<u64>,
+    max_zip_ratio: Option<u64>,
+    max_csv_rows: Option<usize>,
+    max_decode_bytes: Option<u64>,
+    max_inflate_bytes: Option<u64>,
+}
 
 pub(crate) fn open_options(json: &str) -> Res<OpenOptions> {
-    let m = options_map(json)?;
-    let mut limits = Limits::default();
-    let mut flags = SchemaOverrides::default();
-    let mut schema_file = None;
+    let a: OpenArgs = from_json("open()", json)?;
+    let d = Limits::default();
+    let limits = Limits {
+        max_entry_bytes: a.max_entry_bytes.unwrap_or(d.max_entry_bytes),
+        max_image_pixels: a.max_image_pixels.unwrap_or(d.max_image_pixels),
+        max_csv_field_bytes: a.max_csv_field.unwrap_or(d.max_csv_field_bytes),
+        max_entries: a.max_entries.unwrap_or(d.max_entries),
+        max_inner_zip_bytes: a.max_inner_zip_bytes.unwrap_or(d.max_inner_zip_bytes),
+        max_zip_ratio: a.max_zip_ratio.unwrap_or(d.max_zip_ratio),
+        max_csv_rows: a.max_csv_rows.unwrap_or(d.max_csv_rows),
+        max_decode_bytes: a.max_decode_bytes.unwrap_or(d.max_decode_bytes),
+        max_inflate_bytes: a.max_inflate_bytes.unwrap_or(d.max_inflate_bytes),
+    };
+    let flags = SchemaOverrides {
+        landmarks: a.landmarks_key,
+        mesh: a.mesh_key,
+        bbox: a.bbox_key,
+        bbox_format: a.bbox_format,
+        angles: a.angles_key,
+        angle_order: a.angle_order,
+        pitch: a.pitch_key,
+        yaw: a.yaw_key,
+        roll: a.roll_key,
+        angle_unit: a.angle_unit,
+        landmark_units: a.landmark_units,
+    };
     let mut columns = Vec::new();
-    for (k, v) in &m {
-        if v.is_null() {
-            continue;
-        }
-        match k.as_str() {
-            "schema" => schema_file = Some(parse_str(k, v)?),
-            "landmarks_key" => flags.landmarks = Some(parse_str(k, v)?),
-            "mesh_key" => flags.mesh = Some(parse_str(k, v)?),
-            "bbox_key" => flags.bbox = Some(parse_str(k, v)?),
-            "bbox_format" => flags.bbox_format = Some(parse_enum(k, v)?),
-            "angles_key" => flags.angles = Some(parse_str(k, v)?),
-            "angle_order" => {
-                let axes = parse_axes(k, v)?;
-                match axes.as_slice() {
-                    [a, b, c] if a != b && b != c && a != c => {
-                        flags.angle_order = Some([*a, *b, *c])
-                    }
-                    _ => return Err(invalid(
-                        "angle_order needs pitch, yaw and roll once each, e.g. \"yaw,pitch,roll\"",
-                    )),
-                }
-            }
-            "pitch_key" => flags.pitch = Some(parse_str(k, v)?),
-            "yaw_key" => flags.yaw = Some(parse_str(k, v)?),
-            "roll_key" => flags.roll = Some(parse_str(k, v)?),
-            "angle_unit" => flags.angle_unit = Some(parse_enum(k, v)?),
-            "landmark_units" => flags.landmark_units = Some(parse_enum(k, v)?),
-            "columns" => {
-                for (f, n) in parse_pairs(k, v)? {
-                    let field: Field =
-                        f.parse()
-                            .map_err(|e: bengal_hp::release::metadata::UnknownField| {
-                                invalid(e.to_string())
-                            })?;
-                    columns.push((field, n));
-                }
-            }
-            "max_entry_bytes" => limits.max_entry_bytes = parse_u64(k, v)?,
-            "max_image_pixels" => limits.max_image_pixels = parse_u64(k, v)?,
-            "max_csv_field" => limits.max_csv_field_bytes = parse_u64(k, v)? as usize,
-            "max_entries" => limits.max_entries = parse_u64(k, v)? as usize,
-            "max_inner_zip_bytes" => limits.max_inner_zip_bytes = parse_u64(k, v)?,
-            "max_zip_ratio" => limits.max_zip_ratio = parse_u64(k, v)?,
-            "max_csv_rows" => limits.max_csv_rows = parse_u64(k, v)? as usize,
-            "max_decode_bytes" => limits.max_decode_bytes = parse_u64(k, v)?,
-            "max_inflate_bytes" => limits.max_inflate_bytes = parse_u64(k, v)?,
-            other => {
-                return Err(invalid(format!(
-                    "open(): unknown option {other:?}; the options are {}",
-                    OPEN_KEYS.join(", ")
-                )))
-            }
-        }
+    for (f, n) in a.columns.unwrap_or_default() {
+        let field: Field = f
+            .parse()
+            .map_err(|e: bengal_hp::release::metadata::UnknownField| invalid(e.to_string()))?;
+        columns.push((field, n));
     }
-    let file = match schema_file {
+    let file = match a.schema {
         Some(p) => {
             let text = read_text(Path::new(&p), limits.max_entry_bytes, "schema")?;
             SchemaOverrides::from_json(&p, &text)?
@@ -212,33 +258,63 @@ pub(crate) fn split_of(name: &str) -> Res<Split> {
         .map_err(|_| invalid(format!("split {name:?}: expected \"train\" or \"test\"")))
 }
 
-/// The options of `bengal_hp.evaluate`, the names of `EvalOptions`' fields (the CLI's
-/// eval flags in snake case), plus `split`.
-pub const EVAL_KEYS: &[&str] = &[
-    "split",
-    "radians",
-    "degrees",
-    "negate",
-    "pred_columns",
-    "input",
-    "allow_missing",
-    "wrap",
-    "vectors",
-    "max_abs_angle",
-    "bootstrap",
-    "seed",
-    "cluster",
-    "thresholds",
-    "frame",
-    "convention",
-    "convention_checked",
-    "layout",
-    "quat_order",
-    "triple",
-    "max_entry_bytes",
-    "max_csv_field",
-    "max_csv_rows",
-];
+/// The keyword arguments of `Release.rederive`: the CLI's rederive flags in snake case.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RederiveArgs {
+    pub(crate) points: Option<bengal_hp::vocab::PointSet>,
+    #[serde(default, deserialize_with = "named")]
+    pub(crate) fix: Option<bengal_hp::pnp::Fix>,
+    #[serde(default, deserialize_with = "named")]
+    pub(crate) solver: Option<bengal_hp::pnp::Solver>,
+    pub(crate) model: Option<String>,
+    pub(crate) tolerance: Option<f64>,
+    pub(crate) worst: Option<usize>,
+    pub(crate) convention: Option<String>,
+}
+
+/// The keyword arguments of `bengal_hp.evaluate`: `EvalOptions`' fields (the CLI's
+/// eval flags in snake case), `split`, and the bounds the files are read under.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct EvalArgs {
+    #[serde(default, deserialize_with = "named")]
+    split: Option<SplitSel>,
+    radians: Option<bool>,
+    degrees: Option<bool>,
+    #[serde(default, deserialize_with = "axes")]
+    negate: Option<Vec<Axis>>,
+    #[serde(default, deserialize_with = "pairs")]
+    pred_columns: Option<Vec<(String, String)>>,
+    #[serde(default, deserialize_with = "named")]
+    input: Option<eval::InputForm>,
+    allow_missing: Option<bool>,
+    #[serde(default, deserialize_with = "named")]
+    wrap: Option<eval::Wrap>,
+    #[serde(default, deserialize_with = "named")]
+    vectors: Option<eval::Vectors>,
+    max_abs_angle: Option<f64>,
+    bootstrap: Option<usize>,
+    seed: Option<u64>,
+    #[serde(default, deserialize_with = "named")]
+    cluster: Option<Cluster>,
+    #[serde(default, deserialize_with = "numbers")]
+    thresholds: Option<Vec<f64>>,
+    #[serde(default, deserialize_with = "named")]
+    frame: Option<eval::Frame>,
+    /// A file path, or the convention's fields as the file would hold them.
+    convention: Option<Value>,
+    convention_checked: Option<bool>,
+    #[serde(default, deserialize_with = "named")]
+    layout: Option<eval::MatrixLayout>,
+    #[serde(default, deserialize_with = "named")]
+    quat_order: Option<eval::QuatOrder>,
+    #[serde(default, deserialize_with = "named")]
+    triple: Option<eval::Triple>,
+    max_entry_bytes: Option<u64>,
+    max_csv_field: Option<usize>,
+    max_csv_rows: Option<usize>,
+}
 
 /// The bounds the predictions and labels files are read under, given to
 /// `evaluate`: each `None` keeps the release's (or, for a labels table, the
@@ -262,109 +338,72 @@ impl ReadBounds {
 }
 
 pub(crate) fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel, ReadBounds)> {
-    let m = options_map(json)?;
-    let mut o = EvalOptions::default();
-    let mut split = SplitSel::Test;
-    let mut bounds = ReadBounds::default();
-    for (k, v) in &m {
-        if v.is_null() {
-            continue;
-        }
-        let bool_of = |v: &Value| {
-            v.as_bool()
-                .ok_or_else(|| invalid(format!("{k}: expected True or False, got {v}")))
-        };
-        match k.as_str() {
-            "split" => split = parse_enum(k, v)?,
-            "radians" => o.radians = bool_of(v)?,
-            "degrees" => o.degrees = bool_of(v)?,
-            "negate" => {
-                let mut axes = Vec::new();
-                for a in parse_axes(k, v)? {
-                    if !axes.contains(&a) {
-                        axes.push(a);
-                    }
-                }
-                o.negate = axes;
-            }
-            "pred_columns" => {
-                let mut cols = Vec::new();
-                for (f, n) in parse_pairs(k, v)? {
-                    let f = f.trim().to_ascii_lowercase();
-                    if !["image", "yaw", "pitch", "roll"].contains(&f.as_str()) {
-                        return Err(invalid(format!(
-                            "pred_columns {f:?}: the field is one of image, yaw, pitch, roll"
-                        )));
-                    }
-                    cols.push((f, n));
-                }
-                o.pred_columns = cols;
-            }
-            "input" => o.input = parse_enum(k, v)?,
-            "allow_missing" => o.allow_missing = bool_of(v)?,
-            "wrap" => {
-                // 360 may come as a number.
-                let s = match v {
-                    Value::Number(n) => Value::String(n.to_string()),
-                    v => v.clone(),
-                };
-                o.wrap = parse_enum(k, &s)?
-            }
-            "vectors" => o.vectors = parse_enum(k, v)?,
-            "max_abs_angle" => o.max_abs_angle = Some(parse_f64(k, v)?),
-            "bootstrap" => o.bootstrap = parse_u64(k, v)? as usize,
-            "seed" => o.seed = parse_u64(k, v)?,
-            "cluster" => o.cluster = parse_enum(k, v)?,
-            "frame" => o.frame = Some(parse_enum(k, v)?),
-            "convention" => {
-                o.convention = Some(match v {
-                    // A file, as `eval --convention FILE` reads it.
-                    Value::String(path) => eval::Convention::read(Path::new(path))?,
-                    // The convention's fields, as the file would hold them.
-                    Value::Object(_) => {
-                        let mut c: eval::Convention = serde_json::from_value(v.clone())
-                            .map_err(|e| invalid(format!("convention: {e}")))?;
-                        if c.name.is_empty() {
-                            c.name = "convention".into();
-                        }
-                        c.checked()
-                            .map_err(|e| invalid(format!("convention: {e}")))?
-                    }
-                    v => {
-                        return Err(invalid(format!(
-                            "convention: a file path or a dict of the convention's fields, got {v}"
-                        )))
-                    }
-                })
-            }
-            "convention_checked" => o.convention_checked = bool_of(v)?,
-            "layout" => o.layout = Some(parse_enum(k, v)?),
-            "quat_order" => o.quaternion_order = Some(parse_enum(k, v)?),
-            "triple" => o.triple = parse_enum(k, v)?,
-            "thresholds" => {
-                o.thresholds = match v {
-                    Value::Array(a) => a.iter().map(|x| parse_f64(k, x)).collect::<Res<_>>()?,
-                    Value::String(s) => s
-                        .split(',')
-                        .map(|x| {
-                            x.trim()
-                                .parse::<f64>()
-                                .map_err(|_| invalid(format!("thresholds: {x:?} is not a number")))
-                        })
-                        .collect::<Res<_>>()?,
-                    v => vec![parse_f64(k, v)?],
-                }
-            }
-            "max_entry_bytes" => bounds.entry_bytes = Some(parse_u64(k, v)?),
-            "max_csv_field" => bounds.csv_field = Some(parse_u64(k, v)? as usize),
-            "max_csv_rows" => bounds.csv_rows = Some(parse_u64(k, v)? as usize),
-            other => {
-                return Err(invalid(format!(
-                    "evaluate(): unknown option {other:?}; the options are {}",
-                    EVAL_KEYS.join(", ")
-                )))
-            }
+    let a: EvalArgs = from_json("evaluate()", json)?;
+    let d = EvalOptions::default();
+    let mut negate = Vec::new();
+    for axis in a.negate.unwrap_or_default() {
+        if !negate.contains(&axis) {
+            negate.push(axis);
         }
     }
-    Ok((o, split, bounds))
+    let mut pred_columns = Vec::new();
+    for (f, n) in a.pred_columns.unwrap_or_default() {
+        let f = f.trim().to_ascii_lowercase();
+        if !["image", "yaw", "pitch", "roll"].contains(&f.as_str()) {
+            return Err(invalid(format!(
+                "pred_columns {f:?}: the field is one of image, yaw, pitch, roll"
+            )));
+        }
+        pred_columns.push((f, n));
+    }
+    let convention = match a.convention {
+        None | Some(Value::Null) => None,
+        // A file, as `eval --convention FILE` reads it.
+        Some(Value::String(path)) => Some(eval::Convention::read(Path::new(&path))?),
+        // The convention's fields, as the file would hold them.
+        Some(v @ Value::Object(_)) => {
+            let mut c: eval::Convention =
+                serde_json::from_value(v).map_err(|e| invalid(format!("convention: {e}")))?;
+            if c.name.is_empty() {
+                c.name = "convention".into();
+            }
+            Some(
+                c.checked()
+                    .map_err(|e| invalid(format!("convention: {e}")))?,
+            )
+        }
+        Some(v) => {
+            return Err(invalid(format!(
+                "convention: a file path or a dict of the convention's fields, got {v}"
+            )))
+        }
+    };
+    let o = EvalOptions {
+        radians: a.radians.unwrap_or(d.radians),
+        degrees: a.degrees.unwrap_or(d.degrees),
+        negate,
+        pred_columns,
+        input: a.input.unwrap_or(d.input),
+        allow_missing: a.allow_missing.unwrap_or(d.allow_missing),
+        wrap: a.wrap.unwrap_or(d.wrap),
+        vectors: a.vectors.unwrap_or(d.vectors),
+        max_abs_angle: a.max_abs_angle.or(d.max_abs_angle),
+        bootstrap: a.bootstrap.unwrap_or(d.bootstrap),
+        seed: a.seed.unwrap_or(d.seed),
+        cluster: a.cluster.unwrap_or(d.cluster),
+        thresholds: a.thresholds.unwrap_or(d.thresholds),
+        frame: a.frame.or(d.frame),
+        layout: a.layout.or(d.layout),
+        quaternion_order: a.quat_order.or(d.quaternion_order),
+        triple: a.triple.unwrap_or(d.triple),
+        convention: convention.or(d.convention),
+        convention_checked: a.convention_checked.unwrap_or(d.convention_checked),
+        ..d
+    };
+    let bounds = ReadBounds {
+        entry_bytes: a.max_entry_bytes,
+        csv_field: a.max_csv_field,
+        csv_rows: a.max_csv_rows,
+    };
+    Ok((o, a.split.unwrap_or(SplitSel::Test), bounds))
 }

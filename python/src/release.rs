@@ -174,48 +174,34 @@ impl PyRelease {
         };
         use bengal_hp::pnp::{canonical_model, DeriveOptions};
         interruptible(py, |stop| {
-            let m = options_map(options)?;
+            let a: RederiveArgs = from_json("rederive()", options)?;
             let mut opts = RederiveOptions {
-                points: Default::default(),
+                points: a.points.unwrap_or_default(),
                 derive: DeriveOptions {
                     model: canonical_model(),
                     ..DeriveOptions::default()
                 },
             };
-            let (mut tolerance, mut worst, mut auto) = (1.0, 10usize, false);
-            for (k, v) in &m {
-                if v.is_null() {
-                    continue;
-                }
-                match k.as_str() {
-                    "points" => opts.points = parse_serde(k, v)?,
-                    "fix" => opts.derive.fix = parse_enum(k, v)?,
-                    "solver" => opts.derive.solver = parse_enum(k, v)?,
-                    "model" => {
-                        let p = parse_str(k, v)?;
-                        let limit = self.release.options().limits.max_entry_bytes;
-                        opts.derive.model =
-                            parse_model(&p, &read_text(Path::new(&p), limit, "model")?)?;
-                    }
-                    "tolerance" => tolerance = parse_f64(k, v)?,
-                    "worst" => worst = parse_u64(k, v)? as usize,
-                    "convention" => match parse_str(k, v)?.as_str() {
-                        "paper" => auto = false,
-                        "auto" => auto = true,
-                        o => {
-                            return Err(invalid(format!(
-                                "convention {o:?}: expected \"paper\" or \"auto\""
-                            )))
-                        }
-                    },
-                    other => {
-                        return Err(invalid(format!(
-                            "rederive(): unknown option {other:?}; the options are points, \
-                             fix, solver, model, tolerance, worst, convention"
-                        )))
-                    }
-                }
+            if let Some(fix) = a.fix {
+                opts.derive.fix = fix;
             }
+            if let Some(solver) = a.solver {
+                opts.derive.solver = solver;
+            }
+            if let Some(p) = &a.model {
+                let limit = self.release.options().limits.max_entry_bytes;
+                opts.derive.model = parse_model(p, &read_text(Path::new(p), limit, "model")?)?;
+            }
+            let (tolerance, worst) = (a.tolerance.unwrap_or(1.0), a.worst.unwrap_or(10));
+            let auto = match a.convention.as_deref() {
+                None | Some("paper") => false,
+                Some("auto") => true,
+                Some(o) => {
+                    return Err(invalid(format!(
+                        "convention {o:?}: expected \"paper\" or \"auto\""
+                    )))
+                }
+            };
             if !tolerance.is_finite() || tolerance < 0.0 {
                 return Err(invalid("tolerance must be a finite number of degrees >= 0"));
             }
