@@ -65,15 +65,6 @@ fn named<'de, D: Deserializer<'de>, T: FromStr>(d: D) -> Result<Option<T>, D::Er
     }
 }
 
-fn axis(s: &str) -> Result<Axis, String> {
-    match s.trim().to_ascii_lowercase().as_str() {
-        "pitch" => Ok(Axis::Pitch),
-        "yaw" => Ok(Axis::Yaw),
-        "roll" => Ok(Axis::Roll),
-        o => Err(format!("unknown axis {o:?} (expected pitch, yaw or roll)")),
-    }
-}
-
 /// Axes given as `"yaw,roll"` or `["yaw", "roll"]`.
 fn axes<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<Axis>>, D::Error> {
     let parts: Vec<String> = match Option::<Value>::deserialize(d)? {
@@ -90,7 +81,7 @@ fn axes<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Vec<Axis>>, D::Error> 
     };
     parts
         .iter()
-        .map(|p| axis(p).map_err(D::Error::custom))
+        .map(|p| p.parse::<Axis>().map_err(D::Error::custom))
         .collect::<Result<Vec<_>, _>>()
         .map(Some)
 }
