@@ -66,6 +66,33 @@ fn zip_with(root: &Path, zip_path: &Path, method: zip::CompressionMethod, level:
     keep(zip_path);
 }
 
+/// Zips `root` with every entry under `Bengal-HP_RU/` as one and the same
+/// PPMd stream at `level` (the first file's bytes, compressed once), copied
+/// raw under each name. The attack is the model each entry declares, which
+/// the reader refuses before decoding anything; setting up level 9's
+/// 256 MiB model once per entry (149) made this fixture 24 of the test's
+/// 26 s.
+fn zip_one_ppmd_stream(root: &Path, zip_path: &Path, level: i64) {
+    let mut files = Vec::new();
+    walk(root, &mut files);
+    let first = std::fs::read(&files[0]).unwrap();
+    let stream = extra_member_at("stream", &first, zip::CompressionMethod::PPMD, Some(level));
+    let mut one = zip::ZipArchive::new(std::io::Cursor::new(stream)).unwrap();
+    let mut z = zip::ZipWriter::new(std::fs::File::create(zip_path).unwrap());
+    for p in files {
+        let rel = p
+            .strip_prefix(root)
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .replace('\\', "/");
+        z.raw_copy_file_rename(one.by_index_raw(0).unwrap(), format!("Bengal-HP_RU/{rel}"))
+            .unwrap();
+    }
+    z.finish().unwrap();
+    keep(zip_path);
+}
+
 /// Copies an attack into `BENGAL_HP_KEEP_ATTACKS` when set (to measure it by hand).
 fn keep(p: &Path) {
     if let Some(dir) = std::env::var_os("BENGAL_HP_KEEP_ATTACKS") {
@@ -114,8 +141,18 @@ fn zeros_npy(n: usize) -> Vec<u8> {
 /// A one-entry zip holding `name` = `data` compressed by `method`, whose
 /// entry [`recompress_npz`] copies into each npz as it is (compressed once).
 fn extra_member(name: &str, data: &[u8], method: zip::CompressionMethod) -> Vec<u8> {
-    let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let level = (method != zip::CompressionMethod::Stored).then_some(9);
+    extra_member_at(name, data, method, level)
+}
+
+/// [`extra_member`] at a given compression level.
+fn extra_member_at(
+    name: &str,
+    data: &[u8],
+    method: zip::CompressionMethod,
+    level: Option<i64>,
+) -> Vec<u8> {
+    let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(method)
         .compression_level(level)
@@ -170,7 +207,7 @@ fn verify_args(release: &Path) -> Vec<String> {
 fn a_ppmd_level_9_release_zip_is_bounded_and_refused_past_the_run_budget() {
     let tmp = tempfile::tempdir().unwrap();
     let z = tmp.path().join("ppmd.zip");
-    zip_with(&mini(), &z, zip::CompressionMethod::PPMD, Some(9));
+    zip_one_ppmd_stream(&mini(), &z, 9);
     for (what, a, threads) in [
         (
             "stats, PPMd level 9",
@@ -220,9 +257,14 @@ fn a_ppmd_level_9_release_zip_is_bounded_and_refused_past_the_run_budget() {
 fn ppmd_npz_members_of_a_folder_release_are_refused_above_16_mib() {
     let tmp = tempfile::tempdir().unwrap();
     let root = mini_copy(tmp.path());
-    for p in npz_files(&root) {
-        // Level 6: a 32 MiB model (level 9's 256 MiB is refused alike).
-        recompress_npz(&p, zip::CompressionMethod::PPMD, Some(6), None);
+    // Level 6: a 32 MiB model (level 9's 256 MiB is refused alike). The first
+    // npz is re-compressed member by member, and every other npz becomes a
+    // copy of it: 72 npz of 6 PPMd members each, as before (the model, not
+    // the arrays, is the attack; 432 model set-ups made this fixture 11 s).
+    let npz = npz_files(&root);
+    recompress_npz(&npz[0], zip::CompressionMethod::PPMD, Some(6), None);
+    for p in &npz[1..] {
+        std::fs::copy(&npz[0], p).unwrap();
     }
     let m = measured(&args(&["stats", s(&root), "--format", "json"]), 2, TIMEOUT);
     bounded("stats, PPMd level 6 npz members", &m);
