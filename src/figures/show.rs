@@ -17,7 +17,7 @@ use crate::pnp::{derive_from_annotation, Derivation, DeriveOptions, PointSet};
 use crate::release::schema::Schema;
 use crate::release::Release;
 use crate::sample::{Annotation, Split};
-use crate::vocab::names::stem;
+use crate::vocab::names::basename;
 use crate::vocab::pose::{angular_distance, EulerAngles};
 
 /// Finds a head image by file name in either split (or in `split` only).
@@ -26,25 +26,16 @@ use crate::vocab::pose::{angular_distance, EulerAngles};
 /// extension. A name found in both splits is an error listing both; pass
 /// `split` to choose.
 pub fn find_image(release: &Release, name: &str, split: Option<Split>) -> Result<(Split, String)> {
-    let base = name.rsplit(['/', '\\']).next().unwrap_or(name);
+    let base = basename(name);
     let splits: Vec<Split> = match split {
         Some(s) => vec![s],
         None => Split::ALL.to_vec(),
     };
-    let mut hits: Vec<(Split, String)> = Vec::new();
-    for &s in &splits {
-        let images = &release.files(s).images;
-        if images.binary_search_by(|i| i.as_str().cmp(base)).is_ok() {
-            hits.push((s, base.to_string()));
-        } else {
-            hits.extend(
-                images
-                    .iter()
-                    .filter(|i| stem(i) == base)
-                    .map(|i| (s, i.clone())),
-            );
-        }
-    }
+    let mut hits: Vec<(Split, String)> = release
+        .heads_named(name, &splits)
+        .into_iter()
+        .map(|(s, i)| (s, i.to_string()))
+        .collect();
     match hits.len() {
         1 => Ok(hits.remove(0)),
         0 => Err(crate::error::OptionError::NoImage {

@@ -414,29 +414,54 @@ impl Release {
         self.source.is_zip()
     }
 
-    /// The split and file name of head image `name` (a file name, or a path whose
-    /// last component is one) in the first of `splits` that holds it; an
-    /// [`crate::error::OptionError::NoSuchHead`] when none does.
-    pub fn find_head(&self, name: &str, splits: &[Split]) -> Result<(Split, &str)> {
-        let base = crate::vocab::names::basename(name);
+    /// The head images `name` names in `splits`, in their order: in each split
+    /// the file of that exact name, or else every file whose [`stem`] it is (so
+    /// `name` may leave out the extension). `name` may be a path: its last
+    /// component is the name. The one lookup under [`Release::find_head`] and
+    /// `show`'s `figures::show::find_image`, which differ only in what they do
+    /// with several hits.
+    pub fn heads_named(&self, name: &str, splits: &[Split]) -> Vec<(Split, &str)> {
+        let base = names::basename(name);
+        let mut hits = Vec::new();
         for &s in splits {
             let images = &self.files(s).images;
-            if let Ok(i) = images.binary_search_by(|i| i.as_str().cmp(base)) {
-                return Ok((s, images[i].as_str()));
-            }
-            if let Some(i) = images.iter().find(|i| i.as_str() == base) {
-                return Ok((s, i.as_str()));
+            let exact = match images.binary_search_by(|i| i.as_str().cmp(base)) {
+                Ok(i) => Some(i),
+                Err(_) => images.iter().position(|i| i.as_str() == base),
+            };
+            match exact {
+                Some(i) => hits.push((s, images[i].as_str())),
+                None => hits.extend(
+                    images
+                        .iter()
+                        .filter(|i| stem(i) == base)
+                        .map(|i| (s, i.as_str())),
+                ),
             }
         }
-        Err(crate::error::OptionError::NoSuchHead {
-            name: name.to_string(),
-            splits: splits
-                .iter()
-                .map(|s| s.name())
-                .collect::<Vec<_>>()
-                .join(" or "),
-        }
-        .into())
+        hits
+    }
+
+    /// The split and file name of head image `name` (a file name, or a path whose
+    /// last component is one) in the first of `splits` that holds a file of that
+    /// exact name ([`Release::heads_named`]); an
+    /// [`crate::error::OptionError::NoSuchHead`] when none does.
+    pub fn find_head(&self, name: &str, splits: &[Split]) -> Result<(Split, &str)> {
+        let base = names::basename(name);
+        self.heads_named(name, splits)
+            .into_iter()
+            .find(|(_, i)| *i == base)
+            .ok_or_else(|| {
+                crate::error::OptionError::NoSuchHead {
+                    name: name.to_string(),
+                    splits: splits
+                        .iter()
+                        .map(|s| s.name())
+                        .collect::<Vec<_>>()
+                        .join(" or "),
+                }
+                .into()
+            })
     }
 
     /// The options it was opened with.

@@ -152,13 +152,16 @@ fn unknown_and_ambiguous_names_are_errors() {
     let zip = tmp.path().join("amb.zip");
     crate::support::zip_tree(&root, &zip);
     for path in [&root, &zip] {
-        let (code, _, err) = run(&["show", s(path), IMAGE, "--out", s(&out)]);
-        assert_eq!(code, 2);
-        assert!(
-            err.contains("train/images_train/DSC_9050_0.jpg")
-                && err.contains("test/images_test/DSC_9050_0.jpg"),
-            "{err}"
-        );
+        // The file name, and its stem (the extension left out), alike.
+        for name in [IMAGE, stem] {
+            let (code, _, err) = run(&["show", s(path), name, "--out", s(&out)]);
+            assert_eq!(code, 2, "{name}");
+            assert!(
+                err.contains("train/images_train/DSC_9050_0.jpg")
+                    && err.contains("test/images_test/DSC_9050_0.jpg"),
+                "{name}: {err}"
+            );
+        }
         let (code, _, err) = run(&[
             "show",
             s(path),
