@@ -339,13 +339,14 @@ pub(crate) fn eval_options(json: &str) -> Res<(EvalOptions, SplitSel, ReadBounds
     }
     let mut pred_columns = Vec::new();
     for (f, n) in a.pred_columns.unwrap_or_default() {
-        let f = f.trim().to_ascii_lowercase();
-        if !["image", "yaw", "pitch", "roll"].contains(&f.as_str()) {
+        let Some(field) = eval::pred_field(&f) else {
             return Err(invalid(format!(
-                "pred_columns {f:?}: the field is one of image, yaw, pitch, roll"
+                "pred_columns {:?}: the field is one of {}",
+                f.trim().to_ascii_lowercase(),
+                eval::PRED_FIELDS.join(", ")
             )));
-        }
-        pred_columns.push((f, n));
+        };
+        pred_columns.push((field, n));
     }
     let convention = match a.convention {
         None | Some(Value::Null) => None,

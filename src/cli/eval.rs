@@ -5,9 +5,9 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use bengal_hp::commands::eval::{
-    default_model_names, evaluate, labels_from_release, read_predictions_bounded, Cluster,
-    EvalOptions, Frame, InputForm, Label, MatrixLayout, QuatOrder, SplitSel, Triple, Vectors, Wrap,
-    DEFAULT_THRESHOLDS,
+    default_model_names, evaluate, labels_from_release, pred_field, read_predictions_bounded,
+    Cluster, EvalOptions, Frame, InputForm, Label, MatrixLayout, QuatOrder, SplitSel, Triple,
+    Vectors, Wrap, DEFAULT_THRESHOLDS, PRED_FIELDS,
 };
 use bengal_hp::release::schema::AngleUnit;
 use bengal_hp::vocab::pose::Negate;
@@ -265,10 +265,12 @@ pub fn run(a: EvalArgs) -> Result<ExitCode> {
         let (f, n) = c
             .split_once('=')
             .ok_or_else(|| anyhow::anyhow!("--pred-column {c:?}: expected FIELD=NAME"))?;
-        let f = f.trim().to_ascii_lowercase();
-        if !["image", "yaw", "pitch", "roll"].contains(&f.as_str()) {
-            anyhow::bail!("--pred-column {c:?}: FIELD is one of image, yaw, pitch, roll");
-        }
+        let f = pred_field(f).ok_or_else(|| {
+            anyhow::anyhow!(
+                "--pred-column {c:?}: FIELD is one of {}",
+                PRED_FIELDS.join(", ")
+            )
+        })?;
         pred_columns.push((f, n.to_string()));
     }
     let opts = EvalOptions {

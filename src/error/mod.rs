@@ -1161,7 +1161,7 @@ impl<'a> Frame<'a> {
 }
 
 /// `file:line: `, before the message of an error on one line of a file.
-fn line_prefix(file: &str, line: usize) -> String {
+fn line_prefix(file: &str, line: impl std::fmt::Display) -> String {
     format!("{file}:{line}: ")
 }
 
@@ -1293,7 +1293,7 @@ impl Error {
                 path,
                 line,
                 message,
-            } => frame(format!("{path}:{line}: "), message, String::new()),
+            } => frame(line_prefix(path, line), message, String::new()),
             Error::PredictionProblems { path, count, lines } => Frame {
                 before: format!("{path}: {count} problems:\n"),
                 message: std::borrow::Cow::Owned(lines.join("\n")),

@@ -696,7 +696,8 @@ pub(crate) fn parse_metadata_bounded(
     let header_bytes = rec.as_slice().len() + rec.len().saturating_sub(1);
     if header_bytes > max_field {
         return Err(csv_text::field_over(
-            format!("{path}:{header_line}"),
+            path,
+            header_line,
             format!(
                 "the header has {header_bytes} bytes in {} columns (is it a metadata CSV?)",
                 rec.len()
@@ -709,7 +710,8 @@ pub(crate) fn parse_metadata_bounded(
     for (i, h) in rec.iter().enumerate() {
         if h.len() > max_field {
             return Err(csv_text::field_over(
-                format!("{path}:{header_line}"),
+                path,
+                header_line,
                 format!("header column {} has {} bytes", i + 1, h.len()),
                 h.len(),
                 max_field,
@@ -761,7 +763,8 @@ pub(crate) fn parse_metadata_bounded(
         }
         if let Some(f) = rec.iter().find(|f| f.len() > max_field) {
             return Err(csv_text::field_over(
-                format!("{path}:{line}"),
+                path,
+                line,
                 format!("a field of {} bytes", f.len()),
                 f.len(),
                 max_field,

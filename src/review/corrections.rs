@@ -272,7 +272,6 @@ impl Corrections {
         // The header is one line; a quoted field spanning lines only makes this count
         // larger than the rows, never smaller.
         if rows.saturating_sub(1) > max_rows {
-            // (The name was printed twice before: the path, then the message's own.)
             return Err(crate::error::LimitExceeded::new(
                 crate::error::hint::Limit::CsvRows,
                 path,

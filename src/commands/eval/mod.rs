@@ -45,7 +45,8 @@ pub use convention::Convention;
 pub use from_release::{labels_from_release, labels_from_release_with};
 pub use matching::{basename, stem};
 pub use options::{
-    Cluster, EvalOptions, SplitSel, Triple, Vectors, Wrap, DEFAULT_THRESHOLDS, MAX_BOOTSTRAP,
+    pred_field, Cluster, EvalOptions, SplitSel, Triple, Vectors, Wrap, DEFAULT_THRESHOLDS,
+    MAX_BOOTSTRAP, PRED_FIELDS,
 };
 pub use predictions::{
     default_model_names, parse_predictions, parse_predictions_bounded, read_predictions,

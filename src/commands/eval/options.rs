@@ -147,6 +147,17 @@ impl SplitSel {
     }
 }
 
+/// The fields an explicit predictions column is given for
+/// ([`EvalOptions::pred_columns`]: `--pred-column FIELD=NAME`, Python's `pred_columns`).
+pub const PRED_FIELDS: [&str; 4] = ["image", "yaw", "pitch", "roll"];
+
+/// `field` of an explicit predictions column as [`EvalOptions::pred_columns`] holds
+/// it (trimmed, lower case), or `None` when it is not one of [`PRED_FIELDS`].
+pub fn pred_field(field: &str) -> Option<String> {
+    let f = field.trim().to_ascii_lowercase();
+    PRED_FIELDS.contains(&f.as_str()).then_some(f)
+}
+
 /// Options of an evaluation; `Default` gives the defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct EvalOptions {
@@ -157,7 +168,8 @@ pub struct EvalOptions {
     /// Axes whose predicted sign is flipped when read (a peer's convention, e.g.
     /// Hopenet's BIWI loader negates pitch).
     pub negate: Vec<crate::vocab::pose::Axis>,
-    /// Explicit predictions columns: (`image`|`yaw`|`pitch`|`roll`, column name).
+    /// Explicit predictions columns: (`image`|`yaw`|`pitch`|`roll`, column name),
+    /// each field as [`pred_field`] gives it.
     pub pred_columns: Vec<(String, String)>,
     /// The rotation form of the predictions (default: from the columns present).
     pub input: super::rotation::InputForm,
@@ -228,3 +240,16 @@ impl Default for EvalOptions {
 
 /// The most bootstrap resamples accepted.
 pub const MAX_BOOTSTRAP: usize = 1_000_000;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pred_fields_are_trimmed_lower_case_and_only_the_four() {
+        assert_eq!(pred_field(" Yaw ").as_deref(), Some("yaw"));
+        assert_eq!(pred_field("IMAGE").as_deref(), Some("image"));
+        assert_eq!(pred_field("yaw_pred"), None);
+        assert_eq!(pred_field(""), None);
+    }
+}

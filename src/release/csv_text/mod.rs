@@ -70,12 +70,18 @@ pub(crate) fn long_line(path: &str, bytes: &[u8], max_field: usize, first: u64) 
     crate::release::limits::long_line(path, bytes, max_line, first).map(Error::from)
 }
 
-/// A field of `path` (`where_`: its line) over [`Limits::max_csv_field_bytes`]
+/// A field on `line` of `path` over [`Limits::max_csv_field_bytes`]
 /// ([`crate::release::limits::Limits`]): `what`, of `got` bytes.
-pub(crate) fn field_over(where_: String, what: String, got: usize, max_field: usize) -> Error {
+pub(crate) fn field_over(
+    path: &str,
+    line: u64,
+    what: String,
+    got: usize,
+    max_field: usize,
+) -> Error {
     LimitExceeded::new(
         Limit::CsvField,
-        where_,
+        format!("{path}:{line}"),
         what,
         Some(got as u64),
         max_field as u64,
