@@ -699,12 +699,14 @@ pub(crate) fn parse_metadata_bounded(
             path,
             header_line,
             format!(
-                "the header has {header_bytes} bytes in {} columns (is it a metadata CSV?)",
+                "the header has {header_bytes} bytes in {} columns",
                 rec.len()
             ),
             header_bytes,
             max_field,
-        ));
+        )
+        .detail(" (is it a metadata CSV?)")
+        .into());
     }
     let mut header = Vec::with_capacity(rec.len());
     for (i, h) in rec.iter().enumerate() {
@@ -715,7 +717,8 @@ pub(crate) fn parse_metadata_bounded(
                 format!("header column {} has {} bytes", i + 1, h.len()),
                 h.len(),
                 max_field,
-            ));
+            )
+            .into());
         }
         let h = std::str::from_utf8(h).map_err(|e| {
             err(
@@ -768,7 +771,8 @@ pub(crate) fn parse_metadata_bounded(
                 format!("a field of {} bytes", f.len()),
                 f.len(),
                 max_field,
-            ));
+            )
+            .into());
         }
         if dialect::is_blank(&rec) {
             blank_rows += 1;

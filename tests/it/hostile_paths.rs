@@ -489,7 +489,7 @@ fn an_8_mb_csv_header_is_refused_quickly_and_not_echoed() {
         r.assert_sane(&[1, 2]);
         assert!(
             r.all().contains(
-                "the header has 8388608 bytes in 4194305 columns (is it a metadata CSV?), more than the limit of 1048576"
+                "the header has 8388608 bytes in 4194305 columns, more than the limit of 1048576 (is it a metadata CSV?)"
             ),
             "{}\n{}",
             r.line,

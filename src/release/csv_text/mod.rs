@@ -78,7 +78,7 @@ pub(crate) fn field_over(
     what: String,
     got: usize,
     max_field: usize,
-) -> Error {
+) -> LimitExceeded {
     LimitExceeded::new(
         Limit::CsvField,
         format!("{path}:{line}"),
@@ -86,7 +86,6 @@ pub(crate) fn field_over(
         Some(got as u64),
         max_field as u64,
     )
-    .into()
 }
 
 /// The refusal of a CSV of more than `max_rows` data rows, at `line` of `path`
